@@ -1,0 +1,63 @@
+"""Options and helpers shared by the commands: loading nets, markings, JSON output."""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Callable
+from typing import Any
+
+import click
+import numpy as np
+
+from petrictl.io import read_net
+from petrictl.net import Net, parse_marking
+
+__all__ = ["budget_options", "emit_json", "json_option", "load_net", "marking_arg",
+           "progress_enabled"]
+
+json_option = click.option("--json", "as_json", is_flag=True,
+                           help="Print machine-readable JSON on stdout.")
+
+
+def budget_options(func: Callable) -> Callable:
+    """``--max-states N`` and ``--timeout S``: stop with exit 3 when hit."""
+    func = click.option("--timeout", type=click.FloatRange(min=0), default=None,
+                        metavar="S", help="Give up after S seconds (exit 3).")(func)
+    func = click.option("--max-states", type=click.IntRange(min=1), default=None,
+                        metavar="N", help="Give up after N markings (exit 3).")(func)
+    return func
+
+
+def load_net(path: str) -> Net:
+    """Read a net file; library errors propagate to the group's handler (exit 2)."""
+    return read_net(path)
+
+
+def marking_arg(net: Net, text: str | None, default: str = "initial") -> np.ndarray:
+    """A marking from option text, or the net's stored ``default`` marking."""
+    if text is None:
+        return net.initial if default == "initial" else net.marking(default)
+    return parse_marking(net, text)
+
+
+def _default(obj: Any) -> Any:
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.floating):
+        return float(obj)
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, set | frozenset | tuple):
+        return list(obj)
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+def emit_json(data: Any) -> None:
+    """Print ``data`` as indented JSON on stdout."""
+    click.echo(json.dumps(data, indent=2, default=_default))
+
+
+def progress_enabled() -> bool:
+    """Progress reports go to stderr only when it is a terminal."""
+    return sys.stderr.isatty()

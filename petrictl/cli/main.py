@@ -1,0 +1,108 @@
+"""The ``petrictl`` command group.
+
+Commands are loaded lazily from their modules, so ``petrictl --help`` and the analysis
+commands start fast and never import PyBullet or OpenCV. Errors that the library raises on
+purpose (:class:`petrictl.errors.PetrictlError`) become one clean line on stderr and the
+documented exit code, here and nowhere else:
+
+``0`` success or the property holds, ``1`` violated / no plan / goal not reached,
+``2`` bad input or usage, ``3`` a budget was hit before an answer.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+from typing import Any
+
+import click
+
+from petrictl import __version__
+from petrictl.errors import NetValidationError, PetrictlError
+
+__all__ = ["COMMANDS", "cli", "main"]
+
+#: command name -> "module:function" of its click command, in help order.
+COMMANDS: dict[str, str] = {
+    "validate": "petrictl.cli.netcmds:validate",
+    "show": "petrictl.cli.netcmds:show",
+    "convert": "petrictl.cli.netcmds:convert",
+    "fire": "petrictl.cli.netcmds:fire",
+    "reach": "petrictl.cli.analysiscmds:reach",
+    "bound": "petrictl.cli.analysiscmds:bound",
+    "live": "petrictl.cli.analysiscmds:live",
+    "invariants": "petrictl.cli.checkcmds:invariants",
+    "check": "petrictl.cli.checkcmds:check",
+    "plan": "petrictl.cli.plancmd:plan",
+    "record": "petrictl.cli.simcmds:record",
+    "perceive": "petrictl.cli.perceivecmd:perceive",
+    "learn": "petrictl.cli.learncmds:learn",
+    "history": "petrictl.cli.learncmds:history",
+    "undo": "petrictl.cli.learncmds:undo",
+    "run": "petrictl.cli.runcmds:run",
+    "demo": "petrictl.cli.runcmds:demo",
+}
+
+
+def report_error(exc: PetrictlError) -> None:
+    """Print a library error as clean lines on stderr (one per problem)."""
+    if isinstance(exc, NetValidationError):
+        for line in exc.lines:
+            click.echo(f"petrictl: error: {line}", err=True)
+    else:
+        click.echo(f"petrictl: error: {exc}", err=True)
+
+
+class LazyGroup(click.Group):
+    """A group whose commands are imported on first use and whose errors exit cleanly."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return [name for name in COMMANDS if self._available(name)]
+
+    @staticmethod
+    def _available(name: str) -> bool:
+        module = COMMANDS[name].split(":")[0]
+        return importlib.util.find_spec(module) is not None
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        target = COMMANDS.get(cmd_name)
+        if target is None or not self._available(cmd_name):
+            return None
+        module, attr = target.split(":")
+        return getattr(importlib.import_module(module), attr, None)
+
+    def invoke(self, ctx: click.Context) -> Any:
+        try:
+            return super().invoke(ctx)
+        except PetrictlError as exc:
+            report_error(exc)
+            ctx.exit(exc.exit_code)
+        except KeyboardInterrupt:
+            click.echo("petrictl: interrupted", err=True)
+            ctx.exit(130)
+        except BrokenPipeError:  # e.g. `petrictl show ... | head`
+            sys.stderr.close()
+            ctx.exit(0)
+
+
+@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"],
+                                              "max_content_width": 100})
+@click.version_option(__version__, prog_name="petrictl")
+def cli() -> None:
+    """Robot task Petri nets: learn them from demonstration, analyse, plan, and run them
+    with error recovery.
+
+    Exit codes: 0 ok / the property holds; 1 violated, no plan, or goal not reached;
+    2 bad input or usage; 3 a budget (--max-states, --timeout) was hit.
+
+    \b
+    Examples:
+      petrictl demo --out /tmp/demo
+      petrictl plan nets/blocks3/net.yaml --all
+      petrictl check nets/blocks3/net.yaml
+    """
+
+
+def main() -> None:
+    """Console-script entry point."""
+    cli(prog_name="petrictl")

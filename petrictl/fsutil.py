@@ -1,0 +1,75 @@
+"""Files that must not be lost: atomic replacement and size-capped reading."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+from petrictl.errors import InputError
+
+__all__ = ["MAX_INPUT_BYTES", "atomic_write", "atomic_writer", "read_bytes_capped"]
+
+#: Net and scene files larger than this are refused before parsing (64 MiB).
+MAX_INPUT_BYTES = 64 * 1024 * 1024
+
+
+@contextlib.contextmanager
+def atomic_writer(path: str | os.PathLike[str], mode: str = "w") -> Iterator:
+    """Open a temporary file beside ``path``; on success fsync it and rename it over ``path``.
+
+    A crash at any moment leaves either the old file or the new one, complete, never a
+    half-written file. The directory is fsynced too, so the rename survives power loss.
+    """
+    target = Path(path)
+    directory = target.parent if str(target.parent) else Path(".")
+    directory.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
+    try:
+        kwargs = {} if "b" in mode else {"encoding": "utf-8", "newline": ""}
+        with os.fdopen(fd, mode, **kwargs) as fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, target)
+        with contextlib.suppress(OSError):
+            dfd = os.open(directory, os.O_RDONLY)
+            try:
+                os.fsync(dfd)
+            finally:
+                os.close(dfd)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def atomic_write(path: str | os.PathLike[str], data: str | bytes) -> None:
+    """Replace ``path`` with ``data`` atomically (see :func:`atomic_writer`)."""
+    with atomic_writer(path, "wb" if isinstance(data, bytes) else "w") as fh:
+        fh.write(data)
+
+
+def read_bytes_capped(path: str | os.PathLike[str], cap: int = MAX_INPUT_BYTES) -> bytes:
+    """Read a whole input file, refusing a missing, unreadable or oversized one."""
+    p = Path(path)
+    try:
+        size = p.stat().st_size
+    except FileNotFoundError:
+        raise InputError("no such file", source=str(path)) from None
+    except OSError as exc:
+        raise InputError(f"cannot read: {exc.strerror}", source=str(path)) from None
+    if p.is_dir():
+        raise InputError("is a directory, not a file", source=str(path))
+    if size > cap:
+        raise InputError(f"file is {size} bytes, over the {cap}-byte limit", source=str(path))
+    try:
+        with p.open("rb") as fh:
+            data = fh.read(cap + 1)
+    except OSError as exc:
+        raise InputError(f"cannot read: {exc.strerror}", source=str(path)) from None
+    if len(data) > cap:
+        raise InputError(f"file is over the {cap}-byte limit", source=str(path))
+    return data

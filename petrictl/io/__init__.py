@@ -1,0 +1,66 @@
+"""Reading and writing nets, one module per format with the same verbs everywhere.
+
+:func:`read_net` and :func:`write_net` choose the format by the file's extension:
+``.yaml``/``.yml`` (native), ``.pnml`` (ISO/IEC 15909-2 P/T nets), ``.dot`` (Graphviz),
+``.svg``/``.png`` (pictures; write only).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from petrictl.errors import InputError
+from petrictl.net import Net
+
+__all__ = ["READ_FORMATS", "WRITE_FORMATS", "format_of", "read_net", "write_net"]
+
+READ_FORMATS = ("yaml", "pnml")
+WRITE_FORMATS = ("yaml", "pnml", "dot", "svg", "png")
+
+_EXT = {".yaml": "yaml", ".yml": "yaml", ".pnml": "pnml", ".xml": "pnml", ".dot": "dot",
+        ".gv": "dot", ".svg": "svg", ".png": "png"}
+
+
+def format_of(path: str | os.PathLike[str]) -> str | None:
+    """The format named by the file's extension, or None."""
+    return _EXT.get(Path(path).suffix.lower())
+
+
+def read_net(path: str | os.PathLike[str]) -> Net:
+    """Read a net from a ``.yaml`` or ``.pnml`` file (InputError for anything else)."""
+    fmt = format_of(path)
+    if fmt == "yaml":
+        from petrictl.io.yamlio import read_yaml
+
+        return read_yaml(path)
+    if fmt == "pnml":
+        from petrictl.io.pnml import read_pnml
+
+        return read_pnml(path)
+    raise InputError(f"cannot read nets from {Path(path).suffix or 'files without extension'} "
+                     f"(use .yaml or .pnml)", source=str(path))
+
+
+def write_net(net: Net, path: str | os.PathLike[str]) -> None:
+    """Write ``net`` to ``path`` in the format of its extension, atomically."""
+    fmt = format_of(path)
+    if fmt == "yaml":
+        from petrictl.io.yamlio import write_yaml
+
+        write_yaml(net, path)
+    elif fmt == "pnml":
+        from petrictl.io.pnml import write_pnml
+
+        write_pnml(net, path)
+    elif fmt == "dot":
+        from petrictl.io.dot import write_dot
+
+        write_dot(net, path)
+    elif fmt in ("svg", "png"):
+        from petrictl.draw import draw_net
+
+        draw_net(net, path)
+    else:
+        raise InputError(f"cannot write nets as {Path(path).suffix or 'files without extension'} "
+                         f"(use one of .{', .'.join(WRITE_FORMATS)})", source=str(path))

@@ -1,0 +1,340 @@
+"""The native YAML format of petrictl nets (documented in ``docs/formats.md``).
+
+Verbs as in every format module: :func:`parse_yaml` (text), :func:`read_yaml` (path),
+:func:`dump_yaml` (text) and :func:`write_yaml` (path, atomically). Errors name the file
+and the line of the offending element.
+
+A net looks like::
+
+    petrictl: 1
+    name: blocks3
+    places:
+      p1: {state: {object: red, at: R, on: [green]}}
+    transitions:
+      t1: {action: {object: red, to: CR}, in: [p1, p2], out: [p4, p5]}
+    markings:
+      initial: [p1, p2, p3]
+      goal: [p7, p8, p9]
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Mapping
+from typing import Any
+
+import yaml
+
+from petrictl.errors import FormatError
+from petrictl.fsutil import atomic_write, read_bytes_capped
+from petrictl.net import Net, NetBuilder
+
+__all__ = ["FORMAT_VERSION", "dump_yaml", "load_yaml_with_lines", "net_to_data", "parse_yaml",
+           "read_yaml", "write_yaml"]
+
+FORMAT_VERSION = 1
+
+_TOP_KEYS = {"petrictl", "name", "description", "places", "transitions", "markings"}
+_PLACE_KEYS = {"name", "state", "tokens", "position"}
+_TRANSITION_KEYS = {"name", "kind", "action", "outcome_of", "cost", "motion", "in", "out",
+                    "position"}
+
+
+class LineDict(dict):
+    """A dict that remembers the line (1-based) of each key and of itself."""
+
+    line: int = 0
+    key_lines: dict[Any, int]
+
+
+class _LineLoader(yaml.SafeLoader):
+    """A safe loader whose mappings are :class:`LineDict` with line numbers."""
+
+
+def _construct_mapping(loader: _LineLoader, node: yaml.MappingNode) -> LineDict:
+    loader.flatten_mapping(node)
+    out = LineDict()
+    out.line = node.start_mark.line + 1
+    out.key_lines = {}
+    for key_node, value_node in node.value:
+        key = loader.construct_object(key_node, deep=True)
+        try:
+            hash(key)
+        except TypeError:
+            raise yaml.constructor.ConstructorError(
+                None, None, "a mapping key must be plain text", key_node.start_mark) from None
+        if key in out:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r}", key_node.start_mark)
+        out[key] = loader.construct_object(value_node, deep=True)
+        out.key_lines[key] = key_node.start_mark.line + 1
+    return out
+
+
+_LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+_BOOL_TAG = "tag:yaml.org,2002:bool"
+_BOOL_RE = re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$")
+
+
+def _yaml12_booleans(cls: type) -> None:
+    """Resolve only true/false as booleans (YAML 1.2), so that ``on:`` stays the word "on".
+
+    YAML 1.1 reads on/off/yes/no as booleans, which would turn the object-state key
+    ``on`` into ``True``.
+    """
+    resolvers = {}
+    for first, entries in cls.yaml_implicit_resolvers.items():
+        resolvers[first] = [(tag, rx) for tag, rx in entries if tag != _BOOL_TAG]
+    cls.yaml_implicit_resolvers = resolvers
+    cls.add_implicit_resolver(_BOOL_TAG, _BOOL_RE, list("tTfF"))
+
+
+_yaml12_booleans(_LineLoader)
+
+
+def load_yaml_with_lines(text: str | bytes, source: str | None = None) -> Any:
+    """Load YAML safely into plain data whose mappings know their lines.
+
+    Syntax errors become FormatError naming ``source`` and the line.
+    """
+    try:
+        return yaml.load(text, Loader=_LineLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        line = mark.line + 1 if mark is not None else None
+        reason = exc.problem or exc.context or "syntax error"
+        raise FormatError(f"YAML syntax error: {reason}", source=source, line=line) from None
+    except yaml.YAMLError as exc:
+        raise FormatError(f"YAML error: {exc}", source=source) from None
+    except UnicodeDecodeError:
+        raise FormatError("not UTF-8 text", source=source) from None
+
+
+def _line_of(container: Any, key: Any) -> int | None:
+    lines = getattr(container, "key_lines", None)
+    return lines.get(key) if lines else None
+
+
+def _origin(container: Any, key: Any) -> str | None:
+    line = _line_of(container, key)
+    return f"line {line}" if line else None
+
+
+def _arcs(value: Any, where: str, source: str | None, line: int | None) -> dict[str, Any]:
+    """``in``/``out`` as a list of place ids (weight 1 each) or a ``{place: weight}`` map."""
+    if value is None:
+        return {}
+    if isinstance(value, str):
+        value = [value]
+    if isinstance(value, list):
+        out: dict[str, Any] = {}
+        for p in value:
+            if not isinstance(p, str):
+                raise FormatError(f"{where}: arc entries must be place ids", source=source,
+                                  line=line)
+            out[p] = out.get(p, 0) + 1
+        return out
+    if isinstance(value, Mapping):
+        return {str(k): v for k, v in value.items()}
+    raise FormatError(f"{where}: expected a list of places or a {{place: weight}} map",
+                      source=source, line=line)
+
+
+def _marking_tokens(value: Any, where: str, source: str | None,
+                    line: int | None) -> dict[str, Any]:
+    if isinstance(value, str):
+        from petrictl.net import parse_marking_spec
+
+        spec = parse_marking_spec(value)
+        assert isinstance(spec, dict)
+        return dict(spec)
+    return _arcs(value, where, source, line)
+
+
+def _mapping(value: Any, what: str, source: str | None, line: int | None) -> Mapping:
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise FormatError(f"{what} must be a mapping", source=source, line=line)
+    return value
+
+
+def data_to_net(data: Any, source: str | None = None) -> Net:
+    """Build a Net from loaded YAML data (mappings may be :class:`LineDict`)."""
+    if not isinstance(data, Mapping):
+        raise FormatError("a net file must be a YAML mapping with 'places' and 'transitions'",
+                          source=source, line=getattr(data, "line", None))
+    unknown = set(data) - _TOP_KEYS
+    if unknown:
+        key = sorted(map(str, unknown))[0]
+        raise FormatError(f"unknown top-level key {key!r} (expected one of "
+                          f"{', '.join(sorted(_TOP_KEYS))})", source=source,
+                          line=_line_of(data, key))
+    version = data.get("petrictl", FORMAT_VERSION)
+    if version != FORMAT_VERSION:
+        raise FormatError(f"format version {version!r} is not supported (this petrictl reads "
+                          f"version {FORMAT_VERSION})", source=source,
+                          line=_line_of(data, "petrictl"))
+    name = data.get("name")
+    if name is None:
+        name = os.path.splitext(os.path.basename(source))[0] if source else "net"
+    b = NetBuilder(str(name), description=data.get("description"))
+
+    places = _mapping(data.get("places"), "'places'", source, _line_of(data, "places"))
+    for pid, pdata in places.items():
+        line = _line_of(places, pid)
+        pdata = _mapping(pdata, f"place {pid}", source, line)
+        bad = set(pdata) - _PLACE_KEYS
+        if bad:
+            key = sorted(map(str, bad))[0]
+            raise FormatError(f"place {pid}: unknown key {key!r}", source=source,
+                              line=_line_of(pdata, key) or line)
+        state = pdata.get("state")
+        if state is not None and not isinstance(state, Mapping):
+            raise FormatError(f"place {pid}: 'state' must be a mapping", source=source,
+                              line=_line_of(pdata, "state") or line)
+        pos = pdata.get("position")
+        b.add_place(str(pid), name=pdata.get("name"), state=state,
+                    tokens=pdata.get("tokens", 0),
+                    position=tuple(pos) if isinstance(pos, list) and len(pos) == 2 else None,
+                    origin=f"line {line}" if line else None)
+
+    transitions = _mapping(data.get("transitions"), "'transitions'", source,
+                           _line_of(data, "transitions"))
+    for tid, tdata in transitions.items():
+        line = _line_of(transitions, tid)
+        tdata = _mapping(tdata, f"transition {tid}", source, line)
+        bad = set(tdata) - _TRANSITION_KEYS
+        if bad:
+            key = sorted(map(str, bad))[0]
+            raise FormatError(f"transition {tid}: unknown key {key!r}", source=source,
+                              line=_line_of(tdata, key) or line)
+        action = tdata.get("action")
+        if action is not None and not isinstance(action, Mapping):
+            raise FormatError(f"transition {tid}: 'action' must be a mapping", source=source,
+                              line=_line_of(tdata, "action") or line)
+        pos = tdata.get("position")
+        origin = f"line {line}" if line else None
+        b.add_transition(str(tid), name=tdata.get("name"), kind=tdata.get("kind", "action"),
+                         action=action, outcome_of=tdata.get("outcome_of"),
+                         cost=tdata.get("cost", 1.0), motion=_plain(tdata.get("motion")),
+                         position=tuple(pos) if isinstance(pos, list) and len(pos) == 2 else None,
+                         origin=origin)
+        for p, w in _arcs(tdata.get("in"), f"transition {tid} 'in'", source,
+                          _line_of(tdata, "in") or line).items():
+            b.add_arc(p, str(tid), w, origin=origin)
+        for p, w in _arcs(tdata.get("out"), f"transition {tid} 'out'", source,
+                          _line_of(tdata, "out") or line).items():
+            b.add_arc(str(tid), p, w, origin=origin)
+
+    markings = _mapping(data.get("markings"), "'markings'", source, _line_of(data, "markings"))
+    for mname, mdata in markings.items():
+        line = _line_of(markings, mname)
+        tokens = _marking_tokens(mdata if mdata is not None else [], f"marking {mname}",
+                                 source, line)
+        b.set_marking(str(mname), tokens, origin=f"line {line}" if line else None)
+    return b.build(source=source)
+
+
+def _plain(value: Any) -> Any:
+    """Strip LineDict into plain dicts (for data kept verbatim, like motion models)."""
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_plain(v) for v in value]
+    return value
+
+
+def parse_yaml(text: str | bytes, source: str | None = None) -> Net:
+    """Parse a net from YAML text; ``source`` names the file in messages."""
+    return data_to_net(load_yaml_with_lines(text, source), source)
+
+
+def read_yaml(path: str | os.PathLike[str]) -> Net:
+    """Read a net from a YAML file."""
+    return parse_yaml(read_bytes_capped(path), str(path))
+
+
+def net_to_data(net: Net) -> dict[str, Any]:
+    """The net as plain data in the YAML layout (also the JSON form)."""
+    places: dict[str, Any] = {}
+    for p in net.places:
+        d: dict[str, Any] = {}
+        if p.name:
+            d["name"] = p.name
+        if p.state is not None:
+            d["state"] = p.state.to_dict()
+        if p.position is not None:
+            d["position"] = list(p.position)
+        places[p.id] = d
+    transitions: dict[str, Any] = {}
+    for t in net.transitions:
+        d = {}
+        if t.name:
+            d["name"] = t.name
+        if t.kind != "action":
+            d["kind"] = t.kind
+        if t.outcome_of:
+            d["outcome_of"] = t.outcome_of
+        if t.action is not None:
+            d["action"] = t.action.to_dict()
+        if t.cost != 1.0:
+            d["cost"] = int(t.cost) if float(t.cost).is_integer() else t.cost
+        d["in"] = _arc_form(net.preset(t.id))
+        d["out"] = _arc_form(net.postset(t.id))
+        if t.position is not None:
+            d["position"] = list(t.position)
+        if t.motion is not None:
+            d["motion"] = t.motion_model
+        transitions[t.id] = d
+    markings = {name: _arc_form(net.marking_dict(vec)) for name, vec in net.markings.items()}
+    out: dict[str, Any] = {"petrictl": FORMAT_VERSION, "name": net.name}
+    if net.description:
+        out["description"] = net.description
+    out["places"] = places
+    out["transitions"] = transitions
+    out["markings"] = markings
+    return out
+
+
+def _arc_form(weights: Mapping[str, int]) -> list[str] | dict[str, int]:
+    """A list when every weight is 1 (the common case), else a map."""
+    if all(w == 1 for w in weights.values()):
+        return list(weights)
+    return dict(weights)
+
+
+class _Dumper(yaml.SafeDumper):
+    """Block style at the top, flow style for short leaves: readable and diff-friendly."""
+
+
+def _represent_list(dumper: yaml.SafeDumper, data: list) -> yaml.Node:
+    flow = all(not isinstance(v, dict | list) for v in data) and len(data) <= 12
+    return dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=flow)
+
+
+def _represent_dict(dumper: yaml.SafeDumper, data: dict) -> yaml.Node:
+    flow = len(data) <= 6 and all(
+        not isinstance(v, dict) and (not isinstance(v, list) or
+                                     all(not isinstance(x, dict | list) for x in v))
+        for v in data.values())
+    return dumper.represent_mapping("tag:yaml.org,2002:map", data.items(), flow_style=flow)
+
+
+_yaml12_booleans(_Dumper)
+_Dumper.add_representer(list, _represent_list)
+_Dumper.add_representer(dict, _represent_dict)
+_Dumper.add_representer(LineDict, _represent_dict)
+
+
+def dump_yaml(net: Net) -> str:
+    """The net as YAML text."""
+    return yaml.dump(net_to_data(net), Dumper=_Dumper, sort_keys=False, allow_unicode=True,
+                     width=100)
+
+
+def write_yaml(net: Net, path: str | os.PathLike[str]) -> None:
+    """Write the net to ``path`` atomically."""
+    atomic_write(path, dump_yaml(net))
