@@ -1,0 +1,445 @@
+"""Scenes: the objects, the named workspace regions, the camera and the robot, from YAML.
+
+A scene is the shared description of the world that the simulator builds, the simulated
+person acts in, and perception interprets. It is plain data with no PyBullet inside, so
+perception and learning can use it without starting a simulator. The format is in
+``docs/formats.md``; ``nets/blocks3/scene.yaml`` is the paper's setup.
+
+World frame: metres, z up, the table top is the plane ``z = table_height``; the robot's
+base is at ``robot.base`` and it looks along +x, so its left is +y (regions are named as
+the robot sees them: L is at +y).
+
+The camera follows OpenGL / PyBullet conventions: :meth:`Camera.view_matrix` and
+:meth:`Camera.projection_matrix` return the same column-major 16-lists as
+``pybullet.computeViewMatrix`` and ``pybullet.computeProjectionMatrixFOV``, and
+:meth:`Camera.project` maps world points to pixel coordinates (u right, v down).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from petrictl.errors import FormatError
+from petrictl.fsutil import read_bytes_capped
+
+__all__ = [
+    "SCENE_FORMAT_VERSION",
+    "Camera",
+    "Placement",
+    "Region",
+    "RobotSpec",
+    "Scene",
+    "SceneObject",
+    "load_scene",
+    "parse_scene",
+    "scene_to_data",
+]
+
+SCENE_FORMAT_VERSION = 1
+
+_NAMED_COLOURS = {
+    "red": (0.85, 0.12, 0.10),
+    "green": (0.10, 0.70, 0.15),
+    "blue": (0.10, 0.25, 0.90),
+    "yellow": (0.95, 0.85, 0.10),
+    "orange": (0.95, 0.50, 0.05),
+    "purple": (0.55, 0.15, 0.75),
+    "cyan": (0.10, 0.80, 0.85),
+    "magenta": (0.90, 0.10, 0.70),
+}
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where an object is put: a region, what it rests on (empty = table), and a
+    deliberate error (``offset`` in metres on the table plane, ``yaw`` in degrees)."""
+
+    at: str
+    on: tuple[str, ...] = ()
+    offset: tuple[float, float] = (0.0, 0.0)
+    yaw: float = 0.0
+
+    @classmethod
+    def from_data(cls, data: Any, where: str, source: str | None = None,
+                  line: int | None = None) -> Placement:
+        """Parse ``{at, on, offset, yaw}`` (``to`` is accepted for ``at``)."""
+        if not isinstance(data, Mapping):
+            raise FormatError(f"{where}: expected a mapping with 'at' (and 'on')",
+                              source=source, line=line)
+        at = data.get("at", data.get("to"))
+        if not isinstance(at, str):
+            raise FormatError(f"{where}: needs a region name in 'at'", source=source, line=line)
+        on = data.get("on") or ()
+        if isinstance(on, str):
+            on = (on,)
+        offset = data.get("offset", (0.0, 0.0))
+        try:
+            off = (float(offset[0]), float(offset[1]))
+            yaw = float(data.get("yaw", 0.0))
+        except (TypeError, ValueError, IndexError, KeyError):
+            raise FormatError(f"{where}: 'offset' must be [dx, dy] and 'yaw' a number",
+                              source=source, line=line) from None
+        return cls(at=at, on=tuple(sorted(str(o) for o in on)), offset=off, yaw=yaw)
+
+    def to_data(self) -> dict[str, Any]:
+        """The file form (offset and yaw only when set)."""
+        out: dict[str, Any] = {"at": self.at, "on": list(self.on)}
+        if self.offset != (0.0, 0.0):
+            out["offset"] = list(self.offset)
+        if self.yaw:
+            out["yaw"] = self.yaw
+        return out
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """A rigid box: ``size`` is its full extent (x, y, z) in metres when unrotated."""
+
+    name: str
+    colour: tuple[float, float, float]
+    size: tuple[float, float, float]
+    start: Placement
+    mass: float = 0.1
+
+    @property
+    def rgb255(self) -> tuple[int, int, int]:
+        """The colour as 0–255 integers (as it appears in rendered frames, before lighting)."""
+        return tuple(int(round(c * 255)) for c in self.colour)  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class Region:
+    """A named workspace region: a centre on the table plane and a radius of tolerance."""
+
+    name: str
+    center: tuple[float, float]
+    radius: float
+
+
+@dataclass(frozen=True)
+class Camera:
+    """A pinhole camera looking from ``eye`` at ``target``; ``fov`` is vertical, in degrees."""
+
+    eye: tuple[float, float, float]
+    target: tuple[float, float, float]
+    up: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    fov: float = 60.0
+    width: int = 320
+    height: int = 240
+    near: float = 0.05
+    far: float = 3.0
+    fps: int = 30
+
+    @property
+    def aspect(self) -> float:
+        return self.width / self.height
+
+    def _view(self) -> np.ndarray:
+        eye = np.asarray(self.eye, float)
+        f = np.asarray(self.target, float) - eye
+        f /= np.linalg.norm(f)
+        s = np.cross(f, np.asarray(self.up, float))
+        s /= np.linalg.norm(s)
+        u = np.cross(s, f)
+        view = np.eye(4)
+        view[0, :3], view[1, :3], view[2, :3] = s, u, -f
+        view[:3, 3] = -view[:3, :3] @ eye
+        return view
+
+    def _proj(self) -> np.ndarray:
+        t = 1.0 / math.tan(math.radians(self.fov) / 2.0)
+        n, f = self.near, self.far
+        proj = np.zeros((4, 4))
+        proj[0, 0] = t / self.aspect
+        proj[1, 1] = t
+        proj[2, 2] = (f + n) / (n - f)
+        proj[2, 3] = 2 * f * n / (n - f)
+        proj[3, 2] = -1.0
+        return proj
+
+    def view_matrix(self) -> list[float]:
+        """Column-major 4x4, as ``pybullet.computeViewMatrix`` returns it."""
+        return [float(x) for x in self._view().T.reshape(-1)]
+
+    def projection_matrix(self) -> list[float]:
+        """Column-major 4x4, as ``pybullet.computeProjectionMatrixFOV`` returns it."""
+        return [float(x) for x in self._proj().T.reshape(-1)]
+
+    def project(self, points: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:
+        """World points (N, 3) → pixel coordinates (N, 2): u to the right, v down."""
+        pts = np.atleast_2d(np.asarray(points, float))
+        homo = np.hstack([pts, np.ones((len(pts), 1))])
+        clip = (self._proj() @ self._view() @ homo.T).T
+        ndc = clip[:, :2] / clip[:, 3:4]
+        u = (ndc[:, 0] + 1.0) * 0.5 * self.width
+        v = (1.0 - ndc[:, 1]) * 0.5 * self.height
+        return np.stack([u, v], axis=1)
+
+    def ray(self, u: float, v: float) -> tuple[np.ndarray, np.ndarray]:
+        """The viewing ray through pixel (u, v): origin (the eye) and unit direction."""
+        ndc = np.array([2.0 * u / self.width - 1.0, 1.0 - 2.0 * v / self.height, 1.0, 1.0])
+        inv = np.linalg.inv(self._proj() @ self._view())
+        far = inv @ ndc
+        far = far[:3] / far[3]
+        eye = np.asarray(self.eye, float)
+        d = far - eye
+        return eye, d / np.linalg.norm(d)
+
+    def unproject_to_plane(self, u: float, v: float, z: float) -> np.ndarray:
+        """The world point where the ray through pixel (u, v) meets the plane at height z."""
+        origin, d = self.ray(u, v)
+        if abs(d[2]) < 1e-9:
+            raise ValueError("ray is parallel to the plane")
+        s = (z - origin[2]) / d[2]
+        return origin + s * d
+
+    def depth_to_metres(self, depth_buffer: np.ndarray) -> np.ndarray:
+        """PyBullet's non-linear depth buffer (0..1) → distance along the view axis (m)."""
+        n, f = self.near, self.far
+        return f * n / (f - (f - n) * np.asarray(depth_buffer, float))
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """The robot: a URDF from ``pybullet_data``, its base position and home joint angles."""
+
+    urdf: str = "franka_panda/panda.urdf"
+    base: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    home: tuple[float, ...] = (0.0, -0.6, 0.0, -2.4, 0.0, 1.9, 0.785)
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A whole scene. ``objects`` keeps the file's order (learning numbers places by it)."""
+
+    name: str
+    objects: tuple[SceneObject, ...]
+    regions: Mapping[str, Region]
+    camera: Camera
+    robot: RobotSpec = field(default_factory=RobotSpec)
+    goal: Mapping[str, Placement] | None = None
+    table_height: float = 0.0
+    time_step: float = 1.0 / 240.0
+    seed: int = 0
+    source: str | None = None
+
+    def object(self, name: str) -> SceneObject:
+        """The object called ``name`` (KeyError when there is none)."""
+        for obj in self.objects:
+            if obj.name == name:
+                return obj
+        raise KeyError(name)
+
+    @property
+    def object_names(self) -> tuple[str, ...]:
+        return tuple(o.name for o in self.objects)
+
+    def region_of(self, xy: Sequence[float]) -> str | None:
+        """The region whose centre is nearest to ``xy`` and within its radius, or None."""
+        best, best_d = None, math.inf
+        for r in self.regions.values():
+            d = math.dist(xy, r.center)
+            if d <= r.radius and d < best_d:
+                best, best_d = r.name, d
+        return best
+
+    def target_xy(self, placement: Placement, supports_xy: Sequence[Sequence[float]] = ()
+                  ) -> tuple[float, float]:
+        """Where on the table plane an object is put for ``placement``.
+
+        On the table: the region's centre. On supports: the mean of the supports'
+        positions when they are given (a bridge over two blocks), else the region centre.
+        The placement's deliberate ``offset`` is added.
+        """
+        if supports_xy:
+            cx = float(np.mean([s[0] for s in supports_xy]))
+            cy = float(np.mean([s[1] for s in supports_xy]))
+        else:
+            cx, cy = self.regions[placement.at].center
+        return cx + placement.offset[0], cy + placement.offset[1]
+
+
+# ----- reading --------------------------------------------------------------------------
+def _floats(value: Any, n: int, where: str, source: str | None, line: int | None
+            ) -> tuple[float, ...]:
+    try:
+        out = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        out = ()
+    if len(out) != n or not all(math.isfinite(v) for v in out):
+        raise FormatError(f"{where}: expected {n} numbers", source=source, line=line)
+    return out
+
+
+def _colour(value: Any, where: str, source: str | None, line: int | None
+            ) -> tuple[float, float, float]:
+    if isinstance(value, str):
+        if value.lower() in _NAMED_COLOURS:
+            return _NAMED_COLOURS[value.lower()]
+        if value.startswith("#") and len(value) == 7:
+            return tuple(int(value[i:i + 2], 16) / 255 for i in (1, 3, 5))  # type: ignore
+        raise FormatError(f"{where}: unknown colour {value!r} (use a name, #rrggbb or [r, g, b])",
+                          source=source, line=line)
+    rgb = _floats(value, 3, where, source, line)
+    if any(c > 1.0 for c in rgb):
+        rgb = tuple(c / 255.0 for c in rgb)
+    if any(c < 0 or c > 1 for c in rgb):
+        raise FormatError(f"{where}: colour components must be 0..1 or 0..255",
+                          source=source, line=line)
+    return rgb  # type: ignore[return-value]
+
+
+def _lines(container: Any, key: Any) -> int | None:
+    lines = getattr(container, "key_lines", None)
+    return lines.get(key) if lines else None
+
+
+def data_to_scene(data: Any, source: str | None = None) -> Scene:
+    """Build and check a Scene from loaded YAML data."""
+    if not isinstance(data, Mapping):
+        raise FormatError("a scene file must be a YAML mapping", source=source)
+    version = data.get("petrictl_scene", SCENE_FORMAT_VERSION)
+    if version != SCENE_FORMAT_VERSION:
+        raise FormatError(f"scene format version {version!r} is not supported", source=source,
+                          line=_lines(data, "petrictl_scene"))
+    known = {"petrictl_scene", "name", "description", "objects", "regions", "camera", "robot",
+             "goal", "table_height", "time_step", "seed"}
+    for key in data:
+        if key not in known:
+            raise FormatError(f"unknown scene key {key!r}", source=source, line=_lines(data, key))
+
+    regions_data = data.get("regions")
+    if not isinstance(regions_data, Mapping) or not regions_data:
+        raise FormatError("a scene needs 'regions' (name: {center: [x, y], radius: r})",
+                          source=source, line=_lines(data, "regions"))
+    regions: dict[str, Region] = {}
+    for name, rd in regions_data.items():
+        line = _lines(regions_data, name)
+        if not isinstance(rd, Mapping) or "center" not in rd:
+            raise FormatError(f"region {name}: needs 'center'", source=source, line=line)
+        center = _floats(rd["center"], 2, f"region {name} center", source, line)
+        radius = float(rd.get("radius", 0.05))
+        if radius <= 0:
+            raise FormatError(f"region {name}: radius must be positive", source=source, line=line)
+        regions[str(name)] = Region(str(name), (center[0], center[1]), radius)
+
+    objects_data = data.get("objects")
+    if not isinstance(objects_data, Mapping) or not objects_data:
+        raise FormatError("a scene needs 'objects'", source=source, line=_lines(data, "objects"))
+    objects: list[SceneObject] = []
+    for name, od in objects_data.items():
+        line = _lines(objects_data, name)
+        if not isinstance(od, Mapping):
+            raise FormatError(f"object {name}: expected a mapping", source=source, line=line)
+        size = od.get("size", 0.05)
+        size3 = (float(size),) * 3 if isinstance(size, int | float) else _floats(
+            size, 3, f"object {name} size", source, line)
+        if min(size3) <= 0:
+            raise FormatError(f"object {name}: sizes must be positive", source=source, line=line)
+        start = Placement.from_data(od.get("start"), f"object {name} start", source, line)
+        objects.append(SceneObject(
+            name=str(name), colour=_colour(od.get("colour", od.get("color", name)),
+                                           f"object {name} colour", source, line),
+            size=size3, start=start, mass=float(od.get("mass", 0.1))))
+    names = {o.name for o in objects}
+
+    def check_placement(p: Placement, where: str, line: int | None) -> None:
+        if p.at not in regions:
+            raise FormatError(f"{where}: unknown region {p.at!r} (regions: "
+                              f"{', '.join(regions)})", source=source, line=line)
+        for s in p.on:
+            if s not in names:
+                raise FormatError(f"{where}: unknown support object {s!r}", source=source,
+                                  line=line)
+
+    for obj in objects:
+        check_placement(obj.start, f"object {obj.name} start", _lines(objects_data, obj.name))
+        if obj.name in obj.start.on:
+            raise FormatError(f"object {obj.name} cannot rest on itself", source=source,
+                              line=_lines(objects_data, obj.name))
+
+    cd = data.get("camera") or {}
+    if not isinstance(cd, Mapping):
+        raise FormatError("'camera' must be a mapping", source=source, line=_lines(data, "camera"))
+    cl = _lines(data, "camera")
+    try:
+        camera = Camera(
+            eye=_floats(cd.get("eye", (1.05, 0.0, 0.75)), 3, "camera eye", source, cl),
+            target=_floats(cd.get("target", (0.5, 0.0, 0.0)), 3, "camera target", source, cl),
+            up=_floats(cd.get("up", (0.0, 0.0, 1.0)), 3, "camera up", source, cl),
+            fov=float(cd.get("fov", 60.0)), width=int(cd.get("width", 320)),
+            height=int(cd.get("height", 240)), near=float(cd.get("near", 0.05)),
+            far=float(cd.get("far", 3.0)), fps=int(cd.get("fps", 30)))
+    except (TypeError, ValueError) as exc:
+        raise FormatError(f"camera: {exc}", source=source, line=cl) from None
+    if camera.width <= 0 or camera.height <= 0 or camera.fps <= 0 or not 0 < camera.fov < 180:
+        raise FormatError("camera: width, height, fps must be positive and fov in (0, 180)",
+                          source=source, line=cl)
+
+    rd = data.get("robot") or {}
+    rl = _lines(data, "robot")
+    robot = RobotSpec(
+        urdf=str(rd.get("urdf", RobotSpec.urdf)),
+        base=_floats(rd.get("base", RobotSpec.base), 3, "robot base", source, rl),
+        home=tuple(float(x) for x in rd.get("home", RobotSpec().home)))
+
+    goal = None
+    if data.get("goal") is not None:
+        gd = data["goal"]
+        gl = _lines(data, "goal")
+        if not isinstance(gd, Mapping):
+            raise FormatError("'goal' must map objects to placements", source=source, line=gl)
+        goal = {}
+        for name, pd in gd.items():
+            if name not in names:
+                raise FormatError(f"goal: unknown object {name!r}", source=source, line=gl)
+            p = Placement.from_data(pd, f"goal {name}", source, gl)
+            check_placement(p, f"goal {name}", gl)
+            goal[str(name)] = p
+
+    name = data.get("name") or (os.path.splitext(os.path.basename(source))[0] if source
+                                else "scene")
+    return Scene(name=str(name), objects=tuple(objects), regions=regions, camera=camera,
+                 robot=robot, goal=goal, table_height=float(data.get("table_height", 0.0)),
+                 time_step=float(data.get("time_step", 1.0 / 240.0)),
+                 seed=int(data.get("seed", 0)), source=source)
+
+
+def parse_scene(text: str | bytes, source: str | None = None) -> Scene:
+    """Parse a scene from YAML text."""
+    from petrictl.io.yamlio import load_yaml_with_lines
+
+    return data_to_scene(load_yaml_with_lines(text, source), source)
+
+
+def load_scene(path: str | os.PathLike[str]) -> Scene:
+    """Read a scene file (FormatError / InputError, exit 2, naming the file and line)."""
+    return parse_scene(read_bytes_capped(path), str(path))
+
+
+def scene_to_data(scene: Scene) -> dict[str, Any]:
+    """The scene as plain data (for ``meta.json`` of recordings and run logs)."""
+    return {
+        "petrictl_scene": SCENE_FORMAT_VERSION,
+        "name": scene.name,
+        "objects": {o.name: {"colour": list(o.colour), "size": list(o.size), "mass": o.mass,
+                             "start": o.start.to_data()} for o in scene.objects},
+        "regions": {r.name: {"center": list(r.center), "radius": r.radius}
+                    for r in scene.regions.values()},
+        "camera": {"eye": list(scene.camera.eye), "target": list(scene.camera.target),
+                   "up": list(scene.camera.up), "fov": scene.camera.fov,
+                   "width": scene.camera.width, "height": scene.camera.height,
+                   "near": scene.camera.near, "far": scene.camera.far, "fps": scene.camera.fps},
+        "robot": {"urdf": scene.robot.urdf, "base": list(scene.robot.base),
+                  "home": list(scene.robot.home)},
+        "goal": None if scene.goal is None else {k: v.to_data() for k, v in scene.goal.items()},
+        "table_height": scene.table_height,
+        "time_step": scene.time_step,
+        "seed": scene.seed,
+    }
