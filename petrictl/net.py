@@ -311,7 +311,8 @@ class Net:
         m = np.zeros(self.n_places, dtype=np.int64)
         unknown = [p for p in tokens if p not in self.place_index]
         if unknown:
-            raise InputError(f"unknown place(s) {', '.join(map(str, unknown))} in net {self.name!r}")
+            names = ", ".join(map(str, unknown))
+            raise InputError(f"unknown place(s) {names} in net {self.name!r}")
         for p, n in tokens.items():
             m[self.place_index[p]] = int(n)
         return m

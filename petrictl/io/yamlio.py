@@ -100,7 +100,7 @@ def load_yaml_with_lines(text: str | bytes, source: str | None = None) -> Any:
     Syntax errors become FormatError naming ``source`` and the line.
     """
     try:
-        return yaml.load(text, Loader=_LineLoader)  # noqa: S506 - a SafeLoader subclass
+        return yaml.load(text, Loader=_LineLoader)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None

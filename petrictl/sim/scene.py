@@ -110,7 +110,7 @@ class SceneObject:
     @property
     def rgb255(self) -> tuple[int, int, int]:
         """The colour as 0–255 integers (as it appears in rendered frames, before lighting)."""
-        return tuple(int(round(c * 255)) for c in self.colour)  # type: ignore[return-value]
+        return tuple(round(c * 255) for c in self.colour)  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
