@@ -46,7 +46,7 @@ Example
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -223,39 +223,49 @@ def structurally_bounded(net: Net) -> bool:
     return bool(res.status == 0)
 
 
-def extend_semiflow(net: Net, known: dict[str, int]) -> dict[str, Any] | None:
+def extend_semiflow(net: Net, known: Mapping[str, int],
+                    fixed: Iterable[str] | None = None) -> dict[str, Any] | None:
     """Extend a partial place vector to a place semiflow of ``net``, exactly.
 
-    ``known`` fixes the coefficients of some places (those missing from ``net`` must be
-    zero, else there is no extension); the other places get non-negative rational values
-    so that ``y . C(t) = 0`` for every transition. Returns ``{place: Fraction-free int}``
-    scaled to integers (the fixed part multiplied by the smallest factor ``k >= 1`` that
-    makes every value integral, reported under ``"scale"``) or None when no extension
-    exists. Exact: a Farkas elimination on the free places plus one row for the fixed part,
-    asking for a semiflow that uses that row.
+    The places in ``fixed`` (default: the keys of ``known``) keep the coefficients of
+    ``known`` (zero when absent); the other places of ``net`` get non-negative rational
+    values so that ``y . C(t) = 0`` for every transition. Returns ``{"scale": k,
+    "invariant": {place: int}}`` where the invariant is ``k`` times the extension, ``k >= 1``
+    the smallest factor that makes it integral, or None when no extension exists (a
+    place missing from ``net`` with a non-zero coefficient has none). Exact: a Farkas
+    elimination on the free places plus one row for the fixed part, asking for a
+    semiflow that uses that row.
+
+    Used by the recovery check: every place invariant of the base net must extend to the
+    extended net, with the base places' coefficients unchanged.
     """
-    fixed = np.zeros(net.n_transitions, dtype=np.int64)
+    fixed_set = set(known) if fixed is None else set(fixed) | set(known)
+    part = np.zeros(net.n_transitions, dtype=np.int64)
     for p, coeff in known.items():
         if p not in net.place_index:
             if coeff:
                 return None
             continue
-        fixed += int(coeff) * net.incidence[:, net.place_index[p]]
-    free = [i for i, p in enumerate(net.place_ids) if p not in known]
-    rows = np.vstack([fixed[None, :], net.incidence[:, free].T]) if free else fixed[None, :]
-    flows = farkas(rows)
+        part += int(coeff) * net.incidence[:, net.place_index[p]]
+    free = [i for i, p in enumerate(net.place_ids) if p not in fixed_set]
+    rows = np.vstack([part[None, :], net.incidence[:, free].T]) if free else part[None, :]
     best = None
-    for f in flows:
-        if f[0] != 0 and (best is None or int(f[0]) < int(best[0])):
-            best = f
+    for f in farkas(rows):
+        if f[0] == 0:
+            continue
+        key = (int(f[0]), int(np.count_nonzero(f)))
+        if best is None or key < best[0]:
+            best = (key, f)
     if best is None:
         return None
-    scale = int(best[0])
+    flow = best[1]
+    scale = int(flow[0])
     values = {p: int(c) * scale for p, c in known.items() if p in net.place_index and c}
     for k, i in enumerate(free, start=1):
-        if best[k]:
-            values[net.place_ids[i]] = int(best[k])
-    return {"scale": scale, "invariant": values}
+        if flow[k]:
+            values[net.place_ids[i]] = int(flow[k])
+    order = {p: i for i, p in enumerate(net.place_ids)}
+    return {"scale": scale, "invariant": dict(sorted(values.items(), key=lambda kv: order[kv[0]]))}
 
 
 @dataclass(frozen=True)
