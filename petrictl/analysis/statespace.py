@@ -1,0 +1,619 @@
+"""The explicit state-space engine: breadth-first reachability graphs on NumPy arrays.
+
+:func:`explore` builds the reachability graph of a net from a marking, level by level.
+The hot loop never makes a Python object per marking:
+
+* every marking is packed into one or more ``uint64`` words (a bit field per place, sized
+  by the place's bound), so firing transition ``t`` on a whole frontier is one vector
+  addition of the packed delta of ``C[t]`` to the frontier's keys;
+* a level's successor keys are sorted once and deduplicated against the visited set, a
+  sorted key array searched with :func:`numpy.searchsorted`;
+* the graph is kept as parallel edge arrays ``src``, ``dst``, ``tr`` and a BFS tree
+  ``parent``/``parent_tr``.
+
+Boundedness is settled first, cheaply and structurally: for each place an LP over the
+state equation ``m = m0 + C^T x, m >= 0, x >= 0`` (Murata 1989, section VII) bounds its
+tokens. When every place has such a bound the net is bounded and the packing is fixed.
+Otherwise the engine grows the packing when a value overflows, and after every level it
+checks whether a new marking strictly covers one of its BFS-tree ancestors; that is the
+Karp–Miller criterion (Karp & Miller 1969), so an unbounded net is always detected
+(Dickson's lemma on the infinite BFS tree) and :class:`Unbounded` names the growing places
+with a witness firing sequence.
+
+Example
+-------
+>>> from petrictl.net import NetBuilder
+>>> b = NetBuilder("loop")
+>>> b.add_place("a", tokens=1); b.add_place("b")
+>>> b.add_transition("go"); b.add_arc("a", "go"); b.add_arc("go", "b")
+>>> b.add_transition("back"); b.add_arc("b", "back"); b.add_arc("back", "a")
+>>> ss = explore(b.build())
+>>> ss.n_states(), ss.n_edges(), ss.complete, ss.path_to(1)
+(2, 2, True, ['go'])
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from petrictl.errors import InputError, Violated
+from petrictl.net import Net
+
+__all__ = ["Progress", "StateSpace", "Unbounded", "explore", "place_bounds_lp"]
+
+
+class Unbounded(Violated):
+    """The net is unbounded: ``witness`` fired from M0 reaches ``marking``, which strictly
+    covers the marking reached after ``witness[:pump_from]``; repeating the rest grows
+    ``places`` without bound (exit 1)."""
+
+    def __init__(self, places: list[str], witness: list[str], marking: dict[str, int],
+                 pump_from: int, *, covered: dict[str, int] | None = None):
+        self.places = list(places)
+        self.witness = list(witness)
+        self.marking = dict(marking)
+        self.covered = dict(covered or {})
+        self.pump_from = int(pump_from)
+        prefix = " ".join(self.witness[:pump_from]) or "(nothing)"
+        pump = " ".join(self.witness[pump_from:])
+        super().__init__(
+            f"net is unbounded: place(s) {', '.join(self.places)} grow without bound "
+            f"(from M0, firing {prefix} reaches M, then {pump} reaches M' > M; "
+            f"repeat {pump} to add tokens)")
+
+
+@dataclass(frozen=True)
+class Progress:
+    """What an exploration has done so far; handed to the ``progress`` callback."""
+
+    states: int
+    edges: int
+    level: int
+    seconds: float
+
+    @property
+    def rate(self) -> float:
+        """States per second so far."""
+        return self.states / self.seconds if self.seconds > 0 else 0.0
+
+
+# ----- packing markings into uint64 words ---------------------------------------------------
+class _Packing:
+    """A bit field per place, laid out in ``uint64`` words without straddling a word.
+
+    Adding the packed form of a delta vector to a key is the same as adding the delta to
+    the marking, as long as every resulting count fits its field, which the engine ensures
+    (bounds proved by LP, or an overflow check that grows the fields).
+    """
+
+    def __init__(self, bits: np.ndarray):
+        self.bits = np.asarray(bits, dtype=np.int64)
+        n = len(self.bits)
+        self.word = np.zeros(n, dtype=np.int64)
+        self.shift = np.zeros(n, dtype=np.uint64)
+        w, used = 0, 0
+        for p in range(n):
+            b = int(self.bits[p])
+            if b > 64:
+                raise InputError(f"a place holds more than 2**64 tokens ({b} bits)")
+            if used + b > 64:
+                w, used = w + 1, 0
+            self.word[p] = w
+            self.shift[p] = used
+            used += b
+        self.k = w + 1
+        self.maxval = np.array([(1 << int(b)) - 1 for b in self.bits], dtype=object)
+        self.maxval_i = np.array([min((1 << int(b)) - 1, np.iinfo(np.int64).max)
+                                  for b in self.bits], dtype=np.int64)
+        self.mask = np.array([(1 << int(b)) - 1 for b in self.bits], dtype=np.uint64)
+
+    def pack(self, cols: np.ndarray) -> np.ndarray:
+        """Keys ``(k, n)`` for markings given as columns ``(P, n)``."""
+        n = cols.shape[1]
+        keys = np.zeros((self.k, n), dtype=np.uint64)
+        for p in range(len(self.bits)):
+            if self.bits[p]:
+                keys[self.word[p]] |= cols[p].astype(np.uint64) << self.shift[p]
+        return keys
+
+    def unpack(self, keys: np.ndarray, dtype: Any) -> np.ndarray:
+        """Markings as columns ``(P, n)`` of ``dtype`` from keys ``(k, n)``."""
+        out = np.zeros((len(self.bits), keys.shape[1]), dtype=dtype)
+        for p in range(len(self.bits)):
+            if self.bits[p]:
+                out[p] = (keys[self.word[p]] >> self.shift[p]) & self.mask[p]
+        return out
+
+    def delta(self, c: np.ndarray) -> np.ndarray:
+        """The packed form of the change vector ``c``, modulo 2**64 per word, shape ``(k,)``."""
+        words = [0] * self.k
+        for p in np.flatnonzero(c):
+            words[self.word[p]] += int(c[p]) << int(self.shift[p])
+        return np.array([w % (1 << 64) for w in words], dtype=np.uint64)
+
+    def dtype(self) -> Any:
+        """The smallest signed integer type that holds every field."""
+        top = int(self.bits.max()) if len(self.bits) else 0
+        for dt, b in ((np.int8, 7), (np.int16, 15), (np.int32, 31)):
+            if top <= b:
+                return dt
+        return np.int64
+
+
+def _flat(keys: np.ndarray) -> np.ndarray:
+    """One sortable value per key: the word itself, or a void view of several words."""
+    if keys.shape[0] == 1:
+        return keys[0]
+    k = keys.shape[0]
+    return np.ascontiguousarray(keys.T).view(np.dtype((np.void, 8 * k))).ravel()
+
+
+def _bits_for(v: int) -> int:
+    return max(1, int(v).bit_length())
+
+
+# ----- structural bounds ---------------------------------------------------------------------
+def place_bounds_lp(net: Net, m0: np.ndarray, transitions: np.ndarray | None = None
+                    ) -> np.ndarray:
+    """Upper bounds on each place's tokens from the state equation, ``-1`` where none exists.
+
+    For place ``p`` it solves ``max m0[p] + C[:, p] x`` subject to ``m0 + C^T x >= 0`` and
+    ``x >= 0`` (a relaxation of reachability, so the bound is safe but may be loose). A
+    place that no transition fills keeps ``m0[p]`` without an LP.
+    """
+    c = net.incidence.astype(float)
+    if transitions is not None:
+        c = c[np.asarray(transitions, dtype=bool)]
+    n_p = net.n_places
+    out = np.asarray(m0, dtype=np.int64).copy()
+    if c.shape[0] == 0:
+        return out
+    gains = np.flatnonzero((c > 0).any(axis=0))
+    if len(gains) == 0:
+        return out
+    from scipy.optimize import linprog
+
+    a_ub = -c.T
+    b_ub = np.asarray(m0, dtype=float)
+    for p in gains:
+        try:
+            res = linprog(-c[:, p], A_ub=a_ub, b_ub=b_ub, bounds=(0, None), method="highs")
+        except (ValueError, RuntimeError):  # pragma: no cover - solver trouble: no proof
+            out[p] = -1
+            continue
+        if res.status == 0:
+            out[p] = int(np.floor(m0[p] - res.fun + 1e-6))
+        else:
+            out[p] = -1
+    assert out.shape == (n_p,)
+    return out
+
+
+# ----- the state space -----------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class StateSpace:
+    """A reachability graph held in arrays.
+
+    ``markings[i]`` is state ``i`` (row 0 is the initial marking, rows in BFS order, in the
+    smallest signed integer type that holds the bounds); edge ``k`` goes from ``src[k]`` to
+    ``dst[k]`` by transition index ``tr[k]``; ``parent``/``parent_tr`` form the BFS tree.
+    When a budget cut the exploration short, ``complete`` is False, ``cut`` says why and
+    only the first ``n_expanded`` states have all their successors in the graph.
+    """
+
+    net: Net
+    markings: np.ndarray
+    src: np.ndarray
+    dst: np.ndarray
+    tr: np.ndarray
+    parent: np.ndarray
+    parent_tr: np.ndarray
+    complete: bool
+    cut: str | None
+    seconds: float
+    n_expanded: int = -1
+    levels: np.ndarray | None = None
+    method: str = "exhaustive"
+    transitions: np.ndarray | None = None
+    _packing: Any = field(default=None, repr=False)
+    _keys: Any = field(default=None, repr=False)
+    _ids: Any = field(default=None, repr=False)
+
+    def n_states(self) -> int:
+        """Number of markings found."""
+        return int(self.markings.shape[0])
+
+    def n_edges(self) -> int:
+        """Number of edges (firings) found."""
+        return int(self.src.shape[0])
+
+    @property
+    def m0(self) -> np.ndarray:
+        """The marking the exploration started from."""
+        return self.markings[0].astype(np.int64)
+
+    @property
+    def expanded(self) -> int:
+        """How many states (a prefix in BFS order) have all their successors recorded."""
+        return self.n_states() if self.n_expanded < 0 else self.n_expanded
+
+    def marking(self, i: int) -> np.ndarray:
+        """The marking of state ``i`` as an ``int64`` vector."""
+        return self.markings[int(i)].astype(np.int64)
+
+    def index_of(self, m: Any) -> int | None:
+        """The state index of marking ``m`` (vector or ``{place: tokens}``), or None."""
+        vec = self.net.vector(m) if isinstance(m, dict) else np.asarray(m, dtype=np.int64)
+        if vec.shape != (self.net.n_places,):
+            raise InputError(f"marking has {vec.size} entries, the net has "
+                             f"{self.net.n_places} places")
+        pk: _Packing = self._packing
+        if pk is None or np.any(vec < 0) or np.any(vec > pk.maxval_i):
+            hits = np.flatnonzero(np.all(self.markings == vec[None, :], axis=1))
+            return int(hits[0]) if len(hits) else None
+        key = _flat(pk.pack(vec[:, None]))
+        pos = int(np.searchsorted(self._keys, key)[0])
+        if pos < len(self._keys) and self._keys[pos] == key[0]:
+            return int(self._ids[pos])
+        return None
+
+    def path_to(self, i: int) -> list[str]:
+        """The firing sequence (transition ids) along the BFS tree from M0 to state ``i``;
+        it is a shortest one."""
+        ids = self.net.transition_ids
+        out: list[str] = []
+        i = int(i)
+        while self.parent[i] >= 0:
+            out.append(ids[int(self.parent_tr[i])])
+            i = int(self.parent[i])
+        out.reverse()
+        return out
+
+    def out_degree(self) -> np.ndarray:
+        """Number of outgoing edges of every state."""
+        return np.bincount(self.src, minlength=self.n_states())
+
+    def deadlocks(self) -> np.ndarray:
+        """Indices of the (fully expanded) states that enable no transition."""
+        deg = self.out_degree()[: self.expanded]
+        return np.flatnonzero(deg == 0)
+
+    def csr(self) -> Any:
+        """The graph as a SciPy CSR adjacency matrix (``S x S``, entries count edges)."""
+        from scipy.sparse import csr_matrix
+
+        s = self.n_states()
+        data = np.ones(self.n_edges(), dtype=np.int8)
+        return csr_matrix((data, (self.src, self.dst)), shape=(s, s))
+
+    def can_reach(self, targets: np.ndarray) -> np.ndarray:
+        """Boolean mask of the states from which some state in ``targets`` is reachable.
+
+        ``targets`` is a boolean mask or an index array. A breadth-first search backwards
+        over the edges, one vectorised step per level.
+        """
+        s = self.n_states()
+        mask = np.zeros(s, dtype=bool)
+        t = np.asarray(targets)
+        if t.dtype == bool:
+            mask |= t
+        else:
+            mask[t.astype(np.int64)] = True
+        order = np.argsort(self.dst, kind="stable")
+        dst_sorted = self.dst[order]
+        src_by_dst = self.src[order]
+        starts = np.searchsorted(dst_sorted, np.arange(s + 1))
+        frontier = np.flatnonzero(mask)
+        for _ in range(s + 1):
+            if len(frontier) == 0:
+                break
+            lens = starts[frontier + 1] - starts[frontier]
+            if lens.sum() == 0:
+                break
+            idx = np.repeat(starts[frontier], lens) + (
+                np.arange(lens.sum()) - np.repeat(np.cumsum(lens) - lens, lens))
+            pred = np.unique(src_by_dst[idx])
+            pred = pred[~mask[pred]]
+            mask[pred] = True
+            frontier = pred
+        return mask
+
+    def level_of(self, i: int) -> int:
+        """The BFS level (distance from M0) of state ``i``."""
+        if self.levels is None:
+            return len(self.path_to(i))
+        return int(np.searchsorted(self.levels, int(i), side="right") - 1)
+
+
+# ----- exploration ---------------------------------------------------------------------------
+def _initial(net: Net, m0: Any) -> np.ndarray:
+    if m0 is None:
+        vec = net.initial
+    elif isinstance(m0, dict):
+        vec = net.vector(m0)
+    else:
+        vec = np.asarray(m0, dtype=np.int64)
+    if vec.shape != (net.n_places,):
+        raise InputError(f"marking has {vec.size} entries, net {net.name!r} has "
+                         f"{net.n_places} places")
+    if np.any(vec < 0):
+        raise InputError("a marking cannot hold negative tokens")
+    return vec.astype(np.int64)
+
+
+class _Grow:
+    """Growable arrays for states: markings (rows), keys, BFS tree."""
+
+    def __init__(self, p: int, k: int, dtype: Any):
+        self.cap = 1024
+        self.m = np.zeros((self.cap, p), dtype=dtype)
+        self.keys = np.zeros((k, self.cap), dtype=np.uint64)
+        self.parent = np.full(self.cap, -1, dtype=np.int64)
+        self.ptr = np.full(self.cap, -1, dtype=np.int32)
+
+    def reserve(self, n: int) -> None:
+        if n <= self.cap:
+            return
+        cap = max(n, 2 * self.cap)
+        m = np.zeros((cap, self.m.shape[1]), dtype=self.m.dtype)
+        m[: self.cap] = self.m
+        keys = np.zeros((self.keys.shape[0], cap), dtype=np.uint64)
+        keys[:, : self.cap] = self.keys
+        parent = np.full(cap, -1, dtype=np.int64)
+        parent[: self.cap] = self.parent
+        ptr = np.full(cap, -1, dtype=np.int32)
+        ptr[: self.cap] = self.ptr
+        self.m, self.keys, self.parent, self.ptr, self.cap = m, keys, parent, ptr, cap
+
+
+def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
+            timeout: float | None = None, progress: Callable[[Progress], None] | None = None,
+            transitions: np.ndarray | None = None) -> StateSpace:
+    """Build the reachability graph of ``net`` from ``m0`` (default: its initial marking).
+
+    Parameters
+    ----------
+    max_states, timeout:
+        Budgets. When one is hit the result has ``complete=False`` and ``cut`` says which
+        (``"max-states 1000"``, ``"timeout 5s"``); it holds what was explored.
+    progress:
+        Called about once a second with a :class:`Progress`.
+    transitions:
+        Optional boolean mask over the net's transitions: only these may fire.
+
+    Raises
+    ------
+    Unbounded
+        When a reachable marking strictly covers one of its ancestors (the net is
+        unbounded); it names the growing places and gives the witness.
+    """
+    t_start = time.perf_counter()
+    vec0 = _initial(net, m0)
+    n_p, n_t = net.n_places, net.n_transitions
+    use = np.ones(n_t, dtype=bool) if transitions is None else np.asarray(transitions, bool)
+    if use.shape != (n_t,):
+        raise InputError(f"transition mask has {use.size} entries, the net has {n_t}")
+    tids = [int(t) for t in np.flatnonzero(use)]
+    pre = net.pre
+    inc = net.incidence
+    presets = [[(int(p), int(pre[t, p])) for p in np.flatnonzero(pre[t])] for t in tids]
+    gains = [[(int(p), int(inc[t, p])) for p in np.flatnonzero(inc[t] > 0)] for t in tids]
+
+    ub = place_bounds_lp(net, vec0, use) if n_p else np.zeros(0, dtype=np.int64)
+    proven = bool(np.all(ub >= 0))
+    bits = np.array([_bits_for(ub[p]) if ub[p] >= 0 else _bits_for(vec0[p]) + 2
+                     for p in range(n_p)], dtype=np.int64)
+    pk = _Packing(bits)
+    method = ("state-equation bound (LP) proves the net bounded" if proven else
+              "exhaustive: no reachable marking strictly covers an ancestor")
+
+    st = _Grow(n_p, pk.k, pk.dtype())
+    st.m[0] = vec0
+    st.keys[:, :1] = pk.pack(vec0[:, None])
+    n_states = 1
+    vkeys = _flat(st.keys[:, :1]).copy()
+    vids = np.zeros(1, dtype=np.int64)
+    deltas = [pk.delta(inc[t]) for t in tids]
+    e_src: list[np.ndarray] = []
+    e_dst: list[np.ndarray] = []
+    e_tr: list[np.ndarray] = []
+    n_edges = 0
+    level_starts = [0]
+    lo, hi = 0, 1
+    complete, cut = True, None
+    n_expanded = -1
+    last_report = t_start
+    tr_dtype = np.int16 if n_t < 2**15 else np.int32
+
+    def out_of_time() -> bool:
+        return timeout is not None and time.perf_counter() - t_start > timeout
+
+    while lo < hi:
+        if out_of_time():
+            complete, cut, n_expanded = False, f"timeout {timeout:g}s", lo
+            break
+        frontier = np.ascontiguousarray(st.m[lo:hi].T.astype(np.int64))  # (P, F)
+        fkeys = st.keys[:, lo:hi]
+
+        # Overflow: would some successor exceed its bit field? Then widen and repack.
+        cmax = frontier.max(axis=1) if n_p else np.zeros(0, dtype=np.int64)
+        need = cmax.copy()
+        for j in range(len(tids)):
+            for p, c in gains[j]:
+                if cmax[p] + c > pk.maxval_i[p]:
+                    en = np.ones(hi - lo, dtype=bool)
+                    for q, w in presets[j]:
+                        en &= frontier[q] >= w
+                    if en.any():
+                        need[p] = max(need[p], int(frontier[p][en].max()) + c)
+        if np.any(need > pk.maxval_i):
+            grow = need > pk.maxval_i
+            bits = bits.copy()
+            bits[grow] = np.array([_bits_for(int(v)) + 1 for v in need[grow]])
+            pk = _Packing(bits)
+            deltas = [pk.delta(inc[t]) for t in tids]
+            if np.dtype(pk.dtype()).itemsize > st.m.dtype.itemsize:
+                st.m = st.m.astype(pk.dtype())
+            cols = st.m[:n_states].T.astype(np.int64)
+            newkeys = pk.pack(cols)
+            st.keys = np.zeros((pk.k, st.cap), dtype=np.uint64)
+            st.keys[:, :n_states] = newkeys
+            flat = _flat(newkeys)
+            order = np.argsort(flat)
+            vkeys, vids = flat[order], order.astype(np.int64)
+            fkeys = st.keys[:, lo:hi]
+
+        # Fire every transition on the whole frontier.
+        parts_src: list[np.ndarray] = []
+        parts_tr: list[np.ndarray] = []
+        parts_key: list[np.ndarray] = []
+        timed_out = False
+        for j, t in enumerate(tids):
+            if presets[j]:
+                p, w = presets[j][0]
+                en = frontier[p] >= w
+                for p, w in presets[j][1:]:
+                    en &= frontier[p] >= w
+                idx = np.flatnonzero(en).astype(np.int32)
+            else:
+                idx = np.arange(hi - lo, dtype=np.int32)
+            if len(idx) == 0:
+                continue
+            parts_src.append(idx)
+            parts_tr.append(np.full(len(idx), t, dtype=tr_dtype))
+            parts_key.append(fkeys[:, idx] + deltas[j][:, None])
+            if out_of_time():
+                timed_out = True
+                break
+        if timed_out:
+            complete, cut, n_expanded = False, f"timeout {timeout:g}s", lo
+            break
+        if not parts_src:
+            lo, hi = hi, n_states
+            continue
+        src_l = np.concatenate(parts_src)
+        trs = np.concatenate(parts_tr)
+        skeys = np.concatenate(parts_key, axis=1)
+        del parts_key
+        flat = _flat(skeys)
+        order = np.argsort(flat)
+        sflat = flat[order]
+        head = np.empty(len(sflat), dtype=bool)
+        head[0] = True
+        np.not_equal(sflat[1:], sflat[:-1], out=head[1:])
+        starts = np.flatnonzero(head)
+        uniq = sflat[starts]
+        group = np.cumsum(head) - 1
+        first_edge = np.minimum.reduceat(order, starts)
+        pos = np.searchsorted(vkeys, uniq)
+        posc = np.minimum(pos, len(vkeys) - 1)
+        found = vkeys[posc] == uniq
+        dst_u = np.full(len(uniq), -1, dtype=np.int64)
+        dst_u[found] = vids[posc[found]]
+        new = np.flatnonzero(~found)
+        new = new[np.argsort(first_edge[new], kind="stable")]
+        if max_states is not None and n_states + len(new) > max_states:
+            new = new[: max(0, max_states - n_states)]
+            complete, cut = False, f"max-states {max_states}"
+        n_new = len(new)
+        ids = np.arange(n_states, n_states + n_new, dtype=np.int64)
+        dst_u[new] = ids
+        dst = np.empty(len(flat), dtype=np.int64)
+        dst[order] = dst_u[group]
+        keep = dst >= 0
+        src_g = src_l.astype(np.int64) + lo
+        trs_all = trs
+        if not complete:
+            src_g, dst, trs = src_g[keep], dst[keep], trs[keep]
+        e_src.append(src_g.astype(np.int32 if n_states + n_new < 2**31 else np.int64))
+        e_dst.append(dst.astype(np.int32 if n_states + n_new < 2**31 else np.int64))
+        e_tr.append(trs)
+        n_edges += len(dst)
+
+        if n_new:
+            st.reserve(n_states + n_new)
+            fe = first_edge[new]
+            st.parent[n_states:n_states + n_new] = src_l[fe].astype(np.int64) + lo
+            st.ptr[n_states:n_states + n_new] = trs_all[fe]
+            newkeys = skeys[:, order[starts[new]]]
+            st.keys[:, n_states:n_states + n_new] = newkeys
+            cols = pk.unpack(newkeys, np.int64)
+            st.m[n_states:n_states + n_new] = cols.T
+            sel = np.sort(new)
+            vkeys = np.insert(vkeys, pos[sel], uniq[sel])
+            vids = np.insert(vids, pos[sel], dst_u[sel])
+            if not proven:
+                _check_cover(net, st, ids, cols.T)
+            n_states += n_new
+        if not complete:
+            # this level's states lost their edges to the dropped states
+            n_expanded = lo
+            break
+        level_starts.append(hi)
+        lo, hi = hi, n_states
+        if progress is not None:
+            now = time.perf_counter()
+            if now - last_report >= 1.0:
+                last_report = now
+                progress(Progress(n_states, n_edges, len(level_starts) - 1, now - t_start))
+
+    if complete:
+        n_expanded = -1
+
+    def cat(parts: list[np.ndarray], dt: Any) -> np.ndarray:
+        return np.concatenate(parts).astype(dt, copy=False) if parts else np.zeros(0, dt)
+
+    idx_dt = np.int32 if n_states < 2**31 else np.int64
+    src = cat(e_src, idx_dt)
+    dst = cat(e_dst, idx_dt)
+    trs = cat(e_tr, tr_dtype)
+    markings = st.m[:n_states].copy()
+    markings.setflags(write=False)
+    seconds = time.perf_counter() - t_start
+    if progress is not None and seconds >= 1.0:
+        progress(Progress(n_states, n_edges, len(level_starts) - 1, seconds))
+    return StateSpace(
+        net=net, markings=markings, src=src, dst=dst, tr=trs,
+        parent=st.parent[:n_states].copy(), parent_tr=st.ptr[:n_states].copy(),
+        complete=complete, cut=cut, seconds=seconds, n_expanded=n_expanded,
+        levels=np.array(level_starts, dtype=np.int64), method=method,
+        transitions=use, _packing=pk, _keys=vkeys, _ids=vids)
+
+
+def _check_cover(net: Net, st: _Grow, ids: np.ndarray, marks: np.ndarray) -> None:
+    """Raise :class:`Unbounded` when a new marking strictly covers a BFS-tree ancestor.
+
+    Markings are distinct, so ``ancestor <= new`` componentwise means strictly smaller.
+    All new states of a level climb their ancestor chains together, one step at a time.
+    """
+    rows = np.arange(len(ids))
+    anc = st.parent[ids]
+    depth = np.ones(len(ids), dtype=np.int64)
+    while len(rows):
+        alive = anc >= 0
+        rows, anc, depth = rows[alive], anc[alive], depth[alive]
+        if not len(rows):
+            break
+        le = np.all(st.m[anc] <= marks[rows], axis=1)
+        if le.any():
+            k = int(np.flatnonzero(le)[0])
+            r, a = int(rows[k]), int(anc[k])
+            new_id = int(ids[r])
+            seq: list[str] = []
+            i = new_id
+            while st.parent[i] >= 0:
+                seq.append(net.transition_ids[int(st.ptr[i])])
+                i = int(st.parent[i])
+            seq.reverse()
+            big = marks[r].astype(np.int64)
+            small = st.m[a].astype(np.int64)
+            grow = [net.place_ids[p] for p in np.flatnonzero(big > small)]
+            raise Unbounded(grow, seq, net.marking_dict(big), len(seq) - int(depth[k]),
+                            covered=net.marking_dict(small))
+        anc = st.parent[anc]
+        depth = depth + 1
