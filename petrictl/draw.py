@@ -1,0 +1,512 @@
+"""Pictures of nets and of graphs over markings, as SVG or PNG, drawn with matplotlib alone.
+
+:func:`draw_net` draws a Petri net: places as circles with their tokens (dots, or a number
+above five), transitions as boxes (an ``outcome`` transition dashed, a ``recovery``
+transition orange), arcs as arrows with weights above 1 written on them, and labels.
+:func:`draw_graph` draws any directed graph given as nodes and edges (reachability graphs,
+reachability trees, plans).
+
+The layout is computed here, not by Graphviz, so pictures work on a fresh machine: a
+layered ("Sugiyama") layout. Cycles are broken by a depth-first search that starts from the
+marked places (for nets) or the first node (for graphs) and removes its back edges; each
+node's layer is the longest path to it in the remaining acyclic graph; the order within a
+layer comes from a few barycentre sweeps. Every step breaks ties by the input order, so the
+same input gives the same picture, and SVG files are byte-for-byte reproducible (fixed
+``svg.hashsalt``, no date in the metadata).
+
+Elements carry ids in the SVG (matplotlib ``gid``): ``place-<id>`` and ``transition-<id>``
+for nets, ``node-<k>`` and ``edge-<k>`` (k = position in the input lists) for graphs, so a
+test or a browser script can find them.
+
+matplotlib is imported only when a picture is drawn (with the Agg/SVG canvases of a plain
+``Figure``; pyplot and its global state are not used).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import textwrap
+from collections.abc import Hashable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from petrictl.errors import InputError
+from petrictl.net import Net
+
+__all__ = ["draw_graph", "draw_net", "layered_layout"]
+
+#: Fill colours by transition kind.
+KIND_FILL = {"action": "#d9d9d9", "recovery": "#f5a623", "outcome": "#ffffff"}
+MAX_DRAW_NODES = 3000
+
+
+# ----- layout --------------------------------------------------------------------------------
+def _break_cycles(n: int, succ: list[list[int]], roots: Sequence[int]) -> set[tuple[int, int]]:
+    """Back edges of an iterative DFS from ``roots`` then every other node, in order."""
+    state = [0] * n  # 0 new, 1 on the stack, 2 done
+    back: set[tuple[int, int]] = set()
+    for r in [*roots, *range(n)]:
+        if state[r]:
+            continue
+        state[r] = 1
+        stack: list[tuple[int, int]] = [(r, 0)]
+        while stack:
+            v, k = stack[-1]
+            if k < len(succ[v]):
+                stack[-1] = (v, k + 1)
+                w = succ[v][k]
+                if state[w] == 1:
+                    back.add((v, w))
+                elif state[w] == 0:
+                    state[w] = 1
+                    stack.append((w, 0))
+            else:
+                state[v] = 2
+                stack.pop()
+    return back
+
+
+def layered_layout(n: int, edges: Sequence[tuple[int, int]],
+                   roots: Sequence[int] = ()) -> tuple[list[int], list[list[int]]]:
+    """A deterministic layered layout of a directed graph on nodes ``0..n-1``.
+
+    Returns ``(layer, layers)``: the layer of each node and, for each layer, its nodes in
+    drawing order. Cycles are broken by DFS back edges (search from ``roots`` first); layers
+    are longest paths in the acyclic rest; orders come from four barycentre sweeps.
+
+    >>> layered_layout(4, [(0, 1), (1, 2), (2, 0), (0, 3)], roots=[0])[0]
+    [0, 1, 2, 1]
+    """
+    succ: list[list[int]] = [[] for _ in range(n)]
+    for u, v in edges:
+        if u != v and v not in succ[u]:
+            succ[u].append(v)
+    back = _break_cycles(n, succ, roots)
+    dag_succ = [[w for w in succ[v] if (v, w) not in back] for v in range(n)]
+    indeg = [0] * n
+    for v in range(n):
+        for w in dag_succ[v]:
+            indeg[w] += 1
+    layer = [0] * n
+    ready = [v for v in range(n) if indeg[v] == 0]
+    head = 0
+    while head < len(ready):
+        v = ready[head]
+        head += 1
+        for w in dag_succ[v]:
+            layer[w] = max(layer[w], layer[v] + 1)
+            indeg[w] -= 1
+            if indeg[w] == 0:
+                ready.append(w)
+    depth = max(layer, default=-1) + 1
+    layers: list[list[int]] = [[] for _ in range(depth)]
+    for v in ready:  # topological order: a stable first ordering
+        layers[layer[v]].append(v)
+
+    neighbours: list[list[int]] = [[] for _ in range(n)]
+    for u, v in edges:
+        if u != v:
+            neighbours[u].append(v)
+            neighbours[v].append(u)
+    pos = [0.0] * n
+    for row in layers:
+        for k, v in enumerate(row):
+            pos[v] = float(k)
+    for sweep in range(4):
+        order = range(1, depth) if sweep % 2 == 0 else range(depth - 2, -1, -1)
+        ref = -1 if sweep % 2 == 0 else 1
+        for li in order:
+            row = layers[li]
+            def key(v: int, li: int = li, ref: int = ref) -> tuple[float, float]:
+                near = [pos[w] for w in neighbours[v] if layer[w] == li + ref]
+                return (sum(near) / len(near) if near else pos[v], pos[v])
+            row.sort(key=key)
+            for k, v in enumerate(row):
+                pos[v] = float(k)
+    return layer, layers
+
+
+def _coordinates(layers: list[list[int]], n: int, along: list[float], across: list[float],
+                 rankdir: str) -> np.ndarray:
+    """Centre each layer; ``along``/``across`` are node extents along / across the flow."""
+    xy = np.zeros((n, 2))
+    step = 0.0
+    for row in layers:
+        depth = max((along[v] for v in row), default=0.0)
+        spans = [across[v] for v in row]
+        total = sum(spans)
+        cursor = -total / 2
+        for v, span in zip(row, spans, strict=True):
+            c = cursor + span / 2
+            cursor += span
+            if rankdir == "LR":
+                xy[v] = (step + depth / 2, -c)
+            else:
+                xy[v] = (c, -(step + depth / 2))
+        step += depth
+    return xy
+
+
+# ----- canvas --------------------------------------------------------------------------------
+def _format_of(path: str | os.PathLike[str]) -> str:
+    fmt = Path(path).suffix.lower().lstrip(".")
+    if fmt not in ("svg", "png"):
+        what = Path(path).suffix or "files without an extension"
+        raise InputError(f"cannot draw pictures as {what} (use .svg or .png)", source=str(path))
+    return fmt
+
+
+def _figure(xy: np.ndarray, pad: float, title: str | None) -> tuple[Any, Any]:
+    from matplotlib.figure import Figure
+
+    if len(xy):
+        lo, hi = xy.min(axis=0) - pad, xy.max(axis=0) + pad
+    else:
+        lo, hi = np.array([-1.0, -1.0]), np.array([1.0, 1.0])
+    size = hi - lo
+    scale = min(0.75, 60.0 / max(size.max(), 1e-9))
+    fig = Figure(figsize=(max(size[0] * scale, 2.0), max(size[1] * scale, 1.5)))
+    ax = fig.add_axes((0, 0, 1, 1))
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_aspect("equal", adjustable="box")
+    ax.axis("off")
+    if title:
+        ax.text(lo[0] + 0.1, hi[1] - 0.1, title, ha="left", va="top", fontsize=10,
+                fontweight="bold")
+    return fig, ax
+
+
+def _save(fig: Any, path: str | os.PathLike[str], fmt: str) -> None:
+    """Save atomically, reproducibly: fixed hash salt, no dates."""
+    import io
+
+    import matplotlib
+
+    from petrictl.fsutil import atomic_write
+
+    buf = io.BytesIO()
+    metadata: dict[str, Any] = {"Date": None} if fmt == "svg" else {"Software": None}
+    with matplotlib.rc_context({"svg.hashsalt": "petrictl", "svg.fonttype": "none",
+                                "path.simplify": False}):
+        fig.savefig(buf, format=fmt, metadata=metadata, dpi=100)
+    atomic_write(path, buf.getvalue())
+
+
+def _clip(center: np.ndarray, direction: np.ndarray, shape: tuple[str, float, float]) -> float:
+    """Distance from ``center`` along unit ``direction`` to the node's border."""
+    kind, a, b = shape
+    if kind == "circle":
+        return a
+    dx, dy = abs(direction[0]), abs(direction[1])
+    tx = a / dx if dx > 1e-12 else math.inf
+    ty = b / dy if dy > 1e-12 else math.inf
+    return min(tx, ty)
+
+
+def _arrow(ax: Any, p: np.ndarray, q: np.ndarray, sp: tuple[str, float, float],
+           sq: tuple[str, float, float], *, rad: float = 0.0, color: str = "#333333",
+           lw: float = 0.9, style: str = "-", gid: str | None = None,
+           label: str | None = None, label_color: str = "#000000", fontsize: float = 7) -> None:
+    from matplotlib.patches import FancyArrowPatch
+
+    d = q - p
+    dist = float(np.hypot(*d))
+    if dist < 1e-9:
+        return
+    u = d / dist
+    # A curved arc leaves at an angle; rotate the clip direction accordingly.
+    ang = math.atan(rad * 2) if rad else 0.0
+    ua = np.array([u[0] * math.cos(-ang) - u[1] * math.sin(-ang),
+                   u[0] * math.sin(-ang) + u[1] * math.cos(-ang)])
+    ub = np.array([u[0] * math.cos(ang) - u[1] * math.sin(ang),
+                   u[0] * math.sin(ang) + u[1] * math.cos(ang)])
+    a = p + ua * _clip(p, ua, sp)
+    b = q - ub * _clip(q, ub, sq)
+    patch = FancyArrowPatch(tuple(a), tuple(b), arrowstyle="-|>", mutation_scale=9,
+                            connectionstyle=f"arc3,rad={rad}", color=color, lw=lw,
+                            linestyle=style, shrinkA=0, shrinkB=0, zorder=1)
+    if gid:
+        patch.set_gid(gid)
+    ax.add_patch(patch)
+    if label:
+        mid = (a + b) / 2
+        normal = np.array([-u[1], u[0]])
+        mid = mid - normal * rad * float(np.hypot(*(b - a))) / 2 + normal * 0.12
+        ax.text(mid[0], mid[1], label, ha="center", va="center", fontsize=fontsize,
+                color=label_color, zorder=4,
+                bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.8})
+
+
+def _bend(p: np.ndarray, q: np.ndarray, clearance: float = 0.6) -> float:
+    """The ``arc3`` curvature that lifts an arc's middle ``clearance`` off the straight line."""
+    length = float(np.hypot(*(q - p)))
+    return min(0.5, 2 * clearance / length) if length > 1e-9 else 0.0
+
+
+def _wrap(text: str, width: int = 18) -> str:
+    return "\n".join(textwrap.wrap(text, width=width)) or text
+
+
+_DOTS = {1: [(0, 0)], 2: [(-0.4, 0), (0.4, 0)], 3: [(-0.4, -0.3), (0.4, -0.3), (0, 0.4)],
+         4: [(-0.4, -0.4), (0.4, -0.4), (-0.4, 0.4), (0.4, 0.4)],
+         5: [(-0.45, -0.45), (0.45, -0.45), (-0.45, 0.45), (0.45, 0.45), (0, 0)]}
+
+
+# ----- nets ----------------------------------------------------------------------------------
+def draw_net(net: Net, path: str | os.PathLike[str], *,
+             marking: Sequence[int] | np.ndarray | None = None,
+             title: str | None = None) -> dict[str, tuple[float, float]]:
+    """Draw ``net`` to ``path`` (``.svg`` or ``.png``), written atomically.
+
+    Parameters
+    ----------
+    net : the net to draw.
+    path : output file; the format is chosen by its extension.
+    marking : the tokens to draw (default: the ``initial`` marking).
+    title : an optional heading (default: the net's name).
+
+    Returns
+    -------
+    The layout: ``{node id: (x, y)}`` for every place and transition, in data units.
+
+    Raises InputError for another extension or a net too large to draw.
+    """
+    fmt = _format_of(path)
+    n_p, n_t = net.n_places, net.n_transitions
+    n = n_p + n_t
+    if n > MAX_DRAW_NODES:
+        raise InputError(f"net {net.name!r} has {n} nodes, too many to draw "
+                         f"(the limit is {MAX_DRAW_NODES})", source=str(path))
+    m = net.initial if marking is None else np.asarray(marking, dtype=np.int64)
+    edges: list[tuple[int, int]] = []
+    for ti in range(n_t):
+        for pi in np.flatnonzero(net.pre[ti]):
+            edges.append((int(pi), n_p + ti))
+        for pi in np.flatnonzero(net.post[ti]):
+            edges.append((n_p + ti, int(pi)))
+    roots = [int(i) for i in np.flatnonzero(m)]
+    layer, layers = layered_layout(n, edges, roots)
+    r, hw, hh = 0.32, 0.22, 0.32
+    along = [1.9] * n
+    across = [1.7] * n
+    xy = _coordinates(layers, n, along, across, "LR")
+
+    import matplotlib
+    from matplotlib.patches import Circle, Rectangle
+
+    with matplotlib.rc_context({"svg.hashsalt": "petrictl", "svg.fonttype": "none"}):
+        fig, ax = _figure(xy, 1.2, title if title is not None else net.name)
+        shapes: list[tuple[str, float, float]] = [("circle", r, r)] * n_p + [
+            ("box", hw, hh)] * n_t
+        pairs = set(edges)
+        for u, v in edges:
+            rad = 0.0
+            if (v, u) in pairs:
+                rad = 0.25
+            elif abs(layer[v] - layer[u]) != 1:
+                rad = _bend(xy[u], xy[v])  # a long or backward arc: around the nodes between
+            if u < n_p:
+                w = int(net.pre[v - n_p, u])
+                gid = f"arc-{net.places[u].id}-{net.transitions[v - n_p].id}"
+            else:
+                w = int(net.post[u - n_p, v])
+                gid = f"arc-{net.transitions[u - n_p].id}-{net.places[v].id}"
+            _arrow(ax, xy[u], xy[v], shapes[u], shapes[v], rad=rad, gid=gid,
+                   label=str(w) if w > 1 else None)
+        for i, p in enumerate(net.places):
+            cx, cy = xy[i]
+            circle = Circle((cx, cy), r, fc="white", ec="black", lw=1.2, zorder=2)
+            circle.set_gid(f"place-{p.id}")
+            ax.add_patch(circle)
+            k = int(m[i])
+            if 0 < k <= 5:
+                for ox, oy in _DOTS[k]:
+                    ax.add_patch(Circle((cx + ox * r * 0.55, cy + oy * r * 0.55), r * 0.16,
+                                        fc="black", ec="none", zorder=3))
+            elif k > 5:
+                ax.text(cx, cy, str(k), ha="center", va="center", fontsize=8, zorder=3)
+            ax.text(cx, cy + r + 0.08, p.id, ha="center", va="bottom", fontsize=8,
+                    fontweight="bold", zorder=3)
+            if p.name and p.name != p.id:
+                ax.text(cx, cy - r - 0.06, _wrap(p.name), ha="center", va="top",
+                        fontsize=6, color="#444444", zorder=3)
+        for j, t in enumerate(net.transitions):
+            cx, cy = xy[n_p + j]
+            box = Rectangle((cx - hw, cy - hh), 2 * hw, 2 * hh,
+                            fc=KIND_FILL.get(t.kind, KIND_FILL["action"]), ec="black",
+                            lw=1.2, linestyle="--" if t.kind == "outcome" else "-", zorder=2)
+            box.set_gid(f"transition-{t.id}")
+            ax.add_patch(box)
+            ax.text(cx, cy + hh + 0.08, t.id, ha="center", va="bottom", fontsize=8,
+                    fontweight="bold", zorder=3)
+            label = t.name if t.name and t.name != t.id else (
+                t.action.describe() if t.action else None)
+            if t.kind != "action":
+                label = f"[{t.kind}]" + (f" {label}" if label else "")
+            if label:
+                ax.text(cx, cy - hh - 0.06, _wrap(label), ha="center", va="top",
+                        fontsize=6, color="#444444", zorder=3)
+        _save(fig, path, fmt)
+    ids = [p.id for p in net.places] + [t.id for t in net.transitions]
+    return {nid: (float(xy[k][0]), float(xy[k][1])) for k, nid in enumerate(ids)}
+
+
+# ----- graphs --------------------------------------------------------------------------------
+def draw_graph(nodes: Sequence[Hashable], edges: Sequence[tuple[Any, ...]],
+               path: str | os.PathLike[str], *,
+               node_labels: Mapping[Hashable, str] | None = None,
+               edge_labels: Mapping[tuple[Any, ...], str] | None = None,
+               highlight_edges: Sequence[tuple[Any, ...]] = (),
+               dotted_edges: Sequence[tuple[Any, ...]] = (),
+               layout: str = "layered",
+               node_colors: Mapping[Hashable, str] | None = None,
+               highlight_nodes: Sequence[Hashable] = (),
+               title: str | None = None,
+               rankdir: str = "TB") -> dict[Hashable, tuple[float, float]]:
+    """Draw a directed graph to ``path`` (``.svg`` or ``.png``), written atomically.
+
+    Meant for reachability graphs (nodes = markings, edges = firings), reachability trees
+    and plans; nothing in it is specific to Petri nets.
+
+    Parameters
+    ----------
+    nodes : hashable node ids, in order; the first one is the root of the layout (for a
+        reachability graph, the initial marking). Each is drawn as a rounded box.
+    edges : ``(u, v)`` or ``(u, v, key)`` tuples over ``nodes``; give a key to draw parallel
+        edges between the same pair (for example two transitions leading from one marking
+        to another). Self-loops are drawn as small loops.
+    node_labels : text in each node's box (default ``str(node)``; newlines allowed).
+    edge_labels : text on an edge, keyed by the edge tuple exactly as it appears in
+        ``edges`` (for example the transition id).
+    highlight_edges : edges drawn thick and red (a witness path, a plan). An entry
+        ``(u, v)`` also matches every keyed edge between ``u`` and ``v``.
+    dotted_edges : edges drawn dotted (for example links to repeated nodes in a tree).
+        Same matching as ``highlight_edges``.
+    layout : ``"layered"`` (default; layers by longest path from the root, cycles broken
+        deterministically), ``"tree"`` (the same, for trees) or ``"circular"``.
+    node_colors : fill colour per node (matplotlib colour strings), default light blue.
+    highlight_nodes : nodes drawn with a thick red border (for example deadlocks).
+    title : an optional heading.
+    rankdir : ``"TB"`` (layers top to bottom, default) or ``"LR"`` (left to right).
+
+    Returns
+    -------
+    The layout: ``{node: (x, y)}`` in data units.
+
+    In the SVG the k-th node has the id ``node-<k>`` and the k-th edge ``edge-<k>``.
+    Raises InputError for a bad extension, an edge naming an unknown node, an unknown
+    layout, or more than MAX_DRAW_NODES nodes.
+
+    Example
+    -------
+    >>> import os, tempfile
+    >>> out = os.path.join(tempfile.mkdtemp(), "g.svg")
+    >>> pos = draw_graph(["a", "b"], [("a", "b")], out, edge_labels={("a", "b"): "t1"})
+    >>> pos["a"][1] > pos["b"][1]
+    True
+    """
+    fmt = _format_of(path)
+    if layout not in ("layered", "tree", "circular"):
+        raise InputError(f"unknown layout {layout!r} (use layered, tree or circular)")
+    if rankdir not in ("TB", "LR"):
+        raise InputError(f"unknown rankdir {rankdir!r} (use TB or LR)")
+    n = len(nodes)
+    if n > MAX_DRAW_NODES:
+        raise InputError(f"the graph has {n} nodes, too many to draw (the limit is "
+                         f"{MAX_DRAW_NODES})", source=str(path))
+    index: dict[Hashable, int] = {}
+    for k, v in enumerate(nodes):
+        if v in index:
+            raise InputError(f"node {v!r} is listed twice")
+        index[v] = k
+    pairs: list[tuple[int, int]] = []
+    for e in edges:
+        if len(e) not in (2, 3):
+            raise InputError(f"edge {e!r} is not (u, v) or (u, v, key)")
+        for end in e[:2]:
+            if end not in index:
+                raise InputError(f"edge {e!r} names unknown node {end!r}")
+        pairs.append((index[e[0]], index[e[1]]))
+
+    labels = [str((node_labels or {}).get(v, v)) for v in nodes]
+    widths = [max(0.9, 0.11 * max(len(s) for s in lab.split("\n")) + 0.3) for lab in labels]
+    heights = [0.22 * (lab.count("\n") + 1) + 0.25 for lab in labels]
+    if layout == "circular":
+        radius = max(1.5, sum(max(w, h) for w, h in zip(widths, heights, strict=True)) /
+                     (2 * math.pi) * 1.3)
+        xy = np.array([(radius * math.sin(2 * math.pi * k / max(n, 1)),
+                        radius * math.cos(2 * math.pi * k / max(n, 1))) for k in range(n)])
+        xy = xy.reshape(n, 2)
+    else:
+        layer, layers = layered_layout(n, pairs, [0] if n else [])
+        if rankdir == "TB":
+            along = [h + 0.9 for h in heights]
+            across = [w + 0.4 for w in widths]
+        else:
+            along = [w + 1.0 for w in widths]
+            across = [h + 0.5 for h in heights]
+        xy = _coordinates(layers, n, along, across, rankdir)
+
+    def matches(e: tuple[Any, ...], chosen: set[tuple[Any, ...]]) -> bool:
+        return tuple(e) in chosen or tuple(e[:2]) in chosen
+
+    hl = {tuple(e) for e in highlight_edges}
+    dotted = {tuple(e) for e in dotted_edges}
+    red_nodes = set(highlight_nodes)
+
+    import matplotlib
+    from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
+
+    with matplotlib.rc_context({"svg.hashsalt": "petrictl", "svg.fonttype": "none"}):
+        fig, ax = _figure(xy, max(max(widths, default=1.0), 1.0), title)
+        shapes = [("box", w / 2, h / 2) for w, h in zip(widths, heights, strict=True)]
+        seen: dict[tuple[int, int], int] = {}
+        pair_set = set(pairs)
+        for k, (e, (u, v)) in enumerate(zip(edges, pairs, strict=True)):
+            is_hl = matches(e, hl)
+            color = "#d0021b" if is_hl else "#555555"
+            lw = 2.0 if is_hl else 0.9
+            style = ":" if matches(e, dotted) else "-"
+            label = (edge_labels or {}).get(tuple(e))
+            if label is None and len(e) == 3:
+                label = (edge_labels or {}).get(e)
+            if u == v:
+                cx, cy = xy[u]
+                hw, hh = shapes[u][1], shapes[u][2]
+                patch = FancyArrowPatch((cx + hw, cy + hh * 0.5), (cx + hw, cy - hh * 0.5),
+                                        arrowstyle="-|>", mutation_scale=9,
+                                        connectionstyle="arc3,rad=-2.5", color=color, lw=lw,
+                                        linestyle=style, shrinkA=0, shrinkB=0, zorder=1)
+                patch.set_gid(f"edge-{k}")
+                ax.add_patch(patch)
+                if label:
+                    ax.text(cx + hw + 0.4, cy, str(label), ha="left",
+                            va="center", fontsize=7, color=color, zorder=4)
+                continue
+            nth = seen.get((u, v), 0)
+            seen[(u, v)] = nth + 1
+            rad = 0.0
+            if nth or (v, u) in pair_set:
+                rad = 0.2 * (nth + 1) * (1 if nth % 2 == 0 else -1) if nth else 0.2
+            elif layout != "circular" and abs(layer[v] - layer[u]) != 1:
+                rad = _bend(xy[u], xy[v])  # a long or backward edge: around the nodes between
+            _arrow(ax, xy[u], xy[v], shapes[u], shapes[v], rad=rad, color=color, lw=lw,
+                   style=style, gid=f"edge-{k}", label=None if label is None else str(label),
+                   label_color=color)
+        for k, v in enumerate(nodes):
+            cx, cy = xy[k]
+            w, h = widths[k], heights[k]
+            fill = (node_colors or {}).get(v, "#e8f0fe")
+            box = FancyBboxPatch((cx - w / 2, cy - h / 2), w, h,
+                                 boxstyle="round,pad=0,rounding_size=0.12", fc=fill,
+                                 ec="#d0021b" if v in red_nodes else "black",
+                                 lw=2.0 if v in red_nodes else 1.0, zorder=2)
+            box.set_gid(f"node-{k}")
+            ax.add_patch(box)
+            ax.text(cx, cy, labels[k], ha="center", va="center", fontsize=7, zorder=3)
+        _save(fig, path, fmt)
+    return {v: (float(xy[k][0]), float(xy[k][1])) for k, v in enumerate(nodes)}

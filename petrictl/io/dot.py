@@ -1,0 +1,83 @@
+"""Graphviz DOT output of a net, for users who lay nets out with ``dot``.
+
+Verbs: :func:`dump_dot` (text) and :func:`write_dot` (path, atomically). DOT is written
+only; read nets from YAML or PNML.
+
+Places are circles labelled with their id and token count, transitions are boxes (an
+``outcome`` transition has a dashed border, a ``recovery`` transition is filled orange),
+arcs with a weight above 1 carry it as a label. The output is deterministic: nodes and
+arcs appear in the net's order, so the same net always gives the same bytes.
+
+Example
+-------
+>>> from petrictl.net import NetBuilder
+>>> b = NetBuilder("tiny")
+>>> b.add_place("a", tokens=1); b.add_transition("t"); b.add_arc("a", "t", 2)
+>>> print(dump_dot(b.build()).splitlines()[0])
+digraph "tiny" {
+"""
+
+from __future__ import annotations
+
+import os
+
+from petrictl.fsutil import atomic_write
+from petrictl.net import Net
+
+__all__ = ["dump_dot", "write_dot"]
+
+#: Fill colours by transition kind (also used by :mod:`petrictl.draw`).
+KIND_FILL = {"action": "#d9d9d9", "recovery": "#f5a623", "outcome": "#ffffff"}
+
+
+def _q(text: str) -> str:
+    """A DOT double-quoted string."""
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+
+
+def _tokens(n: int) -> str:
+    if n == 0:
+        return ""
+    if n <= 3:
+        return "\u25cf" * n
+    return str(n)
+
+
+def dump_dot(net: Net) -> str:
+    """The net as DOT text (``digraph``, left to right)."""
+    lines = [f"digraph {_q(net.name)} {{", "  rankdir=LR;",
+             '  node [fontname="Helvetica", fontsize=10];',
+             '  edge [fontname="Helvetica", fontsize=9, arrowsize=0.7];']
+    initial = net.initial
+    for i, p in enumerate(net.places):
+        label = p.id
+        tok = _tokens(int(initial[i]))
+        if tok:
+            label += "\n" + tok
+        tooltip = p.state.describe() if p.state else (p.name or p.id)
+        xlabel = f", xlabel={_q(p.name)}" if p.name and p.name != p.id else ""
+        lines.append(f"  {_q('p:' + p.id)} [shape=circle, width=0.6, fixedsize=true, "
+                     f"label={_q(label)}, tooltip={_q(tooltip)}{xlabel}];")
+    for t in net.transitions:
+        style = "filled,dashed" if t.kind == "outcome" else "filled"
+        label = t.id if not t.name or t.name == t.id else f"{t.id}\n{t.name}"
+        lines.append(f"  {_q('t:' + t.id)} [shape=box, style={_q(style)}, "
+                     f"fillcolor={_q(KIND_FILL.get(t.kind, '#d9d9d9'))}, label={_q(label)}];")
+    for ti, t in enumerate(net.transitions):
+        for pi in range(net.n_places):
+            w = int(net.pre[ti, pi])
+            if w:
+                attr = f" [label={_q(str(w))}]" if w > 1 else ""
+                lines.append(f"  {_q('p:' + net.places[pi].id)} -> {_q('t:' + t.id)}{attr};")
+        for pi in range(net.n_places):
+            w = int(net.post[ti, pi])
+            if w:
+                attr = f" [label={_q(str(w))}]" if w > 1 else ""
+                lines.append(f"  {_q('t:' + t.id)} -> {_q('p:' + net.places[pi].id)}{attr};")
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+def write_dot(net: Net, path: str | os.PathLike[str]) -> None:
+    """Write the net to ``path`` as DOT, atomically."""
+    atomic_write(path, dump_dot(net))

@@ -1,0 +1,538 @@
+"""PNML (ISO/IEC 15909-2) place/transition nets: a tolerant reader and a strict writer.
+
+Verbs as in every format module: :func:`parse_pnml` (bytes), :func:`read_pnml` (path),
+:func:`dump_pnml` (text) and :func:`write_pnml` (path, atomically).
+
+Reading is tolerant, because PNML files come from many tools: one or many pages (nested
+pages are flattened), ``referencePlace``/``referenceTransition`` nodes (resolved to the node
+they finally refer to, through chains), names or only ids, a missing ``initialMarking``
+(0 tokens), a missing arc ``inscription`` (weight 1), and ``<toolspecific>`` blocks of other
+tools, which are kept verbatim as XML text in ``Net.toolspecific``, ``Place.toolspecific``
+and ``Transition.toolspecific`` and written back unchanged. Graphics positions of places and
+transitions are kept.
+
+What petrictl cannot represent is refused by name (:class:`~petrictl.errors.FormatError`,
+exit 2), never silently dropped: inhibitor, reset and read arcs; coloured / high-level nets
+(a net type other than P/T, ``<declaration>``, ``<structure>``, ``<hlinitialMarking>``,
+``<hlinscription>``); timed and stochastic nets (``<delay>``, time intervals, rates).
+
+The XML is parsed with :mod:`defusedxml`: entity declarations (the "billion laughs" bomb)
+and external entities are refused before anything is expanded or fetched, and a file over
+:data:`petrictl.fsutil.MAX_INPUT_BYTES` is refused before it is parsed.
+
+Writing is strict PNML 2009 (one page, the P/T net type). petrictl's own annotations
+(object states, transition kinds, actions, ``outcome_of``, costs, motion models, the named
+markings other than ``initial``, the description) travel as JSON inside
+``<toolspecific tool="petrictl" version="1">`` blocks, which other tools ignore.
+
+Example
+-------
+>>> from petrictl.net import NetBuilder
+>>> b = NetBuilder("tiny")
+>>> b.add_place("a", tokens=2); b.add_place("b")
+>>> b.add_transition("t"); b.add_arc("a", "t", 2); b.add_arc("t", "b")
+>>> net = b.build()
+>>> back = parse_pnml(dump_pnml(net).encode())
+>>> back.same_as(net), back.n_arcs
+(True, 2)
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+import re
+import xml.etree.ElementTree as ET
+from collections.abc import Iterator, Mapping
+from typing import Any
+from xml.sax.saxutils import escape, quoteattr
+
+import defusedxml
+import defusedxml.ElementTree as SafeET
+
+from petrictl.errors import FormatError
+from petrictl.fsutil import atomic_write, read_bytes_capped
+from petrictl.net import Net, NetBuilder
+
+__all__ = ["PETRICTL_TOOL", "PETRICTL_TOOL_VERSION", "PNML_NS", "PTNET_TYPE", "dump_pnml",
+           "parse_pnml", "read_pnml", "write_pnml"]
+
+PNML_NS = "http://www.pnml.org/version-2009/grammar/pnml"
+PTNET_TYPE = "http://www.pnml.org/version-2009/grammar/ptnet"
+PETRICTL_TOOL = "petrictl"
+PETRICTL_TOOL_VERSION = "1"
+
+#: Net types read as P/T nets: the 2009 standard type and the older 2004 URIs of tools.
+_PT_TYPES = {PTNET_TYPE, "http://www.pnml.org/version-2009/grammar/ptnet.pntd",
+             "http://www.informatik.hu-berlin.de/top/pntd/ptnetb",
+             "http://www.informatik.hu-berlin.de/top/pnml/ptnetb"}
+
+#: Elements of coloured / high-level nets: refused wherever they appear (outside toolspecific).
+_COLOURED = {"declaration": "a declaration (coloured / high-level net)",
+             "declarations": "declarations (coloured / high-level net)",
+             "structure": "a structured (coloured) term",
+             "hlinitialMarking": "a high-level initial marking (coloured net)",
+             "hlinscription": "a high-level arc inscription (coloured net)",
+             "condition": "a transition guard (coloured net)"}
+
+#: Elements of timed and stochastic nets.
+_TIMED = {"delay": "a transition delay (timed net)",
+          "timeInterval": "a time interval (timed net)",
+          "interval": "a time interval (timed net)",
+          "firingInterval": "a firing interval (timed net)",
+          "earliestFiringTime": "an earliest firing time (timed net)",
+          "latestFiringTime": "a latest firing time (timed net)",
+          "rate": "a firing rate (stochastic net)",
+          "duration": "a duration (timed net)"}
+
+_ARC_TYPES_REFUSED = {"inhibitor": "an inhibitor arc", "reset": "a reset arc",
+                      "read": "a read (test) arc", "test": "a read (test) arc",
+                      "transfer": "a transfer arc"}
+
+_NCNAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_.\-]*$")
+
+
+# ----- reading -----------------------------------------------------------------------------
+def _local(tag: Any) -> str:
+    """The local name of an element tag, without its namespace."""
+    if not isinstance(tag, str):
+        return ""
+    return tag.rsplit("}", 1)[-1] if tag.startswith("{") else tag
+
+
+def _children(elem: ET.Element, name: str) -> Iterator[ET.Element]:
+    for child in elem:
+        if _local(child.tag) == name:
+            yield child
+
+
+def _child(elem: ET.Element, name: str) -> ET.Element | None:
+    return next(_children(elem, name), None)
+
+
+def _text_of(elem: ET.Element | None) -> str | None:
+    """The text of ``<x><text>...</text></x>`` (PNML's annotation form), or None."""
+    if elem is None:
+        return None
+    t = _child(elem, "text")
+    if t is None:
+        return None
+    return (t.text or "").strip()
+
+
+def _strip_ns(elem: ET.Element, ns: str) -> ET.Element:
+    """A copy of ``elem`` with the document's PNML namespace removed from its tags."""
+    out = copy.deepcopy(elem)
+    prefix = "{" + ns + "}" if ns else None
+    for e in out.iter():
+        if prefix and isinstance(e.tag, str) and e.tag.startswith(prefix):
+            e.tag = e.tag[len(prefix):]
+    out.tail = None
+    return out
+
+
+class _Reader:
+    """One pass over a parsed PNML tree, feeding a :class:`NetBuilder`."""
+
+    def __init__(self, root: ET.Element, source: str | None):
+        self.root = root
+        self.source = source
+        self.ns = root.tag[1:].split("}", 1)[0] if root.tag.startswith("{") else ""
+
+    def fail(self, message: str) -> FormatError:
+        return FormatError(message, source=self.source)
+
+    def where(self, elem: ET.Element) -> str:
+        eid = elem.get("id")
+        return f"{_local(elem.tag)} {eid}" if eid else _local(elem.tag)
+
+    # -- refusals ---------------------------------------------------------------------------
+    def refuse_unsupported(self, elem: ET.Element, context: str) -> None:
+        """Refuse coloured and timed constructs anywhere below ``elem`` (toolspecific aside)."""
+        for child in elem:
+            name = _local(child.tag)
+            if name == "toolspecific":
+                continue
+            what = _COLOURED.get(name) or _TIMED.get(name)
+            if what:
+                raise self.fail(f"{context} has {what} (<{name}>): petrictl reads "
+                                f"place/transition nets only")
+            if name == "type" and _local(elem.tag) == "place":
+                raise self.fail(f"{context} has a <type> (a sort: coloured net): petrictl "
+                                f"reads place/transition nets only")
+            self.refuse_unsupported(child, context)
+
+    # -- the net ----------------------------------------------------------------------------
+    def read(self) -> Net:
+        if _local(self.root.tag) != "pnml":
+            raise self.fail(f"not a PNML file: the root element is <{_local(self.root.tag)}>, "
+                            f"not <pnml>")
+        nets = list(_children(self.root, "net"))
+        if not nets:
+            raise self.fail("the PNML file holds no <net>")
+        if len(nets) > 1:
+            ids = ", ".join(n.get("id") or "?" for n in nets)
+            raise self.fail(f"the PNML file holds {len(nets)} nets ({ids}); petrictl reads one "
+                            f"net per file")
+        net = nets[0]
+        ntype = net.get("type")
+        if not ntype:
+            raise self.fail(f"net {net.get('id') or '?'} has no type: petrictl reads "
+                            f"place/transition nets (type {PTNET_TYPE})")
+        if ntype.strip().lower() not in {t.lower() for t in _PT_TYPES}:
+            raise self.fail(f"net {net.get('id') or '?'} has type {ntype}: petrictl reads "
+                            f"place/transition nets only (type {PTNET_TYPE})")
+        self.refuse_unsupported(net, f"net {net.get('id') or '?'}")
+
+        name = _text_of(_child(net, "name")) or net.get("id") or "net"
+        self.net_tools: list[str] = []
+        self.net_data: dict[str, Any] = {}
+        self.places: list[ET.Element] = []
+        self.transitions: list[ET.Element] = []
+        self.arcs: list[ET.Element] = []
+        self.refs: dict[str, tuple[str, str, ET.Element]] = {}
+        self.collect(net)
+
+        b = NetBuilder(str(name), description=self.net_data.get("description"),
+                       toolspecific=self.net_tools)
+        id_map: dict[str, str] = {}
+        for elem in self.places:
+            self.add_place(b, elem, id_map)
+        for elem in self.transitions:
+            self.add_transition(b, elem, id_map)
+        nodes = {e.get("id"): "place" for e in self.places}
+        nodes.update({e.get("id"): "transition" for e in self.transitions})
+        for k, elem in enumerate(self.arcs):
+            self.add_arc(b, elem, k, nodes, id_map)
+        markings = self.net_data.get("markings") or {}
+        if not isinstance(markings, Mapping):
+            raise self.fail("the petrictl block of the net: 'markings' must be a mapping")
+        for mname, tokens in markings.items():
+            if not isinstance(tokens, Mapping):
+                raise self.fail(f"the petrictl block of the net: marking {mname} must map "
+                                f"places to tokens")
+            b.set_marking(str(mname), tokens, origin="petrictl block of the net")
+        return b.build(source=self.source)
+
+    def collect(self, container: ET.Element) -> None:
+        """Gather nodes and arcs of every page, depth first (pages are flattened)."""
+        for elem in container:
+            name = _local(elem.tag)
+            if name == "toolspecific":
+                self.tool_block(elem, self.net_tools, self.net_data,
+                                f"the {_local(container.tag)}")
+            elif name == "page":
+                self.collect(elem)
+            elif name == "place":
+                self.places.append(elem)
+            elif name == "transition":
+                self.transitions.append(elem)
+            elif name == "arc":
+                self.arcs.append(elem)
+            elif name in ("referencePlace", "referenceTransition"):
+                rid, ref = elem.get("id"), elem.get("ref")
+                if not rid or not ref:
+                    raise self.fail(f"{self.where(elem)} needs both 'id' and 'ref'")
+                if rid in self.refs:
+                    raise self.fail(f"duplicate id {rid!r} ({name})")
+                self.refs[rid] = (ref, "place" if name == "referencePlace" else "transition",
+                                  elem)
+
+    def tool_block(self, elem: ET.Element, others: list[str], ours: dict[str, Any],
+                   context: str) -> None:
+        """Keep another tool's block verbatim; decode petrictl's JSON block into ``ours``."""
+        if elem.get("tool") != PETRICTL_TOOL:
+            others.append(ET.tostring(_strip_ns(elem, self.ns), encoding="unicode"))
+            return
+        version = elem.get("version")
+        if version != PETRICTL_TOOL_VERSION:
+            raise self.fail(f"the petrictl block of {context} has version {version!r}; this "
+                            f"petrictl reads version {PETRICTL_TOOL_VERSION}")
+        text = "".join(elem.itertext()).strip()
+        try:
+            data = json.loads(text) if text else {}
+        except json.JSONDecodeError as exc:
+            raise self.fail(f"the petrictl block of {context} is not valid JSON: "
+                            f"{exc.msg} (line {exc.lineno} of the block)") from None
+        if not isinstance(data, dict):
+            raise self.fail(f"the petrictl block of {context} must hold a JSON object")
+        ours.update(data)
+
+    def node_common(self, elem: ET.Element) -> tuple[str | None, tuple[float, float] | None,
+                                                     list[str], dict[str, Any]]:
+        """Name, position, other tools' blocks and petrictl data of a place/transition."""
+        name = _text_of(_child(elem, "name"))
+        position = None
+        graphics = _child(elem, "graphics")
+        pos = _child(graphics, "position") if graphics is not None else None
+        if pos is not None:
+            try:
+                position = (float(pos.get("x", "0")), float(pos.get("y", "0")))
+            except ValueError:
+                raise self.fail(f"{self.where(elem)}: graphics position is not a number "
+                                f"(x={pos.get('x')!r}, y={pos.get('y')!r})") from None
+        others: list[str] = []
+        ours: dict[str, Any] = {}
+        for block in _children(elem, "toolspecific"):
+            self.tool_block(block, others, ours, self.where(elem))
+        return name, position, others, ours
+
+    def node_id(self, elem: ET.Element, data: Mapping[str, Any],
+                id_map: dict[str, str]) -> str:
+        xml_id = elem.get("id")
+        if not xml_id:
+            raise self.fail(f"a <{_local(elem.tag)}> has no id")
+        nid = data.get("id", xml_id)
+        if not isinstance(nid, str) or not nid:
+            raise self.fail(f"{self.where(elem)}: the petrictl block's 'id' must be text")
+        id_map[xml_id] = nid
+        return nid
+
+    def add_place(self, b: NetBuilder, elem: ET.Element, id_map: dict[str, str]) -> None:
+        name, position, others, ours = self.node_common(elem)
+        pid = self.node_id(elem, ours, id_map)
+        tokens: Any = 0
+        im = _child(elem, "initialMarking")
+        if im is not None:
+            text = _text_of(im)
+            if text:
+                tokens = text
+        state = ours.get("state")
+        if state is not None and not isinstance(state, Mapping):
+            raise self.fail(f"{self.where(elem)}: the petrictl 'state' must be an object")
+        b.add_place(pid, name=name, state=state, tokens=tokens, position=position,
+                    toolspecific=others, origin=f"element {elem.get('id')}")
+
+    def add_transition(self, b: NetBuilder, elem: ET.Element, id_map: dict[str, str]) -> None:
+        name, position, others, ours = self.node_common(elem)
+        tid = self.node_id(elem, ours, id_map)
+        action = ours.get("action")
+        if action is not None and not isinstance(action, Mapping):
+            raise self.fail(f"{self.where(elem)}: the petrictl 'action' must be an object")
+        b.add_transition(tid, name=name, kind=ours.get("kind", "action"), action=action,
+                         outcome_of=ours.get("outcome_of"), cost=ours.get("cost", 1.0),
+                         motion=ours.get("motion"), position=position, toolspecific=others,
+                         origin=f"element {elem.get('id')}")
+
+    def resolve(self, ref: str, elem: ET.Element, nodes: Mapping[str, str]) -> str:
+        """Follow reference nodes to the place or transition they finally name."""
+        seen: list[str] = []
+        kind_wanted: str | None = None
+        current = ref
+        while current in self.refs and current not in nodes:
+            if current in seen:
+                chain = " -> ".join([*seen, current])
+                raise self.fail(f"{self.where(elem)}: reference nodes form a cycle ({chain})")
+            seen.append(current)
+            target, kind, _ = self.refs[current]
+            kind_wanted = kind_wanted or kind
+            current = target
+        if seen:
+            if current not in nodes:
+                raise self.fail(f"reference node {seen[-1]} refers to unknown node {current!r}")
+            if nodes[current] != kind_wanted:
+                raise self.fail(f"reference{kind_wanted.title()} {seen[0]} refers to "
+                                f"{nodes[current]} {current}")
+        return current
+
+    def add_arc(self, b: NetBuilder, elem: ET.Element, k: int, nodes: Mapping[str, str],
+                id_map: Mapping[str, str]) -> None:
+        aid = elem.get("id") or f"#{k + 1}"
+        src, dst = elem.get("source"), elem.get("target")
+        if not src or not dst:
+            raise self.fail(f"arc {aid} needs both 'source' and 'target'")
+        arc_type = elem.get("type")
+        type_elem = _child(elem, "type")
+        if type_elem is not None:
+            arc_type = type_elem.get("value") or _text_of(type_elem) or (
+                type_elem.text or "").strip() or arc_type
+        if arc_type and arc_type.strip().lower() != "normal":
+            what = _ARC_TYPES_REFUSED.get(arc_type.strip().lower(),
+                                          f"an arc of type {arc_type.strip()!r}")
+            raise self.fail(f"arc {aid} is {what}: petrictl reads place/transition nets "
+                            f"with normal arcs only")
+        weight: Any = 1
+        ins = _child(elem, "inscription")
+        if ins is not None:
+            text = _text_of(ins)
+            if text is not None:
+                weight = text
+        src = self.resolve(src, elem, nodes)
+        dst = self.resolve(dst, elem, nodes)
+        b.add_arc(id_map.get(src, src), id_map.get(dst, dst), weight, origin=f"element {aid}")
+
+
+def parse_pnml(data: bytes | str, source: str | None = None) -> Net:
+    """Parse a net from PNML bytes; ``source`` names the file in messages.
+
+    Raises FormatError for XML that is malformed, that declares entities or refers to
+    external ones, or that uses constructs petrictl does not support; NetValidationError
+    for a structurally invalid net.
+    """
+    if isinstance(data, str):
+        data = data.encode("utf-8")
+    try:
+        root = SafeET.fromstring(data, forbid_dtd=False, forbid_entities=True,
+                                 forbid_external=True)
+    except defusedxml.EntitiesForbidden as exc:
+        what = "an external entity" if exc.sysid or exc.pubid else "an entity"
+        raise FormatError(f"refused: the XML declares {what} ({exc.name!r}); petrictl parses "
+                          f"PNML with entity expansion and external entities off",
+                          source=source) from None
+    except defusedxml.ExternalReferenceForbidden as exc:
+        raise FormatError(f"refused: the XML refers to an external resource "
+                          f"({exc.sysid or exc.pubid}); petrictl fetches nothing",
+                          source=source) from None
+    except defusedxml.DefusedXmlException as exc:
+        raise FormatError(f"refused: unsafe XML ({type(exc).__name__})", source=source) from None
+    except ET.ParseError as exc:
+        line = exc.position[0] if getattr(exc, "position", None) else None
+        reason = str(exc).split(":")[0]
+        raise FormatError(f"XML syntax error: {reason}", source=source, line=line) from None
+    return _Reader(root, source).read()
+
+
+def read_pnml(path: str | os.PathLike[str]) -> Net:
+    """Read a net from a PNML file (size-capped, see :func:`parse_pnml`)."""
+    return parse_pnml(read_bytes_capped(path), str(path))
+
+
+# ----- writing -----------------------------------------------------------------------------
+def _num(x: float) -> str:
+    """A decimal for graphics: integers without a fraction."""
+    f = float(x)
+    return str(int(f)) if f.is_integer() else repr(f)
+
+
+def _json(data: Mapping[str, Any]) -> str:
+    return json.dumps(data, sort_keys=True, ensure_ascii=False, separators=(",", ":"))
+
+
+class _Ids:
+    """Valid, unique XML ids for the nodes, arcs, page and net of the written file."""
+
+    def __init__(self) -> None:
+        self.used: set[str] = set()
+
+    def make(self, wanted: str, prefix: str) -> str:
+        base = wanted if _NCNAME_RE.match(wanted) else prefix + re.sub(
+            r"[^A-Za-z0-9_.\-]", "_", wanted)
+        nid, k = base, 1
+        while nid in self.used:
+            k += 1
+            nid = f"{base}_{k}"
+        self.used.add(nid)
+        return nid
+
+
+def _tool(data: Mapping[str, Any], indent: str) -> list[str]:
+    if not data:
+        return []
+    return [f'{indent}<toolspecific tool="{PETRICTL_TOOL}" version="{PETRICTL_TOOL_VERSION}">'
+            f"{escape(_json(data))}</toolspecific>"]
+
+
+def _name(text: str | None, indent: str) -> list[str]:
+    return [] if text is None else [f"{indent}<name><text>{escape(text)}</text></name>"]
+
+
+def _graphics(position: tuple[float, float] | None, indent: str) -> list[str]:
+    if position is None:
+        return []
+    return [f'{indent}<graphics><position x="{_num(position[0])}" '
+            f'y="{_num(position[1])}"/></graphics>']
+
+
+def dump_pnml(net: Net) -> str:
+    """The net as strict PNML 2009 text (one page, P/T net type)."""
+    ids = _Ids()
+    node_xml: dict[str, str] = {}
+    # Node ids first, so they keep their own spelling wherever that is possible.
+    for node in (*net.places, *net.transitions):
+        if _NCNAME_RE.match(node.id) and node.id not in ids.used:
+            node_xml[node.id] = ids.make(node.id, "n_")
+    for node in (*net.places, *net.transitions):
+        if node.id not in node_xml:
+            node_xml[node.id] = ids.make(node.id, "n_")
+    net_id = ids.make(net.name, "net_")
+    page_id = ids.make("page0", "page_")
+
+    out = ['<?xml version="1.0" encoding="UTF-8"?>', f"<pnml xmlns={quoteattr(PNML_NS)}>",
+           f"  <net id={quoteattr(net_id)} type={quoteattr(PTNET_TYPE)}>"]
+    out += _name(net.name, "    ")
+    initial = net.markings.get("initial")
+    net_data: dict[str, Any] = {}
+    if net.description:
+        net_data["description"] = net.description
+    others = {name: net.marking_dict(vec) for name, vec in net.markings.items()
+              if name != "initial"}
+    if initial is not None and not any(initial):
+        others["initial"] = {}
+    if others:
+        net_data["markings"] = others
+    out.append(f"    <page id={quoteattr(page_id)}>")
+    ind = "      "
+    for i, p in enumerate(net.places):
+        out.append(f"{ind}<place id={quoteattr(node_xml[p.id])}>")
+        out += _name(p.name, ind + "  ")
+        out += _graphics(p.position, ind + "  ")
+        if initial is not None and initial[i]:
+            out.append(f"{ind}  <initialMarking><text>{int(initial[i])}</text></initialMarking>")
+        data: dict[str, Any] = {}
+        if node_xml[p.id] != p.id:
+            data["id"] = p.id
+        if p.state is not None:
+            data["state"] = p.state.to_dict()
+        out += _tool(data, ind + "  ")
+        out += [ind + "  " + block for block in p.toolspecific]
+        out.append(f"{ind}</place>")
+    for t in net.transitions:
+        out.append(f"{ind}<transition id={quoteattr(node_xml[t.id])}>")
+        out += _name(t.name, ind + "  ")
+        out += _graphics(t.position, ind + "  ")
+        data = {}
+        if node_xml[t.id] != t.id:
+            data["id"] = t.id
+        if t.kind != "action":
+            data["kind"] = t.kind
+        if t.outcome_of:
+            data["outcome_of"] = t.outcome_of
+        if t.action is not None:
+            data["action"] = t.action.to_dict()
+        if t.cost != 1.0:
+            data["cost"] = t.cost
+        if t.motion is not None:
+            data["motion"] = t.motion_model
+        out += _tool(data, ind + "  ")
+        out += [ind + "  " + block for block in t.toolspecific]
+        out.append(f"{ind}</transition>")
+    k = 0
+    for ti, t in enumerate(net.transitions):
+        for direction, matrix in (("in", net.pre), ("out", net.post)):
+            for pi in range(net.n_places):
+                w = int(matrix[ti, pi])
+                if not w:
+                    continue
+                k += 1
+                p = net.places[pi]
+                src, dst = ((node_xml[p.id], node_xml[t.id]) if direction == "in"
+                            else (node_xml[t.id], node_xml[p.id]))
+                aid = ids.make(f"a{k}", "a_")
+                if w == 1:
+                    out.append(f"{ind}<arc id={quoteattr(aid)} source={quoteattr(src)} "
+                               f"target={quoteattr(dst)}/>")
+                else:
+                    out.append(f"{ind}<arc id={quoteattr(aid)} source={quoteattr(src)} "
+                               f"target={quoteattr(dst)}>"
+                               f"<inscription><text>{w}</text></inscription></arc>")
+    out.append("    </page>")
+    out += _tool(net_data, "    ")
+    out += ["    " + block for block in net.toolspecific]
+    out += ["  </net>", "</pnml>", ""]
+    return "\n".join(out)
+
+
+def write_pnml(net: Net, path: str | os.PathLike[str]) -> None:
+    """Write the net to ``path`` as PNML, atomically."""
+    atomic_write(path, dump_pnml(net))
