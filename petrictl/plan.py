@@ -1,0 +1,793 @@
+"""Planning: the firing sequences that lead from one marking to a target marking.
+
+This is the robot's planner (Chang & Kulić, section V case a, and VI-A): given the marking
+the world is in and the goal, which actions get there. The search runs on the fly: it
+expands markings layer by layer from the source and stops at the first layer that holds a
+target, so it never builds the whole reachability graph unless the target is unreachable.
+
+Only *choosable* transitions (``action`` and ``recovery``) are fired; ``outcome``
+transitions are results the world may produce, never choices of the robot.
+
+Two engines share one breadth-first semantics, so they give identical answers:
+
+* a plain-Python search over tuples, fastest for the paper's nets (replanning on the
+  blocks net takes tens of microseconds);
+* a NumPy search per BFS layer that packs markings into 64-bit integer keys and dedupes
+  with ``np.unique``/``np.searchsorted``; the search switches to it as soon as a layer
+  grows past :data:`NUMPY_LAYER` markings.
+
+Layer order is discovery order (parent position, then transition order), which makes the
+first path found the lexicographically smallest shortest path in transition order; for the
+paper's net from ``mu1`` that is ``t1 t2 t3``, and ``all_paths`` adds ``t2 t1 t3``.
+
+``by="cost"`` is Dijkstra over :attr:`Transition.cost`, guided (A*) by a consistent
+per-place lower bound; when every choosable transition costs the same it is the
+breadth-first search itself.
+
+>>> from petrictl.io import read_net
+>>> net = read_net("nets/blocks3/net.yaml")
+>>> plan(net, net.marking("mu1"), all_paths=True).paths
+[['t1', 't2', 't3'], ['t2', 't1', 't3']]
+>>> plan(net, net.marking("mu3")).paths
+[['t1', 't3']]
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+import weakref
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from petrictl.errors import BudgetExceeded, InputError, NoPath
+from petrictl.net import Net
+
+__all__ = ["DEFAULT_MAX_PATHS", "NUMPY_LAYER", "PlanResult", "Target", "make_target", "plan"]
+
+#: A BFS layer larger than this moves the search from plain Python to NumPy.
+NUMPY_LAYER = 192
+
+#: ``all_paths`` lists at most this many paths unless told otherwise (``complete`` says
+#: whether the list is whole).
+DEFAULT_MAX_PATHS = 1000
+
+_TIME_CHECK = 2048  # plain-Python expansions between clock reads
+
+
+# ----- targets ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Target:
+    """What a plan must reach: an exact marking, or "at least" these tokens (a cover).
+
+    ``tokens`` is a vector over the places; with ``exact`` a marking must equal it,
+    otherwise it must hold at least ``tokens[p]`` in every place ``p``.
+    """
+
+    tokens: tuple[int, ...]
+    exact: bool
+
+    def satisfied_by(self, m: Sequence[int]) -> bool:
+        """True when marking ``m`` reaches the target."""
+        if self.exact:
+            return tuple(int(x) for x in m) == self.tokens
+        return all(int(x) >= y for x, y in zip(m, self.tokens, strict=True))
+
+    @property
+    def vector(self) -> np.ndarray:
+        """``tokens`` as a NumPy vector."""
+        return np.array(self.tokens, dtype=np.int64)
+
+
+def _vector(net: Net, m: Any, what: str) -> np.ndarray:
+    """A marking vector from a vector or ``{place: tokens}``; InputError when malformed."""
+    if isinstance(m, Mapping):
+        return net.vector(m)
+    try:
+        arr = np.asarray(m, dtype=np.int64)
+    except (TypeError, ValueError):
+        raise InputError(f"{what} is not a marking vector") from None
+    if arr.shape != (net.n_places,):
+        raise InputError(f"{what} has {arr.size} entries; net {net.name!r} has "
+                         f"{net.n_places} places")
+    if np.any(arr < 0):
+        raise InputError(f"{what} has negative tokens")
+    return arr
+
+
+def make_target(net: Net, target: Any = None, cover: Any = None) -> Target:
+    """The :class:`Target` for ``target`` (exact) or ``cover`` (at least), else the goal.
+
+    ``cover`` may be ``{place: tokens}``, a vector, or a pair ``(vector, mask)`` where only
+    the masked places count. Giving both, or neither when the net stores no ``goal``, is an
+    InputError.
+    """
+    if target is not None and cover is not None:
+        raise InputError("give either an exact target or a cover, not both")
+    if cover is not None:
+        pair = isinstance(cover, tuple) and len(cover) == 2
+        if pair and not isinstance(cover[0], int | np.integer):
+            vec = _vector(net, cover[0], "cover")
+            mask = np.asarray(cover[1], dtype=bool)
+            if mask.shape != vec.shape:
+                raise InputError("cover mask does not match the places of the net")
+            vec = np.where(mask, vec, 0)
+        else:
+            vec = _vector(net, cover, "cover")
+        return Target(tuple(int(x) for x in vec), exact=False)
+    if target is None:
+        if net.goal is None:
+            raise InputError(f"net {net.name!r} stores no goal marking; give a target "
+                             f"(--to) or a cover (--cover)")
+        target = net.goal
+    vec = _vector(net, target, "target")
+    return Target(tuple(int(x) for x in vec), exact=True)
+
+
+# ----- result ----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PlanResult:
+    """A plan: the paths (lists of transition ids) from ``source`` to the target.
+
+    ``paths`` is ``[[]]`` when the source already reaches the target. ``explored`` counts
+    the markings expanded. ``complete`` is False only when ``all_paths`` stopped at
+    ``max_paths`` with more paths left. ``cost`` is the summed transition cost of each
+    path (equal for all of them); ``method`` names the search that decided it.
+    """
+
+    source: np.ndarray
+    target: Target
+    paths: list[list[str]]
+    explored: int
+    complete: bool = True
+    by: str = "count"
+    method: str = "bfs"
+    cost: float = 0.0
+    seen: int = 0
+
+    @property
+    def path(self) -> list[str]:
+        """The first (chosen) path."""
+        return self.paths[0]
+
+    @property
+    def length(self) -> int:
+        """Number of actions in each path."""
+        return len(self.paths[0])
+
+
+# ----- compiled net (cached per net object) --------------------------------------------
+@dataclass
+class _Compiled:
+    ids: list[str]              # ids of choosable transitions, in net order
+    py: list[tuple[tuple[tuple[int, int], ...], tuple[tuple[int, int], ...]]]
+    pre: np.ndarray             # (Tc, P)
+    inc: np.ndarray             # (Tc, P)
+    pre_cols: list[np.ndarray]  # places each transition needs tokens from
+    pos_cols: list[np.ndarray]  # places each transition adds tokens to
+    costs: list[float]
+    produces: np.ndarray        # (P,) bool: some choosable transition adds tokens
+    consumes: np.ndarray        # (P,) bool: some choosable transition removes tokens
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+_CACHE: weakref.WeakKeyDictionary[Net, _Compiled] = weakref.WeakKeyDictionary()
+
+
+def _compile(net: Net) -> _Compiled:
+    """The choosable part of ``net`` in the forms both engines use (cached)."""
+    hit = _CACHE.get(net)
+    if hit is not None:
+        return hit
+    ch = np.flatnonzero(net.choosable)
+    pre = np.ascontiguousarray(net.pre[ch], dtype=np.int64)
+    inc = np.ascontiguousarray(net.incidence[ch], dtype=np.int64)
+    py = []
+    for j in range(len(ch)):
+        need = tuple((int(i), int(pre[j, i])) for i in np.flatnonzero(pre[j]))
+        delta = tuple((int(i), int(inc[j, i])) for i in np.flatnonzero(inc[j]))
+        py.append((need, delta))
+    comp = _Compiled(
+        ids=[net.transitions[i].id for i in ch],
+        py=py,
+        pre=pre,
+        inc=inc,
+        pre_cols=[np.flatnonzero(pre[j]) for j in range(len(ch))],
+        pos_cols=[np.flatnonzero(inc[j] > 0) for j in range(len(ch))],
+        costs=[float(net.transitions[i].cost) for i in ch],
+        produces=np.any(inc > 0, axis=0) if len(ch) else np.zeros(net.n_places, bool),
+        consumes=np.any(inc < 0, axis=0) if len(ch) else np.zeros(net.n_places, bool),
+    )
+    _CACHE[net] = comp
+    return comp
+
+
+# ----- marking keys for the NumPy engine ------------------------------------------------
+class _Packer:
+    """Packs marking rows into one or more 63-bit words per marking, fields per place.
+
+    Field widths grow when a marking outgrows them (:meth:`widened`); one word gives plain
+    ``int64`` keys, more words give fixed-size byte keys (``np.void``) that sort and
+    search the same way.
+    """
+
+    def __init__(self, bits: Sequence[int]):
+        self.bits = [max(1, int(b)) for b in bits]
+        self.word: list[int] = []
+        self.off: list[int] = []
+        w, used = 0, 0
+        for b in self.bits:
+            if used + b > 63:
+                w, used = w + 1, 0
+            self.word.append(w)
+            self.off.append(used)
+            used += b
+        self.n_words = w + 1
+        self.cap = np.array([(1 << b) - 1 for b in self.bits], dtype=np.int64)
+
+    @classmethod
+    def for_max(cls, maxima: np.ndarray) -> _Packer:
+        """A packer with room for the given per-place maxima."""
+        return cls([int(x).bit_length() for x in maxima])
+
+    def widened(self, maxima: np.ndarray) -> _Packer:
+        """A packer with room for ``maxima``, never narrower than this one."""
+        need = [int(x).bit_length() for x in maxima]
+        return _Packer([max(a, b) for a, b in zip(self.bits, need, strict=True)])
+
+    def pack(self, rows: np.ndarray) -> np.ndarray:
+        """Keys (n, words) of marking rows (n, P)."""
+        out = np.zeros((rows.shape[0], self.n_words), dtype=np.int64)
+        for p in range(rows.shape[1]):
+            out[:, self.word[p]] |= rows[:, p].astype(np.int64) << self.off[p]
+        return out
+
+    def unpack(self, keys: np.ndarray) -> np.ndarray:
+        """Marking rows (n, P) of keys (n, words)."""
+        out = np.empty((keys.shape[0], len(self.bits)), dtype=np.int64)
+        for p in range(len(self.bits)):
+            out[:, p] = (keys[:, self.word[p]] >> self.off[p]) & self.cap[p]
+        return out
+
+    def delta(self, inc_row: np.ndarray) -> np.ndarray:
+        """What firing adds to a key: the incidence row placed in the fields."""
+        out = [0] * self.n_words
+        for p in np.flatnonzero(inc_row):
+            out[self.word[p]] += int(inc_row[p]) << self.off[p]
+        return np.array(out, dtype=np.int64)
+
+    def flat(self, keys: np.ndarray) -> np.ndarray:
+        """Sortable 1-D keys: ``int64`` for one word, fixed-size bytes for more."""
+        if self.n_words == 1:
+            return np.ascontiguousarray(keys[:, 0])
+        return np.ascontiguousarray(keys).view(np.dtype((np.void, 8 * self.n_words))).ravel()
+
+    def unflat(self, flat: np.ndarray) -> np.ndarray:
+        """Inverse of :meth:`flat`."""
+        if self.n_words == 1:
+            return flat.reshape(-1, 1)
+        return np.ascontiguousarray(flat).view(np.int64).reshape(-1, self.n_words)
+
+
+# ----- breadth-first search ------------------------------------------------------------
+@dataclass
+class _Layer:
+    parent: Any          # index in the previous layer of each node's first parent
+    trans: Any           # choosable index of the transition from that parent
+    edges: Any = None    # (parents, transitions, children) of every shortest edge, or None
+
+
+class _Budget:
+    """``max_states`` (markings expanded) and ``timeout`` (seconds), checked as we go."""
+
+    def __init__(self, max_states: int | None, timeout: float | None):
+        if max_states is not None and max_states < 1:
+            raise InputError("max_states must be at least 1")
+        if timeout is not None and timeout < 0:
+            raise InputError("timeout must not be negative")
+        self.max_states = max_states
+        self.deadline = None if timeout is None else time.monotonic() + timeout
+        self.timeout = timeout
+
+    def before_layer(self, explored: int, size: int) -> None:
+        if self.max_states is not None and explored + size > self.max_states:
+            raise BudgetExceeded(
+                f"state budget hit: expanding the next {size} markings would pass "
+                f"--max-states {self.max_states} (explored {explored} markings, no plan yet)",
+                explored=explored)
+        self.clock(explored)
+
+    def clock(self, explored: int) -> None:
+        if self.deadline is not None and time.monotonic() > self.deadline:
+            raise BudgetExceeded(
+                f"time budget hit: --timeout {self.timeout:g} s passed after exploring "
+                f"{explored} markings, no plan yet", explored=explored)
+
+
+def _bfs(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: bool,
+         budget: _Budget) -> tuple[list[_Layer], list[int], int, int]:
+    """Layered BFS; returns the layers, the target nodes of the last one, explored, seen."""
+    layers: list[_Layer] = [_Layer(parent=[], trans=[])]
+    frontier: list[tuple[int, ...]] = [src]
+    visited: set[tuple[int, ...]] = {src}
+    explored = 0
+    check = tgt.satisfied_by if tgt.exact is False else None
+    want = tgt.tokens
+    need_idx = [(i, v) for i, v in enumerate(want) if v > 0]
+    py = comp.py
+    # ---- plain Python while the layers are small
+    while frontier and len(frontier) <= NUMPY_LAYER:
+        budget.before_layer(explored, len(frontier))
+        new: dict[tuple[int, ...], int] = {}
+        parents: list[int] = []
+        trans: list[int] = []
+        edges: list[tuple[int, int, int]] | None = [] if all_paths else None
+        for pi, m in enumerate(frontier):
+            for j, (need, delta) in enumerate(py):
+                ok = True
+                for i, w in need:
+                    if m[i] < w:
+                        ok = False
+                        break
+                if not ok:
+                    continue
+                s = list(m)
+                for i, d in delta:
+                    s[i] += d
+                st = tuple(s)
+                if st in visited:
+                    continue
+                k = new.get(st)
+                if k is None:
+                    k = new[st] = len(parents)
+                    parents.append(pi)
+                    trans.append(j)
+                if edges is not None:
+                    edges.append((pi, j, k))
+            if pi % _TIME_CHECK == _TIME_CHECK - 1:
+                budget.clock(explored + pi)
+        explored += len(frontier)
+        frontier = list(new)
+        visited.update(frontier)
+        layers.append(_Layer(parent=parents, trans=trans, edges=edges))
+        if check is None:
+            hits = [k for k, m in enumerate(frontier) if m == want]
+        else:
+            hits = [k for k, m in enumerate(frontier) if all(m[i] >= v for i, v in need_idx)]
+        if hits:
+            return layers, hits, explored, len(visited)
+    if not frontier:
+        return layers, [], explored, len(visited)
+    # ---- NumPy per layer from here on
+    vis_rows = np.array(list(visited), dtype=np.int64)
+    front_rows = np.array(frontier, dtype=np.int64)
+    packer = _Packer.for_max(vis_rows.max(axis=0))
+    vis = np.sort(packer.flat(packer.pack(vis_rows)))
+    fkeys = packer.pack(front_rows)
+    del vis_rows, visited, frontier
+    return _bfs_numpy(comp, tgt, all_paths, budget, layers, packer, vis, fkeys, front_rows,
+                      explored)
+
+
+def _bfs_numpy(comp: _Compiled, tgt: Target, all_paths: bool, budget: _Budget,
+               layers: list[_Layer], packer: _Packer, vis: np.ndarray, fkeys: np.ndarray,
+               frows: np.ndarray, explored: int) -> tuple[list[_Layer], list[int], int, int]:
+    """The BFS continued layer by layer on NumPy arrays of packed keys."""
+    n_t = len(comp.ids)
+    want = tgt.vector
+    need_cols = np.flatnonzero(want > 0)
+    deltas = np.array([packer.delta(comp.inc[j]) for j in range(n_t)]).reshape(
+        n_t, packer.n_words)
+    while fkeys.shape[0]:
+        n = fkeys.shape[0]
+        budget.before_layer(explored, n)
+        # which transitions each marking enables; widen the key fields if a successor
+        # would not fit in them
+        while True:
+            enabled = np.ones((n, n_t), dtype=bool)
+            overflow = None
+            for j in range(n_t):
+                cols = comp.pre_cols[j]
+                if cols.size:
+                    enabled[:, j] = np.all(frows[:, cols] >= comp.pre[j, cols], axis=1)
+                pos = comp.pos_cols[j]
+                if pos.size and enabled[:, j].any():
+                    top = frows[enabled[:, j]][:, pos].max(axis=0) + comp.inc[j, pos]
+                    if np.any(top > packer.cap[pos]):
+                        maxima = frows.max(axis=0)
+                        maxima[pos] = np.maximum(maxima[pos], top)
+                        overflow = maxima if overflow is None else np.maximum(overflow, maxima)
+            if overflow is None:
+                break
+            old = packer
+            packer = old.widened(np.maximum(overflow, old.cap))
+            vis = np.sort(packer.flat(packer.pack(old.unpack(old.unflat(vis)))))
+            fkeys = packer.pack(frows)
+            deltas = np.array([packer.delta(comp.inc[j]) for j in range(n_t)]).reshape(
+                n_t, packer.n_words)
+        explored += n
+        # successors in discovery order (parent, then transition): C order of `enabled`
+        par, tr = np.nonzero(enabled)
+        if not par.size:
+            break
+        keys = fkeys[par] + deltas[tr]
+        flat = packer.flat(keys)
+        uniq, first, inv = _unique_first(flat, all_paths)
+        if vis.size:
+            at = np.searchsorted(vis, uniq)  # sorted queries: fast
+            fresh = vis[np.minimum(at, vis.size - 1)] != uniq
+            fresh |= at >= vis.size
+        else:
+            fresh = np.ones(uniq.size, dtype=bool)
+        fresh_u = np.flatnonzero(fresh)
+        if not fresh_u.size:
+            break
+        order = np.argsort(first[fresh_u], kind="stable")
+        take = first[fresh_u][order]
+        edges = None
+        if all_paths:
+            rank = np.full(uniq.size, -1, dtype=np.int64)
+            rank[fresh_u[order]] = np.arange(order.size)
+            child = rank[inv.ravel()]
+            keep = child >= 0
+            edges = (par[keep], tr[keep], child[keep])
+        uniq = uniq[fresh_u]
+        layers.append(_Layer(parent=par[take], trans=tr[take], edges=edges))
+        vis = np.insert(vis, np.searchsorted(vis, uniq), uniq)
+        fkeys = keys[take]
+        frows = packer.unpack(fkeys)
+        if tgt.exact:
+            ok = np.all(frows == want, axis=1)
+        elif need_cols.size:
+            ok = np.all(frows[:, need_cols] >= want[need_cols], axis=1)
+        else:
+            ok = np.ones(frows.shape[0], dtype=bool)
+        hits = np.flatnonzero(ok)
+        if hits.size:
+            return layers, [int(h) for h in hits], explored, int(vis.size)
+    return layers, [], explored, int(vis.size)
+
+
+def _unique_first(flat: np.ndarray, inverse: bool) -> tuple[np.ndarray, np.ndarray, Any]:
+    """Sorted distinct keys, the first position of each in ``flat``, and (when asked) the
+    distinct-key index of every position.
+
+    Faster than ``np.unique(..., return_index=True)``, which sorts stably: an unstable
+    argsort followed by a minimum per group gives the same first positions.
+    """
+    order = np.argsort(flat)
+    sf = flat[order]
+    starts = np.empty(sf.size, dtype=bool)
+    starts[0] = True
+    np.not_equal(sf[1:], sf[:-1], out=starts[1:])
+    at = np.flatnonzero(starts)
+    first = np.minimum.reduceat(order, at)
+    inv = None
+    if inverse:
+        inv = np.empty(sf.size, dtype=np.int64)
+        inv[order] = np.cumsum(starts) - 1
+    return sf[at], first, inv
+
+
+def _first_path(layers: list[_Layer], node: int) -> list[int]:
+    """Choosable indices along the first-parent chain to ``node`` in the last layer."""
+    out: list[int] = []
+    for layer in reversed(layers[1:]):
+        out.append(int(layer.trans[node]))
+        node = int(layer.parent[node])
+    out.reverse()
+    return out
+
+
+def _all_bfs_paths(layers: list[_Layer], hits: list[int],
+                   max_paths: int) -> tuple[list[list[int]], bool]:
+    """Every shortest path to the hit nodes, in transition order, at most ``max_paths``."""
+    depth = len(layers) - 1
+    # keep only edges into nodes that lie on a shortest path to a hit, layer by layer back
+    adj: list[dict[int, list[tuple[int, int]]]] = [{} for _ in range(depth)]
+    live = set(hits)
+    for k in range(depth, 0, -1):
+        edges = layers[k].edges
+        if isinstance(edges, list):  # plain-Python layer: (parent, t, child) triples
+            triples: Any = [e for e in edges if e[2] in live]
+        else:  # NumPy layer: three arrays
+            ep, et, ec = edges
+            mask = np.isin(ec, np.fromiter(live, dtype=np.int64, count=len(live)))
+            triples = zip(ep[mask].tolist(), et[mask].tolist(), ec[mask].tolist(), strict=True)
+        nxt: set[int] = set()
+        for p, t, c in triples:
+            adj[k - 1].setdefault(p, []).append((t, c))
+            nxt.add(p)
+        live = nxt
+    for level in adj:
+        for succ in level.values():
+            succ.sort()
+    paths: list[list[int]] = []
+    stack: list[int] = []
+
+    def walk(level: int, node: int) -> bool:
+        if level == depth:
+            paths.append(list(stack))
+            return len(paths) < max_paths
+        for t, child in adj[level].get(node, ()):
+            stack.append(t)
+            going = walk(level + 1, child)
+            stack.pop()
+            if not going:
+                return False
+        return True
+
+    finished = walk(0, 0) if depth else True
+    if not depth:
+        paths = [[]]
+    return paths, finished and len(paths) <= max_paths
+
+
+# ----- cheapest paths ------------------------------------------------------------------
+def _heuristic(comp: _Compiled, tgt: Target) -> Any:
+    """A consistent lower bound on the cost to the target (A*), or None when it is 0.
+
+    For each place, the tokens still missing (and, for an exact target, the tokens too
+    many) times the cheapest cost per token of a transition that changes the place in the
+    right direction; the bound is the largest of these. A place that no transition can
+    fix makes the bound infinite, which prunes the marking.
+    """
+    want = tgt.tokens
+    up: list[tuple[int, int, float]] = []
+    down: list[tuple[int, int, float]] = []
+    for p, v in enumerate(want):
+        rates = [c / float(comp.inc[j, p]) for j, c in enumerate(comp.costs)
+                 if comp.inc[j, p] > 0]
+        up.append((p, v, min(rates) if rates else math.inf))
+        if tgt.exact:
+            rates = [c / float(-comp.inc[j, p]) for j, c in enumerate(comp.costs)
+                     if comp.inc[j, p] < 0]
+            down.append((p, v, min(rates) if rates else math.inf))
+    up = [u for u in up if u[1] > 0]
+
+    def h(m: tuple[int, ...]) -> float:
+        best = 0.0
+        for p, v, r in up:
+            gap = v - m[p]
+            if gap > 0:
+                best = max(best, gap * r)
+        for p, v, r in down:
+            gap = m[p] - v
+            if gap > 0:
+                best = max(best, gap * r)
+        return best
+
+    return h
+
+
+def _dijkstra(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: bool,
+              max_paths: int, budget: _Budget) -> tuple[list[list[int]], bool, int, int, float,
+                                                        str]:
+    """Cheapest paths by transition cost (A* unless every path is wanted)."""
+    h = None if all_paths else _heuristic(comp, tgt)
+    dist: dict[tuple[int, ...], float] = {src: 0.0}
+    preds: dict[tuple[int, ...], list[tuple[int, tuple[int, ...]]]] = {src: []}
+    done: set[tuple[int, ...]] = set()
+    h0 = h(src) if h else 0.0
+    if math.isinf(h0):
+        return [], True, 0, 1, math.inf, "astar"
+    heap: list[tuple[float, float, int, tuple[int, ...]]] = [(h0, 0.0, 0, src)]
+    counter = 1
+    explored = 0
+    best = math.inf
+    goals: list[tuple[int, ...]] = []
+    eps = 1e-9
+    while heap:
+        _f, g, _, m = heapq.heappop(heap)
+        if m in done or g > dist.get(m, math.inf) + eps:
+            continue
+        if g > best + eps * max(1.0, best):
+            break
+        if tgt.satisfied_by(m):
+            if not goals:
+                best = g
+            goals.append(m)
+            done.add(m)
+            if not all_paths:
+                break
+            continue
+        if budget.max_states is not None and explored >= budget.max_states:
+            raise BudgetExceeded(
+                f"state budget hit: explored {explored} markings (--max-states "
+                f"{budget.max_states}), no plan yet", explored=explored)
+        if explored % _TIME_CHECK == 0:
+            budget.clock(explored)
+        done.add(m)
+        explored += 1
+        for j, (need, delta) in enumerate(comp.py):
+            if any(m[i] < w for i, w in need):
+                continue
+            s = list(m)
+            for i, d in delta:
+                s[i] += d
+            st = tuple(s)
+            ng = g + comp.costs[j]
+            old = dist.get(st, math.inf)
+            tol = eps * max(1.0, abs(ng))
+            if ng < old - tol:
+                hs = h(st) if h else 0.0
+                if math.isinf(hs):
+                    continue
+                dist[st] = ng
+                preds[st] = [(j, m)]
+                heapq.heappush(heap, (ng + hs, ng, counter, st))
+                counter += 1
+            elif all_paths and abs(ng - old) <= tol and st not in done:
+                preds[st].append((j, m))
+    method = "dijkstra" if h is None else "astar"
+    if not goals:
+        return [], True, explored, len(dist), math.inf, method
+    if not all_paths:
+        out: list[int] = []
+        m = goals[0]
+        while m != src:
+            j, m = preds[m][0]
+            out.append(j)
+        out.reverse()
+        return [out], True, explored, len(dist), best, method
+    # all cheapest paths: forward walk over the tight edges, in transition order
+    succ: dict[tuple[int, ...], list[tuple[int, tuple[int, ...]]]] = {}
+    useful = set(goals)
+    todo = list(goals)
+    while todo:
+        m = todo.pop()
+        for j, p in preds.get(m, ()):
+            succ.setdefault(p, []).append((j, m))
+            if p not in useful:
+                useful.add(p)
+                todo.append(p)
+    for lst in succ.values():
+        lst.sort()
+    goal_set = set(goals)
+    paths: list[list[int]] = []
+    stack: list[int] = []
+    on_path: set[tuple[int, ...]] = {src}
+    finished = True
+
+    def walk(m: tuple[int, ...]) -> bool:
+        if m in goal_set:
+            paths.append(list(stack))
+            return len(paths) < max_paths
+        for j, nxt in succ.get(m, ()):
+            if nxt in on_path:
+                continue  # a zero-cost cycle: keep paths simple
+            stack.append(j)
+            on_path.add(nxt)
+            going = walk(nxt)
+            on_path.discard(nxt)
+            stack.pop()
+            if not going:
+                return False
+        return True
+
+    finished = walk(src)
+    paths.sort()
+    return paths, finished, explored, len(dist), best, method
+
+
+# ----- the entry point -----------------------------------------------------------------
+def _static_block(net: Net, comp: _Compiled, src: np.ndarray, tgt: Target) -> str | None:
+    """A reason the target is plainly unreachable without search, or None."""
+    want = tgt.vector
+    short = np.flatnonzero((src < want) & ~comp.produces)
+    if short.size:
+        p = net.places[int(short[0])].id
+        return (f"place {p} needs {int(want[short[0]])} token(s), has {int(src[short[0]])}, "
+                f"and no action or recovery puts tokens into it (decided without search)")
+    if tgt.exact:
+        extra = np.flatnonzero((src > want) & ~comp.consumes)
+        if extra.size:
+            p = net.places[int(extra[0])].id
+            return (f"place {p} must hold {int(want[extra[0]])} token(s), has "
+                    f"{int(src[extra[0]])}, and no action or recovery takes tokens from it "
+                    f"(decided without search)")
+    return None
+
+
+def plan(net: Net, source: Any, target: Any = None, *, cover: Any = None,
+         all_paths: bool = False, by: str = "count", max_states: int | None = None,
+         timeout: float | None = None, max_paths: int = DEFAULT_MAX_PATHS) -> PlanResult:
+    """Find the firing sequence(s) of choosable transitions from ``source`` to a target.
+
+    Parameters
+    ----------
+    net:
+        The net; only its ``action`` and ``recovery`` transitions are fired.
+    source:
+        The start marking: a vector over the places or ``{place: tokens}``.
+    target:
+        An exact target marking (vector or dict). Default: the net's ``goal``.
+    cover:
+        Instead of ``target``, a partial target: ``{place: tokens}``, a vector, or
+        ``(vector, mask)``; a marking reaches it when it holds at least those tokens.
+    all_paths:
+        List every shortest (``by="count"``) or cheapest (``by="cost"``) path, in
+        transition order, up to ``max_paths``; otherwise only the first.
+    by:
+        ``"count"`` fewest actions (breadth-first) or ``"cost"`` cheapest by
+        :attr:`Transition.cost` (A*/Dijkstra).
+    max_states, timeout:
+        Budgets: markings to expand, seconds. Hitting one raises BudgetExceeded.
+
+    Returns
+    -------
+    PlanResult
+        ``paths == [[]]`` when ``source`` already reaches the target.
+
+    Raises
+    ------
+    NoPath
+        The target is unreachable (the message says how much was explored; the exception
+        carries ``explored``).
+    BudgetExceeded
+        A budget ran out first.
+    InputError
+        Malformed markings, both ``target`` and ``cover``, or no target and no goal.
+    """
+    if by not in ("count", "cost"):
+        raise InputError(f"unknown plan order {by!r} (use 'count' or 'cost')")
+    if max_paths < 1:
+        raise InputError("max_paths must be at least 1")
+    src_vec = _vector(net, source, "source")
+    tgt = make_target(net, target, cover)
+    budget = _Budget(max_states, timeout)
+    comp = _compile(net)
+    src = tuple(int(x) for x in src_vec)
+
+    def result(paths: list[list[int]], explored: int, complete: bool, method: str,
+               seen: int) -> PlanResult:
+        named = [[comp.ids[j] for j in p] for p in paths]
+        cost = float(sum(comp.costs[j] for j in paths[0]))
+        return PlanResult(source=src_vec, target=tgt, paths=named, explored=explored,
+                          complete=complete, by=by, method=method, cost=cost, seen=seen)
+
+    if tgt.satisfied_by(src):
+        return result([[]], 0, True, "none", 1)
+    blocked = _static_block(net, comp, src_vec, tgt)
+    if blocked:
+        exc = NoPath(f"target unreachable from this marking: {blocked}")
+        exc.explored = 0  # type: ignore[attr-defined]
+        raise exc
+
+    uniform = len(set(comp.costs)) <= 1 and (not comp.costs or comp.costs[0] > 0)
+    if by == "count" or uniform:
+        layers, hits, explored, seen = _bfs(comp, src, tgt, all_paths, budget)
+        method = "bfs" if len(layers) <= 1 or isinstance(layers[-1].parent, list) \
+            else "bfs+numpy"
+        if not hits:
+            exc = NoPath(f"target unreachable from this marking: explored all {explored} "
+                         f"reachable markings")
+            exc.explored = explored  # type: ignore[attr-defined]
+            raise exc
+        if all_paths:
+            paths, complete = _all_bfs_paths(layers, hits, max_paths)
+        else:
+            paths, complete = [_first_path(layers, hits[0])], True
+        return result(paths, explored, complete, method, seen)
+
+    paths, complete, explored, seen, _best, method = _dijkstra(comp, src, tgt, all_paths,
+                                                              max_paths, budget)
+    if not paths:
+        exc = NoPath(f"target unreachable from this marking: explored {explored} markings "
+                     f"and none of the others can reach it")
+        exc.explored = explored  # type: ignore[attr-defined]
+        raise exc
+    return result(paths, explored, complete, method, seen)
+
+
+def iter_steps(net: Net, source: np.ndarray,
+               path: Sequence[str]) -> Iterator[tuple[str, np.ndarray]]:
+    """``(transition, marking after it)`` for each step of ``path`` from ``source``."""
+    m = np.asarray(source, dtype=np.int64)
+    for k, tid in enumerate(path, start=1):
+        m = net.fire(m, tid, step=k)
+        yield tid, m
