@@ -1,0 +1,228 @@
+"""Karp–Miller coverability graphs: finite answers about unbounded nets.
+
+The coverability graph (Karp & Miller 1969; Murata 1989, section V-A) explores markings
+over ``N ∪ {ω}``: when a new marking strictly covers a marking on its path from M0, the
+places that grew become ω ("as many tokens as you like"). The graph is always finite and
+decides, for any net:
+
+* the bound of each place (an integer, or ω when the place is unbounded);
+* which transitions can ever fire (a transition is dead, L0, exactly when no node of the
+  graph enables it, because a node covers every reachable marking and every node's finite
+  part is reachable with as many tokens in the ω places as wanted).
+
+It is built node by node in Python: use it on unbounded nets, where the array engine of
+:mod:`petrictl.analysis.statespace` stops; on bounded nets it equals the reachability
+graph, which :func:`~petrictl.analysis.statespace.explore` builds much faster.
+
+Example
+-------
+>>> from petrictl.net import NetBuilder
+>>> b = NetBuilder("pump")
+>>> b.add_place("a", tokens=1); b.add_place("b")
+>>> b.add_transition("t"); b.add_arc("a", "t"); b.add_arc("t", "a"); b.add_arc("t", "b")
+>>> cg = coverability(b.build())
+>>> cg.bounds_by_place(), cg.witness["b"]
+({'a': 1, 'b': 'omega'}, ['t'])
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from petrictl.analysis.statespace import _initial
+from petrictl.net import Net
+
+__all__ = ["OMEGA", "CoverabilityGraph", "coverability"]
+
+#: The value that stands for ω in coverability markings (far above any real count).
+OMEGA = np.iinfo(np.int64).max // 4
+
+
+@dataclass(frozen=True, eq=False)
+class CoverabilityGraph:
+    """A Karp–Miller coverability graph.
+
+    ``markings[i]`` holds node ``i`` with :data:`OMEGA` for ω; edges are ``(src, tr, dst)``
+    arrays; ``witness[p]`` is, for every ω place ``p``, the firing sequence along the tree
+    from M0 to the node where ``p`` first became ω, and ``pump_from[p]`` the position in it
+    of the covered ancestor (repeating the rest adds tokens to ``p``). ``exact[p]`` is True
+    when that sequence is fireable as is in the real net (no ω on the way).
+    """
+
+    net: Net
+    markings: np.ndarray
+    src: np.ndarray
+    dst: np.ndarray
+    tr: np.ndarray
+    parent: np.ndarray
+    parent_tr: np.ndarray
+    complete: bool
+    cut: str | None
+    seconds: float
+    witness: dict[str, list[str]] = field(default_factory=dict)
+    pump_from: dict[str, int] = field(default_factory=dict)
+    exact: dict[str, bool] = field(default_factory=dict)
+
+    def n_nodes(self) -> int:
+        """Number of nodes."""
+        return int(self.markings.shape[0])
+
+    def n_edges(self) -> int:
+        """Number of edges."""
+        return len(self.src)
+
+    @property
+    def omega(self) -> np.ndarray:
+        """Boolean mask over places: unbounded (ω in some node)."""
+        if self.n_nodes() == 0:
+            return np.zeros(self.net.n_places, dtype=bool)
+        return np.any(self.markings >= OMEGA, axis=0)
+
+    @property
+    def bounded(self) -> bool:
+        """True when no place is ω (only meaningful when ``complete``)."""
+        return not bool(self.omega.any())
+
+    def bounds(self) -> list[int | None]:
+        """Per place: the maximum token count, or None for ω."""
+        om = self.omega
+        top = self.markings.max(axis=0) if self.n_nodes() else np.zeros(self.net.n_places)
+        return [None if om[p] else int(top[p]) for p in range(self.net.n_places)]
+
+    def bounds_by_place(self) -> dict[str, int | str]:
+        """``{place: bound or "omega"}``."""
+        return {pid: ("omega" if b is None else b)
+                for pid, b in zip(self.net.place_ids, self.bounds(), strict=True)}
+
+    def fireable(self) -> np.ndarray:
+        """Boolean mask over transitions: which can fire in some reachable marking."""
+        out = np.zeros(self.net.n_transitions, dtype=bool)
+        out[np.asarray(self.tr, dtype=np.int64)] = True
+        return out
+
+    def dead(self) -> list[str]:
+        """Ids of the transitions that can never fire (L0); exact when ``complete``."""
+        f = self.fireable()
+        return [t for i, t in enumerate(self.net.transition_ids) if not f[i]]
+
+    def path_to(self, i: int) -> list[str]:
+        """Transition ids along the tree from M0 to node ``i``."""
+        out: list[str] = []
+        i = int(i)
+        while self.parent[i] >= 0:
+            out.append(self.net.transition_ids[int(self.parent_tr[i])])
+            i = int(self.parent[i])
+        out.reverse()
+        return out
+
+    def marking_dict(self, i: int) -> dict[str, int | str]:
+        """Node ``i`` as ``{place: tokens or "omega"}`` (marked places only)."""
+        m = self.markings[int(i)]
+        return {self.net.place_ids[p]: ("omega" if m[p] >= OMEGA else int(m[p]))
+                for p in np.flatnonzero(m)}
+
+
+def coverability(net: Net, m0: Any = None, *, max_nodes: int | None = None,
+                 timeout: float | None = None) -> CoverabilityGraph:
+    """Build the Karp–Miller coverability graph of ``net`` from ``m0``.
+
+    Nodes with equal ω-markings are merged (a graph, not a tree); acceleration compares a
+    new marking with every ancestor on its tree path, as in Karp and Miller's tree, so the
+    construction terminates. ``max_nodes``/``timeout`` stop it with ``complete=False``.
+    """
+    t0 = time.perf_counter()
+    vec0 = _initial(net, m0)
+    pre = net.pre.astype(np.int64)
+    inc = net.incidence.astype(np.int64)
+    nodes: list[np.ndarray] = [vec0.copy()]
+    parent = [-1]
+    ptr = [-1]
+    index = {vec0.tobytes(): 0}
+    src: list[int] = []
+    dst: list[int] = []
+    trs: list[int] = []
+    witness: dict[str, list[str]] = {}
+    pump_from: dict[str, int] = {}
+    exact: dict[str, bool] = {}
+    queue = deque([0])
+    complete, cut = True, None
+    ids = net.transition_ids
+
+    def tree_path(i: int) -> list[int]:
+        out = []
+        while i >= 0:
+            out.append(i)
+            i = parent[i]
+        out.reverse()
+        return out
+
+    while queue:
+        if timeout is not None and time.perf_counter() - t0 > timeout:
+            complete, cut = False, f"timeout {timeout:g}s"
+            break
+        i = queue.popleft()
+        m = nodes[i]
+        om = m >= OMEGA
+        enabled = np.flatnonzero(np.all(pre <= m[None, :], axis=1))
+        path = None
+        for t in enabled:
+            new = m + inc[t]
+            new[om] = OMEGA
+            if path is None:
+                path = tree_path(i)
+            # accelerate against every ancestor (including i) until nothing changes
+            changed = True
+            became: np.ndarray | None = None
+            anc_at = -1
+            while changed:
+                changed = False
+                for depth, a in enumerate(path):
+                    ma = nodes[a]
+                    if np.all(new >= ma) and np.any(new > ma):
+                        grow = (new > ma) & (new < OMEGA)
+                        if grow.any():
+                            new[grow] = OMEGA
+                            became = grow if became is None else (became | grow)
+                            anc_at = depth if anc_at < 0 else anc_at
+                            changed = True
+            key = new.tobytes()
+            j = index.get(key)
+            if j is None:
+                if max_nodes is not None and len(nodes) >= max_nodes:
+                    complete, cut = False, f"max-states {max_nodes}"
+                    queue.clear()
+                    break
+                j = len(nodes)
+                nodes.append(new)
+                parent.append(i)
+                ptr.append(int(t))
+                index[key] = j
+                queue.append(j)
+                if became is not None:
+                    seq = [ids[ptr[k]] for k in path[1:]] + [ids[int(t)]]
+                    real = not bool(om.any()) and all(
+                        not np.any(nodes[k] >= OMEGA) for k in path)
+                    for p in np.flatnonzero(became):
+                        pid = net.place_ids[p]
+                        if pid not in witness:
+                            witness[pid] = seq
+                            pump_from[pid] = anc_at
+                            exact[pid] = real
+            src.append(i)
+            dst.append(j)
+            trs.append(int(t))
+        if not complete:
+            break
+
+    markings = np.array(nodes, dtype=np.int64).reshape(len(nodes), net.n_places)
+    return CoverabilityGraph(
+        net=net, markings=markings, src=np.array(src, dtype=np.int64),
+        dst=np.array(dst, dtype=np.int64), tr=np.array(trs, dtype=np.int64),
+        parent=np.array(parent, dtype=np.int64), parent_tr=np.array(ptr, dtype=np.int64),
+        complete=complete, cut=cut, seconds=time.perf_counter() - t0, witness=witness,
+        pump_from=pump_from, exact=exact)
