@@ -1,0 +1,90 @@
+"""Shared test helpers and fixtures: the paper's net, the contest models, the example nets.
+
+The helpers are plain functions too (``from conftest import kanban``), because tests that
+are parametrised or property-based need nets outside fixtures. Every model is read from
+this repository (``tests/data/``, ``nets/``), never from ``../shared``, so a fresh clone
+passes on its own.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+import pytest
+
+from petrictl.net import Net
+
+TESTS = Path(__file__).resolve().parent
+DATA = TESTS / "data"
+ROOT = TESTS.parent
+NETS = ROOT / "nets"
+BLOCKS3_YAML = NETS / "blocks3" / "net.yaml"
+BLOCKS3_PNML = NETS / "blocks3" / "net.pnml"
+KANBAN_PNML = DATA / "Kanban-PT-02000.pnml"
+FMS2_PNML = DATA / "fms-2.pnml"
+#: The contest models the tests carry (public benchmark data, see tests/data/README.md).
+SHARED_MODELS = (KANBAN_PNML, FMS2_PNML)
+
+
+def is_net_yaml(path: Path) -> bool:
+    """True for a YAML net file (top-level ``petrictl:`` or ``places:``), not a scene or demo."""
+    import re
+
+    text = path.read_text(encoding="utf-8")
+    return re.search(r"^(petrictl|places)\s*:", text, flags=re.MULTILINE) is not None
+
+
+#: Every net in YAML under nets/ (scenes and demonstration scripts left out).
+EXAMPLE_YAMLS = tuple(p for p in sorted(NETS.glob("**/*.yaml")) if is_net_yaml(p))
+#: The places of Kanban-PT-02000 that hold 2000 cards (N in Kanban-PT-0000N).
+KANBAN_CARD_PLACES = ("P1", "P2", "P3", "P4")
+
+
+@lru_cache(maxsize=None)
+def _read(path: str) -> Net:
+    from petrictl.io import read_net
+
+    return read_net(path)
+
+
+def blocks3() -> Net:
+    """The paper's Figure 3 net (nets/blocks3/net.yaml)."""
+    return _read(str(BLOCKS3_YAML))
+
+
+@lru_cache(maxsize=None)
+def kanban(n: int) -> Net:
+    """Kanban-PT-0000N: the contest's Kanban net with the four 2000-card places set to ``n``."""
+    base = _read(str(KANBAN_PNML))
+    initial = base.marking_dict(base.initial)
+    assert {p for p, k in initial.items() if k == 2000} == set(KANBAN_CARD_PLACES)
+    return base.with_marking("initial", {p: (n if k == 2000 else k) for p, k in initial.items()})
+
+
+def fms2() -> Net:
+    """The flexible manufacturing system with N=2 (22 places, 20 transitions)."""
+    return _read(str(FMS2_PNML))
+
+
+def example(name: str) -> Net:
+    """An example net by its path under nets/ without ``.yaml``, e.g. ``classic/workcell``."""
+    return _read(str(NETS / f"{name}.yaml"))
+
+
+@pytest.fixture
+def blocks3_net() -> Net:
+    """The paper's Figure 3 net."""
+    return blocks3()
+
+
+@pytest.fixture
+def data_dir() -> Path:
+    """tests/data."""
+    return DATA
+
+
+@pytest.fixture
+def nets_dir() -> Path:
+    """The repository's nets/ directory."""
+    return NETS
