@@ -8,7 +8,7 @@ passes on its own.
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import pytest
@@ -41,7 +41,7 @@ EXAMPLE_YAMLS = tuple(p for p in sorted(NETS.glob("**/*.yaml")) if is_net_yaml(p
 KANBAN_CARD_PLACES = ("P1", "P2", "P3", "P4")
 
 
-@lru_cache(maxsize=None)
+@cache
 def _read(path: str) -> Net:
     from petrictl.io import read_net
 
@@ -53,7 +53,7 @@ def blocks3() -> Net:
     return _read(str(BLOCKS3_YAML))
 
 
-@lru_cache(maxsize=None)
+@cache
 def kanban(n: int) -> Net:
     """Kanban-PT-0000N: the contest's Kanban net with the four 2000-card places set to ``n``."""
     base = _read(str(KANBAN_PNML))
