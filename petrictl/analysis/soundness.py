@@ -1,0 +1,527 @@
+"""Task soundness of a task net, and the check that a recovery subnet keeps it sound.
+
+Two verdicts, both decided on the reachability graph built by
+:func:`petrictl.analysis.statespace.explore`, each violation with its witness (the firing
+sequence from the initial marking to the marking where it shows):
+
+:func:`task_soundness` — the workflow-net notion of van der Aalst adapted to task nets
+(DESIGN.md, "Analysis"): the net is *bounded*; it has the *option to complete* (from
+every reachable marking a marking covering the goal is reachable); *no dead transitions*
+(every transition fires in some reachable marking); *no deadlock but the goal* (every
+reachable marking that enables nothing covers the goal).
+
+:func:`recovery_check` — the five rules for an extended net N' against the net N it came
+from: (1) each place of N keeps its bound (a safe net stays safe); (2) no transition of N
+drops a liveness level; (3) every new transition is at least L1; (4) option to complete
+from every reachable marking of N', the new error markings included; (5) every place
+invariant of N extends to N' with its coefficients on the places of N unchanged.
+
+Choosable and outcome transitions
+---------------------------------
+The world takes ``outcome`` transitions (an action that ended differently); the robot
+chooses ``action`` and ``recovery`` transitions. Reachable markings are therefore
+explored with *all* transitions (every marking the world can produce must be judged),
+while the *option to complete* asks whether the robot can still finish: a marking
+covering the goal must be reachable along *choosable* transitions only. A net whose only
+way to the goal is a lucky outcome fails it. In a net without outcome transitions both
+readings agree. Liveness levels (rules 2 and 3) and dead transitions are judged on the
+whole graph, since an outcome transition is a behaviour of the world that must stay
+possible, not a choice.
+
+Rule 5 for task nets
+--------------------
+Where places carry object states, rule 5 is the conservation law of each object: the
+places of every object of N that hold one token in N must, with the new places, still
+form an invariant (each object holds exactly one token). Other minimal invariants of N are
+artefacts of the demonstrated order (in the paper's net ``p3 + p6 + p7`` — "blue not yet
+under green, or red under green" — is invariant only because t3 moves all three objects
+at once); a recovery may rightly break them, so they are listed in the report as
+``invariants_not_extended`` but are not violations. Nets without object states check every
+minimal place invariant of N.
+
+References
+----------
+W.M.P. van der Aalst, "The application of Petri nets to workflow management", 1998.
+T. Murata, "Petri nets: properties, analysis and applications", Proc. IEEE 77(4), 1989.
+G. Chang, D. Kulić, "Robot task error recovery using Petri nets learned from
+demonstration", ICAR 2013.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from petrictl.errors import BudgetExceeded, InputError, Violated
+from petrictl.net import Net, format_marking
+
+__all__ = [
+    "LEVELS",
+    "RECOVERY_RULES",
+    "TASK_RULES",
+    "SoundnessReport",
+    "Violation",
+    "liveness_levels",
+    "option_to_complete",
+    "recovery_check",
+    "task_soundness",
+]
+
+#: Liveness levels in increasing order (L2 and L3 coincide on a finite graph: "on a cycle").
+LEVELS = ("L0", "L1", "L2", "L3", "L4")
+
+TASK_RULES = ("bounded", "option_to_complete", "no_dead_transitions", "no_deadlock_but_goal")
+RECOVERY_RULES = ("bounds_kept", "liveness_kept", "new_transitions_fire", "option_to_complete",
+                  "invariants_kept")
+
+
+@dataclass(frozen=True)
+class Violation:
+    """One broken rule: what, the firing sequence from M0 that shows it, and where."""
+
+    rule: str
+    message: str
+    witness: list[str]
+    marking: dict[str, int]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"rule": self.rule, "message": self.message, "witness": list(self.witness),
+                "marking": dict(self.marking)}
+
+
+@dataclass
+class SoundnessReport:
+    """The verdict with its evidence. ``rules`` maps each rule to ok / violated / unknown."""
+
+    net: str
+    method: str
+    goal: dict[str, int]
+    rules: dict[str, str]
+    violations: list[Violation] = field(default_factory=list)
+    states: int = 0
+    edges: int = 0
+    seconds: float = 0.0
+    against: str | None = None
+    details: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def sound(self) -> bool:
+        """True when no rule is violated (and none is unknown)."""
+        return all(v == "ok" for v in self.rules.values())
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "sound": self.sound,
+            "net": self.net,
+            "method": self.method,
+            "goal": self.goal,
+            "rules": dict(self.rules),
+            "violations": [v.to_dict() for v in self.violations],
+            "states": self.states,
+            "edges": self.edges,
+            "seconds": round(self.seconds, 6),
+        }
+        if self.against is not None:
+            out["against"] = self.against
+        out.update(self.details)
+        return out
+
+
+# ----- the state space ------------------------------------------------------------------------
+def _explore(net: Net, m0: np.ndarray, max_states: int | None, timeout: float | None) -> Any:
+    """Explore with the engine; an incomplete graph is a BudgetExceeded (exit 3)."""
+    from petrictl.analysis.statespace import explore
+
+    ss = explore(net, m0, max_states=max_states, timeout=timeout)
+    if not ss.complete:
+        raise BudgetExceeded(
+            f"{net.name}: state space not fully explored ({ss.cut or 'budget'}): "
+            f"{ss.n_states()} markings and {ss.n_edges()} edges seen, no verdict",
+            explored=ss.n_states(), partial=ss)
+    return ss
+
+
+def _unbounded_info(exc: Violated) -> tuple[list[str], list[str], dict[str, int]] | None:
+    """(places, witness, marking) of the engine's Unbounded error, None for other errors."""
+    places = getattr(exc, "places", None)
+    if places is None:
+        return None
+    marking = getattr(exc, "marking", None) or {}
+    if not isinstance(marking, dict):
+        marking = {}
+    return list(places), list(getattr(exc, "witness", []) or []), marking
+
+
+def _remaining(deadline: float | None) -> float | None:
+    if deadline is None:
+        return None
+    left = deadline - time.monotonic()
+    if left <= 0:
+        raise BudgetExceeded("timeout reached before the analysis finished")
+    return left
+
+
+# ----- graph algorithms on the arrays -----------------------------------------------------------
+def _covers(markings: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    return np.all(markings >= goal[None, :], axis=1)
+
+
+def option_to_complete(ss: Any, goal: np.ndarray, choosable: np.ndarray) -> np.ndarray:
+    """Boolean per state: can a marking covering ``goal`` be reached along choosable edges?
+
+    Backward breadth-first search from the goal-covering states over the reversed edges
+    whose transition is choosable (``choosable`` is a mask over the transitions).
+    """
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import breadth_first_order
+
+    n = ss.n_states()
+    target = _covers(ss.markings, goal)
+    keep = choosable[ss.tr] if ss.n_edges() else np.zeros(0, dtype=bool)
+    rev_src = np.concatenate([ss.dst[keep], np.full(int(target.sum()), n)])
+    rev_dst = np.concatenate([ss.src[keep], np.flatnonzero(target)])
+    graph = csr_matrix((np.ones(len(rev_src), dtype=np.int32), (rev_src, rev_dst)),
+                       shape=(n + 1, n + 1))
+    order = breadth_first_order(graph, n, directed=True, return_predecessors=False)
+    can = np.zeros(n + 1, dtype=bool)
+    can[order] = True
+    return can[:n]
+
+
+@dataclass(frozen=True)
+class _Liveness:
+    """Levels per transition with the states that witness a level not reached."""
+
+    levels: dict[str, str]
+    fire_state: dict[str, int]  # a state where t is enabled (source of a t-edge)
+    no_t_terminal: dict[str, int]  # a state in a terminal component without t
+
+
+def liveness_levels(ss: Any) -> dict[str, str]:
+    """Murata's liveness level of every transition on a finite reachability graph.
+
+    L0 never fires; L1 fires in some reachable marking; L3 (= L2 here) labels an edge
+    inside a strongly connected component, i.e. lies on a cycle; L4 labels an edge in
+    every terminal strongly connected component.
+    """
+    return _liveness(ss).levels
+
+
+def _liveness(ss: Any) -> _Liveness:
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    net = ss.net
+    n = ss.n_states()
+    src, dst, tr = ss.src, ss.dst, ss.tr
+    graph = csr_matrix((np.ones(len(src), dtype=np.int32), (src, dst)), shape=(n, n))
+    _, comp = connected_components(graph, directed=True, connection="strong")
+    leaving = comp[src] != comp[dst]
+    nonterminal = np.zeros(int(comp.max()) + 1 if n else 0, dtype=bool)
+    nonterminal[comp[src[leaving]]] = True
+    terminal_comps = np.flatnonzero(~nonterminal)
+    # the first (lowest, so closest to M0) state of each terminal component
+    first_state = np.full(len(nonterminal), n, dtype=np.int64)
+    np.minimum.at(first_state, comp, np.arange(n))
+    levels: dict[str, str] = {}
+    fire_state: dict[str, int] = {}
+    no_t: dict[str, int] = {}
+    inside = ~leaving
+    for t, tid in enumerate(net.transition_ids):
+        edges = tr == t
+        if not edges.any():
+            levels[tid] = "L0"
+            continue
+        fire_state[tid] = int(src[edges].min())
+        with_t = np.zeros(len(nonterminal), dtype=bool)
+        with_t[comp[src[edges]]] = True
+        missing = terminal_comps[~with_t[terminal_comps]]
+        if len(missing) == 0:
+            levels[tid] = "L4"
+            continue
+        no_t[tid] = int(first_state[missing].min())
+        levels[tid] = "L3" if np.any(edges & inside) else "L1"
+    return _Liveness(levels, fire_state, no_t)
+
+
+def _goal_of(net: Net, goal: np.ndarray | None) -> np.ndarray:
+    if goal is not None:
+        g = np.asarray(goal, dtype=np.int64)
+        if g.shape != (net.n_places,):
+            raise InputError(f"goal marking has {g.shape[0]} entries, net {net.name!r} has "
+                             f"{net.n_places} places")
+        return g
+    if net.goal is None:
+        raise InputError(f"net {net.name!r} has no goal marking: store one as 'goal' or "
+                         f"give --goal")
+    return net.goal
+
+
+# ----- task soundness ---------------------------------------------------------------------------
+def task_soundness(net: Net, goal: np.ndarray | None = None, *, max_states: int | None = None,
+                   timeout: float | None = None) -> SoundnessReport:
+    """Decide task soundness of ``net`` with ``goal`` (default: the net's ``goal`` marking).
+
+    Returns a :class:`SoundnessReport`; a rule that fails gives one :class:`Violation`
+    with the shortest witness found (breadth-first order). Raises
+    :class:`BudgetExceeded` when the budget stops the exploration first, and
+    :class:`InputError` when there is no goal.
+
+    >>> from petrictl.io import read_net
+    >>> report = task_soundness(read_net("nets/blocks3/net.yaml"))  # doctest: +SKIP
+    >>> report.sound, report.states                                  # doctest: +SKIP
+    (True, 5)
+    """
+    t0 = time.monotonic()
+    g = _goal_of(net, goal)
+    report = SoundnessReport(net=net.name, method="reachability graph (explicit, breadth-first)",
+                             goal=net.marking_dict(g), rules=dict.fromkeys(TASK_RULES, "unknown"))
+    try:
+        ss = _explore(net, net.initial, max_states, timeout)
+    except Violated as exc:
+        info = _unbounded_info(exc)
+        if info is None:
+            raise
+        places, witness, marking = info
+        report.method = "coverability (Karp-Miller)"
+        report.rules["bounded"] = "violated"
+        report.violations.append(Violation(
+            "bounded", f"the net is unbounded: {', '.join(places)} can grow without limit "
+                       f"(repeat the end of the witness); the other rules are not decided",
+            witness, marking))
+        report.seconds = time.monotonic() - t0
+        return report
+    report.rules["bounded"] = "ok"
+    report.states, report.edges = ss.n_states(), ss.n_edges()
+
+    def at(i: int) -> tuple[list[str], dict[str, int]]:
+        return ss.path_to(int(i)), net.marking_dict(ss.marking(int(i)))
+
+    can = option_to_complete(ss, g, net.choosable)
+    stuck = np.flatnonzero(~can)
+    if len(stuck):
+        report.rules["option_to_complete"] = "violated"
+        w, m = at(stuck[0])
+        report.violations.append(Violation(
+            "option_to_complete",
+            f"from marking {format_marking(net, ss.marking(int(stuck[0])))} no choosable "
+            f"firing sequence reaches the goal ({len(stuck)} of {ss.n_states()} reachable "
+            f"markings are stuck like this)", w, m))
+    else:
+        report.rules["option_to_complete"] = "ok"
+
+    fired = np.zeros(net.n_transitions, dtype=bool)
+    fired[ss.tr] = True
+    dead = [net.transition_ids[t] for t in np.flatnonzero(~fired)]
+    report.rules["no_dead_transitions"] = "violated" if dead else "ok"
+    for tid in dead:
+        report.violations.append(Violation(
+            "no_dead_transitions",
+            f"transition {tid} is dead: no reachable marking enables it "
+            f"(needs {format_marking(net, net.vector(net.preset(tid)))})",
+            [], net.marking_dict(net.initial)))
+
+    deadlocks = np.asarray(ss.deadlocks(), dtype=np.int64)
+    bad = deadlocks[~_covers(ss.markings[deadlocks], g)] if len(deadlocks) else deadlocks
+    if len(bad):
+        report.rules["no_deadlock_but_goal"] = "violated"
+        first = int(bad.min())
+        w, m = at(first)
+        report.violations.append(Violation(
+            "no_deadlock_but_goal",
+            f"deadlock at {format_marking(net, ss.marking(first))}, which does not cover the "
+            f"goal ({len(bad)} such deadlock(s) of {len(deadlocks)})", w, m))
+    else:
+        report.rules["no_deadlock_but_goal"] = "ok"
+    report.details["deadlocks"] = len(deadlocks)
+    report.seconds = time.monotonic() - t0
+    return report
+
+
+# ----- the recovery check -----------------------------------------------------------------------
+def _check_extension(extended: Net, base: Net) -> None:
+    """InputError unless ``extended`` holds ``base`` unchanged (same ids, arcs, M0 on base)."""
+    problems = []
+    missing_p = [p for p in base.place_ids if p not in extended.place_index]
+    missing_t = [t for t in base.transition_ids if t not in extended.transition_index]
+    if missing_p:
+        problems.append(f"places {', '.join(missing_p)} of the base net are missing")
+    if missing_t:
+        problems.append(f"transitions {', '.join(missing_t)} of the base net are missing")
+    if not problems:
+        pi = [extended.place_index[p] for p in base.place_ids]
+        for t in base.transition_ids:
+            te, tb = extended.transition_index[t], base.transition_index[t]
+            if not (np.array_equal(extended.pre[te, pi], base.pre[tb])
+                    and np.array_equal(extended.post[te, pi], base.post[tb])):
+                problems.append(f"transition {t} has different arcs than in the base net")
+        if not np.array_equal(extended.initial[pi], base.initial):
+            problems.append("the initial marking differs from the base net's on its places")
+    if problems:
+        raise InputError(f"net {extended.name!r} is not an extension of base net "
+                         f"{base.name!r}: " + "; ".join(problems))
+
+
+def recovery_check(extended: Net, base: Net, *, goal: np.ndarray | None = None,
+                   max_states: int | None = None,
+                   timeout: float | None = None) -> SoundnessReport:
+    """Check the five rules of DESIGN.md for the extended net ``extended`` against ``base``.
+
+    ``goal`` is a marking of ``extended`` (default: its stored ``goal``). Raises
+    :class:`InputError` when ``extended`` does not contain ``base`` unchanged or when
+    ``base`` is unbounded, :class:`BudgetExceeded` when the budget stops an exploration.
+    """
+    from petrictl.analysis.invariants import extend_semiflow, object_conservation, place_invariants
+
+    t0 = time.monotonic()
+    deadline = None if timeout is None else t0 + timeout
+    _check_extension(extended, base)
+    g = _goal_of(extended, goal)
+    report = SoundnessReport(net=extended.name, against=base.name,
+                             method="reachability graphs of both nets (explicit, breadth-first)",
+                             goal=extended.marking_dict(g),
+                             rules=dict.fromkeys(RECOVERY_RULES, "unknown"))
+    try:
+        ss_base = _explore(base, base.initial, max_states, _remaining(deadline))
+    except Violated as exc:
+        info = _unbounded_info(exc)
+        if info is None:
+            raise
+        raise InputError(f"base net {base.name!r} is unbounded ({', '.join(info[0])} grow); "
+                         f"the recovery check compares against a bounded net") from None
+    try:
+        ss = _explore(extended, extended.initial, max_states, _remaining(deadline))
+    except Violated as exc:
+        info = _unbounded_info(exc)
+        if info is None:
+            raise
+        places, witness, marking = info
+        report.method = "coverability (Karp-Miller)"
+        report.rules["bounds_kept"] = "violated"
+        report.violations.append(Violation(
+            "bounds_kept", f"the extended net is unbounded: {', '.join(places)} can grow "
+                           f"without limit; the other rules are not decided", witness, marking))
+        report.seconds = time.monotonic() - t0
+        return report
+    report.states, report.edges = ss.n_states(), ss.n_edges()
+    net = extended
+    pi = np.array([net.place_index[p] for p in base.place_ids], dtype=np.int64)
+
+    def at(i: int) -> tuple[list[str], dict[str, int]]:
+        return ss.path_to(int(i)), net.marking_dict(ss.marking(int(i)))
+
+    def rule(name: str, found: list[Violation]) -> None:
+        report.rules[name] = "violated" if found else "ok"
+        report.violations.extend(found)
+
+    # (1) bounds kept
+    found = []
+    bound_base = ss_base.markings.max(axis=0) if ss_base.n_states() else np.zeros(0)
+    bound_ext = ss.markings[:, pi].max(axis=0)
+    for k in np.flatnonzero(bound_ext > bound_base):
+        p = base.place_ids[k]
+        i = int(np.argmax(ss.markings[:, pi[k]]))
+        w, m = at(i)
+        found.append(Violation(
+            "bounds_kept", f"place {p} holds up to {int(bound_ext[k])} token(s), "
+                           f"{int(bound_base[k])} in the base net", w, m))
+    rule("bounds_kept", found)
+
+    # (2) no original transition drops a level, (3) every new transition fires
+    live_base = _liveness(ss_base)
+    live = _liveness(ss)
+    found = []
+    for tid in base.transition_ids:
+        before, after = live_base.levels[tid], live.levels[tid]
+        if LEVELS.index(after) >= LEVELS.index(before):
+            continue
+        if after == "L0":
+            w, m = [], net.marking_dict(net.initial)
+            why = "it never fires any more"
+        elif before == "L4":
+            w, m = at(live.no_t_terminal[tid])
+            why = "after the witness it can never fire again"
+        else:
+            w, m = at(live.fire_state[tid])
+            why = "it still fires (after the witness) but lies on no cycle any more"
+        found.append(Violation("liveness_kept", f"transition {tid} drops from {before} to "
+                                                f"{after}: {why}", w, m))
+    rule("liveness_kept", found)
+    new_ts = [t for t in net.transition_ids if t not in base.transition_index]
+    rule("new_transitions_fire", [
+        Violation("new_transitions_fire",
+                  f"new transition {tid} is dead (L0): no reachable marking enables it "
+                  f"(needs {format_marking(net, net.vector(net.preset(tid)))})",
+                  [], net.marking_dict(net.initial))
+        for tid in new_ts if live.levels[tid] == "L0"])
+
+    # (4) option to complete, judged on choosable transitions
+    can = option_to_complete(ss, g, net.choosable)
+    stuck = np.flatnonzero(~can)
+    found = []
+    if len(stuck):
+        first = int(stuck[0])
+        w, m = at(first)
+        new_p = [p for p in net.place_ids if p not in base.place_index]
+        is_new = bool(np.any(ss.marking(first)[[net.place_index[p] for p in new_p]])) \
+            if new_p else False
+        found.append(Violation(
+            "option_to_complete",
+            f"from marking {format_marking(net, ss.marking(first))}"
+            f"{' (an error marking of the new places)' if is_new else ''} no choosable "
+            f"firing sequence reaches the goal ({len(stuck)} of {ss.n_states()} reachable "
+            f"markings are stuck like this)", w, m))
+    rule("option_to_complete", found)
+
+    # (5) place invariants extend
+    found = []
+    laws = {o: law for o, law in object_conservation(base).items() if law.holds}
+    laws_ext = object_conservation(net)
+    if laws:
+        targets = [(f"object {o}", dict.fromkeys(law.places, 1)) for o, law in laws.items()]
+    else:
+        targets = [("invariant " + " + ".join(f"{c}*{p}" if c != 1 else p
+                                              for p, c in inv.items()), inv)
+                   for inv in place_invariants(base)]
+    extensions = {}
+    for label, inv in targets:
+        ext = extend_semiflow(net, inv, base.place_ids)
+        if ext is not None:
+            extensions[label] = ext["invariant"]
+            continue
+        obj = label.removeprefix("object ") if label.startswith("object ") else None
+        # where does it show? a reachable marking where the weighted sum changes
+        y = np.zeros(net.n_places, dtype=np.int64)
+        for p, c in inv.items():
+            y[net.place_index[p]] = c
+        if obj is not None and obj in laws_ext:
+            y[[net.place_index[p] for p in laws_ext[obj].places]] = 1
+        sums = ss.markings @ y
+        moved = np.flatnonzero(sums != sums[0])
+        breaking = [net.transition_ids[t] for t in np.flatnonzero(net.incidence @ y)]
+        if len(moved):
+            w, m = at(int(moved[0]))
+            where = f"reaches {int(sums[moved[0]])} token(s) where M0 has {int(sums[0])}"
+        else:
+            w, m = [], net.marking_dict(net.initial)
+            where = "no reachable marking shows it yet"
+        what = (f"{label} no longer holds exactly one token" if obj is not None
+                else f"{label} does not extend to the new places")
+        found.append(Violation(
+            "invariants_kept",
+            f"{what}: transitions {', '.join(breaking) or '(none)'} change it; the sum "
+            f"{where}", w, m))
+    rule("invariants_kept", found)
+    if laws:
+        lost = [inv for inv in place_invariants(base)
+                if extend_semiflow(net, inv, base.place_ids) is None]
+        report.details["invariants_not_extended"] = lost
+    report.details["extended_invariants"] = extensions
+    report.details["levels"] = {"base": live_base.levels, "extended": live.levels}
+    report.details["new_transitions"] = new_ts
+    report.details["new_places"] = [p for p in net.place_ids if p not in base.place_index]
+    report.seconds = time.monotonic() - t0
+    return report
