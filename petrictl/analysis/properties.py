@@ -25,14 +25,22 @@ Example
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
-from petrictl.analysis.statespace import StateSpace
+from petrictl.analysis.statespace import StateSpace, Unbounded, explore
 from petrictl.errors import BudgetExceeded
+from petrictl.net import Net
 
-__all__ = ["LEVELS", "Bounds", "Liveness", "bounds", "liveness", "strong_components"]
+__all__ = ["DEFAULT_COVERABILITY_NODES", "LEVELS", "Boundedness", "Bounds", "Liveness",
+           "NetLiveness", "boundedness", "bounds", "liveness", "net_liveness",
+           "strong_components"]
+
+#: Node budget of the coverability graph when the caller gives none (it is built in Python).
+DEFAULT_COVERABILITY_NODES = 200_000
 
 #: The levels in increasing strength; ``L2`` is never reported apart from ``L3`` because
 #: on a finite graph they coincide.
@@ -173,3 +181,134 @@ def _require_complete(ss: StateSpace) -> None:
         raise BudgetExceeded(
             f"state space incomplete ({ss.cut}): explored {ss.n_states()} markings and "
             f"{ss.n_edges()} edges", explored=ss.n_states(), partial=ss)
+
+
+# ----- whole-net verdicts (explore, and coverability when the net is unbounded) -------------
+@dataclass(frozen=True)
+class Boundedness:
+    """Whether a net is bounded, and each place's bound.
+
+    ``bounded`` is True, False, or None when a budget cut the answer short. ``places``
+    maps each place to its bound, ``"omega"`` when it is unbounded, or ``"unknown"``.
+    ``witness`` is a firing sequence from M0; on an unbounded net, firing it reaches a
+    marking that strictly covers the one reached after ``witness[:pump_from]``, so
+    repeating ``witness[pump_from:]`` grows the places in ``growing``. ``witnesses``
+    holds one sequence per ω place (exact ones from the explorer, the others along the
+    coverability tree) and, on a bounded net, one per place to a marking where it peaks.
+    """
+
+    bounded: bool | None
+    places: dict[str, int | str]
+    bound: int | str | None
+    safe: bool | None
+    witness: list[str]
+    pump_from: int | None
+    growing: list[str]
+    witnesses: dict[str, list[str]]
+    method: str
+    complete: bool
+    cut: str | None
+    states: int
+    seconds: float
+    max_tokens_per_marking: int | str | None = None
+
+
+def boundedness(net: Net, m0: Any = None, *, max_states: int | None = None,
+                timeout: float | None = None) -> Boundedness:
+    """Decide boundedness of ``net`` from ``m0`` and compute every place's bound.
+
+    The array explorer runs first (its LP bound or its covering check proves
+    boundedness, or finds a real witness of unboundedness); on an unbounded net the
+    Karp–Miller coverability graph then gives the exact set of ω places and the finite
+    bounds of the others.
+    """
+    from petrictl.analysis.coverability import coverability
+
+    t0 = time.perf_counter()
+    try:
+        ss = explore(net, m0, max_states=max_states, timeout=timeout)
+    except Unbounded as u:
+        left = None if timeout is None else max(0.0, timeout - (time.perf_counter() - t0))
+        cg = coverability(net, m0, max_nodes=max_states or DEFAULT_COVERABILITY_NODES,
+                          timeout=left)
+        witnesses = {p: list(u.witness) for p in u.places}
+        if cg.complete:
+            places: dict[str, int | str] = dict(cg.bounds_by_place())
+            for p, seq in cg.witness.items():
+                witnesses.setdefault(p, list(seq))
+            method = "Karp-Miller coverability graph"
+        else:
+            places = {p: ("omega" if p in u.places else "unknown") for p in net.place_ids}
+            method = f"covering marking found by exploration; coverability cut ({cg.cut})"
+        growing = [p for p in net.place_ids if places[p] == "omega"]
+        return Boundedness(
+            bounded=False, places=places, bound="omega", safe=False, witness=list(u.witness),
+            pump_from=u.pump_from, growing=growing, witnesses=witnesses, method=method,
+            complete=cg.complete, cut=cg.cut, states=cg.n_nodes(),
+            seconds=time.perf_counter() - t0, max_tokens_per_marking="omega")
+    if not ss.complete:
+        return Boundedness(
+            bounded=None, places={p: "unknown" for p in net.place_ids}, bound=None, safe=None,
+            witness=[], pump_from=None, growing=[], witnesses={}, method=ss.method,
+            complete=False, cut=ss.cut, states=ss.n_states(), seconds=time.perf_counter() - t0)
+    b = bounds(ss)
+    return Boundedness(
+        bounded=True, places=dict(b.places), bound=b.bound, safe=b.safe, witness=[],
+        pump_from=None, growing=[], witnesses=b.witness, method=ss.method, complete=True,
+        cut=None, states=ss.n_states(), seconds=time.perf_counter() - t0,
+        max_tokens_per_marking=b.max_tokens_per_marking)
+
+
+@dataclass(frozen=True)
+class NetLiveness:
+    """The liveness verdict of a net: ``live`` is True, False, or None (unknown).
+
+    On a bounded net ``detail`` holds the full :class:`Liveness`. On an unbounded one the
+    coverability graph decides only which transitions are dead: they are ``"L0"`` in
+    ``levels`` and the rest ``"unknown"``; the net is then not live if any is dead, and
+    unknown otherwise. ``unbounded`` holds the explorer's witness in that case.
+    """
+
+    live: bool | None
+    levels: dict[str, str]
+    detail: Liveness | None
+    space: StateSpace | None
+    unbounded: Unbounded | None
+    method: str
+    complete: bool
+    cut: str | None
+    seconds: float
+
+
+def net_liveness(net: Net, m0: Any = None, *, max_states: int | None = None,
+                 timeout: float | None = None) -> NetLiveness:
+    """Liveness levels of every transition of ``net`` from ``m0`` (see :class:`NetLiveness`)."""
+    from petrictl.analysis.coverability import coverability
+
+    t0 = time.perf_counter()
+    try:
+        ss = explore(net, m0, max_states=max_states, timeout=timeout)
+    except Unbounded as u:
+        left = None if timeout is None else max(0.0, timeout - (time.perf_counter() - t0))
+        cg = coverability(net, m0, max_nodes=max_states or DEFAULT_COVERABILITY_NODES,
+                          timeout=left)
+        fire = cg.fireable()
+        if cg.complete:
+            levels = {t: ("unknown" if fire[i] else "L0")
+                      for i, t in enumerate(net.transition_ids)}
+        else:  # a transition seen firing is at least L1, the rest is undecided
+            levels = {t: "unknown" for t in net.transition_ids}
+        live = False if "L0" in levels.values() else None
+        return NetLiveness(live=live, levels=levels, detail=None, space=None, unbounded=u,
+                           method="Karp-Miller coverability graph (net is unbounded)",
+                           complete=cg.complete, cut=cg.cut,
+                           seconds=time.perf_counter() - t0)
+    if not ss.complete:
+        return NetLiveness(live=None, levels={t: "unknown" for t in net.transition_ids},
+                           detail=None, space=ss, unbounded=None, method=ss.method,
+                           complete=False, cut=ss.cut, seconds=time.perf_counter() - t0)
+    lv = liveness(ss)
+    return NetLiveness(live=lv.live, levels=dict(lv.levels), detail=lv, space=ss,
+                       unbounded=None, method="strongly connected components of the "
+                       "reachability graph", complete=True, cut=None,
+                       seconds=time.perf_counter() - t0)

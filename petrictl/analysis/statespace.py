@@ -194,6 +194,17 @@ def place_bounds_lp(net: Net, m0: np.ndarray, transitions: np.ndarray | None = N
     return out
 
 
+def _conservative_bounds(net: Net, m0: np.ndarray, use: np.ndarray) -> np.ndarray | None:
+    """Bounds without an LP when no transition adds tokens in total (``1·C <= 0``): then no
+    place ever holds more than M0's token sum. None when some transition adds tokens."""
+    c = net.incidence[use]
+    if c.shape[0] and np.any(c.sum(axis=1) > 0):
+        return None
+    total = int(np.asarray(m0).sum())
+    gains = (c > 0).any(axis=0) if c.shape[0] else np.zeros(net.n_places, dtype=bool)
+    return np.where(gains, total, np.asarray(m0, dtype=np.int64)).astype(np.int64)
+
+
 # ----- the state space -----------------------------------------------------------------------
 @dataclass(frozen=True, eq=False)
 class StateSpace:
@@ -404,7 +415,9 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
     presets = [[(int(p), int(pre[t, p])) for p in np.flatnonzero(pre[t])] for t in tids]
     gains = [[(int(p), int(inc[t, p])) for p in np.flatnonzero(inc[t] > 0)] for t in tids]
 
-    ub = place_bounds_lp(net, vec0, use) if n_p else np.zeros(0, dtype=np.int64)
+    ub = _conservative_bounds(net, vec0, use)
+    if ub is None or sum(_bits_for(v) for v in ub) > 64:
+        ub = place_bounds_lp(net, vec0, use) if n_p else np.zeros(0, dtype=np.int64)
     proven = bool(np.all(ub >= 0))
     bits = np.array([_bits_for(ub[p]) if ub[p] >= 0 else _bits_for(vec0[p]) + 2
                      for p in range(n_p)], dtype=np.int64)
@@ -509,14 +522,15 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
         starts = np.flatnonzero(head)
         uniq = sflat[starts]
         group = np.cumsum(head) - 1
-        first_edge = np.minimum.reduceat(order, starts)
+        rank = src_l.astype(np.int64) * n_t + trs
+        first = np.minimum.reduceat(rank[order], starts)  # queue order: by source, then t
         pos = np.searchsorted(vkeys, uniq)
         posc = np.minimum(pos, len(vkeys) - 1)
         found = vkeys[posc] == uniq
         dst_u = np.full(len(uniq), -1, dtype=np.int64)
         dst_u[found] = vids[posc[found]]
         new = np.flatnonzero(~found)
-        new = new[np.argsort(first_edge[new], kind="stable")]
+        new = new[np.argsort(first[new], kind="stable")]
         if max_states is not None and n_states + len(new) > max_states:
             new = new[: max(0, max_states - n_states)]
             complete, cut = False, f"max-states {max_states}"
@@ -527,7 +541,6 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
         dst[order] = dst_u[group]
         keep = dst >= 0
         src_g = src_l.astype(np.int64) + lo
-        trs_all = trs
         if not complete:
             src_g, dst, trs = src_g[keep], dst[keep], trs[keep]
         e_src.append(src_g.astype(np.int32 if n_states + n_new < 2**31 else np.int64))
@@ -537,9 +550,9 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
 
         if n_new:
             st.reserve(n_states + n_new)
-            fe = first_edge[new]
-            st.parent[n_states:n_states + n_new] = src_l[fe].astype(np.int64) + lo
-            st.ptr[n_states:n_states + n_new] = trs_all[fe]
+            fe = first[new]
+            st.parent[n_states:n_states + n_new] = fe // n_t + lo
+            st.ptr[n_states:n_states + n_new] = fe % n_t
             newkeys = skeys[:, order[starts[new]]]
             st.keys[:, n_states:n_states + n_new] = newkeys
             cols = pk.unpack(newkeys, np.int64)

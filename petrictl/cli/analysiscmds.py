@@ -1,0 +1,291 @@
+"""Commands ``reach``, ``bound`` and ``live``: the state-space analysis of a net.
+
+Each parses its arguments, calls one library function of :mod:`petrictl.analysis` and
+renders the result. Exit codes: 0 the property holds, 1 it is violated (or the net is
+unbounded where a finite graph was asked for), 3 a budget cut the answer short.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+
+import click
+
+from petrictl.cli.common import (
+    budget_options,
+    emit_json,
+    json_option,
+    load_net,
+    marking_arg,
+    progress_enabled,
+)
+from petrictl.errors import EXIT_BUDGET, EXIT_VIOLATED, BudgetExceeded
+from petrictl.net import Net, format_marking
+
+__all__ = ["bound", "live", "reach"]
+
+_net_arg = click.argument("net_path", metavar="NET")
+_from_opt = click.option("--from", "from_", metavar="M", default=None,
+                         help="Start marking (p1,p2=2 or a stored name; default: initial).")
+
+
+def _progress() -> Callable | None:
+    """A progress reporter for stderr: every second on a terminal, else every 10 s once
+    the run has lasted 10 s (so long runs in CI logs still show life)."""
+    tty = progress_enabled()
+    t0 = time.perf_counter()
+    last = [t0]
+
+    def report(p: object) -> None:
+        now = time.perf_counter()
+        if not tty and (now - t0 < 10 or now - last[0] < 10):
+            return
+        last[0] = now
+        line = (f"explored {p.states:,} markings, {p.edges:,} edges, level {p.level} "
+                f"({p.rate:,.0f} markings/s)")
+        if tty:
+            sys.stderr.write("\r" + line)
+            sys.stderr.flush()
+        else:
+            click.echo(line, err=True)
+
+    return report
+
+
+def _end_progress() -> None:
+    if progress_enabled():
+        sys.stderr.write("\r\x1b[K")
+        sys.stderr.flush()
+
+
+def _explored(what: str, cut: str | None, states: int, edges: int | None = None) -> str:
+    e = f" and {edges:,} edges" if edges is not None else ""
+    return f"{what} stopped by --{cut}: explored {states:,} markings{e}; no answer"
+
+
+def _marking_text(net: Net, m: object) -> str:
+    text = format_marking(net, m)
+    name = net.marking_name(m)
+    return f"{text} [{name}]" if name else text
+
+
+@click.command()
+@_net_arg
+@_from_opt
+@click.option("-o", "--output", metavar="FILE", default=None,
+              help="Write the graph: .json, .graphml, .dot, or a picture .svg/.png "
+                   "(pictures up to 500 markings).")
+@budget_options
+@json_option
+def reach(net_path: str, from_: str | None, output: str | None, max_states: int | None,
+          timeout: float | None, as_json: bool) -> None:
+    """Build the reachability graph of NET and print its figures.
+
+    Prints the number of reachable markings and edges, the most tokens in one place and in
+    one marking, and the deadlocks (with a firing sequence to the first). An unbounded net
+    has no finite graph: it stops with exit 1 naming the places that grow and a witness.
+    A budget stops it with exit 3, saying what was explored.
+
+    \b
+    Examples:
+      petrictl reach nets/blocks3/net.yaml
+      petrictl reach nets/blocks3/net.yaml -o graph.svg
+      petrictl reach model.pnml --json --max-states 1000000 --timeout 60
+    """
+    from petrictl.analysis.statespace import Unbounded, explore
+
+    net = load_net(net_path)
+    m0 = marking_arg(net, from_)
+    try:
+        ss = explore(net, m0, max_states=max_states, timeout=timeout, progress=_progress())
+    except Unbounded as u:
+        _end_progress()
+        if as_json:
+            emit_json({"bounded": False, "growing": u.places, "witness": u.witness,
+                       "pump_from": u.pump_from, "marking": u.marking, "complete": False})
+        raise
+    _end_progress()
+    m = ss.markings
+    max_place = int(m.max()) if m.size else 0
+    max_marking = int(m.sum(axis=1, dtype="int64").max()) if m.size else 0
+    dl = ss.deadlocks()
+    witness = ss.path_to(int(dl[0])) if len(dl) else None
+    if output is not None:
+        from petrictl.analysis.graphio import write_graph
+
+        write_graph(ss, output)
+    if as_json:
+        emit_json({"states": ss.n_states(), "edges": ss.n_edges(),
+                   "max_tokens_in_place": max_place, "max_tokens_per_marking": max_marking,
+                   "deadlocks": len(dl), "complete": ss.complete,
+                   "seconds": round(ss.seconds, 4), "cut": ss.cut,
+                   "deadlock_witness": witness,
+                   "deadlock_marking": net.marking_dict(ss.marking(int(dl[0])))
+                   if len(dl) else None,
+                   "method": ss.method})
+    else:
+        state = "complete" if ss.complete else f"INCOMPLETE: stopped by --{ss.cut}"
+        click.echo(f"{net.name}: {ss.n_states():,} reachable markings, {ss.n_edges():,} edges "
+                   f"({state}, {ss.seconds:.2f} s)")
+        click.echo(f"  max tokens in one place: {max_place}; in one marking: {max_marking}")
+        if len(dl):
+            first = _marking_text(net, ss.marking(int(dl[0])))
+            click.echo(f"  deadlocks: {len(dl):,}; first {first}"
+                       f" after {' '.join(witness) or '(no firing)'}")
+        else:
+            click.echo("  deadlocks: none" + ("" if ss.complete else " found so far"))
+        if output is not None:
+            click.echo(f"  graph written to {output}")
+    if not ss.complete:
+        raise BudgetExceeded(_explored("reach", ss.cut, ss.n_states(), ss.n_edges()),
+                             explored=ss.n_states())
+
+
+@click.command()
+@_net_arg
+@_from_opt
+@budget_options
+@json_option
+@click.pass_context
+def bound(ctx: click.Context, net_path: str, from_: str | None, max_states: int | None,
+          timeout: float | None, as_json: bool) -> None:
+    """Per-place bounds of NET: k-bounded, safe, or unbounded (ω) with a witness.
+
+    Exit 0 when the net is bounded, 1 when it is unbounded (the ω places come from the
+    Karp–Miller coverability graph, and the witness is a firing sequence from the initial
+    marking whose tail can be repeated to add tokens), 3 when a budget cut it short.
+
+    \b
+    Examples:
+      petrictl bound nets/blocks3/net.yaml
+      petrictl bound model.pnml --json
+    """
+    from petrictl.analysis.properties import boundedness
+
+    net = load_net(net_path)
+    m0 = marking_arg(net, from_)
+    r = boundedness(net, m0, max_states=max_states, timeout=timeout)
+    if as_json:
+        emit_json({"bounded": r.bounded, "bound": r.bound, "safe": r.safe,
+                   "places": r.places, "witness": r.witness, "pump_from": r.pump_from,
+                   "growing": r.growing, "witnesses": r.witnesses if r.bounded is False else {},
+                   "max_tokens_per_marking": r.max_tokens_per_marking, "method": r.method,
+                   "complete": r.complete, "cut": r.cut, "seconds": round(r.seconds, 4)})
+    else:
+        if r.bounded is True:
+            kind = "safe (1-bounded)" if r.safe else f"{r.bound}-bounded"
+            click.echo(f"{net.name}: bounded, {kind}; at most {r.max_tokens_per_marking} "
+                       f"tokens in one marking ({r.states:,} markings; {r.method})")
+        elif r.bounded is False:
+            click.echo(f"{net.name}: UNBOUNDED: {', '.join(r.growing)} can grow without bound "
+                       f"({r.method})")
+            pre, pump = r.witness[: r.pump_from], r.witness[r.pump_from:]
+            click.echo(f"  witness: from M0 fire {' '.join(pre) or '(nothing)'}, then repeat "
+                       f"{' '.join(pump)} (each round adds tokens)")
+        else:
+            click.echo(f"{net.name}: boundedness unknown (stopped by --{r.cut} after "
+                       f"{r.states:,} markings)")
+        width = max((len(p) for p in net.place_ids), default=0)
+        for p, b in r.places.items():
+            click.echo(f"  {p:<{width}}  {'ω' if b == 'omega' else b}")
+    if r.bounded is None:
+        raise BudgetExceeded(_explored("bound", r.cut, r.states), explored=r.states)
+    if r.bounded is False:
+        ctx.exit(EXIT_VIOLATED)
+
+
+@click.command()
+@_net_arg
+@_from_opt
+@budget_options
+@json_option
+@click.pass_context
+def live(ctx: click.Context, net_path: str, from_: str | None, max_states: int | None,
+         timeout: float | None, as_json: bool) -> None:
+    """Liveness of NET: each transition's level L0–L4, deadlocks, reversibility, home markings.
+
+    L0 dead, L1 fires at least once, L3 lies on a cycle (fires infinitely often in some
+    run; implies L2), L4 live (can fire again from every reachable marking). Exit 0 when
+    every transition is L4, 1 when not (with a firing sequence to a marking from which the
+    transition never fires again), 3 when the answer is unknown: a budget was hit, or the
+    net is unbounded, where only dead transitions (L0) are decided, by coverability.
+
+    \b
+    Examples:
+      petrictl live nets/blocks3/net.yaml
+      petrictl live model.pnml --json --timeout 60
+    """
+    from petrictl.analysis.properties import net_liveness
+
+    net = load_net(net_path)
+    m0 = marking_arg(net, from_)
+    r = net_liveness(net, m0, max_states=max_states, timeout=timeout)
+    d = r.detail
+    if as_json:
+        out: dict = {"live": r.live, "transitions": r.levels}
+        if d is not None:
+            ss = r.space
+            assert ss is not None
+            dl = d.deadlocks
+            out.update({
+                "deadlocks": len(dl), "deadlock_witness": d.deadlock_witness,
+                "deadlock_marking": net.marking_dict(ss.marking(int(dl[0]))) if len(dl)
+                else None,
+                "reversible": d.reversible, "home_markings": len(d.home_markings),
+                "home_marking_examples": [net.marking_dict(ss.marking(int(i)))
+                                          for i in d.home_markings[:5]],
+                "not_live_witness": d.not_live_witness,
+                "states": ss.n_states(), "edges": ss.n_edges(),
+                "components": d.n_components, "terminal_components": d.n_terminal})
+        else:
+            out.update({"deadlocks": None, "deadlock_witness": None, "reversible": None,
+                        "home_markings": None})
+        if r.unbounded is not None:
+            out["unbounded"] = {"growing": r.unbounded.places, "witness": r.unbounded.witness,
+                                "pump_from": r.unbounded.pump_from}
+        out.update({"method": r.method, "complete": r.complete, "cut": r.cut,
+                    "seconds": round(r.seconds, 4)})
+        emit_json(out)
+    else:
+        _render_live(net, r)
+    if r.live is None:
+        if r.unbounded is not None and r.complete:
+            ctx.exit(EXIT_BUDGET)
+        states = r.space.n_states() if r.space is not None else 0
+        raise BudgetExceeded(_explored("live", r.cut, states), explored=states)
+    if r.live is False:
+        ctx.exit(EXIT_VIOLATED)
+
+
+def _render_live(net: Net, r: object) -> None:
+    d = r.detail
+    verdict = {True: "live", False: "NOT live", None: "liveness unknown"}[r.live]
+    click.echo(f"{net.name}: {verdict} ({r.method})")
+    if r.unbounded is not None:
+        click.echo(f"  the net is unbounded ({', '.join(r.unbounded.places)} grow): only dead "
+                   "transitions are decided")
+    width = max((len(t) for t in net.transition_ids), default=0)
+    for t, lvl in r.levels.items():
+        extra = ""
+        if d is not None and t in d.not_live_witness and lvl != "L4":
+            seq = d.not_live_witness[t]
+            extra = f"   never again after {' '.join(seq) or '(no firing)'}"
+        click.echo(f"  {t:<{width}}  {lvl}{extra}")
+    if d is None:
+        return
+    ss = r.space
+    if len(d.deadlocks):
+        first = ss.marking(int(d.deadlocks[0]))
+        click.echo(f"  deadlocks: {len(d.deadlocks):,}; first {_marking_text(net, first)} "
+                   f"after {' '.join(d.deadlock_witness) or '(no firing)'}")
+    else:
+        click.echo("  deadlocks: none")
+    click.echo(f"  reversible: {'yes' if d.reversible else 'no'}")
+    if len(d.home_markings):
+        ex = _marking_text(net, ss.marking(int(d.home_markings[0])))
+        click.echo(f"  home markings: {len(d.home_markings):,} of {ss.n_states():,} "
+                   f"(e.g. {ex})")
+    else:
+        click.echo(f"  home markings: none ({d.n_terminal} terminal components)")
