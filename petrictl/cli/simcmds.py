@@ -1,0 +1,67 @@
+"""Commands of the simulated world: ``record``."""
+
+from __future__ import annotations
+
+import click
+
+from petrictl.cli.common import emit_json, json_option, progress_enabled
+
+__all__ = ["record"]
+
+
+@click.command()
+@click.option("--scene", "scene_path", required=True, type=click.Path(dir_okay=False),
+              help="The scene file (objects, regions, camera, robot).")
+@click.option("--script", "script_path", required=True, type=click.Path(dir_okay=False),
+              help="The demonstration script (setup moves, then the recorded moves).")
+@click.option("-o", "--out", "out_dir", required=True, type=click.Path(file_okay=False),
+              help="The recording directory to write (created when missing).")
+@click.option("--seed", type=int, default=None,
+              help="Seed of the person's variation (default: the scene's seed).")
+@click.option("--gui", is_flag=True, help="Show the simulation in a window.")
+@json_option
+def record(scene_path: str, script_path: str, out_dir: str, seed: int | None, gui: bool,
+           as_json: bool) -> None:
+    """Record a demonstration: a simulated person performs SCRIPT in SCENE while the scene
+    camera films it.
+
+    Writes OUT/video.mp4 (the camera, one frame per 1/fps s), OUT/trace.jsonl (every
+    object's pose per frame) and OUT/meta.json (scene, script, seed, versions). Files
+    appear only when the recording is complete. Exit 2 for a bad scene or script.
+
+    \b
+    Examples:
+      petrictl record --scene nets/blocks3/scene.yaml \\
+          --script nets/blocks3/demos/red-first.yaml -o /tmp/d1
+      petrictl record --scene nets/blocks3/scene.yaml \\
+          --script nets/blocks3/demos/fix-green.yaml -o /tmp/fix --seed 3 --json
+    """
+    from petrictl.sim.recorder import estimate_frames
+    from petrictl.sim.recorder import record as do_record
+    from petrictl.sim.scene import load_scene
+    from petrictl.sim.script import load_script
+
+    scene = load_scene(scene_path)
+    script = load_script(script_path)
+    script.check(scene)
+    if progress_enabled():
+        with click.progressbar(length=estimate_frames(scene, script), label="recording",
+                               file=click.get_text_stream("stderr")) as bar:
+            state = {"shown": 0}
+
+            def progress(done: int, total: int) -> None:
+                step = min(done, bar.length) - state["shown"]
+                if step > 0:
+                    bar.update(step)
+                    state["shown"] += step
+
+            info = do_record(scene, script, out_dir, seed=seed, gui=gui, progress=progress)
+            bar.update(bar.length - state["shown"])
+    else:
+        info = do_record(scene, script, out_dir, seed=seed, gui=gui)
+    if as_json:
+        emit_json(info.to_data())
+    else:
+        click.echo(f"recorded {len(info.moves)} moves in {info.frames} frames "
+                   f"({info.sim_seconds:.1f} s at {info.fps} fps) to {info.out_dir} "
+                   f"in {info.wall_seconds:.1f} s", err=True)

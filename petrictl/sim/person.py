@@ -1,0 +1,206 @@
+"""The simulated person: moves a block along a smooth lifted path, as a hand would.
+
+The hand is invisible (so it never occludes a block or looks like one to colour
+segmentation); it holds the block through a fixed constraint with a force limit, so the
+block moves as if carried and still collides with what it meets. A move is a *lift*, a
+*carry* and a *lower*, each a minimum-jerk profile (Flash & Hogan 1985) over its own time
+window; the windows overlap a little so the hand never stops at a corner, and the sum of
+smooth profiles is smooth. Seeded variation — lift height, a small sideways bulge of the
+carry, the durations, a millimetre of aim — makes every demonstration slightly different,
+as a person's are. The block is lowered to just above its support, held still for a
+moment, then released, so stacks come out stable.
+
+Everything advances in whole video frames (``steps_per_frame`` physics steps each), and
+``on_frame(k)`` is called once per frame, so a recorder can render exactly one picture per
+frame.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from petrictl.errors import InputError
+from petrictl.sim.scene import Placement
+from petrictl.sim.world import World, quat_from_yaw, yaw_of
+
+__all__ = ["FrameClock", "MoveResult", "Person", "min_jerk", "steps_per_frame"]
+
+#: The hand's force limit (N): a firm hold of a 100 g block that still yields in a collision.
+HAND_FORCE = 25.0
+#: Gap left below the block when it is released (m): it drops this far onto its support.
+RELEASE_GAP = 0.0015
+#: Longest a move may take to settle after the release (s) before it is reported unsettled.
+SETTLE_SECONDS = 2.0
+
+
+def min_jerk(s: np.ndarray | float) -> np.ndarray | float:
+    """The minimum-jerk profile 10s³ − 15s⁴ + 6s⁵ on s ∈ [0, 1] (clipped outside)."""
+    s = np.clip(s, 0.0, 1.0)
+    return s ** 3 * (10.0 - 15.0 * s + 6.0 * s * s)
+
+
+def steps_per_frame(world: World) -> int:
+    """Physics steps per video frame (at least one)."""
+    return max(1, round(1.0 / (world.scene.camera.fps * world.scene.time_step)))
+
+
+class FrameClock:
+    """Advances a world one video frame at a time and calls ``on_frame(k)`` after each."""
+
+    def __init__(self, world: World, on_frame: Callable[[int], None] | None = None,
+                 start: int = 0):
+        self.world = world
+        self.on_frame = on_frame
+        self.frames = start
+        self.spf = steps_per_frame(world)
+
+    def tick(self) -> None:
+        """One frame: ``spf`` physics steps, then the callback."""
+        self.world.step(self.spf)
+        if self.on_frame is not None:
+            self.on_frame(self.frames)
+        self.frames += 1
+
+    def wait(self, seconds: float) -> None:
+        """Let the world run for ``seconds`` (whole frames, at least one when positive)."""
+        n = math.ceil(seconds * self.world.scene.camera.fps - 1e-9)
+        for _ in range(max(0, n)):
+            self.tick()
+
+    def settle(self, max_seconds: float, still_frames: int = 3) -> bool:
+        """Tick until every object is still at ``still_frames`` frames in a row (bounded)."""
+        run = 0
+        for _ in range(max(1, math.ceil(max_seconds * self.world.scene.camera.fps))):
+            self.tick()
+            run = run + 1 if self.world.is_still() else 0
+            if run >= still_frames:
+                return True
+        return False
+
+
+@dataclass(frozen=True)
+class MoveResult:
+    """How a move went: where the block came to rest and whether everything settled."""
+
+    object: str
+    placement: Placement
+    target: tuple[float, float, float]
+    landed: tuple[float, float, float]
+    settled: bool
+    frames: int
+
+
+def _slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
+    q0 = q0 / np.linalg.norm(q0)
+    q1 = q1 / np.linalg.norm(q1)
+    dot = float(np.dot(q0, q1))
+    if dot < 0.0:
+        q1, dot = -q1, -dot
+    if dot > 0.9995:
+        q = q0 + s * (q1 - q0)
+        return q / np.linalg.norm(q)
+    theta = math.acos(dot)
+    return (math.sin((1 - s) * theta) * q0 + math.sin(s * theta) * q1) / math.sin(theta)
+
+
+class Person:
+    """A person who moves blocks in a :class:`World` (see the module text).
+
+    ``hand`` is the hand's position while it holds a block and None otherwise (the
+    recorder writes it to the trace).
+    """
+
+    def __init__(self, world: World, rng: np.random.Generator | None = None):
+        self.world = world
+        self.rng = rng if rng is not None else world.rng
+        self.hand: np.ndarray | None = None
+        self.frames = 0
+
+    # ----- planning the path --------------------------------------------------------------
+    def plan(self, obj: str, placement: Placement) -> tuple[np.ndarray, np.ndarray,
+                                                             np.ndarray, np.ndarray]:
+        """The hand's path for a move: ``(times (N,), positions (N, 3), quats (N, 4),
+        target xyz)``, sampled once per physics step."""
+        w = self.world
+        start, q0 = w.pose(obj)
+        target, q_goal = w.placement_pose(obj, placement, clearance=RELEASE_GAP)
+        rng = self.rng
+        target[:2] += rng.normal(0.0, 0.0008, 2).clip(-0.0015, 0.0015)
+        yaw_goal = yaw_of(q_goal) + math.radians(float(rng.normal(0.0, 0.4)))
+        q_goal = quat_from_yaw(yaw_goal)
+        half = w.half_extents(obj)
+        others = [n for n in w.object_names if n != obj]
+        top = max([w.top_z(n) for n in others] + [w.scene.table_height])
+        clear = max(top + float(np.max(half)) + 0.035, start[2] + 0.05, target[2] + 0.04)
+        clear += float(rng.uniform(0.0, 0.02))
+        dist = float(np.linalg.norm(target[:2] - start[:2]))
+        t_lift = 0.45 * float(rng.uniform(0.9, 1.1))
+        t_carry = (0.55 + dist / 0.35) * float(rng.uniform(0.9, 1.1))
+        t_lower = 0.55 * float(rng.uniform(0.9, 1.1))
+        overlap = 0.3
+        c0 = (1.0 - overlap) * t_lift
+        l0 = c0 + t_carry - overlap * t_lower
+        total = l0 + t_lower
+        dt = w.scene.time_step
+        times = np.arange(0.0, total + dt / 2, dt)
+        s_lift = min_jerk(times / t_lift)
+        s_carry = min_jerk((times - c0) / t_carry)
+        s_lower = min_jerk((times - l0) / t_lower)
+        d_xy = target[:2] - start[:2]
+        perp = np.array([-d_xy[1], d_xy[0]]) / dist if dist > 1e-6 else np.zeros(2)
+        bulge = float(rng.normal(0.0, 0.008)) * np.sin(np.pi * s_carry)
+        pos = np.empty((len(times), 3))
+        pos[:, 0] = start[0] + d_xy[0] * s_carry + perp[0] * bulge
+        pos[:, 1] = start[1] + d_xy[1] * s_carry + perp[1] * bulge
+        pos[:, 2] = start[2] + (clear - start[2]) * s_lift - (clear - target[2]) * s_lower
+        q_flat = quat_from_yaw(yaw_of(q0))
+        s_rot = min_jerk(times / (c0 + t_carry))
+        quats = np.array([_slerp(q0, q_flat, min(1.0, 4 * float(s))) if s < 0.25 else
+                          _slerp(q_flat, q_goal, (float(s) - 0.25) / 0.75) for s in s_rot])
+        return times, pos, quats, target
+
+    # ----- moving -------------------------------------------------------------------------
+    def move(self, obj: str, placement: Placement,
+             on_frame: Callable[[int], None] | None = None) -> MoveResult:
+        """Pick ``obj`` up, carry it along a smooth lifted path and put it down at
+        ``placement`` (offset / turned when the placement says so), release it and let the
+        world settle. ``on_frame(k)`` is called once per video frame."""
+        w = self.world
+        if obj not in w.object_names:
+            raise InputError(f"the scene has no object {obj!r}", source=w.scene.source)
+        times, pos, quats, target = self.plan(obj, placement)
+        first = self.frames
+        clock = FrameClock(w, on_frame, start=first)
+        p, pb = w.p, w._pb
+        body = w.object_id(obj)
+        p0, q0 = w.pose(obj)
+        cid = p.createConstraint(body, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0], [0, 0, 0],
+                                 p0.tolist(), childFrameOrientation=q0.tolist())
+        p.changeConstraint(cid, p0.tolist(), q0.tolist(), maxForce=HAND_FORCE)
+        k = [0]
+        hold = int(0.15 / w.scene.time_step)
+        n = len(times)
+
+        def drive() -> None:
+            i = min(k[0], n - 1)
+            self.hand = pos[i].copy()
+            p.changeConstraint(cid, pos[i].tolist(), quats[i].tolist(), maxForce=HAND_FORCE)
+            k[0] += 1
+
+        remove = w.add_step_hook(drive)
+        try:
+            while k[0] < n + hold:  # bounded: the path has n samples, then a short hold
+                clock.tick()
+        finally:
+            remove()
+            p.removeConstraint(cid)
+            self.hand = None
+        settled = clock.settle(SETTLE_SECONDS)
+        self.frames = clock.frames
+        landed = w.pose(obj)[0]
+        return MoveResult(obj, placement, tuple(float(v) for v in target),
+                          tuple(float(v) for v in landed), settled, clock.frames - first)

@@ -1,0 +1,422 @@
+"""The simulated world: PyBullet with a table, a Franka Panda and the scene's blocks.
+
+One :class:`World` is one physics client (DIRECT by default, a window with ``gui=True``)
+built from a :class:`~petrictl.sim.scene.Scene`: a ground plane at the table height, the
+robot from ``pybullet_data`` on its fixed base at its home pose, and every object as a box
+with the scene's colour, size and mass (lateral friction 1.0). The time step is fixed
+(``scene.time_step``) and the world owns a seeded random generator (``World.rng``) that the
+simulated person and perturbations draw from, so a run with the same seed is the same run.
+
+PyBullet is imported here and only here (and in the modules that use a World), so the
+analysis commands never pay for it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from petrictl.errors import InputError, PetrictlError
+from petrictl.sim.scene import Placement, Scene
+
+__all__ = [
+    "ARM_JOINTS",
+    "EE_LINK",
+    "FINGER_JOINTS",
+    "World",
+    "WorldError",
+    "import_pybullet",
+    "quat_from_yaw",
+    "yaw_of",
+]
+
+#: Panda (pybullet_data) joint indices: the 7 arm joints, the two fingers, the grasp frame.
+ARM_JOINTS = (0, 1, 2, 3, 4, 5, 6)
+FINGER_JOINTS = (9, 10)
+EE_LINK = 11
+
+#: Friction of the blocks and the table (NOTES.md: 1.0 holds in a finger grasp).
+BLOCK_FRICTION = 1.0
+#: Colour of the table top: a grey that no block colour segmentation picks up.
+TABLE_RGBA = (0.62, 0.60, 0.57, 1.0)
+#: An object counts as still below these speeds (m/s, rad/s).
+STILL_LINEAR = 0.003
+STILL_ANGULAR = 0.03
+
+
+class WorldError(PetrictlError):
+    """The simulator could not be started or asked to do something impossible (exit 2)."""
+
+
+def quat_from_yaw(yaw_rad: float) -> np.ndarray:
+    """The quaternion (x, y, z, w) of a rotation by ``yaw_rad`` about +z."""
+    return np.array([0.0, 0.0, math.sin(yaw_rad / 2.0), math.cos(yaw_rad / 2.0)])
+
+
+def yaw_of(quat: Sequence[float]) -> float:
+    """The rotation about +z (radians) of a quaternion (x, y, z, w)."""
+    x, y, z, w = (float(q) for q in quat)
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def import_pybullet() -> Any:
+    """Import PyBullet without its "build time" banner on stderr (it is written by C code
+    at import, so it is silenced at the file-descriptor level)."""
+    import sys
+
+    if "pybullet" in sys.modules:
+        return sys.modules["pybullet"]
+    sys.stderr.flush()
+    saved = os.dup(2)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 2)
+        import pybullet
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(devnull)
+    return pybullet
+
+
+class _Client:
+    """Calls into one PyBullet physics client: ``c.stepSimulation()`` means
+    ``pybullet.stepSimulation(physicsClientId=cid)``. (pybullet_utils' BulletClient prints
+    ``argv[0]=`` on stdout, which would spoil ``--json`` output.)"""
+
+    def __init__(self, pb: Any, cid: int):
+        self._pb = pb
+        self.cid = cid
+
+    def __getattr__(self, name: str) -> Any:
+        attr = getattr(self._pb, name)
+        if not callable(attr) or name in ("isNumpyEnabled",):
+            return attr
+        cid = self.cid
+
+        def call(*args: Any, **kwargs: Any) -> Any:
+            kwargs.setdefault("physicsClientId", cid)
+            return attr(*args, **kwargs)
+
+        return call
+
+
+class World:
+    """A PyBullet world built from a scene; use as a context manager (``with World(s) as w``).
+
+    The contract with the person, the robot, perception and the executor:
+    :meth:`reset`, :meth:`step`, :meth:`settle`, :meth:`poses`, :meth:`render`,
+    :meth:`save_state` / :meth:`restore_state`, :meth:`place_object` (teleport, for setting
+    a scene up only), :meth:`object_id`, :meth:`in_workspace`, :meth:`close`.
+    """
+
+    def __init__(self, scene: Scene, *, gui: bool = False, seed: int | None = None):
+        import pybullet_data
+
+        pb = import_pybullet()
+        self.scene = scene
+        self.seed = scene.seed if seed is None else int(seed)
+        self.rng = np.random.default_rng(self.seed)
+        self.gui = gui
+        self.time = 0.0
+        self.steps = 0
+        self._step_hooks: list[Callable[[], None]] = []
+        cid = pb.connect(pb.GUI if gui else pb.DIRECT)
+        if cid < 0:
+            raise WorldError("cannot start the simulator" +
+                             (" window (is there a display? try without --gui)" if gui else ""))
+        self.p = _Client(pb, cid)
+        self._pb = pb
+        self._closed = False
+        try:
+            self._build(pybullet_data.getDataPath())
+        except BaseException:
+            self.close()
+            raise
+
+    # ----- construction -------------------------------------------------------------------
+    def _build(self, data_path: str) -> None:
+        p, scene = self.p, self.scene
+        p.resetSimulation()
+        p.setAdditionalSearchPath(data_path)
+        p.setGravity(0, 0, -9.81)
+        p.setTimeStep(scene.time_step)
+        p.setPhysicsEngineParameter(deterministicOverlappingPairs=1, numSolverIterations=100)
+        if self.gui:
+            p.configureDebugVisualizer(self._pb.COV_ENABLE_GUI, 0)
+            cam = scene.camera
+            d = np.asarray(cam.target) - np.asarray(cam.eye)
+            p.resetDebugVisualizerCamera(
+                float(np.linalg.norm(d)), math.degrees(math.atan2(d[1], d[0])) - 90.0,
+                math.degrees(math.atan2(d[2], math.hypot(d[0], d[1]))), list(cam.target))
+        self.plane = p.loadURDF("plane.urdf", [0, 0, scene.table_height])
+        p.changeDynamics(self.plane, -1, lateralFriction=BLOCK_FRICTION)
+        # a plain, unsaturated table top: the default checker texture is light blue, which
+        # colour segmentation would mistake for the blue block
+        p.changeVisualShape(self.plane, -1, textureUniqueId=-1, rgbaColor=list(TABLE_RGBA))
+        urdf = scene.robot.urdf
+        if not os.path.isabs(urdf) and not os.path.exists(os.path.join(data_path, urdf)):
+            raise InputError(f"robot urdf {urdf!r} is not in pybullet_data", source=scene.source)
+        try:
+            self.robot = p.loadURDF(urdf, list(scene.robot.base), useFixedBase=True,
+                                    flags=self._pb.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT)
+        except self._pb.error as exc:
+            raise InputError(f"cannot load robot urdf {urdf!r}: {exc}",
+                             source=scene.source) from None
+        for j in FINGER_JOINTS:
+            p.changeDynamics(self.robot, j, lateralFriction=1.5, spinningFriction=0.001)
+        self._ids: dict[str, int] = {}
+        self._half: dict[str, np.ndarray] = {}
+        for obj in scene.objects:
+            half = np.asarray(obj.size, float) / 2.0
+            col = p.createCollisionShape(self._pb.GEOM_BOX, halfExtents=half.tolist())
+            vis = p.createVisualShape(self._pb.GEOM_BOX, halfExtents=half.tolist(),
+                                      rgbaColor=[*obj.colour, 1.0])
+            body = p.createMultiBody(baseMass=obj.mass, baseCollisionShapeIndex=col,
+                                     baseVisualShapeIndex=vis,
+                                     basePosition=[0, 0, 1.0 + len(self._ids)])
+            p.changeDynamics(body, -1, lateralFriction=BLOCK_FRICTION,
+                             spinningFriction=0.001, rollingFriction=0.0,
+                             restitution=0.0, linearDamping=0.04, angularDamping=0.04)
+            self._ids[obj.name] = body
+            self._half[obj.name] = half
+        self._names = {v: k for k, v in self._ids.items()}
+        self.reset()
+
+    def reset(self) -> None:
+        """Objects at their start placements (stacks built bottom-up), robot at home, settled."""
+        self.home_robot()
+        order = self._bottom_up({o.name: o.start for o in self.scene.objects})
+        for i, name in enumerate(self.scene.object_names):  # park them apart first
+            self.p.resetBasePositionAndOrientation(self._ids[name], [5.0 + i, 5.0, 0.5],
+                                                   [0, 0, 0, 1])
+        for name in order:
+            self.place_object(name, self.scene.object(name).start)
+        self.settle(480)
+
+    def home_robot(self) -> None:
+        """Put the arm at its home joint angles with the fingers open (teleport)."""
+        home = list(self.scene.robot.home)
+        for j, q in zip(ARM_JOINTS, home, strict=False):
+            self.p.resetJointState(self.robot, j, q)
+            self.p.setJointMotorControl2(self.robot, j, self._pb.POSITION_CONTROL,
+                                         targetPosition=q, force=240)
+        for j in FINGER_JOINTS:
+            self.p.resetJointState(self.robot, j, 0.04)
+            self.p.setJointMotorControl2(self.robot, j, self._pb.POSITION_CONTROL,
+                                         targetPosition=0.04, force=40)
+
+    @staticmethod
+    def _bottom_up(placements: Mapping[str, Placement]) -> list[str]:
+        """Objects ordered so that every support comes before what rests on it."""
+        done: list[str] = []
+        visiting: set[str] = set()
+
+        def visit(n: str) -> None:
+            if n in done:
+                return
+            if n in visiting:
+                raise InputError(f"start placements form a cycle through {n!r}")
+            visiting.add(n)
+            for s in placements[n].on if n in placements else ():
+                visit(s)
+            visiting.discard(n)
+            done.append(n)
+
+        for name in placements:
+            visit(name)
+        return done
+
+    # ----- the contract -------------------------------------------------------------------
+    def __enter__(self) -> World:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Disconnect from the physics server (idempotent)."""
+        if not self._closed:
+            self._closed = True
+            with contextlib.suppress(self._pb.error):
+                self._pb.disconnect(physicsClientId=self.p.cid)
+
+    def __del__(self) -> None:  # a forgotten world must not keep a physics server alive
+        with contextlib.suppress(Exception):
+            self.close()
+
+    @property
+    def object_names(self) -> tuple[str, ...]:
+        return self.scene.object_names
+
+    def object_id(self, name: str) -> int:
+        """The PyBullet body id of object ``name`` (KeyError for an unknown object)."""
+        return self._ids[name]
+
+    def object_name(self, body: int) -> str | None:
+        """The object whose body id is ``body`` (None for the robot, the table, background)."""
+        return self._names.get(body)
+
+    def half_extents(self, name: str) -> np.ndarray:
+        """Half the object's size (x, y, z) in its own frame."""
+        return self._half[name].copy()
+
+    def add_step_hook(self, hook: Callable[[], None]) -> Callable[[], None]:
+        """Call ``hook()`` before every physics step (the person's hand, perturbations).
+        Returns a function that removes it."""
+        self._step_hooks.append(hook)
+
+        def remove() -> None:
+            if hook in self._step_hooks:
+                self._step_hooks.remove(hook)
+
+        return remove
+
+    def step(self, n: int = 1) -> None:
+        """Advance the simulation by ``n`` fixed time steps."""
+        for _ in range(int(n)):
+            for hook in tuple(self._step_hooks):
+                hook()
+            self.p.stepSimulation()
+            self.steps += 1
+            self.time += self.scene.time_step
+
+    def is_still(self, names: Sequence[str] | None = None) -> bool:
+        """Whether every named object (default all) moves slower than the still thresholds."""
+        for name in names or self.object_names:
+            lin, ang = self.p.getBaseVelocity(self._ids[name])
+            if np.linalg.norm(lin) > STILL_LINEAR or np.linalg.norm(ang) > STILL_ANGULAR:
+                return False
+        return True
+
+    def settle(self, max_steps: int = 480, *, still_steps: int = 12,
+               on_step: Callable[[], None] | None = None) -> bool:
+        """Step until every object has been still for ``still_steps`` steps in a row.
+
+        Bounded by ``max_steps``; returns whether the objects settled. ``on_step`` is called
+        after every step (the recorder writes video frames from it).
+        """
+        run = 0
+        for _ in range(int(max_steps)):
+            self.step()
+            if on_step is not None:
+                on_step()
+            run = run + 1 if self.is_still() else 0
+            if run >= still_steps:
+                return True
+        return False
+
+    def poses(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Ground truth: ``{name: (position xyz, quaternion xyzw)}`` of every object."""
+        out = {}
+        for name in self.object_names:
+            pos, orn = self.p.getBasePositionAndOrientation(self._ids[name])
+            out[name] = (np.array(pos, float), np.array(orn, float))
+        return out
+
+    def pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """Position and quaternion of one object."""
+        pos, orn = self.p.getBasePositionAndOrientation(self._ids[name])
+        return np.array(pos, float), np.array(orn, float)
+
+    def aabb(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """Axis-aligned bounding box (min xyz, max xyz) of one object."""
+        lo, hi = self.p.getAABB(self._ids[name])
+        return np.array(lo, float), np.array(hi, float)
+
+    def top_z(self, name: str) -> float:
+        """Height of the object's highest point."""
+        return float(self.aabb(name)[1][2])
+
+    def render(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One frame of the scene camera (TinyRenderer, no shadows).
+
+        Returns ``(rgb HxWx3 uint8, depth HxW float32 metres along the view axis,
+        seg HxW int32 body id, -1 for background)``.
+        """
+        cam = self.scene.camera
+        w, h, rgba, depth, seg = self.p.getCameraImage(
+            cam.width, cam.height, viewMatrix=cam.view_matrix(),
+            projectionMatrix=cam.projection_matrix(), shadow=0,
+            lightDirection=[0.4, 0.2, 1.0], renderer=self._pb.ER_TINY_RENDERER)
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[:, :, :3].copy()
+        depth_m = cam.depth_to_metres(np.asarray(depth, dtype=np.float64).reshape(h, w))
+        seg_arr = np.asarray(seg, dtype=np.int64).reshape(h, w)
+        seg_arr = np.where(seg_arr < 0, -1, seg_arr & ((1 << 24) - 1)).astype(np.int32)
+        return rgb, depth_m.astype(np.float32), seg_arr
+
+    def save_state(self) -> int:
+        """Snapshot the physics state in memory; returns an id for :meth:`restore_state`."""
+        return int(self.p.saveState())
+
+    def restore_state(self, state_id: int) -> None:
+        """Go back to a snapshot taken by :meth:`save_state` (same bodies, same constraints)."""
+        try:
+            self.p.restoreState(stateId=int(state_id))
+        except self._pb.error as exc:
+            raise WorldError(f"cannot restore state {state_id}: {exc}") from None
+
+    # ----- placing objects (setup only: the robot and the person never teleport) ----------
+    def placement_pose(self, name: str, placement: Placement, *, clearance: float = 0.0
+                       ) -> tuple[np.ndarray, np.ndarray]:
+        """Where ``name`` would rest for ``placement``, from the supports' measured poses:
+        xy from :meth:`Scene.target_xy` (plus the deliberate offset), z on top of the
+        highest support (or the table), yaw from the placement (degrees)."""
+        if placement.at not in self.scene.regions:
+            raise InputError(f"unknown region {placement.at!r}", source=self.scene.source)
+        supports = [s for s in placement.on if s != name]
+        for s in supports:
+            if s not in self._ids:
+                raise InputError(f"unknown support object {s!r}", source=self.scene.source)
+        sxy = [self.pose(s)[0][:2] for s in supports]
+        x, y = self.scene.target_xy(placement, sxy)
+        base = max((self.top_z(s) for s in supports), default=self.scene.table_height)
+        z = base + self._half[name][2] + clearance
+        return np.array([x, y, z]), quat_from_yaw(math.radians(placement.yaw))
+
+    def place_object(self, name: str, placement: Placement) -> None:
+        """Teleport ``name`` to rest at ``placement`` (its supports must be in place first).
+
+        For setting a scene up only: the robot and the person move objects physically.
+        """
+        if name not in self._ids:
+            raise InputError(f"the scene has no object {name!r}", source=self.scene.source)
+        pos, orn = self.placement_pose(name, placement, clearance=0.0005)
+        body = self._ids[name]
+        self.p.resetBasePositionAndOrientation(body, pos.tolist(), orn.tolist())
+        self.p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
+
+    # ----- checks -------------------------------------------------------------------------
+    def workspace_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The xy box (min, max) that counts as the workspace: the regions plus 15 cm."""
+        c = np.array([r.center for r in self.scene.regions.values()], float)
+        rad = max(r.radius for r in self.scene.regions.values())
+        return c.min(axis=0) - rad - 0.15, c.max(axis=0) + rad + 0.15
+
+    def in_workspace(self, name: str) -> bool:
+        """Whether object ``name`` is on or above the table inside the workspace box."""
+        pos, _ = self.pose(name)
+        lo, hi = self.workspace_bounds()
+        return bool(np.all(pos[:2] >= lo) and np.all(pos[:2] <= hi)
+                    and pos[2] > self.scene.table_height - 0.01)
+
+    def contacts(self, a: str, b: str | None = None) -> list[str]:
+        """Names of the objects (or 'table', 'robot') touching object ``a`` (or only ``b``)."""
+        out = []
+        for c in self.p.getContactPoints(bodyA=self._ids[a]):
+            other = c[2]
+            label = ("table" if other == self.plane else "robot" if other == self.robot
+                     else self._names.get(other))
+            if label and label not in out and (b is None or label == b):
+                out.append(label)
+        return out
+
+    def iter_objects(self) -> Iterator[tuple[str, int]]:
+        """``(name, body id)`` of every object in scene order."""
+        for name in self.object_names:
+            yield name, self._ids[name]
