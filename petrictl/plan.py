@@ -682,14 +682,15 @@ def _static_block(net: Net, comp: _Compiled, src: np.ndarray, tgt: Target) -> st
     if short.size:
         p = net.places[int(short[0])].id
         return (f"place {p} needs {int(want[short[0]])} token(s), has {int(src[short[0]])}, "
-                f"and no action or recovery puts tokens into it (decided without search)")
+                f"and no action or recovery puts tokens into it "
+                f"(decided before searching: explored 0 markings)")
     if tgt.exact:
         extra = np.flatnonzero((src > want) & ~comp.consumes)
         if extra.size:
             p = net.places[int(extra[0])].id
             return (f"place {p} must hold {int(want[extra[0]])} token(s), has "
                     f"{int(src[extra[0]])}, and no action or recovery takes tokens from it "
-                    f"(decided without search)")
+                    f"(decided before searching: explored 0 markings)")
     return None
 
 
