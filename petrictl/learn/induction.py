@@ -1,0 +1,446 @@
+"""Learning a task net from demonstrations: perception results → places and transitions.
+
+This is section IV of Chang & Kulić: places are object states, transitions are the
+demonstrated motions, and several demonstrations are summarised in one net because an
+observed state that is already a place *is* that place, and a motion with the same action,
+preset and postset *is* that transition.
+
+:func:`induce` works on perception results (rest segments with symbolic states, motions
+with paths) and needs no simulator, camera or file; :func:`learn_net` reads recordings
+made by ``petrictl record`` (a directory, its video or its trace), checks them, runs
+perception and calls :func:`induce`.
+
+Numbering is deterministic: places ``p1, p2, …`` and transitions ``t1, t2, …`` in order of
+first appearance, objects within one rest taken in the scene's object order, so the
+paper's red-first demonstration yields t1 (red), t2 (blue), t3 (green).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from petrictl.errors import InputError
+from petrictl.fsutil import read_bytes_capped
+from petrictl.net import Action, Net, NetBuilder, ObjectState, parse_marking
+
+__all__ = [
+    "LearnedStep",
+    "RecordingRef",
+    "check_same_scene",
+    "induce",
+    "learn_net",
+    "moved_object",
+    "open_recording",
+    "rest_steps",
+]
+
+#: Recording file names inside a directory made by ``petrictl record``.
+VIDEO_NAME = "video.mp4"
+TRACE_NAME = "trace.jsonl"
+META_NAME = "meta.json"
+
+
+# ----- from perception to steps ---------------------------------------------------------
+@dataclass(frozen=True)
+class LearnedStep:
+    """One demonstrated action between two rests: who moved, states before and after."""
+
+    before: Mapping[str, ObjectState]  # the objects whose state changed, before
+    after: Mapping[str, ObjectState]  # the same objects, after
+    action: Action
+    motion: dict[str, Any] | None  # a DMP fitted to the moved object's path, or None
+    frames: tuple[int, int]  # last frame of the rest before, first frame of the rest after
+
+
+def _label(source: str | None) -> str:
+    return f"{source}: " if source else ""
+
+
+def clean_states(segment: Any, objects: Sequence[str], source: str | None
+                 ) -> dict[str, ObjectState]:
+    """The states of ``objects`` in a rest segment; InputError when one is unknown.
+
+    Learning needs clean states: an object whose state perception could not decide (None)
+    or did not report is named with the frame range, so the demonstration can be redone.
+    """
+    states = dict(segment.states)
+    extra = [o for o in states if o not in objects]
+    if extra:
+        raise InputError(f"{_label(source)}frames {segment.start}-{segment.end}: the scene has "
+                         f"no object {extra[0]!r} (it has: {', '.join(objects)})")
+    out: dict[str, ObjectState] = {}
+    for o in objects:
+        st = states.get(o)
+        if st is None:
+            raise InputError(f"{_label(source)}frames {segment.start}-{segment.end}: the state "
+                             f"of {o} is unknown (not seen or ambiguous); learning needs every "
+                             f"object's state at every rest")
+        if not isinstance(st, ObjectState):
+            raise InputError(f"{_label(source)}frames {segment.start}-{segment.end}: the state "
+                             f"of {o} is not an object state ({type(st).__name__})")
+        out[o] = st
+    return out
+
+
+def _path_length(path: Any) -> float:
+    p = np.asarray(path, dtype=float)
+    if p.ndim != 2 or len(p) < 2:
+        return 0.0
+    return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
+
+
+def moved_object(candidates: Sequence[str], motions: Sequence[Any],
+                 before_xyz: Mapping[str, Any], after_xyz: Mapping[str, Any]) -> str:
+    """The candidate whose demonstrated path is longest (ties: the first candidate).
+
+    Falls back to the straight displacement between the two rests' positions when the
+    motions carry no path for any candidate.
+    """
+    best, best_len = candidates[0], -1.0
+    for o in candidates:
+        length = sum(_path_length(m.paths[o]) for m in motions if o in (m.paths or {}))
+        if length > best_len + 1e-12:
+            best, best_len = o, length
+    if best_len > 0:
+        return best
+    best, best_d = candidates[0], -1.0
+    for o in candidates:
+        a, b = before_xyz.get(o), after_xyz.get(o)
+        if a is None or b is None:
+            continue
+        d = float(np.linalg.norm(np.asarray(b, float) - np.asarray(a, float)))
+        if d > best_d + 1e-12:
+            best, best_d = o, d
+    return best
+
+
+def _fit_motion(obj: str, motions: Sequence[Any]) -> dict[str, Any] | None:
+    """A DMP fitted to ``obj``'s path in the motion where it moved most (None if too short)."""
+    from petrictl.learn.dmp import DMP
+
+    best, best_len = None, 0.0
+    for m in motions:
+        path = (m.paths or {}).get(obj)
+        if path is None:
+            continue
+        length = _path_length(path)
+        if length > best_len:
+            best, best_len = m, length
+    if best is None:
+        return None
+    path = np.asarray(best.paths[obj], dtype=float)
+    times = np.asarray(best.times, dtype=float).reshape(-1)
+    if len(times) != len(path) or len(path) < 3:
+        return None
+    keep = np.concatenate([[True], np.diff(times) > 0])  # drop repeated time stamps
+    try:
+        return DMP.fit(times[keep], path[keep]).to_data()
+    except InputError:
+        return None
+
+
+def rest_steps(perception: Any, objects: Sequence[str], *, source: str | None = None
+               ) -> tuple[list[dict[str, ObjectState]], list[LearnedStep]]:
+    """The clean states of every rest and the step between each pair of consecutive rests.
+
+    A pair of rests with the same states (a motion that changed nothing symbolic) gives no
+    step. InputError when the perception has no rest at all.
+    """
+    segments = sorted(perception.segments, key=lambda s: s.start)
+    if not segments:
+        raise InputError(f"{_label(source)}no rest segment found (is the recording empty?)")
+    rests = [clean_states(s, objects, source) for s in segments]
+    motions = list(getattr(perception, "motions", ()) or ())
+    steps: list[LearnedStep] = []
+    for k in range(len(segments) - 1):
+        a, b = segments[k], segments[k + 1]
+        sa, sb = rests[k], rests[k + 1]
+        changed = [o for o in objects if sa[o] != sb[o]]
+        if not changed:
+            continue
+        between = [m for m in motions if m.end >= a.end and m.start <= b.start]
+        mover = moved_object(changed, between, dict(getattr(a, "positions", {}) or {}),
+                             dict(getattr(b, "positions", {}) or {}))
+        after = sb[mover]
+        action = Action(object=mover, motion="move", to=after.at, on=after.on)
+        steps.append(LearnedStep(before={o: sa[o] for o in changed},
+                                 after={o: sb[o] for o in changed}, action=action,
+                                 motion=_fit_motion(mover, between), frames=(a.end, b.start)))
+    return rests, steps
+
+
+# ----- merging into a net ---------------------------------------------------------------
+@dataclass
+class _Registry:
+    """Places and transitions in order of first appearance, merged by equality."""
+
+    places: dict[ObjectState, str] = field(default_factory=dict)
+    transitions: dict[tuple, str] = field(default_factory=dict)
+    details: dict[str, LearnedStep] = field(default_factory=dict)
+    first_place: int = 1
+    first_transition: int = 1
+
+    def place(self, state: ObjectState) -> str:
+        pid = self.places.get(state)
+        if pid is None:
+            pid = f"p{self.first_place + len(self.places)}"
+            self.places[state] = pid
+        return pid
+
+    def transition(self, step: LearnedStep) -> str:
+        pre = tuple(sorted(self.place(s) for s in step.before.values()))
+        post = tuple(sorted(self.place(s) for s in step.after.values()))
+        key = (step.action, pre, post)
+        tid = self.transitions.get(key)
+        if tid is None:
+            tid = f"t{self.first_transition + len(self.transitions)}"
+            self.transitions[key] = tid
+            self.details[tid] = step
+        return tid
+
+    def marking(self, states: Mapping[str, ObjectState]) -> dict[str, int]:
+        return {self.place(s): 1 for s in states.values()}
+
+
+def induce(perceptions: Sequence[Any], objects: Sequence[str], *, name: str,
+           initial: str | None = None, goal: str | None = None,
+           sources: Sequence[str | None] | None = None) -> Net:
+    """Learn a task net from perception results, one per demonstration.
+
+    ``objects`` is the scene's object order (it orders places within a rest). The first
+    demonstration's first rest becomes the ``initial`` marking and its last rest the
+    ``goal``; ``initial``/``goal`` override them with marking text over the learned places
+    (``p1,p2,p3`` or a stored marking name). ``sources`` label messages (file names).
+    """
+    if not perceptions:
+        raise InputError("no demonstrations to learn from")
+    labels = list(sources) if sources is not None else [None] * len(perceptions)
+    reg = _Registry()
+    first_rests: list[dict[str, ObjectState]] = []
+    n_steps = 0
+    for perception, label in zip(perceptions, labels, strict=True):
+        rests, steps = rest_steps(perception, objects, source=label)
+        # places in order of first appearance: every rest, objects in scene order
+        for rest in rests:
+            for o in objects:
+                reg.place(rest[o])
+        for step in steps:
+            reg.transition(step)
+        n_steps += len(steps)
+        if not first_rests:
+            first_rests = rests
+    if n_steps == 0:
+        raise InputError(f"{_label(labels[0])}no action found: every rest shows the same "
+                         f"states, so there is nothing to learn")
+    b = NetBuilder(name)
+    for state, pid in reg.places.items():
+        b.add_place(pid, name=state.describe(), state=state)
+    for key, tid in reg.transitions.items():
+        action, pre, post = key
+        step = reg.details[tid]
+        b.add_transition(tid, name=action.describe(), kind="action", action=action,
+                         motion=step.motion)
+        for p in pre:
+            b.add_arc(p, tid)
+        for p in post:
+            b.add_arc(tid, p)
+    b.set_marking("initial", reg.marking(first_rests[0]))
+    b.set_marking("goal", reg.marking(first_rests[-1]))
+    net = b.build()
+    if initial is not None:
+        net = net.with_marking("initial", parse_marking(net, initial))
+    if goal is not None:
+        net = net.with_marking("goal", parse_marking(net, goal))
+    return net
+
+
+# ----- recordings on disk ---------------------------------------------------------------
+@dataclass(frozen=True)
+class RecordingRef:
+    """A recording given on the command line, resolved: which file perception reads."""
+
+    given: str
+    path: Path  # what perception reads: the directory, or the video/trace file
+    source: str  # "video" or "trace"
+    meta: Mapping[str, Any] | None  # meta.json, when there is one
+
+
+def _read_meta(path: Path) -> dict[str, Any]:
+    raw = read_bytes_capped(path)
+    if not raw.strip():
+        raise InputError("empty recording metadata", source=str(path))
+    try:
+        meta = json.loads(raw)
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"corrupt recording metadata: {exc}", source=str(path)) from None
+    if not isinstance(meta, dict) or meta.get("petrictl_recording") != 1:
+        raise InputError("not a petrictl recording (no \"petrictl_recording\": 1)",
+                         source=str(path))
+    return meta
+
+
+def _check_trace(path: Path, meta: Mapping[str, Any] | None, objects: Sequence[str]) -> None:
+    """Refuse an empty, corrupt or truncated trace, or one with objects the scene lacks."""
+    raw = read_bytes_capped(path)
+    lines = raw.decode("utf-8", errors="replace").splitlines()
+    if not any(line.strip() for line in lines):
+        raise InputError("empty trace (no frames)", source=str(path))
+    seen: set[str] = set()
+    count = 0
+    for k, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
+        try:
+            rec = json.loads(line)
+        except json.JSONDecodeError:
+            where = "truncated or corrupt" if k == len(lines) else "corrupt"
+            raise InputError(f"{where} trace record", source=str(path), line=k) from None
+        if not isinstance(rec, dict) or not isinstance(rec.get("objects"), dict):
+            raise InputError("trace record has no 'objects'", source=str(path), line=k)
+        seen.update(rec["objects"])
+        count += 1
+    missing = sorted(seen - set(objects))
+    if missing:
+        raise InputError(f"the trace shows object {missing[0]!r} that the scene lacks "
+                         f"(scene objects: {', '.join(objects)})", source=str(path))
+    frames = meta.get("frames") if meta else None
+    if isinstance(frames, int) and count < frames:
+        raise InputError(f"truncated trace: {count} frames, the metadata says {frames}",
+                         source=str(path))
+
+
+def open_recording(given: str | os.PathLike[str], objects: Sequence[str], *,
+                   source: str = "video") -> RecordingRef:
+    """Resolve a recording argument: a directory from ``petrictl record``, a video or a trace.
+
+    A video or trace file uses the ``meta.json`` beside it when there is one. Checks what
+    is cheap to check before perception: the files exist and are not empty, the metadata
+    parses, the trace is complete and names only objects the scene has.
+    """
+    p = Path(given)
+    if not p.exists():
+        raise InputError("no such recording (a directory from `petrictl record`, a video "
+                         "or a trace file)", source=str(given))
+    if p.is_dir():
+        meta_path = p / META_NAME
+        if not meta_path.exists():
+            raise InputError(f"not a recording directory: it has no {META_NAME}",
+                             source=str(given))
+        meta = _read_meta(meta_path)
+        want = p / (TRACE_NAME if source == "trace" else VIDEO_NAME)
+        if not want.exists():
+            raise InputError(f"the recording has no {want.name} (needed for --from {source})",
+                             source=str(given))
+        if want.stat().st_size == 0:
+            raise InputError("empty file", source=str(want))
+        target, kind = p, source
+    else:
+        if p.stat().st_size == 0:
+            raise InputError("empty recording file", source=str(given))
+        suffix = p.suffix.lower()
+        if suffix in (".jsonl", ".json"):
+            kind = "trace"
+        elif suffix in (".mp4", ".avi", ".mkv", ".mov"):
+            kind = "video"
+        else:
+            raise InputError(f"cannot tell what kind of recording {p.suffix or 'this'} is "
+                             f"(give a directory, a .mp4 video or a .jsonl trace)",
+                             source=str(given))
+        meta_path = p.parent / META_NAME
+        meta = _read_meta(meta_path) if meta_path.exists() else None
+        target = p
+    scene_data = (meta or {}).get("scene")
+    if isinstance(scene_data, Mapping):
+        names = list((scene_data.get("objects") or {}).keys())
+        missing = [n for n in names if n not in objects]
+        if missing:
+            raise InputError(f"the recording's scene has object {missing[0]!r} that the given "
+                             f"scene lacks (scene objects: {', '.join(objects)})",
+                             source=str(given))
+    if kind == "trace":
+        trace = target / TRACE_NAME if target.is_dir() else target
+        _check_trace(trace, meta, objects)
+    return RecordingRef(given=str(given), path=target, source=kind, meta=meta)
+
+
+_SCENE_KEYS = ("name", "objects", "regions")
+
+
+def _scene_key(meta: Mapping[str, Any] | None) -> dict[str, Any] | None:
+    data = (meta or {}).get("scene")
+    if not isinstance(data, Mapping):
+        return None
+    out = {k: data.get(k) for k in _SCENE_KEYS}
+    objs = out.get("objects")
+    if isinstance(objs, Mapping):  # start placements belong to the script, not the scene's kind
+        out["objects"] = {n: {k: v for k, v in (d or {}).items() if k != "start"}
+                          for n, d in objs.items()}
+    return out
+
+
+def check_same_scene(refs: Sequence[RecordingRef]) -> None:
+    """InputError when two recordings were made in different scenes (per their metadata)."""
+    first: RecordingRef | None = None
+    for ref in refs:
+        key = _scene_key(ref.meta)
+        if key is None:
+            continue
+        if first is None:
+            first = ref
+            continue
+        other = _scene_key(first.meta)
+        if key != other:
+            diff = sorted(k for k in _SCENE_KEYS if key.get(k) != (other or {}).get(k))
+            raise InputError(f"recordings {first.given} and {ref.given} are of different "
+                             f"scenes (their {', '.join(diff)} differ); learn one net per "
+                             f"scene", source=ref.given)
+
+
+def perceive(ref: RecordingRef, scene: Any) -> Any:
+    """Run perception on one recording; OS and decoding failures become InputError."""
+    from petrictl.learn.perception import perceive_recording
+
+    try:
+        perception = perceive_recording(ref.path, scene, source=ref.source)
+    except (OSError, ValueError, EOFError, KeyError) as exc:
+        if isinstance(exc, InputError):
+            raise
+        raise InputError(f"cannot read the recording: {exc}", source=ref.given) from None
+    frames = ref.meta.get("frames") if ref.meta else None
+    got = getattr(perception, "frames", None)
+    if isinstance(frames, int) and isinstance(got, int) and got < frames:
+        raise InputError(f"truncated recording: {got} frames read, the metadata says {frames}",
+                         source=ref.given)
+    return perception
+
+
+def learn_net(recordings: Sequence[str | os.PathLike[str]], scene: Any, *,
+              source: str = "video", name: str | None = None, initial: str | None = None,
+              goal: str | None = None,
+              progress: Callable[[str], None] | None = None) -> Net:
+    """Learn a task net from recordings made by ``petrictl record`` (see :func:`induce`).
+
+    ``source`` chooses what perception reads from a recording directory: the ``video``
+    (camera frames, as a robot would see them) or the ``trace`` (simulator poses).
+    """
+    if source not in ("video", "trace"):
+        raise InputError(f"unknown source {source!r} (use video or trace)")
+    if not recordings:
+        raise InputError("no recordings given")
+    objects = list(scene.object_names)
+    refs = [open_recording(r, objects, source=source) for r in recordings]
+    check_same_scene(refs)
+    perceptions = []
+    for ref in refs:
+        if progress:
+            progress(f"perceiving {ref.given} ({ref.source})")
+        perceptions.append(perceive(ref, scene))
+    return induce(perceptions, objects, name=name or scene.name, initial=initial, goal=goal,
+                  sources=[r.given for r in refs])
