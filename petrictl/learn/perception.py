@@ -1,0 +1,517 @@
+"""Perception: camera frames → where each object is, by colour.
+
+One pipeline serves recorded video (RGB only) and the robot's camera during a run (RGB
+and depth), so a state learned from a demonstration is recognised during execution.
+
+Per frame (:func:`observe_frame`):
+
+1. **Colour segmentation.** One RGB→HSV conversion; for each scene object an
+   ``inRange`` mask with thresholds derived from its colour (:func:`colour_thresholds`:
+   a hue window around the object's hue, narrowed when two objects have close hues, and
+   saturation/value floors that accept shaded faces but not the grey table, the white
+   robot or the background). Connected components smaller than a fifth of the largest
+   are dropped (compression speckle). The blob gives centroid, box and area.
+2. **Visibility.** A blob smaller than :data:`VISIBLE_FRACTION` of the object's expected
+   projected area (at the camera's target) means the object is occluded / not visible:
+   its position is ``None``.
+3. **Image → workspace.** The box model is fitted to the blob: the box's 8 corners are
+   projected through the scene camera and the box's centre is moved until the projected
+   bounding box matches the blob's (Gauss–Newton on the box sides that no other object's
+   blob touches, so a bar lying on a block does not bias the block's top edge).
+   The box's bottom height comes from, in order: depth (the live camera: the blob's
+   pixels back-projected; the bottom is snapped onto the table or a support when within
+   :data:`SNAP`), else the image-space stacking relation (a blob that sits directly above
+   another's and touches it rests on it: its bottom is the support's top, resolved
+   bottom-up), else the table plane — unless the table does not explain the blob's size,
+   in which case the height is fitted too (a lifted block is nearer the camera, so it
+   looks larger).
+4. Elongated objects (the green bar) also get their yaw fitted, since a turned bar is an
+   error state of its own (see :mod:`petrictl.learn.abstraction`).
+
+:func:`observe_world` runs the pipeline on a live :class:`~petrictl.sim.world.World`
+(``sense="camera"``) or reads its ground truth (``sense="truth"``), then abstracts the
+states. cv2 is imported inside the functions that need it.
+"""
+
+from __future__ import annotations
+
+import colorsys
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from petrictl.net import ObjectState
+from petrictl.sim.scene import Scene
+
+__all__ = [
+    "VISIBLE_FRACTION",
+    "Blob",
+    "FrameObservation",
+    "Perceiver",
+    "colour_thresholds",
+    "observe_frame",
+    "observe_world",
+]
+
+#: A blob below this fraction of the expected projected area: the object is not visible.
+VISIBLE_FRACTION = 0.15
+#: Depth-derived bottom heights within this distance (m) of a support are snapped onto it.
+SNAP = 0.015
+#: RMS misfit (pixels) of the table-plane fit above which the height is fitted as well.
+TABLE_FIT_RMS = 1.3
+
+
+@dataclass(frozen=True)
+class Blob:
+    """One object's pixels in a frame: centroid (u, v), box (u0, v0, u1, v1), area."""
+
+    centroid: tuple[float, float]
+    box: tuple[int, int, int, int]
+    area: int
+    contour: np.ndarray | None = None
+
+
+@dataclass
+class FrameObservation:
+    """What one frame shows: per object its blob, visibility, position and yaw.
+
+    ``positions[name]`` is the box centre (x, y, z) in the world, or None when the object
+    is not visible; ``yaw`` is in radians (0 unless fitted); ``supports`` the image-space
+    stacking relation used (object → the objects it was seen resting on).
+    """
+
+    positions: dict[str, np.ndarray | None]
+    visible: dict[str, bool]
+    blobs: dict[str, Blob | None] = field(default_factory=dict)
+    yaw: dict[str, float] = field(default_factory=dict)
+    supports: dict[str, tuple[str, ...]] = field(default_factory=dict)
+
+    def poses(self) -> dict[str, tuple[np.ndarray, tuple[float, float, float, float]] | None]:
+        """Positions as ``(centre, quaternion)`` poses for the state abstraction."""
+        from petrictl.learn.abstraction import quat_from_yaw
+
+        return {n: None if p is None else (p, quat_from_yaw(self.yaw.get(n, 0.0)))
+                for n, p in self.positions.items()}
+
+
+def colour_thresholds(scene: Scene) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
+    """HSV ``inRange`` bounds (OpenCV scale: H 0..179, S and V 0..255) for every object.
+
+    The hue window is ±10 (±20°) around the object's hue, narrowed to half the distance to
+    the nearest other object's hue; a window that crosses 0 is split in two ranges.
+    Saturation must reach 45 % of the object's own (at least 90); value at least 35, so the
+    dark side faces of a box still count.
+    """
+    hsv = {o.name: colorsys.rgb_to_hsv(*o.colour) for o in scene.objects}
+    out: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
+    for name, (h, s, _v) in hsv.items():
+        hue = h * 180.0
+        tol = 10.0
+        for other, (h2, s2, _v2) in hsv.items():
+            if other != name and s2 > 0.3:
+                d = abs(hue - h2 * 180.0)
+                d = min(d, 180.0 - d)
+                tol = min(tol, max(2.0, d / 2.0))
+        s_min = max(90.0, 0.45 * s * 255.0)
+        lo, hi = hue - tol, hue + tol
+        ranges = []
+        if lo < 0:
+            ranges.append((lo + 180.0, 179.0))
+            lo = 0.0
+        if hi > 179:
+            ranges.append((0.0, hi - 180.0))
+            hi = 179.0
+        ranges.append((lo, hi))
+        out[name] = [(np.array([math.floor(a), s_min, 35], np.uint8),
+                      np.array([math.ceil(b), 255, 255], np.uint8)) for a, b in ranges]
+    return out
+
+
+def _hull_area(pts: np.ndarray) -> float:
+    """Area of the convex hull of a few 2-D points (monotone chain + shoelace)."""
+    p = sorted(map(tuple, pts))
+    if len(p) < 3:
+        return 0.0
+
+    def cross(o: tuple, a: tuple, b: tuple) -> float:
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list[tuple] = []
+    for q in p:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], q) <= 0:
+            lower.pop()
+        lower.append(q)
+    upper: list[tuple] = []
+    for q in reversed(p):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], q) <= 0:
+            upper.pop()
+        upper.append(q)
+    hull = np.array(lower[:-1] + upper[:-1])
+    x, y = hull[:, 0], hull[:, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
+_SIGNS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+
+
+class Perceiver:
+    """The per-scene precomputation (thresholds, camera matrix, expected areas) and the
+    per-frame pipeline. Make one per scene and call :meth:`observe` on every frame."""
+
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        cam = scene.camera
+        self.width, self.height = cam.width, cam.height
+        self.matrix = cam._proj() @ cam._view()
+        self.thresholds = colour_thresholds(scene)
+        self.sizes = {o.name: np.asarray(o.size, float) for o in scene.objects}
+        target = np.asarray(cam.target, float)
+        self.expected_area = {}
+        for o in scene.objects:
+            c = np.array([target[0], target[1], scene.table_height + o.size[2] / 2])
+            uv = self._project(self._corners(c, self.sizes[o.name], 0.0)[None])[0]
+            self.expected_area[o.name] = _hull_area(uv)
+        self.elongated = {o.name: max(o.size[:2]) >= 1.5 * min(o.size[:2]) for o in scene.objects}
+
+    # ----- geometry -------------------------------------------------------------------
+    @staticmethod
+    def _corners(centre: np.ndarray, size: np.ndarray, yaw: float) -> np.ndarray:
+        c, s = math.cos(yaw), math.sin(yaw)
+        rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return centre + (_SIGNS * (size / 2.0)) @ rot.T
+
+    def _project(self, pts: np.ndarray) -> np.ndarray:
+        """World points (..., 3) → pixels (..., 2), u right, v down (continuous)."""
+        shape = pts.shape[:-1]
+        flat = pts.reshape(-1, 3)
+        clip = flat @ self.matrix[:, :3].T + self.matrix[:, 3]
+        ndc = clip[:, :2] / clip[:, 3:4]
+        u = (ndc[:, 0] + 1.0) * 0.5 * self.width
+        v = (1.0 - ndc[:, 1]) * 0.5 * self.height
+        return np.stack([u, v], axis=1).reshape(*shape, 2)
+
+    def _unproject(self, u: float, v: float, z: float) -> np.ndarray:
+        return self.scene.camera.unproject_to_plane(u, v, z)
+
+    # ----- segmentation -----------------------------------------------------------------
+    def masks(self, rgb: np.ndarray) -> dict[str, np.ndarray]:
+        """The cleaned binary mask (uint8 0/1) of every object."""
+        import cv2
+
+        hsv = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2HSV)
+        out = {}
+        for name, ranges in self.thresholds.items():
+            mask = cv2.inRange(hsv, ranges[0][0], ranges[0][1])
+            for lo, hi in ranges[1:]:
+                mask |= cv2.inRange(hsv, lo, hi)
+            n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+            if n <= 1:
+                out[name] = np.zeros(mask.shape, np.uint8)
+                continue
+            areas = stats[1:, cv2.CC_STAT_AREA]
+            keep = np.flatnonzero(areas >= max(3, 0.2 * areas.max())) + 1
+            if len(keep) == n - 1:
+                out[name] = (mask > 0).astype(np.uint8)
+            else:
+                out[name] = np.isin(labels, keep).astype(np.uint8)
+        return out
+
+    # ----- fitting ----------------------------------------------------------------------
+    def _fit(self, name: str, obs: np.ndarray, use: np.ndarray, *, x0: np.ndarray,
+             free_z: bool, fit_yaw: bool, area: float | None) -> tuple[np.ndarray, float, float]:
+        """Gauss–Newton fit of the box centre (and z, yaw) to the observed box sides.
+
+        ``obs`` = (u0, u1, v0, v1) of the blob (continuous pixel edges), ``use`` which of
+        them are trustworthy. Returns (centre, yaw, rms misfit in pixels).
+        """
+        size = self.sizes[name]
+        params = [x0[0], x0[1]] + ([x0[2]] if free_z else [])
+        yaw_index = len(params)
+        if fit_yaw:
+            params.append(0.0)
+        best = None
+        starts = [0.0, math.radians(12), -math.radians(12)] if fit_yaw else [0.0]
+        for yaw0 in starts:
+            p = np.array(params, float)
+            if fit_yaw:
+                p[yaw_index] = yaw0
+            rms = math.inf
+            for _ in range(12):
+                r, jac = self._residuals(name, p, obs, use, x0[2], free_z, fit_yaw, area, size)
+                rms = float(np.sqrt(np.mean(r * r)))
+                try:
+                    step = np.linalg.lstsq(jac, -r, rcond=None)[0]
+                except np.linalg.LinAlgError:
+                    break
+                if not np.all(np.isfinite(step)):
+                    break
+                step[:2] = np.clip(step[:2], -0.05, 0.05)
+                p = p + step
+                if np.max(np.abs(step[:yaw_index])) < 2e-5:
+                    break
+            r, _ = self._residuals(name, p, obs, use, x0[2], free_z, fit_yaw, area, size,
+                                   jacobian=False)
+            rms = float(np.sqrt(np.mean(r * r)))
+            if best is None or rms < best[2] - 1e-6:
+                best = (p.copy(), float(p[yaw_index]) if fit_yaw else 0.0, rms)
+        assert best is not None
+        p, yaw, rms = best
+        centre = np.array([p[0], p[1], p[2] if free_z else x0[2]])
+        return centre, yaw, rms
+
+    def _residuals(self, name: str, p: np.ndarray, obs: np.ndarray, use: np.ndarray,
+                   z_fixed: float, free_z: bool, fit_yaw: bool, area: float | None,
+                   size: np.ndarray, jacobian: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        k = len(p)
+        eps = np.full(k, 1e-3)
+        if fit_yaw:
+            eps[-1] = 1e-2
+        sets = np.vstack([p, p + np.diag(eps)]) if jacobian else p[None]
+        centres = np.stack([sets[:, 0], sets[:, 1],
+                            sets[:, 2] if free_z else np.full(len(sets), z_fixed)], axis=1)
+        yaws = sets[:, -1] if fit_yaw else np.zeros(len(sets))
+        corners = np.stack([self._corners(c, size, y) for c, y in zip(centres, yaws,
+                                                                      strict=True)])
+        uv = self._project(corners)
+        pred = np.stack([uv[:, :, 0].min(1), uv[:, :, 0].max(1),
+                         uv[:, :, 1].min(1), uv[:, :, 1].max(1)], axis=1)[:, use]
+        target = obs[use]
+        if area is not None:
+            areas = np.sqrt([_hull_area(q) for q in uv])
+            pred = np.hstack([pred, areas[:, None]])
+            target = np.append(target, math.sqrt(area))
+        r0 = pred[0] - target
+        if not jacobian:
+            return r0, np.zeros((len(r0), k))
+        jac = ((pred[1:] - pred[0]) / eps[:, None]).T
+        return r0, jac
+
+    # ----- one frame --------------------------------------------------------------------
+    def observe(self, rgb: np.ndarray, *, depth: np.ndarray | None = None,
+                contours: bool = False) -> FrameObservation:
+        """Run the whole pipeline on one RGB frame (H×W×3 uint8), with optional depth (m)."""
+        import cv2
+
+        if rgb.ndim != 3 or rgb.shape[2] != 3:
+            raise ValueError(f"expected an H×W×3 image, got shape {rgb.shape}")
+        h, w = rgb.shape[:2]
+        if (w, h) != (self.width, self.height):
+            rgb = cv2.resize(rgb, (self.width, self.height), interpolation=cv2.INTER_AREA)
+            if depth is not None:
+                depth = cv2.resize(depth, (self.width, self.height),
+                                   interpolation=cv2.INTER_NEAREST)
+        masks = self.masks(rgb)
+        names = self.scene.object_names
+        blobs: dict[str, Blob | None] = {}
+        visible: dict[str, bool] = {}
+        pix: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        label = np.full((self.height, self.width), -1, np.int16)
+        for i, name in enumerate(names):
+            vs, us = np.nonzero(masks[name])
+            area = len(us)
+            if area < max(4.0, VISIBLE_FRACTION * self.expected_area[name]):
+                blobs[name], visible[name] = None, False
+                continue
+            visible[name] = True
+            pix[name] = (us, vs)
+            label[vs, us] = i
+            contour = None
+            if contours:
+                found, _ = cv2.findContours(masks[name], cv2.RETR_EXTERNAL,
+                                            cv2.CHAIN_APPROX_SIMPLE)
+                contour = max(found, key=cv2.contourArea) if found else None
+            blobs[name] = Blob((float(us.mean()) + 0.5, float(vs.mean()) + 0.5),
+                               (int(us.min()), int(vs.min()), int(us.max()) + 1,
+                                int(vs.max()) + 1), area, contour)
+
+        # Image-space stacking: A rests on B when B's pixels lie just below A's bottom edge.
+        supports: dict[str, tuple[str, ...]] = {}
+        for i, name in enumerate(names):
+            if name not in pix:
+                continue
+            us, vs = pix[name]
+            bottom = np.full(self.width, -1)
+            np.maximum.at(bottom, us, vs)
+            cols = np.flatnonzero(bottom >= 0)
+            found = []
+            for j, other in enumerate(names):
+                if j == i or other not in pix:
+                    continue
+                hits = 0
+                for dv in (1, 2, 3):
+                    rows = np.minimum(bottom[cols] + dv, self.height - 1)
+                    hits = max(hits, int(np.count_nonzero(label[rows, cols] == j)))
+                if hits >= max(2, 0.15 * len(cols)):
+                    found.append(other)
+            supports[name] = tuple(sorted(found))
+
+        # Which box sides touch another object's blob (occluded: do not fit them).
+        side_ok: dict[str, np.ndarray] = {}
+        for i, name in enumerate(names):
+            if name not in pix:
+                continue
+            u0, v0, u1, v1 = blobs[name].box  # type: ignore[union-attr]
+            us, vs = pix[name]
+            ok = np.ones(4, bool)
+            for k, (sel, du, dv) in enumerate((
+                    (us == u0, -1, 0), (us == u1 - 1, 1, 0),
+                    (vs == v0, 0, -1), (vs == v1 - 1, 0, 1))):
+                eu, ev = us[sel], vs[sel]
+                border = (du < 0 and u0 <= 0) or (du > 0 and u1 >= self.width) or \
+                         (dv < 0 and v0 <= 0) or (dv > 0 and v1 >= self.height)
+                if border:
+                    ok[k] = False
+                    continue
+                touched = 0
+                for step in (1, 2):
+                    nu = np.clip(eu + du * step, 0, self.width - 1)
+                    nv = np.clip(ev + dv * step, 0, self.height - 1)
+                    lab = label[nv, nu]
+                    touched = max(touched, int(np.count_nonzero((lab >= 0) & (lab != i))))
+                if touched > 0.3 * len(eu):
+                    ok[k] = False
+            side_ok[name] = ok
+
+        positions: dict[str, np.ndarray | None] = {n: None for n in names}
+        yaws: dict[str, float] = {}
+        done: set[str] = set()
+        order = self._bottom_up(names, supports, pix)
+        for name in order:
+            blob = blobs[name]
+            assert blob is not None
+            size = self.sizes[name]
+            u0, v0, u1, v1 = blob.box
+            obs = np.array([u0, u1, v0, v1], float)
+            use = side_ok[name]
+            if use.sum() < 2:
+                use = np.ones(4, bool)
+            fit_yaw = self.elongated[name] and bool(use.all())
+            table = self.scene.table_height
+            sup = [s for s in supports.get(name, ()) if positions.get(s) is not None]
+            if depth is not None:
+                z_bottom = self._depth_bottom(name, pix[name], depth, positions, sup)
+                x0 = self._start(blob, z_bottom + size[2] / 2, size)
+                centre, yaw, _ = self._fit(name, obs, use, x0=x0, free_z=False,
+                                           fit_yaw=fit_yaw, area=None)
+            elif sup:
+                z_bottom = max(float(positions[s][2]) + self.sizes[s][2] / 2  # type: ignore
+                               for s in sup)
+                x0 = self._start(blob, z_bottom + size[2] / 2, size)
+                centre, yaw, _ = self._fit(name, obs, use, x0=x0, free_z=False,
+                                           fit_yaw=fit_yaw, area=None)
+            else:
+                x0 = self._start(blob, table + size[2] / 2, size)
+                centre, yaw, rms = self._fit(name, obs, use, x0=x0, free_z=False,
+                                             fit_yaw=fit_yaw, area=None)
+                if rms > TABLE_FIT_RMS and use.all():
+                    c2, y2, _ = self._fit(name, obs, use, x0=x0, free_z=True, fit_yaw=False,
+                                          area=float(blob.area))
+                    if c2[2] - size[2] / 2 > table + 0.01:
+                        centre, yaw = c2, y2
+            positions[name] = centre
+            yaws[name] = yaw
+            done.add(name)
+        return FrameObservation(positions=positions, visible=visible, blobs=blobs, yaw=yaws,
+                                supports=supports)
+
+    def _start(self, blob: Blob, z_centre: float, size: np.ndarray) -> np.ndarray:
+        """A first guess of the centre: the blob centroid unprojected at the centre height."""
+        try:
+            p = self._unproject(blob.centroid[0], blob.centroid[1], z_centre)
+        except ValueError:
+            p = np.array([*self.scene.camera.target[:2], z_centre])
+        return np.array([p[0], p[1], z_centre])
+
+    def _depth_bottom(self, name: str, px: tuple[np.ndarray, np.ndarray], depth: np.ndarray,
+                      positions: Mapping[str, np.ndarray | None], sup: list[str]) -> float:
+        """The box's bottom height from the depth of its pixels, snapped onto a support."""
+        us, vs = px
+        d = depth[vs, us].astype(float)
+        good = np.isfinite(d) & (d > self.scene.camera.near) & (d < self.scene.camera.far)
+        size = self.sizes[name]
+        table = self.scene.table_height
+        if good.sum() < 3:
+            return table
+        pts = self._backproject(us[good] + 0.5, vs[good] + 0.5, d[good])
+        top = float(np.percentile(pts[:, 2], 90))
+        bottom = top - size[2]
+        candidates = [table] + [float(positions[s][2]) + self.sizes[s][2] / 2  # type: ignore
+                                for s in sup]
+        near = min(candidates, key=lambda c: abs(c - bottom))
+        return near if abs(near - bottom) <= SNAP else bottom
+
+    def _backproject(self, u: np.ndarray, v: np.ndarray, dist: np.ndarray) -> np.ndarray:
+        """Pixels with their distance along the view axis → world points (N, 3)."""
+        cam = self.scene.camera
+        view = cam._view()
+        t = 1.0 / math.tan(math.radians(cam.fov) / 2.0)
+        xn = (2.0 * u / self.width - 1.0) * cam.aspect / t
+        yn = (1.0 - 2.0 * v / self.height) / t
+        cam_pts = np.stack([xn * dist, yn * dist, -dist], axis=1)
+        rot, trans = view[:3, :3], view[:3, 3]
+        return (cam_pts - trans) @ rot
+
+    @staticmethod
+    def _bottom_up(names: tuple[str, ...], supports: Mapping[str, tuple[str, ...]],
+                   pix: Mapping[str, Any]) -> list[str]:
+        """Visible objects ordered so that every support comes before what rests on it
+        (a cycle, which noise could make, is broken in scene order)."""
+        order: list[str] = []
+        pending = [n for n in names if n in pix]
+        while pending:
+            for n in pending:
+                if all(s in order or s not in pix for s in supports.get(n, ())):
+                    break
+            else:
+                n = pending[0]
+            order.append(n)
+            pending.remove(n)
+        return order
+
+
+_PERCEIVERS: dict[int, Perceiver] = {}
+
+
+def _perceiver(scene: Scene) -> Perceiver:
+    key = id(scene)
+    per = _PERCEIVERS.get(key)
+    if per is None or per.scene is not scene:
+        per = Perceiver(scene)
+        _PERCEIVERS.clear()
+        _PERCEIVERS[key] = per
+    return per
+
+
+def observe_frame(rgb: np.ndarray, scene: Scene, *, depth: np.ndarray | None = None,
+                  contours: bool = False) -> FrameObservation:
+    """Perceive one frame of ``scene``'s camera: each object's blob, visibility and position.
+
+    ``depth`` (H×W metres along the view axis, as ``World.render`` gives it) is used when
+    present; without it the table plane and the image-space stacking relations place the
+    objects. See the module docstring for the method.
+    """
+    return _perceiver(scene).observe(rgb, depth=depth, contours=contours)
+
+
+def observe_world(world: Any, scene: Scene, *, sense: str = "camera",
+                  previous: Mapping[str, ObjectState | None] | None = None
+                  ) -> dict[str, ObjectState | None]:
+    """The symbolic state of every object in a live world.
+
+    ``sense="camera"``: render the scene camera (RGB + depth), :func:`observe_frame`, then
+    :func:`~petrictl.learn.abstraction.abstract_states`; ``sense="truth"``: the
+    simulator's ground-truth poses, abstracted the same way.
+    """
+    from petrictl.learn.abstraction import abstract_states
+
+    if sense == "truth":
+        poses = {n: (np.asarray(p), np.asarray(q)) for n, (p, q) in world.poses().items()}
+        return abstract_states(poses, scene, previous=previous)
+    if sense != "camera":
+        raise ValueError(f"sense must be 'camera' or 'truth', not {sense!r}")
+    rgb, depth, _seg = world.render()
+    obs = observe_frame(rgb, scene, depth=depth)
+    return abstract_states(obs.poses(), scene, previous=previous)
