@@ -416,13 +416,15 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
     gains = [[(int(p), int(inc[t, p])) for p in np.flatnonzero(inc[t] > 0)] for t in tids]
 
     ub = _conservative_bounds(net, vec0, use)
+    how = "token conservation (no transition adds tokens) proves the net bounded"
     if ub is None or sum(_bits_for(v) for v in ub) > 64:
         ub = place_bounds_lp(net, vec0, use) if n_p else np.zeros(0, dtype=np.int64)
+        how = "state-equation bound (LP) proves the net bounded"
     proven = bool(np.all(ub >= 0))
     bits = np.array([_bits_for(ub[p]) if ub[p] >= 0 else _bits_for(vec0[p]) + 2
                      for p in range(n_p)], dtype=np.int64)
     pk = _Packing(bits)
-    method = ("state-equation bound (LP) proves the net bounded" if proven else
+    method = (how if proven else
               "exhaustive: no reachable marking strictly covers an ancestor")
 
     st = _Grow(n_p, pk.k, pk.dtype())
@@ -541,8 +543,12 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
         dst[order] = dst_u[group]
         keep = dst >= 0
         src_g = src_l.astype(np.int64) + lo
+        # edges in queue order (by source, then transition): each transition's block is
+        # already sorted by source, so the stable sort only merges runs
+        by_src = np.argsort(src_l, kind="stable")
         if not complete:
-            src_g, dst, trs = src_g[keep], dst[keep], trs[keep]
+            by_src = by_src[keep[by_src]]
+        src_g, dst, trs = src_g[by_src], dst[by_src], trs[by_src]
         e_src.append(src_g.astype(np.int32 if n_states + n_new < 2**31 else np.int64))
         e_dst.append(dst.astype(np.int32 if n_states + n_new < 2**31 else np.int64))
         e_tr.append(trs)
