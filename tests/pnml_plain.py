@@ -13,7 +13,7 @@ import defusedxml.ElementTree as ET
 
 from petrictl.net import Net, NetBuilder
 
-MODELS = Path("/work/shared/models")
+MODELS = Path(__file__).resolve().parent / "data"
 
 
 def _local(tag: str) -> str:

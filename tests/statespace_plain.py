@@ -1,7 +1,6 @@
 """A plain breadth-first explorer with the API of ``petrictl.analysis.statespace``.
 
-Written for the soundness tests: it stands in for the engine while the engine is being
-written, and afterwards serves as an independent reference to compare it with. Markings
+Written for the soundness tests as an independent reference to compare the engine with. Markings
 are tuples in a dict; an unbounded net is detected the Karp–Miller way (a new marking
 strictly covers one on its own path from the initial marking).
 """
@@ -117,20 +116,3 @@ def plain_explore(net: Net, m0: np.ndarray | None = None, *, max_states: int | N
                            np.array(tr, dtype=np.int64), np.array(parent, dtype=np.int64),
                            np.array(parent_tr, dtype=np.int64), complete, cut)
 
-
-def use_plain_engine_if_missing(monkeypatch: object) -> bool:
-    """Stand the plain explorer in for ``petrictl.analysis.statespace`` until it exists.
-
-    Returns True when the stand-in was installed (the real engine is used otherwise).
-    """
-    import importlib.util
-    import sys
-    import types
-
-    if importlib.util.find_spec("petrictl.analysis.statespace") is not None:
-        return False
-    mod = types.ModuleType("petrictl.analysis.statespace")
-    mod.explore = plain_explore  # type: ignore[attr-defined]
-    mod.Unbounded = PlainUnbounded  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "petrictl.analysis.statespace", mod)  # type: ignore[attr-defined]
-    return True

@@ -15,7 +15,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from pnml_plain import fms2, kanban
-from statespace_plain import PlainUnbounded, plain_explore, use_plain_engine_if_missing
+from statespace_plain import PlainUnbounded, plain_explore
 
 from petrictl.analysis.soundness import (
     RECOVERY_RULES,
@@ -24,6 +24,7 @@ from petrictl.analysis.soundness import (
     recovery_check,
     task_soundness,
 )
+from petrictl.analysis.statespace import explore
 from petrictl.errors import BudgetExceeded, InputError
 from petrictl.io import read_net
 from petrictl.net import Net, NetBuilder
@@ -32,11 +33,6 @@ ROOT = Path(__file__).resolve().parents[1]
 BLOCKS3 = ROOT / "nets" / "blocks3" / "net.yaml"
 BAD = ROOT / "nets" / "blocks3" / "bad-recovery.yaml"
 DATA = ROOT / "tests" / "data" / "nets"
-
-
-@pytest.fixture(autouse=True)
-def engine(monkeypatch: pytest.MonkeyPatch) -> None:
-    use_plain_engine_if_missing(monkeypatch)
 
 
 def replay(net: Net, witness: list[str]) -> dict[str, int]:
@@ -309,6 +305,9 @@ def test_verdicts_match_naive_definitions(case: tuple[Net, np.ndarray]) -> None:
         return
     if not ss.complete:
         return
+    engine = explore(net)
+    assert {tuple(m) for m in engine.markings} == {tuple(m) for m in ss.markings}
+    assert engine.n_edges() == ss.n_edges()
     report = task_soundness(net, goal)
     stuck = [m for m in ss.markings if not reaches_goal(net, m, goal)]
     assert (report.rules["option_to_complete"] == "ok") == (not stuck)
@@ -316,5 +315,18 @@ def test_verdicts_match_naive_definitions(case: tuple[Net, np.ndarray]) -> None:
     assert (report.rules["no_dead_transitions"] == "ok") == (fired == set(net.transition_ids))
     bad_dead = [m for m in ss.markings if not net.enabled(m) and not np.all(m >= goal)]
     assert (report.rules["no_deadlock_but_goal"] == "ok") == (not bad_dead)
-    assert liveness_levels(ss) == naive_levels(net, ss)
+    assert liveness_levels(engine) == naive_levels(net, ss)
     assert_witnesses(net, report)
+
+
+def test_classic_example_nets() -> None:
+    phil = read_net(ROOT / "nets" / "classic" / "philosophers.yaml")
+    report = task_soundness(phil, phil.initial)
+    assert report.rules["no_deadlock_but_goal"] == "violated"
+    dl = next(v for v in report.violations if v.rule == "no_deadlock_but_goal")
+    assert dl.marking == phil.marking_dict(phil.marking("deadlock"))
+    assert len(dl.witness) == 5
+    assert_witnesses(phil, report)
+    gen = read_net(ROOT / "nets" / "classic" / "generator.yaml")
+    report = task_soundness(gen, gen.initial)
+    assert report.rules["bounded"] == "violated" and not report.sound

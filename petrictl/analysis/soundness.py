@@ -155,6 +155,14 @@ def _unbounded_info(exc: Violated) -> tuple[list[str], list[str], dict[str, int]
     return list(places), list(getattr(exc, "witness", []) or []), marking
 
 
+def _pump(exc: Exception, witness: list[str]) -> str:
+    """How to grow the places: repeat the witness from ``pump_from`` on."""
+    start = getattr(exc, "pump_from", None)
+    if start is None or not 0 <= int(start) < len(witness):
+        return "repeat the end of the witness"
+    return f"repeat {' '.join(witness[int(start):])} after the witness"
+
+
 def _remaining(deadline: float | None) -> float | None:
     if deadline is None:
         return None
@@ -196,55 +204,30 @@ class _Liveness:
     """Levels per transition with the states that witness a level not reached."""
 
     levels: dict[str, str]
-    fire_state: dict[str, int]  # a state where t is enabled (source of a t-edge)
-    no_t_terminal: dict[str, int]  # a state in a terminal component without t
+    fire_witness: dict[str, list[str]]  # to a marking where t is enabled
+    not_live_witness: dict[str, list[str]]  # to a marking from which t never fires again
 
 
 def liveness_levels(ss: Any) -> dict[str, str]:
-    """Murata's liveness level of every transition on a finite reachability graph.
+    """Murata's liveness level of every transition (``L0``, ``L1``, ``L3``, ``L4``), as
+    :func:`petrictl.analysis.properties.liveness` computes them on the graph."""
+    from petrictl.analysis.properties import liveness
 
-    L0 never fires; L1 fires in some reachable marking; L3 (= L2 here) labels an edge
-    inside a strongly connected component, i.e. lies on a cycle; L4 labels an edge in
-    every terminal strongly connected component.
-    """
-    return _liveness(ss).levels
+    return dict(liveness(ss).levels)
 
 
 def _liveness(ss: Any) -> _Liveness:
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import connected_components
+    from petrictl.analysis.properties import liveness
 
-    net = ss.net
-    n = ss.n_states()
-    src, dst, tr = ss.src, ss.dst, ss.tr
-    graph = csr_matrix((np.ones(len(src), dtype=np.int32), (src, dst)), shape=(n, n))
-    _, comp = connected_components(graph, directed=True, connection="strong")
-    leaving = comp[src] != comp[dst]
-    nonterminal = np.zeros(int(comp.max()) + 1 if n else 0, dtype=bool)
-    nonterminal[comp[src[leaving]]] = True
-    terminal_comps = np.flatnonzero(~nonterminal)
-    # the first (lowest, so closest to M0) state of each terminal component
-    first_state = np.full(len(nonterminal), n, dtype=np.int64)
-    np.minimum.at(first_state, comp, np.arange(n))
-    levels: dict[str, str] = {}
-    fire_state: dict[str, int] = {}
-    no_t: dict[str, int] = {}
-    inside = ~leaving
-    for t, tid in enumerate(net.transition_ids):
-        edges = tr == t
-        if not edges.any():
-            levels[tid] = "L0"
-            continue
-        fire_state[tid] = int(src[edges].min())
-        with_t = np.zeros(len(nonterminal), dtype=bool)
-        with_t[comp[src[edges]]] = True
-        missing = terminal_comps[~with_t[terminal_comps]]
-        if len(missing) == 0:
-            levels[tid] = "L4"
-            continue
-        no_t[tid] = int(first_state[missing].min())
-        levels[tid] = "L3" if np.any(edges & inside) else "L1"
-    return _Liveness(levels, fire_state, no_t)
+    lv = liveness(ss)
+    fire: dict[str, list[str]] = {}
+    if ss.n_edges():
+        tr = ss.tr.astype(np.int64)
+        first = np.full(ss.net.n_transitions, ss.n_states(), dtype=np.int64)
+        np.minimum.at(first, tr, ss.src.astype(np.int64))
+        for t in np.flatnonzero(first < ss.n_states()):
+            fire[ss.net.transition_ids[t]] = ss.path_to(int(first[t]))
+    return _Liveness(dict(lv.levels), fire, dict(lv.not_live_witness))
 
 
 def _goal_of(net: Net, goal: np.ndarray | None) -> np.ndarray:
@@ -290,7 +273,7 @@ def task_soundness(net: Net, goal: np.ndarray | None = None, *, max_states: int 
         report.rules["bounded"] = "violated"
         report.violations.append(Violation(
             "bounded", f"the net is unbounded: {', '.join(places)} can grow without limit "
-                       f"(repeat the end of the witness); the other rules are not decided",
+                       f"({_pump(exc, witness)}); the other rules are not decided",
             witness, marking))
         report.seconds = time.monotonic() - t0
         return report
@@ -403,7 +386,8 @@ def recovery_check(extended: Net, base: Net, *, goal: np.ndarray | None = None,
         report.rules["bounds_kept"] = "violated"
         report.violations.append(Violation(
             "bounds_kept", f"the extended net is unbounded: {', '.join(places)} can grow "
-                           f"without limit; the other rules are not decided", witness, marking))
+                           f"without limit ({_pump(exc, witness)}); the other rules are not "
+                           f"decided", witness, marking))
         report.seconds = time.monotonic() - t0
         return report
     report.states, report.edges = ss.n_states(), ss.n_edges()
@@ -442,10 +426,12 @@ def recovery_check(extended: Net, base: Net, *, goal: np.ndarray | None = None,
             w, m = [], net.marking_dict(net.initial)
             why = "it never fires any more"
         elif before == "L4":
-            w, m = at(live.no_t_terminal[tid])
+            w = live.not_live_witness[tid]
+            m = net.marking_dict(net.fire_sequence(net.initial, w)[-1])
             why = "after the witness it can never fire again"
         else:
-            w, m = at(live.fire_state[tid])
+            w = live.fire_witness[tid]
+            m = net.marking_dict(net.fire_sequence(net.initial, w)[-1])
             why = "it still fires (after the witness) but lies on no cycle any more"
         found.append(Violation("liveness_kept", f"transition {tid} drops from {before} to "
                                                 f"{after}: {why}", w, m))

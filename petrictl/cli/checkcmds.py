@@ -1,0 +1,176 @@
+"""Commands ``invariants`` and ``check``: structural invariants and the soundness gate.
+
+Both only parse arguments, call one library function and render its result; the analysis
+lives in :mod:`petrictl.analysis.invariants` and :mod:`petrictl.analysis.soundness`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import click
+
+from petrictl.cli.common import budget_options, emit_json, json_option, load_net
+from petrictl.errors import EXIT_BUDGET, EXIT_VIOLATED, BudgetExceeded
+from petrictl.net import parse_marking
+
+__all__ = ["check", "invariants"]
+
+_RULE_TITLES = {
+    "bounded": "bounded",
+    "option_to_complete": "option to complete",
+    "no_dead_transitions": "no dead transitions",
+    "no_deadlock_but_goal": "no deadlock but the goal",
+    "bounds_kept": "1. bounds kept",
+    "liveness_kept": "2. no liveness level lost",
+    "new_transitions_fire": "3. new transitions not dead",
+    "invariants_kept": "5. place invariants kept",
+}
+
+
+def _weighted(inv: dict[str, int]) -> str:
+    """``p1 + 2*p4`` for a semiflow."""
+    return " + ".join(k if c == 1 else f"{c}*{k}" for k, c in inv.items())
+
+
+@click.command()
+@click.argument("net", type=click.Path(dir_okay=False))
+@click.option("--max-rows", type=click.IntRange(min=1), default=None, metavar="N",
+              help="Give up (exit 3) when the Farkas elimination holds more than N rows "
+                   "(default 200000).")
+@json_option
+def invariants(net: str, max_rows: int | None, as_json: bool) -> None:
+    """Minimal place and transition invariants (semiflows) of NET, exact in integers.
+
+    A place invariant y says that the weighted token sum y.M never changes; a transition
+    invariant x is a firing count vector that brings a marking back to itself. Also
+    reports whether every place is covered by a positive place invariant (conservative,
+    hence structurally bounded) and, for task nets, whether each object holds exactly one
+    token across its places.
+
+    \b
+    Examples:
+      petrictl invariants nets/blocks3/net.yaml
+      petrictl invariants tests/data/Kanban-PT-02000.pnml --json
+    """
+    from petrictl.analysis.invariants import DEFAULT_MAX_ROWS, analyse_invariants
+
+    n = load_net(net)
+    report = analyse_invariants(n, max_rows=max_rows or DEFAULT_MAX_ROWS)
+    if as_json:
+        emit_json(report.to_dict())
+        return
+    click.echo(f"net {n.name}: {len(report.place_invariants)} minimal place invariant(s), "
+               f"{len(report.transition_invariants)} minimal transition invariant(s)")
+    click.echo("place invariants (the weighted sum is constant):")
+    for inv in report.place_invariants:
+        click.echo(f"  {_weighted(inv)}")
+    if not report.place_invariants:
+        click.echo("  (none)")
+    click.echo("transition invariants (firing counts that reproduce a marking):")
+    for inv in report.transition_invariants:
+        click.echo(f"  {_weighted(inv)}")
+    if not report.transition_invariants:
+        click.echo("  (none)")
+    if report.conservative:
+        click.echo("every place is covered by a positive place invariant: conservative, "
+                   "structurally bounded")
+    else:
+        click.echo(f"not covered by a positive place invariant: "
+                   f"{', '.join(report.uncovered_places)}")
+        click.echo("structurally bounded" if report.structurally_bounded
+                   else "not structurally bounded (some initial marking makes it unbounded)")
+    if report.objects:
+        click.echo("objects (each should hold exactly one token):")
+        for obj, law in report.objects.items():
+            if law.holds:
+                verdict = "one token, invariant"
+            elif not law.invariant:
+                verdict = f"NOT invariant (changed by {', '.join(law.breaking_transitions)})"
+            else:
+                verdict = f"invariant but {law.initial_tokens} token(s) initially"
+            click.echo(f"  {obj:<10} {' + '.join(law.places)}: {verdict}")
+
+
+def _render(report: Any) -> None:
+    """The readable form of a SoundnessReport."""
+    what = f"{report.net} against {report.against}" if report.against else report.net
+    kind = "recovery check" if report.against else "task soundness"
+    verdict = "sound" if report.sound else "NOT sound"
+    if report.method.startswith("coverability"):
+        explored = "stopped by coverability: unbounded"
+    else:
+        explored = f"{report.states} markings, {report.edges} edges"
+    click.echo(f"{what}: {kind}: {verdict} ({explored}, {report.seconds:.2f} s; "
+               f"goal {_goal_text(report.goal)})")
+    by_rule: dict[str, list[Any]] = {}
+    for v in report.violations:
+        by_rule.setdefault(v.rule, []).append(v)
+    for rule, status in report.rules.items():
+        title = _RULE_TITLES.get(rule, rule)
+        if rule == "option_to_complete" and report.against:
+            title = "4. option to complete"
+        click.echo(f"  {status:<9} {title}")
+        for v in by_rule.get(rule, []):
+            click.echo(f"            {v.message}")
+            click.echo(f"            witness: {' '.join(v.witness) or '(the initial marking)'}")
+            click.echo(f"            marking: {_goal_text(v.marking)}")
+
+
+def _goal_text(m: dict[str, int]) -> str:
+    return ",".join(p if k == 1 else f"{p}={k}" for p, k in m.items()) or "{}"
+
+
+@click.command()
+@click.argument("net", type=click.Path(dir_okay=False))
+@click.option("--goal", "goal_text", default=None, metavar="M",
+              help="Goal marking (p7,p8,p9, a partial marking, or a stored name); "
+                   "default: the net's 'goal'.")
+@click.option("--against", "base_path", default=None, type=click.Path(dir_okay=False),
+              metavar="BASE", help="Check NET as a recovery extension of BASE (five rules).")
+@budget_options
+@json_option
+def check(net: str, goal_text: str | None, base_path: str | None, max_states: int | None,
+          timeout: float | None, as_json: bool) -> None:
+    """The CI gate: is NET task-sound, or a sound recovery extension of BASE?
+
+    Without --against: task soundness, i.e. bounded, option to complete (from every
+    reachable marking the robot's actions can still reach a marking covering the goal),
+    no dead transitions, no deadlock but the goal. With --against BASE: the five rules
+    for a recovery subnet (1 bounds kept, 2 no liveness level lost, 3 new transitions not
+    dead, 4 option to complete from every reachable marking including the new error
+    markings, 5 each place invariant of BASE, for task nets each object's one-token law,
+    extends). Every violation comes with the firing sequence from the initial marking
+    that shows it.
+
+    Exit 0 sound, 1 violated, 2 bad input, 3 a budget was hit first.
+
+    \b
+    Examples:
+      petrictl check nets/blocks3/net.yaml
+      petrictl check nets/blocks3/net.yaml --goal p9 --json
+      petrictl check nets/blocks3/bad-recovery.yaml --against nets/blocks3/net.yaml
+    """
+    from petrictl.analysis.soundness import recovery_check, task_soundness
+
+    n = load_net(net)
+    goal = None if goal_text is None else parse_marking(n, goal_text)
+    try:
+        if base_path is None:
+            report = task_soundness(n, goal, max_states=max_states, timeout=timeout)
+        else:
+            base = load_net(base_path)
+            report = recovery_check(n, base, goal=goal, max_states=max_states,
+                                    timeout=timeout)
+    except BudgetExceeded as exc:
+        if not as_json:
+            raise
+        emit_json({"sound": None, "complete": False, "explored": exc.explored,
+                   "message": str(exc)})
+        raise SystemExit(EXIT_BUDGET) from None
+    if as_json:
+        emit_json(report.to_dict())
+    else:
+        _render(report)
+    if not report.sound:
+        raise SystemExit(EXIT_VIOLATED)

@@ -1,0 +1,151 @@
+"""The ``invariants`` and ``check`` commands, through click's CliRunner."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from petrictl.cli.main import cli
+from petrictl.io import read_net
+
+ROOT = Path(__file__).resolve().parents[1]
+BLOCKS3 = str(ROOT / "nets" / "blocks3" / "net.yaml")
+BAD = str(ROOT / "nets" / "blocks3" / "bad-recovery.yaml")
+DATA = ROOT / "tests" / "data" / "nets"
+KANBAN = str(ROOT / "tests" / "data" / "Kanban-PT-02000.pnml")
+
+
+def run(*args: str) -> tuple[int, str, str]:
+    res = CliRunner().invoke(cli, list(args))
+    assert res.exception is None or isinstance(res.exception, SystemExit), res.exception
+    return res.exit_code, res.stdout, res.stderr
+
+
+@pytest.mark.parametrize("command", ["invariants", "check"])
+def test_help_ends_with_examples(command: str) -> None:
+    code, out, _ = run(command, "--help")
+    assert code == 0
+    tail = out[out.index("Examples:"):]
+    assert f"petrictl {command} " in tail
+    assert "Options:" in out[:out.index("Examples:")] or "Options:" in tail
+
+
+def test_invariants_json_blocks3() -> None:
+    code, out, _ = run("invariants", BLOCKS3, "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert {"p1": 1, "p4": 1, "p7": 1} in data["place_invariants"]
+    assert len(data["place_invariants"]) == 15
+    assert data["transition_invariants"] == []
+    assert data["structurally_bounded"] is True and data["conservative"] is True
+    assert data["objects"]["green"]["places"] == ["p2", "p5", "p9"]
+    assert all(o["holds"] for o in data["objects"].values())
+
+
+def test_invariants_text_and_unbounded() -> None:
+    code, out, _ = run("invariants", str(ROOT / "nets" / "classic" / "generator.yaml"))
+    assert code == 0
+    assert "server + busy" in out
+    assert "not covered by a positive place invariant: queue, stock" in out
+    assert "not structurally bounded" in out
+
+
+def test_invariants_on_pnml_kanban() -> None:
+    pytest.importorskip("petrictl.io.pnml")  # the PNML reader is another issue's part
+    code, out, _ = run("invariants", KANBAN, "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert len(data["place_invariants"]) == 6 and data["conservative"]
+
+
+def test_invariants_budget_exit_3() -> None:
+    code, _, err = run("invariants", BLOCKS3, "--max-rows", "2")
+    assert code == 3
+    assert "intermediate rows" in err and "Traceback" not in err
+
+
+def test_check_blocks3_sound() -> None:
+    code, out, _ = run("check", BLOCKS3)
+    assert code == 0
+    assert "task soundness: sound (5 markings" in out
+    code, out, _ = run("check", BLOCKS3, "--json")
+    data = json.loads(out)
+    assert code == 0 and data["sound"] is True and data["violations"] == []
+    assert data["states"] == 5 and data["deadlocks"] == 1
+
+
+def test_check_wrong_goal_violated() -> None:
+    code, out, _ = run("check", BLOCKS3, "--goal", "mu2", "--json")
+    assert code == 1
+    data = json.loads(out)
+    assert data["sound"] is False
+    rules = {v["rule"] for v in data["violations"]}
+    assert rules == {"option_to_complete", "no_deadlock_but_goal"}
+    for v in data["violations"]:
+        assert set(v) == {"rule", "message", "witness", "marking"}
+
+
+def test_check_philosophers_deadlock_witness() -> None:
+    phil = str(ROOT / "nets" / "classic" / "philosophers.yaml")
+    code, out, _ = run("check", phil, "--goal", "initial")
+    assert code == 1
+    assert "deadlock at left1,left2,left3,left4,left5" in out
+    assert "witness: take_left1 take_left2 take_left3 take_left4 take_left5" in out
+
+
+def test_check_unbounded() -> None:
+    code, out, _ = run("check", str(DATA / "producer.yaml"), "--json")
+    assert code == 1
+    data = json.loads(out)
+    assert data["rules"]["bounded"] == "violated"
+    assert data["violations"][0]["witness"]
+
+
+def test_check_against_paper_extension_passes() -> None:
+    code, out, _ = run("check", str(DATA / "blocks3-vib.yaml"), "--against", BLOCKS3)
+    assert code == 0, out
+    assert "recovery check: sound" in out
+    for title in ("1. bounds kept", "2. no liveness level lost", "3. new transitions not dead",
+                  "4. option to complete", "5. place invariants kept"):
+        assert f"ok        {title}" in out
+
+
+def test_check_against_bad_recovery_refused() -> None:
+    code, out, _ = run("check", BAD, "--against", BLOCKS3, "--json")
+    assert code == 1
+    data = json.loads(out)
+    assert data["sound"] is False and data["against"] == "blocks3"
+    (v,) = data["violations"]
+    assert v["rule"] == "option_to_complete"
+    net = read_net(BAD)
+    end = net.fire_sequence(net.initial, v["witness"])[-1]
+    assert net.marking_dict(end) == v["marking"]
+    code, out, _ = run("check", BAD, "--against", BLOCKS3)
+    assert code == 1 and "violated  4. option to complete" in out
+    assert "witness: t1 t2 t4" in out or "witness: t2 t1 t4" in out
+
+
+def test_check_budget_exit_3() -> None:
+    work = str(ROOT / "nets" / "classic" / "workcell.yaml")
+    code, _, err = run("check", work, "--goal", "initial", "--max-states", "3")
+    assert code == 3 and "not fully explored" in err
+    code, out, _ = run("check", work, "--goal", "initial", "--max-states", "3", "--json")
+    assert code == 3
+    data = json.loads(out)
+    assert data["sound"] is None and data["complete"] is False and data["explored"] >= 3
+
+
+def test_check_bad_input_exit_2(tmp_path: Path) -> None:
+    code, _, err = run("check", BLOCKS3, "--goal", "p99")
+    assert code == 2 and "p99" in err
+    code, _, err = run("check", str(ROOT / "nets" / "classic" / "workcell.yaml"))
+    assert code == 2 and "no goal" in err
+    bad = tmp_path / "broken.yaml"
+    bad.write_text("petrictl: 1\nplaces:\n  a: {}\ntransitions:\n  t: {in: [zz]}\n")
+    code, _, err = run("check", str(bad))
+    assert code == 2 and "broken.yaml" in err and "Traceback" not in err
+    code, _, err = run("check", BLOCKS3, "--against", str(DATA / "loop-base.yaml"))
+    assert code == 2 and "not an extension" in err
