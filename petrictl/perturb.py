@@ -1,0 +1,283 @@
+"""Perturbation files: what the simulated person (or a clumsy robot) does to a run.
+
+A perturbation file makes the paper's errors happen on purpose and deterministically, so
+that a run that recovers from them can be repeated and tested. It is YAML::
+
+    perturbations:
+      # before the run: the red block is already at CR (the paper's "starts in mu2")
+      - {when: before, move: {object: red, to: CR}}
+      # just after the first firing of t1 the person moves blue to CL (outcome mu4)
+      - {when: after, action: t1, move: {object: blue, to: CL}}
+      # while the robot performs t3 it puts green down 6 cm to the right, turned 15 degrees
+      - {when: during, action: t3, misplace: {offset: [0.0, -0.06], yaw: 15}}
+      # the grasp of the second action slips during the carry
+      - {when: during, action: 2, slip: true}
+
+``when`` is ``before`` (before the first observation), ``during`` (while the robot
+performs the action) or ``after`` (after the action, before the robot looks).
+``action`` names the action by transition id (``t1``) or by its 1-based position among
+the actions the robot performs (``2``). Each entry does exactly one thing: ``move`` (one
+move or a list, each ``{object, to, on, offset, yaw}`` as in demonstration scripts, done
+by the person), ``misplace`` (``{offset: [dx, dy], yaw: degrees}`` added to the robot's
+placement of the action's object) or ``slip`` (the grasp slips during the carry).
+``times`` (default 1) is how many matching actions it applies to, so "after t1" does not
+fire again when the robot repeats t1. The format is documented in ``docs/formats.md``,
+"Perturbations".
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from petrictl.errors import FormatError
+from petrictl.fsutil import read_bytes_capped
+from petrictl.sim.scene import Placement, Scene
+from petrictl.sim.script import Move
+
+__all__ = [
+    "KINDS",
+    "WHEN",
+    "Perturbation",
+    "PerturbationPlan",
+    "load_perturbations",
+    "parse_perturbations",
+    "perturbations_from_data",
+]
+
+WHEN = ("before", "during", "after")
+KINDS = ("move", "misplace", "slip")
+
+
+@dataclass(frozen=True)
+class Perturbation:
+    """One perturbation: ``kind`` is move, misplace or slip; see the module docstring."""
+
+    when: str
+    kind: str
+    action: str | int | None = None
+    moves: tuple[Move, ...] = ()
+    offset: tuple[float, float] = (0.0, 0.0)
+    yaw: float = 0.0
+    times: int = 1
+    number: int = 0
+    line: int | None = None
+
+    def matches(self, when: str, index: int | None, tid: str | None) -> bool:
+        """Whether this perturbation is for moment ``when`` of action ``index`` (1-based),
+        which fires transition ``tid``."""
+        if when != self.when:
+            return False
+        if when == "before":
+            return True
+        if isinstance(self.action, int):
+            return index == self.action
+        return tid == self.action
+
+    def to_data(self) -> dict[str, Any]:
+        """The file form."""
+        out: dict[str, Any] = {"when": self.when}
+        if self.action is not None:
+            out["action"] = self.action
+        if self.kind == "move":
+            moves = [m.to_data() for m in self.moves]
+            out["move"] = moves[0] if len(moves) == 1 else moves
+        elif self.kind == "misplace":
+            out["misplace"] = {"offset": list(self.offset), "yaw": self.yaw}
+        else:
+            out["slip"] = True
+        if self.times != 1:
+            out["times"] = self.times
+        return out
+
+    def describe(self) -> str:
+        """A short phrase for the run's account, e.g. ``after t1: the person moves blue to CL``."""
+        moment = "before the run" if self.when == "before" else f"{self.when} {self.action}"
+        if self.kind == "move":
+            parts = []
+            for m in self.moves:
+                text = f"{m.object} to {m.placement.at}"
+                if m.placement.on:
+                    text += f" on {' and '.join(m.placement.on)}"
+                parts.append(text)
+            return f"{moment}: the person moves {', then '.join(parts)}"
+        if self.kind == "misplace":
+            return (f"{moment}: the robot puts the block down offset by "
+                    f"({self.offset[0]:+.3f}, {self.offset[1]:+.3f}) m, turned {self.yaw:g} deg")
+        return f"{moment}: the grasp slips during the carry"
+
+
+@dataclass
+class PerturbationPlan:
+    """The perturbations of one run, each used at most ``times`` times, in file order."""
+
+    items: tuple[Perturbation, ...] = ()
+    used: dict[int, int] = field(default_factory=dict)
+
+    def take(self, when: str, index: int | None = None, tid: str | None = None
+             ) -> list[Perturbation]:
+        """The perturbations due at this moment; each use counts against its ``times``."""
+        out = []
+        for k, p in enumerate(self.items):
+            if self.used.get(k, 0) >= p.times or not p.matches(when, index, tid):
+                continue
+            self.used[k] = self.used.get(k, 0) + 1
+            out.append(p)
+        return out
+
+    def reset(self) -> None:
+        """Forget what was used (to run the same plan again)."""
+        self.used.clear()
+
+    def check(self, scene: Scene | None = None, transitions: Iterable[str] | None = None,
+              source: str | None = None) -> None:
+        """Refuse objects, regions or transitions that the scene or net lacks (FormatError)."""
+        tids = set(transitions) if transitions is not None else None
+        for p in self.items:
+            where = f"perturbation #{p.number}"
+            if tids is not None and isinstance(p.action, str) and p.action not in tids:
+                raise FormatError(f"{where}: the net has no transition {p.action!r}",
+                                  source=source, line=p.line)
+            if scene is None:
+                continue
+            names = set(scene.object_names)
+            for m in p.moves:
+                if m.object not in names:
+                    raise FormatError(f"{where}: the scene has no object {m.object!r}",
+                                      source=source, line=p.line)
+                if m.placement.at not in scene.regions:
+                    raise FormatError(f"{where}: the scene has no region {m.placement.at!r}",
+                                      source=source, line=p.line)
+                for s in m.placement.on:
+                    if s not in names or s == m.object:
+                        raise FormatError(f"{where}: bad support {s!r} for {m.object}",
+                                          source=source, line=p.line)
+
+    def to_data(self) -> dict[str, Any]:
+        return {"perturbations": [p.to_data() for p in self.items]}
+
+
+def _line(item: Any, default: int | None = None) -> int | None:
+    return getattr(item, "line", default)
+
+
+def _parse_moves(value: Any, where: str, source: str | None, line: int | None
+                 ) -> tuple[Move, ...]:
+    items = value if isinstance(value, list) else [value]
+    if not items:
+        raise FormatError(f"{where}: 'move' is empty", source=source, line=line)
+    out = []
+    for k, item in enumerate(items, start=1):
+        iline = _line(item, line)
+        if not isinstance(item, Mapping) or not isinstance(item.get("object"), str):
+            raise FormatError(f"{where}: move #{k} needs 'object' and 'to'", source=source,
+                              line=iline)
+        unknown = set(item) - {"object", "to", "at", "on", "offset", "yaw"}
+        if unknown:
+            raise FormatError(f"{where}: move #{k} has unknown key {sorted(unknown)[0]!r}",
+                              source=source, line=iline)
+        out.append(Move(item["object"], Placement.from_data(item, f"{where} move #{k}", source,
+                                                            iline)))
+    return tuple(out)
+
+
+def _parse_one(item: Any, number: int, source: str | None, default_line: int | None
+               ) -> Perturbation:
+    line = _line(item, default_line)
+    where = f"perturbation #{number}"
+    if not isinstance(item, Mapping):
+        raise FormatError(f"{where}: expected a mapping with 'when' and one of "
+                          f"{', '.join(KINDS)}", source=source, line=line)
+    unknown = set(item) - {"when", "action", "times", *KINDS}
+    if unknown:
+        raise FormatError(f"{where}: unknown key {sorted(unknown)[0]!r}", source=source,
+                          line=line)
+    when = item.get("when")
+    if when not in WHEN:
+        raise FormatError(f"{where}: 'when' must be one of {', '.join(WHEN)} (got {when!r})",
+                          source=source, line=line)
+    kinds = [k for k in KINDS if k in item]
+    if len(kinds) != 1:
+        raise FormatError(f"{where}: give exactly one of {', '.join(KINDS)}", source=source,
+                          line=line)
+    kind = kinds[0]
+    action = item.get("action")
+    if when == "before":
+        if action is not None:
+            raise FormatError(f"{where}: 'before' perturbations take no 'action'",
+                              source=source, line=line)
+        if kind != "move":
+            raise FormatError(f"{where}: only 'move' can happen before the run",
+                              source=source, line=line)
+    else:
+        if isinstance(action, bool) or not isinstance(action, str | int) or action in ("", 0):
+            raise FormatError(f"{where}: '{when}' needs 'action': a transition id or a "
+                              f"1-based action number", source=source, line=line)
+        if isinstance(action, int) and action < 1:
+            raise FormatError(f"{where}: action numbers start at 1", source=source, line=line)
+        if kind != "move" and when != "during":
+            raise FormatError(f"{where}: '{kind}' happens 'during' an action", source=source,
+                              line=line)
+    times = item.get("times", 1)
+    if isinstance(times, bool) or not isinstance(times, int) or times < 1:
+        raise FormatError(f"{where}: 'times' must be a positive integer", source=source,
+                          line=line)
+    moves: tuple[Move, ...] = ()
+    offset, yaw = (0.0, 0.0), 0.0
+    if kind == "move":
+        moves = _parse_moves(item["move"], where, source, line)
+    elif kind == "misplace":
+        spec = item["misplace"]
+        if not isinstance(spec, Mapping) or not (set(spec) <= {"offset", "yaw"}):
+            raise FormatError(f"{where}: 'misplace' takes {{offset: [dx, dy], yaw: degrees}}",
+                              source=source, line=line)
+        try:
+            raw = spec.get("offset", (0.0, 0.0))
+            if len(raw) != 2:
+                raise ValueError
+            offset = (float(raw[0]), float(raw[1]))
+            yaw = float(spec.get("yaw", 0.0))
+        except (TypeError, ValueError):
+            raise FormatError(f"{where}: 'offset' must be [dx, dy] (metres) and 'yaw' a number",
+                              source=source, line=line) from None
+        if offset == (0.0, 0.0) and yaw == 0.0:
+            raise FormatError(f"{where}: a misplacement needs an offset or a yaw", source=source,
+                              line=line)
+    elif item["slip"] is not True:
+        raise FormatError(f"{where}: write 'slip: true'", source=source, line=line)
+    return Perturbation(when=when, kind=kind, action=action, moves=moves, offset=offset,
+                        yaw=yaw, times=times, number=number, line=line)
+
+
+def perturbations_from_data(data: Any, source: str | None = None) -> PerturbationPlan:
+    """Build a plan from loaded data: ``{perturbations: [...]}`` or a bare list."""
+    items: Any = data
+    line = None
+    if isinstance(data, Mapping):
+        unknown = set(data) - {"perturbations", "description"}
+        if unknown:
+            raise FormatError(f"unknown key {sorted(unknown)[0]!r} (expected 'perturbations')",
+                              source=source, line=getattr(data, "key_lines", {}).get(
+                                  sorted(unknown)[0]))
+        items = data.get("perturbations") or []
+        line = getattr(data, "key_lines", {}).get("perturbations")
+    if data is None:
+        items = []
+    if not isinstance(items, Sequence) or isinstance(items, str):
+        raise FormatError("'perturbations' must be a list", source=source, line=line)
+    return PerturbationPlan(tuple(_parse_one(item, k, source, line)
+                                  for k, item in enumerate(items, start=1)))
+
+
+def parse_perturbations(text: str | bytes, source: str | None = None) -> PerturbationPlan:
+    """Parse a perturbation file's text."""
+    from petrictl.io.yamlio import load_yaml_with_lines
+
+    return perturbations_from_data(load_yaml_with_lines(text, source), source)
+
+
+def load_perturbations(path: str | os.PathLike[str]) -> PerturbationPlan:
+    """Read a perturbation file (FormatError, exit 2, naming the file and line)."""
+    return parse_perturbations(read_bytes_capped(path), str(path))

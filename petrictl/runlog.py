@@ -1,0 +1,172 @@
+"""Run logs: every observation, marking, plan, action, error and learned extension of a run.
+
+A run log is a JSON-lines file, one event per line, so a run can be replayed and audited
+(``docs/formats.md``, "Run logs"). Every line is an object with these keys:
+
+``v``
+    the log format version, :data:`RUNLOG_VERSION`;
+``seq``
+    the event's number, 0, 1, 2, ... in order;
+``t``
+    seconds of wall time since the run started;
+``event``
+    one of :data:`EVENTS`; the other keys depend on it (see :data:`EVENT_KEYS`).
+
+The first event is ``start`` (net, goal, options, seed and library versions) and the last
+is ``verdict`` (``reached_goal``, ``verdict``, ``reason``). The file is rewritten atomically
+(:func:`petrictl.fsutil.atomic_write`) after every action and at the end, so a reader
+never sees half a line, and an interrupted run keeps what happened up to its last action.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import time
+from collections.abc import Mapping
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from petrictl.errors import FormatError
+from petrictl.fsutil import atomic_write, read_bytes_capped
+
+__all__ = [
+    "EVENTS",
+    "EVENT_KEYS",
+    "RUNLOG_VERSION",
+    "RunLog",
+    "library_versions",
+    "read_runlog",
+    "validate_event",
+]
+
+RUNLOG_VERSION = 1
+
+#: The keys each event must carry (besides v, seq, t, event).
+EVENT_KEYS: dict[str, tuple[str, ...]] = {
+    # the run begins: what is run, against what, with which seed and versions
+    "start": ("net", "goal", "seed", "versions", "options"),
+    # the person (or the robot's clumsiness) acts: a perturbation from --perturb
+    "perturbation": ("when", "action", "perturbation", "description"),
+    # the robot looks: each object's state, the marking (or null), the unknown objects
+    "observation": ("step", "states", "marking", "marking_name", "unknown"),
+    # a plan was made from a marking to the goal
+    "plan": ("step", "from", "path", "explored", "reason"),
+    # an error: the observed marking is not the expected one (known) or not a marking (unknown)
+    "error": ("step", "after", "kind", "observed", "expected", "unknown"),
+    # the robot asks the person whether it may learn the correction, and the answer
+    "ask": ("step", "question", "answer"),
+    # the person demonstrates a correction, recorded
+    "teach": ("step", "script", "recording"),
+    # the net was extended with a recovery subnet and checked
+    "learned": ("step", "failed", "added_places", "added_transitions", "sound", "violations"),
+    # the robot performed a transition's action; outcome says what the skill reported
+    "action": ("step", "index", "transition", "action", "ok", "reason"),
+    # the run ends: goal reached, needs help, or gave up, with the reason
+    "verdict": ("reached_goal", "verdict", "reason", "actions", "seconds"),
+}
+EVENTS = tuple(EVENT_KEYS)
+
+
+def library_versions() -> dict[str, str | None]:
+    """Versions of petrictl and the libraries a run depends on (None when not installed).
+
+    Read from package metadata, so nothing heavy is imported.
+    """
+    out: dict[str, str | None] = {"python": platform.python_version()}
+    for key, dist in (("petrictl", "petrictl"), ("numpy", "numpy"), ("scipy", "scipy"),
+                      ("pybullet", "pybullet"), ("opencv", "opencv-python-headless")):
+        try:
+            out[key] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[key] = None
+    return out
+
+
+def validate_event(event: Mapping[str, Any]) -> list[str]:
+    """Problems with one log event (empty when it follows the schema)."""
+    problems = []
+    for key in ("v", "seq", "t", "event"):
+        if key not in event:
+            problems.append(f"missing {key!r}")
+    kind = event.get("event")
+    if kind not in EVENT_KEYS:
+        problems.append(f"unknown event {kind!r}")
+        return problems
+    problems.extend(f"{kind}: missing {key!r}" for key in EVENT_KEYS[kind] if key not in event)
+    return problems
+
+
+def _plain(obj: Any) -> Any:
+    """JSON fallback for NumPy values and tuples."""
+    import numpy as np
+
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.floating):
+        return float(obj)
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, set | frozenset | tuple):
+        return list(obj)
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+class RunLog:
+    """Collects a run's events and keeps them in ``path`` (atomically rewritten).
+
+    Use it as the loop's listener: ``execute(..., listener=log)``; ``path`` may be None to
+    keep the events in memory only.
+    """
+
+    def __init__(self, path: str | os.PathLike[str] | None = None):
+        self.path = None if path is None else Path(path)
+        self.events: list[dict[str, Any]] = []
+        self._t0 = time.monotonic()
+
+    def __call__(self, event: Mapping[str, Any]) -> None:
+        self.write(event)
+
+    def write(self, event: Mapping[str, Any]) -> dict[str, Any]:
+        """Add an event (``event`` key required); flushes after actions and verdicts."""
+        record = {"v": RUNLOG_VERSION, "seq": len(self.events),
+                  "t": round(time.monotonic() - self._t0, 4), **event}
+        self.events.append(record)
+        if record.get("event") in ("action", "verdict", "learned"):
+            self.flush()
+        return record
+
+    def text(self) -> str:
+        """The whole log as JSON lines."""
+        return "".join(json.dumps(e, default=_plain, sort_keys=False) + "\n"
+                       for e in self.events)
+
+    def flush(self) -> None:
+        """Rewrite the file with every event so far (no-op without a path)."""
+        if self.path is not None:
+            atomic_write(self.path, self.text())
+
+
+def read_runlog(path: str | os.PathLike[str], *, strict: bool = True) -> list[dict[str, Any]]:
+    """Read a run log; with ``strict``, FormatError naming the line of a bad event."""
+    text = read_bytes_capped(path).decode("utf-8", errors="replace")
+    events = []
+    for n, line in enumerate(text.splitlines(), start=1):
+        if not line.strip():
+            continue
+        try:
+            event = json.loads(line)
+        except json.JSONDecodeError as exc:
+            raise FormatError(f"not JSON: {exc.msg}", source=str(path), line=n) from None
+        if not isinstance(event, dict):
+            raise FormatError("an event must be a JSON object", source=str(path), line=n)
+        if strict:
+            problems = validate_event(event)
+            if problems:
+                raise FormatError(problems[0], source=str(path), line=n)
+        events.append(event)
+    return events

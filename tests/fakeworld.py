@@ -1,0 +1,157 @@
+"""A symbolic world for testing the execution loop without PyBullet.
+
+The world keeps, for each object, the region it is at and what it rests on; ``under`` is
+derived from the others, so the states it reports are exactly the abstraction's
+``{object, at, on, under}``. Actions apply their symbolic effect (the object goes to the
+action's region and supports); perturbations move blocks, make the robot put a block down
+on only one of its supports (the paper's misalignment) or drop it (a slip: the block is in
+no region). ``FakeLearner`` is a small reference of the recovery learner: it builds the
+recovery subnet of DESIGN.md from the states before and after the demonstration.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from petrictl.errors import InputError
+from petrictl.net import Net, ObjectState
+from petrictl.perturb import Perturbation
+from petrictl.run import ActionOutcome, LearnedExtension, UnknownSituation
+from petrictl.sim.script import DemoScript, Move
+
+
+class FakeWorld:
+    """Objects with symbolic placements; implements :class:`petrictl.run.WorldInterface`."""
+
+    def __init__(self, net: Net, marking: str = "initial", *, unreachable: Sequence[str] = (),
+                 always_slip: Sequence[str] = ()):
+        self.placements: dict[str, tuple[str | None, tuple[str, ...]]] = {}
+        for pid in net.marking_dict(net.marking(marking)):
+            st = net.place(pid).state
+            assert st is not None
+            self.placements[st.object] = (st.at, st.on)
+        self.unreachable = set(unreachable)
+        self.always_slip = set(always_slip)
+        self.performed: list[str] = []
+        self.interventions: list[Perturbation] = []
+        self.taught: list[DemoScript] = []
+        self.hidden: set[str] = set()
+
+    def states(self) -> dict[str, ObjectState | None]:
+        out: dict[str, ObjectState | None] = {}
+        for obj, (at, on) in self.placements.items():
+            under = tuple(sorted(o for o, (_, s) in self.placements.items() if obj in s))
+            out[obj] = None if obj in self.hidden else ObjectState(obj, at, on, under)
+        return out
+
+    def observe(self) -> Mapping[str, ObjectState | None]:
+        return self.states()
+
+    def _apply(self, move: Move) -> None:
+        self.placements[move.object] = (move.placement.at, tuple(move.placement.on))
+
+    def perform(self, transition: Any, action: Any, motion_model: Any, *,
+                perturbations: Sequence[Perturbation] = ()) -> ActionOutcome:
+        self.performed.append(transition.id)
+        if transition.id in self.unreachable:
+            return ActionOutcome(False, "IK: the target pose is out of reach")
+        slip = transition.id in self.always_slip or any(p.kind == "slip" for p in perturbations)
+        misplace = any(p.kind == "misplace" for p in perturbations)
+        if slip:
+            self.placements[action.object] = (None, ())
+            outcome = ActionOutcome(False, "the grasp slipped during the carry")
+        elif misplace:
+            self.placements[action.object] = (action.to, tuple(action.on[-1:]))
+            outcome = ActionOutcome(True)
+        else:
+            self.placements[action.object] = (action.to, tuple(action.on))
+            outcome = ActionOutcome(True)
+        for p in perturbations:
+            if p.kind == "move":
+                for m in p.moves:
+                    self._apply(m)
+        return outcome
+
+    def intervene(self, perturbation: Perturbation) -> None:
+        self.interventions.append(perturbation)
+        for m in perturbation.moves:
+            self._apply(m)
+
+    def teach(self, script: DemoScript) -> str:
+        self.taught.append(script)
+        for m in script.moves:
+            self._apply(m)
+        return f"fake-recording-{len(self.taught)}"
+
+
+class FakeLearner:
+    """A reference recovery learner over a FakeWorld (an :data:`petrictl.run.Extender`).
+
+    The error states are those of the situation; the states after the demonstration are
+    read from the world. It adds one place per unknown state, an outcome transition of the
+    failed action (its preset; postset: the observed states of the objects it touches) and
+    a recovery transition from the states that the demonstration changed to their new ones.
+    """
+
+    def __init__(self, world: FakeWorld, *, sound: bool | None = None):
+        self.world = world
+        self.sound = sound
+        self.calls = 0
+
+    def __call__(self, net: Net, failed: str | None, recording: Any,
+                 situation: UnknownSituation) -> LearnedExtension:
+        from petrictl.analysis.soundness import recovery_check
+
+        self.calls += 1
+        if failed is None:
+            raise InputError("a recovery demonstration needs the action that failed")
+        before = situation.observation.states
+        after = self.world.states()
+        b = net.to_builder()
+        by_state = {p.state: p.id for p in net.places if p.state is not None}
+        added_places = []
+        n = net.n_places
+
+        def place_of(state: ObjectState) -> str:
+            nonlocal n
+            if state in by_state:
+                return by_state[state]
+            n += 1
+            pid = f"p{n}"
+            while b.has_node(pid):
+                n += 1
+                pid = f"p{n}"
+            b.add_place(pid, name=state.describe(), state=state)
+            by_state[state] = pid
+            added_places.append(pid)
+            return pid
+
+        objs = {net.place(p).state.object for p in net.preset(failed)}  # type: ignore[union-attr]
+        k = net.n_transitions + 1
+        out_id, rec_id = f"t{k}", f"t{k + 1}"
+        b.add_transition(out_id, kind="outcome", outcome_of=failed,
+                         name=f"outcome of {failed}")
+        for p, w in net.preset(failed).items():
+            b.add_arc(p, out_id, w)
+        for obj in sorted(objs):
+            st = before[obj]
+            if st is None:
+                raise InputError(f"{obj} was not seen in the error state")
+            b.add_arc(out_id, place_of(st))
+        changed = [o for o in before if before[o] != after[o]]
+        if not changed or any(after[o] is None or after[o] not in by_state for o in changed):
+            raise InputError("the demonstration does not end in known places")
+        move = self.world.taught[-1].moves[-1]
+        b.add_transition(rec_id, kind="recovery", name=f"recover {move.object}",
+                         action={"object": move.object, "motion": "move",
+                                 "to": move.placement.at, "on": list(move.placement.on)})
+        for o in changed:
+            b.add_arc(place_of(before[o]), rec_id)  # type: ignore[arg-type]
+            b.add_arc(rec_id, by_state[after[o]])  # type: ignore[index]
+        ext = b.build()
+        report = recovery_check(ext, net, goal=ext.vector(situation.goal))
+        sound = report.sound if self.sound is None else self.sound
+        return LearnedExtension(ext, tuple(added_places), (out_id, rec_id), sound,
+                                tuple(f"{v.rule}: {v.message}" for v in report.violations),
+                                recovery=rec_id, outcome=out_id, recording=str(recording))
