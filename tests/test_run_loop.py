@@ -106,7 +106,7 @@ def test_plain_run_fires_t1_t2_t3():
 ])
 def test_vi_a_outcome_of_t1_changed(outcome, replan, actions):
     plan = perturb({"when": "after", "action": "t1", "move": TO_MARKING[outcome]})
-    result, world, _ = run(perturbations=plan)
+    result, _world, _ = run(perturbations=plan)
     assert result.reached_goal
     assert result.actions == actions
     assert len(result.errors) == 1
@@ -206,7 +206,7 @@ def test_unknown_with_stop_needs_help_and_says_what():
 
 
 def test_unknown_declined_needs_help():
-    result, world, events = run(perturbations=misaligned_green(), on_unknown=lambda s: None,
+    result, _world, events = run(perturbations=misaligned_green(), on_unknown=lambda s: None,
                                 extender=FakeLearner(FakeWorld(blocks3())))
     assert result.verdict == NEEDS_HELP and "no correction was taught" in result.reason
     assert [e["answer"] for e in events if e["event"] == "ask"] == ["no"]
