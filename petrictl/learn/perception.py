@@ -51,9 +51,12 @@ __all__ = [
     "Blob",
     "FrameObservation",
     "Perceiver",
+    "Perception",
     "colour_thresholds",
     "observe_frame",
     "observe_world",
+    "perceive_frames",
+    "perceive_recording",
 ]
 
 #: A blob below this fraction of the expected projected area: the object is not visible.
@@ -515,3 +518,117 @@ def observe_world(world: Any, scene: Scene, *, sense: str = "camera",
     rgb, depth, _seg = world.render()
     obs = observe_frame(rgb, scene, depth=depth)
     return abstract_states(obs.poses(), scene, previous=previous)
+
+
+@dataclass
+class Perception:
+    """What a recording shows: rest segments with states, the motions between them, and
+    the per-frame tracks they came from.
+
+    ``positions[name]`` is (frames, 3) with NaN where the object was not visible;
+    ``visible[name]`` (frames,) bool; ``hidden[name]`` the inclusive frame ranges in which
+    it was not visible (empty for a trace).
+    """
+
+    segments: list[Any]
+    motions: list[Any]
+    source: str
+    fps: float
+    frames: int
+    times: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    positions: dict[str, np.ndarray] = field(default_factory=dict)
+    visible: dict[str, np.ndarray] = field(default_factory=dict)
+    path: str | None = None
+
+    @property
+    def hidden(self) -> dict[str, list[tuple[int, int]]]:
+        """Per object, the inclusive frame ranges in which it was not visible."""
+        from petrictl.learn.segmentation import _runs
+
+        return {n: _runs(~v) for n, v in self.visible.items()}
+
+    def to_data(self) -> dict[str, Any]:
+        """The JSON form printed by ``petrictl perceive --json``."""
+        return {"source": self.source, "fps": self.fps, "frames": self.frames,
+                "segments": [s.to_data() for s in self.segments],
+                "motions": [m.to_data() for m in self.motions],
+                "hidden": {n: [list(r) for r in rs] for n, rs in self.hidden.items() if rs}}
+
+
+def perceive_frames(frames: Any, scene: Scene, *, fps: float | None = None,
+                    depths: Any = None) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray],
+                                                 dict[str, np.ndarray]]:
+    """Run :func:`observe_frame` on a sequence of RGB frames.
+
+    Returns ``(positions, quats, visible)``: per object (N, 3) centres (NaN when not
+    visible), (N, 4) quaternions of the fitted yaw, (N,) visibility.
+    """
+    from petrictl.learn.abstraction import quat_from_yaw
+
+    per = _perceiver(scene)
+    names = scene.object_names
+    pos: dict[str, list] = {n: [] for n in names}
+    quat: dict[str, list] = {n: [] for n in names}
+    vis: dict[str, list] = {n: [] for n in names}
+    depth_iter = iter(depths) if depths is not None else None
+    for rgb in frames:
+        depth = next(depth_iter) if depth_iter is not None else None
+        obs = per.observe(rgb, depth=depth)
+        for n in names:
+            p = obs.positions[n]
+            pos[n].append(p if p is not None else np.full(3, np.nan))
+            quat[n].append(quat_from_yaw(obs.yaw.get(n, 0.0)))
+            vis[n].append(bool(obs.visible[n]))
+    return ({n: np.asarray(v, float).reshape(-1, 3) for n, v in pos.items()},
+            {n: np.asarray(v, float).reshape(-1, 4) for n, v in quat.items()},
+            {n: np.asarray(v, bool) for n, v in vis.items()})
+
+
+def perceive_recording(path: str | Any, scene: Scene, *, source: str = "video",
+                       min_rest: float = 0.4) -> Perception:
+    """Perceive a whole recording: rest segments, their symbolic states, and motions.
+
+    ``path`` is a recording directory (``petrictl record``), a video file or a trace
+    ``.jsonl``; ``source`` chooses what is read from a directory: ``"video"`` (what a
+    robot sees) or ``"trace"`` (the recorder's ground-truth poses). Bad or missing files
+    raise :class:`~petrictl.errors.InputError` (exit 2).
+    """
+    from petrictl.errors import InputError
+    from petrictl.learn.recording import iter_video, open_recording, read_trace
+    from petrictl.learn.segmentation import segment_track
+
+    if source not in ("video", "trace"):
+        raise InputError(f"source must be 'video' or 'trace', not {source!r}")
+    rec = open_recording(path)
+    if rec.video is None and rec.trace is not None and source == "video" and \
+            rec.path == rec.trace:
+        source = "trace"  # a bare trace file: there is nothing else to read
+    if source == "trace":
+        if rec.trace is None:
+            raise InputError("this recording has no trace.jsonl (use --from video)",
+                             source=rec.path)
+        trace = read_trace(rec.trace)
+        fps = rec.fps or trace.fps or float(scene.camera.fps)
+        positions = {n: trace.positions[n] for n in scene.object_names
+                     if n in trace.positions}
+        missing = [n for n in scene.object_names if n not in trace.positions]
+        if missing:
+            raise InputError(f"the trace has no poses of {', '.join(missing)} (is it a "
+                             f"recording of this scene?)", source=rec.trace)
+        quats = {n: trace.quats[n] for n in positions}
+        times = trace.times
+        visible = {n: np.all(np.isfinite(positions[n]), axis=1) for n in positions}
+    else:
+        if rec.video is None:
+            raise InputError("this recording has no video.mp4 (use --from trace)",
+                             source=rec.path)
+        vfps, _count, frames = iter_video(rec.video)
+        positions, quats, visible = perceive_frames(frames, scene)
+        fps = rec.fps or (vfps if vfps > 0 else float(scene.camera.fps))
+        n = len(next(iter(positions.values())))
+        times = np.arange(n) / fps
+    n = len(times)
+    segments, motions = segment_track(positions, times, scene, fps=fps, quats=quats,
+                                      min_rest=min_rest)
+    return Perception(segments, motions, source, float(fps), n, np.asarray(times, float),
+                      positions, visible, rec.path)

@@ -1,0 +1,206 @@
+"""Segmentation: per-frame object positions → rest segments and the motions between them.
+
+A frame is *still* for an object when its positions over a centred window of
+:data:`WINDOW_S` seconds stay within a small range; with hysteresis the object becomes
+moving only when the range exceeds ``move_tol`` and still again only when it falls below
+``still_tol`` (so a shaky estimate does not chop a rest into pieces). A **rest segment**
+is a maximal run of frames in which every seen object is still, lasting at least
+``min_rest`` seconds (0.4 s by default). A **motion** lies between two consecutive rests;
+it names the objects whose symbolic state changed (or, when no state changed, those that
+were displaced by more than :data:`DISPLACED`), with each one's path and the times.
+
+The state of a rest segment is :func:`~petrictl.learn.abstraction.abstract_states` of its
+median positions (and, for orientations, the pose of the frame nearest the median), so a
+noisy frame cannot change it. A frame in which an object is not seen (NaN position) does
+not break a rest; an object unseen during the whole rest has state ``None``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from itertools import pairwise
+
+import numpy as np
+
+from petrictl.net import ObjectState
+from petrictl.sim.scene import Scene
+
+__all__ = [
+    "DISPLACED",
+    "WINDOW_S",
+    "Motion",
+    "Segment",
+    "segment_rests",
+    "segment_track",
+    "still_flags",
+]
+
+#: Width (s) of the centred window over which stillness is judged.
+WINDOW_S = 0.2
+#: A displacement (m) between two rests that makes an object count as moved.
+DISPLACED = 0.02
+
+
+@dataclass
+class Segment:
+    """A rest: frames ``start..end`` (inclusive), each object's state and median position."""
+
+    start: int
+    end: int
+    states: dict[str, ObjectState | None]
+    positions: dict[str, np.ndarray | None] = field(default_factory=dict)
+
+    def to_data(self) -> dict:
+        """The JSON form: ``{start, end, states: {object: {at, on, under[, pose]} | null}}``."""
+        states = {}
+        for name, st in self.states.items():
+            if st is None:
+                states[name] = None
+            else:
+                d = st.to_dict()
+                d.pop("object")
+                states[name] = d
+        return {"start": self.start, "end": self.end, "states": states}
+
+
+@dataclass
+class Motion:
+    """What happened between two rests: frames ``start..end``, the objects that moved,
+    their paths (N, 3) and the times (N,) of the path samples."""
+
+    start: int
+    end: int
+    objects: tuple[str, ...]
+    paths: dict[str, np.ndarray]
+    times: np.ndarray
+
+    def to_data(self) -> dict:
+        """The JSON form: ``{start, end, objects}``."""
+        return {"start": self.start, "end": self.end, "objects": list(self.objects)}
+
+
+def still_flags(track: np.ndarray, fps: float, *, still_tol: float = 0.004,
+                move_tol: float = 0.008) -> np.ndarray:
+    """Per frame, whether one object is still: (N, 3) positions (NaN = unseen) → (N,) bool.
+
+    The range (max − min, largest over x, y, z) of the positions in a centred window of
+    :data:`WINDOW_S` seconds is compared with the two thresholds, with hysteresis.
+    Unseen frames count as still (they neither start nor end a motion).
+    """
+    track = np.asarray(track, float)
+    n = len(track)
+    half = max(1, round(WINDOW_S * fps / 2))
+    spread = np.zeros(n)
+    for k in range(n):
+        window = track[max(0, k - half): k + half + 1]
+        window = window[np.all(np.isfinite(window), axis=1)]
+        if len(window) >= 2:
+            spread[k] = float(np.max(window.max(0) - window.min(0)))
+    flags = np.ones(n, bool)
+    still = True
+    for k in range(n):
+        if not np.all(np.isfinite(track[k])):
+            flags[k] = still
+            continue
+        if still and spread[k] > move_tol:
+            still = False
+        elif not still and spread[k] < still_tol:
+            still = True
+        flags[k] = still
+    return flags
+
+
+def _runs(flags: np.ndarray) -> list[tuple[int, int]]:
+    """Maximal runs of True as inclusive (start, end) pairs."""
+    out = []
+    k, n = 0, len(flags)
+    while k < n:
+        if flags[k]:
+            j = k
+            while j + 1 < n and flags[j + 1]:
+                j += 1
+            out.append((k, j))
+            k = j + 1
+        else:
+            k += 1
+    return out
+
+
+def segment_rests(positions: Mapping[str, np.ndarray], fps: float, *, min_rest: float = 0.4,
+                  still_tol: float = 0.004, move_tol: float = 0.008) -> list[tuple[int, int]]:
+    """The rest intervals (inclusive frame pairs) in which every seen object is still."""
+    if not positions:
+        return []
+    n = len(next(iter(positions.values())))
+    all_still = np.ones(n, bool)
+    for track in positions.values():
+        all_still &= still_flags(track, fps, still_tol=still_tol, move_tol=move_tol)
+    min_frames = max(1, round(min_rest * fps))
+    return [(a, b) for a, b in _runs(all_still) if b - a + 1 >= min_frames]
+
+
+def _median_pose(name: str, a: int, b: int, positions: Mapping[str, np.ndarray],
+                 quats: Mapping[str, np.ndarray] | None
+                 ) -> tuple[np.ndarray, np.ndarray] | None:
+    track = positions[name][a:b + 1]
+    seen = np.all(np.isfinite(track), axis=1)
+    if seen.sum() < max(1, 0.3 * len(track)):
+        return None
+    med = np.median(track[seen], axis=0)
+    if quats is not None and name in quats:
+        idx = np.flatnonzero(seen)
+        nearest = idx[int(np.argmin(np.linalg.norm(track[seen] - med, axis=1)))]
+        quat = np.asarray(quats[name][a + nearest], float)
+    else:
+        quat = np.array([0.0, 0.0, 0.0, 1.0])
+    return med, quat
+
+
+def _fill_gaps(track: np.ndarray) -> np.ndarray:
+    """A path with unseen (NaN) frames filled by linear interpolation over time."""
+    track = np.array(track, float)
+    seen = np.all(np.isfinite(track), axis=1)
+    if seen.all() or not seen.any():
+        return track
+    idx = np.arange(len(track))
+    for d in range(3):
+        track[:, d] = np.interp(idx, idx[seen], track[seen, d])
+    return track
+
+
+def segment_track(positions: Mapping[str, np.ndarray], times: Sequence[float] | np.ndarray,
+                  scene: Scene, *, fps: float, quats: Mapping[str, np.ndarray] | None = None,
+                  min_rest: float = 0.4, still_tol: float = 0.004, move_tol: float = 0.008
+                  ) -> tuple[list[Segment], list[Motion]]:
+    """Rest segments with their symbolic states, and the motions between them.
+
+    ``positions``: object → (N, 3) centres per frame (NaN when not seen); ``quats``:
+    object → (N, 4) orientations (x, y, z, w) when known (the trace; a video gives the
+    fitted yaw as a quaternion). Returns ``(segments, motions)``.
+    """
+    from petrictl.learn.abstraction import abstract_states
+
+    times = np.asarray(times, float)
+    rests = segment_rests(positions, fps, min_rest=min_rest, still_tol=still_tol,
+                          move_tol=move_tol)
+    segments: list[Segment] = []
+    for a, b in rests:
+        poses = {n: _median_pose(n, a, b, positions, quats) for n in scene.object_names
+                 if n in positions}
+        states = abstract_states(poses, scene)
+        segments.append(Segment(a, b, states,
+                                {n: None if p is None else p[0] for n, p in poses.items()}))
+    motions: list[Motion] = []
+    for s0, s1 in pairwise(segments):
+        start, end = s0.end, s1.start
+        changed = [n for n in scene.object_names if s0.states.get(n) != s1.states.get(n)]
+        if not changed:
+            for n in scene.object_names:
+                p0, p1 = s0.positions.get(n), s1.positions.get(n)
+                if p0 is not None and p1 is not None and np.linalg.norm(p1 - p0) > DISPLACED:
+                    changed.append(n)
+        paths = {n: _fill_gaps(positions[n][start:end + 1]) for n in changed
+                 if n in positions}
+        motions.append(Motion(start, end, tuple(changed), paths, times[start:end + 1].copy()))
+    return segments, motions
