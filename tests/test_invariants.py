@@ -273,3 +273,26 @@ def test_farkas_large_coefficients_stay_exact() -> None:
     a = np.array([[big], [-(big + 1)]], dtype=np.int64)
     got = farkas(a)
     assert [tuple(int(v) for v in r) for r in got] == [(big + 1, big)]
+
+
+def _chain(m: int) -> Net:
+    """m joins in a row: t_i takes a_i and b_i and gives a_{i+1} and b_{i+1}."""
+    b = NetBuilder("chain")
+    for i in range(m + 1):
+        b.add_place(f"a{i}")
+        b.add_place(f"b{i}")
+    for i in range(m):
+        b.add_transition(f"t{i}")
+        for x in "ab":
+            b.add_arc(f"{x}{i}", f"t{i}")
+            b.add_arc(f"t{i}", f"{x}{i + 1}")
+    return b.build()
+
+
+def test_exponentially_many_invariants_and_the_default_budget() -> None:
+    # every choice of a_i or b_i at each of the m+1 stages is a minimal invariant
+    ys = place_semiflows(_chain(8))
+    assert len(ys) == 2 ** 9
+    assert np.all(ys.sum(axis=1) == 9) and np.all(ys.max(axis=1) == 1)
+    with pytest.raises(BudgetExceeded, match="more than 20000 intermediate rows"):
+        place_semiflows(_chain(14))

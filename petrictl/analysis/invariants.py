@@ -71,7 +71,7 @@ __all__ = [
 ]
 
 #: Default bound on the rows alive during one elimination step.
-DEFAULT_MAX_ROWS = 200_000
+DEFAULT_MAX_ROWS = 20_000
 
 # Above this magnitude int64 products could overflow: switch to exact Python integers.
 _SAFE = 1 << 30
@@ -107,19 +107,20 @@ def _minimal_support_mask(supports: np.ndarray, n_old: int) -> np.ndarray:
     keep = np.ones(n, dtype=bool)
     if n == n_old:
         return keep
-    s = supports.astype(np.int32)
+    # float32 products are exact here (counts < 2**24) and use BLAS; chunks bound memory
+    s = supports.astype(np.float32)
     sizes = s.sum(axis=1)
-    new = s[n_old:]
-    # inter[i, j] = |supp(new i) & supp(row j)|; row j inside new i when it equals sizes[j].
-    inter = new @ s.T
-    inside = inter == sizes[None, :]
-    idx_new = np.arange(n_old, n)
-    inside[np.arange(n - n_old), idx_new] = False
-    strict = inside & (sizes[None, :] < sizes[n_old:, None])
-    equal_earlier = inside & (sizes[None, :] == sizes[n_old:, None]) & (
-        np.arange(n)[None, :] < idx_new[:, None])
-    drop = strict.any(axis=1) | equal_earlier.any(axis=1)
-    keep[n_old:] = ~drop
+    step = max(1, (1 << 23) // max(n, 1))
+    for lo in range(n_old, n, step):
+        hi = min(n, lo + step)
+        # inter[i, j] = |supp(row lo+i) & supp(row j)|; row j lies inside when it equals sizes[j]
+        inside = (s[lo:hi] @ s.T) == sizes[None, :]
+        rows = np.arange(lo, hi)
+        inside[np.arange(hi - lo), rows] = False
+        mine = sizes[lo:hi, None]
+        strict = inside & (sizes[None, :] < mine)
+        equal_earlier = inside & (sizes[None, :] == mine) & (np.arange(n)[None, :] < rows[:, None])
+        keep[lo:hi] = ~(strict.any(axis=1) | equal_earlier.any(axis=1))
     return keep
 
 

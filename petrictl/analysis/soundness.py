@@ -239,7 +239,7 @@ def _goal_of(net: Net, goal: np.ndarray | None) -> np.ndarray:
         return g
     if net.goal is None:
         raise InputError(f"net {net.name!r} has no goal marking: store one as 'goal' or "
-                         f"give --goal")
+                         f"give --goal (--goal initial asks that M0 stays reachable)")
     return net.goal
 
 

@@ -37,7 +37,7 @@ def _weighted(inv: dict[str, int]) -> str:
 @click.argument("net", type=click.Path(dir_okay=False))
 @click.option("--max-rows", type=click.IntRange(min=1), default=None, metavar="N",
               help="Give up (exit 3) when the Farkas elimination holds more than N rows "
-                   "(default 200000).")
+                   "(default 20000).")
 @json_option
 def invariants(net: str, max_rows: int | None, as_json: bool) -> None:
     """Minimal place and transition invariants (semiflows) of NET, exact in integers.
