@@ -463,7 +463,7 @@ def _unique_first(flat: np.ndarray, inverse: bool) -> tuple[np.ndarray, np.ndarr
     sf = flat[order]
     starts = np.empty(sf.size, dtype=bool)
     starts[0] = True
-    np.not_equal(sf[1:], sf[:-1], out=starts[1:])
+    starts[1:] = sf[1:] != sf[:-1]
     at = np.flatnonzero(starts)
     first = np.minimum.reduceat(order, at)
     inv = None
