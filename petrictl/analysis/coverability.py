@@ -175,10 +175,11 @@ def coverability(net: Net, m0: Any = None, *, max_nodes: int | None = None,
             new[om] = OMEGA
             if path is None:
                 path = tree_path(i)
-            # accelerate against every ancestor (including i) until nothing changes
+            # accelerate against every ancestor (including i) until nothing changes;
+            # remember, per place, the ancestor it was pumped from
+            real = new.copy()
             changed = True
-            became: np.ndarray | None = None
-            anc_at = -1
+            became: dict[int, int] = {}
             while changed:
                 changed = False
                 for depth, a in enumerate(path):
@@ -187,8 +188,8 @@ def coverability(net: Net, m0: Any = None, *, max_nodes: int | None = None,
                         grow = (new > ma) & (new < OMEGA)
                         if grow.any():
                             new[grow] = OMEGA
-                            became = grow if became is None else (became | grow)
-                            anc_at = depth if anc_at < 0 else anc_at
+                            for p in np.flatnonzero(grow):
+                                became[int(p)] = depth
                             changed = True
             key = new.tobytes()
             j = index.get(key)
@@ -203,16 +204,17 @@ def coverability(net: Net, m0: Any = None, *, max_nodes: int | None = None,
                 ptr.append(int(t))
                 index[key] = j
                 queue.append(j)
-                if became is not None:
+                if became:
                     seq = [ids[ptr[k]] for k in path[1:]] + [ids[int(t)]]
-                    real = not bool(om.any()) and all(
-                        not np.any(nodes[k] >= OMEGA) for k in path)
-                    for p in np.flatnonzero(became):
+                    finite = not bool(om.any())  # then the whole tree path is real
+                    for p, depth in became.items():
                         pid = net.place_ids[p]
                         if pid not in witness:
+                            ma = nodes[path[depth]]
                             witness[pid] = seq
-                            pump_from[pid] = anc_at
-                            exact[pid] = real
+                            pump_from[pid] = depth
+                            exact[pid] = finite and bool(np.all(real >= ma)) and bool(
+                                real[p] > ma[p])
             src.append(i)
             dst.append(j)
             trs.append(int(t))

@@ -520,7 +520,7 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
         sflat = flat[order]
         head = np.empty(len(sflat), dtype=bool)
         head[0] = True
-        np.not_equal(sflat[1:], sflat[:-1], out=head[1:])
+        head[1:] = sflat[1:] != sflat[:-1]
         starts = np.flatnonzero(head)
         uniq = sflat[starts]
         group = np.cumsum(head) - 1
