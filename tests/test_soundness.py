@@ -330,3 +330,14 @@ def test_classic_example_nets() -> None:
     gen = read_net(ROOT / "nets" / "classic" / "generator.yaml")
     report = task_soundness(gen, gen.initial)
     assert report.rules["bounded"] == "violated" and not report.sound
+
+
+def test_docstring_examples_run() -> None:
+    import doctest
+
+    import petrictl.analysis.invariants as inv
+    import petrictl.analysis.soundness as snd
+
+    for module in (inv, snd):
+        result = doctest.testmod(module)
+        assert result.attempted > 0 and result.failed == 0

@@ -253,10 +253,16 @@ def task_soundness(net: Net, goal: np.ndarray | None = None, *, max_states: int 
     :class:`BudgetExceeded` when the budget stops the exploration first, and
     :class:`InputError` when there is no goal.
 
-    >>> from petrictl.io import read_net
-    >>> report = task_soundness(read_net("nets/blocks3/net.yaml"))  # doctest: +SKIP
-    >>> report.sound, report.states                                  # doctest: +SKIP
-    (True, 5)
+    >>> from petrictl.net import NetBuilder
+    >>> b = NetBuilder("pick")
+    >>> b.add_place("on_table", tokens=1); b.add_place("in_box"); b.add_place("on_floor")
+    >>> b.add_transition("put"); b.add_arc("on_table", "put"); b.add_arc("put", "in_box")
+    >>> b.add_transition("drop", kind="outcome", outcome_of="put")
+    >>> b.add_arc("on_table", "drop"); b.add_arc("drop", "on_floor")
+    >>> b.set_marking("goal", {"in_box": 1})
+    >>> report = task_soundness(b.build())
+    >>> report.sound, [(v.rule, v.witness) for v in report.violations]
+    (False, [('option_to_complete', ['drop']), ('no_deadlock_but_goal', ['drop'])])
     """
     t0 = time.monotonic()
     g = _goal_of(net, goal)
