@@ -1,0 +1,144 @@
+"""Recordings: video, trace and metadata of the paper's demonstrations, written safely."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from petrictl.errors import FormatError
+from petrictl.sim.recorder import record
+from petrictl.sim.scene import load_scene
+from petrictl.sim.script import load_script, parse_script
+from petrictl.sim.video import VideoReader
+
+SCENE = "nets/blocks3/scene.yaml"
+DEMOS = "nets/blocks3/demos"
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return load_scene(SCENE)
+
+
+@pytest.fixture(scope="module")
+def recordings(scene, tmp_path_factory):
+    """The three demonstrations of the paper, recorded once for the module."""
+    out = {}
+    for name in ("red-first", "blue-first", "fix-green"):
+        d = tmp_path_factory.mktemp(name)
+        info = record(scene, load_script(f"{DEMOS}/{name}.yaml"), d)
+        out[name] = (d, info)
+    return out
+
+
+def _trace(d: Path) -> list[dict]:
+    return [json.loads(line) for line in (d / "trace.jsonl").read_text().splitlines()]
+
+
+def _positions(trace: list[dict], name: str) -> np.ndarray:
+    return np.array([f["objects"][name]["pos"] for f in trace])
+
+
+@pytest.mark.parametrize("name", ["red-first", "blue-first", "fix-green"])
+def test_files_agree_frame_for_frame(recordings, scene, name):
+    d, info = recordings[name]
+    assert sorted(p.name for p in d.iterdir()) == ["meta.json", "trace.jsonl", "video.mp4"]
+    meta = json.loads((d / "meta.json").read_text())
+    trace = _trace(d)
+    with VideoReader(d / "video.mp4") as video:
+        assert (video.width, video.height) == (scene.camera.width, scene.camera.height)
+        assert video.fps == pytest.approx(scene.camera.fps)
+        n_video = sum(1 for _ in video)
+    assert n_video == len(trace) == meta["frames"] == info.frames
+    assert [f["frame"] for f in trace] == list(range(len(trace)))
+    times = np.array([f["t"] for f in trace])
+    assert times[0] == 0.0
+    assert np.allclose(np.diff(times), 1.0 / scene.camera.fps, atol=1e-6)
+    assert meta["petrictl_recording"] == 1 and meta["fps"] == scene.camera.fps
+    assert meta["scene"]["name"] == "blocks3" and meta["seed"] == scene.seed
+    assert set(meta["versions"]) == {"petrictl", "pybullet", "opencv", "numpy", "python"}
+    assert meta["script"] == load_script(f"{DEMOS}/{name}.yaml").to_data()
+    assert len(meta["moves"]) == len(meta["script"]["moves"])
+    # short: ~2-3 s per move plus rests
+    assert len(trace) < 30 * (1 + 3.5 * len(meta["moves"]))
+
+
+@pytest.mark.parametrize("name", ["red-first", "blue-first", "fix-green"])
+def test_starts_and_ends_at_rest_with_rests_between_moves(recordings, scene, name):
+    d, _info = recordings[name]
+    trace = _trace(d)
+    meta = json.loads((d / "meta.json").read_text())
+    still = np.ones(len(trace) - 1, bool)
+    for obj in scene.object_names:
+        p = _positions(trace, obj)
+        still &= np.linalg.norm(np.diff(p, axis=0), axis=1) < 2e-4
+    half = scene.camera.fps // 2
+    assert still[:half].all() and still[-half:].all()
+    for a, b in zip(meta["moves"], meta["moves"][1:], strict=False):
+        gap = still[a["end_frame"] - half:b["start_frame"] - 1]
+        assert gap.all(), (a, b)
+    # the hand is in the trace only while a block is carried
+    hands = [f["hand"] for f in trace]
+    assert hands[0] is None and hands[-1] is None
+    assert sum(h is not None for h in hands) > 30 * len(meta["moves"])
+
+
+def _final_check(trace, scene, expected):
+    last = {n: np.array(v["pos"]) for n, v in trace[-1]["objects"].items()}
+    for name, region in expected.items():
+        centre = scene.regions[region].center
+        assert math.dist(last[name][:2], centre) < 0.01, (name, last[name])
+    return last
+
+
+@pytest.mark.parametrize("name", ["red-first", "blue-first", "fix-green"])
+def test_final_poses_match_the_script(recordings, scene, name):
+    d, _info = recordings[name]
+    last = _final_check(_trace(d), scene, {"red": "CR", "blue": "CL", "green": "C"})
+    assert last["red"][2] == pytest.approx(0.025, abs=1e-3)
+    assert last["blue"][2] == pytest.approx(0.025, abs=1e-3)
+    assert last["green"][2] == pytest.approx(0.05 + 0.02, abs=2e-3)  # on both, level
+
+
+def test_fix_green_setup_leaves_green_on_red_only(recordings, scene):
+    d, _info = recordings["fix-green"]
+    first = _trace(d)[0]["objects"]
+    green, red, blue = (np.array(first[n]["pos"]) for n in ("green", "red", "blue"))
+    assert green[2] == pytest.approx(0.05 + 0.02, abs=2e-3)  # resting on red's top
+    assert math.dist(green[:2], red[:2]) < 0.01
+    # the turned bar's footprint (5 x 16 cm, yaw 15°) stays clear of blue's 5 cm box
+    x, y, z, w = first["green"]["quat"]
+    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    assert math.degrees(yaw) == pytest.approx(15.0, abs=1.0)
+    corners = [green[:2] + np.array([[math.cos(yaw), -math.sin(yaw)],
+                                     [math.sin(yaw), math.cos(yaw)]]) @ np.array([sx, sy])
+               for sx in (-0.025, 0.025) for sy in (-0.08, 0.08)]
+    nearest = min(c[1] for c in corners) if blue[1] < green[1] else max(c[1] for c in corners)
+    assert blue[1] - 0.025 - nearest > 0.005
+
+
+def test_unknown_object_or_region_in_script(scene, tmp_path):
+    bad = parse_script("moves:\n  - {object: yellow, to: C}\n", source="bad.yaml")
+    with pytest.raises(FormatError, match=r"bad\.yaml.*no object 'yellow'"):
+        record(scene, bad, tmp_path / "x")
+    bad = parse_script("moves:\n  - {object: red, to: Z}\n", source="bad2.yaml")
+    with pytest.raises(FormatError, match=r"bad2\.yaml.*no region 'Z'"):
+        record(scene, bad, tmp_path / "y")
+    assert not (tmp_path / "x").exists()
+
+
+def test_an_interrupted_recording_leaves_no_half_recording(scene, tmp_path):
+    class Stop(Exception):
+        pass
+
+    def progress(done, total):
+        if done == 20:
+            raise Stop
+
+    with pytest.raises(Stop):
+        record(scene, load_script(f"{DEMOS}/fix-green.yaml"), tmp_path, progress=progress)
+    assert list(tmp_path.iterdir()) == []

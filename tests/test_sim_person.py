@@ -1,0 +1,123 @@
+"""The simulated person: smooth lifted moves, seeded variation, gentle stable placements."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from petrictl.errors import InputError
+from petrictl.sim.person import FrameClock, Person, min_jerk, steps_per_frame
+from petrictl.sim.scene import Placement, load_scene
+from petrictl.sim.world import World, yaw_of
+
+SCENE = "nets/blocks3/scene.yaml"
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return load_scene(SCENE)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.floats(min_value=0.0, max_value=1.0), st.floats(min_value=0.0, max_value=1.0))
+def test_min_jerk_is_a_monotone_smooth_step(a, b):
+    assert min_jerk(0.0) == 0.0 and min_jerk(1.0) == 1.0
+    lo, hi = sorted((a, b))
+    assert min_jerk(lo) <= min_jerk(hi) + 1e-12
+    # the reference closed form and its zero end velocities
+    assert min_jerk(a) == pytest.approx(10 * a**3 - 15 * a**4 + 6 * a**5, abs=1e-12)
+    eps = 1e-6
+    assert (min_jerk(eps) - min_jerk(0.0)) / eps < 1e-9
+    assert (min_jerk(1.0) - min_jerk(1.0 - eps)) / eps < 1e-9
+
+
+def test_plan_is_smooth_lifted_and_ends_above_the_target(scene):
+    with World(scene, seed=1) as w:
+        times, pos, quats, target = Person(w).plan("red", Placement("CR"))
+        start = w.pose("red")[0]
+        dt = scene.time_step
+        assert np.allclose(pos[0], start, atol=1e-9)
+        assert np.allclose(pos[-1], target, atol=1e-9)
+        assert len(times) == len(pos) == len(quats)
+        vel = np.diff(pos, axis=0) / dt
+        acc = np.diff(vel, axis=0) / dt
+        assert np.linalg.norm(vel[0]) < 1e-3 and np.linalg.norm(vel[-1]) < 1e-3
+        assert np.abs(acc).max() < 5.0  # m/s², no jumps anywhere along the path
+        # it rises clear of the others before it travels
+        top = max(w.top_z(n) for n in ("green", "blue"))
+        assert pos[:, 2].max() > top + 0.05
+        assert 1.0 < times[-1] < 3.5
+
+
+def test_seeded_variation(scene):
+    def path(seed):
+        with World(scene, seed=seed) as w:
+            return Person(w).plan("blue", Placement("CL"))[1]
+
+    a, b, c = path(5), path(5), path(6)
+    assert np.array_equal(a, b)
+    assert a.shape != c.shape or not np.allclose(a, c)
+
+
+def test_move_puts_the_block_down_at_the_target(scene):
+    with World(scene) as w:
+        person = Person(w)
+        frames: list[int] = []
+        hands: list[object] = []
+
+        def on_frame(k):
+            frames.append(k)
+            hands.append(None if person.hand is None else person.hand.copy())
+
+        steps0 = w.steps
+        result = person.move("red", Placement("CR"), on_frame=on_frame)
+        assert result.settled
+        assert frames == list(range(result.frames))
+        assert any(h is not None for h in hands) and hands[-1] is None
+        assert person.hand is None
+        red = w.pose("red")[0]
+        assert math.dist(red[:2], scene.regions["CR"].center) < 0.01
+        assert red[2] == pytest.approx(0.025, abs=1e-3)
+        assert w.contacts("red") == ["table"]
+        assert w.steps - steps0 == result.frames * steps_per_frame(w)  # whole frames only
+
+
+def test_the_task_stacks_stay_and_a_turned_green_rests_on_red_only(scene):
+    with World(scene, seed=2) as w:
+        person = Person(w)
+        person.move("red", Placement("CR"))
+        person.move("blue", Placement("CL"))
+        person.move("green", Placement("CR", on=("red",), yaw=15.0))
+        w.step(480)
+        green, q = w.pose("green")
+        assert w.contacts("green") == ["red"]
+        assert math.degrees(yaw_of(q)) == pytest.approx(15.0, abs=1.5)
+        assert "green" not in w.contacts("blue")
+        result = person.move("green", Placement("C", on=("blue", "red")))
+        assert result.settled
+        w.step(480)  # 2 s later the bridge still stands
+        green, q = w.pose("green")
+        assert sorted(w.contacts("green")) == ["blue", "red"]
+        assert math.dist(green[:2], scene.regions["C"].center) < 0.01
+        assert abs(math.degrees(yaw_of(q))) < 2.0
+        assert green[2] == pytest.approx(0.07, abs=2e-3)
+
+
+def test_frame_clock_counts_whole_frames(scene):
+    with World(scene) as w:
+        seen: list[int] = []
+        clock = FrameClock(w, seen.append)
+        before = w.steps
+        clock.wait(0.5)
+        assert seen == list(range(15))
+        assert w.steps - before == 15 * steps_per_frame(w) == 15 * 8
+        assert clock.settle(1.0)
+
+
+def test_unknown_object(scene):
+    with World(scene) as w, pytest.raises(InputError, match="no object 'yellow'"):
+        Person(w).move("yellow", Placement("C"))
