@@ -50,6 +50,7 @@ demonstration", ICAR 2013.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -131,11 +132,12 @@ class SoundnessReport:
 
 
 # ----- the state space ------------------------------------------------------------------------
-def _explore(net: Net, m0: np.ndarray, max_states: int | None, timeout: float | None) -> Any:
+def _explore(net: Net, m0: np.ndarray, max_states: int | None, timeout: float | None,
+             progress: Callable[[Any], None] | None = None) -> Any:
     """Explore with the engine; an incomplete graph is a BudgetExceeded (exit 3)."""
     from petrictl.analysis.statespace import explore
 
-    ss = explore(net, m0, max_states=max_states, timeout=timeout)
+    ss = explore(net, m0, max_states=max_states, timeout=timeout, progress=progress)
     if not ss.complete:
         raise BudgetExceeded(
             f"{net.name}: state space not fully explored ({ss.cut or 'budget'}): "
@@ -245,13 +247,14 @@ def _goal_of(net: Net, goal: np.ndarray | None) -> np.ndarray:
 
 # ----- task soundness ---------------------------------------------------------------------------
 def task_soundness(net: Net, goal: np.ndarray | None = None, *, max_states: int | None = None,
-                   timeout: float | None = None) -> SoundnessReport:
+                   timeout: float | None = None,
+                   progress: Callable[[Any], None] | None = None) -> SoundnessReport:
     """Decide task soundness of ``net`` with ``goal`` (default: the net's ``goal`` marking).
 
     Returns a :class:`SoundnessReport`; a rule that fails gives one :class:`Violation`
     with the shortest witness found (breadth-first order). Raises
     :class:`BudgetExceeded` when the budget stops the exploration first, and
-    :class:`InputError` when there is no goal.
+    :class:`InputError` when there is no goal. ``progress`` is handed to the engine.
 
     >>> from petrictl.net import NetBuilder
     >>> b = NetBuilder("pick")
@@ -269,7 +272,7 @@ def task_soundness(net: Net, goal: np.ndarray | None = None, *, max_states: int 
     report = SoundnessReport(net=net.name, method="reachability graph (explicit, breadth-first)",
                              goal=net.marking_dict(g), rules=dict.fromkeys(TASK_RULES, "unknown"))
     try:
-        ss = _explore(net, net.initial, max_states, timeout)
+        ss = _explore(net, net.initial, max_states, timeout, progress)
     except Violated as exc:
         info = _unbounded_info(exc)
         if info is None:
@@ -355,13 +358,14 @@ def _check_extension(extended: Net, base: Net) -> None:
 
 
 def recovery_check(extended: Net, base: Net, *, goal: np.ndarray | None = None,
-                   max_states: int | None = None,
-                   timeout: float | None = None) -> SoundnessReport:
+                   max_states: int | None = None, timeout: float | None = None,
+                   progress: Callable[[Any], None] | None = None) -> SoundnessReport:
     """Check the five rules of DESIGN.md for the extended net ``extended`` against ``base``.
 
     ``goal`` is a marking of ``extended`` (default: its stored ``goal``). Raises
     :class:`InputError` when ``extended`` does not contain ``base`` unchanged or when
     ``base`` is unbounded, :class:`BudgetExceeded` when the budget stops an exploration.
+    ``progress`` is handed to the engine (called about once a second while it explores).
     """
     from petrictl.analysis.invariants import extend_semiflow, object_conservation, place_invariants
 
@@ -374,7 +378,7 @@ def recovery_check(extended: Net, base: Net, *, goal: np.ndarray | None = None,
                              goal=extended.marking_dict(g),
                              rules=dict.fromkeys(RECOVERY_RULES, "unknown"))
     try:
-        ss_base = _explore(base, base.initial, max_states, _remaining(deadline))
+        ss_base = _explore(base, base.initial, max_states, _remaining(deadline), progress)
     except Violated as exc:
         info = _unbounded_info(exc)
         if info is None:
@@ -382,7 +386,7 @@ def recovery_check(extended: Net, base: Net, *, goal: np.ndarray | None = None,
         raise InputError(f"base net {base.name!r} is unbounded ({', '.join(info[0])} grow); "
                          f"the recovery check compares against a bounded net") from None
     try:
-        ss = _explore(extended, extended.initial, max_states, _remaining(deadline))
+        ss = _explore(extended, extended.initial, max_states, _remaining(deadline), progress)
     except Violated as exc:
         info = _unbounded_info(exc)
         if info is None:

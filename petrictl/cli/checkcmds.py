@@ -152,22 +152,26 @@ def check(net: str, goal_text: str | None, base_path: str | None, max_states: in
       petrictl check nets/blocks3/bad-recovery.yaml --against nets/blocks3/net.yaml
     """
     from petrictl.analysis.soundness import recovery_check, task_soundness
+    from petrictl.cli.analysiscmds import _end_progress, _progress
 
     n = load_net(net)
     goal = None if goal_text is None else parse_marking(n, goal_text)
+    base = None if base_path is None else load_net(base_path)
     try:
-        if base_path is None:
-            report = task_soundness(n, goal, max_states=max_states, timeout=timeout)
+        if base is None:
+            report = task_soundness(n, goal, max_states=max_states, timeout=timeout,
+                                    progress=_progress())
         else:
-            base = load_net(base_path)
             report = recovery_check(n, base, goal=goal, max_states=max_states,
-                                    timeout=timeout)
+                                    timeout=timeout, progress=_progress())
     except BudgetExceeded as exc:
         if not as_json:
             raise
         emit_json({"sound": None, "complete": False, "explored": exc.explored,
                    "message": str(exc)})
         raise SystemExit(EXIT_BUDGET) from None
+    finally:
+        _end_progress()
     if as_json:
         emit_json(report.to_dict())
     else:
