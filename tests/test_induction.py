@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from collections import deque
 
 import numpy as np
@@ -176,7 +177,7 @@ def demonstrations(draw):
 @given(demonstrations())
 def test_induction_matches_a_replay_reference(case):
     objs, demos = case
-    has_step = any(a != b for rests in demos for a, b in zip(rests, rests[1:], strict=False))
+    has_step = any(a != b for rests in demos for a, b in itertools.pairwise(rests))
     if not has_step:
         with pytest.raises(InputError):
             induce([fake_perception(r) for r in demos], objs, name="prop")
@@ -190,7 +191,7 @@ def test_induction_matches_a_replay_reference(case):
     # same action with same pre/post = same transition
     steps = set()
     for rests in demos:
-        for a, b in zip(rests, rests[1:], strict=False):
+        for a, b in itertools.pairwise(rests):
             ch = [o for o in objs if a[o] != b[o]]
             if ch:
                 steps.add((ch[0], frozenset(a[o] for o in ch), frozenset(b[o] for o in ch)))

@@ -12,11 +12,15 @@ For each axis::
     tau * dx/dt = -alpha_x * x                                 (canonical system, x(0) = 1)
     f(x) = (sum_i psi_i(x) w_i / sum_i psi_i(x)) * x            psi_i = exp(-h_i (x - c_i)^2)
 
-The weights ``w_i`` are fitted to the demonstration by locally weighted regression. The
-forcing term is *not* scaled by ``g - y0`` (the original formulation does): a pick-and-place
-path starts and ends on the table, so its vertical amplitude ``g - y0`` is about zero, and
-scaling by it would erase the lift. Unscaled, a rollout to a new start and goal keeps the
-demonstrated lift and shape in metres while the attractor brings it to the new goal.
+The weights ``w_i`` are fitted to the demonstration by locally weighted regression.
+Spatial scaling is chosen per axis. On a *transport* axis (the demonstrated displacement
+``g - y0`` is at least :data:`TRANSPORT_SHARE` of the axis's extent) the forcing term is
+scaled by ``(g - y0) / (g_demo - y0_demo)``, as in the original formulation, so a carry in
+the opposite direction mirrors the shape instead of overshooting. On a *shape* axis (the
+vertical of a pick-and-place: it starts and ends on the table, so ``g - y0`` is about zero
+and the lift is all shape) it is not scaled: scaling by a near-zero amplitude would erase
+the lift. So a rollout to a new start and goal keeps the demonstrated lift in metres
+while the attractor brings it to the new goal.
 
 A rollout runs the system for the demonstrated duration and then blends out the small
 remaining error over the last part of the path (the attractor has converged to within a
@@ -48,6 +52,8 @@ __all__ = ["DMP"]
 #: Format tag stored with the model in net files.
 MODEL_TYPE = "dmp"
 MODEL_VERSION = 1
+#: An axis whose demonstrated displacement is at least this share of its extent is scaled.
+TRANSPORT_SHARE = 0.5
 
 
 @dataclass(frozen=True)
@@ -64,6 +70,7 @@ class DMP:
     tau: float
     y0: np.ndarray
     goal: np.ndarray
+    extent: np.ndarray | None = None  # per-axis extent (max - min) of the demonstration
     alpha_z: float = 25.0
     beta_z: float = 6.25
     alpha_x: float = 4.0
@@ -116,7 +123,8 @@ class DMP:
         den = (psi * (s[:, None] ** 2)).sum(axis=0)  # (B,)
         weights = (num / np.maximum(den, 1e-12)[:, None]).T  # (dims, B)
         return cls(weights=weights, centers=centers, widths=widths, tau=tau, y0=y0, goal=g,
-                   alpha_z=float(alpha_z), beta_z=float(beta_z), alpha_x=float(alpha_x))
+                   extent=np.ptp(y, axis=0), alpha_z=float(alpha_z), beta_z=float(beta_z),
+                   alpha_x=float(alpha_x))
 
     @staticmethod
     def _basis(n_basis: int, alpha_x: float) -> tuple[np.ndarray, np.ndarray]:
@@ -157,7 +165,7 @@ class DMP:
         # the phase is known in closed form, so the forcing term is computed in one go
         steps = (n - 1) * substeps
         phase = np.exp(-self.alpha_x * (np.arange(steps) * dt) / tau)
-        force = self.forcing(phase)
+        force = self.forcing(phase) * self.scale(y_start, g)[None, :]
         for k in range(steps):
             zd = (self.alpha_z * (self.beta_z * (g - y) - z) + force[k]) / tau
             y = y + z / tau * dt
@@ -171,6 +179,18 @@ class DMP:
         out += blend[:, None] * residual[None, :]
         out[0] = y_start
         out[-1] = g
+        return out
+
+    def scale(self, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """The per-axis spatial scaling of the forcing term for a new start and goal."""
+        amp = self.goal - self.y0
+        out = np.ones(self.dims)
+        if self.extent is None:
+            return out
+        transport = np.abs(amp) >= TRANSPORT_SHARE * np.maximum(self.extent, 1e-9)
+        transport &= np.abs(amp) > 1e-6
+        new = np.asarray(goal, float) - np.asarray(start, float)
+        out[transport] = new[transport] / amp[transport]
         return out
 
     def reproduce(self, n: int) -> np.ndarray:
@@ -189,7 +209,10 @@ class DMP:
             "alpha_x": self.alpha_x,
             "start": [round(float(v), 6) for v in self.y0],
             "goal": [round(float(v), 6) for v in self.goal],
-            "weights": [[round(float(v), 5) for v in row] for row in self.weights],
+            "extent": None if self.extent is None else [round(float(v), 6)
+                                                        for v in self.extent],
+            # one row per basis function, one column per axis (short rows read well in YAML)
+            "weights": [[round(float(v), 5) for v in row] for row in self.weights.T],
         }
 
     @classmethod
@@ -198,21 +221,25 @@ class DMP:
         if not isinstance(data, Mapping) or data.get("type") != MODEL_TYPE:
             raise InputError("motion model is not a DMP (expected type: dmp)")
         try:
-            weights = np.asarray(data["weights"], dtype=float)
+            weights = np.asarray(data["weights"], dtype=float).T
             tau = float(data["tau"])
             y0 = np.asarray(data["start"], dtype=float)
             goal = np.asarray(data["goal"], dtype=float)
             alpha_z = float(data.get("alpha_z", 25.0))
             beta_z = float(data.get("beta_z", alpha_z / 4.0))
             alpha_x = float(data.get("alpha_x", 4.0))
+            extent = data.get("extent")
+            extent = None if extent is None else np.asarray(extent, dtype=float)
         except (KeyError, TypeError, ValueError) as exc:
             raise InputError(f"bad DMP motion model: {exc}") from None
         if weights.ndim != 2 or weights.shape[1] < 2 or tau <= 0:
-            raise InputError("bad DMP motion model: weights must be dims x basis, tau > 0")
+            raise InputError("bad DMP motion model: weights must be basis x dims, tau > 0")
         if y0.shape != (weights.shape[0],) or goal.shape != (weights.shape[0],):
             raise InputError("bad DMP motion model: start/goal do not match the weights")
         if not (np.all(np.isfinite(weights)) and np.isfinite(tau)):
             raise InputError("bad DMP motion model: non-finite numbers")
+        if extent is not None and extent.shape != y0.shape:
+            raise InputError("bad DMP motion model: extent does not match the weights")
         centers, widths = cls._basis(weights.shape[1], alpha_x)
         return cls(weights=weights, centers=centers, widths=widths, tau=tau, y0=y0, goal=goal,
-                   alpha_z=alpha_z, beta_z=beta_z, alpha_x=alpha_x)
+                   extent=extent, alpha_z=alpha_z, beta_z=beta_z, alpha_x=alpha_x)

@@ -1,0 +1,254 @@
+"""Commands ``learn`` (and ``learn --extend``), ``history`` and ``undo``.
+
+They parse arguments, call :mod:`petrictl.learn.induction`, :mod:`petrictl.learn.recovery`
+or :mod:`petrictl.learn.history`, and render the result; nothing else.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import click
+
+from petrictl.cli.common import budget_options, emit_json, json_option, load_net, progress_enabled
+from petrictl.errors import InputError
+from petrictl.net import Net, format_marking
+
+__all__ = ["history", "learn", "undo"]
+
+
+def _summary(net: Net) -> dict[str, Any]:
+    return {
+        "name": net.name,
+        "places": [{"id": p.id, "name": p.name,
+                    "state": p.state.to_dict() if p.state else None} for p in net.places],
+        "transitions": [{"id": t.id, "name": t.name, "kind": t.kind,
+                         "action": t.action.to_dict() if t.action else None,
+                         "outcome_of": t.outcome_of, "in": list(net.preset(t.id)),
+                         "out": list(net.postset(t.id)), "motion_model": t.motion is not None}
+                        for t in net.transitions],
+        "initial": net.marking_dict(net.initial),
+        "goal": net.marking_dict(net.goal) if net.goal is not None else None,
+    }
+
+
+def _progress(msg: str) -> None:
+    if progress_enabled():
+        click.echo(f"petrictl: {msg}", err=True)
+
+
+@click.command()
+@click.argument("recordings", nargs=-1, metavar="RECORDING...")
+@click.option("--scene", "scene_path", required=True, type=click.Path(dir_okay=False),
+              help="The scene the recordings were made in (objects, regions, camera).")
+@click.option("-o", "--output", "out", type=click.Path(dir_okay=False), default=None,
+              help="Write the learned net here (.yaml or .pnml). With --extend: where the "
+                   "extended net goes (default: NET itself).")
+@click.option("--from", "source", type=click.Choice(["video", "trace"]), default="video",
+              show_default=True,
+              help="What to perceive in a recording directory: the camera video or the "
+                   "simulator's pose trace.")
+@click.option("--initial", default=None, metavar="M",
+              help="Override the initial marking (places of the learned net, e.g. p1,p2,p3).")
+@click.option("--goal", default=None, metavar="M", help="Override the goal marking.")
+@click.option("--name", default=None, help="Name of the learned net (default: the scene's).")
+@click.option("--extend", "extend_path", default=None, type=click.Path(dir_okay=False),
+              metavar="NET", help="Learn a correction: extend NET from one recovery "
+                                  "demonstration instead of learning a new net.")
+@click.option("--failed", default=None, metavar="T",
+              help="With --extend: the action whose failure the recording corrects.")
+@click.option("--force", is_flag=True,
+              help="With --extend: write the extension even if the recovery check fails.")
+@click.option("--dry-run", is_flag=True,
+              help="With --extend: show what would be added and the check, write nothing.")
+@budget_options
+@json_option
+def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source: str,
+          initial: str | None, goal: str | None, name: str | None, extend_path: str | None,
+          failed: str | None, force: bool, dry_run: bool, max_states: int | None,
+          timeout: float | None, as_json: bool) -> None:
+    """Learn a task net from demonstrations, or extend one with a learned correction.
+
+    A RECORDING is a directory made by `petrictl record`, or its video file, or its trace
+    file. Each motion between two rests becomes a transition from the states before of
+    the objects whose state changed to their states after; the same state is the same
+    place and the same action with the same pre- and postset the same transition, so
+    several demonstrations merge into one net. The first recording's first rest is the
+    initial marking and its last rest the goal (override with --initial/--goal). Each
+    transition keeps its action and a motion model (a DMP) fitted to the demonstrated
+    path.
+
+    With --extend NET --failed T: the recording starts in the unknown state that action T
+    produced and ends in known places. It adds an outcome transition of T, the new places
+    of the error states, and a recovery transition back into known places, then runs the
+    recovery check (as `petrictl check OUT --against NET`). A violated rule refuses the
+    extension (exit 1, nothing written) unless --force; the net is replaced atomically
+    and the change is recorded in NET.history.jsonl (see `petrictl history`, `undo`).
+
+    \b
+    Examples:
+      petrictl learn /tmp/d1 /tmp/d2 --scene nets/blocks3/scene.yaml -o /tmp/learned.yaml
+      petrictl learn /tmp/d1/trace.jsonl --scene nets/blocks3/scene.yaml -o n.yaml --json
+      petrictl learn --extend nets/blocks3/net.yaml --failed t3 /tmp/d3 \\
+          --scene nets/blocks3/scene.yaml -o /tmp/extended.yaml
+    """
+    from petrictl.sim.scene import load_scene
+
+    if not recordings:
+        raise InputError("give at least one RECORDING (a directory from `petrictl record`, "
+                         "a video or a trace file)")
+    scene = load_scene(scene_path)
+    if extend_path is not None:
+        _extend(extend_path, failed, recordings, scene, source, out, force, dry_run,
+                max_states, timeout, as_json)
+        return
+    if failed or force or dry_run:
+        raise InputError("--failed, --force and --dry-run go with --extend NET")
+    if out is None:
+        raise InputError("say where the learned net goes with -o NET")
+    from petrictl.io import write_net
+    from petrictl.learn.induction import learn_net
+
+    net = learn_net(list(recordings), scene, source=source, name=name, initial=initial,
+                    goal=goal, progress=_progress)
+    write_net(net, out)
+    if as_json:
+        emit_json({"output": out, **_summary(net)})
+        return
+    click.echo(f"learned {net.name}: {net.n_places} places, {net.n_transitions} transitions "
+               f"-> {out}")
+    for t in net.transitions:
+        click.echo(f"  {t.id}: {t.label}  ({', '.join(net.preset(t.id))} -> "
+                   f"{', '.join(net.postset(t.id))})")
+    click.echo(f"  initial: {format_marking(net, net.initial)}")
+    if net.goal is not None:
+        click.echo(f"  goal:    {format_marking(net, net.goal)}")
+
+
+def _extend(net_path: str, failed: str | None, recordings: tuple[str, ...], scene: Any,
+            source: str, out: str | None, force: bool, dry_run: bool,
+            max_states: int | None, timeout: float | None, as_json: bool) -> None:
+    from petrictl.learn.recovery import ExtensionRefused, apply_extension, extend_net
+
+    if not failed:
+        raise InputError("--extend needs --failed T (the action whose failure is corrected)")
+    if len(recordings) != 1:
+        raise InputError(f"--extend takes exactly one recovery RECORDING (got "
+                         f"{len(recordings)})")
+    net = load_net(net_path)
+    _progress(f"perceiving {recordings[0]}")
+    ext = extend_net(net, failed, recordings[0], scene, source=source)
+    data: dict[str, Any] = {"net": net_path, "output": out or net_path, "dry_run": dry_run,
+                            **ext.to_dict()}
+    try:
+        result = apply_extension(net_path, ext, force=force, out=out, dry_run=dry_run,
+                                 check_options={"max_states": max_states, "timeout": timeout})
+    except ExtensionRefused as exc:
+        if as_json:
+            emit_json({**data, "written": False, "refused": True,
+                       "check": exc.report.to_dict()})
+        else:
+            for line in ext.describe():
+                click.echo(line)
+        raise
+    data.update(written=result.written, refused=False,
+                check=result.report.to_dict() if result.report is not None else None,
+                places=ext.net.n_places, transitions=ext.net.n_transitions)
+    if as_json:
+        emit_json(data)
+        return
+    if not ext.added:
+        click.echo(f"nothing to add: the net already has this correction "
+                   f"({', '.join(ext.reused)})")
+        return
+    for line in ext.describe():
+        click.echo(line)
+    rep = result.report
+    verdict = "sound" if rep.sound else "NOT sound (forced)"
+    click.echo(f"recovery check against {net_path}: {verdict} "
+               f"({rep.states} reachable markings)")
+    for v in rep.violations:
+        click.echo(f"  {v.rule}: {v.message}; witness: {' '.join(v.witness) or '(M0)'}")
+    if dry_run:
+        click.echo("dry run: nothing written")
+    else:
+        click.echo(f"wrote {result.path} ({ext.net.n_places} places, "
+                   f"{ext.net.n_transitions} transitions); history: "
+                   f"{result.path}.history.jsonl")
+
+
+def _entry_line(rec: dict[str, Any]) -> str:
+    added = [*rec.get("added_places", []), *rec.get("added_transitions", [])]
+    when = rec.get("time", "?")
+    if rec["op"] == "undo":
+        return f"#{rec['seq']}  {when}  undo #{rec.get('undoes')}: removed {', '.join(added)}"
+    check = rec.get("check") or {}
+    verdict = "sound" if check.get("sound") else ("forced, not sound" if rec.get("forced")
+                                                 else "unchecked")
+    src = f" from {rec['recording']}" if rec.get("recording") else ""
+    return (f"#{rec['seq']}  {when}  extend (failed {rec.get('failed')}): added "
+            f"{', '.join(added) or 'nothing'}{src}; check: {verdict}")
+
+
+@click.command()
+@click.argument("net", type=click.Path(dir_okay=False))
+@json_option
+def history(net: str, as_json: bool) -> None:
+    """List the learned extensions (and undos) of NET, from NET.history.jsonl.
+
+    Only the changes in effect for the net file as it is are listed; a change whose
+    writing was interrupted (the record was appended but the net never replaced) is
+    reported as interrupted. Lines torn by a crash are skipped.
+
+    \b
+    Examples:
+      petrictl history /tmp/extended.yaml
+      petrictl history nets/blocks3/net.yaml --json
+    """
+    from petrictl.learn.history import read_history
+
+    hist = read_history(net)
+    if hist.current is None:
+        raise InputError("no such net file", source=net)
+    if as_json:
+        emit_json(hist.to_dict())
+        return
+    if not hist.records:
+        click.echo(f"{net}: no recorded extensions")
+        return
+    if hist.drift:
+        click.echo(f"{net}: changed outside petrictl since its last recorded change; "
+                   f"recorded changes:")
+        for rec in hist.records:
+            click.echo("  " + _entry_line(rec))
+        return
+    for rec in hist.entries:
+        click.echo(_entry_line(rec))
+    for rec in hist.interrupted:
+        click.echo(f"(interrupted, not in effect) {_entry_line(rec)}")
+    if hist.torn:
+        click.echo(f"({hist.torn} torn line(s) skipped)")
+    stack = hist.stack()
+    click.echo(f"undo would take back #{stack[-1]['seq']}" if stack else "nothing to undo")
+
+
+@click.command()
+@click.argument("net", type=click.Path(dir_okay=False))
+@json_option
+def undo(net: str, as_json: bool) -> None:
+    """Restore NET as it was before its last extension, atomically, and record the undo.
+
+    \b
+    Examples:
+      petrictl undo /tmp/extended.yaml
+      petrictl undo /tmp/extended.yaml --json
+    """
+    from petrictl.learn.history import undo as undo_last
+
+    rec = undo_last(net)
+    if as_json:
+        emit_json({k: v for k, v in rec.items() if k != "sum"})
+        return
+    removed = [*rec.get("added_places", []), *rec.get("added_transitions", [])]
+    click.echo(f"undid extension #{rec['undoes']} of {net}: removed "
+               f"{', '.join(removed) or 'nothing'}")
