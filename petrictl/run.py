@@ -238,6 +238,7 @@ class LearnedExtension:
     recovery: str | None = None
     outcome: str | None = None
     recording: str | None = None
+    raw: Any = None
 
 
 #: Learns a recovery: (net, failed transition, recording, situation) -> the extension.
@@ -268,8 +269,11 @@ def learning_extender(scene: Any, *, source: str = "video",
     def extend(net: Net, failed: str | None, recording: str | os.PathLike[str],
                situation: UnknownSituation) -> LearnedExtension:
         from petrictl.analysis.soundness import recovery_check
-        from petrictl.learn import extend_net
+        from petrictl.learn.recovery import extend_net
 
+        if failed is None:
+            raise InputError("the unknown state was there before the first action, so no "
+                             "action failed that a recovery could belong to")
         ext = extend_net(net, failed, recording, scene, source=source)
         tokens = situation.goal if goal is None else net.marking_dict(goal)
         report = recovery_check(ext.net, net, goal=ext.net.vector(tokens) if tokens else None)
@@ -278,7 +282,7 @@ def learning_extender(scene: Any, *, source: str = "video",
             net=ext.net, added_places=tuple(ext.added_places),
             added_transitions=tuple(ext.added_transitions), sound=bool(report.sound),
             violations=violations, recovery=_tid(getattr(ext, "recovery", None)),
-            outcome=_tid(getattr(ext, "outcome", None)), recording=str(recording))
+            outcome=_tid(getattr(ext, "outcome", None)), recording=str(recording), raw=ext)
 
     return extend
 
@@ -286,6 +290,8 @@ def learning_extender(scene: Any, *, source: str = "video",
 def _tid(value: Any) -> str | None:
     if value is None:
         return None
+    if isinstance(value, list | tuple):
+        return " ".join(str(_tid(v)) for v in value) or None
     return value if isinstance(value, str) else getattr(value, "id", str(value))
 
 
@@ -314,6 +320,7 @@ class RunResult:
     net: Net
     final: Observation | None = None
     taught: bool = False
+    extensions: list[LearnedExtension] = field(default_factory=list)
 
     @property
     def reached_goal(self) -> bool:
@@ -396,6 +403,7 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
     actions: list[str] = []
     errors: list[dict[str, Any]] = []
     learned: list[dict[str, Any]] = []
+    extensions: list[LearnedExtension] = []
     plans: list[list[str]] = []
     counts: Counter = Counter()
     lessons = 0
@@ -476,9 +484,14 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
              recording=str(recording))
         try:
             ext = extender(net, last, recording, sit)
+        except (KeyboardInterrupt, _Finished):
+            raise
         except PetrictlError as exc:
             raise _Finished(NEEDS_HELP, f"{sit.describe()}; the demonstration could not be "
                                         f"learned: {exc}") from exc
+        except Exception as exc:  # a learner bug must still end the run with its reason
+            raise _Finished(GAVE_UP, f"{sit.describe()}; learning failed: "
+                                     f"{type(exc).__name__}: {exc}") from exc
         emit("learned", step=state["step"], failed=last, added_places=list(ext.added_places),
              added_transitions=list(ext.added_transitions), sound=ext.sound,
              violations=list(ext.violations), recovery=ext.recovery, outcome=ext.outcome,
@@ -492,6 +505,7 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
                 "added_transitions": list(ext.added_transitions), "recovery": ext.recovery,
                 "outcome": ext.outcome, "recording": ext.recording}
         learned.append(info)
+        extensions.append(ext)
         record["learned"] = info
         return record
 
@@ -581,7 +595,8 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
         seconds = clock() - t0
         result = RunResult(verdict=fin.verdict, reason=fin.reason, actions=actions,
                            errors=errors, learned=learned, plans=plans, seconds=seconds,
-                           net=net, final=final, taught=bool(learned))
+                           net=net, final=final, taught=bool(learned),
+                           extensions=extensions)
         emit("verdict", reached_goal=result.reached_goal, verdict=result.verdict,
              reason=result.reason, actions=list(actions), seconds=round(seconds, 3),
              errors=len(errors), learned=len(learned))

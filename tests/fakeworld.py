@@ -38,6 +38,12 @@ class FakeWorld:
         self.taught: list[DemoScript] = []
         self.hidden: set[str] = set()
 
+    def __enter__(self) -> FakeWorld:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.closed = True
+
     def states(self) -> dict[str, ObjectState | None]:
         out: dict[str, ObjectState | None] = {}
         for obj, (at, on) in self.placements.items():

@@ -1,0 +1,281 @@
+"""Commands that act in the simulated world: ``run`` (the executor) and ``demo`` (the paper).
+
+Both print a step-by-step account on stderr and, with ``--json``, data on stdout; the
+library (:mod:`petrictl.run`, :mod:`petrictl.demo`) does the work and prints nothing.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import click
+
+from petrictl.cli.common import emit_json, json_option, load_net
+from petrictl.errors import EXIT_VIOLATED, InputError, PetrictlError
+
+__all__ = ["Narrator", "ask_handler", "demo", "make_world", "run", "save_net"]
+
+
+def make_world(scene: Any, **kwargs: Any) -> Any:
+    """The world a run acts in (a seam for tests: they hand in a fake here)."""
+    from petrictl.sim.adapter import SimWorld
+
+    return SimWorld(scene, **kwargs)
+
+
+class Narrator:
+    """Turns the loop's events into a readable account on stderr, one line per step."""
+
+    def __init__(self, net: Any, echo: Callable[[str], None] | None = None):
+        self.net = net
+        self.echo = echo or (lambda text: click.echo(text, err=True))
+
+    def _marking(self, marking: dict[str, int] | None, name: str | None) -> str:
+        if marking is None:
+            return "unknown"
+        text = ",".join(p if n == 1 else f"{p}={n}" for p, n in marking.items()) or "{}"
+        return f"{name} ({text})" if name and name not in ("initial",) else text
+
+    def __call__(self, event: dict[str, Any]) -> None:
+        kind = event.get("event")
+        say = self.echo
+        if kind == "start":
+            say(f"run: net {event['net']}, goal {self._marking(event['goal'], None)}, "
+                f"seed {event.get('seed')}")
+        elif kind == "perturbation":
+            say(f"  perturbation: {event['description']}")
+        elif kind == "observation":
+            text = self._marking(event["marking"], event.get("marking_name"))
+            if event["unknown"]:
+                parts = [f"{o} {'not seen' if s is None else _state_text(s)}"
+                         for o, s in event["unknown"].items()]
+                text = "unknown: " + "; ".join(parts)
+            say(f"observe #{event['step']}: {text}")
+        elif kind == "error":
+            if event["kind"] == "known":
+                say(f"  error after {event['after'] or 'the start'}: observed "
+                    f"{event['observed']}, expected {event['expected']} -> known, replan")
+            else:
+                say(f"  error after {event['after'] or 'the start'}: "
+                    f"{event.get('description') or event['observed']} -> unknown")
+        elif kind == "plan":
+            path = " ".join(event["path"]) or "(nothing to do)"
+            say(f"  plan ({event['reason']}): {path}")
+        elif kind == "action":
+            status = "ok" if event["ok"] else f"failed: {event['reason']}"
+            name = self.net.transition(event["transition"]).label \
+                if event["transition"] in self.net.transition_index else event["transition"]
+            say(f"act {event['index']}: {event['transition']} ({name}) -> {status}")
+        elif kind == "ask":
+            say(f"  asked: {event['question']} -> {event['answer']}")
+        elif kind == "teach":
+            say(f"  the person demonstrates {event['script']}, recorded in {event['recording']}")
+        elif kind == "learned":
+            verdict = "passes the recovery check" if event["sound"] else \
+                f"refused: {'; '.join(event['violations'])}"
+            say(f"  learned: places {', '.join(event['added_places']) or '-'}, transitions "
+                f"{', '.join(event['added_transitions']) or '-'}; {verdict}")
+        elif kind == "verdict":
+            say(f"verdict: {event['verdict']} — {event['reason']} "
+                f"({len(event['actions'])} action(s), {event['seconds']:.1f} s)")
+
+
+def _state_text(state: dict[str, Any]) -> str:
+    from petrictl.net import ObjectState
+
+    return ObjectState.from_dict(state).describe()
+
+
+def ask_handler(default: str | None, scene: Any) -> Callable[[Any], Any]:
+    """``--on-unknown ask``: ask on the terminal whether to learn, then which demonstration."""
+    from petrictl.sim.script import load_script
+
+    def ask(situation: Any) -> Any:
+        click.echo(situation.describe() + ".", err=True)
+        if not click.confirm("May I learn to correct it?", default=False, err=True):
+            return None
+        for _ in range(3):  # bounded: three tries at naming a readable script
+            path = click.prompt("Which demonstration shall the person perform (a script file)",
+                                default=default, err=True)
+            try:
+                script = load_script(path)
+                script.check(scene)
+                return script
+            except PetrictlError as exc:
+                click.echo(f"petrictl: {exc}", err=True)
+        return None
+
+    return ask
+
+
+def save_net(net_path: str, result: Any, out: str) -> None:
+    """Write the run's final net to ``out``: each learned extension through
+    :func:`petrictl.learn.recovery.apply_extension` (atomic, with its record in
+    ``OUT.history.jsonl``), or the net as it was when nothing was learned."""
+    from petrictl.io import write_net
+
+    raws = [e.raw for e in result.extensions if getattr(e, "raw", None) is not None]
+    if not raws:
+        write_net(result.net, out)
+        return
+    from petrictl.learn.recovery import apply_extension
+
+    for k, ext in enumerate(raws):
+        apply_extension(net_path if k == 0 else out, ext, out=out)
+
+
+@click.command()
+@click.argument("net", type=click.Path(dir_okay=False))
+@click.option("--scene", "scene_path", required=True, type=click.Path(dir_okay=False),
+              help="The scene file (objects, regions, camera, robot).")
+@click.option("--goal", default=None, metavar="M",
+              help="The goal: a marking to cover (default: the net's 'goal').")
+@click.option("--perturb", "perturb_path", default=None, type=click.Path(dir_okay=False),
+              help="A perturbation file: what the person does before, during, after actions.")
+@click.option("--on-unknown", type=click.Choice(["ask", "teach", "stop"]), default=None,
+              help="On an unknown state: ask on the terminal, teach --teach DEMO, or stop "
+                   "(exit 1). Default: teach with --teach, else ask on a terminal, else stop.")
+@click.option("--teach", "teach_path", default=None, type=click.Path(dir_okay=False),
+              help="The demonstration script the person performs to teach a correction.")
+@click.option("--save", "save_path", default=None, type=click.Path(dir_okay=False),
+              help="Write the net as it is at the end (extended by what was learned).")
+@click.option("--sense", type=click.Choice(["camera", "truth"]), default="camera",
+              show_default=True, help="Look with the camera, or at ground truth (debugging).")
+@click.option("--log", "log_path", default=None, type=click.Path(dir_okay=False),
+              help="Write a JSON-lines run log (schema: docs/formats.md, 'Run logs').")
+@click.option("--record", "video_path", default=None, type=click.Path(dir_okay=False),
+              help="Write the run's video (mp4) from the scene camera.")
+@click.option("--gui", is_flag=True, help="Show the simulation in a window.")
+@click.option("--seed", type=int, default=None, help="Random seed (default: the scene's).")
+@click.option("--max-actions", type=click.IntRange(min=0), default=30, show_default=True,
+              help="Give up after this many actions.")
+@click.option("--attempts", type=click.IntRange(min=0), default=3, show_default=True,
+              help="Give up when the same error comes back more often than this.")
+@click.option("--timeout", type=click.FloatRange(min=0), default=600.0, show_default=True,
+              metavar="S", help="Give up after S seconds of wall time.")
+@json_option
+def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
+        on_unknown: str | None, teach_path: str | None, save_path: str | None, sense: str,
+        log_path: str | None, video_path: str | None, gui: bool, seed: int | None,
+        max_actions: int, attempts: int, timeout: float, as_json: bool) -> None:
+    """Perform the task NET with the simulated robot, checking the world after every action.
+
+    The robot looks (camera by default) before the first action and after each one. A
+    known but unexpected marking makes it replan; an unknown state is handled by
+    --on-unknown: it asks "May I learn to correct it?", or learns from --teach DEMO
+    without asking, or stops. A learned correction extends the net and is checked with
+    the five-rule recovery check first. Exit 0 when the goal is reached, 1 when not.
+
+    \b
+    Examples:
+      petrictl run nets/blocks3/net.yaml --scene nets/blocks3/scene.yaml
+      petrictl run nets/blocks3/net.yaml --scene nets/blocks3/scene.yaml \\
+          --perturb nets/blocks3/perturb/vi-a-mu3.yaml --log /tmp/run.jsonl --json
+      petrictl run nets/blocks3/net.yaml --scene nets/blocks3/scene.yaml \\
+          --perturb nets/blocks3/perturb/vi-b.yaml --teach nets/blocks3/demos/fix-green.yaml \\
+          --save /tmp/extended.yaml
+    """
+    from petrictl.net import parse_marking
+    from petrictl.perturb import PerturbationPlan, load_perturbations
+    from petrictl.run import Limits, execute, learning_extender, net_objects
+    from petrictl.runlog import RunLog, library_versions
+    from petrictl.sim.scene import load_scene
+    from petrictl.sim.script import load_script
+
+    t0 = time.monotonic()
+    the_net = load_net(net)
+    scene = load_scene(scene_path)
+    missing = [o for o in net_objects(the_net) if o not in scene.object_names]
+    if missing:
+        raise InputError(f"the scene has no object(s) {', '.join(missing)} of net "
+                         f"{the_net.name!r}", source=scene_path)
+    goal_vec = parse_marking(the_net, goal) if goal is not None else None
+    plan = load_perturbations(perturb_path) if perturb_path else PerturbationPlan()
+    plan.check(scene, the_net.transition_ids, source=perturb_path)
+    script = None
+    if teach_path is not None:
+        script = load_script(teach_path)
+        script.check(scene)
+    mode = on_unknown or ("teach" if script is not None else
+                          "ask" if sys.stdin.isatty() else "stop")
+    if mode == "teach" and script is None:
+        raise InputError("--on-unknown teach needs --teach DEMO (a demonstration script)")
+    handler = None
+    if mode == "teach":
+        handler = lambda situation: script  # noqa: E731
+    elif mode == "ask":
+        handler = ask_handler(teach_path, scene)
+    seed_used = scene.seed if seed is None else seed
+    log = RunLog(log_path)
+    narrator = Narrator(the_net)
+
+    def listener(event: dict[str, Any]) -> None:
+        log.write(event)
+        narrator(event)
+
+    options = {"sense": sense, "on_unknown": mode, "teach": teach_path, "perturb": perturb_path,
+               "scene": scene_path, "net_file": net, "max_actions": max_actions,
+               "attempts": attempts, "timeout": timeout, "record": video_path, "gui": gui}
+    with make_world(scene, sense=sense, seed=seed_used, gui=gui, video=video_path,
+                    teach_dir=None) as world:
+        result = execute(
+            the_net, world, goal=goal_vec, on_unknown=handler,
+            extender=learning_extender(scene, goal=None), perturbations=plan,
+            limits=Limits(max_actions=max_actions, attempts_per_error=attempts,
+                          wall_time=timeout),
+            listener=listener,
+            start={"seed": seed_used, "versions": library_versions(), "options": options})
+    log.flush()
+    if save_path is not None:
+        save_net(net, result, save_path)
+        click.echo(f"saved the net to {save_path}", err=True)
+    data = result.to_json()
+    data["seconds"] = round(time.monotonic() - t0, 3)
+    if as_json:
+        emit_json(data)
+    if not result.reached_goal:
+        raise SystemExit(EXIT_VIOLATED)
+
+
+@click.command()
+@click.option("--out", "out_dir", default="petrictl-demo", show_default=True,
+              type=click.Path(file_okay=False),
+              help="Directory for the recordings, nets, pictures, run logs and videos.")
+@click.option("--sense", type=click.Choice(["camera", "truth"]), default="camera",
+              show_default=True, help="How the robot looks during the runs.")
+@click.option("--videos/--no-videos", default=True, show_default=True,
+              help="Write a video of the VI-B runs.")
+@click.option("--seed", type=int, default=None, help="Random seed (default: the scene's).")
+@json_option
+def demo(out_dir: str, sense: str, videos: bool, seed: int | None, as_json: bool) -> None:
+    """The paper's experiments end to end, in the simulated world.
+
+    Records the red-first and blue-first demonstrations, learns the task net from them,
+    then runs the robot in each of the paper's cases: no error; VI-A, the outcome of t1
+    changed to mu1, mu3, mu4 and mu5; a start in mu2; known errors after t2 and after t3;
+    VI-B, green put down misaligned: the correction is taught and learned, and a second
+    run recovers on its own. Prints a table (case, observed, plans, outcome) and writes
+    into --out the nets, pictures, run logs and videos. Exit 0 when every case reaches
+    the goal with the paper's plans, 1 when not.
+
+    \b
+    Examples:
+      petrictl demo --out /tmp/demo
+      petrictl demo --out /tmp/demo --json
+    """
+    from petrictl.demo import run_demo
+
+    def progress(text: str) -> None:
+        click.echo(text, err=True)
+
+    report = run_demo(Path(out_dir), sense=sense, videos=videos, seed=seed, progress=progress)
+    for line in report.table():
+        click.echo(line, err=as_json)
+    if as_json:
+        emit_json(report.to_json())
+    if not report.ok:
+        raise SystemExit(EXIT_VIOLATED)

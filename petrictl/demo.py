@@ -1,0 +1,346 @@
+"""The paper's experiments end to end (Chang & Kulić, section VI), in the simulated world.
+
+:func:`run_demo` records the two demonstrations (red first, blue first), learns the task
+net from their videos, and runs the robot in every case of the paper, each a run of
+:func:`petrictl.run.execute` in a fresh :class:`~petrictl.sim.adapter.SimWorld`:
+
+1. ``no-error``: t1 t2 t3;
+2. ``vi-a-mu1`` … ``vi-a-mu5``: just after t1 the person changes the outcome to mu1, mu3,
+   mu4, mu5; the robot replans t1 t2 t3, t1 t3, t3, and nothing;
+3. ``vi-a-start-mu2``: the run starts in mu2: t2 t3;
+4. ``vi-a-t2-t3``: known errors after t2 (blue back to L: mu2) and after t3 (green back
+   to R: mu4) in one run: t2 t3, then t3;
+5. ``vi-b-teach``: green is put down misaligned (resting on red only, turned): an unknown
+   state; the correction is taught (``fix-green``), the net extended and checked;
+   ``vi-b-again``: the same misalignment on the extended net is recovered with the learned
+   recovery transition, without teaching.
+
+Everything goes into one directory: ``recordings/``, ``net.yaml`` (learned, with the
+paper's marking names mu1..mu5 added), ``net-extended.yaml``, ``net.svg``,
+``net-extended.svg``, ``tree-<case>.svg`` (the reachability tree from the marking the
+robot replanned from), ``perturb/<case>.yaml`` (so each case can be re-run with
+``petrictl run``), ``runs/<case>.jsonl`` run logs and ``runs/<case>.mp4`` videos (VI-B).
+Recordings already in the directory are reused when they were made from the same scene
+and script.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from petrictl.errors import InputError
+from petrictl.fsutil import atomic_write
+from petrictl.net import Net, format_marking
+from petrictl.perturb import PerturbationPlan, perturbations_from_data
+
+__all__ = ["CASES", "CaseResult", "DemoCase", "DemoReport", "demo_files", "paper_markings",
+           "run_demo"]
+
+_ROOT = Path(__file__).resolve().parent
+
+
+def demo_files() -> dict[str, Path]:
+    """The scene and demonstration scripts: the repository's ``nets/blocks3`` when this is a
+    source checkout, else the copies shipped in ``petrictl/data/blocks3``."""
+    repo = _ROOT.parent / "nets" / "blocks3"
+    base = repo if (repo / "scene.yaml").is_file() else _ROOT / "data" / "blocks3"
+    demos = base / "demos" if (base / "demos").is_dir() else base
+    return {"scene": base / "scene.yaml", "red-first": demos / "red-first.yaml",
+            "blue-first": demos / "blue-first.yaml", "fix-green": demos / "fix-green.yaml"}
+
+
+@dataclass(frozen=True)
+class DemoCase:
+    """One experiment: its perturbations and what the paper says the robot does."""
+
+    name: str
+    title: str
+    perturbations: tuple[dict[str, Any], ...]
+    paper_plans: tuple[tuple[str, ...], ...]
+    paper_actions: tuple[str, ...]
+    teach: bool = False
+    extended: bool = False
+    video: bool = False
+
+
+_MISALIGN = {"when": "during", "action": "t3", "misplace": {"offset": [0.0, -0.06], "yaw": 15}}
+
+#: The paper's cases (plans name the transitions of the learned net; "R" is the learned
+#: recovery transition, filled in after VI-B teaching).
+CASES: tuple[DemoCase, ...] = (
+    DemoCase("no-error", "no error", (), (("t1", "t2", "t3"),), ("t1", "t2", "t3")),
+    DemoCase("vi-a-mu1", "VI-A: after t1 the outcome is mu1",
+             ({"when": "after", "action": "t1",
+               "move": [{"object": "red", "to": "R", "on": ["green"]}]},),
+             (("t1", "t2", "t3"), ("t1", "t2", "t3")), ("t1", "t1", "t2", "t3")),
+    DemoCase("vi-a-mu3", "VI-A: after t1 the outcome is mu3",
+             ({"when": "after", "action": "t1",
+               "move": [{"object": "red", "to": "R", "on": ["green"]},
+                        {"object": "blue", "to": "CL"}]},),
+             (("t1", "t2", "t3"), ("t1", "t3")), ("t1", "t1", "t3")),
+    DemoCase("vi-a-mu4", "VI-A: after t1 the outcome is mu4",
+             ({"when": "after", "action": "t1", "move": [{"object": "blue", "to": "CL"}]},),
+             (("t1", "t2", "t3"), ("t3",)), ("t1", "t3")),
+    DemoCase("vi-a-mu5", "VI-A: after t1 the outcome is mu5",
+             ({"when": "after", "action": "t1",
+               "move": [{"object": "blue", "to": "CL"},
+                        {"object": "green", "to": "C", "on": ["blue", "red"]}]},),
+             (("t1", "t2", "t3"),), ("t1",)),
+    DemoCase("vi-a-start-mu2", "VI-A: the run starts in mu2",
+             ({"when": "before", "move": [{"object": "red", "to": "CR"}]},),
+             (("t2", "t3"),), ("t2", "t3")),
+    DemoCase("vi-a-t2-t3", "VI-A: known errors after t2 and after t3",
+             ({"when": "after", "action": "t2", "move": [{"object": "blue", "to": "L"}]},
+              {"when": "after", "action": "t3", "move": [{"object": "green", "to": "R"}]}),
+             (("t1", "t2", "t3"), ("t2", "t3"), ("t3",)), ("t1", "t2", "t2", "t3", "t3")),
+    DemoCase("vi-b-teach", "VI-B: green misaligned, the correction taught", (_MISALIGN,),
+             (("t1", "t2", "t3"),), ("t1", "t2", "t3"), teach=True, video=True),
+    DemoCase("vi-b-again", "VI-B: green misaligned again, recovered alone", (_MISALIGN,),
+             (("t1", "t2", "t3"), ("R",)), ("t1", "t2", "t3", "R"), extended=True, video=True),
+)
+
+
+def paper_markings(net: Net) -> Net:
+    """The learned net with the paper's marking names (Table III): mu1 = initial,
+    mu2 = after t1, mu3 = after t2, mu4 = after t1 t2, mu5 = goal."""
+    m1 = net.initial
+    named = {"mu1": m1, "mu2": net.fire(m1, "t1"), "mu3": net.fire(m1, "t2"),
+             "mu4": net.fire(net.fire(m1, "t1"), "t2")}
+    if net.goal is not None:
+        named["mu5"] = net.goal
+    b = net.to_builder()
+    for name, vec in named.items():
+        b.set_marking(name, net.marking_dict(vec))
+    return b.build()
+
+
+@dataclass
+class CaseResult:
+    """One case's run, compared with the paper."""
+
+    case: DemoCase
+    observed: list[str]
+    plans: list[list[str]]
+    actions: list[str]
+    taught: bool
+    reached_goal: bool
+    verdict: str
+    reason: str
+    seconds: float
+    expected_plans: list[list[str]]
+    expected_actions: list[str]
+    files: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def matches_paper(self) -> bool:
+        return (self.reached_goal and self.plans == self.expected_plans
+                and self.actions == self.expected_actions and self.taught == self.case.teach)
+
+    def to_json(self) -> dict[str, Any]:
+        return {"case": self.case.name, "title": self.case.title, "observed": self.observed,
+                "plans": self.plans, "actions": self.actions, "taught": self.taught,
+                "reached_goal": self.reached_goal, "verdict": self.verdict,
+                "reason": self.reason, "paper_plans": self.expected_plans,
+                "matches_paper": self.matches_paper, "seconds": round(self.seconds, 2),
+                "files": self.files}
+
+
+@dataclass
+class DemoReport:
+    """Everything the demo did; :meth:`table` is the paper-like summary."""
+
+    out_dir: str
+    cases: list[CaseResult]
+    seconds: float
+    learned_net: dict[str, Any]
+    stages: dict[str, float]
+
+    @property
+    def ok(self) -> bool:
+        return bool(self.cases) and all(c.matches_paper for c in self.cases)
+
+    def table(self) -> list[str]:
+        rows = [("case", "observed", "plans", "outcome")]
+        for c in self.cases:
+            plans = " | ".join(" ".join(p) or "-" for p in c.plans)
+            outcome = c.verdict + (", taught" if c.taught else "")
+            if not c.matches_paper:
+                outcome += "  (NOT the paper's: expected " + " | ".join(
+                    " ".join(p) for p in c.expected_plans) + ")"
+            rows.append((c.case.name, " ".join(c.observed) or "-", plans, outcome))
+        widths = [max(len(r[i]) for r in rows) for i in range(3)]
+        lines = ["  ".join(r[i].ljust(widths[i]) for i in range(3)) + "  " + r[3]
+                 for r in rows]
+        lines.insert(1, "-" * max(len(x) for x in lines))
+        lines.append(f"{sum(c.matches_paper for c in self.cases)}/{len(self.cases)} cases as in "
+                     f"the paper; {self.seconds:.1f} s in all")
+        return lines
+
+    def to_json(self) -> dict[str, Any]:
+        return {"out_dir": self.out_dir, "ok": self.ok,
+                "cases": [c.to_json() for c in self.cases], "net": self.learned_net,
+                "stages": {k: round(v, 2) for k, v in self.stages.items()},
+                "seconds": round(self.seconds, 2)}
+
+
+def _same_recording(out: Path, scene_file: Path, script_file: Path) -> bool:
+    """True when ``out`` holds a whole recording made from this scene and script text."""
+    meta_path = out / "meta.json"
+    if not meta_path.is_file():
+        return False
+    try:
+        meta = json.loads(meta_path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    from petrictl.sim.scene import load_scene, scene_to_data
+    from petrictl.sim.script import load_script
+
+    return (meta.get("scene") == json.loads(json.dumps(scene_to_data(load_scene(scene_file))))
+            and meta.get("script") == load_script(script_file).to_data())
+
+
+def _observed(result: Any) -> list[str]:
+    """What the robot saw at each error of a run (marking names where it has them)."""
+    return [str(e["observed"]) for e in result.errors]
+
+
+def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
+             seed: int | None = None, cases: Sequence[str] | None = None,
+             progress: Callable[[str], None] | None = None) -> DemoReport:
+    """Run the paper's experiments; returns the report (and writes the files, see above).
+
+    ``cases`` restricts the run to the named cases (``vi-b-again`` needs ``vi-b-teach``).
+    """
+    from petrictl.draw import draw_net
+    from petrictl.io import write_net
+    from petrictl.learn.induction import learn_net
+    from petrictl.run import Limits, execute, learning_extender
+    from petrictl.runlog import RunLog, library_versions
+    from petrictl.sim.adapter import SimWorld
+    from petrictl.sim.recorder import record
+    from petrictl.sim.scene import load_scene
+    from petrictl.sim.script import load_script
+    from petrictl.tree import reachability_tree, write_tree
+
+    say = progress or (lambda _text: None)
+    t_start = time.monotonic()
+    stages: dict[str, float] = {}
+    out = Path(out_dir)
+    for sub in ("recordings", "runs", "perturb"):
+        (out / sub).mkdir(parents=True, exist_ok=True)
+    files = demo_files()
+    scene = load_scene(files["scene"])
+    seed_used = scene.seed if seed is None else seed
+    selected = [c for c in CASES if cases is None or c.name in cases]
+    unknown = set(cases or ()) - {c.name for c in CASES}
+    if unknown:
+        raise InputError(f"unknown demo case(s) {', '.join(sorted(unknown))} "
+                         f"(cases: {', '.join(c.name for c in CASES)})")
+
+    # 1. the demonstrations
+    t = time.monotonic()
+    recs = []
+    for k, name in enumerate(("red-first", "blue-first")):
+        rec = out / "recordings" / name
+        if _same_recording(rec, files["scene"], files[name]):
+            say(f"demo: reusing the recording {rec}")
+        else:
+            say(f"demo: recording the {name} demonstration into {rec}")
+            record(scene, load_script(files[name]), rec, seed=seed_used + k)
+        recs.append(rec)
+    stages["record"] = time.monotonic() - t
+
+    # 2. the net, learned from the videos
+    t = time.monotonic()
+    say("demo: learning the task net from the two videos")
+    net = paper_markings(learn_net(recs, scene, source="video", name="blocks3-learned"))
+    write_net(net, out / "net.yaml")
+    draw_net(net, out / "net.svg", title="learned from red-first and blue-first")
+    stages["learn"] = time.monotonic() - t
+
+    # 3. the runs
+    extended: Net | None = None
+    recovery: str | None = None
+    results: list[CaseResult] = []
+    for case in selected:
+        t = time.monotonic()
+        run_net = net
+        if case.extended:
+            if extended is None:
+                raise InputError(f"case {case.name} needs the net extended by vi-b-teach")
+            run_net = extended
+        data = {"perturbations": list(case.perturbations)}
+        perturb_file = out / "perturb" / f"{case.name}.yaml"
+        atomic_write(perturb_file, f"# {case.title}\n" + yaml.safe_dump(
+            data, sort_keys=False, default_flow_style=None))
+        plan: PerturbationPlan = perturbations_from_data(data, str(perturb_file))
+        log = RunLog(out / "runs" / f"{case.name}.jsonl")
+        video = out / "runs" / f"{case.name}.mp4" if (videos and case.video) else None
+        script = load_script(files["fix-green"]) if case.teach else None
+        say(f"demo: case {case.name}: {case.title}")
+        with SimWorld(scene, sense=sense, seed=seed_used, video=video,
+                      teach_dir=out / "recordings" / f"{case.name}-lesson") as world:
+            result = execute(
+                run_net, world, on_unknown=(lambda s, script=script: script) if script else None,
+                extender=learning_extender(scene), perturbations=plan,
+                limits=Limits(max_actions=12, attempts_per_error=2, wall_time=120.0),
+                listener=log,
+                start={"seed": seed_used, "versions": library_versions(),
+                       "options": {"case": case.name, "sense": sense}})
+        log.flush()
+        case_files = {"log": str(log.path), "perturb": str(perturb_file)}
+        if video is not None:
+            case_files["video"] = str(video)
+        if case.teach and result.learned:
+            extended = result.net
+            recovery = result.learned[-1].get("recovery")
+            write_net(extended, out / "net-extended.yaml")
+            draw_net(extended, out / "net-extended.svg", title="extended by the VI-B lesson")
+            case_files["net"] = str(out / "net-extended.yaml")
+        # the tree the robot planned on after its last error (Figures 4, 5, 7)
+        root = _replan_root(result)
+        if root is not None:
+            tree = reachability_tree(result.net, root, highlight=[result.plans[-1]]
+                                     if result.plans else ())
+            write_tree(tree, out / f"tree-{case.name}.svg")
+            case_files["tree"] = str(out / f"tree-{case.name}.svg")
+
+        def fill(seq: Sequence[str], rec: str = recovery or "R") -> list[str]:
+            return [y for x in seq for y in (rec.split() if x == "R" else [x])]
+
+        results.append(CaseResult(
+            case=case, observed=_observed(result), plans=result.plans,
+            actions=result.actions, taught=result.taught, reached_goal=result.reached_goal,
+            verdict=result.verdict, reason=result.reason, seconds=time.monotonic() - t,
+            expected_plans=[fill(p) for p in case.paper_plans],
+            expected_actions=fill(case.paper_actions), files=case_files))
+        stages[case.name] = time.monotonic() - t
+    summary = {"places": net.n_places, "transitions": net.n_transitions,
+               "initial": format_marking(net, net.initial),
+               "goal": None if net.goal is None else format_marking(net, net.goal),
+               "file": str(out / "net.yaml")}
+    report = DemoReport(str(out), results, time.monotonic() - t_start, summary, stages)
+    atomic_write(out / "report.json", json.dumps(report.to_json(), indent=2) + "\n")
+    atomic_write(out / "report.txt", "\n".join(report.table()) + "\n")
+    return report
+
+
+def _replan_root(result: Any) -> Mapping[str, int] | None:
+    """The marking of the last replan of a run (or its start), as ``{place: tokens}``."""
+    for err in reversed(result.errors):
+        if err.get("marking"):
+            from petrictl.net import parse_marking
+
+            try:
+                return result.net.marking_dict(parse_marking(result.net, err["marking"]))
+            except InputError:
+                return None
+    return result.net.marking_dict(np.asarray(result.net.initial))

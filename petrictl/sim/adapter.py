@@ -1,0 +1,185 @@
+"""The simulated world as the execution loop sees it: PyBullet, the Panda, a camera, a person.
+
+:class:`SimWorld` implements :class:`petrictl.run.WorldInterface` over the parts of
+:mod:`petrictl.sim`: a :class:`~petrictl.sim.world.World`, the robot's pick-and-place skill
+(:class:`~petrictl.sim.robot.Robot`), perception (:func:`petrictl.learn.perception.observe_world`
+on the camera image, or on ground truth with ``sense="truth"``) and the simulated
+:class:`~petrictl.sim.person.Person`, who makes the perturbations happen and demonstrates
+corrections.
+
+Teaching: the demonstration script is recorded by :func:`petrictl.sim.recorder.record` in a
+world of its own (its ``setup`` puts that world in the error state, as the paper's person
+first shows the robot the situation), and the person then performs the same recorded moves
+in the run's world, so the run goes on from the corrected world.
+
+With ``video`` every simulated frame of the run (robot, person, settling) is rendered and
+written; without it nothing is rendered except the camera images the robot looks at.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from petrictl.net import Action, ObjectState, Transition
+from petrictl.perturb import Perturbation
+from petrictl.run import ActionOutcome
+from petrictl.sim.scene import Placement, Scene
+from petrictl.sim.script import DemoScript
+
+__all__ = ["SETTLE_SECONDS", "SimWorld", "carry_path_of"]
+
+#: Longest the world may take to come to rest before the robot looks (simulated s).
+SETTLE_SECONDS = 2.0
+
+
+def carry_path_of(motion_model: Mapping[str, Any] | None
+                  ) -> Callable[[Any, Any, int], np.ndarray] | None:
+    """The learned motion model as the robot's ``carry_path`` (a DMP rollout), or None."""
+    if not motion_model:
+        return None
+    from petrictl.learn.dmp import DMP
+
+    dmp = DMP.from_data(motion_model)
+
+    def path(start: Any, goal: Any, n: int) -> np.ndarray:
+        return dmp.rollout(np.asarray(start, float), np.asarray(goal, float), max(2, int(n)))
+
+    return path
+
+
+class SimWorld:
+    """A run's world in PyBullet; use as a context manager, or call :meth:`close`."""
+
+    def __init__(self, scene: Scene, *, sense: str = "camera", seed: int | None = None,
+                 gui: bool = False, video: str | os.PathLike[str] | None = None,
+                 teach_dir: str | os.PathLike[str] | None = None,
+                 teach_source: str = "video"):
+        from petrictl.sim.person import Person
+        from petrictl.sim.robot import Robot
+        from petrictl.sim.world import World
+
+        if sense not in ("camera", "truth"):
+            raise ValueError(f"sense must be 'camera' or 'truth', not {sense!r}")
+        self.scene = scene
+        self.sense = sense
+        self.seed = scene.seed if seed is None else int(seed)
+        self.world = World(scene, gui=gui, seed=self.seed)
+        self.robot = Robot(self.world)
+        self.person = Person(self.world)
+        self.teach_dir = None if teach_dir is None else Path(teach_dir)
+        self.teach_source = teach_source
+        self.lessons: list[str] = []
+        self._previous: dict[str, ObjectState | None] | None = None
+        self._video = None
+        self.frames = 0
+        if video is not None:
+            from petrictl.sim.video import VideoWriter
+
+            cam = scene.camera
+            self._video = VideoWriter(video, cam.width, cam.height, cam.fps)
+            self._frame()
+
+    # ----- lifecycle ----------------------------------------------------------------------
+    def __enter__(self) -> SimWorld:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Finish the video and stop the simulator."""
+        if self._video is not None:
+            self._video.close()
+            self._video = None
+        self.world.close()
+
+    def _frame(self, _k: int | None = None) -> None:
+        if self._video is not None:
+            rgb, _depth, _seg = self.world.render()
+            self._video.write(rgb)
+        self.frames += 1
+
+    @property
+    def _on_frame(self) -> Callable[[int], None] | None:
+        return self._frame if self._video is not None else None
+
+    def _settle(self) -> bool:
+        from petrictl.sim.person import FrameClock
+
+        return FrameClock(self.world, self._on_frame).settle(SETTLE_SECONDS)
+
+    # ----- the WorldInterface -------------------------------------------------------------
+    def observe(self) -> dict[str, ObjectState | None]:
+        """Let the world come to rest, then look (camera or truth) and abstract."""
+        from petrictl.learn.perception import observe_world
+
+        self._settle()
+        states = observe_world(self.world, self.scene, sense=self.sense,
+                               previous=self._previous)
+        self._previous = dict(states)
+        return dict(states)
+
+    def perform(self, transition: Transition, action: Action | None,
+                motion_model: Mapping[str, Any] | None, *,
+                perturbations: Sequence[Perturbation] = ()) -> ActionOutcome:
+        """Pick and place the action's object onto its target (misplaced or slipping when a
+        ``during`` perturbation says so); then the ``during`` moves of the person."""
+        if action is None or action.to is None:
+            return ActionOutcome(False, f"transition {transition.id} has no action to perform")
+        if action.object not in self.scene.object_names:
+            return ActionOutcome(False, f"the scene has no object {action.object!r}")
+        if action.to not in self.scene.regions:
+            return ActionOutcome(False, f"the scene has no region {action.to!r}")
+        dx = sum(p.offset[0] for p in perturbations if p.kind == "misplace")
+        dy = sum(p.offset[1] for p in perturbations if p.kind == "misplace")
+        yaw = sum(p.yaw for p in perturbations if p.kind == "misplace")
+        slip = any(p.kind == "slip" for p in perturbations)
+        placement = Placement(at=action.to, on=tuple(action.on))
+        try:
+            carry = carry_path_of(motion_model)
+        except Exception:  # a bad stored model: move without it rather than not at all
+            carry = None
+        res = self.robot.pick_and_place(action.object, placement, carry_path=carry,
+                                        place_offset=(dx, dy), place_yaw=yaw, slip=slip,
+                                        on_frame=self._on_frame)
+        for p in perturbations:
+            if p.kind == "move":
+                self.intervene(p)
+        landed = getattr(res, "landed", None)
+        out_of = [n for n in self.scene.object_names if not self.world.in_workspace(n)]
+        reason = getattr(res, "reason", None)
+        ok = bool(getattr(res, "ok", False))
+        if out_of:
+            ok = False
+            reason = (reason + "; " if reason else "") + \
+                f"out of the workspace: {', '.join(out_of)}"
+        return ActionOutcome(ok, reason, None if landed is None else
+                             tuple(float(v) for v in landed))
+
+    def intervene(self, perturbation: Perturbation) -> None:
+        """The person performs a ``move`` perturbation, one move after the other."""
+        for m in perturbation.moves:
+            self.person.move(m.object, m.placement, on_frame=self._on_frame)
+
+    def teach(self, script: DemoScript) -> str:
+        """Record the demonstration (in its own world, from its setup), then let the person
+        perform its moves here too; returns the recording directory."""
+        import tempfile
+
+        from petrictl.sim.recorder import record
+
+        script.check(self.scene)
+        if self.teach_dir is None:
+            self.teach_dir = Path(tempfile.mkdtemp(prefix="petrictl-teach-"))
+        out = self.teach_dir / f"lesson-{len(self.lessons) + 1}"
+        record(self.scene, script, out, seed=self.seed + 1000 + len(self.lessons))
+        self.lessons.append(str(out))
+        for m in script.moves:
+            self.person.move(m.object, m.placement, on_frame=self._on_frame)
+        self._previous = None
+        return str(out)
