@@ -341,3 +341,52 @@ def test_docstring_examples_run() -> None:
     for module in (inv, snd):
         result = doctest.testmod(module)
         assert result.attempted > 0 and result.failed == 0
+
+
+def _plain_loop(extra: list[tuple[str, str, dict[str, int], dict[str, int]]]) -> Net:
+    """a <-> b without object states, plus extra (id, kind, in, out) transitions."""
+    b = NetBuilder("plain")
+    b.add_place("a", tokens=1)
+    b.add_place("b")
+    b.add_transition("go")
+    b.add_transition("back")
+    b.add_arc("a", "go")
+    b.add_arc("go", "b")
+    b.add_arc("b", "back")
+    b.add_arc("back", "a")
+    for tid, kind, pre, post in extra:
+        for p in {**pre, **post}:
+            if not b.has_node(p):
+                b.add_place(p)
+        b.add_transition(tid, kind=kind, outcome_of="go" if kind == "outcome" else None)
+        for p, w in pre.items():
+            b.add_arc(p, tid, w)
+        for p, w in post.items():
+            b.add_arc(tid, p, w)
+    b.set_marking("goal", {"b": 1})
+    return b.build()
+
+
+def test_rule_5_on_nets_without_object_states() -> None:
+    base = _plain_loop([])
+    good = _plain_loop([("slip", "outcome", {"a": 1}, {"c": 1}),
+                        ("fix", "recovery", {"c": 1}, {"b": 1})])
+    report = recovery_check(good, base)
+    assert report.sound and report.details["extended_invariants"] == {
+        "invariant a + b": {"a": 1, "b": 1, "c": 1}}
+    # a fix that also leaves a token in a spare place d pumps d on every round: unbounded
+    pumped = _plain_loop([("slip", "outcome", {"a": 1}, {"c": 1}),
+                          ("fix", "recovery", {"c": 1}, {"b": 1, "d": 1})])
+    report = recovery_check(pumped, base)
+    assert report.rules["bounds_kept"] == "violated" and "d" in report.violations[0].message
+    assert report.rules["invariants_kept"] == "unknown" and not report.sound
+    # a "fix" that throws the part away: bounded, but a + b is lost (and the goal too)
+    lost = _plain_loop([("slip", "outcome", {"a": 1}, {"c": 1}),
+                        ("discard", "recovery", {"c": 1}, {})])
+    report = recovery_check(lost, base)
+    assert report.rules["invariants_kept"] == "violated"
+    assert report.rules["option_to_complete"] == "violated"
+    v = next(v for v in report.violations if v.rule == "invariants_kept")
+    assert "invariant a + b does not extend" in v.message and "slip" in v.message
+    assert v.witness == ["slip"] and v.marking == {"c": 1}
+    assert_witnesses(lost, report)

@@ -504,12 +504,14 @@ def recovery_check(extended: Net, base: Net, *, goal: np.ndarray | None = None,
         else:
             w, m = [], net.marking_dict(net.initial)
             where = "no reachable marking shows it yet"
-        what = (f"{label} no longer holds exactly one token" if obj is not None
-                else f"{label} does not extend to the new places")
+        if obj is not None:
+            what = f"{label} no longer holds exactly one token: transitions"
+        else:
+            what = (f"{label} does not extend to the new places with any weights; with "
+                    f"weight 0 on them, transitions")
         found.append(Violation(
             "invariants_kept",
-            f"{what}: transitions {', '.join(breaking) or '(none)'} change it; the sum "
-            f"{where}", w, m))
+            f"{what} {', '.join(breaking) or '(none)'} change it; the sum {where}", w, m))
     rule("invariants_kept", found)
     if laws:
         lost = [inv for inv in place_invariants(base)
