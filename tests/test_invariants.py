@@ -208,7 +208,11 @@ def test_object_law_broken_by_a_transition_that_duplicates_an_object() -> None:
     laws = object_conservation(net)
     assert not laws["blue"].holds and laws["blue"].breaking_transitions == ("dup",)
     assert laws["red"].holds
-    assert not structurally_bounded(net) or analyse_invariants(net).conservative is False
+    # blue's places can no longer be weighted to a conserved sum, but weights 2 on p3 and
+    # 1 on p6 make every transition non-increasing: still structurally bounded
+    report = analyse_invariants(net)
+    assert report.uncovered_places == ["p3", "p6"] and not report.conservative
+    assert structurally_bounded(net) and report.structurally_bounded
 
 
 def test_unbounded_net_not_conservative() -> None:
