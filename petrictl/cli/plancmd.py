@@ -115,7 +115,7 @@ def _print_plan(n: Net, src: np.ndarray, goal: np.ndarray, match: str, result: A
     click.echo(f"to   {what}{_label(n, goal) if match == 'exact' else format_marking(n, goal)}")
     if result.paths == [[]]:
         click.echo("already there: the empty plan, nothing to do")
-        click.echo(f"explored {result.explored} markings")
+        click.echo(f"explored {_markings(result.explored)}")
         return
     count = len(result.paths)
     kind = "cheapest" if result.by == "cost" else "shortest"
@@ -135,7 +135,11 @@ def _print_plan(n: Net, src: np.ndarray, goal: np.ndarray, match: str, result: A
         for step, tid in enumerate(path, start=1):
             m = n.fire(m, tid, step=step)
             click.echo(f"  {step:>2}. {tid:<{width}}  {names[tid]:<{name_w}} -> {_label(n, m)}")
-    click.echo(f"explored {result.explored} markings ({result.method})")
+    click.echo(f"explored {_markings(result.explored)} ({result.method})")
+
+
+def _markings(k: int) -> str:
+    return f"{k} marking" if k == 1 else f"{k} markings"
 
 
 def _actions(k: int) -> str:
