@@ -132,13 +132,86 @@ def _strip_ns(elem: ET.Element, ns: str) -> ET.Element:
     return out
 
 
+def _raw_toolspecific(data: bytes) -> list[str | None]:
+    """The source text of every ``<toolspecific>`` element, in document order.
+
+    Run only on a document that :mod:`defusedxml` has accepted (no entity declarations), so
+    the plain expat pass here expands and fetches nothing. An entry is None where the text
+    cannot be recovered (then the element is serialised instead).
+    """
+    from xml.parsers import expat
+
+    spans: list[list[int]] = []
+    stack: list[int | None] = []
+    encoding = ["utf-8"]
+    parser = expat.ParserCreate()
+
+    def decl(version: str, enc: str | None, standalone: int) -> None:
+        if enc:
+            encoding[0] = enc
+
+    def start(name: str, attrs: Any) -> None:
+        if name.rsplit(":", 1)[-1] == "toolspecific":
+            stack.append(len(spans))
+            spans.append([parser.CurrentByteIndex, -1])
+        else:
+            stack.append(None)
+
+    def end(name: str) -> None:
+        k = stack.pop()
+        if k is None:
+            return
+        at = parser.CurrentByteIndex
+        if data.startswith(b"</", at):
+            close = data.find(b">", at)
+            spans[k][1] = close + 1 if close >= 0 else -1
+        else:  # an empty element: expat reports the position just after it
+            spans[k][1] = at
+
+    parser.XmlDeclHandler = decl
+    parser.StartElementHandler = start
+    parser.EndElementHandler = end
+    try:
+        parser.Parse(data, True)
+    except expat.ExpatError:
+        return []
+    out: list[str | None] = []
+    for s, e in spans:
+        try:
+            out.append(data[s:e].decode(encoding[0]) if 0 <= s < e else None)
+        except (LookupError, UnicodeDecodeError):
+            out.append(None)
+    return out
+
+
 class _Reader:
     """One pass over a parsed PNML tree, feeding a :class:`NetBuilder`."""
 
-    def __init__(self, root: ET.Element, source: str | None):
+    def __init__(self, root: ET.Element, source: str | None, data: bytes = b""):
         self.root = root
         self.source = source
         self.ns = root.tag[1:].split("}", 1)[0] if root.tag.startswith("{") else ""
+        blocks = [e for e in root.iter() if _local(e.tag) == "toolspecific"]
+        raw = _raw_toolspecific(data) if blocks and data else []
+        self.raw: dict[int, str | None] = {}
+        if len(raw) == len(blocks):
+            self.raw = {id(e): r for e, r in zip(blocks, raw, strict=True)}
+
+    def block_text(self, elem: ET.Element) -> str:
+        """Another tool's block as XML text: its source text when that stands on its own
+        (same content once parsed), else a serialisation of the element."""
+        made = ET.tostring(_strip_ns(elem, self.ns), encoding="unicode")
+        raw = self.raw.get(id(elem))
+        if raw:
+            wrapped = f'<w xmlns="{escape(self.ns)}">{raw}</w>' if self.ns else f"<w>{raw}</w>"
+            try:
+                back = SafeET.fromstring(wrapped.encode("utf-8"))
+            except (ET.ParseError, defusedxml.DefusedXmlException, ValueError):
+                back = None
+            if back is not None and len(back) == 1 and ET.tostring(
+                    _strip_ns(back[0], self.ns), encoding="unicode") == made:
+                return raw
+        return made
 
     def fail(self, message: str) -> FormatError:
         return FormatError(message, source=self.source)
@@ -185,7 +258,6 @@ class _Reader:
                             f"place/transition nets only (type {PTNET_TYPE})")
         self.refuse_unsupported(net, f"net {net.get('id') or '?'}")
 
-        name = _text_of(_child(net, "name")) or net.get("id") or "net"
         self.net_tools: list[str] = []
         self.net_data: dict[str, Any] = {}
         self.places: list[ET.Element] = []
@@ -193,8 +265,9 @@ class _Reader:
         self.arcs: list[ET.Element] = []
         self.refs: dict[str, tuple[str, str, ET.Element]] = {}
         self.collect(net)
+        name = self.net_data.get("name") or _text_of(_child(net, "name")) or net.get("id")
 
-        b = NetBuilder(str(name), description=self.net_data.get("description"),
+        b = NetBuilder(str(name or "net"), description=self.net_data.get("description"),
                        toolspecific=self.net_tools)
         id_map: dict[str, str] = {}
         for elem in self.places:
@@ -243,7 +316,7 @@ class _Reader:
                    context: str) -> None:
         """Keep another tool's block verbatim; decode petrictl's JSON block into ``ours``."""
         if elem.get("tool") != PETRICTL_TOOL:
-            others.append(ET.tostring(_strip_ns(elem, self.ns), encoding="unicode"))
+            others.append(self.block_text(elem))
             return
         version = elem.get("version")
         if version != PETRICTL_TOOL_VERSION:
@@ -276,6 +349,8 @@ class _Reader:
         ours: dict[str, Any] = {}
         for block in _children(elem, "toolspecific"):
             self.tool_block(block, others, ours, self.where(elem))
+        if isinstance(ours.get("name"), str):
+            name = ours["name"]
         return name, position, others, ours
 
     def node_id(self, elem: ET.Element, data: Mapping[str, Any],
@@ -390,7 +465,7 @@ def parse_pnml(data: bytes | str, source: str | None = None) -> Net:
         line = exc.position[0] if getattr(exc, "position", None) else None
         reason = str(exc).split(":")[0]
         raise FormatError(f"XML syntax error: {reason}", source=source, line=line) from None
-    return _Reader(root, source).read()
+    return _Reader(root, source, data).read()
 
 
 def read_pnml(path: str | os.PathLike[str]) -> Net:
@@ -426,15 +501,34 @@ class _Ids:
         return nid
 
 
+_XML_BAD_RE = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff]")
+
+
+def _xml_text(text: str) -> str:
+    """Escape character data so that a parser gives back exactly ``text`` (``\\r`` too)."""
+    return escape(text).replace("\r", "&#13;")
+
+
+def _safe_name(text: str) -> bool:
+    """True when ``<name><text>`` carries ``text`` unchanged through a tolerant reader."""
+    return not _XML_BAD_RE.search(text) and text == text.strip()
+
+
 def _tool(data: Mapping[str, Any], indent: str) -> list[str]:
     if not data:
         return []
     return [f'{indent}<toolspecific tool="{PETRICTL_TOOL}" version="{PETRICTL_TOOL_VERSION}">'
-            f"{escape(_json(data))}</toolspecific>"]
+            f"{_xml_text(_json(data))}</toolspecific>"]
 
 
-def _name(text: str | None, indent: str) -> list[str]:
-    return [] if text is None else [f"{indent}<name><text>{escape(text)}</text></name>"]
+def _name(text: str | None, indent: str, data: dict[str, Any]) -> list[str]:
+    """The ``<name>`` element; a name XML cannot hold exactly also goes into ``data``."""
+    if text is None:
+        return []
+    if not _safe_name(text):
+        data["name"] = text
+        text = _XML_BAD_RE.sub("", text).strip()
+    return [f"{indent}<name><text>{_xml_text(text)}</text></name>"]
 
 
 def _graphics(position: tuple[float, float] | None, indent: str) -> list[str]:
@@ -460,10 +554,10 @@ def dump_pnml(net: Net) -> str:
 
     out = ['<?xml version="1.0" encoding="UTF-8"?>', f"<pnml xmlns={quoteattr(PNML_NS)}>",
            f"  <net id={quoteattr(net_id)} type={quoteattr(PTNET_TYPE)}>"]
-    out += _name(net.name, "    ")
-    initial = net.markings.get("initial")
     net_data: dict[str, Any] = {}
-    if net.description:
+    out += _name(net.name, "    ", net_data)
+    initial = net.markings.get("initial")
+    if net.description is not None:
         net_data["description"] = net.description
     others = {name: net.marking_dict(vec) for name, vec in net.markings.items()
               if name != "initial"}
@@ -475,11 +569,11 @@ def dump_pnml(net: Net) -> str:
     ind = "      "
     for i, p in enumerate(net.places):
         out.append(f"{ind}<place id={quoteattr(node_xml[p.id])}>")
-        out += _name(p.name, ind + "  ")
+        data: dict[str, Any] = {}
+        out += _name(p.name, ind + "  ", data)
         out += _graphics(p.position, ind + "  ")
         if initial is not None and initial[i]:
             out.append(f"{ind}  <initialMarking><text>{int(initial[i])}</text></initialMarking>")
-        data: dict[str, Any] = {}
         if node_xml[p.id] != p.id:
             data["id"] = p.id
         if p.state is not None:
@@ -489,9 +583,9 @@ def dump_pnml(net: Net) -> str:
         out.append(f"{ind}</place>")
     for t in net.transitions:
         out.append(f"{ind}<transition id={quoteattr(node_xml[t.id])}>")
-        out += _name(t.name, ind + "  ")
-        out += _graphics(t.position, ind + "  ")
         data = {}
+        out += _name(t.name, ind + "  ", data)
+        out += _graphics(t.position, ind + "  ")
         if node_xml[t.id] != t.id:
             data["id"] = t.id
         if t.kind != "action":

@@ -262,7 +262,7 @@ def net_to_data(net: Net) -> dict[str, Any]:
     places: dict[str, Any] = {}
     for p in net.places:
         d: dict[str, Any] = {}
-        if p.name:
+        if p.name is not None:
             d["name"] = p.name
         if p.state is not None:
             d["state"] = p.state.to_dict()
@@ -272,7 +272,7 @@ def net_to_data(net: Net) -> dict[str, Any]:
     transitions: dict[str, Any] = {}
     for t in net.transitions:
         d = {}
-        if t.name:
+        if t.name is not None:
             d["name"] = t.name
         if t.kind != "action":
             d["kind"] = t.kind
@@ -291,7 +291,7 @@ def net_to_data(net: Net) -> dict[str, Any]:
         transitions[t.id] = d
     markings = {name: _arc_form(net.marking_dict(vec)) for name, vec in net.markings.items()}
     out: dict[str, Any] = {"petrictl": FORMAT_VERSION, "name": net.name}
-    if net.description:
+    if net.description is not None:
         out["description"] = net.description
     out["places"] = places
     out["transitions"] = transitions
@@ -323,7 +323,18 @@ def _represent_dict(dumper: yaml.SafeDumper, data: dict) -> yaml.Node:
     return dumper.represent_mapping("tag:yaml.org,2002:map", data.items(), flow_style=flow)
 
 
+def _represent_str(dumper: yaml.SafeDumper, data: str) -> yaml.Node:
+    """Double-quote text holding Unicode line breaks (NEL, LS, PS).
+
+    With ``allow_unicode`` PyYAML writes them raw inside single quotes, where a reader
+    folds them into spaces; double quotes escape them (``\\N``, ``\\L``, ``\\P``).
+    """
+    style = '"' if any(c in data for c in "\x85\u2028\u2029") else None
+    return dumper.represent_scalar("tag:yaml.org,2002:str", data, style=style)
+
+
 _yaml12_booleans(_Dumper)
+_Dumper.add_representer(str, _represent_str)
 _Dumper.add_representer(list, _represent_list)
 _Dumper.add_representer(dict, _represent_dict)
 _Dumper.add_representer(LineDict, _represent_dict)
