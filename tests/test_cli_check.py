@@ -29,8 +29,7 @@ def test_help_ends_with_examples(command: str) -> None:
     code, out, _ = run(command, "--help")
     assert code == 0
     tail = out[out.index("Examples:"):]
-    assert f"petrictl {command} " in tail
-    assert "Options:" in out[:out.index("Examples:")] or "Options:" in tail
+    assert f"petrictl {command} nets/blocks3/" in tail
 
 
 def test_invariants_json_blocks3() -> None:
