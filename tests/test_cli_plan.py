@@ -179,3 +179,28 @@ def test_help_ends_with_examples() -> None:
     for option in ("--from", "--to", "--cover", "--all", "--by", "--max-states", "--timeout",
                    "--tree", "--json"):
         assert option in text
+
+
+def test_paper_walkthrough_output_is_real(tmp_path: Path) -> None:
+    """The ``petrictl plan`` commands in docs/paper.md section VI-A print what it shows."""
+    doc = (ROOT / "docs" / "paper.md").read_text()
+    section = doc[doc.index("## VI-A Known errors"):doc.index("## VI-B")]
+    blocks = re.findall(r"```console\n(.*?)```", section, flags=re.S)
+    checked = 0
+    for block in blocks:
+        # split into (command, expected output) pairs
+        for chunk in re.split(r"^\$ ", block, flags=re.M)[1:]:
+            command, _, expected = chunk.partition("\n")
+            if not command.startswith("petrictl plan "):
+                continue
+            args = command.split()[2:]
+            args = [str(tmp_path / Path(a).name) if a.startswith("docs/img/") else a
+                    for a in args]
+            args = [str(ROOT / a) if a.endswith(".yaml") else a for a in args]
+            result = CliRunner().invoke(cli, ["plan", *args])
+            got = [line for line in (result.stdout + result.stderr).splitlines()
+                   if not line.startswith("wrote ")]
+            want = [line for line in expected.splitlines() if not line.startswith("wrote ")]
+            assert got == want, command
+            checked += 1
+    assert checked >= 8
