@@ -65,6 +65,13 @@ VISIBLE_FRACTION = 0.15
 SNAP = 0.015
 #: RMS misfit (pixels) of the table-plane fit above which the height is fitted as well.
 TABLE_FIT_RMS = 1.3
+#: Bottom heights this far (m) above the table/support make a blob a lifted object.
+LIFTED = 0.02
+#: How far (pixels) a resting object's blob extends beyond its projected box: the
+#: renderer's and the codec's edge bleed, measured on recordings (see benchmarks).
+BLEED = 0.4
+#: The same for a moving object: mp4v compression eats into moving edges instead.
+BLEED_MOVING = 0.0
 
 
 @dataclass(frozen=True)
@@ -133,8 +140,9 @@ def colour_thresholds(scene: Scene) -> dict[str, list[tuple[np.ndarray, np.ndarr
     return out
 
 
-def _hull_area(pts: np.ndarray) -> float:
-    """Area of the convex hull of a few 2-D points (monotone chain + shoelace)."""
+def _hull_area(pts: np.ndarray, bleed: float = 0.0) -> float:
+    """Area of the convex hull of a few 2-D points (monotone chain + shoelace), grown by
+    ``bleed`` pixels all round (area + bleed × perimeter)."""
     p = sorted(map(tuple, pts))
     if len(p) < 3:
         return 0.0
@@ -154,7 +162,10 @@ def _hull_area(pts: np.ndarray) -> float:
         upper.append(q)
     hull = np.array(lower[:-1] + upper[:-1])
     x, y = hull[:, 0], hull[:, 1]
-    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+    area = 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+    if bleed:
+        area += bleed * float(np.sum(np.hypot(np.diff(x, append=x[0]), np.diff(y, append=y[0]))))
+    return area
 
 
 _SIGNS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
@@ -224,7 +235,8 @@ class Perceiver:
 
     # ----- fitting ----------------------------------------------------------------------
     def _fit(self, name: str, obs: np.ndarray, use: np.ndarray, *, x0: np.ndarray,
-             free_z: bool, fit_yaw: bool, area: float | None) -> tuple[np.ndarray, float, float]:
+             free_z: bool, fit_yaw: bool, area: float | None, bleed: float = BLEED
+             ) -> tuple[np.ndarray, float, float]:
         """Gauss–Newton fit of the box centre (and z, yaw) to the observed box sides.
 
         ``obs`` = (u0, u1, v0, v1) of the blob (continuous pixel edges), ``use`` which of
@@ -243,7 +255,8 @@ class Perceiver:
                 p[yaw_index] = yaw0
             rms = math.inf
             for _ in range(12):
-                r, jac = self._residuals(name, p, obs, use, x0[2], free_z, fit_yaw, area, size)
+                r, jac = self._residuals(name, p, obs, use, x0[2], free_z, fit_yaw, area, size,
+                                         bleed=bleed)
                 rms = float(np.sqrt(np.mean(r * r)))
                 try:
                     step = np.linalg.lstsq(jac, -r, rcond=None)[0]
@@ -256,7 +269,7 @@ class Perceiver:
                 if np.max(np.abs(step[:yaw_index])) < 2e-5:
                     break
             r, _ = self._residuals(name, p, obs, use, x0[2], free_z, fit_yaw, area, size,
-                                   jacobian=False)
+                                   bleed=bleed, jacobian=False)
             rms = float(np.sqrt(np.mean(r * r)))
             if best is None or rms < best[2] - 1e-6:
                 best = (p.copy(), float(p[yaw_index]) if fit_yaw else 0.0, rms)
@@ -267,7 +280,8 @@ class Perceiver:
 
     def _residuals(self, name: str, p: np.ndarray, obs: np.ndarray, use: np.ndarray,
                    z_fixed: float, free_z: bool, fit_yaw: bool, area: float | None,
-                   size: np.ndarray, jacobian: bool = True) -> tuple[np.ndarray, np.ndarray]:
+                   size: np.ndarray, bleed: float = BLEED, jacobian: bool = True
+                   ) -> tuple[np.ndarray, np.ndarray]:
         k = len(p)
         eps = np.full(k, 1e-3)
         if fit_yaw:
@@ -279,11 +293,12 @@ class Perceiver:
         corners = np.stack([self._corners(c, size, y) for c, y in zip(centres, yaws,
                                                                       strict=True)])
         uv = self._project(corners)
-        pred = np.stack([uv[:, :, 0].min(1), uv[:, :, 0].max(1),
-                         uv[:, :, 1].min(1), uv[:, :, 1].max(1)], axis=1)[:, use]
+        b = bleed
+        pred = np.stack([uv[:, :, 0].min(1) - b, uv[:, :, 0].max(1) + b,
+                         uv[:, :, 1].min(1) - b, uv[:, :, 1].max(1) + b], axis=1)[:, use]
         target = obs[use]
         if area is not None:
-            areas = np.sqrt([_hull_area(q) for q in uv])
+            areas = np.sqrt([_hull_area(q, b) for q in uv])
             pred = np.hstack([pred, areas[:, None]])
             target = np.append(target, math.sqrt(area))
         r0 = pred[0] - target
@@ -352,6 +367,18 @@ class Perceiver:
             supports[name] = tuple(sorted(found))
 
         # Which box sides touch another object's blob (occluded: do not fit them).
+        # Occlusion order: a block resting on another is in front of it; otherwise the
+        # blob whose bottom edge is lower in the image is nearer the camera.
+        n_obj = len(names)
+        occluder = np.zeros((n_obj, n_obj + 1), bool)  # [i, j + 1]: j may hide i
+        for i, a in enumerate(names):
+            for j, b in enumerate(names):
+                if i == j or a not in pix or b not in pix:
+                    continue
+                if a in supports.get(b, ()):
+                    occluder[i, j + 1] = True
+                elif b not in supports.get(a, ()):
+                    occluder[i, j + 1] = blobs[b].box[3] >= blobs[a].box[3]  # type: ignore
         side_ok: dict[str, np.ndarray] = {}
         for i, name in enumerate(names):
             if name not in pix:
@@ -359,22 +386,34 @@ class Perceiver:
             u0, v0, u1, v1 = blobs[name].box  # type: ignore[union-attr]
             us, vs = pix[name]
             ok = np.ones(4, bool)
-            for k, (sel, du, dv) in enumerate((
-                    (us == u0, -1, 0), (us == u1 - 1, 1, 0),
-                    (vs == v0, 0, -1), (vs == v1 - 1, 0, 1))):
-                eu, ev = us[sel], vs[sel]
-                border = (du < 0 and u0 <= 0) or (du > 0 and u1 >= self.width) or \
-                         (dv < 0 and v0 <= 0) or (dv > 0 and v1 >= self.height)
-                if border:
+            occ = occluder[i]
+            # boundary profiles: per column the top/bottom pixel, per row the left/right
+            top = np.full(self.width, self.height)
+            bot = np.full(self.width, -1)
+            left = np.full(self.height, self.width)
+            right = np.full(self.height, -1)
+            np.minimum.at(top, us, vs)
+            np.maximum.at(bot, us, vs)
+            np.minimum.at(left, vs, us)
+            np.maximum.at(right, vs, us)
+            cols = np.flatnonzero(bot >= 0)
+            rows = np.flatnonzero(right >= 0)
+            edges = ((rows, left[rows], -1, True), (rows, right[rows], 1, True),
+                     (cols, top[cols], -1, False), (cols, bot[cols], 1, False))
+            at_border = (u0 <= 0, u1 >= self.width, v0 <= 0, v1 >= self.height)
+            for k, (idx, edge, sign, horizontal) in enumerate(edges):
+                if at_border[k]:
                     ok[k] = False
                     continue
-                touched = 0
+                hit = np.zeros(len(idx), bool)
                 for step in (1, 2):
-                    nu = np.clip(eu + du * step, 0, self.width - 1)
-                    nv = np.clip(ev + dv * step, 0, self.height - 1)
-                    lab = label[nv, nu]
-                    touched = max(touched, int(np.count_nonzero((lab >= 0) & (lab != i))))
-                if touched > 0.3 * len(eu):
+                    e = edge + sign * step
+                    if horizontal:
+                        lab = label[idx, np.clip(e, 0, self.width - 1)]
+                    else:
+                        lab = label[np.clip(e, 0, self.height - 1), idx]
+                    hit |= occ[lab + 1]
+                if hit.mean() > 0.25:
                     ok[k] = False
             side_ok[name] = ok
 
@@ -399,21 +438,21 @@ class Perceiver:
                 x0 = self._start(blob, z_bottom + size[2] / 2, size)
                 centre, yaw, _ = self._fit(name, obs, use, x0=x0, free_z=False,
                                            fit_yaw=fit_yaw, area=None)
-            elif sup:
-                z_bottom = max(float(positions[s][2]) + self.sizes[s][2] / 2  # type: ignore
-                               for s in sup)
+            else:
+                candidates = [max(float(positions[s][2]) + self.sizes[s][2] / 2  # type: ignore
+                                  for s in sup)] if sup else [table]
+                z_bottom = candidates[0]
                 x0 = self._start(blob, z_bottom + size[2] / 2, size)
                 centre, yaw, _ = self._fit(name, obs, use, x0=x0, free_z=False,
                                            fit_yaw=fit_yaw, area=None)
-            else:
-                x0 = self._start(blob, table + size[2] / 2, size)
-                centre, yaw, rms = self._fit(name, obs, use, x0=x0, free_z=False,
-                                             fit_yaw=fit_yaw, area=None)
-                if rms > TABLE_FIT_RMS and use.all():
-                    c2, y2, _ = self._fit(name, obs, use, x0=x0, free_z=True, fit_yaw=False,
-                                          area=float(blob.area))
-                    if c2[2] - size[2] / 2 > table + 0.01:
-                        centre, yaw = c2, y2
+                if use.all():
+                    free, _, _ = self._fit(name, obs, use, x0=centre, free_z=True,
+                                           fit_yaw=False, area=float(blob.area))
+                    if free[2] - size[2] / 2 > z_bottom + LIFTED:
+                        centre, _, _ = self._fit(name, obs, use, x0=free, free_z=True,
+                                                 fit_yaw=False, area=float(blob.area),
+                                                 bleed=BLEED_MOVING)
+                        yaw = 0.0
             positions[name] = centre
             yaws[name] = yaw
             done.add(name)
