@@ -43,6 +43,8 @@ DEFAULT_MAX_NODES = 500
 
 TREE_FORMATS = ("txt", "dot", "svg", "png")
 
+_MAX_INCHES = 150.0  # the largest side of a tree picture
+
 
 @dataclass(frozen=True)
 class TreeNode:
@@ -329,15 +331,22 @@ def draw_tree(tree: ReachabilityTree, path: str | os.PathLike[str]) -> None:
     ys = [p[1] for p in xy.values()]
     lo_x, hi_x = min(xs) - box_w, max(xs) + box_w
     lo_y, hi_y = min(ys) - 1.1, max(ys) + 0.9
-    scale = min(0.9, 40.0 / max(hi_x - lo_x, hi_y - lo_y))
-    fig = Figure(figsize=(max((hi_x - lo_x) * scale, 3.0), max((hi_y - lo_y) * scale, 2.0)))
+    # inches per data unit: large enough that labels fit their boxes, but a huge tree
+    # is shrunk to stay within a sane canvas (its labels may then crowd)
+    size = max(hi_x - lo_x, hi_y - lo_y)
+    scale = min(0.9, max(0.5, 40.0 / size), _MAX_INCHES / size)
+    title = (f"reachability tree of {tree.net_name}: {len(tree.nodes)} nodes, "
+             f"{tree.distinct} distinct markings")
+    w_in, h_in = (hi_x - lo_x) * scale, (hi_y - lo_y) * scale
+    least = max(3.0, 0.085 * len(title) + 0.4)  # room for the title
+    if w_in < least:  # widen the data range too, so the aspect stays 1:1
+        lo_x, hi_x = lo_x - (least - w_in) / scale / 2, hi_x + (least - w_in) / scale / 2
+        w_in = least
+    fig = Figure(figsize=(w_in, h_in))
     ax = fig.add_axes((0, 0, 1, 1))
     ax.set_xlim(lo_x, hi_x)
     ax.set_ylim(lo_y, hi_y)
-    ax.set_aspect("equal", adjustable="datalim")
     ax.axis("off")
-    title = (f"reachability tree of {tree.net_name}: {len(tree.nodes)} nodes, "
-             f"{tree.distinct} distinct markings")
     ax.text(lo_x + 0.1, hi_y - 0.1, title, ha="left", va="top", fontsize=9,
             fontweight="bold")
     red, ink = "#c0392b", "#333333"
