@@ -126,6 +126,7 @@ class World:
         self.time = 0.0
         self.steps = 0
         self._step_hooks: list[Callable[[], None]] = []
+        self._close_hooks: list[Callable[[], None]] = []
         cid = pb.connect(pb.GUI if gui else pb.DIRECT)
         if cid < 0:
             raise WorldError("cannot start the simulator" +
@@ -239,10 +240,17 @@ class World:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
+    def on_close(self, hook: Callable[[], None]) -> None:
+        """Call ``hook()`` when the world closes (a robot's private IK client, say)."""
+        self._close_hooks.append(hook)
+
     def close(self) -> None:
         """Disconnect from the physics server (idempotent)."""
         if not self._closed:
             self._closed = True
+            for hook in self._close_hooks:
+                with contextlib.suppress(Exception):
+                    hook()
             with contextlib.suppress(self._pb.error):
                 self._pb.disconnect(physicsClientId=self.p.cid)
 

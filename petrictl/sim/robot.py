@@ -1,0 +1,536 @@
+"""Robot skills: a Franka Panda picks a block and places it, with checks at every step.
+
+:meth:`Robot.pick_and_place` is the one skill the executor needs: every action of a task
+net (object, target region, support) becomes one. It is built to fail loudly rather than
+move badly:
+
+- every pose is solved by inverse kinematics on a *shadow* copy of the arm (a second,
+  private physics client), and the solution is checked by forward kinematics for its
+  position and orientation residual and against the joint limits; an unreachable pose ends
+  the skill before the arm moves, with the reason;
+- the block is held by the two fingers under force control (position targets with a 40 N
+  limit) and friction; the robot never teleports a block;
+- the place target comes from :meth:`Scene.target_xy` with the supports' *measured*
+  positions, and the block's offset in the hand is measured after the lift and compensated,
+  so the block lands where it was meant to, not where the hand was sent (NOTES.md: an
+  uncompensated grasp lands ~1.5 cm off);
+- after the skill: did the grasp hold through the carry, are all objects still in the
+  workspace, did the block land near its target.
+
+Every phase is bounded by a number of frames. Motion advances in whole video frames, and
+``on_frame(k)`` is called once per frame, as for the simulated person, so a run can be
+filmed.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from petrictl.errors import InputError
+from petrictl.sim.person import FrameClock, min_jerk
+from petrictl.sim.scene import Placement
+from petrictl.sim.world import (
+    ARM_JOINTS,
+    EE_LINK,
+    FINGER_JOINTS,
+    World,
+    import_pybullet,
+    quat_from_yaw,
+    yaw_of,
+)
+
+__all__ = ["IKSolution", "Robot", "SkillResult", "Unreachable"]
+
+#: Motor limits (NOTES.md): arm joints, and the fingers' squeeze.
+ARM_FORCE = 240.0
+FINGER_FORCE = 40.0
+FINGER_OPEN = 0.04
+#: IK acceptance: position residual (m), orientation residual (rad), joint-limit slack (rad).
+IK_POS_TOL = 0.002
+IK_ANG_TOL = math.radians(2.0)
+LIMIT_SLACK = 1e-3
+#: How far below the block's top the fingertips' grasp frame goes (m, at most half the height).
+GRASP_DEPTH = 0.02
+#: Gap under the block when it is released (m).
+RELEASE_GAP = 0.002
+#: The block must stay within this distance of where it sat in the hand (m) while carried.
+HOLD_TOLERANCE = 0.02
+#: A placement further than this from its target (m, on the table plane) is reported.
+PLACE_TOLERANCE = 0.015
+
+CarryPath = Callable[[np.ndarray, np.ndarray, int], np.ndarray]
+
+
+class Unreachable(Exception):
+    """A pose the arm cannot take (internal: becomes ``SkillResult(ok=False, reason)``)."""
+
+
+@dataclass(frozen=True)
+class IKSolution:
+    """Joint angles for a hand pose, with the residual checked by forward kinematics."""
+
+    q: tuple[float, ...]
+    pos_error: float
+    ang_error: float
+
+
+@dataclass
+class SkillResult:
+    """What a skill did: ``ok`` and, when not, why; where the block ``landed``.
+
+    ``target`` is where the block was meant to rest; ``held`` whether the grasp held through
+    the carry; ``frames`` / ``steps`` the time taken in the world, ``wall_seconds`` the
+    computer's time.
+    """
+
+    ok: bool
+    reason: str | None
+    landed: tuple[float, float, float]
+    object: str = ""
+    target: tuple[float, float, float] | None = None
+    held: bool = False
+    frames: int = 0
+    steps: int = 0
+    wall_seconds: float = 0.0
+    phases: list[str] = field(default_factory=list)
+
+    def to_data(self) -> dict:
+        """Plain data for run logs."""
+        return {"ok": self.ok, "reason": self.reason, "object": self.object,
+                "landed": [round(v, 5) for v in self.landed],
+                "target": None if self.target is None else [round(v, 5) for v in self.target],
+                "held": self.held, "frames": self.frames, "steps": self.steps,
+                "wall_seconds": round(self.wall_seconds, 4), "phases": list(self.phases)}
+
+
+def _quat_angle(a: Sequence[float], b: Sequence[float]) -> float:
+    d = abs(float(np.dot(np.asarray(a, float), np.asarray(b, float))))
+    return 2.0 * math.acos(min(1.0, d))
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class Robot:
+    """The scene's Panda in a :class:`World`, with checked pick-and-place skills."""
+
+    def __init__(self, world: World):
+        self.world = world
+        pb = import_pybullet()
+        self._pb = pb
+        p = world.p
+        self.body = world.robot
+        infos = [p.getJointInfo(self.body, j) for j in range(p.getNumJoints(self.body))]
+        self._movable = [i[0] for i in infos if i[2] != pb.JOINT_FIXED]
+        self.lower = np.array([infos[j][8] for j in ARM_JOINTS])
+        self.upper = np.array([infos[j][9] for j in ARM_JOINTS])
+        self.home = np.array(world.scene.robot.home[:len(ARM_JOINTS)], float)
+        # the two fingers move as one mechanism (as the real gripper's rack does): a gear
+        # constraint with ratio -1 keeps them symmetric, so the block cannot drift between
+        # two force-saturated fingers when the arm accelerates
+        self._gear = p.createConstraint(self.body, FINGER_JOINTS[0], self.body, FINGER_JOINTS[1],
+                                        pb.JOINT_GEAR, [1, 0, 0], [0, 0, 0], [0, 0, 0])
+        p.changeConstraint(self._gear, gearRatio=-1, erp=0.1, maxForce=50)
+        # the shadow arm: IK and FK checks happen here, never on the arm in the world
+        self._shadow_cid = pb.connect(pb.DIRECT)
+        import pybullet_data
+
+        pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=self._shadow_cid)
+        self._shadow = pb.loadURDF(world.scene.robot.urdf, list(world.scene.robot.base),
+                                   useFixedBase=True, physicsClientId=self._shadow_cid)
+        lo = [infos[j][8] for j in self._movable]
+        hi = [infos[j][9] for j in self._movable]
+        self._ik_limits = {"lowerLimits": lo, "upperLimits": hi,
+                           "jointRanges": [h - lo_ for lo_, h in zip(lo, hi, strict=True)],
+                           "restPoses": list(self.home) + [FINGER_OPEN] * (len(lo) - 7)}
+        world.on_close(self.close)
+
+    def close(self) -> None:
+        """Disconnect the shadow arm (idempotent)."""
+        if self._shadow_cid is not None:
+            try:
+                self._pb.disconnect(physicsClientId=self._shadow_cid)
+            finally:
+                self._shadow_cid = None
+
+    def __del__(self) -> None:  # interpreter shutdown may have torn PyBullet down already
+        with contextlib.suppress(Exception):
+            self.close()
+
+    # ----- kinematics ---------------------------------------------------------------------
+    def joint_positions(self) -> np.ndarray:
+        """The arm's seven joint angles now."""
+        return np.array([s[0] for s in self.world.p.getJointStates(self.body, list(ARM_JOINTS))])
+
+    def hand_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Position and orientation of the grasp frame (link 11) now."""
+        ls = self.world.p.getLinkState(self.body, EE_LINK, computeForwardKinematics=True)
+        return np.array(ls[4], float), np.array(ls[5], float)
+
+    def finger_opening(self) -> float:
+        """The distance between the fingers (m)."""
+        states = self.world.p.getJointStates(self.body, list(FINGER_JOINTS))
+        return float(sum(s[0] for s in states))
+
+    @staticmethod
+    def down(yaw: float) -> np.ndarray:
+        """The hand pointing straight down, turned by ``yaw`` about the vertical."""
+        x, y, z, w = quat_from_yaw(yaw)
+        # q_yaw * q_flip, with q_flip = rotation by pi about x = (1, 0, 0, 0)
+        return np.array([w, z, -y, -x])
+
+    def solve(self, pos: Sequence[float], orn: Sequence[float],
+              seed: Sequence[float] | None = None) -> IKSolution:
+        """Joint angles that put the grasp frame at ``pos`` / ``orn``, checked.
+
+        Raises :class:`Unreachable` when the residual after refinement is over
+        ``IK_POS_TOL`` / ``IK_ANG_TOL`` or a joint is outside its limits.
+        """
+        pb, cid, body = self._pb, self._shadow_cid, self._shadow
+        start = self.joint_positions() if seed is None else np.asarray(seed, float)
+        for j, q in zip(ARM_JOINTS, start, strict=True):
+            pb.resetJointState(body, j, float(q), physicsClientId=cid)
+        pos = [float(v) for v in pos]
+        orn = [float(v) for v in orn]
+        best: IKSolution | None = None
+        # plain damped least squares converges to ~0.01 mm; the null-space variant keeps
+        # joints inside their limits but stops ~2 mm short, so it is the fallback
+        for limits in ({}, self._ik_limits):
+            for j, q in zip(ARM_JOINTS, start, strict=True):
+                pb.resetJointState(body, j, float(q), physicsClientId=cid)
+            for _ in range(4):  # bounded refinement from the last solution
+                sol = pb.calculateInverseKinematics(body, EE_LINK, pos, orn,
+                                                    maxNumIterations=200,
+                                                    residualThreshold=1e-5,
+                                                    physicsClientId=cid, **limits)
+                q = np.array(sol[:len(ARM_JOINTS)])
+                for j, v in zip(ARM_JOINTS, q, strict=True):
+                    pb.resetJointState(body, j, float(v), physicsClientId=cid)
+                ls = pb.getLinkState(body, EE_LINK, computeForwardKinematics=True,
+                                     physicsClientId=cid)
+                cand = IKSolution(tuple(float(v) for v in q),
+                                  float(np.linalg.norm(np.array(ls[4]) - pos)),
+                                  _quat_angle(ls[5], orn))
+                if cand.pos_error < 1e-4 and cand.ang_error < 1e-3:
+                    break
+            inside = self._inside(np.array(cand.q))
+            if best is None or (inside and not self._inside(np.array(best.q))) or \
+                    (inside == self._inside(np.array(best.q))
+                     and cand.pos_error < best.pos_error):
+                best = cand
+            if inside and cand.pos_error < IK_POS_TOL and cand.ang_error < IK_ANG_TOL:
+                break
+        assert best is not None
+        q = np.array(best.q)
+        bad = [i for i in range(len(q)) if not
+               self.lower[i] - LIMIT_SLACK <= q[i] <= self.upper[i] + LIMIT_SLACK]
+        where = f"({pos[0]:.3f}, {pos[1]:.3f}, {pos[2]:.3f})"
+        if bad:
+            i = bad[0]
+            raise Unreachable(f"the hand pose at {where} needs joint {i + 1} at {q[i]:.2f} rad, "
+                              f"outside its limits [{self.lower[i]:.2f}, {self.upper[i]:.2f}]")
+        if best.pos_error > IK_POS_TOL or best.ang_error > IK_ANG_TOL:
+            raise Unreachable(f"the hand cannot reach {where}: inverse kinematics is off by "
+                              f"{best.pos_error * 100:.1f} cm and "
+                              f"{math.degrees(best.ang_error):.1f} deg")
+        return best
+
+    def _inside(self, q: np.ndarray) -> bool:
+        return bool(np.all(q >= self.lower - LIMIT_SLACK) and np.all(q <= self.upper + LIMIT_SLACK))
+
+    # ----- low-level motion ---------------------------------------------------------------
+    def _command(self, q: Sequence[float]) -> None:
+        self.world.p.setJointMotorControlArray(
+            self.body, list(ARM_JOINTS), self._pb.POSITION_CONTROL,
+            targetPositions=[float(v) for v in q], forces=[ARM_FORCE] * len(ARM_JOINTS))
+
+    def _fingers(self, opening_each: float) -> None:
+        for j in FINGER_JOINTS:
+            self.world.p.setJointMotorControl2(self.body, j, self._pb.POSITION_CONTROL,
+                                               targetPosition=opening_each, force=FINGER_FORCE)
+
+    def _frames(self, seconds: float) -> int:
+        return max(1, math.ceil(seconds * self.world.scene.camera.fps))
+
+    def _cartesian(self, clock: FrameClock, path: np.ndarray, yaw0: float, yaw1: float,
+                   check: Callable[[], str | None] | None = None) -> str | None:
+        """Follow hand positions ``path`` (one per frame), turning from ``yaw0`` to ``yaw1``.
+
+        ``check()`` runs after every frame; a reason it returns stops the motion.
+        """
+        n = len(path)
+        q = self.joint_positions()
+        for i in range(n):
+            s = float(min_jerk((i + 1) / n))
+            sol = self.solve(path[i], self.down(yaw0 + (yaw1 - yaw0) * s), seed=q)
+            q = np.array(sol.q)
+            self._command(q)
+            clock.tick()
+            if check is not None:
+                reason = check()
+                if reason:
+                    return reason
+        return None
+
+    def _line(self, clock: FrameClock, a: np.ndarray, b: np.ndarray, seconds: float,
+              yaw0: float, yaw1: float | None = None,
+              check: Callable[[], str | None] | None = None) -> str | None:
+        n = self._frames(seconds)
+        s = min_jerk(np.arange(1, n + 1) / n)[:, None]
+        return self._cartesian(clock, a + (b - a) * s, yaw0, yaw0 if yaw1 is None else yaw1,
+                               check)
+
+    def _joints_to(self, clock: FrameClock, q_goal: Sequence[float], seconds: float) -> None:
+        q0 = self.joint_positions()
+        q1 = np.asarray(q_goal, float)
+        n = self._frames(seconds)
+        for i in range(n):
+            self._command(q0 + (q1 - q0) * float(min_jerk((i + 1) / n)))
+            clock.tick()
+
+    def _converge(self, clock: FrameClock, pos: np.ndarray, max_seconds: float = 0.5) -> None:
+        for _ in range(self._frames(max_seconds)):
+            if np.linalg.norm(self.hand_pose()[0] - pos) < 5e-4:
+                return
+            clock.tick()
+
+    def _wait_fingers(self, clock: FrameClock, max_seconds: float) -> None:
+        last = self.finger_opening()
+        for _ in range(self._frames(max_seconds)):
+            clock.tick()
+            now = self.finger_opening()
+            if abs(now - last) < 2e-4:
+                return
+            last = now
+
+    def go_home(self, on_frame: Callable[[int], None] | None = None,
+                seconds: float = 1.0) -> None:
+        """Drive the arm back to its home pose (out of the camera's view of the blocks)."""
+        clock = FrameClock(self.world, on_frame)
+        self._fingers(FINGER_OPEN)
+        self._joints_to(clock, self.home, seconds)
+        clock.wait(0.2)
+
+    # ----- the skill ----------------------------------------------------------------------
+    def _grasp_yaw(self, name: str, block_yaw: float) -> float:
+        """Hand yaw that closes the fingers across the block's narrower side.
+
+        The fingers close along the hand's y axis, which points at hand yaw + 90 deg; a
+        square block may be taken either way, so the turn nearest the home wrist is chosen.
+        """
+        half = self.world.half_extents(name)
+        across_x = block_yaw + math.pi / 2  # fingers close along the block's x side
+        candidates = [across_x, across_x + math.pi]
+        if abs(half[0] - half[1]) < 1e-3:
+            candidates += [block_yaw, block_yaw + math.pi]
+        elif half[1] < half[0]:
+            candidates = [block_yaw, block_yaw + math.pi]
+        return min((_wrap(c) for c in candidates), key=abs)
+
+    def pick_and_place(self, obj: str, placement: Placement, *,
+                       carry_path: CarryPath | None = None,
+                       place_offset: tuple[float, float] = (0.0, 0.0), place_yaw: float = 0.0,
+                       slip: bool = False,
+                       on_frame: Callable[[int], None] | None = None) -> SkillResult:
+        """Pick ``obj`` up and put it down at ``placement``.
+
+        ``place_offset`` (m) and ``place_yaw`` (degrees) add a deliberate error to the
+        placement (the paper's misalignment); ``slip`` makes the grasp slip during the carry
+        so the block drops; ``carry_path(start, goal, n)`` — the block's rest position and
+        its place position, and a number of samples — returns the block's path as (n, 3)
+        waypoints, which the hand follows (a learned motion model). Returns a
+        :class:`SkillResult`; it never raises for a world that does not cooperate.
+        """
+        wall0 = time.perf_counter()
+        w = self.world
+        steps0 = w.steps
+        clock = FrameClock(w, on_frame)
+        phases: list[str] = []
+
+        def result(ok: bool, reason: str | None, held: bool = False,
+                   target: np.ndarray | None = None) -> SkillResult:
+            return SkillResult(ok=ok, reason=reason,
+                               landed=tuple(float(v) for v in w.pose(obj)[0]), object=obj,
+                               target=None if target is None else
+                               tuple(float(v) for v in target),
+                               held=held, frames=clock.frames, steps=w.steps - steps0,
+                               wall_seconds=time.perf_counter() - wall0, phases=phases)
+
+        if obj not in w.object_names:
+            raise InputError(f"the scene has no object {obj!r}", source=w.scene.source)
+        if placement.at not in w.scene.regions:
+            raise InputError(f"the scene has no region {placement.at!r}", source=w.scene.source)
+        for s in placement.on:
+            if s not in w.object_names or s == obj:
+                raise InputError(f"bad support {s!r} for {obj}", source=w.scene.source)
+        blockers = [n for n in w.object_names if n != obj and obj in w.contacts(n)
+                    and w.pose(n)[0][2] > w.pose(obj)[0][2] + 0.01]
+        if blockers:
+            return result(False, f"cannot pick {obj}: {', '.join(blockers)} rests on it")
+
+        # --- where: grasp, place, clearance (all from measured poses) ---
+        half = w.half_extents(obj)
+        pos0, q0 = w.pose(obj)
+        block_yaw = yaw_of(q0)
+        hand_yaw = self._grasp_yaw(obj, block_yaw)
+        depth = min(GRASP_DEPTH, float(half[2]))
+        grasp = pos0 + np.array([0.0, 0.0, half[2] - depth])
+        deliberate = Placement(placement.at, placement.on,
+                               (placement.offset[0] + place_offset[0],
+                                placement.offset[1] + place_offset[1]),
+                               placement.yaw + place_yaw)
+        target, q_target = w.placement_pose(obj, deliberate, clearance=RELEASE_GAP)
+        others = [n for n in w.object_names if n != obj]
+        top = max([w.top_z(n) for n in others] + [w.scene.table_height])
+        carry_z = max(top + 2 * half[2] + 0.04, grasp[2] + 0.08, target[2] + 0.06)
+        lift = np.array([grasp[0], grasp[1], carry_z + (half[2] - depth)])
+        pre = grasp + np.array([0.0, 0.0, max(0.10, carry_z - grasp[2])])
+        # the block's yaw in the hand does not change: place yaw = hand yaw + (block - hand)
+        target_yaw = yaw_of(q_target)
+        rel = block_yaw - hand_yaw
+        sym = math.pi / 2 if abs(half[0] - half[1]) < 1e-3 else math.pi
+        place_hand_yaw = target_yaw - rel
+        place_hand_yaw = hand_yaw + _wrap_sym(place_hand_yaw - hand_yaw, sym)
+        est_place = target + np.array([0.0, 0.0, half[2] - depth])
+        est_above = np.array([est_place[0], est_place[1], lift[2]])
+        try:  # every key pose is checked before the arm moves
+            q_pre = self.solve(pre, self.down(hand_yaw), seed=self.home).q
+            for pose, yaw in ((grasp, hand_yaw), (lift, hand_yaw), (est_above, place_hand_yaw),
+                              (est_place, place_hand_yaw)):
+                self.solve(pose, self.down(yaw), seed=q_pre)
+        except Unreachable as exc:
+            return result(False, f"cannot move {obj} to {placement.at}: {exc}", target=target)
+
+        # --- pick ---
+        try:
+            phases.append("approach")
+            self._fingers(FINGER_OPEN)
+            self._joints_to(clock, q_pre, 1.0)
+            self._converge(clock, pre)
+            phases.append("descend")
+            self._line(clock, pre, grasp, 0.6, hand_yaw)
+            self._converge(clock, grasp)
+            phases.append("grasp")
+            self._fingers(0.0)
+            clock.wait(0.1)
+            self._wait_fingers(clock, 0.6)
+            width = float(2 * min(half[0], half[1]))
+            opening = self.finger_opening()
+            if opening < width - 0.01:
+                self._fingers(FINGER_OPEN)
+                self.go_home(on_frame)
+                return result(False, f"the grasp of {obj} missed (fingers closed to "
+                              f"{opening * 100:.1f} cm on a {width * 100:.1f} cm block)",
+                              target=target)
+            phases.append("lift")
+            self._line(clock, grasp, lift, 0.6, hand_yaw)
+            self._converge(clock, lift, 0.3)
+            hand, hand_q = self.hand_pose()
+            block, block_q = w.pose(obj)
+            if block[2] < pos0[2] + 0.5 * (lift[2] - grasp[2]):
+                self._fingers(FINGER_OPEN)
+                self.go_home(on_frame)
+                return result(False, f"the grasp of {obj} did not hold in the lift",
+                              target=target)
+            # measure the block in the hand and compensate the place target
+            rot = np.array(self._pb.getMatrixFromQuaternion(hand_q.tolist())).reshape(3, 3)
+            offset_local = rot.T @ (block - hand)
+            rel = yaw_of(block_q) - yaw_of(hand_q)
+            place_hand_yaw = hand_yaw + _wrap_sym(target_yaw - rel - hand_yaw, sym)
+            rot_place = np.array(self._pb.getMatrixFromQuaternion(
+                self.down(place_hand_yaw).tolist())).reshape(3, 3)
+            place = target - rot_place @ offset_local
+            above = np.array([place[0], place[1], lift[2]])
+
+            def held() -> str | None:
+                b = w.pose(obj)[0]
+                h, hq = self.hand_pose()
+                r = np.array(self._pb.getMatrixFromQuaternion(hq.tolist())).reshape(3, 3)
+                if np.linalg.norm(b - (h + r @ offset_local)) > HOLD_TOLERANCE:
+                    return f"the grasp of {obj} slipped during the carry: it dropped"
+                return None
+
+            # --- carry ---
+            phases.append("carry")
+            d = float(np.linalg.norm(above[:2] - lift[:2]))
+            n = self._frames(0.6 + d / 0.3)
+            if carry_path is not None:
+                pts = np.asarray(carry_path(block.copy(), target.copy(), n), float)
+                if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 2 or \
+                        not np.all(np.isfinite(pts)):
+                    raise Unreachable("the motion model gave no usable path")
+                pts = pts + (hand - block)  # the block's path → the hand's path
+                pts[:, 2] = np.maximum(pts[:, 2], np.minimum(lift[2], above[2]) - 0.02)
+                pts = np.vstack([pts, above])
+                path = _resample(pts, n)
+            else:
+                s = min_jerk(np.arange(1, n + 1) / n)[:, None]
+                path = lift + (above - lift) * s
+            slip_at = n // 2 if slip else -1
+            check_count = [0]
+
+            def carry_check() -> str | None:
+                check_count[0] += 1
+                if check_count[0] == slip_at:
+                    self._fingers(FINGER_OPEN)  # the deliberate slip
+                return held()
+
+            reason = self._cartesian(clock, path, hand_yaw, place_hand_yaw, carry_check)
+            if reason is None:
+                self._converge(clock, above, 0.3)
+                reason = held()
+            if reason is not None:
+                self._fingers(FINGER_OPEN)
+                self.go_home(on_frame)
+                w.settle(480)
+                return result(False, reason, held=False, target=target)
+
+            # --- place ---
+            phases.append("lower")
+            self._line(clock, above, place, 0.7, place_hand_yaw)
+            self._converge(clock, place, 0.4)
+            phases.append("release")
+            self._fingers(FINGER_OPEN)
+            self._wait_fingers(clock, 0.5)
+            phases.append("retreat")
+            up = place + np.array([0.0, 0.0, 0.10])
+            self._line(clock, place, up, 0.4, place_hand_yaw)
+            self._joints_to(clock, self.home, 1.0)
+            clock.settle(1.5)
+        except Unreachable as exc:  # a pose on the way (IK per frame) failed
+            self._fingers(FINGER_OPEN)
+            self.go_home(on_frame)
+            return result(False, f"moving {obj} to {placement.at}: {exc}", target=target)
+
+        outside = [n for n in w.object_names if not w.in_workspace(n)]
+        if outside:
+            return result(False, f"{', '.join(outside)} left the workspace", held=True,
+                          target=target)
+        landed = w.pose(obj)[0]
+        miss = float(np.linalg.norm(landed[:2] - target[:2]))
+        if miss > PLACE_TOLERANCE:
+            return result(False, f"{obj} landed {miss * 100:.1f} cm from its target",
+                          held=True, target=target)
+        return result(True, None, held=True, target=target)
+
+
+def _wrap_sym(angle: float, period: float) -> float:
+    """``angle`` moved by whole ``period`` s into [-period/2, period/2)."""
+    return (angle + period / 2) % period - period / 2
+
+
+def _resample(points: np.ndarray, n: int) -> np.ndarray:
+    """``n`` points evenly spaced by arc length along a polyline."""
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    if s[-1] <= 1e-9:
+        return np.repeat(points[-1:], n, axis=0)
+    u = s[-1] * min_jerk(np.arange(1, n + 1) / n)
+    return np.stack([np.interp(u, s, points[:, k]) for k in range(3)], axis=1)

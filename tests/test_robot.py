@@ -1,0 +1,162 @@
+"""Robot skills: the Panda's checked pick-and-place, on the paper's task and its errors."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from petrictl.sim.robot import Robot
+from petrictl.sim.scene import Placement, load_scene, parse_scene
+from petrictl.sim.world import World, yaw_of
+
+SCENE = "nets/blocks3/scene.yaml"
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return load_scene(SCENE)
+
+
+def _region(world, name):
+    return world.scene.region_of(world.pose(name)[0][:2])
+
+
+def test_the_task_red_blue_green(scene):
+    with World(scene) as w:
+        robot = Robot(w)
+        frames: list[int] = []
+        for obj, placement in (("red", Placement("CR")), ("blue", Placement("CL")),
+                               ("green", Placement("C", on=("blue", "red")))):
+            res = robot.pick_and_place(obj, placement, on_frame=frames.append)
+            assert res.ok, res.reason
+            assert res.held
+            assert res.phases[-1] == "retreat"
+            # well under 2 cm: CL, C and CR are 6 cm apart with 3 cm radius
+            assert math.dist(res.landed[:2], res.target[:2]) < 0.005
+            assert frames[-res.frames:] == list(range(res.frames))
+        w.step(480)  # it stays
+        assert _region(w, "red") == "CR" and _region(w, "blue") == "CL"
+        assert _region(w, "green") == "C"
+        assert sorted(w.contacts("green")) == ["blue", "red"]
+        assert w.pose("green")[0][2] == pytest.approx(0.07, abs=2e-3)
+        assert all(w.in_workspace(n) for n in w.object_names)
+        # the arm went home, out of the camera's view of the blocks
+        assert np.allclose(robot.joint_positions(), robot.home, atol=0.05)
+        _rgb, _depth, seg = w.render()
+        for name in ("red", "blue", "green"):
+            lo, hi = w.aabb(name)
+            corners = [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                       for z in (lo[2], hi[2])]
+            uv = scene.camera.project(corners)
+            u0, v0 = np.floor(uv.min(axis=0)).astype(int)
+            u1, v1 = np.ceil(uv.max(axis=0)).astype(int)
+            window = seg[max(v0, 0):v1 + 1, max(u0, 0):u1 + 1]
+            assert not np.any(window == w.robot), name  # no part of the arm over a block
+            assert (seg == w.object_id(name)).sum() > 20, name
+
+
+def test_blue_first_order_works_too(scene):
+    with World(scene) as w:
+        robot = Robot(w)
+        for obj, placement in (("blue", Placement("CL")), ("red", Placement("CR")),
+                               ("green", Placement("C", on=("blue", "red")))):
+            assert robot.pick_and_place(obj, placement).ok
+        assert [_region(w, n) for n in ("red", "green", "blue")] == ["CR", "C", "CL"]
+
+
+def test_a_misaligned_green_rests_on_red_only_and_can_be_set_right(scene):
+    with World(scene) as w:
+        robot = Robot(w)
+        robot.pick_and_place("red", Placement("CR"))
+        robot.pick_and_place("blue", Placement("CL"))
+        res = robot.pick_and_place("green", Placement("C", on=("blue", "red")),
+                                   place_offset=(0.0, -0.06), place_yaw=15.0)
+        assert res.ok, res.reason
+        w.step(480)
+        assert w.contacts("green") == ["red"]
+        assert "green" not in w.contacts("blue")
+        assert math.degrees(yaw_of(w.pose("green")[1])) == pytest.approx(15.0, abs=2.0)
+        assert _region(w, "green") == "CR"
+        # the correction of VI-B: green from resting on red only to C on both
+        res = robot.pick_and_place("green", Placement("C", on=("blue", "red")))
+        assert res.ok, res.reason
+        w.step(480)
+        assert sorted(w.contacts("green")) == ["blue", "red"]
+        assert _region(w, "green") == "C"
+        assert abs(math.degrees(yaw_of(w.pose("green")[1]))) < 2.0
+
+
+def test_slip_drops_the_block(scene):
+    with World(scene) as w:
+        robot = Robot(w)
+        res = robot.pick_and_place("blue", Placement("CL"), slip=True)
+        assert not res.ok and not res.held
+        assert "slipped" in res.reason and "blue" in res.reason
+        assert "lower" not in res.phases
+        blue = w.pose("blue")[0]
+        assert math.dist(blue[:2], scene.regions["CL"].center) > 0.05
+        assert blue[2] < 0.06  # on the table, not in the hand
+        assert robot.finger_opening() > 0.07
+
+
+def test_an_unreachable_placement_fails_with_a_reason_before_moving(scene):
+    far = parse_scene(Path(SCENE).read_text().replace(
+        "  R:  {center: [0.50, -0.30], radius: 0.08}",
+        "  R:  {center: [0.50, -0.30], radius: 0.08}\n"
+        "  FAR: {center: [1.60, 0.0], radius: 0.05}"),
+        source="far.yaml")
+    assert "FAR" in far.regions
+    with World(far) as w:
+        robot = Robot(w)
+        before = w.poses()
+        q0 = robot.joint_positions()
+        res = robot.pick_and_place("blue", Placement("FAR"))
+        assert not res.ok
+        assert "cannot move blue to FAR" in res.reason and "reach" in res.reason
+        assert res.frames == 0 and res.steps == 0
+        assert np.allclose(robot.joint_positions(), q0)
+        assert np.allclose(w.pose("blue")[0], before["blue"][0])
+
+
+def test_a_block_under_another_is_not_picked(scene):
+    with World(scene) as w:
+        res = Robot(w).pick_and_place("green", Placement("C"))
+        assert not res.ok and res.reason == "cannot pick green: red rests on it"
+        assert res.steps == 0
+
+
+def test_ik_is_checked_by_forward_kinematics(scene):
+    with World(scene) as w:
+        robot = Robot(w)
+        sol = robot.solve([0.5, 0.1, 0.2], robot.down(0.3))
+        assert sol.pos_error < 1e-3 and sol.ang_error < 0.01
+        q = np.array(sol.q)
+        assert np.all(q >= robot.lower - 1e-3) and np.all(q <= robot.upper + 1e-3)
+        from petrictl.sim.robot import Unreachable
+
+        with pytest.raises(Unreachable, match="cannot reach"):
+            robot.solve([1.5, 0.0, 0.1], robot.down(0.0))
+
+
+def test_a_carry_path_shapes_the_carry(scene):
+    def arch(start, goal, n):
+        s = np.linspace(0.0, 1.0, n)[:, None]
+        path = start + (goal - start) * s
+        path[:, 2] += 0.25 * np.sin(np.pi * s[:, 0])
+        return path
+
+    heights = {}
+    for name, path in (("plain", None), ("arch", arch)):
+        with World(scene) as w:
+            robot = Robot(w)
+            zs: list[float] = []
+            res = robot.pick_and_place("blue", Placement("CL"), carry_path=path,
+                                       on_frame=lambda _k, w=w, zs=zs: zs.append(
+                                           float(w.pose("blue")[0][2])))
+            assert res.ok, res.reason
+            assert math.dist(res.landed[:2], scene.regions["CL"].center) < 0.005
+            heights[name] = max(zs)
+    assert heights["arch"] > heights["plain"] + 0.1
