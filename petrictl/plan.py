@@ -38,8 +38,8 @@ import heapq
 import math
 import time
 import weakref
-from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -172,7 +172,6 @@ class _Compiled:
     costs: list[float]
     produces: np.ndarray        # (P,) bool: some choosable transition adds tokens
     consumes: np.ndarray        # (P,) bool: some choosable transition removes tokens
-    extra: dict[str, Any] = field(default_factory=dict)
 
 
 _CACHE: weakref.WeakKeyDictionary[Net, _Compiled] = weakref.WeakKeyDictionary()
@@ -315,7 +314,6 @@ def _bfs(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: bool,
     frontier: list[tuple[int, ...]] = [src]
     visited: set[tuple[int, ...]] = {src}
     explored = 0
-    check = tgt.satisfied_by if tgt.exact is False else None
     want = tgt.tokens
     need_idx = [(i, v) for i, v in enumerate(want) if v > 0]
     py = comp.py
@@ -354,7 +352,7 @@ def _bfs(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: bool,
         frontier = list(new)
         visited.update(frontier)
         layers.append(_Layer(parent=parents, trans=trans, edges=edges))
-        if check is None:
+        if tgt.exact:
             hits = [k for k, m in enumerate(frontier) if m == want]
         else:
             hits = [k for k, m in enumerate(frontier) if all(m[i] >= v for i, v in need_idx)]
@@ -784,11 +782,3 @@ def plan(net: Net, source: Any, target: Any = None, *, cover: Any = None,
         raise exc
     return result(paths, explored, complete, method, seen)
 
-
-def iter_steps(net: Net, source: np.ndarray,
-               path: Sequence[str]) -> Iterator[tuple[str, np.ndarray]]:
-    """``(transition, marking after it)`` for each step of ``path`` from ``source``."""
-    m = np.asarray(source, dtype=np.int64)
-    for k, tid in enumerate(path, start=1):
-        m = net.fire(m, tid, step=k)
-        yield tid, m
