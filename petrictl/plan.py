@@ -565,7 +565,12 @@ def _heuristic(comp: _Compiled, tgt: Target) -> Any:
 def _dijkstra(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: bool,
               max_paths: int, budget: _Budget) -> tuple[list[list[int]], bool, int, int, float,
                                                         str]:
-    """Cheapest paths by transition cost (A* unless every path is wanted)."""
+    """Cheapest paths by transition cost (A* unless every path is wanted).
+
+    Returns the paths, a flag, explored, seen, the cost and the method. With paths the
+    flag says whether the list is whole (``max_paths``); without, whether every reachable
+    marking was explored (False when the lower bound pruned some).
+    """
     h = None if all_paths else _heuristic(comp, tgt)
     dist: dict[tuple[int, ...], float] = {src: 0.0}
     preds: dict[tuple[int, ...], list[tuple[int, tuple[int, ...]]]] = {src: []}
@@ -573,6 +578,8 @@ def _dijkstra(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: boo
     h0 = h(src) if h else 0.0
     if math.isinf(h0):
         return [], True, 0, 1, math.inf, "astar"
+    method = "dijkstra" if h is None else "astar"
+    pruned = False
     heap: list[tuple[float, float, int, tuple[int, ...]]] = [(h0, 0.0, 0, src)]
     counter = 1
     explored = 0
@@ -614,6 +621,7 @@ def _dijkstra(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: boo
             if ng < old - tol:
                 hs = h(st) if h else 0.0
                 if math.isinf(hs):
+                    pruned = True  # this marking can never reach the target
                     continue
                 dist[st] = ng
                 preds[st] = [(j, m)]
@@ -621,9 +629,8 @@ def _dijkstra(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: boo
                 counter += 1
             elif all_paths and abs(ng - old) <= tol and st not in done:
                 preds[st].append((j, m))
-    method = "dijkstra" if h is None else "astar"
     if not goals:
-        return [], True, explored, len(dist), math.inf, method
+        return [], not pruned, explored, len(dist), math.inf, method
     if not all_paths:
         out: list[int] = []
         m = goals[0]
@@ -776,8 +783,12 @@ def plan(net: Net, source: Any, target: Any = None, *, cover: Any = None,
     paths, complete, explored, seen, _best, method = _dijkstra(comp, src, tgt, all_paths,
                                                               max_paths, budget)
     if not paths:
-        exc = NoPath(f"target unreachable from this marking: explored {explored} markings "
-                     f"and none of the others can reach it")
+        if not complete:  # the search skipped markings the lower bound ruled out
+            why = (f"explored {explored} markings; the lower bound rules out every other "
+                   f"successor")
+        else:
+            why = f"explored all {explored} reachable markings"
+        exc = NoPath(f"target unreachable from this marking: {why}")
         exc.explored = explored  # type: ignore[attr-defined]
         raise exc
     return result(paths, explored, complete, method, seen)

@@ -441,3 +441,22 @@ def test_cost_prefers_many_cheap_actions_over_one_dear_one() -> None:
     assert r.paths == [["small", "small", "small"]]
     assert r.cost == pytest.approx(2.7)
     assert plan(net, net.initial, cover={"out": 3}).paths == [["big"]]  # fewest actions
+
+
+def test_cost_search_reports_exhaustion() -> None:
+    b = NetBuilder("loop")
+    for p in ("a", "b", "c"):
+        b.add_place(p, tokens=1 if p == "a" else 0)
+    b.add_transition("go", cost=1.0)
+    b.add_arc("a", "go")
+    b.add_arc("go", "b")
+    b.add_transition("back", cost=2.0)
+    b.add_arc("b", "back")
+    b.add_arc("back", "a")
+    b.add_transition("make", cost=1.0)
+    b.add_arc("a", "make", 2)
+    b.add_arc("make", "c")
+    net = b.build()
+    with pytest.raises(NoPath, match="explored all 2 reachable markings"):
+        plan(net, net.initial, cover={"c": 1}, by="cost")
+    assert plan(net, net.initial, cover={"b": 1}, by="cost").paths == [["go"]]
