@@ -309,8 +309,14 @@ class Perceiver:
 
     # ----- one frame --------------------------------------------------------------------
     def observe(self, rgb: np.ndarray, *, depth: np.ndarray | None = None,
-                contours: bool = False) -> FrameObservation:
-        """Run the whole pipeline on one RGB frame (H×W×3 uint8), with optional depth (m)."""
+                contours: bool = False, moving: frozenset[str] | set[str] = frozenset()
+                ) -> FrameObservation:
+        """Run the whole pipeline on one RGB frame (H×W×3 uint8), with optional depth (m).
+
+        Without depth, objects are taken to rest on the table or on what they are seen
+        resting on, except those named in ``moving`` (known to be in motion from the
+        frames around): for them a lifted pose is considered too.
+        """
         import cv2
 
         if rgb.ndim != 3 or rgb.shape[2] != 3:
@@ -445,7 +451,7 @@ class Perceiver:
                 x0 = self._start(blob, z_bottom + size[2] / 2, size)
                 centre, yaw, _ = self._fit(name, obs, use, x0=x0, free_z=False,
                                            fit_yaw=fit_yaw, area=None)
-                if use.all():
+                if name in moving and use.all():
                     free, _, _ = self._fit(name, obs, use, x0=centre, free_z=True,
                                            fit_yaw=False, area=float(blob.area))
                     if free[2] - size[2] / 2 > z_bottom + LIFTED:
@@ -603,6 +609,7 @@ def perceive_frames(frames: Any, scene: Scene, *, fps: float | None = None,
     visible), (N, 4) quaternions of the fitted yaw, (N,) visibility.
     """
     from petrictl.learn.abstraction import quat_from_yaw
+    from petrictl.learn.segmentation import still_flags
 
     per = _perceiver(scene)
     names = scene.object_names
@@ -610,14 +617,34 @@ def perceive_frames(frames: Any, scene: Scene, *, fps: float | None = None,
     quat: dict[str, list] = {n: [] for n in names}
     vis: dict[str, list] = {n: [] for n in names}
     depth_iter = iter(depths) if depths is not None else None
-    for rgb in frames:
-        depth = next(depth_iter) if depth_iter is not None else None
-        obs = per.observe(rgb, depth=depth)
+    kept: list[np.ndarray] = []
+
+    def store(k: int | None, obs: FrameObservation) -> None:
         for n in names:
             p = obs.positions[n]
-            pos[n].append(p if p is not None else np.full(3, np.nan))
-            quat[n].append(quat_from_yaw(obs.yaw.get(n, 0.0)))
-            vis[n].append(bool(obs.visible[n]))
+            p = p if p is not None else np.full(3, np.nan)
+            q = quat_from_yaw(obs.yaw.get(n, 0.0))
+            if k is None:
+                pos[n].append(p)
+                quat[n].append(q)
+                vis[n].append(bool(obs.visible[n]))
+            else:
+                pos[n][k], quat[n][k] = p, q
+
+    for rgb in frames:
+        depth = next(depth_iter) if depth_iter is not None else None
+        store(None, per.observe(rgb, depth=depth))
+        if depth is None:
+            kept.append(rgb)
+    if kept and len(kept) == len(pos[names[0]]):
+        # Second pass (RGB only): frames in which an object moves may show it lifted.
+        fps = fps or float(scene.camera.fps)
+        moving = {n: ~still_flags(np.asarray(pos[n], float).reshape(-1, 3), fps)
+                  for n in names}
+        for k, rgb in enumerate(kept):
+            now = {n for n in names if moving[n][k]}
+            if now:
+                store(k, per.observe(rgb, moving=now))
     return ({n: np.asarray(v, float).reshape(-1, 3) for n, v in pos.items()},
             {n: np.asarray(v, float).reshape(-1, 4) for n, v in quat.items()},
             {n: np.asarray(v, bool) for n, v in vis.items()})
@@ -662,8 +689,8 @@ def perceive_recording(path: str | Any, scene: Scene, *, source: str = "video",
             raise InputError("this recording has no video.mp4 (use --from trace)",
                              source=rec.path)
         vfps, _count, frames = iter_video(rec.video)
-        positions, quats, visible = perceive_frames(frames, scene)
         fps = rec.fps or (vfps if vfps > 0 else float(scene.camera.fps))
+        positions, quats, visible = perceive_frames(frames, scene, fps=fps)
         n = len(next(iter(positions.values())))
         times = np.arange(n) / fps
     n = len(times)
