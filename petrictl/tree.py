@@ -9,7 +9,8 @@ enables no transition is *terminal*. The tree is bounded by ``max_nodes``; nodes
 unexpanded by the bound are marked, and :attr:`ReachabilityTree.complete` is False.
 
 Renderings: indented text (``.txt``), Graphviz (``.dot``) and pictures (``.svg``,
-``.png``, drawn with matplotlib, imported only here and only then). In the SVG every node
+``.png``, drawn with matplotlib on a bare Figure, so no GUI backend is touched; imported
+only here and only then). In the SVG every node
 is a group with id ``node-<k>``, the branch into it ``edge-<k>`` and the dotted line of a
 repeated node ``link-<k>``, so the picture can be checked by machine.
 
@@ -315,9 +316,7 @@ def draw_tree(tree: ReachabilityTree, path: str | os.PathLike[str]) -> None:
     if fmt not in ("svg", "png"):
         raise InputError("cannot draw a tree picture in this format (use .svg or .png)",
                          source=str(path))
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
+    import matplotlib  # a bare Figure renders without pyplot or any GUI backend
     from matplotlib.figure import Figure
     from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
 
