@@ -167,9 +167,12 @@ def test_validation_errors_name_the_line() -> None:
     assert info.value.lines == ["v.yaml: arc t->zz: unknown target 'zz' (line 4)"]
 
 
-def test_binary_garbage_is_a_format_error() -> None:
-    with pytest.raises(FormatError, match=r"bin\.yaml"):
-        parse_yaml(b"\xff\xfe\x00\x01places", "bin.yaml")
+@pytest.mark.parametrize("data", [b"\xff\xfe\x00\x01places", b"\xff\xfe\xfa", b"a: \x00\n",
+                                  b"places: \xc3\x28\n"])
+def test_binary_garbage_is_a_one_line_format_error(data) -> None:
+    with pytest.raises(FormatError, match=r"^bin\.yaml: ") as info:
+        parse_yaml(data, "bin.yaml")
+    assert "\n" not in str(info.value)
 
 
 # ----- the JSON Schema ---------------------------------------------------------------------

@@ -8,7 +8,7 @@ import click
 
 from petrictl.cli.common import emit_json, json_option, load_net, marking_arg
 from petrictl.cli.main import report_error
-from petrictl.errors import EXIT_INPUT, NotEnabled, PetrictlError
+from petrictl.errors import EXIT_INPUT, InputError, NotEnabled, PetrictlError
 from petrictl.io import write_net
 from petrictl.net import Net, format_marking
 
@@ -24,7 +24,7 @@ def validate(nets: tuple[str, ...], as_json: bool) -> None:
     Prints one line per problem and exits 2 when any file is invalid, 0 when all are.
 
     \b
-    Example:
+    Examples:
       petrictl validate nets/blocks3/net.yaml nets/blocks3/net.pnml
     """
     results: dict[str, Any] = {}
@@ -73,7 +73,7 @@ def show(net: str, as_json: bool) -> None:
     """Describe a net: its places (object states), transitions (actions) and markings.
 
     \b
-    Example:
+    Examples:
       petrictl show nets/blocks3/net.yaml
       petrictl show ../shared/models/Kanban-PT-02000.pnml --json
     """
@@ -120,7 +120,10 @@ def convert(net: str, output: str) -> None:
       petrictl convert nets/blocks3/net.yaml -o /tmp/b.svg
     """
     n = load_net(net)
-    write_net(n, output)
+    try:
+        write_net(n, output)
+    except OSError as exc:  # an unwritable place is bad input, not a crash
+        raise InputError(f"cannot write: {exc.strerror or exc}", source=output) from None
     click.echo(f"wrote {output}", err=True)
 
 

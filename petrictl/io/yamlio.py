@@ -106,8 +106,11 @@ def load_yaml_with_lines(text: str | bytes, source: str | None = None) -> Any:
         line = mark.line + 1 if mark is not None else None
         reason = exc.problem or exc.context or "syntax error"
         raise FormatError(f"YAML syntax error: {reason}", source=source, line=line) from None
+    except yaml.reader.ReaderError as exc:  # bytes that are not text
+        raise FormatError(f"not valid text: {exc.reason} at byte {exc.position}",
+                          source=source) from None
     except yaml.YAMLError as exc:
-        raise FormatError(f"YAML error: {exc}", source=source) from None
+        raise FormatError("YAML error: " + " ".join(str(exc).split()), source=source) from None
     except UnicodeDecodeError:
         raise FormatError("not UTF-8 text", source=source) from None
 
