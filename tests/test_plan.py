@@ -460,3 +460,16 @@ def test_cost_search_reports_exhaustion() -> None:
     with pytest.raises(NoPath, match="explored all 2 reachable markings"):
         plan(net, net.initial, cover={"c": 1}, by="cost")
     assert plan(net, net.initial, cover={"b": 1}, by="cost").paths == [["go"]]
+
+
+@pytest.mark.parametrize("layer", [plan_mod.NUMPY_LAYER, 0, 10**9])
+def test_fms2_unreachable_explores_the_published_state_count(
+        layer: int, monkeypatch: pytest.MonkeyPatch) -> None:
+    """FMS with N = 2: the contest publishes 3,444 reachable markings."""
+    net = read_net(ROOT / "tests" / "data" / "fms-2.pnml")
+    monkeypatch.setattr(plan_mod, "NUMPY_LAYER", layer)
+    with pytest.raises(NoPath) as info:
+        plan(net, net.initial, cover={"P2s": 13})
+    assert info.value.explored == 3444
+    r = plan(net, net.initial, cover={"P1s": 2, "P2s": 2})
+    assert fires_to(net, net.initial, r.path, make_target(net, cover={"P1s": 2, "P2s": 2}))
