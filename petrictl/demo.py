@@ -214,10 +214,13 @@ def _observed(result: Any) -> list[str]:
 
 def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
              seed: int | None = None, cases: Sequence[str] | None = None,
+             learn_from: str = "video",
              progress: Callable[[str], None] | None = None) -> DemoReport:
     """Run the paper's experiments; returns the report (and writes the files, see above).
 
-    ``cases`` restricts the run to the named cases (``vi-b-again`` needs ``vi-b-teach``).
+    ``cases`` restricts the run to the named cases (``vi-b-again`` needs ``vi-b-teach``);
+    ``learn_from`` is what the task net and the VI-B lesson are learned from (``video``, as
+    in the paper, or the recordings' ``trace`` of poses).
     """
     from petrictl.draw import draw_net
     from petrictl.io import write_net
@@ -261,7 +264,7 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     # 2. the net, learned from the videos
     t = time.monotonic()
     say("demo: learning the task net from the two videos")
-    net = paper_markings(learn_net(recs, scene, source="video", name="blocks3-learned"))
+    net = paper_markings(learn_net(recs, scene, source=learn_from, name="blocks3-learned"))
     write_net(net, out / "net.yaml")
     draw_net(net, out / "net.svg", title="learned from red-first and blue-first")
     stages["learn"] = time.monotonic() - t
@@ -290,7 +293,7 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
                       teach_dir=out / "recordings" / f"{case.name}-lesson") as world:
             result = execute(
                 run_net, world, on_unknown=(lambda s, script=script: script) if script else None,
-                extender=learning_extender(scene), perturbations=plan,
+                extender=learning_extender(scene, source=learn_from), perturbations=plan,
                 limits=Limits(max_actions=12, attempts_per_error=2, wall_time=120.0),
                 listener=log,
                 start={"seed": seed_used, "versions": library_versions(),

@@ -51,7 +51,7 @@ class Narrator:
         elif kind == "observation":
             text = self._marking(event["marking"], event.get("marking_name"))
             if event["unknown"]:
-                parts = [f"{o} {'not seen' if s is None else _state_text(s)}"
+                parts = [f"{o} not seen" if s is None else _state_text(s)
                          for o, s in event["unknown"].items()]
                 text = "unknown: " + "; ".join(parts)
             say(f"observe #{event['step']}: {text}")
@@ -145,6 +145,10 @@ def save_net(net_path: str, result: Any, out: str) -> None:
               help="Write the net as it is at the end (extended by what was learned).")
 @click.option("--sense", type=click.Choice(["camera", "truth"]), default="camera",
               show_default=True, help="Look with the camera, or at ground truth (debugging).")
+@click.option("--learn-from", "learn_from", type=click.Choice(["video", "trace"]),
+              default="video", show_default=True,
+              help="What a taught correction is learned from: the recorded video, or its "
+                   "trace of poses.")
 @click.option("--log", "log_path", default=None, type=click.Path(dir_okay=False),
               help="Write a JSON-lines run log (schema: docs/formats.md, 'Run logs').")
 @click.option("--record", "video_path", default=None, type=click.Path(dir_okay=False),
@@ -160,7 +164,7 @@ def save_net(net_path: str, result: Any, out: str) -> None:
 @json_option
 def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
         on_unknown: str | None, teach_path: str | None, save_path: str | None, sense: str,
-        log_path: str | None, video_path: str | None, gui: bool, seed: int | None,
+        learn_from: str, log_path: str | None, video_path: str | None, gui: bool, seed: int | None,
         max_actions: int, attempts: int, timeout: float, as_json: bool) -> None:
     """Perform the task NET with the simulated robot, checking the world after every action.
 
@@ -217,14 +221,15 @@ def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
         log.write(event)
         narrator(event)
 
-    options = {"sense": sense, "on_unknown": mode, "teach": teach_path, "perturb": perturb_path,
+    options = {"sense": sense, "learn_from": learn_from, "on_unknown": mode,
+               "teach": teach_path, "perturb": perturb_path,
                "scene": scene_path, "net_file": net, "max_actions": max_actions,
                "attempts": attempts, "timeout": timeout, "record": video_path, "gui": gui}
     with make_world(scene, sense=sense, seed=seed_used, gui=gui, video=video_path,
                     teach_dir=None) as world:
         result = execute(
             the_net, world, goal=goal_vec, on_unknown=handler,
-            extender=learning_extender(scene, goal=None), perturbations=plan,
+            extender=learning_extender(scene, source=learn_from), perturbations=plan,
             limits=Limits(max_actions=max_actions, attempts_per_error=attempts,
                           wall_time=timeout),
             listener=listener,
@@ -249,9 +254,13 @@ def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
               show_default=True, help="How the robot looks during the runs.")
 @click.option("--videos/--no-videos", default=True, show_default=True,
               help="Write a video of the VI-B runs.")
+@click.option("--learn-from", "learn_from", type=click.Choice(["video", "trace"]),
+              default="video", show_default=True,
+              help="Learn the net and the VI-B lesson from the videos or the pose traces.")
 @click.option("--seed", type=int, default=None, help="Random seed (default: the scene's).")
 @json_option
-def demo(out_dir: str, sense: str, videos: bool, seed: int | None, as_json: bool) -> None:
+def demo(out_dir: str, sense: str, videos: bool, learn_from: str, seed: int | None,
+         as_json: bool) -> None:
     """The paper's experiments end to end, in the simulated world.
 
     Records the red-first and blue-first demonstrations, learns the task net from them,
@@ -272,7 +281,8 @@ def demo(out_dir: str, sense: str, videos: bool, seed: int | None, as_json: bool
     def progress(text: str) -> None:
         click.echo(text, err=True)
 
-    report = run_demo(Path(out_dir), sense=sense, videos=videos, seed=seed, progress=progress)
+    report = run_demo(Path(out_dir), sense=sense, videos=videos, seed=seed,
+                      learn_from=learn_from, progress=progress)
     for line in report.table():
         click.echo(line, err=as_json)
     if as_json:
