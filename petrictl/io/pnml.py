@@ -270,6 +270,7 @@ class _Reader:
         b = NetBuilder(str(name or "net"), description=self.net_data.get("description"),
                        toolspecific=self.net_tools)
         id_map: dict[str, str] = {}
+        self.initial: dict[str, Any] = {}
         for elem in self.places:
             self.add_place(b, elem, id_map)
         for elem in self.transitions:
@@ -281,6 +282,12 @@ class _Reader:
         markings = self.net_data.get("markings") or {}
         if not isinstance(markings, Mapping):
             raise self.fail("the petrictl block of the net: 'markings' must be a mapping")
+        if self.initial:
+            if "initial" in markings:
+                raise self.fail("the initial marking is given both by <initialMarking> and "
+                                "in the petrictl block of the net")
+            # the initial marking first, as petrictl writes it in YAML
+            b.set_marking("initial", self.initial, origin="initialMarking")
         for mname, tokens in markings.items():
             if not isinstance(tokens, Mapping):
                 raise self.fail(f"the petrictl block of the net: marking {mname} must map "
@@ -376,7 +383,9 @@ class _Reader:
         state = ours.get("state")
         if state is not None and not isinstance(state, Mapping):
             raise self.fail(f"{self.where(elem)}: the petrictl 'state' must be an object")
-        b.add_place(pid, name=name, state=state, tokens=tokens, position=position,
+        if tokens not in (0, None):
+            self.initial[pid] = tokens
+        b.add_place(pid, name=name, state=state, position=position,
                     toolspecific=others, origin=f"element {elem.get('id')}")
 
     def add_transition(self, b: NetBuilder, elem: ET.Element, id_map: dict[str, str]) -> None:
