@@ -12,9 +12,10 @@ Two engines share one breadth-first semantics, so they give identical answers:
 
 * a plain-Python search over tuples, fastest for the paper's nets (replanning on the
   blocks net takes tens of microseconds);
-* a NumPy search per BFS layer that packs markings into 64-bit integer keys and dedupes
-  with ``np.unique``/``np.searchsorted``; the search switches to it as soon as a layer
-  grows past :data:`NUMPY_LAYER` markings.
+* a NumPy search per BFS layer that packs markings into 64-bit integer keys (several
+  words when one is not enough) and dedupes them with a sort and ``np.searchsorted``
+  against the sorted keys seen so far; the search switches to it as soon as a layer grows
+  past :data:`NUMPY_LAYER` markings.
 
 Layer order is discovery order (parent position, then transition order), which makes the
 first path found the lexicographically smallest shortest path in transition order; for the
@@ -504,30 +505,53 @@ def _all_bfs_paths(layers: list[_Layer], hits: list[int],
     for level in adj:
         for succ in level.values():
             succ.sort()
-    paths: list[list[int]] = []
-    stack: list[int] = []
-
-    def walk(level: int, node: int) -> bool:
-        if level == depth:
-            paths.append(list(stack))
-            return len(paths) < max_paths
-        for t, child in adj[level].get(node, ()):
-            stack.append(t)
-            going = walk(level + 1, child)
-            stack.pop()
-            if not going:
-                return False
-        return True
-
-    finished = walk(0, 0) if depth else True
     if not depth:
-        paths = [[]]
-    return paths, finished and len(paths) <= max_paths
+        return [[]], True
+    return _walk((0, 0), lambda n: [(t, (n[0] + 1, c)) for t, c in adj[n[0]].get(n[1], ())],
+                 lambda n: n[0] == depth, max_paths, simple=False)
+
+
+def _walk(root: Any, children: Any, is_goal: Any, limit: int,
+          simple: bool) -> tuple[list[list[int]], bool]:
+    """Paths from ``root`` to goal nodes, depth first with children in the given order
+    (so in lexicographic order of their labels), at most ``limit``; iterative, so long
+    plans cannot overflow the stack. ``simple`` skips nodes already on the path.
+
+    Returns the paths and whether they are all of them.
+    """
+    if is_goal(root):
+        return [[]], True
+    paths: list[list[int]] = []
+    seq: list[int] = []
+    nodes = [root]
+    on_path = {root}
+    stack = [iter(children(root))]
+    while stack:
+        nxt = next(stack[-1], None)
+        if nxt is None:
+            stack.pop()
+            on_path.discard(nodes.pop())
+            if seq:
+                seq.pop()
+            continue
+        t, child = nxt
+        if simple and child in on_path:
+            continue  # a zero-cost cycle: keep paths simple
+        if is_goal(child):
+            paths.append([*seq, t])
+            if len(paths) > limit:
+                break
+            continue
+        seq.append(t)
+        nodes.append(child)
+        on_path.add(child)
+        stack.append(iter(children(child)))
+    return paths[:limit], len(paths) <= limit
 
 
 # ----- cheapest paths ------------------------------------------------------------------
 def _heuristic(comp: _Compiled, tgt: Target) -> Any:
-    """A consistent lower bound on the cost to the target (A*), or None when it is 0.
+    """A consistent lower bound on the cost to the target, for A*.
 
     For each place, the tokens still missing (and, for an exact target, the tokens too
     many) times the cheapest cost per token of a transition that changes the place in the
@@ -653,28 +677,8 @@ def _dijkstra(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: boo
     for lst in succ.values():
         lst.sort()
     goal_set = set(goals)
-    paths: list[list[int]] = []
-    stack: list[int] = []
-    on_path: set[tuple[int, ...]] = {src}
-    finished = True
-
-    def walk(m: tuple[int, ...]) -> bool:
-        if m in goal_set:
-            paths.append(list(stack))
-            return len(paths) < max_paths
-        for j, nxt in succ.get(m, ()):
-            if nxt in on_path:
-                continue  # a zero-cost cycle: keep paths simple
-            stack.append(j)
-            on_path.add(nxt)
-            going = walk(nxt)
-            on_path.discard(nxt)
-            stack.pop()
-            if not going:
-                return False
-        return True
-
-    finished = walk(src)
+    paths, finished = _walk(src, lambda m: succ.get(m, ()), goal_set.__contains__, max_paths,
+                            simple=True)
     paths.sort()
     return paths, finished, explored, len(dist), best, method
 

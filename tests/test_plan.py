@@ -473,3 +473,27 @@ def test_fms2_unreachable_explores_the_published_state_count(
     assert info.value.explored == 3444
     r = plan(net, net.initial, cover={"P1s": 2, "P2s": 2})
     assert fires_to(net, net.initial, r.path, make_target(net, cover={"P1s": 2, "P2s": 2}))
+
+
+def test_max_paths_boundary(blocks: Net) -> None:
+    whole = plan(blocks, blocks.initial, all_paths=True, max_paths=2)
+    assert whole.complete and len(whole.paths) == 2
+    cut = plan(blocks, blocks.initial, all_paths=True, max_paths=1)
+    assert not cut.complete and cut.paths == [["t1", "t2", "t3"]]
+    cut = plan(blocks, blocks.initial, all_paths=True, max_paths=1, by="cost")
+    assert cut.paths == [["t1", "t2", "t3"]]
+
+
+def test_long_plans_do_not_overflow_the_stack() -> None:
+    b = NetBuilder("chain")
+    n = 3000
+    for i in range(n + 1):
+        b.add_place(f"p{i}", tokens=1 if i == 0 else 0)
+    for i in range(n):
+        b.add_transition(f"t{i}", cost=1.0 + (i % 2))
+        b.add_arc(f"p{i}", f"t{i}")
+        b.add_arc(f"t{i}", f"p{i + 1}")
+    net = b.build()
+    want = [f"t{i}" for i in range(n)]
+    assert plan(net, net.initial, cover={f"p{n}": 1}, all_paths=True).paths == [want]
+    assert plan(net, net.initial, cover={f"p{n}": 1}, by="cost", all_paths=True).paths == [want]
