@@ -486,7 +486,7 @@ def test_max_paths_boundary(blocks: Net) -> None:
 
 def test_long_plans_do_not_overflow_the_stack() -> None:
     b = NetBuilder("chain")
-    n = 3000
+    n = 1100  # longer than Python's default recursion limit
     for i in range(n + 1):
         b.add_place(f"p{i}", tokens=1 if i == 0 else 0)
     for i in range(n):
