@@ -357,12 +357,58 @@ def _initial(net: Net, m0: Any) -> np.ndarray:
     return vec.astype(np.int64)
 
 
+class _KeySet:
+    """The visited keys and their state ids, as a few sorted runs.
+
+    Runs are merged like a binary counter (a new run is merged into the previous one while
+    that one is at most twice as long), so each key is moved O(log levels) times, not once
+    per level as with one sorted array kept by insertion. Lookups go newest run first:
+    in a BFS most successors are recent markings.
+    """
+
+    def __init__(self, keys: np.ndarray, ids: np.ndarray):
+        self.runs: list[tuple[np.ndarray, np.ndarray]] = [(keys, ids)]
+
+    def lookup(self, uniq: np.ndarray) -> np.ndarray:
+        """State ids of the sorted distinct keys ``uniq`` (-1 where not visited)."""
+        out = np.full(len(uniq), -1, dtype=np.int64)
+        todo = np.arange(len(uniq))
+        for keys, ids in reversed(self.runs):
+            if not len(todo):
+                break
+            q = uniq[todo]
+            pos = np.minimum(np.searchsorted(keys, q), len(keys) - 1)
+            hit = keys[pos] == q
+            out[todo[hit]] = ids[pos[hit]]
+            todo = todo[~hit]
+        return out
+
+    def add(self, keys: np.ndarray, ids: np.ndarray) -> None:
+        """Add sorted distinct new ``keys`` with their ``ids``."""
+        self.runs.append((keys, ids))
+        while len(self.runs) > 1 and len(self.runs[-2][0]) <= 2 * len(self.runs[-1][0]):
+            (k1, i1), (k2, i2) = self.runs[-2], self.runs[-1]
+            k = np.concatenate([k1, k2])
+            order = np.argsort(k, kind="stable")  # two sorted runs: a linear merge
+            self.runs[-2:] = [(k[order], np.concatenate([i1, i2])[order])]
+
+    def merged(self) -> tuple[np.ndarray, np.ndarray]:
+        """All keys sorted, with their ids (merging every run into one)."""
+        while len(self.runs) > 1:
+            (k1, i1), (k2, i2) = self.runs[-2], self.runs[-1]
+            k = np.concatenate([k1, k2])
+            order = np.argsort(k, kind="stable")
+            self.runs[-2:] = [(k[order], np.concatenate([i1, i2])[order])]
+        return self.runs[0]
+
+
 class _Grow:
-    """Growable arrays for states: markings (rows), keys, BFS tree."""
+    """Growable arrays for states: markings (one row per place, so a frontier's column
+    slice is contiguous per place), keys, BFS tree."""
 
     def __init__(self, p: int, k: int, dtype: Any):
         self.cap = 1024
-        self.m = np.zeros((self.cap, p), dtype=dtype)
+        self.m = np.zeros((p, self.cap), dtype=dtype)
         self.keys = np.zeros((k, self.cap), dtype=np.uint64)
         self.parent = np.full(self.cap, -1, dtype=np.int64)
         self.ptr = np.full(self.cap, -1, dtype=np.int32)
@@ -371,8 +417,8 @@ class _Grow:
         if n <= self.cap:
             return
         cap = max(n, 2 * self.cap)
-        m = np.zeros((cap, self.m.shape[1]), dtype=self.m.dtype)
-        m[: self.cap] = self.m
+        m = np.zeros((self.m.shape[0], cap), dtype=self.m.dtype)
+        m[:, : self.cap] = self.m
         keys = np.zeros((self.keys.shape[0], cap), dtype=np.uint64)
         keys[:, : self.cap] = self.keys
         parent = np.full(cap, -1, dtype=np.int64)
@@ -428,12 +474,13 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
               "exhaustive: no reachable marking strictly covers an ancestor")
 
     st = _Grow(n_p, pk.k, pk.dtype())
-    st.m[0] = vec0
+    st.m[:, 0] = vec0
     st.keys[:, :1] = pk.pack(vec0[:, None])
     n_states = 1
-    vkeys = _flat(st.keys[:, :1]).copy()
-    vids = np.zeros(1, dtype=np.int64)
-    deltas = [pk.delta(inc[t]) for t in tids]
+    visited = _KeySet(_flat(st.keys[:, :1]).copy(), np.zeros(1, dtype=np.int64))
+    tr_dtype = np.int16 if n_t < 2**15 else np.int32
+    tids_arr = np.array(tids, dtype=tr_dtype)
+    deltas = np.stack([pk.delta(inc[t]) for t in tids], axis=1) if tids else None
     e_src: list[np.ndarray] = []
     e_dst: list[np.ndarray] = []
     e_tr: list[np.ndarray] = []
@@ -443,7 +490,6 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
     complete, cut = True, None
     n_expanded = -1
     last_report = t_start
-    tr_dtype = np.int16 if n_t < 2**15 else np.int32
 
     def out_of_time() -> bool:
         return timeout is not None and time.perf_counter() - t_start > timeout
@@ -452,11 +498,12 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
         if out_of_time():
             complete, cut, n_expanded = False, f"timeout {timeout:g}s", lo
             break
-        frontier = np.ascontiguousarray(st.m[lo:hi].T.astype(np.int64))  # (P, F)
+        frontier = st.m[:, lo:hi]  # (P, F), a view
         fkeys = st.keys[:, lo:hi]
 
         # Overflow: would some successor exceed its bit field? Then widen and repack.
-        cmax = frontier.max(axis=1) if n_p else np.zeros(0, dtype=np.int64)
+        cmax = (frontier.max(axis=1).astype(np.int64) if n_p
+                else np.zeros(0, dtype=np.int64))
         need = cmax.copy()
         for j in range(len(tids)):
             for p, c in gains[j]:
@@ -471,50 +518,41 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
             bits = bits.copy()
             bits[grow] = np.array([_bits_for(int(v)) + 1 for v in need[grow]])
             pk = _Packing(bits)
-            deltas = [pk.delta(inc[t]) for t in tids]
+            deltas = np.stack([pk.delta(inc[t]) for t in tids], axis=1)
             if np.dtype(pk.dtype()).itemsize > st.m.dtype.itemsize:
                 st.m = st.m.astype(pk.dtype())
-            cols = st.m[:n_states].T.astype(np.int64)
+            frontier = st.m[:, lo:hi]
+            cols = st.m[:, :n_states].astype(np.int64)
             newkeys = pk.pack(cols)
             st.keys = np.zeros((pk.k, st.cap), dtype=np.uint64)
             st.keys[:, :n_states] = newkeys
             flat = _flat(newkeys)
             order = np.argsort(flat)
-            vkeys, vids = flat[order], order.astype(np.int64)
+            visited = _KeySet(flat[order], order.astype(np.int64))
             fkeys = st.keys[:, lo:hi]
 
-        # Fire every transition on the whole frontier.
-        parts_src: list[np.ndarray] = []
-        parts_tr: list[np.ndarray] = []
-        parts_key: list[np.ndarray] = []
+        # Which transitions each frontier state enables, then every firing at once, in
+        # queue order (by source state, then transition).
+        enabled = np.ones((len(tids), hi - lo), dtype=bool)
         timed_out = False
-        for j, t in enumerate(tids):
-            if presets[j]:
-                p, w = presets[j][0]
-                en = frontier[p] >= w
-                for p, w in presets[j][1:]:
-                    en &= frontier[p] >= w
-                idx = np.flatnonzero(en).astype(np.int32)
-            else:
-                idx = np.arange(hi - lo, dtype=np.int32)
-            if len(idx) == 0:
-                continue
-            parts_src.append(idx)
-            parts_tr.append(np.full(len(idx), t, dtype=tr_dtype))
-            parts_key.append(fkeys[:, idx] + deltas[j][:, None])
+        for j in range(len(tids)):
+            for p, w in presets[j]:
+                enabled[j] &= frontier[p] >= w
             if out_of_time():
                 timed_out = True
                 break
         if timed_out:
             complete, cut, n_expanded = False, f"timeout {timeout:g}s", lo
             break
-        if not parts_src:
+        src_l, jj = np.nonzero(enabled.T)
+        del enabled
+        if len(src_l) == 0:
+            level_starts.append(hi)
             lo, hi = hi, n_states
             continue
-        src_l = np.concatenate(parts_src)
-        trs = np.concatenate(parts_tr)
-        skeys = np.concatenate(parts_key, axis=1)
-        del parts_key
+        skeys = fkeys[:, src_l] + deltas[:, jj]
+        trs = tids_arr[jj]
+        del jj
         flat = _flat(skeys)
         order = np.argsort(flat)
         sflat = flat[order]
@@ -523,15 +561,9 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
         head[1:] = sflat[1:] != sflat[:-1]
         starts = np.flatnonzero(head)
         uniq = sflat[starts]
-        group = np.cumsum(head) - 1
-        rank = src_l.astype(np.int64) * n_t + trs
-        first = np.minimum.reduceat(rank[order], starts)  # queue order: by source, then t
-        pos = np.searchsorted(vkeys, uniq)
-        posc = np.minimum(pos, len(vkeys) - 1)
-        found = vkeys[posc] == uniq
-        dst_u = np.full(len(uniq), -1, dtype=np.int64)
-        dst_u[found] = vids[posc[found]]
-        new = np.flatnonzero(~found)
+        first = np.minimum.reduceat(order, starts)  # the first edge (queue order) into each
+        dst_u = visited.lookup(uniq)
+        new = np.flatnonzero(dst_u < 0)
         new = new[np.argsort(first[new], kind="stable")]
         if max_states is not None and n_states + len(new) > max_states:
             new = new[: max(0, max_states - n_states)]
@@ -539,35 +571,33 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
         n_new = len(new)
         ids = np.arange(n_states, n_states + n_new, dtype=np.int64)
         dst_u[new] = ids
-        dst = np.empty(len(flat), dtype=np.int64)
-        dst[order] = dst_u[group]
-        keep = dst >= 0
-        src_g = src_l.astype(np.int64) + lo
-        # edges in queue order (by source, then transition): each transition's block is
-        # already sorted by source, so the stable sort only merges runs
-        by_src = np.argsort(src_l, kind="stable")
+        idx_dt = np.int32 if n_states + n_new < 2**31 else np.int64
+        dst = np.empty(len(flat), dtype=idx_dt)
+        dst[order] = np.repeat(dst_u.astype(idx_dt), np.diff(starts, append=len(flat)))
+        src_g = src_l.astype(idx_dt)
+        src_g += lo
+        trs_all = trs
         if not complete:
-            by_src = by_src[keep[by_src]]
-        src_g, dst, trs = src_g[by_src], dst[by_src], trs[by_src]
-        e_src.append(src_g.astype(np.int32 if n_states + n_new < 2**31 else np.int64))
-        e_dst.append(dst.astype(np.int32 if n_states + n_new < 2**31 else np.int64))
+            keep = dst >= 0
+            src_g, dst, trs = src_g[keep], dst[keep], trs[keep]
+        e_src.append(src_g)
+        e_dst.append(dst)
         e_tr.append(trs)
         n_edges += len(dst)
 
         if n_new:
             st.reserve(n_states + n_new)
             fe = first[new]
-            st.parent[n_states:n_states + n_new] = fe // n_t + lo
-            st.ptr[n_states:n_states + n_new] = fe % n_t
+            st.parent[n_states:n_states + n_new] = src_l[fe] + lo
+            st.ptr[n_states:n_states + n_new] = trs_all[fe]
             newkeys = skeys[:, order[starts[new]]]
             st.keys[:, n_states:n_states + n_new] = newkeys
-            cols = pk.unpack(newkeys, np.int64)
-            st.m[n_states:n_states + n_new] = cols.T
+            cols = pk.unpack(newkeys, st.m.dtype)
+            st.m[:, n_states:n_states + n_new] = cols
             sel = np.sort(new)
-            vkeys = np.insert(vkeys, pos[sel], uniq[sel])
-            vids = np.insert(vids, pos[sel], dst_u[sel])
+            visited.add(uniq[sel], dst_u[sel])
             if not proven:
-                _check_cover(net, st, ids, cols.T)
+                _check_cover(net, st, ids, cols.T.astype(np.int64))
             n_states += n_new
         if not complete:
             # this level's states lost their edges to the dropped states
@@ -588,10 +618,11 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
         return np.concatenate(parts).astype(dt, copy=False) if parts else np.zeros(0, dt)
 
     idx_dt = np.int32 if n_states < 2**31 else np.int64
+    vkeys, vids = visited.merged()
     src = cat(e_src, idx_dt)
     dst = cat(e_dst, idx_dt)
     trs = cat(e_tr, tr_dtype)
-    markings = st.m[:n_states].copy()
+    markings = np.ascontiguousarray(st.m[:, :n_states].T)
     markings.setflags(write=False)
     seconds = time.perf_counter() - t_start
     if progress is not None and seconds >= 1.0:
@@ -618,7 +649,7 @@ def _check_cover(net: Net, st: _Grow, ids: np.ndarray, marks: np.ndarray) -> Non
         rows, anc, depth = rows[alive], anc[alive], depth[alive]
         if not len(rows):
             break
-        le = np.all(st.m[anc] <= marks[rows], axis=1)
+        le = np.all(marks[rows] >= st.m[:, anc].T, axis=1)
         if le.any():
             k = int(np.flatnonzero(le)[0])
             r, a = int(rows[k]), int(anc[k])
@@ -630,7 +661,7 @@ def _check_cover(net: Net, st: _Grow, ids: np.ndarray, marks: np.ndarray) -> Non
                 i = int(st.parent[i])
             seq.reverse()
             big = marks[r].astype(np.int64)
-            small = st.m[a].astype(np.int64)
+            small = st.m[:, a].astype(np.int64)
             grow = [net.place_ids[p] for p in np.flatnonzero(big > small)]
             raise Unbounded(grow, seq, net.marking_dict(big), len(seq) - int(depth[k]),
                             covered=net.marking_dict(small))

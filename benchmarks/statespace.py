@@ -1,0 +1,185 @@
+"""Benchmark the state-space engine end to end through the command line.
+
+Runs ``petrictl reach``, ``live`` and ``bound`` (``--json``) as child processes on the
+Model Checking Contest nets Kanban-PT-0000N (N = 1..5) and FMS-2, and prints, per net and
+command, the markings, edges, wall seconds and peak memory (max RSS of the child, from
+``os.wait4``). It checks the figures against the published ones and the targets of issue 3:
+Kanban-5 ``reach`` within 15 s and 3 GB, Kanban-4 ``live`` within 15 s.
+
+When pm4py is importable (here, or in the interpreter given by ``--pm4py-python``), it also
+times pm4py's reachability graph on Kanban-2, FMS-2 and Kanban-3 and prints the ratio.
+pm4py is AGPL-licensed: it is never a dependency of petrictl, only a yardstick here.
+
+Usage::
+
+    python benchmarks/statespace.py                 # everything (about a minute)
+    python benchmarks/statespace.py --max-n 4       # skip Kanban-5
+    python benchmarks/statespace.py --pm4py-python /tmp/pm4pyenv/bin/python
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+DATA = ROOT / "tests" / "data"
+KANBAN = DATA / "Kanban-PT-02000.pnml"
+FMS2 = DATA / "fms-2.pnml"
+
+#: (markings, edges, max tokens in a place, max tokens in a marking), published figures.
+PUBLISHED = {
+    "Kanban-1": (160, 616, 1, 4), "Kanban-2": (4600, 28120, 2, 8),
+    "Kanban-3": (58400, 446400, 3, 12), "Kanban-4": (454475, 3979850, 4, 16),
+    "Kanban-5": (2546432, 24460016, 5, 20), "FMS-2": (3444, 16311, 3, 12),
+}
+#: (net, command) -> (seconds, bytes): the targets of issue 3.
+TARGETS = {("Kanban-5", "reach"): (15.0, 3 * 1024**3), ("Kanban-4", "live"): (15.0, None)}
+
+PM4PY_SNIPPET = r"""
+import sys, time, json
+import pm4py
+from pm4py.objects.petri_net.utils import reachability_graph
+net, im, fm = pm4py.read_pnml(sys.argv[1])
+t = time.perf_counter()
+ts = reachability_graph.construct_reachability_graph(net, im)
+print(json.dumps({"seconds": time.perf_counter() - t, "states": len(ts.states),
+                  "edges": len(ts.transitions)}))
+"""
+
+
+def run_child(cmd: list[str], timeout: float) -> tuple[int, str, float, int]:
+    """Run ``cmd``; return (exit code, stdout, wall seconds, peak RSS in bytes)."""
+    with tempfile.TemporaryFile() as out:
+        t0 = time.perf_counter()
+        proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.DEVNULL)
+        deadline = t0 + timeout
+        while True:  # bounded wait: poll with wait4 until exit or the deadline
+            pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
+            if pid:
+                break
+            if time.perf_counter() > deadline:
+                proc.kill()
+                pid, status, usage = os.wait4(proc.pid, 0)
+                break
+            time.sleep(0.01)
+        wall = time.perf_counter() - t0
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        text = out.read().decode("utf-8", "replace")
+    return proc.returncode, text, wall, usage.ru_maxrss * 1024
+
+
+def make_nets(tmp: Path, max_n: int) -> dict[str, Path]:
+    """Kanban-PT-0000N files (the 2000-card places set to N) and FMS-2."""
+    nets: dict[str, Path] = {}
+    text = KANBAN.read_text(encoding="utf-8")
+    for n in range(1, max_n + 1):
+        p = tmp / f"Kanban-PT-{n:05d}.pnml"
+        p.write_text(text.replace("<text>2000</text>", f"<text>{n}</text>"), encoding="utf-8")
+        nets[f"Kanban-{n}"] = p
+    nets["FMS-2"] = FMS2
+    return nets
+
+
+def pm4py_python(arg: str | None) -> str | None:
+    """An interpreter that can import pm4py, or None."""
+    candidates = [arg] if arg else [sys.executable]
+    for py in candidates:
+        if py and subprocess.run([py, "-c", "import pm4py"], capture_output=True,
+                                 timeout=300).returncode == 0:
+            return py
+    return None
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--max-n", type=int, default=5, help="largest Kanban N (default 5)")
+    ap.add_argument("--commands", default="reach,live,bound",
+                    help="comma-separated commands to time (default reach,live,bound)")
+    ap.add_argument("--timeout", type=float, default=600, help="per-run limit in seconds")
+    ap.add_argument("--pm4py-python", default=None,
+                    help="interpreter with pm4py installed (default: this one, if it has it)")
+    ap.add_argument("--no-pm4py", action="store_true", help="skip the pm4py comparison")
+    args = ap.parse_args()
+    commands = [c for c in args.commands.split(",") if c]
+    failures: list[str] = []
+    ours: dict[str, float] = {}
+    with tempfile.TemporaryDirectory() as d:
+        nets = make_nets(Path(d), args.max_n)
+        print(f"{'net':<9} {'command':<6} {'exit':>4} {'markings':>10} {'edges':>11} "
+              f"{'seconds':>8} {'peak MB':>8}  check")
+        for name, path in nets.items():
+            for cmd in commands:
+                code, out, wall, rss = run_child(
+                    [sys.executable, "-m", "petrictl", cmd, str(path), "--json"], args.timeout)
+                try:
+                    data = json.loads(out)
+                except json.JSONDecodeError:
+                    data = {}
+                states = data.get("states", "")
+                edges = data.get("edges", "")
+                checks = []
+                if cmd == "reach":
+                    got = (data.get("states"), data.get("edges"),
+                           data.get("max_tokens_in_place"), data.get("max_tokens_per_marking"))
+                    checks.append("figures ok" if got == PUBLISHED[name] else
+                                  f"FIGURES {got} != {PUBLISHED[name]}")
+                    ours[name] = wall
+                elif cmd == "live":
+                    ok = data.get("live") is True and data.get("reversible") is True
+                    checks.append("live+reversible" if ok else "NOT LIVE?")
+                elif cmd == "bound":
+                    ok = data.get("bound") == PUBLISHED[name][2]
+                    checks.append(f"{data.get('bound')}-bounded" if ok else "BOUND?")
+                    states = data.get("states", states)
+                target = TARGETS.get((name, cmd))
+                if target:
+                    secs, mem = target
+                    met = wall <= secs and (mem is None or rss <= mem)
+                    checks.append(f"target <= {secs:g} s" + (f", <= {mem / 1024**3:g} GB"
+                                                             if mem else "")
+                                  + (" MET" if met else " MISSED"))
+                if code != 0:
+                    checks.append(f"exit {code}")
+                bad = [c for c in checks if c.isupper() or "MISSED" in c or "?" in c
+                       or c.startswith("exit")]
+                failures += [f"{name} {cmd}: {c}" for c in bad]
+                print(f"{name:<9} {cmd:<6} {code:>4} {states!s:>10} {edges!s:>11} "
+                      f"{wall:>8.2f} {rss / 1024**2:>8.0f}  {'; '.join(checks)}", flush=True)
+
+        py = None if args.no_pm4py else pm4py_python(args.pm4py_python)
+        if py is None:
+            print("\npm4py not importable: comparison skipped (give --pm4py-python PATH)")
+        else:
+            print(f"\npm4py reachability graph ({py}), same nets:")
+            print(f"{'net':<9} {'markings':>10} {'edges':>11} {'pm4py s':>9} "
+                  f"{'petrictl s':>10} {'ratio':>8}")
+            for name in ("Kanban-2", "FMS-2", "Kanban-3"):
+                if name not in nets or name not in ours:
+                    continue
+                code, out, wall, _ = run_child([py, "-c", PM4PY_SNIPPET, str(nets[name])],
+                                               args.timeout)
+                if code != 0:
+                    print(f"{name:<9} pm4py failed or timed out (exit {code}, {wall:.0f} s)")
+                    continue
+                r = json.loads(out.strip().splitlines()[-1])
+                print(f"{name:<9} {r['states']:>10} {r['edges']:>11} {r['seconds']:>9.2f} "
+                      f"{ours[name]:>10.2f} {r['seconds'] / ours[name]:>7.0f}x", flush=True)
+            print("(pm4py seconds: its graph construction alone; petrictl seconds: the whole "
+                  "`petrictl reach` process, start-up included)")
+    if failures:
+        print("\nproblems:\n  " + "\n  ".join(failures))
+        return 1
+    print("\nall figures match and the targets are met")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
