@@ -39,6 +39,7 @@ __all__ = [
     "moved_object",
     "open_recording",
     "rest_steps",
+    "structure_differences",
 ]
 
 #: Recording file names inside a directory made by ``petrictl record``.
@@ -259,6 +260,37 @@ def induce(perceptions: Sequence[Any], objects: Sequence[str], *, name: str,
     if goal is not None:
         net = net.with_marking("goal", parse_marking(net, goal))
     return net
+
+
+def structure_differences(a: Net, b: Net) -> list[str]:
+    """How two nets differ, motion models aside (empty when they are the same).
+
+    Learning one demonstration from its video and from its trace must give the same net:
+    the same place ids with the same states and names, the same transitions (ids, names,
+    kinds, actions), the same arcs and markings. Only the motion models may differ, since
+    they are fitted to paths perceived slightly differently.
+    """
+    out: list[str] = []
+    if a.place_ids != b.place_ids:
+        out.append(f"places {', '.join(a.place_ids)} vs {', '.join(b.place_ids)}")
+    else:
+        out += [f"place {p.id}: {p.state} vs {q.state}" for p, q in zip(a.places, b.places,
+                                                                       strict=True)
+                if (p.state, p.name) != (q.state, q.name)]
+    if a.transition_ids != b.transition_ids:
+        out.append(f"transitions {', '.join(a.transition_ids)} vs {', '.join(b.transition_ids)}")
+    else:
+        for t, u in zip(a.transitions, b.transitions, strict=True):
+            if (t.name, t.kind, t.action, t.outcome_of) != (u.name, u.kind, u.action,
+                                                            u.outcome_of):
+                out.append(f"transition {t.id}: {t.label} vs {u.label}")
+            elif a.preset(t.id) != b.preset(t.id) or a.postset(t.id) != b.postset(t.id):
+                out.append(f"transition {t.id}: different arcs")
+    marks_a = {k: a.marking_dict(v) for k, v in a.markings.items()}
+    marks_b = {k: b.marking_dict(v) for k, v in b.markings.items()}
+    if marks_a != marks_b:
+        out.append(f"markings {marks_a} vs {marks_b}")
+    return out
 
 
 # ----- recordings on disk ---------------------------------------------------------------

@@ -1,0 +1,322 @@
+"""``petrictl learn``, ``learn --extend``, ``history``, ``undo`` on the command line.
+
+The acceptance cases of issue 6 run on recordings made in the simulator once per session
+(tests/fixtures_sim.py); the input checks run on small synthetic trace recordings.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from petrictl.cli.main import cli
+from petrictl.io import read_net
+from petrictl.learn.induction import structure_differences
+from petrictl.net import Action
+from petrictl.sim.scene import load_scene
+
+# the session-scoped simulator recordings, requested by name (request.getfixturevalue)
+from tests.fixtures_sim import (  # noqa: F401
+    recording_bad_fix,
+    recording_blue_first,
+    recording_fix_green,
+    recording_red_first,
+)
+from tests.learn_fakes import BLOCKS_NET, BLOCKS_SCENE, blocks_poses, write_trace_recording
+
+SCENE = str(BLOCKS_SCENE)
+
+
+def run(*args: str):
+    return CliRunner().invoke(cli, [str(a) for a in args])
+
+
+def one_error_line(result) -> str:
+    assert "Traceback" not in result.output
+    lines = [ln for ln in result.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, result.stderr
+    return lines[0]
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return load_scene(BLOCKS_SCENE)
+
+
+@pytest.fixture
+def traces(tmp_path, scene):
+    """Synthetic trace recordings: red-first, blue-first, the VI-B fix and the bad fix."""
+    p = blocks_poses(scene)
+    return {
+        "red": write_trace_recording(tmp_path / "red", scene, [
+            p["start"], p["red_moved"], p["both_moved"], p["done"]]),
+        "blue": write_trace_recording(tmp_path / "blue", scene, [
+            p["start"], p["blue_moved"], p["both_moved"], p["done"]]),
+        "fix": write_trace_recording(tmp_path / "fix", scene, [p["green_tilted"], p["done"]]),
+        "bad": write_trace_recording(tmp_path / "bad", scene, [p["green_tilted"],
+                                                               p["blue_back"]]),
+    }
+
+
+# ----- help --------------------------------------------------------------------------
+@pytest.mark.parametrize("cmd", ["learn", "history", "undo"])
+def test_help_ends_with_examples(cmd):
+    result = run(cmd, "--help")
+    assert result.exit_code == 0
+    tail = result.output.split("Examples:")[1]
+    assert f"petrictl {cmd}" in tail
+
+
+def test_learn_help_says_where_initial_and_goal_come_from():
+    text = " ".join(run("learn", "--help").output.split())
+    assert "first recording's first rest is the initial marking and its last rest the goal" \
+        in text
+    assert "directory made by `petrictl record`, or its video file, or its trace file" in text
+
+
+# ----- the acceptance cases, on simulated recordings -----------------------------------
+def test_learn_the_papers_net_from_two_videos(tmp_path, request):
+    rec_red_first = request.getfixturevalue("recording_red_first")
+    rec_blue_first = request.getfixturevalue("recording_blue_first")
+    out = tmp_path / "learned.yaml"
+    result = run("learn", rec_red_first, rec_blue_first, "--scene", SCENE,
+                 "-o", out, "--json")
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.stdout)
+    assert len(data["places"]) == 9 and len(data["transitions"]) == 3
+    net = read_net(out)
+    # Table II: t1 red R -> CR, t2 blue L -> CL, t3 green R -> C on blue and red
+    assert [t.action for t in net.transitions] == [
+        Action("red", "move", "CR"), Action("blue", "move", "CL"),
+        Action("green", "move", "C", ("blue", "red"))]
+    assert {p.state for p in net.places} == {p.state for p in read_net(BLOCKS_NET).places}
+    assert all(t.motion_model["type"] == "dmp" for t in net.transitions)
+    reach = json.loads(run("reach", out, "--json").stdout)
+    assert reach["states"] == 5
+    plans = json.loads(run("plan", out, "--all", "--json").stdout)
+    assert plans["paths"] == [["t1", "t2", "t3"], ["t2", "t1", "t3"]]
+
+
+def test_video_and_trace_of_one_recording_give_the_same_net(tmp_path, request):
+    rec_red_first = request.getfixturevalue("recording_red_first")
+    nets = {}
+    for source in ("video", "trace"):
+        out = tmp_path / f"{source}.yaml"
+        result = run("learn", rec_red_first, "--from", source, "--scene", SCENE, "-o", out)
+        assert result.exit_code == 0, result.output
+        nets[source] = read_net(out)
+    # same places (ids, states, names), transitions (ids, actions), arcs, markings;
+    # only the motion models differ, fitted to slightly different perceived paths
+    assert structure_differences(nets["video"], nets["trace"]) == []
+    # the trace file alone gives the same net as the directory read --from trace
+    alone = tmp_path / "alone.yaml"
+    assert run("learn", Path(rec_red_first) / "trace.jsonl", "--scene", SCENE,
+               "-o", alone).exit_code == 0
+    assert read_net(alone).same_as(nets["trace"])
+
+
+def test_extend_with_the_papers_correction(tmp_path, request):
+    rec_fix_green = request.getfixturevalue("recording_fix_green")
+    net_path = tmp_path / "net.yaml"
+    shutil.copy(BLOCKS_NET, net_path)
+    out = tmp_path / "extended.yaml"
+    result = run("learn", "--extend", net_path, "--failed", "t3", rec_fix_green,
+                 "--scene", SCENE, "-o", out, "--json")
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.stdout)
+    assert data["added_places"] == ["p10"] and data["added_transitions"] == ["t4", "t5"]
+    assert data["outcome"] == "t4" and data["recovery"] == ["t5"]
+    assert data["check"]["sound"] is True and data["written"] is True
+    ext = read_net(out)
+    assert ext.transition("t4").kind == "outcome" and ext.transition("t4").outcome_of == "t3"
+    assert ext.transition("t5").kind == "recovery"
+    assert ext.place("p10").state.object == "green"
+    assert run("check", out, "--against", net_path).exit_code == 0
+    plan0 = json.loads(run("plan", out, "--json").stdout)
+    assert plan0["paths"] == [["t1", "t2", "t3"]]
+    plan_err = json.loads(run("plan", out, "--from", "error_t4", "--json").stdout)
+    assert plan_err["paths"] == [["t5"]]
+    # the base is untouched; the history beside OUT lists the extension, undo restores it
+    assert net_path.read_bytes() == BLOCKS_NET.read_bytes()
+    hist = json.loads(run("history", out, "--json").stdout)
+    assert [e["op"] for e in hist["entries"]] == ["extend"]
+    assert hist["entries"][0]["recording"] == str(rec_fix_green)
+    assert run("undo", out).exit_code == 0
+    assert read_net(out).same_as(read_net(BLOCKS_NET))
+
+
+def test_bad_correction_is_refused_with_the_rule_and_a_witness(tmp_path, request):
+    rec_bad_fix = request.getfixturevalue("recording_bad_fix")
+    net_path = tmp_path / "net.yaml"
+    shutil.copy(BLOCKS_NET, net_path)
+    result = run("learn", "--extend", net_path, "--failed", "t3", rec_bad_fix,
+                 "--from", "trace", "--scene", SCENE)
+    assert result.exit_code == 1
+    line = one_error_line(result)
+    assert "option_to_complete" in line and "witness: t1 t2 t4" in line
+    assert net_path.read_bytes() == BLOCKS_NET.read_bytes()
+    assert not Path(f"{net_path}.history.jsonl").exists()
+
+
+# ----- on synthetic trace recordings ----------------------------------------------------
+def test_learn_from_traces_and_summary(tmp_path, traces):
+    out = tmp_path / "n.yaml"
+    result = run("learn", traces["red"], traces["blue"], "--from", "trace", "--scene", SCENE,
+                 "-o", out)
+    assert result.exit_code == 0, result.output
+    assert "9 places, 3 transitions" in result.stdout
+    assert "t1: move red to CR" in result.stdout
+    net = read_net(out)
+    assert [t.action.object for t in net.transitions] == ["red", "blue", "green"]
+    result = run("learn", traces["red"], "--from", "trace", "--scene", SCENE, "-o", out,
+                 "--initial", "p3,p4,p5", "--goal", "p4,p5,p6", "--name", "part", "--json")
+    data = json.loads(result.stdout)
+    assert data["initial"] == {"p3": 1, "p4": 1, "p5": 1}
+    assert data["goal"] == {"p4": 1, "p5": 1, "p6": 1} and data["name"] == "part"
+
+
+def test_extend_dry_run_then_real_then_again(tmp_path, traces):
+    net_path = tmp_path / "net.yaml"
+    shutil.copy(BLOCKS_NET, net_path)
+    args = ("learn", "--extend", net_path, "--failed", "t3", traces["fix"], "--from", "trace",
+            "--scene", SCENE)
+    dry = run(*args, "--dry-run")
+    assert dry.exit_code == 0, dry.output
+    assert "new place p10" in dry.stdout and "dry run: nothing written" in dry.stdout
+    assert net_path.read_bytes() == BLOCKS_NET.read_bytes()
+    real = run(*args)
+    assert real.exit_code == 0 and "new recovery transition t5" in real.stdout
+    assert read_net(net_path).n_transitions == 5
+    again = run(*args, "--json")
+    assert again.exit_code == 0
+    data = json.loads(again.stdout)
+    assert data["added_places"] == [] and data["written"] is False
+    assert set(data["reused"]) == {"t4", "t5"}
+    hist = run("history", net_path)
+    assert "#1" in hist.stdout and "extend (failed t3): added p10, t4, t5" in hist.stdout
+    assert "undo would take back #1" in hist.stdout
+
+
+def test_forced_bad_extension_then_undo(tmp_path, traces):
+    net_path = tmp_path / "net.yaml"
+    shutil.copy(BLOCKS_NET, net_path)
+    result = run("learn", "--extend", net_path, "--failed", "t3", traces["bad"], "--from",
+                 "trace", "--scene", SCENE, "--force")
+    assert result.exit_code == 0, result.output
+    assert "NOT sound (forced)" in result.stdout and "option_to_complete" in result.stdout
+    assert "forced, not sound" in run("history", net_path).stdout
+    undo = run("undo", net_path, "--json")
+    assert undo.exit_code == 0 and json.loads(undo.stdout)["undoes"] == 1
+    assert net_path.read_bytes() == BLOCKS_NET.read_bytes()
+    again = run("undo", net_path)
+    assert again.exit_code == 2 and "nothing to undo" in one_error_line(again)
+
+
+# ----- bad input: exit 2, one line naming the file --------------------------------------
+def test_missing_and_empty_recordings(tmp_path, traces):
+    out = tmp_path / "n.yaml"
+    r = run("learn", tmp_path / "nope", "--scene", SCENE, "-o", out)
+    assert r.exit_code == 2 and "no such recording" in one_error_line(r)
+    (tmp_path / "emptydir").mkdir()
+    r = run("learn", tmp_path / "emptydir", "--scene", SCENE, "-o", out)
+    assert r.exit_code == 2 and "meta.json" in one_error_line(r)
+    (tmp_path / "empty.jsonl").write_text("")
+    r = run("learn", tmp_path / "empty.jsonl", "--scene", SCENE, "-o", out)
+    assert r.exit_code == 2 and "empty" in one_error_line(r)
+    d = traces["red"]
+    (d / "trace.jsonl").write_text("\n\n")
+    r = run("learn", d, "--from", "trace", "--scene", SCENE, "-o", out)
+    assert r.exit_code == 2 and "empty trace" in one_error_line(r)
+    r = run("learn", d, "--scene", SCENE, "-o", out)  # no video in a trace-only recording
+    assert r.exit_code == 2 and "video.mp4" in one_error_line(r)
+    assert not out.exists()
+
+
+def test_truncated_and_corrupt_recordings(tmp_path, traces):
+    out = tmp_path / "n.yaml"
+    d = traces["red"]
+    trace = d / "trace.jsonl"
+    text = trace.read_text()
+    trace.write_text(text[: len(text) // 2])  # cut in the middle of a line
+    r = run("learn", d, "--from", "trace", "--scene", SCENE, "-o", out)
+    line = one_error_line(r)
+    assert r.exit_code == 2 and "truncated" in line and "trace.jsonl" in line
+    lines = text.splitlines()
+    trace.write_text("\n".join(lines[:100]) + "\n")  # whole lines, fewer than meta says
+    r = run("learn", d, "--from", "trace", "--scene", SCENE, "-o", out)
+    assert r.exit_code == 2 and "truncated trace: 100 frames" in one_error_line(r)
+    trace.write_text(text)
+    (d / "meta.json").write_text("{not json")
+    r = run("learn", d, "--from", "trace", "--scene", SCENE, "-o", out)
+    line = one_error_line(r)
+    assert r.exit_code == 2 and "corrupt recording metadata" in line and "meta.json" in line
+    (d / "meta.json").write_text("[1, 2]")
+    r = run("learn", d, "--from", "trace", "--scene", SCENE, "-o", out)
+    assert r.exit_code == 2 and "not a petrictl recording" in one_error_line(r)
+    assert not out.exists()
+
+
+def test_scene_lacking_an_object_of_the_trace(tmp_path, traces):
+    scene2 = tmp_path / "two.yaml"
+    scene2.write_text(
+        "petrictl_scene: 1\nname: blocks3\nobjects:\n"
+        "  red:   {colour: red, size: [0.05, 0.05, 0.05], start: {at: R, on: [green]}}\n"
+        "  green: {colour: green, size: [0.05, 0.16, 0.04], start: {at: R}}\n"
+        "regions:\n  L: {center: [0.5, 0.3], radius: 0.08}\n"
+        "  CL: {center: [0.5, 0.06], radius: 0.03}\n  C: {center: [0.5, 0.0], radius: 0.03}\n"
+        "  CR: {center: [0.5, -0.06], radius: 0.03}\n  R: {center: [0.5, -0.3], radius: 0.08}\n")
+    assert [o.name for o in load_scene(scene2).objects] == ["red", "green"]
+    r = run("learn", traces["red"], "--from", "trace", "--scene", scene2, "-o",
+            tmp_path / "n.yaml")
+    line = one_error_line(r)
+    assert r.exit_code == 2 and "'blue'" in line and "lacks" in line
+
+
+def test_two_recordings_of_different_scenes(tmp_path, scene, traces):
+    import dataclasses
+
+    from petrictl.sim.scene import Region
+
+    regions = dict(scene.regions)
+    regions["L"] = Region("L", (0.5, 0.32), 0.08)
+    other = dataclasses.replace(scene, regions=regions)
+    p = blocks_poses(scene)
+    d2 = write_trace_recording(tmp_path / "other", other, [p["start"], p["blue_moved"]])
+    r = run("learn", traces["red"], d2, "--from", "trace", "--scene", SCENE, "-o",
+            tmp_path / "n.yaml")
+    line = one_error_line(r)
+    assert r.exit_code == 2 and "different scenes" in line and "regions" in line
+
+
+def test_usage_errors(tmp_path, traces):
+    r = run("learn", traces["red"], "--from", "trace", "--scene", SCENE)
+    assert r.exit_code == 2 and "-o NET" in one_error_line(r)
+    r = run("learn", "--scene", SCENE, "-o", tmp_path / "n.yaml")
+    assert r.exit_code == 2 and "at least one RECORDING" in one_error_line(r)
+    r = run("learn", "--extend", BLOCKS_NET, traces["fix"], "--scene", SCENE)
+    assert r.exit_code == 2 and "--failed" in one_error_line(r)
+    r = run("learn", traces["fix"], "--failed", "t3", "--scene", SCENE, "-o", tmp_path / "x")
+    assert r.exit_code == 2 and "--extend" in one_error_line(r)
+    r = run("learn", "--extend", BLOCKS_NET, "--failed", "t3", traces["fix"], traces["bad"],
+            "--scene", SCENE)
+    assert r.exit_code == 2 and "exactly one" in one_error_line(r)
+    r = run("learn", "--extend", BLOCKS_NET, "--failed", "t7", traces["fix"], "--from",
+            "trace", "--scene", SCENE)
+    assert r.exit_code == 2 and "no transition 't7'" in one_error_line(r)
+    r = run("history", tmp_path / "missing.yaml")
+    assert r.exit_code == 2
+    r = run("undo", BLOCKS_NET)
+    assert r.exit_code == 2 and "nothing to undo" in one_error_line(r)
+
+
+def test_history_of_a_net_without_one(tmp_path):
+    net = tmp_path / "n.yaml"
+    shutil.copy(BLOCKS_NET, net)
+    r = run("history", net)
+    assert r.exit_code == 0 and "no recorded extensions" in r.stdout
+    data = json.loads(run("history", net, "--json").stdout)
+    assert data["entries"] == [] and data["undoable"] == []
