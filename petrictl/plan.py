@@ -684,6 +684,12 @@ def _dijkstra(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: boo
 
 
 # ----- the entry point -----------------------------------------------------------------
+def _all_of(explored: int) -> str:
+    if explored == 1:
+        return "explored the only reachable marking"
+    return f"explored all {explored} reachable markings"
+
+
 def _static_block(net: Net, comp: _Compiled, src: np.ndarray, tgt: Target) -> str | None:
     """A reason the target is plainly unreachable without search, or None."""
     want = tgt.vector
@@ -774,8 +780,7 @@ def plan(net: Net, source: Any, target: Any = None, *, cover: Any = None,
         method = "bfs" if len(layers) <= 1 or isinstance(layers[-1].parent, list) \
             else "bfs+numpy"
         if not hits:
-            exc = NoPath(f"target unreachable from this marking: explored all {explored} "
-                         f"reachable markings")
+            exc = NoPath(f"target unreachable from this marking: {_all_of(explored)}")
             exc.explored = explored  # type: ignore[attr-defined]
             raise exc
         if all_paths:
@@ -791,7 +796,7 @@ def plan(net: Net, source: Any, target: Any = None, *, cover: Any = None,
             why = (f"explored {explored} markings; the lower bound rules out every other "
                    f"successor")
         else:
-            why = f"explored all {explored} reachable markings"
+            why = _all_of(explored)
         exc = NoPath(f"target unreachable from this marking: {why}")
         exc.explored = explored  # type: ignore[attr-defined]
         raise exc

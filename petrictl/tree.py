@@ -424,13 +424,17 @@ def write_tree(tree: ReachabilityTree, path: str | os.PathLike[str]) -> None:
     """Write the tree to ``path`` in the format of its extension (``.txt``, ``.dot``,
     ``.svg``, ``.png``), atomically."""
     fmt = Path(path).suffix.lower().lstrip(".")
-    if fmt == "txt":
-        atomic_write(path, render_text(tree))
-    elif fmt in ("dot", "gv"):
-        atomic_write(path, render_dot(tree))
-    elif fmt in ("svg", "png"):
-        draw_tree(tree, path)
-    else:
+    if fmt not in ("txt", "dot", "gv", "svg", "png"):
         what = Path(path).suffix or "a file without an extension"
         raise InputError(f"cannot write a tree as {what} (use .txt, .dot, .svg or .png)",
                          source=str(path))
+    try:
+        if fmt == "txt":
+            atomic_write(path, render_text(tree))
+        elif fmt in ("dot", "gv"):
+            atomic_write(path, render_dot(tree))
+        else:
+            draw_tree(tree, path)
+    except OSError as exc:
+        raise InputError(f"cannot write the tree: {exc.strerror or exc}",
+                         source=str(path)) from None

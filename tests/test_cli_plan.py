@@ -204,3 +204,10 @@ def test_paper_walkthrough_output_is_real(tmp_path: Path) -> None:
             assert got == want, command
             checked += 1
     assert checked >= 8
+
+
+def test_unwritable_tree_exits_2(tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    code, _, err = run(BLOCKS, "--tree", str(blocker / "tree.svg"))
+    assert code == 2 and "cannot write the tree" in err and "Traceback" not in err

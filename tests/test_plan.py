@@ -497,3 +497,8 @@ def test_long_plans_do_not_overflow_the_stack() -> None:
     want = [f"t{i}" for i in range(n)]
     assert plan(net, net.initial, cover={f"p{n}": 1}, all_paths=True).paths == [want]
     assert plan(net, net.initial, cover={f"p{n}": 1}, by="cost", all_paths=True).paths == [want]
+
+
+def test_only_one_reachable_marking_is_said_so(blocks: Net) -> None:
+    with pytest.raises(NoPath, match="explored the only reachable marking"):
+        plan(blocks, np.zeros(9, dtype=int))
