@@ -45,6 +45,9 @@ __all__ = ["CASES", "CaseResult", "DemoCase", "DemoReport", "demo_files", "paper
            "run_demo"]
 
 _ROOT = Path(__file__).resolve().parent
+#: The demo's run videos keep every third simulated frame (10 fps for a 30 fps camera):
+#: rendering is most of a filmed run's time.
+VIDEO_EVERY = 3
 
 
 def demo_files() -> dict[str, Path]:
@@ -139,6 +142,9 @@ class CaseResult:
     expected_actions: list[str]
     files: dict[str, str] = field(default_factory=dict)
 
+    #: True when an error left the world at the goal (the paper's mu5: no new plan needed).
+    done_early: bool = False
+
     @property
     def matches_paper(self) -> bool:
         return (self.reached_goal and self.plans == self.expected_plans
@@ -149,6 +155,7 @@ class CaseResult:
                 "plans": self.plans, "actions": self.actions, "taught": self.taught,
                 "reached_goal": self.reached_goal, "verdict": self.verdict,
                 "reason": self.reason, "paper_plans": self.expected_plans,
+                "done_early": self.done_early,
                 "matches_paper": self.matches_paper, "seconds": round(self.seconds, 2),
                 "files": self.files}
 
@@ -171,6 +178,8 @@ class DemoReport:
         rows = [("case", "observed", "plans", "outcome")]
         for c in self.cases:
             plans = " | ".join(" ".join(p) or "-" for p in c.plans)
+            if c.done_early:
+                plans += " | (nothing left to do)"
             outcome = c.verdict + (", taught" if c.taught else "")
             if not c.matches_paper:
                 outcome += "  (NOT the paper's: expected " + " | ".join(
@@ -278,7 +287,13 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
         run_net = net
         if case.extended:
             if extended is None:
-                raise InputError(f"case {case.name} needs the net extended by vi-b-teach")
+                results.append(CaseResult(
+                    case=case, observed=[], plans=[], actions=[], taught=False,
+                    reached_goal=False, verdict="not run",
+                    reason="it needs the net extended by vi-b-teach, which learned nothing",
+                    seconds=0.0, expected_plans=[list(p) for p in case.paper_plans],
+                    expected_actions=list(case.paper_actions)))
+                continue
             run_net = extended
         data = {"perturbations": list(case.perturbations)}
         perturb_file = out / "perturb" / f"{case.name}.yaml"
@@ -287,9 +302,11 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
         plan: PerturbationPlan = perturbations_from_data(data, str(perturb_file))
         log = RunLog(out / "runs" / f"{case.name}.jsonl")
         video = out / "runs" / f"{case.name}.mp4" if (videos and case.video) else None
+        if video is not None:
+            video.unlink(missing_ok=True)
         script = load_script(files["fix-green"]) if case.teach else None
         say(f"demo: case {case.name}: {case.title}")
-        with SimWorld(scene, sense=sense, seed=seed_used, video=video,
+        with SimWorld(scene, sense=sense, seed=seed_used, video=video, video_every=VIDEO_EVERY,
                       teach_dir=out / "recordings" / f"{case.name}-lesson") as world:
             result = execute(
                 run_net, world, on_unknown=(lambda s, script=script: script) if script else None,
@@ -324,7 +341,8 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
             actions=result.actions, taught=result.taught, reached_goal=result.reached_goal,
             verdict=result.verdict, reason=result.reason, seconds=time.monotonic() - t,
             expected_plans=[fill(p) for p in case.paper_plans],
-            expected_actions=fill(case.paper_actions), files=case_files))
+            expected_actions=fill(case.paper_actions), files=case_files,
+            done_early=any(e.get("plan") == [] for e in result.errors)))
         stages[case.name] = time.monotonic() - t
     summary = {"places": net.n_places, "transitions": net.n_transitions,
                "initial": format_marking(net, net.initial),

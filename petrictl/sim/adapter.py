@@ -13,7 +13,8 @@ first shows the robot the situation), and the person then performs the same reco
 in the run's world, so the run goes on from the corrected world.
 
 With ``video`` every simulated frame of the run (robot, person, settling) is rendered and
-written; without it nothing is rendered except the camera images the robot looks at.
+written (every ``video_every``-th frame, at the matching lower frame rate, to save time);
+without it nothing is rendered except the camera images the robot looks at.
 """
 
 from __future__ import annotations
@@ -58,7 +59,7 @@ class SimWorld:
     def __init__(self, scene: Scene, *, sense: str = "camera", seed: int | None = None,
                  gui: bool = False, video: str | os.PathLike[str] | None = None,
                  teach_dir: str | os.PathLike[str] | None = None,
-                 teach_source: str = "video"):
+                 video_every: int = 1):
         from petrictl.sim.person import Person
         from petrictl.sim.robot import Robot
         from petrictl.sim.world import World
@@ -72,7 +73,7 @@ class SimWorld:
         self.robot = Robot(self.world)
         self.person = Person(self.world)
         self.teach_dir = None if teach_dir is None else Path(teach_dir)
-        self.teach_source = teach_source
+        self.video_every = max(1, int(video_every))
         self.lessons: list[str] = []
         self._previous: dict[str, ObjectState | None] | None = None
         self._video = None
@@ -81,7 +82,8 @@ class SimWorld:
             from petrictl.sim.video import VideoWriter
 
             cam = scene.camera
-            self._video = VideoWriter(video, cam.width, cam.height, cam.fps)
+            self._video = VideoWriter(video, cam.width, cam.height,
+                                      cam.fps / self.video_every)
             self._frame()
 
     # ----- lifecycle ----------------------------------------------------------------------
@@ -99,7 +101,7 @@ class SimWorld:
         self.world.close()
 
     def _frame(self, _k: int | None = None) -> None:
-        if self._video is not None:
+        if self._video is not None and self.frames % self.video_every == 0:
             rgb, _depth, _seg = self.world.render()
             self._video.write(rgb)
         self.frames += 1
