@@ -50,6 +50,7 @@ from xml.sax.saxutils import escape, quoteattr
 
 import defusedxml
 import defusedxml.ElementTree as SafeET
+import numpy as np
 
 from petrictl.errors import FormatError
 from petrictl.fsutil import atomic_write, read_bytes_capped
@@ -613,10 +614,8 @@ def dump_pnml(net: Net) -> str:
     k = 0
     for ti, t in enumerate(net.transitions):
         for direction, matrix in (("in", net.pre), ("out", net.post)):
-            for pi in range(net.n_places):
+            for pi in np.flatnonzero(matrix[ti]):
                 w = int(matrix[ti, pi])
-                if not w:
-                    continue
                 k += 1
                 p = net.places[pi]
                 src, dst = ((node_xml[p.id], node_xml[t.id]) if direction == "in"
