@@ -228,6 +228,20 @@ def test_empty_and_self_closing_blocks_are_kept() -> None:
                       '<toolspecific tool="p" version="1" ></toolspecific>')
 
 
+def test_latin1_documents_and_empty_inscriptions() -> None:
+    text = (f'<?xml version="1.0" encoding="ISO-8859-1"?><pnml xmlns="{NS}"><net id="n" '
+            f'type="{PTNET_TYPE}"><page id="g"><place id="a"><name><text>caf\xe9</text></name>'
+            f'<toolspecific tool="x" version="1"><v>\xfc</v></toolspecific></place>'
+            f'<transition id="t"/><arc id="e" source="a" target="t"><inscription><text> '
+            f'</text></inscription></arc></page></net></pnml>').encode("latin-1")
+    net = parse_pnml(text)
+    assert net.place("a").name == "caf\xe9"
+    assert net.place("a").toolspecific == ('<toolspecific tool="x" version="1"><v>\xfc</v>'
+                                           '</toolspecific>',)
+    assert net.preset("t") == {"a": 1}
+    assert parse_pnml(dump_pnml(net).encode()).same_as(net)
+
+
 def test_arc_type_normal_is_accepted() -> None:
     body = ('<place id="a"/><transition id="t"/><arc id="e" source="a" target="t" '
             'type="normal"/><arc id="f" source="t" target="a"><type value="normal"/></arc>')

@@ -441,7 +441,7 @@ class _Reader:
         ins = _child(elem, "inscription")
         if ins is not None:
             text = _text_of(ins)
-            if text is not None:
+            if text:  # an empty inscription is the default weight, as a missing one
                 weight = text
         src = self.resolve(src, elem, nodes)
         dst = self.resolve(dst, elem, nodes)
