@@ -282,6 +282,8 @@ def draw_net(net: Net, path: str | os.PathLike[str], *,
         raise InputError(f"net {net.name!r} has {n} nodes, too many to draw "
                          f"(the limit is {MAX_DRAW_NODES})", source=str(path))
     m = net.initial if marking is None else np.asarray(marking, dtype=np.int64)
+    if m.shape != (n_p,):
+        raise InputError(f"a marking of net {net.name!r} has {n_p} entries, not {m.size}")
     edges: list[tuple[int, int]] = []
     for ti in range(n_t):
         for pi in np.flatnonzero(net.pre[ti]):

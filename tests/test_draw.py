@@ -113,9 +113,17 @@ def test_kinds_are_styled(tmp_path) -> None:
     assert 'style="filled,dashed"' in dot and "#f5a623" in dot and '[label="2"]' in dot
 
 
-def test_bad_extension_is_refused(tmp_path) -> None:
+def test_bad_extension_and_marking_are_refused(tmp_path) -> None:
     with pytest.raises(InputError, match=r"\.jpg"):
         draw_net(blocks3(), tmp_path / "b.jpg")
+    with pytest.raises(InputError, match="has 9 entries, not 2"):
+        draw_net(blocks3(), tmp_path / "b.svg", marking=[1, 0])
+    assert not (tmp_path / "b.svg").exists()
+
+
+def test_an_empty_graph_draws(tmp_path) -> None:
+    assert draw_graph([], [], tmp_path / "e.svg") == {}
+    assert (tmp_path / "e.svg").read_text().startswith("<?xml")
 
 
 # ----- the layered layout --------------------------------------------------------------------
