@@ -18,6 +18,7 @@ Run: ``python benchmarks/plan.py [--repeat 3]``. Exit status 1 when the target i
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import statistics
@@ -123,6 +124,20 @@ def main() -> int:
             finally:
                 plan_mod.NUMPY_LAYER = saved
             print(f"--cover Pout1={cover}  {label:<13} {secs:>7.3f} s  {what}")
+
+        print("\n== in process: plan(by='cost') on Kanban-PT-00004, the first transition "
+              "costing 2")
+        first = dataclasses.replace(net.transitions[0], cost=2.0)
+        costly = dataclasses.replace(net, transitions=(first, *net.transitions[1:]))
+        for cover in (4, 5):
+            t0 = time.perf_counter()
+            try:
+                r = plan_mod.plan(costly, costly.initial, cover={"Pout1": cover}, by="cost")
+                what = f"{r.length} actions, cost {r.cost:g}, explored {r.explored} ({r.method})"
+            except NoPath as exc:
+                what = f"no path, explored {exc.explored}"
+            print(f"--cover Pout1={cover}  {'by cost':<13} {time.perf_counter() - t0:>7.3f} s  "
+                  f"{what}")
 
     print(f"\n== replanning on blocks3 (median of {args.calls} calls, microseconds)")
     net = read_net(BLOCKS)

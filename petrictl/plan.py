@@ -23,7 +23,9 @@ paper's net from ``mu1`` that is ``t1 t2 t3``, and ``all_paths`` adds ``t2 t1 t3
 
 ``by="cost"`` is Dijkstra over :attr:`Transition.cost`, guided (A*) by a consistent
 per-place lower bound; when every choosable transition costs the same it is the
-breadth-first search itself.
+breadth-first search itself. Otherwise the breadth-first search runs first, to the
+shallowest target, so that an unreachable target is refuted at NumPy speed; ``explored``
+then counts the markings both searches expanded.
 
 >>> from petrictl.io import read_net
 >>> net = read_net("nets/blocks3/net.yaml")
@@ -789,8 +791,17 @@ def plan(net: Net, source: Any, target: Any = None, *, cover: Any = None,
             paths, complete = [_first_path(layers, hits[0])], True
         return result(paths, explored, complete, method, seen)
 
+    # Reachability first, with the vectorised breadth-first search: an unreachable target
+    # is then refuted at NumPy speed instead of by a marking-at-a-time cost search.
+    _layers, hits, first_explored, _seen = _bfs(comp, src, tgt, False, budget)
+    if not hits:
+        exc = NoPath(f"target unreachable from this marking: {_all_of(first_explored)}")
+        exc.explored = first_explored  # type: ignore[attr-defined]
+        raise exc
+    del _layers
     paths, complete, explored, seen, _best, method = _dijkstra(comp, src, tgt, all_paths,
                                                               max_paths, budget)
+    explored += first_explored
     if not paths:
         if not complete:  # the search skipped markings the lower bound ruled out
             why = (f"explored {explored} markings; the lower bound rules out every other "
