@@ -435,9 +435,11 @@ def _bfs_numpy(comp: _Compiled, tgt: Target, all_paths: bool, budget: _Budget,
             rank[fresh_u[order]] = np.arange(order.size)
             child = rank[inv.ravel()]
             keep = child >= 0
-            edges = (par[keep], tr[keep], child[keep])
+            edges = (par[keep].astype(np.int32), tr[keep].astype(np.int32),
+                     child[keep].astype(np.int32))  # int32: half the memory
         uniq = uniq[fresh_u]
-        layers.append(_Layer(parent=par[take], trans=tr[take], edges=edges))
+        layers.append(_Layer(parent=par[take].astype(np.int32),
+                             trans=tr[take].astype(np.int32), edges=edges))
         vis = np.insert(vis, np.searchsorted(vis, uniq), uniq)
         fkeys = keys[take]
         frows = packer.unpack(fkeys)
