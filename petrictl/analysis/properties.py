@@ -142,9 +142,16 @@ def liveness(ss: StateSpace) -> Liveness:
     on_cycle[tr[inside]] = True
     n_term = int(terminal.sum())
     in_term = inside & terminal[ls]
-    pairs = np.unique(ls[in_term].astype(np.int64) * max(n_t, 1) + tr[in_term])
-    per_t = np.bincount(pairs % max(n_t, 1), minlength=n_t) if len(pairs) else np.zeros(n_t)
-    live_t = per_t == n_term
+    if n_term == 1:  # the common case (e.g. reversible nets): no pairs to sort
+        t_in = np.bincount(tr[in_term], minlength=n_t) > 0
+        pairs = np.flatnonzero(t_in).astype(np.int64) + int(np.flatnonzero(terminal)[0]) * max(
+            n_t, 1)
+        live_t = t_in
+    else:
+        pairs = np.unique(ls[in_term].astype(np.int64) * max(n_t, 1) + tr[in_term])
+        per_t = (np.bincount(pairs % max(n_t, 1), minlength=n_t) if len(pairs)
+                 else np.zeros(n_t))
+        live_t = per_t == n_term
     levels: dict[str, str] = {}
     not_live: dict[str, list[str]] = {}
     term_ids = np.flatnonzero(terminal)

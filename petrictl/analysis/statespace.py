@@ -300,6 +300,11 @@ class StateSpace:
 
         s = self.n_states()
         data = np.ones(self.n_edges(), dtype=np.int8)
+        if self.n_edges() and bool(np.all(self.src[1:] >= self.src[:-1])):
+            # the explorer emits edges sorted by source: build the rows without a sort
+            indptr = np.zeros(s + 1, dtype=np.int64)
+            np.cumsum(np.bincount(self.src, minlength=s), out=indptr[1:])
+            return csr_matrix((data, self.dst, indptr), shape=(s, s))
         return csr_matrix((data, (self.src, self.dst)), shape=(s, s))
 
     def can_reach(self, targets: np.ndarray) -> np.ndarray:
