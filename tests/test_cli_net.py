@@ -213,6 +213,11 @@ _BAD_FILES = {
     "coloured.pnml": b'<pnml><net id="n" type="http://www.pnml.org/version-2009/grammar/'
                      b'symmetricnet"><page id="g"/></net></pnml>',
     "notype.pnml": b'<pnml><net id="n"><page id="g"/></net></pnml>',
+    "deep.yaml": b"places: " + b"[" * 20000 + b"]" * 20000 + b"\n",
+    "deep.pnml": b'<pnml><net id="n" type="http://www.pnml.org/version-2009/grammar/ptnet">'
+                 b'<page id="g"><place id="a"><toolspecific tool="x" version="1">'
+                 + b"<x>" * 20000 + b"</x>" * 20000
+                 + b"</toolspecific></place></page></net></pnml>",
     "picture.svg": b"<svg/>",
     "noext": b"places: {}\n",
 }

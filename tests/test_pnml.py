@@ -358,6 +358,18 @@ def test_external_dtd_is_not_fetched() -> None:
     assert parse_pnml(text).n_places == 1
 
 
+@pytest.mark.parametrize("depth, ok", [(150, True), (50_000, False)])
+def test_deep_nesting(depth, ok) -> None:
+    """Very deep XML is refused cleanly (the XML library's copying would overflow the stack)."""
+    body = ('<place id="a"><toolspecific tool="x" version="1">' + "<x>" * depth +
+            "</x>" * depth + "</toolspecific></place>")
+    if ok:
+        assert len(parse_pnml(doc(body)).place("a").toolspecific) == 1
+    else:
+        with pytest.raises(FormatError, match="nested more than 200 levels"):
+            parse_pnml(doc(body))
+
+
 def test_size_cap(tmp_path) -> None:
     from petrictl.fsutil import MAX_INPUT_BYTES
 

@@ -91,6 +91,10 @@ _ARC_TYPES_REFUSED = {"inhibitor": "an inhibitor arc", "reset": "a reset arc",
                       "read": "a read (test) arc", "test": "a read (test) arc",
                       "transfer": "a transfer arc"}
 
+#: Deeper documents are refused: real PNML nests about ten levels, and very deep trees
+#: would exhaust the stack of the XML library's copying and serialising code.
+MAX_XML_DEPTH = 200
+
 _NCNAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_.\-]*$")
 
 
@@ -224,18 +228,21 @@ class _Reader:
     # -- refusals ---------------------------------------------------------------------------
     def refuse_unsupported(self, elem: ET.Element, context: str) -> None:
         """Refuse coloured and timed constructs anywhere below ``elem`` (toolspecific aside)."""
-        for child in elem:
-            name = _local(child.tag)
-            if name == "toolspecific":
-                continue
-            what = _COLOURED.get(name) or _TIMED.get(name)
-            if what:
-                raise self.fail(f"{context} has {what} (<{name}>): petrictl reads "
-                                f"place/transition nets only")
-            if name == "type" and _local(elem.tag) == "place":
-                raise self.fail(f"{context} has a <type> (a sort: coloured net): petrictl "
-                                f"reads place/transition nets only")
-            self.refuse_unsupported(child, context)
+        todo = [elem]  # iterative: a deeply nested file must not exhaust the stack
+        while todo:
+            parent = todo.pop()
+            for child in parent:
+                name = _local(child.tag)
+                if name == "toolspecific":
+                    continue
+                what = _COLOURED.get(name) or _TIMED.get(name)
+                if what:
+                    raise self.fail(f"{context} has {what} (<{name}>): petrictl reads "
+                                    f"place/transition nets only")
+                if name == "type" and _local(parent.tag) == "place":
+                    raise self.fail(f"{context} has a <type> (a sort: coloured net): petrictl "
+                                    f"reads place/transition nets only")
+                todo.append(child)
 
     # -- the net ----------------------------------------------------------------------------
     def read(self) -> Net:
@@ -448,6 +455,17 @@ class _Reader:
         b.add_arc(id_map.get(src, src), id_map.get(dst, dst), weight, origin=f"element {aid}")
 
 
+def _too_deep(root: ET.Element, limit: int) -> bool:
+    """True when elements nest deeper than ``limit`` (checked without recursion)."""
+    todo = [(root, 1)]
+    while todo:
+        elem, depth = todo.pop()
+        if depth > limit:
+            return True
+        todo.extend((child, depth + 1) for child in elem)
+    return False
+
+
 def parse_pnml(data: bytes | str, source: str | None = None) -> Net:
     """Parse a net from PNML bytes; ``source`` names the file in messages.
 
@@ -475,7 +493,13 @@ def parse_pnml(data: bytes | str, source: str | None = None) -> Net:
         line = exc.position[0] if getattr(exc, "position", None) else None
         reason = str(exc).split(":")[0]
         raise FormatError(f"XML syntax error: {reason}", source=source, line=line) from None
-    return _Reader(root, source, data).read()
+    if _too_deep(root, MAX_XML_DEPTH):
+        raise FormatError(f"refused: the XML is nested more than {MAX_XML_DEPTH} levels deep",
+                          source=source)
+    try:
+        return _Reader(root, source, data).read()
+    except RecursionError:
+        raise FormatError("refused: the XML is nested too deeply", source=source) from None
 
 
 def read_pnml(path: str | os.PathLike[str]) -> Net:

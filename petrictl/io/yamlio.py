@@ -113,6 +113,8 @@ def load_yaml_with_lines(text: str | bytes, source: str | None = None) -> Any:
         raise FormatError("YAML error: " + " ".join(str(exc).split()), source=source) from None
     except UnicodeDecodeError:
         raise FormatError("not UTF-8 text", source=source) from None
+    except RecursionError:  # PyYAML composes nested collections recursively
+        raise FormatError("refused: the YAML is nested too deeply", source=source) from None
 
 
 def _line_of(container: Any, key: Any) -> int | None:
