@@ -1,0 +1,94 @@
+"""Frames per second of the perception pipeline on a recorded 320×240 video.
+
+Usage::
+
+    python benchmarks/perception.py [RECORDING_DIR] [--scene SCENE] [--repeat N]
+
+Without a recording, one of ``nets/blocks3/demos/red-first.yaml`` is made first (into a
+temporary directory, with ``petrictl record``'s library call). Prints, for the video:
+decode alone, per-frame perception (:func:`observe_frame`, one pass), the whole
+``perceive_recording`` (two passes + segmentation), and the accuracy against the trace
+(share of visible frames within 2 cm on the table plane), so speed and quality are seen
+together. The target is ≥ 100 frames per second for per-frame perception.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("recording", nargs="?", help="a directory from 'petrictl record'")
+    parser.add_argument("--scene", default=str(ROOT / "nets/blocks3/scene.yaml"))
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args()
+
+    from petrictl.learn.perception import Perceiver, perceive_recording
+    from petrictl.learn.recording import read_trace
+    from petrictl.sim.scene import load_scene
+    from petrictl.sim.video import read_frames
+
+    scene = load_scene(args.scene)
+    if args.recording:
+        rec = Path(args.recording)
+    else:
+        from petrictl.sim.recorder import record
+        from petrictl.sim.script import load_script
+
+        rec = Path(tempfile.mkdtemp(prefix="petrictl-bench-")) / "red-first"
+        t = time.perf_counter()
+        record(scene, load_script(ROOT / "nets/blocks3/demos/red-first.yaml"), rec, seed=7)
+        print(f"recorded {rec} in {time.perf_counter() - t:.1f} s", file=sys.stderr)
+
+    t = time.perf_counter()
+    frames = read_frames(rec / "video.mp4")
+    decode = time.perf_counter() - t
+    n = len(frames)
+    h, w = frames[0].shape[:2]
+    print(f"video: {n} frames {w}x{h}; decode {n / decode:.0f} fps")
+
+    per = Perceiver(scene)
+    per.observe(frames[0])  # warm-up (imports)
+    best = float("inf")
+    for _ in range(max(1, args.repeat)):
+        t = time.perf_counter()
+        for f in frames:
+            per.observe(f)
+        best = min(best, time.perf_counter() - t)
+    print(f"observe_frame (segmentation + box fit, one pass): {n / best:.0f} fps "
+          f"({1000 * best / n:.2f} ms/frame, best of {args.repeat})")
+
+    t = time.perf_counter()
+    seen = perceive_recording(rec, scene, source="video")
+    whole = time.perf_counter() - t
+    print(f"perceive_recording (decode + two passes + segmentation): {n / whole:.0f} fps "
+          f"({whole:.2f} s)")
+
+    trace_path = rec / "trace.jsonl"
+    if trace_path.exists():
+        trace = read_trace(trace_path)
+        shares = []
+        for name in scene.object_names:
+            vis = seen.visible[name]
+            err = np.linalg.norm(seen.positions[name][vis, :2] - trace.positions[name][vis, :2],
+                                 axis=1)
+            shares.append(err < 0.02)
+            print(f"  {name}: visible {vis.mean():.0%}, within 2 cm {np.mean(err < 0.02):.1%}, "
+                  f"median error {1000 * np.median(err):.1f} mm")
+        print(f"  all objects: within 2 cm in {np.mean(np.concatenate(shares)):.1%} of the "
+              f"visible object-frames")
+    print(f"segments: {len(seen.segments)}, motions: {len(seen.motions)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
