@@ -72,6 +72,8 @@ LIFTED = 0.02
 BLEED = 0.4
 #: The same for a moving object: mp4v compression eats into moving edges instead.
 BLEED_MOVING = 0.0
+#: A yaw-0 fit better than this (pixels RMS) is not tried with turned starts.
+YAW_SKIP_RMS = 0.6
 
 
 @dataclass(frozen=True)
@@ -211,8 +213,8 @@ class Perceiver:
         return self.scene.camera.unproject_to_plane(u, v, z)
 
     # ----- segmentation -----------------------------------------------------------------
-    def masks(self, rgb: np.ndarray) -> dict[str, np.ndarray]:
-        """The cleaned binary mask (uint8 0/1) of every object."""
+    def pixels(self, rgb: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Every object's cleaned blob as pixel coordinates ``(us, vs)`` (full image)."""
         import cv2
 
         hsv = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2HSV)
@@ -221,16 +223,29 @@ class Perceiver:
             mask = cv2.inRange(hsv, ranges[0][0], ranges[0][1])
             for lo, hi in ranges[1:]:
                 mask |= cv2.inRange(hsv, lo, hi)
-            n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
-            if n <= 1:
-                out[name] = np.zeros(mask.shape, np.uint8)
+            rows = np.flatnonzero(mask.any(axis=1))
+            if len(rows) == 0:
+                out[name] = (np.zeros(0, np.intp), np.zeros(0, np.intp))
                 continue
+            cols = np.flatnonzero(mask[rows[0]:rows[-1] + 1].any(axis=0))
+            r0, c0 = int(rows[0]), int(cols[0])
+            crop = np.ascontiguousarray(mask[r0:int(rows[-1]) + 1, c0:int(cols[-1]) + 1])
+            n, labels, stats, _ = cv2.connectedComponentsWithStats(crop, connectivity=8)
             areas = stats[1:, cv2.CC_STAT_AREA]
             keep = np.flatnonzero(areas >= max(3, 0.2 * areas.max())) + 1
-            if len(keep) == n - 1:
-                out[name] = (mask > 0).astype(np.uint8)
-            else:
-                out[name] = np.isin(labels, keep).astype(np.uint8)
+            if len(keep) < n - 1:
+                crop = np.isin(labels, keep)
+            vs, us = np.nonzero(crop)
+            out[name] = (us + c0, vs + r0)
+        return out
+
+    def masks(self, rgb: np.ndarray) -> dict[str, np.ndarray]:
+        """The cleaned binary mask (uint8 0/1) of every object."""
+        out = {}
+        for name, (us, vs) in self.pixels(rgb).items():
+            mask = np.zeros((rgb.shape[0], rgb.shape[1]), np.uint8)
+            mask[vs, us] = 1
+            out[name] = mask
         return out
 
     # ----- fitting ----------------------------------------------------------------------
@@ -250,6 +265,8 @@ class Perceiver:
         best = None
         starts = [0.0, math.radians(12), -math.radians(12)] if fit_yaw else [0.0]
         for yaw0 in starts:
+            if best is not None and best[2] < YAW_SKIP_RMS:
+                break  # the unturned fit already explains the blob
             p = np.array(params, float)
             if fit_yaw:
                 p[yaw_index] = yaw0
@@ -290,8 +307,12 @@ class Perceiver:
         centres = np.stack([sets[:, 0], sets[:, 1],
                             sets[:, 2] if free_z else np.full(len(sets), z_fixed)], axis=1)
         yaws = sets[:, -1] if fit_yaw else np.zeros(len(sets))
-        corners = np.stack([self._corners(c, size, y) for c, y in zip(centres, yaws,
-                                                                      strict=True)])
+        local = _SIGNS * (size / 2.0)  # (8, 3)
+        cy, sy = np.cos(yaws)[:, None], np.sin(yaws)[:, None]
+        corners = np.empty((len(sets), 8, 3))
+        corners[:, :, 0] = centres[:, 0:1] + cy * local[:, 0] - sy * local[:, 1]
+        corners[:, :, 1] = centres[:, 1:2] + sy * local[:, 0] + cy * local[:, 1]
+        corners[:, :, 2] = centres[:, 2:3] + local[:, 2]
         uv = self._project(corners)
         b = bleed
         pred = np.stack([uv[:, :, 0].min(1) - b, uv[:, :, 0].max(1) + b,
@@ -327,14 +348,14 @@ class Perceiver:
             if depth is not None:
                 depth = cv2.resize(depth, (self.width, self.height),
                                    interpolation=cv2.INTER_NEAREST)
-        masks = self.masks(rgb)
+        found_pixels = self.pixels(rgb)
         names = self.scene.object_names
         blobs: dict[str, Blob | None] = {}
         visible: dict[str, bool] = {}
         pix: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         label = np.full((self.height, self.width), -1, np.int16)
         for i, name in enumerate(names):
-            vs, us = np.nonzero(masks[name])
+            us, vs = found_pixels[name]
             area = len(us)
             if area < max(4.0, VISIBLE_FRACTION * self.expected_area[name]):
                 blobs[name], visible[name] = None, False
@@ -344,7 +365,9 @@ class Perceiver:
             label[vs, us] = i
             contour = None
             if contours:
-                found, _ = cv2.findContours(masks[name], cv2.RETR_EXTERNAL,
+                mask = np.zeros((self.height, self.width), np.uint8)
+                mask[vs, us] = 1
+                found, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL,
                                             cv2.CHAIN_APPROX_SIMPLE)
                 contour = max(found, key=cv2.contourArea) if found else None
             blobs[name] = Blob((float(us.mean()) + 0.5, float(vs.mean()) + 0.5),
