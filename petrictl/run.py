@@ -552,8 +552,7 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
             if covers(m, goal):
                 if pending is not None:
                     pending["plan"] = []
-                raise _Finished(GOAL_REACHED, "the observed marking covers the goal"
-                                if not actions else f"after {len(actions)} action(s)")
+                raise _Finished(GOAL_REACHED, "the observed marking covers the goal")
             if replan_reason is not None:
                 try:
                     new_path, explored = planner(net, m, goal)
