@@ -205,6 +205,7 @@ _BAD_FILES = {
     "bomb.pnml": BILLION_LAUGHS,
     "xxe.pnml": EXTERNAL_ENTITY,
     "garbage.pnml": b"\x00\x01not xml",
+    "encoding.pnml": b'<?xml version="1.0" encoding="no-such-codec"?><pnml/>',
     "empty.pnml": b"",
     "inhibitor.pnml": b'<pnml xmlns="http://www.pnml.org/version-2009/grammar/pnml"><net id="n" '
                       b'type="http://www.pnml.org/version-2009/grammar/ptnet"><page id="g">'

@@ -489,6 +489,9 @@ def parse_pnml(data: bytes | str, source: str | None = None) -> Net:
                           source=source) from None
     except defusedxml.DefusedXmlException as exc:
         raise FormatError(f"refused: unsafe XML ({type(exc).__name__})", source=source) from None
+    except LookupError as exc:  # an <?xml encoding="..."?> Python does not know
+        raise FormatError(f"XML declares an unknown text encoding ({exc})",
+                          source=source) from None
     except ET.ParseError as exc:
         line = exc.position[0] if getattr(exc, "position", None) else None
         reason = str(exc).split(":")[0]
