@@ -111,6 +111,7 @@ def main() -> int:
     commands = [c for c in args.commands.split(",") if c]
     failures: list[str] = []
     ours: dict[str, float] = {}
+    engine: dict[str, float] = {}
     with tempfile.TemporaryDirectory() as d:
         nets = make_nets(Path(d), args.max_n)
         print(f"{'net':<9} {'command':<6} {'exit':>4} {'markings':>10} {'edges':>11} "
@@ -132,6 +133,7 @@ def main() -> int:
                     checks.append("figures ok" if got == PUBLISHED[name] else
                                   f"FIGURES {got} != {PUBLISHED[name]}")
                     ours[name] = wall
+                    engine[name] = float(data.get("seconds") or 0.0)
                 elif cmd == "live":
                     ok = data.get("live") is True and data.get("reversible") is True
                     checks.append("live+reversible" if ok else "NOT LIVE?")
@@ -160,7 +162,7 @@ def main() -> int:
         else:
             print(f"\npm4py reachability graph ({py}), same nets:")
             print(f"{'net':<9} {'markings':>10} {'edges':>11} {'pm4py s':>9} "
-                  f"{'petrictl s':>10} {'ratio':>8}")
+                  f"{'petrictl s':>10} {'ratio':>8} {'engine s':>9} {'ratio':>8}")
             for name in ("Kanban-2", "FMS-2", "Kanban-3"):
                 if name not in nets or name not in ours:
                     continue
@@ -170,10 +172,21 @@ def main() -> int:
                     print(f"{name:<9} pm4py failed or timed out (exit {code}, {wall:.0f} s)")
                     continue
                 r = json.loads(out.strip().splitlines()[-1])
+                ratio = r["seconds"] / ours[name]
+                eng = engine[name] or 1e-9
+                note = ""
+                if name == "Kanban-3":
+                    note = "  target >= 100x " + ("MET" if ratio >= 100 else "MISSED")
+                    if ratio < 100:
+                        failures.append(f"Kanban-3 vs pm4py: only {ratio:.0f}x")
+                same = (r["states"], r["edges"]) == PUBLISHED[name][:2]
                 print(f"{name:<9} {r['states']:>10} {r['edges']:>11} {r['seconds']:>9.2f} "
-                      f"{ours[name]:>10.2f} {r['seconds'] / ours[name]:>7.0f}x", flush=True)
-            print("(pm4py seconds: its graph construction alone; petrictl seconds: the whole "
-                  "`petrictl reach` process, start-up included)")
+                      f"{ours[name]:>10.2f} {ratio:>7.0f}x {eng:>9.3f} "
+                      f"{r['seconds'] / eng:>7.0f}x{note}"
+                      + ("" if same else "  (pm4py's figures differ)"), flush=True)
+            print("(pm4py s: its graph construction alone; petrictl s: the whole `petrictl "
+                  "reach` process, start-up and file reading included; engine s: petrictl's "
+                  "exploration alone, as reported in its JSON)")
     if failures:
         print("\nproblems:\n  " + "\n  ".join(failures))
         return 1
