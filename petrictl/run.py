@@ -563,7 +563,7 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
                     continue
                 path = list(new_path)
                 plans.append(list(path))
-                emit("plan", step=state["step"], **{"from": net.marking_dict(m)}, path=path,
+                emit("plan", step=state["step"], **{"from": net.marking_dict(m)}, path=list(path),
                      explored=explored, reason=replan_reason)
                 if pending is not None:
                     pending["plan"] = list(path)

@@ -126,6 +126,7 @@ class RunLog:
     def __init__(self, path: str | os.PathLike[str] | None = None):
         self.path = None if path is None else Path(path)
         self.events: list[dict[str, Any]] = []
+        self._lines: list[str] = []
         self._t0 = time.monotonic()
 
     def __call__(self, event: Mapping[str, Any]) -> None:
@@ -135,15 +136,18 @@ class RunLog:
         """Add an event (``event`` key required); flushes after actions and verdicts."""
         record = {"v": RUNLOG_VERSION, "seq": len(self.events),
                   "t": round(time.monotonic() - self._t0, 4), **event}
+        # snapshot now: the caller may change its lists and dicts afterwards
+        line = json.dumps(record, default=_plain)
+        record = json.loads(line)
         self.events.append(record)
+        self._lines.append(line + "\n")
         if record.get("event") in ("action", "verdict", "learned"):
             self.flush()
         return record
 
     def text(self) -> str:
         """The whole log as JSON lines."""
-        return "".join(json.dumps(e, default=_plain, sort_keys=False) + "\n"
-                       for e in self.events)
+        return "".join(self._lines)
 
     def flush(self) -> None:
         """Rewrite the file with every event so far (no-op without a path)."""

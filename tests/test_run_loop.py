@@ -340,6 +340,8 @@ def test_every_event_follows_the_log_schema(tmp_path):
     assert [validate_event(e) for e in events] == [[]] * len(events)
     assert [e["seq"] for e in events] == list(range(len(events)))
     assert events[0]["seed"] == 3 and events[-1]["reached_goal"] is result.reached_goal
+    # each event is a snapshot: the plan as made, not the list the loop later pops from
+    assert [e["path"] for e in events if e["event"] == "plan"] == result.plans
     kinds = {e["event"] for e in events}
     assert {"start", "observation", "plan", "action", "perturbation", "error", "ask", "teach",
             "learned", "verdict"} <= kinds
