@@ -89,7 +89,7 @@ def test_paper_perturbation_files(fake, name, actions, replan):
     assert data["actions"] == actions
     assert [e["kind"] for e in data["errors"]] == ["known"]
     assert data["errors"][0]["plan"] == replan
-    assert "-> known, replan" in result.stderr
+    assert "-> a known error" in result.stderr
 
 
 def test_log_follows_the_schema(fake, tmp_path):

@@ -58,7 +58,7 @@ class Narrator:
         elif kind == "error":
             if event["kind"] == "known":
                 say(f"  error after {event['after'] or 'the start'}: observed "
-                    f"{event['observed']}, expected {event['expected']} -> known, replan")
+                    f"{event['observed']}, expected {event['expected']} -> a known error")
             else:
                 say(f"  error after {event['after'] or 'the start'}: "
                     f"{event.get('description') or event['observed']} -> unknown")
