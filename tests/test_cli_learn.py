@@ -320,3 +320,17 @@ def test_history_of_a_net_without_one(tmp_path):
     assert r.exit_code == 0 and "no recorded extensions" in r.stdout
     data = json.loads(run("history", net, "--json").stdout)
     assert data["entries"] == [] and data["undoable"] == []
+
+
+def test_recording_of_another_scene_than_the_given_one(tmp_path, traces):
+    other = tmp_path / "wide.yaml"
+    other.write_text(BLOCKS_SCENE.read_text().replace(
+        "L:  {center: [0.50,  0.30], radius: 0.08}", "L:  {center: [0.50,  0.30], radius: 0.10}"))
+    assert load_scene(other).regions["L"].radius == 0.10
+    r = run("learn", traces["red"], "--from", "trace", "--scene", other, "-o",
+            tmp_path / "n.yaml")
+    line = one_error_line(r)
+    assert r.exit_code == 2 and "another scene" in line and "regions" in line
+    r = run("learn", "--extend", BLOCKS_NET, "--failed", "t3", traces["fix"], "--from",
+            "trace", "--scene", other)
+    assert r.exit_code == 2 and "another scene" in one_error_line(r)

@@ -125,8 +125,9 @@ def test_random_smooth_paths(case, new_goal):
     moved = dmp.rollout(path[0], goal, 50)
     assert np.allclose(moved[-1], goal) and np.allclose(moved[0], path[0])
     assert np.all(np.isfinite(moved))
-    # a new goal shifts the path, it does not distort it: the deviation from the demonstration
-    # (resampled) stays within the displacement of the goal plus the fit error
+    # a new goal reshapes the path in proportion to how far the goal moved: on a transport
+    # axis the shape scales by new/old displacement, and the old displacement is at least
+    # half the axis's extent, so the deviation stays within about twice the goal's shift
     ref = dmp.rollout(path[0], path[-1], 50)
     shift = float(np.linalg.norm(goal - path[-1]))
-    assert np.abs(moved - ref).max() <= shift * 1.3 + 0.06 * extent + 0.002
+    assert np.abs(moved - ref).max() <= shift * 2.2 + 0.06 * extent + 0.002

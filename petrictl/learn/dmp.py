@@ -54,6 +54,8 @@ MODEL_TYPE = "dmp"
 MODEL_VERSION = 1
 #: An axis whose demonstrated displacement is at least this share of its extent is scaled.
 TRANSPORT_SHARE = 0.5
+#: The demonstration is resampled to at least this many points for the fit.
+FIT_SAMPLES = 300
 
 
 @dataclass(frozen=True)
@@ -89,8 +91,9 @@ class DMP:
             *, n_basis: int = 40, alpha_z: float = 25.0, alpha_x: float = 4.0) -> DMP:
         """Fit a DMP to a demonstrated ``path`` (N x dims) sampled at ``times`` (N,).
 
-        Velocities and accelerations come from finite differences on the (possibly uneven)
-        time stamps. Raises InputError for too short, non-finite or non-increasing input.
+        Velocities and accelerations come from a clamped cubic spline through the samples
+        (the time stamps may be uneven). Raises InputError for too short, non-finite or
+        non-increasing input.
         """
         t = np.asarray(times, dtype=float).reshape(-1)
         y = np.asarray(path, dtype=float)
@@ -106,11 +109,18 @@ class DMP:
             raise InputError("motion time stamps must increase strictly")
         if n_basis < 2:
             raise InputError("a DMP needs at least 2 basis functions")
+        from scipy.interpolate import CubicSpline
+
         t = t - t[0]
         tau = float(t[-1])
         beta_z = alpha_z / 4.0  # critically damped
-        yd = np.gradient(y, t, axis=0)
-        ydd = np.gradient(yd, t, axis=0)
+        extent = np.ptp(y, axis=0)
+        # velocities and accelerations from a clamped cubic spline (the demonstration starts
+        # and ends at rest) on a fine grid: finite differences of a coarse sampling
+        # underestimate the acceleration peaks and so the forcing term
+        spline = CubicSpline(t, y, axis=0, bc_type="clamped")
+        t = np.linspace(0.0, tau, max(FIT_SAMPLES, len(t)))
+        y, yd, ydd = spline(t), spline(t, 1), spline(t, 2)
         x = np.exp(-alpha_x * t / tau)
         centers, widths = cls._basis(n_basis, alpha_x)
         y0, g = y[0].copy(), y[-1].copy()
@@ -123,7 +133,7 @@ class DMP:
         den = (psi * (s[:, None] ** 2)).sum(axis=0)  # (B,)
         weights = (num / np.maximum(den, 1e-12)[:, None]).T  # (dims, B)
         return cls(weights=weights, centers=centers, widths=widths, tau=tau, y0=y0, goal=g,
-                   extent=np.ptp(y, axis=0), alpha_z=float(alpha_z), beta_z=float(beta_z),
+                   extent=extent, alpha_z=float(alpha_z), beta_z=float(beta_z),
                    alpha_x=float(alpha_x))
 
     @staticmethod

@@ -402,37 +402,60 @@ def open_recording(given: str | os.PathLike[str], objects: Sequence[str], *,
     return RecordingRef(given=str(given), path=target, source=kind, meta=meta)
 
 
-_SCENE_KEYS = ("name", "objects", "regions")
+_SCENE_KEYS = ("objects", "regions")
 
 
-def _scene_key(meta: Mapping[str, Any] | None) -> dict[str, Any] | None:
-    data = (meta or {}).get("scene")
-    if not isinstance(data, Mapping):
+def _scene_key(scene_data: Any, *, camera: bool = False) -> dict[str, Any] | None:
+    """What makes two scenes the same for learning: the objects' colours and sizes and the
+    regions (and, for video, the camera); names, masses and start placements aside."""
+    if not isinstance(scene_data, Mapping):
         return None
-    out = {k: data.get(k) for k in _SCENE_KEYS}
-    objs = out.get("objects")
-    if isinstance(objs, Mapping):  # start placements belong to the script, not the scene's kind
-        out["objects"] = {n: {k: v for k, v in (d or {}).items() if k != "start"}
-                          for n, d in objs.items()}
+    out: dict[str, Any] = {}
+    objs = scene_data.get("objects")
+    out["objects"] = ({n: {k: (d or {}).get(k) for k in ("colour", "size")}
+                       for n, d in objs.items()} if isinstance(objs, Mapping) else objs)
+    out["regions"] = scene_data.get("regions")
+    if camera:
+        out["camera"] = scene_data.get("camera")
     return out
 
 
-def check_same_scene(refs: Sequence[RecordingRef]) -> None:
-    """InputError when two recordings were made in different scenes (per their metadata)."""
+def _differs(a: Mapping[str, Any], b: Mapping[str, Any]) -> str:
+    return ", ".join(sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k)))
+
+
+def check_same_scene(refs: Sequence[RecordingRef], scene: Any = None, *,
+                     scene_label: str | None = None) -> None:
+    """InputError when two recordings were made in different scenes (per their metadata),
+    or a recording in another scene than ``scene`` (objects, regions; camera for video)."""
     first: RecordingRef | None = None
     for ref in refs:
-        key = _scene_key(ref.meta)
+        key = _scene_key((ref.meta or {}).get("scene"))
         if key is None:
             continue
         if first is None:
             first = ref
             continue
-        other = _scene_key(first.meta)
+        other = _scene_key((first.meta or {}).get("scene"))
         if key != other:
-            diff = sorted(k for k in _SCENE_KEYS if key.get(k) != (other or {}).get(k))
             raise InputError(f"recordings {first.given} and {ref.given} are of different "
-                             f"scenes (their {', '.join(diff)} differ); learn one net per "
-                             f"scene", source=ref.given)
+                             f"scenes (their {_differs(key, other or {})} differ); learn one "
+                             f"net per scene", source=ref.given)
+    if scene is None:
+        return
+    from petrictl.sim.scene import scene_to_data
+
+    given = scene_to_data(scene)
+    for ref in refs:
+        video = ref.source == "video"
+        key = _scene_key((ref.meta or {}).get("scene"), camera=video)
+        if key is None:
+            continue
+        want = _scene_key(given, camera=video)
+        if key != want:
+            raise InputError(f"the recording was made in another scene than "
+                             f"{scene_label or scene.source or scene.name} (their "
+                             f"{_differs(key, want or {})} differ)", source=ref.given)
 
 
 def perceive(ref: RecordingRef, scene: Any) -> Any:
@@ -468,7 +491,7 @@ def learn_net(recordings: Sequence[str | os.PathLike[str]], scene: Any, *,
         raise InputError("no recordings given")
     objects = list(scene.object_names)
     refs = [open_recording(r, objects, source=source) for r in recordings]
-    check_same_scene(refs)
+    check_same_scene(refs, scene)
     perceptions = []
     for ref in refs:
         if progress:

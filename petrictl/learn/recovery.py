@@ -245,11 +245,12 @@ def extend_net(net: Net, failed: str, recording: str | os.PathLike[str] | Any, s
                source: str = "video") -> Extension:
     """Perceive a recovery recording (a path, see :func:`petrictl.learn.induction.open_recording`,
     or a perception result) and build the extension for the failed action ``failed``."""
-    from petrictl.learn.induction import open_recording, perceive
+    from petrictl.learn.induction import check_same_scene, open_recording, perceive
 
     objects = list(scene.object_names)
     if isinstance(recording, str | os.PathLike):
         ref = open_recording(recording, objects, source=source)
+        check_same_scene([ref], scene)
         perception = perceive(ref, scene)
         label = ref.given
     else:
