@@ -180,3 +180,27 @@ def test_recording_errors(tmp_path: Path, recording_red_first: Path) -> None:  #
     (rec / "meta.json").write_text("{not json")
     with pytest.raises(InputError, match="corrupt metadata"):
         open_recording(rec)
+
+
+def test_observe_world_camera_agrees_with_truth() -> None:
+    """The executor's view: the live camera (RGB + depth) and the simulator's truth give
+    the same states, for the paper's start and for the misaligned bar of VI-B."""
+    from petrictl.learn.perception import observe_world
+    from petrictl.sim.scene import Placement
+    from petrictl.sim.world import World
+
+    with World(SCENE, seed=7) as world:
+        truth = observe_world(world, SCENE, sense="truth")
+        assert set(truth.values()) == {ObjectState("red", "R", ("green",)),
+                                       ObjectState("green", "R", (), ("red",)),
+                                       ObjectState("blue", "L")}
+        assert observe_world(world, SCENE, sense="camera") == truth
+        world.place_object("red", Placement("CR"))
+        world.place_object("blue", Placement("CL"))
+        world.place_object("green", Placement("CR", ("red",), yaw=15.0))
+        world.settle(480)
+        truth = observe_world(world, SCENE, sense="truth")
+        assert dict(truth["green"].attrs).get("pose") == "turned"  # type: ignore[union-attr]
+        assert observe_world(world, SCENE, sense="camera") == truth
+        with pytest.raises(ValueError):
+            observe_world(world, SCENE, sense="smell")
