@@ -24,10 +24,12 @@ matplotlib is imported only when a picture is drawn (with the Agg/SVG canvases o
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import textwrap
 from collections.abc import Hashable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -36,7 +38,7 @@ import numpy as np
 from petrictl.errors import InputError
 from petrictl.net import Net
 
-__all__ = ["draw_graph", "draw_net", "layered_layout"]
+__all__ = ["Layout", "draw_graph", "draw_net", "layered_layout", "sugiyama"]
 
 #: Fill colours by transition kind.
 KIND_FILL = {"action": "#d9d9d9", "recovery": "#f5a623", "outcome": "#ffffff"}
@@ -69,23 +71,57 @@ def _break_cycles(n: int, succ: list[list[int]], roots: Sequence[int]) -> set[tu
     return back
 
 
-def layered_layout(n: int, edges: Sequence[tuple[int, int]],
-                   roots: Sequence[int] = ()) -> tuple[list[int], list[list[int]]]:
-    """A deterministic layered layout of a directed graph on nodes ``0..n-1``.
+@dataclass
+class Layout:
+    """A layered layout: real nodes ``0..n-1`` plus virtual nodes ``n..`` on long edges.
 
-    Returns ``(layer, layers)``: the layer of each node and, for each layer, its nodes in
-    drawing order. Cycles are broken by DFS back edges (search from ``roots`` first); layers
-    are longest paths in the acyclic rest; orders come from four barycentre sweeps.
-
-    >>> layered_layout(4, [(0, 1), (1, 2), (2, 0), (0, 3)], roots=[0])[0]
-    [0, 1, 2, 1]
+    ``layer[v]`` is the layer of node ``v`` (virtual ones included), ``layers`` the nodes of
+    each layer in drawing order, and ``chains[k]`` the nodes that the k-th input edge passes
+    through, from its source to its target (just ``[u, v]`` for an edge between neighbouring
+    layers; None for a self-loop).
     """
-    succ: list[list[int]] = [[] for _ in range(n)]
+
+    n: int
+    layer: list[int]
+    layers: list[list[int]]
+    chains: list[list[int] | None]
+
+    @property
+    def size(self) -> int:
+        """Number of nodes, virtual ones included."""
+        return len(self.layer)
+
+
+def sugiyama(n: int, edges: Sequence[tuple[int, int]], roots: Sequence[int] = ()) -> Layout:
+    """A deterministic layered ("Sugiyama") layout of a directed graph on nodes ``0..n-1``.
+
+    1. Edges into ``roots`` are turned around, so the roots start the first layer; the
+       remaining cycles are broken by turning around the back edges of a depth-first search
+       from ``roots`` (then every other node, in order). The result is acyclic.
+    2. Each node's layer is its longest path from a source in that acyclic graph, so every
+       edge joins different layers (only an edge between two roots may stay in one).
+    3. Edges across several layers get a virtual node in each layer between.
+    4. The order within layers comes from four barycentre sweeps, ties by the input order.
+    """
+    rootset = set(roots)
+    directed: list[tuple[int, int]] = []
+    seen: set[tuple[int, int]] = set()
     for u, v in edges:
-        if u != v and v not in succ[u]:
-            succ[u].append(v)
+        if u == v or (u in rootset and v in rootset):
+            continue
+        a, b = (v, u) if v in rootset else (u, v)
+        if (a, b) not in seen:
+            seen.add((a, b))
+            directed.append((a, b))
+    succ: list[list[int]] = [[] for _ in range(n)]
+    for a, b in directed:
+        succ[a].append(b)
     back = _break_cycles(n, succ, roots)
-    dag_succ = [[w for w in succ[v] if (v, w) not in back] for v in range(n)]
+    dag_succ: list[list[int]] = [[] for _ in range(n)]
+    for a, b in directed:  # input order, for determinism
+        x, y = (b, a) if (a, b) in back else (a, b)
+        if y not in dag_succ[x]:
+            dag_succ[x].append(y)
     indeg = [0] * n
     for v in range(n):
         for w in dag_succ[v]:
@@ -106,12 +142,33 @@ def layered_layout(n: int, edges: Sequence[tuple[int, int]],
     for v in ready:  # topological order: a stable first ordering
         layers[layer[v]].append(v)
 
+    # virtual nodes: one per layer crossed, shared by the edges of one pair of nodes
     neighbours: list[list[int]] = [[] for _ in range(n)]
+    spans: dict[tuple[int, int], list[int]] = {}
+    chains: list[list[int] | None] = []
     for u, v in edges:
-        if u != v:
-            neighbours[u].append(v)
-            neighbours[v].append(u)
-    pos = [0.0] * n
+        if u == v:
+            chains.append(None)
+            continue
+        lo, hi = (u, v) if layer[u] <= layer[v] else (v, u)
+        key = (lo, hi)
+        if key not in spans:
+            path = [lo]
+            for li in range(layer[lo] + 1, layer[hi]):
+                vid = len(layer)
+                layer.append(li)
+                neighbours.append([])
+                layers[li].append(vid)
+                path.append(vid)
+            path.append(hi)
+            for a, b in itertools.pairwise(path):
+                neighbours[a].append(b)
+                neighbours[b].append(a)
+            spans[key] = path
+        path = spans[key]
+        chains.append(list(path) if lo == u else list(reversed(path)))
+
+    pos = [0.0] * len(layer)
     for row in layers:
         for k, v in enumerate(row):
             pos[v] = float(k)
@@ -120,13 +177,29 @@ def layered_layout(n: int, edges: Sequence[tuple[int, int]],
         ref = -1 if sweep % 2 == 0 else 1
         for li in order:
             row = layers[li]
-            def key(v: int, li: int = li, ref: int = ref) -> tuple[float, float]:
+
+            def key_of(v: int, li: int = li, ref: int = ref) -> tuple[float, float]:
                 near = [pos[w] for w in neighbours[v] if layer[w] == li + ref]
                 return (sum(near) / len(near) if near else pos[v], pos[v])
-            row.sort(key=key)
+
+            row.sort(key=key_of)
             for k, v in enumerate(row):
                 pos[v] = float(k)
-    return layer, layers
+    return Layout(n=n, layer=layer, layers=layers, chains=chains)
+
+
+def layered_layout(n: int, edges: Sequence[tuple[int, int]],
+                   roots: Sequence[int] = ()) -> tuple[list[int], list[list[int]]]:
+    """The layers of :func:`sugiyama` for the real nodes only.
+
+    Returns ``(layer, layers)``: the layer of each node ``0..n-1`` and, for each layer, its
+    nodes in drawing order.
+
+    >>> layered_layout(4, [(0, 1), (1, 2), (2, 0), (0, 3)], roots=[0])[0]
+    [0, 1, 2, 1]
+    """
+    lay = sugiyama(n, edges, roots)
+    return lay.layer[:n], [[v for v in row if v < n] for row in lay.layers]
 
 
 def _coordinates(layers: list[list[int]], n: int, along: list[float], across: list[float],
@@ -241,10 +314,46 @@ def _arrow(ax: Any, p: np.ndarray, q: np.ndarray, sp: tuple[str, float, float],
                 bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.8})
 
 
-def _bend(p: np.ndarray, q: np.ndarray, clearance: float = 0.6) -> float:
-    """The ``arc3`` curvature that lifts an arc's middle ``clearance`` off the straight line."""
-    length = float(np.hypot(*(q - p)))
-    return min(0.5, 2 * clearance / length) if length > 1e-9 else 0.0
+def _chain_arrow(ax: Any, points: np.ndarray, sp: tuple[str, float, float],
+                 sq: tuple[str, float, float], *, offset: float = 0.0, color: str = "#333333",
+                 lw: float = 0.9, style: str = "-", gid: str | None = None,
+                 label: str | None = None, label_color: str = "#000000",
+                 fontsize: float = 7) -> None:
+    """An arrow along a smooth curve through the virtual nodes of a long edge.
+
+    ``points`` runs from the source's centre through the virtual nodes to the target's
+    centre; ``offset`` shifts the inner points sideways (to keep two opposite edges apart).
+    """
+    from matplotlib.patches import FancyArrowPatch
+    from matplotlib.path import Path as MplPath
+
+    pts = [np.asarray(p, dtype=float) for p in points]
+    d = pts[-1] - pts[0]
+    if offset and float(np.hypot(*d)) > 1e-9:
+        normal = np.array([-d[1], d[0]]) / float(np.hypot(*d))
+        pts = [pts[0], *[p + normal * offset for p in pts[1:-1]], pts[-1]]
+    first, last = pts[1] - pts[0], pts[-1] - pts[-2]
+    u0 = first / max(float(np.hypot(*first)), 1e-9)
+    u1 = last / max(float(np.hypot(*last)), 1e-9)
+    a = pts[0] + u0 * _clip(pts[0], u0, sp)
+    b = pts[-1] - u1 * _clip(pts[-1], u1, sq)
+    seq = [a, *pts[1:-1], b]
+    verts = [tuple(a)]
+    codes = [MplPath.MOVETO]
+    for i in range(1, len(seq) - 1):
+        end = seq[i + 1] if i == len(seq) - 2 else (seq[i] + seq[i + 1]) / 2
+        verts += [tuple(seq[i]), tuple(end)]
+        codes += [MplPath.CURVE3, MplPath.CURVE3]
+    patch = FancyArrowPatch(path=MplPath(verts, codes), arrowstyle="-|>", mutation_scale=9,
+                            color=color, lw=lw, linestyle=style, zorder=1)
+    if gid:
+        patch.set_gid(gid)
+    ax.add_patch(patch)
+    if label:
+        mid = seq[len(seq) // 2]
+        ax.text(mid[0], mid[1] + 0.12, label, ha="center", va="center", fontsize=fontsize,
+                color=label_color, zorder=4,
+                bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.8})
 
 
 def _wrap(text: str, width: int = 18) -> str:
@@ -291,11 +400,12 @@ def draw_net(net: Net, path: str | os.PathLike[str], *,
         for pi in np.flatnonzero(net.post[ti]):
             edges.append((n_p + ti, int(pi)))
     roots = [int(i) for i in np.flatnonzero(m)]
-    layer, layers = layered_layout(n, edges, roots)
+    lay = sugiyama(n, edges, roots)
     r, hw, hh = 0.32, 0.22, 0.32
-    along = [1.9] * n
-    across = [1.7] * n
-    xy = _coordinates(layers, n, along, across, "LR")
+    extra = lay.size - n
+    along = [1.9] * n + [0.0] * extra
+    across = [1.7] * n + [0.6] * extra
+    xy = _coordinates(lay.layers, lay.size, along, across, "LR")
 
     import matplotlib
     from matplotlib.patches import Circle, Rectangle
@@ -305,20 +415,21 @@ def draw_net(net: Net, path: str | os.PathLike[str], *,
         shapes: list[tuple[str, float, float]] = [("circle", r, r)] * n_p + [
             ("box", hw, hh)] * n_t
         pairs = set(edges)
-        for u, v in edges:
-            rad = 0.0
-            if (v, u) in pairs:
-                rad = 0.25
-            elif abs(layer[v] - layer[u]) != 1:
-                rad = _bend(xy[u], xy[v])  # a long or backward arc: around the nodes between
+        for k, (u, v) in enumerate(edges):
             if u < n_p:
                 w = int(net.pre[v - n_p, u])
                 gid = f"arc-{net.places[u].id}-{net.transitions[v - n_p].id}"
             else:
                 w = int(net.post[u - n_p, v])
                 gid = f"arc-{net.transitions[u - n_p].id}-{net.places[v].id}"
-            _arrow(ax, xy[u], xy[v], shapes[u], shapes[v], rad=rad, gid=gid,
-                   label=str(w) if w > 1 else None)
+            chain = lay.chains[k] or [u, v]
+            label = str(w) if w > 1 else None
+            if len(chain) > 2:
+                _chain_arrow(ax, xy[chain], shapes[u], shapes[v], gid=gid, label=label,
+                             offset=0.15 if (v, u) in pairs else 0.0)
+            else:
+                _arrow(ax, xy[u], xy[v], shapes[u], shapes[v], gid=gid, label=label,
+                       rad=0.25 if (v, u) in pairs else 0.0)
         for i, p in enumerate(net.places):
             cx, cy = xy[i]
             circle = Circle((cx, cy), r, fc="white", ec="black", lw=1.2, zorder=2)
@@ -443,15 +554,18 @@ def draw_graph(nodes: Sequence[Hashable], edges: Sequence[tuple[Any, ...]],
         xy = np.array([(radius * math.sin(2 * math.pi * k / max(n, 1)),
                         radius * math.cos(2 * math.pi * k / max(n, 1))) for k in range(n)])
         xy = xy.reshape(n, 2)
+        chains = None
     else:
-        layer, layers = layered_layout(n, pairs, [0] if n else [])
+        lay = sugiyama(n, pairs, [0] if n else [])
+        chains = lay.chains
+        extra = lay.size - n
         if rankdir == "TB":
-            along = [h + 0.9 for h in heights]
-            across = [w + 0.4 for w in widths]
+            along = [h + 0.9 for h in heights] + [0.0] * extra
+            across = [w + 0.4 for w in widths] + [0.5] * extra
         else:
-            along = [w + 1.0 for w in widths]
-            across = [h + 0.5 for h in heights]
-        xy = _coordinates(layers, n, along, across, rankdir)
+            along = [w + 1.0 for w in widths] + [0.0] * extra
+            across = [h + 0.5 for h in heights] + [0.4] * extra
+        xy = _coordinates(lay.layers, lay.size, along, across, rankdir)
 
     def matches(e: tuple[Any, ...], chosen: set[tuple[Any, ...]]) -> bool:
         return tuple(e) in chosen or tuple(e[:2]) in chosen
@@ -491,14 +605,20 @@ def draw_graph(nodes: Sequence[Hashable], edges: Sequence[tuple[Any, ...]],
                 continue
             nth = seen.get((u, v), 0)
             seen[(u, v)] = nth + 1
+            text = None if label is None else str(label)
+            chain = chains[k] if chains is not None else None
+            if chain is not None and len(chain) > 2:
+                offset = 0.2 * nth * (1 if nth % 2 else -1) + (
+                    0.15 if (v, u) in pair_set else 0.0)
+                _chain_arrow(ax, xy[chain], shapes[u], shapes[v], offset=offset, color=color,
+                             lw=lw, style=style, gid=f"edge-{k}", label=text,
+                             label_color=color)
+                continue
             rad = 0.0
             if nth or (v, u) in pair_set:
                 rad = 0.2 * (nth + 1) * (1 if nth % 2 == 0 else -1) if nth else 0.2
-            elif layout != "circular" and abs(layer[v] - layer[u]) != 1:
-                rad = _bend(xy[u], xy[v])  # a long or backward edge: around the nodes between
             _arrow(ax, xy[u], xy[v], shapes[u], shapes[v], rad=rad, color=color, lw=lw,
-                   style=style, gid=f"edge-{k}", label=None if label is None else str(label),
-                   label_color=color)
+                   style=style, gid=f"edge-{k}", label=text, label_color=color)
         for k, v in enumerate(nodes):
             cx, cy = xy[k]
             w, h = widths[k], heights[k]

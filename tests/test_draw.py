@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import re
 import xml.etree.ElementTree as ET
 
@@ -10,7 +11,7 @@ from conftest import blocks3, example, kanban
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from petrictl.draw import draw_graph, draw_net, layered_layout
+from petrictl.draw import draw_graph, draw_net, layered_layout, sugiyama
 from petrictl.errors import InputError
 from petrictl.io.dot import dump_dot, write_dot
 from petrictl.net import NetBuilder
@@ -133,26 +134,54 @@ def test_layout_of_a_cycle_breaks_it_at_the_back_edge() -> None:
     assert layers == [[0], [1], [2], [3]]
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(st.integers(1, 15).flatmap(lambda n: st.tuples(
     st.just(n), st.lists(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1)),
-                         max_size=30))))
+                         max_size=30), st.lists(st.integers(0, n - 1), max_size=2,
+                                                unique=True))))
 def test_layout_is_a_layering(graph) -> None:
-    """Every node gets one slot; no edge stays inside a layer (kept edges go forward, DFS back
-    edges strictly backward); each layer is a longest path; the result is deterministic."""
-    n, edges = graph
-    layer, layers = layered_layout(n, edges, roots=[0])
+    """Every node gets one slot; no edge stays inside a layer (but one between two roots);
+    roots start the first layer; each layer is a longest path; long edges pass through one
+    virtual node per layer; the result is deterministic."""
+    n, edges, roots = graph
+    lay = sugiyama(n, edges, roots)
+    layer, layers = layered_layout(n, edges, roots)
     assert sorted(v for row in layers for v in row) == list(range(n))
-    for li, row in enumerate(layers):
-        assert all(layer[v] == li for v in row)
-    assert all(layer[u] != layer[v] for u, v in edges if u != v)
+    assert sorted(v for row in lay.layers for v in row) == list(range(lay.size))
+    for li, row in enumerate(lay.layers):
+        assert all(lay.layer[v] == li for v in row)
+    assert all(layer[r] == 0 for r in roots)
+    for (u, v), chain in zip(edges, lay.chains, strict=True):
+        if u == v:
+            assert chain is None
+            continue
+        assert chain[0] == u and chain[-1] == v
+        assert all(x >= n for x in chain[1:-1])  # only virtual nodes between
+        if not (u in roots and v in roots):
+            assert layer[u] != layer[v]
+            assert all(abs(lay.layer[a] - lay.layer[b]) == 1
+                       for a, b in itertools.pairwise(chain))
     for v in range(n):
         if layer[v] > 0:
-            assert any(layer[w] == layer[v] - 1 for w, x in edges if x == v)
-    assert layered_layout(n, edges, roots=[0]) == (layer, layers)
+            assert any(layer[w] == layer[v] - 1 for a, b in edges for w in (a, b)
+                       if v in (a, b) and w != v)
+    assert layered_layout(n, edges, roots) == (layer, layers)
     acyclic = [(u, v) for u, v in edges if u < v]
-    lay, _ = layered_layout(n, acyclic)
-    assert all(lay[v] > lay[u] for u, v in acyclic)  # a DAG keeps every edge forward
+    lay2, _ = layered_layout(n, acyclic)
+    assert all(lay2[v] > lay2[u] for u, v in acyclic)  # a DAG keeps every edge forward
+
+
+def test_long_arcs_are_routed_through_the_layers(tmp_path) -> None:
+    """In the work cell, 'ship' feeds 'raw' far back: its arc is a curve, not a straight line
+    through the nodes between."""
+    net = example("classic/workcell")
+    out = tmp_path / "w.svg"
+    pos = draw_net(net, out)
+    assert pos["raw"][0] == pos["slot_free"][0] == pos["robot_idle"][0]  # marked: first column
+    root = ET.parse(out).getroot()
+    groups = {g.get("id"): g for g in root.iter(f"{SVG}g") if g.get("id")}
+    d = groups["arc-ship-raw"].find(f"{SVG}path").get("d")
+    assert d.count(" Q ") + d.count("Q") >= 2  # quadratic pieces through virtual nodes
 
 
 # ----- generic graphs ------------------------------------------------------------------------
