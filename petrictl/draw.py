@@ -7,12 +7,13 @@ transition orange), arcs as arrows with weights above 1 written on them, and lab
 reachability trees, plans).
 
 The layout is computed here, not by Graphviz, so pictures work on a fresh machine: a
-layered ("Sugiyama") layout. Cycles are broken by a depth-first search that starts from the
-marked places (for nets) or the first node (for graphs) and removes its back edges; each
-node's layer is the longest path to it in the remaining acyclic graph; the order within a
-layer comes from a few barycentre sweeps. Every step breaks ties by the input order, so the
-same input gives the same picture, and SVG files are byte-for-byte reproducible (fixed
-``svg.hashsalt``, no date in the metadata).
+layered ("Sugiyama") layout (:func:`sugiyama`). The roots (the marked places of a net, the
+first node of a graph) start the first layer; cycles are broken by turning around the back
+edges of a depth-first search from them; each node's layer is its longest path in the
+acyclic result; edges across several layers pass through virtual nodes and are drawn as
+curves through them; the order within a layer comes from a few barycentre sweeps. Every
+step breaks ties by the input order, so the same input gives the same picture, and SVG
+files are byte-for-byte reproducible (fixed ``svg.hashsalt``, no date in the metadata).
 
 Elements carry ids in the SVG (matplotlib ``gid``): ``place-<id>`` and ``transition-<id>``
 for nets, ``node-<k>`` and ``edge-<k>`` (k = position in the input lists) for graphs, so a
