@@ -160,3 +160,76 @@ def test_a_carry_path_shapes_the_carry(scene):
             assert math.dist(res.landed[:2], scene.regions["CL"].center) < 0.005
             heights[name] = max(zs)
     assert heights["arch"] > heights["plain"] + 0.1
+
+
+def test_two_blocks_side_by_side_in_a_region_are_picked_without_touching(scene):
+    from petrictl.sim.person import Person
+
+    with World(scene) as w:
+        robot = Robot(w)
+        Person(w).move("red", Placement("L"))  # blue is on L's centre: red goes beside it
+        gap = math.dist(w.pose("red")[0][:2], w.pose("blue")[0][:2])
+        assert 0.055 < gap < 0.08
+        assert _region(w, "red") == _region(w, "blue") == "L"
+        before = w.pose("red")[0]
+        res = robot.pick_and_place("blue", Placement("CL"))
+        assert res.ok, res.reason
+        assert math.dist(w.pose("red")[0][:2], before[:2]) < 0.003  # the neighbour stayed
+        w.p.resetBasePositionAndOrientation(w.object_id("blue"), [before[0] + 0.052,
+                                                                  before[1], 0.025],
+                                            [0, 0, 0, 1])
+        w.p.resetBasePositionAndOrientation(w.object_id("green"), [before[0], before[1] + 0.052,
+                                                                   0.02], [0, 0, 0, 1])
+        w.settle(240)
+        # blue touches one side and green another: the fingers take the free two sides
+        res = robot.pick_and_place("red", Placement("CR"))
+        assert res.ok, res.reason
+
+
+def test_boxed_in_block_and_tilted_block_are_refused_with_reasons(scene):
+    with World(scene) as w:
+        robot = Robot(w)
+        red = w.pose("red")[0]
+        w.p.resetBasePositionAndOrientation(w.object_id("red"), [0.5, 0.3, 0.025],
+                                            [0, 0, 0, 1])
+        for name, dxy in (("blue", (0.0, 0.055)), ("green", (0.0, -0.09))):
+            w.p.resetBasePositionAndOrientation(
+                w.object_id(name), [0.5 + dxy[0], 0.3 + dxy[1], w.half_extents(name)[2]],
+                [0, 0, 0, 1])
+        w.settle(240)
+        # neighbours on both y sides (5 mm and 1.5 cm away); the x sides are free
+        near = {n: w.pose(n)[0] for n in ("blue", "green")}
+        res = robot.pick_and_place("red", Placement("CR"))
+        assert res.ok, res.reason
+        for n, p in near.items():
+            assert math.dist(w.pose(n)[0][:2], p[:2]) < 0.003, n  # untouched
+        # a neighbour on one side of each pair of faces: no way for the fingers
+        w.p.resetBasePositionAndOrientation(w.object_id("red"), [0.5, 0.3, 0.025],
+                                            [0, 0, 0, 1])
+        w.p.resetBasePositionAndOrientation(w.object_id("blue"), [0.5, 0.356, 0.025],
+                                            [0, 0, 0, 1])
+        w.p.resetBasePositionAndOrientation(w.object_id("green"), [0.556, 0.3, 0.02],
+                                            [0, 0, 0, 1])
+        w.settle(240)
+        res = robot.pick_and_place("red", Placement("CR"))
+        assert not res.ok and "without touching a neighbour" in res.reason
+        assert res.steps == 0
+        w.p.resetBasePositionAndOrientation(w.object_id("red"), red.tolist(),
+                                            w.p.getQuaternionFromEuler([0.6, 0.0, 0.0]))
+        res = robot.pick_and_place("red", Placement("CR"))
+        assert not res.ok and "tilted" in res.reason and res.steps == 0
+
+
+def test_a_bar_lying_on_its_side_is_picked_across_its_narrow_side(scene):
+    with World(scene) as w:
+        robot = Robot(w)
+        robot.pick_and_place("red", Placement("CR"))
+        w.p.resetBasePositionAndOrientation(w.object_id("green"), [0.5, -0.3, 0.0251],
+                                            w.p.getQuaternionFromEuler([0, math.pi / 2, 0.3]))
+        w.settle(480)
+        vhalf, axes, tilt = robot._geometry("green")
+        assert vhalf == pytest.approx(0.025) and tilt < 2
+        assert sorted(round(h, 3) for _a, h in axes) == [0.02, 0.08]
+        res = robot.pick_and_place("green", Placement("R"))
+        assert res.ok, res.reason
+        assert robot._geometry("green")[2] < 5  # still on its side, not dropped on an edge

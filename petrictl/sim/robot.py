@@ -42,6 +42,7 @@ from petrictl.sim.world import (
     World,
     import_pybullet,
     quat_from_yaw,
+    rects_overlap,
     yaw_of,
 )
 
@@ -57,10 +58,24 @@ IK_ANG_TOL = math.radians(2.0)
 LIMIT_SLACK = 1e-3
 #: How far below the block's top the fingertips' grasp frame goes (m, at most half the height).
 GRASP_DEPTH = 0.02
+#: The Panda's fingers, measured by ray casts on their collision shapes: the fingertips end
+#: this far above the grasp frame (m), each finger is this thick along the closing axis and
+#: this wide across it, and the hand's body starts this far above the grasp frame, with
+#: these half sizes (along the closing axis, across it).
+FINGERTIP_ABOVE = 0.004
+FINGER_THICKNESS = 0.02
+FINGER_WIDTH = 0.04
+HAND_ABOVE = 0.04
+HAND_HALF = np.array([0.105, 0.035])
+#: The fingers open this much wider than the block on each side before they close (m):
+#: enough to miss the block, narrow enough to pass between close neighbours.
+PRESHAPE_GAP = 0.01
 #: Gap under the block when it is released (m).
 RELEASE_GAP = 0.002
 #: The block must stay within this distance of where it sat in the hand (m) while carried.
 HOLD_TOLERANCE = 0.02
+#: A block tilted further than this (degrees) from standing on a face is not grasped.
+MAX_TILT = 15.0
 #: A placement further than this from its target (m, on the table plane) is reported.
 PLACE_TOLERANCE = 0.015
 
@@ -195,22 +210,29 @@ class Robot:
         """
         pb, cid, body = self._pb, self._shadow_cid, self._shadow
         start = self.joint_positions() if seed is None else np.asarray(seed, float)
-        for j, q in zip(ARM_JOINTS, start, strict=True):
-            pb.resetJointState(body, j, float(q), physicsClientId=cid)
         pos = [float(v) for v in pos]
         orn = [float(v) for v in orn]
         best: IKSolution | None = None
-        # plain damped least squares converges to ~0.01 mm; the null-space variant keeps
-        # joints inside their limits but stops ~2 mm short, so it is the fallback
-        for limits in ({}, self._ik_limits):
-            for j, q in zip(ARM_JOINTS, start, strict=True):
+        # plain damped least squares converges to ~0.01 mm but may wind the wrist past its
+        # limits: then it is tried again from the wrist turned by quarter turns; the
+        # null-space variant keeps joints inside their limits but stops ~2 mm short, so it
+        # is the last resort
+        seeds = [start]
+        for k in (1, -1, 2, -2):
+            s = start.copy()
+            s[6] = start[6] + k * math.pi / 2
+            if self.lower[6] <= s[6] <= self.upper[6]:
+                seeds.append(s)
+        attempts = [(s, {}) for s in seeds] + [(start, self._ik_limits)]
+        for first, limits in attempts:
+            for j, q in zip(ARM_JOINTS, first, strict=True):
                 pb.resetJointState(body, j, float(q), physicsClientId=cid)
             for _ in range(4):  # bounded refinement from the last solution
                 sol = pb.calculateInverseKinematics(body, EE_LINK, pos, orn,
                                                     maxNumIterations=200,
                                                     residualThreshold=1e-5,
                                                     physicsClientId=cid, **limits)
-                q = np.array(sol[:len(ARM_JOINTS)])
+                q = self._into_limits(np.array(sol[:len(ARM_JOINTS)]))
                 for j, v in zip(ARM_JOINTS, q, strict=True):
                     pb.resetJointState(body, j, float(v), physicsClientId=cid)
                 ls = pb.getLinkState(body, EE_LINK, computeForwardKinematics=True,
@@ -241,6 +263,17 @@ class Robot:
                               f"{best.pos_error * 100:.1f} cm and "
                               f"{math.degrees(best.ang_error):.1f} deg")
         return best
+
+    def _into_limits(self, q: np.ndarray) -> np.ndarray:
+        """The same arm pose with each joint moved by a whole turn when that brings it
+        inside its limits (a revolute joint at q and q ± 2π puts the hand in one place)."""
+        q = q.copy()
+        for i in range(len(q)):
+            for turn in (-2 * math.pi, 2 * math.pi):
+                if not self.lower[i] <= q[i] <= self.upper[i] and \
+                        self.lower[i] <= q[i] + turn <= self.upper[i]:
+                    q[i] += turn
+        return q
 
     def _inside(self, q: np.ndarray) -> bool:
         return bool(np.all(q >= self.lower - LIMIT_SLACK) and np.all(q <= self.upper + LIMIT_SLACK))
@@ -319,20 +352,58 @@ class Robot:
         clock.wait(0.2)
 
     # ----- the skill ----------------------------------------------------------------------
-    def _grasp_yaw(self, name: str, block_yaw: float) -> float:
-        """Hand yaw that closes the fingers across the block's narrower side.
-
-        The fingers close along the hand's y axis, which points at hand yaw + 90 deg; a
-        square block may be taken either way, so the turn nearest the home wrist is chosen.
-        """
+    def _geometry(self, name: str) -> tuple[float, list[tuple[float, float]], float]:
+        """How the block stands: its vertical half height, its two horizontal axes as
+        ``(direction angle, half extent)``, and how far (degrees) its nearest-vertical axis
+        is tilted from the vertical."""
         half = self.world.half_extents(name)
-        across_x = block_yaw + math.pi / 2  # fingers close along the block's x side
-        candidates = [across_x, across_x + math.pi]
-        if abs(half[0] - half[1]) < 1e-3:
-            candidates += [block_yaw, block_yaw + math.pi]
-        elif half[1] < half[0]:
-            candidates = [block_yaw, block_yaw + math.pi]
-        return min((_wrap(c) for c in candidates), key=abs)
+        rot = np.array(self._pb.getMatrixFromQuaternion(
+            self.world.pose(name)[1].tolist())).reshape(3, 3)
+        k = int(np.argmax(np.abs(rot[2])))
+        tilt = math.degrees(math.acos(min(1.0, abs(float(rot[2, k])))))
+        axes = [(math.atan2(rot[1, i], rot[0, i]), float(half[i])) for i in range(3) if i != k]
+        return float(half[k]), axes, tilt
+
+    def _grasp_yaws(self, name: str, axes: list[tuple[float, float]]) -> list[float]:
+        """Hand yaws that close the fingers across the block's narrower horizontal side,
+        best first.
+
+        The fingers close along the hand's y axis, which points at hand yaw - 90 deg. A
+        square block may be taken either way: only ways whose fingers keep clear of the
+        neighbours are given, the turn nearest the home wrist first. Raises Unreachable
+        when the block is wider than the open hand or no way keeps clear.
+        """
+        w = self.world
+        narrow = min(h for _a, h in axes)
+        if 2 * narrow > 2 * FINGER_OPEN - 0.006:
+            raise Unreachable(f"{name} is {2 * narrow * 100:.1f} cm across its narrower side, "
+                              f"wider than the open hand")
+        pos = w.pose(name)[0]
+        vhalf = self._geometry(name)[0]
+        grasp_z = pos[2] + vhalf - min(GRASP_DEPTH, vhalf)
+        low = [w.footprint(n) for n in w.object_names if n != name
+               and w.aabb(n)[1][2] > grasp_z + FINGERTIP_ABOVE - 0.003]
+        tall = [w.footprint(n) for n in w.object_names if n != name
+                and w.aabb(n)[1][2] > grasp_z + HAND_ABOVE - 0.003]
+        options = []
+        for angle, h in axes:
+            if h > narrow + 1e-3:
+                continue
+            closing = np.array([math.cos(angle), math.sin(angle)])
+            reach = h + PRESHAPE_GAP + FINGER_THICKNESS / 2
+            fingers = [pos[:2] + sgn * reach * closing for sgn in (-1, 1)]
+            finger_half = np.array([FINGER_THICKNESS / 2 + 0.002, FINGER_WIDTH / 2 + 0.002])
+            clear = not any(rects_overlap(f, finger_half, angle, oc, oh, oy)
+                            for f in fingers for oc, oh, oy in low)
+            clear = clear and not any(rects_overlap(pos[:2], HAND_HALF, angle, oc, oh, oy)
+                                      for oc, oh, oy in tall)
+            for yaw in (_wrap(angle + math.pi / 2), _wrap(angle - math.pi / 2)):
+                options.append((not clear, abs(yaw), yaw))
+        options.sort()
+        if options[0][0]:
+            raise Unreachable(f"the fingers cannot reach around {name} without touching a "
+                              f"neighbour")
+        return [yaw for blocked, _a, yaw in options if not blocked]
 
     def pick_and_place(self, obj: str, placement: Placement, *,
                        carry_path: CarryPath | None = None,
@@ -378,40 +449,68 @@ class Robot:
         # --- where: grasp, place, clearance (all from measured poses) ---
         half = w.half_extents(obj)
         pos0, q0 = w.pose(obj)
-        block_yaw = yaw_of(q0)
-        hand_yaw = self._grasp_yaw(obj, block_yaw)
-        depth = min(GRASP_DEPTH, float(half[2]))
-        grasp = pos0 + np.array([0.0, 0.0, half[2] - depth])
+        vhalf, axes, tilt = self._geometry(obj)
+        if tilt > MAX_TILT:
+            return result(False, f"cannot grasp {obj}: it is tilted {tilt:.0f} deg")
+        upright = abs(vhalf - half[2]) < 1e-6 and tilt < MAX_TILT
+        try:
+            hand_yaws = self._grasp_yaws(obj, axes)
+        except Unreachable as exc:
+            return result(False, f"cannot grasp {obj}: {exc}")
+        depth = min(GRASP_DEPTH, vhalf)
+        grasp = pos0 + np.array([0.0, 0.0, vhalf - depth])
         deliberate = Placement(placement.at, placement.on,
                                (placement.offset[0] + place_offset[0],
                                 placement.offset[1] + place_offset[1]),
                                placement.yaw + place_yaw)
         target, q_target = w.placement_pose(obj, deliberate, clearance=RELEASE_GAP)
+        blocked = w.blocking(obj, target[:2], yaw_of(q_target), deliberate.on)
+        if blocked:
+            where = f"on {' and '.join(deliberate.on)}" if deliberate.on else \
+                f"at {placement.at}"
+            return result(False, f"no room for {obj} {where}: {', '.join(blocked)} "
+                          f"{'is' if len(blocked) == 1 else 'are'} in the way", target=target)
+        target[2] += vhalf - half[2]  # a block on its side stands taller or lower
         others = [n for n in w.object_names if n != obj]
         top = max([w.top_z(n) for n in others] + [w.scene.table_height])
-        carry_z = max(top + 2 * half[2] + 0.04, grasp[2] + 0.08, target[2] + 0.06)
-        lift = np.array([grasp[0], grasp[1], carry_z + (half[2] - depth)])
+        carry_z = max(top + 2 * vhalf + 0.04, grasp[2] + 0.08, target[2] + 0.06)
+        lift = np.array([grasp[0], grasp[1], carry_z + (vhalf - depth)])
         pre = grasp + np.array([0.0, 0.0, max(0.10, carry_z - grasp[2])])
-        # the block's yaw in the hand does not change: place yaw = hand yaw + (block - hand)
+        # the block's yaw in the hand does not change: place yaw = hand yaw + (block - hand);
+        # a block lying on its side is put down as it is held
         target_yaw = yaw_of(q_target)
-        rel = block_yaw - hand_yaw
         sym = math.pi / 2 if abs(half[0] - half[1]) < 1e-3 else math.pi
-        place_hand_yaw = target_yaw - rel
-        place_hand_yaw = hand_yaw + _wrap_sym(place_hand_yaw - hand_yaw, sym)
-        est_place = target + np.array([0.0, 0.0, half[2] - depth])
+        est_place = target + np.array([0.0, 0.0, vhalf - depth])
         est_above = np.array([est_place[0], est_place[1], lift[2]])
-        try:  # every key pose is checked before the arm moves
+
+        def plan(hand_yaw: float) -> tuple[tuple[float, ...], float]:
+            if upright:
+                rel = yaw_of(q0) - hand_yaw
+                place_hand_yaw = hand_yaw + _wrap_sym(target_yaw - rel - hand_yaw, sym)
+            else:
+                place_hand_yaw = hand_yaw
             q_pre = self.solve(pre, self.down(hand_yaw), seed=self.home).q
             for pose, yaw in ((grasp, hand_yaw), (lift, hand_yaw), (est_above, place_hand_yaw),
                               (est_place, place_hand_yaw)):
                 self.solve(pose, self.down(yaw), seed=q_pre)
-        except Unreachable as exc:
-            return result(False, f"cannot move {obj} to {placement.at}: {exc}", target=target)
+            return q_pre, place_hand_yaw
+
+        failure: Unreachable | None = None
+        for hand_yaw in hand_yaws:  # every key pose is checked before the arm moves
+            try:
+                q_pre, place_hand_yaw = plan(hand_yaw)
+                break
+            except Unreachable as exc:
+                failure = failure or exc
+        else:
+            return result(False, f"cannot move {obj} to {placement.at}: {failure}",
+                          target=target)
 
         # --- pick ---
         try:
             phases.append("approach")
-            self._fingers(FINGER_OPEN)
+            preshape = min(FINGER_OPEN, min(h for _a, h in axes) + PRESHAPE_GAP)
+            self._fingers(preshape)
             self._joints_to(clock, q_pre, 1.0)
             self._converge(clock, pre)
             phases.append("descend")
@@ -421,7 +520,7 @@ class Robot:
             self._fingers(0.0)
             clock.wait(0.1)
             self._wait_fingers(clock, 0.6)
-            width = float(2 * min(half[0], half[1]))
+            width = float(2 * min(h for _a, h in axes))
             opening = self.finger_opening()
             if opening < width - 0.01:
                 self._fingers(FINGER_OPEN)
@@ -442,8 +541,9 @@ class Robot:
             # measure the block in the hand and compensate the place target
             rot = np.array(self._pb.getMatrixFromQuaternion(hand_q.tolist())).reshape(3, 3)
             offset_local = rot.T @ (block - hand)
-            rel = yaw_of(block_q) - yaw_of(hand_q)
-            place_hand_yaw = hand_yaw + _wrap_sym(target_yaw - rel - hand_yaw, sym)
+            if upright:
+                rel = yaw_of(block_q) - yaw_of(hand_q)
+                place_hand_yaw = hand_yaw + _wrap_sym(target_yaw - rel - hand_yaw, sym)
             rot_place = np.array(self._pb.getMatrixFromQuaternion(
                 self.down(place_hand_yaw).tolist())).reshape(3, 3)
             place = target - rot_place @ offset_local
@@ -497,7 +597,7 @@ class Robot:
             self._line(clock, above, place, 0.7, place_hand_yaw)
             self._converge(clock, place, 0.4)
             phases.append("release")
-            self._fingers(FINGER_OPEN)
+            self._fingers(preshape)
             self._wait_fingers(clock, 0.5)
             phases.append("retreat")
             up = place + np.array([0.0, 0.0, 0.10])

@@ -32,6 +32,7 @@ __all__ = [
     "WorldError",
     "import_pybullet",
     "quat_from_yaw",
+    "rects_overlap",
     "yaw_of",
 ]
 
@@ -44,6 +45,8 @@ EE_LINK = 11
 BLOCK_FRICTION = 1.0
 #: Colour of the table top: a grey that no block colour segmentation picks up.
 TABLE_RGBA = (0.62, 0.60, 0.57, 1.0)
+#: Room left around a block put down beside another (m): the robot's fingers fit in it.
+FREE_MARGIN = 0.035
 #: An object counts as still below these speeds (m/s, rad/s).
 STILL_LINEAR = 0.003
 STILL_ANGULAR = 0.03
@@ -370,11 +373,16 @@ class World:
             raise WorldError(f"cannot restore state {state_id}: {exc}") from None
 
     # ----- placing objects (setup only: the robot and the person never teleport) ----------
-    def placement_pose(self, name: str, placement: Placement, *, clearance: float = 0.0
-                       ) -> tuple[np.ndarray, np.ndarray]:
+    def placement_pose(self, name: str, placement: Placement, *, clearance: float = 0.0,
+                       free_spot: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Where ``name`` would rest for ``placement``, from the supports' measured poses:
         xy from :meth:`Scene.target_xy` (plus the deliberate offset), z on top of the
-        highest support (or the table), yaw from the placement (degrees)."""
+        highest support (or the table), yaw from the placement (degrees).
+
+        On the table, when another object already stands on the region's centre, the
+        nearest free spot inside the region is taken instead (``free_spot``; not for a
+        deliberate offset), so two blocks put in one region stand side by side.
+        """
         if placement.at not in self.scene.regions:
             raise InputError(f"unknown region {placement.at!r}", source=self.scene.source)
         supports = [s for s in placement.on if s != name]
@@ -383,9 +391,71 @@ class World:
                 raise InputError(f"unknown support object {s!r}", source=self.scene.source)
         sxy = [self.pose(s)[0][:2] for s in supports]
         x, y = self.scene.target_xy(placement, sxy)
+        yaw = math.radians(placement.yaw)
+        if free_spot and not supports and placement.offset == (0.0, 0.0):
+            x, y = self.free_spot(name, placement.at, (x, y), yaw)
         base = max((self.top_z(s) for s in supports), default=self.scene.table_height)
         z = base + self._half[name][2] + clearance
-        return np.array([x, y, z]), quat_from_yaw(math.radians(placement.yaw))
+        return np.array([x, y, z]), quat_from_yaw(yaw)
+
+    def footprint(self, name: str) -> tuple[np.ndarray, np.ndarray, float]:
+        """The object's rectangle on the table plane: centre xy, half sizes, yaw (radians)."""
+        pos, q = self.pose(name)
+        return pos[:2].copy(), self._half[name][:2].copy(), yaw_of(q)
+
+    def free_spot(self, name: str, region: str, xy: Sequence[float], yaw: float,
+                  margin: float = FREE_MARGIN) -> tuple[float, float]:
+        """``xy`` when ``name`` (turned by ``yaw``) fits there with ``margin`` to every
+        other object standing on the table; else the nearest spot that fits inside the
+        region (rings of 1 cm, every 30 degrees), with less room when the margin fits
+        nowhere, else ``xy`` itself. The margin leaves room for the robot's fingers
+        between neighbours."""
+        spot = self.find_free_spot(name, region, xy, yaw, margin)
+        return (float(xy[0]), float(xy[1])) if spot is None else spot
+
+    def find_free_spot(self, name: str, region: str, xy: Sequence[float], yaw: float,
+                       margin: float = FREE_MARGIN) -> tuple[float, float] | None:
+        """Like :meth:`free_spot`, but None when nothing fits in the region."""
+        reg = self.scene.regions[region]
+        half = self._half[name][:2]
+        top = self.scene.table_height + 2 * self._half[name][2]
+        others = [self.footprint(n) for n in self.object_names if n != name
+                  and self.aabb(n)[0][2] < top and self.aabb(n)[1][2] > self.scene.table_height]
+        if not others:
+            return float(xy[0]), float(xy[1])
+        centre = np.asarray(xy, float)
+        candidates = [centre]
+        for r in np.arange(0.01, reg.radius + 1e-9, 0.01):
+            for a in np.radians(np.arange(0, 360, 30)):
+                c = centre + r * np.array([math.cos(a), math.sin(a)])
+                if math.dist(c, reg.center) <= reg.radius:
+                    candidates.append(c)
+        # the full margin if it fits anywhere in the region, else less room
+        for room in sorted({margin, min(margin, 0.02), min(margin, 0.01), 0.003}, reverse=True):
+            for c in candidates:
+                if not any(rects_overlap(c, half + room, yaw, oc, oh, oy)
+                           for oc, oh, oy in others):
+                    return float(c[0]), float(c[1])
+        return None
+
+    def blocking(self, name: str, xy: Sequence[float], yaw: float,
+                 supports: Sequence[str] = ()) -> list[str]:
+        """The objects in the way of ``name`` put down at ``xy`` turned by ``yaw`` on
+        ``supports`` (or the table): those, other than the supports, whose footprint
+        overlaps it and that reach above the supports' top."""
+        half = self._half[name][:2]
+        base = max((self.top_z(s) for s in supports), default=self.scene.table_height)
+        top = base + 2 * self._half[name][2]
+        out = []
+        for n in self.object_names:
+            if n == name or n in supports:
+                continue
+            lo, hi = self.aabb(n)
+            if hi[2] > base + 0.005 and lo[2] < top:
+                oc, oh, oy = self.footprint(n)
+                if rects_overlap(np.asarray(xy, float), half, yaw, oc, oh, oy):
+                    out.append(n)
+        return out
 
     def place_object(self, name: str, placement: Placement) -> None:
         """Teleport ``name`` to rest at ``placement`` (its supports must be in place first).
@@ -428,3 +498,20 @@ class World:
         """``(name, body id)`` of every object in scene order."""
         for name in self.object_names:
             yield name, self._ids[name]
+
+
+def rects_overlap(c1: np.ndarray, h1: np.ndarray, yaw1: float,
+                   c2: np.ndarray, h2: np.ndarray, yaw2: float) -> bool:
+    """Whether two rectangles (centre, half sizes, yaw) overlap (separating axis test)."""
+    axes = []
+    for yaw in (yaw1, yaw2):
+        axes += [np.array([math.cos(yaw), math.sin(yaw)]),
+                 np.array([-math.sin(yaw), math.cos(yaw)])]
+    d = np.asarray(c2, float) - np.asarray(c1, float)
+
+    def reach(h: np.ndarray, yaw: float, axis: np.ndarray) -> float:
+        ux = np.array([math.cos(yaw), math.sin(yaw)])
+        uy = np.array([-math.sin(yaw), math.cos(yaw)])
+        return h[0] * abs(float(ux @ axis)) + h[1] * abs(float(uy @ axis))
+
+    return all(abs(float(d @ ax)) < reach(h1, yaw1, ax) + reach(h2, yaw2, ax) for ax in axes)
