@@ -334,3 +334,16 @@ def test_recording_of_another_scene_than_the_given_one(tmp_path, traces):
     r = run("learn", "--extend", BLOCKS_NET, "--failed", "t3", traces["fix"], "--from",
             "trace", "--scene", other)
     assert r.exit_code == 2 and "another scene" in one_error_line(r)
+
+
+def test_truncated_video_is_refused(tmp_path, request):
+    rec = request.getfixturevalue("recording_fix_green")
+    cut = tmp_path / "cut"
+    shutil.copytree(rec, cut)
+    video = cut / "video.mp4"
+    data = video.read_bytes()
+    video.write_bytes(data[: len(data) * 2 // 3])
+    r = run("learn", cut, "--scene", SCENE, "-o", tmp_path / "n.yaml")
+    line = one_error_line(r)
+    assert r.exit_code == 2 and "video.mp4" in line
+    assert not (tmp_path / "n.yaml").exists()

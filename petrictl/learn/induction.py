@@ -37,7 +37,7 @@ __all__ = [
     "induce",
     "learn_net",
     "moved_object",
-    "open_recording",
+    "resolve_recording",
     "rest_steps",
     "structure_differences",
 ]
@@ -348,7 +348,7 @@ def _check_trace(path: Path, meta: Mapping[str, Any] | None, objects: Sequence[s
                          source=str(path))
 
 
-def open_recording(given: str | os.PathLike[str], objects: Sequence[str], *,
+def resolve_recording(given: str | os.PathLike[str], objects: Sequence[str], *,
                    source: str = "video") -> RecordingRef:
     """Resolve a recording argument: a directory from ``petrictl record``, a video or a trace.
 
@@ -490,7 +490,7 @@ def learn_net(recordings: Sequence[str | os.PathLike[str]], scene: Any, *,
     if not recordings:
         raise InputError("no recordings given")
     objects = list(scene.object_names)
-    refs = [open_recording(r, objects, source=source) for r in recordings]
+    refs = [resolve_recording(r, objects, source=source) for r in recordings]
     check_same_scene(refs, scene)
     perceptions = []
     for ref in refs:

@@ -243,13 +243,16 @@ def extend_from_perception(net: Net, failed: str, perception: Any, objects: Sequ
 
 def extend_net(net: Net, failed: str, recording: str | os.PathLike[str] | Any, scene: Any, *,
                source: str = "video") -> Extension:
-    """Perceive a recovery recording (a path, see :func:`petrictl.learn.induction.open_recording`,
-    or a perception result) and build the extension for the failed action ``failed``."""
-    from petrictl.learn.induction import check_same_scene, open_recording, perceive
+    """Perceive a recovery recording and build the extension for the failed action ``failed``.
+
+    ``recording`` is a path (see :func:`petrictl.learn.induction.resolve_recording`) or a
+    perception result. The recording must be of ``scene`` (InputError otherwise).
+    """
+    from petrictl.learn.induction import check_same_scene, perceive, resolve_recording
 
     objects = list(scene.object_names)
     if isinstance(recording, str | os.PathLike):
-        ref = open_recording(recording, objects, source=source)
+        ref = resolve_recording(recording, objects, source=source)
         check_same_scene([ref], scene)
         perception = perceive(ref, scene)
         label = ref.given
