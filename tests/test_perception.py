@@ -112,10 +112,11 @@ def test_hidden_object_is_reported_not_visible(renderer) -> None:
     assert observe_frame(rgb2, SCENE).visible["blue"] is False
 
 
-def test_video_positions_agree_with_the_trace(recording_red_first: Path) -> None:  # noqa: F811
-    """Acceptance: within 2 cm on the table plane in at least 95 % of the visible frames."""
-    trace = read_trace(recording_red_first / "trace.jsonl")
-    seen = perceive_recording(recording_red_first, SCENE, source="video")
+def _assert_video_agrees_with_trace(recording: Path) -> None:
+    """Within 2 cm on the table plane in at least 95 % of the frames where each object is
+    visible (carried frames included)."""
+    trace = read_trace(recording / "trace.jsonl")
+    seen = perceive_recording(recording, SCENE, source="video")
     assert seen.frames == len(trace.times)
     errors = []
     for name in SCENE.object_names:
@@ -123,9 +124,14 @@ def test_video_positions_agree_with_the_trace(recording_red_first: Path) -> None
         assert vis.mean() > 0.9
         err = np.linalg.norm(seen.positions[name][vis, :2] - trace.positions[name][vis, :2],
                              axis=1)
-        assert np.mean(err < 0.02) >= 0.85, name  # each object, in every phase
+        assert np.mean(err < 0.02) >= 0.95, name  # each object, carried ones included
         errors.append(err)
     assert np.mean(np.concatenate(errors) < 0.02) >= 0.95
+
+
+def test_video_positions_agree_with_the_trace(recording_red_first: Path) -> None:  # noqa: F811
+    """Acceptance: positions from the video against the recorder's trace."""
+    _assert_video_agrees_with_trace(recording_red_first)
 
 
 def test_video_and_trace_give_the_same_states(recording_red_first: Path) -> None:  # noqa: F811
@@ -147,6 +153,7 @@ def test_fix_green_misalignment_seen_from_video(recording_fix_green: Path) -> No
     green = video.segments[0].states["green"]
     assert green is not None and green.at == "CR" and green.on == ("red",)
     assert video.segments[-1].states["green"] == ObjectState("green", "C", ("blue", "red"))
+    _assert_video_agrees_with_trace(recording_fix_green)
 
 
 def test_recording_errors(tmp_path: Path, recording_red_first: Path) -> None:  # noqa: F811

@@ -72,6 +72,8 @@ LIFTED = 0.02
 BLEED = 0.4
 #: The same for a moving object: mp4v compression eats into moving edges instead.
 BLEED_MOVING = 0.0
+#: Rests closer than this (m) on the table plane: a carry is a lift and put-down in place.
+PLANE_MIN_MOVE = 0.02
 #: A yaw-0 fit better than this (pixels RMS) is not tried with turned starts.
 YAW_SKIP_RMS = 0.6
 
@@ -328,15 +330,69 @@ class Perceiver:
         jac = ((pred[1:] - pred[0]) / eps[:, None]).T
         return r0, jac
 
+    def _predict(self, centres: np.ndarray, yaw: float, size: np.ndarray, use: np.ndarray,
+                 bleed: float) -> np.ndarray:
+        """Predicted box sides (u0, u1, v0, v1)[use] for K centres (K, 3) → (K, m)."""
+        local = _SIGNS * (size / 2.0)
+        c, s = math.cos(yaw), math.sin(yaw)
+        corners = np.empty((len(centres), 8, 3))
+        corners[:, :, 0] = centres[:, 0:1] + c * local[:, 0] - s * local[:, 1]
+        corners[:, :, 1] = centres[:, 1:2] + s * local[:, 0] + c * local[:, 1]
+        corners[:, :, 2] = centres[:, 2:3] + local[:, 2]
+        uv = self._project(corners)
+        return np.stack([uv[:, :, 0].min(1) - bleed, uv[:, :, 0].max(1) + bleed,
+                         uv[:, :, 1].min(1) - bleed, uv[:, :, 1].max(1) + bleed],
+                        axis=1)[:, use]
+
+    def _fit_plane(self, name: str, obs: np.ndarray, use: np.ndarray, p0: np.ndarray,
+                   p1: np.ndarray, z0: float, yaw: float) -> np.ndarray:
+        """Fit a carried box whose centre lies in the vertical plane through the rests
+        it came from (``p0``) and goes to (``p1``): parameters (s along p0→p1, z)."""
+        size = self.sizes[name]
+        d = np.array([p1[0] - p0[0], p1[1] - p0[1], 0.0])
+        along = float(np.hypot(d[0], d[1])) >= PLANE_MIN_MOVE
+        base = np.array([p0[0], p0[1], 0.0])
+
+        def centres(q: np.ndarray) -> np.ndarray:
+            q = np.atleast_2d(q)
+            s = q[:, 0] if along else np.zeros(len(q))
+            z = q[:, -1]
+            return base + s[:, None] * d + z[:, None] * np.array([0.0, 0.0, 1.0])
+
+        q = np.array([0.5, z0]) if along else np.array([z0])
+        if along:
+            # start from the lateral progress of the blob between the two rests
+            q[0] = 0.5
+        eps = np.full(len(q), 1e-3)
+        target = obs[use]
+        for _ in range(15):
+            sets = np.vstack([q, q + np.diag(eps)])
+            pred = self._predict(centres(sets), yaw, size, use, BLEED_MOVING)
+            r = pred[0] - target
+            jac = ((pred[1:] - pred[0]) / eps[:, None]).T
+            step = np.linalg.lstsq(jac, -r, rcond=None)[0]
+            if not np.all(np.isfinite(step)):
+                break
+            step = np.clip(step, -0.1, 0.1)
+            q = q + step
+            if np.max(np.abs(step)) < 2e-5:
+                break
+        return centres(q)[0]
+
     # ----- one frame --------------------------------------------------------------------
     def observe(self, rgb: np.ndarray, *, depth: np.ndarray | None = None,
-                contours: bool = False, moving: frozenset[str] | set[str] = frozenset()
+                contours: bool = False, moving: frozenset[str] | set[str] = frozenset(),
+                carried: Mapping[str, tuple[np.ndarray, np.ndarray]] | None = None
                 ) -> FrameObservation:
         """Run the whole pipeline on one RGB frame (H×W×3 uint8), with optional depth (m).
 
         Without depth, objects are taken to rest on the table or on what they are seen
         resting on, except those named in ``moving`` (known to be in motion from the
-        frames around): for them a lifted pose is considered too.
+        frames around): for them a lifted pose is considered too. ``carried`` maps a moving
+        object to the rest positions it comes from and goes to; a lifted one is then
+        placed in the vertical plane through them (a hand carries a block roughly along
+        the line from where it was to where it goes), which removes the monocular depth
+        ambiguity.
         """
         import cv2
 
@@ -477,7 +533,12 @@ class Perceiver:
                 if name in moving and use.all():
                     free, _, _ = self._fit(name, obs, use, x0=centre, free_z=True,
                                            fit_yaw=False, area=float(blob.area))
-                    if free[2] - size[2] / 2 > z_bottom + LIFTED:
+                    if carried and name in carried:
+                        p0, p1 = carried[name]
+                        centre = self._fit_plane(name, obs, use, p0, p1, float(free[2]), yaw)
+                        if centre[2] - size[2] / 2 < z_bottom + LIFTED / 2:
+                            centre[2] = z_bottom + size[2] / 2
+                    elif free[2] - size[2] / 2 > z_bottom + LIFTED:
                         centre, _, _ = self._fit(name, obs, use, x0=free, free_z=True,
                                                  fit_yaw=False, area=float(blob.area),
                                                  bleed=BLEED_MOVING)
@@ -632,7 +693,7 @@ def perceive_frames(frames: Any, scene: Scene, *, fps: float | None = None,
     visible), (N, 4) quaternions of the fitted yaw, (N,) visibility.
     """
     from petrictl.learn.abstraction import quat_from_yaw
-    from petrictl.learn.segmentation import still_flags
+    from petrictl.learn.segmentation import _runs, still_flags
 
     per = _perceiver(scene)
     names = scene.object_names
@@ -662,12 +723,21 @@ def perceive_frames(frames: Any, scene: Scene, *, fps: float | None = None,
     if kept and len(kept) == len(pos[names[0]]):
         # Second pass (RGB only): frames in which an object moves may show it lifted.
         fps = fps or float(scene.camera.fps)
-        moving = {n: ~still_flags(np.asarray(pos[n], float).reshape(-1, 3), fps)
-                  for n in names}
+        tracks = {n: np.asarray(pos[n], float).reshape(-1, 3) for n in names}
+        moving = {n: ~still_flags(tracks[n], fps) for n in names}
+        ends: dict[str, dict[int, tuple[np.ndarray, np.ndarray]]] = {n: {} for n in names}
+        for n in names:
+            for a, b in _runs(moving[n]):
+                before = tracks[n][:a][np.all(np.isfinite(tracks[n][:a]), axis=1)]
+                after = tracks[n][b + 1:][np.all(np.isfinite(tracks[n][b + 1:]), axis=1)]
+                if len(before) and len(after):
+                    for k in range(a, b + 1):
+                        ends[n][k] = (before[-1], after[0])
         for k, rgb in enumerate(kept):
             now = {n for n in names if moving[n][k]}
             if now:
-                store(k, per.observe(rgb, moving=now))
+                carried = {n: ends[n][k] for n in now if k in ends[n]}
+                store(k, per.observe(rgb, moving=now, carried=carried))
     return ({n: np.asarray(v, float).reshape(-1, 3) for n, v in pos.items()},
             {n: np.asarray(v, float).reshape(-1, 4) for n, v in quat.items()},
             {n: np.asarray(v, bool) for n, v in vis.items()})
