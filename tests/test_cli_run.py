@@ -209,3 +209,12 @@ def test_missing_files_exit_2(fake, tmp_path):
     assert invoke("run", str(tmp_path / "no.yaml"), "--scene", SCENE).exit_code == 2
     assert invoke("run", NET, "--scene", str(tmp_path / "no.yaml")).exit_code == 2
     assert invoke("run", NET).exit_code == 2  # --scene is required
+
+
+def test_command_reference_covers_every_command():
+    from petrictl.cli.main import COMMANDS
+
+    text = (ROOT / "docs" / "commands.md").read_text()
+    for name in COMMANDS:
+        assert f"## petrictl {name}\n" in text, f"docs/commands.md lacks {name}: run " \
+                                                f"python tools/gen_commands.py"

@@ -1,0 +1,49 @@
+"""Write docs/commands.md, the command reference, from every command's ``--help``.
+
+Run from the repository root after changing a command: ``python tools/gen_commands.py``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from click.testing import CliRunner
+
+from petrictl.cli.main import COMMANDS, cli
+
+ROOT = Path(__file__).resolve().parent.parent
+INTRO = (
+    "Every `petrictl` command, with its `--help` as the program prints it. Exit codes, for "
+    "every command: `0` success or the property holds; `1` violated, no plan, or the goal not "
+    "reached; `2` bad input or usage (one line naming the file and line or element); `3` a "
+    "budget (`--max-states`, `--timeout`) was hit first. `--json` prints machine-readable "
+    "output on stdout; messages and progress go to stderr.\n\n"
+    "This file is generated: `python tools/gen_commands.py` rewrites it from the commands.")
+
+
+def render() -> str:
+    """The whole reference as Markdown."""
+    runner = CliRunner()
+    out = ["# Command reference", "", INTRO, ""]
+    top = runner.invoke(cli, ["--help"], terminal_width=100)
+    out += ["## petrictl", "", "```text", top.output.rstrip(), "```", ""]
+    for name in COMMANDS:
+        res = runner.invoke(cli, [name, "--help"], terminal_width=100)
+        out.append(f"## petrictl {name}")
+        out.append("")
+        if res.exit_code != 0:
+            out += ["*(not available in this build)*", ""]
+            continue
+        out += ["```text", res.output.rstrip(), "```", ""]
+    return "\n".join(out)
+
+
+def main() -> None:
+    from petrictl.fsutil import atomic_write
+
+    atomic_write(ROOT / "docs" / "commands.md", render())
+    print("wrote docs/commands.md")
+
+
+if __name__ == "__main__":
+    main()
