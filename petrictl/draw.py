@@ -233,11 +233,15 @@ def _format_of(path: str | os.PathLike[str]) -> str:
     return fmt
 
 
-def _figure(xy: np.ndarray, pad: float, title: str | None) -> tuple[Any, Any]:
+def _figure(xy: np.ndarray, pad: float | tuple[float, float],
+            title: str | None) -> tuple[Any, Any]:
     from matplotlib.figure import Figure
 
+    margin = np.array(pad if isinstance(pad, tuple) else (pad, pad), dtype=float)
+    if title:
+        margin = margin + np.array([0.0, 0.3])
     if len(xy):
-        lo, hi = xy.min(axis=0) - pad, xy.max(axis=0) + pad
+        lo, hi = xy.min(axis=0) - margin, xy.max(axis=0) + margin
     else:
         lo, hi = np.array([-1.0, -1.0]), np.array([1.0, 1.0])
     size = hi - lo
@@ -579,7 +583,8 @@ def draw_graph(nodes: Sequence[Hashable], edges: Sequence[tuple[Any, ...]],
     from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
 
     with matplotlib.rc_context({"svg.hashsalt": "petrictl", "svg.fonttype": "none"}):
-        fig, ax = _figure(xy, max(max(widths, default=1.0), 1.0), title)
+        fig, ax = _figure(xy, (max(widths, default=1.0) / 2 + 0.6,
+                               max(heights, default=0.5) / 2 + 0.6), title)
         shapes = [("box", w / 2, h / 2) for w, h in zip(widths, heights, strict=True)]
         seen: dict[tuple[int, int], int] = {}
         pair_set = set(pairs)
