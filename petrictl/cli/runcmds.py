@@ -142,7 +142,8 @@ def save_net(net_path: str, result: Any, out: str) -> None:
 @click.option("--teach", "teach_path", default=None, type=click.Path(dir_okay=False),
               help="The demonstration script the person performs to teach a correction.")
 @click.option("--save", "save_path", default=None, type=click.Path(dir_okay=False),
-              help="Write the net as it is at the end (extended by what was learned).")
+              help="Write the net as it is at the end (extended by what was learned); the "
+                   "recordings of taught corrections go to OUT.lessons/.")
 @click.option("--sense", type=click.Choice(["camera", "truth"]), default="camera",
               show_default=True, help="Look with the camera, or at ground truth (debugging).")
 @click.option("--learn-from", "learn_from", type=click.Choice(["video", "trace"]),
@@ -225,8 +226,11 @@ def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
                "teach": teach_path, "perturb": perturb_path,
                "scene": scene_path, "net_file": net, "max_actions": max_actions,
                "attempts": attempts, "timeout": timeout, "record": video_path, "gui": gui}
+    # lessons (recordings of taught corrections) are kept beside the saved net or the log
+    keep = save_path or log_path
+    teach_dir = None if keep is None else Path(f"{keep}.lessons")
     with make_world(scene, sense=sense, seed=seed_used, gui=gui, video=video_path,
-                    teach_dir=None) as world:
+                    teach_dir=teach_dir) as world:
         result = execute(
             the_net, world, goal=goal_vec, on_unknown=handler,
             extender=learning_extender(scene, source=learn_from), perturbations=plan,
