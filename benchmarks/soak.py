@@ -105,6 +105,9 @@ def episode(k: int, seed: int, out: Path, sense: str) -> dict[str, Any]:
     except Exception as exc:  # a crash is a failure, explained, and the soak goes on
         row.update(outcome="failed", verdict="crash",
                    reason=f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc())
+        log.write({"event": "verdict", "reached_goal": False, "verdict": "crash",
+                   "reason": row["reason"], "actions": [], "seconds": None,
+                   "traceback": row["traceback"]})
     row["seconds"] = round(time.monotonic() - t0, 3)
     row["log"] = str(log.path)
     return row
