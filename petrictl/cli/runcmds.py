@@ -95,8 +95,7 @@ def ask_handler(default: str | None, scene: Any) -> Callable[[Any], Any]:
     from petrictl.sim.script import load_script
 
     def ask(situation: Any) -> Any:
-        click.echo(situation.describe() + ".", err=True)
-        if not click.confirm("May I learn to correct it?", default=False, err=True):
+        if not click.confirm(situation.question(), default=False, err=True):
             return None
         for _ in range(3):  # bounded: three tries at naming a readable script
             path = click.prompt("Which demonstration shall the person perform (a script file)",
