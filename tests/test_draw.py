@@ -253,3 +253,22 @@ def test_dot_escapes_quotes() -> None:
     text = dump_dot(b.build())
     assert 'digraph "a \\"quoted\\" net"' in text and '"p:p\\"1"' in text
     assert '"back\\\\slash"' in text
+
+
+def test_svg_does_not_depend_on_the_hash_seed(tmp_path) -> None:
+    """Two processes with different string hashing draw the same bytes (no set-order leaks)."""
+    import os
+    import subprocess
+    import sys
+
+    from conftest import KANBAN_PNML, ROOT
+
+    outs = []
+    for seed in ("1", "2"):
+        out = tmp_path / f"k{seed}.svg"
+        env = {**os.environ, "PYTHONHASHSEED": seed}
+        subprocess.run([sys.executable, "-m", "petrictl", "convert", str(KANBAN_PNML), "-o",
+                        str(out)], check=True, env=env, cwd=ROOT, timeout=120,
+                       capture_output=True)
+        outs.append(out.read_bytes())
+    assert outs[0] == outs[1]
