@@ -67,3 +67,16 @@ def test_script_naming_an_unknown_object_exits_2(tmp_path):
     result = CliRunner().invoke(cli, ["record", "--scene", SCENE, "--script", str(bad),
                                       "-o", str(tmp_path / "o")])
     assert result.exit_code == 2 and "'Z'" in _error(result)
+
+
+def test_progress_bar_on_a_terminal(tmp_path, monkeypatch):
+    import petrictl.cli.simcmds as simcmds
+
+    monkeypatch.setattr(simcmds, "progress_enabled", lambda: True)
+    out = tmp_path / "p"
+    result = CliRunner().invoke(cli, ["record", "--scene", SCENE, "--script", FIX, "-o",
+                                      str(out)])
+    assert result.exit_code == 0, result.output
+    assert result.stderr.startswith("recording")  # click shows the bar itself on a real tty
+    assert "recorded 1 moves" in result.stderr
+    assert result.stdout == ""

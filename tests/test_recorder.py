@@ -142,3 +142,30 @@ def test_an_interrupted_recording_leaves_no_half_recording(scene, tmp_path):
     with pytest.raises(Stop):
         record(scene, load_script(f"{DEMOS}/fix-green.yaml"), tmp_path, progress=progress)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_same_seed_same_recording_other_seed_other_path(recordings, scene, tmp_path):
+    d, _info = recordings["fix-green"]
+    script = load_script(f"{DEMOS}/fix-green.yaml")
+    record(scene, script, tmp_path / "again")
+    assert (tmp_path / "again" / "trace.jsonl").read_bytes() == (d / "trace.jsonl").read_bytes()
+    record(scene, script, tmp_path / "other", seed=scene.seed + 1)
+    other = _trace(tmp_path / "other")
+    first = _trace(d)
+    assert other[0]["objects"] == first[0]["objects"]  # the same setup
+    assert _positions(other, "green").shape != _positions(first, "green").shape or \
+        not np.allclose(_positions(other, "green"), _positions(first, "green"))
+
+
+def test_video_files_that_cannot_be_read_are_input_errors(tmp_path):
+    from petrictl.errors import InputError
+    from petrictl.sim.video import VideoReader, read_frames
+
+    with pytest.raises(InputError, match="no such video file"):
+        VideoReader(tmp_path / "missing.mp4")
+    junk = tmp_path / "junk.mp4"
+    junk.write_bytes(b"not a video at all" * 10)
+    with pytest.raises(InputError, match=r"junk\.mp4"):
+        read_frames(junk)
+    with pytest.raises(InputError, match="directory"):
+        VideoReader(tmp_path)

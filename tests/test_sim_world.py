@@ -147,3 +147,75 @@ def test_yaw_round_trip(yaw):
     q = quat_from_yaw(yaw)
     assert np.linalg.norm(q) == pytest.approx(1.0)
     assert yaw_of(q) == pytest.approx(yaw, abs=1e-9)
+
+
+def _corners(c, h, yaw):
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return [(c[0] + cy * u - sy * v, c[1] + sy * u + cy * v)
+            for u, v in ((-h[0], -h[1]), (h[0], -h[1]), (h[0], h[1]), (-h[0], h[1]))]
+
+
+def _inside(p, poly):
+    signs = []
+    for (x1, y1), (x2, y2) in zip(poly, poly[1:] + poly[:1], strict=True):
+        signs.append((x2 - x1) * (p[1] - y1) - (y2 - y1) * (p[0] - x1))
+    return all(s > 0 for s in signs) or all(s < 0 for s in signs)
+
+
+def _cross(a, b, c, d):
+    def orient(p, q, r):
+        return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+
+    return orient(a, b, c) * orient(a, b, d) < 0 and orient(c, d, a) * orient(c, d, b) < 0
+
+
+def _reference_overlap(c1, h1, y1, c2, h2, y2):
+    """Plain reference: two convex polygons overlap when the centre or a corner of one lies
+    inside the other or two edges cross."""
+    p, q = _corners(c1, h1, y1), _corners(c2, h2, y2)
+    if _inside(c1, q) or _inside(c2, p):
+        return True
+    if any(_inside(v, q) for v in p) or any(_inside(v, p) for v in q):
+        return True
+    edges = list(zip(p, p[1:] + p[:1], strict=True))
+    return any(_cross(a, b, c, d) for a, b in edges
+               for c, d in zip(q, q[1:] + q[:1], strict=True))
+
+
+rect = st.tuples(st.floats(-0.1, 0.1), st.floats(-0.1, 0.1), st.floats(0.005, 0.08),
+                 st.floats(0.005, 0.08), st.floats(-3.1, 3.1))
+
+
+@settings(max_examples=200, deadline=None)
+@given(rect, rect)
+def test_rects_overlap_agrees_with_a_polygon_reference(a, b):
+    from petrictl.sim.world import rects_overlap
+
+    c1, h1, y1 = np.array(a[:2]), np.array(a[2:4]), a[4]
+    c2, h2, y2 = np.array(b[:2]), np.array(b[2:4]), b[4]
+    got = rects_overlap(c1, h1, y1, c2, h2, y2)
+    assert got == rects_overlap(c2, h2, y2, c1, h1, y1)  # symmetric
+    # away from touching (where either answer is right), the two agree
+    grown = _reference_overlap(c1, h1 * 1.001 + 1e-6, y1, c2, h2 * 1.001 + 1e-6, y2)
+    shrunk = _reference_overlap(c1, h1 * 0.999, y1, c2, h2 * 0.999, y2)
+    if grown == shrunk:
+        assert got == shrunk
+
+
+def test_a_second_block_in_a_region_goes_beside_the_first(world, scene):
+    # blue stands on L's centre; red put "at L" goes beside it, inside L, with finger room
+    world.place_object("red", Placement("L"))
+    assert world.settle(480)
+    red, blue = world.pose("red")[0], world.pose("blue")[0]
+    assert scene.region_of(red[:2]) == "L"
+    assert math.dist(red[:2], blue[:2]) >= 0.05 + 0.003
+    assert "blue" not in world.contacts("red")
+    # a third one still finds room in L (less of it), and C, 3 cm across, has none for two
+    world.place_object("green", Placement("L"))
+    assert world.settle(480)
+    assert scene.region_of(world.pose("green")[0][:2]) == "L"
+    assert world.contacts("green") == ["table"]
+    world.place_object("red", Placement("C"))
+    assert world.find_free_spot("blue", "C", scene.regions["C"].center, 0.0) is None
+    assert world.blocking("blue", scene.regions["C"].center, 0.0) == ["red"]
+    assert world.blocking("blue", scene.regions["CL"].center, 0.0) == []
