@@ -22,11 +22,20 @@ def atomic_writer(path: str | os.PathLike[str], mode: str = "w") -> Iterator:
 
     A crash at any moment leaves either the old file or the new one, complete, never a
     half-written file. The directory is fsynced too, so the rename survives power loss.
+    The directory must exist: a mistyped output path is an error (InputError, exit 2),
+    not a reason to create directories.
     """
     target = Path(path)
     directory = target.parent if str(target.parent) else Path(".")
-    directory.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
+    if not directory.is_dir():
+        raise InputError(f"cannot write: directory {str(directory)!r} does not exist",
+                         source=str(path))
+    if target.is_dir():
+        raise InputError("cannot write: it is a directory", source=str(path))
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
+    except OSError as exc:
+        raise InputError(f"cannot write: {exc.strerror}", source=str(path)) from None
     try:
         kwargs = {} if "b" in mode else {"encoding": "utf-8", "newline": ""}
         with os.fdopen(fd, mode, **kwargs) as fh:
