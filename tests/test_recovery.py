@@ -160,3 +160,21 @@ def test_new_ids_continue_the_numbering():
     net = b.build()
     ext = extend_from_perception(net, "t3", fake_perception([ERROR, FIXED]), OBJECTS)
     assert ext.added_places == ["p13"] and ext.added_transitions == ["t4", "t5"]
+
+
+def test_extension_of_a_pnml_net_keeps_the_format_and_undoes(tmp_path):
+    from petrictl.io import read_net, write_net
+    from petrictl.learn.history import undo
+
+    path = tmp_path / "net.pnml"
+    write_net(base(), path)
+    before = path.read_bytes()
+    net = read_net(path)
+    ext = extend_from_perception(net, "t3", fake_perception([ERROR, FIXED]), OBJECTS)
+    res = apply_extension(path, ext)
+    assert res.written and path.read_bytes().lstrip().startswith(b"<?xml")
+    again = read_net(path)
+    assert again.n_places == 10 and again.transition("t5").kind == "recovery"
+    assert again.place("p10").state == GREEN_TURNED
+    undo(path)
+    assert path.read_bytes() == before

@@ -311,6 +311,8 @@ def undo(net_path: str | os.PathLike[str]) -> dict[str, Any]:
     since its last recorded change, or when the stored copy is missing or damaged.
     """
     path = Path(net_path)
+    if not path.is_file():
+        raise InputError("no such net file", source=str(path))
     jsonl, store = history_paths(path)
     with _locked(jsonl):
         hist = read_history(path)
