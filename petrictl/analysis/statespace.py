@@ -44,7 +44,29 @@ import numpy as np
 from petrictl.errors import InputError, Violated
 from petrictl.net import Net
 
-__all__ = ["Progress", "StateSpace", "Unbounded", "explore", "place_bounds_lp"]
+__all__ = ["Progress", "StateSpace", "Unbounded", "explore", "place_bounds_lp",
+           "prefer_small_pages"]
+
+
+def prefer_small_pages() -> bool:
+    """Stop NumPy from asking the kernel for transparent huge pages (process-wide).
+
+    NumPy marks every large array ``madvise(MADV_HUGEPAGE)``; where the kernel's THP
+    defrag policy is ``madvise`` (a common default), each first touch of such memory may
+    stall in direct compaction. The engine allocates many short-lived level-sized arrays,
+    and on a 2-core machine this cost about a second of system time on Kanban-5 (measured
+    1.5 s -> 0.5 s). Commands call this once; a library caller may choose to. Returns
+    True when the setting was available and changed.
+    """
+    for name in ("numpy._core.multiarray", "numpy.core.multiarray"):
+        try:
+            mod = __import__(name, fromlist=["_set_madvise_hugepage"])
+            setter = mod._set_madvise_hugepage
+        except (ImportError, AttributeError):
+            continue
+        setter(False)
+        return True
+    return False
 
 
 class Unbounded(Violated):

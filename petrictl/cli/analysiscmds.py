@@ -31,6 +31,13 @@ _from_opt = click.option("--from", "from_", metavar="M", default=None,
                          help="Start marking (p1,p2=2 or a stored name; default: initial).")
 
 
+def _engine_setup() -> None:
+    """Process-wide tuning for a command that runs the engine (see prefer_small_pages)."""
+    from petrictl.analysis.statespace import prefer_small_pages
+
+    prefer_small_pages()
+
+
 def _progress() -> Callable | None:
     """A progress reporter for stderr: every second on a terminal, else every 10 s once
     the run has lasted 10 s (so long runs in CI logs still show life)."""
@@ -96,6 +103,7 @@ def reach(net_path: str, from_: str | None, output: str | None, max_states: int 
     """
     from petrictl.analysis.statespace import Unbounded, explore
 
+    _engine_setup()
     net = load_net(net_path)
     m0 = marking_arg(net, from_)
     try:
@@ -164,6 +172,7 @@ def bound(ctx: click.Context, net_path: str, from_: str | None, max_states: int 
     """
     from petrictl.analysis.properties import boundedness
 
+    _engine_setup()
     net = load_net(net_path)
     m0 = marking_arg(net, from_)
     r = boundedness(net, m0, max_states=max_states, timeout=timeout)
@@ -219,6 +228,7 @@ def live(ctx: click.Context, net_path: str, from_: str | None, max_states: int |
     """
     from petrictl.analysis.properties import net_liveness
 
+    _engine_setup()
     net = load_net(net_path)
     m0 = marking_arg(net, from_)
     r = net_liveness(net, m0, max_states=max_states, timeout=timeout)
