@@ -347,3 +347,17 @@ def test_truncated_video_is_refused(tmp_path, request):
     line = one_error_line(r)
     assert r.exit_code == 2 and "video.mp4" in line
     assert not (tmp_path / "n.yaml").exists()
+
+
+def test_learning_over_an_existing_net_keeps_it_in_the_history(tmp_path, traces):
+    out = tmp_path / "n.yaml"
+    shutil.copy(BLOCKS_NET, out)
+    before = out.read_bytes()
+    r = run("learn", traces["red"], "--from", "trace", "--scene", SCENE, "-o", out)
+    assert r.exit_code == 0, r.output
+    assert out.read_bytes() != before and read_net(out).n_transitions == 3
+    hist = run("history", out)
+    assert "learned anew over the file" in hist.stdout
+    u = run("undo", out)
+    assert u.exit_code == 0 and "restored the net before it" in u.stdout
+    assert out.read_bytes() == before

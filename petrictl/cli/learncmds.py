@@ -6,6 +6,7 @@ or :mod:`petrictl.learn.history`, and render the result; nothing else.
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import click
@@ -85,6 +86,8 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
     extension (exit 1, nothing written) unless --force; the net is replaced atomically
     and the change is recorded in NET.history.jsonl (see `petrictl history`, `undo`).
 
+    Writing over an existing file keeps the previous net in its history (`petrictl undo`).
+
     \b
     Examples:
       petrictl learn /tmp/d1 /tmp/d2 --scene nets/blocks3/scene.yaml -o /tmp/learned.yaml
@@ -111,7 +114,15 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
 
     net = learn_net(list(recordings), scene, source=source, name=name, initial=initial,
                     goal=goal, progress=_progress)
-    write_net(net, out)
+    if Path(out).is_file():
+        # a net is there already: keep it in the history, so `petrictl undo` restores it
+        from petrictl.learn.history import commit, net_bytes
+
+        commit(out, net_bytes(net, Path(out).suffix or ".yaml"),
+               {"op": "learn", "recordings": list(recordings), "source": source,
+                "added_places": [], "added_transitions": []})
+    else:
+        write_net(net, out)
     if as_json:
         emit_json({"output": out, **_summary(net)})
         return
@@ -181,7 +192,11 @@ def _entry_line(rec: dict[str, Any]) -> str:
     added = [*rec.get("added_places", []), *rec.get("added_transitions", [])]
     when = rec.get("time", "?")
     if rec["op"] == "undo":
-        return f"#{rec['seq']}  {when}  undo #{rec.get('undoes')}: removed {', '.join(added)}"
+        what = f"removed {', '.join(added)}" if added else "restored the net before it"
+        return f"#{rec['seq']}  {when}  undo #{rec.get('undoes')}: {what}"
+    if rec["op"] == "learn":
+        return (f"#{rec['seq']}  {when}  learned anew over the file from "
+                f"{', '.join(rec.get('recordings') or [])} (--from {rec.get('source')})")
     check = rec.get("check") or {}
     verdict = "sound" if check.get("sound") else ("forced, not sound" if rec.get("forced")
                                                  else "unchecked")
@@ -238,6 +253,9 @@ def history(net: str, as_json: bool) -> None:
 def undo(net: str, as_json: bool) -> None:
     """Restore NET as it was before its last extension, atomically, and record the undo.
 
+    Each undo takes back one more change (an extension, or a net that `petrictl learn -o
+    NET` wrote over an existing file), newest first, as listed by `petrictl history`.
+
     \b
     Examples:
       petrictl undo /tmp/extended.yaml
@@ -250,5 +268,5 @@ def undo(net: str, as_json: bool) -> None:
         emit_json({k: v for k, v in rec.items() if k != "sum"})
         return
     removed = [*rec.get("added_places", []), *rec.get("added_transitions", [])]
-    click.echo(f"undid extension #{rec['undoes']} of {net}: removed "
-               f"{', '.join(removed) or 'nothing'}")
+    what = f"removed {', '.join(removed)}" if removed else "restored the net before it"
+    click.echo(f"undid change #{rec['undoes']} of {net}: {what}")

@@ -2,7 +2,8 @@
 
 Beside a net file ``NET`` live
 
-* ``NET.history.jsonl`` — one JSON record per line: what was done (``extend`` / ``undo``),
+* ``NET.history.jsonl`` — one JSON record per line: what was done (``extend``, ``learn``
+  — a net learned anew over the file — or ``undo``),
   the content hashes (SHA-256) of the net file ``before`` and ``after``, what was added,
   from which recording, the check's result, the time. Each record carries ``sum``, the
   SHA-256 of its own canonical JSON, so a torn or corrupted line (a crash during the
@@ -51,6 +52,8 @@ __all__ = [
 ]
 
 RECORD_VERSION = 1
+#: What a record can say: an extension, a relearned net written over the file, an undo.
+OPS = ("extend", "learn", "undo")
 #: Seconds to wait for another petrictl process that holds the history lock.
 LOCK_WAIT_S = 10.0
 #: Test hook: seconds to pause between the write steps, so crash tests can aim at them.
@@ -108,7 +111,7 @@ def _seal(record: Mapping[str, Any]) -> dict[str, Any]:
 def _valid(record: Any) -> bool:
     return (isinstance(record, dict) and isinstance(record.get("sum"), str)
             and hashlib.sha256(_canonical(record)).hexdigest() == record["sum"]
-            and record.get("op") in ("extend", "undo")
+            and record.get("op") in OPS
             and isinstance(record.get("after"), str) and isinstance(record.get("before"), str))
 
 
@@ -217,10 +220,11 @@ class History:
     drift: bool = False
 
     def stack(self) -> list[dict[str, Any]]:
-        """The extensions in effect that an undo would take back, oldest first."""
+        """The changes in effect (extensions, relearned nets) that undo would take back,
+        oldest first."""
         out: list[dict[str, Any]] = []
         for rec in self.entries:
-            if rec["op"] == "extend":
+            if rec["op"] in ("extend", "learn"):
                 out.append(rec)
             elif out and rec.get("undoes") == out[-1]["seq"]:
                 out.pop()
@@ -305,7 +309,8 @@ def commit(net_path: str | os.PathLike[str], new_data: bytes, record: Mapping[st
 
 
 def undo(net_path: str | os.PathLike[str]) -> dict[str, Any]:
-    """Restore the net before its last extension in effect (atomically) and record it.
+    """Restore the net before its last change in effect (an extension, or a net learned
+    over it), atomically, and record the undo.
 
     InputError when there is nothing to undo, when the net was changed outside petrictl
     since its last recorded change, or when the stored copy is missing or damaged.
