@@ -70,14 +70,17 @@ def test_rendered_frames_positions_and_states(renderer, case: str, with_depth: b
     assert abstract_states(obs.poses(), SCENE) == abstract_states(poses, SCENE)
 
 
-def test_block_behind_another_with_depth(renderer) -> None:
-    """Blue stands behind green: in RGB alone it looks as if it rested on green (a known
-    ambiguity of the image-space stacking relation); depth tells them apart."""
+@pytest.mark.parametrize("with_depth", [False, True])
+def test_block_behind_another(renderer, with_depth: bool) -> None:
+    """Blue stands behind green: in the image its blob sits on green's, as if it rested
+    on it. Depth tells them apart; in RGB alone the box fit does (resting on green fits no
+    better, and a block standing behind green would not be inside it)."""
     centres = dict(CASES["apart"], green=(0.56, 0.16, 0.02), blue=(0.51, 0.235, 0.025))
     poses = _poses(centres)
     rgb, depth, _ = renderer.render(poses)
-    obs = observe_frame(rgb, SCENE, depth=depth)
+    obs = observe_frame(rgb, SCENE, depth=depth if with_depth else None)
     assert np.linalg.norm(obs.positions["blue"][:2] - np.array(centres["blue"][:2])) < 0.01
+    assert abs(obs.positions["blue"][2] - 0.025) < 0.005
     assert abstract_states(obs.poses(), SCENE) == abstract_states(poses, SCENE)
 
 

@@ -16,17 +16,35 @@ Per frame (:func:`observe_frame`):
    its position is ``None``.
 3. **Image → workspace.** The box model is fitted to the blob: the box's 8 corners are
    projected through the scene camera and the box's centre is moved until the projected
-   bounding box matches the blob's (Gauss–Newton on the box sides that no other object's
-   blob touches, so a bar lying on a block does not bias the block's top edge).
-   The box's bottom height comes from, in order: depth (the live camera: the blob's
-   pixels back-projected; the bottom is snapped onto the table or a support when within
-   :data:`SNAP`), else the image-space stacking relation (a blob that sits directly above
-   another's and touches it rests on it: its bottom is the support's top, resolved
-   bottom-up), else the table plane — unless the table does not explain the blob's size,
-   in which case the height is fitted too (a lifted block is nearer the camera, so it
-   looks larger).
+   bounding box (grown by :data:`BLEED` pixels, the edge bleed of the renderer and the
+   codec) matches the blob's — Gauss–Newton on the box sides that no nearer object's
+   blob touches (a block resting on another is nearer the camera than its support;
+   otherwise the blob whose bottom edge is lower in the image is), so a bar lying on a
+   block does not bias the block's top edge. The box's bottom height comes from:
+
+   - **depth** (the live camera): the blob's pixels back-projected; the bottom is
+     snapped onto the table or a support when within :data:`SNAP`;
+   - else the **image-space stacking relation**: a blob that sits directly above
+     another's and touches it rests on it, and its bottom is the support's top (resolved
+     bottom-up) — unless standing behind that object on the table fits as well and is
+     physically possible (it would not be inside another box), since a block behind
+     another also sits above it in the image;
+   - else the **table plane**.
+
+   A single RGB frame cannot tell a lifted block from one further away, so a lifted
+   pose is considered only for objects known to be moving (``moving``, from the frames
+   around; :func:`perceive_frames` does this in a second pass). A carried block
+   (``carried``: the rests it comes from and goes to) is fitted in the vertical plane
+   through those two rests, since a hand carries a block roughly along the line from
+   where it was to where it goes; without them the height is fitted from the blob's
+   apparent size (weaker: a few pixels of scale).
 4. Elongated objects (the green bar) also get their yaw fitted, since a turned bar is an
    error state of its own (see :mod:`petrictl.learn.abstraction`).
+
+Measured on ``petrictl record`` videos of the three demonstrations of
+``nets/blocks3/demos`` (``python benchmarks/perception.py DIR``): positions within 2 cm
+of the trace on the table plane in 99-100 % of the visible object-frames; about 150-200
+frames per second for one pass of :func:`observe_frame` at 320×240.
 
 :func:`observe_world` runs the pipeline on a live :class:`~petrictl.sim.world.World`
 (``sense="camera"``) or reads its ground truth (``sense="truth"``), then abstracts the
@@ -63,8 +81,6 @@ __all__ = [
 VISIBLE_FRACTION = 0.15
 #: Depth-derived bottom heights within this distance (m) of a support are snapped onto it.
 SNAP = 0.015
-#: RMS misfit (pixels) of the table-plane fit above which the height is fitted as well.
-TABLE_FIT_RMS = 1.3
 #: Bottom heights this far (m) above the table/support make a blob a lifted object.
 LIFTED = 0.02
 #: How far (pixels) a resting object's blob extends beyond its projected box: the
@@ -528,8 +544,20 @@ class Perceiver:
                                   for s in sup)] if sup else [table]
                 z_bottom = candidates[0]
                 x0 = self._start(blob, z_bottom + size[2] / 2, size)
-                centre, yaw, _ = self._fit(name, obs, use, x0=x0, free_z=False,
-                                           fit_yaw=fit_yaw, area=None)
+                centre, yaw, rms = self._fit(name, obs, use, x0=x0, free_z=False,
+                                             fit_yaw=fit_yaw, area=None)
+                if sup and name not in moving and use[3]:
+                    # Resting on the support, or standing behind it on the table? Behind is
+                    # chosen only when it fits as well and the box would not be inside
+                    # another one there (a block on a block cannot also be behind it).
+                    behind_use = use.copy()
+                    behind_use[3] = False
+                    x1 = self._start(blob, table + size[2] / 2, size)
+                    c1, y1, rms1 = self._fit(name, obs, behind_use, x0=x1, free_z=False,
+                                             fit_yaw=False, area=None)
+                    if rms1 <= rms and not self._collides(name, c1, positions):
+                        centre, yaw, z_bottom = c1, y1, table
+                        supports[name] = ()
                 if name in moving and use.all():
                     free, _, _ = self._fit(name, obs, use, x0=centre, free_z=True,
                                            fit_yaw=False, area=float(blob.area))
@@ -548,6 +576,18 @@ class Perceiver:
             done.add(name)
         return FrameObservation(positions=positions, visible=visible, blobs=blobs, yaw=yaws,
                                 supports=supports)
+
+    def _collides(self, name: str, centre: np.ndarray,
+                  positions: Mapping[str, np.ndarray | None]) -> bool:
+        """Would a box of ``name`` at ``centre`` overlap another located box (by 5 mm)?"""
+        half = self.sizes[name] / 2
+        for other, pos in positions.items():
+            if other == name or pos is None:
+                continue
+            gap = np.abs(np.asarray(pos) - centre) - (half + self.sizes[other] / 2)
+            if np.all(gap < -0.005):
+                return True
+        return False
 
     def _start(self, blob: Blob, z_centre: float, size: np.ndarray) -> np.ndarray:
         """A first guess of the centre: the blob centroid unprojected at the centre height."""
