@@ -444,13 +444,14 @@ class _Grow:
         if n <= self.cap:
             return
         cap = max(n, 2 * self.cap)
-        m = np.zeros((self.m.shape[0], cap), dtype=self.m.dtype)
+        # np.empty: every slot is written before it is read
+        m = np.empty((self.m.shape[0], cap), dtype=self.m.dtype)
         m[:, : self.cap] = self.m
-        keys = np.zeros((self.keys.shape[0], cap), dtype=np.uint64)
+        keys = np.empty((self.keys.shape[0], cap), dtype=np.uint64)
         keys[:, : self.cap] = self.keys
-        parent = np.full(cap, -1, dtype=np.int64)
+        parent = np.empty(cap, dtype=np.int64)
         parent[: self.cap] = self.parent
-        ptr = np.full(cap, -1, dtype=np.int32)
+        ptr = np.empty(cap, dtype=np.int32)
         ptr[: self.cap] = self.ptr
         self.m, self.keys, self.parent, self.ptr, self.cap = m, keys, parent, ptr, cap
 
@@ -571,7 +572,7 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
         if timed_out:
             complete, cut, n_expanded = False, f"timeout {timeout:g}s", lo
             break
-        src_l, jj = np.nonzero(enabled.T)
+        src_l, jj = np.nonzero(np.ascontiguousarray(enabled.T))
         del enabled
         if len(src_l) == 0:
             level_starts.append(hi)
