@@ -400,3 +400,43 @@ def test_random_known_errors_always_recover(events):
         assert len(err["plan"]) == shortest_distance(net, observed, net.goal)
         # the replan is a real firing sequence from the observed marking to the goal
         assert net.fire_sequence(observed, err["plan"])[-1].tolist() == net.goal.tolist()
+
+
+# ----- the demo's cases, symbolically ----------------------------------------------------
+def test_demo_cases_give_the_papers_plans_in_the_fake_world():
+    from petrictl.demo import CASES, CaseResult, DemoReport, paper_markings
+
+    net = paper_markings(blocks3())
+    extended, recovery, results = None, None, []
+    for case in CASES:
+        run_net = extended if case.extended else net
+        world = FakeWorld(run_net)
+        result, _, _ = run(run_net, world,
+                           perturbations=perturbations_from_data(
+                               {"perturbations": list(case.perturbations)}),
+                           on_unknown=(lambda s: load_script(FIX_GREEN)) if case.teach else None,
+                           extender=FakeLearner(world))
+        if case.teach:
+            extended, recovery = result.net, result.learned[0]["recovery"]
+        fill = [[recovery if x == "R" else x for x in p] for p in case.paper_plans]
+        assert result.reached_goal, case.name
+        assert result.plans == fill, case.name
+        assert result.actions == [recovery if x == "R" else x for x in case.paper_actions]
+        assert result.taught == case.teach
+        results.append(CaseResult(case, [e["observed"] for e in result.errors], result.plans,
+                                  result.actions, result.taught, True, result.verdict, "", 0.0,
+                                  fill, list(result.actions)))
+    report = DemoReport("/tmp/x", results, 1.0, {}, {})
+    assert report.ok
+    table = report.table()
+    assert table[0].split()[:4] == ["case", "observed", "plans", "outcome"]
+    assert table[-1].startswith(f"{len(CASES)}/{len(CASES)} cases as in the paper")
+
+
+def test_paper_markings_names_table_iii():
+    from petrictl.demo import paper_markings
+
+    net = blocks3()
+    named = paper_markings(net.to_builder().build())
+    for name in ("mu1", "mu2", "mu3", "mu4", "mu5"):
+        assert named.marking(name).tolist() == net.marking(name).tolist()
