@@ -130,6 +130,8 @@ class World:
         self.steps = 0
         self._step_hooks: list[Callable[[], None]] = []
         self._close_hooks: list[Callable[[], None]] = []
+        self._wall0: float | None = None
+        self._sim0 = 0.0
         cid = pb.connect(pb.GUI if gui else pb.DIRECT)
         if cid < 0:
             raise WorldError("cannot start the simulator" +
@@ -289,13 +291,29 @@ class World:
         return remove
 
     def step(self, n: int = 1) -> None:
-        """Advance the simulation by ``n`` fixed time steps."""
+        """Advance the simulation by ``n`` fixed time steps.
+
+        With a window (``gui=True``) the simulation is paced to real time, so a person
+        watching sees it at its true speed; without one it runs as fast as it can.
+        """
         for _ in range(int(n)):
             for hook in tuple(self._step_hooks):
                 hook()
             self.p.stepSimulation()
             self.steps += 1
             self.time += self.scene.time_step
+            if self.gui:
+                self._pace()
+
+    def _pace(self) -> None:
+        import time as _time
+
+        now = _time.perf_counter()
+        if self._wall0 is None or now - self._wall0 > self.time - self._sim0 + 1.0:
+            self._wall0, self._sim0 = now, self.time  # (re)start the clock after a stall
+        ahead = (self.time - self._sim0) - (now - self._wall0)
+        if ahead > 0:
+            _time.sleep(min(ahead, 0.1))
 
     def is_still(self, names: Sequence[str] | None = None) -> bool:
         """Whether every named object (default all) moves slower than the still thresholds."""
