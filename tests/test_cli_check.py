@@ -140,11 +140,61 @@ def test_check_budget_exit_3() -> None:
 def test_check_bad_input_exit_2(tmp_path: Path) -> None:
     code, _, err = run("check", BLOCKS3, "--goal", "p99")
     assert code == 2 and "p99" in err
-    code, _, err = run("check", str(ROOT / "nets" / "classic" / "workcell.yaml"))
-    assert code == 2 and "no goal" in err
     bad = tmp_path / "broken.yaml"
     bad.write_text("petrictl: 1\nplaces:\n  a: {}\ntransitions:\n  t: {in: [zz]}\n")
     code, _, err = run("check", str(bad))
     assert code == 2 and "broken.yaml" in err and "Traceback" not in err
     code, _, err = run("check", BLOCKS3, "--against", str(DATA / "loop-base.yaml"))
     assert code == 2 and "not an extension" in err
+
+
+MCC = ROOT / "nets" / "mcc"
+CLASSIC = ROOT / "nets" / "classic"
+
+
+@pytest.mark.parametrize("path", [MCC / "Kanban-PT-00002.pnml", MCC / "FMS-PT-00002.pnml",
+                                  CLASSIC / "workcell.yaml"])
+def test_check_without_goal_is_cyclic_and_sound(path: Path) -> None:
+    code, out, _ = run("check", str(path))
+    assert code == 0, out
+    assert "no goal stored: checked as a cyclic net, goal = initial" in out
+    assert "ok        reversible" in out and "ok        no deadlocks" in out
+    code, out, _ = run("check", str(path), "--json")
+    data = json.loads(out)
+    assert code == 0 and data["sound"] is True and data["cyclic"] is True
+    assert data["goal"] == read_net(path).marking_dict(read_net(path).initial)
+    assert data["deadlocks"] == 0
+
+
+def test_check_without_goal_philosophers_deadlock() -> None:
+    phil = str(CLASSIC / "philosophers.yaml")
+    code, out, _ = run("check", phil, "--json")
+    assert code == 1
+    data = json.loads(out)
+    assert data["cyclic"] is True and data["sound"] is False
+    assert data["rules"]["no_deadlocks"] == "violated"
+    assert data["rules"]["reversible"] == "violated"
+    dl = next(v for v in data["violations"] if v["rule"] == "no_deadlocks")
+    assert dl["marking"] == {f"left{i}": 1 for i in range(1, 6)}
+    net = read_net(phil)
+    assert net.marking_dict(net.fire_sequence(net.initial, dl["witness"])[-1]) == dl["marking"]
+    code, out, _ = run("check", phil)
+    assert code == 1 and "violated  no deadlocks" in out
+
+
+def test_check_without_goal_generator_unbounded() -> None:
+    code, out, _ = run("check", str(CLASSIC / "generator.yaml"))
+    assert code == 1
+    assert "no goal stored: checked as a cyclic net" in out
+    assert "violated  bounded" in out and "queue" in out
+
+
+def test_check_explicit_goal_still_wins() -> None:
+    # with --goal the cyclic default does not apply, even on a net without a stored goal
+    code, out, _ = run("check", str(CLASSIC / "workcell.yaml"), "--goal", "initial", "--json")
+    data = json.loads(out)
+    assert code == 0 and data["cyclic"] is False
+    assert set(data["rules"]) == {"bounded", "option_to_complete", "no_dead_transitions",
+                                  "no_deadlock_but_goal"}
+    code, out, _ = run("check", BLOCKS3, "--json")
+    assert json.loads(out)["cyclic"] is False

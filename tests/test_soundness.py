@@ -18,6 +18,7 @@ from pnml_plain import fms2, kanban
 from statespace_plain import PlainUnbounded, plain_explore
 
 from petrictl.analysis.soundness import (
+    CYCLIC_RULES,
     RECOVERY_RULES,
     TASK_RULES,
     liveness_levels,
@@ -118,9 +119,88 @@ def test_real_models_are_sound_with_the_initial_marking_as_goal() -> None:
     assert task_soundness(kanban(1), kanban(1).initial).states == 160
 
 
-def test_no_goal_is_input_error() -> None:
-    with pytest.raises(InputError, match="no goal"):
-        task_soundness(kanban(1))
+def test_no_goal_checks_a_cyclic_net() -> None:
+    for net in (kanban(1), fms2()):
+        report = task_soundness(net)
+        assert report.cyclic and tuple(report.rules) == CYCLIC_RULES
+        assert report.sound, report.violations
+        assert report.goal == net.marking_dict(net.initial)
+    phil = read_net(ROOT / "nets" / "classic" / "philosophers.yaml")
+    report = task_soundness(phil)
+    assert report.cyclic and not report.sound
+    assert report.rules == {"bounded": "ok", "reversible": "violated",
+                            "no_dead_transitions": "ok", "no_deadlocks": "violated"}
+    dl = next(v for v in report.violations if v.rule == "no_deadlocks")
+    assert dl.marking == phil.marking_dict(phil.marking("deadlock"))
+    assert_witnesses(phil, report)
+    gen = read_net(ROOT / "nets" / "classic" / "generator.yaml")
+    report = task_soundness(gen)
+    assert report.cyclic and report.rules["bounded"] == "violated"
+    assert {r for r, v in report.rules.items() if v == "unknown"} == set(CYCLIC_RULES[1:])
+
+
+def test_cyclic_reversibility_is_exact_not_covering() -> None:
+    """A net that piles tokens up still covers M0 but cannot return to it exactly."""
+    b = NetBuilder("pile")
+    b.add_place("a", tokens=1)
+    b.add_place("b")
+    b.add_transition("go")
+    b.add_arc("a", "go")
+    b.add_arc("go", "b")
+    b.add_transition("back")
+    b.add_arc("b", "back")
+    b.add_arc("back", "a")
+    net = b.build()
+    assert task_soundness(net).sound
+    b.add_transition("stop")
+    b.add_arc("b", "stop")
+    b.add_place("done")
+    b.add_arc("stop", "done")
+    net = b.build()
+    report = task_soundness(net)
+    (rev,) = [v for v in report.violations if v.rule == "reversible"]
+    assert rev.marking == {"done": 1} and rev.witness == ["go", "stop"]
+    assert report.rules["no_deadlocks"] == "violated"
+    # the explicit goal 'initial' asks only for a marking covering M0: the same verdicts
+    explicit = task_soundness(net, net.initial)
+    assert not explicit.cyclic and explicit.rules["option_to_complete"] == "violated"
+    # a stored goal wins over the cyclic default
+    b.set_marking("goal", {"done": 1})
+    assert not task_soundness(b.build()).cyclic
+
+
+def _cyclic_loop(fix_to: str | None) -> Net:
+    """a <-> b (go, back); with ``fix_to``, an outcome slip a -> c and a recovery c -> fix_to."""
+    b = NetBuilder("loop")
+    for p in ("a", "b"):
+        b.add_place(p, tokens=int(p == "a"))
+    for t, src, dst in (("go", "a", "b"), ("back", "b", "a")):
+        b.add_transition(t)
+        b.add_arc(src, t)
+        b.add_arc(t, dst)
+    if fix_to is not None:
+        for p in ("c", fix_to):
+            if p not in ("a", "b"):
+                b.add_place(p)
+        b.add_transition("slip", kind="outcome", outcome_of="go")
+        b.add_arc("a", "slip")
+        b.add_arc("slip", "c")
+        b.add_transition("fix", kind="recovery")
+        b.add_arc("c", "fix")
+        b.add_arc("fix", fix_to)
+    return b.build()
+
+
+def test_recovery_check_without_goal_asks_for_the_initial_marking() -> None:
+    base = _cyclic_loop(None)
+    report = recovery_check(_cyclic_loop("a"), base)
+    assert report.cyclic and report.sound, report.violations
+    bad = _cyclic_loop("d")
+    report = recovery_check(bad, base)
+    assert report.cyclic and report.rules["option_to_complete"] == "violated"
+    v = next(v for v in report.violations if v.rule == "option_to_complete")
+    assert "initial marking is no longer reachable" in v.message
+    assert_witnesses(bad, report)
 
 
 def test_budget_is_exit_3() -> None:
@@ -264,6 +344,22 @@ def small_task_nets(draw: st.DrawFn) -> tuple[Net, np.ndarray]:
     return b.build(), goal
 
 
+def reaches_exactly(net: Net, m: np.ndarray, target: np.ndarray) -> bool:
+    """Naive forward search along choosable transitions from ``m`` for ``target`` itself."""
+    seen = {tuple(m)}
+    todo = [np.asarray(m)]
+    while todo:
+        cur = todo.pop()
+        if np.array_equal(cur, target):
+            return True
+        for tid in net.enabled(cur):
+            nxt = net.fire(cur, tid)
+            if net.transition(tid).choosable and tuple(nxt) not in seen:
+                seen.add(tuple(nxt))
+                todo.append(nxt)
+    return False
+
+
 def naive_levels(net: Net, ss) -> dict[str, str]:
     states = [tuple(m) for m in ss.markings]
     succ: dict[tuple, list[tuple[str, tuple]]] = {s: [] for s in states}
@@ -317,6 +413,15 @@ def test_verdicts_match_naive_definitions(case: tuple[Net, np.ndarray]) -> None:
     assert (report.rules["no_deadlock_but_goal"] == "ok") == (not bad_dead)
     assert liveness_levels(engine) == naive_levels(net, ss)
     assert_witnesses(net, report)
+    # no goal stored: the cyclic check, reversibility to M0 exactly, no deadlock at all
+    cyc = task_soundness(net)
+    m0 = net.initial
+    not_back = [m for m in ss.markings if not reaches_exactly(net, m, m0)]
+    assert (cyc.rules["reversible"] == "ok") == (not not_back)
+    dead_ends = [m for m in ss.markings if not net.enabled(m)]
+    assert (cyc.rules["no_deadlocks"] == "ok") == (not dead_ends)
+    assert cyc.rules["no_dead_transitions"] == report.rules["no_dead_transitions"]
+    assert_witnesses(net, cyc)
 
 
 def test_classic_example_nets() -> None:

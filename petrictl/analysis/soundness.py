@@ -60,6 +60,7 @@ from petrictl.errors import BudgetExceeded, InputError, Violated
 from petrictl.net import Net, format_marking
 
 __all__ = [
+    "CYCLIC_RULES",
     "LEVELS",
     "RECOVERY_RULES",
     "TASK_RULES",
@@ -75,6 +76,8 @@ __all__ = [
 LEVELS = ("L0", "L1", "L2", "L3", "L4")
 
 TASK_RULES = ("bounded", "option_to_complete", "no_dead_transitions", "no_deadlock_but_goal")
+#: The rules when no goal is given or stored: the net is a cyclic process, goal = initial.
+CYCLIC_RULES = ("bounded", "reversible", "no_dead_transitions", "no_deadlocks")
 RECOVERY_RULES = ("bounds_kept", "liveness_kept", "new_transitions_fire", "option_to_complete",
                   "invariants_kept")
 
@@ -95,7 +98,11 @@ class Violation:
 
 @dataclass
 class SoundnessReport:
-    """The verdict with its evidence. ``rules`` maps each rule to ok / violated / unknown."""
+    """The verdict with its evidence. ``rules`` maps each rule to ok / violated / unknown.
+
+    ``cyclic`` is True when no goal was given or stored and the net was checked as a
+    cyclic process (goal = the initial marking, reached exactly).
+    """
 
     net: str
     method: str
@@ -106,6 +113,7 @@ class SoundnessReport:
     edges: int = 0
     seconds: float = 0.0
     against: str | None = None
+    cyclic: bool = False
     details: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -119,6 +127,7 @@ class SoundnessReport:
             "net": self.net,
             "method": self.method,
             "goal": self.goal,
+            "cyclic": self.cyclic,
             "rules": dict(self.rules),
             "violations": [v.to_dict() for v in self.violations],
             "states": self.states,
@@ -176,20 +185,30 @@ def _remaining(deadline: float | None) -> float | None:
 
 # ----- graph algorithms on the arrays -----------------------------------------------------------
 def _covers(markings: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """Boolean per row of ``markings``: does it cover ``goal`` (at least its tokens)?"""
     return np.all(markings >= goal[None, :], axis=1)
 
 
-def option_to_complete(ss: Any, goal: np.ndarray, choosable: np.ndarray) -> np.ndarray:
+def _targets(markings: np.ndarray, goal: np.ndarray, exact: bool) -> np.ndarray:
+    """Boolean per row: equal to ``goal`` when ``exact``, else covering it."""
+    if exact:
+        return np.all(markings == goal[None, :], axis=1)
+    return _covers(markings, goal)
+
+
+def option_to_complete(ss: Any, goal: np.ndarray, choosable: np.ndarray, *,
+                       exact: bool = False) -> np.ndarray:
     """Boolean per state: can a marking covering ``goal`` be reached along choosable edges?
 
-    Backward breadth-first search from the goal-covering states over the reversed edges
-    whose transition is choosable (``choosable`` is a mask over the transitions).
+    Backward breadth-first search from the goal-covering states (with ``exact``, the states
+    equal to ``goal``: reversibility when ``goal`` is M0) over the reversed edges whose
+    transition is choosable (``choosable`` is a mask over the transitions).
     """
     from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import breadth_first_order
 
     n = ss.n_states()
-    target = _covers(ss.markings, goal)
+    target = _targets(ss.markings, goal, exact)
     keep = choosable[ss.tr] if ss.n_edges() else np.zeros(0, dtype=bool)
     rev_src = np.concatenate([ss.dst[keep], np.full(int(target.sum()), n)])
     rev_dst = np.concatenate([ss.src[keep], np.flatnonzero(target)])
@@ -219,6 +238,7 @@ def liveness_levels(ss: Any) -> dict[str, str]:
 
 
 def _liveness(ss: Any) -> _Liveness:
+    """Levels with witnesses: the first firing of each transition, and where it dies."""
     from petrictl.analysis.properties import liveness
 
     lv = liveness(ss)
@@ -232,29 +252,97 @@ def _liveness(ss: Any) -> _Liveness:
     return _Liveness(dict(lv.levels), fire, dict(lv.not_live_witness))
 
 
-def _goal_of(net: Net, goal: np.ndarray | None) -> np.ndarray:
+def _goal_of(net: Net, goal: np.ndarray | None) -> tuple[np.ndarray, bool]:
+    """The goal to check and whether the check is cyclic (no goal given or stored).
+
+    With no goal the net is judged as a cyclic process: the goal is its initial marking,
+    which must stay reachable exactly (reversibility).
+    """
     if goal is not None:
         g = np.asarray(goal, dtype=np.int64)
         if g.shape != (net.n_places,):
             raise InputError(f"goal marking has {g.shape[0]} entries, net {net.name!r} has "
                              f"{net.n_places} places")
-        return g
+        return g, False
     if net.goal is None:
-        raise InputError(f"net {net.name!r} has no goal marking: store one as 'goal' or "
-                         f"give --goal (--goal initial asks that M0 stays reachable)")
-    return net.goal
+        return net.initial, True
+    return net.goal, False
+
+
+def _unbounded_report(report: SoundnessReport, rule: str, what: str, exc: Violated,
+                      t0: float) -> SoundnessReport:
+    """Fill ``report`` for an unbounded net (the engine's Unbounded error), or re-raise."""
+    info = _unbounded_info(exc)
+    if info is None:
+        raise exc
+    places, witness, marking = info
+    report.method = "coverability (Karp-Miller)"
+    report.rules[rule] = "violated"
+    report.violations.append(Violation(
+        rule, f"{what} is unbounded: {', '.join(places)} can grow without limit "
+              f"({_pump(exc, witness)}); the other rules are not decided", witness, marking))
+    report.seconds = time.monotonic() - t0
+    return report
 
 
 # ----- task soundness ---------------------------------------------------------------------------
+def _rule_completion(net: Net, ss: Any, goal: np.ndarray, cyclic: bool) -> list[Violation]:
+    """Option to complete (or, cyclic, reversibility) along choosable transitions."""
+    rule = "reversible" if cyclic else "option_to_complete"
+    stuck = np.flatnonzero(~option_to_complete(ss, goal, net.choosable, exact=cyclic))
+    if not len(stuck):
+        return []
+    first = int(stuck[0])
+    where = format_marking(net, ss.marking(first))
+    what = ("the initial marking is no longer reachable" if cyclic
+            else "no choosable firing sequence reaches the goal")
+    return [Violation(
+        rule, f"from marking {where} {what} ({len(stuck)} of {ss.n_states()} reachable "
+              f"markings are stuck like this)",
+        ss.path_to(first), net.marking_dict(ss.marking(first)))]
+
+
+def _rule_dead(net: Net, ss: Any, rule: str, label: str) -> list[Violation]:
+    """A violation for every transition that labels no edge of the graph."""
+    fired = np.zeros(net.n_transitions, dtype=bool)
+    fired[ss.tr] = True
+    return [Violation(
+        rule, f"{label} {net.transition_ids[t]} is dead: no reachable marking enables it "
+              f"(needs {format_marking(net, net.vector(net.preset(net.transition_ids[t])))})",
+        [], net.marking_dict(net.initial))
+        for t in np.flatnonzero(~fired)]
+
+
+def _rule_deadlocks(net: Net, ss: Any, deadlocks: np.ndarray, goal: np.ndarray,
+                    cyclic: bool) -> list[Violation]:
+    """The first deadlock that does not cover the goal (cyclic: the first deadlock)."""
+    bad = deadlocks if cyclic or not len(deadlocks) \
+        else deadlocks[~_covers(ss.markings[deadlocks], goal)]
+    if not len(bad):
+        return []
+    first = int(bad.min())
+    where = format_marking(net, ss.marking(first))
+    if cyclic:
+        rule, message = "no_deadlocks", f"deadlock at {where} ({len(bad)} deadlock(s))"
+    else:
+        rule = "no_deadlock_but_goal"
+        message = (f"deadlock at {where}, which does not cover the goal ({len(bad)} such "
+                   f"deadlock(s) of {len(deadlocks)})")
+    return [Violation(rule, message, ss.path_to(first), net.marking_dict(ss.marking(first)))]
+
+
 def task_soundness(net: Net, goal: np.ndarray | None = None, *, max_states: int | None = None,
                    timeout: float | None = None,
                    progress: Callable[[Any], None] | None = None) -> SoundnessReport:
     """Decide task soundness of ``net`` with ``goal`` (default: the net's ``goal`` marking).
 
     Returns a :class:`SoundnessReport`; a rule that fails gives one :class:`Violation`
-    with the shortest witness found (breadth-first order). Raises
-    :class:`BudgetExceeded` when the budget stops the exploration first, and
-    :class:`InputError` when there is no goal. ``progress`` is handed to the engine.
+    with the shortest witness found (breadth-first order). With no goal given and none
+    stored, the net is checked as a cyclic process (``report.cyclic``, rules
+    :data:`CYCLIC_RULES`): bounded, *reversible* (the initial marking itself is reachable
+    along choosable transitions from every reachable marking), no dead transitions and no
+    deadlocks at all. Raises :class:`BudgetExceeded` when the budget stops the
+    exploration first. ``progress`` is handed to the engine.
 
     >>> from petrictl.net import NetBuilder
     >>> b = NetBuilder("pick")
@@ -268,66 +356,26 @@ def task_soundness(net: Net, goal: np.ndarray | None = None, *, max_states: int 
     (False, [('option_to_complete', ['drop']), ('no_deadlock_but_goal', ['drop'])])
     """
     t0 = time.monotonic()
-    g = _goal_of(net, goal)
+    g, cyclic = _goal_of(net, goal)
+    rules = CYCLIC_RULES if cyclic else TASK_RULES
     report = SoundnessReport(net=net.name, method="reachability graph (explicit, breadth-first)",
-                             goal=net.marking_dict(g), rules=dict.fromkeys(TASK_RULES, "unknown"))
+                             goal=net.marking_dict(g), rules=dict.fromkeys(rules, "unknown"),
+                             cyclic=cyclic)
     try:
         ss = _explore(net, net.initial, max_states, timeout, progress)
     except Violated as exc:
-        info = _unbounded_info(exc)
-        if info is None:
-            raise
-        places, witness, marking = info
-        report.method = "coverability (Karp-Miller)"
-        report.rules["bounded"] = "violated"
-        report.violations.append(Violation(
-            "bounded", f"the net is unbounded: {', '.join(places)} can grow without limit "
-                       f"({_pump(exc, witness)}); the other rules are not decided",
-            witness, marking))
-        report.seconds = time.monotonic() - t0
-        return report
+        return _unbounded_report(report, "bounded", "the net", exc, t0)
     report.rules["bounded"] = "ok"
     report.states, report.edges = ss.n_states(), ss.n_edges()
-
-    def at(i: int) -> tuple[list[str], dict[str, int]]:
-        return ss.path_to(int(i)), net.marking_dict(ss.marking(int(i)))
-
-    can = option_to_complete(ss, g, net.choosable)
-    stuck = np.flatnonzero(~can)
-    if len(stuck):
-        report.rules["option_to_complete"] = "violated"
-        w, m = at(stuck[0])
-        report.violations.append(Violation(
-            "option_to_complete",
-            f"from marking {format_marking(net, ss.marking(int(stuck[0])))} no choosable "
-            f"firing sequence reaches the goal ({len(stuck)} of {ss.n_states()} reachable "
-            f"markings are stuck like this)", w, m))
-    else:
-        report.rules["option_to_complete"] = "ok"
-
-    fired = np.zeros(net.n_transitions, dtype=bool)
-    fired[ss.tr] = True
-    dead = [net.transition_ids[t] for t in np.flatnonzero(~fired)]
-    report.rules["no_dead_transitions"] = "violated" if dead else "ok"
-    for tid in dead:
-        report.violations.append(Violation(
-            "no_dead_transitions",
-            f"transition {tid} is dead: no reachable marking enables it "
-            f"(needs {format_marking(net, net.vector(net.preset(tid)))})",
-            [], net.marking_dict(net.initial)))
-
     deadlocks = np.asarray(ss.deadlocks(), dtype=np.int64)
-    bad = deadlocks[~_covers(ss.markings[deadlocks], g)] if len(deadlocks) else deadlocks
-    if len(bad):
-        report.rules["no_deadlock_but_goal"] = "violated"
-        first = int(bad.min())
-        w, m = at(first)
-        report.violations.append(Violation(
-            "no_deadlock_but_goal",
-            f"deadlock at {format_marking(net, ss.marking(first))}, which does not cover the "
-            f"goal ({len(bad)} such deadlock(s) of {len(deadlocks)})", w, m))
-    else:
-        report.rules["no_deadlock_but_goal"] = "ok"
+    found = {
+        rules[1]: _rule_completion(net, ss, g, cyclic),
+        "no_dead_transitions": _rule_dead(net, ss, "no_dead_transitions", "transition"),
+        rules[3]: _rule_deadlocks(net, ss, deadlocks, g, cyclic),
+    }
+    for rule, violations in found.items():
+        report.rules[rule] = "violated" if violations else "ok"
+        report.violations.extend(violations)
     report.details["deadlocks"] = len(deadlocks)
     report.seconds = time.monotonic() - t0
     return report
@@ -357,76 +405,33 @@ def _check_extension(extended: Net, base: Net) -> None:
                          f"{base.name!r}: " + "; ".join(problems))
 
 
-def recovery_check(extended: Net, base: Net, *, goal: np.ndarray | None = None,
-                   max_states: int | None = None, timeout: float | None = None,
-                   progress: Callable[[Any], None] | None = None) -> SoundnessReport:
-    """Check the five rules of DESIGN.md for the extended net ``extended`` against ``base``.
+def _at(net: Net, ss: Any, i: int) -> tuple[list[str], dict[str, int]]:
+    """Witness and marking of state ``i`` of ``ss``."""
+    return ss.path_to(int(i)), net.marking_dict(ss.marking(int(i)))
 
-    ``goal`` is a marking of ``extended`` (default: its stored ``goal``). Raises
-    :class:`InputError` when ``extended`` does not contain ``base`` unchanged or when
-    ``base`` is unbounded, :class:`BudgetExceeded` when the budget stops an exploration.
-    ``progress`` is handed to the engine (called about once a second while it explores).
-    """
-    from petrictl.analysis.invariants import extend_semiflow, object_conservation, place_invariants
 
-    t0 = time.monotonic()
-    deadline = None if timeout is None else t0 + timeout
-    _check_extension(extended, base)
-    g = _goal_of(extended, goal)
-    report = SoundnessReport(net=extended.name, against=base.name,
-                             method="reachability graphs of both nets (explicit, breadth-first)",
-                             goal=extended.marking_dict(g),
-                             rules=dict.fromkeys(RECOVERY_RULES, "unknown"))
-    try:
-        ss_base = _explore(base, base.initial, max_states, _remaining(deadline), progress)
-    except Violated as exc:
-        info = _unbounded_info(exc)
-        if info is None:
-            raise
-        raise InputError(f"base net {base.name!r} is unbounded ({', '.join(info[0])} grow); "
-                         f"the recovery check compares against a bounded net") from None
-    try:
-        ss = _explore(extended, extended.initial, max_states, _remaining(deadline), progress)
-    except Violated as exc:
-        info = _unbounded_info(exc)
-        if info is None:
-            raise
-        places, witness, marking = info
-        report.method = "coverability (Karp-Miller)"
-        report.rules["bounds_kept"] = "violated"
-        report.violations.append(Violation(
-            "bounds_kept", f"the extended net is unbounded: {', '.join(places)} can grow "
-                           f"without limit ({_pump(exc, witness)}); the other rules are not "
-                           f"decided", witness, marking))
-        report.seconds = time.monotonic() - t0
-        return report
-    report.states, report.edges = ss.n_states(), ss.n_edges()
-    net = extended
+def _after(net: Net, witness: list[str]) -> dict[str, int]:
+    """The marking reached by firing ``witness`` from the initial marking."""
+    return net.marking_dict(net.fire_sequence(net.initial, witness)[-1])
+
+
+def _rule_bounds_kept(net: Net, base: Net, ss: Any, ss_base: Any) -> list[Violation]:
+    """Rule 1: every place of the base net keeps its bound."""
     pi = np.array([net.place_index[p] for p in base.place_ids], dtype=np.int64)
-
-    def at(i: int) -> tuple[list[str], dict[str, int]]:
-        return ss.path_to(int(i)), net.marking_dict(ss.marking(int(i)))
-
-    def rule(name: str, found: list[Violation]) -> None:
-        report.rules[name] = "violated" if found else "ok"
-        report.violations.extend(found)
-
-    # (1) bounds kept
-    found = []
     bound_base = ss_base.markings.max(axis=0) if ss_base.n_states() else np.zeros(0)
     bound_ext = ss.markings[:, pi].max(axis=0)
+    found = []
     for k in np.flatnonzero(bound_ext > bound_base):
-        p = base.place_ids[k]
-        i = int(np.argmax(ss.markings[:, pi[k]]))
-        w, m = at(i)
+        w, m = _at(net, ss, int(np.argmax(ss.markings[:, pi[k]])))
         found.append(Violation(
-            "bounds_kept", f"place {p} holds up to {int(bound_ext[k])} token(s), "
-                           f"{int(bound_base[k])} in the base net", w, m))
-    rule("bounds_kept", found)
+            "bounds_kept", f"place {base.place_ids[k]} holds up to {int(bound_ext[k])} "
+                           f"token(s), {int(bound_base[k])} in the base net", w, m))
+    return found
 
-    # (2) no original transition drops a level, (3) every new transition fires
-    live_base = _liveness(ss_base)
-    live = _liveness(ss)
+
+def _rule_liveness_kept(net: Net, base: Net, live: _Liveness,
+                        live_base: _Liveness) -> list[Violation]:
+    """Rule 2: no transition of the base net drops a liveness level."""
     found = []
     for tid in base.transition_ids:
         before, after = live_base.levels[tid], live.levels[tid]
@@ -437,58 +442,68 @@ def recovery_check(extended: Net, base: Net, *, goal: np.ndarray | None = None,
             why = "it never fires any more"
         elif before == "L4":
             w = live.not_live_witness[tid]
-            m = net.marking_dict(net.fire_sequence(net.initial, w)[-1])
+            m = _after(net, w)
             why = "after the witness it can never fire again"
         else:
             w = live.fire_witness[tid]
-            m = net.marking_dict(net.fire_sequence(net.initial, w)[-1])
+            m = _after(net, w)
             why = "it still fires (after the witness) but lies on no cycle any more"
         found.append(Violation("liveness_kept", f"transition {tid} drops from {before} to "
                                                 f"{after}: {why}", w, m))
-    rule("liveness_kept", found)
-    new_ts = [t for t in net.transition_ids if t not in base.transition_index]
-    rule("new_transitions_fire", [
-        Violation("new_transitions_fire",
-                  f"new transition {tid} is dead (L0): no reachable marking enables it "
-                  f"(needs {format_marking(net, net.vector(net.preset(tid)))})",
-                  [], net.marking_dict(net.initial))
-        for tid in new_ts if live.levels[tid] == "L0"])
+    return found
 
-    # (4) option to complete, judged on choosable transitions
-    can = option_to_complete(ss, g, net.choosable)
-    stuck = np.flatnonzero(~can)
-    found = []
-    if len(stuck):
-        first = int(stuck[0])
-        w, m = at(first)
-        new_p = [p for p in net.place_ids if p not in base.place_index]
-        is_new = bool(np.any(ss.marking(first)[[net.place_index[p] for p in new_p]])) \
-            if new_p else False
-        found.append(Violation(
-            "option_to_complete",
-            f"from marking {format_marking(net, ss.marking(first))}"
-            f"{' (an error marking of the new places)' if is_new else ''} no choosable "
-            f"firing sequence reaches the goal ({len(stuck)} of {ss.n_states()} reachable "
-            f"markings are stuck like this)", w, m))
-    rule("option_to_complete", found)
 
-    # (5) place invariants extend
-    found = []
+def _rule_new_fire(net: Net, new_ts: list[str], live: _Liveness) -> list[Violation]:
+    """Rule 3: every new transition is at least L1."""
+    return [Violation("new_transitions_fire",
+                      f"new transition {tid} is dead (L0): no reachable marking enables it "
+                      f"(needs {format_marking(net, net.vector(net.preset(tid)))})",
+                      [], net.marking_dict(net.initial))
+            for tid in new_ts if live.levels[tid] == "L0"]
+
+
+def _rule_completion_ext(net: Net, base: Net, ss: Any, goal: np.ndarray,
+                         cyclic: bool) -> list[Violation]:
+    """Rule 4: option to complete (cyclic: M0 reachable) from every reachable marking."""
+    stuck = np.flatnonzero(~option_to_complete(ss, goal, net.choosable, exact=cyclic))
+    if not len(stuck):
+        return []
+    first = int(stuck[0])
+    w, m = _at(net, ss, first)
+    new_p = [net.place_index[p] for p in net.place_ids if p not in base.place_index]
+    is_new = bool(np.any(ss.marking(first)[new_p])) if new_p else False
+    what = ("the initial marking is no longer reachable" if cyclic
+            else "no choosable firing sequence reaches the goal")
+    return [Violation(
+        "option_to_complete",
+        f"from marking {format_marking(net, ss.marking(first))}"
+        f"{' (an error marking of the new places)' if is_new else ''} {what} "
+        f"({len(stuck)} of {ss.n_states()} reachable markings are stuck like this)", w, m)]
+
+
+def _rule_invariants_kept(net: Net, base: Net, ss: Any
+                          ) -> tuple[list[Violation], dict[str, Any], bool]:
+    """Rule 5: the place invariants (for task nets, each object's one-token law) extend.
+
+    Returns the violations, the extensions found (label -> invariant of ``net``) and
+    whether object laws were checked (rather than every minimal invariant of ``base``).
+    """
+    from petrictl.analysis.invariants import extend_semiflow, object_conservation, place_invariants
+
     laws = {o: law for o, law in object_conservation(base).items() if law.holds}
     laws_ext = object_conservation(net)
     if laws:
-        targets = [(f"object {o}", dict.fromkeys(law.places, 1)) for o, law in laws.items()]
+        targets = [(f"object {o}", o, dict.fromkeys(law.places, 1)) for o, law in laws.items()]
     else:
         targets = [("invariant " + " + ".join(f"{c}*{p}" if c != 1 else p
-                                              for p, c in inv.items()), inv)
+                                              for p, c in inv.items()), None, inv)
                    for inv in place_invariants(base)]
-    extensions = {}
-    for label, inv in targets:
+    found, extensions = [], {}
+    for label, obj, inv in targets:
         ext = extend_semiflow(net, inv, base.place_ids)
         if ext is not None:
             extensions[label] = ext["invariant"]
             continue
-        obj = label.removeprefix("object ") if label.startswith("object ") else None
         # where does it show? a reachable marking where the weighted sum changes
         y = np.zeros(net.n_places, dtype=np.int64)
         for p, c in inv.items():
@@ -499,7 +514,7 @@ def recovery_check(extended: Net, base: Net, *, goal: np.ndarray | None = None,
         moved = np.flatnonzero(sums != sums[0])
         breaking = [net.transition_ids[t] for t in np.flatnonzero(net.incidence @ y)]
         if len(moved):
-            w, m = at(int(moved[0]))
+            w, m = _at(net, ss, int(moved[0]))
             where = f"reaches {int(sums[moved[0]])} token(s) where M0 has {int(sums[0])}"
         else:
             w, m = [], net.marking_dict(net.initial)
@@ -512,11 +527,61 @@ def recovery_check(extended: Net, base: Net, *, goal: np.ndarray | None = None,
         found.append(Violation(
             "invariants_kept",
             f"{what} {', '.join(breaking) or '(none)'} change it; the sum {where}", w, m))
-    rule("invariants_kept", found)
-    if laws:
-        lost = [inv for inv in place_invariants(base)
-                if extend_semiflow(net, inv, base.place_ids) is None]
-        report.details["invariants_not_extended"] = lost
+    return found, extensions, bool(laws)
+
+
+def recovery_check(extended: Net, base: Net, *, goal: np.ndarray | None = None,
+                   max_states: int | None = None, timeout: float | None = None,
+                   progress: Callable[[Any], None] | None = None) -> SoundnessReport:
+    """Check the five rules of DESIGN.md for the extended net ``extended`` against ``base``.
+
+    ``goal`` is a marking of ``extended`` (default: its stored ``goal``; with none stored,
+    the nets are cyclic and rule 4 asks that the initial marking stay reachable). Raises
+    :class:`InputError` when ``extended`` does not contain ``base`` unchanged or when
+    ``base`` is unbounded, :class:`BudgetExceeded` when the budget stops an exploration.
+    ``progress`` is handed to the engine (called about once a second while it explores).
+    """
+    from petrictl.analysis.invariants import extend_semiflow, place_invariants
+
+    t0 = time.monotonic()
+    deadline = None if timeout is None else t0 + timeout
+    _check_extension(extended, base)
+    g, cyclic = _goal_of(extended, goal)
+    report = SoundnessReport(net=extended.name, against=base.name,
+                             method="reachability graphs of both nets (explicit, breadth-first)",
+                             goal=extended.marking_dict(g), cyclic=cyclic,
+                             rules=dict.fromkeys(RECOVERY_RULES, "unknown"))
+    try:
+        ss_base = _explore(base, base.initial, max_states, _remaining(deadline), progress)
+    except Violated as exc:
+        info = _unbounded_info(exc)
+        if info is None:
+            raise
+        raise InputError(f"base net {base.name!r} is unbounded ({', '.join(info[0])} grow); "
+                         f"the recovery check compares against a bounded net") from None
+    try:
+        ss = _explore(extended, extended.initial, max_states, _remaining(deadline), progress)
+    except Violated as exc:
+        return _unbounded_report(report, "bounds_kept", "the extended net", exc, t0)
+    report.states, report.edges = ss.n_states(), ss.n_edges()
+    net = extended
+    live_base, live = _liveness(ss_base), _liveness(ss)
+    new_ts = [t for t in net.transition_ids if t not in base.transition_index]
+    inv_found, extensions, by_objects = _rule_invariants_kept(net, base, ss)
+    found = {
+        "bounds_kept": _rule_bounds_kept(net, base, ss, ss_base),
+        "liveness_kept": _rule_liveness_kept(net, base, live, live_base),
+        "new_transitions_fire": _rule_new_fire(net, new_ts, live),
+        "option_to_complete": _rule_completion_ext(net, base, ss, g, cyclic),
+        "invariants_kept": inv_found,
+    }
+    for rule, violations in found.items():
+        report.rules[rule] = "violated" if violations else "ok"
+        report.violations.extend(violations)
+    if by_objects:
+        report.details["invariants_not_extended"] = [
+            inv for inv in place_invariants(base)
+            if extend_semiflow(net, inv, base.place_ids) is None]
     report.details["extended_invariants"] = extensions
     report.details["levels"] = {"base": live_base.levels, "extended": live.levels}
     report.details["new_transitions"] = new_ts

@@ -21,6 +21,8 @@ _RULE_TITLES = {
     "option_to_complete": "option to complete",
     "no_dead_transitions": "no dead transitions",
     "no_deadlock_but_goal": "no deadlock but the goal",
+    "reversible": "reversible (the initial marking stays reachable)",
+    "no_deadlocks": "no deadlocks",
     "bounds_kept": "1. bounds kept",
     "liveness_kept": "2. no liveness level lost",
     "new_transitions_fire": "3. new transitions not dead",
@@ -95,21 +97,26 @@ def invariants(net: str, max_rows: int | None, as_json: bool) -> None:
 def _render(report: Any) -> None:
     """The readable form of a SoundnessReport."""
     what = f"{report.net} against {report.against}" if report.against else report.net
-    kind = "recovery check" if report.against else "task soundness"
+    kind = "recovery check" if report.against else (
+        "cyclic soundness" if report.cyclic else "task soundness")
     verdict = "sound" if report.sound else "NOT sound"
     if report.method.startswith("coverability"):
         explored = "stopped by coverability: unbounded"
     else:
         explored = f"{report.states} markings, {report.edges} edges"
-    click.echo(f"{what}: {kind}: {verdict} ({explored}, {report.seconds:.2f} s; "
-               f"goal {_goal_text(report.goal)})")
+    goal = "goal = initial" if report.cyclic else f"goal {_goal_text(report.goal)}"
+    click.echo(f"{what}: {kind}: {verdict} ({explored}, {report.seconds:.2f} s; {goal})")
+    if report.cyclic:
+        click.echo(f"  no goal stored: checked as a cyclic net, goal = initial "
+                   f"({_goal_text(report.goal)})")
     by_rule: dict[str, list[Any]] = {}
     for v in report.violations:
         by_rule.setdefault(v.rule, []).append(v)
     for rule, status in report.rules.items():
         title = _RULE_TITLES.get(rule, rule)
         if rule == "option_to_complete" and report.against:
-            title = "4. option to complete"
+            title = ("4. initial marking reachable (cyclic)" if report.cyclic
+                     else "4. option to complete")
         click.echo(f"  {status:<9} {title}")
         for v in by_rule.get(rule, []):
             click.echo(f"            {v.message}")
@@ -125,7 +132,8 @@ def _goal_text(m: dict[str, int]) -> str:
 @click.argument("net", type=click.Path(dir_okay=False))
 @click.option("--goal", "goal_text", default=None, metavar="M",
               help="Goal marking (p7,p8,p9, a partial marking, or a stored name); "
-                   "default: the net's 'goal'.")
+                   "default: the net's 'goal'; with none stored, the net is checked as "
+                   "a cyclic net (goal = initial).")
 @click.option("--against", "base_path", default=None, type=click.Path(dir_okay=False),
               metavar="BASE", help="Check NET as a recovery extension of BASE (five rules).")
 @budget_options
@@ -136,7 +144,10 @@ def check(net: str, goal_text: str | None, base_path: str | None, max_states: in
 
     Without --against: task soundness, i.e. bounded, option to complete (from every
     reachable marking the robot's actions can still reach a marking covering the goal),
-    no dead transitions, no deadlock but the goal. With --against BASE: the five rules
+    no dead transitions, no deadlock but the goal. When NET stores no goal and --goal is
+    not given, NET is checked as a cyclic process (goal = initial): bounded, reversible
+    (the initial marking itself stays reachable from every reachable marking), no dead
+    transitions, no deadlocks at all. With --against BASE: the five rules
     for a recovery subnet (1 bounds kept, 2 no liveness level lost, 3 new transitions not
     dead, 4 option to complete from every reachable marking including the new error
     markings, 5 each place invariant of BASE, for task nets each object's one-token law,
@@ -149,6 +160,7 @@ def check(net: str, goal_text: str | None, base_path: str | None, max_states: in
     Examples:
       petrictl check nets/blocks3/net.yaml
       petrictl check nets/blocks3/net.yaml --goal p9 --json
+      petrictl check nets/mcc/Kanban-PT-00002.pnml
       petrictl check nets/blocks3/bad-recovery.yaml --against nets/blocks3/net.yaml
     """
     from petrictl.analysis.soundness import recovery_check, task_soundness
