@@ -9,7 +9,8 @@ temporary directory, with ``petrictl record``'s library call). Prints, for the v
 decode alone, per-frame perception (:func:`observe_frame`, one pass), the whole
 ``perceive_recording`` (two passes + segmentation), and the accuracy against the trace
 (share of visible frames within 2 cm on the table plane), so speed and quality are seen
-together. The target is ≥ 100 frames per second for per-frame perception.
+together. The target is ≥ 100 frames per second. Wall-clock and CPU-time rates are both
+printed: on a shared machine the CPU rate is the steadier figure.
 """
 
 from __future__ import annotations
@@ -58,20 +59,21 @@ def main() -> int:
 
     per = Perceiver(scene)
     per.observe(frames[0])  # warm-up (imports)
-    best = float("inf")
+    best = cpu_best = float("inf")
     for _ in range(max(1, args.repeat)):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         for f in frames:
             per.observe(f)
         best = min(best, time.perf_counter() - t)
-    print(f"observe_frame (segmentation + box fit, one pass): {n / best:.0f} fps "
-          f"({1000 * best / n:.2f} ms/frame, best of {args.repeat})")
+        cpu_best = min(cpu_best, time.process_time() - c)
+    print(f"observe_frame (segmentation + box fit, one pass): {n / best:.0f} fps wall, "
+          f"{n / cpu_best:.0f} fps CPU ({1000 * best / n:.2f} ms/frame, best of {args.repeat})")
 
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     seen = perceive_recording(rec, scene, source="video")
-    whole = time.perf_counter() - t
+    whole, cpu = time.perf_counter() - t, time.process_time() - c
     print(f"perceive_recording (decode + two passes + segmentation): {n / whole:.0f} fps "
-          f"({whole:.2f} s)")
+          f"wall, {n / cpu:.0f} fps CPU ({whole:.2f} s)")
 
     trace_path = rec / "trace.jsonl"
     if trace_path.exists():

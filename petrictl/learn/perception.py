@@ -92,6 +92,8 @@ BLEED_MOVING = 0.0
 PLANE_MIN_MOVE = 0.02
 #: A yaw-0 fit better than this (pixels RMS) is not tried with turned starts.
 YAW_SKIP_RMS = 0.6
+#: Gauss–Newton stops when a step moves the box less than this (m).
+STEP_TOL = 1e-4
 
 
 @dataclass(frozen=True)
@@ -186,6 +188,14 @@ def _hull_area(pts: np.ndarray, bleed: float = 0.0) -> float:
     if bleed:
         area += bleed * float(np.sum(np.hypot(np.diff(x, append=x[0]), np.diff(y, append=y[0]))))
     return area
+
+
+def _solve(jac: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """The Gauss–Newton step: least squares of ``jac @ step = -r`` by the normal equations
+    (tiny systems: 2–4 unknowns), with a little damping so a flat direction stays put."""
+    jtj = jac.T @ jac
+    jtj[np.diag_indices_from(jtj)] += 1e-9 + 1e-6 * np.trace(jtj)
+    return np.linalg.solve(jtj, -(jac.T @ r))
 
 
 _SIGNS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
@@ -294,14 +304,14 @@ class Perceiver:
                                          bleed=bleed)
                 rms = float(np.sqrt(np.mean(r * r)))
                 try:
-                    step = np.linalg.lstsq(jac, -r, rcond=None)[0]
+                    step = _solve(jac, r)
                 except np.linalg.LinAlgError:
                     break
                 if not np.all(np.isfinite(step)):
                     break
                 step[:2] = np.clip(step[:2], -0.05, 0.05)
                 p = p + step
-                if np.max(np.abs(step[:yaw_index])) < 2e-5:
+                if np.max(np.abs(step[:yaw_index])) < STEP_TOL:
                     break
             r, _ = self._residuals(name, p, obs, use, x0[2], free_z, fit_yaw, area, size,
                                    bleed=bleed, jacobian=False)
@@ -386,12 +396,12 @@ class Perceiver:
             pred = self._predict(centres(sets), yaw, size, use, BLEED_MOVING)
             r = pred[0] - target
             jac = ((pred[1:] - pred[0]) / eps[:, None]).T
-            step = np.linalg.lstsq(jac, -r, rcond=None)[0]
+            step = _solve(jac, r)
             if not np.all(np.isfinite(step)):
                 break
             step = np.clip(step, -0.1, 0.1)
             q = q + step
-            if np.max(np.abs(step)) < 2e-5:
+            if np.max(np.abs(step)) < STEP_TOL:
                 break
         return centres(q)[0]
 
@@ -558,15 +568,15 @@ class Perceiver:
                     if rms1 <= rms and not self._collides(name, c1, positions):
                         centre, yaw, z_bottom = c1, y1, table
                         supports[name] = ()
-                if name in moving and use.all():
+                if name in moving and use.all() and carried and name in carried:
+                    p0, p1 = carried[name]
+                    centre = self._fit_plane(name, obs, use, p0, p1, float(centre[2]), yaw)
+                    if centre[2] - size[2] / 2 < z_bottom + LIFTED / 2:
+                        centre[2] = z_bottom + size[2] / 2
+                elif name in moving and use.all():
                     free, _, _ = self._fit(name, obs, use, x0=centre, free_z=True,
                                            fit_yaw=False, area=float(blob.area))
-                    if carried and name in carried:
-                        p0, p1 = carried[name]
-                        centre = self._fit_plane(name, obs, use, p0, p1, float(free[2]), yaw)
-                        if centre[2] - size[2] / 2 < z_bottom + LIFTED / 2:
-                            centre[2] = z_bottom + size[2] / 2
-                    elif free[2] - size[2] / 2 > z_bottom + LIFTED:
+                    if free[2] - size[2] / 2 > z_bottom + LIFTED:
                         centre, _, _ = self._fit(name, obs, use, x0=free, free_z=True,
                                                  fit_yaw=False, area=float(blob.area),
                                                  bleed=BLEED_MOVING)
