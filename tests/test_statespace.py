@@ -267,28 +267,46 @@ def reference_verdicts(ref: dict, n_t: int) -> dict:
 
 
 @st.composite
-def small_nets(draw: st.DrawFn) -> Net:
+def small_nets(draw: st.DrawFn, pumps: bool = False) -> Net:
     """Nets of 1-4 places and 1-4 transitions, weights 0-2, up to 2 tokens a place;
-    source transitions (empty preset) happen, so some nets are unbounded."""
+    source transitions (empty preset) happen, so some nets are unbounded.
+
+    With ``pumps``, output weights go up to 4 and every place gets a dead 'pump'
+    transition (it needs a token in ``y``, which nothing fills): the behaviour is the
+    same, but the state-equation LP can no longer bound the places, so the engine must
+    grow its packing as counts rise and check every new marking against its ancestors.
+    """
     n_p = draw(st.integers(1, 4))
     n_t = draw(st.integers(1, 4))
-    weights = st.sampled_from([0, 0, 0, 1, 1, 2])
+    w_in_s = st.sampled_from([0, 0, 0, 1, 1, 2])
+    w_out_s = st.sampled_from([0, 0, 0, 1, 1, 2, 4] if pumps else [0, 0, 0, 1, 1, 2])
     b = NetBuilder("gen")
     for p in range(n_p):
-        b.add_place(f"p{p}", tokens=draw(st.integers(0, 2)))
+        b.add_place(f"p{p}", tokens=draw(st.integers(0, 3 if pumps else 2)))
     for t in range(n_t):
         b.add_transition(f"t{t}")
         for p in range(n_p):
-            w_in, w_out = draw(weights), draw(weights)
+            w_in, w_out = draw(w_in_s), draw(w_out_s)
             if w_in:
                 b.add_arc(f"p{p}", f"t{t}", w_in)
             if w_out:
                 b.add_arc(f"t{t}", f"p{p}", w_out)
+    if pumps:
+        b.add_place("y")
+        for p in range(n_p):
+            b.add_transition(f"pump{p}")
+            b.add_arc("y", f"pump{p}")
+            b.add_arc(f"p{p}", f"pump{p}")
+            b.add_arc(f"pump{p}", "y")
+            b.add_arc(f"pump{p}", f"p{p}", 2)
     return b.build()
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(small_nets())
+any_nets = st.one_of(small_nets(), small_nets(pumps=True))
+
+
+@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(any_nets)
 def test_engine_matches_reference(net: Net) -> None:
     ref = reference(net)
     assume(ref is not None)
@@ -339,7 +357,7 @@ def test_engine_matches_reference(net: Net) -> None:
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(small_nets(), st.integers(1, 40))
+@given(any_nets, st.integers(1, 40))
 def test_budget_prefix_matches_reference(net: Net, k: int) -> None:
     ref = reference(net)
     assume(ref is not None and not ref["unbounded"])
@@ -355,7 +373,7 @@ def test_budget_prefix_matches_reference(net: Net, k: int) -> None:
 
 
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(small_nets())
+@given(any_nets)
 def test_coverability_on_unbounded_nets(net: Net) -> None:
     ref = reference(net)
     assume(ref is not None and ref["unbounded"])
