@@ -118,10 +118,10 @@ class Observation:
         return self.marking is not None
 
     def describe_unknown(self) -> str:
-        """``green at CR on red; blue not seen`` — each unknown object in words."""
+        """``green at CR on red; blue in no clear state`` — each unknown object in words."""
         parts = []
         for obj, state in self.unknown.items():
-            parts.append(f"{obj} not seen clearly" if state is None else state.describe())
+            parts.append(f"{obj} in no clear state" if state is None else state.describe())
         return "; ".join(parts)
 
     def states_data(self) -> dict[str, Any]:
@@ -211,7 +211,8 @@ class UnknownSituation:
         parts = []
         for obj, state in obs.unknown.items():
             if state is None:
-                parts.append(f"{obj.capitalize()} is not seen clearly")
+                parts.append(f"{obj.capitalize()} is in no state I can name (not seen, not at "
+                             f"rest, or outside every region)")
             else:
                 parts.append(f"{obj.capitalize()} is in a state I do not know: "
                              f"{state.describe()}")

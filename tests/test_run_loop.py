@@ -69,7 +69,7 @@ def test_unknown_objects_are_named_with_their_states():
     assert set(obs.unknown) == {"green", "blue"}
     assert obs.places == {"red": "p1"}
     assert "green at CR on red" in obs.describe_unknown()
-    assert "blue not seen" in obs.describe_unknown()
+    assert "blue in no clear state" in obs.describe_unknown()
 
 
 def test_extra_quality_makes_a_state_unknown():

@@ -51,7 +51,7 @@ class Narrator:
         elif kind == "observation":
             text = self._marking(event["marking"], event.get("marking_name"))
             if event["unknown"]:
-                parts = [f"{o} not seen" if s is None else _state_text(s)
+                parts = [f"{o} in no clear state" if s is None else _state_text(s)
                          for o, s in event["unknown"].items()]
                 text = "unknown: " + "; ".join(parts)
             say(f"observe #{event['step']}: {text}")
