@@ -309,8 +309,12 @@ def test_usage_errors(tmp_path, traces):
     assert r.exit_code == 2 and "no transition 't7'" in one_error_line(r)
     r = run("history", tmp_path / "missing.yaml")
     assert r.exit_code == 2
-    r = run("undo", BLOCKS_NET)
+    lone = tmp_path / "lone" / "net.yaml"
+    lone.parent.mkdir()
+    shutil.copy(BLOCKS_NET, lone)
+    r = run("undo", lone)
     assert r.exit_code == 2 and "nothing to undo" in one_error_line(r)
+    assert [p.name for p in lone.parent.iterdir()] == ["net.yaml"]  # nothing written
 
 
 def test_history_of_a_net_without_one(tmp_path):

@@ -178,11 +178,13 @@ def _store(store: Path, data: bytes, suffix: str) -> Path:
 
 
 @contextlib.contextmanager
-def _locked(jsonl: Path):
-    """An exclusive lock on the history, waited for at most :data:`LOCK_WAIT_S`."""
+def _locked(store: Path):
+    """An exclusive lock on the history (``NET.history/.lock``), waited for at most
+    :data:`LOCK_WAIT_S`, so two petrictl processes never interleave their writes."""
     import fcntl
 
-    lock_path = jsonl.with_name(jsonl.name + ".lock")
+    store.mkdir(parents=True, exist_ok=True)
+    lock_path = store / ".lock"
     fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
     try:
         deadline = time.monotonic() + LOCK_WAIT_S
@@ -193,7 +195,7 @@ def _locked(jsonl: Path):
             except BlockingIOError:
                 if time.monotonic() > deadline:
                     raise InputError("another petrictl process is changing this net's history",
-                                     source=str(jsonl)) from None
+                                     source=str(store)) from None
                 time.sleep(0.05)
         yield
     finally:
@@ -289,7 +291,7 @@ def commit(net_path: str | os.PathLike[str], new_data: bytes, record: Mapping[st
     path = Path(net_path)
     jsonl, store = history_paths(path)
     suffix = path.suffix or ".yaml"
-    with _locked(jsonl):
+    with _locked(store):
         old = read_bytes_capped(path) if path.exists() else before_data
         records, _, torn_end = _read_records(jsonl)
         if old is not None:
@@ -319,7 +321,9 @@ def undo(net_path: str | os.PathLike[str]) -> dict[str, Any]:
     if not path.is_file():
         raise InputError("no such net file", source=str(path))
     jsonl, store = history_paths(path)
-    with _locked(jsonl):
+    if not jsonl.exists():
+        raise InputError("nothing to undo: the net has no history", source=str(path))
+    with _locked(store):
         hist = read_history(path)
         if hist.drift:
             raise InputError("the net was changed since its last recorded extension (its "
