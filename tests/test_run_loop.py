@@ -440,3 +440,52 @@ def test_paper_markings_names_table_iii():
     named = paper_markings(net.to_builder().build())
     for name in ("mu1", "mu2", "mu3", "mu4", "mu5"):
         assert named.marking(name).tolist() == net.marking(name).tolist()
+
+
+# ----- property: whatever happens, the loop ends with a verdict that fits -----------------
+_moves = st.fixed_dictionaries({
+    "object": st.sampled_from(["red", "green", "blue"]),
+    "to": st.sampled_from(["L", "CL", "C", "CR", "R"]),
+    "on": st.lists(st.sampled_from(["red", "green", "blue"]), max_size=2, unique=True)})
+_entries = st.one_of(
+    st.fixed_dictionaries({"when": st.sampled_from(["during", "after"]),
+                           "action": st.one_of(st.integers(1, 6),
+                                               st.sampled_from(["t1", "t2", "t3"])),
+                           "move": st.lists(_moves, min_size=1, max_size=2),
+                           "times": st.integers(1, 3)}),
+    st.fixed_dictionaries({"when": st.just("before"), "move": st.lists(_moves, min_size=1,
+                                                                       max_size=2)}),
+    st.fixed_dictionaries({"when": st.just("during"), "action": st.integers(1, 6),
+                           "misplace": st.just({"yaw": 15})}),
+    st.fixed_dictionaries({"when": st.just("during"), "action": st.integers(1, 6),
+                           "slip": st.just(True)}))
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(_entries.filter(lambda e: all(m["object"] not in m["on"]
+                                              for m in e.get("move", []))), max_size=4),
+       st.booleans(), st.integers(0, 8), st.integers(0, 2))
+def test_any_run_ends_with_a_fitting_verdict(items, teach, max_actions, attempts):
+    net = blocks3()
+    world = FakeWorld(net)
+    events: list[dict] = []
+    result = execute(net, world, perturbations=perturbations_from_data({"perturbations": items}),
+                     on_unknown=(lambda s: load_script(FIX_GREEN)) if teach else None,
+                     extender=FakeLearner(world),
+                     limits=Limits(max_actions=max_actions, attempts_per_error=attempts),
+                     listener=events.append)
+    assert result.verdict in (GOAL_REACHED, NEEDS_HELP, GAVE_UP) and result.reason
+    assert len(result.actions) <= max_actions
+    assert result.actions == world.performed
+    assert events[-1]["event"] == "verdict" and events[-1]["verdict"] == result.verdict
+    final = result.final
+    assert final is not None
+    if result.reached_goal:
+        assert final.known and np.all(final.marking >= result.net.goal)
+    elif result.verdict == NEEDS_HELP:
+        # an unknown state, or a known marking with no way on, or a lesson that failed
+        last = result.errors[-1]
+        assert last["kind"] == "unknown"
+    # every error record has the fields of the --json contract
+    for err in result.errors:
+        assert {"after", "kind", "observed", "plan"} <= set(err)
