@@ -92,8 +92,12 @@ def test_a_misaligned_green_rests_on_red_only_and_can_be_set_right(scene):
 def test_slip_drops_the_block(scene):
     with World(scene) as w:
         robot = Robot(w)
-        res = robot.pick_and_place("blue", Placement("CL"), slip=True)
+        frames: list[int] = []
+        res = robot.pick_and_place("blue", Placement("CL"), slip=True, on_frame=frames.append)
         assert not res.ok and not res.held
+        assert frames == list(range(res.frames))  # filmed to the end, home and settled
+        assert w.is_still()
+        assert np.allclose(robot.joint_positions(), robot.home, atol=0.05)
         assert "slipped" in res.reason and "blue" in res.reason
         assert "lower" not in res.phases
         blue = w.pose("blue")[0]

@@ -346,7 +346,9 @@ class Robot:
     def go_home(self, on_frame: Callable[[int], None] | None = None,
                 seconds: float = 1.0) -> None:
         """Drive the arm back to its home pose (out of the camera's view of the blocks)."""
-        clock = FrameClock(self.world, on_frame)
+        self._home(FrameClock(self.world, on_frame), seconds)
+
+    def _home(self, clock: FrameClock, seconds: float = 1.0) -> None:
         self._fingers(FINGER_OPEN)
         self._joints_to(clock, self.home, seconds)
         clock.wait(0.2)
@@ -524,7 +526,7 @@ class Robot:
             opening = self.finger_opening()
             if opening < width - 0.01:
                 self._fingers(FINGER_OPEN)
-                self.go_home(on_frame)
+                self._home(clock)
                 return result(False, f"the grasp of {obj} missed (fingers closed to "
                               f"{opening * 100:.1f} cm on a {width * 100:.1f} cm block)",
                               target=target)
@@ -535,7 +537,7 @@ class Robot:
             block, block_q = w.pose(obj)
             if block[2] < pos0[2] + 0.5 * (lift[2] - grasp[2]):
                 self._fingers(FINGER_OPEN)
-                self.go_home(on_frame)
+                self._home(clock)
                 return result(False, f"the grasp of {obj} did not hold in the lift",
                               target=target)
             # measure the block in the hand and compensate the place target
@@ -588,8 +590,8 @@ class Robot:
                 reason = held()
             if reason is not None:
                 self._fingers(FINGER_OPEN)
-                self.go_home(on_frame)
-                w.settle(480)
+                self._home(clock)
+                clock.settle(2.0)
                 return result(False, reason, held=False, target=target)
 
             # --- place ---
@@ -606,7 +608,7 @@ class Robot:
             clock.settle(1.5)
         except Unreachable as exc:  # a pose on the way (IK per frame) failed
             self._fingers(FINGER_OPEN)
-            self.go_home(on_frame)
+            self._home(clock)
             return result(False, f"moving {obj} to {placement.at}: {exc}", target=target)
 
         outside = [n for n in w.object_names if not w.in_workspace(n)]
