@@ -489,3 +489,24 @@ def test_any_run_ends_with_a_fitting_verdict(items, teach, max_actions, attempts
     # every error record has the fields of the --json contract
     for err in result.errors:
         assert {"after", "kind", "observed", "plan"} <= set(err)
+
+
+def test_unknown_mid_task_is_taught_and_the_task_continues():
+    from petrictl.sim.scene import Placement
+    from petrictl.sim.script import DemoScript, Move
+
+    net = blocks3()
+    world = FakeWorld(net)
+    put_right = DemoScript((), (Move("red", Placement("CR")),), source="put-red-right")
+    plan = perturb({"when": "during", "action": "t1", "move": {"object": "red", "to": "C"}})
+    result, _, events = run(net, world, perturbations=plan, on_unknown=lambda s: put_right,
+                            extender=FakeLearner(world))
+    assert result.reached_goal and result.taught
+    assert result.actions == ["t1", "t2", "t3"]
+    assert result.errors[0]["kind"] == "unknown" and result.errors[0]["after"] == "t1"
+    # after the lesson the robot looked again, found mu2 and planned the rest of the task
+    assert result.errors[0]["plan"] == ["t2", "t3"]
+    assert result.plans == [["t1", "t2", "t3"], ["t2", "t3"]]
+    plan_events = [e for e in events if e["event"] == "plan"]
+    assert plan_events[-1]["reason"] == "after learning a correction"
+    assert result.net.transition(result.learned[0]["recovery"]).kind == "recovery"
