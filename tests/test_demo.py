@@ -9,7 +9,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import pytest
 from click.testing import CliRunner
 from conftest import blocks3
 
@@ -19,8 +18,6 @@ from petrictl.run import Limits, execute, learning_extender
 from petrictl.runlog import read_runlog
 from petrictl.sim.scene import load_scene
 from petrictl.sim.script import load_script
-
-pytest.importorskip("pybullet")
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENE_FILE = ROOT / "nets" / "blocks3" / "scene.yaml"
