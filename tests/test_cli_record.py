@@ -80,3 +80,14 @@ def test_progress_bar_on_a_terminal(tmp_path, monkeypatch):
     assert result.stderr.startswith("recording")  # click shows the bar itself on a real tty
     assert "recorded 1 moves" in result.stderr
     assert result.stdout == ""
+
+
+def test_gui_without_a_display_exits_2_and_leaves_nothing(tmp_path, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    out = tmp_path / "g"
+    result = CliRunner().invoke(cli, ["record", "--scene", SCENE, "--script", FIX, "-o",
+                                      str(out), "--gui"])
+    assert result.exit_code == 2
+    assert "needs a display" in _error(result)
+    assert not out.exists()

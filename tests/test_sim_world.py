@@ -219,3 +219,23 @@ def test_a_second_block_in_a_region_goes_beside_the_first(world, scene):
     assert world.find_free_spot("blue", "C", scene.regions["C"].center, 0.0) is None
     assert world.blocking("blue", scene.regions["C"].center, 0.0) == ["red"]
     assert world.blocking("blue", scene.regions["CL"].center, 0.0) == []
+
+
+def test_gui_without_a_display_is_refused_cleanly(scene, monkeypatch):
+    from petrictl.sim.world import WorldError
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(WorldError, match="needs a display") as info:
+        World(scene, gui=True)
+    assert info.value.exit_code == 2
+
+
+def test_a_robot_urdf_that_is_not_there(scene):
+    from dataclasses import replace
+
+    from petrictl.sim.scene import RobotSpec
+
+    bad = replace(scene, robot=RobotSpec(urdf="nope/robot.urdf"))
+    with pytest.raises(InputError, match=r"nope/robot\.urdf"):
+        World(bad)

@@ -116,6 +116,7 @@ def record(scene: Scene, script: DemoScript, out_dir: str | os.PathLike[str], *,
 
     script.check(scene)
     out = Path(out_dir)
+    created = not out.exists()
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -192,6 +193,9 @@ def record(scene: Scene, script: DemoScript, out_dir: str | os.PathLike[str], *,
             for tmp in (tmp_video, tmp_trace):
                 with contextlib.suppress(OSError):
                     tmp.unlink()
+            if created:
+                with contextlib.suppress(OSError):
+                    out.rmdir()  # only when still empty
     return RecordingInfo(out_dir=str(out), frames=frames, fps=cam.fps, sim_seconds=sim_seconds,
                          wall_seconds=time.perf_counter() - wall0, seed=world.seed,
                          moves=moves, final=final)

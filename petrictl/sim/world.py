@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import sys
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any
 
@@ -70,8 +71,6 @@ def yaw_of(quat: Sequence[float]) -> float:
 def import_pybullet() -> Any:
     """Import PyBullet without its "build time" banner on stderr (it is written by C code
     at import, so it is silenced at the file-descriptor level)."""
-    import sys
-
     if "pybullet" in sys.modules:
         return sys.modules["pybullet"]
     sys.stderr.flush()
@@ -132,6 +131,11 @@ class World:
         self._close_hooks: list[Callable[[], None]] = []
         self._wall0: float | None = None
         self._sim0 = 0.0
+        if gui and sys.platform.startswith("linux") and not (
+                os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+            # PyBullet's window code calls exit() when it finds no X server: refuse first
+            raise WorldError("--gui needs a display, and DISPLAY is not set "
+                             "(run without --gui, or under xvfb-run)")
         cid = pb.connect(pb.GUI if gui else pb.DIRECT)
         if cid < 0:
             raise WorldError("cannot start the simulator" +
