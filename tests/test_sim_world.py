@@ -155,31 +155,30 @@ def _corners(c, h, yaw):
             for u, v in ((-h[0], -h[1]), (h[0], -h[1]), (h[0], h[1]), (-h[0], h[1]))]
 
 
-def _inside(p, poly):
-    signs = []
-    for (x1, y1), (x2, y2) in zip(poly, poly[1:] + poly[:1], strict=True):
-        signs.append((x2 - x1) * (p[1] - y1) - (y2 - y1) * (p[0] - x1))
-    return all(s > 0 for s in signs) or all(s < 0 for s in signs)
+def _clip_area(p, q):
+    """Plain reference: the area of convex polygon ``p`` clipped by convex polygon ``q``
+    (Sutherland-Hodgman, both counter-clockwise)."""
+    out = list(p)
+    for (ax, ay), (bx, by) in zip(q, q[1:] + q[:1], strict=True):
+        def side(pt, ax=ax, ay=ay, bx=bx, by=by):
+            return (bx - ax) * (pt[1] - ay) - (by - ay) * (pt[0] - ax)
 
-
-def _cross(a, b, c, d):
-    def orient(p, q, r):
-        return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
-
-    return orient(a, b, c) * orient(a, b, d) < 0 and orient(c, d, a) * orient(c, d, b) < 0
-
-
-def _reference_overlap(c1, h1, y1, c2, h2, y2):
-    """Plain reference: two convex polygons overlap when the centre or a corner of one lies
-    inside the other or two edges cross."""
-    p, q = _corners(c1, h1, y1), _corners(c2, h2, y2)
-    if _inside(c1, q) or _inside(c2, p):
-        return True
-    if any(_inside(v, q) for v in p) or any(_inside(v, p) for v in q):
-        return True
-    edges = list(zip(p, p[1:] + p[:1], strict=True))
-    return any(_cross(a, b, c, d) for a, b in edges
-               for c, d in zip(q, q[1:] + q[:1], strict=True))
+        src, out = out, []
+        for i, cur in enumerate(src):
+            prev = src[i - 1]
+            sc, sp = side(cur), side(prev)
+            if sc >= 0:
+                if sp < 0:
+                    t = sp / (sp - sc)
+                    out.append((prev[0] + t * (cur[0] - prev[0]), prev[1] + t * (cur[1] - prev[1])))
+                out.append(cur)
+            elif sp >= 0:
+                t = sp / (sp - sc)
+                out.append((prev[0] + t * (cur[0] - prev[0]), prev[1] + t * (cur[1] - prev[1])))
+        if not out:
+            return 0.0
+    return 0.5 * abs(sum(x1 * y2 - x2 * y1
+                         for (x1, y1), (x2, y2) in zip(out, out[1:] + out[:1], strict=True)))
 
 
 rect = st.tuples(st.floats(-0.1, 0.1), st.floats(-0.1, 0.1), st.floats(0.005, 0.08),
@@ -195,11 +194,10 @@ def test_rects_overlap_agrees_with_a_polygon_reference(a, b):
     c2, h2, y2 = np.array(b[:2]), np.array(b[2:4]), b[4]
     got = rects_overlap(c1, h1, y1, c2, h2, y2)
     assert got == rects_overlap(c2, h2, y2, c1, h1, y1)  # symmetric
-    # away from touching (where either answer is right), the two agree
-    grown = _reference_overlap(c1, h1 * 1.001 + 1e-6, y1, c2, h2 * 1.001 + 1e-6, y2)
-    shrunk = _reference_overlap(c1, h1 * 0.999, y1, c2, h2 * 0.999, y2)
-    if grown == shrunk:
-        assert got == shrunk
+    if _clip_area(_corners(c1, h1, y1), _corners(c2, h2, y2)) > 1e-9:
+        assert got
+    if _clip_area(_corners(c1, h1 + 1e-4, y1), _corners(c2, h2 + 1e-4, y2)) == 0.0:
+        assert not got  # apart by more than touching
 
 
 def test_a_second_block_in_a_region_goes_beside_the_first(world, scene):
