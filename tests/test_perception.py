@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from petrictl.errors import InputError
 from petrictl.learn.abstraction import abstract_states, quat_from_yaw
@@ -214,3 +216,33 @@ def test_observe_world_camera_agrees_with_truth() -> None:
         assert observe_world(world, SCENE, sense="camera") == truth
         with pytest.raises(ValueError):
             observe_world(world, SCENE, sense="smell")
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.lists(st.tuples(st.floats(0.42, 0.58), st.floats(-0.34, 0.34),
+                          st.floats(-6.0, 6.0)), min_size=3, max_size=3))
+def test_random_table_scenes_against_truth(renderer, spots) -> None:
+    """Blocks put anywhere on the table (apart, slightly turned): each one found within
+    1 cm, and the abstraction of what is seen equals the abstraction of the truth."""
+    names = ("red", "green", "blue")
+    centres = {}
+    for name, (x, y, _yaw) in zip(names, spots, strict=True):
+        size = SCENE.object(name).size
+        centres[name] = (x, y, size[2] / 2)
+    # keep the boxes well apart (beyond the longest half-extents plus 2 cm)
+    for a in names:
+        for b in names:
+            if a < b:
+                dy = abs(centres[a][1] - centres[b][1])
+                assume(dy > 0.13 or abs(centres[a][0] - centres[b][0]) > 0.12)
+    for c in centres.values():  # no centre within 1 cm of a region's border
+        assume(all(abs(math.dist(c[:2], r.center) - r.radius) > 0.01
+                   for r in SCENE.regions.values()))
+    quats = {n: quat_from_yaw(math.radians(s[2])) for n, s in zip(names, spots, strict=True)}
+    poses = _poses(centres, quats)
+    rgb, _, _ = renderer.render(poses)
+    obs = observe_frame(rgb, SCENE)
+    for name in names:
+        assert obs.visible[name]
+        assert np.linalg.norm(obs.positions[name][:2] - np.array(centres[name][:2])) < 0.01
+    assert abstract_states(obs.poses(), SCENE) == abstract_states(poses, SCENE)
