@@ -237,3 +237,14 @@ def test_a_bar_lying_on_its_side_is_picked_across_its_narrow_side(scene):
         res = robot.pick_and_place("green", Placement("R"))
         assert res.ok, res.reason
         assert robot._geometry("green")[2] < 5  # still on its side, not dropped on an edge
+
+
+def test_supports_that_are_not_at_the_target_region_are_refused(scene):
+    with World(scene) as w:
+        robot = Robot(w)
+        assert robot.pick_and_place("red", Placement("CR")).ok
+        # blue is still at L: "green to C on blue and red" would bridge nothing
+        res = robot.pick_and_place("green", Placement("C", on=("blue", "red")))
+        assert not res.ok and res.steps == 0
+        assert "supports are elsewhere" in res.reason and "blue at L" in res.reason
+        assert _region(w, "green") == "R"

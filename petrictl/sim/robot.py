@@ -466,6 +466,16 @@ class Robot:
                                 placement.offset[1] + place_offset[1]),
                                placement.yaw + place_yaw)
         target, q_target = w.placement_pose(obj, deliberate, clearance=RELEASE_GAP)
+        if placement.on:
+            region = w.scene.regions[placement.at]
+            aim = w.scene.target_xy(Placement(placement.at),
+                                    [w.pose(s)[0][:2] for s in placement.on])
+            if math.dist(aim, region.center) > region.radius + 0.02:
+                where = ", ".join(f"{s} at {w.scene.region_of(w.pose(s)[0][:2]) or 'no region'}"
+                                  for s in placement.on)
+                return result(False, f"cannot put {obj} on {' and '.join(placement.on)} at "
+                              f"{placement.at}: the supports are elsewhere ({where})",
+                              target=target)
         blocked = w.blocking(obj, target[:2], yaw_of(q_target), deliberate.on)
         if blocked:
             where = f"on {' and '.join(deliberate.on)}" if deliberate.on else \
