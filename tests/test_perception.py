@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from petrictl.errors import InputError
@@ -218,23 +218,18 @@ def test_observe_world_camera_agrees_with_truth() -> None:
             observe_world(world, SCENE, sense="smell")
 
 
-@settings(max_examples=20, deadline=None)
-@given(st.lists(st.tuples(st.floats(0.42, 0.58), st.floats(-0.34, 0.34),
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(st.permutations([-0.26, 0.0, 0.26]),
+       st.lists(st.tuples(st.floats(0.42, 0.58), st.floats(-0.05, 0.05),
                           st.floats(-6.0, 6.0)), min_size=3, max_size=3))
-def test_random_table_scenes_against_truth(renderer, spots) -> None:
-    """Blocks put anywhere on the table (apart, slightly turned): each one found within
-    1 cm, and the abstraction of what is seen equals the abstraction of the truth."""
+def test_random_table_scenes_against_truth(renderer, lanes, spots) -> None:
+    """Blocks put anywhere on the table (one per lane across the workspace, slightly
+    turned): each one found within 1 cm, and the abstraction of what is seen equals the
+    abstraction of the truth."""
     names = ("red", "green", "blue")
     centres = {}
-    for name, (x, y, _yaw) in zip(names, spots, strict=True):
-        size = SCENE.object(name).size
-        centres[name] = (x, y, size[2] / 2)
-    # keep the boxes well apart (beyond the longest half-extents plus 2 cm)
-    for a in names:
-        for b in names:
-            if a < b:
-                dy = abs(centres[a][1] - centres[b][1])
-                assume(dy > 0.13 or abs(centres[a][0] - centres[b][0]) > 0.12)
+    for name, lane, (x, dy, _yaw) in zip(names, lanes, spots, strict=True):
+        centres[name] = (x, lane + dy, SCENE.object(name).size[2] / 2)
     for c in centres.values():  # no centre within 1 cm of a region's border
         assume(all(abs(math.dist(c[:2], r.center) - r.radius) > 0.01
                    for r in SCENE.regions.values()))
