@@ -166,6 +166,8 @@ class PlanResult:
 # ----- compiled net (cached per net object) --------------------------------------------
 @dataclass
 class _Compiled:
+    """The choosable transitions of a net, as tuples (plain engine) and arrays (NumPy)."""
+
     ids: list[str]              # ids of choosable transitions, in net order
     py: list[tuple[tuple[tuple[int, int], ...], tuple[tuple[int, int], ...]]]
     pre: np.ndarray             # (Tc, P)
@@ -278,6 +280,8 @@ class _Packer:
 # ----- breadth-first search ------------------------------------------------------------
 @dataclass
 class _Layer:
+    """One BFS layer: for each new marking, its first parent and the transition from it."""
+
     parent: Any          # index in the previous layer of each node's first parent
     trans: Any           # choosable index of the transition from that parent
     edges: Any = None    # (parents, transitions, children) of every shortest edge, or None
@@ -296,6 +300,7 @@ class _Budget:
         self.timeout = timeout
 
     def before_layer(self, explored: int, size: int) -> None:
+        """BudgetExceeded when expanding ``size`` more markings would pass a budget."""
         if self.max_states is not None and explored + size > self.max_states:
             raise BudgetExceeded(
                 f"state budget hit: expanding the next {size} markings would pass "
@@ -304,6 +309,7 @@ class _Budget:
         self.clock(explored)
 
     def clock(self, explored: int) -> None:
+        """BudgetExceeded when the deadline has passed."""
         if self.deadline is not None and time.monotonic() > self.deadline:
             raise BudgetExceeded(
                 f"time budget hit: --timeout {self.timeout:g} s passed after exploring "
@@ -374,6 +380,27 @@ def _bfs(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: bool,
                       explored)
 
 
+def _enabled(comp: _Compiled, frows: np.ndarray,
+             cap: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    """Which choosable transitions each marking row enables, and whether a successor would
+    outgrow the key fields ``cap``: then the per-place maxima the fields must hold."""
+    n, n_t = frows.shape[0], len(comp.ids)
+    enabled = np.ones((n, n_t), dtype=bool)
+    overflow = None
+    for j in range(n_t):
+        cols = comp.pre_cols[j]
+        if cols.size:
+            enabled[:, j] = np.all(frows[:, cols] >= comp.pre[j, cols], axis=1)
+        pos = comp.pos_cols[j]
+        if pos.size and enabled[:, j].any():
+            top = frows[enabled[:, j]][:, pos].max(axis=0) + comp.inc[j, pos]
+            if np.any(top > cap[pos]):
+                maxima = frows.max(axis=0)
+                maxima[pos] = np.maximum(maxima[pos], top)
+                overflow = maxima if overflow is None else np.maximum(overflow, maxima)
+    return enabled, overflow
+
+
 def _bfs_numpy(comp: _Compiled, tgt: Target, all_paths: bool, budget: _Budget,
                layers: list[_Layer], packer: _Packer, vis: np.ndarray, fkeys: np.ndarray,
                frows: np.ndarray, explored: int) -> tuple[list[_Layer], list[int], int, int]:
@@ -389,19 +416,7 @@ def _bfs_numpy(comp: _Compiled, tgt: Target, all_paths: bool, budget: _Budget,
         # which transitions each marking enables; widen the key fields if a successor
         # would not fit in them
         while True:
-            enabled = np.ones((n, n_t), dtype=bool)
-            overflow = None
-            for j in range(n_t):
-                cols = comp.pre_cols[j]
-                if cols.size:
-                    enabled[:, j] = np.all(frows[:, cols] >= comp.pre[j, cols], axis=1)
-                pos = comp.pos_cols[j]
-                if pos.size and enabled[:, j].any():
-                    top = frows[enabled[:, j]][:, pos].max(axis=0) + comp.inc[j, pos]
-                    if np.any(top > packer.cap[pos]):
-                        maxima = frows.max(axis=0)
-                        maxima[pos] = np.maximum(maxima[pos], top)
-                        overflow = maxima if overflow is None else np.maximum(overflow, maxima)
+            enabled, overflow = _enabled(comp, frows, packer.cap)
             if overflow is None:
                 break
             old = packer
@@ -576,6 +591,7 @@ def _heuristic(comp: _Compiled, tgt: Target) -> Any:
     up = [u for u in up if u[1] > 0]
 
     def h(m: tuple[int, ...]) -> float:
+        """The lower bound for marking ``m``."""
         best = 0.0
         for p, v, r in up:
             gap = v - m[p]
@@ -667,7 +683,15 @@ def _dijkstra(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: boo
             out.append(j)
         out.reverse()
         return [out], True, explored, len(dist), best, method
-    # all cheapest paths: forward walk over the tight edges, in transition order
+    paths, finished = _tight_paths(preds, goals, src, max_paths)
+    return paths, finished, explored, len(dist), best, method
+
+
+def _tight_paths(preds: dict[tuple[int, ...], list[tuple[int, tuple[int, ...]]]],
+                 goals: list[tuple[int, ...]], src: tuple[int, ...],
+                 max_paths: int) -> tuple[list[list[int]], bool]:
+    """All cheapest paths: a forward walk over the tight edges (``preds``, every
+    predecessor on a cheapest path) from ``src`` to the goals, in transition order."""
     succ: dict[tuple[int, ...], list[tuple[int, tuple[int, ...]]]] = {}
     useful = set(goals)
     todo = list(goals)
@@ -684,11 +708,19 @@ def _dijkstra(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: boo
     paths, finished = _walk(src, lambda m: succ.get(m, ()), goal_set.__contains__, max_paths,
                             simple=True)
     paths.sort()
-    return paths, finished, explored, len(dist), best, method
+    return paths, finished
 
 
 # ----- the entry point -----------------------------------------------------------------
+def _no_path(why: str, explored: int) -> NoPath:
+    """The NoPath error for an unreachable target, carrying how much was explored."""
+    exc = NoPath(f"target unreachable from this marking: {why}")
+    exc.explored = explored  # type: ignore[attr-defined]
+    return exc
+
+
 def _all_of(explored: int) -> str:
+    """How much an exhaustive search explored, in words."""
     if explored == 1:
         return "explored the only reachable marking"
     return f"explored all {explored} reachable markings"
@@ -765,6 +797,7 @@ def plan(net: Net, source: Any, target: Any = None, *, cover: Any = None,
 
     def result(paths: list[list[int]], explored: int, complete: bool, method: str,
                seen: int) -> PlanResult:
+        """The PlanResult with transition ids for the choosable indices of ``paths``."""
         named = [[comp.ids[j] for j in p] for p in paths]
         cost = float(sum(comp.costs[j] for j in paths[0]))
         return PlanResult(source=src_vec, target=tgt, paths=named, explored=explored,
@@ -774,9 +807,7 @@ def plan(net: Net, source: Any, target: Any = None, *, cover: Any = None,
         return result([[]], 0, True, "none", 1)
     blocked = _static_block(net, comp, src_vec, tgt)
     if blocked:
-        exc = NoPath(f"target unreachable from this marking: {blocked}")
-        exc.explored = 0  # type: ignore[attr-defined]
-        raise exc
+        raise _no_path(blocked, 0)
 
     uniform = len(set(comp.costs)) <= 1 and (not comp.costs or comp.costs[0] > 0)
     if by == "count" or uniform:
@@ -784,9 +815,7 @@ def plan(net: Net, source: Any, target: Any = None, *, cover: Any = None,
         method = "bfs" if len(layers) <= 1 or isinstance(layers[-1].parent, list) \
             else "bfs+numpy"
         if not hits:
-            exc = NoPath(f"target unreachable from this marking: {_all_of(explored)}")
-            exc.explored = explored  # type: ignore[attr-defined]
-            raise exc
+            raise _no_path(_all_of(explored), explored)
         if all_paths:
             paths, complete = _all_bfs_paths(layers, hits, max_paths)
         else:
@@ -797,9 +826,7 @@ def plan(net: Net, source: Any, target: Any = None, *, cover: Any = None,
     # is then refuted at NumPy speed instead of by a marking-at-a-time cost search.
     _layers, hits, first_explored, _seen = _bfs(comp, src, tgt, False, budget)
     if not hits:
-        exc = NoPath(f"target unreachable from this marking: {_all_of(first_explored)}")
-        exc.explored = first_explored  # type: ignore[attr-defined]
-        raise exc
+        raise _no_path(_all_of(first_explored), first_explored)
     del _layers
     paths, complete, explored, seen, _best, method = _dijkstra(comp, src, tgt, all_paths,
                                                               max_paths, budget)
@@ -810,8 +837,6 @@ def plan(net: Net, source: Any, target: Any = None, *, cover: Any = None,
                    f"successor")
         else:
             why = _all_of(explored)
-        exc = NoPath(f"target unreachable from this marking: {why}")
-        exc.explored = explored  # type: ignore[attr-defined]
-        raise exc
+        raise _no_path(why, explored)
     return result(paths, explored, complete, method, seen)
 

@@ -210,4 +210,5 @@ def test_unwritable_tree_exits_2(tmp_path: Path) -> None:
     blocker = tmp_path / "file"
     blocker.write_text("not a directory")
     code, _, err = run(BLOCKS, "--tree", str(blocker / "tree.svg"))
-    assert code == 2 and "cannot write the tree" in err and "Traceback" not in err
+    assert code == 2 and "Traceback" not in err
+    assert f"{blocker / 'tree.svg'}: cannot write" in err
