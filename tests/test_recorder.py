@@ -169,3 +169,24 @@ def test_video_files_that_cannot_be_read_are_input_errors(tmp_path):
         read_frames(junk)
     with pytest.raises(InputError, match="directory"):
         VideoReader(tmp_path)
+
+
+@pytest.mark.parametrize("name", ["red-first", "fix-green"])
+def test_carried_blocks_move_smoothly(recordings, scene, name):
+    d, _info = recordings[name]
+    trace = _trace(d)
+    fps = scene.camera.fps
+    held = np.array([f["hand"] is not None for f in trace])
+    for obj in scene.object_names:
+        p = _positions(trace, obj)
+        v = np.diff(p, axis=0) * fps
+        a = np.diff(v, axis=0) * fps
+        inside = held[1:-1] & held[:-2] & held[2:]
+        assert np.linalg.norm(v, axis=1).max() < 1.0  # m/s, a hand's pace
+        if inside.any():
+            assert np.linalg.norm(a[inside], axis=1).max() < 8.0  # m/s², no jerks or jumps
+    # the hand leads the block it carries by at most ~1 cm (the hold is a soft constraint)
+    for f in trace:
+        if f["hand"] is not None:
+            dists = [math.dist(f["hand"], o["pos"]) for o in f["objects"].values()]
+            assert min(dists) < 0.02
