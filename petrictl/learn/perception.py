@@ -94,6 +94,12 @@ PLANE_MIN_MOVE = 0.02
 YAW_SKIP_RMS = 0.6
 #: Gauss–Newton stops when a step moves the box less than this (m).
 STEP_TOL = 1e-4
+#: Where in continuous image coordinates (u right, v down, pixel (i, j) spanning
+#: [i, i+1) x [j, j+1)) PyBullet's TinyRenderer samples pixel (i, j): measured on rendered
+#: boxes of known pose (the rows are flipped from OpenGL's bottom-up order, hence the
+#: different v). With these the box fit has no bias (about 1 mm RMS on the table plane).
+SAMPLE_U = 0.0
+SAMPLE_V = 1.0
 
 
 @dataclass(frozen=True)
@@ -537,7 +543,8 @@ class Perceiver:
             assert blob is not None
             size = self.sizes[name]
             u0, v0, u1, v1 = blob.box
-            obs = np.array([u0, u1, v0, v1], float)
+            obs = np.array([u0 + SAMPLE_U - 0.5, u1 + SAMPLE_U - 0.5,
+                            v0 + SAMPLE_V - 0.5, v1 + SAMPLE_V - 0.5])
             use = side_ok[name]
             if use.sum() < 2:
                 use = np.ones(4, bool)
@@ -617,7 +624,7 @@ class Perceiver:
         table = self.scene.table_height
         if good.sum() < 3:
             return table
-        pts = self._backproject(us[good] + 0.5, vs[good] + 0.5, d[good])
+        pts = self._backproject(us[good] + SAMPLE_U, vs[good] + SAMPLE_V, d[good])
         top = float(np.percentile(pts[:, 2], 90))
         bottom = top - size[2]
         candidates = [table] + [float(positions[s][2]) + self.sizes[s][2] / 2  # type: ignore
