@@ -39,7 +39,7 @@ import numpy as np
 from petrictl.errors import InputError
 from petrictl.net import Net
 
-__all__ = ["Layout", "draw_graph", "draw_net", "layered_layout", "sugiyama"]
+__all__ = ["Layout", "draw_graph", "draw_net", "layered_layout", "save_figure", "sugiyama"]
 
 #: Fill colours by transition kind.
 KIND_FILL = {"action": "#d9d9d9", "recovery": "#f5a623", "outcome": "#ffffff"}
@@ -258,8 +258,9 @@ def _figure(xy: np.ndarray, pad: float | tuple[float, float],
     return fig, ax
 
 
-def _save(fig: Any, path: str | os.PathLike[str], fmt: str) -> None:
-    """Save atomically, reproducibly: fixed hash salt, no dates."""
+def save_figure(fig: Any, path: str | os.PathLike[str], fmt: str, *, dpi: int = 100) -> None:
+    """Save a matplotlib figure atomically and reproducibly: fixed SVG hash salt, text as
+    text, no dates or software stamps, so the same picture gives the same bytes."""
     import io
 
     import matplotlib
@@ -270,7 +271,7 @@ def _save(fig: Any, path: str | os.PathLike[str], fmt: str) -> None:
     metadata: dict[str, Any] = {"Date": None} if fmt == "svg" else {"Software": None}
     with matplotlib.rc_context({"svg.hashsalt": "petrictl", "svg.fonttype": "none",
                                 "path.simplify": False}):
-        fig.savefig(buf, format=fmt, metadata=metadata, dpi=100)
+        fig.savefig(buf, format=fmt, metadata=metadata, dpi=dpi)
     atomic_write(path, buf.getvalue())
 
 
@@ -468,7 +469,7 @@ def draw_net(net: Net, path: str | os.PathLike[str], *,
             if label:
                 ax.text(cx, cy - hh - 0.06, _wrap(label), ha="center", va="top",
                         fontsize=6, color="#444444", zorder=3)
-        _save(fig, path, fmt)
+        save_figure(fig, path, fmt)
     ids = [p.id for p in net.places] + [t.id for t in net.transitions]
     return {nid: (float(xy[k][0]), float(xy[k][1])) for k, nid in enumerate(ids)}
 
@@ -636,5 +637,5 @@ def draw_graph(nodes: Sequence[Hashable], edges: Sequence[tuple[Any, ...]],
             box.set_gid(f"node-{k}")
             ax.add_patch(box)
             ax.text(cx, cy, labels[k], ha="center", va="center", fontsize=7, zorder=3)
-        _save(fig, path, fmt)
+        save_figure(fig, path, fmt)
     return {v: (float(xy[k][0]), float(xy[k][1])) for k, v in enumerate(nodes)}

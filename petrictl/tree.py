@@ -23,7 +23,6 @@ repeated node ``link-<k>``, so the picture can be checked by machine.
 
 from __future__ import annotations
 
-import io
 import os
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -193,6 +192,7 @@ def _trace(nodes: Sequence[TreeNode],
 
 # ----- text ----------------------------------------------------------------------------
 def _node_line(n: TreeNode) -> str:
+    """``[k] name (1,0,...)  <notes>``: one node of the text rendering."""
     name = f"{n.name} " if n.name else ""
     notes = []
     if n.first is not None:
@@ -217,6 +217,7 @@ def render_text(tree: ReachabilityTree) -> str:
     lines.append(_node_line(tree.nodes[0]))
     # iterative depth-first walk over (node, prefix, is_last); first child on top
     def entries(parent: int, prefix: str) -> list[tuple[TreeNode, str, bool]]:
+        """The children of ``parent`` as stack entries, last child first."""
         sub = kids.get(parent, [])
         return [(c, prefix, i == len(sub) - 1) for i, c in enumerate(sub)][::-1]
 
@@ -233,6 +234,7 @@ def render_text(tree: ReachabilityTree) -> str:
 
 # ----- dot -----------------------------------------------------------------------------
 def _q(text: str) -> str:
+    """A DOT double-quoted string."""
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
 
 
@@ -310,16 +312,21 @@ def _border(c: tuple[float, float], toward: tuple[float, float], w: float,
     return (c[0] + dx * t, c[1] + dy * t)
 
 
-def draw_tree(tree: ReachabilityTree, path: str | os.PathLike[str]) -> None:
-    """Draw the tree to ``.svg`` or ``.png`` with matplotlib, atomically and reproducibly."""
-    fmt = Path(path).suffix.lower().lstrip(".")
-    if fmt not in ("svg", "png"):
-        raise InputError("cannot draw a tree picture in this format (use .svg or .png)",
-                         source=str(path))
-    import matplotlib  # a bare Figure renders without pyplot or any GUI backend
-    from matplotlib.figure import Figure
-    from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
+@dataclass(frozen=True)
+class _Canvas:
+    """Where the nodes of a tree picture go: centres, box size, and the figure's extent."""
 
+    xy: dict[int, tuple[float, float]]
+    box_w: float
+    box_h: float
+    lo: tuple[float, float]
+    hi: tuple[float, float]
+    inches: tuple[float, float]
+    title: str
+
+
+def _canvas(tree: ReachabilityTree) -> _Canvas:
+    """Scale the layout so labels fit their boxes; a huge tree is shrunk to a sane size."""
     pos = _layout(tree)
     chars = max(len(n.text) for n in tree.nodes)
     box_w = 0.085 * chars + 0.5
@@ -341,23 +348,25 @@ def draw_tree(tree: ReachabilityTree, path: str | os.PathLike[str]) -> None:
     if w_in < least:  # widen the data range too, so the aspect stays 1:1
         lo_x, hi_x = lo_x - (least - w_in) / scale / 2, hi_x + (least - w_in) / scale / 2
         w_in = least
-    fig = Figure(figsize=(w_in, h_in))
-    ax = fig.add_axes((0, 0, 1, 1))
-    ax.set_xlim(lo_x, hi_x)
-    ax.set_ylim(lo_y, hi_y)
-    ax.axis("off")
-    ax.text(lo_x + 0.1, hi_y - 0.1, title, ha="left", va="top", fontsize=9,
-            fontweight="bold")
-    red, ink = "#c0392b", "#333333"
+    return _Canvas(xy, box_w, box_h, (lo_x, lo_y), (hi_x, hi_y), (w_in, h_in), title)
+
+
+_RED, _INK = "#c0392b", "#333333"
+
+
+def _draw_branches(ax: Any, tree: ReachabilityTree, c: _Canvas) -> None:
+    """The labelled branches parent -> child; outcomes dashed, the plan in red."""
+    from matplotlib.patches import FancyArrowPatch
+
     for n in tree.nodes:
         if n.parent is None:
             continue
-        (x0, y0), (x1, y1) = xy[n.parent], xy[n.id]
+        (x0, y0), (x1, y1) = c.xy[n.parent], c.xy[n.id]
         hot = n.id in tree.highlight_edges
         ring = 0.08 if n.terminal else 0.0  # terminal nodes have a double border
-        arrow = FancyArrowPatch((x0, y0 - box_h / 2), (x1, y1 + box_h / 2 + ring),
+        arrow = FancyArrowPatch((x0, y0 - c.box_h / 2), (x1, y1 + c.box_h / 2 + ring),
                                 arrowstyle="-|>", mutation_scale=10, shrinkA=0, shrinkB=0,
-                                color=red if hot else ink, lw=2.2 if hot else 0.9,
+                                color=_RED if hot else _INK, lw=2.2 if hot else 0.9,
                                 linestyle="--" if n.kind == "outcome" else "-", zorder=1)
         arrow.set_gid(f"edge-{n.id}")
         ax.add_patch(arrow)
@@ -365,37 +374,46 @@ def draw_tree(tree: ReachabilityTree, path: str | os.PathLike[str]) -> None:
         if n.kind != "action":
             label += f" ({n.kind})"
         ax.text((x0 + x1) / 2, (y0 + y1) / 2, label, ha="center", va="center", fontsize=8,
-                color=red if hot else "#000000", zorder=3,
+                color=_RED if hot else "#000000", zorder=3,
                 bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none"})
+
+
+def _draw_links(ax: Any, tree: ReachabilityTree, c: _Canvas) -> None:
+    """The dotted lines from each repeated node to its first occurrence."""
+    from matplotlib.patches import FancyArrowPatch
+
     for n in tree.nodes:
         if n.first is None:
             continue
-        (x0, y0), (x1, y1) = xy[n.id], xy[n.first]
+        (x0, y0), (x1, y1) = c.xy[n.id], c.xy[n.first]
         hot = n.id in tree.highlight_links
-        start = _border((x0, y0), (x1, y1), box_w, box_h)
-        end = _border((x1, y1), (x0, y0), box_w, box_h)
+        start = _border((x0, y0), (x1, y1), c.box_w, c.box_h)
+        end = _border((x1, y1), (x0, y0), c.box_w, c.box_h)
         link = FancyArrowPatch(start, end, arrowstyle="-", connectionstyle="arc3,rad=-0.25",
-                               color=red if hot else "#555555", lw=2.0 if hot else 1.2,
+                               color=_RED if hot else "#555555", lw=2.0 if hot else 1.2,
                                linestyle=":", shrinkA=0, shrinkB=0, zorder=1)
         link.set_gid(f"link-{n.id}")
         ax.add_patch(link)
+
+
+def _draw_nodes(ax: Any, tree: ReachabilityTree, c: _Canvas) -> None:
+    """The marking boxes: repeated grey, terminal with a double border, unexpanded dashed."""
+    from matplotlib.patches import FancyBboxPatch
+
+    box_w, box_h = c.box_w, c.box_h
     for n in tree.nodes:
-        x, y = xy[n.id]
+        x, y = c.xy[n.id]
         face = "#eeeeee" if n.first is not None else "#dbe9f6"
-        group = []
         if n.terminal:
-            outer = FancyBboxPatch((x - box_w / 2 - 0.08, y - box_h / 2 - 0.08),
-                                   box_w + 0.16, box_h + 0.16,
-                                   boxstyle="round,pad=0.02,rounding_size=0.15", fc="white",
-                                   ec=ink, lw=0.9, zorder=2)
-            group.append(outer)
+            ax.add_patch(FancyBboxPatch((x - box_w / 2 - 0.08, y - box_h / 2 - 0.08),
+                                        box_w + 0.16, box_h + 0.16,
+                                        boxstyle="round,pad=0.02,rounding_size=0.15",
+                                        fc="white", ec=_INK, lw=0.9, zorder=2))
         box = FancyBboxPatch((x - box_w / 2, y - box_h / 2), box_w, box_h,
                              boxstyle="round,pad=0.02,rounding_size=0.12", fc=face,
-                             ec=ink, lw=0.9, linestyle="--" if not n.expanded else "-",
+                             ec=_INK, lw=0.9, linestyle="--" if not n.expanded else "-",
                              zorder=2)
-        group.append(box)
-        for patch in group:
-            ax.add_patch(patch)
+        ax.add_patch(box)
         box.set_gid(f"node-{n.id}")
         head = n.name or ""
         if n.first is not None:
@@ -412,12 +430,30 @@ def draw_tree(tree: ReachabilityTree, path: str | os.PathLike[str]) -> None:
         if not n.expanded:
             ax.text(x, y - box_h / 2 - 0.25, "not expanded", ha="center", va="top",
                     fontsize=7, style="italic", color="#777777", zorder=3)
-    buf = io.BytesIO()
-    metadata: dict[str, Any] = {"Date": None} if fmt == "svg" else {"Software": None}
-    with matplotlib.rc_context({"svg.hashsalt": "petrictl", "svg.fonttype": "none",
-                                "path.simplify": False}):
-        fig.savefig(buf, format=fmt, metadata=metadata, dpi=110)
-    atomic_write(path, buf.getvalue())
+
+
+def draw_tree(tree: ReachabilityTree, path: str | os.PathLike[str]) -> None:
+    """Draw the tree to ``.svg`` or ``.png`` with matplotlib, atomically and reproducibly."""
+    fmt = Path(path).suffix.lower().lstrip(".")
+    if fmt not in ("svg", "png"):
+        raise InputError("cannot draw a tree picture in this format (use .svg or .png)",
+                         source=str(path))
+    from matplotlib.figure import Figure  # a bare Figure: no pyplot, no GUI backend
+
+    from petrictl.draw import save_figure
+
+    c = _canvas(tree)
+    fig = Figure(figsize=c.inches)
+    ax = fig.add_axes((0, 0, 1, 1))
+    ax.set_xlim(c.lo[0], c.hi[0])
+    ax.set_ylim(c.lo[1], c.hi[1])
+    ax.axis("off")
+    ax.text(c.lo[0] + 0.1, c.hi[1] - 0.1, c.title, ha="left", va="top", fontsize=9,
+            fontweight="bold")
+    _draw_branches(ax, tree, c)
+    _draw_links(ax, tree, c)
+    _draw_nodes(ax, tree, c)
+    save_figure(fig, path, fmt, dpi=110)
 
 
 def write_tree(tree: ReachabilityTree, path: str | os.PathLike[str]) -> None:
