@@ -45,7 +45,8 @@ def main() -> int:
         from petrictl.sim.recorder import record
         from petrictl.sim.script import load_script
 
-        rec = Path(tempfile.mkdtemp(prefix="petrictl-bench-")) / "red-first"
+        tmp = tempfile.TemporaryDirectory(prefix="petrictl-bench-")
+        rec = Path(tmp.name) / "red-first"  # removed when the script ends
         t = time.perf_counter()
         record(scene, load_script(ROOT / "nets/blocks3/demos/red-first.yaml"), rec, seed=7)
         print(f"recorded {rec} in {time.perf_counter() - t:.1f} s", file=sys.stderr)
