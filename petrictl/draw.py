@@ -226,6 +226,7 @@ def _coordinates(layers: list[list[int]], n: int, along: list[float], across: li
 
 # ----- canvas --------------------------------------------------------------------------------
 def _format_of(path: str | os.PathLike[str]) -> str:
+    """``svg`` or ``png`` from the extension of ``path``; InputError for another."""
     fmt = Path(path).suffix.lower().lstrip(".")
     if fmt not in ("svg", "png"):
         what = Path(path).suffix or "files without an extension"
@@ -235,6 +236,7 @@ def _format_of(path: str | os.PathLike[str]) -> str:
 
 def _figure(xy: np.ndarray, pad: float | tuple[float, float],
             title: str | None) -> tuple[Any, Any]:
+    """A bare Figure and axes that fit the points ``xy`` with ``pad`` around, 1:1."""
     from matplotlib.figure import Figure
 
     margin = np.array(pad if isinstance(pad, tuple) else (pad, pad), dtype=float)
@@ -290,6 +292,8 @@ def _arrow(ax: Any, p: np.ndarray, q: np.ndarray, sp: tuple[str, float, float],
            sq: tuple[str, float, float], *, rad: float = 0.0, color: str = "#333333",
            lw: float = 0.9, style: str = "-", gid: str | None = None,
            label: str | None = None, label_color: str = "#000000", fontsize: float = 7) -> None:
+    """An arrow from node shape ``sp`` at ``p`` to ``sq`` at ``q``, clipped to both borders,
+    bent by ``rad``, with an optional label at its middle."""
     from matplotlib.patches import FancyArrowPatch
 
     d = q - p
@@ -363,6 +367,7 @@ def _chain_arrow(ax: Any, points: np.ndarray, sp: tuple[str, float, float],
 
 
 def _wrap(text: str, width: int = 18) -> str:
+    """Wrap a label onto lines of at most ``width`` characters."""
     return "\n".join(textwrap.wrap(text, width=width)) or text
 
 
@@ -372,6 +377,53 @@ _DOTS = {1: [(0, 0)], 2: [(-0.4, 0), (0.4, 0)], 3: [(-0.4, -0.3), (0.4, -0.3), (
 
 
 # ----- nets ----------------------------------------------------------------------------------
+def _draw_places(ax: Any, net: Net, xy: np.ndarray, m: np.ndarray, r: float) -> None:
+    """Places as circles of radius ``r`` with their tokens (dots up to five, else a
+    number), the id above and the name below."""
+    from matplotlib.patches import Circle
+
+    for i, p in enumerate(net.places):
+        cx, cy = xy[i]
+        circle = Circle((cx, cy), r, fc="white", ec="black", lw=1.2, zorder=2)
+        circle.set_gid(f"place-{p.id}")
+        ax.add_patch(circle)
+        k = int(m[i])
+        if 0 < k <= 5:
+            for ox, oy in _DOTS[k]:
+                ax.add_patch(Circle((cx + ox * r * 0.55, cy + oy * r * 0.55), r * 0.16,
+                                    fc="black", ec="none", zorder=3))
+        elif k > 5:
+            ax.text(cx, cy, str(k), ha="center", va="center", fontsize=8, zorder=3)
+        ax.text(cx, cy + r + 0.08, p.id, ha="center", va="bottom", fontsize=8,
+                fontweight="bold", zorder=3)
+        if p.name and p.name != p.id:
+            ax.text(cx, cy - r - 0.06, _wrap(p.name), ha="center", va="top",
+                    fontsize=6, color="#444444", zorder=3)
+
+
+def _draw_transitions(ax: Any, net: Net, xy: np.ndarray, hw: float, hh: float) -> None:
+    """Transitions as boxes filled by kind (an outcome dashed), the id above and the name
+    or action below."""
+    from matplotlib.patches import Rectangle
+
+    for j, t in enumerate(net.transitions):
+        cx, cy = xy[j]
+        box = Rectangle((cx - hw, cy - hh), 2 * hw, 2 * hh,
+                        fc=KIND_FILL.get(t.kind, KIND_FILL["action"]), ec="black",
+                        lw=1.2, linestyle="--" if t.kind == "outcome" else "-", zorder=2)
+        box.set_gid(f"transition-{t.id}")
+        ax.add_patch(box)
+        ax.text(cx, cy + hh + 0.08, t.id, ha="center", va="bottom", fontsize=8,
+                fontweight="bold", zorder=3)
+        label = t.name if t.name and t.name != t.id else (
+            t.action.describe() if t.action else None)
+        if t.kind != "action":
+            label = f"[{t.kind}]" + (f" {label}" if label else "")
+        if label:
+            ax.text(cx, cy - hh - 0.06, _wrap(label), ha="center", va="top",
+                    fontsize=6, color="#444444", zorder=3)
+
+
 def draw_net(net: Net, path: str | os.PathLike[str], *,
              marking: Sequence[int] | np.ndarray | None = None,
              title: str | None = None) -> dict[str, tuple[float, float]]:
@@ -414,7 +466,6 @@ def draw_net(net: Net, path: str | os.PathLike[str], *,
     xy = _coordinates(lay.layers, lay.size, along, across, "LR")
 
     import matplotlib
-    from matplotlib.patches import Circle, Rectangle
 
     with matplotlib.rc_context({"svg.hashsalt": "petrictl", "svg.fonttype": "none"}):
         fig, ax = _figure(xy, 1.2, title if title is not None else net.name)
@@ -436,45 +487,119 @@ def draw_net(net: Net, path: str | os.PathLike[str], *,
             else:
                 _arrow(ax, xy[u], xy[v], shapes[u], shapes[v], gid=gid, label=label,
                        rad=0.25 if (v, u) in pairs else 0.0)
-        for i, p in enumerate(net.places):
-            cx, cy = xy[i]
-            circle = Circle((cx, cy), r, fc="white", ec="black", lw=1.2, zorder=2)
-            circle.set_gid(f"place-{p.id}")
-            ax.add_patch(circle)
-            k = int(m[i])
-            if 0 < k <= 5:
-                for ox, oy in _DOTS[k]:
-                    ax.add_patch(Circle((cx + ox * r * 0.55, cy + oy * r * 0.55), r * 0.16,
-                                        fc="black", ec="none", zorder=3))
-            elif k > 5:
-                ax.text(cx, cy, str(k), ha="center", va="center", fontsize=8, zorder=3)
-            ax.text(cx, cy + r + 0.08, p.id, ha="center", va="bottom", fontsize=8,
-                    fontweight="bold", zorder=3)
-            if p.name and p.name != p.id:
-                ax.text(cx, cy - r - 0.06, _wrap(p.name), ha="center", va="top",
-                        fontsize=6, color="#444444", zorder=3)
-        for j, t in enumerate(net.transitions):
-            cx, cy = xy[n_p + j]
-            box = Rectangle((cx - hw, cy - hh), 2 * hw, 2 * hh,
-                            fc=KIND_FILL.get(t.kind, KIND_FILL["action"]), ec="black",
-                            lw=1.2, linestyle="--" if t.kind == "outcome" else "-", zorder=2)
-            box.set_gid(f"transition-{t.id}")
-            ax.add_patch(box)
-            ax.text(cx, cy + hh + 0.08, t.id, ha="center", va="bottom", fontsize=8,
-                    fontweight="bold", zorder=3)
-            label = t.name if t.name and t.name != t.id else (
-                t.action.describe() if t.action else None)
-            if t.kind != "action":
-                label = f"[{t.kind}]" + (f" {label}" if label else "")
-            if label:
-                ax.text(cx, cy - hh - 0.06, _wrap(label), ha="center", va="top",
-                        fontsize=6, color="#444444", zorder=3)
+        _draw_places(ax, net, xy, m, r)
+        _draw_transitions(ax, net, xy[n_p:], hw, hh)
         save_figure(fig, path, fmt)
     ids = [p.id for p in net.places] + [t.id for t in net.transitions]
     return {nid: (float(xy[k][0]), float(xy[k][1])) for k, nid in enumerate(ids)}
 
 
 # ----- graphs --------------------------------------------------------------------------------
+def _edge_pairs(nodes: Sequence[Hashable],
+                edges: Sequence[tuple[Any, ...]]) -> list[tuple[int, int]]:
+    """The edges as (index, index) pairs; InputError for a repeated node or a bad edge."""
+    index: dict[Hashable, int] = {}
+    for k, v in enumerate(nodes):
+        if v in index:
+            raise InputError(f"node {v!r} is listed twice")
+        index[v] = k
+    pairs: list[tuple[int, int]] = []
+    for e in edges:
+        if len(e) not in (2, 3):
+            raise InputError(f"edge {e!r} is not (u, v) or (u, v, key)")
+        for end in e[:2]:
+            if end not in index:
+                raise InputError(f"edge {e!r} names unknown node {end!r}")
+        pairs.append((index[e[0]], index[e[1]]))
+    return pairs
+
+
+def _graph_positions(pairs: list[tuple[int, int]], widths: list[float], heights: list[float],
+                     layout: str, rankdir: str) -> tuple[np.ndarray, list[Any] | None]:
+    """Node centres (n, 2) and, for a layered layout, each edge's chain of layout nodes."""
+    n = len(widths)
+    if layout == "circular":
+        radius = max(1.5, sum(max(w, h) for w, h in zip(widths, heights, strict=True)) /
+                     (2 * math.pi) * 1.3)
+        xy = np.array([(radius * math.sin(2 * math.pi * k / max(n, 1)),
+                        radius * math.cos(2 * math.pi * k / max(n, 1))) for k in range(n)])
+        return xy.reshape(n, 2), None
+    lay = sugiyama(n, pairs, [0] if n else [])
+    extra = lay.size - n
+    if rankdir == "TB":
+        along = [h + 0.9 for h in heights] + [0.0] * extra
+        across = [w + 0.4 for w in widths] + [0.5] * extra
+    else:
+        along = [w + 1.0 for w in widths] + [0.0] * extra
+        across = [h + 0.5 for h in heights] + [0.4] * extra
+    return _coordinates(lay.layers, lay.size, along, across, rankdir), lay.chains
+
+
+@dataclass(frozen=True)
+class _EdgeStyles:
+    """How each edge of a graph is drawn: highlighted, dotted, and its label."""
+
+    highlight: set[tuple[Any, ...]]
+    dotted: set[tuple[Any, ...]]
+    labels: Mapping[tuple[Any, ...], str]
+
+    @staticmethod
+    def _matches(e: tuple[Any, ...], chosen: set[tuple[Any, ...]]) -> bool:
+        """``(u, v)`` in a set matches every keyed edge between u and v too."""
+        return tuple(e) in chosen or tuple(e[:2]) in chosen
+
+    def of(self, e: tuple[Any, ...]) -> tuple[str, float, str, Any]:
+        """(colour, line width, line style, label or None) of edge ``e``."""
+        hot = self._matches(e, self.highlight)
+        label = self.labels.get(tuple(e))
+        if label is None and len(e) == 3:
+            label = self.labels.get(e)
+        return ("#d0021b" if hot else "#555555", 2.0 if hot else 0.9,
+                ":" if self._matches(e, self.dotted) else "-", label)
+
+
+def _draw_edges(ax: Any, edges: Sequence[tuple[Any, ...]], pairs: list[tuple[int, int]],
+                xy: np.ndarray, chains: list[Any] | None,
+                shapes: list[tuple[str, float, float]], styles: _EdgeStyles) -> None:
+    """Every edge: self-loops as small loops, parallel and opposite edges bent apart,
+    edges across several layers as curves through their virtual nodes."""
+    from matplotlib.patches import FancyArrowPatch
+
+    seen: dict[tuple[int, int], int] = {}
+    pair_set = set(pairs)
+    for k, (e, (u, v)) in enumerate(zip(edges, pairs, strict=True)):
+        color, lw, style, label = styles.of(e)
+        if u == v:
+            cx, cy = xy[u]
+            hw, hh = shapes[u][1], shapes[u][2]
+            patch = FancyArrowPatch((cx + hw, cy + hh * 0.5), (cx + hw, cy - hh * 0.5),
+                                    arrowstyle="-|>", mutation_scale=9,
+                                    connectionstyle="arc3,rad=-2.5", color=color, lw=lw,
+                                    linestyle=style, shrinkA=0, shrinkB=0, zorder=1)
+            patch.set_gid(f"edge-{k}")
+            ax.add_patch(patch)
+            if label:
+                ax.text(cx + hw + 0.4, cy, str(label), ha="left",
+                        va="center", fontsize=7, color=color, zorder=4)
+            continue
+        nth = seen.get((u, v), 0)
+        seen[(u, v)] = nth + 1
+        text = None if label is None else str(label)
+        chain = chains[k] if chains is not None else None
+        if chain is not None and len(chain) > 2:
+            offset = 0.2 * nth * (1 if nth % 2 else -1) + (
+                0.15 if (v, u) in pair_set else 0.0)
+            _chain_arrow(ax, xy[chain], shapes[u], shapes[v], offset=offset, color=color,
+                         lw=lw, style=style, gid=f"edge-{k}", label=text,
+                         label_color=color)
+            continue
+        rad = 0.0
+        if nth or (v, u) in pair_set:
+            rad = 0.2 * (nth + 1) * (1 if nth % 2 == 0 else -1) if nth else 0.2
+        _arrow(ax, xy[u], xy[v], shapes[u], shapes[v], rad=rad, color=color, lw=lw,
+               style=style, gid=f"edge-{k}", label=text, label_color=color)
+
+
 def draw_graph(nodes: Sequence[Hashable], edges: Sequence[tuple[Any, ...]],
                path: str | os.PathLike[str], *,
                node_labels: Mapping[Hashable, str] | None = None,
@@ -537,95 +662,23 @@ def draw_graph(nodes: Sequence[Hashable], edges: Sequence[tuple[Any, ...]],
     if n > MAX_DRAW_NODES:
         raise InputError(f"the graph has {n} nodes, too many to draw (the limit is "
                          f"{MAX_DRAW_NODES})", source=str(path))
-    index: dict[Hashable, int] = {}
-    for k, v in enumerate(nodes):
-        if v in index:
-            raise InputError(f"node {v!r} is listed twice")
-        index[v] = k
-    pairs: list[tuple[int, int]] = []
-    for e in edges:
-        if len(e) not in (2, 3):
-            raise InputError(f"edge {e!r} is not (u, v) or (u, v, key)")
-        for end in e[:2]:
-            if end not in index:
-                raise InputError(f"edge {e!r} names unknown node {end!r}")
-        pairs.append((index[e[0]], index[e[1]]))
-
+    pairs = _edge_pairs(nodes, edges)
     labels = [str((node_labels or {}).get(v, v)) for v in nodes]
     widths = [max(0.9, 0.11 * max(len(s) for s in lab.split("\n")) + 0.3) for lab in labels]
     heights = [0.22 * (lab.count("\n") + 1) + 0.25 for lab in labels]
-    if layout == "circular":
-        radius = max(1.5, sum(max(w, h) for w, h in zip(widths, heights, strict=True)) /
-                     (2 * math.pi) * 1.3)
-        xy = np.array([(radius * math.sin(2 * math.pi * k / max(n, 1)),
-                        radius * math.cos(2 * math.pi * k / max(n, 1))) for k in range(n)])
-        xy = xy.reshape(n, 2)
-        chains = None
-    else:
-        lay = sugiyama(n, pairs, [0] if n else [])
-        chains = lay.chains
-        extra = lay.size - n
-        if rankdir == "TB":
-            along = [h + 0.9 for h in heights] + [0.0] * extra
-            across = [w + 0.4 for w in widths] + [0.5] * extra
-        else:
-            along = [w + 1.0 for w in widths] + [0.0] * extra
-            across = [h + 0.5 for h in heights] + [0.4] * extra
-        xy = _coordinates(lay.layers, lay.size, along, across, rankdir)
-
-    def matches(e: tuple[Any, ...], chosen: set[tuple[Any, ...]]) -> bool:
-        return tuple(e) in chosen or tuple(e[:2]) in chosen
-
-    hl = {tuple(e) for e in highlight_edges}
-    dotted = {tuple(e) for e in dotted_edges}
-    red_nodes = set(highlight_nodes)
+    xy, chains = _graph_positions(pairs, widths, heights, layout, rankdir)
+    styles = _EdgeStyles({tuple(e) for e in highlight_edges}, {tuple(e) for e in dotted_edges},
+                         edge_labels or {})
 
     import matplotlib
-    from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
+    from matplotlib.patches import FancyBboxPatch
 
     with matplotlib.rc_context({"svg.hashsalt": "petrictl", "svg.fonttype": "none"}):
         fig, ax = _figure(xy, (max(widths, default=1.0) / 2 + 0.6,
                                max(heights, default=0.5) / 2 + 0.6), title)
         shapes = [("box", w / 2, h / 2) for w, h in zip(widths, heights, strict=True)]
-        seen: dict[tuple[int, int], int] = {}
-        pair_set = set(pairs)
-        for k, (e, (u, v)) in enumerate(zip(edges, pairs, strict=True)):
-            is_hl = matches(e, hl)
-            color = "#d0021b" if is_hl else "#555555"
-            lw = 2.0 if is_hl else 0.9
-            style = ":" if matches(e, dotted) else "-"
-            label = (edge_labels or {}).get(tuple(e))
-            if label is None and len(e) == 3:
-                label = (edge_labels or {}).get(e)
-            if u == v:
-                cx, cy = xy[u]
-                hw, hh = shapes[u][1], shapes[u][2]
-                patch = FancyArrowPatch((cx + hw, cy + hh * 0.5), (cx + hw, cy - hh * 0.5),
-                                        arrowstyle="-|>", mutation_scale=9,
-                                        connectionstyle="arc3,rad=-2.5", color=color, lw=lw,
-                                        linestyle=style, shrinkA=0, shrinkB=0, zorder=1)
-                patch.set_gid(f"edge-{k}")
-                ax.add_patch(patch)
-                if label:
-                    ax.text(cx + hw + 0.4, cy, str(label), ha="left",
-                            va="center", fontsize=7, color=color, zorder=4)
-                continue
-            nth = seen.get((u, v), 0)
-            seen[(u, v)] = nth + 1
-            text = None if label is None else str(label)
-            chain = chains[k] if chains is not None else None
-            if chain is not None and len(chain) > 2:
-                offset = 0.2 * nth * (1 if nth % 2 else -1) + (
-                    0.15 if (v, u) in pair_set else 0.0)
-                _chain_arrow(ax, xy[chain], shapes[u], shapes[v], offset=offset, color=color,
-                             lw=lw, style=style, gid=f"edge-{k}", label=text,
-                             label_color=color)
-                continue
-            rad = 0.0
-            if nth or (v, u) in pair_set:
-                rad = 0.2 * (nth + 1) * (1 if nth % 2 == 0 else -1) if nth else 0.2
-            _arrow(ax, xy[u], xy[v], shapes[u], shapes[v], rad=rad, color=color, lw=lw,
-                   style=style, gid=f"edge-{k}", label=text, label_color=color)
+        _draw_edges(ax, edges, pairs, xy, chains, shapes, styles)
+        red_nodes = set(highlight_nodes)
         for k, v in enumerate(nodes):
             cx, cy = xy[k]
             w, h = widths[k], heights[k]
