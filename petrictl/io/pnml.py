@@ -107,12 +107,14 @@ def _local(tag: Any) -> str:
 
 
 def _children(elem: ET.Element, name: str) -> Iterator[ET.Element]:
+    """The children of ``elem`` with local name ``name``, namespace ignored."""
     for child in elem:
         if _local(child.tag) == name:
             yield child
 
 
 def _child(elem: ET.Element, name: str) -> ET.Element | None:
+    """The first child of ``elem`` with local name ``name``, or None."""
     return next(_children(elem, name), None)
 
 
@@ -219,9 +221,11 @@ class _Reader:
         return made
 
     def fail(self, message: str) -> FormatError:
+        """A FormatError naming the file (the caller raises it)."""
         return FormatError(message, source=self.source)
 
     def where(self, elem: ET.Element) -> str:
+        """``place p1``: how messages name an element."""
         eid = elem.get("id")
         return f"{_local(elem.tag)} {eid}" if eid else _local(elem.tag)
 
@@ -246,6 +250,7 @@ class _Reader:
 
     # -- the net ----------------------------------------------------------------------------
     def read(self) -> Net:
+        """The one P/T net of the document, built and validated (FormatError if refused)."""
         if _local(self.root.tag) != "pnml":
             raise self.fail(f"not a PNML file: the root element is <{_local(self.root.tag)}>, "
                             f"not <pnml>")
@@ -370,6 +375,7 @@ class _Reader:
 
     def node_id(self, elem: ET.Element, data: Mapping[str, Any],
                 id_map: dict[str, str]) -> str:
+        """The petrictl id of a node (its own, or the one its petrictl block restores)."""
         xml_id = elem.get("id")
         if not xml_id:
             raise self.fail(f"a <{_local(elem.tag)}> has no id")
@@ -380,6 +386,7 @@ class _Reader:
         return nid
 
     def add_place(self, b: NetBuilder, elem: ET.Element, id_map: dict[str, str]) -> None:
+        """Add a ``<place>`` with its initial tokens (collected for the initial marking)."""
         name, position, others, ours = self.node_common(elem)
         pid = self.node_id(elem, ours, id_map)
         tokens: Any = 0
@@ -397,6 +404,7 @@ class _Reader:
                     toolspecific=others, origin=f"element {elem.get('id')}")
 
     def add_transition(self, b: NetBuilder, elem: ET.Element, id_map: dict[str, str]) -> None:
+        """Add a ``<transition>`` with petrictl's annotations (kind, action, cost, ...)."""
         name, position, others, ours = self.node_common(elem)
         tid = self.node_id(elem, ours, id_map)
         action = ours.get("action")
@@ -430,6 +438,7 @@ class _Reader:
 
     def add_arc(self, b: NetBuilder, elem: ET.Element, k: int, nodes: Mapping[str, str],
                 id_map: Mapping[str, str]) -> None:
+        """Add an ``<arc>`` (through reference nodes); refuse arcs that are not normal."""
         aid = elem.get("id") or f"#{k + 1}"
         src, dst = elem.get("source"), elem.get("target")
         if not src or not dst:
@@ -518,6 +527,7 @@ def _num(x: float) -> str:
 
 
 def _json(data: Mapping[str, Any]) -> str:
+    """Compact, key-sorted JSON: the same annotations give the same bytes."""
     return json.dumps(data, sort_keys=True, ensure_ascii=False, separators=(",", ":"))
 
 
@@ -528,6 +538,8 @@ class _Ids:
         self.used: set[str] = set()
 
     def make(self, wanted: str, prefix: str) -> str:
+        """``wanted`` if it is a valid NCName, else ``prefix`` + a cleaned form; made
+        unique with a ``_k`` suffix."""
         base = wanted if _NCNAME_RE.match(wanted) else prefix + re.sub(
             r"[^A-Za-z0-9_.\-]", "_", wanted)
         nid, k = base, 1
@@ -552,6 +564,7 @@ def _safe_name(text: str) -> bool:
 
 
 def _tool(data: Mapping[str, Any], indent: str) -> list[str]:
+    """petrictl's ``<toolspecific>`` block holding ``data`` as JSON (nothing when empty)."""
     if not data:
         return []
     return [f'{indent}<toolspecific tool="{PETRICTL_TOOL}" version="{PETRICTL_TOOL_VERSION}">'
@@ -569,75 +582,74 @@ def _name(text: str | None, indent: str, data: dict[str, Any]) -> list[str]:
 
 
 def _graphics(position: tuple[float, float] | None, indent: str) -> list[str]:
+    """The ``<graphics><position>`` of a node (nothing when it has no position)."""
     if position is None:
         return []
     return [f'{indent}<graphics><position x="{_num(position[0])}" '
             f'y="{_num(position[1])}"/></graphics>']
 
 
-def dump_pnml(net: Net) -> str:
-    """The net as strict PNML 2009 text (one page, P/T net type)."""
-    ids = _Ids()
+def _node_ids(net: Net, ids: _Ids) -> dict[str, str]:
+    """XML ids for the places and transitions: their own where that is a valid, unused
+    NCName (first, so they keep their spelling wherever possible), else a made-up one."""
     node_xml: dict[str, str] = {}
-    # Node ids first, so they keep their own spelling wherever that is possible.
     for node in (*net.places, *net.transitions):
         if _NCNAME_RE.match(node.id) and node.id not in ids.used:
             node_xml[node.id] = ids.make(node.id, "n_")
     for node in (*net.places, *net.transitions):
         if node.id not in node_xml:
             node_xml[node.id] = ids.make(node.id, "n_")
-    net_id = ids.make(net.name, "net_")
-    page_id = ids.make("page0", "page_")
+    return node_xml
 
-    out = ['<?xml version="1.0" encoding="UTF-8"?>', f"<pnml xmlns={quoteattr(PNML_NS)}>",
-           f"  <net id={quoteattr(net_id)} type={quoteattr(PTNET_TYPE)}>"]
-    net_data: dict[str, Any] = {}
-    out += _name(net.name, "    ", net_data)
+
+def _place_xml(net: Net, i: int, xml_id: str, ind: str) -> list[str]:
+    """One ``<place>``: name, position, initial tokens, petrictl's and other tools' blocks."""
+    p = net.places[i]
     initial = net.markings.get("initial")
-    if net.description is not None:
-        net_data["description"] = net.description
-    others = {name: net.marking_dict(vec) for name, vec in net.markings.items()
-              if name != "initial"}
-    if initial is not None and not any(initial):
-        others["initial"] = {}
-    if others:
-        net_data["markings"] = others
-    out.append(f"    <page id={quoteattr(page_id)}>")
-    ind = "      "
-    for i, p in enumerate(net.places):
-        out.append(f"{ind}<place id={quoteattr(node_xml[p.id])}>")
-        data: dict[str, Any] = {}
-        out += _name(p.name, ind + "  ", data)
-        out += _graphics(p.position, ind + "  ")
-        if initial is not None and initial[i]:
-            out.append(f"{ind}  <initialMarking><text>{int(initial[i])}</text></initialMarking>")
-        if node_xml[p.id] != p.id:
-            data["id"] = p.id
-        if p.state is not None:
-            data["state"] = p.state.to_dict()
-        out += _tool(data, ind + "  ")
-        out += [ind + "  " + block for block in p.toolspecific]
-        out.append(f"{ind}</place>")
-    for t in net.transitions:
-        out.append(f"{ind}<transition id={quoteattr(node_xml[t.id])}>")
-        data = {}
-        out += _name(t.name, ind + "  ", data)
-        out += _graphics(t.position, ind + "  ")
-        if node_xml[t.id] != t.id:
-            data["id"] = t.id
-        if t.kind != "action":
-            data["kind"] = t.kind
-        if t.outcome_of:
-            data["outcome_of"] = t.outcome_of
-        if t.action is not None:
-            data["action"] = t.action.to_dict()
-        if t.cost != 1.0:
-            data["cost"] = t.cost
-        if t.motion is not None:
-            data["motion"] = t.motion_model
-        out += _tool(data, ind + "  ")
-        out += [ind + "  " + block for block in t.toolspecific]
-        out.append(f"{ind}</transition>")
+    out = [f"{ind}<place id={quoteattr(xml_id)}>"]
+    data: dict[str, Any] = {}
+    out += _name(p.name, ind + "  ", data)
+    out += _graphics(p.position, ind + "  ")
+    if initial is not None and initial[i]:
+        out.append(f"{ind}  <initialMarking><text>{int(initial[i])}</text></initialMarking>")
+    if xml_id != p.id:
+        data["id"] = p.id
+    if p.state is not None:
+        data["state"] = p.state.to_dict()
+    out += _tool(data, ind + "  ")
+    out += [ind + "  " + block for block in p.toolspecific]
+    out.append(f"{ind}</place>")
+    return out
+
+
+def _transition_xml(t: Any, xml_id: str, ind: str) -> list[str]:
+    """One ``<transition>``: name, position, and its annotations in petrictl's block."""
+    out = [f"{ind}<transition id={quoteattr(xml_id)}>"]
+    data: dict[str, Any] = {}
+    out += _name(t.name, ind + "  ", data)
+    out += _graphics(t.position, ind + "  ")
+    if xml_id != t.id:
+        data["id"] = t.id
+    if t.kind != "action":
+        data["kind"] = t.kind
+    if t.outcome_of:
+        data["outcome_of"] = t.outcome_of
+    if t.action is not None:
+        data["action"] = t.action.to_dict()
+    if t.cost != 1.0:
+        data["cost"] = t.cost
+    if t.motion is not None:
+        data["motion"] = t.motion_model
+    out += _tool(data, ind + "  ")
+    out += [ind + "  " + block for block in t.toolspecific]
+    out.append(f"{ind}</transition>")
+    return out
+
+
+def _arcs_xml(net: Net, node_xml: Mapping[str, str], ids: _Ids, ind: str) -> list[str]:
+    """The arcs, transition by transition (inputs, then outputs); weight 1 has no
+    inscription."""
+    out = []
     k = 0
     for ti, t in enumerate(net.transitions):
         for direction, matrix in (("in", net.pre), ("out", net.post)):
@@ -655,6 +667,38 @@ def dump_pnml(net: Net) -> str:
                     out.append(f"{ind}<arc id={quoteattr(aid)} source={quoteattr(src)} "
                                f"target={quoteattr(dst)}>"
                                f"<inscription><text>{w}</text></inscription></arc>")
+    return out
+
+
+def dump_pnml(net: Net) -> str:
+    """The net as strict PNML 2009 text (one page, P/T net type)."""
+    ids = _Ids()
+    node_xml = _node_ids(net, ids)
+    net_id = ids.make(net.name, "net_")
+    page_id = ids.make("page0", "page_")
+
+    out = ['<?xml version="1.0" encoding="UTF-8"?>', f"<pnml xmlns={quoteattr(PNML_NS)}>",
+           f"  <net id={quoteattr(net_id)} type={quoteattr(PTNET_TYPE)}>"]
+    net_data: dict[str, Any] = {}
+    out += _name(net.name, "    ", net_data)
+    if net.description is not None:
+        net_data["description"] = net.description
+    # the named markings other than 'initial' (which is the places' initialMarking), and
+    # an explicitly empty initial marking, which no initialMarking element could say
+    others = {name: net.marking_dict(vec) for name, vec in net.markings.items()
+              if name != "initial"}
+    initial = net.markings.get("initial")
+    if initial is not None and not any(initial):
+        others["initial"] = {}
+    if others:
+        net_data["markings"] = others
+    out.append(f"    <page id={quoteattr(page_id)}>")
+    ind = "      "
+    for i, p in enumerate(net.places):
+        out += _place_xml(net, i, node_xml[p.id], ind)
+    for t in net.transitions:
+        out += _transition_xml(t, node_xml[t.id], ind)
+    out += _arcs_xml(net, node_xml, ids, ind)
     out.append("    </page>")
     out += _tool(net_data, "    ")
     out += ["    " + block for block in net.toolspecific]
