@@ -13,6 +13,15 @@ from pathlib import Path
 
 import pytest
 
+# Session-scoped simulator recordings, defined once here so every module shares them
+# (importing them into each test module would record them once per module).
+from fixtures_sim import (  # noqa: F401
+    recording_bad_fix,
+    recording_blue_first,
+    recording_fix_green,
+    recording_red_first,
+)
+
 from petrictl.net import Net
 
 TESTS = Path(__file__).resolve().parent

@@ -1,9 +1,8 @@
 """Session-scoped recordings of the paper's demonstrations, made once per test session.
 
-Import the fixtures you need by name in a test module (ruff allows named imports of
-fixtures; star imports are not used)::
-
-    from tests.fixtures_sim import recording_red_first  # noqa: F401
+``tests/conftest.py`` imports these fixtures, so every test module can ask for them by
+name and all modules share one recording of each script per session. Do not import them
+into a test module: a fixture imported there is a separate definition, recorded again.
 
 Each fixture records one script of ``nets/blocks3/demos/`` with the simulated person in
 PyBullet (DIRECT mode, fixed seed) into a session temporary directory and returns its

@@ -20,12 +20,6 @@ from petrictl.net import Action
 from petrictl.sim.scene import load_scene
 
 # the session-scoped simulator recordings, requested by name (request.getfixturevalue)
-from tests.fixtures_sim import (  # noqa: F401
-    recording_bad_fix,
-    recording_blue_first,
-    recording_fix_green,
-    recording_red_first,
-)
 from tests.learn_fakes import BLOCKS_NET, BLOCKS_SCENE, blocks_poses, write_trace_recording
 
 SCENE = str(BLOCKS_SCENE)

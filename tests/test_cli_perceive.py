@@ -8,7 +8,6 @@ from pathlib import Path
 from click.testing import CliRunner
 
 from petrictl.cli.main import cli
-from tests.fixtures_sim import recording_red_first  # noqa: F401
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENE = str(ROOT / "nets" / "blocks3" / "scene.yaml")
@@ -25,7 +24,7 @@ def test_help_ends_with_examples() -> None:
     assert "petrictl perceive /tmp/d1 --scene" in result.output
 
 
-def test_json_from_video_and_trace_agree(recording_red_first: Path) -> None:  # noqa: F811
+def test_json_from_video_and_trace_agree(recording_red_first: Path) -> None:
     out = {}
     for src in ("video", "trace"):
         result = run(str(recording_red_first), "--scene", SCENE, "--from", src, "--json")
@@ -43,7 +42,7 @@ def test_json_from_video_and_trace_agree(recording_red_first: Path) -> None:  # 
     assert all(s["start"] <= s["end"] for s in segs)
 
 
-def test_text_output(recording_red_first: Path) -> None:  # noqa: F811
+def test_text_output(recording_red_first: Path) -> None:
     result = run(str(recording_red_first), "--scene", SCENE, "--from", "trace")
     assert result.exit_code == 0, result.output
     assert "4 rest segments" in result.output
@@ -53,7 +52,7 @@ def test_text_output(recording_red_first: Path) -> None:  # noqa: F811
 
 
 def test_bare_trace_file_and_hidden_frames(tmp_path: Path,
-                                           recording_red_first: Path) -> None:  # noqa: F811
+                                           recording_red_first: Path) -> None:
     lines = (recording_red_first / "trace.jsonl").read_text().splitlines()
     rows = [json.loads(x) for x in lines]
     for row in rows[120:130]:

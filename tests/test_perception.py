@@ -17,7 +17,6 @@ from petrictl.learn.perception import colour_thresholds, observe_frame, perceive
 from petrictl.learn.recording import open_recording, read_trace
 from petrictl.net import ObjectState
 from petrictl.sim.scene import load_scene
-from tests.fixtures_sim import recording_fix_green, recording_red_first  # noqa: F401
 from tests.perception_render import BoxRenderer
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -134,12 +133,12 @@ def _assert_video_agrees_with_trace(recording: Path) -> None:
     assert np.mean(np.concatenate(errors) < 0.02) >= 0.95
 
 
-def test_video_positions_agree_with_the_trace(recording_red_first: Path) -> None:  # noqa: F811
+def test_video_positions_agree_with_the_trace(recording_red_first: Path) -> None:
     """Acceptance: positions from the video against the recorder's trace."""
     _assert_video_agrees_with_trace(recording_red_first)
 
 
-def test_video_and_trace_give_the_same_states(recording_red_first: Path) -> None:  # noqa: F811
+def test_video_and_trace_give_the_same_states(recording_red_first: Path) -> None:
     video = perceive_recording(recording_red_first, SCENE, source="video")
     trace = perceive_recording(recording_red_first, SCENE, source="trace")
     assert [s.states for s in video.segments] == [s.states for s in trace.segments]
@@ -151,7 +150,7 @@ def test_video_and_trace_give_the_same_states(recording_red_first: Path) -> None
     assert [m.objects for m in video.motions] == [m.objects for m in trace.motions]
 
 
-def test_fix_green_misalignment_seen_from_video(recording_fix_green: Path) -> None:  # noqa: F811
+def test_fix_green_misalignment_seen_from_video(recording_fix_green: Path) -> None:
     video = perceive_recording(recording_fix_green, SCENE, source="video")
     trace = perceive_recording(recording_fix_green, SCENE, source="trace")
     assert [s.states for s in video.segments] == [s.states for s in trace.segments]
@@ -161,7 +160,7 @@ def test_fix_green_misalignment_seen_from_video(recording_fix_green: Path) -> No
     _assert_video_agrees_with_trace(recording_fix_green)
 
 
-def test_recording_errors(tmp_path: Path, recording_red_first: Path) -> None:  # noqa: F811
+def test_recording_errors(tmp_path: Path, recording_red_first: Path) -> None:
     with pytest.raises(InputError, match="no such recording"):
         open_recording(tmp_path / "missing")
     (tmp_path / "empty").mkdir()

@@ -25,14 +25,10 @@ def scene():
 
 
 @pytest.fixture(scope="module")
-def recordings(scene, tmp_path_factory):
-    """The three demonstrations of the paper, recorded once for the module."""
-    out = {}
-    for name in ("red-first", "blue-first", "fix-green"):
-        d = tmp_path_factory.mktemp(name)
-        info = record(scene, load_script(f"{DEMOS}/{name}.yaml"), d)
-        out[name] = (d, info)
-    return out
+def recordings(recording_red_first, recording_blue_first, recording_fix_green):
+    """The three demonstrations of the paper (the session's recordings, see conftest.py)."""
+    return {"red-first": (recording_red_first, None), "blue-first": (recording_blue_first, None),
+            "fix-green": (recording_fix_green, None)}
 
 
 def _trace(d: Path) -> list[dict]:
@@ -45,7 +41,7 @@ def _positions(trace: list[dict], name: str) -> np.ndarray:
 
 @pytest.mark.parametrize("name", ["red-first", "blue-first", "fix-green"])
 def test_files_agree_frame_for_frame(recordings, scene, name):
-    d, info = recordings[name]
+    d, _info = recordings[name]
     assert sorted(p.name for p in d.iterdir()) == ["meta.json", "trace.jsonl", "video.mp4"]
     meta = json.loads((d / "meta.json").read_text())
     trace = _trace(d)
@@ -53,7 +49,7 @@ def test_files_agree_frame_for_frame(recordings, scene, name):
         assert (video.width, video.height) == (scene.camera.width, scene.camera.height)
         assert video.fps == pytest.approx(scene.camera.fps)
         n_video = sum(1 for _ in video)
-    assert n_video == len(trace) == meta["frames"] == info.frames
+    assert n_video == len(trace) == meta["frames"]
     assert [f["frame"] for f in trace] == list(range(len(trace)))
     times = np.array([f["t"] for f in trace])
     assert times[0] == 0.0

@@ -12,7 +12,6 @@ from petrictl.learn.recording import read_trace
 from petrictl.learn.segmentation import segment_rests, segment_track, still_flags
 from petrictl.net import ObjectState
 from petrictl.sim.scene import load_scene
-from tests.fixtures_sim import recording_red_first  # noqa: F401
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENE = load_scene(ROOT / "nets" / "blocks3" / "scene.yaml")
@@ -97,7 +96,7 @@ def test_states_and_motions_of_a_synthetic_demo() -> None:
     assert m.paths["red"][:, 2].max() > 0.1  # the lifted carry is in the path
 
 
-def test_trace_of_red_first(recording_red_first: Path) -> None:  # noqa: F811
+def test_trace_of_red_first(recording_red_first: Path) -> None:
     trace = read_trace(recording_red_first / "trace.jsonl")
     segments, motions = segment_track(trace.positions, trace.times, SCENE, fps=FPS,
                                       quats=trace.quats)
