@@ -36,12 +36,13 @@ from petrictl.fsutil import atomic_write
 from petrictl.net import Net, format_marking
 
 __all__ = ["DEFAULT_MAX_NODES", "TREE_FORMATS", "ReachabilityTree", "TreeNode",
-           "reachability_tree", "render_dot", "render_text", "write_tree"]
+           "reachability_tree", "render_dot", "render_text", "tree_format", "write_tree"]
 
 #: Nodes a tree holds unless told otherwise.
 DEFAULT_MAX_NODES = 500
 
-TREE_FORMATS = ("txt", "dot", "svg", "png")
+#: The formats a tree is written in, by file extension (``gv`` is another name for dot).
+TREE_FORMATS = ("txt", "dot", "gv", "svg", "png")
 
 _MAX_INCHES = 150.0  # the largest side of a tree picture
 
@@ -456,14 +457,21 @@ def draw_tree(tree: ReachabilityTree, path: str | os.PathLike[str]) -> None:
     save_figure(fig, path, fmt, dpi=110)
 
 
-def write_tree(tree: ReachabilityTree, path: str | os.PathLike[str]) -> None:
-    """Write the tree to ``path`` in the format of its extension (``.txt``, ``.dot``,
-    ``.svg``, ``.png``), atomically."""
+def tree_format(path: str | os.PathLike[str]) -> str:
+    """The format of a tree file by its extension; InputError naming the file for another
+    (checked before any search, so a typo costs nothing)."""
     fmt = Path(path).suffix.lower().lstrip(".")
-    if fmt not in ("txt", "dot", "gv", "svg", "png"):
+    if fmt not in TREE_FORMATS:
         what = Path(path).suffix or "a file without an extension"
         raise InputError(f"cannot write a tree as {what} (use .txt, .dot, .svg or .png)",
                          source=str(path))
+    return fmt
+
+
+def write_tree(tree: ReachabilityTree, path: str | os.PathLike[str]) -> None:
+    """Write the tree to ``path`` in the format of its extension (``.txt``, ``.dot``,
+    ``.svg``, ``.png``), atomically."""
+    fmt = tree_format(path)
     try:
         if fmt == "txt":
             atomic_write(path, render_text(tree))

@@ -193,6 +193,7 @@ def transition_semiflows(net: Net, *, max_rows: int = DEFAULT_MAX_ROWS) -> np.nd
 
 
 def _as_dicts(rows: np.ndarray, names: Sequence[str]) -> list[dict[str, int]]:
+    """Each row as ``{name: coefficient}`` over its non-zero entries."""
     return [{names[i]: int(row[i]) for i in range(len(names)) if row[i] != 0} for row in rows]
 
 
@@ -285,6 +286,7 @@ class ObjectLaw:
         return self.invariant and self.initial_tokens == 1
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON form, with the derived ``holds``."""
         return {"places": list(self.places), "invariant": self.invariant,
                 "initial_tokens": self.initial_tokens, "holds": self.holds,
                 "breaking_transitions": list(self.breaking_transitions)}
@@ -328,6 +330,7 @@ class InvariantReport:
     objects: dict[str, ObjectLaw] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON form printed by ``invariants --json``."""
         return {
             "place_invariants": self.place_invariants,
             "transition_invariants": self.transition_invariants,

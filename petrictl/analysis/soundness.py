@@ -92,6 +92,7 @@ class Violation:
     marking: dict[str, int]
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON form: ``{"rule", "message", "witness", "marking"}``."""
         return {"rule": self.rule, "message": self.message, "witness": list(self.witness),
                 "marking": dict(self.marking)}
 
@@ -122,6 +123,7 @@ class SoundnessReport:
         return all(v == "ok" for v in self.rules.values())
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON form printed by ``check --json`` (``details`` merged in at the top)."""
         out: dict[str, Any] = {
             "sound": self.sound,
             "net": self.net,
@@ -175,6 +177,7 @@ def _pump(exc: Exception, witness: list[str]) -> str:
 
 
 def _remaining(deadline: float | None) -> float | None:
+    """Seconds left before ``deadline`` (None: no deadline); BudgetExceeded when none."""
     if deadline is None:
         return None
     left = deadline - time.monotonic()

@@ -125,6 +125,7 @@ def _render(report: Any) -> None:
 
 
 def _goal_text(m: dict[str, int]) -> str:
+    """``p7,p8,p9`` or ``p1=2,p4`` for a marking given as ``{place: tokens}``."""
     return ",".join(p if k == 1 else f"{p}={k}" for p, k in m.items()) or "{}"
 
 

@@ -170,6 +170,7 @@ def fire(net: str, transitions: tuple[str, ...], source: str | None, as_json: bo
 
 
 def _label(net: Net, m: Any) -> str:
+    """``p4,p5,p3  (mu2)``: the marked places and the stored marking's name, if any."""
     name = net.marking_name(m)
     text = format_marking(net, m)
     return f"{text}  ({name})" if name else text

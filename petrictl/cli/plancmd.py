@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import click
@@ -14,8 +13,6 @@ from petrictl.net import Net, format_marking, parse_marking
 
 __all__ = ["plan"]
 
-_TREE_EXT = (".txt", ".dot", ".gv", ".svg", ".png")
-
 
 def _label(net: Net, m: np.ndarray) -> str:
     """``mu2  p3,p4,p5``: the stored name (if any) and the marked places."""
@@ -25,6 +22,7 @@ def _label(net: Net, m: np.ndarray) -> str:
 
 
 def _write_tree(net: Net, source: np.ndarray, out: str, paths: list[list[str]]) -> None:
+    """Draw the reachability tree from ``source`` with ``paths`` highlighted into ``out``."""
     from petrictl.tree import reachability_tree, write_tree
 
     write_tree(reachability_tree(net, source, highlight=paths), out)
@@ -73,10 +71,10 @@ def plan(net: str, source: str | None, target: str | None, cover: str | None,
 
     if target is not None and cover is not None:
         raise InputError("give either --to or --cover, not both")
-    if tree_out is not None and Path(tree_out).suffix.lower() not in _TREE_EXT:
-        what = Path(tree_out).suffix or "a file without an extension"
-        raise InputError(f"--tree: cannot write a tree as {what} (use .txt, .dot, .svg or "
-                         f".png)", source=tree_out)
+    if tree_out is not None:
+        from petrictl.tree import tree_format
+
+        tree_format(tree_out)
     n = load_net(net)
     src = marking_arg(n, source)
     tgt = None if target is None else parse_marking(n, target)
@@ -139,8 +137,10 @@ def _print_plan(n: Net, src: np.ndarray, goal: np.ndarray, match: str, result: A
 
 
 def _markings(k: int) -> str:
+    """``1 marking`` / ``k markings``."""
     return f"{k} marking" if k == 1 else f"{k} markings"
 
 
 def _actions(k: int) -> str:
+    """``1 action`` / ``k actions``."""
     return f"{k} action" if k == 1 else f"{k} actions"
