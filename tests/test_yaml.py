@@ -148,6 +148,12 @@ transitions:
     ("petrictl: 2\nplaces: {}\ntransitions: {}\n", 1, "format version 2"),
     ("places:\n  a: {state: red}\ntransitions: {}\n", 2, "'state' must be a mapping"),
     ("places:\n  a: {}\ntransitions:\n  t: {in: [[a]]}\n", 4, "arc entries must be place ids"),
+    ("places:\n  a: {}\ntransitions: {}\nmarkings:\n  initial: 'a=x'\n", 5,
+     "marking initial: bad marking term 'a=x'"),
+    ("places:\n  a: {position: [1, x]}\ntransitions: {}\n", 2,
+     "place a: 'position' must be [x, y]"),
+    ("places:\n  a: {}\ntransitions:\n  t:\n    in: [a]\n    position: [1]\n", 6,
+     "transition t: 'position' must be [x, y]"),
 ])
 def test_format_errors_name_the_line(text, line, words) -> None:
     with pytest.raises(FormatError, match=re.escape(words)) as info:

@@ -26,7 +26,7 @@ from typing import Any
 
 import yaml
 
-from petrictl.errors import FormatError
+from petrictl.errors import FormatError, InputError
 from petrictl.fsutil import atomic_write, read_bytes_capped
 from petrictl.net import Net, NetBuilder
 
@@ -118,11 +118,13 @@ def load_yaml_with_lines(text: str | bytes, source: str | None = None) -> Any:
 
 
 def _line_of(container: Any, key: Any) -> int | None:
+    """The line of ``key`` in a loaded mapping (a LineDict), or None."""
     lines = getattr(container, "key_lines", None)
     return lines.get(key) if lines else None
 
 
 def _origin(container: Any, key: Any) -> str | None:
+    """``line N`` for messages about ``key``, or None."""
     line = _line_of(container, key)
     return f"line {line}" if line else None
 
@@ -149,16 +151,34 @@ def _arcs(value: Any, where: str, source: str | None, line: int | None) -> dict[
 
 def _marking_tokens(value: Any, where: str, source: str | None,
                     line: int | None) -> dict[str, Any]:
+    """A marking written ``p1,p2=2``, as a list of places or as a ``{place: tokens}`` map."""
     if isinstance(value, str):
         from petrictl.net import parse_marking_spec
 
-        spec = parse_marking_spec(value)
-        assert isinstance(spec, dict)
+        try:
+            spec = parse_marking_spec(value)
+        except InputError as exc:
+            raise FormatError(f"{where}: {exc.reason}", source=source, line=line) from None
+        if isinstance(spec, str):  # a bare name: markings cannot refer to each other
+            spec = {spec: 1}
         return dict(spec)
     return _arcs(value, where, source, line)
 
 
+def _position(value: Any, where: str, source: str | None,
+              line: int | None) -> tuple[float, float] | None:
+    """A node's drawing position ``[x, y]`` (numbers), or None when not given."""
+    if value is None:
+        return None
+    if (not isinstance(value, list) or len(value) != 2
+            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)):
+        raise FormatError(f"{where}: 'position' must be [x, y], two numbers", source=source,
+                          line=line)
+    return (value[0], value[1])
+
+
 def _mapping(value: Any, what: str, source: str | None, line: int | None) -> Mapping:
+    """``value`` as a mapping (None is empty); FormatError naming ``what`` otherwise."""
     if value is None:
         return {}
     if not isinstance(value, Mapping):
@@ -200,10 +220,10 @@ def data_to_net(data: Any, source: str | None = None) -> Net:
         if state is not None and not isinstance(state, Mapping):
             raise FormatError(f"place {pid}: 'state' must be a mapping", source=source,
                               line=_line_of(pdata, "state") or line)
-        pos = pdata.get("position")
+        pos = _position(pdata.get("position"), f"place {pid}", source,
+                        _line_of(pdata, "position") or line)
         b.add_place(str(pid), name=pdata.get("name"), state=state,
-                    tokens=pdata.get("tokens", 0),
-                    position=tuple(pos) if isinstance(pos, list) and len(pos) == 2 else None,
+                    tokens=pdata.get("tokens", 0), position=pos,
                     origin=f"line {line}" if line else None)
 
     transitions = _mapping(data.get("transitions"), "'transitions'", source,
@@ -220,13 +240,13 @@ def data_to_net(data: Any, source: str | None = None) -> Net:
         if action is not None and not isinstance(action, Mapping):
             raise FormatError(f"transition {tid}: 'action' must be a mapping", source=source,
                               line=_line_of(tdata, "action") or line)
-        pos = tdata.get("position")
+        pos = _position(tdata.get("position"), f"transition {tid}", source,
+                        _line_of(tdata, "position") or line)
         origin = f"line {line}" if line else None
         b.add_transition(str(tid), name=tdata.get("name"), kind=tdata.get("kind", "action"),
                          action=action, outcome_of=tdata.get("outcome_of"),
                          cost=tdata.get("cost", 1.0), motion=_plain(tdata.get("motion")),
-                         position=tuple(pos) if isinstance(pos, list) and len(pos) == 2 else None,
-                         origin=origin)
+                         position=pos, origin=origin)
         for p, w in _arcs(tdata.get("in"), f"transition {tid} 'in'", source,
                           _line_of(tdata, "in") or line).items():
             b.add_arc(p, str(tid), w, origin=origin)
