@@ -84,3 +84,24 @@ def test_bad_inputs_exit_2_without_traceback(tmp_path: Path) -> None:
     assert "half.jsonl:1" in truncated.output and "truncated" in truncated.output
     no_scene = run(str(half), "--scene", str(tmp_path / "scene.yaml"))
     assert no_scene.exit_code == 2
+
+
+def test_corrupt_video_gives_one_line_on_stderr_in_a_real_process(tmp_path: Path) -> None:
+    """FFmpeg inside OpenCV writes to the process's stderr directly (not through click), so
+    only a real process shows whether its "moov atom not found" comes before our line."""
+    import os
+    import subprocess
+    import sys
+
+    for name, data in (("garbage.mp4", b"not a video at all" * 10),
+                       ("cut.mp4", b"\x00\x00\x00\x18ftypmp42" + bytes(2000))):
+        bad = tmp_path / name
+        bad.write_bytes(data)
+        env = {k: v for k, v in os.environ.items() if k != "OPENCV_FFMPEG_LOGLEVEL"}
+        proc = subprocess.run([sys.executable, "-m", "petrictl", "perceive", str(bad),
+                               "--scene", SCENE], capture_output=True, text=True, env=env,
+                              timeout=120)
+        assert proc.returncode == 2
+        lines = proc.stderr.splitlines()
+        assert len(lines) == 1, proc.stderr
+        assert lines[0].startswith("petrictl: error: ") and name in lines[0]

@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 from collections.abc import Iterator
 from types import TracebackType
+from typing import Any
 
 import numpy as np
 
@@ -20,13 +21,29 @@ __all__ = ["FOURCC", "VideoReader", "VideoWriter", "read_frames"]
 
 #: The codec of recordings (NOTES.md: mp4v in .mp4 reads back frame for frame).
 FOURCC = "mp4v"
+#: FFmpeg's log level inside OpenCV: quiet (AV_LOG_QUIET), so a corrupt file gives our one
+#: line naming it and not FFmpeg's own ("moov atom not found") before it. A user who wants
+#: FFmpeg's messages back sets OPENCV_FFMPEG_LOGLEVEL (e.g. 24, warnings) themselves.
+_FFMPEG_LOGLEVEL = "-8"
+
+
+def _cv2() -> Any:
+    """Import OpenCV with FFmpeg's logging silenced.
+
+    OpenCV reads ``OPENCV_FFMPEG_LOGLEVEL`` when its FFmpeg backend is first used, so it is
+    set here, before any capture or writer is made; a value the user set is kept.
+    """
+    os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", _FFMPEG_LOGLEVEL)
+    import cv2
+
+    return cv2
 
 
 class VideoWriter:
     """Write RGB frames of one size to an ``.mp4`` file (fourcc ``mp4v``)."""
 
     def __init__(self, path: str | os.PathLike[str], width: int, height: int, fps: float):
-        import cv2
+        cv2 = _cv2()
 
         self.path = str(path)
         self.size = (int(width), int(height))
@@ -68,7 +85,7 @@ class VideoReader:
     """
 
     def __init__(self, path: str | os.PathLike[str]):
-        import cv2
+        cv2 = _cv2()
 
         self.path = str(path)
         if not os.path.exists(self.path):
