@@ -135,7 +135,8 @@ def test_incomplete_space_has_no_liveness_verdict() -> None:
 def test_boundedness_of_a_bounded_net() -> None:
     r = boundedness(fms2())
     assert r.bounded is True and r.bound == 3 and r.safe is False and r.witness == []
-    assert r.method.startswith("state-equation")
+    # FMS-2 adds tokens (no conservation proof) and is small: the finite graph decides
+    assert r.method.startswith("exhaustive")
     assert boundedness(blocks3()).safe is True
 
 

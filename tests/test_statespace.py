@@ -172,6 +172,31 @@ def test_packing_grows_when_bounds_are_unknown() -> None:
     assert ss.index_of({"b": 500}) == 100
 
 
+def splitter(n: int) -> Net:
+    """``n`` tokens in ``a``, each split into ``b`` and ``c`` one firing at a time: bounded,
+    not conservative, with ``n + 1`` BFS levels."""
+    b = NetBuilder("split")
+    b.add_place("a", tokens=n)
+    b.add_place("b")
+    b.add_place("c")
+    b.add_transition("t")
+    b.add_arc("a", "t")
+    b.add_arc("t", "b")
+    b.add_arc("t", "c")
+    return b.build()
+
+
+def test_lp_bound_is_deferred_until_the_exploration_is_large() -> None:
+    small = explore(splitter(10))  # 11 levels: the finite graph decides, no LP
+    assert small.method.startswith("exhaustive") and small.n_states() == 11
+    deep = splitter(statespace.LP_AFTER_LEVELS + 10)
+    ss = explore(deep)  # past LP_AFTER_LEVELS levels the LP proves the bound
+    assert ss.method.startswith("state-equation") and ss.complete
+    ref = reference(deep)
+    assert ref is not None and np.array_equal(ss.markings, np.array(ref["states"]))
+    assert ss.markings.max(axis=0).tolist() == [deep.initial[0]] * 3
+
+
 def test_unbounded_net_names_places_and_a_real_witness() -> None:
     net = example("classic/generator")
     with pytest.raises(Unbounded) as info:

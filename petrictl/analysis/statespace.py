@@ -11,14 +11,17 @@ The hot loop never makes a Python object per marking:
 * the graph is kept as parallel edge arrays ``src``, ``dst``, ``tr`` and a BFS tree
   ``parent``/``parent_tr``.
 
-Boundedness is settled first, cheaply and structurally: for each place an LP over the
-state equation ``m = m0 + C^T x, m >= 0, x >= 0`` (Murata 1989, section VII) bounds its
-tokens. When every place has such a bound the net is bounded and the packing is fixed.
-Otherwise the engine grows the packing when a value overflows, and after every level it
-checks whether a new marking strictly covers one of its BFS-tree ancestors; that is the
-Karp–Miller criterion (Karp & Miller 1969), so an unbounded net is always detected
-(Dickson's lemma on the infinite BFS tree) and :class:`Unbounded` names the growing places
-with a witness firing sequence.
+Boundedness is settled cheaply when it can be. When no transition adds tokens, M0's token
+sum bounds every place (token conservation). Otherwise the engine explores with bit fields
+that grow when a value would overflow, and after every level it checks whether a new
+marking strictly covers one of its BFS-tree ancestors: that is the Karp–Miller criterion
+(Karp & Miller 1969), so an unbounded net is always detected (König's and Dickson's lemmas
+on the infinite BFS tree) and :class:`Unbounded` names the growing places with a witness
+firing sequence; a bounded net never triggers it. Once the exploration is past
+:data:`LP_AFTER_STATES` states or :data:`LP_AFTER_LEVELS` levels, an LP per place over the
+state equation ``m = m0 + C^T x, m >= 0, x >= 0`` (Murata 1989, section VII) tries to bound
+every place; when it does, the covering check stops. Small nets thus never pay for SciPy's
+LP (its import alone is ~0.4 s of CPU).
 
 Example
 -------
@@ -225,6 +228,17 @@ def _conservative_bounds(net: Net, m0: np.ndarray, use: np.ndarray) -> np.ndarra
     total = int(np.asarray(m0).sum())
     gains = (c > 0).any(axis=0) if c.shape[0] else np.zeros(net.n_places, dtype=bool)
     return np.where(gains, total, np.asarray(m0, dtype=np.int64)).astype(np.int64)
+
+
+_METHOD_CONSERVATION = "token conservation (no transition adds tokens) proves the net bounded"
+_METHOD_LP = "state-equation bound (LP) proves the net bounded"
+_METHOD_FINITE = ("exhaustive: the reachability graph is finite (and no reachable marking "
+                  "strictly covers a BFS ancestor)")
+
+#: Without a cheap proof of boundedness, the LP bound is computed once the exploration has
+#: more states or BFS levels than this; below, the covering check alone costs less.
+LP_AFTER_STATES = 20_000
+LP_AFTER_LEVELS = 64
 
 
 # ----- the state space -----------------------------------------------------------------------
@@ -490,16 +504,23 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
     gains = [[(int(p), int(inc[t, p])) for p in np.flatnonzero(inc[t] > 0)] for t in tids]
 
     ub = _conservative_bounds(net, vec0, use)
-    how = "token conservation (no transition adds tokens) proves the net bounded"
-    if ub is None or sum(_bits_for(v) for v in ub) > 64:
-        ub = place_bounds_lp(net, vec0, use) if n_p else np.zeros(0, dtype=np.int64)
-        how = "state-equation bound (LP) proves the net bounded"
+    method = _METHOD_CONSERVATION
+    lp_pending = False
+    if ub is not None and sum(_bits_for(v) for v in ub) > 64:
+        # bounded, but the packing is wide: the LP may give tighter fields (fewer words)
+        lp = place_bounds_lp(net, vec0, use)
+        ub = np.where(lp >= 0, np.minimum(lp, ub), ub)
+    elif ub is None:
+        # No cheap proof. Small state spaces are explored without one (the covering check
+        # below decides boundedness, and SciPy's LP import alone costs ~0.4 s of CPU);
+        # the LP runs once the exploration is large enough for it to pay off.
+        ub = np.full(n_p, -1, dtype=np.int64)
+        method = _METHOD_FINITE
+        lp_pending = n_p > 0
     proven = bool(np.all(ub >= 0))
     bits = np.array([_bits_for(ub[p]) if ub[p] >= 0 else _bits_for(vec0[p]) + 2
                      for p in range(n_p)], dtype=np.int64)
     pk = _Packing(bits)
-    method = (how if proven else
-              "exhaustive: no reachable marking strictly covers an ancestor")
 
     st = _Grow(n_p, pk.k, pk.dtype())
     st.m[:, 0] = vec0
@@ -526,6 +547,12 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
         if out_of_time():
             complete, cut, n_expanded = False, f"timeout {timeout:g}s", lo
             break
+        if lp_pending and (n_states > LP_AFTER_STATES or len(level_starts) > LP_AFTER_LEVELS):
+            lp_pending = False
+            if np.all(place_bounds_lp(net, vec0, use) >= 0):
+                # bounded: the covering check is no longer needed; the fields keep growing
+                # on demand (the overflow check below), up to the proven bounds
+                proven, method = True, _METHOD_LP
         frontier = st.m[:, lo:hi]  # (P, F), a view
         fkeys = st.keys[:, lo:hi]
 
