@@ -51,6 +51,25 @@ def test_commit_then_undo_restores_the_bytes(tmp_path):
         undo(path)
 
 
+def test_temporaries_of_a_killed_writer_are_removed_by_the_next_change(tmp_path):
+    """A SIGKILL inside an atomic write leaves ``.net.yaml.XXXXXXXX.tmp``: the next commit or
+    undo removes ours (that exact naming, beside the net and in its store), nothing else."""
+    path = fresh(tmp_path)
+    _, store = history_paths(path)
+    store.mkdir()
+    stale = [tmp_path / ".net.yaml.k3x_9qz1.tmp", store / f".{'a' * 64}.yaml.b7c2d9e0.tmp"]
+    kept = [tmp_path / ".net.yaml.mine.tmp", tmp_path / ".other.yaml.k3x_9qz1.tmp",
+            tmp_path / "net.yaml.k3x_9qz1.tmp", store / "notes.tmp"]
+    for f in stale + kept:
+        f.write_bytes(b"half a net")
+    commit(path, version(1), {})
+    assert [f for f in stale if f.exists()] == []
+    assert all(f.exists() for f in kept)
+    stale[0].write_bytes(b"half a net")
+    undo(path)
+    assert not stale[0].exists() and all(f.exists() for f in kept)
+
+
 def test_two_extensions_undo_in_reverse_order(tmp_path):
     path = fresh(tmp_path)
     old = path.read_bytes()

@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 
 from petrictl.io import read_net
-from petrictl.learn.history import read_history
+from petrictl.learn.history import history_paths, read_history
 from petrictl.sim.scene import load_scene
 from tests.learn_fakes import BLOCKS_NET, BLOCKS_SCENE, ROOT, blocks_poses, write_trace_recording
 
@@ -127,3 +127,8 @@ def test_sigkill_at_random_moments_leaves_old_or_new_net(tmp_path):
     subprocess.run(_command(net, rec, "undo"), check=True, capture_output=True,
                    env=_env(None), timeout=ROUND_LIMIT)
     assert net.read_bytes() == old
+    # and no temporary file of a killed writer is left over once a change has completed
+    _, store = history_paths(net)
+    leftovers = [p.name for p in [*net.parent.iterdir(), *store.iterdir()]
+                 if p.name.endswith(".tmp")]
+    assert leftovers == []

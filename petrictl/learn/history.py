@@ -17,6 +17,9 @@ The write order makes a SIGKILL at any moment harmless::
     2. append the record (one write, fsync)                   ("pending" until step 3)
     3. replace NET atomically (temporary file, fsync, rename)
 
+A writer killed inside step 1 or 3 can leave its temporary file (``.NET.XXXXXXXX.tmp``);
+the next change of the net removes such files while it holds the lock.
+
 Reading reconciles: the records that are in effect are found by walking back from the
 hash of the net file as it is (a record is in effect when its ``after`` is the current
 hash, then the one whose ``after`` is that record's ``before``, and so on). A record
@@ -177,6 +180,34 @@ def _store(store: Path, data: bytes, suffix: str) -> Path:
     return target
 
 
+#: The temporary files of :func:`petrictl.fsutil.atomic_writer`: ``.NAME.XXXXXXXX.tmp``
+#: (``tempfile.mkstemp``'s eight random characters between the name and ``.tmp``).
+_TMP_PATTERN = r"\.{name}\.[A-Za-z0-9_]{{8}}\.tmp"
+
+
+def _sweep_temporaries(path: Path, store: Path) -> list[Path]:
+    """Remove the temporary files a killed writer left beside the net and in its store.
+
+    A SIGKILL between ``mkstemp`` and the rename of an atomic write leaves
+    ``.NET.XXXXXXXX.tmp`` beside the net (or ``.<hash>.yaml.XXXXXXXX.tmp`` in
+    ``NET.history/``). Only files of exactly that naming are removed, and only while the
+    history lock is held, so no live writer of ours owns them. Returns what was removed.
+    """
+    import re
+
+    removed: list[Path] = []
+    beside = re.compile(_TMP_PATTERN.format(name=re.escape(path.name)))
+    inside = re.compile(_TMP_PATTERN.format(name=r"[0-9a-f]{64}" + re.escape(path.suffix)))
+    for directory, pattern in ((path.parent, beside), (store, inside)):
+        with contextlib.suppress(OSError):
+            for entry in directory.iterdir():
+                if pattern.fullmatch(entry.name) and entry.is_file():
+                    with contextlib.suppress(OSError):
+                        entry.unlink()
+                        removed.append(entry)
+    return removed
+
+
 @contextlib.contextmanager
 def _locked(store: Path):
     """An exclusive lock on the history (``NET.history/.lock``), waited for at most
@@ -292,6 +323,7 @@ def commit(net_path: str | os.PathLike[str], new_data: bytes, record: Mapping[st
     jsonl, store = history_paths(path)
     suffix = path.suffix or ".yaml"
     with _locked(store):
+        _sweep_temporaries(path, store)
         old = read_bytes_capped(path) if path.exists() else before_data
         records, _, torn_end = _read_records(jsonl)
         if old is not None:
@@ -324,6 +356,7 @@ def undo(net_path: str | os.PathLike[str]) -> dict[str, Any]:
     if not jsonl.exists():
         raise InputError("nothing to undo: the net has no history", source=str(path))
     with _locked(store):
+        _sweep_temporaries(path, store)
         hist = read_history(path)
         if hist.drift:
             raise InputError("the net was changed since its last recorded extension (its "
