@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from petrictl.errors import InputError
 from petrictl.io.yamlio import dump_yaml, parse_yaml, read_yaml
 from petrictl.learn.dmp import DMP
-from petrictl.learn.induction import induce
+from petrictl.learn.induction import LearnedStep, induce, rest_order
 from petrictl.net import Action, Net, ObjectState
 from tests.learn_fakes import (
     BLOCKS_NET,
@@ -78,10 +78,15 @@ def test_red_first_gives_the_papers_net():
     assert net.transition("t3").name == "move green to C on blue and red"
     assert net.transition("t1").name == "move red to CR"
     assert structure(net) == structure(read_yaml(BLOCKS_NET))
-    # first appearance, objects of a rest in scene order: p1 red, p2 green, p3 blue
+    # first appearance, objects of a rest in the order the person moved them so far, then
+    # the unmoved ones in scene order: exactly the paper's Table I, p1 .. p9
     paper = paper_states()
-    assert [net.place(f"p{k}").state for k in range(1, 7)] == [paper[f"p{k}"]
-                                                               for k in range(1, 7)]
+    assert [net.place(f"p{k}").state for k in range(1, 10)] == [paper[f"p{k}"]
+                                                                for k in range(1, 10)]
+    fig3 = read_yaml(BLOCKS_NET)
+    assert {t.id: (net.preset(t.id), net.postset(t.id)) for t in net.transitions} == {
+        t.id: (fig3.preset(t.id), fig3.postset(t.id)) for t in fig3.transitions}
+    assert net.marking_dict(net.goal) == {"p7": 1, "p8": 1, "p9": 1}
     assert net.place("p1").name == "red at R on green"
     assert len(reachable(net)) == 5
     assert shortest_plans(net) == [["t1", "t2", "t3"], ["t2", "t1", "t3"]]
@@ -98,6 +103,26 @@ def test_blue_first_alone_numbers_blue_first():
     net = learn(BLUE_FIRST)
     assert [t.action.object for t in net.transitions] == ["blue", "red", "green"]
     assert structure(net) == structure(read_yaml(BLOCKS_NET))
+    # the moved objects' states first (blue, then red), the unmoved after, in scene order
+    paper = paper_states()
+    assert [net.place(f"p{k}").state for k in range(1, 10)] == [
+        paper[p] for p in ("p1", "p2", "p3", "p6", "p4", "p5", "p8", "p7", "p9")]
+
+
+def test_rest_order_moved_objects_first_then_the_scene_order():
+    objects = ["a", "b", "c", "d"]
+
+    def step(obj: str, rest: int) -> LearnedStep:
+        return LearnedStep(before={}, after={}, action=Action(obj, "move", "X", ()),
+                           motion=None, frames=(0, 0), rest=rest)
+
+    steps = [step("c", 1), step("a", 2), step("c", 3)]
+    assert rest_order(objects, steps, 0) == ["a", "b", "c", "d"]
+    assert rest_order(objects, steps, 1) == ["c", "a", "b", "d"]
+    assert rest_order(objects, steps, 2) == ["c", "a", "b", "d"]
+    assert rest_order(objects, steps, 3) == ["c", "a", "b", "d"]
+    assert rest_order(objects, [step("d", 1), step("b", 2)], 1) == ["d", "a", "b", "c"]
+    assert rest_order(objects, [step("d", 1), step("b", 2)], 2) == ["d", "b", "a", "c"]
 
 
 def test_motion_models_are_fitted_and_stored():

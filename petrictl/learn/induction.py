@@ -11,8 +11,11 @@ made by ``petrictl record`` (a directory, its video or its trace), checks them, 
 perception and calls :func:`induce`.
 
 Numbering is deterministic: places ``p1, p2, …`` and transitions ``t1, t2, …`` in order of
-first appearance, objects within one rest taken in the scene's object order, so the
-paper's red-first demonstration yields t1 (red), t2 (blue), t3 (green).
+first appearance. Within one rest the objects are taken in the order in which the
+demonstration has moved them so far (first moved first), then the objects not moved yet
+in the scene's order (:func:`rest_order`). The paper's red-first demonstration thereby
+yields its Figure 3 exactly: t1 (red), t2 (blue), t3 (green), and p1..p9 as in Table I
+(the last rest: red under green p7, blue under green p8, green on both p9).
 """
 
 from __future__ import annotations
@@ -38,6 +41,7 @@ __all__ = [
     "learn_net",
     "moved_object",
     "resolve_recording",
+    "rest_order",
     "rest_steps",
     "structure_differences",
 ]
@@ -58,6 +62,7 @@ class LearnedStep:
     action: Action
     motion: dict[str, Any] | None  # a DMP fitted to the moved object's path, or None
     frames: tuple[int, int]  # last frame of the rest before, first frame of the rest after
+    rest: int = 0  # index (among the demonstration's rests) of the rest the step ends in
 
 
 def _label(source: str | None) -> str:
@@ -173,8 +178,24 @@ def rest_steps(perception: Any, objects: Sequence[str], *, source: str | None = 
         action = Action(object=mover, motion="move", to=after.at, on=after.on)
         steps.append(LearnedStep(before={o: sa[o] for o in changed},
                                  after={o: sb[o] for o in changed}, action=action,
-                                 motion=_fit_motion(mover, between), frames=(a.end, b.start)))
+                                 motion=_fit_motion(mover, between), frames=(a.end, b.start),
+                                 rest=k + 1))
     return rests, steps
+
+
+def rest_order(objects: Sequence[str], steps: Sequence[LearnedStep], rest: int) -> list[str]:
+    """The order in which the objects of rest number ``rest`` get new places.
+
+    The objects moved by the steps that end at or before this rest, in the order they were
+    first moved, then the objects not moved yet, in the scene's order. For the first rest
+    this is the scene's order; afterwards the states of what the person has handled come
+    first, oldest handling first, which is how the paper numbers Figure 3 (Table I).
+    """
+    moved: list[str] = []
+    for step in steps:
+        if step.rest <= rest and step.action.object not in moved:
+            moved.append(step.action.object)
+    return moved + [o for o in objects if o not in moved]
 
 
 # ----- merging into a net ---------------------------------------------------------------
@@ -215,7 +236,8 @@ def induce(perceptions: Sequence[Any], objects: Sequence[str], *, name: str,
            sources: Sequence[str | None] | None = None) -> Net:
     """Learn a task net from perception results, one per demonstration.
 
-    ``objects`` is the scene's object order (it orders places within a rest). The first
+    ``objects`` is the scene's object order (with :func:`rest_order`, it orders the places
+    within a rest). The first
     demonstration's first rest becomes the ``initial`` marking and its last rest the
     ``goal``; ``initial``/``goal`` override them with marking text over the learned places
     (``p1,p2,p3`` or a stored marking name). ``sources`` label messages (file names).
@@ -228,9 +250,9 @@ def induce(perceptions: Sequence[Any], objects: Sequence[str], *, name: str,
     n_steps = 0
     for perception, label in zip(perceptions, labels, strict=True):
         rests, steps = rest_steps(perception, objects, source=label)
-        # places in order of first appearance: every rest, objects in scene order
-        for rest in rests:
-            for o in objects:
+        # places in order of first appearance: every rest, objects in rest_order
+        for k, rest in enumerate(rests):
+            for o in rest_order(objects, steps, k):
                 reg.place(rest[o])
         for step in steps:
             reg.transition(step)
