@@ -36,6 +36,17 @@ def one_error_line(result) -> str:
     return lines[0]
 
 
+@pytest.fixture(autouse=True, scope="module")
+def _repository_nets_untouched():
+    """Tests write only in temporary directories: nothing appears beside the example net
+    (a history, a lock, a temporary file) and the net itself does not change."""
+    before = sorted(p.name for p in BLOCKS_NET.parent.iterdir())
+    data = BLOCKS_NET.read_bytes()
+    yield
+    assert sorted(p.name for p in BLOCKS_NET.parent.iterdir()) == before
+    assert BLOCKS_NET.read_bytes() == data
+
+
 @pytest.fixture(scope="module")
 def scene():
     return load_scene(BLOCKS_SCENE)
@@ -87,7 +98,11 @@ def test_learn_the_papers_net_from_two_videos(tmp_path, request):
     assert [t.action for t in net.transitions] == [
         Action("red", "move", "CR"), Action("blue", "move", "CL"),
         Action("green", "move", "C", ("blue", "red"))]
-    assert {p.state for p in net.places} == {p.state for p in read_net(BLOCKS_NET).places}
+    # Table I, place for place: p1..p9 are the paper's states, the arcs Figure 3's
+    fig3 = read_net(BLOCKS_NET)
+    assert {p.id: p.state for p in net.places} == {p.id: p.state for p in fig3.places}
+    assert {t.id: (net.preset(t.id), net.postset(t.id)) for t in net.transitions} == {
+        t.id: (fig3.preset(t.id), fig3.postset(t.id)) for t in fig3.transitions}
     assert all(t.motion_model["type"] == "dmp" for t in net.transitions)
     reach = json.loads(run("reach", out, "--json").stdout)
     assert reach["states"] == 5
@@ -287,18 +302,22 @@ def test_two_recordings_of_different_scenes(tmp_path, scene, traces):
 
 
 def test_usage_errors(tmp_path, traces):
+    # the net of the repository is only ever read here: a copy, in case a check regresses
+    base = tmp_path / "base" / "net.yaml"
+    base.parent.mkdir()
+    shutil.copy(BLOCKS_NET, base)
     r = run("learn", traces["red"], "--from", "trace", "--scene", SCENE)
     assert r.exit_code == 2 and "-o NET" in one_error_line(r)
     r = run("learn", "--scene", SCENE, "-o", tmp_path / "n.yaml")
     assert r.exit_code == 2 and "at least one RECORDING" in one_error_line(r)
-    r = run("learn", "--extend", BLOCKS_NET, traces["fix"], "--scene", SCENE)
+    r = run("learn", "--extend", base, traces["fix"], "--scene", SCENE)
     assert r.exit_code == 2 and "--failed" in one_error_line(r)
     r = run("learn", traces["fix"], "--failed", "t3", "--scene", SCENE, "-o", tmp_path / "x")
     assert r.exit_code == 2 and "--extend" in one_error_line(r)
-    r = run("learn", "--extend", BLOCKS_NET, "--failed", "t3", traces["fix"], traces["bad"],
+    r = run("learn", "--extend", base, "--failed", "t3", traces["fix"], traces["bad"],
             "--scene", SCENE)
     assert r.exit_code == 2 and "exactly one" in one_error_line(r)
-    r = run("learn", "--extend", BLOCKS_NET, "--failed", "t7", traces["fix"], "--from",
+    r = run("learn", "--extend", base, "--failed", "t7", traces["fix"], "--from",
             "trace", "--scene", SCENE)
     assert r.exit_code == 2 and "no transition 't7'" in one_error_line(r)
     r = run("history", tmp_path / "missing.yaml")
@@ -309,6 +328,7 @@ def test_usage_errors(tmp_path, traces):
     r = run("undo", lone)
     assert r.exit_code == 2 and "nothing to undo" in one_error_line(r)
     assert [p.name for p in lone.parent.iterdir()] == ["net.yaml"]  # nothing written
+    assert [p.name for p in base.parent.iterdir()] == ["net.yaml"]
 
 
 def test_history_of_a_net_without_one(tmp_path):
@@ -329,9 +349,12 @@ def test_recording_of_another_scene_than_the_given_one(tmp_path, traces):
             tmp_path / "n.yaml")
     line = one_error_line(r)
     assert r.exit_code == 2 and "another scene" in line and "regions" in line
-    r = run("learn", "--extend", BLOCKS_NET, "--failed", "t3", traces["fix"], "--from",
+    base = tmp_path / "base.yaml"
+    shutil.copy(BLOCKS_NET, base)
+    r = run("learn", "--extend", base, "--failed", "t3", traces["fix"], "--from",
             "trace", "--scene", other)
     assert r.exit_code == 2 and "another scene" in one_error_line(r)
+    assert base.read_bytes() == BLOCKS_NET.read_bytes()
 
 
 def test_truncated_video_is_refused(tmp_path, request):
