@@ -247,7 +247,11 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     stages: dict[str, float] = {}
     out = Path(out_dir)
     for sub in ("recordings", "runs", "perturb"):
-        (out / sub).mkdir(parents=True, exist_ok=True)
+        try:
+            (out / sub).mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise InputError(f"cannot create the demo's directory {sub}/: "
+                             f"{exc.strerror or exc}", source=str(out)) from None
     files = demo_files()
     scene = load_scene(files["scene"])
     seed_used = scene.seed if seed is None else seed

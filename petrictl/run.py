@@ -279,13 +279,32 @@ def learning_extender(scene: Any, *, source: str = "video",
         tokens = situation.goal if goal is None else net.marking_dict(goal)
         report = recovery_check(ext.net, net, goal=ext.net.vector(tokens) if tokens else None)
         violations = tuple(f"{v.rule}: {v.message}" for v in report.violations)
+        violations += _lesson_misses(ext.net, situation)
         return LearnedExtension(
             net=ext.net, added_places=tuple(ext.added_places),
-            added_transitions=tuple(ext.added_transitions), sound=bool(report.sound),
+            added_transitions=tuple(ext.added_transitions),
+            sound=bool(report.sound) and not violations,
             violations=violations, recovery=_tid(getattr(ext, "recovery", None)),
             outcome=_tid(getattr(ext, "outcome", None)), recording=str(recording), raw=ext)
 
     return extend
+
+
+def _lesson_misses(extended: Net, situation: UnknownSituation) -> tuple[str, ...]:
+    """Why a lesson does not fit the state the robot is in (empty when it does).
+
+    A demonstration is recorded from its script's setup, not from the run's world, so it
+    may start in another error state than the one observed. A lesson whose extended net
+    still has no place for an object's observed state would never be recognised when
+    the error comes back; it is refused rather than added.
+    """
+    if situation.reason != "unknown":
+        return ()
+    again = observe_marking(extended, situation.observation.states)
+    if again.known:
+        return ()
+    return (f"lesson: the demonstration does not start in the state the robot saw "
+            f"({again.describe_unknown()} has no place in the extended net)",)
 
 
 def _tid(value: Any) -> str | None:
@@ -464,11 +483,11 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
         emit("error", step=state["step"], after=last, kind="unknown", reason=reason,
              observed=record["observed"], expected=None, unknown=list(obs.unknown),
              description=sit.describe())
+        if on_unknown is None:
+            raise _Finished(NEEDS_HELP, sit.describe())
         if counts[key] > limits.attempts_per_error:
             raise _Finished(GAVE_UP, f"{sit.describe()}, still after "
                                      f"{limits.attempts_per_error} attempt(s)")
-        if on_unknown is None:
-            raise _Finished(NEEDS_HELP, sit.describe())
         script = on_unknown(sit)
         emit("ask", step=state["step"], question=sit.question(),
              answer="no" if script is None else f"yes: {script.source or 'a demonstration'}")

@@ -14,7 +14,8 @@ A run log is a JSON-lines file, one event per line, so a run can be replayed and
 
 The first event is ``start`` (net, goal, options, seed and library versions) and the last
 is ``verdict`` (``reached_goal``, ``verdict``, ``reason``). The file is rewritten atomically
-(:func:`petrictl.fsutil.atomic_write`) after every action and at the end, so a reader
+(:func:`petrictl.fsutil.atomic_write`) at the start, after every action and lesson and at
+the end, so a reader
 never sees half a line, and an interrupted run keeps what happened up to its last action.
 """
 
@@ -35,6 +36,7 @@ from petrictl.fsutil import atomic_write, read_bytes_capped
 __all__ = [
     "EVENTS",
     "EVENT_KEYS",
+    "OPTIONAL_KEYS",
     "RUNLOG_VERSION",
     "RunLog",
     "library_versions",
@@ -44,7 +46,8 @@ __all__ = [
 
 RUNLOG_VERSION = 1
 
-#: The keys each event must carry (besides v, seq, t, event).
+#: The keys each event must carry (besides v, seq, t, event); docs/formats.md, "Run logs",
+#: documents the same table, and a test holds the two together.
 EVENT_KEYS: dict[str, tuple[str, ...]] = {
     # the run begins: what is run, against what, with which seed and versions
     "start": ("net", "goal", "seed", "versions", "options"),
@@ -61,12 +64,15 @@ EVENT_KEYS: dict[str, tuple[str, ...]] = {
     # the person demonstrates a correction, recorded
     "teach": ("step", "script", "recording"),
     # the net was extended with a recovery subnet and checked
-    "learned": ("step", "failed", "added_places", "added_transitions", "sound", "violations"),
-    # the robot performed a transition's action; outcome says what the skill reported
-    "action": ("step", "index", "transition", "action", "ok", "reason"),
+    "learned": ("step", "failed", "added_places", "added_transitions", "sound", "violations",
+                "recovery", "outcome", "recording"),
+    # the robot performed a transition's action; ok/reason say what the skill reported
+    "action": ("step", "index", "transition", "action", "ok", "reason", "landed"),
     # the run ends: goal reached, needs help, or gave up, with the reason
-    "verdict": ("reached_goal", "verdict", "reason", "actions", "seconds"),
+    "verdict": ("reached_goal", "verdict", "reason", "actions", "seconds", "errors", "learned"),
 }
+#: Keys that some events of a kind carry: unknown errors say why and in words.
+OPTIONAL_KEYS: dict[str, tuple[str, ...]] = {"error": ("reason", "description")}
 EVENTS = tuple(EVENT_KEYS)
 
 
@@ -133,7 +139,8 @@ class RunLog:
         self.write(event)
 
     def write(self, event: Mapping[str, Any]) -> dict[str, Any]:
-        """Add an event (``event`` key required); flushes after actions and verdicts."""
+        """Add an event (``event`` key required); flushes at the start (so an unwritable
+        path fails before the robot moves), after actions, lessons and the verdict."""
         record = {"v": RUNLOG_VERSION, "seq": len(self.events),
                   "t": round(time.monotonic() - self._t0, 4), **event}
         # snapshot now: the caller may change its lists and dicts afterwards
@@ -141,7 +148,7 @@ class RunLog:
         record = json.loads(line)
         self.events.append(record)
         self._lines.append(line + "\n")
-        if record.get("event") in ("action", "verdict", "learned"):
+        if record.get("event") in ("start", "action", "verdict", "learned"):
             self.flush()
         return record
 

@@ -161,6 +161,59 @@ def test_ask_no_needs_help(fake):
     assert "no correction was taught" in result.stderr
 
 
+def test_ask_without_an_answer_ends_needs_help(fake, tmp_path):
+    # no terminal and nothing on stdin: the question gets no answer, the run does not
+    # wait or abort; it ends with the verdict and the unknown state described
+    log = tmp_path / "run.jsonl"
+    result = invoke("run", NET, "--scene", SCENE, "--perturb", str(PERTURB / "vi-b.yaml"),
+                    "--on-unknown", "ask", "--log", str(log), "--json", input="")
+    assert result.exit_code == 1
+    data = json.loads(result.stdout)
+    assert data["verdict"] == "needs help" and "no correction was taught" in data["reason"]
+    assert "Green is in a state I do not know" in data["reason"]
+    assert "May I learn to correct it? [y/N]" in result.stderr
+    assert "no answer (end of input)" in result.stderr and "Aborted" not in result.output
+    assert fake[0][0].taught == []
+    assert read_runlog(log)[-1]["verdict"] == "needs help"
+
+
+def test_ask_is_the_default_on_a_terminal(fake, monkeypatch):
+    monkeypatch.setattr(runcmds, "_interactive", lambda: True)
+    result = invoke("run", NET, "--scene", SCENE, "--perturb", str(PERTURB / "vi-b.yaml"),
+                    "--json", input=f"y\n{FIX}\n")
+    assert result.exit_code == 0, result.output
+    assert "May I learn to correct it? [y/N]" in result.stderr
+    assert "Which demonstration shall the person perform" in result.stderr
+    data = json.loads(result.stdout)
+    assert data["taught"] is True and data["actions"] == ["t1", "t2", "t3"]
+    assert [s.source for s in fake[0][0].taught] == [FIX]
+
+
+@pytest.mark.parametrize("option", ["--save", "--log"])
+def test_unwritable_outputs_are_refused_before_the_robot_moves(fake, tmp_path, option):
+    target = tmp_path / "missing" / "out.yaml"
+    result = invoke("run", NET, "--scene", SCENE, option, str(target))
+    assert result.exit_code == 2
+    assert result.stderr.strip().splitlines() == [
+        f"petrictl: error: {target}: cannot write the "
+        f"{'net' if option == '--save' else 'run log'}: directory "
+        f"'{target.parent}' does not exist"]
+    assert fake == []  # no world was made, nothing was done
+
+
+def test_save_writes_the_net_when_the_lesson_was_already_known(tmp_path):
+    from petrictl.learn.recovery import Extension
+    from petrictl.run import LearnedExtension
+
+    net = blocks3()
+    nothing_new = Extension(net=net, base=net, failed="t3")
+    result = type("R", (), {"net": net, "extensions": [
+        LearnedExtension(net, (), (), True, raw=nothing_new)]})()
+    out = tmp_path / "saved.yaml"
+    runcmds.save_net(NET, result, str(out))
+    assert read_net(out).same_as(net)
+
+
 def test_max_actions_gives_up(fake):
     result = invoke("run", NET, "--scene", SCENE, "--max-actions", "1", "--json")
     assert result.exit_code == 1

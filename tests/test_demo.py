@@ -11,11 +11,12 @@ from pathlib import Path
 
 from click.testing import CliRunner
 from conftest import blocks3
+from runlog_docs import undocumented
 
 from petrictl.cli.main import cli
 from petrictl.perturb import load_perturbations
 from petrictl.run import Limits, execute, learning_extender
-from petrictl.runlog import read_runlog
+from petrictl.runlog import RunLog, read_runlog
 from petrictl.sim.scene import load_scene
 from petrictl.sim.script import load_script
 
@@ -33,7 +34,8 @@ def sim_run(net, sense="truth", perturb=None, **kw):
     with SimWorld(scene, sense=sense, **{k: v for k, v in kw.items()
                                          if k in ("teach_dir", "video", "seed")}) as world:
         return execute(net, world, perturbations=plan, limits=Limits(max_actions=10),
-                       **{k: v for k, v in kw.items() if k in ("on_unknown", "extender")})
+                       **{k: v for k, v in kw.items()
+                          if k in ("on_unknown", "extender", "listener")})
 
 
 def test_plain_run_in_the_world_fires_t1_t2_t3():
@@ -55,9 +57,16 @@ def test_vi_a_mu3_seen_by_the_camera():
 def test_vi_b_taught_then_recovered_alone(tmp_path):
     scene = load_scene(SCENE_FILE)
     fix = load_script(FIX)
+    log = RunLog(tmp_path / "run.jsonl")
     first = sim_run(blocks3(), sense="truth", perturb="vi-b", teach_dir=tmp_path,
-                    on_unknown=lambda s: fix, extender=learning_extender(scene, source="trace"))
+                    on_unknown=lambda s: fix, extender=learning_extender(scene, source="trace"),
+                    listener=log)
     assert first.reached_goal, first.reason
+    # the real log of a run that learned follows the documented schema, line for line
+    events = read_runlog(tmp_path / "run.jsonl")
+    assert undocumented(events) == []
+    assert [e["event"] for e in events if e["event"] in ("ask", "teach", "learned")] == [
+        "ask", "teach", "learned"]
     assert first.taught and first.errors[0]["kind"] == "unknown"
     assert first.errors[0]["unknown"] == ["green"] and first.errors[0]["after"] == "t3"
     extended = first.net
@@ -90,13 +99,25 @@ def test_cli_run_records_a_video_and_a_log(tmp_path):
     events = read_runlog(log)
     assert [e["event"] for e in events].count("action") == 1
     assert events[0]["versions"]["pybullet"]
+    assert undocumented(events) == []
+    (action,) = (e for e in events if e["event"] == "action")
+    assert action["ok"] is True and len(action["landed"]) == 3
 
 
-def test_demo_subset_end_to_end(tmp_path):
+def test_demo_subset_end_to_end(tmp_path, recording_red_first, recording_blue_first):
+    import shutil
+
     from petrictl.demo import run_demo
 
+    # the session's recordings of the same scripts and scene: the demo reuses them
+    for rec in (recording_red_first, recording_blue_first):
+        shutil.copytree(rec, tmp_path / "recordings" / rec.name)
+    said: list[str] = []
     report = run_demo(tmp_path, sense="truth", videos=False, learn_from="trace",
-                      cases=["no-error", "vi-a-mu4"])
+                      cases=["no-error", "vi-a-mu4"], progress=said.append)
+    assert [x for x in said if "recording" in x] == [
+        f"demo: reusing the recording {tmp_path / 'recordings' / n}"
+        for n in ("red-first", "blue-first")]
     assert report.learned_net["places"] == 9 and report.learned_net["transitions"] == 3
     assert [c.case.name for c in report.cases] == ["no-error", "vi-a-mu4"]
     assert report.ok, report.table()

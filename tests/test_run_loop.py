@@ -11,8 +11,9 @@ from conftest import blocks3
 from fakeworld import FakeLearner, FakeWorld
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from runlog_docs import documented_log_keys, undocumented
 
-from petrictl.errors import InputError
+from petrictl.errors import FormatError, InputError
 from petrictl.net import ObjectState
 from petrictl.perturb import perturbations_from_data
 from petrictl.run import (
@@ -345,6 +346,29 @@ def test_every_event_follows_the_log_schema(tmp_path):
     kinds = {e["event"] for e in events}
     assert {"start", "observation", "plan", "action", "perturbation", "error", "ask", "teach",
             "learned", "verdict"} <= kinds
+    # and exactly the keys docs/formats.md documents, no more, no fewer
+    assert undocumented(events) == []
+
+
+def test_the_documented_log_schema_is_the_checked_one():
+    from petrictl.runlog import EVENT_KEYS, OPTIONAL_KEYS
+
+    doc = documented_log_keys()
+    assert set(doc) == set(EVENT_KEYS)
+    for kind, (required, optional) in doc.items():
+        assert required == set(EVENT_KEYS[kind]), kind
+        assert optional == set(OPTIONAL_KEYS.get(kind, ())), kind
+
+
+def test_a_log_missing_a_documented_key_is_refused(tmp_path):
+    log = RunLog(tmp_path / "run.jsonl")
+    execute(blocks3(), FakeWorld(blocks3()), listener=log)
+    lines = (tmp_path / "run.jsonl").read_text().splitlines()
+    broken = [line.replace('"explored"', '"explord"') for line in lines]
+    (tmp_path / "bad.jsonl").write_text("\n".join(broken) + "\n")
+    with pytest.raises(FormatError, match="plan: missing 'explored'") as info:
+        read_runlog(tmp_path / "bad.jsonl")
+    assert info.value.line == next(k for k, line in enumerate(lines, 1) if '"plan"' in line)
 
 
 # ----- property: random known errors always recover with shortest plans ----------------

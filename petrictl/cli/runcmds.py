@@ -17,7 +17,8 @@ import click
 from petrictl.cli.common import emit_json, json_option, load_net
 from petrictl.errors import EXIT_VIOLATED, InputError, PetrictlError
 
-__all__ = ["Narrator", "ask_handler", "demo", "make_world", "run", "save_net"]
+__all__ = ["Narrator", "ask_handler", "check_output", "demo", "make_world", "run",
+           "save_net"]
 
 
 def make_world(scene: Any, **kwargs: Any) -> Any:
@@ -91,24 +92,57 @@ def _state_text(state: dict[str, Any]) -> str:
 
 
 def ask_handler(default: str | None, scene: Any) -> Callable[[Any], Any]:
-    """``--on-unknown ask``: ask on the terminal whether to learn, then which demonstration."""
+    """``--on-unknown ask``: ask on the terminal whether to learn, then which demonstration.
+
+    The questions are read from stdin. When it ends (no terminal, a closed pipe) the
+    answer is "no": the run ends "needs help" with the unknown state described, instead of
+    waiting or aborting without a verdict.
+    """
     from petrictl.sim.script import load_script
 
     def ask(situation: Any) -> Any:
-        if not click.confirm(situation.question(), default=False, err=True):
-            return None
-        for _ in range(3):  # bounded: three tries at naming a readable script
-            path = click.prompt("Which demonstration shall the person perform (a script file)",
-                                default=default, err=True)
-            try:
-                script = load_script(path)
-                script.check(scene)
-                return script
-            except PetrictlError as exc:
-                click.echo(f"petrictl: {exc}", err=True)
+        try:
+            if not click.confirm(situation.question(), default=False, err=True):
+                return None
+            for _ in range(3):  # bounded: three tries at naming a readable script
+                path = click.prompt("Which demonstration shall the person perform "
+                                    "(a script file)", default=default, err=True)
+                try:
+                    script = load_script(path)
+                    script.check(scene)
+                    return script
+                except PetrictlError as exc:
+                    click.echo(f"petrictl: {exc}", err=True)
+        except click.Abort:  # end of input: nobody there to answer
+            click.echo("\npetrictl: no answer (end of input): not learning", err=True)
         return None
 
     return ask
+
+
+def check_output(path: str | None, what: str) -> None:
+    """Refuse an output file that cannot be written before the robot starts (InputError).
+
+    A run that has learned a correction must not end in a path that cannot be written,
+    so ``--save`` and ``--log`` are checked first: the directory exists and is writable.
+    """
+    if path is None:
+        return
+    import os
+
+    target = Path(path)
+    directory = target.parent if str(target.parent) else Path(".")
+    if not directory.is_dir():
+        raise InputError(f"cannot write {what}: directory {str(directory)!r} does not exist",
+                         source=path)
+    if not os.access(directory, os.W_OK):
+        raise InputError(f"cannot write {what}: directory {str(directory)!r} is not writable",
+                         source=path)
+
+
+def _interactive() -> bool:
+    """True when stdin is a terminal: the default ``--on-unknown`` is then ``ask``."""
+    return sys.stdin.isatty()
 
 
 def save_net(net_path: str, result: Any, out: str) -> None:
@@ -118,13 +152,15 @@ def save_net(net_path: str, result: Any, out: str) -> None:
     from petrictl.io import write_net
 
     raws = [e.raw for e in result.extensions if getattr(e, "raw", None) is not None]
-    if not raws:
-        write_net(result.net, out)
-        return
-    from petrictl.learn.recovery import apply_extension
+    written = False
+    if raws:
+        from petrictl.learn.recovery import apply_extension
 
-    for k, ext in enumerate(raws):
-        apply_extension(net_path if k == 0 else out, ext, out=out)
+        for ext in raws:
+            done = apply_extension(out if written else net_path, ext, out=out)
+            written = written or done.written
+    if not written:  # nothing learned, or every lesson was already in the net
+        write_net(result.net, out)
 
 
 @click.command()
@@ -191,6 +227,8 @@ def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
     from petrictl.sim.script import load_script
 
     t0 = time.monotonic()
+    check_output(save_path, "the net")
+    check_output(log_path, "the run log")
     the_net = load_net(net)
     scene = load_scene(scene_path)
     missing = [o for o in net_objects(the_net) if o not in scene.object_names]
@@ -205,7 +243,7 @@ def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
         script = load_script(teach_path)
         script.check(scene)
     mode = on_unknown or ("teach" if script is not None else
-                          "ask" if sys.stdin.isatty() else "stop")
+                          "ask" if _interactive() else "stop")
     if mode == "teach" and script is None:
         raise InputError("--on-unknown teach needs --teach DEMO (a demonstration script)")
     handler = None
