@@ -68,11 +68,14 @@ def test_reach_blocks3_text_and_json() -> None:
 def test_reach_unbounded_exits_1_naming_places() -> None:
     code, _, err = run("reach", GENERATOR)
     assert code == 1
-    assert "unbounded" in err and "queue" in err and "Traceback" not in err
+    assert "unbounded" in err and "Traceback" not in err
+    assert "queue, stock grow without bound" in err  # every ω place, by coverability
+    assert "repeat arrive" in err
     assert len(err.strip().splitlines()) == 1
     code, out, _ = run("reach", GENERATOR, "--json")
     d = json.loads(out)
-    assert code == 1 and d["bounded"] is False and "queue" in d["growing"] and d["witness"]
+    assert code == 1 and d["bounded"] is False and d["growing"] == ["queue", "stock"]
+    assert d["all_growing_known"] is True and d["witness_grows"] == ["queue"]
 
 
 def test_reach_budgets_exit_3_and_say_what_was_explored(tmp_path: Path) -> None:
@@ -141,6 +144,8 @@ def test_bound_unbounded_net_has_omega_and_witness() -> None:
     assert code == 1 and d["bounded"] is False and d["bound"] == "omega"
     assert d["places"]["queue"] == "omega" and d["witness"]
     assert set(d["growing"]) == {p for p, b in d["places"].items() if b == "omega"}
+    assert set(d["witnesses"]) == {"queue", "stock"}  # one replayed pump per ω place
+    assert d["witnesses"]["stock"] == {"witness": ["restock"], "pump_from": 0}
     code, out, _ = run("bound", GENERATOR)
     assert code == 1 and "UNBOUNDED" in out and "ω" in out and "repeat" in out
 
@@ -172,10 +177,15 @@ def test_live_verdicts(tmp_path: Path) -> None:
 
 
 def test_live_unbounded_is_unknown_exit_3() -> None:
-    code, out, _ = run("live", GENERATOR, "--json")
+    code, out, err = run("live", GENERATOR, "--json")
     d = json.loads(out)
-    assert code == 3 and d["live"] is None and d["unbounded"]["growing"]
-    assert set(d["transitions"].values()) <= {"L0", "unknown"}
+    assert code == 3 and d["live"] is None and d["unbounded"]["growing"] == ["queue", "stock"]
+    assert set(d["transitions"].values()) == {"unknown"}  # nothing is dead here
+    assert d["fireable"] == ["arrive", "start", "finish", "restock"]
+    assert "unbounded" in err and "unknown" in err
+    # coverability cut by a budget: exit 3, and it says how far it got
+    code, _, err = run("live", GENERATOR, "--max-states", "3")
+    assert code == 3 and "explored 3 markings" in err
 
 
 def test_live_budget_exit_3(tmp_path: Path) -> None:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from conftest import blocks3, example, fms2, kanban
 
-from petrictl.analysis.coverability import coverability
+from petrictl.analysis.coverability import coverability, pump_witnesses, pumps
 from petrictl.analysis.properties import (
     Liveness,
     boundedness,
@@ -151,7 +151,7 @@ def test_boundedness_of_the_generator() -> None:
     small, big = ms[r.pump_from], ms[-1]
     assert np.all(big >= small) and np.any(big > small)
     for p in r.growing:
-        assert p in r.witnesses
+        assert pumps(net, None, r.witnesses[p], r.pumps[p], p)
 
 
 def pump_with_dead() -> Net:
@@ -187,6 +187,34 @@ def test_coverability_bounds_and_dead_on_an_unbounded_net() -> None:
     assert cg.dead() == ["z"]
     assert cg.witness["b"] == ["pump"] and cg.pump_from["b"] == 0 and cg.exact["b"]
     assert cg.marking_dict(1) == {"a": 1, "b": "omega"}
+
+
+def needs_two() -> Net:
+    """``arrive`` fills ``q`` one token at a time; ``eat`` needs two of them to fill ``r``.
+    The coverability tree reaches ``r = ω`` by ``arrive eat``, which does not fire."""
+    b = NetBuilder("needs2")
+    b.add_place("q")
+    b.add_place("r")
+    b.add_transition("arrive")
+    b.add_arc("arrive", "q")
+    b.add_transition("eat")
+    b.add_arc("q", "eat", 2)
+    b.add_arc("eat", "r")
+    return b.build()
+
+
+def test_every_omega_place_gets_a_witness_that_fires() -> None:
+    net = needs_two()
+    cg = coverability(net)
+    assert cg.bounds_by_place() == {"q": "omega", "r": "omega"}
+    assert cg.witness["r"] == ["arrive", "eat"] and not pumps(net, None, ["arrive", "eat"],
+                                                               cg.pump_from["r"], "r")
+    r = boundedness(net)
+    assert r.growing == ["q", "r"] and set(r.witnesses) == {"q", "r"}
+    for p in r.growing:
+        assert pumps(net, None, r.witnesses[p], r.pumps[p], p)
+    assert r.witnesses["r"] == ["arrive", "arrive", "eat"] and r.pumps["r"] == 0
+    assert pump_witnesses(net, ["r"], max_states=2) == {}  # out of budget: none, no guess
 
 
 def test_coverability_budget() -> None:

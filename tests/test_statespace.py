@@ -16,7 +16,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from petrictl.analysis import statespace
-from petrictl.analysis.coverability import OMEGA, coverability
+from petrictl.analysis.coverability import OMEGA, coverability, pumps
 from petrictl.analysis.properties import boundedness, liveness, net_liveness
 from petrictl.analysis.statespace import Unbounded, explore, place_bounds_lp
 from petrictl.errors import InputError, Violated
@@ -339,7 +339,11 @@ def test_engine_matches_reference(net: Net) -> None:
         with pytest.raises(Unbounded) as info:
             explore(net)
         check_unbounded_witness(net, net.initial, info.value)
-        assert boundedness(net).bounded is False
+        r = boundedness(net)
+        assert r.bounded is False and set(info.value.places) <= set(r.growing)
+        assert set(r.witnesses) <= set(r.growing)
+        for p, seq in r.witnesses.items():  # every reported witness really pumps its place
+            assert pumps(net, None, seq, r.pumps[p], p)
         return
     ss = explore(net)
     assert ss.complete

@@ -34,10 +34,12 @@ from typing import Any
 
 import numpy as np
 
-from petrictl.analysis.statespace import _initial
+from petrictl.analysis.statespace import _initial, tree_path
+from petrictl.errors import NotEnabled
 from petrictl.net import Net
 
-__all__ = ["OMEGA", "CoverabilityGraph", "coverability"]
+__all__ = ["OMEGA", "CoverabilityGraph", "coverability", "omega_places", "pump_witnesses",
+           "pumps"]
 
 #: The value that stands for ω in coverability markings (far above any real count).
 OMEGA = np.iinfo(np.int64).max // 4
@@ -112,13 +114,7 @@ class CoverabilityGraph:
 
     def path_to(self, i: int) -> list[str]:
         """Transition ids along the tree from M0 to node ``i``."""
-        out: list[str] = []
-        i = int(i)
-        while self.parent[i] >= 0:
-            out.append(self.net.transition_ids[int(self.parent_tr[i])])
-            i = int(self.parent[i])
-        out.reverse()
-        return out
+        return tree_path(self.net, self.parent, self.parent_tr, i)
 
     def marking_dict(self, i: int) -> dict[str, int | str]:
         """Node ``i`` as ``{place: tokens or "omega"}`` (marked places only)."""
@@ -153,14 +149,6 @@ def coverability(net: Net, m0: Any = None, *, max_nodes: int | None = None,
     complete, cut = True, None
     ids = net.transition_ids
 
-    def tree_path(i: int) -> list[int]:
-        out = []
-        while i >= 0:
-            out.append(i)
-            i = parent[i]
-        out.reverse()
-        return out
-
     while queue:
         if timeout is not None and time.perf_counter() - t0 > timeout:
             complete, cut = False, f"timeout {timeout:g}s"
@@ -174,7 +162,7 @@ def coverability(net: Net, m0: Any = None, *, max_nodes: int | None = None,
             new = m + inc[t]
             new[om] = OMEGA
             if path is None:
-                path = tree_path(i)
+                path = _tree_chain(parent, i)[::-1]  # root first
             # accelerate against every ancestor (including i) until nothing changes;
             # remember, per place, the ancestor it was pumped from
             real = new.copy()
@@ -228,3 +216,89 @@ def coverability(net: Net, m0: Any = None, *, max_nodes: int | None = None,
         parent=np.array(parent, dtype=np.int64), parent_tr=np.array(ptr, dtype=np.int64),
         complete=complete, cut=cut, seconds=time.perf_counter() - t0, witness=witness,
         pump_from=pump_from, exact=exact)
+
+
+def pumps(net: Net, m0: Any, seq: list[str], pump_from: int, place: str) -> bool:
+    """True when ``seq`` fires from ``m0`` in the real net and its end ``M'`` covers the
+    marking ``M`` reached after ``seq[:pump_from]`` with ``M'[place] > M[place]``: then
+    ``seq[pump_from:]`` can be repeated forever, adding tokens to ``place`` each time."""
+    try:
+        ms = net.fire_sequence(_initial(net, m0), seq)
+    except NotEnabled:
+        return False
+    if not 0 <= pump_from < len(ms) - 1:
+        return False
+    small, big = ms[pump_from], ms[-1]
+    p = net.place_index[place]
+    return bool(np.all(big >= small) and big[p] > small[p])
+
+
+def pump_witnesses(net: Net, places: list[str], m0: Any = None, *,
+                   max_states: int = 20_000, timeout: float | None = None
+                   ) -> dict[str, tuple[list[str], int]]:
+    """Real pumping witnesses for unbounded ``places``, found by a bounded search.
+
+    A coverability-tree path to an ω node may not fire as it stands (it can need more
+    tokens in an earlier ω place than one round of that place's pump gives). This
+    breadth-first search over real markings looks, for every new marking ``M'``, for a
+    BFS-tree ancestor ``M <= M'`` with more tokens in a wanted place; the nearest such
+    ancestor gives the shortest pump. Returns ``{place: (sequence, pump_from)}`` for the
+    places it found within ``max_states`` markings and ``timeout`` seconds (every result
+    satisfies :func:`pumps`); the others are left out, never guessed.
+    """
+    t0 = time.perf_counter()
+    vec0 = _initial(net, m0)
+    want = {net.place_index[p] for p in places}
+    pre = net.pre.astype(np.int64)
+    inc = net.incidence.astype(np.int64)
+    marks = [vec0]
+    parent, ptr = [-1], [-1]
+    seen = {vec0.tobytes()}
+    queue = deque([0])
+    found: dict[str, tuple[list[str], int]] = {}
+    while queue and want and len(marks) < max_states:
+        if timeout is not None and time.perf_counter() - t0 > timeout:
+            break
+        i = queue.popleft()
+        for t in np.flatnonzero(np.all(pre <= marks[i][None, :], axis=1)):
+            new = marks[i] + inc[t]
+            key = new.tobytes()
+            if key in seen:
+                continue
+            seen.add(key)
+            j = len(marks)
+            marks.append(new)
+            parent.append(i)
+            ptr.append(int(t))
+            queue.append(j)
+            chain = _tree_chain(parent, i)  # nearest ancestor first
+            anc = np.array([marks[a] for a in chain])
+            covers = np.all(anc <= new[None, :], axis=1)
+            if not covers.any():
+                continue
+            for p in sorted(want):
+                hit = np.flatnonzero(covers & (anc[:, p] < new[p]))
+                if len(hit):
+                    seq = tree_path(net, parent, ptr, j)
+                    found[net.place_ids[p]] = (seq, len(seq) - int(hit[0]) - 1)
+                    want.discard(p)
+    return found
+
+
+def _tree_chain(parent: list[int], i: int) -> list[int]:
+    """``i`` and its ancestors along the tree, nearest first."""
+    out = []
+    while i >= 0:
+        out.append(i)
+        i = parent[i]
+    return out
+
+
+def omega_places(net: Net, m0: Any = None, *, max_nodes: int = 10_000,
+                 timeout: float | None = None) -> list[str] | None:
+    """The unbounded places of ``net`` (ω in its coverability graph), or None when the
+    graph does not fit in ``max_nodes`` nodes and ``timeout`` seconds."""
+    cg = coverability(net, m0, max_nodes=max_nodes, timeout=timeout)
+    if not cg.complete:
+        return None
+    return [p for p, b in cg.bounds_by_place().items() if b == "omega"]

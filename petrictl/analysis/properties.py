@@ -25,6 +25,7 @@ Example
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -41,6 +42,8 @@ __all__ = ["DEFAULT_COVERABILITY_NODES", "LEVELS", "Boundedness", "Bounds", "Liv
 
 #: Node budget of the coverability graph when the caller gives none (it is built in Python).
 DEFAULT_COVERABILITY_NODES = 200_000
+#: Markings the search for a pumping witness of an ω place may visit (see boundedness).
+PUMP_SEARCH_STATES = 20_000
 
 #: The levels in increasing strength; ``L2`` is never reported apart from ``L3`` because
 #: on a finite graph they coincide.
@@ -191,6 +194,26 @@ def _require_complete(ss: StateSpace) -> None:
 
 
 # ----- whole-net verdicts (explore, and coverability when the net is unbounded) -------------
+def _explore_or_cover(net: Net, m0: Any, max_states: int | None, timeout: float | None
+                      ) -> tuple[StateSpace | None, Unbounded | None, Any]:
+    """Run the array explorer; when it finds the net unbounded, build the Karp–Miller
+    coverability graph in the time left. Returns ``(space, unbounded, coverability)``, of
+    which either the first or the last two are None."""
+    from petrictl.analysis.coverability import coverability
+
+    t0 = time.perf_counter()
+    try:
+        return explore(net, m0, max_states=max_states, timeout=timeout), None, None
+    except Unbounded as u:
+        left = None if timeout is None else max(0.0, timeout - (time.perf_counter() - t0))
+        cg = coverability(net, m0, max_nodes=max_states or DEFAULT_COVERABILITY_NODES,
+                          timeout=left)
+        if max_states is None and cg.cut and cg.cut.startswith("max-states"):
+            cg = dataclasses.replace(cg, cut=f"{cg.cut} (the coverability graph's default "
+                                     "node budget)")
+        return None, u, cg
+
+
 @dataclass(frozen=True)
 class Boundedness:
     """Whether a net is bounded, and each place's bound.
@@ -199,9 +222,11 @@ class Boundedness:
     maps each place to its bound, ``"omega"`` when it is unbounded, or ``"unknown"``.
     ``witness`` is a firing sequence from M0; on an unbounded net, firing it reaches a
     marking that strictly covers the one reached after ``witness[:pump_from]``, so
-    repeating ``witness[pump_from:]`` grows the places in ``growing``. ``witnesses``
-    holds one sequence per ω place (exact ones from the explorer, the others along the
-    coverability tree) and, on a bounded net, one per place to a marking where it peaks.
+    repeating ``witness[pump_from:]`` grows the places in ``growing``. On an unbounded
+    net ``witnesses[p]`` is, for each ω place ``p`` for which one was found, such a
+    sequence that grows ``p``, with its pump position in ``pumps[p]``; every one of them is
+    replayed in the real net before it is reported. On a bounded net ``witnesses[p]``
+    leads to a marking where ``p`` peaks.
     """
 
     bounded: bool | None
@@ -218,41 +243,48 @@ class Boundedness:
     states: int
     seconds: float
     max_tokens_per_marking: int | str | None = None
+    pumps: dict[str, int] = field(default_factory=dict)
 
 
 def boundedness(net: Net, m0: Any = None, *, max_states: int | None = None,
                 timeout: float | None = None) -> Boundedness:
     """Decide boundedness of ``net`` from ``m0`` and compute every place's bound.
 
-    The array explorer runs first (its LP bound or its covering check proves
-    boundedness, or finds a real witness of unboundedness); on an unbounded net the
-    Karp–Miller coverability graph then gives the exact set of ω places and the finite
-    bounds of the others.
+    The array explorer runs first (a finite graph, or its conservation/LP bound, proves
+    boundedness; a covering marking is a real witness of unboundedness); on an unbounded
+    net the Karp–Miller coverability graph then gives the exact set of ω places and the
+    finite bounds of the others, and each ω place gets a replayed pumping witness when
+    one is found (:func:`~petrictl.analysis.coverability.pump_witnesses`).
     """
-    from petrictl.analysis.coverability import coverability
+    from petrictl.analysis.coverability import pump_witnesses, pumps
 
     t0 = time.perf_counter()
-    try:
-        ss = explore(net, m0, max_states=max_states, timeout=timeout)
-    except Unbounded as u:
-        left = None if timeout is None else max(0.0, timeout - (time.perf_counter() - t0))
-        cg = coverability(net, m0, max_nodes=max_states or DEFAULT_COVERABILITY_NODES,
-                          timeout=left)
-        witnesses = {p: list(u.witness) for p in u.places}
+    ss, u, cg = _explore_or_cover(net, m0, max_states, timeout)
+    if u is not None:
+        found = {p: (list(u.witness), u.pump_from) for p in u.places}
         if cg.complete:
             places: dict[str, int | str] = dict(cg.bounds_by_place())
             for p, seq in cg.witness.items():
-                witnesses.setdefault(p, list(seq))
+                if p not in found and pumps(net, m0, seq, cg.pump_from[p], p):
+                    found[p] = (list(seq), cg.pump_from[p])
             method = "Karp-Miller coverability graph"
         else:
             places = {p: ("omega" if p in u.places else "unknown") for p in net.place_ids}
             method = f"covering marking found by exploration; coverability cut ({cg.cut})"
         growing = [p for p in net.place_ids if places[p] == "omega"]
+        missing = [p for p in growing if p not in found]
+        if missing:
+            left = None if timeout is None else max(0.0, timeout - (time.perf_counter() - t0))
+            found.update(pump_witnesses(net, missing, m0, max_states=min(
+                max_states or PUMP_SEARCH_STATES, PUMP_SEARCH_STATES), timeout=left))
         return Boundedness(
             bounded=False, places=places, bound="omega", safe=False, witness=list(u.witness),
-            pump_from=u.pump_from, growing=growing, witnesses=witnesses, method=method,
+            pump_from=u.pump_from, growing=growing,
+            witnesses={p: found[p][0] for p in growing if p in found},
+            pumps={p: found[p][1] for p in growing if p in found}, method=method,
             complete=cg.complete, cut=cg.cut, states=cg.n_nodes(),
             seconds=time.perf_counter() - t0, max_tokens_per_marking="omega")
+    assert ss is not None
     if not ss.complete:
         return Boundedness(
             bounded=None, places={p: "unknown" for p in net.place_ids}, bound=None, safe=None,
@@ -272,8 +304,12 @@ class NetLiveness:
 
     On a bounded net ``detail`` holds the full :class:`Liveness`. On an unbounded one the
     coverability graph decides only which transitions are dead: they are ``"L0"`` in
-    ``levels`` and the rest ``"unknown"``; the net is then not live if any is dead, and
-    unknown otherwise. ``unbounded`` holds the explorer's witness in that case.
+    ``levels`` and the rest ``"unknown"`` (a transition that some node enables is at
+    least L1, listed in ``fireable``, but whether it is L2, L3 or L4 needs more than a
+    coverability graph); the net is then not live if any is dead, and unknown otherwise.
+    ``unbounded`` holds the explorer's witness, ``growing`` the ω places (all of them when
+    the coverability graph is complete). ``states`` is how many markings (or coverability
+    nodes) were explored.
     """
 
     live: bool | None
@@ -285,37 +321,41 @@ class NetLiveness:
     complete: bool
     cut: str | None
     seconds: float
+    states: int = 0
+    growing: list[str] = field(default_factory=list)
+    fireable: list[str] = field(default_factory=list)
 
 
 def net_liveness(net: Net, m0: Any = None, *, max_states: int | None = None,
                  timeout: float | None = None) -> NetLiveness:
     """Liveness levels of every transition of ``net`` from ``m0`` (see :class:`NetLiveness`)."""
-    from petrictl.analysis.coverability import coverability
-
     t0 = time.perf_counter()
-    try:
-        ss = explore(net, m0, max_states=max_states, timeout=timeout)
-    except Unbounded as u:
-        left = None if timeout is None else max(0.0, timeout - (time.perf_counter() - t0))
-        cg = coverability(net, m0, max_nodes=max_states or DEFAULT_COVERABILITY_NODES,
-                          timeout=left)
+    ss, u, cg = _explore_or_cover(net, m0, max_states, timeout)
+    if u is not None:
         fire = cg.fireable()
         if cg.complete:
             levels = {t: ("unknown" if fire[i] else "L0")
                       for i, t in enumerate(net.transition_ids)}
+            growing = [p for p, b in cg.bounds_by_place().items() if b == "omega"]
         else:  # a transition seen firing is at least L1, the rest is undecided
             levels = {t: "unknown" for t in net.transition_ids}
+            growing = list(u.places)
         live = False if "L0" in levels.values() else None
         return NetLiveness(live=live, levels=levels, detail=None, space=None, unbounded=u,
                            method="Karp-Miller coverability graph (net is unbounded)",
                            complete=cg.complete, cut=cg.cut,
-                           seconds=time.perf_counter() - t0)
+                           seconds=time.perf_counter() - t0, states=cg.n_nodes(),
+                           growing=growing,
+                           fireable=[t for i, t in enumerate(net.transition_ids) if fire[i]])
+    assert ss is not None
     if not ss.complete:
         return NetLiveness(live=None, levels={t: "unknown" for t in net.transition_ids},
                            detail=None, space=ss, unbounded=None, method=ss.method,
-                           complete=False, cut=ss.cut, seconds=time.perf_counter() - t0)
+                           complete=False, cut=ss.cut, seconds=time.perf_counter() - t0,
+                           states=ss.n_states())
     lv = liveness(ss)
     return NetLiveness(live=lv.live, levels=dict(lv.levels), detail=lv, space=ss,
                        unbounded=None, method="strongly connected components of the "
                        "reachability graph", complete=True, cut=None,
-                       seconds=time.perf_counter() - t0)
+                       seconds=time.perf_counter() - t0, states=ss.n_states(),
+                       fireable=[t for t, lvl in lv.levels.items() if lvl != "L0"])

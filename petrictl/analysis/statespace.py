@@ -47,8 +47,8 @@ import numpy as np
 from petrictl.errors import InputError, Violated
 from petrictl.net import Net
 
-__all__ = ["Progress", "StateSpace", "Unbounded", "explore", "place_bounds_lp",
-           "prefer_small_pages"]
+__all__ = ["LP_AFTER_LEVELS", "LP_AFTER_STATES", "Progress", "StateSpace", "Unbounded",
+           "explore", "place_bounds_lp", "prefer_small_pages", "tree_path"]
 
 
 def prefer_small_pages() -> bool:
@@ -176,6 +176,19 @@ def _flat(keys: np.ndarray) -> np.ndarray:
         return keys[0]
     k = keys.shape[0]
     return np.ascontiguousarray(keys.T).view(np.dtype((np.void, 8 * k))).ravel()
+
+
+def tree_path(net: Net, parent: Any, parent_tr: Any, i: int) -> list[str]:
+    """The transition ids along a search tree from its root to node ``i``: ``parent[i]`` is
+    the node ``i`` was found from (-1 at the root), ``parent_tr[i]`` the transition index."""
+    ids = net.transition_ids
+    out: list[str] = []
+    i = int(i)
+    while parent[i] >= 0:
+        out.append(ids[int(parent_tr[i])])
+        i = int(parent[i])
+    out.reverse()
+    return out
 
 
 def _bits_for(v: int) -> int:
@@ -312,14 +325,7 @@ class StateSpace:
     def path_to(self, i: int) -> list[str]:
         """The firing sequence (transition ids) along the BFS tree from M0 to state ``i``;
         it is a shortest one."""
-        ids = self.net.transition_ids
-        out: list[str] = []
-        i = int(i)
-        while self.parent[i] >= 0:
-            out.append(ids[int(self.parent_tr[i])])
-            i = int(self.parent[i])
-        out.reverse()
-        return out
+        return tree_path(self.net, self.parent, self.parent_tr, i)
 
     def out_degree(self) -> np.ndarray:
         """Number of outgoing edges of every state."""
@@ -708,13 +714,7 @@ def _check_cover(net: Net, st: _Grow, ids: np.ndarray, marks: np.ndarray) -> Non
         if le.any():
             k = int(np.flatnonzero(le)[0])
             r, a = int(rows[k]), int(anc[k])
-            new_id = int(ids[r])
-            seq: list[str] = []
-            i = new_id
-            while st.parent[i] >= 0:
-                seq.append(net.transition_ids[int(st.ptr[i])])
-                i = int(st.parent[i])
-            seq.reverse()
+            seq = tree_path(net, st.parent, st.ptr, int(ids[r]))
             big = marks[r].astype(np.int64)
             small = st.m[:, a].astype(np.int64)
             grow = [net.place_ids[p] for p in np.flatnonzero(big > small)]

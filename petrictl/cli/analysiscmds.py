@@ -21,10 +21,13 @@ from petrictl.cli.common import (
     marking_arg,
     progress_enabled,
 )
-from petrictl.errors import EXIT_BUDGET, EXIT_VIOLATED, BudgetExceeded
+from petrictl.errors import EXIT_BUDGET, EXIT_VIOLATED, BudgetExceeded, Violated
 from petrictl.net import Net, format_marking
 
 __all__ = ["bound", "live", "reach"]
+
+#: Node budget of the coverability graph ``reach`` builds to name every unbounded place.
+REACH_COVERABILITY_NODES = 10_000
 
 _net_arg = click.argument("net_path", metavar="NET")
 _from_opt = click.option("--from", "from_", metavar="M", default=None,
@@ -106,14 +109,13 @@ def reach(net_path: str, from_: str | None, output: str | None, max_states: int 
     _engine_setup()
     net = load_net(net_path)
     m0 = marking_arg(net, from_)
+    t0 = time.perf_counter()
     try:
         ss = explore(net, m0, max_states=max_states, timeout=timeout, progress=_progress())
     except Unbounded as u:
         _end_progress()
-        if as_json:
-            emit_json({"bounded": False, "growing": u.places, "witness": u.witness,
-                       "pump_from": u.pump_from, "marking": u.marking, "complete": False})
-        raise
+        _unbounded(net, m0, u, as_json, None if timeout is None
+                   else max(0.0, timeout - (time.perf_counter() - t0)))
     _end_progress()
     m = ss.markings
     max_place = int(m.max()) if m.size else 0
@@ -151,6 +153,29 @@ def reach(net_path: str, from_: str | None, output: str | None, max_states: int 
                              explored=ss.n_states())
 
 
+def _unbounded(net: Net, m0: object, u: object, as_json: bool, timeout: float | None) -> None:
+    """Report an unbounded net found by ``reach`` and raise :class:`Violated` (exit 1).
+
+    The explorer's witness names the places that grow along it; a small coverability graph
+    (Karp–Miller) names every unbounded place when it fits in the budget.
+    """
+    from petrictl.analysis.coverability import omega_places
+
+    every = omega_places(net, m0, max_nodes=REACH_COVERABILITY_NODES, timeout=timeout)
+    growing = every if every is not None else list(u.places)
+    if as_json:
+        emit_json({"bounded": False, "growing": growing, "all_growing_known": every is not None,
+                   "witness": u.witness, "pump_from": u.pump_from, "witness_grows": u.places,
+                   "marking": u.marking, "complete": False})
+    which = (f"{', '.join(growing)} grow without bound (Karp-Miller coverability graph)"
+             if every is not None else f"at least {', '.join(growing)} grow without bound")
+    pre, pump = u.witness[: u.pump_from], u.witness[u.pump_from:]
+    raise Violated(f"net is unbounded, so it has no finite reachability graph: {which}; "
+                   f"witness: from M0 fire {' '.join(pre) or '(nothing)'}, then "
+                   f"repeat {' '.join(pump)} (each round adds tokens to "
+                   f"{', '.join(u.places)})")
+
+
 @click.command()
 @_net_arg
 @_from_opt
@@ -179,7 +204,9 @@ def bound(ctx: click.Context, net_path: str, from_: str | None, max_states: int 
     if as_json:
         emit_json({"bounded": r.bounded, "bound": r.bound, "safe": r.safe,
                    "places": r.places, "witness": r.witness, "pump_from": r.pump_from,
-                   "growing": r.growing, "witnesses": r.witnesses if r.bounded is False else {},
+                   "growing": r.growing,
+                   "witnesses": {p: {"witness": seq, "pump_from": r.pumps[p]}
+                                 for p, seq in r.witnesses.items()} if r.bounded is False else {},
                    "max_tokens_per_marking": r.max_tokens_per_marking, "method": r.method,
                    "complete": r.complete, "cut": r.cut, "seconds": round(r.seconds, 4)})
     else:
@@ -190,9 +217,13 @@ def bound(ctx: click.Context, net_path: str, from_: str | None, max_states: int 
         elif r.bounded is False:
             click.echo(f"{net.name}: UNBOUNDED: {', '.join(r.growing)} can grow without bound "
                        f"({r.method})")
-            pre, pump = r.witness[: r.pump_from], r.witness[r.pump_from:]
-            click.echo(f"  witness: from M0 fire {' '.join(pre) or '(nothing)'}, then repeat "
-                       f"{' '.join(pump)} (each round adds tokens)")
+            for p in r.growing:
+                if p in r.witnesses:
+                    seq, k = r.witnesses[p], r.pumps[p]
+                    click.echo(f"  witness for {p}: from M0 fire {' '.join(seq[:k]) or '(nothing)'}"
+                               f", then repeat {' '.join(seq[k:])} (each round adds tokens)")
+                else:
+                    click.echo(f"  witness for {p}: none found within the search budget")
         else:
             click.echo(f"{net.name}: boundedness unknown (stopped by --{r.cut} after "
                        f"{r.states:,} markings)")
@@ -253,8 +284,10 @@ def live(ctx: click.Context, net_path: str, from_: str | None, max_states: int |
             out.update({"deadlocks": None, "deadlock_witness": None, "reversible": None,
                         "home_markings": None})
         if r.unbounded is not None:
-            out["unbounded"] = {"growing": r.unbounded.places, "witness": r.unbounded.witness,
-                                "pump_from": r.unbounded.pump_from}
+            out["unbounded"] = {"growing": r.growing, "witness": r.unbounded.witness,
+                                "pump_from": r.unbounded.pump_from,
+                                "witness_grows": r.unbounded.places}
+            out["fireable"] = r.fireable
         out.update({"method": r.method, "complete": r.complete, "cut": r.cut,
                     "seconds": round(r.seconds, 4)})
         emit_json(out)
@@ -262,9 +295,10 @@ def live(ctx: click.Context, net_path: str, from_: str | None, max_states: int |
         _render_live(net, r)
     if r.live is None:
         if r.unbounded is not None and r.complete:
+            click.echo("live: unknown: the net is unbounded and no transition is dead; "
+                       "levels above L0 are not decided on unbounded nets", err=True)
             ctx.exit(EXIT_BUDGET)
-        states = r.space.n_states() if r.space is not None else 0
-        raise BudgetExceeded(_explored("live", r.cut, states), explored=states)
+        raise BudgetExceeded(_explored("live", r.cut, r.states), explored=r.states)
     if r.live is False:
         ctx.exit(EXIT_VIOLATED)
 
@@ -274,8 +308,11 @@ def _render_live(net: Net, r: object) -> None:
     verdict = {True: "live", False: "NOT live", None: "liveness unknown"}[r.live]
     click.echo(f"{net.name}: {verdict} ({r.method})")
     if r.unbounded is not None:
-        click.echo(f"  the net is unbounded ({', '.join(r.unbounded.places)} grow): only dead "
-                   "transitions are decided")
+        click.echo(f"  the net is unbounded ({', '.join(r.growing)} can grow): only dead "
+                   "transitions (L0) are decided; 'unknown' ones can fire (at least L1)"
+                   if r.complete else
+                   f"  the net is unbounded ({', '.join(r.growing)} can grow); coverability "
+                   f"stopped by --{r.cut}, so no level is decided")
     width = max((len(t) for t in net.transition_ids), default=0)
     for t, lvl in r.levels.items():
         extra = ""
