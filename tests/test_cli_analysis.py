@@ -107,6 +107,18 @@ def test_reach_writes_graphs(tmp_path: Path) -> None:
     svg = tmp_path / "g.svg"
     assert run("reach", BLOCKS3_YAML, "-o", svg)[0] == 0
     assert "<svg" in svg.read_text()
+    png = tmp_path / "g.png"
+    assert run("reach", BLOCKS3_YAML, "-o", png)[0] == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    gv = tmp_path / "g.gv"
+    assert run("reach", BLOCKS3_YAML, "--from", "mu4", "-o", gv)[0] == 0
+    assert gv.read_text().count("->") == 1
+    # a budget-cut graph is written as far as it goes, and says so
+    part = tmp_path / "part.json"
+    assert run("reach", FMS2_PNML, "--max-states", "10", "-o", part)[0] == 3
+    d = json.loads(part.read_text())
+    assert d["complete"] is False and len(d["states"]) == 10
+    assert all(e["to"] < 10 for e in d["edges"])
 
 
 def test_reach_refuses_big_pictures_and_unknown_formats(tmp_path: Path) -> None:

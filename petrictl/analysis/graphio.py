@@ -17,26 +17,35 @@ from petrictl.errors import InputError
 from petrictl.fsutil import atomic_writer
 from petrictl.net import format_marking
 
-__all__ = ["GRAPH_FORMATS", "MAX_DRAWN_STATES", "write_graph"]
+__all__ = ["GRAPH_FORMATS", "MAX_DRAWN_STATES", "graph_format", "write_graph"]
 
 GRAPH_FORMATS = (".json", ".graphml", ".dot", ".gv", ".svg", ".png")
 MAX_DRAWN_STATES = 500
 
 
+def graph_format(path: str | os.PathLike[str]) -> str:
+    """The extension of ``path`` when it names a graph format; InputError (exit 2) if not.
+
+    Commands call it before they explore, so a long exploration never ends in a refusal
+    to write the file."""
+    ext = Path(path).suffix.lower()
+    if ext not in GRAPH_FORMATS:
+        raise InputError(f"cannot write a reachability graph as {ext or 'a file without extension'}"
+                         f" (use {', '.join(GRAPH_FORMATS)})", source=str(path))
+    return ext
+
+
 def write_graph(ss: StateSpace, path: str | os.PathLike[str]) -> None:
     """Write the reachability graph ``ss`` to ``path`` in the format of its extension."""
-    ext = Path(path).suffix.lower()
+    ext = graph_format(path)
     if ext == ".json":
         _write_json(ss, path)
     elif ext == ".graphml":
         _write_graphml(ss, path)
     elif ext in (".dot", ".gv"):
         _write_dot(ss, path)
-    elif ext in (".svg", ".png"):
-        _draw(ss, path)
     else:
-        raise InputError(f"cannot write a reachability graph as {ext or 'a file without extension'}"
-                         f" (use {', '.join(GRAPH_FORMATS)})", source=str(path))
+        _draw(ss, path)
 
 
 def _label(ss: StateSpace, i: int) -> str:

@@ -4,12 +4,25 @@
 * :func:`liveness` — each transition's liveness level, deadlocks with a witness,
   reversibility and home markings, from the strongly connected components of the graph.
 
-Liveness levels on a finite graph (DESIGN.md): ``L0`` the transition never fires;
-``L1`` it fires at least once; ``L3`` (which implies L2) it lies on a cycle, i.e. labels an
-edge inside a strongly connected component, so some firing sequence repeats it forever;
-``L4`` (live) every terminal component contains an edge it labels, so from every reachable
-marking it can fire again. Components come from
-:func:`scipy.sparse.csgraph.connected_components` with ``connection="strong"``.
+Liveness levels (Murata 1989, section IV) of a transition ``t``: ``L0`` (dead) it never
+fires; ``L1`` it fires in some firing sequence from M0; ``L2`` for every k some sequence
+fires it at least k times; ``L3`` it appears infinitely often in some infinite sequence;
+``L4`` (live) it is L1 from every reachable marking. These functions work on a *finite*
+reachability graph (a bounded net), where they become graph properties:
+
+* L1: some edge is labelled ``t``;
+* L2 = L3: ``t`` labels an edge inside a strongly connected component (lies on a cycle).
+  A cycle through ``t`` repeated gives both. Conversely, a sequence that fires ``t`` more
+  times than there are states passes one state twice with a ``t`` between (pigeonhole),
+  so L2 implies a cycle. The two levels therefore coincide here and are reported as
+  ``"L3"`` (which implies L2). On an unbounded net L2 can hold without L3, which is why
+  :func:`net_liveness` does not decide either there;
+* L4: every terminal strongly connected component contains an edge labelled ``t`` (every
+  reachable marking leads into a terminal component, and a component with no ``t`` edge
+  never fires ``t`` again).
+
+Components come from :func:`scipy.sparse.csgraph.connected_components` with
+``connection="strong"``.
 
 Example
 -------
@@ -46,7 +59,7 @@ DEFAULT_COVERABILITY_NODES = 200_000
 PUMP_SEARCH_STATES = 20_000
 
 #: The levels in increasing strength; ``L2`` is never reported apart from ``L3`` because
-#: on a finite graph they coincide.
+#: on a finite graph they coincide (see the module doc).
 LEVELS = ("L0", "L1", "L2", "L3", "L4")
 
 

@@ -107,6 +107,10 @@ def reach(net_path: str, from_: str | None, output: str | None, max_states: int 
     from petrictl.analysis.statespace import Unbounded, explore
 
     _engine_setup()
+    if output is not None:
+        from petrictl.analysis.graphio import graph_format
+
+        graph_format(output)  # refuse an unknown format before exploring
     net = load_net(net_path)
     m0 = marking_arg(net, from_)
     t0 = time.perf_counter()
@@ -246,8 +250,11 @@ def live(ctx: click.Context, net_path: str, from_: str | None, max_states: int |
          timeout: float | None, as_json: bool) -> None:
     """Liveness of NET: each transition's level L0–L4, deadlocks, reversibility, home markings.
 
-    L0 dead, L1 fires at least once, L3 lies on a cycle (fires infinitely often in some
-    run; implies L2), L4 live (can fire again from every reachable marking). Exit 0 when
+    Murata's levels: L0 dead, L1 fires at least once, L2 fires k times for any k, L3
+    fires infinitely often in some run, L4 live (can fire again from every reachable
+    marking). On the finite graph of a bounded net L2 and L3 coincide (the transition lies
+    on a cycle) and are shown as L3. Home markings are those reachable from every
+    reachable marking; reversible means the start marking is one of them. Exit 0 when
     every transition is L4, 1 when not (with a firing sequence to a marking from which the
     transition never fires again), 3 when the answer is unknown: a budget was hit, or the
     net is unbounded, where only dead transitions (L0) are decided, by coverability.
