@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import itertools
-from collections import deque
 
 import numpy as np
 import pytest
@@ -24,20 +23,12 @@ from tests.learn_fakes import (
     paper_rests,
     paper_states,
 )
+from tests.statespace_plain import plain_explore
 
 
 def reachable(net: Net) -> set[tuple[int, ...]]:
-    """A plain breadth-first reference for the reachable markings (choosable or not)."""
-    start = tuple(int(x) for x in net.initial)
-    seen, todo = {start}, deque([start])
-    while todo:
-        m = np.array(todo.popleft())
-        for t in net.enabled(m):
-            n = tuple(int(x) for x in net.fire(m, t))
-            if n not in seen:
-                seen.add(n)
-                todo.append(n)
-    return seen
+    """The reachable markings (choosable or not), by the plain reference explorer."""
+    return {tuple(int(x) for x in m) for m in plain_explore(net).markings}
 
 
 def shortest_plans(net: Net) -> list[list[str]]:

@@ -19,18 +19,16 @@ __all__ = ["history", "learn", "undo"]
 
 
 def _summary(net: Net) -> dict[str, Any]:
-    return {
-        "name": net.name,
-        "places": [{"id": p.id, "name": p.name,
-                    "state": p.state.to_dict() if p.state else None} for p in net.places],
-        "transitions": [{"id": t.id, "name": t.name, "kind": t.kind,
-                         "action": t.action.to_dict() if t.action else None,
-                         "outcome_of": t.outcome_of, "in": list(net.preset(t.id)),
-                         "out": list(net.postset(t.id)), "motion_model": t.motion is not None}
-                        for t in net.transitions],
-        "initial": net.marking_dict(net.initial),
-        "goal": net.marking_dict(net.goal) if net.goal is not None else None,
-    }
+    """The learned net as ``show --json`` gives it, plus whether each transition has a
+    motion model and the ``initial`` and ``goal`` markings."""
+    from petrictl.cli.netcmds import net_summary
+
+    data = net_summary(net)
+    for t, item in zip(net.transitions, data["transitions"], strict=True):
+        item["motion_model"] = t.motion is not None
+    data["initial"] = net.marking_dict(net.initial)
+    data["goal"] = net.marking_dict(net.goal) if net.goal is not None else None
+    return data
 
 
 def _progress(msg: str) -> None:
