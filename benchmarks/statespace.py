@@ -1,10 +1,12 @@
 """Benchmark the state-space engine end to end through the command line.
 
 Runs ``petrictl reach``, ``live`` and ``bound`` (``--json``) as child processes on the
-Model Checking Contest nets Kanban-PT-0000N (N = 1..5) and FMS-2, and prints, per net and
-command, the markings, edges, wall seconds and peak memory (max RSS of the child, from
-``os.wait4``). It checks the figures against the published ones and the targets of issue 3:
-Kanban-5 ``reach`` within 15 s and 3 GB, Kanban-4 ``live`` within 15 s.
+Model Checking Contest nets in ``nets/mcc/`` (Kanban-PT-0000N, N = 1..5, and FMS-2), and
+prints, per net and command, the markings, edges, wall seconds, CPU seconds (user + sys,
+which the other processes on a loaded machine do not inflate) and peak memory (max RSS of
+the child); the CPU and memory figures come from ``os.wait4``. It checks the figures
+against the published ones (``nets/mcc/README.md``) and the targets of issue 3, on wall
+time: Kanban-5 ``reach`` within 15 s and 3 GB, Kanban-4 ``live`` within 15 s.
 
 When pm4py is importable (here, or in the interpreter given by ``--pm4py-python``), it also
 times pm4py's reachability graph on Kanban-2, FMS-2 and Kanban-3 and prints the ratio.
@@ -29,9 +31,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-DATA = ROOT / "tests" / "data"
-KANBAN = DATA / "Kanban-PT-02000.pnml"
-FMS2 = DATA / "fms-2.pnml"
+MCC = ROOT / "nets" / "mcc"
 
 #: (markings, edges, max tokens in a place, max tokens in a marking), published figures.
 PUBLISHED = {
@@ -54,8 +54,9 @@ print(json.dumps({"seconds": time.perf_counter() - t, "states": len(ts.states),
 """
 
 
-def run_child(cmd: list[str], timeout: float) -> tuple[int, str, float, int]:
-    """Run ``cmd``; return (exit code, stdout, wall seconds, peak RSS in bytes)."""
+def run_child(cmd: list[str], timeout: float) -> tuple[int, str, float, int, float]:
+    """Run ``cmd``; return (exit code, stdout, wall seconds, peak RSS in bytes, CPU
+    seconds user + sys)."""
     with tempfile.TemporaryFile() as out:
         t0 = time.perf_counter()
         proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.DEVNULL)
@@ -73,18 +74,14 @@ def run_child(cmd: list[str], timeout: float) -> tuple[int, str, float, int]:
         proc.returncode = os.waitstatus_to_exitcode(status)
         out.seek(0)
         text = out.read().decode("utf-8", "replace")
-    return proc.returncode, text, wall, usage.ru_maxrss * 1024
+    return (proc.returncode, text, wall, usage.ru_maxrss * 1024,
+            usage.ru_utime + usage.ru_stime)
 
 
-def make_nets(tmp: Path, max_n: int) -> dict[str, Path]:
-    """Kanban-PT-0000N files (the 2000-card places set to N) and FMS-2."""
-    nets: dict[str, Path] = {}
-    text = KANBAN.read_text(encoding="utf-8")
-    for n in range(1, max_n + 1):
-        p = tmp / f"Kanban-PT-{n:05d}.pnml"
-        p.write_text(text.replace("<text>2000</text>", f"<text>{n}</text>"), encoding="utf-8")
-        nets[f"Kanban-{n}"] = p
-    nets["FMS-2"] = FMS2
+def contest_nets(max_n: int) -> dict[str, Path]:
+    """The contest nets of ``nets/mcc/``: Kanban-PT-0000N for N up to ``max_n``, FMS-2."""
+    nets = {f"Kanban-{n}": MCC / f"Kanban-PT-{n:05d}.pnml" for n in range(1, max_n + 1)}
+    nets["FMS-2"] = MCC / "FMS-PT-00002.pnml"
     return nets
 
 
@@ -112,81 +109,81 @@ def main() -> int:
     failures: list[str] = []
     ours: dict[str, float] = {}
     engine: dict[str, float] = {}
-    with tempfile.TemporaryDirectory() as d:
-        nets = make_nets(Path(d), args.max_n)
-        print(f"{'net':<9} {'command':<6} {'exit':>4} {'markings':>10} {'edges':>11} "
-              f"{'seconds':>8} {'peak MB':>8}  check")
-        for name, path in nets.items():
-            for cmd in commands:
-                code, out, wall, rss = run_child(
-                    [sys.executable, "-m", "petrictl", cmd, str(path), "--json"], args.timeout)
-                try:
-                    data = json.loads(out)
-                except json.JSONDecodeError:
-                    data = {}
-                states = data.get("states", "")
-                edges = data.get("edges", "")
-                checks = []
-                if cmd == "reach":
-                    got = (data.get("states"), data.get("edges"),
-                           data.get("max_tokens_in_place"), data.get("max_tokens_per_marking"))
-                    checks.append("figures ok" if got == PUBLISHED[name] else
-                                  f"FIGURES {got} != {PUBLISHED[name]}")
-                    ours[name] = wall
-                    engine[name] = float(data.get("seconds") or 0.0)
-                elif cmd == "live":
-                    ok = data.get("live") is True and data.get("reversible") is True
-                    checks.append("live+reversible" if ok else "NOT LIVE?")
-                elif cmd == "bound":
-                    ok = data.get("bound") == PUBLISHED[name][2]
-                    checks.append(f"{data.get('bound')}-bounded" if ok else "BOUND?")
-                    states = data.get("states", states)
-                target = TARGETS.get((name, cmd))
-                if target:
-                    secs, mem = target
-                    met = wall <= secs and (mem is None or rss <= mem)
-                    checks.append(f"target <= {secs:g} s" + (f", <= {mem / 1024**3:g} GB"
-                                                             if mem else "")
-                                  + (" MET" if met else " MISSED"))
-                if code != 0:
-                    checks.append(f"exit {code}")
-                bad = [c for c in checks if c.isupper() or "MISSED" in c or "?" in c
-                       or c.startswith("exit")]
-                failures += [f"{name} {cmd}: {c}" for c in bad]
-                print(f"{name:<9} {cmd:<6} {code:>4} {states!s:>10} {edges!s:>11} "
-                      f"{wall:>8.2f} {rss / 1024**2:>8.0f}  {'; '.join(checks)}", flush=True)
+    nets = contest_nets(args.max_n)
+    print(f"{'net':<9} {'command':<6} {'exit':>4} {'markings':>10} {'edges':>11} "
+          f"{'wall s':>7} {'cpu s':>6} {'peak MB':>8}  check")
+    for name, path in nets.items():
+        for cmd in commands:
+            code, out, wall, rss, cpu = run_child(
+                [sys.executable, "-m", "petrictl", cmd, str(path), "--json"], args.timeout)
+            try:
+                data = json.loads(out)
+            except json.JSONDecodeError:
+                data = {}
+            states = data.get("states", "")
+            edges = data.get("edges", "")
+            checks = []
+            if cmd == "reach":
+                got = (data.get("states"), data.get("edges"),
+                       data.get("max_tokens_in_place"), data.get("max_tokens_per_marking"))
+                checks.append("figures ok" if got == PUBLISHED[name] else
+                              f"FIGURES {got} != {PUBLISHED[name]}")
+                ours[name] = wall
+                engine[name] = float(data.get("seconds") or 0.0)
+            elif cmd == "live":
+                ok = data.get("live") is True and data.get("reversible") is True
+                checks.append("live+reversible" if ok else "NOT LIVE?")
+            elif cmd == "bound":
+                ok = data.get("bound") == PUBLISHED[name][2]
+                checks.append(f"{data.get('bound')}-bounded" if ok else "BOUND?")
+                states = data.get("states", states)
+            target = TARGETS.get((name, cmd))
+            if target:
+                secs, mem = target
+                met = wall <= secs and (mem is None or rss <= mem)
+                checks.append(f"target <= {secs:g} s" + (f", <= {mem / 1024**3:g} GB"
+                                                         if mem else "")
+                              + (" MET" if met else " MISSED"))
+            if code != 0:
+                checks.append(f"exit {code}")
+            bad = [c for c in checks if c.isupper() or "MISSED" in c or "?" in c
+                   or c.startswith("exit")]
+            failures += [f"{name} {cmd}: {c}" for c in bad]
+            print(f"{name:<9} {cmd:<6} {code:>4} {states!s:>10} {edges!s:>11} "
+                  f"{wall:>7.2f} {cpu:>6.2f} {rss / 1024**2:>8.0f}  {'; '.join(checks)}",
+                  flush=True)
 
-        py = None if args.no_pm4py else pm4py_python(args.pm4py_python)
-        if py is None:
-            print("\npm4py not importable: comparison skipped (give --pm4py-python PATH)")
-        else:
-            print(f"\npm4py reachability graph ({py}), same nets:")
-            print(f"{'net':<9} {'markings':>10} {'edges':>11} {'pm4py s':>9} "
-                  f"{'petrictl s':>10} {'ratio':>8} {'engine s':>9} {'ratio':>8}")
-            for name in ("Kanban-2", "FMS-2", "Kanban-3"):
-                if name not in nets or name not in ours:
-                    continue
-                code, out, wall, _ = run_child([py, "-c", PM4PY_SNIPPET, str(nets[name])],
-                                               args.timeout)
-                if code != 0:
-                    print(f"{name:<9} pm4py failed or timed out (exit {code}, {wall:.0f} s)")
-                    continue
-                r = json.loads(out.strip().splitlines()[-1])
-                ratio = r["seconds"] / ours[name]
-                eng = engine[name] or 1e-9
-                note = ""
-                if name == "Kanban-3":
-                    note = "  target >= 100x " + ("MET" if ratio >= 100 else "MISSED")
-                    if ratio < 100:
-                        failures.append(f"Kanban-3 vs pm4py: only {ratio:.0f}x")
-                same = (r["states"], r["edges"]) == PUBLISHED[name][:2]
-                print(f"{name:<9} {r['states']:>10} {r['edges']:>11} {r['seconds']:>9.2f} "
-                      f"{ours[name]:>10.2f} {ratio:>7.0f}x {eng:>9.3f} "
-                      f"{r['seconds'] / eng:>7.0f}x{note}"
-                      + ("" if same else "  (pm4py's figures differ)"), flush=True)
-            print("(pm4py s: its graph construction alone; petrictl s: the whole `petrictl "
-                  "reach` process, start-up and file reading included; engine s: petrictl's "
-                  "exploration alone, as reported in its JSON)")
+    py = None if args.no_pm4py else pm4py_python(args.pm4py_python)
+    if py is None:
+        print("\npm4py not importable: comparison skipped (give --pm4py-python PATH)")
+    else:
+        print(f"\npm4py reachability graph ({py}), same nets:")
+        print(f"{'net':<9} {'markings':>10} {'edges':>11} {'pm4py s':>9} "
+              f"{'petrictl s':>10} {'ratio':>8} {'engine s':>9} {'ratio':>8}")
+        for name in ("Kanban-2", "FMS-2", "Kanban-3"):
+            if name not in nets or name not in ours:
+                continue
+            code, out, wall, _, _ = run_child([py, "-c", PM4PY_SNIPPET, str(nets[name])],
+                                           args.timeout)
+            if code != 0:
+                print(f"{name:<9} pm4py failed or timed out (exit {code}, {wall:.0f} s)")
+                continue
+            r = json.loads(out.strip().splitlines()[-1])
+            ratio = r["seconds"] / ours[name]
+            eng = engine[name] or 1e-9
+            note = ""
+            if name == "Kanban-3":
+                note = "  target >= 100x " + ("MET" if ratio >= 100 else "MISSED")
+                if ratio < 100:
+                    failures.append(f"Kanban-3 vs pm4py: only {ratio:.0f}x")
+            same = (r["states"], r["edges"]) == PUBLISHED[name][:2]
+            print(f"{name:<9} {r['states']:>10} {r['edges']:>11} {r['seconds']:>9.2f} "
+                  f"{ours[name]:>10.2f} {ratio:>7.0f}x {eng:>9.3f} "
+                  f"{r['seconds'] / eng:>7.0f}x{note}"
+                  + ("" if same else "  (pm4py's figures differ)"), flush=True)
+        print("(pm4py s: its graph construction alone; petrictl s: the whole `petrictl "
+              "reach` process, start-up and file reading included; engine s: petrictl's "
+              "exploration alone, as reported in its JSON)")
     if failures:
         print("\nproblems:\n  " + "\n  ".join(failures))
         return 1
