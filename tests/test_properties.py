@@ -217,6 +217,17 @@ def test_every_omega_place_gets_a_witness_that_fires() -> None:
     assert pump_witnesses(net, ["r"], max_states=2) == {}  # out of budget: none, no guess
 
 
+def test_coverability_reports_progress(monkeypatch: pytest.MonkeyPatch) -> None:
+    from petrictl.analysis import coverability as cov
+
+    clock = iter(float(i) for i in range(10**6))
+    monkeypatch.setattr(cov.time, "perf_counter", lambda: next(clock))
+    seen: list = []
+    cg = cov.coverability(kanban(2), progress=seen.append)
+    assert seen and all(0 < p.states <= cg.n_nodes() for p in seen)
+    assert [p.states for p in seen] == sorted(p.states for p in seen)
+
+
 def test_coverability_budget() -> None:
     cg = coverability(kanban(2), max_nodes=50)
     assert not cg.complete and cg.cut == "max-states 50" and cg.n_nodes() == 50

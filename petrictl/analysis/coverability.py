@@ -29,12 +29,13 @@ from __future__ import annotations
 
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from petrictl.analysis.statespace import _initial, tree_path
+from petrictl.analysis.statespace import Progress, _initial, tree_path
 from petrictl.errors import NotEnabled
 from petrictl.net import Net
 
@@ -124,14 +125,17 @@ class CoverabilityGraph:
 
 
 def coverability(net: Net, m0: Any = None, *, max_nodes: int | None = None,
-                 timeout: float | None = None) -> CoverabilityGraph:
+                 timeout: float | None = None,
+                 progress: Callable[[Progress], None] | None = None) -> CoverabilityGraph:
     """Build the Karp–Miller coverability graph of ``net`` from ``m0``.
 
     Nodes with equal ω-markings are merged (a graph, not a tree); acceleration compares a
     new marking with every ancestor on its tree path, as in Karp and Miller's tree, so the
-    construction terminates. ``max_nodes``/``timeout`` stop it with ``complete=False``.
+    construction terminates. ``max_nodes``/``timeout`` stop it with ``complete=False``;
+    ``progress`` is called about once a second (``level`` is the tree depth reached).
     """
     t0 = time.perf_counter()
+    last_report, pops = t0, 0
     vec0 = _initial(net, m0)
     pre = net.pre.astype(np.int64)
     inc = net.incidence.astype(np.int64)
@@ -154,6 +158,13 @@ def coverability(net: Net, m0: Any = None, *, max_nodes: int | None = None,
             complete, cut = False, f"timeout {timeout:g}s"
             break
         i = queue.popleft()
+        pops += 1
+        if progress is not None and pops % 256 == 0:
+            now = time.perf_counter()
+            if now - last_report >= 1.0:
+                last_report = now
+                progress(Progress(len(nodes), len(src), len(_tree_chain(parent, i)) - 1,
+                                  now - t0))
         m = nodes[i]
         om = m >= OMEGA
         enabled = np.flatnonzero(np.all(pre <= m[None, :], axis=1))

@@ -40,12 +40,13 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from petrictl.analysis.statespace import StateSpace, Unbounded, explore
+from petrictl.analysis.statespace import Progress, StateSpace, Unbounded, explore
 from petrictl.errors import BudgetExceeded
 from petrictl.net import Net
 
@@ -207,7 +208,8 @@ def _require_complete(ss: StateSpace) -> None:
 
 
 # ----- whole-net verdicts (explore, and coverability when the net is unbounded) -------------
-def _explore_or_cover(net: Net, m0: Any, max_states: int | None, timeout: float | None
+def _explore_or_cover(net: Net, m0: Any, max_states: int | None, timeout: float | None,
+                      progress: Callable[[Progress], None] | None = None
                       ) -> tuple[StateSpace | None, Unbounded | None, Any]:
     """Run the array explorer; when it finds the net unbounded, build the Karp–Miller
     coverability graph in the time left. Returns ``(space, unbounded, coverability)``, of
@@ -216,11 +218,12 @@ def _explore_or_cover(net: Net, m0: Any, max_states: int | None, timeout: float 
 
     t0 = time.perf_counter()
     try:
-        return explore(net, m0, max_states=max_states, timeout=timeout), None, None
+        return (explore(net, m0, max_states=max_states, timeout=timeout, progress=progress),
+                None, None)
     except Unbounded as u:
         left = None if timeout is None else max(0.0, timeout - (time.perf_counter() - t0))
         cg = coverability(net, m0, max_nodes=max_states or DEFAULT_COVERABILITY_NODES,
-                          timeout=left)
+                          timeout=left, progress=progress)
         if max_states is None and cg.cut and cg.cut.startswith("max-states"):
             cg = dataclasses.replace(cg, cut=f"{cg.cut} (the coverability graph's default "
                                      "node budget)")
@@ -260,7 +263,8 @@ class Boundedness:
 
 
 def boundedness(net: Net, m0: Any = None, *, max_states: int | None = None,
-                timeout: float | None = None) -> Boundedness:
+                timeout: float | None = None,
+                progress: Callable[[Progress], None] | None = None) -> Boundedness:
     """Decide boundedness of ``net`` from ``m0`` and compute every place's bound.
 
     The array explorer runs first (a finite graph, or its conservation/LP bound, proves
@@ -272,7 +276,7 @@ def boundedness(net: Net, m0: Any = None, *, max_states: int | None = None,
     from petrictl.analysis.coverability import pump_witnesses, pumps
 
     t0 = time.perf_counter()
-    ss, u, cg = _explore_or_cover(net, m0, max_states, timeout)
+    ss, u, cg = _explore_or_cover(net, m0, max_states, timeout, progress)
     if u is not None:
         found = {p: (list(u.witness), u.pump_from) for p in u.places}
         if cg.complete:
@@ -340,10 +344,14 @@ class NetLiveness:
 
 
 def net_liveness(net: Net, m0: Any = None, *, max_states: int | None = None,
-                 timeout: float | None = None) -> NetLiveness:
-    """Liveness levels of every transition of ``net`` from ``m0`` (see :class:`NetLiveness`)."""
+                 timeout: float | None = None,
+                 progress: Callable[[Progress], None] | None = None) -> NetLiveness:
+    """Liveness levels of every transition of ``net`` from ``m0`` (see :class:`NetLiveness`).
+
+    ``progress`` is handed to the explorer (and to the coverability graph on an unbounded
+    net), as in :func:`~petrictl.analysis.statespace.explore`."""
     t0 = time.perf_counter()
-    ss, u, cg = _explore_or_cover(net, m0, max_states, timeout)
+    ss, u, cg = _explore_or_cover(net, m0, max_states, timeout, progress)
     if u is not None:
         fire = cg.fireable()
         if cg.complete:

@@ -204,7 +204,8 @@ def bound(ctx: click.Context, net_path: str, from_: str | None, max_states: int 
     _engine_setup()
     net = load_net(net_path)
     m0 = marking_arg(net, from_)
-    r = boundedness(net, m0, max_states=max_states, timeout=timeout)
+    r = boundedness(net, m0, max_states=max_states, timeout=timeout, progress=_progress())
+    _end_progress()
     if as_json:
         emit_json({"bounded": r.bounded, "bound": r.bound, "safe": r.safe,
                    "places": r.places, "witness": r.witness, "pump_from": r.pump_from,
@@ -269,7 +270,8 @@ def live(ctx: click.Context, net_path: str, from_: str | None, max_states: int |
     _engine_setup()
     net = load_net(net_path)
     m0 = marking_arg(net, from_)
-    r = net_liveness(net, m0, max_states=max_states, timeout=timeout)
+    r = net_liveness(net, m0, max_states=max_states, timeout=timeout, progress=_progress())
+    _end_progress()
     d = r.detail
     if as_json:
         out: dict = {"live": r.live, "transitions": r.levels}
