@@ -150,6 +150,25 @@ def test_video_and_trace_give_the_same_states(recording_red_first: Path) -> None
     assert [m.objects for m in video.motions] == [m.objects for m in trace.motions]
 
 
+def test_second_pass_from_a_reopened_video_equals_kept_frames(recording_fix_green: Path
+                                                               ) -> None:
+    """perceive_recording decodes the video twice instead of keeping every frame in memory;
+    the result is the same as perceiving frames kept in a list."""
+    from petrictl.learn.perception import perceive_frames
+    from petrictl.sim.video import read_frames
+
+    video = recording_fix_green / "video.mp4"
+    frames = read_frames(video)
+    kept = perceive_frames(iter(frames), SCENE, fps=30.0)
+    again = perceive_frames(iter(frames), SCENE, fps=30.0, reopen=lambda: iter(read_frames(video)))
+    for a, b in zip(kept, again, strict=True):
+        for name in SCENE.object_names:
+            assert np.array_equal(a[name], b[name], equal_nan=True), name
+    # the carried block's second-pass positions differ from a single pass (it is used)
+    single = perceive_frames(iter(frames), SCENE, fps=30.0, reopen=lambda: iter(()))
+    assert not np.array_equal(single[0]["green"], kept[0]["green"], equal_nan=True)
+
+
 def test_fix_green_misalignment_seen_from_video(recording_fix_green: Path) -> None:
     video = perceive_recording(recording_fix_green, SCENE, source="video")
     trace = perceive_recording(recording_fix_green, SCENE, source="trace")

@@ -55,7 +55,7 @@ from __future__ import annotations
 
 import colorsys
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -742,12 +742,16 @@ class Perception:
 
 
 def perceive_frames(frames: Any, scene: Scene, *, fps: float | None = None,
-                    depths: Any = None) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray],
-                                                 dict[str, np.ndarray]]:
+                    depths: Any = None, reopen: Callable[[], Iterable[np.ndarray]] | None = None
+                    ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray],
+                               dict[str, np.ndarray]]:
     """Run :func:`observe_frame` on a sequence of RGB frames.
 
     Returns ``(positions, quats, visible)``: per object (N, 3) centres (NaN when not
-    visible), (N, 4) quaternions of the fitted yaw, (N,) visibility.
+    visible), (N, 4) quaternions of the fitted yaw, (N,) visibility. The second pass
+    (RGB only) needs the frames again: ``reopen()`` gives them anew (a video is decoded
+    twice, so memory stays one frame whatever the length); without it the RGB frames are
+    kept in memory between the passes.
     """
     from petrictl.learn.abstraction import quat_from_yaw
     from petrictl.learn.segmentation import _runs, still_flags
@@ -772,12 +776,15 @@ def perceive_frames(frames: Any, scene: Scene, *, fps: float | None = None,
             else:
                 pos[n][k], quat[n][k] = p, q
 
+    rgb_only = True
     for rgb in frames:
         depth = next(depth_iter) if depth_iter is not None else None
         store(None, per.observe(rgb, depth=depth))
-        if depth is None:
+        if depth is None and reopen is None:
             kept.append(rgb)
-    if kept and len(kept) == len(pos[names[0]]):
+        rgb_only = rgb_only and depth is None
+    count = len(pos[names[0]])
+    if count and rgb_only:
         # Second pass (RGB only): frames in which an object moves may show it lifted.
         fps = fps or float(scene.camera.fps)
         tracks = {n: np.asarray(pos[n], float).reshape(-1, 3) for n in names}
@@ -790,11 +797,18 @@ def perceive_frames(frames: Any, scene: Scene, *, fps: float | None = None,
                 if len(before) and len(after):
                     for k in range(a, b + 1):
                         ends[n][k] = (before[-1], after[0])
-        for k, rgb in enumerate(kept):
-            now = {n for n in names if moving[n][k]}
-            if now:
-                carried = {n: ends[n][k] for n in now if k in ends[n]}
-                store(k, per.observe(rgb, moving=now, carried=carried))
+        again = reopen() if reopen is not None else kept
+        try:
+            # at most the first pass's frames, even if the file changed in between
+            for k, rgb in zip(range(count), again, strict=False):
+                now = {n for n in names if moving[n][k]}
+                if now:
+                    carried = {n: ends[n][k] for n in now if k in ends[n]}
+                    store(k, per.observe(rgb, moving=now, carried=carried))
+        finally:
+            close = getattr(again, "close", None)
+            if close is not None:
+                close()  # a reopened video is released at once
     return ({n: np.asarray(v, float).reshape(-1, 3) for n, v in pos.items()},
             {n: np.asarray(v, float).reshape(-1, 4) for n, v in quat.items()},
             {n: np.asarray(v, bool) for n, v in vis.items()})
@@ -840,7 +854,9 @@ def perceive_recording(path: str | Any, scene: Scene, *, source: str = "video",
                              source=rec.path)
         vfps, _count, frames = iter_video(rec.video)
         fps = rec.fps or (vfps if vfps > 0 else float(scene.camera.fps))
-        positions, quats, visible = perceive_frames(frames, scene, fps=fps)
+        video = rec.video
+        positions, quats, visible = perceive_frames(frames, scene, fps=fps,
+                                                    reopen=lambda: iter_video(video)[2])
         n = len(next(iter(positions.values())))
         times = np.arange(n) / fps
     n = len(times)
