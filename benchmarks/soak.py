@@ -1,13 +1,16 @@
 """Soak test of the executor: many runs in the simulated world with random perturbations.
 
 Each episode draws, from the seed, up to three perturbations of the paper's task: the
-person moves a random block to a random region (before the run or after a random action),
-the robot puts its block down offset and turned (a misplacement), or a grasp slips. The
-robot runs with the camera and ``--on-unknown stop``. An episode ends in one of:
+person moves a random block to a random region of the scene (before the run or after a
+random action), the robot puts its block down offset and turned (a misplacement), or a
+grasp slips. The robot runs with the camera and ``--on-unknown stop``. An episode ends in
+one of:
 
-* ``goal``: the goal was reached;
-* ``unknown``: "needs help" on a *genuinely* unknown state, i.e. the simulator's ground
-  truth, abstracted, agrees that some object is in a state the net does not know;
+* ``goal``: the goal was reached (the camera's marking covers the goal, and so does the
+  ground truth's);
+* ``unknown``: "needs help" on a *genuinely* unknown state: the simulator's ground truth,
+  abstracted the same way, finds exactly the objects the camera named in states the net
+  does not know;
 * ``failed``: anything else (gave up, a perception error, a crash), with its reason.
 
 Every episode's run log is written to ``--out`` (default: a temporary directory), so each
@@ -25,6 +28,7 @@ import sys
 import tempfile
 import time
 import traceback
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -33,26 +37,35 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from petrictl.fsutil import atomic_write  # noqa: E402
 from petrictl.io import read_net  # noqa: E402
 from petrictl.perturb import perturbations_from_data  # noqa: E402
-from petrictl.run import GOAL_REACHED, NEEDS_HELP, Limits, execute, observe_marking  # noqa: E402
+from petrictl.run import (  # noqa: E402
+    GOAL_REACHED,
+    NEEDS_HELP,
+    Limits,
+    Observation,
+    RunResult,
+    covers,
+    execute,
+    observe_marking,
+)
 from petrictl.runlog import RunLog, library_versions  # noqa: E402
 from petrictl.sim.scene import load_scene  # noqa: E402
 
 NET = ROOT / "nets" / "blocks3" / "net.yaml"
 SCENE = ROOT / "nets" / "blocks3" / "scene.yaml"
-REGIONS = ("L", "CL", "C", "CR", "R")
-OBJECTS = ("red", "green", "blue")
 
 
-def draw_perturbations(rng: np.random.Generator) -> list[dict[str, Any]]:
+def draw_perturbations(rng: np.random.Generator, objects: Sequence[str],
+                       regions: Sequence[str]) -> list[dict[str, Any]]:
     """Up to three random perturbations of the blocks task (see the module text)."""
     out: list[dict[str, Any]] = []
     for _ in range(int(rng.integers(0, 4))):
         kind = rng.choice(["move", "move", "misplace", "slip"])
         action = int(rng.integers(1, 4))
         if kind == "move":
-            move = {"object": str(rng.choice(OBJECTS)), "to": str(rng.choice(REGIONS))}
+            move = {"object": str(rng.choice(objects)), "to": str(rng.choice(regions))}
             when = "before" if rng.random() < 0.2 else "after"
             entry: dict[str, Any] = {"when": when, "move": [move]}
             if when == "after":
@@ -68,15 +81,36 @@ def draw_perturbations(rng: np.random.Generator) -> list[dict[str, Any]]:
     return out
 
 
+def classify(result: RunResult, truth: Observation) -> tuple[str, str]:
+    """The episode's outcome (goal, unknown, failed) and its reason, judged against the
+    ground truth ``truth`` of the world at the end of the run."""
+    if result.verdict == GOAL_REACHED:
+        goal = result.net.goal
+        if truth.marking is None or goal is None or not covers(truth.marking, goal):
+            return "failed", (f"{result.reason} (but ground truth is not at the goal: a "
+                              f"perception error)")
+        return "goal", result.reason
+    final = result.final
+    if result.verdict != NEEDS_HELP or final is None or not final.unknown:
+        return "failed", result.reason
+    if truth.known:
+        return "failed", (f"{result.reason} (but ground truth is a known marking: a "
+                          f"perception error)")
+    seen, real = sorted(final.unknown), sorted(truth.unknown)
+    if seen != real:
+        return "failed", (f"{result.reason} (the camera named {', '.join(seen)} unknown, "
+                          f"ground truth {', '.join(real)}: a perception error)")
+    return "unknown", result.reason
+
+
 def episode(k: int, seed: int, out: Path, sense: str) -> dict[str, Any]:
     """One run; returns its outcome, reason, seconds and perturbations."""
-    from petrictl.learn.perception import observe_world
     from petrictl.sim.adapter import SimWorld
 
-    rng = np.random.default_rng([seed, k])
-    items = draw_perturbations(rng)
     net = read_net(NET)
     scene = load_scene(SCENE)
+    rng = np.random.default_rng([seed, k])
+    items = draw_perturbations(rng, scene.object_names, tuple(scene.regions))
     log = RunLog(out / f"episode-{k:03d}.jsonl")
     t0 = time.monotonic()
     row: dict[str, Any] = {"episode": k, "perturbations": items}
@@ -89,25 +123,17 @@ def episode(k: int, seed: int, out: Path, sense: str) -> dict[str, Any]:
                              start={"seed": seed * 1000 + k, "versions": library_versions(),
                                     "options": {"soak": True, "sense": sense,
                                                 "perturbations": items}})
-            truth = observe_marking(net, observe_world(world.world, scene, sense="truth"))
+            truth = observe_marking(net, world.truth())
         log.flush()
-        row.update(verdict=result.verdict, reason=result.reason, actions=result.actions)
-        if result.verdict == GOAL_REACHED:
-            row["outcome"] = "goal"
-        elif result.verdict == NEEDS_HELP and result.final is not None and \
-                result.final.unknown and not truth.known:
-            row["outcome"] = "unknown"
-            row["unknown"] = sorted(truth.unknown)
-        else:
-            row["outcome"] = "failed"
-            if result.verdict == NEEDS_HELP and truth.known:
-                row["reason"] += " (but ground truth is a known marking: a perception error)"
+        outcome, reason = classify(result, truth)
+        row.update(outcome=outcome, verdict=result.verdict, reason=reason,
+                   actions=result.actions, unknown=sorted(truth.unknown))
     except Exception as exc:  # a crash is a failure, explained, and the soak goes on
         row.update(outcome="failed", verdict="crash",
                    reason=f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc())
         log.write({"event": "verdict", "reached_goal": False, "verdict": "crash",
-                   "reason": row["reason"], "actions": [], "seconds": None,
-                   "traceback": row["traceback"]})
+                   "reason": row["reason"], "actions": [], "seconds": None, "errors": None,
+                   "learned": None, "traceback": row["traceback"]})
     row["seconds"] = round(time.monotonic() - t0, 3)
     row["log"] = str(log.path)
     return row
@@ -139,8 +165,8 @@ def main(argv: list[str] | None = None) -> int:
                                    "median": round(float(np.median(secs)), 2),
                                    "max": round(float(secs.max()), 2)},
                "total_seconds": round(time.monotonic() - t0, 1), "logs": str(out)}
-    (out / "soak.json").write_text(json.dumps({"summary": summary, "episodes": rows},
-                                              indent=2) + "\n")
+    atomic_write(out / "soak.json", json.dumps({"summary": summary, "episodes": rows},
+                                               indent=2) + "\n")
     if args.json:
         print(json.dumps({"summary": summary, "episodes": rows}, indent=2))
     else:

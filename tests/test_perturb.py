@@ -182,3 +182,65 @@ def test_to_data_round_trips(items):
     for a, b in zip(plan.items, again.items, strict=True):
         assert (a.when, a.kind, a.action, a.moves, a.offset, a.yaw, a.times) == (
             b.when, b.kind, b.action, b.moves, b.offset, b.yaw, b.times)
+
+
+def _soak():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("soak", ROOT / "benchmarks" / "soak.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_soak_draws_valid_perturbation_files():
+    import numpy as np
+
+    soak = _soak()
+    scene, net = load_scene(SCENE), blocks3()
+    kinds = set()
+    for k in range(200):
+        items = soak.draw_perturbations(np.random.default_rng([1, k]), scene.object_names,
+                                        tuple(scene.regions))
+        plan = perturbations_from_data({"perturbations": items})
+        plan.check(scene, net.transition_ids)
+        assert len(plan.items) <= 3
+        kinds |= {(p.when, p.kind) for p in plan.items}
+    assert kinds == {("before", "move"), ("after", "move"), ("during", "misplace"),
+                     ("during", "slip")}
+
+
+def test_the_soak_counts_an_unknown_only_when_ground_truth_agrees():
+    from petrictl.net import ObjectState
+    from petrictl.run import GAVE_UP, GOAL_REACHED, NEEDS_HELP, RunResult, observe_marking
+
+    soak = _soak()
+    net = blocks3()
+    start = {"red": ObjectState("red", "R", ("green",), ()),
+             "green": ObjectState("green", "R", (), ("red",)),
+             "blue": ObjectState("blue", "L", (), ())}
+    known = observe_marking(net, start)
+    blue_off = observe_marking(net, {**start, "blue": ObjectState("blue", "C", (), ())})
+    red_gone = observe_marking(net, {**start, "red": None,
+                                     "green": ObjectState("green", "R", (), ())})
+
+    def result(verdict, final):
+        return RunResult(verdict, "why", [], [], [], [], 0.0, net, final=final)
+
+    done = observe_marking(net, {
+        "red": ObjectState("red", "CR", (), ("green",)),
+        "green": ObjectState("green", "C", ("blue", "red"), ()),
+        "blue": ObjectState("blue", "CL", (), ("green",))})
+    assert soak.classify(result(GOAL_REACHED, done), done)[0] == "goal"
+    # the camera saw the goal, the world is elsewhere: not a success
+    outcome, reason = soak.classify(result(GOAL_REACHED, done), known)
+    assert outcome == "failed" and "ground truth is not at the goal" in reason
+    assert soak.classify(result(NEEDS_HELP, blue_off), blue_off)[0] == "unknown"
+    # the camera saw an unknown state where the world is in a known marking
+    outcome, reason = soak.classify(result(NEEDS_HELP, blue_off), known)
+    assert outcome == "failed" and "perception error" in reason
+    # both unknown, but not the same objects
+    outcome, reason = soak.classify(result(NEEDS_HELP, blue_off), red_gone)
+    assert outcome == "failed" and "the camera named blue unknown, ground truth" in reason
+    assert soak.classify(result(GAVE_UP, known), known)[0] == "failed"

@@ -534,3 +534,24 @@ def test_unknown_mid_task_is_taught_and_the_task_continues():
     plan_events = [e for e in events if e["event"] == "plan"]
     assert plan_events[-1]["reason"] == "after learning a correction"
     assert result.net.transition(result.learned[0]["recovery"]).kind == "recovery"
+
+
+def test_a_lesson_that_does_not_cover_the_observed_state_is_refused():
+    from petrictl.run import UnknownSituation, _lesson_misses
+
+    net = blocks3()
+    world = FakeWorld(net)
+    states = world.states()
+    states["green"] = ObjectState("green", "CR", ("red",), (), (("pose", "turned"),))
+    obs = observe_marking(net, states)
+    sit = UnknownSituation(4, "t3", obs, "unknown", 1, net, net.marking_dict(net.goal))
+    # the base net has no place for the turned green: a lesson adding nothing misses it
+    (why,) = _lesson_misses(net, sit)
+    assert "does not start in the state the robot saw" in why and "green at CR on red" in why
+    # a lesson that adds a place for exactly that state covers it
+    b = net.to_builder()
+    b.add_place("p10", state=states["green"])
+    assert _lesson_misses(b.build(), sit) == ()
+    # "no plan" situations have a known marking: nothing to cover
+    known = observe_marking(net, FakeWorld(net, "mu5").states())
+    assert _lesson_misses(net, UnknownSituation(1, None, known, "no plan", 1, net)) == ()

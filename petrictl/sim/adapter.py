@@ -126,6 +126,13 @@ class SimWorld:
         self._previous = dict(states)
         return dict(states)
 
+    def truth(self) -> dict[str, ObjectState | None]:
+        """The simulator's ground truth, abstracted as the robot's observations are (for
+        judging what the robot saw: a benchmark's referee, never the robot's own sense)."""
+        from petrictl.learn.perception import observe_world
+
+        return dict(observe_world(self.world, self.scene, sense="truth"))
+
     def perform(self, transition: Transition, action: Action | None,
                 motion_model: Mapping[str, Any] | None, *,
                 perturbations: Sequence[Perturbation] = ()) -> ActionOutcome:
