@@ -146,6 +146,7 @@ def test_bound_bounded_nets() -> None:
     d = json.loads(out)
     assert code == 0 and d["bounded"] is True and d["bound"] == 3 and d["safe"] is False
     assert len(d["places"]) == 22 and max(d["places"].values()) == 3 and d["witness"] == []
+    assert d["states"] == 3444
     code, out, _ = run("bound", BLOCKS3_YAML)
     assert code == 0 and "safe" in out
 

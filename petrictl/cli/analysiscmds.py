@@ -213,7 +213,8 @@ def bound(ctx: click.Context, net_path: str, from_: str | None, max_states: int 
                    "witnesses": {p: {"witness": seq, "pump_from": r.pumps[p]}
                                  for p, seq in r.witnesses.items()} if r.bounded is False else {},
                    "max_tokens_per_marking": r.max_tokens_per_marking, "method": r.method,
-                   "complete": r.complete, "cut": r.cut, "seconds": round(r.seconds, 4)})
+                   "complete": r.complete, "cut": r.cut, "states": r.states,
+                   "seconds": round(r.seconds, 4)})
     else:
         if r.bounded is True:
             kind = "safe (1-bounded)" if r.safe else f"{r.bound}-bounded"
