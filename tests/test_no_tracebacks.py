@@ -38,10 +38,16 @@ WORKCELL = str(ROOT / "nets" / "classic" / "workcell.yaml")
 
 #: Commands written by engineers still at work: a failing case there is marked xfail
 #: (strict) and listed in the report, so the lead can have it fixed. Empty when all pass.
+_CLICK_DIR = ("click's dir_okay=False answers a directory with its usage block ('Error: "
+              "Invalid value for NET: File .. is a directory') instead of petrictl's one line; "
+              "drop dir_okay=False and let the reader say 'is a directory', as the other "
+              "commands do")
 KNOWN_FAILURES: dict[str, str] = {
+    "history-adir.yaml": _CLICK_DIR,
+    "undo-adir.yaml": _CLICK_DIR,
+    "run-adir.yaml": _CLICK_DIR,
     "history-garbage-history": "history of a binary-garbage NET.history.jsonl prints 'no "
                                "recorded extensions' and exits 0 instead of refusing it",
-    "demo-out-under-a-file": "demo --out under a regular file: NotADirectoryError traceback",
 }
 
 
@@ -94,6 +100,7 @@ class Case:
     code: int = 2
     names: tuple[str, ...] = ()  # substrings the error line must contain ({name} allowed)
     creates: tuple[str, ...] = field(default=())  # paths that must not exist afterwards
+    usage: bool = False  # click refuses it before the command runs ("Error: ..." line)
 
     def expand(self, bad: dict[str, str]) -> tuple[list[str], list[str], list[str]]:
         def sub(s: str) -> str:
@@ -157,22 +164,25 @@ CASES += [
     Case("convert-unknown-extension", ("convert", NET, "-o", "{dir}/x.foo"),
          names=("x.foo",), creates=("{dir}/x.foo",)),
     Case("convert-output-is-dir", ("convert", NET, "-o", "{emptydir}"), names=("emptydir",)),
-    Case("convert-no-output", ("convert", NET), names=("--output",)),
+    Case("convert-no-output", ("convert", NET), names=("--output",), usage=True),
     # the engine's commands
     Case("reach-nonexistent-dir", ("reach", NET, "-o", "/nonexistent/dir/g.json"),
          names=("/nonexistent/dir/g.json",), creates=("/nonexistent/dir/g.json",)),
     Case("reach-unknown-extension", ("reach", NET, "-o", "{dir}/g.foo"), names=("g.foo",),
          creates=("{dir}/g.foo",)),
     Case("reach-from-unknown", ("reach", NET, "--from", "p99"), names=("p99",)),
-    Case("reach-max-states-0", ("reach", NET, "--max-states", "0"), names=("--max-states",)),
-    Case("reach-timeout-negative", ("reach", NET, "--timeout", "-1"), names=("--timeout",)),
+    Case("reach-max-states-0", ("reach", NET, "--max-states", "0"), names=("--max-states",),
+         usage=True),
+    Case("reach-timeout-negative", ("reach", NET, "--timeout", "-1"), names=("--timeout",),
+         usage=True),
     Case("bound-from-unknown", ("bound", NET, "--from", "nosuch"), names=("nosuch",)),
-    Case("bound-timeout-text", ("bound", NET, "--timeout", "soon"), names=("--timeout",)),
+    Case("bound-timeout-text", ("bound", NET, "--timeout", "soon"), names=("--timeout",),
+         usage=True),
     Case("live-from-unknown", ("live", NET, "--from", "p99=2"), names=("p99",)),
     Case("live-max-states-text", ("live", NET, "--max-states", "many"),
-         names=("--max-states",)),
+         names=("--max-states",), usage=True),
     Case("invariants-max-rows-0", ("invariants", NET, "--max-rows", "0"),
-         names=("--max-rows",)),
+         names=("--max-rows",), usage=True),
     # the soundness gate
     Case("check-goal-unknown-place", ("check", NET, "--goal", "p99"), names=("p99",)),
     Case("check-goal-unknown-name", ("check", NET, "--goal", "mu99"), names=("mu99",)),
@@ -191,7 +201,7 @@ CASES += [
     Case("plan-to-and-cover", ("plan", NET, "--to", "mu5", "--cover", "p9"),
          names=("--cover",)),
     Case("plan-no-goal", ("plan", WORKCELL), names=("goal",)),
-    Case("plan-by-unknown", ("plan", NET, "--by", "speed"), names=("--by",)),
+    Case("plan-by-unknown", ("plan", NET, "--by", "speed"), names=("--by",), usage=True),
     Case("plan-tree-nonexistent-dir", ("plan", NET, "--tree", "/nonexistent/dir/t.svg"),
          names=("/nonexistent/dir/t.svg",), creates=("/nonexistent/dir/t.svg",)),
     Case("plan-tree-unknown-extension", ("plan", NET, "--tree", "{dir}/t.foo"),
@@ -223,7 +233,7 @@ CASES += [
     Case("record-out-under-a-file", ("record", "--scene", SCENE, "--script", DEMO,
                                      "-o", "{afile}/rec"), names=("{afile}",)),
     Case("record-no-scene", ("record", "--script", DEMO, "-o", "{dir}/rec8"),
-         names=("--scene",)),
+         names=("--scene",), usage=True),
     # perception
     Case("perceive-missing", ("perceive", "{missing}", "--scene", SCENE),
          names=("{missing}",)),
@@ -242,7 +252,7 @@ CASES += [
     Case("perceive-scene-garbage", ("perceive", "{garbage.jsonl}", "--scene",
                                     "{garbage.yaml}"), names=("{garbage.yaml}",)),
     Case("perceive-min-rest-0", ("perceive", "{garbage.jsonl}", "--scene", SCENE,
-                                 "--min-rest", "0"), names=("--min-rest",)),
+                                 "--min-rest", "0"), names=("--min-rest",), usage=True),
     # learning
     Case("learn-missing", ("learn", "{missing}", "--scene", SCENE, "-o", "{dir}/l1.yaml"),
          names=("{missing}",), creates=("{dir}/l1.yaml",)),
@@ -297,15 +307,15 @@ CASES += [
                                         "/nonexistent/dir/v.mp4"),
          names=("/nonexistent/dir/v.mp4",), creates=("/nonexistent/dir/v.mp4",)),
     Case("run-max-actions-negative", ("run", NET, "--scene", SCENE, "--max-actions", "-1"),
-         names=("--max-actions",)),
+         names=("--max-actions",), usage=True),
     Case("run-on-unknown-bad", ("run", NET, "--scene", SCENE, "--on-unknown", "panic"),
-         names=("--on-unknown",)),
-    Case("run-no-scene", ("run", NET), names=("--scene",)),
+         names=("--on-unknown",), usage=True),
+    Case("run-no-scene", ("run", NET), names=("--scene",), usage=True),
     # the demo
     Case("demo-out-under-a-file", ("demo", "--out", "{afile}/demo"), names=("{afile}",)),
-    Case("demo-sense-bad", ("demo", "--sense", "smell"), names=("--sense",)),
+    Case("demo-sense-bad", ("demo", "--sense", "smell"), names=("--sense",), usage=True),
     # the group itself
-    Case("unknown-command", ("frobnicate",), names=("frobnicate",)),
+    Case("unknown-command", ("frobnicate",), names=("frobnicate",), usage=True),
 ]
 
 
@@ -314,13 +324,14 @@ def _marks(case: Case) -> list[pytest.MarkDecorator]:
     return [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
 
 
-def _check_output(out: str, err: str, names: list[str]) -> None:
-    """No traceback; one error line on stderr naming every name; nothing else noisy."""
+def _check_output(out: str, err: str, names: list[str], usage: bool = False) -> None:
+    """No traceback; one error line on stderr naming every name: petrictl's own, or for a
+    usage error that click refuses before the command runs, click's ``Error:`` line."""
     assert "Traceback" not in out + err, err
     lines = [ln for ln in err.splitlines() if "error:" in ln.lower()]
     assert len(lines) == 1, f"expected one error line, got: {err!r}"
     line = lines[0]
-    assert line.startswith(("petrictl: error: ", "Error: ")), line
+    assert line.startswith("Error: " if usage else "petrictl: error: "), line
     for name in names:
         assert name in line, f"{name!r} not named in {line!r}"
 
@@ -337,7 +348,7 @@ def test_bad_input_is_one_clean_line(case: Case, bad: dict[str, str]) -> None:
     res = CliRunner().invoke(cli, args)
     assert res.exception is None or isinstance(res.exception, SystemExit), repr(res.exception)
     assert res.exit_code == case.code, (res.exit_code, res.stderr, res.stdout)
-    _check_output(res.stdout, res.stderr, names)
+    _check_output(res.stdout, res.stderr, names, case.usage)
     for path in creates:
         assert not os.path.exists(path), f"{path} was created"
     after = sorted(os.listdir(bad["dir"]))

@@ -36,7 +36,7 @@ def _weighted(inv: dict[str, int]) -> str:
 
 
 @click.command()
-@click.argument("net", type=click.Path(dir_okay=False))
+@click.argument("net", type=click.Path())
 @click.option("--max-rows", type=click.IntRange(min=1), default=None, metavar="N",
               help="Give up (exit 3) when the Farkas elimination holds more than N rows "
                    "(default 20000).")
@@ -130,12 +130,12 @@ def _goal_text(m: dict[str, int]) -> str:
 
 
 @click.command()
-@click.argument("net", type=click.Path(dir_okay=False))
+@click.argument("net", type=click.Path())
 @click.option("--goal", "goal_text", default=None, metavar="M",
               help="Goal marking (p7,p8,p9, a partial marking, or a stored name); "
                    "default: the net's 'goal'; with none stored, the net is checked as "
                    "a cyclic net (goal = initial).")
-@click.option("--against", "base_path", default=None, type=click.Path(dir_okay=False),
+@click.option("--against", "base_path", default=None, type=click.Path(),
               metavar="BASE", help="Check NET as a recovery extension of BASE (five rules).")
 @budget_options
 @json_option

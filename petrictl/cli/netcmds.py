@@ -16,7 +16,7 @@ __all__ = ["convert", "fire", "net_summary", "show", "validate"]
 
 
 @click.command()
-@click.argument("nets", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.argument("nets", nargs=-1, required=True, type=click.Path())
 @json_option
 def validate(nets: tuple[str, ...], as_json: bool) -> None:
     """Check that each NET file reads and is a valid net.
@@ -67,7 +67,7 @@ def net_summary(net: Net) -> dict[str, Any]:
 
 
 @click.command()
-@click.argument("net", type=click.Path(dir_okay=False))
+@click.argument("net", type=click.Path())
 @json_option
 def show(net: str, as_json: bool) -> None:
     """Describe a net: its places (object states), transitions (actions) and markings.
@@ -104,8 +104,8 @@ def show(net: str, as_json: bool) -> None:
 
 
 @click.command()
-@click.argument("net", type=click.Path(dir_okay=False))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+@click.argument("net", type=click.Path())
+@click.option("-o", "--output", required=True, type=click.Path(),
               help="Output file; the format is chosen by its extension: "
                    ".yaml, .pnml, .dot, .svg or .png.")
 def convert(net: str, output: str) -> None:
@@ -128,7 +128,7 @@ def convert(net: str, output: str) -> None:
 
 
 @click.command()
-@click.argument("net", type=click.Path(dir_okay=False))
+@click.argument("net", type=click.Path())
 @click.argument("transitions", nargs=-1, required=True)
 @click.option("--from", "source", metavar="MARKING", default=None,
               help="Start marking: p1,p2=2 or a stored name (default: initial).")

@@ -30,7 +30,7 @@ def _write_tree(net: Net, source: np.ndarray, out: str, paths: list[list[str]]) 
 
 
 @click.command()
-@click.argument("net", type=click.Path(dir_okay=False))
+@click.argument("net", type=click.Path())
 @click.option("--from", "source", metavar="M", default=None,
               help="Start marking: p1,p2=2 or a stored name (default: initial).")
 @click.option("--to", "target", metavar="M", default=None,

@@ -28,7 +28,14 @@ def format_of(path: str | os.PathLike[str]) -> str | None:
 
 
 def read_net(path: str | os.PathLike[str]) -> Net:
-    """Read a net from a ``.yaml`` or ``.pnml`` file (InputError for anything else)."""
+    """Read a net from a ``.yaml`` or ``.pnml`` file (InputError for anything else).
+
+    A directory or a missing file is said to be one before its extension is judged.
+    """
+    if Path(path).is_dir():
+        raise InputError("is a directory, not a net file", source=str(path))
+    if not Path(path).exists():
+        raise InputError("no such file", source=str(path))
     fmt = format_of(path)
     if fmt == "yaml":
         from petrictl.io.yamlio import read_yaml
@@ -44,6 +51,8 @@ def read_net(path: str | os.PathLike[str]) -> Net:
 
 def write_net(net: Net, path: str | os.PathLike[str]) -> None:
     """Write ``net`` to ``path`` in the format of its extension, atomically."""
+    if Path(path).is_dir():
+        raise InputError("cannot write: it is a directory", source=str(path))
     fmt = format_of(path)
     if fmt == "yaml":
         from petrictl.io.yamlio import write_yaml
