@@ -105,3 +105,22 @@ def test_corrupt_video_gives_one_line_on_stderr_in_a_real_process(tmp_path: Path
         lines = proc.stderr.splitlines()
         assert len(lines) == 1, proc.stderr
         assert lines[0].startswith("petrictl: error: ") and name in lines[0]
+
+
+def test_trace_with_an_object_the_scene_lacks_or_another_scene(tmp_path: Path,
+                                                               recording_red_first: Path
+                                                               ) -> None:
+    rows = [json.loads(x) for x in (recording_red_first / "trace.jsonl").read_text().splitlines()]
+    for row in rows:
+        row["objects"]["yellow"] = row["objects"]["blue"]
+    extra = tmp_path / "extra.jsonl"
+    extra.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    r = run(str(extra), "--scene", SCENE)
+    assert r.exit_code == 2
+    assert "extra.jsonl" in r.output and "'yellow' that the scene lacks" in r.output
+    wide = tmp_path / "wide.yaml"
+    wide.write_text(Path(SCENE).read_text().replace("radius: 0.08}", "radius: 0.12}"))
+    for src in ("video", "trace"):
+        r = run(str(recording_red_first), "--scene", str(wide), "--from", src)
+        assert r.exit_code == 2, r.output
+        assert "another scene" in r.output and "regions" in r.output

@@ -30,7 +30,8 @@ def perceive(recording: str, scene_path: str, source: str, min_rest: float,
     RECORDING is a directory written by 'petrictl record', a video file, or a trace
     .jsonl. Between the rests the motions are listed with the objects whose state
     changed. Frames in which an object is not visible are reported. A file that is
-    missing or cannot be read exits 2.
+    missing or cannot be read, a trace with an object the scene lacks, or a recording
+    whose metadata shows another scene (objects, regions; the camera for video) exits 2.
 
     \b
     Examples:

@@ -833,6 +833,14 @@ def perceive_recording(path: str | Any, scene: Scene, *, source: str = "video",
     if rec.video is None and rec.trace is not None and source == "video" and \
             rec.path == rec.trace:
         source = "trace"  # a bare trace file: there is nothing else to read
+    if rec.meta is not None:
+        # a recording of another scene (objects, regions; the camera for video) would be
+        # perceived wrongly without a word: refuse it, as learning does
+        from pathlib import Path
+
+        from petrictl.learn.induction import RecordingRef, check_same_scene
+
+        check_same_scene([RecordingRef(str(path), Path(rec.path), source, rec.meta)], scene)
     if source == "trace":
         if rec.trace is None:
             raise InputError("this recording has no trace.jsonl (use --from video)",
@@ -842,6 +850,11 @@ def perceive_recording(path: str | Any, scene: Scene, *, source: str = "video",
         positions = {n: trace.positions[n] for n in scene.object_names
                      if n in trace.positions}
         missing = [n for n in scene.object_names if n not in trace.positions]
+        extra = [n for n in trace.positions if n not in scene.object_names]
+        if extra:
+            raise InputError(f"the trace shows object {extra[0]!r} that the scene lacks "
+                             f"(scene objects: {', '.join(scene.object_names)})",
+                             source=rec.trace)
         if missing:
             raise InputError(f"the trace has no poses of {', '.join(missing)} (is it a "
                              f"recording of this scene?)", source=rec.trace)
