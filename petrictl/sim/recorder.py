@@ -98,6 +98,15 @@ def estimate_frames(scene: Scene, script: DemoScript) -> int:
     return int(scene.camera.fps * (REST_SECONDS + per_move * len(script.moves)))
 
 
+def _fsync_file(path: Path) -> None:
+    """Flush a finished file to disk, so that the rename that publishes it is durable."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
 def _r(values: Any, nd: int = 6) -> list[float]:
     return [round(float(v), nd) for v in values]
 
@@ -180,6 +189,7 @@ def record(scene: Scene, script: DemoScript, out_dir: str | os.PathLike[str], *,
                 "time_step": scene.time_step, "hand_visible": False, "moves": moves,
                 "versions": library_versions(),
                 "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")}
+        _fsync_file(tmp_video)  # OpenCV's writer closes the file without an fsync
         with contextlib.suppress(FileNotFoundError):
             (out / "meta.json").unlink()  # the old recording is no longer whole
         os.replace(tmp_video, out / "video.mp4")
