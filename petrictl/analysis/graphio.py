@@ -49,6 +49,7 @@ def write_graph(ss: StateSpace, path: str | os.PathLike[str]) -> None:
 
 
 def _label(ss: StateSpace, i: int) -> str:
+    """State ``i``'s marking as ``p1,p2=2``, with the net's name for it when it has one."""
     m = ss.marking(i)
     text = format_marking(ss.net, m)
     name = ss.net.marking_name(m)
@@ -56,6 +57,7 @@ def _label(ss: StateSpace, i: int) -> str:
 
 
 def _write_json(ss: StateSpace, path: str | os.PathLike[str]) -> None:
+    """JSON: the net, places, transitions, completeness, then states and edges, streamed."""
     net = ss.net
     tids = net.transition_ids
     with atomic_writer(path) as fh:
@@ -75,6 +77,7 @@ def _write_json(ss: StateSpace, path: str | os.PathLike[str]) -> None:
 
 
 def _write_graphml(ss: StateSpace, path: str | os.PathLike[str]) -> None:
+    """GraphML: nodes ``s<i>`` with a marking label, edges with the transition id."""
     tids = ss.net.transition_ids
     with atomic_writer(path) as fh:
         fh.write('<?xml version="1.0" encoding="UTF-8"?>\n'
@@ -94,10 +97,12 @@ def _write_graphml(ss: StateSpace, path: str | os.PathLike[str]) -> None:
 
 
 def _dot_str(text: str) -> str:
+    """``text`` as a quoted DOT string."""
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
 def _write_dot(ss: StateSpace, path: str | os.PathLike[str]) -> None:
+    """DOT for Graphviz: one box per marking, edges labelled by transition."""
     tids = ss.net.transition_ids
     with atomic_writer(path) as fh:
         fh.write(f"digraph {_dot_str(ss.net.name + ' reachability')} {{\n"
@@ -111,6 +116,7 @@ def _write_dot(ss: StateSpace, path: str | os.PathLike[str]) -> None:
 
 
 def _draw(ss: StateSpace, path: str | os.PathLike[str]) -> None:
+    """An SVG/PNG picture through :func:`petrictl.draw.draw_graph` (small graphs only)."""
     if ss.n_states() > MAX_DRAWN_STATES:
         raise InputError(f"the graph has {ss.n_states()} states, too many to draw "
                          f"(limit {MAX_DRAWN_STATES}); write .json, .graphml or .dot instead",

@@ -201,6 +201,7 @@ def liveness(ss: StateSpace) -> Liveness:
 
 
 def _require_complete(ss: StateSpace) -> None:
+    """Raise BudgetExceeded (exit 3, with what was explored) when ``ss`` was cut short."""
     if not ss.complete:
         raise BudgetExceeded(
             f"state space incomplete ({ss.cut}): explored {ss.n_states()} markings and "

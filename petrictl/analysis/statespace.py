@@ -192,6 +192,7 @@ def tree_path(net: Net, parent: Any, parent_tr: Any, i: int) -> list[str]:
 
 
 def _bits_for(v: int) -> int:
+    """Bits a field needs to hold ``v`` (at least one)."""
     return max(1, int(v).bit_length())
 
 
@@ -390,6 +391,8 @@ class StateSpace:
 
 # ----- exploration ---------------------------------------------------------------------------
 def _initial(net: Net, m0: Any) -> np.ndarray:
+    """The start marking as an ``int64`` vector: the net's initial one, a ``{place: n}``
+    dict or a vector; InputError when it has the wrong size or negative counts."""
     if m0 is None:
         vec = net.initial
     elif isinstance(m0, dict):
@@ -461,6 +464,7 @@ class _Grow:
         self.ptr = np.full(self.cap, -1, dtype=np.int32)
 
     def reserve(self, n: int) -> None:
+        """Make room for ``n`` states, doubling the capacity (amortised O(1) a state)."""
         if n <= self.cap:
             return
         cap = max(n, 2 * self.cap)
@@ -474,6 +478,62 @@ class _Grow:
         ptr = np.empty(cap, dtype=np.int32)
         ptr[: self.cap] = self.ptr
         self.m, self.keys, self.parent, self.ptr, self.cap = m, keys, parent, ptr, cap
+
+    def repack(self, pk: _Packing, n: int) -> _KeySet:
+        """Re-key the first ``n`` states with the packing ``pk`` (wider fields) and return
+        the new visited set."""
+        if np.dtype(pk.dtype()).itemsize > self.m.dtype.itemsize:
+            self.m = self.m.astype(pk.dtype())
+        newkeys = pk.pack(self.m[:, :n].astype(np.int64))
+        self.keys = np.zeros((pk.k, self.cap), dtype=np.uint64)
+        self.keys[:, :n] = newkeys
+        flat = _flat(newkeys)
+        order = np.argsort(flat)
+        return _KeySet(flat[order], order.astype(np.int64))
+
+
+def _initial_fields(net: Net, vec0: np.ndarray, use: np.ndarray
+                    ) -> tuple[np.ndarray, bool, str]:
+    """``(bits, proven, method)``: the bit field per place to start with, whether the net is
+    already known to be bounded, and how.
+
+    Token conservation proves it for free. When the fields it gives are too wide for one
+    word, the LP may give tighter ones. With no cheap proof, the fields start just above
+    M0's counts and grow on demand; small state spaces are then explored without an LP
+    (the finite graph is the proof, the covering check catches unbounded nets, and
+    SciPy's LP import alone costs ~0.4 s of CPU), and :func:`explore` runs it later.
+    """
+    n_p = net.n_places
+    ub = _conservative_bounds(net, vec0, use)
+    method = _METHOD_CONSERVATION
+    if ub is not None and sum(_bits_for(v) for v in ub) > 64:
+        lp = place_bounds_lp(net, vec0, use)
+        ub = np.where(lp >= 0, np.minimum(lp, ub), ub)
+    elif ub is None:
+        ub = np.full(n_p, -1, dtype=np.int64)
+        method = _METHOD_FINITE
+    bits = np.array([_bits_for(ub[p]) if ub[p] >= 0 else _bits_for(vec0[p]) + 2
+                     for p in range(n_p)], dtype=np.int64)
+    return bits, bool(np.all(ub >= 0)), method
+
+
+def _successor_maxima(frontier: np.ndarray, gains: list[list[tuple[int, int]]],
+                      presets: list[list[tuple[int, int]]], maxval: np.ndarray) -> np.ndarray:
+    """Per place, the most tokens a successor of the frontier ``(P, F)`` may hold, where it
+    matters: exact for the places some enabled firing could push past ``maxval``, the
+    frontier's maximum elsewhere (enough to tell whether a field must grow)."""
+    n_p = frontier.shape[0]
+    cmax = frontier.max(axis=1).astype(np.int64) if n_p else np.zeros(0, dtype=np.int64)
+    need = cmax.copy()
+    for j in range(len(gains)):
+        for p, c in gains[j]:
+            if cmax[p] + c > maxval[p]:
+                en = np.ones(frontier.shape[1], dtype=bool)
+                for q, w in presets[j]:
+                    en &= frontier[q] >= w
+                if en.any():
+                    need[p] = max(need[p], int(frontier[p][en].max()) + c)
+    return need
 
 
 def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
@@ -509,23 +569,8 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
     presets = [[(int(p), int(pre[t, p])) for p in np.flatnonzero(pre[t])] for t in tids]
     gains = [[(int(p), int(inc[t, p])) for p in np.flatnonzero(inc[t] > 0)] for t in tids]
 
-    ub = _conservative_bounds(net, vec0, use)
-    method = _METHOD_CONSERVATION
-    lp_pending = False
-    if ub is not None and sum(_bits_for(v) for v in ub) > 64:
-        # bounded, but the packing is wide: the LP may give tighter fields (fewer words)
-        lp = place_bounds_lp(net, vec0, use)
-        ub = np.where(lp >= 0, np.minimum(lp, ub), ub)
-    elif ub is None:
-        # No cheap proof. Small state spaces are explored without one (the covering check
-        # below decides boundedness, and SciPy's LP import alone costs ~0.4 s of CPU);
-        # the LP runs once the exploration is large enough for it to pay off.
-        ub = np.full(n_p, -1, dtype=np.int64)
-        method = _METHOD_FINITE
-        lp_pending = n_p > 0
-    proven = bool(np.all(ub >= 0))
-    bits = np.array([_bits_for(ub[p]) if ub[p] >= 0 else _bits_for(vec0[p]) + 2
-                     for p in range(n_p)], dtype=np.int64)
+    bits, proven, method = _initial_fields(net, vec0, use)
+    lp_pending = not proven and n_p > 0
     pk = _Packing(bits)
 
     st = _Grow(n_p, pk.k, pk.dtype())
@@ -563,33 +608,15 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
         fkeys = st.keys[:, lo:hi]
 
         # Overflow: would some successor exceed its bit field? Then widen and repack.
-        cmax = (frontier.max(axis=1).astype(np.int64) if n_p
-                else np.zeros(0, dtype=np.int64))
-        need = cmax.copy()
-        for j in range(len(tids)):
-            for p, c in gains[j]:
-                if cmax[p] + c > pk.maxval_i[p]:
-                    en = np.ones(hi - lo, dtype=bool)
-                    for q, w in presets[j]:
-                        en &= frontier[q] >= w
-                    if en.any():
-                        need[p] = max(need[p], int(frontier[p][en].max()) + c)
+        need = _successor_maxima(frontier, gains, presets, pk.maxval_i)
         if np.any(need > pk.maxval_i):
             grow = need > pk.maxval_i
             bits = bits.copy()
             bits[grow] = np.array([_bits_for(int(v)) + 1 for v in need[grow]])
             pk = _Packing(bits)
             deltas = np.stack([pk.delta(inc[t]) for t in tids], axis=1)
-            if np.dtype(pk.dtype()).itemsize > st.m.dtype.itemsize:
-                st.m = st.m.astype(pk.dtype())
+            visited = st.repack(pk, n_states)
             frontier = st.m[:, lo:hi]
-            cols = st.m[:, :n_states].astype(np.int64)
-            newkeys = pk.pack(cols)
-            st.keys = np.zeros((pk.k, st.cap), dtype=np.uint64)
-            st.keys[:, :n_states] = newkeys
-            flat = _flat(newkeys)
-            order = np.argsort(flat)
-            visited = _KeySet(flat[order], order.astype(np.int64))
             fkeys = st.keys[:, lo:hi]
 
         # Which transitions each frontier state enables, then every firing at once, in

@@ -65,17 +65,20 @@ def _progress() -> Callable | None:
 
 
 def _end_progress() -> None:
+    """Clear the progress line on a terminal."""
     if progress_enabled():
         sys.stderr.write("\r\x1b[K")
         sys.stderr.flush()
 
 
 def _explored(what: str, cut: str | None, states: int, edges: int | None = None) -> str:
+    """The exit-3 message: which budget stopped ``what`` and how much it had explored."""
     e = f" and {edges:,} edges" if edges is not None else ""
     return f"{what} stopped by --{cut}: explored {states:,} markings{e}; no answer"
 
 
 def _marking_text(net: Net, m: object) -> str:
+    """A marking as ``p1,p2=2``, with its stored name in brackets when it has one."""
     text = format_marking(net, m)
     name = net.marking_name(m)
     return f"{text} [{name}]" if name else text
@@ -314,6 +317,7 @@ def live(ctx: click.Context, net_path: str, from_: str | None, max_states: int |
 
 
 def _render_live(net: Net, r: object) -> None:
+    """Print the liveness verdict: levels with witnesses, deadlocks, reversibility, homes."""
     d = r.detail
     verdict = {True: "live", False: "NOT live", None: "liveness unknown"}[r.live]
     click.echo(f"{net.name}: {verdict} ({r.method})")
