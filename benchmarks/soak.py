@@ -29,6 +29,7 @@ import tempfile
 import time
 import traceback
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +40,7 @@ sys.path.insert(0, str(ROOT))
 
 from petrictl.fsutil import atomic_write  # noqa: E402
 from petrictl.io import read_net  # noqa: E402
+from petrictl.net import Net  # noqa: E402
 from petrictl.perturb import perturbations_from_data  # noqa: E402
 from petrictl.run import (  # noqa: E402
     GOAL_REACHED,
@@ -81,15 +83,31 @@ def draw_perturbations(rng: np.random.Generator, objects: Sequence[str],
     return out
 
 
+def without_pose(obs: Observation, net: Net) -> Observation:
+    """``obs`` with every ``pose`` quality dropped: what the camera can see of a cube,
+    whose yaw it does not measure (its faces repeat every quarter turn)."""
+    return observe_marking(net, {o: None if s is None else replace(s, attrs=())
+                                 for o, s in obs.states.items()})
+
+
 def classify(result: RunResult, truth: Observation) -> tuple[str, str]:
     """The episode's outcome (goal, unknown, failed) and its reason, judged against the
-    ground truth ``truth`` of the world at the end of the run."""
+    ground truth ``truth`` of the world at the end of the run.
+
+    A goal counts when ground truth covers it; when it does so only with the blocks'
+    ``pose`` qualities dropped (a block turned more than the abstraction's threshold,
+    which the camera cannot see on a cube) it still counts, and the reason says so.
+    """
     if result.verdict == GOAL_REACHED:
         goal = result.net.goal
-        if truth.marking is None or goal is None or not covers(truth.marking, goal):
-            return "failed", (f"{result.reason} (but ground truth is not at the goal: a "
-                              f"perception error)")
-        return "goal", result.reason
+        if goal is not None and truth.marking is not None and covers(truth.marking, goal):
+            return "goal", result.reason
+        plain = without_pose(truth, result.net)
+        if goal is not None and plain.marking is not None and covers(plain.marking, goal):
+            return "goal", (f"{result.reason} (ground truth: {truth.describe_unknown()}, "
+                            f"a turn the camera does not see on a cube)")
+        return "failed", (f"{result.reason} (but ground truth is not at the goal: a "
+                          f"perception error)")
     final = result.final
     if result.verdict != NEEDS_HELP or final is None or not final.unknown:
         return "failed", result.reason
@@ -157,9 +175,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"episode {k:3d}: {row['outcome']:8s} {row['seconds']:6.1f} s  "
               f"{row.get('verdict')}: {row.get('reason')}", file=sys.stderr)
     counts = {o: sum(r["outcome"] == o for r in rows) for o in ("goal", "unknown", "failed")}
+    turned = sum(r["outcome"] == "goal" and "does not see" in r["reason"] for r in rows)
     secs = np.array([r["seconds"] for r in rows]) if rows else np.zeros(1)
     ok = counts["goal"] + counts["unknown"]
     summary = {"episodes": len(rows), "seed": args.seed, "sense": args.sense, **counts,
+               "goal_with_a_turned_cube": turned,
                "ok_fraction": round(ok / max(1, len(rows)), 3),
                "seconds_per_run": {"mean": round(float(secs.mean()), 2),
                                    "median": round(float(np.median(secs)), 2),
@@ -173,7 +193,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"episodes {summary['episodes']}: reached the goal {counts['goal']}, "
               f"needs help on a genuinely unknown state {counts['unknown']}, "
               f"failed otherwise {counts['failed']} "
-              f"({100 * summary['ok_fraction']:.0f}% goal or genuine unknown)")
+              f"({100 * summary['ok_fraction']:.0f}% goal or genuine unknown); "
+              f"{turned} of the goals with a cube turned past the abstraction's threshold, "
+              f"which the camera does not see")
         s = summary["seconds_per_run"]
         print(f"seconds per run: mean {s['mean']}, median {s['median']}, max {s['max']}; "
               f"total {summary['total_seconds']} s; logs in {out}")

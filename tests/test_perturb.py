@@ -236,6 +236,11 @@ def test_the_soak_counts_an_unknown_only_when_ground_truth_agrees():
     # the camera saw the goal, the world is elsewhere: not a success
     outcome, reason = soak.classify(result(GOAL_REACHED, done), known)
     assert outcome == "failed" and "ground truth is not at the goal" in reason
+    # the goal with a cube turned (which the camera does not measure): a goal, said so
+    turned = observe_marking(net, {**done.states, "blue": ObjectState(
+        "blue", "CL", (), ("green",), (("pose", "turned"),))})
+    outcome, reason = soak.classify(result(GOAL_REACHED, done), turned)
+    assert outcome == "goal" and "blue at CL on the table under green pose=turned" in reason
     assert soak.classify(result(NEEDS_HELP, blue_off), blue_off)[0] == "unknown"
     # the camera saw an unknown state where the world is in a known marking
     outcome, reason = soak.classify(result(NEEDS_HELP, blue_off), known)
