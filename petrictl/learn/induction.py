@@ -341,30 +341,20 @@ def _read_meta(path: Path) -> dict[str, Any]:
 
 
 def _check_trace(path: Path, meta: Mapping[str, Any] | None, objects: Sequence[str]) -> None:
-    """Refuse an empty, corrupt or truncated trace, or one with objects the scene lacks."""
-    raw = read_bytes_capped(path)
-    lines = raw.decode("utf-8", errors="replace").splitlines()
-    if not any(line.strip() for line in lines):
-        raise InputError("empty trace (no frames)", source=str(path))
-    seen: set[str] = set()
-    count = 0
-    for k, line in enumerate(lines, start=1):
-        if not line.strip():
-            continue
-        try:
-            rec = json.loads(line)
-        except json.JSONDecodeError:
-            where = "truncated or corrupt" if k == len(lines) else "corrupt"
-            raise InputError(f"{where} trace record", source=str(path), line=k) from None
-        if not isinstance(rec, dict) or not isinstance(rec.get("objects"), dict):
-            raise InputError("trace record has no 'objects'", source=str(path), line=k)
-        seen.update(rec["objects"])
-        count += 1
-    missing = sorted(seen - set(objects))
+    """Refuse an empty, corrupt or truncated trace, or one with objects the scene lacks.
+
+    The trace is parsed by :func:`petrictl.learn.recording.read_trace`, the reader that
+    perception uses, so both accept and refuse the same files with the same messages.
+    """
+    from petrictl.learn.recording import read_trace
+
+    trace = read_trace(path)
+    missing = sorted(set(trace.positions) - set(objects))
     if missing:
         raise InputError(f"the trace shows object {missing[0]!r} that the scene lacks "
                          f"(scene objects: {', '.join(objects)})", source=str(path))
     frames = meta.get("frames") if meta else None
+    count = len(trace.times)
     if isinstance(frames, int) and count < frames:
         raise InputError(f"truncated trace: {count} frames, the metadata says {frames}",
                          source=str(path))

@@ -118,7 +118,7 @@ def read_trace(path: str | os.PathLike[str]) -> Trace:
         raise InputError("not a text trace file (invalid UTF-8)", source=source) from None
     lines = text.splitlines()
     if not any(line.strip() for line in lines):
-        raise InputError("the trace is empty", source=source)
+        raise InputError("empty trace (no frames)", source=source)
     truncated = not text.endswith("\n")
     rows: list[tuple[int, dict]] = []
     for k, line in enumerate(lines, start=1):
