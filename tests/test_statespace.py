@@ -370,6 +370,12 @@ def test_engine_matches_reference(net: Net) -> None:
     if v["deadlocks"]:
         end = net.fire_sequence(net.initial, lv.deadlock_witness)[-1]
         assert not net.enabled(end)
+        # a shortest one: as long as the reference BFS depth of the nearest deadlock
+
+        def depth(i: int) -> int:
+            return 0 if ref["parent"][i] < 0 else 1 + depth(ref["parent"][i])
+
+        assert len(lv.deadlock_witness) == min(depth(d) for d in v["deadlocks"])
     for t, seq in lv.not_live_witness.items():  # from there t never fires again
         start = ss.index_of(net.fire_sequence(net.initial, seq)[-1])
         ti = net.transition_index[t]

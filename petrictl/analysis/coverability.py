@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from petrictl.analysis.statespace import Progress, _initial, tree_path
-from petrictl.errors import NotEnabled
+from petrictl.errors import InputError, NotEnabled
 from petrictl.net import Net
 
 __all__ = ["OMEGA", "CoverabilityGraph", "coverability", "omega_places", "pump_witnesses",
@@ -137,6 +137,9 @@ def coverability(net: Net, m0: Any = None, *, max_nodes: int | None = None,
     t0 = time.perf_counter()
     last_report, pops = t0, 0
     vec0 = _initial(net, m0)
+    if np.any(vec0 >= OMEGA // 2):
+        raise InputError(f"a place holds {int(vec0.max()):,} tokens, too many for the "
+                         f"coverability graph (at most {OMEGA // 2 - 1:,})")
     pre = net.pre.astype(np.int64)
     inc = net.incidence.astype(np.int64)
     nodes: list[np.ndarray] = [vec0.copy()]
