@@ -56,7 +56,8 @@ from typing import Any
 
 import numpy as np
 
-from petrictl.errors import BudgetExceeded, InputError, Violated
+from petrictl.analysis.statespace import StateSpace, Unbounded, explore
+from petrictl.errors import BudgetExceeded, InputError
 from petrictl.net import Net, format_marking
 
 __all__ = [
@@ -144,10 +145,9 @@ class SoundnessReport:
 
 # ----- the state space ------------------------------------------------------------------------
 def _explore(net: Net, m0: np.ndarray, max_states: int | None, timeout: float | None,
-             progress: Callable[[Any], None] | None = None) -> Any:
-    """Explore with the engine; an incomplete graph is a BudgetExceeded (exit 3)."""
-    from petrictl.analysis.statespace import explore
-
+             progress: Callable[[Any], None] | None = None) -> StateSpace:
+    """Explore with the engine; an incomplete graph is a BudgetExceeded (exit 3), an
+    unbounded net the engine's :class:`Unbounded` error (with its witness)."""
     ss = explore(net, m0, max_states=max_states, timeout=timeout, progress=progress)
     if not ss.complete:
         raise BudgetExceeded(
@@ -157,23 +157,12 @@ def _explore(net: Net, m0: np.ndarray, max_states: int | None, timeout: float | 
     return ss
 
 
-def _unbounded_info(exc: Violated) -> tuple[list[str], list[str], dict[str, int]] | None:
-    """(places, witness, marking) of the engine's Unbounded error, None for other errors."""
-    places = getattr(exc, "places", None)
-    if places is None:
-        return None
-    marking = getattr(exc, "marking", None) or {}
-    if not isinstance(marking, dict):
-        marking = {}
-    return list(places), list(getattr(exc, "witness", []) or []), marking
-
-
-def _pump(exc: Exception, witness: list[str]) -> str:
+def _pump(exc: Unbounded) -> str:
     """How to grow the places: repeat the witness from ``pump_from`` on."""
-    start = getattr(exc, "pump_from", None)
-    if start is None or not 0 <= int(start) < len(witness):
+    start, witness = exc.pump_from, exc.witness
+    if not 0 <= start < len(witness):
         return "repeat the end of the witness"
-    return f"repeat {' '.join(witness[int(start):])} after the witness"
+    return f"repeat {' '.join(witness[start:])} after the witness"
 
 
 def _remaining(deadline: float | None) -> float | None:
@@ -199,7 +188,7 @@ def _targets(markings: np.ndarray, goal: np.ndarray, exact: bool) -> np.ndarray:
     return _covers(markings, goal)
 
 
-def option_to_complete(ss: Any, goal: np.ndarray, choosable: np.ndarray, *,
+def option_to_complete(ss: StateSpace, goal: np.ndarray, choosable: np.ndarray, *,
                        exact: bool = False) -> np.ndarray:
     """Boolean per state: can a marking covering ``goal`` be reached along choosable edges?
 
@@ -232,7 +221,7 @@ class _Liveness:
     not_live_witness: dict[str, list[str]]  # to a marking from which t never fires again
 
 
-def liveness_levels(ss: Any) -> dict[str, str]:
+def liveness_levels(ss: StateSpace) -> dict[str, str]:
     """Murata's liveness level of every transition (``L0``, ``L1``, ``L3``, ``L4``), as
     :func:`petrictl.analysis.properties.liveness` computes them on the graph."""
     from petrictl.analysis.properties import liveness
@@ -240,7 +229,7 @@ def liveness_levels(ss: Any) -> dict[str, str]:
     return dict(liveness(ss).levels)
 
 
-def _liveness(ss: Any) -> _Liveness:
+def _liveness(ss: StateSpace) -> _Liveness:
     """Levels with witnesses: the first firing of each transition, and where it dies."""
     from petrictl.analysis.properties import liveness
 
@@ -272,24 +261,21 @@ def _goal_of(net: Net, goal: np.ndarray | None) -> tuple[np.ndarray, bool]:
     return net.goal, False
 
 
-def _unbounded_report(report: SoundnessReport, rule: str, what: str, exc: Violated,
+def _unbounded_report(report: SoundnessReport, rule: str, what: str, exc: Unbounded,
                       t0: float) -> SoundnessReport:
-    """Fill ``report`` for an unbounded net (the engine's Unbounded error), or re-raise."""
-    info = _unbounded_info(exc)
-    if info is None:
-        raise exc
-    places, witness, marking = info
+    """Fill ``report`` for an unbounded net: ``rule`` violated with the engine's witness,
+    the other rules left unknown."""
     report.method = "coverability (Karp-Miller)"
     report.rules[rule] = "violated"
     report.violations.append(Violation(
-        rule, f"{what} is unbounded: {', '.join(places)} can grow without limit "
-              f"({_pump(exc, witness)}); the other rules are not decided", witness, marking))
+        rule, f"{what} is unbounded: {', '.join(exc.places)} can grow without limit "
+              f"({_pump(exc)}); the other rules are not decided", exc.witness, exc.marking))
     report.seconds = time.monotonic() - t0
     return report
 
 
 # ----- task soundness ---------------------------------------------------------------------------
-def _rule_completion(net: Net, ss: Any, goal: np.ndarray, cyclic: bool) -> list[Violation]:
+def _rule_completion(net: Net, ss: StateSpace, goal: np.ndarray, cyclic: bool) -> list[Violation]:
     """Option to complete (or, cyclic, reversibility) along choosable transitions."""
     rule = "reversible" if cyclic else "option_to_complete"
     stuck = np.flatnonzero(~option_to_complete(ss, goal, net.choosable, exact=cyclic))
@@ -305,7 +291,7 @@ def _rule_completion(net: Net, ss: Any, goal: np.ndarray, cyclic: bool) -> list[
         ss.path_to(first), net.marking_dict(ss.marking(first)))]
 
 
-def _rule_dead(net: Net, ss: Any, rule: str, label: str) -> list[Violation]:
+def _rule_dead(net: Net, ss: StateSpace, rule: str, label: str) -> list[Violation]:
     """A violation for every transition that labels no edge of the graph."""
     fired = np.zeros(net.n_transitions, dtype=bool)
     fired[ss.tr] = True
@@ -316,7 +302,7 @@ def _rule_dead(net: Net, ss: Any, rule: str, label: str) -> list[Violation]:
         for t in np.flatnonzero(~fired)]
 
 
-def _rule_deadlocks(net: Net, ss: Any, deadlocks: np.ndarray, goal: np.ndarray,
+def _rule_deadlocks(net: Net, ss: StateSpace, deadlocks: np.ndarray, goal: np.ndarray,
                     cyclic: bool) -> list[Violation]:
     """The first deadlock that does not cover the goal (cyclic: the first deadlock)."""
     bad = deadlocks if cyclic or not len(deadlocks) \
@@ -366,7 +352,7 @@ def task_soundness(net: Net, goal: np.ndarray | None = None, *, max_states: int 
                              cyclic=cyclic)
     try:
         ss = _explore(net, net.initial, max_states, timeout, progress)
-    except Violated as exc:
+    except Unbounded as exc:
         return _unbounded_report(report, "bounded", "the net", exc, t0)
     report.rules["bounded"] = "ok"
     report.states, report.edges = ss.n_states(), ss.n_edges()
@@ -408,7 +394,7 @@ def _check_extension(extended: Net, base: Net) -> None:
                          f"{base.name!r}: " + "; ".join(problems))
 
 
-def _at(net: Net, ss: Any, i: int) -> tuple[list[str], dict[str, int]]:
+def _at(net: Net, ss: StateSpace, i: int) -> tuple[list[str], dict[str, int]]:
     """Witness and marking of state ``i`` of ``ss``."""
     return ss.path_to(int(i)), net.marking_dict(ss.marking(int(i)))
 
@@ -418,7 +404,7 @@ def _after(net: Net, witness: list[str]) -> dict[str, int]:
     return net.marking_dict(net.fire_sequence(net.initial, witness)[-1])
 
 
-def _rule_bounds_kept(net: Net, base: Net, ss: Any, ss_base: Any) -> list[Violation]:
+def _rule_bounds_kept(net: Net, base: Net, ss: StateSpace, ss_base: StateSpace) -> list[Violation]:
     """Rule 1: every place of the base net keeps its bound."""
     pi = np.array([net.place_index[p] for p in base.place_ids], dtype=np.int64)
     bound_base = ss_base.markings.max(axis=0) if ss_base.n_states() else np.zeros(0)
@@ -465,7 +451,7 @@ def _rule_new_fire(net: Net, new_ts: list[str], live: _Liveness) -> list[Violati
             for tid in new_ts if live.levels[tid] == "L0"]
 
 
-def _rule_completion_ext(net: Net, base: Net, ss: Any, goal: np.ndarray,
+def _rule_completion_ext(net: Net, base: Net, ss: StateSpace, goal: np.ndarray,
                          cyclic: bool) -> list[Violation]:
     """Rule 4: option to complete (cyclic: M0 reachable) from every reachable marking."""
     stuck = np.flatnonzero(~option_to_complete(ss, goal, net.choosable, exact=cyclic))
@@ -484,7 +470,7 @@ def _rule_completion_ext(net: Net, base: Net, ss: Any, goal: np.ndarray,
         f"({len(stuck)} of {ss.n_states()} reachable markings are stuck like this)", w, m)]
 
 
-def _rule_invariants_kept(net: Net, base: Net, ss: Any
+def _rule_invariants_kept(net: Net, base: Net, ss: StateSpace
                           ) -> tuple[list[Violation], dict[str, Any], bool]:
     """Rule 5: the place invariants (for task nets, each object's one-token law) extend.
 
@@ -556,15 +542,12 @@ def recovery_check(extended: Net, base: Net, *, goal: np.ndarray | None = None,
                              rules=dict.fromkeys(RECOVERY_RULES, "unknown"))
     try:
         ss_base = _explore(base, base.initial, max_states, _remaining(deadline), progress)
-    except Violated as exc:
-        info = _unbounded_info(exc)
-        if info is None:
-            raise
-        raise InputError(f"base net {base.name!r} is unbounded ({', '.join(info[0])} grow); "
+    except Unbounded as exc:
+        raise InputError(f"base net {base.name!r} is unbounded ({', '.join(exc.places)} grow); "
                          f"the recovery check compares against a bounded net") from None
     try:
         ss = _explore(extended, extended.initial, max_states, _remaining(deadline), progress)
-    except Violated as exc:
+    except Unbounded as exc:
         return _unbounded_report(report, "bounds_kept", "the extended net", exc, t0)
     report.states, report.edges = ss.n_states(), ss.n_edges()
     net = extended
