@@ -197,13 +197,14 @@ def _bits_for(v: int) -> int:
 
 
 # ----- structural bounds ---------------------------------------------------------------------
-def place_bounds_lp(net: Net, m0: np.ndarray, transitions: np.ndarray | None = None
-                    ) -> np.ndarray:
+def place_bounds_lp(net: Net, m0: np.ndarray, transitions: np.ndarray | None = None,
+                    *, deadline: float | None = None) -> np.ndarray:
     """Upper bounds on each place's tokens from the state equation, ``-1`` where none exists.
 
     For place ``p`` it solves ``max m0[p] + C[:, p] x`` subject to ``m0 + C^T x >= 0`` and
     ``x >= 0`` (a relaxation of reachability, so the bound is safe but may be loose). A
-    place that no transition fills keeps ``m0[p]`` without an LP.
+    place that no transition fills keeps ``m0[p]`` without an LP. Past ``deadline`` (a
+    :func:`time.perf_counter` value) the remaining places get ``-1``: no proof.
     """
     c = net.incidence.astype(float)
     if transitions is not None:
@@ -220,6 +221,9 @@ def place_bounds_lp(net: Net, m0: np.ndarray, transitions: np.ndarray | None = N
     a_ub = -c.T
     b_ub = np.asarray(m0, dtype=float)
     for p in gains:
+        if deadline is not None and time.perf_counter() > deadline:
+            out[p] = -1
+            continue
         try:
             res = linprog(-c[:, p], A_ub=a_ub, b_ub=b_ub, bounds=(0, None), method="highs")
         except (ValueError, RuntimeError):  # pragma: no cover - solver trouble: no proof
@@ -600,7 +604,8 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
             break
         if lp_pending and (n_states > LP_AFTER_STATES or len(level_starts) > LP_AFTER_LEVELS):
             lp_pending = False
-            if np.all(place_bounds_lp(net, vec0, use) >= 0):
+            deadline = None if timeout is None else t_start + timeout
+            if np.all(place_bounds_lp(net, vec0, use, deadline=deadline) >= 0):
                 # bounded: the covering check is no longer needed; the fields keep growing
                 # on demand (the overflow check below), up to the proven bounds
                 proven, method = True, _METHOD_LP
