@@ -198,3 +198,29 @@ def test_check_explicit_goal_still_wins() -> None:
                                   "no_deadlock_but_goal"}
     code, out, _ = run("check", BLOCKS3, "--json")
     assert json.loads(out)["cyclic"] is False
+
+
+def test_check_against_cyclic_base(tmp_path: Path) -> None:
+    """No goal in either net: rule 4 asks that the initial marking stay reachable."""
+    base = tmp_path / "base.yaml"
+    base.write_text("petrictl: 1\nplaces:\n  a: {tokens: 1}\n  b: {}\ntransitions:\n"
+                    "  go: {in: [a], out: [b]}\n  back: {in: [b], out: [a]}\n")
+    good = tmp_path / "good.yaml"
+    good.write_text(base.read_text() + "  slip: {kind: outcome, outcome_of: go, in: [a], "
+                    "out: [c]}\n  fix: {kind: recovery, in: [c], out: [a]}\n")
+    good.write_text(good.read_text().replace("  b: {}\n", "  b: {}\n  c: {}\n"))
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(good.read_text().replace("fix: {kind: recovery, in: [c], out: [a]}",
+                                            "fix: {kind: recovery, in: [c], out: [d]}")
+                   .replace("  c: {}\n", "  c: {}\n  d: {}\n"))
+    code, out, _ = run("check", str(good), "--against", str(base))
+    assert code == 0, out
+    assert "ok        4. initial marking reachable (cyclic)" in out
+    code, out, _ = run("check", str(bad), "--against", str(base), "--json")
+    data = json.loads(out)
+    assert code == 1 and data["cyclic"] is True
+    (v,) = [v for v in data["violations"] if v["rule"] == "option_to_complete"]
+    assert "initial marking is no longer reachable" in v["message"]
+    # after the slip, the fix leads to d, a dead end: c is the first stuck marking found
+    assert v["marking"] == {"c": 1} and v["witness"] == ["slip"]
+    assert "(2 of 4 reachable markings are stuck" in v["message"]
