@@ -484,8 +484,8 @@ class _Grow:
         self.m, self.keys, self.parent, self.ptr, self.cap = m, keys, parent, ptr, cap
 
     def repack(self, pk: _Packing, n: int) -> _KeySet:
-        """Re-key the first ``n`` states with the packing ``pk`` (wider fields) and return
-        the new visited set."""
+        """Re-key the first ``n`` states with the packing ``pk`` (whose fields hold every
+        one of them) and return the new visited set."""
         if np.dtype(pk.dtype()).itemsize > self.m.dtype.itemsize:
             self.m = self.m.astype(pk.dtype())
         newkeys = pk.pack(self.m[:, :n].astype(np.int64))
@@ -605,10 +605,15 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
         if lp_pending and (n_states > LP_AFTER_STATES or len(level_starts) > LP_AFTER_LEVELS):
             lp_pending = False
             deadline = None if timeout is None else t_start + timeout
-            if np.all(place_bounds_lp(net, vec0, use, deadline=deadline) >= 0):
-                # bounded: the covering check is no longer needed; the fields keep growing
-                # on demand (the overflow check below), up to the proven bounds
+            lp = place_bounds_lp(net, vec0, use, deadline=deadline)
+            if np.all(lp >= 0):
+                # bounded: the covering check is no longer needed, and the fields shrink
+                # to the proven bounds (every state so far fits them): fewer key words
                 proven, method = True, _METHOD_LP
+                bits = np.array([_bits_for(v) for v in lp], dtype=np.int64)
+                pk = _Packing(bits)
+                deltas = np.stack([pk.delta(inc[t]) for t in tids], axis=1)
+                visited = st.repack(pk, n_states)
         frontier = st.m[:, lo:hi]  # (P, F), a view
         fkeys = st.keys[:, lo:hi]
 
