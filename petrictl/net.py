@@ -47,6 +47,8 @@ __all__ = [
 
 TRANSITION_KINDS = ("action", "recovery", "outcome")
 CHOOSABLE_KINDS = ("action", "recovery")
+#: Largest arc weight or token count a net may hold: the matrices are int64.
+MAX_COUNT = 2**62
 
 def _names(value: Any) -> tuple[str, ...]:
     """Normalise a support list (``on``/``under``) to a sorted tuple of object names."""
@@ -538,6 +540,10 @@ class NetBuilder:
                 problems.append(f"arc {arc.source}->{arc.target}: weight {weight} "
                                 f"is not positive{w}")
                 continue
+            if weight > MAX_COUNT:
+                problems.append(f"arc {arc.source}->{arc.target}: weight {weight} is over "
+                                f"the limit of 2**62{w}")
+                continue
             s_p, s_t = arc.source in pidx, arc.source in tidx
             d_p, d_t = arc.target in pidx, arc.target in tidx
             if not (s_p or s_t):
@@ -576,6 +582,10 @@ class NetBuilder:
                     bad = True
                 elif count < 0:
                     problems.append(f"marking {mname}: negative tokens ({count}) on {p}{w}")
+                    bad = True
+                elif count > MAX_COUNT:
+                    problems.append(f"marking {mname}: {count} tokens on {p} is over the "
+                                    f"limit of 2**62{w}")
                     bad = True
                 else:
                     vec[pidx[p]] = count
@@ -654,6 +664,9 @@ def parse_marking_spec(text: str) -> dict[str, int] | str:
         n = 1 if count is None else int(count)
         if n < 0:
             raise InputError(f"negative tokens in marking term {term.strip()!r}")
+        if n > MAX_COUNT:
+            raise InputError(f"too many tokens in marking term {term.strip()!r} (the limit "
+                             f"is 2**62)")
         out[place] = out.get(place, 0) + n
     return out
 

@@ -95,6 +95,8 @@ def _builder() -> NetBuilder:
     (lambda b: b.set_marking("goal", {"zz": 1}), "marking goal: unknown place 'zz'"),
     (lambda b: b.add_place("c", tokens=-3), "negative tokens (-3) on c"),
     (lambda b: b.add_place("c", tokens="x"), "tokens 'x' on c is not an integer"),
+    (lambda b: b.add_arc("a", "t", 2**70), f"weight {2**70} is over the limit of 2**62"),
+    (lambda b: b.set_marking("goal", {"a": 10**30}), "tokens on a is over the limit of 2**62"),
     (lambda b: (b.add_transition("f", kind="outcome", outcome_of="t"), b.add_arc("b", "f")),
      "transition f: its preset differs from that of t"),
     (lambda b: b.add_transition("f", kind="outcome"), "an outcome needs 'outcome_of'"),
@@ -160,6 +162,7 @@ def test_marking_syntax() -> None:
     ("nosuch", "no stored marking is named 'nosuch'"),
     ("p1=x", "bad marking term 'p1=x'"),
     ("p1=-1", "negative tokens in marking term 'p1=-1'"),
+    (f"p1={10**30}", "too many tokens in marking term"),
 ])
 def test_bad_markings(text, words) -> None:
     with pytest.raises(InputError, match=re.escape(words)):

@@ -76,6 +76,8 @@ def bad(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
     (d / "scene-list.yaml").write_text("- 1\n- 2\n", encoding="utf-8")
     (d / "badarc.yaml").write_text("petrictl: 1\nplaces:\n  a: {}\ntransitions:\n"
                                    "  t: {in: [a], out: [zz]}\n", encoding="utf-8")
+    (d / "huge.yaml").write_text("petrictl: 1\nplaces:\n  a: {tokens: 1}\ntransitions:\n"
+                                 f"  t: {{in: {{a: {10**30}}}, out: []}}\n", encoding="utf-8")
     (d / "badmarking.yaml").write_text("petrictl: 1\nplaces:\n  a: {}\ntransitions:\n"
                                        "  t: {in: [a], out: []}\nmarkings:\n"
                                        "  initial: [a, qq]\n", encoding="utf-8")
@@ -112,7 +114,7 @@ class Case:
 BAD_NET_FILES = ("missing", "adir.yaml", "empty.yaml", "empty.pnml", "garbage.yaml",
                  "garbage.pnml", "net.txt", "truncated.yaml", "truncated.pnml")
 #: Files that parse but describe an invalid net: the line names the file and the element.
-INVALID_NETS = {"badarc.yaml": "zz", "badmarking.yaml": "qq"}
+INVALID_NETS = {"badarc.yaml": "zz", "badmarking.yaml": "qq", "huge.yaml": "2**62"}
 
 
 def _file_cases(command: str, before: tuple[str, ...] = (), after: tuple[str, ...] = (),
@@ -155,6 +157,8 @@ CASES += [
     Case("fire-from-unknown-name", ("fire", NET, "t1", "--from", "mu99"), names=("mu99",)),
     Case("fire-from-bad-count", ("fire", NET, "t1", "--from", "p1=x"), names=("p1=x",)),
     Case("fire-from-negative", ("fire", NET, "t1", "--from", "p1=-1"), names=("p1",)),
+    Case("fire-from-huge", ("fire", NET, "t1", "--from", f"p1={10**30}"), names=("p1",)),
+    Case("plan-cover-huge", ("plan", NET, "--cover", f"p9={10**30}"), names=("p9",)),
     Case("fire-not-enabled", ("fire", NET, "t3"), code=1, names=("t3", "p4", "p5", "p6")),
     # conversion and pictures: unwritable outputs create nothing
     Case("convert-nonexistent-dir", ("convert", NET, "-o", "/nonexistent/dir/x.svg"),
