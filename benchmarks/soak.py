@@ -141,7 +141,9 @@ def episode(k: int, seed: int, out: Path, sense: str) -> dict[str, Any]:
                              start={"seed": seed * 1000 + k, "versions": library_versions(),
                                     "options": {"soak": True, "sense": sense,
                                                 "perturbations": items}})
-            truth = observe_marking(net, world.truth())
+            # the same abstraction, hysteresis included, on the true poses
+            truth = observe_marking(net, world.truth(
+                previous=None if result.final is None else result.final.states))
         log.flush()
         outcome, reason = classify(result, truth)
         row.update(outcome=outcome, verdict=result.verdict, reason=reason,

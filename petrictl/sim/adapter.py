@@ -126,12 +126,17 @@ class SimWorld:
         self._previous = dict(states)
         return dict(states)
 
-    def truth(self) -> dict[str, ObjectState | None]:
+    def truth(self, previous: Mapping[str, ObjectState | None] | None = None
+              ) -> dict[str, ObjectState | None]:
         """The simulator's ground truth, abstracted as the robot's observations are (for
-        judging what the robot saw: a benchmark's referee, never the robot's own sense)."""
+        judging what the robot saw: a benchmark's referee, never the robot's own sense).
+
+        ``previous`` are the states to apply the abstraction's hysteresis from (a block
+        stays in its region within a small margin), as the robot's own look did.
+        """
         from petrictl.learn.perception import observe_world
 
-        return dict(observe_world(self.world, self.scene, sense="truth"))
+        return dict(observe_world(self.world, self.scene, sense="truth", previous=previous))
 
     def perform(self, transition: Transition, action: Action | None,
                 motion_model: Mapping[str, Any] | None, *,
