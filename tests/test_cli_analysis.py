@@ -31,26 +31,36 @@ def kanban_file(tmp_path: Path, n: int) -> Path:
     return path
 
 
-PUBLISHED = {1: (160, 616, 1, 4), 2: (4600, 28120, 2, 8), 3: (58400, 446400, 3, 12),
-             4: (454475, 3979850, 4, 16)}
+MCC = NETS / "mcc"
 
 
-@pytest.mark.parametrize("n", sorted(PUBLISHED))
-def test_reach_json_gives_published_kanban_figures(tmp_path: Path, n: int) -> None:
-    code, out, _ = run("reach", kanban_file(tmp_path, n), "--json")
+def published() -> dict[str, tuple[int, int, int, int]]:
+    """The rows of nets/mcc/README.md: file stem -> (markings, edges, max tokens in one
+    place, max tokens in one marking)."""
+    rows = {}
+    for line in (MCC / "README.md").read_text(encoding="utf-8").splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 5 and (MCC / f"{cells[0]}.pnml").exists():
+            rows[cells[0]] = tuple(int(c.replace(",", "")) for c in cells[1:])
+    return rows
+
+
+PUBLISHED = published()
+
+
+def test_readme_lists_every_contest_net() -> None:
+    assert sorted(PUBLISHED) == sorted(p.stem for p in MCC.glob("*.pnml"))
+
+
+# Kanban-PT-00005 (2.5 million markings, ~1 GB) is checked by benchmarks/statespace.py
+@pytest.mark.parametrize("stem", sorted(s for s in PUBLISHED if s != "Kanban-PT-00005"))
+def test_reach_json_gives_the_published_figures(stem: str) -> None:
+    code, out, _ = run("reach", MCC / f"{stem}.pnml", "--json")
     assert code == 0
     d = json.loads(out)
     assert (d["states"], d["edges"], d["max_tokens_in_place"],
-            d["max_tokens_per_marking"]) == PUBLISHED[n]
+            d["max_tokens_per_marking"]) == PUBLISHED[stem]
     assert d["deadlocks"] == 0 and d["complete"] is True and d["seconds"] >= 0
-
-
-def test_reach_json_fms2() -> None:
-    code, out, _ = run("reach", FMS2_PNML, "--json")
-    d = json.loads(out)
-    assert code == 0
-    assert (d["states"], d["edges"], d["max_tokens_in_place"], d["max_tokens_per_marking"],
-            d["deadlocks"]) == (3444, 16311, 3, 12, 0)
 
 
 def test_reach_blocks3_text_and_json() -> None:
