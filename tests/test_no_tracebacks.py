@@ -35,6 +35,8 @@ PNML = str(BLOCKS3 / "net.pnml")
 SCENE = str(BLOCKS3 / "scene.yaml")
 DEMO = str(BLOCKS3 / "demos" / "red-first.yaml")
 WORKCELL = str(ROOT / "nets" / "classic" / "workcell.yaml")
+GENERATOR = str(ROOT / "nets" / "classic" / "generator.yaml")
+KANBAN2 = str(ROOT / "nets" / "mcc" / "Kanban-PT-00002.pnml")
 
 #: Commands written by engineers still at work: a failing case there is marked xfail
 #: (strict) and listed in the report, so the lead can have it fixed. Empty when all pass.
@@ -174,6 +176,9 @@ CASES += [
          names=("/nonexistent/dir/g.json",), creates=("/nonexistent/dir/g.json",)),
     Case("reach-unknown-extension", ("reach", NET, "-o", "{dir}/g.foo"), names=("g.foo",),
          creates=("{dir}/g.foo",)),
+    Case("reach-picture-too-big", ("reach", KANBAN2, "-o", "{dir}/k2.svg"),
+         names=("k2.svg", "too many to draw"), creates=("{dir}/k2.svg",)),
+    Case("reach-unbounded", ("reach", GENERATOR), code=1, names=("unbounded", "queue")),
     Case("reach-from-unknown", ("reach", NET, "--from", "p99"), names=("p99",)),
     Case("reach-max-states-0", ("reach", NET, "--max-states", "0"), names=("--max-states",),
          usage=True),
@@ -358,6 +363,26 @@ def test_bad_input_is_one_clean_line(case: Case, bad: dict[str, str]) -> None:
     after = sorted(os.listdir(bad["dir"]))
     leftovers = [n for n in after if n not in before and n != "h"]
     assert not any(n.startswith(".") or n.endswith(".tmp") for n in leftovers), leftovers
+
+
+@pytest.mark.parametrize("args, code", [
+    (("live", GENERATOR), 3),          # unbounded: only L0 is decided, the rest unknown
+    (("bound", GENERATOR), 1),
+    (("check", GENERATOR), 1),
+    (("reach", KANBAN2, "--max-states", "10"), 3),
+    (("check", KANBAN2, "--max-states", "10"), 3),
+    (("plan", KANBAN2, "--cover", "Pout1=2", "--max-states", "5"), 3),
+    (("invariants", NET, "--max-rows", "2"), 3),
+    (("live", NET), 1),                # the paper's net ends in its goal: not live
+], ids=["live-unbounded", "bound-unbounded", "check-unbounded", "reach-budget", "check-budget",
+        "plan-budget", "invariants-budget", "live-not-live"])
+def test_documented_exit_codes(args: tuple[str, ...], code: int) -> None:
+    """Verdicts and budgets: exit 1 or 3 as documented, the reason said, no traceback."""
+    res = CliRunner().invoke(cli, list(args))
+    assert res.exception is None or isinstance(res.exception, SystemExit), repr(res.exception)
+    assert res.exit_code == code, (res.stdout, res.stderr)
+    assert "Traceback" not in res.stdout + res.stderr
+    assert res.stdout.strip() or res.stderr.strip()
 
 
 def test_every_command_has_file_cases() -> None:
