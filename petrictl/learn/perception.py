@@ -436,6 +436,21 @@ class Perceiver:
             if depth is not None:
                 depth = cv2.resize(depth, (self.width, self.height),
                                    interpolation=cv2.INTER_NEAREST)
+        blobs, visible, pix, label = self._blobs(rgb, contours)
+        supports = self._image_supports(pix, label)
+        side_ok = self._usable_sides(blobs, pix, supports, label)
+        positions, yaws = self._locate(blobs, pix, supports, side_ok, depth=depth,
+                                       moving=moving, carried=carried)
+        return FrameObservation(positions=positions, visible=visible, blobs=blobs, yaw=yaws,
+                                supports=supports)
+
+    def _blobs(self, rgb: np.ndarray, contours: bool
+               ) -> tuple[dict[str, Blob | None], dict[str, bool],
+                          dict[str, tuple[np.ndarray, np.ndarray]], np.ndarray]:
+        """Step 1-2: each object's blob (None when too small to be visible), its pixels, and
+        a label image (object index per pixel, -1 for none)."""
+        import cv2
+
         found_pixels = self.pixels(rgb)
         names = self.scene.object_names
         blobs: dict[str, Blob | None] = {}
@@ -461,7 +476,13 @@ class Perceiver:
             blobs[name] = Blob((float(us.mean()) + 0.5, float(vs.mean()) + 0.5),
                                (int(us.min()), int(vs.min()), int(us.max()) + 1,
                                 int(vs.max()) + 1), area, contour)
+        return blobs, visible, pix, label
 
+    def _image_supports(self, pix: Mapping[str, tuple[np.ndarray, np.ndarray]],
+                        label: np.ndarray) -> dict[str, tuple[str, ...]]:
+        """Image-space stacking: per visible object, the objects whose pixels lie just below
+        its bottom edge (what it is seen resting on)."""
+        names = self.scene.object_names
         # Image-space stacking: A rests on B when B's pixels lie just below A's bottom edge.
         supports: dict[str, tuple[str, ...]] = {}
         for i, name in enumerate(names):
@@ -482,7 +503,15 @@ class Perceiver:
                 if hits >= max(2, 0.15 * len(cols)):
                     found.append(other)
             supports[name] = tuple(sorted(found))
+        return supports
 
+    def _usable_sides(self, blobs: Mapping[str, Blob | None],
+                      pix: Mapping[str, tuple[np.ndarray, np.ndarray]],
+                      supports: Mapping[str, tuple[str, ...]], label: np.ndarray
+                      ) -> dict[str, np.ndarray]:
+        """Per visible object, which of its box sides (left, right, top, bottom in the image)
+        may be fitted: not at the image border and not touching a nearer object's blob."""
+        names = self.scene.object_names
         # Which box sides touch another object's blob (occluded: do not fit them).
         # Occlusion order: a block resting on another is in front of it; otherwise the
         # blob whose bottom edge is lower in the image is nearer the camera.
@@ -533,10 +562,19 @@ class Perceiver:
                 if hit.mean() > 0.25:
                     ok[k] = False
             side_ok[name] = ok
+        return side_ok
 
+    def _locate(self, blobs: Mapping[str, Blob | None],
+                pix: Mapping[str, tuple[np.ndarray, np.ndarray]],
+                supports: dict[str, tuple[str, ...]], side_ok: Mapping[str, np.ndarray], *,
+                depth: np.ndarray | None, moving: frozenset[str] | set[str],
+                carried: Mapping[str, tuple[np.ndarray, np.ndarray]] | None
+                ) -> tuple[dict[str, np.ndarray | None], dict[str, float]]:
+        """Step 3-4: fit each visible object's box, supports first (see :meth:`observe`).
+        ``supports`` is updated when a block is found standing behind its image support."""
+        names = self.scene.object_names
         positions: dict[str, np.ndarray | None] = {n: None for n in names}
         yaws: dict[str, float] = {}
-        done: set[str] = set()
         order = self._bottom_up(names, supports, pix)
         for name in order:
             blob = blobs[name]
@@ -590,9 +628,7 @@ class Perceiver:
                         yaw = 0.0
             positions[name] = centre
             yaws[name] = yaw
-            done.add(name)
-        return FrameObservation(positions=positions, visible=visible, blobs=blobs, yaw=yaws,
-                                supports=supports)
+        return positions, yaws
 
     def _collides(self, name: str, centre: np.ndarray,
                   positions: Mapping[str, np.ndarray | None]) -> bool:
