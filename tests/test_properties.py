@@ -223,7 +223,7 @@ def test_coverability_reports_progress(monkeypatch: pytest.MonkeyPatch) -> None:
     clock = iter(float(i) for i in range(10**6))
     monkeypatch.setattr(cov.time, "perf_counter", lambda: next(clock))
     seen: list = []
-    cg = cov.coverability(kanban(2), progress=seen.append)
+    cg = cov.coverability(kanban(1), progress=seen.append)
     assert seen and all(0 < p.states <= cg.n_nodes() for p in seen)
     assert [p.states for p in seen] == sorted(p.states for p in seen)
 

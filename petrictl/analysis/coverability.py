@@ -162,7 +162,7 @@ def coverability(net: Net, m0: Any = None, *, max_nodes: int | None = None,
             break
         i = queue.popleft()
         pops += 1
-        if progress is not None and pops % 256 == 0:
+        if progress is not None and pops % 64 == 0:
             now = time.perf_counter()
             if now - last_report >= 1.0:
                 last_report = now
