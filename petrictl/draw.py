@@ -93,17 +93,11 @@ class Layout:
         return len(self.layer)
 
 
-def sugiyama(n: int, edges: Sequence[tuple[int, int]], roots: Sequence[int] = ()) -> Layout:
-    """A deterministic layered ("Sugiyama") layout of a directed graph on nodes ``0..n-1``.
-
-    1. Edges into ``roots`` are turned around, so the roots start the first layer; the
-       remaining cycles are broken by turning around the back edges of a depth-first search
-       from ``roots`` (then every other node, in order). The result is acyclic.
-    2. Each node's layer is its longest path from a source in that acyclic graph, so every
-       edge joins different layers (only an edge between two roots may stay in one).
-    3. Edges across several layers get a virtual node in each layer between.
-    4. The order within layers comes from four barycentre sweeps, ties by the input order.
-    """
+def _acyclic(n: int, edges: Sequence[tuple[int, int]],
+             roots: Sequence[int]) -> list[list[int]]:
+    """Step 1: successor lists of an acyclic version of the graph (edges into roots and
+    the back edges of a depth-first search turned around; self-loops and root-root edges
+    left out), in input order."""
     rootset = set(roots)
     directed: list[tuple[int, int]] = []
     seen: set[tuple[int, int]] = set()
@@ -123,6 +117,12 @@ def sugiyama(n: int, edges: Sequence[tuple[int, int]], roots: Sequence[int] = ()
         x, y = (b, a) if (a, b) in back else (a, b)
         if y not in dag_succ[x]:
             dag_succ[x].append(y)
+    return dag_succ
+
+
+def _longest_path_layers(n: int, dag_succ: list[list[int]]) -> tuple[list[int], list[list[int]]]:
+    """Step 2: each node's layer (its longest path from a source) and the nodes of each
+    layer in topological order."""
     indeg = [0] * n
     for v in range(n):
         for w in dag_succ[v]:
@@ -138,12 +138,18 @@ def sugiyama(n: int, edges: Sequence[tuple[int, int]], roots: Sequence[int] = ()
             indeg[w] -= 1
             if indeg[w] == 0:
                 ready.append(w)
-    depth = max(layer, default=-1) + 1
-    layers: list[list[int]] = [[] for _ in range(depth)]
+    layers: list[list[int]] = [[] for _ in range(max(layer, default=-1) + 1)]
     for v in ready:  # topological order: a stable first ordering
         layers[layer[v]].append(v)
+    return layer, layers
 
-    # virtual nodes: one per layer crossed, shared by the edges of one pair of nodes
+
+def _virtual_nodes(n: int, edges: Sequence[tuple[int, int]], layer: list[int],
+                   layers: list[list[int]]
+                   ) -> tuple[list[list[int]], list[list[int] | None]]:
+    """Step 3: a virtual node in each layer a long edge crosses (shared by the edges of one
+    pair of nodes), appended to ``layer`` and ``layers``; returns each node's neighbours
+    and each edge's chain of nodes."""
     neighbours: list[list[int]] = [[] for _ in range(n)]
     spans: dict[tuple[int, int], list[int]] = {}
     chains: list[list[int] | None] = []
@@ -168,12 +174,19 @@ def sugiyama(n: int, edges: Sequence[tuple[int, int]], roots: Sequence[int] = ()
             spans[key] = path
         path = spans[key]
         chains.append(list(path) if lo == u else list(reversed(path)))
+    return neighbours, chains
 
+
+def _barycentre_sweeps(layer: list[int], layers: list[list[int]],
+                       neighbours: list[list[int]], sweeps: int = 4) -> None:
+    """Step 4: order each layer by the mean position of its neighbours in the layer
+    before (down sweeps) or after (up sweeps), ties by the current order; in place."""
+    depth = len(layers)
     pos = [0.0] * len(layer)
     for row in layers:
         for k, v in enumerate(row):
             pos[v] = float(k)
-    for sweep in range(4):
+    for sweep in range(sweeps):
         order = range(1, depth) if sweep % 2 == 0 else range(depth - 2, -1, -1)
         ref = -1 if sweep % 2 == 0 else 1
         for li in order:
@@ -186,6 +199,22 @@ def sugiyama(n: int, edges: Sequence[tuple[int, int]], roots: Sequence[int] = ()
             row.sort(key=key_of)
             for k, v in enumerate(row):
                 pos[v] = float(k)
+
+
+def sugiyama(n: int, edges: Sequence[tuple[int, int]], roots: Sequence[int] = ()) -> Layout:
+    """A deterministic layered ("Sugiyama") layout of a directed graph on nodes ``0..n-1``.
+
+    1. Edges into ``roots`` are turned around, so the roots start the first layer; the
+       remaining cycles are broken by turning around the back edges of a depth-first search
+       from ``roots`` (then every other node, in order). The result is acyclic.
+    2. Each node's layer is its longest path from a source in that acyclic graph, so every
+       edge joins different layers (only an edge between two roots may stay in one).
+    3. Edges across several layers get a virtual node in each layer between.
+    4. The order within layers comes from four barycentre sweeps, ties by the input order.
+    """
+    layer, layers = _longest_path_layers(n, _acyclic(n, edges, roots))
+    neighbours, chains = _virtual_nodes(n, edges, layer, layers)
+    _barycentre_sweeps(layer, layers, neighbours)
     return Layout(n=n, layer=layer, layers=layers, chains=chains)
 
 
