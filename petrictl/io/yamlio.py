@@ -206,16 +206,36 @@ def data_to_net(data: Any, source: str | None = None) -> Net:
     if name is None:
         name = os.path.splitext(os.path.basename(source))[0] if source else "net"
     b = NetBuilder(str(name), description=data.get("description"))
+    _add_places(b, _mapping(data.get("places"), "'places'", source, _line_of(data, "places")),
+                source)
+    _add_transitions(b, _mapping(data.get("transitions"), "'transitions'", source,
+                                 _line_of(data, "transitions")), source)
+    markings = _mapping(data.get("markings"), "'markings'", source, _line_of(data, "markings"))
+    for mname, mdata in markings.items():
+        line = _line_of(markings, mname)
+        tokens = _marking_tokens(mdata if mdata is not None else [], f"marking {mname}",
+                                 source, line)
+        b.set_marking(str(mname), tokens, origin=f"line {line}" if line else None)
+    return b.build(source=source)
 
-    places = _mapping(data.get("places"), "'places'", source, _line_of(data, "places"))
+
+def _node_data(value: Any, what: str, keys: frozenset[str] | set[str], source: str | None,
+               line: int | None) -> Mapping:
+    """The mapping of one place or transition; FormatError for an unknown key."""
+    data = _mapping(value, what, source, line)
+    bad = set(data) - keys
+    if bad:
+        key = sorted(map(str, bad))[0]
+        raise FormatError(f"{what}: unknown key {key!r}", source=source,
+                          line=_line_of(data, key) or line)
+    return data
+
+
+def _add_places(b: NetBuilder, places: Mapping, source: str | None) -> None:
+    """The ``places:`` section: name, object state, tokens and position of each place."""
     for pid, pdata in places.items():
         line = _line_of(places, pid)
-        pdata = _mapping(pdata, f"place {pid}", source, line)
-        bad = set(pdata) - _PLACE_KEYS
-        if bad:
-            key = sorted(map(str, bad))[0]
-            raise FormatError(f"place {pid}: unknown key {key!r}", source=source,
-                              line=_line_of(pdata, key) or line)
+        pdata = _node_data(pdata, f"place {pid}", _PLACE_KEYS, source, line)
         state = pdata.get("state")
         if state is not None and not isinstance(state, Mapping):
             raise FormatError(f"place {pid}: 'state' must be a mapping", source=source,
@@ -226,16 +246,12 @@ def data_to_net(data: Any, source: str | None = None) -> Net:
                     tokens=pdata.get("tokens", 0), position=pos,
                     origin=f"line {line}" if line else None)
 
-    transitions = _mapping(data.get("transitions"), "'transitions'", source,
-                           _line_of(data, "transitions"))
+
+def _add_transitions(b: NetBuilder, transitions: Mapping, source: str | None) -> None:
+    """The ``transitions:`` section: annotations of each transition and its arcs."""
     for tid, tdata in transitions.items():
         line = _line_of(transitions, tid)
-        tdata = _mapping(tdata, f"transition {tid}", source, line)
-        bad = set(tdata) - _TRANSITION_KEYS
-        if bad:
-            key = sorted(map(str, bad))[0]
-            raise FormatError(f"transition {tid}: unknown key {key!r}", source=source,
-                              line=_line_of(tdata, key) or line)
+        tdata = _node_data(tdata, f"transition {tid}", _TRANSITION_KEYS, source, line)
         action = tdata.get("action")
         if action is not None and not isinstance(action, Mapping):
             raise FormatError(f"transition {tid}: 'action' must be a mapping", source=source,
@@ -253,14 +269,6 @@ def data_to_net(data: Any, source: str | None = None) -> Net:
         for p, w in _arcs(tdata.get("out"), f"transition {tid} 'out'", source,
                           _line_of(tdata, "out") or line).items():
             b.add_arc(str(tid), p, w, origin=origin)
-
-    markings = _mapping(data.get("markings"), "'markings'", source, _line_of(data, "markings"))
-    for mname, mdata in markings.items():
-        line = _line_of(markings, mname)
-        tokens = _marking_tokens(mdata if mdata is not None else [], f"marking {mname}",
-                                 source, line)
-        b.set_marking(str(mname), tokens, origin=f"line {line}" if line else None)
-    return b.build(source=source)
 
 
 def _plain(value: Any) -> Any:
