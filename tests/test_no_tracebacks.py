@@ -358,6 +358,8 @@ def test_bad_input_is_one_clean_line(case: Case, bad: dict[str, str]) -> None:
     assert res.exception is None or isinstance(res.exception, SystemExit), repr(res.exception)
     assert res.exit_code == case.code, (res.exit_code, res.stderr, res.stdout)
     _check_output(res.stdout, res.stderr, names, case.usage)
+    if case.code == 2:  # bad input: refused before any data is printed
+        assert res.stdout == "", res.stdout
     for path in creates:
         assert not os.path.exists(path), f"{path} was created"
     after = sorted(os.listdir(bad["dir"]))
