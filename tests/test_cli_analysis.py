@@ -193,6 +193,7 @@ def test_live_verdicts(tmp_path: Path) -> None:
     d = json.loads(out)
     assert code == 1 and d["transitions"] == {"t1": "L1", "t2": "L1", "t3": "L1"}
     assert d["deadlocks"] == 1 and d["deadlock_witness"] == ["t1", "t2", "t3"]
+    assert d["fire_witness"] == {"t1": ["t1"], "t2": ["t2"], "t3": ["t1", "t2", "t3"]}
     assert d["reversible"] is False and d["home_marking_examples"] == [
         {"p7": 1, "p8": 1, "p9": 1}]
     code, out, _ = run("live", BLOCKS3_YAML)

@@ -367,15 +367,23 @@ def test_engine_matches_reference(net: Net) -> None:
     assert lv.deadlocks.tolist() == v["deadlocks"] == ss.deadlocks().tolist()
     assert lv.reversible == v["reversible"]
     assert lv.home_markings.tolist() == v["home"]
+
+    def depth(i: int) -> int:
+        """The reference BFS depth of state ``i``: its distance from M0."""
+        return 0 if ref["parent"][i] < 0 else 1 + depth(ref["parent"][i])
+
     if v["deadlocks"]:
         end = net.fire_sequence(net.initial, lv.deadlock_witness)[-1]
         assert not net.enabled(end)
         # a shortest one: as long as the reference BFS depth of the nearest deadlock
-
-        def depth(i: int) -> int:
-            return 0 if ref["parent"][i] < 0 else 1 + depth(ref["parent"][i])
-
         assert len(lv.deadlock_witness) == min(depth(d) for d in v["deadlocks"])
+    # every transition that fires has a shortest sequence ending with it
+    assert sorted(lv.fire_witness) == sorted(
+        t for i, t in enumerate(net.transition_ids) if v["levels"][i] != "L0")
+    for t, seq in lv.fire_witness.items():
+        assert seq[-1] == t and len(net.fire_sequence(net.initial, seq)) == len(seq) + 1
+        ti = net.transition_index[t]
+        assert len(seq) == 1 + min(depth(i) for i, tt, _ in ref["edges"] if tt == ti)
     for t, seq in lv.not_live_witness.items():  # from there t never fires again
         start = ss.index_of(net.fire_sequence(net.initial, seq)[-1])
         ti = net.transition_index[t]

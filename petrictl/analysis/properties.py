@@ -121,6 +121,8 @@ class Liveness:
     ``live`` is True when every transition is L4. ``deadlocks`` are state indices;
     ``deadlock_witness`` a shortest firing sequence to the first one (None if none).
     ``not_live_witness[t]`` leads from M0 to a marking from which ``t`` can never fire.
+    ``fire_witness[t]``, for every transition that is not dead, is a shortest firing
+    sequence from M0 that ends with ``t`` (the evidence that it is at least L1).
     ``home_markings`` are the states of the unique terminal component (empty when there
     are several); ``reversible`` means M0 is reachable from every reachable marking.
     """
@@ -134,6 +136,7 @@ class Liveness:
     n_components: int
     n_terminal: int
     not_live_witness: dict[str, list[str]] = field(default_factory=dict)
+    fire_witness: dict[str, list[str]] = field(default_factory=dict)
 
     def level_at_least(self, tid: str, level: str) -> bool:
         """True when ``tid`` has at least ``level`` (L2 counts as held by L3)."""
@@ -197,7 +200,23 @@ def liveness(ss: StateSpace) -> Liveness:
             else np.zeros(0, dtype=np.int64))
     return Liveness(levels=levels, live=bool(live_t.all()), deadlocks=dl,
                     deadlock_witness=witness, reversible=reversible, home_markings=home,
-                    n_components=n, n_terminal=n_term, not_live_witness=not_live)
+                    n_components=n, n_terminal=n_term, not_live_witness=not_live,
+                    fire_witness=_first_firings(ss))
+
+
+def _first_firings(ss: StateSpace) -> dict[str, list[str]]:
+    """For every transition with an edge, a shortest sequence from M0 ending with it: the
+    BFS-tree path to the earliest state (in BFS order, so nearest) that fires it."""
+    out: dict[str, list[str]] = {}
+    if not ss.n_edges():
+        return out
+    s = ss.n_states()
+    first = np.full(ss.net.n_transitions, s, dtype=np.int64)
+    np.minimum.at(first, ss.tr.astype(np.int64), ss.src.astype(np.int64))
+    for t in np.flatnonzero(first < s):
+        tid = ss.net.transition_ids[int(t)]
+        out[tid] = [*ss.path_to(int(first[t])), tid]
+    return out
 
 
 def _require_complete(ss: StateSpace) -> None:

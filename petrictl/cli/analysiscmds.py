@@ -290,7 +290,7 @@ def live(ctx: click.Context, net_path: str, from_: str | None, max_states: int |
                 "reversible": d.reversible, "home_markings": len(d.home_markings),
                 "home_marking_examples": [net.marking_dict(ss.marking(int(i)))
                                           for i in d.home_markings[:5]],
-                "not_live_witness": d.not_live_witness,
+                "not_live_witness": d.not_live_witness, "fire_witness": d.fire_witness,
                 "states": ss.n_states(), "edges": ss.n_edges(),
                 "components": d.n_components, "terminal_components": d.n_terminal})
         else:
