@@ -250,8 +250,7 @@ def _conservative_bounds(net: Net, m0: np.ndarray, use: np.ndarray) -> np.ndarra
 
 _METHOD_CONSERVATION = "token conservation (no transition adds tokens) proves the net bounded"
 _METHOD_LP = "state-equation bound (LP) proves the net bounded"
-_METHOD_FINITE = ("exhaustive: the reachability graph is finite (and no reachable marking "
-                  "strictly covers a BFS ancestor)")
+_METHOD_FINITE = "exhaustive: the reachability graph is finite"
 
 #: Without a cheap proof of boundedness, the LP bound is computed once the exploration has
 #: more states or BFS levels than this; below, the covering check alone costs less.
