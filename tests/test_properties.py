@@ -5,7 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import blocks3, example, fms2, kanban
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from petrictl.analysis import properties
 from petrictl.analysis.coverability import coverability, pump_witnesses, pumps
 from petrictl.analysis.properties import (
     Liveness,
@@ -14,6 +17,7 @@ from petrictl.analysis.properties import (
     liveness,
     net_liveness,
     strong_components,
+    tarjan_scc,
 )
 from petrictl.analysis.statespace import explore
 from petrictl.errors import BudgetExceeded
@@ -56,6 +60,43 @@ def assert_live_reversible(lv: Liveness, n_states: int) -> None:
 def test_contest_models_are_live_and_reversible(net: Net) -> None:
     ss = explore(net)
     assert_live_reversible(liveness(ss), ss.n_states())
+
+
+def same_partition(a: np.ndarray, b: np.ndarray) -> bool:
+    """True when two labellings put the same nodes together."""
+    pairs = set(zip(a.tolist(), b.tolist(), strict=True))
+    return len(pairs) == len(set(a.tolist())) == len(set(b.tolist()))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 30).flatmap(lambda n: st.tuples(
+    st.just(n), st.lists(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1)),
+                         max_size=4 * n))))
+def test_tarjan_matches_scipy(graph: tuple[int, list[tuple[int, int]]]) -> None:
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    n, edges = graph
+    src = np.array([e[0] for e in edges], dtype=np.int64)
+    dst = np.array([e[1] for e in edges], dtype=np.int64)
+    k, labels = tarjan_scc(n, src, dst)
+    adj = csr_matrix((np.ones(len(edges)), (src, dst)), shape=(n, n))
+    k2, labels2 = connected_components(adj, directed=True, connection="strong")
+    assert k == k2 and same_partition(labels, labels2)
+
+
+@pytest.mark.parametrize("net", [kanban(2), fms2(), philosophers(3), blocks3()],
+                         ids=["kanban2", "fms2", "phil3", "blocks3"])
+def test_both_component_algorithms_give_the_same_verdicts(
+        net: Net, monkeypatch: pytest.MonkeyPatch) -> None:
+    ss = explore(net)
+    small = liveness(ss)
+    monkeypatch.setattr(properties, "SMALL_GRAPH_EDGES", 0)  # force SciPy's csgraph
+    big = liveness(ss)
+    assert big.levels == small.levels and big.reversible == small.reversible
+    assert big.home_markings.tolist() == small.home_markings.tolist()
+    assert big.not_live_witness == small.not_live_witness
+    assert (big.n_components, big.n_terminal) == (small.n_components, small.n_terminal)
 
 
 def test_kanban_bounds() -> None:

@@ -21,8 +21,8 @@ reachability graph (a bounded net), where they become graph properties:
   reachable marking leads into a terminal component, and a component with no ``t`` edge
   never fires ``t`` again).
 
-Components come from :func:`scipy.sparse.csgraph.connected_components` with
-``connection="strong"``.
+Components come from :func:`tarjan_scc` on small graphs and from
+:func:`scipy.sparse.csgraph.connected_components` (``connection="strong"``) on large ones.
 
 Example
 -------
@@ -50,9 +50,9 @@ from petrictl.analysis.statespace import Progress, StateSpace, Unbounded, explor
 from petrictl.errors import BudgetExceeded
 from petrictl.net import Net
 
-__all__ = ["DEFAULT_COVERABILITY_NODES", "LEVELS", "Boundedness", "Bounds", "Liveness",
-           "NetLiveness", "boundedness", "bounds", "liveness", "net_liveness",
-           "strong_components"]
+__all__ = ["DEFAULT_COVERABILITY_NODES", "LEVELS", "SMALL_GRAPH_EDGES", "Boundedness", "Bounds",
+           "Liveness", "NetLiveness", "boundedness", "bounds", "liveness", "net_liveness",
+           "strong_components", "tarjan_scc"]
 
 #: Node budget of the coverability graph when the caller gives none (it is built in Python).
 DEFAULT_COVERABILITY_NODES = 200_000
@@ -98,19 +98,86 @@ def bounds(ss: StateSpace) -> Bounds:
                   safe=b <= 1, witness=witness)
 
 
+#: Graphs with at most this many edges get their components from :func:`tarjan_scc` in
+#: Python, which is faster than importing SciPy's csgraph (~0.3 s of CPU) for them.
+SMALL_GRAPH_EDGES = 200_000
+
+
 def strong_components(ss: StateSpace) -> tuple[int, np.ndarray, np.ndarray]:
     """``(n, labels, terminal)``: the strongly connected components of the graph, each
-    state's component label, and a boolean mask over components with no edge leaving."""
-    from scipy.sparse.csgraph import connected_components
+    state's component label, and a boolean mask over components with no edge leaving.
 
+    Small graphs (:data:`SMALL_GRAPH_EDGES`) use :func:`tarjan_scc`, larger ones
+    :func:`scipy.sparse.csgraph.connected_components`; the labels differ, the partition
+    does not."""
     s = ss.n_states()
     if ss.n_edges() == 0:
         return s, np.arange(s, dtype=np.int64), np.ones(s, dtype=bool)
-    n, labels = connected_components(ss.csr(), directed=True, connection="strong")
+    if ss.n_edges() <= SMALL_GRAPH_EDGES:
+        n, labels = tarjan_scc(s, ss.src, ss.dst)
+    else:
+        from scipy.sparse.csgraph import connected_components
+
+        n, labels = connected_components(ss.csr(), directed=True, connection="strong")
     ls, ld = labels[ss.src], labels[ss.dst]
     terminal = np.ones(n, dtype=bool)
     terminal[ls[ls != ld]] = False
     return int(n), labels, terminal
+
+
+def tarjan_scc(n_nodes: int, src: np.ndarray, dst: np.ndarray) -> tuple[int, np.ndarray]:
+    """Strongly connected components of the graph with edges ``src[k] -> dst[k]``: their
+    number and each node's component label (Tarjan 1972, iteratively, no recursion).
+
+    >>> tarjan_scc(4, np.array([0, 1, 2]), np.array([1, 0, 3]))[0]
+    3
+    """
+    order = np.argsort(src, kind="stable")
+    ptr = np.zeros(n_nodes + 1, dtype=np.int64)
+    np.cumsum(np.bincount(src, minlength=n_nodes), out=ptr[1:])
+    starts = ptr.tolist()
+    adj = np.asarray(dst)[order].tolist()
+    index = [-1] * n_nodes
+    low = [0] * n_nodes
+    on_stack = [False] * n_nodes
+    labels = [-1] * n_nodes
+    stack: list[int] = []
+    n_comp = counter = 0
+    for root in range(n_nodes):
+        if index[root] >= 0:
+            continue
+        index[root] = low[root] = counter
+        counter += 1
+        stack.append(root)
+        on_stack[root] = True
+        work = [[root, starts[root]]]  # (node, next edge to look at)
+        while work:
+            top = work[-1]
+            v, i = top
+            if i < starts[v + 1]:
+                top[1] = i + 1
+                w = adj[i]
+                if index[w] < 0:
+                    index[w] = low[w] = counter
+                    counter += 1
+                    stack.append(w)
+                    on_stack[w] = True
+                    work.append([w, starts[w]])
+                elif on_stack[w] and index[w] < low[v]:
+                    low[v] = index[w]
+                continue
+            work.pop()
+            if work and low[v] < low[work[-1][0]]:
+                low[work[-1][0]] = low[v]
+            if low[v] == index[v]:  # v is the root of a component: pop it
+                while True:
+                    w = stack.pop()
+                    on_stack[w] = False
+                    labels[w] = n_comp
+                    if w == v:
+                        break
+                n_comp += 1
+    return n_comp, np.array(labels, dtype=np.int64)
 
 
 @dataclass(frozen=True)
