@@ -8,10 +8,10 @@ the culprit (the file, the element or the option), and no traceback. A few cases
 through a real ``python -m petrictl`` subprocess, so the console entry point and the
 interpreter's own error paths are covered too.
 
-Two kinds of message are accepted: ``petrictl: error: ...`` for what petrictl reads and
-checks, and click's ``Error: ...`` line for what click itself refuses before the command
-runs (an option out of range, a missing required option, a directory where a file is
-wanted).
+Every message is one ``petrictl: error: ...`` line: what petrictl reads and checks, and
+what click itself refuses before the command runs (an option out of range, a missing
+required option, a directory where a file is wanted), which the command group turns into
+the same one line.
 """
 
 from __future__ import annotations
@@ -40,18 +40,10 @@ KANBAN2 = str(ROOT / "nets" / "mcc" / "Kanban-PT-00002.pnml")
 
 #: Commands written by engineers still at work: a failing case there is marked xfail
 #: (strict) and listed in the report, so the lead can have it fixed. Empty when all pass.
-_CLICK_DIR = ("click's dir_okay=False answers a directory with its usage block ('Error: "
-              "Invalid value for NET: File .. is a directory') instead of petrictl's one line; "
-              "drop dir_okay=False and let the reader say 'is a directory', as the other "
-              "commands do")
 KNOWN_FAILURES: dict[str, str] = {
-    "history-adir.yaml": _CLICK_DIR,
-    "undo-adir.yaml": _CLICK_DIR,
-    "run-adir.yaml": _CLICK_DIR,
     "history-garbage-history": "history of a binary-garbage NET.history.jsonl prints 'no "
                                "recorded extensions' and exits 0 instead of refusing it",
 }
-
 
 @pytest.fixture(scope="module")
 def bad(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
@@ -335,12 +327,13 @@ def _marks(case: Case) -> list[pytest.MarkDecorator]:
 
 def _check_output(out: str, err: str, names: list[str], usage: bool = False) -> None:
     """No traceback; one error line on stderr naming every name: petrictl's own, or for a
-    usage error that click refuses before the command runs, click's ``Error:`` line."""
+    usage error that click refuses before the command runs, the same ``petrictl: error:``
+    line (the group turns click's refusals into it)."""
     assert "Traceback" not in out + err, err
     lines = [ln for ln in err.splitlines() if "error:" in ln.lower()]
     assert len(lines) == 1, f"expected one error line, got: {err!r}"
     line = lines[0]
-    assert line.startswith("Error: " if usage else "petrictl: error: "), line
+    assert line.startswith("petrictl: error: "), line
     for name in names:
         assert name in line, f"{name!r} not named in {line!r}"
 

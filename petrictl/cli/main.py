@@ -77,6 +77,13 @@ class LazyGroup(click.Group):
         except PetrictlError as exc:
             report_error(exc)
             ctx.exit(exc.exit_code)
+        except click.UsageError as exc:
+            # click's own refusals (a bad option value, a missing argument, a directory
+            # where a file is due) become the same one line as petrictl's, exit 2.
+            command = exc.ctx.command_path if exc.ctx is not None else "petrictl"
+            click.echo(f"petrictl: error: {exc.format_message()} "
+                       f"(see '{command} --help')", err=True)
+            ctx.exit(exc.exit_code)
         except KeyboardInterrupt:
             click.echo("petrictl: interrupted", err=True)
             ctx.exit(130)
