@@ -28,8 +28,8 @@ def atomic_writer(path: str | os.PathLike[str], mode: str = "w") -> Iterator:
     target = Path(path)
     directory = target.parent if str(target.parent) else Path(".")
     if not directory.is_dir():
-        raise InputError(f"cannot write: directory {str(directory)!r} does not exist",
-                         source=str(path))
+        problem = "is not a directory" if directory.exists() else "does not exist"
+        raise InputError(f"cannot write: {str(directory)!r} {problem}", source=str(path))
     if target.is_dir():
         raise InputError("cannot write: it is a directory", source=str(path))
     try:

@@ -51,3 +51,10 @@ def test_read_capped_refuses_missing_directories_and_large_files(tmp_path: Path)
     with pytest.raises(InputError, match="limit"):
         read_bytes_capped(big, cap=100)
     assert read_bytes_capped(big, cap=101) == b"x" * 101
+
+
+def test_output_below_a_regular_file_says_so(tmp_path: Path) -> None:
+    blocker = tmp_path / "afile"
+    blocker.write_text("x")
+    with pytest.raises(InputError, match="is not a directory"):
+        atomic_write(blocker / "net.yaml", "x")
