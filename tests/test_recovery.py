@@ -133,6 +133,26 @@ def test_recording_that_shows_no_error_or_no_correction_is_refused():
         extend([ERROR, ERROR])
 
 
+def test_a_known_error_with_a_plan_is_refused_replanning_recovers_it():
+    # t3 "failed" and the world is in mu4 (p4, p5, p6): every state is a place and t3
+    # itself leads on, so this is the paper's known error (replan), not a new subnet
+    mu4 = {"red": S["p4"], "green": S["p5"], "blue": S["p6"]}
+    with pytest.raises(InputError, match=r"known error of t3 .* replanning \(t3\)"):
+        extend([mu4, FIXED])
+    mu1 = {"red": S["p1"], "green": S["p2"], "blue": S["p3"]}
+    with pytest.raises(InputError, match=r"known places \(p1, p2, p3\).*\(t1 t2 t3\)"):
+        extend([mu1, {"red": S["p4"], "green": S["p5"], "blue": S["p3"]}])
+
+
+def test_a_known_state_without_a_plan_may_be_taught():
+    # every object in a place of the net, but a combination from which no plan exists
+    # (blue back at L under a finished stack): the executor treats it as unknown
+    stuck = {"red": S["p7"], "green": S["p9"], "blue": S["p3"]}
+    ext = extend([stuck, FIXED])
+    assert ext.added_places == [] and ext.outcome == "t4"
+    assert ext.net.transition("t4").kind == "outcome"
+
+
 def test_unknown_state_of_an_object_the_action_does_not_touch_is_refused():
     odd = {"red": S["p4"], "green": S["p5"], "blue": ObjectState("blue", "C")}
     fixed = {"red": S["p4"], "green": S["p5"], "blue": S["p6"]}

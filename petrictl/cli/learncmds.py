@@ -78,7 +78,8 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
     path.
 
     With --extend NET --failed T: the recording starts in the unknown state that action T
-    produced and ends in known places. It adds an outcome transition of T, the new places
+    produced and ends in known places (a start in known places from which a plan exists
+    is a known error, recovered by replanning, and is refused). It adds an outcome transition of T, the new places
     of the error states, and a recovery transition back into known places, then runs the
     recovery check (as `petrictl check OUT --against NET`). A violated rule refuses the
     extension (exit 1, nothing written) unless --force; the net is replaced atomically

@@ -30,6 +30,10 @@ from typing import Any
 from petrictl.errors import InputError, Violated
 from petrictl.net import Net, ObjectState, format_marking
 
+#: Markings the search for a plan from a fully known start may expand (learn --extend
+#: refuses a known error only when it finds one within this budget).
+KNOWN_PLAN_STATES = 200_000
+
 __all__ = [
     "ApplyResult",
     "Extension",
@@ -116,6 +120,32 @@ def _next_id(prefix: str, taken: Sequence[str]) -> Callable[[], str]:
     return fresh
 
 
+def _refuse_known_error(net: Net, failed: str, first: Mapping[str, ObjectState],
+                        by_state: Mapping[ObjectState, str], objects: Sequence[str],
+                        recording: str | None) -> None:
+    """InputError when the demonstration starts in a *known* error: every object in a
+    place of the net and the goal reachable from there. The robot recovers from that by
+    replanning (the paper's case a); a recovery subnet is for a state the net does not know
+    (or one from which no plan exists, which the executor then treats as unknown). Only
+    asked for a new outcome: the same correction again is "nothing to add"."""
+    from petrictl.errors import BudgetExceeded, NoPath
+    from petrictl.plan import plan
+
+    if net.goal is None or any(first[o] not in by_state for o in objects):
+        return
+    start = {by_state[first[o]]: 1 for o in objects}
+    marked = [p for p in net.place_ids if p in start]
+    try:
+        found = plan(net, start, cover=net.marking_dict(net.goal), max_states=KNOWN_PLAN_STATES)
+    except (NoPath, BudgetExceeded):
+        return
+    label = f"{recording}: " if recording else ""
+    raise InputError(f"{label}the recording starts in known places "
+                     f"({', '.join(marked)}), a known error of {failed} that the robot "
+                     f"recovers from by replanning ({' '.join(found.path) or 'already at the goal'}"
+                     f"); a recovery demonstration starts in a state the net does not know")
+
+
 def extend_from_perception(net: Net, failed: str, perception: Any, objects: Sequence[str], *,
                            recording: str | None = None) -> Extension:
     """Build the recovery subnet for ``failed`` from a perceived recovery demonstration.
@@ -183,6 +213,8 @@ def extend_from_perception(net: Net, failed: str, perception: Any, objects: Sequ
         ext.outcome = same[0].id
         ext.reused.append(same[0].id)
     else:
+        # a new outcome of a fully known start: a known error, unless no plan exists
+        _refuse_known_error(net, failed, first, by_state, objects, recording)
         oid = new_trans()
         meant = {net.place(p).state for p in t_post}
         changes = [first[o].describe() for o in t_objects if first[o] not in meant]
