@@ -171,28 +171,16 @@ def coverability(net: Net, m0: Any = None, *, max_nodes: int | None = None,
         m = nodes[i]
         om = m >= OMEGA
         enabled = np.flatnonzero(np.all(pre <= m[None, :], axis=1))
-        path = None
+        path: list[int] = []
+        anc = np.zeros((0, net.n_places), dtype=np.int64)
         for t in enabled:
             new = m + inc[t]
             new[om] = OMEGA
-            if path is None:
-                path = _tree_chain(parent, i)[::-1]  # root first
-            # accelerate against every ancestor (including i) until nothing changes;
-            # remember, per place, the ancestor it was pumped from
+            if not path:
+                path = _tree_chain(parent, i)[::-1]  # root first, i last
+                anc = np.array([nodes[a] for a in path])
             real = new.copy()
-            changed = True
-            became: dict[int, int] = {}
-            while changed:
-                changed = False
-                for depth, a in enumerate(path):
-                    ma = nodes[a]
-                    if np.all(new >= ma) and np.any(new > ma):
-                        grow = (new > ma) & (new < OMEGA)
-                        if grow.any():
-                            new[grow] = OMEGA
-                            for p in np.flatnonzero(grow):
-                                became[int(p)] = depth
-                            changed = True
+            became = _accelerate(new, anc)
             key = new.tobytes()
             j = index.get(key)
             if j is None:
@@ -230,6 +218,27 @@ def coverability(net: Net, m0: Any = None, *, max_nodes: int | None = None,
         parent=np.array(parent, dtype=np.int64), parent_tr=np.array(ptr, dtype=np.int64),
         complete=complete, cut=cut, seconds=time.perf_counter() - t0, witness=witness,
         pump_from=pump_from, exact=exact)
+
+
+def _accelerate(new: np.ndarray, anc: np.ndarray) -> dict[int, int]:
+    """Karp–Miller acceleration of ``new`` (in place) against its tree path ``anc`` (rows
+    root first): while some ancestor is strictly covered with a finite place grown, those
+    places become ω. Returns ``{place: depth of the ancestor it was pumped from}``.
+
+    Acceleration only raises places to ω and covering is monotone in ``new``, so the
+    fixpoint does not depend on the order; taking the shallowest ancestor each time gives
+    the longest pumps from the root, one vectorised comparison per step."""
+    became: dict[int, int] = {}
+    while True:
+        cover = np.all(new[None, :] >= anc, axis=1)
+        grow = (new[None, :] > anc) & (new < OMEGA)[None, :] & cover[:, None]
+        rows = np.flatnonzero(grow.any(axis=1))
+        if not len(rows):
+            return became
+        k = int(rows[0])
+        for p in np.flatnonzero(grow[k]):
+            became[int(p)] = k
+        new[grow[k]] = OMEGA
 
 
 def pumps(net: Net, m0: Any, seq: list[str], pump_from: int, place: str) -> bool:
