@@ -79,11 +79,12 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
 
     With --extend NET --failed T: the recording starts in the unknown state that action T
     produced and ends in known places (a start in known places from which a plan exists
-    is a known error, recovered by replanning, and is refused). It adds an outcome transition of T, the new places
-    of the error states, and a recovery transition back into known places, then runs the
-    recovery check (as `petrictl check OUT --against NET`). A violated rule refuses the
-    extension (exit 1, nothing written) unless --force; the net is replaced atomically
-    and the change is recorded in NET.history.jsonl (see `petrictl history`, `undo`).
+    is a known error, recovered by replanning, and is refused). It adds an outcome
+    transition of T, the new places of the error states, and a recovery transition back
+    into known places, then runs the recovery check (as `petrictl check OUT --against
+    NET`). A violated rule refuses the extension (exit 1, nothing written) unless --force;
+    the net is replaced atomically and the change is recorded in NET.history.jsonl (see
+    `petrictl history`, `undo`).
 
     Writing over an existing file keeps the previous net in its history (`petrictl undo`).
 
@@ -138,6 +139,7 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
 def _extend(net_path: str, failed: str | None, recordings: tuple[str, ...], scene: Any,
             source: str, out: str | None, force: bool, dry_run: bool,
             max_states: int | None, timeout: float | None, as_json: bool) -> None:
+    """``learn --extend``: build the recovery subnet, check it, write it (or refuse), render."""
     from petrictl.learn.recovery import ExtensionRefused, apply_extension, extend_net
 
     if not failed:
@@ -188,6 +190,7 @@ def _extend(net_path: str, failed: str | None, recordings: tuple[str, ...], scen
 
 
 def _entry_line(rec: dict[str, Any]) -> str:
+    """One line of ``petrictl history`` for a record (an extension, a relearned net, an undo)."""
     added = [*rec.get("added_places", []), *rec.get("added_transitions", [])]
     when = rec.get("time", "?")
     if rec["op"] == "undo":

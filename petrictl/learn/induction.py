@@ -327,6 +327,7 @@ class RecordingRef:
 
 
 def _read_meta(path: Path) -> dict[str, Any]:
+    """A recording's meta.json, refused (InputError) when empty, corrupt or not ours."""
     raw = read_bytes_capped(path)
     if not raw.strip():
         raise InputError("empty recording metadata", source=str(path))

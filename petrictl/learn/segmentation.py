@@ -143,6 +143,8 @@ def segment_rests(positions: Mapping[str, np.ndarray], fps: float, *, min_rest: 
 def _median_pose(name: str, a: int, b: int, positions: Mapping[str, np.ndarray],
                  quats: Mapping[str, np.ndarray] | None
                  ) -> tuple[np.ndarray, np.ndarray] | None:
+    """The median position of ``name`` over frames ``a..b`` and the orientation of the seen
+    frame nearest to it (None when the object is not seen in the rest)."""
     track = positions[name][a:b + 1]
     seen = np.all(np.isfinite(track), axis=1)
     if seen.sum() < max(1, 0.3 * len(track)):

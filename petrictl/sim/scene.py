@@ -141,6 +141,7 @@ class Camera:
         return self.width / self.height
 
     def _view(self) -> np.ndarray:
+        """The 4x4 view matrix (world -> camera), as PyBullet computes it."""
         eye = np.asarray(self.eye, float)
         f = np.asarray(self.target, float) - eye
         f /= np.linalg.norm(f)
@@ -153,6 +154,7 @@ class Camera:
         return view
 
     def _proj(self) -> np.ndarray:
+        """The 4x4 projection matrix (camera -> clip), as PyBullet computes it."""
         t = 1.0 / math.tan(math.radians(self.fov) / 2.0)
         n, f = self.near, self.far
         proj = np.zeros((4, 4))

@@ -151,6 +151,7 @@ class World:
 
     # ----- construction -------------------------------------------------------------------
     def _build(self, data_path: str) -> None:
+        """Load the table, the robot and the scene's objects (bottom-up) into PyBullet."""
         p, scene = self.p, self.scene
         p.resetSimulation()
         p.setAdditionalSearchPath(data_path)
@@ -310,6 +311,7 @@ class World:
                 self._pace()
 
     def _pace(self) -> None:
+        """With a window, sleep so that simulated time runs no faster than real time."""
         import time as _time
 
         now = _time.perf_counter()
