@@ -79,7 +79,7 @@ def test_reach_unbounded_exits_1_naming_places() -> None:
     code, _, err = run("reach", GENERATOR)
     assert code == 1
     assert "unbounded" in err and "Traceback" not in err
-    assert "queue, stock grow without bound" in err  # every ω place, by coverability
+    assert "places without bound: queue, stock" in err  # every ω place, by coverability
     assert "repeat arrive" in err
     assert len(err.strip().splitlines()) == 1
     code, out, _ = run("reach", GENERATOR, "--json")

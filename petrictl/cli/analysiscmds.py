@@ -174,10 +174,12 @@ def _unbounded(net: Net, m0: object, u: object, as_json: bool, timeout: float | 
         emit_json({"bounded": False, "growing": growing, "all_growing_known": every is not None,
                    "witness": u.witness, "pump_from": u.pump_from, "witness_grows": u.places,
                    "marking": u.marking, "complete": False})
-    which = (f"{', '.join(growing)} grow without bound (Karp-Miller coverability graph)"
-             if every is not None else f"at least {', '.join(growing)} grow without bound")
+    which = (f"{', '.join(growing)} (Karp-Miller coverability graph)" if every is not None
+             else f"at least {', '.join(growing)} (the coverability graph is too large to name "
+                  "them all)")
     pre, pump = u.witness[: u.pump_from], u.witness[u.pump_from:]
-    raise Violated(f"net is unbounded, so it has no finite reachability graph: {which}; "
+    raise Violated(f"net is unbounded, so it has no finite reachability graph; places without "
+                   f"bound: {which}; "
                    f"witness: from M0 fire {' '.join(pre) or '(nothing)'}, then "
                    f"repeat {' '.join(pump)} (each round adds tokens to "
                    f"{', '.join(u.places)})")
@@ -325,8 +327,8 @@ def _render_live(net: Net, r: object) -> None:
         click.echo(f"  the net is unbounded ({', '.join(r.growing)} can grow): only dead "
                    "transitions (L0) are decided; 'unknown' ones can fire (at least L1)"
                    if r.complete else
-                   f"  the net is unbounded ({', '.join(r.growing)} can grow); coverability "
-                   f"stopped by --{r.cut}, so no level is decided")
+                   f"  the net is unbounded (at least {', '.join(r.growing)} can grow); "
+                   f"coverability stopped by --{r.cut}, so no level is decided")
     width = max((len(t) for t in net.transition_ids), default=0)
     for t, lvl in r.levels.items():
         extra = ""
