@@ -1,86 +1,72 @@
 """The executor in the real simulated world (PyBullet, the Panda, the camera) and the demo.
 
-Kept few and fast: ground truth where the point is the loop, the camera where it is the
-perception. One end-to-end test of the demo (record, learn, run) on a subset of the cases.
+Kept few: the ``petrictl run`` commands of docs/paper.md, rerun as the doc shows them
+(camera, lessons learned from video), a filmed and logged run, and one end-to-end test of
+the demo (learn, run) on a subset of the cases, from the session's recordings.
 """
 
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 from click.testing import CliRunner
-from conftest import blocks3
 from runlog_docs import undocumented
 
 from petrictl.cli.main import cli
-from petrictl.perturb import load_perturbations
-from petrictl.run import Limits, execute, learning_extender
-from petrictl.runlog import RunLog, read_runlog
-from petrictl.sim.scene import load_scene
-from petrictl.sim.script import load_script
+from petrictl.io import read_net
+from petrictl.runlog import read_runlog
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENE_FILE = ROOT / "nets" / "blocks3" / "scene.yaml"
-PERTURB = ROOT / "nets" / "blocks3" / "perturb"
-FIX = ROOT / "nets" / "blocks3" / "demos" / "fix-green.yaml"
 
 
-def sim_run(net, sense="truth", perturb=None, **kw):
-    from petrictl.sim.adapter import SimWorld
-
-    scene = load_scene(SCENE_FILE)
-    plan = load_perturbations(PERTURB / f"{perturb}.yaml") if perturb else None
-    with SimWorld(scene, sense=sense, **{k: v for k, v in kw.items()
-                                         if k in ("teach_dir", "video", "seed")}) as world:
-        return execute(net, world, perturbations=plan, limits=Limits(max_actions=10),
-                       **{k: v for k, v in kw.items()
-                          if k in ("on_unknown", "extender", "listener")})
-
-
-def test_plain_run_in_the_world_fires_t1_t2_t3():
-    result = sim_run(blocks3(), sense="truth")
-    assert result.reached_goal, result.reason
-    assert result.actions == ["t1", "t2", "t3"] and result.errors == []
-    assert result.final is not None and result.final.places == {
-        "red": "p7", "green": "p9", "blue": "p8"}
+def paper_run_commands() -> list[tuple[str, list[str]]]:
+    """The ``petrictl run`` commands of docs/paper.md ("Running it in the world" to "The
+    demo") with the account each shows."""
+    doc = (ROOT / "docs" / "paper.md").read_text()
+    section = doc[doc.index("## Running it in the world"):doc.index("## The demo")]
+    out = []
+    for block in re.findall(r"```console\n(.*?)```", section, flags=re.S):
+        for chunk in re.split(r"^\$ ", block, flags=re.M)[1:]:
+            command, _, shown = chunk.partition("\n")
+            assert command.startswith("petrictl run "), command
+            out.append((command, shown.splitlines()))
+    return out
 
 
-def test_vi_a_mu3_seen_by_the_camera():
-    result = sim_run(blocks3(), sense="camera", perturb="vi-a-mu3")
-    assert result.reached_goal, result.reason
-    assert [(e["after"], e["observed"], e["plan"]) for e in result.errors] == [
-        ("t1", "mu3", ["t1", "t3"])]
-    assert result.actions == ["t1", "t1", "t3"]
+def _normal(lines: list[str], tmp: Path | None = None) -> list[str]:
+    """Lines without the seconds (they vary); the test's directory ``tmp`` written as the
+    doc's ``/tmp/``."""
+    if tmp is not None:
+        lines = [x.replace(f"{tmp}/", "/tmp/") for x in lines]
+    return [re.sub(r"\d+\.\d s\)$", "N s)", x) for x in lines]
 
 
-def test_vi_b_taught_then_recovered_alone(tmp_path):
-    scene = load_scene(SCENE_FILE)
-    fix = load_script(FIX)
-    log = RunLog(tmp_path / "run.jsonl")
-    first = sim_run(blocks3(), sense="truth", perturb="vi-b", teach_dir=tmp_path,
-                    on_unknown=lambda s: fix, extender=learning_extender(scene, source="trace"),
-                    listener=log)
-    assert first.reached_goal, first.reason
-    # the real log of a run that learned follows the documented schema, line for line
-    events = read_runlog(tmp_path / "run.jsonl")
+def test_paper_run_commands_print_what_the_doc_shows(tmp_path, monkeypatch):
+    """Every ``petrictl run`` of docs/paper.md, in the real world (PyBullet, camera, the
+    lesson learned from its video), prints the account the doc shows, line for line."""
+    monkeypatch.chdir(ROOT)  # the doc's relative paths, as printed
+    commands = paper_run_commands()
+    assert len(commands) == 5
+    for command, shown in commands:
+        args = [a.replace("/tmp/", f"{tmp_path}/") for a in command.split()[1:]]
+        result = CliRunner().invoke(cli, args)
+        assert result.exit_code == 0, (command, result.output)
+        assert "Traceback" not in result.output
+        assert shown, f"docs/paper.md shows no output for {command}"
+        assert _normal(result.stderr.splitlines(), tmp_path) == _normal(shown), command
+    # the VI-B lesson: recorded beside the saved net, logged by the documented schema
+    assert (tmp_path / "run-extended.yaml.lessons" / "lesson-1" / "meta.json").is_file()
+    events = read_runlog(tmp_path / "vi-b.jsonl")
     assert undocumented(events) == []
-    assert [e["event"] for e in events if e["event"] in ("ask", "teach", "learned")] == [
-        "ask", "teach", "learned"]
-    assert first.taught and first.errors[0]["kind"] == "unknown"
-    assert first.errors[0]["unknown"] == ["green"] and first.errors[0]["after"] == "t3"
-    extended = first.net
-    (lesson,) = first.learned
-    assert lesson["failed"] == "t3" and len(lesson["added_places"]) == 1
-    recovery = lesson["recovery"]
-    assert extended.transition(recovery).kind == "recovery"
-    assert (tmp_path / "lesson-1" / "meta.json").is_file()
-    # the same misalignment again: known now, recovered with the learned transition
-    second = sim_run(extended, sense="camera", perturb="vi-b", on_unknown=lambda s: None)
-    assert second.reached_goal, second.reason
-    assert not second.taught
-    assert second.actions == ["t1", "t2", "t3", recovery]
-    assert second.errors[0]["kind"] == "known" and second.errors[0]["plan"] == [recovery]
+    (learned,) = (e for e in events if e["event"] == "learned")
+    assert learned["failed"] == "t3" and learned["sound"] is True
+    assert learned["added_transitions"] == ["t4", "t5"] and learned["recovery"] == "t5"
+    extended = read_net(tmp_path / "run-extended.yaml")
+    assert extended.transition("t4").outcome_of == "t3"
+    assert extended.transition("t5").kind == "recovery"
 
 
 def test_cli_run_records_a_video_and_a_log(tmp_path):
