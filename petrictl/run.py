@@ -381,7 +381,8 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
     ----------
     net:
         The task net; its ``initial`` marking is what the robot expects before the first
-        action, its ``goal`` (or ``goal``) what it must reach (a marking covering it).
+        action, its ``goal`` marking (unless ``goal`` is given) what it must reach: a
+        marking covering it.
     world:
         A :class:`WorldInterface`.
     on_unknown:
@@ -404,6 +405,14 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
     RunResult
         The verdict and reason, the actions fired, the errors met (each with the plan
         made after it), the extensions learned, the plans made, seconds, the final net.
+        Whatever the world or the learner does, the run ends with a result: their
+        failures become the verdict's reason.
+
+    Raises
+    ------
+    InputError
+        The net cannot be run: no goal, a goal of another size, a place without an
+        object state.
     """
     limits = limits or Limits()
     planner = planner or default_planner
@@ -529,6 +538,41 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
         record["learned"] = info
         return record
 
+    def known_error(obs: Observation, expected: np.ndarray, last: str | None
+                    ) -> dict[str, Any]:
+        """Record a known error (a marking of the net, not the expected one); gives up
+        when the same one has come back more often than the attempts allow."""
+        m = obs.marking
+        assert m is not None
+        key = ("known", last, tuple(m))
+        counts[key] += 1
+        record = {"after": last, "kind": "known", "observed": _marking_text(net, m),
+                  "marking": format_marking(net, m), "states": obs.states_data(),
+                  "unknown": [], "expected": _marking_text(net, expected), "plan": None}
+        errors.append(record)
+        emit("error", step=state["step"], after=last, kind="known",
+             observed=record["observed"], expected=record["expected"], unknown=[])
+        if counts[key] > limits.attempts_per_error:
+            raise _Finished(GAVE_UP, f"the same error (marking {record['observed']} after "
+                                     f"{last or 'the start'}) happened {counts[key]} times")
+        return record
+
+    def act(tid: str, m: np.ndarray) -> np.ndarray:
+        """Perform ``tid`` in the world, with the person's ``during`` and ``after``
+        perturbations; returns the marking the net expects after it."""
+        tr = net.transition(tid)
+        index = len(actions) + 1
+        during = intervene("during", index, tid)
+        outcome = world_call(f"performing {tid}", lambda: world.perform(
+            tr, tr.action, tr.motion_model, perturbations=tuple(during)))
+        actions.append(tid)
+        emit("action", step=state["step"], index=index, transition=tid,
+             action=None if tr.action is None else tr.action.to_dict(), ok=outcome.ok,
+             reason=outcome.reason,
+             landed=None if outcome.landed is None else [float(x) for x in outcome.landed])
+        intervene("after", index, tid)
+        return net.fire(m, tid)
+
     final: Observation | None = None
     try:
         emit("start", **{"net": net.name, "goal": dict(goal_tokens), "seed": None,
@@ -554,19 +598,7 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
                 replan_reason = "after learning a correction"
             elif expected is not None and not np.array_equal(m, expected):
                 replan_reason = "known error"
-                key = ("known", last, tuple(m))
-                counts[key] += 1
-                pending = {"after": last, "kind": "known", "observed": _marking_text(net, m),
-                           "marking": format_marking(net, m), "states": obs.states_data(),
-                           "unknown": [],
-                           "expected": _marking_text(net, expected), "plan": None}
-                errors.append(pending)
-                emit("error", step=state["step"], after=last, kind="known",
-                     observed=pending["observed"], expected=pending["expected"], unknown=[])
-                if counts[key] > limits.attempts_per_error:
-                    raise _Finished(GAVE_UP, f"the same error (marking {pending['observed']} "
-                                             f"after {last or 'the start'}) happened "
-                                             f"{counts[key]} times")
+                pending = known_error(obs, expected, last)
             elif path is None:
                 replan_reason = "start"
             if covers(m, goal):
@@ -595,20 +627,8 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
             if len(actions) >= limits.max_actions:
                 raise _Finished(GAVE_UP, f"--max-actions {limits.max_actions} reached "
                                          f"before the goal")
-            tid = path.pop(0)
-            tr = net.transition(tid)
-            index = len(actions) + 1
-            during = intervene("during", index, tid)
-            outcome = world_call(f"performing {tid}", lambda tr=tr, during=during: world.perform(
-                tr, tr.action, tr.motion_model, perturbations=tuple(during)))
-            actions.append(tid)
-            emit("action", step=state["step"], index=index, transition=tid,
-                 action=None if tr.action is None else tr.action.to_dict(), ok=outcome.ok,
-                 reason=outcome.reason,
-                 landed=None if outcome.landed is None else [float(x) for x in outcome.landed])
-            expected = net.fire(m, tid)
-            last = tid
-            intervene("after", index, tid)
+            last = path.pop(0)
+            expected = act(last, m)
             obs = final = look()
     except _Finished as fin:
         seconds = clock() - t0
