@@ -11,6 +11,7 @@ from click.testing import CliRunner
 from conftest import BLOCKS3_YAML, FMS2_PNML, KANBAN_PNML, NETS
 
 from petrictl.cli.main import cli
+from petrictl.io import read_net
 
 GENERATOR = NETS / "classic" / "generator.yaml"
 PHILOSOPHERS = NETS / "classic" / "philosophers.yaml"
@@ -157,6 +158,11 @@ def test_bound_bounded_nets() -> None:
     assert code == 0 and d["bounded"] is True and d["bound"] == 3 and d["safe"] is False
     assert len(d["places"]) == 22 and max(d["places"].values()) == 3 and d["witness"] == []
     assert d["states"] == 3444
+    net = read_net(FMS2_PNML)  # each place's bound is reached by its witness
+    for p, w in d["witnesses"].items():
+        end = net.fire_sequence(net.initial, w["witness"])[-1]
+        assert end[net.place_index[p]] == w["tokens"] == d["places"][p]
+        assert w["pump_from"] is None
     code, out, _ = run("bound", BLOCKS3_YAML)
     assert code == 0 and "safe" in out
 
@@ -168,7 +174,8 @@ def test_bound_unbounded_net_has_omega_and_witness() -> None:
     assert d["places"]["queue"] == "omega" and d["witness"]
     assert set(d["growing"]) == {p for p, b in d["places"].items() if b == "omega"}
     assert set(d["witnesses"]) == {"queue", "stock"}  # one replayed pump per ω place
-    assert d["witnesses"]["stock"] == {"witness": ["restock"], "pump_from": 0}
+    assert d["witnesses"]["stock"] == {"witness": ["restock"], "pump_from": 0,
+                                       "tokens": "omega"}
     code, out, _ = run("bound", GENERATOR)
     assert code == 1 and "UNBOUNDED" in out and "ω" in out and "repeat" in out
 

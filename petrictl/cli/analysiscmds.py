@@ -198,6 +198,8 @@ def bound(ctx: click.Context, net_path: str, from_: str | None, max_states: int 
     Exit 0 when the net is bounded, 1 when it is unbounded (the ω places come from the
     Karp–Miller coverability graph, and the witness is a firing sequence from the initial
     marking whose tail can be repeated to add tokens), 3 when a budget cut it short.
+    With --json, "witnesses" gives per place a firing sequence that reaches its bound
+    (bounded net) or, for each ω place, one that pumps it, replayed in the real net.
 
     \b
     Examples:
@@ -215,8 +217,9 @@ def bound(ctx: click.Context, net_path: str, from_: str | None, max_states: int 
         emit_json({"bounded": r.bounded, "bound": r.bound, "safe": r.safe,
                    "places": r.places, "witness": r.witness, "pump_from": r.pump_from,
                    "growing": r.growing,
-                   "witnesses": {p: {"witness": seq, "pump_from": r.pumps[p]}
-                                 for p, seq in r.witnesses.items()} if r.bounded is False else {},
+                   "witnesses": {p: {"witness": seq, "pump_from": r.pumps.get(p),
+                                     "tokens": r.places[p]}
+                                 for p, seq in r.witnesses.items()},
                    "max_tokens_per_marking": r.max_tokens_per_marking, "method": r.method,
                    "complete": r.complete, "cut": r.cut, "states": r.states,
                    "seconds": round(r.seconds, 4)})
