@@ -10,6 +10,7 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Callable
+from typing import NoReturn
 
 import click
 
@@ -160,7 +161,8 @@ def reach(net_path: str, from_: str | None, output: str | None, max_states: int 
                              explored=ss.n_states())
 
 
-def _unbounded(net: Net, m0: object, u: object, as_json: bool, timeout: float | None) -> None:
+def _unbounded(net: Net, m0: object, u: object, as_json: bool,
+               timeout: float | None) -> NoReturn:
     """Report an unbounded net found by ``reach`` and raise :class:`Violated` (exit 1).
 
     The explorer's witness names the places that grow along it; a small coverability graph
