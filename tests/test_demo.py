@@ -120,3 +120,25 @@ def test_demo_subset_end_to_end(tmp_path, recording_red_first, recording_blue_fi
 
     learned = read_net(tmp_path / "net.yaml")
     assert {"mu1", "mu2", "mu3", "mu4", "mu5"} <= set(learned.markings)
+
+
+def test_a_lesson_never_overwrites_an_earlier_one(tmp_path, monkeypatch):
+    import petrictl.sim.recorder as recorder
+    from petrictl.net import ObjectState
+    from petrictl.sim.adapter import SimWorld
+    from petrictl.sim.scene import Placement, load_scene
+    from petrictl.sim.script import DemoScript, Move
+
+    made = []
+
+    def fake_record(scene, script, out, **kw):  # the recording itself is tested elsewhere
+        out.mkdir(parents=True)
+        made.append(out.name)
+
+    monkeypatch.setattr(recorder, "record", fake_record)
+    (tmp_path / "lesson-1").mkdir()  # an earlier run's lesson in the same directory
+    with SimWorld(load_scene(SCENE_FILE), sense="truth", teach_dir=tmp_path) as world:
+        got = world.teach(DemoScript((), (Move("blue", Placement("CL")),), source="blue-CL"))
+        # the person performed the demonstration in the run's world too
+        assert world.observe()["blue"] == ObjectState("blue", "CL", (), ())
+    assert got == str(tmp_path / "lesson-2") and made == ["lesson-2"]

@@ -249,3 +249,32 @@ def test_the_soak_counts_an_unknown_only_when_ground_truth_agrees():
     outcome, reason = soak.classify(result(NEEDS_HELP, blue_off), red_gone)
     assert outcome == "failed" and "the camera named blue unknown, ground truth" in reason
     assert soak.classify(result(GAVE_UP, known), known)[0] == "failed"
+
+
+def test_the_tutorials_files_read_and_fit_together(tmp_path):
+    """docs/tutorial.md's scene, scripts and perturbation files (each a ```yaml block
+    headed by its path) read, and name only what the scene and the learned net have."""
+    import re
+
+    from petrictl.sim.script import load_script
+
+    doc = (ROOT / "docs" / "tutorial.md").read_text()
+    files = {}
+    for path, body in re.findall(r"```yaml\n# (/tmp/tower/\S+)\n(.*?)```", doc, flags=re.S):
+        f = tmp_path / Path(path).relative_to("/tmp/tower")
+        f.parent.mkdir(parents=True, exist_ok=True)
+        f.write_text(body)
+        files[Path(path).relative_to("/tmp/tower").as_posix()] = f
+    assert set(files) == {"scene.yaml", "demos/build.yaml", "knock.yaml", "turned.yaml",
+                          "demos/fix-yellow.yaml"}
+    scene = load_scene(files["scene.yaml"])
+    assert scene.object_names == ("yellow", "blue")
+    for name in ("demos/build.yaml", "demos/fix-yellow.yaml"):
+        load_script(files[name]).check(scene)
+    # the transitions the learned net has, as the tutorial's `petrictl show` prints them
+    shown = re.search(r"^transitions:\n((?:  t\d+ .*\n)+)", doc, flags=re.M)
+    assert shown is not None
+    tids = re.findall(r"^  (t\d+) ", shown.group(1), flags=re.M)
+    assert tids == ["t1", "t2"]
+    for name in ("knock.yaml", "turned.yaml"):
+        load_perturbations(files[name]).check(scene, tids, source=name)

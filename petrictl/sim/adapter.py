@@ -182,7 +182,9 @@ class SimWorld:
 
     def teach(self, script: DemoScript) -> str:
         """Record the demonstration (in its own world, from its setup), then let the person
-        perform its moves here too; returns the recording directory."""
+        perform its moves here too; returns the recording directory, ``lesson-<k>`` in
+        ``teach_dir`` with the first ``k`` not taken (a lesson of an earlier run in the
+        same directory is never overwritten)."""
         import tempfile
 
         from petrictl.sim.recorder import record
@@ -190,7 +192,10 @@ class SimWorld:
         script.check(self.scene)
         if self.teach_dir is None:
             self.teach_dir = Path(tempfile.mkdtemp(prefix="petrictl-teach-"))
-        out = self.teach_dir / f"lesson-{len(self.lessons) + 1}"
+        k = len(self.lessons) + 1
+        while (self.teach_dir / f"lesson-{k}").exists():  # keep earlier runs' lessons
+            k += 1
+        out = self.teach_dir / f"lesson-{k}"
         record(self.scene, script, out, seed=self.seed + 1000 + len(self.lessons))
         self.lessons.append(str(out))
         for m in script.moves:
