@@ -196,7 +196,8 @@ def save_net(net_path: str, result: Any, out: str) -> None:
 @click.option("--attempts", type=click.IntRange(min=0), default=3, show_default=True,
               help="Give up when the same error comes back more often than this.")
 @click.option("--timeout", type=click.FloatRange(min=0), default=600.0, show_default=True,
-              metavar="S", help="Give up after S seconds of wall time.")
+              metavar="S", help="Give up once S seconds of wall time have passed (checked "
+                                "before each step).")
 @json_option
 def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
         on_unknown: str | None, teach_path: str | None, save_path: str | None, sense: str,
