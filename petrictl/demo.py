@@ -147,10 +147,12 @@ class CaseResult:
 
     @property
     def matches_paper(self) -> bool:
+        """Goal reached with the paper's plans and actions, taught exactly when it says."""
         return (self.reached_goal and self.plans == self.expected_plans
                 and self.actions == self.expected_actions and self.taught == self.case.teach)
 
     def to_json(self) -> dict[str, Any]:
+        """The case's entry in the demo's ``--json``."""
         return {"case": self.case.name, "title": self.case.title, "observed": self.observed,
                 "plans": self.plans, "actions": self.actions, "taught": self.taught,
                 "reached_goal": self.reached_goal, "verdict": self.verdict,
@@ -172,9 +174,11 @@ class DemoReport:
 
     @property
     def ok(self) -> bool:
+        """True when every case ran as in the paper (the demo's exit 0)."""
         return bool(self.cases) and all(c.matches_paper for c in self.cases)
 
     def table(self) -> list[str]:
+        """The paper-like table: case, observed markings, plans, outcome; then a total."""
         rows = [("case", "observed", "plans", "outcome")]
         for c in self.cases:
             plans = " | ".join(" ".join(p) or "-" for p in c.plans)
@@ -194,6 +198,7 @@ class DemoReport:
         return lines
 
     def to_json(self) -> dict[str, Any]:
+        """The demo's ``--json``: every case, the learned net, seconds per stage."""
         return {"out_dir": self.out_dir, "ok": self.ok,
                 "cases": [c.to_json() for c in self.cases], "net": self.learned_net,
                 "stages": {k: round(v, 2) for k, v in self.stages.items()},

@@ -156,15 +156,18 @@ class PerturbationPlan:
                                           source=source, line=p.line)
 
     def to_data(self) -> dict[str, Any]:
+        """The file form of the whole plan."""
         return {"perturbations": [p.to_data() for p in self.items]}
 
 
 def _line(item: Any, default: int | None = None) -> int | None:
+    """The source line the YAML loader attached to ``item`` (for messages), or ``default``."""
     return getattr(item, "line", default)
 
 
 def _parse_moves(value: Any, where: str, source: str | None, line: int | None
                  ) -> tuple[Move, ...]:
+    """The ``move`` of an entry: one move or a list, each ``{object, to, on, offset, yaw}``."""
     items = value if isinstance(value, list) else [value]
     if not items:
         raise FormatError(f"{where}: 'move' is empty", source=source, line=line)
@@ -185,6 +188,7 @@ def _parse_moves(value: Any, where: str, source: str | None, line: int | None
 
 def _parse_one(item: Any, number: int, source: str | None, default_line: int | None
                ) -> Perturbation:
+    """One entry of the file, checked key by key (FormatError naming entry and line)."""
     line = _line(item, default_line)
     where = f"perturbation #{number}"
     if not isinstance(item, Mapping):

@@ -115,6 +115,7 @@ class Observation:
 
     @property
     def known(self) -> bool:
+        """True when every object is in the state of a place: the observation is a marking."""
         return self.marking is not None
 
     def describe_unknown(self) -> str:
@@ -125,6 +126,7 @@ class Observation:
         return "; ".join(parts)
 
     def states_data(self) -> dict[str, Any]:
+        """Each object's state in its file form (None when it has none), for logs and JSON."""
         return {o: None if s is None else s.to_dict() for o, s in self.states.items()}
 
 
@@ -175,6 +177,8 @@ def covers(marking: np.ndarray, goal: np.ndarray) -> bool:
 
 
 def _marking_text(net: Net, m: np.ndarray | None) -> str | None:
+    """A marking by its stored name (``mu3``), else as ``p1,p2``; ``initial`` and ``goal``
+    are spelled out, since they are roles rather than names of the paper's table."""
     if m is None:
         return None
     name = net.marking_name(m)
@@ -182,6 +186,7 @@ def _marking_text(net: Net, m: np.ndarray | None) -> str | None:
 
 
 def _name_of(net: Net, m: np.ndarray | None) -> str | None:
+    """The stored name of a marking, or None."""
     return None if m is None else net.marking_name(m)
 
 
@@ -308,6 +313,7 @@ def _lesson_misses(extended: Net, situation: UnknownSituation) -> tuple[str, ...
 
 
 def _tid(value: Any) -> str | None:
+    """A transition id (or several, space-separated) from an id, a transition or a list."""
     if value is None:
         return None
     if isinstance(value, list | tuple):
@@ -344,9 +350,11 @@ class RunResult:
 
     @property
     def reached_goal(self) -> bool:
+        """True when the run ended because the observed marking covers the goal."""
         return self.verdict == GOAL_REACHED
 
     def to_json(self) -> dict[str, Any]:
+        """The ``--json`` of ``petrictl run``: verdict, actions, errors, lessons, plans."""
         final = None
         if self.final is not None:
             final = {"marking": _marking_text(self.net, self.final.marking),

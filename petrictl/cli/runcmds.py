@@ -36,6 +36,7 @@ class Narrator:
         self.echo = echo or (lambda text: click.echo(text, err=True))
 
     def _marking(self, marking: dict[str, int] | None, name: str | None) -> str:
+        """``mu3 (p1,p2,p6)`` when the marking has a name, else ``p1,p2,p6``."""
         if marking is None:
             return "unknown"
         text = ",".join(p if n == 1 else f"{p}={n}" for p, n in marking.items()) or "{}"
@@ -86,6 +87,7 @@ class Narrator:
 
 
 def _state_text(state: dict[str, Any]) -> str:
+    """An object state from a log event, in words (``green at CR on red pose=turned``)."""
     from petrictl.net import ObjectState
 
     return ObjectState.from_dict(state).describe()
