@@ -382,3 +382,17 @@ def test_learning_over_an_existing_net_keeps_it_in_the_history(tmp_path, traces)
     u = run("undo", out)
     assert u.exit_code == 0 and "restored the net before it" in u.stdout
     assert out.read_bytes() == before
+
+
+def test_history_file_of_garbage_is_refused_but_a_torn_first_append_is_not(tmp_path):
+    net = tmp_path / "n.yaml"
+    shutil.copy(BLOCKS_NET, net)
+    jsonl = tmp_path / "n.yaml.history.jsonl"
+    jsonl.write_bytes(bytes(range(256)) + b"\nmore junk\n")
+    r = run("history", net)
+    line = one_error_line(r)
+    assert r.exit_code == 2 and "n.yaml.history.jsonl" in line and "not a petrictl history" in line
+    # a crash in the middle of the first append leaves a prefix of one record: tolerated
+    jsonl.write_bytes(b'{"v":1,"op":"extend","seq":1,"time":"2026-')
+    r = run("history", net)
+    assert r.exit_code == 0 and "no recorded extensions" in r.stdout

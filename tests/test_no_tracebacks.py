@@ -40,10 +40,7 @@ KANBAN2 = str(ROOT / "nets" / "mcc" / "Kanban-PT-00002.pnml")
 
 #: Commands written by engineers still at work: a failing case there is marked xfail
 #: (strict) and listed in the report, so the lead can have it fixed. Empty when all pass.
-KNOWN_FAILURES: dict[str, str] = {
-    "history-garbage-history": "history of a binary-garbage NET.history.jsonl prints 'no "
-                               "recorded extensions' and exits 0 instead of refusing it",
-}
+KNOWN_FAILURES: dict[str, str] = {}
 
 @pytest.fixture(scope="module")
 def bad(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:

@@ -215,18 +215,28 @@ def history(net: str, as_json: bool) -> None:
 
     Only the changes in effect for the net file as it is are listed; a change whose
     writing was interrupted (the record was appended but the net never replaced) is
-    reported as interrupted. Lines torn by a crash are skipped.
+    reported as interrupted. Lines torn by a crash are skipped; a history file with no
+    valid record at all is refused (exit 2).
 
     \b
     Examples:
       petrictl history /tmp/extended.yaml
       petrictl history nets/blocks3/net.yaml --json
     """
-    from petrictl.learn.history import read_history
+    from petrictl.learn.history import history_paths, read_history
 
     hist = read_history(net)
     if hist.current is None:
         raise InputError("no such net file", source=net)
+    if hist.torn and not hist.records:
+        # a crash tears at most the one line being appended (a prefix of a JSON record);
+        # anything else without a single valid record is not a petrictl history
+        jsonl = history_paths(net)[0]
+        with jsonl.open("rb") as fh:
+            head = fh.read(2)
+        if hist.torn > 1 or head != b'{"':
+            raise InputError(f"not a petrictl history: none of its {hist.torn} line(s) is "
+                             f"a valid record", source=str(jsonl))
     if as_json:
         emit_json(hist.to_dict())
         return
