@@ -5,12 +5,14 @@ from __future__ import annotations
 import click
 
 from petrictl.cli.common import emit_json, json_option
+from petrictl.net import ObjectState
 
 __all__ = ["perceive"]
 
 
-def _state_text(state: object) -> str:
-    return "not seen / unknown" if state is None else state.describe()  # type: ignore
+def _state_text(state: ObjectState | None) -> str:
+    """An object's state as the text output shows it (None: not seen, or not a clean state)."""
+    return "not seen / unknown" if state is None else state.describe()
 
 
 @click.command()
