@@ -258,6 +258,15 @@ def test_scene_without_the_nets_objects(fake, tmp_path):
     assert "the scene has no object(s) blue" in result.stderr
 
 
+def test_a_net_without_object_states_names_its_file(fake):
+    net = str(ROOT / "nets" / "classic" / "generator.yaml")
+    result = invoke("run", net, "--scene", SCENE)
+    assert result.exit_code == 2 and fake == []
+    assert result.stderr.strip().splitlines() == [
+        f"petrictl: error: {net}: net 'generator' cannot be run: place(s) queue, server, "
+        f"busy, supplier, stock carry no object state"]
+
+
 def test_missing_files_exit_2(fake, tmp_path):
     assert invoke("run", str(tmp_path / "no.yaml"), "--scene", SCENE).exit_code == 2
     assert invoke("run", NET, "--scene", str(tmp_path / "no.yaml")).exit_code == 2

@@ -234,7 +234,11 @@ def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
     check_output(log_path, "the run log")
     the_net = load_net(net)
     scene = load_scene(scene_path)
-    missing = [o for o in net_objects(the_net) if o not in scene.object_names]
+    try:
+        objects = net_objects(the_net)
+    except InputError as exc:  # name the file, not only the net
+        raise InputError(exc.reason, source=net) from None
+    missing = [o for o in objects if o not in scene.object_names]
     if missing:
         raise InputError(f"the scene has no object(s) {', '.join(missing)} of net "
                          f"{the_net.name!r}", source=scene_path)
