@@ -273,6 +273,18 @@ def test_missing_files_exit_2(fake, tmp_path):
     assert invoke("run", NET).exit_code == 2  # --scene is required
 
 
+def test_command_reference_is_the_commands_help():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("gen_commands",
+                                                  ROOT / "tools" / "gen_commands.py")
+    assert spec is not None and spec.loader is not None
+    gen = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gen)
+    text = (ROOT / "docs" / "commands.md").read_text()
+    assert text == gen.render(), "docs/commands.md is stale: run python tools/gen_commands.py"
+
+
 def test_command_reference_covers_every_command():
     from petrictl.cli.main import COMMANDS
 

@@ -22,19 +22,17 @@ INTRO = (
 
 
 def render() -> str:
-    """The whole reference as Markdown."""
+    """The whole reference as Markdown (SystemExit when a command's ``--help`` fails)."""
     runner = CliRunner()
     out = ["# Command reference", "", INTRO, ""]
     top = runner.invoke(cli, ["--help"], terminal_width=100)
     out += ["## petrictl", "", "```text", top.output.rstrip(), "```", ""]
     for name in COMMANDS:
         res = runner.invoke(cli, [name, "--help"], terminal_width=100)
-        out.append(f"## petrictl {name}")
-        out.append("")
-        if res.exit_code != 0:
-            out += ["*(not available in this build)*", ""]
-            continue
-        out += ["```text", res.output.rstrip(), "```", ""]
+        if res.exit_code != 0:  # a broken command is an error, never a quiet gap in the doc
+            raise SystemExit(f"petrictl {name} --help failed (exit {res.exit_code}): "
+                             f"{res.output.strip() or res.exception}")
+        out += [f"## petrictl {name}", "", "```text", res.output.rstrip(), "```", ""]
     return "\n".join(out)
 
 
