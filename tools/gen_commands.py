@@ -25,10 +25,11 @@ def render() -> str:
     """The whole reference as Markdown (SystemExit when a command's ``--help`` fails)."""
     runner = CliRunner()
     out = ["# Command reference", "", INTRO, ""]
-    top = runner.invoke(cli, ["--help"], terminal_width=100)
+    top = runner.invoke(cli, ["--help"], terminal_width=100, prog_name="petrictl")
     out += ["## petrictl", "", "```text", top.output.rstrip(), "```", ""]
     for name in COMMANDS:
-        res = runner.invoke(cli, [name, "--help"], terminal_width=100)
+        res = runner.invoke(cli, [name, "--help"], terminal_width=100,
+                            prog_name="petrictl")
         if res.exit_code != 0:  # a broken command is an error, never a quiet gap in the doc
             raise SystemExit(f"petrictl {name} --help failed (exit {res.exit_code}): "
                              f"{res.output.strip() or res.exception}")
