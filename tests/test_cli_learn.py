@@ -396,3 +396,23 @@ def test_history_file_of_garbage_is_refused_but_a_torn_first_append_is_not(tmp_p
     jsonl.write_bytes(b'{"v":1,"op":"extend","seq":1,"time":"2026-')
     r = run("history", net)
     assert r.exit_code == 0 and "no recorded extensions" in r.stdout
+
+
+def test_one_file_is_classified_alike_by_learn_and_perceive(tmp_path, traces):
+    """A trace under .jsonl, .ndjson or .json is a trace for both commands; an unknown ending
+    is refused by both with the same line."""
+    nets = []
+    for suffix in (".jsonl", ".ndjson", ".json"):
+        f = tmp_path / f"t{suffix}"
+        shutil.copy(traces["red"] / "trace.jsonl", f)
+        r = run("learn", f, "--scene", SCENE, "-o", tmp_path / f"n{suffix}.yaml")
+        assert r.exit_code == 0, r.output
+        nets.append(read_net(tmp_path / f"n{suffix}.yaml"))
+        p = run("perceive", f, "--scene", SCENE, "--json")
+        assert p.exit_code == 0 and json.loads(p.stdout)["source"] == "trace"
+    assert nets[0].same_as(nets[1]) and nets[0].same_as(nets[2])
+    odd = tmp_path / "t.txt"
+    shutil.copy(traces["red"] / "trace.jsonl", odd)
+    lines = {one_error_line(run("learn", odd, "--scene", SCENE, "-o", tmp_path / "x.yaml")),
+             one_error_line(run("perceive", odd, "--scene", SCENE))}
+    assert len(lines) == 1 and "cannot tell what kind of recording .txt" in lines.pop()

@@ -389,15 +389,9 @@ def resolve_recording(given: str | os.PathLike[str], objects: Sequence[str], *,
     else:
         if p.stat().st_size == 0:
             raise InputError("empty recording file", source=str(given))
-        suffix = p.suffix.lower()
-        if suffix in (".jsonl", ".json"):
-            kind = "trace"
-        elif suffix in (".mp4", ".avi", ".mkv", ".mov"):
-            kind = "video"
-        else:
-            raise InputError(f"cannot tell what kind of recording {p.suffix or 'this'} is "
-                             f"(give a directory, a .mp4 video or a .jsonl trace)",
-                             source=str(given))
+        from petrictl.learn.recording import recording_kind
+
+        kind = recording_kind(p)
         meta_path = p.parent / META_NAME
         meta = _read_meta(meta_path) if meta_path.exists() else None
         target = p

@@ -24,7 +24,7 @@ import numpy as np
 from petrictl.errors import InputError
 from petrictl.fsutil import read_bytes_capped
 
-__all__ = ["Recording", "Trace", "iter_video", "open_recording", "read_trace"]
+__all__ = ["Recording", "Trace", "iter_video", "open_recording", "read_trace", "recording_kind"]
 
 #: Trace files larger than this are refused (512 MiB).
 MAX_TRACE_BYTES = 512 * 1024 * 1024
@@ -68,6 +68,22 @@ class Trace:
         return 1.0 / dt if dt > 0 else None
 
 
+#: File name endings of a recording given as one file (learning and perception alike).
+TRACE_SUFFIXES = (".jsonl", ".ndjson", ".json")
+VIDEO_SUFFIXES = (".mp4", ".avi", ".mkv", ".mov", ".m4v", ".webm")
+
+
+def recording_kind(path: str | os.PathLike[str]) -> str:
+    """``"trace"`` or ``"video"`` for a recording file, by its name; InputError otherwise."""
+    suffix = Path(path).suffix.lower()
+    if suffix in TRACE_SUFFIXES:
+        return "trace"
+    if suffix in VIDEO_SUFFIXES:
+        return "video"
+    raise InputError(f"cannot tell what kind of recording {suffix or 'this'} is (give a "
+                     f"directory, a .mp4 video or a .jsonl trace)", source=str(path))
+
+
 def open_recording(path: str | os.PathLike[str]) -> Recording:
     """Classify ``path``: a recording directory, a ``.jsonl`` trace, or a video file."""
     p = Path(path)
@@ -92,7 +108,7 @@ def open_recording(path: str | os.PathLike[str]) -> Recording:
                                  source=str(meta_path))
         return Recording(str(p), str(video) if video.exists() else None,
                          str(trace) if trace.exists() else None, meta)
-    if p.suffix.lower() in (".jsonl", ".ndjson"):
+    if recording_kind(p) == "trace":
         return Recording(str(p), None, str(p))
     return Recording(str(p), str(p), None)
 
