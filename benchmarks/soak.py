@@ -153,7 +153,8 @@ def episode(k: int, seed: int, out: Path, sense: str) -> dict[str, Any]:
                    reason=f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc())
         log.write({"event": "verdict", "reached_goal": False, "verdict": "crash",
                    "reason": row["reason"], "actions": [], "seconds": None, "errors": None,
-                   "learned": None, "traceback": row["traceback"]})
+                   "learned": None, "unused_perturbations": [],
+                   "traceback": row["traceback"]})
     row["seconds"] = round(time.monotonic() - t0, 3)
     row["log"] = str(log.path)
     return row

@@ -127,6 +127,11 @@ class PerturbationPlan:
             out.append(p)
         return out
 
+    def unused(self) -> list[Perturbation]:
+        """The perturbations that never applied (their moment never came), in file order:
+        a run that reports them did not meet every error its file was written for."""
+        return [p for k, p in enumerate(self.items) if not self.used.get(k)]
+
     def reset(self) -> None:
         """Forget what was used (to run the same plan again)."""
         self.used.clear()

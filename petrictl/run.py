@@ -347,6 +347,8 @@ class RunResult:
     final: Observation | None = None
     taught: bool = False
     extensions: list[LearnedExtension] = field(default_factory=list)
+    #: Descriptions of the perturbations whose moment never came in this run.
+    unused_perturbations: list[str] = field(default_factory=list)
 
     @property
     def reached_goal(self) -> bool:
@@ -363,7 +365,8 @@ class RunResult:
         return {"reached_goal": self.reached_goal, "verdict": self.verdict,
                 "reason": self.reason, "actions": list(self.actions), "errors": self.errors,
                 "learned": self.learned, "plans": self.plans, "taught": self.taught,
-                "final": final, "seconds": round(self.seconds, 3)}
+                "final": final, "unused_perturbations": list(self.unused_perturbations),
+                "seconds": round(self.seconds, 3)}
 
 
 # ----- the loop -----------------------------------------------------------------------
@@ -643,9 +646,11 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
         result = RunResult(verdict=fin.verdict, reason=fin.reason, actions=actions,
                            errors=errors, learned=learned, plans=plans, seconds=seconds,
                            net=net, final=final, taught=bool(learned),
-                           extensions=extensions)
+                           extensions=extensions,
+                           unused_perturbations=[p.describe() for p in perturbations.unused()])
         emit("verdict", reached_goal=result.reached_goal, verdict=result.verdict,
              reason=result.reason, actions=list(actions), seconds=round(seconds, 3),
-             errors=len(errors), learned=len(learned))
+             errors=len(errors), learned=len(learned),
+             unused_perturbations=list(result.unused_perturbations))
         return result
     raise AssertionError("unreachable")  # pragma: no cover

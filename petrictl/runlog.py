@@ -69,7 +69,8 @@ EVENT_KEYS: dict[str, tuple[str, ...]] = {
     # the robot performed a transition's action; ok/reason say what the skill reported
     "action": ("step", "index", "transition", "action", "ok", "reason", "landed"),
     # the run ends: goal reached, needs help, or gave up, with the reason
-    "verdict": ("reached_goal", "verdict", "reason", "actions", "seconds", "errors", "learned"),
+    "verdict": ("reached_goal", "verdict", "reason", "actions", "seconds", "errors", "learned",
+                "unused_perturbations"),
 }
 #: Keys that some events of a kind carry: unknown errors say why and in words.
 OPTIONAL_KEYS: dict[str, tuple[str, ...]] = {"error": ("reason", "description")}

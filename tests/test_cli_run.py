@@ -249,6 +249,17 @@ def test_bad_perturbation_file_names_file_and_line(fake, tmp_path):
     assert f"{f}:2: perturbation #1: the net has no transition 't7'" in result.stderr
 
 
+def test_a_perturbation_that_never_applied_is_said(fake, tmp_path):
+    f = tmp_path / "p.yaml"
+    f.write_text("perturbations:\n  - {when: during, action: 9, slip: true}\n")
+    result = invoke("run", NET, "--scene", SCENE, "--perturb", str(f), "--json")
+    assert result.exit_code == 0, result.output
+    assert json.loads(result.stdout)["unused_perturbations"] == [
+        "during 9: the grasp slips during the carry"]
+    assert ("  never applied (its moment did not come): during 9: the grasp slips during "
+            "the carry\nverdict: goal reached") in result.stderr
+
+
 def test_scene_without_the_nets_objects(fake, tmp_path):
     scene = tmp_path / "scene.yaml"
     scene.write_text("objects:\n  red: {start: {at: R}}\n  green: {start: {at: L}}\n"

@@ -555,3 +555,16 @@ def test_a_lesson_that_does_not_cover_the_observed_state_is_refused():
     # "no plan" situations have a known marking: nothing to cover
     known = observe_marking(net, FakeWorld(net, "mu5").states())
     assert _lesson_misses(net, UnknownSituation(1, None, known, "no plan", 1, net)) == ()
+
+
+def test_perturbations_whose_moment_never_came_are_reported():
+    plan = perturb({"when": "after", "action": "t1", "move": TO_MARKING["mu4"]},
+                   {"when": "during", "action": 7, "slip": True},
+                   {"when": "after", "action": "t2", "move": {"object": "blue", "to": "L"}})
+    result, _, events = run(perturbations=plan)
+    # after t1 the world is at mu4: t2 is never performed, and there is no 7th action
+    assert result.reached_goal and result.actions == ["t1", "t3"]
+    assert result.unused_perturbations == ["during 7: the grasp slips during the carry",
+                                           "after t2: the person moves blue to L"]
+    assert events[-1]["unused_perturbations"] == result.unused_perturbations
+    assert result.to_json()["unused_perturbations"] == result.unused_perturbations

@@ -82,6 +82,8 @@ class Narrator:
             say(f"  learned: places {', '.join(event['added_places']) or '-'}, transitions "
                 f"{', '.join(event['added_transitions']) or '-'}; {verdict}")
         elif kind == "verdict":
+            for text in event.get("unused_perturbations") or ():
+                say(f"  never applied (its moment did not come): {text}")
             say(f"verdict: {event['verdict']} — {event['reason']} "
                 f"({len(event['actions'])} action(s), {event['seconds']:.1f} s)")
 
