@@ -147,7 +147,8 @@ def episode(k: int, seed: int, out: Path, sense: str) -> dict[str, Any]:
         log.flush()
         outcome, reason = classify(result, truth)
         row.update(outcome=outcome, verdict=result.verdict, reason=reason,
-                   actions=result.actions, unknown=sorted(truth.unknown))
+                   actions=result.actions, unknown=sorted(truth.unknown),
+                   unused_perturbations=result.unused_perturbations)
     except Exception as exc:  # a crash is a failure, explained, and the soak goes on
         row.update(outcome="failed", verdict="crash",
                    reason=f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc())

@@ -144,12 +144,16 @@ class CaseResult:
 
     #: True when an error left the world at the goal (the paper's mu5: no new plan needed).
     done_early: bool = False
+    #: The case's perturbations that never applied (then it did not meet its error).
+    unused: list[str] = field(default_factory=list)
 
     @property
     def matches_paper(self) -> bool:
-        """Goal reached with the paper's plans and actions, taught exactly when it says."""
+        """Goal reached with the paper's plans and actions, taught exactly when it says,
+        and every perturbation of the case applied."""
         return (self.reached_goal and self.plans == self.expected_plans
-                and self.actions == self.expected_actions and self.taught == self.case.teach)
+                and self.actions == self.expected_actions and self.taught == self.case.teach
+                and not self.unused)
 
     def to_json(self) -> dict[str, Any]:
         """The case's entry in the demo's ``--json``."""
@@ -157,7 +161,7 @@ class CaseResult:
                 "plans": self.plans, "actions": self.actions, "taught": self.taught,
                 "reached_goal": self.reached_goal, "verdict": self.verdict,
                 "reason": self.reason, "paper_plans": self.expected_plans,
-                "done_early": self.done_early,
+                "done_early": self.done_early, "unused_perturbations": list(self.unused),
                 "matches_paper": self.matches_paper, "seconds": round(self.seconds, 2),
                 "files": self.files}
 
@@ -185,7 +189,9 @@ class DemoReport:
             if c.done_early:
                 plans += " | (nothing left to do)"
             outcome = c.verdict + (", taught" if c.taught else "")
-            if not c.matches_paper:
+            if c.unused:
+                outcome += "  (NOT the paper's case: never applied: " + "; ".join(c.unused) + ")"
+            elif not c.matches_paper:
                 outcome += "  (NOT the paper's: expected " + " | ".join(
                     " ".join(p) for p in c.expected_plans) + ")"
             rows.append((c.case.name, " ".join(c.observed) or "-", plans, outcome))
@@ -351,7 +357,8 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
             verdict=result.verdict, reason=result.reason, seconds=time.monotonic() - t,
             expected_plans=[fill(p) for p in case.paper_plans],
             expected_actions=fill(case.paper_actions), files=case_files,
-            done_early=any(e.get("plan") == [] for e in result.errors)))
+            done_early=any(e.get("plan") == [] for e in result.errors),
+            unused=list(result.unused_perturbations)))
         stages[case.name] = time.monotonic() - t
     summary = {"places": net.n_places, "transitions": net.n_transitions,
                "initial": format_marking(net, net.initial),

@@ -568,3 +568,18 @@ def test_perturbations_whose_moment_never_came_are_reported():
                                            "after t2: the person moves blue to L"]
     assert events[-1]["unused_perturbations"] == result.unused_perturbations
     assert result.to_json()["unused_perturbations"] == result.unused_perturbations
+
+
+def test_a_demo_case_whose_error_never_happened_is_not_the_papers():
+    from petrictl.demo import CASES, CaseResult, DemoReport
+
+    case = CASES[0]
+    plans = [list(p) for p in case.paper_plans]
+    ran = CaseResult(case, [], plans, list(case.paper_actions), False, True, GOAL_REACHED, "",
+                     0.0, plans, list(case.paper_actions))
+    assert ran.matches_paper
+    ran.unused = ["after t1: the person moves blue to CL"]
+    assert not ran.matches_paper
+    report = DemoReport("/tmp/x", [ran], 1.0, {}, {})
+    assert not report.ok
+    assert "never applied: after t1: the person moves blue to CL" in report.table()[2]
