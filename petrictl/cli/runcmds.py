@@ -212,8 +212,10 @@ def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
     The robot looks (camera by default) before the first action and after each one. A
     known but unexpected marking makes it replan; an unknown state is handled by
     --on-unknown: it asks "May I learn to correct it?", or learns from --teach DEMO
-    without asking, or stops. A learned correction extends the net and is checked with
-    the five-rule recovery check first. Exit 0 when the goal is reached, 1 when not.
+    without asking, or stops. A learned correction extends the net only after the
+    five-rule recovery check, and only when its recording starts in the state the robot
+    saw. Every run ends with a verdict (goal reached, needs help, gave up) and its reason;
+    exit 0 when the goal is reached, 1 when not.
 
     \b
     Examples:
