@@ -186,3 +186,23 @@ def test_carried_blocks_move_smoothly(recordings, scene, name):
         if f["hand"] is not None:
             dists = [math.dist(f["hand"], o["pos"]) for o in f["objects"].values()]
             assert min(dists) < 0.02
+
+
+def test_a_second_recorder_into_the_same_directory_is_refused(scene, tmp_path):
+    """Two recorders into one directory would write the same partial files: the second is
+    refused at once (the lock is on the directory itself, so no file is added to it)."""
+    import fcntl
+    import os
+
+    from petrictl.errors import InputError
+
+    out = tmp_path / "busy"
+    out.mkdir()
+    fd = os.open(out, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        with pytest.raises(InputError, match="another petrictl process is recording"):
+            record(scene, load_script(f"{DEMOS}/fix-green.yaml"), out)
+    finally:
+        os.close(fd)
+    assert list(out.iterdir()) == []

@@ -24,7 +24,7 @@ import json
 import os
 import platform
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -117,12 +117,9 @@ def record(scene: Scene, script: DemoScript, out_dir: str | os.PathLike[str], *,
     """Perform ``script`` in a world of ``scene`` and write a recording to ``out_dir``.
 
     ``progress(frames_done, frames_estimated)`` is called after every frame. Raises
-    FormatError (exit 2) when the script names objects or regions the scene lacks.
+    FormatError (exit 2) when the script names objects or regions the scene lacks, and
+    InputError when another process is recording into ``out_dir``.
     """
-    from petrictl.sim.person import FrameClock, Person
-    from petrictl.sim.video import VideoWriter
-    from petrictl.sim.world import World
-
     script.check(scene)
     out = Path(out_dir)
     created = not out.exists()
@@ -133,6 +130,38 @@ def record(scene: Scene, script: DemoScript, out_dir: str | os.PathLike[str], *,
                          source=str(out)) from None
     if not out.is_dir():
         raise InputError("is not a directory", source=str(out))
+    with _exclusive(out):
+        return _record_into(out, created, scene, script, seed=seed, gui=gui,
+                            progress=progress)
+
+
+@contextlib.contextmanager
+def _exclusive(out: Path) -> Iterator[None]:
+    """Hold an exclusive lock on the recording directory itself (no file is added to it):
+    a second ``petrictl record`` into the same directory is refused at once instead of
+    both writing the same partial files."""
+    import fcntl
+
+    fd = os.open(out, os.O_RDONLY)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise InputError("another petrictl process is recording into this directory",
+                             source=str(out)) from None
+        yield
+    finally:
+        os.close(fd)
+
+
+def _record_into(out: Path, created: bool, scene: Scene, script: DemoScript, *,
+                 seed: int | None, gui: bool,
+                 progress: Callable[[int, int], None] | None) -> RecordingInfo:
+    """The recording itself, into the existing (locked) directory ``out``; see :func:`record`."""
+    from petrictl.sim.person import FrameClock, Person
+    from petrictl.sim.video import VideoWriter
+    from petrictl.sim.world import World
+
     tmp_video = out / ".partial-video.mp4"
     tmp_trace = out / ".partial-trace.jsonl"
     cam = scene.camera
