@@ -142,3 +142,33 @@ def test_a_lesson_never_overwrites_an_earlier_one(tmp_path, monkeypatch):
         # the person performed the demonstration in the run's world too
         assert world.observe()["blue"] == ObjectState("blue", "CL", (), ())
     assert got == str(tmp_path / "lesson-2") and made == ["lesson-2"]
+
+
+def test_ask_without_stdin_ends_needs_help_in_a_real_process(tmp_path):
+    """``--on-unknown ask`` in a process whose stdin is at its end or closed: no hang, no
+    traceback, the verdict "needs help" (exit 1) with the unknown state described."""
+    import os
+    import subprocess
+    import sys
+
+    args = [sys.executable, "-m", "petrictl", "run", str(ROOT / "nets" / "blocks3" / "net.yaml"),
+            "--scene", str(SCENE_FILE), "--perturb",
+            str(ROOT / "nets" / "blocks3" / "perturb" / "vi-b.yaml"), "--sense", "truth",
+            "--on-unknown", "ask", "--json"]
+    for stdin, closed in ((subprocess.DEVNULL, False), (None, True)):
+        proc = subprocess.run(args, stdin=stdin, capture_output=True, text=True, timeout=300,
+                              preexec_fn=(lambda: os.close(0)) if closed else None)
+        assert proc.returncode == 1, proc.stderr
+        assert "Traceback" not in proc.stderr
+        data = json.loads(proc.stdout)
+        assert data["verdict"] == "needs help" and data["actions"] == ["t1", "t2", "t3"]
+        assert "Green is in a state I do not know" in data["reason"]
+        assert "May I learn to correct it? [y/N]" in proc.stderr
+        assert ("no stdin to read an answer from" if closed else "no answer (end of input)") \
+            in proc.stderr
+    # without --on-unknown and with no stdin at all, the run stops instead of asking
+    proc = subprocess.run([*args[:-3], "--json"], capture_output=True, text=True, timeout=300,
+                          preexec_fn=lambda: os.close(0))
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert json.loads(proc.stdout)["verdict"] == "needs help"
+    assert "May I learn" not in proc.stderr

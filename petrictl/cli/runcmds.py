@@ -105,6 +105,10 @@ def ask_handler(default: str | None, scene: Any) -> Callable[[Any], Any]:
     from petrictl.sim.script import load_script
 
     def ask(situation: Any) -> Any:
+        if not _stdin_open():
+            click.echo(f"{situation.question()} [y/N]\npetrictl: no stdin to read an answer "
+                       f"from: not learning", err=True)
+            return None
         try:
             if not click.confirm(situation.question(), default=False, err=True):
                 return None
@@ -144,9 +148,18 @@ def check_output(path: str | None, what: str) -> None:
                          source=path)
 
 
+def _stdin_open() -> bool:
+    """True when there is a stdin to read from (a program started with it closed has none)."""
+    stdin = sys.stdin
+    return stdin is not None and not getattr(stdin, "closed", False)
+
+
 def _interactive() -> bool:
     """True when stdin is a terminal: the default ``--on-unknown`` is then ``ask``."""
-    return sys.stdin.isatty()
+    try:
+        return _stdin_open() and sys.stdin.isatty()
+    except (AttributeError, ValueError, OSError):  # a replaced or broken stdin
+        return False
 
 
 def save_net(net_path: str, result: Any, out: str) -> None:
