@@ -554,6 +554,12 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
     transitions:
         Optional boolean mask over the net's transitions: only these may fire.
 
+    Returns
+    -------
+    StateSpace
+        The graph; ``method`` says what proves the net bounded (token conservation, the
+        state-equation LP, or the finite graph itself).
+
     Raises
     ------
     Unbounded
