@@ -214,6 +214,32 @@ def test_save_writes_the_net_when_the_lesson_was_already_known(tmp_path):
     assert read_net(out).same_as(net)
 
 
+def test_save_checks_lessons_against_the_runs_goal(tmp_path, monkeypatch):
+    import petrictl.learn.recovery as recovery
+    from petrictl.run import LearnedExtension
+
+    seen = []
+
+    def apply_extension(net_path, ext, *, out, check_options=None, **kw):
+        seen.append((net_path, check_options))
+        return type("Done", (), {"written": True})()
+
+    monkeypatch.setattr(recovery, "apply_extension", apply_extension)
+    net = blocks3()
+    lesson = type("Ext", (), {"net": net})()
+    result = type("R", (), {"net": net, "extensions": [
+        LearnedExtension(net, (), (), True, raw=lesson)]})()
+    out = str(tmp_path / "extended.yaml")
+    runcmds.save_net(NET, result, out, goal={"p9": 1})
+    ((path, options),) = seen
+    assert path == NET
+    goal = options["goal"]  # the run's --goal p9, as a vector of the extended net
+    assert goal.tolist() == [0] * 8 + [1]
+    seen.clear()
+    runcmds.save_net(NET, result, out)  # no --goal: the check uses the net's own
+    assert seen == [(NET, None)]
+
+
 def test_max_actions_gives_up(fake):
     result = invoke("run", NET, "--scene", SCENE, "--max-actions", "1", "--json")
     assert result.exit_code == 1

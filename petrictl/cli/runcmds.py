@@ -162,10 +162,16 @@ def _interactive() -> bool:
         return False
 
 
-def save_net(net_path: str, result: Any, out: str) -> None:
+def save_net(net_path: str, result: Any, out: str,
+             goal: dict[str, int] | None = None) -> None:
     """Write the run's final net to ``out``: each learned extension through
     :func:`petrictl.learn.recovery.apply_extension` (atomic, with its record in
-    ``OUT.history.jsonl``), or the net as it was when nothing was learned."""
+    ``OUT.history.jsonl``), or the net as it was when nothing was learned.
+
+    ``goal`` (``{place: tokens}``) is the goal the run checked its lessons against (its
+    ``--goal``); the check that guards the write uses the same one, so a lesson the run
+    accepted is not refused at the door.
+    """
     from petrictl.io import write_net
 
     raws = [e.raw for e in result.extensions if getattr(e, "raw", None) is not None]
@@ -174,7 +180,9 @@ def save_net(net_path: str, result: Any, out: str) -> None:
         from petrictl.learn.recovery import apply_extension
 
         for ext in raws:
-            done = apply_extension(out if written else net_path, ext, out=out)
+            options = None if goal is None else {"goal": ext.net.vector(goal)}
+            done = apply_extension(out if written else net_path, ext, out=out,
+                                   check_options=options)
             written = written or done.written
     if not written:  # nothing learned, or every lesson was already in the net
         write_net(result.net, out)
@@ -301,7 +309,8 @@ def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
             start={"seed": seed_used, "versions": library_versions(), "options": options})
     log.flush()
     if save_path is not None:
-        save_net(net, result, save_path)
+        save_net(net, result, save_path,
+                 goal=None if goal_vec is None else the_net.marking_dict(goal_vec))
         click.echo(f"saved the net to {save_path}", err=True)
     data = result.to_json()
     data["seconds"] = round(time.monotonic() - t0, 3)
