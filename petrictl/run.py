@@ -641,6 +641,11 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
             last = path.pop(0)
             expected = act(last, m)
             obs = final = look()
+    except KeyboardInterrupt:  # the log still ends with a verdict, then the interrupt goes on
+        emit("verdict", reached_goal=False, verdict=GAVE_UP, reason="interrupted",
+             actions=list(actions), seconds=round(clock() - t0, 3), errors=len(errors),
+             learned=len(learned), unused_perturbations=[])
+        raise
     except _Finished as fin:
         seconds = clock() - t0
         result = RunResult(verdict=fin.verdict, reason=fin.reason, actions=actions,

@@ -13,10 +13,10 @@ A run log is a JSON-lines file, one event per line, so a run can be replayed and
     one of :data:`EVENTS`; the other keys depend on it (see :data:`EVENT_KEYS`).
 
 The first event is ``start`` (net, goal, options, seed and library versions) and the last
-is ``verdict`` (``reached_goal``, ``verdict``, ``reason``). The file is rewritten atomically
-(:func:`petrictl.fsutil.atomic_write`) at the start, after every action and lesson and at
-the end, so a reader
-never sees half a line, and an interrupted run keeps what happened up to its last action.
+is ``verdict`` (``reached_goal``, ``verdict``, ``reason``; the reason ``interrupted`` after
+a Ctrl-C). The file is rewritten atomically (:func:`petrictl.fsutil.atomic_write`) at the
+start, after every action and lesson and at the end, so a reader never sees half a line,
+and an interrupted run keeps what happened up to its last action.
 """
 
 from __future__ import annotations

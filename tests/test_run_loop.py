@@ -583,3 +583,24 @@ def test_a_demo_case_whose_error_never_happened_is_not_the_papers():
     report = DemoReport("/tmp/x", [ran], 1.0, {}, {})
     assert not report.ok
     assert "never applied: after t1: the person moves blue to CL" in report.table()[2]
+
+
+def test_an_interrupted_run_still_logs_a_verdict(tmp_path):
+    net = blocks3()
+    world = FakeWorld(net)
+    done = []
+
+    def perform(transition, *a, **k):
+        if done:
+            raise KeyboardInterrupt
+        done.append(transition.id)
+        return FakeWorld.perform(world, transition, *a, **k)
+
+    world.perform = perform  # type: ignore[method-assign]
+    log = RunLog(tmp_path / "run.jsonl")
+    with pytest.raises(KeyboardInterrupt):
+        execute(net, world, listener=log)
+    events = read_runlog(tmp_path / "run.jsonl")  # on disk: flushed by the verdict
+    assert [e["event"] for e in events].count("action") == 1
+    assert events[-1]["event"] == "verdict" and events[-1]["reason"] == "interrupted"
+    assert events[-1]["actions"] == ["t1"] and undocumented(events) == []
