@@ -196,20 +196,9 @@ def option_to_complete(ss: StateSpace, goal: np.ndarray, choosable: np.ndarray, 
     equal to ``goal``: reversibility when ``goal`` is M0) over the reversed edges whose
     transition is choosable (``choosable`` is a mask over the transitions).
     """
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import breadth_first_order
-
-    n = ss.n_states()
     target = _targets(ss.markings, goal, exact)
     keep = choosable[ss.tr] if ss.n_edges() else np.zeros(0, dtype=bool)
-    rev_src = np.concatenate([ss.dst[keep], np.full(int(target.sum()), n)])
-    rev_dst = np.concatenate([ss.src[keep], np.flatnonzero(target)])
-    graph = csr_matrix((np.ones(len(rev_src), dtype=np.int32), (rev_src, rev_dst)),
-                       shape=(n + 1, n + 1))
-    order = breadth_first_order(graph, n, directed=True, return_predecessors=False)
-    can = np.zeros(n + 1, dtype=bool)
-    can[order] = True
-    return can[:n]
+    return ss.can_reach(target, edges=keep)
 
 
 @dataclass(frozen=True)

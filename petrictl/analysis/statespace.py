@@ -353,22 +353,26 @@ class StateSpace:
             return csr_matrix((data, self.dst, indptr), shape=(s, s))
         return csr_matrix((data, (self.src, self.dst)), shape=(s, s))
 
-    def can_reach(self, targets: np.ndarray) -> np.ndarray:
+    def can_reach(self, targets: np.ndarray, edges: np.ndarray | None = None) -> np.ndarray:
         """Boolean mask of the states from which some state in ``targets`` is reachable.
 
-        ``targets`` is a boolean mask or an index array. A breadth-first search backwards
-        over the edges, one vectorised step per level.
+        ``targets`` is a boolean mask or an index array; ``edges``, a boolean mask over the
+        edges, keeps only those edges (e.g. the ones the robot may choose). A breadth-first
+        search backwards over the edges, one vectorised step per level.
         """
         s = self.n_states()
+        src, dst = self.src, self.dst
+        if edges is not None:
+            src, dst = src[edges], dst[edges]
         mask = np.zeros(s, dtype=bool)
         t = np.asarray(targets)
         if t.dtype == bool:
             mask |= t
         else:
             mask[t.astype(np.int64)] = True
-        order = np.argsort(self.dst, kind="stable")
-        dst_sorted = self.dst[order]
-        src_by_dst = self.src[order]
+        order = np.argsort(dst, kind="stable")
+        dst_sorted = dst[order]
+        src_by_dst = src[order]
         starts = np.searchsorted(dst_sorted, np.arange(s + 1))
         frontier = np.flatnonzero(mask)
         for _ in range(s + 1):
