@@ -201,6 +201,16 @@ def test_unwritable_outputs_are_refused_before_the_robot_moves(fake, tmp_path, o
     assert fake == []  # no world was made, nothing was done
 
 
+@pytest.mark.parametrize("name", ["out.foo", "out.svg", "out"])
+def test_save_needs_a_net_format_the_next_run_reads(fake, tmp_path, name):
+    target = tmp_path / name
+    result = invoke("run", NET, "--scene", SCENE, "--save", str(target))
+    assert result.exit_code == 2 and fake == [] and not target.exists()
+    (line,) = result.stderr.strip().splitlines()
+    assert line.startswith(f"petrictl: error: {target}: cannot save the net as ")
+    assert line.endswith("(use .yaml or .pnml: the next run reads it)")
+
+
 def test_save_writes_the_net_when_the_lesson_was_already_known(tmp_path):
     from petrictl.learn.recovery import Extension
     from petrictl.run import LearnedExtension

@@ -256,6 +256,13 @@ def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
 
     t0 = time.monotonic()
     check_output(save_path, "the net")
+    if save_path is not None:
+        from petrictl.io import READ_FORMATS, format_of
+
+        if format_of(save_path) not in READ_FORMATS:
+            kind = Path(save_path).suffix or "a file without extension"
+            raise InputError(f"cannot save the net as {kind} (use .yaml or .pnml: the next "
+                             f"run reads it)", source=save_path)
     check_output(log_path, "the run log")
     the_net = load_net(net)
     scene = load_scene(scene_path)
