@@ -202,8 +202,9 @@ def save_net(net_path: str, result: Any, out: str,
 @click.option("--teach", "teach_path", default=None, type=click.Path(dir_okay=False),
               help="The demonstration script the person performs to teach a correction.")
 @click.option("--save", "save_path", default=None, type=click.Path(dir_okay=False),
-              help="Write the net as it is at the end (extended by what was learned); the "
-                   "recordings of taught corrections go to OUT.lessons/.")
+              help="Write the net as it is at the end (extended by what was learned, with "
+                   "its history) to OUT, .yaml or .pnml; the recordings of taught corrections "
+                   "go to OUT.lessons/.")
 @click.option("--sense", type=click.Choice(["camera", "truth"]), default="camera",
               show_default=True, help="Look with the camera, or at ground truth (debugging).")
 @click.option("--learn-from", "learn_from", type=click.Choice(["video", "trace"]),
