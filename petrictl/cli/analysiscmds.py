@@ -7,9 +7,7 @@ unbounded where a finite graph was asked for), 3 a budget cut the answer short.
 
 from __future__ import annotations
 
-import sys
 import time
-from collections.abc import Callable
 from typing import NoReturn
 
 import click
@@ -17,10 +15,11 @@ import click
 from petrictl.cli.common import (
     budget_options,
     emit_json,
+    end_progress,
+    exploration_progress,
     json_option,
     load_net,
     marking_arg,
-    progress_enabled,
 )
 from petrictl.errors import EXIT_BUDGET, EXIT_VIOLATED, BudgetExceeded, Violated
 from petrictl.net import Net, format_marking
@@ -40,36 +39,6 @@ def _engine_setup() -> None:
     from petrictl.analysis.statespace import prefer_small_pages
 
     prefer_small_pages()
-
-
-def _progress() -> Callable | None:
-    """A progress reporter for stderr: every second on a terminal, else every 10 s once
-    the run has lasted 10 s (so long runs in CI logs still show life)."""
-    tty = progress_enabled()
-    t0 = time.perf_counter()
-    last = [t0]
-
-    def report(p: object) -> None:
-        now = time.perf_counter()
-        if not tty and (now - t0 < 10 or now - last[0] < 10):
-            return
-        last[0] = now
-        line = (f"explored {p.states:,} markings, {p.edges:,} edges, level {p.level} "
-                f"({p.rate:,.0f} markings/s)")
-        if tty:
-            sys.stderr.write("\r" + line)
-            sys.stderr.flush()
-        else:
-            click.echo(line, err=True)
-
-    return report
-
-
-def _end_progress() -> None:
-    """Clear the progress line on a terminal."""
-    if progress_enabled():
-        sys.stderr.write("\r\x1b[K")
-        sys.stderr.flush()
 
 
 def _explored(what: str, cut: str | None, states: int, edges: int | None = None) -> str:
@@ -119,12 +88,13 @@ def reach(net_path: str, from_: str | None, output: str | None, max_states: int 
     m0 = marking_arg(net, from_)
     t0 = time.perf_counter()
     try:
-        ss = explore(net, m0, max_states=max_states, timeout=timeout, progress=_progress())
+        ss = explore(net, m0, max_states=max_states, timeout=timeout,
+                     progress=exploration_progress())
     except Unbounded as u:
-        _end_progress()
+        end_progress()
         _unbounded(net, m0, u, as_json, None if timeout is None
                    else max(0.0, timeout - (time.perf_counter() - t0)))
-    _end_progress()
+    end_progress()
     m = ss.markings
     max_place = int(m.max()) if m.size else 0
     max_marking = int(m.sum(axis=1, dtype="int64").max()) if m.size else 0
@@ -213,8 +183,9 @@ def bound(ctx: click.Context, net_path: str, from_: str | None, max_states: int 
     _engine_setup()
     net = load_net(net_path)
     m0 = marking_arg(net, from_)
-    r = boundedness(net, m0, max_states=max_states, timeout=timeout, progress=_progress())
-    _end_progress()
+    r = boundedness(net, m0, max_states=max_states, timeout=timeout,
+                    progress=exploration_progress())
+    end_progress()
     if as_json:
         emit_json({"bounded": r.bounded, "bound": r.bound, "safe": r.safe,
                    "places": r.places, "witness": r.witness, "pump_from": r.pump_from,
@@ -281,8 +252,9 @@ def live(ctx: click.Context, net_path: str, from_: str | None, max_states: int |
     _engine_setup()
     net = load_net(net_path)
     m0 = marking_arg(net, from_)
-    r = net_liveness(net, m0, max_states=max_states, timeout=timeout, progress=_progress())
-    _end_progress()
+    r = net_liveness(net, m0, max_states=max_states, timeout=timeout,
+                     progress=exploration_progress())
+    end_progress()
     d = r.detail
     if as_json:
         out: dict = {"live": r.live, "transitions": r.levels}

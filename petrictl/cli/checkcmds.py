@@ -165,7 +165,7 @@ def check(net: str, goal_text: str | None, base_path: str | None, max_states: in
       petrictl check nets/blocks3/bad-recovery.yaml --against nets/blocks3/net.yaml
     """
     from petrictl.analysis.soundness import recovery_check, task_soundness
-    from petrictl.cli.analysiscmds import _end_progress, _progress
+    from petrictl.cli.common import end_progress, exploration_progress
 
     n = load_net(net)
     goal = None if goal_text is None else parse_marking(n, goal_text)
@@ -173,10 +173,10 @@ def check(net: str, goal_text: str | None, base_path: str | None, max_states: in
     try:
         if base is None:
             report = task_soundness(n, goal, max_states=max_states, timeout=timeout,
-                                    progress=_progress())
+                                    progress=exploration_progress())
         else:
             report = recovery_check(n, base, goal=goal, max_states=max_states,
-                                    timeout=timeout, progress=_progress())
+                                    timeout=timeout, progress=exploration_progress())
     except BudgetExceeded as exc:
         if not as_json:
             raise
@@ -184,7 +184,7 @@ def check(net: str, goal_text: str | None, base_path: str | None, max_states: in
                    "message": str(exc)})
         raise SystemExit(EXIT_BUDGET) from None
     finally:
-        _end_progress()
+        end_progress()
     if as_json:
         emit_json(report.to_dict())
     else:

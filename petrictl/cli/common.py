@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -13,8 +14,8 @@ import numpy as np
 from petrictl.io import read_net
 from petrictl.net import Net, parse_marking
 
-__all__ = ["budget_options", "emit_json", "json_option", "load_net", "marking_arg",
-           "progress_enabled"]
+__all__ = ["budget_options", "emit_json", "end_progress", "exploration_progress", "json_option",
+           "load_net", "marking_arg", "progress_enabled"]
 
 json_option = click.option("--json", "as_json", is_flag=True,
                            help="Print machine-readable JSON on stdout.")
@@ -61,3 +62,33 @@ def emit_json(data: Any) -> None:
 def progress_enabled() -> bool:
     """Progress reports go to stderr only when it is a terminal."""
     return sys.stderr.isatty()
+
+
+def exploration_progress() -> Callable | None:
+    """A progress reporter for stderr: every second on a terminal, else every 10 s once
+    the run has lasted 10 s (so long runs in CI logs still show life)."""
+    tty = progress_enabled()
+    t0 = time.perf_counter()
+    last = [t0]
+
+    def report(p: object) -> None:
+        now = time.perf_counter()
+        if not tty and (now - t0 < 10 or now - last[0] < 10):
+            return
+        last[0] = now
+        line = (f"explored {p.states:,} markings, {p.edges:,} edges, level {p.level} "
+                f"({p.rate:,.0f} markings/s)")
+        if tty:
+            sys.stderr.write("\r" + line)
+            sys.stderr.flush()
+        else:
+            click.echo(line, err=True)
+
+    return report
+
+
+def end_progress() -> None:
+    """Clear the progress line on a terminal."""
+    if progress_enabled():
+        sys.stderr.write("\r\x1b[K")
+        sys.stderr.flush()
