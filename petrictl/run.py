@@ -624,6 +624,11 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
                     obs = final = look()
                     path, expected = None, None
                     continue
+                except (KeyboardInterrupt, _Finished):
+                    raise
+                except Exception as exc:  # a budget or a planner bug: the run's end, said
+                    raise _Finished(GAVE_UP, f"planning from {_marking_text(net, m)} failed: "
+                                             f"{type(exc).__name__}: {exc}") from exc
                 path = list(new_path)
                 plans.append(list(path))
                 emit("plan", step=state["step"], **{"from": net.marking_dict(m)}, path=list(path),

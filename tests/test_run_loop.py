@@ -604,3 +604,16 @@ def test_an_interrupted_run_still_logs_a_verdict(tmp_path):
     assert [e["event"] for e in events].count("action") == 1
     assert events[-1]["event"] == "verdict" and events[-1]["reason"] == "interrupted"
     assert events[-1]["actions"] == ["t1"] and undocumented(events) == []
+
+
+def test_a_planner_that_fails_ends_the_run_with_the_reason():
+    from petrictl.errors import BudgetExceeded
+
+    def planner(net, source, goal):
+        raise BudgetExceeded("explored 10 markings, --max-states 10")
+
+    result, world, events = run(planner=planner)
+    assert result.verdict == GAVE_UP and world.performed == []
+    assert result.reason == ("planning from mu1 failed: BudgetExceeded: explored 10 "
+                             "markings, --max-states 10")
+    assert events[-1]["event"] == "verdict"
