@@ -508,7 +508,13 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
         if counts[key] > limits.attempts_per_error:
             raise _Finished(GAVE_UP, f"{sit.describe()}, still after "
                                      f"{limits.attempts_per_error} attempt(s)")
-        script = on_unknown(sit)
+        try:
+            script = on_unknown(sit)
+        except (KeyboardInterrupt, _Finished):
+            raise
+        except Exception as exc:  # whoever answers failed: the run ends, with the reason
+            raise _Finished(NEEDS_HELP, f"{sit.describe()}; asking for a correction failed: "
+                                        f"{type(exc).__name__}: {exc}") from exc
         emit("ask", step=state["step"], question=sit.question(),
              answer="no" if script is None else f"yes: {script.source or 'a demonstration'}")
         if script is None:

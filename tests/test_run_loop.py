@@ -617,3 +617,14 @@ def test_a_planner_that_fails_ends_the_run_with_the_reason():
     assert result.reason == ("planning from mu1 failed: BudgetExceeded: explored 10 "
                              "markings, --max-states 10")
     assert events[-1]["event"] == "verdict"
+
+
+def test_a_failing_answer_to_the_question_ends_needs_help():
+    def broken(situation):
+        raise OSError("the terminal went away")
+
+    result, _, _ = run(perturbations=misaligned_green(), on_unknown=broken,
+                       extender=FakeLearner(FakeWorld(blocks3())))
+    assert result.verdict == NEEDS_HELP
+    assert result.reason.endswith("asking for a correction failed: OSError: the terminal went "
+                                  "away")
