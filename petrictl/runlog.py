@@ -32,6 +32,7 @@ from typing import Any
 
 from petrictl.errors import FormatError
 from petrictl.fsutil import atomic_write, read_bytes_capped
+from petrictl.jsonable import json_default
 
 __all__ = [
     "EVENTS",
@@ -106,23 +107,6 @@ def validate_event(event: Mapping[str, Any]) -> list[str]:
     return problems
 
 
-def _plain(obj: Any) -> Any:
-    """JSON fallback for NumPy values and tuples."""
-    import numpy as np
-
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.floating):
-        return float(obj)
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, set | frozenset | tuple):
-        return list(obj)
-    if isinstance(obj, Path):
-        return str(obj)
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
-
-
 class RunLog:
     """Collects a run's events and keeps them in ``path`` (atomically rewritten).
 
@@ -145,7 +129,7 @@ class RunLog:
         record = {"v": RUNLOG_VERSION, "seq": len(self.events),
                   "t": round(time.monotonic() - self._t0, 4), **event}
         # snapshot now: the caller may change its lists and dicts afterwards
-        line = json.dumps(record, default=_plain)
+        line = json.dumps(record, default=json_default)
         record = json.loads(line)
         self.events.append(record)
         self._lines.append(line + "\n")

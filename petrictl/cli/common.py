@@ -12,6 +12,7 @@ import click
 import numpy as np
 
 from petrictl.io import read_net
+from petrictl.jsonable import json_default
 from petrictl.net import Net, parse_marking
 
 __all__ = ["budget_options", "emit_json", "end_progress", "exploration_progress", "json_option",
@@ -42,21 +43,9 @@ def marking_arg(net: Net, text: str | None, default: str = "initial") -> np.ndar
     return parse_marking(net, text)
 
 
-def _default(obj: Any) -> Any:
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.floating):
-        return float(obj)
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, set | frozenset | tuple):
-        return list(obj)
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
-
-
 def emit_json(data: Any) -> None:
     """Print ``data`` as indented JSON on stdout."""
-    click.echo(json.dumps(data, indent=2, default=_default))
+    click.echo(json.dumps(data, indent=2, default=json_default))
 
 
 def progress_enabled() -> bool:
