@@ -53,7 +53,6 @@ def test_invariants_text_and_unbounded() -> None:
 
 
 def test_invariants_on_pnml_kanban() -> None:
-    pytest.importorskip("petrictl.io.pnml")  # the PNML reader is another issue's part
     code, out, _ = run("invariants", KANBAN, "--json")
     assert code == 0
     data = json.loads(out)

@@ -38,9 +38,6 @@ WORKCELL = str(ROOT / "nets" / "classic" / "workcell.yaml")
 GENERATOR = str(ROOT / "nets" / "classic" / "generator.yaml")
 KANBAN2 = str(ROOT / "nets" / "mcc" / "Kanban-PT-00002.pnml")
 
-#: Commands written by engineers still at work: a failing case there is marked xfail
-#: (strict) and listed in the report, so the lead can have it fixed. Empty when all pass.
-KNOWN_FAILURES: dict[str, str] = {}
 
 @pytest.fixture(scope="module")
 def bad(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
@@ -317,11 +314,6 @@ CASES += [
 ]
 
 
-def _marks(case: Case) -> list[pytest.MarkDecorator]:
-    reason = KNOWN_FAILURES.get(case.id)
-    return [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
-
-
 def _check_output(out: str, err: str, names: list[str], usage: bool = False) -> None:
     """No traceback; one error line on stderr naming every name: petrictl's own, or for a
     usage error that click refuses before the command runs, the same ``petrictl: error:``
@@ -335,7 +327,7 @@ def _check_output(out: str, err: str, names: list[str], usage: bool = False) -> 
         assert name in line, f"{name!r} not named in {line!r}"
 
 
-@pytest.mark.parametrize("case", [pytest.param(c, id=c.id, marks=_marks(c)) for c in CASES])
+@pytest.mark.parametrize("case", [pytest.param(c, id=c.id) for c in CASES])
 def test_bad_input_is_one_clean_line(case: Case, bad: dict[str, str]) -> None:
     args, names, creates = case.expand(bad)
     if case.id == "history-garbage-history":

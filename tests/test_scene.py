@@ -48,7 +48,8 @@ def test_target_xy_bridges_supports_and_adds_offset() -> None:
 
 
 def test_camera_matches_pybullet_matrices() -> None:
-    pybullet = pytest.importorskip("pybullet")
+    import pybullet
+
     cam = load_scene(SCENE).camera
     vm = pybullet.computeViewMatrix(cam.eye, cam.target, cam.up)
     pm = pybullet.computeProjectionMatrixFOV(cam.fov, cam.aspect, cam.near, cam.far)
