@@ -10,7 +10,7 @@ from pathlib import Path
 
 from petrictl.errors import InputError
 
-__all__ = ["MAX_INPUT_BYTES", "atomic_write", "atomic_writer", "read_bytes_capped"]
+__all__ = ["MAX_INPUT_BYTES", "atomic_write", "atomic_writer", "fsync_dir", "read_bytes_capped"]
 
 #: Net and scene files larger than this are refused before parsing (64 MiB).
 MAX_INPUT_BYTES = 64 * 1024 * 1024
@@ -43,16 +43,21 @@ def atomic_writer(path: str | os.PathLike[str], mode: str = "w") -> Iterator:
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, target)
-        with contextlib.suppress(OSError):
-            dfd = os.open(directory, os.O_RDONLY)
-            try:
-                os.fsync(dfd)
-            finally:
-                os.close(dfd)
+        fsync_dir(directory)
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
+
+
+def fsync_dir(directory: str | os.PathLike[str]) -> None:
+    """fsync a directory, so a rename or a new file in it survives a crash (best effort)."""
+    with contextlib.suppress(OSError):
+        fd = os.open(directory, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
 
 
 def atomic_write(path: str | os.PathLike[str], data: str | bytes) -> None:

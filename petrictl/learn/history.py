@@ -42,7 +42,7 @@ from pathlib import Path
 from typing import Any
 
 from petrictl.errors import InputError
-from petrictl.fsutil import atomic_write, read_bytes_capped
+from petrictl.fsutil import atomic_write, fsync_dir, read_bytes_capped
 
 __all__ = [
     "History",
@@ -141,15 +141,6 @@ def _read_records(path: Path) -> tuple[list[dict[str, Any]], int, bool]:
     return records, bad, bool(raw) and not raw.endswith(b"\n")
 
 
-def _fsync_dir(directory: Path) -> None:
-    with contextlib.suppress(OSError):
-        fd = os.open(directory, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-
-
 def _append(path: Path, record: Mapping[str, Any], needs_newline: bool) -> None:
     """Append one sealed record with a single write, then fsync (and the directory when new)."""
     line = json.dumps(record, ensure_ascii=False, separators=(",", ":")) + "\n"
@@ -165,7 +156,7 @@ def _append(path: Path, record: Mapping[str, Any], needs_newline: bool) -> None:
     finally:
         os.close(fd)
     if created:
-        _fsync_dir(path.parent)
+        fsync_dir(path.parent)
 
 
 def _store(store: Path, data: bytes, suffix: str) -> Path:
