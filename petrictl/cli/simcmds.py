@@ -62,6 +62,7 @@ def record(scene_path: str, script_path: str, out_dir: str, seed: int | None, gu
     if as_json:
         emit_json(info.to_data())
     else:
-        click.echo(f"recorded {len(info.moves)} moves in {info.frames} frames "
+        n = len(info.moves)
+        click.echo(f"recorded {n} move{'' if n == 1 else 's'} in {info.frames} frames "
                    f"({info.sim_seconds:.1f} s at {info.fps} fps) to {info.out_dir} "
                    f"in {info.wall_seconds:.1f} s", err=True)
