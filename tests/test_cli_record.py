@@ -78,7 +78,7 @@ def test_progress_bar_on_a_terminal(tmp_path, monkeypatch):
                                       str(out)])
     assert result.exit_code == 0, result.output
     assert result.stderr.startswith("recording")  # click shows the bar itself on a real tty
-    assert "recorded 1 moves" in result.stderr
+    assert "recorded 1 move in" in result.stderr
     assert result.stdout == ""
 
 
