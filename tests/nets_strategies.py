@@ -117,3 +117,30 @@ def nets(draw: st.DrawFn, *, annotations: bool = True, max_places: int = 6,
                                max_size=2)):
         b.set_marking(extra, draw(tokens))
     return b.build()
+
+
+#: Fragments that often break parsers: markup, YAML indicators, NUL, bad bytes, entities.
+MUTATION_FRAGMENTS = [b"<", b">", b"/", b'"', b"{", b"}", b"[", b"]", b":", b",", b"\n", b" ", b"-",
+              b"&", b"0", b"-1", b"2.5", b"null", b"true", b"\x00", b"\xff", b"'", b"*a",
+              b"&a ", b"? ", b"|", b"%", b"!!python/object:os.system",
+              b"<page id='x'>", b"</page>", b"<referencePlace id='r' ref='p1'/>",
+              b'encoding="x-nope"', b"<!ENTITY e 'x'>", b"<!DOCTYPE pnml>"]
+
+
+@st.composite
+def mutated(draw: st.DrawFn, base: bytes) -> bytes:
+    """``base`` with a few random deletions, insertions of tricky fragments, and copies."""
+    data = bytearray(base)
+    for _ in range(draw(st.integers(1, 4))):
+        pos = draw(st.integers(0, len(data) - 1))
+        op = draw(st.sampled_from(["delete", "insert", "copy"]))
+        if op == "delete":
+            del data[pos:pos + draw(st.integers(1, 20))]
+        elif op == "insert":
+            data[pos:pos] = draw(st.sampled_from(MUTATION_FRAGMENTS))
+        else:
+            src = draw(st.integers(0, len(data) - 1))
+            data[pos:pos] = data[src:src + draw(st.integers(1, 30))]
+        if not data:
+            data = bytearray(b"x")
+    return bytes(data)

@@ -10,8 +10,7 @@ import numpy as np
 import pytest
 from conftest import BLOCKS3_PNML, FMS2_PNML, KANBAN_PNML, SHARED_MODELS, blocks3
 from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
-from nets_strategies import nets
+from nets_strategies import mutated, nets
 
 from petrictl.errors import FormatError, InputError, NetValidationError, PetrictlError
 from petrictl.io.pnml import PNML_NS, PTNET_TYPE, dump_pnml, parse_pnml, read_pnml, write_pnml
@@ -405,32 +404,6 @@ def test_random_nets_survive_yaml_to_pnml_to_yaml(net) -> None:
 
 
 # ----- mutated files: a clean error or a net, nothing else ----------------------------------
-_FRAGMENTS = [b"<", b">", b"/", b'"', b"{", b"}", b"[", b"]", b":", b",", b"\n", b" ", b"-",
-              b"&", b"0", b"-1", b"2.5", b"null", b"true", b"\x00", b"\xff", b"'", b"*a",
-              b"&a ", b"? ", b"|", b"%", b"!!python/object:os.system",
-              b"<page id='x'>", b"</page>", b"<referencePlace id='r' ref='p1'/>",
-              b'encoding="x-nope"', b"<!ENTITY e 'x'>", b"<!DOCTYPE pnml>"]
-
-
-@st.composite
-def mutated(draw: st.DrawFn, base: bytes) -> bytes:
-    """``base`` with a few random deletions, insertions of tricky fragments, and copies."""
-    data = bytearray(base)
-    for _ in range(draw(st.integers(1, 4))):
-        pos = draw(st.integers(0, len(data) - 1))
-        op = draw(st.sampled_from(["delete", "insert", "copy"]))
-        if op == "delete":
-            del data[pos:pos + draw(st.integers(1, 20))]
-        elif op == "insert":
-            data[pos:pos] = draw(st.sampled_from(_FRAGMENTS))
-        else:
-            src = draw(st.integers(0, len(data) - 1))
-            data[pos:pos] = data[src:src + draw(st.integers(1, 30))]
-        if not data:
-            data = bytearray(b"x")
-    return bytes(data)
-
-
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mutated(BLOCKS3_PNML.read_bytes()))
 def test_mutated_files_give_a_net_or_one_clean_error(data) -> None:
