@@ -206,3 +206,86 @@ def test_a_second_recorder_into_the_same_directory_is_refused(scene, tmp_path):
     finally:
         os.close(fd)
     assert list(out.iterdir()) == []
+
+
+def _settled_world(scene, placements):
+    """A world of ``scene`` with objects teleported to ``placements`` and settled."""
+    from petrictl.sim.world import World
+
+    world = World(scene)
+    for name, placement in placements:
+        world.place_object(name, placement)
+        world.settle(480)
+    return world
+
+
+def test_record_in_world_films_the_world_as_it_is_without_the_setup(scene, tmp_path):
+    """A lesson taught during a run: the moves are filmed from the world's own state (here
+    green lying at L, not where fix-green's setup would put it), in the files and format of
+    ``record``, and the world is left as the moves leave it."""
+    from petrictl.sim.recorder import record_in_world
+    from petrictl.sim.scene import Placement
+
+    script = load_script(f"{DEMOS}/fix-green.yaml")
+    world = _settled_world(scene, [("red", Placement("CR")), ("blue", Placement("CL")),
+                                   ("green", Placement("L"))])
+    try:
+        world.step(50)  # the world has a past: the recording's clock still starts at 0
+        before = {n: p.copy() for n, (p, _q) in world.poses().items()}
+        seen = []
+        info = record_in_world(world, script.moves, tmp_path / "lesson", source="fix-green",
+                               on_frame=seen.append)
+        after = world.poses()
+    finally:
+        world.close()
+    d = tmp_path / "lesson"
+    assert sorted(p.name for p in d.iterdir()) == ["meta.json", "trace.jsonl", "video.mp4"]
+    meta = json.loads((d / "meta.json").read_text())
+    trace = _trace(d)
+    with VideoReader(d / "video.mp4") as video:
+        n_video = sum(1 for _ in video)
+    assert n_video == len(trace) == meta["frames"] == info.frames
+    assert seen == list(range(len(trace)))  # the caller saw every frame, once, in order
+    times = np.array([f["t"] for f in trace])
+    assert times[0] == 0.0 and np.allclose(np.diff(times), 1.0 / scene.camera.fps, atol=1e-6)
+    assert meta["world"] == "live" and meta["script_file"] == "fix-green"
+    assert meta["script"] == {"setup": [], "moves": script.to_data()["moves"]}
+    assert meta["petrictl_recording"] == 1 and len(meta["moves"]) == 1
+    # the first frame is the world as it was (green at L), not fix-green's setup
+    for name, pos in before.items():
+        assert np.allclose(trace[0]["objects"][name]["pos"], pos, atol=2e-3), name
+    assert math.dist(trace[0]["objects"]["green"]["pos"][:2], scene.regions["L"].center) < 0.01
+    # it starts and ends at rest; the move happened in this world, which stays corrected
+    half = scene.camera.fps // 2
+    still = np.ones(len(trace) - 1, bool)
+    for obj in scene.object_names:
+        still &= np.linalg.norm(np.diff(_positions(trace, obj), axis=0), axis=1) < 2e-4
+    assert still[:half].all() and still[-half:].all()
+    _final_check(trace, scene, {"red": "CR", "blue": "CL", "green": "C"})
+    assert np.allclose(after["green"][0], trace[-1]["objects"]["green"]["pos"], atol=1e-5)
+
+
+def test_record_in_world_refuses_bad_moves_and_leaves_nothing_when_interrupted(scene,
+                                                                               tmp_path):
+    from petrictl.sim.recorder import record_in_world
+
+    bad = parse_script("moves:\n  - {object: purple, to: C}\n", source="bad.yaml")
+    world = _settled_world(scene, [])
+    try:
+        with pytest.raises(FormatError, match="no object 'purple'"):
+            record_in_world(world, bad.moves, tmp_path / "x")
+        assert not (tmp_path / "x").exists()
+
+        class Stop(Exception):
+            pass
+
+        def progress(done, total):
+            if done == 10:
+                raise Stop
+
+        moves = load_script(f"{DEMOS}/fix-green.yaml").moves
+        with pytest.raises(Stop):
+            record_in_world(world, moves, tmp_path / "y", progress=progress)
+        assert not (tmp_path / "y").exists()
+    finally:
+        world.close()

@@ -1,10 +1,12 @@
 """Recording a demonstration: the person performs a script while the scene camera films.
 
 ``record(scene, script, out_dir)`` builds a world, performs the script's ``setup`` moves
-unrecorded (objects put in place, then settled), then films the recorded ``moves``: a rest
-of :data:`REST_SECONDS` first, then every move followed by its settling and another rest,
-so the recording starts and ends at rest and every object is still for at least half a
-second between motions. It writes, in ``out_dir``:
+unrecorded (objects put in place, then settled), then films the recorded ``moves``.
+``record_in_world(world, moves, out_dir)`` films moves in a world that is already there,
+as it is (a correction taught during a run, from the error state the robot saw). Both
+film with one routine: a rest of :data:`REST_SECONDS` first, then every move followed by
+its settling and another rest, so the recording starts and ends at rest and every object
+is still for at least half a second between motions. It writes, in ``out_dir``:
 
 - ``video.mp4`` — the scene camera, one frame per ``1/fps`` s of simulated time (mp4v);
 - ``trace.jsonl`` — one JSON object per video frame, same count and order:
@@ -24,15 +26,19 @@ import json
 import os
 import platform
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from petrictl.errors import InputError
 from petrictl.fsutil import atomic_write
 from petrictl.sim.scene import Scene, scene_to_data
-from petrictl.sim.script import DemoScript
+from petrictl.sim.script import DemoScript, Move
+
+if TYPE_CHECKING:
+    from petrictl.sim.person import Person
+    from petrictl.sim.world import World
 
 __all__ = [
     "RECORDING_FORMAT",
@@ -41,6 +47,7 @@ __all__ = [
     "estimate_frames",
     "library_versions",
     "record",
+    "record_in_world",
 ]
 
 #: ``petrictl_recording`` in meta.json.
@@ -53,7 +60,8 @@ SETUP_SETTLE_SECONDS = 3.0
 
 @dataclass(frozen=True)
 class RecordingInfo:
-    """What ``record`` wrote: where, how many frames, the moves and how long it took."""
+    """What ``record`` or ``record_in_world`` wrote: where, how many frames, the moves
+    and how long it took."""
 
     out_dir: str
     frames: int
@@ -114,13 +122,51 @@ def _r(values: Any, nd: int = 6) -> list[float]:
 def record(scene: Scene, script: DemoScript, out_dir: str | os.PathLike[str], *,
            seed: int | None = None, gui: bool = False,
            progress: Callable[[int, int], None] | None = None) -> RecordingInfo:
-    """Perform ``script`` in a world of ``scene`` and write a recording to ``out_dir``.
+    """Perform ``script`` in a fresh world of ``scene`` and write a recording to ``out_dir``.
 
-    ``progress(frames_done, frames_estimated)`` is called after every frame. Raises
-    FormatError (exit 2) when the script names objects or regions the scene lacks, and
-    InputError when another process is recording into ``out_dir``.
+    The script's ``setup`` moves are made unrecorded (objects put in place and settled),
+    then its ``moves`` are filmed by :func:`_film`, the routine :func:`record_in_world`
+    films with too. ``progress(frames_done, frames_estimated)`` is called after every
+    frame. Raises FormatError (exit 2) when the script names objects or regions the scene
+    lacks, and InputError when another process is recording into ``out_dir``.
     """
+    from petrictl.sim.world import World
+
     script.check(scene)
+    with _recording_dir(out_dir) as out, World(scene, gui=gui, seed=seed) as world:
+        for move in script.setup:
+            world.place_object(move.object, move.placement)
+            world.settle(int(SETUP_SETTLE_SECONDS / scene.time_step))
+        return _film(world, script, out, progress=progress, origin="setup")
+
+
+def record_in_world(world: World, moves: Sequence[Move], out_dir: str | os.PathLike[str], *,
+                    person: Person | None = None, source: str | None = None,
+                    progress: Callable[[int, int], None] | None = None,
+                    on_frame: Callable[[int], None] | None = None) -> RecordingInfo:
+    """Film the person performing ``moves`` in an existing ``world``, as it is now.
+
+    This is how a correction is taught during a run (the paper's Section V-B): the world
+    is already in the error state the robot saw, so there is no setup; the person
+    (``person``, or a new one) makes the moves there and the scene camera records them
+    into ``out_dir`` in the same files, format and rests as :func:`record` (meta.json
+    has an empty ``setup`` and ``"world": "live"``). The world is left as the moves
+    leave it. ``on_frame(k)`` is called after every recorded frame (the run's own video);
+    ``source`` names the script the moves came from. Raises FormatError for moves that
+    name objects or regions the scene lacks, InputError as :func:`record` does.
+    """
+    script = DemoScript((), tuple(moves), source=source)
+    script.check(world.scene)
+    with _recording_dir(out_dir) as out:
+        return _film(world, script, out, person=person, progress=progress,
+                     on_frame=on_frame, origin="live")
+
+
+@contextlib.contextmanager
+def _recording_dir(out_dir: str | os.PathLike[str]) -> Iterator[Path]:
+    """The output directory, created when missing and locked (see :func:`_exclusive`);
+    a directory this call created is removed again when the recording fails (when still
+    empty)."""
     out = Path(out_dir)
     created = not out.exists()
     try:
@@ -130,9 +176,15 @@ def record(scene: Scene, script: DemoScript, out_dir: str | os.PathLike[str], *,
                          source=str(out)) from None
     if not out.is_dir():
         raise InputError("is not a directory", source=str(out))
-    with _exclusive(out):
-        return _record_into(out, created, scene, script, seed=seed, gui=gui,
-                            progress=progress)
+    done = False
+    try:
+        with _exclusive(out):
+            yield out
+        done = True
+    finally:
+        if not done and created:
+            with contextlib.suppress(OSError):
+                out.rmdir()  # only when still empty
 
 
 @contextlib.contextmanager
@@ -154,14 +206,17 @@ def _exclusive(out: Path) -> Iterator[None]:
         os.close(fd)
 
 
-def _record_into(out: Path, created: bool, scene: Scene, script: DemoScript, *,
-                 seed: int | None, gui: bool,
-                 progress: Callable[[int, int], None] | None) -> RecordingInfo:
-    """The recording itself, into the existing (locked) directory ``out``; see :func:`record`."""
+def _film(world: World, script: DemoScript, out: Path, *, person: Person | None = None,
+          progress: Callable[[int, int], None] | None = None,
+          on_frame: Callable[[int], None] | None = None, origin: str) -> RecordingInfo:
+    """The one recording routine: let ``world`` settle, film a rest, then every move of
+    ``script`` followed by a rest, into the existing (locked) directory ``out``; files are
+    written under temporary names and published by renames, ``meta.json`` last.
+    ``origin`` is how the world got into its first state: ``"setup"`` or ``"live"``."""
     from petrictl.sim.person import FrameClock, Person
     from petrictl.sim.video import VideoWriter
-    from petrictl.sim.world import World
 
+    scene = world.scene
     tmp_video = out / ".partial-video.mp4"
     tmp_trace = out / ".partial-trace.jsonl"
     cam = scene.camera
@@ -169,14 +224,12 @@ def _record_into(out: Path, created: bool, scene: Scene, script: DemoScript, *,
     wall0 = time.perf_counter()
     done = False
     try:
-        with World(scene, gui=gui, seed=seed) as world, \
-                VideoWriter(tmp_video, cam.width, cam.height, cam.fps) as video, \
+        with VideoWriter(tmp_video, cam.width, cam.height, cam.fps) as video, \
                 open(tmp_trace, "w", encoding="utf-8", newline="\n") as trace:
-            for move in script.setup:
-                world.place_object(move.object, move.placement)
-                world.settle(int(SETUP_SETTLE_SECONDS / scene.time_step))
             world.settle(int(SETUP_SETTLE_SECONDS / scene.time_step))
-            person = Person(world)
+            if person is None:
+                person = Person(world)
+            hand_of = person  # (the closure below sees a name that is never None)
             t0 = world.time
             count = [0]
 
@@ -184,13 +237,15 @@ def _record_into(out: Path, created: bool, scene: Scene, script: DemoScript, *,
                 rgb, _depth, _seg = world.render()
                 video.write(rgb)
                 poses = world.poses()
-                hand = person.hand
+                hand = hand_of.hand
                 line = {"frame": count[0], "t": round(world.time - t0, 6),
                         "objects": {n: {"pos": _r(p), "quat": _r(q)}
                                     for n, (p, q) in poses.items()},
                         "hand": None if hand is None else _r(hand)}
                 trace.write(json.dumps(line, separators=(",", ":")) + "\n")
                 count[0] += 1
+                if on_frame is not None:
+                    on_frame(count[0] - 1)
                 if progress is not None:
                     progress(count[0], max(estimate, count[0]))
 
@@ -213,8 +268,8 @@ def _record_into(out: Path, created: bool, scene: Scene, script: DemoScript, *,
         frames = count[0]
         meta = {"petrictl_recording": RECORDING_FORMAT, "scene": scene_to_data(scene),
                 "scene_file": scene.source, "script": script.to_data(),
-                "script_file": script.source, "seed": world.seed, "fps": cam.fps,
-                "frames": frames, "width": cam.width, "height": cam.height,
+                "script_file": script.source, "world": origin, "seed": world.seed,
+                "fps": cam.fps, "frames": frames, "width": cam.width, "height": cam.height,
                 "time_step": scene.time_step, "hand_visible": False, "moves": moves,
                 "versions": library_versions(),
                 "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")}
@@ -232,9 +287,6 @@ def _record_into(out: Path, created: bool, scene: Scene, script: DemoScript, *,
             for tmp in (tmp_video, tmp_trace):
                 with contextlib.suppress(OSError):
                     tmp.unlink()
-            if created:
-                with contextlib.suppress(OSError):
-                    out.rmdir()  # only when still empty
     return RecordingInfo(out_dir=str(out), frames=frames, fps=cam.fps, sim_seconds=sim_seconds,
                          wall_seconds=time.perf_counter() - wall0, seed=world.seed,
                          moves=moves, final=final)
