@@ -298,10 +298,11 @@ def learning_extender(scene: Any, *, source: str = "video",
 def _lesson_misses(extended: Net, situation: UnknownSituation) -> tuple[str, ...]:
     """Why a lesson does not fit the state the robot is in (empty when it does).
 
-    A demonstration is recorded from its script's setup, not from the run's world, so it
-    may start in another error state than the one observed. A lesson whose extended net
-    still has no place for an object's observed state would never be recognised when
-    the error comes back; it is refused rather than added.
+    The simulated world records a lesson in the run's own world, from the state the robot
+    saw, so it fits by construction; this stays as a guard (a world that records lessons
+    elsewhere, or a perception of the lesson that disagrees with the robot's look). A
+    lesson whose extended net still has no place for an object's observed state would
+    never be recognised when the error comes back; it is refused rather than added.
     """
     if situation.reason != "unknown":
         return ()

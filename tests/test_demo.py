@@ -122,26 +122,35 @@ def test_demo_subset_end_to_end(tmp_path, recording_red_first, recording_blue_fi
     assert {"mu1", "mu2", "mu3", "mu4", "mu5"} <= set(learned.markings)
 
 
-def test_a_lesson_never_overwrites_an_earlier_one(tmp_path, monkeypatch):
-    import petrictl.sim.recorder as recorder
+def test_a_lesson_is_recorded_in_the_live_world_and_never_overwrites_an_earlier_one(
+        tmp_path):
+    """Teaching films the person in the run's own world, from the state the robot sees
+    (the script's setup, which would put blue at L, is skipped), and the run's world is
+    left corrected; the lesson goes to the first free ``lesson-<k>``."""
+    import numpy as np
+
     from petrictl.net import ObjectState
     from petrictl.sim.adapter import SimWorld
     from petrictl.sim.scene import Placement, load_scene
     from petrictl.sim.script import DemoScript, Move
 
-    made = []
-
-    def fake_record(scene, script, out, **kw):  # the recording itself is tested elsewhere
-        out.mkdir(parents=True)
-        made.append(out.name)
-
-    monkeypatch.setattr(recorder, "record", fake_record)
     (tmp_path / "lesson-1").mkdir()  # an earlier run's lesson in the same directory
-    with SimWorld(load_scene(SCENE_FILE), sense="truth", teach_dir=tmp_path) as world:
-        got = world.teach(DemoScript((), (Move("blue", Placement("CL")),), source="blue-CL"))
-        # the person performed the demonstration in the run's world too
+    scene = load_scene(SCENE_FILE)
+    script = DemoScript((Move("blue", Placement("L")),), (Move("blue", Placement("CL")),),
+                        source="blue-CL")
+    with SimWorld(scene, sense="truth", teach_dir=tmp_path) as world:
+        seen = world.observe()
+        assert seen["blue"] != ObjectState("blue", "CL", (), ())
+        before = world.world.poses()["blue"][0].copy()
+        got = world.teach(script)
+        # the person performed the demonstration in the run's world
         assert world.observe()["blue"] == ObjectState("blue", "CL", (), ())
-    assert got == str(tmp_path / "lesson-2") and made == ["lesson-2"]
+    assert got == str(tmp_path / "lesson-2")
+    assert not any((tmp_path / "lesson-1").iterdir())
+    meta = json.loads((tmp_path / "lesson-2" / "meta.json").read_text())
+    assert meta["world"] == "live" and meta["script"]["setup"] == []
+    first = json.loads((tmp_path / "lesson-2" / "trace.jsonl").read_text().splitlines()[0])
+    assert np.allclose(first["objects"]["blue"]["pos"], before, atol=2e-3)  # not at L
 
 
 def test_ask_without_stdin_ends_needs_help_in_a_real_process(tmp_path):

@@ -7,10 +7,11 @@ on the camera image, or on ground truth with ``sense="truth"``) and the simulate
 :class:`~petrictl.sim.person.Person`, who makes the perturbations happen and demonstrates
 corrections.
 
-Teaching: the demonstration script is recorded by :func:`petrictl.sim.recorder.record` in a
-world of its own (its ``setup`` puts that world in the error state, as the paper's person
-first shows the robot the situation), and the person then performs the same recorded moves
-in the run's world, so the run goes on from the corrected world.
+Teaching: as in the paper, the person's correction is recorded in the robot's own world,
+from the state the robot actually sees: the demonstration script's ``setup`` is skipped
+(the run's world is already in the error state), the person performs its ``moves`` there
+and the scene camera films them (:func:`petrictl.sim.recorder.record_in_world`, the same
+files as ``petrictl record``), so the run goes on from the corrected world.
 
 With ``video`` every simulated frame of the run (robot, person, settling) is rendered and
 written (every ``video_every``-th frame, at the matching lower frame rate, to save time);
@@ -181,13 +182,16 @@ class SimWorld:
             self.person.move(m.object, m.placement, on_frame=self._on_frame)
 
     def teach(self, script: DemoScript) -> str:
-        """Record the demonstration (in its own world, from its setup), then let the person
-        perform its moves here too; returns the recording directory, ``lesson-<k>`` in
-        ``teach_dir`` with the first ``k`` not taken (a lesson of an earlier run in the
-        same directory is never overwritten)."""
+        """The person demonstrates the correction here, in the run's world, filmed by the
+        scene camera (:func:`petrictl.sim.recorder.record_in_world`): the world is already
+        in the state the robot saw, so the script's ``setup`` is skipped and its ``moves``
+        are performed and recorded from that state, and the run goes on from the corrected
+        world. Returns the recording directory, ``lesson-<k>`` in ``teach_dir`` with the
+        first ``k`` not taken (a lesson of an earlier run in the same directory is never
+        overwritten)."""
         import tempfile
 
-        from petrictl.sim.recorder import record
+        from petrictl.sim import recorder
 
         script.check(self.scene)
         if self.teach_dir is None:
@@ -196,9 +200,8 @@ class SimWorld:
         while (self.teach_dir / f"lesson-{k}").exists():  # keep earlier runs' lessons
             k += 1
         out = self.teach_dir / f"lesson-{k}"
-        record(self.scene, script, out, seed=self.seed + 1000 + len(self.lessons))
+        recorder.record_in_world(self.world, script.moves, out, person=self.person,
+                                 source=script.source, on_frame=self._on_frame)
         self.lessons.append(str(out))
-        for m in script.moves:
-            self.person.move(m.object, m.placement, on_frame=self._on_frame)
         self._previous = None
         return str(out)
