@@ -221,6 +221,25 @@ class Transition:
         """The motion model as plain data (lists and dicts), or None."""
         return None if self.motion is None else _thaw(self.motion)
 
+    def annotations(self) -> dict[str, Any]:
+        """The robot-task annotations that differ from their defaults, as plain data:
+        ``kind``, ``outcome_of``, ``action``, ``cost`` and ``motion``, in that order.
+
+        Every writer stores exactly these (YAML as keys, PNML in petrictl's block).
+        """
+        out: dict[str, Any] = {}
+        if self.kind != "action":
+            out["kind"] = self.kind
+        if self.outcome_of:
+            out["outcome_of"] = self.outcome_of
+        if self.action is not None:
+            out["action"] = self.action.to_dict()
+        if self.cost != 1.0:
+            out["cost"] = self.cost
+        if self.motion is not None:
+            out["motion"] = self.motion_model
+        return out
+
 
 @dataclass(frozen=True, eq=False)
 class Net:

@@ -630,16 +630,7 @@ def _transition_xml(t: Any, xml_id: str, ind: str) -> list[str]:
     out += _graphics(t.position, ind + "  ")
     if xml_id != t.id:
         data["id"] = t.id
-    if t.kind != "action":
-        data["kind"] = t.kind
-    if t.outcome_of:
-        data["outcome_of"] = t.outcome_of
-    if t.action is not None:
-        data["action"] = t.action.to_dict()
-    if t.cost != 1.0:
-        data["cost"] = t.cost
-    if t.motion is not None:
-        data["motion"] = t.motion_model
+    data.update(t.annotations())
     out += _tool(data, ind + "  ")
     out += [ind + "  " + block for block in t.toolspecific]
     out.append(f"{ind}</transition>")

@@ -307,20 +307,17 @@ def net_to_data(net: Net) -> dict[str, Any]:
         d = {}
         if t.name is not None:
             d["name"] = t.name
-        if t.kind != "action":
-            d["kind"] = t.kind
-        if t.outcome_of:
-            d["outcome_of"] = t.outcome_of
-        if t.action is not None:
-            d["action"] = t.action.to_dict()
-        if t.cost != 1.0:
-            d["cost"] = int(t.cost) if float(t.cost).is_integer() else t.cost
+        annotations = t.annotations()
+        motion = annotations.pop("motion", None)
+        if "cost" in annotations and float(t.cost).is_integer():
+            annotations["cost"] = int(t.cost)
+        d.update(annotations)
         d["in"] = _arc_form(net.preset(t.id))
         d["out"] = _arc_form(net.postset(t.id))
         if t.position is not None:
             d["position"] = list(t.position)
-        if t.motion is not None:
-            d["motion"] = t.motion_model
+        if motion is not None:
+            d["motion"] = motion  # last: the longest entry
         transitions[t.id] = d
     markings = {name: _arc_form(net.marking_dict(vec)) for name, vec in net.markings.items()}
     out: dict[str, Any] = {"petrictl": FORMAT_VERSION, "name": net.name}
