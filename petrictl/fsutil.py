@@ -4,13 +4,21 @@ from __future__ import annotations
 
 import contextlib
 import os
+import stat
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
 from petrictl.errors import InputError
 
-__all__ = ["MAX_INPUT_BYTES", "atomic_write", "atomic_writer", "fsync_dir", "read_bytes_capped"]
+__all__ = [
+    "MAX_INPUT_BYTES",
+    "atomic_write",
+    "atomic_writer",
+    "current_umask",
+    "fsync_dir",
+    "read_bytes_capped",
+]
 
 #: Net and scene files larger than this are refused before parsing (64 MiB).
 MAX_INPUT_BYTES = 64 * 1024 * 1024
@@ -22,6 +30,9 @@ def atomic_writer(path: str | os.PathLike[str], mode: str = "w") -> Iterator:
 
     A crash at any moment leaves either the old file or the new one, complete, never a
     half-written file. The directory is fsynced too, so the rename survives power loss.
+    The new file gets the mode a plain ``open`` would give it: a file it replaces keeps its
+    mode, a new file gets ``0o666`` less the umask (``mkstemp`` alone would make it private,
+    and a learned net must be readable by colleagues and by CI under another user).
     The directory must exist: a mistyped output path is an error (InputError, exit 2),
     not a reason to create directories.
     """
@@ -37,6 +48,7 @@ def atomic_writer(path: str | os.PathLike[str], mode: str = "w") -> Iterator:
     except OSError as exc:
         raise InputError(f"cannot write: {exc.strerror}", source=str(path)) from None
     try:
+        os.chmod(fd, _mode_for(target))
         kwargs = {} if "b" in mode else {"encoding": "utf-8", "newline": ""}
         with os.fdopen(fd, mode, **kwargs) as fh:
             yield fh
@@ -48,6 +60,21 @@ def atomic_writer(path: str | os.PathLike[str], mode: str = "w") -> Iterator:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
+
+
+def _mode_for(target: Path) -> int:
+    """The permission bits ``target`` should end with: its own if it exists, else the umask's."""
+    try:
+        return stat.S_IMODE(target.stat().st_mode)
+    except OSError:
+        return 0o666 & ~current_umask()
+
+
+def current_umask() -> int:
+    """The process's umask (read by setting it and restoring it at once)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def fsync_dir(directory: str | os.PathLike[str]) -> None:

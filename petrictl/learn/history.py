@@ -146,7 +146,7 @@ def _append(path: Path, record: Mapping[str, Any], needs_newline: bool) -> None:
     line = json.dumps(record, ensure_ascii=False, separators=(",", ":")) + "\n"
     data = (("\n" if needs_newline else "") + line).encode("utf-8")
     created = not path.exists()
-    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)  # less the umask
     try:
         view = memoryview(data)
         while view:

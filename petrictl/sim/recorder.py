@@ -279,8 +279,6 @@ def _film(world: World, script: DemoScript, out: Path, *, person: Person | None 
         os.replace(tmp_video, out / "video.mp4")
         os.replace(tmp_trace, out / "trace.jsonl")
         atomic_write(out / "meta.json", json.dumps(meta, indent=2) + "\n")
-        with contextlib.suppress(OSError):
-            os.chmod(out / "meta.json", 0o644)  # mkstemp makes it private; it is data
         done = True
     finally:
         if not done:
