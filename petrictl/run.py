@@ -32,7 +32,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from petrictl.errors import InputError, NoPath, PetrictlError
+from petrictl.errors import BudgetExceeded, InputError, NoPath, PetrictlError
 from petrictl.net import Action, Net, ObjectState, Transition, format_marking
 from petrictl.perturb import Perturbation, PerturbationPlan
 from petrictl.sim.script import DemoScript
@@ -350,6 +350,9 @@ class RunResult:
     extensions: list[LearnedExtension] = field(default_factory=list)
     #: Descriptions of the perturbations whose moment never came in this run.
     unused_perturbations: list[str] = field(default_factory=list)
+    #: The bound that ended the run (``timeout``, ``max_actions``, ``attempts``, ``lessons``,
+    #: ``planner``), None when none did: the command line exits 3 for a budget.
+    budget: str | None = None
 
     @property
     def reached_goal(self) -> bool:
@@ -367,17 +370,18 @@ class RunResult:
                 "reason": self.reason, "actions": list(self.actions), "errors": self.errors,
                 "learned": self.learned, "plans": self.plans, "taught": self.taught,
                 "final": final, "unused_perturbations": list(self.unused_perturbations),
-                "seconds": round(self.seconds, 3)}
+                "budget": self.budget, "seconds": round(self.seconds, 3)}
 
 
 # ----- the loop -----------------------------------------------------------------------
 class _Finished(Exception):
-    """Internal: the run ends with a verdict."""
+    """Internal: the run ends with a verdict; ``budget`` names the bound that ended it."""
 
-    def __init__(self, verdict: str, reason: str):
+    def __init__(self, verdict: str, reason: str, budget: str | None = None):
         super().__init__(reason)
         self.verdict = verdict
         self.reason = reason
+        self.budget = budget
 
 
 def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
@@ -483,7 +487,8 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
 
     def check_clock() -> None:
         if clock() - t0 > limits.wall_time:
-            raise _Finished(GAVE_UP, f"the wall-time budget of {limits.wall_time:g} s is used up")
+            raise _Finished(GAVE_UP, f"the wall-time budget of {limits.wall_time:g} s is used "
+                                     f"up", budget="timeout")
 
     def handle_unknown(obs: Observation, reason: str, last: str | None) -> dict[str, Any]:
         """Ask, learn and check; returns the error record. Raises _Finished when it cannot."""
@@ -508,7 +513,7 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
             raise _Finished(NEEDS_HELP, sit.describe())
         if counts[key] > limits.attempts_per_error:
             raise _Finished(GAVE_UP, f"{sit.describe()}, still after "
-                                     f"{limits.attempts_per_error} attempt(s)")
+                                     f"{limits.attempts_per_error} attempt(s)", budget="attempts")
         try:
             script = on_unknown(sit)
         except (KeyboardInterrupt, _Finished):
@@ -522,7 +527,7 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
             raise _Finished(NEEDS_HELP, f"{sit.describe()}; no correction was taught")
         if lessons >= limits.max_lessons:
             raise _Finished(GAVE_UP, f"{sit.describe()}; {limits.max_lessons} corrections "
-                                     f"taught already in this run")
+                                     f"taught already in this run", budget="lessons")
         if extender is None:
             raise _Finished(NEEDS_HELP, f"{sit.describe()}; no learner to learn the correction")
         lessons += 1
@@ -572,7 +577,8 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
              observed=record["observed"], expected=record["expected"], unknown=[])
         if counts[key] > limits.attempts_per_error:
             raise _Finished(GAVE_UP, f"the same error (marking {record['observed']} after "
-                                     f"{last or 'the start'}) happened {counts[key]} times")
+                                     f"{last or 'the start'}) happened {counts[key]} times",
+                            budget="attempts")
         return record
 
     def act(tid: str, m: np.ndarray) -> np.ndarray:
@@ -635,7 +641,9 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
                     raise
                 except Exception as exc:  # a budget or a planner bug: the run's end, said
                     raise _Finished(GAVE_UP, f"planning from {_marking_text(net, m)} failed: "
-                                             f"{type(exc).__name__}: {exc}") from exc
+                                             f"{type(exc).__name__}: {exc}",
+                                    budget="planner" if isinstance(exc, BudgetExceeded)
+                                    else None) from exc
                 path = list(new_path)
                 plans.append(list(path))
                 emit("plan", step=state["step"], **{"from": net.marking_dict(m)}, path=list(path),
@@ -649,7 +657,7 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
             assert path
             if len(actions) >= limits.max_actions:
                 raise _Finished(GAVE_UP, f"--max-actions {limits.max_actions} reached "
-                                         f"before the goal")
+                                         f"before the goal", budget="max_actions")
             last = path.pop(0)
             expected = act(last, m)
             obs = final = look()
@@ -663,11 +671,11 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
         result = RunResult(verdict=fin.verdict, reason=fin.reason, actions=actions,
                            errors=errors, learned=learned, plans=plans, seconds=seconds,
                            net=net, final=final, taught=bool(learned),
-                           extensions=extensions,
+                           extensions=extensions, budget=fin.budget,
                            unused_perturbations=[p.describe() for p in perturbations.unused()])
         emit("verdict", reached_goal=result.reached_goal, verdict=result.verdict,
              reason=result.reason, actions=list(actions), seconds=round(seconds, 3),
-             errors=len(errors), learned=len(learned),
+             errors=len(errors), learned=len(learned), budget=result.budget,
              unused_perturbations=list(result.unused_perturbations))
         return result
     raise AssertionError("unreachable")  # pragma: no cover

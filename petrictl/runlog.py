@@ -73,8 +73,10 @@ EVENT_KEYS: dict[str, tuple[str, ...]] = {
     "verdict": ("reached_goal", "verdict", "reason", "actions", "seconds", "errors", "learned",
                 "unused_perturbations"),
 }
-#: Keys that some events of a kind carry: unknown errors say why and in words.
-OPTIONAL_KEYS: dict[str, tuple[str, ...]] = {"error": ("reason", "description")}
+#: Keys that some events of a kind carry: unknown errors say why and in words; a verdict
+#: names the budget that ended the run (null when none did).
+OPTIONAL_KEYS: dict[str, tuple[str, ...]] = {"error": ("reason", "description"),
+                                             "verdict": ("budget",)}
 EVENTS = tuple(EVENT_KEYS)
 
 

@@ -252,9 +252,10 @@ def test_save_checks_lessons_against_the_runs_goal(tmp_path, monkeypatch):
 
 def test_max_actions_gives_up(fake):
     result = invoke("run", NET, "--scene", SCENE, "--max-actions", "1", "--json")
-    assert result.exit_code == 1
+    assert result.exit_code == 3  # a budget
     data = json.loads(result.stdout)
     assert data["verdict"] == "gave up" and data["actions"] == ["t1"]
+    assert data["budget"] == "max_actions"
 
 
 def test_goal_option(fake):

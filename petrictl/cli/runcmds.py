@@ -15,7 +15,7 @@ from typing import Any
 import click
 
 from petrictl.cli.common import emit_json, json_option, load_net
-from petrictl.errors import EXIT_VIOLATED, InputError, PetrictlError
+from petrictl.errors import EXIT_BUDGET, EXIT_VIOLATED, InputError, PetrictlError
 
 __all__ = ["Narrator", "ask_handler", "check_output", "demo", "make_world", "run",
            "save_net"]
@@ -218,12 +218,12 @@ def save_net(net_path: str, result: Any, out: str,
 @click.option("--gui", is_flag=True, help="Show the simulation in a window.")
 @click.option("--seed", type=int, default=None, help="Random seed (default: the scene's).")
 @click.option("--max-actions", type=click.IntRange(min=0), default=30, show_default=True,
-              help="Give up after this many actions.")
+              help="Give up after this many actions (exit 3).")
 @click.option("--attempts", type=click.IntRange(min=0), default=3, show_default=True,
-              help="Give up when the same error comes back more often than this.")
+              help="Give up when the same error comes back more often than this (exit 3).")
 @click.option("--timeout", type=click.FloatRange(min=0), default=600.0, show_default=True,
               metavar="S", help="Give up once S seconds of wall time have passed (checked "
-                                "before each step).")
+                                "before each step; exit 3).")
 @json_option
 def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
         on_unknown: str | None, teach_path: str | None, save_path: str | None, sense: str,
@@ -237,7 +237,8 @@ def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
     without asking, or stops. A learned correction extends the net only after the
     five-rule recovery check, and only when its recording starts in the state the robot
     saw. Every run ends with a verdict (goal reached, needs help, gave up) and its reason;
-    exit 0 when the goal is reached, 1 when not.
+    exit 0 when the goal is reached, 3 when a budget (--timeout, --max-actions, --attempts)
+    ended it first, 1 when it ended otherwise without the goal.
 
     \b
     Examples:
@@ -324,6 +325,8 @@ def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
     data["seconds"] = round(time.monotonic() - t0, 3)
     if as_json:
         emit_json(data)
+    if result.budget is not None:
+        raise SystemExit(EXIT_BUDGET)
     if not result.reached_goal:
         raise SystemExit(EXIT_VIOLATED)
 
