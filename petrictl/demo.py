@@ -248,6 +248,7 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     from petrictl.run import Limits, execute, learning_extender
     from petrictl.runlog import RunLog, library_versions
     from petrictl.sim.adapter import SimWorld
+    from petrictl.sim.provenance import with_scene
     from petrictl.sim.recorder import record
     from petrictl.sim.scene import load_scene
     from petrictl.sim.script import load_script
@@ -288,7 +289,8 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     # 2. the net, learned from the videos
     t = time.monotonic()
     say("demo: learning the task net from the two videos")
-    net = paper_markings(learn_net(recs, scene, source=learn_from, name="blocks3-learned"))
+    net = with_scene(paper_markings(learn_net(recs, scene, source=learn_from,
+                                              name="blocks3-learned")), files["scene"])
     write_net(net, out / "net.yaml")
     draw_net(net, out / "net.svg", title="learned from red-first and blue-first")
     stages["learn"] = time.monotonic() - t

@@ -253,6 +253,9 @@ class Net:
     markings: Mapping[str, tuple[int, ...]] = field(default_factory=dict)
     description: str | None = None
     toolspecific: tuple[str, ...] = ()
+    #: The scene the net was learned in, ``(file, sha256 of its bytes)``: ``petrictl run``
+    #: uses it when no ``--scene`` is given and says so when the file has changed since.
+    scene: tuple[str, str] | None = None
 
     # ----- sizes and indexes -------------------------------------------------------------
     @property
@@ -397,7 +400,8 @@ class Net:
     # ----- derived nets ------------------------------------------------------------------
     def to_builder(self) -> NetBuilder:
         """A builder holding a copy of this net, for making an extended net."""
-        b = NetBuilder(self.name, description=self.description, toolspecific=self.toolspecific)
+        b = NetBuilder(self.name, description=self.description, toolspecific=self.toolspecific,
+                       scene=self.scene)
         for p in self.places:
             b.add_place(p.id, name=p.name, state=p.state, position=p.position,
                         toolspecific=p.toolspecific)
@@ -449,10 +453,11 @@ class NetBuilder:
     """
 
     def __init__(self, name: str = "net", *, description: str | None = None,
-                 toolspecific: Sequence[str] = ()):
+                 toolspecific: Sequence[str] = (), scene: tuple[str, str] | None = None):
         self.name = name
         self.description = description
         self.toolspecific = tuple(toolspecific)
+        self.scene = None if scene is None else (str(scene[0]), str(scene[1]))
         self._places: dict[str, dict[str, Any]] = {}
         self._transitions: dict[str, dict[str, Any]] = {}
         self._arcs: list[_PendingArc] = []
@@ -655,7 +660,7 @@ class NetBuilder:
         post.setflags(write=False)
         return Net(name=self.name, places=places, transitions=tuple(transitions), pre=pre,
                    post=post, markings=markings, description=self.description,
-                   toolspecific=self.toolspecific)
+                   toolspecific=self.toolspecific, scene=self.scene)
 
 
 # ----- markings on the command line ----------------------------------------------------

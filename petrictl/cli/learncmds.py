@@ -111,9 +111,10 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
         raise InputError("say where the learned net goes with -o NET")
     from petrictl.io import write_net
     from petrictl.learn.induction import learn_net
+    from petrictl.sim.provenance import with_scene
 
-    net = learn_net(list(recordings), scene, source=source, name=name, initial=initial,
-                    goal=goal, progress=_progress)
+    net = with_scene(learn_net(list(recordings), scene, source=source, name=name,
+                               initial=initial, goal=goal, progress=_progress), scene_path)
     if Path(out).is_file():
         # a net is there already: keep it in the history, so `petrictl undo` restores it
         from petrictl.learn.history import commit, net_bytes

@@ -190,8 +190,9 @@ def save_net(net_path: str, result: Any, out: str,
 
 @click.command()
 @click.argument("net", type=click.Path(dir_okay=False))
-@click.option("--scene", "scene_path", required=True, type=click.Path(dir_okay=False),
-              help="The scene file (objects, regions, camera, robot).")
+@click.option("--scene", "scene_path", default=None, type=click.Path(dir_okay=False),
+              help="The scene file (objects, regions, camera, robot). Default: the scene "
+                   "the net was learned in, which the net remembers (path and checksum).")
 @click.option("--goal", default=None, metavar="M",
               help="The goal: a marking to cover (default: the net's 'goal').")
 @click.option("--perturb", "perturb_path", default=None, type=click.Path(dir_okay=False),
@@ -225,7 +226,7 @@ def save_net(net_path: str, result: Any, out: str,
               metavar="S", help="Give up once S seconds of wall time have passed (checked "
                                 "before each step; exit 3).")
 @json_option
-def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
+def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | None,
         on_unknown: str | None, teach_path: str | None, save_path: str | None, sense: str,
         learn_from: str, log_path: str | None, video_path: str | None, gui: bool, seed: int | None,
         max_actions: int, attempts: int, timeout: float, as_json: bool) -> None:
@@ -240,9 +241,13 @@ def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
     exit 0 when the goal is reached, 3 when a budget (--timeout, --max-actions, --attempts)
     ended it first, 1 when it ended otherwise without the goal.
 
+    A net made by `petrictl learn` remembers its scene: --scene may then be left out (a
+    scene file changed since learning is refused, naming both checksums).
+
     \b
     Examples:
       petrictl run nets/blocks3/net.yaml --scene nets/blocks3/scene.yaml
+      petrictl run /tmp/learned.yaml
       petrictl run nets/blocks3/net.yaml --scene nets/blocks3/scene.yaml \\
           --perturb nets/blocks3/perturb/vi-a-mu3.yaml --log /tmp/run.jsonl --json
       petrictl run nets/blocks3/net.yaml --scene nets/blocks3/scene.yaml \\
@@ -267,6 +272,11 @@ def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
                              f"run reads it)", source=save_path)
     check_output(log_path, "the run log")
     the_net = load_net(net)
+    from petrictl.sim.provenance import resolve_scene
+
+    scene_path, note = resolve_scene(the_net, net, scene_path)
+    if note is not None:
+        click.echo(note, err=True)
     scene = load_scene(scene_path)
     try:
         objects = net_objects(the_net)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import click
 
 from petrictl.cli.common import emit_json, json_option, progress_enabled
@@ -46,7 +48,7 @@ def record(scene_path: str, script_path: str, out_dir: str, seed: int | None, gu
     script.check(scene)
     if progress_enabled():
         with click.progressbar(length=estimate_frames(scene, script), label="recording",
-                               file=click.get_text_stream("stderr")) as bar:
+                               file=sys.stderr) as bar:
             state = {"shown": 0}
 
             def progress(done: int, total: int) -> None:

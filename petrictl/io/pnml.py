@@ -280,8 +280,10 @@ class _Reader:
         self.collect(net)
         name = self.net_data.get("name") or _text_of(_child(net, "name")) or net.get("id")
 
+        scene = self.net_data.get("scene")
         b = NetBuilder(str(name or "net"), description=self.net_data.get("description"),
-                       toolspecific=self.net_tools)
+                       toolspecific=self.net_tools,
+                       scene=(scene["file"], scene["sha256"]) if _is_scene(scene) else None)
         id_map: dict[str, str] = {}
         self.initial: dict[str, Any] = {}
         for elem in self.places:
@@ -661,6 +663,12 @@ def _arcs_xml(net: Net, node_xml: Mapping[str, str], ids: _Ids, ind: str) -> lis
     return out
 
 
+def _is_scene(value: Any) -> bool:
+    """True for a well-formed net-level scene annotation ``{file, sha256}``."""
+    return (isinstance(value, dict) and set(value) == {"file", "sha256"}
+            and all(isinstance(v, str) and v for v in value.values()))
+
+
 def dump_pnml(net: Net) -> str:
     """The net as strict PNML 2009 text (one page, P/T net type)."""
     ids = _Ids()
@@ -674,6 +682,8 @@ def dump_pnml(net: Net) -> str:
     out += _name(net.name, "    ", net_data)
     if net.description is not None:
         net_data["description"] = net.description
+    if net.scene is not None:
+        net_data["scene"] = {"file": net.scene[0], "sha256": net.scene[1]}
     # the named markings other than 'initial' (which is the places' initialMarking), and
     # an explicitly empty initial marking, which no initialMarking element could say
     others = {name: net.marking_dict(vec) for name, vec in net.markings.items()

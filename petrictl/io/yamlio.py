@@ -35,7 +35,7 @@ __all__ = ["FORMAT_VERSION", "dump_yaml", "load_yaml_with_lines", "net_to_data",
 
 FORMAT_VERSION = 1
 
-_TOP_KEYS = {"petrictl", "name", "description", "places", "transitions", "markings"}
+_TOP_KEYS = {"petrictl", "name", "description", "scene", "places", "transitions", "markings"}
 _PLACE_KEYS = {"name", "state", "tokens", "position"}
 _TRANSITION_KEYS = {"name", "kind", "action", "outcome_of", "cost", "motion", "in", "out",
                     "position"}
@@ -205,7 +205,8 @@ def data_to_net(data: Any, source: str | None = None) -> Net:
     name = data.get("name")
     if name is None:
         name = os.path.splitext(os.path.basename(source))[0] if source else "net"
-    b = NetBuilder(str(name), description=data.get("description"))
+    b = NetBuilder(str(name), description=data.get("description"),
+                   scene=_scene_annotation(data.get("scene"), source, _line_of(data, "scene")))
     _add_places(b, _mapping(data.get("places"), "'places'", source, _line_of(data, "places")),
                 source)
     _add_transitions(b, _mapping(data.get("transitions"), "'transitions'", source,
@@ -323,10 +324,24 @@ def net_to_data(net: Net) -> dict[str, Any]:
     out: dict[str, Any] = {"petrictl": FORMAT_VERSION, "name": net.name}
     if net.description is not None:
         out["description"] = net.description
+    if net.scene is not None:
+        out["scene"] = {"file": net.scene[0], "sha256": net.scene[1]}
     out["places"] = places
     out["transitions"] = transitions
     out["markings"] = markings
     return out
+
+
+def _scene_annotation(value: Any, source: str | None,
+                      line: int | None) -> tuple[str, str] | None:
+    """The net-level ``scene: {file, sha256}`` (the scene a learned net came from)."""
+    if value is None:
+        return None
+    if (not isinstance(value, Mapping) or set(value) != {"file", "sha256"}
+            or not all(isinstance(v, str) and v for v in value.values())):
+        raise FormatError("'scene' must be {file: PATH, sha256: HEX} (the scene the net was "
+                          "learned in)", source=source, line=line)
+    return (value["file"], value["sha256"])
 
 
 def _arc_form(weights: Mapping[str, int]) -> list[str] | dict[str, int]:
