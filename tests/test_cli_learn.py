@@ -84,6 +84,7 @@ def test_learn_help_says_where_initial_and_goal_come_from():
 
 
 # ----- the acceptance cases, on simulated recordings -----------------------------------
+@pytest.mark.slow  # the simulator
 def test_learn_the_papers_net_from_two_videos(tmp_path, request):
     rec_red_first = request.getfixturevalue("recording_red_first")
     rec_blue_first = request.getfixturevalue("recording_blue_first")
@@ -110,6 +111,7 @@ def test_learn_the_papers_net_from_two_videos(tmp_path, request):
     assert plans["paths"] == [["t1", "t2", "t3"], ["t2", "t1", "t3"]]
 
 
+@pytest.mark.slow  # the simulator
 def test_video_and_trace_of_one_recording_give_the_same_net(tmp_path, request):
     rec_red_first = request.getfixturevalue("recording_red_first")
     nets = {}
@@ -128,6 +130,7 @@ def test_video_and_trace_of_one_recording_give_the_same_net(tmp_path, request):
     assert read_net(alone).same_as(nets["trace"])
 
 
+@pytest.mark.slow  # the simulator
 def test_extend_with_the_papers_correction(tmp_path, request):
     rec_fix_green = request.getfixturevalue("recording_fix_green")
     net_path = tmp_path / "net.yaml"
@@ -158,6 +161,7 @@ def test_extend_with_the_papers_correction(tmp_path, request):
     assert read_net(out).same_as(read_net(BLOCKS_NET))
 
 
+@pytest.mark.slow  # the simulator
 def test_bad_correction_is_refused_with_the_rule_and_a_witness(tmp_path, request):
     rec_bad_fix = request.getfixturevalue("recording_bad_fix")
     net_path = tmp_path / "net.yaml"
@@ -357,6 +361,7 @@ def test_recording_of_another_scene_than_the_given_one(tmp_path, traces):
     assert base.read_bytes() == BLOCKS_NET.read_bytes()
 
 
+@pytest.mark.slow  # the simulator
 def test_truncated_video_is_refused(tmp_path, request):
     rec = request.getfixturevalue("recording_fix_green")
     cut = tmp_path / "cut"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
 from click.testing import CliRunner
 
 from petrictl.cli.main import cli
@@ -24,6 +25,7 @@ def test_help_ends_with_examples() -> None:
     assert "petrictl perceive /tmp/d1 --scene" in result.output
 
 
+@pytest.mark.slow  # the simulator
 def test_json_from_video_and_trace_agree(recording_red_first: Path) -> None:
     out = {}
     for src in ("video", "trace"):
@@ -42,6 +44,7 @@ def test_json_from_video_and_trace_agree(recording_red_first: Path) -> None:
     assert all(s["start"] <= s["end"] for s in segs)
 
 
+@pytest.mark.slow  # the simulator
 def test_text_output(recording_red_first: Path) -> None:
     result = run(str(recording_red_first), "--scene", SCENE, "--from", "trace")
     assert result.exit_code == 0, result.output
@@ -51,6 +54,7 @@ def test_text_output(recording_red_first: Path) -> None:
     assert "motion: frames" in result.output
 
 
+@pytest.mark.slow  # the simulator
 def test_bare_trace_file_and_hidden_frames(tmp_path: Path,
                                            recording_red_first: Path) -> None:
     lines = (recording_red_first / "trace.jsonl").read_text().splitlines()
@@ -107,6 +111,7 @@ def test_corrupt_video_gives_one_line_on_stderr_in_a_real_process(tmp_path: Path
         assert lines[0].startswith("petrictl: error: ") and name in lines[0]
 
 
+@pytest.mark.slow  # the simulator
 def test_trace_with_an_object_the_scene_lacks_or_another_scene(tmp_path: Path,
                                                                recording_red_first: Path
                                                                ) -> None:

@@ -11,6 +11,7 @@ import json
 import re
 from pathlib import Path
 
+import pytest
 from click.testing import CliRunner
 from runlog_docs import undocumented
 
@@ -90,6 +91,7 @@ def test_cli_run_records_a_video_and_a_log(tmp_path):
     assert action["ok"] is True and len(action["landed"]) == 3
 
 
+@pytest.mark.slow  # the simulator
 def test_demo_subset_end_to_end(tmp_path, recording_red_first, recording_blue_first):
     import shutil
 
@@ -122,6 +124,7 @@ def test_demo_subset_end_to_end(tmp_path, recording_red_first, recording_blue_fi
     assert {"mu1", "mu2", "mu3", "mu4", "mu5"} <= set(learned.markings)
 
 
+@pytest.mark.slow  # the simulator
 def test_a_lesson_is_recorded_in_the_live_world_and_never_overwrites_an_earlier_one(
         tmp_path):
     """Teaching films the person in the run's own world, from the state the robot sees

@@ -162,3 +162,24 @@ def test_record_progress_bar_raises_no_warning(monkeypatch, tmp_path: Path) -> N
                         NETS / "blocks3" / "demos" / "red-first.yaml", "-o", tmp_path / "r")
     assert result.exit_code == 0, result.output
     assert "recording" in result.stderr
+
+
+# ----- perceive: moving is moving ---------------------------------------------------------
+def test_perceive_lists_only_what_moved_as_moving(tmp_path: Path) -> None:
+    """Green put on blue and red: green moved; blue and red only changed state."""
+    from petrictl.sim.scene import load_scene
+    from tests.learn_fakes import blocks_poses, write_trace_recording
+
+    scene = load_scene(SCENE)
+    p = blocks_poses(scene)
+    rec = write_trace_recording(tmp_path / "rec", scene, [p["start"], p["red_moved"],
+                                                          p["both_moved"], p["done"]])
+    result = invoke("perceive", rec, "--from", "trace", "--scene", SCENE)
+    assert result.exit_code == 0, result.output
+    motions = [ln for ln in result.stdout.splitlines() if ln.startswith("motion:")]
+    assert motions[1].endswith(": blue moved")
+    assert motions[2].endswith(": green moved; state changed without moving: red, blue")
+    data = json.loads(invoke("perceive", rec, "--from", "trace", "--scene", SCENE,
+                             "--json").stdout)
+    last = data["motions"][2]
+    assert last["moved"] == ["green"] and set(last["objects"]) == {"red", "green", "blue"}

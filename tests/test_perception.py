@@ -133,11 +133,13 @@ def _assert_video_agrees_with_trace(recording: Path) -> None:
     assert np.mean(np.concatenate(errors) < 0.02) >= 0.95
 
 
+@pytest.mark.slow  # the simulator
 def test_video_positions_agree_with_the_trace(recording_red_first: Path) -> None:
     """Acceptance: positions from the video against the recorder's trace."""
     _assert_video_agrees_with_trace(recording_red_first)
 
 
+@pytest.mark.slow  # the simulator
 def test_video_and_trace_give_the_same_states(recording_red_first: Path) -> None:
     video = perceive_recording(recording_red_first, SCENE, source="video")
     trace = perceive_recording(recording_red_first, SCENE, source="trace")
@@ -150,6 +152,7 @@ def test_video_and_trace_give_the_same_states(recording_red_first: Path) -> None
     assert [m.objects for m in video.motions] == [m.objects for m in trace.motions]
 
 
+@pytest.mark.slow  # the simulator
 def test_second_pass_from_a_reopened_video_equals_kept_frames(recording_fix_green: Path
                                                                ) -> None:
     """perceive_recording decodes the video twice instead of keeping every frame in memory;
@@ -169,6 +172,7 @@ def test_second_pass_from_a_reopened_video_equals_kept_frames(recording_fix_gree
     assert not np.array_equal(single[0]["green"], kept[0]["green"], equal_nan=True)
 
 
+@pytest.mark.slow  # the simulator
 def test_fix_green_misalignment_seen_from_video(recording_fix_green: Path) -> None:
     video = perceive_recording(recording_fix_green, SCENE, source="video")
     trace = perceive_recording(recording_fix_green, SCENE, source="trace")
@@ -179,6 +183,7 @@ def test_fix_green_misalignment_seen_from_video(recording_fix_green: Path) -> No
     _assert_video_agrees_with_trace(recording_fix_green)
 
 
+@pytest.mark.slow  # the simulator
 def test_recording_errors(tmp_path: Path, recording_red_first: Path) -> None:
     with pytest.raises(InputError, match="no such recording"):
         open_recording(tmp_path / "missing")
@@ -212,6 +217,7 @@ def test_recording_errors(tmp_path: Path, recording_red_first: Path) -> None:
         open_recording(rec)
 
 
+@pytest.mark.slow  # the simulator
 def test_observe_world_camera_agrees_with_truth() -> None:
     """The executor's view: the live camera (RGB + depth) and the simulator's truth give
     the same states, for the paper's start and for the misaligned bar of VI-B."""

@@ -39,6 +39,7 @@ def _positions(trace: list[dict], name: str) -> np.ndarray:
     return np.array([f["objects"][name]["pos"] for f in trace])
 
 
+@pytest.mark.slow  # the simulator
 @pytest.mark.parametrize("name", ["red-first", "blue-first", "fix-green"])
 def test_files_agree_frame_for_frame(recordings, scene, name):
     d, _info = recordings[name]
@@ -63,6 +64,7 @@ def test_files_agree_frame_for_frame(recordings, scene, name):
     assert len(trace) < 30 * (1 + 3.5 * len(meta["moves"]))
 
 
+@pytest.mark.slow  # the simulator
 @pytest.mark.parametrize("name", ["red-first", "blue-first", "fix-green"])
 def test_starts_and_ends_at_rest_with_rests_between_moves(recordings, scene, name):
     d, _info = recordings[name]
@@ -91,6 +93,7 @@ def _final_check(trace, scene, expected):
     return last
 
 
+@pytest.mark.slow  # the simulator
 @pytest.mark.parametrize("name", ["red-first", "blue-first", "fix-green"])
 def test_final_poses_match_the_script(recordings, scene, name):
     d, _info = recordings[name]
@@ -100,6 +103,7 @@ def test_final_poses_match_the_script(recordings, scene, name):
     assert last["green"][2] == pytest.approx(0.05 + 0.02, abs=2e-3)  # on both, level
 
 
+@pytest.mark.slow  # the simulator
 def test_fix_green_setup_leaves_green_on_red_only(recordings, scene):
     d, _info = recordings["fix-green"]
     first = _trace(d)[0]["objects"]
@@ -117,6 +121,7 @@ def test_fix_green_setup_leaves_green_on_red_only(recordings, scene):
     assert blue[1] - 0.025 - nearest > 0.005
 
 
+@pytest.mark.slow  # the simulator
 def test_unknown_object_or_region_in_script(scene, tmp_path):
     bad = parse_script("moves:\n  - {object: yellow, to: C}\n", source="bad.yaml")
     with pytest.raises(FormatError, match=r"bad\.yaml.*no object 'yellow'"):
@@ -127,6 +132,7 @@ def test_unknown_object_or_region_in_script(scene, tmp_path):
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.slow  # the simulator
 def test_an_interrupted_recording_leaves_no_half_recording(scene, tmp_path):
     class Stop(Exception):
         pass
@@ -140,6 +146,7 @@ def test_an_interrupted_recording_leaves_no_half_recording(scene, tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow  # the simulator
 def test_same_seed_same_recording_other_seed_other_path(recordings, scene, tmp_path):
     d, _info = recordings["fix-green"]
     script = load_script(f"{DEMOS}/fix-green.yaml")
@@ -167,6 +174,7 @@ def test_video_files_that_cannot_be_read_are_input_errors(tmp_path):
         VideoReader(tmp_path)
 
 
+@pytest.mark.slow  # the simulator
 @pytest.mark.parametrize("name", ["red-first", "fix-green"])
 def test_carried_blocks_move_smoothly(recordings, scene, name):
     d, _info = recordings[name]
@@ -188,6 +196,7 @@ def test_carried_blocks_move_smoothly(recordings, scene, name):
             assert min(dists) < 0.02
 
 
+@pytest.mark.slow  # the simulator
 def test_a_second_recorder_into_the_same_directory_is_refused(scene, tmp_path):
     """Two recorders into one directory would write the same partial files: the second is
     refused at once (the lock is on the directory itself, so no file is added to it)."""
@@ -219,6 +228,7 @@ def _settled_world(scene, placements):
     return world
 
 
+@pytest.mark.slow  # the simulator
 def test_record_in_world_films_the_world_as_it_is_without_the_setup(scene, tmp_path):
     """A lesson taught during a run: the moves are filmed from the world's own state (here
     green lying at L, not where fix-green's setup would put it), in the files and format of
@@ -265,6 +275,7 @@ def test_record_in_world_films_the_world_as_it_is_without_the_setup(scene, tmp_p
     assert np.allclose(after["green"][0], trace[-1]["objects"]["green"]["pos"], atol=1e-5)
 
 
+@pytest.mark.slow  # the simulator
 def test_record_in_world_refuses_bad_moves_and_leaves_nothing_when_interrupted(scene,
                                                                                tmp_path):
     from petrictl.sim.recorder import record_in_world

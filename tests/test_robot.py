@@ -12,6 +12,8 @@ from petrictl.sim.robot import Robot
 from petrictl.sim.scene import Placement, load_scene, parse_scene
 from petrictl.sim.world import World, yaw_of
 
+pytestmark = pytest.mark.slow  # every test here drives the simulated robot
+
 SCENE = "nets/blocks3/scene.yaml"
 
 

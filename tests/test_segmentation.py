@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -96,6 +97,7 @@ def test_states_and_motions_of_a_synthetic_demo() -> None:
     assert m.paths["red"][:, 2].max() > 0.1  # the lifted carry is in the path
 
 
+@pytest.mark.slow  # the simulator
 def test_trace_of_red_first(recording_red_first: Path) -> None:
     trace = read_trace(recording_red_first / "trace.jsonl")
     segments, motions = segment_track(trace.positions, trace.times, SCENE, fps=FPS,

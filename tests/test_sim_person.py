@@ -35,6 +35,7 @@ def test_min_jerk_is_a_monotone_smooth_step(a, b):
     assert (min_jerk(1.0) - min_jerk(1.0 - eps)) / eps < 1e-9
 
 
+@pytest.mark.slow  # the simulator
 def test_plan_is_smooth_lifted_and_ends_above_the_target(scene):
     with World(scene, seed=1) as w:
         times, pos, quats, target = Person(w).plan("red", Placement("CR"))
@@ -53,6 +54,7 @@ def test_plan_is_smooth_lifted_and_ends_above_the_target(scene):
         assert 1.0 < times[-1] < 3.5
 
 
+@pytest.mark.slow  # the simulator
 def test_seeded_variation(scene):
     def path(seed):
         with World(scene, seed=seed) as w:
@@ -63,6 +65,7 @@ def test_seeded_variation(scene):
     assert a.shape != c.shape or not np.allclose(a, c)
 
 
+@pytest.mark.slow  # the simulator
 def test_move_puts_the_block_down_at_the_target(scene):
     with World(scene) as w:
         person = Person(w)
@@ -86,6 +89,7 @@ def test_move_puts_the_block_down_at_the_target(scene):
         assert w.steps - steps0 == result.frames * steps_per_frame(w)  # whole frames only
 
 
+@pytest.mark.slow  # the simulator
 def test_the_task_stacks_stay_and_a_turned_green_rests_on_red_only(scene):
     with World(scene, seed=2) as w:
         person = Person(w)
@@ -107,6 +111,7 @@ def test_the_task_stacks_stay_and_a_turned_green_rests_on_red_only(scene):
         assert green[2] == pytest.approx(0.07, abs=2e-3)
 
 
+@pytest.mark.slow  # the simulator
 def test_frame_clock_counts_whole_frames(scene):
     with World(scene) as w:
         seen: list[int] = []
@@ -118,6 +123,7 @@ def test_frame_clock_counts_whole_frames(scene):
         assert clock.settle(1.0)
 
 
+@pytest.mark.slow  # the simulator
 def test_unknown_object(scene):
     with World(scene) as w, pytest.raises(InputError, match="no object 'yellow'"):
         Person(w).move("yellow", Placement("C"))

@@ -27,6 +27,7 @@ def world(scene):
         yield w
 
 
+@pytest.mark.slow  # the simulator
 def test_start_placements_build_stacks_bottom_up(world):
     poses = world.poses()
     red, green, blue = (poses[n][0] for n in ("red", "green", "blue"))
@@ -43,6 +44,7 @@ def test_start_placements_build_stacks_bottom_up(world):
     assert world.contacts("blue") == ["table"]
 
 
+@pytest.mark.slow  # the simulator
 def test_the_start_scene_is_stable(world):
     before = world.poses()
     world.step(480)  # 2 s
@@ -52,6 +54,7 @@ def test_the_start_scene_is_stable(world):
     assert world.is_still()
 
 
+@pytest.mark.slow  # the simulator
 def test_render_gives_rgb_depth_in_metres_and_segmentation(world, scene):
     rgb, depth, seg = world.render()
     cam = scene.camera
@@ -79,6 +82,7 @@ def test_render_gives_rgb_depth_in_metres_and_segmentation(world, scene):
         assert np.percentile(saturation, 99) < 40, body
 
 
+@pytest.mark.slow  # the simulator
 def test_save_and_restore_state(world):
     sid = world.save_state()
     before = world.poses()
@@ -90,6 +94,7 @@ def test_save_and_restore_state(world):
         assert np.allclose(pos, before[name][0], atol=1e-6)
 
 
+@pytest.mark.slow  # the simulator
 def test_settle_is_bounded_and_reports(world):
     world.p.resetBaseVelocity(world.object_id("blue"), [0.5, 0, 0], [0, 0, 0])
     assert world.settle(2) is False
@@ -97,6 +102,7 @@ def test_settle_is_bounded_and_reports(world):
     assert world.is_still()
 
 
+@pytest.mark.slow  # the simulator
 def test_same_seed_same_world(scene):
     with World(scene, seed=3) as a, World(scene, seed=3) as b, World(scene, seed=4) as c:
         assert a.rng.random() == b.rng.random() != c.rng.random()
@@ -107,6 +113,7 @@ def test_same_seed_same_world(scene):
             assert np.array_equal(a.pose(name)[0], b.pose(name)[0])
 
 
+@pytest.mark.slow  # the simulator
 def test_place_object_on_supports_and_turned(world):
     world.place_object("red", Placement("CR"))
     world.place_object("blue", Placement("CL"))
@@ -122,6 +129,7 @@ def test_place_object_on_supports_and_turned(world):
     assert world.contacts("green") == ["red"]
 
 
+@pytest.mark.slow  # the simulator
 def test_in_workspace(world):
     assert all(world.in_workspace(n) for n in world.object_names)
     world.p.resetBasePositionAndOrientation(world.object_id("blue"), [2.0, 2.0, 0.025],
@@ -132,6 +140,7 @@ def test_in_workspace(world):
     assert not world.in_workspace("blue")
 
 
+@pytest.mark.slow  # the simulator
 def test_unknown_names_are_input_errors(world):
     with pytest.raises(InputError, match="no object 'yellow'"):
         world.place_object("yellow", Placement("C"))
@@ -200,6 +209,7 @@ def test_rects_overlap_agrees_with_a_polygon_reference(a, b):
         assert not got  # apart by more than touching
 
 
+@pytest.mark.slow  # the simulator
 def test_a_second_block_in_a_region_goes_beside_the_first(world, scene):
     # blue stands on L's centre; red put "at L" goes beside it, inside L, with finger room
     world.place_object("red", Placement("L"))
@@ -219,6 +229,7 @@ def test_a_second_block_in_a_region_goes_beside_the_first(world, scene):
     assert world.blocking("blue", scene.regions["CL"].center, 0.0) == []
 
 
+@pytest.mark.slow  # the simulator
 def test_gui_without_a_display_is_refused_cleanly(scene, monkeypatch):
     from petrictl.sim.world import WorldError
 
@@ -229,6 +240,7 @@ def test_gui_without_a_display_is_refused_cleanly(scene, monkeypatch):
     assert info.value.exit_code == 2
 
 
+@pytest.mark.slow  # the simulator
 def test_a_robot_urdf_that_is_not_there(scene):
     from dataclasses import replace
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import click
 
 from petrictl.cli.common import emit_json, json_option
@@ -30,10 +32,11 @@ def perceive(recording: str, scene_path: str, source: str, min_rest: float,
     """Show the rest segments of RECORDING and every object's symbolic state in each.
 
     RECORDING is a directory written by 'petrictl record', a video file, or a trace
-    .jsonl. Between the rests the motions are listed with the objects whose state
-    changed. Frames in which an object is not visible are reported. A file that is
-    missing or cannot be read, a trace with an object the scene lacks, or a recording
-    whose metadata shows another scene (objects, regions; the camera for video) exits 2.
+    .jsonl. Between the rests the motions are listed: the objects that moved, and those
+    whose state changed without moving (a block another was put on). Frames in which an
+    object is not visible are reported. A file that is missing or cannot be read, a trace
+    with an object the scene lacks, or a recording whose metadata shows another scene
+    (objects, regions; the camera for video) exits 2.
 
     \b
     Examples:
@@ -60,8 +63,7 @@ def perceive(recording: str, scene_path: str, source: str, min_rest: float,
             click.echo(f"  {name}: {_state_text(state)}")
         m = motions.get(seg.end)
         if m is not None:
-            moved = ", ".join(m.objects) if m.objects else "nothing changed"
-            click.echo(f"motion: frames {m.start}-{m.end}: {moved}")
+            click.echo(f"motion: frames {m.start}-{m.end}: {_motion_text(m)}")
     for name, ranges in result.hidden.items():
         if ranges:
             spans = ", ".join(f"{a}-{b}" if a != b else f"{a}" for a, b in ranges)
@@ -69,3 +71,16 @@ def perceive(recording: str, scene_path: str, source: str, min_rest: float,
     if not result.segments:
         click.echo("no rest segment found (every object still for at least "
                    f"{min_rest:g} s)", err=True)
+
+
+def _motion_text(m: Any) -> str:
+    """``yellow moved; blue's state changed`` (only the objects that really moved count as
+    moving; the others changed state, e.g. a block now has another on it)."""
+    if not m.objects:
+        return "nothing changed"
+    moved = [o for o in m.objects if o in m.displaced]
+    still = [o for o in m.objects if o not in m.displaced]
+    parts = [f"{', '.join(moved)} moved"] if moved else []
+    if still:
+        parts.append(f"state changed without moving: {', '.join(still)}")
+    return "; ".join(parts)

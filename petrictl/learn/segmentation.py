@@ -74,10 +74,28 @@ class Motion:
     objects: tuple[str, ...]
     paths: dict[str, np.ndarray]
     times: np.ndarray
+    #: The objects of ``objects`` that were displaced (more than :data:`DISPLACED`): the
+    #: others only changed state (a block that another was put on is now "under" it).
+    moved: tuple[str, ...] | None = None
+
+    @property
+    def displaced(self) -> tuple[str, ...]:
+        """The objects that moved (``objects`` when ``moved`` was not measured)."""
+        return self.objects if self.moved is None else self.moved
 
     def to_data(self) -> dict:
-        """The JSON form: ``{start, end, objects}``."""
-        return {"start": self.start, "end": self.end, "objects": list(self.objects)}
+        """The JSON form: ``{start, end, objects, moved}``."""
+        return {"start": self.start, "end": self.end, "objects": list(self.objects),
+                "moved": list(self.displaced)}
+
+
+def _displaced(s0: Segment, s1: Segment, name: str) -> bool:
+    """True when ``name`` is more than :data:`DISPLACED` from where it rested before (an
+    object seen in only one of the rests counts as moved)."""
+    p0, p1 = s0.positions.get(name), s1.positions.get(name)
+    if p0 is None or p1 is None:
+        return True
+    return bool(np.linalg.norm(np.asarray(p1) - np.asarray(p0)) > DISPLACED)
 
 
 def still_flags(track: np.ndarray, fps: float, *, still_tol: float = 0.004,
@@ -204,5 +222,7 @@ def segment_track(positions: Mapping[str, np.ndarray], times: Sequence[float] | 
                     changed.append(n)
         paths = {n: _fill_gaps(positions[n][start:end + 1]) for n in changed
                  if n in positions}
-        motions.append(Motion(start, end, tuple(changed), paths, times[start:end + 1].copy()))
+        moved = tuple(n for n in changed if _displaced(s0, s1, n))
+        motions.append(Motion(start, end, tuple(changed), paths, times[start:end + 1].copy(),
+                              moved=moved))
     return segments, motions
