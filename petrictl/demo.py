@@ -27,6 +27,7 @@ and script.
 from __future__ import annotations
 
 import json
+import textwrap
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -146,6 +147,9 @@ class CaseResult:
     done_early: bool = False
     #: The case's perturbations that never applied (then it did not meet its error).
     unused: list[str] = field(default_factory=list)
+    #: The run in words (:func:`petrictl.story.run_story`): the person, what the robot saw,
+    #: what it did and why.
+    story: list[str] = field(default_factory=list)
 
     @property
     def matches_paper(self) -> bool:
@@ -163,7 +167,7 @@ class CaseResult:
                 "reason": self.reason, "paper_plans": self.expected_plans,
                 "done_early": self.done_early, "unused_perturbations": list(self.unused),
                 "matches_paper": self.matches_paper, "seconds": round(self.seconds, 2),
-                "files": self.files}
+                "files": self.files, "story": list(self.story)}
 
 
 @dataclass
@@ -201,14 +205,34 @@ class DemoReport:
         lines.insert(1, "-" * max(len(x) for x in lines))
         lines.append(f"{sum(c.matches_paper for c in self.cases)}/{len(self.cases)} cases as in "
                      f"the paper; {self.seconds:.1f} s in all")
+        lines.extend(textwrap.wrap(TABLE_LEGEND, 96))
         return lines
+
+    def open_first(self) -> list[tuple[str, str]]:
+        """The files to look at first, ``(path, what it shows)``, those that exist."""
+        out = Path(self.out_dir)
+        wanted = [(out / "report.txt", "this table"),
+                  (out / "net.svg", "the net learned from the two demonstrations"),
+                  (out / "runs" / "vi-b-teach.mp4", "the video of the correction taught"),
+                  (out / "runs" / "vi-b-again.mp4", "the video of the recovery learned"),
+                  (out / "net-extended.svg", "the net with the learned recovery"),
+                  (out / "tree-vi-a-mu3.svg", "a replanning: the paper's Figure 5 tree"),
+                  (out / "runs" / "vi-a-mu3.jsonl", "one run's log, event by event")]
+        return [(str(p), why) for p, why in wanted if p.is_file()]
 
     def to_json(self) -> dict[str, Any]:
         """The demo's ``--json``: every case, the learned net, seconds per stage."""
         return {"out_dir": self.out_dir, "ok": self.ok,
                 "cases": [c.to_json() for c in self.cases], "net": self.learned_net,
                 "stages": {k: round(v, 2) for k, v in self.stages.items()},
-                "seconds": round(self.seconds, 2)}
+                "seconds": round(self.seconds, 2), "legend": TABLE_LEGEND,
+                "open_first": [{"file": f, "shows": why} for f, why in self.open_first()]}
+
+
+#: What the table's columns say (printed under it).
+TABLE_LEGEND = ("observed: the marking the robot saw at each error; plans: the plan made at "
+                "the start, then each new plan after an error, separated by '|'; R: the "
+                "learned recovery transition")
 
 
 def _same_recording(out: Path, scene_file: Path, script_file: Path) -> bool:
@@ -235,12 +259,17 @@ def _observed(result: Any) -> list[str]:
 def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
              seed: int | None = None, cases: Sequence[str] | None = None,
              learn_from: str = "video",
-             progress: Callable[[str], None] | None = None) -> DemoReport:
+             progress: Callable[[str], None] | None = None,
+             on_case: Callable[[CaseResult, int, int], None] | None = None,
+             fresh: bool = False) -> DemoReport:
     """Run the paper's experiments; returns the report (and writes the files, see above).
 
     ``cases`` restricts the run to the named cases (``vi-b-again`` needs ``vi-b-teach``);
     ``learn_from`` is what the task net and the VI-B lesson are learned from (``video``, as
-    in the paper, or the recordings' ``trace`` of poses).
+    in the paper, or the recordings' ``trace`` of poses). ``progress`` gets a line per
+    stage, ``on_case(result, done, total)`` each case as it finishes. ``fresh`` first
+    removes what an earlier demo left in ``out_dir`` (its recordings, lessons, runs), so
+    nothing is reused.
     """
     from petrictl.draw import draw_net
     from petrictl.io import write_net
@@ -252,12 +281,17 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     from petrictl.sim.recorder import record
     from petrictl.sim.scene import load_scene
     from petrictl.sim.script import load_script
+    from petrictl.story import run_story
     from petrictl.tree import reachability_tree, write_tree
 
     say = progress or (lambda _text: None)
     t_start = time.monotonic()
     stages: dict[str, float] = {}
     out = Path(out_dir)
+    if fresh:
+        removed = clear_demo_dir(out)
+        if removed:
+            say(f"demo: --fresh: removed {', '.join(removed)} of an earlier demo in {out}")
     for sub in ("recordings", "runs", "perturb"):
         try:
             (out / sub).mkdir(parents=True, exist_ok=True)
@@ -279,7 +313,8 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     for k, name in enumerate(("red-first", "blue-first")):
         rec = out / "recordings" / name
         if _same_recording(rec, files["scene"], files[name]):
-            say(f"demo: reusing the recording {rec}")
+            say(f"demo: reusing the recording {rec} (made earlier from the same scene and "
+                f"script; --fresh records anew)")
         else:
             say(f"demo: recording the {name} demonstration into {rec}")
             record(scene, load_script(files[name]), rec, seed=seed_used + k)
@@ -323,6 +358,7 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
             video.unlink(missing_ok=True)
         script = load_script(files["fix-green"]) if case.teach else None
         say(f"demo: case {case.name}: {case.title}")
+        _say_earlier_lessons(out / "recordings" / f"{case.name}-lesson", case, say)
         with SimWorld(scene, sense=sense, seed=seed_used, video=video, video_every=VIDEO_EVERY,
                       teach_dir=out / "recordings" / f"{case.name}-lesson") as world:
             result = execute(
@@ -360,8 +396,11 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
             expected_plans=[fill(p) for p in case.paper_plans],
             expected_actions=fill(case.paper_actions), files=case_files,
             done_early=any(e.get("plan") == [] for e in result.errors),
-            unused=list(result.unused_perturbations)))
+            unused=list(result.unused_perturbations),
+            story=run_story(log.events, result.net)))
         stages[case.name] = time.monotonic() - t
+        if on_case is not None:
+            on_case(results[-1], len(results), len(selected))
     summary = {"places": net.n_places, "transitions": net.n_transitions,
                "initial": format_marking(net, net.initial),
                "goal": None if net.goal is None else format_marking(net, net.goal),
@@ -370,6 +409,44 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     atomic_write(out / "report.json", json.dumps(report.to_json(), indent=2) + "\n")
     atomic_write(out / "report.txt", "\n".join(report.table()) + "\n")
     return report
+
+
+#: What a demo writes into its directory, and only that is removed by ``--fresh``.
+DEMO_OUTPUTS = ("recordings", "runs", "perturb", "net.yaml", "net.svg", "net-extended.yaml",
+                "net-extended.svg", "net-extended.yaml.history.jsonl",
+                "net-extended.yaml.history", "report.json", "report.txt")
+
+
+def clear_demo_dir(out: Path) -> list[str]:
+    """Remove an earlier demo's outputs from ``out`` (only the names a demo writes, and the
+    ``tree-*.svg`` pictures); returns the names removed. Other files are left alone."""
+    import shutil
+
+    removed = []
+    if not out.is_dir():
+        return removed
+    for name in (*DEMO_OUTPUTS, *sorted(p.name for p in out.glob("tree-*.svg"))):
+        path = out / name
+        folder = path.is_dir() and not path.is_symlink()
+        if not folder and not (path.exists() or path.is_symlink()):
+            continue
+        try:
+            shutil.rmtree(path) if folder else path.unlink()
+        except OSError as exc:
+            raise InputError(f"--fresh cannot remove {name}: {exc.strerror or exc}",
+                             source=str(out)) from None
+        removed.append(name + ("/" if folder else ""))
+    return removed
+
+
+def _say_earlier_lessons(teach_dir: Path, case: DemoCase, say: Callable[[str], None]) -> None:
+    """Say when a teaching case's lesson directory holds lessons of earlier demos."""
+    if not case.teach or not teach_dir.is_dir():
+        return
+    earlier = sorted(p.name for p in teach_dir.glob("lesson-*") if p.is_dir())
+    if earlier:
+        say(f"demo: {teach_dir} holds {len(earlier)} lesson(s) of earlier demos "
+            f"({', '.join(earlier)}); this one goes beside them (--fresh starts over)")
 
 
 def _replan_root(result: Any) -> Mapping[str, int] | None:

@@ -45,6 +45,7 @@ def _normal(lines: list[str], tmp: Path | None = None) -> list[str]:
     return [re.sub(r"\d+\.\d s\)$", "N s)", x) for x in lines]
 
 
+@pytest.mark.slow  # the simulator
 def test_paper_run_commands_print_what_the_doc_shows(tmp_path, monkeypatch):
     """Every ``petrictl run`` of docs/paper.md, in the real world (PyBullet, camera, the
     lesson learned from its video), prints the account the doc shows, line for line."""
@@ -70,6 +71,7 @@ def test_paper_run_commands_print_what_the_doc_shows(tmp_path, monkeypatch):
     assert extended.transition("t5").kind == "recovery"
 
 
+@pytest.mark.slow  # the simulator
 def test_cli_run_records_a_video_and_a_log(tmp_path):
     from petrictl.sim.video import VideoReader
 
@@ -104,19 +106,36 @@ def test_demo_subset_end_to_end(tmp_path, recording_red_first, recording_blue_fi
     report = run_demo(tmp_path, sense="truth", videos=False, learn_from="trace",
                       cases=["no-error", "vi-a-mu4"], progress=said.append)
     assert [x for x in said if "recording" in x] == [
-        f"demo: reusing the recording {tmp_path / 'recordings' / n}"
-        for n in ("red-first", "blue-first")]
+        f"demo: reusing the recording {tmp_path / 'recordings' / n} (made earlier from the "
+        f"same scene and script; --fresh records anew)" for n in ("red-first", "blue-first")]
     assert report.learned_net["places"] == 9 and report.learned_net["transitions"] == 3
     assert [c.case.name for c in report.cases] == ["no-error", "vi-a-mu4"]
     assert report.ok, report.table()
     mu4 = report.cases[1]
     assert mu4.observed == ["mu4"] and mu4.plans == [["t1", "t2", "t3"], ["t3"]]
+    # told in words: the person, what the robot saw, what it did and why
+    story = "\n".join(mu4.story)
+    assert "after t1, the person moves blue to CL" in story
+    assert "the robot saw" in story and "blue at CL on the table" in story
+    assert "known error" in story and "so it replans from there: t3 (move green" in story
+    assert mu4.story[-1].startswith("verdict: goal reached")
     for name in ("net.yaml", "net.svg", "report.json", "report.txt", "tree-vi-a-mu4.svg",
                  "runs/no-error.jsonl", "perturb/vi-a-mu4.yaml", "recordings/red-first/meta.json",
                  "recordings/blue-first/meta.json"):
         assert (tmp_path / name).is_file(), name
     data = json.loads((tmp_path / "report.json").read_text())
     assert [c["reached_goal"] for c in data["cases"]] == [True, True]
+    assert data["cases"][1]["story"] == mu4.story and "'|'" in data["legend"]
+    assert data["open_first"][0]["file"] == str(tmp_path / "report.txt")
+    # --fresh: the earlier demo's outputs go, other files stay
+    (tmp_path / "mine.txt").write_text("keep")
+    said.clear()
+    run_demo(tmp_path, sense="truth", videos=False, learn_from="trace", cases=["no-error"],
+             progress=said.append, fresh=True)
+    assert said[0].startswith("demo: --fresh: removed recordings/, runs/, perturb/, net.yaml")
+    assert any(x.startswith("demo: recording the red-first") for x in said)
+    assert (tmp_path / "mine.txt").read_text() == "keep"
+    assert not (tmp_path / "tree-vi-a-mu4.svg").exists()
     # the learned net carries the paper's marking names
     from petrictl.io import read_net
 
@@ -156,6 +175,7 @@ def test_a_lesson_is_recorded_in_the_live_world_and_never_overwrites_an_earlier_
     assert np.allclose(first["objects"]["blue"]["pos"], before, atol=2e-3)  # not at L
 
 
+@pytest.mark.slow  # the simulator, in a subprocess
 def test_ask_without_stdin_ends_needs_help_in_a_real_process(tmp_path):
     """``--on-unknown ask`` in a process whose stdin is at its end or closed: no hang, no
     traceback, the verdict "needs help" (exit 1) with the unknown state described."""

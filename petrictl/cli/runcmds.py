@@ -353,33 +353,41 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
               default="video", show_default=True,
               help="Learn the net and the VI-B lesson from the videos or the pose traces.")
 @click.option("--seed", type=int, default=None, help="Random seed (default: the scene's).")
+@click.option("--fresh", is_flag=True,
+              help="Start over: remove what an earlier demo left in --out (recordings, "
+                   "lessons, runs, nets, pictures) instead of reusing its recordings.")
 @json_option
 def demo(out_dir: str, sense: str, videos: bool, learn_from: str, seed: int | None,
-         as_json: bool) -> None:
+         fresh: bool, as_json: bool) -> None:
     """The paper's experiments end to end, in the simulated world.
 
     Records the red-first and blue-first demonstrations, learns the task net from them,
     then runs the robot in each of the paper's cases: no error; VI-A, the outcome of t1
     changed to mu1, mu3, mu4 and mu5; a start in mu2; known errors after t2 and after t3;
     VI-B, green put down misaligned: the correction is taught and learned, and a second
-    run recovers on its own. Prints a table (case, observed, plans, outcome) and writes
-    into --out the nets, pictures, run logs and videos. Exit 0 when every case reaches
-    the goal with the paper's plans, 1 when not.
+    run recovers on its own. Each case is told as it finishes: what the person did, what
+    the robot saw (objects and places), what it did and why; a progress bar shows on a
+    terminal. Then a table (case, observed, plans, outcome; '|' separates the plan made at
+    the start from each new plan after an error) and the files to open first. Everything
+    goes into --out: nets, pictures, run logs, videos. Recordings already there, made from
+    the same scene and script, are reused (said so; --fresh starts over). Exit 0 when
+    every case reaches the goal with the paper's plans, 1 when not.
 
     \b
     Examples:
       petrictl demo --out /tmp/demo
+      petrictl demo --out /tmp/demo --fresh
       petrictl demo --out /tmp/demo --json
     """
-    from petrictl.demo import run_demo
+    from petrictl.cli.common import progress_enabled
+    from petrictl.cli.demoview import DemoView
+    from petrictl.demo import CASES, run_demo
 
-    def progress(text: str) -> None:
-        click.echo(text, err=True)
-
+    view = DemoView(len(CASES), as_json=as_json, tty=progress_enabled())
     report = run_demo(Path(out_dir), sense=sense, videos=videos, seed=seed,
-                      learn_from=learn_from, progress=progress)
-    for line in report.table():
-        click.echo(line, err=as_json)
+                      learn_from=learn_from, progress=view.stage, on_case=view.case,
+                      fresh=fresh)
+    view.finish(report)
     if as_json:
         emit_json(report.to_json())
     if not report.ok:
