@@ -17,8 +17,8 @@ net from their videos, and runs the robot in every case of the paper, each a run
 
 Everything goes into one directory: ``recordings/``, ``net.yaml`` (learned, with the
 paper's marking names mu1..mu5 added), ``net-extended.yaml``, ``net.svg``,
-``net-extended.svg``, ``tree-<case>.svg`` (the reachability tree from the marking the
-robot replanned from), ``perturb/<case>.yaml`` (so each case can be re-run with
+``net-extended.svg``, ``tree-<case>.svg`` (the reachability tree from the start, every
+plan of the run highlighted from the marking it was made from), ``perturb/<case>.yaml`` (so each case can be re-run with
 ``petrictl run``), ``runs/<case>.jsonl`` run logs and ``runs/<case>.mp4`` videos (VI-B).
 Recordings already in the directory are reused when they were made from the same scene
 and script.
@@ -29,7 +29,7 @@ from __future__ import annotations
 import json
 import textwrap
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -378,13 +378,12 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
             write_net(extended, out / "net-extended.yaml")
             draw_net(extended, out / "net-extended.svg", title="extended by the VI-B lesson")
             case_files["net"] = str(out / "net-extended.yaml")
-        # the tree the robot planned on after its last error (Figures 4, 5, 7)
-        root = _replan_root(result)
-        if root is not None:
-            tree = reachability_tree(result.net, root, highlight=[result.plans[-1]]
-                                     if result.plans else ())
-            write_tree(tree, out / f"tree-{case.name}.svg")
-            case_files["tree"] = str(out / f"tree-{case.name}.svg")
+        # the whole run in one tree from the start (Figures 4, 5, 7): every plan it made,
+        # each from the marking it was made from
+        plans = [(e["from"], e["path"]) for e in log.events if e.get("event") == "plan"]
+        tree = reachability_tree(result.net, np.asarray(result.net.initial), plans=plans)
+        write_tree(tree, out / f"tree-{case.name}.svg")
+        case_files["tree"] = str(out / f"tree-{case.name}.svg")
 
         def fill(seq: Sequence[str], rec: str = recovery or "R") -> list[str]:
             return [y for x in seq for y in (rec.split() if x == "R" else [x])]
@@ -447,16 +446,3 @@ def _say_earlier_lessons(teach_dir: Path, case: DemoCase, say: Callable[[str], N
     if earlier:
         say(f"demo: {teach_dir} holds {len(earlier)} lesson(s) of earlier demos "
             f"({', '.join(earlier)}); this one goes beside them (--fresh starts over)")
-
-
-def _replan_root(result: Any) -> Mapping[str, int] | None:
-    """The marking of the last replan of a run (or its start), as ``{place: tokens}``."""
-    for err in reversed(result.errors):
-        if err.get("marking"):
-            from petrictl.net import parse_marking
-
-            try:
-                return result.net.marking_dict(parse_marking(result.net, err["marking"]))
-            except InputError:
-                return None
-    return result.net.marking_dict(np.asarray(result.net.initial))

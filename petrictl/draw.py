@@ -302,7 +302,10 @@ def save_figure(fig: Any, path: str | os.PathLike[str], fmt: str, *, dpi: int = 
     metadata: dict[str, Any] = {"Date": None} if fmt == "svg" else {"Software": None}
     with matplotlib.rc_context({"svg.hashsalt": "petrictl", "svg.fonttype": "none",
                                 "path.simplify": False}):
-        fig.savefig(buf, format=fmt, metadata=metadata, dpi=dpi)
+        # an opaque white page whatever the user's matplotlibrc says (a transparent
+        # picture is unreadable in a dark viewer)
+        fig.savefig(buf, format=fmt, metadata=metadata, dpi=dpi, transparent=False,
+                    facecolor="white", edgecolor="white")
     atomic_write(path, buf.getvalue())
 
 
@@ -406,6 +409,10 @@ _DOTS = {1: [(0, 0)], 2: [(-0.4, 0), (0.4, 0)], 3: [(-0.4, -0.3), (0.4, -0.3), (
 
 
 # ----- nets ----------------------------------------------------------------------------------
+#: Node labels sit on an opaque white patch above the arcs, so no arc crosses their text.
+LABEL_BOX = {"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 1.0}
+
+
 def _draw_places(ax: Any, net: Net, xy: np.ndarray, m: np.ndarray, r: float) -> None:
     """Places as circles of radius ``r`` with their tokens (dots up to five, else a
     number), the id above and the name below."""
@@ -424,10 +431,10 @@ def _draw_places(ax: Any, net: Net, xy: np.ndarray, m: np.ndarray, r: float) -> 
         elif k > 5:
             ax.text(cx, cy, str(k), ha="center", va="center", fontsize=8, zorder=3)
         ax.text(cx, cy + r + 0.08, p.id, ha="center", va="bottom", fontsize=8,
-                fontweight="bold", zorder=3)
+                fontweight="bold", zorder=5, bbox=LABEL_BOX)
         if p.name and p.name != p.id:
             ax.text(cx, cy - r - 0.06, _wrap(p.name), ha="center", va="top",
-                    fontsize=6, color="#444444", zorder=3)
+                    fontsize=6, color="#444444", zorder=5, bbox=LABEL_BOX)
 
 
 def _draw_transitions(ax: Any, net: Net, xy: np.ndarray, hw: float, hh: float) -> None:
@@ -443,14 +450,14 @@ def _draw_transitions(ax: Any, net: Net, xy: np.ndarray, hw: float, hh: float) -
         box.set_gid(f"transition-{t.id}")
         ax.add_patch(box)
         ax.text(cx, cy + hh + 0.08, t.id, ha="center", va="bottom", fontsize=8,
-                fontweight="bold", zorder=3)
+                fontweight="bold", zorder=5, bbox=LABEL_BOX)
         label = t.name if t.name and t.name != t.id else (
             t.action.describe() if t.action else None)
         if t.kind != "action":
             label = f"[{t.kind}]" + (f" {label}" if label else "")
         if label:
             ax.text(cx, cy - hh - 0.06, _wrap(label), ha="center", va="top",
-                    fontsize=6, color="#444444", zorder=3)
+                    fontsize=6, color="#444444", zorder=5, bbox=LABEL_BOX)
 
 
 def draw_net(net: Net, path: str | os.PathLike[str], *,

@@ -100,15 +100,15 @@ class ReachabilityTree:
 
 
 def _label_text(net: Net, m: tuple[int, ...]) -> str:
-    """The paper's vector ``(1,1,1,0,...)`` for small nets, ``p1,p2=2`` for larger ones."""
-    if net.n_places <= 16:
-        return "(" + ",".join(str(x) for x in m) + ")"
+    """The marked places, ``p1,p2,p6`` (``p1=2`` for more than one token): readable where
+    the paper's vector ``(0,0,0,1,1,1,0,0,0)`` has to be counted out."""
     return format_marking(net, np.array(m))
 
 
 def reachability_tree(net: Net, source: Any, *, max_nodes: int = DEFAULT_MAX_NODES,
                       choosable_only: bool = False,
-                      highlight: Iterable[Sequence[str]] = ()) -> ReachabilityTree:
+                      highlight: Iterable[Sequence[str]] = (),
+                      plans: Iterable[tuple[Any, Sequence[str]]] = ()) -> ReachabilityTree:
     """Build the reachability tree of ``net`` from ``source``, breadth-first.
 
     Parameters
@@ -119,6 +119,9 @@ def reachability_tree(net: Net, source: Any, *, max_nodes: int = DEFAULT_MAX_NOD
         view); by default outcome transitions branch too (what the world can do).
     highlight : transition sequences from the root to highlight (for example the plan);
         a sequence that passes a repeated node continues from its first occurrence.
+    plans : ``(source marking, sequence)`` pairs highlighted from the first node of their
+        source (a run's plans, each made from the marking it saw: the whole run in one
+        tree); a source the tree does not hold is left out.
     """
     if max_nodes < 1:
         raise InputError("max_nodes must be at least 1")
@@ -162,22 +165,29 @@ def reachability_tree(net: Net, source: Any, *, max_nodes: int = DEFAULT_MAX_NOD
                  terminal=d.get("terminal", False), expanded=d.get("expanded", True),
                  name=net.marking_name(d["marking"]), text=_label_text(net, d["marking"]))
         for j, d in enumerate(data))
-    edges, links = _trace(nodes, highlight)
+    starts = [(0, list(p)) for p in highlight]
+    for marking, path in plans:
+        vec = net.vector(marking) if isinstance(marking, dict) else np.asarray(marking)
+        at = seen.get(tuple(int(x) for x in vec))
+        if at is not None:
+            starts.append((at, list(path)))
+    edges, links = _trace(nodes, starts)
     return ReachabilityTree(net_name=net.name, nodes=nodes, complete=complete,
                             highlight_edges=frozenset(edges), highlight_links=frozenset(links))
 
 
 def _trace(nodes: Sequence[TreeNode],
-           paths: Iterable[Sequence[str]]) -> tuple[set[int], set[int]]:
-    """The branches (by child id) and dotted links that the given paths follow."""
+           paths: Iterable[tuple[int, Sequence[str]]]) -> tuple[set[int], set[int]]:
+    """The branches (by child id) and dotted links that the given paths follow, each
+    ``(start node, transitions)``."""
     kids: dict[int, dict[str, int]] = {}
     for n in nodes:
         if n.parent is not None:
             kids.setdefault(n.parent, {}).setdefault(n.transition or "", n.id)
     edges: set[int] = set()
     links: set[int] = set()
-    for path in paths:
-        at = 0
+    for start, path in paths:
+        at = start
         for tid in path:
             nxt = kids.get(at, {}).get(tid)
             if nxt is None:

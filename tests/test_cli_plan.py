@@ -161,7 +161,7 @@ def test_tree_other_formats(tmp_path: Path, ext: str) -> None:
     code, _, _ = run(BLOCKS, "--from", "mu3", "--tree", str(out))
     assert code == 0 and out.stat().st_size > 0
     if ext == "txt":
-        assert "[0] mu3 (1,1,0,0,0,1,0,0,0)" in out.read_text()
+        assert "[0] mu3 p1,p2,p6" in out.read_text()
 
 
 def test_tree_is_written_even_without_a_plan(tmp_path: Path) -> None:

@@ -83,8 +83,10 @@ def test_cli_run_records_a_video_and_a_log(tmp_path):
     assert result.exit_code == 0, result.output
     assert json.loads(result.stdout)["actions"] == ["t1"]
     with VideoReader(video) as reader:
+        fps = reader.fps
         frames = sum(1 for _ in reader)
-    assert frames > 30  # more than a second of video for the one action
+    assert fps == pytest.approx(10.0)  # every third camera frame, the only ones rendered
+    assert frames > 10  # more than a second of video for the one action
     events = read_runlog(log)
     assert [e["event"] for e in events].count("action") == 1
     assert events[0]["versions"]["pybullet"]

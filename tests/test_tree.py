@@ -90,12 +90,12 @@ def test_text_rendering(blocks: Net) -> None:
     text = render_text(tree)
     lines = text.splitlines()
     assert lines[0] == "reachability tree of blocks3: 6 nodes, 5 distinct markings"
-    assert lines[1] == "[0] mu1 (1,1,1,0,0,0,0,0,0)"
-    assert "|-* t1 -> [1] mu2 (0,0,1,1,1,0,0,0,0)" in lines
+    assert lines[1] == "[0] mu1 p1,p2,p3"
+    assert "|-* t1 -> [1] mu2 p3,p4,p5" in lines
     assert any(line.endswith("<repeated: see [3]>") and "t1 -> [4] mu4" in line
                for line in lines)
     assert any("t3 -> [5] mu5" in line and "<terminal>" in line for line in lines)
-    assert "`-- t2 -> [2] mu3 (1,1,0,0,0,1,0,0,0)" in lines  # not on the highlighted path
+    assert "`-- t2 -> [2] mu3 p1,p2,p6" in lines  # not on the highlighted path
 
 
 def test_dot_rendering(blocks: Net) -> None:
@@ -104,7 +104,7 @@ def test_dot_rendering(blocks: Net) -> None:
     assert dot.startswith('digraph "tree blocks3" {') and dot.rstrip().endswith("}")
     assert re.search(r"n4 -> n3 \[style=dotted, constraint=false, arrowhead=none, "
                      r'color="red"', dot)
-    assert 'n5 [label="mu5\\n(0,0,0,0,0,0,1,1,1)", peripheries=2];' in dot
+    assert 'n5 [label="mu5\\np7,p8,p9", peripheries=2];' in dot
     assert dot.count(" -> ") == 6  # five branches and one dotted link
 
 

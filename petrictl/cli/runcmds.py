@@ -21,6 +21,11 @@ __all__ = ["Narrator", "ask_handler", "check_output", "demo", "make_world", "run
            "save_net"]
 
 
+#: ``run --record`` keeps every third camera frame (10 fps for the usual 30 fps camera):
+#: rendering is most of a filmed run's time, and only the frames kept are rendered.
+RECORD_EVERY = 3
+
+
 def make_world(scene: Any, **kwargs: Any) -> Any:
     """The world a run acts in (a seam for tests: they hand in a fake here)."""
     from petrictl.sim.adapter import SimWorld
@@ -215,7 +220,10 @@ def save_net(net_path: str, result: Any, out: str,
 @click.option("--log", "log_path", default=None, type=click.Path(dir_okay=False),
               help="Write a JSON-lines run log (schema: docs/formats.md, 'Run logs').")
 @click.option("--record", "video_path", default=None, type=click.Path(dir_okay=False),
-              help="Write the run's video (mp4) from the scene camera.")
+              help="Write the run's video (mp4) from the scene camera, 10 frames per "
+                   "second, with captions (each action, error, plan, question, lesson and "
+                   "the verdict) and the person's hand marked. Filming makes a run slower "
+                   "(see docs/paper.md, 'Timings').")
 @click.option("--gui", is_flag=True, help="Show the simulation in a window.")
 @click.option("--seed", type=int, default=None, help="Random seed (default: the scene's).")
 @click.option("--max-actions", type=click.IntRange(min=0), default=30, show_default=True,
@@ -317,8 +325,9 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
     # lessons (recordings of taught corrections) are kept beside the saved net or the log
     keep = save_path or log_path
     teach_dir = None if keep is None else Path(f"{keep}.lessons")
+    # a video keeps every RECORD_EVERY-th frame, and only those are rendered
     with make_world(scene, sense=sense, seed=seed_used, gui=gui, video=video_path,
-                    teach_dir=teach_dir) as world:
+                    teach_dir=teach_dir, video_every=RECORD_EVERY) as world:
         result = execute(
             the_net, world, goal=goal_vec, on_unknown=handler,
             extender=learning_extender(scene, source=learn_from), perturbations=plan,

@@ -1,0 +1,90 @@
+"""What a user waits for: ``petrictl demo`` from scratch and again (recordings reused), and
+one ``petrictl run`` with and without ``--record``, each in a fresh process.
+
+Prints, per command, the wall time and the CPU time of the process (user + system, its
+children included) over the repeats as ranges, and the machine they were measured on
+(cores, processor, load average before and after: the figures depend on what else runs).
+No assertions: docs/paper.md quotes these figures with this command.
+
+    python benchmarks/demo.py [--repeat N] [--skip-demo]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+NET = ROOT / "nets" / "blocks3" / "net.yaml"
+SCENE = ROOT / "nets" / "blocks3" / "scene.yaml"
+
+
+def machine() -> str:
+    """Cores, processor model and Python: the machine the figures belong to."""
+    model = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{os.cpu_count()} cores, {model}, Python {platform.python_version()}"
+
+
+def timed(args: list[str]) -> tuple[float, float, int]:
+    """(wall s, CPU s of the child, exit code) of ``python -m petrictl ARGS``."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "petrictl", *args], cwd=ROOT,
+                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu, proc.returncode
+
+
+def span(values: list[float]) -> str:
+    lo, hi = min(values), max(values)
+    return f"{lo:.0f} s" if round(lo) == round(hi) else f"{lo:.0f}–{hi:.0f} s"
+
+
+def measure(label: str, make_args, repeat: int) -> None:
+    walls, cpus, codes = [], [], set()
+    for k in range(repeat):
+        wall, cpu, code = timed(make_args(k))
+        walls.append(wall)
+        cpus.append(cpu)
+        codes.add(code)
+    print(f"{label:<44} wall {span(walls):>10}   CPU {span(cpus):>10}   exit {sorted(codes)}",
+          flush=True)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=2, help="runs of each command")
+    ap.add_argument("--skip-demo", action="store_true", help="only the run commands")
+    args = ap.parse_args()
+    print(f"machine: {machine()}; load average {os.getloadavg()[0]:.1f} at the start")
+    with tempfile.TemporaryDirectory() as tmp:
+        base = [str(NET), "--scene", str(SCENE), "--sense", "camera"]
+        measure("petrictl run (no error)", lambda k: ["run", *base], args.repeat)
+        measure("petrictl run --record run.mp4",
+                lambda k: ["run", *base, "--record", f"{tmp}/run{k}.mp4"], args.repeat)
+        if not args.skip_demo:
+            measure("petrictl demo --out DIR --fresh (from scratch)",
+                    lambda k: ["demo", "--out", f"{tmp}/demo", "--fresh"], args.repeat)
+            measure("petrictl demo --out DIR (recordings reused)",
+                    lambda k: ["demo", "--out", f"{tmp}/demo"], args.repeat)
+    print(f"load average {os.getloadavg()[0]:.1f} at the end")
+
+
+if __name__ == "__main__":
+    main()
