@@ -18,10 +18,11 @@ net from their videos, and runs the robot in every case of the paper, each a run
 Everything goes into one directory: ``recordings/``, ``net.yaml`` (learned, with the
 paper's marking names mu1..mu5 added), ``net-extended.yaml``, ``net.svg``,
 ``net-extended.svg``, ``tree-<case>.svg`` (the reachability tree from the start, every
-plan of the run highlighted from the marking it was made from), ``perturb/<case>.yaml`` (so each case can be re-run with
-``petrictl run``), ``runs/<case>.jsonl`` run logs and ``runs/<case>.mp4`` videos (VI-B).
-Recordings already in the directory are reused when they were made from the same scene
-and script.
+plan of the run highlighted from the marking it was made from), ``perturb/<case>.yaml``
+(so each case can be re-run with ``petrictl run``), ``runs/<case>.jsonl`` run logs and
+``runs/<case>.mp4`` videos (VI-B, captioned). Recordings already in the directory are
+reused when they were made from the same scene and script (said so; ``fresh`` starts
+over).
 """
 
 from __future__ import annotations
@@ -277,6 +278,7 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     from petrictl.run import Limits, execute, learning_extender
     from petrictl.runlog import RunLog, library_versions
     from petrictl.sim.adapter import SimWorld
+    from petrictl.sim.captions import captioned
     from petrictl.sim.provenance import with_scene
     from petrictl.sim.recorder import record
     from petrictl.sim.scene import load_scene
@@ -365,7 +367,7 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
                 run_net, world, on_unknown=(lambda s, script=script: script) if script else None,
                 extender=learning_extender(scene, source=learn_from), perturbations=plan,
                 limits=Limits(max_actions=12, attempts_per_error=2, wall_time=120.0),
-                listener=log,
+                listener=captioned(log, world),
                 start={"seed": seed_used, "versions": library_versions(),
                        "options": {"case": case.name, "sense": sense}})
         log.flush()

@@ -266,6 +266,7 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
     from petrictl.perturb import PerturbationPlan, load_perturbations
     from petrictl.run import Limits, execute, learning_extender, net_objects
     from petrictl.runlog import RunLog, library_versions
+    from petrictl.sim.captions import captioned
     from petrictl.sim.scene import load_scene
     from petrictl.sim.script import load_script
 
@@ -333,7 +334,7 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
             extender=learning_extender(scene, source=learn_from), perturbations=plan,
             limits=Limits(max_actions=max_actions, attempts_per_error=attempts,
                           wall_time=timeout),
-            listener=listener,
+            listener=captioned(listener, world),
             start={"seed": seed_used, "versions": library_versions(), "options": options})
     log.flush()
     if save_path is not None:

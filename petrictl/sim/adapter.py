@@ -76,6 +76,8 @@ class SimWorld:
         self.teach_dir = None if teach_dir is None else Path(teach_dir)
         self.video_every = max(1, int(video_every))
         self.lessons: list[str] = []
+        #: The caption burned into the video's frames (the run's latest event, in words).
+        self.caption: str | None = None
         self._previous: dict[str, ObjectState | None] | None = None
         self._video = None
         self.frames = 0
@@ -103,9 +105,36 @@ class SimWorld:
 
     def _frame(self, _k: int | None = None) -> None:
         if self._video is not None and self.frames % self.video_every == 0:
+            from petrictl.sim.captions import overlay
+
             rgb, _depth, _seg = self.world.render()
-            self._video.write(rgb)
+            self._video.write(overlay(rgb, self.caption, self._hand_pixel()))
         self.frames += 1
+
+    def _hand_pixel(self) -> tuple[float, float] | None:
+        """Where the person's hand is in the camera image, while it holds a block."""
+        hand = self.person.hand
+        if hand is None:
+            return None
+        u, v = self.scene.camera.project([hand])[0]
+        return (float(u), float(v))
+
+    def note(self, event: Mapping[str, Any]) -> None:
+        """Caption the video with a run event (the loop's listener calls this)."""
+        from petrictl.sim.captions import caption_for
+
+        text = caption_for(event)
+        if text is not None:
+            self.caption = text
+            if event.get("event") in ("error", "verdict", "learned", "ask"):
+                self._hold()
+
+    def _hold(self, seconds: float = 1.5) -> None:
+        """Film the world still for ``seconds``, so a caption can be read."""
+        if self._video is None:
+            return
+        for _ in range(int(seconds * self.scene.camera.fps)):
+            self._frame()
 
     @property
     def _on_frame(self) -> Callable[[int], None] | None:
@@ -144,6 +173,8 @@ class SimWorld:
                 perturbations: Sequence[Perturbation] = ()) -> ActionOutcome:
         """Pick and place the action's object onto its target (misplaced or slipping when a
         ``during`` perturbation says so); then the ``during`` moves of the person."""
+        if action is not None:  # the video says what the robot is doing while it does it
+            self.caption = f"robot: {transition.id} {action.describe()}"
         if action is None or action.to is None:
             return ActionOutcome(False, f"transition {transition.id} has no action to perform")
         if action.object not in self.scene.object_names:
