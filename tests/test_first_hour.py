@@ -183,3 +183,17 @@ def test_perceive_lists_only_what_moved_as_moving(tmp_path: Path) -> None:
                              "--json").stdout)
     last = data["motions"][2]
     assert last["moved"] == ["green"] and set(last["objects"]) == {"red", "green", "blue"}
+
+
+# ----- timings come from a benchmark -------------------------------------------------------
+def test_the_docs_timings_name_their_benchmark_and_machine() -> None:
+    root = Path(__file__).resolve().parent.parent
+    doc = (root / "docs" / "paper.md").read_text(encoding="utf-8")
+    section = doc[doc.index("## Timings"):]
+    section = section[:section.index("\n## ")] if "\n## " in section else section
+    assert "$ python benchmarks/demo.py" in section
+    assert (root / "benchmarks" / "demo.py").is_file()
+    assert "machine: " in section and "cores" in section
+    assert "--record" in section  # its cost is said
+    readme = (root / "README.md").read_text(encoding="utf-8")
+    assert 'python -m pytest -m "not slow"' in readme and "python -m pytest" in readme
