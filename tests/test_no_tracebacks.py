@@ -305,7 +305,8 @@ CASES += [
          names=("--max-actions",), usage=True),
     Case("run-on-unknown-bad", ("run", NET, "--scene", SCENE, "--on-unknown", "panic"),
          names=("--on-unknown",), usage=True),
-    Case("run-no-scene", ("run", NET), names=("--scene",), usage=True),
+    # a net that does not remember its scene (not learned here): --scene is needed
+    Case("run-no-scene", ("run", NET), names=("--scene", NET)),
     # the demo
     Case("demo-out-under-a-file", ("demo", "--out", "{afile}/demo"), names=("{afile}",)),
     Case("demo-sense-bad", ("demo", "--sense", "smell"), names=("--sense",), usage=True),
