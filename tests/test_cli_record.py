@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import pytest
 from click.testing import CliRunner
 
 from petrictl.cli.main import cli
@@ -19,6 +20,7 @@ def test_help_ends_with_examples():
     assert "petrictl record --scene" in result.output.split("Examples:")[1]
 
 
+@pytest.mark.slow  # the simulator
 def test_record_json(tmp_path):
     out = tmp_path / "rec" / "fix"
     result = CliRunner().invoke(cli, ["record", "--scene", SCENE, "--script", FIX, "-o",
@@ -69,6 +71,7 @@ def test_script_naming_an_unknown_object_exits_2(tmp_path):
     assert result.exit_code == 2 and "'Z'" in _error(result)
 
 
+@pytest.mark.slow  # the simulator
 def test_progress_bar_on_a_terminal(tmp_path, monkeypatch):
     import petrictl.cli.simcmds as simcmds
 

@@ -189,6 +189,7 @@ def test_not_enabled_names_the_missing_tokens() -> None:
         net.fire(net.initial, "zz")
 
 
+@pytest.mark.slow  # many generated examples: the full suite runs it
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(nets(annotations=False), st.lists(st.integers(0, 10_000), max_size=12),
        st.lists(st.integers(0, 4), min_size=6, max_size=6))
@@ -213,6 +214,7 @@ def test_firing_agrees_with_the_plain_reference(net, choices, start) -> None:
         assert net.marking_dict(m_vec) == m
 
 
+@pytest.mark.slow  # many generated examples: the full suite runs it
 @settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(nets())
 def test_to_builder_copies_the_net(net) -> None:

@@ -173,6 +173,7 @@ entries = st.one_of(
 )
 
 
+@pytest.mark.slow  # many generated examples: the full suite runs it
 @given(st.lists(entries, max_size=6))
 def test_to_data_round_trips(items):
     plan = perturbations_from_data({"perturbations": items})

@@ -238,6 +238,7 @@ def test_kanban_unreachable_explores_the_whole_space(n: int, reachable: int,
         assert info.value.explored == reachable
 
 
+@pytest.mark.slow  # many generated examples: the full suite runs it
 def test_kanban_engines_agree_with_reference(monkeypatch: pytest.MonkeyPatch) -> None:
     net = kanban(2)
     src = tuple(int(x) for x in net.initial)
@@ -341,6 +342,7 @@ SETTINGS = settings(max_examples=120, deadline=None,
                     suppress_health_check=[HealthCheck.too_slow])
 
 
+@pytest.mark.slow  # many generated examples: the full suite runs it
 @SETTINGS
 @given(net=small_nets(), data=st.data())
 def test_plan_length_matches_reference_bfs(net: Net, data: st.DataObject) -> None:
@@ -385,6 +387,7 @@ def test_plan_length_matches_reference_bfs(net: Net, data: st.DataObject) -> Non
         assert results[0][0] == brute[:200]
 
 
+@pytest.mark.slow  # many generated examples: the full suite runs it
 @SETTINGS
 @given(net=small_nets(max_places=4, max_transitions=4), data=st.data())
 def test_unreachable_when_reference_is_exhaustive(net: Net, data: st.DataObject) -> None:
@@ -403,6 +406,7 @@ def test_unreachable_when_reference_is_exhaustive(net: Net, data: st.DataObject)
         assert info.value.explored in (0, len(dist))
 
 
+@pytest.mark.slow  # many generated examples: the full suite runs it
 @SETTINGS
 @given(net=small_nets(max_places=4, max_transitions=5), data=st.data())
 def test_cost_matches_reference_dijkstra(net: Net, data: st.DataObject) -> None:
@@ -484,6 +488,7 @@ def test_max_paths_boundary(blocks: Net) -> None:
     assert cut.paths == [["t1", "t2", "t3"]]
 
 
+@pytest.mark.slow  # many generated examples: the full suite runs it
 def test_long_plans_do_not_overflow_the_stack() -> None:
     b = NetBuilder("chain")
     n = 1100  # longer than Python's default recursion limit

@@ -383,6 +383,7 @@ def test_size_cap(tmp_path) -> None:
 
 
 # ----- round trips on generated nets -------------------------------------------------------
+@pytest.mark.slow  # many generated examples: the full suite runs it
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(nets())
 def test_random_nets_survive_pnml(net) -> None:
@@ -394,6 +395,7 @@ def test_random_nets_survive_pnml(net) -> None:
     assert dump_pnml(back) == text
 
 
+@pytest.mark.slow  # many generated examples: the full suite runs it
 @settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(nets())
 def test_random_nets_survive_yaml_to_pnml_to_yaml(net) -> None:

@@ -454,7 +454,10 @@ def test_demo_cases_give_the_papers_plans_in_the_fake_world():
     assert report.ok
     table = report.table()
     assert table[0].split()[:4] == ["case", "observed", "plans", "outcome"]
-    assert table[-1].startswith(f"{len(CASES)}/{len(CASES)} cases as in the paper")
+    total = next(k for k, line in enumerate(table) if "cases as in the paper" in line)
+    assert table[total].startswith(f"{len(CASES)}/{len(CASES)} cases as in the paper")
+    legend = " ".join(table[total + 1:])  # then the legend: what '|' in plans means
+    assert legend.startswith("observed: ") and "separated by '|'" in legend
 
 
 def test_paper_markings_names_table_iii():

@@ -415,6 +415,7 @@ def test_budget_prefix_matches_reference(net: Net, k: int) -> None:
         assert set(zip(ss.src.tolist(), ss.tr.tolist(), ss.dst.tolist(), strict=True)) <= kept
 
 
+@pytest.mark.slow  # many generated examples: the full suite runs it
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(any_nets)
 def test_coverability_on_unbounded_nets(net: Net) -> None:

@@ -71,6 +71,7 @@ def test_examples_round_trip(path, tmp_path) -> None:
     assert dump_yaml(back) == dump_yaml(net)
 
 
+@pytest.mark.slow  # many generated examples: the full suite runs it
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(nets())
 def test_random_nets_round_trip(net) -> None:
@@ -199,6 +200,7 @@ def test_examples_include_the_paper_and_classic_nets() -> None:
             "classic/generator.yaml", "classic/workcell.yaml"} <= names
 
 
+@pytest.mark.slow  # many generated examples: the full suite runs it
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(nets())
 def test_written_yaml_always_matches_the_schema(net) -> None:
@@ -225,6 +227,7 @@ def test_schema_and_reader_both_refuse(text) -> None:
 
 
 # ----- mutated files: a clean error or a net, nothing else ----------------------------------
+@pytest.mark.slow  # many generated examples: the full suite runs it
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mutated(BLOCKS3_YAML.read_bytes()))
 def test_mutated_files_give_a_net_or_one_clean_error(data) -> None:
