@@ -267,6 +267,7 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
     from petrictl.run import Limits, execute, learning_extender, net_objects
     from petrictl.runlog import RunLog, library_versions
     from petrictl.sim.captions import captioned
+    from petrictl.sim.provenance import resolve_scene
     from petrictl.sim.scene import load_scene
     from petrictl.sim.script import load_script
 
@@ -281,8 +282,6 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
                              f"run reads it)", source=save_path)
     check_output(log_path, "the run log")
     the_net = load_net(net)
-    from petrictl.sim.provenance import resolve_scene
-
     scene_path, note = resolve_scene(the_net, net, scene_path)
     if note is not None:
         click.echo(note, err=True)
