@@ -30,7 +30,7 @@ from __future__ import annotations
 import json
 import textwrap
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -280,26 +280,15 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     from petrictl.sim.adapter import SimWorld
     from petrictl.sim.captions import captioned
     from petrictl.sim.provenance import with_scene
-    from petrictl.sim.recorder import record
     from petrictl.sim.scene import load_scene
     from petrictl.sim.script import load_script
     from petrictl.story import run_story
-    from petrictl.tree import reachability_tree, write_tree
 
     say = progress or (lambda _text: None)
     t_start = time.monotonic()
     stages: dict[str, float] = {}
     out = Path(out_dir)
-    if fresh:
-        removed = clear_demo_dir(out)
-        if removed:
-            say(f"demo: --fresh: removed {', '.join(removed)} of an earlier demo in {out}")
-    for sub in ("recordings", "runs", "perturb"):
-        try:
-            (out / sub).mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise InputError(f"cannot create the demo's directory {sub}/: "
-                             f"{exc.strerror or exc}", source=str(out)) from None
+    _prepare_dir(out, fresh, say)
     files = demo_files()
     scene = load_scene(files["scene"])
     seed_used = scene.seed if seed is None else seed
@@ -311,16 +300,7 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
 
     # 1. the demonstrations
     t = time.monotonic()
-    recs = []
-    for k, name in enumerate(("red-first", "blue-first")):
-        rec = out / "recordings" / name
-        if _same_recording(rec, files["scene"], files[name]):
-            say(f"demo: reusing the recording {rec} (made earlier from the same scene and "
-                f"script; --fresh records anew)")
-        else:
-            say(f"demo: recording the {name} demonstration into {rec}")
-            record(scene, load_script(files[name]), rec, seed=seed_used + k)
-        recs.append(rec)
+    recs = _demonstrations(out, files, scene, seed_used, say)
     stages["record"] = time.monotonic() - t
 
     # 2. the net, learned from the videos
@@ -380,12 +360,7 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
             write_net(extended, out / "net-extended.yaml")
             draw_net(extended, out / "net-extended.svg", title="extended by the VI-B lesson")
             case_files["net"] = str(out / "net-extended.yaml")
-        # the whole run in one tree from the start (Figures 4, 5, 7): every plan it made,
-        # each from the marking it was made from
-        plans = [(e["from"], e["path"]) for e in log.events if e.get("event") == "plan"]
-        tree = reachability_tree(result.net, np.asarray(result.net.initial), plans=plans)
-        write_tree(tree, out / f"tree-{case.name}.svg")
-        case_files["tree"] = str(out / f"tree-{case.name}.svg")
+        case_files["tree"] = _run_tree(result.net, log.events, out / f"tree-{case.name}.svg")
 
         def fill(seq: Sequence[str], rec: str = recovery or "R") -> list[str]:
             return [y for x in seq for y in (rec.split() if x == "R" else [x])]
@@ -410,6 +385,50 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     atomic_write(out / "report.json", json.dumps(report.to_json(), indent=2) + "\n")
     atomic_write(out / "report.txt", "\n".join(report.table()) + "\n")
     return report
+
+
+def _prepare_dir(out: Path, fresh: bool, say: Callable[[str], None]) -> None:
+    """Clear an earlier demo's outputs when ``fresh``; make the demo's subdirectories."""
+    if fresh:
+        removed = clear_demo_dir(out)
+        if removed:
+            say(f"demo: --fresh: removed {', '.join(removed)} of an earlier demo in {out}")
+    for sub in ("recordings", "runs", "perturb"):
+        try:
+            (out / sub).mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise InputError(f"cannot create the demo's directory {sub}/: "
+                             f"{exc.strerror or exc}", source=str(out)) from None
+
+
+def _demonstrations(out: Path, files: Mapping[str, Path], scene: Any, seed: int,
+                    say: Callable[[str], None]) -> list[Path]:
+    """The red-first and blue-first recordings: reused when already made from the same
+    scene and script (said so), else recorded."""
+    from petrictl.sim.recorder import record
+    from petrictl.sim.script import load_script
+
+    recs = []
+    for k, name in enumerate(("red-first", "blue-first")):
+        rec = out / "recordings" / name
+        if _same_recording(rec, files["scene"], files[name]):
+            say(f"demo: reusing the recording {rec} (made earlier from the same scene and "
+                f"script; --fresh records anew)")
+        else:
+            say(f"demo: recording the {name} demonstration into {rec}")
+            record(scene, load_script(files[name]), rec, seed=seed + k)
+        recs.append(rec)
+    return recs
+
+
+def _run_tree(net: Net, events: Sequence[Mapping[str, Any]], path: Path) -> str:
+    """The whole run in one tree from the start (Figures 4, 5, 7): every plan it made,
+    highlighted from the marking it was made from. Returns the picture's path."""
+    from petrictl.tree import reachability_tree, write_tree
+
+    plans = [(e["from"], e["path"]) for e in events if e.get("event") == "plan"]
+    write_tree(reachability_tree(net, np.asarray(net.initial), plans=plans), path)
+    return str(path)
 
 
 #: What a demo writes into its directory, and only that is removed by ``--fresh``.
