@@ -1,8 +1,9 @@
 """Pictures of nets and of graphs over markings, as SVG or PNG, drawn with matplotlib alone.
 
 :func:`draw_net` draws a Petri net: places as circles with their tokens (dots, or a number
-above five), transitions as boxes (an ``outcome`` transition dashed, a ``recovery``
-transition orange), arcs as arrows with weights above 1 written on them, and labels.
+above five), transitions as boxes (an ``outcome`` transition dashed, a ``disturbance``
+pink with a dotted red border, a ``recovery`` transition orange), arcs as arrows with
+weights above 1 written on them, and labels.
 :func:`draw_graph` draws any directed graph given as nodes and edges (reachability graphs,
 reachability trees, plans).
 
@@ -42,7 +43,11 @@ from petrictl.net import Net
 __all__ = ["Layout", "draw_graph", "draw_net", "layered_layout", "save_figure", "sugiyama"]
 
 #: Fill colours by transition kind.
-KIND_FILL = {"action": "#d9d9d9", "recovery": "#f5a623", "outcome": "#ffffff"}
+KIND_FILL = {"action": "#d9d9d9", "recovery": "#f5a623", "outcome": "#ffffff",
+             "disturbance": "#f4b6c2"}
+#: Border style and colour by kind: the world's transitions are dashed (an outcome) or
+#: dotted in red (a disturbance), so they stand apart from the robot's at a glance.
+KIND_BORDER = {"outcome": ("--", "black"), "disturbance": (":", "#c0392b")}
 MAX_DRAW_NODES = 3000
 
 
@@ -431,15 +436,16 @@ def _draw_places(ax: Any, net: Net, xy: np.ndarray, m: np.ndarray, r: float) -> 
 
 
 def _draw_transitions(ax: Any, net: Net, xy: np.ndarray, hw: float, hh: float) -> None:
-    """Transitions as boxes filled by kind (an outcome dashed), the id above and the name
-    or action below."""
+    """Transitions as boxes filled by kind (an outcome dashed, a disturbance dotted red),
+    the id above and the name or action below."""
     from matplotlib.patches import Rectangle
 
     for j, t in enumerate(net.transitions):
         cx, cy = xy[j]
+        style, edge = KIND_BORDER.get(t.kind, ("-", "black"))
         box = Rectangle((cx - hw, cy - hh), 2 * hw, 2 * hh,
-                        fc=KIND_FILL.get(t.kind, KIND_FILL["action"]), ec="black",
-                        lw=1.2, linestyle="--" if t.kind == "outcome" else "-", zorder=2)
+                        fc=KIND_FILL.get(t.kind, KIND_FILL["action"]), ec=edge,
+                        lw=1.6 if t.kind == "disturbance" else 1.2, linestyle=style, zorder=2)
         box.set_gid(f"transition-{t.id}")
         ax.add_patch(box)
         ax.text(cx, cy + hh + 0.08, t.id, ha="center", va="bottom", fontsize=8,

@@ -33,7 +33,9 @@ import numpy as np
 from petrictl.errors import InputError, NetValidationError, NotEnabled
 
 __all__ = [
+    "CHOOSABLE_KINDS",
     "TRANSITION_KINDS",
+    "UNCONTROLLABLE_KINDS",
     "Action",
     "Net",
     "NetBuilder",
@@ -45,8 +47,10 @@ __all__ = [
     "parse_marking_spec",
 ]
 
-TRANSITION_KINDS = ("action", "recovery", "outcome")
+TRANSITION_KINDS = ("action", "recovery", "outcome", "disturbance")
 CHOOSABLE_KINDS = ("action", "recovery")
+#: Kinds the world takes, never the robot: an action's other result, a change of the world.
+UNCONTROLLABLE_KINDS = ("outcome", "disturbance")
 #: Largest arc weight or token count a net may hold: the matrices are int64.
 MAX_COUNT = 2**62
 
@@ -190,7 +194,8 @@ class Place:
 
 @dataclass(frozen=True)
 class Transition:
-    """A transition: a robot action, a learned recovery, or an outcome of an action.
+    """A transition: a robot action, a learned recovery, an outcome of an action, or a
+    disturbance (a change the world makes to objects no action of the robot touched).
 
     ``motion`` is the learned motion model (JSON-like data, see ``petrictl.learn``);
     ``cost`` weighs the transition for ``plan --by cost``.
@@ -213,7 +218,8 @@ class Transition:
 
     @property
     def choosable(self) -> bool:
-        """True when a planner may choose it (``action`` and ``recovery``)."""
+        """True when a planner may choose it (``action`` and ``recovery``); outcomes and
+        disturbances are the world's and never chosen."""
         return self.kind in CHOOSABLE_KINDS
 
     @property
@@ -496,7 +502,7 @@ class NetBuilder:
                        outcome_of: str | None = None, cost: Any = 1.0, motion: Any = None,
                        position: tuple[float, float] | None = None,
                        toolspecific: Sequence[str] = (), origin: str | None = None) -> None:
-        """Add a transition of ``kind`` action, recovery or outcome."""
+        """Add a transition of ``kind`` action, recovery, outcome or disturbance."""
         if not self._check_id(tid, "transition", origin):
             return
         if action is not None and not isinstance(action, Action):

@@ -2,8 +2,8 @@
 
 Shared by the YAML, PNML and net-model tests. The nets are small (at most 6 places and 5
 transitions) but use every feature of the model: weights above 1, several named markings,
-object states with extra qualities, actions, recovery and outcome transitions (an outcome
-copies the preset of its action), costs, motion models, positions, ids that are not valid
+object states with extra qualities, actions, recovery, outcome and disturbance transitions (an
+outcome copies the preset of its action), costs, motion models, positions, ids that are not valid
 XML names, and names with characters that need escaping.
 """
 
@@ -77,13 +77,13 @@ def nets(draw: st.DrawFn, *, annotations: bool = True, max_places: int = 6,
     outcome_of: list[str | None] = [None] * n_t
     if annotations and n_t >= 2:
         for j in range(1, n_t):
-            k = draw(st.sampled_from(["action", "recovery", "outcome"]))
+            k = draw(st.sampled_from(["action", "recovery", "outcome", "disturbance"]))
             if k == "outcome" and kinds[0] != "outcome":
                 kinds[j] = "outcome"
                 outcome_of[j] = tids[0]
                 pre[j] = pre[0]
-            elif k == "recovery":
-                kinds[j] = "recovery"
+            elif k in ("recovery", "disturbance"):
+                kinds[j] = k
     name = draw(st.one_of(st.just("net"), st.from_regex(r"[A-Za-z][A-Za-z0-9-]{0,8}",
                                                         fullmatch=True)))
     b = NetBuilder(name, description=draw(st.one_of(st.none(), st.text(max_size=20)))

@@ -94,8 +94,8 @@ def invariants(net: str, max_rows: int | None, as_json: bool) -> None:
             click.echo(f"  {obj:<10} {' + '.join(law.places)}: {verdict}")
 
 
-def _render(report: Any) -> None:
-    """The readable form of a SoundnessReport."""
+def _render(report: Any, net: Any) -> None:
+    """The readable form of a SoundnessReport, the kinds of ``net`` named."""
     what = f"{report.net} against {report.against}" if report.against else report.net
     kind = "recovery check" if report.against else (
         "cyclic soundness" if report.cyclic else "task soundness")
@@ -106,6 +106,11 @@ def _render(report: Any) -> None:
         explored = f"{report.states} markings, {report.edges} edges"
     goal = "goal = initial" if report.cyclic else f"goal {_goal_text(report.goal)}"
     click.echo(f"{what}: {kind}: {verdict} ({explored}, {report.seconds:.2f} s; {goal})")
+    counts = _kind_counts(net)
+    click.echo("  transitions: " + ", ".join(f"{c} {k}" for k, c in counts.items())
+               + (" (outcomes and disturbances are the world's: never chosen, and the "
+                  "goal must stay reachable after them)"
+                  if {"outcome", "disturbance"} & set(counts) else ""))
     if report.cyclic:
         click.echo(f"  no goal stored: checked as a cyclic net, goal = initial "
                    f"({_goal_text(report.goal)})")
@@ -120,7 +125,7 @@ def _render(report: Any) -> None:
         click.echo(f"  {status:<9} {title}")
         for v in by_rule.get(rule, []):
             click.echo(f"            {v.message}")
-            click.echo(f"            witness: {' '.join(v.witness) or '(the initial marking)'}")
+            click.echo(f"            witness: {_witness_text(list(v.witness), net)}")
             click.echo(f"            marking: {_goal_text(v.marking)}")
 
 
@@ -186,8 +191,32 @@ def check(net: str, goal_text: str | None, base_path: str | None, max_states: in
     finally:
         end_progress()
     if as_json:
-        emit_json(report.to_dict())
+        emit_json(_with_kinds(report.to_dict(), n))
     else:
-        _render(report)
+        _render(report, n)
     if not report.sound:
         raise SystemExit(EXIT_VIOLATED)
+
+
+def _kind_counts(net: Any) -> dict[str, int]:
+    """How many transitions of each kind the net has, in the order of TRANSITION_KINDS."""
+    from petrictl.net import TRANSITION_KINDS
+
+    counts = {k: sum(1 for t in net.transitions if t.kind == k) for k in TRANSITION_KINDS}
+    return {k: c for k, c in counts.items() if c}
+
+
+def _with_kinds(data: dict[str, Any], net: Any) -> dict[str, Any]:
+    """The report's JSON with the kinds named: ``kinds`` (transition -> kind, for every
+    transition, so each witness step's kind can be looked up) and ``kind_counts``."""
+    kinds = {t.id: t.kind for t in net.transitions}
+    return {**data, "kinds": kinds, "kind_counts": _kind_counts(net)}
+
+
+def _witness_text(witness: list[str], net: Any) -> str:
+    """``t1 t9[disturbance] t2``: a witness with the kind of every non-action step."""
+    if not witness:
+        return "(the initial marking)"
+    kinds = {t.id: t.kind for t in net.transitions}
+    return " ".join(t if kinds.get(t, "action") == "action" else f"{t}[{kinds[t]}]"
+                    for t in witness)

@@ -4,7 +4,8 @@ Verbs: :func:`dump_dot` (text) and :func:`write_dot` (path, atomically). DOT is 
 only; read nets from YAML or PNML.
 
 Places are circles labelled with their id and token count, transitions are boxes (an
-``outcome`` transition has a dashed border, a ``recovery`` transition is filled orange),
+``outcome`` transition has a dashed border, a ``disturbance`` a dotted red border on pink,
+a ``recovery`` transition is filled orange),
 arcs with a weight above 1 carry it as a label. The output is deterministic: nodes and
 arcs appear in the net's order, so the same net always gives the same bytes.
 
@@ -29,7 +30,11 @@ from petrictl.net import Net
 __all__ = ["dump_dot", "write_dot"]
 
 #: Fill colours by transition kind (also used by :mod:`petrictl.draw`).
-KIND_FILL = {"action": "#d9d9d9", "recovery": "#f5a623", "outcome": "#ffffff"}
+KIND_FILL = {"action": "#d9d9d9", "recovery": "#f5a623", "outcome": "#ffffff",
+             "disturbance": "#f4b6c2"}
+#: Node style by kind: the world's transitions are dashed (outcome) or dotted red
+#: (disturbance), the robot's solid.
+KIND_STYLE = {"outcome": "filled,dashed", "disturbance": "filled,dotted"}
 
 
 def _q(text: str) -> str:
@@ -61,10 +66,12 @@ def dump_dot(net: Net) -> str:
         lines.append(f"  {_q('p:' + p.id)} [shape=circle, width=0.6, fixedsize=true, "
                      f"label={_q(label)}, tooltip={_q(tooltip)}{xlabel}];")
     for t in net.transitions:
-        style = "filled,dashed" if t.kind == "outcome" else "filled"
+        style = KIND_STYLE.get(t.kind, "filled")
         label = t.id if not t.name or t.name == t.id else f"{t.id}\n{t.name}"
+        pen = ', color="#c0392b", penwidth=2' if t.kind == "disturbance" else ""
         lines.append(f"  {_q('t:' + t.id)} [shape=box, style={_q(style)}, "
-                     f"fillcolor={_q(KIND_FILL.get(t.kind, '#d9d9d9'))}, label={_q(label)}];")
+                     f"fillcolor={_q(KIND_FILL.get(t.kind, '#d9d9d9'))}{pen}, "
+                     f"label={_q(label)}];")
     for ti, t in enumerate(net.transitions):
         for pi in np.flatnonzero(net.pre[ti]):
             w = int(net.pre[ti, pi])
