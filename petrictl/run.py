@@ -196,7 +196,11 @@ class UnknownSituation:
     """What the robot does not know how to handle, for the person (or a policy) to decide.
 
     ``reason`` is ``unknown`` (some object's state is not a place) or ``no plan`` (the
-    marking is known but the goal cannot be reached from it).
+    marking is known but the goal cannot be reached from it). ``expected`` is the marking
+    the robot expected (``{place: tokens}``): after an action, the net's prediction;
+    before the first action, the initial marking; after a lesson, the marking the
+    correction ended in. A lesson compares the observed states with it to tell an outcome
+    of ``after`` from a disturbance of objects no action touched.
     """
 
     step: int
@@ -206,6 +210,7 @@ class UnknownSituation:
     attempt: int
     net: Net
     goal: Mapping[str, int] = field(default_factory=dict)
+    expected: Mapping[str, int] | None = None
 
     def describe(self) -> str:
         """One sentence naming the unknown states, or the marking without a plan."""
@@ -277,10 +282,8 @@ def learning_extender(scene: Any, *, source: str = "video",
         from petrictl.analysis.soundness import recovery_check
         from petrictl.learn.recovery import extend_net
 
-        if failed is None:
-            raise InputError("the unknown state was there before the first action, so no "
-                             "action failed that a recovery could belong to")
-        ext = extend_net(net, failed, recording, scene, source=source)
+        expected = None if situation.expected is None else dict(situation.expected)
+        ext = extend_net(net, failed, recording, scene, source=source, expected=expected)
         tokens = situation.goal if goal is None else net.marking_dict(goal)
         report = recovery_check(ext.net, net, goal=ext.net.vector(tokens) if tokens else None)
         violations = tuple(f"{v.rule}: {v.message}" for v in report.violations)
@@ -485,15 +488,18 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
         if clock() - t0 > limits.wall_time:
             raise _Finished(GAVE_UP, f"the wall-time budget of {limits.wall_time:g} s is used up")
 
-    def handle_unknown(obs: Observation, reason: str, last: str | None) -> dict[str, Any]:
-        """Ask, learn and check; returns the error record. Raises _Finished when it cannot."""
+    def handle_unknown(obs: Observation, reason: str, last: str | None, failed: str | None,
+                       expected_tokens: Mapping[str, int] | None) -> dict[str, Any]:
+        """Ask, learn and check; returns the error record. Raises _Finished when it cannot.
+        ``failed`` is the action a lesson may learn an outcome of (``last``, unless a lesson
+        came since), ``expected_tokens`` the marking the robot expected."""
         nonlocal net, goal, lessons
         key = (reason, last, tuple(sorted((o, s) for o, s in obs.unknown.items()
                                           if s is not None)),
                None if obs.marking is None else tuple(obs.marking))
         counts[key] += 1
         sit = UnknownSituation(state["step"], last, obs, reason, counts[key], net,
-                               dict(goal_tokens))
+                               dict(goal_tokens), expected=expected_tokens)
         record = {"after": last, "kind": "unknown",
                   "observed": _marking_text(net, obs.marking) if reason == "no plan"
                   else f"unknown: {obs.describe_unknown()}",
@@ -530,7 +536,7 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
         emit("teach", step=state["step"], script=script.source or script.to_data(),
              recording=str(recording))
         try:
-            ext = extender(net, last, recording, sit)
+            ext = extender(net, failed, recording, sit)
         except (KeyboardInterrupt, _Finished):
             raise
         except PetrictlError as exc:
@@ -554,7 +560,16 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
         learned.append(info)
         extensions.append(ext)
         record["learned"] = info
+        state["after_lesson"] = dict(getattr(ext.raw, "final_marking", None) or {}) or None
         return record
+
+    def expectation(expected: np.ndarray | None, last: str | None
+                    ) -> tuple[str | None, Mapping[str, int] | None]:
+        """What an unknown state is compared with: (the action just performed, the marking
+        expected after it); after a lesson, (None, the marking the correction ended in)."""
+        if expected is not None:
+            return last, net.marking_dict(expected)
+        return None, state.get("after_lesson")
 
     def known_error(obs: Observation, expected: np.ndarray, last: str | None
                     ) -> dict[str, Any]:
@@ -605,7 +620,7 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
         while True:
             check_clock()
             if not obs.known:
-                pending = handle_unknown(obs, "unknown", last)
+                pending = handle_unknown(obs, "unknown", last, *expectation(expected, last))
                 obs = final = look()
                 path, expected = None, None
                 continue
@@ -627,7 +642,8 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
                 try:
                     new_path, explored = planner(net, m, goal)
                 except NoPath:
-                    pending = handle_unknown(obs, "no plan", last)
+                    pending = handle_unknown(obs, "no plan", last,
+                                             *expectation(expected, last))
                     obs = final = look()
                     path, expected = None, None
                     continue

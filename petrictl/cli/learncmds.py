@@ -13,7 +13,7 @@ import click
 
 from petrictl.cli.common import budget_options, emit_json, json_option, load_net, progress_enabled
 from petrictl.errors import InputError
-from petrictl.net import Net, format_marking
+from petrictl.net import Net, format_marking, parse_marking
 
 __all__ = ["history", "learn", "undo"]
 
@@ -55,7 +55,12 @@ def _progress(msg: str) -> None:
               metavar="NET", help="Learn a correction: extend NET from one recovery "
                                   "demonstration instead of learning a new net.")
 @click.option("--failed", default=None, metavar="T",
-              help="With --extend: the action whose failure the recording corrects.")
+              help="With --extend: the action just performed when the error was seen "
+                   "(leave out for an error before the first action).")
+@click.option("--expected", default=None, metavar="M",
+              help="With --extend: the marking the robot expected when it saw the error "
+                   "(default: T's output places, the other objects where the recording "
+                   "starts; 'initial' for an error before the first action).")
 @click.option("--force", is_flag=True,
               help="With --extend: write the extension even if the recovery check fails.")
 @click.option("--dry-run", is_flag=True,
@@ -64,8 +69,8 @@ def _progress(msg: str) -> None:
 @json_option
 def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source: str,
           initial: str | None, goal: str | None, name: str | None, extend_path: str | None,
-          failed: str | None, force: bool, dry_run: bool, max_states: int | None,
-          timeout: float | None, as_json: bool) -> None:
+          failed: str | None, expected: str | None, force: bool, dry_run: bool,
+          max_states: int | None, timeout: float | None, as_json: bool) -> None:
     """Learn a task net from demonstrations, or extend one with a learned correction.
 
     A RECORDING is a directory made by `petrictl record`, or its video file, or its trace
@@ -77,14 +82,18 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
     transition keeps its action and a motion model (a DMP) fitted to the demonstrated
     path.
 
-    With --extend NET --failed T: the recording starts in the unknown state that action T
-    produced and ends in known places (a start in known places from which a plan exists
-    is a known error, recovered by replanning, and is refused). It adds an outcome
-    transition of T, the new places of the error states, and a recovery transition back
-    into known places, then runs the recovery check (as `petrictl check OUT --against
-    NET`). A violated rule refuses the extension (exit 1, nothing written) unless --force;
-    the net is replaced atomically and the change is recorded in NET.history.jsonl (see
-    `petrictl history`, `undo`).
+    With --extend NET --failed T (and/or --expected M): the recording starts in the
+    unknown state the robot saw after action T (or, with --expected alone, before the
+    first action) and ends in known places, any marking from which the goal can be
+    reached (a start in known places from which a plan exists is a known error, recovered
+    by replanning, and is refused). The objects that differ from the expected marking
+    decide the error: T's objects out of place give an outcome transition of T, other
+    objects a disturbance transition (the world moved them: never chosen by the robot),
+    both a mixed error. It adds those, the new places of the error states, and a recovery
+    transition per demonstrated motion, then runs the recovery check (as `petrictl check
+    OUT --against NET`). A violated rule refuses the extension (exit 1, nothing written)
+    unless --force; the net is replaced atomically and the change is recorded in
+    NET.history.jsonl (see `petrictl history`, `undo`).
 
     Writing over an existing file keeps the previous net in its history (`petrictl undo`).
 
@@ -94,6 +103,8 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
       petrictl learn /tmp/d1/trace.jsonl --scene nets/blocks3/scene.yaml -o n.yaml --json
       petrictl learn --extend nets/blocks3/net.yaml --failed t3 /tmp/d3 \\
           --scene nets/blocks3/scene.yaml -o /tmp/extended.yaml
+      petrictl learn --extend nets/blocks4/net.yaml --expected initial /tmp/d4 \\
+          --scene nets/blocks4/scene.yaml -o /tmp/extended4.yaml
     """
     from petrictl.sim.scene import load_scene
 
@@ -102,11 +113,11 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
                          "a video or a trace file)")
     scene = load_scene(scene_path)
     if extend_path is not None:
-        _extend(extend_path, failed, recordings, scene, source, out, force, dry_run,
-                max_states, timeout, as_json)
+        _extend(extend_path, (failed, expected), recordings, scene, source, out, force,
+                dry_run, max_states, timeout, as_json)
         return
-    if failed or force or dry_run:
-        raise InputError("--failed, --force and --dry-run go with --extend NET")
+    if failed or expected or force or dry_run:
+        raise InputError("--failed, --expected, --force and --dry-run go with --extend NET")
     if out is None:
         raise InputError("say where the learned net goes with -o NET")
     from petrictl.io import write_net
@@ -136,20 +147,27 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
         click.echo(f"  goal:    {format_marking(net, net.goal)}")
 
 
-def _extend(net_path: str, failed: str | None, recordings: tuple[str, ...], scene: Any,
-            source: str, out: str | None, force: bool, dry_run: bool,
+def _extend(net_path: str, error: tuple[str | None, str | None], recordings: tuple[str, ...],
+            scene: Any, source: str, out: str | None, force: bool, dry_run: bool,
             max_states: int | None, timeout: float | None, as_json: bool) -> None:
-    """``learn --extend``: build the recovery subnet, check it, write it (or refuse), render."""
+    """``learn --extend``: build the recovery subnet, check it, write it (or refuse), render.
+    ``error`` is (--failed, --expected)."""
     from petrictl.learn.recovery import ExtensionRefused, apply_extension, extend_net
 
-    if not failed:
-        raise InputError("--extend needs --failed T (the action whose failure is corrected)")
+    failed, expected_text = error
+    if not failed and not expected_text:
+        raise InputError("--extend needs --failed T (the action just performed) or "
+                         "--expected M (the marking the robot expected; 'initial' for an "
+                         "error before the first action)")
     if len(recordings) != 1:
         raise InputError(f"--extend takes exactly one recovery RECORDING (got "
                          f"{len(recordings)})")
     net = load_net(net_path)
+    expected = None
+    if expected_text is not None:
+        expected = net.marking_dict(parse_marking(net, expected_text))
     _progress(f"perceiving {recordings[0]}")
-    ext = extend_net(net, failed, recordings[0], scene, source=source)
+    ext = extend_net(net, failed, recordings[0], scene, source=source, expected=expected)
     data: dict[str, Any] = {"net": net_path, "output": out or net_path, "dry_run": dry_run,
                             **ext.to_dict()}
     try:
@@ -203,7 +221,10 @@ def _entry_line(rec: dict[str, Any]) -> str:
     verdict = "sound" if check.get("sound") else ("forced, not sound" if rec.get("forced")
                                                  else "unchecked")
     src = f" from {rec['recording']}" if rec.get("recording") else ""
-    return (f"#{rec['seq']}  {when}  extend (failed {rec.get('failed')}): added "
+    cause = f"failed {rec.get('failed')}" if rec.get("failed") else "before the first action"
+    if rec.get("kind") in ("disturbance", "mixed"):
+        cause += f"; {rec['kind']}"
+    return (f"#{rec['seq']}  {when}  extend ({cause}): added "
             f"{', '.join(added) or 'nothing'}{src}; check: {verdict}")
 
 

@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from petrictl.errors import InputError, Violated
+from petrictl.learn.disturbance import NO_ERROR, Classification, action_objects, classify
 from petrictl.net import Net, ObjectState, format_marking
 
 #: Markings the search for a plan from a fully known start may expand (learn --extend
@@ -56,14 +57,17 @@ class ExtensionRefused(Violated):
 class Extension:
     """What one recovery demonstration adds to a net.
 
-    ``net`` is the extended net (the base itself when nothing is new); ``outcome`` and
-    ``recovery`` name the outcome transition and the recovery transitions, new or reused;
-    ``reused`` says which of them already existed.
+    ``net`` is the extended net (the base itself when nothing is new); ``outcome``,
+    ``disturbance`` and ``recovery`` name the outcome transition of the failed action,
+    the disturbance of the other changed objects and the recovery transitions, new or
+    reused; ``reused`` says which of them already existed. ``kind`` is the error's class
+    (``outcome``, ``disturbance`` or ``mixed``), ``expected_marking`` the marking the
+    robot expected; ``failed`` is None for an error before the first action.
     """
 
     net: Net
     base: Net
-    failed: str
+    failed: str | None
     added_places: list[str] = field(default_factory=list)
     added_transitions: list[str] = field(default_factory=list)
     outcome: str | None = None
@@ -72,6 +76,15 @@ class Extension:
     error_marking: dict[str, int] = field(default_factory=dict)
     final_marking: dict[str, int] = field(default_factory=dict)
     recording: str | None = None
+    disturbance: str | None = None
+    kind: str = "outcome"
+    expected_marking: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def error_label(self) -> str:
+        """What the recovery recovers from: the failed action and/or the disturbance."""
+        parts = [t for t in (self.failed if self.outcome else None, self.disturbance) if t]
+        return ", ".join(parts) or (self.failed or "the start")
 
     @property
     def added(self) -> bool:
@@ -93,7 +106,9 @@ class Extension:
             tr = net.transition(t)
             lines.append(f"already in the net: {tr.kind} transition {t} ({tr.label})")
         if self.error_marking:
-            lines.append(f"error marking: {format_marking(net, net.vector(self.error_marking))}")
+            lines.append(f"error marking: {format_marking(net, net.vector(self.error_marking))}"
+                         f" ({self.kind}; expected "
+                         f"{format_marking(net, net.vector(self.expected_marking))})")
         return lines
 
     def to_dict(self) -> dict[str, Any]:
@@ -101,7 +116,9 @@ class Extension:
                 "added_transitions": list(self.added_transitions), "outcome": self.outcome,
                 "recovery": list(self.recovery), "reused": list(self.reused),
                 "error_marking": dict(self.error_marking),
-                "final_marking": dict(self.final_marking), "recording": self.recording}
+                "final_marking": dict(self.final_marking), "recording": self.recording,
+                "disturbance": self.disturbance, "kind": self.kind,
+                "expected_marking": dict(self.expected_marking)}
 
 
 def _next_id(prefix: str, taken: Sequence[str]) -> Callable[[], str]:
@@ -120,14 +137,15 @@ def _next_id(prefix: str, taken: Sequence[str]) -> Callable[[], str]:
     return fresh
 
 
-def _refuse_known_error(net: Net, failed: str, first: Mapping[str, ObjectState],
+def _refuse_known_error(net: Net, failed: str | None, first: Mapping[str, ObjectState],
                         by_state: Mapping[ObjectState, str], objects: Sequence[str],
-                        recording: str | None) -> None:
+                        label: str) -> None:
     """InputError when the demonstration starts in a *known* error: every object in a
     place of the net and the goal reachable from there. The robot recovers from that by
     replanning (the paper's case a); a recovery subnet is for a state the net does not know
     (or one from which no plan exists, which the executor then treats as unknown). Only
-    asked for a new outcome: the same correction again is "nothing to add"."""
+    asked for a new outcome or disturbance: the same correction again is "nothing to
+    add"."""
     from petrictl.errors import BudgetExceeded, NoPath
     from petrictl.plan import plan
 
@@ -139,143 +157,230 @@ def _refuse_known_error(net: Net, failed: str, first: Mapping[str, ObjectState],
         found = plan(net, start, cover=net.marking_dict(net.goal), max_states=KNOWN_PLAN_STATES)
     except (NoPath, BudgetExceeded):
         return
-    label = f"{recording}: " if recording else ""
+    of = f" of {failed}" if failed else ""
     raise InputError(f"{label}the recording starts in known places "
-                     f"({', '.join(marked)}), a known error of {failed} that the robot "
+                     f"({', '.join(marked)}), a known error{of} that the robot "
                      f"recovers from by replanning ({' '.join(found.path) or 'already at the goal'}"
                      f"); a recovery demonstration starts in a state the net does not know")
 
 
-def extend_from_perception(net: Net, failed: str, perception: Any, objects: Sequence[str], *,
-                           recording: str | None = None) -> Extension:
-    """Build the recovery subnet for ``failed`` from a perceived recovery demonstration.
-
-    ``objects`` is the scene's object order. Raises InputError (exit 2) when the net has no
-    such action, when the recording does not start in an error of ``failed`` or does not
-    end in known places, or when a rest has an unknown state.
-    """
-    from petrictl.learn.induction import rest_steps
-
-    t = net.transition(failed)
-    if t.kind == "outcome":
-        raise InputError(f"{failed} is an outcome transition, not an action the robot takes; "
-                         f"name the action that failed ({t.outcome_of})")
+def _places_by_state(net: Net) -> dict[ObjectState, str]:
+    """The first place of each object state: the learner's "same state = same place"."""
     by_state: dict[ObjectState, str] = {}
     for p in net.places:
         if p.state is not None:
             by_state.setdefault(p.state, p.id)
-    pre_states = []
+    return by_state
+
+
+def _check_failed(net: Net, failed: str, objects: Sequence[str]) -> None:
+    """InputError unless ``failed`` is an action whose preset carries object states of the
+    scene's objects."""
+    t = net.transition(failed)
+    if t.kind in ("outcome", "disturbance"):
+        hint = f" ({t.outcome_of})" if t.outcome_of else ""
+        raise InputError(f"{failed} is an {t.kind} transition, not an action the robot "
+                         f"takes; name the action that failed{hint}")
     for pid in net.preset(failed):
         st = net.place(pid).state
         if st is None:
             raise InputError(f"place {pid} (in the preset of {failed}) carries no object "
                              f"state, so a demonstration cannot be matched to the net")
-        pre_states.append(st)
-    t_objects = [s.object for s in pre_states]
-    unknown_objs = [o for o in t_objects if o not in objects]
-    if unknown_objs:
-        raise InputError(f"the net's {failed} involves object {unknown_objs[0]!r} that the "
-                         f"scene lacks")
-    rests, steps = rest_steps(perception, objects, source=recording)
-    first, last = rests[0], rests[-1]
+        if st.object not in objects:
+            raise InputError(f"the net's {failed} involves object {st.object!r} that the "
+                             f"scene lacks")
 
-    new_place = _next_id("p", [*net.place_ids, *net.transition_ids])
-    new_trans = _next_id("t", [*net.place_ids, *net.transition_ids])
-    b = net.to_builder()
-    ext = Extension(net=net, base=net, failed=failed, recording=recording)
-    added_states: dict[ObjectState, str] = {}
 
-    def place_for(state: ObjectState) -> str:
-        pid = by_state.get(state) or added_states.get(state)
+def _default_expected(net: Net, failed: str | None, first: Mapping[str, ObjectState],
+                      by_state: Mapping[ObjectState, str], objects: Sequence[str],
+                      label: str) -> dict[str, int]:
+    """The marking the robot expected when none is given: before the first action the
+    initial marking; after ``failed``, its output places, the other objects where the
+    recording's first rest shows them (InputError when one of those is unknown: it was
+    disturbed, and only the expected marking can say where it was)."""
+    if failed is None:
+        return net.marking_dict(net.initial)
+    out = dict(net.postset(failed))
+    t_objs = action_objects(net, failed)
+    for o in objects:
+        if o in t_objs:
+            continue
+        pid = by_state.get(first[o])
         if pid is None:
-            pid = new_place()
-            added_states[state] = pid
-            b.add_place(pid, name=state.describe(), state=state)
-            ext.added_places.append(pid)
+            raise InputError(f"{label}at the start the state of {o} ({first[o].describe()}) "
+                             f"is unknown, but {failed} does not involve {o}: a disturbance "
+                             f"of {o}; give the marking the robot expected (--expected M) "
+                             f"so that the place {o} was in is known")
+        out[pid] = 1
+    return out
+
+
+class _Growth:
+    """The builder of one extension: fresh ids, places for states, the Extension record."""
+
+    def __init__(self, net: Net, ext: Extension, by_state: Mapping[ObjectState, str]):
+        taken = [*net.place_ids, *net.transition_ids]
+        self.net, self.ext, self.by_state = net, ext, by_state
+        self.new_place, self.new_trans = _next_id("p", taken), _next_id("t", taken)
+        self.b = net.to_builder()
+        self.added_states: dict[ObjectState, str] = {}
+
+    def place_for(self, state: ObjectState) -> str:
+        pid = self.by_state.get(state) or self.added_states.get(state)
+        if pid is None:
+            pid = self.new_place()
+            self.added_states[state] = pid
+            self.b.add_place(pid, name=state.describe(), state=state)
+            self.ext.added_places.append(pid)
         return pid
 
-    # every object outside T's preset must already be in a known state at the start
-    for o in objects:
-        if o not in t_objects and first[o] not in by_state:
-            raise InputError(f"{recording + ': ' if recording else ''}at the start the state "
-                             f"of {o} ({first[o].describe()}) is unknown, but {failed} does not "
-                             f"involve {o}: this is not an error of {failed}")
-    # the outcome: same preset as T, postset = the observed states of T's objects
-    out_post = sorted({place_for(first[o]) for o in t_objects})
-    t_post = sorted(net.postset(failed))
-    if out_post == t_post:
-        raise InputError(f"{recording + ': ' if recording else ''}the recording starts in the "
-                         f"state that {failed} is meant to produce "
-                         f"({', '.join(t_post)}): there is no error to learn from")
-    pre_set = sorted(net.preset(failed))
-    same = [o for o in net.outcomes_of(failed) if sorted(net.postset(o.id)) == out_post]
-    if same:
-        ext.outcome = same[0].id
-        ext.reused.append(same[0].id)
-    else:
-        # a new outcome of a fully known start: a known error, unless no plan exists
-        _refuse_known_error(net, failed, first, by_state, objects, recording)
-        oid = new_trans()
-        meant = {net.place(p).state for p in t_post}
-        changes = [first[o].describe() for o in t_objects if first[o] not in meant]
-        b.add_transition(oid, name=f"{failed} fails: {'; '.join(changes) or 'no change'}",
-                         kind="outcome", outcome_of=failed, action=t.action)
-        for p in pre_set:
-            b.add_arc(p, oid)
-        for p in out_post:
-            b.add_arc(oid, p)
-        ext.outcome = oid
-        ext.added_transitions.append(oid)
+    def world_transition(self, kind: str, name: str, pre: Sequence[str], post: Sequence[str],
+                         **extra: Any) -> str:
+        """Add an outcome or disturbance transition ``pre -> post``; returns its id."""
+        tid = self.new_trans()
+        self.b.add_transition(tid, name=name, kind=kind, **extra)
+        for p in pre:
+            self.b.add_arc(p, tid)
+        for p in post:
+            self.b.add_arc(tid, p)
+        self.ext.added_transitions.append(tid)
+        return tid
 
+
+def _same_world_transition(net: Net, kind: str, pre: Sequence[str], post: Sequence[str],
+                           outcome_of: str | None = None) -> str | None:
+    """The id of a transition of ``kind`` with this preset and postset, or None."""
+    for t in net.transitions:
+        if (t.kind == kind and t.outcome_of == outcome_of
+                and sorted(net.preset(t.id)) == sorted(pre)
+                and sorted(net.postset(t.id)) == sorted(post)):
+            return t.id
+    return None
+
+
+def _world_part(g: _Growth, cls: Classification, first: Mapping[str, ObjectState],
+                objects: Sequence[str], label: str) -> None:
+    """Add (or reuse) the outcome of the failed action and the disturbance of the other
+    changed objects; a new one from a fully known start is refused as a known error."""
+    net, ext, failed = g.net, g.ext, cls.failed
+    parts = []
+    if cls.outcome_objects:
+        assert failed is not None
+        pre = sorted(net.preset(failed))
+        post = sorted({g.place_for(first[o]) for o in cls.outcome_objects})
+        parts.append(("outcome", pre, post, failed, cls.outcome_objects))
+    if cls.disturbed:
+        pre = sorted(cls.expected[o] for o in cls.disturbed)
+        post = sorted({g.place_for(first[o]) for o in cls.disturbed})
+        parts.append(("disturbance", pre, post, None, cls.disturbed))
+    for kind, pre, post, of, objs in parts:
+        old = _same_world_transition(net, kind, pre, post, of)
+        if old is not None:
+            ext.reused.append(old)
+            setattr(ext, kind, old)
+            continue
+        _refuse_known_error(net, failed, first, g.by_state, objects, label)
+        changes = "; ".join(first[o].describe() for o in objs)
+        if kind == "outcome":
+            tid = g.world_transition(kind, f"{failed} fails: {changes}", pre, post,
+                                     outcome_of=of, action=net.transition(of).action)
+        else:
+            tid = g.world_transition(kind, f"disturbance: {changes}", pre, post)
+        setattr(ext, kind, tid)
+
+
+def _recovery_part(g: _Growth, steps: Sequence[Any], first: Mapping[str, ObjectState],
+                   last: Mapping[str, ObjectState], objects: Sequence[str], label: str) -> None:
+    """One recovery transition per demonstrated motion (a transition the net has is
+    reused); the changed objects must end in places of the base net."""
+    net, ext = g.net, g.ext
     if not steps:
-        raise InputError(f"{recording + ': ' if recording else ''}the recording shows no "
-                         f"correction: every rest has the same states")
-    # the end must be known: the changed objects' final states are places of the base net
-    changed_ever = [o for o in objects if first[o] != last[o]]
-    for o in changed_ever:
-        if last[o] not in by_state:
-            raise InputError(f"{recording + ': ' if recording else ''}the correction does not "
-                             f"end in known places: at the end {last[o].describe()} is not a "
-                             f"place of the net (a recovery must lead back into the task)")
+        raise InputError(f"{label}the recording shows no correction: every rest has the "
+                         f"same states")
+    for o in objects:
+        if first[o] != last[o] and last[o] not in g.by_state:
+            raise InputError(f"{label}the correction does not end in known places: at the "
+                             f"end {last[o].describe()} is not a place of the net (a "
+                             f"recovery must lead back into the task)")
     existing = {(tr.action, tuple(sorted(net.preset(tr.id))), tuple(sorted(net.postset(tr.id))))
-                : tr.id for tr in net.transitions if tr.kind in ("action", "recovery")}
+                : tr.id for tr in net.transitions if tr.choosable}
     made: dict[tuple, str] = {}
     for step in steps:
-        pre = tuple(sorted(place_for(s) for s in step.before.values()))
-        post = tuple(sorted(place_for(s) for s in step.after.values()))
+        pre = tuple(sorted(g.place_for(s) for s in step.before.values()))
+        post = tuple(sorted(g.place_for(s) for s in step.after.values()))
         key = (step.action, pre, post)
-        if key in existing:
-            ext.recovery.append(existing[key])
-            if existing[key] not in ext.reused:
-                ext.reused.append(existing[key])
+        if key in existing or key in made:
+            tid = existing.get(key) or made[key]
+            ext.recovery.append(tid)
+            if key in existing and tid not in ext.reused:
+                ext.reused.append(tid)
             continue
-        if key in made:
-            ext.recovery.append(made[key])
-            continue
-        rid = new_trans()
-        b.add_transition(rid, name=f"{step.action.describe()} (recovers {failed})",
-                         kind="recovery", action=step.action, motion=step.motion)
+        rid = g.new_trans()
+        g.b.add_transition(rid, name=f"{step.action.describe()} (recovers {ext.error_label})",
+                           kind="recovery", action=step.action, motion=step.motion)
         for p in pre:
-            b.add_arc(p, rid)
+            g.b.add_arc(p, rid)
         for p in post:
-            b.add_arc(rid, p)
+            g.b.add_arc(rid, p)
         made[key] = rid
         ext.recovery.append(rid)
         ext.added_transitions.append(rid)
 
-    err = {place_for(s): 1 for s in first.values()}
-    fin = {place_for(s): 1 for s in last.values()}
-    ext.error_marking, ext.final_marking = err, fin
+
+def extend_from_perception(net: Net, failed: str | None, perception: Any,
+                           objects: Sequence[str], *, recording: str | None = None,
+                           expected: Mapping[str, int] | None = None) -> Extension:
+    """Build the recovery subnet from a perceived recovery demonstration.
+
+    ``failed`` is the action just performed (None: the error was there before the first
+    action); ``expected`` the marking the robot expected (``{place: tokens}``; default:
+    see :func:`_default_expected`). The recording's first rest is classified
+    (:func:`petrictl.learn.disturbance.classify`): the failed action's objects out of
+    place give an ``outcome`` of it, other changed objects a ``disturbance``, both at once
+    a mixed error; then one ``recovery`` per demonstrated motion. ``objects`` is the
+    scene's object order. Raises InputError (exit 2) when the recording shows no error or
+    no correction, starts in a known error, has an unknown state at a rest, or does not
+    end in known places.
+    """
+    from petrictl.learn.induction import rest_steps
+
+    label = f"{recording}: " if recording else ""
+    if failed is not None:
+        _check_failed(net, failed, objects)
+    by_state = _places_by_state(net)
+    in_net = {p.state.object for p in net.places if p.state is not None}
+    objs = [o for o in objects if o in in_net]
+    rests, steps = rest_steps(perception, objects, source=recording)
+    first, last = rests[0], rests[-1]
+    exp = dict(expected) if expected is not None else _default_expected(
+        net, failed, first, by_state, objs, label)
+    cls = classify(net, first, exp, failed, objs)
+    if cls.kind == NO_ERROR:
+        meant = ", ".join(sorted(p for p, n in exp.items() if n))
+        what = f"that {failed} is meant to produce" if failed else "the robot expected"
+        raise InputError(f"{label}the recording starts in the state {what} ({meant}): "
+                         f"there is no error to learn from")
+    ext = Extension(net=net, base=net, failed=failed, recording=recording, kind=cls.kind,
+                    expected_marking={p: n for p, n in exp.items() if n})
+    g = _Growth(net, ext, by_state)
+    _world_part(g, cls, first, objs, label)
+    _recovery_part(g, steps, first, last, objs, label)
+    ext.error_marking = {g.place_for(s): 1 for s in first.values()}
+    ext.final_marking = {g.place_for(s): 1 for s in last.values()}
     if ext.added:
-        if ext.outcome in ext.added_transitions:
-            b.set_marking(f"error_{ext.outcome}", err)
-        ext.net = b.build()
+        new_world = [t for t in (ext.outcome, ext.disturbance) if t in ext.added_transitions]
+        if new_world:
+            g.b.set_marking(f"error_{new_world[0]}", ext.error_marking)
+        ext.net = g.b.build()
     return ext
 
 
-def extend_net(net: Net, failed: str, recording: str | os.PathLike[str] | Any, scene: Any, *,
-               source: str = "video") -> Extension:
-    """Perceive a recovery recording and build the extension for the failed action ``failed``.
+def extend_net(net: Net, failed: str | None, recording: str | os.PathLike[str] | Any,
+               scene: Any, *, source: str = "video",
+               expected: Mapping[str, int] | None = None) -> Extension:
+    """Perceive a recovery recording and build the extension (:func:`extend_from_perception`)
+    for the failed action ``failed`` (None: before the first action), against the marking
+    the robot ``expected``.
 
     ``recording`` is a path (see :func:`petrictl.learn.induction.resolve_recording`) or a
     perception result. The recording must be of ``scene`` (InputError otherwise).
@@ -290,7 +395,8 @@ def extend_net(net: Net, failed: str, recording: str | os.PathLike[str] | Any, s
         label = ref.given
     else:
         perception, label = recording, None
-    return extend_from_perception(net, failed, perception, objects, recording=label)
+    return extend_from_perception(net, failed, perception, objects, recording=label,
+                                  expected=expected)
 
 
 @dataclass
@@ -352,6 +458,8 @@ def apply_extension(net_path: str | os.PathLike[str], ext: Extension, *, force: 
         "added_places": list(ext.added_places),
         "added_transitions": list(ext.added_transitions),
         "outcome": ext.outcome,
+        "disturbance": ext.disturbance,
+        "kind": ext.kind,
         "recovery": list(ext.recovery),
         "recording": ext.recording,
         "from_net": str(base_path),
