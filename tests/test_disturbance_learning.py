@@ -177,7 +177,7 @@ def test_a_bad_correction_of_a_disturbance_is_refused_with_a_witness(tmp_path) -
     path = tmp_path / "net.yaml"
     shutil.copy(BLOCKS_NET, path)
     before = path.read_bytes()
-    with pytest.raises(ExtensionRefused, match="option to complete|option_to_complete") as exc:
+    with pytest.raises(ExtensionRefused, match=r"option.to.complete") as exc:
         apply_extension(path, ext)
     assert path.read_bytes() == before
     assert not (tmp_path / "net.yaml.history.jsonl").exists()
