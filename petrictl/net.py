@@ -106,7 +106,9 @@ class ObjectState:
     def describe(self) -> str:
         """A short human phrase, e.g. ``red at R on green``."""
         words = [self.object]
-        if self.at:
+        if self.at == "table":  # the abstraction's name for "in no named region"
+            words.append("outside every region")
+        elif self.at:
             words.append(f"at {self.at}")
         words.append(f"on {' and '.join(self.on)}" if self.on else "on the table")
         if self.under:

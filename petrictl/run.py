@@ -221,8 +221,8 @@ class UnknownSituation:
         parts = []
         for obj, state in obs.unknown.items():
             if state is None:
-                parts.append(f"{obj.capitalize()} is in no state I can name (not seen, not at "
-                             f"rest, or outside every region)")
+                parts.append(f"{obj.capitalize()} is in no state I can name (not seen, or "
+                             f"not at rest)")
             else:
                 parts.append(f"{obj.capitalize()} is in a state I do not know: "
                              f"{state.describe()}")

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 from petrictl.io import read_net
 from petrictl.learn.abstraction import (
+    OFF_REGION,
     StateFilter,
     abstract_states,
     quat_from_yaw,
@@ -22,7 +23,8 @@ from petrictl.net import ObjectState
 from petrictl.sim.scene import load_scene
 
 ROOT = Path(__file__).resolve().parent.parent
-SCENE = load_scene(ROOT / "nets" / "blocks3" / "scene.yaml")
+SCENE_PATH = ROOT / "nets" / "blocks3" / "scene.yaml"
+SCENE = load_scene(SCENE_PATH)
 NET = read_net(str(ROOT / "nets" / "blocks3" / "net.yaml"))
 Q0 = (0.0, 0.0, 0.0, 1.0)
 
@@ -85,12 +87,17 @@ def test_tilted_bar_leaning_on_red() -> None:
     assert green not in {p.state for p in NET.places}
 
 
-def test_unknown_when_not_seen_outside_regions_or_in_the_air() -> None:
+def test_unknown_when_not_seen_or_in_the_air_and_off_region_outside_regions() -> None:
     centres = dict(MARKING_POSES["mu1"])
     assert abstract_states(poses({k: v for k, v in centres.items() if k != "blue"}),
                            SCENE)["blue"] is None
-    far = dict(centres, blue=(0.5, 0.18, 0.025))  # between CL and L
-    assert abstract_states(poses(far), SCENE)["blue"] is None
+    far = dict(centres, blue=(0.5, 0.18, 0.025))  # between CL and L: a state, not None
+    off = abstract_states(poses(far), SCENE)["blue"]
+    assert off == ObjectState("blue", OFF_REGION) and off.describe() == (
+        "blue outside every region on the table")
+    # anywhere else outside the regions it is the same state: recognised next time
+    farther = dict(centres, blue=(0.62, 0.16, 0.025))
+    assert abstract_states(poses(farther), SCENE)["blue"] == off
     air = dict(centres, blue=(0.5, 0.3, 0.12))
     assert abstract_states(poses(air), SCENE)["blue"] is None
     missing = dict(poses(centres), blue=None)
@@ -100,11 +107,11 @@ def test_unknown_when_not_seen_outside_regions_or_in_the_air() -> None:
 def test_region_hysteresis_keeps_a_state_near_its_border() -> None:
     # CL: centre y = 0.06, radius 0.03; at y = 0.095 the block is outside every region
     centres = dict(MARKING_POSES["mu4"], blue=(0.5, 0.095, 0.025))
-    assert abstract_states(poses(centres), SCENE)["blue"] is None
+    assert abstract_states(poses(centres), SCENE)["blue"] == ObjectState("blue", OFF_REGION)
     prev = {"blue": ObjectState("blue", "CL")}
     assert abstract_states(poses(centres), SCENE, previous=prev)["blue"] == prev["blue"]
     beyond = dict(centres, blue=(0.5, 0.11, 0.025))
-    assert abstract_states(poses(beyond), SCENE, previous=prev)["blue"] is None
+    assert abstract_states(poses(beyond), SCENE, previous=prev)["blue"].at == OFF_REGION
 
 
 def test_contact_hysteresis() -> None:
@@ -148,3 +155,12 @@ def test_quaternion_matrix_is_a_rotation(q: list[float]) -> None:
     r = quat_to_matrix(q)
     assert np.allclose(r @ r.T, np.eye(3), atol=1e-9)
     assert abs(np.linalg.det(r) - 1.0) < 1e-9
+
+
+def test_a_scene_may_not_name_a_region_table() -> None:
+    from petrictl.errors import FormatError
+    from petrictl.sim.scene import parse_scene
+
+    text = SCENE_PATH.read_text().replace("  C:  {center", "  table: {center")
+    with pytest.raises(FormatError, match="region 'table' is reserved"):
+        parse_scene(text, "bad.yaml")

@@ -27,7 +27,11 @@ the box size of the scene:
    one of its two intended supports is simply ``on: [red]`` — a state of its own.
 4. **Not resting** (neither on the table nor on an object: carried, falling) → ``None``.
 5. **Region.** ``at`` = :meth:`Scene.region_of` of the centre's (x, y); outside every
-   region → ``None`` (the state is unknown, never rounded to the nearest region).
+   region ``at`` is :data:`OFF_REGION` (``table``: on the table, in no named region),
+   never rounded to the nearest region. It is a state a place can carry, so a correction
+   from a block put down between regions can be learned and is recognised next time
+   wherever outside the regions the block lies (the recovery's motion starts from where
+   the robot sees it).
 6. **Hysteresis** (``previous``, the last states): a previous region is kept while the
    centre stays within its radius plus :data:`REGION_MARGIN`; a previous contact is kept
    with a gap tolerance :data:`CONTACT_HYSTERESIS` larger; a previous ``turned`` /
@@ -53,6 +57,7 @@ from petrictl.sim.scene import Scene
 
 __all__ = [
     "CONTACT_GAP",
+    "OFF_REGION",
     "TILT_DEG",
     "YAW_DEG",
     "BoxPose",
@@ -64,6 +69,9 @@ __all__ = [
     "yaw_deviation",
 ]
 
+#: The ``at`` of an object resting outside every named region (a scene may not name a
+#: region so).
+OFF_REGION = "table"
 #: Largest gap (m) between an underside and a top face that still counts as contact.
 CONTACT_GAP = 0.012
 #: Largest penetration (m) that still counts as contact (simulation and perception noise).
@@ -259,10 +267,7 @@ def abstract_states(poses: Mapping[str, Pose | None], scene: Scene, *,
             out[name] = None
             continue
         prev = previous.get(name)
-        at = _region(scene, box.pos[:2], prev)
-        if at is None:
-            out[name] = None
-            continue
+        at = _region(scene, box.pos[:2], prev) or OFF_REGION
         attr = _pose_attr(box, prev)
         attrs: tuple[tuple[str, Any], ...] = (("pose", attr),) if attr else ()
         out[name] = ObjectState(object=name, at=at, on=tuple(sorted(on[name])),

@@ -329,6 +329,9 @@ def data_to_scene(data: Any, source: str | None = None) -> Scene:
         radius = float(rd.get("radius", 0.05))
         if radius <= 0:
             raise FormatError(f"region {name}: radius must be positive", source=source, line=line)
+        if str(name) == "table":
+            raise FormatError("region 'table' is reserved: it names where an object rests "
+                              "outside every region", source=source, line=line)
         regions[str(name)] = Region(str(name), (center[0], center[1]), radius)
 
     objects_data = data.get("objects")
