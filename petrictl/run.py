@@ -286,7 +286,9 @@ def learning_extender(scene: Any, *, source: str = "video",
         ext = extend_net(net, failed, recording, scene, source=source, expected=expected)
         tokens = situation.goal if goal is None else net.marking_dict(goal)
         report = recovery_check(ext.net, net, goal=ext.net.vector(tokens) if tokens else None)
-        violations = tuple(f"{v.rule}: {v.message}" for v in report.violations)
+        violations = tuple(f"{v.rule}: {v.message}; witness: "
+                           f"{' '.join(v.witness) or '(the initial marking)'}"
+                           for v in report.violations)
         violations += _lesson_misses(ext.net, situation)
         return LearnedExtension(
             net=ext.net, added_places=tuple(ext.added_places),
