@@ -101,6 +101,9 @@ class Perturbation:
                 text = f"{m.object} to {m.placement.at}"
                 if m.placement.on:
                     text += f" on {' and '.join(m.placement.on)}"
+                dx, dy = m.placement.offset
+                if dx or dy:
+                    text += f" offset by ({dx:+.3f}, {dy:+.3f}) m"
                 parts.append(text)
             return f"{moment}: the person moves {', then '.join(parts)}"
         if self.kind == "misplace":

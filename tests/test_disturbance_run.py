@@ -109,3 +109,25 @@ def test_a_mixed_error_is_learned_in_one_lesson() -> None:
     alone, _, _ = run(new, mixed())
     assert alone.verdict == GOAL_REACHED and not alone.learned
     assert alone.actions[-1] == "t3" and len(alone.actions) == 5
+
+
+def test_several_unknown_errors_in_one_run_are_each_learned() -> None:
+    net = blocks3()
+
+    def two():
+        return perturb({"when": "after", "action": "t1", "move": {"object": "blue", "to": "C"}},
+                       {"when": "after", "action": "t2", "move": {"object": "red", "to": "L"}})
+
+    lessons = {"blue": script({"object": "blue", "to": "L"}),
+               "red": script({"object": "red", "to": "CR"})}
+    world = PerceivingWorld(net)
+    result = execute(net, world, perturbations=two(),
+                     on_unknown=lambda s: lessons[next(iter(s.observation.unknown))],
+                     extender=learning_extender(SimpleNamespace(object_names=OBJECTS)))
+    assert result.verdict == GOAL_REACHED, result.reason
+    assert len(result.learned) == 2
+    new = result.net
+    dists = [t for t in new.transitions if t.kind == "disturbance"]
+    assert [sorted(new.preset(t.id)) for t in dists] == [["p3"], ["p4"]]
+    alone, _, _ = run(new, two())
+    assert alone.verdict == GOAL_REACHED and not alone.learned

@@ -278,3 +278,11 @@ def test_the_tutorials_files_read_and_fit_together(tmp_path):
     assert tids == ["t1", "t2"]
     for name in ("knock.yaml", "turned.yaml"):
         load_perturbations(files[name]).check(scene, tids, source=name)
+
+
+def test_a_move_with_an_offset_says_so() -> None:
+    plan = perturbations_from_data({"perturbations": [
+        {"when": "after", "action": "t1", "move": {"object": "yellow", "to": "F",
+                                                   "offset": [0.0, 0.15]}}]})
+    (p,) = plan.items
+    assert p.describe() == "after t1: the person moves yellow to F offset by (+0.000, +0.150) m"
