@@ -416,3 +416,38 @@ def test_one_file_is_classified_alike_by_learn_and_perceive(tmp_path, traces):
     lines = {one_error_line(run("learn", odd, "--scene", SCENE, "-o", tmp_path / "x.yaml")),
              one_error_line(run("perceive", odd, "--scene", SCENE))}
     assert len(lines) == 1 and "cannot tell what kind of recording .txt" in lines.pop()
+
+
+def test_extend_learns_a_disturbance_with_expected(tmp_path, scene):
+    """blue left between L and CL (at: table) before the start, or after t1: --expected
+    names what the robot expected; --failed alone cannot say where blue was."""
+    p = blocks_poses(scene)
+    off = (0.5, 0.18, p["start"]["blue"][0][2])  # between CL and L: outside every region
+    early = write_trace_recording(tmp_path / "early", scene, [
+        {**p["start"], "blue": (off, 0.0)}, p["start"]])
+    net_path = tmp_path / "net.yaml"
+    shutil.copy(BLOCKS_NET, net_path)
+    r = run("learn", "--extend", net_path, "--expected", "initial", early, "--from", "trace",
+            "--scene", SCENE, "--json")
+    assert r.exit_code == 0, r.output
+    data = json.loads(r.stdout)
+    assert data["kind"] == "disturbance" and data["failed"] is None and data["written"]
+    assert data["added_transitions"] == [data["disturbance"], *data["recovery"]]
+    from petrictl.io.yamlio import read_yaml
+
+    net = read_yaml(net_path)
+    assert net.transition(data["disturbance"]).kind == "disturbance"
+    assert net.place(data["added_places"][0]).state.at == "table"
+    hist = run("history", net_path)
+    assert "before the first action; disturbance" in hist.stdout
+    # the same error after t1: --failed alone does not know where blue was expected
+    mid = write_trace_recording(tmp_path / "mid", scene, [
+        {**p["red_moved"], "blue": (off, 0.0)}, p["red_moved"]])
+    base = tmp_path / "base.yaml"
+    shutil.copy(BLOCKS_NET, base)
+    r = run("learn", "--extend", base, "--failed", "t1", mid, "--from", "trace", "--scene", SCENE)
+    assert r.exit_code == 2 and "--expected" in one_error_line(r)
+    r = run("learn", "--extend", base, "--failed", "t1", "--expected", "mu2", mid, "--from",
+            "trace", "--scene", SCENE)
+    assert r.exit_code == 0, r.output
+    assert "new disturbance transition t4" in r.stdout and "(disturbance; expected" in r.stdout
