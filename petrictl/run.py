@@ -550,7 +550,8 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
         emit("learned", step=state["step"], failed=last, added_places=list(ext.added_places),
              added_transitions=list(ext.added_transitions), sound=ext.sound,
              violations=list(ext.violations), recovery=ext.recovery, outcome=ext.outcome,
-             recording=ext.recording)
+             disturbance=getattr(ext.raw, "disturbance", None),
+             error_kind=getattr(ext.raw, "kind", None), recording=ext.recording)
         if not ext.sound:
             raise _Finished(NEEDS_HELP, f"{sit.describe()}; the correction was refused by the "
                                         f"recovery check: {'; '.join(ext.violations)}")
@@ -558,7 +559,8 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
         goal = net.vector(goal_tokens)
         info = {"failed": last, "added_places": list(ext.added_places),
                 "added_transitions": list(ext.added_transitions), "recovery": ext.recovery,
-                "outcome": ext.outcome, "recording": ext.recording}
+                "outcome": ext.outcome, "disturbance": getattr(ext.raw, "disturbance", None),
+                "error_kind": getattr(ext.raw, "kind", None), "recording": ext.recording}
         learned.append(info)
         extensions.append(ext)
         record["learned"] = info

@@ -60,6 +60,7 @@ def test_a_disturbance_mid_run_is_learned_then_recovered_alone() -> None:
     (info,) = taught.learned
     new = taught.net
     assert new.transition(info["added_transitions"][0]).kind == "disturbance"
+    assert info["error_kind"] == "disturbance" and info["disturbance"] == "t4"
     kinds = sorted(new.transition(t).kind for t in info["added_transitions"])
     assert kinds == ["disturbance", "recovery"]
     # the second run with the same perturbation: a known error now, no teacher needed
@@ -103,7 +104,7 @@ def test_a_mixed_error_is_learned_in_one_lesson() -> None:
     new = taught.net
     kinds = sorted(new.transition(t).kind for t in info["added_transitions"])
     assert kinds == ["disturbance", "outcome", "recovery", "recovery"]
-    assert new.transition(info["outcome"]).outcome_of == "t2"
+    assert new.transition(info["outcome"]).outcome_of == "t2" and info["error_kind"] == "mixed"
     dist = next(t for t in info["added_transitions"] if new.transition(t).kind == "disturbance")
     assert new.preset(dist) == {"p4": 1}  # red where t1 had put it
     alone, _, _ = run(new, mixed())
