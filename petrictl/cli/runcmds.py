@@ -79,8 +79,10 @@ class Narrator:
         elif kind == "learned":
             verdict = "passes the recovery check" if event["sound"] else \
                 f"refused: {'; '.join(event['violations'])}"
+            what = event.get("error_kind")
+            what = f" ({what} error)" if what in ("disturbance", "mixed") else ""
             say(f"  learned: places {', '.join(event['added_places']) or '-'}, transitions "
-                f"{', '.join(event['added_transitions']) or '-'}; {verdict}")
+                f"{', '.join(event['added_transitions']) or '-'}{what}; {verdict}")
         elif kind == "verdict":
             for text in event.get("unused_perturbations") or ():
                 say(f"  never applied (its moment did not come): {text}")
