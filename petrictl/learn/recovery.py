@@ -1,21 +1,24 @@
 """Learning a correction: extend a task net with a recovery subnet from one demonstration.
 
-Section V (case b) and VI-B of Chang & Kulić, in the P/T form of DESIGN.md. Action ``T``
-was attempted and the world ended in a state the net does not know; a person then showed
-how to put it right. The recording starts in that unknown state and ends in known places.
-:func:`extend_from_perception` adds
+Section V (case b) and VI-B of Chang & Kulić, in the P/T form of DESIGN.md, extended to
+errors the robot did not cause. The robot saw a state its net does not know; a person then
+showed how to put it right. The recording starts in that unknown state and ends in known
+places. Its first rest is compared with the marking the robot expected
+(:func:`petrictl.learn.disturbance.classify`), and :func:`extend_from_perception` adds
 
-* an ``outcome`` transition of ``T`` (same preset as ``T``; its postset holds the states
-  observed in the recording's first rest for the objects of ``T``'s preset — existing
-  places where they are known, new places for the unknown ones), and
+* an ``outcome`` transition of the failed action ``T`` when ``T``'s objects are not where
+  ``T`` should have put them (same preset as ``T``; its postset holds their observed
+  states — existing places where they are known, new places for the unknown ones),
+* a ``disturbance`` transition when other objects changed (preset: their places in the
+  expected marking; postset: their observed states) — both for a mixed error, and
 * ``recovery`` transitions, one per demonstrated motion, from the error states of the
   objects whose state changed to their next states; the last ones must be places the net
   already had, otherwise the correction does not lead back into the task (InputError).
 
-An outcome or recovery that the net already has is reused and reported, not added again.
-:func:`apply_extension` then runs the recovery check (the five rules of DESIGN.md) and
-writes the extended net and its history record only when the check passes (or when
-forced), in the crash-safe order of :mod:`petrictl.learn.history`.
+An outcome, disturbance or recovery that the net already has is reused and reported, not
+added again. :func:`apply_extension` then runs the recovery check (the five rules of
+DESIGN.md) and writes the extended net and its history record only when the check passes
+(or when forced), in the crash-safe order of :mod:`petrictl.learn.history`.
 """
 
 from __future__ import annotations
