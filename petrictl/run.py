@@ -33,6 +33,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from petrictl.errors import InputError, NoPath, PetrictlError
+from petrictl.io.yamlio import net_to_data
 from petrictl.net import Action, Net, ObjectState, Transition, format_marking
 from petrictl.perturb import Perturbation, PerturbationPlan
 from petrictl.sim.script import DemoScript
@@ -542,7 +543,7 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
         emit("learned", step=state["step"], failed=last, added_places=list(ext.added_places),
              added_transitions=list(ext.added_transitions), sound=ext.sound,
              violations=list(ext.violations), recovery=ext.recovery, outcome=ext.outcome,
-             recording=ext.recording)
+             recording=ext.recording, net_data=net_to_data(ext.net))
         if not ext.sound:
             raise _Finished(NEEDS_HELP, f"{sit.describe()}; the correction was refused by the "
                                         f"recovery check: {'; '.join(ext.violations)}")
@@ -594,7 +595,8 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
     final: Observation | None = None
     try:
         emit("start", **{"net": net.name, "goal": dict(goal_tokens), "seed": None,
-                         "versions": None, "options": {}, **dict(start or {})})
+                         "versions": None, "options": {}, "net_data": net_to_data(net),
+                         **dict(start or {})})
         intervene("before", None, None)
         obs = look()
         final = obs

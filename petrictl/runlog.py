@@ -25,7 +25,7 @@ import json
 import os
 import platform
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -37,12 +37,14 @@ from petrictl.jsonable import json_default
 __all__ = [
     "EVENTS",
     "EVENT_KEYS",
+    "OPTIONAL_BASE_KEYS",
     "OPTIONAL_KEYS",
     "RUNLOG_VERSION",
     "RunLog",
     "library_versions",
     "read_runlog",
     "validate_event",
+    "video_stamped",
 ]
 
 RUNLOG_VERSION = 1
@@ -74,7 +76,13 @@ EVENT_KEYS: dict[str, tuple[str, ...]] = {
                 "unused_perturbations"),
 }
 #: Keys that some events of a kind carry: unknown errors say why and in words.
-OPTIONAL_KEYS: dict[str, tuple[str, ...]] = {"error": ("reason", "description")}
+#: ``net_data`` (the net in its YAML file form) lets a report draw the net the run used and
+#: the net a lesson made; logs written before it have none.
+OPTIONAL_KEYS: dict[str, tuple[str, ...]] = {"error": ("reason", "description"),
+                                             "start": ("net_data",), "learned": ("net_data",)}
+#: Keys any event may carry: ``video_t``, the time in the run's video (seconds) when the
+#: event happened, when the run was filmed.
+OPTIONAL_BASE_KEYS: tuple[str, ...] = ("video_t",)
 EVENTS = tuple(EVENT_KEYS)
 
 
@@ -91,6 +99,19 @@ def library_versions() -> dict[str, str | None]:
         except metadata.PackageNotFoundError:
             out[key] = None
     return out
+
+
+def video_stamped(listener: Callable[[dict[str, Any]], None],
+                  clock: Callable[[], float | None]) -> Callable[[dict[str, Any]], None]:
+    """``listener`` with each event stamped ``video_t``: the time in the run's video, so a
+    report can seek the video to an event and follow it back (no stamp while ``clock``
+    answers None, e.g. a run not filmed)."""
+
+    def stamped(event: dict[str, Any]) -> None:
+        at = clock()
+        listener(event if at is None else {**event, "video_t": round(float(at), 3)})
+
+    return stamped
 
 
 def validate_event(event: Mapping[str, Any]) -> list[str]:

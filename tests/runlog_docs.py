@@ -14,6 +14,8 @@ from typing import Any
 FORMATS = Path(__file__).resolve().parent.parent / "docs" / "formats.md"
 #: The keys every line has, whatever its event.
 BASE_KEYS = ("v", "seq", "t", "event")
+#: The keys any line may have (the video time of a filmed run).
+OPTIONAL_BASE_KEYS = ("video_t",)
 
 
 def documented_log_keys() -> dict[str, tuple[set[str], set[str]]]:
@@ -48,7 +50,7 @@ def undocumented(events: Iterable[Mapping[str, Any]]) -> list[str]:
             problems.append(f"#{e.get('seq')}: event {kind!r} is not documented")
             continue
         required, optional = schema[kind]
-        keys = set(e) - set(BASE_KEYS)
+        keys = set(e) - set(BASE_KEYS) - set(OPTIONAL_BASE_KEYS)
         if required - keys:
             problems.append(f"#{e.get('seq')} {kind}: lacks {sorted(required - keys)}")
         extra = keys - required - optional

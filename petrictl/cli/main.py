@@ -41,6 +41,7 @@ COMMANDS: dict[str, str] = {
     "undo": "petrictl.cli.learncmds:undo",
     "run": "petrictl.cli.runcmds:run",
     "demo": "petrictl.cli.runcmds:demo",
+    "report": "petrictl.cli.reportcmd:report",
 }
 
 

@@ -162,6 +162,34 @@ def _interactive() -> bool:
         return False
 
 
+def _live_viewer(port: int) -> Any:
+    """Start ``--live``'s viewer and print its address (stderr)."""
+    from petrictl.report.live import LiveViewer
+
+    viewer = LiveViewer(port)
+    click.echo(f"live viewer: {viewer.url} (port {viewer.port}, 127.0.0.1 only)", err=True)
+    return viewer
+
+
+def _video_time(world: Any) -> float | None:
+    """The time in a filmed world's video now (its simulated frames at the camera's
+    rate), or None before the world exists or when it does not film."""
+    if world is None or getattr(world, "_video", None) is None:
+        return None
+    return world.frames / float(world.scene.camera.fps)
+
+
+def write_report(log: Any, out: str, video: str | None) -> None:
+    """``--report``: the viewer of the run just done (its own events) written to ``out``."""
+    from petrictl.report import write_view_report
+    from petrictl.report.model import view_of
+
+    view = view_of(log.events, str(log.path or "the run"))
+    done = write_view_report(view, out, video_file=video,
+                             title=f"petrictl run report: {Path(out).stem}")
+    click.echo(f"wrote the report {done.path} ({done.size / 1024:.0f} KiB)", err=True)
+
+
 def save_net(net_path: str, result: Any, out: str,
              goal: dict[str, int] | None = None) -> None:
     """Write the run's final net to ``out``: each learned extension through
@@ -224,11 +252,19 @@ def save_net(net_path: str, result: Any, out: str,
 @click.option("--timeout", type=click.FloatRange(min=0), default=600.0, show_default=True,
               metavar="S", help="Give up once S seconds of wall time have passed (checked "
                                 "before each step).")
+@click.option("--report", "report_path", default=None, type=click.Path(dir_okay=False),
+              help="Write the run's HTML viewer (see 'petrictl report') to FILE at the end.")
+@click.option("--live", is_flag=True,
+              help="Serve the viewer on 127.0.0.1 while the run goes on (the address is "
+                   "printed); each event reaches the open pages as it happens.")
+@click.option("--live-port", type=click.IntRange(0, 65535), default=0, show_default=True,
+              help="The --live viewer's port on 127.0.0.1 (0: a free one).")
 @json_option
 def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
         on_unknown: str | None, teach_path: str | None, save_path: str | None, sense: str,
         learn_from: str, log_path: str | None, video_path: str | None, gui: bool, seed: int | None,
-        max_actions: int, attempts: int, timeout: float, as_json: bool) -> None:
+        max_actions: int, attempts: int, timeout: float, report_path: str | None, live: bool,
+        live_port: int, as_json: bool) -> None:
     """Perform the task NET with the simulated robot, checking the world after every action.
 
     The robot looks (camera by default) before the first action and after each one. A
@@ -247,6 +283,8 @@ def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
       petrictl run nets/blocks3/net.yaml --scene nets/blocks3/scene.yaml \\
           --perturb nets/blocks3/perturb/vi-b.yaml --teach nets/blocks3/demos/fix-green.yaml \\
           --save /tmp/extended.yaml
+      petrictl run nets/blocks3/net.yaml --scene nets/blocks3/scene.yaml --live \\
+          --report /tmp/run.html
     """
     from petrictl.net import parse_marking
     from petrictl.perturb import PerturbationPlan, load_perturbations
@@ -265,6 +303,7 @@ def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
             raise InputError(f"cannot save the net as {kind} (use .yaml or .pnml: the next "
                              f"run reads it)", source=save_path)
     check_output(log_path, "the run log")
+    check_output(report_path, "the report")
     the_net = load_net(net)
     scene = load_scene(scene_path)
     try:
@@ -295,9 +334,19 @@ def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
     log = RunLog(log_path)
     narrator = Narrator(the_net)
 
+    viewer = _live_viewer(live_port) if live else None
+    filmed: dict[str, Any] = {}  # the world, once made: its frames are the video's clock
+
     def listener(event: dict[str, Any]) -> None:
         log.write(event)
         narrator(event)
+        if viewer is not None:
+            viewer(log.events[-1])
+
+    if video_path is not None:
+        from petrictl.runlog import video_stamped
+
+        listener = video_stamped(listener, lambda: _video_time(filmed.get("world")))
 
     options = {"sense": sense, "learn_from": learn_from, "on_unknown": mode,
                "teach": teach_path, "perturb": perturb_path,
@@ -308,6 +357,7 @@ def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
     teach_dir = None if keep is None else Path(f"{keep}.lessons")
     with make_world(scene, sense=sense, seed=seed_used, gui=gui, video=video_path,
                     teach_dir=teach_dir) as world:
+        filmed["world"] = world
         result = execute(
             the_net, world, goal=goal_vec, on_unknown=handler,
             extender=learning_extender(scene, source=learn_from), perturbations=plan,
@@ -316,6 +366,10 @@ def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
             listener=listener,
             start={"seed": seed_used, "versions": library_versions(), "options": options})
     log.flush()
+    if viewer is not None:
+        viewer.finish()
+    if report_path is not None:
+        write_report(log, report_path, video_path)
     if save_path is not None:
         save_net(net, result, save_path,
                  goal=None if goal_vec is None else the_net.marking_dict(goal_vec))

@@ -1,0 +1,180 @@
+"""Pages over many runs: a campaign's learning curve and outcomes, and the demo's index.
+
+A campaign directory (docs/formats.md, "Campaign directories") holds ``summary.json`` (an
+object: the campaign's facts), ``episodes.jsonl`` (one line per episode, the keys of
+:data:`EPISODE_KEYS`) and each episode's run log (its ``log`` key, relative to the
+directory). :func:`write_campaign_report` writes ``index.html`` with the learning curve
+(per round: the share of episodes that reached the goal, the share a person had to help,
+the lessons learned so far), the outcome table per round and one row per episode linking
+to that episode's own report, written beside its log. Static HTML and inline SVG only.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import os
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from petrictl.errors import FormatError, InputError
+from petrictl.fsutil import atomic_write, read_bytes_capped
+from petrictl.report import ReportResult, write_run_report
+from petrictl.report.html import asset
+
+__all__ = ["EPISODE_KEYS", "index_page", "read_campaign", "write_campaign_report"]
+
+#: The keys every line of ``episodes.jsonl`` has.
+EPISODE_KEYS = ("round", "episode", "seed", "faults", "verdict", "reached_goal", "helped",
+                "actions", "lessons", "seconds")
+
+
+def _read_json(path: Path) -> Any:
+    try:
+        return json.loads(read_bytes_capped(path).decode("utf-8", errors="replace"))
+    except FileNotFoundError:
+        raise InputError("a campaign directory needs this file", source=str(path)) from None
+    except json.JSONDecodeError as exc:
+        raise FormatError(f"not JSON: {exc.msg}", source=str(path), line=exc.lineno) from None
+
+
+def read_campaign(directory: str | os.PathLike[str]) -> tuple[dict[str, Any], list[dict]]:
+    """``(summary, episodes)`` of a campaign directory; FormatError naming the file and
+    line of a bad episode (not an object, a key missing, a log that is not there)."""
+    base = Path(directory)
+    summary = _read_json(base / "summary.json")
+    if not isinstance(summary, dict):
+        raise FormatError("the summary must be a JSON object", source=str(base / "summary.json"))
+    path = base / "episodes.jsonl"
+    if not path.is_file():
+        raise InputError("a campaign directory needs this file", source=str(path))
+    episodes = []
+    text = read_bytes_capped(path).decode("utf-8", errors="replace")
+    for n, line in enumerate(text.splitlines(), start=1):
+        if not line.strip():
+            continue
+        try:
+            ep = json.loads(line)
+        except json.JSONDecodeError as exc:
+            raise FormatError(f"not JSON: {exc.msg}", source=str(path), line=n) from None
+        if not isinstance(ep, dict):
+            raise FormatError("an episode must be a JSON object", source=str(path), line=n)
+        missing = [k for k in EPISODE_KEYS if k not in ep]
+        if missing:
+            raise FormatError(f"episode lacks {', '.join(missing)}", source=str(path), line=n)
+        log = ep.get("log") or f"episodes/r{ep['round']}-e{ep['episode']}.jsonl"
+        if not (base / log).is_file():
+            raise FormatError(f"episode's run log {log} is not there", source=str(path), line=n)
+        episodes.append({**ep, "log": log})
+    if not episodes:
+        raise FormatError("no episodes", source=str(path))
+    return summary, episodes
+
+
+def curve(episodes: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Per round, in order: episodes, share reaching the goal, share helped, mean actions,
+    lessons learned up to and including the round, and the count of each verdict."""
+    rounds: dict[Any, list[Mapping[str, Any]]] = {}
+    for ep in episodes:
+        rounds.setdefault(ep["round"], []).append(ep)
+    out, lessons = [], 0
+    for r in sorted(rounds, key=lambda x: (str(type(x)), x)):
+        eps = rounds[r]
+        lessons += sum(int(e["lessons"]) for e in eps)
+        out.append({"round": r, "episodes": len(eps),
+                    "goal": sum(bool(e["reached_goal"]) for e in eps) / len(eps),
+                    "helped": sum(bool(e["helped"]) for e in eps) / len(eps),
+                    "actions": sum(float(e["actions"]) for e in eps) / len(eps),
+                    "lessons": lessons,
+                    "verdicts": dict(sorted(Counter(str(e["verdict"]) for e in eps).items()))})
+    return out
+
+
+def _curve_svg(points: Sequence[Mapping[str, Any]]) -> str:
+    """The learning curve as inline SVG: goal reached and helped (shares) per round."""
+    w, h, pad = 520, 220, 36
+    n = len(points)
+
+    def xy(i: int, share: float) -> str:
+        x = pad + (w - 2 * pad) * (i / (n - 1) if n > 1 else 0.5)
+        return f"{x:.1f},{h - pad - (h - 2 * pad) * share:.1f}"
+
+    parts = [f'<svg id="learning-curve" xmlns="http://www.w3.org/2000/svg" width="{w}" '
+             f'height="{h}" viewBox="0 0 {w} {h}">',
+             f'<rect x="{pad}" y="{pad}" width="{w - 2 * pad}" height="{h - 2 * pad}" '
+             f'fill="none" stroke="#ccc"/>',
+             f'<text x="4" y="{pad + 4}" font-size="11">100%</text>',
+             f'<text x="12" y="{h - pad + 4}" font-size="11">0%</text>']
+    for key, colour in (("goal", "#116329"), ("helped", "#cf222e")):
+        line = " ".join(xy(i, p[key]) for i, p in enumerate(points))
+        parts.append(f'<polyline class="curve-{key}" points="{line}" fill="none" '
+                     f'stroke="{colour}" stroke-width="2"/>')
+        for i, p in enumerate(points):
+            x, y = xy(i, p[key]).split(",")
+            parts.append(f'<circle cx="{x}" cy="{y}" r="3" fill="{colour}" '
+                         f'data-round="{html.escape(str(p["round"]))}" data-{key}="{p[key]:.3f}"/>')
+    for i, p in enumerate(points):
+        x = xy(i, 0).split(",")[0]
+        parts.append(f'<text x="{x}" y="{h - pad + 16}" font-size="11" text-anchor="middle">'
+                     f'{html.escape(str(p["round"]))}</text>')
+    parts.append(f'<text x="{w / 2}" y="{h - 4}" font-size="11" text-anchor="middle">round'
+                 f' (green: goal reached, red: a person helped)</text></svg>')
+    return "\n".join(parts)
+
+
+def _table(head: Sequence[str], rows: Sequence[Sequence[str]], cls: str = "campaign") -> str:
+    """An HTML table; the cells are HTML already (escape text before)."""
+    th = "".join(f"<th>{html.escape(h)}</th>" for h in head)
+    body = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>" for r in rows)
+    return f'<table class="{cls}"><thead><tr>{th}</tr></thead><tbody>{body}</tbody></table>'
+
+
+def index_page(title: str, facts: Mapping[str, Any], sections: Sequence[str]) -> str:
+    """A static page: a title, a facts table and the given HTML sections."""
+    rows = [(html.escape(str(k)), html.escape(json.dumps(v, sort_keys=True)
+                                              if isinstance(v, dict | list) else str(v)))
+            for k, v in sorted(facts.items())]
+    return "\n".join([
+        "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+        f"<title>{html.escape(title)}</title>", '<link rel="icon" href="data:,">',
+        f"<style>\n{asset('viewer.css')}</style>", '</head><body><div class="page">',
+        f"<h1>{html.escape(title)}</h1>", _table(("fact", "value"), rows), *sections,
+        "</div></body></html>", ""])
+
+
+def write_campaign_report(directory: str | os.PathLike[str], out: str | None = None, *,
+                          video: str = "embed") -> ReportResult:
+    """Write each episode's report beside its log and the campaign's page to ``out``
+    (default ``DIR/index.html``)."""
+    base = Path(directory)
+    summary, episodes = read_campaign(base)
+    target = Path(out) if out is not None else base / "index.html"
+    rows = []
+    for ep in episodes:
+        page = (base / ep["log"]).with_suffix(".html")
+        write_run_report(base / ep["log"], page, video=video)
+        link = os.path.relpath(page.resolve(), target.resolve().parent)
+        rows.append([html.escape(str(ep[k])) for k in ("round", "episode", "seed")] + [
+            html.escape(", ".join(map(str, ep["faults"])) or "-"),
+            html.escape(str(ep["verdict"])), "yes" if ep["helped"] else "no",
+            html.escape(str(ep["actions"])), html.escape(str(ep["lessons"])),
+            f"{float(ep['seconds']):.1f}",
+            f'<a class="episode" href="{html.escape(Path(link).as_posix())}">report</a>'])
+    points = curve(episodes)
+    verdicts = sorted({v for p in points for v in p["verdicts"]})
+    outcome_rows = [[html.escape(str(p["round"])), str(p["episodes"]), f"{p['goal']:.0%}",
+                     f"{p['helped']:.0%}", f"{p['actions']:.1f}", str(p["lessons"])] +
+                    [str(p["verdicts"].get(v, 0)) for v in verdicts] for p in points]
+    sections = [
+        "<h2>Learning curve</h2>", _curve_svg(points),
+        "<h2>Outcomes per round</h2>",
+        _table(("round", "episodes", "goal reached", "helped", "mean actions",
+                "lessons so far", *verdicts), outcome_rows),
+        "<h2>Episodes</h2>",
+        _table(("round", "episode", "seed", "faults", "verdict", "helped", "actions",
+                "lessons", "seconds", "report"), rows)]
+    text = index_page(f"petrictl campaign: {summary.get('name', base.name)}", summary, sections)
+    atomic_write(target, text)
+    return ReportResult(str(target), len(text.encode("utf-8")), len(episodes), None)

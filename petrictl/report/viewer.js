@@ -1,0 +1,289 @@
+/* petrictl run viewer. Reads the JSON in #petrictl-run (events, one step per event, the
+ * nets and trees as SVG, the video's src); with "live" it receives the events as
+ * server-sent events instead. No external resources. window.petrictl is the page's API
+ * (tests use it): select(i), selected(), count(). */
+(function () {
+  "use strict";
+  const D = JSON.parse(document.getElementById("petrictl-run").textContent);
+  const S = { sel: -1, shownNet: -1, done: false };
+  const DOTS = { 1: [[0, 0]], 2: [[-0.4, 0], [0.4, 0]], 3: [[-0.4, -0.3], [0.4, -0.3], [0, 0.4]],
+    4: [[-0.4, -0.4], [0.4, -0.4], [-0.4, 0.4], [0.4, 0.4]],
+    5: [[-0.45, -0.45], [0.45, -0.45], [-0.45, 0.45], [0.45, 0.45], [0, 0]] };
+  const SVGNS = "http://www.w3.org/2000/svg";
+
+  function el(tag, attrs, ...kids) {
+    const node = document.createElement(tag);
+    for (const [k, v] of Object.entries(attrs || {})) {
+      if (k === "text") node.textContent = v; else node.setAttribute(k, v);
+    }
+    for (const kid of kids) node.append(kid);
+    return node;
+  }
+  const $ = (id) => document.getElementById(id);
+
+  function markingText(m) {
+    if (m === null || m === undefined) return "unknown";
+    const parts = placeOrder().filter((p) => m[p]).map((p) => (m[p] === 1 ? p : p + "=" + m[p]));
+    for (const p of Object.keys(m).sort()) if (m[p] && !placeOrder().includes(p)) parts.push(p);
+    return parts.join(",") || "{}";
+  }
+  function placeOrder() {
+    return Array.from(document.querySelectorAll("#net g.place")).map((g) => g.id.slice(6));
+  }
+
+  function summary(e) {
+    switch (e.event) {
+      case "start": return "net " + e.net + ", seed " + e.seed;
+      case "perturbation": return e.description;
+      case "observation":
+        if (e.marking === null) return "#" + e.step + " unknown: " + Object.keys(e.unknown || {}).join(", ");
+        return "#" + e.step + " " + (e.marking_name ? e.marking_name + " " : "") + "(" + markingText(e.marking) + ")";
+      case "plan": return "(" + e.reason + ") " + (e.path.join(" ") || "nothing to do");
+      case "error":
+        return e.kind === "known"
+          ? "after " + (e.after || "the start") + ": " + e.observed + ", expected " + e.expected
+          : (e.description || e.observed);
+      case "ask": return e.question + " → " + e.answer;
+      case "teach": return "the person demonstrates " + (typeof e.script === "string" ? e.script : "a correction");
+      case "learned": return (e.sound ? "passes the check: " : "refused: ") + "+" +
+        e.added_places.length + " places, +" + e.added_transitions.length + " transitions";
+      case "action": return e.index + ": " + e.transition + (e.ok ? " ok" : " failed: " + e.reason);
+      case "verdict": return e.verdict + " — " + e.reason;
+      default: return "";
+    }
+  }
+
+  function layout() {
+    const app = $("app");
+    app.textContent = "";
+    app.append(
+      el("header", {}, el("h1", { text: "petrictl run " + (D.facts.log || "") }),
+        el("div", { id: "facts", class: "facts" }),
+        el("div", { id: "live-status" })),
+      el("main", {},
+        el("section", { id: "timeline" }, el("h2", { text: "Timeline" }),
+          el("div", { class: "hint", text: "click an event, or step with ← → (Home, End)" }),
+          el("ol", { id: "events" })),
+        el("section", { id: "center" }, el("h2", { id: "net-title", text: "Net" }),
+          el("div", { id: "marking" }), el("div", { id: "net" }),
+          el("div", { class: "legend" }, ...["action", "outcome", "recovery", "disturbance"].map(
+            (k) => el("span", { class: "l-" + k, text: k })),
+          el("span", { class: "l-fired", text: "fired" }),
+          el("span", { class: "l-added", text: "added by the lesson" }))),
+        el("section", { id: "side" },
+          D.video ? el("video", { id: "video", controls: "", preload: "auto", src: D.video, muted: "" }) : "",
+          el("h2", { text: "Event" }), el("div", { id: "detail" }),
+          el("h2", { text: "Plan and reachability tree" }), el("div", { id: "plan" }),
+          el("div", { id: "tree" }),
+          el("h2", { text: "Lesson" }), el("div", { id: "lesson", class: "muted", text: "no lesson yet" }))));
+  }
+
+  function renderFacts() {
+    const start = D.events.find((e) => e.event === "start") || {};
+    const end = D.events.find((e) => e.event === "verdict");
+    const o = start.options || {};
+    const v = start.versions || {};
+    const facts = $("facts");
+    facts.textContent = "";
+    const add = (k, val) => { if (val !== undefined && val !== null && val !== "") facts.append(el("span", {}, k + " ", el("b", { text: String(val) }))); };
+    add("net", start.net); add("case", o.case); add("net file", o.net_file); add("scene", o.scene);
+    add("seed", start.seed); add("goal", start.goal ? markingText(start.goal) : null);
+    add("petrictl", v.petrictl); add("python", v.python); add("pybullet", v.pybullet);
+    add("events", D.events.length);
+    const badge = el("span", { id: "verdict", class: "verdict " + (end ? (end.reached_goal ? "ok" : "bad") : "pending"),
+      text: end ? end.verdict + " — " + end.reason + " (" + end.actions.length + " actions, " + end.seconds + " s)" : (D.live ? "running…" : "no verdict") });
+    facts.append(badge);
+  }
+
+  function addItem(i) {
+    const e = D.events[i];
+    const li = el("li", { class: "ev-" + e.event, "data-seq": String(e.seq), "data-i": String(i) },
+      el("span", { class: "k", text: e.event }), el("span", { text: summary(e) }));
+    li.addEventListener("click", () => select(i));
+    $("events").append(li);
+  }
+
+  function showNet(k) {
+    if (S.shownNet === k || D.nets[k] === undefined) return;
+    $("net").innerHTML = D.nets[k];
+    $("net").dataset.net = String(k);
+    $("net-title").textContent = k === 0 ? "Net" : "Net after lesson " + k;
+    S.shownNet = k;
+    const svg = $("net").querySelector("svg");
+    const layer = document.createElementNS(SVGNS, "g");
+    layer.setAttribute("id", "tokens");
+    svg.append(layer);
+  }
+
+  function drawTokens(m) {
+    const layer = $("tokens");
+    if (!layer) return;
+    layer.textContent = "";
+    for (const g of document.querySelectorAll("#net g.place")) {
+      const pid = g.id.slice(6);
+      const k = m ? (m[pid] || 0) : 0;
+      g.dataset.tokens = m ? String(k) : "";
+      const b = g.querySelector("path").getBBox();
+      const cx = b.x + b.width / 2, cy = b.y + b.height / 2, r = b.width / 2;
+      if (k > 0 && k <= 5) {
+        for (const [ox, oy] of DOTS[k]) {
+          const c = document.createElementNS(SVGNS, "circle");
+          c.setAttribute("class", "token"); c.setAttribute("data-place", pid);
+          c.setAttribute("cx", cx + ox * r * 0.55); c.setAttribute("cy", cy - oy * r * 0.55);
+          c.setAttribute("r", r * 0.16);
+          layer.append(c);
+        }
+      } else if (k > 5) {
+        const t = document.createElementNS(SVGNS, "text");
+        t.setAttribute("class", "token-count"); t.setAttribute("x", cx); t.setAttribute("y", cy);
+        t.textContent = String(k);
+        layer.append(t);
+      }
+    }
+  }
+
+  function highlight(step) {
+    for (const g of document.querySelectorAll("#net .fired, #net .added")) g.classList.remove("fired", "added");
+    if (step.fired) { const g = $("transition-" + step.fired); if (g) g.classList.add("fired"); }
+    if (step.lesson) {
+      for (const p of step.lesson.places) { const g = $("place-" + p); if (g) g.classList.add("added"); }
+      for (const t of step.lesson.transitions) { const g = $("transition-" + t); if (g) g.classList.add("added"); }
+    }
+  }
+
+  function renderMarking(step) {
+    const box = $("marking");
+    box.className = step.marking === null ? "unknown" : "";
+    box.dataset.marking = step.marking === null ? "unknown" : markingText(step.marking);
+    box.textContent = step.marking === null
+      ? "unknown state: " + (step.unknown.join(", ") || "?") + " in no known state"
+      : (step.seen === "observed" ? "observed marking " : "expected (initial) marking ") + markingText(step.marking);
+  }
+
+  function renderDetail(e) {
+    const rows = Object.entries(e).filter(([k]) => !["v", "event", "states", "versions"].includes(k));
+    const table = el("table", {});
+    for (const [k, v] of rows) {
+      table.append(el("tr", {}, el("td", { text: k }),
+        el("td", { text: typeof v === "object" && v !== null ? JSON.stringify(v) : String(v) })));
+    }
+    $("detail").textContent = "";
+    $("detail").append(el("div", {}, el("b", { text: e.event + " " }), summary(e)), table);
+  }
+
+  function lastBefore(i, test) {
+    for (let j = i; j >= 0; j--) if (test(D.steps[j], D.events[j])) return j;
+    return -1;
+  }
+
+  function renderPlan(i) {
+    const j = lastBefore(i, (s) => s.tree !== null);
+    const plan = $("plan"), tree = $("tree");
+    if (j < 0) { plan.textContent = "no plan yet"; plan.className = "muted"; tree.textContent = ""; tree.dataset.tree = ""; return; }
+    const e = D.events[j], k = D.steps[j].tree;
+    plan.className = j === i ? "" : "muted";
+    plan.textContent = "";
+    plan.dataset.plan = e.path.join(" ");
+    plan.append("plan " + (k + 1) + " (" + e.reason + ") from " + markingText(e.from) + ": ",
+      el("code", { text: e.path.join(" ") || "nothing to do" }), " — " + e.explored + " markings explored" +
+      (j === i ? "" : " (made at event " + e.seq + ")"));
+    if (tree.dataset.tree !== String(k) || tree.dataset.ready !== String(D.trees[k] !== undefined)) {
+      tree.innerHTML = D.trees[k] !== undefined ? D.trees[k] : "<p class='muted'>drawing the tree…</p>";
+      tree.dataset.tree = String(k);
+      tree.dataset.ready = String(D.trees[k] !== undefined);
+    }
+  }
+
+  function renderLesson(i) {
+    const j = lastBefore(i, (s) => s.lesson !== null);
+    const box = $("lesson");
+    if (j < 0) { box.className = "muted"; box.textContent = "no lesson yet"; box.dataset.lesson = ""; return; }
+    const e = D.events[j];
+    box.className = e.sound ? "sound" : "refused";
+    box.dataset.lesson = String(e.seq);
+    box.textContent = (j === i ? "" : "(event " + e.seq + ") ") + "after " + (e.failed || "the start") +
+      ": added places " + (e.added_places.join(", ") || "-") + "; transitions " +
+      (e.added_transitions.join(", ") || "-") + (e.recovery ? "; recovery " + e.recovery : "") +
+      ". Recovery check: " + (e.sound ? "passes" : "refused — " + e.violations.join("; "));
+  }
+
+  function select(i, fromVideo) {
+    if (i < 0 || i >= D.events.length) return;
+    S.sel = i;
+    const step = D.steps[i], e = D.events[i];
+    for (const li of document.querySelectorAll("#events li.selected")) li.classList.remove("selected");
+    const li = document.querySelector('#events li[data-i="' + i + '"]');
+    if (li) { li.classList.add("selected"); li.scrollIntoView({ block: "nearest" }); }
+    showNet(step.net);
+    drawTokens(step.marking);
+    highlight(step);
+    renderMarking(step);
+    renderDetail(e);
+    renderPlan(i);
+    renderLesson(i);
+    document.body.dataset.selected = String(i);
+    const video = $("video");
+    if (video && !fromVideo && typeof e.video_t === "number") video.currentTime = e.video_t;
+  }
+
+  function followVideo() {
+    const video = $("video");
+    const t = video.currentTime + 1e-3;
+    let k = -1;
+    for (let i = 0; i < D.events.length; i++) if (typeof D.events[i].video_t === "number" && D.events[i].video_t <= t) k = i;
+    if (k < 0) return;
+    const cur = D.events[S.sel];
+    if (cur && cur.video_t === D.events[k].video_t) return;  // the selection is at that moment
+    select(k, true);
+  }
+
+  function onKey(ev) {
+    if (ev.target && ev.target.tagName === "VIDEO") return;
+    const last = D.events.length - 1;
+    const to = { ArrowRight: S.sel + 1, ArrowDown: S.sel + 1, ArrowLeft: S.sel - 1, ArrowUp: S.sel - 1, Home: 0, End: last }[ev.key];
+    if (to === undefined) return;
+    ev.preventDefault();
+    select(Math.max(0, Math.min(last, to)));
+  }
+
+  function live() {
+    const status = $("live-status");
+    status.textContent = "live: connecting…";
+    const source = new EventSource("events");
+    source.onmessage = (m) => {
+      const msg = JSON.parse(m.data);
+      if (msg.type === "event") {
+        if (msg.seq !== D.events.length) return;  // a repeat after a reconnection
+        const follow = S.sel === D.events.length - 1;
+        D.events.push(msg.event); D.steps.push(msg.step);
+        addItem(msg.seq);
+        if (follow) select(msg.seq);
+        renderFacts();
+        status.textContent = "live: " + D.events.length + " events";
+      } else if (msg.type === "net") {
+        D.nets[msg.index] = msg.svg;
+        if (S.sel >= 0 && D.steps[S.sel].net === msg.index) { S.shownNet = -1; select(S.sel); }
+      } else if (msg.type === "tree") {
+        D.trees[msg.index] = msg.svg;
+        if (S.sel >= 0) renderPlan(S.sel);
+      } else if (msg.type === "end") {
+        S.done = true;
+        source.close();
+        status.textContent = "live: the run has ended (" + D.events.length + " events)";
+        document.body.dataset.live = "ended";
+      }
+    };
+    source.onopen = () => { status.textContent = "live: connected, " + D.events.length + " events"; };
+    source.onerror = () => { if (!S.done) status.textContent = "live: connection lost, retrying…"; };
+  }
+
+  layout();
+  D.events.forEach((_, i) => addItem(i));
+  renderFacts();
+  document.addEventListener("keydown", onKey);
+  const video = $("video");
+  if (video) { video.addEventListener("timeupdate", followVideo); video.addEventListener("seeked", followVideo); }
+  if (D.events.length) select(0);
+  if (D.live) live();
+  window.petrictl = { select: (i) => select(i), selected: () => S.sel, count: () => D.events.length, data: D };
+})();
