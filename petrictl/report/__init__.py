@@ -11,7 +11,10 @@ serves the viewer while the run goes on (:mod:`petrictl.report.live`). docs/form
 
 from __future__ import annotations
 
+import contextlib
 import os
+import sys
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -49,6 +52,21 @@ def find_video(view: RunView, log_path: str | os.PathLike[str]) -> Path | None:
     return None
 
 
+@contextlib.contextmanager
+def _quiet_stderr() -> Iterator[None]:
+    """Silence file descriptor 2 for a moment: FFmpeg inside OpenCV writes a harmless
+    "tag VP80 is not supported" line there when a WebM writer is opened."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
 def to_webm(src: str | os.PathLike[str], dst: str | os.PathLike[str]) -> Path:
     """Re-encode a run video (``mp4v``, which browsers do not play) as VP8 WebM, frame for
     frame at the same rate, so a page's ``<video>`` can play and seek it."""
@@ -56,7 +74,7 @@ def to_webm(src: str | os.PathLike[str], dst: str | os.PathLike[str]) -> Path:
 
     cv2 = _cv2()
     tmp = Path(f"{dst}.part.webm")
-    with VideoReader(src) as reader:
+    with VideoReader(src) as reader, _quiet_stderr():
         writer = cv2.VideoWriter(str(tmp), cv2.VideoWriter_fourcc(*"VP80"),
                                  reader.fps or 10.0, (reader.width, reader.height))
         if not writer.isOpened():

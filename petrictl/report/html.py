@@ -66,10 +66,16 @@ def run_payload(view: RunView, *, video: str | None = None) -> dict[str, Any]:
     ``src`` (a relative path or a data URL), or None."""
     cache: dict[tuple, str] = {}
     plans = sum(1 for s in view.steps if s["tree"] is not None)
+    trees: list[str] = []  # each different tree once (a run that repeats a plan repeats it)
+    tree_of: list[int] = []  # plan k -> its tree in ``trees``
+    for k in range(plans):
+        svg = tree_picture(view, k, cache)
+        if svg not in trees:
+            trees.append(svg)
+        tree_of.append(trees.index(svg))
     return {"facts": run_facts(view), "events": [event_for_page(e) for e in view.events],
             "steps": view.steps, "nets": [net_picture(view, k) for k in range(len(view.nets))],
-            "trees": [tree_picture(view, k, cache) for k in range(plans)],
-            "video": video, "live": False}
+            "trees": trees, "tree_of": tree_of, "video": video, "live": False}
 
 
 def video_source(video: str | os.PathLike[str], report: str | os.PathLike[str], *,

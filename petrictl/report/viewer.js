@@ -187,10 +187,11 @@
     plan.append("plan " + (k + 1) + " (" + e.reason + ") from " + markingText(e.from) + ": ",
       el("code", { text: e.path.join(" ") || "nothing to do" }), " — " + e.explored + " markings explored" +
       (j === i ? "" : " (made at event " + e.seq + ")"));
-    if (tree.dataset.tree !== String(k) || tree.dataset.ready !== String(D.trees[k] !== undefined)) {
-      tree.innerHTML = D.trees[k] !== undefined ? D.trees[k] : "<p class='muted'>drawing the tree…</p>";
+    const svg = D.tree_of ? D.trees[D.tree_of[k]] : D.trees[k];
+    if (tree.dataset.tree !== String(k) || tree.dataset.ready !== String(svg !== undefined)) {
+      tree.innerHTML = svg !== undefined ? svg : "<p class='muted'>drawing the tree…</p>";
       tree.dataset.tree = String(k);
-      tree.dataset.ready = String(D.trees[k] !== undefined);
+      tree.dataset.ready = String(svg !== undefined);
     }
   }
 

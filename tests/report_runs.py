@@ -1,0 +1,42 @@
+"""Run logs for the report tests, made by real runs of the execution loop in a FakeWorld
+(fast, no simulator): the paper's VI-B run (misaligned green, the correction taught) and a
+30-action run (the person undoes t1 every time)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from conftest import NETS, blocks3
+from fakeworld import FakeLearner, FakeWorld
+
+from petrictl.perturb import load_perturbations, perturbations_from_data
+from petrictl.run import Limits, execute
+from petrictl.runlog import RunLog, library_versions
+from petrictl.sim.script import load_script
+
+VIB = NETS / "blocks3" / "perturb" / "vi-b.yaml"
+FIX = NETS / "blocks3" / "demos" / "fix-green.yaml"
+#: The person puts red back on green after every t1: the robot repeats t1 until its budget.
+UNDO_T1 = {"perturbations": [{"when": "after", "action": "t1", "times": 40,
+                              "move": [{"object": "red", "to": "R", "on": ["green"]}]}]}
+
+
+def vib_log(path: Path) -> Path:
+    """The VI-B run (taught, learned, goal reached) logged to ``path``."""
+    net = blocks3()
+    world = FakeWorld(net)
+    fix = load_script(FIX)
+    execute(net, world, on_unknown=lambda situation: fix, extender=FakeLearner(world),
+            perturbations=load_perturbations(VIB), listener=RunLog(path),
+            start={"seed": 7, "versions": library_versions(),
+                   "options": {"scene": "nets/blocks3/scene.yaml", "case": "vi-b-teach"}})
+    return path
+
+
+def thirty_action_log(path: Path) -> Path:
+    """A run that gives up after 30 actions, replanning after each, logged to ``path``."""
+    net = blocks3()
+    execute(net, FakeWorld(net), perturbations=perturbations_from_data(UNDO_T1, "undo-t1"),
+            limits=Limits(max_actions=30, attempts_per_error=100), listener=RunLog(path),
+            start={"seed": 1, "versions": library_versions(), "options": {}})
+    return path

@@ -1,0 +1,205 @@
+"""``petrictl report`` and the viewer's data, without a browser (test_report_browser.py opens
+the pages in Chromium): what each step shows, determinism, size, bad logs, campaigns, and
+the live viewer's event stream read with plain HTTP."""
+
+from __future__ import annotations
+
+import json
+import re
+import threading
+import urllib.request
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+from conftest import BLOCKS3_YAML
+from report_runs import thirty_action_log, vib_log
+
+from petrictl.cli.main import cli
+from petrictl.report import write_run_report
+from petrictl.report.campaign import curve, read_campaign
+from petrictl.report.live import LiveViewer
+from petrictl.report.model import load_run
+from petrictl.runlog import read_runlog
+
+
+def invoke(*args: str):
+    return CliRunner().invoke(cli, list(args), catch_exceptions=False)
+
+
+def payload_of(page: Path) -> dict:
+    """The JSON the page's script reads."""
+    text = page.read_text(encoding="utf-8")
+    m = re.search(r'<script type="application/json" id="petrictl-run">(.*?)</script>', text, re.S)
+    assert m, "the page carries its data"
+    return json.loads(m.group(1).replace("<\\/", "</"))
+
+
+@pytest.fixture(scope="module")
+def vib(tmp_path_factory) -> Path:
+    return vib_log(tmp_path_factory.mktemp("vib") / "vib.jsonl")
+
+
+def test_steps_show_what_the_log_says(vib):
+    view = load_run(vib)
+    events, steps = view.events, view.steps
+    assert len(steps) == len(events) and view.complete
+    last_marking = None
+    for e, s in zip(events, steps, strict=True):
+        if e["event"] == "observation":
+            last_marking = e["marking"]
+        if last_marking is not None or e["event"] == "observation":
+            assert s["marking"] == last_marking, e["seq"]
+        assert s["fired"] == (e["transition"] if e["event"] == "action" else None)
+    plans = [s["tree"] for e, s in zip(events, steps, strict=True) if e["event"] == "plan"]
+    assert plans == [0]  # VI-B: planned once; after the lesson the world is at the goal
+    lesson = next(s for e, s in zip(events, steps, strict=True) if e["event"] == "learned")
+    learned = next(e for e in events if e["event"] == "learned")
+    assert lesson["lesson"]["places"] == learned["added_places"] == ["p10"]
+    assert lesson["net"] == 1 and len(view.nets) == 2
+    assert view.nets[1].n_places == view.nets[0].n_places + 1
+    unknown = next(s for e, s in zip(events, steps, strict=True)
+                   if e["event"] == "observation" and e["marking"] is None)
+    assert unknown["marking"] is None and unknown["unknown"] == ["green"]
+
+
+def test_report_is_self_contained_deterministic_and_small(vib, tmp_path):
+    a, b = tmp_path / "a.html", tmp_path / "b.html"
+    result = invoke("report", str(vib), "-o", str(a))
+    assert result.exit_code == 0, result.output
+    assert invoke("report", str(vib), "-o", str(b)).exit_code == 0
+    assert a.read_bytes() == b.read_bytes()
+    text = a.read_text(encoding="utf-8")
+    assert a.stat().st_size < 2 * 1024 * 1024
+    assert not re.search(r'(src|href)="(https?:)?//', text), "nothing loaded from a network"
+    data = payload_of(a)
+    assert len(data["events"]) == len(read_runlog(vib))
+    assert 'id="place-p10"' in data["nets"][1] and 'id="place-p10"' not in data["nets"][0]
+    assert 'class="transition kind-recovery"' in data["nets"][1]
+    assert all("net_data" not in e for e in data["events"])
+    assert len(data["tree_of"]) == 1 and data["trees"][data["tree_of"][0]].startswith("<svg")
+
+
+def test_thirty_action_run_report_is_under_2_mb(tmp_path):
+    log = thirty_action_log(tmp_path / "thirty.jsonl")
+    done = write_run_report(log, tmp_path / "thirty.html")
+    events = read_runlog(log)
+    assert len(events[-1]["actions"]) == 30 and done.events == len(events)
+    assert done.size < 2 * 1024 * 1024
+    data = payload_of(tmp_path / "thirty.html")
+    assert len(data["tree_of"]) == 31 and len(data["trees"]) < 31  # equal trees kept once
+
+
+def test_default_output_is_beside_the_log(vib, tmp_path):
+    log = tmp_path / "run.jsonl"
+    log.write_bytes(vib.read_bytes())
+    assert invoke("report", str(log)).exit_code == 0
+    assert (tmp_path / "run.html").is_file()
+
+
+@pytest.mark.parametrize("damage, message", [
+    (lambda lines: lines[:-1], "truncated"),
+    (lambda lines: lines[1:], "not a run log"),
+    (lambda lines: [], "empty file"),
+    (lambda lines: [*lines[:3], lines[3][:20]], "not JSON"),
+    (lambda lines: ['{"petrictl": 1, "places": {}}'], "missing"),
+])
+def test_bad_logs_one_line_exit_2(vib, tmp_path, damage, message):
+    bad = tmp_path / "bad.jsonl"
+    bad.write_text("".join(line + "\n" for line in damage(vib.read_text().splitlines())))
+    result = invoke("report", str(bad), "-o", str(tmp_path / "out.html"))
+    assert result.exit_code == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("petrictl: error: ") and str(bad) in lines[0]
+    assert message in lines[0]
+    assert not (tmp_path / "out.html").exists()
+
+
+def test_a_net_file_is_not_a_run_log(tmp_path):
+    result = invoke("report", str(BLOCKS3_YAML), "-o", str(tmp_path / "o.html"))
+    assert result.exit_code == 2 and "petrictl: error:" in result.stderr
+    assert "Traceback" not in result.output
+
+
+def make_campaign(base: Path) -> Path:
+    """A campaign directory as issue 14's campaigns will write it, from real run logs."""
+    (base / "episodes").mkdir(parents=True)
+    rows = []
+    for rnd in (1, 2):
+        for ep in (1, 2):
+            log = base / "episodes" / f"r{rnd}-e{ep}.jsonl"
+            if rnd == 1 and ep == 1:
+                vib_log(log)
+            else:
+                thirty_action_log(log) if (rnd, ep) == (1, 2) else vib_log(log)
+            events = read_runlog(log)
+            end = events[-1]
+            rows.append({"round": rnd, "episode": ep, "seed": 10 * rnd + ep,
+                         "faults": ["misalign t3"], "verdict": end["verdict"],
+                         "reached_goal": end["reached_goal"], "helped": rnd == 1 and ep == 1,
+                         "actions": len(end["actions"]), "lessons": end["learned"],
+                         "seconds": end["seconds"]})
+    (base / "episodes.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    (base / "summary.json").write_text(json.dumps({"name": "test campaign", "rounds": 2}))
+    return base
+
+
+def test_campaign_page_links_every_episode(tmp_path):
+    base = make_campaign(tmp_path / "camp")
+    result = invoke("report", str(base))
+    assert result.exit_code == 0, result.output
+    page = (base / "index.html").read_text(encoding="utf-8")
+    links = re.findall(r'<a class="episode" href="([^"]+)"', page)
+    assert links == [f"episodes/r{r}-e{e}.html" for r in (1, 2) for e in (1, 2)]
+    assert all((base / link).is_file() for link in links)
+    _, episodes = read_campaign(base)
+    points = curve(episodes)
+    assert [p["goal"] for p in points] == [0.5, 1.0]
+    assert [p["helped"] for p in points] == [0.5, 0.0]
+    assert [p["lessons"] for p in points] == [1, 3]
+    assert 'id="learning-curve"' in page and 'data-goal="0.500"' in page
+
+
+def test_campaign_with_a_bad_episode_names_file_and_line(tmp_path):
+    base = make_campaign(tmp_path / "camp")
+    lines = (base / "episodes.jsonl").read_text().splitlines()
+    row = json.loads(lines[2])
+    del row["verdict"]
+    lines[2] = json.dumps(row)
+    (base / "episodes.jsonl").write_text("\n".join(lines) + "\n")
+    result = invoke("report", str(base))
+    assert result.exit_code == 2
+    assert f"{base / 'episodes.jsonl'}:3: episode lacks verdict" in result.stderr
+
+
+def read_stream(url: str, out: list[dict]) -> None:
+    """Read an event stream to its end message (as a page's EventSource would)."""
+    with urllib.request.urlopen(url, timeout=30) as stream:
+        for raw in stream:
+            line = raw.decode().rstrip("\n")
+            if line.startswith("data: "):
+                out.append(json.loads(line[6:]))
+                if out[-1]["type"] == "end":
+                    return
+
+
+def test_live_stream_sends_every_event_in_order(vib):
+    viewer = LiveViewer(0)
+    assert viewer.url.startswith("http://127.0.0.1:")
+    page = urllib.request.urlopen(viewer.url, timeout=10).read().decode()
+    assert '"live":true' in page
+    got: list[dict] = []
+    reader = threading.Thread(target=read_stream, args=(viewer.url + "events", got))
+    reader.start()
+    events = read_runlog(vib)
+    for e in events:
+        viewer(e)
+    viewer.finish(linger=10)
+    reader.join(timeout=30)
+    seqs = [m["seq"] for m in got if m["type"] == "event"]
+    assert seqs == list(range(len(events)))
+    assert [m["event"]["event"] for m in got if m["type"] == "event"] == \
+        [e["event"] for e in events]
+    assert {m["index"] for m in got if m["type"] == "tree"} == {0}
+    assert {m["index"] for m in got if m["type"] == "net"} == {0, 1}
+    assert got[-1] == {"type": "end"}
