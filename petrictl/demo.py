@@ -246,7 +246,7 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     from petrictl.io import write_net
     from petrictl.learn.induction import learn_net
     from petrictl.run import Limits, execute, learning_extender
-    from petrictl.runlog import RunLog, library_versions
+    from petrictl.runlog import RunLog, library_versions, video_stamped
     from petrictl.sim.adapter import SimWorld
     from petrictl.sim.recorder import record
     from petrictl.sim.scene import load_scene
@@ -321,15 +321,20 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
             video.unlink(missing_ok=True)
         script = load_script(files["fix-green"]) if case.teach else None
         say(f"demo: case {case.name}: {case.title}")
+        options: dict[str, Any] = {"case": case.name, "sense": sense}
+        if video is not None:
+            options["record"] = str(video)
         with SimWorld(scene, sense=sense, seed=seed_used, video=video, video_every=VIDEO_EVERY,
                       teach_dir=out / "recordings" / f"{case.name}-lesson") as world:
+            # a filmed case stamps its events with the video's time (for its report)
+            listener = log if video is None else video_stamped(
+                log, lambda w=world: w.frames / float(scene.camera.fps))
             result = execute(
                 run_net, world, on_unknown=(lambda s, script=script: script) if script else None,
                 extender=learning_extender(scene, source=learn_from), perturbations=plan,
                 limits=Limits(max_actions=12, attempts_per_error=2, wall_time=120.0),
-                listener=log,
-                start={"seed": seed_used, "versions": library_versions(),
-                       "options": {"case": case.name, "sense": sense}})
+                listener=listener,
+                start={"seed": seed_used, "versions": library_versions(), "options": options})
         log.flush()
         case_files = {"log": str(log.path), "perturb": str(perturb_file)}
         if video is not None:

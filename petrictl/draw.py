@@ -455,7 +455,7 @@ def _draw_transitions(ax: Any, net: Net, xy: np.ndarray, hw: float, hh: float) -
 
 def draw_net(net: Net, path: str | os.PathLike[str], *,
              marking: Sequence[int] | np.ndarray | None = None,
-             title: str | None = None) -> dict[str, tuple[float, float]]:
+             title: str | None = None, tokens: bool = True) -> dict[str, tuple[float, float]]:
     """Draw ``net`` to ``path`` (``.svg`` or ``.png``), written atomically.
 
     Parameters
@@ -464,6 +464,8 @@ def draw_net(net: Net, path: str | os.PathLike[str], *,
     path : output file; the format is chosen by its extension.
     marking : the tokens to draw (default: the ``initial`` marking).
     title : an optional heading (default: the net's name).
+    tokens : False draws the places empty (the layout still starts from ``marking``), for
+        a viewer that draws each step's tokens itself (``petrictl report``).
 
     Returns
     -------
@@ -516,7 +518,7 @@ def draw_net(net: Net, path: str | os.PathLike[str], *,
             else:
                 _arrow(ax, xy[u], xy[v], shapes[u], shapes[v], gid=gid, label=label,
                        rad=0.25 if (v, u) in pairs else 0.0)
-        _draw_places(ax, net, xy, m, r)
+        _draw_places(ax, net, xy, m if tokens else np.zeros_like(m), r)
         _draw_transitions(ax, net, xy[n_p:], hw, hh)
         save_figure(fig, path, fmt)
     ids = [p.id for p in net.places] + [t.id for t in net.transitions]

@@ -186,6 +186,7 @@ def read_stream(url: str, out: list[dict]) -> None:
 def test_live_stream_sends_every_event_in_order(vib):
     viewer = LiveViewer(0)
     assert viewer.url.startswith("http://127.0.0.1:")
+    assert viewer.server.server_address[0] == "127.0.0.1"  # loopback only
     page = urllib.request.urlopen(viewer.url, timeout=10).read().decode()
     assert '"live":true' in page
     got: list[dict] = []
@@ -203,3 +204,60 @@ def test_live_stream_sends_every_event_in_order(vib):
     assert {m["index"] for m in got if m["type"] == "tree"} == {0}
     assert {m["index"] for m in got if m["type"] == "net"} == {0, 1}
     assert got[-1] == {"type": "end"}
+
+
+@pytest.fixture
+def fake(monkeypatch):
+    """``petrictl run`` acts in a FakeWorld with the reference learner (as test_cli_run)."""
+    from conftest import blocks3
+    from fakeworld import FakeLearner, FakeWorld
+
+    from petrictl.cli import runcmds
+
+    made: list = []
+
+    def make_world(scene, **kwargs):
+        made.append(FakeWorld(blocks3()))
+        return made[-1]
+
+    def extender(scene, **kwargs):
+        return lambda *args: FakeLearner(made[-1])(*args)
+
+    monkeypatch.setattr(runcmds, "make_world", make_world)
+    monkeypatch.setattr("petrictl.run.learning_extender", extender)
+    return made
+
+
+RUN = [str(BLOCKS3_YAML), "--scene", str(BLOCKS3_YAML.parent / "scene.yaml"),
+       "--perturb", str(BLOCKS3_YAML.parent / "perturb" / "vi-b.yaml"),
+       "--teach", str(BLOCKS3_YAML.parent / "demos" / "fix-green.yaml")]
+
+
+def test_run_report_writes_the_runs_viewer(fake, tmp_path):
+    page = tmp_path / "run.html"
+    result = invoke("run", *RUN, "--report", str(page), "--log", str(tmp_path / "run.jsonl"))
+    assert result.exit_code == 0, result.output
+    data = payload_of(page)
+    assert [e["event"] for e in data["events"]] == \
+        [e["event"] for e in read_runlog(tmp_path / "run.jsonl")]
+    assert data["video"] is None and len(data["nets"]) == 2
+
+
+def test_run_report_without_a_log(fake, tmp_path):
+    page = tmp_path / "run.html"
+    assert invoke("run", *RUN, "--report", str(page)).exit_code == 0
+    assert payload_of(page)["events"][-1]["event"] == "verdict"
+
+
+def test_run_report_in_a_missing_directory_is_refused_first(fake, tmp_path):
+    result = invoke("run", *RUN, "--report", str(tmp_path / "no" / "run.html"))
+    assert result.exit_code == 2 and "cannot write the report" in result.stderr
+    assert fake == []  # refused before the world was made
+
+
+def test_run_live_serves_on_loopback_and_says_where(fake):
+    result = invoke("run", *RUN, "--live")
+    assert result.exit_code == 0, result.output
+    m = re.search(r"live viewer: http://127\.0\.0\.1:(\d+)/ \(port (\d+), 127\.0\.0\.1 only\)",
+                  result.stderr)
+    assert m and m.group(1) == m.group(2)

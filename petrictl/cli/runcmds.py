@@ -394,9 +394,12 @@ def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
               default="video", show_default=True,
               help="Learn the net and the VI-B lesson from the videos or the pose traces.")
 @click.option("--seed", type=int, default=None, help="Random seed (default: the scene's).")
+@click.option("--report", "report_path", default=None, type=click.Path(dir_okay=False),
+              help="Write an HTML index of the cases to FILE, and each case's viewer "
+                   "beside its run log (runs/CASE.html).")
 @json_option
 def demo(out_dir: str, sense: str, videos: bool, learn_from: str, seed: int | None,
-         as_json: bool) -> None:
+         report_path: str | None, as_json: bool) -> None:
     """The paper's experiments end to end, in the simulated world.
 
     Records the red-first and blue-first demonstrations, learns the task net from them,
@@ -411,8 +414,11 @@ def demo(out_dir: str, sense: str, videos: bool, learn_from: str, seed: int | No
     Examples:
       petrictl demo --out /tmp/demo
       petrictl demo --out /tmp/demo --json
+      petrictl demo --out /tmp/demo --report /tmp/demo/index.html
     """
     from petrictl.demo import run_demo
+
+    check_output(report_path, "the report")
 
     def progress(text: str) -> None:
         click.echo(text, err=True)
@@ -421,6 +427,11 @@ def demo(out_dir: str, sense: str, videos: bool, learn_from: str, seed: int | No
                       learn_from=learn_from, progress=progress)
     for line in report.table():
         click.echo(line, err=as_json)
+    if report_path is not None:
+        from petrictl.report.campaign import write_demo_reports
+
+        done = write_demo_reports(report, report_path)
+        click.echo(f"wrote the reports: {done.path} and one per case", err=True)
     if as_json:
         emit_json(report.to_json())
     if not report.ok:

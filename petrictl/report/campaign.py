@@ -24,7 +24,8 @@ from petrictl.fsutil import atomic_write, read_bytes_capped
 from petrictl.report import ReportResult, write_run_report
 from petrictl.report.html import asset
 
-__all__ = ["EPISODE_KEYS", "index_page", "read_campaign", "write_campaign_report"]
+__all__ = ["EPISODE_KEYS", "index_page", "read_campaign", "write_campaign_report",
+           "write_demo_reports"]
 
 #: The keys every line of ``episodes.jsonl`` has.
 EPISODE_KEYS = ("round", "episode", "seed", "faults", "verdict", "reached_goal", "helped",
@@ -178,3 +179,31 @@ def write_campaign_report(directory: str | os.PathLike[str], out: str | None = N
     text = index_page(f"petrictl campaign: {summary.get('name', base.name)}", summary, sections)
     atomic_write(target, text)
     return ReportResult(str(target), len(text.encode("utf-8")), len(episodes), None)
+
+
+def write_demo_reports(demo: Any, out: str | os.PathLike[str], *,
+                       video: str = "embed") -> ReportResult:
+    """``demo --report OUT``: each case's report beside its run log (``runs/CASE.html``)
+    and an index page at ``out`` with the paper's table and a link to each case."""
+    target = Path(out)
+    rows = []
+    for case in demo.cases:
+        log = case.files.get("log")
+        link = "-"
+        if log:
+            page = Path(log).with_suffix(".html")
+            write_run_report(log, page, video=video)
+            href = Path(os.path.relpath(page.resolve(), target.resolve().parent)).as_posix()
+            link = f'<a class="case" href="{html.escape(href)}">report</a>'
+        rows.append([html.escape(case.case.name), html.escape(case.case.title),
+                     html.escape(" | ".join(" ".join(p) or "-" for p in case.plans) or "-"),
+                     html.escape(case.verdict + (", taught" if case.taught else "")),
+                     "yes" if case.matches_paper else "NO", link])
+    ok = sum(c.matches_paper for c in demo.cases)
+    facts = {"cases as in the paper": f"{ok}/{len(demo.cases)}", "directory": demo.out_dir,
+             "net": demo.learned_net.get("file")}
+    text = index_page("petrictl demo: the paper's cases", facts, [
+        "<h2>Cases</h2>", _table(("case", "what", "plans", "outcome", "as in the paper",
+                                  "report"), rows)])
+    atomic_write(target, text)
+    return ReportResult(str(target), len(text.encode("utf-8")), len(demo.cases), None)

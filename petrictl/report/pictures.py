@@ -15,8 +15,6 @@ import tempfile
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
-import numpy as np
-
 from petrictl.errors import PetrictlError
 from petrictl.net import Net
 
@@ -46,11 +44,11 @@ def _drawn(draw: Callable[[Path], object]) -> str:
 
 
 def net_svg(net: Net, title: str | None = None) -> str:
-    """The net with no tokens, transitions tagged by kind, ready to inline."""
+    """The net laid out as ``petrictl`` draws it (from its initial marking) but with no
+    tokens, transitions tagged by kind, ready to inline."""
     from petrictl.draw import draw_net
 
-    text = _drawn(lambda path: draw_net(net, path, marking=np.zeros(net.n_places, np.int64),
-                                        title=title))
+    text = _drawn(lambda path: draw_net(net, path, title=title, tokens=False))
     kinds = {t.id: t.kind for t in net.transitions}
 
     def tag(m: re.Match[str]) -> str:

@@ -5,7 +5,7 @@
 (function () {
   "use strict";
   const D = JSON.parse(document.getElementById("petrictl-run").textContent);
-  const S = { sel: -1, shownNet: -1, done: false };
+  const S = { sel: -1, shownNet: -1, done: false, received: [] };
   const DOTS = { 1: [[0, 0]], 2: [[-0.4, 0], [0.4, 0]], 3: [[-0.4, -0.3], [0.4, -0.3], [0, 0.4]],
     4: [[-0.4, -0.4], [0.4, -0.4], [-0.4, 0.4], [0.4, 0.4]],
     5: [[-0.45, -0.45], [0.45, -0.45], [-0.45, 0.45], [0.45, 0.45], [0, 0]] };
@@ -69,13 +69,13 @@
           el("div", { class: "legend" }, ...["action", "outcome", "recovery", "disturbance"].map(
             (k) => el("span", { class: "l-" + k, text: k })),
           el("span", { class: "l-fired", text: "fired" }),
-          el("span", { class: "l-added", text: "added by the lesson" }))),
+          el("span", { class: "l-added", text: "added by the lesson" })),
+          el("h2", { text: "Plan and reachability tree" }), el("div", { id: "plan" }),
+          el("div", { id: "tree" })),
         el("section", { id: "side" },
           D.video ? el("video", { id: "video", controls: "", preload: "auto", src: D.video, muted: "" }) : "",
-          el("h2", { text: "Event" }), el("div", { id: "detail" }),
-          el("h2", { text: "Plan and reachability tree" }), el("div", { id: "plan" }),
-          el("div", { id: "tree" }),
-          el("h2", { text: "Lesson" }), el("div", { id: "lesson", class: "muted", text: "no lesson yet" }))));
+          el("h2", { text: "Lesson" }), el("div", { id: "lesson", class: "muted", text: "no lesson yet" }),
+          el("h2", { text: "Event" }), el("div", { id: "detail" }))));
   }
 
   function renderFacts() {
@@ -113,18 +113,19 @@
     const layer = document.createElementNS(SVGNS, "g");
     layer.setAttribute("id", "tokens");
     svg.append(layer);
+    S.places = Array.from(svg.querySelectorAll("g.place")).map((g) => {
+      const b = g.querySelector("path").getBBox();
+      return { g: g, pid: g.id.slice(6), cx: b.x + b.width / 2, cy: b.y + b.height / 2, r: b.width / 2 };
+    });
   }
 
   function drawTokens(m) {
     const layer = $("tokens");
     if (!layer) return;
     layer.textContent = "";
-    for (const g of document.querySelectorAll("#net g.place")) {
-      const pid = g.id.slice(6);
+    for (const { g, pid, cx, cy, r } of S.places) {
       const k = m ? (m[pid] || 0) : 0;
       g.dataset.tokens = m ? String(k) : "";
-      const b = g.querySelector("path").getBBox();
-      const cx = b.x + b.width / 2, cy = b.y + b.height / 2, r = b.width / 2;
       if (k > 0 && k <= 5) {
         for (const [ox, oy] of DOTS[k]) {
           const c = document.createElementNS(SVGNS, "circle");
@@ -179,7 +180,10 @@
   function renderPlan(i) {
     const j = lastBefore(i, (s) => s.tree !== null);
     const plan = $("plan"), tree = $("tree");
-    if (j < 0) { plan.textContent = "no plan yet"; plan.className = "muted"; tree.textContent = ""; tree.dataset.tree = ""; return; }
+    if (j < 0) {
+      plan.textContent = "no plan yet"; plan.className = "muted";
+      tree.textContent = ""; tree.dataset.tree = ""; S.treeShown = undefined; return;
+    }
     const e = D.events[j], k = D.steps[j].tree;
     plan.className = j === i ? "" : "muted";
     plan.textContent = "";
@@ -188,11 +192,12 @@
       el("code", { text: e.path.join(" ") || "nothing to do" }), " — " + e.explored + " markings explored" +
       (j === i ? "" : " (made at event " + e.seq + ")"));
     const svg = D.tree_of ? D.trees[D.tree_of[k]] : D.trees[k];
-    if (tree.dataset.tree !== String(k) || tree.dataset.ready !== String(svg !== undefined)) {
+    if (S.treeShown !== svg || S.treeShown === undefined) {  // redraw only another tree
       tree.innerHTML = svg !== undefined ? svg : "<p class='muted'>drawing the tree…</p>";
-      tree.dataset.tree = String(k);
-      tree.dataset.ready = String(svg !== undefined);
+      S.treeShown = svg;
     }
+    tree.dataset.tree = String(k);
+    tree.dataset.ready = String(svg !== undefined);
   }
 
   function renderLesson(i) {
@@ -260,6 +265,7 @@
         addItem(msg.seq);
         if (follow) select(msg.seq);
         renderFacts();
+        S.received.push([msg.seq, Date.now()]);  // when the page showed it (benchmarks)
         status.textContent = "live: " + D.events.length + " events";
       } else if (msg.type === "net") {
         D.nets[msg.index] = msg.svg;
@@ -286,5 +292,6 @@
   if (video) { video.addEventListener("timeupdate", followVideo); video.addEventListener("seeked", followVideo); }
   if (D.events.length) select(0);
   if (D.live) live();
-  window.petrictl = { select: (i) => select(i), selected: () => S.sel, count: () => D.events.length, data: D };
+  window.petrictl = { select: (i) => select(i), selected: () => S.sel, count: () => D.events.length, data: D,
+    received: () => S.received };
 })();
