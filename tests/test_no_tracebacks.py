@@ -309,6 +309,23 @@ CASES += [
     # the demo
     Case("demo-out-under-a-file", ("demo", "--out", "{afile}/demo"), names=("{afile}",)),
     Case("demo-sense-bad", ("demo", "--sense", "smell"), names=("--sense",), usage=True),
+    # reports of run logs and campaign directories
+    Case("report-missing", ("report", "{missing}"), names=("{missing}",), usage=True),
+    Case("report-empty-log", ("report", "{empty.jsonl}"), names=("{empty.jsonl}", "empty"),
+         creates=("{dir}/empty.html",)),
+    Case("report-garbage-log", ("report", "{garbage.jsonl}"), names=("{garbage.jsonl}",),
+         creates=("{dir}/garbage.html",)),
+    Case("report-a-net-file", ("report", NET, "-o", "{dir}/net.html"), names=(NET,),
+         creates=("{dir}/net.html",)),
+    Case("report-not-a-campaign", ("report", "{emptydir}"), names=("summary.json",)),
+    Case("report-video-bad", ("report", "{empty.jsonl}", "--video", "inline"),
+         names=("--video",), usage=True),
+    Case("run-report-nonexistent-dir", ("run", NET, "--scene", SCENE, "--report",
+                                        "/nonexistent/dir/r.html"), names=("/nonexistent/dir",)),
+    Case("run-live-port-bad", ("run", NET, "--scene", SCENE, "--live-port", "70000"),
+         names=("--live-port",), usage=True),
+    Case("demo-report-nonexistent-dir", ("demo", "--report", "/nonexistent/dir/i.html"),
+         names=("/nonexistent/dir",)),
     # the group itself
     Case("unknown-command", ("frobnicate",), names=("frobnicate",), usage=True),
 ]

@@ -38,9 +38,10 @@ def report(source: str, out: str | None, net_file: str | None, video: str,
     self-contained (no network) and the same input gives the same bytes. Exit 2 for a
     file that is not a whole run log (truncated, or another file).
 
+    A log from 'petrictl run --log RUN.jsonl' (add --record VIDEO for the video).
+
     \b
     Examples:
-      petrictl run nets/blocks3/net.yaml --scene nets/blocks3/scene.yaml --log /tmp/run.jsonl
       petrictl report /tmp/run.jsonl -o /tmp/run.html
       petrictl report /tmp/demo/runs/vi-b-teach.jsonl --video link
       petrictl report /tmp/campaign
