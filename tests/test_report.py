@@ -261,3 +261,26 @@ def test_run_live_serves_on_loopback_and_says_where(fake):
     m = re.search(r"live viewer: http://127\.0\.0\.1:(\d+)/ \(port (\d+), 127\.0\.0\.1 only\)",
                   result.stderr)
     assert m and m.group(1) == m.group(2)
+
+
+def test_demo_report_index_links_each_case(vib, tmp_path):
+    from petrictl.demo import CASES, CaseResult, DemoReport
+    from petrictl.report.campaign import write_demo_reports
+
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    cases = []
+    for case in CASES[:2]:
+        log = runs / f"{case.name}.jsonl"
+        log.write_bytes(vib.read_bytes())
+        cases.append(CaseResult(case=case, observed=[], plans=[["t1", "t2", "t3"]],
+                                actions=["t1", "t2", "t3"], taught=False, reached_goal=True,
+                                verdict="goal reached", reason="", seconds=1.0,
+                                expected_plans=[["t1", "t2", "t3"]],
+                                expected_actions=["t1", "t2", "t3"], files={"log": str(log)}))
+    demo = DemoReport(str(tmp_path), cases, 2.0, {"file": "net.yaml"}, {})
+    done = write_demo_reports(demo, tmp_path / "index.html")
+    page = Path(done.path).read_text(encoding="utf-8")
+    links = re.findall(r'<a class="case" href="([^"]+)"', page)
+    assert links == [f"runs/{c.name}.html" for c in CASES[:2]]
+    assert all((tmp_path / link).is_file() for link in links)
