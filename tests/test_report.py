@@ -284,3 +284,37 @@ def test_demo_report_index_links_each_case(vib, tmp_path):
     links = re.findall(r'<a class="case" href="([^"]+)"', page)
     assert links == [f"runs/{c.name}.html" for c in CASES[:2]]
     assert all((tmp_path / link).is_file() for link in links)
+
+
+def filmed_log(vib: Path, tmp_path: Path) -> Path:
+    """The VI-B log as a filmed run: a small real mp4v video, events stamped with video_t."""
+    import numpy as np
+
+    from petrictl.sim.video import VideoWriter
+
+    video = tmp_path / "run.mp4"
+    with VideoWriter(video, 64, 48, 10.0) as writer:
+        for k in range(20):
+            writer.write(np.full((48, 64, 3), 10 * k, dtype=np.uint8))
+    events = read_runlog(vib)
+    events[0]["options"] = {**events[0]["options"], "record": str(video)}
+    log = tmp_path / "filmed.jsonl"
+    log.write_text("".join(json.dumps({**e, "video_t": round(0.1 * i, 3)}) + "\n"
+                           for i, e in enumerate(events)))
+    return log
+
+
+def test_video_is_reencoded_and_the_report_stays_reproducible(vib, tmp_path):
+    log = filmed_log(vib, tmp_path)
+    a, b = tmp_path / "a.html", tmp_path / "b.html"
+    write_run_report(log, a)
+    write_run_report(log, b)
+    assert a.read_bytes() == b.read_bytes()
+    assert payload_of(a)["video"].startswith("data:video/webm;base64,")
+    assert not (tmp_path / "a.html.webm").exists()
+    done = write_run_report(log, tmp_path / "c.html", video="link")
+    assert payload_of(tmp_path / "c.html")["video"] == "c.html.webm"
+    assert (tmp_path / "c.html.webm").read_bytes()[:4] == b"\x1a\x45\xdf\xa3"  # EBML: WebM
+    assert done.video == str(tmp_path / "run.mp4")
+    write_run_report(log, tmp_path / "d.html", video="none")
+    assert payload_of(tmp_path / "d.html")["video"] is None

@@ -69,7 +69,8 @@ def _quiet_stderr() -> Iterator[None]:
 
 def to_webm(src: str | os.PathLike[str], dst: str | os.PathLike[str]) -> Path:
     """Re-encode a run video (``mp4v``, which browsers do not play) as VP8 WebM, frame for
-    frame at the same rate, so a page's ``<video>`` can play and seek it."""
+    frame at the same rate, so a page's ``<video>`` can play and seek it; reproducibly
+    (the muxer's random track UID is fixed)."""
     from petrictl.sim.video import VideoReader, _cv2
 
     cv2 = _cv2()
@@ -84,8 +85,23 @@ def to_webm(src: str | os.PathLike[str], dst: str | os.PathLike[str]) -> Path:
                 writer.write(cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
         finally:
             writer.release()
-    os.replace(tmp, dst)
+    atomic_write(dst, _fixed_track_uid(tmp.read_bytes()))
+    tmp.unlink()
     return Path(dst)
+
+
+#: WebM's TrackUID element (ID 0x73C5, an 8-byte value): FFmpeg draws it at random.
+_TRACK_UID = b"\x73\xc5\x88"
+
+
+def _fixed_track_uid(data: bytes) -> bytes:
+    """The WebM file with its random track UID (and the tags' copy of it) set to 1, so the
+    same video gives the same bytes and a report with it stays reproducible."""
+    at = data.find(_TRACK_UID)
+    if at < 0:
+        return data
+    uid = data[at + 3:at + 11]
+    return data.replace(uid, (1).to_bytes(8, "big"))
 
 
 def write_run_report(log: str | os.PathLike[str], out: str | os.PathLike[str], *,
