@@ -173,10 +173,11 @@ def _live_viewer(port: int) -> Any:
 
 def _video_time(world: Any) -> float | None:
     """The time in a filmed world's video now (its simulated frames at the camera's
-    rate), or None before the world exists or when it does not film."""
-    if world is None or getattr(world, "_video", None) is None:
+    rate), or None before the world exists or for a world that counts no frames."""
+    frames = getattr(world, "frames", None)
+    if frames is None:
         return None
-    return world.frames / float(world.scene.camera.fps)
+    return frames / float(world.scene.camera.fps)
 
 
 def write_report(log: Any, out: str, video: str | None) -> None:
@@ -273,7 +274,8 @@ def run(net: str, scene_path: str, goal: str | None, perturb_path: str | None,
     without asking, or stops. A learned correction extends the net only after the
     five-rule recovery check, and only when its recording starts in the state the robot
     saw. Every run ends with a verdict (goal reached, needs help, gave up) and its reason;
-    exit 0 when the goal is reached, 1 when not.
+    exit 0 when the goal is reached, 1 when not. --report FILE writes the run's HTML viewer
+    at the end; --live serves it on 127.0.0.1 while the run goes on.
 
     \b
     Examples:
