@@ -420,7 +420,8 @@ def demo(out_dir: str, sense: str, videos: bool, learn_from: str, seed: int | No
     """
     from petrictl.demo import run_demo
 
-    check_output(report_path, "the report")
+    if report_path is not None and Path(report_path).parent.resolve() != Path(out_dir).resolve():
+        check_output(report_path, "the report")  # (--out itself the demo makes)
 
     def progress(text: str) -> None:
         click.echo(text, err=True)
