@@ -33,6 +33,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from petrictl.errors import BudgetExceeded, InputError, NoPath, PetrictlError
+from petrictl.io.yamlio import net_to_data
 from petrictl.net import Action, Net, ObjectState, Transition, format_marking
 from petrictl.perturb import Perturbation, PerturbationPlan
 from petrictl.sim.script import DemoScript
@@ -556,7 +557,8 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
              added_transitions=list(ext.added_transitions), sound=ext.sound,
              violations=list(ext.violations), recovery=ext.recovery, outcome=ext.outcome,
              disturbance=getattr(ext.raw, "disturbance", None),
-             error_kind=getattr(ext.raw, "kind", None), recording=ext.recording)
+             error_kind=getattr(ext.raw, "kind", None), recording=ext.recording,
+             net_data=net_to_data(ext.net))
         if not ext.sound:
             raise _Finished(NEEDS_HELP, f"{sit.describe()}; the correction was refused by the "
                                         f"recovery check: {'; '.join(ext.violations)}")
@@ -619,7 +621,8 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
     final: Observation | None = None
     try:
         emit("start", **{"net": net.name, "goal": dict(goal_tokens), "seed": None,
-                         "versions": None, "options": {}, **dict(start or {})})
+                         "versions": None, "options": {}, "net_data": net_to_data(net),
+                         **dict(start or {})})
         intervene("before", None, None)
         obs = look()
         final = obs

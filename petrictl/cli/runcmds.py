@@ -169,6 +169,35 @@ def _interactive() -> bool:
         return False
 
 
+def _live_viewer(port: int) -> Any:
+    """Start ``--live``'s viewer and print its address (stderr)."""
+    from petrictl.report.live import LiveViewer
+
+    viewer = LiveViewer(port)
+    click.echo(f"live viewer: {viewer.url} (port {viewer.port}, 127.0.0.1 only)", err=True)
+    return viewer
+
+
+def _video_time(world: Any) -> float | None:
+    """The time in a filmed world's video now (its simulated frames at the camera's
+    rate), or None before the world exists or for a world that counts no frames."""
+    frames = getattr(world, "frames", None)
+    if frames is None:
+        return None
+    return frames / float(world.scene.camera.fps)
+
+
+def write_report(log: Any, out: str, video: str | None) -> None:
+    """``--report``: the viewer of the run just done (its own events) written to ``out``."""
+    from petrictl.report import write_view_report
+    from petrictl.report.model import view_of
+
+    view = view_of(log.events, str(log.path or "the run"))
+    done = write_view_report(view, out, video_file=video,
+                             title=f"petrictl run report: {Path(out).stem}")
+    click.echo(f"wrote the report {done.path} ({done.size / 1024:.0f} KiB)", err=True)
+
+
 def save_net(net_path: str, result: Any, out: str,
              goal: dict[str, int] | None = None) -> None:
     """Write the run's final net to ``out``: each learned extension through
@@ -235,11 +264,19 @@ def save_net(net_path: str, result: Any, out: str,
 @click.option("--timeout", type=click.FloatRange(min=0), default=600.0, show_default=True,
               metavar="S", help="Give up once S seconds of wall time have passed (checked "
                                 "before each step; exit 3).")
+@click.option("--report", "report_path", default=None, type=click.Path(dir_okay=False),
+              help="Write the run's HTML viewer (see 'petrictl report') to FILE at the end.")
+@click.option("--live", is_flag=True,
+              help="Serve the viewer on 127.0.0.1 while the run goes on (the address is "
+                   "printed); each event reaches the open pages as it happens.")
+@click.option("--live-port", type=click.IntRange(0, 65535), default=0, show_default=True,
+              help="The --live viewer's port on 127.0.0.1 (0: a free one).")
 @json_option
 def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | None,
         on_unknown: str | None, teach_path: str | None, save_path: str | None, sense: str,
         learn_from: str, log_path: str | None, video_path: str | None, gui: bool, seed: int | None,
-        max_actions: int, attempts: int, timeout: float, as_json: bool) -> None:
+        max_actions: int, attempts: int, timeout: float, report_path: str | None, live: bool,
+        live_port: int, as_json: bool) -> None:
     """Perform the task NET with the simulated robot, checking the world after every action.
 
     The robot looks (camera by default) before the first action and after each one. A
@@ -253,6 +290,8 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
 
     A net made by `petrictl learn` remembers its scene: --scene may then be left out (a
     scene file changed since learning is refused, naming both checksums).
+    --report FILE writes the run's HTML viewer at the end; --live serves it on 127.0.0.1
+    while the run goes on.
 
     \b
     Examples:
@@ -263,6 +302,8 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
       petrictl run nets/blocks3/net.yaml --scene nets/blocks3/scene.yaml \\
           --perturb nets/blocks3/perturb/vi-b.yaml --teach nets/blocks3/demos/fix-green.yaml \\
           --save /tmp/extended.yaml
+      petrictl run nets/blocks3/net.yaml --scene nets/blocks3/scene.yaml --live \\
+          --report /tmp/run.html
     """
     from petrictl.net import parse_marking
     from petrictl.perturb import PerturbationPlan, load_perturbations
@@ -283,6 +324,7 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
             raise InputError(f"cannot save the net as {kind} (use .yaml or .pnml: the next "
                              f"run reads it)", source=save_path)
     check_output(log_path, "the run log")
+    check_output(report_path, "the report")
     the_net = load_net(net)
     scene_path, note = resolve_scene(the_net, net, scene_path)
     if note is not None:
@@ -316,9 +358,19 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
     log = RunLog(log_path)
     narrator = Narrator(the_net)
 
+    viewer = _live_viewer(live_port) if live else None
+    filmed: dict[str, Any] = {}  # the world, once made: its frames are the video's clock
+
     def listener(event: dict[str, Any]) -> None:
         log.write(event)
         narrator(event)
+        if viewer is not None:
+            viewer(log.events[-1])
+
+    if video_path is not None:
+        from petrictl.runlog import video_stamped
+
+        listener = video_stamped(listener, lambda: _video_time(filmed.get("world")))
 
     options = {"sense": sense, "learn_from": learn_from, "on_unknown": mode,
                "teach": teach_path, "perturb": perturb_path,
@@ -330,6 +382,7 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
     # a video keeps every RECORD_EVERY-th frame, and only those are rendered
     with make_world(scene, sense=sense, seed=seed_used, gui=gui, video=video_path,
                     teach_dir=teach_dir, video_every=RECORD_EVERY) as world:
+        filmed["world"] = world
         result = execute(
             the_net, world, goal=goal_vec, on_unknown=handler,
             extender=learning_extender(scene, source=learn_from), perturbations=plan,
@@ -338,6 +391,10 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
             listener=captioned(listener, world),
             start={"seed": seed_used, "versions": library_versions(), "options": options})
     log.flush()
+    if viewer is not None:
+        viewer.finish()
+    if report_path is not None:
+        write_report(log, report_path, video_path)
     if save_path is not None:
         save_net(net, result, save_path,
                  goal=None if goal_vec is None else the_net.marking_dict(goal_vec))
@@ -367,9 +424,12 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
 @click.option("--fresh", is_flag=True,
               help="Start over: remove what an earlier demo left in --out (recordings, "
                    "lessons, runs, nets, pictures) instead of reusing its recordings.")
+@click.option("--report", "report_path", default=None, type=click.Path(dir_okay=False),
+              help="Write an HTML index of the cases to FILE, and each case's viewer "
+                   "beside its run log (runs/CASE.html).")
 @json_option
 def demo(out_dir: str, sense: str, videos: bool, learn_from: str, seed: int | None,
-         fresh: bool, as_json: bool) -> None:
+         fresh: bool, report_path: str | None, as_json: bool) -> None:
     """The paper's experiments end to end, in the simulated world.
 
     Records the red-first and blue-first demonstrations, learns the task net from them,
@@ -389,16 +449,25 @@ def demo(out_dir: str, sense: str, videos: bool, learn_from: str, seed: int | No
       petrictl demo --out /tmp/demo
       petrictl demo --out /tmp/demo --fresh
       petrictl demo --out /tmp/demo --json
+      petrictl demo --out /tmp/demo --report /tmp/demo/index.html
     """
     from petrictl.cli.common import progress_enabled
     from petrictl.cli.demoview import DemoView
     from petrictl.demo import CASES, run_demo
+
+    if report_path is not None and Path(report_path).parent.resolve() != Path(out_dir).resolve():
+        check_output(report_path, "the report")  # (--out itself the demo makes)
 
     view = DemoView(len(CASES), as_json=as_json, tty=progress_enabled())
     report = run_demo(Path(out_dir), sense=sense, videos=videos, seed=seed,
                       learn_from=learn_from, progress=view.stage, on_case=view.case,
                       fresh=fresh)
     view.finish(report)
+    if report_path is not None:
+        from petrictl.report.campaign import write_demo_reports
+
+        done = write_demo_reports(report, report_path)
+        click.echo(f"wrote the reports: {done.path} and one per case", err=True)
     if as_json:
         emit_json(report.to_json())
     if not report.ok:
