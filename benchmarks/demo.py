@@ -59,12 +59,29 @@ def span(values: list[float]) -> str:
 def measure(label: str, make_args, repeat: int) -> None:
     walls, cpus, codes = [], [], set()
     for k in range(repeat):
-        wall, cpu, code = timed(make_args(k))
+        args = make_args(k)
+        wall, cpu, code = timed(args)
         walls.append(wall)
         cpus.append(cpu)
         codes.add(code)
+        if code != 0 and args[0] == "demo":
+            _why(Path(args[args.index("--out") + 1]))
     print(f"{label:<44} wall {span(walls):>10}   CPU {span(cpus):>10}   exit {sorted(codes)}",
           flush=True)
+
+
+def _why(out: Path) -> None:
+    """Say which demo cases did not go as in the paper, and why (from its report)."""
+    import json
+
+    try:
+        report = json.loads((out / "report.json").read_text())
+    except (OSError, ValueError):
+        print(f"  (no report in {out})")
+        return
+    for case in report["cases"]:
+        if not case["matches_paper"]:
+            print(f"  not as in the paper: {case['case']}: {case['verdict']} — {case['reason']}")
 
 
 def main() -> None:

@@ -346,7 +346,7 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
             result = execute(
                 run_net, world, on_unknown=(lambda s, script=script: script) if script else None,
                 extender=learning_extender(scene, source=learn_from), perturbations=plan,
-                limits=Limits(max_actions=12, attempts_per_error=2, wall_time=120.0),
+                limits=Limits(max_actions=12, attempts_per_error=2, wall_time=600.0),
                 listener=captioned(log, world),
                 start={"seed": seed_used, "versions": library_versions(),
                        "options": {"case": case.name, "sense": sense}})
@@ -382,8 +382,8 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
                "goal": None if net.goal is None else format_marking(net, net.goal),
                "file": str(out / "net.yaml")}
     report = DemoReport(str(out), results, time.monotonic() - t_start, summary, stages)
-    atomic_write(out / "report.json", json.dumps(report.to_json(), indent=2) + "\n")
     atomic_write(out / "report.txt", "\n".join(report.table()) + "\n")
+    atomic_write(out / "report.json", json.dumps(report.to_json(), indent=2) + "\n")
     return report
 
 
