@@ -412,8 +412,10 @@ def test_random_known_errors_always_recover(events):
     net = blocks3()
     plan = perturb(*[{"when": "after", "action": k, "move": moves_to(name)}
                      for k, name in events])
+    # each event can repeat one error at most once, so this many attempts never run out (a
+    # person who recreates the same error more often than that is a give-up, tested apart)
     result, world, _ = run(net, FakeWorld(net), perturbations=plan,
-                           limits=Limits(max_actions=20))
+                           limits=Limits(max_actions=20, attempts_per_error=len(events) + 1))
     assert result.reached_goal
     assert world.performed == result.actions
     assert observe_marking(net, world.states()).marking.tolist() == net.goal.tolist()
