@@ -66,7 +66,7 @@ EVENT_KEYS: dict[str, tuple[str, ...]] = {
     "teach": ("step", "script", "recording"),
     # the net was extended with a recovery subnet and checked
     "learned": ("step", "failed", "added_places", "added_transitions", "sound", "violations",
-                "recovery", "outcome", "recording"),
+                "recovery", "outcome", "disturbance", "error_kind", "recording"),
     # the robot performed a transition's action; ok/reason say what the skill reported
     "action": ("step", "index", "transition", "action", "ok", "reason", "landed"),
     # the run ends: goal reached, needs help, or gave up, with the reason
