@@ -117,6 +117,21 @@ def test_a_moved_scene_is_refused(learned, fake_world) -> None:
     assert result.exit_code == 2 and "which is not there any more" in result.stderr
 
 
+def test_a_directory_moved_with_its_scene_still_runs(learned, fake_world, tmp_path) -> None:
+    net, scene = learned
+    moved = tmp_path / "elsewhere"
+    moved.mkdir()
+    shutil.move(net, moved / net.name)
+    shutil.move(scene, moved / scene.name)
+    result = invoke("run", moved / net.name, "--json")
+    assert result.exit_code == 0, result.output
+    assert fake_world[0].source == str(moved / scene.name)
+    # a file of that name with other bytes is still refused by its checksum
+    (moved / scene.name).write_text((moved / scene.name).read_text() + "\n# edited\n")
+    result = invoke("run", moved / net.name)
+    assert result.exit_code == 2 and "changed since the net was learned" in result.stderr
+
+
 def test_a_net_without_a_scene_asks_for_one(fake_world) -> None:
     result = invoke("run", BLOCKS3_YAML)
     assert result.exit_code == 2 and "give --scene SCENE" in result.stderr

@@ -4,6 +4,8 @@ A net learned from recordings only makes sense in the scene it was learned in (i
 are states of that scene's objects in its regions). ``petrictl learn`` stores the scene's
 absolute path and the sha256 of its bytes in the net, so ``petrictl run NET`` needs no
 ``--scene``; a scene file changed since is said clearly instead of being used silently.
+When the stored path is gone (the repository was cloned elsewhere), the file of the same
+name beside the net is used if its checksum is the stored one.
 """
 
 from __future__ import annotations
@@ -49,7 +51,7 @@ def resolve_scene(net: Net, net_path: str, given: str | None) -> tuple[str, str 
     if remembered is None:
         raise InputError("the net does not say which scene it was learned in: give "
                          "--scene SCENE", source=net_path)
-    file, sha = remembered
+    file, sha = _where_now(remembered[0], net_path), remembered[1]
     if not Path(file).is_file():
         raise InputError(f"the net was learned in the scene {file}, which is not there "
                          f"any more: give --scene SCENE", source=net_path)
@@ -59,6 +61,16 @@ def resolve_scene(net: Net, net_path: str, given: str | None) -> tuple[str, str 
                          f"(sha256 {sha[:12]}… then, {now[:12]}… now): give --scene {file} "
                          f"to run in it as it is", source=net_path)
     return file, None
+
+
+def _where_now(file: str, net_path: str) -> str:
+    """The remembered scene ``file``, or the file of that name beside the net when the
+    remembered path is gone (a clone or a copy of a directory holding both: the checksum
+    still decides whether it is the same scene)."""
+    beside = Path(net_path).parent / Path(file).name
+    if not Path(file).is_file() and beside.is_file():
+        return str(beside)
+    return file
 
 
 def _sha256(path: str) -> str | None:
