@@ -1,9 +1,11 @@
 """The net model: a frozen place/transition net with robot-task annotations.
 
 A :class:`Net` is made once, by :class:`NetBuilder` (from YAML, PNML or the learner), and
-validated there; afterwards it never changes. The engine works on the dense integer
-matrices ``pre`` and ``post`` (shape ``|T| x |P|``) and the incidence ``C = post - pre``;
-the rest of the program works on ids and names.
+validated there; afterwards it never changes. The engine works on sparse rows of arc
+weights, :attr:`Net.pre_arcs`, :attr:`Net.post_arcs` and the incidence :attr:`Net.inc_arcs`
+(``C = post - pre``), so memory grows with the arcs, not with ``|T| x |P|``; small nets
+also offer the dense matrices ``pre``, ``post`` and ``incidence``. The rest of the program
+works on ids and names.
 
 Markings are NumPy vectors of token counts over the places, in the net's place order.
 On the command line and in files a marking is written ``p1,p2,p3`` (one token each),
@@ -33,8 +35,10 @@ import numpy as np
 from petrictl.errors import InputError, NetValidationError, NotEnabled
 
 __all__ = [
+    "DENSE_LIMIT",
     "TRANSITION_KINDS",
     "Action",
+    "Arcs",
     "Net",
     "NetBuilder",
     "ObjectState",
@@ -241,6 +245,163 @@ class Transition:
         return out
 
 
+# ----- sparse arc storage ------------------------------------------------------------------
+#: Nets with more matrix cells than this never get a dense |T| x |P| view (an InputError
+#: says so): 4 million int64 cells is 32 MB per matrix.
+DENSE_LIMIT = 4_000_000
+
+
+@dataclass(frozen=True, eq=False)
+class Arcs:
+    """Sparse rows of arc weights (compressed sparse rows): transition ``t``'s entries are
+    ``index[indptr[t]:indptr[t + 1]]`` (place indices, ascending) with ``weight``.
+
+    Memory is proportional to the number of arcs, so a net with 50,000 nodes costs a few
+    megabytes, where dense ``|T| x |P|`` matrices would cost gigabytes.
+    """
+
+    indptr: np.ndarray
+    index: np.ndarray
+    weight: np.ndarray
+    n_cols: int
+
+    @classmethod
+    def from_entries(cls, entries: Mapping[tuple[int, int], int], n_rows: int,
+                     n_cols: int) -> Arcs:
+        """Build from ``{(row, col): weight}`` (zero weights are dropped)."""
+        items = sorted((k, w) for k, w in entries.items() if w)
+        rows = np.fromiter((k[0] for k, _ in items), dtype=np.int64, count=len(items))
+        cols = np.fromiter((k[1] for k, _ in items), dtype=np.int64, count=len(items))
+        wts = np.fromiter((w for _, w in items), dtype=np.int64, count=len(items))
+        return cls.from_arrays(rows, cols, wts, n_rows, n_cols)
+
+    @classmethod
+    def from_arrays(cls, rows: np.ndarray, cols: np.ndarray, weights: np.ndarray,
+                    n_rows: int, n_cols: int) -> Arcs:
+        """Build from parallel arrays sorted by (row, col) without duplicates or zeros."""
+        indptr = np.zeros(n_rows + 1, dtype=np.int64)
+        if len(rows):
+            np.cumsum(np.bincount(rows, minlength=n_rows), out=indptr[1:])
+        index = np.asarray(cols, dtype=np.int64)
+        weight = np.asarray(weights, dtype=np.int64)
+        for a in (indptr, index, weight):
+            a.setflags(write=False)
+        return cls(indptr, index, weight, int(n_cols))
+
+    @property
+    def n_rows(self) -> int:
+        return len(self.indptr) - 1
+
+    @property
+    def nnz(self) -> int:
+        """Number of stored (non-zero) entries."""
+        return len(self.index)
+
+    def row(self, r: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(columns, weights)`` of row ``r``."""
+        a, b = int(self.indptr[r]), int(self.indptr[r + 1])
+        return self.index[a:b], self.weight[a:b]
+
+    def row_dict(self, r: int) -> dict[int, int]:
+        """Row ``r`` as ``{column: weight}``."""
+        cols, wts = self.row(r)
+        return {int(c): int(w) for c, w in zip(cols, wts, strict=True)}
+
+    def rows(self) -> np.ndarray:
+        """The row of every stored entry (parallel to ``index``)."""
+        return np.repeat(np.arange(self.n_rows, dtype=np.int64), np.diff(self.indptr))
+
+    def dense(self) -> np.ndarray:
+        """The dense ``n_rows x n_cols`` matrix (read-only)."""
+        out = np.zeros((self.n_rows, self.n_cols), dtype=np.int64)
+        out[self.rows(), self.index] = self.weight
+        out.setflags(write=False)
+        return out
+
+    def minus(self, other: Arcs) -> Arcs:
+        """``self - other`` entry by entry (zeros dropped), e.g. the incidence post - pre."""
+        rows = np.concatenate([self.rows(), other.rows()])
+        cols = np.concatenate([self.index, other.index])
+        wts = np.concatenate([self.weight, -other.weight])
+        key = rows * max(1, self.n_cols) + cols
+        uniq, inv = np.unique(key, return_inverse=True)
+        sums = np.zeros(len(uniq), dtype=np.int64)
+        np.add.at(sums, inv, wts)
+        keep = sums != 0
+        uniq, sums = uniq[keep], sums[keep]
+        n = max(1, self.n_cols)
+        return Arcs.from_arrays(uniq // n, uniq % n, sums, self.n_rows, self.n_cols)
+
+    def select(self, rows: np.ndarray) -> Arcs:
+        """The sub-matrix of the given row indices (in that order)."""
+        rows = np.asarray(rows, dtype=np.int64)
+        lens = np.diff(self.indptr)[rows]
+        starts = self.indptr[rows]
+        take = (np.repeat(starts - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens)
+                + np.arange(int(lens.sum()))) if len(rows) else np.zeros(0, np.int64)
+        new_rows = np.repeat(np.arange(len(rows), dtype=np.int64), lens)
+        return Arcs.from_arrays(new_rows, self.index[take], self.weight[take], len(rows),
+                                self.n_cols)
+
+    def all_le(self, cols: np.ndarray) -> np.ndarray:
+        """Per row and column of ``cols`` (shape ``(n_cols, n)``): whether every entry of the
+        row is ``<=`` that column, i.e. which transitions ``n`` markings enable.
+        Returns bools of shape ``(n_rows, n)``."""
+        return self.all_le_rows(np.asarray(cols).T).T
+
+    def all_le_rows(self, marks: np.ndarray) -> np.ndarray:
+        """:meth:`all_le` for markings given as rows ``(n, n_cols)``: bools ``(n, n_rows)``,
+        True where marking ``i`` holds at least row ``r``'s weight on every entry."""
+        n = marks.shape[0]
+        if not self.nnz or not n:
+            return np.ones((n, self.n_rows), dtype=bool)
+        got = marks[:, self.index]
+        if int(self.weight.max()) > np.iinfo(got.dtype).max:
+            got = got.astype(np.int64)
+        # count the unmet entries of every row with one cumulative sum along the entries
+        # (a reduceat over thousands of short rows is many times slower)
+        bad = np.zeros((n, self.nnz + 1), dtype=np.int32)
+        np.cumsum(got < self.weight.astype(got.dtype)[None, :], axis=1, out=bad[:, 1:])
+        return bad[:, self.indptr[1:]] == bad[:, self.indptr[:-1]]
+
+    def spread(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The entries of the given rows, one after another: ``(position in rows, column,
+        weight)``, e.g. to add each state's transition delta to a copy of its parent."""
+        rows = np.asarray(rows, dtype=np.int64)
+        lens = np.diff(self.indptr)[rows]
+        total = int(lens.sum())
+        at = np.repeat(np.arange(len(rows), dtype=np.int64), lens)
+        take = np.repeat(self.indptr[rows] - (np.cumsum(lens) - lens), lens) + np.arange(total)
+        return at, self.index[take], self.weight[take]
+
+    def matvec(self, x: np.ndarray) -> np.ndarray:
+        """``A @ x`` for a vector over the columns (one value per row)."""
+        prod = self.weight * np.asarray(x, dtype=np.int64)[self.index]
+        out = np.zeros(self.n_rows, dtype=np.int64)
+        np.add.at(out, self.rows(), prod)
+        return out
+
+    def rmatvec(self, y: np.ndarray) -> np.ndarray:
+        """``y @ A`` for a vector over the rows (one value per column)."""
+        prod = self.weight * np.asarray(y, dtype=np.int64)[self.rows()]
+        out = np.zeros(self.n_cols, dtype=np.int64)
+        np.add.at(out, self.index, prod)
+        return out
+
+    def scipy(self) -> Any:
+        """The matrix as a SciPy CSR matrix (imports SciPy)."""
+        from scipy.sparse import csr_matrix
+
+        return csr_matrix((self.weight, self.index, self.indptr),
+                          shape=(self.n_rows, self.n_cols))
+
+    def same_as(self, other: Arcs) -> bool:
+        """Equal shapes and entries."""
+        return (self.n_cols == other.n_cols and np.array_equal(self.indptr, other.indptr)
+                and np.array_equal(self.index, other.index)
+                and np.array_equal(self.weight, other.weight))
+
+
 @dataclass(frozen=True, eq=False)
 class Net:
     """A validated, immutable place/transition net. Build it with :class:`NetBuilder`."""
@@ -248,8 +409,8 @@ class Net:
     name: str
     places: tuple[Place, ...]
     transitions: tuple[Transition, ...]
-    pre: np.ndarray
-    post: np.ndarray
+    pre_arcs: Arcs
+    post_arcs: Arcs
     markings: Mapping[str, tuple[int, ...]] = field(default_factory=dict)
     description: str | None = None
     toolspecific: tuple[str, ...] = ()
@@ -279,12 +440,39 @@ class Net:
     def transition_index(self) -> dict[str, int]:
         return {t.id: i for i, t in enumerate(self.transitions)}
 
+    def _dense(self, arcs: Arcs, what: str) -> np.ndarray:
+        cells = self.n_places * self.n_transitions
+        if cells > DENSE_LIMIT:
+            raise InputError(f"net {self.name!r} is too large for a dense {what} matrix "
+                             f"({self.n_transitions:,} x {self.n_places:,}); this analysis "
+                             f"needs one")
+        return arcs.dense()
+
+    @cached_property
+    def pre(self) -> np.ndarray:
+        """Dense ``pre`` (``|T| x |P|``, read-only), for small nets only (see
+        :data:`DENSE_LIMIT`); the engine uses :attr:`pre_arcs`."""
+        return self._dense(self.pre_arcs, "pre")
+
+    @cached_property
+    def post(self) -> np.ndarray:
+        """Dense ``post`` (``|T| x |P|``, read-only), for small nets only."""
+        return self._dense(self.post_arcs, "post")
+
     @cached_property
     def incidence(self) -> np.ndarray:
-        """``C = post - pre``, shape ``|T| x |P|``, read-only."""
-        c = self.post - self.pre
-        c.setflags(write=False)
-        return c
+        """Dense ``C = post - pre``, shape ``|T| x |P|``, read-only; small nets only."""
+        return self._dense(self.inc_arcs, "incidence")
+
+    @cached_property
+    def inc_arcs(self) -> Arcs:
+        """The incidence ``C = post - pre`` as sparse rows."""
+        return self.post_arcs.minus(self.pre_arcs)
+
+    @property
+    def dense_ok(self) -> bool:
+        """True when the net is small enough for the dense matrix views."""
+        return self.n_places * self.n_transitions <= DENSE_LIMIT
 
     @cached_property
     def choosable(self) -> np.ndarray:
@@ -296,7 +484,7 @@ class Net:
     @property
     def n_arcs(self) -> int:
         """Number of arcs: non-zero entries of ``pre`` plus those of ``post``."""
-        return int(np.count_nonzero(self.pre) + np.count_nonzero(self.post))
+        return self.pre_arcs.nnz + self.post_arcs.nnz
 
     def place(self, pid: str) -> Place:
         """The place with id ``pid`` (InputError when there is none)."""
@@ -314,13 +502,13 @@ class Net:
 
     def preset(self, tid: str) -> dict[str, int]:
         """Input places of ``tid`` with their arc weights."""
-        row = self.pre[self.transition_index[self.transition(tid).id]]
-        return {self.places[i].id: int(row[i]) for i in np.flatnonzero(row)}
+        row = self.pre_arcs.row_dict(self.transition_index[self.transition(tid).id])
+        return {self.places[i].id: w for i, w in row.items()}
 
     def postset(self, tid: str) -> dict[str, int]:
         """Output places of ``tid`` with their arc weights."""
-        row = self.post[self.transition_index[self.transition(tid).id]]
-        return {self.places[i].id: int(row[i]) for i in np.flatnonzero(row)}
+        row = self.post_arcs.row_dict(self.transition_index[self.transition(tid).id])
+        return {self.places[i].id: w for i, w in row.items()}
 
     def outcomes_of(self, tid: str) -> tuple[Transition, ...]:
         """The outcome transitions that are alternative results of ``tid``."""
@@ -372,7 +560,7 @@ class Net:
     # ----- the token game ----------------------------------------------------------------
     def enabled(self, m: np.ndarray) -> list[str]:
         """Ids of the transitions enabled at ``m``."""
-        ok = np.all(self.pre <= np.asarray(m)[None, :], axis=1)
+        ok = self.pre_arcs.all_le(np.asarray(m, dtype=np.int64)[:, None])[:, 0]
         return [self.transitions[i].id for i in np.flatnonzero(ok)]
 
     def fire(self, m: np.ndarray, tid: str, *, step: int = 1) -> np.ndarray:
@@ -381,11 +569,16 @@ class Net:
         if ti is None:
             raise InputError(f"no transition {tid!r} in net {self.name!r}")
         m = np.asarray(m, dtype=np.int64)
-        need = self.pre[ti] - m
+        cols, wts = self.pre_arcs.row(ti)
+        need = wts - m[cols]
         if np.any(need > 0):
-            missing = {self.places[i].id: int(need[i]) for i in np.flatnonzero(need > 0)}
+            missing = {self.places[int(c)].id: int(n)
+                       for c, n in zip(cols, need, strict=True) if n > 0}
             raise NotEnabled(tid, missing, step)
-        return m + self.incidence[ti]
+        out = m.copy()
+        cols, wts = self.inc_arcs.row(ti)
+        out[cols] += wts
+        return out
 
     def fire_sequence(self, m: np.ndarray, sequence: Iterable[str]) -> list[np.ndarray]:
         """Fire a sequence; returns every marking from ``m`` on (``len(sequence) + 1`` items)."""
@@ -406,10 +599,10 @@ class Net:
                              outcome_of=t.outcome_of, cost=t.cost, motion=t.motion_model,
                              position=t.position, toolspecific=t.toolspecific)
         for ti, t in enumerate(self.transitions):
-            for pi in np.flatnonzero(self.pre[ti]):
-                b.add_arc(self.places[pi].id, t.id, int(self.pre[ti, pi]))
-            for pi in np.flatnonzero(self.post[ti]):
-                b.add_arc(t.id, self.places[pi].id, int(self.post[ti, pi]))
+            for pi, w in self.pre_arcs.row_dict(ti).items():
+                b.add_arc(self.places[pi].id, t.id, w)
+            for pi, w in self.post_arcs.row_dict(ti).items():
+                b.add_arc(t.id, self.places[pi].id, w)
         for name, vec in self.markings.items():
             b.set_marking(name, {self.places[i].id: int(n) for i, n in enumerate(vec) if n})
         return b
@@ -426,8 +619,8 @@ class Net:
             self.name == other.name
             and self.places == other.places
             and self.transitions == other.transitions
-            and np.array_equal(self.pre, other.pre)
-            and np.array_equal(self.post, other.post)
+            and self.pre_arcs.same_as(other.pre_arcs)
+            and self.post_arcs.same_as(other.post_arcs)
             and dict(self.markings) == dict(other.markings)
         )
 
@@ -545,8 +738,8 @@ class NetBuilder:
         tids = list(self._transitions)
         pidx = {p: i for i, p in enumerate(pids)}
         tidx = {t: i for i, t in enumerate(tids)}
-        pre = np.zeros((len(tids), len(pids)), dtype=np.int64)
-        post = np.zeros((len(tids), len(pids)), dtype=np.int64)
+        pre: dict[tuple[int, int], int] = {}
+        post: dict[tuple[int, int], int] = {}
 
         for arc in self._arcs:
             w = self._where(arc.origin)
@@ -576,9 +769,11 @@ class NetBuilder:
             elif s_t and d_t:
                 problems.append(f"arc {arc.source}->{arc.target}: joins two transitions{w}")
             elif s_p:
-                pre[tidx[arc.target], pidx[arc.source]] += weight
+                key = (tidx[arc.target], pidx[arc.source])
+                pre[key] = pre.get(key, 0) + weight
             else:
-                post[tidx[arc.source], pidx[arc.target]] += weight
+                key = (tidx[arc.source], pidx[arc.target])
+                post[key] = post.get(key, 0) + weight
 
         markings: dict[str, tuple[int, ...]] = {}
         raw_markings = dict(self._markings)
@@ -634,7 +829,7 @@ class NetBuilder:
                                     f"transition {of!r}{w}")
                 elif self._transitions[of]["kind"] == "outcome":
                     problems.append(f"transition {tid}: outcome_of {of} is itself an outcome{w}")
-                elif not np.array_equal(pre[tidx[tid]], pre[tidx[of]]):
+                elif _row(pre, tidx[tid]) != _row(pre, tidx[of]):
                     problems.append(f"transition {tid}: its preset differs from that of {of}, "
                                     f"the action it is an outcome of{w}")
             elif of:
@@ -651,11 +846,16 @@ class NetBuilder:
             Place(id=d["id"], name=d["name"], state=d["state"], position=d["position"],
                   toolspecific=d["toolspecific"])
             for d in self._places.values())
-        pre.setflags(write=False)
-        post.setflags(write=False)
-        return Net(name=self.name, places=places, transitions=tuple(transitions), pre=pre,
-                   post=post, markings=markings, description=self.description,
-                   toolspecific=self.toolspecific)
+        pre_arcs = Arcs.from_entries(pre, len(tids), len(pids))
+        post_arcs = Arcs.from_entries(post, len(tids), len(pids))
+        return Net(name=self.name, places=places, transitions=tuple(transitions),
+                   pre_arcs=pre_arcs, post_arcs=post_arcs, markings=markings,
+                   description=self.description, toolspecific=self.toolspecific)
+
+
+def _row(entries: Mapping[tuple[int, int], int], r: int) -> dict[int, int]:
+    """Row ``r`` of a ``{(row, col): weight}`` matrix (a scan; used for the few outcomes)."""
+    return {c: w for (rr, c), w in entries.items() if rr == r and w}
 
 
 # ----- markings on the command line ----------------------------------------------------

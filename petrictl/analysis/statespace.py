@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 
 from petrictl.errors import InputError, Violated
-from petrictl.net import Net
+from petrictl.net import Arcs, Net
 
 __all__ = ["LP_AFTER_LEVELS", "LP_AFTER_STATES", "Progress", "StateSpace", "Unbounded",
            "explore", "place_bounds_lp", "prefer_small_pages", "tree_path"]
@@ -137,29 +137,44 @@ class _Packing:
                                   for b in self.bits], dtype=np.int64)
         self.mask = np.array([(1 << int(b)) - 1 for b in self.bits], dtype=np.uint64)
 
+    def _chunk(self, n: int) -> int:
+        """Columns per slice so that a ``(P, chunk)`` temporary stays near 4 M cells."""
+        return max(1, min(n, (1 << 22) // max(1, len(self.bits))))
+
     def pack(self, cols: np.ndarray) -> np.ndarray:
         """Keys ``(k, n)`` for markings given as columns ``(P, n)``."""
         n = cols.shape[1]
         keys = np.zeros((self.k, n), dtype=np.uint64)
-        for p in range(len(self.bits)):
-            if self.bits[p]:
-                keys[self.word[p]] |= cols[p].astype(np.uint64) << self.shift[p]
+        live = np.flatnonzero(self.bits > 0)
+        if not len(live) or not n:
+            return keys
+        words = self.word[live]
+        starts = np.flatnonzero(np.r_[True, words[1:] != words[:-1]])
+        step = self._chunk(n)
+        for a in range(0, n, step):
+            part = cols[live, a:a + step].astype(np.uint64) << self.shift[live][:, None]
+            keys[words[starts], a:a + step] = np.bitwise_or.reduceat(part, starts, axis=0)
         return keys
 
     def unpack(self, keys: np.ndarray, dtype: Any) -> np.ndarray:
         """Markings as columns ``(P, n)`` of ``dtype`` from keys ``(k, n)``."""
-        out = np.zeros((len(self.bits), keys.shape[1]), dtype=dtype)
-        for p in range(len(self.bits)):
-            if self.bits[p]:
-                out[p] = (keys[self.word[p]] >> self.shift[p]) & self.mask[p]
+        n = keys.shape[1]
+        out = np.zeros((len(self.bits), n), dtype=dtype)
+        live = np.flatnonzero(self.bits > 0)
+        step = self._chunk(n)
+        for a in range(0, n, step):
+            part = keys[self.word[live], a:a + step] >> self.shift[live][:, None]
+            out[live, a:a + step] = part & self.mask[live][:, None]
         return out
 
-    def delta(self, c: np.ndarray) -> np.ndarray:
-        """The packed form of the change vector ``c``, modulo 2**64 per word, shape ``(k,)``."""
-        words = [0] * self.k
-        for p in np.flatnonzero(c):
-            words[self.word[p]] += int(c[p]) << int(self.shift[p])
-        return np.array([w % (1 << 64) for w in words], dtype=np.uint64)
+    def deltas(self, inc: Arcs) -> np.ndarray:
+        """The packed change vector of every row of ``inc`` (one per transition), modulo
+        2**64 per word, shape ``(k, rows)``: adding it to a key fires the transition."""
+        out = np.zeros((self.k, inc.n_rows), dtype=np.uint64)
+        if inc.nnz:
+            vals = inc.weight.astype(np.uint64) << self.shift[inc.index]
+            np.add.at(out, (self.word[inc.index], inc.rows()), vals)
+        return out
 
     def dtype(self) -> Any:
         """The smallest signed integer type that holds every field."""
@@ -170,12 +185,57 @@ class _Packing:
         return np.int64
 
 
+#: Keys of more words than this are sorted and looked up by a 128-bit hash (a net with
+#: thousands of places has keys of hundreds of words, and sorting those is slow); every
+#: hash match is then confirmed on the full keys.
+HASH_WORDS = 4
+_MIX_SEEDS = (0x9E3779B97F4A7C15, 0xD1B54A32D192ED03)
+
+
+def _mix(z: np.ndarray) -> np.ndarray:
+    """The splitmix64 finaliser, element-wise on ``uint64`` (a bijection that scrambles)."""
+    z = z ^ (z >> np.uint64(30))
+    z = z * np.uint64(0xBF58476D1CE4E5B9)
+    z = z ^ (z >> np.uint64(27))
+    z = z * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+def _hash128(keys: np.ndarray) -> np.ndarray:
+    """Two independent 64-bit hashes per key column, as one 16-byte sortable value."""
+    k, n = keys.shape
+    out = np.zeros((n, 2), dtype=np.uint64)
+    with np.errstate(over="ignore"):
+        for h, seed in enumerate(_MIX_SEEDS):
+            salt = _mix(np.arange(1, k + 1, dtype=np.uint64) * np.uint64(seed))
+            step = max(1, (1 << 22) // max(1, k))
+            for a in range(0, n, step):
+                out[a:a + step, h] = _mix(keys[:, a:a + step] + salt[:, None]).sum(
+                    axis=0, dtype=np.uint64)
+    return out.view(np.dtype((np.void, 16))).ravel()
+
+
 def _flat(keys: np.ndarray) -> np.ndarray:
-    """One sortable value per key: the word itself, or a void view of several words."""
+    """One sortable value per key: the word itself, a void view of a few words, or for
+    wide keys their 128-bit hash (see :data:`HASH_WORDS`)."""
     if keys.shape[0] == 1:
         return keys[0]
     k = keys.shape[0]
+    if k > HASH_WORDS:
+        return _hash128(keys)
     return np.ascontiguousarray(keys.T).view(np.dtype((np.void, 8 * k))).ravel()
+
+
+def _confirm_hashes(skeys: np.ndarray, order: np.ndarray, starts: np.ndarray,
+                    first: np.ndarray, dst_u: np.ndarray, known: np.ndarray) -> None:
+    """Check that successor keys grouped by equal hashes are equal, and equal to the
+    visited state each group's hash found (``dst_u >= 0``); a collision, which 128 bits
+    make vanishingly unlikely, raises rather than merge two markings."""
+    heads = order[np.repeat(starts, np.diff(starts, append=len(order)))]
+    seen = np.flatnonzero(dst_u >= 0)
+    if not (np.array_equal(skeys[:, order], skeys[:, heads])
+            and np.array_equal(skeys[:, first[seen]], known[:, dst_u[seen]])):
+        raise RuntimeError("128-bit hash collision between distinct markings")
 
 
 def tree_path(net: Net, parent: Any, parent_tr: Any, i: int) -> list[str]:
@@ -204,29 +264,35 @@ def place_bounds_lp(net: Net, m0: np.ndarray, transitions: np.ndarray | None = N
     For place ``p`` it solves ``max m0[p] + C[:, p] x`` subject to ``m0 + C^T x >= 0`` and
     ``x >= 0`` (a relaxation of reachability, so the bound is safe but may be loose). A
     place that no transition fills keeps ``m0[p]`` without an LP. Past ``deadline`` (a
-    :func:`time.perf_counter` value) the remaining places get ``-1``: no proof.
+    :func:`time.perf_counter` value) the remaining places get ``-1``: no proof; each LP is
+    also given the time left, so the deadline holds within a fraction of a second. The
+    constraint matrix is sparse (SciPy CSR), so large nets cost memory by their arcs.
     """
-    c = net.incidence.astype(float)
-    if transitions is not None:
-        c = c[np.asarray(transitions, dtype=bool)]
+    inc = net.inc_arcs if transitions is None else net.inc_arcs.select(
+        np.flatnonzero(np.asarray(transitions, dtype=bool)))
     n_p = net.n_places
     out = np.asarray(m0, dtype=np.int64).copy()
-    if c.shape[0] == 0:
+    if inc.n_rows == 0:
         return out
-    gains = np.flatnonzero((c > 0).any(axis=0))
+    gains = np.unique(inc.index[inc.weight > 0])
     if len(gains) == 0:
         return out
     from scipy.optimize import linprog
 
-    a_ub = -c.T
+    ct = inc.scipy().T.tocsr().astype(float)  # (P, T)
+    a_ub = -ct
     b_ub = np.asarray(m0, dtype=float)
     for p in gains:
-        if deadline is not None and time.perf_counter() > deadline:
+        left = None if deadline is None else deadline - time.perf_counter()
+        if left is not None and left <= 0:
             out[p] = -1
             continue
+        opts = {} if left is None else {"time_limit": max(0.05, left)}
         try:
-            res = linprog(-c[:, p], A_ub=a_ub, b_ub=b_ub, bounds=(0, None), method="highs")
-        except (ValueError, RuntimeError):  # pragma: no cover - solver trouble: no proof
+            obj = -ct.getrow(int(p)).toarray().ravel()
+            res = linprog(obj, A_ub=a_ub, b_ub=b_ub, bounds=(0, None), method="highs",
+                          options=opts)
+        except (ValueError, RuntimeError, MemoryError):  # solver trouble: no proof
             out[p] = -1
             continue
         if res.status == 0:
@@ -240,11 +306,15 @@ def place_bounds_lp(net: Net, m0: np.ndarray, transitions: np.ndarray | None = N
 def _conservative_bounds(net: Net, m0: np.ndarray, use: np.ndarray) -> np.ndarray | None:
     """Bounds without an LP when no transition adds tokens in total (``1·C <= 0``): then no
     place ever holds more than M0's token sum. None when some transition adds tokens."""
-    c = net.incidence[use]
-    if c.shape[0] and np.any(c.sum(axis=1) > 0):
+    inc = net.inc_arcs
+    rows = inc.rows()
+    keep = use[rows]
+    per_t = np.bincount(rows[keep], weights=inc.weight[keep], minlength=net.n_transitions)
+    if np.any(per_t > 0):
         return None
     total = int(np.asarray(m0).sum())
-    gains = (c > 0).any(axis=0) if c.shape[0] else np.zeros(net.n_places, dtype=bool)
+    gains = np.zeros(net.n_places, dtype=bool)
+    gains[inc.index[keep & (inc.weight > 0)]] = True
     return np.where(gains, total, np.asarray(m0, dtype=np.int64)).astype(np.int64)
 
 
@@ -323,7 +393,8 @@ class StateSpace:
         key = _flat(pk.pack(vec[:, None]))
         pos = int(np.searchsorted(self._keys, key)[0])
         if pos < len(self._keys) and self._keys[pos] == key[0]:
-            return int(self._ids[pos])
+            i = int(self._ids[pos])
+            return i if np.array_equal(self.markings[i], vec) else None
         return None
 
     def path_to(self, i: int) -> list[str]:
@@ -440,6 +511,16 @@ class _KeySet:
             todo = todo[~hit]
         return out
 
+    def nbytes(self) -> int:
+        """Memory held by the runs."""
+        return sum(k.nbytes + i.nbytes for k, i in self.runs)
+
+    def below(self, n: int) -> _KeySet:
+        """The set without ids ``>= n`` (after a level was abandoned half-way)."""
+        keys, ids = self.merged()
+        keep = ids < n
+        return _KeySet(keys[keep], ids[keep])
+
     def add(self, keys: np.ndarray, ids: np.ndarray) -> None:
         """Add sorted distinct new ``keys`` with their ``ids``."""
         self.runs.append((keys, ids))
@@ -460,15 +541,43 @@ class _KeySet:
 
 
 class _Grow:
-    """Growable arrays for states: markings (one row per place, so a frontier's column
-    slice is contiguous per place), keys, BFS tree."""
+    """Growable arrays for states: markings (one row per state, so copying a parent's
+    marking is one contiguous copy even with thousands of places), keys, BFS tree."""
 
     def __init__(self, p: int, k: int, dtype: Any):
         self.cap = 1024
-        self.m = np.zeros((p, self.cap), dtype=dtype)
+        self.m = np.zeros((self.cap, p), dtype=dtype)
         self.keys = np.zeros((k, self.cap), dtype=np.uint64)
         self.parent = np.full(self.cap, -1, dtype=np.int64)
         self.ptr = np.full(self.cap, -1, dtype=np.int32)
+        self.sums = np.zeros((len(_SUM_SEEDS) + 1, self.cap), dtype=np.int64)
+        self.parts = _Grow.parts_for(p)
+
+    @staticmethod
+    def parts_for(p: int) -> list[np.ndarray]:
+        """The place subsets whose token sums are kept: all places, and fixed random halves."""
+        return [np.ones(p, dtype=bool)] + [np.random.default_rng(s).random(p) < 0.5
+                                           for s in _SUM_SEEDS]
+
+    @staticmethod
+    def delta_sums(parts: list[np.ndarray], inc: Arcs) -> np.ndarray:
+        """How much each row (transition) of ``inc`` changes each kept sum, ``(S, rows)``."""
+        out = np.zeros((len(parts), inc.n_rows), dtype=np.int64)
+        rows = inc.rows()
+        for k, part in enumerate(parts):
+            np.add.at(out[k], rows, inc.weight * part[inc.index])
+        return out
+
+    def set_sums(self, at: int, cols: np.ndarray) -> None:
+        """Record the token sums (all places, and a few fixed random halves) of the new
+        states ``cols`` (``(P, n)``) stored from index ``at`` on."""
+        n = cols.shape[1]
+        for k, part in enumerate(self.parts):
+            self.sums[k, at:at + n] = cols[part].sum(axis=0, dtype=np.int64)
+
+    def nbytes(self) -> int:
+        """Memory held by the arrays."""
+        return self.m.nbytes + self.keys.nbytes + self.parent.nbytes + self.ptr.nbytes
 
     def reserve(self, n: int) -> None:
         """Make room for ``n`` states, doubling the capacity (amortised O(1) a state)."""
@@ -476,22 +585,25 @@ class _Grow:
             return
         cap = max(n, 2 * self.cap)
         # np.empty: every slot is written before it is read
-        m = np.empty((self.m.shape[0], cap), dtype=self.m.dtype)
-        m[:, : self.cap] = self.m
+        m = np.empty((cap, self.m.shape[1]), dtype=self.m.dtype)
+        m[: self.cap] = self.m
         keys = np.empty((self.keys.shape[0], cap), dtype=np.uint64)
         keys[:, : self.cap] = self.keys
         parent = np.empty(cap, dtype=np.int64)
         parent[: self.cap] = self.parent
         ptr = np.empty(cap, dtype=np.int32)
         ptr[: self.cap] = self.ptr
-        self.m, self.keys, self.parent, self.ptr, self.cap = m, keys, parent, ptr, cap
+        sums = np.empty((self.sums.shape[0], cap), dtype=np.int64)
+        sums[:, : self.cap] = self.sums
+        self.m, self.keys, self.parent, self.ptr, self.sums = m, keys, parent, ptr, sums
+        self.cap = cap
 
     def repack(self, pk: _Packing, n: int) -> _KeySet:
         """Re-key the first ``n`` states with the packing ``pk`` (whose fields hold every
         one of them) and return the new visited set."""
         if np.dtype(pk.dtype()).itemsize > self.m.dtype.itemsize:
             self.m = self.m.astype(pk.dtype())
-        newkeys = pk.pack(self.m[:, :n].astype(np.int64))
+        newkeys = pk.pack(self.m[:n].T)
         self.keys = np.zeros((pk.k, self.cap), dtype=np.uint64)
         self.keys[:, :n] = newkeys
         flat = _flat(newkeys)
@@ -499,53 +611,73 @@ class _Grow:
         return _KeySet(flat[order], order.astype(np.int64))
 
 
+#: Key words a conservation bound may cost before the fields start small and grow instead.
+WIDE_KEY_WORDS = 4
+
+
 def _initial_fields(net: Net, vec0: np.ndarray, use: np.ndarray
                     ) -> tuple[np.ndarray, bool, str]:
     """``(bits, proven, method)``: the bit field per place to start with, whether the net is
     already known to be bounded, and how.
 
-    Token conservation proves it for free. When the fields it gives are too wide for one
-    word, the LP may give tighter ones. With no cheap proof, the fields start just above
-    M0's counts and grow on demand; small state spaces are then explored without an LP
-    (the finite graph is the proof, the covering check catches unbounded nets, and
-    SciPy's LP import alone costs ~0.4 s of CPU), and :func:`explore` runs it later.
+    Token conservation proves it for free; its bound (M0's token sum) sizes the fields,
+    unless that makes keys wider than :data:`WIDE_KEY_WORDS` words (a net with thousands
+    of places): then fields start just above M0's counts and grow on demand, with no LP
+    (one LP per place is minutes on such nets). With no cheap proof, the fields start
+    small too; small state spaces are then explored without an LP (the finite graph is
+    the proof, the covering check catches unbounded nets, and SciPy's LP import alone
+    costs ~0.4 s of CPU), and :func:`explore` runs it later.
     """
     n_p = net.n_places
     ub = _conservative_bounds(net, vec0, use)
-    method = _METHOD_CONSERVATION
-    if ub is not None and sum(_bits_for(v) for v in ub) > 64:
-        lp = place_bounds_lp(net, vec0, use)
-        ub = np.where(lp >= 0, np.minimum(lp, ub), ub)
-    elif ub is None:
-        ub = np.full(n_p, -1, dtype=np.int64)
-        method = _METHOD_FINITE
-    bits = np.array([_bits_for(ub[p]) if ub[p] >= 0 else _bits_for(vec0[p]) + 2
-                     for p in range(n_p)], dtype=np.int64)
-    return bits, bool(np.all(ub >= 0)), method
+    small = np.array([_bits_for(v) + 2 for v in vec0], dtype=np.int64)
+    if ub is None:
+        return small, False, _METHOD_FINITE
+    bits = np.array([_bits_for(v) for v in ub], dtype=np.int64)
+    if int(bits.sum()) > 64 * WIDE_KEY_WORDS:
+        bits = np.minimum(bits, small)
+    assert bits.shape == (n_p,)
+    return bits, True, _METHOD_CONSERVATION
 
 
-def _successor_maxima(frontier: np.ndarray, gains: list[list[tuple[int, int]]],
-                      presets: list[list[tuple[int, int]]], maxval: np.ndarray) -> np.ndarray:
+@dataclass(frozen=True)
+class _Gains:
+    """The positive incidence entries of the usable transitions: transition (position in
+    the usable list), place and amount, as parallel arrays."""
+
+    t: np.ndarray
+    p: np.ndarray
+    c: np.ndarray
+
+    @classmethod
+    def of(cls, inc: Arcs) -> _Gains:
+        pos = inc.weight > 0
+        return cls(inc.rows()[pos], inc.index[pos], inc.weight[pos])
+
+
+def _successor_maxima(frontier: np.ndarray, gains: _Gains, pre: Arcs,
+                      maxval: np.ndarray) -> np.ndarray:
     """Per place, the most tokens a successor of the frontier ``(P, F)`` may hold, where it
     matters: exact for the places some enabled firing could push past ``maxval``, the
     frontier's maximum elsewhere (enough to tell whether a field must grow)."""
     n_p = frontier.shape[0]
     cmax = frontier.max(axis=1).astype(np.int64) if n_p else np.zeros(0, dtype=np.int64)
     need = cmax.copy()
-    for j in range(len(gains)):
-        for p, c in gains[j]:
-            if cmax[p] + c > maxval[p]:
-                en = np.ones(frontier.shape[1], dtype=bool)
-                for q, w in presets[j]:
-                    en &= frontier[q] >= w
-                if en.any():
-                    need[p] = max(need[p], int(frontier[p][en].max()) + c)
+    risky = np.flatnonzero(cmax[gains.p] + gains.c > maxval[gains.p])
+    for k in risky:
+        j, p, c = int(gains.t[k]), int(gains.p[k]), int(gains.c[k])
+        en = np.ones(frontier.shape[1], dtype=bool)
+        for q, w in zip(*pre.row(j), strict=True):
+            en &= frontier[q] >= w
+        if en.any():
+            need[p] = max(need[p], int(frontier[p][en].max()) + c)
     return need
 
 
 def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
             timeout: float | None = None, progress: Callable[[Progress], None] | None = None,
-            transitions: np.ndarray | None = None) -> StateSpace:
+            transitions: np.ndarray | None = None,
+            max_memory: int | None = None) -> StateSpace:
     """Build the reachability graph of ``net`` from ``m0`` (default: its initial marking).
 
     Parameters
@@ -557,6 +689,10 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
         Called about once a second with a :class:`Progress`.
     transitions:
         Optional boolean mask over the net's transitions: only these may fire.
+    max_memory:
+        Bytes the graph may take (markings, keys, edges and a level's temporaries); when
+        the next level would pass it, the result is cut (``"max-memory 2,048MB"``). NumPy
+        running out of memory cuts it the same way, never raising.
 
     Returns
     -------
@@ -576,24 +712,27 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
     use = np.ones(n_t, dtype=bool) if transitions is None else np.asarray(transitions, bool)
     if use.shape != (n_t,):
         raise InputError(f"transition mask has {use.size} entries, the net has {n_t}")
-    tids = [int(t) for t in np.flatnonzero(use)]
-    pre = net.pre
-    inc = net.incidence
-    presets = [[(int(p), int(pre[t, p])) for p in np.flatnonzero(pre[t])] for t in tids]
-    gains = [[(int(p), int(inc[t, p])) for p in np.flatnonzero(inc[t] > 0)] for t in tids]
+    tids = np.flatnonzero(use)
+    pre = net.pre_arcs.select(tids)
+    inc = net.inc_arcs.select(tids)
+    gains = _Gains.of(inc)
+    rows_of = np.full(n_t, -1, dtype=np.int64)
+    rows_of[tids] = np.arange(len(tids))
+    delta_sums = _Grow.delta_sums(_Grow.parts_for(n_p), inc)
 
     bits, proven, method = _initial_fields(net, vec0, use)
     lp_pending = not proven and n_p > 0
     pk = _Packing(bits)
 
     st = _Grow(n_p, pk.k, pk.dtype())
-    st.m[:, 0] = vec0
+    st.m[0] = vec0
+    st.set_sums(0, vec0[:, None])
     st.keys[:, :1] = pk.pack(vec0[:, None])
     n_states = 1
     visited = _KeySet(_flat(st.keys[:, :1]).copy(), np.zeros(1, dtype=np.int64))
     tr_dtype = np.int16 if n_t < 2**15 else np.int32
-    tids_arr = np.array(tids, dtype=tr_dtype)
-    deltas = np.stack([pk.delta(inc[t]) for t in tids], axis=1) if tids else None
+    tids_arr = tids.astype(tr_dtype)
+    deltas = pk.deltas(inc)
     e_src: list[np.ndarray] = []
     e_dst: list[np.ndarray] = []
     e_tr: list[np.ndarray] = []
@@ -607,116 +746,115 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
     def out_of_time() -> bool:
         return timeout is not None and time.perf_counter() - t_start > timeout
 
-    while lo < hi:
-        if out_of_time():
-            complete, cut, n_expanded = False, f"timeout {timeout:g}s", lo
-            break
-        if lp_pending and (n_states > LP_AFTER_STATES or len(level_starts) > LP_AFTER_LEVELS):
-            lp_pending = False
-            deadline = None if timeout is None else t_start + timeout
-            lp = place_bounds_lp(net, vec0, use, deadline=deadline)
-            if np.all(lp >= 0):
-                # bounded: the covering check is no longer needed, and the fields shrink
-                # to the proven bounds (every state so far fits them): fewer key words
-                proven, method = True, _METHOD_LP
-                bits = np.array([_bits_for(v) for v in lp], dtype=np.int64)
-                pk = _Packing(bits)
-                deltas = np.stack([pk.delta(inc[t]) for t in tids], axis=1)
-                visited = st.repack(pk, n_states)
-        frontier = st.m[:, lo:hi]  # (P, F), a view
-        fkeys = st.keys[:, lo:hi]
+    def memory_used() -> int:
+        return st.nbytes() + 9 * n_edges + visited.nbytes()
 
-        # Overflow: would some successor exceed its bit field? Then widen and repack.
-        need = _successor_maxima(frontier, gains, presets, pk.maxval_i)
-        if np.any(need > pk.maxval_i):
-            grow = need > pk.maxval_i
-            bits = bits.copy()
-            bits[grow] = np.array([_bits_for(int(v)) + 1 for v in need[grow]])
-            pk = _Packing(bits)
-            deltas = np.stack([pk.delta(inc[t]) for t in tids], axis=1)
-            visited = st.repack(pk, n_states)
-            frontier = st.m[:, lo:hi]
-            fkeys = st.keys[:, lo:hi]
-
-        # Which transitions each frontier state enables, then every firing at once, in
-        # queue order (by source state, then transition).
-        enabled = np.ones((len(tids), hi - lo), dtype=bool)
-        timed_out = False
-        for j in range(len(tids)):
-            for p, w in presets[j]:
-                enabled[j] &= frontier[p] >= w
+    try:
+        while lo < hi:
             if out_of_time():
-                timed_out = True
+                complete, cut, n_expanded = False, f"timeout {timeout:g}s", lo
                 break
-        if timed_out:
-            complete, cut, n_expanded = False, f"timeout {timeout:g}s", lo
-            break
-        src_l, jj = np.nonzero(np.ascontiguousarray(enabled.T))
-        del enabled
-        if len(src_l) == 0:
+            if max_memory is not None and memory_used() > max_memory:
+                complete, cut, n_expanded = False, f"max-memory {_mb(max_memory)}", lo
+                break
+            if lp_pending and (n_states > LP_AFTER_STATES
+                               or len(level_starts) > LP_AFTER_LEVELS):
+                lp_pending = False
+                limit = t_start + (LP_SECONDS if timeout is None
+                                   else min(timeout, time.perf_counter() - t_start
+                                            + LP_SECONDS))
+                lp = place_bounds_lp(net, vec0, use, deadline=limit)
+                if np.all(lp >= 0):
+                    # bounded: the covering check is no longer needed, and the fields
+                    # shrink to the proven bounds (every state so far fits them)
+                    proven, method = True, _METHOD_LP
+                    pk = _Packing(np.array([_bits_for(v) for v in lp], dtype=np.int64))
+                    deltas = pk.deltas(inc)
+                    visited = st.repack(pk, n_states)
+            # Overflow: would some successor exceed its bit field? Then widen and repack.
+            need = _successor_maxima(st.m[lo:hi].T, gains, pre, pk.maxval_i)
+            if np.any(need > pk.maxval_i):
+                grow = need > pk.maxval_i
+                bits = pk.bits.copy()
+                bits[grow] = np.array([_bits_for(int(v)) + 1 for v in need[grow]])
+                pk = _Packing(bits)
+                deltas = pk.deltas(inc)
+                visited = st.repack(pk, n_states)
+            fired = _fire_level(st, lo, hi, pre, deltas, tids_arr, out_of_time, max_memory,
+                                memory_used())
+            if isinstance(fired, str):
+                complete, cut, n_expanded = False, _cut_text(fired, timeout, max_memory), lo
+                break
+            src_l, skeys, trs = fired
+            if len(src_l) == 0:
+                level_starts.append(hi)
+                lo, hi = hi, n_states
+                continue
+            flat = _flat(skeys)
+            order = np.argsort(flat)
+            sflat = flat[order]
+            head = np.empty(len(sflat), dtype=bool)
+            head[0] = True
+            head[1:] = sflat[1:] != sflat[:-1]
+            starts = np.flatnonzero(head)
+            uniq = sflat[starts]
+            first = np.minimum.reduceat(order, starts)  # the first edge (queue order) into each
+            dst_u = visited.lookup(uniq)
+            if pk.k > HASH_WORDS:
+                _confirm_hashes(skeys, order, starts, first, dst_u, st.keys)
+            new = np.flatnonzero(dst_u < 0)
+            new = new[np.argsort(first[new], kind="stable")]
+            if max_states is not None and n_states + len(new) > max_states:
+                new = new[: max(0, max_states - n_states)]
+                complete, cut = False, f"max-states {max_states}"
+            n_new = len(new)
+            ids = np.arange(n_states, n_states + n_new, dtype=np.int64)
+            dst_u[new] = ids
+            idx_dt = np.int32 if n_states + n_new < 2**31 else np.int64
+            dst = np.empty(len(flat), dtype=idx_dt)
+            dst[order] = np.repeat(dst_u.astype(idx_dt), np.diff(starts, append=len(flat)))
+            src_g = src_l.astype(idx_dt)
+            src_g += lo
+            trs_all = trs
+            if not complete:
+                keep = dst >= 0
+                src_g, dst, trs = src_g[keep], dst[keep], trs[keep]
+            e_src.append(src_g)
+            e_dst.append(dst)
+            e_tr.append(trs)
+            n_edges += len(dst)
+
+            if n_new:
+                st.reserve(n_states + n_new)
+                fe = first[new]
+                st.parent[n_states:n_states + n_new] = src_l[fe] + lo
+                st.ptr[n_states:n_states + n_new] = trs_all[fe]
+                newkeys = skeys[:, order[starts[new]]]
+                st.keys[:, n_states:n_states + n_new] = newkeys
+                _successors(st, n_states, src_l[fe] + lo, rows_of[trs_all[fe]], inc,
+                            delta_sums)
+                sel = np.sort(new)
+                visited.add(uniq[sel], dst_u[sel])
+                if not proven:
+                    _check_cover(net, st, ids)
+                n_states += n_new
+            del skeys, flat, order, sflat
+            if not complete:
+                # this level's states lost their edges to the dropped states
+                n_expanded = lo
+                break
             level_starts.append(hi)
             lo, hi = hi, n_states
-            continue
-        skeys = fkeys[:, src_l] + deltas[:, jj]
-        trs = tids_arr[jj]
-        del jj
-        flat = _flat(skeys)
-        order = np.argsort(flat)
-        sflat = flat[order]
-        head = np.empty(len(sflat), dtype=bool)
-        head[0] = True
-        head[1:] = sflat[1:] != sflat[:-1]
-        starts = np.flatnonzero(head)
-        uniq = sflat[starts]
-        first = np.minimum.reduceat(order, starts)  # the first edge (queue order) into each
-        dst_u = visited.lookup(uniq)
-        new = np.flatnonzero(dst_u < 0)
-        new = new[np.argsort(first[new], kind="stable")]
-        if max_states is not None and n_states + len(new) > max_states:
-            new = new[: max(0, max_states - n_states)]
-            complete, cut = False, f"max-states {max_states}"
-        n_new = len(new)
-        ids = np.arange(n_states, n_states + n_new, dtype=np.int64)
-        dst_u[new] = ids
-        idx_dt = np.int32 if n_states + n_new < 2**31 else np.int64
-        dst = np.empty(len(flat), dtype=idx_dt)
-        dst[order] = np.repeat(dst_u.astype(idx_dt), np.diff(starts, append=len(flat)))
-        src_g = src_l.astype(idx_dt)
-        src_g += lo
-        trs_all = trs
-        if not complete:
-            keep = dst >= 0
-            src_g, dst, trs = src_g[keep], dst[keep], trs[keep]
-        e_src.append(src_g)
-        e_dst.append(dst)
-        e_tr.append(trs)
-        n_edges += len(dst)
-
-        if n_new:
-            st.reserve(n_states + n_new)
-            fe = first[new]
-            st.parent[n_states:n_states + n_new] = src_l[fe] + lo
-            st.ptr[n_states:n_states + n_new] = trs_all[fe]
-            newkeys = skeys[:, order[starts[new]]]
-            st.keys[:, n_states:n_states + n_new] = newkeys
-            cols = pk.unpack(newkeys, st.m.dtype)
-            st.m[:, n_states:n_states + n_new] = cols
-            sel = np.sort(new)
-            visited.add(uniq[sel], dst_u[sel])
-            if not proven:
-                _check_cover(net, st, ids, cols.T.astype(np.int64))
-            n_states += n_new
-        if not complete:
-            # this level's states lost their edges to the dropped states
-            n_expanded = lo
-            break
-        level_starts.append(hi)
-        lo, hi = hi, n_states
-        if progress is not None:
-            now = time.perf_counter()
-            if now - last_report >= 1.0:
-                last_report = now
-                progress(Progress(n_states, n_edges, len(level_starts) - 1, now - t_start))
+            if progress is not None:
+                now = time.perf_counter()
+                if now - last_report >= 1.0:
+                    last_report = now
+                    progress(Progress(n_states, n_edges, len(level_starts) - 1, now - t_start))
+    except MemoryError:
+        # NumPy could not allocate a level's arrays: a budget, like --max-memory
+        complete, cut, n_expanded = False, "max-memory (out of memory)", lo
+        e_src, e_dst, e_tr, n_edges = _edges_before(e_src, e_dst, e_tr, lo)
+        visited = visited.below(n_states)
 
     if complete:
         n_expanded = -1
@@ -729,7 +867,7 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
     src = cat(e_src, idx_dt)
     dst = cat(e_dst, idx_dt)
     trs = cat(e_tr, tr_dtype)
-    markings = np.ascontiguousarray(st.m[:, :n_states].T)
+    markings = st.m[:n_states].copy()
     markings.setflags(write=False)
     seconds = time.perf_counter() - t_start
     if progress is not None and seconds >= 1.0:
@@ -742,29 +880,102 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
         transitions=use, _packing=pk, _keys=vkeys, _ids=vids)
 
 
-def _check_cover(net: Net, st: _Grow, ids: np.ndarray, marks: np.ndarray) -> None:
+#: Seeds of the random place halves whose token sums pre-filter the covering check.
+_SUM_SEEDS = (1, 2, 3)
+#: Seconds the state-equation LP may take inside :func:`explore` (it only speeds things up).
+LP_SECONDS = 5.0
+#: Firings per slice when a level is fired: bounds the temporaries and lets the timeout
+#: be checked inside a level.
+FIRE_CHUNK_CELLS = 1 << 22
+
+
+def _successors(st: _Grow, at: int, parents: np.ndarray, rows: np.ndarray, inc: Arcs,
+                delta_sums: np.ndarray) -> None:
+    """Store from index ``at`` on the markings reached from states ``parents`` by the
+    transitions at ``rows`` of ``inc``: a copy of each parent plus its sparse delta
+    (cheaper than unpacking the keys of a net with thousands of places), and their token
+    sums, the parent's plus the delta's."""
+    n = len(parents)
+    st.m[at:at + n] = st.m[parents]
+    pos, place, weight = inc.spread(rows)
+    st.m[at + pos, place] += weight.astype(st.m.dtype)
+    st.sums[:, at:at + n] = st.sums[:, parents] + delta_sums[:, rows]
+
+
+def _mb(n: int) -> str:
+    return f"{n / 2**20:,.0f}MB"
+
+
+def _cut_text(why: str, timeout: float | None, max_memory: int | None) -> str:
+    """The ``cut`` text of a level abandoned by :func:`_fire_level`."""
+    if why == "timeout":
+        return f"timeout {timeout:g}s"
+    return f"max-memory {_mb(max_memory or 0)}"
+
+
+def _edges_before(e_src: list[np.ndarray], e_dst: list[np.ndarray], e_tr: list[np.ndarray],
+                  lo: int) -> tuple[list, list, list, int]:
+    """The edge parts of the states before ``lo`` (those fully expanded)."""
+    keep = [k for k, s in enumerate(e_src) if len(s) and int(s.max()) < lo]
+    return ([e_src[k] for k in keep], [e_dst[k] for k in keep], [e_tr[k] for k in keep],
+            sum(len(e_src[k]) for k in keep))
+
+
+def _fire_level(st: _Grow, lo: int, hi: int, pre: Arcs, deltas: np.ndarray,
+                tids: np.ndarray, out_of_time: Callable[[], bool], max_memory: int | None,
+                used: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | str:
+    """Every firing from the states ``lo:hi``, in queue order (by source, then transition):
+    ``(source offsets, successor keys (k, E), transition indices)``. Works in slices of
+    the frontier, checking the clock and the memory budget between them; returns
+    ``"timeout"`` or ``"memory"`` when one of them is hit."""
+    k = st.keys.shape[0]
+    per_state = max(1, pre.nnz + pre.n_rows)
+    step = max(1, FIRE_CHUNK_CELLS // per_state)
+    srcs, keys, trs = [], [], []
+    size = 0
+    for a in range(lo, hi, step):
+        b = min(hi, a + step)
+        src_l, jj = np.nonzero(pre.all_le_rows(st.m[a:b]))  # by source, then transition
+        size += len(src_l) * (8 * k * 3 + 24)
+        if max_memory is not None and used + size > max_memory:
+            return "memory"
+        keys.append(st.keys[:, a + src_l] + deltas[:, jj])
+        srcs.append(src_l + (a - lo))
+        trs.append(jj)
+        if out_of_time():
+            return "timeout"
+    if not srcs:
+        return np.zeros(0, np.int64), np.zeros((k, 0), np.uint64), np.zeros(0, np.int64)
+    return np.concatenate(srcs), np.concatenate(keys, axis=1), tids[np.concatenate(trs)]
+
+
+def _check_cover(net: Net, st: _Grow, ids: np.ndarray) -> None:
     """Raise :class:`Unbounded` when a new marking strictly covers a BFS-tree ancestor.
 
     Markings are distinct, so ``ancestor <= new`` componentwise means strictly smaller.
     All new states of a level climb their ancestor chains together, one step at a time.
+    A covering marking has every partial token sum at least the ancestor's, so the few
+    sums :class:`_Grow` keeps per state rule out almost every pair before the markings
+    themselves are compared (a net with 16,000 places cannot afford comparing them all).
     """
     rows = np.arange(len(ids))
     anc = st.parent[ids]
     depth = np.ones(len(ids), dtype=np.int64)
+    mine = st.sums[:, ids]
     while len(rows):
         alive = anc >= 0
         rows, anc, depth = rows[alive], anc[alive], depth[alive]
         if not len(rows):
             break
-        le = np.all(marks[rows] >= st.m[:, anc].T, axis=1)
-        if le.any():
-            k = int(np.flatnonzero(le)[0])
+        maybe = np.flatnonzero(np.all(mine[:, rows] >= st.sums[:, anc], axis=0))
+        for k in maybe:
             r, a = int(rows[k]), int(anc[k])
-            seq = tree_path(net, st.parent, st.ptr, int(ids[r]))
-            big = marks[r].astype(np.int64)
-            small = st.m[:, a].astype(np.int64)
-            grow = [net.place_ids[p] for p in np.flatnonzero(big > small)]
-            raise Unbounded(grow, seq, net.marking_dict(big), len(seq) - int(depth[k]),
-                            covered=net.marking_dict(small))
+            big = st.m[int(ids[r])].astype(np.int64)
+            small = st.m[a].astype(np.int64)
+            if np.all(big >= small):
+                seq = tree_path(net, st.parent, st.ptr, int(ids[r]))
+                grow = [net.place_ids[p] for p in np.flatnonzero(big > small)]
+                raise Unbounded(grow, seq, net.marking_dict(big), len(seq) - int(depth[k]),
+                                covered=net.marking_dict(small))
         anc = st.parent[anc]
         depth = depth + 1
