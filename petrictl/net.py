@@ -349,20 +349,35 @@ class Arcs:
         Returns bools of shape ``(n_rows, n)``."""
         return self.all_le_rows(np.asarray(cols).T).T
 
+    @cached_property
+    def by_length(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """The rows grouped by their number of entries ``k >= 1``: ``(rows, columns (r, k),
+        weights (r, k))`` per group, so a test over every row is ``k`` gathers a group."""
+        sizes = np.diff(self.indptr)
+        out = []
+        for k in np.unique(sizes[sizes > 0]):
+            rows = np.flatnonzero(sizes == k)
+            take = self.indptr[rows][:, None] + np.arange(k)[None, :]
+            out.append((rows, self.index[take], self.weight[take]))
+        return out
+
     def all_le_rows(self, marks: np.ndarray) -> np.ndarray:
         """:meth:`all_le` for markings given as rows ``(n, n_cols)``: bools ``(n, n_rows)``,
         True where marking ``i`` holds at least row ``r``'s weight on every entry."""
         n = marks.shape[0]
+        out = np.ones((n, self.n_rows), dtype=bool)
         if not self.nnz or not n:
-            return np.ones((n, self.n_rows), dtype=bool)
-        got = marks[:, self.index]
-        if int(self.weight.max()) > np.iinfo(got.dtype).max:
-            got = got.astype(np.int64)
-        # count the unmet entries of every row with one cumulative sum along the entries
-        # (a reduceat over thousands of short rows is many times slower)
-        bad = np.zeros((n, self.nnz + 1), dtype=np.int32)
-        np.cumsum(got < self.weight.astype(got.dtype)[None, :], axis=1, out=bad[:, 1:])
-        return bad[:, self.indptr[1:]] == bad[:, self.indptr[:-1]]
+            return out
+        wide = int(self.weight.max()) > np.iinfo(marks.dtype).max
+        for rows, cols, wts in self.by_length:
+            w = wts if wide else wts.astype(marks.dtype)
+            ok = (marks[:, cols[:, 0]] if not wide
+                  else marks[:, cols[:, 0]].astype(np.int64)) >= w[:, 0]
+            for j in range(1, cols.shape[1]):
+                got = marks[:, cols[:, j]]
+                ok &= (got.astype(np.int64) if wide else got) >= w[:, j]
+            out[:, rows] = ok
+        return out
 
     def spread(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The entries of the given rows, one after another: ``(position in rows, column,
