@@ -21,8 +21,6 @@ from __future__ import annotations
 
 import os
 
-import numpy as np
-
 from petrictl.fsutil import atomic_write
 from petrictl.net import Net
 
@@ -66,12 +64,10 @@ def dump_dot(net: Net) -> str:
         lines.append(f"  {_q('t:' + t.id)} [shape=box, style={_q(style)}, "
                      f"fillcolor={_q(KIND_FILL.get(t.kind, '#d9d9d9'))}, label={_q(label)}];")
     for ti, t in enumerate(net.transitions):
-        for pi in np.flatnonzero(net.pre[ti]):
-            w = int(net.pre[ti, pi])
+        for pi, w in net.pre_arcs.row_dict(ti).items():
             attr = f" [label={_q(str(w))}]" if w > 1 else ""
             lines.append(f"  {_q('p:' + net.places[pi].id)} -> {_q('t:' + t.id)}{attr};")
-        for pi in np.flatnonzero(net.post[ti]):
-            w = int(net.post[ti, pi])
+        for pi, w in net.post_arcs.row_dict(ti).items():
             attr = f" [label={_q(str(w))}]" if w > 1 else ""
             lines.append(f"  {_q('t:' + t.id)} -> {_q('p:' + net.places[pi].id)}{attr};")
     lines.append("}")

@@ -40,6 +40,7 @@ Example
 from __future__ import annotations
 
 import copy
+import functools
 import json
 import os
 import re
@@ -50,7 +51,6 @@ from xml.sax.saxutils import escape, quoteattr
 
 import defusedxml
 import defusedxml.ElementTree as SafeET
-import numpy as np
 
 from petrictl.errors import FormatError
 from petrictl.fsutil import atomic_write, read_bytes_capped
@@ -103,6 +103,12 @@ def _local(tag: Any) -> str:
     """The local name of an element tag, without its namespace."""
     if not isinstance(tag, str):
         return ""
+    return _local_name(tag)
+
+
+@functools.lru_cache(maxsize=1024)
+def _local_name(tag: str) -> str:
+    """:func:`_local` for text tags, cached: a large net repeats a dozen tags 800,000 times."""
     return tag.rsplit("}", 1)[-1] if tag.startswith("{") else tag
 
 
@@ -643,9 +649,8 @@ def _arcs_xml(net: Net, node_xml: Mapping[str, str], ids: _Ids, ind: str) -> lis
     out = []
     k = 0
     for ti, t in enumerate(net.transitions):
-        for direction, matrix in (("in", net.pre), ("out", net.post)):
-            for pi in np.flatnonzero(matrix[ti]):
-                w = int(matrix[ti, pi])
+        for direction, arcs in (("in", net.pre_arcs), ("out", net.post_arcs)):
+            for pi, w in arcs.row_dict(ti).items():
                 k += 1
                 p = net.places[pi]
                 src, dst = ((node_xml[p.id], node_xml[t.id]) if direction == "in"
