@@ -677,7 +677,8 @@ def _successor_maxima(frontier: np.ndarray, gains: _Gains, pre: Arcs,
 def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
             timeout: float | None = None, progress: Callable[[Progress], None] | None = None,
             transitions: np.ndarray | None = None,
-            max_memory: int | None = None) -> StateSpace:
+            max_memory: int | None = None,
+            stop: Callable[[np.ndarray], bool] | None = None) -> StateSpace:
     """Build the reachability graph of ``net`` from ``m0`` (default: its initial marking).
 
     Parameters
@@ -693,6 +694,10 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
         Bytes the graph may take (markings, keys, edges and a level's temporaries); when
         the next level would pass it, the result is cut (``"max-memory 2,048MB"``). NumPy
         running out of memory cuts it the same way, never raising.
+    stop:
+        Called with the markings (rows) of every level's new states (and M0); when it
+        returns True the exploration ends there with ``cut="stop"`` (an on-the-fly search
+        that found what it looked for).
 
     Returns
     -------
@@ -727,6 +732,10 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
     st = _Grow(n_p, pk.k, pk.dtype())
     st.m[0] = vec0
     st.set_sums(0, vec0[:, None])
+    if stop is not None and stop(st.m[:1]):
+        return _finish(net, st, 1, [], [], [], [0, 1], False, "stop", 0, pk, use,
+                       _KeySet(_flat(st.keys[:, :1]).copy(), np.zeros(1, np.int64)),
+                       method, t_start, None, tr_dtype=np.int16)
     st.keys[:, :1] = pk.pack(vec0[:, None])
     n_states = 1
     visited = _KeySet(_flat(st.keys[:, :1]).copy(), np.zeros(1, dtype=np.int64))
@@ -808,6 +817,7 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
                 new = new[: max(0, max_states - n_states)]
                 complete, cut = False, f"max-states {max_states}"
             n_new = len(new)
+            found = False
             ids = np.arange(n_states, n_states + n_new, dtype=np.int64)
             dst_u[new] = ids
             idx_dt = np.int32 if n_states + n_new < 2**31 else np.int64
@@ -835,10 +845,14 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
                             delta_sums)
                 sel = np.sort(new)
                 visited.add(uniq[sel], dst_u[sel])
-                if not proven:
+                found = stop is not None and bool(stop(st.m[n_states:n_states + n_new]))
+                if not proven and not found:
                     _check_cover(net, st, ids)
                 n_states += n_new
             del skeys, flat, order, sflat
+            if complete and found:
+                complete, cut, n_expanded = False, "stop", hi
+                break
             if not complete:
                 # this level's states lost their edges to the dropped states
                 n_expanded = lo
@@ -856,6 +870,15 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
         e_src, e_dst, e_tr, n_edges = _edges_before(e_src, e_dst, e_tr, lo)
         visited = visited.below(n_states)
 
+    return _finish(net, st, n_states, e_src, e_dst, e_tr, level_starts, complete, cut,
+                   n_expanded, pk, use, visited, method, t_start, progress, tr_dtype=tr_dtype)
+
+
+def _finish(net: Net, st: _Grow, n_states: int, e_src: list, e_dst: list, e_tr: list,
+            level_starts: list[int], complete: bool, cut: str | None, n_expanded: int,
+            pk: _Packing, use: np.ndarray, visited: _KeySet, method: str, t_start: float,
+            progress: Callable[[Progress], None] | None, *, tr_dtype: Any) -> StateSpace:
+    """The :class:`StateSpace` of an exploration, from its growing arrays."""
     if complete:
         n_expanded = -1
 
@@ -870,6 +893,7 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
     markings = st.m[:n_states].copy()
     markings.setflags(write=False)
     seconds = time.perf_counter() - t_start
+    n_edges = len(src)
     if progress is not None and seconds >= 1.0:
         progress(Progress(n_states, n_edges, len(level_starts) - 1, seconds))
     return StateSpace(

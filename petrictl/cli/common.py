@@ -15,8 +15,18 @@ from petrictl.io import read_net
 from petrictl.jsonable import json_default
 from petrictl.net import Net, parse_marking
 
-__all__ = ["budget_options", "emit_json", "end_progress", "exploration_progress", "json_option",
-           "load_net", "marking_arg", "progress_enabled"]
+__all__ = [
+    "budget_options",
+    "default_max_memory",
+    "emit_json",
+    "end_progress",
+    "exploration_progress",
+    "json_option",
+    "load_net",
+    "marking_arg",
+    "max_memory_option",
+    "progress_enabled",
+]
 
 json_option = click.option("--json", "as_json", is_flag=True,
                            help="Print machine-readable JSON on stdout.")
@@ -29,6 +39,40 @@ def budget_options(func: Callable) -> Callable:
     func = click.option("--max-states", type=click.IntRange(min=1), default=None,
                         metavar="N", help="Give up after N markings (exit 3).")(func)
     return func
+
+
+def default_max_memory() -> int | None:
+    """80% of the memory the machine has available now (Linux ``MemAvailable``), in bytes;
+    None where that cannot be read."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(int(line.split()[1]) * 1024 * 0.8)
+    except (OSError, ValueError, IndexError):
+        return None
+    return None
+
+
+def _parse_memory(ctx: click.Context, param: click.Parameter, value: str | None) -> int | None:
+    """``--max-memory`` text (``2G``, ``512M``, bytes) to bytes; the default when None."""
+    if value is None:
+        return default_max_memory()
+    text = value.strip().upper().removesuffix("B")
+    scale = {"K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}.get(text[-1:], 1)
+    try:
+        n = float(text[:-1] if scale > 1 else text) * scale
+    except ValueError:
+        raise click.BadParameter(f"{value!r} is not a size like 2G or 512M") from None
+    if n <= 0:
+        raise click.BadParameter(f"{value!r} is not a positive size")
+    return int(n)
+
+
+max_memory_option = click.option(
+    "--max-memory", metavar="SIZE", default=None, callback=_parse_memory,
+    help="Give up (exit 3) before the state space takes more than SIZE (2G, 512M); "
+         "default: 80% of the machine's available memory.")
 
 
 def load_net(path: str) -> Net:

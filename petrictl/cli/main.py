@@ -33,6 +33,8 @@ COMMANDS: dict[str, str] = {
     "live": "petrictl.cli.analysiscmds:live",
     "invariants": "petrictl.cli.checkcmds:invariants",
     "check": "petrictl.cli.checkcmds:check",
+    "query": "petrictl.cli.querycmds:query",
+    "mcc": "petrictl.cli.querycmds:mcc",
     "plan": "petrictl.cli.plancmd:plan",
     "record": "petrictl.cli.simcmds:record",
     "perceive": "petrictl.cli.perceivecmd:perceive",

@@ -1,0 +1,422 @@
+"""Properties of nets as formulas: a small reachability logic, its text grammar and the
+Model Checking Contest's XML, and a vectorised evaluator over markings.
+
+A *state formula* holds or not at a marking: ``p1 + p2 >= 2``, ``is-fireable(t3)``,
+``deadlock``, a stored marking's name, and ``!``/``&``/``|`` of those. A *query* puts a
+path quantifier in front: ``EF phi`` (some reachable marking satisfies phi), ``AG phi``
+(every reachable marking does), ``AG EF phi`` (from every reachable marking one that
+satisfies phi can be reached). UpperBounds' ``place-bound`` is the most tokens a set of
+places holds together. The grammar (docs/query.md)::
+
+    query   := "EF" state | "AG" state | "AG" "EF" state
+    state   := or ; or := and ("|" and)* ; and := unary ("&" unary)*
+    unary   := "!" unary | "(" state ")" | atom
+    atom    := "true" | "false" | "deadlock" | "is-fireable(" t ("," t)* ")"
+             | sum CMP sum | NAME            (a place: holds tokens; a marking: equals it)
+    sum     := term ("+" term)* ; term := INT | INT "*" NAME | NAME
+    CMP     := "<=" | "<" | ">=" | ">" | "=" | "==" | "!="
+
+Names are place or transition ids or names. The evaluator works on a matrix of markings
+(one row each), so a formula is one vector operation per node over a whole state space.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from petrictl.errors import InputError
+from petrictl.net import Net
+
+__all__ = ["MCC_NS", "And", "Bound", "Cmp", "Const", "Deadlock", "Fireable", "IsMarking", "Not", "Or",
+           "Query", "Sum", "evaluate", "parse_mcc_xml", "parse_query", "parse_state"]
+
+
+# ----- the syntax tree ---------------------------------------------------------------------
+@dataclass(frozen=True)
+class Sum:
+    """``const + sum(coeff * tokens(place))`` over place indices."""
+
+    terms: tuple[tuple[int, int], ...]  # (coefficient, place index)
+    const: int = 0
+
+
+@dataclass(frozen=True)
+class Const:
+    value: bool
+
+
+@dataclass(frozen=True)
+class Deadlock:
+    pass
+
+
+@dataclass(frozen=True)
+class Fireable:
+    """Some of the transitions (indices) is enabled."""
+
+    transitions: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class IsMarking:
+    """The marking equals a stored one."""
+
+    name: str
+    vector: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class Cmp:
+    left: Sum
+    op: str
+    right: Sum
+
+
+@dataclass(frozen=True)
+class Not:
+    arg: Any
+
+
+@dataclass(frozen=True)
+class And:
+    args: tuple[Any, ...]
+
+
+@dataclass(frozen=True)
+class Or:
+    args: tuple[Any, ...]
+
+
+@dataclass(frozen=True)
+class Bound:
+    """UpperBounds: the most tokens the places (indices) hold together."""
+
+    places: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class Query:
+    """``quantifier`` is ``"EF"``, ``"AG"``, ``"AGEF"`` or ``"BOUND"``; ``state`` the state
+    formula (a :class:`Bound` for ``"BOUND"``); ``text`` how it was written."""
+
+    quantifier: str
+    state: Any
+    text: str = ""
+
+
+# ----- evaluation --------------------------------------------------------------------------
+_OPS = {"<=": np.less_equal, "<": np.less, ">=": np.greater_equal, ">": np.greater,
+        "=": np.equal, "==": np.equal, "!=": np.not_equal}
+
+
+def _sum(s: Sum, marks: np.ndarray) -> np.ndarray:
+    out = np.full(marks.shape[0], s.const, dtype=np.int64)
+    for c, p in s.terms:
+        out += c * marks[:, p].astype(np.int64)
+    return out
+
+
+def evaluate(net: Net, f: Any, marks: np.ndarray) -> np.ndarray:
+    """Where the state formula ``f`` holds, over markings ``marks`` (one row each): bools."""
+    n = marks.shape[0]
+    if isinstance(f, Const):
+        return np.full(n, f.value, dtype=bool)
+    if isinstance(f, Cmp):
+        return _OPS[f.op](_sum(f.left, marks), _sum(f.right, marks))
+    if isinstance(f, Not):
+        return ~evaluate(net, f.arg, marks)
+    if isinstance(f, And | Or):
+        parts = [evaluate(net, a, marks) for a in f.args]
+        red = np.logical_and if isinstance(f, And) else np.logical_or
+        return red.reduce(parts) if parts else np.full(n, isinstance(f, And))
+    if isinstance(f, Fireable):
+        pre = net.pre_arcs.select(np.array(f.transitions, dtype=np.int64))
+        return pre.all_le_rows(marks).any(axis=1) if f.transitions else np.zeros(n, bool)
+    if isinstance(f, Deadlock):
+        out = np.zeros(n, dtype=bool)
+        step = max(1, (1 << 22) // max(1, net.pre_arcs.nnz + net.n_transitions))
+        for a in range(0, n, step):
+            out[a:a + step] = ~net.pre_arcs.all_le_rows(marks[a:a + step]).any(axis=1)
+        return out
+    if isinstance(f, IsMarking):
+        return np.all(marks == np.array(f.vector, dtype=marks.dtype)[None, :], axis=1)
+    raise InputError(f"not a state formula: {f!r}")
+
+
+def uses_fireability(f: Any) -> bool:
+    """True when the formula tests enabling (deadlock, is-fireable)."""
+    if isinstance(f, Fireable | Deadlock):
+        return True
+    if isinstance(f, Not):
+        return uses_fireability(f.arg)
+    if isinstance(f, And | Or):
+        return any(uses_fireability(a) for a in f.args)
+    return False
+
+
+# ----- names -------------------------------------------------------------------------------
+def _lookup(net: Net, name: str, kind: str) -> int:
+    """The index of the place or transition called ``name`` (id first, then name)."""
+    index = net.place_index if kind == "place" else net.transition_index
+    if name in index:
+        return index[name]
+    items = net.places if kind == "place" else net.transitions
+    hits = [i for i, x in enumerate(items) if x.name == name]
+    if len(hits) == 1:
+        return hits[0]
+    if hits:
+        raise InputError(f"{kind} name {name!r} is ambiguous in net {net.name!r}")
+    raise InputError(f"no {kind} {name!r} in net {net.name!r}")
+
+
+def _is_place(net: Net, name: str) -> bool:
+    return name in net.place_index or any(p.name == name for p in net.places)
+
+
+# ----- the text grammar --------------------------------------------------------------------
+_TOKEN = re.compile(r"\s*(<=|>=|==|!=|->|[()!&|+*,<>=]|-?\d+|[A-Za-z_][\w.\-]*(?:\([^)]*\))?"
+                    r"|[^\s()!&|+*,<>=]+)")
+
+
+class _Parser:
+    """Recursive descent over the tokens of one query (see the module docstring)."""
+
+    def __init__(self, net: Net, text: str):
+        self.net, self.text = net, text
+        self.toks: list[str] = []
+        pos = 0
+        while pos < len(text):
+            m = _TOKEN.match(text, pos)
+            if not m or not m.group(1):
+                if text[pos:].strip() == "":
+                    break
+                raise self.error(f"cannot read {text[pos:].strip()[:20]!r}")
+            self.toks.append(m.group(1))
+            pos = m.end()
+        self.i = 0
+
+    def error(self, msg: str) -> InputError:
+        return InputError(f"query {self.text!r}: {msg}")
+
+    def peek(self) -> str | None:
+        return self.toks[self.i] if self.i < len(self.toks) else None
+
+    def take(self, want: str | None = None) -> str:
+        tok = self.peek()
+        if tok is None or (want is not None and tok != want):
+            raise self.error(f"expected {want or 'more'}, found {tok or 'the end'}")
+        self.i += 1
+        return tok
+
+    def done(self) -> None:
+        if self.peek() is not None:
+            raise self.error(f"unexpected {self.peek()!r}")
+
+    def state(self) -> Any:
+        args = [self.conj()]
+        while self.peek() in ("|", "or"):
+            self.take()
+            args.append(self.conj())
+        return args[0] if len(args) == 1 else Or(tuple(args))
+
+    def conj(self) -> Any:
+        args = [self.unary()]
+        while self.peek() in ("&", "and"):
+            self.take()
+            args.append(self.unary())
+        return args[0] if len(args) == 1 else And(tuple(args))
+
+    def unary(self) -> Any:
+        tok = self.peek()
+        if tok in ("!", "not"):
+            self.take()
+            return Not(self.unary())
+        if tok == "(":
+            self.take("(")
+            inner = self.state()
+            self.take(")")
+            return inner
+        return self.atom()
+
+    def atom(self) -> Any:
+        tok = self.peek()
+        if tok is None:
+            raise self.error("expected a condition, found the end")
+        if tok in ("true", "false"):
+            self.take()
+            return Const(tok == "true")
+        if tok == "deadlock":
+            self.take()
+            return Deadlock()
+        if tok.startswith("is-fireable(") or tok.startswith("fireable("):
+            self.take()
+            names = [s.strip() for s in tok[tok.index("(") + 1:-1].split(",") if s.strip()]
+            if not names:
+                raise self.error("is-fireable() names no transition")
+            return Fireable(tuple(_lookup(self.net, s, "transition") for s in names))
+        nxt = self.toks[self.i + 1] if self.i + 1 < len(self.toks) else None
+        if (re.fullmatch(r"[^\d\W][\w.\-]*", tok) and nxt not in _OPS and nxt not in ("+", "*")
+                and not _is_place(self.net, tok)):
+            if tok in self.net.markings:
+                self.take()
+                return IsMarking(tok, tuple(int(x) for x in self.net.marking(tok)))
+            raise self.error(f"{tok!r} is no place and no stored marking of net "
+                             f"{self.net.name!r}")
+        left = self.sum()
+        if self.peek() not in _OPS:
+            if left.const == 0 and len(left.terms) == 1 and left.terms[0][0] == 1:
+                return Cmp(left, ">=", Sum((), 1))  # a bare place: it holds a token
+            raise self.error(f"expected a comparison after {tok!r}")
+        op = self.take()
+        return Cmp(left, op, self.sum())
+
+    def sum(self) -> Sum:
+        terms: list[tuple[int, int]] = []
+        const = 0
+        while True:
+            tok = self.take()
+            if re.fullmatch(r"-?\d+", tok):
+                if self.peek() == "*":
+                    self.take("*")
+                    terms.append((int(tok), _lookup(self.net, self.take(), "place")))
+                else:
+                    const += int(tok)
+            else:
+                terms.append((1, _lookup(self.net, tok, "place")))
+            if self.peek() != "+":
+                return Sum(tuple(terms), const)
+            self.take("+")
+
+
+def parse_state(net: Net, text: str) -> Any:
+    """A state formula from text (InputError naming the problem)."""
+    p = _Parser(net, text)
+    f = p.state()
+    p.done()
+    return f
+
+
+def parse_query(net: Net, text: str) -> Query:
+    """A query ``EF phi`` / ``AG phi`` / ``AG EF phi`` from text (InputError otherwise)."""
+    p = _Parser(net, text)
+    head = p.peek()
+    if head not in ("EF", "AG"):
+        raise p.error("a query starts with EF or AG (e.g. 'EF deadlock', 'AG (p7 <= 1)')")
+    p.take()
+    quant = head
+    if head == "AG" and p.peek() == "EF":
+        p.take()
+        quant = "AGEF"
+    f = p.state()
+    p.done()
+    return Query(quant, f, text)
+
+
+# ----- the contest's XML ---------------------------------------------------------------------
+MCC_NS = "http://mcc.lip6.fr/"
+
+
+def _tag(e: Any) -> str:
+    return e.tag.rsplit("}", 1)[-1] if isinstance(e.tag, str) else ""
+
+
+def _names(e: Any, what: str) -> list[str]:
+    return [(c.text or "").strip() for c in e if _tag(c) == what]
+
+
+class _XmlFormula:
+    """Translate one ``<formula>`` element of a property set (see :func:`parse_mcc_xml`)."""
+
+    def __init__(self, net: Net, where: str):
+        self.net, self.where = net, where
+
+    def fail(self, msg: str) -> InputError:
+        return InputError(f"{self.where}: {msg}")
+
+    def kids(self, e: Any, n: int | None = None) -> list[Any]:
+        out = [c for c in e if isinstance(c.tag, str)]
+        if n is not None and len(out) != n:
+            raise self.fail(f"<{_tag(e)}> needs {n} operand(s), has {len(out)}")
+        return out
+
+    def query(self, formula: Any) -> Query:
+        (top,) = self.kids(formula, 1)
+        t = _tag(top)
+        if t == "place-bound":
+            return Query("BOUND", Bound(tuple(_lookup(self.net, p, "place")
+                                              for p in _names(top, "place"))))
+        pairs = {"exists-path": ("finally", "EF"), "all-paths": ("globally", "AG")}
+        if t not in pairs:
+            raise self.fail(f"unsupported formula <{t}> (reachability formulas only)")
+        (inner,) = self.kids(top, 1)
+        if _tag(inner) != pairs[t][0]:
+            raise self.fail(f"unsupported <{t}><{_tag(inner)}> (reachability formulas only)")
+        (body,) = self.kids(inner, 1)
+        return Query(pairs[t][1], self.state(body))
+
+    def state(self, e: Any) -> Any:
+        t = _tag(e)
+        if t == "negation":
+            return Not(self.state(self.kids(e, 1)[0]))
+        if t in ("conjunction", "disjunction"):
+            args = tuple(self.state(c) for c in self.kids(e))
+            return And(args) if t == "conjunction" else Or(args)
+        if t == "is-fireable":
+            return Fireable(tuple(_lookup(self.net, n, "transition")
+                                  for n in _names(e, "transition")))
+        if t in ("integer-le", "integer-ge", "integer-eq", "integer-lt", "integer-gt"):
+            a, b = self.kids(e, 2)
+            op = {"integer-le": "<=", "integer-ge": ">=", "integer-eq": "==",
+                  "integer-lt": "<", "integer-gt": ">"}[t]
+            return Cmp(self.integer(a), op, self.integer(b))
+        if t in ("true", "false"):
+            return Const(t == "true")
+        if t == "deadlock":
+            return Deadlock()
+        raise self.fail(f"unsupported state formula <{t}>")
+
+    def integer(self, e: Any) -> Sum:
+        t = _tag(e)
+        if t == "integer-constant":
+            try:
+                return Sum((), int((e.text or "").strip()))
+            except ValueError:
+                raise self.fail(f"bad integer {e.text!r}") from None
+        if t == "tokens-count":
+            return Sum(tuple((1, _lookup(self.net, p, "place")) for p in _names(e, "place")))
+        if t == "integer-sum":
+            parts = [self.integer(c) for c in self.kids(e)]
+            return Sum(tuple(x for s in parts for x in s.terms), sum(s.const for s in parts))
+        raise self.fail(f"unsupported integer expression <{t}>")
+
+
+def parse_mcc_xml(net: Net, data: bytes, source: str) -> list[tuple[str, Query]]:
+    """The properties of a contest formula file (``<property-set>``), as ``(id, query)``,
+    parsed with :mod:`defusedxml` (InputError naming the file and property otherwise)."""
+    from xml.etree.ElementTree import ParseError
+
+    import defusedxml
+    import defusedxml.ElementTree as SafeET
+
+    try:
+        root = SafeET.fromstring(data)
+    except (ParseError, defusedxml.DefusedXmlException) as exc:
+        raise InputError(f"not a readable formula file ({exc})", source=source) from None
+    if _tag(root) != "property-set":
+        raise InputError(f"the root element is <{_tag(root)}>, not <property-set>",
+                         source=source)
+    out = []
+    for k, prop in enumerate((c for c in root if _tag(c) == "property"), start=1):
+        ids = _names(prop, "id")
+        pid = ids[0] if ids else f"property-{k}"
+        forms = [c for c in prop if _tag(c) == "formula"]
+        if len(forms) != 1:
+            raise InputError(f"property {pid} has {len(forms)} <formula> elements",
+                             source=source)
+        q = _XmlFormula(net, f"{source}: property {pid}").query(forms[0])
+        out.append((pid, Query(q.quantifier, q.state, pid)))
+    return out

@@ -1,0 +1,126 @@
+"""Answering queries (:mod:`petrictl.analysis.formula`) on a net's state space.
+
+``EF phi`` and ``AG phi`` are searched on the fly: the exploration stops at the first
+marking that satisfies ``phi`` (EF: a witness) or violates it (AG: a counterexample), and
+the answer comes with the shortest firing sequence to it (the BFS tree). When no such
+marking exists the whole state space must be explored: then EF does not hold and AG does.
+``AG EF phi`` needs the whole graph (a backward search from the ``phi`` markings must
+reach every marking); a counterexample is a marking from which no ``phi`` marking can be
+reached. ``BOUND`` (UpperBounds) is the maximum over the whole graph.
+
+Example
+-------
+>>> from petrictl.net import NetBuilder
+>>> from petrictl.analysis.formula import parse_query
+>>> b = NetBuilder("once")
+>>> b.add_place("a", tokens=1); b.add_place("b")
+>>> b.add_transition("t"); b.add_arc("a", "t"); b.add_arc("t", "b")
+>>> net = b.build()
+>>> r = check(net, parse_query(net, "EF b"))
+>>> r.holds, r.witness
+(True, ['t'])
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from petrictl.analysis.formula import Bound, Query, evaluate
+from petrictl.analysis.statespace import StateSpace, Unbounded, explore
+from petrictl.errors import BudgetExceeded
+from petrictl.net import Net
+
+__all__ = ["Answer", "check", "check_on"]
+
+
+@dataclass(frozen=True)
+class Answer:
+    """The answer to one query: ``holds`` (for BOUND, ``value`` is the bound), the
+    ``witness`` firing sequence (EF holds: reaches phi; AG / AG EF fails: reaches the
+    counterexample marking ``marking``), and how much was explored."""
+
+    query: Query
+    holds: bool
+    witness: list[str] | None
+    marking: dict[str, int] | None
+    states: int
+    complete: bool
+    value: int | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"query": self.query.text, "holds": self.holds, "value": self.value,
+                "witness": self.witness, "marking": self.marking, "states": self.states,
+                "explored_all": self.complete}
+
+
+def _answer(ss: StateSpace, q: Query, holds: bool, at: int | None,
+            value: int | None = None) -> Answer:
+    net = ss.net
+    return Answer(q, holds, None if at is None else ss.path_to(at),
+                  None if at is None else net.marking_dict(ss.marking(at)), ss.n_states(),
+                  ss.complete, value)
+
+
+def check_on(ss: StateSpace, q: Query) -> Answer:
+    """Answer ``q`` on an explored state space (BudgetExceeded when the part explored
+    cannot settle it)."""
+    net = ss.net
+    if q.quantifier == "BOUND":
+        assert isinstance(q.state, Bound)
+        _need_all(ss)
+        cols = list(q.state.places)
+        total = ss.markings[:, cols].sum(axis=1, dtype=np.int64) if cols else np.zeros(1)
+        return _answer(ss, q, True, None, int(total.max()) if len(total) else 0)
+    sat = evaluate(net, q.state, ss.markings)
+    if q.quantifier == "EF":
+        hits = np.flatnonzero(sat)
+        if len(hits):
+            return _answer(ss, q, True, int(hits[0]))
+        _need_all(ss)
+        return _answer(ss, q, False, None)
+    if q.quantifier == "AG":
+        bad = np.flatnonzero(~sat)
+        if len(bad):
+            return _answer(ss, q, False, int(bad[0]))
+        _need_all(ss)
+        return _answer(ss, q, True, None)
+    if q.quantifier == "AGEF":
+        _need_all(ss)
+        stuck = np.flatnonzero(~ss.can_reach(sat))
+        if len(stuck):
+            return _answer(ss, q, False, int(stuck[0]))
+        return _answer(ss, q, True, None)
+    raise ValueError(f"unknown quantifier {q.quantifier}")
+
+
+def _need_all(ss: StateSpace) -> None:
+    if not ss.complete:
+        raise BudgetExceeded(f"no answer: the state space was cut short ({ss.cut}) after "
+                             f"{ss.n_states():,} markings", explored=ss.n_states())
+
+
+def check(net: Net, q: Query, m0: Any = None, *, max_states: int | None = None,
+          timeout: float | None = None, max_memory: int | None = None) -> Answer:
+    """Answer ``q`` from ``m0`` (default: the initial marking), exploring only as far as
+    needed (EF/AG stop at the first witness or counterexample).
+
+    Raises BudgetExceeded (exit 3) when a budget cut the search before an answer, and
+    :class:`~petrictl.analysis.statespace.Unbounded` when the net is unbounded and the
+    search found no answer before noticing it.
+    """
+    stop = None
+    if q.quantifier == "EF":
+        def stop(marks: np.ndarray) -> bool:
+            return bool(evaluate(net, q.state, marks).any())
+    elif q.quantifier == "AG":
+        def stop(marks: np.ndarray) -> bool:
+            return not bool(evaluate(net, q.state, marks).all())
+    ss = explore(net, m0, max_states=max_states, timeout=timeout, max_memory=max_memory,
+                 stop=stop)
+    return check_on(ss, q)
+
+
+__all__ += ["Unbounded"]

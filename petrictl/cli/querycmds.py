@@ -1,0 +1,129 @@
+"""Commands ``query`` (a property in the query language) and ``mcc`` (the Model Checking
+Contest's examinations, printing the contest's answer lines).
+
+Exit codes: 0 the property holds (``mcc``: every answer given), 1 it does not hold,
+2 bad input, 3 a budget cut the answer short (``mcc``: some answer is CANNOT_COMPUTE).
+"""
+
+from __future__ import annotations
+
+import click
+
+from petrictl.cli.common import (
+    budget_options,
+    emit_json,
+    json_option,
+    load_net,
+    marking_arg,
+    max_memory_option,
+)
+from petrictl.errors import EXIT_VIOLATED, BudgetExceeded, InputError
+
+__all__ = ["mcc", "query"]
+
+
+@click.command()
+@click.argument("net_path", metavar="NET")
+@click.argument("formula", metavar="QUERY")
+@click.option("--from", "from_", metavar="M", default=None,
+              help="Start marking (p1,p2=2 or a stored name; default: initial).")
+@budget_options
+@max_memory_option
+@json_option
+def query(net_path: str, formula: str, from_: str | None, max_states: int | None,
+          timeout: float | None, max_memory: int | None, as_json: bool) -> None:
+    """Answer QUERY on NET: EF phi (some reachable marking satisfies phi), AG phi (every
+    one does) or AG EF phi (phi stays reachable from everywhere).
+
+    phi is built from places and transitions (ids or names): cardinalities like
+    'p1 + p2 >= 2' or '2*p3 < p4', a bare place (it holds a token), is-fireable(t3),
+    deadlock, a stored marking's name (the marking equals it), true/false, and
+    ! & | with parentheses (docs/query.md). The answer comes with a witness (EF holds)
+    or a counterexample (AG fails): the shortest firing sequence to it. EF and AG stop
+    at the first such marking. Exit 0 holds, 1 does not hold, 3 budget hit.
+
+    \b
+    Examples:
+      petrictl query nets/blocks3/net.yaml 'AG EF goal'
+      petrictl query nets/blocks3/net.yaml 'EF (p1 & p7)'
+      petrictl query model.pnml 'AG (p7 <= 1)' --timeout 60
+      petrictl query model.pnml 'EF deadlock' --json
+    """
+    from petrictl.analysis.formula import parse_query
+    from petrictl.analysis.query import check
+    from petrictl.analysis.statespace import Unbounded, prefer_small_pages
+
+    prefer_small_pages()
+    net = load_net(net_path)
+    q = parse_query(net, formula)
+    m0 = marking_arg(net, from_)
+    try:
+        a = check(net, q, m0, max_states=max_states, timeout=timeout, max_memory=max_memory)
+    except Unbounded as u:
+        raise BudgetExceeded(f"no answer: the net is unbounded ({', '.join(u.places)} grow) "
+                             f"and the search found no witness first") from None
+    if as_json:
+        emit_json(a.to_dict())
+    else:
+        verdict = "holds" if a.holds else "does not hold"
+        click.echo(f"{formula}: {verdict} ({a.states:,} markings explored)")
+        if a.witness is not None:
+            what = "witness" if a.holds else "counterexample"
+            click.echo(f"  {what}: {' '.join(a.witness) or '(no firing)'}")
+            click.echo(f"  reaches: {_marking(a.marking)}")
+    if not a.holds:
+        click.get_current_context().exit(EXIT_VIOLATED)
+
+
+def _marking(m: dict[str, int] | None) -> str:
+    if not m:
+        return "{}"
+    return ",".join(p if n == 1 else f"{p}={n}" for p, n in m.items())
+
+
+@click.command()
+@click.argument("instance", metavar="NET")
+@click.option("--examination", "exam", required=True, metavar="NAME",
+              help="StateSpace, ReachabilityDeadlock, Liveness, QuasiLiveness, OneSafe, "
+                   "StableMarking, UpperBounds, ReachabilityCardinality or "
+                   "ReachabilityFireability.")
+@click.option("--formulas", metavar="FILE.xml", default=None, type=click.Path(dir_okay=False),
+              help="The contest's formula file (default: NAME.xml beside the model).")
+@click.option("--timeout", type=click.FloatRange(min=0), default=None, metavar="S",
+              help="Give up after S seconds: unanswered lines say CANNOT_COMPUTE (exit 3).")
+@max_memory_option
+def mcc(instance: str, exam: str, formulas: str | None, timeout: float | None,
+        max_memory: int | None) -> None:
+    """Answer a Model Checking Contest examination on NET and print the contest's answer
+    lines (STATE_SPACE STATES n ..., FORMULA id TRUE|FALSE ..., FORMULA id n ...).
+
+    NET is a model.pnml, the instance directory holding it and its formula files, or
+    the contest's .tgz of that directory. What the budget leaves open is printed as
+    CANNOT_COMPUTE and the exit code is 3; otherwise 0.
+
+    \b
+    Examples:
+      petrictl mcc Philosophers-PT-000005/ --examination ReachabilityDeadlock
+      petrictl mcc Philosophers-PT-000005.tgz --examination UpperBounds --timeout 60
+      petrictl mcc model.pnml --examination ReachabilityCardinality --formulas RC.xml
+    """
+    from pathlib import Path
+
+    from petrictl.analysis.mcc import EXAMINATIONS, examine, open_instance
+    from petrictl.analysis.statespace import prefer_small_pages
+
+    if exam not in EXAMINATIONS:
+        raise InputError(f"unknown examination {exam!r} (one of {', '.join(EXAMINATIONS)})")
+    prefer_small_pages()
+    inst = open_instance(instance)
+    data = None
+    if formulas is not None:
+        if not Path(formulas).is_file():
+            raise InputError("no such file", source=formulas)
+        data = Path(formulas).read_bytes()
+    result = examine(inst, exam, formulas=data, timeout=timeout, max_memory=max_memory)
+    for line in result.lines:
+        click.echo(line)
+    if result.budget_hit:
+        raise BudgetExceeded(f"{exam} on {inst.name}: some answers are CANNOT_COMPUTE "
+                             f"(stopped by a budget)")
