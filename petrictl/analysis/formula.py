@@ -31,8 +31,8 @@ import numpy as np
 from petrictl.errors import InputError
 from petrictl.net import Net
 
-__all__ = ["MCC_NS", "And", "Bound", "Cmp", "Const", "Deadlock", "Fireable", "IsMarking", "Not", "Or",
-           "Query", "Sum", "evaluate", "parse_mcc_xml", "parse_query", "parse_state"]
+__all__ = ["MCC_NS", "And", "Bound", "Cmp", "Const", "Deadlock", "Fireable", "IsMarking",
+           "Not", "Or", "Query", "Sum", "evaluate", "parse_mcc_xml", "parse_query", "parse_state"]
 
 
 # ----- the syntax tree ---------------------------------------------------------------------

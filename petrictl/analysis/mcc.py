@@ -101,7 +101,9 @@ class Examination:
 
 
 class _Budget:
-    def __init__(self, timeout: float | None, max_memory: int | None):
+    def __init__(self, timeout: float | None, max_memory: int | None,
+                 given: StateSpace | Unbounded | None = None):
+        self.given = given
         self.t0 = time.perf_counter()
         self.timeout, self.max_memory = timeout, max_memory
 
@@ -112,6 +114,8 @@ class _Budget:
 
 
 def _explore(net: Net, b: _Budget) -> StateSpace | Unbounded:
+    if b.given is not None:
+        return b.given
     try:
         return explore(net, timeout=b.left(), max_memory=b.max_memory)
     except Unbounded as u:
@@ -119,11 +123,14 @@ def _explore(net: Net, b: _Budget) -> StateSpace | Unbounded:
 
 
 def examine(inst: Instance, exam: str, *, formulas: bytes | None = None,
-            timeout: float | None = None, max_memory: int | None = None) -> Examination:
-    """Answer examination ``exam`` on ``inst`` within the budgets."""
+            timeout: float | None = None, max_memory: int | None = None,
+            explored: StateSpace | Unbounded | None = None) -> Examination:
+    """Answer examination ``exam`` on ``inst`` within the budgets. ``explored``, the result
+    of an earlier :func:`explore` of the net (or its Unbounded), is used instead of
+    exploring again (several examinations of one instance share one exploration)."""
     if exam not in EXAMINATIONS:
         raise InputError(f"unknown examination {exam!r} (one of {', '.join(EXAMINATIONS)})")
-    b = _Budget(timeout, max_memory)
+    b = _Budget(timeout, max_memory, explored)
     if exam in FORMULA_EXAMS:
         data = formulas if formulas is not None else inst.files.get(f"{exam}.xml")
         if data is None:
@@ -163,7 +170,7 @@ def _formulas(net: Net, queries: list[tuple[str, Query]], b: _Budget) -> list[st
 
 def _global(net: Net, exam: str, b: _Budget) -> list[str]:
     """The examinations about the whole net."""
-    if exam == "ReachabilityDeadlock":
+    if exam == "ReachabilityDeadlock" and b.given is None:
         try:
             a = check(net, Query("EF", Deadlock(), exam), timeout=b.left(),
                       max_memory=b.max_memory)
@@ -177,6 +184,11 @@ def _global(net: Net, exam: str, b: _Budget) -> list[str]:
             return ["STATE_SPACE CANNOT_COMPUTE"]
         return [_line(exam, value)]
     ss = got
+    if exam == "ReachabilityDeadlock":
+        try:
+            return [_line(exam, check_on(ss, Query("EF", Deadlock(), exam)).holds)]
+        except BudgetExceeded:
+            return [_line(exam, None)]
     if exam == "StateSpace":
         if not ss.complete:
             return ["STATE_SPACE CANNOT_COMPUTE"]
