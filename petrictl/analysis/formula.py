@@ -16,7 +16,8 @@ places holds together. The grammar (docs/query.md)::
     sum     := term ("+" term)* ; term := INT | INT "*" NAME | NAME
     CMP     := "<=" | "<" | ">=" | ">" | "=" | "==" | "!="
 
-Names are place or transition ids or names. The evaluator works on a matrix of markings
+Names are place or transition ids or names; quote one that is not a plain word
+(``"a b" >= 1``, ``is-fireable("t-1")``). The evaluator works on a matrix of markings
 (one row each), so a formula is one vector operation per node over a whole state space.
 """
 
@@ -178,8 +179,19 @@ def _is_place(net: Net, name: str) -> bool:
 
 
 # ----- the text grammar --------------------------------------------------------------------
-_TOKEN = re.compile(r"\s*(<=|>=|==|!=|->|[()!&|+*,<>=]|-?\d+|[A-Za-z_][\w.\-]*(?:\([^)]*\))?"
-                    r"|[^\s()!&|+*,<>=]+)")
+_TOKEN = re.compile(r"\s*(\"[^\"]*\"|'[^']*'|<=|>=|==|!=|->|[()!&|+*,<>=]|-?\d+"
+                    r"|[A-Za-z_][\w.\-]*(?:\([^)]*\))?|[^\s()!&|+*,<>=\"']+)")
+
+
+def _name(tok: str) -> str:
+    """A name token without its quotes (``"a b"`` or ``'a b'`` quote any name)."""
+    if len(tok) >= 2 and tok[0] == tok[-1] and tok[0] in "\"'":
+        return tok[1:-1]
+    return tok
+
+
+def _quoted(tok: str) -> bool:
+    return len(tok) >= 2 and tok[0] == tok[-1] and tok[0] in "\"'"
 
 
 class _Parser:
@@ -254,16 +266,17 @@ class _Parser:
             return Deadlock()
         if tok.startswith("is-fireable(") or tok.startswith("fireable("):
             self.take()
-            names = [s.strip() for s in tok[tok.index("(") + 1:-1].split(",") if s.strip()]
+            names = [_name(s.strip()) for s in tok[tok.index("(") + 1:-1].split(",")
+                     if s.strip()]
             if not names:
                 raise self.error("is-fireable() names no transition")
             return Fireable(tuple(_lookup(self.net, s, "transition") for s in names))
         nxt = self.toks[self.i + 1] if self.i + 1 < len(self.toks) else None
-        if (re.fullmatch(r"[^\d\W][\w.\-]*", tok) and nxt not in _OPS and nxt not in ("+", "*")
-                and not _is_place(self.net, tok)):
-            if tok in self.net.markings:
+        if ((_quoted(tok) or re.fullmatch(r"[^\d\W][\w.\-]*", tok)) and nxt not in _OPS
+                and nxt not in ("+", "*") and not _is_place(self.net, _name(tok))):
+            if _name(tok) in self.net.markings:
                 self.take()
-                return IsMarking(tok, tuple(int(x) for x in self.net.marking(tok)))
+                return IsMarking(_name(tok), tuple(int(x) for x in self.net.marking(_name(tok))))
             raise self.error(f"{tok!r} is no place and no stored marking of net "
                              f"{self.net.name!r}")
         left = self.sum()
@@ -282,11 +295,11 @@ class _Parser:
             if re.fullmatch(r"-?\d+", tok):
                 if self.peek() == "*":
                     self.take("*")
-                    terms.append((int(tok), _lookup(self.net, self.take(), "place")))
+                    terms.append((int(tok), _lookup(self.net, _name(self.take()), "place")))
                 else:
                     const += int(tok)
             else:
-                terms.append((1, _lookup(self.net, tok, "place")))
+                terms.append((1, _lookup(self.net, _name(tok), "place")))
             if self.peek() != "+":
                 return Sum(tuple(terms), const)
             self.take("+")

@@ -1,0 +1,118 @@
+"""The query language: parsing, on-the-fly answers with witnesses, and agreement with a
+plain explorer on random nets (properties), blocks3's known answers, the CLI contract."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from petrictl.analysis.formula import evaluate, parse_query, parse_state
+from petrictl.analysis.query import check
+from petrictl.analysis.statespace import Unbounded
+from petrictl.cli.main import cli
+from petrictl.errors import InputError
+from petrictl.io import read_net
+from petrictl.net import Net
+from tests.nets_strategies import nets
+from tests.statespace_plain import PlainUnbounded, plain_explore
+
+BLOCKS3 = "nets/blocks3/net.yaml"
+
+
+def _plain_sat(net: Net, text: str, marks: np.ndarray) -> np.ndarray:
+    """Reference: evaluate an atom-level formula the slow way, marking by marking."""
+    out = []
+    for m in marks:
+        enabled = [t for t in range(net.n_transitions) if np.all(net.pre[t] <= m)]
+        env = {"m": m, "enabled": enabled}
+        out.append(eval(text, {}, env))  # noqa: S307 - test reference on our own strings
+    return np.array(out, dtype=bool)
+
+
+@settings(max_examples=60, deadline=None)
+@given(net=nets(annotations=False, max_places=4, max_transitions=4),
+       data=st.data())
+def test_ef_ag_agree_with_plain_explorer(net: Net, data: st.DataObject) -> None:
+    """EF/AG answers (and their witnesses) agree with a plain BFS on random small nets."""
+    p = data.draw(st.integers(0, net.n_places - 1))
+    q = data.draw(st.integers(0, net.n_places - 1))
+    k = data.draw(st.integers(0, 3))
+    t = data.draw(st.integers(0, net.n_transitions - 1))
+    pid, qid = f'"{net.place_ids[p]}"', f'"{net.place_ids[q]}"'
+    tid = f'"{net.transition_ids[t]}"' 
+    cases = [
+        (f"{pid} + {qid} >= {k}", f"int(m[{p}]) + int(m[{q}]) >= {k}"),
+        (f"!({pid} <= {k}) | is-fireable({tid})", f"not (m[{p}] <= {k}) or {t} in enabled"),
+        ("deadlock", "not enabled"),
+        (f"{pid} & !{qid}", f"m[{p}] >= 1 and not m[{q}] >= 1"),
+    ]
+    try:
+        ref = plain_explore(net, max_states=400)
+    except PlainUnbounded:
+        return
+    if not ref.complete:
+        return
+    marks = np.asarray(ref.markings, dtype=np.int64).reshape(-1, net.n_places)
+    for text, py in cases:
+        sat = _plain_sat(net, py, marks)
+        assert np.array_equal(evaluate(net, parse_state(net, text), marks), sat)
+        for quant, want in (("EF", bool(sat.any())), ("AG", bool(sat.all()))):
+            try:
+                a = check(net, parse_query(net, f"{quant} ({text})"))
+            except Unbounded:
+                pytest.fail("plain explorer found the net bounded")
+            assert a.holds == want
+            if a.witness is not None:  # it reaches a marking with the claimed property
+                end = net.fire_sequence(net.initial, a.witness)[-1]
+                got = evaluate(net, parse_state(net, text), end[None, :])[0]
+                assert got == (quant == "EF")
+                assert net.marking_dict(end) == a.marking
+
+
+def test_blocks3_known_answers() -> None:
+    net = read_net(BLOCKS3)
+    assert check(net, parse_query(net, "AG EF goal")).holds
+    assert not check(net, parse_query(net, "EF (p1 & p7)")).holds
+    dl = check(net, parse_query(net, "EF deadlock"))
+    assert dl.holds and dl.witness == ["t1", "t2", "t3"]
+    ag = check(net, parse_query(net, "AG !deadlock"))
+    assert not ag.holds and ag.witness == ["t1", "t2", "t3"]
+
+
+def test_ef_stops_at_first_witness() -> None:
+    """A witness of an unbounded counter is found before the unboundedness check stops
+    the search (which would end it with Unbounded), and a later one is not."""
+    from petrictl.net import NetBuilder
+
+    b = NetBuilder("grow")
+    b.add_place("a", tokens=1)
+    b.add_transition("t")
+    b.add_arc("a", "t")
+    b.add_arc("t", "a", 2)
+    net = b.build()
+    a = check(net, parse_query(net, "EF a >= 2"))
+    assert a.holds and a.witness == ["t"]
+    with pytest.raises(Unbounded):
+        check(net, parse_query(net, "EF a >= 3"))
+
+
+@pytest.mark.parametrize("text", ["EF", "EF (p1 &", "XX p1", "EF nosuch >= 1",
+                                  "EF is-fireable(nosuch)", "AG p1 <= "])
+def test_bad_queries_are_input_errors(text: str) -> None:
+    net = read_net(BLOCKS3)
+    with pytest.raises(InputError):
+        parse_query(net, text)
+
+
+def test_cli_exit_codes() -> None:
+    r = CliRunner()
+    assert r.invoke(cli, ["query", BLOCKS3, "AG EF goal"]).exit_code == 0
+    res = r.invoke(cli, ["query", BLOCKS3, "EF (p1 & p7)"])
+    assert res.exit_code == 1 and "does not hold" in res.output
+    res = r.invoke(cli, ["query", BLOCKS3, "EF (p1 &"])
+    assert res.exit_code == 2 and "petrictl: error: query" in res.output
+    res = r.invoke(cli, ["query", BLOCKS3, "EF deadlock", "--max-memory", "1K"])
+    assert res.exit_code in (0, 3)
