@@ -28,7 +28,7 @@ def _plain_sat(net: Net, text: str, marks: np.ndarray) -> np.ndarray:
     for m in marks:
         enabled = [t for t in range(net.n_transitions) if np.all(net.pre[t] <= m)]
         env = {"m": m, "enabled": enabled}
-        out.append(eval(text, {}, env))  # noqa: S307 - test reference on our own strings
+        out.append(eval(text, {}, env))
     return np.array(out, dtype=bool)
 
 
@@ -42,7 +42,7 @@ def test_ef_ag_agree_with_plain_explorer(net: Net, data: st.DataObject) -> None:
     k = data.draw(st.integers(0, 3))
     t = data.draw(st.integers(0, net.n_transitions - 1))
     pid, qid = f'"{net.place_ids[p]}"', f'"{net.place_ids[q]}"'
-    tid = f'"{net.transition_ids[t]}"' 
+    tid = f'"{net.transition_ids[t]}"'
     cases = [
         (f"{pid} + {qid} >= {k}", f"int(m[{p}]) + int(m[{q}]) >= {k}"),
         (f"!({pid} <= {k}) | is-fireable({tid})", f"not (m[{p}] <= {k}) or {t} in enabled"),
