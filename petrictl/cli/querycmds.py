@@ -92,8 +92,9 @@ def _marking(m: dict[str, int] | None) -> str:
 @click.option("--timeout", type=click.FloatRange(min=0), default=None, metavar="S",
               help="Give up after S seconds: unanswered lines say CANNOT_COMPUTE (exit 3).")
 @max_memory_option
+@json_option
 def mcc(instance: str, exam: str, formulas: str | None, timeout: float | None,
-        max_memory: int | None) -> None:
+        max_memory: int | None, as_json: bool) -> None:
     """Answer a Model Checking Contest examination on NET and print the contest's answer
     lines (STATE_SPACE STATES n ..., FORMULA id TRUE|FALSE ..., FORMULA id n ...).
 
@@ -122,8 +123,12 @@ def mcc(instance: str, exam: str, formulas: str | None, timeout: float | None,
             raise InputError("no such file", source=formulas)
         data = Path(formulas).read_bytes()
     result = examine(inst, exam, formulas=data, timeout=timeout, max_memory=max_memory)
-    for line in result.lines:
-        click.echo(line)
+    if as_json:
+        emit_json({"instance": inst.name, "examination": exam, "lines": result.lines,
+                   "complete": not result.budget_hit, "seconds": round(result.seconds, 3)})
+    else:
+        for line in result.lines:
+            click.echo(line)
     if result.budget_hit:
         raise BudgetExceeded(f"{exam} on {inst.name}: some answers are CANNOT_COMPUTE "
                              f"(stopped by a budget)")
