@@ -157,6 +157,9 @@ def _formulas(net: Net, queries: list[tuple[str, Query]], b: _Budget) -> list[st
     got = _explore(net, b)
     out = []
     for fid, q in queries:
+        if b.left() == 0.0:
+            out.append(_line(fid, None))
+            continue
         try:
             if isinstance(got, StateSpace):
                 a = check_on(got, q)

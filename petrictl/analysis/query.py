@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from petrictl.analysis.formula import Bound, Query, evaluate
+from petrictl.analysis.formula import Bound, Deadlock, Not, Query, evaluate
 from petrictl.analysis.statespace import StateSpace, Unbounded, explore
 from petrictl.errors import BudgetExceeded
 from petrictl.net import Net
@@ -103,14 +103,19 @@ def _need_all(ss: StateSpace) -> None:
 
 
 def check(net: Net, q: Query, m0: Any = None, *, max_states: int | None = None,
-          timeout: float | None = None, max_memory: int | None = None) -> Answer:
+          timeout: float | None = None, max_memory: int | None = None,
+          reduce: bool = False) -> Answer:
     """Answer ``q`` from ``m0`` (default: the initial marking), exploring only as far as
-    needed (EF/AG stop at the first witness or counterexample).
+    needed (EF/AG stop at the first witness or counterexample). With ``reduce``, the
+    deadlock questions ``EF deadlock`` and ``AG !deadlock`` use the stubborn-set search
+    (:mod:`petrictl.analysis.stubborn`), which visits far fewer markings on concurrent nets.
 
     Raises BudgetExceeded (exit 3) when a budget cut the search before an answer, and
     :class:`~petrictl.analysis.statespace.Unbounded` when the net is unbounded and the
     search found no answer before noticing it.
     """
+    if reduce and _is_deadlock_query(q):
+        return _reduced(net, q, m0, max_states, timeout)
     stop = None
     if q.quantifier == "EF":
         def stop(marks: np.ndarray) -> bool:
@@ -121,6 +126,30 @@ def check(net: Net, q: Query, m0: Any = None, *, max_states: int | None = None,
     ss = explore(net, m0, max_states=max_states, timeout=timeout, max_memory=max_memory,
                  stop=stop)
     return check_on(ss, q)
+
+
+def _is_deadlock_query(q: Query) -> bool:
+    return ((q.quantifier == "EF" and isinstance(q.state, Deadlock))
+            or (q.quantifier == "AG" and isinstance(q.state, Not)
+                and isinstance(q.state.arg, Deadlock)))
+
+
+def _reduced(net: Net, q: Query, m0: Any, max_states: int | None,
+             timeout: float | None) -> Answer:
+    from petrictl.analysis.stubborn import find_deadlock
+
+    start = None if m0 is None else np.asarray(m0, dtype=np.int64)
+    r = find_deadlock(net, start, max_states=max_states, timeout=timeout)
+    if r.deadlock is None and not r.complete:
+        raise BudgetExceeded(f"no answer: the reduced search was cut short after "
+                             f"{r.states:,} markings", explored=r.states)
+    found = r.deadlock is not None
+    end = None
+    if found:
+        end = net.marking_dict(net.fire_sequence(
+            net.initial if start is None else start, r.deadlock)[-1])
+    holds = found if q.quantifier == "EF" else not found
+    return Answer(q, holds, r.deadlock, end, r.states, r.complete)
 
 
 __all__ += ["Unbounded"]

@@ -758,9 +758,13 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
     def memory_used() -> int:
         return st.nbytes() + 9 * n_edges + visited.nbytes()
 
+    per_state = 0.0  # seconds a frontier state cost in the last level (to foresee overruns)
     try:
         while lo < hi:
-            if out_of_time():
+            level_t0 = time.perf_counter()
+            if out_of_time() or (timeout is not None and level_t0 - t_start
+                                 + per_state * (hi - lo) > timeout + LEVEL_SLACK):
+                # out of time, or this level would end well past the limit: stop now
                 complete, cut, n_expanded = False, f"timeout {timeout:g}s", lo
                 break
             if max_memory is not None and memory_used() > max_memory:
@@ -858,6 +862,7 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
                 n_expanded = lo
                 break
             level_starts.append(hi)
+            per_state = (time.perf_counter() - level_t0) / max(1, hi - lo)
             lo, hi = hi, n_states
             if progress is not None:
                 now = time.perf_counter()
@@ -904,6 +909,8 @@ def _finish(net: Net, st: _Grow, n_states: int, e_src: list, e_dst: list, e_tr: 
         transitions=use, _packing=pk, _keys=vkeys, _ids=vids)
 
 
+#: Seconds past ``timeout`` a level may be foreseen to end before it is not started.
+LEVEL_SLACK = 1.0
 #: Seeds of the random place halves whose token sums pre-filter the covering check.
 _SUM_SEEDS = (1, 2, 3)
 #: Seconds the state-equation LP may take inside :func:`explore` (it only speeds things up).

@@ -27,10 +27,13 @@ __all__ = ["mcc", "query"]
 @click.argument("formula", metavar="QUERY")
 @click.option("--from", "from_", metavar="M", default=None,
               help="Start marking (p1,p2=2 or a stored name; default: initial).")
+@click.option("--por", is_flag=True,
+              help="Partial-order reduction (stubborn sets) for 'EF deadlock' and "
+                   "'AG !deadlock': far fewer markings on nets of independent parts.")
 @budget_options
 @max_memory_option
 @json_option
-def query(net_path: str, formula: str, from_: str | None, max_states: int | None,
+def query(net_path: str, formula: str, from_: str | None, por: bool, max_states: int | None,
           timeout: float | None, max_memory: int | None, as_json: bool) -> None:
     """Answer QUERY on NET: EF phi (some reachable marking satisfies phi), AG phi (every
     one does) or AG EF phi (phi stays reachable from everywhere).
@@ -48,6 +51,7 @@ def query(net_path: str, formula: str, from_: str | None, max_states: int | None
       petrictl query nets/blocks3/net.yaml 'EF (p1 & p7)'
       petrictl query model.pnml 'AG (p7 <= 1)' --timeout 60
       petrictl query model.pnml 'EF deadlock' --json
+      petrictl query model.pnml 'AG !deadlock' --por
     """
     from petrictl.analysis.formula import parse_query
     from petrictl.analysis.query import check
@@ -58,7 +62,8 @@ def query(net_path: str, formula: str, from_: str | None, max_states: int | None
     q = parse_query(net, formula)
     m0 = marking_arg(net, from_)
     try:
-        a = check(net, q, m0, max_states=max_states, timeout=timeout, max_memory=max_memory)
+        a = check(net, q, m0, max_states=max_states, timeout=timeout, max_memory=max_memory,
+                  reduce=por)
     except Unbounded as u:
         raise BudgetExceeded(f"no answer: the net is unbounded ({', '.join(u.places)} grow) "
                              f"and the search found no witness first") from None

@@ -1,0 +1,116 @@
+"""Partial-order reduction: a deadlock search that fires only a stubborn set per marking.
+
+On a net of independent parts (a robot task with objects that do not interact) the plain
+state space is the product of the parts' spaces, while interleavings of independent
+firings all lead to the same deadlocks. A *stubborn set* (Valmari 1991) of a marking is
+a set ``S`` of transitions, holding at least one enabled one when any is, such that
+
+* for an enabled ``t`` in ``S``, every transition that takes tokens from a place of
+  ``•t`` is in ``S`` (nothing outside ``S`` can disable ``t``);
+* for a disabled ``t`` in ``S``, for one place ``p`` of ``•t`` short of tokens, every
+  transition that puts tokens on ``p`` is in ``S`` (nothing outside can enable ``t``).
+
+Firing only the enabled transitions of ``S`` keeps every reachable deadlock reachable
+(and finds no false one), so :func:`find_deadlock` answers ``EF deadlock`` exactly with
+far fewer markings. It is a plain breadth-first search in Python, meant for the small
+concurrent nets of robot tasks; the level-wise NumPy engine remains the general tool.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from petrictl.net import Net
+
+__all__ = ["DeadlockSearch", "find_deadlock"]
+
+
+@dataclass(frozen=True)
+class DeadlockSearch:
+    """``deadlock``: a firing sequence to a deadlock, or None when there is none (when
+    ``complete``); ``states``: markings visited."""
+
+    deadlock: list[str] | None
+    states: int
+    complete: bool
+
+
+class _Net:
+    """Presets, consumers and producers of a net as Python lists (for the search)."""
+
+    def __init__(self, net: Net):
+        n_t, n_p = net.n_transitions, net.n_places
+        self.pre = [list(zip(*(a.tolist() for a in net.pre_arcs.row(t)), strict=True))
+                    for t in range(n_t)]
+        self.delta = [list(zip(*(a.tolist() for a in net.inc_arcs.row(t)), strict=True))
+                      for t in range(n_t)]
+        self.takes: list[list[int]] = [[] for _ in range(n_p)]
+        self.gives: list[list[int]] = [[] for _ in range(n_p)]
+        for t in range(n_t):
+            for p, _ in self.pre[t]:
+                self.takes[p].append(t)
+            for p, c in self.delta[t]:
+                if c > 0:
+                    self.gives[p].append(t)
+
+    def enabled(self, m: tuple[int, ...], t: int) -> bool:
+        return all(m[p] >= w for p, w in self.pre[t])
+
+    def stubborn(self, m: tuple[int, ...], first: int) -> list[int]:
+        """The enabled transitions of a stubborn set grown from the enabled ``first``."""
+        todo, seen, out = [first], {first}, []
+        while todo:
+            t = todo.pop()
+            if self.enabled(m, t):
+                out.append(t)
+                more = [u for p, _ in self.pre[t] for u in self.takes[p]]
+            else:
+                p = next(p for p, w in self.pre[t] if m[p] < w)
+                more = self.gives[p]
+            for u in more:
+                if u not in seen:
+                    seen.add(u)
+                    todo.append(u)
+        return sorted(out)
+
+
+def find_deadlock(net: Net, m0: np.ndarray | None = None, *, reduce: bool = True,
+                  max_states: int | None = None, timeout: float | None = None
+                  ) -> DeadlockSearch:
+    """Search for a reachable deadlock, firing stubborn sets (``reduce``) or everything."""
+    t0 = time.perf_counter()
+    g = _Net(net)
+    start = tuple(int(x) for x in (net.initial if m0 is None else m0))
+    parent: dict[tuple[int, ...], tuple[tuple[int, ...] | None, int]] = {start: (None, -1)}
+    queue = deque([start])
+    all_t = range(net.n_transitions)
+    while queue:
+        if (timeout is not None and time.perf_counter() - t0 > timeout) or (
+                max_states is not None and len(parent) > max_states):
+            return DeadlockSearch(None, len(parent), False)
+        m = queue.popleft()
+        enabled = [t for t in all_t if g.enabled(m, t)]
+        if not enabled:
+            return DeadlockSearch(_path(net, parent, m), len(parent), True)
+        for t in (g.stubborn(m, enabled[0]) if reduce else enabled):
+            n = list(m)
+            for p, c in g.delta[t]:
+                n[p] += c
+            key = tuple(n)
+            if key not in parent:
+                parent[key] = (m, t)
+                queue.append(key)
+    return DeadlockSearch(None, len(parent), True)
+
+
+def _path(net: Net, parent: dict, m: tuple[int, ...]) -> list[str]:
+    out = []
+    while parent[m][0] is not None:
+        prev, t = parent[m]
+        out.append(net.transition_ids[t])
+        m = prev
+    return out[::-1]
