@@ -116,3 +116,24 @@ def test_cli_exit_codes() -> None:
     assert res.exit_code == 2 and "petrictl: error: query" in res.output
     res = r.invoke(cli, ["query", BLOCKS3, "EF deadlock", "--max-memory", "1K"])
     assert res.exit_code in (0, 3)
+
+
+def test_state_equation_settles_without_exploring() -> None:
+    """a + b stays 1 (a P-invariant): the state equation refutes EF a + b >= 2 at once."""
+    from petrictl.net import NetBuilder
+
+    b = NetBuilder("swap")
+    b.add_place("a", tokens=1)
+    b.add_place("b")
+    b.add_transition("go")
+    b.add_arc("a", "go")
+    b.add_arc("go", "b")
+    b.add_transition("back")
+    b.add_arc("b", "back")
+    b.add_arc("back", "a")
+    net = b.build()
+    ef = check(net, parse_query(net, "EF a + b >= 2"))
+    assert not ef.holds and ef.method == "state equation" and ef.states == 0
+    ag = check(net, parse_query(net, "AG a + b <= 1"))
+    assert ag.holds and ag.method == "state equation"
+    assert check(net, parse_query(net, "EF b")).method == "explicit"

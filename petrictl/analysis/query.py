@@ -23,6 +23,7 @@ Example
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -49,11 +50,12 @@ class Answer:
     states: int
     complete: bool
     value: int | None = None
+    method: str = "explicit"
 
     def to_dict(self) -> dict[str, Any]:
         return {"query": self.query.text, "holds": self.holds, "value": self.value,
                 "witness": self.witness, "marking": self.marking, "states": self.states,
-                "explored_all": self.complete}
+                "explored_all": self.complete, "method": self.method}
 
 
 def _answer(ss: StateSpace, q: Query, holds: bool, at: int | None,
@@ -116,6 +118,9 @@ def check(net: Net, q: Query, m0: Any = None, *, max_states: int | None = None,
     """
     if reduce and _is_deadlock_query(q):
         return _reduced(net, q, m0, max_states, timeout)
+    settled = _by_state_equation(net, q, m0, timeout)
+    if settled is not None:
+        return settled
     stop = None
     if q.quantifier == "EF":
         def stop(marks: np.ndarray) -> bool:
@@ -126,6 +131,26 @@ def check(net: Net, q: Query, m0: Any = None, *, max_states: int | None = None,
     ss = explore(net, m0, max_states=max_states, timeout=timeout, max_memory=max_memory,
                  stop=stop)
     return check_on(ss, q)
+
+
+#: Seconds the state-equation pre-check may take (and at most a quarter of a timeout).
+STRUCTURAL_SECONDS = 2.0
+
+
+def _by_state_equation(net: Net, q: Query, m0: Any, timeout: float | None) -> Answer | None:
+    """EF false / AG true when the state equation rules out every ``phi`` (or ``!phi``)
+    marking: settled without exploring (see :mod:`petrictl.analysis.structural`)."""
+    if q.quantifier not in ("EF", "AG"):
+        return None
+    from petrictl.analysis.structural import never_satisfied
+
+    start = net.initial if m0 is None else np.asarray(m0, dtype=np.int64)
+    limit = STRUCTURAL_SECONDS if timeout is None else min(STRUCTURAL_SECONDS, timeout / 4)
+    target = q.state if q.quantifier == "EF" else Not(q.state)
+    if never_satisfied(net, target, start, deadline=time.perf_counter() + limit):
+        return Answer(q, q.quantifier == "AG", None, None, 0, False,
+                      method="state equation")
+    return None
 
 
 def _is_deadlock_query(q: Query) -> bool:

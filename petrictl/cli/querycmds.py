@@ -71,7 +71,9 @@ def query(net_path: str, formula: str, from_: str | None, por: bool, max_states:
         emit_json(a.to_dict())
     else:
         verdict = "holds" if a.holds else "does not hold"
-        click.echo(f"{formula}: {verdict} ({a.states:,} markings explored)")
+        how = ("proved by the state equation, nothing explored" if a.method == "state equation"
+               else f"{a.states:,} markings explored")
+        click.echo(f"{formula}: {verdict} ({how})")
         if a.witness is not None:
             what = "witness" if a.holds else "counterexample"
             click.echo(f"  {what}: {' '.join(a.witness) or '(no firing)'}")
