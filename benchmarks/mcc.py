@@ -109,8 +109,9 @@ def main() -> None:
         return
     root = Path(args.dir)
     models = sorted((root / "models").glob("*.tgz"))
-    if args.only:
-        models = [m for m in models if args.only in m.name]
+    if args.only:  # comma-separated parts of instance names
+        parts = [s for s in args.only.split(",") if s]
+        models = [m for m in models if any(s in m.name for s in parts)]
     exams = args.exams.split(",")
     stats = {e: dict(answered=0, agree=0, disagree=0, budget=0, error=0, seconds=0.0,
                      asked=0) for e in exams}
