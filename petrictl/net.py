@@ -429,6 +429,8 @@ class Net:
     markings: Mapping[str, tuple[int, ...]] = field(default_factory=dict)
     description: str | None = None
     toolspecific: tuple[str, ...] = ()
+    #: Named queries (``name -> 'AG EF goal'``) that ``check`` answers with its rules.
+    properties: Mapping[str, str] = field(default_factory=dict)
 
     # ----- sizes and indexes -------------------------------------------------------------
     @property
@@ -620,6 +622,8 @@ class Net:
                 b.add_arc(t.id, self.places[pi].id, w)
         for name, vec in self.markings.items():
             b.set_marking(name, {self.places[i].id: int(n) for i, n in enumerate(vec) if n})
+        for name, text in self.properties.items():
+            b.set_property(name, text)
         return b
 
     def with_marking(self, name: str, m: np.ndarray | Mapping[str, int]) -> Net:
@@ -637,6 +641,7 @@ class Net:
             and self.pre_arcs.same_as(other.pre_arcs)
             and self.post_arcs.same_as(other.post_arcs)
             and dict(self.markings) == dict(other.markings)
+            and dict(self.properties) == dict(other.properties)
         )
 
 
@@ -666,6 +671,7 @@ class NetBuilder:
         self._arcs: list[_PendingArc] = []
         self._markings: dict[str, tuple[Mapping[str, Any], str | None]] = {}
         self._tokens: dict[str, Any] = {}
+        self._properties: dict[str, str] = {}
         self._problems: list[str] = []
 
     # ----- collecting --------------------------------------------------------------------
@@ -727,6 +733,13 @@ class NetBuilder:
                     origin: str | None = None) -> None:
         """Store a named marking ``{place: tokens}`` (replacing one of the same name)."""
         self._markings[name] = (dict(tokens), origin)
+
+    def set_property(self, name: str, query: str, *, origin: str | None = None) -> None:
+        """Store a named query (``'AG EF goal'``) for ``check`` to answer."""
+        if not isinstance(query, str) or not query.strip():
+            self._problems.append(f"property {name}: the query is not a text{self._where(origin)}")
+            return
+        self._properties[str(name)] = query.strip()
 
     def has_node(self, nid: str) -> bool:
         """True when a place or transition with this id was added."""
@@ -865,7 +878,8 @@ class NetBuilder:
         post_arcs = Arcs.from_entries(post, len(tids), len(pids))
         return Net(name=self.name, places=places, transitions=tuple(transitions),
                    pre_arcs=pre_arcs, post_arcs=post_arcs, markings=markings,
-                   description=self.description, toolspecific=self.toolspecific)
+                   description=self.description, toolspecific=self.toolspecific,
+                   properties=dict(self._properties))
 
 
 def _row(entries: Mapping[tuple[int, int], int], r: int) -> dict[int, int]:

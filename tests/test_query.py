@@ -137,3 +137,22 @@ def test_state_equation_settles_without_exploring() -> None:
     ag = check(net, parse_query(net, "AG a + b <= 1"))
     assert ag.holds and ag.method == "state equation"
     assert check(net, parse_query(net, "EF b")).method == "explicit"
+
+
+def test_stored_properties_round_trip_and_check(tmp_path) -> None:
+    """``properties:`` in YAML survive a write/read, and check answers them (exit 1 when
+    one fails, with the counterexample)."""
+    from petrictl.io import write_net
+
+    text = open(BLOCKS3, encoding="utf-8").read()
+    src = tmp_path / "b3.yaml"
+    src.write_text(text + "properties:\n  live-goal: AG EF goal\n  no-deadlock: AG !deadlock\n")
+    net = read_net(src)
+    assert dict(net.properties) == {"live-goal": "AG EF goal", "no-deadlock": "AG !deadlock"}
+    out = tmp_path / "again.yaml"
+    write_net(net, out)
+    assert read_net(out).properties == net.properties
+    res = CliRunner().invoke(cli, ["check", str(src)])
+    assert res.exit_code == 1
+    assert "property live-goal: AG EF goal: holds" in res.output
+    assert "no-deadlock: AG !deadlock: DOES NOT HOLD (counterexample: t1 t2 t3)" in res.output

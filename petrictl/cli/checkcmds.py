@@ -6,6 +6,7 @@ lives in :mod:`petrictl.analysis.invariants` and :mod:`petrictl.analysis.soundne
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import click
@@ -153,7 +154,8 @@ def check(net: str, goal_text: str | None, base_path: str | None, max_states: in
     dead, 4 option to complete from every reachable marking including the new error
     markings, 5 each place invariant of BASE, for task nets each object's one-token law,
     extends). Every violation comes with the firing sequence from the initial marking
-    that shows it.
+    that shows it. Named queries stored in NET (``properties:`` in YAML, see
+    docs/query.md) are answered too; one that does not hold makes the check fail.
 
     Exit 0 sound, 1 violated, 2 bad input, 3 a budget was hit first.
 
@@ -185,9 +187,37 @@ def check(net: str, goal_text: str | None, base_path: str | None, max_states: in
         raise SystemExit(EXIT_BUDGET) from None
     finally:
         end_progress()
+    answers = _stored_properties(n, max_states, timeout)
     if as_json:
-        emit_json(report.to_dict())
+        emit_json({**report.to_dict(), "properties": [a.to_dict() for a in answers]})
     else:
         _render(report)
-    if not report.sound:
+        for a in answers:
+            _render_property(a)
+    if not report.sound or not all(a.holds for a in answers):
         raise SystemExit(EXIT_VIOLATED)
+
+
+def _stored_properties(net: Any, max_states: int | None, timeout: float | None) -> list:
+    """Answers to the named queries stored in the net (``properties:``), in file order."""
+    if not net.properties:
+        return []
+    from petrictl.analysis.formula import parse_query
+    from petrictl.analysis.query import check as check_query
+
+    out = []
+    for name, text in net.properties.items():
+        q = parse_query(net, text)
+        a = check_query(net, q, max_states=max_states, timeout=timeout)
+        out.append(dataclasses.replace(a, query=dataclasses.replace(q, text=f"{name}: {text}")))
+    return out
+
+
+def _render_property(a: Any) -> None:
+    """One line per stored property, with its witness or counterexample."""
+    verdict = "holds" if a.holds else "DOES NOT HOLD"
+    line = f"  property {a.query.text}: {verdict}"
+    if a.witness is not None:
+        what = "witness" if a.holds else "counterexample"
+        line += f" ({what}: {' '.join(a.witness) or '(no firing)'})"
+    click.echo(line)

@@ -35,7 +35,8 @@ __all__ = ["FORMAT_VERSION", "dump_yaml", "load_yaml_with_lines", "net_to_data",
 
 FORMAT_VERSION = 1
 
-_TOP_KEYS = {"petrictl", "name", "description", "places", "transitions", "markings"}
+_TOP_KEYS = {"petrictl", "name", "description", "places", "transitions", "markings",
+             "properties"}
 _PLACE_KEYS = {"name", "state", "tokens", "position"}
 _TRANSITION_KEYS = {"name", "kind", "action", "outcome_of", "cost", "motion", "in", "out",
                     "position"}
@@ -216,6 +217,11 @@ def data_to_net(data: Any, source: str | None = None) -> Net:
         tokens = _marking_tokens(mdata if mdata is not None else [], f"marking {mname}",
                                  source, line)
         b.set_marking(str(mname), tokens, origin=f"line {line}" if line else None)
+    props = _mapping(data.get("properties"), "'properties'", source,
+                     _line_of(data, "properties"))
+    for pname, text in props.items():
+        line = _line_of(props, pname)
+        b.set_property(str(pname), text, origin=f"line {line}" if line else None)
     return b.build(source=source)
 
 
@@ -326,6 +332,8 @@ def net_to_data(net: Net) -> dict[str, Any]:
     out["places"] = places
     out["transitions"] = transitions
     out["markings"] = markings
+    if net.properties:
+        out["properties"] = dict(net.properties)
     return out
 
 
