@@ -142,9 +142,11 @@ def test_state_equation_settles_without_exploring() -> None:
 def test_stored_properties_round_trip_and_check(tmp_path) -> None:
     """``properties:`` in YAML survive a write/read, and check answers them (exit 1 when
     one fails, with the counterexample)."""
+    from pathlib import Path
+
     from petrictl.io import write_net
 
-    text = open(BLOCKS3, encoding="utf-8").read()
+    text = Path(BLOCKS3).read_text(encoding="utf-8")
     src = tmp_path / "b3.yaml"
     src.write_text(text + "properties:\n  live-goal: AG EF goal\n  no-deadlock: AG !deadlock\n")
     net = read_net(src)
