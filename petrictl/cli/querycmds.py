@@ -7,6 +7,8 @@ Exit codes: 0 the property holds (``mcc``: every answer given), 1 it does not ho
 
 from __future__ import annotations
 
+import time
+
 import click
 
 from petrictl.cli.common import (
@@ -58,11 +60,13 @@ def query(net_path: str, formula: str, from_: str | None, por: bool, max_states:
     from petrictl.analysis.statespace import Unbounded, prefer_small_pages
 
     prefer_small_pages()
+    t0 = time.perf_counter()
     net = load_net(net_path)
     q = parse_query(net, formula)
     m0 = marking_arg(net, from_)
+    left = None if timeout is None else max(0.0, timeout - (time.perf_counter() - t0))
     try:
-        a = check(net, q, m0, max_states=max_states, timeout=timeout, max_memory=max_memory,
+        a = check(net, q, m0, max_states=max_states, timeout=left, max_memory=max_memory,
                   reduce=por)
     except Unbounded as u:
         raise BudgetExceeded(f"no answer: the net is unbounded ({', '.join(u.places)} grow) "
@@ -123,13 +127,15 @@ def mcc(instance: str, exam: str, formulas: str | None, timeout: float | None,
     if exam not in EXAMINATIONS:
         raise InputError(f"unknown examination {exam!r} (one of {', '.join(EXAMINATIONS)})")
     prefer_small_pages()
+    t0 = time.perf_counter()
     inst = open_instance(instance)
     data = None
     if formulas is not None:
         if not Path(formulas).is_file():
             raise InputError("no such file", source=formulas)
         data = Path(formulas).read_bytes()
-    result = examine(inst, exam, formulas=data, timeout=timeout, max_memory=max_memory)
+    left = None if timeout is None else max(0.0, timeout - (time.perf_counter() - t0))
+    result = examine(inst, exam, formulas=data, timeout=left, max_memory=max_memory)
     if as_json:
         emit_json({"instance": inst.name, "examination": exam, "lines": result.lines,
                    "complete": not result.budget_hit, "seconds": round(result.seconds, 3)})
