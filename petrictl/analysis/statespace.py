@@ -732,11 +732,14 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
     st = _Grow(n_p, pk.k, pk.dtype())
     st.m[0] = vec0
     st.set_sums(0, vec0[:, None])
-    if stop is not None and stop(st.m[:1]):
-        return _finish(net, st, 1, [], [], [], [0, 1], False, "stop", 0, pk, use,
+    st.keys[:, :1] = pk.pack(vec0[:, None])
+    early = "stop" if stop is not None and stop(st.m[:1]) else None
+    if timeout is not None and time.perf_counter() - t_start > timeout:
+        early = f"timeout {timeout:g}s"  # the set-up of a large net used the time up
+    if early is not None:
+        return _finish(net, st, 1, [], [], [], [0, 1], False, early, 0, pk, use,
                        _KeySet(_flat(st.keys[:, :1]).copy(), np.zeros(1, np.int64)),
                        method, t_start, None, tr_dtype=np.int16)
-    st.keys[:, :1] = pk.pack(vec0[:, None])
     n_states = 1
     visited = _KeySet(_flat(st.keys[:, :1]).copy(), np.zeros(1, dtype=np.int64))
     tr_dtype = np.int16 if n_t < 2**15 else np.int32
