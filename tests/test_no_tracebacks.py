@@ -126,6 +126,8 @@ NET_COMMANDS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "live": ((), ()),
     "invariants": ((), ()),
     "check": ((), ()),
+    "query": ((), ("EF deadlock",)),
+    "mcc": ((), ("--examination", "StateSpace")),
     "plan": ((), ()),
     "undo": ((), ()),
     "run": ((), ("--scene", SCENE)),
@@ -178,6 +180,11 @@ CASES += [
          names=("--max-states",), usage=True),
     Case("invariants-max-rows-0", ("invariants", NET, "--max-rows", "0"),
          names=("--max-rows",), usage=True),
+    # queries and the contest's examinations
+    Case("query-bad-syntax", ("query", NET, "EF (p1 &"), names=("EF (p1 &",)),
+    Case("query-unknown-place", ("query", NET, "EF p99 >= 1"), names=("p99",)),
+    Case("mcc-unknown-examination", ("mcc", NET, "--examination", "CTLFireability"),
+         names=("CTLFireability",)),
     # the soundness gate
     Case("check-goal-unknown-place", ("check", NET, "--goal", "p99"), names=("p99",)),
     Case("check-goal-unknown-name", ("check", NET, "--goal", "mu99"), names=("mu99",)),

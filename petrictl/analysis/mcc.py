@@ -78,15 +78,16 @@ def open_instance(path: str | Path) -> Instance:
     elif p.name.endswith((".tgz", ".tar.gz")):
         files = _from_tgz(p)
         name = p.name.split(".")[0]
-    else:
+    else:  # one net file (any format petrictl reads), formula files beside it
+        from petrictl.io import read_net
+
         files = {f.name: f.read_bytes() for f in p.parent.iterdir()
                  if f.is_file() and f.suffix == ".xml"}
-        files["model.pnml"] = p.read_bytes()
         name = p.parent.name if p.name == "model.pnml" else p.stem
+        return Instance(name, read_net(p), files, str(p))
     if "model.pnml" not in files:
         raise InputError("holds no model.pnml", source=str(p))
-    net = parse_pnml(files["model.pnml"], f"{p}/model.pnml" if p.is_dir() or
-                     p.suffix == ".tgz" else str(p))
+    net = parse_pnml(files["model.pnml"], f"{p}/model.pnml")
     return Instance(name, net, files, str(p))
 
 
