@@ -24,7 +24,7 @@ from petrictl.cli import runcmds
 from petrictl.cli.main import COMMANDS, cli
 
 #: The options that are budgets, wherever a command has them.
-BUDGET_OPTIONS = ("--max-states", "--timeout", "--max-actions", "--attempts")
+BUDGET_OPTIONS = ("--max-states", "--timeout", "--max-actions", "--attempts", "--max-memory")
 SCENE = str(NETS / "blocks3" / "scene.yaml")
 PERTURB = NETS / "blocks3" / "perturb"
 BIG = str(FMS2_PNML)
@@ -33,6 +33,11 @@ KANBAN2 = str(NETS / "mcc" / "Kanban-PT-00002.pnml")
 
 #: (command, budget option) -> arguments that hit that budget.
 CASES: dict[tuple[str, str], tuple[str, ...]] = {
+    ("query", "--max-states"): ("query", BIG, "EF deadlock", "--max-states", "10"),
+    ("query", "--timeout"): ("query", BIG, "EF deadlock", "--timeout", "0"),
+    ("query", "--max-memory"): ("query", BIG, "EF deadlock", "--max-memory", "1K"),
+    ("mcc", "--timeout"): ("mcc", BIG, "--examination", "StateSpace", "--timeout", "0"),
+    ("mcc", "--max-memory"): ("mcc", BIG, "--examination", "StateSpace", "--max-memory", "1K"),
     ("reach", "--max-states"): ("reach", BIG, "--max-states", "10"),
     ("reach", "--timeout"): ("reach", BIG, "--timeout", "0"),
     ("bound", "--max-states"): ("bound", BIG, "--max-states", "10"),

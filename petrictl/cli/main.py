@@ -113,8 +113,8 @@ def cli() -> None:
     with error recovery.
 
     Exit codes: 0 ok / the property holds; 1 violated, no plan, or goal not reached;
-    2 bad input or usage; 3 a budget was hit (--max-states, --timeout; for run also
-    --max-actions, --attempts).
+    2 bad input or usage; 3 a budget was hit (--max-states, --timeout; --max-memory for
+    query and mcc; for run also --max-actions, --attempts).
 
     \b
     Examples:
