@@ -52,7 +52,7 @@ from petrictl.net import Net
 
 __all__ = ["DEFAULT_COVERABILITY_NODES", "LEVELS", "SMALL_GRAPH_EDGES", "Boundedness", "Bounds",
            "Liveness", "NetLiveness", "boundedness", "bounds", "liveness", "net_liveness",
-           "strong_components", "tarjan_scc"]
+           "robot_levels", "strong_components", "tarjan_scc"]
 
 #: Node budget of the coverability graph when the caller gives none (it is built in Python).
 DEFAULT_COVERABILITY_NODES = 200_000
@@ -185,13 +185,24 @@ class Liveness:
     """Liveness levels and related verdicts of a complete state space.
 
     ``levels[t]`` is ``"L0"``, ``"L1"``, ``"L3"`` or ``"L4"`` (see the module doc);
-    ``live`` is True when every transition is L4. ``deadlocks`` are state indices;
+    ``live`` is True when every transition is L4 (in a task net: every choosable one, in
+    the robot's reading below). ``deadlocks`` are state indices;
     ``deadlock_witness`` a shortest firing sequence to the first one (None if none).
     ``not_live_witness[t]`` leads from M0 to a marking from which ``t`` can never fire.
     ``fire_witness[t]``, for every transition that is not dead, is a shortest firing
     sequence from M0 that ends with ``t`` (the evidence that it is at least L1).
     ``home_markings`` are the states of the unique terminal component (empty when there
     are several); ``reversible`` means M0 is reachable from every reachable marking.
+
+    Task nets have transitions the world takes (kinds ``outcome`` and ``disturbance``,
+    listed in ``uncontrollable``). ``levels`` is Murata's level on the whole graph for
+    every transition; ``robot_levels`` judges each *choosable* transition as the robot
+    sees it (:func:`robot_levels`): an action is L4 only when from every reachable
+    marking (the world's included) choosable transitions alone fire it again, else L3;
+    below L4 the readings agree; a recovery, fired only after the world's error, keeps
+    its level on the whole graph. ``robot_witness[t]`` leads to a marking from which the
+    robot alone can never fire action ``t`` again. The world's transitions are not
+    required to be live. Without uncontrollable transitions the readings coincide.
     """
 
     levels: dict[str, str]
@@ -204,6 +215,9 @@ class Liveness:
     n_terminal: int
     not_live_witness: dict[str, list[str]] = field(default_factory=dict)
     fire_witness: dict[str, list[str]] = field(default_factory=dict)
+    robot_levels: dict[str, str] = field(default_factory=dict)
+    robot_witness: dict[str, list[str]] = field(default_factory=dict)
+    uncontrollable: list[str] = field(default_factory=list)
 
     def level_at_least(self, tid: str, level: str) -> bool:
         """True when ``tid`` has at least ``level`` (L2 counts as held by L3)."""
@@ -265,10 +279,47 @@ def liveness(ss: StateSpace) -> Liveness:
     reversible = bool(np.all(labels == labels[0])) if ss.n_states() else True
     home = (np.flatnonzero(labels == term_ids[0]) if n_term == 1
             else np.zeros(0, dtype=np.int64))
-    return Liveness(levels=levels, live=bool(live_t.all()), deadlocks=dl,
+    robot, robot_witness = robot_levels(ss, levels)
+    choosable = [t for t in net.transition_ids if t in robot]
+    live = (all(robot[t] == "L4" for t in choosable) if choosable else bool(live_t.all()))
+    return Liveness(levels=levels, live=live, deadlocks=dl,
                     deadlock_witness=witness, reversible=reversible, home_markings=home,
                     n_components=n, n_terminal=n_term, not_live_witness=not_live,
-                    fire_witness=_first_firings(ss))
+                    fire_witness=_first_firings(ss), robot_levels=robot,
+                    robot_witness=robot_witness,
+                    uncontrollable=[t.id for t in net.transitions if not t.choosable])
+
+
+def robot_levels(ss: StateSpace, levels: dict[str, str]
+                 ) -> tuple[dict[str, str], dict[str, list[str]]]:
+    """The choosable transitions' levels with the world's transitions uncontrollable.
+
+    ``levels`` are Murata's levels on the whole graph of ``ss``. An ``action`` that is
+    L4 there stays L4 only if from every reachable marking it can be fired again along
+    choosable edges alone (a backward search from the markings that enable it);
+    otherwise it is L3 and the witness leads to the first marking (BFS order) from which
+    the robot alone cannot fire it again. A ``recovery`` keeps its level on the whole
+    graph: it is meant for the world's error, so live means that whenever the world errs
+    again the robot can recover again. Returns ``(levels, witnesses)`` over the choosable
+    transitions only. Nets with no uncontrollable transition skip the searches.
+    """
+    net = ss.net
+    mask = net.choosable
+    out = {t: levels[t] for i, t in enumerate(net.transition_ids) if mask[i]}
+    witness: dict[str, list[str]] = {}
+    if bool(mask.all()) or not ss.n_edges():
+        return out, witness
+    tr = ss.tr.astype(np.int64)
+    keep = mask[tr]
+    for i, t in enumerate(net.transition_ids):
+        if net.transitions[i].kind != "action" or levels[t] != "L4":
+            continue
+        enables = np.unique(ss.src[tr == i])
+        stuck = np.flatnonzero(~ss.can_reach(enables, edges=keep))
+        if len(stuck):
+            out[t] = "L3"
+            witness[t] = ss.path_to(int(stuck[0]))
+    return out, witness
 
 
 def _first_firings(ss: StateSpace) -> dict[str, list[str]]:
@@ -448,7 +499,9 @@ def net_liveness(net: Net, m0: Any = None, *, max_states: int | None = None,
         else:  # a transition seen firing is at least L1, the rest is undecided
             levels = {t: "unknown" for t in net.transition_ids}
             growing = list(u.places)
-        live = False if "L0" in levels.values() else None
+        # judged on the choosable transitions (all of them in a net with none choosable)
+        judged = [t.id for t in net.transitions if t.choosable] or list(levels)
+        live = False if any(levels[t] == "L0" for t in judged) else None
         return NetLiveness(live=live, levels=levels, detail=None, space=None, unbounded=u,
                            method="Karp-Miller coverability graph (net is unbounded)",
                            complete=cg.complete, cut=cg.cut,

@@ -24,9 +24,17 @@ explored with *all* transitions (every marking the world can produce must be jud
 while the *option to complete* asks whether the robot can still finish: a marking
 covering the goal must be reachable along *choosable* transitions only. A net whose only
 way to the goal is a lucky outcome fails it. In a net without outcome transitions both
-readings agree. Liveness levels (rules 2 and 3) and dead transitions are judged on the
-whole graph, since an outcome transition is a behaviour of the world that must stay
-possible, not a choice.
+readings agree. ``disturbance`` transitions (a change the world makes to objects the
+robot is not handling) are uncontrollable in the same way as outcomes.
+
+Rule 2 judges the *choosable* transitions of N by the robot's reading of their level
+(:func:`petrictl.analysis.properties.robot_levels`: L4 only if the robot alone can fire
+the transition again from every reachable marking); the world's transitions of N are not
+judged, since a recovery that makes an error impossible harms nothing. Rule 3 and dead
+transitions are judged on the whole graph: a recovery fires only after the world's
+outcome or disturbance, and a new disturbance whose preset no reachable marking holds was
+learned wrongly. Each witness is a firing sequence of all kinds; rules 2 and 4 name the
+world's last step in it (which outcome or disturbance led there).
 
 Rule 5 for task nets
 --------------------
@@ -205,9 +213,10 @@ def option_to_complete(ss: StateSpace, goal: np.ndarray, choosable: np.ndarray, 
 class _Liveness:
     """Levels per transition with the states that witness a level not reached."""
 
-    levels: dict[str, str]
+    levels: dict[str, str]  # choosable: the robot's reading; uncontrollable: Murata's
     fire_witness: dict[str, list[str]]  # to a marking where t is enabled
     not_live_witness: dict[str, list[str]]  # to a marking from which t never fires again
+    uncontrollable: frozenset[str] = frozenset()  # the world's transitions
 
 
 def liveness_levels(ss: StateSpace) -> dict[str, str]:
@@ -230,7 +239,10 @@ def _liveness(ss: StateSpace) -> _Liveness:
         np.minimum.at(first, tr, ss.src.astype(np.int64))
         for t in np.flatnonzero(first < ss.n_states()):
             fire[ss.net.transition_ids[t]] = ss.path_to(int(first[t]))
-    return _Liveness(dict(lv.levels), fire, dict(lv.not_live_witness))
+    # the robot's reading for choosable transitions: their witness of "never again" is
+    # the robot's (the world may still be able to fire them, the robot alone cannot)
+    return _Liveness({**lv.levels, **lv.robot_levels}, fire,
+                     {**lv.not_live_witness, **lv.robot_witness}, frozenset(lv.uncontrollable))
 
 
 def _goal_of(net: Net, goal: np.ndarray | None) -> tuple[np.ndarray, bool]:
@@ -393,6 +405,12 @@ def _after(net: Net, witness: list[str]) -> dict[str, int]:
     return net.marking_dict(net.fire_sequence(net.initial, witness)[-1])
 
 
+def _world_step(net: Net, witness: list[str]) -> str:
+    """`` after the world's t9 (disturbance)``: the last uncontrollable step of ``witness``."""
+    world = [t for t in witness if not net.transition(t).choosable]
+    return f" after the world's {world[-1]} ({net.transition(world[-1]).kind})" if world else ""
+
+
 def _rule_bounds_kept(net: Net, base: Net, ss: StateSpace, ss_base: StateSpace) -> list[Violation]:
     """Rule 1: every place of the base net keeps its bound."""
     pi = np.array([net.place_index[p] for p in base.place_ids], dtype=np.int64)
@@ -409,9 +427,17 @@ def _rule_bounds_kept(net: Net, base: Net, ss: StateSpace, ss_base: StateSpace) 
 
 def _rule_liveness_kept(net: Net, base: Net, live: _Liveness,
                         live_base: _Liveness) -> list[Violation]:
-    """Rule 2: no transition of the base net drops a liveness level."""
+    """Rule 2: no choosable transition of the base net drops a liveness level.
+
+    Levels are the robot's reading (:func:`petrictl.analysis.properties.robot_levels`):
+    a recovery must not leave a marking, however the world reached it, from which the
+    robot alone can no longer do what it could. The world's transitions (outcomes,
+    disturbances) are not judged: a recovery that makes an error impossible harms nothing.
+    """
     found = []
     for tid in base.transition_ids:
+        if tid in live_base.uncontrollable:
+            continue
         before, after = live_base.levels[tid], live.levels[tid]
         if LEVELS.index(after) >= LEVELS.index(before):
             continue
@@ -421,20 +447,22 @@ def _rule_liveness_kept(net: Net, base: Net, live: _Liveness,
         elif before == "L4":
             w = live.not_live_witness[tid]
             m = _after(net, w)
-            why = "after the witness it can never fire again"
+            why = "after the witness the robot alone can never fire it again"
         else:
             w = live.fire_witness[tid]
             m = _after(net, w)
             why = "it still fires (after the witness) but lies on no cycle any more"
         found.append(Violation("liveness_kept", f"transition {tid} drops from {before} to "
-                                                f"{after}: {why}", w, m))
+                                                f"{after}: {why}{_world_step(net, w)}", w, m))
     return found
 
 
 def _rule_new_fire(net: Net, new_ts: list[str], live: _Liveness) -> list[Violation]:
-    """Rule 3: every new transition is at least L1."""
+    """Rule 3: every new transition is at least L1, on the whole graph (a recovery fires
+    only after the world's outcome or disturbance; a new disturbance must be possible)."""
     return [Violation("new_transitions_fire",
-                      f"new transition {tid} is dead (L0): no reachable marking enables it "
+                      f"new {net.transition(tid).kind} {tid} is dead (L0): no reachable "
+                      f"marking enables it "
                       f"(needs {format_marking(net, net.vector(net.preset(tid)))})",
                       [], net.marking_dict(net.initial))
             for tid in new_ts if live.levels[tid] == "L0"]
@@ -455,7 +483,8 @@ def _rule_completion_ext(net: Net, base: Net, ss: StateSpace, goal: np.ndarray,
     return [Violation(
         "option_to_complete",
         f"from marking {format_marking(net, ss.marking(first))}"
-        f"{' (an error marking of the new places)' if is_new else ''} {what} "
+        f"{' (an error marking of the new places)' if is_new else ''}"
+        f"{_world_step(net, w)} {what} "
         f"({len(stuck)} of {ss.n_states()} reachable markings are stuck like this)", w, m)]
 
 
@@ -559,6 +588,8 @@ def recovery_check(extended: Net, base: Net, *, goal: np.ndarray | None = None,
             if extend_semiflow(net, inv, base.place_ids) is None]
     report.details["extended_invariants"] = extensions
     report.details["levels"] = {"base": live_base.levels, "extended": live.levels}
+    report.details["uncontrollable"] = sorted(live.uncontrollable,
+                                              key=net.transition_ids.index)
     report.details["new_transitions"] = new_ts
     report.details["new_places"] = [p for p in net.place_ids if p not in base.place_index]
     report.seconds = time.monotonic() - t0

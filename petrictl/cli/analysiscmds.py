@@ -257,7 +257,9 @@ def live(ctx: click.Context, net_path: str, from_: str | None, max_states: int |
     end_progress()
     d = r.detail
     if as_json:
-        out: dict = {"live": r.live, "transitions": r.levels}
+        out: dict = {"live": r.live, "transitions": _judged_levels(r),
+                     "graph_levels": r.levels, "kinds": {t.id: t.kind for t in net.transitions},
+                     "uncontrollable": [t.id for t in net.transitions if not t.choosable]}
         if d is not None:
             ss = r.space
             assert ss is not None
@@ -269,7 +271,8 @@ def live(ctx: click.Context, net_path: str, from_: str | None, max_states: int |
                 "reversible": d.reversible, "home_markings": len(d.home_markings),
                 "home_marking_examples": [net.marking_dict(ss.marking(int(i)))
                                           for i in d.home_markings[:5]],
-                "not_live_witness": d.not_live_witness, "fire_witness": d.fire_witness,
+                "not_live_witness": {**d.not_live_witness, **d.robot_witness},
+                "fire_witness": d.fire_witness,
                 "states": ss.n_states(), "edges": ss.n_edges(),
                 "components": d.n_components, "terminal_components": d.n_terminal})
         else:
@@ -295,6 +298,39 @@ def live(ctx: click.Context, net_path: str, from_: str | None, max_states: int |
         ctx.exit(EXIT_VIOLATED)
 
 
+def _judged_levels(r: object) -> dict[str, str]:
+    """Each transition's level as the verdict reads it: the robot's for choosable ones."""
+    d = r.detail
+    return {**r.levels, **d.robot_levels} if d is not None else dict(r.levels)
+
+
+def _render_levels(net: Net, r: object) -> None:
+    """One line per transition; in a task net the world's transitions come apart, last."""
+    d = r.detail
+    levels = _judged_levels(r)
+    width = max((len(t) for t in net.transition_ids), default=0)
+    world = [t for t in net.transitions if not t.choosable]
+    groups = [("", [t.id for t in net.transitions])]
+    if world:
+        groups = [("  choosable (judged; an action is L4 only if the robot alone can fire it "
+                   "again)",
+                   [t.id for t in net.transitions if t.choosable]),
+                  ("  uncontrollable (the world's outcomes and disturbances, not judged)",
+                   [t.id for t in world])]
+    pad = "    " if world else "  "
+    for title, tids in groups:
+        if title:
+            click.echo(title)
+        for t in tids:
+            kind = net.transition(t).kind
+            extra = "" if kind == "action" else f"   [{kind}]"
+            seq = None if d is None else d.robot_witness.get(t, d.not_live_witness.get(t))
+            if seq is not None and levels[t] != "L4":
+                alone = " by the robot alone" if t in d.robot_witness else ""
+                extra += f"   never again{alone} after {' '.join(seq) or '(no firing)'}"
+            click.echo(f"{pad}{t:<{width}}  {levels[t]}{extra}")
+
+
 def _render_live(net: Net, r: object) -> None:
     """Print the liveness verdict: levels with witnesses, deadlocks, reversibility, homes."""
     d = r.detail
@@ -306,13 +342,7 @@ def _render_live(net: Net, r: object) -> None:
                    if r.complete else
                    f"  the net is unbounded (at least {', '.join(r.growing)} can grow); "
                    f"coverability stopped by --{r.cut}, so no level is decided")
-    width = max((len(t) for t in net.transition_ids), default=0)
-    for t, lvl in r.levels.items():
-        extra = ""
-        if d is not None and t in d.not_live_witness and lvl != "L4":
-            seq = d.not_live_witness[t]
-            extra = f"   never again after {' '.join(seq) or '(no firing)'}"
-        click.echo(f"  {t:<{width}}  {lvl}{extra}")
+    _render_levels(net, r)
     if d is None:
         return
     ss = r.space
