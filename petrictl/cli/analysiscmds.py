@@ -242,6 +242,12 @@ def live(ctx: click.Context, net_path: str, from_: str | None, max_states: int |
     transition never fires again), 3 when the answer is unknown: a budget was hit, or the
     net is unbounded, where only dead transitions (L0) are decided, by coverability.
 
+    In a task net the world's transitions (kinds outcome and disturbance) are
+    uncontrollable: they are listed apart and not judged, and an action is L4 only if
+    the robot alone (actions and recoveries) can fire it again from every reachable
+    marking; one that needs the world's help is L3, with the witness. --json adds
+    kinds, uncontrollable and graph_levels (Murata's levels on the whole graph).
+
     \b
     Examples:
       petrictl live nets/blocks3/net.yaml
