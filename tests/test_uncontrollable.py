@@ -13,7 +13,7 @@ import json
 
 import numpy as np
 from click.testing import CliRunner
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from petrictl.analysis.properties import liveness, net_liveness
@@ -148,18 +148,30 @@ def test_unbounded_dead_disturbance_does_not_decide_the_verdict() -> None:
 # ----- property: the robot's levels against a naive definition ---------------------------------
 @st.composite
 def kinds_nets(draw: st.DrawFn) -> Net:
-    """Small nets (weights 1, one token per place at most at M0) of all four kinds."""
-    n_p, n_t = draw(st.integers(2, 4)), draw(st.integers(1, 5))
+    """Small nets of all four kinds: often a ring of actions (so that actions are L4 on
+    the whole graph) with extra transitions of any kind, some leaving the ring for places
+    of their own; or free random nets (weights 1)."""
+    n_p, n_x = draw(st.integers(2, 4)), draw(st.integers(0, 2))  # x: places off the ring
+    ring = draw(st.booleans())
+    places = [f"p{i}" for i in range(n_p)] + [f"x{i}" for i in range(n_x)]
     b = NetBuilder("random")
-    for i in range(n_p):
-        b.add_place(f"p{i}", tokens=draw(st.integers(0, 1)))
-    for j in range(n_t):
-        kind = draw(st.sampled_from(["action", "action", "recovery", "disturbance"]))
+    for i, p in enumerate(places):
+        b.add_place(p, tokens=1 if i == 0 or (not ring and draw(st.booleans())) else 0)
+    arcs = [([f"p{i}"], [f"p{(i + 1) % n_p}"], "action") for i in range(n_p)] if ring else []
+    kinds = st.sampled_from(["action", "recovery", "disturbance", "disturbance", "disturbance"])
+    size = (1, 1) if ring else (1, 2)  # a ring keeps its one token: the net stays safe
+    for _ in range(draw(st.integers(1, 5))):
+        pre = draw(st.lists(st.sampled_from(places), min_size=size[0], max_size=size[1],
+                            unique=True))
+        post = draw(st.lists(st.sampled_from(places), min_size=size[0], max_size=size[1],
+                             unique=True))
+        arcs.append((pre, post, draw(kinds)))
+    for j, (pre, post, kind) in enumerate(arcs):
         b.add_transition(f"t{j}", kind=kind)
-        for i in draw(st.lists(st.integers(0, n_p - 1), min_size=1, max_size=2, unique=True)):
-            b.add_arc(f"p{i}", f"t{j}")
-        for i in draw(st.lists(st.integers(0, n_p - 1), min_size=1, max_size=2, unique=True)):
-            b.add_arc(f"t{j}", f"p{i}")
+        for p in pre:
+            b.add_arc(p, f"t{j}")
+        for p in post:
+            b.add_arc(f"t{j}", p)
     return b.build()
 
 
@@ -178,8 +190,10 @@ def naive_robot_can_fire(net: Net, m: np.ndarray, tid: str) -> bool:
     return False
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(kinds_nets())
+@example(loop(knock=True, put_back=True))  # L4 only with the world's help: rare at random
+@example(loop(knock=True, pick=True))
 def test_robot_levels_match_naive_definition(net: Net) -> None:
     try:
         ss = explore(net, max_states=200)
