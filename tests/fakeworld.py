@@ -161,3 +161,10 @@ class FakeLearner:
         return LearnedExtension(ext, tuple(added_places), (out_id, rec_id), sound,
                                 tuple(f"{v.rule}: {v.message}" for v in report.violations),
                                 recovery=rec_id, outcome=out_id, recording=str(recording))
+
+
+def campaign_world(config: Any) -> tuple[FakeWorld, FakeLearner]:
+    """A world factory for :func:`petrictl.session.run_session` (``tests.fakeworld:
+    campaign_world``): the symbolic world and its reference learner."""
+    world = FakeWorld(config.net)
+    return world, FakeLearner(world)

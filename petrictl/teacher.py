@@ -1,0 +1,113 @@
+"""A simulated teacher: the person who, asked about an unknown state, shows a correction.
+
+:func:`correction_script` works out the correction as a demonstration script: from the
+state the robot observed to a known marking from which the goal is reachable — the marking
+the robot expected when that one will do, else one of the net's named markings. Each object
+not already in its state there is moved to it (objects resting on the table first, so a
+block is never put onto one that is still to move). The world performs the script on
+camera and the lesson is learned through the ordinary pipeline
+(:func:`petrictl.run.learning_extender`).
+
+:class:`TeachPolicy` says whether the teacher agrees: ``always``, ``never`` or
+``budget:N`` (in each round, only in the episodes numbered 1..N: fixed in advance, so the
+outcome does not depend on which worker finishes first).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from petrictl.errors import InputError, NoPath
+from petrictl.net import Net, ObjectState
+from petrictl.run import UnknownHandler, UnknownSituation, default_planner
+from petrictl.sim.scene import Placement
+from petrictl.sim.script import DemoScript, Move
+
+__all__ = ["TeachPolicy", "correction_script", "parse_teach", "teacher"]
+
+
+@dataclass(frozen=True)
+class TeachPolicy:
+    """Whether the simulated teacher agrees to teach: ``mode`` always, never or budget."""
+
+    mode: str = "always"
+    budget: int = 0
+
+    def agrees(self, episode: int) -> bool:
+        """True when the teacher teaches in the round's ``episode`` (1-based)."""
+        if self.mode == "budget":
+            return episode <= self.budget
+        return self.mode == "always"
+
+    def __str__(self) -> str:
+        return f"budget:{self.budget}" if self.mode == "budget" else self.mode
+
+
+def parse_teach(text: str) -> TeachPolicy:
+    """``always``, ``never`` or ``budget:N`` (InputError otherwise)."""
+    if text in ("always", "never"):
+        return TeachPolicy(text)
+    head, _, n = text.partition(":")
+    if head == "budget" and n.isdigit():
+        return TeachPolicy("budget", int(n))
+    raise InputError(f"--teach must be always, never or budget:N (got {text!r})")
+
+
+def _targets(net: Net, situation: UnknownSituation) -> list[Mapping[str, int]]:
+    """Candidate markings to correct to: the expected one first, then the named ones."""
+    out: list[Mapping[str, int]] = []
+    if situation.expected:
+        out.append(dict(situation.expected))
+    for name in sorted(net.markings):
+        if name != "goal":
+            out.append(net.marking_dict(net.markings[name]))
+    return out
+
+
+def _goal_reachable(net: Net, tokens: Mapping[str, int], goal: Mapping[str, int]) -> bool:
+    try:
+        default_planner(net, net.vector(tokens), net.vector(goal))
+    except NoPath:
+        return False
+    return True
+
+
+def _moves_to(net: Net, tokens: Mapping[str, int],
+              states: Mapping[str, ObjectState | None]) -> tuple[Move, ...] | None:
+    """The moves that put every object into its state in ``tokens``, table first; None
+    when the marking gives some object no state with a region."""
+    wanted: dict[str, ObjectState] = {}
+    for pid, n in tokens.items():
+        st = net.place(pid).state if n else None
+        if st is not None:
+            wanted[st.object] = st
+    moves = []
+    for obj, st in wanted.items():
+        if st.at is None:
+            return None
+        if states.get(obj) != st:
+            moves.append(Move(obj, Placement(at=st.at, on=tuple(st.on))))
+    return tuple(sorted(moves, key=lambda m: (len(m.placement.on), m.object)))
+
+
+def correction_script(situation: UnknownSituation) -> DemoScript | None:
+    """The correction the teacher shows for ``situation``, or None when it knows none."""
+    net = situation.net
+    for tokens in _targets(net, situation):
+        if np.any(net.vector(tokens) < 0) or not _goal_reachable(net, tokens, situation.goal):
+            continue
+        moves = _moves_to(net, tokens, situation.observation.states)
+        if moves:
+            return DemoScript(setup=(), moves=moves, source="the simulated teacher")
+    return None
+
+
+def teacher(policy: TeachPolicy, episode: int) -> UnknownHandler | None:
+    """The ``on_unknown`` handler of an episode: the teacher, or None when it never agrees
+    in this episode (the run then ends with ``needs help``)."""
+    if not policy.agrees(episode):
+        return None
+    return correction_script
