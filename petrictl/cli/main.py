@@ -43,6 +43,7 @@ COMMANDS: dict[str, str] = {
     "run": "petrictl.cli.runcmds:run",
     "demo": "petrictl.cli.runcmds:demo",
     "report": "petrictl.cli.reportcmd:report",
+    "campaign": "petrictl.cli.campaigncmd:campaign",
 }
 
 

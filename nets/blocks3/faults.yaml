@@ -1,0 +1,16 @@
+# Faults of the three-block cell (docs/formats.md, "Fault models"): one per episode, at one
+# of the three actions. Used by: petrictl campaign nets/blocks3/net.yaml --scene
+# nets/blocks3/scene.yaml --faults nets/blocks3/faults.yaml -o DIR
+petrictl_faults: 1
+name: blocks3 faults
+faults_per_episode: 1
+actions: [1, 3]
+kinds:
+  # the robot puts the block down off target (the paper's misalignment when it is green)
+  - {kind: misplace, weight: 3, offset: [-0.07, 0.07], yaw: [-20, 20]}
+  # the grasp slips during the carry
+  - {kind: slip, weight: 1}
+  # the person moves a block to another of its states in the net
+  - {kind: move-known, weight: 2, when: [before, after]}
+  # the person leaves a block off its region (an unknown state)
+  - {kind: move-off, weight: 2, distance: [0.08, 0.14], when: [before, after]}

@@ -1,0 +1,13 @@
+# Faults of the four-block cell (docs/formats.md, "Fault models"): up to two per episode.
+# Used by: petrictl campaign nets/blocks4/net.yaml --scene nets/blocks4/scene.yaml
+# --faults nets/blocks4/faults.yaml -o DIR
+petrictl_faults: 1
+name: blocks4 faults
+faults_per_episode: [1, 2]
+actions: [1, 4]
+kinds:
+  - {kind: misplace, weight: 3, offset: [-0.09, 0.09], yaw: [-20, 20]}
+  - {kind: slip, weight: 1}
+  - {kind: move-known, weight: 2, when: [before, after]}
+  - {kind: move-off, weight: 2, distance: [0.10, 0.15], when: [before, after]}
+  - {kind: move-region, weight: 1, when: [after], objects: [yellow, blue]}

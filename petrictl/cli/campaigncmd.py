@@ -1,0 +1,117 @@
+"""``petrictl campaign``: many random-fault episodes in rounds, with a simulated teacher."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Mapping
+from typing import Any
+
+import click
+
+from petrictl.cli.common import emit_json, json_option, progress_enabled
+
+__all__ = ["campaign"]
+
+#: Exit code when Ctrl-C cut the campaign short (its summary was still written).
+EXIT_INTERRUPTED = 130
+
+
+def _progress() -> Any:
+    """A one-line progress bar on a terminal (nothing otherwise)."""
+    if not progress_enabled():
+        return None
+
+    def show(done: int, total: int, line: Mapping[str, Any]) -> None:
+        width = 30
+        filled = int(width * done / max(1, total))
+        sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} "
+                         f"round {line['round']}: {line['verdict']}\x1b[K")
+        sys.stderr.flush()
+
+    return show
+
+
+def _render(summary: Mapping[str, Any]) -> list[str]:
+    """The per-round table printed at the end."""
+    lines = ["round  episodes  alone  after-teaching  needs-help  failed  merged"]
+    for r in summary["per_round"]:
+        lines.append(f"{r['round']:>5}  {r['episodes']:>8}  {r['alone']:>5}  "
+                     f"{r['after teaching']:>14}  {r['needs help']:>10}  {r['failed']:>6}  "
+                     f"{r['merged']:>6}")
+    run = summary["run"]
+    lines.append(f"{summary['finished']}/{summary['episodes']} episodes in "
+                 f"{run['seconds']:.1f} s ({run['engine']}, {run['workers']} worker(s))"
+                 + ("; INTERRUPTED: --resume goes on" if run["interrupted"] else ""))
+    return lines
+
+
+@click.command()
+@click.argument("net", type=click.Path(dir_okay=False, exists=True))
+@click.option("--scene", "scene", required=True, type=click.Path(dir_okay=False, exists=True),
+              help="The scene file.")
+@click.option("--faults", "faults", required=True,
+              type=click.Path(dir_okay=False, exists=True),
+              help="The fault model (docs/formats.md, 'Fault models').")
+@click.option("--episodes", type=click.IntRange(min=1), default=40, show_default=True,
+              help="Episodes in all, split evenly over the rounds.")
+@click.option("--rounds", type=click.IntRange(min=1), default=4, show_default=True,
+              help="Rounds; the lessons of a round are merged before the next.")
+@click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Episodes run at once (processes, or Ray CPUs).")
+@click.option("--engine", type=click.Choice(["local", "ray"]), default="local",
+              show_default=True, help="A local process pool, or Ray tasks "
+                                      "(pip install 'petrictl[ray]').")
+@click.option("--address", default=None, help="The Ray cluster to join (default: a local "
+                                              "Ray).")
+@click.option("--seed", type=int, default=0, show_default=True,
+              help="The campaign seed: each episode's seed comes from (seed, round, episode).")
+@click.option("--teach", default="always", show_default=True,
+              help="When the simulated teacher teaches: always, never, or budget:N (only "
+                   "in episodes 1..N of each round).")
+@click.option("--sense", type=click.Choice(["camera", "truth"]), default="camera",
+              show_default=True, help="How the robot looks.")
+@click.option("--resume", is_flag=True,
+              help="Continue the campaign in DIR: finished episodes are kept, not redone.")
+@click.option("-o", "--out", "out", required=True, type=click.Path(file_okay=False),
+              help="The campaign directory.")
+@json_option
+def campaign(net: str, scene: str, faults: str, episodes: int, rounds: int, workers: int,
+             engine: str, address: str | None, seed: int, teach: str, sense: str,
+             resume: bool, out: str, as_json: bool) -> None:
+    """Run NET over many episodes with random faults drawn from --faults, in rounds.
+
+    Each round runs its episodes in parallel against the current net; an unknown state
+    is shown to the simulated teacher, who demonstrates a correction on camera, and the
+    round's lessons are merged (each through the recovery check) before the next round.
+    DIR gets episodes.jsonl (one line per finished episode), each episode's perturbation
+    file (replay with `petrictl run --perturb DIR/episodes/NNNN/perturb.yaml --seed S`)
+    and run log, the final net with its history, summary.json and the learning curve
+    (curve.png/.svg, faults.png/.svg, lessons.png/.svg). `petrictl report DIR` writes
+    its HTML page. Exit 0 when it ran to the end, 2 for bad input, 130 after Ctrl-C (the
+    summary of what finished is written; --resume goes on).
+
+    \b
+    Examples:
+      petrictl campaign nets/blocks3/net.yaml --scene nets/blocks3/scene.yaml \\
+          --faults nets/blocks3/faults.yaml --episodes 40 --rounds 4 --workers 2 \\
+          -o /tmp/campaign --json
+      petrictl campaign nets/blocks3/net.yaml --scene nets/blocks3/scene.yaml \\
+          --faults nets/blocks3/faults.yaml --episodes 40 --rounds 4 -o /tmp/campaign --resume
+    """
+    from petrictl.campaign import CampaignConfig, run_campaign
+    from petrictl.teacher import parse_teach
+
+    parse_teach(teach)
+    config = CampaignConfig(net=net, scene=scene, faults=faults, out=out, episodes=episodes,
+                            rounds=rounds, workers=workers, engine=engine, address=address,
+                            seed=seed, teach=teach, resume=resume, sense=sense)
+    result = run_campaign(config, progress=_progress())
+    if progress_enabled():
+        sys.stderr.write("\r\x1b[K")
+    if as_json:
+        emit_json({"summary": result.summary, "episodes": result.episodes})
+    else:
+        for line in _render(result.summary):
+            click.echo(line)
+    if result.interrupted:
+        raise SystemExit(EXIT_INTERRUPTED)
