@@ -27,6 +27,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import sys
 import time
 from collections import Counter
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -40,7 +41,7 @@ import yaml
 from petrictl.errors import InputError
 from petrictl.fsutil import atomic_write, fsync_dir
 from petrictl.net import Net
-from petrictl.run import GOAL_REACHED, Limits
+from petrictl.run import Limits
 
 __all__ = ["CampaignConfig", "CampaignResult", "episode_seed", "merge_lesson",
            "plan_episodes", "run_campaign", "run_episode"]
@@ -325,15 +326,32 @@ def _ray(tasks: Sequence[Mapping[str, Any]], workers: int, address: str | None
     except ImportError:
         raise InputError("--engine ray needs Ray: pip install 'petrictl[ray]'") from None
     if not ray.is_initialized():
+        _RAY["started"] = True
+        # the workers import what this process imports (a world factory of the tests)
+        env = {"env_vars": {"PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}}
         if address:
             ray.init(address=address, log_to_driver=False)
         else:
-            ray.init(num_cpus=max(1, workers), log_to_driver=False, include_dashboard=False)
+            ray.init(num_cpus=max(1, workers), log_to_driver=False, include_dashboard=False,
+                     runtime_env=env)
     remote = ray.remote(num_cpus=1)(_episode_safe)
     pending = [remote.remote(dict(t)) for t in tasks]
     while pending:
         done, pending = ray.wait(pending, num_returns=1)
         yield ray.get(done[0])
+
+
+#: Whether this process started Ray (then the campaign shuts it down at its end).
+_RAY: dict[str, bool] = {"started": False}
+
+
+def _ray_shutdown() -> None:
+    """Shut down the Ray this process started, once the campaign is over."""
+    if _RAY["started"]:
+        import ray
+
+        ray.shutdown()
+        _RAY["started"] = False
 
 
 def _engine(config: CampaignConfig, tasks: Sequence[Mapping[str, Any]]
@@ -454,6 +472,8 @@ def run_campaign(config: CampaignConfig,
             first += count
     except KeyboardInterrupt:
         interrupted = True
+    finally:
+        _ray_shutdown()
     fsync_dir(out)
     _write_final(out, config.net, base, grafts)
     episodes = sorted(done.values(), key=lambda x: (x["round"], x["episode"]))
