@@ -18,8 +18,6 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-import numpy as np
-
 from petrictl.errors import InputError, NoPath
 from petrictl.net import Net, ObjectState
 from petrictl.run import UnknownHandler, UnknownSituation, default_planner
@@ -88,7 +86,9 @@ def _moves_to(net: Net, tokens: Mapping[str, int],
     for obj, st in wanted.items():
         if st.at is None:
             return None
-        if states.get(obj) != st:
+        seen = states.get(obj)
+        # what lies on an object follows from the others' moves: only at and on count
+        if seen is None or (seen.at, tuple(seen.on)) != (st.at, tuple(st.on)):
             moves.append(Move(obj, Placement(at=st.at, on=tuple(st.on))))
     return tuple(sorted(moves, key=lambda m: (len(m.placement.on), m.object)))
 
@@ -97,7 +97,7 @@ def correction_script(situation: UnknownSituation) -> DemoScript | None:
     """The correction the teacher shows for ``situation``, or None when it knows none."""
     net = situation.net
     for tokens in _targets(net, situation):
-        if np.any(net.vector(tokens) < 0) or not _goal_reachable(net, tokens, situation.goal):
+        if not _goal_reachable(net, tokens, situation.goal):
             continue
         moves = _moves_to(net, tokens, situation.observation.states)
         if moves:
