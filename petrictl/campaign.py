@@ -443,6 +443,12 @@ def run_campaign(config: CampaignConfig,
     from petrictl.teacher import parse_teach
 
     t0 = time.monotonic()
+    from petrictl.session import load_factory
+
+    try:
+        load_factory(config.world_factory)
+    except (ValueError, ImportError, AttributeError) as exc:
+        raise InputError(f"--world {config.world_factory}: {exc}") from None
     if config.episodes < 1 or config.rounds < 1 or config.rounds > config.episodes:
         raise InputError("a campaign needs episodes >= rounds >= 1")
     base = read_net(config.net)

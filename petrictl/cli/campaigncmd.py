@@ -70,6 +70,10 @@ def _render(summary: Mapping[str, Any]) -> list[str]:
                    "in episodes 1..N of each round).")
 @click.option("--sense", type=click.Choice(["camera", "truth"]), default="camera",
               show_default=True, help="How the robot looks.")
+@click.option("--world", "world", default="petrictl.session:sim_world", show_default=True,
+              metavar="MODULE:FUNCTION",
+              help="The world factory: called with each episode's SessionConfig, it returns "
+                   "(world, learner) (see petrictl/session.py); the default is PyBullet.")
 @click.option("--resume", is_flag=True,
               help="Continue the campaign in DIR: finished episodes are kept, not redone.")
 @click.option("-o", "--out", "out", required=True, type=click.Path(file_okay=False),
@@ -77,7 +81,7 @@ def _render(summary: Mapping[str, Any]) -> list[str]:
 @json_option
 def campaign(net: str, scene: str, faults: str, episodes: int, rounds: int, workers: int,
              engine: str, address: str | None, seed: int, teach: str, sense: str,
-             resume: bool, out: str, as_json: bool) -> None:
+             world: str, resume: bool, out: str, as_json: bool) -> None:
     """Run NET over many episodes with random faults drawn from --faults, in rounds.
 
     Each round runs its episodes in parallel against the current net; an unknown state
@@ -104,7 +108,8 @@ def campaign(net: str, scene: str, faults: str, episodes: int, rounds: int, work
     parse_teach(teach)
     config = CampaignConfig(net=net, scene=scene, faults=faults, out=out, episodes=episodes,
                             rounds=rounds, workers=workers, engine=engine, address=address,
-                            seed=seed, teach=teach, resume=resume, sense=sense)
+                            seed=seed, teach=teach, resume=resume, sense=sense,
+                            world_factory=world)
     result = run_campaign(config, progress=_progress())
     if progress_enabled():
         sys.stderr.write("\r\x1b[K")

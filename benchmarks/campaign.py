@@ -1,0 +1,79 @@
+"""Campaign throughput: episodes per second with 1 and 2 workers, local pool and Ray.
+
+Runs the same small campaign (nets/blocks3, its fault model, one round) once per
+(engine, workers) and prints episodes/s and the speed-up of 2 workers over 1. ``--world
+sim`` (default) is the PyBullet world with the camera and the simulated teacher;
+``--world fake`` is the symbolic world of the tests (the campaign machinery's own cost).
+Usage::
+
+    python benchmarks/campaign.py --episodes 6
+    python benchmarks/campaign.py --world fake --episodes 200 --engines local ray
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from petrictl.campaign import CampaignConfig, run_campaign  # noqa: E402
+
+WORLDS = {"sim": "petrictl.session:sim_world", "fake": "tests.fakeworld:campaign_world"}
+
+
+def measure(engine: str, workers: int, args: argparse.Namespace, base: Path) -> dict:
+    """One campaign's wall time and rate."""
+    out = base / f"{engine}-{workers}"
+    config = CampaignConfig(
+        net=str(ROOT / "nets/blocks3/net.yaml"), scene=str(ROOT / "nets/blocks3/scene.yaml"),
+        faults=str(ROOT / "nets/blocks3/faults.yaml"), out=str(out), episodes=args.episodes,
+        rounds=1, workers=workers, engine=engine, seed=args.seed, sense=args.sense,
+        world_factory=WORLDS[args.world])
+    t0 = time.monotonic()
+    res = run_campaign(config)
+    seconds = time.monotonic() - t0
+    return {"engine": engine, "workers": workers, "episodes": len(res.episodes),
+            "seconds": round(seconds, 2), "episodes_per_s": round(len(res.episodes) / seconds, 4),
+            "episodes_per_hour": round(3600 * len(res.episodes) / seconds)}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--episodes", type=int, default=6)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--world", choices=sorted(WORLDS), default="sim")
+    ap.add_argument("--sense", choices=["camera", "truth"], default="camera")
+    ap.add_argument("--engines", nargs="+", default=["local"], choices=["local", "ray"])
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="petrictl-campaign-bench-") as tmp:
+        for engine in args.engines:
+            for workers in (1, 2):
+                rows.append(measure(engine, workers, args, Path(tmp)))
+    load = os.getloadavg()[0]
+    if args.json:
+        print(json.dumps({"rows": rows, "load": load, "cpus": os.cpu_count()}, indent=2))
+        return 0
+    print(f"campaign benchmark: world {args.world}, {args.episodes} episodes, "
+          f"{os.cpu_count()} CPUs, load {load:.1f}")
+    for r in rows:
+        print(f"  {r['engine']:5} {r['workers']} worker(s): {r['episodes_per_s']:.3f} "
+              f"episodes/s ({r['episodes_per_hour']} per hour, {r['seconds']:.1f} s)")
+    for engine in args.engines:
+        one, two = (next(r for r in rows if r["engine"] == engine and r["workers"] == w)
+                    for w in (1, 2))
+        print(f"  {engine}: 2 workers are {two['episodes_per_s'] / one['episodes_per_s']:.2f}x "
+              f"1 worker")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
