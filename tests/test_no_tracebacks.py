@@ -34,6 +34,7 @@ NET = str(BLOCKS3 / "net.yaml")
 PNML = str(BLOCKS3 / "net.pnml")
 SCENE = str(BLOCKS3 / "scene.yaml")
 DEMO = str(BLOCKS3 / "demos" / "red-first.yaml")
+FAULTS = str(BLOCKS3 / "faults.yaml")
 WORKCELL = str(ROOT / "nets" / "classic" / "workcell.yaml")
 GENERATOR = str(ROOT / "nets" / "classic" / "generator.yaml")
 KANBAN2 = str(ROOT / "nets" / "mcc" / "Kanban-PT-00002.pnml")
@@ -129,6 +130,7 @@ NET_COMMANDS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "plan": ((), ()),
     "undo": ((), ()),
     "run": ((), ("--scene", SCENE)),
+    "campaign": ((), ("--scene", SCENE, "--faults", FAULTS, "-o", "{dir}/campaign")),
 }
 
 CASES: list[Case] = [c for cmd, (pre, post) in NET_COMMANDS.items()
@@ -327,6 +329,22 @@ CASES += [
          names=("--live-port",), usage=True),
     Case("demo-report-nonexistent-dir", ("demo", "--report", "/nonexistent/dir/i.html"),
          names=("/nonexistent/dir",)),
+    # campaigns
+    *_file_cases("campaign", (NET, "--scene", SCENE, "--faults"), ("-o", "{dir}/c2"),
+                 keys=("missing", "adir.yaml", "empty.yaml", "garbage.yaml",
+                       "notascene.yaml")),
+    *_file_cases("campaign", (NET, "--faults", FAULTS, "--scene"), ("-o", "{dir}/c3"),
+                 keys=("missing", "garbage.yaml", "notascene.yaml", "scene-list.yaml")),
+    Case("campaign-teach-bad", ("campaign", NET, "--scene", SCENE, "--faults", FAULTS,
+                                "--teach", "sometimes", "-o", "{dir}/c4"), names=("--teach",)),
+    Case("campaign-out-under-a-file", ("campaign", NET, "--scene", SCENE, "--faults", FAULTS,
+                                       "-o", "{afile}/c"), names=("{afile}",)),
+    Case("campaign-world-bad", ("campaign", NET, "--scene", SCENE, "--faults", FAULTS,
+                                "--world", "nosuch.module:f", "-o", "{dir}/c5"),
+         names=("nosuch",)),
+    Case("campaign-rounds-more-than-episodes", ("campaign", NET, "--scene", SCENE, "--faults",
+                                                FAULTS, "--episodes", "2", "--rounds", "3",
+                                                "-o", "{dir}/c6"), names=("rounds",)),
     # the group itself
     Case("unknown-command", ("frobnicate",), names=("frobnicate",), usage=True),
 ]

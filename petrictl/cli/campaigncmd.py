@@ -46,11 +46,9 @@ def _render(summary: Mapping[str, Any]) -> list[str]:
 
 
 @click.command()
-@click.argument("net", type=click.Path(dir_okay=False, exists=True))
-@click.option("--scene", "scene", required=True, type=click.Path(dir_okay=False, exists=True),
-              help="The scene file.")
+@click.argument("net")
+@click.option("--scene", "scene", required=True, help="The scene file.")
 @click.option("--faults", "faults", required=True,
-              type=click.Path(dir_okay=False, exists=True),
               help="The fault model (docs/formats.md, 'Fault models').")
 @click.option("--episodes", type=click.IntRange(min=1), default=40, show_default=True,
               help="Episodes in all, split evenly over the rounds.")
