@@ -309,13 +309,26 @@ def _local(tasks: Sequence[Mapping[str, Any]], workers: int) -> Iterator[dict[st
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
+                               initializer=_ignore_sigint)
     try:
         futures = [pool.submit(_episode_safe, t) for t in tasks]
         for fut in as_completed(futures):
             yield fut.result()
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+    except BaseException:  # Ctrl-C (or the consumer stopped): end the workers now
+        workers_now = list(getattr(pool, "_processes", {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in workers_now:
+            proc.terminate()
+        raise
+    pool.shutdown(wait=True)
+
+
+def _ignore_sigint() -> None:
+    """Workers leave Ctrl-C to the campaign, which ends them and writes the summary."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _ray(tasks: Sequence[Mapping[str, Any]], workers: int, address: str | None
@@ -464,11 +477,15 @@ def run_campaign(config: CampaignConfig,
             tasks = [t for t in _tasks(config, rnd, count, first, net, model,
                                        list(scene.regions), policy)
                      if (rnd, t["episode"]) not in done]
-            for line in _engine(config, tasks):
-                _append_line(out / "episodes.jsonl", line)
-                done[(rnd, line["episode"])] = line
-                if progress is not None:
-                    progress(len(done), config.episodes, line)
+            lines = _engine(config, tasks)
+            try:
+                for line in lines:
+                    _append_line(out / "episodes.jsonl", line)
+                    done[(rnd, line["episode"])] = line
+                    if progress is not None:
+                        progress(len(done), config.episodes, line)
+            finally:
+                lines.close()
             before = net
             net, records = _merge_round(net, [x for x in done.values() if x["round"] == rnd],
                                         out)

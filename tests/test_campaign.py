@@ -211,3 +211,24 @@ def test_cli_bad_fault_model_is_one_clean_line(tmp_path: Path) -> None:
     res = CliRunner().invoke(cli, ["campaign", NET, "--scene", SCENE, "--faults", FAULTS,
                                    "--teach", "sometimes", "-o", str(tmp_path / "c")])
     assert res.exit_code == 2 and "--teach" in res.output
+
+
+@pytest.mark.slow  # starts a campaign process and interrupts it
+def test_ctrl_c_ends_with_a_summary_and_exit_130(tmp_path: Path) -> None:
+    out = tmp_path / "c"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), *sys.path])}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "petrictl", "campaign", NET, "--scene", SCENE, "--faults",
+         FAULTS, "--episodes", "400", "--rounds", "2", "--workers", "2", "--world", FAKE,
+         "-o", str(out)], cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while not (out / "episodes.jsonl").exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr.decode()[-2000:]
+    assert b"INTERRUPTED" in stdout and b"Traceback" not in stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["run"]["interrupted"] is True
+    lines = (out / "episodes.jsonl").read_text().splitlines()
+    assert summary["finished"] == len(lines) < 400
