@@ -145,6 +145,11 @@ def _episode_safe(task: Mapping[str, Any]) -> dict[str, Any]:
     try:
         return run_episode(task)
     except Exception as exc:  # a crash is the episode's outcome, said, not the campaign's end
+        log = Path(task["dir"]) / "run.jsonl"
+        if not log.is_file():  # the campaign directory's contract: every line has its log
+            atomic_write(log, json.dumps({"event": "verdict", "reached_goal": False,
+                                          "verdict": "crashed",
+                                          "reason": f"{type(exc).__name__}: {exc}"}) + "\n")
         return {"round": task["round"], "episode": task["episode"], "index": task["index"],
                 "seed": task["seed"], "faults": task["descriptions"],
                 "fault_kinds": task["kinds"], "verdict": "crashed", "reached_goal": False,
