@@ -232,3 +232,14 @@ def test_ctrl_c_ends_with_a_summary_and_exit_130(tmp_path: Path) -> None:
     assert summary["run"]["interrupted"] is True
     lines = (out / "episodes.jsonl").read_text().splitlines()
     assert summary["finished"] == len(lines) < 400
+
+
+def test_a_crashing_episode_is_a_crashed_line_with_a_log(tmp_path: Path) -> None:
+    from petrictl.campaign import _episode_safe
+
+    task = {"dir": str(tmp_path), "round": 1, "episode": 2, "index": 2, "seed": 5,
+            "descriptions": ["x"], "kinds": ["slip"], "rel": "episodes/0002",
+            "net_data": {"not": "a net"}}
+    line = _episode_safe(task)
+    assert line["verdict"] == "crashed" and not line["reached_goal"] and line["reason"]
+    assert json.loads((tmp_path / "run.jsonl").read_text())["verdict"] == "crashed"
