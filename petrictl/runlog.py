@@ -31,8 +31,8 @@ from pathlib import Path
 from typing import Any
 
 from petrictl.errors import FormatError
-from petrictl.fsutil import atomic_write, read_bytes_capped
-from petrictl.jsonable import json_default
+from petrictl.fsutil import atomic_write
+from petrictl.jsonable import json_default, json_lines
 
 __all__ = [
     "EVENTS",
@@ -172,17 +172,8 @@ class RunLog:
 
 def read_runlog(path: str | os.PathLike[str], *, strict: bool = True) -> list[dict[str, Any]]:
     """Read a run log; with ``strict``, FormatError naming the line of a bad event."""
-    text = read_bytes_capped(path).decode("utf-8", errors="replace")
     events = []
-    for n, line in enumerate(text.splitlines(), start=1):
-        if not line.strip():
-            continue
-        try:
-            event = json.loads(line)
-        except json.JSONDecodeError as exc:
-            raise FormatError(f"not JSON: {exc.msg}", source=str(path), line=n) from None
-        if not isinstance(event, dict):
-            raise FormatError("an event must be a JSON object", source=str(path), line=n)
+    for n, event in json_lines(path, "an event"):
         if strict:
             problems = validate_event(event)
             if problems:

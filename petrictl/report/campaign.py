@@ -21,6 +21,7 @@ from typing import Any
 
 from petrictl.errors import FormatError, InputError
 from petrictl.fsutil import atomic_write, read_bytes_capped
+from petrictl.jsonable import json_lines
 from petrictl.report import ReportResult, write_run_report
 from petrictl.report.html import asset
 
@@ -52,16 +53,7 @@ def read_campaign(directory: str | os.PathLike[str]) -> tuple[dict[str, Any], li
     if not path.is_file():
         raise InputError("a campaign directory needs this file", source=str(path))
     episodes = []
-    text = read_bytes_capped(path).decode("utf-8", errors="replace")
-    for n, line in enumerate(text.splitlines(), start=1):
-        if not line.strip():
-            continue
-        try:
-            ep = json.loads(line)
-        except json.JSONDecodeError as exc:
-            raise FormatError(f"not JSON: {exc.msg}", source=str(path), line=n) from None
-        if not isinstance(ep, dict):
-            raise FormatError("an episode must be a JSON object", source=str(path), line=n)
+    for n, ep in json_lines(path, "an episode"):
         missing = [k for k in EPISODE_KEYS if k not in ep]
         if missing:
             raise FormatError(f"episode lacks {', '.join(missing)}", source=str(path), line=n)
