@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from petrictl.deadline import check as check_deadline
 from petrictl.errors import InputError, NetValidationError, NotEnabled
 
 __all__ = [
@@ -772,8 +773,9 @@ class NetBuilder:
             return int(value)
         return None
 
-    def build(self, *, source: str | None = None) -> Net:
-        """Validate everything and return the frozen Net (NetValidationError otherwise)."""
+    def build(self, *, source: str | None = None, deadline: float | None = None) -> Net:
+        """Validate everything and return the frozen Net (NetValidationError otherwise;
+        BudgetExceeded when ``deadline``, a :func:`time.monotonic` value, passes first)."""
         problems = list(self._problems)
         pids = list(self._places)
         tids = list(self._transitions)
@@ -782,7 +784,9 @@ class NetBuilder:
         pre: dict[tuple[int, int], int] = {}
         post: dict[tuple[int, int], int] = {}
 
-        for arc in self._arcs:
+        for k, arc in enumerate(self._arcs):
+            if not k & 4095:
+                check_deadline(deadline, source)
             w = self._where(arc.origin)
             weight = self._as_count(arc.weight)
             if weight is None:
@@ -848,7 +852,9 @@ class NetBuilder:
                 markings[mname] = tuple(vec)
 
         transitions: list[Transition] = []
-        for tid, d in self._transitions.items():
+        for k, (tid, d) in enumerate(self._transitions.items()):
+            if not k & 4095:
+                check_deadline(deadline, source)
             w = self._where(d["origin"])
             kind = d["kind"]
             if kind not in TRANSITION_KINDS:
@@ -887,6 +893,7 @@ class NetBuilder:
             Place(id=d["id"], name=d["name"], state=d["state"], position=d["position"],
                   toolspecific=d["toolspecific"])
             for d in self._places.values())
+        check_deadline(deadline, source)
         pre_arcs = Arcs.from_entries(pre, len(tids), len(pids))
         post_arcs = Arcs.from_entries(post, len(tids), len(pids))
         return Net(name=self.name, places=places, transitions=tuple(transitions),

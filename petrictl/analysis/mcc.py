@@ -24,6 +24,7 @@ from petrictl.analysis.formula import Deadlock, Query, parse_mcc_xml
 from petrictl.analysis.properties import strong_components
 from petrictl.analysis.query import check, check_on
 from petrictl.analysis.statespace import StateSpace, Unbounded, explore
+from petrictl.deadline import check as check_deadline
 from petrictl.errors import BudgetExceeded, InputError
 from petrictl.io.pnml import parse_pnml
 from petrictl.net import Net
@@ -50,24 +51,36 @@ class Instance:
     source: str = ""
 
 
-def _from_tgz(path: Path) -> dict[str, bytes]:
-    """The regular files of a contest archive by base name (read in memory, size-capped)."""
+def _from_tgz(path: Path, deadline: float | None = None) -> dict[str, bytes]:
+    """The regular files of a contest archive by base name (read in memory, size-capped;
+    the deadline is checked between members and between 1 MiB reads)."""
     out: dict[str, bytes] = {}
     try:
         with tarfile.open(path, "r:gz") as tar:
-            for m in tar.getmembers():
+            while (m := tar.next()) is not None:
+                check_deadline(deadline, str(path))
                 if m.isfile() and m.size <= MAX_MEMBER_BYTES and (
                         m.name.endswith(".xml") or m.name.endswith(".pnml")):
                     f = tar.extractfile(m)
                     if f is not None:
-                        out[Path(m.name).name] = f.read()
+                        out[Path(m.name).name] = _read_all(f, str(path), deadline)
     except (tarfile.TarError, OSError, EOFError) as exc:
         raise InputError(f"not a readable contest archive ({exc})", source=str(path)) from None
     return out
 
 
-def open_instance(path: str | Path) -> Instance:
-    """Read an instance from ``model.pnml``, its directory or its ``.tgz``."""
+def _read_all(f: Any, source: str, deadline: float | None) -> bytes:
+    """All of a file object's bytes, read 1 MiB at a time with the deadline checked."""
+    parts = []
+    while chunk := f.read(1 << 20):
+        parts.append(chunk)
+        check_deadline(deadline, source)
+    return b"".join(parts)
+
+
+def open_instance(path: str | Path, *, deadline: float | None = None) -> Instance:
+    """Read an instance from ``model.pnml``, its directory or its ``.tgz``; past
+    ``deadline`` (a :func:`time.monotonic` value) BudgetExceeded, exit 3."""
     p = Path(path)
     if not p.exists():
         raise InputError("no such file or directory", source=str(p))
@@ -76,7 +89,7 @@ def open_instance(path: str | Path) -> Instance:
                  if f.is_file() and f.suffix in (".xml", ".pnml")}
         name = p.name
     elif p.name.endswith((".tgz", ".tar.gz")):
-        files = _from_tgz(p)
+        files = _from_tgz(p, deadline)
         name = p.name.split(".")[0]
     else:  # one net file (any format petrictl reads), formula files beside it
         from petrictl.io import read_net
@@ -84,10 +97,10 @@ def open_instance(path: str | Path) -> Instance:
         files = {f.name: f.read_bytes() for f in p.parent.iterdir()
                  if f.is_file() and f.suffix == ".xml"}
         name = p.parent.name if p.name == "model.pnml" else p.stem
-        return Instance(name, read_net(p), files, str(p))
+        return Instance(name, read_net(p, deadline=deadline), files, str(p))
     if "model.pnml" not in files:
         raise InputError("holds no model.pnml", source=str(p))
-    net = parse_pnml(files["model.pnml"], f"{p}/model.pnml")
+    net = parse_pnml(files["model.pnml"], f"{p}/model.pnml", deadline=deadline)
     return Instance(name, net, files, str(p))
 
 

@@ -21,6 +21,7 @@ from petrictl.cli.common import (
     load_net,
     marking_arg,
 )
+from petrictl.deadline import after, left
 from petrictl.errors import EXIT_BUDGET, EXIT_VIOLATED, BudgetExceeded, Violated
 from petrictl.net import Net, format_marking
 
@@ -84,7 +85,9 @@ def reach(net_path: str, from_: str | None, output: str | None, max_states: int 
         from petrictl.analysis.graphio import graph_format
 
         graph_format(output)  # refuse an unknown format before exploring
-    net = load_net(net_path)
+    deadline = after(timeout)  # the timeout covers loading the net too
+    net = load_net(net_path, deadline)
+    timeout = left(deadline)
     m0 = marking_arg(net, from_)
     t0 = time.perf_counter()
     try:
@@ -181,7 +184,9 @@ def bound(ctx: click.Context, net_path: str, from_: str | None, max_states: int 
     from petrictl.analysis.properties import boundedness
 
     _engine_setup()
-    net = load_net(net_path)
+    deadline = after(timeout)  # the timeout covers loading the net too
+    net = load_net(net_path, deadline)
+    timeout = left(deadline)
     m0 = marking_arg(net, from_)
     r = boundedness(net, m0, max_states=max_states, timeout=timeout,
                     progress=exploration_progress())
@@ -256,7 +261,9 @@ def live(ctx: click.Context, net_path: str, from_: str | None, max_states: int |
     from petrictl.analysis.properties import net_liveness
 
     _engine_setup()
-    net = load_net(net_path)
+    deadline = after(timeout)  # the timeout covers loading the net too
+    net = load_net(net_path, deadline)
+    timeout = left(deadline)
     m0 = marking_arg(net, from_)
     r = net_liveness(net, m0, max_states=max_states, timeout=timeout,
                      progress=exploration_progress())

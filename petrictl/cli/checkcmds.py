@@ -12,6 +12,7 @@ from typing import Any
 import click
 
 from petrictl.cli.common import budget_options, emit_json, json_option, load_net
+from petrictl.deadline import after, left
 from petrictl.errors import EXIT_BUDGET, EXIT_VIOLATED, BudgetExceeded
 from petrictl.net import parse_marking
 
@@ -174,9 +175,11 @@ def check(net: str, goal_text: str | None, base_path: str | None, max_states: in
     from petrictl.analysis.soundness import recovery_check, task_soundness
     from petrictl.cli.common import end_progress, exploration_progress
 
-    n = load_net(net)
+    deadline = after(timeout)  # the timeout covers loading the nets too
+    n = load_net(net, deadline)
     goal = None if goal_text is None else parse_marking(n, goal_text)
-    base = None if base_path is None else load_net(base_path)
+    base = None if base_path is None else load_net(base_path, deadline)
+    timeout = left(deadline)
     try:
         if base is None:
             report = task_soundness(n, goal, max_states=max_states, timeout=timeout,

@@ -75,9 +75,10 @@ max_memory_option = click.option(
          "default: 80% of the machine's available memory.")
 
 
-def load_net(path: str) -> Net:
-    """Read a net file; library errors propagate to the group's handler (exit 2)."""
-    return read_net(path)
+def load_net(path: str, deadline: float | None = None) -> Net:
+    """Read a net file; library errors propagate to the group's handler (exit 2; exit 3
+    when ``deadline``, a :func:`time.monotonic` value, passes while it is read)."""
+    return read_net(path, deadline=deadline)
 
 
 def marking_arg(net: Net, text: str | None, default: str = "initial") -> np.ndarray:

@@ -7,8 +7,6 @@ Exit codes: 0 the property holds (``mcc``: every answer given), 1 it does not ho
 
 from __future__ import annotations
 
-import time
-
 import click
 
 from petrictl.cli.common import (
@@ -19,6 +17,8 @@ from petrictl.cli.common import (
     marking_arg,
     max_memory_option,
 )
+from petrictl.deadline import after
+from petrictl.deadline import left as seconds_left
 from petrictl.errors import EXIT_VIOLATED, BudgetExceeded, InputError
 
 __all__ = ["mcc", "query"]
@@ -60,11 +60,11 @@ def query(net_path: str, formula: str, from_: str | None, por: bool, max_states:
     from petrictl.analysis.statespace import Unbounded, prefer_small_pages
 
     prefer_small_pages()
-    t0 = time.perf_counter()
-    net = load_net(net_path)
+    deadline = after(timeout)  # the timeout covers loading the net too
+    net = load_net(net_path, deadline)
     q = parse_query(net, formula)
     m0 = marking_arg(net, from_)
-    left = None if timeout is None else max(0.0, timeout - (time.perf_counter() - t0))
+    left = seconds_left(deadline)
     try:
         a = check(net, q, m0, max_states=max_states, timeout=left, max_memory=max_memory,
                   reduce=por)
@@ -127,15 +127,15 @@ def mcc(instance: str, exam: str, formulas: str | None, timeout: float | None,
     if exam not in EXAMINATIONS:
         raise InputError(f"unknown examination {exam!r} (one of {', '.join(EXAMINATIONS)})")
     prefer_small_pages()
-    t0 = time.perf_counter()
-    inst = open_instance(instance)
+    deadline = after(timeout)  # the timeout covers loading the instance too
+    inst = open_instance(instance, deadline=deadline)
     data = None
     if formulas is not None:
         if not Path(formulas).is_file():
             raise InputError("no such file", source=formulas)
         data = Path(formulas).read_bytes()
-    left = None if timeout is None else max(0.0, timeout - (time.perf_counter() - t0))
-    result = examine(inst, exam, formulas=data, timeout=left, max_memory=max_memory)
+    result = examine(inst, exam, formulas=data, timeout=seconds_left(deadline),
+                     max_memory=max_memory)
     if as_json:
         emit_json({"instance": inst.name, "examination": exam, "lines": result.lines,
                    "complete": not result.budget_hit, "seconds": round(result.seconds, 3)})

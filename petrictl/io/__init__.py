@@ -27,10 +27,12 @@ def format_of(path: str | os.PathLike[str]) -> str | None:
     return _EXT.get(Path(path).suffix.lower())
 
 
-def read_net(path: str | os.PathLike[str]) -> Net:
+def read_net(path: str | os.PathLike[str], *, deadline: float | None = None) -> Net:
     """Read a net from a ``.yaml`` or ``.pnml`` file (InputError for anything else).
 
     A directory or a missing file is said to be one before its extension is judged.
+    ``deadline`` (a :func:`time.monotonic` value, :mod:`petrictl.deadline`) bounds the
+    reading of PNML files: past it, BudgetExceeded (exit 3).
     """
     if Path(path).is_dir():
         raise InputError("is a directory, not a net file", source=str(path))
@@ -44,7 +46,7 @@ def read_net(path: str | os.PathLike[str]) -> Net:
     if fmt == "pnml":
         from petrictl.io.pnml import read_pnml
 
-        return read_pnml(path)
+        return read_pnml(path, deadline=deadline)
     raise InputError(f"cannot read nets from {Path(path).suffix or 'files without extension'} "
                      f"(use .yaml or .pnml)", source=str(path))
 

@@ -45,6 +45,7 @@ import json
 import os
 import re
 import xml.etree.ElementTree as ET
+from collections import Counter
 from collections.abc import Iterator, Mapping
 from typing import Any
 from xml.sax.saxutils import escape, quoteattr
@@ -52,6 +53,7 @@ from xml.sax.saxutils import escape, quoteattr
 import defusedxml
 import defusedxml.ElementTree as SafeET
 
+from petrictl.deadline import check as check_deadline
 from petrictl.errors import FormatError
 from petrictl.fsutil import atomic_write, read_bytes_capped
 from petrictl.net import Net, NetBuilder
@@ -94,6 +96,9 @@ _ARC_TYPES_REFUSED = {"inhibitor": "an inhibitor arc", "reset": "a reset arc",
 #: Deeper documents are refused: real PNML nests about ten levels, and very deep trees
 #: would exhaust the stack of the XML library's copying and serialising code.
 MAX_XML_DEPTH = 200
+
+#: Element names :meth:`_Reader.refuse_unsupported` must look at closely.
+_SUSPECT = set(_COLOURED) | set(_TIMED) | {"type"}
 
 _NCNAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_.\-]*$")
 
@@ -200,15 +205,31 @@ def _raw_toolspecific(data: bytes) -> list[str | None]:
 class _Reader:
     """One pass over a parsed PNML tree, feeding a :class:`NetBuilder`."""
 
-    def __init__(self, root: ET.Element, source: str | None, data: bytes = b""):
+    def __init__(self, root: ET.Element, source: str | None, data: bytes = b"",
+                 deadline: float | None = None):
         self.root = root
         self.source = source
+        self.data = data
+        self.deadline = deadline
         self.ns = root.tag[1:].split("}", 1)[0] if root.tag.startswith("{") else ""
-        blocks = [e for e in root.iter() if _local(e.tag) == "toolspecific"]
-        raw = _raw_toolspecific(data) if blocks and data else []
-        self.raw: dict[int, str | None] = {}
-        if len(raw) == len(blocks):
-            self.raw = {id(e): r for e, r in zip(blocks, raw, strict=True)}
+        self._raw: dict[int, str | None] | None = None
+
+    @property
+    def raw(self) -> dict[int, str | None]:
+        """Source text of each ``<toolspecific>`` by element id; computed on first use
+        (a second pass over the whole document, which most contest models never need)."""
+        if self._raw is None:
+            blocks = [e for e in self.root.iter() if _local(e.tag) == "toolspecific"]
+            raw = _raw_toolspecific(self.data) if blocks and self.data else []
+            self._raw = {}
+            if len(raw) == len(blocks):
+                self._raw = {id(e): r for e, r in zip(blocks, raw, strict=True)}
+        return self._raw
+
+    def tick(self, k: int) -> None:
+        """Check the deadline every 2,048 items of a loop."""
+        if not k & 2047:
+            check_deadline(self.deadline, self.source)
 
     def block_text(self, elem: ET.Element) -> str:
         """Another tool's block as XML text: its source text when that stands on its own
@@ -236,8 +257,32 @@ class _Reader:
         return f"{_local(elem.tag)} {eid}" if eid else _local(elem.tag)
 
     # -- refusals ---------------------------------------------------------------------------
+    @staticmethod
+    def suspects(elem: ET.Element) -> bool:
+        """False when no element below ``elem`` that :meth:`refuse_unsupported` might
+        refuse stands outside a ``<toolspecific>`` (counted by name: fast, and any doubt,
+        such as nested blocks, answers True)."""
+        total: Counter[str] = Counter()
+        tags = Counter(e.tag for e in elem.iter())
+        for tag, n in tags.items():
+            name = _local(tag)
+            if name in _SUSPECT:
+                total[name] += n
+        if not total:
+            return False
+        inside: Counter[str] = Counter()
+        blocks = [b for tag in tags if _local(tag) == "toolspecific" for b in elem.iter(tag)]
+        for block in blocks:
+            for e in block.iter():
+                name = _local(e.tag)
+                if name in total:
+                    inside[name] += 1
+        return inside != total
+
     def refuse_unsupported(self, elem: ET.Element, context: str) -> None:
         """Refuse coloured and timed constructs anywhere below ``elem`` (toolspecific aside)."""
+        if not self.suspects(elem):  # the fast path: none outside toolspecific blocks
+            return
         todo = [elem]  # iterative: a deeply nested file must not exhaust the stack
         while todo:
             parent = todo.pop()
@@ -276,6 +321,7 @@ class _Reader:
             raise self.fail(f"net {net.get('id') or '?'} has type {ntype}: petrictl reads "
                             f"place/transition nets only (type {PTNET_TYPE})")
         self.refuse_unsupported(net, f"net {net.get('id') or '?'}")
+        check_deadline(self.deadline, self.source)
 
         self.net_tools: list[str] = []
         self.net_data: dict[str, Any] = {}
@@ -292,13 +338,16 @@ class _Reader:
                        scene=(scene["file"], scene["sha256"]) if _is_scene(scene) else None)
         id_map: dict[str, str] = {}
         self.initial: dict[str, Any] = {}
-        for elem in self.places:
+        for k, elem in enumerate(self.places):
+            self.tick(k)
             self.add_place(b, elem, id_map)
-        for elem in self.transitions:
+        for k, elem in enumerate(self.transitions):
+            self.tick(k)
             self.add_transition(b, elem, id_map)
         nodes = {e.get("id"): "place" for e in self.places}
         nodes.update({e.get("id"): "transition" for e in self.transitions})
         for k, elem in enumerate(self.arcs):
+            self.tick(k)
             self.add_arc(b, elem, k, nodes, id_map)
         markings = self.net_data.get("markings") or {}
         if not isinstance(markings, Mapping):
@@ -314,7 +363,8 @@ class _Reader:
                 raise self.fail(f"the petrictl block of the net: marking {mname} must map "
                                 f"places to tokens")
             b.set_marking(str(mname), tokens, origin="petrictl block of the net")
-        return b.build(source=self.source)
+        check_deadline(self.deadline, self.source)
+        return b.build(source=self.source, deadline=self.deadline)
 
     def collect(self, container: ET.Element) -> None:
         """Gather nodes and arcs of every page, depth first (pages are flattened)."""
@@ -474,27 +524,78 @@ class _Reader:
 
 def _too_deep(root: ET.Element, limit: int) -> bool:
     """True when elements nest deeper than ``limit`` (checked without recursion)."""
-    todo = [(root, 1)]
-    while todo:
-        elem, depth = todo.pop()
+    level, depth = [root], 1
+    while level:  # level by level: one list per depth, no per-element tuples
         if depth > limit:
             return True
-        todo.extend((child, depth + 1) for child in elem)
+        level = [child for elem in level for child in elem]
+        depth += 1
     return False
 
 
-def parse_pnml(data: bytes | str, source: str | None = None) -> Net:
+#: The XML is fed to the parser in chunks this large, the deadline checked between them.
+_CHUNK = 1 << 20
+
+
+def _refuse_entities(data: bytes, source: str | None, deadline: float | None) -> None:
+    """Raise defusedxml's errors for entity declarations and external references.
+
+    A plain expat pass with only these handlers (no element callbacks, so fast): it makes
+    the same checks as ``defusedxml``'s parser (whose pure-Python element callbacks cost a
+    third of a large net's load), before the C parser of :func:`_parse_xml` sees the bytes.
+    A syntax error ends the pass: the C parser then stops at the same place.
+    """
+    from xml.parsers import expat
+
+    def entity(name: str, _param: bool, value: str | None, base: str | None,
+               sysid: str | None, pubid: str | None, notation: str | None) -> None:
+        raise defusedxml.EntitiesForbidden(name, value, base, sysid, pubid, notation)
+
+    def unparsed(name: str, base: str | None, sysid: str | None, pubid: str | None,
+                 notation: str | None) -> None:
+        raise defusedxml.EntitiesForbidden(name, None, base, sysid, pubid, notation)
+
+    def external(context: str, base: str | None, sysid: str | None,
+                 pubid: str | None) -> None:
+        raise defusedxml.ExternalReferenceForbidden(context, base, sysid, pubid)
+
+    parser = expat.ParserCreate()
+    parser.EntityDeclHandler = entity
+    parser.UnparsedEntityDeclHandler = unparsed
+    parser.ExternalEntityRefHandler = external
+    try:
+        for at in range(0, len(data), _CHUNK):
+            check_deadline(deadline, source)
+            parser.Parse(data[at:at + _CHUNK], False)
+        parser.Parse(b"", True)
+    except expat.ExpatError:
+        return
+
+
+def _parse_xml(data: bytes, source: str | None, deadline: float | None) -> ET.Element:
+    """The document's root, parsed safely (entities refused as by ``defusedxml``) and in
+    chunks, so a deadline is honoured while a large file is parsed."""
+    _refuse_entities(data, source, deadline)
+    parser = ET.XMLParser(target=ET.TreeBuilder())
+    for at in range(0, len(data), _CHUNK):
+        check_deadline(deadline, source)
+        parser.feed(data[at:at + _CHUNK])
+    return parser.close()
+
+
+def parse_pnml(data: bytes | str, source: str | None = None, *,
+               deadline: float | None = None) -> Net:
     """Parse a net from PNML bytes; ``source`` names the file in messages.
 
     Raises FormatError for XML that is malformed, that declares entities or refers to
     external ones, or that uses constructs petrictl does not support; NetValidationError
-    for a structurally invalid net.
+    for a structurally invalid net; BudgetExceeded when ``deadline`` (a
+    :func:`time.monotonic` value, see :mod:`petrictl.deadline`) passes first.
     """
     if isinstance(data, str):
         data = data.encode("utf-8")
     try:
-        root = SafeET.fromstring(data, forbid_dtd=False, forbid_entities=True,
-                                 forbid_external=True)
+        root = _parse_xml(data, source, deadline)
     except defusedxml.EntitiesForbidden as exc:
         what = "an external entity" if exc.sysid or exc.pubid else "an entity"
         raise FormatError(f"refused: the XML declares {what} ({exc.name!r}); petrictl parses "
@@ -513,18 +614,19 @@ def parse_pnml(data: bytes | str, source: str | None = None) -> Net:
         line = exc.position[0] if getattr(exc, "position", None) else None
         reason = str(exc).split(":")[0]
         raise FormatError(f"XML syntax error: {reason}", source=source, line=line) from None
+    check_deadline(deadline, source)
     if _too_deep(root, MAX_XML_DEPTH):
         raise FormatError(f"refused: the XML is nested more than {MAX_XML_DEPTH} levels deep",
                           source=source)
     try:
-        return _Reader(root, source, data).read()
+        return _Reader(root, source, data, deadline).read()
     except RecursionError:
         raise FormatError("refused: the XML is nested too deeply", source=source) from None
 
 
-def read_pnml(path: str | os.PathLike[str]) -> Net:
+def read_pnml(path: str | os.PathLike[str], *, deadline: float | None = None) -> Net:
     """Read a net from a PNML file (size-capped, see :func:`parse_pnml`)."""
-    return parse_pnml(read_bytes_capped(path), str(path))
+    return parse_pnml(read_bytes_capped(path), str(path), deadline=deadline)
 
 
 # ----- writing -----------------------------------------------------------------------------
