@@ -97,6 +97,9 @@ _ARC_TYPES_REFUSED = {"inhibitor": "an inhibitor arc", "reset": "a reset arc",
 #: would exhaust the stack of the XML library's copying and serialising code.
 MAX_XML_DEPTH = 200
 
+#: The XML is fed to the parser in chunks this large, the deadline checked between them.
+_CHUNK = 1 << 20
+
 #: Element names :meth:`_Reader.refuse_unsupported` must look at closely.
 _SUSPECT = set(_COLOURED) | set(_TIMED) | {"type"}
 
@@ -150,19 +153,31 @@ def _strip_ns(elem: ET.Element, ns: str) -> ET.Element:
     return out
 
 
-def _raw_toolspecific(data: bytes) -> list[str | None]:
-    """The source text of every ``<toolspecific>`` element, in document order.
+def _guard_entities(parser: Any) -> None:
+    """Make an expat parser raise defusedxml's errors, as ``defusedxml``'s parser does, on
+    entity declarations (the "billion laughs") and external entity references."""
 
-    Run only on a document that :mod:`defusedxml` has accepted (no entity declarations), so
-    the plain expat pass here expands and fetches nothing. An entry is None where the text
-    cannot be recovered (then the element is serialised instead).
-    """
-    from xml.parsers import expat
+    def entity(name: str, _param: bool, value: str | None, base: str | None,
+               sysid: str | None, pubid: str | None, notation: str | None) -> None:
+        raise defusedxml.EntitiesForbidden(name, value, base, sysid, pubid, notation)
 
-    spans: list[list[int]] = []
+    def unparsed(name: str, base: str | None, sysid: str | None, pubid: str | None,
+                 notation: str | None) -> None:
+        raise defusedxml.EntitiesForbidden(name, None, base, sysid, pubid, notation)
+
+    def external(context: str, base: str | None, sysid: str | None,
+                 pubid: str | None) -> None:
+        raise defusedxml.ExternalReferenceForbidden(context, base, sysid, pubid)
+
+    parser.EntityDeclHandler = entity
+    parser.UnparsedEntityDeclHandler = unparsed
+    parser.ExternalEntityRefHandler = external
+
+
+def _track_toolspecific(parser: Any, data: bytes, spans: list[list[int]],
+                        encoding: list[str]) -> None:
+    """Record on ``parser`` the byte span of every ``<toolspecific>`` element."""
     stack: list[int | None] = []
-    encoding = ["utf-8"]
-    parser = expat.ParserCreate()
 
     def decl(version: str, enc: str | None, standalone: int) -> None:
         if enc:
@@ -189,8 +204,31 @@ def _raw_toolspecific(data: bytes) -> list[str | None]:
     parser.XmlDeclHandler = decl
     parser.StartElementHandler = start
     parser.EndElementHandler = end
+
+
+def _prescan(data: bytes, source: str | None, deadline: float | None) -> list[str | None]:
+    """A plain expat pass that refuses entities (:func:`_guard_entities`) before the C
+    parser of :func:`_parse_xml` sees the bytes, and returns the source text of every
+    ``<toolspecific>`` element in document order (None where it cannot be recovered).
+
+    ``defusedxml``'s own parser makes the same refusals, but its pure-Python element
+    callbacks cost a third of a large net's load; element callbacks are set here only when
+    the bytes hold a toolspecific block. A syntax error ends the pass (and returns no
+    texts): the C parser then stops at the same place, having expanded nothing.
+    """
+    from xml.parsers import expat
+
+    parser = expat.ParserCreate()
+    _guard_entities(parser)
+    spans: list[list[int]] = []
+    encoding = ["utf-8"]
+    if b"toolspecific" in data:
+        _track_toolspecific(parser, data, spans, encoding)
     try:
-        parser.Parse(data, True)
+        for at in range(0, len(data), _CHUNK):
+            check_deadline(deadline, source)
+            parser.Parse(data[at:at + _CHUNK], False)
+        parser.Parse(b"", True)
     except expat.ExpatError:
         return []
     out: list[str | None] = []
@@ -205,25 +243,23 @@ def _raw_toolspecific(data: bytes) -> list[str | None]:
 class _Reader:
     """One pass over a parsed PNML tree, feeding a :class:`NetBuilder`."""
 
-    def __init__(self, root: ET.Element, source: str | None, data: bytes = b"",
-                 deadline: float | None = None):
+    def __init__(self, root: ET.Element, source: str | None,
+                 raw_texts: list[str | None] | None = None, deadline: float | None = None):
         self.root = root
         self.source = source
-        self.data = data
+        self.raw_texts = raw_texts or []
         self.deadline = deadline
         self.ns = root.tag[1:].split("}", 1)[0] if root.tag.startswith("{") else ""
         self._raw: dict[int, str | None] | None = None
 
     @property
     def raw(self) -> dict[int, str | None]:
-        """Source text of each ``<toolspecific>`` by element id; computed on first use
-        (a second pass over the whole document, which most contest models never need)."""
+        """Source text of each ``<toolspecific>`` by element id (matched on first use)."""
         if self._raw is None:
             blocks = [e for e in self.root.iter() if _local(e.tag) == "toolspecific"]
-            raw = _raw_toolspecific(self.data) if blocks and self.data else []
             self._raw = {}
-            if len(raw) == len(blocks):
-                self._raw = {id(e): r for e, r in zip(blocks, raw, strict=True)}
+            if len(self.raw_texts) == len(blocks):
+                self._raw = {id(e): r for e, r in zip(blocks, self.raw_texts, strict=True)}
         return self._raw
 
     def tick(self, k: int) -> None:
@@ -533,54 +569,17 @@ def _too_deep(root: ET.Element, limit: int) -> bool:
     return False
 
 
-#: The XML is fed to the parser in chunks this large, the deadline checked between them.
-_CHUNK = 1 << 20
-
-
-def _refuse_entities(data: bytes, source: str | None, deadline: float | None) -> None:
-    """Raise defusedxml's errors for entity declarations and external references.
-
-    A plain expat pass with only these handlers (no element callbacks, so fast): it makes
-    the same checks as ``defusedxml``'s parser (whose pure-Python element callbacks cost a
-    third of a large net's load), before the C parser of :func:`_parse_xml` sees the bytes.
-    A syntax error ends the pass: the C parser then stops at the same place.
-    """
-    from xml.parsers import expat
-
-    def entity(name: str, _param: bool, value: str | None, base: str | None,
-               sysid: str | None, pubid: str | None, notation: str | None) -> None:
-        raise defusedxml.EntitiesForbidden(name, value, base, sysid, pubid, notation)
-
-    def unparsed(name: str, base: str | None, sysid: str | None, pubid: str | None,
-                 notation: str | None) -> None:
-        raise defusedxml.EntitiesForbidden(name, None, base, sysid, pubid, notation)
-
-    def external(context: str, base: str | None, sysid: str | None,
-                 pubid: str | None) -> None:
-        raise defusedxml.ExternalReferenceForbidden(context, base, sysid, pubid)
-
-    parser = expat.ParserCreate()
-    parser.EntityDeclHandler = entity
-    parser.UnparsedEntityDeclHandler = unparsed
-    parser.ExternalEntityRefHandler = external
-    try:
-        for at in range(0, len(data), _CHUNK):
-            check_deadline(deadline, source)
-            parser.Parse(data[at:at + _CHUNK], False)
-        parser.Parse(b"", True)
-    except expat.ExpatError:
-        return
-
-
-def _parse_xml(data: bytes, source: str | None, deadline: float | None) -> ET.Element:
+def _parse_xml(data: bytes, source: str | None,
+               deadline: float | None) -> tuple[ET.Element, list[str | None]]:
     """The document's root, parsed safely (entities refused as by ``defusedxml``) and in
-    chunks, so a deadline is honoured while a large file is parsed."""
-    _refuse_entities(data, source, deadline)
+    chunks, so a deadline is honoured while a large file is parsed; with the source texts
+    of its toolspecific blocks (:func:`_prescan`)."""
+    raw = _prescan(data, source, deadline)
     parser = ET.XMLParser(target=ET.TreeBuilder())
     for at in range(0, len(data), _CHUNK):
         check_deadline(deadline, source)
         parser.feed(data[at:at + _CHUNK])
-    return parser.close()
+    return parser.close(), raw
 
 
 def parse_pnml(data: bytes | str, source: str | None = None, *,
@@ -595,7 +594,7 @@ def parse_pnml(data: bytes | str, source: str | None = None, *,
     if isinstance(data, str):
         data = data.encode("utf-8")
     try:
-        root = _parse_xml(data, source, deadline)
+        root, raw = _parse_xml(data, source, deadline)
     except defusedxml.EntitiesForbidden as exc:
         what = "an external entity" if exc.sysid or exc.pubid else "an entity"
         raise FormatError(f"refused: the XML declares {what} ({exc.name!r}); petrictl parses "
@@ -619,7 +618,7 @@ def parse_pnml(data: bytes | str, source: str | None = None, *,
         raise FormatError(f"refused: the XML is nested more than {MAX_XML_DEPTH} levels deep",
                           source=source)
     try:
-        return _Reader(root, source, data, deadline).read()
+        return _Reader(root, source, raw, deadline).read()
     except RecursionError:
         raise FormatError("refused: the XML is nested too deeply", source=source) from None
 
