@@ -6,8 +6,8 @@ the deadline it raises :class:`~petrictl.errors.BudgetExceeded` (exit 3) with on
 naming the file: ``the budget ran out while loading NET``.
 
 >>> check(None, "net.pnml")  # no deadline: never raises
->>> after(None) is None
-True
+>>> after(None) is None, after(0) is None, left(None, 0.0)
+(True, True, 0.0)
 """
 
 from __future__ import annotations
@@ -20,13 +20,15 @@ __all__ = ["after", "check", "left", "load_exceeded"]
 
 
 def after(timeout: float | None) -> float | None:
-    """The deadline ``timeout`` seconds from now (None for no timeout)."""
-    return None if timeout is None else time.monotonic() + timeout
+    """The deadline ``timeout`` seconds from now; None for no timeout, and for
+    ``--timeout 0``, which asks the search to stop at once and report what it has (the
+    net is read in full for that report)."""
+    return time.monotonic() + timeout if timeout else None
 
 
-def left(deadline: float | None) -> float | None:
-    """Seconds left before ``deadline`` (never negative; None for no deadline)."""
-    return None if deadline is None else max(0.0, deadline - time.monotonic())
+def left(deadline: float | None, default: float | None = None) -> float | None:
+    """Seconds left before ``deadline`` (never negative); ``default`` when there is none."""
+    return default if deadline is None else max(0.0, deadline - time.monotonic())
 
 
 def load_exceeded(source: str | None) -> BudgetExceeded:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import tarfile
+import time
 from pathlib import Path
 
 import pytest
@@ -30,7 +32,7 @@ class _Clock:
 
 def test_a_deadline_already_past_stops_the_load_with_exit_3_meaning() -> None:
     with pytest.raises(BudgetExceeded, match="the budget ran out while loading") as info:
-        open_instance(MID, deadline=deadline_mod.after(0.0))
+        open_instance(MID, deadline=time.monotonic())
     assert str(MID) in str(info.value)
     assert info.value.exit_code == 3
 
@@ -66,20 +68,28 @@ def test_the_deadline_is_checked_inside_a_mid_size_archive(monkeypatch) -> None:
             open_instance(MID, deadline=float(k))
 
 
-@pytest.mark.parametrize("args", [
-    ["mcc", str(MID), "--examination", "StateSpace", "--timeout", "0"],
-    ["query", str(DATA / "Kanban-PT-02000.pnml"), "EF deadlock", "--timeout", "0"],
-    ["reach", str(DATA / "Kanban-PT-02000.pnml"), "--timeout", "0"],
-    ["bound", str(DATA / "Kanban-PT-02000.pnml"), "--timeout", "0"],
-    ["live", str(DATA / "Kanban-PT-02000.pnml"), "--timeout", "0"],
-    ["check", str(DATA / "Kanban-PT-02000.pnml"), "--timeout", "0"],
-])
-def test_commands_with_timeout_stop_while_loading_with_one_line(args) -> None:
-    p = subprocess.run([sys.executable, "-m", "petrictl", *args], capture_output=True,
-                       text=True, timeout=120)
+@pytest.fixture(scope="module")
+def mid_pnml(tmp_path_factory) -> Path:
+    """The mid-size model as a plain .pnml file (about 1 s or more to load)."""
+    with tarfile.open(MID) as tar:
+        member = next(m for m in tar.getmembers() if m.name.endswith("model.pnml"))
+        data = tar.extractfile(member).read()
+    path = tmp_path_factory.mktemp("mid") / "model.pnml"
+    path.write_bytes(data)
+    return path
+
+
+@pytest.mark.parametrize("command", ["mcc", "query", "reach", "bound", "live", "check"])
+def test_commands_with_timeout_stop_while_loading_with_one_line(command, mid_pnml) -> None:
+    """A --timeout far shorter than the load (0.05 s against a second or more) ends in
+    the load: exit 3 and one line naming the file."""
+    target = str(MID) if command == "mcc" else str(mid_pnml)
+    extra = {"mcc": ["--examination", "StateSpace"], "query": ["EF deadlock"]}.get(command, [])
+    p = subprocess.run([sys.executable, "-m", "petrictl", command, target, *extra,
+                        "--timeout", "0.05"], capture_output=True, text=True, timeout=120)
     assert p.returncode == 3, p.stderr
     (line,) = p.stderr.strip().splitlines()
-    assert line.startswith(f"petrictl: error: the budget ran out while loading {args[1]}")
+    assert line.startswith(f"petrictl: error: the budget ran out while loading {target}")
 
 
 def test_a_coloured_element_outside_toolspecific_is_refused_beside_one_inside() -> None:

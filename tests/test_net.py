@@ -295,6 +295,7 @@ def test_generator_is_unbounded() -> None:
 
 
 @pytest.mark.parametrize("module", ["petrictl.net", "petrictl.io.pnml", "petrictl.io.dot",
+                                    "petrictl.deadline",
                                     "petrictl.draw"])
 def test_doctests(module) -> None:
     """The examples in the docstrings run."""

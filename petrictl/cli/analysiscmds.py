@@ -87,7 +87,7 @@ def reach(net_path: str, from_: str | None, output: str | None, max_states: int 
         graph_format(output)  # refuse an unknown format before exploring
     deadline = after(timeout)  # the timeout covers loading the net too
     net = load_net(net_path, deadline)
-    timeout = left(deadline)
+    timeout = left(deadline, timeout)
     m0 = marking_arg(net, from_)
     t0 = time.perf_counter()
     try:
@@ -186,7 +186,7 @@ def bound(ctx: click.Context, net_path: str, from_: str | None, max_states: int 
     _engine_setup()
     deadline = after(timeout)  # the timeout covers loading the net too
     net = load_net(net_path, deadline)
-    timeout = left(deadline)
+    timeout = left(deadline, timeout)
     m0 = marking_arg(net, from_)
     r = boundedness(net, m0, max_states=max_states, timeout=timeout,
                     progress=exploration_progress())
@@ -263,7 +263,7 @@ def live(ctx: click.Context, net_path: str, from_: str | None, max_states: int |
     _engine_setup()
     deadline = after(timeout)  # the timeout covers loading the net too
     net = load_net(net_path, deadline)
-    timeout = left(deadline)
+    timeout = left(deadline, timeout)
     m0 = marking_arg(net, from_)
     r = net_liveness(net, m0, max_states=max_states, timeout=timeout,
                      progress=exploration_progress())

@@ -179,7 +179,7 @@ def check(net: str, goal_text: str | None, base_path: str | None, max_states: in
     n = load_net(net, deadline)
     goal = None if goal_text is None else parse_marking(n, goal_text)
     base = None if base_path is None else load_net(base_path, deadline)
-    timeout = left(deadline)
+    timeout = left(deadline, timeout)
     try:
         if base is None:
             report = task_soundness(n, goal, max_states=max_states, timeout=timeout,

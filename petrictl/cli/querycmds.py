@@ -64,7 +64,7 @@ def query(net_path: str, formula: str, from_: str | None, por: bool, max_states:
     net = load_net(net_path, deadline)
     q = parse_query(net, formula)
     m0 = marking_arg(net, from_)
-    left = seconds_left(deadline)
+    left = seconds_left(deadline, timeout)
     try:
         a = check(net, q, m0, max_states=max_states, timeout=left, max_memory=max_memory,
                   reduce=por)
@@ -134,7 +134,7 @@ def mcc(instance: str, exam: str, formulas: str | None, timeout: float | None,
         if not Path(formulas).is_file():
             raise InputError("no such file", source=formulas)
         data = Path(formulas).read_bytes()
-    result = examine(inst, exam, formulas=data, timeout=seconds_left(deadline),
+    result = examine(inst, exam, formulas=data, timeout=seconds_left(deadline, timeout),
                      max_memory=max_memory)
     if as_json:
         emit_json({"instance": inst.name, "examination": exam, "lines": result.lines,
