@@ -1,0 +1,42 @@
+"""Deadlines for loading nets, so ``--timeout`` holds while a big file is read.
+
+A deadline is an absolute :func:`time.monotonic` value, or None for none. Readers call
+:func:`check` between chunks of work (XML chunks, every few thousand nodes or arcs); past
+the deadline it raises :class:`~petrictl.errors.BudgetExceeded` (exit 3) with one line
+naming the file: ``the budget ran out while loading NET``.
+
+>>> check(None, "net.pnml")  # no deadline: never raises
+>>> after(None) is None, after(0) is None, left(None, 0.0)
+(True, True, 0.0)
+"""
+
+from __future__ import annotations
+
+import time
+
+from petrictl.errors import BudgetExceeded
+
+__all__ = ["after", "check", "left", "load_exceeded"]
+
+
+def after(timeout: float | None) -> float | None:
+    """The deadline ``timeout`` seconds from now; None for no timeout, and for
+    ``--timeout 0``, which asks the search to stop at once and report what it has (the
+    net is read in full for that report)."""
+    return time.monotonic() + timeout if timeout else None
+
+
+def left(deadline: float | None, default: float | None = None) -> float | None:
+    """Seconds left before ``deadline`` (never negative); ``default`` when there is none."""
+    return default if deadline is None else max(0.0, deadline - time.monotonic())
+
+
+def load_exceeded(source: str | None) -> BudgetExceeded:
+    """The error for a load cut short by its deadline (the caller raises it)."""
+    return BudgetExceeded(f"the budget ran out while loading {source or 'the net'}")
+
+
+def check(deadline: float | None, source: str | None) -> None:
+    """Raise :func:`load_exceeded` when ``deadline`` has passed."""
+    if deadline is not None and time.monotonic() >= deadline:
+        raise load_exceeded(source)
