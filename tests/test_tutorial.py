@@ -31,15 +31,27 @@ def shown_files() -> dict[str, str]:
             re.finditer(r"```yaml\n# /tmp/tower/(\S+)\n(.*?)```", doc, flags=re.S)}
 
 
-def commands() -> list[tuple[str, list[str]]]:
-    """Every ``$ command`` of the page's console blocks, in order, with what it shows."""
-    doc = DOC.read_text(encoding="utf-8")
+#: Where the tower task ends: section 7 (blocks4, disturbances) is run by test_blocks4.py.
+TOWER_END = "## 7."
+
+
+def commands(doc: str | None = None) -> list[tuple[str, list[str]]]:
+    """Every ``$ command`` of the tower task's console blocks, in order, with what it shows
+    (a command continued with a trailing backslash is joined into one line)."""
+    doc = DOC.read_text(encoding="utf-8") if doc is None else doc
+    doc = doc.split(TOWER_END, 1)[0]
     out = []
     for block in re.findall(r"```console\n(.*?)```", doc, flags=re.S):
         for chunk in re.split(r"^\$ ", block, flags=re.M)[1:]:
+            chunk = re.sub(r"[ \t]*\\\n\s*", " ", chunk)
             command, _, shown = chunk.partition("\n")
             out.append((command, shown.splitlines()))
     return out
+
+
+def test_continued_commands_are_joined() -> None:
+    doc = "```console\n$ petrictl run a \\\n    --scene b\nshown\n```\n"
+    assert commands(doc) == [("petrictl run a --scene b", ["shown"])]
 
 
 def _normal(lines: list[str], tmp: Path) -> list[str]:
