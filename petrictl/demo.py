@@ -276,7 +276,7 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     from petrictl.io import write_net
     from petrictl.learn.induction import learn_net
     from petrictl.run import Limits, execute, learning_extender
-    from petrictl.runlog import RunLog, library_versions, video_stamped
+    from petrictl.runlog import RunLog, library_versions, video_stamped, video_time
     from petrictl.sim.adapter import SimWorld
     from petrictl.sim.captions import captioned
     from petrictl.sim.provenance import with_scene
@@ -349,8 +349,7 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
             # a filmed case stamps its events with the video's time (for its report)
             listener = captioned(log, world)
             if video is not None:
-                listener = video_stamped(
-                    listener, lambda w=world: w.frames / float(scene.camera.fps))
+                listener = video_stamped(listener, lambda w=world: video_time(w))
             result = execute(
                 run_net, world, on_unknown=(lambda s, script=script: script) if script else None,
                 extender=learning_extender(scene, source=learn_from), perturbations=plan,

@@ -553,21 +553,17 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
         except Exception as exc:  # a learner bug must still end the run with its reason
             raise _Finished(GAVE_UP, f"{sit.describe()}; learning failed: "
                                      f"{type(exc).__name__}: {exc}") from exc
-        emit("learned", step=state["step"], failed=last, added_places=list(ext.added_places),
-             added_transitions=list(ext.added_transitions), sound=ext.sound,
-             violations=list(ext.violations), recovery=ext.recovery, outcome=ext.outcome,
-             disturbance=getattr(ext.raw, "disturbance", None),
-             error_kind=getattr(ext.raw, "kind", None), recording=ext.recording,
-             net_data=net_to_data(ext.net))
+        info = {"failed": last, "added_places": list(ext.added_places),
+                "added_transitions": list(ext.added_transitions), "recovery": ext.recovery,
+                "outcome": ext.outcome, "disturbance": getattr(ext.raw, "disturbance", None),
+                "error_kind": getattr(ext.raw, "kind", None), "recording": ext.recording}
+        emit("learned", step=state["step"], **info, sound=ext.sound,
+             violations=list(ext.violations), net_data=net_to_data(ext.net))
         if not ext.sound:
             raise _Finished(NEEDS_HELP, f"{sit.describe()}; the correction was refused by the "
                                         f"recovery check: {'; '.join(ext.violations)}")
         net = ext.net
         goal = net.vector(goal_tokens)
-        info = {"failed": last, "added_places": list(ext.added_places),
-                "added_transitions": list(ext.added_transitions), "recovery": ext.recovery,
-                "outcome": ext.outcome, "disturbance": getattr(ext.raw, "disturbance", None),
-                "error_kind": getattr(ext.raw, "kind", None), "recording": ext.recording}
         learned.append(info)
         extensions.append(ext)
         record["learned"] = info

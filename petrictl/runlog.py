@@ -45,6 +45,7 @@ __all__ = [
     "read_runlog",
     "validate_event",
     "video_stamped",
+    "video_time",
 ]
 
 RUNLOG_VERSION = 1
@@ -101,6 +102,15 @@ def library_versions() -> dict[str, str | None]:
         except metadata.PackageNotFoundError:
             out[key] = None
     return out
+
+
+def video_time(world: Any) -> float | None:
+    """The time in a filmed world's video now (its simulated frames at the camera's
+    rate), or None before the world exists or for a world that counts no frames."""
+    frames = getattr(world, "frames", None)
+    if frames is None:
+        return None
+    return frames / float(world.scene.camera.fps)
 
 
 def video_stamped(listener: Callable[[dict[str, Any]], None],

@@ -178,15 +178,6 @@ def _live_viewer(port: int) -> Any:
     return viewer
 
 
-def _video_time(world: Any) -> float | None:
-    """The time in a filmed world's video now (its simulated frames at the camera's
-    rate), or None before the world exists or for a world that counts no frames."""
-    frames = getattr(world, "frames", None)
-    if frames is None:
-        return None
-    return frames / float(world.scene.camera.fps)
-
-
 def write_report(log: Any, out: str, video: str | None) -> None:
     """``--report``: the viewer of the run just done (its own events) written to ``out``."""
     from petrictl.report import write_view_report
@@ -368,9 +359,9 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
             viewer(log.events[-1])
 
     if video_path is not None:
-        from petrictl.runlog import video_stamped
+        from petrictl.runlog import video_stamped, video_time
 
-        listener = video_stamped(listener, lambda: _video_time(filmed.get("world")))
+        listener = video_stamped(listener, lambda: video_time(filmed.get("world")))
 
     options = {"sense": sense, "learn_from": learn_from, "on_unknown": mode,
                "teach": teach_path, "perturb": perturb_path,
