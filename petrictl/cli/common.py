@@ -6,7 +6,7 @@ import json
 import sys
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import Any, NoReturn
 
 import click
 import numpy as np
@@ -20,6 +20,7 @@ __all__ = [
     "default_max_memory",
     "emit_json",
     "end_progress",
+    "exit_with",
     "exploration_progress",
     "json_option",
     "load_net",
@@ -27,6 +28,16 @@ __all__ = [
     "max_memory_option",
     "progress_enabled",
 ]
+
+def exit_with(code: int) -> NoReturn:
+    """End the command with ``code`` after its verdict has been printed.
+
+    The one way a command sets a non-zero exit code for a verdict (1 does not hold, 3 budget,
+    130 interrupted); errors are raised as :class:`~petrictl.errors.PetrictlError` instead,
+    and the group turns those into one line and their own code.
+    """
+    raise click.exceptions.Exit(code)
+
 
 json_option = click.option("--json", "as_json", is_flag=True,
                            help="Print machine-readable JSON on stdout.")
