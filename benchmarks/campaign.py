@@ -25,7 +25,7 @@ sys.path.insert(0, str(ROOT))
 
 from petrictl.campaign import CampaignConfig, run_campaign  # noqa: E402
 
-WORLDS = {"sim": "petrictl.session:sim_world", "fake": "tests.fakeworld:campaign_world"}
+WORLDS = {"sim": "petrictl.run.session:sim_world", "fake": "tests.fakeworld:campaign_world"}
 
 
 def measure(engine: str, workers: int, args: argparse.Namespace, base: Path) -> dict:

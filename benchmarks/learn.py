@@ -36,8 +36,8 @@ NET = ROOT / "nets" / "blocks3" / "net.yaml"
 
 
 def ensure(recs: Path, name: str, scene) -> Path:
+    from petrictl.scenario.script import load_script
     from petrictl.sim.recorder import record
-    from petrictl.sim.script import load_script
 
     out = recs / name
     if not (out / "meta.json").exists():
@@ -87,7 +87,7 @@ def main() -> None:
     from petrictl.learn.induction import learn_net, structure_differences
     from petrictl.learn.perception import perceive_recording
     from petrictl.learn.recovery import apply_extension, extend_net
-    from petrictl.sim.scene import load_scene
+    from petrictl.scenario.scene import load_scene
 
     scene = load_scene(SCENE)
     tmp = Path(tempfile.mkdtemp(prefix="petrictl-bench-"))

@@ -34,16 +34,16 @@ def main() -> int:
     args = parser.parse_args()
 
     from petrictl.learn.perception import Perceiver, perceive_recording
-    from petrictl.learn.recording import read_trace
-    from petrictl.sim.scene import load_scene
-    from petrictl.sim.video import read_frames
+    from petrictl.scenario.recording import read_trace
+    from petrictl.scenario.scene import load_scene
+    from petrictl.scenario.video import read_frames
 
     scene = load_scene(args.scene)
     if args.recording:
         rec = Path(args.recording)
     else:
+        from petrictl.scenario.script import load_script
         from petrictl.sim.recorder import record
-        from petrictl.sim.script import load_script
 
         tmp = tempfile.TemporaryDirectory(prefix="petrictl-bench-")
         rec = Path(tmp.name) / "red-first"  # removed when the script ends

@@ -29,7 +29,7 @@ from report_runs import thirty_action_log, vib_log  # noqa: E402
 
 from petrictl.report import write_run_report  # noqa: E402
 from petrictl.report.live import LiveViewer  # noqa: E402
-from petrictl.runlog import read_runlog  # noqa: E402
+from petrictl.run.log import read_runlog  # noqa: E402
 
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
         "--disable-component-update", "--disable-sync", "--no-first-run"]

@@ -15,10 +15,10 @@ import statistics
 import tempfile
 import time
 
+from petrictl.scenario.scene import Placement, load_scene
+from petrictl.scenario.script import load_script
 from petrictl.sim.recorder import record
 from petrictl.sim.robot import Robot
-from petrictl.sim.scene import Placement, load_scene
-from petrictl.sim.script import load_script
 from petrictl.sim.world import World
 
 SCENE = "nets/blocks3/scene.yaml"

@@ -41,8 +41,8 @@ sys.path.insert(0, str(ROOT))
 from petrictl.fsutil import atomic_write  # noqa: E402
 from petrictl.io import read_net  # noqa: E402
 from petrictl.net import Net  # noqa: E402
-from petrictl.perturb import perturbations_from_data  # noqa: E402
-from petrictl.run import (  # noqa: E402
+from petrictl.run.log import RunLog, library_versions  # noqa: E402
+from petrictl.run.loop import (  # noqa: E402
     GOAL_REACHED,
     NEEDS_HELP,
     Limits,
@@ -52,8 +52,8 @@ from petrictl.run import (  # noqa: E402
     execute,
     observe_marking,
 )
-from petrictl.runlog import RunLog, library_versions  # noqa: E402
-from petrictl.sim.scene import load_scene  # noqa: E402
+from petrictl.scenario.perturbation import perturbations_from_data  # noqa: E402
+from petrictl.scenario.scene import load_scene  # noqa: E402
 
 NET = ROOT / "nets" / "blocks3" / "net.yaml"
 SCENE = ROOT / "nets" / "blocks3" / "scene.yaml"
@@ -123,7 +123,7 @@ def classify(result: RunResult, truth: Observation) -> tuple[str, str]:
 
 def episode(k: int, seed: int, out: Path, sense: str) -> dict[str, Any]:
     """One run; returns its outcome, reason, seconds and perturbations."""
-    from petrictl.sim.adapter import SimWorld
+    from petrictl.run.simworld import SimWorld
 
     net = read_net(NET)
     scene = load_scene(SCENE)

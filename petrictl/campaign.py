@@ -41,7 +41,7 @@ import yaml
 from petrictl.errors import InputError
 from petrictl.fsutil import atomic_write, fsync_dir
 from petrictl.net import Net
-from petrictl.run import Limits
+from petrictl.run.loop import Limits
 
 __all__ = ["CampaignConfig", "CampaignResult", "episode_seed", "merge_lesson",
            "plan_episodes", "run_campaign", "run_episode"]
@@ -68,7 +68,7 @@ class CampaignConfig:
     limits: Limits = field(default_factory=lambda: Limits(max_actions=12,
                                                           attempts_per_error=2,
                                                           max_lessons=2, wall_time=300.0))
-    world_factory: str = "petrictl.session:sim_world"
+    world_factory: str = "petrictl.run.session:sim_world"
 
 
 @dataclass
@@ -97,7 +97,7 @@ _CACHE: dict[str, Any] = {}
 def _scene(path: str) -> Any:
     """The scene of ``path``, loaded once per worker process."""
     if path not in _CACHE:
-        from petrictl.sim.scene import load_scene
+        from petrictl.scenario.scene import load_scene
 
         _CACHE[path] = load_scene(path)
     return _CACHE[path]
@@ -108,9 +108,9 @@ def run_episode(task: Mapping[str, Any]) -> dict[str, Any]:
     ``episodes.jsonl``. The worker writes the episode's files under ``task['dir']``."""
     from petrictl.io import write_net
     from petrictl.io.yamlio import data_to_net
-    from petrictl.perturb import perturbations_from_data
-    from petrictl.session import SessionConfig, run_session
-    from petrictl.teacher import TeachPolicy, teacher
+    from petrictl.run.session import SessionConfig, run_session
+    from petrictl.run.teacher import TeachPolicy, teacher
+    from petrictl.scenario.perturbation import perturbations_from_data
 
     t0 = time.monotonic()
     edir = Path(task["dir"])
@@ -275,9 +275,9 @@ def _append_line(path: Path, record: Mapping[str, Any]) -> None:
 def _tasks(config: CampaignConfig, rnd: int, count: int, first: int, net: Net,
            model: Any, regions: Sequence[str], policy: Any) -> list[dict[str, Any]]:
     """The round's episode tasks (plain data), each with its perturbation file written."""
-    from petrictl.faults import draw_faults
     from petrictl.io.yamlio import net_to_data
-    from petrictl.perturb import perturbations_from_data
+    from petrictl.scenario.faults import draw_faults
+    from petrictl.scenario.perturbation import perturbations_from_data
 
     out = []
     for e in range(1, count + 1):
@@ -455,13 +455,13 @@ def run_campaign(config: CampaignConfig,
     campaign with a summary of what finished (``interrupted``); finished episodes are on
     disk and ``resume`` goes on from them.
     """
-    from petrictl.faults import load_faults
     from petrictl.io import read_net, write_net
-    from petrictl.sim.scene import load_scene
-    from petrictl.teacher import parse_teach
+    from petrictl.run.teacher import parse_teach
+    from petrictl.scenario.faults import load_faults
+    from petrictl.scenario.scene import load_scene
 
     t0 = time.monotonic()
-    from petrictl.session import load_factory
+    from petrictl.run.session import load_factory
 
     try:
         load_factory(config.world_factory)

@@ -2,7 +2,7 @@
 
 :func:`run_demo` records the two demonstrations (red first, blue first), learns the task
 net from their videos, and runs the robot in every case of the paper, each a run of
-:func:`petrictl.run.execute` in a fresh :class:`~petrictl.sim.adapter.SimWorld`:
+:func:`petrictl.run.execute` in a fresh :class:`~petrictl.run.simworld.SimWorld`:
 
 1. ``no-error``: t1 t2 t3;
 2. ``vi-a-mu1`` … ``vi-a-mu5``: just after t1 the person changes the outcome to mu1, mu3,
@@ -41,7 +41,7 @@ import yaml
 from petrictl.errors import InputError
 from petrictl.fsutil import atomic_write
 from petrictl.net import Net, format_marking
-from petrictl.perturb import PerturbationPlan, perturbations_from_data
+from petrictl.scenario.perturbation import PerturbationPlan, perturbations_from_data
 
 __all__ = ["CASES", "CaseResult", "DemoCase", "DemoReport", "demo_files", "paper_markings",
            "run_demo"]
@@ -245,8 +245,8 @@ def _same_recording(out: Path, scene_file: Path, script_file: Path) -> bool:
         meta = json.loads(meta_path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return False
-    from petrictl.sim.scene import load_scene, scene_to_data
-    from petrictl.sim.script import load_script
+    from petrictl.scenario.scene import load_scene, scene_to_data
+    from petrictl.scenario.script import load_script
 
     return (meta.get("scene") == json.loads(json.dumps(scene_to_data(load_scene(scene_file))))
             and meta.get("script") == load_script(script_file).to_data())
@@ -275,13 +275,13 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     from petrictl.draw import draw_net
     from petrictl.io import write_net
     from petrictl.learn.induction import learn_net
-    from petrictl.run import Limits, execute, learning_extender
-    from petrictl.runlog import RunLog, library_versions, video_stamped, video_time
-    from petrictl.sim.adapter import SimWorld
+    from petrictl.run.log import RunLog, library_versions, video_stamped, video_time
+    from petrictl.run.loop import Limits, execute, learning_extender
+    from petrictl.run.simworld import SimWorld
+    from petrictl.scenario.scene import load_scene
+    from petrictl.scenario.script import load_script
     from petrictl.sim.captions import captioned
     from petrictl.sim.provenance import with_scene
-    from petrictl.sim.scene import load_scene
-    from petrictl.sim.script import load_script
     from petrictl.story import run_story
 
     say = progress or (lambda _text: None)
@@ -411,8 +411,8 @@ def _demonstrations(out: Path, files: Mapping[str, Path], scene: Any, seed: int,
                     say: Callable[[str], None]) -> list[Path]:
     """The red-first and blue-first recordings: reused when already made from the same
     scene and script (said so), else recorded."""
+    from petrictl.scenario.script import load_script
     from petrictl.sim.recorder import record
-    from petrictl.sim.script import load_script
 
     recs = []
     for k, name in enumerate(("red-first", "blue-first")):

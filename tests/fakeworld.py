@@ -16,9 +16,9 @@ from typing import Any
 
 from petrictl.errors import InputError
 from petrictl.net import Net, ObjectState
-from petrictl.perturb import Perturbation
-from petrictl.run import ActionOutcome, LearnedExtension, UnknownSituation
-from petrictl.sim.script import DemoScript, Move
+from petrictl.run.loop import ActionOutcome, LearnedExtension, UnknownSituation
+from petrictl.scenario.perturbation import Perturbation
+from petrictl.scenario.script import DemoScript, Move
 
 
 class FakeWorld:
@@ -164,7 +164,7 @@ class FakeLearner:
 
 
 def campaign_world(config: Any) -> tuple[FakeWorld, FakeLearner]:
-    """A world factory for :func:`petrictl.session.run_session` (``tests.fakeworld:
+    """A world factory for :func:`petrictl.run.session.run_session` (``tests.fakeworld:
     campaign_world``): the symbolic world and its reference learner."""
     world = FakeWorld(config.net)
     return world, FakeLearner(world)

@@ -23,9 +23,9 @@ SEED = 7
 
 
 def _record(factory: pytest.TempPathFactory, script_name: str) -> Path:
+    from petrictl.scenario.scene import load_scene
+    from petrictl.scenario.script import load_script
     from petrictl.sim.recorder import record
-    from petrictl.sim.scene import load_scene
-    from petrictl.sim.script import load_script
 
     out = factory.mktemp("rec") / script_name
     record(load_scene(SCENE), load_script(DEMOS / f"{script_name}.yaml"), out, seed=SEED)

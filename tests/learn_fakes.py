@@ -139,7 +139,7 @@ def write_trace_recording(out: Path, scene: Any, poses_at_rest: Sequence[Mapping
 
     Between consecutive rests every object that moves follows a lifted minimum-jerk path.
     """
-    from petrictl.sim.scene import scene_to_data
+    from petrictl.scenario.scene import scene_to_data
 
     out.mkdir(parents=True, exist_ok=True)
     fps = scene.camera.fps

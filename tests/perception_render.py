@@ -10,7 +10,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from petrictl.sim.scene import Scene
+from petrictl.scenario.scene import Scene
 
 
 class BoxRenderer:

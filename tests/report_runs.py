@@ -9,10 +9,10 @@ from pathlib import Path
 from conftest import NETS, blocks3
 from fakeworld import FakeLearner, FakeWorld
 
-from petrictl.perturb import load_perturbations, perturbations_from_data
-from petrictl.run import Limits, execute
-from petrictl.runlog import RunLog, library_versions
-from petrictl.sim.script import load_script
+from petrictl.run.log import RunLog, library_versions
+from petrictl.run.loop import Limits, execute
+from petrictl.scenario.perturbation import load_perturbations, perturbations_from_data
+from petrictl.scenario.script import load_script
 
 VIB = NETS / "blocks3" / "perturb" / "vi-b.yaml"
 FIX = NETS / "blocks3" / "demos" / "fix-green.yaml"

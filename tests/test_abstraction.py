@@ -20,7 +20,7 @@ from petrictl.learn.abstraction import (
     yaw_deviation,
 )
 from petrictl.net import ObjectState
-from petrictl.sim.scene import load_scene
+from petrictl.scenario.scene import load_scene
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENE_PATH = ROOT / "nets" / "blocks3" / "scene.yaml"
@@ -159,7 +159,7 @@ def test_quaternion_matrix_is_a_rotation(q: list[float]) -> None:
 
 def test_a_scene_may_not_name_a_region_table() -> None:
     from petrictl.errors import FormatError
-    from petrictl.sim.scene import parse_scene
+    from petrictl.scenario.scene import parse_scene
 
     text = SCENE_PATH.read_text().replace("  C:  {center", "  table: {center")
     with pytest.raises(FormatError, match="region 'table' is reserved"):

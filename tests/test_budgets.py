@@ -87,7 +87,7 @@ def fake_world(monkeypatch: pytest.MonkeyPatch) -> None:
 
 @pytest.fixture
 def files(tmp_path: Path) -> dict[str, str]:
-    from petrictl.sim.scene import load_scene
+    from petrictl.scenario.scene import load_scene
     from tests.learn_fakes import blocks_poses, write_trace_recording
 
     scene = load_scene(SCENE)

@@ -31,8 +31,8 @@ from petrictl.campaign import (
 from petrictl.cli.main import cli
 from petrictl.io import read_net
 from petrictl.io.yamlio import data_to_net, net_to_data
-from petrictl.perturb import load_perturbations
 from petrictl.report.campaign import read_campaign, write_campaign_report
+from petrictl.scenario.perturbation import load_perturbations
 
 ROOT = Path(__file__).resolve().parent.parent
 NET = str(ROOT / "nets" / "blocks3" / "net.yaml")

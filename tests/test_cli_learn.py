@@ -17,7 +17,7 @@ from petrictl.cli.main import cli
 from petrictl.io import read_net
 from petrictl.learn.induction import structure_differences
 from petrictl.net import Action
-from petrictl.sim.scene import load_scene
+from petrictl.scenario.scene import load_scene
 
 # the session-scoped simulator recordings, requested by name (request.getfixturevalue)
 from tests.learn_fakes import BLOCKS_NET, BLOCKS_SCENE, blocks_poses, write_trace_recording
@@ -292,7 +292,7 @@ def test_scene_lacking_an_object_of_the_trace(tmp_path, traces):
 def test_two_recordings_of_different_scenes(tmp_path, scene, traces):
     import dataclasses
 
-    from petrictl.sim.scene import Region
+    from petrictl.scenario.scene import Region
 
     regions = dict(scene.regions)
     regions["L"] = Region("L", (0.5, 0.32), 0.08)

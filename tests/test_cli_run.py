@@ -18,7 +18,7 @@ from fakeworld import FakeLearner, FakeWorld
 from petrictl.cli import runcmds
 from petrictl.cli.main import cli
 from petrictl.io import read_net
-from petrictl.runlog import read_runlog
+from petrictl.run.log import read_runlog
 
 ROOT = Path(__file__).resolve().parent.parent
 NET = str(ROOT / "nets" / "blocks3" / "net.yaml")
@@ -43,7 +43,7 @@ def fake(monkeypatch):
         return extend
 
     monkeypatch.setattr(runcmds, "make_world", make_world)
-    monkeypatch.setattr("petrictl.run.learning_extender", extender)
+    monkeypatch.setattr("petrictl.run.loop.learning_extender", extender)
     return made
 
 
@@ -213,7 +213,7 @@ def test_save_needs_a_net_format_the_next_run_reads(fake, tmp_path, name):
 
 def test_save_writes_the_net_when_the_lesson_was_already_known(tmp_path):
     from petrictl.learn.recovery import Extension
-    from petrictl.run import LearnedExtension
+    from petrictl.run.loop import LearnedExtension
 
     net = blocks3()
     nothing_new = Extension(net=net, base=net, failed="t3")
@@ -226,7 +226,7 @@ def test_save_writes_the_net_when_the_lesson_was_already_known(tmp_path):
 
 def test_save_checks_lessons_against_the_runs_goal(tmp_path, monkeypatch):
     import petrictl.learn.recovery as recovery
-    from petrictl.run import LearnedExtension
+    from petrictl.run.loop import LearnedExtension
 
     seen = []
 

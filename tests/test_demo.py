@@ -17,7 +17,7 @@ from runlog_docs import undocumented
 
 from petrictl.cli.main import cli
 from petrictl.io import read_net
-from petrictl.runlog import read_runlog
+from petrictl.run.log import read_runlog
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENE_FILE = ROOT / "nets" / "blocks3" / "scene.yaml"
@@ -73,7 +73,7 @@ def test_paper_run_commands_print_what_the_doc_shows(tmp_path, monkeypatch):
 
 @pytest.mark.slow  # the simulator
 def test_cli_run_records_a_video_and_a_log(tmp_path):
-    from petrictl.sim.video import VideoReader
+    from petrictl.scenario.video import VideoReader
 
     video, log = tmp_path / "run.mp4", tmp_path / "run.jsonl"
     result = CliRunner().invoke(cli, [
@@ -154,9 +154,9 @@ def test_a_lesson_is_recorded_in_the_live_world_and_never_overwrites_an_earlier_
     import numpy as np
 
     from petrictl.net import ObjectState
-    from petrictl.sim.adapter import SimWorld
-    from petrictl.sim.scene import Placement, load_scene
-    from petrictl.sim.script import DemoScript, Move
+    from petrictl.run.simworld import SimWorld
+    from petrictl.scenario.scene import Placement, load_scene
+    from petrictl.scenario.script import DemoScript, Move
 
     (tmp_path / "lesson-1").mkdir()  # an earlier run's lesson in the same directory
     scene = load_scene(SCENE_FILE)

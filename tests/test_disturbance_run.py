@@ -13,9 +13,9 @@ from types import SimpleNamespace
 from conftest import blocks3
 from fakeworld import FakeWorld
 
-from petrictl.perturb import perturbations_from_data
-from petrictl.run import GOAL_REACHED, NEEDS_HELP, execute, learning_extender
-from petrictl.sim.script import parse_script
+from petrictl.run.loop import GOAL_REACHED, NEEDS_HELP, execute, learning_extender
+from petrictl.scenario.perturbation import perturbations_from_data
+from petrictl.scenario.script import parse_script
 from tests.learn_fakes import OBJECTS, fake_perception
 
 

@@ -10,10 +10,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from petrictl.errors import FormatError
-from petrictl.faults import FAULT_KINDS, draw_faults, load_faults, parse_faults
 from petrictl.io import read_net
-from petrictl.perturb import perturbations_from_data
-from petrictl.sim.scene import load_scene
+from petrictl.scenario.faults import FAULT_KINDS, draw_faults, load_faults, parse_faults
+from petrictl.scenario.perturbation import perturbations_from_data
+from petrictl.scenario.scene import load_scene
 
 NETS = Path(__file__).resolve().parent.parent / "nets"
 TASKS = ("blocks3", "blocks4")

@@ -87,7 +87,7 @@ def _graph(out: Path) -> list[Path]:
 
 
 def _runlog(out: Path) -> list[Path]:
-    from petrictl.runlog import RunLog
+    from petrictl.run.log import RunLog
 
     log = RunLog(out / "run.jsonl")
     log.write({"event": "start", "net": "x"})
@@ -147,13 +147,13 @@ def test_cli_convert_writes_a_readable_net(umask: int, tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_a_recording_is_readable(umask: int, tmp_path: Path) -> None:
     """The video (OpenCV), the trace and meta.json of a recording: one short move."""
+    from petrictl.scenario.scene import load_scene
+    from petrictl.scenario.script import DemoScript
     from petrictl.sim.recorder import record
-    from petrictl.sim.scene import load_scene
-    from petrictl.sim.script import DemoScript
 
     script_file = tmp_path / "one.yaml"
     script_file.write_text("moves:\n  - {object: red, to: CR}\n")
-    from petrictl.sim.script import load_script
+    from petrictl.scenario.script import load_script
 
     script: DemoScript = load_script(script_file)
     out = tmp_path / "rec"

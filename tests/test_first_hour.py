@@ -143,7 +143,7 @@ def test_resolve_scene_prefers_the_given_file(learned) -> None:
 
 
 def test_learn_stores_the_scene(tmp_path: Path) -> None:
-    from petrictl.sim.scene import load_scene
+    from petrictl.scenario.scene import load_scene
     from tests.learn_fakes import blocks_poses, write_trace_recording
 
     p = blocks_poses(load_scene(SCENE))
@@ -182,7 +182,7 @@ def test_record_progress_bar_raises_no_warning(monkeypatch, tmp_path: Path) -> N
 # ----- perceive: moving is moving ---------------------------------------------------------
 def test_perceive_lists_only_what_moved_as_moving(tmp_path: Path) -> None:
     """Green put on blue and red: green moved; blue and red only changed state."""
-    from petrictl.sim.scene import load_scene
+    from petrictl.scenario.scene import load_scene
     from tests.learn_fakes import blocks_poses, write_trace_recording
 
     scene = load_scene(SCENE)

@@ -26,7 +26,7 @@ import pytest
 
 from petrictl.io import read_net
 from petrictl.learn.history import history_paths, read_history
-from petrictl.sim.scene import load_scene
+from petrictl.scenario.scene import load_scene
 from tests.learn_fakes import BLOCKS_NET, BLOCKS_SCENE, ROOT, blocks_poses, write_trace_recording
 
 pytestmark = pytest.mark.slow  # kills dozens of petrictl processes at random moments

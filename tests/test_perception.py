@@ -14,9 +14,9 @@ from hypothesis import strategies as st
 from petrictl.errors import InputError
 from petrictl.learn.abstraction import abstract_states, quat_from_yaw
 from petrictl.learn.perception import colour_thresholds, observe_frame, perceive_recording
-from petrictl.learn.recording import open_recording, read_trace
 from petrictl.net import ObjectState
-from petrictl.sim.scene import load_scene
+from petrictl.scenario.recording import open_recording, read_trace
+from petrictl.scenario.scene import load_scene
 from tests.perception_render import BoxRenderer
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -158,7 +158,7 @@ def test_second_pass_from_a_reopened_video_equals_kept_frames(recording_fix_gree
     """perceive_recording decodes the video twice instead of keeping every frame in memory;
     the result is the same as perceiving frames kept in a list."""
     from petrictl.learn.perception import perceive_frames
-    from petrictl.sim.video import read_frames
+    from petrictl.scenario.video import read_frames
 
     video = recording_fix_green / "video.mp4"
     frames = read_frames(video)
@@ -222,7 +222,7 @@ def test_observe_world_camera_agrees_with_truth() -> None:
     """The executor's view: the live camera (RGB + depth) and the simulator's truth give
     the same states, for the paper's start and for the misaligned bar of VI-B."""
     from petrictl.learn.perception import observe_world
-    from petrictl.sim.scene import Placement
+    from petrictl.scenario.scene import Placement
     from petrictl.sim.world import World
 
     with World(SCENE, seed=7) as world:

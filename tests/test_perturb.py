@@ -10,13 +10,13 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from petrictl.errors import FormatError
-from petrictl.perturb import (
+from petrictl.scenario.perturbation import (
     PerturbationPlan,
     load_perturbations,
     parse_perturbations,
     perturbations_from_data,
 )
-from petrictl.sim.scene import load_scene
+from petrictl.scenario.scene import load_scene
 
 ROOT = Path(__file__).resolve().parent.parent
 PERTURB = ROOT / "nets" / "blocks3" / "perturb"
@@ -214,7 +214,7 @@ def test_the_soak_draws_valid_perturbation_files():
 
 def test_the_soak_counts_an_unknown_only_when_ground_truth_agrees():
     from petrictl.net import ObjectState
-    from petrictl.run import GAVE_UP, GOAL_REACHED, NEEDS_HELP, RunResult, observe_marking
+    from petrictl.run.loop import GAVE_UP, GOAL_REACHED, NEEDS_HELP, RunResult, observe_marking
 
     soak = _soak()
     net = blocks3()
@@ -257,7 +257,7 @@ def test_the_tutorials_files_read_and_fit_together(tmp_path):
     headed by its path) read, and name only what the scene and the learned net have."""
     import re
 
-    from petrictl.sim.script import load_script
+    from petrictl.scenario.script import load_script
 
     doc = (ROOT / "docs" / "tutorial.md").read_text()
     files = {}

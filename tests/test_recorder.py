@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from petrictl.errors import FormatError
+from petrictl.scenario.scene import load_scene
+from petrictl.scenario.script import load_script, parse_script
+from petrictl.scenario.video import VideoReader
 from petrictl.sim.recorder import record
-from petrictl.sim.scene import load_scene
-from petrictl.sim.script import load_script, parse_script
-from petrictl.sim.video import VideoReader
 
 SCENE = "nets/blocks3/scene.yaml"
 DEMOS = "nets/blocks3/demos"
@@ -162,7 +162,7 @@ def test_same_seed_same_recording_other_seed_other_path(recordings, scene, tmp_p
 
 def test_video_files_that_cannot_be_read_are_input_errors(tmp_path):
     from petrictl.errors import InputError
-    from petrictl.sim.video import VideoReader, read_frames
+    from petrictl.scenario.video import VideoReader, read_frames
 
     with pytest.raises(InputError, match="no such video file"):
         VideoReader(tmp_path / "missing.mp4")
@@ -233,8 +233,8 @@ def test_record_in_world_films_the_world_as_it_is_without_the_setup(scene, tmp_p
     """A lesson taught during a run: the moves are filmed from the world's own state (here
     green lying at L, not where fix-green's setup would put it), in the files and format of
     ``record``, and the world is left as the moves leave it."""
+    from petrictl.scenario.scene import Placement
     from petrictl.sim.recorder import record_in_world
-    from petrictl.sim.scene import Placement
 
     script = load_script(f"{DEMOS}/fix-green.yaml")
     world = _settled_world(scene, [("red", Placement("CR")), ("blue", Placement("CL")),

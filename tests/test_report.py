@@ -20,7 +20,7 @@ from petrictl.report import write_run_report
 from petrictl.report.campaign import curve, read_campaign
 from petrictl.report.live import LiveViewer
 from petrictl.report.model import load_run
-from petrictl.runlog import read_runlog
+from petrictl.run.log import read_runlog
 
 
 def invoke(*args: str):
@@ -224,7 +224,7 @@ def fake(monkeypatch):
         return lambda *args: FakeLearner(made[-1])(*args)
 
     monkeypatch.setattr(runcmds, "make_world", make_world)
-    monkeypatch.setattr("petrictl.run.learning_extender", extender)
+    monkeypatch.setattr("petrictl.run.loop.learning_extender", extender)
     return made
 
 
@@ -290,7 +290,7 @@ def filmed_log(vib: Path, tmp_path: Path) -> Path:
     """The VI-B log as a filmed run: a small real mp4v video, events stamped with video_t."""
     import numpy as np
 
-    from petrictl.sim.video import VideoWriter
+    from petrictl.scenario.video import VideoWriter
 
     video = tmp_path / "run.mp4"
     with VideoWriter(video, 64, 48, 10.0) as writer:

@@ -21,7 +21,7 @@ from conftest import NETS
 from report_runs import thirty_action_log, vib_log
 
 from petrictl.report import write_run_report
-from petrictl.runlog import read_runlog
+from petrictl.run.log import read_runlog
 
 pytestmark = pytest.mark.slow
 

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from petrictl.scenario.scene import Placement, load_scene, parse_scene
 from petrictl.sim.robot import Robot
-from petrictl.sim.scene import Placement, load_scene, parse_scene
 from petrictl.sim.world import World, yaw_of
 
 pytestmark = pytest.mark.slow  # every test here drives the simulated robot

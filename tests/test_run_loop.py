@@ -15,8 +15,8 @@ from runlog_docs import documented_log_keys, undocumented
 
 from petrictl.errors import FormatError, InputError
 from petrictl.net import ObjectState
-from petrictl.perturb import perturbations_from_data
-from petrictl.run import (
+from petrictl.run.log import RunLog, read_runlog, validate_event
+from petrictl.run.loop import (
     GAVE_UP,
     GOAL_REACHED,
     NEEDS_HELP,
@@ -24,8 +24,8 @@ from petrictl.run import (
     execute,
     observe_marking,
 )
-from petrictl.runlog import RunLog, read_runlog, validate_event
-from petrictl.sim.script import load_script
+from petrictl.scenario.perturbation import perturbations_from_data
+from petrictl.scenario.script import load_script
 
 ROOT = Path(__file__).resolve().parent.parent
 FIX_GREEN = ROOT / "nets" / "blocks3" / "demos" / "fix-green.yaml"
@@ -351,7 +351,7 @@ def test_every_event_follows_the_log_schema(tmp_path):
 
 
 def test_the_documented_log_schema_is_the_checked_one():
-    from petrictl.runlog import EVENT_KEYS, OPTIONAL_KEYS
+    from petrictl.run.log import EVENT_KEYS, OPTIONAL_KEYS
 
     doc = documented_log_keys()
     assert set(doc) == set(EVENT_KEYS)
@@ -521,8 +521,8 @@ def test_any_run_ends_with_a_fitting_verdict(items, teach, max_actions, attempts
 
 
 def test_unknown_mid_task_is_taught_and_the_task_continues():
-    from petrictl.sim.scene import Placement
-    from petrictl.sim.script import DemoScript, Move
+    from petrictl.scenario.scene import Placement
+    from petrictl.scenario.script import DemoScript, Move
 
     net = blocks3()
     world = FakeWorld(net)
@@ -542,7 +542,7 @@ def test_unknown_mid_task_is_taught_and_the_task_continues():
 
 
 def test_a_lesson_that_does_not_cover_the_observed_state_is_refused():
-    from petrictl.run import UnknownSituation, _lesson_misses
+    from petrictl.run.loop import UnknownSituation, _lesson_misses
 
     net = blocks3()
     world = FakeWorld(net)

@@ -11,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from petrictl.errors import FormatError, InputError
-from petrictl.sim.scene import Camera, Placement, load_scene, parse_scene
-from petrictl.sim.script import load_script, parse_script
+from petrictl.scenario.scene import Camera, Placement, load_scene, parse_scene
+from petrictl.scenario.script import load_script, parse_script
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = ROOT / "nets" / "blocks3" / "scene.yaml"

@@ -9,10 +9,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from petrictl.learn.recording import read_trace
 from petrictl.learn.segmentation import segment_rests, segment_track, still_flags
 from petrictl.net import ObjectState
-from petrictl.sim.scene import load_scene
+from petrictl.scenario.recording import read_trace
+from petrictl.scenario.scene import load_scene
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENE = load_scene(ROOT / "nets" / "blocks3" / "scene.yaml")

@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from petrictl.errors import InputError
+from petrictl.scenario.scene import Placement, load_scene
 from petrictl.sim.person import FrameClock, Person, min_jerk, steps_per_frame
-from petrictl.sim.scene import Placement, load_scene
 from petrictl.sim.world import World, yaw_of
 
 SCENE = "nets/blocks3/scene.yaml"

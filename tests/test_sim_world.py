@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from petrictl.errors import InputError
-from petrictl.sim.scene import Placement, load_scene
+from petrictl.scenario.scene import Placement, load_scene
 from petrictl.sim.world import World, quat_from_yaw, yaw_of
 
 SCENE = "nets/blocks3/scene.yaml"
@@ -244,7 +244,7 @@ def test_gui_without_a_display_is_refused_cleanly(scene, monkeypatch):
 def test_a_robot_urdf_that_is_not_there(scene):
     from dataclasses import replace
 
-    from petrictl.sim.scene import RobotSpec
+    from petrictl.scenario.scene import RobotSpec
 
     bad = replace(scene, robot=RobotSpec(urdf="nope/robot.urdf"))
     with pytest.raises(InputError, match=r"nope/robot\.urdf"):

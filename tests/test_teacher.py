@@ -9,8 +9,8 @@ import pytest
 from petrictl.errors import InputError
 from petrictl.io import read_net
 from petrictl.net import ObjectState
-from petrictl.run import UnknownSituation, observe_marking
-from petrictl.teacher import correction_script, parse_teach, teacher
+from petrictl.run.loop import UnknownSituation, observe_marking
+from petrictl.run.teacher import correction_script, parse_teach, teacher
 
 NET = read_net(Path(__file__).resolve().parent.parent / "nets" / "blocks3" / "net.yaml")
 

@@ -68,10 +68,10 @@ def _render(summary: Mapping[str, Any]) -> list[str]:
                    "in episodes 1..N of each round).")
 @click.option("--sense", type=click.Choice(["camera", "truth"]), default="camera",
               show_default=True, help="How the robot looks.")
-@click.option("--world", "world", default="petrictl.session:sim_world", show_default=True,
+@click.option("--world", "world", default="petrictl.run.session:sim_world", show_default=True,
               metavar="MODULE:FUNCTION",
               help="The world factory: called with each episode's SessionConfig, it returns "
-                   "(world, learner) (see petrictl/session.py); the default is PyBullet.")
+                   "(world, learner) (see petrictl/run/session.py); the default is PyBullet.")
 @click.option("--resume", is_flag=True,
               help="Continue the campaign in DIR: finished episodes are kept, not redone.")
 @click.option("-o", "--out", "out", required=True, type=click.Path(file_okay=False),
@@ -101,7 +101,7 @@ def campaign(net: str, scene: str, faults: str, episodes: int, rounds: int, work
           --faults nets/blocks3/faults.yaml --episodes 40 --rounds 4 -o /tmp/campaign --resume
     """
     from petrictl.campaign import CampaignConfig, run_campaign
-    from petrictl.teacher import parse_teach
+    from petrictl.run.teacher import parse_teach
 
     parse_teach(teach)
     config = CampaignConfig(net=net, scene=scene, faults=faults, out=out, episodes=episodes,

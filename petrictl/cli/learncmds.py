@@ -106,7 +106,7 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
       petrictl learn --extend nets/blocks4/net.yaml --expected initial /tmp/d4 \\
           --scene nets/blocks4/scene.yaml -o /tmp/extended4.yaml
     """
-    from petrictl.sim.scene import load_scene
+    from petrictl.scenario.scene import load_scene
 
     if not recordings:
         raise InputError("give at least one RECORDING (a directory from `petrictl record`, "

@@ -45,7 +45,7 @@ def perceive(recording: str, scene_path: str, source: str, min_rest: float,
       petrictl perceive /tmp/d1/video.mp4 --scene nets/blocks3/scene.yaml
     """
     from petrictl.learn.perception import perceive_recording
-    from petrictl.sim.scene import load_scene
+    from petrictl.scenario.scene import load_scene
 
     scene = load_scene(scene_path)
     result = perceive_recording(recording, scene, source=source, min_rest=min_rest)

@@ -1,7 +1,7 @@
 """Commands that act in the simulated world: ``run`` (the executor) and ``demo`` (the paper).
 
 Both print a step-by-step account on stderr and, with ``--json``, data on stdout; the
-library (:mod:`petrictl.run`, :mod:`petrictl.demo`) does the work and prints nothing.
+library (:mod:`petrictl.run.loop`, :mod:`petrictl.demo`) does the work and prints nothing.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ RECORD_EVERY = 3
 
 def make_world(scene: Any, **kwargs: Any) -> Any:
     """The world a run acts in (a seam for tests: they hand in a fake here)."""
-    from petrictl.sim.adapter import SimWorld
+    from petrictl.run.simworld import SimWorld
 
     return SimWorld(scene, **kwargs)
 
@@ -109,7 +109,7 @@ def ask_handler(default: str | None, scene: Any) -> Callable[[Any], Any]:
     answer is "no": the run ends "needs help" with the unknown state described, instead of
     waiting or aborting without a verdict.
     """
-    from petrictl.sim.script import load_script
+    from petrictl.scenario.script import load_script
 
     def ask(situation: Any) -> Any:
         if not _stdin_open():
@@ -297,13 +297,13 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
           --report /tmp/run.html
     """
     from petrictl.net import parse_marking
-    from petrictl.perturb import PerturbationPlan, load_perturbations
-    from petrictl.run import Limits, execute, learning_extender, net_objects
-    from petrictl.runlog import RunLog, library_versions
+    from petrictl.run.log import RunLog, library_versions
+    from petrictl.run.loop import Limits, execute, learning_extender, net_objects
+    from petrictl.scenario.perturbation import PerturbationPlan, load_perturbations
+    from petrictl.scenario.scene import load_scene
+    from petrictl.scenario.script import load_script
     from petrictl.sim.captions import captioned
     from petrictl.sim.provenance import resolve_scene
-    from petrictl.sim.scene import load_scene
-    from petrictl.sim.script import load_script
 
     t0 = time.monotonic()
     check_output(save_path, "the net")
@@ -359,7 +359,7 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
             viewer(log.events[-1])
 
     if video_path is not None:
-        from petrictl.runlog import video_stamped, video_time
+        from petrictl.run.log import video_stamped, video_time
 
         listener = video_stamped(listener, lambda: video_time(filmed.get("world")))
 

@@ -38,10 +38,10 @@ def record(scene_path: str, script_path: str, out_dir: str, seed: int | None, gu
       petrictl record --scene nets/blocks3/scene.yaml \\
           --script nets/blocks3/demos/fix-green.yaml -o /tmp/fix --seed 3 --json
     """
+    from petrictl.scenario.scene import load_scene
+    from petrictl.scenario.script import load_script
     from petrictl.sim.recorder import estimate_frames
     from petrictl.sim.recorder import record as do_record
-    from petrictl.sim.scene import load_scene
-    from petrictl.sim.script import load_script
 
     scene = load_scene(scene_path)
     script = load_script(script_path)

@@ -53,7 +53,7 @@ from typing import Any
 import numpy as np
 
 from petrictl.net import ObjectState
-from petrictl.sim.scene import Scene
+from petrictl.scenario.scene import Scene
 
 __all__ = [
     "CONTACT_GAP",

@@ -344,10 +344,10 @@ def _read_meta(path: Path) -> dict[str, Any]:
 def _check_trace(path: Path, meta: Mapping[str, Any] | None, objects: Sequence[str]) -> None:
     """Refuse an empty, corrupt or truncated trace, or one with objects the scene lacks.
 
-    The trace is parsed by :func:`petrictl.learn.recording.read_trace`, the reader that
+    The trace is parsed by :func:`petrictl.scenario.recording.read_trace`, the reader that
     perception uses, so both accept and refuse the same files with the same messages.
     """
-    from petrictl.learn.recording import read_trace
+    from petrictl.scenario.recording import read_trace
 
     trace = read_trace(path)
     missing = sorted(set(trace.positions) - set(objects))
@@ -389,7 +389,7 @@ def resolve_recording(given: str | os.PathLike[str], objects: Sequence[str], *,
     else:
         if p.stat().st_size == 0:
             raise InputError("empty recording file", source=str(given))
-        from petrictl.learn.recording import recording_kind
+        from petrictl.scenario.recording import recording_kind
 
         kind = recording_kind(p)
         meta_path = p.parent / META_NAME
@@ -450,7 +450,7 @@ def check_same_scene(refs: Sequence[RecordingRef], scene: Any = None, *,
                              f"net per scene", source=ref.given)
     if scene is None:
         return
-    from petrictl.sim.scene import scene_to_data
+    from petrictl.scenario.scene import scene_to_data
 
     given = scene_to_data(scene)
     for ref in refs:

@@ -62,7 +62,7 @@ from typing import Any
 import numpy as np
 
 from petrictl.net import ObjectState
-from petrictl.sim.scene import Scene
+from petrictl.scenario.scene import Scene
 
 __all__ = [
     "VISIBLE_FRACTION",
@@ -860,8 +860,8 @@ def perceive_recording(path: str | Any, scene: Scene, *, source: str = "video",
     raise :class:`~petrictl.errors.InputError` (exit 2).
     """
     from petrictl.errors import InputError
-    from petrictl.learn.recording import iter_video, open_recording, read_trace
     from petrictl.learn.segmentation import segment_track
+    from petrictl.scenario.recording import iter_video, open_recording, read_trace
 
     if source not in ("video", "trace"):
         raise InputError(f"source must be 'video' or 'trace', not {source!r}")

@@ -24,7 +24,7 @@ from itertools import pairwise
 import numpy as np
 
 from petrictl.net import ObjectState
-from petrictl.sim.scene import Scene
+from petrictl.scenario.scene import Scene
 
 __all__ = [
     "DISPLACED",

@@ -71,7 +71,7 @@ def to_webm(src: str | os.PathLike[str], dst: str | os.PathLike[str]) -> Path:
     """Re-encode a run video (``mp4v``, which browsers do not play) as VP8 WebM, frame for
     frame at the same rate, so a page's ``<video>`` can play and seek it; reproducibly
     (the muxer's random track UID is fixed)."""
-    from petrictl.sim.video import VideoReader, _cv2
+    from petrictl.scenario.video import VideoReader, _cv2
 
     cv2 = _cv2()
     tmp = Path(f"{dst}.part.webm")

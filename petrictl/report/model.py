@@ -60,7 +60,7 @@ def load_run(path: str | os.PathLike[str], *, partial: bool = False,
     run still going on), or one whose net cannot be had: ``net_file`` stands in for logs
     written before the start event carried ``net_data``.
     """
-    from petrictl.runlog import read_runlog
+    from petrictl.run.log import read_runlog
 
     source = str(path)
     events = read_runlog(path)

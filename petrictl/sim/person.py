@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from petrictl.errors import InputError
-from petrictl.sim.scene import Placement
+from petrictl.scenario.scene import Placement
 from petrictl.sim.world import World, quat_from_yaw, yaw_of
 
 __all__ = ["FrameClock", "MoveResult", "Person", "min_jerk", "steps_per_frame"]

@@ -33,8 +33,8 @@ from typing import TYPE_CHECKING, Any
 
 from petrictl.errors import InputError
 from petrictl.fsutil import atomic_write
-from petrictl.sim.scene import Scene, scene_to_data
-from petrictl.sim.script import DemoScript, Move
+from petrictl.scenario.scene import Scene, scene_to_data
+from petrictl.scenario.script import DemoScript, Move
 
 if TYPE_CHECKING:
     from petrictl.sim.person import Person
@@ -213,8 +213,8 @@ def _film(world: World, script: DemoScript, out: Path, *, person: Person | None 
     ``script`` followed by a rest, into the existing (locked) directory ``out``; files are
     written under temporary names and published by renames, ``meta.json`` last.
     ``origin`` is how the world got into its first state: ``"setup"`` or ``"live"``."""
+    from petrictl.scenario.video import VideoWriter
     from petrictl.sim.person import FrameClock, Person
-    from petrictl.sim.video import VideoWriter
 
     scene = world.scene
     tmp_video = out / ".partial-video.mp4"

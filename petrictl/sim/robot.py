@@ -33,8 +33,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from petrictl.errors import InputError
+from petrictl.scenario.scene import Placement
 from petrictl.sim.person import FrameClock, min_jerk
-from petrictl.sim.scene import Placement
 from petrictl.sim.world import (
     ARM_JOINTS,
     EE_LINK,

@@ -1,7 +1,7 @@
 """The simulated world: PyBullet with a table, a Franka Panda and the scene's blocks.
 
 One :class:`World` is one physics client (DIRECT by default, a window with ``gui=True``)
-built from a :class:`~petrictl.sim.scene.Scene`: a ground plane at the table height, the
+built from a :class:`~petrictl.scenario.scene.Scene`: a ground plane at the table height, the
 robot from ``pybullet_data`` on its fixed base at its home pose, and every object as a box
 with the scene's colour, size and mass (lateral friction 1.0). The time step is fixed
 (``scene.time_step``) and the world owns a seeded random generator (``World.rng``) that the
@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from petrictl.errors import InputError, PetrictlError
-from petrictl.sim.scene import Placement, Scene
+from petrictl.scenario.scene import Placement, Scene
 
 __all__ = [
     "ARM_JOINTS",

@@ -28,10 +28,10 @@ from typing import Any
 import numpy as np
 
 from petrictl.net import Action, ObjectState, Transition
-from petrictl.perturb import Perturbation
-from petrictl.run import ActionOutcome
-from petrictl.sim.scene import Placement, Scene
-from petrictl.sim.script import DemoScript
+from petrictl.run.loop import ActionOutcome
+from petrictl.scenario.perturbation import Perturbation
+from petrictl.scenario.scene import Placement, Scene
+from petrictl.scenario.script import DemoScript
 
 __all__ = ["SETTLE_SECONDS", "SimWorld", "carry_path_of"]
 
@@ -82,7 +82,7 @@ class SimWorld:
         self._video = None
         self.frames = 0
         if video is not None:
-            from petrictl.sim.video import VideoWriter
+            from petrictl.scenario.video import VideoWriter
 
             cam = scene.camera
             self._video = VideoWriter(video, cam.width, cam.height,

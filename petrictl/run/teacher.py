@@ -20,9 +20,9 @@ from dataclasses import dataclass
 
 from petrictl.errors import InputError, NoPath
 from petrictl.net import Net, ObjectState
-from petrictl.run import UnknownHandler, UnknownSituation, default_planner
-from petrictl.sim.scene import Placement
-from petrictl.sim.script import DemoScript, Move
+from petrictl.run.loop import UnknownHandler, UnknownSituation, default_planner
+from petrictl.scenario.scene import Placement
+from petrictl.scenario.script import DemoScript, Move
 
 __all__ = ["TeachPolicy", "correction_script", "parse_teach", "teacher"]
 

@@ -1,7 +1,7 @@
 """The execution loop: the paper's Algorithm 1, with every loop bounded.
 
 The robot performs a task net in a world that is handed in (py_trees style), so the same
-loop runs on the PyBullet robot (:mod:`petrictl.sim.adapter`) and on a fake in the tests::
+loop runs on the PyBullet robot (:mod:`petrictl.run.simworld`) and on a fake in the tests::
 
     observe -> marking M, or the objects whose state is unknown
     loop:
@@ -18,7 +18,7 @@ place are *unknown*.
 The loop is bounded by :class:`Limits` (actions in total, attempts per error, lessons,
 wall time) and always ends with a :class:`RunResult` whose verdict is ``goal reached``,
 ``needs help`` or ``gave up``, with the reason. It prints nothing: every step is an event
-(a plain dict, see :mod:`petrictl.runlog`) passed to ``listener``.
+(a plain dict, see :mod:`petrictl.run.log`) passed to ``listener``.
 """
 
 from __future__ import annotations
@@ -35,8 +35,8 @@ import numpy as np
 from petrictl.errors import BudgetExceeded, InputError, NoPath, PetrictlError
 from petrictl.io.yamlio import net_to_data
 from petrictl.net import Action, Net, ObjectState, Transition, format_marking
-from petrictl.perturb import Perturbation, PerturbationPlan
-from petrictl.sim.script import DemoScript
+from petrictl.scenario.perturbation import Perturbation, PerturbationPlan
+from petrictl.scenario.script import DemoScript
 
 __all__ = [
     "GAVE_UP",
@@ -416,9 +416,10 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
     planner:
         :func:`default_planner` unless given.
     perturbations:
-        What the person does before, during and after actions (:mod:`petrictl.perturb`).
+        What the person does before, during and after actions
+        (:mod:`petrictl.scenario.perturbation`).
     listener:
-        Receives every event (a dict with ``event`` and its data, see :mod:`petrictl.runlog`).
+        Receives every event (a dict with ``event`` and its data, see :mod:`petrictl.run.log`).
     start:
         Extra data for the ``start`` event (seed, versions, options).
 

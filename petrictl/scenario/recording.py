@@ -192,7 +192,7 @@ def iter_video(path: str | os.PathLike[str]) -> tuple[float, int, Iterator[np.nd
     The iterator raises InputError when the video yields no frame at all (a file that
     opens but cannot be decoded).
     """
-    from petrictl.sim.video import VideoReader
+    from petrictl.scenario.video import VideoReader
 
     reader = VideoReader(path)
 

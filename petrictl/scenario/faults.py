@@ -3,8 +3,8 @@
 A fault model lists weighted kinds of fault with parameter distributions; a campaign
 (:mod:`petrictl.campaign`) draws each episode's faults from it with the episode's own
 random generator and writes them as an ordinary perturbation file
-(:mod:`petrictl.perturb`), so ``petrictl run --perturb`` replays the episode. The format
-(docs/formats.md, "Fault models")::
+(:mod:`petrictl.scenario.perturbation`), so ``petrictl run --perturb`` replays the episode.
+The format (docs/formats.md, "Fault models")::
 
     petrictl_faults: 1
     name: blocks3 faults

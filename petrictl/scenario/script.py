@@ -20,7 +20,7 @@ from typing import Any
 
 from petrictl.errors import FormatError
 from petrictl.fsutil import read_bytes_capped
-from petrictl.sim.scene import Placement, Scene
+from petrictl.scenario.scene import Placement, Scene
 
 __all__ = ["DemoScript", "Move", "load_script", "parse_script"]
 

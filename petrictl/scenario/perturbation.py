@@ -34,8 +34,8 @@ from typing import Any
 
 from petrictl.errors import FormatError
 from petrictl.fsutil import read_bytes_capped
-from petrictl.sim.scene import Placement, Scene
-from petrictl.sim.script import Move
+from petrictl.scenario.scene import Placement, Scene
+from petrictl.scenario.script import Move
 
 __all__ = [
     "KINDS",

@@ -1,6 +1,6 @@
 """One run, wired in one place: net, scene, perturbations, seed, sense, teacher, limits, log.
 
-``petrictl run`` and ``petrictl demo`` each wire a :class:`~petrictl.sim.adapter.SimWorld`,
+``petrictl run`` and ``petrictl demo`` each wire a :class:`~petrictl.run.simworld.SimWorld`,
 :func:`petrictl.run.execute`, a teaching policy and a run log by hand. :func:`run_session`
 does it once from a :class:`SessionConfig`, so that a campaign (:mod:`petrictl.campaign`)
 runs thousands of episodes through the same code, and so run and demo can move onto it.
@@ -21,18 +21,18 @@ from pathlib import Path
 from typing import Any
 
 from petrictl.net import Net
-from petrictl.perturb import PerturbationPlan
-from petrictl.run import Limits, RunResult, UnknownHandler
+from petrictl.run.loop import Limits, RunResult, UnknownHandler
+from petrictl.scenario.perturbation import PerturbationPlan
 
 __all__ = ["SIM_WORLD", "SessionConfig", "load_factory", "run_session", "sim_world"]
 
 #: The default world factory: PyBullet, camera, the video-learning extender.
-SIM_WORLD = "petrictl.session:sim_world"
+SIM_WORLD = "petrictl.run.session:sim_world"
 
 
 @dataclass
 class SessionConfig:
-    """Everything one run needs. ``scene`` is a loaded :class:`~petrictl.sim.scene.Scene`
+    """Everything one run needs. ``scene`` is a loaded :class:`~petrictl.scenario.scene.Scene`
     (or whatever the world factory reads); ``on_unknown`` decides about unknown states
     (None: stop with ``needs help``); ``log`` is the JSON-lines run log's path (None: none);
     ``teach_dir`` keeps the recordings of taught corrections."""
@@ -61,8 +61,8 @@ def load_factory(spec: str) -> Callable[[SessionConfig], tuple[Any, Any]]:
 
 def sim_world(config: SessionConfig) -> tuple[Any, Any]:
     """The PyBullet world of ``config`` (DIRECT, no GUI) and the video-learning extender."""
-    from petrictl.run import learning_extender
-    from petrictl.sim.adapter import SimWorld
+    from petrictl.run.loop import learning_extender
+    from petrictl.run.simworld import SimWorld
 
     world = SimWorld(config.scene, sense=config.sense, seed=config.seed,
                      teach_dir=config.teach_dir)
@@ -75,8 +75,8 @@ def run_session(config: SessionConfig) -> RunResult:
     Returns the :class:`~petrictl.run.RunResult` of :func:`petrictl.run.execute`, which
     always ends with a verdict.
     """
-    from petrictl.run import execute
-    from petrictl.runlog import RunLog, library_versions
+    from petrictl.run.log import RunLog, library_versions
+    from petrictl.run.loop import execute
 
     seed = getattr(config.scene, "seed", None) if config.seed is None else config.seed
     config.seed = seed
