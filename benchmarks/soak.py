@@ -1,34 +1,49 @@
-"""Soak test of the executor: many runs in the simulated world with random perturbations.
+"""Soak test of the executor, judged honestly: many runs in the simulated world with random
+perturbations, every observation of every run checked against the simulator's ground truth.
 
-Each episode draws, from the seed, up to three perturbations of the paper's task: the
-person moves a random block to a random region of the scene (before the run or after a
-random action), the robot puts its block down offset and turned (a misplacement), or a
-grasp slips. The robot runs with the camera and ``--on-unknown stop``. An episode ends in
-one of:
+Each episode draws, from the seed, up to three perturbations of the task: the person moves a
+random block to a random region (before the run or after a random action), the robot puts its
+block down offset and turned (a misplacement), or a grasp slips. The robot runs with the camera
+and ``--on-unknown stop``. Each episode runs in a process of its own, so a crash is caught and a
+run that never ends is stopped (``--hang-after``) and counted, and ``--workers`` run side by side.
 
-* ``goal``: the goal was reached (the camera's marking covers the goal, and so does the
-  ground truth's);
-* ``unknown``: "needs help" on a *genuinely* unknown state: the simulator's ground truth,
-  abstracted the same way, finds exactly the objects the camera named in states the net
-  does not know;
-* ``failed``: anything else (gave up, a perception error, a crash), with its reason.
+Every look the robot takes is judged against the ground truth abstracted the same way
+(:meth:`SimWorld.truth`): *right*, *false known* (the camera gave a known marking that is not
+the true one — the robot believes a wrong state), *unseen* (the camera could not decide a state
+the truth knows: safe, but it costs a stop) or *unknown* (both unknown). The comparison is
+strict: a block turned past the abstraction's threshold is a different state, whether or not
+the camera can see the turn (those are counted apart, "of which a turn only").
 
-Every episode's run log is written to ``--out`` (default: a temporary directory), so each
-failure is explained there. Usage::
+An episode ends in exactly one of:
 
-    python benchmarks/soak.py --episodes 50 --seed 1
+* ``goal``: the robot said "goal reached" and the ground truth holds the goal;
+* ``wrong-goal``: the robot said "goal reached" and the ground truth does not hold it;
+* ``stopped-right``: "needs help" on a genuinely unknown state (the truth finds exactly the
+  objects the camera named in states the net does not know);
+* ``stopped-wrong``: "needs help" otherwise (the truth was a known marking, or other objects);
+* ``gave-up``: any other verdict (a budget, the attempts at an error used up);
+* ``crash``: an exception; ``hang``: stopped after ``--hang-after`` seconds.
+
+An episode "leads only to known states" when the ground truth was a known marking at every
+look: the acceptance rate is the share of those that reach the goal. Actions that move an
+object other than the one carried (by more than 2 cm or 10 degrees, the person's moves left
+out) are counted as knocks. Usage::
+
+    python benchmarks/soak.py --episodes 50 --seed 1 --workers 2
     python benchmarks/soak.py --episodes 5 --json
+    python benchmarks/soak.py --learned /tmp/learned/net.yaml --episodes 20
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing as mp
 import sys
 import tempfile
 import time
 import traceback
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -40,11 +55,12 @@ sys.path.insert(0, str(ROOT))
 
 from petrictl.fsutil import atomic_write  # noqa: E402
 from petrictl.io import read_net  # noqa: E402
-from petrictl.net import Net  # noqa: E402
+from petrictl.net import Action, Net, ObjectState, Transition  # noqa: E402
 from petrictl.run.log import RunLog, library_versions  # noqa: E402
 from petrictl.run.loop import (  # noqa: E402
     GOAL_REACHED,
     NEEDS_HELP,
+    ActionOutcome,
     Limits,
     Observation,
     RunResult,
@@ -52,11 +68,15 @@ from petrictl.run.loop import (  # noqa: E402
     execute,
     observe_marking,
 )
-from petrictl.scenario.perturbation import perturbations_from_data  # noqa: E402
+from petrictl.scenario.perturbation import Perturbation, perturbations_from_data  # noqa: E402
 from petrictl.scenario.scene import load_scene  # noqa: E402
+from petrictl.scenario.script import DemoScript  # noqa: E402
 
 NET = ROOT / "nets" / "blocks3" / "net.yaml"
 SCENE = ROOT / "nets" / "blocks3" / "scene.yaml"
+OUTCOMES = ("goal", "wrong-goal", "stopped-right", "stopped-wrong", "gave-up", "crash", "hang")
+KNOCK_METRES = 0.02
+KNOCK_DEGREES = 10.0
 
 
 def draw_perturbations(rng: np.random.Generator, objects: Sequence[str],
@@ -84,129 +104,288 @@ def draw_perturbations(rng: np.random.Generator, objects: Sequence[str],
 
 
 def without_pose(obs: Observation, net: Net) -> Observation:
-    """``obs`` with every ``pose`` quality dropped: what the camera can see of a cube,
-    whose yaw it does not measure (its faces repeat every quarter turn)."""
+    """``obs`` with every ``pose`` quality dropped: what is left when a turn is not seen."""
     return observe_marking(net, {o: None if s is None else replace(s, attrs=())
                                  for o, s in obs.states.items()})
 
 
-def classify(result: RunResult, truth: Observation) -> tuple[str, str]:
-    """The episode's outcome (goal, unknown, failed) and its reason, judged against the
-    ground truth ``truth`` of the world at the end of the run.
+def judge_look(net: Net, seen: Observation, truth: Observation) -> str:
+    """One look judged against the truth: right, false-known, false-known-turn, unseen, unknown.
 
-    A goal counts when ground truth covers it; when it does so only with the blocks'
-    ``pose`` qualities dropped (a block turned more than the abstraction's threshold,
-    which the camera cannot see on a cube) it still counts, and the reason says so.
+    ``false-known-turn`` is a false known marking that differs from the truth only by a
+    block's turn (the ``pose`` quality); it is a false known marking all the same.
     """
+    if seen.marking is None:
+        return "unseen" if truth.marking is not None else "unknown"
+    if truth.marking is not None and np.array_equal(seen.marking, truth.marking):
+        return "right"
+    plain = without_pose(truth, net)
+    if plain.marking is not None and np.array_equal(seen.marking, plain.marking):
+        return "false-known-turn"
+    return "false-known"
+
+
+def _moved(before: tuple[np.ndarray, np.ndarray], after: tuple[np.ndarray, np.ndarray]) -> bool:
+    """True when a body moved more than the knock thresholds between two poses."""
+    if float(np.linalg.norm(after[0] - before[0])) > KNOCK_METRES:
+        return True
+    dot = min(1.0, abs(float(np.dot(before[1], after[1]))))
+    return float(np.degrees(2.0 * np.arccos(dot))) > KNOCK_DEGREES
+
+
+class JudgedWorld:
+    """The simulated world, with a referee beside the robot: every look is also taken on the
+    ground truth and judged, and every action is checked for knocks into other objects.
+
+    The robot's loop sees only what the inner world gives it; the truth is read after the
+    camera's look, from the same resting world, and never reaches the loop.
+    """
+
+    def __init__(self, inner: Any, net: Net) -> None:
+        self.inner, self.net = inner, net
+        self.looks: list[dict[str, Any]] = []
+        self.actions = 0
+        self.knocks: list[dict[str, Any]] = []
+        self._truth_prev: Mapping[str, ObjectState | None] | None = None
+
+    def observe(self) -> dict[str, ObjectState | None]:
+        states = self.inner.observe()
+        truth_states = self.inner.truth(previous=self._truth_prev)
+        self._truth_prev = truth_states
+        seen, truth = observe_marking(self.net, states), observe_marking(self.net, truth_states)
+        self.looks.append({"verdict": judge_look(self.net, seen, truth),
+                           "truth_known": truth.marking is not None,
+                           "seen": sorted(seen.places.values()),
+                           "truth": sorted(truth.places.values()),
+                           "truth_unknown": sorted(truth.unknown)})
+        return states
+
+    def perform(self, transition: Transition, action: Action | None,
+                motion_model: Mapping[str, Any] | None, *,
+                perturbations: Sequence[Perturbation] = ()) -> ActionOutcome:
+        before = self.inner.world.poses()
+        outcome = self.inner.perform(transition, action, motion_model,
+                                     perturbations=perturbations)
+        after = self.inner.world.poses()
+        self.actions += 1
+        spared = {m.object for p in perturbations if p.kind == "move" for m in p.moves}
+        if action is not None:
+            spared.add(action.object)
+        hit = [o for o in before if o not in spared and _moved(before[o], after[o])]
+        if hit:
+            self.knocks.append({"transition": transition.id, "objects": hit})
+        return outcome
+
+    def teach(self, script: DemoScript) -> Any:
+        return self.inner.teach(script)
+
+    def intervene(self, perturbation: Perturbation) -> None:
+        self.inner.intervene(perturbation)
+
+
+def classify(result: RunResult, truth: Observation) -> tuple[str, str]:
+    """The episode's outcome (one of :data:`OUTCOMES` but crash/hang) and its reason, judged
+    against the ground truth ``truth`` of the world at the end of the run (strictly: a turned
+    block is not at the goal)."""
+    goal = result.net.goal
     if result.verdict == GOAL_REACHED:
-        goal = result.net.goal
         if goal is not None and truth.marking is not None and covers(truth.marking, goal):
             return "goal", result.reason
-        plain = without_pose(truth, result.net)
-        if goal is not None and plain.marking is not None and covers(plain.marking, goal):
-            return "goal", (f"{result.reason} (ground truth: {truth.describe_unknown()}, "
-                            f"a turn the camera does not see on a cube)")
-        return "failed", (f"{result.reason} (but ground truth is not at the goal: a "
-                          f"perception error)")
+        where = truth.describe_unknown() or "a marking other than the goal"
+        return "wrong-goal", f"{result.reason} (ground truth: {where})"
     final = result.final
-    if result.verdict != NEEDS_HELP or final is None or not final.unknown:
-        return "failed", result.reason
-    if truth.known:
-        return "failed", (f"{result.reason} (but ground truth is a known marking: a "
-                          f"perception error)")
+    if result.verdict != NEEDS_HELP:
+        return "gave-up", result.reason
+    if final is None or not final.unknown or truth.known:
+        return "stopped-wrong", f"{result.reason} (ground truth is a known marking)"
     seen, real = sorted(final.unknown), sorted(truth.unknown)
     if seen != real:
-        return "failed", (f"{result.reason} (the camera named {', '.join(seen)} unknown, "
-                          f"ground truth {', '.join(real)}: a perception error)")
-    return "unknown", result.reason
+        return "stopped-wrong", (f"{result.reason} (the camera named {', '.join(seen)} "
+                                 f"unknown, ground truth {', '.join(real)})")
+    return "stopped-right", result.reason
 
 
-def episode(k: int, seed: int, out: Path, sense: str) -> dict[str, Any]:
-    """One run; returns its outcome, reason, seconds and perturbations."""
-    from petrictl.run.simworld import SimWorld
+def episode(k: int, seed: int, out: Path, sense: str, net_path: Path) -> dict[str, Any]:
+    """One run in a fresh simulated world; returns its outcome, looks, knocks and seconds."""
+    from petrictl.run.simworld import SimWorld  # pybullet: only in the episode's process
 
-    net = read_net(NET)
-    scene = load_scene(SCENE)
+    net, scene = read_net(net_path), load_scene(SCENE)
     rng = np.random.default_rng([seed, k])
     items = draw_perturbations(rng, scene.object_names, tuple(scene.regions))
     log = RunLog(out / f"episode-{k:03d}.jsonl")
+    row: dict[str, Any] = {"episode": k, "perturbations": items, "looks": [], "knocks": [],
+                           "actions_performed": 0}
     t0 = time.monotonic()
-    row: dict[str, Any] = {"episode": k, "perturbations": items}
     try:
         plan = perturbations_from_data({"perturbations": items})
-        with SimWorld(scene, sense=sense, seed=seed * 1000 + k) as world:
-            result = execute(net, world, perturbations=plan, on_unknown=None,
-                             limits=Limits(max_actions=15, attempts_per_error=2, wall_time=120),
-                             listener=log,
-                             start={"seed": seed * 1000 + k, "versions": library_versions(),
-                                    "options": {"soak": True, "sense": sense,
-                                                "perturbations": items}})
-            # the same abstraction, hysteresis included, on the true poses
-            truth = observe_marking(net, world.truth(
-                previous=None if result.final is None else result.final.states))
+        with SimWorld(scene, sense=sense, seed=seed * 1000 + k) as sim:
+            world = JudgedWorld(sim, net)
+            try:
+                result = execute(net, world, perturbations=plan, on_unknown=None,
+                                 limits=Limits(max_actions=15, attempts_per_error=2,
+                                               wall_time=120),
+                                 listener=log,
+                                 start={"seed": seed * 1000 + k, "versions": library_versions(),
+                                        "options": {"soak": True, "sense": sense,
+                                                    "perturbations": items}})
+                truth = observe_marking(net, sim.truth(
+                    previous=None if result.final is None else result.final.states))
+            finally:
+                row.update(looks=world.looks, knocks=world.knocks,
+                           actions_performed=world.actions)
         log.flush()
         outcome, reason = classify(result, truth)
         row.update(outcome=outcome, verdict=result.verdict, reason=reason,
-                   actions=result.actions, unknown=sorted(truth.unknown),
-                   unused_perturbations=result.unused_perturbations)
-    except Exception as exc:  # a crash is a failure, explained, and the soak goes on
-        row.update(outcome="failed", verdict="crash",
-                   reason=f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc())
-        log.write({"event": "verdict", "reached_goal": False, "verdict": "crash",
-                   "reason": row["reason"], "actions": [], "seconds": None, "errors": None,
-                   "learned": None, "unused_perturbations": [],
-                   "traceback": row["traceback"]})
+                   actions=result.actions, unused_perturbations=result.unused_perturbations)
+    except Exception as exc:  # a crash is counted, explained, and the soak goes on
+        row.update(outcome="crash", verdict="crash", reason=f"{type(exc).__name__}: {exc}",
+                   traceback=traceback.format_exc())
     row["seconds"] = round(time.monotonic() - t0, 3)
     row["log"] = str(log.path)
     return row
 
 
+def _child(conn: Any, *args: Any) -> None:
+    """Entry of an episode's process: run it and send the row back."""
+    try:
+        conn.send(episode(*args))
+    finally:
+        conn.close()
+
+
+def run_all(args: argparse.Namespace, out: Path) -> list[dict[str, Any]]:
+    """Run the episodes, ``args.workers`` processes at a time; a process that outlives
+    ``args.hang_after`` seconds is stopped and its episode counted as a hang."""
+    ctx = mp.get_context("spawn")
+    todo, running, rows = list(range(args.episodes)), {}, []
+    while todo or running:
+        while todo and len(running) < args.workers:
+            k = todo.pop(0)
+            parent, child = ctx.Pipe(duplex=False)
+            proc = ctx.Process(target=_child, args=(child, k, args.seed, out, args.sense,
+                                                    Path(args.learned or NET)), daemon=True)
+            proc.start()
+            child.close()
+            running[k] = (proc, parent, time.monotonic())
+        for k, (proc, conn, t0) in list(running.items()):
+            row = _collect(k, proc, conn, t0, args.hang_after)
+            if row is not None:
+                del running[k]
+                rows.append(row)
+                print(f"episode {k:3d}: {row['outcome']:13s} {row['seconds']:6.1f} s  "
+                      f"{row.get('verdict')}: {row.get('reason')}", file=sys.stderr)
+        time.sleep(0.05)
+    return sorted(rows, key=lambda r: r["episode"])
+
+
+def _collect(k: int, proc: Any, conn: Any, t0: float, hang_after: float
+             ) -> dict[str, Any] | None:
+    """The finished episode's row, a hang or crash row, or None while it still runs."""
+    elapsed = time.monotonic() - t0
+    if conn.poll():
+        try:
+            row = conn.recv()
+        except EOFError:
+            row = None
+        proc.join(5)
+        if row is not None:
+            return row
+    elif proc.is_alive() and elapsed <= hang_after:
+        return None
+    if proc.is_alive():
+        proc.kill()
+        proc.join(5)
+        return {"episode": k, "outcome": "hang", "verdict": "hang", "looks": [], "knocks": [],
+                "actions_performed": 0, "seconds": round(elapsed, 3),
+                "reason": f"still running after {hang_after:g} s; stopped"}
+    return {"episode": k, "outcome": "crash", "verdict": "crash", "looks": [], "knocks": [],
+            "actions_performed": 0, "seconds": round(elapsed, 3),
+            "reason": f"the episode's process ended with code {proc.exitcode} and no result"}
+
+
+def summarise(rows: Sequence[dict[str, Any]], args: argparse.Namespace,
+              wall: float) -> dict[str, Any]:
+    """The figures of the soak: outcomes, looks, knocks, rates and speed."""
+    counts = {o: sum(r["outcome"] == o for r in rows) for o in OUTCOMES}
+    looks = [look for r in rows for look in r["looks"]]
+    judged = {v: sum(look["verdict"] == v for look in looks)
+              for v in ("right", "false-known", "false-known-turn", "unseen", "unknown")}
+    known_only = [r for r in rows if r["looks"] and r["outcome"] not in ("crash", "hang")
+                  and all(look["truth_known"] for look in r["looks"])]
+    reached = sum(r["outcome"] == "goal" for r in known_only)
+    actions = sum(r["actions_performed"] for r in rows)
+    knocks = sum(len(r["knocks"]) for r in rows)
+    return {"episodes": len(rows), "seed": args.seed, "sense": args.sense,
+            "net": str(args.learned or NET.relative_to(ROOT)), "workers": args.workers,
+            "outcomes": counts, "looks": {"total": len(looks), **judged},
+            "false_known_episodes": sum(any(look["verdict"].startswith("false-known")
+                                            for look in r["looks"]) for r in rows),
+            "known_only": {"episodes": len(known_only), "goal": reached,
+                           "rate": round(reached / len(known_only), 3) if known_only else None},
+            "actions": actions, "knocks": knocks,
+            "knocks_per_100_actions": round(100 * knocks / actions, 2) if actions else None,
+            "wall_seconds": round(wall, 1),
+            "episodes_per_second": round(len(rows) / wall, 4) if wall > 0 else None}
+
+
+def render(summary: dict[str, Any], rows: Sequence[dict[str, Any]], out: Path) -> str:
+    """The soak's figures as text, one fact a line."""
+    c, looks, ko = summary["outcomes"], summary["looks"], summary["known_only"]
+    n = max(1, summary["episodes"])
+    rate = "n/a" if ko["rate"] is None else f"{100 * ko['rate']:.0f}%"
+    lines = [
+        f"episodes {summary['episodes']} (net {summary['net']}, sense {summary['sense']}, "
+        f"seed {summary['seed']}, {summary['workers']} worker(s))",
+        f"goal reached (ground truth holds it): {c['goal']} ({100 * c['goal'] / n:.0f}%)",
+        f"  of the {ko['episodes']} episodes that led only to known states: {ko['goal']} "
+        f"reached the goal ({rate})",
+        f"correctly stopped for help (a genuinely unknown state): {c['stopped-right']}",
+        f"wrongly stopped for help: {c['stopped-wrong']}",
+        f"gave up (a budget or the attempts at an error): {c['gave-up']}",
+        f"said goal reached but the truth is not the goal: {c['wrong-goal']}",
+        f"false-known observations: {looks['false-known'] + looks['false-known-turn']} of "
+        f"{looks['total']} looks (of which a turn only: {looks['false-known-turn']}), in "
+        f"{summary['false_known_episodes']} episode(s)",
+        f"undecided looks where the truth was known: {looks['unseen']}",
+        f"crashes: {c['crash']}, hangs: {c['hang']}",
+        f"knocks into non-carried objects: {summary['knocks_per_100_actions']} per 100 actions "
+        f"({summary['knocks']} in {summary['actions']} actions)",
+        f"{summary['episodes_per_second']} episodes/s ({summary['wall_seconds']} s wall); "
+        f"logs in {out}",
+    ]
+    for r in rows:
+        if r["outcome"] not in ("goal", "stopped-right"):
+            lines.append(f"  episode {r['episode']} {r['outcome']}: {r['reason']}")
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run the soak and print its figures; exit 0 when no look believed a wrong state and
+    nothing crashed or hung, else 1."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--episodes", type=int, default=50)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--workers", type=int, default=1, help="Episodes run side by side.")
     ap.add_argument("--sense", choices=["camera", "truth"], default="camera")
+    ap.add_argument("--learned", default=None,
+                    help="Run this net (e.g. one learned from video) instead of blocks3's.")
+    ap.add_argument("--hang-after", type=float, default=300.0,
+                    help="Seconds after which an episode counts as a hang and is stopped.")
     ap.add_argument("--out", default=None, help="Directory for the run logs.")
-    ap.add_argument("--json", action="store_true", help="Print every episode as JSON.")
+    ap.add_argument("--json", action="store_true", help="Print the summary and rows as JSON.")
     args = ap.parse_args(argv)
     out = Path(args.out or tempfile.mkdtemp(prefix="petrictl-soak-"))
     out.mkdir(parents=True, exist_ok=True)
-    rows = []
     t0 = time.monotonic()
-    for k in range(args.episodes):
-        row = episode(k, args.seed, out, args.sense)
-        rows.append(row)
-        print(f"episode {k:3d}: {row['outcome']:8s} {row['seconds']:6.1f} s  "
-              f"{row.get('verdict')}: {row.get('reason')}", file=sys.stderr)
-    counts = {o: sum(r["outcome"] == o for r in rows) for o in ("goal", "unknown", "failed")}
-    turned = sum(r["outcome"] == "goal" and "does not see" in r["reason"] for r in rows)
-    secs = np.array([r["seconds"] for r in rows]) if rows else np.zeros(1)
-    ok = counts["goal"] + counts["unknown"]
-    summary = {"episodes": len(rows), "seed": args.seed, "sense": args.sense, **counts,
-               "goal_with_a_turned_cube": turned,
-               "ok_fraction": round(ok / max(1, len(rows)), 3),
-               "seconds_per_run": {"mean": round(float(secs.mean()), 2),
-                                   "median": round(float(np.median(secs)), 2),
-                                   "max": round(float(secs.max()), 2)},
-               "total_seconds": round(time.monotonic() - t0, 1), "logs": str(out)}
+    rows = run_all(args, out)
+    summary = summarise(rows, args, time.monotonic() - t0)
     atomic_write(out / "soak.json", json.dumps({"summary": summary, "episodes": rows},
                                                indent=2) + "\n")
-    if args.json:
-        print(json.dumps({"summary": summary, "episodes": rows}, indent=2))
-    else:
-        print(f"episodes {summary['episodes']}: reached the goal {counts['goal']}, "
-              f"needs help on a genuinely unknown state {counts['unknown']}, "
-              f"failed otherwise {counts['failed']} "
-              f"({100 * summary['ok_fraction']:.0f}% goal or genuine unknown); "
-              f"{turned} of the goals with a cube turned past the abstraction's threshold, "
-              f"which the camera does not see")
-        s = summary["seconds_per_run"]
-        print(f"seconds per run: mean {s['mean']}, median {s['median']}, max {s['max']}; "
-              f"total {summary['total_seconds']} s; logs in {out}")
-        for r in rows:
-            if r["outcome"] == "failed":
-                print(f"  failed episode {r['episode']}: {r['reason']} ({r['log']})")
-    return 0 if summary["ok_fraction"] >= 0.9 else 1
+    print(json.dumps({"summary": summary, "episodes": rows}, indent=2) if args.json
+          else render(summary, rows, out))
+    bad = summary["looks"]["false-known"] + summary["looks"]["false-known-turn"]
+    return 0 if bad == 0 and summary["outcomes"]["crash"] + summary["outcomes"]["hang"] == 0 \
+        else 1
 
 
 if __name__ == "__main__":
