@@ -42,6 +42,7 @@ from petrictl.errors import InputError
 from petrictl.fsutil import atomic_write
 from petrictl.net import Net, format_marking
 from petrictl.scenario.perturbation import PerturbationPlan, perturbations_from_data
+from petrictl.scenario.recording import META_NAME, read_meta
 
 __all__ = ["CASES", "CaseResult", "DemoCase", "DemoReport", "demo_files", "paper_markings",
            "run_demo"]
@@ -238,13 +239,13 @@ TABLE_LEGEND = ("observed: the marking the robot saw at each error; plans: the p
 
 def _same_recording(out: Path, scene_file: Path, script_file: Path) -> bool:
     """True when ``out`` holds a whole recording made from this scene and script text."""
-    meta_path = out / "meta.json"
+    meta_path = out / META_NAME
     if not meta_path.is_file():
         return False
     try:
-        meta = json.loads(meta_path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return False
+        meta = read_meta(meta_path)
+    except InputError:
+        return False  # not a whole recording of ours: record it again
     from petrictl.scenario.scene import load_scene, scene_to_data
     from petrictl.scenario.script import load_script
 

@@ -213,7 +213,7 @@ def test_recording_errors(tmp_path: Path, recording_red_first: Path) -> None:
     rec.mkdir()
     (rec / "trace.jsonl").write_text(text)
     (rec / "meta.json").write_text("{not json")
-    with pytest.raises(InputError, match="corrupt metadata"):
+    with pytest.raises(InputError, match="corrupt recording metadata"):
         open_recording(rec)
 
 

@@ -57,7 +57,7 @@ def test_files_agree_frame_for_frame(recordings, scene, name):
     assert np.allclose(np.diff(times), 1.0 / scene.camera.fps, atol=1e-6)
     assert meta["petrictl_recording"] == 1 and meta["fps"] == scene.camera.fps
     assert meta["scene"]["name"] == "blocks3" and meta["seed"] == scene.seed
-    assert set(meta["versions"]) == {"petrictl", "pybullet", "opencv", "numpy", "python"}
+    assert set(meta["versions"]) == {"petrictl", "pybullet", "opencv", "numpy", "scipy", "python"}
     assert meta["script"] == load_script(f"{DEMOS}/{name}.yaml").to_data()
     assert len(meta["moves"]) == len(meta["script"]["moves"])
     # short: ~2-3 s per move plus rests

@@ -12,8 +12,16 @@ from typing import Any
 import click
 
 from petrictl.cli.common import budget_options, emit_json, json_option, load_net, progress_enabled
+from petrictl.cli.netcmds import net_summary
 from petrictl.errors import InputError
+from petrictl.io import write_net
+from petrictl.learn.history import commit, history_paths, net_bytes, read_history
+from petrictl.learn.history import undo as undo_last
+from petrictl.learn.induction import learn_net
+from petrictl.learn.recovery import ExtensionRefused, apply_extension, extend_net
 from petrictl.net import Net, format_marking, parse_marking
+from petrictl.scenario.scene import load_scene
+from petrictl.sim.provenance import with_scene
 
 __all__ = ["history", "learn", "undo"]
 
@@ -21,8 +29,6 @@ __all__ = ["history", "learn", "undo"]
 def _summary(net: Net) -> dict[str, Any]:
     """The learned net as ``show --json`` gives it, plus whether each transition has a
     motion model and the ``initial`` and ``goal`` markings."""
-    from petrictl.cli.netcmds import net_summary
-
     data = net_summary(net)
     for t, item in zip(net.transitions, data["transitions"], strict=True):
         item["motion_model"] = t.motion is not None
@@ -106,8 +112,6 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
       petrictl learn --extend nets/blocks4/net.yaml --expected initial /tmp/d4 \\
           --scene nets/blocks4/scene.yaml -o /tmp/extended4.yaml
     """
-    from petrictl.scenario.scene import load_scene
-
     if not recordings:
         raise InputError("give at least one RECORDING (a directory from `petrictl record`, "
                          "a video or a trace file)")
@@ -120,16 +124,10 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
         raise InputError("--failed, --expected, --force and --dry-run go with --extend NET")
     if out is None:
         raise InputError("say where the learned net goes with -o NET")
-    from petrictl.io import write_net
-    from petrictl.learn.induction import learn_net
-    from petrictl.sim.provenance import with_scene
-
     net = with_scene(learn_net(list(recordings), scene, source=source, name=name,
                                initial=initial, goal=goal, progress=_progress), scene_path)
     if Path(out).is_file():
         # a net is there already: keep it in the history, so `petrictl undo` restores it
-        from petrictl.learn.history import commit, net_bytes
-
         commit(out, net_bytes(net, Path(out).suffix or ".yaml"),
                {"op": "learn", "recordings": list(recordings), "source": source,
                 "added_places": [], "added_transitions": []})
@@ -153,8 +151,6 @@ def _extend(net_path: str, error: tuple[str | None, str | None], recordings: tup
             max_states: int | None, timeout: float | None, as_json: bool) -> None:
     """``learn --extend``: build the recovery subnet, check it, write it (or refuse), render.
     ``error`` is (--failed, --expected)."""
-    from petrictl.learn.recovery import ExtensionRefused, apply_extension, extend_net
-
     failed, expected_text = error
     if not failed and not expected_text:
         raise InputError("--extend needs --failed T (the action just performed) or "
@@ -245,8 +241,6 @@ def history(net: str, as_json: bool) -> None:
       petrictl history /tmp/extended.yaml
       petrictl history nets/blocks3/net.yaml --json
     """
-    from petrictl.learn.history import history_paths, read_history
-
     hist = read_history(net)
     if hist.current is None:
         raise InputError("no such net file", source=net)
@@ -295,8 +289,6 @@ def undo(net: str, as_json: bool) -> None:
       petrictl undo /tmp/extended.yaml
       petrictl undo /tmp/extended.yaml --json
     """
-    from petrictl.learn.history import undo as undo_last
-
     rec = undo_last(net)
     if as_json:
         emit_json({k: v for k, v in rec.items() if k != "sum"})

@@ -7,7 +7,9 @@ from typing import Any
 import click
 
 from petrictl.cli.common import emit_json, json_option
+from petrictl.learn.perception import perceive_recording
 from petrictl.net import ObjectState
+from petrictl.scenario.scene import load_scene
 
 __all__ = ["perceive"]
 
@@ -44,9 +46,6 @@ def perceive(recording: str, scene_path: str, source: str, min_rest: float,
       petrictl perceive /tmp/d1 --scene nets/blocks3/scene.yaml --from trace --json
       petrictl perceive /tmp/d1/video.mp4 --scene nets/blocks3/scene.yaml
     """
-    from petrictl.learn.perception import perceive_recording
-    from petrictl.scenario.scene import load_scene
-
     scene = load_scene(scene_path)
     result = perceive_recording(recording, scene, source=source, min_rest=min_rest)
     if as_json:

@@ -31,9 +31,11 @@ from __future__ import annotations
 
 import contextlib
 import datetime as _dt
+import fcntl
 import hashlib
 import json
 import os
+import re
 import tempfile
 import time
 from collections.abc import Mapping
@@ -43,6 +45,8 @@ from typing import Any
 
 from petrictl.errors import InputError
 from petrictl.fsutil import atomic_write, fsync_dir, read_bytes_capped
+from petrictl.io import write_net
+from petrictl.io.yamlio import dump_yaml
 
 __all__ = [
     "History",
@@ -77,11 +81,7 @@ def content_hash(data: bytes) -> str:
 def net_bytes(net: Any, suffix: str) -> bytes:
     """The file content of ``net`` in the format of ``suffix`` (``.yaml`` or ``.pnml``)."""
     if suffix.lower() in (".yaml", ".yml"):
-        from petrictl.io.yamlio import dump_yaml
-
         return dump_yaml(net).encode("utf-8")
-    from petrictl.io import write_net
-
     with tempfile.TemporaryDirectory(prefix="petrictl-") as tmp:
         path = Path(tmp) / f"net{suffix}"
         write_net(net, path)
@@ -184,8 +184,6 @@ def _sweep_temporaries(path: Path, store: Path) -> list[Path]:
     ``NET.history/``). Only files of exactly that naming are removed, and only while the
     history lock is held, so no live writer of ours owns them. Returns what was removed.
     """
-    import re
-
     removed: list[Path] = []
     beside = re.compile(_TMP_PATTERN.format(name=re.escape(path.name)))
     inside = re.compile(_TMP_PATTERN.format(name=r"[0-9a-f]{64}" + re.escape(path.suffix)))
@@ -203,8 +201,6 @@ def _sweep_temporaries(path: Path, store: Path) -> list[Path]:
 def _locked(store: Path):
     """An exclusive lock on the history (``NET.history/.lock``), waited for at most
     :data:`LOCK_WAIT_S`, so two petrictl processes never interleave their writes."""
-    import fcntl
-
     store.mkdir(parents=True, exist_ok=True)
     lock_path = store / ".lock"
     fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)

@@ -7,8 +7,9 @@ preset and postset *is* that transition.
 
 :func:`induce` works on perception results (rest segments with symbolic states, motions
 with paths) and needs no simulator, camera or file; :func:`learn_net` reads recordings
-made by ``petrictl record`` (a directory, its video or its trace), checks them, runs
-perception and calls :func:`induce`.
+made by ``petrictl record`` (a directory, its video or its trace), checks them (with
+:mod:`petrictl.scenario.recording`, the home of recordings), runs perception and calls
+:func:`induce`.
 
 Numbering is deterministic: places ``p1, p2, …`` and transitions ``t1, t2, …`` in order of
 first appearance. Within one rest the objects are taken in the order in which the
@@ -20,37 +21,30 @@ yields its Figure 3 exactly: t1 (red), t2 (blue), t3 (green), and p1..p9 as in T
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from petrictl.errors import InputError
-from petrictl.fsutil import read_bytes_capped
+from petrictl.learn.dmp import DMP
+from petrictl.learn.perception import Perception, perceive_recording
 from petrictl.net import Action, Net, NetBuilder, ObjectState, parse_marking
+from petrictl.scenario.recording import RecordingRef, check_same_scene, resolve_recording
+from petrictl.scenario.scene import Scene
 
 __all__ = [
     "LearnedStep",
-    "RecordingRef",
-    "check_same_scene",
     "induce",
     "learn_net",
     "moved_object",
-    "resolve_recording",
+    "perceive",
     "rest_order",
     "rest_steps",
     "structure_differences",
 ]
-
-#: Recording file names inside a directory made by ``petrictl record``.
-VIDEO_NAME = "video.mp4"
-TRACE_NAME = "trace.jsonl"
-META_NAME = "meta.json"
-
 
 # ----- from perception to steps ---------------------------------------------------------
 @dataclass(frozen=True)
@@ -129,8 +123,6 @@ def moved_object(candidates: Sequence[str], motions: Sequence[Any],
 
 def _fit_motion(obj: str, motions: Sequence[Any]) -> dict[str, Any] | None:
     """A DMP fitted to ``obj``'s path in the motion where it moved most (None if too short)."""
-    from petrictl.learn.dmp import DMP
-
     best, best_len = None, 0.0
     for m in motions:
         path = (m.paths or {}).get(obj)
@@ -315,160 +307,9 @@ def structure_differences(a: Net, b: Net) -> list[str]:
     return out
 
 
-# ----- recordings on disk ---------------------------------------------------------------
-@dataclass(frozen=True)
-class RecordingRef:
-    """A recording given on the command line, resolved: which file perception reads."""
-
-    given: str
-    path: Path  # what perception reads: the directory, or the video/trace file
-    source: str  # "video" or "trace"
-    meta: Mapping[str, Any] | None  # meta.json, when there is one
-
-
-def _read_meta(path: Path) -> dict[str, Any]:
-    """A recording's meta.json, refused (InputError) when empty, corrupt or not ours."""
-    raw = read_bytes_capped(path)
-    if not raw.strip():
-        raise InputError("empty recording metadata", source=str(path))
-    try:
-        meta = json.loads(raw)
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"corrupt recording metadata: {exc}", source=str(path)) from None
-    if not isinstance(meta, dict) or meta.get("petrictl_recording") != 1:
-        raise InputError("not a petrictl recording (no \"petrictl_recording\": 1)",
-                         source=str(path))
-    return meta
-
-
-def _check_trace(path: Path, meta: Mapping[str, Any] | None, objects: Sequence[str]) -> None:
-    """Refuse an empty, corrupt or truncated trace, or one with objects the scene lacks.
-
-    The trace is parsed by :func:`petrictl.scenario.recording.read_trace`, the reader that
-    perception uses, so both accept and refuse the same files with the same messages.
-    """
-    from petrictl.scenario.recording import read_trace
-
-    trace = read_trace(path)
-    missing = sorted(set(trace.positions) - set(objects))
-    if missing:
-        raise InputError(f"the trace shows object {missing[0]!r} that the scene lacks "
-                         f"(scene objects: {', '.join(objects)})", source=str(path))
-    frames = meta.get("frames") if meta else None
-    count = len(trace.times)
-    if isinstance(frames, int) and count < frames:
-        raise InputError(f"truncated trace: {count} frames, the metadata says {frames}",
-                         source=str(path))
-
-
-def resolve_recording(given: str | os.PathLike[str], objects: Sequence[str], *,
-                   source: str = "video") -> RecordingRef:
-    """Resolve a recording argument: a directory from ``petrictl record``, a video or a trace.
-
-    A video or trace file uses the ``meta.json`` beside it when there is one. Checks what
-    is cheap to check before perception: the files exist and are not empty, the metadata
-    parses, the trace is complete and names only objects the scene has.
-    """
-    p = Path(given)
-    if not p.exists():
-        raise InputError("no such recording (a directory from `petrictl record`, a video "
-                         "or a trace file)", source=str(given))
-    if p.is_dir():
-        meta_path = p / META_NAME
-        if not meta_path.exists():
-            raise InputError(f"not a recording directory: it has no {META_NAME}",
-                             source=str(given))
-        meta = _read_meta(meta_path)
-        want = p / (TRACE_NAME if source == "trace" else VIDEO_NAME)
-        if not want.exists():
-            raise InputError(f"the recording has no {want.name} (needed for --from {source})",
-                             source=str(given))
-        if want.stat().st_size == 0:
-            raise InputError("empty file", source=str(want))
-        target, kind = p, source
-    else:
-        if p.stat().st_size == 0:
-            raise InputError("empty recording file", source=str(given))
-        from petrictl.scenario.recording import recording_kind
-
-        kind = recording_kind(p)
-        meta_path = p.parent / META_NAME
-        meta = _read_meta(meta_path) if meta_path.exists() else None
-        target = p
-    scene_data = (meta or {}).get("scene")
-    if isinstance(scene_data, Mapping):
-        names = list((scene_data.get("objects") or {}).keys())
-        missing = [n for n in names if n not in objects]
-        if missing:
-            raise InputError(f"the recording's scene has object {missing[0]!r} that the given "
-                             f"scene lacks (scene objects: {', '.join(objects)})",
-                             source=str(given))
-    if kind == "trace":
-        trace = target / TRACE_NAME if target.is_dir() else target
-        _check_trace(trace, meta, objects)
-    return RecordingRef(given=str(given), path=target, source=kind, meta=meta)
-
-
-_SCENE_KEYS = ("objects", "regions")
-
-
-def _scene_key(scene_data: Any, *, camera: bool = False) -> dict[str, Any] | None:
-    """What makes two scenes the same for learning: the objects' colours and sizes and the
-    regions (and, for video, the camera); names, masses and start placements aside."""
-    if not isinstance(scene_data, Mapping):
-        return None
-    out: dict[str, Any] = {}
-    objs = scene_data.get("objects")
-    out["objects"] = ({n: {k: (d or {}).get(k) for k in ("colour", "size")}
-                       for n, d in objs.items()} if isinstance(objs, Mapping) else objs)
-    out["regions"] = scene_data.get("regions")
-    if camera:
-        out["camera"] = scene_data.get("camera")
-    return out
-
-
-def _differs(a: Mapping[str, Any], b: Mapping[str, Any]) -> str:
-    return ", ".join(sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k)))
-
-
-def check_same_scene(refs: Sequence[RecordingRef], scene: Any = None, *,
-                     scene_label: str | None = None) -> None:
-    """InputError when two recordings were made in different scenes (per their metadata),
-    or a recording in another scene than ``scene`` (objects, regions; camera for video)."""
-    first: RecordingRef | None = None
-    for ref in refs:
-        key = _scene_key((ref.meta or {}).get("scene"))
-        if key is None:
-            continue
-        if first is None:
-            first = ref
-            continue
-        other = _scene_key((first.meta or {}).get("scene"))
-        if key != other:
-            raise InputError(f"recordings {first.given} and {ref.given} are of different "
-                             f"scenes (their {_differs(key, other or {})} differ); learn one "
-                             f"net per scene", source=ref.given)
-    if scene is None:
-        return
-    from petrictl.scenario.scene import scene_to_data
-
-    given = scene_to_data(scene)
-    for ref in refs:
-        video = ref.source == "video"
-        key = _scene_key((ref.meta or {}).get("scene"), camera=video)
-        if key is None:
-            continue
-        want = _scene_key(given, camera=video)
-        if key != want:
-            raise InputError(f"the recording was made in another scene than "
-                             f"{scene_label or scene.source or scene.name} (their "
-                             f"{_differs(key, want or {})} differ)", source=ref.given)
-
-
-def perceive(ref: RecordingRef, scene: Any) -> Any:
+# ----- recordings to perception to a net ----------------------------------------------
+def perceive(ref: RecordingRef, scene: Scene) -> Perception:
     """Run perception on one recording; OS and decoding failures become InputError."""
-    from petrictl.learn.perception import perceive_recording
-
     try:
         perception = perceive_recording(ref.path, scene, source=ref.source)
     except (OSError, ValueError, EOFError, KeyError) as exc:
@@ -483,7 +324,7 @@ def perceive(ref: RecordingRef, scene: Any) -> Any:
     return perception
 
 
-def learn_net(recordings: Sequence[str | os.PathLike[str]], scene: Any, *,
+def learn_net(recordings: Sequence[str | os.PathLike[str]], scene: Scene, *,
               source: str = "video", name: str | None = None, initial: str | None = None,
               goal: str | None = None,
               progress: Callable[[str], None] | None = None) -> Net:

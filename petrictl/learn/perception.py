@@ -55,13 +55,26 @@ from __future__ import annotations
 
 import colorsys
 import math
+import os
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from petrictl.errors import InputError
+from petrictl.learn.abstraction import abstract_states, quat_from_yaw
+from petrictl.learn.segmentation import Motion, Segment, segment_track, still_flags, true_runs
 from petrictl.net import ObjectState
+from petrictl.scenario.recording import (
+    RecordingRef,
+    check_same_scene,
+    check_trace,
+    iter_video,
+    open_recording,
+    read_trace,
+)
 from petrictl.scenario.scene import Scene
 
 __all__ = [
@@ -129,8 +142,6 @@ class FrameObservation:
 
     def poses(self) -> dict[str, tuple[np.ndarray, tuple[float, float, float, float]] | None]:
         """Positions as ``(centre, quaternion)`` poses for the state abstraction."""
-        from petrictl.learn.abstraction import quat_from_yaw
-
         return {n: None if p is None else (p, quat_from_yaw(self.yaw.get(n, 0.0)))
                 for n, p in self.positions.items()}
 
@@ -730,8 +741,6 @@ def observe_world(world: Any, scene: Scene, *, sense: str = "camera",
     :func:`~petrictl.learn.abstraction.abstract_states`; ``sense="truth"``: the
     simulator's ground-truth poses, abstracted the same way.
     """
-    from petrictl.learn.abstraction import abstract_states
-
     if sense == "truth":
         poses = {n: (np.asarray(p), np.asarray(q)) for n, (p, q) in world.poses().items()}
         return abstract_states(poses, scene, previous=previous)
@@ -752,8 +761,8 @@ class Perception:
     it was not visible (empty for a trace).
     """
 
-    segments: list[Any]
-    motions: list[Any]
+    segments: list[Segment]
+    motions: list[Motion]
     source: str
     fps: float
     frames: int
@@ -765,9 +774,7 @@ class Perception:
     @property
     def hidden(self) -> dict[str, list[tuple[int, int]]]:
         """Per object, the inclusive frame ranges in which it was not visible."""
-        from petrictl.learn.segmentation import _runs
-
-        return {n: _runs(~v) for n, v in self.visible.items()}
+        return {n: true_runs(~v) for n, v in self.visible.items()}
 
     def to_data(self) -> dict[str, Any]:
         """The JSON form printed by ``petrictl perceive --json``."""
@@ -789,9 +796,6 @@ def perceive_frames(frames: Any, scene: Scene, *, fps: float | None = None,
     twice, so memory stays one frame whatever the length); without it the RGB frames are
     kept in memory between the passes.
     """
-    from petrictl.learn.abstraction import quat_from_yaw
-    from petrictl.learn.segmentation import _runs, still_flags
-
     per = _perceiver(scene)
     names = scene.object_names
     pos: dict[str, list] = {n: [] for n in names}
@@ -827,7 +831,7 @@ def perceive_frames(frames: Any, scene: Scene, *, fps: float | None = None,
         moving = {n: ~still_flags(tracks[n], fps) for n in names}
         ends: dict[str, dict[int, tuple[np.ndarray, np.ndarray]]] = {n: {} for n in names}
         for n in names:
-            for a, b in _runs(moving[n]):
+            for a, b in true_runs(moving[n]):
                 before = tracks[n][:a][np.all(np.isfinite(tracks[n][:a]), axis=1)]
                 after = tracks[n][b + 1:][np.all(np.isfinite(tracks[n][b + 1:]), axis=1)]
                 if len(before) and len(after):
@@ -850,19 +854,41 @@ def perceive_frames(frames: Any, scene: Scene, *, fps: float | None = None,
             {n: np.asarray(v, bool) for n, v in vis.items()})
 
 
-def perceive_recording(path: str | Any, scene: Scene, *, source: str = "video",
+def _trace_tracks(trace_path: str, scene: Scene, fps: float | None
+                  ) -> tuple[float, np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray],
+                             dict[str, np.ndarray]]:
+    """A trace's tracks: ``(fps, times, positions, quats, visible)`` of the scene's objects."""
+    trace = read_trace(trace_path)
+    check_trace(trace, scene.object_names, complete=True)
+    fps = fps or trace.fps or float(scene.camera.fps)
+    positions = {n: trace.positions[n] for n in scene.object_names}
+    quats = {n: trace.quats[n] for n in positions}
+    visible = {n: np.all(np.isfinite(positions[n]), axis=1) for n in positions}
+    return fps, trace.times, positions, quats, visible
+
+
+def _video_tracks(video: str, scene: Scene, fps: float | None
+                  ) -> tuple[float, np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray],
+                             dict[str, np.ndarray]]:
+    """A video's tracks, seen by :func:`perceive_frames` (the same form as a trace's)."""
+    vfps, _count, frames = iter_video(video)
+    fps = fps or (vfps if vfps > 0 else float(scene.camera.fps))
+    positions, quats, visible = perceive_frames(frames, scene, fps=fps,
+                                                reopen=lambda: iter_video(video)[2])
+    n = len(next(iter(positions.values())))
+    return fps, np.arange(n) / fps, positions, quats, visible
+
+
+def perceive_recording(path: str | os.PathLike[str], scene: Scene, *, source: str = "video",
                        min_rest: float = 0.4) -> Perception:
     """Perceive a whole recording: rest segments, their symbolic states, and motions.
 
     ``path`` is a recording directory (``petrictl record``), a video file or a trace
     ``.jsonl``; ``source`` chooses what is read from a directory: ``"video"`` (what a
-    robot sees) or ``"trace"`` (the recorder's ground-truth poses). Bad or missing files
-    raise :class:`~petrictl.errors.InputError` (exit 2).
+    robot sees) or ``"trace"`` (the recorder's ground-truth poses). The files are opened
+    and checked by :mod:`petrictl.scenario.recording`; bad or missing files raise
+    :class:`~petrictl.errors.InputError` (exit 2).
     """
-    from petrictl.errors import InputError
-    from petrictl.learn.segmentation import segment_track
-    from petrictl.scenario.recording import iter_video, open_recording, read_trace
-
     if source not in ("video", "trace"):
         raise InputError(f"source must be 'video' or 'trace', not {source!r}")
     rec = open_recording(path)
@@ -872,44 +898,18 @@ def perceive_recording(path: str | Any, scene: Scene, *, source: str = "video",
     if rec.meta is not None:
         # a recording of another scene (objects, regions; the camera for video) would be
         # perceived wrongly without a word: refuse it, as learning does
-        from pathlib import Path
-
-        from petrictl.learn.induction import RecordingRef, check_same_scene
-
         check_same_scene([RecordingRef(str(path), Path(rec.path), source, rec.meta)], scene)
     if source == "trace":
         if rec.trace is None:
             raise InputError("this recording has no trace.jsonl (use --from video)",
                              source=rec.path)
-        trace = read_trace(rec.trace)
-        fps = rec.fps or trace.fps or float(scene.camera.fps)
-        positions = {n: trace.positions[n] for n in scene.object_names
-                     if n in trace.positions}
-        missing = [n for n in scene.object_names if n not in trace.positions]
-        extra = [n for n in trace.positions if n not in scene.object_names]
-        if extra:
-            raise InputError(f"the trace shows object {extra[0]!r} that the scene lacks "
-                             f"(scene objects: {', '.join(scene.object_names)})",
-                             source=rec.trace)
-        if missing:
-            raise InputError(f"the trace has no poses of {', '.join(missing)} (is it a "
-                             f"recording of this scene?)", source=rec.trace)
-        quats = {n: trace.quats[n] for n in positions}
-        times = trace.times
-        visible = {n: np.all(np.isfinite(positions[n]), axis=1) for n in positions}
+        fps, times, positions, quats, visible = _trace_tracks(rec.trace, scene, rec.fps)
     else:
         if rec.video is None:
             raise InputError("this recording has no video.mp4 (use --from trace)",
                              source=rec.path)
-        vfps, _count, frames = iter_video(rec.video)
-        fps = rec.fps or (vfps if vfps > 0 else float(scene.camera.fps))
-        video = rec.video
-        positions, quats, visible = perceive_frames(frames, scene, fps=fps,
-                                                    reopen=lambda: iter_video(video)[2])
-        n = len(next(iter(positions.values())))
-        times = np.arange(n) / fps
-    n = len(times)
+        fps, times, positions, quats, visible = _video_tracks(rec.video, scene, rec.fps)
     segments, motions = segment_track(positions, times, scene, fps=fps, quats=quats,
                                       min_rest=min_rest)
-    return Perception(segments, motions, source, float(fps), n, np.asarray(times, float),
-                      positions, visible, rec.path)
+    return Perception(segments, motions, source, float(fps), len(times),
+                      np.asarray(times, float), positions, visible, rec.path)

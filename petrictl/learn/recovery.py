@@ -30,9 +30,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from petrictl.errors import InputError, Violated
+from petrictl.analysis.soundness import recovery_check
+from petrictl.errors import BudgetExceeded, InputError, NoPath, Violated
 from petrictl.learn.disturbance import NO_ERROR, Classification, action_objects, classify
+from petrictl.learn.history import commit, net_bytes
+from petrictl.learn.induction import perceive, rest_steps
 from petrictl.net import Net, ObjectState, format_marking
+from petrictl.plan import plan
+from petrictl.scenario.recording import check_same_scene, resolve_recording
 
 #: Markings the search for a plan from a fully known start may expand (learn --extend
 #: refuses a known error only when it finds one within this budget).
@@ -149,9 +154,6 @@ def _refuse_known_error(net: Net, failed: str | None, first: Mapping[str, Object
     (or one from which no plan exists, which the executor then treats as unknown). Only
     asked for a new outcome or disturbance: the same correction again is "nothing to
     add"."""
-    from petrictl.errors import BudgetExceeded, NoPath
-    from petrictl.plan import plan
-
     if net.goal is None or any(first[o] not in by_state for o in objects):
         return
     start = {by_state[first[o]]: 1 for o in objects}
@@ -345,8 +347,6 @@ def extend_from_perception(net: Net, failed: str | None, perception: Any,
     no correction, starts in a known error, has an unknown state at a rest, or does not
     end in known places.
     """
-    from petrictl.learn.induction import rest_steps
-
     label = f"{recording}: " if recording else ""
     if failed is not None:
         _check_failed(net, failed, objects)
@@ -385,11 +385,9 @@ def extend_net(net: Net, failed: str | None, recording: str | os.PathLike[str] |
     for the failed action ``failed`` (None: before the first action), against the marking
     the robot ``expected``.
 
-    ``recording`` is a path (see :func:`petrictl.learn.induction.resolve_recording`) or a
-    perception result. The recording must be of ``scene`` (InputError otherwise).
+    ``recording`` is a path (see :func:`petrictl.scenario.recording.resolve_recording`) or
+    a perception result. The recording must be of ``scene`` (InputError otherwise).
     """
-    from petrictl.learn.induction import check_same_scene, perceive, resolve_recording
-
     objects = list(scene.object_names)
     if isinstance(recording, str | os.PathLike):
         ref = resolve_recording(recording, objects, source=source)
@@ -436,10 +434,8 @@ def apply_extension(net_path: str | os.PathLike[str], ext: Extension, *, force: 
     ``out`` (default: ``net_path`` itself), replaced atomically, with a record appended to
     ``OUT.history.jsonl``. ``dry_run`` checks but writes nothing.
     """
-    from petrictl.learn.history import commit, net_bytes
-
     if check is None:
-        from petrictl.analysis.soundness import recovery_check as check
+        check = recovery_check
     target = Path(out) if out is not None else Path(net_path)
     if not ext.added:
         return ApplyResult(report=None, written=False, path=target)

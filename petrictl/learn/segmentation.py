@@ -23,6 +23,7 @@ from itertools import pairwise
 
 import numpy as np
 
+from petrictl.learn.abstraction import abstract_states
 from petrictl.net import ObjectState
 from petrictl.scenario.scene import Scene
 
@@ -34,6 +35,7 @@ __all__ = [
     "segment_rests",
     "segment_track",
     "still_flags",
+    "true_runs",
 ]
 
 #: Width (s) of the centred window over which stillness is judged.
@@ -129,7 +131,7 @@ def still_flags(track: np.ndarray, fps: float, *, still_tol: float = 0.004,
     return flags
 
 
-def _runs(flags: np.ndarray) -> list[tuple[int, int]]:
+def true_runs(flags: np.ndarray) -> list[tuple[int, int]]:
     """Maximal runs of True as inclusive (start, end) pairs."""
     out = []
     k, n = 0, len(flags)
@@ -155,7 +157,7 @@ def segment_rests(positions: Mapping[str, np.ndarray], fps: float, *, min_rest: 
     for track in positions.values():
         all_still &= still_flags(track, fps, still_tol=still_tol, move_tol=move_tol)
     min_frames = max(1, round(min_rest * fps))
-    return [(a, b) for a, b in _runs(all_still) if b - a + 1 >= min_frames]
+    return [(a, b) for a, b in true_runs(all_still) if b - a + 1 >= min_frames]
 
 
 def _median_pose(name: str, a: int, b: int, positions: Mapping[str, np.ndarray],
@@ -199,8 +201,6 @@ def segment_track(positions: Mapping[str, np.ndarray], times: Sequence[float] | 
     object → (N, 4) orientations (x, y, z, w) when known (the trace; a video gives the
     fitted yaw as a quaternion). Returns ``(segments, motions)``.
     """
-    from petrictl.learn.abstraction import abstract_states
-
     times = np.asarray(times, float)
     rests = segment_rests(positions, fps, min_rest=min_rest, still_tol=still_tol,
                           move_tol=move_tol)

@@ -23,16 +23,15 @@ from __future__ import annotations
 
 import json
 import os
-import platform
 import time
 from collections.abc import Callable, Mapping
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 from petrictl.errors import FormatError
 from petrictl.fsutil import atomic_write
 from petrictl.jsonable import json_default, json_lines
+from petrictl.scenario.recording import library_versions  # the one definition, re-exported
 
 __all__ = [
     "EVENTS",
@@ -87,21 +86,6 @@ OPTIONAL_KEYS: dict[str, tuple[str, ...]] = {"error": ("reason", "description"),
 #: event happened, when the run was filmed.
 OPTIONAL_BASE_KEYS: tuple[str, ...] = ("video_t",)
 EVENTS = tuple(EVENT_KEYS)
-
-
-def library_versions() -> dict[str, str | None]:
-    """Versions of petrictl and the libraries a run depends on (None when not installed).
-
-    Read from package metadata, so nothing heavy is imported.
-    """
-    out: dict[str, str | None] = {"python": platform.python_version()}
-    for key, dist in (("petrictl", "petrictl"), ("numpy", "numpy"), ("scipy", "scipy"),
-                      ("pybullet", "pybullet"), ("opencv", "opencv-python-headless")):
-        try:
-            out[key] = metadata.version(dist)
-        except metadata.PackageNotFoundError:
-            out[key] = None
-    return out
 
 
 def video_time(world: Any) -> float | None:

@@ -1,21 +1,26 @@
-"""Loading recordings: a recording directory, a video file, or a trace file.
+"""Recordings: the one home for their files, metadata, checks and library versions.
 
 A recording directory (written by ``petrictl record``) holds ``video.mp4`` (the scene
-camera), ``trace.jsonl`` (every object's pose per video frame) and ``meta.json``. Perception
-reads the video (what a robot would see) or the trace (ground truth, for checking).
+camera), ``trace.jsonl`` (every object's pose per video frame) and ``meta.json`` (the
+scene, the script, frame counts, :func:`library_versions`). The recorder writes them under
+the names here; perception reads the video (what a robot would see) or the trace (ground
+truth, for checking); learning resolves and checks recordings before perceiving them
+(:func:`resolve_recording`, :func:`check_same_scene`).
 
 Every problem is an :class:`~petrictl.errors.InputError` (exit 2) that names the file and,
 for the trace, the line: a missing path, an empty or truncated trace, a line that is not
-JSON or lacks fields, a corrupt ``meta.json``, a video that cannot be opened or has no
-frames.
+JSON or lacks fields, a corrupt ``meta.json`` (:func:`read_meta`, the one reader of it), a
+video that cannot be opened or has no frames.
 """
 
 from __future__ import annotations
 
 import json
 import os
-from collections.abc import Iterator
+import platform
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
+from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -23,8 +28,37 @@ import numpy as np
 
 from petrictl.errors import InputError
 from petrictl.fsutil import read_bytes_capped
+from petrictl.scenario.scene import Scene, scene_to_data
+from petrictl.scenario.video import VideoReader
 
-__all__ = ["Recording", "Trace", "iter_video", "open_recording", "read_trace", "recording_kind"]
+__all__ = [
+    "META_NAME",
+    "RECORDING_FILES",
+    "RECORDING_FORMAT",
+    "TRACE_NAME",
+    "VIDEO_NAME",
+    "Recording",
+    "RecordingRef",
+    "Trace",
+    "check_same_scene",
+    "check_trace",
+    "iter_video",
+    "library_versions",
+    "open_recording",
+    "read_meta",
+    "read_trace",
+    "recording_kind",
+    "resolve_recording",
+]
+
+#: File names inside a recording directory made by ``petrictl record``.
+VIDEO_NAME = "video.mp4"
+TRACE_NAME = "trace.jsonl"
+META_NAME = "meta.json"
+#: The files of a whole recording, in the order ``petrictl record --json`` lists them.
+RECORDING_FILES = (VIDEO_NAME, TRACE_NAME, META_NAME)
+#: ``petrictl_recording`` in meta.json: the version of the recording format.
+RECORDING_FORMAT = 1
 
 #: Trace files larger than this are refused (512 MiB).
 MAX_TRACE_BYTES = 512 * 1024 * 1024
@@ -84,6 +118,46 @@ def recording_kind(path: str | os.PathLike[str]) -> str:
                      f"directory, a .mp4 video or a .jsonl trace)", source=str(path))
 
 
+def library_versions() -> dict[str, str | None]:
+    """Versions of petrictl and the libraries a recording or a run depends on (None when
+    one is not installed), for ``meta.json`` of recordings and the start of run logs.
+
+    Read from package metadata, so nothing heavy (PyBullet, OpenCV) is imported.
+    """
+    out: dict[str, str | None] = {"python": platform.python_version()}
+    for key, dists in (("petrictl", ("petrictl",)), ("numpy", ("numpy",)),
+                       ("scipy", ("scipy",)), ("pybullet", ("pybullet",)),
+                       ("opencv", ("opencv-python-headless", "opencv-python",
+                                   "opencv-contrib-python-headless",
+                                   "opencv-contrib-python"))):
+        out[key] = None
+        for dist in dists:
+            try:
+                out[key] = metadata.version(dist)
+            except metadata.PackageNotFoundError:
+                continue
+            break
+    return out
+
+
+def read_meta(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """A recording's ``meta.json``: the one reader, so every command refuses the same files
+    with the same words. InputError naming the file when it is empty, not JSON, not an
+    object, or not marked ``"petrictl_recording": 1``."""
+    source = str(path)
+    raw = read_bytes_capped(path)
+    if not raw.strip():
+        raise InputError("empty recording metadata", source=source)
+    try:
+        meta = json.loads(raw)
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise InputError(f"corrupt recording metadata: {exc}", source=source) from None
+    if not isinstance(meta, dict) or meta.get("petrictl_recording") != RECORDING_FORMAT:
+        raise InputError(f"not a petrictl recording (no \"petrictl_recording\": "
+                         f"{RECORDING_FORMAT})", source=source)
+    return meta
+
+
 def open_recording(path: str | os.PathLike[str]) -> Recording:
     """Classify ``path``: a recording directory, a ``.jsonl`` trace, or a video file."""
     p = Path(path)
@@ -91,21 +165,13 @@ def open_recording(path: str | os.PathLike[str]) -> Recording:
         raise InputError("no such recording (expected a directory from 'petrictl record', "
                          "a video file or a trace .jsonl)", source=str(path))
     if p.is_dir():
-        video = p / "video.mp4"
-        trace = p / "trace.jsonl"
+        video = p / VIDEO_NAME
+        trace = p / TRACE_NAME
         if not video.exists() and not trace.exists():
-            raise InputError("not a recording directory: it has neither video.mp4 nor "
-                             "trace.jsonl", source=str(path))
-        meta = None
-        meta_path = p / "meta.json"
-        if meta_path.exists():
-            try:
-                meta = json.loads(read_bytes_capped(meta_path))
-            except (ValueError, UnicodeDecodeError) as exc:
-                raise InputError(f"corrupt metadata: {exc}", source=str(meta_path)) from None
-            if not isinstance(meta, dict):
-                raise InputError("corrupt metadata: expected a JSON object",
-                                 source=str(meta_path))
+            raise InputError(f"not a recording directory: it has neither {VIDEO_NAME} nor "
+                             f"{TRACE_NAME}", source=str(path))
+        meta_path = p / META_NAME
+        meta = read_meta(meta_path) if meta_path.exists() else None
         return Recording(str(p), str(video) if video.exists() else None,
                          str(trace) if trace.exists() else None, meta)
     if recording_kind(p) == "trace":
@@ -192,8 +258,6 @@ def iter_video(path: str | os.PathLike[str]) -> tuple[float, int, Iterator[np.nd
     The iterator raises InputError when the video yields no frame at all (a file that
     opens but cannot be decoded).
     """
-    from petrictl.scenario.video import VideoReader
-
     reader = VideoReader(path)
 
     def frames() -> Iterator[np.ndarray]:
@@ -208,3 +272,134 @@ def iter_video(path: str | os.PathLike[str]) -> tuple[float, int, Iterator[np.nd
             raise InputError("the video has no frames that can be decoded", source=str(path))
 
     return reader.fps, reader.frame_count, frames()
+
+
+
+def check_trace(trace: Trace, objects: Sequence[str], *, frames: Any = None,
+                complete: bool = False) -> None:
+    """Refuse a trace that shows an object the scene lacks, or (``complete``) lacks one the
+    scene has, or has fewer lines than the ``frames`` its metadata says (truncated)."""
+    extra = sorted(set(trace.positions) - set(objects))
+    if extra:
+        raise InputError(f"the trace shows object {extra[0]!r} that the scene lacks "
+                         f"(scene objects: {', '.join(objects)})", source=trace.path)
+    missing = [n for n in objects if n not in trace.positions]
+    if complete and missing:
+        raise InputError(f"the trace has no poses of {', '.join(missing)} (is it a "
+                         f"recording of this scene?)", source=trace.path)
+    count = len(trace.times)
+    if isinstance(frames, int) and count < frames:
+        raise InputError(f"truncated trace: {count} frames, the metadata says {frames}",
+                         source=trace.path)
+
+
+# ----- recordings given to learning -------------------------------------------------------
+@dataclass(frozen=True)
+class RecordingRef:
+    """A recording given on the command line, resolved: which file perception reads."""
+
+    given: str
+    path: Path  # what perception reads: the directory, or the video/trace file
+    source: str  # "video" or "trace"
+    meta: Mapping[str, Any] | None  # meta.json, when there is one
+
+
+def _resolve_dir(p: Path, given: str, source: str) -> tuple[Path, dict[str, Any]]:
+    """A recording directory: its metadata and (checked) the file ``source`` reads."""
+    meta_path = p / META_NAME
+    if not meta_path.exists():
+        raise InputError(f"not a recording directory: it has no {META_NAME}", source=given)
+    meta = read_meta(meta_path)
+    want = p / (TRACE_NAME if source == "trace" else VIDEO_NAME)
+    if not want.exists():
+        raise InputError(f"the recording has no {want.name} (needed for --from {source})",
+                         source=given)
+    if want.stat().st_size == 0:
+        raise InputError("empty file", source=str(want))
+    return want, meta
+
+
+def resolve_recording(given: str | os.PathLike[str], objects: Sequence[str], *,
+                      source: str = "video") -> RecordingRef:
+    """Resolve a recording argument: a directory from ``petrictl record``, a video or a trace.
+
+    A video or trace file uses the ``meta.json`` beside it when there is one. Checks what
+    is cheap to check before perception: the files exist and are not empty, the metadata
+    parses, the trace is complete and names only objects the scene has.
+    """
+    p = Path(given)
+    if not p.exists():
+        raise InputError("no such recording (a directory from `petrictl record`, a video "
+                         "or a trace file)", source=str(given))
+    if p.is_dir():
+        trace_path, meta = _resolve_dir(p, str(given), source)
+        target, kind = p, source
+    else:
+        if p.stat().st_size == 0:
+            raise InputError("empty recording file", source=str(given))
+        kind = recording_kind(p)
+        meta_path = p.parent / META_NAME
+        meta = read_meta(meta_path) if meta_path.exists() else None
+        target = trace_path = p
+    scene_data = (meta or {}).get("scene")
+    if isinstance(scene_data, Mapping):
+        names = list((scene_data.get("objects") or {}).keys())
+        missing = [n for n in names if n not in objects]
+        if missing:
+            raise InputError(f"the recording's scene has object {missing[0]!r} that the given "
+                             f"scene lacks (scene objects: {', '.join(objects)})",
+                             source=str(given))
+    if kind == "trace":
+        check_trace(read_trace(trace_path), objects, frames=(meta or {}).get("frames"))
+    return RecordingRef(given=str(given), path=target, source=kind, meta=meta)
+
+
+def _scene_key(scene_data: Any, *, camera: bool = False) -> dict[str, Any] | None:
+    """What makes two scenes the same for learning: the objects' colours and sizes and the
+    regions (and, for video, the camera); names, masses and start placements aside."""
+    if not isinstance(scene_data, Mapping):
+        return None
+    out: dict[str, Any] = {}
+    objs = scene_data.get("objects")
+    out["objects"] = ({n: {k: (d or {}).get(k) for k in ("colour", "size")}
+                       for n, d in objs.items()} if isinstance(objs, Mapping) else objs)
+    out["regions"] = scene_data.get("regions")
+    if camera:
+        out["camera"] = scene_data.get("camera")
+    return out
+
+
+def _differs(a: Mapping[str, Any], b: Mapping[str, Any]) -> str:
+    return ", ".join(sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k)))
+
+
+def check_same_scene(refs: Sequence[RecordingRef], scene: Scene | None = None, *,
+                     scene_label: str | None = None) -> None:
+    """InputError when two recordings were made in different scenes (per their metadata),
+    or a recording in another scene than ``scene`` (objects, regions; camera for video)."""
+    first: RecordingRef | None = None
+    for ref in refs:
+        key = _scene_key((ref.meta or {}).get("scene"))
+        if key is None:
+            continue
+        if first is None:
+            first = ref
+            continue
+        other = _scene_key((first.meta or {}).get("scene"))
+        if key != other:
+            raise InputError(f"recordings {first.given} and {ref.given} are of different "
+                             f"scenes (their {_differs(key, other or {})} differ); learn one "
+                             f"net per scene", source=ref.given)
+    if scene is None:
+        return
+    given = scene_to_data(scene)
+    for ref in refs:
+        video = ref.source == "video"
+        key = _scene_key((ref.meta or {}).get("scene"), camera=video)
+        if key is None:
+            continue
+        want = _scene_key(given, camera=video)
+        if key != want:
+            raise InputError(f"the recording was made in another scene than "
+                             f"{scene_label or scene.source or scene.name} (their "
+                             f"{_differs(key, want or {})} differ)", source=ref.given)

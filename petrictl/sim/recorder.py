@@ -24,7 +24,6 @@ import contextlib
 import datetime as _dt
 import json
 import os
-import platform
 import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
@@ -33,6 +32,14 @@ from typing import TYPE_CHECKING, Any
 
 from petrictl.errors import InputError
 from petrictl.fsutil import atomic_write
+from petrictl.scenario.recording import (
+    META_NAME,
+    RECORDING_FILES,
+    RECORDING_FORMAT,
+    TRACE_NAME,
+    VIDEO_NAME,
+    library_versions,
+)
 from petrictl.scenario.scene import Scene, scene_to_data
 from petrictl.scenario.script import DemoScript, Move
 
@@ -45,13 +52,10 @@ __all__ = [
     "REST_SECONDS",
     "RecordingInfo",
     "estimate_frames",
-    "library_versions",
     "record",
     "record_in_world",
 ]
 
-#: ``petrictl_recording`` in meta.json.
-RECORDING_FORMAT = 1
 #: Rest filmed before the first move and after every move (s; the contract asks ≥ 0.7).
 REST_SECONDS = 0.8
 #: Longest the world may take to settle after setup (s).
@@ -80,24 +84,7 @@ class RecordingInfo:
                 "frames_per_second": round(self.frames / self.wall_seconds, 1)
                 if self.wall_seconds > 0 else None,
                 "moves": self.moves, "final": self.final,
-                "files": ["video.mp4", "trace.jsonl", "meta.json"]}
-
-
-def library_versions() -> dict[str, str]:
-    """Versions of petrictl, PyBullet, OpenCV, NumPy and Python (for meta.json, run logs)."""
-    from importlib import metadata
-
-    import cv2
-    import numpy as np
-
-    from petrictl import __version__
-
-    try:
-        pybullet_version = metadata.version("pybullet")
-    except metadata.PackageNotFoundError:  # pragma: no cover - installed from source
-        pybullet_version = "unknown"
-    return {"petrictl": __version__, "pybullet": pybullet_version, "opencv": cv2.__version__,
-            "numpy": np.__version__, "python": platform.python_version()}
+                "files": list(RECORDING_FILES)}
 
 
 def estimate_frames(scene: Scene, script: DemoScript) -> int:
@@ -275,10 +262,10 @@ def _film(world: World, script: DemoScript, out: Path, *, person: Person | None 
                 "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")}
         _fsync_file(tmp_video)  # OpenCV's writer closes the file without an fsync
         with contextlib.suppress(FileNotFoundError):
-            (out / "meta.json").unlink()  # the old recording is no longer whole
-        os.replace(tmp_video, out / "video.mp4")
-        os.replace(tmp_trace, out / "trace.jsonl")
-        atomic_write(out / "meta.json", json.dumps(meta, indent=2) + "\n")
+            (out / META_NAME).unlink()  # the old recording is no longer whole
+        os.replace(tmp_video, out / VIDEO_NAME)
+        os.replace(tmp_trace, out / TRACE_NAME)
+        atomic_write(out / META_NAME, json.dumps(meta, indent=2) + "\n")
         done = True
     finally:
         if not done:
