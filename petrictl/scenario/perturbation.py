@@ -34,6 +34,7 @@ from typing import Any
 
 from petrictl.errors import FormatError
 from petrictl.fsutil import read_bytes_capped
+from petrictl.io.yamlio import load_yaml_with_lines
 from petrictl.scenario.scene import Placement, Scene
 from petrictl.scenario.script import Move
 
@@ -285,8 +286,6 @@ def perturbations_from_data(data: Any, source: str | None = None) -> Perturbatio
 
 def parse_perturbations(text: str | bytes, source: str | None = None) -> PerturbationPlan:
     """Parse a perturbation file's text."""
-    from petrictl.io.yamlio import load_yaml_with_lines
-
     return perturbations_from_data(load_yaml_with_lines(text, source), source)
 
 

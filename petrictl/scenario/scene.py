@@ -27,6 +27,7 @@ import numpy as np
 
 from petrictl.errors import FormatError
 from petrictl.fsutil import read_bytes_capped
+from petrictl.io.yamlio import load_yaml_with_lines
 
 __all__ = [
     "SCENE_FORMAT_VERSION",
@@ -302,20 +303,12 @@ def _lines(container: Any, key: Any) -> int | None:
     return lines.get(key) if lines else None
 
 
-def data_to_scene(data: Any, source: str | None = None) -> Scene:
-    """Build and check a Scene from loaded YAML data."""
-    if not isinstance(data, Mapping):
-        raise FormatError("a scene file must be a YAML mapping", source=source)
-    version = data.get("petrictl_scene", SCENE_FORMAT_VERSION)
-    if version != SCENE_FORMAT_VERSION:
-        raise FormatError(f"scene format version {version!r} is not supported", source=source,
-                          line=_lines(data, "petrictl_scene"))
-    known = {"petrictl_scene", "name", "description", "objects", "regions", "camera", "robot",
-             "goal", "table_height", "time_step", "seed"}
-    for key in data:
-        if key not in known:
-            raise FormatError(f"unknown scene key {key!r}", source=source, line=_lines(data, key))
+_SCENE_KEYS = frozenset({"petrictl_scene", "name", "description", "objects", "regions",
+                         "camera", "robot", "goal", "table_height", "time_step", "seed"})
 
+
+def _regions(data: Mapping[str, Any], source: str | None) -> dict[str, Region]:
+    """The scene's named regions (at least one; ``table`` is reserved)."""
     regions_data = data.get("regions")
     if not isinstance(regions_data, Mapping) or not regions_data:
         raise FormatError("a scene needs 'regions' (name: {center: [x, y], radius: r})",
@@ -333,7 +326,11 @@ def data_to_scene(data: Any, source: str | None = None) -> Scene:
             raise FormatError("region 'table' is reserved: it names where an object rests "
                               "outside every region", source=source, line=line)
         regions[str(name)] = Region(str(name), (center[0], center[1]), radius)
+    return regions
 
+
+def _objects(data: Mapping[str, Any], source: str | None) -> list[SceneObject]:
+    """The scene's objects in file order (their start placements not yet checked)."""
     objects_data = data.get("objects")
     if not isinstance(objects_data, Mapping) or not objects_data:
         raise FormatError("a scene needs 'objects'", source=source, line=_lines(data, "objects"))
@@ -352,23 +349,23 @@ def data_to_scene(data: Any, source: str | None = None) -> Scene:
             name=str(name), colour=_colour(od.get("colour", od.get("color", name)),
                                            f"object {name} colour", source, line),
             size=size3, start=start, mass=float(od.get("mass", 0.1))))
-    names = {o.name for o in objects}
+    return objects
 
-    def check_placement(p: Placement, where: str, line: int | None) -> None:
-        if p.at not in regions:
-            raise FormatError(f"{where}: unknown region {p.at!r} (regions: "
-                              f"{', '.join(regions)})", source=source, line=line)
-        for s in p.on:
-            if s not in names:
-                raise FormatError(f"{where}: unknown support object {s!r}", source=source,
-                                  line=line)
 
-    for obj in objects:
-        check_placement(obj.start, f"object {obj.name} start", _lines(objects_data, obj.name))
-        if obj.name in obj.start.on:
-            raise FormatError(f"object {obj.name} cannot rest on itself", source=source,
-                              line=_lines(objects_data, obj.name))
+def _check_placement(p: Placement, where: str, regions: Mapping[str, Region],
+                     names: set[str], source: str | None, line: int | None) -> None:
+    """FormatError when a placement names a region or support object the scene lacks."""
+    if p.at not in regions:
+        raise FormatError(f"{where}: unknown region {p.at!r} (regions: "
+                          f"{', '.join(regions)})", source=source, line=line)
+    for s in p.on:
+        if s not in names:
+            raise FormatError(f"{where}: unknown support object {s!r}", source=source,
+                              line=line)
 
+
+def _camera(data: Mapping[str, Any], source: str | None) -> Camera:
+    """The scene camera (defaults for what the file leaves out), checked."""
     cd = data.get("camera") or {}
     if not isinstance(cd, Mapping):
         raise FormatError("'camera' must be a mapping", source=source, line=_lines(data, "camera"))
@@ -386,28 +383,61 @@ def data_to_scene(data: Any, source: str | None = None) -> Scene:
     if camera.width <= 0 or camera.height <= 0 or camera.fps <= 0 or not 0 < camera.fov < 180:
         raise FormatError("camera: width, height, fps must be positive and fov in (0, 180)",
                           source=source, line=cl)
+    return camera
 
+
+def _robot(data: Mapping[str, Any], source: str | None) -> RobotSpec:
+    """The robot: URDF, base position and home joint angles (defaults where not given)."""
     rd = data.get("robot") or {}
     rl = _lines(data, "robot")
-    robot = RobotSpec(
+    return RobotSpec(
         urdf=str(rd.get("urdf", RobotSpec.urdf)),
         base=_floats(rd.get("base", RobotSpec.base), 3, "robot base", source, rl),
         home=tuple(float(x) for x in rd.get("home", RobotSpec().home)))
 
-    goal = None
-    if data.get("goal") is not None:
-        gd = data["goal"]
-        gl = _lines(data, "goal")
-        if not isinstance(gd, Mapping):
-            raise FormatError("'goal' must map objects to placements", source=source, line=gl)
-        goal = {}
-        for name, pd in gd.items():
-            if name not in names:
-                raise FormatError(f"goal: unknown object {name!r}", source=source, line=gl)
-            p = Placement.from_data(pd, f"goal {name}", source, gl)
-            check_placement(p, f"goal {name}", gl)
-            goal[str(name)] = p
 
+def _goal(data: Mapping[str, Any], regions: Mapping[str, Region], names: set[str],
+          source: str | None) -> dict[str, Placement] | None:
+    """The scene's goal placements (None when the file gives no goal)."""
+    if data.get("goal") is None:
+        return None
+    gd = data["goal"]
+    gl = _lines(data, "goal")
+    if not isinstance(gd, Mapping):
+        raise FormatError("'goal' must map objects to placements", source=source, line=gl)
+    goal = {}
+    for name, pd in gd.items():
+        if name not in names:
+            raise FormatError(f"goal: unknown object {name!r}", source=source, line=gl)
+        p = Placement.from_data(pd, f"goal {name}", source, gl)
+        _check_placement(p, f"goal {name}", regions, names, source, gl)
+        goal[str(name)] = p
+    return goal
+
+
+def data_to_scene(data: Any, source: str | None = None) -> Scene:
+    """Build and check a Scene from loaded YAML data."""
+    if not isinstance(data, Mapping):
+        raise FormatError("a scene file must be a YAML mapping", source=source)
+    version = data.get("petrictl_scene", SCENE_FORMAT_VERSION)
+    if version != SCENE_FORMAT_VERSION:
+        raise FormatError(f"scene format version {version!r} is not supported", source=source,
+                          line=_lines(data, "petrictl_scene"))
+    for key in data:
+        if key not in _SCENE_KEYS:
+            raise FormatError(f"unknown scene key {key!r}", source=source, line=_lines(data, key))
+    regions = _regions(data, source)
+    objects = _objects(data, source)
+    names = {o.name for o in objects}
+    for obj in objects:
+        line = _lines(data["objects"], obj.name)
+        _check_placement(obj.start, f"object {obj.name} start", regions, names, source, line)
+        if obj.name in obj.start.on:
+            raise FormatError(f"object {obj.name} cannot rest on itself", source=source,
+                              line=line)
+    camera = _camera(data, source)
+    robot = _robot(data, source)
+    goal = _goal(data, regions, names, source)
     name = data.get("name") or (os.path.splitext(os.path.basename(source))[0] if source
                                 else "scene")
     return Scene(name=str(name), objects=tuple(objects), regions=regions, camera=camera,
@@ -418,8 +448,6 @@ def data_to_scene(data: Any, source: str | None = None) -> Scene:
 
 def parse_scene(text: str | bytes, source: str | None = None) -> Scene:
     """Parse a scene from YAML text."""
-    from petrictl.io.yamlio import load_yaml_with_lines
-
     return data_to_scene(load_yaml_with_lines(text, source), source)
 
 

@@ -20,6 +20,7 @@ from typing import Any
 
 from petrictl.errors import FormatError
 from petrictl.fsutil import read_bytes_capped
+from petrictl.io.yamlio import load_yaml_with_lines
 from petrictl.scenario.scene import Placement, Scene
 
 __all__ = ["DemoScript", "Move", "load_script", "parse_script"]
@@ -85,8 +86,6 @@ def _moves(data: Any, key: str, source: str | None) -> tuple[Move, ...]:
 
 def parse_script(text: str | bytes, source: str | None = None) -> DemoScript:
     """Parse a demonstration script from YAML text."""
-    from petrictl.io.yamlio import load_yaml_with_lines
-
     data = load_yaml_with_lines(text, source)
     if not isinstance(data, Mapping):
         raise FormatError("a demonstration script must be a mapping with 'moves'", source=source)
