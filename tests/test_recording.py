@@ -1,0 +1,168 @@
+"""The one home of recordings (petrictl/scenario/recording.py): metadata, checks, versions.
+
+No simulator: recordings here are synthetic trace recordings in the ``petrictl record``
+layout (tests/learn_fakes.py).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from importlib import metadata
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+import petrictl
+from petrictl.cli.main import cli
+from petrictl.errors import InputError
+from petrictl.run import log as runlog
+from petrictl.scenario import recording
+from petrictl.scenario.recording import (
+    META_NAME,
+    RECORDING_FILES,
+    check_same_scene,
+    check_trace,
+    library_versions,
+    open_recording,
+    read_meta,
+    read_trace,
+    resolve_recording,
+)
+from petrictl.scenario.scene import load_scene
+from petrictl.sim.recorder import RecordingInfo
+from tests.learn_fakes import BLOCKS_SCENE, OBJECTS, blocks_poses, write_trace_recording
+
+SCENE = load_scene(BLOCKS_SCENE)
+
+#: meta.json contents that are refused, and the words every command refuses them with.
+BAD_META = [
+    ("", "empty recording metadata"),
+    ("  \n", "empty recording metadata"),
+    ("{not json", "corrupt recording metadata"),
+    ("[1, 2]", "not a petrictl recording"),
+    ('{"petrictl_recording": 2}', "not a petrictl recording"),
+    ('{"scene": {}}', "not a petrictl recording"),
+]
+
+
+@pytest.fixture
+def rec(tmp_path: Path) -> Path:
+    """A two-rest trace recording of the blocks scene (red moved)."""
+    p = blocks_poses(SCENE)
+    return write_trace_recording(tmp_path / "rec", SCENE, [p["start"], p["red_moved"]])
+
+
+def _error_line(result) -> str:
+    assert "Traceback" not in result.output
+    lines = [ln for ln in result.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, result.stderr
+    return lines[0]
+
+
+@pytest.mark.parametrize(("text", "words"), BAD_META)
+def test_read_meta_refuses_naming_the_file(tmp_path: Path, text: str, words: str) -> None:
+    path = tmp_path / META_NAME
+    path.write_text(text)
+    with pytest.raises(InputError, match=words) as exc:
+        read_meta(path)
+    assert exc.value.source == str(path)
+
+
+def test_read_meta_reads_a_recordings_metadata(rec: Path) -> None:
+    meta = read_meta(rec / META_NAME)
+    assert meta["petrictl_recording"] == recording.RECORDING_FORMAT
+    assert meta["frames"] == len(read_trace(rec / "trace.jsonl").times)
+
+
+@pytest.mark.parametrize(("text", "words"), BAD_META)
+def test_perceive_and_learn_refuse_bad_metadata_alike(rec: Path, tmp_path: Path, text: str,
+                                                       words: str) -> None:
+    """The three readers of meta.json are one: perceive and learn give the same line."""
+    (rec / META_NAME).write_text(text)
+    runner = CliRunner()
+    perceive = runner.invoke(cli, ["perceive", str(rec), "--scene", str(BLOCKS_SCENE),
+                                   "--from", "trace"])
+    learn = runner.invoke(cli, ["learn", str(rec), "--scene", str(BLOCKS_SCENE),
+                                "--from", "trace", "-o", str(tmp_path / "n.yaml")])
+    assert perceive.exit_code == learn.exit_code == 2
+    line = _error_line(perceive)
+    assert line == _error_line(learn)
+    assert line.startswith("petrictl: error: ") and str(rec / META_NAME) in line
+    assert words in line
+    assert not (tmp_path / "n.yaml").exists()
+
+
+def test_open_recording_without_metadata(rec: Path) -> None:
+    (rec / META_NAME).unlink()
+    found = open_recording(rec)
+    assert found.meta is None and found.video is None
+    assert found.trace == str(rec / "trace.jsonl")
+    with pytest.raises(InputError, match=r"has no meta\.json"):
+        resolve_recording(rec, OBJECTS, source="trace")
+
+
+def test_check_trace(rec: Path) -> None:
+    trace = read_trace(rec / "trace.jsonl")
+    check_trace(trace, OBJECTS, frames=len(trace.times), complete=True)
+    with pytest.raises(InputError, match="shows object 'blue' that the scene lacks"):
+        check_trace(trace, ["red", "green"])
+    with pytest.raises(InputError, match="no poses of yellow"):
+        check_trace(trace, [*OBJECTS, "yellow"], complete=True)
+    check_trace(trace, [*OBJECTS, "yellow"])  # not asked to be complete
+    n = len(trace.times)
+    with pytest.raises(InputError, match=f"truncated trace: {n} frames, the metadata says "
+                                         f"{n + 1}") as exc:
+        check_trace(trace, OBJECTS, frames=n + 1)
+    assert exc.value.source == str(rec / "trace.jsonl")
+
+
+def test_check_same_scene_compares_the_metadata(rec: Path, tmp_path: Path) -> None:
+    ref = resolve_recording(rec, OBJECTS, source="trace")
+    check_same_scene([ref], SCENE)
+    other = dict(read_meta(rec / META_NAME))
+    other["scene"] = {**other["scene"], "regions": {"X": {"center": [0.5, 0.0],
+                                                          "radius": 0.05}}}
+    moved = tmp_path / "moved"
+    moved.mkdir()
+    (moved / "trace.jsonl").write_bytes((rec / "trace.jsonl").read_bytes())
+    (moved / META_NAME).write_text(json.dumps(other))
+    ref2 = resolve_recording(moved, OBJECTS, source="trace")
+    with pytest.raises(InputError, match="are of different scenes \\(their regions differ\\)"):
+        check_same_scene([ref, ref2])
+    with pytest.raises(InputError, match="another scene than"):
+        check_same_scene([ref2], SCENE)
+
+
+def test_one_library_versions() -> None:
+    """Recordings and run logs record the same versions, read from package metadata."""
+    assert runlog.library_versions is library_versions
+    versions = library_versions()
+    assert set(versions) == {"petrictl", "numpy", "scipy", "pybullet", "opencv", "python"}
+    assert versions["python"] == ".".join(map(str, sys.version_info[:3]))
+    for key in ("numpy", "scipy", "pybullet"):
+        assert versions[key] == metadata.version(key)
+    assert versions["opencv"] is not None  # the project depends on it
+
+
+def test_the_recorder_lists_the_files_of_the_home() -> None:
+    info = RecordingInfo(out_dir="x", frames=1, fps=30, sim_seconds=0.1, wall_seconds=0.1,
+                         seed=0)
+    assert info.to_data()["files"] == list(RECORDING_FILES)
+    assert RECORDING_FILES == ("video.mp4", "trace.jsonl", "meta.json")
+
+
+def test_scenario_is_plain_data() -> None:
+    """Importing the scenario layer starts no simulator, no OpenCV and nothing above it."""
+    code = ("import sys\n"
+            "import petrictl.scenario.scene, petrictl.scenario.script\n"
+            "import petrictl.scenario.perturbation, petrictl.scenario.recording\n"
+            "import petrictl.scenario.video\n"
+            "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('pybullet', 'cv2')\n"
+            "             or m.startswith(('petrictl.sim', 'petrictl.learn', 'petrictl.run')))\n"
+            "print(bad)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, cwd=Path(petrictl.__file__).resolve().parent.parent)
+    assert out.stdout.strip() == "[]"
