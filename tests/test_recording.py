@@ -7,6 +7,7 @@ layout (tests/learn_fakes.py).
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from importlib import metadata
@@ -14,6 +15,8 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import petrictl
 from petrictl.cli.main import cli
@@ -166,3 +169,35 @@ def test_scenario_is_plain_data() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, cwd=Path(petrictl.__file__).resolve().parent.parent)
     assert out.stdout.strip() == "[]"
+
+
+_coord = st.floats(min_value=-2.0, max_value=2.0, allow_nan=False, width=32)
+_pose = st.one_of(st.none(), st.tuples(st.lists(_coord, min_size=3, max_size=3),
+                                       st.lists(_coord, min_size=4, max_size=4)))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.dictionaries(st.sampled_from(OBJECTS), _pose, max_size=3), min_size=1,
+                max_size=12))
+def test_read_trace_against_a_plain_reader(tmp_path_factory, rows) -> None:
+    """read_trace gives per object the poses of its lines (NaN where a line lacks it),
+    the times and the frame numbers, checked against a plain loop over the JSON lines."""
+    path = tmp_path_factory.mktemp("t") / "trace.jsonl"
+    lines = [{"frame": k, "t": k / 30,
+              "objects": {o: None if p is None else {"pos": p[0], "quat": p[1]}
+                          for o, p in row.items()}, "hand": None}
+             for k, row in enumerate(rows)]
+    path.write_text("".join(json.dumps(line) + "\n" for line in lines))
+    trace = read_trace(path)
+    names = list(dict.fromkeys(o for row in rows for o in row))
+    assert list(trace.positions) == names
+    assert trace.frames.tolist() == list(range(len(rows)))
+    assert trace.times.tolist() == [k / 30 for k in range(len(rows))]
+    for o in names:
+        for k, row in enumerate(rows):
+            pose = row.get(o)
+            if pose is None:
+                assert all(math.isnan(v) for v in trace.positions[o][k])
+            else:
+                assert trace.positions[o][k].tolist() == pose[0]
+                assert trace.quats[o][k].tolist() == pose[1]

@@ -59,6 +59,9 @@ META_NAME = "meta.json"
 RECORDING_FILES = (VIDEO_NAME, TRACE_NAME, META_NAME)
 #: ``petrictl_recording`` in meta.json: the version of the recording format.
 RECORDING_FORMAT = 1
+#: What perception and learning say about a recording path that does not exist.
+NO_SUCH_RECORDING = ("no such recording (a directory from `petrictl record`, a video or a "
+                     "trace file)")
 
 #: Trace files larger than this are refused (512 MiB).
 MAX_TRACE_BYTES = 512 * 1024 * 1024
@@ -162,8 +165,7 @@ def open_recording(path: str | os.PathLike[str]) -> Recording:
     """Classify ``path``: a recording directory, a ``.jsonl`` trace, or a video file."""
     p = Path(path)
     if not p.exists():
-        raise InputError("no such recording (expected a directory from 'petrictl record', "
-                         "a video file or a trace .jsonl)", source=str(path))
+        raise InputError(NO_SUCH_RECORDING, source=str(path))
     if p.is_dir():
         video = p / VIDEO_NAME
         trace = p / TRACE_NAME
@@ -329,8 +331,7 @@ def resolve_recording(given: str | os.PathLike[str], objects: Sequence[str], *,
     """
     p = Path(given)
     if not p.exists():
-        raise InputError("no such recording (a directory from `petrictl record`, a video "
-                         "or a trace file)", source=str(given))
+        raise InputError(NO_SUCH_RECORDING, source=str(given))
     if p.is_dir():
         trace_path, meta = _resolve_dir(p, str(given), source)
         target, kind = p, source
