@@ -1,7 +1,8 @@
 """The execution loop: the paper's Algorithm 1, with every loop bounded.
 
-The robot performs a task net in a world that is handed in (py_trees style), so the same
-loop runs on the PyBullet robot (:mod:`petrictl.run.simworld`) and on a fake in the tests::
+The robot performs a task net in a world that is handed in (py_trees style, see
+:mod:`petrictl.run.world`), so the same loop runs on the PyBullet robot
+(:mod:`petrictl.run.simworld`) and on a fake in the tests::
 
     observe -> marking M, or the objects whose state is unknown
     loop:
@@ -10,10 +11,8 @@ loop runs on the PyBullet robot (:mod:`petrictl.run.simworld`) and on a fake in 
       elif M != expected:  plan from M (a known error: replan); no plan -> as unknown
       fire the next action of the plan in the world; expected := its output marking; observe
 
-An observation maps each object to its symbolic state (:class:`petrictl.net.ObjectState`)
-or None. It is a marking when every object's state is the state of exactly one place of
-the net; that place gets the object's token. Objects whose state is None or matches no
-place are *unknown*.
+Each step is one method of :class:`Loop` (look, act, known error, unknown state, replan);
+:func:`execute` builds one and drives it.
 
 The loop is bounded by :class:`Limits` (actions in total, attempts per error, lessons,
 wall time) and always ends with a :class:`RunResult` whose verdict is ``goal reached``,
@@ -26,15 +25,28 @@ from __future__ import annotations
 import os
 import time
 from collections import Counter
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
+from petrictl.analysis.soundness import recovery_check
 from petrictl.errors import BudgetExceeded, InputError, NoPath, PetrictlError
 from petrictl.io.yamlio import net_to_data
-from petrictl.net import Action, Net, ObjectState, Transition, format_marking
+from petrictl.learn.recovery import Extension, extend_net
+from petrictl.net import Net, format_marking
+from petrictl.plan import plan
+from petrictl.run.world import (
+    ActionOutcome,
+    Observation,
+    WorldInterface,
+    covers,
+    marking_name,
+    marking_text,
+    net_objects,
+    observe_marking,
+)
 from petrictl.scenario.perturbation import Perturbation, PerturbationPlan
 from petrictl.scenario.script import DemoScript
 
@@ -46,6 +58,7 @@ __all__ = [
     "Extender",
     "LearnedExtension",
     "Limits",
+    "Loop",
     "Observation",
     "Planner",
     "RunResult",
@@ -63,132 +76,6 @@ __all__ = [
 GOAL_REACHED = "goal reached"
 NEEDS_HELP = "needs help"
 GAVE_UP = "gave up"
-
-
-# ----- what the world must offer ------------------------------------------------------
-@dataclass(frozen=True)
-class ActionOutcome:
-    """What a skill reports about one action: did it work as far as the robot can tell.
-
-    ``ok`` False with a ``reason`` means the skill itself failed (unreachable pose, the grasp
-    did not hold, an object left the workspace). The loop still looks at the world
-    afterwards: the observation, not the report, decides what happens next.
-    """
-
-    ok: bool = True
-    reason: str | None = None
-    landed: tuple[float, float, float] | None = None
-    details: Mapping[str, Any] = field(default_factory=dict)
-
-
-class WorldInterface(Protocol):
-    """The world the loop acts in: a simulator with a robot and a person, or a fake."""
-
-    def observe(self) -> Mapping[str, ObjectState | None]:
-        """Each object's symbolic state, None when it is not seen or not clean."""
-
-    def perform(self, transition: Transition, action: Action | None,
-                motion_model: Mapping[str, Any] | None, *,
-                perturbations: Sequence[Perturbation] = ()) -> ActionOutcome:
-        """Carry out the transition's action; ``perturbations`` are the ``during`` ones."""
-
-    def teach(self, script: DemoScript) -> str | os.PathLike[str]:
-        """The person performs ``script`` in the world, recorded; returns the recording."""
-
-    def intervene(self, perturbation: Perturbation) -> None:
-        """The person acts (a ``move`` perturbation, before or after an action)."""
-
-
-# ----- observations and markings ------------------------------------------------------
-@dataclass(frozen=True)
-class Observation:
-    """One look at the world, mapped onto the net.
-
-    ``places`` maps each recognised object to the place that holds its token; ``unknown``
-    holds the objects whose state is None or matches no place. ``marking`` is the marking
-    vector when nothing is unknown, else None.
-    """
-
-    states: Mapping[str, ObjectState | None]
-    places: Mapping[str, str]
-    unknown: Mapping[str, ObjectState | None]
-    marking: np.ndarray | None
-
-    @property
-    def known(self) -> bool:
-        """True when every object is in the state of a place: the observation is a marking."""
-        return self.marking is not None
-
-    def describe_unknown(self) -> str:
-        """``green at CR on red; blue in no clear state`` — each unknown object in words."""
-        parts = []
-        for obj, state in self.unknown.items():
-            parts.append(f"{obj} in no clear state" if state is None else state.describe())
-        return "; ".join(parts)
-
-    def states_data(self) -> dict[str, Any]:
-        """Each object's state in its file form (None when it has none), for logs and JSON."""
-        return {o: None if s is None else s.to_dict() for o, s in self.states.items()}
-
-
-def net_objects(net: Net) -> tuple[str, ...]:
-    """The objects of a task net, in order of their first place (InputError when a place
-    carries no object state: such a net cannot be executed)."""
-    out: list[str] = []
-    bare = [p.id for p in net.places if p.state is None]
-    if bare:
-        raise InputError(f"net {net.name!r} cannot be run: place(s) {', '.join(bare[:5])} "
-                         f"carry no object state")
-    for p in net.places:
-        assert p.state is not None
-        if p.state.object not in out:
-            out.append(p.state.object)
-    return tuple(out)
-
-
-def observe_marking(net: Net, states: Mapping[str, ObjectState | None]) -> Observation:
-    """Map observed object states onto the net: each object's token goes to the place with
-    its state; objects without such a place (or with state None) are unknown."""
-    by_state: dict[ObjectState, str] = {}
-    for p in net.places:
-        if p.state is not None:
-            by_state.setdefault(p.state, p.id)
-    places: dict[str, str] = {}
-    unknown: dict[str, ObjectState | None] = {}
-    all_states: dict[str, ObjectState | None] = {}
-    for obj in net_objects(net):
-        state = states.get(obj)
-        all_states[obj] = state
-        pid = by_state.get(state) if state is not None else None
-        if pid is None:
-            unknown[obj] = state
-        else:
-            places[obj] = pid
-    marking = None
-    if not unknown:
-        marking = np.zeros(net.n_places, dtype=np.int64)
-        for pid in places.values():
-            marking[net.place_index[pid]] += 1
-    return Observation(all_states, places, unknown, marking)
-
-
-def covers(marking: np.ndarray, goal: np.ndarray) -> bool:
-    """True when ``marking`` holds at least the goal's tokens on every place."""
-    return bool(np.all(np.asarray(marking) >= np.asarray(goal)))
-
-
-def _marking_text(net: Net, m: np.ndarray | None) -> str | None:
-    """A marking by its stored name (``mu3``), else as ``p1,p2``; ``initial`` and ``goal``
-    are spelled out, since they are roles rather than names of the paper's table."""
-    if m is None:
-        return None
-    name = net.marking_name(m)
-    return name if name and name not in ("initial", "goal") else format_marking(net, m)
-
-
-def _name_of(net: Net, m: np.ndarray | None) -> str | None:
-    """The stored name of a marking, or None."""
-    return None if m is None else net.marking_name(m)
 
 
 # ----- unknown states, learning, planning ---------------------------------------------
@@ -217,7 +104,7 @@ class UnknownSituation:
         """One sentence naming the unknown states, or the marking without a plan."""
         obs = self.observation
         if self.reason == "no plan":
-            m = _marking_text(self.net, obs.marking)
+            m = marking_text(self.net, obs.marking)
             return f"the world is in marking {m}, from which I know no way to the goal"
         parts = []
         for obj, state in obs.unknown.items():
@@ -240,7 +127,11 @@ UnknownHandler = Callable[[UnknownSituation], DemoScript | None]
 
 @dataclass(frozen=True)
 class LearnedExtension:
-    """A recovery subnet learned from a demonstration, with its recovery check."""
+    """A recovery subnet learned from a demonstration, with its recovery check.
+
+    ``added_places`` and ``added_transitions`` are what the lesson adds; ``sound`` is the
+    verdict of the five-rule recovery check (and the lesson's fit), ``violations`` why not.
+    """
 
     net: Net
     added_places: tuple[str, ...]
@@ -250,7 +141,15 @@ class LearnedExtension:
     recovery: str | None = None
     outcome: str | None = None
     recording: str | None = None
-    raw: Any = None
+    #: The disturbance transition learned (objects no action touched), if any.
+    disturbance: str | None = None
+    #: The error's class: ``outcome``, ``disturbance`` or ``mixed`` (None: not classified).
+    error_kind: str | None = None
+    #: The marking the correction ended in (``{place: tokens}``), None when unknown.
+    final_marking: Mapping[str, int] | None = None
+    #: The learner's own record, which saving with history writes (None for a learner
+    #: that keeps none, e.g. the tests' reference learner).
+    extension: Extension | None = None
 
 
 #: Learns a recovery: (net, failed transition, recording, situation) -> the extension.
@@ -264,8 +163,6 @@ Planner = Callable[[Net, np.ndarray, np.ndarray], tuple[list[str], int]]
 def default_planner(net: Net, source: np.ndarray, goal: np.ndarray) -> tuple[list[str], int]:
     """The first shortest plan from ``source`` to a marking covering ``goal``
     (:func:`petrictl.plan.plan`); NoPath when there is none."""
-    from petrictl.plan import plan
-
     result = plan(net, source, cover=goal)
     if not result.paths:
         raise NoPath("no plan to the goal")
@@ -280,9 +177,6 @@ def learning_extender(scene: Any, *, source: str = "video",
 
     def extend(net: Net, failed: str | None, recording: str | os.PathLike[str],
                situation: UnknownSituation) -> LearnedExtension:
-        from petrictl.analysis.soundness import recovery_check
-        from petrictl.learn.recovery import extend_net
-
         expected = None if situation.expected is None else dict(situation.expected)
         ext = extend_net(net, failed, recording, scene, source=source, expected=expected)
         tokens = situation.goal if goal is None else net.marking_dict(goal)
@@ -295,8 +189,10 @@ def learning_extender(scene: Any, *, source: str = "video",
             net=ext.net, added_places=tuple(ext.added_places),
             added_transitions=tuple(ext.added_transitions),
             sound=bool(report.sound) and not violations,
-            violations=violations, recovery=_tid(getattr(ext, "recovery", None)),
-            outcome=_tid(getattr(ext, "outcome", None)), recording=str(recording), raw=ext)
+            violations=violations, recovery=_tid(ext.recovery),
+            outcome=_tid(ext.outcome), recording=str(recording),
+            disturbance=ext.disturbance, error_kind=ext.kind,
+            final_marking=dict(ext.final_marking) or None, extension=ext)
 
     return extend
 
@@ -369,7 +265,7 @@ class RunResult:
         """The ``--json`` of ``petrictl run``: verdict, actions, errors, lessons, plans."""
         final = None
         if self.final is not None:
-            final = {"marking": _marking_text(self.net, self.final.marking),
+            final = {"marking": marking_text(self.net, self.final.marking),
                      "states": self.final.states_data(),
                      "unknown": list(self.final.unknown)}
         return {"reached_goal": self.reached_goal, "verdict": self.verdict,
@@ -388,6 +284,336 @@ class _Finished(Exception):
         self.verdict = verdict
         self.reason = reason
         self.budget = budget
+
+
+Listener = Callable[[dict[str, Any]], None]
+
+
+class Loop:
+    """One run of Algorithm 1: the state it keeps and one method per step.
+
+    The state is what the steps share: the net (it grows when a lesson is learned) and the
+    goal on it, the last observation, the plan being followed, the marking expected after
+    the last action, and the record of the run (actions, errors, lessons, plans). A step
+    ends the run by raising ``_Finished``; :meth:`run` turns that into the
+    :class:`RunResult`. Build it through :func:`execute`.
+    """
+
+    def __init__(self, net: Net, world: WorldInterface, goal: np.ndarray, *,
+                 on_unknown: UnknownHandler | None, extender: Extender | None,
+                 planner: Planner, perturbations: PerturbationPlan, limits: Limits,
+                 listener: Listener | None, clock: Callable[[], float]):
+        self.net, self.world, self.goal = net, world, goal
+        self.goal_tokens = net.marking_dict(goal)  # by place id: the net grows when it learns
+        self.on_unknown, self.extender, self.planner = on_unknown, extender, planner
+        self.perturbations, self.limits = perturbations, limits
+        self.listener, self.clock = listener, clock
+        self.t0 = clock()
+        self.step = 0
+        self.actions: list[str] = []
+        self.errors: list[dict[str, Any]] = []
+        self.learned: list[dict[str, Any]] = []
+        self.extensions: list[LearnedExtension] = []
+        self.plans: list[list[str]] = []
+        self.counts: Counter = Counter()
+        self.lessons = 0
+        #: The marking the last correction ended in (what the next unknown state is
+        #: compared with when no action came since).
+        self.after_lesson: Mapping[str, int] | None = None
+        self.final: Observation | None = None
+        self.obs: Observation | None = None
+        self.expected: np.ndarray | None = net.initial
+        self.path: list[str] | None = None
+        self.last: str | None = None
+        self.pending: dict[str, Any] | None = None  # the error whose plan comes next
+
+    # ----- plumbing ---------------------------------------------------------------------
+    def emit(self, event: str, **data: Any) -> None:
+        """Pass one event to the listener."""
+        if self.listener is not None:
+            self.listener({"event": event, **data})
+
+    def world_call(self, what: str, fn: Callable[[], Any]) -> Any:
+        """Call the world; its failure ends the run (``gave up``, naming ``what``)."""
+        try:
+            return fn()
+        except (KeyboardInterrupt, _Finished):
+            raise
+        except Exception as exc:  # the world is outside: report it as the run's end
+            raise _Finished(GAVE_UP, f"the world failed while {what}: "
+                                     f"{type(exc).__name__}: {exc}") from exc
+
+    def check_clock(self) -> None:
+        """End the run when the wall-time budget is used up."""
+        if self.clock() - self.t0 > self.limits.wall_time:
+            raise _Finished(GAVE_UP, f"the wall-time budget of {self.limits.wall_time:g} s "
+                                     f"is used up", budget="timeout")
+
+    def intervene(self, when: str, index: int | None, tid: str | None) -> list[Perturbation]:
+        """The person's perturbations due now; ``during`` ones are returned for the
+        action to carry, the others are done in the world here."""
+        due = self.perturbations.take(when, index, tid)
+        for p in due:
+            self.emit("perturbation", when=when, action=tid if index is None else index,
+                      perturbation=p.to_data(), description=p.describe())
+            if when != "during":
+                self.world_call("the person acted", lambda p=p: self.world.intervene(p))
+        return due
+
+    # ----- the steps --------------------------------------------------------------------
+    def look(self) -> Observation:
+        """Observe the world and map it onto the net (the run's latest observation)."""
+        self.step += 1
+        states = self.world_call("observing", self.world.observe)
+        obs = observe_marking(self.net, states)
+        net = self.net
+        self.emit("observation", step=self.step, states=obs.states_data(),
+                  marking=None if obs.marking is None else net.marking_dict(obs.marking),
+                  marking_name=marking_name(net, obs.marking),
+                  unknown={o: None if s is None else s.to_dict()
+                           for o, s in obs.unknown.items()})
+        self.obs = self.final = obs
+        return obs
+
+    def act(self, tid: str, m: np.ndarray) -> np.ndarray:
+        """Perform ``tid`` in the world, with the person's ``during`` and ``after``
+        perturbations; returns the marking the net expects after it."""
+        tr = self.net.transition(tid)
+        index = len(self.actions) + 1
+        during = self.intervene("during", index, tid)
+        outcome = self.world_call(f"performing {tid}", lambda: self.world.perform(
+            tr, tr.action, tr.motion_model, perturbations=tuple(during)))
+        self.actions.append(tid)
+        self.emit("action", step=self.step, index=index, transition=tid,
+                  action=None if tr.action is None else tr.action.to_dict(), ok=outcome.ok,
+                  reason=outcome.reason,
+                  landed=None if outcome.landed is None else [float(x) for x in outcome.landed])
+        self.intervene("after", index, tid)
+        return self.net.fire(m, tid)
+
+    def known_error(self, obs: Observation, expected: np.ndarray) -> dict[str, Any]:
+        """Record a known error (a marking of the net, not the expected one); gives up
+        when the same one has come back more often than the attempts allow."""
+        net, last, m = self.net, self.last, obs.marking
+        assert m is not None
+        key = ("known", last, tuple(m))
+        self.counts[key] += 1
+        record = {"after": last, "kind": "known", "observed": marking_text(net, m),
+                  "marking": format_marking(net, m), "states": obs.states_data(),
+                  "unknown": [], "expected": marking_text(net, expected), "plan": None}
+        self.errors.append(record)
+        self.emit("error", step=self.step, after=last, kind="known",
+                  observed=record["observed"], expected=record["expected"], unknown=[])
+        if self.counts[key] > self.limits.attempts_per_error:
+            raise _Finished(GAVE_UP, f"the same error (marking {record['observed']} after "
+                                     f"{last or 'the start'}) happened {self.counts[key]} "
+                                     f"times", budget="attempts")
+        return record
+
+    def unknown_state(self, obs: Observation, reason: str) -> None:
+        """An unknown state (or a marking with no plan): ask, learn and check the
+        correction, then look again. Raises ``_Finished`` when it cannot."""
+        failed, expected_tokens = self.expectation()
+        sit, record = self._unknown_error(obs, reason, expected_tokens)
+        script = self._ask(sit)
+        self._learn(sit, script, failed, record)
+        self.pending = record
+        self.look()
+        self.path, self.expected = None, None
+
+    def replan(self, obs: Observation, m: np.ndarray, reason: str) -> bool:
+        """Plan from ``m`` to the goal; False when there is no plan (then handled as an
+        unknown state, and the loop starts over from the new look)."""
+        try:
+            new_path, explored = self.planner(self.net, m, self.goal)
+        except NoPath:
+            self.unknown_state(obs, "no plan")
+            return False
+        except (KeyboardInterrupt, _Finished):
+            raise
+        except Exception as exc:  # a budget or a planner bug: the run's end, said
+            raise _Finished(GAVE_UP, f"planning from {marking_text(self.net, m)} failed: "
+                                     f"{type(exc).__name__}: {exc}",
+                            budget="planner" if isinstance(exc, BudgetExceeded)
+                            else None) from exc
+        self.path = list(new_path)
+        self.plans.append(list(self.path))
+        self.emit("plan", step=self.step, **{"from": self.net.marking_dict(m)},
+                  path=list(self.path), explored=explored, reason=reason)
+        if self.pending is not None:
+            self.pending["plan"] = list(self.path)
+            self.pending = None
+        if not self.path:
+            raise _Finished(GAVE_UP, "the planner returned an empty plan but the goal is "
+                                     "not covered")
+        return True
+
+    # ----- the parts of an unknown state ------------------------------------------------
+    def expectation(self) -> tuple[str | None, Mapping[str, int] | None]:
+        """What an unknown state is compared with: (the action just performed, the marking
+        expected after it); after a lesson, (None, the marking the correction ended in).
+        The action is the one a lesson may learn an outcome of."""
+        if self.expected is not None:
+            return self.last, self.net.marking_dict(self.expected)
+        return None, self.after_lesson
+
+    def _unknown_error(self, obs: Observation, reason: str,
+                       expected_tokens: Mapping[str, int] | None
+                       ) -> tuple[UnknownSituation, dict[str, Any]]:
+        """Count, record and announce the unknown state; returns the situation to decide
+        about and the error record (its plan and lesson are filled in later)."""
+        net, last = self.net, self.last
+        key = (reason, last, tuple(sorted((o, s) for o, s in obs.unknown.items()
+                                          if s is not None)),
+               None if obs.marking is None else tuple(obs.marking))
+        self.counts[key] += 1
+        sit = UnknownSituation(self.step, last, obs, reason, self.counts[key], net,
+                               dict(self.goal_tokens), expected=expected_tokens)
+        record = {"after": last, "kind": "unknown",
+                  "observed": marking_text(net, obs.marking) if reason == "no plan"
+                  else f"unknown: {obs.describe_unknown()}",
+                  "marking": None if obs.marking is None else format_marking(net, obs.marking),
+                  "states": obs.states_data(), "unknown": list(obs.unknown), "reason": reason,
+                  "description": sit.describe(), "plan": None, "learned": None}
+        self.errors.append(record)
+        self.emit("error", step=self.step, after=last, kind="unknown", reason=reason,
+                  observed=record["observed"], expected=None, unknown=list(obs.unknown),
+                  description=sit.describe())
+        return sit, record
+
+    def _ask(self, sit: UnknownSituation) -> DemoScript:
+        """Ask ``on_unknown`` for a demonstration, within the bounds; returns it, or ends
+        the run (``needs help`` or, for a bound, ``gave up``)."""
+        limits, attempt = self.limits, sit.attempt
+        if self.on_unknown is None:
+            raise _Finished(NEEDS_HELP, sit.describe())
+        if attempt > limits.attempts_per_error:
+            raise _Finished(GAVE_UP, f"{sit.describe()}, still after "
+                                     f"{limits.attempts_per_error} attempt(s)", budget="attempts")
+        try:
+            script = self.on_unknown(sit)
+        except (KeyboardInterrupt, _Finished):
+            raise
+        except Exception as exc:  # whoever answers failed: the run ends, with the reason
+            raise _Finished(NEEDS_HELP, f"{sit.describe()}; asking for a correction failed: "
+                                        f"{type(exc).__name__}: {exc}") from exc
+        self.emit("ask", step=self.step, question=sit.question(),
+                  answer="no" if script is None else f"yes: {script.source or 'a demonstration'}")
+        if script is None:
+            raise _Finished(NEEDS_HELP, f"{sit.describe()}; no correction was taught")
+        if self.lessons >= limits.max_lessons:
+            raise _Finished(GAVE_UP, f"{sit.describe()}; {limits.max_lessons} corrections "
+                                     f"taught already in this run", budget="lessons")
+        if self.extender is None:
+            raise _Finished(NEEDS_HELP, f"{sit.describe()}; no learner to learn the correction")
+        return script
+
+    def _learn(self, sit: UnknownSituation, script: DemoScript, failed: str | None,
+               record: dict[str, Any]) -> None:
+        """The person demonstrates ``script``; the correction is learned and checked, and
+        the net extended by it. Ends the run when it cannot be learned or is refused."""
+        assert self.extender is not None
+        self.lessons += 1
+        recording = self.world_call("the person demonstrated", lambda: self.world.teach(script))
+        self.emit("teach", step=self.step, script=script.source or script.to_data(),
+                  recording=str(recording))
+        try:
+            ext = self.extender(self.net, failed, recording, sit)
+        except (KeyboardInterrupt, _Finished):
+            raise
+        except PetrictlError as exc:
+            raise _Finished(NEEDS_HELP, f"{sit.describe()}; the demonstration could not be "
+                                        f"learned: {exc}") from exc
+        except Exception as exc:  # a learner bug must still end the run with its reason
+            raise _Finished(GAVE_UP, f"{sit.describe()}; learning failed: "
+                                     f"{type(exc).__name__}: {exc}") from exc
+        info = {"failed": self.last, "added_places": list(ext.added_places),
+                "added_transitions": list(ext.added_transitions), "recovery": ext.recovery,
+                "outcome": ext.outcome, "disturbance": ext.disturbance,
+                "error_kind": ext.error_kind, "recording": ext.recording}
+        self.emit("learned", step=self.step, **info, sound=ext.sound,
+                  violations=list(ext.violations), net_data=net_to_data(ext.net))
+        if not ext.sound:
+            raise _Finished(NEEDS_HELP, f"{sit.describe()}; the correction was refused by the "
+                                        f"recovery check: {'; '.join(ext.violations)}")
+        self.net = ext.net
+        self.goal = self.net.vector(self.goal_tokens)
+        self.learned.append(info)
+        self.extensions.append(ext)
+        record["learned"] = info
+        self.after_lesson = dict(ext.final_marking) if ext.final_marking else None
+
+    # ----- driving ----------------------------------------------------------------------
+    def _replan_reason(self, obs: Observation, m: np.ndarray) -> str | None:
+        """Why a new plan is needed now (None: follow the plan), recording a known error."""
+        if self.path is None and self.expected is None:
+            return "after learning a correction"
+        if self.expected is not None and not np.array_equal(m, self.expected):
+            self.pending = self.known_error(obs, self.expected)
+            return "known error"
+        if self.path is None:
+            return "start"
+        return None
+
+    def _iterate(self) -> None:
+        """One turn of the loop: handle what the last look showed, then act once."""
+        self.check_clock()
+        obs = self.obs
+        assert obs is not None
+        if not obs.known:
+            self.unknown_state(obs, "unknown")
+            return
+        m = obs.marking
+        assert m is not None
+        reason = self._replan_reason(obs, m)
+        if covers(m, self.goal):
+            if self.pending is not None:
+                self.pending["plan"] = []
+            raise _Finished(GOAL_REACHED, "the observed marking covers the goal")
+        if reason is not None and not self.replan(obs, m, reason):
+            return
+        assert self.path
+        if len(self.actions) >= self.limits.max_actions:
+            raise _Finished(GAVE_UP, f"--max-actions {self.limits.max_actions} reached "
+                                     f"before the goal", budget="max_actions")
+        self.last = self.path.pop(0)
+        self.expected = self.act(self.last, m)
+        self.look()
+
+    def run(self, start: Mapping[str, Any] | None = None) -> RunResult:
+        """Drive the loop to its verdict; ``start`` is extra data for the ``start`` event."""
+        try:
+            self.emit("start", **{"net": self.net.name, "goal": dict(self.goal_tokens),
+                                  "seed": None, "versions": None, "options": {},
+                                  "net_data": net_to_data(self.net), **dict(start or {})})
+            self.intervene("before", None, None)
+            self.look()
+            while True:
+                self._iterate()
+        except KeyboardInterrupt:  # the log still ends with a verdict, then it goes on
+            self.emit("verdict", reached_goal=False, verdict=GAVE_UP, reason="interrupted",
+                      actions=list(self.actions), seconds=round(self.clock() - self.t0, 3),
+                      errors=len(self.errors), learned=len(self.learned),
+                      unused_perturbations=[])
+            raise
+        except _Finished as fin:
+            return self._result(fin)
+
+    def _result(self, fin: _Finished) -> RunResult:
+        """The result of the run ended by ``fin``, announced as the ``verdict`` event."""
+        seconds = self.clock() - self.t0
+        result = RunResult(verdict=fin.verdict, reason=fin.reason, actions=self.actions,
+                           errors=self.errors, learned=self.learned, plans=self.plans,
+                           seconds=seconds, net=self.net, final=self.final,
+                           taught=bool(self.learned), extensions=self.extensions,
+                           budget=fin.budget,
+                           unused_perturbations=[p.describe()
+                                                 for p in self.perturbations.unused()])
+        self.emit("verdict", reached_goal=result.reached_goal, verdict=result.verdict,
+                  reason=result.reason, actions=list(self.actions), seconds=round(seconds, 3),
+                  errors=len(self.errors), learned=len(self.learned), budget=result.budget,
+                  unused_perturbations=list(result.unused_perturbations))
+        return result
 
 
 def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
@@ -447,255 +673,7 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
     goal = np.asarray(goal, dtype=np.int64)
     if goal.shape != (net.n_places,):
         raise InputError("the goal marking does not fit the net")
-    goal_tokens = net.marking_dict(goal)  # by place id: the net grows when it learns
     net_objects(net)
-
-    t0 = clock()
-    state: dict[str, Any] = {"step": 0}
-    actions: list[str] = []
-    errors: list[dict[str, Any]] = []
-    learned: list[dict[str, Any]] = []
-    extensions: list[LearnedExtension] = []
-    plans: list[list[str]] = []
-    counts: Counter = Counter()
-    lessons = 0
-
-    def emit(event: str, **data: Any) -> None:
-        if listener is not None:
-            listener({"event": event, **data})
-
-    def world_call(what: str, fn: Callable[[], Any]) -> Any:
-        try:
-            return fn()
-        except (KeyboardInterrupt, _Finished):
-            raise
-        except Exception as exc:  # the world is outside: report it as the run's end
-            raise _Finished(GAVE_UP, f"the world failed while {what}: "
-                                     f"{type(exc).__name__}: {exc}") from exc
-
-    def look() -> Observation:
-        state["step"] += 1
-        states = world_call("observing", world.observe)
-        obs = observe_marking(net, states)
-        emit("observation", step=state["step"], states=obs.states_data(),
-             marking=None if obs.marking is None else net.marking_dict(obs.marking),
-             marking_name=_name_of(net, obs.marking),
-             unknown={o: None if s is None else s.to_dict() for o, s in obs.unknown.items()})
-        return obs
-
-    def intervene(when: str, index: int | None, tid: str | None) -> list[Perturbation]:
-        due = perturbations.take(when, index, tid)
-        for p in due:
-            emit("perturbation", when=when, action=tid if index is None else index,
-                 perturbation=p.to_data(), description=p.describe())
-            if when != "during":
-                world_call("the person acted", lambda p=p: world.intervene(p))
-        return due
-
-    def check_clock() -> None:
-        if clock() - t0 > limits.wall_time:
-            raise _Finished(GAVE_UP, f"the wall-time budget of {limits.wall_time:g} s is used "
-                                     f"up", budget="timeout")
-
-    def handle_unknown(obs: Observation, reason: str, last: str | None, failed: str | None,
-                       expected_tokens: Mapping[str, int] | None) -> dict[str, Any]:
-        """Ask, learn and check; returns the error record. Raises _Finished when it cannot.
-        ``failed`` is the action a lesson may learn an outcome of (``last``, unless a lesson
-        came since), ``expected_tokens`` the marking the robot expected."""
-        nonlocal net, goal, lessons
-        key = (reason, last, tuple(sorted((o, s) for o, s in obs.unknown.items()
-                                          if s is not None)),
-               None if obs.marking is None else tuple(obs.marking))
-        counts[key] += 1
-        sit = UnknownSituation(state["step"], last, obs, reason, counts[key], net,
-                               dict(goal_tokens), expected=expected_tokens)
-        record = {"after": last, "kind": "unknown",
-                  "observed": _marking_text(net, obs.marking) if reason == "no plan"
-                  else f"unknown: {obs.describe_unknown()}",
-                  "marking": None if obs.marking is None else format_marking(net, obs.marking),
-                  "states": obs.states_data(), "unknown": list(obs.unknown), "reason": reason,
-                  "description": sit.describe(), "plan": None, "learned": None}
-        errors.append(record)
-        emit("error", step=state["step"], after=last, kind="unknown", reason=reason,
-             observed=record["observed"], expected=None, unknown=list(obs.unknown),
-             description=sit.describe())
-        if on_unknown is None:
-            raise _Finished(NEEDS_HELP, sit.describe())
-        if counts[key] > limits.attempts_per_error:
-            raise _Finished(GAVE_UP, f"{sit.describe()}, still after "
-                                     f"{limits.attempts_per_error} attempt(s)", budget="attempts")
-        try:
-            script = on_unknown(sit)
-        except (KeyboardInterrupt, _Finished):
-            raise
-        except Exception as exc:  # whoever answers failed: the run ends, with the reason
-            raise _Finished(NEEDS_HELP, f"{sit.describe()}; asking for a correction failed: "
-                                        f"{type(exc).__name__}: {exc}") from exc
-        emit("ask", step=state["step"], question=sit.question(),
-             answer="no" if script is None else f"yes: {script.source or 'a demonstration'}")
-        if script is None:
-            raise _Finished(NEEDS_HELP, f"{sit.describe()}; no correction was taught")
-        if lessons >= limits.max_lessons:
-            raise _Finished(GAVE_UP, f"{sit.describe()}; {limits.max_lessons} corrections "
-                                     f"taught already in this run", budget="lessons")
-        if extender is None:
-            raise _Finished(NEEDS_HELP, f"{sit.describe()}; no learner to learn the correction")
-        lessons += 1
-        recording = world_call("the person demonstrated", lambda: world.teach(script))
-        emit("teach", step=state["step"], script=script.source or script.to_data(),
-             recording=str(recording))
-        try:
-            ext = extender(net, failed, recording, sit)
-        except (KeyboardInterrupt, _Finished):
-            raise
-        except PetrictlError as exc:
-            raise _Finished(NEEDS_HELP, f"{sit.describe()}; the demonstration could not be "
-                                        f"learned: {exc}") from exc
-        except Exception as exc:  # a learner bug must still end the run with its reason
-            raise _Finished(GAVE_UP, f"{sit.describe()}; learning failed: "
-                                     f"{type(exc).__name__}: {exc}") from exc
-        info = {"failed": last, "added_places": list(ext.added_places),
-                "added_transitions": list(ext.added_transitions), "recovery": ext.recovery,
-                "outcome": ext.outcome, "disturbance": getattr(ext.raw, "disturbance", None),
-                "error_kind": getattr(ext.raw, "kind", None), "recording": ext.recording}
-        emit("learned", step=state["step"], **info, sound=ext.sound,
-             violations=list(ext.violations), net_data=net_to_data(ext.net))
-        if not ext.sound:
-            raise _Finished(NEEDS_HELP, f"{sit.describe()}; the correction was refused by the "
-                                        f"recovery check: {'; '.join(ext.violations)}")
-        net = ext.net
-        goal = net.vector(goal_tokens)
-        learned.append(info)
-        extensions.append(ext)
-        record["learned"] = info
-        state["after_lesson"] = dict(getattr(ext.raw, "final_marking", None) or {}) or None
-        return record
-
-    def expectation(expected: np.ndarray | None, last: str | None
-                    ) -> tuple[str | None, Mapping[str, int] | None]:
-        """What an unknown state is compared with: (the action just performed, the marking
-        expected after it); after a lesson, (None, the marking the correction ended in)."""
-        if expected is not None:
-            return last, net.marking_dict(expected)
-        return None, state.get("after_lesson")
-
-    def known_error(obs: Observation, expected: np.ndarray, last: str | None
-                    ) -> dict[str, Any]:
-        """Record a known error (a marking of the net, not the expected one); gives up
-        when the same one has come back more often than the attempts allow."""
-        m = obs.marking
-        assert m is not None
-        key = ("known", last, tuple(m))
-        counts[key] += 1
-        record = {"after": last, "kind": "known", "observed": _marking_text(net, m),
-                  "marking": format_marking(net, m), "states": obs.states_data(),
-                  "unknown": [], "expected": _marking_text(net, expected), "plan": None}
-        errors.append(record)
-        emit("error", step=state["step"], after=last, kind="known",
-             observed=record["observed"], expected=record["expected"], unknown=[])
-        if counts[key] > limits.attempts_per_error:
-            raise _Finished(GAVE_UP, f"the same error (marking {record['observed']} after "
-                                     f"{last or 'the start'}) happened {counts[key]} times",
-                            budget="attempts")
-        return record
-
-    def act(tid: str, m: np.ndarray) -> np.ndarray:
-        """Perform ``tid`` in the world, with the person's ``during`` and ``after``
-        perturbations; returns the marking the net expects after it."""
-        tr = net.transition(tid)
-        index = len(actions) + 1
-        during = intervene("during", index, tid)
-        outcome = world_call(f"performing {tid}", lambda: world.perform(
-            tr, tr.action, tr.motion_model, perturbations=tuple(during)))
-        actions.append(tid)
-        emit("action", step=state["step"], index=index, transition=tid,
-             action=None if tr.action is None else tr.action.to_dict(), ok=outcome.ok,
-             reason=outcome.reason,
-             landed=None if outcome.landed is None else [float(x) for x in outcome.landed])
-        intervene("after", index, tid)
-        return net.fire(m, tid)
-
-    final: Observation | None = None
-    try:
-        emit("start", **{"net": net.name, "goal": dict(goal_tokens), "seed": None,
-                         "versions": None, "options": {}, "net_data": net_to_data(net),
-                         **dict(start or {})})
-        intervene("before", None, None)
-        obs = look()
-        final = obs
-        expected: np.ndarray | None = net.initial
-        path: list[str] | None = None
-        last: str | None = None
-        pending: dict[str, Any] | None = None  # the error whose plan comes next
-        while True:
-            check_clock()
-            if not obs.known:
-                pending = handle_unknown(obs, "unknown", last, *expectation(expected, last))
-                obs = final = look()
-                path, expected = None, None
-                continue
-            m = obs.marking
-            assert m is not None
-            replan_reason = None
-            if path is None and expected is None:
-                replan_reason = "after learning a correction"
-            elif expected is not None and not np.array_equal(m, expected):
-                replan_reason = "known error"
-                pending = known_error(obs, expected, last)
-            elif path is None:
-                replan_reason = "start"
-            if covers(m, goal):
-                if pending is not None:
-                    pending["plan"] = []
-                raise _Finished(GOAL_REACHED, "the observed marking covers the goal")
-            if replan_reason is not None:
-                try:
-                    new_path, explored = planner(net, m, goal)
-                except NoPath:
-                    pending = handle_unknown(obs, "no plan", last,
-                                             *expectation(expected, last))
-                    obs = final = look()
-                    path, expected = None, None
-                    continue
-                except (KeyboardInterrupt, _Finished):
-                    raise
-                except Exception as exc:  # a budget or a planner bug: the run's end, said
-                    raise _Finished(GAVE_UP, f"planning from {_marking_text(net, m)} failed: "
-                                             f"{type(exc).__name__}: {exc}",
-                                    budget="planner" if isinstance(exc, BudgetExceeded)
-                                    else None) from exc
-                path = list(new_path)
-                plans.append(list(path))
-                emit("plan", step=state["step"], **{"from": net.marking_dict(m)}, path=list(path),
-                     explored=explored, reason=replan_reason)
-                if pending is not None:
-                    pending["plan"] = list(path)
-                    pending = None
-                if not path:
-                    raise _Finished(GAVE_UP, "the planner returned an empty plan but the "
-                                             "goal is not covered")
-            assert path
-            if len(actions) >= limits.max_actions:
-                raise _Finished(GAVE_UP, f"--max-actions {limits.max_actions} reached "
-                                         f"before the goal", budget="max_actions")
-            last = path.pop(0)
-            expected = act(last, m)
-            obs = final = look()
-    except KeyboardInterrupt:  # the log still ends with a verdict, then the interrupt goes on
-        emit("verdict", reached_goal=False, verdict=GAVE_UP, reason="interrupted",
-             actions=list(actions), seconds=round(clock() - t0, 3), errors=len(errors),
-             learned=len(learned), unused_perturbations=[])
-        raise
-    except _Finished as fin:
-        seconds = clock() - t0
-        result = RunResult(verdict=fin.verdict, reason=fin.reason, actions=actions,
-                           errors=errors, learned=learned, plans=plans, seconds=seconds,
-                           net=net, final=final, taught=bool(learned),
-                           extensions=extensions, budget=fin.budget,
-                           unused_perturbations=[p.describe() for p in perturbations.unused()])
-        emit("verdict", reached_goal=result.reached_goal, verdict=result.verdict,
-             reason=result.reason, actions=list(actions), seconds=round(seconds, 3),
-             errors=len(errors), learned=len(learned), budget=result.budget,
-             unused_perturbations=list(result.unused_perturbations))
-        return result
-    raise AssertionError("unreachable")  # pragma: no cover
+    loop = Loop(net, world, goal, on_unknown=on_unknown, extender=extender, planner=planner,
+                perturbations=perturbations, limits=limits, listener=listener, clock=clock)
+    return loop.run(start)
