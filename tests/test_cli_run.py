@@ -18,6 +18,7 @@ from fakeworld import FakeLearner, FakeWorld
 from petrictl.cli import runcmds
 from petrictl.cli.main import cli
 from petrictl.io import read_net
+from petrictl.run import session
 from petrictl.run.log import read_runlog
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -42,8 +43,8 @@ def fake(monkeypatch):
             return FakeLearner(made[-1][0])(net, failed, recording, situation)
         return extend
 
-    monkeypatch.setattr(runcmds, "make_world", make_world)
-    monkeypatch.setattr("petrictl.run.loop.learning_extender", extender)
+    monkeypatch.setattr(session, "make_world", make_world)
+    monkeypatch.setattr(session, "learning_extender", extender)
     return made
 
 
@@ -218,14 +219,13 @@ def test_save_writes_the_net_when_the_lesson_was_already_known(tmp_path):
     net = blocks3()
     nothing_new = Extension(net=net, base=net, failed="t3")
     result = type("R", (), {"net": net, "extensions": [
-        LearnedExtension(net, (), (), True, raw=nothing_new)]})()
+        LearnedExtension(net, (), (), True, extension=nothing_new)]})()
     out = tmp_path / "saved.yaml"
-    runcmds.save_net(NET, result, str(out))
+    session.save_net(NET, result, str(out))
     assert read_net(out).same_as(net)
 
 
 def test_save_checks_lessons_against_the_runs_goal(tmp_path, monkeypatch):
-    import petrictl.learn.recovery as recovery
     from petrictl.run.loop import LearnedExtension
 
     seen = []
@@ -234,19 +234,19 @@ def test_save_checks_lessons_against_the_runs_goal(tmp_path, monkeypatch):
         seen.append((net_path, check_options))
         return type("Done", (), {"written": True})()
 
-    monkeypatch.setattr(recovery, "apply_extension", apply_extension)
+    monkeypatch.setattr(session, "apply_extension", apply_extension)
     net = blocks3()
     lesson = type("Ext", (), {"net": net})()
     result = type("R", (), {"net": net, "extensions": [
-        LearnedExtension(net, (), (), True, raw=lesson)]})()
+        LearnedExtension(net, (), (), True, extension=lesson)]})()
     out = str(tmp_path / "extended.yaml")
-    runcmds.save_net(NET, result, out, goal={"p9": 1})
+    session.save_net(NET, result, out, goal={"p9": 1})
     ((path, options),) = seen
     assert path == NET
     goal = options["goal"]  # the run's --goal p9, as a vector of the extended net
     assert goal.tolist() == [0] * 8 + [1]
     seen.clear()
-    runcmds.save_net(NET, result, out)  # no --goal: the check uses the net's own
+    session.save_net(NET, result, out)  # no --goal: the check uses the net's own
     assert seen == [(NET, None)]
 
 

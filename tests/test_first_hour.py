@@ -17,9 +17,9 @@ from click.testing import CliRunner
 from conftest import BLOCKS3_YAML, NETS, blocks3
 from fakeworld import FakeWorld
 
-from petrictl.cli import runcmds
 from petrictl.cli.main import cli
 from petrictl.io import read_net, write_net
+from petrictl.run import session
 from petrictl.sim.provenance import resolve_scene, scene_stamp, with_scene
 
 SCENE = NETS / "blocks3" / "scene.yaml"
@@ -83,7 +83,7 @@ def fake_world(monkeypatch: pytest.MonkeyPatch) -> list:
         scenes.append(scene)
         return FakeWorld(blocks3())
 
-    monkeypatch.setattr(runcmds, "make_world", make_world)
+    monkeypatch.setattr(session, "make_world", make_world)
     return scenes
 
 

@@ -212,7 +212,7 @@ def fake(monkeypatch):
     from conftest import blocks3
     from fakeworld import FakeLearner, FakeWorld
 
-    from petrictl.cli import runcmds
+    from petrictl.run import session
 
     made: list = []
 
@@ -223,8 +223,8 @@ def fake(monkeypatch):
     def extender(scene, **kwargs):
         return lambda *args: FakeLearner(made[-1])(*args)
 
-    monkeypatch.setattr(runcmds, "make_world", make_world)
-    monkeypatch.setattr("petrictl.run.loop.learning_extender", extender)
+    monkeypatch.setattr(session, "make_world", make_world)
+    monkeypatch.setattr(session, "learning_extender", extender)
     return made
 
 

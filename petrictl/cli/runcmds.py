@@ -14,23 +14,32 @@ from typing import Any
 
 import click
 
-from petrictl.cli.common import emit_json, json_option, load_net
-from petrictl.errors import EXIT_BUDGET, EXIT_VIOLATED, InputError, PetrictlError
+from petrictl.cli.common import emit_json, exit_with, json_option, progress_enabled
+from petrictl.cli.demoview import DemoView
+from petrictl.demo import CASES, run_demo
+from petrictl.errors import EXIT_BUDGET, EXIT_VIOLATED, PetrictlError
+from petrictl.net import ObjectState
+from petrictl.report import write_view_report
+from petrictl.report.campaign import write_demo_reports
+from petrictl.report.live import LiveViewer
+from petrictl.report.model import view_of
+from petrictl.run.loop import Limits, UnknownSituation
+from petrictl.run.session import (
+    SessionResult,
+    check_output,
+    check_save_path,
+    config_from_files,
+    run_session,
+)
+from petrictl.scenario.scene import Scene
+from petrictl.scenario.script import DemoScript, load_script
 
-__all__ = ["Narrator", "ask_handler", "check_output", "demo", "make_world", "run",
-           "save_net"]
+__all__ = ["Narrator", "ask_handler", "check_output", "demo", "run"]
 
 
 #: ``run --record`` keeps every third camera frame (10 fps for the usual 30 fps camera):
 #: rendering is most of a filmed run's time, and only the frames kept are rendered.
 RECORD_EVERY = 3
-
-
-def make_world(scene: Any, **kwargs: Any) -> Any:
-    """The world a run acts in (a seam for tests: they hand in a fake here)."""
-    from petrictl.run.simworld import SimWorld
-
-    return SimWorld(scene, **kwargs)
 
 
 class Narrator:
@@ -97,21 +106,18 @@ class Narrator:
 
 def _state_text(state: dict[str, Any]) -> str:
     """An object state from a log event, in words (``green at CR on red pose=turned``)."""
-    from petrictl.net import ObjectState
-
     return ObjectState.from_dict(state).describe()
 
 
-def ask_handler(default: str | None, scene: Any) -> Callable[[Any], Any]:
+def ask_handler(default: str | None, scene: Scene
+                ) -> Callable[[UnknownSituation], DemoScript | None]:
     """``--on-unknown ask``: ask on the terminal whether to learn, then which demonstration.
 
     The questions are read from stdin. When it ends (no terminal, a closed pipe) the
     answer is "no": the run ends "needs help" with the unknown state described, instead of
     waiting or aborting without a verdict.
     """
-    from petrictl.scenario.script import load_script
-
-    def ask(situation: Any) -> Any:
+    def ask(situation: UnknownSituation) -> DemoScript | None:
         if not _stdin_open():
             click.echo(f"{situation.question()} [y/N]\npetrictl: no stdin to read an answer "
                        f"from: not learning", err=True)
@@ -135,26 +141,6 @@ def ask_handler(default: str | None, scene: Any) -> Callable[[Any], Any]:
     return ask
 
 
-def check_output(path: str | None, what: str) -> None:
-    """Refuse an output file that cannot be written before the robot starts (InputError).
-
-    A run that has learned a correction must not end in a path that cannot be written,
-    so ``--save`` and ``--log`` are checked first: the directory exists and is writable.
-    """
-    if path is None:
-        return
-    import os
-
-    target = Path(path)
-    directory = target.parent if str(target.parent) else Path(".")
-    if not directory.is_dir():
-        raise InputError(f"cannot write {what}: directory {str(directory)!r} does not exist",
-                         source=path)
-    if not os.access(directory, os.W_OK):
-        raise InputError(f"cannot write {what}: directory {str(directory)!r} is not writable",
-                         source=path)
-
-
 def _stdin_open() -> bool:
     """True when there is a stdin to read from (a program started with it closed has none)."""
     stdin = sys.stdin
@@ -171,48 +157,17 @@ def _interactive() -> bool:
 
 def _live_viewer(port: int) -> Any:
     """Start ``--live``'s viewer and print its address (stderr)."""
-    from petrictl.report.live import LiveViewer
-
     viewer = LiveViewer(port)
     click.echo(f"live viewer: {viewer.url} (port {viewer.port}, 127.0.0.1 only)", err=True)
     return viewer
 
 
-def write_report(log: Any, out: str, video: str | None) -> None:
+def write_report(result: SessionResult, out: str, video: str | None) -> None:
     """``--report``: the viewer of the run just done (its own events) written to ``out``."""
-    from petrictl.report import write_view_report
-    from petrictl.report.model import view_of
-
-    view = view_of(log.events, str(log.path or "the run"))
+    view = view_of(result.events, str(result.log or "the run"))
     done = write_view_report(view, out, video_file=video,
                              title=f"petrictl run report: {Path(out).stem}")
     click.echo(f"wrote the report {done.path} ({done.size / 1024:.0f} KiB)", err=True)
-
-
-def save_net(net_path: str, result: Any, out: str,
-             goal: dict[str, int] | None = None) -> None:
-    """Write the run's final net to ``out``: each learned extension through
-    :func:`petrictl.learn.recovery.apply_extension` (atomic, with its record in
-    ``OUT.history.jsonl``), or the net as it was when nothing was learned.
-
-    ``goal`` (``{place: tokens}``) is the goal the run checked its lessons against (its
-    ``--goal``); the check that guards the write uses the same one, so a lesson the run
-    accepted is not refused at the door.
-    """
-    from petrictl.io import write_net
-
-    raws = [e.raw for e in result.extensions if getattr(e, "raw", None) is not None]
-    written = False
-    if raws:
-        from petrictl.learn.recovery import apply_extension
-
-        for ext in raws:
-            options = None if goal is None else {"goal": ext.net.vector(goal)}
-            done = apply_extension(out if written else net_path, ext, out=out,
-                                   check_options=options)
-            written = written or done.written
-    if not written:  # nothing learned, or every lesson was already in the net
-        write_net(result.net, out)
 
 
 @click.command()
@@ -296,108 +251,36 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
       petrictl run nets/blocks3/net.yaml --scene nets/blocks3/scene.yaml --live \\
           --report /tmp/run.html
     """
-    from petrictl.net import parse_marking
-    from petrictl.run.log import RunLog, library_versions
-    from petrictl.run.loop import Limits, execute, learning_extender, net_objects
-    from petrictl.scenario.perturbation import PerturbationPlan, load_perturbations
-    from petrictl.scenario.scene import load_scene
-    from petrictl.scenario.script import load_script
-    from petrictl.sim.captions import captioned
-    from petrictl.sim.provenance import resolve_scene
-
     t0 = time.monotonic()
-    check_output(save_path, "the net")
-    if save_path is not None:
-        from petrictl.io import READ_FORMATS, format_of
-
-        if format_of(save_path) not in READ_FORMATS:
-            kind = Path(save_path).suffix or "a file without extension"
-            raise InputError(f"cannot save the net as {kind} (use .yaml or .pnml: the next "
-                             f"run reads it)", source=save_path)
+    check_save_path(save_path)
     check_output(log_path, "the run log")
     check_output(report_path, "the report")
-    the_net = load_net(net)
-    scene_path, note = resolve_scene(the_net, net, scene_path)
-    if note is not None:
-        click.echo(note, err=True)
-    scene = load_scene(scene_path)
-    try:
-        objects = net_objects(the_net)
-    except InputError as exc:  # name the file, not only the net
-        raise InputError(exc.reason, source=net) from None
-    missing = [o for o in objects if o not in scene.object_names]
-    if missing:
-        raise InputError(f"the scene has no object(s) {', '.join(missing)} of net "
-                         f"{the_net.name!r}", source=scene_path)
-    goal_vec = parse_marking(the_net, goal) if goal is not None else None
-    plan = load_perturbations(perturb_path) if perturb_path else PerturbationPlan()
-    plan.check(scene, the_net.transition_ids, source=perturb_path)
-    script = None
-    if teach_path is not None:
-        script = load_script(teach_path)
-        script.check(scene)
-    mode = on_unknown or ("teach" if script is not None else
-                          "ask" if _interactive() else "stop")
-    if mode == "teach" and script is None:
-        raise InputError("--on-unknown teach needs --teach DEMO (a demonstration script)")
-    handler = None
-    if mode == "teach":
-        handler = lambda situation: script  # noqa: E731
-    elif mode == "ask":
-        handler = ask_handler(teach_path, scene)
-    seed_used = scene.seed if seed is None else seed
-    log = RunLog(log_path)
-    narrator = Narrator(the_net)
-
+    config = config_from_files(
+        net, scene_file=scene_path, goal=goal, perturb_file=perturb_path,
+        teach_file=teach_path, on_unknown=on_unknown, interactive=_interactive(),
+        ask=ask_handler, save=save_path, log=log_path,
+        say=lambda text: click.echo(text, err=True), sense=sense, learn_from=learn_from,
+        seed=seed, gui=gui, video=video_path, video_every=RECORD_EVERY,
+        limits=Limits(max_actions=max_actions, attempts_per_error=attempts, wall_time=timeout),
+        options={"max_actions": max_actions, "attempts": attempts, "timeout": timeout,
+                 "record": video_path, "gui": gui})
     viewer = _live_viewer(live_port) if live else None
-    filmed: dict[str, Any] = {}  # the world, once made: its frames are the video's clock
-
-    def listener(event: dict[str, Any]) -> None:
-        log.write(event)
-        narrator(event)
-        if viewer is not None:
-            viewer(log.events[-1])
-
-    if video_path is not None:
-        from petrictl.run.log import video_stamped, video_time
-
-        listener = video_stamped(listener, lambda: video_time(filmed.get("world")))
-
-    options = {"sense": sense, "learn_from": learn_from, "on_unknown": mode,
-               "teach": teach_path, "perturb": perturb_path,
-               "scene": scene_path, "net_file": net, "max_actions": max_actions,
-               "attempts": attempts, "timeout": timeout, "record": video_path, "gui": gui}
-    # lessons (recordings of taught corrections) are kept beside the saved net or the log
-    keep = save_path or log_path
-    teach_dir = None if keep is None else Path(f"{keep}.lessons")
-    # a video keeps every RECORD_EVERY-th frame, and only those are rendered
-    with make_world(scene, sense=sense, seed=seed_used, gui=gui, video=video_path,
-                    teach_dir=teach_dir, video_every=RECORD_EVERY) as world:
-        filmed["world"] = world
-        result = execute(
-            the_net, world, goal=goal_vec, on_unknown=handler,
-            extender=learning_extender(scene, source=learn_from), perturbations=plan,
-            limits=Limits(max_actions=max_actions, attempts_per_error=attempts,
-                          wall_time=timeout),
-            listener=captioned(listener, world),
-            start={"seed": seed_used, "versions": library_versions(), "options": options})
-    log.flush()
+    config.listeners = [Narrator(config.net), *([viewer] if viewer is not None else [])]
+    result = run_session(config)
     if viewer is not None:
         viewer.finish()
     if report_path is not None:
-        write_report(log, report_path, video_path)
+        write_report(result, report_path, video_path)
     if save_path is not None:
-        save_net(net, result, save_path,
-                 goal=None if goal_vec is None else the_net.marking_dict(goal_vec))
         click.echo(f"saved the net to {save_path}", err=True)
     data = result.to_json()
     data["seconds"] = round(time.monotonic() - t0, 3)
     if as_json:
         emit_json(data)
     if result.budget is not None:
-        raise SystemExit(EXIT_BUDGET)
+        exit_with(EXIT_BUDGET)
     if not result.reached_goal:
-        raise SystemExit(EXIT_VIOLATED)
+        exit_with(EXIT_VIOLATED)
 
 
 @click.command()
@@ -442,10 +325,6 @@ def demo(out_dir: str, sense: str, videos: bool, learn_from: str, seed: int | No
       petrictl demo --out /tmp/demo --json
       petrictl demo --out /tmp/demo --report /tmp/demo/index.html
     """
-    from petrictl.cli.common import progress_enabled
-    from petrictl.cli.demoview import DemoView
-    from petrictl.demo import CASES, run_demo
-
     if report_path is not None and Path(report_path).parent.resolve() != Path(out_dir).resolve():
         check_output(report_path, "the report")  # (--out itself the demo makes)
 
@@ -455,11 +334,9 @@ def demo(out_dir: str, sense: str, videos: bool, learn_from: str, seed: int | No
                       fresh=fresh)
     view.finish(report)
     if report_path is not None:
-        from petrictl.report.campaign import write_demo_reports
-
         done = write_demo_reports(report, report_path)
         click.echo(f"wrote the reports: {done.path} and one per case", err=True)
     if as_json:
         emit_json(report.to_json())
     if not report.ok:
-        raise SystemExit(EXIT_VIOLATED)
+        exit_with(EXIT_VIOLATED)

@@ -1,41 +1,70 @@
 """One run, wired in one place: net, scene, perturbations, seed, sense, teacher, limits, log.
 
-``petrictl run`` and ``petrictl demo`` each wire a :class:`~petrictl.run.simworld.SimWorld`,
-:func:`petrictl.run.execute`, a teaching policy and a run log by hand. :func:`run_session`
-does it once from a :class:`SessionConfig`, so that a campaign (:mod:`petrictl.campaign`)
-runs thousands of episodes through the same code, and so run and demo can move onto it.
+``petrictl run``, ``petrictl demo`` and the campaign (:mod:`petrictl.campaign`) all run
+through :func:`run_session`: from a :class:`SessionConfig` it makes the world, wires the
+run log, the captions and the video's clock into the loop's listener, runs
+:func:`petrictl.run.loop.execute` and, when asked, saves the extended net with its history.
+:func:`config_from_files` builds the configuration of ``petrictl run`` from its files: the
+net checked against the scene, the perturbations against both, the unknown-state handler
+and the directory the lessons go to.
 
 The world is made by ``world_factory`` (``"module:function"``, importable in a spawned
 worker process), called as ``factory(config)`` and returning ``(world, extender)``: the
 world as a context manager and the learner of taught corrections. The default,
-:func:`sim_world`, is the PyBullet world with the video-learning extender; the tests give a
-symbolic world.
+:func:`sim_world`, is the PyBullet world (:func:`make_world`) with the video-learning
+extender; the tests give a symbolic world.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
-from collections.abc import Callable
+import os
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from petrictl.net import Net
-from petrictl.run.loop import Limits, RunResult, UnknownHandler
-from petrictl.scenario.perturbation import PerturbationPlan
+import numpy as np
 
-__all__ = ["SIM_WORLD", "SessionConfig", "load_factory", "run_session", "sim_world"]
+from petrictl.errors import InputError
+from petrictl.io import READ_FORMATS, format_of, read_net, write_net
+from petrictl.learn.recovery import apply_extension
+from petrictl.net import Net, parse_marking
+from petrictl.run.log import RunLog, library_versions, video_stamped, video_time
+from petrictl.run.loop import Limits, RunResult, UnknownHandler, execute, learning_extender
+from petrictl.run.simworld import SimWorld
+from petrictl.run.world import net_objects
+from petrictl.scenario.perturbation import PerturbationPlan, load_perturbations
+from petrictl.scenario.scene import Scene, load_scene
+from petrictl.scenario.script import DemoScript, load_script
+from petrictl.sim.captions import captioned
+from petrictl.sim.provenance import resolve_scene
+
+__all__ = ["SIM_WORLD", "SessionConfig", "SessionResult", "check_net_scene", "check_output",
+           "check_save_path", "choose_handler", "config_from_files", "lesson_dir",
+           "load_factory", "make_world", "run_session", "save_net", "sim_world"]
 
 #: The default world factory: PyBullet, camera, the video-learning extender.
 SIM_WORLD = "petrictl.run.session:sim_world"
 
+Listener = Callable[[dict[str, Any]], None]
+
 
 @dataclass
 class SessionConfig:
-    """Everything one run needs. ``scene`` is a loaded :class:`~petrictl.scenario.scene.Scene`
-    (or whatever the world factory reads); ``on_unknown`` decides about unknown states
-    (None: stop with ``needs help``); ``log`` is the JSON-lines run log's path (None: none);
-    ``teach_dir`` keeps the recordings of taught corrections."""
+    """Everything one run needs.
+
+    ``scene`` is a loaded :class:`~petrictl.scenario.scene.Scene` (or whatever the world
+    factory reads); ``goal`` the marking to cover (None: the net's); ``on_unknown`` decides
+    about unknown states (None: stop with ``needs help``); ``log`` is the JSON-lines run
+    log's path (None: kept in memory only); ``teach_dir`` keeps the recordings of taught
+    corrections; ``video`` films the run (every ``video_every``-th frame). ``listeners``
+    receive each event as the log wrote it (a narrator, a live viewer). ``save`` writes the
+    net as it is at the end, each lesson with its history record, starting from
+    ``net_file`` (the file ``net`` was read from). ``options`` are the ``start`` event's
+    options; ``sense`` is put first unless they name it.
+    """
 
     net: Net
     scene: Any
@@ -49,8 +78,134 @@ class SessionConfig:
     teach_dir: str | Path | None = None
     world_factory: str = SIM_WORLD
     options: dict[str, Any] = field(default_factory=dict)
+    goal: np.ndarray | None = None
+    gui: bool = False
+    video: str | Path | None = None
+    video_every: int = 1
+    listeners: Sequence[Listener] = ()
+    save: str | Path | None = None
+    net_file: str | None = None
 
 
+@dataclass
+class SessionResult(RunResult):
+    """A run's :class:`~petrictl.run.loop.RunResult` with the events its log holds."""
+
+    events: list[dict[str, Any]] = field(default_factory=list)
+    log: Path | None = None
+
+
+# ----- checks before the robot moves -------------------------------------------------
+def check_output(path: str | None, what: str) -> None:
+    """Refuse an output file that cannot be written before the robot starts (InputError).
+
+    A run that has learned a correction must not end in a path that cannot be written,
+    so ``--save`` and ``--log`` are checked first: the directory exists and is writable.
+    """
+    if path is None:
+        return
+    target = Path(path)
+    directory = target.parent if str(target.parent) else Path(".")
+    if not directory.is_dir():
+        raise InputError(f"cannot write {what}: directory {str(directory)!r} does not exist",
+                         source=path)
+    if not os.access(directory, os.W_OK):
+        raise InputError(f"cannot write {what}: directory {str(directory)!r} is not writable",
+                         source=path)
+
+
+def check_save_path(path: str | None) -> None:
+    """Refuse ``--save`` to a file the next run could not read, or not write (InputError)."""
+    check_output(path, "the net")
+    if path is not None and format_of(path) not in READ_FORMATS:
+        kind = Path(path).suffix or "a file without extension"
+        raise InputError(f"cannot save the net as {kind} (use .yaml or .pnml: the next run "
+                         f"reads it)", source=path)
+
+
+def check_net_scene(net: Net, scene: Scene, *, net_source: str | None = None,
+                    scene_source: str | None = None) -> None:
+    """Refuse a net that cannot run in ``scene``: a place without an object state, or an
+    object the scene lacks (InputError naming the file)."""
+    try:
+        objects = net_objects(net)
+    except InputError as exc:  # name the file, not only the net
+        raise InputError(exc.reason, source=net_source) from None
+    missing = [o for o in objects if o not in scene.object_names]
+    if missing:
+        raise InputError(f"the scene has no object(s) {', '.join(missing)} of net "
+                         f"{net.name!r}", source=scene_source)
+
+
+def choose_handler(on_unknown: str | None, script: DemoScript | None, *, interactive: bool,
+                   ask: Callable[[], UnknownHandler]) -> tuple[str, UnknownHandler | None]:
+    """The ``--on-unknown`` mode and its handler.
+
+    The default mode is ``teach`` when a demonstration is given, else ``ask`` when
+    ``interactive``, else ``stop``. ``teach`` answers every unknown state with ``script``;
+    ``ask`` uses the handler ``ask()`` makes; ``stop`` has none (the run ends
+    ``needs help``).
+    """
+    mode = on_unknown or ("teach" if script is not None else
+                          "ask" if interactive else "stop")
+    if mode == "teach" and script is None:
+        raise InputError("--on-unknown teach needs --teach DEMO (a demonstration script)")
+    if mode == "teach":
+        return mode, lambda situation: script
+    if mode == "ask":
+        return mode, ask()
+    return mode, None
+
+
+def lesson_dir(save: str | None, log: str | None) -> Path | None:
+    """Where the recordings of taught corrections go: beside the saved net, else beside the
+    log (``OUT.lessons/``); None (a temporary directory) when the run keeps neither."""
+    keep = save or log
+    return None if keep is None else Path(f"{keep}.lessons")
+
+
+def config_from_files(net_file: str, *, scene_file: str | None = None,
+                      goal: str | None = None, perturb_file: str | None = None,
+                      teach_file: str | None = None, on_unknown: str | None = None,
+                      interactive: bool = False,
+                      ask: Callable[[str | None, Scene], UnknownHandler] | None = None,
+                      save: str | None = None, log: str | None = None,
+                      say: Callable[[str], None] = lambda _text: None,
+                      **settings: Any) -> SessionConfig:
+    """The configuration of ``petrictl run NET``, every file read and checked.
+
+    The scene is ``scene_file`` or the one the net remembers (a note about it goes to
+    ``say``); the net is checked against it, the perturbations against both, the teaching
+    script against the scene. ``ask(teach_file, scene)`` makes the handler of
+    ``--on-unknown ask``. ``settings`` are further :class:`SessionConfig` fields (seed,
+    sense, limits, video, …). Bad input raises InputError naming the file.
+    """
+    net = read_net(net_file)
+    scene_file, note = resolve_scene(net, net_file, scene_file)
+    if note is not None:
+        say(note)
+    scene = load_scene(scene_file)
+    check_net_scene(net, scene, net_source=net_file, scene_source=scene_file)
+    goal_vec = parse_marking(net, goal) if goal is not None else None
+    plan = load_perturbations(perturb_file) if perturb_file else PerturbationPlan()
+    plan.check(scene, net.transition_ids, source=perturb_file)
+    script = None
+    if teach_file is not None:
+        script = load_script(teach_file)
+        script.check(scene)
+    mode, handler = choose_handler(
+        on_unknown, script, interactive=interactive,
+        ask=lambda: None if ask is None else ask(teach_file, scene))
+    options = {"sense": settings.get("sense", "camera"),
+               "learn_from": settings.get("learn_from", "video"), "on_unknown": mode,
+               "teach": teach_file, "perturb": perturb_file, "scene": scene_file,
+               "net_file": net_file, **settings.pop("options", {})}
+    return SessionConfig(net=net, scene=scene, perturbations=plan, goal=goal_vec,
+                         on_unknown=handler, log=log, save=save, net_file=net_file,
+                         teach_dir=lesson_dir(save, log), options=options, **settings)
+
+
+# ----- the world ---------------------------------------------------------------------
 def load_factory(spec: str) -> Callable[[SessionConfig], tuple[Any, Any]]:
     """The function named by ``"module:function"`` (ValueError when it is not one)."""
     module, _, attr = spec.partition(":")
@@ -59,35 +214,83 @@ def load_factory(spec: str) -> Callable[[SessionConfig], tuple[Any, Any]]:
     return getattr(importlib.import_module(module), attr)
 
 
-def sim_world(config: SessionConfig) -> tuple[Any, Any]:
-    """The PyBullet world of ``config`` (DIRECT, no GUI) and the video-learning extender."""
-    from petrictl.run.loop import learning_extender
-    from petrictl.run.simworld import SimWorld
+def make_world(scene: Scene, **kwargs: Any) -> Any:
+    """The PyBullet world a run acts in (a seam for tests: they hand in a fake here)."""
+    return SimWorld(scene, **kwargs)
 
-    world = SimWorld(config.scene, sense=config.sense, seed=config.seed,
-                     teach_dir=config.teach_dir)
+
+def sim_world(config: SessionConfig) -> tuple[Any, Any]:
+    """The PyBullet world of ``config`` (:func:`make_world`) and the video-learning
+    extender."""
+    world = make_world(config.scene, sense=config.sense, seed=config.seed, gui=config.gui,
+                       video=config.video,
+                       teach_dir=config.teach_dir, video_every=config.video_every)
     return world, learning_extender(config.scene, source=config.learn_from)
 
 
-def run_session(config: SessionConfig) -> RunResult:
-    """Run ``config.net`` once in a fresh world; the log (when asked) is written whole.
+# ----- the run -----------------------------------------------------------------------
+def _listener(config: SessionConfig, log: RunLog, world: Any) -> Listener:
+    """The loop's listener: the log first, then ``config.listeners`` with the logged event,
+    the world's captions; a filmed run's events are stamped with the video's time."""
 
-    Returns the :class:`~petrictl.run.RunResult` of :func:`petrictl.run.execute`, which
-    always ends with a verdict.
+    def listen(event: dict[str, Any]) -> None:
+        record = log.write(event)
+        for other in config.listeners:
+            other(record)
+
+    out = captioned(listen, world)
+    if config.video is not None:
+        out = video_stamped(out, lambda: video_time(world))
+    return out
+
+
+def run_session(config: SessionConfig) -> SessionResult:
+    """Run ``config.net`` once in a fresh world; the log (when asked) is written whole,
+    and the net saved (``config.save``) with the history of what it learned.
+
+    Returns the :class:`~petrictl.run.RunResult` of :func:`petrictl.run.execute` (which
+    always ends with a verdict) with the run's events.
     """
-    from petrictl.run.log import RunLog, library_versions
-    from petrictl.run.loop import execute
-
     seed = getattr(config.scene, "seed", None) if config.seed is None else config.seed
     config.seed = seed
     log = RunLog(None if config.log is None else str(config.log))
     config.perturbations.reset()
+    options = dict(config.options)
+    if "sense" not in options:
+        options = {"sense": config.sense, **options}
     world, extender = load_factory(config.world_factory)(config)
     with world:
-        result = execute(config.net, world, on_unknown=config.on_unknown, extender=extender,
-                         perturbations=config.perturbations, limits=config.limits,
-                         listener=log.write,
+        result = execute(config.net, world, goal=config.goal, on_unknown=config.on_unknown,
+                         extender=extender, perturbations=config.perturbations,
+                         limits=config.limits, listener=_listener(config, log, world),
                          start={"seed": seed, "versions": library_versions(),
-                                "options": {"sense": config.sense, **config.options}})
+                                "options": options})
     log.flush()
-    return result
+    if config.save is not None:
+        goal = None if config.goal is None else config.net.marking_dict(config.goal)
+        save_net(config.net_file, result, config.save, goal=goal)
+    fields = {f.name: getattr(result, f.name) for f in dataclasses.fields(RunResult)}
+    return SessionResult(**fields, events=log.events, log=log.path)
+
+
+def save_net(net_file: str | None, result: RunResult, out: str | Path,
+             goal: Mapping[str, int] | None = None) -> None:
+    """Write the run's final net to ``out``: each learned extension through
+    :func:`petrictl.learn.recovery.apply_extension` (atomic, with its record in
+    ``OUT.history.jsonl``) starting from ``net_file``, or the net as it was when nothing
+    was learned.
+
+    ``goal`` (``{place: tokens}``) is the goal the run checked its lessons against (its
+    ``--goal``); the check that guards the write uses the same one, so a lesson the run
+    accepted is not refused at the door.
+    """
+    lessons = [e.extension for e in result.extensions if e.extension is not None]
+    written = False
+    if lessons and net_file is not None:
+        for ext in lessons:
+            options = None if goal is None else {"goal": ext.net.vector(goal)}
+            done = apply_extension(out if written else net_file, ext, out=out,
+                                   check_options=options)
+            written = written or done.written
+    if not written:  # nothing learned, or every lesson was already in the net
+        write_net(result.net, out)

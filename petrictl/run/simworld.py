@@ -21,17 +21,26 @@ without it nothing is rendered except the camera images the robot looks at.
 from __future__ import annotations
 
 import os
+import tempfile
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from petrictl.learn.dmp import DMP
+from petrictl.learn.perception import observe_world
 from petrictl.net import Action, ObjectState, Transition
-from petrictl.run.loop import ActionOutcome
+from petrictl.run.world import ActionOutcome
 from petrictl.scenario.perturbation import Perturbation
 from petrictl.scenario.scene import Placement, Scene
 from petrictl.scenario.script import DemoScript
+from petrictl.scenario.video import VideoWriter
+from petrictl.sim import recorder
+from petrictl.sim.captions import caption_for, overlay
+from petrictl.sim.person import FrameClock, Person
+from petrictl.sim.robot import Robot
+from petrictl.sim.world import World
 
 __all__ = ["SETTLE_SECONDS", "SimWorld", "carry_path_of"]
 
@@ -44,8 +53,6 @@ def carry_path_of(motion_model: Mapping[str, Any] | None
     """The learned motion model as the robot's ``carry_path`` (a DMP rollout), or None."""
     if not motion_model:
         return None
-    from petrictl.learn.dmp import DMP
-
     dmp = DMP.from_data(motion_model)
 
     def path(start: Any, goal: Any, n: int) -> np.ndarray:
@@ -61,10 +68,6 @@ class SimWorld:
                  gui: bool = False, video: str | os.PathLike[str] | None = None,
                  teach_dir: str | os.PathLike[str] | None = None,
                  video_every: int = 1):
-        from petrictl.sim.person import Person
-        from petrictl.sim.robot import Robot
-        from petrictl.sim.world import World
-
         if sense not in ("camera", "truth"):
             raise ValueError(f"sense must be 'camera' or 'truth', not {sense!r}")
         self.scene = scene
@@ -82,8 +85,6 @@ class SimWorld:
         self._video = None
         self.frames = 0
         if video is not None:
-            from petrictl.scenario.video import VideoWriter
-
             cam = scene.camera
             self._video = VideoWriter(video, cam.width, cam.height,
                                       cam.fps / self.video_every)
@@ -105,8 +106,6 @@ class SimWorld:
 
     def _frame(self, _k: int | None = None) -> None:
         if self._video is not None and self.frames % self.video_every == 0:
-            from petrictl.sim.captions import overlay
-
             rgb, _depth, _seg = self.world.render()
             self._video.write(overlay(rgb, self.caption, self._hand_pixel()))
         self.frames += 1
@@ -121,8 +120,6 @@ class SimWorld:
 
     def note(self, event: Mapping[str, Any]) -> None:
         """Caption the video with a run event (the loop's listener calls this)."""
-        from petrictl.sim.captions import caption_for
-
         text = caption_for(event)
         if text is not None:
             self.caption = text
@@ -141,15 +138,11 @@ class SimWorld:
         return self._frame if self._video is not None else None
 
     def _settle(self) -> bool:
-        from petrictl.sim.person import FrameClock
-
         return FrameClock(self.world, self._on_frame).settle(SETTLE_SECONDS)
 
     # ----- the WorldInterface -------------------------------------------------------------
     def observe(self) -> dict[str, ObjectState | None]:
         """Let the world come to rest, then look (camera or truth) and abstract."""
-        from petrictl.learn.perception import observe_world
-
         self._settle()
         states = observe_world(self.world, self.scene, sense=self.sense,
                                previous=self._previous)
@@ -164,8 +157,6 @@ class SimWorld:
         ``previous`` are the states to apply the abstraction's hysteresis from (a block
         stays in its region within a small margin), as the robot's own look did.
         """
-        from petrictl.learn.perception import observe_world
-
         return dict(observe_world(self.world, self.scene, sense="truth", previous=previous))
 
     def perform(self, transition: Transition, action: Action | None,
@@ -220,10 +211,6 @@ class SimWorld:
         world. Returns the recording directory, ``lesson-<k>`` in ``teach_dir`` with the
         first ``k`` not taken (a lesson of an earlier run in the same directory is never
         overwritten)."""
-        import tempfile
-
-        from petrictl.sim import recorder
-
         script.check(self.scene)
         if self.teach_dir is None:
             self.teach_dir = Path(tempfile.mkdtemp(prefix="petrictl-teach-"))
