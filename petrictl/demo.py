@@ -28,6 +28,7 @@ over).
 from __future__ import annotations
 
 import json
+import shutil
 import textwrap
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -38,10 +39,21 @@ from typing import Any
 import numpy as np
 import yaml
 
+from petrictl.draw import draw_net
 from petrictl.errors import InputError
 from petrictl.fsutil import atomic_write
+from petrictl.io import write_net
+from petrictl.learn.induction import learn_net
 from petrictl.net import Net, format_marking
+from petrictl.run.loop import Limits
+from petrictl.run.session import SessionConfig, SessionResult, run_session
 from petrictl.scenario.perturbation import PerturbationPlan, perturbations_from_data
+from petrictl.scenario.scene import Scene, load_scene, scene_to_data
+from petrictl.scenario.script import load_script
+from petrictl.sim.provenance import with_scene
+from petrictl.sim.recorder import record
+from petrictl.story import run_story
+from petrictl.tree import reachability_tree, write_tree
 
 __all__ = ["CASES", "CaseResult", "DemoCase", "DemoReport", "demo_files", "paper_markings",
            "run_demo"]
@@ -245,16 +257,28 @@ def _same_recording(out: Path, scene_file: Path, script_file: Path) -> bool:
         meta = json.loads(meta_path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return False
-    from petrictl.scenario.scene import load_scene, scene_to_data
-    from petrictl.scenario.script import load_script
-
     return (meta.get("scene") == json.loads(json.dumps(scene_to_data(load_scene(scene_file))))
             and meta.get("script") == load_script(script_file).to_data())
 
 
-def _observed(result: Any) -> list[str]:
+def _observed(result: SessionResult) -> list[str]:
     """What the robot saw at each error of a run (marking names where it has them)."""
     return [str(e["observed"]) for e in result.errors]
+
+
+@dataclass(frozen=True)
+class _Setting:
+    """What every case of one demo shares: where it writes, the scene, the scripts, the
+    seed and the options of the command."""
+
+    out: Path
+    files: Mapping[str, Path]
+    scene: Scene
+    seed: int
+    sense: str
+    videos: bool
+    learn_from: str
+    say: Callable[[str], None]
 
 
 def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
@@ -272,18 +296,6 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     removes what an earlier demo left in ``out_dir`` (its recordings, lessons, runs), so
     nothing is reused.
     """
-    from petrictl.draw import draw_net
-    from petrictl.io import write_net
-    from petrictl.learn.induction import learn_net
-    from petrictl.run.log import RunLog, library_versions, video_stamped, video_time
-    from petrictl.run.loop import Limits, execute, learning_extender
-    from petrictl.run.simworld import SimWorld
-    from petrictl.scenario.scene import load_scene
-    from petrictl.scenario.script import load_script
-    from petrictl.sim.captions import captioned
-    from petrictl.sim.provenance import with_scene
-    from petrictl.story import run_story
-
     say = progress or (lambda _text: None)
     t_start = time.monotonic()
     stages: dict[str, float] = {}
@@ -291,7 +303,8 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     _prepare_dir(out, fresh, say)
     files = demo_files()
     scene = load_scene(files["scene"])
-    seed_used = scene.seed if seed is None else seed
+    setting = _Setting(out, files, scene, scene.seed if seed is None else seed, sense,
+                       videos, learn_from, say)
     selected = [c for c in CASES if cases is None or c.name in cases]
     unknown = set(cases or ()) - {c.name for c in CASES}
     if unknown:
@@ -300,7 +313,7 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
 
     # 1. the demonstrations
     t = time.monotonic()
-    recs = _demonstrations(out, files, scene, seed_used, say)
+    recs = _demonstrations(out, files, scene, setting.seed, say)
     stages["record"] = time.monotonic() - t
 
     # 2. the net, learned from the videos
@@ -313,76 +326,7 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     stages["learn"] = time.monotonic() - t
 
     # 3. the runs
-    extended: Net | None = None
-    recovery: str | None = None
-    results: list[CaseResult] = []
-    for case in selected:
-        t = time.monotonic()
-        run_net = net
-        if case.extended:
-            if extended is None:
-                results.append(CaseResult(
-                    case=case, observed=[], plans=[], actions=[], taught=False,
-                    reached_goal=False, verdict="not run",
-                    reason="it needs the net extended by vi-b-teach, which learned nothing",
-                    seconds=0.0, expected_plans=[list(p) for p in case.paper_plans],
-                    expected_actions=list(case.paper_actions)))
-                continue
-            run_net = extended
-        data = {"perturbations": list(case.perturbations)}
-        perturb_file = out / "perturb" / f"{case.name}.yaml"
-        atomic_write(perturb_file, f"# {case.title}\n" + yaml.safe_dump(
-            data, sort_keys=False, default_flow_style=None))
-        plan: PerturbationPlan = perturbations_from_data(data, str(perturb_file))
-        log = RunLog(out / "runs" / f"{case.name}.jsonl")
-        video = out / "runs" / f"{case.name}.mp4" if (videos and case.video) else None
-        if video is not None:
-            video.unlink(missing_ok=True)
-        script = load_script(files["fix-green"]) if case.teach else None
-        say(f"demo: case {case.name}: {case.title}")
-        _say_earlier_lessons(out / "recordings" / f"{case.name}-lesson", case, say)
-        options: dict[str, Any] = {"case": case.name, "sense": sense}
-        if video is not None:
-            options["record"] = str(video)
-        with SimWorld(scene, sense=sense, seed=seed_used, video=video, video_every=VIDEO_EVERY,
-                      teach_dir=out / "recordings" / f"{case.name}-lesson") as world:
-            # a filmed case stamps its events with the video's time (for its report)
-            listener = captioned(log, world)
-            if video is not None:
-                listener = video_stamped(listener, lambda w=world: video_time(w))
-            result = execute(
-                run_net, world, on_unknown=(lambda s, script=script: script) if script else None,
-                extender=learning_extender(scene, source=learn_from), perturbations=plan,
-                limits=Limits(max_actions=12, attempts_per_error=2, wall_time=600.0),
-                listener=listener,
-                start={"seed": seed_used, "versions": library_versions(), "options": options})
-        log.flush()
-        case_files = {"log": str(log.path), "perturb": str(perturb_file)}
-        if video is not None:
-            case_files["video"] = str(video)
-        if case.teach and result.learned:
-            extended = result.net
-            recovery = result.learned[-1].get("recovery")
-            write_net(extended, out / "net-extended.yaml")
-            draw_net(extended, out / "net-extended.svg", title="extended by the VI-B lesson")
-            case_files["net"] = str(out / "net-extended.yaml")
-        case_files["tree"] = _run_tree(result.net, log.events, out / f"tree-{case.name}.svg")
-
-        def fill(seq: Sequence[str], rec: str = recovery or "R") -> list[str]:
-            return [y for x in seq for y in (rec.split() if x == "R" else [x])]
-
-        results.append(CaseResult(
-            case=case, observed=_observed(result), plans=result.plans,
-            actions=result.actions, taught=result.taught, reached_goal=result.reached_goal,
-            verdict=result.verdict, reason=result.reason, seconds=time.monotonic() - t,
-            expected_plans=[fill(p) for p in case.paper_plans],
-            expected_actions=fill(case.paper_actions), files=case_files,
-            done_early=any(e.get("plan") == [] for e in result.errors),
-            unused=list(result.unused_perturbations),
-            story=run_story(log.events, result.net)))
-        stages[case.name] = time.monotonic() - t
-        if on_case is not None:
-            on_case(results[-1], len(results), len(selected))
+    results = _run_cases(setting, net, selected, stages, on_case)
     summary = {"places": net.n_places, "transitions": net.n_transitions,
                "initial": format_marking(net, net.initial),
                "goal": None if net.goal is None else format_marking(net, net.goal),
@@ -391,6 +335,95 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     atomic_write(out / "report.txt", "\n".join(report.table()) + "\n")
     atomic_write(out / "report.json", json.dumps(report.to_json(), indent=2) + "\n")
     return report
+
+
+def _run_cases(setting: _Setting, net: Net, selected: Sequence[DemoCase],
+               stages: dict[str, float],
+               on_case: Callable[[CaseResult, int, int], None] | None) -> list[CaseResult]:
+    """Run the cases in order; a teaching case's extended net is what the ``extended``
+    cases run (they are not run when it learned nothing)."""
+    extended: Net | None = None
+    recovery: str | None = None
+    results: list[CaseResult] = []
+    for case in selected:
+        t = time.monotonic()
+        if case.extended and extended is None:
+            results.append(CaseResult(
+                case=case, observed=[], plans=[], actions=[], taught=False,
+                reached_goal=False, verdict="not run",
+                reason="it needs the net extended by vi-b-teach, which learned nothing",
+                seconds=0.0, expected_plans=[list(p) for p in case.paper_plans],
+                expected_actions=list(case.paper_actions)))
+            continue
+        result, case_files = _run_case(setting, case, extended if case.extended else net)
+        if case.teach and result.learned:
+            extended = result.net
+            recovery = result.learned[-1].get("recovery")
+            write_net(extended, setting.out / "net-extended.yaml")
+            draw_net(extended, setting.out / "net-extended.svg",
+                     title="extended by the VI-B lesson")
+            case_files["net"] = str(setting.out / "net-extended.yaml")
+        case_files["tree"] = _run_tree(result.net, result.events,
+                                       setting.out / f"tree-{case.name}.svg")
+        results.append(_case_result(case, result, case_files, recovery,
+                                    time.monotonic() - t))
+        stages[case.name] = time.monotonic() - t
+        if on_case is not None:
+            on_case(results[-1], len(results), len(selected))
+    return results
+
+
+def _run_case(setting: _Setting, case: DemoCase, run_net: Net
+              ) -> tuple[SessionResult, dict[str, str]]:
+    """One case's run (:func:`petrictl.run.session.run_session`): its perturbation file
+    written first (so ``petrictl run`` can replay it), its log, its video when filmed.
+    Returns the result and the case's files."""
+    out, say = setting.out, setting.say
+    data = {"perturbations": list(case.perturbations)}
+    perturb_file = out / "perturb" / f"{case.name}.yaml"
+    atomic_write(perturb_file, f"# {case.title}\n" + yaml.safe_dump(
+        data, sort_keys=False, default_flow_style=None))
+    plan: PerturbationPlan = perturbations_from_data(data, str(perturb_file))
+    log = out / "runs" / f"{case.name}.jsonl"
+    video = out / "runs" / f"{case.name}.mp4" if (setting.videos and case.video) else None
+    if video is not None:
+        video.unlink(missing_ok=True)
+    script = load_script(setting.files["fix-green"]) if case.teach else None
+    say(f"demo: case {case.name}: {case.title}")
+    teach_dir = out / "recordings" / f"{case.name}-lesson"
+    _say_earlier_lessons(teach_dir, case, say)
+    options: dict[str, Any] = {"case": case.name, "sense": setting.sense}
+    if video is not None:
+        options["record"] = str(video)
+    result = run_session(SessionConfig(
+        net=run_net, scene=setting.scene, perturbations=plan, seed=setting.seed,
+        sense=setting.sense, learn_from=setting.learn_from,
+        on_unknown=(lambda s, script=script: script) if script else None,
+        limits=Limits(max_actions=12, attempts_per_error=2, wall_time=600.0),
+        log=log, teach_dir=teach_dir, video=video, video_every=VIDEO_EVERY,
+        options=options))
+    case_files = {"log": str(log), "perturb": str(perturb_file)}
+    if video is not None:
+        case_files["video"] = str(video)
+    return result, case_files
+
+
+def _case_result(case: DemoCase, result: SessionResult, files: dict[str, str],
+                 recovery: str | None, seconds: float) -> CaseResult:
+    """The case's run compared with the paper (its ``R`` is the learned ``recovery``)."""
+
+    def fill(seq: Sequence[str], rec: str = recovery or "R") -> list[str]:
+        return [y for x in seq for y in (rec.split() if x == "R" else [x])]
+
+    return CaseResult(
+        case=case, observed=_observed(result), plans=result.plans,
+        actions=result.actions, taught=result.taught, reached_goal=result.reached_goal,
+        verdict=result.verdict, reason=result.reason, seconds=seconds,
+        expected_plans=[fill(p) for p in case.paper_plans],
+        expected_actions=fill(case.paper_actions), files=files,
+        done_early=any(e.get("plan") == [] for e in result.errors),
+        unused=list(result.unused_perturbations),
+        story=run_story(result.events, result.net))
 
 
 def _prepare_dir(out: Path, fresh: bool, say: Callable[[str], None]) -> None:
@@ -411,9 +444,6 @@ def _demonstrations(out: Path, files: Mapping[str, Path], scene: Any, seed: int,
                     say: Callable[[str], None]) -> list[Path]:
     """The red-first and blue-first recordings: reused when already made from the same
     scene and script (said so), else recorded."""
-    from petrictl.scenario.script import load_script
-    from petrictl.sim.recorder import record
-
     recs = []
     for k, name in enumerate(("red-first", "blue-first")):
         rec = out / "recordings" / name
@@ -430,8 +460,6 @@ def _demonstrations(out: Path, files: Mapping[str, Path], scene: Any, seed: int,
 def _run_tree(net: Net, events: Sequence[Mapping[str, Any]], path: Path) -> str:
     """The whole run in one tree from the start (Figures 4, 5, 7): every plan it made,
     highlighted from the marking it was made from. Returns the picture's path."""
-    from petrictl.tree import reachability_tree, write_tree
-
     plans = [(e["from"], e["path"]) for e in events if e.get("event") == "plan"]
     write_tree(reachability_tree(net, np.asarray(net.initial), plans=plans), path)
     return str(path)
@@ -446,8 +474,6 @@ DEMO_OUTPUTS = ("recordings", "runs", "perturb", "net.yaml", "net.svg", "net-ext
 def clear_demo_dir(out: Path) -> list[str]:
     """Remove an earlier demo's outputs from ``out`` (only the names a demo writes, and the
     ``tree-*.svg`` pictures); returns the names removed. Other files are left alone."""
-    import shutil
-
     removed = []
     if not out.is_dir():
         return removed
