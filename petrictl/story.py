@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from petrictl.net import Net, ObjectState
+from petrictl.net import Net, ObjectState, parse_marking
 
 __all__ = ["run_story", "seen_text"]
 
@@ -33,8 +33,6 @@ def seen_text(states: Mapping[str, Any] | None, only: Iterable[str] | None = Non
 
 def _expected_states(net: Net, marking: Mapping[str, int] | str | None) -> dict[str, str]:
     """``{object: phrase}`` of the places a marking (``{place: n}`` or text) marks."""
-    from petrictl.net import parse_marking
-
     if marking is None:
         return {}
     try:

@@ -7,6 +7,9 @@ import sys
 import click
 
 from petrictl.cli.common import emit_json, json_option, progress_enabled
+from petrictl.scenario.scene import load_scene
+from petrictl.scenario.script import load_script
+from petrictl.sim import recorder
 
 __all__ = ["record"]
 
@@ -38,16 +41,11 @@ def record(scene_path: str, script_path: str, out_dir: str, seed: int | None, gu
       petrictl record --scene nets/blocks3/scene.yaml \\
           --script nets/blocks3/demos/fix-green.yaml -o /tmp/fix --seed 3 --json
     """
-    from petrictl.scenario.scene import load_scene
-    from petrictl.scenario.script import load_script
-    from petrictl.sim.recorder import estimate_frames
-    from petrictl.sim.recorder import record as do_record
-
     scene = load_scene(scene_path)
     script = load_script(script_path)
     script.check(scene)
     if progress_enabled():
-        with click.progressbar(length=estimate_frames(scene, script), label="recording",
+        with click.progressbar(length=recorder.estimate_frames(scene, script), label="recording",
                                file=sys.stderr) as bar:
             state = {"shown": 0}
 
@@ -57,10 +55,10 @@ def record(scene_path: str, script_path: str, out_dir: str, seed: int | None, gu
                     bar.update(step)
                     state["shown"] += step
 
-            info = do_record(scene, script, out_dir, seed=seed, gui=gui, progress=progress)
+            info = recorder.record(scene, script, out_dir, seed=seed, gui=gui, progress=progress)
             bar.update(bar.length - state["shown"])
     else:
-        info = do_record(scene, script, out_dir, seed=seed, gui=gui)
+        info = recorder.record(scene, script, out_dir, seed=seed, gui=gui)
     if as_json:
         emit_json(info.to_data())
     else:
