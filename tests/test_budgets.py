@@ -20,8 +20,8 @@ from click.testing import CliRunner
 from conftest import BLOCKS3_YAML, FMS2_PNML, NETS, blocks3
 from fakeworld import FakeWorld
 
-from petrictl.cli import runcmds
 from petrictl.cli.main import COMMANDS, cli
+from petrictl.run import session
 
 #: The options that are budgets, wherever a command has them.
 BUDGET_OPTIONS = ("--max-states", "--timeout", "--max-actions", "--attempts", "--max-memory")
@@ -82,7 +82,7 @@ def test_every_budget_of_every_command_has_a_case() -> None:
 @pytest.fixture
 def fake_world(monkeypatch: pytest.MonkeyPatch) -> None:
     """``run`` acts in a FakeWorld (the exit code is the command's, not the physics')."""
-    monkeypatch.setattr(runcmds, "make_world", lambda scene, **kw: FakeWorld(blocks3()))
+    monkeypatch.setattr(session, "make_world", lambda scene, **kw: FakeWorld(blocks3()))
 
 
 @pytest.fixture
