@@ -2,7 +2,7 @@
 
 :func:`run_demo` records the two demonstrations (red first, blue first), learns the task
 net from their videos, and runs the robot in every case of the paper, each a run of
-:func:`petrictl.run.execute` in a fresh :class:`~petrictl.run.simworld.SimWorld`:
+:func:`petrictl.run.session.run_session` in a fresh :class:`~petrictl.run.simworld.SimWorld`:
 
 1. ``no-error``: t1 t2 t3;
 2. ``vi-a-mu1`` … ``vi-a-mu5``: just after t1 the person changes the outcome to mu1, mu3,

@@ -3,7 +3,7 @@ and places, not only marking names), what it did and why.
 
 The demo prints one such story per case as it finishes; the same lines are in its
 ``--json`` (``cases[].story``). The functions read the events that
-:func:`petrictl.run.execute` emits (see :mod:`petrictl.run.log`) and return text; they never
+:func:`petrictl.run.loop.execute` emits (see :mod:`petrictl.run.log`) and return text; they never
 print.
 """
 

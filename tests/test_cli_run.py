@@ -1,6 +1,6 @@
 """``petrictl run`` and ``petrictl demo`` through click's CliRunner.
 
-Most tests hand the command a FakeWorld through its ``make_world`` seam, so they test the
+Most tests hand the command a FakeWorld through the session's ``make_world`` seam, so they test the
 command (options, output, logs, exit codes) and not the physics; ``test_sim_run.py``-style
 real-world runs are in ``test_demo.py``.
 """

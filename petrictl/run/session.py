@@ -248,7 +248,7 @@ def run_session(config: SessionConfig) -> SessionResult:
     """Run ``config.net`` once in a fresh world; the log (when asked) is written whole,
     and the net saved (``config.save``) with the history of what it learned.
 
-    Returns the :class:`~petrictl.run.RunResult` of :func:`petrictl.run.execute` (which
+    Returns the :class:`~petrictl.run.loop.RunResult` of :func:`petrictl.run.loop.execute` (which
     always ends with a verdict) with the run's events.
     """
     seed = getattr(config.scene, "seed", None) if config.seed is None else config.seed
