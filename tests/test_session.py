@@ -127,3 +127,12 @@ def test_a_run_that_learns_nothing_saves_the_net_as_it_was(tmp_path):
     result = run_session(config)
     assert result.reached_goal and not result.taught
     assert read_net(out).same_as(read_net(NET))
+
+
+def test_a_session_refuses_a_net_whose_objects_the_scene_lacks():
+    scene = load_scene(SCENE)
+    b = blocks3().to_builder()
+    b.add_place("p10", name="yellow at L", state={"object": "yellow", "at": "L"})
+    config = SessionConfig(net=b.build(), scene=scene, world_factory=FAKE, net_file="n.yaml")
+    with pytest.raises(InputError, match=r"the scene has no object\(s\) yellow of net"):
+        run_session(config)

@@ -248,9 +248,14 @@ def run_session(config: SessionConfig) -> SessionResult:
     """Run ``config.net`` once in a fresh world; the log (when asked) is written whole,
     and the net saved (``config.save``) with the history of what it learned.
 
+    The net is checked against the scene first (InputError: a place without an object
+    state, an object the scene lacks).
+
     Returns the :class:`~petrictl.run.loop.RunResult` of :func:`petrictl.run.loop.execute` (which
     always ends with a verdict) with the run's events.
     """
+    if isinstance(config.scene, Scene):  # (a world factory may read something else)
+        check_net_scene(config.net, config.scene, net_source=config.net_file)
     seed = getattr(config.scene, "seed", None) if config.seed is None else config.seed
     config.seed = seed
     log = RunLog(None if config.log is None else str(config.log))
