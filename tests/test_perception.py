@@ -12,7 +12,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from petrictl.errors import InputError
-from petrictl.learn.abstraction import abstract_states, quat_from_yaw
+from petrictl.learn.abstraction import YAW_DEG, abstract_states, quat_from_yaw, yaw_deviation
 from petrictl.learn.perception import colour_thresholds, observe_frame, perceive_recording
 from petrictl.net import ObjectState
 from petrictl.scenario.recording import open_recording, read_trace
@@ -93,6 +93,30 @@ def test_turned_bar_is_seen_turned(renderer) -> None:
     assert abs(math.degrees(obs.yaw["green"])) > 10
     states = abstract_states(obs.poses(), SCENE)
     assert states["green"] == ObjectState("green", "CR", ("red",), (), (("pose", "turned"),))
+
+
+@pytest.mark.parametrize("case, block", [("mu4", "blue"), ("mu5", "blue"), ("mu5", "red"),
+                                          ("mu1", "blue")])
+@pytest.mark.parametrize("turn", [-20.0, -12.0, 0.0, 4.0, 12.0, 30.0])
+def test_a_cube_turned_on_its_support_is_seen_turned(renderer, case: str, block: str,
+                                                     turn: float) -> None:
+    """A cube's turn is measured from depth (its top face when free, its front face under
+    the bar), within 2 degrees modulo a quarter turn up to 20 degrees (beyond, a covered
+    cube shows a second face and the turn is under-measured, but still past the
+    threshold), and the abstraction names it: a turn past the threshold is ``pose:
+    turned``, a small one is not."""
+    poses = _poses(CASES[case], {block: quat_from_yaw(math.radians(turn))})
+    rgb, depth, _ = renderer.render(poses)
+    obs = observe_frame(rgb, SCENE, depth=depth)
+    measured = yaw_deviation(math.degrees(obs.yaw[block]))
+    if abs(turn) <= 20:
+        assert abs(measured - yaw_deviation(turn)) < 2.0
+    else:
+        assert YAW_DEG < abs(measured) <= abs(turn) + 2.0
+    seen = abstract_states(obs.poses(), SCENE)[block]
+    truth = abstract_states(poses, SCENE)[block]
+    assert seen == truth
+    assert (("pose", "turned") in seen.attrs) == (abs(yaw_deviation(turn)) > YAW_DEG)
 
 
 def test_lifted_block_with_depth(renderer) -> None:

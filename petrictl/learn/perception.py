@@ -39,7 +39,11 @@ Per frame (:func:`observe_frame`):
    where it was to where it goes; without them the height is fitted from the blob's
    apparent size (weaker: a few pixels of scale).
 4. Elongated objects (the green bar) also get their yaw fitted, since a turned bar is an
-   error state of its own (see :mod:`petrictl.learn.abstraction`).
+   error state of its own (see :mod:`petrictl.learn.abstraction`). A square block's turn
+   cannot be told from its outline, so with depth it is measured on its faces: the top
+   face of a free block (a minimum-area rectangle on the back-projected points), the side
+   face towards the camera of a block with something on it (a robust line fit). A cube
+   turned on its support is then seen turned, as the abstraction asks.
 
 Measured on ``petrictl record`` videos of the three demonstrations of
 ``nets/blocks3/demos`` (``python benchmarks/perception.py DIR``): positions within 2 cm
@@ -113,6 +117,14 @@ STEP_TOL = 1e-4
 #: different v). With these the box fit has no bias (about 1 mm RMS on the table plane).
 SAMPLE_U = 0.0
 SAMPLE_V = 1.0
+#: Points within this height (m) of a box's highest depth point are taken as its top face
+#: (the rest, of a block with something on it, as its side faces).
+TOP_FACE_BAND = 0.006
+#: The top face's outline is trusted only when its sides are within this fraction of the
+#: box's footprint (else part of it is hidden and its turn is not measured).
+TOP_FACE_TOLERANCE = 0.25
+#: Fewest face points for a block's turn to be measured.
+TOP_FACE_MIN_POINTS = 30
 
 
 @dataclass(frozen=True)
@@ -639,7 +651,47 @@ class Perceiver:
                         yaw = 0.0
             positions[name] = centre
             yaws[name] = yaw
+            covered = any(name in supports.get(o, ()) for o in order if o != name)
+            if depth is not None and not self.elongated[name] and (covered or use.all()):
+                measured = self._block_yaw(name, pix[name], depth, covered)
+                if measured is not None:
+                    yaws[name] = measured
         return positions, yaws
+
+    def _block_yaw(self, name: str, px: tuple[np.ndarray, np.ndarray], depth: np.ndarray,
+                   covered: bool) -> float | None:
+        """A square block's turn (radians, modulo its quarter-turn symmetry), measured on its
+        depth pixels back-projected into the world; None when it cannot be measured.
+
+        The box sides of the blob cannot tell a cube's turn (its outline hardly changes);
+        its faces can. A free block: the outline of its top face (the points near its
+        highest one), fitted with a minimum-area rectangle whose sides must match the
+        block's footprint. A block with something on it: the line of its side face towards
+        the camera (a robust line fit; with a second face in view it under-measures the
+        turn, never invents one).
+        """
+        import cv2
+
+        us, vs = px
+        d = depth[vs, us].astype(float)
+        good = np.isfinite(d) & (d > self.scene.camera.near) & (d < self.scene.camera.far)
+        if good.sum() < TOP_FACE_MIN_POINTS:
+            return None
+        pts = self._backproject(us[good] + SAMPLE_U, vs[good] + SAMPLE_V, d[good])
+        near_top = pts[:, 2] > float(np.percentile(pts[:, 2], 95)) - TOP_FACE_BAND
+        face = pts[~near_top if covered else near_top][:, :2] * 1000.0
+        if len(face) < TOP_FACE_MIN_POINTS:
+            return None
+        if covered:
+            vx, vy, _x, _y = cv2.fitLine(face.astype(np.float32), cv2.DIST_HUBER, 0, 0.01,
+                                         0.01).ravel()
+            angle = math.degrees(math.atan2(float(vy), float(vx)))
+        else:
+            (_cx, _cy), sides, angle = cv2.minAreaRect(face.astype(np.float32))
+            foot = np.sort(self.sizes[name][:2] * 1000.0)
+            if np.any(np.abs(np.sort(sides) - foot) > TOP_FACE_TOLERANCE * foot):
+                return None
+        return math.radians((float(angle) + 45.0) % 90.0 - 45.0)
 
     def _collides(self, name: str, centre: np.ndarray,
                   positions: Mapping[str, np.ndarray | None]) -> bool:
