@@ -1,0 +1,77 @@
+"""``petrictl mcc`` on contest instances carried in tests/data/mcc: the answers agree with
+the official ones; budgets end every command on time (slow: the two large nets)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from petrictl.analysis.mcc import EXAMINATIONS, examine, open_instance
+from petrictl.cli.main import cli
+from petrictl.net import Arcs
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "mcc"
+CODES = {"StateSpace": "SS", "ReachabilityDeadlock": "RD", "Liveness": "L",
+         "QuasiLiveness": "QL", "OneSafe": "OS", "StableMarking": "SM", "UpperBounds": "UB",
+         "ReachabilityCardinality": "RC", "ReachabilityFireability": "RF"}
+
+
+def _answers(lines: list[str]) -> dict[str, str]:
+    return {w[1]: w[2] for w in (line.split() for line in lines)
+            if len(w) >= 3 and w[0] in ("FORMULA", "STATE_SPACE")}
+
+
+@pytest.mark.parametrize("exam", EXAMINATIONS)
+def test_philosophers_agrees_with_the_oracle(exam: str) -> None:
+    inst = open_instance(DATA / "Philosophers-PT-000005.tgz")
+    got = _answers(examine(inst, exam, timeout=60).lines)
+    oracle = _answers((DATA / "oracle" / f"Philosophers-PT-000005-{CODES[exam]}.out")
+                      .read_text().splitlines())
+    assert got and got == oracle
+
+
+def test_cli_prints_contest_lines_and_refuses_unknown_exams() -> None:
+    r = CliRunner()
+    res = r.invoke(cli, ["mcc", str(DATA / "Philosophers-PT-000005.tgz"),
+                         "--examination", "StateSpace"])
+    assert res.exit_code == 0
+    assert res.output.splitlines()[0] == "STATE_SPACE STATES 243 TECHNIQUES EXPLICIT"
+    res = r.invoke(cli, ["mcc", str(DATA / "Philosophers-PT-000005.tgz"),
+                         "--examination", "CTLFireability"])
+    assert res.exit_code == 2 and "unknown examination" in res.output
+
+
+def test_sparse_enabling_matches_dense() -> None:
+    """Arcs.all_le_rows against the dense definition on a random matrix."""
+    import numpy as np
+
+    rng = np.random.default_rng(7)
+    dense = rng.integers(0, 3, size=(40, 25)) * (rng.random((40, 25)) < 0.2)
+    entries = {(int(r), int(c)): int(dense[r, c]) for r, c in zip(*np.nonzero(dense),
+                                                                   strict=True)}
+    arcs = Arcs.from_entries(entries, 40, 25)
+    marks = rng.integers(0, 3, size=(30, 25)).astype(np.int8)
+    want = np.all(marks[:, None, :] >= dense[None, :, :], axis=2)
+    assert np.array_equal(arcs.all_le_rows(marks), want)
+    assert np.array_equal(arcs.dense(), dense)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("archive", ["ServersAndClients-PT-100160.tgz",
+                                     "MultiCrashLeafsetExtension-PT-S32C02.tgz"])
+@pytest.mark.parametrize("exam", ["StateSpace", "Liveness", "ReachabilityFireability"])
+def test_timeout_holds_on_large_nets(archive: str, exam: str) -> None:
+    """With --timeout 20 every command ends within 25 s, exit 0 or 3, no traceback."""
+    t0 = time.monotonic()
+    p = subprocess.run([sys.executable, "-m", "petrictl", "mcc", str(DATA / archive),
+                        "--examination", exam, "--timeout", "20"],
+                       capture_output=True, text=True, timeout=120)
+    took = time.monotonic() - t0
+    assert p.returncode in (0, 3), p.stderr
+    assert "Traceback" not in p.stderr
+    assert took < 25 + 5  # the process start and the load are inside the 20 s too

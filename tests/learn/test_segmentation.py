@@ -1,0 +1,110 @@
+"""Segmentation into rests and motions, on synthetic tracks and on a real recording's trace."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from petrictl.learn.segmentation import segment_rests, segment_track, still_flags
+from petrictl.net import ObjectState
+from petrictl.scenario.recording import read_trace
+from petrictl.scenario.scene import load_scene
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENE = load_scene(ROOT / "nets" / "blocks3" / "scene.yaml")
+FPS = 30.0
+
+
+def _min_jerk(a: np.ndarray, b: np.ndarray, n: int, lift: float = 0.1) -> np.ndarray:
+    s = np.linspace(0, 1, n)
+    blend = 10 * s**3 - 15 * s**4 + 6 * s**5
+    path = a + (b - a) * blend[:, None]
+    path[:, 2] += lift * np.sin(np.pi * s)
+    return path
+
+
+def synthetic(rest_frames: list[int], move_frames: int, noise: float = 0.0,
+              seed: int = 0) -> tuple[dict[str, np.ndarray], list[tuple[int, int]]]:
+    """red moves R → CR → back to R between rests; blue and green stay still."""
+    rng = np.random.default_rng(seed)
+    spots = [np.array([0.5, -0.3, 0.065]), np.array([0.5, -0.06, 0.025])]
+    red, truth, k = [], [], 0
+    for i, n in enumerate(rest_frames):
+        here = spots[i % 2]
+        red.extend([here] * n)
+        truth.append((k, k + n - 1))
+        k += n
+        if i + 1 < len(rest_frames):
+            red.extend(_min_jerk(here, spots[(i + 1) % 2], move_frames))
+            k += move_frames
+    red_arr = np.asarray(red) + rng.normal(0, noise, (len(red), 3))
+    total = len(red_arr)
+    green = np.tile([0.5, -0.3, 0.02], (total, 1)) + rng.normal(0, noise, (total, 3))
+    blue = np.tile([0.5, 0.3, 0.025], (total, 1)) + rng.normal(0, noise, (total, 3))
+    return {"red": red_arr, "green": green, "blue": blue}, truth
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.integers(25, 60), min_size=2, max_size=4), st.integers(30, 70),
+       st.floats(0.0, 0.0007), st.integers(0, 1000))
+def test_rests_match_the_construction(rests: list[int], move: int, noise: float,
+                                      seed: int) -> None:
+    """Every constructed rest is found once, with bounds inside a few frames of the truth
+    (the slow start and end of a minimum-jerk motion count as rest)."""
+    positions, truth = synthetic(rests, move, noise, seed)
+    found = segment_rests(positions, FPS)
+    assert len(found) == len(truth)
+    for (a, b), (ta, tb) in zip(found, truth, strict=True):
+        assert ta - 2 <= a <= ta + 8 or a == 0
+        assert tb - 8 <= b <= tb + 8
+
+
+def test_short_pause_is_not_a_rest() -> None:
+    positions, _ = synthetic([30, 8, 30], 40)
+    assert len(segment_rests(positions, FPS)) == 2
+
+
+def test_unseen_frames_do_not_break_a_rest() -> None:
+    positions, truth = synthetic([40, 40], 50)
+    positions["blue"][10:20] = np.nan
+    assert len(segment_rests(positions, FPS)) == len(truth)
+
+
+def test_hysteresis_on_a_jittering_track() -> None:
+    track = np.tile([0.5, 0.3, 0.025], (90, 1))
+    track[::2, 0] += 0.006  # a 6 mm flicker: between the two thresholds
+    flags = still_flags(track, FPS)
+    assert flags.all()
+
+
+def test_states_and_motions_of_a_synthetic_demo() -> None:
+    positions, _ = synthetic([30, 30, 30], 45)
+    times = np.arange(len(positions["red"])) / FPS
+    segments, motions = segment_track(positions, times, SCENE, fps=FPS)
+    assert [s.states["red"] for s in segments] == [
+        ObjectState("red", "R", ("green",)), ObjectState("red", "CR"),
+        ObjectState("red", "R", ("green",))]
+    assert segments[1].states["green"] == ObjectState("green", "R")
+    assert [m.objects for m in motions] == [("red", "green"), ("red", "green")]
+    m = motions[0]
+    assert m.start == segments[0].end and m.end == segments[1].start
+    assert m.paths["red"].shape == (m.end - m.start + 1, 3)
+    assert len(m.times) == len(m.paths["red"])
+    assert m.paths["red"][:, 2].max() > 0.1  # the lifted carry is in the path
+
+
+@pytest.mark.slow  # the simulator
+def test_trace_of_red_first(recording_red_first: Path) -> None:
+    trace = read_trace(recording_red_first / "trace.jsonl")
+    segments, motions = segment_track(trace.positions, trace.times, SCENE, fps=FPS,
+                                      quats=trace.quats)
+    assert len(segments) == 4 and len(motions) == 3
+    assert segments[0].states["blue"] == ObjectState("blue", "L")
+    assert segments[0].states["red"] == ObjectState("red", "R", ("green",))
+    assert segments[-1].states["green"] == ObjectState("green", "C", ("blue", "red"))
+    assert [("red" in m.objects, "blue" in m.objects) for m in motions[:2]] == [
+        (True, False), (False, True)]

@@ -1,0 +1,66 @@
+"""Fault models: parsing (clean errors naming file and line) and drawing (valid, seeded)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from petrictl.errors import FormatError
+from petrictl.io import read_net
+from petrictl.scenario.faults import FAULT_KINDS, draw_faults, load_faults, parse_faults
+from petrictl.scenario.perturbation import perturbations_from_data
+from petrictl.scenario.scene import load_scene
+
+NETS = Path(__file__).resolve().parents[2] / "nets"
+TASKS = ("blocks3", "blocks4")
+
+
+@pytest.mark.parametrize("task", TASKS)
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_drawn_faults_are_valid_perturbation_files(task: str, seed: int) -> None:
+    model = load_faults(NETS / task / "faults.yaml")
+    net, scene = read_net(NETS / task / "net.yaml"), load_scene(NETS / task / "scene.yaml")
+    entries, kinds = draw_faults(model, np.random.default_rng(seed), net, list(scene.regions))
+    assert model.per_episode[0] <= len(entries) == len(kinds) <= model.per_episode[1]
+    assert set(kinds) <= {k.kind for k in model.kinds} <= set(FAULT_KINDS)
+    plan = perturbations_from_data({"perturbations": entries})
+    plan.check(scene, net.transition_ids)
+    for p in plan.items:
+        if p.action is not None:
+            assert model.actions[0] <= p.action <= model.actions[1]
+    again = draw_faults(model, np.random.default_rng(seed), net, list(scene.regions))
+    assert again == (entries, kinds)
+
+
+def test_weights_are_respected() -> None:
+    model = parse_faults("petrictl_faults: 1\nfaults_per_episode: 1\nkinds:\n"
+                         "  - {kind: slip, weight: 3}\n  - {kind: misplace, weight: 1}\n"
+                         "  - {kind: move-off, weight: 0}\n")
+    net = read_net(NETS / "blocks3" / "net.yaml")
+    rng = np.random.default_rng(1)
+    kinds = [draw_faults(model, rng, net, ["L"])[1][0] for _ in range(400)]
+    assert "move-off" not in kinds
+    assert 0.65 < kinds.count("slip") / 400 < 0.85
+
+
+@pytest.mark.parametrize("text, message, line", [
+    ("kinds: []\n", "petrictl_faults: 1", None),
+    ("petrictl_faults: 1\nkinds: []\n", "non-empty", 2),
+    ("petrictl_faults: 1\nkinds:\n  - {kind: explode}\n", "one of", 3),
+    ("petrictl_faults: 1\nkinds:\n  - kind: slip\n    colour: red\n", "unknown key 'colour'", 3),
+    ("petrictl_faults: 1\nkinds:\n  - {kind: slip, when: [before]}\n", "'when' of slip", 3),
+    ("petrictl_faults: 1\nkinds:\n  - {kind: misplace, offset: [0.1, -0.1]}\n", "lo > hi", 3),
+    ("petrictl_faults: 1\nactions: [0, 2]\nkinds:\n  - {kind: slip}\n", "start", None),
+    ("petrictl_faults: 1\nkinds:\n  - {kind: slip, weight: 0}\n", "add up to 0", 2),
+])
+def test_bad_fault_models_name_the_problem(text: str, message: str, line: int | None) -> None:
+    with pytest.raises(FormatError, match=message) as info:
+        parse_faults(text, "f.yaml")
+    assert "f.yaml" in str(info.value)
+    if line is not None:
+        assert f":{line}" in str(info.value)
