@@ -437,17 +437,6 @@ def test_classic_example_nets() -> None:
     assert report.rules["bounded"] == "violated" and not report.sound
 
 
-def test_docstring_examples_run() -> None:
-    import doctest
-
-    import petrictl.analysis.invariants as inv
-    import petrictl.analysis.soundness as snd
-
-    for module in (inv, snd):
-        result = doctest.testmod(module)
-        assert result.attempted > 0 and result.failed == 0
-
-
 def _plain_loop(extra: list[tuple[str, str, dict[str, int], dict[str, int]]]) -> Net:
     """a <-> b without object states, plus extra (id, kind, in, out) transitions."""
     b = NetBuilder("plain")

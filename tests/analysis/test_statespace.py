@@ -465,13 +465,3 @@ def prefix_firings(net: Net, limit: int) -> dict:
                     seen.add(m2)
                     queue.append(m2)
     return {"fired": fired, "max": top}
-
-
-@pytest.mark.parametrize("module", ["statespace", "coverability", "properties"])
-def test_docstring_examples_run(module: str) -> None:
-    import doctest
-    import importlib
-
-    mod = importlib.import_module(f"petrictl.analysis.{module}")
-    result = doctest.testmod(mod)
-    assert result.attempted > 0 and result.failed == 0

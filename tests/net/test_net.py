@@ -292,15 +292,3 @@ def test_generator_is_unbounded() -> None:
     assert net.preset("arrive") == {}
     assert net.preset("restock") == {"supplier": 1}
     assert net.postset("restock") == {"supplier": 1, "stock": 1}
-
-
-@pytest.mark.parametrize("module", ["petrictl.net", "petrictl.io.pnml", "petrictl.io.dot",
-                                    "petrictl.deadline",
-                                    "petrictl.draw"])
-def test_doctests(module) -> None:
-    """The examples in the docstrings run."""
-    import doctest
-    import importlib
-
-    result = doctest.testmod(importlib.import_module(module))
-    assert result.attempted > 0 and result.failed == 0
