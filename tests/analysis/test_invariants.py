@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from nets_small import small_net
 from pnml_plain import fms2, kanban
 
 from petrictl.analysis.invariants import (
@@ -216,14 +217,7 @@ def test_object_law_broken_by_a_transition_that_duplicates_an_object() -> None:
 
 
 def test_unbounded_net_not_conservative() -> None:
-    b = NetBuilder("gen")
-    b.add_place("a", tokens=1)
-    b.add_place("b")
-    b.add_transition("t")
-    b.add_arc("a", "t")
-    b.add_arc("t", "a")
-    b.add_arc("t", "b")
-    net = b.build()
+    net = small_net("a=1 b", {"t": "a -> a b"}, name="gen")
     report = analyse_invariants(net)
     assert report.place_invariants == [{"a": 1}]
     assert report.uncovered_places == ["b"]
@@ -233,13 +227,7 @@ def test_unbounded_net_not_conservative() -> None:
 
 def test_structurally_bounded_without_being_conservative() -> None:
     # t consumes a and b and produces nothing: y . C <= 0 for y = 1, but no y > 0 has y.C = 0.
-    b = NetBuilder("sink")
-    b.add_place("a", tokens=1)
-    b.add_place("b", tokens=1)
-    b.add_transition("t")
-    b.add_arc("a", "t")
-    b.add_arc("b", "t")
-    report = analyse_invariants(b.build())
+    report = analyse_invariants(small_net("a=1 b=1", {"t": "a b ->"}, name="sink"))
     assert not report.conservative
     assert report.structurally_bounded
 

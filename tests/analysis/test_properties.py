@@ -7,6 +7,7 @@ import pytest
 from conftest import blocks3, example, fms2, kanban
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from nets_small import small_net
 
 from petrictl.analysis import properties
 from petrictl.analysis.coverability import coverability, pump_witnesses, pumps
@@ -146,18 +147,11 @@ def test_blocks3_every_transition_l1_goal_is_the_deadlock() -> None:
 
 def test_levels_l0_l1_l3_l4_side_by_side() -> None:
     # a --go--> b <--back/forth--> c, and a dead transition needing d
-    b = NetBuilder("levels")
-    for p, k in (("a", 1), ("b", 0), ("c", 0), ("d", 0)):
-        b.add_place(p, tokens=k)
-    for t, i, o in (("go", "a", "b"), ("forth", "b", "c"), ("back", "c", "b"),
-                    ("never", "d", "a")):
-        b.add_transition(t)
-        b.add_arc(i, t)
-        b.add_arc(t, o)
-    b.add_transition("spin")  # a self-loop on a: fires only before `go`
-    b.add_arc("a", "spin")
-    b.add_arc("spin", "a")
-    lv = liveness(explore(b.build()))
+    net = small_net("a=1 b c d", {"go": "a -> b", "forth": "b -> c", "back": "c -> b",
+                                  "never": "d -> a",
+                                  "spin": "a -> a"},  # a self-loop on a: fires only before `go`
+                    name="levels")
+    lv = liveness(explore(net))
     assert lv.levels == {"go": "L1", "forth": "L4", "back": "L4", "never": "L0", "spin": "L3"}
     assert not lv.reversible and len(lv.deadlocks) == 0
     assert lv.level_at_least("spin", "L2") and not lv.level_at_least("go", "L2")
@@ -197,20 +191,8 @@ def test_boundedness_of_the_generator() -> None:
 
 def pump_with_dead() -> Net:
     """``a`` pumps tokens into ``b``; ``z`` needs a token in ``c``, which nothing fills."""
-    b = NetBuilder("pumpdead")
-    b.add_place("a", tokens=1)
-    b.add_place("b")
-    b.add_place("c")
-    b.add_transition("pump")
-    b.add_arc("a", "pump")
-    b.add_arc("pump", "a")
-    b.add_arc("pump", "b")
-    b.add_transition("drain")
-    b.add_arc("b", "drain")
-    b.add_transition("z")
-    b.add_arc("c", "z")
-    b.add_arc("z", "a")
-    return b.build()
+    return small_net("a=1 b c", {"pump": "a -> a b", "drain": "b ->", "z": "c -> a"},
+                     name="pumpdead")
 
 
 def test_liveness_on_unbounded_nets_decides_only_dead_transitions() -> None:
@@ -233,15 +215,7 @@ def test_coverability_bounds_and_dead_on_an_unbounded_net() -> None:
 def needs_two() -> Net:
     """``arrive`` fills ``q`` one token at a time; ``eat`` needs two of them to fill ``r``.
     The coverability tree reaches ``r = ω`` by ``arrive eat``, which does not fire."""
-    b = NetBuilder("needs2")
-    b.add_place("q")
-    b.add_place("r")
-    b.add_transition("arrive")
-    b.add_arc("arrive", "q")
-    b.add_transition("eat")
-    b.add_arc("q", "eat", 2)
-    b.add_arc("eat", "r")
-    return b.build()
+    return small_net("q r", {"arrive": "-> q", "eat": "2*q -> r"}, name="needs2")
 
 
 def test_every_omega_place_gets_a_witness_that_fires() -> None:

@@ -8,6 +8,9 @@ import pytest
 from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from nets_small import small_net
+from nets_strategies import nets
+from statespace_plain import PlainUnbounded, plain_explore
 
 from petrictl.analysis.formula import evaluate, parse_query, parse_state
 from petrictl.analysis.query import check
@@ -16,8 +19,6 @@ from petrictl.cli.main import cli
 from petrictl.errors import InputError
 from petrictl.io import read_net
 from petrictl.net import Net
-from tests.nets_strategies import nets
-from tests.statespace_plain import PlainUnbounded, plain_explore
 
 BLOCKS3 = "nets/blocks3/net.yaml"
 
@@ -85,14 +86,7 @@ def test_blocks3_known_answers() -> None:
 def test_ef_stops_at_first_witness() -> None:
     """A witness of an unbounded counter is found before the unboundedness check stops
     the search (which would end it with Unbounded), and a later one is not."""
-    from petrictl.net import NetBuilder
-
-    b = NetBuilder("grow")
-    b.add_place("a", tokens=1)
-    b.add_transition("t")
-    b.add_arc("a", "t")
-    b.add_arc("t", "a", 2)
-    net = b.build()
+    net = small_net("a=1", {"t": "a -> 2*a"}, name="grow")
     a = check(net, parse_query(net, "EF a >= 2"))
     assert a.holds and a.witness == ["t"]
     with pytest.raises(Unbounded):
@@ -120,18 +114,7 @@ def test_cli_exit_codes() -> None:
 
 def test_state_equation_settles_without_exploring() -> None:
     """a + b stays 1 (a P-invariant): the state equation refutes EF a + b >= 2 at once."""
-    from petrictl.net import NetBuilder
-
-    b = NetBuilder("swap")
-    b.add_place("a", tokens=1)
-    b.add_place("b")
-    b.add_transition("go")
-    b.add_arc("a", "go")
-    b.add_arc("go", "b")
-    b.add_transition("back")
-    b.add_arc("b", "back")
-    b.add_arc("back", "a")
-    net = b.build()
+    net = small_net("a=1 b", {"go": "a -> b", "back": "b -> a"}, name="swap")
     ef = check(net, parse_query(net, "EF a + b >= 2"))
     assert not ef.holds and ef.method == "state equation" and ef.states == 0
     ag = check(net, parse_query(net, "AG a + b <= 1"))

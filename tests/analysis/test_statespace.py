@@ -14,6 +14,7 @@ import pytest
 from conftest import blocks3, example, fms2, kanban
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+from nets_small import small_net
 
 from petrictl.analysis import statespace
 from petrictl.analysis.coverability import OMEGA, coverability, pumps
@@ -146,20 +147,8 @@ def test_markings_wider_than_one_word() -> None:
 def growing_net() -> Net:
     """Bounded, but the state equation cannot prove it: ``a`` and ``b`` get 'pumps' that
     need a token in ``y``, which never comes; ``t`` turns each ``a`` into 5 ``b``."""
-    b = NetBuilder("grow")
-    b.add_place("a", tokens=100)
-    b.add_place("b")
-    b.add_place("y")
-    for p in ("a", "b"):
-        b.add_transition(f"pump_{p}")
-        b.add_arc(p, f"pump_{p}")
-        b.add_arc("y", f"pump_{p}")
-        b.add_arc(f"pump_{p}", p, 2)
-        b.add_arc(f"pump_{p}", "y")
-    b.add_transition("t")
-    b.add_arc("a", "t")
-    b.add_arc("t", "b", 5)
-    return b.build()
+    return small_net("a=100 b y", {"pump_a": "a y -> 2*a y", "pump_b": "b y -> 2*b y",
+                                   "t": "a -> 5*b"}, name="grow")
 
 
 def test_packing_grows_when_bounds_are_unknown() -> None:
@@ -175,15 +164,7 @@ def test_packing_grows_when_bounds_are_unknown() -> None:
 def splitter(n: int) -> Net:
     """``n`` tokens in ``a``, each split into ``b`` and ``c`` one firing at a time: bounded,
     not conservative, with ``n + 1`` BFS levels."""
-    b = NetBuilder("split")
-    b.add_place("a", tokens=n)
-    b.add_place("b")
-    b.add_place("c")
-    b.add_transition("t")
-    b.add_arc("a", "t")
-    b.add_arc("t", "b")
-    b.add_arc("t", "c")
-    return b.build()
+    return small_net(f"a={n} b c", {"t": "a -> b c"}, name="split")
 
 
 def test_lp_bound_is_deferred_until_the_exploration_is_large() -> None:

@@ -4,10 +4,10 @@ markings on independent parts."""
 from __future__ import annotations
 
 from hypothesis import given, settings
+from nets_strategies import nets
 
 from petrictl.analysis.stubborn import find_deadlock
 from petrictl.net import Net, NetBuilder
-from tests.nets_strategies import nets
 
 
 @settings(max_examples=150, deadline=None)

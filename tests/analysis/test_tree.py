@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from nets_small import small_net
 
 from petrictl.errors import InputError
 from petrictl.io import read_net
@@ -132,14 +133,7 @@ def test_svg_and_png(blocks: Net, tmp_path: Path) -> None:
 
 
 def test_node_bound_on_an_unbounded_net() -> None:
-    b = NetBuilder("gen")
-    b.add_place("a", tokens=1)
-    b.add_place("c")
-    b.add_transition("t")
-    b.add_arc("a", "t")
-    b.add_arc("t", "a")
-    b.add_arc("t", "c")
-    net = b.build()
+    net = small_net("a=1 c", {"t": "a -> a c"}, name="gen")
     tree = reachability_tree(net, net.initial, max_nodes=7)
     assert len(tree.nodes) == 7 and not tree.complete
     assert [n.marking for n in tree.nodes] == [(1, k) for k in range(7)]

@@ -15,6 +15,7 @@ import numpy as np
 from click.testing import CliRunner
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
+from nets_small import small_net
 
 from petrictl.analysis.properties import liveness, net_liveness
 from petrictl.analysis.soundness import recovery_check
@@ -130,18 +131,9 @@ def test_live_command_shows_the_kinds_apart(tmp_path) -> None:
 
 
 def test_unbounded_dead_disturbance_does_not_decide_the_verdict() -> None:
-    b = NetBuilder("grow")
-    b.add_place("p", tokens=1)
-    b.add_place("q")
-    b.add_place("never")
-    b.add_transition("make")
-    b.add_arc("p", "make")
-    b.add_arc("make", "p")
-    b.add_arc("make", "q")
-    b.add_transition("storm", kind="disturbance")
-    b.add_arc("never", "storm")
-    b.add_arc("storm", "q")
-    r = net_liveness(b.build())
+    net = small_net("p=1 q never", {"make": "p -> p q", "storm": "never -> q"},
+                    kinds={"storm": "disturbance"}, name="grow")
+    r = net_liveness(net)
     assert r.levels["storm"] == "L0" and r.live is None
 
 

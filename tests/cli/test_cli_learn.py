@@ -13,14 +13,14 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
+# the session-scoped simulator recordings, requested by name (request.getfixturevalue)
+from learn_fakes import BLOCKS_NET, BLOCKS_SCENE, blocks_poses, write_trace_recording
+
 from petrictl.cli.main import cli
 from petrictl.io import read_net
 from petrictl.learn.induction import structure_differences
 from petrictl.net import Action
 from petrictl.scenario.scene import load_scene
-
-# the session-scoped simulator recordings, requested by name (request.getfixturevalue)
-from tests.learn_fakes import BLOCKS_NET, BLOCKS_SCENE, blocks_poses, write_trace_recording
 
 SCENE = str(BLOCKS_SCENE)
 

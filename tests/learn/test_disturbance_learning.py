@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+from learn_fakes import BLOCKS_NET, OBJECTS, fake_perception, paper_states
 
 from petrictl.analysis.soundness import recovery_check, task_soundness
 from petrictl.analysis.statespace import explore
@@ -23,7 +24,6 @@ from petrictl.learn.disturbance import classify, expected_places
 from petrictl.learn.recovery import ExtensionRefused, apply_extension, extend_from_perception
 from petrictl.net import Net, NetBuilder, ObjectState
 from petrictl.plan import plan
-from tests.learn_fakes import BLOCKS_NET, OBJECTS, fake_perception, paper_states
 
 S = paper_states()
 BLUE_AT_C = ObjectState("blue", "C")

@@ -9,11 +9,11 @@ from pathlib import Path
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from learn_fakes import BLOCKS_NET
 
 import petrictl.learn.history as H
 from petrictl.errors import InputError
 from petrictl.learn.history import commit, content_hash, history_paths, read_history, undo
-from tests.learn_fakes import BLOCKS_NET
 
 
 class Crash(Exception):

@@ -8,13 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from petrictl.errors import InputError
-from petrictl.io.yamlio import dump_yaml, parse_yaml, read_yaml
-from petrictl.learn.dmp import DMP
-from petrictl.learn.induction import LearnedStep, induce, rest_order
-from petrictl.net import Action, Net, ObjectState
-from tests.learn_fakes import (
+from learn_fakes import (
     BLOCKS_NET,
     BLUE_FIRST,
     OBJECTS,
@@ -23,7 +17,13 @@ from tests.learn_fakes import (
     paper_rests,
     paper_states,
 )
-from tests.statespace_plain import plain_explore
+from statespace_plain import plain_explore
+
+from petrictl.errors import InputError
+from petrictl.io.yamlio import dump_yaml, parse_yaml, read_yaml
+from petrictl.learn.dmp import DMP
+from petrictl.learn.induction import LearnedStep, induce, rest_order
+from petrictl.net import Action, Net, ObjectState
 
 
 def reachable(net: Net) -> set[tuple[int, ...]]:

@@ -23,11 +23,11 @@ import time
 from pathlib import Path
 
 import pytest
+from learn_fakes import BLOCKS_NET, BLOCKS_SCENE, ROOT, blocks_poses, write_trace_recording
 
 from petrictl.io import read_net
 from petrictl.learn.history import history_paths, read_history
 from petrictl.scenario.scene import load_scene
-from tests.learn_fakes import BLOCKS_NET, BLOCKS_SCENE, ROOT, blocks_poses, write_trace_recording
 
 pytestmark = pytest.mark.slow  # kills dozens of petrictl processes at random moments
 

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+from perception_render import BoxRenderer
 
 from petrictl.errors import InputError
 from petrictl.learn.abstraction import abstract_states, quat_from_yaw
@@ -17,7 +18,6 @@ from petrictl.learn.perception import colour_thresholds, observe_frame, perceive
 from petrictl.net import ObjectState
 from petrictl.scenario.recording import open_recording, read_trace
 from petrictl.scenario.scene import load_scene
-from tests.perception_render import BoxRenderer
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENE = load_scene(ROOT / "nets" / "blocks3" / "scene.yaml")

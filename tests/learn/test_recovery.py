@@ -5,6 +5,7 @@ from __future__ import annotations
 import shutil
 
 import pytest
+from learn_fakes import BLOCKS_NET, OBJECTS, fake_perception, paper_states
 
 from petrictl.analysis.soundness import recovery_check
 from petrictl.errors import InputError
@@ -13,7 +14,6 @@ from petrictl.learn.history import read_history
 from petrictl.learn.recovery import ExtensionRefused, apply_extension, extend_from_perception
 from petrictl.net import Action, ObjectState
 from petrictl.plan import plan
-from tests.learn_fakes import BLOCKS_NET, OBJECTS, fake_perception, paper_states
 
 S = paper_states()
 GREEN_TURNED = ObjectState("green", "CR", ("red",), (), (("pose", "turned"),))

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from nets_small import small_net
 
 from petrictl import plan as plan_mod
 from petrictl.errors import BudgetExceeded, InputError, NoPath
@@ -166,17 +167,8 @@ def test_outcome_never_chosen_on_the_vib_net() -> None:
 
 
 def test_outcome_only_route_is_no_route() -> None:
-    b = NetBuilder("o")
-    b.add_place("a", tokens=1)
-    b.add_place("b")
-    b.add_place("c")
-    b.add_transition("act")
-    b.add_arc("a", "act")
-    b.add_arc("act", "b")
-    b.add_transition("out", kind="outcome", outcome_of="act")
-    b.add_arc("a", "out")
-    b.add_arc("out", "c")
-    net = b.build()
+    net = small_net("a=1 b c", {"act": "a -> b", "out": "a -> c"},
+                    kinds={"out": "outcome of act"}, name="o")
     assert plan(net, net.initial, cover={"b": 1}).paths == [["act"]]
     with pytest.raises(NoPath):
         plan(net, net.initial, cover={"c": 1})
@@ -202,10 +194,8 @@ def test_bad_input(blocks: Net) -> None:
         plan(blocks, blocks.initial, cover={"nope": 1})
     with pytest.raises(InputError):
         plan(blocks, blocks.initial, by="speed")
-    b = NetBuilder("nogoal")
-    b.add_place("a", tokens=1)
     with pytest.raises(InputError, match="no goal"):
-        plan(b.build(), [1])
+        plan(small_net("a=1", {}, name="nogoal"), [1])
 
 
 def test_state_budget_and_timeout() -> None:
@@ -290,18 +280,7 @@ def test_wide_keys_and_widening(monkeypatch: pytest.MonkeyPatch) -> None:
     assert out[0][0][0] == ["t0", "t0", "t0"]
     assert all(len(p) == 3 and p.count("t0") >= 2 and "t1" not in p for p in out[0][0])
     # a generator: the count in `c` grows beyond every initial field width
-    g = NetBuilder("gen")
-    g.add_place("c")
-    g.add_place("d", tokens=1)
-    g.add_transition("inc")
-    g.add_arc("d", "inc")
-    g.add_arc("inc", "d")
-    g.add_arc("inc", "c")
-    g.add_transition("dbl")
-    g.add_arc("d", "dbl")
-    g.add_arc("dbl", "d")
-    g.add_arc("dbl", "c", 7)
-    gen = g.build()
+    gen = small_net("c d=1", {"inc": "d -> d c", "dbl": "d -> d 7*c"}, name="gen")
     got = []
     for layer in (0, 10**9):
         monkeypatch.setattr(plan_mod, "NUMPY_LAYER", layer)
@@ -429,18 +408,8 @@ def test_cost_matches_reference_dijkstra(net: Net, data: st.DataObject) -> None:
 
 def test_cost_prefers_many_cheap_actions_over_one_dear_one() -> None:
     """A* must stay exact when several cheap firings beat one that does it all at once."""
-    b = NetBuilder("cheap")
-    b.add_place("src", tokens=1)
-    b.add_place("out")
-    b.add_transition("big", cost=3.0)
-    b.add_arc("src", "big")
-    b.add_arc("big", "src")
-    b.add_arc("big", "out", 3)
-    b.add_transition("small", cost=0.9)
-    b.add_arc("src", "small")
-    b.add_arc("small", "src")
-    b.add_arc("small", "out")
-    net = b.build()
+    net = small_net("src=1 out", {"big": "src -> src 3*out", "small": "src -> src out"},
+                    costs={"big": 3.0, "small": 0.9}, name="cheap")
     r = plan(net, net.initial, cover={"out": 3}, by="cost")
     assert r.paths == [["small", "small", "small"]]
     assert r.cost == pytest.approx(2.7)
@@ -448,19 +417,8 @@ def test_cost_prefers_many_cheap_actions_over_one_dear_one() -> None:
 
 
 def test_cost_search_reports_exhaustion() -> None:
-    b = NetBuilder("loop")
-    for p in ("a", "b", "c"):
-        b.add_place(p, tokens=1 if p == "a" else 0)
-    b.add_transition("go", cost=1.0)
-    b.add_arc("a", "go")
-    b.add_arc("go", "b")
-    b.add_transition("back", cost=2.0)
-    b.add_arc("b", "back")
-    b.add_arc("back", "a")
-    b.add_transition("make", cost=1.0)
-    b.add_arc("a", "make", 2)
-    b.add_arc("make", "c")
-    net = b.build()
+    net = small_net("a=1 b c", {"go": "a -> b", "back": "b -> a", "make": "2*a -> c"},
+                    costs={"go": 1.0, "back": 2.0, "make": 1.0}, name="loop")
     with pytest.raises(NoPath, match="explored all 2 reachable markings"):
         plan(net, net.initial, cover={"c": 1}, by="cost")
     assert plan(net, net.initial, cover={"b": 1}, by="cost").paths == [["go"]]

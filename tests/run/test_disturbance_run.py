@@ -12,11 +12,11 @@ from types import SimpleNamespace
 
 from conftest import blocks3
 from fakeworld import FakeWorld
+from learn_fakes import OBJECTS, fake_perception
 
 from petrictl.run.loop import GOAL_REACHED, NEEDS_HELP, execute, learning_extender
 from petrictl.scenario.perturbation import perturbations_from_data
 from petrictl.scenario.script import parse_script
-from tests.learn_fakes import OBJECTS, fake_perception
 
 
 class PerceivingWorld(FakeWorld):
