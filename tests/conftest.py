@@ -8,6 +8,8 @@ passes on its own.
 
 from __future__ import annotations
 
+import re
+from collections.abc import Iterator
 from functools import cache
 from pathlib import Path
 
@@ -22,6 +24,7 @@ from fixtures_sim import (  # noqa: F401
     recording_red_first,
 )
 
+from petrictl.io import read_net
 from petrictl.net import Net
 
 TESTS = Path(__file__).resolve().parent
@@ -38,8 +41,6 @@ SHARED_MODELS = (KANBAN_PNML, FMS2_PNML)
 
 def is_net_yaml(path: Path) -> bool:
     """True for a YAML net file (top-level ``petrictl:`` or ``places:``), not a scene or demo."""
-    import re
-
     text = path.read_text(encoding="utf-8")
     return re.search(r"^(petrictl|places)\s*:", text, flags=re.MULTILINE) is not None
 
@@ -52,8 +53,6 @@ KANBAN_CARD_PLACES = ("P1", "P2", "P3", "P4")
 
 @cache
 def _read(path: str) -> Net:
-    from petrictl.io import read_net
-
     return read_net(path)
 
 
@@ -97,3 +96,35 @@ def data_dir() -> Path:
 def nets_dir() -> Path:
     """The repository's nets/ directory."""
     return NETS
+
+
+# --- the fast loop: every simulator test is marked ``slow`` -------------------------------
+
+#: Fixtures that record in PyBullet (tests/fixtures_sim.py): a test asking for one is slow.
+SIM_FIXTURES = frozenset({"recording_bad_fix", "recording_blue_first", "recording_fix_green",
+                          "recording_red_first"})
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Mark ``slow`` every test that asks for a simulator recording, directly or not."""
+    for item in items:
+        if SIM_FIXTURES.intersection(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.slow)
+
+
+@pytest.fixture(autouse=True)
+def _simulator_only_in_slow_tests(request: pytest.FixtureRequest,
+                                  monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
+    """Fail a test not marked ``slow`` the moment it starts a PyBullet client in-process.
+
+    This keeps ``pytest -m "not slow"`` free of the simulator: a new simulator test that
+    forgets its marker fails here instead of slowing the fast loop unnoticed.
+    """
+    if request.node.get_closest_marker("slow") is None:
+        import pybullet  # heavy, so only here: the guard needs the module to patch it
+
+        def refuse(*_args: object, **_kwargs: object) -> int:
+            raise AssertionError("this test starts PyBullet: mark it @pytest.mark.slow")
+
+        monkeypatch.setattr(pybullet, "connect", refuse)
+    yield

@@ -7,6 +7,8 @@ from pathlib import Path
 import click
 
 from petrictl.cli.common import emit_json, json_option
+from petrictl.report import write_run_report
+from petrictl.report.campaign import write_campaign_report
 
 __all__ = ["report"]
 
@@ -47,12 +49,8 @@ def report(source: str, out: str | None, net_file: str | None, video: str,
       petrictl report /tmp/campaign
     """
     if Path(source).is_dir():
-        from petrictl.report.campaign import write_campaign_report
-
         done = write_campaign_report(source, out, video=video)
     else:
-        from petrictl.report import write_run_report
-
         target = out or str(Path(source).with_suffix(".html"))
         done = write_run_report(source, target, net_file=net_file, video=video,
                                 video_file=video_file)

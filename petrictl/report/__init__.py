@@ -22,6 +22,7 @@ from petrictl.errors import InputError
 from petrictl.fsutil import atomic_write
 from petrictl.report.html import render_page, run_payload, video_source
 from petrictl.report.model import RunView, load_run
+from petrictl.scenario.video import VideoReader, _cv2
 
 __all__ = ["VIDEO_MODES", "ReportResult", "find_video", "to_webm", "write_run_report",
            "write_view_report"]
@@ -71,8 +72,6 @@ def to_webm(src: str | os.PathLike[str], dst: str | os.PathLike[str]) -> Path:
     """Re-encode a run video (``mp4v``, which browsers do not play) as VP8 WebM, frame for
     frame at the same rate, so a page's ``<video>`` can play and seek it; reproducibly
     (the muxer's random track UID is fixed)."""
-    from petrictl.scenario.video import VideoReader, _cv2
-
     cv2 = _cv2()
     tmp = Path(f"{dst}.part.webm")
     with VideoReader(src) as reader, _quiet_stderr():

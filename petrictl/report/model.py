@@ -15,7 +15,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from petrictl.errors import FormatError, InputError
+from petrictl.io import read_net
+from petrictl.io.yamlio import data_to_net
 from petrictl.net import Net
+from petrictl.run.log import read_runlog
 
 __all__ = ["RunView", "derive_steps", "load_run", "net_of", "run_facts"]
 
@@ -42,8 +45,6 @@ class RunView:
 
 def net_of(data: Any, source: str) -> Net:
     """The net of a log's ``net_data``; FormatError naming the log when it is not one."""
-    from petrictl.io.yamlio import data_to_net
-
     try:
         return data_to_net(data, source=source)
     except InputError as exc:
@@ -60,8 +61,6 @@ def load_run(path: str | os.PathLike[str], *, partial: bool = False,
     run still going on), or one whose net cannot be had: ``net_file`` stands in for logs
     written before the start event carried ``net_data``.
     """
-    from petrictl.run.log import read_runlog
-
     source = str(path)
     events = read_runlog(path)
     if not events:
@@ -84,8 +83,6 @@ def view_of(events: Sequence[dict[str, Any]], source: str, *,
     if "net_data" in first:
         base = net_of(first["net_data"], source)
     elif net_file is not None:
-        from petrictl.io import read_net
-
         base = read_net(net_file)
     else:
         raise FormatError("the run log has no net (a log from before 'net_data'): give the "

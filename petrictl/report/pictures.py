@@ -15,8 +15,10 @@ import tempfile
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
+from petrictl.draw import draw_net
 from petrictl.errors import PetrictlError
 from petrictl.net import Net
+from petrictl.tree import draw_tree, reachability_tree
 
 __all__ = ["inline_svg", "net_svg", "tree_svg"]
 
@@ -46,8 +48,6 @@ def _drawn(draw: Callable[[Path], object]) -> str:
 def net_svg(net: Net, title: str | None = None) -> str:
     """The net laid out as ``petrictl`` draws it (from its initial marking) but with no
     tokens, transitions tagged by kind, ready to inline."""
-    from petrictl.draw import draw_net
-
     text = _drawn(lambda path: draw_net(net, path, title=title, tokens=False))
     kinds = {t.id: t.kind for t in net.transitions}
 
@@ -64,8 +64,6 @@ def tree_svg(net: Net, root: Mapping[str, int], plan: Sequence[str], prefix: str
     """The reachability tree of ``net`` from ``root`` with ``plan`` highlighted, inlined
     with ids under ``prefix``; a short SVG text in place of it when it cannot be drawn
     (a root the net has no place for, a tree too large)."""
-    from petrictl.tree import draw_tree, reachability_tree
-
     try:
         tree = reachability_tree(net, dict(root), highlight=[list(plan)])
         return inline_svg(_drawn(lambda path: draw_tree(tree, path)), prefix)

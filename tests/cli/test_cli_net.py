@@ -243,7 +243,13 @@ def _clean_failure(res, path) -> None:
     assert all(str(path) in line for line in errors), res.stderr
 
 
-@pytest.mark.parametrize("name", [*sorted(_BAD_FILES), "missing.yaml"])
+#: 20,000 nested brackets take the YAML parser seconds per command: the full suite runs it.
+_SLOW_BAD_FILES = {"deep.yaml"}
+
+
+@pytest.mark.parametrize("name", [
+    pytest.param(n, marks=pytest.mark.slow) if n in _SLOW_BAD_FILES else n
+    for n in [*sorted(_BAD_FILES), "missing.yaml"]])
 def test_no_bad_input_gives_a_traceback(name, bad_files, tmp_path) -> None:
     path = bad_files[name]
     for args in (["validate", path], ["show", path], ["show", path, "--json"],

@@ -370,7 +370,13 @@ def _check_output(out: str, err: str, names: list[str], usage: bool = False) -> 
         assert name in line, f"{name!r} not named in {line!r}"
 
 
-@pytest.mark.parametrize("case", [pytest.param(c, id=c.id) for c in CASES])
+#: Cases refused only once the simulator runs (``--record`` opens its file then).
+SIM_CASES = {"run-record-nonexistent-dir"}
+
+
+@pytest.mark.parametrize("case", [
+    pytest.param(c, id=c.id, marks=[pytest.mark.slow] if c.id in SIM_CASES else [])
+    for c in CASES])
 def test_bad_input_is_one_clean_line(case: Case, bad: dict[str, str]) -> None:
     args, names, creates = case.expand(bad)
     if case.id == "history-garbage-history":

@@ -56,6 +56,7 @@ def test_every_deadline_check_of_a_load_ends_it_cleanly(monkeypatch) -> None:
     assert parse_pnml(data, "k.pnml", deadline=checks + 1.0).same_as(plain)
 
 
+@pytest.mark.slow  # reads a mid-size contest archive many times: the full suite runs it
 def test_the_deadline_is_checked_inside_a_mid_size_archive(monkeypatch) -> None:
     clock = _Clock()
     monkeypatch.setattr(deadline_mod, "time", clock)
