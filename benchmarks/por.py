@@ -11,7 +11,7 @@ import time
 
 from petrictl.analysis.statespace import explore
 from petrictl.analysis.stubborn import find_deadlock
-from tests.analysis.test_stubborn import independent_lines
+from tests.nets_small import independent_lines
 
 
 def main() -> None:

@@ -71,3 +71,13 @@ def small_net(places: str, transitions: Mapping[str, str], *, name: str = "n",
     if kinds or costs:
         raise ValueError(f"kinds or costs for unknown transitions: {sorted({*kinds, *costs})}")
     return b.build()
+
+
+def independent_lines(n: int, length: int) -> Net:
+    """``n`` objects, each moving along its own line of ``length`` places (the partial-order
+    reduction's best case; the stubborn-set tests and ``benchmarks/por.py`` use it)."""
+    places = " ".join(f"o{k}_{i}" + ("=1" if i == 0 else "") for k in range(n)
+                      for i in range(length))
+    moves = {f"m{k}_{i}": f"o{k}_{i} -> o{k}_{i + 1}" for k in range(n)
+             for i in range(length - 1)}
+    return small_net(places, moves, name=f"lines{n}")

@@ -4,10 +4,11 @@ markings on independent parts."""
 from __future__ import annotations
 
 from hypothesis import given, settings
+from nets_small import independent_lines
 from nets_strategies import nets
 
 from petrictl.analysis.stubborn import find_deadlock
-from petrictl.net import Net, NetBuilder
+from petrictl.net import Net
 
 
 @settings(max_examples=150, deadline=None)
@@ -22,19 +23,6 @@ def test_same_deadlock_answer_as_full_search(net: Net) -> None:
         end = net.fire_sequence(net.initial, red.deadlock)[-1]
         assert net.enabled(end) == []
     assert red.states <= full.states
-
-
-def independent_lines(n: int, length: int) -> Net:
-    """``n`` objects, each moving along its own line of ``length`` places."""
-    b = NetBuilder(f"lines{n}")
-    for k in range(n):
-        for i in range(length):
-            b.add_place(f"o{k}_{i}", tokens=1 if i == 0 else 0)
-        for i in range(length - 1):
-            b.add_transition(f"m{k}_{i}")
-            b.add_arc(f"o{k}_{i}", f"m{k}_{i}")
-            b.add_arc(f"m{k}_{i}", f"o{k}_{i + 1}")
-    return b.build()
 
 
 def test_independent_objects_explore_fewer_markings() -> None:
