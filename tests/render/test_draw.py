@@ -10,6 +10,7 @@ import pytest
 from conftest import blocks3, example, kanban
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from nets_small import small_net
 
 from petrictl.draw import draw_graph, draw_net, layered_layout, sugiyama
 from petrictl.errors import InputError
@@ -88,20 +89,10 @@ def test_cyclic_nets_get_distinct_positions(name, tmp_path) -> None:
 
 
 def test_kinds_are_styled(tmp_path) -> None:
-    b = NetBuilder("kinds")
-    b.add_place("a", tokens=1)
-    b.add_place("b")
-    b.add_transition("act")
-    b.add_transition("fail", kind="outcome", outcome_of="act")
-    b.add_transition("fix", kind="recovery")
-    for t in ("act", "fail"):
-        b.add_arc("a", t)
-    b.add_arc("act", "b", 2)
-    b.add_arc("fail", "a")
-    b.add_arc("b", "fix")
-    b.add_arc("fix", "a")
+    net = small_net("a=1 b", {"act": "a -> 2*b", "fail": "a -> a", "fix": "b -> a"},
+                    kinds={"fail": "outcome of act", "fix": "recovery"}, name="kinds")
     out = tmp_path / "k.svg"
-    draw_net(b.build(), out)
+    draw_net(net, out)
     root = ET.parse(out).getroot()
     groups = {g.get("id"): g for g in root.iter(f"{SVG}g") if g.get("id")}
     fail_style = groups["transition-fail"].find(f"{SVG}path").get("style")
@@ -110,7 +101,7 @@ def test_kinds_are_styled(tmp_path) -> None:
     assert "stroke-dasharray" in fail_style and "stroke-dasharray" not in act_style
     assert "#f5a623" in fix_style
     assert ">2<" in out.read_text()  # the weight-2 arc is labelled
-    dot = dump_dot(b.build())
+    dot = dump_dot(net)
     assert 'style="filled,dashed"' in dot and "#f5a623" in dot and '[label="2"]' in dot
 
 
