@@ -14,6 +14,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from petrictl.analysis.soundness import recovery_check
 from petrictl.errors import InputError
 from petrictl.net import Net, ObjectState
 from petrictl.run.loop import ActionOutcome, LearnedExtension, UnknownSituation
@@ -107,8 +108,6 @@ class FakeLearner:
 
     def __call__(self, net: Net, failed: str | None, recording: Any,
                  situation: UnknownSituation) -> LearnedExtension:
-        from petrictl.analysis.soundness import recovery_check
-
         self.calls += 1
         if failed is None:
             raise InputError("a recovery demonstration needs the action that failed")

@@ -16,6 +16,10 @@ from pathlib import Path
 
 import pytest
 
+from petrictl.scenario.scene import load_scene
+from petrictl.scenario.script import load_script
+from petrictl.sim.recorder import record
+
 ROOT = Path(__file__).resolve().parent.parent
 SCENE = ROOT / "nets" / "blocks3" / "scene.yaml"
 DEMOS = ROOT / "nets" / "blocks3" / "demos"
@@ -23,10 +27,6 @@ SEED = 7
 
 
 def _record(factory: pytest.TempPathFactory, script_name: str) -> Path:
-    from petrictl.scenario.scene import load_scene
-    from petrictl.scenario.script import load_script
-    from petrictl.sim.recorder import record
-
     out = factory.mktemp("rec") / script_name
     record(load_scene(SCENE), load_script(DEMOS / f"{script_name}.yaml"), out, seed=SEED)
     return out

@@ -19,6 +19,7 @@ import numpy as np
 
 from petrictl.io.yamlio import read_yaml
 from petrictl.net import ObjectState
+from petrictl.scenario.scene import scene_to_data
 
 ROOT = Path(__file__).resolve().parent.parent
 BLOCKS_NET = ROOT / "nets" / "blocks3" / "net.yaml"
@@ -139,8 +140,6 @@ def write_trace_recording(out: Path, scene: Any, poses_at_rest: Sequence[Mapping
 
     Between consecutive rests every object that moves follows a lifted minimum-jerk path.
     """
-    from petrictl.scenario.scene import scene_to_data
-
     out.mkdir(parents=True, exist_ok=True)
     fps = scene.camera.fps
     lines = []

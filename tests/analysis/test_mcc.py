@@ -8,6 +8,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -48,8 +49,6 @@ def test_cli_prints_contest_lines_and_refuses_unknown_exams() -> None:
 
 def test_sparse_enabling_matches_dense() -> None:
     """Arcs.all_le_rows against the dense definition on a random matrix."""
-    import numpy as np
-
     rng = np.random.default_rng(7)
     dense = rng.integers(0, 3, size=(40, 25)) * (rng.random((40, 25)) < 0.2)
     entries = {(int(r), int(c)): int(dense[r, c]) for r, c in zip(*np.nonzero(dense),

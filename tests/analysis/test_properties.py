@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from nets_small import small_net
 
+from petrictl.analysis import coverability as cov
 from petrictl.analysis import properties
 from petrictl.analysis.coverability import coverability, pump_witnesses, pumps
 from petrictl.analysis.properties import (
@@ -233,8 +234,6 @@ def test_every_omega_place_gets_a_witness_that_fires() -> None:
 
 
 def test_coverability_reports_progress(monkeypatch: pytest.MonkeyPatch) -> None:
-    from petrictl.analysis import coverability as cov
-
     clock = iter(float(i) for i in range(10**6))
     monkeypatch.setattr(cov.time, "perf_counter", lambda: next(clock))
     seen: list = []

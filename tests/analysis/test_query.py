@@ -3,6 +3,8 @@ plain explorer on random nets (properties), blocks3's known answers, the CLI con
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from click.testing import CliRunner
@@ -17,7 +19,7 @@ from petrictl.analysis.query import check
 from petrictl.analysis.statespace import Unbounded
 from petrictl.cli.main import cli
 from petrictl.errors import InputError
-from petrictl.io import read_net
+from petrictl.io import read_net, write_net
 from petrictl.net import Net
 
 BLOCKS3 = "nets/blocks3/net.yaml"
@@ -125,9 +127,6 @@ def test_state_equation_settles_without_exploring() -> None:
 def test_stored_properties_round_trip_and_check(tmp_path) -> None:
     """``properties:`` in YAML survive a write/read, and check answers them (exit 1 when
     one fails, with the counterexample)."""
-    from pathlib import Path
-
-    from petrictl.io import write_net
 
     text = Path(BLOCKS3).read_text(encoding="utf-8")
     src = tmp_path / "b3.yaml"

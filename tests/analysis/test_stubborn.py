@@ -7,6 +7,8 @@ from hypothesis import given, settings
 from nets_small import independent_lines
 from nets_strategies import nets
 
+from petrictl.analysis.formula import parse_query
+from petrictl.analysis.query import check
 from petrictl.analysis.stubborn import find_deadlock
 from petrictl.net import Net
 
@@ -34,9 +36,6 @@ def test_independent_objects_explore_fewer_markings() -> None:
 
 
 def test_query_por_agrees() -> None:
-    from petrictl.analysis.formula import parse_query
-    from petrictl.analysis.query import check
-
     net = independent_lines(4, 3)
     for text in ("EF deadlock", "AG !deadlock"):
         q = parse_query(net, text)

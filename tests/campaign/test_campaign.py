@@ -23,12 +23,14 @@ from click.testing import CliRunner
 
 from petrictl.campaign import (
     CampaignConfig,
+    _episode_safe,
     episode_seed,
     merge_lesson,
     plan_episodes,
     run_campaign,
 )
 from petrictl.cli.main import cli
+from petrictl.errors import InputError
 from petrictl.io import read_net
 from petrictl.io.yamlio import data_to_net, net_to_data
 from petrictl.report.campaign import read_campaign, write_campaign_report
@@ -190,8 +192,6 @@ def test_resume_after_sigkill_at_random_moments(tmp_path: Path) -> None:
 
 def test_resume_refuses_other_settings_and_a_used_directory(tmp_path: Path) -> None:
     run_campaign(config(tmp_path / "c", episodes=4, rounds=1))
-    from petrictl.errors import InputError
-
     with pytest.raises(InputError, match="--resume continues"):
         run_campaign(config(tmp_path / "c", episodes=4, rounds=1))
     with pytest.raises(InputError, match="seed"):
@@ -235,8 +235,6 @@ def test_ctrl_c_ends_with_a_summary_and_exit_130(tmp_path: Path) -> None:
 
 
 def test_a_crashing_episode_is_a_crashed_line_with_a_log(tmp_path: Path) -> None:
-    from petrictl.campaign import _episode_safe
-
     task = {"dir": str(tmp_path), "round": 1, "episode": 2, "index": 2, "seed": 5,
             "descriptions": ["x"], "kinds": ["slip"], "rel": "episodes/0002",
             "net_data": {"not": "a net"}}

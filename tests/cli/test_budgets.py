@@ -19,9 +19,11 @@ import pytest
 from click.testing import CliRunner
 from conftest import BLOCKS3_YAML, FMS2_PNML, NETS, blocks3
 from fakeworld import FakeWorld
+from learn_fakes import blocks_poses, write_trace_recording
 
 from petrictl.cli import runcmds
 from petrictl.cli.main import COMMANDS, cli
+from petrictl.scenario.scene import load_scene
 
 #: The options that are budgets, wherever a command has them.
 BUDGET_OPTIONS = ("--max-states", "--timeout", "--max-actions", "--attempts", "--max-memory")
@@ -87,9 +89,6 @@ def fake_world(monkeypatch: pytest.MonkeyPatch) -> None:
 
 @pytest.fixture
 def files(tmp_path: Path) -> dict[str, str]:
-    from petrictl.scenario.scene import load_scene
-    from tests.learn_fakes import blocks_poses, write_trace_recording
-
     scene = load_scene(SCENE)
     p = blocks_poses(scene)
     net = tmp_path / "net.yaml"

@@ -6,6 +6,7 @@ The acceptance cases of issue 6 run on recordings made in the simulator once per
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 from pathlib import Path
@@ -18,9 +19,10 @@ from learn_fakes import BLOCKS_NET, BLOCKS_SCENE, blocks_poses, write_trace_reco
 
 from petrictl.cli.main import cli
 from petrictl.io import read_net
+from petrictl.io.yamlio import read_yaml
 from petrictl.learn.induction import structure_differences
 from petrictl.net import Action
-from petrictl.scenario.scene import load_scene
+from petrictl.scenario.scene import Region, load_scene
 
 SCENE = str(BLOCKS_SCENE)
 
@@ -290,10 +292,6 @@ def test_scene_lacking_an_object_of_the_trace(tmp_path, traces):
 
 
 def test_two_recordings_of_different_scenes(tmp_path, scene, traces):
-    import dataclasses
-
-    from petrictl.scenario.scene import Region
-
     regions = dict(scene.regions)
     regions["L"] = Region("L", (0.5, 0.32), 0.08)
     other = dataclasses.replace(scene, regions=regions)
@@ -438,8 +436,6 @@ def test_extend_learns_a_disturbance_with_expected(tmp_path, scene):
     data = json.loads(r.stdout)
     assert data["kind"] == "disturbance" and data["failed"] is None and data["written"]
     assert data["added_transitions"] == [data["disturbance"], *data["recovery"]]
-    from petrictl.io.yamlio import read_yaml
-
     net = read_yaml(net_path)
     assert net.transition(data["disturbance"]).kind == "disturbance"
     assert net.place(data["added_places"][0]).state.at == "table"

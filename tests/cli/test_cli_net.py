@@ -18,6 +18,7 @@ from hostile_xml import BILLION_LAUGHS, EXTERNAL_ENTITY
 
 from petrictl.cli.main import cli
 from petrictl.io import read_net
+from petrictl.io.yamlio import dump_yaml
 
 B3 = str(BLOCKS3_YAML)
 
@@ -105,8 +106,6 @@ def test_convert_yaml_to_pnml_to_yaml_is_the_same_net(tmp_path) -> None:
     assert run("convert", B3, "-o", p).exit_code == 0
     assert run("convert", p, "-o", y).exit_code == 0
     assert read_net(y).same_as(read_net(B3))
-    from petrictl.io.yamlio import dump_yaml
-
     assert y.read_text() == dump_yaml(read_net(B3))
 
 

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -93,10 +96,6 @@ def test_bad_inputs_exit_2_without_traceback(tmp_path: Path) -> None:
 def test_corrupt_video_gives_one_line_on_stderr_in_a_real_process(tmp_path: Path) -> None:
     """FFmpeg inside OpenCV writes to the process's stderr directly (not through click), so
     only a real process shows whether its "moov atom not found" comes before our line."""
-    import os
-    import subprocess
-    import sys
-
     for name, data in (("garbage.mp4", b"not a video at all" * 10),
                        ("cut.mp4", b"\x00\x00\x00\x18ftypmp42" + bytes(2000))):
         bad = tmp_path / name

@@ -11,6 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 from petrictl.cli.main import cli
+from petrictl.io import read_net, write_net
 
 ROOT = Path(__file__).resolve().parents[2]
 BLOCKS = str(ROOT / "nets" / "blocks3" / "net.yaml")
@@ -34,8 +35,6 @@ def plan_json(*args: str) -> dict:
 @pytest.fixture(scope="module")
 def kanban2(tmp_path_factory: pytest.TempPathFactory) -> str:
     """Kanban-PT-00002 as a file: the contest model with N = 2."""
-    from petrictl.io import read_net, write_net
-
     net = read_net(KANBAN)
     m = net.initial.copy()
     m[m == 2000] = 2

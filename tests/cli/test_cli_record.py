@@ -7,6 +7,7 @@ import json
 import pytest
 from click.testing import CliRunner
 
+import petrictl.cli.simcmds as simcmds
 from petrictl.cli.main import cli
 
 SCENE = "nets/blocks3/scene.yaml"
@@ -73,8 +74,6 @@ def test_script_naming_an_unknown_object_exits_2(tmp_path):
 
 @pytest.mark.slow  # the simulator
 def test_progress_bar_on_a_terminal(tmp_path, monkeypatch):
-    import petrictl.cli.simcmds as simcmds
-
     monkeypatch.setattr(simcmds, "progress_enabled", lambda: True)
     out = tmp_path / "p"
     result = CliRunner().invoke(cli, ["record", "--scene", SCENE, "--script", FIX, "-o",

@@ -7,6 +7,7 @@ real-world runs are in ``test_demo.py``.
 
 from __future__ import annotations
 
+import importlib.util
 import json
 from pathlib import Path
 
@@ -15,10 +16,13 @@ from click.testing import CliRunner
 from conftest import blocks3
 from fakeworld import FakeLearner, FakeWorld
 
+import petrictl.learn.recovery as recovery
 from petrictl.cli import runcmds
-from petrictl.cli.main import cli
+from petrictl.cli.main import COMMANDS, cli
 from petrictl.io import read_net
+from petrictl.learn.recovery import Extension
 from petrictl.run.log import read_runlog
+from petrictl.run.loop import LearnedExtension
 
 ROOT = Path(__file__).resolve().parents[2]
 NET = str(ROOT / "nets" / "blocks3" / "net.yaml")
@@ -212,9 +216,6 @@ def test_save_needs_a_net_format_the_next_run_reads(fake, tmp_path, name):
 
 
 def test_save_writes_the_net_when_the_lesson_was_already_known(tmp_path):
-    from petrictl.learn.recovery import Extension
-    from petrictl.run.loop import LearnedExtension
-
     net = blocks3()
     nothing_new = Extension(net=net, base=net, failed="t3")
     result = type("R", (), {"net": net, "extensions": [
@@ -225,9 +226,6 @@ def test_save_writes_the_net_when_the_lesson_was_already_known(tmp_path):
 
 
 def test_save_checks_lessons_against_the_runs_goal(tmp_path, monkeypatch):
-    import petrictl.learn.recovery as recovery
-    from petrictl.run.loop import LearnedExtension
-
     seen = []
 
     def apply_extension(net_path, ext, *, out, check_options=None, **kw):
@@ -322,8 +320,6 @@ def test_missing_files_exit_2(fake, tmp_path):
 
 
 def test_command_reference_is_the_commands_help():
-    import importlib.util
-
     spec = importlib.util.spec_from_file_location("gen_commands",
                                                   ROOT / "tools" / "gen_commands.py")
     assert spec is not None and spec.loader is not None
@@ -334,8 +330,6 @@ def test_command_reference_is_the_commands_help():
 
 
 def test_command_reference_covers_every_command():
-    from petrictl.cli.main import COMMANDS
-
     text = (ROOT / "docs" / "commands.md").read_text()
     for name in COMMANDS:
         assert f"## petrictl {name}\n" in text, f"docs/commands.md lacks {name}: run " \

@@ -16,10 +16,13 @@ import pytest
 from click.testing import CliRunner
 from conftest import BLOCKS3_YAML, NETS, blocks3
 from fakeworld import FakeWorld
+from learn_fakes import blocks_poses, write_trace_recording
 
-from petrictl.cli import runcmds
+from petrictl.cli import runcmds, simcmds
 from petrictl.cli.main import cli
 from petrictl.io import read_net, write_net
+from petrictl.scenario.scene import load_scene
+from petrictl.sim import recorder
 from petrictl.sim.provenance import resolve_scene, scene_stamp, with_scene
 
 SCENE = NETS / "blocks3" / "scene.yaml"
@@ -143,9 +146,6 @@ def test_resolve_scene_prefers_the_given_file(learned) -> None:
 
 
 def test_learn_stores_the_scene(tmp_path: Path) -> None:
-    from petrictl.scenario.scene import load_scene
-    from tests.learn_fakes import blocks_poses, write_trace_recording
-
     p = blocks_poses(load_scene(SCENE))
     rec = write_trace_recording(tmp_path / "red", load_scene(SCENE),
                                 [p["start"], p["red_moved"], p["both_moved"], p["done"]])
@@ -157,9 +157,6 @@ def test_learn_stores_the_scene(tmp_path: Path) -> None:
 
 # ----- record's progress bar ----------------------------------------------------------------
 def test_record_progress_bar_raises_no_warning(monkeypatch, tmp_path: Path) -> None:
-    from petrictl.cli import simcmds
-    from petrictl.sim import recorder
-
     class Info:
         moves: tuple = ()
         frames = out_dir = fps = sim_seconds = wall_seconds = 0
@@ -182,9 +179,6 @@ def test_record_progress_bar_raises_no_warning(monkeypatch, tmp_path: Path) -> N
 # ----- perceive: moving is moving ---------------------------------------------------------
 def test_perceive_lists_only_what_moved_as_moving(tmp_path: Path) -> None:
     """Green put on blue and red: green moved; blue and red only changed state."""
-    from petrictl.scenario.scene import load_scene
-    from tests.learn_fakes import blocks_poses, write_trace_recording
-
     scene = load_scene(SCENE)
     p = blocks_poses(scene)
     rec = write_trace_recording(tmp_path / "rec", scene, [p["start"], p["red_moved"],

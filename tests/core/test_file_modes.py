@@ -15,10 +15,25 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
+from click.testing import CliRunner
 from conftest import BLOCKS3_YAML, NETS
 
+from petrictl.analysis.graphio import write_graph
+from petrictl.analysis.statespace import explore
+from petrictl.cli.main import cli
+from petrictl.draw import draw_net
 from petrictl.fsutil import atomic_write
+from petrictl.io import read_net
+from petrictl.io.dot import write_dot
+from petrictl.io.pnml import write_pnml
+from petrictl.io.yamlio import write_yaml
+from petrictl.learn.history import commit, history_paths
 from petrictl.net import Net
+from petrictl.run.log import RunLog
+from petrictl.scenario.scene import load_scene
+from petrictl.scenario.script import DemoScript, load_script
+from petrictl.sim.recorder import record
+from petrictl.tree import reachability_tree, write_tree
 
 UMASKS = (0o022, 0o027)
 
@@ -37,36 +52,25 @@ def mode(path: Path) -> int:
 
 
 def blocks3() -> Net:
-    from petrictl.io import read_net
-
     return read_net(BLOCKS3_YAML)
 
 
 def _yaml(out: Path) -> list[Path]:
-    from petrictl.io.yamlio import write_yaml
-
     write_yaml(blocks3(), out / "net.yaml")
     return [out / "net.yaml"]
 
 
 def _pnml(out: Path) -> list[Path]:
-    from petrictl.io.pnml import write_pnml
-
     write_pnml(blocks3(), out / "net.pnml")
     return [out / "net.pnml"]
 
 
 def _dot(out: Path) -> list[Path]:
-    from petrictl.io.dot import write_dot
-
     write_dot(blocks3(), out / "net.dot")
     return [out / "net.dot"]
 
 
 def _pictures(out: Path) -> list[Path]:
-    from petrictl.draw import draw_net
-    from petrictl.tree import reachability_tree, write_tree
-
     net = blocks3()
     draw_net(net, out / "net.svg")
     draw_net(net, out / "net.png")
@@ -77,9 +81,6 @@ def _pictures(out: Path) -> list[Path]:
 
 
 def _graph(out: Path) -> list[Path]:
-    from petrictl.analysis.graphio import write_graph
-    from petrictl.analysis.statespace import explore
-
     ss = explore(blocks3())
     for name in ("reach.json", "reach.graphml", "reach.dot"):
         write_graph(ss, out / name)
@@ -87,8 +88,6 @@ def _graph(out: Path) -> list[Path]:
 
 
 def _runlog(out: Path) -> list[Path]:
-    from petrictl.run.log import RunLog
-
     log = RunLog(out / "run.jsonl")
     log.write({"event": "start", "net": "x"})
     log.write({"event": "verdict", "verdict": "goal reached"})
@@ -96,8 +95,6 @@ def _runlog(out: Path) -> list[Path]:
 
 
 def _history(out: Path) -> list[Path]:
-    from petrictl.learn.history import commit, history_paths
-
     net = out / "net.yaml"
     commit(net, BLOCKS3_YAML.read_bytes(), {"op": "learn"}, before_data=b"")
     jsonl, store = history_paths(net)
@@ -134,10 +131,6 @@ def test_replaced_files_keep_their_mode(writer: str, umask: int, tmp_path: Path)
 
 
 def test_cli_convert_writes_a_readable_net(umask: int, tmp_path: Path) -> None:
-    from click.testing import CliRunner
-
-    from petrictl.cli.main import cli
-
     out = tmp_path / "net.pnml"
     result = CliRunner().invoke(cli, ["convert", str(BLOCKS3_YAML), "-o", str(out)])
     assert result.exit_code == 0, result.output
@@ -147,14 +140,8 @@ def test_cli_convert_writes_a_readable_net(umask: int, tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_a_recording_is_readable(umask: int, tmp_path: Path) -> None:
     """The video (OpenCV), the trace and meta.json of a recording: one short move."""
-    from petrictl.scenario.scene import load_scene
-    from petrictl.scenario.script import DemoScript
-    from petrictl.sim.recorder import record
-
     script_file = tmp_path / "one.yaml"
     script_file.write_text("moves:\n  - {object: red, to: CR}\n")
-    from petrictl.scenario.script import load_script
-
     script: DemoScript = load_script(script_file)
     out = tmp_path / "rec"
     record(load_scene(NETS / "blocks3" / "scene.yaml"), script, out, seed=1)

@@ -8,16 +8,27 @@ the demo (learn, run) on a subset of the cases, from the session's recordings.
 from __future__ import annotations
 
 import json
+import os
 import re
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 from runlog_docs import undocumented
 
 from petrictl.cli.main import cli
+from petrictl.demo import run_demo
 from petrictl.io import read_net
+from petrictl.net import ObjectState
 from petrictl.run.log import read_runlog
+from petrictl.run.simworld import SimWorld
+from petrictl.scenario.scene import Placement, load_scene
+from petrictl.scenario.script import DemoScript, Move
+from petrictl.scenario.video import VideoReader
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENE_FILE = ROOT / "nets" / "blocks3" / "scene.yaml"
@@ -73,8 +84,6 @@ def test_paper_run_commands_print_what_the_doc_shows(tmp_path, monkeypatch):
 
 @pytest.mark.slow  # the simulator
 def test_cli_run_records_a_video_and_a_log(tmp_path):
-    from petrictl.scenario.video import VideoReader
-
     video, log = tmp_path / "run.mp4", tmp_path / "run.jsonl"
     result = CliRunner().invoke(cli, [
         "run", str(ROOT / "nets" / "blocks3" / "net.yaml"), "--scene", str(SCENE_FILE),
@@ -97,9 +106,6 @@ def test_cli_run_records_a_video_and_a_log(tmp_path):
 
 @pytest.mark.slow  # the simulator
 def test_demo_subset_end_to_end(tmp_path, recording_red_first, recording_blue_first):
-    import shutil
-
-    from petrictl.demo import run_demo
 
     # the session's recordings of the same scripts and scene: the demo reuses them
     for rec in (recording_red_first, recording_blue_first):
@@ -139,8 +145,6 @@ def test_demo_subset_end_to_end(tmp_path, recording_red_first, recording_blue_fi
     assert (tmp_path / "mine.txt").read_text() == "keep"
     assert not (tmp_path / "tree-vi-a-mu4.svg").exists()
     # the learned net carries the paper's marking names
-    from petrictl.io import read_net
-
     learned = read_net(tmp_path / "net.yaml")
     assert {"mu1", "mu2", "mu3", "mu4", "mu5"} <= set(learned.markings)
 
@@ -151,12 +155,6 @@ def test_a_lesson_is_recorded_in_the_live_world_and_never_overwrites_an_earlier_
     """Teaching films the person in the run's own world, from the state the robot sees
     (the script's setup, which would put blue at L, is skipped), and the run's world is
     left corrected; the lesson goes to the first free ``lesson-<k>``."""
-    import numpy as np
-
-    from petrictl.net import ObjectState
-    from petrictl.run.simworld import SimWorld
-    from petrictl.scenario.scene import Placement, load_scene
-    from petrictl.scenario.script import DemoScript, Move
 
     (tmp_path / "lesson-1").mkdir()  # an earlier run's lesson in the same directory
     scene = load_scene(SCENE_FILE)
@@ -181,10 +179,6 @@ def test_a_lesson_is_recorded_in_the_live_world_and_never_overwrites_an_earlier_
 def test_ask_without_stdin_ends_needs_help_in_a_real_process(tmp_path):
     """``--on-unknown ask`` in a process whose stdin is at its end or closed: no hang, no
     traceback, the verdict "needs help" (exit 1) with the unknown state described."""
-    import os
-    import subprocess
-    import sys
-
     args = [sys.executable, "-m", "petrictl", "run", str(ROOT / "nets" / "blocks3" / "net.yaml"),
             "--scene", str(SCENE_FILE), "--perturb",
             str(ROOT / "nets" / "blocks3" / "perturb" / "vi-b.yaml"), "--sense", "truth",

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import json
 import os
+import pty
+import select
 import subprocess
 import sys
 import textwrap
@@ -65,9 +67,6 @@ def _script(out: Path, *extra: str) -> str:
 
 def _under_pty(code: str, timeout: float = 60.0) -> tuple[int, str]:
     """Run ``python -c code`` with stdout and stderr on a pseudo-terminal; (exit, output)."""
-    import pty
-    import select
-
     master, slave = pty.openpty()
     env = {**os.environ, "PYTHONPATH": str(ROOT), "COLUMNS": "120"}
     proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL,

@@ -14,8 +14,11 @@ from hypothesis import HealthCheck, given, settings
 from nets_strategies import mutated, nets
 
 from petrictl.errors import FormatError, InputError, NetValidationError, PetrictlError
+from petrictl.fsutil import MAX_INPUT_BYTES
+from petrictl.io import read_net, write_net
 from petrictl.io.pnml import PNML_NS, PTNET_TYPE, dump_pnml, parse_pnml, read_pnml, write_pnml
 from petrictl.io.yamlio import dump_yaml, parse_yaml
+from petrictl.net import NetBuilder
 
 NS = PNML_NS
 
@@ -63,8 +66,6 @@ def test_positions_and_names_are_kept() -> None:
 @pytest.mark.parametrize("path", SHARED_MODELS, ids=lambda p: p.name)
 def test_shared_models_survive_pnml_yaml_pnml(path, tmp_path) -> None:
     """PNML -> YAML -> PNML keeps places, transitions, arcs and the initial marking."""
-    from petrictl.io import read_net, write_net
-
     first = read_pnml(path)
     write_net(first, tmp_path / "m.yaml")
     write_net(read_net(tmp_path / "m.yaml"), tmp_path / "m.pnml")
@@ -111,8 +112,6 @@ def test_written_pnml_is_strict() -> None:
 
 
 def test_odd_ids_and_names_round_trip() -> None:
-    from petrictl.net import NetBuilder
-
     b = NetBuilder("odd net")
     b.add_place("1", name=" padded\r\n", tokens=2)
     b.add_place("a b", name="ctl\x01char & <tag>")
@@ -346,8 +345,6 @@ def test_deep_nesting(depth, ok) -> None:
 
 
 def test_size_cap(tmp_path) -> None:
-    from petrictl.fsutil import MAX_INPUT_BYTES
-
     path = tmp_path / "big.pnml"
     with path.open("wb") as fh:  # sparse: costs no disk
         fh.write(doc('<place id="a"/>'))

@@ -13,6 +13,7 @@ from nets_strategies import mutated, nets
 
 from petrictl.errors import FormatError, NetValidationError, PetrictlError
 from petrictl.io.yamlio import dump_yaml, load_yaml_with_lines, parse_yaml, read_yaml, write_yaml
+from petrictl.net import NetBuilder
 from petrictl.schema import net_schema
 
 
@@ -83,8 +84,6 @@ def test_random_nets_round_trip(net) -> None:
 
 
 def test_unicode_line_breaks_and_empty_texts_round_trip() -> None:
-    from petrictl.net import NetBuilder
-
     b = NetBuilder("n", description="")
     b.add_place("a", name="x\x85y\u2028z", state={"object": "o\u2029", "at": "R"})
     b.add_transition("t", name="")

@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from petrictl.errors import FormatError
 from petrictl.io import read_net
 from petrictl.learn.abstraction import (
     OFF_REGION,
@@ -20,7 +21,7 @@ from petrictl.learn.abstraction import (
     yaw_deviation,
 )
 from petrictl.net import ObjectState
-from petrictl.scenario.scene import load_scene
+from petrictl.scenario.scene import load_scene, parse_scene
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENE_PATH = ROOT / "nets" / "blocks3" / "scene.yaml"
@@ -158,9 +159,6 @@ def test_quaternion_matrix_is_a_rotation(q: list[float]) -> None:
 
 
 def test_a_scene_may_not_name_a_region_table() -> None:
-    from petrictl.errors import FormatError
-    from petrictl.scenario.scene import parse_scene
-
     text = SCENE_PATH.read_text().replace("  C:  {center", "  table: {center")
     with pytest.raises(FormatError, match="region 'table' is reserved"):
         parse_scene(text, "bad.yaml")

@@ -14,10 +14,18 @@ from perception_render import BoxRenderer
 
 from petrictl.errors import InputError
 from petrictl.learn.abstraction import abstract_states, quat_from_yaw
-from petrictl.learn.perception import colour_thresholds, observe_frame, perceive_recording
+from petrictl.learn.perception import (
+    colour_thresholds,
+    observe_frame,
+    observe_world,
+    perceive_frames,
+    perceive_recording,
+)
 from petrictl.net import ObjectState
 from petrictl.scenario.recording import open_recording, read_trace
-from petrictl.scenario.scene import load_scene
+from petrictl.scenario.scene import Placement, load_scene
+from petrictl.scenario.video import read_frames
+from petrictl.sim.world import World
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENE = load_scene(ROOT / "nets" / "blocks3" / "scene.yaml")
@@ -157,9 +165,6 @@ def test_second_pass_from_a_reopened_video_equals_kept_frames(recording_fix_gree
                                                                ) -> None:
     """perceive_recording decodes the video twice instead of keeping every frame in memory;
     the result is the same as perceiving frames kept in a list."""
-    from petrictl.learn.perception import perceive_frames
-    from petrictl.scenario.video import read_frames
-
     video = recording_fix_green / "video.mp4"
     frames = read_frames(video)
     kept = perceive_frames(iter(frames), SCENE, fps=30.0)
@@ -221,10 +226,6 @@ def test_recording_errors(tmp_path: Path, recording_red_first: Path) -> None:
 def test_observe_world_camera_agrees_with_truth() -> None:
     """The executor's view: the live camera (RGB + depth) and the simulator's truth give
     the same states, for the paper's start and for the misaligned bar of VI-B."""
-    from petrictl.learn.perception import observe_world
-    from petrictl.scenario.scene import Placement
-    from petrictl.sim.world import World
-
     with World(SCENE, seed=7) as world:
         truth = observe_world(world, SCENE, sense="truth")
         assert set(truth.values()) == {ObjectState("red", "R", ("green",)),

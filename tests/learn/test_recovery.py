@@ -9,8 +9,9 @@ from learn_fakes import BLOCKS_NET, OBJECTS, fake_perception, paper_states
 
 from petrictl.analysis.soundness import recovery_check
 from petrictl.errors import InputError
+from petrictl.io import read_net, write_net
 from petrictl.io.yamlio import read_yaml
-from petrictl.learn.history import read_history
+from petrictl.learn.history import read_history, undo
 from petrictl.learn.recovery import ExtensionRefused, apply_extension, extend_from_perception
 from petrictl.net import Action, ObjectState
 from petrictl.plan import plan
@@ -183,9 +184,6 @@ def test_new_ids_continue_the_numbering():
 
 
 def test_extension_of_a_pnml_net_keeps_the_format_and_undoes(tmp_path):
-    from petrictl.io import read_net, write_net
-    from petrictl.learn.history import undo
-
     path = tmp_path / "net.pnml"
     write_net(base(), path)
     before = path.read_bytes()

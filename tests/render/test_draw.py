@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import itertools
+import os
 import re
+import subprocess
+import sys
 import xml.etree.ElementTree as ET
 
 import pytest
-from conftest import blocks3, example, kanban
+from conftest import KANBAN_PNML, ROOT, blocks3, example, kanban
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from nets_small import small_net
@@ -248,11 +251,6 @@ def test_dot_escapes_quotes() -> None:
 
 def test_svg_does_not_depend_on_the_hash_seed(tmp_path) -> None:
     """Two processes with different string hashing draw the same bytes (no set-order leaks)."""
-    import os
-    import subprocess
-    import sys
-
-    from conftest import KANBAN_PNML, ROOT
 
     outs = []
     for seed in ("1", "2"):

@@ -10,17 +10,22 @@ import threading
 import urllib.request
 from pathlib import Path
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
-from conftest import BLOCKS3_YAML
+from conftest import BLOCKS3_YAML, blocks3
+from fakeworld import FakeLearner, FakeWorld
 from report_runs import thirty_action_log, vib_log
 
+from petrictl.cli import runcmds
 from petrictl.cli.main import cli
+from petrictl.demo import CASES, CaseResult, DemoReport
 from petrictl.report import write_run_report
-from petrictl.report.campaign import curve, read_campaign
+from petrictl.report.campaign import curve, read_campaign, write_demo_reports
 from petrictl.report.live import LiveViewer
 from petrictl.report.model import load_run
 from petrictl.run.log import read_runlog
+from petrictl.scenario.video import VideoWriter
 
 
 def invoke(*args: str):
@@ -209,10 +214,6 @@ def test_live_stream_sends_every_event_in_order(vib):
 @pytest.fixture
 def fake(monkeypatch):
     """``petrictl run`` acts in a FakeWorld with the reference learner (as test_cli_run)."""
-    from conftest import blocks3
-    from fakeworld import FakeLearner, FakeWorld
-
-    from petrictl.cli import runcmds
 
     made: list = []
 
@@ -264,9 +265,6 @@ def test_run_live_serves_on_loopback_and_says_where(fake):
 
 
 def test_demo_report_index_links_each_case(vib, tmp_path):
-    from petrictl.demo import CASES, CaseResult, DemoReport
-    from petrictl.report.campaign import write_demo_reports
-
     runs = tmp_path / "runs"
     runs.mkdir()
     cases = []
@@ -288,9 +286,6 @@ def test_demo_report_index_links_each_case(vib, tmp_path):
 
 def filmed_log(vib: Path, tmp_path: Path) -> Path:
     """The VI-B log as a filmed run: a small real mp4v video, events stamped with video_t."""
-    import numpy as np
-
-    from petrictl.scenario.video import VideoWriter
 
     video = tmp_path / "run.mp4"
     with VideoWriter(video, 64, 48, 10.0) as writer:

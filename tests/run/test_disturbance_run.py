@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from types import SimpleNamespace
 
+import yaml
 from conftest import blocks3
 from fakeworld import FakeWorld
 from learn_fakes import OBJECTS, fake_perception
@@ -36,8 +37,6 @@ def perturb(*items: dict):
 
 
 def script(*moves: dict):
-    import yaml
-
     return parse_script(yaml.safe_dump({"moves": list(moves)}))
 
 

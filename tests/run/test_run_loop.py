@@ -13,19 +13,23 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from runlog_docs import documented_log_keys, undocumented
 
-from petrictl.errors import FormatError, InputError
+from petrictl.demo import CASES, CaseResult, DemoReport, paper_markings
+from petrictl.errors import BudgetExceeded, FormatError, InputError
 from petrictl.net import ObjectState
-from petrictl.run.log import RunLog, read_runlog, validate_event
+from petrictl.run.log import EVENT_KEYS, OPTIONAL_KEYS, RunLog, read_runlog, validate_event
 from petrictl.run.loop import (
     GAVE_UP,
     GOAL_REACHED,
     NEEDS_HELP,
     Limits,
+    UnknownSituation,
+    _lesson_misses,
     execute,
     observe_marking,
 )
 from petrictl.scenario.perturbation import perturbations_from_data
-from petrictl.scenario.script import load_script
+from petrictl.scenario.scene import Placement
+from petrictl.scenario.script import DemoScript, Move, load_script
 
 ROOT = Path(__file__).resolve().parents[2]
 FIX_GREEN = ROOT / "nets" / "blocks3" / "demos" / "fix-green.yaml"
@@ -351,8 +355,6 @@ def test_every_event_follows_the_log_schema(tmp_path):
 
 
 def test_the_documented_log_schema_is_the_checked_one():
-    from petrictl.run.log import EVENT_KEYS, OPTIONAL_KEYS
-
     doc = documented_log_keys()
     assert set(doc) == set(EVENT_KEYS)
     for kind, (required, optional) in doc.items():
@@ -430,8 +432,6 @@ def test_random_known_errors_always_recover(events):
 
 # ----- the demo's cases, symbolically ----------------------------------------------------
 def test_demo_cases_give_the_papers_plans_in_the_fake_world():
-    from petrictl.demo import CASES, CaseResult, DemoReport, paper_markings
-
     net = paper_markings(blocks3())
     extended, recovery, results = None, None, []
     for case in CASES:
@@ -463,8 +463,6 @@ def test_demo_cases_give_the_papers_plans_in_the_fake_world():
 
 
 def test_paper_markings_names_table_iii():
-    from petrictl.demo import paper_markings
-
     net = blocks3()
     named = paper_markings(net.to_builder().build())
     for name in ("mu1", "mu2", "mu3", "mu4", "mu5"):
@@ -521,9 +519,6 @@ def test_any_run_ends_with_a_fitting_verdict(items, teach, max_actions, attempts
 
 
 def test_unknown_mid_task_is_taught_and_the_task_continues():
-    from petrictl.scenario.scene import Placement
-    from petrictl.scenario.script import DemoScript, Move
-
     net = blocks3()
     world = FakeWorld(net)
     put_right = DemoScript((), (Move("red", Placement("CR")),), source="put-red-right")
@@ -542,8 +537,6 @@ def test_unknown_mid_task_is_taught_and_the_task_continues():
 
 
 def test_a_lesson_that_does_not_cover_the_observed_state_is_refused():
-    from petrictl.run.loop import UnknownSituation, _lesson_misses
-
     net = blocks3()
     world = FakeWorld(net)
     states = world.states()
@@ -576,8 +569,6 @@ def test_perturbations_whose_moment_never_came_are_reported():
 
 
 def test_a_demo_case_whose_error_never_happened_is_not_the_papers():
-    from petrictl.demo import CASES, CaseResult, DemoReport
-
     case = CASES[0]
     plans = [list(p) for p in case.paper_plans]
     ran = CaseResult(case, [], plans, list(case.paper_actions), False, True, GOAL_REACHED, "",
@@ -612,8 +603,6 @@ def test_an_interrupted_run_still_logs_a_verdict(tmp_path):
 
 
 def test_a_planner_that_fails_ends_the_run_with_the_reason():
-    from petrictl.errors import BudgetExceeded
-
     def planner(net, source, goal):
         raise BudgetExceeded("explored 10 markings, --max-states 10")
 

@@ -2,14 +2,20 @@
 
 from __future__ import annotations
 
+import importlib.util
+import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import blocks3
 from hypothesis import given
 from hypothesis import strategies as st
 
-from petrictl.errors import FormatError
+from petrictl.demo import CASES
+from petrictl.errors import FormatError, InputError
+from petrictl.net import ObjectState
+from petrictl.run.loop import GAVE_UP, GOAL_REACHED, NEEDS_HELP, RunResult, observe_marking
 from petrictl.scenario.perturbation import (
     PerturbationPlan,
     load_perturbations,
@@ -17,6 +23,7 @@ from petrictl.scenario.perturbation import (
     perturbations_from_data,
 )
 from petrictl.scenario.scene import load_scene
+from petrictl.scenario.script import load_script
 
 ROOT = Path(__file__).resolve().parents[2]
 PERTURB = ROOT / "nets" / "blocks3" / "perturb"
@@ -34,8 +41,6 @@ def test_every_example_file_reads_and_fits_the_paper_net_and_scene():
 
 
 def test_the_demo_cases_are_the_example_files():
-    from petrictl.demo import CASES
-
     by_name = {c.name: c for c in CASES}
     for f in PERTURB.glob("vi-*.yaml"):
         name = "vi-b-teach" if f.stem == "vi-b" else f.stem
@@ -140,8 +145,6 @@ def test_check_refuses_what_the_scene_or_net_lacks():
 
 
 def test_missing_file_is_an_input_error(tmp_path):
-    from petrictl.errors import InputError
-
     with pytest.raises(InputError, match="no such file"):
         load_perturbations(tmp_path / "nope.yaml")
 
@@ -186,8 +189,6 @@ def test_to_data_round_trips(items):
 
 
 def _soak():
-    import importlib.util
-
     spec = importlib.util.spec_from_file_location("soak", ROOT / "benchmarks" / "soak.py")
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
@@ -196,8 +197,6 @@ def _soak():
 
 
 def test_the_soak_draws_valid_perturbation_files():
-    import numpy as np
-
     soak = _soak()
     scene, net = load_scene(SCENE), blocks3()
     kinds = set()
@@ -213,9 +212,6 @@ def test_the_soak_draws_valid_perturbation_files():
 
 
 def test_the_soak_counts_an_unknown_only_when_ground_truth_agrees():
-    from petrictl.net import ObjectState
-    from petrictl.run.loop import GAVE_UP, GOAL_REACHED, NEEDS_HELP, RunResult, observe_marking
-
     soak = _soak()
     net = blocks3()
     start = {"red": ObjectState("red", "R", ("green",), ()),
@@ -255,9 +251,6 @@ def test_the_soak_counts_an_unknown_only_when_ground_truth_agrees():
 def test_the_tutorials_files_read_and_fit_together(tmp_path):
     """docs/tutorial.md's scene, scripts and perturbation files (each a ```yaml block
     headed by its path) read, and name only what the scene and the learned net have."""
-    import re
-
-    from petrictl.scenario.script import load_script
 
     doc = (ROOT / "docs" / "tutorial.md").read_text()
     files = {}

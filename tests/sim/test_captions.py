@@ -11,6 +11,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from petrictl.io import read_net
+from petrictl.run.loop import execute
+from petrictl.run.simworld import SimWorld
+from petrictl.scenario.perturbation import load_perturbations
+from petrictl.scenario.scene import load_scene
+from petrictl.scenario.video import VideoReader
 from petrictl.sim.captions import caption_for, captioned, overlay
 
 EVENTS = {
@@ -95,13 +101,6 @@ def test_captioned_feeds_the_world_and_skips_a_world_without_captions() -> None:
 
 @pytest.mark.slow  # the simulator
 def test_a_recorded_run_carries_captions_and_the_hand(tmp_path: Path) -> None:
-    from petrictl.io import read_net
-    from petrictl.run.loop import execute
-    from petrictl.run.simworld import SimWorld
-    from petrictl.scenario.perturbation import load_perturbations
-    from petrictl.scenario.scene import load_scene
-    from petrictl.scenario.video import VideoReader
-
     root = Path(__file__).resolve().parents[2] / "nets" / "blocks3"
     video = tmp_path / "run.mp4"
     net = read_net(root / "net.yaml")

@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
+import fcntl
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from petrictl.errors import FormatError
-from petrictl.scenario.scene import load_scene
+from petrictl.errors import FormatError, InputError
+from petrictl.scenario.scene import Placement, load_scene
 from petrictl.scenario.script import load_script, parse_script
-from petrictl.scenario.video import VideoReader
-from petrictl.sim.recorder import record
+from petrictl.scenario.video import VideoReader, read_frames
+from petrictl.sim.recorder import record, record_in_world
+from petrictl.sim.world import World
 
 SCENE = "nets/blocks3/scene.yaml"
 DEMOS = "nets/blocks3/demos"
@@ -161,9 +164,6 @@ def test_same_seed_same_recording_other_seed_other_path(recordings, scene, tmp_p
 
 
 def test_video_files_that_cannot_be_read_are_input_errors(tmp_path):
-    from petrictl.errors import InputError
-    from petrictl.scenario.video import VideoReader, read_frames
-
     with pytest.raises(InputError, match="no such video file"):
         VideoReader(tmp_path / "missing.mp4")
     junk = tmp_path / "junk.mp4"
@@ -200,10 +200,6 @@ def test_carried_blocks_move_smoothly(recordings, scene, name):
 def test_a_second_recorder_into_the_same_directory_is_refused(scene, tmp_path):
     """Two recorders into one directory would write the same partial files: the second is
     refused at once (the lock is on the directory itself, so no file is added to it)."""
-    import fcntl
-    import os
-
-    from petrictl.errors import InputError
 
     out = tmp_path / "busy"
     out.mkdir()
@@ -219,8 +215,6 @@ def test_a_second_recorder_into_the_same_directory_is_refused(scene, tmp_path):
 
 def _settled_world(scene, placements):
     """A world of ``scene`` with objects teleported to ``placements`` and settled."""
-    from petrictl.sim.world import World
-
     world = World(scene)
     for name, placement in placements:
         world.place_object(name, placement)
@@ -233,9 +227,6 @@ def test_record_in_world_films_the_world_as_it_is_without_the_setup(scene, tmp_p
     """A lesson taught during a run: the moves are filmed from the world's own state (here
     green lying at L, not where fix-green's setup would put it), in the files and format of
     ``record``, and the world is left as the moves leave it."""
-    from petrictl.scenario.scene import Placement
-    from petrictl.sim.recorder import record_in_world
-
     script = load_script(f"{DEMOS}/fix-green.yaml")
     world = _settled_world(scene, [("red", Placement("CR")), ("blue", Placement("CL")),
                                    ("green", Placement("L"))])
@@ -278,8 +269,6 @@ def test_record_in_world_films_the_world_as_it_is_without_the_setup(scene, tmp_p
 @pytest.mark.slow  # the simulator
 def test_record_in_world_refuses_bad_moves_and_leaves_nothing_when_interrupted(scene,
                                                                                tmp_path):
-    from petrictl.sim.recorder import record_in_world
-
     bad = parse_script("moves:\n  - {object: purple, to: C}\n", source="bad.yaml")
     world = _settled_world(scene, [])
     try:

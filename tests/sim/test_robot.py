@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from petrictl.scenario.scene import Placement, load_scene, parse_scene
+from petrictl.sim.person import Person
 from petrictl.sim.robot import Robot
 from petrictl.sim.world import World, yaw_of
 
@@ -169,8 +170,6 @@ def test_a_carry_path_shapes_the_carry(scene):
 
 
 def test_two_blocks_side_by_side_in_a_region_are_picked_without_touching(scene):
-    from petrictl.sim.person import Person
-
     with World(scene) as w:
         robot = Robot(w)
         Person(w).move("red", Placement("L"))  # blue is on L's centre: red goes beside it

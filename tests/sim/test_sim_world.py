@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -10,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from petrictl.errors import InputError
-from petrictl.scenario.scene import Placement, load_scene
-from petrictl.sim.world import World, quat_from_yaw, yaw_of
+from petrictl.scenario.scene import Placement, RobotSpec, load_scene
+from petrictl.sim.world import World, WorldError, quat_from_yaw, rects_overlap, yaw_of
 
 SCENE = "nets/blocks3/scene.yaml"
 
@@ -197,8 +198,6 @@ rect = st.tuples(st.floats(-0.1, 0.1), st.floats(-0.1, 0.1), st.floats(0.005, 0.
 @settings(max_examples=200, deadline=None)
 @given(rect, rect)
 def test_rects_overlap_agrees_with_a_polygon_reference(a, b):
-    from petrictl.sim.world import rects_overlap
-
     c1, h1, y1 = np.array(a[:2]), np.array(a[2:4]), a[4]
     c2, h2, y2 = np.array(b[:2]), np.array(b[2:4]), b[4]
     got = rects_overlap(c1, h1, y1, c2, h2, y2)
@@ -231,8 +230,6 @@ def test_a_second_block_in_a_region_goes_beside_the_first(world, scene):
 
 @pytest.mark.slow  # the simulator
 def test_gui_without_a_display_is_refused_cleanly(scene, monkeypatch):
-    from petrictl.sim.world import WorldError
-
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     with pytest.raises(WorldError, match="needs a display") as info:
@@ -242,10 +239,6 @@ def test_gui_without_a_display_is_refused_cleanly(scene, monkeypatch):
 
 @pytest.mark.slow  # the simulator
 def test_a_robot_urdf_that_is_not_there(scene):
-    from dataclasses import replace
-
-    from petrictl.scenario.scene import RobotSpec
-
     bad = replace(scene, robot=RobotSpec(urdf="nope/robot.urdf"))
     with pytest.raises(InputError, match=r"nope/robot\.urdf"):
         World(bad)
