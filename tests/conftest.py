@@ -105,6 +105,7 @@ SIM_FIXTURES = frozenset({"recording_bad_fix", "recording_blue_first", "recordin
                           "recording_red_first"})
 
 
+@pytest.hookimpl(tryfirst=True)  # before ``-m "not slow"`` deselects by marker
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """Mark ``slow`` every test that asks for a simulator recording, directly or not."""
     for item in items:
