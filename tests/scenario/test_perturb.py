@@ -211,7 +211,7 @@ def test_the_soak_draws_valid_perturbation_files():
                      ("during", "slip")}
 
 
-def test_the_soak_counts_an_unknown_only_when_ground_truth_agrees():
+def test_the_soak_judges_runs_and_looks_strictly_against_ground_truth():
     soak = _soak()
     net = blocks3()
     start = {"red": ObjectState("red", "R", ("green",), ()),
@@ -230,22 +230,28 @@ def test_the_soak_counts_an_unknown_only_when_ground_truth_agrees():
         "green": ObjectState("green", "C", ("blue", "red"), ()),
         "blue": ObjectState("blue", "CL", (), ("green",))})
     assert soak.classify(result(GOAL_REACHED, done), done)[0] == "goal"
-    # the camera saw the goal, the world is elsewhere: not a success
+    # the camera saw the goal, the world is elsewhere: a wrong belief, not a success
     outcome, reason = soak.classify(result(GOAL_REACHED, done), known)
-    assert outcome == "failed" and "ground truth is not at the goal" in reason
-    # the goal with a cube turned (which the camera does not measure): a goal, said so
+    assert outcome == "wrong-goal"
+    # the goal with a cube turned: judged strictly, not at the goal
     turned = observe_marking(net, {**done.states, "blue": ObjectState(
         "blue", "CL", (), ("green",), (("pose", "turned"),))})
     outcome, reason = soak.classify(result(GOAL_REACHED, done), turned)
-    assert outcome == "goal" and "blue at CL on the table under green pose=turned" in reason
-    assert soak.classify(result(NEEDS_HELP, blue_off), blue_off)[0] == "unknown"
+    assert outcome == "wrong-goal" and "blue at CL on the table under green pose=turned" in reason
+    assert soak.classify(result(NEEDS_HELP, blue_off), blue_off)[0] == "stopped-right"
     # the camera saw an unknown state where the world is in a known marking
     outcome, reason = soak.classify(result(NEEDS_HELP, blue_off), known)
-    assert outcome == "failed" and "perception error" in reason
+    assert outcome == "stopped-wrong" and "ground truth is a known marking" in reason
     # both unknown, but not the same objects
     outcome, reason = soak.classify(result(NEEDS_HELP, blue_off), red_gone)
-    assert outcome == "failed" and "the camera named blue unknown, ground truth" in reason
-    assert soak.classify(result(GAVE_UP, known), known)[0] == "failed"
+    assert outcome == "stopped-wrong" and "the camera named blue unknown, ground truth" in reason
+    assert soak.classify(result(GAVE_UP, known), known)[0] == "gave-up"
+    # each look: right, a false known marking (a turn only, or not), undecided, unknown
+    assert soak.judge_look(net, done, done) == "right"
+    assert soak.judge_look(net, done, turned) == "false-known-turn"
+    assert soak.judge_look(net, done, known) == "false-known"
+    assert soak.judge_look(net, blue_off, known) == "unseen"
+    assert soak.judge_look(net, blue_off, red_gone) == "unknown"
 
 
 def test_the_tutorials_files_read_and_fit_together(tmp_path):
