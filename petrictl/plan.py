@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import heapq
 import math
-import time
 import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -48,7 +47,8 @@ from typing import Any
 import numpy as np
 
 from petrictl.errors import BudgetExceeded, InputError, NoPath
-from petrictl.net import Net
+from petrictl.net import Arcs, Net
+from petrictl.search import Budget, Packing, flat, mb, unflat, unique_first
 
 __all__ = ["DEFAULT_MAX_PATHS", "NUMPY_LAYER", "PlanResult", "Target", "make_target", "plan"]
 
@@ -166,14 +166,13 @@ class PlanResult:
 # ----- compiled net (cached per net object) --------------------------------------------
 @dataclass
 class _Compiled:
-    """The choosable transitions of a net, as tuples (plain engine) and arrays (NumPy)."""
+    """The choosable transitions of a net, as tuples (plain engine) and sparse rows
+    (NumPy engine): memory by arcs, never a dense ``|T| x |P|`` matrix."""
 
     ids: list[str]              # ids of choosable transitions, in net order
     py: list[tuple[tuple[tuple[int, int], ...], tuple[tuple[int, int], ...]]]
-    pre: np.ndarray             # (Tc, P)
-    inc: np.ndarray             # (Tc, P)
-    pre_cols: list[np.ndarray]  # places each transition needs tokens from
-    pos_cols: list[np.ndarray]  # places each transition adds tokens to
+    pre_arcs: Arcs              # (Tc, P) sparse
+    inc_arcs: Arcs              # (Tc, P) sparse
     costs: list[float]
     produces: np.ndarray        # (P,) bool: some choosable transition adds tokens
     consumes: np.ndarray        # (P,) bool: some choosable transition removes tokens
@@ -188,93 +187,23 @@ def _compile(net: Net) -> _Compiled:
     if hit is not None:
         return hit
     ch = np.flatnonzero(net.choosable)
-    pre = np.ascontiguousarray(net.pre[ch], dtype=np.int64)
-    inc = np.ascontiguousarray(net.incidence[ch], dtype=np.int64)
+    pre = net.pre_arcs.select(ch)
+    inc = net.inc_arcs.select(ch)
     py = []
     for j in range(len(ch)):
-        need = tuple((int(i), int(pre[j, i])) for i in np.flatnonzero(pre[j]))
-        delta = tuple((int(i), int(inc[j, i])) for i in np.flatnonzero(inc[j]))
+        need = tuple((int(i), int(w)) for i, w in zip(*pre.row(j), strict=True))
+        delta = tuple((int(i), int(w)) for i, w in zip(*inc.row(j), strict=True))
         py.append((need, delta))
+    produces = np.zeros(net.n_places, dtype=bool)
+    produces[inc.index[inc.weight > 0]] = True
+    consumes = np.zeros(net.n_places, dtype=bool)
+    consumes[inc.index[inc.weight < 0]] = True
     comp = _Compiled(
-        ids=[net.transitions[i].id for i in ch],
-        py=py,
-        pre=pre,
-        inc=inc,
-        pre_cols=[np.flatnonzero(pre[j]) for j in range(len(ch))],
-        pos_cols=[np.flatnonzero(inc[j] > 0) for j in range(len(ch))],
+        ids=[net.transitions[i].id for i in ch], py=py, pre_arcs=pre, inc_arcs=inc,
         costs=[float(net.transitions[i].cost) for i in ch],
-        produces=np.any(inc > 0, axis=0) if len(ch) else np.zeros(net.n_places, bool),
-        consumes=np.any(inc < 0, axis=0) if len(ch) else np.zeros(net.n_places, bool),
-    )
+        produces=produces, consumes=consumes)
     _CACHE[net] = comp
     return comp
-
-
-# ----- marking keys for the NumPy engine ------------------------------------------------
-class _Packer:
-    """Packs marking rows into one or more 63-bit words per marking, fields per place.
-
-    Field widths grow when a marking outgrows them (:meth:`widened`); one word gives plain
-    ``int64`` keys, more words give fixed-size byte keys (``np.void``) that sort and
-    search the same way.
-    """
-
-    def __init__(self, bits: Sequence[int]):
-        self.bits = [max(1, int(b)) for b in bits]
-        self.word: list[int] = []
-        self.off: list[int] = []
-        w, used = 0, 0
-        for b in self.bits:
-            if used + b > 63:
-                w, used = w + 1, 0
-            self.word.append(w)
-            self.off.append(used)
-            used += b
-        self.n_words = w + 1
-        self.cap = np.array([(1 << b) - 1 for b in self.bits], dtype=np.int64)
-
-    @classmethod
-    def for_max(cls, maxima: np.ndarray) -> _Packer:
-        """A packer with room for the given per-place maxima."""
-        return cls([int(x).bit_length() for x in maxima])
-
-    def widened(self, maxima: np.ndarray) -> _Packer:
-        """A packer with room for ``maxima``, never narrower than this one."""
-        need = [int(x).bit_length() for x in maxima]
-        return _Packer([max(a, b) for a, b in zip(self.bits, need, strict=True)])
-
-    def pack(self, rows: np.ndarray) -> np.ndarray:
-        """Keys (n, words) of marking rows (n, P)."""
-        out = np.zeros((rows.shape[0], self.n_words), dtype=np.int64)
-        for p in range(rows.shape[1]):
-            out[:, self.word[p]] |= rows[:, p].astype(np.int64) << self.off[p]
-        return out
-
-    def unpack(self, keys: np.ndarray) -> np.ndarray:
-        """Marking rows (n, P) of keys (n, words)."""
-        out = np.empty((keys.shape[0], len(self.bits)), dtype=np.int64)
-        for p in range(len(self.bits)):
-            out[:, p] = (keys[:, self.word[p]] >> self.off[p]) & self.cap[p]
-        return out
-
-    def delta(self, inc_row: np.ndarray) -> np.ndarray:
-        """What firing adds to a key: the incidence row placed in the fields."""
-        out = [0] * self.n_words
-        for p in np.flatnonzero(inc_row):
-            out[self.word[p]] += int(inc_row[p]) << self.off[p]
-        return np.array(out, dtype=np.int64)
-
-    def flat(self, keys: np.ndarray) -> np.ndarray:
-        """Sortable 1-D keys: ``int64`` for one word, fixed-size bytes for more."""
-        if self.n_words == 1:
-            return np.ascontiguousarray(keys[:, 0])
-        return np.ascontiguousarray(keys).view(np.dtype((np.void, 8 * self.n_words))).ravel()
-
-    def unflat(self, flat: np.ndarray) -> np.ndarray:
-        """Inverse of :meth:`flat`."""
-        if self.n_words == 1:
-            return flat.reshape(-1, 1)
-        return np.ascontiguousarray(flat).view(np.int64).reshape(-1, self.n_words)
 
 
 # ----- breadth-first search ------------------------------------------------------------
@@ -287,37 +216,31 @@ class _Layer:
     edges: Any = None    # (parents, transitions, children) of every shortest edge, or None
 
 
-class _Budget:
-    """``max_states`` (markings expanded) and ``timeout`` (seconds), checked as we go."""
+def _before_layer(budget: Budget, explored: int, size: int) -> None:
+    """BudgetExceeded when expanding ``size`` more markings would pass a budget."""
+    if budget.over_states(explored + size):
+        raise BudgetExceeded(
+            f"state budget hit: expanding the next {size} markings would pass "
+            f"--max-states {budget.max_states} (explored {explored} markings, no plan yet)",
+            explored=explored)
+    _clock(budget, explored)
 
-    def __init__(self, max_states: int | None, timeout: float | None):
-        if max_states is not None and max_states < 1:
-            raise InputError("max_states must be at least 1")
-        if timeout is not None and timeout < 0:
-            raise InputError("timeout must not be negative")
-        self.max_states = max_states
-        self.deadline = None if timeout is None else time.monotonic() + timeout
-        self.timeout = timeout
 
-    def before_layer(self, explored: int, size: int) -> None:
-        """BudgetExceeded when expanding ``size`` more markings would pass a budget."""
-        if self.max_states is not None and explored + size > self.max_states:
-            raise BudgetExceeded(
-                f"state budget hit: expanding the next {size} markings would pass "
-                f"--max-states {self.max_states} (explored {explored} markings, no plan yet)",
-                explored=explored)
-        self.clock(explored)
-
-    def clock(self, explored: int) -> None:
-        """BudgetExceeded when the deadline has passed."""
-        if self.deadline is not None and time.monotonic() > self.deadline:
-            raise BudgetExceeded(
-                f"time budget hit: --timeout {self.timeout:g} s passed after exploring "
-                f"{explored} markings, no plan yet", explored=explored)
+def _clock(budget: Budget, explored: int, used: int = 0) -> None:
+    """BudgetExceeded when the deadline has passed, or ``used`` bytes pass the memory
+    budget."""
+    if budget.out_of_time():
+        raise BudgetExceeded(
+            f"time budget hit: --timeout {budget.timeout:g} s passed after exploring "
+            f"{explored} markings, no plan yet", explored=explored)
+    if budget.over_memory(used):
+        raise BudgetExceeded(
+            f"memory budget hit: --max-memory {mb(budget.max_memory or 0)} passed after "
+            f"exploring {explored} markings, no plan yet", explored=explored)
 
 
 def _bfs(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: bool,
-         budget: _Budget) -> tuple[list[_Layer], list[int], int, int]:
+         budget: Budget) -> tuple[list[_Layer], list[int], int, int]:
     """Layered BFS; returns the layers, the target nodes of the last one, explored, seen."""
     layers: list[_Layer] = [_Layer(parent=[], trans=[])]
     frontier: list[tuple[int, ...]] = [src]
@@ -328,7 +251,7 @@ def _bfs(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: bool,
     py = comp.py
     # ---- plain Python while the layers are small
     while frontier and len(frontier) <= NUMPY_LAYER:
-        budget.before_layer(explored, len(frontier))
+        _before_layer(budget, explored, len(frontier))
         new: dict[tuple[int, ...], int] = {}
         parents: list[int] = []
         trans: list[int] = []
@@ -356,7 +279,7 @@ def _bfs(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: bool,
                 if edges is not None:
                     edges.append((pi, j, k))
             if pi % _TIME_CHECK == _TIME_CHECK - 1:
-                budget.clock(explored + pi)
+                _clock(budget, explored + pi)
         explored += len(frontier)
         frontier = list(new)
         visited.update(frontier)
@@ -372,9 +295,9 @@ def _bfs(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: bool,
     # ---- NumPy per layer from here on
     vis_rows = np.array(list(visited), dtype=np.int64)
     front_rows = np.array(frontier, dtype=np.int64)
-    packer = _Packer.for_max(vis_rows.max(axis=0))
-    vis = np.sort(packer.flat(packer.pack(vis_rows)))
-    fkeys = packer.pack(front_rows)
+    packer = Packing.for_max(vis_rows.max(axis=0))
+    vis = np.sort(flat(packer.pack(vis_rows.T), hashed=False))
+    fkeys = packer.pack(front_rows.T)
     del vis_rows, visited, frontier
     return _bfs_numpy(comp, tgt, all_paths, budget, layers, packer, vis, fkeys, front_rows,
                       explored)
@@ -384,55 +307,53 @@ def _enabled(comp: _Compiled, frows: np.ndarray,
              cap: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
     """Which choosable transitions each marking row enables, and whether a successor would
     outgrow the key fields ``cap``: then the per-place maxima the fields must hold."""
-    n, n_t = frows.shape[0], len(comp.ids)
-    enabled = np.ones((n, n_t), dtype=bool)
+    enabled = comp.pre_arcs.all_le_rows(frows)
     overflow = None
-    for j in range(n_t):
-        cols = comp.pre_cols[j]
-        if cols.size:
-            enabled[:, j] = np.all(frows[:, cols] >= comp.pre[j, cols], axis=1)
-        pos = comp.pos_cols[j]
-        if pos.size and enabled[:, j].any():
-            top = frows[enabled[:, j]][:, pos].max(axis=0) + comp.inc[j, pos]
-            if np.any(top > cap[pos]):
+    inc = comp.inc_arcs
+    for j in range(inc.n_rows):
+        cols, wts = inc.row(j)
+        pos = wts > 0
+        if pos.any() and enabled[:, j].any():
+            pcols = cols[pos]
+            top = frows[enabled[:, j]][:, pcols].max(axis=0) + wts[pos]
+            if np.any(top > cap[pcols]):
                 maxima = frows.max(axis=0)
-                maxima[pos] = np.maximum(maxima[pos], top)
+                maxima[pcols] = np.maximum(maxima[pcols], top)
                 overflow = maxima if overflow is None else np.maximum(overflow, maxima)
     return enabled, overflow
 
 
-def _bfs_numpy(comp: _Compiled, tgt: Target, all_paths: bool, budget: _Budget,
-               layers: list[_Layer], packer: _Packer, vis: np.ndarray, fkeys: np.ndarray,
+def _bfs_numpy(comp: _Compiled, tgt: Target, all_paths: bool, budget: Budget,
+               layers: list[_Layer], packer: Packing, vis: np.ndarray, fkeys: np.ndarray,
                frows: np.ndarray, explored: int) -> tuple[list[_Layer], list[int], int, int]:
-    """The BFS continued layer by layer on NumPy arrays of packed keys."""
-    n_t = len(comp.ids)
+    """The BFS continued layer by layer on NumPy arrays of packed keys (``(k, n)``, one
+    column per marking; ``vis`` the sorted flat keys of every marking seen)."""
     want = tgt.vector
     need_cols = np.flatnonzero(want > 0)
-    deltas = np.array([packer.delta(comp.inc[j]) for j in range(n_t)]).reshape(
-        n_t, packer.n_words)
-    while fkeys.shape[0]:
-        n = fkeys.shape[0]
-        budget.before_layer(explored, n)
+    deltas = packer.deltas(comp.inc_arcs)
+    while fkeys.shape[1]:
+        n = fkeys.shape[1]
+        _before_layer(budget, explored, n)
+        _clock(budget, explored, vis.nbytes + fkeys.nbytes + frows.nbytes)
         # which transitions each marking enables; widen the key fields if a successor
         # would not fit in them
         while True:
-            enabled, overflow = _enabled(comp, frows, packer.cap)
+            enabled, overflow = _enabled(comp, frows, packer.maxval_i)
             if overflow is None:
                 break
             old = packer
-            packer = old.widened(np.maximum(overflow, old.cap))
-            vis = np.sort(packer.flat(packer.pack(old.unpack(old.unflat(vis)))))
-            fkeys = packer.pack(frows)
-            deltas = np.array([packer.delta(comp.inc[j]) for j in range(n_t)]).reshape(
-                n_t, packer.n_words)
+            packer = old.widened(np.maximum(overflow, old.maxval_i))
+            vis = np.sort(flat(packer.pack(old.unpack(unflat(vis, old.k), np.int64)),
+                               hashed=False))
+            fkeys = packer.pack(frows.T)
+            deltas = packer.deltas(comp.inc_arcs)
         explored += n
         # successors in discovery order (parent, then transition): C order of `enabled`
         par, tr = np.nonzero(enabled)
         if not par.size:
             break
-        keys = fkeys[par] + deltas[tr]
-        flat = packer.flat(keys)
-        uniq, first, inv = _unique_first(flat, all_paths)
+        keys = fkeys[:, par] + deltas[:, tr]
+        uniq, first, _order, _starts, inv = unique_first(flat(keys, hashed=False), all_paths)
         if vis.size:
             at = np.searchsorted(vis, uniq)  # sorted queries: fast
             fresh = vis[np.minimum(at, vis.size - 1)] != uniq
@@ -444,51 +365,40 @@ def _bfs_numpy(comp: _Compiled, tgt: Target, all_paths: bool, budget: _Budget,
             break
         order = np.argsort(first[fresh_u], kind="stable")
         take = first[fresh_u][order]
-        edges = None
-        if all_paths:
-            rank = np.full(uniq.size, -1, dtype=np.int64)
-            rank[fresh_u[order]] = np.arange(order.size)
-            child = rank[inv.ravel()]
-            keep = child >= 0
-            edges = (par[keep].astype(np.int32), tr[keep].astype(np.int32),
-                     child[keep].astype(np.int32))  # int32: half the memory
-        uniq = uniq[fresh_u]
         layers.append(_Layer(parent=par[take].astype(np.int32),
-                             trans=tr[take].astype(np.int32), edges=edges))
+                             trans=tr[take].astype(np.int32),
+                             edges=_layer_edges(par, tr, inv, uniq.size, fresh_u[order])
+                             if all_paths else None))
+        uniq = uniq[fresh_u]
         vis = np.insert(vis, np.searchsorted(vis, uniq), uniq)
-        fkeys = keys[take]
-        frows = packer.unpack(fkeys)
-        if tgt.exact:
-            ok = np.all(frows == want, axis=1)
-        elif need_cols.size:
-            ok = np.all(frows[:, need_cols] >= want[need_cols], axis=1)
-        else:
-            ok = np.ones(frows.shape[0], dtype=bool)
-        hits = np.flatnonzero(ok)
+        fkeys = keys[:, take]
+        frows = packer.unpack(fkeys, np.int64).T
+        hits = np.flatnonzero(_hits(frows, want, need_cols, tgt.exact))
         if hits.size:
             return layers, [int(h) for h in hits], explored, int(vis.size)
     return layers, [], explored, int(vis.size)
 
 
-def _unique_first(flat: np.ndarray, inverse: bool) -> tuple[np.ndarray, np.ndarray, Any]:
-    """Sorted distinct keys, the first position of each in ``flat``, and (when asked) the
-    distinct-key index of every position.
+def _layer_edges(par: np.ndarray, tr: np.ndarray, inv: np.ndarray, n_uniq: int,
+                 fresh_in_order: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every edge of a layer into a new marking: (parents, transitions, children), with
+    children numbered in discovery order (int32: half the memory)."""
+    rank = np.full(n_uniq, -1, dtype=np.int64)
+    rank[fresh_in_order] = np.arange(fresh_in_order.size)
+    child = rank[inv.ravel()]
+    keep = child >= 0
+    return (par[keep].astype(np.int32), tr[keep].astype(np.int32),
+            child[keep].astype(np.int32))
 
-    Faster than ``np.unique(..., return_index=True)``, which sorts stably: an unstable
-    argsort followed by a minimum per group gives the same first positions.
-    """
-    order = np.argsort(flat)
-    sf = flat[order]
-    starts = np.empty(sf.size, dtype=bool)
-    starts[0] = True
-    starts[1:] = sf[1:] != sf[:-1]
-    at = np.flatnonzero(starts)
-    first = np.minimum.reduceat(order, at)
-    inv = None
-    if inverse:
-        inv = np.empty(sf.size, dtype=np.int64)
-        inv[order] = np.cumsum(starts) - 1
-    return sf[at], first, inv
+
+def _hits(frows: np.ndarray, want: np.ndarray, need_cols: np.ndarray,
+          exact: bool) -> np.ndarray:
+    """Which marking rows reach the target (equal to it, or covering it)."""
+    if exact:
+        return np.all(frows == want, axis=1)
+    if need_cols.size:
+        return np.all(frows[:, need_cols] >= want[need_cols], axis=1)
+    return np.ones(frows.shape[0], dtype=bool)
 
 
 def _first_path(layers: list[_Layer], node: int) -> list[int]:
@@ -578,17 +488,17 @@ def _heuristic(comp: _Compiled, tgt: Target) -> Any:
     fix makes the bound infinite, which prunes the marking.
     """
     want = tgt.tokens
-    up: list[tuple[int, int, float]] = []
-    down: list[tuple[int, int, float]] = []
-    for p, v in enumerate(want):
-        rates = [c / float(comp.inc[j, p]) for j, c in enumerate(comp.costs)
-                 if comp.inc[j, p] > 0]
-        up.append((p, v, min(rates) if rates else math.inf))
-        if tgt.exact:
-            rates = [c / float(-comp.inc[j, p]) for j, c in enumerate(comp.costs)
-                     if comp.inc[j, p] < 0]
-            down.append((p, v, min(rates) if rates else math.inf))
-    up = [u for u in up if u[1] > 0]
+    inc = comp.inc_arcs
+    t_of, costs = inc.rows(), np.asarray(comp.costs, dtype=float)
+    up_rate = np.full(len(want), math.inf)
+    down_rate = np.full(len(want), math.inf)
+    for j, p, w in zip(t_of.tolist(), inc.index.tolist(), inc.weight.tolist(), strict=True):
+        if w > 0:
+            up_rate[p] = min(up_rate[p], costs[j] / float(w))
+        else:
+            down_rate[p] = min(down_rate[p], costs[j] / float(-w))
+    up = [(p, v, float(up_rate[p])) for p, v in enumerate(want) if v > 0]
+    down = ([(p, v, float(down_rate[p])) for p, v in enumerate(want)] if tgt.exact else [])
 
     def h(m: tuple[int, ...]) -> float:
         """The lower bound for marking ``m``."""
@@ -607,7 +517,7 @@ def _heuristic(comp: _Compiled, tgt: Target) -> Any:
 
 
 def _dijkstra(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: bool,
-              max_paths: int, budget: _Budget) -> tuple[list[list[int]], bool, int, int, float,
+              max_paths: int, budget: Budget) -> tuple[list[list[int]], bool, int, int, float,
                                                         str]:
     """Cheapest paths by transition cost (A* unless every path is wanted).
 
@@ -649,7 +559,7 @@ def _dijkstra(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: boo
                 f"state budget hit: explored {explored} markings (--max-states "
                 f"{budget.max_states}), no plan yet", explored=explored)
         if explored % _TIME_CHECK == 0:
-            budget.clock(explored)
+            _clock(budget, explored)
         done.add(m)
         explored += 1
         for j, (need, delta) in enumerate(comp.py):
@@ -791,7 +701,7 @@ def plan(net: Net, source: Any, target: Any = None, *, cover: Any = None,
         raise InputError("max_paths must be at least 1")
     src_vec = _vector(net, source, "source")
     tgt = make_target(net, target, cover)
-    budget = _Budget(max_states, timeout)
+    budget = Budget.checked(max_states, timeout)
     comp = _compile(net)
     src = tuple(int(x) for x in src_vec)
 

@@ -46,6 +46,16 @@ import numpy as np
 
 from petrictl.errors import InputError, Violated
 from petrictl.net import Arcs, Net
+from petrictl.search import (
+    HASH_WORDS,
+    Budget,
+    Packing,
+    Progress,
+    bits_for,
+    confirm_hashes,
+    flat,
+    unique_first,
+)
 
 __all__ = ["LP_AFTER_LEVELS", "LP_AFTER_STATES", "Progress", "StateSpace", "Unbounded",
            "explore", "place_bounds_lp", "prefer_small_pages", "tree_path"]
@@ -92,152 +102,6 @@ class Unbounded(Violated):
             f"repeat {pump} to add tokens)")
 
 
-@dataclass(frozen=True)
-class Progress:
-    """What an exploration has done so far; handed to the ``progress`` callback."""
-
-    states: int
-    edges: int
-    level: int
-    seconds: float
-
-    @property
-    def rate(self) -> float:
-        """States per second so far."""
-        return self.states / self.seconds if self.seconds > 0 else 0.0
-
-
-# ----- packing markings into uint64 words ---------------------------------------------------
-class _Packing:
-    """A bit field per place, laid out in ``uint64`` words without straddling a word.
-
-    Adding the packed form of a delta vector to a key is the same as adding the delta to
-    the marking, as long as every resulting count fits its field, which the engine ensures
-    (bounds proved by LP, or an overflow check that grows the fields).
-    """
-
-    def __init__(self, bits: np.ndarray):
-        self.bits = np.asarray(bits, dtype=np.int64)
-        n = len(self.bits)
-        self.word = np.zeros(n, dtype=np.int64)
-        self.shift = np.zeros(n, dtype=np.uint64)
-        w, used = 0, 0
-        for p in range(n):
-            b = int(self.bits[p])
-            if b > 64:
-                raise InputError(f"a place holds more than 2**64 tokens ({b} bits)")
-            if used + b > 64:
-                w, used = w + 1, 0
-            self.word[p] = w
-            self.shift[p] = used
-            used += b
-        self.k = w + 1
-        self.maxval = np.array([(1 << int(b)) - 1 for b in self.bits], dtype=object)
-        self.maxval_i = np.array([min((1 << int(b)) - 1, np.iinfo(np.int64).max)
-                                  for b in self.bits], dtype=np.int64)
-        self.mask = np.array([(1 << int(b)) - 1 for b in self.bits], dtype=np.uint64)
-
-    def _chunk(self, n: int) -> int:
-        """Columns per slice so that a ``(P, chunk)`` temporary stays near 4 M cells."""
-        return max(1, min(n, (1 << 22) // max(1, len(self.bits))))
-
-    def pack(self, cols: np.ndarray) -> np.ndarray:
-        """Keys ``(k, n)`` for markings given as columns ``(P, n)``."""
-        n = cols.shape[1]
-        keys = np.zeros((self.k, n), dtype=np.uint64)
-        live = np.flatnonzero(self.bits > 0)
-        if not len(live) or not n:
-            return keys
-        words = self.word[live]
-        starts = np.flatnonzero(np.r_[True, words[1:] != words[:-1]])
-        step = self._chunk(n)
-        for a in range(0, n, step):
-            part = cols[live, a:a + step].astype(np.uint64) << self.shift[live][:, None]
-            keys[words[starts], a:a + step] = np.bitwise_or.reduceat(part, starts, axis=0)
-        return keys
-
-    def unpack(self, keys: np.ndarray, dtype: Any) -> np.ndarray:
-        """Markings as columns ``(P, n)`` of ``dtype`` from keys ``(k, n)``."""
-        n = keys.shape[1]
-        out = np.zeros((len(self.bits), n), dtype=dtype)
-        live = np.flatnonzero(self.bits > 0)
-        step = self._chunk(n)
-        for a in range(0, n, step):
-            part = keys[self.word[live], a:a + step] >> self.shift[live][:, None]
-            out[live, a:a + step] = part & self.mask[live][:, None]
-        return out
-
-    def deltas(self, inc: Arcs) -> np.ndarray:
-        """The packed change vector of every row of ``inc`` (one per transition), modulo
-        2**64 per word, shape ``(k, rows)``: adding it to a key fires the transition."""
-        out = np.zeros((self.k, inc.n_rows), dtype=np.uint64)
-        if inc.nnz:
-            vals = inc.weight.astype(np.uint64) << self.shift[inc.index]
-            np.add.at(out, (self.word[inc.index], inc.rows()), vals)
-        return out
-
-    def dtype(self) -> Any:
-        """The smallest signed integer type that holds every field."""
-        top = int(self.bits.max()) if len(self.bits) else 0
-        for dt, b in ((np.int8, 7), (np.int16, 15), (np.int32, 31)):
-            if top <= b:
-                return dt
-        return np.int64
-
-
-#: Keys of more words than this are sorted and looked up by a 128-bit hash (a net with
-#: thousands of places has keys of hundreds of words, and sorting those is slow); every
-#: hash match is then confirmed on the full keys.
-HASH_WORDS = 4
-_MIX_SEEDS = (0x9E3779B97F4A7C15, 0xD1B54A32D192ED03)
-
-
-def _mix(z: np.ndarray) -> np.ndarray:
-    """The splitmix64 finaliser, element-wise on ``uint64`` (a bijection that scrambles)."""
-    z = z ^ (z >> np.uint64(30))
-    z = z * np.uint64(0xBF58476D1CE4E5B9)
-    z = z ^ (z >> np.uint64(27))
-    z = z * np.uint64(0x94D049BB133111EB)
-    return z ^ (z >> np.uint64(31))
-
-
-def _hash128(keys: np.ndarray) -> np.ndarray:
-    """Two independent 64-bit hashes per key column, as one 16-byte sortable value."""
-    k, n = keys.shape
-    out = np.zeros((n, 2), dtype=np.uint64)
-    with np.errstate(over="ignore"):
-        for h, seed in enumerate(_MIX_SEEDS):
-            salt = _mix(np.arange(1, k + 1, dtype=np.uint64) * np.uint64(seed))
-            step = max(1, (1 << 22) // max(1, k))
-            for a in range(0, n, step):
-                out[a:a + step, h] = _mix(keys[:, a:a + step] + salt[:, None]).sum(
-                    axis=0, dtype=np.uint64)
-    return out.view(np.dtype((np.void, 16))).ravel()
-
-
-def _flat(keys: np.ndarray) -> np.ndarray:
-    """One sortable value per key: the word itself, a void view of a few words, or for
-    wide keys their 128-bit hash (see :data:`HASH_WORDS`)."""
-    if keys.shape[0] == 1:
-        return keys[0]
-    k = keys.shape[0]
-    if k > HASH_WORDS:
-        return _hash128(keys)
-    return np.ascontiguousarray(keys.T).view(np.dtype((np.void, 8 * k))).ravel()
-
-
-def _confirm_hashes(skeys: np.ndarray, order: np.ndarray, starts: np.ndarray,
-                    first: np.ndarray, dst_u: np.ndarray, known: np.ndarray) -> None:
-    """Check that successor keys grouped by equal hashes are equal, and equal to the
-    visited state each group's hash found (``dst_u >= 0``); a collision, which 128 bits
-    make vanishingly unlikely, raises rather than merge two markings."""
-    heads = order[np.repeat(starts, np.diff(starts, append=len(order)))]
-    seen = np.flatnonzero(dst_u >= 0)
-    if not (np.array_equal(skeys[:, order], skeys[:, heads])
-            and np.array_equal(skeys[:, first[seen]], known[:, dst_u[seen]])):
-        raise RuntimeError("128-bit hash collision between distinct markings")
-
-
 def tree_path(net: Net, parent: Any, parent_tr: Any, i: int) -> list[str]:
     """The transition ids along a search tree from its root to node ``i``: ``parent[i]`` is
     the node ``i`` was found from (-1 at the root), ``parent_tr[i]`` the transition index."""
@@ -249,11 +113,6 @@ def tree_path(net: Net, parent: Any, parent_tr: Any, i: int) -> list[str]:
         i = int(parent[i])
     out.reverse()
     return out
-
-
-def _bits_for(v: int) -> int:
-    """Bits a field needs to hold ``v`` (at least one)."""
-    return max(1, int(v).bit_length())
 
 
 # ----- structural bounds ---------------------------------------------------------------------
@@ -386,11 +245,11 @@ class StateSpace:
         if vec.shape != (self.net.n_places,):
             raise InputError(f"marking has {vec.size} entries, the net has "
                              f"{self.net.n_places} places")
-        pk: _Packing = self._packing
+        pk: Packing = self._packing
         if pk is None or np.any(vec < 0) or np.any(vec > pk.maxval_i):
             hits = np.flatnonzero(np.all(self.markings == vec[None, :], axis=1))
             return int(hits[0]) if len(hits) else None
-        key = _flat(pk.pack(vec[:, None]))
+        key = flat(pk.pack(vec[:, None]))
         pos = int(np.searchsorted(self._keys, key)[0])
         if pos < len(self._keys) and self._keys[pos] == key[0]:
             i = int(self._ids[pos])
@@ -598,7 +457,7 @@ class _Grow:
         self.m, self.keys, self.parent, self.ptr, self.sums = m, keys, parent, ptr, sums
         self.cap = cap
 
-    def repack(self, pk: _Packing, n: int) -> _KeySet:
+    def repack(self, pk: Packing, n: int) -> _KeySet:
         """Re-key the first ``n`` states with the packing ``pk`` (whose fields hold every
         one of them) and return the new visited set."""
         if np.dtype(pk.dtype()).itemsize > self.m.dtype.itemsize:
@@ -606,9 +465,9 @@ class _Grow:
         newkeys = pk.pack(self.m[:n].T)
         self.keys = np.zeros((pk.k, self.cap), dtype=np.uint64)
         self.keys[:, :n] = newkeys
-        flat = _flat(newkeys)
-        order = np.argsort(flat)
-        return _KeySet(flat[order], order.astype(np.int64))
+        values = flat(newkeys)
+        order = np.argsort(values)
+        return _KeySet(values[order], order.astype(np.int64))
 
 
 #: Key words a conservation bound may cost before the fields start small and grow instead.
@@ -630,10 +489,10 @@ def _initial_fields(net: Net, vec0: np.ndarray, use: np.ndarray
     """
     n_p = net.n_places
     ub = _conservative_bounds(net, vec0, use)
-    small = np.array([_bits_for(v) + 2 for v in vec0], dtype=np.int64)
+    small = np.array([bits_for(v) + 2 for v in vec0], dtype=np.int64)
     if ub is None:
         return small, False, _METHOD_FINITE
-    bits = np.array([_bits_for(v) for v in ub], dtype=np.int64)
+    bits = np.array([bits_for(v) for v in ub], dtype=np.int64)
     if int(bits.sum()) > 64 * WIDE_KEY_WORDS:
         bits = np.minimum(bits, small)
     assert bits.shape == (n_p,)
@@ -711,180 +570,216 @@ def explore(net: Net, m0: Any = None, *, max_states: int | None = None,
         When a reachable marking strictly covers one of its ancestors (the net is
         unbounded); it names the growing places and gives the witness.
     """
-    t_start = time.perf_counter()
+    budget = Budget(max_states, timeout, max_memory)
     vec0 = _initial(net, m0)
-    n_p, n_t = net.n_places, net.n_transitions
+    n_t = net.n_transitions
     use = np.ones(n_t, dtype=bool) if transitions is None else np.asarray(transitions, bool)
     if use.shape != (n_t,):
         raise InputError(f"transition mask has {use.size} entries, the net has {n_t}")
-    tids = np.flatnonzero(use)
-    pre = net.pre_arcs.select(tids)
-    inc = net.inc_arcs.select(tids)
-    gains = _Gains.of(inc)
-    rows_of = np.full(n_t, -1, dtype=np.int64)
-    rows_of[tids] = np.arange(len(tids))
-    delta_sums = _Grow.delta_sums(_Grow.parts_for(n_p), inc)
+    return _Explorer(net, vec0, use, budget, progress, stop).run()
 
-    bits, proven, method = _initial_fields(net, vec0, use)
-    lp_pending = not proven and n_p > 0
-    pk = _Packing(bits)
 
-    st = _Grow(n_p, pk.k, pk.dtype())
-    st.m[0] = vec0
-    st.set_sums(0, vec0[:, None])
-    st.keys[:, :1] = pk.pack(vec0[:, None])
-    early = "stop" if stop is not None and stop(st.m[:1]) else None
-    if timeout is not None and time.perf_counter() - t_start > timeout:
-        early = f"timeout {timeout:g}s"  # the set-up of a large net used the time up
-    if early is not None:
-        return _finish(net, st, 1, [], [], [], [0, 1], False, early, 0, pk, use,
-                       _KeySet(_flat(st.keys[:, :1]).copy(), np.zeros(1, np.int64)),
-                       method, t_start, None, tr_dtype=np.int16)
-    n_states = 1
-    visited = _KeySet(_flat(st.keys[:, :1]).copy(), np.zeros(1, dtype=np.int64))
-    tr_dtype = np.int16 if n_t < 2**15 else np.int32
-    tids_arr = tids.astype(tr_dtype)
-    deltas = pk.deltas(inc)
-    e_src: list[np.ndarray] = []
-    e_dst: list[np.ndarray] = []
-    e_tr: list[np.ndarray] = []
-    n_edges = 0
-    level_starts = [0]
-    lo, hi = 0, 1
-    complete, cut = True, None
-    n_expanded = -1
-    last_report = t_start
+class _Explorer:
+    """One run of :func:`explore`: the growing graph and the level-by-level loop."""
 
-    def out_of_time() -> bool:
-        return timeout is not None and time.perf_counter() - t_start > timeout
+    def __init__(self, net: Net, vec0: np.ndarray, use: np.ndarray, budget: Budget,
+                 progress: Callable[[Progress], None] | None,
+                 stop: Callable[[np.ndarray], bool] | None):
+        self.net, self.vec0, self.use, self.budget = net, vec0, use, budget
+        self.progress, self.stop = progress, stop
+        n_p, n_t = net.n_places, net.n_transitions
+        tids = np.flatnonzero(use)
+        self.pre = net.pre_arcs.select(tids)
+        self.inc = net.inc_arcs.select(tids)
+        self.gains = _Gains.of(self.inc)
+        self.rows_of = np.full(n_t, -1, dtype=np.int64)
+        self.rows_of[tids] = np.arange(len(tids))
+        self.delta_sums = _Grow.delta_sums(_Grow.parts_for(n_p), self.inc)
+        bits, self.proven, self.method = _initial_fields(net, vec0, use)
+        self.lp_pending = not self.proven and n_p > 0
+        self.pk = Packing(bits)
+        self.st = _Grow(n_p, self.pk.k, self.pk.dtype())
+        self.st.m[0] = vec0
+        self.st.set_sums(0, vec0[:, None])
+        self.st.keys[:, :1] = self.pk.pack(vec0[:, None])
+        self.visited = _KeySet(flat(self.st.keys[:, :1]).copy(), np.zeros(1, dtype=np.int64))
+        self.n_states = 1
+        self.tr_dtype = np.int16 if n_t < 2**15 else np.int32
+        self.tids_arr = tids.astype(self.tr_dtype)
+        self.deltas = self.pk.deltas(self.inc)
+        self.e_src: list[np.ndarray] = []
+        self.e_dst: list[np.ndarray] = []
+        self.e_tr: list[np.ndarray] = []
+        self.n_edges = 0
+        self.level_starts = [0]
+        self.lo, self.hi = 0, 1
+        self.complete, self.cut, self.n_expanded = True, None, -1
+        self.last_report = budget.t_start
+        self.per_state = 0.0  # seconds a frontier state cost in the last level
 
-    def memory_used() -> int:
-        return st.nbytes() + 9 * n_edges + visited.nbytes()
+    def run(self) -> StateSpace:
+        """Explore level by level until done or a budget cuts it; the graph found."""
+        early = "stop" if self.stop is not None and self.stop(self.st.m[:1]) else None
+        if self.budget.out_of_time():
+            early = self.budget.cut_text("timeout")  # the set-up used the time up
+        if early is not None:
+            self.complete, self.cut, self.n_expanded = False, early, 0
+            self.level_starts, self.tr_dtype = [0, 1], np.int16
+            return self._result()
+        try:
+            while self.lo < self.hi and self._level():
+                pass
+        except MemoryError:
+            # NumPy could not allocate a level's arrays: a budget, like --max-memory
+            self.complete, self.cut, self.n_expanded = False, "max-memory (out of memory)", \
+                self.lo
+            self.e_src, self.e_dst, self.e_tr, self.n_edges = _edges_before(
+                self.e_src, self.e_dst, self.e_tr, self.lo)
+            self.visited = self.visited.below(self.n_states)
+        return self._result()
 
-    per_state = 0.0  # seconds a frontier state cost in the last level (to foresee overruns)
-    try:
-        while lo < hi:
-            level_t0 = time.perf_counter()
-            if out_of_time() or (timeout is not None and level_t0 - t_start
-                                 + per_state * (hi - lo) > timeout + LEVEL_SLACK):
-                # out of time, or this level would end well past the limit: stop now
-                complete, cut, n_expanded = False, f"timeout {timeout:g}s", lo
-                break
-            if max_memory is not None and memory_used() > max_memory:
-                complete, cut, n_expanded = False, f"max-memory {_mb(max_memory)}", lo
-                break
-            if lp_pending and (n_states > LP_AFTER_STATES
-                               or len(level_starts) > LP_AFTER_LEVELS):
-                lp_pending = False
-                limit = t_start + (LP_SECONDS if timeout is None
-                                   else min(timeout, time.perf_counter() - t_start
-                                            + LP_SECONDS))
-                lp = place_bounds_lp(net, vec0, use, deadline=limit)
-                if np.all(lp >= 0):
-                    # bounded: the covering check is no longer needed, and the fields
-                    # shrink to the proven bounds (every state so far fits them)
-                    proven, method = True, _METHOD_LP
-                    pk = _Packing(np.array([_bits_for(v) for v in lp], dtype=np.int64))
-                    deltas = pk.deltas(inc)
-                    visited = st.repack(pk, n_states)
-            # Overflow: would some successor exceed its bit field? Then widen and repack.
-            need = _successor_maxima(st.m[lo:hi].T, gains, pre, pk.maxval_i)
-            if np.any(need > pk.maxval_i):
-                grow = need > pk.maxval_i
-                bits = pk.bits.copy()
-                bits[grow] = np.array([_bits_for(int(v)) + 1 for v in need[grow]])
-                pk = _Packing(bits)
-                deltas = pk.deltas(inc)
-                visited = st.repack(pk, n_states)
-            fired = _fire_level(st, lo, hi, pre, deltas, tids_arr, out_of_time, max_memory,
-                                memory_used())
-            if isinstance(fired, str):
-                complete, cut, n_expanded = False, _cut_text(fired, timeout, max_memory), lo
-                break
-            src_l, skeys, trs = fired
-            if len(src_l) == 0:
-                level_starts.append(hi)
-                lo, hi = hi, n_states
-                continue
-            flat = _flat(skeys)
-            order = np.argsort(flat)
-            sflat = flat[order]
-            head = np.empty(len(sflat), dtype=bool)
-            head[0] = True
-            head[1:] = sflat[1:] != sflat[:-1]
-            starts = np.flatnonzero(head)
-            uniq = sflat[starts]
-            first = np.minimum.reduceat(order, starts)  # the first edge (queue order) into each
-            dst_u = visited.lookup(uniq)
-            if pk.k > HASH_WORDS:
-                _confirm_hashes(skeys, order, starts, first, dst_u, st.keys)
-            new = np.flatnonzero(dst_u < 0)
-            new = new[np.argsort(first[new], kind="stable")]
-            if max_states is not None and n_states + len(new) > max_states:
-                new = new[: max(0, max_states - n_states)]
-                complete, cut = False, f"max-states {max_states}"
-            n_new = len(new)
-            found = False
-            ids = np.arange(n_states, n_states + n_new, dtype=np.int64)
-            dst_u[new] = ids
-            idx_dt = np.int32 if n_states + n_new < 2**31 else np.int64
-            dst = np.empty(len(flat), dtype=idx_dt)
-            dst[order] = np.repeat(dst_u.astype(idx_dt), np.diff(starts, append=len(flat)))
-            src_g = src_l.astype(idx_dt)
-            src_g += lo
-            trs_all = trs
-            if not complete:
-                keep = dst >= 0
-                src_g, dst, trs = src_g[keep], dst[keep], trs[keep]
-            e_src.append(src_g)
-            e_dst.append(dst)
-            e_tr.append(trs)
-            n_edges += len(dst)
+    def _memory_used(self) -> int:
+        return self.st.nbytes() + 9 * self.n_edges + self.visited.nbytes()
 
-            if n_new:
-                st.reserve(n_states + n_new)
-                fe = first[new]
-                st.parent[n_states:n_states + n_new] = src_l[fe] + lo
-                st.ptr[n_states:n_states + n_new] = trs_all[fe]
-                newkeys = skeys[:, order[starts[new]]]
-                st.keys[:, n_states:n_states + n_new] = newkeys
-                _successors(st, n_states, src_l[fe] + lo, rows_of[trs_all[fe]], inc,
-                            delta_sums)
-                sel = np.sort(new)
-                visited.add(uniq[sel], dst_u[sel])
-                found = stop is not None and bool(stop(st.m[n_states:n_states + n_new]))
-                if not proven and not found:
-                    _check_cover(net, st, ids)
-                n_states += n_new
-            del skeys, flat, order, sflat
-            if complete and found:
-                complete, cut, n_expanded = False, "stop", hi
-                break
-            if not complete:
-                # this level's states lost their edges to the dropped states
-                n_expanded = lo
-                break
-            level_starts.append(hi)
-            per_state = (time.perf_counter() - level_t0) / max(1, hi - lo)
-            lo, hi = hi, n_states
-            if progress is not None:
-                now = time.perf_counter()
-                if now - last_report >= 1.0:
-                    last_report = now
-                    progress(Progress(n_states, n_edges, len(level_starts) - 1, now - t_start))
-    except MemoryError:
-        # NumPy could not allocate a level's arrays: a budget, like --max-memory
-        complete, cut, n_expanded = False, "max-memory (out of memory)", lo
-        e_src, e_dst, e_tr, n_edges = _edges_before(e_src, e_dst, e_tr, lo)
-        visited = visited.below(n_states)
+    def _stop_at(self, cut: str, n_expanded: int) -> bool:
+        """End the exploration cut short by ``cut``; False (the loop's "stop")."""
+        self.complete, self.cut, self.n_expanded = False, cut, n_expanded
+        return False
 
-    return _finish(net, st, n_states, e_src, e_dst, e_tr, level_starts, complete, cut,
-                   n_expanded, pk, use, visited, method, t_start, progress, tr_dtype=tr_dtype)
+    def _level(self) -> bool:
+        """Expand the states ``lo:hi``; False when the exploration ends here."""
+        budget, level_t0 = self.budget, time.perf_counter()
+        if budget.out_of_time() or budget.would_overrun(self.per_state * (self.hi - self.lo),
+                                                         LEVEL_SLACK):
+            # out of time, or this level would end well past the limit: stop now
+            return self._stop_at(budget.cut_text("timeout"), self.lo)
+        if budget.over_memory(self._memory_used()):
+            return self._stop_at(budget.cut_text("memory"), self.lo)
+        self._maybe_lp()
+        self._widen()
+        fired = _fire_level(self.st, self.lo, self.hi, self.pre, self.deltas, self.tids_arr,
+                            budget.out_of_time, budget.max_memory, self._memory_used())
+        if isinstance(fired, str):
+            return self._stop_at(budget.cut_text(fired), self.lo)
+        if len(fired[0]) and not self._absorb(*fired):
+            return False
+        self.level_starts.append(self.hi)
+        if len(fired[0]):
+            self.per_state = (time.perf_counter() - level_t0) / max(1, self.hi - self.lo)
+        self.lo, self.hi = self.hi, self.n_states
+        if len(fired[0]) and self.progress is not None:
+            now = time.perf_counter()
+            if now - self.last_report >= 1.0:
+                self.last_report = now
+                self.progress(Progress(self.n_states, self.n_edges,
+                                       len(self.level_starts) - 1, now - budget.t_start))
+        return True
+
+    def _maybe_lp(self) -> None:
+        """Once the exploration is large, try the state-equation LP; when it bounds every
+        place, stop the covering check and shrink the fields to the proven bounds."""
+        if not (self.lp_pending and (self.n_states > LP_AFTER_STATES
+                                     or len(self.level_starts) > LP_AFTER_LEVELS)):
+            return
+        self.lp_pending = False
+        b = self.budget
+        limit = b.t_start + (LP_SECONDS if b.timeout is None
+                             else min(b.timeout, b.elapsed() + LP_SECONDS))
+        lp = place_bounds_lp(self.net, self.vec0, self.use, deadline=limit)
+        if np.all(lp >= 0):
+            # bounded: every state so far fits the proven bounds
+            self.proven, self.method = True, _METHOD_LP
+            self._repack(Packing(np.array([bits_for(v) for v in lp], dtype=np.int64)))
+
+    def _widen(self) -> None:
+        """Grow the bit fields some successor of the frontier would overflow."""
+        pk = self.pk
+        need = _successor_maxima(self.st.m[self.lo:self.hi].T, self.gains, self.pre,
+                                 pk.maxval_i)
+        if np.any(need > pk.maxval_i):
+            grow = need > pk.maxval_i
+            bits = pk.bits.copy()
+            bits[grow] = np.array([bits_for(int(v)) + 1 for v in need[grow]])
+            self._repack(Packing(bits))
+
+    def _repack(self, pk: Packing) -> None:
+        self.pk = pk
+        self.deltas = pk.deltas(self.inc)
+        self.visited = self.st.repack(pk, self.n_states)
+
+    def _absorb(self, src_l: np.ndarray, skeys: np.ndarray, trs: np.ndarray) -> bool:
+        """Add a level's firings: their edges and the new states. False when the
+        exploration ends with this level (a state budget, or ``stop`` said so)."""
+        values = flat(skeys)
+        uniq, first, order, starts, _ = unique_first(values)
+        dst_u = self.visited.lookup(uniq)
+        if self.pk.k > HASH_WORDS:
+            confirm_hashes(skeys, order, starts, first, dst_u, self.st.keys)
+        new = np.flatnonzero(dst_u < 0)
+        new = new[np.argsort(first[new], kind="stable")]
+        if self.budget.over_states(self.n_states + len(new)):
+            new = new[: max(0, (self.budget.max_states or 0) - self.n_states)]
+            self.complete, self.cut = False, self.budget.cut_text("states")
+        n_new, n_states = len(new), self.n_states
+        dst_u[new] = np.arange(n_states, n_states + n_new, dtype=np.int64)
+        self._add_edges(src_l, trs, dst_u, order, starts, n_states + n_new)
+        found = False
+        if n_new:
+            found = self._add_states(src_l, skeys, trs, uniq, first, order, starts, dst_u, new)
+        if self.complete and found:
+            return self._stop_at("stop", self.hi)
+        if not self.complete:
+            self.n_expanded = self.lo  # this level's states lost edges to dropped states
+            return False
+        return True
+
+    def _add_edges(self, src_l: np.ndarray, trs: np.ndarray, dst_u: np.ndarray,
+                   order: np.ndarray, starts: np.ndarray, n_after: int) -> None:
+        """Record the level's edges (only those to kept states when the level was cut)."""
+        idx_dt = np.int32 if n_after < 2**31 else np.int64
+        dst = np.empty(len(order), dtype=idx_dt)
+        dst[order] = np.repeat(dst_u.astype(idx_dt), np.diff(starts, append=len(order)))
+        src_g = src_l.astype(idx_dt)
+        src_g += self.lo
+        if not self.complete:
+            keep = dst >= 0
+            src_g, dst, trs = src_g[keep], dst[keep], trs[keep]
+        self.e_src.append(src_g)
+        self.e_dst.append(dst)
+        self.e_tr.append(trs)
+        self.n_edges += len(dst)
+
+    def _add_states(self, src_l: np.ndarray, skeys: np.ndarray, trs: np.ndarray,
+                    uniq: np.ndarray, first: np.ndarray, order: np.ndarray,
+                    starts: np.ndarray, dst_u: np.ndarray, new: np.ndarray) -> bool:
+        """Store the new states (markings, keys, BFS tree, sums), check them for covering
+        an ancestor; whether ``stop`` is satisfied by one of them."""
+        st, n_states, n_new = self.st, self.n_states, len(new)
+        st.reserve(n_states + n_new)
+        fe = first[new]
+        parents = src_l[fe] + self.lo
+        st.parent[n_states:n_states + n_new] = parents
+        st.ptr[n_states:n_states + n_new] = trs[fe]
+        st.keys[:, n_states:n_states + n_new] = skeys[:, order[starts[new]]]
+        _successors(st, n_states, parents, self.rows_of[trs[fe]], self.inc, self.delta_sums)
+        sel = np.sort(new)
+        self.visited.add(uniq[sel], dst_u[sel])
+        found = self.stop is not None and bool(self.stop(st.m[n_states:n_states + n_new]))
+        if not self.proven and not found:
+            _check_cover(self.net, st, np.arange(n_states, n_states + n_new, dtype=np.int64))
+        self.n_states += n_new
+        return found
+
+    def _result(self) -> StateSpace:
+        return _finish(self.net, self.st, self.n_states, self.e_src, self.e_dst, self.e_tr,
+                       self.level_starts, self.complete, self.cut, self.n_expanded, self.pk,
+                       self.use, self.visited, self.method, self.budget.t_start,
+                       self.progress, tr_dtype=self.tr_dtype)
 
 
 def _finish(net: Net, st: _Grow, n_states: int, e_src: list, e_dst: list, e_tr: list,
             level_starts: list[int], complete: bool, cut: str | None, n_expanded: int,
-            pk: _Packing, use: np.ndarray, visited: _KeySet, method: str, t_start: float,
+            pk: Packing, use: np.ndarray, visited: _KeySet, method: str, t_start: float,
             progress: Callable[[Progress], None] | None, *, tr_dtype: Any) -> StateSpace:
     """The :class:`StateSpace` of an exploration, from its growing arrays."""
     if complete:
@@ -934,17 +829,6 @@ def _successors(st: _Grow, at: int, parents: np.ndarray, rows: np.ndarray, inc: 
     pos, place, weight = inc.spread(rows)
     st.m[at + pos, place] += weight.astype(st.m.dtype)
     st.sums[:, at:at + n] = st.sums[:, parents] + delta_sums[:, rows]
-
-
-def _mb(n: int) -> str:
-    return f"{n / 2**20:,.0f}MB"
-
-
-def _cut_text(why: str, timeout: float | None, max_memory: int | None) -> str:
-    """The ``cut`` text of a level abandoned by :func:`_fire_level`."""
-    if why == "timeout":
-        return f"timeout {timeout:g}s"
-    return f"max-memory {_mb(max_memory or 0)}"
 
 
 def _edges_before(e_src: list[np.ndarray], e_dst: list[np.ndarray], e_tr: list[np.ndarray],
