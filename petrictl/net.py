@@ -777,49 +777,69 @@ class NetBuilder:
         """Validate everything and return the frozen Net (NetValidationError otherwise;
         BudgetExceeded when ``deadline``, a :func:`time.monotonic` value, passes first)."""
         problems = list(self._problems)
-        pids = list(self._places)
-        tids = list(self._transitions)
-        pidx = {p: i for i, p in enumerate(pids)}
-        tidx = {t: i for i, t in enumerate(tids)}
+        pidx = {p: i for i, p in enumerate(self._places)}
+        tidx = {t: i for i, t in enumerate(self._transitions)}
+        pre, post = self._build_arcs(pidx, tidx, problems, source, deadline)
+        markings = self._build_markings(pidx, problems)
+        transitions = self._build_transitions(tidx, pre, problems, source, deadline)
+        if problems:
+            raise NetValidationError(problems, source=source)
+        places = tuple(
+            Place(id=d["id"], name=d["name"], state=d["state"], position=d["position"],
+                  toolspecific=d["toolspecific"])
+            for d in self._places.values())
+        check_deadline(deadline, source)
+        pre_arcs = Arcs.from_entries(pre, len(tidx), len(pidx))
+        post_arcs = Arcs.from_entries(post, len(tidx), len(pidx))
+        return Net(name=self.name, places=places, transitions=tuple(transitions),
+                   pre_arcs=pre_arcs, post_arcs=post_arcs, markings=markings,
+                   description=self.description, toolspecific=self.toolspecific,
+                   properties=dict(self._properties), scene=self.scene)
+
+    def _build_arcs(self, pidx: dict[str, int], tidx: dict[str, int], problems: list[str],
+                    source: str | None, deadline: float | None
+                    ) -> tuple[dict[tuple[int, int], int], dict[tuple[int, int], int]]:
+        """The arcs as ``{(transition, place): weight}`` pre and post maps (parallel arcs
+        add up); what is wrong with them goes to ``problems``."""
         pre: dict[tuple[int, int], int] = {}
         post: dict[tuple[int, int], int] = {}
-
         for k, arc in enumerate(self._arcs):
             if not k & 4095:
                 check_deadline(deadline, source)
             w = self._where(arc.origin)
             weight = self._as_count(arc.weight)
+            name = f"arc {arc.source}->{arc.target}"
             if weight is None:
-                problems.append(f"arc {arc.source}->{arc.target}: weight {arc.weight!r} "
-                                f"is not an integer{w}")
+                problems.append(f"{name}: weight {arc.weight!r} is not an integer{w}")
                 continue
             if weight <= 0:
-                problems.append(f"arc {arc.source}->{arc.target}: weight {weight} "
-                                f"is not positive{w}")
+                problems.append(f"{name}: weight {weight} is not positive{w}")
                 continue
             if weight > MAX_COUNT:
-                problems.append(f"arc {arc.source}->{arc.target}: weight {weight} is over "
-                                f"the limit of 2**62{w}")
+                problems.append(f"{name}: weight {weight} is over the limit of 2**62{w}")
                 continue
             s_p, s_t = arc.source in pidx, arc.source in tidx
             d_p, d_t = arc.target in pidx, arc.target in tidx
             if not (s_p or s_t):
-                problems.append(f"arc {arc.source}->{arc.target}: unknown source "
-                                f"{arc.source!r}{w}")
+                problems.append(f"{name}: unknown source {arc.source!r}{w}")
             elif not (d_p or d_t):
-                problems.append(f"arc {arc.source}->{arc.target}: unknown target "
-                                f"{arc.target!r}{w}")
+                problems.append(f"{name}: unknown target {arc.target!r}{w}")
             elif s_p and d_p:
-                problems.append(f"arc {arc.source}->{arc.target}: joins two places{w}")
+                problems.append(f"{name}: joins two places{w}")
             elif s_t and d_t:
-                problems.append(f"arc {arc.source}->{arc.target}: joins two transitions{w}")
+                problems.append(f"{name}: joins two transitions{w}")
             elif s_p:
                 key = (tidx[arc.target], pidx[arc.source])
                 pre[key] = pre.get(key, 0) + weight
             else:
                 key = (tidx[arc.source], pidx[arc.target])
                 post[key] = post.get(key, 0) + weight
+        return pre, post
 
+    def _build_markings(self, pidx: dict[str, int],
+                        problems: list[str]) -> dict[str, tuple[int, ...]]:
+        """The named markings as vectors (``initial`` from the place tokens); what is
+        wrong with them goes to ``problems``."""
         markings: dict[str, tuple[int, ...]] = {}
         raw_markings = dict(self._markings)
         if self._tokens:
@@ -829,28 +849,31 @@ class NetBuilder:
                 raw_markings["initial"] = (self._tokens, None)
         for mname, (tokens, origin) in raw_markings.items():
             w = self._where(origin)
-            vec = [0] * len(pids)
+            vec = [0] * len(pidx)
             bad = False
             for p, n in tokens.items():
                 count = self._as_count(n)
                 if p not in pidx:
                     problems.append(f"marking {mname}: unknown place {p!r}{w}")
-                    bad = True
                 elif count is None:
                     problems.append(f"marking {mname}: tokens {n!r} on {p} is not an integer{w}")
-                    bad = True
                 elif count < 0:
                     problems.append(f"marking {mname}: negative tokens ({count}) on {p}{w}")
-                    bad = True
                 elif count > MAX_COUNT:
                     problems.append(f"marking {mname}: {count} tokens on {p} is over the "
                                     f"limit of 2**62{w}")
-                    bad = True
                 else:
                     vec[pidx[p]] = count
+                    continue
+                bad = True
             if not bad:
                 markings[mname] = tuple(vec)
+        return markings
 
+    def _build_transitions(self, tidx: dict[str, int], pre: dict[tuple[int, int], int],
+                           problems: list[str], source: str | None,
+                           deadline: float | None) -> list[Transition]:
+        """The transitions, checked (kind, cost, outcome_of); problems to ``problems``."""
         transitions: list[Transition] = []
         for k, (tid, d) in enumerate(self._transitions.items()):
             if not k & 4095:
@@ -867,39 +890,32 @@ class NetBuilder:
                     math.isfinite(cost) and cost >= 0):
                 problems.append(f"transition {tid}: cost {cost!r} is not a non-negative number{w}")
                 cost = 1.0
-            of = d["outcome_of"]
-            if kind == "outcome":
-                if not of:
-                    problems.append(f"transition {tid}: an outcome needs 'outcome_of'{w}")
-                elif of not in tidx:
-                    problems.append(f"transition {tid}: outcome_of names unknown "
-                                    f"transition {of!r}{w}")
-                elif self._transitions[of]["kind"] == "outcome":
-                    problems.append(f"transition {tid}: outcome_of {of} is itself an outcome{w}")
-                elif _row(pre, tidx[tid]) != _row(pre, tidx[of]):
-                    problems.append(f"transition {tid}: its preset differs from that of {of}, "
-                                    f"the action it is an outcome of{w}")
-            elif of:
-                problems.append(f"transition {tid}: outcome_of is only for outcome "
-                                f"transitions (kind is {kind}){w}")
+            self._check_outcome(tid, d, tidx, pre, problems, w)
             transitions.append(Transition(
-                id=tid, name=d["name"], kind=kind, action=d["action"], outcome_of=of,
+                id=tid, name=d["name"], kind=kind, action=d["action"], outcome_of=d["outcome_of"],
                 cost=float(cost), motion=None if d["motion"] is None else _freeze(d["motion"]),
                 position=d["position"], toolspecific=d["toolspecific"]))
+        return transitions
 
-        if problems:
-            raise NetValidationError(problems, source=source)
-        places = tuple(
-            Place(id=d["id"], name=d["name"], state=d["state"], position=d["position"],
-                  toolspecific=d["toolspecific"])
-            for d in self._places.values())
-        check_deadline(deadline, source)
-        pre_arcs = Arcs.from_entries(pre, len(tids), len(pids))
-        post_arcs = Arcs.from_entries(post, len(tids), len(pids))
-        return Net(name=self.name, places=places, transitions=tuple(transitions),
-                   pre_arcs=pre_arcs, post_arcs=post_arcs, markings=markings,
-                   description=self.description, toolspecific=self.toolspecific,
-                   properties=dict(self._properties), scene=self.scene)
+    def _check_outcome(self, tid: str, d: dict[str, Any], tidx: dict[str, int],
+                       pre: dict[tuple[int, int], int], problems: list[str], w: str) -> None:
+        """Problems with ``outcome_of``: only outcomes have one, naming a non-outcome
+        transition with the same preset."""
+        of, kind = d["outcome_of"], d["kind"]
+        if kind == "outcome":
+            if not of:
+                problems.append(f"transition {tid}: an outcome needs 'outcome_of'{w}")
+            elif of not in tidx:
+                problems.append(f"transition {tid}: outcome_of names unknown "
+                                f"transition {of!r}{w}")
+            elif self._transitions[of]["kind"] == "outcome":
+                problems.append(f"transition {tid}: outcome_of {of} is itself an outcome{w}")
+            elif _row(pre, tidx[tid]) != _row(pre, tidx[of]):
+                problems.append(f"transition {tid}: its preset differs from that of {of}, "
+                                f"the action it is an outcome of{w}")
+        elif of:
+            problems.append(f"transition {tid}: outcome_of is only for outcome "
+                            f"transitions (kind is {kind}){w}")
 
 
 def _row(entries: Mapping[tuple[int, int], int], r: int) -> dict[int, int]:

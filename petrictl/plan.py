@@ -705,35 +705,51 @@ def plan(net: Net, source: Any, target: Any = None, *, cover: Any = None,
     comp = _compile(net)
     src = tuple(int(x) for x in src_vec)
 
-    def result(paths: list[list[int]], explored: int, complete: bool, method: str,
-               seen: int) -> PlanResult:
-        """The PlanResult with transition ids for the choosable indices of ``paths``."""
-        named = [[comp.ids[j] for j in p] for p in paths]
-        cost = float(sum(comp.costs[j] for j in paths[0]))
-        return PlanResult(source=src_vec, target=tgt, paths=named, explored=explored,
-                          complete=complete, by=by, method=method, cost=cost, seen=seen)
-
     if tgt.satisfied_by(src):
-        return result([[]], 0, True, "none", 1)
+        return _result(comp, src_vec, tgt, by, [[]], 0, True, "none", 1)
     blocked = _static_block(net, comp, src_vec, tgt)
     if blocked:
         raise _no_path(blocked, 0)
-
     uniform = len(set(comp.costs)) <= 1 and (not comp.costs or comp.costs[0] > 0)
     if by == "count" or uniform:
-        layers, hits, explored, seen = _bfs(comp, src, tgt, all_paths, budget)
-        method = "bfs" if len(layers) <= 1 or isinstance(layers[-1].parent, list) \
-            else "bfs+numpy"
-        if not hits:
-            raise _no_path(_all_of(explored), explored)
-        if all_paths:
-            paths, complete = _all_bfs_paths(layers, hits, max_paths)
-        else:
-            paths, complete = [_first_path(layers, hits[0])], True
-        return result(paths, explored, complete, method, seen)
+        found = _plan_by_count(comp, src, tgt, all_paths, max_paths, budget)
+    else:
+        found = _plan_by_cost(comp, src, tgt, all_paths, max_paths, budget)
+    return _result(comp, src_vec, tgt, by, *found)
 
-    # Reachability first, with the vectorised breadth-first search: an unreachable target
-    # is then refuted at NumPy speed instead of by a marking-at-a-time cost search.
+
+def _result(comp: _Compiled, src_vec: np.ndarray, tgt: Target, by: str,
+            paths: list[list[int]], explored: int, complete: bool, method: str,
+            seen: int) -> PlanResult:
+    """The PlanResult with transition ids for the choosable indices of ``paths``."""
+    named = [[comp.ids[j] for j in p] for p in paths]
+    cost = float(sum(comp.costs[j] for j in paths[0]))
+    return PlanResult(source=src_vec, target=tgt, paths=named, explored=explored,
+                      complete=complete, by=by, method=method, cost=cost, seen=seen)
+
+
+def _plan_by_count(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: bool,
+                   max_paths: int, budget: Budget
+                   ) -> tuple[list[list[int]], int, bool, str, int]:
+    """Shortest paths by breadth-first search: (paths, explored, complete, method, seen)."""
+    layers, hits, explored, seen = _bfs(comp, src, tgt, all_paths, budget)
+    method = "bfs" if len(layers) <= 1 or isinstance(layers[-1].parent, list) \
+        else "bfs+numpy"
+    if not hits:
+        raise _no_path(_all_of(explored), explored)
+    if all_paths:
+        paths, complete = _all_bfs_paths(layers, hits, max_paths)
+    else:
+        paths, complete = [_first_path(layers, hits[0])], True
+    return paths, explored, complete, method, seen
+
+
+def _plan_by_cost(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: bool,
+                  max_paths: int, budget: Budget
+                  ) -> tuple[list[list[int]], int, bool, str, int]:
+    """Cheapest paths: reachability first with the vectorised breadth-first search (an
+    unreachable target is then refuted at NumPy speed instead of by a marking-at-a-time
+    cost search), then A*/Dijkstra."""
     _layers, hits, first_explored, _seen = _bfs(comp, src, tgt, False, budget)
     if not hits:
         raise _no_path(_all_of(first_explored), first_explored)
@@ -748,5 +764,5 @@ def plan(net: Net, source: Any, target: Any = None, *, cover: Any = None,
         else:
             why = _all_of(explored)
         raise _no_path(why, explored)
-    return result(paths, explored, complete, method, seen)
+    return paths, explored, complete, method, seen
 

@@ -35,9 +35,10 @@ from typing import Any
 
 import numpy as np
 
-from petrictl.analysis.statespace import Progress, _initial, tree_path
+from petrictl.analysis.statespace import _initial, tree_path
 from petrictl.errors import InputError, NotEnabled
 from petrictl.net import Net
+from petrictl.search import Budget, Progress
 
 __all__ = ["OMEGA", "CoverabilityGraph", "coverability", "omega_places", "pump_witnesses",
            "pumps"]
@@ -134,31 +135,18 @@ def coverability(net: Net, m0: Any = None, *, max_nodes: int | None = None,
     construction terminates. ``max_nodes``/``timeout`` stop it with ``complete=False``;
     ``progress`` is called about once a second (``level`` is the tree depth reached).
     """
-    t0 = time.perf_counter()
-    last_report, pops = t0, 0
+    budget = Budget(max_nodes, timeout)
     vec0 = _initial(net, m0)
     if np.any(vec0 >= OMEGA // 2):
         raise InputError(f"a place holds {int(vec0.max()):,} tokens, too many for the "
                          f"coverability graph (at most {OMEGA // 2 - 1:,})")
-    pre = net.pre.astype(np.int64)
-    inc = net.incidence.astype(np.int64)
-    nodes: list[np.ndarray] = [vec0.copy()]
-    parent = [-1]
-    ptr = [-1]
-    index = {vec0.tobytes(): 0}
-    src: list[int] = []
-    dst: list[int] = []
-    trs: list[int] = []
-    witness: dict[str, list[str]] = {}
-    pump_from: dict[str, int] = {}
-    exact: dict[str, bool] = {}
+    km = _KarpMiller(net, vec0)
+    last_report, pops = budget.t_start, 0
     queue = deque([0])
     complete, cut = True, None
-    ids = net.transition_ids
-
     while queue:
-        if timeout is not None and time.perf_counter() - t0 > timeout:
-            complete, cut = False, f"timeout {timeout:g}s"
+        if budget.out_of_time():
+            complete, cut = False, budget.cut_text("timeout")
             break
         i = queue.popleft()
         pops += 1
@@ -166,58 +154,90 @@ def coverability(net: Net, m0: Any = None, *, max_nodes: int | None = None,
             now = time.perf_counter()
             if now - last_report >= 1.0:
                 last_report = now
-                progress(Progress(len(nodes), len(src), len(_tree_chain(parent, i)) - 1,
-                                  now - t0))
-        m = nodes[i]
+                progress(Progress(len(km.nodes), len(km.src),
+                                  len(_tree_chain(km.parent, i)) - 1, now - budget.t_start))
+        if not km.expand(i, queue, budget):
+            complete, cut = False, budget.cut_text("states")
+            break
+    markings = np.array(km.nodes, dtype=np.int64).reshape(len(km.nodes), net.n_places)
+    return CoverabilityGraph(
+        net=net, markings=markings, src=np.array(km.src, dtype=np.int64),
+        dst=np.array(km.dst, dtype=np.int64), tr=np.array(km.trs, dtype=np.int64),
+        parent=np.array(km.parent, dtype=np.int64),
+        parent_tr=np.array(km.ptr, dtype=np.int64), complete=complete, cut=cut,
+        seconds=budget.elapsed(), witness=km.witness, pump_from=km.pump_from,
+        exact=km.exact)
+
+
+class _KarpMiller:
+    """The growing coverability graph: ω-markings, tree, edges and pump witnesses."""
+
+    def __init__(self, net: Net, vec0: np.ndarray):
+        self.net = net
+        self.pre = net.pre_arcs
+        self.inc = net.inc_arcs
+        self.nodes: list[np.ndarray] = [vec0.copy()]
+        self.parent = [-1]
+        self.ptr = [-1]
+        self.index = {vec0.tobytes(): 0}
+        self.src: list[int] = []
+        self.dst: list[int] = []
+        self.trs: list[int] = []
+        self.witness: dict[str, list[str]] = {}
+        self.pump_from: dict[str, int] = {}
+        self.exact: dict[str, bool] = {}
+
+    def expand(self, i: int, queue: deque[int], budget: Budget) -> bool:
+        """Add the successors of node ``i`` (new ones to ``queue``); False when the node
+        budget ran out (the graph then stops here)."""
+        m = self.nodes[i]
         om = m >= OMEGA
-        enabled = np.flatnonzero(np.all(pre <= m[None, :], axis=1))
+        enabled = np.flatnonzero(self.pre.all_le(m[:, None])[:, 0])
         path: list[int] = []
-        anc = np.zeros((0, net.n_places), dtype=np.int64)
+        anc = np.zeros((0, self.net.n_places), dtype=np.int64)
         for t in enabled:
-            new = m + inc[t]
+            new = m.copy()
+            cols, wts = self.inc.row(int(t))
+            new[cols] += wts
             new[om] = OMEGA
             if not path:
-                path = _tree_chain(parent, i)[::-1]  # root first, i last
-                anc = np.array([nodes[a] for a in path])
+                path = _tree_chain(self.parent, i)[::-1]  # root first, i last
+                anc = np.array([self.nodes[a] for a in path])
             real = new.copy()
             became = _accelerate(new, anc)
             key = new.tobytes()
-            j = index.get(key)
+            j = self.index.get(key)
             if j is None:
-                if max_nodes is not None and len(nodes) >= max_nodes:
-                    complete, cut = False, f"max-states {max_nodes}"
+                if budget.max_states is not None and len(self.nodes) >= budget.max_states:
                     queue.clear()
-                    break
-                j = len(nodes)
-                nodes.append(new)
-                parent.append(i)
-                ptr.append(int(t))
-                index[key] = j
+                    return False
+                j = len(self.nodes)
+                self.nodes.append(new)
+                self.parent.append(i)
+                self.ptr.append(int(t))
+                self.index[key] = j
                 queue.append(j)
                 if became:
-                    seq = [ids[ptr[k]] for k in path[1:]] + [ids[int(t)]]
-                    finite = not bool(om.any())  # then the whole tree path is real
-                    for p, depth in became.items():
-                        pid = net.place_ids[p]
-                        if pid not in witness:
-                            ma = nodes[path[depth]]
-                            witness[pid] = seq
-                            pump_from[pid] = depth
-                            exact[pid] = finite and bool(np.all(real >= ma)) and bool(
-                                real[p] > ma[p])
-            src.append(i)
-            dst.append(j)
-            trs.append(int(t))
-        if not complete:
-            break
+                    self._record_pumps(became, path, int(t), real, finite=not bool(om.any()))
+            self.src.append(i)
+            self.dst.append(j)
+            self.trs.append(int(t))
+        return True
 
-    markings = np.array(nodes, dtype=np.int64).reshape(len(nodes), net.n_places)
-    return CoverabilityGraph(
-        net=net, markings=markings, src=np.array(src, dtype=np.int64),
-        dst=np.array(dst, dtype=np.int64), tr=np.array(trs, dtype=np.int64),
-        parent=np.array(parent, dtype=np.int64), parent_tr=np.array(ptr, dtype=np.int64),
-        complete=complete, cut=cut, seconds=time.perf_counter() - t0, witness=witness,
-        pump_from=pump_from, exact=exact)
+    def _record_pumps(self, became: dict[int, int], path: list[int], t: int,
+                      real: np.ndarray, finite: bool) -> None:
+        """Keep the first witness of each place that became ω; ``finite``: the whole tree
+        path is real (no ω before), so the witness is exact when ``real`` covers."""
+        ids = self.net.transition_ids
+        seq = [ids[self.ptr[k]] for k in path[1:]] + [ids[t]]
+        for p, depth in became.items():
+            pid = self.net.place_ids[p]
+            if pid not in self.witness:
+                ma = self.nodes[path[depth]]
+                self.witness[pid] = seq
+                self.pump_from[pid] = depth
+                self.exact[pid] = finite and bool(np.all(real >= ma)) and bool(
+                    real[p] > ma[p])
 
 
 def _accelerate(new: np.ndarray, anc: np.ndarray) -> dict[int, int]:
