@@ -272,9 +272,9 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     removes what an earlier demo left in ``out_dir`` (its recordings, lessons, runs), so
     nothing is reused.
     """
-    from petrictl.draw import draw_net
     from petrictl.io import write_net
     from petrictl.learn.induction import learn_net
+    from petrictl.render.net import draw_net
     from petrictl.run import Limits, execute, learning_extender
     from petrictl.runlog import RunLog, library_versions, video_stamped, video_time
     from petrictl.sim.adapter import SimWorld
@@ -430,7 +430,7 @@ def _demonstrations(out: Path, files: Mapping[str, Path], scene: Any, seed: int,
 def _run_tree(net: Net, events: Sequence[Mapping[str, Any]], path: Path) -> str:
     """The whole run in one tree from the start (Figures 4, 5, 7): every plan it made,
     highlighted from the marking it was made from. Returns the picture's path."""
-    from petrictl.tree import reachability_tree, write_tree
+    from petrictl.analysis.tree import reachability_tree, write_tree
 
     plans = [(e["from"], e["path"]) for e in events if e.get("event") == "plan"]
     write_tree(reachability_tree(net, np.asarray(net.initial), plans=plans), path)

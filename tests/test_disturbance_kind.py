@@ -17,7 +17,6 @@ from click.testing import CliRunner
 
 from petrictl.analysis.soundness import recovery_check, task_soundness
 from petrictl.cli.main import cli
-from petrictl.draw import draw_net
 from petrictl.errors import NetValidationError, NoPath
 from petrictl.io import read_net, write_net
 from petrictl.io.dot import dump_dot
@@ -25,6 +24,7 @@ from petrictl.io.pnml import dump_pnml, parse_pnml
 from petrictl.io.yamlio import dump_yaml, parse_yaml
 from petrictl.net import NetBuilder
 from petrictl.plan import plan
+from petrictl.render.net import draw_net
 from petrictl.schema import net_schema
 
 SVG = "{http://www.w3.org/2000/svg}"

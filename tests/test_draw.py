@@ -11,10 +11,10 @@ from conftest import blocks3, example, kanban
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from petrictl.draw import draw_graph, draw_net, layered_layout, sugiyama
 from petrictl.errors import InputError
 from petrictl.io.dot import dump_dot, write_dot
 from petrictl.net import NetBuilder
+from petrictl.render import draw_graph, draw_net, layered_layout, sugiyama
 
 SVG = "{http://www.w3.org/2000/svg}"
 

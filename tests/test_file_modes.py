@@ -64,8 +64,8 @@ def _dot(out: Path) -> list[Path]:
 
 
 def _pictures(out: Path) -> list[Path]:
-    from petrictl.draw import draw_net
-    from petrictl.tree import reachability_tree, write_tree
+    from petrictl.analysis.tree import reachability_tree, write_tree
+    from petrictl.render.net import draw_net
 
     net = blocks3()
     draw_net(net, out / "net.svg")

@@ -295,8 +295,10 @@ def test_generator_is_unbounded() -> None:
 
 
 @pytest.mark.parametrize("module", ["petrictl.net", "petrictl.io.pnml", "petrictl.io.dot",
-                                    "petrictl.deadline",
-                                    "petrictl.draw"])
+                                    "petrictl.deadline", "petrictl.search",
+                                    "petrictl.render.graph", "petrictl.render.layout",
+                                    "petrictl.render.dot", "petrictl.render.formats",
+                                    "petrictl.analysis.tree", "petrictl.plan"])
 def test_doctests(module) -> None:
     """The examples in the docstrings run."""
     import doctest

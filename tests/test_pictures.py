@@ -10,8 +10,8 @@ import matplotlib
 import numpy as np
 from conftest import blocks3
 
-from petrictl.draw import draw_net
-from petrictl.tree import reachability_tree, render_text, write_tree
+from petrictl.analysis.tree import reachability_tree, render_text, write_tree
+from petrictl.render.net import draw_net
 
 
 def _alpha_min(path: Path) -> int:

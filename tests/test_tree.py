@@ -1,4 +1,4 @@
-"""Tests for petrictl.tree: the paper's reachability trees (Figures 4 and 5) and their
+"""Tests for petrictl.analysis.tree: the paper's reachability trees (Figures 4 and 5) and their
 renderings, and properties of the tree against a plain reachability search."""
 
 from __future__ import annotations
@@ -12,10 +12,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from petrictl.analysis.tree import reachability_tree, render_dot, render_text, write_tree
 from petrictl.errors import InputError
 from petrictl.io import read_net
 from petrictl.net import Net, NetBuilder
-from petrictl.tree import reachability_tree, render_dot, render_text, write_tree
 
 ROOT = Path(__file__).resolve().parent.parent
 BLOCKS = ROOT / "nets" / "blocks3" / "net.yaml"

@@ -1,7 +1,7 @@
 """Writing reachability graphs: JSON, GraphML, DOT and SVG/PNG pictures.
 
 Files are written atomically and streamed, so a large graph never becomes one big
-string. Pictures go through :func:`petrictl.draw.draw_graph` and are refused above
+string. Pictures go through :func:`petrictl.render.graph.draw_graph` and are refused above
 :data:`MAX_DRAWN_STATES` states, where a drawing is no longer readable.
 """
 
@@ -9,17 +9,20 @@ from __future__ import annotations
 
 import json
 import os
-from pathlib import Path
 from xml.sax.saxutils import escape, quoteattr
 
 from petrictl.analysis.statespace import StateSpace
 from petrictl.errors import InputError
 from petrictl.fsutil import atomic_writer
 from petrictl.net import format_marking
+from petrictl.render.dot import quote
+from petrictl.render.formats import by_extension
+from petrictl.render.graph import draw_graph
 
 __all__ = ["GRAPH_FORMATS", "MAX_DRAWN_STATES", "graph_format", "write_graph"]
 
 GRAPH_FORMATS = (".json", ".graphml", ".dot", ".gv", ".svg", ".png")
+_BY_EXT = {ext: ext for ext in GRAPH_FORMATS}
 MAX_DRAWN_STATES = 500
 
 
@@ -28,11 +31,7 @@ def graph_format(path: str | os.PathLike[str]) -> str:
 
     Commands call it before they explore, so a long exploration never ends in a refusal
     to write the file."""
-    ext = Path(path).suffix.lower()
-    if ext not in GRAPH_FORMATS:
-        raise InputError(f"cannot write a reachability graph as {ext or 'a file without extension'}"
-                         f" (use {', '.join(GRAPH_FORMATS)})", source=str(path))
-    return ext
+    return by_extension(path, _BY_EXT, what="write a reachability graph")
 
 
 def write_graph(ss: StateSpace, path: str | os.PathLike[str]) -> None:
@@ -96,33 +95,26 @@ def _write_graphml(ss: StateSpace, path: str | os.PathLike[str]) -> None:
         fh.write("  </graph>\n</graphml>\n")
 
 
-def _dot_str(text: str) -> str:
-    """``text`` as a quoted DOT string."""
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
-
-
 def _write_dot(ss: StateSpace, path: str | os.PathLike[str]) -> None:
     """DOT for Graphviz: one box per marking, edges labelled by transition."""
     tids = ss.net.transition_ids
     with atomic_writer(path) as fh:
-        fh.write(f"digraph {_dot_str(ss.net.name + ' reachability')} {{\n"
+        fh.write(f"digraph {quote(ss.net.name + ' reachability')} {{\n"
                  "  node [shape=box, style=rounded];\n")
         for i in range(ss.n_states()):
-            fh.write(f"  s{i} [label={_dot_str(f'M{i}: ' + _label(ss, i))}];\n")
+            fh.write(f"  s{i} [label={quote(f'M{i}: ' + _label(ss, i))}];\n")
         src, dst, tr = ss.src.tolist(), ss.dst.tolist(), ss.tr.tolist()
         for k in range(ss.n_edges()):
-            fh.write(f"  s{src[k]} -> s{dst[k]} [label={_dot_str(tids[tr[k]])}];\n")
+            fh.write(f"  s{src[k]} -> s{dst[k]} [label={quote(tids[tr[k]])}];\n")
         fh.write("}\n")
 
 
 def _draw(ss: StateSpace, path: str | os.PathLike[str]) -> None:
-    """An SVG/PNG picture through :func:`petrictl.draw.draw_graph` (small graphs only)."""
+    """An SVG/PNG picture through :func:`petrictl.render.graph.draw_graph` (small graphs only)."""
     if ss.n_states() > MAX_DRAWN_STATES:
         raise InputError(f"the graph has {ss.n_states()} states, too many to draw "
                          f"(limit {MAX_DRAWN_STATES}); write .json, .graphml or .dot instead",
                          source=str(path))
-    from petrictl.draw import draw_graph
-
     tids = ss.net.transition_ids
     nodes = list(range(ss.n_states()))
     edges = [(int(s), int(d), tids[int(t)]) for s, d, t in zip(ss.src, ss.dst, ss.tr,

@@ -23,7 +23,7 @@ def _label(net: Net, m: np.ndarray) -> str:
 
 def _write_tree(net: Net, source: np.ndarray, out: str, paths: list[list[str]]) -> None:
     """Draw the reachability tree from ``source`` with ``paths`` highlighted into ``out``."""
-    from petrictl.tree import reachability_tree, write_tree
+    from petrictl.analysis.tree import reachability_tree, write_tree
 
     write_tree(reachability_tree(net, source, highlight=paths), out)
     click.echo(f"wrote {out}", err=True)
@@ -72,7 +72,7 @@ def plan(net: str, source: str | None, target: str | None, cover: str | None,
     if target is not None and cover is not None:
         raise InputError("give either --to or --cover, not both")
     if tree_out is not None:
-        from petrictl.tree import tree_format
+        from petrictl.analysis.tree import tree_format
 
         tree_format(tree_out)
     n = load_net(net)

@@ -11,7 +11,12 @@ import os
 from pathlib import Path
 
 from petrictl.errors import InputError
+from petrictl.io.dot import write_dot
+from petrictl.io.pnml import read_pnml, write_pnml
+from petrictl.io.yamlio import read_yaml, write_yaml
 from petrictl.net import Net
+from petrictl.render import formats
+from petrictl.render.net import draw_net
 
 __all__ = ["READ_FORMATS", "WRITE_FORMATS", "format_of", "read_net", "write_net"]
 
@@ -24,7 +29,7 @@ _EXT = {".yaml": "yaml", ".yml": "yaml", ".pnml": "pnml", ".xml": "pnml", ".dot"
 
 def format_of(path: str | os.PathLike[str]) -> str | None:
     """The format named by the file's extension, or None."""
-    return _EXT.get(Path(path).suffix.lower())
+    return formats.format_of(path, _EXT)
 
 
 def read_net(path: str | os.PathLike[str], *, deadline: float | None = None) -> Net:
@@ -40,12 +45,8 @@ def read_net(path: str | os.PathLike[str], *, deadline: float | None = None) -> 
         raise InputError("no such file", source=str(path))
     fmt = format_of(path)
     if fmt == "yaml":
-        from petrictl.io.yamlio import read_yaml
-
         return read_yaml(path)
     if fmt == "pnml":
-        from petrictl.io.pnml import read_pnml
-
         return read_pnml(path, deadline=deadline)
     raise InputError(f"cannot read nets from {Path(path).suffix or 'files without extension'} "
                      f"(use .yaml or .pnml)", source=str(path))
@@ -57,20 +58,12 @@ def write_net(net: Net, path: str | os.PathLike[str]) -> None:
         raise InputError("cannot write: it is a directory", source=str(path))
     fmt = format_of(path)
     if fmt == "yaml":
-        from petrictl.io.yamlio import write_yaml
-
         write_yaml(net, path)
     elif fmt == "pnml":
-        from petrictl.io.pnml import write_pnml
-
         write_pnml(net, path)
     elif fmt == "dot":
-        from petrictl.io.dot import write_dot
-
         write_dot(net, path)
     elif fmt in ("svg", "png"):
-        from petrictl.draw import draw_net
-
         draw_net(net, path)
     else:
         raise InputError(f"cannot write nets as {Path(path).suffix or 'files without extension'} "

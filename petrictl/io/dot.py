@@ -24,21 +24,10 @@ import os
 
 from petrictl.fsutil import atomic_write
 from petrictl.net import Net
+from petrictl.render.dot import quote
+from petrictl.render.figure import KIND_FILL, KIND_STYLE
 
 __all__ = ["dump_dot", "write_dot"]
-
-#: Fill colours by transition kind (also used by :mod:`petrictl.draw`).
-KIND_FILL = {"action": "#d9d9d9", "recovery": "#f5a623", "outcome": "#ffffff",
-             "disturbance": "#f4b6c2"}
-#: Node style by kind: the world's transitions are dashed (outcome) or dotted red
-#: (disturbance), the robot's solid.
-KIND_STYLE = {"outcome": "filled,dashed", "disturbance": "filled,dotted"}
-
-
-def _q(text: str) -> str:
-    """A DOT double-quoted string."""
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
-
 
 def _tokens(n: int) -> str:
     if n == 0:
@@ -50,7 +39,7 @@ def _tokens(n: int) -> str:
 
 def dump_dot(net: Net) -> str:
     """The net as DOT text (``digraph``, left to right)."""
-    lines = [f"digraph {_q(net.name)} {{", "  rankdir=LR;",
+    lines = [f"digraph {quote(net.name)} {{", "  rankdir=LR;",
              '  node [fontname="Helvetica", fontsize=10];',
              '  edge [fontname="Helvetica", fontsize=9, arrowsize=0.7];']
     initial = net.initial
@@ -60,23 +49,23 @@ def dump_dot(net: Net) -> str:
         if tok:
             label += "\n" + tok
         tooltip = p.state.describe() if p.state else (p.name or p.id)
-        xlabel = f", xlabel={_q(p.name)}" if p.name and p.name != p.id else ""
-        lines.append(f"  {_q('p:' + p.id)} [shape=circle, width=0.6, fixedsize=true, "
-                     f"label={_q(label)}, tooltip={_q(tooltip)}{xlabel}];")
+        xlabel = f", xlabel={quote(p.name)}" if p.name and p.name != p.id else ""
+        lines.append(f"  {quote('p:' + p.id)} [shape=circle, width=0.6, fixedsize=true, "
+                     f"label={quote(label)}, tooltip={quote(tooltip)}{xlabel}];")
     for t in net.transitions:
         style = KIND_STYLE.get(t.kind, "filled")
         label = t.id if not t.name or t.name == t.id else f"{t.id}\n{t.name}"
         pen = ', color="#c0392b", penwidth=2' if t.kind == "disturbance" else ""
-        lines.append(f"  {_q('t:' + t.id)} [shape=box, style={_q(style)}, "
-                     f"fillcolor={_q(KIND_FILL.get(t.kind, '#d9d9d9'))}{pen}, "
-                     f"label={_q(label)}];")
+        lines.append(f"  {quote('t:' + t.id)} [shape=box, style={quote(style)}, "
+                     f"fillcolor={quote(KIND_FILL.get(t.kind, '#d9d9d9'))}{pen}, "
+                     f"label={quote(label)}];")
     for ti, t in enumerate(net.transitions):
         for pi, w in net.pre_arcs.row_dict(ti).items():
-            attr = f" [label={_q(str(w))}]" if w > 1 else ""
-            lines.append(f"  {_q('p:' + net.places[pi].id)} -> {_q('t:' + t.id)}{attr};")
+            attr = f" [label={quote(str(w))}]" if w > 1 else ""
+            lines.append(f"  {quote('p:' + net.places[pi].id)} -> {quote('t:' + t.id)}{attr};")
         for pi, w in net.post_arcs.row_dict(ti).items():
-            attr = f" [label={_q(str(w))}]" if w > 1 else ""
-            lines.append(f"  {_q('t:' + t.id)} -> {_q('p:' + net.places[pi].id)}{attr};")
+            attr = f" [label={quote(str(w))}]" if w > 1 else ""
+            lines.append(f"  {quote('t:' + t.id)} -> {quote('p:' + net.places[pi].id)}{attr};")
     lines.append("}")
     return "\n".join(lines) + "\n"
 

@@ -1,7 +1,7 @@
 """The pictures a run viewer inlines: the net (drawn empty: the viewer draws the tokens of
 the selected step) and the paper's reachability tree at each replanning.
 
-Both come from :mod:`petrictl.draw` and :mod:`petrictl.tree` (matplotlib, reproducible
+Both come from :mod:`petrictl.render` and :mod:`petrictl.analysis.tree` (matplotlib, reproducible
 bytes) and are trimmed for inlining in HTML: no XML prolog, no metadata, and each
 transition's group tagged with its kind (``class="kind-recovery"``, ``kind-disturbance``,
 ...) so the page tells the kinds apart by name. Tree ids are prefixed, so two inlined
@@ -46,7 +46,7 @@ def _drawn(draw: Callable[[Path], object]) -> str:
 def net_svg(net: Net, title: str | None = None) -> str:
     """The net laid out as ``petrictl`` draws it (from its initial marking) but with no
     tokens, transitions tagged by kind, ready to inline."""
-    from petrictl.draw import draw_net
+    from petrictl.render.net import draw_net
 
     text = _drawn(lambda path: draw_net(net, path, title=title, tokens=False))
     kinds = {t.id: t.kind for t in net.transitions}
@@ -64,7 +64,7 @@ def tree_svg(net: Net, root: Mapping[str, int], plan: Sequence[str], prefix: str
     """The reachability tree of ``net`` from ``root`` with ``plan`` highlighted, inlined
     with ids under ``prefix``; a short SVG text in place of it when it cannot be drawn
     (a root the net has no place for, a tree too large)."""
-    from petrictl.tree import draw_tree, reachability_tree
+    from petrictl.analysis.tree import draw_tree, reachability_tree
 
     try:
         tree = reachability_tree(net, dict(root), highlight=[list(plan)])
