@@ -48,6 +48,7 @@ __all__ = [
     "Place",
     "Transition",
     "format_marking",
+    "marking_text",
     "parse_marking",
     "parse_marking_spec",
 ]
@@ -976,9 +977,24 @@ def parse_marking(net: Net, text: str) -> np.ndarray:
     return net.vector(spec)
 
 
-def format_marking(net: Net, m: Sequence[int] | np.ndarray) -> str:
-    """The command-line form of ``m``: ``p1,p2=2`` (``{}`` for the empty marking)."""
-    d = net.marking_dict(m)
-    if not d:
+def marking_text(tokens: Mapping[str, int] | None) -> str:
+    """The one text form of a marking given as ``{place: tokens}`` (the marked places):
+    ``p1,p2=2``, ``{}`` for the empty marking. :func:`parse_marking` reads it back.
+
+    >>> marking_text({"p1": 1, "p2": 2}), marking_text({})
+    ('p1,p2=2', '{}')
+    """
+    if not tokens:
         return "{}"
-    return ",".join(p if n == 1 else f"{p}={n}" for p, n in d.items())
+    return ",".join(p if n == 1 else f"{p}={n}" for p, n in tokens.items())
+
+
+def format_marking(net: Net, m: Sequence[int] | np.ndarray, *, named: bool = False) -> str:
+    """The command-line form of ``m``: ``p1,p2=2`` (``{}`` for the empty marking); with
+    ``named``, followed by the net's stored name for it in brackets (``p1,p2 [mu1]``)."""
+    text = marking_text(net.marking_dict(m))
+    if named:
+        name = net.marking_name(m)
+        if name:
+            return f"{text} [{name}]"
+    return text

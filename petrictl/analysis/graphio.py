@@ -49,10 +49,7 @@ def write_graph(ss: StateSpace, path: str | os.PathLike[str]) -> None:
 
 def _label(ss: StateSpace, i: int) -> str:
     """State ``i``'s marking as ``p1,p2=2``, with the net's name for it when it has one."""
-    m = ss.marking(i)
-    text = format_marking(ss.net, m)
-    name = ss.net.marking_name(m)
-    return f"{text} [{name}]" if name else text
+    return format_marking(ss.net, ss.marking(i), named=True)
 
 
 def _write_json(ss: StateSpace, path: str | os.PathLike[str]) -> None:

@@ -12,10 +12,15 @@ from typing import NoReturn
 
 import click
 
+from petrictl.analysis.coverability import omega_places
+from petrictl.analysis.graphio import graph_format, write_graph
+from petrictl.analysis.properties import boundedness, net_liveness
+from petrictl.analysis.statespace import Unbounded, explore, prefer_small_pages
 from petrictl.cli.common import (
     budget_options,
     emit_json,
     end_progress,
+    exit_with,
     exploration_progress,
     json_option,
     load_net,
@@ -37,8 +42,6 @@ _from_opt = click.option("--from", "from_", metavar="M", default=None,
 
 def _engine_setup() -> None:
     """Process-wide tuning for a command that runs the engine (see prefer_small_pages)."""
-    from petrictl.analysis.statespace import prefer_small_pages
-
     prefer_small_pages()
 
 
@@ -46,13 +49,6 @@ def _explored(what: str, cut: str | None, states: int, edges: int | None = None)
     """The exit-3 message: which budget stopped ``what`` and how much it had explored."""
     e = f" and {edges:,} edges" if edges is not None else ""
     return f"{what} stopped by --{cut}: explored {states:,} markings{e}; no answer"
-
-
-def _marking_text(net: Net, m: object) -> str:
-    """A marking as ``p1,p2=2``, with its stored name in brackets when it has one."""
-    text = format_marking(net, m)
-    name = net.marking_name(m)
-    return f"{text} [{name}]" if name else text
 
 
 @click.command()
@@ -78,12 +74,8 @@ def reach(net_path: str, from_: str | None, output: str | None, max_states: int 
       petrictl reach nets/blocks3/net.yaml -o graph.svg
       petrictl reach model.pnml --json --max-states 1000000 --timeout 60
     """
-    from petrictl.analysis.statespace import Unbounded, explore
-
     _engine_setup()
     if output is not None:
-        from petrictl.analysis.graphio import graph_format
-
         graph_format(output)  # refuse an unknown format before exploring
     deadline = after(timeout)  # the timeout covers loading the net too
     net = load_net(net_path, deadline)
@@ -104,8 +96,6 @@ def reach(net_path: str, from_: str | None, output: str | None, max_states: int 
     dl = ss.deadlocks()
     witness = ss.path_to(int(dl[0])) if len(dl) else None
     if output is not None:
-        from petrictl.analysis.graphio import write_graph
-
         write_graph(ss, output)
     if as_json:
         emit_json({"states": ss.n_states(), "edges": ss.n_edges(),
@@ -122,7 +112,7 @@ def reach(net_path: str, from_: str | None, output: str | None, max_states: int 
                    f"({state}, {ss.seconds:.2f} s)")
         click.echo(f"  max tokens in one place: {max_place}; in one marking: {max_marking}")
         if len(dl):
-            first = _marking_text(net, ss.marking(int(dl[0])))
+            first = format_marking(net, ss.marking(int(dl[0])), named=True)
             click.echo(f"  deadlocks: {len(dl):,}; first {first}"
                        f" after {' '.join(witness) or '(no firing)'}")
         else:
@@ -141,8 +131,6 @@ def _unbounded(net: Net, m0: object, u: object, as_json: bool,
     The explorer's witness names the places that grow along it; a small coverability graph
     (Karp–Miller) names every unbounded place when it fits in the budget.
     """
-    from petrictl.analysis.coverability import omega_places
-
     every = omega_places(net, m0, max_nodes=REACH_COVERABILITY_NODES, timeout=timeout)
     growing = every if every is not None else list(u.places)
     if as_json:
@@ -165,8 +153,7 @@ def _unbounded(net: Net, m0: object, u: object, as_json: bool,
 @_from_opt
 @budget_options
 @json_option
-@click.pass_context
-def bound(ctx: click.Context, net_path: str, from_: str | None, max_states: int | None,
+def bound(net_path: str, from_: str | None, max_states: int | None,
           timeout: float | None, as_json: bool) -> None:
     """Per-place bounds of NET: k-bounded, safe, or unbounded (ω) with a witness.
 
@@ -181,8 +168,6 @@ def bound(ctx: click.Context, net_path: str, from_: str | None, max_states: int 
       petrictl bound nets/blocks3/net.yaml
       petrictl bound model.pnml --json
     """
-    from petrictl.analysis.properties import boundedness
-
     _engine_setup()
     deadline = after(timeout)  # the timeout covers loading the net too
     net = load_net(net_path, deadline)
@@ -225,7 +210,7 @@ def bound(ctx: click.Context, net_path: str, from_: str | None, max_states: int 
     if r.bounded is None:
         raise BudgetExceeded(_explored("bound", r.cut, r.states), explored=r.states)
     if r.bounded is False:
-        ctx.exit(EXIT_VIOLATED)
+        exit_with(EXIT_VIOLATED)
 
 
 @click.command()
@@ -233,8 +218,7 @@ def bound(ctx: click.Context, net_path: str, from_: str | None, max_states: int 
 @_from_opt
 @budget_options
 @json_option
-@click.pass_context
-def live(ctx: click.Context, net_path: str, from_: str | None, max_states: int | None,
+def live(net_path: str, from_: str | None, max_states: int | None,
          timeout: float | None, as_json: bool) -> None:
     """Liveness of NET: each transition's level L0–L4, deadlocks, reversibility, home markings.
 
@@ -258,8 +242,6 @@ def live(ctx: click.Context, net_path: str, from_: str | None, max_states: int |
       petrictl live nets/blocks3/net.yaml
       petrictl live model.pnml --json --timeout 60
     """
-    from petrictl.analysis.properties import net_liveness
-
     _engine_setup()
     deadline = after(timeout)  # the timeout covers loading the net too
     net = load_net(net_path, deadline)
@@ -305,10 +287,10 @@ def live(ctx: click.Context, net_path: str, from_: str | None, max_states: int |
         if r.unbounded is not None and r.complete:
             click.echo("live: unknown: the net is unbounded and no transition is dead; "
                        "levels above L0 are not decided on unbounded nets", err=True)
-            ctx.exit(EXIT_BUDGET)
+            exit_with(EXIT_BUDGET)
         raise BudgetExceeded(_explored("live", r.cut, r.states), explored=r.states)
     if r.live is False:
-        ctx.exit(EXIT_VIOLATED)
+        exit_with(EXIT_VIOLATED)
 
 
 def _judged_levels(r: object) -> dict[str, str]:
@@ -360,14 +342,14 @@ def _render_live(net: Net, r: object) -> None:
         return
     ss = r.space
     if len(d.deadlocks):
-        first = ss.marking(int(d.deadlocks[0]))
-        click.echo(f"  deadlocks: {len(d.deadlocks):,}; first {_marking_text(net, first)} "
+        first = format_marking(net, ss.marking(int(d.deadlocks[0])), named=True)
+        click.echo(f"  deadlocks: {len(d.deadlocks):,}; first {first} "
                    f"after {' '.join(d.deadlock_witness) or '(no firing)'}")
     else:
         click.echo("  deadlocks: none")
     click.echo(f"  reversible: {'yes' if d.reversible else 'no'}")
     if len(d.home_markings):
-        ex = _marking_text(net, ss.marking(int(d.home_markings[0])))
+        ex = format_marking(net, ss.marking(int(d.home_markings[0])), named=True)
         click.echo(f"  home markings: {len(d.home_markings):,} of {ss.n_states():,} "
                    f"(e.g. {ex})")
     else:

@@ -11,10 +11,22 @@ from typing import Any
 
 import click
 
-from petrictl.cli.common import budget_options, emit_json, json_option, load_net
+from petrictl.analysis.formula import parse_query
+from petrictl.analysis.invariants import DEFAULT_MAX_ROWS, analyse_invariants
+from petrictl.analysis.query import check as check_query
+from petrictl.analysis.soundness import recovery_check, task_soundness
+from petrictl.cli.common import (
+    budget_options,
+    emit_json,
+    end_progress,
+    exit_with,
+    exploration_progress,
+    json_option,
+    load_net,
+)
 from petrictl.deadline import after, left
 from petrictl.errors import EXIT_BUDGET, EXIT_VIOLATED, BudgetExceeded
-from petrictl.net import parse_marking
+from petrictl.net import TRANSITION_KINDS, parse_marking
 
 __all__ = ["check", "invariants"]
 
@@ -57,8 +69,6 @@ def invariants(net: str, max_rows: int | None, as_json: bool) -> None:
       petrictl invariants nets/blocks3/net.yaml
       petrictl invariants tests/data/Kanban-PT-02000.pnml --json
     """
-    from petrictl.analysis.invariants import DEFAULT_MAX_ROWS, analyse_invariants
-
     n = load_net(net)
     report = analyse_invariants(n, max_rows=max_rows or DEFAULT_MAX_ROWS)
     if as_json:
@@ -172,9 +182,6 @@ def check(net: str, goal_text: str | None, base_path: str | None, max_states: in
       petrictl check nets/mcc/Kanban-PT-00002.pnml
       petrictl check nets/blocks3/bad-recovery.yaml --against nets/blocks3/net.yaml
     """
-    from petrictl.analysis.soundness import recovery_check, task_soundness
-    from petrictl.cli.common import end_progress, exploration_progress
-
     deadline = after(timeout)  # the timeout covers loading the nets too
     n = load_net(net, deadline)
     goal = None if goal_text is None else parse_marking(n, goal_text)
@@ -192,7 +199,7 @@ def check(net: str, goal_text: str | None, base_path: str | None, max_states: in
             raise
         emit_json({"sound": None, "complete": False, "explored": exc.explored,
                    "message": str(exc)})
-        raise SystemExit(EXIT_BUDGET) from None
+        exit_with(EXIT_BUDGET)
     finally:
         end_progress()
     answers = _stored_properties(n, max_states, timeout)
@@ -204,13 +211,11 @@ def check(net: str, goal_text: str | None, base_path: str | None, max_states: in
         for a in answers:
             _render_property(a)
     if not report.sound or not all(a.holds for a in answers):
-        raise SystemExit(EXIT_VIOLATED)
+        exit_with(EXIT_VIOLATED)
 
 
 def _kind_counts(net: Any) -> dict[str, int]:
     """How many transitions of each kind the net has, in the order of TRANSITION_KINDS."""
-    from petrictl.net import TRANSITION_KINDS
-
     counts = {k: sum(1 for t in net.transitions if t.kind == k) for k in TRANSITION_KINDS}
     return {k: c for k, c in counts.items() if c}
 
@@ -235,9 +240,6 @@ def _stored_properties(net: Any, max_states: int | None, timeout: float | None) 
     """Answers to the named queries stored in the net (``properties:``), in file order."""
     if not net.properties:
         return []
-    from petrictl.analysis.formula import parse_query
-    from petrictl.analysis.query import check as check_query
-
     out = []
     for name, text in net.properties.items():
         q = parse_query(net, text)

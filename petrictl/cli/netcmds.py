@@ -6,7 +6,7 @@ from typing import Any
 
 import click
 
-from petrictl.cli.common import emit_json, json_option, load_net, marking_arg
+from petrictl.cli.common import emit_json, exit_with, json_option, load_net, marking_arg
 from petrictl.cli.main import report_error
 from petrictl.errors import EXIT_INPUT, InputError, NotEnabled, PetrictlError
 from petrictl.io import write_net
@@ -47,7 +47,7 @@ def validate(nets: tuple[str, ...], as_json: bool) -> None:
     if as_json:
         emit_json(results)
     if bad:
-        raise SystemExit(EXIT_INPUT)
+        exit_with(EXIT_INPUT)
 
 
 def net_summary(net: Net) -> dict[str, Any]:

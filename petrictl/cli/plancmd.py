@@ -7,9 +7,11 @@ from typing import Any
 import click
 import numpy as np
 
+from petrictl.analysis.tree import reachability_tree, tree_format, write_tree
 from petrictl.cli.common import budget_options, emit_json, json_option, load_net, marking_arg
 from petrictl.errors import BudgetExceeded, InputError, NoPath
 from petrictl.net import Net, format_marking, parse_marking
+from petrictl.plan import plan as make_plan
 
 __all__ = ["plan"]
 
@@ -23,8 +25,6 @@ def _label(net: Net, m: np.ndarray) -> str:
 
 def _write_tree(net: Net, source: np.ndarray, out: str, paths: list[list[str]]) -> None:
     """Draw the reachability tree from ``source`` with ``paths`` highlighted into ``out``."""
-    from petrictl.analysis.tree import reachability_tree, write_tree
-
     write_tree(reachability_tree(net, source, highlight=paths), out)
     click.echo(f"wrote {out}", err=True)
 
@@ -67,13 +67,9 @@ def plan(net: str, source: str | None, target: str | None, cover: str | None,
       petrictl plan nets/blocks3/net.yaml --all --tree /tmp/tree.svg
       petrictl plan tests/data/Kanban-PT-02000.pnml --cover Pout1=4 --json
     """
-    from petrictl.plan import plan as make_plan
-
     if target is not None and cover is not None:
         raise InputError("give either --to or --cover, not both")
     if tree_out is not None:
-        from petrictl.analysis.tree import tree_format
-
         tree_format(tree_out)
     n = load_net(net)
     src = marking_arg(n, source)

@@ -7,11 +7,18 @@ Exit codes: 0 the property holds (``mcc``: every answer given), 1 it does not ho
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import click
 
+from petrictl.analysis.formula import parse_query
+from petrictl.analysis.mcc import EXAMINATIONS, examine, open_instance
+from petrictl.analysis.query import check
+from petrictl.analysis.statespace import Unbounded, prefer_small_pages
 from petrictl.cli.common import (
     budget_options,
     emit_json,
+    exit_with,
     json_option,
     load_net,
     marking_arg,
@@ -20,6 +27,7 @@ from petrictl.cli.common import (
 from petrictl.deadline import after
 from petrictl.deadline import left as seconds_left
 from petrictl.errors import EXIT_VIOLATED, BudgetExceeded, InputError
+from petrictl.net import marking_text
 
 __all__ = ["mcc", "query"]
 
@@ -55,10 +63,6 @@ def query(net_path: str, formula: str, from_: str | None, por: bool, max_states:
       petrictl query model.pnml 'EF deadlock' --json
       petrictl query model.pnml 'AG !deadlock' --por
     """
-    from petrictl.analysis.formula import parse_query
-    from petrictl.analysis.query import check
-    from petrictl.analysis.statespace import Unbounded, prefer_small_pages
-
     prefer_small_pages()
     deadline = after(timeout)  # the timeout covers loading the net too
     net = load_net(net_path, deadline)
@@ -81,15 +85,9 @@ def query(net_path: str, formula: str, from_: str | None, por: bool, max_states:
         if a.witness is not None:
             what = "witness" if a.holds else "counterexample"
             click.echo(f"  {what}: {' '.join(a.witness) or '(no firing)'}")
-            click.echo(f"  reaches: {_marking(a.marking)}")
+            click.echo(f"  reaches: {marking_text(a.marking)}")
     if not a.holds:
-        click.get_current_context().exit(EXIT_VIOLATED)
-
-
-def _marking(m: dict[str, int] | None) -> str:
-    if not m:
-        return "{}"
-    return ",".join(p if n == 1 else f"{p}={n}" for p, n in m.items())
+        exit_with(EXIT_VIOLATED)
 
 
 @click.command()
@@ -119,11 +117,6 @@ def mcc(instance: str, exam: str, formulas: str | None, timeout: float | None,
       petrictl mcc Philosophers-PT-000005.tgz --examination UpperBounds --timeout 60
       petrictl mcc model.pnml --examination ReachabilityCardinality --formulas RC.xml
     """
-    from pathlib import Path
-
-    from petrictl.analysis.mcc import EXAMINATIONS, examine, open_instance
-    from petrictl.analysis.statespace import prefer_small_pages
-
     if exam not in EXAMINATIONS:
         raise InputError(f"unknown examination {exam!r} (one of {', '.join(EXAMINATIONS)})")
     prefer_small_pages()
