@@ -157,6 +157,12 @@ class PlanResult:
         """The first (chosen) path."""
         return self.paths[0]
 
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON form of the plan (``plan --json`` adds the markings by name)."""
+        return {"paths": self.paths, "explored": self.explored, "length": self.length,
+                "cost": self.cost, "by": self.by, "complete": self.complete,
+                "method": self.method}
+
     @property
     def length(self) -> int:
         """Number of actions in each path."""

@@ -298,7 +298,8 @@ def test_generator_is_unbounded() -> None:
                                     "petrictl.deadline", "petrictl.search",
                                     "petrictl.render.graph", "petrictl.render.layout",
                                     "petrictl.render.dot", "petrictl.render.formats",
-                                    "petrictl.analysis.tree", "petrictl.plan"])
+                                    "petrictl.analysis.tree", "petrictl.analysis.reach",
+                                    "petrictl.plan"])
 def test_doctests(module) -> None:
     """The examples in the docstrings run."""
     import doctest

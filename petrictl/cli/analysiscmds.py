@@ -7,15 +7,12 @@ unbounded where a finite graph was asked for), 3 a budget cut the answer short.
 
 from __future__ import annotations
 
-import time
-from typing import NoReturn
-
 import click
 
-from petrictl.analysis.coverability import omega_places
 from petrictl.analysis.graphio import graph_format, write_graph
 from petrictl.analysis.properties import boundedness, net_liveness
-from petrictl.analysis.statespace import Unbounded, explore, prefer_small_pages
+from petrictl.analysis.reach import UnboundedNet, reachability
+from petrictl.analysis.statespace import prefer_small_pages
 from petrictl.cli.common import (
     budget_options,
     emit_json,
@@ -27,13 +24,10 @@ from petrictl.cli.common import (
     marking_arg,
 )
 from petrictl.deadline import after, left
-from petrictl.errors import EXIT_BUDGET, EXIT_VIOLATED, BudgetExceeded, Violated
+from petrictl.errors import EXIT_BUDGET, EXIT_VIOLATED, BudgetExceeded
 from petrictl.net import Net, format_marking
 
 __all__ = ["bound", "live", "reach"]
-
-#: Node budget of the coverability graph ``reach`` builds to name every unbounded place.
-REACH_COVERABILITY_NODES = 10_000
 
 _net_arg = click.argument("net_path", metavar="NET")
 _from_opt = click.option("--from", "from_", metavar="M", default=None,
@@ -81,40 +75,30 @@ def reach(net_path: str, from_: str | None, output: str | None, max_states: int 
     net = load_net(net_path, deadline)
     timeout = left(deadline, timeout)
     m0 = marking_arg(net, from_)
-    t0 = time.perf_counter()
     try:
-        ss = explore(net, m0, max_states=max_states, timeout=timeout,
-                     progress=exploration_progress())
-    except Unbounded as u:
+        r = reachability(net, m0, max_states=max_states, timeout=timeout,
+                         progress=exploration_progress())
+    except UnboundedNet as exc:
         end_progress()
-        _unbounded(net, m0, u, as_json, None if timeout is None
-                   else max(0.0, timeout - (time.perf_counter() - t0)))
+        if as_json:
+            emit_json(exc.report.to_dict())
+        raise
     end_progress()
-    m = ss.markings
-    max_place = int(m.max()) if m.size else 0
-    max_marking = int(m.sum(axis=1, dtype="int64").max()) if m.size else 0
-    dl = ss.deadlocks()
-    witness = ss.path_to(int(dl[0])) if len(dl) else None
+    ss = r.space
     if output is not None:
         write_graph(ss, output)
     if as_json:
-        emit_json({"states": ss.n_states(), "edges": ss.n_edges(),
-                   "max_tokens_in_place": max_place, "max_tokens_per_marking": max_marking,
-                   "deadlocks": len(dl), "complete": ss.complete,
-                   "seconds": round(ss.seconds, 4), "cut": ss.cut,
-                   "deadlock_witness": witness,
-                   "deadlock_marking": net.marking_dict(ss.marking(int(dl[0])))
-                   if len(dl) else None,
-                   "method": ss.method})
+        emit_json(r.to_dict())
     else:
         state = "complete" if ss.complete else f"INCOMPLETE: stopped by --{ss.cut}"
         click.echo(f"{net.name}: {ss.n_states():,} reachable markings, {ss.n_edges():,} edges "
                    f"({state}, {ss.seconds:.2f} s)")
-        click.echo(f"  max tokens in one place: {max_place}; in one marking: {max_marking}")
-        if len(dl):
-            first = format_marking(net, ss.marking(int(dl[0])), named=True)
-            click.echo(f"  deadlocks: {len(dl):,}; first {first}"
-                       f" after {' '.join(witness) or '(no firing)'}")
+        click.echo(f"  max tokens in one place: {r.max_tokens_in_place}; in one marking: "
+                   f"{r.max_tokens_per_marking}")
+        if r.deadlocks:
+            first = format_marking(net, ss.marking(int(r.deadlock_states[0])), named=True)
+            click.echo(f"  deadlocks: {r.deadlocks:,}; first {first}"
+                       f" after {' '.join(r.deadlock_witness or []) or '(no firing)'}")
         else:
             click.echo("  deadlocks: none" + ("" if ss.complete else " found so far"))
         if output is not None:
@@ -122,30 +106,6 @@ def reach(net_path: str, from_: str | None, output: str | None, max_states: int 
     if not ss.complete:
         raise BudgetExceeded(_explored("reach", ss.cut, ss.n_states(), ss.n_edges()),
                              explored=ss.n_states())
-
-
-def _unbounded(net: Net, m0: object, u: object, as_json: bool,
-               timeout: float | None) -> NoReturn:
-    """Report an unbounded net found by ``reach`` and raise :class:`Violated` (exit 1).
-
-    The explorer's witness names the places that grow along it; a small coverability graph
-    (Karp–Miller) names every unbounded place when it fits in the budget.
-    """
-    every = omega_places(net, m0, max_nodes=REACH_COVERABILITY_NODES, timeout=timeout)
-    growing = every if every is not None else list(u.places)
-    if as_json:
-        emit_json({"bounded": False, "growing": growing, "all_growing_known": every is not None,
-                   "witness": u.witness, "pump_from": u.pump_from, "witness_grows": u.places,
-                   "marking": u.marking, "complete": False})
-    which = (f"{', '.join(growing)} (Karp-Miller coverability graph)" if every is not None
-             else f"at least {', '.join(growing)} (the coverability graph is too large to name "
-                  "them all)")
-    pre, pump = u.witness[: u.pump_from], u.witness[u.pump_from:]
-    raise Violated(f"net is unbounded, so it has no finite reachability graph; places without "
-                   f"bound: {which}; "
-                   f"witness: from M0 fire {' '.join(pre) or '(nothing)'}, then "
-                   f"repeat {' '.join(pump)} (each round adds tokens to "
-                   f"{', '.join(u.places)})")
 
 
 @click.command()

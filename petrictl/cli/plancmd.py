@@ -11,6 +11,7 @@ from petrictl.analysis.tree import reachability_tree, tree_format, write_tree
 from petrictl.cli.common import budget_options, emit_json, json_option, load_net, marking_arg
 from petrictl.errors import BudgetExceeded, InputError, NoPath
 from petrictl.net import Net, format_marking, parse_marking
+from petrictl.plan import PlanResult
 from petrictl.plan import plan as make_plan
 
 __all__ = ["plan"]
@@ -95,14 +96,13 @@ def plan(net: str, source: str | None, target: str | None, cover: str | None,
     if tree_out is not None:
         _write_tree(n, src, tree_out, result.paths)
     if as_json:
-        emit_json({**head, "paths": result.paths, "explored": result.explored,
-                   "length": result.length, "cost": result.cost, "by": result.by,
-                   "complete": result.complete, "method": result.method})
+        emit_json({**head, **result.to_dict()})
         return
     _print_plan(n, src, goal, head["match"], result)
 
 
-def _print_plan(n: Net, src: np.ndarray, goal: np.ndarray, match: str, result: Any) -> None:
+def _print_plan(n: Net, src: np.ndarray, goal: np.ndarray, match: str,
+                result: PlanResult) -> None:
     """The readable form: each path step by step, with the marking after each action."""
     what = "at least " if match == "cover" else ""
     click.echo(f"from {_label(n, src)}")
