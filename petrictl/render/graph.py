@@ -126,16 +126,33 @@ def _draw_edges(ax: Any, edges: Sequence[tuple[Any, ...]], pairs: list[tuple[int
                style=style, gid=f"edge-{k}", label=text, label_color=color)
 
 
+def _draw_nodes(ax: Any, nodes: Sequence[Hashable], xy: np.ndarray, widths: list[float],
+                heights: list[float], labels: list[str], colors: Mapping[Hashable, str],
+                red_nodes: set[Hashable]) -> None:
+    """Every node as a rounded box with its label; ``red_nodes`` with a thick red border."""
+    from matplotlib.patches import FancyBboxPatch
+
+    for k, v in enumerate(nodes):
+        cx, cy = xy[k]
+        w, h = widths[k], heights[k]
+        fill = colors.get(v, "#e8f0fe")
+        box = FancyBboxPatch((cx - w / 2, cy - h / 2), w, h,
+                             boxstyle="round,pad=0,rounding_size=0.12", fc=fill,
+                             ec="#d0021b" if v in red_nodes else "black",
+                             lw=2.0 if v in red_nodes else 1.0, zorder=2)
+        box.set_gid(f"node-{k}")
+        ax.add_patch(box)
+        ax.text(cx, cy, labels[k], ha="center", va="center", fontsize=7, zorder=3)
+
+
 def draw_graph(nodes: Sequence[Hashable], edges: Sequence[tuple[Any, ...]],
                path: str | os.PathLike[str], *,
                node_labels: Mapping[Hashable, str] | None = None,
                edge_labels: Mapping[tuple[Any, ...], str] | None = None,
                highlight_edges: Sequence[tuple[Any, ...]] = (),
                dotted_edges: Sequence[tuple[Any, ...]] = (),
-               layout: str = "layered",
-               node_colors: Mapping[Hashable, str] | None = None,
-               highlight_nodes: Sequence[Hashable] = (),
-               title: str | None = None,
+               layout: str = "layered", node_colors: Mapping[Hashable, str] | None = None,
+               highlight_nodes: Sequence[Hashable] = (), title: str | None = None,
                rankdir: str = "TB") -> dict[Hashable, tuple[float, float]]:
     """Draw a directed graph to ``path`` (``.svg`` or ``.png``), written atomically.
 
@@ -197,25 +214,14 @@ def draw_graph(nodes: Sequence[Hashable], edges: Sequence[tuple[Any, ...]],
                          edge_labels or {})
 
     import matplotlib
-    from matplotlib.patches import FancyBboxPatch
 
     with matplotlib.rc_context({"svg.hashsalt": "petrictl", "svg.fonttype": "none"}):
         fig, ax = new_figure(xy, (max(widths, default=1.0) / 2 + 0.6,
                                max(heights, default=0.5) / 2 + 0.6), title)
         shapes = [("box", w / 2, h / 2) for w, h in zip(widths, heights, strict=True)]
         _draw_edges(ax, edges, pairs, xy, chains, shapes, styles)
-        red_nodes = set(highlight_nodes)
-        for k, v in enumerate(nodes):
-            cx, cy = xy[k]
-            w, h = widths[k], heights[k]
-            fill = (node_colors or {}).get(v, "#e8f0fe")
-            box = FancyBboxPatch((cx - w / 2, cy - h / 2), w, h,
-                                 boxstyle="round,pad=0,rounding_size=0.12", fc=fill,
-                                 ec="#d0021b" if v in red_nodes else "black",
-                                 lw=2.0 if v in red_nodes else 1.0, zorder=2)
-            box.set_gid(f"node-{k}")
-            ax.add_patch(box)
-            ax.text(cx, cy, labels[k], ha="center", va="center", fontsize=7, zorder=3)
+        _draw_nodes(ax, nodes, xy, widths, heights, labels, node_colors or {},
+                    set(highlight_nodes))
         save_figure(fig, path, fmt)
     return {v: (float(xy[k][0]), float(xy[k][1])) for k, v in enumerate(nodes)}
 
