@@ -26,7 +26,10 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from typing import Any
+from xml.etree.ElementTree import ParseError
 
+import defusedxml
+import defusedxml.ElementTree as SafeET
 import numpy as np
 
 from petrictl.errors import InputError
@@ -410,11 +413,6 @@ class _XmlFormula:
 def parse_mcc_xml(net: Net, data: bytes, source: str) -> list[tuple[str, Query]]:
     """The properties of a contest formula file (``<property-set>``), as ``(id, query)``,
     parsed with :mod:`defusedxml` (InputError naming the file and property otherwise)."""
-    from xml.etree.ElementTree import ParseError
-
-    import defusedxml
-    import defusedxml.ElementTree as SafeET
-
     try:
         root = SafeET.fromstring(data)
     except (ParseError, defusedxml.DefusedXmlException) as exc:

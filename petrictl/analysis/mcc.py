@@ -26,6 +26,7 @@ from petrictl.analysis.query import check, check_on
 from petrictl.analysis.statespace import StateSpace, Unbounded, explore
 from petrictl.deadline import check as check_deadline
 from petrictl.errors import BudgetExceeded, InputError
+from petrictl.io import read_net
 from petrictl.io.pnml import parse_pnml
 from petrictl.net import Net
 
@@ -92,8 +93,6 @@ def open_instance(path: str | Path, *, deadline: float | None = None) -> Instanc
         files = _from_tgz(p, deadline)
         name = p.name.split(".")[0]
     else:  # one net file (any format petrictl reads), formula files beside it
-        from petrictl.io import read_net
-
         files = {f.name: f.read_bytes() for f in p.parent.iterdir()
                  if f.is_file() and f.suffix == ".xml"}
         name = p.parent.name if p.name == "model.pnml" else p.stem

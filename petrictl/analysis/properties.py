@@ -46,6 +46,7 @@ from typing import Any
 
 import numpy as np
 
+from petrictl.analysis.coverability import coverability, pump_witnesses, pumps
 from petrictl.analysis.statespace import Progress, StateSpace, Unbounded, explore
 from petrictl.errors import BudgetExceeded
 from petrictl.net import Net
@@ -352,8 +353,6 @@ def _explore_or_cover(net: Net, m0: Any, max_states: int | None, timeout: float 
     """Run the array explorer; when it finds the net unbounded, build the Karp–Miller
     coverability graph in the time left. Returns ``(space, unbounded, coverability)``, of
     which either the first or the last two are None."""
-    from petrictl.analysis.coverability import coverability
-
     t0 = time.perf_counter()
     try:
         return (explore(net, m0, max_states=max_states, timeout=timeout, progress=progress),
@@ -411,8 +410,6 @@ def boundedness(net: Net, m0: Any = None, *, max_states: int | None = None,
     finite bounds of the others, and each ω place gets a replayed pumping witness when
     one is found (:func:`~petrictl.analysis.coverability.pump_witnesses`).
     """
-    from petrictl.analysis.coverability import pump_witnesses, pumps
-
     t0 = time.perf_counter()
     ss, u, cg = _explore_or_cover(net, m0, max_states, timeout, progress)
     if u is not None:

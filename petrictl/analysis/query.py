@@ -31,6 +31,8 @@ import numpy as np
 
 from petrictl.analysis.formula import Bound, Deadlock, Not, Query, evaluate
 from petrictl.analysis.statespace import StateSpace, Unbounded, explore
+from petrictl.analysis.structural import never_satisfied
+from petrictl.analysis.stubborn import find_deadlock
 from petrictl.errors import BudgetExceeded
 from petrictl.net import Net
 
@@ -142,8 +144,6 @@ def _by_state_equation(net: Net, q: Query, m0: Any, timeout: float | None) -> An
     marking: settled without exploring (see :mod:`petrictl.analysis.structural`)."""
     if q.quantifier not in ("EF", "AG"):
         return None
-    from petrictl.analysis.structural import never_satisfied
-
     start = net.initial if m0 is None else np.asarray(m0, dtype=np.int64)
     limit = STRUCTURAL_SECONDS if timeout is None else min(STRUCTURAL_SECONDS, timeout / 4)
     target = q.state if q.quantifier == "EF" else Not(q.state)
@@ -161,8 +161,6 @@ def _is_deadlock_query(q: Query) -> bool:
 
 def _reduced(net: Net, q: Query, m0: Any, max_states: int | None,
              timeout: float | None) -> Answer:
-    from petrictl.analysis.stubborn import find_deadlock
-
     start = None if m0 is None else np.asarray(m0, dtype=np.int64)
     r = find_deadlock(net, start, max_states=max_states, timeout=timeout)
     if r.deadlock is None and not r.complete:

@@ -64,6 +64,8 @@ from typing import Any
 
 import numpy as np
 
+from petrictl.analysis.invariants import extend_semiflow, object_conservation, place_invariants
+from petrictl.analysis.properties import liveness
 from petrictl.analysis.statespace import StateSpace, Unbounded, explore
 from petrictl.errors import BudgetExceeded, InputError
 from petrictl.net import Net, format_marking
@@ -222,15 +224,11 @@ class _Liveness:
 def liveness_levels(ss: StateSpace) -> dict[str, str]:
     """Murata's liveness level of every transition (``L0``, ``L1``, ``L3``, ``L4``), as
     :func:`petrictl.analysis.properties.liveness` computes them on the graph."""
-    from petrictl.analysis.properties import liveness
-
     return dict(liveness(ss).levels)
 
 
 def _liveness(ss: StateSpace) -> _Liveness:
     """Levels with witnesses: the first firing of each transition, and where it dies."""
-    from petrictl.analysis.properties import liveness
-
     lv = liveness(ss)
     fire: dict[str, list[str]] = {}
     if ss.n_edges():
@@ -495,8 +493,6 @@ def _rule_invariants_kept(net: Net, base: Net, ss: StateSpace
     Returns the violations, the extensions found (label -> invariant of ``net``) and
     whether object laws were checked (rather than every minimal invariant of ``base``).
     """
-    from petrictl.analysis.invariants import extend_semiflow, object_conservation, place_invariants
-
     laws = {o: law for o, law in object_conservation(base).items() if law.holds}
     laws_ext = object_conservation(net)
     if laws:
@@ -548,8 +544,6 @@ def recovery_check(extended: Net, base: Net, *, goal: np.ndarray | None = None,
     ``base`` is unbounded, :class:`BudgetExceeded` when the budget stops an exploration.
     ``progress`` is handed to the engine (called about once a second while it explores).
     """
-    from petrictl.analysis.invariants import extend_semiflow, place_invariants
-
     t0 = time.monotonic()
     deadline = None if timeout is None else t0 + timeout
     _check_extension(extended, base)

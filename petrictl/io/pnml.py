@@ -48,6 +48,7 @@ import xml.etree.ElementTree as ET
 from collections import Counter
 from collections.abc import Iterator, Mapping
 from typing import Any
+from xml.parsers import expat
 from xml.sax.saxutils import escape, quoteattr
 
 import defusedxml
@@ -216,8 +217,6 @@ def _prescan(data: bytes, source: str | None, deadline: float | None) -> list[st
     the bytes hold a toolspecific block. A syntax error ends the pass (and returns no
     texts): the C parser then stops at the same place, having expanded nothing.
     """
-    from xml.parsers import expat
-
     parser = expat.ParserCreate()
     _guard_entities(parser)
     spans: list[list[int]] = []

@@ -28,7 +28,7 @@ import yaml
 
 from petrictl.errors import FormatError, InputError
 from petrictl.fsutil import atomic_write, read_bytes_capped
-from petrictl.net import Net, NetBuilder
+from petrictl.net import Net, NetBuilder, parse_marking_spec
 
 __all__ = ["FORMAT_VERSION", "dump_yaml", "load_yaml_with_lines", "net_to_data", "parse_yaml",
            "read_yaml", "write_yaml"]
@@ -154,8 +154,6 @@ def _marking_tokens(value: Any, where: str, source: str | None,
                     line: int | None) -> dict[str, Any]:
     """A marking written ``p1,p2=2``, as a list of places or as a ``{place: tokens}`` map."""
     if isinstance(value, str):
-        from petrictl.net import parse_marking_spec
-
         try:
             spec = parse_marking_spec(value)
         except InputError as exc:
