@@ -225,16 +225,19 @@ class Liveness:
         return LEVELS.index(self.levels[tid]) >= LEVELS.index(level)
 
 
-def liveness(ss: StateSpace) -> Liveness:
+def liveness(ss: StateSpace, *, deadline: float | None = None) -> Liveness:
     """Liveness levels, deadlocks, reversibility and home markings of ``ss``.
 
     Raises :class:`~petrictl.errors.BudgetExceeded` when ``ss`` is incomplete: liveness
-    is a property of the whole graph, and a partial one would give wrong answers.
+    is a property of the whole graph, and a partial one would give wrong answers; and
+    when ``deadline`` (a :func:`time.monotonic` value) passes during the work on the
+    graph (thousands of terminal components and transitions take a while).
     """
     _require_complete(ss)
     net = ss.net
     n_t = net.n_transitions
     n, labels, terminal = strong_components(ss)
+    _check_deadline(deadline, ss, "the strongly connected components")
     tr = ss.tr.astype(np.int64)
     ls, ld = labels[ss.src], labels[ss.dst]
     inside = ls == ld
@@ -254,33 +257,16 @@ def liveness(ss: StateSpace) -> Liveness:
         per_t = (np.bincount(pairs % max(n_t, 1), minlength=n_t) if len(pairs)
                  else np.zeros(n_t))
         live_t = per_t == n_term
-    levels: dict[str, str] = {}
-    not_live: dict[str, list[str]] = {}
-    term_ids = np.flatnonzero(terminal)
-    # one representative state (the first in BFS order) of every terminal component
-    by_label = np.argsort(labels, kind="stable")
-    first_state = by_label[np.searchsorted(labels[by_label], np.arange(n))]
-    for i, tid in enumerate(net.transition_ids):
-        if live_t[i]:
-            levels[tid] = "L4"
-        elif on_cycle[i]:
-            levels[tid] = "L3"
-        elif fired[i]:
-            levels[tid] = "L1"
-        else:
-            levels[tid] = "L0"
-        if not live_t[i]:
-            having = pairs[pairs % max(n_t, 1) == i] // max(n_t, 1)
-            missing = np.setdiff1d(term_ids, having)
-            if len(missing):
-                reps = first_state[missing]
-                not_live[tid] = ss.path_to(int(reps.min()))
+    levels = {tid: ("L4" if live_t[i] else "L3" if on_cycle[i] else "L1" if fired[i]
+                    else "L0") for i, tid in enumerate(net.transition_ids)}
+    not_live = _not_live_witnesses(ss, labels, terminal, pairs, live_t, deadline)
     dl = ss.deadlocks()
     witness = ss.path_to(int(dl[0])) if len(dl) else None
     reversible = bool(np.all(labels == labels[0])) if ss.n_states() else True
+    term_ids = np.flatnonzero(terminal)
     home = (np.flatnonzero(labels == term_ids[0]) if n_term == 1
             else np.zeros(0, dtype=np.int64))
-    robot, robot_witness = robot_levels(ss, levels)
+    robot, robot_witness = robot_levels(ss, levels, deadline=deadline)
     choosable = [t for t in net.transition_ids if t in robot]
     live = (all(robot[t] == "L4" for t in choosable) if choosable else bool(live_t.all()))
     return Liveness(levels=levels, live=live, deadlocks=dl,
@@ -291,7 +277,52 @@ def liveness(ss: StateSpace) -> Liveness:
                     uncontrollable=[t.id for t in net.transitions if not t.choosable])
 
 
-def robot_levels(ss: StateSpace, levels: dict[str, str]
+def _check_deadline(deadline: float | None, ss: StateSpace, during: str) -> None:
+    """BudgetExceeded (exit 3, with the explored graph) once ``deadline`` has passed."""
+    if deadline is not None and time.monotonic() > deadline:
+        raise BudgetExceeded(
+            f"timeout reached during {during} ({ss.n_states()} markings and {ss.n_edges()} "
+            f"edges explored), no verdict", explored=ss.n_states(), partial=ss)
+
+
+def _not_live_witnesses(ss: StateSpace, labels: np.ndarray, terminal: np.ndarray,
+                        pairs: np.ndarray, live_t: np.ndarray,
+                        deadline: float | None) -> dict[str, list[str]]:
+    """For every transition that is not L4, the path to the first state (BFS order) of a
+    terminal component it never fires in: from there it never fires again.
+
+    ``pairs`` encodes (terminal component, transition fired inside it) as ``c * T + t``.
+    The terminal components are ranked by their first state once; each transition then
+    takes the first one missing from its (sorted) pairs, in slices, so a net with many
+    terminal components costs about one slice per transition, not all of them."""
+    n_t = max(ss.net.n_transitions, 1)
+    by_label = np.argsort(labels, kind="stable")
+    first_state = by_label[np.searchsorted(labels[by_label], np.arange(int(labels.max()) + 1
+                                                                       if len(labels) else 0))]
+    term_ids = np.flatnonzero(terminal)
+    ranked = term_ids[np.argsort(first_state[term_ids], kind="stable")]
+    pt, pc = pairs % n_t, pairs // n_t
+    order = np.lexsort((pc, pt))
+    pt, pc = pt[order], pc[order]
+    starts = np.searchsorted(pt, np.arange(n_t + 1))
+    out: dict[str, list[str]] = {}
+    for i, tid in enumerate(ss.net.transition_ids):
+        if live_t[i]:
+            continue
+        if i % 64 == 0:
+            _check_deadline(deadline, ss, "the liveness witnesses")
+        having = pc[starts[i]:starts[i + 1]]  # sorted components where t fires
+        for a in range(0, len(ranked), 256):
+            part = ranked[a:a + 256]
+            pos = np.minimum(np.searchsorted(having, part), max(len(having) - 1, 0))
+            miss = part[(having[pos] != part) if len(having) else np.ones(len(part), bool)]
+            if len(miss):
+                out[tid] = ss.path_to(int(first_state[miss[0]]))
+                break
+    return out
+
+
+def robot_levels(ss: StateSpace, levels: dict[str, str], *, deadline: float | None = None
                  ) -> tuple[dict[str, str], dict[str, list[str]]]:
     """The choosable transitions' levels with the world's transitions uncontrollable.
 
@@ -315,6 +346,7 @@ def robot_levels(ss: StateSpace, levels: dict[str, str]
     for i, t in enumerate(net.transition_ids):
         if net.transitions[i].kind != "action" or levels[t] != "L4":
             continue
+        _check_deadline(deadline, ss, "the robot's liveness levels")
         enables = np.unique(ss.src[tr == i])
         stuck = np.flatnonzero(~ss.can_reach(enables, edges=keep))
         if len(stuck):
@@ -511,7 +543,14 @@ def net_liveness(net: Net, m0: Any = None, *, max_states: int | None = None,
                            detail=None, space=ss, unbounded=None, method=ss.method,
                            complete=False, cut=ss.cut, seconds=time.perf_counter() - t0,
                            states=ss.n_states())
-    lv = liveness(ss)
+    try:
+        lv = liveness(ss, deadline=None if timeout is None
+                      else time.monotonic() + max(0.0, timeout - (time.perf_counter() - t0)))
+    except BudgetExceeded:
+        return NetLiveness(live=None, levels={t: "unknown" for t in net.transition_ids},
+                           detail=None, space=ss, unbounded=None, method=ss.method,
+                           complete=False, cut=f"timeout {timeout:g}s",
+                           seconds=time.perf_counter() - t0, states=ss.n_states())
     return NetLiveness(live=lv.live, levels=dict(lv.levels), detail=lv, space=ss,
                        unbounded=None, method="strongly connected components of the "
                        "reachability graph", complete=True, cut=None,

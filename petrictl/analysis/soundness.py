@@ -227,9 +227,10 @@ def liveness_levels(ss: StateSpace) -> dict[str, str]:
     return dict(liveness(ss).levels)
 
 
-def _liveness(ss: StateSpace) -> _Liveness:
-    """Levels with witnesses: the first firing of each transition, and where it dies."""
-    lv = liveness(ss)
+def _liveness(ss: StateSpace, deadline: float | None = None) -> _Liveness:
+    """Levels with witnesses: the first firing of each transition, and where it dies
+    (BudgetExceeded once ``deadline``, a :func:`time.monotonic` value, passes)."""
+    lv = liveness(ss, deadline=deadline)
     fire: dict[str, list[str]] = {}
     if ss.n_edges():
         tr = ss.tr.astype(np.int64)
@@ -356,11 +357,13 @@ def task_soundness(net: Net, goal: np.ndarray | None = None, *, max_states: int 
     report.rules["bounded"] = "ok"
     report.states, report.edges = ss.n_states(), ss.n_edges()
     deadlocks = np.asarray(ss.deadlocks(), dtype=np.int64)
-    found = {
-        rules[1]: _rule_completion(net, ss, g, cyclic),
-        "no_dead_transitions": _rule_dead(net, ss, "no_dead_transitions", "transition"),
-        rules[3]: _rule_deadlocks(net, ss, deadlocks, g, cyclic),
-    }
+    deadline = None if timeout is None else t0 + timeout
+    found = {rules[1]: _rule_completion(net, ss, g, cyclic)}
+    _remaining(deadline)
+    found["no_dead_transitions"] = _rule_dead(net, ss, "no_dead_transitions", "transition")
+    _remaining(deadline)
+    found[rules[3]] = _rule_deadlocks(net, ss, deadlocks, g, cyclic)
+    _remaining(deadline)
     for rule, violations in found.items():
         report.rules[rule] = "violated" if violations else "ok"
         report.violations.extend(violations)
@@ -563,7 +566,8 @@ def recovery_check(extended: Net, base: Net, *, goal: np.ndarray | None = None,
         return _unbounded_report(report, "bounds_kept", "the extended net", exc, t0)
     report.states, report.edges = ss.n_states(), ss.n_edges()
     net = extended
-    live_base, live = _liveness(ss_base), _liveness(ss)
+    live_base, live = _liveness(ss_base, deadline), _liveness(ss, deadline)
+    _remaining(deadline)
     new_ts = [t for t in net.transition_ids if t not in base.transition_index]
     inv_found, extensions, by_objects = _rule_invariants_kept(net, base, ss)
     found = {
