@@ -256,8 +256,10 @@ def _bfs(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: bool,
     need_idx = [(i, v) for i, v in enumerate(want) if v > 0]
     py = comp.py
     # ---- plain Python while the layers are small
+    per_marking = 8 * len(src) + 120  # a tuple of ints in a set, roughly
     while frontier and len(frontier) <= NUMPY_LAYER:
         _before_layer(budget, explored, len(frontier))
+        _clock(budget, explored, per_marking * len(visited))
         new: dict[tuple[int, ...], int] = {}
         parents: list[int] = []
         trans: list[int] = []
@@ -663,7 +665,8 @@ def _static_block(net: Net, comp: _Compiled, src: np.ndarray, tgt: Target) -> st
 
 def plan(net: Net, source: Any, target: Any = None, *, cover: Any = None,
          all_paths: bool = False, by: str = "count", max_states: int | None = None,
-         timeout: float | None = None, max_paths: int = DEFAULT_MAX_PATHS) -> PlanResult:
+         timeout: float | None = None, max_paths: int = DEFAULT_MAX_PATHS,
+         max_memory: int | None = None) -> PlanResult:
     """Find the firing sequence(s) of choosable transitions from ``source`` to a target.
 
     Parameters
@@ -683,8 +686,9 @@ def plan(net: Net, source: Any, target: Any = None, *, cover: Any = None,
     by:
         ``"count"`` fewest actions (breadth-first) or ``"cost"`` cheapest by
         :attr:`Transition.cost` (A*/Dijkstra).
-    max_states, timeout:
-        Budgets: markings to expand, seconds. Hitting one raises BudgetExceeded.
+    max_states, timeout, max_memory:
+        Budgets: markings to expand, seconds, bytes the search's arrays may take.
+        Hitting one raises BudgetExceeded (so does NumPy running out of memory).
 
     Returns
     -------
@@ -707,7 +711,7 @@ def plan(net: Net, source: Any, target: Any = None, *, cover: Any = None,
         raise InputError("max_paths must be at least 1")
     src_vec = _vector(net, source, "source")
     tgt = make_target(net, target, cover)
-    budget = Budget.checked(max_states, timeout)
+    budget = Budget.checked(max_states, timeout, max_memory)
     comp = _compile(net)
     src = tuple(int(x) for x in src_vec)
 
@@ -717,10 +721,14 @@ def plan(net: Net, source: Any, target: Any = None, *, cover: Any = None,
     if blocked:
         raise _no_path(blocked, 0)
     uniform = len(set(comp.costs)) <= 1 and (not comp.costs or comp.costs[0] > 0)
-    if by == "count" or uniform:
-        found = _plan_by_count(comp, src, tgt, all_paths, max_paths, budget)
-    else:
-        found = _plan_by_cost(comp, src, tgt, all_paths, max_paths, budget)
+    try:
+        if by == "count" or uniform:
+            found = _plan_by_count(comp, src, tgt, all_paths, max_paths, budget)
+        else:
+            found = _plan_by_cost(comp, src, tgt, all_paths, max_paths, budget)
+    except MemoryError:
+        raise BudgetExceeded("memory budget hit: the machine ran out of memory before a "
+                             "plan was found") from None
     return _result(comp, src_vec, tgt, by, *found)
 
 

@@ -380,14 +380,16 @@ def _require_complete(ss: StateSpace) -> None:
 
 # ----- whole-net verdicts (explore, and coverability when the net is unbounded) -------------
 def _explore_or_cover(net: Net, m0: Any, max_states: int | None, timeout: float | None,
-                      progress: Callable[[Progress], None] | None = None
+                      progress: Callable[[Progress], None] | None = None,
+                      max_memory: int | None = None
                       ) -> tuple[StateSpace | None, Unbounded | None, Any]:
     """Run the array explorer; when it finds the net unbounded, build the Karp–Miller
     coverability graph in the time left. Returns ``(space, unbounded, coverability)``, of
     which either the first or the last two are None."""
     t0 = time.perf_counter()
     try:
-        return (explore(net, m0, max_states=max_states, timeout=timeout, progress=progress),
+        return (explore(net, m0, max_states=max_states, timeout=timeout, progress=progress,
+                        max_memory=max_memory),
                 None, None)
     except Unbounded as u:
         left = None if timeout is None else max(0.0, timeout - (time.perf_counter() - t0))
@@ -432,8 +434,8 @@ class Boundedness:
 
 
 def boundedness(net: Net, m0: Any = None, *, max_states: int | None = None,
-                timeout: float | None = None,
-                progress: Callable[[Progress], None] | None = None) -> Boundedness:
+                timeout: float | None = None, progress: Callable[[Progress], None] | None = None,
+                max_memory: int | None = None) -> Boundedness:
     """Decide boundedness of ``net`` from ``m0`` and compute every place's bound.
 
     The array explorer runs first (a finite graph, or its conservation/LP bound, proves
@@ -443,7 +445,7 @@ def boundedness(net: Net, m0: Any = None, *, max_states: int | None = None,
     one is found (:func:`~petrictl.analysis.coverability.pump_witnesses`).
     """
     t0 = time.perf_counter()
-    ss, u, cg = _explore_or_cover(net, m0, max_states, timeout, progress)
+    ss, u, cg = _explore_or_cover(net, m0, max_states, timeout, progress, max_memory)
     if u is not None:
         found = {p: (list(u.witness), u.pump_from) for p in u.places}
         if cg.complete:
@@ -511,14 +513,14 @@ class NetLiveness:
 
 
 def net_liveness(net: Net, m0: Any = None, *, max_states: int | None = None,
-                 timeout: float | None = None,
-                 progress: Callable[[Progress], None] | None = None) -> NetLiveness:
+                 timeout: float | None = None, progress: Callable[[Progress], None] | None = None,
+                 max_memory: int | None = None) -> NetLiveness:
     """Liveness levels of every transition of ``net`` from ``m0`` (see :class:`NetLiveness`).
 
     ``progress`` is handed to the explorer (and to the coverability graph on an unbounded
     net), as in :func:`~petrictl.analysis.statespace.explore`."""
     t0 = time.perf_counter()
-    ss, u, cg = _explore_or_cover(net, m0, max_states, timeout, progress)
+    ss, u, cg = _explore_or_cover(net, m0, max_states, timeout, progress, max_memory)
     if u is not None:
         fire = cg.fireable()
         if cg.complete:

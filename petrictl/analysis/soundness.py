@@ -155,10 +155,12 @@ class SoundnessReport:
 
 # ----- the state space ------------------------------------------------------------------------
 def _explore(net: Net, m0: np.ndarray, max_states: int | None, timeout: float | None,
-             progress: Callable[[Any], None] | None = None) -> StateSpace:
+             progress: Callable[[Any], None] | None = None,
+             max_memory: int | None = None) -> StateSpace:
     """Explore with the engine; an incomplete graph is a BudgetExceeded (exit 3), an
     unbounded net the engine's :class:`Unbounded` error (with its witness)."""
-    ss = explore(net, m0, max_states=max_states, timeout=timeout, progress=progress)
+    ss = explore(net, m0, max_states=max_states, timeout=timeout, progress=progress,
+                 max_memory=max_memory)
     if not ss.complete:
         raise BudgetExceeded(
             f"{net.name}: state space not fully explored ({ss.cut or 'budget'}): "
@@ -322,7 +324,8 @@ def _rule_deadlocks(net: Net, ss: StateSpace, deadlocks: np.ndarray, goal: np.nd
 
 def task_soundness(net: Net, goal: np.ndarray | None = None, *, max_states: int | None = None,
                    timeout: float | None = None,
-                   progress: Callable[[Any], None] | None = None) -> SoundnessReport:
+                   progress: Callable[[Any], None] | None = None,
+                   max_memory: int | None = None) -> SoundnessReport:
     """Decide task soundness of ``net`` with ``goal`` (default: the net's ``goal`` marking).
 
     Returns a :class:`SoundnessReport`; a rule that fails gives one :class:`Violation`
@@ -351,7 +354,7 @@ def task_soundness(net: Net, goal: np.ndarray | None = None, *, max_states: int 
                              goal=net.marking_dict(g), rules=dict.fromkeys(rules, "unknown"),
                              cyclic=cyclic)
     try:
-        ss = _explore(net, net.initial, max_states, timeout, progress)
+        ss = _explore(net, net.initial, max_states, timeout, progress, max_memory)
     except Unbounded as exc:
         return _unbounded_report(report, "bounded", "the net", exc, t0)
     report.rules["bounded"] = "ok"
@@ -538,7 +541,8 @@ def _rule_invariants_kept(net: Net, base: Net, ss: StateSpace
 
 def recovery_check(extended: Net, base: Net, *, goal: np.ndarray | None = None,
                    max_states: int | None = None, timeout: float | None = None,
-                   progress: Callable[[Any], None] | None = None) -> SoundnessReport:
+                   progress: Callable[[Any], None] | None = None,
+                   max_memory: int | None = None) -> SoundnessReport:
     """Check the five rules of DESIGN.md for the extended net ``extended`` against ``base``.
 
     ``goal`` is a marking of ``extended`` (default: its stored ``goal``; with none stored,
@@ -556,12 +560,14 @@ def recovery_check(extended: Net, base: Net, *, goal: np.ndarray | None = None,
                              goal=extended.marking_dict(g), cyclic=cyclic,
                              rules=dict.fromkeys(RECOVERY_RULES, "unknown"))
     try:
-        ss_base = _explore(base, base.initial, max_states, _remaining(deadline), progress)
+        ss_base = _explore(base, base.initial, max_states, _remaining(deadline), progress,
+                           max_memory)
     except Unbounded as exc:
         raise InputError(f"base net {base.name!r} is unbounded ({', '.join(exc.places)} grow); "
                          f"the recovery check compares against a bounded net") from None
     try:
-        ss = _explore(extended, extended.initial, max_states, _remaining(deadline), progress)
+        ss = _explore(extended, extended.initial, max_states, _remaining(deadline), progress,
+                      max_memory)
     except Unbounded as exc:
         return _unbounded_report(report, "bounds_kept", "the extended net", exc, t0)
     report.states, report.edges = ss.n_states(), ss.n_edges()

@@ -22,6 +22,7 @@ from petrictl.cli.common import (
     json_option,
     load_net,
     marking_arg,
+    max_memory_option,
 )
 from petrictl.deadline import after, left
 from petrictl.errors import EXIT_BUDGET, EXIT_VIOLATED, BudgetExceeded
@@ -52,9 +53,10 @@ def _explored(what: str, cut: str | None, states: int, edges: int | None = None)
               help="Write the graph: .json, .graphml, .dot, or a picture .svg/.png "
                    "(pictures up to 500 markings).")
 @budget_options
+@max_memory_option
 @json_option
 def reach(net_path: str, from_: str | None, output: str | None, max_states: int | None,
-          timeout: float | None, as_json: bool) -> None:
+          timeout: float | None, max_memory: int | None, as_json: bool) -> None:
     """Build the reachability graph of NET and print its figures.
 
     Prints the number of reachable markings and edges, the most tokens in one place and in
@@ -77,7 +79,7 @@ def reach(net_path: str, from_: str | None, output: str | None, max_states: int 
     m0 = marking_arg(net, from_)
     try:
         r = reachability(net, m0, max_states=max_states, timeout=timeout,
-                         progress=exploration_progress())
+                         max_memory=max_memory, progress=exploration_progress())
     except UnboundedNet as exc:
         end_progress()
         if as_json:
@@ -112,9 +114,10 @@ def reach(net_path: str, from_: str | None, output: str | None, max_states: int 
 @_net_arg
 @_from_opt
 @budget_options
+@max_memory_option
 @json_option
 def bound(net_path: str, from_: str | None, max_states: int | None,
-          timeout: float | None, as_json: bool) -> None:
+          timeout: float | None, max_memory: int | None, as_json: bool) -> None:
     """Per-place bounds of NET: k-bounded, safe, or unbounded (ω) with a witness.
 
     Exit 0 when the net is bounded, 1 when it is unbounded (the ω places come from the
@@ -134,7 +137,7 @@ def bound(net_path: str, from_: str | None, max_states: int | None,
     timeout = left(deadline, timeout)
     m0 = marking_arg(net, from_)
     r = boundedness(net, m0, max_states=max_states, timeout=timeout,
-                    progress=exploration_progress())
+                    max_memory=max_memory, progress=exploration_progress())
     end_progress()
     if as_json:
         emit_json({"bounded": r.bounded, "bound": r.bound, "safe": r.safe,
@@ -177,9 +180,10 @@ def bound(net_path: str, from_: str | None, max_states: int | None,
 @_net_arg
 @_from_opt
 @budget_options
+@max_memory_option
 @json_option
 def live(net_path: str, from_: str | None, max_states: int | None,
-         timeout: float | None, as_json: bool) -> None:
+         timeout: float | None, max_memory: int | None, as_json: bool) -> None:
     """Liveness of NET: each transition's level L0–L4, deadlocks, reversibility, home markings.
 
     Murata's levels: L0 dead, L1 fires at least once, L2 fires k times for any k, L3
@@ -208,7 +212,7 @@ def live(net_path: str, from_: str | None, max_states: int | None,
     timeout = left(deadline, timeout)
     m0 = marking_arg(net, from_)
     r = net_liveness(net, m0, max_states=max_states, timeout=timeout,
-                     progress=exploration_progress())
+                     max_memory=max_memory, progress=exploration_progress())
     end_progress()
     d = r.detail
     if as_json:

@@ -23,6 +23,7 @@ from petrictl.cli.common import (
     exploration_progress,
     json_option,
     load_net,
+    max_memory_option,
 )
 from petrictl.deadline import after, left
 from petrictl.errors import EXIT_BUDGET, EXIT_VIOLATED, BudgetExceeded
@@ -155,9 +156,10 @@ def _goal_text(m: dict[str, int]) -> str:
 @click.option("--against", "base_path", default=None, type=click.Path(),
               metavar="BASE", help="Check NET as a recovery extension of BASE (five rules).")
 @budget_options
+@max_memory_option
 @json_option
 def check(net: str, goal_text: str | None, base_path: str | None, max_states: int | None,
-          timeout: float | None, as_json: bool) -> None:
+          timeout: float | None, max_memory: int | None, as_json: bool) -> None:
     """The CI gate: is NET task-sound, or a sound recovery extension of BASE?
 
     Without --against: task soundness, i.e. bounded, option to complete (from every
@@ -190,10 +192,11 @@ def check(net: str, goal_text: str | None, base_path: str | None, max_states: in
     try:
         if base is None:
             report = task_soundness(n, goal, max_states=max_states, timeout=timeout,
-                                    progress=exploration_progress())
+                                    max_memory=max_memory, progress=exploration_progress())
         else:
             report = recovery_check(n, base, goal=goal, max_states=max_states,
-                                    timeout=timeout, progress=exploration_progress())
+                                    timeout=timeout, max_memory=max_memory,
+                                    progress=exploration_progress())
     except BudgetExceeded as exc:
         if not as_json:
             raise

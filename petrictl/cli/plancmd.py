@@ -8,7 +8,15 @@ import click
 import numpy as np
 
 from petrictl.analysis.tree import reachability_tree, tree_format, write_tree
-from petrictl.cli.common import budget_options, emit_json, json_option, load_net, marking_arg
+from petrictl.cli.common import (
+    budget_options,
+    emit_json,
+    json_option,
+    load_net,
+    marking_arg,
+    max_memory_option,
+)
+from petrictl.deadline import after, left
 from petrictl.errors import BudgetExceeded, InputError, NoPath
 from petrictl.net import Net, format_marking, parse_marking
 from petrictl.plan import PlanResult
@@ -43,13 +51,14 @@ def _write_tree(net: Net, source: np.ndarray, out: str, paths: list[list[str]]) 
 @click.option("--by", type=click.Choice(["count", "cost"]), default="count", show_default=True,
               help="Fewest actions, or cheapest by transition cost.")
 @budget_options
+@max_memory_option
 @click.option("--tree", "tree_out", metavar="OUT", default=None,
               help="Also draw the reachability tree from the start marking, with the plan "
                    "highlighted: .txt, .dot, .svg or .png.")
 @json_option
 def plan(net: str, source: str | None, target: str | None, cover: str | None,
          all_paths: bool, by: str, max_states: int | None, timeout: float | None,
-         tree_out: str | None, as_json: bool) -> None:
+         max_memory: int | None, tree_out: str | None, as_json: bool) -> None:
     """Plan the actions that take NET from one marking to a target marking.
 
     Searches on the fly, breadth-first (fewest actions) or by cost, firing only action
@@ -72,7 +81,9 @@ def plan(net: str, source: str | None, target: str | None, cover: str | None,
         raise InputError("give either --to or --cover, not both")
     if tree_out is not None:
         tree_format(tree_out)
-    n = load_net(net)
+    deadline = after(timeout)  # the timeout covers loading the net too
+    n = load_net(net, deadline)
+    timeout = left(deadline, timeout)
     src = marking_arg(n, source)
     tgt = None if target is None else parse_marking(n, target)
     cov = None if cover is None else parse_marking(n, cover)
@@ -84,7 +95,7 @@ def plan(net: str, source: str | None, target: str | None, cover: str | None,
                             "match": "cover" if cov is not None else "exact"}
     try:
         result = make_plan(n, src, tgt, cover=cov, all_paths=all_paths, by=by,
-                           max_states=max_states, timeout=timeout)
+                           max_states=max_states, timeout=timeout, max_memory=max_memory)
     except (NoPath, BudgetExceeded) as exc:
         if as_json:
             key = "reason" if isinstance(exc, NoPath) else "budget"
