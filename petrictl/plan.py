@@ -59,7 +59,13 @@ NUMPY_LAYER = 192
 #: whether the list is whole).
 DEFAULT_MAX_PATHS = 1000
 
-_TIME_CHECK = 2048  # plain-Python expansions between clock reads
+_TIME_CHECK = 1 << 17  # plain-Python transition tests between clock reads
+
+
+def _check_every(comp: _Compiled) -> int:
+    """Markings expanded in plain Python between clock reads: fewer on nets with many
+    transitions (each expansion tests them all), so the timeout holds on large nets."""
+    return max(1, _TIME_CHECK // max(1, len(comp.py)))
 
 
 # ----- targets ---------------------------------------------------------------------------
@@ -257,6 +263,7 @@ def _bfs(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: bool,
     py = comp.py
     # ---- plain Python while the layers are small
     per_marking = 8 * len(src) + 120  # a tuple of ints in a set, roughly
+    every = _check_every(comp)
     while frontier and len(frontier) <= NUMPY_LAYER:
         _before_layer(budget, explored, len(frontier))
         _clock(budget, explored, per_marking * len(visited))
@@ -286,7 +293,7 @@ def _bfs(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: bool,
                     trans.append(j)
                 if edges is not None:
                     edges.append((pi, j, k))
-            if pi % _TIME_CHECK == _TIME_CHECK - 1:
+            if pi % every == every - 1:
                 _clock(budget, explored + pi)
         explored += len(frontier)
         frontier = list(new)
@@ -314,20 +321,25 @@ def _bfs(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: bool,
 def _enabled(comp: _Compiled, frows: np.ndarray,
              cap: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
     """Which choosable transitions each marking row enables, and whether a successor would
-    outgrow the key fields ``cap``: then the per-place maxima the fields must hold."""
+    outgrow the key fields ``cap``: then the per-place maxima the fields must hold.
+
+    Only the arcs that could overflow given the rows' per-place maxima are looked at one
+    by one (few, on a net with thousands of transitions)."""
     enabled = comp.pre_arcs.all_le_rows(frows)
-    overflow = None
     inc = comp.inc_arcs
-    for j in range(inc.n_rows):
-        cols, wts = inc.row(j)
-        pos = wts > 0
-        if pos.any() and enabled[:, j].any():
-            pcols = cols[pos]
-            top = frows[enabled[:, j]][:, pcols].max(axis=0) + wts[pos]
-            if np.any(top > cap[pcols]):
-                maxima = frows.max(axis=0)
-                maxima[pcols] = np.maximum(maxima[pcols], top)
-                overflow = maxima if overflow is None else np.maximum(overflow, maxima)
+    pos = inc.weight > 0
+    t_k, p_k, w_k = inc.rows()[pos], inc.index[pos], inc.weight[pos]
+    cmax = frows.max(axis=0) if frows.shape[0] else np.zeros(frows.shape[1], np.int64)
+    overflow = None
+    for k in np.flatnonzero(cmax[p_k] + w_k > cap[p_k]):
+        en = enabled[:, t_k[k]]
+        if not en.any():
+            continue
+        p = int(p_k[k])
+        top = int(frows[en, p].max()) + int(w_k[k])
+        if top > cap[p]:
+            overflow = cmax.copy() if overflow is None else overflow
+            overflow[p] = max(int(overflow[p]), top)
     return enabled, overflow
 
 
@@ -533,6 +545,7 @@ def _dijkstra(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: boo
     flag says whether the list is whole (``max_paths``); without, whether every reachable
     marking was explored (False when the lower bound pruned some).
     """
+    every = _check_every(comp)
     h = None if all_paths else _heuristic(comp, tgt)
     dist: dict[tuple[int, ...], float] = {src: 0.0}
     preds: dict[tuple[int, ...], list[tuple[int, tuple[int, ...]]]] = {src: []}
@@ -566,7 +579,7 @@ def _dijkstra(comp: _Compiled, src: tuple[int, ...], tgt: Target, all_paths: boo
             raise BudgetExceeded(
                 f"state budget hit: explored {explored} markings (--max-states "
                 f"{budget.max_states}), no plan yet", explored=explored)
-        if explored % _TIME_CHECK == 0:
+        if explored % every == 0:
             _clock(budget, explored)
         done.add(m)
         explored += 1
