@@ -120,9 +120,12 @@ def check(net: Net, q: Query, m0: Any = None, *, max_states: int | None = None,
     """
     if reduce and _is_deadlock_query(q):
         return _reduced(net, q, m0, max_states, timeout)
+    t0 = time.perf_counter()
     settled = _by_state_equation(net, q, m0, timeout)
     if settled is not None:
         return settled
+    if timeout is not None:  # the pre-check's seconds count against the timeout
+        timeout = max(0.0, timeout - (time.perf_counter() - t0))
     stop = None
     if q.quantifier == "EF":
         def stop(marks: np.ndarray) -> bool:
