@@ -158,3 +158,32 @@ def test_stored_properties_round_trip_and_check(tmp_path) -> None:
     assert res.exit_code == 1
     assert "property live-goal: AG EF goal: holds" in res.output
     assert "no-deadlock: AG !deadlock: DOES NOT HOLD (counterexample: t1 t2 t3)" in res.output
+
+
+def test_stored_properties_in_pnml_round_trip_and_check(tmp_path) -> None:
+    """The same named queries stored in PNML (petrictl's toolspecific block of the net)
+    survive a write/read and ``check`` answers them as it does from YAML."""
+    from petrictl.io import write_net
+    from petrictl.net import NetBuilder
+
+    b = NetBuilder("loop")
+    b.add_place("a", tokens=1)
+    b.add_place("b")
+    b.add_transition("go")
+    b.add_arc("a", "go")
+    b.add_arc("go", "b")
+    b.set_property("b-reachable", "EF b")
+    b.set_property("a-forever", "AG a")
+    out = tmp_path / "loop.pnml"
+    write_net(b.build(), out)
+    assert b'"properties":{' in out.read_bytes()
+    net = read_net(out)
+    assert dict(net.properties) == {"b-reachable": "EF b", "a-forever": "AG a"}
+    res = CliRunner().invoke(cli, ["check", str(out)])
+    assert res.exit_code == 1, res.output
+    assert "property b-reachable: EF b: holds" in res.output
+    assert "a-forever: AG a: DOES NOT HOLD (counterexample: go)" in res.output
+    bad = tmp_path / "bad.pnml"
+    bad.write_text(out.read_text().replace('"properties":{', '"properties":{"x":3,'))
+    res = CliRunner().invoke(cli, ["check", str(bad)])
+    assert res.exit_code == 2 and "property x" in res.output and "Traceback" not in res.output

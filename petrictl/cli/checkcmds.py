@@ -172,8 +172,9 @@ def check(net: str, goal_text: str | None, base_path: str | None, max_states: in
     dead, 4 option to complete from every reachable marking including the new error
     markings, 5 each place invariant of BASE, for task nets each object's one-token law,
     extends). Every violation comes with the firing sequence from the initial marking
-    that shows it. Named queries stored in NET (``properties:`` in YAML, see
-    docs/query.md) are answered too; one that does not hold makes the check fail.
+    that shows it. Named queries stored in NET (``properties:`` in YAML, petrictl's
+    toolspecific block in PNML; see docs/query.md) are answered too; one that does not
+    hold makes the check fail.
 
     Exit 0 sound, 1 violated, 2 bad input, 3 a budget was hit first.
 

@@ -22,7 +22,8 @@ and external entities are refused before anything is expanded or fetched, and a 
 
 Writing is strict PNML 2009 (one page, the P/T net type). petrictl's own annotations
 (object states, transition kinds, actions, ``outcome_of``, costs, motion models, the named
-markings other than ``initial``, the description) travel as JSON inside
+markings other than ``initial``, the description, the named queries ``check`` answers)
+travel as JSON inside
 ``<toolspecific tool="petrictl" version="1">`` blocks, which other tools ignore.
 
 Example
@@ -398,8 +399,19 @@ class _Reader:
                 raise self.fail(f"the petrictl block of the net: marking {mname} must map "
                                 f"places to tokens")
             b.set_marking(str(mname), tokens, origin="petrictl block of the net")
+        self.add_properties(b)
         check_deadline(self.deadline, self.source)
         return b.build(source=self.source, deadline=self.deadline)
+
+    def add_properties(self, b: NetBuilder) -> None:
+        """The named queries of petrictl's net block (``"properties": {name: query}``),
+        which ``check`` answers like the YAML ``properties:``."""
+        props = self.net_data.get("properties") or {}
+        if not isinstance(props, Mapping):
+            raise self.fail("the petrictl block of the net: 'properties' must map names "
+                            "to queries")
+        for pname, query in props.items():
+            b.set_property(str(pname), query, origin="petrictl block of the net")
 
     def collect(self, container: ET.Element) -> None:
         """Gather nodes and arcs of every page, depth first (pages are flattened)."""
@@ -798,6 +810,8 @@ def dump_pnml(net: Net) -> str:
         others["initial"] = {}
     if others:
         net_data["markings"] = others
+    if net.properties:
+        net_data["properties"] = dict(net.properties)
     out.append(f"    <page id={quoteattr(page_id)}>")
     ind = "      "
     for i, p in enumerate(net.places):
