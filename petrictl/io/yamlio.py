@@ -49,8 +49,9 @@ class LineDict(dict):
     key_lines: dict[Any, int]
 
 
-class _LineLoader(yaml.SafeLoader):
-    """A safe loader whose mappings are :class:`LineDict` with line numbers."""
+class _LineLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[misc]
+    """A safe loader whose mappings are :class:`LineDict` with line numbers (LibYAML's
+    parser where PyYAML was built with it: several times faster on large nets)."""
 
 
 def _construct_mapping(loader: _LineLoader, node: yaml.MappingNode) -> LineDict:
