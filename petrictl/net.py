@@ -342,6 +342,15 @@ class Arcs:
         n = max(1, self.n_cols)
         return Arcs.from_arrays(uniq // n, uniq % n, sums, self.n_rows, self.n_cols)
 
+    def dot(self, vec: np.ndarray) -> np.ndarray:
+        """The matrix times ``vec`` (one entry per row), e.g. how much each transition
+        changes the weighted token sum ``vec`` when ``self`` is the incidence."""
+        vec = np.asarray(vec)
+        out = np.zeros(self.n_rows, dtype=np.result_type(vec.dtype, np.int64))
+        if self.nnz:
+            np.add.at(out, self.rows(), self.weight * vec[self.index])
+        return out
+
     def select(self, rows: np.ndarray) -> Arcs:
         """The sub-matrix of the given row indices (in that order)."""
         rows = np.asarray(rows, dtype=np.int64)

@@ -292,8 +292,7 @@ def pump_witnesses(net: Net, places: list[str], m0: Any = None, *,
     t0 = time.perf_counter()
     vec0 = _initial(net, m0)
     want = {net.place_index[p] for p in places}
-    pre = net.pre.astype(np.int64)
-    inc = net.incidence.astype(np.int64)
+    pre, inc = net.pre_arcs, net.inc_arcs
     marks = [vec0]
     parent, ptr = [-1], [-1]
     seen = {vec0.tobytes()}
@@ -303,8 +302,10 @@ def pump_witnesses(net: Net, places: list[str], m0: Any = None, *,
         if timeout is not None and time.perf_counter() - t0 > timeout:
             break
         i = queue.popleft()
-        for t in np.flatnonzero(np.all(pre <= marks[i][None, :], axis=1)):
-            new = marks[i] + inc[t]
+        for t in np.flatnonzero(pre.all_le(marks[i][:, None])[:, 0]):
+            new = marks[i].copy()
+            cols, wts = inc.row(int(t))
+            new[cols] += wts
             key = new.tobytes()
             if key in seen:
                 continue

@@ -310,7 +310,7 @@ def object_conservation(net: Net, m0: np.ndarray | None = None) -> dict[str, Obj
         idx = groups[obj]
         y = np.zeros(net.n_places, dtype=np.int64)
         y[idx] = 1
-        change = net.incidence @ y
+        change = net.inc_arcs.dot(y)
         breaking = tuple(net.transition_ids[t] for t in np.flatnonzero(change))
         out[obj] = ObjectLaw(object=obj, places=tuple(net.place_ids[i] for i in idx),
                              invariant=not breaking, initial_tokens=int(y @ m0),

@@ -68,7 +68,7 @@ from petrictl.analysis.invariants import extend_semiflow, object_conservation, p
 from petrictl.analysis.properties import liveness
 from petrictl.analysis.statespace import StateSpace, Unbounded, explore
 from petrictl.errors import BudgetExceeded, InputError
-from petrictl.net import Net, format_marking
+from petrictl.net import Arcs, Net, format_marking
 
 __all__ = [
     "CYCLIC_RULES",
@@ -387,10 +387,15 @@ def _check_extension(extended: Net, base: Net) -> None:
         problems.append(f"transitions {', '.join(missing_t)} of the base net are missing")
     if not problems:
         pi = [extended.place_index[p] for p in base.place_ids]
+        ext_of = {int(i): k for k, i in enumerate(pi)}  # extended place -> base place
+
+        def arcs_on_base(arcs: Arcs, t: int) -> dict[int, int]:
+            return {ext_of[c]: w for c, w in arcs.row_dict(t).items() if c in ext_of}
+
         for t in base.transition_ids:
             te, tb = extended.transition_index[t], base.transition_index[t]
-            if not (np.array_equal(extended.pre[te, pi], base.pre[tb])
-                    and np.array_equal(extended.post[te, pi], base.post[tb])):
+            if not (arcs_on_base(extended.pre_arcs, te) == base.pre_arcs.row_dict(tb)
+                    and arcs_on_base(extended.post_arcs, te) == base.post_arcs.row_dict(tb)):
                 problems.append(f"transition {t} has different arcs than in the base net")
         if not np.array_equal(extended.initial[pi], base.initial):
             problems.append("the initial marking differs from the base net's on its places")
@@ -521,7 +526,7 @@ def _rule_invariants_kept(net: Net, base: Net, ss: StateSpace
             y[[net.place_index[p] for p in laws_ext[obj].places]] = 1
         sums = ss.markings @ y
         moved = np.flatnonzero(sums != sums[0])
-        breaking = [net.transition_ids[t] for t in np.flatnonzero(net.incidence @ y)]
+        breaking = [net.transition_ids[t] for t in np.flatnonzero(net.inc_arcs.dot(y))]
         if len(moved):
             w, m = _at(net, ss, int(moved[0]))
             where = f"reaches {int(sums[moved[0]])} token(s) where M0 has {int(sums[0])}"
