@@ -722,10 +722,12 @@ class _Explorer:
             self.complete, self.cut = False, self.budget.cut_text("states")
         n_new, n_states = len(new), self.n_states
         dst_u[new] = np.arange(n_states, n_states + n_new, dtype=np.int64)
-        self._add_edges(src_l, trs, dst_u, order, starts, n_states + n_new)
-        found = False
+        found: bool | None = False
         if n_new:
             found = self._add_states(src_l, skeys, trs, uniq, first, order, starts, dst_u, new)
+            if found is None:  # out of time before the level was committed: drop it
+                return self._stop_at(self.budget.cut_text("timeout"), self.lo)
+        self._add_edges(src_l, trs, dst_u, order, starts, n_states + n_new)
         if self.complete and found:
             return self._stop_at("stop", self.hi)
         if not self.complete:
@@ -751,9 +753,11 @@ class _Explorer:
 
     def _add_states(self, src_l: np.ndarray, skeys: np.ndarray, trs: np.ndarray,
                     uniq: np.ndarray, first: np.ndarray, order: np.ndarray,
-                    starts: np.ndarray, dst_u: np.ndarray, new: np.ndarray) -> bool:
+                    starts: np.ndarray, dst_u: np.ndarray, new: np.ndarray) -> bool | None:
         """Store the new states (markings, keys, BFS tree, sums), check them for covering
-        an ancestor; whether ``stop`` is satisfied by one of them."""
+        an ancestor; whether ``stop`` is satisfied by one of them. None when the timeout
+        passed first: then nothing is committed (the states past ``n_states`` are
+        scratch), so the level can be dropped whole."""
         st, n_states, n_new = self.st, self.n_states, len(new)
         st.reserve(n_states + n_new)
         fe = first[new]
@@ -762,11 +766,15 @@ class _Explorer:
         st.ptr[n_states:n_states + n_new] = trs[fe]
         st.keys[:, n_states:n_states + n_new] = skeys[:, order[starts[new]]]
         _successors(st, n_states, parents, self.rows_of[trs[fe]], self.inc, self.delta_sums)
+        if self.budget.out_of_time():
+            return None
+        found = self.stop is not None and bool(self.stop(st.m[n_states:n_states + n_new]))
+        if not self.proven and not found and not _check_cover(
+                self.net, st, np.arange(n_states, n_states + n_new, dtype=np.int64),
+                self.budget.out_of_time):
+            return None
         sel = np.sort(new)
         self.visited.add(uniq[sel], dst_u[sel])
-        found = self.stop is not None and bool(self.stop(st.m[n_states:n_states + n_new]))
-        if not self.proven and not found:
-            _check_cover(self.net, st, np.arange(n_states, n_states + n_new, dtype=np.int64))
         self.n_states += n_new
         return found
 
@@ -867,8 +875,10 @@ def _fire_level(st: _Grow, lo: int, hi: int, pre: Arcs, deltas: np.ndarray,
     return np.concatenate(srcs), np.concatenate(keys, axis=1), tids[np.concatenate(trs)]
 
 
-def _check_cover(net: Net, st: _Grow, ids: np.ndarray) -> None:
-    """Raise :class:`Unbounded` when a new marking strictly covers a BFS-tree ancestor.
+def _check_cover(net: Net, st: _Grow, ids: np.ndarray,
+                 out_of_time: Callable[[], bool] | None = None) -> bool:
+    """Raise :class:`Unbounded` when a new marking strictly covers a BFS-tree ancestor;
+    False when ``out_of_time`` said so before the check was done (True when it was).
 
     Markings are distinct, so ``ancestor <= new`` componentwise means strictly smaller.
     All new states of a level climb their ancestor chains together, one step at a time.
@@ -881,6 +891,8 @@ def _check_cover(net: Net, st: _Grow, ids: np.ndarray) -> None:
     depth = np.ones(len(ids), dtype=np.int64)
     mine = st.sums[:, ids]
     while len(rows):
+        if out_of_time is not None and out_of_time():
+            return False
         alive = anc >= 0
         rows, anc, depth = rows[alive], anc[alive], depth[alive]
         if not len(rows):
@@ -897,3 +909,4 @@ def _check_cover(net: Net, st: _Grow, ids: np.ndarray) -> None:
                                 covered=net.marking_dict(small))
         anc = st.parent[anc]
         depth = depth + 1
+    return True
