@@ -39,12 +39,13 @@ from typing import Any
 import numpy as np
 import yaml
 
-from petrictl.draw import draw_net
+from petrictl.analysis.tree import reachability_tree, write_tree
 from petrictl.errors import InputError
 from petrictl.fsutil import atomic_write
 from petrictl.io import write_net
 from petrictl.learn.induction import learn_net
 from petrictl.net import Net, format_marking
+from petrictl.render.net import draw_net
 from petrictl.run.loop import Limits
 from petrictl.run.session import SessionConfig, SessionResult, run_session
 from petrictl.scenario.perturbation import PerturbationPlan, perturbations_from_data
@@ -54,7 +55,6 @@ from petrictl.scenario.script import load_script
 from petrictl.sim.provenance import with_scene
 from petrictl.sim.recorder import record
 from petrictl.story import run_story
-from petrictl.tree import reachability_tree, write_tree
 
 __all__ = ["CASES", "CaseResult", "DemoCase", "DemoReport", "demo_files", "paper_markings",
            "run_demo"]

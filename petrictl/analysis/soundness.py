@@ -64,9 +64,11 @@ from typing import Any
 
 import numpy as np
 
+from petrictl.analysis.invariants import extend_semiflow, object_conservation, place_invariants
+from petrictl.analysis.properties import liveness
 from petrictl.analysis.statespace import StateSpace, Unbounded, explore
 from petrictl.errors import BudgetExceeded, InputError
-from petrictl.net import Net, format_marking
+from petrictl.net import Arcs, Net, format_marking
 
 __all__ = [
     "CYCLIC_RULES",
@@ -153,10 +155,12 @@ class SoundnessReport:
 
 # ----- the state space ------------------------------------------------------------------------
 def _explore(net: Net, m0: np.ndarray, max_states: int | None, timeout: float | None,
-             progress: Callable[[Any], None] | None = None) -> StateSpace:
+             progress: Callable[[Any], None] | None = None,
+             max_memory: int | None = None) -> StateSpace:
     """Explore with the engine; an incomplete graph is a BudgetExceeded (exit 3), an
     unbounded net the engine's :class:`Unbounded` error (with its witness)."""
-    ss = explore(net, m0, max_states=max_states, timeout=timeout, progress=progress)
+    ss = explore(net, m0, max_states=max_states, timeout=timeout, progress=progress,
+                 max_memory=max_memory)
     if not ss.complete:
         raise BudgetExceeded(
             f"{net.name}: state space not fully explored ({ss.cut or 'budget'}): "
@@ -222,16 +226,13 @@ class _Liveness:
 def liveness_levels(ss: StateSpace) -> dict[str, str]:
     """Murata's liveness level of every transition (``L0``, ``L1``, ``L3``, ``L4``), as
     :func:`petrictl.analysis.properties.liveness` computes them on the graph."""
-    from petrictl.analysis.properties import liveness
-
     return dict(liveness(ss).levels)
 
 
-def _liveness(ss: StateSpace) -> _Liveness:
-    """Levels with witnesses: the first firing of each transition, and where it dies."""
-    from petrictl.analysis.properties import liveness
-
-    lv = liveness(ss)
+def _liveness(ss: StateSpace, deadline: float | None = None) -> _Liveness:
+    """Levels with witnesses: the first firing of each transition, and where it dies
+    (BudgetExceeded once ``deadline``, a :func:`time.monotonic` value, passes)."""
+    lv = liveness(ss, deadline=deadline)
     fire: dict[str, list[str]] = {}
     if ss.n_edges():
         tr = ss.tr.astype(np.int64)
@@ -323,7 +324,8 @@ def _rule_deadlocks(net: Net, ss: StateSpace, deadlocks: np.ndarray, goal: np.nd
 
 def task_soundness(net: Net, goal: np.ndarray | None = None, *, max_states: int | None = None,
                    timeout: float | None = None,
-                   progress: Callable[[Any], None] | None = None) -> SoundnessReport:
+                   progress: Callable[[Any], None] | None = None,
+                   max_memory: int | None = None) -> SoundnessReport:
     """Decide task soundness of ``net`` with ``goal`` (default: the net's ``goal`` marking).
 
     Returns a :class:`SoundnessReport`; a rule that fails gives one :class:`Violation`
@@ -352,17 +354,19 @@ def task_soundness(net: Net, goal: np.ndarray | None = None, *, max_states: int 
                              goal=net.marking_dict(g), rules=dict.fromkeys(rules, "unknown"),
                              cyclic=cyclic)
     try:
-        ss = _explore(net, net.initial, max_states, timeout, progress)
+        ss = _explore(net, net.initial, max_states, timeout, progress, max_memory)
     except Unbounded as exc:
         return _unbounded_report(report, "bounded", "the net", exc, t0)
     report.rules["bounded"] = "ok"
     report.states, report.edges = ss.n_states(), ss.n_edges()
     deadlocks = np.asarray(ss.deadlocks(), dtype=np.int64)
-    found = {
-        rules[1]: _rule_completion(net, ss, g, cyclic),
-        "no_dead_transitions": _rule_dead(net, ss, "no_dead_transitions", "transition"),
-        rules[3]: _rule_deadlocks(net, ss, deadlocks, g, cyclic),
-    }
+    deadline = None if timeout is None else t0 + timeout
+    found = {rules[1]: _rule_completion(net, ss, g, cyclic)}
+    _remaining(deadline)
+    found["no_dead_transitions"] = _rule_dead(net, ss, "no_dead_transitions", "transition")
+    _remaining(deadline)
+    found[rules[3]] = _rule_deadlocks(net, ss, deadlocks, g, cyclic)
+    _remaining(deadline)
     for rule, violations in found.items():
         report.rules[rule] = "violated" if violations else "ok"
         report.violations.extend(violations)
@@ -383,10 +387,15 @@ def _check_extension(extended: Net, base: Net) -> None:
         problems.append(f"transitions {', '.join(missing_t)} of the base net are missing")
     if not problems:
         pi = [extended.place_index[p] for p in base.place_ids]
+        ext_of = {int(i): k for k, i in enumerate(pi)}  # extended place -> base place
+
+        def arcs_on_base(arcs: Arcs, t: int) -> dict[int, int]:
+            return {ext_of[c]: w for c, w in arcs.row_dict(t).items() if c in ext_of}
+
         for t in base.transition_ids:
             te, tb = extended.transition_index[t], base.transition_index[t]
-            if not (np.array_equal(extended.pre[te, pi], base.pre[tb])
-                    and np.array_equal(extended.post[te, pi], base.post[tb])):
+            if not (arcs_on_base(extended.pre_arcs, te) == base.pre_arcs.row_dict(tb)
+                    and arcs_on_base(extended.post_arcs, te) == base.post_arcs.row_dict(tb)):
                 problems.append(f"transition {t} has different arcs than in the base net")
         if not np.array_equal(extended.initial[pi], base.initial):
             problems.append("the initial marking differs from the base net's on its places")
@@ -495,8 +504,6 @@ def _rule_invariants_kept(net: Net, base: Net, ss: StateSpace
     Returns the violations, the extensions found (label -> invariant of ``net``) and
     whether object laws were checked (rather than every minimal invariant of ``base``).
     """
-    from petrictl.analysis.invariants import extend_semiflow, object_conservation, place_invariants
-
     laws = {o: law for o, law in object_conservation(base).items() if law.holds}
     laws_ext = object_conservation(net)
     if laws:
@@ -519,7 +526,7 @@ def _rule_invariants_kept(net: Net, base: Net, ss: StateSpace
             y[[net.place_index[p] for p in laws_ext[obj].places]] = 1
         sums = ss.markings @ y
         moved = np.flatnonzero(sums != sums[0])
-        breaking = [net.transition_ids[t] for t in np.flatnonzero(net.incidence @ y)]
+        breaking = [net.transition_ids[t] for t in np.flatnonzero(net.inc_arcs.dot(y))]
         if len(moved):
             w, m = _at(net, ss, int(moved[0]))
             where = f"reaches {int(sums[moved[0]])} token(s) where M0 has {int(sums[0])}"
@@ -539,7 +546,8 @@ def _rule_invariants_kept(net: Net, base: Net, ss: StateSpace
 
 def recovery_check(extended: Net, base: Net, *, goal: np.ndarray | None = None,
                    max_states: int | None = None, timeout: float | None = None,
-                   progress: Callable[[Any], None] | None = None) -> SoundnessReport:
+                   progress: Callable[[Any], None] | None = None,
+                   max_memory: int | None = None) -> SoundnessReport:
     """Check the five rules of DESIGN.md for the extended net ``extended`` against ``base``.
 
     ``goal`` is a marking of ``extended`` (default: its stored ``goal``; with none stored,
@@ -548,8 +556,6 @@ def recovery_check(extended: Net, base: Net, *, goal: np.ndarray | None = None,
     ``base`` is unbounded, :class:`BudgetExceeded` when the budget stops an exploration.
     ``progress`` is handed to the engine (called about once a second while it explores).
     """
-    from petrictl.analysis.invariants import extend_semiflow, place_invariants
-
     t0 = time.monotonic()
     deadline = None if timeout is None else t0 + timeout
     _check_extension(extended, base)
@@ -559,17 +565,20 @@ def recovery_check(extended: Net, base: Net, *, goal: np.ndarray | None = None,
                              goal=extended.marking_dict(g), cyclic=cyclic,
                              rules=dict.fromkeys(RECOVERY_RULES, "unknown"))
     try:
-        ss_base = _explore(base, base.initial, max_states, _remaining(deadline), progress)
+        ss_base = _explore(base, base.initial, max_states, _remaining(deadline), progress,
+                           max_memory)
     except Unbounded as exc:
         raise InputError(f"base net {base.name!r} is unbounded ({', '.join(exc.places)} grow); "
                          f"the recovery check compares against a bounded net") from None
     try:
-        ss = _explore(extended, extended.initial, max_states, _remaining(deadline), progress)
+        ss = _explore(extended, extended.initial, max_states, _remaining(deadline), progress,
+                      max_memory)
     except Unbounded as exc:
         return _unbounded_report(report, "bounds_kept", "the extended net", exc, t0)
     report.states, report.edges = ss.n_states(), ss.n_edges()
     net = extended
-    live_base, live = _liveness(ss_base), _liveness(ss)
+    live_base, live = _liveness(ss_base, deadline), _liveness(ss, deadline)
+    _remaining(deadline)
     new_ts = [t for t in net.transition_ids if t not in base.transition_index]
     inv_found, extensions, by_objects = _rule_invariants_kept(net, base, ss)
     found = {

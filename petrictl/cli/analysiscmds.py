@@ -7,28 +7,28 @@ unbounded where a finite graph was asked for), 3 a budget cut the answer short.
 
 from __future__ import annotations
 
-import time
-from typing import NoReturn
-
 import click
 
+from petrictl.analysis.graphio import graph_format, write_graph
+from petrictl.analysis.properties import boundedness, net_liveness
+from petrictl.analysis.reach import UnboundedNet, reachability
+from petrictl.analysis.statespace import prefer_small_pages
 from petrictl.cli.common import (
     budget_options,
     emit_json,
     end_progress,
+    exit_with,
     exploration_progress,
     json_option,
     load_net,
     marking_arg,
+    max_memory_option,
 )
 from petrictl.deadline import after, left
-from petrictl.errors import EXIT_BUDGET, EXIT_VIOLATED, BudgetExceeded, Violated
+from petrictl.errors import EXIT_BUDGET, EXIT_VIOLATED, BudgetExceeded
 from petrictl.net import Net, format_marking
 
 __all__ = ["bound", "live", "reach"]
-
-#: Node budget of the coverability graph ``reach`` builds to name every unbounded place.
-REACH_COVERABILITY_NODES = 10_000
 
 _net_arg = click.argument("net_path", metavar="NET")
 _from_opt = click.option("--from", "from_", metavar="M", default=None,
@@ -37,8 +37,6 @@ _from_opt = click.option("--from", "from_", metavar="M", default=None,
 
 def _engine_setup() -> None:
     """Process-wide tuning for a command that runs the engine (see prefer_small_pages)."""
-    from petrictl.analysis.statespace import prefer_small_pages
-
     prefer_small_pages()
 
 
@@ -48,13 +46,6 @@ def _explored(what: str, cut: str | None, states: int, edges: int | None = None)
     return f"{what} stopped by --{cut}: explored {states:,} markings{e}; no answer"
 
 
-def _marking_text(net: Net, m: object) -> str:
-    """A marking as ``p1,p2=2``, with its stored name in brackets when it has one."""
-    text = format_marking(net, m)
-    name = net.marking_name(m)
-    return f"{text} [{name}]" if name else text
-
-
 @click.command()
 @_net_arg
 @_from_opt
@@ -62,9 +53,10 @@ def _marking_text(net: Net, m: object) -> str:
               help="Write the graph: .json, .graphml, .dot, or a picture .svg/.png "
                    "(pictures up to 500 markings).")
 @budget_options
+@max_memory_option
 @json_option
 def reach(net_path: str, from_: str | None, output: str | None, max_states: int | None,
-          timeout: float | None, as_json: bool) -> None:
+          timeout: float | None, max_memory: int | None, as_json: bool) -> None:
     """Build the reachability graph of NET and print its figures.
 
     Prints the number of reachable markings and edges, the most tokens in one place and in
@@ -78,53 +70,37 @@ def reach(net_path: str, from_: str | None, output: str | None, max_states: int 
       petrictl reach nets/blocks3/net.yaml -o graph.svg
       petrictl reach model.pnml --json --max-states 1000000 --timeout 60
     """
-    from petrictl.analysis.statespace import Unbounded, explore
-
     _engine_setup()
     if output is not None:
-        from petrictl.analysis.graphio import graph_format
-
         graph_format(output)  # refuse an unknown format before exploring
     deadline = after(timeout)  # the timeout covers loading the net too
     net = load_net(net_path, deadline)
     timeout = left(deadline, timeout)
     m0 = marking_arg(net, from_)
-    t0 = time.perf_counter()
     try:
-        ss = explore(net, m0, max_states=max_states, timeout=timeout,
-                     progress=exploration_progress())
-    except Unbounded as u:
+        r = reachability(net, m0, max_states=max_states, timeout=timeout,
+                         max_memory=max_memory, progress=exploration_progress())
+    except UnboundedNet as exc:
         end_progress()
-        _unbounded(net, m0, u, as_json, None if timeout is None
-                   else max(0.0, timeout - (time.perf_counter() - t0)))
+        if as_json:
+            emit_json(exc.report.to_dict())
+        raise
     end_progress()
-    m = ss.markings
-    max_place = int(m.max()) if m.size else 0
-    max_marking = int(m.sum(axis=1, dtype="int64").max()) if m.size else 0
-    dl = ss.deadlocks()
-    witness = ss.path_to(int(dl[0])) if len(dl) else None
+    ss = r.space
     if output is not None:
-        from petrictl.analysis.graphio import write_graph
-
         write_graph(ss, output)
     if as_json:
-        emit_json({"states": ss.n_states(), "edges": ss.n_edges(),
-                   "max_tokens_in_place": max_place, "max_tokens_per_marking": max_marking,
-                   "deadlocks": len(dl), "complete": ss.complete,
-                   "seconds": round(ss.seconds, 4), "cut": ss.cut,
-                   "deadlock_witness": witness,
-                   "deadlock_marking": net.marking_dict(ss.marking(int(dl[0])))
-                   if len(dl) else None,
-                   "method": ss.method})
+        emit_json(r.to_dict())
     else:
         state = "complete" if ss.complete else f"INCOMPLETE: stopped by --{ss.cut}"
         click.echo(f"{net.name}: {ss.n_states():,} reachable markings, {ss.n_edges():,} edges "
                    f"({state}, {ss.seconds:.2f} s)")
-        click.echo(f"  max tokens in one place: {max_place}; in one marking: {max_marking}")
-        if len(dl):
-            first = _marking_text(net, ss.marking(int(dl[0])))
-            click.echo(f"  deadlocks: {len(dl):,}; first {first}"
-                       f" after {' '.join(witness) or '(no firing)'}")
+        click.echo(f"  max tokens in one place: {r.max_tokens_in_place}; in one marking: "
+                   f"{r.max_tokens_per_marking}")
+        if r.deadlocks:
+            first = format_marking(net, ss.marking(int(r.deadlock_states[0])), named=True)
+            click.echo(f"  deadlocks: {r.deadlocks:,}; first {first}"
+                       f" after {' '.join(r.deadlock_witness or []) or '(no firing)'}")
         else:
             click.echo("  deadlocks: none" + ("" if ss.complete else " found so far"))
         if output is not None:
@@ -134,40 +110,14 @@ def reach(net_path: str, from_: str | None, output: str | None, max_states: int 
                              explored=ss.n_states())
 
 
-def _unbounded(net: Net, m0: object, u: object, as_json: bool,
-               timeout: float | None) -> NoReturn:
-    """Report an unbounded net found by ``reach`` and raise :class:`Violated` (exit 1).
-
-    The explorer's witness names the places that grow along it; a small coverability graph
-    (Karp–Miller) names every unbounded place when it fits in the budget.
-    """
-    from petrictl.analysis.coverability import omega_places
-
-    every = omega_places(net, m0, max_nodes=REACH_COVERABILITY_NODES, timeout=timeout)
-    growing = every if every is not None else list(u.places)
-    if as_json:
-        emit_json({"bounded": False, "growing": growing, "all_growing_known": every is not None,
-                   "witness": u.witness, "pump_from": u.pump_from, "witness_grows": u.places,
-                   "marking": u.marking, "complete": False})
-    which = (f"{', '.join(growing)} (Karp-Miller coverability graph)" if every is not None
-             else f"at least {', '.join(growing)} (the coverability graph is too large to name "
-                  "them all)")
-    pre, pump = u.witness[: u.pump_from], u.witness[u.pump_from:]
-    raise Violated(f"net is unbounded, so it has no finite reachability graph; places without "
-                   f"bound: {which}; "
-                   f"witness: from M0 fire {' '.join(pre) or '(nothing)'}, then "
-                   f"repeat {' '.join(pump)} (each round adds tokens to "
-                   f"{', '.join(u.places)})")
-
-
 @click.command()
 @_net_arg
 @_from_opt
 @budget_options
+@max_memory_option
 @json_option
-@click.pass_context
-def bound(ctx: click.Context, net_path: str, from_: str | None, max_states: int | None,
-          timeout: float | None, as_json: bool) -> None:
+def bound(net_path: str, from_: str | None, max_states: int | None,
+          timeout: float | None, max_memory: int | None, as_json: bool) -> None:
     """Per-place bounds of NET: k-bounded, safe, or unbounded (ω) with a witness.
 
     Exit 0 when the net is bounded, 1 when it is unbounded (the ω places come from the
@@ -181,15 +131,13 @@ def bound(ctx: click.Context, net_path: str, from_: str | None, max_states: int 
       petrictl bound nets/blocks3/net.yaml
       petrictl bound model.pnml --json
     """
-    from petrictl.analysis.properties import boundedness
-
     _engine_setup()
     deadline = after(timeout)  # the timeout covers loading the net too
     net = load_net(net_path, deadline)
     timeout = left(deadline, timeout)
     m0 = marking_arg(net, from_)
     r = boundedness(net, m0, max_states=max_states, timeout=timeout,
-                    progress=exploration_progress())
+                    max_memory=max_memory, progress=exploration_progress())
     end_progress()
     if as_json:
         emit_json({"bounded": r.bounded, "bound": r.bound, "safe": r.safe,
@@ -225,17 +173,17 @@ def bound(ctx: click.Context, net_path: str, from_: str | None, max_states: int 
     if r.bounded is None:
         raise BudgetExceeded(_explored("bound", r.cut, r.states), explored=r.states)
     if r.bounded is False:
-        ctx.exit(EXIT_VIOLATED)
+        exit_with(EXIT_VIOLATED)
 
 
 @click.command()
 @_net_arg
 @_from_opt
 @budget_options
+@max_memory_option
 @json_option
-@click.pass_context
-def live(ctx: click.Context, net_path: str, from_: str | None, max_states: int | None,
-         timeout: float | None, as_json: bool) -> None:
+def live(net_path: str, from_: str | None, max_states: int | None,
+         timeout: float | None, max_memory: int | None, as_json: bool) -> None:
     """Liveness of NET: each transition's level L0–L4, deadlocks, reversibility, home markings.
 
     Murata's levels: L0 dead, L1 fires at least once, L2 fires k times for any k, L3
@@ -258,15 +206,13 @@ def live(ctx: click.Context, net_path: str, from_: str | None, max_states: int |
       petrictl live nets/blocks3/net.yaml
       petrictl live model.pnml --json --timeout 60
     """
-    from petrictl.analysis.properties import net_liveness
-
     _engine_setup()
     deadline = after(timeout)  # the timeout covers loading the net too
     net = load_net(net_path, deadline)
     timeout = left(deadline, timeout)
     m0 = marking_arg(net, from_)
     r = net_liveness(net, m0, max_states=max_states, timeout=timeout,
-                     progress=exploration_progress())
+                     max_memory=max_memory, progress=exploration_progress())
     end_progress()
     d = r.detail
     if as_json:
@@ -305,10 +251,10 @@ def live(ctx: click.Context, net_path: str, from_: str | None, max_states: int |
         if r.unbounded is not None and r.complete:
             click.echo("live: unknown: the net is unbounded and no transition is dead; "
                        "levels above L0 are not decided on unbounded nets", err=True)
-            ctx.exit(EXIT_BUDGET)
+            exit_with(EXIT_BUDGET)
         raise BudgetExceeded(_explored("live", r.cut, r.states), explored=r.states)
     if r.live is False:
-        ctx.exit(EXIT_VIOLATED)
+        exit_with(EXIT_VIOLATED)
 
 
 def _judged_levels(r: object) -> dict[str, str]:
@@ -360,14 +306,14 @@ def _render_live(net: Net, r: object) -> None:
         return
     ss = r.space
     if len(d.deadlocks):
-        first = ss.marking(int(d.deadlocks[0]))
-        click.echo(f"  deadlocks: {len(d.deadlocks):,}; first {_marking_text(net, first)} "
+        first = format_marking(net, ss.marking(int(d.deadlocks[0])), named=True)
+        click.echo(f"  deadlocks: {len(d.deadlocks):,}; first {first} "
                    f"after {' '.join(d.deadlock_witness) or '(no firing)'}")
     else:
         click.echo("  deadlocks: none")
     click.echo(f"  reversible: {'yes' if d.reversible else 'no'}")
     if len(d.home_markings):
-        ex = _marking_text(net, ss.marking(int(d.home_markings[0])))
+        ex = format_marking(net, ss.marking(int(d.home_markings[0])), named=True)
         click.echo(f"  home markings: {len(d.home_markings):,} of {ss.n_states():,} "
                    f"(e.g. {ex})")
     else:

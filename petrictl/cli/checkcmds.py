@@ -11,10 +11,23 @@ from typing import Any
 
 import click
 
-from petrictl.cli.common import budget_options, emit_json, json_option, load_net
+from petrictl.analysis.formula import parse_query
+from petrictl.analysis.invariants import DEFAULT_MAX_ROWS, analyse_invariants
+from petrictl.analysis.query import check as check_query
+from petrictl.analysis.soundness import recovery_check, task_soundness
+from petrictl.cli.common import (
+    budget_options,
+    emit_json,
+    end_progress,
+    exit_with,
+    exploration_progress,
+    json_option,
+    load_net,
+    max_memory_option,
+)
 from petrictl.deadline import after, left
 from petrictl.errors import EXIT_BUDGET, EXIT_VIOLATED, BudgetExceeded
-from petrictl.net import parse_marking
+from petrictl.net import TRANSITION_KINDS, parse_marking
 
 __all__ = ["check", "invariants"]
 
@@ -57,8 +70,6 @@ def invariants(net: str, max_rows: int | None, as_json: bool) -> None:
       petrictl invariants nets/blocks3/net.yaml
       petrictl invariants tests/data/Kanban-PT-02000.pnml --json
     """
-    from petrictl.analysis.invariants import DEFAULT_MAX_ROWS, analyse_invariants
-
     n = load_net(net)
     report = analyse_invariants(n, max_rows=max_rows or DEFAULT_MAX_ROWS)
     if as_json:
@@ -145,9 +156,10 @@ def _goal_text(m: dict[str, int]) -> str:
 @click.option("--against", "base_path", default=None, type=click.Path(),
               metavar="BASE", help="Check NET as a recovery extension of BASE (five rules).")
 @budget_options
+@max_memory_option
 @json_option
 def check(net: str, goal_text: str | None, base_path: str | None, max_states: int | None,
-          timeout: float | None, as_json: bool) -> None:
+          timeout: float | None, max_memory: int | None, as_json: bool) -> None:
     """The CI gate: is NET task-sound, or a sound recovery extension of BASE?
 
     Without --against: task soundness, i.e. bounded, option to complete (from every
@@ -160,8 +172,9 @@ def check(net: str, goal_text: str | None, base_path: str | None, max_states: in
     dead, 4 option to complete from every reachable marking including the new error
     markings, 5 each place invariant of BASE, for task nets each object's one-token law,
     extends). Every violation comes with the firing sequence from the initial marking
-    that shows it. Named queries stored in NET (``properties:`` in YAML, see
-    docs/query.md) are answered too; one that does not hold makes the check fail.
+    that shows it. Named queries stored in NET (``properties:`` in YAML, petrictl's
+    toolspecific block in PNML; see docs/query.md) are answered too; one that does not
+    hold makes the check fail.
 
     Exit 0 sound, 1 violated, 2 bad input, 3 a budget was hit first.
 
@@ -172,9 +185,6 @@ def check(net: str, goal_text: str | None, base_path: str | None, max_states: in
       petrictl check nets/mcc/Kanban-PT-00002.pnml
       petrictl check nets/blocks3/bad-recovery.yaml --against nets/blocks3/net.yaml
     """
-    from petrictl.analysis.soundness import recovery_check, task_soundness
-    from petrictl.cli.common import end_progress, exploration_progress
-
     deadline = after(timeout)  # the timeout covers loading the nets too
     n = load_net(net, deadline)
     goal = None if goal_text is None else parse_marking(n, goal_text)
@@ -183,16 +193,17 @@ def check(net: str, goal_text: str | None, base_path: str | None, max_states: in
     try:
         if base is None:
             report = task_soundness(n, goal, max_states=max_states, timeout=timeout,
-                                    progress=exploration_progress())
+                                    max_memory=max_memory, progress=exploration_progress())
         else:
             report = recovery_check(n, base, goal=goal, max_states=max_states,
-                                    timeout=timeout, progress=exploration_progress())
+                                    timeout=timeout, max_memory=max_memory,
+                                    progress=exploration_progress())
     except BudgetExceeded as exc:
         if not as_json:
             raise
         emit_json({"sound": None, "complete": False, "explored": exc.explored,
                    "message": str(exc)})
-        raise SystemExit(EXIT_BUDGET) from None
+        exit_with(EXIT_BUDGET)
     finally:
         end_progress()
     answers = _stored_properties(n, max_states, timeout)
@@ -204,13 +215,11 @@ def check(net: str, goal_text: str | None, base_path: str | None, max_states: in
         for a in answers:
             _render_property(a)
     if not report.sound or not all(a.holds for a in answers):
-        raise SystemExit(EXIT_VIOLATED)
+        exit_with(EXIT_VIOLATED)
 
 
 def _kind_counts(net: Any) -> dict[str, int]:
     """How many transitions of each kind the net has, in the order of TRANSITION_KINDS."""
-    from petrictl.net import TRANSITION_KINDS
-
     counts = {k: sum(1 for t in net.transitions if t.kind == k) for k in TRANSITION_KINDS}
     return {k: c for k, c in counts.items() if c}
 
@@ -235,9 +244,6 @@ def _stored_properties(net: Any, max_states: int | None, timeout: float | None) 
     """Answers to the named queries stored in the net (``properties:``), in file order."""
     if not net.properties:
         return []
-    from petrictl.analysis.formula import parse_query
-    from petrictl.analysis.query import check as check_query
-
     out = []
     for name, text in net.properties.items():
         q = parse_query(net, text)

@@ -7,9 +7,20 @@ from typing import Any
 import click
 import numpy as np
 
-from petrictl.cli.common import budget_options, emit_json, json_option, load_net, marking_arg
+from petrictl.analysis.tree import reachability_tree, tree_format, write_tree
+from petrictl.cli.common import (
+    budget_options,
+    emit_json,
+    json_option,
+    load_net,
+    marking_arg,
+    max_memory_option,
+)
+from petrictl.deadline import after, left
 from petrictl.errors import BudgetExceeded, InputError, NoPath
 from petrictl.net import Net, format_marking, parse_marking
+from petrictl.plan import PlanResult
+from petrictl.plan import plan as make_plan
 
 __all__ = ["plan"]
 
@@ -23,8 +34,6 @@ def _label(net: Net, m: np.ndarray) -> str:
 
 def _write_tree(net: Net, source: np.ndarray, out: str, paths: list[list[str]]) -> None:
     """Draw the reachability tree from ``source`` with ``paths`` highlighted into ``out``."""
-    from petrictl.tree import reachability_tree, write_tree
-
     write_tree(reachability_tree(net, source, highlight=paths), out)
     click.echo(f"wrote {out}", err=True)
 
@@ -42,13 +51,14 @@ def _write_tree(net: Net, source: np.ndarray, out: str, paths: list[list[str]]) 
 @click.option("--by", type=click.Choice(["count", "cost"]), default="count", show_default=True,
               help="Fewest actions, or cheapest by transition cost.")
 @budget_options
+@max_memory_option
 @click.option("--tree", "tree_out", metavar="OUT", default=None,
               help="Also draw the reachability tree from the start marking, with the plan "
                    "highlighted: .txt, .dot, .svg or .png.")
 @json_option
 def plan(net: str, source: str | None, target: str | None, cover: str | None,
          all_paths: bool, by: str, max_states: int | None, timeout: float | None,
-         tree_out: str | None, as_json: bool) -> None:
+         max_memory: int | None, tree_out: str | None, as_json: bool) -> None:
     """Plan the actions that take NET from one marking to a target marking.
 
     Searches on the fly, breadth-first (fewest actions) or by cost, firing only action
@@ -67,15 +77,13 @@ def plan(net: str, source: str | None, target: str | None, cover: str | None,
       petrictl plan nets/blocks3/net.yaml --all --tree /tmp/tree.svg
       petrictl plan tests/data/Kanban-PT-02000.pnml --cover Pout1=4 --json
     """
-    from petrictl.plan import plan as make_plan
-
     if target is not None and cover is not None:
         raise InputError("give either --to or --cover, not both")
     if tree_out is not None:
-        from petrictl.tree import tree_format
-
         tree_format(tree_out)
-    n = load_net(net)
+    deadline = after(timeout)  # the timeout covers loading the net too
+    n = load_net(net, deadline)
+    timeout = left(deadline, timeout)
     src = marking_arg(n, source)
     tgt = None if target is None else parse_marking(n, target)
     cov = None if cover is None else parse_marking(n, cover)
@@ -87,7 +95,7 @@ def plan(net: str, source: str | None, target: str | None, cover: str | None,
                             "match": "cover" if cov is not None else "exact"}
     try:
         result = make_plan(n, src, tgt, cover=cov, all_paths=all_paths, by=by,
-                           max_states=max_states, timeout=timeout)
+                           max_states=max_states, timeout=timeout, max_memory=max_memory)
     except (NoPath, BudgetExceeded) as exc:
         if as_json:
             key = "reason" if isinstance(exc, NoPath) else "budget"
@@ -99,14 +107,13 @@ def plan(net: str, source: str | None, target: str | None, cover: str | None,
     if tree_out is not None:
         _write_tree(n, src, tree_out, result.paths)
     if as_json:
-        emit_json({**head, "paths": result.paths, "explored": result.explored,
-                   "length": result.length, "cost": result.cost, "by": result.by,
-                   "complete": result.complete, "method": result.method})
+        emit_json({**head, **result.to_dict()})
         return
     _print_plan(n, src, goal, head["match"], result)
 
 
-def _print_plan(n: Net, src: np.ndarray, goal: np.ndarray, match: str, result: Any) -> None:
+def _print_plan(n: Net, src: np.ndarray, goal: np.ndarray, match: str,
+                result: PlanResult) -> None:
     """The readable form: each path step by step, with the marking after each action."""
     what = "at least " if match == "cover" else ""
     click.echo(f"from {_label(n, src)}")

@@ -1,7 +1,7 @@
 """The pictures a run viewer inlines: the net (drawn empty: the viewer draws the tokens of
 the selected step) and the paper's reachability tree at each replanning.
 
-Both come from :mod:`petrictl.draw` and :mod:`petrictl.tree` (matplotlib, reproducible
+Both come from :mod:`petrictl.render` and :mod:`petrictl.analysis.tree` (matplotlib, reproducible
 bytes) and are trimmed for inlining in HTML: no XML prolog, no metadata, and each
 transition's group tagged with its kind (``class="kind-recovery"``, ``kind-disturbance``,
 ...) so the page tells the kinds apart by name. Tree ids are prefixed, so two inlined
@@ -15,10 +15,10 @@ import tempfile
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
-from petrictl.draw import draw_net
+from petrictl.analysis.tree import draw_tree, reachability_tree
 from petrictl.errors import PetrictlError
 from petrictl.net import Net
-from petrictl.tree import draw_tree, reachability_tree
+from petrictl.render.net import draw_net
 
 __all__ = ["inline_svg", "net_svg", "tree_svg"]
 

@@ -1,4 +1,4 @@
-"""Tests for petrictl.tree: the paper's reachability trees (Figures 4 and 5) and their
+"""Tests for petrictl.analysis.tree: the paper's reachability trees (Figures 4 and 5) and their
 renderings, and properties of the tree against a plain reachability search."""
 
 from __future__ import annotations
@@ -13,10 +13,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from nets_small import small_net
 
+from petrictl.analysis.tree import reachability_tree, render_dot, render_text, write_tree
 from petrictl.errors import InputError
 from petrictl.io import read_net
 from petrictl.net import Net, NetBuilder
-from petrictl.tree import reachability_tree, render_dot, render_text, write_tree
 
 ROOT = Path(__file__).resolve().parents[2]
 BLOCKS = ROOT / "nets" / "blocks3" / "net.yaml"

@@ -20,8 +20,8 @@ from conftest import BLOCKS3_YAML, NETS
 
 from petrictl.analysis.graphio import write_graph
 from petrictl.analysis.statespace import explore
+from petrictl.analysis.tree import reachability_tree, write_tree
 from petrictl.cli.main import cli
-from petrictl.draw import draw_net
 from petrictl.fsutil import atomic_write
 from petrictl.io import read_net
 from petrictl.io.dot import write_dot
@@ -29,11 +29,11 @@ from petrictl.io.pnml import write_pnml
 from petrictl.io.yamlio import write_yaml
 from petrictl.learn.history import commit, history_paths
 from petrictl.net import Net
+from petrictl.render.net import draw_net
 from petrictl.run.log import RunLog
 from petrictl.scenario.scene import load_scene
 from petrictl.scenario.script import DemoScript, load_script
 from petrictl.sim.recorder import record
-from petrictl.tree import reachability_tree, write_tree
 
 UMASKS = (0o022, 0o027)
 
