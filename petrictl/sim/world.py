@@ -29,6 +29,7 @@ __all__ = [
     "ARM_JOINTS",
     "EE_LINK",
     "FINGER_JOINTS",
+    "LayeredCamera",
     "World",
     "WorldError",
     "import_pybullet",
@@ -51,6 +52,13 @@ FREE_MARGIN = 0.035
 #: An object counts as still below these speeds (m/s, rad/s).
 STILL_LINEAR = 0.003
 STILL_ANGULAR = 0.03
+#: The scene camera's light (TinyRenderer).
+LIGHT_DIRECTION = (0.4, 0.2, 1.0)
+#: Draw camera frames in layers (:class:`LayeredCamera`); False draws them in one piece.
+LAYERED_RENDER = True
+#: The arm's layer is drawn again once a joint has moved more than this (rad or m) since
+#: it was last drawn: far below a pixel at the camera's distance (about 5 mm a pixel).
+ARM_STILL = 2e-5
 
 
 class WorldError(PetrictlError):
@@ -372,18 +380,33 @@ class World:
         """One frame of the scene camera (TinyRenderer, no shadows).
 
         Returns ``(rgb HxWx3 uint8, depth HxW float32 metres along the view axis,
-        seg HxW int32 body id, -1 for background)``.
+        seg HxW int32 body id, -1 for background)``. Without a window the frame is drawn
+        in layers (:class:`LayeredCamera`: the same pixels, a tenth of the time while the
+        arm stands still); with one, or with bodies the layers do not know, in one piece.
         """
         cam = self.scene.camera
-        w, h, rgba, depth, seg = self.p.getCameraImage(
-            cam.width, cam.height, viewMatrix=cam.view_matrix(),
-            projectionMatrix=cam.projection_matrix(), shadow=0,
-            lightDirection=[0.4, 0.2, 1.0], renderer=self._pb.ER_TINY_RENDERER)
+        layers = None
+        if LAYERED_RENDER and not self.gui and \
+                self.p.getNumBodies() == 2 + len(self._ids):
+            layers = LayeredCamera.for_scene(self._pb, self.scene)
+        if layers is not None:
+            rgba, depth, seg = layers.render(self)
+        else:
+            w, h, rgba, depth, seg = self.p.getCameraImage(
+                cam.width, cam.height, viewMatrix=cam.view_matrix(),
+                projectionMatrix=cam.projection_matrix(), shadow=0,
+                lightDirection=list(LIGHT_DIRECTION), renderer=self._pb.ER_TINY_RENDERER)
+        h, w = cam.height, cam.width
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[:, :, :3].copy()
         depth_m = cam.depth_to_metres(np.asarray(depth, dtype=np.float64).reshape(h, w))
         seg_arr = np.asarray(seg, dtype=np.int64).reshape(h, w)
         seg_arr = np.where(seg_arr < 0, -1, seg_arr & ((1 << 24) - 1)).astype(np.int32)
         return rgb, depth_m.astype(np.float32), seg_arr
+
+    def joint_positions(self) -> np.ndarray:
+        """Every joint position of the robot (radians or metres), in joint order."""
+        n = self.p.getNumJoints(self.robot)
+        return np.array([s[0] for s in self.p.getJointStates(self.robot, list(range(n)))])
 
     def save_state(self) -> int:
         """Snapshot the physics state in memory; returns an id for :meth:`restore_state`."""
@@ -539,3 +562,107 @@ def rects_overlap(c1: np.ndarray, h1: np.ndarray, yaw1: float,
         return h[0] * abs(float(ux @ axis)) + h[1] * abs(float(uy @ axis))
 
     return all(abs(float(d @ ax)) < reach(h1, yaw1, ax) + reach(h2, yaw2, ax) for ax in axes)
+
+
+class LayeredCamera:
+    """The scene camera drawn in two layers, composed by depth: the same pixels as one
+    TinyRenderer frame of the whole world, at a fraction of the cost.
+
+    Drawing the Panda's meshes is nine tenths of a frame's time, and the arm stands still
+    while the person moves blocks, while a lesson is filmed and whenever the robot looks.
+    So the frame is drawn in two render-only PyBullet clients (no physics is ever stepped
+    in them): one with the arm alone, drawn again only when a joint has moved more than
+    :data:`ARM_STILL` since its last drawing, and one with the table and the blocks at the
+    world's poses, drawn every frame. Each pixel takes the nearer layer's colour, depth and
+    body (TinyRenderer shades a pixel from its nearest triangle only, there are no
+    shadows, so the composite equals the whole frame; the tests compare them).
+    The clients are kept per process and scene layout, so a campaign worker builds them
+    once for all its episodes.
+    """
+
+    _cache: dict[tuple, LayeredCamera] = {}
+
+    def __init__(self, pb: Any, scene: Scene):
+        import pybullet_data
+
+        self._pb = pb
+        self.scene = scene
+        data = pybullet_data.getDataPath()
+        self._arm = pb.connect(pb.DIRECT)
+        self._rest = pb.connect(pb.DIRECT)
+        for cid in (self._arm, self._rest):
+            pb.setAdditionalSearchPath(data, physicsClientId=cid)
+        self._robot = pb.loadURDF(scene.robot.urdf, list(scene.robot.base),
+                                  useFixedBase=True,
+                                  flags=pb.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT,
+                                  physicsClientId=self._arm)
+        self._plane = pb.loadURDF("plane.urdf", [0, 0, scene.table_height],
+                                  physicsClientId=self._rest)
+        pb.changeVisualShape(self._plane, -1, textureUniqueId=-1,
+                             rgbaColor=list(TABLE_RGBA), physicsClientId=self._rest)
+        self._blocks: dict[str, int] = {}
+        for obj in scene.objects:
+            vis = pb.createVisualShape(pb.GEOM_BOX,
+                                       halfExtents=(np.asarray(obj.size, float) / 2).tolist(),
+                                       rgbaColor=[*obj.colour, 1.0],
+                                       physicsClientId=self._rest)
+            self._blocks[obj.name] = pb.createMultiBody(
+                baseMass=0, baseCollisionShapeIndex=-1, baseVisualShapeIndex=vis,
+                basePosition=[0, 0, 5.0], physicsClientId=self._rest)
+        self._joints = list(range(pb.getNumJoints(self._robot, physicsClientId=self._arm)))
+        self._arm_q: np.ndarray | None = None
+        self._arm_img: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # rgba, depth, mask
+
+    @classmethod
+    def for_scene(cls, pb: Any, scene: Scene) -> LayeredCamera:
+        """The layers of ``scene``'s layout (robot, table, blocks), made once per process."""
+        key = (scene.robot.urdf, tuple(scene.robot.base), scene.table_height,
+               tuple((o.name, tuple(o.size), tuple(o.colour)) for o in scene.objects),
+               scene.camera)
+        if key not in cls._cache:
+            cls._cache[key] = cls(pb, scene)
+        return cls._cache[key]
+
+    def _draw(self, cid: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        cam = self.scene.camera
+        _w, _h, rgba, depth, seg = self._pb.getCameraImage(
+            cam.width, cam.height, viewMatrix=cam.view_matrix(),
+            projectionMatrix=cam.projection_matrix(), shadow=0,
+            lightDirection=list(LIGHT_DIRECTION), renderer=self._pb.ER_TINY_RENDERER,
+            physicsClientId=cid)
+        shape = (cam.height, cam.width)
+        return (np.asarray(rgba, dtype=np.uint8).reshape(*shape, 4),
+                np.asarray(depth, dtype=np.float64).reshape(shape),
+                np.asarray(seg, dtype=np.int64).reshape(shape))
+
+    def render(self, world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(rgba, depth buffer, body ids)`` of ``world`` as its own camera sees it."""
+        pb = self._pb
+        q = world.joint_positions()
+        if self._arm_img is None or self._arm_q is None or \
+                float(np.max(np.abs(q - self._arm_q))) > ARM_STILL:
+            for j in self._joints:
+                pb.resetJointState(self._robot, j, float(q[j]), physicsClientId=self._arm)
+            rgba, depth, seg = self._draw(self._arm)
+            self._arm_img = (rgba, depth, seg >= 0)
+            self._arm_q = q
+        for name, body in self._blocks.items():
+            pos, orn = world.p.getBasePositionAndOrientation(world.object_id(name))
+            pb.resetBasePositionAndOrientation(body, pos, orn, physicsClientId=self._rest)
+        rgba, depth, seg = self._draw(self._rest)
+        ids = {self._plane: world.plane} | {b: world.object_id(n)
+                                             for n, b in self._blocks.items()}
+        seg = _remap(seg, ids)
+        arm_rgba, arm_depth, arm_mask = self._arm_img
+        front = arm_mask & (arm_depth < depth)
+        return (np.where(front[..., None], arm_rgba, rgba), np.where(front, arm_depth, depth),
+                np.where(front, world.robot, seg))
+
+
+def _remap(seg: np.ndarray, ids: Mapping[int, int]) -> np.ndarray:
+    """Body ids of a layer's segmentation mask as the world's ids (-1 stays -1)."""
+    body = np.where(seg < 0, -1, seg & ((1 << 24) - 1))
+    out = np.full(body.shape, -1, dtype=np.int64)
+    for mine, theirs in ids.items():
+        out[body == mine] = theirs
+    return out

@@ -1,0 +1,71 @@
+"""The layered camera (petrictl.sim.world.LayeredCamera) draws the frames of the whole world.
+
+Each composite is compared with the one-piece TinyRenderer frame of the same world, pixel by
+pixel (colour, depth and body ids), at rest, with a block carried by the person, with the arm
+moved, and after the arm stood still long enough for its layer to be reused.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from petrictl.scenario.scene import Placement, load_scene
+from petrictl.sim import world as world_mod
+from petrictl.sim.person import Person
+from petrictl.sim.robot import Robot
+from petrictl.sim.world import World
+
+pytestmark = pytest.mark.slow  # the simulator
+
+
+def _both(world: World) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+    """(layered frame, one-piece frame) of ``world`` as it is now."""
+    layered = world.render()
+    world_mod.LAYERED_RENDER = False
+    try:
+        whole = world.render()
+    finally:
+        world_mod.LAYERED_RENDER = True
+    return layered, whole
+
+
+def _same(world: World) -> None:
+    (rgb, depth, seg), (rgb1, depth1, seg1) = _both(world)
+    assert np.array_equal(rgb, rgb1)
+    # the arm's layer is reused while no joint moved more than ARM_STILL (2e-5 rad): its
+    # depth may then differ by micrometres, never a pixel's colour or body
+    assert np.abs(depth - depth1).max() < 1e-4
+    assert np.array_equal(seg, seg1)
+
+
+@pytest.mark.parametrize("scene_file", ["nets/blocks3/scene.yaml", "nets/blocks4/scene.yaml"])
+def test_layered_frames_equal_whole_frames(scene_file: str) -> None:
+    scene = load_scene(scene_file)
+    with World(scene, seed=3) as world:
+        _same(world)  # at rest, after reset
+        name = scene.object_names[-1]
+        seen = []
+        person = Person(world)
+        region = next(r for r in scene.regions if r != scene.object(name).start.at)
+        person.move(name, Placement(at=region),
+                    on_frame=lambda k: seen.append(k) if k % 20 == 0 and _same(world) is None
+                    else None)
+        assert seen  # frames were compared while the block was carried
+        _same(world)
+        robot = Robot(world)
+        res = robot.pick_and_place(scene.object_names[0], Placement(at=region))
+        assert res is not None
+        _same(world)  # the arm moved: its layer is drawn again
+
+
+def test_the_arm_layer_is_drawn_again_when_the_arm_moves() -> None:
+    scene = load_scene("nets/blocks3/scene.yaml")
+    with World(scene, seed=3) as world:
+        world.render()
+        q = world.joint_positions()
+        world.p.resetJointState(world.robot, 0, float(q[0]) + 0.3)
+        (rgb, depth, _seg), (rgb1, depth1, _seg1) = _both(world)
+        assert np.array_equal(depth, depth1)  # drawn again: exactly the one-piece frame
+        world.p.resetJointState(world.robot, 0, float(q[0]))
+        _same(world)
