@@ -64,3 +64,42 @@ def test_bad_fault_models_name_the_problem(text: str, message: str, line: int | 
     assert "f.yaml" in str(info.value)
     if line is not None:
         assert f":{line}" in str(info.value)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("petrictl_faults: 1\nkinds:\n  - {kind: drop, at: [0.0, 0.5]}\n", "inside 0..1"),
+    ("petrictl_faults: 1\nkinds:\n  - {kind: drop, when: [after]}\n", "'when' of drop"),
+    ("petrictl_faults: 1\nkinds:\n  - {kind: knock-over, push: 0}\n", "'push' must be > 0"),
+    ("petrictl_faults: 1\nkinds:\n  - {kind: occlude, looks: 0}\n", "'looks' must be >= 1"),
+    ("petrictl_faults: 1\nkinds:\n  - {kind: occlude, when: [during]}\n", "'when' of occlude"),
+])
+def test_bad_parameters_of_the_newer_kinds(text: str, message: str) -> None:
+    with pytest.raises(FormatError, match=message):
+        parse_faults(text, "f.yaml")
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_drop_knock_and_occlude_are_drawn_within_their_ranges(seed: int) -> None:
+    model = parse_faults(
+        "petrictl_faults: 1\nfaults_per_episode: 3\nactions: [1, 3]\nkinds:\n"
+        "  - {kind: drop, at: [0.3, 0.6]}\n"
+        "  - {kind: knock-over, push: [0.5, 0.7], when: [before, after], objects: [red]}\n"
+        "  - {kind: occlude, looks: [1, 2], when: [after]}\n")
+    net, scene = read_net(NETS / "blocks3" / "net.yaml"), load_scene(
+        NETS / "blocks3" / "scene.yaml")
+    entries, kinds = draw_faults(model, np.random.default_rng(seed), net, list(scene.regions))
+    plan = perturbations_from_data({"perturbations": entries})
+    plan.check(scene, net.transition_ids)
+    for kind, p in zip(kinds, plan.items, strict=True):
+        if kind == "drop":
+            assert p.kind == "drop" and p.when == "during" and 0.3 <= p.at <= 0.6
+        elif kind == "knock-over":
+            assert p.kind == "knock" and p.object == "red" and 0.5 <= p.push <= 0.7
+            assert 0.0 <= p.toward < 360.0 and p.when in ("before", "after")
+        else:
+            assert p.kind == "occlude" and p.when == "after" and p.looks in (1, 2)
+        # the file form reads back as the same perturbation
+        again = perturbations_from_data({"perturbations": [p.to_data()]}).items[0]
+        assert (again.kind, again.object, again.at, again.push, again.toward, again.looks) == \
+            (p.kind, p.object, p.at, p.push, p.toward, p.looks)

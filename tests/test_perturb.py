@@ -114,6 +114,15 @@ def test_take_applies_each_perturbation_times_times():
     ("perturbations: 3", "must be a list", 1),
     ("- [1, 2]", "expected a mapping", None),
     ("- {when: after\n", "YAML syntax error", 2),
+    ("- {when: before, drop: {at: 0.5}}", "only 'move'", 1),
+    ("- {when: during, action: 1, drop: {at: 1.5}}", "between 0 and 1", 1),
+    ("- {when: during, action: 1, drop: {when: 1}}", "'drop' takes {at}", 1),
+    ("- {when: during, action: 1, knock: {object: red}}", "happens 'before' the run", 1),
+    ("- {when: after, action: 1, knock: {push: 1}}", "'knock' needs 'object'", 1),
+    ("- {when: after, action: 1, knock: {object: red, push: -1}}", "must be > 0", 1),
+    ("- {when: after, action: 1, knock: {object: 3}}", "'knock.object' must be a name", 1),
+    ("- {when: after, action: 1, occlude: {object: red, looks: 0}}", "must be >= 1", 1),
+    ("- {when: after, action: 1, occlude: {object: red, looks: 1.5}}", "an integer", 1),
 ])
 def test_bad_files_name_the_problem_and_line(tmp_path, text, message, line):
     f = tmp_path / "p.yaml"

@@ -14,3 +14,9 @@ kinds:
   - {kind: move-known, weight: 2, when: [before, after]}
   # the person leaves a block off its region (an unknown state)
   - {kind: move-off, weight: 2, distance: [0.08, 0.14], when: [before, after]}
+  # the block falls from the gripper part way through the carry
+  - {kind: drop, weight: 1, at: [0.3, 0.8]}
+  # the person knocks a block over (tilted against a neighbour, or fallen off its support)
+  - {kind: knock-over, weight: 1, push: [0.5, 1.0], when: [after]}
+  # the person's hand stays over a block while the robot looks (the camera cannot see it)
+  - {kind: occlude, weight: 1, looks: 1, when: [after]}

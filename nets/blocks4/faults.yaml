@@ -11,3 +11,6 @@ kinds:
   - {kind: move-known, weight: 2, when: [before, after]}
   - {kind: move-off, weight: 2, distance: [0.10, 0.15], when: [before, after]}
   - {kind: move-region, weight: 1, when: [after], objects: [yellow, blue]}
+  - {kind: drop, weight: 1, at: [0.3, 0.8]}
+  - {kind: knock-over, weight: 1, push: [0.5, 1.0], when: [after]}
+  - {kind: occlude, weight: 1, looks: 1, when: [after]}

@@ -81,6 +81,8 @@ class SimWorld:
         self._previous: dict[str, ObjectState | None] | None = None
         self._video = None
         self.frames = 0
+        #: Hands the person holds over blocks: body id -> looks left before it is taken away.
+        self._hands: dict[int, int] = {}
         if video is not None:
             from petrictl.scenario.video import VideoWriter
 
@@ -154,6 +156,12 @@ class SimWorld:
         states = observe_world(self.world, self.scene, sense=self.sense,
                                previous=self._previous)
         self._previous = dict(states)
+        for hand, looks in list(self._hands.items()):  # a covering hand stays n looks
+            if looks <= 1:
+                self.person.uncover(hand)
+                del self._hands[hand]
+            else:
+                self._hands[hand] = looks - 1
         return dict(states)
 
     def truth(self, previous: Mapping[str, ObjectState | None] | None = None
@@ -185,6 +193,7 @@ class SimWorld:
         dy = sum(p.offset[1] for p in perturbations if p.kind == "misplace")
         yaw = sum(p.yaw for p in perturbations if p.kind == "misplace")
         slip = any(p.kind == "slip" for p in perturbations)
+        drops = [p.at for p in perturbations if p.kind == "drop"]
         placement = Placement(at=action.to, on=tuple(action.on))
         try:
             carry = carry_path_of(motion_model)
@@ -192,6 +201,7 @@ class SimWorld:
             carry = None
         res = self.robot.pick_and_place(action.object, placement, carry_path=carry,
                                         place_offset=(dx, dy), place_yaw=yaw, slip=slip,
+                                        drop_at=min(drops) if drops else None,
                                         on_frame=self._on_frame)
         for p in perturbations:
             if p.kind == "move":
@@ -208,7 +218,14 @@ class SimWorld:
                              tuple(float(v) for v in landed))
 
     def intervene(self, perturbation: Perturbation) -> None:
-        """The person performs a ``move`` perturbation, one move after the other."""
+        """The person performs a ``move`` perturbation, one move after the other; knocks
+        an object over (``knock``); or leaves a hand over one (``occlude``) for the
+        robot's next ``looks`` looks."""
+        if perturbation.kind == "knock" and perturbation.object is not None:
+            self.person.knock(perturbation.object, perturbation.push, perturbation.toward,
+                              on_frame=self._on_frame)
+        elif perturbation.kind == "occlude" and perturbation.object is not None:
+            self._hands[self.person.cover(perturbation.object)] = perturbation.looks
         for m in perturbation.moves:
             self.person.move(m.object, m.placement, on_frame=self._on_frame)
 
@@ -225,6 +242,9 @@ class SimWorld:
         from petrictl.sim import recorder
 
         script.check(self.scene)
+        for hand in list(self._hands):  # the person needs the hand to show the correction
+            self.person.uncover(hand)
+            del self._hands[hand]
         if self.teach_dir is None:
             self.teach_dir = Path(tempfile.mkdtemp(prefix="petrictl-teach-"))
         k = len(self.lessons) + 1

@@ -16,6 +16,9 @@ The format (docs/formats.md, "Fault models")::
       - {kind: move-known, weight: 2, when: [before, after]}
       - {kind: move-off, weight: 2, distance: [0.08, 0.14], when: [after]}
       - {kind: move-region, weight: 1, when: [after]}
+      - {kind: drop, weight: 1, at: [0.2, 0.8]}
+      - {kind: knock-over, weight: 1, push: [0.4, 0.9], when: [after]}
+      - {kind: occlude, weight: 1, looks: 1, when: [after]}
 
 A number is fixed; ``[lo, hi]`` is drawn uniformly (integers for counts and actions).
 Kinds: ``misplace`` (the robot puts the block down offset by ``offset`` on each axis and
@@ -23,9 +26,13 @@ turned by ``yaw`` degrees, during the k-th action), ``slip`` (the grasp slips du
 k-th action), ``move-known`` (the person moves an object to one of its table states in the
 net: a known marking, or an unknown combination), ``move-off`` (the person moves an object
 ``distance`` metres off one of its regions: an unknown state), ``move-region`` (the person
-moves an object to a region of the scene where the net never has it). ``when`` is the list
-of moments a person's move may happen (``before`` the run, ``after`` the k-th action);
-``objects`` restricts the objects a kind picks from.
+moves an object to a region of the scene where the net never has it), ``drop`` (the block
+falls from the gripper ``at`` that fraction of the carry of the k-th action),
+``knock-over`` (the person knocks an object over, its top pushed at ``push`` m/s in a
+random direction: it ends tilted or fallen) and ``occlude`` (the person's hand stays over
+an object for the robot's next ``looks`` looks: the camera cannot see it). ``when`` is the
+list of moments a person's fault may happen (``before`` the run, ``after`` the k-th
+action); ``objects`` restricts the objects a kind picks from.
 """
 
 from __future__ import annotations
@@ -45,9 +52,13 @@ from petrictl.net import Net
 __all__ = ["FAULT_KINDS", "FaultKind", "FaultModel", "draw_faults", "load_faults",
            "parse_faults"]
 
-FAULT_KINDS = ("misplace", "slip", "move-known", "move-off", "move-region")
-_MOVES = ("move-known", "move-off", "move-region")
-_KEYS = {"kind", "weight", "when", "objects", "offset", "yaw", "distance"}
+FAULT_KINDS = ("misplace", "slip", "move-known", "move-off", "move-region", "drop",
+               "knock-over", "occlude")
+#: The kinds the person does (before the run or after an action); the others happen
+#: during the robot's action.
+_MOVES = ("move-known", "move-off", "move-region", "knock-over", "occlude")
+_KEYS = {"kind", "weight", "when", "objects", "offset", "yaw", "distance", "at", "push",
+         "looks"}
 
 
 @dataclass(frozen=True)
@@ -61,6 +72,9 @@ class FaultKind:
     offset: tuple[float, float] = (-0.06, 0.06)
     yaw: tuple[float, float] = (0.0, 0.0)
     distance: tuple[float, float] = (0.08, 0.14)
+    at: tuple[float, float] = (0.2, 0.8)
+    push: tuple[float, float] = (0.4, 0.9)
+    looks: tuple[int, int] = (1, 1)
 
 
 @dataclass(frozen=True)
@@ -121,7 +135,25 @@ def _kind(item: Any, k: int, source: str | None, default_line: int | None) -> Fa
         kind, float(weight), tuple(when), tuple(objects),
         offset=_range(item.get("offset", [-0.06, 0.06]), "offset", where, source, line),
         yaw=_range(item.get("yaw", 0.0), "yaw", where, source, line),
-        distance=_range(item.get("distance", [0.08, 0.14]), "distance", where, source, line))
+        distance=_range(item.get("distance", [0.08, 0.14]), "distance", where, source, line),
+        **_person_ranges(item, where, source, line))
+
+
+def _person_ranges(item: Mapping[str, Any], where: str, source: str | None,
+                   line: int | None) -> dict[str, tuple[Any, Any]]:
+    """``at`` (a fraction of the carry, inside 0..1), ``push`` (m/s, > 0) and ``looks``
+    (>= 1) of a kind, checked."""
+    at = _range(item.get("at", [0.2, 0.8]), "at", where, source, line)
+    push = _range(item.get("push", [0.4, 0.9]), "push", where, source, line)
+    looks = _range(item.get("looks", 1), "looks", where, source, line, integer=True)
+    if not (0.0 < at[0] and at[1] < 1.0):
+        raise FormatError(f"{where}: 'at' is a fraction of the carry, inside 0..1",
+                          source=source, line=line)
+    if push[0] <= 0.0:
+        raise FormatError(f"{where}: 'push' must be > 0 (m/s)", source=source, line=line)
+    if looks[0] < 1:
+        raise FormatError(f"{where}: 'looks' must be >= 1", source=source, line=line)
+    return {"at": at, "push": push, "looks": looks}
 
 
 def faults_from_data(data: Any, source: str | None = None) -> FaultModel:
@@ -185,6 +217,8 @@ def _one(kind: FaultKind, rng: np.random.Generator, model: FaultModel, net: Net,
     k = int(rng.integers(model.actions[0], model.actions[1] + 1))
     if kind.kind == "slip":
         return {"when": "during", "action": k, "slip": True}
+    if kind.kind == "drop":
+        return {"when": "during", "action": k, "drop": {"at": _uniform(rng, *kind.at)}}
     if kind.kind == "misplace":
         dx, dy = (_uniform(rng, *kind.offset) for _ in range(2))
         yaw = _uniform(rng, *kind.yaw)
@@ -193,6 +227,15 @@ def _one(kind: FaultKind, rng: np.random.Generator, model: FaultModel, net: Net,
         return {"when": "during", "action": k, "misplace": {"offset": [dx, dy], "yaw": yaw}}
     when = str(rng.choice(list(kind.when)))
     obj = str(rng.choice(objects))
+    if kind.kind in ("knock-over", "occlude"):
+        if kind.kind == "knock-over":
+            spec: dict[str, Any] = {"knock": {
+                "object": obj, "push": _uniform(rng, *kind.push),
+                "toward": round(float(rng.uniform(0.0, 360.0)), 1)}}
+        else:
+            spec = {"occlude": {"object": obj, "looks": int(rng.integers(
+                kind.looks[0], kind.looks[1] + 1))}}
+        return {"when": when, **({} if when == "before" else {"action": k}), **spec}
     if kind.kind == "move-known":
         move: dict[str, Any] = {"object": obj, "to": str(rng.choice(_table_states(net, obj)))}
     elif kind.kind == "move-off":

@@ -12,6 +12,13 @@ that a run that recovers from them can be repeated and tested. It is YAML::
       - {when: during, action: t3, misplace: {offset: [0.0, -0.06], yaw: 15}}
       # the grasp of the second action slips during the carry
       - {when: during, action: 2, slip: true}
+      # the block falls from the gripper 70 % of the way through the carry of t2
+      - {when: during, action: t2, drop: {at: 0.7}}
+      # after the second action the person knocks red over (pushes its top at 0.6 m/s
+      # towards 135 degrees): it ends tilted against a neighbour or fallen
+      - {when: after, action: 2, knock: {object: red, push: 0.6, toward: 135}}
+      # after t1 the person's hand stays over blue for the robot's next look
+      - {when: after, action: t1, occlude: {object: blue, looks: 1}}
 
 ``when`` is ``before`` (before the first observation), ``during`` (while the robot
 performs the action) or ``after`` (after the action, before the robot looks).
@@ -19,7 +26,11 @@ performs the action) or ``after`` (after the action, before the robot looks).
 the actions the robot performs (``2``). Each entry does exactly one thing: ``move`` (one
 move or a list, each ``{object, to, on, offset, yaw}`` as in demonstration scripts, done
 by the person), ``misplace`` (``{offset: [dx, dy], yaw: degrees}`` added to the robot's
-placement of the action's object) or ``slip`` (the grasp slips during the carry).
+placement of the action's object), ``slip`` (the grasp slips during the carry),
+``drop`` (``{at: fraction}``: the fingers open that far through the carry and the block
+falls), ``knock`` (``{object, push: m/s, toward: degrees}``: the person knocks the object
+over) or ``occlude`` (``{object, looks: n}``: the person's hand stays over the object,
+hiding it from the camera, for the robot's next ``n`` looks).
 ``times`` (default 1) is how many matching actions it applies to, so "after t1" does not
 fire again when the robot repeats t1. The format is documented in ``docs/formats.md``,
 "Perturbations".
@@ -48,12 +59,17 @@ __all__ = [
 ]
 
 WHEN = ("before", "during", "after")
-KINDS = ("move", "misplace", "slip")
+KINDS = ("move", "misplace", "slip", "drop", "knock", "occlude")
+#: The kinds the robot's action suffers (``during`` only); the others are the person's.
+DURING_KINDS = ("misplace", "slip", "drop")
 
 
 @dataclass(frozen=True)
 class Perturbation:
-    """One perturbation: ``kind`` is move, misplace or slip; see the module docstring."""
+    """One perturbation: ``kind`` is one of :data:`KINDS`; see the module docstring.
+    ``object`` is the object a knock or an occlusion is of; ``at`` the fraction of the
+    carry at which a drop happens; ``push`` (m/s) and ``toward`` (degrees) the knock's;
+    ``looks`` how many looks a hand hides the object for."""
 
     when: str
     kind: str
@@ -64,6 +80,11 @@ class Perturbation:
     times: int = 1
     number: int = 0
     line: int | None = None
+    object: str | None = None
+    at: float = 0.5
+    push: float = 0.6
+    toward: float = 0.0
+    looks: int = 1
 
     def matches(self, when: str, index: int | None, tid: str | None) -> bool:
         """Whether this perturbation is for moment ``when`` of action ``index`` (1-based),
@@ -86,6 +107,12 @@ class Perturbation:
             out["move"] = moves[0] if len(moves) == 1 else moves
         elif self.kind == "misplace":
             out["misplace"] = {"offset": list(self.offset), "yaw": self.yaw}
+        elif self.kind == "drop":
+            out["drop"] = {"at": self.at}
+        elif self.kind == "knock":
+            out["knock"] = {"object": self.object, "push": self.push, "toward": self.toward}
+        elif self.kind == "occlude":
+            out["occlude"] = {"object": self.object, "looks": self.looks}
         else:
             out["slip"] = True
         if self.times != 1:
@@ -109,6 +136,14 @@ class Perturbation:
         if self.kind == "misplace":
             return (f"{moment}: the robot puts the block down offset by "
                     f"({self.offset[0]:+.3f}, {self.offset[1]:+.3f}) m, turned {self.yaw:g} deg")
+        if self.kind == "drop":
+            return f"{moment}: the block falls from the gripper {self.at:.0%} into the carry"
+        if self.kind == "knock":
+            return (f"{moment}: the person knocks {self.object} over (push {self.push:g} m/s "
+                    f"towards {self.toward:g} deg)")
+        if self.kind == "occlude":
+            return (f"{moment}: the person's hand stays over {self.object} for "
+                    f"{self.looks} look(s)")
         return f"{moment}: the grasp slips during the carry"
 
 
@@ -151,6 +186,9 @@ class PerturbationPlan:
             if scene is None:
                 continue
             names = set(scene.object_names)
+            if p.object is not None and p.object not in names:
+                raise FormatError(f"{where}: the scene has no object {p.object!r}",
+                                  source=source, line=p.line)
             for m in p.moves:
                 if m.object not in names:
                     raise FormatError(f"{where}: the scene has no object {m.object!r}",
@@ -220,18 +258,21 @@ def _parse_one(item: Any, number: int, source: str | None, default_line: int | N
         if action is not None:
             raise FormatError(f"{where}: 'before' perturbations take no 'action'",
                               source=source, line=line)
-        if kind != "move":
-            raise FormatError(f"{where}: only 'move' can happen before the run",
-                              source=source, line=line)
+        if kind in DURING_KINDS:
+            raise FormatError(f"{where}: only 'move', 'knock' and 'occlude' can happen "
+                              f"before the run", source=source, line=line)
     else:
         if isinstance(action, bool) or not isinstance(action, str | int) or action in ("", 0):
             raise FormatError(f"{where}: '{when}' needs 'action': a transition id or a "
                               f"1-based action number", source=source, line=line)
         if isinstance(action, int) and action < 1:
             raise FormatError(f"{where}: action numbers start at 1", source=source, line=line)
-        if kind != "move" and when != "during":
+        if kind in DURING_KINDS and when != "during":
             raise FormatError(f"{where}: '{kind}' happens 'during' an action", source=source,
                               line=line)
+        if kind in ("knock", "occlude") and when == "during":
+            raise FormatError(f"{where}: '{kind}' happens 'before' the run or 'after' an "
+                              f"action", source=source, line=line)
     times = item.get("times", 1)
     if isinstance(times, bool) or not isinstance(times, int) or times < 1:
         raise FormatError(f"{where}: 'times' must be a positive integer", source=source,
@@ -257,10 +298,54 @@ def _parse_one(item: Any, number: int, source: str | None, default_line: int | N
         if offset == (0.0, 0.0) and yaw == 0.0:
             raise FormatError(f"{where}: a misplacement needs an offset or a yaw", source=source,
                               line=line)
-    elif item["slip"] is not True:
+    elif kind == "slip" and item["slip"] is not True:
         raise FormatError(f"{where}: write 'slip: true'", source=source, line=line)
+    extra = _parse_person(kind, item.get(kind), where, source, line) \
+        if kind in ("drop", "knock", "occlude") else {}
     return Perturbation(when=when, kind=kind, action=action, moves=moves, offset=offset,
-                        yaw=yaw, times=times, number=number, line=line)
+                        yaw=yaw, times=times, number=number, line=line, **extra)
+
+
+#: The keys of the newer kinds' mappings, with their types and whether they are needed.
+_SPECS: dict[str, dict[str, tuple[type, bool]]] = {
+    "drop": {"at": (float, False)},
+    "knock": {"object": (str, True), "push": (float, False), "toward": (float, False)},
+    "occlude": {"object": (str, True), "looks": (int, False)},
+}
+
+
+def _parse_person(kind: str, spec: Any, where: str, source: str | None, line: int | None
+                  ) -> dict[str, Any]:
+    """The fields of a ``drop``, ``knock`` or ``occlude`` mapping, checked key by key."""
+    keys = _SPECS[kind]
+    form = ", ".join(keys)
+    if spec is True and not any(need for _t, need in keys.values()):
+        spec = {}
+    if not isinstance(spec, Mapping) or set(spec) - set(keys):
+        raise FormatError(f"{where}: '{kind}' takes {{{form}}}", source=source, line=line)
+    out: dict[str, Any] = {}
+    for key, (typ, needed) in keys.items():
+        if key not in spec:
+            if needed:
+                raise FormatError(f"{where}: '{kind}' needs '{key}'", source=source, line=line)
+            continue
+        v = spec[key]
+        ok = isinstance(v, str) if typ is str else (
+            isinstance(v, int | float) and not isinstance(v, bool)
+            and (typ is float or isinstance(v, int)))
+        if not ok:
+            name = {str: "a name", int: "an integer", float: "a number"}[typ]
+            raise FormatError(f"{where}: '{kind}.{key}' must be {name}", source=source,
+                              line=line)
+        out[key] = typ(v)
+    if kind == "drop" and not 0.0 < out.get("at", 0.5) < 1.0:
+        raise FormatError(f"{where}: 'drop.at' is a fraction of the carry, between 0 and 1",
+                          source=source, line=line)
+    if kind == "knock" and out.get("push", 0.6) <= 0:
+        raise FormatError(f"{where}: 'knock.push' must be > 0 (m/s)", source=source, line=line)
+    if kind == "occlude" and out.get("looks", 1) < 1:
+        raise FormatError(f"{where}: 'occlude.looks' must be >= 1", source=source, line=line)
+    return out
 
 
 def perturbations_from_data(data: Any, source: str | None = None) -> PerturbationPlan:

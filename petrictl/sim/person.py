@@ -33,6 +33,9 @@ __all__ = ["FrameClock", "MoveResult", "Person", "min_jerk", "steps_per_frame"]
 HAND_FORCE = 25.0
 #: Gap left below the block when it is released (m): it drops this far onto its support.
 RELEASE_GAP = 0.0015
+#: The colour of the person's glove when a hand covers a block: an unsaturated grey that
+#: no block colour segmentation picks up (the table's grey, darker).
+GLOVE_RGBA = (0.30, 0.30, 0.32, 1.0)
 #: Longest a move may take to settle after the release (s) before it is reported unsettled.
 SETTLE_SECONDS = 2.0
 
@@ -205,3 +208,48 @@ class Person:
         landed = w.pose(obj)[0]
         return MoveResult(obj, placement, tuple(float(v) for v in target),
                           tuple(float(v) for v in landed), settled, clock.frames - first)
+
+    # ----- knocking over, covering ----------------------------------------------------------
+    def knock(self, obj: str, push: float, toward: float,
+              on_frame: Callable[[int], None] | None = None) -> bool:
+        """Knock ``obj`` over: its top is flicked at ``push`` m/s towards ``toward``
+        degrees (about +z from +x), so the block tips about its lower edge; whatever it
+        meets (a neighbour, the block below) decides whether it ends tilted or fallen.
+        The world then settles; returns whether it did."""
+        w = self.world
+        if obj not in w.object_names:
+            raise InputError(f"the scene has no object {obj!r}", source=w.scene.source)
+        d = np.array([math.cos(math.radians(toward)), math.sin(math.radians(toward)), 0.0])
+        height = 2.0 * float(w.half_extents(obj)[2])
+        omega = float(push) / max(height, 0.01)  # the top moves at push about the edge
+        w.p.resetBaseVelocity(w.object_id(obj), linearVelocity=(d * push / 2.0).tolist(),
+                              angularVelocity=(np.cross([0.0, 0.0, 1.0], d) * omega).tolist())
+        clock = FrameClock(w, on_frame, start=self.frames)
+        settled = clock.settle(SETTLE_SECONDS)
+        self.frames = clock.frames
+        return settled
+
+    def cover(self, obj: str) -> int:
+        """Hold a hand (a grey-gloved palm, no collision, so nothing moves) over ``obj``,
+        on the camera's line of sight 6 cm above its top, large enough to hide it from the
+        scene camera. Returns the hand's body id for :meth:`uncover`."""
+        w = self.world
+        if obj not in w.object_names:
+            raise InputError(f"the scene has no object {obj!r}", source=w.scene.source)
+        eye = np.asarray(w.scene.camera.eye, float)
+        pos, quat = w.pose(obj)
+        top = np.array([pos[0], pos[1], w.top_z(obj)])
+        lift = 0.06
+        s = (eye[2] - (top[2] + lift)) / max(eye[2] - top[2], 1e-6)
+        at = eye + s * (top - eye)
+        size = float(np.max(w.half_extents(obj))) * 2.0 + 0.04
+        pb = w._pb
+        vis = w.p.createVisualShape(pb.GEOM_BOX, halfExtents=[size / 2, size / 2, 0.012],
+                                    rgbaColor=list(GLOVE_RGBA))
+        return int(w.p.createMultiBody(baseMass=0, baseCollisionShapeIndex=-1,
+                                       baseVisualShapeIndex=vis, basePosition=at.tolist(),
+                                       baseOrientation=quat_from_yaw(yaw_of(quat)).tolist()))
+
+    def uncover(self, hand: int) -> None:
+        """Take the hand of :meth:`cover` away."""
+        self.world.p.removeBody(hand)

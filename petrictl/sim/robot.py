@@ -410,13 +410,14 @@ class Robot:
     def pick_and_place(self, obj: str, placement: Placement, *,
                        carry_path: CarryPath | None = None,
                        place_offset: tuple[float, float] = (0.0, 0.0), place_yaw: float = 0.0,
-                       slip: bool = False,
+                       slip: bool = False, drop_at: float | None = None,
                        on_frame: Callable[[int], None] | None = None) -> SkillResult:
         """Pick ``obj`` up and put it down at ``placement``.
 
         ``place_offset`` (m) and ``place_yaw`` (degrees) add a deliberate error to the
         placement (the paper's misalignment); ``slip`` makes the grasp slip during the carry
-        so the block drops; ``carry_path(start, goal, n)`` — the block's rest position and
+        so the block drops (half way; ``drop_at``, a fraction of the carry, says where else);
+        ``carry_path(start, goal, n)`` — the block's rest position and
         its place position, and a number of samples — returns the block's path as (n, 3)
         waypoints, which the hand follows (a learned motion model). Returns a
         :class:`SkillResult`; it never raises for a world that does not cooperate.
@@ -586,6 +587,8 @@ class Robot:
                 s = min_jerk(np.arange(1, n + 1) / n)[:, None]
                 path = lift + (above - lift) * s
             slip_at = n // 2 if slip else -1
+            if drop_at is not None:  # the fingers open this far through the carry
+                slip_at = min(n, max(1, round(n * float(drop_at))))
             check_count = [0]
 
             def carry_check() -> str | None:
