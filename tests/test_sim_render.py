@@ -65,7 +65,7 @@ def test_the_arm_layer_is_drawn_again_when_the_arm_moves() -> None:
         world.render()
         q = world.joint_positions()
         world.p.resetJointState(world.robot, 0, float(q[0]) + 0.3)
-        (rgb, depth, _seg), (rgb1, depth1, _seg1) = _both(world)
+        (_rgb, depth, _seg), (_rgb1, depth1, _seg1) = _both(world)
         assert np.array_equal(depth, depth1)  # drawn again: exactly the one-piece frame
         world.p.resetJointState(world.robot, 0, float(q[0]))
         _same(world)

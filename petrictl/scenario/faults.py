@@ -146,7 +146,7 @@ def _person_ranges(item: Mapping[str, Any], where: str, source: str | None,
     at = _range(item.get("at", [0.2, 0.8]), "at", where, source, line)
     push = _range(item.get("push", [0.4, 0.9]), "push", where, source, line)
     looks = _range(item.get("looks", 1), "looks", where, source, line, integer=True)
-    if not (0.0 < at[0] and at[1] < 1.0):
+    if not (at[0] > 0.0 and at[1] < 1.0):
         raise FormatError(f"{where}: 'at' is a fraction of the carry, inside 0..1",
                           source=source, line=line)
     if push[0] <= 0.0:

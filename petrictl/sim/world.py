@@ -18,7 +18,7 @@ import math
 import os
 import sys
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -580,7 +580,7 @@ class LayeredCamera:
     once for all its episodes.
     """
 
-    _cache: dict[tuple, LayeredCamera] = {}
+    _cache: ClassVar[dict[tuple, LayeredCamera]] = {}
 
     def __init__(self, pb: Any, scene: Scene):
         import pybullet_data
