@@ -12,7 +12,8 @@ whatever the engine and the number of workers. The directory (docs/formats.md, "
 directories")::
 
     DIR/episodes.jsonl           one whole fsynced line per finished episode (append-only)
-    DIR/episodes/NNNN/           perturb.yaml (replayable), run.jsonl, lessons/, net.yaml
+    DIR/episodes/NNNN/           perturb.yaml (replayable), run.jsonl, lessons/, net.yaml,
+                                 video.mp4 (with ``record``)
     DIR/net.yaml                 the final net, its merges in net.yaml.history.jsonl
     DIR/summary.json             the campaign's facts, per-round curve, per-fault outcomes
     DIR/curve.png|svg, faults.png|svg, lessons.png|svg
@@ -25,12 +26,15 @@ the result is that of an uninterrupted campaign.
 from __future__ import annotations
 
 import json
+import multiprocessing as mp
 import os
 import shutil
+import signal
 import sys
 import time
 from collections import Counter
 from collections.abc import Callable, Iterator, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -38,10 +42,24 @@ from typing import Any
 import numpy as np
 import yaml
 
+from petrictl.analysis.soundness import recovery_check
 from petrictl.errors import InputError
 from petrictl.fsutil import atomic_write, fsync_dir
+from petrictl.io import read_net, write_net
+from petrictl.io.yamlio import data_to_net, net_to_data
+from petrictl.learn.history import commit, history_paths, net_bytes
 from petrictl.net import Net
-from petrictl.run.loop import Limits
+from petrictl.run.loop import Limits, learning_extender
+from petrictl.run.session import SessionConfig, load_factory, run_session
+from petrictl.run.simworld import SimWorld
+from petrictl.run.teacher import TeachPolicy, parse_teach, teacher
+from petrictl.scenario.faults import draw_faults, load_faults
+from petrictl.scenario.perturbation import perturbations_from_data
+from petrictl.scenario.scene import load_scene
+
+#: The default world (PyBullet), and the same world filming each episode (``record``).
+SIM_WORLD = "petrictl.run.session:sim_world"
+RECORDED_WORLD = "petrictl.campaign:recorded_sim_world"
 
 __all__ = ["CampaignConfig", "CampaignResult", "episode_seed", "merge_lesson",
            "plan_episodes", "run_campaign", "run_episode"]
@@ -68,7 +86,8 @@ class CampaignConfig:
     limits: Limits = field(default_factory=lambda: Limits(max_actions=12,
                                                           attempts_per_error=2,
                                                           max_lessons=2, wall_time=300.0))
-    world_factory: str = "petrictl.run.session:sim_world"
+    world_factory: str = SIM_WORLD
+    record: bool = False
 
 
 @dataclass
@@ -97,33 +116,45 @@ _CACHE: dict[str, Any] = {}
 def _scene(path: str) -> Any:
     """The scene of ``path``, loaded once per worker process."""
     if path not in _CACHE:
-        from petrictl.scenario.scene import load_scene
 
         _CACHE[path] = load_scene(path)
     return _CACHE[path]
 
 
+#: A recorded episode keeps every third camera frame (10 fps for the usual 30 fps camera),
+#: as ``petrictl run --record`` does; only those frames are rendered.
+RECORD_EVERY = 3
+
+
+def recorded_sim_world(config: Any) -> tuple[Any, Any]:
+    """The PyBullet world of :func:`petrictl.run.session.sim_world`, filming the episode
+    into ``config.options['record']`` (an episode of a campaign run with ``record``)."""
+
+    world = SimWorld(config.scene, sense=config.sense, seed=config.seed,
+                     teach_dir=config.teach_dir, video=config.options["record"],
+                     video_every=RECORD_EVERY)
+    return world, learning_extender(config.scene, source=config.learn_from)
+
+
 def run_episode(task: Mapping[str, Any]) -> dict[str, Any]:
     """Run one episode from its task (plain data, picklable) and return its line for
     ``episodes.jsonl``. The worker writes the episode's files under ``task['dir']``."""
-    from petrictl.io import write_net
-    from petrictl.io.yamlio import data_to_net
-    from petrictl.run.session import SessionConfig, run_session
-    from petrictl.run.teacher import TeachPolicy, teacher
-    from petrictl.scenario.perturbation import perturbations_from_data
 
     t0 = time.monotonic()
     edir = Path(task["dir"])
     shutil.rmtree(edir / "lessons", ignore_errors=True)
     net = data_to_net(task["net_data"])
     plan = perturbations_from_data({"perturbations": task["perturbations"]})
+    factory, options = task["world_factory"], {"campaign_round": task["round"],
+                                               "campaign_episode": task["episode"]}
+    if task.get("record") and factory == SIM_WORLD:  # another world has no camera to film
+        factory, options["record"] = RECORDED_WORLD, str(edir / "video.mp4")
     config = SessionConfig(
         net=net, scene=_scene(task["scene"]), perturbations=plan, seed=task["seed"],
         sense=task["sense"], learn_from=task["learn_from"],
         on_unknown=teacher(TeachPolicy(**task["teach"]), task["episode"]),
         limits=Limits(**task["limits"]), log=edir / "run.jsonl", teach_dir=edir / "lessons",
-        world_factory=task["world_factory"],
-        options={"campaign_round": task["round"], "campaign_episode": task["episode"]})
+        world_factory=factory, options=options)
     result = run_session(config)
     lesson_net = None
     if result.learned:
@@ -137,6 +168,7 @@ def run_episode(task: Mapping[str, Any]) -> dict[str, Any]:
             "lessons": len(result.learned), "reason": result.reason,
             "budget": result.budget, "lesson_net": lesson_net,
             "log": f"{task['rel']}/run.jsonl", "perturb": f"{task['rel']}/perturb.yaml",
+            **({"video": f"{task['rel']}/video.mp4"} if "record" in options else {}),
             "seconds": round(time.monotonic() - t0, 3)}
 
 
@@ -188,7 +220,6 @@ def merge_lesson(current: Net, base: Net, lesson: Net) -> tuple[Net, str, str]:
     transition is in ``current`` already), ``conflict`` (a learned recovery takes the
     same states as a recovery of ``current`` but gives others) or ``refused`` (the recovery check
     fails); the net is ``current`` unless merged."""
-    from petrictl.analysis.soundness import recovery_check
 
     new = [t.id for t in lesson.transitions if t.id not in base.transition_ids]
     have = {_signature(current, t.id): t.id for t in current.transitions}
@@ -275,9 +306,6 @@ def _append_line(path: Path, record: Mapping[str, Any]) -> None:
 def _tasks(config: CampaignConfig, rnd: int, count: int, first: int, net: Net,
            model: Any, regions: Sequence[str], policy: Any) -> list[dict[str, Any]]:
     """The round's episode tasks (plain data), each with its perturbation file written."""
-    from petrictl.io.yamlio import net_to_data
-    from petrictl.scenario.faults import draw_faults
-    from petrictl.scenario.perturbation import perturbations_from_data
 
     out = []
     for e in range(1, count + 1):
@@ -299,7 +327,8 @@ def _tasks(config: CampaignConfig, rnd: int, count: int, first: int, net: Net,
                     "descriptions": [p.describe() for p in plan.items],
                     "sense": config.sense, "learn_from": config.learn_from,
                     "teach": {"mode": policy.mode, "budget": policy.budget},
-                    "limits": asdict(config.limits), "world_factory": config.world_factory})
+                    "limits": asdict(config.limits), "world_factory": config.world_factory,
+                    "record": config.record})
     return out
 
 
@@ -311,8 +340,6 @@ def _local(tasks: Sequence[Mapping[str, Any]], workers: int) -> Iterator[dict[st
         for task in tasks:
             yield _episode_safe(task)
         return
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
 
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
                                initializer=_ignore_sigint)
@@ -331,7 +358,6 @@ def _local(tasks: Sequence[Mapping[str, Any]], workers: int) -> Iterator[dict[st
 
 def _ignore_sigint() -> None:
     """Workers leave Ctrl-C to the campaign, which ends them and writes the summary."""
-    import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
@@ -413,11 +439,10 @@ def _open_dir(config: CampaignConfig) -> list[dict[str, Any]]:
 
 
 def _merge_round(net: Net, lines: Sequence[Mapping[str, Any]], out: Path
-                 ) -> tuple[Net, list[dict[str, Any]]]:
-    """Merge the round's lessons into ``net`` in episode order; the merge records."""
-    from petrictl.io import read_net
-
-    base, records = net, []
+                 ) -> tuple[Net, list[dict[str, Any]], list[tuple[Net, dict[str, Any]]]]:
+    """Merge the round's lessons into ``net`` in episode order: the merged net, the merge
+    records, and each merge's net with its record (the history commits every one)."""
+    base, records, grafts = net, [], []
     for line in sorted(lines, key=lambda x: x["episode"]):
         if not line.get("lesson_net"):
             continue
@@ -425,14 +450,14 @@ def _merge_round(net: Net, lines: Sequence[Mapping[str, Any]], out: Path
         net, status, detail = merge_lesson(net, base, lesson)
         records.append({"round": line["round"], "episode": line["episode"],
                         "status": status, "detail": detail})
-    return net, records
+        if status == "merged":
+            grafts.append((net, records[-1]))
+    return net, records, grafts
 
 
 def _write_final(out: Path, base_file: str, base: Net, nets: Sequence[tuple[Net, dict]]
                  ) -> None:
     """``DIR/net.yaml``: the base net, then each merge committed with its history record."""
-    from petrictl.io import write_net
-    from petrictl.learn.history import commit, history_paths, net_bytes
 
     path = out / "net.yaml"
     jsonl, store = history_paths(path)
@@ -455,13 +480,8 @@ def run_campaign(config: CampaignConfig,
     campaign with a summary of what finished (``interrupted``); finished episodes are on
     disk and ``resume`` goes on from them.
     """
-    from petrictl.io import read_net, write_net
-    from petrictl.run.teacher import parse_teach
-    from petrictl.scenario.faults import load_faults
-    from petrictl.scenario.scene import load_scene
 
     t0 = time.monotonic()
-    from petrictl.run.session import load_factory
 
     try:
         load_factory(config.world_factory)
@@ -491,12 +511,10 @@ def run_campaign(config: CampaignConfig,
                         progress(len(done), config.episodes, line)
             finally:
                 lines.close()
-            before = net
-            net, records = _merge_round(net, [x for x in done.values() if x["round"] == rnd],
-                                        out)
+            net, records, merged = _merge_round(
+                net, [x for x in done.values() if x["round"] == rnd], out)
             merges += records
-            if net is not before:
-                grafts.append((net, records[-1]))
+            grafts += merged
             first += count
     except KeyboardInterrupt:
         interrupted = True

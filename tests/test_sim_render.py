@@ -32,11 +32,13 @@ def _both(world: World) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]
 
 def _same(world: World) -> None:
     (rgb, depth, seg), (rgb1, depth1, seg1) = _both(world)
-    assert np.array_equal(rgb, rgb1)
-    # the arm's layer is reused while no joint moved more than ARM_STILL (2e-5 rad): its
-    # depth may then differ by micrometres, never a pixel's colour or body
-    assert np.abs(depth - depth1).max() < 1e-4
-    assert np.array_equal(seg, seg1)
+    # the arm's layer is reused while no joint moved more than ARM_STILL (5e-4 rad): the
+    # arm may then be drawn up to half a millimetre off, which can change a few pixels on
+    # its outline (and its depth by as much); everything else is the same frame
+    differ = (rgb != rgb1).any(axis=2) | (seg != seg1) | (np.abs(depth - depth1) > 1e-3)
+    arm = (seg == world.robot) | (seg1 == world.robot)
+    assert not (differ & ~arm).any()
+    assert differ.sum() <= 20
 
 
 @pytest.mark.parametrize("scene_file", ["nets/blocks3/scene.yaml", "nets/blocks4/scene.yaml"])

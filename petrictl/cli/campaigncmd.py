@@ -8,7 +8,9 @@ from typing import Any
 
 import click
 
-from petrictl.cli.common import emit_json, json_option, progress_enabled
+from petrictl.campaign import CampaignConfig, run_campaign
+from petrictl.cli.common import emit_json, exit_with, json_option, progress_enabled
+from petrictl.run.teacher import parse_teach
 
 __all__ = ["campaign"]
 
@@ -72,6 +74,9 @@ def _render(summary: Mapping[str, Any]) -> list[str]:
               metavar="MODULE:FUNCTION",
               help="The world factory: called with each episode's SessionConfig, it returns "
                    "(world, learner) (see petrictl/run/session.py); the default is PyBullet.")
+@click.option("--record", is_flag=True,
+              help="Film every episode: DIR/episodes/NNNN/video.mp4 from the scene camera, "
+                   "10 frames per second (PyBullet world only; slower).")
 @click.option("--resume", is_flag=True,
               help="Continue the campaign in DIR: finished episodes are kept, not redone.")
 @click.option("-o", "--out", "out", required=True, type=click.Path(file_okay=False),
@@ -79,7 +84,7 @@ def _render(summary: Mapping[str, Any]) -> list[str]:
 @json_option
 def campaign(net: str, scene: str, faults: str, episodes: int, rounds: int, workers: int,
              engine: str, address: str | None, seed: int, teach: str, sense: str,
-             world: str, resume: bool, out: str, as_json: bool) -> None:
+             world: str, record: bool, resume: bool, out: str, as_json: bool) -> None:
     """Run NET over many episodes with random faults drawn from --faults, in rounds.
 
     Each round runs its episodes in parallel against the current net; an unknown state
@@ -100,14 +105,11 @@ def campaign(net: str, scene: str, faults: str, episodes: int, rounds: int, work
       petrictl campaign nets/blocks3/net.yaml --scene nets/blocks3/scene.yaml \\
           --faults nets/blocks3/faults.yaml --episodes 40 --rounds 4 -o /tmp/campaign --resume
     """
-    from petrictl.campaign import CampaignConfig, run_campaign
-    from petrictl.run.teacher import parse_teach
-
     parse_teach(teach)
     config = CampaignConfig(net=net, scene=scene, faults=faults, out=out, episodes=episodes,
                             rounds=rounds, workers=workers, engine=engine, address=address,
                             seed=seed, teach=teach, resume=resume, sense=sense,
-                            world_factory=world)
+                            world_factory=world, record=record)
     result = run_campaign(config, progress=_progress())
     if progress_enabled():
         sys.stderr.write("\r\x1b[K")
@@ -117,4 +119,4 @@ def campaign(net: str, scene: str, faults: str, episodes: int, rounds: int, work
         for line in _render(result.summary):
             click.echo(line)
     if result.interrupted:
-        raise SystemExit(EXIT_INTERRUPTED)
+        exit_with(EXIT_INTERRUPTED)

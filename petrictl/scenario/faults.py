@@ -47,6 +47,7 @@ import numpy as np
 
 from petrictl.errors import FormatError
 from petrictl.fsutil import read_bytes_capped
+from petrictl.io.yamlio import load_yaml_with_lines
 from petrictl.net import Net
 
 __all__ = ["FAULT_KINDS", "FaultKind", "FaultModel", "draw_faults", "load_faults",
@@ -185,8 +186,6 @@ def faults_from_data(data: Any, source: str | None = None) -> FaultModel:
 
 def parse_faults(text: str | bytes, source: str | None = None) -> FaultModel:
     """Parse a fault model's text."""
-    from petrictl.io.yamlio import load_yaml_with_lines
-
     return faults_from_data(load_yaml_with_lines(text, source), source)
 
 

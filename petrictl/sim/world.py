@@ -17,10 +17,12 @@ import contextlib
 import math
 import os
 import sys
+import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any, ClassVar
 
 import numpy as np
+import pybullet_data
 
 from petrictl.errors import InputError, PetrictlError
 from petrictl.scenario.scene import Placement, Scene
@@ -57,8 +59,10 @@ LIGHT_DIRECTION = (0.4, 0.2, 1.0)
 #: Draw camera frames in layers (:class:`LayeredCamera`); False draws them in one piece.
 LAYERED_RENDER = True
 #: The arm's layer is drawn again once a joint has moved more than this (rad or m) since
-#: it was last drawn: far below a pixel at the camera's distance (about 5 mm a pixel).
-ARM_STILL = 2e-5
+#: it was last drawn: the arm is then drawn at most half a millimetre from where it is, a
+#: tenth of a pixel at the camera's distance (about 5 mm a pixel). (The arm settling at
+#: home creeps by about 1e-4 rad a frame: a finer limit would redraw it every frame.)
+ARM_STILL = 5e-4
 
 
 class WorldError(PetrictlError):
@@ -126,8 +130,6 @@ class World:
     """
 
     def __init__(self, scene: Scene, *, gui: bool = False, seed: int | None = None):
-        import pybullet_data
-
         pb = import_pybullet()
         self.scene = scene
         self.seed = scene.seed if seed is None else int(seed)
@@ -320,14 +322,12 @@ class World:
 
     def _pace(self) -> None:
         """With a window, sleep so that simulated time runs no faster than real time."""
-        import time as _time
-
-        now = _time.perf_counter()
+        now = time.perf_counter()
         if self._wall0 is None or now - self._wall0 > self.time - self._sim0 + 1.0:
             self._wall0, self._sim0 = now, self.time  # (re)start the clock after a stall
         ahead = (self.time - self._sim0) - (now - self._wall0)
         if ahead > 0:
-            _time.sleep(min(ahead, 0.1))
+            time.sleep(min(ahead, 0.1))
 
     def is_still(self, names: Sequence[str] | None = None) -> bool:
         """Whether every named object (default all) moves slower than the still thresholds."""
@@ -583,8 +583,6 @@ class LayeredCamera:
     _cache: ClassVar[dict[tuple, LayeredCamera]] = {}
 
     def __init__(self, pb: Any, scene: Scene):
-        import pybullet_data
-
         self._pb = pb
         self.scene = scene
         data = pybullet_data.getDataPath()
@@ -611,6 +609,9 @@ class LayeredCamera:
                 basePosition=[0, 0, 5.0], physicsClientId=self._rest)
         self._joints = list(range(pb.getNumJoints(self._robot, physicsClientId=self._arm)))
         self._arm_q: np.ndarray | None = None
+        #: Frames drawn, and how many of them drew the arm anew (the benchmark prints them).
+        self.frames = 0
+        self.arm_draws = 0
         self._arm_img: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # rgba, depth, mask
 
     @classmethod
@@ -645,7 +646,9 @@ class LayeredCamera:
                 pb.resetJointState(self._robot, j, float(q[j]), physicsClientId=self._arm)
             rgba, depth, seg = self._draw(self._arm)
             self._arm_img = (rgba, depth, seg >= 0)
+            self.arm_draws += 1
             self._arm_q = q
+        self.frames += 1
         for name, body in self._blocks.items():
             pos, orn = world.p.getBasePositionAndOrientation(world.object_id(name))
             pb.resetBasePositionAndOrientation(body, pos, orn, physicsClientId=self._rest)
