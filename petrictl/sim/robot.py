@@ -29,8 +29,10 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+import pybullet_data
 
 from petrictl.errors import InputError
 from petrictl.scenario.scene import Placement
@@ -133,6 +135,26 @@ def _wrap(angle: float) -> float:
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
+#: Shadow arms by (urdf, base): one kinematics-only client per process and robot.
+_SHADOWS: dict[tuple[str, tuple[float, ...]], tuple[int, int]] = {}
+
+
+def _shadow_arm(pb: Any, urdf: str, base: tuple[float, ...]) -> tuple[int, int]:
+    """``(client, body)`` of the shadow arm for ``urdf`` at ``base``, made once per process.
+
+    Sharing it between robots (a campaign worker's episodes) cannot carry anything from one
+    to the next: it is never stepped, and every IK or FK call first sets all seven arm
+    joints (the fingers are never moved), so a call's result depends on its arguments only.
+    """
+    key = (urdf, base)
+    if key not in _SHADOWS:
+        cid = pb.connect(pb.DIRECT)
+        pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=cid)
+        body = pb.loadURDF(urdf, list(base), useFixedBase=True, physicsClientId=cid)
+        _SHADOWS[key] = (cid, body)
+    return _SHADOWS[key]
+
+
 class Robot:
     """The scene's Panda in a :class:`World`, with checked pick-and-place skills."""
 
@@ -154,12 +176,8 @@ class Robot:
                                         pb.JOINT_GEAR, [1, 0, 0], [0, 0, 0], [0, 0, 0])
         p.changeConstraint(self._gear, gearRatio=-1, erp=0.1, maxForce=50)
         # the shadow arm: IK and FK checks happen here, never on the arm in the world
-        self._shadow_cid = pb.connect(pb.DIRECT)
-        import pybullet_data
-
-        pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=self._shadow_cid)
-        self._shadow = pb.loadURDF(world.scene.robot.urdf, list(world.scene.robot.base),
-                                   useFixedBase=True, physicsClientId=self._shadow_cid)
+        self._shadow_cid, self._shadow = _shadow_arm(pb, world.scene.robot.urdf,
+                                                     tuple(world.scene.robot.base))
         lo = [infos[j][8] for j in self._movable]
         hi = [infos[j][9] for j in self._movable]
         self._ik_limits = {"lowerLimits": lo, "upperLimits": hi,
@@ -168,12 +186,8 @@ class Robot:
         world.on_close(self.close)
 
     def close(self) -> None:
-        """Disconnect the shadow arm (idempotent)."""
-        if self._shadow_cid is not None:
-            try:
-                self._pb.disconnect(physicsClientId=self._shadow_cid)
-            finally:
-                self._shadow_cid = None
+        """Let go of the shadow arm (idempotent; the process keeps it for the next robot)."""
+        self._shadow_cid = None
 
     def __del__(self) -> None:  # interpreter shutdown may have torn PyBullet down already
         with contextlib.suppress(Exception):

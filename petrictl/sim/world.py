@@ -565,19 +565,20 @@ def rects_overlap(c1: np.ndarray, h1: np.ndarray, yaw1: float,
 
 
 class LayeredCamera:
-    """The scene camera drawn in two layers, composed by depth: the same pixels as one
+    """The scene camera drawn in layers, composed by depth: the same pixels as one
     TinyRenderer frame of the whole world, at a fraction of the cost.
 
-    Drawing the Panda's meshes is nine tenths of a frame's time, and the arm stands still
-    while the person moves blocks, while a lesson is filmed and whenever the robot looks.
-    So the frame is drawn in two render-only PyBullet clients (no physics is ever stepped
-    in them): one with the arm alone, drawn again only when a joint has moved more than
-    :data:`ARM_STILL` since its last drawing, and one with the table and the blocks at the
-    world's poses, drawn every frame. Each pixel takes the nearer layer's colour, depth and
-    body (TinyRenderer shades a pixel from its nearest triangle only, there are no
-    shadows, so the composite equals the whole frame; the tests compare them).
-    The clients are kept per process and scene layout, so a campaign worker builds them
-    once for all its episodes.
+    Drawing the Panda's meshes is two thirds of a frame's time and the table that fills the
+    frame most of the rest; the table never moves, and the arm stands still while the
+    person moves blocks, while a lesson is filmed and whenever the robot looks. So a frame
+    is three layers drawn in two render-only PyBullet clients (no physics is ever stepped
+    in them): the table, drawn once; the arm alone, drawn again only when a joint has
+    moved more than :data:`ARM_STILL` since its last drawing; and the blocks at the
+    world's poses, drawn every frame. Each pixel takes the nearest layer's colour, depth
+    and body (TinyRenderer shades a pixel from its nearest triangle only and there are no
+    shadows, so the composite is the whole frame; the tests compare them). The clients
+    are kept per process and scene layout: a campaign worker builds them once for all its
+    episodes.
     """
 
     _cache: ClassVar[dict[tuple, LayeredCamera]] = {}
@@ -607,6 +608,8 @@ class LayeredCamera:
             self._blocks[obj.name] = pb.createMultiBody(
                 baseMass=0, baseCollisionShapeIndex=-1, baseVisualShapeIndex=vis,
                 basePosition=[0, 0, 5.0], physicsClientId=self._rest)
+        # the table never moves: drawn once, then taken out of the blocks' layer
+        self._table_img = self._draw(self._rest, only=self._plane)
         self._joints = list(range(pb.getNumJoints(self._robot, physicsClientId=self._arm)))
         self._arm_q: np.ndarray | None = None
         #: Frames drawn, and how many of them drew the arm anew (the benchmark prints them).
@@ -624,14 +627,23 @@ class LayeredCamera:
             cls._cache[key] = cls(pb, scene)
         return cls._cache[key]
 
-    def _draw(self, cid: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _draw(self, cid: int, only: int | None = None
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One TinyRenderer frame of client ``cid`` (with ``only``: of that body alone, the
+        blocks parked beyond the far plane first, and ``only`` removed after)."""
         cam = self.scene.camera
+        if only is not None:
+            for body in self._blocks.values():
+                self._pb.resetBasePositionAndOrientation(body, [0, 0, -50.0], [0, 0, 0, 1],
+                                                         physicsClientId=cid)
         _w, _h, rgba, depth, seg = self._pb.getCameraImage(
             cam.width, cam.height, viewMatrix=cam.view_matrix(),
             projectionMatrix=cam.projection_matrix(), shadow=0,
             lightDirection=list(LIGHT_DIRECTION), renderer=self._pb.ER_TINY_RENDERER,
             physicsClientId=cid)
         shape = (cam.height, cam.width)
+        if only is not None:  # drawn for good: out of the client
+            self._pb.removeBody(only, physicsClientId=cid)
         return (np.asarray(rgba, dtype=np.uint8).reshape(*shape, 4),
                 np.asarray(depth, dtype=np.float64).reshape(shape),
                 np.asarray(seg, dtype=np.int64).reshape(shape))
@@ -649,17 +661,26 @@ class LayeredCamera:
             self.arm_draws += 1
             self._arm_q = q
         self.frames += 1
+        rgba, depth, seg = self._table_img
+        seg = np.where(seg >= 0, world.plane, -1)
+        for layer_rgba, layer_depth, mask, body in (
+                self._blocks_layer(world), (*self._arm_img, world.robot)):
+            front = mask & (layer_depth < depth)
+            rgba = np.where(front[..., None], layer_rgba, rgba)
+            depth = np.where(front, layer_depth, depth)
+            seg = np.where(front, body, seg)
+        return rgba, depth, seg
+
+    def _blocks_layer(self, world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                    np.ndarray]:
+        """The blocks at the world's poses: ``(rgba, depth, mask, world body ids)``."""
+        pb = self._pb
         for name, body in self._blocks.items():
             pos, orn = world.p.getBasePositionAndOrientation(world.object_id(name))
             pb.resetBasePositionAndOrientation(body, pos, orn, physicsClientId=self._rest)
         rgba, depth, seg = self._draw(self._rest)
-        ids = {self._plane: world.plane} | {b: world.object_id(n)
-                                             for n, b in self._blocks.items()}
-        seg = _remap(seg, ids)
-        arm_rgba, arm_depth, arm_mask = self._arm_img
-        front = arm_mask & (arm_depth < depth)
-        return (np.where(front[..., None], arm_rgba, rgba), np.where(front, arm_depth, depth),
-                np.where(front, world.robot, seg))
+        ids = _remap(seg, {b: world.object_id(n) for n, b in self._blocks.items()})
+        return rgba, depth, ids >= 0, ids
 
 
 def _remap(seg: np.ndarray, ids: Mapping[int, int]) -> np.ndarray:
