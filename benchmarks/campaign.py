@@ -8,6 +8,9 @@ Usage::
 
     python benchmarks/campaign.py --episodes 6
     python benchmarks/campaign.py --world fake --episodes 200 --engines local ray
+
+The machine is shared: compare figures of one run (the ratio of 2 workers to 1), or runs
+made under the same load (printed).
 """
 
 from __future__ import annotations
@@ -33,7 +36,7 @@ def measure(engine: str, workers: int, args: argparse.Namespace, base: Path) -> 
     out = base / f"{engine}-{workers}"
     config = CampaignConfig(
         net=str(ROOT / "nets/blocks3/net.yaml"), scene=str(ROOT / "nets/blocks3/scene.yaml"),
-        faults=str(ROOT / "nets/blocks3/faults.yaml"), out=str(out), episodes=args.episodes,
+        faults=str(args.faults), out=str(out), episodes=args.episodes,
         rounds=1, workers=workers, engine=engine, seed=args.seed, sense=args.sense,
         world_factory=WORLDS[args.world])
     t0 = time.monotonic()
@@ -51,6 +54,8 @@ def main() -> int:
     ap.add_argument("--world", choices=sorted(WORLDS), default="sim")
     ap.add_argument("--sense", choices=["camera", "truth"], default="camera")
     ap.add_argument("--engines", nargs="+", default=["local"], choices=["local", "ray"])
+    ap.add_argument("--faults", default=str(ROOT / "nets/blocks3/faults.yaml"),
+                    help="The fault model (give an older one to compare like with like).")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     rows = []

@@ -340,20 +340,32 @@ def _local(tasks: Sequence[Mapping[str, Any]], workers: int) -> Iterator[dict[st
         for task in tasks:
             yield _episode_safe(task)
         return
-
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
-                               initializer=_ignore_sigint)
+    pool = _POOL.get("pool")
+    if pool is None:  # one pool for all rounds: its workers keep their simulator clients
+        pool = _POOL["pool"] = ProcessPoolExecutor(
+            max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_ignore_sigint)
     try:
         futures = [pool.submit(_episode_safe, t) for t in tasks]
         for fut in as_completed(futures):
             yield fut.result()
     except BaseException:  # Ctrl-C (or the consumer stopped): end the workers now
+        _POOL.pop("pool", None)
         workers_now = list(getattr(pool, "_processes", {}).values())
         pool.shutdown(wait=False, cancel_futures=True)
         for proc in workers_now:
             proc.terminate()
         raise
-    pool.shutdown(wait=True)
+
+
+#: The campaign's local process pool, made by the first round that needs one.
+_POOL: dict[str, ProcessPoolExecutor] = {}
+
+
+def _pool_shutdown() -> None:
+    """End the local pool's workers once the campaign is over."""
+    pool = _POOL.pop("pool", None)
+    if pool is not None:
+        pool.shutdown(wait=True)
 
 
 def _ignore_sigint() -> None:
@@ -519,6 +531,7 @@ def run_campaign(config: CampaignConfig,
     except KeyboardInterrupt:
         interrupted = True
     finally:
+        _pool_shutdown()
         _ray_shutdown()
     fsync_dir(out)
     _write_final(out, config.net, base, grafts)
