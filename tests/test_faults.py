@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from petrictl.errors import FormatError
 from petrictl.io import read_net
+from petrictl.net import ObjectState
 from petrictl.scenario.faults import FAULT_KINDS, draw_faults, load_faults, parse_faults
 from petrictl.scenario.perturbation import perturbations_from_data
 from petrictl.scenario.scene import load_scene
@@ -103,3 +104,22 @@ def test_drop_knock_and_occlude_are_drawn_within_their_ranges(seed: int) -> None
         again = perturbations_from_data({"perturbations": [p.to_data()]}).items[0]
         assert (again.kind, again.object, again.at, again.push, again.toward, again.looks) == \
             (p.kind, p.object, p.at, p.push, p.toward, p.looks)
+
+
+def test_a_learned_place_outside_every_region_is_never_a_move_target() -> None:
+    # a campaign's merged net has places such as "red outside every region" (at: table):
+    # a person's move must go to a scene region, never there
+    net = read_net(NETS / "blocks3" / "net.yaml")
+    b = net.to_builder()
+    b.add_place("p_off", name="red off", state=ObjectState("red", "table", (), ()))
+    learned = b.build()
+    scene = load_scene(NETS / "blocks3" / "scene.yaml")
+    model = parse_faults("petrictl_faults: 1\nfaults_per_episode: 2\nkinds:\n"
+                         "  - {kind: move-known, when: [after]}\n"
+                         "  - {kind: move-off, when: [after]}\n")
+    for seed in range(60):
+        entries, _ = draw_faults(model, np.random.default_rng(seed), learned,
+                                 list(scene.regions))
+        plan = perturbations_from_data({"perturbations": entries})
+        plan.check(scene, learned.transition_ids)  # every region is the scene's
+        assert all(m.placement.at != "table" for p in plan.items for m in p.moves)

@@ -199,14 +199,17 @@ def _uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
     return round(float(rng.uniform(lo, hi)), 4) if hi > lo else float(lo)
 
 
-def _table_states(net: Net, obj: str) -> list[str]:
-    """The regions where the net has ``obj`` on the table, in place order."""
+def _table_states(net: Net, obj: str, regions: Sequence[str]) -> list[str]:
+    """The scene regions where the net has ``obj`` on the table, in place order (a learned
+    place may name no region, e.g. "outside every region": a person cannot move a block
+    there); all regions when the net has none."""
     out = []
     for p in net.places:
         st = p.state
-        if st is not None and st.object == obj and not st.on and st.at and st.at not in out:
+        if st is not None and st.object == obj and not st.on and st.at in regions and \
+                st.at not in out:
             out.append(st.at)
-    return out
+    return out or list(regions)
 
 
 def _one(kind: FaultKind, rng: np.random.Generator, model: FaultModel, net: Net,
@@ -236,13 +239,15 @@ def _one(kind: FaultKind, rng: np.random.Generator, model: FaultModel, net: Net,
                 kind.looks[0], kind.looks[1] + 1))}}
         return {"when": when, **({} if when == "before" else {"action": k}), **spec}
     if kind.kind == "move-known":
-        move: dict[str, Any] = {"object": obj, "to": str(rng.choice(_table_states(net, obj)))}
+        move: dict[str, Any] = {"object": obj,
+                                "to": str(rng.choice(_table_states(net, obj, regions)))}
     elif kind.kind == "move-off":
         d, angle = _uniform(rng, *kind.distance), float(rng.uniform(0.0, 2 * math.pi))
-        move = {"object": obj, "to": str(rng.choice(_table_states(net, obj))),
+        move = {"object": obj, "to": str(rng.choice(_table_states(net, obj, regions))),
                 "offset": [round(d * math.cos(angle), 4), round(d * math.sin(angle), 4)]}
     else:
-        others = [r for r in regions if r not in _table_states(net, obj)] or list(regions)
+        known = _table_states(net, obj, regions)
+        others = [r for r in regions if r not in known] or list(regions)
         move = {"object": obj, "to": str(rng.choice(others))}
     entry: dict[str, Any] = {"when": when, "move": move}
     if when != "before":
