@@ -37,3 +37,29 @@ def test_sim_campaign_runs_teaches_and_replays(tmp_path: Path) -> None:
         assert data["actions"] == ep["transitions"] and data["verdict"] == ep["verdict"]
     else:  # stopped where the teacher was asked: the same actions up to the question
         assert ep["transitions"][:len(data["actions"])] == data["actions"]
+
+
+def test_record_films_each_episode_into_its_directory(tmp_path: Path) -> None:
+    out = tmp_path / "c"
+    res = run_campaign(CampaignConfig(
+        net=str(B3 / "net.yaml"), scene=str(B3 / "scene.yaml"), faults=str(B3 / "faults.yaml"),
+        out=str(out), episodes=1, rounds=1, workers=1, seed=3, sense="truth", teach="never",
+        record=True))
+    ep = res.episodes[0]
+    video = out / ep["video"]
+    assert video.parent == out / "episodes" / "0001" and video.stat().st_size > 10_000
+    cv2 = pytest.importorskip("cv2")
+    cap = cv2.VideoCapture(str(video))
+    try:
+        frames = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
+        fps = cap.get(cv2.CAP_PROP_FPS)
+    finally:
+        cap.release()
+    assert frames > 10 and fps == pytest.approx(10.0)
+    # without --record nothing is filmed
+    res = run_campaign(CampaignConfig(
+        net=str(B3 / "net.yaml"), scene=str(B3 / "scene.yaml"), faults=str(B3 / "faults.yaml"),
+        out=str(tmp_path / "d"), episodes=1, rounds=1, workers=1, seed=3, sense="truth",
+        teach="never"))
+    assert "video" not in res.episodes[0]
+    assert not list((tmp_path / "d" / "episodes").rglob("*.mp4"))
