@@ -22,23 +22,27 @@ from __future__ import annotations
 
 import contextlib
 import datetime as _dt
+import fcntl
 import json
 import os
 import platform
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
+from importlib import metadata
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+import numpy as np
+
+from petrictl import __version__
 from petrictl.errors import InputError
 from petrictl.fsutil import atomic_write
 from petrictl.scenario.scene import Scene, scene_to_data
 from petrictl.scenario.script import DemoScript, Move
-
-if TYPE_CHECKING:
-    from petrictl.sim.person import Person
-    from petrictl.sim.world import World
+from petrictl.scenario.video import VideoWriter
+from petrictl.sim.person import FrameClock, Person
+from petrictl.sim.world import World
 
 __all__ = [
     "RECORDING_FORMAT",
@@ -85,12 +89,7 @@ class RecordingInfo:
 
 def library_versions() -> dict[str, str]:
     """Versions of petrictl, PyBullet, OpenCV, NumPy and Python (for meta.json, run logs)."""
-    from importlib import metadata
-
     import cv2
-    import numpy as np
-
-    from petrictl import __version__
 
     try:
         pybullet_version = metadata.version("pybullet")
@@ -130,8 +129,6 @@ def record(scene: Scene, script: DemoScript, out_dir: str | os.PathLike[str], *,
     frame. Raises FormatError (exit 2) when the script names objects or regions the scene
     lacks, and InputError when another process is recording into ``out_dir``.
     """
-    from petrictl.sim.world import World
-
     script.check(scene)
     with _recording_dir(out_dir) as out, World(scene, gui=gui, seed=seed) as world:
         for move in script.setup:
@@ -192,8 +189,6 @@ def _exclusive(out: Path) -> Iterator[None]:
     """Hold an exclusive lock on the recording directory itself (no file is added to it):
     a second ``petrictl record`` into the same directory is refused at once instead of
     both writing the same partial files."""
-    import fcntl
-
     fd = os.open(out, os.O_RDONLY)
     try:
         try:
@@ -206,6 +201,19 @@ def _exclusive(out: Path) -> Iterator[None]:
         os.close(fd)
 
 
+def _meta(world: World, script: DemoScript, origin: str, frames: int,
+          moves: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """The recording's ``meta.json``."""
+    scene, cam = world.scene, world.scene.camera
+    return {"petrictl_recording": RECORDING_FORMAT, "scene": scene_to_data(scene),
+            "scene_file": scene.source, "script": script.to_data(),
+            "script_file": script.source, "world": origin, "seed": world.seed,
+            "fps": cam.fps, "frames": frames, "width": cam.width, "height": cam.height,
+            "time_step": scene.time_step, "hand_visible": False, "moves": list(moves),
+            "versions": library_versions(),
+            "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")}
+
+
 def _film(world: World, script: DemoScript, out: Path, *, person: Person | None = None,
           progress: Callable[[int, int], None] | None = None,
           on_frame: Callable[[int], None] | None = None, origin: str) -> RecordingInfo:
@@ -213,9 +221,6 @@ def _film(world: World, script: DemoScript, out: Path, *, person: Person | None 
     ``script`` followed by a rest, into the existing (locked) directory ``out``; files are
     written under temporary names and published by renames, ``meta.json`` last.
     ``origin`` is how the world got into its first state: ``"setup"`` or ``"live"``."""
-    from petrictl.scenario.video import VideoWriter
-    from petrictl.sim.person import FrameClock, Person
-
     scene = world.scene
     tmp_video = out / ".partial-video.mp4"
     tmp_trace = out / ".partial-trace.jsonl"
@@ -266,13 +271,7 @@ def _film(world: World, script: DemoScript, out: Path, *, person: Person | None 
             trace.flush()
             os.fsync(trace.fileno())
         frames = count[0]
-        meta = {"petrictl_recording": RECORDING_FORMAT, "scene": scene_to_data(scene),
-                "scene_file": scene.source, "script": script.to_data(),
-                "script_file": script.source, "world": origin, "seed": world.seed,
-                "fps": cam.fps, "frames": frames, "width": cam.width, "height": cam.height,
-                "time_step": scene.time_step, "hand_visible": False, "moves": moves,
-                "versions": library_versions(),
-                "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")}
+        meta = _meta(world, script, origin, frames, moves)
         _fsync_file(tmp_video)  # OpenCV's writer closes the file without an fsync
         with contextlib.suppress(FileNotFoundError):
             (out / "meta.json").unlink()  # the old recording is no longer whole
