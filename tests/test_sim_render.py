@@ -71,3 +71,18 @@ def test_the_arm_layer_is_drawn_again_when_the_arm_moves() -> None:
         assert np.array_equal(depth, depth1)  # drawn again: exactly the one-piece frame
         world.p.resetJointState(world.robot, 0, float(q[0]))
         _same(world)
+
+
+def test_each_world_draws_its_arm_afresh() -> None:
+    # the layers are shared by the worlds of a process (a campaign worker's episodes), but
+    # what a world's frames show must not depend on the worlds before it
+    scene = load_scene("nets/blocks3/scene.yaml")
+    with World(scene, seed=3) as first:
+        first.render()
+        layers = world_mod.LayeredCamera.for_scene(first._pb, scene)
+        drawn = layers.arm_draws
+        first.render()
+        assert layers.arm_draws == drawn  # the same world, the arm still: reused
+    with World(scene, seed=3) as second:
+        second.render()
+        assert layers.arm_draws == drawn + 1

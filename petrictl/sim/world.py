@@ -612,6 +612,7 @@ class LayeredCamera:
         self._table_img = self._draw(self._rest, only=self._plane)
         self._joints = list(range(pb.getNumJoints(self._robot, physicsClientId=self._arm)))
         self._arm_q: np.ndarray | None = None
+        self._world: World | None = None
         #: Frames drawn, and how many of them drew the arm anew (the benchmark prints them).
         self.frames = 0
         self.arm_draws = 0
@@ -652,6 +653,8 @@ class LayeredCamera:
         """``(rgba, depth buffer, body ids)`` of ``world`` as its own camera sees it."""
         pb = self._pb
         q = world.joint_positions()
+        if self._world is not world:  # a new world draws its arm afresh: what a frame
+            self._world, self._arm_img = world, None  # shows never depends on earlier worlds
         if self._arm_img is None or self._arm_q is None or \
                 float(np.max(np.abs(q - self._arm_q))) > ARM_STILL:
             for j in self._joints:
