@@ -530,6 +530,9 @@ def run_campaign(config: CampaignConfig,
             first += count
     except KeyboardInterrupt:
         interrupted = True
+        # the file is the record: a Ctrl-C between appending a line and noting it must
+        # not leave a finished episode out of the summary
+        done = {(x["round"], x["episode"]): x for x in _read_lines(out / "episodes.jsonl")}
     finally:
         _pool_shutdown()
         _ray_shutdown()
