@@ -1,0 +1,88 @@
+"""The layered camera (petrictl.sim.world.LayeredCamera) draws the frames of the whole world.
+
+Each composite is compared with the one-piece TinyRenderer frame of the same world, pixel by
+pixel (colour, depth and body ids), at rest, with a block carried by the person, with the arm
+moved, and after the arm stood still long enough for its layer to be reused.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from petrictl.scenario.scene import Placement, load_scene
+from petrictl.sim import world as world_mod
+from petrictl.sim.person import Person
+from petrictl.sim.robot import Robot
+from petrictl.sim.world import World
+
+pytestmark = pytest.mark.slow  # the simulator
+
+
+def _both(world: World) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+    """(layered frame, one-piece frame) of ``world`` as it is now."""
+    layered = world.render()
+    world_mod.LAYERED_RENDER = False
+    try:
+        whole = world.render()
+    finally:
+        world_mod.LAYERED_RENDER = True
+    return layered, whole
+
+
+def _same(world: World) -> None:
+    (rgb, depth, seg), (rgb1, depth1, seg1) = _both(world)
+    # the arm's layer is reused while no joint moved more than ARM_STILL (5e-4 rad): the
+    # arm may then be drawn up to half a millimetre off, which can change a few pixels on
+    # its outline (and its depth by as much); everything else is the same frame
+    differ = (rgb != rgb1).any(axis=2) | (seg != seg1) | (np.abs(depth - depth1) > 1e-3)
+    arm = (seg == world.robot) | (seg1 == world.robot)
+    assert not (differ & ~arm).any()
+    assert differ.sum() <= 20
+
+
+@pytest.mark.parametrize("scene_file", ["nets/blocks3/scene.yaml", "nets/blocks4/scene.yaml"])
+def test_layered_frames_equal_whole_frames(scene_file: str) -> None:
+    scene = load_scene(scene_file)
+    with World(scene, seed=3) as world:
+        _same(world)  # at rest, after reset
+        name = scene.object_names[-1]
+        seen = []
+        person = Person(world)
+        region = next(r for r in scene.regions if r != scene.object(name).start.at)
+        person.move(name, Placement(at=region),
+                    on_frame=lambda k: seen.append(k) if k % 20 == 0 and _same(world) is None
+                    else None)
+        assert seen  # frames were compared while the block was carried
+        _same(world)
+        robot = Robot(world)
+        res = robot.pick_and_place(scene.object_names[0], Placement(at=region))
+        assert res is not None
+        _same(world)  # the arm moved: its layer is drawn again
+
+
+def test_the_arm_layer_is_drawn_again_when_the_arm_moves() -> None:
+    scene = load_scene("nets/blocks3/scene.yaml")
+    with World(scene, seed=3) as world:
+        world.render()
+        q = world.joint_positions()
+        world.p.resetJointState(world.robot, 0, float(q[0]) + 0.3)
+        (_rgb, depth, _seg), (_rgb1, depth1, _seg1) = _both(world)
+        assert np.array_equal(depth, depth1)  # drawn again: exactly the one-piece frame
+        world.p.resetJointState(world.robot, 0, float(q[0]))
+        _same(world)
+
+
+def test_each_world_draws_its_arm_afresh() -> None:
+    # the layers are shared by the worlds of a process (a campaign worker's episodes), but
+    # what a world's frames show must not depend on the worlds before it
+    scene = load_scene("nets/blocks3/scene.yaml")
+    with World(scene, seed=3) as first:
+        first.render()
+        layers = world_mod.LayeredCamera.for_scene(first._pb, scene)
+        drawn = layers.arm_draws
+        first.render()
+        assert layers.arm_draws == drawn  # the same world, the arm still: reused
+    with World(scene, seed=3) as second:
+        second.render()
+        assert layers.arm_draws == drawn + 1
