@@ -173,7 +173,7 @@ class CaseResult:
                 and self.actions == self.expected_actions and self.taught == self.case.teach
                 and not self.unused)
 
-    def to_json(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """The case's entry in the demo's ``--json``."""
         return {"case": self.case.name, "title": self.case.title, "observed": self.observed,
                 "plans": self.plans, "actions": self.actions, "taught": self.taught,
@@ -234,10 +234,10 @@ class DemoReport:
                   (out / "runs" / "vi-a-mu3.jsonl", "one run's log, event by event")]
         return [(str(p), why) for p, why in wanted if p.is_file()]
 
-    def to_json(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """The demo's ``--json``: every case, the learned net, seconds per stage."""
         return {"out_dir": self.out_dir, "ok": self.ok,
-                "cases": [c.to_json() for c in self.cases], "net": self.learned_net,
+                "cases": [c.to_dict() for c in self.cases], "net": self.learned_net,
                 "stages": {k: round(v, 2) for k, v in self.stages.items()},
                 "seconds": round(self.seconds, 2), "legend": TABLE_LEGEND,
                 "open_first": [{"file": f, "shows": why} for f, why in self.open_first()]}
@@ -259,7 +259,7 @@ def _same_recording(out: Path, scene_file: Path, script_file: Path) -> bool:
     except InputError:
         return False  # not a whole recording of ours: record it again
     return (meta.get("scene") == json.loads(json.dumps(scene_to_data(load_scene(scene_file))))
-            and meta.get("script") == load_script(script_file).to_data())
+            and meta.get("script") == load_script(script_file).to_dict())
 
 
 def _observed(result: SessionResult) -> list[str]:
@@ -334,7 +334,7 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
                "file": str(out / "net.yaml")}
     report = DemoReport(str(out), results, time.monotonic() - t_start, summary, stages)
     atomic_write(out / "report.txt", "\n".join(report.table()) + "\n")
-    atomic_write(out / "report.json", json.dumps(report.to_json(), indent=2) + "\n")
+    atomic_write(out / "report.json", json.dumps(report.to_dict(), indent=2) + "\n")
     return report
 
 

@@ -49,7 +49,7 @@ def perceive(recording: str, scene_path: str, source: str, min_rest: float,
     scene = load_scene(scene_path)
     result = perceive_recording(recording, scene, source=source, min_rest=min_rest)
     if as_json:
-        emit_json(result.to_data())
+        emit_json(result.to_dict())
         return
     click.echo(f"{recording}: {result.frames} frames at {result.fps:g} fps from the "
                f"{result.source}; {len(result.segments)} rest segments, "

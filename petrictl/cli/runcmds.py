@@ -273,7 +273,7 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
         write_report(result, report_path, video_path)
     if save_path is not None:
         click.echo(f"saved the net to {save_path}", err=True)
-    data = result.to_json()
+    data = result.to_dict()
     data["seconds"] = round(time.monotonic() - t0, 3)
     if as_json:
         emit_json(data)
@@ -337,6 +337,6 @@ def demo(out_dir: str, sense: str, videos: bool, learn_from: str, seed: int | No
         done = write_demo_reports(report, report_path)
         click.echo(f"wrote the reports: {done.path} and one per case", err=True)
     if as_json:
-        emit_json(report.to_json())
+        emit_json(report.to_dict())
     if not report.ok:
         exit_with(EXIT_VIOLATED)

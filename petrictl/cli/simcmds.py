@@ -60,7 +60,7 @@ def record(scene_path: str, script_path: str, out_dir: str, seed: int | None, gu
     else:
         info = recorder.record(scene, script, out_dir, seed=seed, gui=gui)
     if as_json:
-        emit_json(info.to_data())
+        emit_json(info.to_dict())
     else:
         n = len(info.moves)
         click.echo(f"recorded {n} move{'' if n == 1 else 's'} in {info.frames} frames "

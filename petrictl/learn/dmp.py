@@ -208,7 +208,7 @@ class DMP:
         return self.rollout(self.y0, self.goal, n)
 
     # ----- storage ---------------------------------------------------------------------
-    def to_data(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """Plain lists and numbers, as stored in ``Transition.motion`` of a net file."""
         return {
             "type": MODEL_TYPE,
@@ -227,7 +227,7 @@ class DMP:
 
     @classmethod
     def from_data(cls, data: Mapping[str, Any]) -> DMP:
-        """Rebuild from :meth:`to_data` (InputError naming what is wrong)."""
+        """Rebuild from :meth:`to_dict` (InputError naming what is wrong)."""
         if not isinstance(data, Mapping) or data.get("type") != MODEL_TYPE:
             raise InputError("motion model is not a DMP (expected type: dmp)")
         try:

@@ -139,7 +139,7 @@ def _fit_motion(obj: str, motions: Sequence[Any]) -> dict[str, Any] | None:
         return None
     keep = np.concatenate([[True], np.diff(times) > 0])  # drop repeated time stamps
     try:
-        return DMP.fit(times[keep], path[keep]).to_data()
+        return DMP.fit(times[keep], path[keep]).to_dict()
     except InputError:
         return None
 

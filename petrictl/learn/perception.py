@@ -828,11 +828,11 @@ class Perception:
         """Per object, the inclusive frame ranges in which it was not visible."""
         return {n: true_runs(~v) for n, v in self.visible.items()}
 
-    def to_data(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """The JSON form printed by ``petrictl perceive --json``."""
         return {"source": self.source, "fps": self.fps, "frames": self.frames,
-                "segments": [s.to_data() for s in self.segments],
-                "motions": [m.to_data() for m in self.motions],
+                "segments": [s.to_dict() for s in self.segments],
+                "motions": [m.to_dict() for m in self.motions],
                 "hidden": {n: [list(r) for r in rs] for n, rs in self.hidden.items() if rs}}
 
 

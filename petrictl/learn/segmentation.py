@@ -53,7 +53,7 @@ class Segment:
     states: dict[str, ObjectState | None]
     positions: dict[str, np.ndarray | None] = field(default_factory=dict)
 
-    def to_data(self) -> dict:
+    def to_dict(self) -> dict:
         """The JSON form: ``{start, end, states: {object: {at, on, under[, pose]} | null}}``."""
         states = {}
         for name, st in self.states.items():
@@ -85,7 +85,7 @@ class Motion:
         """The objects that moved (``objects`` when ``moved`` was not measured)."""
         return self.objects if self.moved is None else self.moved
 
-    def to_data(self) -> dict:
+    def to_dict(self) -> dict:
         """The JSON form: ``{start, end, objects, moved}``."""
         return {"start": self.start, "end": self.end, "objects": list(self.objects),
                 "moved": list(self.displaced)}

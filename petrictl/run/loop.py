@@ -261,7 +261,7 @@ class RunResult:
         """True when the run ended because the observed marking covers the goal."""
         return self.verdict == GOAL_REACHED
 
-    def to_json(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """The ``--json`` of ``petrictl run``: verdict, actions, errors, lessons, plans."""
         final = None
         if self.final is not None:
@@ -355,7 +355,7 @@ class Loop:
         due = self.perturbations.take(when, index, tid)
         for p in due:
             self.emit("perturbation", when=when, action=tid if index is None else index,
-                      perturbation=p.to_data(), description=p.describe())
+                      perturbation=p.to_dict(), description=p.describe())
             if when != "during":
                 self.world_call("the person acted", lambda p=p: self.world.intervene(p))
         return due
@@ -515,7 +515,7 @@ class Loop:
         assert self.extender is not None
         self.lessons += 1
         recording = self.world_call("the person demonstrated", lambda: self.world.teach(script))
-        self.emit("teach", step=self.step, script=script.source or script.to_data(),
+        self.emit("teach", step=self.step, script=script.source or script.to_dict(),
                   recording=str(recording))
         try:
             ext = self.extender(self.net, failed, recording, sit)

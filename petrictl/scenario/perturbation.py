@@ -98,13 +98,13 @@ class Perturbation:
             return index == self.action
         return tid == self.action
 
-    def to_data(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """The file form."""
         out: dict[str, Any] = {"when": self.when}
         if self.action is not None:
             out["action"] = self.action
         if self.kind == "move":
-            moves = [m.to_data() for m in self.moves]
+            moves = [m.to_dict() for m in self.moves]
             out["move"] = moves[0] if len(moves) == 1 else moves
         elif self.kind == "misplace":
             out["misplace"] = {"offset": list(self.offset), "yaw": self.yaw}
@@ -202,9 +202,9 @@ class PerturbationPlan:
                         raise FormatError(f"{where}: bad support {s!r} for {m.object}",
                                           source=source, line=p.line)
 
-    def to_data(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """The file form of the whole plan."""
-        return {"perturbations": [p.to_data() for p in self.items]}
+        return {"perturbations": [p.to_dict() for p in self.items]}
 
 
 def _line(item: Any, default: int | None = None) -> int | None:

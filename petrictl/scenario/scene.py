@@ -88,7 +88,7 @@ class Placement:
                               source=source, line=line) from None
         return cls(at=at, on=tuple(sorted(str(o) for o in on)), offset=off, yaw=yaw)
 
-    def to_data(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """The file form (offset and yaw only when set)."""
         out: dict[str, Any] = {"at": self.at, "on": list(self.on)}
         if self.offset != (0.0, 0.0):
@@ -462,7 +462,7 @@ def scene_to_data(scene: Scene) -> dict[str, Any]:
         "petrictl_scene": SCENE_FORMAT_VERSION,
         "name": scene.name,
         "objects": {o.name: {"colour": list(o.colour), "size": list(o.size), "mass": o.mass,
-                             "start": o.start.to_data()} for o in scene.objects},
+                             "start": o.start.to_dict()} for o in scene.objects},
         "regions": {r.name: {"center": list(r.center), "radius": r.radius}
                     for r in scene.regions.values()},
         "camera": {"eye": list(scene.camera.eye), "target": list(scene.camera.target),
@@ -471,7 +471,7 @@ def scene_to_data(scene: Scene) -> dict[str, Any]:
                    "near": scene.camera.near, "far": scene.camera.far, "fps": scene.camera.fps},
         "robot": {"urdf": scene.robot.urdf, "base": list(scene.robot.base),
                   "home": list(scene.robot.home)},
-        "goal": None if scene.goal is None else {k: v.to_data() for k, v in scene.goal.items()},
+        "goal": None if scene.goal is None else {k: v.to_dict() for k, v in scene.goal.items()},
         "table_height": scene.table_height,
         "time_step": scene.time_step,
         "seed": scene.seed,

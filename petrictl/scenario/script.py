@@ -33,9 +33,9 @@ class Move:
     object: str
     placement: Placement
 
-    def to_data(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """The file form."""
-        d = self.placement.to_data()
+        d = self.placement.to_dict()
         return {"object": self.object, "to": d.pop("at"), **d}
 
 
@@ -47,9 +47,9 @@ class DemoScript:
     moves: tuple[Move, ...]
     source: str | None = None
 
-    def to_data(self) -> dict[str, Any]:
-        return {"setup": [m.to_data() for m in self.setup],
-                "moves": [m.to_data() for m in self.moves]}
+    def to_dict(self) -> dict[str, Any]:
+        return {"setup": [m.to_dict() for m in self.setup],
+                "moves": [m.to_dict() for m in self.moves]}
 
     def check(self, scene: Scene) -> None:
         """Refuse moves that name objects or regions the scene lacks (FormatError)."""

@@ -76,7 +76,7 @@ class RecordingInfo:
     moves: list[dict[str, Any]] = field(default_factory=list)
     final: dict[str, list[float]] = field(default_factory=dict)
 
-    def to_data(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """The JSON form printed by ``petrictl record --json``."""
         return {"out_dir": self.out_dir, "frames": self.frames, "fps": self.fps,
                 "sim_seconds": round(self.sim_seconds, 4),
@@ -194,7 +194,7 @@ def _meta(world: World, script: DemoScript, origin: str, frames: int,
     """The recording's ``meta.json``."""
     scene, cam = world.scene, world.scene.camera
     return {"petrictl_recording": RECORDING_FORMAT, "scene": scene_to_data(scene),
-            "scene_file": scene.source, "script": script.to_data(),
+            "scene_file": scene.source, "script": script.to_dict(),
             "script_file": script.source, "world": origin, "seed": world.seed,
             "fps": cam.fps, "frames": frames, "width": cam.width, "height": cam.height,
             "time_step": scene.time_step, "hand_visible": False, "moves": list(moves),
@@ -250,7 +250,7 @@ def _film(world: World, script: DemoScript, out: Path, *, person: Person | None 
                 start = count[0]
                 result = person.move(move.object, move.placement, on_frame=frame)
                 clock.wait(REST_SECONDS)
-                moves.append({"object": move.object, "placement": move.placement.to_data(),
+                moves.append({"object": move.object, "placement": move.placement.to_dict(),
                               "start_frame": start, "end_frame": count[0] - 1,
                               "target": _r(result.target), "landed": _r(result.landed),
                               "settled": result.settled})

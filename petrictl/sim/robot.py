@@ -117,7 +117,7 @@ class SkillResult:
     wall_seconds: float = 0.0
     phases: list[str] = field(default_factory=list)
 
-    def to_data(self) -> dict:
+    def to_dict(self) -> dict:
         """Plain data for run logs."""
         return {"ok": self.ok, "reason": self.reason, "object": self.object,
                 "landed": [round(v, 5) for v in self.landed],

@@ -56,7 +56,7 @@ def test_slower_rollout_keeps_the_shape():
 def test_data_round_trip_through_json():
     t, path = carry()
     dmp = DMP.fit(t, path)
-    data = json.loads(json.dumps(dmp.to_data()))
+    data = json.loads(json.dumps(dmp.to_dict()))
     back = DMP.from_data(data)
     assert back.n_basis == dmp.n_basis and back.dims == 3
     a = dmp.rollout((0.4, 0.2, 0.02), (0.5, 0.0, 0.05), 40)

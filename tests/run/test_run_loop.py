@@ -565,7 +565,7 @@ def test_perturbations_whose_moment_never_came_are_reported():
     assert result.unused_perturbations == ["during 7: the grasp slips during the carry",
                                            "after t2: the person moves blue to L"]
     assert events[-1]["unused_perturbations"] == result.unused_perturbations
-    assert result.to_json()["unused_perturbations"] == result.unused_perturbations
+    assert result.to_dict()["unused_perturbations"] == result.unused_perturbations
 
 
 def test_a_demo_case_whose_error_never_happened_is_not_the_papers():

@@ -101,7 +101,7 @@ def test_drop_knock_and_occlude_are_drawn_within_their_ranges(seed: int) -> None
         else:
             assert p.kind == "occlude" and p.when == "after" and p.looks in (1, 2)
         # the file form reads back as the same perturbation
-        again = perturbations_from_data({"perturbations": [p.to_data()]}).items[0]
+        again = perturbations_from_data({"perturbations": [p.to_dict()]}).items[0]
         assert (again.kind, again.object, again.at, again.push, again.toward, again.looks) == \
             (p.kind, p.object, p.at, p.push, p.toward, p.looks)
 

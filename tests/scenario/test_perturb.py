@@ -45,8 +45,8 @@ def test_the_demo_cases_are_the_example_files():
     for f in PERTURB.glob("vi-*.yaml"):
         name = "vi-b-teach" if f.stem == "vi-b" else f.stem
         case = by_name[name]
-        assert load_perturbations(f).to_data() == perturbations_from_data(
-            {"perturbations": list(case.perturbations)}).to_data(), f.name
+        assert load_perturbations(f).to_dict() == perturbations_from_data(
+            {"perturbations": list(case.perturbations)}).to_dict(), f.name
 
 
 def test_packaged_demo_files_match_the_repository():
@@ -189,8 +189,8 @@ entries = st.one_of(
 @given(st.lists(entries, max_size=6))
 def test_to_data_round_trips(items):
     plan = perturbations_from_data({"perturbations": items})
-    again = perturbations_from_data(plan.to_data())
-    assert again.to_data() == plan.to_data()
+    again = perturbations_from_data(plan.to_dict())
+    assert again.to_dict() == plan.to_dict()
     assert isinstance(again, PerturbationPlan) and len(again.items) == len(items)
     for a, b in zip(plan.items, again.items, strict=True):
         assert (a.when, a.kind, a.action, a.moves, a.offset, a.yaw, a.times) == (

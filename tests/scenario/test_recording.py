@@ -153,7 +153,7 @@ def test_one_library_versions() -> None:
 def test_the_recorder_lists_the_files_of_the_home() -> None:
     info = RecordingInfo(out_dir="x", frames=1, fps=30, sim_seconds=0.1, wall_seconds=0.1,
                          seed=0)
-    assert info.to_data()["files"] == list(RECORDING_FILES)
+    assert info.to_dict()["files"] == list(RECORDING_FILES)
     assert RECORDING_FILES == ("video.mp4", "trace.jsonl", "meta.json")
 
 

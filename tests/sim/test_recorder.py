@@ -61,7 +61,7 @@ def test_files_agree_frame_for_frame(recordings, scene, name):
     assert meta["petrictl_recording"] == 1 and meta["fps"] == scene.camera.fps
     assert meta["scene"]["name"] == "blocks3" and meta["seed"] == scene.seed
     assert set(meta["versions"]) == {"petrictl", "pybullet", "opencv", "numpy", "scipy", "python"}
-    assert meta["script"] == load_script(f"{DEMOS}/{name}.yaml").to_data()
+    assert meta["script"] == load_script(f"{DEMOS}/{name}.yaml").to_dict()
     assert len(meta["moves"]) == len(meta["script"]["moves"])
     # short: ~2-3 s per move plus rests
     assert len(trace) < 30 * (1 + 3.5 * len(meta["moves"]))
@@ -250,7 +250,7 @@ def test_record_in_world_films_the_world_as_it_is_without_the_setup(scene, tmp_p
     times = np.array([f["t"] for f in trace])
     assert times[0] == 0.0 and np.allclose(np.diff(times), 1.0 / scene.camera.fps, atol=1e-6)
     assert meta["world"] == "live" and meta["script_file"] == "fix-green"
-    assert meta["script"] == {"setup": [], "moves": script.to_data()["moves"]}
+    assert meta["script"] == {"setup": [], "moves": script.to_dict()["moves"]}
     assert meta["petrictl_recording"] == 1 and len(meta["moves"]) == 1
     # the first frame is the world as it was (green at L), not fix-green's setup
     for name, pos in before.items():
