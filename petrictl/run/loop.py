@@ -42,8 +42,8 @@ from petrictl.run.world import (
     Observation,
     WorldInterface,
     covers,
+    marking_label,
     marking_name,
-    marking_text,
     net_objects,
     observe_marking,
 )
@@ -104,7 +104,7 @@ class UnknownSituation:
         """One sentence naming the unknown states, or the marking without a plan."""
         obs = self.observation
         if self.reason == "no plan":
-            m = marking_text(self.net, obs.marking)
+            m = marking_label(self.net, obs.marking)
             return f"the world is in marking {m}, from which I know no way to the goal"
         parts = []
         for obj, state in obs.unknown.items():
@@ -265,7 +265,7 @@ class RunResult:
         """The ``--json`` of ``petrictl run``: verdict, actions, errors, lessons, plans."""
         final = None
         if self.final is not None:
-            final = {"marking": marking_text(self.net, self.final.marking),
+            final = {"marking": marking_label(self.net, self.final.marking),
                      "states": self.final.states_data(),
                      "unknown": list(self.final.unknown)}
         return {"reached_goal": self.reached_goal, "verdict": self.verdict,
@@ -398,9 +398,9 @@ class Loop:
         assert m is not None
         key = ("known", last, tuple(m))
         self.counts[key] += 1
-        record = {"after": last, "kind": "known", "observed": marking_text(net, m),
+        record = {"after": last, "kind": "known", "observed": marking_label(net, m),
                   "marking": format_marking(net, m), "states": obs.states_data(),
-                  "unknown": [], "expected": marking_text(net, expected), "plan": None}
+                  "unknown": [], "expected": marking_label(net, expected), "plan": None}
         self.errors.append(record)
         self.emit("error", step=self.step, after=last, kind="known",
                   observed=record["observed"], expected=record["expected"], unknown=[])
@@ -432,7 +432,7 @@ class Loop:
         except (KeyboardInterrupt, _Finished):
             raise
         except Exception as exc:  # a budget or a planner bug: the run's end, said
-            raise _Finished(GAVE_UP, f"planning from {marking_text(self.net, m)} failed: "
+            raise _Finished(GAVE_UP, f"planning from {marking_label(self.net, m)} failed: "
                                      f"{type(exc).__name__}: {exc}",
                             budget="planner" if isinstance(exc, BudgetExceeded)
                             else None) from exc
@@ -470,7 +470,7 @@ class Loop:
         sit = UnknownSituation(self.step, last, obs, reason, self.counts[key], net,
                                dict(self.goal_tokens), expected=expected_tokens)
         record = {"after": last, "kind": "unknown",
-                  "observed": marking_text(net, obs.marking) if reason == "no plan"
+                  "observed": marking_label(net, obs.marking) if reason == "no plan"
                   else f"unknown: {obs.describe_unknown()}",
                   "marking": None if obs.marking is None else format_marking(net, obs.marking),
                   "states": obs.states_data(), "unknown": list(obs.unknown), "reason": reason,

@@ -25,7 +25,7 @@ from petrictl.net import Action, Net, ObjectState, Transition, format_marking
 from petrictl.scenario.perturbation import Perturbation
 from petrictl.scenario.script import DemoScript
 
-__all__ = ["ActionOutcome", "Observation", "WorldInterface", "covers", "marking_text",
+__all__ = ["ActionOutcome", "Observation", "WorldInterface", "covers", "marking_label",
            "net_objects", "observe_marking"]
 
 
@@ -141,9 +141,10 @@ def covers(marking: np.ndarray, goal: np.ndarray) -> bool:
     return bool(np.all(np.asarray(marking) >= np.asarray(goal)))
 
 
-def marking_text(net: Net, m: np.ndarray | None) -> str | None:
-    """A marking by its stored name (``mu3``), else as ``p1,p2``; ``initial`` and ``goal``
-    are spelled out, since they are roles rather than names of the paper's table."""
+def marking_label(net: Net, m: np.ndarray | None) -> str | None:
+    """A marking by its stored name (``mu3``), else in the one text form of
+    :func:`petrictl.net.format_marking` (``p1,p2``); ``initial`` and ``goal`` are spelled out,
+    since they are roles rather than names of the paper's table."""
     if m is None:
         return None
     name = net.marking_name(m)
