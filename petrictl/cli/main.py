@@ -21,7 +21,7 @@ import click
 from petrictl import __version__
 from petrictl.errors import NetValidationError, PetrictlError
 
-__all__ = ["COMMANDS", "cli", "main"]
+__all__ = ["COMMANDS", "SUMMARIES", "cli", "main"]
 
 #: command name -> "module:function" of its click command, in help order.
 COMMANDS: dict[str, str] = {
@@ -49,6 +49,38 @@ COMMANDS: dict[str, str] = {
 }
 
 
+#: command name -> the first paragraph of its help, so that ``petrictl --help`` lists the
+#: commands without importing them (a test holds these equal to the commands' own help).
+SUMMARIES: dict[str, str] = {
+    'validate': 'Check that each NET file reads and is a valid net.',
+    'show': 'Describe a net: its places (object states), transitions (actions) and markings.',
+    'convert': 'Convert a net to another format, or draw it as a picture.',
+    'fire': 'Play the token game: fire TRANSITIONS in order and print each marking.',
+    'reach': 'Build the reachability graph of NET and print its figures.',
+    'bound': 'Per-place bounds of NET: k-bounded, safe, or unbounded (ω) with a witness.',
+    'live': ("Liveness of NET: each transition's level L0–L4, deadlocks, reversibility, home "
+        'markings.'),
+    'invariants': 'Minimal place and transition invariants (semiflows) of NET, exact in integers.',
+    'check': 'The CI gate: is NET task-sound, or a sound recovery extension of BASE?',
+    'query': ('Answer QUERY on NET: EF phi (some reachable marking satisfies phi), AG phi (every '
+        'one does) or AG EF phi (phi stays reachable from everywhere).'),
+    'mcc': ("Answer a Model Checking Contest examination on NET and print the contest's answer "
+        'lines (STATE_SPACE STATES n ..., FORMULA id TRUE|FALSE ..., FORMULA id n ...).'),
+    'plan': 'Plan the actions that take NET from one marking to a target marking.',
+    'record': ('Record a demonstration: a simulated person performs SCRIPT in SCENE while the '
+        'scene camera films it.'),
+    'perceive': "Show the rest segments of RECORDING and every object's symbolic state in each.",
+    'learn': 'Learn a task net from demonstrations, or extend one with a learned correction.',
+    'history': 'List the learned extensions (and undos) of NET, from NET.history.jsonl.',
+    'undo': 'Restore NET as it was before its last extension, atomically, and record the undo.',
+    'run': ('Perform the task NET with the simulated robot, checking the world after every '
+        'action.'),
+    'demo': "The paper's experiments end to end, in the simulated world.",
+    'report': 'Write an HTML viewer of the run log SOURCE, or of the campaign directory SOURCE.',
+    'campaign': 'Run NET over many episodes with random faults drawn from --faults, in rounds.',
+}
+
+
 def report_error(exc: PetrictlError) -> None:
     """Print a library error as clean lines on stderr (one per problem)."""
     if isinstance(exc, NetValidationError):
@@ -68,6 +100,16 @@ class LazyGroup(click.Group):
     def _available(name: str) -> bool:
         module = COMMANDS[name].split(":")[0]
         return importlib.util.find_spec(module) is not None
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        """As click's, from :data:`SUMMARIES`: listing the commands imports none of them."""
+        names = self.list_commands(ctx)
+        if not names:
+            return
+        limit = formatter.width - 6 - max(len(n) for n in names)
+        rows = [(n, click.utils.make_default_short_help(SUMMARIES[n], limit)) for n in names]
+        with formatter.section("Commands"):
+            formatter.write_dl(rows)
 
     def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
         target = COMMANDS.get(cmd_name)
@@ -114,8 +156,8 @@ def cli() -> None:
     with error recovery.
 
     Exit codes: 0 ok / the property holds; 1 violated, no plan, or goal not reached;
-    2 bad input or usage; 3 a budget was hit (--max-states, --timeout; --max-memory for
-    query and mcc; for run also --max-actions, --attempts).
+    2 bad input or usage; 3 a budget was hit (--max-states, --timeout, --max-memory; for
+    run also --max-actions, --attempts).
 
     \b
     Examples:

@@ -1,0 +1,49 @@
+"""``petrictl --help`` lists the commands from :data:`SUMMARIES`, without importing them; the
+summaries are the commands' own help, and the listing is the one click would print."""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import subprocess
+import sys
+
+import click
+import pytest
+from click.testing import CliRunner
+
+from petrictl.cli.main import COMMANDS, SUMMARIES, cli
+
+
+def _command(name: str) -> click.Command:
+    module, attr = COMMANDS[name].split(":")
+    return getattr(importlib.import_module(module), attr)
+
+
+@pytest.mark.parametrize("name", sorted(COMMANDS))
+def test_each_summary_is_the_commands_first_paragraph(name: str) -> None:
+    first = inspect.cleandoc(_command(name).help or "").split("\n\n")[0]
+    assert SUMMARIES[name] == " ".join(first.split())
+
+
+class _InOrder(click.Group):
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return list(COMMANDS)
+
+
+def test_the_listing_is_the_one_click_prints_with_every_command_loaded() -> None:
+    plain = _InOrder("petrictl", commands={n: _command(n) for n in COMMANDS},
+                        context_settings=cli.context_settings, help=cli.help,
+                        params=cli.params)
+    ours = CliRunner().invoke(cli, ["--help"], prog_name="petrictl").output
+    theirs = CliRunner().invoke(plain, ["--help"], prog_name="petrictl").output
+    assert ours == theirs and "campaign" in ours
+
+
+def test_listing_the_commands_imports_none_of_them() -> None:
+    code = ("import sys; from petrictl.cli.main import cli\n"
+            "try:\n    cli(['--help'], prog_name='petrictl')\nexcept SystemExit:\n    pass\n"
+            "print(sorted(m for m in sys.modules if m.startswith('petrictl.cli.')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip().splitlines()[-1]
+    assert out == "['petrictl.cli.main']"
