@@ -220,7 +220,10 @@ def test_ctrl_c_ends_with_a_summary_and_exit_130(tmp_path: Path) -> None:
     proc = subprocess.Popen(
         [sys.executable, "-m", "petrictl", "campaign", NET, "--scene", SCENE, "--faults",
          FAULTS, "--episodes", "400", "--rounds", "2", "--workers", "2", "--world", FAKE,
-         "-o", str(out)], cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+         "-o", str(out)], cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        # a background shell (`ci &`, nohup) starts its jobs with SIGINT ignored, and Python
+        # keeps it so: give the campaign the terminal's default, as Ctrl-C would find it
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 60
     while not (out / "episodes.jsonl").exists() and time.monotonic() < deadline:
         time.sleep(0.1)
