@@ -202,6 +202,65 @@ def _meta(world: World, script: DemoScript, origin: str, frames: int,
             "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")}
 
 
+class _Frames:
+    """The per-frame callback while filming: render the camera into ``video``, write one
+    trace line, then tell ``on_frame`` and ``progress``; ``count`` is the frames so far."""
+
+    def __init__(self, world: World, video: VideoWriter, trace: Any, hand_of: Person,
+                 estimate: int, on_frame: Callable[[int], None] | None,
+                 progress: Callable[[int, int], None] | None) -> None:
+        self.world, self.video, self.trace, self.hand_of = world, video, trace, hand_of
+        self.estimate, self.on_frame, self.progress = estimate, on_frame, progress
+        self.t0 = world.time
+        self.count = 0
+
+    def __call__(self, _k: int | None = None) -> None:
+        world = self.world
+        rgb, _depth, _seg = world.render()
+        self.video.write(rgb)
+        poses = world.poses()
+        hand = self.hand_of.hand
+        line = {"frame": self.count, "t": round(world.time - self.t0, 6),
+                "objects": {n: {"pos": _r(p), "quat": _r(q)} for n, (p, q) in poses.items()},
+                "hand": None if hand is None else _r(hand)}
+        self.trace.write(json.dumps(line, separators=(",", ":")) + "\n")
+        self.count += 1
+        if self.on_frame is not None:
+            self.on_frame(self.count - 1)
+        if self.progress is not None:
+            self.progress(self.count, max(self.estimate, self.count))
+
+
+def _film_moves(world: World, script: DemoScript, person: Person,
+                frame: _Frames) -> list[dict[str, Any]]:
+    """Film frame 0 and a rest, then every move of ``script`` followed by a rest; the
+    moves' records for ``meta.json``."""
+    clock = FrameClock(world, frame)
+    frame()  # frame 0: the scene as it is when recording starts
+    clock.wait(REST_SECONDS)
+    moves = []
+    for move in script.moves:
+        start = frame.count
+        result = person.move(move.object, move.placement, on_frame=frame)
+        clock.wait(REST_SECONDS)
+        moves.append({"object": move.object, "placement": move.placement.to_data(),
+                      "start_frame": start, "end_frame": frame.count - 1,
+                      "target": _r(result.target), "landed": _r(result.landed),
+                      "settled": result.settled})
+    return moves
+
+
+def _publish(out: Path, tmp_video: Path, tmp_trace: Path, meta: dict[str, Any]) -> None:
+    """Rename the finished files into place, ``meta.json`` last (removed first: the old
+    recording is no longer whole once a file of it is replaced)."""
+    _fsync_file(tmp_video)  # OpenCV's writer closes the file without an fsync
+    with contextlib.suppress(FileNotFoundError):
+        (out / META_NAME).unlink()  # the old recording is no longer whole
+    os.replace(tmp_video, out / VIDEO_NAME)
+    os.replace(tmp_trace, out / TRACE_NAME)
+    atomic_write(out / META_NAME, json.dumps(meta, indent=2) + "\n")
+
+
 def _film(world: World, script: DemoScript, out: Path, *, person: Person | None = None,
           progress: Callable[[int, int], None] | None = None,
           on_frame: Callable[[int], None] | None = None, origin: str) -> RecordingInfo:
@@ -222,50 +281,14 @@ def _film(world: World, script: DemoScript, out: Path, *, person: Person | None 
             world.settle(int(SETUP_SETTLE_SECONDS / scene.time_step))
             if person is None:
                 person = Person(world)
-            hand_of = person  # (the closure below sees a name that is never None)
-            t0 = world.time
-            count = [0]
-
-            def frame(_k: int | None = None) -> None:
-                rgb, _depth, _seg = world.render()
-                video.write(rgb)
-                poses = world.poses()
-                hand = hand_of.hand
-                line = {"frame": count[0], "t": round(world.time - t0, 6),
-                        "objects": {n: {"pos": _r(p), "quat": _r(q)}
-                                    for n, (p, q) in poses.items()},
-                        "hand": None if hand is None else _r(hand)}
-                trace.write(json.dumps(line, separators=(",", ":")) + "\n")
-                count[0] += 1
-                if on_frame is not None:
-                    on_frame(count[0] - 1)
-                if progress is not None:
-                    progress(count[0], max(estimate, count[0]))
-
-            clock = FrameClock(world, frame)
-            frame()  # frame 0: the scene as it is when recording starts
-            clock.wait(REST_SECONDS)
-            moves = []
-            for move in script.moves:
-                start = count[0]
-                result = person.move(move.object, move.placement, on_frame=frame)
-                clock.wait(REST_SECONDS)
-                moves.append({"object": move.object, "placement": move.placement.to_data(),
-                              "start_frame": start, "end_frame": count[0] - 1,
-                              "target": _r(result.target), "landed": _r(result.landed),
-                              "settled": result.settled})
+            frame = _Frames(world, video, trace, person, estimate, on_frame, progress)
+            moves = _film_moves(world, script, person, frame)
             final = {n: _r(p) for n, (p, _q) in world.poses().items()}
-            sim_seconds = world.time - t0
+            sim_seconds = world.time - frame.t0
             trace.flush()
             os.fsync(trace.fileno())
-        frames = count[0]
-        meta = _meta(world, script, origin, frames, moves)
-        _fsync_file(tmp_video)  # OpenCV's writer closes the file without an fsync
-        with contextlib.suppress(FileNotFoundError):
-            (out / META_NAME).unlink()  # the old recording is no longer whole
-        os.replace(tmp_video, out / VIDEO_NAME)
-        os.replace(tmp_trace, out / TRACE_NAME)
-        atomic_write(out / META_NAME, json.dumps(meta, indent=2) + "\n")
+        frames = frame.count
+        _publish(out, tmp_video, tmp_trace, _meta(world, script, origin, frames, moves))
         done = True
     finally:
         if not done:

@@ -436,21 +436,59 @@ class Robot:
         waypoints, which the hand follows (a learned motion model). Returns a
         :class:`SkillResult`; it never raises for a world that does not cooperate.
         """
-        wall0 = time.perf_counter()
-        w = self.world
-        steps0 = w.steps
-        clock = FrameClock(w, on_frame)
-        phases: list[str] = []
+        job = _Move(self, obj, placement, carry_path=carry_path, place_offset=place_offset,
+                    place_yaw=place_yaw, slip=slip, drop_at=drop_at, on_frame=on_frame)
+        for phase in (job.refusals, job.where, job.choose_yaw):
+            refusal = phase()
+            if refusal is not None:
+                return refusal
+        try:
+            for phase in (job.pick, job.carry):
+                stop = phase()
+                if stop is not None:
+                    return stop
+            job.place()
+        except Unreachable as exc:  # a pose on the way (IK per frame) failed
+            self._fingers(FINGER_OPEN)
+            self._home(job.clock)
+            return job.result(False, f"moving {obj} to {placement.at}: {exc}",
+                              target=job.target)
+        return job.verdict()
 
-        def result(ok: bool, reason: str | None, held: bool = False,
-                   target: np.ndarray | None = None) -> SkillResult:
-            return SkillResult(ok=ok, reason=reason,
-                               landed=tuple(float(v) for v in w.pose(obj)[0]), object=obj,
-                               target=None if target is None else
-                               tuple(float(v) for v in target),
-                               held=held, frames=clock.frames, steps=w.steps - steps0,
-                               wall_seconds=time.perf_counter() - wall0, phases=phases)
 
+class _Move:
+    """One :meth:`Robot.pick_and_place`: the block, the placement, the geometry and the
+    targets, with one method per phase. A phase returns a :class:`SkillResult` to end
+    the skill there, or None to go on; the phases run in order, so the simulator sees the
+    same calls in the same order as one long function would make."""
+
+    def __init__(self, robot: Robot, obj: str, placement: Placement, *,
+                 carry_path: CarryPath | None, place_offset: tuple[float, float],
+                 place_yaw: float, slip: bool, drop_at: float | None,
+                 on_frame: Callable[[int], None] | None) -> None:
+        self.wall0 = time.perf_counter()
+        self.robot, self.w = robot, robot.world
+        self.steps0 = self.w.steps
+        self.clock = FrameClock(self.w, on_frame)
+        self.phases: list[str] = []
+        self.obj, self.placement = obj, placement
+        self.carry_path, self.place_offset, self.place_yaw = carry_path, place_offset, place_yaw
+        self.slip, self.drop_at = slip, drop_at
+        self.target: np.ndarray | None = None
+
+    def result(self, ok: bool, reason: str | None, held: bool = False,
+               target: np.ndarray | None = None) -> SkillResult:
+        """The skill's result as the world is now."""
+        w = self.w
+        return SkillResult(ok=ok, reason=reason,
+                           landed=tuple(float(v) for v in w.pose(self.obj)[0]), object=self.obj,
+                           target=None if target is None else tuple(float(v) for v in target),
+                           held=held, frames=self.clock.frames, steps=w.steps - self.steps0,
+                           wall_seconds=time.perf_counter() - self.wall0, phases=self.phases)
+
+    def refusals(self) -> SkillResult | None:
+        """Bad input raises InputError; a block with another resting on it is refused."""
+        w, obj, placement = self.w, self.obj, self.placement
         if obj not in w.object_names:
             raise InputError(f"the scene has no object {obj!r}", source=w.scene.source)
         if placement.at not in w.scene.regions:
@@ -461,26 +499,31 @@ class Robot:
         blockers = [n for n in w.object_names if n != obj and obj in w.contacts(n)
                     and w.pose(n)[0][2] > w.pose(obj)[0][2] + 0.01]
         if blockers:
-            return result(False, f"cannot pick {obj}: {', '.join(blockers)} rests on it")
+            return self.result(False, f"cannot pick {obj}: {', '.join(blockers)} rests on it")
+        return None
 
-        # --- where: grasp, place, clearance (all from measured poses) ---
+    def where(self) -> SkillResult | None:
+        """Grasp, place target, clearance and carry height, all from measured poses;
+        refuses a tilted or ungraspable block, supports elsewhere, and no room."""
+        w, obj, placement, place_offset = self.w, self.obj, self.placement, self.place_offset
         half = w.half_extents(obj)
-        pos0, q0 = w.pose(obj)
-        vhalf, axes, tilt = self._geometry(obj)
+        self.pos0, self.q0 = w.pose(obj)
+        vhalf, self.axes, tilt = self.robot._geometry(obj)
         if tilt > MAX_TILT:
-            return result(False, f"cannot grasp {obj}: it is tilted {tilt:.0f} deg")
-        upright = abs(vhalf - half[2]) < 1e-6 and tilt < MAX_TILT
+            return self.result(False, f"cannot grasp {obj}: it is tilted {tilt:.0f} deg")
+        self.upright = abs(vhalf - half[2]) < 1e-6 and tilt < MAX_TILT
         try:
-            hand_yaws = self._grasp_yaws(obj, axes)
+            self.hand_yaws = self.robot._grasp_yaws(obj, self.axes)
         except Unreachable as exc:
-            return result(False, f"cannot grasp {obj}: {exc}")
+            return self.result(False, f"cannot grasp {obj}: {exc}")
         depth = min(GRASP_DEPTH, vhalf)
-        grasp = pos0 + np.array([0.0, 0.0, vhalf - depth])
+        self.grasp = grasp = self.pos0 + np.array([0.0, 0.0, vhalf - depth])
         deliberate = Placement(placement.at, placement.on,
                                (placement.offset[0] + place_offset[0],
                                 placement.offset[1] + place_offset[1]),
-                               placement.yaw + place_yaw)
+                               placement.yaw + self.place_yaw)
         target, q_target = w.placement_pose(obj, deliberate, clearance=RELEASE_GAP)
+        self.target = target
         if placement.on:
             region = w.scene.regions[placement.at]
             aim = w.scene.target_xy(Placement(placement.at),
@@ -488,166 +531,189 @@ class Robot:
             if math.dist(aim, region.center) > region.radius + 0.02:
                 where = ", ".join(f"{s} at {w.scene.region_of(w.pose(s)[0][:2]) or 'no region'}"
                                   for s in placement.on)
-                return result(False, f"cannot put {obj} on {' and '.join(placement.on)} at "
-                              f"{placement.at}: the supports are elsewhere ({where})",
-                              target=target)
+                return self.result(False, f"cannot put {obj} on {' and '.join(placement.on)} "
+                                   f"at {placement.at}: the supports are elsewhere ({where})",
+                                   target=target)
         blocked = w.blocking(obj, target[:2], yaw_of(q_target), deliberate.on)
         if blocked:
             where = f"on {' and '.join(deliberate.on)}" if deliberate.on else \
                 f"at {placement.at}"
-            return result(False, f"no room for {obj} {where}: {', '.join(blocked)} "
-                          f"{'is' if len(blocked) == 1 else 'are'} in the way", target=target)
+            return self.result(False, f"no room for {obj} {where}: {', '.join(blocked)} "
+                               f"{'is' if len(blocked) == 1 else 'are'} in the way",
+                               target=target)
         target[2] += vhalf - half[2]  # a block on its side stands taller or lower
         others = [n for n in w.object_names if n != obj]
         top = max([w.top_z(n) for n in others] + [w.scene.table_height])
         carry_z = max(top + 2 * vhalf + 0.04, grasp[2] + 0.08, target[2] + 0.06)
-        lift = np.array([grasp[0], grasp[1], carry_z + (vhalf - depth)])
-        pre = grasp + np.array([0.0, 0.0, max(0.10, carry_z - grasp[2])])
+        self.lift = np.array([grasp[0], grasp[1], carry_z + (vhalf - depth)])
+        self.pre = grasp + np.array([0.0, 0.0, max(0.10, carry_z - grasp[2])])
         # the block's yaw in the hand does not change: place yaw = hand yaw + (block - hand);
         # a block lying on its side is put down as it is held
-        target_yaw = yaw_of(q_target)
-        sym = math.pi / 2 if abs(half[0] - half[1]) < 1e-3 else math.pi
-        est_place = target + np.array([0.0, 0.0, vhalf - depth])
-        est_above = np.array([est_place[0], est_place[1], lift[2]])
+        self.target_yaw = yaw_of(q_target)
+        self.sym = math.pi / 2 if abs(half[0] - half[1]) < 1e-3 else math.pi
+        self.est_place = target + np.array([0.0, 0.0, vhalf - depth])
+        self.est_above = np.array([self.est_place[0], self.est_place[1], self.lift[2]])
+        return None
 
-        def plan(hand_yaw: float) -> tuple[tuple[float, ...], float]:
-            if upright:
-                rel = yaw_of(q0) - hand_yaw
-                place_hand_yaw = hand_yaw + _wrap_sym(target_yaw - rel - hand_yaw, sym)
-            else:
-                place_hand_yaw = hand_yaw
-            q_pre = self.solve(pre, self.down(hand_yaw), seed=self.home).q
-            for pose, yaw in ((grasp, hand_yaw), (lift, hand_yaw), (est_above, place_hand_yaw),
-                              (est_place, place_hand_yaw)):
-                self.solve(pose, self.down(yaw), seed=q_pre)
-            return q_pre, place_hand_yaw
+    def _plan(self, hand_yaw: float) -> tuple[tuple[float, ...], float]:
+        """The pre-grasp joints and the place hand yaw for ``hand_yaw``, with every key pose
+        solved (Unreachable when one is not)."""
+        robot = self.robot
+        if self.upright:
+            rel = yaw_of(self.q0) - hand_yaw
+            place_hand_yaw = hand_yaw + _wrap_sym(self.target_yaw - rel - hand_yaw, self.sym)
+        else:
+            place_hand_yaw = hand_yaw
+        q_pre = robot.solve(self.pre, robot.down(hand_yaw), seed=robot.home).q
+        for pose, yaw in ((self.grasp, hand_yaw), (self.lift, hand_yaw),
+                          (self.est_above, place_hand_yaw), (self.est_place, place_hand_yaw)):
+            robot.solve(pose, robot.down(yaw), seed=q_pre)
+        return q_pre, place_hand_yaw
 
+    def choose_yaw(self) -> SkillResult | None:
+        """The first hand yaw whose key poses all solve; refuses when none does."""
         failure: Unreachable | None = None
-        for hand_yaw in hand_yaws:  # every key pose is checked before the arm moves
+        for hand_yaw in self.hand_yaws:  # every key pose is checked before the arm moves
             try:
-                q_pre, place_hand_yaw = plan(hand_yaw)
-                break
+                self.q_pre, self.place_hand_yaw = self._plan(hand_yaw)
+                self.hand_yaw = hand_yaw
+                return None
             except Unreachable as exc:
                 failure = failure or exc
-        else:
-            return result(False, f"cannot move {obj} to {placement.at}: {failure}",
-                          target=target)
+        return self.result(False, f"cannot move {self.obj} to {self.placement.at}: {failure}",
+                           target=self.target)
 
-        # --- pick ---
-        try:
-            phases.append("approach")
-            preshape = min(FINGER_OPEN, min(h for _a, h in axes) + PRESHAPE_GAP)
-            self._fingers(preshape)
-            self._joints_to(clock, q_pre, 1.0)
-            self._converge(clock, pre)
-            phases.append("descend")
-            self._line(clock, pre, grasp, 0.6, hand_yaw)
-            self._converge(clock, grasp)
-            phases.append("grasp")
-            self._fingers(0.0)
-            clock.wait(0.1)
-            self._wait_fingers(clock, 0.6)
-            width = float(2 * min(h for _a, h in axes))
-            opening = self.finger_opening()
-            if opening < width - 0.01:
-                self._fingers(FINGER_OPEN)
-                self._home(clock)
-                return result(False, f"the grasp of {obj} missed (fingers closed to "
-                              f"{opening * 100:.1f} cm on a {width * 100:.1f} cm block)",
-                              target=target)
-            phases.append("lift")
-            self._line(clock, grasp, lift, 0.6, hand_yaw)
-            self._converge(clock, lift, 0.3)
-            hand, hand_q = self.hand_pose()
-            block, block_q = w.pose(obj)
-            if block[2] < pos0[2] + 0.5 * (lift[2] - grasp[2]):
-                self._fingers(FINGER_OPEN)
-                self._home(clock)
-                return result(False, f"the grasp of {obj} did not hold in the lift",
-                              target=target)
-            # measure the block in the hand and compensate the place target
-            rot = np.array(self._pb.getMatrixFromQuaternion(hand_q.tolist())).reshape(3, 3)
-            offset_local = rot.T @ (block - hand)
-            if upright:
-                rel = yaw_of(block_q) - yaw_of(hand_q)
-                place_hand_yaw = hand_yaw + _wrap_sym(target_yaw - rel - hand_yaw, sym)
-            rot_place = np.array(self._pb.getMatrixFromQuaternion(
-                self.down(place_hand_yaw).tolist())).reshape(3, 3)
-            place = target - rot_place @ offset_local
-            above = np.array([place[0], place[1], lift[2]])
+    def _give_up(self, reason: str) -> SkillResult:
+        """Open the hand, go home, and fail with ``reason``."""
+        self.robot._fingers(FINGER_OPEN)
+        self.robot._home(self.clock)
+        return self.result(False, reason, target=self.target)
 
-            def held() -> str | None:
-                b = w.pose(obj)[0]
-                h, hq = self.hand_pose()
-                r = np.array(self._pb.getMatrixFromQuaternion(hq.tolist())).reshape(3, 3)
-                if np.linalg.norm(b - (h + r @ offset_local)) > HOLD_TOLERANCE:
-                    return f"the grasp of {obj} slipped during the carry: it dropped"
-                return None
+    def pick(self) -> SkillResult | None:
+        """Approach, descend, grasp, lift; then measure the block in the hand and
+        compensate the place target."""
+        robot, clock, w, obj = self.robot, self.clock, self.w, self.obj
+        grasp, lift, pre, hand_yaw = self.grasp, self.lift, self.pre, self.hand_yaw
+        self.phases.append("approach")
+        self.preshape = min(FINGER_OPEN, min(h for _a, h in self.axes) + PRESHAPE_GAP)
+        robot._fingers(self.preshape)
+        robot._joints_to(clock, self.q_pre, 1.0)
+        robot._converge(clock, pre)
+        self.phases.append("descend")
+        robot._line(clock, pre, grasp, 0.6, hand_yaw)
+        robot._converge(clock, grasp)
+        self.phases.append("grasp")
+        robot._fingers(0.0)
+        clock.wait(0.1)
+        robot._wait_fingers(clock, 0.6)
+        width = float(2 * min(h for _a, h in self.axes))
+        opening = robot.finger_opening()
+        if opening < width - 0.01:
+            return self._give_up(f"the grasp of {obj} missed (fingers closed to "
+                                 f"{opening * 100:.1f} cm on a {width * 100:.1f} cm block)")
+        self.phases.append("lift")
+        robot._line(clock, grasp, lift, 0.6, hand_yaw)
+        robot._converge(clock, lift, 0.3)
+        self.hand, hand_q = robot.hand_pose()
+        self.block, block_q = w.pose(obj)
+        if self.block[2] < self.pos0[2] + 0.5 * (lift[2] - grasp[2]):
+            return self._give_up(f"the grasp of {obj} did not hold in the lift")
+        # measure the block in the hand and compensate the place target
+        rot = np.array(robot._pb.getMatrixFromQuaternion(hand_q.tolist())).reshape(3, 3)
+        self.offset_local = rot.T @ (self.block - self.hand)
+        if self.upright:
+            rel = yaw_of(block_q) - yaw_of(hand_q)
+            self.place_hand_yaw = hand_yaw + _wrap_sym(self.target_yaw - rel - hand_yaw,
+                                                       self.sym)
+        rot_place = np.array(robot._pb.getMatrixFromQuaternion(
+            robot.down(self.place_hand_yaw).tolist())).reshape(3, 3)
+        self.place_at = self.target - rot_place @ self.offset_local
+        self.above = np.array([self.place_at[0], self.place_at[1], lift[2]])
+        return None
 
-            # --- carry ---
-            phases.append("carry")
-            d = float(np.linalg.norm(above[:2] - lift[:2]))
-            n = self._frames(0.6 + d / 0.3)
-            if carry_path is not None:
-                pts = np.asarray(carry_path(block.copy(), target.copy(), n), float)
-                if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 2 or \
-                        not np.all(np.isfinite(pts)):
-                    raise Unreachable("the motion model gave no usable path")
-                pts = pts + (hand - block)  # the block's path → the hand's path
-                pts[:, 2] = np.maximum(pts[:, 2], np.minimum(lift[2], above[2]) - 0.02)
-                pts = np.vstack([pts, above])
-                path = _resample(pts, n)
-            else:
-                s = min_jerk(np.arange(1, n + 1) / n)[:, None]
-                path = lift + (above - lift) * s
-            slip_at = n // 2 if slip else -1
-            if drop_at is not None:  # the fingers open this far through the carry
-                slip_at = min(n, max(1, round(n * float(drop_at))))
-            check_count = [0]
+    def held(self) -> str | None:
+        """Why the block is no longer where it sat in the hand, or None while it is."""
+        b = self.w.pose(self.obj)[0]
+        h, hq = self.robot.hand_pose()
+        r = np.array(self.robot._pb.getMatrixFromQuaternion(hq.tolist())).reshape(3, 3)
+        if np.linalg.norm(b - (h + r @ self.offset_local)) > HOLD_TOLERANCE:
+            return f"the grasp of {self.obj} slipped during the carry: it dropped"
+        return None
 
-            def carry_check() -> str | None:
-                check_count[0] += 1
-                if check_count[0] == slip_at:
-                    self._fingers(FINGER_OPEN)  # the deliberate slip
-                return held()
+    def _carry_hand_path(self, n: int) -> np.ndarray:
+        """The hand's ``n`` carry positions: the motion model's block path moved to the
+        hand, or a straight min-jerk line from the lift to above the place."""
+        lift, above = self.lift, self.above
+        if self.carry_path is not None:
+            pts = np.asarray(self.carry_path(self.block.copy(), self.target.copy(), n), float)
+            if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 2 or \
+                    not np.all(np.isfinite(pts)):
+                raise Unreachable("the motion model gave no usable path")
+            pts = pts + (self.hand - self.block)  # the block's path → the hand's path
+            pts[:, 2] = np.maximum(pts[:, 2], np.minimum(lift[2], above[2]) - 0.02)
+            pts = np.vstack([pts, above])
+            return _resample(pts, n)
+        s = min_jerk(np.arange(1, n + 1) / n)[:, None]
+        return lift + (above - lift) * s
 
-            reason = self._cartesian(clock, path, hand_yaw, place_hand_yaw, carry_check)
-            if reason is None:
-                self._converge(clock, above, 0.3)
-                reason = held()
-            if reason is not None:
-                self._fingers(FINGER_OPEN)
-                self._home(clock)
-                clock.settle(2.0)
-                return result(False, reason, held=False, target=target)
+    def carry(self) -> SkillResult | None:
+        """Carry the block above its place, with the deliberate slip or drop if asked and
+        the hold checked every frame."""
+        robot, clock = self.robot, self.clock
+        self.phases.append("carry")
+        d = float(np.linalg.norm(self.above[:2] - self.lift[:2]))
+        n = robot._frames(0.6 + d / 0.3)
+        path = self._carry_hand_path(n)
+        slip_at = n // 2 if self.slip else -1
+        if self.drop_at is not None:  # the fingers open this far through the carry
+            slip_at = min(n, max(1, round(n * float(self.drop_at))))
+        check_count = [0]
 
-            # --- place ---
-            phases.append("lower")
-            self._line(clock, above, place, 0.7, place_hand_yaw)
-            self._converge(clock, place, 0.4)
-            phases.append("release")
-            self._fingers(preshape)
-            self._wait_fingers(clock, 0.5)
-            phases.append("retreat")
-            up = place + np.array([0.0, 0.0, 0.10])
-            self._line(clock, place, up, 0.4, place_hand_yaw)
-            self._joints_to(clock, self.home, 1.0)
-            clock.settle(1.5)
-        except Unreachable as exc:  # a pose on the way (IK per frame) failed
-            self._fingers(FINGER_OPEN)
-            self._home(clock)
-            return result(False, f"moving {obj} to {placement.at}: {exc}", target=target)
+        def carry_check() -> str | None:
+            check_count[0] += 1
+            if check_count[0] == slip_at:
+                robot._fingers(FINGER_OPEN)  # the deliberate slip
+            return self.held()
 
+        reason = robot._cartesian(clock, path, self.hand_yaw, self.place_hand_yaw, carry_check)
+        if reason is None:
+            robot._converge(clock, self.above, 0.3)
+            reason = self.held()
+        if reason is not None:
+            robot._fingers(FINGER_OPEN)
+            robot._home(clock)
+            clock.settle(2.0)
+            return self.result(False, reason, held=False, target=self.target)
+        return None
+
+    def place(self) -> None:
+        """Lower the block, release it, retreat and go home."""
+        robot, clock, place, yaw = self.robot, self.clock, self.place_at, self.place_hand_yaw
+        self.phases.append("lower")
+        robot._line(clock, self.above, place, 0.7, yaw)
+        robot._converge(clock, place, 0.4)
+        self.phases.append("release")
+        robot._fingers(self.preshape)
+        robot._wait_fingers(clock, 0.5)
+        self.phases.append("retreat")
+        up = place + np.array([0.0, 0.0, 0.10])
+        robot._line(clock, place, up, 0.4, yaw)
+        robot._joints_to(clock, robot.home, 1.0)
+        clock.settle(1.5)
+
+    def verdict(self) -> SkillResult:
+        """After the skill: everything still in the workspace, the block near its target."""
+        w, obj, target = self.w, self.obj, self.target
         outside = [n for n in w.object_names if not w.in_workspace(n)]
         if outside:
-            return result(False, f"{', '.join(outside)} left the workspace", held=True,
-                          target=target)
+            return self.result(False, f"{', '.join(outside)} left the workspace", held=True,
+                               target=target)
         landed = w.pose(obj)[0]
         miss = float(np.linalg.norm(landed[:2] - target[:2]))
         if miss > PLACE_TOLERANCE:
-            return result(False, f"{obj} landed {miss * 100:.1f} cm from its target",
-                          held=True, target=target)
-        return result(True, None, held=True, target=target)
+            return self.result(False, f"{obj} landed {miss * 100:.1f} cm from its target",
+                               held=True, target=target)
+        return self.result(True, None, held=True, target=target)
 
 
 def _wrap_sym(angle: float, period: float) -> float:
