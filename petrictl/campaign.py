@@ -49,9 +49,8 @@ from petrictl.io import read_net, write_net
 from petrictl.io.yamlio import data_to_net, net_to_data
 from petrictl.learn.history import commit, history_paths, net_bytes
 from petrictl.net import Net
-from petrictl.run.loop import Limits, learning_extender
-from petrictl.run.session import SessionConfig, load_factory, run_session
-from petrictl.run.simworld import SimWorld
+from petrictl.run.loop import Limits
+from petrictl.run.session import RECORD_EVERY, SessionConfig, load_factory, run_session
 from petrictl.run.teacher import TeachPolicy, parse_teach, teacher
 from petrictl.scenario.faults import draw_faults, load_faults
 from petrictl.scenario.perturbation import perturbations_from_data
@@ -59,7 +58,6 @@ from petrictl.scenario.scene import load_scene
 
 #: The default world (PyBullet), and the same world filming each episode (``record``).
 SIM_WORLD = "petrictl.run.session:sim_world"
-RECORDED_WORLD = "petrictl.campaign:recorded_sim_world"
 
 __all__ = ["CampaignConfig", "CampaignResult", "episode_seed", "merge_lesson",
            "plan_episodes", "run_campaign", "run_episode"]
@@ -121,19 +119,6 @@ def _scene(path: str) -> Any:
     return _CACHE[path]
 
 
-#: A recorded episode keeps every third camera frame (10 fps for the usual 30 fps camera),
-#: as ``petrictl run --record`` does; only those frames are rendered.
-RECORD_EVERY = 3
-
-
-def recorded_sim_world(config: Any) -> tuple[Any, Any]:
-    """The PyBullet world of :func:`petrictl.run.session.sim_world`, filming the episode
-    into ``config.options['record']`` (an episode of a campaign run with ``record``)."""
-
-    world = SimWorld(config.scene, sense=config.sense, seed=config.seed,
-                     teach_dir=config.teach_dir, video=config.options["record"],
-                     video_every=RECORD_EVERY)
-    return world, learning_extender(config.scene, source=config.learn_from)
 
 
 def run_episode(task: Mapping[str, Any]) -> dict[str, Any]:
@@ -147,14 +132,14 @@ def run_episode(task: Mapping[str, Any]) -> dict[str, Any]:
     plan = perturbations_from_data({"perturbations": task["perturbations"]})
     factory, options = task["world_factory"], {"campaign_round": task["round"],
                                                "campaign_episode": task["episode"]}
-    if task.get("record") and factory == SIM_WORLD:  # another world has no camera to film
-        factory, options["record"] = RECORDED_WORLD, str(edir / "video.mp4")
+    # another world has no camera to film; the PyBullet one films as `run --record` does
+    video = edir / "video.mp4" if task.get("record") and factory == SIM_WORLD else None
     config = SessionConfig(
         net=net, scene=_scene(task["scene"]), perturbations=plan, seed=task["seed"],
         sense=task["sense"], learn_from=task["learn_from"],
         on_unknown=teacher(TeachPolicy(**task["teach"]), task["episode"]),
         limits=Limits(**task["limits"]), log=edir / "run.jsonl", teach_dir=edir / "lessons",
-        world_factory=factory, options=options)
+        world_factory=factory, options=options, video=video, video_every=RECORD_EVERY)
     result = run_session(config)
     lesson_net = None
     if result.learned:
@@ -168,7 +153,7 @@ def run_episode(task: Mapping[str, Any]) -> dict[str, Any]:
             "lessons": len(result.learned), "reason": result.reason,
             "budget": result.budget, "lesson_net": lesson_net,
             "log": f"{task['rel']}/run.jsonl", "perturb": f"{task['rel']}/perturb.yaml",
-            **({"video": f"{task['rel']}/video.mp4"} if "record" in options else {}),
+            **({"video": f"{task['rel']}/video.mp4"} if video is not None else {}),
             "seconds": round(time.monotonic() - t0, 3)}
 
 

@@ -25,6 +25,7 @@ from petrictl.report.live import LiveViewer
 from petrictl.report.model import view_of
 from petrictl.run.loop import Limits, UnknownSituation
 from petrictl.run.session import (
+    RECORD_EVERY,
     SessionResult,
     check_output,
     check_save_path,
@@ -37,9 +38,6 @@ from petrictl.scenario.script import DemoScript, load_script
 __all__ = ["Narrator", "ask_handler", "check_output", "demo", "run"]
 
 
-#: ``run --record`` keeps every third camera frame (10 fps for the usual 30 fps camera):
-#: rendering is most of a filmed run's time, and only the frames kept are rendered.
-RECORD_EVERY = 3
 
 
 class Narrator:

@@ -45,6 +45,11 @@ __all__ = ["SIM_WORLD", "SessionConfig", "SessionResult", "check_net_scene", "ch
            "check_save_path", "choose_handler", "config_from_files", "lesson_dir",
            "load_factory", "make_world", "run_session", "save_net", "sim_world"]
 
+#: A filmed run keeps every third camera frame (10 fps for the usual 30 fps camera): rendering
+#: is most of a filmed run's time, and only the frames kept are rendered (``run --record``,
+#: ``campaign --record``).
+RECORD_EVERY = 3
+
 #: The default world factory: PyBullet, camera, the video-learning extender.
 SIM_WORLD = "petrictl.run.session:sim_world"
 
