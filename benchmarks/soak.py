@@ -4,7 +4,8 @@ perturbations, every observation of every run checked against the simulator's gr
 Each episode draws, from the seed, up to three perturbations of the task: the person moves a
 random block to a random region (before the run or after a random action), the robot puts its
 block down offset and turned (a misplacement), or a grasp slips. The robot runs with the camera
-and ``--on-unknown stop``. Each episode runs in a process of its own, so a crash is caught and a
+(clean, or ``--noise realistic``: a consumer RGB-D camera's noise, light and lost depth) and
+``--on-unknown stop``. Each episode runs in a process of its own, so a crash is caught and a
 run that never ends is stopped (``--hang-after``) and counted, and ``--workers`` run side by side.
 
 Every look the robot takes is judged against the ground truth abstracted the same way
@@ -31,6 +32,7 @@ out) are counted as knocks. Usage::
 
     python benchmarks/soak.py --episodes 50 --seed 1 --workers 2
     python benchmarks/soak.py --episodes 5 --json
+    python benchmarks/soak.py --episodes 200 --noise realistic --workers 2
     python benchmarks/soak.py --learned /tmp/learned/net.yaml --episodes 20
 """
 
@@ -69,7 +71,7 @@ from petrictl.run.loop import (  # noqa: E402
     observe_marking,
 )
 from petrictl.scenario.perturbation import Perturbation, perturbations_from_data  # noqa: E402
-from petrictl.scenario.scene import load_scene  # noqa: E402
+from petrictl.scenario.scene import load_scene, with_noise  # noqa: E402
 from petrictl.scenario.script import DemoScript  # noqa: E402
 
 NET = ROOT / "nets" / "blocks3" / "net.yaml"
@@ -205,11 +207,13 @@ def classify(result: RunResult, truth: Observation) -> tuple[str, str]:
     return "stopped-right", result.reason
 
 
-def episode(k: int, seed: int, out: Path, sense: str, net_path: Path) -> dict[str, Any]:
-    """One run in a fresh simulated world; returns its outcome, looks, knocks and seconds."""
+def episode(k: int, seed: int, out: Path, sense: str, net_path: Path,
+            noise: str = "clean") -> dict[str, Any]:
+    """One run in a fresh simulated world (its camera's noise profile ``noise``); returns
+    its outcome, looks, knocks and seconds."""
     from petrictl.run.simworld import SimWorld  # pybullet: only in the episode's process
 
-    net, scene = read_net(net_path), load_scene(SCENE)
+    net, scene = read_net(net_path), with_noise(load_scene(SCENE), noise)
     rng = np.random.default_rng([seed, k])
     items = draw_perturbations(rng, scene.object_names, tuple(scene.regions))
     log = RunLog(out / f"episode-{k:03d}.jsonl")
@@ -226,7 +230,7 @@ def episode(k: int, seed: int, out: Path, sense: str, net_path: Path) -> dict[st
                                                wall_time=120),
                                  listener=log,
                                  start={"seed": seed * 1000 + k, "versions": library_versions(),
-                                        "options": {"soak": True, "sense": sense,
+                                        "options": {"soak": True, "sense": sense, "noise": noise,
                                                     "perturbations": items}})
                 truth = observe_marking(net, sim.truth(
                     previous=None if result.final is None else result.final.states))
@@ -263,7 +267,8 @@ def run_all(args: argparse.Namespace, out: Path) -> list[dict[str, Any]]:
             k = todo.pop(0)
             parent, child = ctx.Pipe(duplex=False)
             proc = ctx.Process(target=_child, args=(child, k, args.seed, out, args.sense,
-                                                    Path(args.learned or NET)), daemon=True)
+                                                    Path(args.learned or NET), args.noise),
+                               daemon=True)
             proc.start()
             child.close()
             running[k] = (proc, parent, time.monotonic())
@@ -315,7 +320,7 @@ def summarise(rows: Sequence[dict[str, Any]], args: argparse.Namespace,
     reached = sum(r["outcome"] == "goal" for r in known_only)
     actions = sum(r["actions_performed"] for r in rows)
     knocks = sum(len(r["knocks"]) for r in rows)
-    return {"episodes": len(rows), "seed": args.seed, "sense": args.sense,
+    return {"episodes": len(rows), "seed": args.seed, "sense": args.sense, "noise": args.noise,
             "net": str(args.learned or NET.relative_to(ROOT)), "workers": args.workers,
             "outcomes": counts, "looks": {"total": len(looks), **judged},
             "false_known_episodes": sum(any(look["verdict"].startswith("false-known")
@@ -335,7 +340,7 @@ def render(summary: dict[str, Any], rows: Sequence[dict[str, Any]], out: Path) -
     rate = "n/a" if ko["rate"] is None else f"{100 * ko['rate']:.0f}%"
     lines = [
         f"episodes {summary['episodes']} (net {summary['net']}, sense {summary['sense']}, "
-        f"seed {summary['seed']}, {summary['workers']} worker(s))",
+        f"noise {summary['noise']}, seed {summary['seed']}, {summary['workers']} worker(s))",
         f"goal reached (ground truth holds it): {c['goal']} ({100 * c['goal'] / n:.0f}%)",
         f"  of the {ko['episodes']} episodes that led only to known states: {ko['goal']} "
         f"reached the goal ({rate})",
@@ -367,6 +372,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--workers", type=int, default=1, help="Episodes run side by side.")
     ap.add_argument("--sense", choices=["camera", "truth"], default="camera")
+    ap.add_argument("--noise", choices=["clean", "realistic"], default="clean",
+                    help="The camera's noise profile (docs/formats.md, 'Camera noise').")
     ap.add_argument("--learned", default=None,
                     help="Run this net (e.g. one learned from video) instead of blocks3's.")
     ap.add_argument("--hang-after", type=float, default=300.0,

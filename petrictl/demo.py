@@ -50,7 +50,7 @@ from petrictl.run.loop import Limits
 from petrictl.run.session import SessionConfig, SessionResult, run_session
 from petrictl.scenario.perturbation import PerturbationPlan, perturbations_from_data
 from petrictl.scenario.recording import META_NAME, read_meta
-from petrictl.scenario.scene import Scene, load_scene, scene_to_data
+from petrictl.scenario.scene import Scene, load_scene, scene_to_data, with_noise
 from petrictl.scenario.script import load_script
 from petrictl.sim.provenance import with_scene
 from petrictl.sim.recorder import record
@@ -249,8 +249,9 @@ TABLE_LEGEND = ("observed: the marking the robot saw at each error; plans: the p
                 "learned recovery transition")
 
 
-def _same_recording(out: Path, scene_file: Path, script_file: Path) -> bool:
-    """True when ``out`` holds a whole recording made from this scene and script text."""
+def _same_recording(out: Path, scene: Scene, script_file: Path) -> bool:
+    """True when ``out`` holds a whole recording made from this scene (its camera's noise
+    included) and script text."""
     meta_path = out / META_NAME
     if not meta_path.is_file():
         return False
@@ -258,7 +259,7 @@ def _same_recording(out: Path, scene_file: Path, script_file: Path) -> bool:
         meta = read_meta(meta_path)
     except InputError:
         return False  # not a whole recording of ours: record it again
-    return (meta.get("scene") == json.loads(json.dumps(scene_to_data(load_scene(scene_file))))
+    return (meta.get("scene") == json.loads(json.dumps(scene_to_data(scene)))
             and meta.get("script") == load_script(script_file).to_dict())
 
 
@@ -284,7 +285,7 @@ class _Setting:
 
 def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
              seed: int | None = None, cases: Sequence[str] | None = None,
-             learn_from: str = "video",
+             learn_from: str = "video", noise: str | None = None,
              progress: Callable[[str], None] | None = None,
              on_case: Callable[[CaseResult, int, int], None] | None = None,
              fresh: bool = False) -> DemoReport:
@@ -293,7 +294,9 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     ``cases`` restricts the run to the named cases (``vi-b-again`` needs ``vi-b-teach``);
     ``learn_from`` is what the task net and the VI-B lesson are learned from (``video``, as
     in the paper, or the recordings' ``trace`` of poses). ``progress`` gets a line per
-    stage, ``on_case(result, done, total)`` each case as it finishes. ``fresh`` first
+    stage, ``on_case(result, done, total)`` each case as it finishes. ``noise`` names the
+    camera's noise profile (``realistic``: a consumer RGB-D camera, in the demonstrations'
+    videos and in every look; None keeps the scene's own). ``fresh`` first
     removes what an earlier demo left in ``out_dir`` (its recordings, lessons, runs), so
     nothing is reused.
     """
@@ -303,7 +306,7 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     out = Path(out_dir)
     _prepare_dir(out, fresh, say)
     files = demo_files()
-    scene = load_scene(files["scene"])
+    scene = with_noise(load_scene(files["scene"]), noise)
     setting = _Setting(out, files, scene, scene.seed if seed is None else seed, sense,
                        videos, learn_from, say)
     selected = [c for c in CASES if cases is None or c.name in cases]
@@ -448,7 +451,7 @@ def _demonstrations(out: Path, files: Mapping[str, Path], scene: Any, seed: int,
     recs = []
     for k, name in enumerate(("red-first", "blue-first")):
         rec = out / "recordings" / name
-        if _same_recording(rec, files["scene"], files[name]):
+        if _same_recording(rec, scene, files[name]):
             say(f"demo: reusing the recording {rec} (made earlier from the same scene and "
                 f"script; --fresh records anew)")
         else:

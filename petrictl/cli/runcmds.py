@@ -188,6 +188,9 @@ def write_report(result: SessionResult, out: str, video: str | None) -> None:
                    "go to OUT.lessons/.")
 @click.option("--sense", type=click.Choice(["camera", "truth"]), default="camera",
               show_default=True, help="Look with the camera, or at ground truth (debugging).")
+@click.option("--noise", type=click.Choice(["clean", "realistic"]), default=None,
+              help="The camera's noise profile, over the scene's own camera.noise "
+                   "(docs/formats.md, 'Camera noise'): realistic is a consumer RGB-D camera.")
 @click.option("--learn-from", "learn_from", type=click.Choice(["video", "trace"]),
               default="video", show_default=True,
               help="What a taught correction is learned from: the recorded video, or its "
@@ -218,9 +221,9 @@ def write_report(result: SessionResult, out: str, video: str | None) -> None:
 @json_option
 def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | None,
         on_unknown: str | None, teach_path: str | None, save_path: str | None, sense: str,
-        learn_from: str, log_path: str | None, video_path: str | None, gui: bool, seed: int | None,
-        max_actions: int, attempts: int, timeout: float, report_path: str | None, live: bool,
-        live_port: int, as_json: bool) -> None:
+        noise: str | None, learn_from: str, log_path: str | None, video_path: str | None,
+        gui: bool, seed: int | None, max_actions: int, attempts: int, timeout: float,
+        report_path: str | None, live: bool, live_port: int, as_json: bool) -> None:
     """Perform the task NET with the simulated robot, checking the world after every action.
 
     The robot looks (camera by default) before the first action and after each one. A
@@ -256,12 +259,12 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
     config = config_from_files(
         net, scene_file=scene_path, goal=goal, perturb_file=perturb_path,
         teach_file=teach_path, on_unknown=on_unknown, interactive=_interactive(),
-        ask=ask_handler, save=save_path, log=log_path,
+        ask=ask_handler, save=save_path, log=log_path, noise=noise,
         say=lambda text: click.echo(text, err=True), sense=sense, learn_from=learn_from,
         seed=seed, gui=gui, video=video_path, video_every=RECORD_EVERY,
         limits=Limits(max_actions=max_actions, attempts_per_error=attempts, wall_time=timeout),
         options={"max_actions": max_actions, "attempts": attempts, "timeout": timeout,
-                 "record": video_path, "gui": gui})
+                 "record": video_path, "gui": gui, "noise": noise})
     viewer = _live_viewer(live_port) if live else None
     config.listeners = [Narrator(config.net), *([viewer] if viewer is not None else [])]
     result = run_session(config)
@@ -289,6 +292,9 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
               show_default=True, help="How the robot looks during the runs.")
 @click.option("--videos/--no-videos", default=True, show_default=True,
               help="Write a video of the VI-B runs.")
+@click.option("--noise", type=click.Choice(["clean", "realistic"]), default=None,
+              help="The camera's noise profile, over the scene's own camera.noise "
+                   "(docs/formats.md, 'Camera noise'): realistic is a consumer RGB-D camera.")
 @click.option("--learn-from", "learn_from", type=click.Choice(["video", "trace"]),
               default="video", show_default=True,
               help="Learn the net and the VI-B lesson from the videos or the pose traces.")
@@ -300,8 +306,8 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
               help="Write an HTML index of the cases to FILE, and each case's viewer "
                    "beside its run log (runs/CASE.html).")
 @json_option
-def demo(out_dir: str, sense: str, videos: bool, learn_from: str, seed: int | None,
-         fresh: bool, report_path: str | None, as_json: bool) -> None:
+def demo(out_dir: str, sense: str, videos: bool, noise: str | None, learn_from: str,
+         seed: int | None, fresh: bool, report_path: str | None, as_json: bool) -> None:
     """The paper's experiments end to end, in the simulated world.
 
     Records the red-first and blue-first demonstrations, learns the task net from them,
@@ -321,13 +327,14 @@ def demo(out_dir: str, sense: str, videos: bool, learn_from: str, seed: int | No
       petrictl demo --out /tmp/demo
       petrictl demo --out /tmp/demo --fresh
       petrictl demo --out /tmp/demo --json
+      petrictl demo --out /tmp/demo-noisy --noise realistic
       petrictl demo --out /tmp/demo --report /tmp/demo/index.html
     """
     if report_path is not None and Path(report_path).parent.resolve() != Path(out_dir).resolve():
         check_output(report_path, "the report")  # (--out itself the demo makes)
 
     view = DemoView(len(CASES), as_json=as_json, tty=progress_enabled())
-    report = run_demo(Path(out_dir), sense=sense, videos=videos, seed=seed,
+    report = run_demo(Path(out_dir), sense=sense, videos=videos, seed=seed, noise=noise,
                       learn_from=learn_from, progress=view.stage, on_case=view.case,
                       fresh=fresh)
     view.finish(report)

@@ -36,7 +36,7 @@ from petrictl.run.loop import Limits, RunResult, UnknownHandler, execute, learni
 from petrictl.run.simworld import SimWorld
 from petrictl.run.world import net_objects
 from petrictl.scenario.perturbation import PerturbationPlan, load_perturbations
-from petrictl.scenario.scene import Scene, load_scene
+from petrictl.scenario.scene import Scene, load_scene, with_noise
 from petrictl.scenario.script import DemoScript, load_script
 from petrictl.sim.captions import captioned
 from petrictl.sim.provenance import resolve_scene
@@ -175,13 +175,15 @@ def config_from_files(net_file: str, *, scene_file: str | None = None,
                       interactive: bool = False,
                       ask: Callable[[str | None, Scene], UnknownHandler] | None = None,
                       save: str | None = None, log: str | None = None,
+                      noise: str | None = None,
                       say: Callable[[str], None] = lambda _text: None,
                       **settings: Any) -> SessionConfig:
     """The configuration of ``petrictl run NET``, every file read and checked.
 
     The scene is ``scene_file`` or the one the net remembers (a note about it goes to
     ``say``); the net is checked against it, the perturbations against both, the teaching
-    script against the scene. ``ask(teach_file, scene)`` makes the handler of
+    script against the scene; ``noise`` names the camera's noise profile over the scene's
+    own (None keeps it). ``ask(teach_file, scene)`` makes the handler of
     ``--on-unknown ask``. ``settings`` are further :class:`SessionConfig` fields (seed,
     sense, limits, video, …). Bad input raises InputError naming the file.
     """
@@ -189,7 +191,7 @@ def config_from_files(net_file: str, *, scene_file: str | None = None,
     scene_file, note = resolve_scene(net, net_file, scene_file)
     if note is not None:
         say(note)
-    scene = load_scene(scene_file)
+    scene = with_noise(load_scene(scene_file), noise)
     check_net_scene(net, scene, net_source=net_file, scene_source=scene_file)
     goal_vec = parse_marking(net, goal) if goal is not None else None
     plan = load_perturbations(perturb_file) if perturb_file else PerturbationPlan()

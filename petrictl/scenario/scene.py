@@ -17,6 +17,7 @@ The camera follows OpenGL / PyBullet conventions: :meth:`Camera.view_matrix` and
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from collections.abc import Mapping, Sequence
@@ -30,16 +31,20 @@ from petrictl.fsutil import read_bytes_capped
 from petrictl.io.yamlio import load_yaml_with_lines
 
 __all__ = [
+    "NOISE_PROFILES",
     "SCENE_FORMAT_VERSION",
     "Camera",
+    "CameraNoise",
     "Placement",
     "Region",
     "RobotSpec",
     "Scene",
     "SceneObject",
+    "camera_noise",
     "load_scene",
     "parse_scene",
     "scene_to_data",
+    "with_noise",
 ]
 
 SCENE_FORMAT_VERSION = 1
@@ -124,8 +129,52 @@ class Region:
 
 
 @dataclass(frozen=True)
+class CameraNoise:
+    """How far the camera's frames are from perfect, as in a consumer RGB-D camera.
+
+    ``rgb_sigma``: Gaussian noise on each colour channel (0..255 units). ``lighting``: the
+    scene's brightness drifts, each frame, by a gain drawn in ``1 ± lighting`` (and a tint
+    of a third of that per channel). ``depth_sigma``: depth noise in metres at 1 m, growing
+    with the square of the distance (as a stereo or structured-light sensor's does).
+    ``depth_step``: depth quantisation in metres at 1 m (also growing with the square).
+    ``depth_missing``: the fraction of depth pixels that come back empty (0.0 m), at random
+    and along depth edges, where real sensors lose most. ``seed``: noise is drawn from a
+    generator seeded by this and the world's seed, so a run replays exactly. All zero:
+    the clean camera (the default).
+    """
+
+    rgb_sigma: float = 0.0
+    lighting: float = 0.0
+    depth_sigma: float = 0.0
+    depth_step: float = 0.0
+    depth_missing: float = 0.0
+    seed: int = 0
+
+    @property
+    def clean(self) -> bool:
+        return not (self.rgb_sigma or self.lighting or self.depth_sigma or self.depth_step
+                    or self.depth_missing)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"rgb_sigma": self.rgb_sigma, "lighting": self.lighting,
+                "depth_sigma": self.depth_sigma, "depth_step": self.depth_step,
+                "depth_missing": self.depth_missing, "seed": self.seed}
+
+
+#: Named noise profiles: ``camera: {noise: realistic}`` in a scene, or ``--noise realistic``.
+#: ``realistic`` is a consumer depth camera at about a metre (RealSense D435 class: depth
+#: noise of 1-2 mm and steps of about 1 mm at 1 m, a few per cent of pixels empty).
+NOISE_PROFILES: dict[str, CameraNoise] = {
+    "clean": CameraNoise(),
+    "realistic": CameraNoise(rgb_sigma=4.0, lighting=0.12, depth_sigma=0.0015,
+                             depth_step=0.001, depth_missing=0.02),
+}
+
+
+@dataclass(frozen=True)
 class Camera:
-    """A pinhole camera looking from ``eye`` at ``target``; ``fov`` is vertical, in degrees."""
+    """A pinhole camera looking from ``eye`` at ``target``; ``fov`` is vertical, in degrees;
+    ``noise`` says how far its frames are from perfect (clean by default)."""
 
     eye: tuple[float, float, float]
     target: tuple[float, float, float]
@@ -136,6 +185,7 @@ class Camera:
     near: float = 0.05
     far: float = 3.0
     fps: int = 30
+    noise: CameraNoise = CameraNoise()
 
     @property
     def aspect(self) -> float:
@@ -377,13 +427,62 @@ def _camera(data: Mapping[str, Any], source: str | None) -> Camera:
             up=_floats(cd.get("up", (0.0, 0.0, 1.0)), 3, "camera up", source, cl),
             fov=float(cd.get("fov", 60.0)), width=int(cd.get("width", 320)),
             height=int(cd.get("height", 240)), near=float(cd.get("near", 0.05)),
-            far=float(cd.get("far", 3.0)), fps=int(cd.get("fps", 30)))
+            far=float(cd.get("far", 3.0)), fps=int(cd.get("fps", 30)),
+            noise=camera_noise(cd.get("noise"), source, _lines(cd, "noise") or cl))
     except (TypeError, ValueError) as exc:
         raise FormatError(f"camera: {exc}", source=source, line=cl) from None
     if camera.width <= 0 or camera.height <= 0 or camera.fps <= 0 or not 0 < camera.fov < 180:
         raise FormatError("camera: width, height, fps must be positive and fov in (0, 180)",
                           source=source, line=cl)
     return camera
+
+
+_NOISE_KEYS = ("profile", "rgb_sigma", "lighting", "depth_sigma", "depth_step",
+               "depth_missing", "seed")
+
+
+def camera_noise(value: Any, source: str | None = None, line: int | None = None
+                 ) -> CameraNoise:
+    """``camera.noise`` of a scene: absent (clean), a profile name (``clean``,
+    ``realistic``), or a mapping of the :class:`CameraNoise` fields, optionally over a
+    ``profile``; FormatError (exit 2) naming the file and line for anything else."""
+    if value is None:
+        return CameraNoise()
+    if isinstance(value, str):
+        value = {"profile": value}
+    if not isinstance(value, Mapping):
+        raise FormatError("camera noise: a profile name or a mapping", source=source, line=line)
+    unknown = sorted(set(map(str, value)) - set(_NOISE_KEYS))
+    if unknown:
+        raise FormatError(f"camera noise: unknown key {unknown[0]!r} (one of "
+                          f"{', '.join(_NOISE_KEYS)})", source=source, line=line)
+    profile = str(value.get("profile", "clean"))
+    if profile not in NOISE_PROFILES:
+        raise FormatError(f"camera noise: unknown profile {profile!r} (one of "
+                          f"{', '.join(NOISE_PROFILES)})", source=source, line=line)
+    fields = NOISE_PROFILES[profile].to_dict()
+    try:
+        for key in _NOISE_KEYS[1:]:
+            if key in value:
+                fields[key] = int(value[key]) if key == "seed" else float(value[key])
+    except (TypeError, ValueError):
+        raise FormatError(f"camera noise: {key} must be a number", source=source,
+                          line=line) from None
+    if any(fields[k] < 0 for k in _NOISE_KEYS[1:-1]) or fields["depth_missing"] >= 1 \
+            or fields["lighting"] >= 1:
+        raise FormatError("camera noise: values must be >= 0, lighting and depth_missing "
+                          "below 1", source=source, line=line)
+    return CameraNoise(**fields)
+
+
+def with_noise(scene: Scene, noise: str | CameraNoise | None) -> Scene:
+    """``scene`` with its camera's noise replaced (a profile name or a CameraNoise; None
+    keeps the scene's own), e.g. for ``--noise realistic``."""
+    if noise is None:
+        return scene
+    if isinstance(noise, str):
+        noise = camera_noise(noise, scene.source)
+    return dataclasses.replace(scene, camera=dataclasses.replace(scene.camera, noise=noise))
 
 
 def _robot(data: Mapping[str, Any], source: str | None) -> RobotSpec:
@@ -468,7 +567,9 @@ def scene_to_data(scene: Scene) -> dict[str, Any]:
         "camera": {"eye": list(scene.camera.eye), "target": list(scene.camera.target),
                    "up": list(scene.camera.up), "fov": scene.camera.fov,
                    "width": scene.camera.width, "height": scene.camera.height,
-                   "near": scene.camera.near, "far": scene.camera.far, "fps": scene.camera.fps},
+                   "near": scene.camera.near, "far": scene.camera.far, "fps": scene.camera.fps,
+                   **({} if scene.camera.noise.clean
+                      else {"noise": scene.camera.noise.to_dict()})},
         "robot": {"urdf": scene.robot.urdf, "base": list(scene.robot.base),
                   "home": list(scene.robot.home)},
         "goal": None if scene.goal is None else {k: v.to_dict() for k, v in scene.goal.items()},

@@ -26,6 +26,7 @@ import pybullet_data
 
 from petrictl.errors import InputError, PetrictlError
 from petrictl.scenario.scene import Placement, Scene
+from petrictl.sim.sensor import SensorNoise
 
 __all__ = [
     "ARM_JOINTS",
@@ -134,6 +135,7 @@ class World:
         self.scene = scene
         self.seed = scene.seed if seed is None else int(seed)
         self.rng = np.random.default_rng(self.seed)
+        self.sensor = SensorNoise(scene.camera.noise, self.seed)
         self.gui = gui
         self.time = 0.0
         self.steps = 0
@@ -380,7 +382,9 @@ class World:
         """One frame of the scene camera (TinyRenderer, no shadows).
 
         Returns ``(rgb HxWx3 uint8, depth HxW float32 metres along the view axis,
-        seg HxW int32 body id, -1 for background)``. Without a window the frame is drawn
+        seg HxW int32 body id, -1 for background)``, the colour and depth spoilt as the
+        scene's ``camera.noise`` says (:mod:`petrictl.sim.sensor`; depth 0.0 where the
+        sensor lost it; the segmentation stays exact). Without a window the frame is drawn
         in layers (:class:`LayeredCamera`: the same pixels, a tenth of the time while the
         arm stands still); with one, or with bodies the layers do not know, in one piece.
         """
@@ -401,7 +405,8 @@ class World:
         depth_m = cam.depth_to_metres(np.asarray(depth, dtype=np.float64).reshape(h, w))
         seg_arr = np.asarray(seg, dtype=np.int64).reshape(h, w)
         seg_arr = np.where(seg_arr < 0, -1, seg_arr & ((1 << 24) - 1)).astype(np.int32)
-        return rgb, depth_m.astype(np.float32), seg_arr
+        rgb, depth_out = self.sensor.apply(rgb, depth_m.astype(np.float32))
+        return rgb, depth_out, seg_arr
 
     def joint_positions(self) -> np.ndarray:
         """Every joint position of the robot (radians or metres), in joint order."""
