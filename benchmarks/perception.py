@@ -3,6 +3,7 @@
 Usage::
 
     python benchmarks/perception.py [RECORDING_DIR] [--scene SCENE] [--repeat N]
+    python benchmarks/perception.py --noise realistic    # noisy camera, the hand in view
 
 Without a recording, one of ``nets/blocks3/demos/red-first.yaml`` is made first (into a
 temporary directory, with ``petrictl record``'s library call). Prints, for the video:
@@ -31,14 +32,17 @@ def main() -> int:
     parser.add_argument("recording", nargs="?", help="a directory from 'petrictl record'")
     parser.add_argument("--scene", default=str(ROOT / "nets/blocks3/scene.yaml"))
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--noise", choices=["clean", "realistic"], default=None,
+                        help="Record with this camera noise profile (realistic: a noisy "
+                             "RGB-D camera and the person's hand visible).")
     args = parser.parse_args()
 
     from petrictl.learn.perception import Perceiver, perceive_recording
     from petrictl.scenario.recording import read_trace
-    from petrictl.scenario.scene import load_scene
+    from petrictl.scenario.scene import load_scene, with_noise
     from petrictl.scenario.video import read_frames
 
-    scene = load_scene(args.scene)
+    scene = with_noise(load_scene(args.scene), args.noise)
     if args.recording:
         rec = Path(args.recording)
     else:

@@ -125,6 +125,15 @@ TOP_FACE_BAND = 0.006
 TOP_FACE_TOLERANCE = 0.25
 #: Fewest face points for a block's turn to be measured.
 TOP_FACE_MIN_POINTS = 30
+#: An occluder pixel (the person's glove or sleeve, anything dark and grey that is neither
+#: the table nor a block): HSV saturation and value at most these (0..255). The table is a
+#: lighter grey even under the realistic profile's dimmest light.
+OCCLUDER_MAX_S = 60
+OCCLUDER_MAX_V = 105
+#: A blob whose outline (a ring RING_PIXELS wide around it) runs along an occluder for
+#: more than this share is partly hidden: its fit would be biased, so it is not seen.
+OCCLUDED_SHARE = 0.10
+RING_PIXELS = 2
 
 
 @dataclass(frozen=True)
@@ -189,6 +198,51 @@ def colour_thresholds(scene: Scene) -> dict[str, list[tuple[np.ndarray, np.ndarr
         out[name] = [(np.array([math.floor(a), s_min, 35], np.uint8),
                       np.array([math.ceil(b), 255, 255], np.uint8)) for a, b in ranges]
     return out
+
+
+def _occluders(rgb: np.ndarray) -> np.ndarray | None:
+    """Where something dark and grey stands in front (bools), None when nothing does."""
+    import cv2
+
+    hsv = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2HSV)
+    mask = cv2.inRange(hsv, (0, 0, 0), (180, OCCLUDER_MAX_S, OCCLUDER_MAX_V))
+    return mask.astype(bool) if mask.any() else None
+
+
+def _partly_hidden(found: Mapping[str, tuple[np.ndarray, np.ndarray]],
+                   occluder: np.ndarray | None) -> set[str]:
+    """The objects an occluder hides in part, and those hidden in part behind them (a block
+    under the one the hand lowers): their blobs would give biased poses, so they are not
+    seen in this frame. Nothing when there is no occluder."""
+    if occluder is None:
+        return set()
+    mask = occluder.copy()
+    hidden: set[str] = set()
+    grew = True
+    while grew:  # bounded: each round hides one more object or ends
+        grew = False
+        for name, (us, vs) in found.items():
+            if name not in hidden and len(us) and _hidden_in_part(us, vs, mask):
+                hidden.add(name)
+                mask[vs, us] = True
+                grew = True
+    return hidden
+
+
+def _hidden_in_part(us: np.ndarray, vs: np.ndarray, occluder: np.ndarray) -> bool:
+    """Does the blob's outline run along an occluder for more than OCCLUDED_SHARE?"""
+    import cv2
+
+    h, w = occluder.shape
+    r = RING_PIXELS
+    u0, u1 = max(0, int(us.min()) - r), min(w, int(us.max()) + r + 1)
+    v0, v1 = max(0, int(vs.min()) - r), min(h, int(vs.max()) + r + 1)
+    blob = np.zeros((v1 - v0, u1 - u0), np.uint8)
+    blob[vs - v0, us - u0] = 1
+    grown = cv2.dilate(blob, np.ones((2 * r + 1, 2 * r + 1), np.uint8)).astype(bool)
+    ring = grown & ~blob.astype(bool)
+    n = int(ring.sum())
+    return n > 0 and int(np.count_nonzero(occluder[v0:v1, u0:u1][ring])) > OCCLUDED_SHARE * n
 
 
 def _hull_area(pts: np.ndarray, bleed: float = 0.0) -> float:
@@ -475,6 +529,7 @@ class Perceiver:
         import cv2
 
         found_pixels = self.pixels(rgb)
+        hidden = _partly_hidden(found_pixels, _occluders(rgb))
         names = self.scene.object_names
         blobs: dict[str, Blob | None] = {}
         visible: dict[str, bool] = {}
@@ -483,7 +538,8 @@ class Perceiver:
         for i, name in enumerate(names):
             us, vs = found_pixels[name]
             area = len(us)
-            if area < max(4.0, VISIBLE_FRACTION * self.expected_area[name]):
+            if area < max(4.0, VISIBLE_FRACTION * self.expected_area[name]) or \
+                    name in hidden:
                 blobs[name], visible[name] = None, False
                 continue
             visible[name] = True

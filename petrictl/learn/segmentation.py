@@ -106,7 +106,9 @@ def still_flags(track: np.ndarray, fps: float, *, still_tol: float = 0.004,
 
     The range (max − min, largest over x, y, z) of the positions in a centred window of
     :data:`WINDOW_S` seconds is compared with the two thresholds, with hysteresis.
-    Unseen frames count as still (they neither start nor end a motion).
+    Unseen frames count as still (they neither start nor end a motion), except a gap after
+    which the object is seen elsewhere (by more than ``move_tol``): it moved while hidden
+    (a demonstrator's hand over the block it carries), so the gap is a motion.
     """
     track = np.asarray(track, float)
     n = len(track)
@@ -128,6 +130,11 @@ def still_flags(track: np.ndarray, fps: float, *, still_tol: float = 0.004,
         elif not still and spread[k] < still_tol:
             still = True
         flags[k] = still
+    seen = np.all(np.isfinite(track), axis=1)
+    for a, b in true_runs(~seen):
+        if a > 0 and b + 1 < n and \
+                float(np.max(np.abs(track[b + 1] - track[a - 1]))) > move_tol:
+            flags[a:b + 1] = False
     return flags
 
 

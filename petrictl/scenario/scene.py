@@ -281,6 +281,9 @@ class Scene:
     time_step: float = 1.0 / 240.0
     seed: int = 0
     source: str | None = None
+    #: The demonstrator's gloved hand and forearm are seen by the camera (``person: {hand:
+    #: visible}``); hidden by default.
+    hand_visible: bool = False
 
     def object(self, name: str) -> SceneObject:
         """The object called ``name`` (KeyError when there is none)."""
@@ -354,7 +357,8 @@ def _lines(container: Any, key: Any) -> int | None:
 
 
 _SCENE_KEYS = frozenset({"petrictl_scene", "name", "description", "objects", "regions",
-                         "camera", "robot", "goal", "table_height", "time_step", "seed"})
+                         "camera", "robot", "goal", "table_height", "time_step", "seed",
+                         "person"})
 
 
 def _regions(data: Mapping[str, Any], source: str | None) -> dict[str, Region]:
@@ -477,12 +481,30 @@ def camera_noise(value: Any, source: str | None = None, line: int | None = None
 
 def with_noise(scene: Scene, noise: str | CameraNoise | None) -> Scene:
     """``scene`` with its camera's noise replaced (a profile name or a CameraNoise; None
-    keeps the scene's own), e.g. for ``--noise realistic``."""
+    keeps the scene's own), e.g. for ``--noise realistic``, which also makes the person's
+    hand visible (``clean`` hides it)."""
     if noise is None:
         return scene
+    hand = scene.hand_visible
     if isinstance(noise, str):
+        hand = noise != "clean"
         noise = camera_noise(noise, scene.source)
-    return dataclasses.replace(scene, camera=dataclasses.replace(scene.camera, noise=noise))
+    return dataclasses.replace(scene, camera=dataclasses.replace(scene.camera, noise=noise),
+                               hand_visible=hand)
+
+
+def _hand_visible(data: Mapping[str, Any], source: str | None) -> bool:
+    """``person: {hand: visible|hidden}`` (hidden when absent)."""
+    pd = data.get("person") or {}
+    line = _lines(data, "person")
+    if not isinstance(pd, Mapping) or set(map(str, pd)) - {"hand"}:
+        raise FormatError("person: a mapping with 'hand' (visible or hidden)", source=source,
+                          line=line)
+    hand = pd.get("hand", "hidden")
+    if hand not in ("visible", "hidden"):
+        raise FormatError(f"person: hand must be visible or hidden, not {hand!r}",
+                          source=source, line=line)
+    return hand == "visible"
 
 
 def _robot(data: Mapping[str, Any], source: str | None) -> RobotSpec:
@@ -542,7 +564,8 @@ def data_to_scene(data: Any, source: str | None = None) -> Scene:
     return Scene(name=str(name), objects=tuple(objects), regions=regions, camera=camera,
                  robot=robot, goal=goal, table_height=float(data.get("table_height", 0.0)),
                  time_step=float(data.get("time_step", 1.0 / 240.0)),
-                 seed=int(data.get("seed", 0)), source=source)
+                 seed=int(data.get("seed", 0)), source=source,
+                 hand_visible=_hand_visible(data, source))
 
 
 def parse_scene(text: str | bytes, source: str | None = None) -> Scene:
@@ -576,4 +599,5 @@ def scene_to_data(scene: Scene) -> dict[str, Any]:
         "table_height": scene.table_height,
         "time_step": scene.time_step,
         "seed": scene.seed,
+        **({"person": {"hand": "visible"}} if scene.hand_visible else {}),
     }

@@ -1,14 +1,18 @@
 """The simulated person: moves a block along a smooth lifted path, as a hand would.
 
-The hand is invisible (so it never occludes a block or looks like one to colour
-segmentation); it holds the block through a fixed constraint with a force limit, so the
-block moves as if carried and still collides with what it meets. A move is a *lift*, a
-*carry* and a *lower*, each a minimum-jerk profile (Flash & Hogan 1985) over its own time
-window; the windows overlap a little so the hand never stops at a corner, and the sum of
-smooth profiles is smooth. Seeded variation — lift height, a small sideways bulge of the
-carry, the durations, a millimetre of aim — makes every demonstration slightly different,
-as a person's are. The block is lowered to just above its support, held still for a
-moment, then released, so stacks come out stable.
+The hand holds the block through a fixed constraint with a force limit, so the block moves
+as if carried and still collides with what it meets. By default the camera does not see
+the hand; with ``person: {hand: visible}`` in the scene (or ``--noise realistic``) it sees a
+gloved hand and a sleeved forearm (:class:`Hand`: two visual-only boxes, the palm on the
+held block's top and the forearm reaching back to the person's shoulder beside the table),
+which hide the block's top and whatever lies under the arm, as a real demonstrator's do.
+
+A move is a *lift*, a *carry* and a *lower*, each a minimum-jerk profile (Flash & Hogan
+1985) over its own time window; the windows overlap a little so the hand never stops at a
+corner, and the sum of smooth profiles is smooth. Seeded variation — lift height, a small
+sideways bulge of the carry, the durations, a millimetre of aim — makes every
+demonstration slightly different, as a person's are. The block is lowered to just above
+its support, held still for a moment, then released, so stacks come out stable.
 
 Everything advances in whole video frames (``steps_per_frame`` physics steps each), and
 ``on_frame(k)`` is called once per frame, so a recorder can render exactly one picture per
@@ -27,7 +31,7 @@ from petrictl.errors import InputError
 from petrictl.scenario.scene import Placement
 from petrictl.sim.world import World, quat_from_yaw, yaw_of
 
-__all__ = ["FrameClock", "MoveResult", "Person", "min_jerk", "steps_per_frame"]
+__all__ = ["FrameClock", "Hand", "MoveResult", "Person", "min_jerk", "steps_per_frame"]
 
 #: The hand's force limit (N): a firm hold of a 100 g block that still yields in a collision.
 HAND_FORCE = 25.0
@@ -36,6 +40,13 @@ RELEASE_GAP = 0.0015
 #: The colour of the person's glove when a hand covers a block: an unsaturated grey that
 #: no block colour segmentation picks up (the table's grey, darker).
 GLOVE_RGBA = (0.30, 0.30, 0.32, 1.0)
+#: The person's sleeve: a dark, unsaturated grey-blue that no block colour picks up either.
+SLEEVE_RGBA = (0.20, 0.21, 0.25, 1.0)
+#: Half extents (m) of the visible palm and forearm.
+PALM_HALF = (0.045, 0.040, 0.012)
+FOREARM_HALF = (0.130, 0.035, 0.030)
+#: The person's shoulder, from the camera's target (m): beside the table, to one side.
+SHOULDER_FROM_TARGET = (0.30, 0.50, 0.40)
 #: Longest a move may take to settle after the release (s) before it is reported unsettled.
 SETTLE_SECONDS = 2.0
 
@@ -111,6 +122,35 @@ def _slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
     return (math.sin((1 - s) * theta) * q0 + math.sin(s * theta) * q1) / math.sin(theta)
 
 
+class Hand:
+    """The demonstrator's gloved hand and forearm as the camera sees them: two visual-only
+    boxes (nothing collides with them), the palm flat on the held block's top and the
+    forearm from the wrist towards the shoulder (:data:`SHOULDER_FROM_TARGET`)."""
+
+    def __init__(self, world: World):
+        self.world = world
+        self.palm = world.add_prop(PALM_HALF, GLOVE_RGBA)
+        self.forearm = world.add_prop(FOREARM_HALF, SLEEVE_RGBA)
+        target = np.asarray(world.scene.camera.target, float)
+        self.shoulder = target + np.asarray(SHOULDER_FROM_TARGET)
+
+    def show(self, block: np.ndarray, top_z: float, yaw: float) -> None:
+        """The hand on a block whose centre is ``block`` and top at ``top_z``."""
+        palm = np.array([block[0], block[1], top_z + PALM_HALF[2] + 0.001])
+        d = self.shoulder - palm
+        d /= max(float(np.linalg.norm(d)), 1e-9)
+        centre = palm + d * (FOREARM_HALF[0] + 0.02)
+        pitch, heading = -math.asin(float(d[2])), math.atan2(float(d[1]), float(d[0]))
+        arm = self.world.p.getQuaternionFromEuler([0.0, pitch, heading])
+        self.world.move_prop(self.palm, palm, quat_from_yaw(yaw))
+        self.world.move_prop(self.forearm, centre, arm)
+
+    def hide(self) -> None:
+        """The hand out of sight."""
+        self.world.hide_prop(self.palm)
+        self.world.hide_prop(self.forearm)
+
+
 class Person:
     """A person who moves blocks in a :class:`World` (see the module text).
 
@@ -123,6 +163,7 @@ class Person:
         self.rng = rng if rng is not None else world.rng
         self.hand: np.ndarray | None = None
         self.frames = 0
+        self.visible = Hand(world) if world.scene.hand_visible else None
 
     # ----- planning the path --------------------------------------------------------------
     def plan(self, obj: str, placement: Placement) -> tuple[np.ndarray, np.ndarray,
@@ -189,10 +230,14 @@ class Person:
         hold = int(0.15 / w.scene.time_step)
         n = len(times)
 
+        top = float(w.half_extents(obj)[2])
+
         def drive() -> None:
             i = min(k[0], n - 1)
             self.hand = pos[i].copy()
             p.changeConstraint(cid, pos[i].tolist(), quats[i].tolist(), maxForce=HAND_FORCE)
+            if self.visible is not None:
+                self.visible.show(pos[i], float(pos[i][2]) + top, yaw_of(quats[i]))
             k[0] += 1
 
         remove = w.add_step_hook(drive)
@@ -203,6 +248,8 @@ class Person:
             remove()
             p.removeConstraint(cid)
             self.hand = None
+            if self.visible is not None:
+                self.visible.hide()
         settled = clock.settle(SETTLE_SECONDS)
         self.frames = clock.frames
         landed = w.pose(obj)[0]

@@ -64,6 +64,8 @@ LAYERED_RENDER = True
 #: tenth of a pixel at the camera's distance (about 5 mm a pixel). (The arm settling at
 #: home creeps by about 1e-4 rad a frame: a finer limit would redraw it every frame.)
 ARM_STILL = 5e-4
+#: Where a prop waits out of sight (below the table, beyond the camera's far plane).
+PROP_AWAY = [0.0, 0.0, -50.0]
 
 
 class WorldError(PetrictlError):
@@ -209,6 +211,8 @@ class World:
             self._ids[obj.name] = body
             self._half[obj.name] = half
         self._names = {v: k for k, v in self._ids.items()}
+        #: Visual-only bodies (the person's hand): body id -> (half extents, rgba).
+        self._props: dict[int, tuple[tuple[float, ...], tuple[float, ...]]] = {}
         self.reset()
 
     def reset(self) -> None:
@@ -331,6 +335,32 @@ class World:
         if ahead > 0:
             time.sleep(min(ahead, 0.1))
 
+    # ----- props: what the camera sees but nothing touches -----------------------------------
+    def add_prop(self, half_extents: Sequence[float], rgba: Sequence[float]) -> int:
+        """A visual-only box (no mass, no collision: nothing it passes through moves), put
+        away out of sight; :meth:`move_prop` shows it. The layered camera draws it with the
+        blocks. Returns its body id."""
+        half = tuple(float(v) for v in half_extents)
+        colour = tuple(float(v) for v in rgba)
+        vis = self.p.createVisualShape(self._pb.GEOM_BOX, halfExtents=list(half),
+                                       rgbaColor=list(colour))
+        body = int(self.p.createMultiBody(baseMass=0, baseCollisionShapeIndex=-1,
+                                          baseVisualShapeIndex=vis, basePosition=PROP_AWAY))
+        self._props[body] = (half, colour)
+        return body
+
+    def move_prop(self, body: int, pos: Sequence[float], quat: Sequence[float]) -> None:
+        """Put prop ``body`` at ``pos`` turned by ``quat``."""
+        self.p.resetBasePositionAndOrientation(body, list(pos), list(quat))
+
+    def hide_prop(self, body: int) -> None:
+        """Put prop ``body`` away, out of the camera's sight."""
+        self.p.resetBasePositionAndOrientation(body, PROP_AWAY, [0, 0, 0, 1])
+
+    def props(self) -> dict[int, tuple[tuple[float, ...], tuple[float, ...]]]:
+        """The props: body id -> (half extents, rgba)."""
+        return dict(self._props)
+
     def is_still(self, names: Sequence[str] | None = None) -> bool:
         """Whether every named object (default all) moves slower than the still thresholds."""
         for name in names or self.object_names:
@@ -391,7 +421,7 @@ class World:
         cam = self.scene.camera
         layers = None
         if LAYERED_RENDER and not self.gui and \
-                self.p.getNumBodies() == 2 + len(self._ids):
+                self.p.getNumBodies() == 2 + len(self._ids) + len(self._props):
             layers = LayeredCamera.for_scene(self._pb, self.scene)
         if layers is not None:
             rgba, depth, seg = layers.render(self)
@@ -622,6 +652,8 @@ class LayeredCamera:
         self.frames = 0
         self.arm_draws = 0
         self._arm_img: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # rgba, depth, mask
+        #: The world's props mirrored in the blocks' client: world body -> mirror body.
+        self._props: dict[int, int] = {}
 
     @classmethod
     def for_scene(cls, pb: Any, scene: Scene) -> LayeredCamera:
@@ -660,6 +692,9 @@ class LayeredCamera:
         q = world.joint_positions()
         if self._world is not world:  # a new world draws its arm afresh: what a frame
             self._world, self._arm_img = world, None  # shows never depends on earlier worlds
+            for mirror in self._props.values():
+                pb.removeBody(mirror, physicsClientId=self._rest)
+            self._props = {}
         if self._arm_img is None or self._arm_q is None or \
                 float(np.max(np.abs(q - self._arm_q))) > ARM_STILL:
             for j in self._joints:
@@ -681,14 +716,34 @@ class LayeredCamera:
 
     def _blocks_layer(self, world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                     np.ndarray]:
-        """The blocks at the world's poses: ``(rgba, depth, mask, world body ids)``."""
+        """The blocks and props at the world's poses: ``(rgba, depth, mask, world body
+        ids)``."""
         pb = self._pb
         for name, body in self._blocks.items():
             pos, orn = world.p.getBasePositionAndOrientation(world.object_id(name))
             pb.resetBasePositionAndOrientation(body, pos, orn, physicsClientId=self._rest)
+        mirrors = self._mirror_props(world)
         rgba, depth, seg = self._draw(self._rest)
-        ids = _remap(seg, {b: world.object_id(n) for n, b in self._blocks.items()})
+        ids = _remap(seg, {**{b: world.object_id(n) for n, b in self._blocks.items()},
+                           **{m: body for body, m in mirrors.items()}})
         return rgba, depth, ids >= 0, ids
+
+
+    def _mirror_props(self, world: World) -> dict[int, int]:
+        """The world's props in the blocks' client, each at its world pose (made the first
+        time a prop is seen)."""
+        pb = self._pb
+        for body, (half, rgba) in world.props().items():
+            if body not in self._props:
+                vis = pb.createVisualShape(pb.GEOM_BOX, halfExtents=list(half),
+                                           rgbaColor=list(rgba), physicsClientId=self._rest)
+                self._props[body] = pb.createMultiBody(
+                    baseMass=0, baseCollisionShapeIndex=-1, baseVisualShapeIndex=vis,
+                    basePosition=PROP_AWAY, physicsClientId=self._rest)
+            pos, orn = world.p.getBasePositionAndOrientation(body)
+            pb.resetBasePositionAndOrientation(self._props[body], pos, orn,
+                                               physicsClientId=self._rest)
+        return self._props
 
 
 def _remap(seg: np.ndarray, ids: Mapping[int, int]) -> np.ndarray:

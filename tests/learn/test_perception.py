@@ -148,6 +148,24 @@ def test_hidden_object_is_reported_not_visible(renderer) -> None:
     assert observe_frame(rgb2, SCENE).visible["blue"] is False
 
 
+def test_a_block_the_hand_hides_in_part_is_not_seen(renderer) -> None:
+    """A dark glove over part of a block: its blob would give a biased pose, so the block
+    is unseen in that frame (never mislocated), and so is a block whose blob runs along
+    the hidden one's; a block the glove does not touch is seen where it is."""
+    centres = dict(CASES["mu1"])
+    rgb, _, _ = renderer.render(_poses(centres))
+    clean = observe_frame(rgb, SCENE)
+    assert all(clean.visible.values())
+    u, v = SCENE.camera.project([centres["red"]])[0]
+    glove = rgb.copy()
+    glove[int(v) - 14:int(v) - 2, int(u) - 14:int(u) + 14] = (77, 77, 82)  # the palm
+    obs = observe_frame(glove, SCENE)
+    assert obs.visible["red"] is False and obs.positions["red"] is None
+    assert obs.visible["green"] is False  # red, under the glove, stands on green
+    assert obs.visible["blue"] is True
+    assert np.linalg.norm(obs.positions["blue"][:2] - np.array(centres["blue"][:2])) < 0.01
+
+
 def _assert_video_agrees_with_trace(recording: Path) -> None:
     """Within 2 cm on the table plane in at least 95 % of the frames where each object is
     visible (carried frames included)."""
@@ -182,6 +200,33 @@ def test_video_and_trace_give_the_same_states(recording_red_first: Path) -> None
     assert first["red"] == ObjectState("red", "R", ("green",))
     assert last["green"] == ObjectState("green", "C", ("blue", "red"))
     assert [m.objects for m in video.motions] == [m.objects for m in trace.motions]
+
+
+@pytest.mark.slow  # the simulator
+def test_realistic_recording_with_the_hand_in_view(tmp_path: Path) -> None:
+    """Acceptance (issue 12): a demonstration filmed by a noisy camera with the person's
+    gloved hand and forearm in view. The hand really hides the block it carries (unseen in
+    part of the carry), yet the positions seen agree with the trace within 2 cm in at least
+    95 % of the visible object-frames and the states are the trace's."""
+    from petrictl.scenario.scene import with_noise
+    from petrictl.scenario.script import load_script
+    from petrictl.sim.recorder import record
+
+    scene = with_noise(SCENE, "realistic")
+    rec = tmp_path / "red-first"
+    record(scene, load_script(ROOT / "nets/blocks3/demos/red-first.yaml"), rec, seed=7)
+    video = perceive_recording(rec, scene, source="video")
+    trace = perceive_recording(rec, scene, source="trace")
+    assert [s.states for s in video.segments] == [s.states for s in trace.segments]
+    assert [m.objects for m in video.motions] == [m.objects for m in trace.motions]
+    truth = read_trace(rec / "trace.jsonl")
+    errors = []
+    for name in scene.object_names:
+        vis = video.visible[name]
+        assert 0.5 < vis.mean() < 0.95, name  # the hand hides every block for a while
+        errors.append(np.linalg.norm(video.positions[name][vis, :2]
+                                     - truth.positions[name][vis, :2], axis=1))
+    assert np.mean(np.concatenate(errors) < 0.02) >= 0.95
 
 
 @pytest.mark.slow  # the simulator

@@ -74,6 +74,20 @@ def test_unseen_frames_do_not_break_a_rest() -> None:
     assert len(segment_rests(positions, FPS)) == len(truth)
 
 
+def test_a_carry_hidden_by_the_hand_is_a_motion() -> None:
+    """A block unseen for its whole carry (the demonstrator's hand over it) and seen
+    elsewhere after: the gap is a motion, so the rests before and after stay apart and the
+    states are the two ends'."""
+    positions, truth = synthetic([40, 40], 50)
+    positions["red"][40:90] = np.nan
+    assert not still_flags(positions["red"], FPS)[40:90].any()
+    segments, motions = segment_track(positions, np.arange(130) / FPS, SCENE, fps=FPS)
+    assert [s.states["red"] for s in segments] == [ObjectState("red", "R", ("green",)),
+                                                    ObjectState("red", "CR")]
+    assert motions[0].objects == ("red", "green")
+    assert np.isfinite(motions[0].paths["red"]).all()  # the hidden path, interpolated
+
+
 def test_hysteresis_on_a_jittering_track() -> None:
     track = np.tile([0.5, 0.3, 0.025], (90, 1))
     track[::2, 0] += 0.006  # a 6 mm flicker: between the two thresholds
