@@ -78,7 +78,7 @@ def test_a_carry_hidden_by_the_hand_is_a_motion() -> None:
     """A block unseen for its whole carry (the demonstrator's hand over it) and seen
     elsewhere after: the gap is a motion, so the rests before and after stay apart and the
     states are the two ends'."""
-    positions, truth = synthetic([40, 40], 50)
+    positions, _truth = synthetic([40, 40], 50)
     positions["red"][40:90] = np.nan
     assert not still_flags(positions["red"], FPS)[40:90].any()
     segments, motions = segment_track(positions, np.arange(130) / FPS, SCENE, fps=FPS)
