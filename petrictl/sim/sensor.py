@@ -13,6 +13,10 @@ generator, so perception is tested on what a consumer depth camera really return
   the pixels and at half of the pixels along depth edges (where sensors lose most).
 
 The segmentation mask stays exact: it is the ground truth the benchmarks judge against.
+Drawing fresh Gaussian noise for every pixel of every frame would cost more than perceiving
+the frame, so each frame's noise is a window, at a random offset, into a bank of
+:data:`BANK_FRAMES` frames' worth of noise drawn once (a frame's noise is then independent
+of its pixels and of the previous frame's, though not of every earlier frame's).
 
 >>> import numpy as np
 >>> from petrictl.scenario.scene import NOISE_PROFILES
@@ -35,6 +39,8 @@ __all__ = ["EDGE_JUMP", "SensorNoise"]
 
 #: A depth jump (metres) between neighbouring pixels that counts as an edge.
 EDGE_JUMP = 0.01
+#: How many frames' worth of noise the bank holds.
+BANK_FRAMES = 8
 
 
 class SensorNoise:
@@ -44,6 +50,25 @@ class SensorNoise:
     def __init__(self, noise: CameraNoise, seed: int = 0):
         self.noise = noise
         self.rng = np.random.default_rng([int(noise.seed), int(seed) & 0xFFFFFFFF])
+        self._normal: np.ndarray | None = None
+        self._uniform: np.ndarray | None = None
+        self._rgb_noise: np.ndarray | None = None  # whole grey levels, int16
+
+    def _window(self, kind: str, shape: tuple[int, ...]) -> np.ndarray:
+        """``shape`` values from the bank of ``kind`` (``normal`` or ``uniform``), at a
+        random offset (the bank is drawn on first use, for the frame size seen)."""
+        size = int(np.prod(shape))
+        bank = self._normal if kind == "normal" else self._uniform
+        if bank is None or len(bank) < 2 * size:
+            n = BANK_FRAMES * size
+            bank = (self.rng.standard_normal(n, dtype=np.float32) if kind == "normal"
+                    else self.rng.random(n, dtype=np.float32))
+            if kind == "normal":
+                self._normal = bank
+            else:
+                self._uniform = bank
+        start = int(self.rng.integers(0, len(bank) - size + 1))
+        return bank[start:start + size].reshape(shape)
 
     def apply(self, rgb: np.ndarray, depth: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(rgb, depth)`` as the sensor returns them (the inputs when it is clean)."""
@@ -52,28 +77,39 @@ class SensorNoise:
         return self._colour(rgb), self._depth(depth)
 
     def _colour(self, rgb: np.ndarray) -> np.ndarray:
+        import cv2
+
         n, rng = self.noise, self.rng
-        out = rgb.astype(np.float32)
-        if n.lighting:
+        out = rgb
+        if n.lighting:  # one gain and tint per frame: a look-up table per channel
             gain = 1.0 + rng.uniform(-n.lighting, n.lighting)
             tint = 1.0 + rng.uniform(-n.lighting / 3, n.lighting / 3, size=3)
-            out *= np.float32(gain) * tint.astype(np.float32)
+            levels = np.arange(256, dtype=np.float32)[:, None] * np.float32(gain) * tint
+            lut = np.clip(levels + 0.5, 0, 255).astype(np.uint8)
+            out = cv2.LUT(np.ascontiguousarray(out), lut.reshape(1, 256, 3))
         if n.rgb_sigma:
-            out += rng.standard_normal(out.shape, dtype=np.float32) * np.float32(n.rgb_sigma)
-        return np.clip(out + 0.5, 0, 255).astype(np.uint8)
+            if self._rgb_noise is None or self._rgb_noise.size < 2 * out.size:
+                self._rgb_noise = np.round(self.rng.standard_normal(
+                    BANK_FRAMES * out.size, dtype=np.float32) * n.rgb_sigma).astype(np.int16)
+            start = int(rng.integers(0, self._rgb_noise.size - out.size + 1))
+            wide = out.astype(np.int16)
+            wide += self._rgb_noise[start:start + out.size].reshape(out.shape)
+            out = np.clip(wide, 0, 255).astype(np.uint8)
+        return out if out is not rgb else rgb.copy()
 
     def _depth(self, depth: np.ndarray) -> np.ndarray:
-        n, rng = self.noise, self.rng
+        n = self.noise
         z = depth.astype(np.float32)
         z2 = z * z
         if n.depth_sigma:
-            z = z + rng.standard_normal(z.shape, dtype=np.float32) * np.float32(n.depth_sigma) * z2
+            z = z + self._window("normal", z.shape) * (np.float32(n.depth_sigma) * z2)
         if n.depth_step:
             step = np.maximum(np.float32(n.depth_step) * z2, np.float32(1e-6))
             z = np.round(z / step) * step
         if n.depth_missing:
-            lost = rng.random(z.shape, dtype=np.float32) < n.depth_missing / 2
-            lost |= _edges(depth) & (rng.random(z.shape, dtype=np.float32) < 0.5)
+            coin = self._window("uniform", z.shape)
+            lost = coin < n.depth_missing / 2
+            lost |= _edges(depth) & (coin > 0.5)
             z = np.where(lost, np.float32(0.0), z)
         return z.astype(np.float32)
 
