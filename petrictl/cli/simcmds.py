@@ -7,7 +7,7 @@ import sys
 import click
 
 from petrictl.cli.common import emit_json, json_option, progress_enabled
-from petrictl.scenario.scene import load_scene
+from petrictl.scenario.scene import load_scene, with_noise
 from petrictl.scenario.script import load_script
 from petrictl.sim import recorder
 
@@ -23,10 +23,14 @@ __all__ = ["record"]
               help="The recording directory to write (created when missing).")
 @click.option("--seed", type=int, default=None,
               help="Seed of the person's variation (default: the scene's seed).")
+@click.option("--noise", type=click.Choice(["clean", "realistic"]), default=None,
+              help="The camera's noise profile, over the scene's own: realistic is a "
+                   "consumer RGB-D camera and the person's hand in view (docs/formats.md, "
+                   "'Camera noise').")
 @click.option("--gui", is_flag=True, help="Show the simulation in a window.")
 @json_option
-def record(scene_path: str, script_path: str, out_dir: str, seed: int | None, gui: bool,
-           as_json: bool) -> None:
+def record(scene_path: str, script_path: str, out_dir: str, seed: int | None,
+           noise: str | None, gui: bool, as_json: bool) -> None:
     """Record a demonstration: a simulated person performs SCRIPT in SCENE while the scene
     camera films it.
 
@@ -40,8 +44,10 @@ def record(scene_path: str, script_path: str, out_dir: str, seed: int | None, gu
           --script nets/blocks3/demos/red-first.yaml -o /tmp/d1
       petrictl record --scene nets/blocks3/scene.yaml \\
           --script nets/blocks3/demos/fix-green.yaml -o /tmp/fix --seed 3 --json
+      petrictl record --scene nets/blocks3/scene.yaml \
+          --script nets/blocks3/demos/red-first.yaml -o /tmp/d1-real --noise realistic
     """
-    scene = load_scene(scene_path)
+    scene = with_noise(load_scene(scene_path), noise)
     script = load_script(script_path)
     script.check(scene)
     if progress_enabled():
