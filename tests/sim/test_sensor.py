@@ -127,3 +127,17 @@ def test_camera_perception_on_realistic_frames_matches_ground_truth(seed: int) -
             truth = observe_world(world, scene, sense="truth")
             for _ in range(3):  # three noisy frames of the same scene
                 assert observe_world(world, scene, sense="camera") == truth
+
+
+def test_the_hand_in_view_is_a_scene_setting_and_part_of_realistic() -> None:
+    plain = SCENE.replace(", noise: NOISE", "")
+    assert not parse_scene(plain, "s.yaml").hand_visible
+    shown = parse_scene(plain + "person: {hand: visible}\n", "s.yaml")
+    assert shown.hand_visible and scene_to_data(shown)["person"] == {"hand": "visible"}
+    assert data_to_scene(scene_to_data(shown)).hand_visible
+    assert with_noise(parse_scene(plain, "s.yaml"), "realistic").hand_visible
+    assert not with_noise(shown, "clean").hand_visible
+    for bad in ("person: {hand: waving}", "person: {feet: visible}", "person: [hand]"):
+        with pytest.raises(FormatError, match="person") as err:
+            parse_scene(plain + bad + "\n", "s.yaml")
+        assert err.value.line == 7
