@@ -1,13 +1,18 @@
 """The Model Checking Contest's examinations, answered as the contest states them.
 
-:func:`examine` answers one examination on one instance and returns the contest's own
-answer lines (``STATE_SPACE STATES n TECHNIQUES ...``, ``FORMULA id TRUE|FALSE ...``,
-``FORMULA id n ...``), so the output compares directly with the official answers. An
-instance is a ``model.pnml``, the directory holding it and its formula files, or the
-contest's ``.tgz`` of that directory (read in memory; nothing is extracted).
+:func:`examine_all` answers several examinations of one instance together, sharing the
+work (one exploration, one set of random walks, one incidence matrix for the linear
+programs: the portfolio of :mod:`petrictl.analysis.portfolio`); :func:`examine` is it for
+one examination. Both return the contest's own answer lines (``STATE_SPACE STATES n
+TECHNIQUES ...``, ``FORMULA id TRUE|FALSE ...``, ``FORMULA id n ...``), so the output
+compares directly with the official answers. An instance is a ``model.pnml``, the
+directory holding it and its formula files, or the contest's ``.tgz`` of that directory
+(read in memory; nothing is extracted).
 
-What cannot be settled within the budget gets ``CANNOT_COMPUTE`` (the contest's word) and
-:attr:`Examination.budget_hit` is set; answers are never guessed.
+Every line names the techniques that settled it (``TECHNIQUES EXPLICIT``, ``RANDOM_WALK``,
+``STATE_EQUATION``, ``TOPOLOGICAL``, ``PARTIAL_ORDER``). What is not settled within the
+timeout, counted from the call for every examination alike, gets ``CANNOT_COMPUTE`` (the
+contest's word) and :attr:`Examination.budget_hit` is set; answers are never guessed.
 """
 
 from __future__ import annotations
@@ -18,26 +23,21 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from petrictl.analysis.formula import Deadlock, Query, parse_mcc_xml
-from petrictl.analysis.properties import strong_components
-from petrictl.analysis.query import check, check_on
-from petrictl.analysis.statespace import StateSpace, Unbounded, explore
+from petrictl.analysis.formula import Query, parse_mcc_xml
+from petrictl.analysis.portfolio import SS_KEYS, Board, solve
 from petrictl.deadline import check as check_deadline
-from petrictl.errors import BudgetExceeded, InputError
+from petrictl.errors import InputError
 from petrictl.io import read_net
 from petrictl.io.pnml import parse_pnml
 from petrictl.net import Net
 
 __all__ = ["EXAMINATIONS", "FORMULA_EXAMS", "Examination", "Instance", "examine",
-           "open_instance"]
+           "examine_all", "open_instance"]
 
 EXAMINATIONS = ("StateSpace", "ReachabilityDeadlock", "Liveness", "QuasiLiveness", "OneSafe",
                 "StableMarking", "UpperBounds", "ReachabilityCardinality",
                 "ReachabilityFireability")
 FORMULA_EXAMS = ("UpperBounds", "ReachabilityCardinality", "ReachabilityFireability")
-TECHNIQUES = "TECHNIQUES EXPLICIT"
 #: Largest member of an instance archive read into memory.
 MAX_MEMBER_BYTES = 256 * 2**20
 
@@ -105,7 +105,8 @@ def open_instance(path: str | Path, *, deadline: float | None = None) -> Instanc
 
 @dataclass
 class Examination:
-    """The answer lines of one examination; ``budget_hit`` when some are CANNOT_COMPUTE."""
+    """The answer lines of one examination; ``budget_hit`` when some are CANNOT_COMPUTE;
+    ``seconds``: when its last answer was settled (after the start of the call)."""
 
     name: str
     lines: list[str]
@@ -113,141 +114,74 @@ class Examination:
     seconds: float = 0.0
 
 
-class _Budget:
-    def __init__(self, timeout: float | None, max_memory: int | None,
-                 given: StateSpace | Unbounded | None = None):
-        self.given = given
-        self.t0 = time.perf_counter()
-        self.timeout, self.max_memory = timeout, max_memory
-
-    def left(self) -> float | None:
-        if self.timeout is None:
-            return None
-        return max(0.0, self.timeout - (time.perf_counter() - self.t0))
-
-
-def _explore(net: Net, b: _Budget) -> StateSpace | Unbounded:
-    if b.given is not None:
-        return b.given
-    try:
-        return explore(net, timeout=b.left(), max_memory=b.max_memory)
-    except Unbounded as u:
-        return u
-
-
 def examine(inst: Instance, exam: str, *, formulas: bytes | None = None,
-            timeout: float | None = None, max_memory: int | None = None,
-            explored: StateSpace | Unbounded | None = None) -> Examination:
-    """Answer examination ``exam`` on ``inst`` within the budgets. ``explored``, the result
-    of an earlier :func:`explore` of the net (or its Unbounded), is used instead of
-    exploring again (several examinations of one instance share one exploration)."""
-    if exam not in EXAMINATIONS:
-        raise InputError(f"unknown examination {exam!r} (one of {', '.join(EXAMINATIONS)})")
-    b = _Budget(timeout, max_memory, explored)
-    if exam in FORMULA_EXAMS:
-        data = formulas if formulas is not None else inst.files.get(f"{exam}.xml")
-        if data is None:
-            raise InputError(f"no {exam}.xml formula file (give --formulas FILE.xml)",
-                             source=inst.source)
-        queries = parse_mcc_xml(inst.net, data, f"{exam}.xml")
-        lines = _formulas(inst.net, queries, b)
-    else:
-        lines = _global(inst.net, exam, b)
-    hit = any("CANNOT_COMPUTE" in line for line in lines)
-    return Examination(exam, lines, hit, time.perf_counter() - b.t0)
+            timeout: float | None = None, max_memory: int | None = None) -> Examination:
+    """Answer examination ``exam`` on ``inst`` within the budgets (:func:`examine_all` of
+    that one examination; ``formulas`` replaces the instance's ``EXAM.xml``)."""
+    given = {exam: formulas} if formulas is not None else None
+    return examine_all(inst, [exam], formulas=given, timeout=timeout,
+                       max_memory=max_memory)[exam]
 
 
-def _line(fid: str, value: Any) -> str:
-    if value is None:
-        return f"FORMULA {fid} CANNOT_COMPUTE"
+def examine_all(inst: Instance, exams: list[str] | tuple[str, ...], *,
+                formulas: dict[str, bytes] | None = None, timeout: float | None = None,
+                max_memory: int | None = None) -> dict[str, Examination]:
+    """Answer every examination of ``exams`` on ``inst`` together (one portfolio run).
+
+    Every answer given was settled within ``timeout`` seconds of the call (the shared
+    phases count for every examination); the rest is CANNOT_COMPUTE. ``formulas`` maps a
+    formula examination to its XML, instead of the instance's ``EXAM.xml``."""
+    t0 = time.perf_counter()
+    for exam in exams:
+        if exam not in EXAMINATIONS:
+            raise InputError(f"unknown examination {exam!r} (one of "
+                             f"{', '.join(EXAMINATIONS)})")
+    keys: list[tuple[str, str]] = []
+    queries: dict[tuple[str, str], Query] = {}
+    order: dict[str, list[str]] = {}
+    for exam in exams:
+        if exam in FORMULA_EXAMS:
+            parsed = _queries(inst, exam, (formulas or {}).get(exam))
+            order[exam] = [fid for fid, _ in parsed]
+            queries.update({(exam, fid): q for fid, q in parsed})
+        else:
+            order[exam] = list(SS_KEYS) if exam == "StateSpace" else [exam]
+        keys += [(exam, k) for k in order[exam]]
+    board = solve(Board(inst.net, keys, queries, t0, timeout), max_memory=max_memory)
+    return {exam: _render(board, exam, order[exam]) for exam in exams}
+
+
+def _queries(inst: Instance, exam: str, data: bytes | None) -> list[tuple[str, Query]]:
+    data = data if data is not None else inst.files.get(f"{exam}.xml")
+    if data is None:
+        raise InputError(f"no {exam}.xml formula file (give --formulas FILE.xml)",
+                         source=inst.source)
+    return parse_mcc_xml(inst.net, data, f"{exam}.xml")
+
+
+def _render(board: Board, exam: str, keys: list[str]) -> Examination:
+    """The contest's lines for ``exam``: settled answers in time, CANNOT_COMPUTE else."""
+    got = {}
+    for k in keys:
+        s = board.done.get((exam, k))
+        if s is not None and (board.timeout is None or s.at <= board.timeout):
+            got[k] = s
+    secs = max((s.at for s in got.values()), default=0.0)
+    if exam == "StateSpace":
+        if len(got) < len(keys):
+            return Examination(exam, ["STATE_SPACE CANNOT_COMPUTE"], True, secs)
+        return Examination(exam, [f"STATE_SPACE {k} {got[k].value} {_techs(got[k])}"
+                                  for k in keys], False, secs)
+    lines = [_line(k, got[k]) if k in got else f"FORMULA {k} CANNOT_COMPUTE" for k in keys]
+    return Examination(exam, lines, len(got) < len(keys), secs)
+
+
+def _techs(s: Any) -> str:
+    return "TECHNIQUES " + " ".join(s.techniques)
+
+
+def _line(fid: str, s: Any) -> str:
+    value = s.value
     if isinstance(value, bool):
         value = "TRUE" if value else "FALSE"
-    return f"FORMULA {fid} {value} {TECHNIQUES}"
-
-
-def _formulas(net: Net, queries: list[tuple[str, Query]], b: _Budget) -> list[str]:
-    """Every formula on one exploration (or on the fly, one by one, if unbounded)."""
-    got = _explore(net, b)
-    out = []
-    for fid, q in queries:
-        if b.left() == 0.0:
-            out.append(_line(fid, None))
-            continue
-        try:
-            if isinstance(got, StateSpace):
-                a = check_on(got, q)
-            else:
-                a = check(net, q, timeout=b.left(), max_memory=b.max_memory)
-            out.append(_line(fid, a.value if q.quantifier == "BOUND" else a.holds))
-        except (BudgetExceeded, Unbounded):
-            out.append(_line(fid, None))
-    return out
-
-
-def _global(net: Net, exam: str, b: _Budget) -> list[str]:
-    """The examinations about the whole net."""
-    if exam == "ReachabilityDeadlock" and b.given is None:
-        try:
-            a = check(net, Query("EF", Deadlock(), exam), timeout=b.left(),
-                      max_memory=b.max_memory)
-            return [_line(exam, a.holds)]
-        except (BudgetExceeded, Unbounded):
-            return [_line(exam, None)]
-    got = _explore(net, b)
-    if isinstance(got, Unbounded):
-        value = False if exam == "OneSafe" else None
-        if exam == "StateSpace":
-            return ["STATE_SPACE CANNOT_COMPUTE"]
-        return [_line(exam, value)]
-    ss = got
-    if exam == "ReachabilityDeadlock":
-        try:
-            return [_line(exam, check_on(ss, Query("EF", Deadlock(), exam)).holds)]
-        except BudgetExceeded:
-            return [_line(exam, None)]
-    if exam == "StateSpace":
-        if not ss.complete:
-            return ["STATE_SPACE CANNOT_COMPUTE"]
-        m = ss.markings
-        return [f"STATE_SPACE STATES {ss.n_states()} {TECHNIQUES}",
-                f"STATE_SPACE TRANSITIONS {ss.n_edges()} {TECHNIQUES}",
-                f"STATE_SPACE MAX_TOKEN_IN_PLACE {int(m.max()) if m.size else 0} {TECHNIQUES}",
-                f"STATE_SPACE MAX_TOKEN_PER_MARKING "
-                f"{int(m.sum(axis=1, dtype=np.int64).max()) if m.size else 0} {TECHNIQUES}"]
-    return [_line(exam, _verdict(ss, exam))]
-
-
-def _verdict(ss: StateSpace, exam: str) -> bool | None:
-    """TRUE/FALSE of a whole-net examination on ``ss``; None when a cut leaves it open."""
-    n_t = ss.net.n_transitions
-    fired = np.zeros(n_t, dtype=bool)
-    fired[ss.tr.astype(np.int64)] = True
-    if exam == "OneSafe":
-        if ss.markings.size and int(ss.markings.max()) > 1:
-            return False
-        return True if ss.complete else None
-    if exam == "QuasiLiveness":
-        if fired.all():
-            return True
-        return False if ss.complete else None
-    if not ss.complete:
-        return None
-    if exam == "StableMarking":
-        m = ss.markings
-        return bool(np.any(m.min(axis=0) == m.max(axis=0))) if m.size else True
-    if exam == "Liveness":
-        return _live(ss, fired)
-    raise InputError(f"unknown examination {exam!r}")
-
-
-def _live(ss: StateSpace, fired: np.ndarray) -> bool:
-    """Every transition fires inside every terminal strongly connected component."""
-    n_t = ss.net.n_transitions
-    if not fired.all():
-        return False
-    n, labels, terminal = strong_components(ss)
-    ls, ld = labels[ss.src], labels[ss.dst]
-    inside = (ls == ld) & terminal[ls]
-    pairs = np.unique(ls[inside].astype(np.int64) * max(n_t, 1) + ss.tr[inside])
-    per_comp = np.bincount(pairs // max(n_t, 1), minlength=n)
-    return bool(np.all(per_comp[terminal] == n_t))
+    return f"FORMULA {fid} {value} {_techs(s)}"

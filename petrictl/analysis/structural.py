@@ -6,7 +6,15 @@ no reachable marking does: ``EF phi`` is false and ``AG !phi`` true, settled by 
 programs without exploring. ``phi`` is turned into a disjunction of conjunctions of
 linear constraints ``a·m <= b`` (integer markings, so ``<`` is ``<= b - 1``); one LP
 (feasibility) per conjunction. The check is one-sided: a feasible LP proves nothing.
-Formulas with ``deadlock`` or negated fireability are not linear here and are skipped.
+Negated fireability is a disjunction over the preset (some input place short of tokens);
+``deadlock`` is too large a disjunction and is skipped.
+
+With ``integral``, a conjunction the LP cannot rule out is tried once more with integer
+firing counts (a mixed-integer program, HiGHS branch and bound, within the deadline): the
+integer state equation is still a relaxation of reachability, only a tighter one.
+:func:`lp_max` bounds a weighted token sum over the same relaxation (UpperBounds, OneSafe,
+StableMarking); its bound is floored with a small tolerance and given only when the solver
+proved it (optimal LP, or the MILP's dual bound).
 """
 
 from __future__ import annotations
@@ -19,7 +27,7 @@ import numpy as np
 from petrictl.analysis.formula import And, Cmp, Const, Fireable, Not, Or, Sum
 from petrictl.net import Net
 
-__all__ = ["MAX_CONJUNCTS", "never_satisfied"]
+__all__ = ["MAX_CONJUNCTS", "lp_max", "never_satisfied"]
 
 #: Largest disjunctive normal form tried (it can grow exponentially with negations).
 MAX_CONJUNCTS = 64
@@ -90,41 +98,124 @@ def _dnf(net: Net, f: Any, negate: bool = False) -> list[list[Row]]:
             cols, wts = net.pre_arcs.row(t)
             out.append([({int(p): -1}, -int(w)) for p, w in zip(cols, wts, strict=True)])
         return out
-    raise _TooBig  # deadlock, negated fireability: not linear here
+    if isinstance(f, Fireable):  # negated: every transition has a short input place
+        parts = []
+        for t in f.transitions:
+            cols, wts = net.pre_arcs.row(t)
+            parts.append([[({int(p): 1}, int(w) - 1)] for p, w in zip(cols, wts, strict=True)])
+        return _product(parts)
+    raise _TooBig  # deadlock: not linear here
+
+
+def _left(deadline: float | None) -> float | None:
+    return None if deadline is None else deadline - time.perf_counter()
+
+
+def _incidence(net: Net) -> Any:
+    """``C^T`` as a float SciPy CSR matrix (P x T)."""
+    return net.inc_arcs.scipy().T.tocsr().astype(float)
 
 
 def never_satisfied(net: Net, phi: Any, m0: np.ndarray, *,
-                    deadline: float | None = None) -> bool:
+                    deadline: float | None = None, integral: bool = False,
+                    ct: Any = None) -> bool:
     """True when the state equation proves that no reachable marking satisfies ``phi``;
-    False when it cannot (feasible, not linear, too large, or past ``deadline``)."""
+    False when it cannot (feasible, not linear, too large, or past ``deadline``).
+    ``integral`` retries a feasible conjunction with integer firing counts; ``ct`` is
+    :func:`_incidence` of the net, when the caller has it already."""
     try:
         conj = _dnf(net, phi)
     except _TooBig:
         return False
     if not conj:
         return True
-    from scipy.optimize import linprog
-
-    ct = net.inc_arcs.scipy().T.tocsr().astype(float)  # (P, T)
+    if net.n_transitions == 0:
+        return not any(_holds_at(rows, m0) for rows in conj)
+    ct = _incidence(net) if ct is None else ct
     m0f = np.asarray(m0, dtype=float)
-    for rows in conj:
-        left = None if deadline is None else deadline - time.perf_counter()
-        if left is not None and left <= 0:
-            return False
-        a = np.zeros((len(rows), net.n_places))
-        b = np.zeros(len(rows))
-        for i, (coef, bound) in enumerate(rows):
-            for p, c in coef.items():
-                a[i, p] = c
-            b[i] = bound
-        from scipy.sparse import csr_matrix, vstack
+    return all(_conjunct_infeasible(net, rows, ct, m0f, deadline, integral) for rows in conj)
 
-        # a·(m0 + C^T x) <= b  and  -(m0 + C^T x) <= 0
-        a_ub = vstack([csr_matrix(a) @ ct, -ct]).tocsr()
-        b_ub = np.concatenate([b - a @ m0f, m0f])
-        opts = {} if left is None else {"time_limit": max(0.05, left)}
+
+def _holds_at(rows: list[Row], m: np.ndarray) -> bool:
+    return all(sum(c * int(m[p]) for p, c in coef.items()) <= b for coef, b in rows)
+
+
+def _conjunct_infeasible(net: Net, rows: list[Row], ct: Any, m0f: np.ndarray,
+                         deadline: float | None, integral: bool) -> bool:
+    """True when the solver proves ``rows`` (and ``m >= 0``) infeasible over the state
+    equation; anything else (feasible, a limit, solver trouble) is no proof."""
+    from scipy.optimize import LinearConstraint, linprog, milp
+    from scipy.sparse import csr_matrix, vstack
+
+    left = _left(deadline)
+    if left is not None and left <= 0:
+        return False
+    a = np.zeros((len(rows), net.n_places))
+    b = np.zeros(len(rows))
+    for i, (coef, bound) in enumerate(rows):
+        for p, c in coef.items():
+            a[i, p] += c
+        b[i] = bound
+    # a·(m0 + C^T x) <= b  and  -(m0 + C^T x) <= 0
+    a_ub = vstack([csr_matrix(a) @ ct, -ct]).tocsr()
+    b_ub = np.concatenate([b - a @ m0f, m0f])
+    opts = {} if left is None else {"time_limit": max(0.05, left)}
+    try:
         res = linprog(np.zeros(net.n_transitions), A_ub=a_ub, b_ub=b_ub, bounds=(0, None),
                       method="highs", options=opts)
-        if res.status != 2:  # 2: infeasible; anything else (feasible, limit): no proof
+        if res.status == 2:  # 2: infeasible
+            return True
+        left = _left(deadline)
+        if not integral or res.status != 0 or (left is not None and left <= 0.05):
             return False
-    return True
+        res = milp(np.zeros(net.n_transitions),
+                   constraints=LinearConstraint(a_ub, -np.inf, b_ub),
+                   integrality=np.ones(net.n_transitions),
+                   options={} if left is None else {"time_limit": left})
+        return res.status == 2
+    except (ValueError, RuntimeError, MemoryError):
+        return False
+
+
+#: Tolerance when flooring an LP optimum to an integer bound.
+FLOOR_EPS = 1e-6
+
+
+def lp_max(net: Net, coef: dict[int, int], m0: np.ndarray, *,
+           deadline: float | None = None, integral: bool = False,
+           ct: Any = None) -> int | None:
+    """An upper bound on ``sum(coef[p] * m[p])`` over every reachable marking ``m``, from
+    the state equation (with integer firing counts when ``integral``): the floor of the
+    proven optimum. None when there is no proof (unbounded, a limit, solver trouble)."""
+    from scipy.optimize import LinearConstraint, linprog, milp
+
+    m0f = np.asarray(m0, dtype=float)
+    c = np.zeros(net.n_places)
+    for p, w in coef.items():
+        c[p] += w
+    base = float(c @ m0f)
+    if net.n_transitions == 0:
+        return round(base)
+    ct = _incidence(net) if ct is None else ct
+    obj = -(ct.T @ c)  # minimise -(c·C^T x)
+    if not np.any(obj < 0):
+        return round(base)  # no firing raises the sum
+    left = _left(deadline)
+    if left is not None and left <= 0:
+        return None
+    opts = {} if left is None else {"time_limit": max(0.05, left)}
+    try:
+        if integral:
+            res = milp(obj, constraints=LinearConstraint(-ct, -np.inf, m0f),
+                       integrality=np.ones(net.n_transitions), options=opts)
+            best = getattr(res, "mip_dual_bound", None)
+            if res.status not in (0, 1) or best is None or not np.isfinite(best):
+                return None
+            return int(np.floor(base - best + FLOOR_EPS))
+        res = linprog(obj, A_ub=-ct, b_ub=m0f, bounds=(0, None), method="highs",
+                      options=opts)
+    except (ValueError, RuntimeError, MemoryError):
+        return None
+    if res.status != 0:
+        return None
+    return int(np.floor(base - res.fun + FLOOR_EPS))

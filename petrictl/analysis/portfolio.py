@@ -1,0 +1,528 @@
+"""A portfolio of techniques for the contest's examinations of one net, sharing work.
+
+Contest tools do not answer an examination with one method: they run several, each sound
+in one direction, on all the open questions of an instance at once, and stop when every
+question is settled or the time is up. :class:`Board` holds the open questions of one net
+(whole-net examinations, formulas, bounds) and what settled each, when, and by which
+technique (the contest's ``TECHNIQUES`` words); :func:`solve` runs the phases in turn,
+each with a share of the time:
+
+1. ``EXPLICIT``: one exploration of the state space (:func:`~.statespace.explore`). When
+   it completes, every answer is exact. When a budget cuts it, every marking it found is
+   still reachable: witnesses for ``EF`` (counterexamples for ``AG``), lower bounds for
+   UpperBounds, a place above 1 (not OneSafe), transitions that fired (QuasiLiveness),
+   places whose count changed (not StableMarking), a reachable deadlock (ReachabilityDeadlock
+   true, Liveness false).
+2. ``RANDOM_WALK``: many random walks (:class:`~.walk.Walks`) give the same one-way evidence
+   from deeper in the state space, every open formula evaluated on all walkers at once.
+3. ``STATE_EQUATION``: the other direction, from linear programs over ``m = m0 + C^T x``
+   (:mod:`~.structural`): EF false / AG true, an upper bound for UpperBounds (settled when
+   it meets the lower bound found), OneSafe true (every place's bound <= 1), a transition
+   never enabled (QuasiLiveness and Liveness false), a place held constant (StableMarking
+   true; ``TOPOLOGICAL`` when its incidence column is zero).
+4. ``PARTIAL_ORDER``: the stubborn-set deadlock search (:mod:`~.stubborn`) with the time
+   left, for a ReachabilityDeadlock still open.
+
+Nothing is guessed: a question no technique settles stays open (CANNOT_COMPUTE).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from petrictl.analysis.formula import (
+    And,
+    Bound,
+    Deadlock,
+    Fireable,
+    Not,
+    Or,
+    Query,
+    evaluate,
+)
+from petrictl.analysis.properties import strong_components
+from petrictl.analysis.statespace import StateSpace, Unbounded, explore, place_bounds_lp
+from petrictl.analysis.structural import lp_max, never_satisfied
+from petrictl.analysis.stubborn import find_deadlock
+from petrictl.analysis.walk import Walks
+from petrictl.net import Net
+
+__all__ = ["GLOBAL_EXAMS", "SHARES", "SS_KEYS", "Board", "Settled", "solve"]
+
+GLOBAL_EXAMS = ("ReachabilityDeadlock", "Liveness", "QuasiLiveness", "OneSafe",
+                "StableMarking")
+SS_KEYS = ("STATES", "TRANSITIONS", "MAX_TOKEN_IN_PLACE", "MAX_TOKEN_PER_MARKING")
+#: When each phase ends, as a fraction of the time: exploration, walks, state equation,
+#: walks again; the deadlock search (and walks) take the rest.
+SHARES = (0.40, 0.50, 0.80, 0.88)
+#: Walkers of the random walks (rows of one marking matrix).
+WALKERS = 128
+#: The formulas are evaluated on the walkers' markings of this many rows at once.
+WALK_ROWS = 4096
+
+
+@dataclass
+class Settled:
+    """One settled answer: its value, the techniques that settled it, and when (seconds
+    after the start)."""
+
+    value: bool | int
+    techniques: tuple[str, ...]
+    at: float
+
+
+@dataclass
+class Board:
+    """The open questions of one net and the answers found so far.
+
+    Keys are ``(exam, key)``: ``(exam, exam)`` for a whole-net examination, ``("StateSpace",
+    "STATES")`` etc., and ``(exam, formula id)`` for formulas. ``queries`` maps a formula's
+    key to its query; ``lower``/``upper`` hold what is known of each open bound.
+    """
+
+    net: Net
+    keys: list[tuple[str, str]]
+    queries: dict[tuple[str, str], Query]
+    t0: float
+    timeout: float | None
+    done: dict[tuple[str, str], Settled] = field(default_factory=dict)
+    lower: dict[tuple[str, str], int] = field(default_factory=dict)
+    upper: dict[tuple[str, str], tuple[int, str]] = field(default_factory=dict)
+    unbounded: bool = False
+    fire: Any = None
+    _lower_tech: dict[tuple[str, str], str] = field(default_factory=dict)
+
+    def time_at(self, share: float) -> float | None:
+        """The perf_counter value at ``share`` of the time (None: no timeout)."""
+        return None if self.timeout is None else self.t0 + share * self.timeout
+
+    def past(self, when: float | None) -> bool:
+        return when is not None and time.perf_counter() >= when
+
+    def is_open(self, key: tuple[str, str]) -> bool:
+        return key in self.keys and key not in self.done
+
+    def settle(self, key: tuple[str, str], value: bool | int, *techniques: str) -> None:
+        """Record an answer (the first one found stands: every technique is sound)."""
+        if self.is_open(key):
+            self.done[key] = Settled(value, techniques, time.perf_counter() - self.t0)
+
+    def open_formulas(self, quantifiers: tuple[str, ...] = ("EF", "AG")
+                      ) -> list[tuple[tuple[str, str], Query]]:
+        return [(k, q) for k, q in self.queries.items()
+                if self.is_open(k) and q.quantifier in quantifiers]
+
+    def all_done(self) -> bool:
+        return all(k in self.done for k in self.keys)
+
+    def raise_lower(self, key: tuple[str, str], value: int, technique: str) -> None:
+        """A reachable marking holds ``value`` tokens in the bound's places."""
+        if value > self.lower.get(key, -1):
+            self.lower[key] = value
+            self._lower_tech[key] = technique
+        self._meet(key)
+
+    def lower_upper(self, key: tuple[str, str], value: int, technique: str) -> None:
+        """No reachable marking holds more than ``value`` tokens in the bound's places."""
+        if key not in self.upper or value < self.upper[key][0]:
+            self.upper[key] = (value, technique)
+        self._meet(key)
+
+    def _meet(self, key: tuple[str, str]) -> None:
+        if key in self.lower and key in self.upper and self.lower[key] >= self.upper[key][0]:
+            techs = (self._lower_tech[key], self.upper[key][1])
+            self.settle(key, self.lower[key], *dict.fromkeys(techs))
+
+
+# ----- the phases ------------------------------------------------------------------------
+def solve(board: Board, *, max_memory: int | None = None,
+          shares: tuple[float, float, float, float] = SHARES) -> Board:
+    """Run the phases on ``board`` until every question is settled or time is up."""
+    net = board.net
+    # SciPy's import (the LPs need it) costs up to seconds of CPU; done first, it does not
+    # fall inside the exploration's first level, whose time predicts the next ones
+    import scipy.optimize
+    import scipy.sparse.csgraph  # noqa: F401
+
+    ss = _explicit(board, board.time_at(shares[0]), max_memory)
+    if board.all_done():
+        return board
+    if ss is not None:
+        _evidence(board, ss, "EXPLICIT")
+    _topology(board)
+    walks = Walks(net, walkers=WALKERS, seed=len(board.keys))
+    _walk(board, walks, board.time_at(shares[1]))
+    _state_equation(board, board.time_at(shares[2]))
+    if board.is_open(("ReachabilityDeadlock", "ReachabilityDeadlock")):
+        _walk(board, walks, board.time_at(shares[3]))
+        _deadlock_search(board, board.time_at(1.0))
+    _walk(board, walks, board.time_at(1.0))
+    return board
+
+
+def _explicit(board: Board, until: float | None, max_memory: int | None
+              ) -> StateSpace | None:
+    """Explore until ``until``; settle everything when complete, else return the part."""
+    timeout = None if until is None else max(0.0, until - time.perf_counter())
+    try:
+        ss = explore(board.net, timeout=timeout, max_memory=max_memory)
+    except Unbounded:
+        board.unbounded = True
+        board.settle(("OneSafe", "OneSafe"), False, "EXPLICIT")
+        return None
+    if ss.complete:
+        _exact(board, ss)
+    return ss
+
+
+def _exact(board: Board, ss: StateSpace) -> None:
+    """Every answer from the complete state space ``ss``."""
+    m = ss.markings
+    n_t = ss.net.n_transitions
+    fired = np.zeros(n_t, dtype=bool)
+    fired[ss.tr.astype(np.int64)] = True
+    ex = "EXPLICIT"
+    board.settle(("StateSpace", "STATES"), ss.n_states(), ex)
+    board.settle(("StateSpace", "TRANSITIONS"), ss.n_edges(), ex)
+    board.settle(("StateSpace", "MAX_TOKEN_IN_PLACE"), int(m.max()) if m.size else 0, ex)
+    board.settle(("StateSpace", "MAX_TOKEN_PER_MARKING"),
+                 int(m.sum(axis=1, dtype=np.int64).max()) if m.size else 0, ex)
+    board.settle(("ReachabilityDeadlock",) * 2, len(ss.deadlocks()) > 0, ex)
+    board.settle(("QuasiLiveness",) * 2, bool(fired.all()), ex)
+    board.settle(("OneSafe",) * 2, not (m.size and int(m.max()) > 1), ex)
+    board.settle(("StableMarking",) * 2,
+                 bool(np.any(m.min(axis=0) == m.max(axis=0))) if m.size else True, ex)
+    _exact_formulas(board, m, board.time_at(1.0))
+    if board.is_open(("Liveness", "Liveness")) and not board.past(board.time_at(1.0)):
+        board.settle(("Liveness",) * 2, _live(ss, fired), ex)
+
+
+def _exact_formulas(board: Board, m: np.ndarray, until: float | None) -> None:
+    """Every formula over all reachable markings ``m`` (in chunks, until ``until``)."""
+    pending = {k: q for k, q in board.queries.items() if board.is_open(k)}
+    best: dict[tuple[str, str], int] = {}
+    for rows in _chunks(board, m):
+        for key, q in list(pending.items()):
+            if board.past(until):
+                return
+            if q.quantifier == "BOUND":
+                cols = list(q.state.places)
+                here = int(rows.marks[:, cols].sum(axis=1, dtype=np.int64).max()) \
+                    if cols and len(rows.marks) else 0
+                best[key] = max(best.get(key, 0), here)
+                continue
+            sat = rows.sat(q.state)
+            if q.quantifier == "EF" and sat.any():
+                board.settle(key, True, "EXPLICIT")
+                del pending[key]
+            elif q.quantifier == "AG" and not sat.all():
+                board.settle(key, False, "EXPLICIT")
+                del pending[key]
+    for key, q in pending.items():
+        value = best.get(key, 0) if q.quantifier == "BOUND" else q.quantifier == "AG"
+        board.settle(key, value, "EXPLICIT")
+
+
+def _live(ss: StateSpace, fired: np.ndarray) -> bool:
+    """Every transition fires inside every terminal strongly connected component."""
+    n_t = ss.net.n_transitions
+    if not fired.all():
+        return False
+    n, labels, terminal = strong_components(ss)
+    ls, ld = labels[ss.src], labels[ss.dst]
+    inside = (ls == ld) & terminal[ls]
+    pairs = np.unique(ls[inside].astype(np.int64) * max(n_t, 1) + ss.tr[inside])
+    per_comp = np.bincount(pairs // max(n_t, 1), minlength=n)
+    return bool(np.all(per_comp[terminal] == n_t))
+
+
+# ----- evaluating many formulas on many markings -----------------------------------------
+#: Cells (markings x transitions) of one chunk's enabling matrix.
+CHUNK_CELLS = 1 << 23
+
+
+class _Rows:
+    """A block of markings and, computed once when a formula first needs it, which of the
+    formulas' transitions each enables: every ``is-fireable`` of every formula is then a
+    row lookup instead of its own pass over the preset arcs."""
+
+    def __init__(self, net: Net, marks: np.ndarray, fire: _Fire):
+        self.net, self.marks, self.fire = net, marks, fire
+        self._en: np.ndarray | None = None
+        self._dead: np.ndarray | None = None
+
+    def enabled(self, ts: tuple[int, ...]) -> np.ndarray:
+        """Where some transition of ``ts`` is enabled."""
+        if self._en is None:  # (transitions, markings): a row per transition
+            self._en = np.ascontiguousarray(self.fire.pre.all_le_rows(self.marks).T)
+        return self._en[self.fire.pos[np.asarray(ts, dtype=np.int64)]].any(axis=0)
+
+    def sat(self, f: Any) -> np.ndarray:
+        """Where state formula ``f`` holds (as :func:`~.formula.evaluate`)."""
+        if isinstance(f, Fireable):
+            return self.enabled(f.transitions) if f.transitions else \
+                np.zeros(len(self.marks), bool)
+        if isinstance(f, Deadlock):
+            if self._dead is None:
+                self._dead = evaluate(self.net, f, self.marks)
+            return self._dead
+        if isinstance(f, Not):
+            return ~self.sat(f.arg)
+        if isinstance(f, And | Or):
+            conj = isinstance(f, And)
+            out = np.full(len(self.marks), conj)
+            for a in f.args:
+                if conj:
+                    out &= self.sat(a)
+                    if not out.any():
+                        break
+                else:
+                    out |= self.sat(a)
+                    if out.all():
+                        break
+            return out
+        return evaluate(self.net, f, self.marks)
+
+
+class _Fire:
+    """The transitions the formulas test (``is-fireable``), their presets as arcs and
+    each one's row in :class:`_Rows`' enabling matrix."""
+
+    def __init__(self, net: Net, queries: list[Query]):
+        ts: set[int] = set()
+        for q in queries:
+            _fireables(q.state, ts)
+        cols = np.array(sorted(ts), dtype=np.int64)
+        self.pre = net.pre_arcs.select(cols)
+        self.pos = np.full(net.n_transitions, -1, dtype=np.int64)
+        self.pos[cols] = np.arange(len(cols))
+
+
+def _fireables(f: Any, out: set[int]) -> None:
+    if isinstance(f, Fireable):
+        out.update(f.transitions)
+    elif isinstance(f, Not):
+        _fireables(f.arg, out)
+    elif isinstance(f, And | Or):
+        for a in f.args:
+            _fireables(a, out)
+
+
+def _chunks(board: Board, marks: np.ndarray) -> list[_Rows]:
+    if board.fire is None:
+        board.fire = _Fire(board.net, list(board.queries.values()))
+    step = max(1, CHUNK_CELLS // max(1, len(board.fire.pos)))
+    return [_Rows(board.net, marks[a:a + step], board.fire)
+            for a in range(0, max(1, len(marks)), step)]
+
+
+# ----- one-way evidence: reachable markings ----------------------------------------------
+def _evidence(board: Board, ss: StateSpace, tech: str) -> None:
+    """What the markings of a cut exploration prove (each one is reachable)."""
+    fired = np.zeros(board.net.n_transitions, dtype=bool)
+    fired[ss.tr.astype(np.int64)] = True
+    m = ss.markings
+    _markings_show(board, _sample(m, ss), tech, board.time_at(1.0))
+    _fired_show(board, fired, tech)
+    _extremes_show(board, m.max(axis=0).astype(np.int64), m.min(axis=0).astype(np.int64),
+                   tech)
+    if len(ss.deadlocks()):
+        _deadlock_found(board, tech)
+
+
+#: Most markings of a cut exploration the formulas are evaluated on (a sample: any
+#: reachable marking is a witness, and the walks look further).
+SAMPLE = 200_000
+
+
+def _sample(m: np.ndarray, ss: StateSpace) -> np.ndarray:
+    """Up to :data:`SAMPLE` of the markings ``m``: the deepest level found, then others
+    spread evenly."""
+    if len(m) <= SAMPLE:
+        return m
+    last = int(ss.levels[-2]) if ss.levels is not None and len(ss.levels) > 1 else len(m)
+    deep = np.arange(max(last, len(m) - SAMPLE // 2), len(m))
+    rest = np.linspace(0, len(m) - 1, SAMPLE - len(deep)).astype(np.int64)
+    return m[np.unique(np.concatenate([rest, deep]))]
+
+
+def _markings_show(board: Board, marks: np.ndarray, tech: str,
+                   until: float | None = None) -> None:
+    """EF witnesses, AG counterexamples and bound values among reachable ``marks`` (in
+    chunks, stopping at ``until``)."""
+    for rows in _chunks(board, marks):
+        for key, q in list(board.queries.items()):
+            if board.past(until):
+                return
+            if board.is_open(key):
+                _show_one(board, key, q, rows, tech)
+
+
+def _show_one(board: Board, key: tuple[str, str], q: Query, rows: _Rows, tech: str) -> None:
+    if q.quantifier == "BOUND":
+        cols = list(q.state.places)
+        m = rows.marks
+        board.raise_lower(key, int(m[:, cols].sum(axis=1, dtype=np.int64).max())
+                          if cols and len(m) else 0, tech)
+        return
+    sat = rows.sat(q.state)
+    if q.quantifier == "EF" and sat.any():
+        board.settle(key, True, tech)
+    elif q.quantifier == "AG" and not sat.all():
+        board.settle(key, False, tech)
+
+
+def _fired_show(board: Board, fired: np.ndarray, tech: str) -> None:
+    if fired.all():
+        board.settle(("QuasiLiveness",) * 2, True, tech)
+
+
+def _extremes_show(board: Board, most: np.ndarray, least: np.ndarray, tech: str) -> None:
+    """Per-place token maxima and minima over reachable markings."""
+    if most.size and int(most.max()) > 1:
+        board.settle(("OneSafe",) * 2, False, tech)
+    if most.size and np.all(most > least):
+        board.settle(("StableMarking",) * 2, False, tech)
+
+
+def _deadlock_found(board: Board, tech: str) -> None:
+    board.settle(("ReachabilityDeadlock",) * 2, True, tech)
+    board.settle(("Liveness",) * 2, False, tech)
+
+
+def _walk_open(board: Board) -> bool:
+    """Something a walk could still settle is open."""
+    return bool(board.open_formulas(("EF", "AG", "BOUND"))) or any(
+        board.is_open((e, e)) for e in ("ReachabilityDeadlock", "Liveness", "QuasiLiveness",
+                                        "OneSafe", "StableMarking"))
+
+
+def _walk(board: Board, walks: Walks, until: float | None) -> None:
+    """Random walks until ``until`` (or nothing a walk can settle is open)."""
+    if not _walk_open(board) or board.past(until) or until is None:
+        return
+    tech = "RANDOM_WALK"
+
+    seen: list[np.ndarray] = []
+
+    def visit(marks: np.ndarray) -> bool:
+        seen.append(marks.copy())
+        return False
+
+    chunk = max(1, WALK_ROWS // walks.k)
+    while not board.past(until) and _walk_open(board):
+        walks.run(visit, deadline=until, max_steps=chunk)
+        _markings_show(board, np.concatenate(seen), tech)
+        seen.clear()
+        _fired_show(board, walks.fired, tech)
+        _extremes_show(board, walks.max_tokens, walks.min_tokens, tech)
+        if walks.deadlock is not None:
+            _deadlock_found(board, tech)
+
+
+# ----- the other direction: the state equation ---------------------------------------------
+def _topology(board: Board) -> None:
+    """StableMarking true when some place's incidence column is zero (no firing changes
+    it)."""
+    if not board.is_open(("StableMarking",) * 2):
+        return
+    inc = board.net.inc_arcs
+    moved = np.zeros(board.net.n_places, dtype=bool)
+    moved[inc.index[inc.weight != 0]] = True
+    if not moved.all():
+        board.settle(("StableMarking",) * 2, True, "TOPOLOGICAL")
+
+
+def _state_equation(board: Board, until: float | None) -> None:
+    """Proofs over ``m = m0 + C^T x`` for what is still open, each within ``until``."""
+    net, m0 = board.net, board.net.initial
+    if net.n_transitions == 0 or board.past(until):
+        return
+    ct = net.inc_arcs.scipy().T.tocsr().astype(float)
+    tech = "STATE_EQUATION"
+    for key, q in board.open_formulas(("EF",  "AG")):
+        if board.past(until):
+            return
+        target = q.state if q.quantifier == "EF" else Not(q.state)
+        if never_satisfied(net, target, m0, deadline=until, ct=ct):
+            board.settle(key, q.quantifier == "AG", tech)
+    for integral in (False, True):
+        for key, q in board.open_formulas(("BOUND",)):
+            if board.past(until):
+                return
+            assert isinstance(q.state, Bound)
+            ub = lp_max(net, {p: 1 for p in q.state.places}, m0, deadline=until,
+                        integral=integral, ct=ct)
+            if ub is not None:
+                board.lower_upper(key, ub, tech)
+    _quasi_live_lp(board, ct, until)
+    _one_safe_lp(board, until)
+    _stable_lp(board, ct, until)
+    for key, q in board.open_formulas(("EF", "AG")):
+        if board.past(until):
+            return
+        target = q.state if q.quantifier == "EF" else Not(q.state)
+        if never_satisfied(net, target, m0, deadline=until, integral=True, ct=ct):
+            board.settle(key, q.quantifier == "AG", tech)
+
+
+def _quasi_live_lp(board: Board, ct: Any, until: float | None) -> None:
+    """A transition the state equation never lets be enabled is dead: QuasiLiveness and
+    Liveness false."""
+    if not (board.is_open(("QuasiLiveness",) * 2) or board.is_open(("Liveness",) * 2)):
+        return
+    net = board.net
+    for t in range(net.n_transitions):
+        if board.past(until):
+            return
+        if never_satisfied(net, Fireable((t,)), net.initial, deadline=until, ct=ct):
+            board.settle(("QuasiLiveness",) * 2, False, "STATE_EQUATION")
+            board.settle(("Liveness",) * 2, False, "STATE_EQUATION")
+            return
+
+
+def _one_safe_lp(board: Board, until: float | None) -> None:
+    if not board.is_open(("OneSafe",) * 2) or board.unbounded:
+        return
+    b = place_bounds_lp(board.net, board.net.initial, deadline=until)
+    if np.all((b >= 0) & (b <= 1)) and not board.past(until):
+        board.settle(("OneSafe",) * 2, True, "STATE_EQUATION")
+
+
+def _stable_lp(board: Board, ct: Any, until: float | None) -> None:
+    """StableMarking true when the state equation holds some place at its initial count
+    (its maximum and minimum both equal ``m0[p]``)."""
+    if not board.is_open(("StableMarking",) * 2):
+        return
+    net, m0 = board.net, board.net.initial
+    for p in range(net.n_places):
+        if board.past(until):
+            return
+        hi = lp_max(net, {p: 1}, m0, deadline=until, ct=ct)
+        if hi is None or hi != int(m0[p]):
+            continue
+        lo = lp_max(net, {p: -1}, m0, deadline=until, ct=ct)
+        if lo is not None and -lo == int(m0[p]):
+            board.settle(("StableMarking",) * 2, True, "STATE_EQUATION")
+            return
+
+
+def _deadlock_search(board: Board, until: float | None) -> None:
+    """The stubborn-set search for a deadlock, with the time left."""
+    if not board.is_open(("ReachabilityDeadlock",) * 2) or until is None:
+        return
+    left = until - time.perf_counter()
+    if left <= 0.5:
+        return
+    r = find_deadlock(board.net, timeout=left)
+    if time.perf_counter() > until + 0.5:
+        return  # ran past the time: the answer would come too late
+    if r.deadlock is not None:
+        _deadlock_found(board, "PARTIAL_ORDER")
+    elif r.complete:
+        board.settle(("ReachabilityDeadlock",) * 2, False, "PARTIAL_ORDER")
+
