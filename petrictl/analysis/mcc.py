@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from petrictl.analysis.formula import Query, parse_mcc_xml
-from petrictl.analysis.portfolio import SS_KEYS, Board, solve
+from petrictl.analysis.portfolio import SHARES, SS_KEYS, Board, solve
 from petrictl.deadline import check as check_deadline
 from petrictl.errors import InputError
 from petrictl.io import read_net
@@ -125,12 +125,14 @@ def examine(inst: Instance, exam: str, *, formulas: bytes | None = None,
 
 def examine_all(inst: Instance, exams: list[str] | tuple[str, ...], *,
                 formulas: dict[str, bytes] | None = None, timeout: float | None = None,
-                max_memory: int | None = None) -> dict[str, Examination]:
+                max_memory: int | None = None,
+                shares: tuple[float, float, float, float] = SHARES) -> dict[str, Examination]:
     """Answer every examination of ``exams`` on ``inst`` together (one portfolio run).
 
     Every answer given was settled within ``timeout`` seconds of the call (the shared
     phases count for every examination); the rest is CANNOT_COMPUTE. ``formulas`` maps a
-    formula examination to its XML, instead of the instance's ``EXAM.xml``."""
+    formula examination to its XML, instead of the instance's ``EXAM.xml``; ``shares``,
+    when each phase of the portfolio ends (:data:`~.portfolio.SHARES`)."""
     t0 = time.perf_counter()
     for exam in exams:
         if exam not in EXAMINATIONS:
@@ -147,7 +149,8 @@ def examine_all(inst: Instance, exams: list[str] | tuple[str, ...], *,
         else:
             order[exam] = list(SS_KEYS) if exam == "StateSpace" else [exam]
         keys += [(exam, k) for k in order[exam]]
-    board = solve(Board(inst.net, keys, queries, t0, timeout), max_memory=max_memory)
+    board = solve(Board(inst.net, keys, queries, t0, timeout), max_memory=max_memory,
+                  shares=shares)
     return {exam: _render(board, exam, order[exam]) for exam in exams}
 
 

@@ -148,7 +148,7 @@ def solve(board: Board, *, max_memory: int | None = None,
     import scipy.optimize
     import scipy.sparse.csgraph  # noqa: F401
 
-    ss = _explicit(board, board.time_at(shares[0]), max_memory)
+    ss = _explicit(board, board.time_at(shares[0]), max_memory) if shares[0] > 0 else None
     if board.all_done():
         return board
     if ss is not None:
@@ -166,17 +166,27 @@ def solve(board: Board, *, max_memory: int | None = None,
 
 def _explicit(board: Board, until: float | None, max_memory: int | None
               ) -> StateSpace | None:
-    """Explore until ``until``; settle everything when complete, else return the part."""
-    timeout = None if until is None else max(0.0, until - time.perf_counter())
-    try:
-        ss = explore(board.net, timeout=timeout, max_memory=max_memory)
-    except Unbounded:
-        board.unbounded = True
-        board.settle(("OneSafe", "OneSafe"), False, "EXPLICIT")
-        return None
-    if ss.complete:
-        _exact(board, ss)
-    return ss
+    """Explore until ``until``; settle everything when complete, else return the part.
+
+    The explorer stops a level early when the last level's time predicts it would end
+    past its timeout; a cold first level (lazy set-up, a busy machine) can predict that
+    wrongly, so a cut that left more than half the time unused is explored again."""
+    start = time.perf_counter()
+    while True:
+        timeout = None if until is None else max(0.0, until - time.perf_counter())
+        try:
+            ss = explore(board.net, timeout=timeout, max_memory=max_memory)
+        except Unbounded:
+            board.unbounded = True
+            board.settle(("OneSafe", "OneSafe"), False, "EXPLICIT")
+            return None
+        if ss.complete:
+            _exact(board, ss)
+            return ss
+        now = time.perf_counter()
+        if until is None or not (ss.cut or "").startswith("timeout") \
+                or until - now < (until - start) / 2:
+            return ss
 
 
 def _exact(board: Board, ss: StateSpace) -> None:
