@@ -46,7 +46,7 @@ from petrictl.analysis.formula import (
 )
 from petrictl.analysis.properties import strong_components
 from petrictl.analysis.statespace import StateSpace, Unbounded, explore, place_bounds_lp
-from petrictl.analysis.structural import lp_max, never_satisfied
+from petrictl.analysis.structural import lp_max, never_deadlocks, never_satisfied
 from petrictl.analysis.stubborn import find_deadlock
 from petrictl.analysis.walk import Walks
 from petrictl.net import Net
@@ -94,6 +94,7 @@ class Board:
     upper: dict[tuple[str, str], tuple[int, str]] = field(default_factory=dict)
     unbounded: bool = False
     fire: Any = None
+    bounds: np.ndarray | None = None
     _lower_tech: dict[tuple[str, str], str] = field(default_factory=dict)
 
     def time_at(self, share: float) -> float | None:
@@ -471,6 +472,7 @@ def _state_equation(board: Board, until: float | None) -> None:
                 board.lower_upper(key, ub, tech)
     _quasi_live_lp(board, ct, until)
     _one_safe_lp(board, until)
+    _no_deadlock_milp(board, ct, until)
     _stable_lp(board, ct, until)
     for key, q in board.open_formulas(("EF", "AG")):
         if board.past(until):
@@ -495,12 +497,33 @@ def _quasi_live_lp(board: Board, ct: Any, until: float | None) -> None:
             return
 
 
+def _place_bounds(board: Board, until: float | None) -> np.ndarray | None:
+    """Every place's LP bound (``-1``: none), computed once; None past ``until``."""
+    if board.bounds is None and not board.unbounded:
+        b = place_bounds_lp(board.net, board.net.initial, deadline=until)
+        if board.past(until):
+            return None
+        board.bounds = b
+    return board.bounds
+
+
 def _one_safe_lp(board: Board, until: float | None) -> None:
-    if not board.is_open(("OneSafe",) * 2) or board.unbounded:
+    if not board.is_open(("OneSafe",) * 2):
         return
-    b = place_bounds_lp(board.net, board.net.initial, deadline=until)
-    if np.all((b >= 0) & (b <= 1)) and not board.past(until):
+    b = _place_bounds(board, until)
+    if b is not None and np.all((b >= 0) & (b <= 1)):
         board.settle(("OneSafe",) * 2, True, "STATE_EQUATION")
+
+
+def _no_deadlock_milp(board: Board, ct: Any, until: float | None) -> None:
+    """ReachabilityDeadlock false when the integer state equation, with the places' LP
+    bounds, has no deadlock (:func:`~.structural.never_deadlocks`)."""
+    if not board.is_open(("ReachabilityDeadlock",) * 2):
+        return
+    b = _place_bounds(board, until)
+    if b is not None and never_deadlocks(board.net, board.net.initial, b, deadline=until,
+                                         ct=ct):
+        board.settle(("ReachabilityDeadlock",) * 2, False, "STATE_EQUATION")
 
 
 def _stable_lp(board: Board, ct: Any, until: float | None) -> None:

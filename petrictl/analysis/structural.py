@@ -27,7 +27,7 @@ import numpy as np
 from petrictl.analysis.formula import And, Cmp, Const, Fireable, Not, Or, Sum
 from petrictl.net import Net
 
-__all__ = ["MAX_CONJUNCTS", "lp_max", "never_satisfied"]
+__all__ = ["MAX_CONJUNCTS", "lp_max", "never_deadlocks", "never_satisfied"]
 
 #: Largest disjunctive normal form tried (it can grow exponentially with negations).
 MAX_CONJUNCTS = 64
@@ -219,3 +219,57 @@ def lp_max(net: Net, coef: dict[int, int], m0: np.ndarray, *,
     if res.status != 0:
         return None
     return int(np.floor(base - res.fun + FLOOR_EPS))
+
+
+def never_deadlocks(net: Net, m0: np.ndarray, bounds: np.ndarray, *,
+                    deadline: float | None = None, ct: Any = None) -> bool:
+    """True when no reachable marking is a deadlock, by the integer state equation.
+
+    A deadlock leaves, for every transition ``t``, some input place ``p`` short of
+    ``W(p, t)`` tokens. With ``U_p`` a proven upper bound of ``p`` (``bounds``, e.g. the
+    LP bounds; ``-1`` for none), binary ``y[t, p]`` picks the short place:
+    ``sum_p y[t, p] >= 1`` and ``m[p] + (U_p - W + 1) y[t, p] <= U_p``, so ``y = 1``
+    forces ``m[p] <= W - 1`` and ``y = 0`` only restates ``m[p] <= U_p``, which every
+    reachable marking satisfies. Infeasible (HiGHS, within the deadline): no deadlock.
+    A transition with an empty preset is always enabled; a preset place without a bound
+    makes the encoding unsound, so then there is no proof."""
+    from scipy.optimize import Bounds, LinearConstraint, milp
+    from scipy.sparse import coo_matrix, csr_matrix, hstack, vstack
+
+    n_t, n_p = net.n_transitions, net.n_places
+    pre = net.pre_arcs
+    sizes = np.diff(pre.indptr)
+    if n_t and np.any(sizes == 0):
+        return True
+    if n_t == 0 or np.any(bounds[pre.index] < 0):
+        return False
+    left = _left(deadline)
+    if left is not None and left <= 0.05:
+        return False
+    ct = _incidence(net) if ct is None else ct
+    m0f = np.asarray(m0, dtype=float)
+    u = np.asarray(bounds, dtype=float)
+    k = pre.nnz  # one y per preset arc, in the order of pre.index
+    rows, cols, w = pre.rows(), pre.index, pre.weight.astype(float)
+    # m[p] + (U_p - W + 1) y <= U_p, i.e. C^T[p] x + (U_p - W + 1) y <= U_p - m0[p]
+    pick = csr_matrix((np.ones(k), (np.arange(k), cols)), shape=(k, n_p))
+    a1 = hstack([pick @ ct, coo_matrix((u[cols] - w + 1, (np.arange(k), np.arange(k))),
+                                       shape=(k, k))])
+    b1 = u[cols] - m0f[cols]
+    # -sum_p y[t, p] <= -1 per transition
+    a2 = hstack([csr_matrix((n_t, n_t)), coo_matrix((-np.ones(k), (rows, np.arange(k))),
+                                                    shape=(n_t, k))])
+    b2 = -np.ones(n_t)
+    # m >= 0: -C^T x <= m0
+    a3 = hstack([-ct, csr_matrix((n_p, k))])
+    a = vstack([a1, a2, a3]).tocsr()
+    b = np.concatenate([b1, b2, m0f])
+    lo = np.zeros(n_t + k)
+    hi = np.concatenate([np.full(n_t, np.inf), np.ones(k)])
+    try:
+        res = milp(np.zeros(n_t + k), constraints=LinearConstraint(a, -np.inf, b),
+                   integrality=np.ones(n_t + k), bounds=Bounds(lo, hi),
+                   options={} if left is None else {"time_limit": left})
+    except (ValueError, RuntimeError, MemoryError):
+        return False
+    return res.status == 2

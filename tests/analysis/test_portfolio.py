@@ -198,3 +198,23 @@ def test_examine_all_matches_examine_one_by_one() -> None:
         one = examine_all(inst, [exam], timeout=60)[exam]
         assert _answers(one.lines) == _answers(every[exam].lines)
         assert not one.budget_hit
+
+
+def test_deadlock_freedom_by_the_integer_state_equation() -> None:
+    """A token cycling a -> b -> a never deadlocks; the doubler does (q stuck), and the
+    encoding must not claim otherwise."""
+    from petrictl.analysis.statespace import place_bounds_lp
+    from petrictl.analysis.structural import never_deadlocks
+
+    b = NetBuilder("cycle")
+    b.add_place("a", tokens=1)
+    b.add_place("b")
+    for t, src, dst in (("go", "a", "b"), ("back", "b", "a")):
+        b.add_transition(t)
+        b.add_arc(src, t)
+        b.add_arc(t, dst)
+    cycle = b.build()
+    assert never_deadlocks(cycle, cycle.initial, place_bounds_lp(cycle, cycle.initial))
+    net = _doubler()
+    assert not never_deadlocks(net, net.initial, place_bounds_lp(net, net.initial))
+    assert not never_deadlocks(cycle, cycle.initial, np.array([-1, 1]))  # no bound: no proof
