@@ -7,19 +7,21 @@ question is settled or the time is up. :class:`Board` holds the open questions o
 technique (the contest's ``TECHNIQUES`` words); :func:`solve` runs the phases in turn,
 each with a share of the time:
 
-1. ``EXPLICIT``: one exploration of the state space (:func:`~.statespace.explore`). When
-   it completes, every answer is exact. When a budget cuts it, every marking it found is
-   still reachable: witnesses for ``EF`` (counterexamples for ``AG``), lower bounds for
-   UpperBounds, a place above 1 (not OneSafe), transitions that fired (QuasiLiveness),
-   places whose count changed (not StableMarking), a reachable deadlock (ReachabilityDeadlock
-   true, Liveness false).
-2. ``RANDOM_WALK``: many random walks (:class:`~.walk.Walks`) give the same one-way evidence
-   from deeper in the state space, every open formula evaluated on all walkers at once.
-3. ``STATE_EQUATION``: the other direction, from linear programs over ``m = m0 + C^T x``
-   (:mod:`~.structural`): EF false / AG true, an upper bound for UpperBounds (settled when
-   it meets the lower bound found), OneSafe true (every place's bound <= 1), a transition
-   never enabled (QuasiLiveness and Liveness false), a place held constant (StableMarking
-   true; ``TOPOLOGICAL`` when its incidence column is zero).
+1. ``EXPLICIT`` (to 55% of the time): one exploration of the state space
+   (:func:`~.statespace.explore`). When it completes, every answer is exact. When a budget
+   cuts it, every marking it found is still reachable: witnesses for ``EF``
+   (counterexamples for ``AG``), lower bounds for UpperBounds, a place above 1 (not
+   OneSafe), transitions that fired (QuasiLiveness), places whose count changed (not
+   StableMarking), a reachable deadlock (ReachabilityDeadlock true, Liveness false).
+2. ``RANDOM_WALK`` (to 65%, and what is left at the end): many random walks
+   (:class:`~.walk.Walks`) give the same one-way evidence from deeper in the state space,
+   every open formula evaluated on all walkers at once.
+3. ``STATE_EQUATION`` (to 88%): the other direction, from linear programs over
+   ``m = m0 + C^T x`` (:mod:`~.structural`), then with integer firing counts: EF false /
+   AG true, an upper bound for UpperBounds (settled when it meets the lower bound found),
+   OneSafe true (every place's bound <= 1), a transition never enabled (QuasiLiveness and
+   Liveness false), a place held constant (StableMarking true; ``TOPOLOGICAL`` when its
+   incidence column is zero), no deadlock (ReachabilityDeadlock false).
 4. ``PARTIAL_ORDER``: the stubborn-set deadlock search (:mod:`~.stubborn`) with the time
    left, for a ReachabilityDeadlock still open.
 
@@ -58,7 +60,7 @@ GLOBAL_EXAMS = ("ReachabilityDeadlock", "Liveness", "QuasiLiveness", "OneSafe",
 SS_KEYS = ("STATES", "TRANSITIONS", "MAX_TOKEN_IN_PLACE", "MAX_TOKEN_PER_MARKING")
 #: When each phase ends, as a fraction of the time: exploration, walks, state equation,
 #: walks again; the deadlock search (and walks) take the rest.
-SHARES = (0.40, 0.50, 0.80, 0.88)
+SHARES = (0.55, 0.65, 0.88, 0.93)
 #: Walkers of the random walks (rows of one marking matrix).
 WALKERS = 128
 #: The formulas are evaluated on the walkers' markings of this many rows at once.
@@ -95,6 +97,8 @@ class Board:
     unbounded: bool = False
     fire: Any = None
     bounds: np.ndarray | None = None
+    fired: np.ndarray | None = None
+    changed: np.ndarray | None = None
     _lower_tech: dict[tuple[str, str], str] = field(default_factory=dict)
 
     def time_at(self, share: float) -> float | None:
@@ -388,7 +392,8 @@ def _show_one(board: Board, key: tuple[str, str], q: Query, rows: _Rows, tech: s
 
 
 def _fired_show(board: Board, fired: np.ndarray, tech: str) -> None:
-    if fired.all():
+    board.fired = fired.copy() if board.fired is None else board.fired | fired
+    if board.fired.all():
         board.settle(("QuasiLiveness",) * 2, True, tech)
 
 
@@ -396,7 +401,9 @@ def _extremes_show(board: Board, most: np.ndarray, least: np.ndarray, tech: str)
     """Per-place token maxima and minima over reachable markings."""
     if most.size and int(most.max()) > 1:
         board.settle(("OneSafe",) * 2, False, tech)
-    if most.size and np.all(most > least):
+    moved = most > least
+    board.changed = moved if board.changed is None else board.changed | moved
+    if most.size and np.all(board.changed):
         board.settle(("StableMarking",) * 2, False, tech)
 
 
@@ -449,37 +456,54 @@ def _topology(board: Board) -> None:
 
 
 def _state_equation(board: Board, until: float | None) -> None:
-    """Proofs over ``m = m0 + C^T x`` for what is still open, each within ``until``."""
-    net, m0 = board.net, board.net.initial
+    """Proofs over ``m = m0 + C^T x`` for what is still open, each within ``until``:
+    the cheap ones first (one LP per bound, the whole-net questions), then the formulas
+    (one LP per conjunct of their disjunctive form), then the integer versions."""
+    net = board.net
     if net.n_transitions == 0 or board.past(until):
         return
     ct = net.inc_arcs.scipy().T.tocsr().astype(float)
-    tech = "STATE_EQUATION"
-    for key, q in board.open_formulas(("EF",  "AG")):
-        if board.past(until):
-            return
-        target = q.state if q.quantifier == "EF" else Not(q.state)
-        if never_satisfied(net, target, m0, deadline=until, ct=ct):
-            board.settle(key, q.quantifier == "AG", tech)
-    for integral in (False, True):
-        for key, q in board.open_formulas(("BOUND",)):
-            if board.past(until):
-                return
-            assert isinstance(q.state, Bound)
-            ub = lp_max(net, {p: 1 for p in q.state.places}, m0, deadline=until,
-                        integral=integral, ct=ct)
-            if ub is not None:
-                board.lower_upper(key, ub, tech)
+    _bounds_lp(board, ct, until, integral=False)
     _quasi_live_lp(board, ct, until)
     _one_safe_lp(board, until)
-    _no_deadlock_milp(board, ct, until)
     _stable_lp(board, ct, until)
-    for key, q in board.open_formulas(("EF", "AG")):
+    _formulas_lp(board, ct, until, integral=False)
+    _no_deadlock_milp(board, ct, until)
+    _bounds_lp(board, ct, until, integral=True)
+    _formulas_lp(board, ct, until, integral=True)
+
+
+def _fair(board: Board, until: float | None, n: int) -> float | None:
+    """A deadline for one of ``n`` open problems: a fair share of the time to ``until``
+    (three times the even share, at least a second), so one hard LP cannot take it all."""
+    if until is None:
+        return None
+    now = time.perf_counter()
+    return min(until, now + max(1.0, 3 * (until - now) / max(1, n)))
+
+
+def _bounds_lp(board: Board, ct: Any, until: float | None, *, integral: bool) -> None:
+    open_ = board.open_formulas(("BOUND",))
+    for key, q in open_:
+        if board.past(until):
+            return
+        assert isinstance(q.state, Bound)
+        ub = lp_max(board.net, {p: 1 for p in q.state.places}, board.net.initial,
+                    deadline=_fair(board, until, len(open_)), integral=integral, ct=ct)
+        if ub is not None:
+            board.lower_upper(key, ub, "STATE_EQUATION")
+
+
+def _formulas_lp(board: Board, ct: Any, until: float | None, *, integral: bool) -> None:
+    """EF false / AG true when the state equation rules out the target."""
+    open_ = board.open_formulas(("EF", "AG"))
+    for key, q in open_:
         if board.past(until):
             return
         target = q.state if q.quantifier == "EF" else Not(q.state)
-        if never_satisfied(net, target, m0, deadline=until, integral=True, ct=ct):
-            board.settle(key, q.quantifier == "AG", tech)
+        if never_satisfied(board.net, target, board.net.initial, integral=integral, ct=ct,
+                           deadline=_fair(board, until, len(open_))):
+            board.settle(key, q.quantifier == "AG", "STATE_EQUATION")
 
 
 def _quasi_live_lp(board: Board, ct: Any, until: float | None) -> None:
@@ -488,7 +512,8 @@ def _quasi_live_lp(board: Board, ct: Any, until: float | None) -> None:
     if not (board.is_open(("QuasiLiveness",) * 2) or board.is_open(("Liveness",) * 2)):
         return
     net = board.net
-    for t in range(net.n_transitions):
+    unseen = np.ones(net.n_transitions, bool) if board.fired is None else ~board.fired
+    for t in np.flatnonzero(unseen).tolist():
         if board.past(until):
             return
         if never_satisfied(net, Fireable((t,)), net.initial, deadline=until, ct=ct):
@@ -532,7 +557,8 @@ def _stable_lp(board: Board, ct: Any, until: float | None) -> None:
     if not board.is_open(("StableMarking",) * 2):
         return
     net, m0 = board.net, board.net.initial
-    for p in range(net.n_places):
+    still = np.ones(net.n_places, bool) if board.changed is None else ~board.changed
+    for p in np.flatnonzero(still).tolist():
         if board.past(until):
             return
         hi = lp_max(net, {p: 1}, m0, deadline=until, ct=ct)

@@ -108,8 +108,10 @@ def mcc(instance: str, exam: str, formulas: str | None, timeout: float | None,
     lines (STATE_SPACE STATES n ..., FORMULA id TRUE|FALSE ..., FORMULA id n ...).
 
     NET is a model.pnml, the instance directory holding it and its formula files, or
-    the contest's .tgz of that directory. What the budget leaves open is printed as
-    CANNOT_COMPUTE and the exit code is 3; otherwise 0.
+    the contest's .tgz of that directory. The answers come from a portfolio that shares
+    --timeout: an explicit exploration, random walks, the state equation (LP and MILP)
+    and a stubborn-set deadlock search; each line names its TECHNIQUES. What the budget
+    leaves open is printed as CANNOT_COMPUTE and the exit code is 3; otherwise 0.
 
     \b
     Examples:
