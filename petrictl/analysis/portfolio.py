@@ -431,7 +431,9 @@ def _walk(board: Board, walks: Walks, until: float | None) -> None:
         seen.append(marks.copy())
         return False
 
-    chunk = max(1, WALK_ROWS // walks.k)
+    # the buffer of markings is capped by cells too (a net of 16,000 places)
+    chunk = max(1, min(WALK_ROWS // walks.k,
+                       CHUNK_CELLS // max(1, walks.k * board.net.n_places)))
     while not board.past(until) and _walk_open(board):
         walks.run(visit, deadline=until, max_steps=chunk)
         _markings_show(board, np.concatenate(seen), tech)
