@@ -836,6 +836,46 @@ class Perception:
                 "hidden": {n: [list(r) for r in rs] for n, rs in self.hidden.items() if rs}}
 
 
+class _LastFrame:
+    """:meth:`Perceiver.observe` that gives its last observation again for a frame equal to
+    the last one (the same pixels, depth and arguments: the same observation, since a
+    frame's observation depends on nothing else). A video at rest repeats frames: a still
+    scene is filmed as the same picture, and the codec decodes it as such."""
+
+    def __init__(self, per: Perceiver):
+        self.per = per
+        self.last: tuple[Any, ...] | None = None
+
+    def observe(self, rgb: np.ndarray, *, depth: np.ndarray | None = None,
+                moving: set[str] | frozenset[str] = frozenset(),
+                carried: Mapping[str, tuple[np.ndarray, np.ndarray]] | None = None
+                ) -> FrameObservation:
+        if self.last is not None and self._same(self.last, rgb, depth, moving, carried):
+            return self.last[-1]
+        obs = self.per.observe(rgb, depth=depth, moving=moving, carried=carried)
+        # copies: a caller may hand in the same buffer refilled with the next frame
+        self.last = (rgb.copy(), None if depth is None else depth.copy(), set(moving),
+                     {n: tuple(np.array(e, copy=True) for e in ends)
+                      for n, ends in (carried or {}).items()}, obs)
+        return obs
+
+    @staticmethod
+    def _same(last: tuple[Any, ...], rgb: np.ndarray, depth: np.ndarray | None,
+              moving: set[str] | frozenset[str],
+              carried: Mapping[str, tuple[np.ndarray, np.ndarray]] | None) -> bool:
+        rgb0, depth0, moving0, carried0, _obs = last
+        carried = carried or {}
+        if set(moving) != moving0 or set(carried) != set(carried0):
+            return False
+        if (depth is None) != (depth0 is None) or \
+                (depth is not None and not np.array_equal(depth, depth0)):
+            return False
+        for name, ends in carried.items():
+            if not all(np.array_equal(a, b) for a, b in zip(ends, carried0[name], strict=True)):
+                return False
+        return rgb.shape == rgb0.shape and np.array_equal(rgb, rgb0)
+
+
 def perceive_frames(frames: Any, scene: Scene, *, fps: float | None = None,
                     depths: Any = None, reopen: Callable[[], Iterable[np.ndarray]] | None = None
                     ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray],
@@ -869,9 +909,10 @@ def perceive_frames(frames: Any, scene: Scene, *, fps: float | None = None,
                 pos[n][k], quat[n][k] = p, q
 
     rgb_only = True
+    seen = _LastFrame(per)
     for rgb in frames:
         depth = next(depth_iter) if depth_iter is not None else None
-        store(None, per.observe(rgb, depth=depth))
+        store(None, seen.observe(rgb, depth=depth))
         if depth is None and reopen is None:
             kept.append(rgb)
         rgb_only = rgb_only and depth is None
@@ -896,7 +937,7 @@ def perceive_frames(frames: Any, scene: Scene, *, fps: float | None = None,
                 now = {n for n in names if moving[n][k]}
                 if now:
                     carried = {n: ends[n][k] for n in now if k in ends[n]}
-                    store(k, per.observe(rgb, moving=now, carried=carried))
+                    store(k, seen.observe(rgb, moving=now, carried=carried))
         finally:
             close = getattr(again, "close", None)
             if close is not None:

@@ -146,6 +146,7 @@ class SimWorld:
     def observe(self) -> dict[str, ObjectState | None]:
         """Let the world come to rest, then look (camera or truth) and abstract."""
         self._settle()
+        self.world.fresh_frame()
         states = observe_world(self.world, self.scene, sense=self.sense,
                                previous=self._previous)
         self._previous = dict(states)

@@ -63,6 +63,10 @@ LAYERED_RENDER = True
 #: tenth of a pixel at the camera's distance (about 5 mm a pixel). (The arm settling at
 #: home creeps by about 1e-4 rad a frame: a finer limit would redraw it every frame.)
 ARM_STILL = 5e-4
+#: The blocks' layer is drawn again once a block has moved more than this (m, or a
+#: quaternion component: about 4e-5 rad) since it was last drawn: a block at rest creeps
+#: by about 1e-6 m a frame, and 2e-5 m is a 250th of a pixel at the camera's distance.
+BLOCKS_STILL = 2e-5
 
 
 class WorldError(PetrictlError):
@@ -141,6 +145,7 @@ class World:
         self._close_hooks: list[Callable[[], None]] = []
         self._wall0: float | None = None
         self._sim0 = 0.0
+        self._fresh = False
         if gui and sys.platform.startswith("linux") and not (
                 os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
             # PyBullet's window code calls exit() when it finds no X server: refuse first
@@ -403,6 +408,11 @@ class World:
         seg_arr = np.where(seg_arr < 0, -1, seg_arr & ((1 << 24) - 1)).astype(np.int32)
         return rgb, depth_m.astype(np.float32), seg_arr
 
+    def fresh_frame(self) -> None:
+        """Draw the blocks at their exact poses in the next frame (the robot's own looks,
+        which measure depth: not even :data:`BLOCKS_STILL` of creep is left in them)."""
+        self._fresh = True
+
     def joint_positions(self) -> np.ndarray:
         """Every joint position of the robot (radians or metres), in joint order."""
         n = self.p.getNumJoints(self.robot)
@@ -574,9 +584,11 @@ class LayeredCamera:
     is three layers drawn in two render-only PyBullet clients (no physics is ever stepped
     in them): the table, drawn once; the arm alone, drawn again only when a joint has
     moved more than :data:`ARM_STILL` since its last drawing; and the blocks at the
-    world's poses, drawn every frame. Each pixel takes the nearest layer's colour, depth
-    and body (TinyRenderer shades a pixel from its nearest triangle only and there are no
-    shadows, so the composite is the whole frame; the tests compare them). The clients
+    world's poses, drawn again only when a block has moved more than :data:`BLOCKS_STILL`
+    since (while the world rests, a frame is the last one again). Each pixel takes the
+    nearest layer's colour, depth and body (TinyRenderer shades a pixel from its nearest
+    triangle only and there are no shadows, so the composite is the whole frame; the tests
+    compare them). The clients
     are kept per process and scene layout: a campaign worker builds them once for all its
     episodes.
     """
@@ -617,6 +629,11 @@ class LayeredCamera:
         self.frames = 0
         self.arm_draws = 0
         self._arm_img: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # rgba, depth, mask
+        self.blocks_draws = 0
+        self._base: tuple[np.ndarray, ...] = ()
+        self._blocks_img: tuple[np.ndarray, ...] | None = None
+        self._blocks_poses: list[tuple[Any, Any]] = []
+        self._frame: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @classmethod
     def for_scene(cls, pb: Any, scene: Scene) -> LayeredCamera:
@@ -650,40 +667,80 @@ class LayeredCamera:
                 np.asarray(seg, dtype=np.int64).reshape(shape))
 
     def render(self, world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(rgba, depth buffer, body ids)`` of ``world`` as its own camera sees it."""
-        pb = self._pb
+        """``(rgba, depth buffer, body ids)`` of ``world`` as its own camera sees it.
+
+        The arm is composed over the table once per drawing of the arm, and the blocks'
+        layer is drawn again only when a block has moved more than :data:`BLOCKS_STILL`
+        since it was last drawn; when neither layer changed, the last frame is given again
+        (a copy). A block over the table wins where it is nearer than the table and no
+        farther than the arm, which is the order table, blocks, arm of a composition in
+        three steps, tie for tie.
+        """
         q = world.joint_positions()
         if self._world is not world:  # a new world draws its arm afresh: what a frame
             self._world, self._arm_img = world, None  # shows never depends on earlier worlds
+            self._blocks_img = self._frame = None
         if self._arm_img is None or self._arm_q is None or \
                 float(np.max(np.abs(q - self._arm_q))) > ARM_STILL:
             for j in self._joints:
-                pb.resetJointState(self._robot, j, float(q[j]), physicsClientId=self._arm)
+                self._pb.resetJointState(self._robot, j, float(q[j]), physicsClientId=self._arm)
             rgba, depth, seg = self._draw(self._arm)
             self._arm_img = (rgba, depth, seg >= 0)
             self.arm_draws += 1
             self._arm_q = q
+            self._base = self._over_table(world)
+            self._frame = None
+        poses = [world.p.getBasePositionAndOrientation(world.object_id(n))
+                 for n in self._blocks]
+        if self._blocks_img is None or world._fresh or _moved(poses, self._blocks_poses):
+            world._fresh = False
+            self._blocks_img = self._blocks_layer(world, poses)
+            self._blocks_poses = poses
+            self.blocks_draws += 1
+            self._frame = None
         self.frames += 1
-        rgba, depth, seg = self._table_img
-        seg = np.where(seg >= 0, world.plane, -1)
-        for layer_rgba, layer_depth, mask, body in (
-                self._blocks_layer(world), (*self._arm_img, world.robot)):
-            front = mask & (layer_depth < depth)
-            rgba = np.where(front[..., None], layer_rgba, rgba)
-            depth = np.where(front, layer_depth, depth)
-            seg = np.where(front, body, seg)
-        return rgba, depth, seg
+        if self._frame is None:
+            rgba, depth, seg = (a.copy() for a in self._base[:3])
+            layer_rgba, layer_depth, mask, body = self._blocks_img
+            front = mask & (layer_depth < self._table_img[1]) & (layer_depth <= self._base[3])
+            rgba[front] = layer_rgba[front]
+            depth[front] = layer_depth[front]
+            seg[front] = body[front]
+            self._frame = (rgba, depth, seg)
+        return tuple(a.copy() for a in self._frame)  # type: ignore[return-value]
 
-    def _blocks_layer(self, world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray,
-                                                    np.ndarray]:
-        """The blocks at the world's poses: ``(rgba, depth, mask, world body ids)``."""
+    def _over_table(self, world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                  np.ndarray]:
+        """The arm over the table: ``(rgba, depth, world body ids, the arm's depth)``,
+        the arm's depth infinite where the arm is not."""
+        t_rgba, t_depth, t_seg = self._table_img
+        a_rgba, a_depth, a_mask = self._arm_img  # type: ignore[misc]
+        front = a_mask & (a_depth < t_depth)
+        rgba = np.where(front[..., None], a_rgba, t_rgba)
+        depth = np.where(front, a_depth, t_depth)
+        seg = np.where(front, world.robot, np.where(t_seg >= 0, world.plane, -1))
+        return rgba, depth, seg, np.where(a_mask, a_depth, np.inf)
+
+    def _blocks_layer(self, world: World, poses: Sequence[tuple[Any, Any]]
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The blocks at ``poses`` (the world's, in layer order): ``(rgba, depth, mask,
+        world body ids)``."""
         pb = self._pb
-        for name, body in self._blocks.items():
-            pos, orn = world.p.getBasePositionAndOrientation(world.object_id(name))
+        for body, (pos, orn) in zip(self._blocks.values(), poses, strict=True):
             pb.resetBasePositionAndOrientation(body, pos, orn, physicsClientId=self._rest)
         rgba, depth, seg = self._draw(self._rest)
         ids = _remap(seg, {b: world.object_id(n) for n, b in self._blocks.items()})
         return rgba, depth, ids >= 0, ids
+
+
+def _moved(poses: Sequence[tuple[Any, Any]], drawn: Sequence[tuple[Any, Any]]) -> bool:
+    """Whether a block of ``poses`` is more than :data:`BLOCKS_STILL` from where it was
+    drawn (position in metres, or a quaternion component)."""
+    for (pos, orn), (pos0, orn0) in zip(poses, drawn, strict=True):
+        if max(abs(a - b) for a, b in zip(pos, pos0, strict=True)) > BLOCKS_STILL or \
+                max(abs(a - b) for a, b in zip(orn, orn0, strict=True)) > BLOCKS_STILL:
+            return True
+    return False
 
 
 def _remap(seg: np.ndarray, ids: Mapping[int, int]) -> np.ndarray:
