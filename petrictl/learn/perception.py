@@ -125,6 +125,10 @@ TOP_FACE_BAND = 0.006
 TOP_FACE_TOLERANCE = 0.25
 #: Fewest face points for a block's turn to be measured.
 TOP_FACE_MIN_POINTS = 30
+#: A video of at most this many frames (a taught lesson: about a hundred) is kept in
+#: memory between the two passes of :func:`perceive_frames` (about 70 MB at 320x240)
+#: instead of being decoded twice; a longer one is decoded again.
+KEEP_FRAMES = 300
 
 
 @dataclass(frozen=True)
@@ -223,7 +227,7 @@ def _solve(jac: np.ndarray, r: np.ndarray) -> np.ndarray:
     """The Gauss–Newton step: least squares of ``jac @ step = -r`` by the normal equations
     (tiny systems: 2–4 unknowns), with a little damping so a flat direction stays put."""
     jtj = jac.T @ jac
-    jtj[np.diag_indices_from(jtj)] += 1e-9 + 1e-6 * np.trace(jtj)
+    jtj.flat[::len(jtj) + 1] += 1e-9 + 1e-6 * jtj.trace()  # the diagonal
     return np.linalg.solve(jtj, -(jac.T @ r))
 
 
@@ -239,6 +243,9 @@ class Perceiver:
         cam = scene.camera
         self.width, self.height = cam.width, cam.height
         self.matrix = cam._proj() @ cam._view()
+        self._inverse = np.linalg.inv(cam._proj() @ cam._view())
+        self._eye = np.asarray(cam.eye, float)
+        self._view = cam._view()
         self.thresholds = colour_thresholds(scene)
         self.sizes = {o.name: np.asarray(o.size, float) for o in scene.objects}
         target = np.asarray(cam.target, float)
@@ -267,7 +274,17 @@ class Perceiver:
         return np.stack([u, v], axis=1).reshape(*shape, 2)
 
     def _unproject(self, u: float, v: float, z: float) -> np.ndarray:
-        return self.scene.camera.unproject_to_plane(u, v, z)
+        """:meth:`Camera.unproject_to_plane`, step for step (the same numbers), with the
+        camera's matrices computed once instead of at every call."""
+        ndc = np.array([2.0 * u / self.width - 1.0, 1.0 - 2.0 * v / self.height, 1.0, 1.0])
+        far = self._inverse @ ndc
+        far = far[:3] / far[3]
+        d = far - self._eye
+        d = d / np.linalg.norm(d)
+        if abs(d[2]) < 1e-9:
+            raise ValueError("ray is parallel to the plane")
+        s = (z - self._eye[2]) / d[2]
+        return self._eye + s * d
 
     # ----- segmentation -----------------------------------------------------------------
     def pixels(self, rgb: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -734,7 +751,7 @@ class Perceiver:
     def _backproject(self, u: np.ndarray, v: np.ndarray, dist: np.ndarray) -> np.ndarray:
         """Pixels with their distance along the view axis → world points (N, 3)."""
         cam = self.scene.camera
-        view = cam._view()
+        view = self._view
         t = 1.0 / math.tan(math.radians(cam.fov) / 2.0)
         xn = (2.0 * u / self.width - 1.0) * cam.aspect / t
         yn = (1.0 - 2.0 * v / self.height) / t
@@ -964,10 +981,11 @@ def _video_tracks(video: str, scene: Scene, fps: float | None
                   ) -> tuple[float, np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray],
                              dict[str, np.ndarray]]:
     """A video's tracks, seen by :func:`perceive_frames` (the same form as a trace's)."""
-    vfps, _count, frames = iter_video(video)
+    vfps, count, frames = iter_video(video)
     fps = fps or (vfps if vfps > 0 else float(scene.camera.fps))
-    positions, quats, visible = perceive_frames(frames, scene, fps=fps,
-                                                reopen=lambda: iter_video(video)[2])
+    # a short video (a lesson) is kept in memory for the second pass, not decoded again
+    reopen = None if 0 < count <= KEEP_FRAMES else (lambda: iter_video(video)[2])
+    positions, quats, visible = perceive_frames(frames, scene, fps=fps, reopen=reopen)
     n = len(next(iter(positions.values())))
     return fps, np.arange(n) / fps, positions, quats, visible
 

@@ -146,6 +146,7 @@ class World:
         self._wall0: float | None = None
         self._sim0 = 0.0
         self._fresh = False
+        self._last_frame: tuple[Any, tuple[np.ndarray, ...]] | None = None
         if gui and sys.platform.startswith("linux") and not (
                 os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
             # PyBullet's window code calls exit() when it finds no X server: refuse first
@@ -395,8 +396,13 @@ class World:
                 self.p.getNumBodies() == 2 + len(self._ids):
             layers = LayeredCamera.for_scene(self._pb, self.scene)
         if layers is not None:
-            rgba, depth, seg = layers.render(self)
+            frame = layers.render(self)
+            if self._last_frame is not None and self._last_frame[0] is frame:
+                # the layers gave their last frame again: so is the result (copies)
+                return tuple(a.copy() for a in self._last_frame[1])  # type: ignore
+            rgba, depth, seg = frame
         else:
+            frame = None
             w, h, rgba, depth, seg = self.p.getCameraImage(
                 cam.width, cam.height, viewMatrix=cam.view_matrix(),
                 projectionMatrix=cam.projection_matrix(), shadow=0,
@@ -406,7 +412,9 @@ class World:
         depth_m = cam.depth_to_metres(np.asarray(depth, dtype=np.float64).reshape(h, w))
         seg_arr = np.asarray(seg, dtype=np.int64).reshape(h, w)
         seg_arr = np.where(seg_arr < 0, -1, seg_arr & ((1 << 24) - 1)).astype(np.int32)
-        return rgb, depth_m.astype(np.float32), seg_arr
+        out = (rgb, depth_m.astype(np.float32), seg_arr)
+        self._last_frame = None if frame is None else (frame, out)
+        return tuple(a.copy() for a in out)  # type: ignore[return-value]
 
     def fresh_frame(self) -> None:
         """Draw the blocks at their exact poses in the next frame (the robot's own looks,
@@ -672,9 +680,9 @@ class LayeredCamera:
         The arm is composed over the table once per drawing of the arm, and the blocks'
         layer is drawn again only when a block has moved more than :data:`BLOCKS_STILL`
         since it was last drawn; when neither layer changed, the last frame is given again
-        (a copy). A block over the table wins where it is nearer than the table and no
-        farther than the arm, which is the order table, blocks, arm of a composition in
-        three steps, tie for tie.
+        (the same tuple: the caller copies what it keeps). A block over the table wins
+        where it is nearer than the table and no farther than the arm, which is the order
+        table, blocks, arm of a composition in three steps, tie for tie.
         """
         q = world.joint_positions()
         if self._world is not world:  # a new world draws its arm afresh: what a frame
@@ -707,7 +715,7 @@ class LayeredCamera:
             depth[front] = layer_depth[front]
             seg[front] = body[front]
             self._frame = (rgba, depth, seg)
-        return tuple(a.copy() for a in self._frame)  # type: ignore[return-value]
+        return self._frame  # the same tuple while nothing moved (World.render copies)
 
     def _over_table(self, world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                   np.ndarray]:
