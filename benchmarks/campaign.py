@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import sys
 import tempfile
 import time
@@ -31,20 +32,40 @@ from petrictl.campaign import CampaignConfig, run_campaign  # noqa: E402
 WORLDS = {"sim": "petrictl.run.session:sim_world", "fake": "tests.fakeworld:campaign_world"}
 
 
+def _cpu() -> float:
+    """CPU seconds of this process and of its reaped children (the local pool's workers,
+    once the campaign has shut its pool down; Ray's workers are not children)."""
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(
+        resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def measure(engine: str, workers: int, args: argparse.Namespace, base: Path) -> dict:
-    """One campaign's wall time and rate."""
+    """One campaign's wall time and rate, the load around it, and (local pool) its CPU
+    seconds per episode; ``steady_per_hour`` is the rate from the episodes' own times
+    (``workers`` x 3600 / mean seconds of an episode): without the campaign's start-up
+    (spawning the workers, their imports) and its end (the pictures)."""
     out = base / f"{engine}-{workers}"
     config = CampaignConfig(
         net=str(ROOT / "nets/blocks3/net.yaml"), scene=str(ROOT / "nets/blocks3/scene.yaml"),
         faults=str(args.faults), out=str(out), episodes=args.episodes,
         rounds=1, workers=workers, engine=engine, seed=args.seed, sense=args.sense,
         world_factory=WORLDS[args.world])
+    load0, cpu0 = os.getloadavg()[0], _cpu()
     t0 = time.monotonic()
     res = run_campaign(config)
     seconds = time.monotonic() - t0
-    return {"engine": engine, "workers": workers, "episodes": len(res.episodes),
-            "seconds": round(seconds, 2), "episodes_per_s": round(len(res.episodes) / seconds, 4),
-            "episodes_per_hour": round(3600 * len(res.episodes) / seconds)}
+    n = len(res.episodes)
+    mean = sum(e["seconds"] for e in res.episodes) / max(1, n)
+    return {"engine": engine, "workers": workers, "episodes": n,
+            "seconds": round(seconds, 2), "episodes_per_s": round(n / seconds, 4),
+            "episodes_per_hour": round(3600 * n / seconds),
+            "mean_episode_seconds": round(mean, 2),
+            "steady_per_hour": round(workers * 3600 / mean) if mean else None,
+            "cpu_per_episode": round((_cpu() - cpu0) / max(1, n), 2)
+            if engine == "local" else None,
+            "load": [round(load0, 1), round(os.getloadavg()[0], 1)],
+            "verdicts": [e["verdict"] for e in res.episodes]}
 
 
 def main() -> int:
@@ -70,13 +91,19 @@ def main() -> int:
     print(f"campaign benchmark: world {args.world}, {args.episodes} episodes, "
           f"{os.cpu_count()} CPUs, load {load:.1f}")
     for r in rows:
+        cpu = "" if r["cpu_per_episode"] is None else f", {r['cpu_per_episode']:.2f} CPU s each"
         print(f"  {r['engine']:5} {r['workers']} worker(s): {r['episodes_per_s']:.3f} "
-              f"episodes/s ({r['episodes_per_hour']} per hour, {r['seconds']:.1f} s)")
+              f"episodes/s ({r['episodes_per_hour']} per hour, {r['seconds']:.1f} s; "
+              f"episodes {r['mean_episode_seconds']:.2f} s each: {r['steady_per_hour']} per "
+              f"hour without start-up and pictures{cpu}; load {r['load'][0]}-{r['load'][1]})")
     for engine in args.engines:
         one, two = (next(r for r in rows if r["engine"] == engine and r["workers"] == w)
                     for w in (1, 2))
         print(f"  {engine}: 2 workers are {two['episodes_per_s'] / one['episodes_per_s']:.2f}x "
               f"1 worker")
+    if len(args.engines) > 1:
+        same = len({tuple(r["verdicts"]) for r in rows}) == 1
+        print(f"  the same verdicts per episode on every engine and worker count: {same}")
     return 0
 
 

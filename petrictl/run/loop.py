@@ -6,6 +6,7 @@ The robot performs a task net in a world that is handed in (py_trees style, see
 
     observe -> marking M, or the objects whose state is unknown
     loop:
+      if an object is unseen: wait, observe again (a bounded number of times in a row)
       if M is unknown:     ask / take a demonstration -> extend the net -> check -> observe
       elif M covers goal:  done
       elif M != expected:  plan from M (a known error: replan); no plan -> as unknown
@@ -227,12 +228,16 @@ def _tid(value: Any) -> str | None:
 # ----- the result ---------------------------------------------------------------------
 @dataclass(frozen=True)
 class Limits:
-    """Bounds on a run: actions in total, attempts at the same error, lessons, wall time."""
+    """Bounds on a run: actions in total, attempts at the same error, lessons, wall time,
+    and the looks again (after waiting ``unseen_wait`` s, when the world can wait) before
+    an object seen in no state is taken as an unknown state."""
 
     max_actions: int = 30
     attempts_per_error: int = 3
     max_lessons: int = 3
     wall_time: float = 600.0
+    unseen_looks: int = 2
+    unseen_wait: float = 0.5
 
 
 @dataclass
@@ -326,6 +331,7 @@ class Loop:
         self.path: list[str] | None = None
         self.last: str | None = None
         self.pending: dict[str, Any] | None = None  # the error whose plan comes next
+        self.unseen_looks = 0  # looks again in a row for objects seen in no state
 
     # ----- plumbing ---------------------------------------------------------------------
     def emit(self, event: str, **data: Any) -> None:
@@ -373,7 +379,25 @@ class Loop:
                   unknown={o: None if s is None else s.to_dict()
                            for o, s in obs.unknown.items()})
         self.obs = self.final = obs
+        if not _unseen(obs):
+            self.unseen_looks = 0
         return obs
+
+    def look_again(self, obs: Observation) -> bool:
+        """When an object is seen in no state (hidden, or not at rest), wait and look
+        again, at most ``unseen_looks`` times in a row; True when it looked again. What
+        hides a block for a moment (a hand over it) is then no unknown state to ask about:
+        it is gone before the person could show a correction."""
+        unseen = _unseen(obs)
+        if not unseen or self.unseen_looks >= self.limits.unseen_looks:
+            return False
+        self.unseen_looks += 1
+        wait = getattr(self.world, "wait", None)
+        if callable(wait) and self.limits.unseen_wait > 0:
+            self.world_call(f"waiting to see {', '.join(unseen)}",
+                            lambda: wait(self.limits.unseen_wait))
+        self.look()
+        return True
 
     def act(self, tid: str, m: np.ndarray) -> np.ndarray:
         """Perform ``tid`` in the world, with the person's ``during`` and ``after``
@@ -561,7 +585,8 @@ class Loop:
         obs = self.obs
         assert obs is not None
         if not obs.known:
-            self.unknown_state(obs, "unknown")
+            if not self.look_again(obs):
+                self.unknown_state(obs, "unknown")
             return
         m = obs.marking
         assert m is not None
@@ -614,6 +639,11 @@ class Loop:
                   errors=len(self.errors), learned=len(self.learned), budget=result.budget,
                   unused_perturbations=list(result.unused_perturbations))
         return result
+
+
+def _unseen(obs: Observation) -> list[str]:
+    """The objects the observation saw in no state."""
+    return [o for o, st in obs.unknown.items() if st is None]
 
 
 def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,

@@ -158,6 +158,11 @@ class SimWorld:
                 self._hands[hand] = looks - 1
         return dict(states)
 
+    def wait(self, seconds: float) -> None:
+        """Let the world run for ``seconds`` (whole frames, filmed when filming), before
+        the robot looks again at an object it did not see."""
+        FrameClock(self.world, self._on_frame).wait(seconds)
+
     def truth(self, previous: Mapping[str, ObjectState | None] | None = None
               ) -> dict[str, ObjectState | None]:
         """The simulator's ground truth, abstracted as the robot's observations are (for
