@@ -86,3 +86,28 @@ def test_each_world_draws_its_arm_afresh() -> None:
     with World(scene, seed=3) as second:
         second.render()
         assert layers.arm_draws == drawn + 1
+
+
+def test_the_blocks_layer_is_reused_while_the_blocks_rest() -> None:
+    # a resting block creeps by about 1e-6 m a frame: its layer is drawn again once it has
+    # moved BLOCKS_STILL, at once when it is moved, and always for the robot's own looks
+    scene = load_scene("nets/blocks3/scene.yaml")
+    with World(scene, seed=3) as world:
+        layers = world_mod.LayeredCamera.for_scene(world._pb, scene)
+        first = world.render()
+        drawn = layers.blocks_draws
+        world.step(8)
+        again = world.render()
+        assert layers.blocks_draws == drawn  # at rest: the last frame again
+        assert all(np.array_equal(a, b) for a, b in zip(first, again, strict=True))
+        again[0][:] = 0  # a copy: what the caller does with it changes no later frame
+        assert np.array_equal(world.render()[0], first[0])
+        world.fresh_frame()
+        world.render()
+        assert layers.blocks_draws == drawn + 1  # a look: drawn at the exact poses
+        body = world.object_id("blue")
+        pos, orn = world.p.getBasePositionAndOrientation(body)
+        world.p.resetBasePositionAndOrientation(body, [pos[0] + 0.01, pos[1], pos[2]], orn)
+        (rgb, _depth, seg), (rgb1, _depth1, seg1) = _both(world)
+        assert layers.blocks_draws == drawn + 2  # moved: drawn again
+        assert np.array_equal(seg, seg1) and np.array_equal(rgb, rgb1)
