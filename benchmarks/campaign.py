@@ -44,7 +44,8 @@ def measure(engine: str, workers: int, args: argparse.Namespace, base: Path) -> 
     """One campaign's wall time and rate, the load around it, and (local pool) its CPU
     seconds per episode; ``steady_per_hour`` is the rate from the episodes' own times
     (``workers`` x 3600 / mean seconds of an episode): without the campaign's start-up
-    (spawning the workers, their imports) and its end (the pictures)."""
+    (spawning the workers, their imports) and its end (the pictures); ``episode_cpu`` the
+    mean CPU seconds of an episode in its worker (the figure the load disturbs least)."""
     out = base / f"{engine}-{workers}"
     config = CampaignConfig(
         net=str(ROOT / "nets/blocks3/net.yaml"), scene=str(ROOT / "nets/blocks3/scene.yaml"),
@@ -57,11 +58,13 @@ def measure(engine: str, workers: int, args: argparse.Namespace, base: Path) -> 
     seconds = time.monotonic() - t0
     n = len(res.episodes)
     mean = sum(e["seconds"] for e in res.episodes) / max(1, n)
+    cpu_mean = sum(e.get("cpu_seconds", 0.0) for e in res.episodes) / max(1, n)
     return {"engine": engine, "workers": workers, "episodes": n,
             "seconds": round(seconds, 2), "episodes_per_s": round(n / seconds, 4),
             "episodes_per_hour": round(3600 * n / seconds),
             "mean_episode_seconds": round(mean, 2),
             "steady_per_hour": round(workers * 3600 / mean) if mean else None,
+            "episode_cpu": round(cpu_mean, 2),
             "cpu_per_episode": round((_cpu() - cpu0) / max(1, n), 2)
             if engine == "local" else None,
             "load": [round(load0, 1), round(os.getloadavg()[0], 1)],
@@ -91,7 +94,9 @@ def main() -> int:
     print(f"campaign benchmark: world {args.world}, {args.episodes} episodes, "
           f"{os.cpu_count()} CPUs, load {load:.1f}")
     for r in rows:
-        cpu = "" if r["cpu_per_episode"] is None else f", {r['cpu_per_episode']:.2f} CPU s each"
+        cpu = f"; CPU s an episode: {r['episode_cpu']:.2f} in the episode" + (
+            "" if r["cpu_per_episode"] is None else
+            f", {r['cpu_per_episode']:.2f} with start-up and pictures")
         print(f"  {r['engine']:5} {r['workers']} worker(s): {r['episodes_per_s']:.3f} "
               f"episodes/s ({r['episodes_per_hour']} per hour, {r['seconds']:.1f} s; "
               f"episodes {r['mean_episode_seconds']:.2f} s each: {r['steady_per_hour']} per "

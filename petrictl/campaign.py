@@ -125,7 +125,7 @@ def run_episode(task: Mapping[str, Any]) -> dict[str, Any]:
     """Run one episode from its task (plain data, picklable) and return its line for
     ``episodes.jsonl``. The worker writes the episode's files under ``task['dir']``."""
 
-    t0 = time.monotonic()
+    t0, cpu0 = time.monotonic(), time.process_time()
     edir = Path(task["dir"])
     shutil.rmtree(edir / "lessons", ignore_errors=True)
     net = data_to_net(task["net_data"])
@@ -154,7 +154,8 @@ def run_episode(task: Mapping[str, Any]) -> dict[str, Any]:
             "budget": result.budget, "lesson_net": lesson_net,
             "log": f"{task['rel']}/run.jsonl", "perturb": f"{task['rel']}/perturb.yaml",
             **({"video": f"{task['rel']}/video.mp4"} if video is not None else {}),
-            "seconds": round(time.monotonic() - t0, 3)}
+            "seconds": round(time.monotonic() - t0, 3),
+            "cpu_seconds": round(time.process_time() - cpu0, 3)}
 
 
 def _episode_safe(task: Mapping[str, Any]) -> dict[str, Any]:
@@ -173,7 +174,7 @@ def _episode_safe(task: Mapping[str, Any]) -> dict[str, Any]:
                 "helped": False, "actions": 0, "transitions": [], "lessons": 0,
                 "reason": f"{type(exc).__name__}: {exc}", "budget": None, "lesson_net": None,
                 "log": f"{task['rel']}/run.jsonl", "perturb": f"{task['rel']}/perturb.yaml",
-                "seconds": 0.0}
+                "seconds": 0.0, "cpu_seconds": 0.0}
 
 
 # ----- merging lessons ---------------------------------------------------------------
