@@ -596,9 +596,8 @@ class LayeredCamera:
     since (while the world rests, a frame is the last one again). Each pixel takes the
     nearest layer's colour, depth and body (TinyRenderer shades a pixel from its nearest
     triangle only and there are no shadows, so the composite is the whole frame; the tests
-    compare them). The clients
-    are kept per process and scene layout: a campaign worker builds them once for all its
-    episodes.
+    compare them). The clients are kept per process and scene layout: a campaign worker
+    builds them once for all its episodes.
     """
 
     _cache: ClassVar[dict[tuple, LayeredCamera]] = {}
