@@ -134,6 +134,10 @@ OCCLUDER_MAX_V = 105
 #: more than this share is partly hidden: its fit would be biased, so it is not seen.
 OCCLUDED_SHARE = 0.10
 RING_PIXELS = 2
+#: A video of at most this many frames (a taught lesson: about a hundred) is kept in
+#: memory between the two passes of :func:`perceive_frames` (about 70 MB at 320x240)
+#: instead of being decoded twice; a longer one is decoded again.
+KEEP_FRAMES = 300
 
 
 @dataclass(frozen=True)
@@ -277,7 +281,7 @@ def _solve(jac: np.ndarray, r: np.ndarray) -> np.ndarray:
     """The Gauss–Newton step: least squares of ``jac @ step = -r`` by the normal equations
     (tiny systems: 2–4 unknowns), with a little damping so a flat direction stays put."""
     jtj = jac.T @ jac
-    jtj[np.diag_indices_from(jtj)] += 1e-9 + 1e-6 * np.trace(jtj)
+    jtj.flat[::len(jtj) + 1] += 1e-9 + 1e-6 * jtj.trace()  # the diagonal
     return np.linalg.solve(jtj, -(jac.T @ r))
 
 
@@ -293,6 +297,9 @@ class Perceiver:
         cam = scene.camera
         self.width, self.height = cam.width, cam.height
         self.matrix = cam._proj() @ cam._view()
+        self._inverse = np.linalg.inv(cam._proj() @ cam._view())
+        self._eye = np.asarray(cam.eye, float)
+        self._view = cam._view()
         self.thresholds = colour_thresholds(scene)
         self.sizes = {o.name: np.asarray(o.size, float) for o in scene.objects}
         target = np.asarray(cam.target, float)
@@ -321,7 +328,17 @@ class Perceiver:
         return np.stack([u, v], axis=1).reshape(*shape, 2)
 
     def _unproject(self, u: float, v: float, z: float) -> np.ndarray:
-        return self.scene.camera.unproject_to_plane(u, v, z)
+        """:meth:`Camera.unproject_to_plane`, step for step (the same numbers), with the
+        camera's matrices computed once instead of at every call."""
+        ndc = np.array([2.0 * u / self.width - 1.0, 1.0 - 2.0 * v / self.height, 1.0, 1.0])
+        far = self._inverse @ ndc
+        far = far[:3] / far[3]
+        d = far - self._eye
+        d = d / np.linalg.norm(d)
+        if abs(d[2]) < 1e-9:
+            raise ValueError("ray is parallel to the plane")
+        s = (z - self._eye[2]) / d[2]
+        return self._eye + s * d
 
     # ----- segmentation -----------------------------------------------------------------
     def pixels(self, rgb: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -790,7 +807,7 @@ class Perceiver:
     def _backproject(self, u: np.ndarray, v: np.ndarray, dist: np.ndarray) -> np.ndarray:
         """Pixels with their distance along the view axis → world points (N, 3)."""
         cam = self.scene.camera
-        view = cam._view()
+        view = self._view
         t = 1.0 / math.tan(math.radians(cam.fov) / 2.0)
         xn = (2.0 * u / self.width - 1.0) * cam.aspect / t
         yn = (1.0 - 2.0 * v / self.height) / t
@@ -892,6 +909,46 @@ class Perception:
                 "hidden": {n: [list(r) for r in rs] for n, rs in self.hidden.items() if rs}}
 
 
+class _LastFrame:
+    """:meth:`Perceiver.observe` that gives its last observation again for a frame equal to
+    the last one (the same pixels, depth and arguments: the same observation, since a
+    frame's observation depends on nothing else). A video at rest repeats frames: a still
+    scene is filmed as the same picture, and the codec decodes it as such."""
+
+    def __init__(self, per: Perceiver):
+        self.per = per
+        self.last: tuple[Any, ...] | None = None
+
+    def observe(self, rgb: np.ndarray, *, depth: np.ndarray | None = None,
+                moving: set[str] | frozenset[str] = frozenset(),
+                carried: Mapping[str, tuple[np.ndarray, np.ndarray]] | None = None
+                ) -> FrameObservation:
+        if self.last is not None and self._same(self.last, rgb, depth, moving, carried):
+            return self.last[-1]
+        obs = self.per.observe(rgb, depth=depth, moving=moving, carried=carried)
+        # copies: a caller may hand in the same buffer refilled with the next frame
+        self.last = (rgb.copy(), None if depth is None else depth.copy(), set(moving),
+                     {n: tuple(np.array(e, copy=True) for e in ends)
+                      for n, ends in (carried or {}).items()}, obs)
+        return obs
+
+    @staticmethod
+    def _same(last: tuple[Any, ...], rgb: np.ndarray, depth: np.ndarray | None,
+              moving: set[str] | frozenset[str],
+              carried: Mapping[str, tuple[np.ndarray, np.ndarray]] | None) -> bool:
+        rgb0, depth0, moving0, carried0, _obs = last
+        carried = carried or {}
+        if set(moving) != moving0 or set(carried) != set(carried0):
+            return False
+        if (depth is None) != (depth0 is None) or \
+                (depth is not None and not np.array_equal(depth, depth0)):
+            return False
+        for name, ends in carried.items():
+            if not all(np.array_equal(a, b) for a, b in zip(ends, carried0[name], strict=True)):
+                return False
+        return rgb.shape == rgb0.shape and np.array_equal(rgb, rgb0)
+
+
 def perceive_frames(frames: Any, scene: Scene, *, fps: float | None = None,
                     depths: Any = None, reopen: Callable[[], Iterable[np.ndarray]] | None = None
                     ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray],
@@ -925,9 +982,10 @@ def perceive_frames(frames: Any, scene: Scene, *, fps: float | None = None,
                 pos[n][k], quat[n][k] = p, q
 
     rgb_only = True
+    seen = _LastFrame(per)
     for rgb in frames:
         depth = next(depth_iter) if depth_iter is not None else None
-        store(None, per.observe(rgb, depth=depth))
+        store(None, seen.observe(rgb, depth=depth))
         if depth is None and reopen is None:
             kept.append(rgb)
         rgb_only = rgb_only and depth is None
@@ -952,7 +1010,7 @@ def perceive_frames(frames: Any, scene: Scene, *, fps: float | None = None,
                 now = {n for n in names if moving[n][k]}
                 if now:
                     carried = {n: ends[n][k] for n in now if k in ends[n]}
-                    store(k, per.observe(rgb, moving=now, carried=carried))
+                    store(k, seen.observe(rgb, moving=now, carried=carried))
         finally:
             close = getattr(again, "close", None)
             if close is not None:
@@ -979,10 +1037,11 @@ def _video_tracks(video: str, scene: Scene, fps: float | None
                   ) -> tuple[float, np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray],
                              dict[str, np.ndarray]]:
     """A video's tracks, seen by :func:`perceive_frames` (the same form as a trace's)."""
-    vfps, _count, frames = iter_video(video)
+    vfps, count, frames = iter_video(video)
     fps = fps or (vfps if vfps > 0 else float(scene.camera.fps))
-    positions, quats, visible = perceive_frames(frames, scene, fps=fps,
-                                                reopen=lambda: iter_video(video)[2])
+    # a short video (a lesson) is kept in memory for the second pass, not decoded again
+    reopen = None if 0 < count <= KEEP_FRAMES else (lambda: iter_video(video)[2])
+    positions, quats, visible = perceive_frames(frames, scene, fps=fps, reopen=reopen)
     n = len(next(iter(positions.values())))
     return fps, np.arange(n) / fps, positions, quats, visible
 

@@ -146,6 +146,7 @@ class SimWorld:
     def observe(self) -> dict[str, ObjectState | None]:
         """Let the world come to rest, then look (camera or truth) and abstract."""
         self._settle()
+        self.world.fresh_frame()
         states = observe_world(self.world, self.scene, sense=self.sense,
                                previous=self._previous)
         self._previous = dict(states)
@@ -156,6 +157,11 @@ class SimWorld:
             else:
                 self._hands[hand] = looks - 1
         return dict(states)
+
+    def wait(self, seconds: float) -> None:
+        """Let the world run for ``seconds`` (whole frames, filmed when filming), before
+        the robot looks again at an object it did not see."""
+        FrameClock(self.world, self._on_frame).wait(seconds)
 
     def truth(self, previous: Mapping[str, ObjectState | None] | None = None
               ) -> dict[str, ObjectState | None]:
