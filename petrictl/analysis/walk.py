@@ -59,6 +59,8 @@ TOKEN_CAP = 1 << 40
 #: Bytes the walkers' markings and enabled rows may take together; fewer walkers than
 #: asked on nets so large that the asked number would take more.
 MEMORY = 256 * 1024 * 1024
+#: Up to this many transitions, one block: a step draws a random score per transition.
+SMALL = 64
 #: Arc tests below which a step tests every transition again rather than only those a
 #: firing may have changed (on small nets the whole test is the cheaper one).
 FULL_RETEST = 50_000
@@ -119,7 +121,7 @@ class Walks:
         #: per transition: arcs tested again after it fires (consumers of changed places)
         self._work = np.bincount(inc.rows(), weights=per_place[inc.index], minlength=n_t)
         self._delta = inc.dot(np.ones(net.n_places, dtype=np.int64))
-        self._block = max(8, math.isqrt(max(1, n_t)))
+        self._block = max(SMALL, math.isqrt(max(1, n_t)))
         self._n_blocks = max(1, -(-n_t // self._block))
         en0 = np.zeros(self._n_blocks * self._block, dtype=bool)
         en0[:n_t] = pre.all_le_rows(self.m0[None, :])[0]
@@ -147,6 +149,10 @@ class Walks:
         uniform below the walker's count, found through the running sums of the block
         counts (all walkers' rows end to end) and then within the block."""
         nb, b = self._n_blocks, self._block
+        if nb == 1:  # few transitions: the best of random scores among the enabled
+            score = self.rng.random(self.enabled.shape)
+            score[~self.enabled] = -1.0
+            return score.argmax(axis=1), self.counts[:, 0] == 0
         cum = np.cumsum(self.counts.reshape(-1))
         ends = cum[nb - 1::nb]
         base = np.concatenate(([0], ends[:-1]))

@@ -99,9 +99,9 @@ def test_paths_replay_to_the_walkers_markings(net: Net) -> None:
 
 
 def test_enabling_kept_up_to_date_step_by_step(incremental: bool) -> None:
-    net = independent_lines(6, 4)
-    w = Walks(net, walkers=7, max_depth=9, seed=5)
-    for _ in range(60):
+    net = independent_lines(30, 4)  # 90 transitions: two blocks
+    w = Walks(net, walkers=7, max_depth=40, seed=5)
+    for _ in range(150):
         w.run(lambda marks: False, deadline=None, max_steps=1)
         _check_enabling(w)
     assert w.fired.all()
@@ -134,17 +134,21 @@ def test_visitor_stops_at_a_witness_that_replays() -> None:
     assert (end[last] == 1).all()
 
 
-def test_choice_is_uniform_among_enabled(incremental: bool) -> None:
-    # one place feeding 40 transitions that each put the token back: 40 choices per step
-    ts = {f"t{i}": "p -> p" for i in range(40)}
-    net = small_net("p=1", ts)
-    w = Walks(net, walkers=50, max_depth=10**9, seed=1)  # no restart in 200 steps
+@pytest.mark.parametrize("n", [40, 150])  # one block of transitions, three blocks
+def test_choice_is_uniform_among_enabled(incremental: bool, n: int) -> None:
+    # one place feeding n transitions that each put the token back: n choices per step
+    ts = {f"t{i}": "p -> p" for i in range(n)}
+    ts["off"] = "q -> q"  # never enabled
+    net = small_net("p=1 q", ts)
+    w = Walks(net, walkers=50, max_depth=10**9, seed=1)  # no restart in these steps
     counts = np.zeros(net.n_transitions, dtype=np.int64)
-    for _ in range(200):
+    for _ in range(7 * n):
         w.run(lambda marks: False, deadline=None, max_steps=1)
         for k in range(w.k):
             counts[w.trail[k][-1]] += 1
-    expected = counts.sum() / 40  # 250 a transition
+    assert counts[net.transition_index["off"]] == 0
+    counts = counts[[net.transition_index[f"t{i}"] for i in range(n)]]
+    expected = counts.sum() / n  # 350 a transition
     assert counts.min() > 0.75 * expected and counts.max() < 1.25 * expected
 
 
