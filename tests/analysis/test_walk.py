@@ -100,8 +100,8 @@ def test_paths_replay_to_the_walkers_markings(net: Net) -> None:
 
 def test_enabling_kept_up_to_date_step_by_step(incremental: bool) -> None:
     net = independent_lines(30, 4)  # 90 transitions: two blocks
-    w = Walks(net, walkers=7, max_depth=40, seed=5)
-    for _ in range(150):
+    w = Walks(net, walkers=12, max_depth=90, seed=5)
+    for _ in range(200):
         w.run(lambda marks: False, deadline=None, max_steps=1)
         _check_enabling(w)
     assert w.fired.all()
