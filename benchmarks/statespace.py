@@ -17,6 +17,12 @@ Usage::
     python benchmarks/statespace.py                 # everything (about a minute)
     python benchmarks/statespace.py --max-n 4       # skip Kanban-5
     python benchmarks/statespace.py --pm4py-python /tmp/pm4pyenv/bin/python
+    python benchmarks/statespace.py --model ../shared/mcc2023/models/ServersAndClients-PT-100160.tgz
+
+With ``--model`` (a contest ``.tgz``, its directory or a net file; may be repeated) only those
+models are timed, with the given ``--commands``, and ``reach``'s figures are checked against
+the contest's ``StateSpace`` answers when ``oracle/`` is beside the models; the target is issue
+13's: a complete exploration within 60 s and 2 GB.
 """
 
 from __future__ import annotations
@@ -26,6 +32,7 @@ import json
 import os
 import subprocess
 import sys
+import tarfile
 import tempfile
 import time
 from pathlib import Path
@@ -85,6 +92,71 @@ def contest_nets(max_n: int) -> dict[str, Path]:
     return nets
 
 
+#: Issue 13: a contest model with tens of thousands of nodes explores within this.
+MODEL_TARGET = (60.0, 2 * 1024**3)
+
+
+def oracle_figures(model: Path) -> tuple[int, ...] | None:
+    """The contest's (states, edges, max in a place, max in a marking), if beside the model."""
+    name = model.name.split(".")[0] if model.is_file() and model.suffix != ".pnml" else (
+        model.name if model.is_dir() else model.parent.name)
+    for base in (model.parent, model.parent.parent):
+        ss = base.parent / "oracle" / f"{name}-SS.out"
+        if ss.is_file():
+            nums = [int(ln.split()[2]) for ln in ss.read_text().splitlines()
+                    if ln.startswith("STATE_SPACE ") and ln.split()[2].isdigit()]
+            return tuple(nums) if len(nums) == 4 else None
+    return None
+
+
+def net_file(model: Path, tmp: Path) -> Path:
+    """A net file for ``model``: ``model.pnml`` inside a contest archive or directory."""
+    if model.is_dir():
+        return model / "model.pnml"
+    if model.name.endswith((".tgz", ".tar.gz")):
+        with tarfile.open(model) as tar:
+            tar.extractall(tmp, filter="data")
+        return next(tmp.glob("*/model.pnml"))
+    return model
+
+
+def time_models(models: list[Path], commands: list[str], timeout: float) -> int:
+    """Time ``commands`` on each model; 0 when every figure and the target hold."""
+    print(f"load average {os.getloadavg()[0]:.2f}")
+    print(f"{'model':<40} {'command':<6} {'exit':>4} {'markings':>10} {'edges':>10} "
+          f"{'wall s':>7} {'cpu s':>6} {'peak MB':>8}  check")
+    bad = 0
+    for model in models:
+        with tempfile.TemporaryDirectory() as tmp:
+            net = net_file(model, Path(tmp))
+            for cmd in commands:
+                code, out, wall, rss, cpu = run_child(
+                    [sys.executable, "-m", "petrictl", cmd, str(net), "--json"], timeout)
+                try:
+                    data = json.loads(out)
+                except json.JSONDecodeError:
+                    data = {}
+                checks = [] if code == 0 else [f"exit {code}"]
+                if cmd == "reach":
+                    got = (data.get("states"), data.get("edges"),
+                           data.get("max_tokens_in_place"), data.get("max_tokens_per_marking"))
+                    want = oracle_figures(model)
+                    if want is not None:
+                        checks.append("figures = contest's" if got == want
+                                      else f"FIGURES {got} != {want}")
+                    secs, mem = MODEL_TARGET
+                    met = data.get("complete", code == 0) and wall <= secs and rss <= mem
+                    checks.append(f"target <= {secs:g} s, <= {mem / 1024**3:g} GB "
+                                  + ("MET" if met else "MISSED"))
+                bad += sum(1 for c in checks if "MISSED" in c or c.startswith(("exit", "FIG")))
+                print(f"{model.name.split('.')[0]:<40} {cmd:<6} {code:>4} "
+                      f"{data.get('states', '')!s:>10} {data.get('edges', '')!s:>10} "
+                      f"{wall:>7.2f} {cpu:>6.2f} {rss / 1024**2:>8.0f}  {'; '.join(checks)}",
+                      flush=True)
+    print(f"load average {os.getloadavg()[0]:.2f}")
+    return 1 if bad else 0
+
+
 def pm4py_python(arg: str | None) -> str | None:
     """An interpreter that can import pm4py, or None."""
     candidates = [arg] if arg else [sys.executable]
@@ -104,8 +176,12 @@ def main() -> int:
     ap.add_argument("--pm4py-python", default=None,
                     help="interpreter with pm4py installed (default: this one, if it has it)")
     ap.add_argument("--no-pm4py", action="store_true", help="skip the pm4py comparison")
+    ap.add_argument("--model", type=Path, action="append", default=[],
+                    help="time only this contest model (.tgz, directory or net file)")
     args = ap.parse_args()
     commands = [c for c in args.commands.split(",") if c]
+    if args.model:
+        return time_models(args.model, commands, args.timeout)
     failures: list[str] = []
     ours: dict[str, float] = {}
     engine: dict[str, float] = {}

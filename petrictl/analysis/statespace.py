@@ -590,6 +590,7 @@ class _Explorer:
         n_p, n_t = net.n_places, net.n_transitions
         tids = np.flatnonzero(use)
         self.pre = net.pre_arcs.select(tids)
+        self.enabling = _Enabling(self.pre)
         self.inc = net.inc_arcs.select(tids)
         self.gains = _Gains.of(self.inc)
         self.rows_of = np.full(n_t, -1, dtype=np.int64)
@@ -657,7 +658,8 @@ class _Explorer:
             return self._stop_at(budget.cut_text("memory"), self.lo)
         self._maybe_lp()
         self._widen()
-        fired = _fire_level(self.st, self.lo, self.hi, self.pre, self.deltas, self.tids_arr,
+        fired = _fire_level(self.st, self.lo, self.hi, self.enabling, self.deltas,
+                            self.tids_arr,
                             budget.out_of_time, budget.max_memory, self._memory_used())
         if isinstance(fired, str):
             return self._stop_at(budget.cut_text(fired), self.lo)
@@ -847,7 +849,59 @@ def _edges_before(e_src: list[np.ndarray], e_dst: list[np.ndarray], e_tr: list[n
             sum(len(e_src[k]) for k in keep))
 
 
-def _fire_level(st: _Grow, lo: int, hi: int, pre: Arcs, deltas: np.ndarray,
+def _nonzero2(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.nonzero`` of a 2-D boolean array (row-major order), through the much faster
+    flat scan."""
+    flat = np.flatnonzero(mask)
+    return np.divmod(flat, max(1, mask.shape[1]))
+
+
+class _Enabling:
+    """Which transitions markings enable, as ``(marking, transition)`` pairs ordered by
+    marking, then transition (as ``np.nonzero`` of the dense test gives them).
+
+    On markings with few marked places (a net with 16,000 places, a few hundred of them
+    marked) testing every transition costs ``|T|`` presets per marking for a handful of
+    enabled ones. So each transition with a preset is filed under one *key* place of it:
+    only the transitions whose key place is marked can be enabled, and only those are
+    tested on their whole preset. A transition without a preset is always enabled. When
+    the markings hold tokens almost everywhere the dense test is used, which is cheaper
+    then; both give the same pairs."""
+
+    def __init__(self, pre: Arcs):
+        self.pre = pre
+        self.pre_len = np.diff(pre.indptr)
+        self.always = np.flatnonzero(self.pre_len == 0)
+        has = np.flatnonzero(self.pre_len > 0)
+        key = pre.index[pre.indptr[has]]  # the first place of each preset
+        order = np.lexsort((has, key))
+        self.by_key = Arcs.from_arrays(key[order], has[order],
+                                       np.ones(len(has), dtype=np.int64), pre.n_cols,
+                                       pre.n_rows)
+        self.key_len = np.diff(self.by_key.indptr)
+        self.key_cost = np.bincount(key, weights=self.pre_len[has], minlength=pre.n_cols)
+
+    def pairs(self, marks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(marking index, transition index)`` of every transition enabled at a row of
+        ``marks``."""
+        pre = self.pre
+        r, p = _nonzero2(marks != 0)
+        if float(self.key_cost[p].sum()) * 3 >= len(marks) * max(1, pre.nnz):
+            return _nonzero2(pre.all_le_rows(marks))
+        pos, t, _ = self.by_key.spread(p)
+        src = r[pos]
+        ppos, pcol, pw = pre.spread(t)
+        short = np.bincount(ppos[marks[src[ppos], pcol] < pw], minlength=len(t))
+        src, t = src[short == 0], t[short == 0]
+        if len(self.always):
+            n = len(marks)
+            src = np.concatenate((src, np.repeat(np.arange(n), len(self.always))))
+            t = np.concatenate((t, np.tile(self.always, n)))
+        order = np.argsort(src * max(1, pre.n_rows) + t, kind="stable")
+        return src[order], t[order]
+
+
+def _fire_level(st: _Grow, lo: int, hi: int, pre: _Enabling, deltas: np.ndarray,
                 tids: np.ndarray, out_of_time: Callable[[], bool], max_memory: int | None,
                 used: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | str:
     """Every firing from the states ``lo:hi``, in queue order (by source, then transition):
@@ -855,13 +909,13 @@ def _fire_level(st: _Grow, lo: int, hi: int, pre: Arcs, deltas: np.ndarray,
     the frontier, checking the clock and the memory budget between them; returns
     ``"timeout"`` or ``"memory"`` when one of them is hit."""
     k = st.keys.shape[0]
-    per_state = max(1, pre.nnz + pre.n_rows)
+    per_state = max(1, pre.pre.nnz + pre.pre.n_rows)
     step = max(1, FIRE_CHUNK_CELLS // per_state)
     srcs, keys, trs = [], [], []
     size = 0
     for a in range(lo, hi, step):
         b = min(hi, a + step)
-        src_l, jj = np.nonzero(pre.all_le_rows(st.m[a:b]))  # by source, then transition
+        src_l, jj = pre.pairs(st.m[a:b])  # by source, then transition
         size += len(src_l) * (8 * k * 3 + 24)
         if max_memory is not None and used + size > max_memory:
             return "memory"
