@@ -29,7 +29,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 CARRIED = sorted((ROOT / "tests" / "data" / "mcc").glob("*.tgz"))
-SHARED = ROOT.parent / "shared" / "mcc2023" / "models"
+#: ``../shared/mcc2023`` beside the checkout (or beside the directory of worktrees).
+SHARED = next((d for d in (ROOT.parent / "shared" / "mcc2023" / "models",
+                           ROOT.parent.parent / "shared" / "mcc2023" / "models")
+               if d.is_dir()), ROOT.parent / "shared" / "mcc2023" / "models")
 COMMANDS = {
     "reach": ["reach", "{net}"],
     "bound": ["bound", "{net}"],
@@ -78,11 +81,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--slack", type=float, default=5.0)
     ap.add_argument("--shared", type=int, default=2, help="Models drawn from ../shared/mcc2023.")
     ap.add_argument("--commands", default=",".join(COMMANDS))
+    ap.add_argument("--model", action="append", default=[],
+                    help="only these instances (names of the sample's archives)")
     args = ap.parse_args(argv)
     commands = [c for c in args.commands.split(",") if c]
     bad = 0
+    models = [m for m in sample(args.shared)
+              if not args.model or m.name.removesuffix(".tgz") in args.model]
+    print(f"load average {os.getloadavg()[0]:.2f}", flush=True)
     with tempfile.TemporaryDirectory() as tmp:
-        for tgz in sample(args.shared):
+        for tgz in models:
             with tarfile.open(tgz) as tar:
                 tar.extractall(tmp, filter="data")
             inst = Path(tmp) / tgz.name.removesuffix(".tgz")
@@ -93,7 +101,8 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"{inst.name:45s} {command:6s} {wall:6.1f} s  exit {code}"
                       f"{'  traceback' if trace else ''}  {'within' if ok else 'OVER'}",
                       flush=True)
-    print(f"{bad} run(s) over {args.timeout:g} + {args.slack:g} s or off the contract")
+    print(f"{bad} run(s) over {args.timeout:g} + {args.slack:g} s or off the contract; "
+          f"load average {os.getloadavg()[0]:.2f}")
     return 0 if bad == 0 else 1
 
 

@@ -75,6 +75,8 @@ DEFAULT_MAX_ROWS = 20_000
 
 # Above this magnitude int64 products could overflow: switch to exact Python integers.
 _SAFE = 1 << 30
+#: Largest dense ``[A | I]`` (cells) the exact-integer continuation takes on.
+DENSE_CELLS = 50_000_000
 
 
 def _normalise(rows: np.ndarray) -> np.ndarray:
@@ -124,19 +126,153 @@ def _minimal_support_mask(supports: np.ndarray, n_old: int) -> np.ndarray:
     return keep
 
 
-def farkas(a: np.ndarray, *, max_rows: int = DEFAULT_MAX_ROWS) -> np.ndarray:
+def farkas(a: Any, *, max_rows: int = DEFAULT_MAX_ROWS) -> np.ndarray:
     """All minimal-support non-negative integer solutions ``y`` of ``y @ a = 0``.
 
-    ``a`` has one row per unknown. Returns a matrix with one canonical solution per row
-    (entries coprime, sorted lexicographically by support). Raises
-    :class:`BudgetExceeded` when a step would hold more than ``max_rows`` rows.
+    ``a`` (a dense array or a SciPy sparse matrix) has one row per unknown. Returns a
+    matrix with one canonical solution per row (entries coprime, sorted lexicographically
+    by support). Raises :class:`BudgetExceeded` when a step would hold more than
+    ``max_rows`` rows.
+
+    The rows ``[A | I]`` are kept sparse, so memory and each step's work follow the
+    non-zero entries (a net with 16,000 places has a few per row), not ``n x (m + n)``.
+    Only columns with a non-zero entry are eliminated: an all-zero column changes no row,
+    so skipping it changes nothing else. Should the entries outgrow int64 products, the
+    elimination goes on in exact Python integers on the dense rows (small nets only).
     """
-    a = np.asarray(a)
+    from scipy import sparse
+
     n, m = a.shape
     if n == 0:
         return np.zeros((0, 0), dtype=np.int64)
-    work: np.ndarray = np.hstack([a.astype(np.int64), np.eye(n, dtype=np.int64)])
-    remaining = list(range(m))
+    a_sp = sparse.csr_matrix(a, dtype=np.int64)
+    work = sparse.hstack([a_sp, sparse.identity(n, dtype=np.int64, format="csr")],
+                         format="csr")
+    if n > max_rows and m and _first_is_zero_column(a_sp, m):
+        # the dense elimination would start on an all-zero column, holding every row
+        raise BudgetExceeded(
+            f"invariant computation needs more than {max_rows} intermediate rows "
+            f"({n} at one step, {m} columns left)", explored=n)
+    while True:
+        work.sort_indices()
+        lead = work.indices < m
+        if not lead.any():
+            break
+        if int(np.abs(work.data).max()) >= _SAFE:
+            return _farkas_exact(work, m, max_rows)
+        rows_of = np.repeat(np.arange(work.shape[0]), np.diff(work.indptr))
+        j = _next_column(work.indices[lead], work.data[lead], m)
+        at = lead & (work.indices == j)
+        col = np.zeros(work.shape[0], dtype=np.int64)
+        col[rows_of[at]] = work.data[at]
+        work = _eliminate(work, col, m, max_rows, sparse)
+        if work.shape[0] == 0:
+            return np.zeros((0, n), dtype=np.int64)
+    return _sorted_by_support(work[:, m:])
+
+
+def _first_is_zero_column(a: Any, m: int) -> bool:
+    """Whether the dense elimination's first choice over all ``m`` columns (all-zero ones
+    included, growth 0) is an all-zero column."""
+    a = a.tocoo()
+    pos = np.bincount(a.col[a.data > 0], minlength=m)
+    neg = np.bincount(a.col[a.data < 0], minlength=m)
+    j = int(np.argmin(pos * neg - pos - neg))
+    return pos[j] + neg[j] == 0
+
+
+def _next_column(cols: np.ndarray, vals: np.ndarray, m: int) -> int:
+    """The column to eliminate: the fewest new rows ``pos * neg - pos - neg`` (the first
+    on a tie), among the columns with a non-zero entry."""
+    pos = np.bincount(cols[vals > 0], minlength=m)
+    neg = np.bincount(cols[vals < 0], minlength=m)
+    alive = np.flatnonzero(pos + neg)
+    growth = pos[alive] * neg[alive] - pos[alive] - neg[alive]
+    return int(alive[int(np.argmin(growth))])
+
+
+def _eliminate(work: Any, col: np.ndarray, m: int, max_rows: int, sparse: Any) -> Any:
+    """One step on sparse rows: keep the rows zero in the column, add a positive
+    combination of every pair of opposite signs (canonical), keep minimal supports."""
+    ip, ineg = np.flatnonzero(col > 0), np.flatnonzero(col < 0)
+    zero = np.flatnonzero(col == 0)
+    n_new = len(ip) * len(ineg)
+    if len(zero) + n_new > max_rows:
+        raise BudgetExceeded(
+            f"invariant computation needs more than {max_rows} intermediate rows "
+            f"({len(zero) + n_new} at one step, "
+            f"{len(np.unique(work.indices[work.indices < m]))} columns left)",
+            explored=int(work.shape[0]))
+    if not n_new:
+        return work[zero]
+    p_rep, q_rep = np.repeat(ip, len(ineg)), np.tile(ineg, len(ip))
+    # new[p, q] = cn[q] * row p + cp[p] * row q, in int64 (entries below 2**30)
+    new = _scaled(work[p_rep], -col[q_rep]) + _scaled(work[q_rep], col[p_rep])
+    new = sparse.csr_matrix(new, dtype=np.int64)
+    new.eliminate_zeros()
+    lens = np.diff(new.indptr)
+    g = np.gcd.reduceat(np.abs(new.data), new.indptr[:-1])  # rows are never empty
+    new.data //= np.repeat(g, lens)
+    stacked = sparse.vstack([work[zero], new], format="csr")
+    keep = _minimal_support_sparse(stacked[:, m:], len(zero))
+    return stacked[keep]
+
+
+def _scaled(rows: Any, by: np.ndarray) -> Any:
+    """The sparse rows, each times its integer factor."""
+    rows = rows.tocsr(copy=True)
+    rows.data = rows.data * np.repeat(by, np.diff(rows.indptr))
+    return rows
+
+
+def _minimal_support_sparse(part: Any, n_old: int) -> np.ndarray:
+    """:func:`_minimal_support_mask` on sparse rows: a new row is dropped when another
+    row's support lies inside its own, strictly or equal and earlier."""
+    n = part.shape[0]
+    keep = np.ones(n, dtype=bool)
+    s = part.copy()
+    s.data = np.ones(len(s.data), dtype=np.float64)
+    sizes = np.diff(s.indptr)
+    st = s.T.tocsr()
+    step = max(1, (1 << 22) // max(n, 1))
+    for lo in range(n_old, n, step):
+        hi = min(n, lo + step)
+        inter = (s[lo:hi] @ st).tocoo()
+        i, j = inter.row + lo, inter.col
+        inside = (inter.data == sizes[j]) & (i != j)
+        bad = inside & ((sizes[j] < sizes[i]) | ((sizes[j] == sizes[i]) & (j < i)))
+        keep[np.unique(i[bad])] = False
+    return keep
+
+
+def _sorted_by_support(part: Any) -> np.ndarray:
+    """Dense rows ordered as the dense elimination orders them: by support indicator,
+    lexicographically, earlier places first (a support that extends another first)."""
+    part = part.tocsr()
+    part.sort_indices()
+    n = part.shape[1]
+    keys = [(*part.indices[part.indptr[i]:part.indptr[i + 1]].tolist(), n)
+            for i in range(part.shape[0])]
+    order = sorted(range(part.shape[0]), key=keys.__getitem__)
+    return part[order].toarray()
+
+
+def _farkas_exact(work: Any, m: int, max_rows: int) -> np.ndarray:
+    """Go on with the dense elimination in Python integers (entries past int64 products).
+    Refused (a budget) when the dense rows would be too large."""
+    if work.shape[0] * work.shape[1] > DENSE_CELLS:
+        raise BudgetExceeded("invariant computation: coefficients beyond 64-bit products on "
+                             f"a net too large for exact dense rows ({work.shape[0]:,} x "
+                             f"{work.shape[1]:,})", explored=int(work.shape[0]))
+    dense = work.toarray().astype(object)
+    remaining = sorted(set(np.flatnonzero(np.any(dense[:, :m] != 0, axis=0)).tolist()))
+    return _farkas_dense(dense, remaining, m, max_rows)
+
+
+def _farkas_dense(work: np.ndarray, remaining: list[int], m: int,
+                  max_rows: int) -> np.ndarray:
+    """The dense elimination of ``remaining`` columns of ``work = [A | I]``."""
+    n = work.shape[1] - m
     while remaining:
         cols = work[:, remaining]
         pos = (cols > 0).sum(axis=0)
@@ -155,9 +291,6 @@ def farkas(a: np.ndarray, *, max_rows: int = DEFAULT_MAX_ROWS) -> np.ndarray:
                 f"({zero.shape[0] + n_new} at one step, {len(remaining) + 1} columns left)",
                 explored=int(work.shape[0]))
         if n_new:
-            if work.dtype != object and int(np.abs(work).max()) >= _SAFE:
-                work = work.astype(object)
-                zero = work[col == 0]
             cp = col[ip]
             cn = -col[ineg]
             wp = work[ip]
@@ -184,12 +317,12 @@ def farkas(a: np.ndarray, *, max_rows: int = DEFAULT_MAX_ROWS) -> np.ndarray:
 
 def place_semiflows(net: Net, *, max_rows: int = DEFAULT_MAX_ROWS) -> np.ndarray:
     """Minimal place semiflows of ``net`` as rows over its places."""
-    return farkas(net.incidence.T, max_rows=max_rows)
+    return farkas(net.inc_arcs.scipy().T, max_rows=max_rows)
 
 
 def transition_semiflows(net: Net, *, max_rows: int = DEFAULT_MAX_ROWS) -> np.ndarray:
     """Minimal transition semiflows of ``net`` as rows over its transitions."""
-    return farkas(net.incidence, max_rows=max_rows)
+    return farkas(net.inc_arcs.scipy(), max_rows=max_rows)
 
 
 def _as_dicts(rows: np.ndarray, names: Sequence[str]) -> list[dict[str, int]]:
@@ -218,7 +351,7 @@ def structurally_bounded(net: Net) -> bool:
         return True
     from scipy.optimize import linprog
 
-    c = net.incidence.astype(float)
+    c = net.inc_arcs.scipy().astype(float)  # sparse: HiGHS takes it as it is
     res = linprog(np.ones(net.n_places), A_ub=c if c.shape[0] else None,
                   b_ub=np.zeros(c.shape[0]) if c.shape[0] else None,
                   bounds=[(1, None)] * net.n_places, method="highs")
@@ -241,16 +374,20 @@ def extend_semiflow(net: Net, known: Mapping[str, int],
     Used by the recovery check: every place invariant of the base net must extend to the
     extended net, with the base places' coefficients unchanged.
     """
+    from scipy import sparse
+
     fixed_set = set(known) if fixed is None else set(fixed) | set(known)
-    part = np.zeros(net.n_transitions, dtype=np.int64)
+    y = np.zeros(net.n_places, dtype=np.int64)
     for p, coeff in known.items():
         if p not in net.place_index:
             if coeff:
                 return None
             continue
-        part += int(coeff) * net.incidence[:, net.place_index[p]]
+        y[net.place_index[p]] += int(coeff)
+    part = net.inc_arcs.dot(y)
     free = [i for i, p in enumerate(net.place_ids) if p not in fixed_set]
-    rows = np.vstack([part[None, :], net.incidence[:, free].T]) if free else part[None, :]
+    inc_t = net.inc_arcs.scipy().T.tocsr()  # places x transitions
+    rows = sparse.vstack([sparse.csr_matrix(part[None, :]), inc_t[free]], format="csr")
     best = None
     for f in farkas(rows):
         if f[0] == 0:
