@@ -16,7 +16,25 @@ import time
 
 from petrictl.errors import BudgetExceeded
 
-__all__ = ["after", "check", "left", "load_exceeded"]
+__all__ = ["after", "after_start", "check", "left", "load_exceeded", "mark_start"]
+
+#: When the command line began (set once by its entry point, :func:`mark_start`).
+_START: list[float] = []
+
+
+def mark_start() -> None:
+    """Note that the command line starts now: :func:`after_start` counts from here, so
+    the seconds spent importing a command's modules count against ``--timeout`` too."""
+    if not _START:
+        _START.append(time.monotonic())
+
+
+def after_start(timeout: float | None) -> float | None:
+    """:func:`after`, counted from the command line's start (:func:`mark_start`) when it
+    was noted, else from now: a command's ``--timeout`` covers the whole process."""
+    if not timeout:
+        return None
+    return (_START[0] if _START else time.monotonic()) + timeout
 
 
 def after(timeout: float | None) -> float | None:

@@ -24,7 +24,7 @@ from petrictl.cli.common import (
     marking_arg,
     max_memory_option,
 )
-from petrictl.deadline import after, left
+from petrictl.deadline import after_start, left
 from petrictl.errors import EXIT_BUDGET, EXIT_VIOLATED, BudgetExceeded
 from petrictl.net import Net, format_marking
 
@@ -73,7 +73,7 @@ def reach(net_path: str, from_: str | None, output: str | None, max_states: int 
     _engine_setup()
     if output is not None:
         graph_format(output)  # refuse an unknown format before exploring
-    deadline = after(timeout)  # the timeout covers loading the net too
+    deadline = after_start(timeout)  # the timeout covers start-up and loading the net too
     net = load_net(net_path, deadline)
     timeout = left(deadline, timeout)
     m0 = marking_arg(net, from_)
@@ -132,7 +132,7 @@ def bound(net_path: str, from_: str | None, max_states: int | None,
       petrictl bound model.pnml --json
     """
     _engine_setup()
-    deadline = after(timeout)  # the timeout covers loading the net too
+    deadline = after_start(timeout)  # the timeout covers start-up and loading the net too
     net = load_net(net_path, deadline)
     timeout = left(deadline, timeout)
     m0 = marking_arg(net, from_)
@@ -207,7 +207,7 @@ def live(net_path: str, from_: str | None, max_states: int | None,
       petrictl live model.pnml --json --timeout 60
     """
     _engine_setup()
-    deadline = after(timeout)  # the timeout covers loading the net too
+    deadline = after_start(timeout)  # the timeout covers start-up and loading the net too
     net = load_net(net_path, deadline)
     timeout = left(deadline, timeout)
     m0 = marking_arg(net, from_)

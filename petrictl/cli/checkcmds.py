@@ -25,7 +25,7 @@ from petrictl.cli.common import (
     load_net,
     max_memory_option,
 )
-from petrictl.deadline import after, left
+from petrictl.deadline import after_start, left
 from petrictl.errors import EXIT_BUDGET, EXIT_VIOLATED, BudgetExceeded
 from petrictl.net import TRANSITION_KINDS, parse_marking
 
@@ -185,7 +185,7 @@ def check(net: str, goal_text: str | None, base_path: str | None, max_states: in
       petrictl check nets/mcc/Kanban-PT-00002.pnml
       petrictl check nets/blocks3/bad-recovery.yaml --against nets/blocks3/net.yaml
     """
-    deadline = after(timeout)  # the timeout covers loading the nets too
+    deadline = after_start(timeout)  # the timeout covers start-up and loading the nets too
     n = load_net(net, deadline)
     goal = None if goal_text is None else parse_marking(n, goal_text)
     base = None if base_path is None else load_net(base_path, deadline)

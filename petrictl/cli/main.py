@@ -19,6 +19,7 @@ from typing import Any
 import click
 
 from petrictl import __version__
+from petrictl.deadline import mark_start
 from petrictl.errors import NetValidationError, PetrictlError
 
 __all__ = ["COMMANDS", "SUMMARIES", "cli", "main"]
@@ -168,5 +169,7 @@ def cli() -> None:
 
 
 def main() -> None:
-    """Console-script entry point."""
+    """Console-script entry point (``--timeout`` counts from here: see
+    :func:`petrictl.deadline.mark_start`)."""
+    mark_start()
     cli(prog_name="petrictl")

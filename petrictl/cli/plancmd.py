@@ -16,7 +16,7 @@ from petrictl.cli.common import (
     marking_arg,
     max_memory_option,
 )
-from petrictl.deadline import after, left
+from petrictl.deadline import after_start, left
 from petrictl.errors import BudgetExceeded, InputError, NoPath
 from petrictl.net import Net, format_marking, parse_marking
 from petrictl.plan import PlanResult
@@ -81,7 +81,7 @@ def plan(net: str, source: str | None, target: str | None, cover: str | None,
         raise InputError("give either --to or --cover, not both")
     if tree_out is not None:
         tree_format(tree_out)
-    deadline = after(timeout)  # the timeout covers loading the net too
+    deadline = after_start(timeout)  # the timeout covers start-up and loading the net too
     n = load_net(net, deadline)
     timeout = left(deadline, timeout)
     src = marking_arg(n, source)
