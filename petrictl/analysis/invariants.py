@@ -46,6 +46,7 @@ Example
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -126,7 +127,8 @@ def _minimal_support_mask(supports: np.ndarray, n_old: int) -> np.ndarray:
     return keep
 
 
-def farkas(a: Any, *, max_rows: int = DEFAULT_MAX_ROWS) -> np.ndarray:
+def farkas(a: Any, *, max_rows: int = DEFAULT_MAX_ROWS,
+           deadline: float | None = None) -> np.ndarray:
     """All minimal-support non-negative integer solutions ``y`` of ``y @ a = 0``.
 
     ``a`` (a dense array or a SciPy sparse matrix) has one row per unknown. Returns a
@@ -139,6 +141,7 @@ def farkas(a: Any, *, max_rows: int = DEFAULT_MAX_ROWS) -> np.ndarray:
     Only columns with a non-zero entry are eliminated: an all-zero column changes no row,
     so skipping it changes nothing else. Should the entries outgrow int64 products, the
     elimination goes on in exact Python integers on the dense rows (small nets only).
+    Past ``deadline`` (a :func:`time.monotonic` value) :class:`BudgetExceeded`.
     """
     from scipy import sparse
 
@@ -158,6 +161,11 @@ def farkas(a: Any, *, max_rows: int = DEFAULT_MAX_ROWS) -> np.ndarray:
         lead = work.indices < m
         if not lead.any():
             break
+        if deadline is not None and time.monotonic() >= deadline:
+            raise BudgetExceeded(
+                "invariant computation stopped by the time budget with "
+                f"{len(np.unique(work.indices[lead]))} columns left to eliminate",
+                explored=int(work.shape[0]))
         if int(np.abs(work.data).max()) >= _SAFE:
             return _farkas_exact(work, m, max_rows)
         rows_of = np.repeat(np.arange(work.shape[0]), np.diff(work.indptr))
@@ -315,14 +323,16 @@ def _farkas_dense(work: np.ndarray, remaining: list[int], m: int,
     return result[order]
 
 
-def place_semiflows(net: Net, *, max_rows: int = DEFAULT_MAX_ROWS) -> np.ndarray:
+def place_semiflows(net: Net, *, max_rows: int = DEFAULT_MAX_ROWS,
+                    deadline: float | None = None) -> np.ndarray:
     """Minimal place semiflows of ``net`` as rows over its places."""
-    return farkas(net.inc_arcs.scipy().T, max_rows=max_rows)
+    return farkas(net.inc_arcs.scipy().T, max_rows=max_rows, deadline=deadline)
 
 
-def transition_semiflows(net: Net, *, max_rows: int = DEFAULT_MAX_ROWS) -> np.ndarray:
+def transition_semiflows(net: Net, *, max_rows: int = DEFAULT_MAX_ROWS,
+                         deadline: float | None = None) -> np.ndarray:
     """Minimal transition semiflows of ``net`` as rows over its transitions."""
-    return farkas(net.inc_arcs.scipy(), max_rows=max_rows)
+    return farkas(net.inc_arcs.scipy(), max_rows=max_rows, deadline=deadline)
 
 
 def _as_dicts(rows: np.ndarray, names: Sequence[str]) -> list[dict[str, int]]:
@@ -341,7 +351,7 @@ def transition_invariants(net: Net, *,
     return _as_dicts(transition_semiflows(net, max_rows=max_rows), net.transition_ids)
 
 
-def structurally_bounded(net: Net) -> bool:
+def structurally_bounded(net: Net, deadline: float | None = None) -> bool:
     """True when some ``y >= 1`` has ``C @ y <= 0`` (Murata 1989, Theorem 29).
 
     Then the net is bounded from every initial marking. Decided by linear programming
@@ -352,9 +362,13 @@ def structurally_bounded(net: Net) -> bool:
     from scipy.optimize import linprog
 
     c = net.inc_arcs.scipy().astype(float)  # sparse: HiGHS takes it as it is
+    options = {} if deadline is None else {
+        "time_limit": max(0.05, deadline - time.monotonic())}
     res = linprog(np.ones(net.n_places), A_ub=c if c.shape[0] else None,
                   b_ub=np.zeros(c.shape[0]) if c.shape[0] else None,
-                  bounds=[(1, None)] * net.n_places, method="highs")
+                  bounds=[(1, None)] * net.n_places, method="highs", options=options)
+    if res.status == 1:  # the time limit: no answer either way
+        raise BudgetExceeded("structural boundedness (LP) stopped by the time budget")
     return bool(res.status == 0)
 
 
@@ -478,15 +492,17 @@ class InvariantReport:
         }
 
 
-def analyse_invariants(net: Net, *, max_rows: int = DEFAULT_MAX_ROWS) -> InvariantReport:
+def analyse_invariants(net: Net, *, max_rows: int = DEFAULT_MAX_ROWS,
+                       deadline: float | None = None) -> InvariantReport:
     """Place and transition invariants, coverage by positive invariants, object laws.
 
     ``conservative`` is True when every place lies in the support of some minimal place
     invariant (their sum is then a positive invariant, so the token count weighted by it
-    never changes and the net is bounded from any initial marking).
+    never changes and the net is bounded from any initial marking). Past ``deadline``
+    (a :func:`time.monotonic` value) :class:`BudgetExceeded`.
     """
-    ps = place_semiflows(net, max_rows=max_rows)
-    ts = transition_semiflows(net, max_rows=max_rows)
+    ps = place_semiflows(net, max_rows=max_rows, deadline=deadline)
+    ts = transition_semiflows(net, max_rows=max_rows, deadline=deadline)
     covered = np.zeros(net.n_places, dtype=bool)
     for row in ps:
         covered |= np.asarray(row != 0, dtype=bool)
@@ -497,6 +513,6 @@ def analyse_invariants(net: Net, *, max_rows: int = DEFAULT_MAX_ROWS) -> Invaria
         transition_invariants=_as_dicts(ts, net.transition_ids),
         conservative=conservative,
         uncovered_places=uncovered,
-        structurally_bounded=conservative or structurally_bounded(net),
+        structurally_bounded=conservative or structurally_bounded(net, deadline),
         objects=object_conservation(net),
     )

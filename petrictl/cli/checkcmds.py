@@ -55,8 +55,10 @@ def _weighted(inv: dict[str, int]) -> str:
 @click.option("--max-rows", type=click.IntRange(min=1), default=None, metavar="N",
               help="Give up (exit 3) when the Farkas elimination holds more than N rows "
                    "(default 20000).")
+@click.option("--timeout", type=click.FloatRange(min=0), default=None, metavar="S",
+              help="Give up (exit 3) after S seconds, loading included.")
 @json_option
-def invariants(net: str, max_rows: int | None, as_json: bool) -> None:
+def invariants(net: str, max_rows: int | None, timeout: float | None, as_json: bool) -> None:
     """Minimal place and transition invariants (semiflows) of NET, exact in integers.
 
     A place invariant y says that the weighted token sum y.M never changes; a transition
@@ -70,8 +72,9 @@ def invariants(net: str, max_rows: int | None, as_json: bool) -> None:
       petrictl invariants nets/blocks3/net.yaml
       petrictl invariants tests/data/Kanban-PT-02000.pnml --json
     """
-    n = load_net(net)
-    report = analyse_invariants(n, max_rows=max_rows or DEFAULT_MAX_ROWS)
+    deadline = after_start(timeout)  # the timeout covers start-up and loading
+    n = load_net(net, deadline)
+    report = analyse_invariants(n, max_rows=max_rows or DEFAULT_MAX_ROWS, deadline=deadline)
     if as_json:
         emit_json(report.to_dict())
         return

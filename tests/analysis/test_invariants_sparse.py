@@ -85,3 +85,10 @@ def test_large_net_without_dense_rows() -> None:
     assert ps.shape == (1200, net.n_places)
     assert np.array_equal(ps.sum(axis=1), np.full(1200, 3))
     assert transition_semiflows(net).shape[0] == 0
+
+
+def test_deadline_passed_is_a_budget() -> None:
+    net = independent_lines(50, 3)
+    with pytest.raises(BudgetExceeded, match="time budget"):
+        place_semiflows(net, deadline=0.0)  # long past
+    assert place_semiflows(net, deadline=None).shape[0] == 50
