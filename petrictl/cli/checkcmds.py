@@ -7,6 +7,7 @@ lives in :mod:`petrictl.analysis.invariants` and :mod:`petrictl.analysis.soundne
 from __future__ import annotations
 
 import dataclasses
+import time
 from typing import Any
 
 import click
@@ -56,7 +57,8 @@ def _weighted(inv: dict[str, int]) -> str:
               help="Give up (exit 3) when the Farkas elimination holds more than N rows "
                    "(default 20000).")
 @click.option("--timeout", type=click.FloatRange(min=0), default=None, metavar="S",
-              help="Give up (exit 3) after S seconds, loading included.")
+              help="Give up (exit 3) after S seconds, loading included (0: at once, after "
+                   "reading the net).")
 @json_option
 def invariants(net: str, max_rows: int | None, timeout: float | None, as_json: bool) -> None:
     """Minimal place and transition invariants (semiflows) of NET, exact in integers.
@@ -74,6 +76,8 @@ def invariants(net: str, max_rows: int | None, timeout: float | None, as_json: b
     """
     deadline = after_start(timeout)  # the timeout covers start-up and loading
     n = load_net(net, deadline)
+    if timeout == 0:  # as for the searches: stop at once (the net is read in full)
+        deadline = time.monotonic()
     report = analyse_invariants(n, max_rows=max_rows or DEFAULT_MAX_ROWS, deadline=deadline)
     if as_json:
         emit_json(report.to_dict())

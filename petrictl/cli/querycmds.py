@@ -24,7 +24,7 @@ from petrictl.cli.common import (
     marking_arg,
     max_memory_option,
 )
-from petrictl.deadline import after
+from petrictl.deadline import after_start
 from petrictl.deadline import left as seconds_left
 from petrictl.errors import EXIT_VIOLATED, BudgetExceeded, InputError
 from petrictl.net import marking_text
@@ -64,7 +64,7 @@ def query(net_path: str, formula: str, from_: str | None, por: bool, max_states:
       petrictl query model.pnml 'AG !deadlock' --por
     """
     prefer_small_pages()
-    deadline = after(timeout)  # the timeout covers loading the net too
+    deadline = after_start(timeout)  # the timeout covers start-up and loading too
     net = load_net(net_path, deadline)
     q = parse_query(net, formula)
     m0 = marking_arg(net, from_)
@@ -122,7 +122,7 @@ def mcc(instance: str, exam: str, formulas: str | None, timeout: float | None,
     if exam not in EXAMINATIONS:
         raise InputError(f"unknown examination {exam!r} (one of {', '.join(EXAMINATIONS)})")
     prefer_small_pages()
-    deadline = after(timeout)  # the timeout covers loading the instance too
+    deadline = after_start(timeout)  # the timeout covers start-up and loading too
     inst = open_instance(instance, deadline=deadline)
     data = None
     if formulas is not None:

@@ -47,6 +47,7 @@ CASES: dict[tuple[str, str], tuple[str, ...]] = {
     ("check", "--max-memory"): ("check", BIG, "--max-memory", "1K"),
     ("plan", "--max-memory"): ("plan", KANBAN2, "--cover", "Pout1=2", "--max-memory", "1K"),
     ("reach", "--timeout"): ("reach", BIG, "--timeout", "0"),
+    ("invariants", "--timeout"): ("invariants", BIG, "--timeout", "0"),
     ("bound", "--max-states"): ("bound", BIG, "--max-states", "10"),
     ("bound", "--timeout"): ("bound", BIG, "--timeout", "0"),
     ("live", "--max-states"): ("live", BIG, "--max-states", "10"),
