@@ -204,11 +204,11 @@ def colour_thresholds(scene: Scene) -> dict[str, list[tuple[np.ndarray, np.ndarr
     return out
 
 
-def _occluders(rgb: np.ndarray) -> np.ndarray | None:
-    """Where something dark and grey stands in front (bools), None when nothing does."""
+def _occluders(hsv: np.ndarray) -> np.ndarray | None:
+    """Where something dark and grey stands in front (bools, from the frame in HSV), None
+    when nothing does."""
     import cv2
 
-    hsv = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2HSV)
     mask = cv2.inRange(hsv, (0, 0, 0), (180, OCCLUDER_MAX_S, OCCLUDER_MAX_V))
     return mask.astype(bool) if mask.any() else None
 
@@ -341,11 +341,13 @@ class Perceiver:
         return self._eye + s * d
 
     # ----- segmentation -----------------------------------------------------------------
-    def pixels(self, rgb: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    def pixels(self, rgb: np.ndarray, hsv: np.ndarray | None = None
+               ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """Every object's cleaned blob as pixel coordinates ``(us, vs)`` (full image)."""
         import cv2
 
-        hsv = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2HSV)
+        if hsv is None:
+            hsv = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2HSV)
         out = {}
         for name, ranges in self.thresholds.items():
             mask = cv2.inRange(hsv, ranges[0][0], ranges[0][1])
@@ -545,8 +547,9 @@ class Perceiver:
         a label image (object index per pixel, -1 for none)."""
         import cv2
 
-        found_pixels = self.pixels(rgb)
-        hidden = _partly_hidden(found_pixels, _occluders(rgb))
+        hsv = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2HSV)
+        found_pixels = self.pixels(rgb, hsv)
+        hidden = _partly_hidden(found_pixels, _occluders(hsv))
         names = self.scene.object_names
         blobs: dict[str, Blob | None] = {}
         visible: dict[str, bool] = {}
