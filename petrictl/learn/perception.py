@@ -241,12 +241,15 @@ def _hidden_in_part(us: np.ndarray, vs: np.ndarray, occluder: np.ndarray) -> boo
     r = RING_PIXELS
     u0, u1 = max(0, int(us.min()) - r), min(w, int(us.max()) + r + 1)
     v0, v1 = max(0, int(vs.min()) - r), min(h, int(vs.max()) + r + 1)
+    near = occluder[v0:v1, u0:u1]
+    if not near.any():  # nothing dark around the blob (the usual case): not hidden
+        return False
     blob = np.zeros((v1 - v0, u1 - u0), np.uint8)
     blob[vs - v0, us - u0] = 1
     grown = cv2.dilate(blob, np.ones((2 * r + 1, 2 * r + 1), np.uint8)).astype(bool)
     ring = grown & ~blob.astype(bool)
     n = int(ring.sum())
-    return n > 0 and int(np.count_nonzero(occluder[v0:v1, u0:u1][ring])) > OCCLUDED_SHARE * n
+    return n > 0 and int(np.count_nonzero(near[ring])) > OCCLUDED_SHARE * n
 
 
 def _hull_area(pts: np.ndarray, bleed: float = 0.0) -> float:
