@@ -392,11 +392,31 @@ def _bfs_numpy(comp: _Compiled, tgt: Target, all_paths: bool, budget: Budget,
         uniq = uniq[fresh_u]
         vis = np.insert(vis, np.searchsorted(vis, uniq), uniq)
         fkeys = keys[:, take]
-        frows = packer.unpack(fkeys, np.int64).T
+        frows = _unpack_checked(packer, fkeys, budget, explored)
         hits = np.flatnonzero(_hits(frows, want, need_cols, tgt.exact))
         if hits.size:
             return layers, [int(h) for h in hits], explored, int(vis.size)
     return layers, [], explored, int(vis.size)
+
+
+#: Cells (markings x places) unpacked between two looks at the clock.
+UNPACK_CELLS = 1 << 22
+
+
+def _unpack_checked(packer: Packing, fkeys: np.ndarray, budget: Budget,
+                    explored: int) -> np.ndarray:
+    """The markings (rows) of packed keys, unpacked a slice at a time with the clock
+    checked between slices: one wide layer of a net with thousands of places can take
+    seconds to unpack, and ``--timeout`` must hold inside it."""
+    n = fkeys.shape[1]
+    step = max(1, UNPACK_CELLS // max(1, len(packer.bits)))
+    if n <= step:
+        return packer.unpack(fkeys, np.int64).T
+    parts = []
+    for a in range(0, n, step):
+        _clock(budget, explored)
+        parts.append(packer.unpack(fkeys[:, a:a + step], np.int64).T)
+    return np.concatenate(parts, axis=0)
 
 
 def _layer_edges(par: np.ndarray, tr: np.ndarray, inv: np.ndarray, n_uniq: int,
