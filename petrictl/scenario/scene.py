@@ -152,13 +152,11 @@ class CameraNoise:
 
     @property
     def clean(self) -> bool:
-        return not (self.rgb_sigma or self.lighting or self.depth_sigma or self.depth_step
-                    or self.depth_missing)
+        """No field but the seed is set: frames come out as rendered."""
+        return not any(v for k, v in self.to_dict().items() if k != "seed")
 
     def to_dict(self) -> dict[str, Any]:
-        return {"rgb_sigma": self.rgb_sigma, "lighting": self.lighting,
-                "depth_sigma": self.depth_sigma, "depth_step": self.depth_step,
-                "depth_missing": self.depth_missing, "seed": self.seed}
+        return dataclasses.asdict(self)
 
 
 #: Named noise profiles: ``camera: {noise: realistic}`` in a scene, or ``--noise realistic``.
@@ -441,8 +439,7 @@ def _camera(data: Mapping[str, Any], source: str | None) -> Camera:
     return camera
 
 
-_NOISE_KEYS = ("profile", "rgb_sigma", "lighting", "depth_sigma", "depth_step",
-               "depth_missing", "seed")
+_NOISE_KEYS = ("profile", *(f.name for f in dataclasses.fields(CameraNoise)))
 
 
 def camera_noise(value: Any, source: str | None = None, line: int | None = None

@@ -71,7 +71,8 @@ class SensorNoise:
         return bank[start:start + size].reshape(shape)
 
     def apply(self, rgb: np.ndarray, depth: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(rgb, depth)`` as the sensor returns them (the inputs when it is clean)."""
+        """``(rgb, depth)`` as the sensor returns them: the inputs themselves when it is
+        clean, new arrays otherwise (the inputs are never changed)."""
         if self.noise.clean:
             return rgb, depth
         return self._colour(rgb), self._depth(depth)

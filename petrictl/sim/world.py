@@ -452,10 +452,13 @@ class World:
 
     def _sensed(self, clean: tuple[np.ndarray, np.ndarray, np.ndarray]
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Copies of a clean frame as the camera's sensor gives them (fresh noise)."""
-        rgb, depth, seg = (a.copy() for a in clean)
-        rgb, depth = self.sensor.apply(rgb, depth)
-        return rgb, depth, seg
+        """A clean frame as the camera's sensor gives it (fresh noise), in new arrays: a
+        noisy sensor makes them, a clean one is copied."""
+        rgb, depth, seg = clean
+        if self.sensor.noise.clean:
+            return rgb.copy(), depth.copy(), seg.copy()
+        noisy_rgb, noisy_depth = self.sensor.apply(rgb, depth)
+        return noisy_rgb, noisy_depth, seg.copy()
 
     def fresh_frame(self) -> None:
         """Draw the blocks at their exact poses in the next frame (the robot's own looks,
