@@ -28,8 +28,9 @@ from typing import Any
 
 import numpy as np
 
+from petrictl.learn.abstraction import abstract_states
 from petrictl.learn.dmp import DMP
-from petrictl.learn.perception import observe_world
+from petrictl.learn.perception import FrameObservation, observe_frame, observe_world
 from petrictl.net import Action, ObjectState, Transition
 from petrictl.run.world import ActionOutcome
 from petrictl.scenario.perturbation import Perturbation
@@ -37,15 +38,23 @@ from petrictl.scenario.scene import Placement, Scene
 from petrictl.scenario.script import DemoScript
 from petrictl.scenario.video import VideoWriter
 from petrictl.sim import recorder
+from petrictl.sim.belief import Belief
 from petrictl.sim.captions import caption_for, overlay
 from petrictl.sim.person import FrameClock, Person
 from petrictl.sim.robot import Robot
 from petrictl.sim.world import World
 
-__all__ = ["SETTLE_SECONDS", "SimWorld", "carry_path_of"]
+__all__ = ["SETTLE_SECONDS", "SimWorld", "belief_of", "carry_path_of"]
 
 #: Longest the world may take to come to rest before the robot looks (simulated s).
 SETTLE_SECONDS = 2.0
+
+
+def belief_of(obs: FrameObservation, scene: Scene, sigma: float = 0.005) -> Belief:
+    """What one frame's perception makes the robot believe: each seen object's centre and
+    yaw, unseen ones unknown (``sigma``: the nominal position uncertainty, m)."""
+    return Belief.from_poses(scene, {n: None if p is None else (p, obs.yaw.get(n, 0.0))
+                                     for n, p in obs.positions.items()}, sigma)
 
 
 def carry_path_of(motion_model: Mapping[str, Any] | None
@@ -82,6 +91,8 @@ class SimWorld:
         #: The caption burned into the video's frames (the run's latest event, in words).
         self.caption: str | None = None
         self._previous: dict[str, ObjectState | None] | None = None
+        #: Camera mode: where the last look saw the objects (the skills act on it).
+        self._belief: Belief | None = None
         self._video = None
         self.frames = 0
         #: Hands the person holds over blocks: body id -> looks left before it is taken away.
@@ -147,8 +158,13 @@ class SimWorld:
         """Let the world come to rest, then look (camera or truth) and abstract."""
         self._settle()
         self.world.fresh_frame()
-        states = observe_world(self.world, self.scene, sense=self.sense,
-                               previous=self._previous)
+        if self.sense == "camera":
+            obs = self._perceive()
+            self._belief = belief_of(obs, self.scene)
+            states = abstract_states(obs.poses(), self.scene, previous=self._previous)
+        else:
+            states = observe_world(self.world, self.scene, sense="truth",
+                                   previous=self._previous)
         self._previous = dict(states)
         for hand, looks in list(self._hands.items()):  # a covering hand stays n looks
             if looks <= 1:
@@ -157,6 +173,16 @@ class SimWorld:
             else:
                 self._hands[hand] = looks - 1
         return dict(states)
+
+    def _perceive(self) -> FrameObservation:
+        """One camera frame, perceived (the objects drawn at their exact poses)."""
+        self.world.fresh_frame()
+        rgb, depth, _seg = self.world.render()
+        return observe_frame(rgb, self.scene, depth=depth)
+
+    def look(self) -> Belief:
+        """A look during a skill: where the camera sees the objects now."""
+        return belief_of(self._perceive(), self.scene)
 
     def wait(self, seconds: float) -> None:
         """Let the world run for ``seconds`` (whole frames, filmed when filming), before
@@ -196,15 +222,14 @@ class SimWorld:
             carry = carry_path_of(motion_model)
         except Exception:  # a bad stored model: move without it rather than not at all
             carry = None
-        res = self.robot.pick_and_place(action.object, placement, carry_path=carry,
-                                        place_offset=(dx, dy), place_yaw=yaw, slip=slip,
-                                        drop_at=min(drops) if drops else None,
-                                        on_frame=self._on_frame)
+        res = self._pick_and_place(action.object, placement, carry, (dx, dy), yaw, slip,
+                                   min(drops) if drops else None)
         for p in perturbations:
             if p.kind == "move":
                 self.intervene(p)
         landed = getattr(res, "landed", None)
-        out_of = [n for n in self.scene.object_names if not self.world.in_workspace(n)]
+        out_of = [] if self.sense == "camera" else \
+            [n for n in self.scene.object_names if not self.world.in_workspace(n)]
         reason = getattr(res, "reason", None)
         ok = bool(getattr(res, "ok", False))
         if out_of:
@@ -214,10 +239,26 @@ class SimWorld:
         return ActionOutcome(ok, reason, None if landed is None else
                              tuple(float(v) for v in landed))
 
+    def _pick_and_place(self, obj: str, placement: Placement, carry: Any,
+                        offset: tuple[float, float], yaw: float, slip: bool,
+                        drop_at: float | None) -> Any:
+        """The robot's skill: in camera mode on what the last look saw, with the world
+        sealed (a read of ground truth by the skill raises); with ``sense="truth"`` on
+        the simulator's poses."""
+        kwargs = {"carry_path": carry, "place_offset": offset, "place_yaw": yaw,
+                  "slip": slip, "drop_at": drop_at, "on_frame": self._on_frame}
+        if self.sense != "camera":
+            return self.robot.pick_and_place(obj, placement, **kwargs)
+        belief, self._belief = self._belief, None
+        with self.world.sealed():
+            return self.robot.pick_and_place(obj, placement, belief=belief,
+                                             look=self.look, **kwargs)
+
     def intervene(self, perturbation: Perturbation) -> None:
         """The person performs a ``move`` perturbation, one move after the other; knocks
         an object over (``knock``); or leaves a hand over one (``occlude``) for the
         robot's next ``looks`` looks."""
+        self._belief = None  # the person changes the world: the robot must look again
         if perturbation.kind == "knock" and perturbation.object is not None:
             self.person.knock(perturbation.object, perturbation.push, perturbation.toward,
                               on_frame=self._on_frame)
@@ -235,6 +276,7 @@ class SimWorld:
         first ``k`` not taken (a lesson of an earlier run in the same directory is never
         overwritten)."""
         script.check(self.scene)
+        self._belief = None
         for hand in list(self._hands):  # the person needs the hand to show the correction
             self.person.uncover(hand)
             del self._hands[hand]

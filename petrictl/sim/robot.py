@@ -36,17 +36,10 @@ import pybullet_data
 
 from petrictl.errors import InputError
 from petrictl.scenario.scene import Placement
+from petrictl.sim.belief import Belief, Unseen
+from petrictl.sim.layout import Layout, quat_from_yaw, rects_overlap, yaw_of
 from petrictl.sim.person import FrameClock, min_jerk
-from petrictl.sim.world import (
-    ARM_JOINTS,
-    EE_LINK,
-    FINGER_JOINTS,
-    World,
-    import_pybullet,
-    quat_from_yaw,
-    rects_overlap,
-    yaw_of,
-)
+from petrictl.sim.world import ARM_JOINTS, EE_LINK, FINGER_JOINTS, World, import_pybullet
 
 __all__ = ["IKSolution", "Robot", "SkillResult", "Unreachable"]
 
@@ -80,8 +73,19 @@ HOLD_TOLERANCE = 0.02
 MAX_TILT = 15.0
 #: A placement further than this from its target (m, on the table plane) is reported.
 PLACE_TOLERANCE = 0.015
+#: A block put down turned further than this from its target yaw (degrees, modulo its
+#: symmetry) is taken again, when the camera checks the placement.
+PLACE_YAW_TOLERANCE = 8.0
+#: How many times a block the camera sees misplaced is picked up and put down again.
+MAX_REGRASPS = 2
+#: While carried, the fingers stand this close to the block's width (m): closed further,
+#: the block slipped out of them; opened further, they no longer hold it.
+HOLD_CLOSED = 0.008
+HOLD_OPENED = 0.006
 
 CarryPath = Callable[[np.ndarray, np.ndarray, int], np.ndarray]
+#: A look with the camera: where each object is seen now (the run layer gives it).
+Look = Callable[[], Belief]
 
 
 class Unreachable(Exception):
@@ -368,39 +372,42 @@ class Robot:
         clock.wait(0.2)
 
     # ----- the skill ----------------------------------------------------------------------
-    def _geometry(self, name: str) -> tuple[float, list[tuple[float, float]], float]:
-        """How the block stands: its vertical half height, its two horizontal axes as
-        ``(direction angle, half extent)``, and how far (degrees) its nearest-vertical axis
-        is tilted from the vertical."""
-        half = self.world.half_extents(name)
+    def _geometry(self, view: Layout, name: str
+                  ) -> tuple[float, list[tuple[float, float]], float]:
+        """How the block stands in ``view``: its vertical half height, its two horizontal
+        axes as ``(direction angle, half extent)``, and how far (degrees) its
+        nearest-vertical axis is tilted from the vertical."""
+        half = view.half_extents(name)
         rot = np.array(self._pb.getMatrixFromQuaternion(
-            self.world.pose(name)[1].tolist())).reshape(3, 3)
+            view.pose(name)[1].tolist())).reshape(3, 3)
         k = int(np.argmax(np.abs(rot[2])))
         tilt = math.degrees(math.acos(min(1.0, abs(float(rot[2, k])))))
         axes = [(math.atan2(rot[1, i], rot[0, i]), float(half[i])) for i in range(3) if i != k]
         return float(half[k]), axes, tilt
 
-    def _grasp_yaws(self, name: str, axes: list[tuple[float, float]]) -> list[float]:
+    def _grasp_yaws(self, view: Layout, name: str, axes: list[tuple[float, float]]
+                    ) -> list[float]:
         """Hand yaws that close the fingers across the block's narrower horizontal side,
         best first.
 
         The fingers close along the hand's y axis, which points at hand yaw - 90 deg. A
         square block may be taken either way: only ways whose fingers keep clear of the
-        neighbours are given, the turn nearest the home wrist first. Raises Unreachable
-        when the block is wider than the open hand or no way keeps clear.
+        neighbours (as ``view`` places them) are given, the turn nearest the home wrist
+        first. Raises Unreachable when the block is wider than the open hand or no way
+        keeps clear.
         """
-        w = self.world
         narrow = min(h for _a, h in axes)
         if 2 * narrow > 2 * FINGER_OPEN - 0.006:
             raise Unreachable(f"{name} is {2 * narrow * 100:.1f} cm across its narrower side, "
                               f"wider than the open hand")
-        pos = w.pose(name)[0]
-        vhalf = self._geometry(name)[0]
+        pos = view.pose(name)[0]
+        vhalf = self._geometry(view, name)[0]
         grasp_z = pos[2] + vhalf - min(GRASP_DEPTH, vhalf)
-        low = [w.footprint(n) for n in w.object_names if n != name
-               and w.aabb(n)[1][2] > grasp_z + FINGERTIP_ABOVE - 0.003]
-        tall = [w.footprint(n) for n in w.object_names if n != name
-                and w.aabb(n)[1][2] > grasp_z + HAND_ABOVE - 0.003]
+        others = [n for n in view.located_names() if n != name]
+        low = [view.footprint(n) for n in others
+               if view.aabb(n)[1][2] > grasp_z + FINGERTIP_ABOVE - 0.003]
+        tall = [view.footprint(n) for n in others
+                if view.aabb(n)[1][2] > grasp_z + HAND_ABOVE - 0.003]
         options = []
         for angle, h in axes:
             if h > narrow + 1e-3:
@@ -425,7 +432,9 @@ class Robot:
                        carry_path: CarryPath | None = None,
                        place_offset: tuple[float, float] = (0.0, 0.0), place_yaw: float = 0.0,
                        slip: bool = False, drop_at: float | None = None,
-                       on_frame: Callable[[int], None] | None = None) -> SkillResult:
+                       on_frame: Callable[[int], None] | None = None,
+                       belief: Belief | None = None, look: Look | None = None,
+                       regrasps: int = MAX_REGRASPS) -> SkillResult:
         """Pick ``obj`` up and put it down at ``placement``.
 
         ``place_offset`` (m) and ``place_yaw`` (degrees) add a deliberate error to the
@@ -435,60 +444,114 @@ class Robot:
         its place position, and a number of samples — returns the block's path as (n, 3)
         waypoints, which the hand follows (a learned motion model). Returns a
         :class:`SkillResult`; it never raises for a world that does not cooperate.
+
+        Two ways to know where things are. Without ``look`` the skill reads the world's
+        ground truth (``--sense truth``). With ``look`` (camera mode) it acts on ``belief``
+        (the last look, or a fresh one) and never on the simulator's poses: it checks the
+        grasp by the fingers and a look after the lift, the hold by the fingers, and the
+        placement by a look from home; a block the camera sees away from its target is
+        taken again, at most ``regrasps`` times (the deliberate errors are part of the
+        target: a misplacement the fault asked for is not undone).
         """
-        job = _Move(self, obj, placement, carry_path=carry_path, place_offset=place_offset,
-                    place_yaw=place_yaw, slip=slip, drop_at=drop_at, on_frame=on_frame)
-        for phase in (job.refusals, job.where, job.choose_yaw):
-            refusal = phase()
-            if refusal is not None:
-                return refusal
-        try:
-            for phase in (job.pick, job.carry):
-                stop = phase()
-                if stop is not None:
-                    return stop
-            job.place()
-        except Unreachable as exc:  # a pose on the way (IK per frame) failed
-            self._fingers(FINGER_OPEN)
-            self._home(job.clock)
-            return job.result(False, f"moving {obj} to {placement.at}: {exc}",
-                              target=job.target)
-        return job.verdict()
+        view: Layout = self.world if look is None else (belief if belief is not None
+                                                          else look())
+        job = _Move(self, obj, placement, view=view, look=look, carry_path=carry_path,
+                    place_offset=place_offset, place_yaw=place_yaw, slip=slip,
+                    drop_at=drop_at, on_frame=on_frame)
+        result = job.run()
+        for _ in range(regrasps if look is not None else 0):
+            if job.after is None or not job.misplaced:
+                break
+            job.phases.append("regrasp")
+            job = _Move(self, obj, placement, view=job.after, look=look,
+                        carry_path=carry_path, place_offset=place_offset,
+                        place_yaw=place_yaw, slip=False, drop_at=None, on_frame=on_frame,
+                        since=job)
+            result = job.run()
+        return result
 
 
 class _Move:
-    """One :meth:`Robot.pick_and_place`: the block, the placement, the geometry and the
-    targets, with one method per phase. A phase returns a :class:`SkillResult` to end
+    """One :meth:`Robot.pick_and_place` attempt: the block, the placement, the geometry and
+    the targets, with one method per phase. A phase returns a :class:`SkillResult` to end
     the skill there, or None to go on; the phases run in order, so the simulator sees the
-    same calls in the same order as one long function would make."""
+    same calls in the same order as one long function would make.
 
-    def __init__(self, robot: Robot, obj: str, placement: Placement, *,
-                 carry_path: CarryPath | None, place_offset: tuple[float, float],
-                 place_yaw: float, slip: bool, drop_at: float | None,
-                 on_frame: Callable[[int], None] | None) -> None:
-        self.wall0 = time.perf_counter()
-        self.robot, self.w = robot, robot.world
-        self.steps0 = self.w.steps
-        self.clock = FrameClock(self.w, on_frame)
-        self.phases: list[str] = []
+    ``view`` is where the objects are believed to be (the world itself, or a
+    :class:`~petrictl.sim.belief.Belief`); ``look`` (camera mode) takes a new look. A
+    re-grasp is a new attempt ``since`` the last one: the same clock, phases and counts.
+    """
+
+    def __init__(self, robot: Robot, obj: str, placement: Placement, *, view: Layout,
+                 look: Look | None, carry_path: CarryPath | None,
+                 place_offset: tuple[float, float], place_yaw: float, slip: bool,
+                 drop_at: float | None, on_frame: Callable[[int], None] | None,
+                 since: _Move | None = None) -> None:
+        self.robot, self.w, self.view, self.look = robot, robot.world, view, look
+        if since is None:
+            self.wall0, self.steps0 = time.perf_counter(), self.w.steps
+            self.clock, self.phases = FrameClock(self.w, on_frame), []
+        else:
+            self.wall0, self.steps0 = since.wall0, since.steps0
+            self.clock, self.phases = since.clock, since.phases
         self.obj, self.placement = obj, placement
         self.carry_path, self.place_offset, self.place_yaw = carry_path, place_offset, place_yaw
         self.slip, self.drop_at = slip, drop_at
         self.target: np.ndarray | None = None
+        #: Camera mode: the look after placing, and whether it saw the block misplaced.
+        self.after: Belief | None = None
+        self.misplaced = False
+        self.seen_at: np.ndarray | None = None
+
+    def run(self) -> SkillResult:
+        """The phases in order; an unreachable pose on the way ends the attempt."""
+        try:
+            for phase in (self.refusals, self.where, self.choose_yaw):
+                refusal = phase()
+                if refusal is not None:
+                    return refusal
+        except Unseen as exc:
+            return self.result(False, f"cannot move {self.obj}: {exc}")
+        try:
+            for phase in (self.pick, self.carry):
+                stop = phase()
+                if stop is not None:
+                    return stop
+            self.place()
+        except Unreachable as exc:  # a pose on the way (IK per frame) failed
+            self.robot._fingers(FINGER_OPEN)
+            self.robot._home(self.clock)
+            return self.result(False, f"moving {self.obj} to {self.placement.at}: {exc}",
+                               target=self.target)
+        return self.verdict()
+
+    @property
+    def camera(self) -> bool:
+        """Whether the skill knows the world by looking only."""
+        return self.look is not None
 
     def result(self, ok: bool, reason: str | None, held: bool = False,
                target: np.ndarray | None = None) -> SkillResult:
-        """The skill's result as the world is now."""
+        """The skill's result: where the block landed is the world's truth without a
+        camera, else where it was last seen (or its target, or where it stood)."""
         w = self.w
+        if not self.camera:
+            landed = w.pose(self.obj)[0]
+        elif self.seen_at is not None:
+            landed = self.seen_at
+        elif target is not None:
+            landed = target
+        else:
+            landed = getattr(self, "pos0", np.zeros(3))
         return SkillResult(ok=ok, reason=reason,
-                           landed=tuple(float(v) for v in w.pose(self.obj)[0]), object=self.obj,
+                           landed=tuple(float(v) for v in landed), object=self.obj,
                            target=None if target is None else tuple(float(v) for v in target),
                            held=held, frames=self.clock.frames, steps=w.steps - self.steps0,
                            wall_seconds=time.perf_counter() - self.wall0, phases=self.phases)
 
     def refusals(self) -> SkillResult | None:
         """Bad input raises InputError; a block with another resting on it is refused."""
-        w, obj, placement = self.w, self.obj, self.placement
+        w, v, obj, placement = self.w, self.view, self.obj, self.placement
         if obj not in w.object_names:
             raise InputError(f"the scene has no object {obj!r}", source=w.scene.source)
         if placement.at not in w.scene.regions:
@@ -496,54 +559,39 @@ class _Move:
         for s in placement.on:
             if s not in w.object_names or s == obj:
                 raise InputError(f"bad support {s!r} for {obj}", source=w.scene.source)
-        blockers = [n for n in w.object_names if n != obj and obj in w.contacts(n)
-                    and w.pose(n)[0][2] > w.pose(obj)[0][2] + 0.01]
+        blockers = v.resting_on(obj)
         if blockers:
             return self.result(False, f"cannot pick {obj}: {', '.join(blockers)} rests on it")
         return None
 
     def where(self) -> SkillResult | None:
-        """Grasp, place target, clearance and carry height, all from measured poses;
+        """Grasp, place target, clearance and carry height, all from the view's poses;
         refuses a tilted or ungraspable block, supports elsewhere, and no room."""
-        w, obj, placement, place_offset = self.w, self.obj, self.placement, self.place_offset
-        half = w.half_extents(obj)
-        self.pos0, self.q0 = w.pose(obj)
-        vhalf, self.axes, tilt = self.robot._geometry(obj)
+        v, obj, placement, place_offset = self.view, self.obj, self.placement, self.place_offset
+        half = v.half_extents(obj)
+        self.pos0, self.q0 = v.pose(obj)
+        vhalf, self.axes, tilt = self.robot._geometry(v, obj)
         if tilt > MAX_TILT:
             return self.result(False, f"cannot grasp {obj}: it is tilted {tilt:.0f} deg")
         self.upright = abs(vhalf - half[2]) < 1e-6 and tilt < MAX_TILT
         try:
-            self.hand_yaws = self.robot._grasp_yaws(obj, self.axes)
+            self.hand_yaws = self.robot._grasp_yaws(v, obj, self.axes)
         except Unreachable as exc:
             return self.result(False, f"cannot grasp {obj}: {exc}")
-        depth = min(GRASP_DEPTH, vhalf)
+        self.depth = depth = min(GRASP_DEPTH, vhalf)
         self.grasp = grasp = self.pos0 + np.array([0.0, 0.0, vhalf - depth])
         deliberate = Placement(placement.at, placement.on,
                                (placement.offset[0] + place_offset[0],
                                 placement.offset[1] + place_offset[1]),
                                placement.yaw + self.place_yaw)
-        target, q_target = w.placement_pose(obj, deliberate, clearance=RELEASE_GAP)
+        target, q_target = v.placement_pose(obj, deliberate, clearance=RELEASE_GAP)
         self.target = target
-        if placement.on:
-            region = w.scene.regions[placement.at]
-            aim = w.scene.target_xy(Placement(placement.at),
-                                    [w.pose(s)[0][:2] for s in placement.on])
-            if math.dist(aim, region.center) > region.radius + 0.02:
-                where = ", ".join(f"{s} at {w.scene.region_of(w.pose(s)[0][:2]) or 'no region'}"
-                                  for s in placement.on)
-                return self.result(False, f"cannot put {obj} on {' and '.join(placement.on)} "
-                                   f"at {placement.at}: the supports are elsewhere ({where})",
-                                   target=target)
-        blocked = w.blocking(obj, target[:2], yaw_of(q_target), deliberate.on)
-        if blocked:
-            where = f"on {' and '.join(deliberate.on)}" if deliberate.on else \
-                f"at {placement.at}"
-            return self.result(False, f"no room for {obj} {where}: {', '.join(blocked)} "
-                               f"{'is' if len(blocked) == 1 else 'are'} in the way",
-                               target=target)
+        refusal = self._supports_and_room(deliberate, target, q_target)
+        if refusal is not None:
+            return refusal
         target[2] += vhalf - half[2]  # a block on its side stands taller or lower
-        others = [n for n in w.object_names if n != obj]
-        top = max([w.top_z(n) for n in others] + [w.scene.table_height])
+        others = [n for n in v.located_names() if n != obj]
+        top = max([v.top_z(n) for n in others] + [v.scene.table_height])
         carry_z = max(top + 2 * vhalf + 0.04, grasp[2] + 0.08, target[2] + 0.06)
         self.lift = np.array([grasp[0], grasp[1], carry_z + (vhalf - depth)])
         self.pre = grasp + np.array([0.0, 0.0, max(0.10, carry_z - grasp[2])])
@@ -553,6 +601,29 @@ class _Move:
         self.sym = math.pi / 2 if abs(half[0] - half[1]) < 1e-3 else math.pi
         self.est_place = target + np.array([0.0, 0.0, vhalf - depth])
         self.est_above = np.array([self.est_place[0], self.est_place[1], self.lift[2]])
+        return None
+
+    def _supports_and_room(self, deliberate: Placement, target: np.ndarray,
+                           q_target: np.ndarray) -> SkillResult | None:
+        """Refuses supports that stand outside the target region, and a place taken."""
+        v, obj, placement = self.view, self.obj, self.placement
+        if placement.on:
+            region = v.scene.regions[placement.at]
+            aim = v.scene.target_xy(Placement(placement.at),
+                                    [v.pose(s)[0][:2] for s in placement.on])
+            if math.dist(aim, region.center) > region.radius + 0.02:
+                where = ", ".join(f"{s} at {v.scene.region_of(v.pose(s)[0][:2]) or 'no region'}"
+                                  for s in placement.on)
+                return self.result(False, f"cannot put {obj} on {' and '.join(placement.on)} "
+                                   f"at {placement.at}: the supports are elsewhere ({where})",
+                                   target=target)
+        blocked = v.blocking(obj, target[:2], yaw_of(q_target), deliberate.on)
+        if blocked:
+            where = f"on {' and '.join(deliberate.on)}" if deliberate.on else \
+                f"at {placement.at}"
+            return self.result(False, f"no room for {obj} {where}: {', '.join(blocked)} "
+                               f"{'is' if len(blocked) == 1 else 'are'} in the way",
+                               target=target)
         return None
 
     def _plan(self, hand_yaw: float) -> tuple[tuple[float, ...], float]:
@@ -592,7 +663,7 @@ class _Move:
     def pick(self) -> SkillResult | None:
         """Approach, descend, grasp, lift; then measure the block in the hand and
         compensate the place target."""
-        robot, clock, w, obj = self.robot, self.clock, self.w, self.obj
+        robot, clock, obj = self.robot, self.clock, self.obj
         grasp, lift, pre, hand_yaw = self.grasp, self.lift, self.pre, self.hand_yaw
         self.phases.append("approach")
         self.preshape = min(FINGER_OPEN, min(h for _a, h in self.axes) + PRESHAPE_GAP)
@@ -606,7 +677,7 @@ class _Move:
         robot._fingers(0.0)
         clock.wait(0.1)
         robot._wait_fingers(clock, 0.6)
-        width = float(2 * min(h for _a, h in self.axes))
+        self.width = width = float(2 * min(h for _a, h in self.axes))
         opening = robot.finger_opening()
         if opening < width - 0.01:
             return self._give_up(f"the grasp of {obj} missed (fingers closed to "
@@ -615,9 +686,10 @@ class _Move:
         robot._line(clock, grasp, lift, 0.6, hand_yaw)
         robot._converge(clock, lift, 0.3)
         self.hand, hand_q = robot.hand_pose()
-        self.block, block_q = w.pose(obj)
-        if self.block[2] < self.pos0[2] + 0.5 * (lift[2] - grasp[2]):
+        lifted = self._block_after_lift(hand_q)
+        if lifted is None:
             return self._give_up(f"the grasp of {obj} did not hold in the lift")
+        self.block, block_q = lifted
         # measure the block in the hand and compensate the place target
         rot = np.array(robot._pb.getMatrixFromQuaternion(hand_q.tolist())).reshape(3, 3)
         self.offset_local = rot.T @ (self.block - self.hand)
@@ -628,17 +700,64 @@ class _Move:
         rot_place = np.array(robot._pb.getMatrixFromQuaternion(
             robot.down(self.place_hand_yaw).tolist())).reshape(3, 3)
         self.place_at = self.target - rot_place @ self.offset_local
-        self.above = np.array([self.place_at[0], self.place_at[1], lift[2]])
+        self.above = np.array([self.place_at[0], self.place_at[1], self.lift[2]])
+        return None
+
+    def _block_after_lift(self, hand_q: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """Where the block is after the lift, or None when it stayed behind.
+
+        Without a camera: the world's truth. With one: the fingers must still be closed
+        on the block's width, and a look must not see the block where it stood; where the
+        look sees it lifted, that is its pose in the hand, and where the hand hides it,
+        the grasp's geometry says (the block sits ``vhalf - depth`` under the grasp frame,
+        turned as it stood)."""
+        lift, grasp = self.lift, self.grasp
+        if not self.camera:
+            block, block_q = self.w.pose(self.obj)
+            return None if block[2] < self.pos0[2] + 0.5 * (lift[2] - grasp[2]) else \
+                (block, block_q)
+        if self._finger_slack() is not None:
+            return None
+        assert self.look is not None
+        seen = self.look()
+        if seen.located(self.obj):
+            block, block_q = seen.pose(self.obj)
+            if block[2] < self.pos0[2] + 0.5 * (lift[2] - grasp[2]):
+                return None
+            return block, block_q
+        rot = np.array(self.robot._pb.getMatrixFromQuaternion(hand_q.tolist())).reshape(3, 3)
+        below = rot @ np.array([0.0, 0.0, self.grasp[2] - self.pos0[2]])
+        return self.hand + below, self.q0
+
+    def _finger_slack(self) -> str | None:
+        """Why the fingers no longer hold the block (closed past it, or opened), or None."""
+        opening = self.robot.finger_opening()
+        if opening < self.width - HOLD_CLOSED:
+            return f"the fingers closed to {opening * 100:.1f} cm"
+        if opening > self.width + HOLD_OPENED:
+            return f"the fingers opened to {opening * 100:.1f} cm"
         return None
 
     def held(self) -> str | None:
-        """Why the block is no longer where it sat in the hand, or None while it is."""
+        """Why the block is no longer where it sat in the hand, or None while it is: by the
+        world's truth without a camera, by the fingers with one."""
+        dropped = f"the grasp of {self.obj} slipped during the carry: it dropped"
+        if self.camera:
+            return None if self._finger_slack() is None else dropped
         b = self.w.pose(self.obj)[0]
         h, hq = self.robot.hand_pose()
         r = np.array(self.robot._pb.getMatrixFromQuaternion(hq.tolist())).reshape(3, 3)
         if np.linalg.norm(b - (h + r @ self.offset_local)) > HOLD_TOLERANCE:
-            return f"the grasp of {self.obj} slipped during the carry: it dropped"
+            return dropped
         return None
+
+    def _rest(self, seconds: float) -> None:
+        """Let the world come to rest: by its velocities without a camera; with one, a
+        fixed wait (the next look is what tells)."""
+        if self.camera:
+            self.clock.wait(min(seconds, 0.3))
+        else:
+            self.clock.settle(seconds)
 
     def _carry_hand_path(self, n: int) -> np.ndarray:
         """The hand's ``n`` carry positions: the motion model's block path moved to the
@@ -682,7 +801,7 @@ class _Move:
         if reason is not None:
             robot._fingers(FINGER_OPEN)
             robot._home(clock)
-            clock.settle(2.0)
+            self._rest(2.0)
             return self.result(False, reason, held=False, target=self.target)
         return None
 
@@ -699,10 +818,13 @@ class _Move:
         up = place + np.array([0.0, 0.0, 0.10])
         robot._line(clock, place, up, 0.4, yaw)
         robot._joints_to(clock, robot.home, 1.0)
-        clock.settle(1.5)
+        self._rest(1.5)
 
     def verdict(self) -> SkillResult:
-        """After the skill: everything still in the workspace, the block near its target."""
+        """After the skill: everything still in the workspace, the block near its target
+        (by the world's truth, or by a look from home in camera mode)."""
+        if self.camera:
+            return self._verdict_seen()
         w, obj, target = self.w, self.obj, self.target
         outside = [n for n in w.object_names if not w.in_workspace(n)]
         if outside:
@@ -713,6 +835,30 @@ class _Move:
         if miss > PLACE_TOLERANCE:
             return self.result(False, f"{obj} landed {miss * 100:.1f} cm from its target",
                                held=True, target=target)
+        return self.result(True, None, held=True, target=target)
+
+    def _verdict_seen(self) -> SkillResult:
+        """The verdict by looking: the block must be seen within :data:`PLACE_TOLERANCE`
+        and :data:`PLACE_YAW_TOLERANCE` of its target; seen further off, it is
+        ``misplaced`` (the caller may take it again); not seen, the skill cannot tell."""
+        obj, target = self.obj, self.target
+        assert self.look is not None and target is not None
+        self.after = seen = self.look()
+        outside = [n for n in seen.located_names() if not seen.in_workspace(n)]
+        if outside:
+            return self.result(False, f"{', '.join(outside)} left the workspace", held=True,
+                               target=target)
+        if not seen.located(obj):
+            return self.result(False, f"{obj} is not seen where it was put", held=True,
+                               target=target)
+        landed, q = seen.pose(obj)
+        self.seen_at = landed
+        miss = float(np.linalg.norm(landed[:2] - target[:2]))
+        turn = abs(math.degrees(_wrap_sym(yaw_of(q) - self.target_yaw, self.sym)))
+        if miss > PLACE_TOLERANCE or (self.upright and turn > PLACE_YAW_TOLERANCE):
+            self.misplaced = True
+            return self.result(False, f"{obj} is seen {miss * 100:.1f} cm and {turn:.0f} deg "
+                               f"from its target", held=True, target=target)
         return self.result(True, None, held=True, target=target)
 
 

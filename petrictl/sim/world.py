@@ -26,13 +26,16 @@ import pybullet_data
 
 from petrictl.errors import InputError, PetrictlError
 from petrictl.scenario.scene import Placement, Scene
+from petrictl.sim.layout import FREE_MARGIN, Layout, quat_from_yaw, rects_overlap, yaw_of
 from petrictl.sim.sensor import SensorNoise
 
 __all__ = [
     "ARM_JOINTS",
     "EE_LINK",
     "FINGER_JOINTS",
+    "FREE_MARGIN",
     "LayeredCamera",
+    "TruthRead",
     "World",
     "WorldError",
     "import_pybullet",
@@ -50,8 +53,6 @@ EE_LINK = 11
 BLOCK_FRICTION = 1.0
 #: Colour of the table top: a grey that no block colour segmentation picks up.
 TABLE_RGBA = (0.62, 0.60, 0.57, 1.0)
-#: Room left around a block put down beside another (m): the robot's fingers fit in it.
-FREE_MARGIN = 0.035
 #: An object counts as still below these speeds (m/s, rad/s).
 STILL_LINEAR = 0.003
 STILL_ANGULAR = 0.03
@@ -76,15 +77,17 @@ class WorldError(PetrictlError):
     """The simulator could not be started or asked to do something impossible (exit 2)."""
 
 
-def quat_from_yaw(yaw_rad: float) -> np.ndarray:
-    """The quaternion (x, y, z, w) of a rotation by ``yaw_rad`` about +z."""
-    return np.array([0.0, 0.0, math.sin(yaw_rad / 2.0), math.cos(yaw_rad / 2.0)])
+class TruthRead(WorldError):
+    """Ground truth was read while the world was sealed (:meth:`World.sealed`): a skill that
+    must act on what the camera saw asked the simulator where an object is. A bug, never
+    an outcome of the world."""
 
 
-def yaw_of(quat: Sequence[float]) -> float:
-    """The rotation about +z (radians) of a quaternion (x, y, z, w)."""
-    x, y, z, w = (float(q) for q in quat)
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+#: The PyBullet calls that read where bodies are, how they move or what they touch: the
+#: ground truth a sealed world refuses (the arm's own joints and links stay readable:
+#: proprioception is the robot's, not the simulator's secret).
+TRUTH_CALLS = frozenset({"getBasePositionAndOrientation", "getBaseVelocity", "getAABB",
+                         "getContactPoints", "getClosestPoints", "getOverlappingObjects"})
 
 
 def import_pybullet() -> Any:
@@ -113,8 +116,14 @@ class _Client:
     def __init__(self, pb: Any, cid: int):
         self._pb = pb
         self.cid = cid
+        #: While ``sealed`` and not ``sensing``, the :data:`TRUTH_CALLS` raise TruthRead.
+        self.sealed = 0
+        self.sensing = 0
 
     def __getattr__(self, name: str) -> Any:
+        if self.sealed and not self.sensing and name in TRUTH_CALLS:
+            raise TruthRead(f"{name} reads the simulator's ground truth while the world is "
+                            f"sealed (the skills act on perceived poses only)")
         attr = getattr(self._pb, name)
         if not callable(attr) or name in ("isNumpyEnabled",):
             return attr
@@ -127,7 +136,7 @@ class _Client:
         return call
 
 
-class World:
+class World(Layout):
     """A PyBullet world built from a scene; use as a context manager (``with World(s) as w``).
 
     The contract with the person, the robot, perception and the executor:
@@ -324,8 +333,10 @@ class World:
         watching sees it at its true speed; without one it runs as fast as it can.
         """
         for _ in range(int(n)):
-            for hook in tuple(self._step_hooks):
-                hook()
+            if self._step_hooks:
+                with self._sensing():
+                    for hook in tuple(self._step_hooks):
+                        hook()
             self.p.stepSimulation()
             self.steps += 1
             self.time += self.scene.time_step
@@ -410,9 +421,32 @@ class World:
         lo, hi = self.p.getAABB(self._ids[name])
         return np.array(lo, float), np.array(hi, float)
 
-    def top_z(self, name: str) -> float:
-        """Height of the object's highest point."""
-        return float(self.aabb(name)[1][2])
+    # ----- the seal: what a skill in camera mode may not read ----------------------------
+    @contextlib.contextmanager
+    def sealed(self) -> Iterator[None]:
+        """While inside, every read of ground truth (object poses, velocities, boxes,
+        contacts: :data:`TRUTH_CALLS`) raises :class:`TruthRead`, except by the world's
+        own sensor and physics (rendering, step hooks). The robot's skills run sealed in
+        camera mode, so a skill that peeks at the simulator fails loudly in any test."""
+        self.p.sealed += 1
+        try:
+            yield
+        finally:
+            self.p.sealed -= 1
+
+    @property
+    def is_sealed(self) -> bool:
+        """Whether ground truth is refused now."""
+        return self.p.sealed > 0 and not self.p.sensing
+
+    @contextlib.contextmanager
+    def _sensing(self) -> Iterator[None]:
+        """The world's own machinery (the camera, step hooks) reads truth even when sealed."""
+        self.p.sensing += 1
+        try:
+            yield
+        finally:
+            self.p.sensing -= 1
 
     def render(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One frame of the scene camera (TinyRenderer, no shadows).
@@ -424,6 +458,10 @@ class World:
         in layers (:class:`LayeredCamera`: the same pixels, a tenth of the time while the
         arm stands still); with one, or with bodies the layers do not know, in one piece.
         """
+        with self._sensing():
+            return self._render()
+
+    def _render(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         cam = self.scene.camera
         layers = None
         if LAYERED_RENDER and not self.gui and \
@@ -482,90 +520,6 @@ class World:
             raise WorldError(f"cannot restore state {state_id}: {exc}") from None
 
     # ----- placing objects (setup only: the robot and the person never teleport) ----------
-    def placement_pose(self, name: str, placement: Placement, *, clearance: float = 0.0,
-                       free_spot: bool = True) -> tuple[np.ndarray, np.ndarray]:
-        """Where ``name`` would rest for ``placement``, from the supports' measured poses:
-        xy from :meth:`Scene.target_xy` (plus the deliberate offset), z on top of the
-        highest support (or the table), yaw from the placement (degrees).
-
-        On the table, when another object already stands on the region's centre, the
-        nearest free spot inside the region is taken instead (``free_spot``; not for a
-        deliberate offset), so two blocks put in one region stand side by side.
-        """
-        if placement.at not in self.scene.regions:
-            raise InputError(f"unknown region {placement.at!r}", source=self.scene.source)
-        supports = [s for s in placement.on if s != name]
-        for s in supports:
-            if s not in self._ids:
-                raise InputError(f"unknown support object {s!r}", source=self.scene.source)
-        sxy = [self.pose(s)[0][:2] for s in supports]
-        x, y = self.scene.target_xy(placement, sxy)
-        yaw = math.radians(placement.yaw)
-        if free_spot and not supports and placement.offset == (0.0, 0.0):
-            x, y = self.free_spot(name, placement.at, (x, y), yaw)
-        base = max((self.top_z(s) for s in supports), default=self.scene.table_height)
-        z = base + self._half[name][2] + clearance
-        return np.array([x, y, z]), quat_from_yaw(yaw)
-
-    def footprint(self, name: str) -> tuple[np.ndarray, np.ndarray, float]:
-        """The object's rectangle on the table plane: centre xy, half sizes, yaw (radians)."""
-        pos, q = self.pose(name)
-        return pos[:2].copy(), self._half[name][:2].copy(), yaw_of(q)
-
-    def free_spot(self, name: str, region: str, xy: Sequence[float], yaw: float,
-                  margin: float = FREE_MARGIN) -> tuple[float, float]:
-        """``xy`` when ``name`` (turned by ``yaw``) fits there with ``margin`` to every
-        other object standing on the table; else the nearest spot that fits inside the
-        region (rings of 1 cm, every 30 degrees), with less room when the margin fits
-        nowhere, else ``xy`` itself. The margin leaves room for the robot's fingers
-        between neighbours."""
-        spot = self.find_free_spot(name, region, xy, yaw, margin)
-        return (float(xy[0]), float(xy[1])) if spot is None else spot
-
-    def find_free_spot(self, name: str, region: str, xy: Sequence[float], yaw: float,
-                       margin: float = FREE_MARGIN) -> tuple[float, float] | None:
-        """Like :meth:`free_spot`, but None when nothing fits in the region."""
-        reg = self.scene.regions[region]
-        half = self._half[name][:2]
-        top = self.scene.table_height + 2 * self._half[name][2]
-        others = [self.footprint(n) for n in self.object_names if n != name
-                  and self.aabb(n)[0][2] < top and self.aabb(n)[1][2] > self.scene.table_height]
-        if not others:
-            return float(xy[0]), float(xy[1])
-        centre = np.asarray(xy, float)
-        candidates = [centre]
-        for r in np.arange(0.01, reg.radius + 1e-9, 0.01):
-            for a in np.radians(np.arange(0, 360, 30)):
-                c = centre + r * np.array([math.cos(a), math.sin(a)])
-                if math.dist(c, reg.center) <= reg.radius:
-                    candidates.append(c)
-        # the full margin if it fits anywhere in the region, else less room
-        for room in sorted({margin, min(margin, 0.02), min(margin, 0.01), 0.003}, reverse=True):
-            for c in candidates:
-                if not any(rects_overlap(c, half + room, yaw, oc, oh, oy)
-                           for oc, oh, oy in others):
-                    return float(c[0]), float(c[1])
-        return None
-
-    def blocking(self, name: str, xy: Sequence[float], yaw: float,
-                 supports: Sequence[str] = ()) -> list[str]:
-        """The objects in the way of ``name`` put down at ``xy`` turned by ``yaw`` on
-        ``supports`` (or the table): those, other than the supports, whose footprint
-        overlaps it and that reach above the supports' top."""
-        half = self._half[name][:2]
-        base = max((self.top_z(s) for s in supports), default=self.scene.table_height)
-        top = base + 2 * self._half[name][2]
-        out = []
-        for n in self.object_names:
-            if n == name or n in supports:
-                continue
-            lo, hi = self.aabb(n)
-            if hi[2] > base + 0.005 and lo[2] < top:
-                oc, oh, oy = self.footprint(n)
-                if rects_overlap(np.asarray(xy, float), half, yaw, oc, oh, oy):
-                    out.append(n)
-        return out
-
     def place_object(self, name: str, placement: Placement) -> None:
         """Teleport ``name`` to rest at ``placement`` (its supports must be in place first).
 
@@ -579,19 +533,6 @@ class World:
         self.p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
 
     # ----- checks -------------------------------------------------------------------------
-    def workspace_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """The xy box (min, max) that counts as the workspace: the regions plus 15 cm."""
-        c = np.array([r.center for r in self.scene.regions.values()], float)
-        rad = max(r.radius for r in self.scene.regions.values())
-        return c.min(axis=0) - rad - 0.15, c.max(axis=0) + rad + 0.15
-
-    def in_workspace(self, name: str) -> bool:
-        """Whether object ``name`` is on or above the table inside the workspace box."""
-        pos, _ = self.pose(name)
-        lo, hi = self.workspace_bounds()
-        return bool(np.all(pos[:2] >= lo) and np.all(pos[:2] <= hi)
-                    and pos[2] > self.scene.table_height - 0.01)
-
     def contacts(self, a: str, b: str | None = None) -> list[str]:
         """Names of the objects (or 'table', 'robot') touching object ``a`` (or only ``b``)."""
         out = []
@@ -607,23 +548,6 @@ class World:
         """``(name, body id)`` of every object in scene order."""
         for name in self.object_names:
             yield name, self._ids[name]
-
-
-def rects_overlap(c1: np.ndarray, h1: np.ndarray, yaw1: float,
-                   c2: np.ndarray, h2: np.ndarray, yaw2: float) -> bool:
-    """Whether two rectangles (centre, half sizes, yaw) overlap (separating axis test)."""
-    axes = []
-    for yaw in (yaw1, yaw2):
-        axes += [np.array([math.cos(yaw), math.sin(yaw)]),
-                 np.array([-math.sin(yaw), math.cos(yaw)])]
-    d = np.asarray(c2, float) - np.asarray(c1, float)
-
-    def reach(h: np.ndarray, yaw: float, axis: np.ndarray) -> float:
-        ux = np.array([math.cos(yaw), math.sin(yaw)])
-        uy = np.array([-math.sin(yaw), math.cos(yaw)])
-        return h[0] * abs(float(ux @ axis)) + h[1] * abs(float(uy @ axis))
-
-    return all(abs(float(d @ ax)) < reach(h1, yaw1, ax) + reach(h2, yaw2, ax) for ax in axes)
 
 
 class LayeredCamera:

@@ -1,0 +1,94 @@
+"""What the robot believes about where the objects are: the poses one look gave.
+
+In camera mode (``--sense camera``, the default) the skills never ask the simulator where
+a block is: they act on a :class:`Belief`, filled from one camera frame by perception (the
+run layer does the filling: perception sits beside this package, not below it). A belief
+is a :class:`~petrictl.sim.layout.Layout`, so the placement geometry (supports, free
+spots, what is in the way) is the same code whether the poses are true or perceived.
+
+Perception sees a block's centre and its yaw about the vertical (a box's yaw is known only
+modulo its symmetry: a quarter turn for a square top, a half turn otherwise); a block it
+does not see is *unseen*, and asking where it is raises :class:`Unseen`. Each seen pose
+carries its position uncertainty (one standard deviation, metres).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from petrictl.scenario.scene import Scene
+from petrictl.sim.layout import Layout, quat_from_yaw
+
+__all__ = ["Belief", "Seen", "Unseen"]
+
+
+class Unseen(LookupError):
+    """The belief holds no pose for an object: the camera did not see it."""
+
+
+@dataclass(frozen=True)
+class Seen:
+    """One object's perceived pose: box centre (x, y, z), yaw (radians) and the position's
+    standard deviation (m)."""
+
+    position: tuple[float, float, float]
+    yaw: float
+    sigma: float = 0.005
+
+
+class Belief(Layout):
+    """The poses of one look: ``seen`` maps each object to a :class:`Seen`, or None when
+    the camera did not see it. Blocks are believed upright (perception fits no tilt)."""
+
+    def __init__(self, scene: Scene, seen: Mapping[str, Seen | None]):
+        self.scene = scene
+        self.seen = {n: seen.get(n) for n in scene.object_names}
+
+    @classmethod
+    def from_poses(cls, scene: Scene,
+                   poses: Mapping[str, tuple[Sequence[float], float] | None],
+                   sigma: float = 0.005) -> Belief:
+        """A belief from ``{name: (centre, yaw) or None}``."""
+        return cls(scene, {n: None if p is None else
+                           Seen(tuple(float(v) for v in p[0]), float(p[1]), sigma)
+                           for n, p in poses.items()})
+
+    def located(self, name: str) -> bool:
+        return self.seen.get(name) is not None
+
+    def _seen(self, name: str) -> Seen:
+        s = self.seen.get(name)
+        if s is None:
+            raise Unseen(f"{name} was not seen")
+        return s
+
+    def pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        s = self._seen(name)
+        return np.array(s.position, float), quat_from_yaw(s.yaw)
+
+    def aabb(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        s = self._seen(name)
+        h = self.half_extents(name)
+        c, k = abs(math.cos(s.yaw)), abs(math.sin(s.yaw))
+        reach = np.array([h[0] * c + h[1] * k, h[0] * k + h[1] * c, h[2]])
+        centre = np.array(s.position, float)
+        return centre - reach, centre + reach
+
+    def sigma(self, name: str) -> float:
+        """The position uncertainty (m) of a seen object."""
+        return self._seen(name).sigma
+
+    def moved(self, other: Belief, tolerance: float = 0.01) -> list[str]:
+        """The objects seen in both beliefs whose positions differ by over ``tolerance``
+        (m), and those seen in one only."""
+        out = []
+        for n in self.object_names:
+            a, b = self.seen.get(n), other.seen.get(n)
+            if (a is None) != (b is None) or (a is not None and b is not None and
+                                               math.dist(a.position, b.position) > tolerance):
+                out.append(n)
+        return out
