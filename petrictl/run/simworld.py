@@ -151,7 +151,12 @@ class SimWorld:
         return self._frame if self._video is not None else None
 
     def _settle(self) -> bool:
-        return FrameClock(self.world, self._on_frame).settle(SETTLE_SECONDS)
+        """Let the world come to rest before a look (bounded): in camera mode as the
+        camera sees it (image differencing), with ``sense="truth"`` by the velocities."""
+        clock = FrameClock(self.world, self._on_frame)
+        if self.sense == "camera":
+            return clock.settle_seen(SETTLE_SECONDS)
+        return clock.settle(SETTLE_SECONDS)
 
     # ----- the WorldInterface -------------------------------------------------------------
     def observe(self) -> dict[str, ObjectState | None]:

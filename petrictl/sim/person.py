@@ -29,6 +29,7 @@ import numpy as np
 
 from petrictl.errors import InputError
 from petrictl.scenario.scene import Placement
+from petrictl.sim.sensor import frames_differ
 from petrictl.sim.world import World, quat_from_yaw, yaw_of
 
 __all__ = ["FrameClock", "Hand", "MoveResult", "Person", "min_jerk", "steps_per_frame"]
@@ -84,6 +85,22 @@ class FrameClock:
         n = math.ceil(seconds * self.world.scene.camera.fps - 1e-9)
         for _ in range(max(0, n)):
             self.tick()
+
+    def settle_seen(self, max_seconds: float, every: int = 2) -> bool:
+        """Tick until two camera frames ``every`` frames apart show nothing moving (image
+        differencing on depth, :func:`petrictl.sim.sensor.frames_differ`): how a robot
+        that knows the world only by its camera waits for it to come to rest. Bounded by
+        ``max_seconds``; returns whether it came to rest."""
+        last = self.world.render()[1]
+        fps = self.world.scene.camera.fps
+        for _ in range(max(1, math.ceil(max_seconds * fps / every))):
+            for _ in range(every):
+                self.tick()
+            now = self.world.render()[1]
+            if not frames_differ(last, now):
+                return True
+            last = now
+        return False
 
     def settle(self, max_seconds: float, still_frames: int = 3) -> bool:
         """Tick until every object is still at ``still_frames`` frames in a row (bounded)."""

@@ -707,10 +707,11 @@ class _Move:
         """Where the block is after the lift, or None when it stayed behind.
 
         Without a camera: the world's truth. With one: the fingers must still be closed
-        on the block's width, and a look must not see the block where it stood; where the
-        look sees it lifted, that is its pose in the hand, and where the hand hides it,
-        the grasp's geometry says (the block sits ``vhalf - depth`` under the grasp frame,
-        turned as it stood)."""
+        on the block's width, and a look must not see the block down where it stood. Its
+        pose in the hand is then the grasp's geometry (it sits ``vhalf - depth`` under the
+        grasp frame, turned as it stood): measured against the truth, that is within a
+        millimetre, where a look at a block in the hand is a centimetre off (the fingers
+        hide half of it), so the look decides only whether the block came along."""
         lift, grasp = self.lift, self.grasp
         if not self.camera:
             block, block_q = self.w.pose(self.obj)
@@ -720,11 +721,9 @@ class _Move:
             return None
         assert self.look is not None
         seen = self.look()
-        if seen.located(self.obj):
-            block, block_q = seen.pose(self.obj)
-            if block[2] < self.pos0[2] + 0.5 * (lift[2] - grasp[2]):
-                return None
-            return block, block_q
+        if seen.located(self.obj) and \
+                seen.pose(self.obj)[0][2] < self.pos0[2] + 0.5 * (lift[2] - grasp[2]):
+            return None
         rot = np.array(self.robot._pb.getMatrixFromQuaternion(hand_q.tolist())).reshape(3, 3)
         below = rot @ np.array([0.0, 0.0, self.grasp[2] - self.pos0[2]])
         return self.hand + below, self.q0
@@ -752,10 +751,10 @@ class _Move:
         return None
 
     def _rest(self, seconds: float) -> None:
-        """Let the world come to rest: by its velocities without a camera; with one, a
-        fixed wait (the next look is what tells)."""
+        """Let the world come to rest (bounded by ``seconds``): by its velocities without a
+        camera, by image differencing with one."""
         if self.camera:
-            self.clock.wait(min(seconds, 0.3))
+            self.clock.settle_seen(seconds)
         else:
             self.clock.settle(seconds)
 

@@ -35,7 +35,15 @@ import numpy as np
 
 from petrictl.scenario.scene import CameraNoise
 
-__all__ = ["EDGE_JUMP", "SensorNoise"]
+__all__ = ["EDGE_JUMP", "MOVED_DEPTH", "MOVED_PIXELS", "SensorNoise", "frames_differ"]
+
+#: Image differencing: a pixel whose depth changed by more than this (m) between two
+#: frames saw something move (over 4 standard deviations of the difference of two
+#: ``realistic`` frames at the table, so noise alone almost never passes it) ...
+MOVED_DEPTH = 0.015
+#: ... and a frame pair differs when more pixels than this did (a 5 cm block a metre away
+#: covers about 170; one moving 1.5 cm changes some 40 along its edges).
+MOVED_PIXELS = 25
 
 #: A depth jump (metres) between neighbouring pixels that counts as an edge.
 EDGE_JUMP = 0.01
@@ -125,3 +133,12 @@ def _edges(depth: np.ndarray) -> np.ndarray:
     out[:, 1:] |= dx
     out[:, :-1] |= dx
     return out
+
+
+def frames_differ(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two depth frames (metres, 0.0 where lost) show something moving: more than
+    :data:`MOVED_PIXELS` pixels with depth in both whose depth changed by more than
+    :data:`MOVED_DEPTH`. A camera-only robot's way to know the world is at rest, robust
+    to the sensor's noise and to its changing light (colour is not used)."""
+    valid = (a > 0) & (b > 0)
+    return int(np.count_nonzero(valid & (np.abs(a - b) > MOVED_DEPTH))) > MOVED_PIXELS

@@ -72,7 +72,8 @@ def test_a_block_seen_on_two_others_rests_on_both_and_the_target_follows_them(sc
 def test_moved_names_what_changed_between_two_looks(scene):
     a = Belief.from_poses(scene, {"red": _at(scene, "L"), "blue": _at(scene, "R"),
                                   "green": None})
-    b = Belief.from_poses(scene, {"red": ((np.array(_at(scene, "L")[0]) + [0.02, 0, 0]), 0.0),
+    moved_red = np.array(_at(scene, "L")[0]) + np.array([0.02, 0, 0])
+    b = Belief.from_poses(scene, {"red": (moved_red, 0.0),
                                   "blue": _at(scene, "R"), "green": _at(scene, "C")})
     assert a.moved(b) == ["red", "green"]
     assert a.moved(a) == []

@@ -50,7 +50,7 @@ def test_a_sealed_world_refuses_truth_but_still_renders_and_steps(scene):
                          lambda: w.p.getBasePositionAndOrientation(w.object_id("red"))):
                 with pytest.raises(TruthRead):
                     read()
-            rgb, depth, _seg = w.render()  # the camera is the robot's own sense
+            rgb, _depth, _seg = w.render()  # the camera is the robot's own sense
             w.step(8)
             sim.robot.joint_positions()  # and so are its joints
         assert not w.is_sealed and w.pose("red")[0].shape == (3,)
@@ -103,10 +103,11 @@ def test_without_regrasps_the_misplacement_is_reported_not_hidden(scene):
 def test_a_deliberate_misplacement_is_kept_and_a_slip_is_felt_by_the_fingers(scene):
     with _sim(scene) as sim:
         res = _skill(sim, "red", Placement("CR"), place_offset=(0.0, 0.03))
-        assert res.ok, res.reason and "regrasp" not in res.phases
+        assert res.ok, res.reason
+        assert "regrasp" not in res.phases
         truth = sim.world.pose("red")[0]
         cr = np.array(scene.regions["CR"].center)
-        assert math.dist(truth[:2], cr + [0.0, 0.03]) < PLACE_TOLERANCE
+        assert math.dist(truth[:2], cr + np.array([0.0, 0.03])) < PLACE_TOLERANCE
         sim.observe()
         res = _skill(sim, "blue", Placement("CL"), slip=True)
         assert not res.ok and "slipped" in res.reason

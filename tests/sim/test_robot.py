@@ -232,12 +232,12 @@ def test_a_bar_lying_on_its_side_is_picked_across_its_narrow_side(scene):
         w.p.resetBasePositionAndOrientation(w.object_id("green"), [0.5, -0.3, 0.0251],
                                             w.p.getQuaternionFromEuler([0, math.pi / 2, 0.3]))
         w.settle(480)
-        vhalf, axes, tilt = robot._geometry("green")
+        vhalf, axes, tilt = robot._geometry(w, "green")
         assert vhalf == pytest.approx(0.025) and tilt < 2
         assert sorted(round(h, 3) for _a, h in axes) == [0.02, 0.08]
         res = robot.pick_and_place("green", Placement("R"))
         assert res.ok, res.reason
-        assert robot._geometry("green")[2] < 5  # still on its side, not dropped on an edge
+        assert robot._geometry(w, "green")[2] < 5  # still on its side, not dropped on an edge
 
 
 def test_supports_that_are_not_at_the_target_region_are_refused(scene):
