@@ -93,6 +93,7 @@ class SimWorld:
         self._previous: dict[str, ObjectState | None] | None = None
         #: Camera mode: where the last look saw the objects (the skills act on it).
         self._belief: Belief | None = None
+        self._last_look: tuple[int, FrameObservation] | None = None
         self._video = None
         self.frames = 0
         #: Hands the person holds over blocks: body id -> looks left before it is taken away.
@@ -161,7 +162,8 @@ class SimWorld:
     # ----- the WorldInterface -------------------------------------------------------------
     def observe(self) -> dict[str, ObjectState | None]:
         """Let the world come to rest, then look (camera or truth) and abstract."""
-        self._settle()
+        if self.sense != "camera" or not self._looked_now():
+            self._settle()
         self.world.fresh_frame()
         if self.sense == "camera":
             obs = self._perceive()
@@ -174,16 +176,28 @@ class SimWorld:
         for hand, looks in list(self._hands.items()):  # a covering hand stays n looks
             if looks <= 1:
                 self.person.uncover(hand)
+                self._last_look = None
                 del self._hands[hand]
             else:
                 self._hands[hand] = looks - 1
         return dict(states)
 
+    def _looked_now(self) -> bool:
+        """Whether the robot's last look was taken at this very simulated instant (a
+        skill's final look, with nothing run since): a look now would show the same."""
+        return self._last_look is not None and self._last_look[0] == self.world.steps
+
     def _perceive(self) -> FrameObservation:
-        """One camera frame, perceived (the objects drawn at their exact poses)."""
+        """One camera frame, perceived (the objects drawn at their exact poses); the last
+        look's, when it was taken at this instant."""
+        if self._looked_now():
+            assert self._last_look is not None
+            return self._last_look[1]
         self.world.fresh_frame()
         rgb, depth, _seg = self.world.render()
-        return observe_frame(rgb, self.scene, depth=depth)
+        obs = observe_frame(rgb, self.scene, depth=depth)
+        self._last_look = (self.world.steps, obs)
+        return obs
 
     def look(self) -> Belief:
         """A look during a skill: where the camera sees the objects now."""
@@ -263,7 +277,7 @@ class SimWorld:
         """The person performs a ``move`` perturbation, one move after the other; knocks
         an object over (``knock``); or leaves a hand over one (``occlude``) for the
         robot's next ``looks`` looks."""
-        self._belief = None  # the person changes the world: the robot must look again
+        self._belief = self._last_look = None  # the person changes the world: look again
         if perturbation.kind == "knock" and perturbation.object is not None:
             self.person.knock(perturbation.object, perturbation.push, perturbation.toward,
                               on_frame=self._on_frame)
@@ -281,7 +295,7 @@ class SimWorld:
         first ``k`` not taken (a lesson of an earlier run in the same directory is never
         overwritten)."""
         script.check(self.scene)
-        self._belief = None
+        self._belief = self._last_look = None
         for hand in list(self._hands):  # the person needs the hand to show the correction
             self.person.uncover(hand)
             del self._hands[hand]
