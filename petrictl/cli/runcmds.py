@@ -187,7 +187,10 @@ def write_report(result: SessionResult, out: str, video: str | None) -> None:
                    "its history) to OUT, .yaml or .pnml; the recordings of taught corrections "
                    "go to OUT.lessons/.")
 @click.option("--sense", type=click.Choice(["camera", "truth"]), default="camera",
-              show_default=True, help="Look with the camera, or at ground truth (debugging).")
+              show_default=True,
+              help="camera: look with the camera, and the arm acts on the poses it saw "
+                   "(ground truth is sealed off from the skills); truth: the simulator's "
+                   "poses (debugging).")
 @click.option("--noise", type=click.Choice(["clean", "realistic"]), default=None,
               help="The camera's noise profile, over the scene's own camera.noise "
                    "(docs/formats.md, 'Camera noise'): realistic is a consumer RGB-D camera.")
