@@ -20,6 +20,7 @@ without it nothing is rendered except the camera images the robot looks at.
 
 from __future__ import annotations
 
+import math
 import os
 import tempfile
 from collections.abc import Callable, Mapping, Sequence
@@ -38,23 +39,45 @@ from petrictl.scenario.scene import Placement, Scene
 from petrictl.scenario.script import DemoScript
 from petrictl.scenario.video import VideoWriter
 from petrictl.sim import recorder
-from petrictl.sim.belief import Belief
+from petrictl.sim.belief import Belief, Seen
 from petrictl.sim.captions import caption_for, overlay
 from petrictl.sim.person import FrameClock, Person
 from petrictl.sim.robot import Robot
 from petrictl.sim.world import World
 
-__all__ = ["SETTLE_SECONDS", "SimWorld", "belief_of", "carry_path_of"]
+__all__ = ["SETTLE_SECONDS", "SimWorld", "belief_of", "carry_path_of", "position_sigma"]
 
 #: Longest the world may take to come to rest before the robot looks (simulated s).
 SETTLE_SECONDS = 2.0
 
 
-def belief_of(obs: FrameObservation, scene: Scene, sigma: float = 0.005) -> Belief:
+def belief_of(obs: FrameObservation, scene: Scene) -> Belief:
     """What one frame's perception makes the robot believe: each seen object's centre and
-    yaw, unseen ones unknown (``sigma``: the nominal position uncertainty, m)."""
-    return Belief.from_poses(scene, {n: None if p is None else (p, obs.yaw.get(n, 0.0))
-                                     for n, p in obs.positions.items()}, sigma)
+    yaw with its uncertainty (:func:`position_sigma`), unseen ones unknown."""
+    seen: dict[str, Seen | None] = {}
+    for n, p in obs.positions.items():
+        blob = obs.blobs.get(n)
+        seen[n] = None if p is None else Seen(
+            tuple(float(v) for v in p), float(obs.yaw.get(n, 0.0)),
+            position_sigma(scene, n, p, None if blob is None else blob.area))
+    return Belief(scene, seen)
+
+
+def position_sigma(scene: Scene, name: str, centre: Any, area: float | None) -> float:
+    """A seen object's position uncertainty (m, one standard deviation), from a model of
+    the camera: half a pixel's footprint at the object's distance, grown by the share of
+    the object the camera does not see (a block half hidden is located half as well), plus
+    the depth noise at that distance. A model, not a fit's covariance: it ranks looks
+    (a far, half-hidden block is less certain than a near, whole one) and says how good a
+    look at best is; measured errors are in benchmarks/perception.py."""
+    cam = scene.camera
+    dist = float(np.linalg.norm(np.asarray(centre, float) - np.asarray(cam.eye, float)))
+    pixel = dist * 2.0 * math.tan(math.radians(cam.fov) / 2.0) / cam.height
+    size = scene.object(name).size
+    # the top and one side of a box, as seen from about 45 degrees: its expected pixels
+    full = (size[0] * size[1] + size[0] * size[2]) / pixel ** 2
+    share = 1.0 if not area else min(1.0, max(0.05, float(area) / max(full, 1.0)))
+    return 0.5 * pixel / math.sqrt(share) + cam.noise.depth_sigma * dist ** 2
 
 
 def carry_path_of(motion_model: Mapping[str, Any] | None
