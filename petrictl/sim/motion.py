@@ -38,7 +38,7 @@ import numpy as np
 
 from petrictl.sim.person import min_jerk
 
-__all__ = ["Box", "CarryPlan", "HandShape", "Held", "carry_yaws", "collisions",
+__all__ = ["HEADROOM", "Box", "CarryPlan", "HandShape", "Held", "carry_yaws", "collisions",
            "held_geometry", "plan_carry", "rects_overlap_many"]
 
 #: Spacing (m) at which a path is checked between its samples.
@@ -51,6 +51,8 @@ RAMP = 0.05
 RAISE_ROUNDS = 6
 #: OMPL's planning time for one carry (s).
 PLAN_SECONDS = 1.0
+#: How far a carry may rise above its start and end to pass over what is in the way (m).
+HEADROOM = 0.25
 
 
 @dataclass(frozen=True)

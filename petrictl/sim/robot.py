@@ -36,6 +36,15 @@ import pybullet_data
 
 from petrictl.errors import InputError
 from petrictl.scenario.scene import Placement
+from petrictl.sim.motion import (
+    HEADROOM,
+    Box,
+    CarryPlan,
+    HandShape,
+    carry_yaws,
+    held_geometry,
+    plan_carry,
+)
 from petrictl.sim.person import FrameClock, min_jerk
 from petrictl.sim.world import (
     ARM_JOINTS,
@@ -640,30 +649,99 @@ class _Move:
             return f"the grasp of {self.obj} slipped during the carry: it dropped"
         return None
 
-    def _carry_hand_path(self, n: int) -> np.ndarray:
-        """The hand's ``n`` carry positions: the motion model's block path moved to the
-        hand, or a straight min-jerk line from the lift to above the place."""
+    def _carry_hand_path(self, n: int) -> CarryPlan:
+        """The hand's carry from the lift to above the place, checked for collisions.
+
+        With a motion model, its block path (a rollout from the block in the hand to the
+        block's position with the hand above the place: the carry ends there, the lowering
+        is its own phase) moved to the hand, with its own shape and timing; without one, a
+        straight min-jerk line. The path is checked against the other objects and the table
+        with the block and the hand in it, and replanned where it would touch
+        (:func:`petrictl.sim.motion.plan_carry`): the verdict is a free path or the reason
+        there is none. Raises Unreachable for a motion model that gives no usable path.
+        """
         lift, above = self.lift, self.above
         if self.carry_path is not None:
-            pts = np.asarray(self.carry_path(self.block.copy(), self.target.copy(), n), float)
+            goal = self.block + (above - self.hand)
+            pts = np.asarray(self.carry_path(self.block.copy(), goal, n), float)
             if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 2 or \
                     not np.all(np.isfinite(pts)):
                 raise Unreachable("the motion model gave no usable path")
-            pts = pts + (self.hand - self.block)  # the block's path → the hand's path
-            pts[:, 2] = np.maximum(pts[:, 2], np.minimum(lift[2], above[2]) - 0.02)
-            pts = np.vstack([pts, above])
-            return _resample(pts, n)
-        s = min_jerk(np.arange(1, n + 1) / n)[:, None]
-        return lift + (above - lift) * s
+            path = pts + (self.hand - self.block)  # the block's path → the hand's path
+            # end exactly above the place: the model's small residual, blended out
+            ramp = min_jerk(np.linspace(0.0, 1.0, len(path)))[:, None]
+            path = path + ramp * (above - path[-1])
+            path[0] = self.hand
+        else:
+            s = min_jerk(np.arange(1, n + 1) / n)[:, None]
+            path = lift + (above - lift) * s
+        vhalf, axes, _tilt = self.robot._geometry(self.obj)
+        c, s_ = math.cos(self.hand_yaw), math.sin(self.hand_yaw)
+        d = self.block - self.hand
+        offset = (c * d[0] + s_ * d[1], -s_ * d[0] + c * d[1], d[2])
+        hand = HandShape(FINGERTIP_ABOVE, FINGER_THICKNESS, FINGER_WIDTH, HAND_ABOVE,
+                         (float(HAND_HALF[0]), float(HAND_HALF[1])))
+        held = held_geometry(hand, offset, (axes[0][1], axes[1][1], vhalf),
+                             axes[0][0] - self.hand_yaw, min(h for _a, h in axes))
+        return plan_carry(path, self.hand_yaw, self.place_hand_yaw, held, self._obstacles(),
+                          table_z=self.w.scene.table_height,
+                          ceiling=max(lift[2], above[2]) + HEADROOM)
+
+    def _obstacles(self) -> list[Box]:
+        """The objects other than the carried one as upright boxes (a lying or tilted one
+        by its axis-aligned box). The one place the carry reads where the others are."""
+        v, out = self.w, []
+        for name in v.object_names:
+            if name == self.obj:
+                continue
+            lo, hi = v.aabb(name)
+            (cx, cy), half, yaw = v.footprint(name)
+            if abs((hi[2] - lo[2]) - 2 * float(v.half_extents(name)[2])) > 0.003:
+                (cx, cy), half, yaw = (lo[:2] + hi[:2]) / 2, (hi[:2] - lo[:2]) / 2, 0.0
+            out.append(Box((float(cx), float(cy), float(lo[2] + hi[2]) / 2),
+                           (float(half[0]), float(half[1]), float(hi[2] - lo[2]) / 2),
+                           float(yaw), name))
+        return out
+
+    def _reachable(self, path: np.ndarray) -> None:
+        """Solve every few poses of the carry on the shadow arm (Unreachable if one fails),
+        so a carry the arm cannot follow is refused before it starts."""
+        robot, q = self.robot, self.robot.joint_positions()
+        yaws = carry_yaws(len(path), self.hand_yaw, self.place_hand_yaw)
+        for i in sorted({*range(0, len(path), 4), len(path) - 1}):
+            q = robot.solve(path[i], robot.down(float(yaws[i])), seed=q).q
+
+    def _put_back(self, reason: str) -> SkillResult:
+        """No carry: lower the block back where it was, let go, go home, fail with
+        ``reason`` (dropping it from the lift could knock its neighbours)."""
+        robot, clock = self.robot, self.clock
+        self.phases.append("put back")
+        robot._line(clock, robot.hand_pose()[0], self.grasp, 0.6, self.hand_yaw)
+        robot._converge(clock, self.grasp, 0.4)
+        robot._fingers(self.preshape)
+        robot._wait_fingers(clock, 0.5)
+        robot._line(clock, self.grasp, self.pre, 0.5, self.hand_yaw)
+        robot._home(clock)
+        clock.settle(1.5)
+        return self.result(False, reason, held=False, target=self.target)
 
     def carry(self) -> SkillResult | None:
-        """Carry the block above its place, with the deliberate slip or drop if asked and
-        the hold checked every frame."""
+        """Plan the carry (refused, the block put back, when there is no collision-free,
+        reachable one), then carry the block above its place, with the deliberate slip or
+        drop if asked and the hold checked every frame."""
         robot, clock = self.robot, self.clock
         self.phases.append("carry")
         d = float(np.linalg.norm(self.above[:2] - self.lift[:2]))
         n = robot._frames(0.6 + d / 0.3)
-        path = self._carry_hand_path(n)
+        self.carry_plan = plan = self._carry_hand_path(n)
+        where = f"carrying {self.obj} to {self.placement.at}"
+        if plan.path is None:
+            return self._put_back(f"no collision-free carry {where}: {plan.reason}")
+        try:
+            self._reachable(plan.path)
+        except Unreachable as exc:
+            return self._put_back(f"no reachable collision-free carry {where}: {exc}")
+        path, n = plan.path, len(plan.path)
         slip_at = n // 2 if self.slip else -1
         if self.drop_at is not None:  # the fingers open this far through the carry
             slip_at = min(n, max(1, round(n * float(self.drop_at))))
