@@ -734,7 +734,7 @@ class _Move:
         d = float(np.linalg.norm(self.above[:2] - self.lift[:2]))
         n = robot._frames(0.6 + d / 0.3)
         self.carry_plan = plan = self._carry_hand_path(n)
-        where = f"carrying {self.obj} to {self.placement.at}"
+        where = f"of {self.obj} to {self.placement.at}"
         if plan.path is None:
             return self._put_back(f"no collision-free carry {where}: {plan.reason}")
         try:
