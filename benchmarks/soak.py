@@ -26,9 +26,13 @@ An episode ends in exactly one of:
 * ``crash``: an exception; ``hang``: stopped after ``--hang-after`` seconds.
 
 An episode "leads only to known states" when the ground truth was a known marking at every
-look: the acceptance rate is the share of those that reach the goal. Actions that move an
-object other than the one carried (by more than 2 cm or 10 degrees, the person's moves left
-out) are counted as knocks. Usage::
+look: the acceptance rate is the share of those that reach the goal. A *knock* is an object
+other than the one carried that the robot's skill moved by more than 2 cm or 10 degrees: the
+poses are taken just before and just after the skill itself, so the person's moves in the same
+step (before or after it) are neither blamed on the robot nor hide a knock of the robot; each
+object knocked counts once per action. A *touch*, counted beside, is any contact during the
+skill of the arm, or of the carried block, with an object other than the carried one, the
+supports it is put on, and what it already touched. Usage::
 
     python benchmarks/soak.py --episodes 50 --seed 1 --workers 2
     python benchmarks/soak.py --episodes 5 --json
@@ -148,7 +152,41 @@ class JudgedWorld:
         self.looks: list[dict[str, Any]] = []
         self.actions = 0
         self.knocks: list[dict[str, Any]] = []
+        self.touches: list[dict[str, Any]] = []
         self._truth_prev: Mapping[str, ObjectState | None] | None = None
+        self._skill_effect: dict[str, Any] | None = None
+        robot = inner.robot
+        robot.pick_and_place = self._measured(robot.pick_and_place)
+
+    def _measured(self, skill: Any) -> Any:
+        """The robot's skill, with what it did to the other objects recorded: which it moved
+        (poses just before and after the skill) and which it touched (contacts every step)."""
+
+        def measured(obj: str, placement: Any, **kwargs: Any) -> Any:
+            w = self.inner.world
+            ids = {w.object_id(n): n for n in w.object_names if n != obj}
+            spared = set(w.contacts(obj)) | set(placement.on)  # already touching, put on
+            block, touched = w.object_id(obj), set()
+
+            def hook() -> None:
+                for body, skip in ((w.robot, ()), (block, spared)):
+                    for c in w.p.getContactPoints(bodyA=body):
+                        name = ids.get(c[2])
+                        if name is not None and name not in skip:
+                            touched.add(name)
+
+            before = w.poses()
+            remove = w.add_step_hook(hook)
+            try:
+                return skill(obj, placement, **kwargs)
+            finally:
+                remove()
+                after = w.poses()
+                self._skill_effect = {
+                    "knocked": [o for o in before if o != obj and _moved(before[o], after[o])],
+                    "touched": sorted(touched)}
+
+        return measured
 
     def observe(self) -> dict[str, ObjectState | None]:
         states = self.inner.observe()
@@ -165,17 +203,18 @@ class JudgedWorld:
     def perform(self, transition: Transition, action: Action | None,
                 motion_model: Mapping[str, Any] | None, *,
                 perturbations: Sequence[Perturbation] = ()) -> ActionOutcome:
-        before = self.inner.world.poses()
+        self._skill_effect = None
         outcome = self.inner.perform(transition, action, motion_model,
                                      perturbations=perturbations)
-        after = self.inner.world.poses()
         self.actions += 1
-        spared = {m.object for p in perturbations if p.kind == "move" for m in p.moves}
-        if action is not None:
-            spared.add(action.object)
-        hit = [o for o in before if o not in spared and _moved(before[o], after[o])]
-        if hit:
-            self.knocks.append({"transition": transition.id, "objects": hit})
+        effect = self._skill_effect or {"knocked": [], "touched": []}
+        faults = sorted({p.kind for p in perturbations if p.kind != "move"})
+        if effect["knocked"]:
+            self.knocks.append({"transition": transition.id, "objects": effect["knocked"],
+                                "faults": faults})
+        if effect["touched"]:
+            self.touches.append({"transition": transition.id, "objects": effect["touched"],
+                                 "faults": faults})
         return outcome
 
     def teach(self, script: DemoScript) -> Any:
@@ -218,7 +257,7 @@ def episode(k: int, seed: int, out: Path, sense: str, net_path: Path,
     items = draw_perturbations(rng, scene.object_names, tuple(scene.regions))
     log = RunLog(out / f"episode-{k:03d}.jsonl")
     row: dict[str, Any] = {"episode": k, "perturbations": items, "looks": [], "knocks": [],
-                           "actions_performed": 0}
+                           "touches": [], "actions_performed": 0}
     t0 = time.monotonic()
     try:
         plan = perturbations_from_data({"perturbations": items})
@@ -235,7 +274,7 @@ def episode(k: int, seed: int, out: Path, sense: str, net_path: Path,
                 truth = observe_marking(net, sim.truth(
                     previous=None if result.final is None else result.final.states))
             finally:
-                row.update(looks=world.looks, knocks=world.knocks,
+                row.update(looks=world.looks, knocks=world.knocks, touches=world.touches,
                            actions_performed=world.actions)
         log.flush()
         outcome, reason = classify(result, truth)
@@ -319,7 +358,9 @@ def summarise(rows: Sequence[dict[str, Any]], args: argparse.Namespace,
                   and all(look["truth_known"] for look in r["looks"])]
     reached = sum(r["outcome"] == "goal" for r in known_only)
     actions = sum(r["actions_performed"] for r in rows)
-    knocks = sum(len(r["knocks"]) for r in rows)
+    knocks = sum(len(k["objects"]) for r in rows for k in r["knocks"])
+    clean = sum(len(k["objects"]) for r in rows for k in r["knocks"] if not k.get("faults"))
+    touches = sum(len(t["objects"]) for r in rows for t in r.get("touches", []))
     return {"episodes": len(rows), "seed": args.seed, "sense": args.sense, "noise": args.noise,
             "net": str(args.learned or NET.relative_to(ROOT)), "workers": args.workers,
             "outcomes": counts, "looks": {"total": len(looks), **judged},
@@ -327,8 +368,10 @@ def summarise(rows: Sequence[dict[str, Any]], args: argparse.Namespace,
                                             for look in r["looks"]) for r in rows),
             "known_only": {"episodes": len(known_only), "goal": reached,
                            "rate": round(reached / len(known_only), 3) if known_only else None},
-            "actions": actions, "knocks": knocks,
+            "actions": actions, "knocks": knocks, "knocks_without_fault": clean,
             "knocks_per_100_actions": round(100 * knocks / actions, 2) if actions else None,
+            "touches": touches,
+            "touches_per_100_actions": round(100 * touches / actions, 2) if actions else None,
             "wall_seconds": round(wall, 1),
             "episodes_per_second": round(len(rows) / wall, 4) if wall > 0 else None}
 
@@ -354,7 +397,11 @@ def render(summary: dict[str, Any], rows: Sequence[dict[str, Any]], out: Path) -
         f"undecided looks where the truth was known: {looks['unseen']}",
         f"crashes: {c['crash']}, hangs: {c['hang']}",
         f"knocks into non-carried objects: {summary['knocks_per_100_actions']} per 100 actions "
-        f"({summary['knocks']} in {summary['actions']} actions)",
+        f"({summary['knocks']} in {summary['actions']} actions, "
+        f"{summary['knocks_without_fault']} in actions without a deliberate slip or "
+        f"misplacement)",
+        f"touches of non-carried objects (arm or carried block, not its supports): "
+        f"{summary['touches_per_100_actions']} per 100 actions",
         f"{summary['episodes_per_second']} episodes/s ({summary['wall_seconds']} s wall); "
         f"logs in {out}",
     ]
