@@ -764,6 +764,39 @@ class _Move:
             return self.result(False, reason, held=False, target=self.target)
         return None
 
+    def _joint_move_touches(self, q0: Sequence[float], q1: Sequence[float],
+                            margin: float = 0.005) -> list[str]:
+        """The objects (but the carried one) that the arm's links come within ``margin`` of
+        on the joint-space move from ``q0`` to ``q1`` (the straight joint line that
+        ``_joints_to`` follows, sampled every 0.02 rad), checked on the shadow arm with the
+        obstacles of :meth:`_obstacles` put there as boxes for the check and removed after.
+
+        For the approach (home to pre-grasp) and the retreat (above the place to home); the
+        shadow arm's fingers stay closed, so a finger opened wide is not seen.
+        """
+        pb, cid, arm = self.robot._pb, self.robot._shadow_cid, self.robot._shadow
+        a, b = np.asarray(q0, float), np.asarray(q1, float)
+        bodies = {}
+        for ob in self._obstacles():
+            shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=list(ob.half),
+                                            physicsClientId=cid)
+            body = pb.createMultiBody(0.0, shape, basePosition=list(ob.centre),
+                                      baseOrientation=quat_from_yaw(ob.yaw).tolist(),
+                                      physicsClientId=cid)
+            bodies[body] = ob.name
+        hit: list[str] = []
+        try:
+            n = max(1, math.ceil(float(np.max(np.abs(b - a))) / 0.02))
+            for i in range(n + 1):
+                for j, q in zip(ARM_JOINTS, a + (b - a) * (i / n), strict=True):
+                    pb.resetJointState(arm, j, float(q), physicsClientId=cid)
+                hit += [name for body, name in bodies.items() if name not in hit and
+                        pb.getClosestPoints(arm, body, margin, physicsClientId=cid)]
+        finally:
+            for body in bodies:
+                pb.removeBody(body, physicsClientId=cid)
+        return hit
+
     def place(self) -> None:
         """Lower the block, release it, retreat and go home."""
         robot, clock, place, yaw = self.robot, self.clock, self.place_at, self.place_hand_yaw

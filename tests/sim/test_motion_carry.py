@@ -108,3 +108,20 @@ def test_no_collision_free_carry_puts_the_block_back(scene, monkeypatch):
         assert math.dist(w.pose("blue")[0][:2], start[:2]) < 0.01
         assert abs(w.pose("blue")[0][2] - start[2]) < 0.003
         assert all(np.linalg.norm(w.pose(n)[0] - p) < 0.002 for n, p in others.items())
+
+
+def test_a_joint_move_into_a_block_is_seen_on_the_shadow_arm(scene):
+    with World(scene) as w:
+        robot = Robot(w)
+        job = robot_module._Move(robot, "blue", Placement("CL"), carry_path=None,
+                                 place_offset=(0.0, 0.0), place_yaw=0.0, slip=False,
+                                 drop_at=None, on_frame=None)
+        red = w.pose("red")[0]
+        up = red + np.array([0.0, 0.0, 0.15])
+        above_red = robot.solve(up, robot.down(0.0), seed=robot.home).q
+        into_red = robot.solve(red, robot.down(0.0), seed=robot.home).q
+        assert job._joint_move_touches(robot.home, above_red) == []
+        assert job._joint_move_touches(robot.home, into_red) == ["red"]
+        assert job._joint_move_touches(above_red, into_red) == ["red"]
+        # the boxes put on the shadow arm's client for the check are gone again
+        assert robot._pb.getNumBodies(physicsClientId=robot._shadow_cid) == 1
