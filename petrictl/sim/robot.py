@@ -38,6 +38,15 @@ from petrictl.errors import InputError
 from petrictl.scenario.scene import Placement
 from petrictl.sim.belief import Belief, Unseen
 from petrictl.sim.layout import Layout, quat_from_yaw, rects_overlap, yaw_of
+from petrictl.sim.motion import (
+    HEADROOM,
+    Box,
+    CarryPlan,
+    HandShape,
+    carry_yaws,
+    held_geometry,
+    plan_carry,
+)
 from petrictl.sim.person import FrameClock, min_jerk
 from petrictl.sim.world import ARM_JOINTS, EE_LINK, FINGER_JOINTS, World, import_pybullet
 
@@ -644,13 +653,20 @@ class _Move:
     def choose_yaw(self) -> SkillResult | None:
         """The first hand yaw whose key poses all solve; refuses when none does."""
         failure: Unreachable | None = None
+        home = self.robot.joint_positions()
         for hand_yaw in self.hand_yaws:  # every key pose is checked before the arm moves
             try:
-                self.q_pre, self.place_hand_yaw = self._plan(hand_yaw)
-                self.hand_yaw = hand_yaw
-                return None
+                q_pre, place_hand_yaw = self._plan(hand_yaw)
             except Unreachable as exc:
                 failure = failure or exc
+                continue
+            touched = self._joint_move_touches(home, q_pre)
+            if touched:  # the arm's links would sweep into a neighbour on the approach
+                failure = failure or Unreachable(f"the approach would touch "
+                                                 f"{', '.join(touched)}")
+                continue
+            self.q_pre, self.place_hand_yaw, self.hand_yaw = q_pre, place_hand_yaw, hand_yaw
+            return None
         return self.result(False, f"cannot move {self.obj} to {self.placement.at}: {failure}",
                            target=self.target)
 
@@ -758,30 +774,100 @@ class _Move:
         else:
             self.clock.settle(seconds)
 
-    def _carry_hand_path(self, n: int) -> np.ndarray:
-        """The hand's ``n`` carry positions: the motion model's block path moved to the
-        hand, or a straight min-jerk line from the lift to above the place."""
+    def _carry_hand_path(self, n: int) -> CarryPlan:
+        """The hand's carry from the lift to above the place, checked for collisions.
+
+        With a motion model, its block path (a rollout from the block in the hand to the
+        block's position with the hand above the place: the carry ends there, the lowering
+        is its own phase) moved to the hand, with its own shape and timing; without one, a
+        straight min-jerk line. The path is checked against the other objects and the table
+        with the block and the hand in it, and replanned where it would touch
+        (:func:`petrictl.sim.motion.plan_carry`): the verdict is a free path or the reason
+        there is none. Raises Unreachable for a motion model that gives no usable path.
+        """
         lift, above = self.lift, self.above
         if self.carry_path is not None:
-            pts = np.asarray(self.carry_path(self.block.copy(), self.target.copy(), n), float)
+            goal = self.block + (above - self.hand)
+            pts = np.asarray(self.carry_path(self.block.copy(), goal, n), float)
             if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 2 or \
                     not np.all(np.isfinite(pts)):
                 raise Unreachable("the motion model gave no usable path")
-            pts = pts + (self.hand - self.block)  # the block's path → the hand's path
-            pts[:, 2] = np.maximum(pts[:, 2], np.minimum(lift[2], above[2]) - 0.02)
-            pts = np.vstack([pts, above])
-            return _resample(pts, n)
-        s = min_jerk(np.arange(1, n + 1) / n)[:, None]
-        return lift + (above - lift) * s
+            path = pts + (self.hand - self.block)  # the block's path → the hand's path
+            # end exactly above the place: the model's small residual, blended out
+            ramp = min_jerk(np.linspace(0.0, 1.0, len(path)))[:, None]
+            path = path + ramp * (above - path[-1])
+            path[0] = self.hand
+        else:
+            s = min_jerk(np.arange(1, n + 1) / n)[:, None]
+            path = lift + (above - lift) * s
+        vhalf, axes, _tilt = self.robot._geometry(self.view, self.obj)
+        c, s_ = math.cos(self.hand_yaw), math.sin(self.hand_yaw)
+        d = self.block - self.hand
+        offset = (c * d[0] + s_ * d[1], -s_ * d[0] + c * d[1], d[2])
+        hand = HandShape(FINGERTIP_ABOVE, FINGER_THICKNESS, FINGER_WIDTH, HAND_ABOVE,
+                         (float(HAND_HALF[0]), float(HAND_HALF[1])))
+        held = held_geometry(hand, offset, (axes[0][1], axes[1][1], vhalf),
+                             axes[0][0] - self.hand_yaw, min(h for _a, h in axes))
+        return plan_carry(path, self.hand_yaw, self.place_hand_yaw, held, self._obstacles(),
+                          table_z=self.w.scene.table_height,
+                          ceiling=max(lift[2], above[2]) + HEADROOM)
+
+    def _obstacles(self) -> list[Box]:
+        """The objects other than the carried one as upright boxes (a lying or tilted one
+        by its axis-aligned box), as the view has them (the camera's belief in camera
+        mode). The one place the motion checks read where the others are."""
+        v, out = self.view, []
+        for name in v.located_names():
+            if name == self.obj:
+                continue
+            lo, hi = v.aabb(name)
+            (cx, cy), half, yaw = v.footprint(name)
+            if abs((hi[2] - lo[2]) - 2 * float(v.half_extents(name)[2])) > 0.003:
+                (cx, cy), half, yaw = (lo[:2] + hi[:2]) / 2, (hi[:2] - lo[:2]) / 2, 0.0
+            out.append(Box((float(cx), float(cy), float(lo[2] + hi[2]) / 2),
+                           (float(half[0]), float(half[1]), float(hi[2] - lo[2]) / 2),
+                           float(yaw), name))
+        return out
+
+    def _reachable(self, path: np.ndarray) -> None:
+        """Solve every few poses of the carry on the shadow arm (Unreachable if one fails),
+        so a carry the arm cannot follow is refused before it starts."""
+        robot, q = self.robot, self.robot.joint_positions()
+        yaws = carry_yaws(len(path), self.hand_yaw, self.place_hand_yaw)
+        for i in sorted({*range(0, len(path), 4), len(path) - 1}):
+            q = robot.solve(path[i], robot.down(float(yaws[i])), seed=q).q
+
+    def _put_back(self, reason: str) -> SkillResult:
+        """No carry: lower the block back where it was, let go, go home, fail with
+        ``reason`` (dropping it from the lift could knock its neighbours)."""
+        robot, clock = self.robot, self.clock
+        self.phases.append("put back")
+        robot._line(clock, robot.hand_pose()[0], self.grasp, 0.6, self.hand_yaw)
+        robot._converge(clock, self.grasp, 0.4)
+        robot._fingers(self.preshape)
+        robot._wait_fingers(clock, 0.5)
+        robot._line(clock, self.grasp, self.pre, 0.5, self.hand_yaw)
+        robot._home(clock)
+        self._rest(1.5)
+        return self.result(False, reason, held=False, target=self.target)
 
     def carry(self) -> SkillResult | None:
-        """Carry the block above its place, with the deliberate slip or drop if asked and
-        the hold checked every frame."""
+        """Plan the carry (refused, the block put back, when there is no collision-free,
+        reachable one), then carry the block above its place, with the deliberate slip or
+        drop if asked and the hold checked every frame."""
         robot, clock = self.robot, self.clock
         self.phases.append("carry")
         d = float(np.linalg.norm(self.above[:2] - self.lift[:2]))
         n = robot._frames(0.6 + d / 0.3)
-        path = self._carry_hand_path(n)
+        self.carry_plan = plan = self._carry_hand_path(n)
+        where = f"of {self.obj} to {self.placement.at}"
+        if plan.path is None:
+            return self._put_back(f"no collision-free carry {where}: {plan.reason}")
+        try:
+            self._reachable(plan.path)
+        except Unreachable as exc:
+            return self._put_back(f"no reachable collision-free carry {where}: {exc}")
+        path, n = plan.path, len(plan.path)
         slip_at = n // 2 if self.slip else -1
         if self.drop_at is not None:  # the fingers open this far through the carry
             slip_at = min(n, max(1, round(n * float(self.drop_at))))
@@ -803,6 +889,39 @@ class _Move:
             self._rest(2.0)
             return self.result(False, reason, held=False, target=self.target)
         return None
+
+    def _joint_move_touches(self, q0: Sequence[float], q1: Sequence[float],
+                            margin: float = 0.005) -> list[str]:
+        """The objects (but the carried one) that the arm's links come within ``margin`` of
+        on the joint-space move from ``q0`` to ``q1`` (the straight joint line that
+        ``_joints_to`` follows, sampled every 0.02 rad), checked on the shadow arm with the
+        obstacles of :meth:`_obstacles` put there as boxes for the check and removed after.
+
+        For the approach (home to pre-grasp) and the retreat (above the place to home); the
+        shadow arm's fingers stay closed, so a finger opened wide is not seen.
+        """
+        pb, cid, arm = self.robot._pb, self.robot._shadow_cid, self.robot._shadow
+        a, b = np.asarray(q0, float), np.asarray(q1, float)
+        bodies = {}
+        for ob in self._obstacles():
+            shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=list(ob.half),
+                                            physicsClientId=cid)
+            body = pb.createMultiBody(0.0, shape, basePosition=list(ob.centre),
+                                      baseOrientation=quat_from_yaw(ob.yaw).tolist(),
+                                      physicsClientId=cid)
+            bodies[body] = ob.name
+        hit: list[str] = []
+        try:
+            n = max(1, math.ceil(float(np.max(np.abs(b - a))) / 0.02))
+            for i in range(n + 1):
+                for j, q in zip(ARM_JOINTS, a + (b - a) * (i / n), strict=True):
+                    pb.resetJointState(arm, j, float(q), physicsClientId=cid)
+                hit += [name for body, name in bodies.items() if name not in hit and
+                        pb.getClosestPoints(arm, body, margin, physicsClientId=cid)]
+        finally:
+            for body in bodies:
+                pb.removeBody(body, physicsClientId=cid)
+        return hit
 
     def place(self) -> None:
         """Lower the block, release it, retreat and go home."""
@@ -864,13 +983,3 @@ class _Move:
 def _wrap_sym(angle: float, period: float) -> float:
     """``angle`` moved by whole ``period`` s into [-period/2, period/2)."""
     return (angle + period / 2) % period - period / 2
-
-
-def _resample(points: np.ndarray, n: int) -> np.ndarray:
-    """``n`` points evenly spaced by arc length along a polyline."""
-    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
-    s = np.concatenate([[0.0], np.cumsum(seg)])
-    if s[-1] <= 1e-9:
-        return np.repeat(points[-1:], n, axis=0)
-    u = s[-1] * min_jerk(np.arange(1, n + 1) / n)
-    return np.stack([np.interp(u, s, points[:, k]) for k in range(3)], axis=1)
