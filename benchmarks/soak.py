@@ -165,7 +165,9 @@ class JudgedWorld:
         def measured(obj: str, placement: Any, **kwargs: Any) -> Any:
             w = self.inner.world
             ids = {w.object_id(n): n for n in w.object_names if n != obj}
-            spared = set(w.contacts(obj)) | set(placement.on)  # already touching, put on
+            with w.referee():  # the skill runs sealed: the referee may read the truth
+                spared = set(w.contacts(obj)) | set(placement.on)  # touching, put on
+                before = w.poses()
             block, touched = w.object_id(obj), set()
 
             def hook() -> None:
@@ -175,13 +177,13 @@ class JudgedWorld:
                         if name is not None and name not in skip:
                             touched.add(name)
 
-            before = w.poses()
             remove = w.add_step_hook(hook)
             try:
                 return skill(obj, placement, **kwargs)
             finally:
                 remove()
-                after = w.poses()
+                with w.referee():
+                    after = w.poses()
                 self._skill_effect = {
                     "knocked": [o for o in before if o != obj and _moved(before[o], after[o])],
                     "touched": sorted(touched)}

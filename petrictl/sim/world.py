@@ -439,6 +439,11 @@ class World(Layout):
         """Whether ground truth is refused now."""
         return self.p.sealed > 0 and not self.p.sensing
 
+    def referee(self) -> contextlib.AbstractContextManager[None]:
+        """Read truth inside a sealed skill to *judge* it (a benchmark counting knocks, a
+        test), never to help it: what is read here must not reach the robot."""
+        return self._sensing()
+
     @contextlib.contextmanager
     def _sensing(self) -> Iterator[None]:
         """The world's own machinery (the camera, step hooks) reads truth even when sealed."""
