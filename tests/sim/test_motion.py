@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from petrictl.sim.motion import (
@@ -56,10 +56,10 @@ def clip_area(p, q) -> float:
     return 0.5 * abs(sum(_cross(out[k], out[(k + 1) % len(out)]) for k in range(len(out))))
 
 
-def plain_overlap(c1, h1, y1, c2, h2, y2, grow: float = 0.0) -> bool:
-    """Two rectangles overlap when their intersection has an area."""
+def plain_overlap(c1, h1, y1, c2, h2, y2, grow: float = 0.0, min_area: float = 1e-9) -> bool:
+    """Two rectangles overlap when their intersection has an area over ``min_area`` (m²)."""
     g1, g2 = (h1[0] + grow, h1[1] + grow), (h2[0] + grow, h2[1] + grow)
-    return clip_area(corners(c1, g1, y1), corners(c2, g2, y2)) > 1e-9
+    return clip_area(corners(c1, g1, y1), corners(c2, g2, y2)) > min_area
 
 
 def plain_hits(path, yaws, held: Held, obstacles, table_z, margin=0.0, step=0.002):
@@ -96,11 +96,15 @@ angle = st.floats(-math.pi, math.pi)
 @settings(max_examples=300, deadline=None)
 @given(c1=st.tuples(coord, coord), h1=st.tuples(half, half), y1=angle,
        c2=st.tuples(coord, coord), h2=st.tuples(half, half), y2=angle)
+@example(c1=(0.05313858599011531, 0.039190972472279186), h1=(0.006, 0.0625),
+         y1=2.9014522827397826, c2=(0.006, 0.05313858599011531),
+         h2=(0.006, 0.05313858599011531), y2=-2.556640625)  # overlap 4 µm deep, 4e-11 m²
 def test_rectangle_overlap_agrees_with_corners_and_edges(c1, h1, y1, c2, h2, y2):
     got = bool(rects_overlap_many(np.array([c1]), h1, np.array([y1]), c2, h2, y2)[0])
     if plain_overlap(c1, h1, y1, c2, h2, y2):
         assert got
-    if not plain_overlap(c1, h1, y1, c2, h2, y2, grow=1e-6):  # apart, not a sliver
+    # apart by more than a micrometre: not even a sliver of area when grown by one
+    if not plain_overlap(c1, h1, y1, c2, h2, y2, grow=1e-6, min_area=1e-15):
         assert not got
 
 
