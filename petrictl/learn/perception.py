@@ -111,6 +111,11 @@ PLANE_MIN_MOVE = 0.02
 YAW_SKIP_RMS = 0.6
 #: Gauss–Newton stops when a step moves the box less than this (m).
 STEP_TOL = 1e-4
+
+#: Box fits a :class:`Perceiver` remembers (:meth:`Perceiver._fit`): a fit is a pure function
+#: of its arguments, and a still block gives the same blob box, sides and start frame after
+#: frame (about 70 % of a lesson's fits), so a repeated fit is looked up, not solved again.
+FIT_MEMO = 4096
 #: Where in continuous image coordinates (u right, v down, pixel (i, j) spanning
 #: [i, i+1) x [j, j+1)) PyBullet's TinyRenderer samples pixel (i, j): measured on rendered
 #: boxes of known pose (the rows are flipped from OpenGL's bottom-up order, hence the
@@ -312,6 +317,7 @@ class Perceiver:
             uv = self._project(self._corners(c, self.sizes[o.name], 0.0)[None])[0]
             self.expected_area[o.name] = _hull_area(uv)
         self.elongated = {o.name: max(o.size[:2]) >= 1.5 * min(o.size[:2]) for o in scene.objects}
+        self._fits: dict[tuple[Any, ...], tuple[np.ndarray, float, float]] = {}
 
     # ----- geometry -------------------------------------------------------------------
     @staticmethod
@@ -385,6 +391,23 @@ class Perceiver:
     def _fit(self, name: str, obs: np.ndarray, use: np.ndarray, *, x0: np.ndarray,
              free_z: bool, fit_yaw: bool, area: float | None, bleed: float = BLEED
              ) -> tuple[np.ndarray, float, float]:
+        """:meth:`_solve_fit`, remembered: the same arguments (bit for bit) give the
+        result solved the first time, a copy (up to ``FIT_MEMO`` fits, then forgotten)."""
+        key = (name, np.asarray(obs, float).tobytes(), np.asarray(use, bool).tobytes(),
+               np.asarray(x0, float).tobytes(), bool(free_z), bool(fit_yaw),
+               None if area is None else float(area), float(bleed))
+        hit = self._fits.get(key)
+        if hit is None:
+            hit = self._solve_fit(name, obs, use, x0=x0, free_z=free_z, fit_yaw=fit_yaw,
+                                  area=area, bleed=bleed)
+            if len(self._fits) >= FIT_MEMO:
+                self._fits.clear()
+            self._fits[key] = (hit[0].copy(), hit[1], hit[2])
+        return hit[0].copy(), hit[1], hit[2]
+
+    def _solve_fit(self, name: str, obs: np.ndarray, use: np.ndarray, *, x0: np.ndarray,
+                   free_z: bool, fit_yaw: bool, area: float | None, bleed: float = BLEED
+                   ) -> tuple[np.ndarray, float, float]:
         """Gauss–Newton fit of the box centre (and z, yaw) to the observed box sides.
 
         ``obs`` = (u0, u1, v0, v1) of the blob (continuous pixel edges), ``use`` which of

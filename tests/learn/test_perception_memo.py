@@ -85,3 +85,37 @@ def test_the_memo_observes_again_when_anything_differs() -> None:
     assert seen.observe(frames[0], moving={"red"}) is not first  # other arguments
     moved = next(f for f in frames if not np.array_equal(f, frames[0]))
     assert seen.observe(moved) is not seen.observe(frames[0])
+
+
+@settings(max_examples=60, deadline=None)
+@given(u0=st.floats(40, 260), v0=st.floats(30, 190), w=st.floats(4, 40), h=st.floats(4, 40),
+       use=st.lists(st.booleans(), min_size=4, max_size=4), free_z=st.booleans(),
+       fit_yaw=st.booleans(), name=st.sampled_from(["red", "green", "blue"]),
+       x=st.floats(0.3, 0.7), y=st.floats(-0.3, 0.3))
+def test_a_remembered_fit_is_the_fit_solved_again(u0, v0, w, h, use, free_z, fit_yaw,
+                                                 name, x, y) -> None:
+    per = Perceiver(SCENE)
+    obs = np.array([u0, u0 + w, v0, v0 + h])
+    use_a = np.array(use if sum(use) >= 2 else [True] * 4)
+    x0 = np.array([x, y, 0.045])
+    args = dict(x0=x0, free_z=free_z, fit_yaw=fit_yaw, area=None)
+    solved = per._solve_fit(name, obs, use_a, **args)
+    first = per._fit(name, obs, use_a, **args)
+    first[0][:] = 99.0  # a caller's change to its result does not reach the memo
+    again = per._fit(name, obs.copy(), use_a.copy(), **args)
+    assert np.array_equal(again[0], solved[0]) and again[1:] == solved[1:]
+    other = per._fit(name, obs + 0.5, use_a, **args)
+    assert np.array_equal(other[0], per._solve_fit(name, obs + 0.5, use_a, **args)[0])
+
+
+@pytest.mark.slow  # renders with PyBullet
+def test_remembered_fits_perceive_as_fits_solved_every_time(monkeypatch) -> None:
+    frames = _frames()
+    perception._PERCEIVERS.clear()
+    memo = perceive_frames(list(frames), SCENE)
+    assert perception._perceiver(SCENE)._fits  # the memo was used
+    perception._PERCEIVERS.clear()
+    monkeypatch.setattr(Perceiver, "_fit", Perceiver._solve_fit)
+    plain = perceive_frames(list(frames), SCENE)
+    perception._PERCEIVERS.clear()
+    assert _same(memo, plain)
