@@ -340,12 +340,16 @@ class Loop:
             self.listener({"event": event, **data})
 
     def world_call(self, what: str, fn: Callable[[], Any]) -> Any:
-        """Call the world; its failure ends the run (``gave up``, naming ``what``)."""
+        """Call the world; its failure ends the run (``gave up``, naming ``what``), except
+        an error that marks itself a bug (``fatal = True``, as a sealed world's
+        ``TruthRead`` does): that one propagates, so it is a crash, never an outcome."""
         try:
             return fn()
         except (KeyboardInterrupt, _Finished):
             raise
         except Exception as exc:  # the world is outside: report it as the run's end
+            if getattr(exc, "fatal", False):
+                raise
             raise _Finished(GAVE_UP, f"the world failed while {what}: "
                                      f"{type(exc).__name__}: {exc}") from exc
 

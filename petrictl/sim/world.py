@@ -80,7 +80,10 @@ class WorldError(PetrictlError):
 class TruthRead(WorldError):
     """Ground truth was read while the world was sealed (:meth:`World.sealed`): a skill that
     must act on what the camera saw asked the simulator where an object is. A bug, never
-    an outcome of the world."""
+    an outcome of the world: the run loop lets it through (``fatal``) rather than taking it
+    for a world that failed."""
+
+    fatal = True
 
 
 #: The PyBullet calls that read where bodies are, how they move or what they touch: the

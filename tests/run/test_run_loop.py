@@ -319,6 +319,20 @@ def test_world_failure_ends_the_run_with_the_reason():
     assert "performing t1" in result.reason and "physics exploded" in result.reason
 
 
+def test_a_world_error_that_marks_itself_a_bug_is_not_taken_for_an_outcome():
+    from petrictl.sim.world import TruthRead
+
+    net = blocks3()
+    world = FakeWorld(net)
+
+    def peeks(*a, **k):
+        raise TruthRead("getBasePositionAndOrientation reads the ground truth")
+
+    world.perform = peeks  # type: ignore[method-assign]
+    with pytest.raises(TruthRead):
+        run(net, world)
+
+
 def test_a_net_without_goal_or_states_is_refused():
     net = blocks3()
     b = net.to_builder()
