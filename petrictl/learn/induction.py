@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -96,6 +96,15 @@ def _path_length(path: Any) -> float:
     return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
 
 
+def _placed_anew(changed: Sequence[str], before: Mapping[str, ObjectState],
+                 after: Mapping[str, ObjectState]) -> list[str]:
+    """The changed objects whose own placement changed (region, supports, pose), not only
+    what rests on them: a block something was put on did not move. All of ``changed``
+    when none did (the path lengths then decide)."""
+    own = [o for o in changed if replace(before[o], under=()) != replace(after[o], under=())]
+    return own or list(changed)
+
+
 def moved_object(candidates: Sequence[str], motions: Sequence[Any],
                  before_xyz: Mapping[str, Any], after_xyz: Mapping[str, Any]) -> str:
     """The candidate whose demonstrated path is longest (ties: the first candidate).
@@ -164,7 +173,8 @@ def rest_steps(perception: Any, objects: Sequence[str], *, source: str | None = 
         if not changed:
             continue
         between = [m for m in motions if m.end >= a.end and m.start <= b.start]
-        mover = moved_object(changed, between, dict(getattr(a, "positions", {}) or {}),
+        mover = moved_object(_placed_anew(changed, sa, sb), between,
+                             dict(getattr(a, "positions", {}) or {}),
                              dict(getattr(b, "positions", {}) or {}))
         after = sb[mover]
         action = Action(object=mover, motion="move", to=after.at, on=after.on)

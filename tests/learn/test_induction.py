@@ -232,3 +232,27 @@ def test_induction_matches_a_replay_reference(case):
     assert {net.place(p).state for p in net.marking_dict(net.initial)} == set(
         first[0].values())
     assert {net.place(p).state for p in net.marking_dict(net.goal)} == set(first[-1].values())
+
+
+def test_a_block_that_only_had_another_put_on_it_is_not_the_one_that_moved():
+    # green is carried onto blue; blue's track jitters while the hand hides it (a longer
+    # "path" than green's carry), but only green's own placement changed
+    from types import SimpleNamespace
+
+    from petrictl.learn.induction import rest_steps
+    from petrictl.learn.segmentation import Motion, Segment
+
+    def st(obj, at, on=(), under=()):
+        return ObjectState(obj, at, tuple(on), tuple(under))
+
+    before = {"blue": st("blue", "CL"), "green": st("green", "R")}
+    after = {"blue": st("blue", "CL", under=("green",)), "green": st("green", "CL", ("blue",))}
+    jitter = np.array([[0.5, 0.06 + 0.03 * (-1) ** k, 0.025] for k in range(20)])
+    carry = np.linspace([0.5, -0.3, 0.03], [0.5, 0.06, 0.075], 20)
+    motion = Motion(10, 30, ("blue", "green"), {"blue": jitter, "green": carry},
+                    np.linspace(0.0, 1.0, 20))
+    perception = SimpleNamespace(segments=[Segment(0, 9, before), Segment(31, 40, after)],
+                                 motions=[motion])
+    _rests, steps = rest_steps(perception, ("blue", "green"))
+    assert [s.action.object for s in steps] == ["green"]
+    assert steps[0].action.to == "CL" and steps[0].action.on == ("blue",)
