@@ -66,7 +66,7 @@ def main() -> int:
     per.observe(frames[0])  # warm-up (imports)
     best = cpu_best = float("inf")
     for _ in range(max(1, args.repeat)):
-        per._fits.clear()  # each pass as the first: its fits are not remembered from the last
+        per.forget_fits()  # each pass as the first: its fits are not remembered from the last
         t, c = time.perf_counter(), time.process_time()
         for f in frames:
             per.observe(f)

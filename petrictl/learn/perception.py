@@ -388,6 +388,10 @@ class Perceiver:
         return out
 
     # ----- fitting ----------------------------------------------------------------------
+    def forget_fits(self) -> None:
+        """Drop the remembered box fits (a benchmark timing a first pass)."""
+        self._fits.clear()
+
     def _fit(self, name: str, obs: np.ndarray, use: np.ndarray, *, x0: np.ndarray,
              free_z: bool, fit_yaw: bool, area: float | None, bleed: float = BLEED
              ) -> tuple[np.ndarray, float, float]:

@@ -187,7 +187,6 @@ class SimWorld:
         """Let the world come to rest, then look (camera or truth) and abstract."""
         if self.sense != "camera" or not self._looked_now():
             self._settle()
-        self.world.fresh_frame()
         if self.sense == "camera":
             obs = self._perceive()
             self._belief = belief_of(obs, self.scene)

@@ -81,14 +81,3 @@ class Belief(Layout):
     def sigma(self, name: str) -> float:
         """The position uncertainty (m) of a seen object."""
         return self._seen(name).sigma
-
-    def moved(self, other: Belief, tolerance: float = 0.01) -> list[str]:
-        """The objects seen in both beliefs whose positions differ by over ``tolerance``
-        (m), and those seen in one only."""
-        out = []
-        for n in self.object_names:
-            a, b = self.seen.get(n), other.seen.get(n)
-            if (a is None) != (b is None) or (a is not None and b is not None and
-                                               math.dist(a.position, b.position) > tolerance):
-                out.append(n)
-        return out

@@ -104,12 +104,13 @@ class Layout:
         """The objects standing on ``name``: their bottom within :data:`REST_GAP` of its
         top, their footprint over its footprint, their centre higher than its centre."""
         top, (c, h, y) = self.top_z(name), self.footprint(name)
+        z = self.pose(name)[0][2]
         out = []
         for n in self.located_names():
             if n == name:
                 continue
             lo = self.aabb(n)[0]
-            if abs(lo[2] - top) <= REST_GAP and self.pose(n)[0][2] > self.pose(name)[0][2] \
+            if abs(lo[2] - top) <= REST_GAP and self.pose(n)[0][2] > z \
                     and rects_overlap(c, h, y, *self.footprint(n)):
                 out.append(n)
         return out

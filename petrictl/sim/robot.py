@@ -507,6 +507,7 @@ class _Move:
         self.carry_path, self.place_offset, self.place_yaw = carry_path, place_offset, place_yaw
         self.slip, self.drop_at = slip, drop_at
         self.target: np.ndarray | None = None
+        self.pos0: np.ndarray | None = None  # where the block stood (set by ``where``)
         #: Camera mode: the look after placing, and whether it saw the block misplaced.
         self.after: Belief | None = None
         self.misplaced = False
@@ -551,7 +552,7 @@ class _Move:
         elif target is not None:
             landed = target
         else:
-            landed = getattr(self, "pos0", np.zeros(3))
+            landed = self.pos0 if self.pos0 is not None else np.zeros(3)
         return SkillResult(ok=ok, reason=reason,
                            landed=tuple(float(v) for v in landed), object=self.obj,
                            target=None if target is None else tuple(float(v) for v in target),

@@ -302,10 +302,6 @@ class World(Layout):
         with contextlib.suppress(Exception):
             self.close()
 
-    @property
-    def object_names(self) -> tuple[str, ...]:
-        return self.scene.object_names
-
     def object_id(self, name: str) -> int:
         """The PyBullet body id of object ``name`` (KeyError for an unknown object)."""
         return self._ids[name]

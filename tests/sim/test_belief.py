@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -67,13 +66,3 @@ def test_a_block_seen_on_two_others_rests_on_both_and_the_target_follows_them(sc
     on = Placement("C", on=("blue", "red"))
     dx = shifted.placement_pose("green", on)[0] - base.placement_pose("green", on)[0]
     assert dx[0] == pytest.approx(0.005, abs=1e-6) and abs(dx[1]) < 1e-9
-
-
-def test_moved_names_what_changed_between_two_looks(scene):
-    a = Belief.from_poses(scene, {"red": _at(scene, "L"), "blue": _at(scene, "R"),
-                                  "green": None})
-    moved_red = np.array(_at(scene, "L")[0]) + np.array([0.02, 0, 0])
-    b = Belief.from_poses(scene, {"red": (moved_red, 0.0),
-                                  "blue": _at(scene, "R"), "green": _at(scene, "C")})
-    assert a.moved(b) == ["red", "green"]
-    assert a.moved(a) == []
