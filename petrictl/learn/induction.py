@@ -37,6 +37,7 @@ from petrictl.scenario.scene import Scene
 
 __all__ = [
     "LearnedStep",
+    "anchor_rests",
     "induce",
     "learn_net",
     "moved_object",
@@ -153,17 +154,22 @@ def _fit_motion(obj: str, motions: Sequence[Any]) -> dict[str, Any] | None:
         return None
 
 
-def rest_steps(perception: Any, objects: Sequence[str], *, source: str | None = None
+def rest_steps(perception: Any, objects: Sequence[str], *, source: str | None = None,
+               seen: Mapping[str, ObjectState | None] | None = None
                ) -> tuple[list[dict[str, ObjectState]], list[LearnedStep]]:
     """The clean states of every rest and the step between each pair of consecutive rests.
 
     A pair of rests with the same states (a motion that changed nothing symbolic) gives no
-    step. InputError when the perception has no rest at all.
+    step. ``seen`` is what the robot saw when it asked for the demonstration: the first
+    rests start from it (:func:`anchor_rests`). InputError when the perception has no rest
+    at all.
     """
     segments = sorted(perception.segments, key=lambda s: s.start)
     if not segments:
         raise InputError(f"{_label(source)}no rest segment found (is the recording empty?)")
     rests = [clean_states(s, objects, source) for s in segments]
+    if seen:
+        anchor_rests(rests, seen)
     motions = list(getattr(perception, "motions", ()) or ())
     steps: list[LearnedStep] = []
     for k in range(len(segments) - 1):
@@ -183,6 +189,31 @@ def rest_steps(perception: Any, objects: Sequence[str], *, source: str | None = 
                                  motion=_fit_motion(mover, between), frames=(a.end, b.start),
                                  rest=k + 1))
     return rests, steps
+
+
+def anchor_rests(rests: list[dict[str, ObjectState]],
+                 seen: Mapping[str, ObjectState | None]) -> None:
+    """Start a correction's rests from the states the robot saw (in place).
+
+    The robot asked about the state its own look gave, and it is that look that must
+    recognise the error when it comes back; the recording's first frames are another
+    perception of the same scene (another camera pass, a compressed video) and can fall on
+    the other side of a region's edge or of the turned threshold. So an object's states
+    from the first rest up to its first change in the recording are the robot's, when the
+    two differ in region or attributes only. A difference in what rests on what is not
+    reconciled: the recording then disagrees with the look about the scene itself, and
+    the lesson is left to be refused.
+    """
+    first = rests[0]
+    for obj, mine in seen.items():
+        theirs = first.get(obj)
+        if mine is None or theirs is None or mine == theirs or \
+                (mine.on, mine.under) != (theirs.on, theirs.under):
+            continue
+        for rest in rests:
+            if rest.get(obj) != theirs:
+                break
+            rest[obj] = mine
 
 
 def rest_order(objects: Sequence[str], steps: Sequence[LearnedStep], rest: int) -> list[str]:

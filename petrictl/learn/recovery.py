@@ -334,7 +334,8 @@ def _recovery_part(g: _Growth, steps: Sequence[Any], first: Mapping[str, ObjectS
 
 def extend_from_perception(net: Net, failed: str | None, perception: Any,
                            objects: Sequence[str], *, recording: str | None = None,
-                           expected: Mapping[str, int] | None = None) -> Extension:
+                           expected: Mapping[str, int] | None = None,
+                           seen: Mapping[str, ObjectState | None] | None = None) -> Extension:
     """Build the recovery subnet from a perceived recovery demonstration.
 
     ``failed`` is the action just performed (None: the error was there before the first
@@ -343,9 +344,10 @@ def extend_from_perception(net: Net, failed: str | None, perception: Any,
     (:func:`petrictl.learn.disturbance.classify`): the failed action's objects out of
     place give an ``outcome`` of it, other changed objects a ``disturbance``, both at once
     a mixed error; then one ``recovery`` per demonstrated motion. ``objects`` is the
-    scene's object order. Raises InputError (exit 2) when the recording shows no error or
-    no correction, starts in a known error, has an unknown state at a rest, or does not
-    end in known places.
+    scene's object order; ``seen`` the states the robot saw when it asked (the lesson
+    starts from them: :func:`petrictl.learn.induction.anchor_rests`). Raises InputError
+    (exit 2) when the recording shows no error or no correction, starts in a known
+    error, has an unknown state at a rest, or does not end in known places.
     """
     label = f"{recording}: " if recording else ""
     if failed is not None:
@@ -353,7 +355,7 @@ def extend_from_perception(net: Net, failed: str | None, perception: Any,
     by_state = _places_by_state(net)
     in_net = {p.state.object for p in net.places if p.state is not None}
     objs = [o for o in objects if o in in_net]
-    rests, steps = rest_steps(perception, objects, source=recording)
+    rests, steps = rest_steps(perception, objects, source=recording, seen=seen)
     first, last = rests[0], rests[-1]
     exp = dict(expected) if expected is not None else _default_expected(
         net, failed, first, by_state, objs, label)
@@ -380,10 +382,11 @@ def extend_from_perception(net: Net, failed: str | None, perception: Any,
 
 def extend_net(net: Net, failed: str | None, recording: str | os.PathLike[str] | Any,
                scene: Any, *, source: str = "video",
-               expected: Mapping[str, int] | None = None) -> Extension:
+               expected: Mapping[str, int] | None = None,
+               seen: Mapping[str, ObjectState | None] | None = None) -> Extension:
     """Perceive a recovery recording and build the extension (:func:`extend_from_perception`)
     for the failed action ``failed`` (None: before the first action), against the marking
-    the robot ``expected``.
+    the robot ``expected``, starting from the states the robot ``seen`` when it asked.
 
     ``recording`` is a path (see :func:`petrictl.scenario.recording.resolve_recording`) or
     a perception result. The recording must be of ``scene`` (InputError otherwise).
@@ -397,7 +400,7 @@ def extend_net(net: Net, failed: str | None, recording: str | os.PathLike[str] |
     else:
         perception, label = recording, None
     return extend_from_perception(net, failed, perception, objects, recording=label,
-                                  expected=expected)
+                                  expected=expected, seen=seen)
 
 
 @dataclass

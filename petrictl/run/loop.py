@@ -179,7 +179,8 @@ def learning_extender(scene: Any, *, source: str = "video",
     def extend(net: Net, failed: str | None, recording: str | os.PathLike[str],
                situation: UnknownSituation) -> LearnedExtension:
         expected = None if situation.expected is None else dict(situation.expected)
-        ext = extend_net(net, failed, recording, scene, source=source, expected=expected)
+        ext = extend_net(net, failed, recording, scene, source=source, expected=expected,
+                         seen=situation.observation.states)
         tokens = situation.goal if goal is None else net.marking_dict(goal)
         report = recovery_check(ext.net, net, goal=ext.net.vector(tokens) if tokens else None)
         violations = tuple(f"{v.rule}: {v.message}; witness: "

@@ -196,3 +196,35 @@ def test_extension_of_a_pnml_net_keeps_the_format_and_undoes(tmp_path):
     assert again.place("p10").state == GREEN_TURNED
     undo(path)
     assert path.read_bytes() == before
+
+
+# ----- the lesson starts from what the robot saw ---------------------------------------
+GREEN_LEVEL = ObjectState("green", "CR", ("red",), ())  # the recording's look: not turned
+
+
+def test_a_lesson_starts_from_the_robots_look_when_the_recording_differs_in_attributes():
+    net = base()
+    seen = dict(ERROR)  # the robot's look: green turned on red
+    ext = extend_from_perception(net, "t3", fake_perception([
+        {**ERROR, "green": GREEN_LEVEL}, FIXED]), OBJECTS, seen=seen)
+    assert ext.net.place("p10").state == GREEN_TURNED
+    assert set(ext.net.preset(ext.recovery[0])) == {"p6", "p10"}
+    plain = extend_from_perception(net, "t3", fake_perception([
+        {**ERROR, "green": GREEN_LEVEL}, FIXED]), OBJECTS)
+    assert plain.net.place("p10").state == GREEN_LEVEL  # without the look: the recording's
+
+
+def test_a_recording_that_disagrees_on_what_rests_on_what_is_not_reconciled():
+    seen = {**ERROR, "green": ObjectState("green", "CR", (), (), (("pose", "turned"),))}
+    ext = extend_from_perception(base(), "t3", fake_perception([ERROR, FIXED]), OBJECTS,
+                                 seen=seen)
+    assert ext.net.place("p10").state == GREEN_TURNED  # the recording's, relations and all
+
+
+def test_anchoring_stops_at_the_objects_first_change_in_the_recording():
+    from petrictl.learn.induction import anchor_rests
+
+    rests = [{**ERROR, "green": GREEN_LEVEL}, {**ERROR, "green": GREEN_LEVEL}, dict(FIXED)]
+    anchor_rests(rests, ERROR)
+    assert [r["green"] for r in rests] == [GREEN_TURNED, GREEN_TURNED, FIXED["green"]]
+    assert [r["red"] for r in rests] == [ERROR["red"]] * 2 + [FIXED["red"]]
