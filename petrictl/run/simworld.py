@@ -45,10 +45,16 @@ from petrictl.sim.person import FrameClock, Person
 from petrictl.sim.robot import Robot
 from petrictl.sim.world import World
 
-__all__ = ["SETTLE_SECONDS", "SimWorld", "belief_of", "carry_path_of", "position_sigma"]
+__all__ = ["LESSON_EVERY", "SETTLE_SECONDS", "SimWorld", "belief_of", "carry_path_of",
+           "position_sigma"]
 
 #: Longest the world may take to come to rest before the robot looks (simulated s).
 SETTLE_SECONDS = 2.0
+#: A correction taught during a run is filmed at every LESSON_EVERY-th camera frame (15 fps
+#: for the shipped 30 fps camera): the person's moves last a second or more, so the rests
+#: and the motions keep a dozen frames and more, and filming and perceiving the lesson
+#: cost half as much.
+LESSON_EVERY = 2
 
 
 def belief_of(obs: FrameObservation, scene: Scene) -> Belief:
@@ -328,7 +334,8 @@ class SimWorld:
             k += 1
         out = self.teach_dir / f"lesson-{k}"
         recorder.record_in_world(self.world, script.moves, out, person=self.person,
-                                 source=script.source, on_frame=self._on_frame)
+                                 source=script.source, on_frame=self._on_frame,
+                                 every=LESSON_EVERY)
         self.lessons.append(str(out))
         self._previous = None
         return str(out)

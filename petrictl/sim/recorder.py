@@ -8,7 +8,9 @@ film with one routine: a rest of :data:`REST_SECONDS` first, then every move fol
 its settling and another rest, so the recording starts and ends at rest and every object
 is still for at least half a second between motions. It writes, in ``out_dir``:
 
-- ``video.mp4`` — the scene camera, one frame per ``1/fps`` s of simulated time (mp4v);
+- ``video.mp4`` — the scene camera, one frame per ``1/fps`` s of simulated time (mp4v;
+  ``fps`` is the camera's, or a whole fraction of it for a lesson filmed at a lower rate:
+  ``every``);
 - ``trace.jsonl`` — one JSON object per video frame, same count and order:
   ``{"frame", "t", "objects": {name: {"pos", "quat"}}, "hand": [x, y, z] | null}``;
 - ``meta.json`` — the scene, the script, the seed, frame counts and library versions.
@@ -69,7 +71,7 @@ class RecordingInfo:
 
     out_dir: str
     frames: int
-    fps: int
+    fps: float
     sim_seconds: float
     wall_seconds: float
     seed: int
@@ -128,7 +130,8 @@ def record(scene: Scene, script: DemoScript, out_dir: str | os.PathLike[str], *,
 def record_in_world(world: World, moves: Sequence[Move], out_dir: str | os.PathLike[str], *,
                     person: Person | None = None, source: str | None = None,
                     progress: Callable[[int, int], None] | None = None,
-                    on_frame: Callable[[int], None] | None = None) -> RecordingInfo:
+                    on_frame: Callable[[int], None] | None = None,
+                    every: int = 1) -> RecordingInfo:
     """Film the person performing ``moves`` in an existing ``world``, as it is now.
 
     This is how a correction is taught during a run (the paper's Section V-B): the world
@@ -136,7 +139,8 @@ def record_in_world(world: World, moves: Sequence[Move], out_dir: str | os.PathL
     (``person``, or a new one) makes the moves there and the scene camera records them
     into ``out_dir`` in the same files, format and rests as :func:`record` (meta.json
     has an empty ``setup`` and ``"world": "live"``). The world is left as the moves
-    leave it. ``on_frame(k)`` is called after every recorded frame (the run's own video);
+    leave it. ``on_frame(k)`` is called after every camera frame (the run's own video);
+    every ``every``-th of them is filmed (a lesson at a lower rate than the camera's);
     ``source`` names the script the moves came from. Raises FormatError for moves that
     name objects or regions the scene lacks, InputError as :func:`record` does.
     """
@@ -144,7 +148,7 @@ def record_in_world(world: World, moves: Sequence[Move], out_dir: str | os.PathL
     script.check(world.scene)
     with _recording_dir(out_dir) as out:
         return _film(world, script, out, person=person, progress=progress,
-                     on_frame=on_frame, origin="live")
+                     on_frame=on_frame, origin="live", every=every)
 
 
 @contextlib.contextmanager
@@ -190,31 +194,39 @@ def _exclusive(out: Path) -> Iterator[None]:
 
 
 def _meta(world: World, script: DemoScript, origin: str, frames: int,
-          moves: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+          moves: Sequence[Mapping[str, Any]], fps: float) -> dict[str, Any]:
     """The recording's ``meta.json``."""
     scene, cam = world.scene, world.scene.camera
     return {"petrictl_recording": RECORDING_FORMAT, "scene": scene_to_data(scene),
             "scene_file": scene.source, "script": script.to_dict(),
             "script_file": script.source, "world": origin, "seed": world.seed,
-            "fps": cam.fps, "frames": frames, "width": cam.width, "height": cam.height,
+            "fps": fps, "frames": frames, "width": cam.width, "height": cam.height,
             "time_step": scene.time_step, "hand_visible": False, "moves": list(moves),
             "versions": library_versions(),
             "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")}
 
 
 class _Frames:
-    """The per-frame callback while filming: render the camera into ``video``, write one
-    trace line, then tell ``on_frame`` and ``progress``; ``count`` is the frames so far."""
+    """The per-frame callback while filming: every ``every``-th camera frame, render the
+    camera into ``video``, write one trace line and tell ``progress``; ``on_frame`` hears
+    of every camera frame (the run's own video keeps its rate). ``count`` is the frames
+    filmed so far."""
 
     def __init__(self, world: World, video: VideoWriter, trace: Any, hand_of: Person,
                  estimate: int, on_frame: Callable[[int], None] | None,
-                 progress: Callable[[int, int], None] | None) -> None:
+                 progress: Callable[[int, int], None] | None, every: int = 1) -> None:
         self.world, self.video, self.trace, self.hand_of = world, video, trace, hand_of
         self.estimate, self.on_frame, self.progress = estimate, on_frame, progress
         self.t0 = world.time
         self.count = 0
+        self.every, self.ticks = max(1, int(every)), 0
 
     def __call__(self, _k: int | None = None) -> None:
+        self.ticks += 1
+        if self.on_frame is not None:
+            self.on_frame(self.ticks - 1)
+        if (self.ticks - 1) % self.every:
+            return
         world = self.world
         rgb, _depth, _seg = world.render()
         self.video.write(rgb)
@@ -225,8 +237,6 @@ class _Frames:
                 "hand": None if hand is None else _r(hand)}
         self.trace.write(json.dumps(line, separators=(",", ":")) + "\n")
         self.count += 1
-        if self.on_frame is not None:
-            self.on_frame(self.count - 1)
         if self.progress is not None:
             self.progress(self.count, max(self.estimate, self.count))
 
@@ -263,38 +273,42 @@ def _publish(out: Path, tmp_video: Path, tmp_trace: Path, meta: dict[str, Any]) 
 
 def _film(world: World, script: DemoScript, out: Path, *, person: Person | None = None,
           progress: Callable[[int, int], None] | None = None,
-          on_frame: Callable[[int], None] | None = None, origin: str) -> RecordingInfo:
+          on_frame: Callable[[int], None] | None = None, origin: str,
+          every: int = 1) -> RecordingInfo:
     """The one recording routine: let ``world`` settle, film a rest, then every move of
     ``script`` followed by a rest, into the existing (locked) directory ``out``; files are
     written under temporary names and published by renames, ``meta.json`` last.
-    ``origin`` is how the world got into its first state: ``"setup"`` or ``"live"``."""
+    ``origin`` is how the world got into its first state: ``"setup"`` or ``"live"``;
+    every ``every``-th camera frame is filmed (the recording's rate: the camera's / every)."""
     scene = world.scene
     tmp_video = out / ".partial-video.mp4"
     tmp_trace = out / ".partial-trace.jsonl"
     cam = scene.camera
-    estimate = estimate_frames(scene, script)
+    every = max(1, int(every))
+    fps = cam.fps / every if cam.fps % every else cam.fps // every
+    estimate = estimate_frames(scene, script) // every
     wall0 = time.perf_counter()
     done = False
     try:
-        with VideoWriter(tmp_video, cam.width, cam.height, cam.fps) as video, \
+        with VideoWriter(tmp_video, cam.width, cam.height, fps) as video, \
                 open(tmp_trace, "w", encoding="utf-8", newline="\n") as trace:
             world.settle(int(SETUP_SETTLE_SECONDS / scene.time_step))
             if person is None:
                 person = Person(world)
-            frame = _Frames(world, video, trace, person, estimate, on_frame, progress)
+            frame = _Frames(world, video, trace, person, estimate, on_frame, progress, every)
             moves = _film_moves(world, script, person, frame)
             final = {n: _r(p) for n, (p, _q) in world.poses().items()}
             sim_seconds = world.time - frame.t0
             trace.flush()
             os.fsync(trace.fileno())
         frames = frame.count
-        _publish(out, tmp_video, tmp_trace, _meta(world, script, origin, frames, moves))
+        _publish(out, tmp_video, tmp_trace, _meta(world, script, origin, frames, moves, fps))
         done = True
     finally:
         if not done:
             for tmp in (tmp_video, tmp_trace):
                 with contextlib.suppress(OSError):
                     tmp.unlink()
-    return RecordingInfo(out_dir=str(out), frames=frames, fps=cam.fps, sim_seconds=sim_seconds,
+    return RecordingInfo(out_dir=str(out), frames=frames, fps=fps, sim_seconds=sim_seconds,
                          wall_seconds=time.perf_counter() - wall0, seed=world.seed,
                          moves=moves, final=final)

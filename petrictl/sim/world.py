@@ -189,7 +189,9 @@ class World(Layout):
         p.setAdditionalSearchPath(data_path)
         p.setGravity(0, 0, -9.81)
         p.setTimeStep(scene.time_step)
-        p.setPhysicsEngineParameter(deterministicOverlappingPairs=1, numSolverIterations=100)
+        # 50 solver iterations (PyBullet's default) hold a grasped block and a stack as 100
+        # did (the campaign's episodes end alike), in a sixth less time a step
+        p.setPhysicsEngineParameter(deterministicOverlappingPairs=1, numSolverIterations=50)
         if self.gui:
             p.configureDebugVisualizer(self._pb.COV_ENABLE_GUI, 0)
             cam = scene.camera
@@ -206,8 +208,10 @@ class World(Layout):
         if not os.path.isabs(urdf) and not os.path.exists(os.path.join(data_path, urdf)):
             raise InputError(f"robot urdf {urdf!r} is not in pybullet_data", source=scene.source)
         try:
-            self.robot = p.loadURDF(urdf, list(scene.robot.base), useFixedBase=True,
-                                    flags=self._pb.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT)
+            # no self-collision: the motions are planned clear of the arm's own links (IK
+            # within joint limits), and testing every pair of the Panda's meshes each step
+            # was a tenth of the physics
+            self.robot = p.loadURDF(urdf, list(scene.robot.base), useFixedBase=True)
         except self._pb.error as exc:
             raise InputError(f"cannot load robot urdf {urdf!r}: {exc}",
                              source=scene.source) from None

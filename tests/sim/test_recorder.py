@@ -289,3 +289,41 @@ def test_record_in_world_refuses_bad_moves_and_leaves_nothing_when_interrupted(s
         assert not (tmp_path / "y").exists()
     finally:
         world.close()
+
+
+@pytest.mark.slow  # the simulator
+def test_a_lesson_filmed_at_every_other_frame_is_the_full_rate_recording_halved(scene,
+                                                                               tmp_path):
+    """``every=2`` (how a run films a lesson) keeps every other camera frame of the same
+    world: the same poses at the kept frames, a video of half the rate that says so, the
+    run's own video still told of every frame, and the same rests perceived."""
+    from petrictl.learn.induction import perceive, rest_steps
+    from petrictl.scenario.recording import resolve_recording
+
+    script = load_script(f"{DEMOS}/fix-green.yaml")
+    places = [("red", Placement("CR")), ("blue", Placement("CL")), ("green", Placement("L"))]
+    out = {}
+    for every in (1, 2):
+        world = _settled_world(scene, places)
+        seen: list[int] = []
+        try:
+            info = record_in_world(world, script.moves, tmp_path / f"e{every}",
+                                   on_frame=seen.append, every=every)
+        finally:
+            world.close()
+        out[every] = (info, _trace(tmp_path / f"e{every}"), seen)
+    (full, full_trace, full_seen), (half, half_trace, half_seen) = out[1], out[2]
+    assert (full.fps, half.fps) == (scene.camera.fps, scene.camera.fps // 2)
+    meta = json.loads((tmp_path / "e2" / "meta.json").read_text())
+    assert meta["fps"] == scene.camera.fps // 2 and meta["frames"] == len(half_trace)
+    assert half_seen == full_seen  # every camera frame, as at the full rate
+    assert len(half_trace) == (len(full_trace) + 1) // 2
+    for kept, frame in zip(full_trace[::2], half_trace, strict=True):
+        assert kept["t"] == frame["t"] and kept["objects"] == frame["objects"]
+    with VideoReader(tmp_path / "e2" / "video.mp4") as video:
+        assert video.fps == pytest.approx(scene.camera.fps / 2)
+    names = list(scene.object_names)
+    rests = [rest_steps(perceive(resolve_recording(str(tmp_path / f"e{e}"), names,
+                                                   source="video"), scene), names)[0]
+             for e in (1, 2)]
+    assert rests[0] == rests[1]
