@@ -19,6 +19,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from petrictl.errors import InputError, NoPath
+from petrictl.learn.abstraction import OFF_REGION
 from petrictl.net import Net, ObjectState
 from petrictl.run.loop import UnknownHandler, UnknownSituation, default_planner
 from petrictl.scenario.scene import Placement
@@ -55,12 +56,14 @@ def parse_teach(text: str) -> TeachPolicy:
 
 
 def _targets(net: Net, situation: UnknownSituation) -> list[Mapping[str, int]]:
-    """Candidate markings to correct to: the expected one first, then the named ones."""
+    """Candidate markings to correct to: the expected one first, then the named ones but
+    the goal and the error markings a lesson names (``error_<t>``: the state an error left,
+    which is what a correction takes the world out of)."""
     out: list[Mapping[str, int]] = []
     if situation.expected:
         out.append(dict(situation.expected))
     for name in sorted(net.markings):
-        if name != "goal":
+        if name != "goal" and not name.startswith("error_"):
             out.append(net.marking_dict(net.markings[name]))
     return out
 
@@ -76,7 +79,8 @@ def _goal_reachable(net: Net, tokens: Mapping[str, int], goal: Mapping[str, int]
 def _moves_to(net: Net, tokens: Mapping[str, int],
               states: Mapping[str, ObjectState | None]) -> tuple[Move, ...] | None:
     """The moves that put every object into its state in ``tokens``, table first; None
-    when the marking gives some object no state with a region."""
+    when the marking gives some object no state with a region (a person cannot be asked
+    to put a block "outside every region")."""
     wanted: dict[str, ObjectState] = {}
     for pid, n in tokens.items():
         st = net.place(pid).state if n else None
@@ -84,7 +88,7 @@ def _moves_to(net: Net, tokens: Mapping[str, int],
             wanted[st.object] = st
     moves = []
     for obj, st in wanted.items():
-        if st.at is None:
+        if st.at is None or st.at == OFF_REGION:
             return None
         seen = states.get(obj)
         # what lies on an object follows from the others' moves: only at and on count

@@ -56,3 +56,34 @@ def test_teach_policies() -> None:
     for bad in ("sometimes", "budget:", "budget:-1"):
         with pytest.raises(InputError, match="--teach"):
             parse_teach(bad)
+
+
+def test_an_error_marking_a_lesson_named_is_never_a_correction_target() -> None:
+    """After a lesson the net names the error it learned (``error_t4``: green outside every
+    region); a second unknown state must not be 'corrected' back into that error, nor
+    into a state no region names (the campaign's episode that asked the person to move
+    green to region 'table')."""
+    from petrictl.io.yamlio import data_to_net, net_to_data
+
+    data = net_to_data(NET)
+    data["places"]["p10"] = {"name": "green outside every region",
+                             "state": {"object": "green", "at": "table", "on": [], "under": []}}
+    data["transitions"]["t4"] = {"name": "green lands outside every region",
+                                 "kind": "outcome", "outcome_of": "t3",
+                                 "in": ["p4", "p5", "p6"], "out": ["p4", "p10", "p6"]}
+    data["transitions"]["t5"] = {
+        "name": "move green to C (recovers t4)", "kind": "recovery",
+        "action": {"object": "green", "motion": "move", "to": "C", "on": ["blue", "red"]},
+        "in": ["p4", "p10", "p6"], "out": ["p7", "p8", "p9"]}
+    data["markings"]["error_t4"] = ["p4", "p10", "p6"]
+    net = data_to_net(data)
+    states = {"red": ObjectState("red", "CR", (), ("green",), (("pose", "turned"),)),
+              "green": ObjectState("green", "C", ("blue", "red"), ()),
+              "blue": ObjectState("blue", "CL", (), ("green",))}
+    obs = observe_marking(net, states)
+    sit = UnknownSituation(5, "t3", obs, "unknown", 1, net, net.marking_dict(net.goal),
+                           expected=net.marking_dict(net.goal))
+    script = correction_script(sit)
+    assert script is not None
+    assert all(m.placement.at in ("R", "L", "CR", "CL", "C") for m in script.moves)
+    assert ("green", "table") not in [(m.object, m.placement.at) for m in script.moves]
