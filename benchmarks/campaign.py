@@ -1,12 +1,16 @@
 """Campaign throughput: episodes per second with 1 and 2 workers, local pool and Ray.
 
-Runs the same small campaign (nets/blocks3, its fault model, one round) once per
-(engine, workers) and prints episodes/s and the speed-up of 2 workers over 1. ``--world
+Runs the same small campaign (nets/blocks3, its fault model, one round unless
+``--rounds``) once per (engine, workers) and prints episodes/s and the speed-up of 2
+workers over 1. One round is the heaviest case: every unknown error of it is taught
+(filmed, perceived, checked); with ``--rounds 4`` (the acceptance campaign's shape) the
+later rounds meet errors the first round's lessons made known. ``--world
 sim`` (default) is the PyBullet world with the camera and the simulated teacher;
 ``--world fake`` is the symbolic world of the tests (the campaign machinery's own cost).
 Usage::
 
     python benchmarks/campaign.py --episodes 6
+    python benchmarks/campaign.py --episodes 40 --rounds 4 --workers 2
     python benchmarks/campaign.py --world fake --episodes 200 --engines local ray
 
 The machine is shared: compare figures of one run (the ratio of 2 workers to 1), or runs
@@ -40,6 +44,16 @@ def _cpu() -> float:
     return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
 
 
+def _cpu_ticks() -> tuple[int, int]:
+    """(all, stolen) CPU ticks of the machine so far (/proc/stat; (0, 0) elsewhere): on
+    a virtual machine the hypervisor's *steal* is time the guest's CPUs were not given."""
+    try:
+        fields = [int(v) for v in Path("/proc/stat").read_text().split("\n")[0].split()[1:]]
+    except (OSError, ValueError):
+        return 0, 0
+    return sum(fields[:8]), fields[7] if len(fields) > 7 else 0
+
+
 def measure(engine: str, workers: int, args: argparse.Namespace, base: Path) -> dict:
     """One campaign's wall time and rate, the load around it, and (local pool) its CPU
     seconds per episode; ``steady_per_hour`` is the rate from the episodes' own times
@@ -50,15 +64,16 @@ def measure(engine: str, workers: int, args: argparse.Namespace, base: Path) -> 
     config = CampaignConfig(
         net=str(ROOT / "nets/blocks3/net.yaml"), scene=str(ROOT / "nets/blocks3/scene.yaml"),
         faults=str(args.faults), out=str(out), episodes=args.episodes,
-        rounds=1, workers=workers, engine=engine, seed=args.seed, sense=args.sense,
+        rounds=args.rounds, workers=workers, engine=engine, seed=args.seed, sense=args.sense,
         world_factory=WORLDS[args.world])
-    load0, cpu0 = os.getloadavg()[0], _cpu()
+    load0, cpu0, ticks0 = os.getloadavg()[0], _cpu(), _cpu_ticks()
     t0 = time.monotonic()
     res = run_campaign(config)
     seconds = time.monotonic() - t0
     n = len(res.episodes)
     mean = sum(e["seconds"] for e in res.episodes) / max(1, n)
     cpu_mean = sum(e.get("cpu_seconds", 0.0) for e in res.episodes) / max(1, n)
+    ticks = [b - a for a, b in zip(ticks0, _cpu_ticks(), strict=True)]
     return {"engine": engine, "workers": workers, "episodes": n,
             "seconds": round(seconds, 2), "episodes_per_s": round(n / seconds, 4),
             "episodes_per_hour": round(3600 * n / seconds),
@@ -68,6 +83,7 @@ def measure(engine: str, workers: int, args: argparse.Namespace, base: Path) -> 
             "cpu_per_episode": round((_cpu() - cpu0) / max(1, n), 2)
             if engine == "local" else None,
             "load": [round(load0, 1), round(os.getloadavg()[0], 1)],
+            "steal": round(ticks[1] / ticks[0], 3) if ticks[0] else None,
             "verdicts": [e["verdict"] for e in res.episodes]}
 
 
@@ -75,6 +91,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--episodes", type=int, default=6)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--rounds", type=int, default=1)
+    ap.add_argument("--workers", type=int, nargs="+", default=[1, 2], choices=[1, 2],
+                    help="The worker counts to measure (the ratio needs both).")
     ap.add_argument("--world", choices=sorted(WORLDS), default="sim")
     ap.add_argument("--sense", choices=["camera", "truth"], default="camera")
     ap.add_argument("--engines", nargs="+", default=["local"], choices=["local", "ray"])
@@ -85,23 +104,26 @@ def main() -> int:
     rows = []
     with tempfile.TemporaryDirectory(prefix="petrictl-campaign-bench-") as tmp:
         for engine in args.engines:
-            for workers in (1, 2):
+            for workers in args.workers:
                 rows.append(measure(engine, workers, args, Path(tmp)))
     load = os.getloadavg()[0]
     if args.json:
         print(json.dumps({"rows": rows, "load": load, "cpus": os.cpu_count()}, indent=2))
         return 0
-    print(f"campaign benchmark: world {args.world}, {args.episodes} episodes, "
+    print(f"campaign benchmark: world {args.world}, {args.episodes} episodes in "
+          f"{args.rounds} round(s), "
           f"{os.cpu_count()} CPUs, load {load:.1f}")
     for r in rows:
+        steal = "" if r["steal"] is None else f", steal {100 * r['steal']:.0f} %"
         cpu = f"; CPU s an episode: {r['episode_cpu']:.2f} in the episode" + (
             "" if r["cpu_per_episode"] is None else
             f", {r['cpu_per_episode']:.2f} with start-up and pictures")
         print(f"  {r['engine']:5} {r['workers']} worker(s): {r['episodes_per_s']:.3f} "
               f"episodes/s ({r['episodes_per_hour']} per hour, {r['seconds']:.1f} s; "
               f"episodes {r['mean_episode_seconds']:.2f} s each: {r['steady_per_hour']} per "
-              f"hour without start-up and pictures{cpu}; load {r['load'][0]}-{r['load'][1]})")
-    for engine in args.engines:
+              f"hour without start-up and pictures{cpu}; load {r['load'][0]}-{r['load'][1]}"
+              f"{steal})")
+    for engine in args.engines if len(args.workers) == 2 else ():
         one, two = (next(r for r in rows if r["engine"] == engine and r["workers"] == w)
                     for w in (1, 2))
         print(f"  {engine}: 2 workers are {two['episodes_per_s'] / one['episodes_per_s']:.2f}x "
