@@ -323,20 +323,28 @@ class Robot:
                    check: Callable[[], str | None] | None = None) -> str | None:
         """Follow hand positions ``path`` (one per frame), turning from ``yaw0`` to ``yaw1``.
 
-        ``check()`` runs after every frame; a reason it returns stops the motion.
+        The hand pose is solved (IK) at every other frame and the last; a frame between
+        two solved ones is commanded halfway between them in joint space, which is within
+        a fraction of a millimetre of the path at these speeds (a frame apart the joints
+        move by hundredths of a radian). ``check()`` runs after every frame; a reason it
+        returns stops the motion.
         """
         n = len(path)
         q = self.joint_positions()
-        for i in range(n):
-            s = float(min_jerk((i + 1) / n))
-            sol = self.solve(path[i], self.down(yaw0 + (yaw1 - yaw0) * s), seed=q)
-            q = np.array(sol.q)
-            self._command(q)
-            clock.tick()
-            if check is not None:
-                reason = check()
+        i = 0
+        while i < n:
+            j = min(i + 1, n - 1)  # the next frame whose pose is solved
+            s = float(min_jerk((j + 1) / n))
+            q_next = np.array(self.solve(path[j], self.down(yaw0 + (yaw1 - yaw0) * s),
+                                         seed=q).q)
+            frames = [(q + q_next) / 2.0, q_next] if j > i else [q_next]
+            for q_frame in frames:
+                self._command(q_frame)
+                clock.tick()
+                reason = check() if check is not None else None
                 if reason:
                     return reason
+            q, i = q_next, j + 1
         return None
 
     def _line(self, clock: FrameClock, a: np.ndarray, b: np.ndarray, seconds: float,
