@@ -7,6 +7,9 @@ description: >-
   at CL.
 seed: 11
 table_height: 0.0
+# physics at 120 Hz, four steps a camera frame: the blocks rest, stack and ride in the
+# gripper as at 240 Hz (the campaign's episodes end alike) in half the steps
+time_step: 0.008333333333333333
 objects:
   red:    {colour: red,    size: [0.05, 0.05, 0.05], mass: 0.10, start: {at: R}}
   green:  {colour: green,  size: [0.05, 0.05, 0.04], mass: 0.10, start: {at: N}}

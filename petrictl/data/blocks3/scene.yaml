@@ -5,6 +5,9 @@ name: blocks3
 description: Blue at L, red on top of green at R; goal red at CR, blue at CL, green at C on both.
 seed: 7
 table_height: 0.0
+# physics at 120 Hz, four steps a camera frame: the blocks rest, stack and ride in the
+# gripper as at 240 Hz (the campaign's episodes end alike) in half the steps
+time_step: 0.008333333333333333
 objects:
   red:   {colour: red,   size: [0.05, 0.05, 0.05], mass: 0.10, start: {at: R, on: [green]}}
   green: {colour: green, size: [0.05, 0.16, 0.04], mass: 0.12, start: {at: R}}
