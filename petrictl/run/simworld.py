@@ -50,11 +50,12 @@ __all__ = ["LESSON_EVERY", "SETTLE_SECONDS", "SimWorld", "belief_of", "carry_pat
 
 #: Longest the world may take to come to rest before the robot looks (simulated s).
 SETTLE_SECONDS = 2.0
-#: A correction taught during a run is filmed at every LESSON_EVERY-th camera frame (15 fps
-#: for the shipped 30 fps camera): the person's moves last a second or more, so the rests
-#: and the motions keep a dozen frames and more, and filming and perceiving the lesson
-#: cost half as much.
-LESSON_EVERY = 2
+#: A correction taught during a run is filmed at every LESSON_EVERY-th camera frame (10 fps
+#: for the shipped 30 fps camera): the person's moves last a second or more and the rests
+#: 0.8 s, so a motion keeps a dozen frames and a rest eight; filming and perceiving a
+#: lesson, half of a taught episode's time at 30 fps, cost a third as much (the paper's
+#: demonstrations perceive to the same rests at 30, 15, 10 and 7.5 fps).
+LESSON_EVERY = 3
 
 
 def belief_of(obs: FrameObservation, scene: Scene) -> Belief:

@@ -292,18 +292,19 @@ def test_record_in_world_refuses_bad_moves_and_leaves_nothing_when_interrupted(s
 
 
 @pytest.mark.slow  # the simulator
-def test_a_lesson_filmed_at_every_other_frame_is_the_full_rate_recording_halved(scene,
-                                                                               tmp_path):
-    """``every=2`` (how a run films a lesson) keeps every other camera frame of the same
-    world: the same poses at the kept frames, a video of half the rate that says so, the
-    run's own video still told of every frame, and the same rests perceived."""
+def test_a_lesson_filmed_at_a_lower_rate_is_the_full_rate_recording_thinned(scene,
+                                                                             tmp_path):
+    """``every=k`` (a run films its lessons with k = LESSON_EVERY) keeps every k-th camera
+    frame of the same world: the same poses at the kept frames, a video of the lower rate
+    that says so, the run's own video still told of every frame, the same rests perceived."""
     from petrictl.learn.induction import perceive, rest_steps
+    from petrictl.run.simworld import LESSON_EVERY as K
     from petrictl.scenario.recording import resolve_recording
 
     script = load_script(f"{DEMOS}/fix-green.yaml")
     places = [("red", Placement("CR")), ("blue", Placement("CL")), ("green", Placement("L"))]
     out = {}
-    for every in (1, 2):
+    for every in (1, K):
         world = _settled_world(scene, places)
         seen: list[int] = []
         try:
@@ -312,18 +313,19 @@ def test_a_lesson_filmed_at_every_other_frame_is_the_full_rate_recording_halved(
         finally:
             world.close()
         out[every] = (info, _trace(tmp_path / f"e{every}"), seen)
-    (full, full_trace, full_seen), (half, half_trace, half_seen) = out[1], out[2]
-    assert (full.fps, half.fps) == (scene.camera.fps, scene.camera.fps // 2)
-    meta = json.loads((tmp_path / "e2" / "meta.json").read_text())
-    assert meta["fps"] == scene.camera.fps // 2 and meta["frames"] == len(half_trace)
-    assert half_seen == full_seen  # every camera frame, as at the full rate
-    assert len(half_trace) == (len(full_trace) + 1) // 2
-    for kept, frame in zip(full_trace[::2], half_trace, strict=True):
+    assert K > 1 and scene.camera.fps % K == 0
+    (full, full_trace, full_seen), (thin, thin_trace, thin_seen) = out[1], out[K]
+    assert (full.fps, thin.fps) == (scene.camera.fps, scene.camera.fps // K)
+    meta = json.loads((tmp_path / f"e{K}" / "meta.json").read_text())
+    assert meta["fps"] == scene.camera.fps // K and meta["frames"] == len(thin_trace)
+    assert thin_seen == full_seen  # every camera frame, as at the full rate
+    assert len(thin_trace) == -(-len(full_trace) // K)
+    for kept, frame in zip(full_trace[::K], thin_trace, strict=True):
         assert kept["t"] == frame["t"] and kept["objects"] == frame["objects"]
-    with VideoReader(tmp_path / "e2" / "video.mp4") as video:
-        assert video.fps == pytest.approx(scene.camera.fps / 2)
+    with VideoReader(tmp_path / f"e{K}" / "video.mp4") as video:
+        assert video.fps == pytest.approx(scene.camera.fps / K)
     names = list(scene.object_names)
     rests = [rest_steps(perceive(resolve_recording(str(tmp_path / f"e{e}"), names,
                                                    source="video"), scene), names)[0]
-             for e in (1, 2)]
+             for e in (1, K)]
     assert rests[0] == rests[1]
