@@ -48,7 +48,14 @@ from petrictl.sim.motion import (
     plan_carry,
 )
 from petrictl.sim.person import FrameClock, min_jerk
-from petrictl.sim.world import ARM_JOINTS, EE_LINK, FINGER_JOINTS, World, import_pybullet
+from petrictl.sim.world import (
+    ARM_JOINTS,
+    ARM_STILL,
+    EE_LINK,
+    FINGER_JOINTS,
+    World,
+    import_pybullet,
+)
 
 __all__ = ["IKSolution", "Robot", "SkillResult", "Unreachable"]
 
@@ -60,6 +67,9 @@ FINGER_OPEN = 0.04
 IK_POS_TOL = 0.002
 IK_ANG_TOL = math.radians(2.0)
 LIMIT_SLACK = 1e-3
+#: A Cartesian motion solves IK at every IK_EVERY-th frame (and its last), the frames
+#: between on the joint-space line (:meth:`Robot._cartesian`).
+IK_EVERY = 3
 #: How far below the block's top the fingertips' grasp frame goes (m, at most half the height).
 GRASP_DEPTH = 0.02
 #: The Panda's fingers, measured by ray casts on their collision shapes: the fingertips end
@@ -323,23 +333,22 @@ class Robot:
                    check: Callable[[], str | None] | None = None) -> str | None:
         """Follow hand positions ``path`` (one per frame), turning from ``yaw0`` to ``yaw1``.
 
-        The hand pose is solved (IK) at every other frame and the last; a frame between
-        two solved ones is commanded halfway between them in joint space, which is within
-        a fraction of a millimetre of the path at these speeds (a frame apart the joints
-        move by hundredths of a radian). ``check()`` runs after every frame; a reason it
-        returns stops the motion.
+        The hand pose is solved (IK) at every :data:`IK_EVERY`-th frame and the last; the
+        frames between two solved ones are commanded on the joint-space line between them,
+        within a fraction of a millimetre of the path at these speeds (three frames apart
+        the joints move by hundredths of a radian). ``check()`` runs after every frame; a
+        reason it returns stops the motion.
         """
         n = len(path)
         q = self.joint_positions()
         i = 0
         while i < n:
-            j = min(i + 1, n - 1)  # the next frame whose pose is solved
+            j = min(i + IK_EVERY - 1, n - 1)  # the next frame whose pose is solved
             s = float(min_jerk((j + 1) / n))
             q_next = np.array(self.solve(path[j], self.down(yaw0 + (yaw1 - yaw0) * s),
                                          seed=q).q)
-            frames = [(q + q_next) / 2.0, q_next] if j > i else [q_next]
-            for q_frame in frames:
-                self._command(q_frame)
+            for k in range(i, j + 1):
+                self._command(q + (q_next - q) * ((k - i + 1) / (j - i + 1)))
                 clock.tick()
                 reason = check() if check is not None else None
                 if reason:
@@ -386,6 +395,19 @@ class Robot:
     def _home(self, clock: FrameClock, seconds: float = 1.0) -> None:
         self._fingers(FINGER_OPEN)
         self._joints_to(clock, self.home, seconds)
+        self._joints_settle(clock, self.home)
+
+    def _joints_settle(self, clock: FrameClock, q_goal: np.ndarray,
+                       max_seconds: float = 0.3) -> None:
+        """Let the arm come to rest at ``q_goal`` (bounded): within half of
+        :data:`~petrictl.sim.world.ARM_STILL` in every joint, as a camera on a robot waits
+        for the arm to stop before it takes a picture; the camera then draws the arm at
+        home once for all the looks of an episode."""
+        for _ in range(self._frames(max_seconds)):
+            if float(np.max(np.abs(self.joint_positions()[:len(q_goal)] - q_goal))) \
+                    <= ARM_STILL / 2:
+                return
+            clock.tick()
         clock.wait(0.2)
 
     # ----- the skill ----------------------------------------------------------------------
@@ -945,6 +967,7 @@ class _Move:
         up = place + np.array([0.0, 0.0, 0.10])
         robot._line(clock, place, up, 0.4, yaw)
         robot._joints_to(clock, robot.home, 1.0)
+        robot._joints_settle(clock, robot.home)
         self._rest(1.5)
 
     def verdict(self) -> SkillResult:

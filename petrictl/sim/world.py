@@ -65,6 +65,9 @@ LAYERED_RENDER = True
 #: tenth of a pixel at the camera's distance (about 5 mm a pixel). (The arm settling at
 #: home creeps by about 1e-4 rad a frame: a finer limit would redraw it every frame.)
 ARM_STILL = 5e-4
+#: Arm images a camera keeps for the world it draws (the newest first): the arm comes back
+#: to rest at home after every skill, so its home image is drawn once an episode.
+ARM_IMAGES = 3
 #: Where a prop waits out of sight (below the table, beyond the camera's far plane).
 PROP_AWAY = [0.0, 0.0, -50.0]
 #: The blocks' layer is drawn again once a block has moved more than this (m, or a
@@ -567,7 +570,8 @@ class LayeredCamera:
     person moves blocks, while a lesson is filmed and whenever the robot looks. So a frame
     is three layers drawn in two render-only PyBullet clients (no physics is ever stepped
     in them): the table, drawn once; the arm alone, drawn again only when a joint has
-    moved more than :data:`ARM_STILL` since its last drawing; and the blocks at the
+    moved more than :data:`ARM_STILL` from every pose of the last :data:`ARM_IMAGES`
+    drawings (the arm at rest at home is drawn once a world); and the blocks at the
     world's poses, drawn again only when a block has moved more than :data:`BLOCKS_STILL`
     since (while the world rests, a frame is the last one again). Each pixel takes the
     nearest layer's colour, depth and body (TinyRenderer shades a pixel from its nearest
@@ -606,7 +610,8 @@ class LayeredCamera:
         # the table never moves: drawn once, then taken out of the blocks' layer
         self._table_img = self._draw(self._rest, only=self._plane)
         self._joints = list(range(pb.getNumJoints(self._robot, physicsClientId=self._arm)))
-        self._arm_q: np.ndarray | None = None
+        #: The world's last arm drawings, newest first: (joints, arm image, arm over table).
+        self._arms: list[tuple[np.ndarray, tuple[np.ndarray, ...], tuple[np.ndarray, ...]]] = []
         self._world: World | None = None
         #: Frames drawn, and how many of them drew the arm anew (the benchmark prints them).
         self.frames = 0
@@ -663,21 +668,12 @@ class LayeredCamera:
         """
         q = world.joint_positions()
         if self._world is not world:  # a new world draws its arm afresh: what a frame
-            self._world, self._arm_img = world, None  # shows never depends on earlier worlds
+            self._world, self._arms = world, []  # shows never depends on earlier worlds
             for mirror in self._props.values():
                 self._pb.removeBody(mirror, physicsClientId=self._rest)
             self._props = {}
             self._blocks_img = self._frame = None
-        if self._arm_img is None or self._arm_q is None or \
-                float(np.max(np.abs(q - self._arm_q))) > ARM_STILL:
-            for j in self._joints:
-                self._pb.resetJointState(self._robot, j, float(q[j]), physicsClientId=self._arm)
-            rgba, depth, seg = self._draw(self._arm)
-            self._arm_img = (rgba, depth, seg >= 0)
-            self.arm_draws += 1
-            self._arm_q = q
-            self._base = self._over_table(world)
-            self._frame = None
+        self._arm_layer(world, q)
         poses = [world.p.getBasePositionAndOrientation(world.object_id(n))
                  for n in self._blocks]
         poses += [world.p.getBasePositionAndOrientation(b) for b in world.props()]
@@ -697,6 +693,23 @@ class LayeredCamera:
             seg[front] = body[front]
             self._frame = (rgba, depth, seg)
         return self._frame  # the same tuple while nothing moved (World.render copies)
+
+    def _arm_layer(self, world: World, q: np.ndarray) -> None:
+        """Make ``self._arm_img`` / ``self._base`` the arm at joints ``q``: a kept drawing
+        within :data:`ARM_STILL` of ``q`` in every joint, else a new one."""
+        kept = next((a for a in self._arms if float(np.max(np.abs(q - a[0]))) <= ARM_STILL),
+                    None)
+        if kept is None:
+            for j in self._joints:
+                self._pb.resetJointState(self._robot, j, float(q[j]), physicsClientId=self._arm)
+            rgba, depth, seg = self._draw(self._arm)
+            self._arm_img = (rgba, depth, seg >= 0)
+            self.arm_draws += 1
+            kept = (q, self._arm_img, self._over_table(world))
+            self._arms = [kept, *self._arms][:ARM_IMAGES]
+        if kept[2] is not self._base:
+            self._arm_img, self._base = kept[1], kept[2]  # type: ignore[assignment]
+            self._frame = None
 
     def _over_table(self, world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                   np.ndarray]:

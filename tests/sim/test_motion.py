@@ -48,8 +48,9 @@ def clip_area(p, q) -> float:
             cin, din = _cross(b - a, c - a) >= 0, _cross(b - a, d - a) >= 0
             if cin:
                 out.append(c)
-            if cin != din:
-                t = _cross(b - a, a - c) / _cross(b - a, d - c)
+            den = _cross(b - a, d - c)
+            if cin != din and den != 0.0:  # 0: c or d on the edge's line, by rounding
+                t = _cross(b - a, a - c) / den
                 out.append(c + t * (d - c))
         if not out:
             return 0.0

@@ -189,11 +189,12 @@ def test_carried_blocks_move_smoothly(recordings, scene, name):
         assert np.linalg.norm(v, axis=1).max() < 1.0  # m/s, a hand's pace
         if inside.any():
             assert np.linalg.norm(a[inside], axis=1).max() < 8.0  # m/s², no jerks or jumps
-    # the hand leads the block it carries by at most ~1 cm (the hold is a soft constraint)
+    # the hand leads the block it carries by at most ~2 cm (the hold is a soft constraint,
+    # corrected once a physics step: 120 Hz in the shipped scenes)
     for f in trace:
         if f["hand"] is not None:
             dists = [math.dist(f["hand"], o["pos"]) for o in f["objects"].values()]
-            assert min(dists) < 0.02
+            assert min(dists) < 0.025
 
 
 @pytest.mark.slow  # the simulator

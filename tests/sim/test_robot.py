@@ -249,3 +249,41 @@ def test_supports_that_are_not_at_the_target_region_are_refused(scene):
         assert not res.ok and res.steps == 0
         assert "supports are elsewhere" in res.reason and "blue at L" in res.reason
         assert _region(w, "green") == "R"
+
+
+class _StillClock:
+    """A clock that does not step the world: the commanded joints are all that is read."""
+
+    def tick(self) -> None:
+        pass
+
+
+def test_a_cartesian_motion_solved_at_every_third_frame_stays_on_its_path(scene):
+    """IK is solved at every IK_EVERY-th frame; the frames between are commanded on the
+    joint-space line. The hand those joints put where it should be: within 1 mm of the
+    path at every frame, on the fastest of the skill's lines (a carry's 0.3 m/s)."""
+    from petrictl.sim.robot import EE_LINK, IK_EVERY, min_jerk
+
+    assert IK_EVERY > 1
+    with World(scene) as w:
+        robot = Robot(w)
+        commanded: list[np.ndarray] = []
+        robot._command = lambda q: commanded.append(np.array(q, float))  # type: ignore
+        a, b = np.array([0.50, 0.30, 0.15]), np.array([0.50, -0.06, 0.15])
+        n = robot._frames(0.6 + float(np.linalg.norm(b - a)) / 0.3)
+        path = a + (b - a) * min_jerk(np.arange(1, n + 1) / n)[:, None]
+        robot.solve(a, robot.down(0.3))  # the shadow arm starts at the path's start
+        start = np.array(robot.solve(a, robot.down(0.3)).q)
+        for j, q in zip(robot._movable[:7], start, strict=True):
+            w.p.resetJointState(robot.body, j, float(q))
+        assert robot._cartesian(_StillClock(), path, 0.3, 0.3) is None
+        pb, cid, arm = robot._pb, robot._shadow_cid, robot._shadow
+        assert len(commanded) == n
+        off = []
+        for q, want in zip(commanded, path, strict=True):
+            for j, v in zip(range(7), q, strict=True):
+                pb.resetJointState(arm, j, float(v), physicsClientId=cid)
+            got = pb.getLinkState(arm, EE_LINK, computeForwardKinematics=True,
+                                  physicsClientId=cid)[4]
+            off.append(float(np.linalg.norm(np.array(got) - want)))
+        assert max(off) < 1e-3, max(off)

@@ -119,7 +119,8 @@ def test_frame_clock_counts_whole_frames(scene):
         before = w.steps
         clock.wait(0.5)
         assert seen == list(range(15))
-        assert w.steps - before == 15 * steps_per_frame(w) == 15 * 8
+        spf = round(1.0 / (scene.camera.fps * scene.time_step))  # 4 at 120 Hz, 30 fps
+        assert w.steps - before == 15 * steps_per_frame(w) == 15 * spf
         assert clock.settle(1.0)
 
 

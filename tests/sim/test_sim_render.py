@@ -94,6 +94,7 @@ def test_the_blocks_layer_is_reused_while_the_blocks_rest() -> None:
     scene = load_scene("nets/blocks3/scene.yaml")
     with World(scene, seed=3) as world:
         layers = world_mod.LayeredCamera.for_scene(world._pb, scene)
+        world.step(240)  # red on green still creeps ~1e-5 m a frame just after the set-up
         first = world.render()
         drawn = layers.blocks_draws
         world.step(8)
@@ -111,3 +112,22 @@ def test_the_blocks_layer_is_reused_while_the_blocks_rest() -> None:
         (rgb, _depth, seg), (rgb1, _depth1, seg1) = _both(world)
         assert layers.blocks_draws == drawn + 2  # moved: drawn again
         assert np.array_equal(seg, seg1) and np.array_equal(rgb, rgb1)
+
+
+def test_the_arm_back_at_a_pose_drawn_before_is_not_drawn_again() -> None:
+    # the arm rests at home after every skill: its home image is kept (ARM_IMAGES of them)
+    scene = load_scene("nets/blocks3/scene.yaml")
+    with World(scene, seed=3) as world:
+        layers = world_mod.LayeredCamera.for_scene(world._pb, scene)
+        home = world.render()
+        drawn = layers.arm_draws
+        q0 = world.p.getJointState(world.robot, 0)[0]
+        world.p.resetJointState(world.robot, 0, q0 + 0.3)
+        away = world.render()
+        assert layers.arm_draws == drawn + 1
+        assert not np.array_equal(away[0], home[0])
+        world.p.resetJointState(world.robot, 0, q0)
+        back = world.render()
+        assert layers.arm_draws == drawn + 1  # the kept drawing of the arm at home
+        assert all(np.array_equal(a, b) for a, b in zip(home, back, strict=True))
+        _same(world)  # and it is the one-piece frame
