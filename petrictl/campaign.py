@@ -363,6 +363,9 @@ def _ignore_sigint() -> None:
 def _ray(tasks: Sequence[Mapping[str, Any]], workers: int, address: str | None
          ) -> Iterator[dict[str, Any]]:
     """The episodes' lines as they finish, as Ray tasks (local Ray, or ``address``)."""
+    if not address:  # a Ray of our own: none of the control plane's telemetry, which on a
+        for key, value in _QUIET_RAY.items():  # small machine takes CPU from the episodes
+            os.environ.setdefault(key, value)  # (read when ray is imported; yours win)
     try:
         import ray
     except ImportError:
@@ -382,6 +385,11 @@ def _ray(tasks: Sequence[Mapping[str, Any]], workers: int, address: str | None
         done, pending = ray.wait(pending, num_returns=1)
         yield ray.get(done[0])
 
+
+#: Ray settings for a local Ray the campaign starts: no task events, metrics or event
+#: statistics (the dashboard is off too), which nobody reads during a campaign.
+_QUIET_RAY = {"RAY_task_events_report_interval_ms": "0", "RAY_enable_metrics_collection": "0",
+              "RAY_event_stats": "0", "RAY_USAGE_STATS_ENABLED": "0"}
 
 #: Whether this process started Ray (then the campaign shuts it down at its end).
 _RAY: dict[str, bool] = {"started": False}
