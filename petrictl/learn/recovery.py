@@ -44,6 +44,7 @@ from petrictl.scenario.recording import check_same_scene, resolve_recording
 KNOWN_PLAN_STATES = 200_000
 
 __all__ = [
+    "ERROR_MARKING",
     "ApplyResult",
     "Extension",
     "ExtensionRefused",
@@ -51,6 +52,9 @@ __all__ = [
     "extend_from_perception",
     "extend_net",
 ]
+
+#: The name a lesson gives the marking of the error it learned: ``error_<transition>``.
+ERROR_MARKING = "error_"
 
 
 class ExtensionRefused(Violated):
@@ -375,7 +379,7 @@ def extend_from_perception(net: Net, failed: str | None, perception: Any,
     if ext.added:
         new_world = [t for t in (ext.outcome, ext.disturbance) if t in ext.added_transitions]
         if new_world:
-            g.b.set_marking(f"error_{new_world[0]}", ext.error_marking)
+            g.b.set_marking(f"{ERROR_MARKING}{new_world[0]}", ext.error_marking)
         ext.net = g.b.build()
     return ext
 

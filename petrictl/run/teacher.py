@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 from petrictl.errors import InputError, NoPath
 from petrictl.learn.abstraction import OFF_REGION
+from petrictl.learn.recovery import ERROR_MARKING
 from petrictl.net import Net, ObjectState
 from petrictl.run.loop import UnknownHandler, UnknownSituation, default_planner
 from petrictl.scenario.scene import Placement
@@ -63,7 +64,7 @@ def _targets(net: Net, situation: UnknownSituation) -> list[Mapping[str, int]]:
     if situation.expected:
         out.append(dict(situation.expected))
     for name in sorted(net.markings):
-        if name != "goal" and not name.startswith("error_"):
+        if name != "goal" and not name.startswith(ERROR_MARKING):
             out.append(net.marking_dict(net.markings[name]))
     return out
 

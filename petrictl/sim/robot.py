@@ -404,8 +404,7 @@ class Robot:
         for the arm to stop before it takes a picture; the camera then draws the arm at
         home once for all the looks of an episode."""
         for _ in range(self._frames(max_seconds)):
-            if float(np.max(np.abs(self.joint_positions()[:len(q_goal)] - q_goal))) \
-                    <= ARM_STILL / 2:
+            if float(np.max(np.abs(self.joint_positions() - q_goal))) <= ARM_STILL / 2:
                 return
             clock.tick()
         clock.wait(0.2)

@@ -306,15 +306,20 @@ def test_wall_time_bounds_the_run():
     assert len(result.actions) < 3
 
 
-def test_world_failure_ends_the_run_with_the_reason():
-    net = blocks3()
+def _world_whose_actions_raise(net, exc: Exception) -> FakeWorld:
+    """A fake world whose every action raises ``exc``."""
     world = FakeWorld(net)
 
-    def broken(*a, **k):
-        raise RuntimeError("physics exploded")
+    def perform(*a, **k):
+        raise exc
 
-    world.perform = broken  # type: ignore[method-assign]
-    result, _, _ = run(net, world)
+    world.perform = perform  # type: ignore[method-assign]
+    return world
+
+
+def test_world_failure_ends_the_run_with_the_reason():
+    net = blocks3()
+    result, _, _ = run(net, _world_whose_actions_raise(net, RuntimeError("physics exploded")))
     assert result.verdict == GAVE_UP
     assert "performing t1" in result.reason and "physics exploded" in result.reason
 
@@ -323,12 +328,8 @@ def test_a_world_error_that_marks_itself_a_bug_is_not_taken_for_an_outcome():
     from petrictl.sim.world import TruthRead
 
     net = blocks3()
-    world = FakeWorld(net)
-
-    def peeks(*a, **k):
-        raise TruthRead("getBasePositionAndOrientation reads the ground truth")
-
-    world.perform = peeks  # type: ignore[method-assign]
+    world = _world_whose_actions_raise(
+        net, TruthRead("getBasePositionAndOrientation reads the ground truth"))
     with pytest.raises(TruthRead):
         run(net, world)
 
