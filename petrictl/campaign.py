@@ -86,6 +86,7 @@ class CampaignConfig:
                                                           max_lessons=2, wall_time=300.0))
     world_factory: str = SIM_WORLD
     record: bool = False
+    generalise: bool = True
 
 
 @dataclass
@@ -139,7 +140,8 @@ def run_episode(task: Mapping[str, Any]) -> dict[str, Any]:
         sense=task["sense"], learn_from=task["learn_from"],
         on_unknown=teacher(TeachPolicy(**task["teach"]), task["episode"]),
         limits=Limits(**task["limits"]), log=edir / "run.jsonl", teach_dir=edir / "lessons",
-        world_factory=factory, options=options, video=video, video_every=RECORD_EVERY)
+        world_factory=factory, options=options, video=video, video_every=RECORD_EVERY,
+        generalise=task.get("generalise", True))
     result = run_session(config)
     lesson_net = None
     if result.learned:
@@ -314,7 +316,7 @@ def _tasks(config: CampaignConfig, rnd: int, count: int, first: int, net: Net,
                     "sense": config.sense, "learn_from": config.learn_from,
                     "teach": {"mode": policy.mode, "budget": policy.budget},
                     "limits": asdict(config.limits), "world_factory": config.world_factory,
-                    "record": config.record})
+                    "record": config.record, "generalise": config.generalise})
     return out
 
 
@@ -414,7 +416,7 @@ def _engine(config: CampaignConfig, tasks: Sequence[Mapping[str, Any]]
 # ----- the campaign ------------------------------------------------------------------
 #: Settings that must match when a campaign is resumed (the others may change).
 _FIXED = ("net", "scene", "faults", "episodes", "rounds", "seed", "teach", "sense",
-          "learn_from", "world_factory")
+          "learn_from", "world_factory", "generalise")
 
 
 def _settings(config: CampaignConfig) -> dict[str, Any]:

@@ -405,7 +405,7 @@ def _run_case(setting: _Setting, case: DemoCase, run_net: Net
         on_unknown=(lambda s, script=script: script) if script else None,
         limits=Limits(max_actions=12, attempts_per_error=2, wall_time=600.0),
         log=log, teach_dir=teach_dir, video=video, video_every=VIDEO_EVERY,
-        options=options))
+        options=options, generalise=False))  # the paper's net: exactly what was shown
     case_files = {"log": str(log), "perturb": str(perturb_file)}
     if video is not None:
         case_files["video"] = str(video)

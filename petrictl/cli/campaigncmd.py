@@ -70,6 +70,9 @@ def _render(summary: Mapping[str, Any]) -> list[str]:
                    "in episodes 1..N of each round).")
 @click.option("--sense", type=click.Choice(["camera", "truth"]), default="camera",
               show_default=True, help="How the robot looks.")
+@click.option("--generalise/--exact", default=True, show_default=True,
+              help="A taught correction also covers its error state's twin across the "
+                   "turned threshold (--exact: only the state the robot saw).")
 @click.option("--world", "world", default="petrictl.run.session:sim_world", show_default=True,
               metavar="MODULE:FUNCTION",
               help="The world factory: called with each episode's SessionConfig, it returns "
@@ -84,7 +87,8 @@ def _render(summary: Mapping[str, Any]) -> list[str]:
 @json_option
 def campaign(net: str, scene: str, faults: str, episodes: int, rounds: int, workers: int,
              engine: str, address: str | None, seed: int, teach: str, sense: str,
-             world: str, record: bool, resume: bool, out: str, as_json: bool) -> None:
+             generalise: bool, world: str, record: bool, resume: bool, out: str,
+             as_json: bool) -> None:
     """Run NET over many episodes with random faults drawn from --faults, in rounds.
 
     Each round runs its episodes in parallel against the current net; an unknown state
@@ -109,7 +113,7 @@ def campaign(net: str, scene: str, faults: str, episodes: int, rounds: int, work
     config = CampaignConfig(net=net, scene=scene, faults=faults, out=out, episodes=episodes,
                             rounds=rounds, workers=workers, engine=engine, address=address,
                             seed=seed, teach=teach, resume=resume, sense=sense,
-                            world_factory=world, record=record)
+                            generalise=generalise, world_factory=world, record=record)
     result = run_campaign(config, progress=_progress())
     if progress_enabled():
         sys.stderr.write("\r\x1b[K")

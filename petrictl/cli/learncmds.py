@@ -71,12 +71,17 @@ def _progress(msg: str) -> None:
               help="With --extend: write the extension even if the recovery check fails.")
 @click.option("--dry-run", is_flag=True,
               help="With --extend: show what would be added and the check, write nothing.")
+@click.option("--generalise", is_flag=True,
+              help="With --extend: each new error state also gets its twin across the "
+                   "turned threshold (the block seen turned, or not, is put right by the "
+                   "same motion; docs/learning.md, 'Generalised lessons').")
 @budget_options
 @json_option
 def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source: str,
           initial: str | None, goal: str | None, name: str | None, extend_path: str | None,
           failed: str | None, expected: str | None, force: bool, dry_run: bool,
-          max_states: int | None, timeout: float | None, as_json: bool) -> None:
+          generalise: bool, max_states: int | None, timeout: float | None,
+          as_json: bool) -> None:
     """Learn a task net from demonstrations, or extend one with a learned correction.
 
     A RECORDING is a directory made by `petrictl record`, or its video file, or its trace
@@ -118,10 +123,11 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
     scene = load_scene(scene_path)
     if extend_path is not None:
         _extend(extend_path, (failed, expected), recordings, scene, source, out, force,
-                dry_run, max_states, timeout, as_json)
+                dry_run, max_states, timeout, as_json, generalise=generalise)
         return
-    if failed or expected or force or dry_run:
-        raise InputError("--failed, --expected, --force and --dry-run go with --extend NET")
+    if failed or expected or force or dry_run or generalise:
+        raise InputError("--failed, --expected, --force, --dry-run and --generalise go with "
+                         "--extend NET")
     if out is None:
         raise InputError("say where the learned net goes with -o NET")
     net = with_scene(learn_net(list(recordings), scene, source=source, name=name,
@@ -148,7 +154,8 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
 
 def _extend(net_path: str, error: tuple[str | None, str | None], recordings: tuple[str, ...],
             scene: Any, source: str, out: str | None, force: bool, dry_run: bool,
-            max_states: int | None, timeout: float | None, as_json: bool) -> None:
+            max_states: int | None, timeout: float | None, as_json: bool, *,
+            generalise: bool = False) -> None:
     """``learn --extend``: build the recovery subnet, check it, write it (or refuse), render.
     ``error`` is (--failed, --expected)."""
     failed, expected_text = error
@@ -164,7 +171,8 @@ def _extend(net_path: str, error: tuple[str | None, str | None], recordings: tup
     if expected_text is not None:
         expected = net.marking_dict(parse_marking(net, expected_text))
     _progress(f"perceiving {recordings[0]}")
-    ext = extend_net(net, failed, recordings[0], scene, source=source, expected=expected)
+    ext = extend_net(net, failed, recordings[0], scene, source=source, expected=expected,
+                     generalise=generalise)
     data: dict[str, Any] = {"net": net_path, "output": out or net_path, "dry_run": dry_run,
                             **ext.to_dict()}
     try:

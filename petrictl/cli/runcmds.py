@@ -198,6 +198,10 @@ def write_report(result: SessionResult, out: str, video: str | None) -> None:
               default="video", show_default=True,
               help="What a taught correction is learned from: the recorded video, or its "
                    "trace of poses.")
+@click.option("--generalise/--exact", default=True, show_default=True,
+              help="A taught correction also covers its error state's twin across the "
+                   "turned threshold (--exact: only the state the robot saw; "
+                   "docs/learning.md, 'Generalised lessons').")
 @click.option("--log", "log_path", default=None, type=click.Path(dir_okay=False),
               help="Write a JSON-lines run log (schema: docs/formats.md, 'Run logs').")
 @click.option("--record", "video_path", default=None, type=click.Path(dir_okay=False),
@@ -224,9 +228,9 @@ def write_report(result: SessionResult, out: str, video: str | None) -> None:
 @json_option
 def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | None,
         on_unknown: str | None, teach_path: str | None, save_path: str | None, sense: str,
-        noise: str | None, learn_from: str, log_path: str | None, video_path: str | None,
-        gui: bool, seed: int | None, max_actions: int, attempts: int, timeout: float,
-        report_path: str | None, live: bool, live_port: int, as_json: bool) -> None:
+        noise: str | None, learn_from: str, generalise: bool, log_path: str | None,
+        video_path: str | None, gui: bool, seed: int | None, max_actions: int, attempts: int,
+        timeout: float, report_path: str | None, live: bool, live_port: int, as_json: bool) -> None:
     """Perform the task NET with the simulated robot, checking the world after every action.
 
     The robot looks (camera by default) before the first action and after each one. A
@@ -264,7 +268,7 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
         teach_file=teach_path, on_unknown=on_unknown, interactive=_interactive(),
         ask=ask_handler, save=save_path, log=log_path, noise=noise,
         say=lambda text: click.echo(text, err=True), sense=sense, learn_from=learn_from,
-        seed=seed, gui=gui, video=video_path, video_every=RECORD_EVERY,
+        seed=seed, gui=gui, video=video_path, video_every=RECORD_EVERY, generalise=generalise,
         limits=Limits(max_actions=max_actions, attempts_per_error=attempts, wall_time=timeout),
         options={"max_actions": max_actions, "attempts": attempts, "timeout": timeout,
                  "record": video_path, "gui": gui, "noise": noise})

@@ -16,9 +16,12 @@ places. Its first rest is compared with the marking the robot expected
   already had, otherwise the correction does not lead back into the task (InputError).
 
 An outcome, disturbance or recovery that the net already has is reused and reported, not
-added again. :func:`apply_extension` then runs the recovery check (the five rules of
-DESIGN.md) and writes the extended net and its history record only when the check passes
-(or when forced), in the crash-safe order of :mod:`petrictl.learn.history`.
+added again. With ``generalise`` a new error state also gets its twin across the turned
+threshold (:func:`_generalise`): the block seen turned, or not, is put right by the same
+motion, so one lesson covers both. :func:`apply_extension` then runs the recovery check
+(the five rules of DESIGN.md) and writes the extended net and its history record only
+when the check passes (or when forced), in the crash-safe order of
+:mod:`petrictl.learn.history`.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ from __future__ import annotations
 import os
 import re
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -55,6 +58,12 @@ __all__ = [
 
 #: The name a lesson gives the marking of the error it learned: ``error_<transition>``.
 ERROR_MARKING = "error_"
+
+#: The pose qualities a generalised lesson treats alike (:func:`_generalise`): a block at
+#: rest upright, turned on its support or not. The robot grasps a block with its hand
+#: turned to the yaw it sees, so the correction's motion does not depend on this quality
+#: (a ``tilted`` or ``toppled`` block is grasped differently and is never generalised).
+TWIN_POSES: tuple[str | None, str | None] = (None, "turned")
 
 
 class ExtensionRefused(Violated):
@@ -91,6 +100,7 @@ class Extension:
     disturbance: str | None = None
     kind: str = "outcome"
     expected_marking: dict[str, int] = field(default_factory=dict)
+    generalised: dict[str, str] = field(default_factory=dict)
 
     @property
     def error_label(self) -> str:
@@ -117,6 +127,9 @@ class Extension:
         for t in self.reused:
             tr = net.transition(t)
             lines.append(f"already in the net: {tr.kind} transition {t} ({tr.label})")
+        for p, twin in self.generalised.items():
+            lines.append(f"generalised: {twin} ({net.place(twin).label}) is put right as "
+                         f"{p} is")
         if self.error_marking:
             lines.append(f"error marking: {format_marking(net, net.vector(self.error_marking))}"
                          f" ({self.kind}; expected "
@@ -130,7 +143,8 @@ class Extension:
                 "error_marking": dict(self.error_marking),
                 "final_marking": dict(self.final_marking), "recording": self.recording,
                 "disturbance": self.disturbance, "kind": self.kind,
-                "expected_marking": dict(self.expected_marking)}
+                "expected_marking": dict(self.expected_marking),
+                **({"generalised": dict(self.generalised)} if self.generalised else {})}
 
 
 def _next_id(prefix: str, taken: Sequence[str]) -> Callable[[], str]:
@@ -336,10 +350,65 @@ def _recovery_part(g: _Growth, steps: Sequence[Any], first: Mapping[str, ObjectS
         ext.added_transitions.append(rid)
 
 
+def _pose_twin(state: ObjectState) -> ObjectState | None:
+    """``state`` on the other side of the turned threshold (None: not a :data:`TWIN_POSES`
+    pose)."""
+    attrs = dict(state.attrs)
+    pose = attrs.pop("pose", None)
+    if pose not in TWIN_POSES:
+        return None
+    if pose is None:
+        attrs["pose"] = "turned"
+    return replace(state, attrs=tuple(sorted(attrs.items())))
+
+
+def _generalise(ext: Extension) -> None:
+    """Give each new place of the error marking its pose twin (:func:`_pose_twin`) when the
+    net has no place for the twin yet: a new place with a copy of every new transition
+    that touches the original, the twin in the original's stead.
+
+    The twin is reached as the original is (a copy of its outcome or disturbance) and left
+    as it is (a copy of its recovery, the same motion), so the recovery check judges the
+    twin as it judges the lesson. A transition between two new error places is copied for
+    each twin alone, not for both at once.
+    """
+    net = ext.net
+    known = _places_by_state(net)
+    twins = [(pid, twin) for pid in ext.error_marking if pid in ext.added_places
+             and (twin := _pose_twin(net.place(pid).state)) is not None
+             and twin not in known]
+    if not twins:
+        return
+    taken = [*net.place_ids, *net.transition_ids]
+    new_place, new_trans = _next_id("p", taken), _next_id("t", taken)
+    b, lesson = net.to_builder(), list(ext.added_transitions)
+    for pid, twin in twins:
+        tw = new_place()
+        b.add_place(tw, name=twin.describe(), state=twin)
+        ext.added_places.append(tw)
+        ext.generalised[pid] = tw
+        old, new = net.place(pid).state.describe(), twin.describe()
+        for tid in lesson:
+            pre, post = net.preset(tid), net.postset(tid)
+            if pid not in pre and pid not in post:
+                continue
+            t, nid = net.transition(tid), new_trans()
+            b.add_transition(nid, name=t.name.replace(old, new) if t.name else None,
+                             kind=t.kind, action=t.action, outcome_of=t.outcome_of,
+                             cost=t.cost, motion=t.motion_model)
+            for p, w in pre.items():
+                b.add_arc(tw if p == pid else p, nid, w)
+            for p, w in post.items():
+                b.add_arc(nid, tw if p == pid else p, w)
+            ext.added_transitions.append(nid)
+    ext.net = b.build()
+
+
 def extend_from_perception(net: Net, failed: str | None, perception: Any,
                            objects: Sequence[str], *, recording: str | None = None,
                            expected: Mapping[str, int] | None = None,
-                           seen: Mapping[str, ObjectState | None] | None = None) -> Extension:
+                           seen: Mapping[str, ObjectState | None] | None = None,
+                           generalise: bool = False) -> Extension:
     """Build the recovery subnet from a perceived recovery demonstration.
 
     ``failed`` is the action just performed (None: the error was there before the first
@@ -349,7 +418,9 @@ def extend_from_perception(net: Net, failed: str | None, perception: Any,
     place give an ``outcome`` of it, other changed objects a ``disturbance``, both at once
     a mixed error; then one ``recovery`` per demonstrated motion. ``objects`` is the
     scene's object order; ``seen`` the states the robot saw when it asked (the lesson
-    starts from them: :func:`petrictl.learn.induction.anchor_rests`). Raises InputError
+    starts from them: :func:`petrictl.learn.induction.anchor_rests`); ``generalise`` adds
+    each new error state's twin across the turned threshold (:func:`_generalise`; off,
+    the net learns exactly the states the recording shows, as in the paper). Raises InputError
     (exit 2) when the recording shows no error or no correction, starts in a known
     error, has an unknown state at a rest, or does not end in known places.
     """
@@ -381,16 +452,20 @@ def extend_from_perception(net: Net, failed: str | None, perception: Any,
         if new_world:
             g.b.set_marking(f"{ERROR_MARKING}{new_world[0]}", ext.error_marking)
         ext.net = g.b.build()
+        if generalise:
+            _generalise(ext)
     return ext
 
 
 def extend_net(net: Net, failed: str | None, recording: str | os.PathLike[str] | Any,
                scene: Any, *, source: str = "video",
                expected: Mapping[str, int] | None = None,
-               seen: Mapping[str, ObjectState | None] | None = None) -> Extension:
+               seen: Mapping[str, ObjectState | None] | None = None,
+               generalise: bool = False) -> Extension:
     """Perceive a recovery recording and build the extension (:func:`extend_from_perception`)
     for the failed action ``failed`` (None: before the first action), against the marking
-    the robot ``expected``, starting from the states the robot ``seen`` when it asked.
+    the robot ``expected``, starting from the states the robot ``seen`` when it asked
+    (``generalise``: each new error state with its pose twin).
 
     ``recording`` is a path (see :func:`petrictl.scenario.recording.resolve_recording`) or
     a perception result. The recording must be of ``scene`` (InputError otherwise).
@@ -404,7 +479,7 @@ def extend_net(net: Net, failed: str | None, recording: str | os.PathLike[str] |
     else:
         perception, label = recording, None
     return extend_from_perception(net, failed, perception, objects, recording=label,
-                                  expected=expected, seen=seen)
+                                  expected=expected, seen=seen, generalise=generalise)
 
 
 @dataclass

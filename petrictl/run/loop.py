@@ -170,17 +170,18 @@ def default_planner(net: Net, source: np.ndarray, goal: np.ndarray) -> tuple[lis
     return list(result.paths[0]), int(getattr(result, "explored", 0) or 0)
 
 
-def learning_extender(scene: Any, *, source: str = "video",
-                      goal: np.ndarray | None = None) -> Extender:
+def learning_extender(scene: Any, *, source: str = "video", goal: np.ndarray | None = None,
+                      generalise: bool = False) -> Extender:
     """An extender that learns the recovery subnet from the recording
-    (:func:`petrictl.learn.extend_net`) and runs the five-rule recovery check
+    (:func:`petrictl.learn.extend_net`, each new error state with its pose twin when
+    ``generalise``) and runs the five-rule recovery check
     (:func:`petrictl.analysis.soundness.recovery_check`) against the net it came from."""
 
     def extend(net: Net, failed: str | None, recording: str | os.PathLike[str],
                situation: UnknownSituation) -> LearnedExtension:
         expected = None if situation.expected is None else dict(situation.expected)
         ext = extend_net(net, failed, recording, scene, source=source, expected=expected,
-                         seen=situation.observation.states)
+                         seen=situation.observation.states, generalise=generalise)
         tokens = situation.goal if goal is None else net.marking_dict(goal)
         report = recovery_check(ext.net, net, goal=ext.net.vector(tokens) if tokens else None)
         violations = tuple(f"{v.rule}: {v.message}; witness: "

@@ -68,7 +68,9 @@ class SessionConfig:
     receive each event as the log wrote it (a narrator, a live viewer). ``save`` writes the
     net as it is at the end, each lesson with its history record, starting from
     ``net_file`` (the file ``net`` was read from). ``options`` are the ``start`` event's
-    options; ``sense`` is put first unless they name it.
+    options; ``sense`` is put first unless they name it. ``generalise`` gives each taught
+    error state its pose twin (:func:`petrictl.learn.recovery.extend_from_perception`):
+    one lesson then covers the block seen turned and not turned.
     """
 
     net: Net
@@ -90,6 +92,7 @@ class SessionConfig:
     listeners: Sequence[Listener] = ()
     save: str | Path | None = None
     net_file: str | None = None
+    generalise: bool = True
 
 
 @dataclass
@@ -232,7 +235,8 @@ def sim_world(config: SessionConfig) -> tuple[Any, Any]:
     world = make_world(config.scene, sense=config.sense, seed=config.seed, gui=config.gui,
                        video=config.video,
                        teach_dir=config.teach_dir, video_every=config.video_every)
-    return world, learning_extender(config.scene, source=config.learn_from)
+    return world, learning_extender(config.scene, source=config.learn_from,
+                                    generalise=config.generalise)
 
 
 # ----- the run -----------------------------------------------------------------------

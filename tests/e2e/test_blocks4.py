@@ -44,9 +44,11 @@ CASES = [
 @pytest.mark.parametrize(("perturb", "fix", "kinds"), CASES, ids=[c[0] for c in CASES])
 def test_a_taught_error_is_recovered_alone_next_time(tmp_path, perturb, fix, kinds) -> None:
     saved = tmp_path / "extended.yaml"
+    # --exact: the lesson is exactly the subnet the recording shows (no pose twins)
     code, taught, _ = petrictl("run", NET, "--scene", SCENE, "--perturb",
                                B4 / "perturb" / f"{perturb}.yaml", "--teach",
-                               B4 / "demos" / f"{fix}.yaml", "--save", saved, "--json")
+                               B4 / "demos" / f"{fix}.yaml", "--save", saved, "--exact",
+                               "--json")
     assert code == 0 and taught["reached_goal"], taught.get("reason")
     (lesson,) = taught["learned"]
     net = read_net(saved)
@@ -70,6 +72,25 @@ def test_a_taught_error_is_recovered_alone_next_time(tmp_path, perturb, fix, kin
                               B4 / "perturb" / f"{perturb}.yaml", "--on-unknown", "stop",
                               "--json")
     assert code == 1 and stuck["verdict"] == "needs help"
+
+
+def test_a_generalised_lesson_adds_each_error_state_with_its_pose_twin(tmp_path) -> None:
+    saved = tmp_path / "extended.yaml"
+    code, taught, _ = petrictl("run", NET, "--scene", SCENE, "--perturb",
+                               B4 / "perturb" / "yellow-off.yaml", "--teach",
+                               B4 / "demos" / "fix-yellow.yaml", "--save", saved, "--json")
+    assert code == 0 and taught["reached_goal"], taught.get("reason")
+    (lesson,) = taught["learned"]
+    net = read_net(saved)
+    states = [net.place(p).state for p in lesson["added_places"]]
+    assert len(states) == 2
+    seen, twin = states
+    assert (seen.object, seen.at, seen.on) == (twin.object, twin.at, twin.on)
+    assert {dict(seen.attrs).get("pose"), dict(twin.attrs).get("pose")} == {None, "turned"}
+    kinds = sorted(net.transition(t).kind for t in lesson["added_transitions"])
+    assert kinds == ["disturbance", "disturbance", "recovery", "recovery"]
+    code, check, _ = petrictl("check", saved, "--against", NET, "--json")
+    assert code == 0 and check["sound"], check["violations"]
 
 
 def test_a_bad_correction_of_a_disturbance_is_refused_with_a_witness(tmp_path) -> None:

@@ -228,3 +228,51 @@ def test_anchoring_stops_at_the_objects_first_change_in_the_recording():
     anchor_rests(rests, ERROR)
     assert [r["green"] for r in rests] == [GREEN_TURNED, GREEN_TURNED, FIXED["green"]]
     assert [r["red"] for r in rests] == [ERROR["red"]] * 2 + [FIXED["red"]]
+
+
+def extend_general(rests, failed="t3", net=None):
+    return extend_from_perception(net or base(), failed, fake_perception(rests), OBJECTS,
+                                  recording="/tmp/d3", generalise=True)
+
+
+def test_a_generalised_lesson_also_covers_the_error_state_across_the_turned_threshold():
+    ext = extend_general([ERROR, FIXED])
+    net = ext.net
+    upright = ObjectState("green", "CR", ("red",))
+    assert ext.added_places == ["p10", "p11"] and ext.generalised == {"p10": "p11"}
+    assert net.place("p11").state == upright
+    assert ext.added_transitions == ["t4", "t5", "t6", "t7"]
+    t6, t7 = net.transition("t6"), net.transition("t7")
+    assert (t6.kind, t6.outcome_of) == ("outcome", "t3")
+    assert net.preset("t6") == net.preset("t3")
+    assert set(net.postset("t6")) == {"p6", "p7", "p11"}
+    assert t7.kind == "recovery" and t7.action == net.transition("t5").action
+    assert t7.motion_model == net.transition("t5").motion_model
+    assert set(net.preset("t7")) == {"p6", "p11"} and set(net.postset("t7")) == {"p8", "p9"}
+    assert "green at CR on red pose=turned" not in t6.name and "green at CR on red" in t6.name
+    report = recovery_check(net, base())
+    assert report.sound, report.violations
+    assert plan(net, {"p6": 1, "p7": 1, "p11": 1}).path == ["t7"]
+    assert any("generalised: p11" in line for line in ext.describe())
+    assert ext.to_dict()["generalised"] == {"p10": "p11"}
+
+
+def test_an_upright_error_state_gets_its_turned_twin_and_a_known_twin_is_not_repeated():
+    upright = ObjectState("green", "CR", ("red",))
+    first = extend_general([{**ERROR, "green": upright}, FIXED])
+    assert first.net.place("p11").state == GREEN_TURNED
+    # the turned state is known now: the same lesson shown turned adds nothing new
+    again = extend_general([ERROR, FIXED], net=first.net)
+    assert not again.added
+
+
+def test_a_tilted_error_state_is_not_generalised():
+    tilted = ObjectState("green", "CR", ("red",), (), (("pose", "tilted"),))
+    ext = extend_general([{**ERROR, "green": tilted}, FIXED])
+    assert ext.added_places == ["p10"] and ext.generalised == {}
+    assert ext.added_transitions == ["t4", "t5"]
+
+
+def test_without_generalise_the_net_learns_exactly_the_state_shown():
+    ext = extend([ERROR, FIXED])
+    assert ext.generalised == {} and "generalised" not in ext.to_dict()
