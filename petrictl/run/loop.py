@@ -334,6 +334,8 @@ class Loop:
         self.last: str | None = None
         self.pending: dict[str, Any] | None = None  # the error whose plan comes next
         self.unseen_looks = 0  # looks again in a row for objects seen in no state
+        #: The actions that failed from each marking (tried last from it when replanning).
+        self.failed_at: dict[tuple[int, ...], set[str]] = {}
 
     # ----- plumbing ---------------------------------------------------------------------
     def emit(self, event: str, **data: Any) -> None:
@@ -414,6 +416,8 @@ class Loop:
         outcome = self.world_call(f"performing {tid}", lambda: self.world.perform(
             tr, tr.action, tr.motion_model, perturbations=tuple(during)))
         self.actions.append(tid)
+        if not outcome.ok:
+            self.failed_at.setdefault(tuple(m), set()).add(tid)
         self.emit("action", step=self.step, index=index, transition=tid,
                   action=None if tr.action is None else tr.action.to_dict(), ok=outcome.ok,
                   reason=outcome.reason,
@@ -466,7 +470,7 @@ class Loop:
                                      f"{type(exc).__name__}: {exc}",
                             budget="planner" if isinstance(exc, BudgetExceeded)
                             else None) from exc
-        self.path = list(new_path)
+        self.path = self._around_failed(m, list(new_path))
         self.plans.append(list(self.path))
         self.emit("plan", step=self.step, **{"from": self.net.marking_dict(m)},
                   path=list(self.path), explored=explored, reason=reason)
@@ -477,6 +481,27 @@ class Loop:
             raise _Finished(GAVE_UP, "the planner returned an empty plan but the goal is "
                                      "not covered")
         return True
+
+    def _around_failed(self, m: np.ndarray, path: list[str]) -> list[str]:
+        """``path``, or a plan that starts otherwise when its first action already failed
+        from ``m`` (the skill refused: no room at the target, no grasp): another enabled
+        action first, then a plan from there, the shortest such. Doing the others first
+        may clear the way (the block lying where the refused one goes is moved first).
+        ``path`` itself when every other start has no plan."""
+        failed = self.failed_at.get(tuple(m), set())
+        if not path or path[0] not in failed:
+            return path
+        best: list[str] | None = None
+        for tid in self.net.enabled(m):
+            if tid in failed or not self.net.transition(tid).choosable:
+                continue
+            try:
+                rest, _ = self.planner(self.net, self.net.fire(m, tid), self.goal)
+            except (NoPath, BudgetExceeded):
+                continue
+            if best is None or len(rest) + 1 < len(best):
+                best = [tid, *rest]
+        return path if best is None else best
 
     # ----- the parts of an unknown state ------------------------------------------------
     def expectation(self) -> tuple[str | None, Mapping[str, int] | None]:

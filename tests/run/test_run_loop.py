@@ -21,6 +21,7 @@ from petrictl.run.loop import (
     GAVE_UP,
     GOAL_REACHED,
     NEEDS_HELP,
+    ActionOutcome,
     Limits,
     UnknownSituation,
     _lesson_misses,
@@ -274,7 +275,35 @@ def test_attempts_per_error_bound_a_failing_skill():
     result, _, _ = run(net, world, limits=Limits(attempts_per_error=2))
     assert result.verdict == GAVE_UP
     assert "happened 3 times" in result.reason and "after t1" in result.reason
-    assert result.actions == ["t1", "t1", "t1"]
+    # t2 is tried first once t1 has failed from mu1; then t1 is all that is left
+    assert result.actions == ["t1", "t2", "t1", "t1", "t1"]
+
+
+class _NoRoomUntilBlueMoved(FakeWorld):
+    """t1 is refused (no room at CR) while blue is still at L: the other order works."""
+
+    def perform(self, transition, action, motion_model, *, perturbations=()):
+        if transition.id == "t1" and self.placements["blue"][0] == "L":
+            self.performed.append(transition.id)
+            return ActionOutcome(False, "no room for red at CR: blue is in the way")
+        return super().perform(transition, action, motion_model, perturbations=perturbations)
+
+
+def test_an_action_that_failed_is_tried_after_the_others_from_the_same_marking():
+    net = blocks3()
+    world = _NoRoomUntilBlueMoved(net)
+    result, _, events = run(net, world)
+    assert result.verdict == GOAL_REACHED, result.reason
+    assert result.actions == ["t1", "t2", "t1", "t3"]
+    assert [e["path"] for e in events if e["event"] == "plan"] == [
+        ["t1", "t2", "t3"], ["t2", "t1", "t3"]]
+
+
+def test_with_no_other_start_the_failed_action_is_planned_again():
+    net = blocks3()
+    world = FakeWorld(net, unreachable=["t3"])
+    result, _, _ = run(net, world, limits=Limits(attempts_per_error=1))
+    assert result.verdict == GAVE_UP and result.actions == ["t1", "t2", "t3", "t3"]
 
 
 def test_attempts_per_error_bound_a_recurring_unknown():
