@@ -84,6 +84,11 @@ HAND_HALF = np.array([0.105, 0.035])
 #: The fingers open this much wider than the block on each side before they close (m):
 #: enough to miss the block, narrow enough to pass between close neighbours.
 PRESHAPE_GAP = 0.01
+#: A long block may be taken off its centre, along its long side, in steps of this much
+#: (m) when the fingers at its centre would touch a neighbour; the fingers then still
+#: keep this far from its end (m).
+GRASP_SHIFT_STEP = 0.01
+GRASP_END_MARGIN = 0.01
 #: Gap under the block when it is released (m).
 RELEASE_GAP = 0.002
 #: The block must stay within this distance of where it sat in the hand (m) while carried.
@@ -152,6 +157,14 @@ class SkillResult:
 def _quat_angle(a: Sequence[float], b: Sequence[float]) -> float:
     d = abs(float(np.dot(np.asarray(a, float), np.asarray(b, float))))
     return 2.0 * math.acos(min(1.0, d))
+
+
+def _grasp_shifts(long_half: float) -> list[float]:
+    """Grasp points along a block's long side, from its centre (m): 0, then +-1, +-2 ...
+    steps while the fingers keep :data:`GRASP_END_MARGIN` from its end."""
+    most = long_half - FINGER_WIDTH / 2 - GRASP_END_MARGIN
+    steps = int(most / GRASP_SHIFT_STEP + 1e-9) if most > 0 else 0
+    return [0.0, *(sgn * k * GRASP_SHIFT_STEP for k in range(1, steps + 1) for sgn in (1, -1))]
 
 
 def _wrap(angle: float) -> float:
@@ -423,16 +436,19 @@ class Robot:
         axes = [(math.atan2(rot[1, i], rot[0, i]), float(half[i])) for i in range(3) if i != k]
         return float(half[k]), axes, tilt
 
-    def _grasp_yaws(self, view: Layout, name: str, axes: list[tuple[float, float]]
-                    ) -> list[float]:
-        """Hand yaws that close the fingers across the block's narrower horizontal side,
-        best first.
+    def _grasp_ways(self, view: Layout, name: str, axes: list[tuple[float, float]]
+                    ) -> list[tuple[float, np.ndarray]]:
+        """Ways to take the block: ``(hand yaw, grasp xy)`` that close the fingers across
+        its narrower horizontal side, best first.
 
         The fingers close along the hand's y axis, which points at hand yaw - 90 deg. A
-        square block may be taken either way: only ways whose fingers keep clear of the
-        neighbours (as ``view`` places them) are given, the turn nearest the home wrist
-        first. Raises Unreachable when the block is wider than the open hand or no way
-        keeps clear.
+        square block may be taken either way: only ways whose fingers (and hand) keep
+        clear of the neighbours (as ``view`` places them) are given, at the block's centre
+        first, the turn nearest the home wrist first. A long block (the green bar) may
+        also be taken off its centre along its long side (:data:`GRASP_SHIFT_STEP`, nearest
+        the centre first): a bar lying against a neighbour is then taken at its free end.
+        The place compensates the block's offset in the hand as it is measured. Raises
+        Unreachable when the block is wider than the open hand or no way keeps clear.
         """
         narrow = min(h for _a, h in axes)
         if 2 * narrow > 2 * FINGER_OPEN - 0.006:
@@ -446,25 +462,29 @@ class Robot:
                if view.aabb(n)[1][2] > grasp_z + FINGERTIP_ABOVE - 0.003]
         tall = [view.footprint(n) for n in others
                 if view.aabb(n)[1][2] > grasp_z + HAND_ABOVE - 0.003]
+        finger_half = np.array([FINGER_THICKNESS / 2 + 0.002, FINGER_WIDTH / 2 + 0.002])
         options = []
         for angle, h in axes:
             if h > narrow + 1e-3:
                 continue
             closing = np.array([math.cos(angle), math.sin(angle)])
+            along = np.array([-closing[1], closing[0]])
             reach = h + PRESHAPE_GAP + FINGER_THICKNESS / 2
-            fingers = [pos[:2] + sgn * reach * closing for sgn in (-1, 1)]
-            finger_half = np.array([FINGER_THICKNESS / 2 + 0.002, FINGER_WIDTH / 2 + 0.002])
-            clear = not any(rects_overlap(f, finger_half, angle, oc, oh, oy)
-                            for f in fingers for oc, oh, oy in low)
-            clear = clear and not any(rects_overlap(pos[:2], HAND_HALF, angle, oc, oh, oy)
-                                      for oc, oh, oy in tall)
-            for yaw in (_wrap(angle + math.pi / 2), _wrap(angle - math.pi / 2)):
-                options.append((not clear, abs(yaw), yaw))
-        options.sort()
+            long_half = max(hh for _a, hh in axes)  # the other side's half extent
+            for shift in _grasp_shifts(long_half):
+                at = pos[:2] + shift * along
+                fingers = [at + sgn * reach * closing for sgn in (-1, 1)]
+                clear = not any(rects_overlap(f, finger_half, angle, oc, oh, oy)
+                                for f in fingers for oc, oh, oy in low)
+                clear = clear and not any(rects_overlap(at, HAND_HALF, angle, oc, oh, oy)
+                                          for oc, oh, oy in tall)
+                for yaw in (_wrap(angle + math.pi / 2), _wrap(angle - math.pi / 2)):
+                    options.append((not clear, abs(shift), abs(yaw), yaw, at))
+        options.sort(key=lambda o: o[:3])
         if options[0][0]:
             raise Unreachable(f"the fingers cannot reach around {name} without touching a "
                               f"neighbour")
-        return [yaw for blocked, _a, yaw in options if not blocked]
+        return [(yaw, at) for blocked, _s, _a, yaw, at in options if not blocked]
 
     def pick_and_place(self, obj: str, placement: Placement, *,
                        carry_path: CarryPath | None = None,
@@ -614,11 +634,11 @@ class _Move:
             return self.result(False, f"cannot grasp {obj}: it is tilted {tilt:.0f} deg")
         self.upright = abs(vhalf - half[2]) < 1e-6 and tilt < MAX_TILT
         try:
-            self.hand_yaws = self.robot._grasp_yaws(v, obj, self.axes)
+            self.ways = self.robot._grasp_ways(v, obj, self.axes)
         except Unreachable as exc:
             return self.result(False, f"cannot grasp {obj}: {exc}")
         self.depth = depth = min(GRASP_DEPTH, vhalf)
-        self.grasp = grasp = self.pos0 + np.array([0.0, 0.0, vhalf - depth])
+        grasp_z = self.pos0[2] + vhalf - depth
         deliberate = Placement(placement.at, placement.on,
                                (placement.offset[0] + place_offset[0],
                                 placement.offset[1] + place_offset[1]),
@@ -631,16 +651,32 @@ class _Move:
         target[2] += vhalf - half[2]  # a block on its side stands taller or lower
         others = [n for n in v.located_names() if n != obj]
         top = max([v.top_z(n) for n in others] + [v.scene.table_height])
-        carry_z = max(top + 2 * vhalf + 0.04, grasp[2] + 0.08, target[2] + 0.06)
-        self.lift = np.array([grasp[0], grasp[1], carry_z + (vhalf - depth)])
-        self.pre = grasp + np.array([0.0, 0.0, max(0.10, carry_z - grasp[2])])
+        self.carry_z = max(top + 2 * vhalf + 0.04, grasp_z + 0.08, target[2] + 0.06)
+        self.vhalf = vhalf
         # the block's yaw in the hand does not change: place yaw = hand yaw + (block - hand);
         # a block lying on its side is put down as it is held
         self.target_yaw = yaw_of(q_target)
         self.sym = math.pi / 2 if abs(half[0] - half[1]) < 1e-3 else math.pi
-        self.est_place = target + np.array([0.0, 0.0, vhalf - depth])
-        self.est_above = np.array([self.est_place[0], self.est_place[1], self.lift[2]])
         return None
+
+    def _take_at(self, xy: np.ndarray) -> None:
+        """The grasp, lift and pre-grasp poses for taking the block at ``xy``."""
+        depth = self.depth
+        self.grasp = grasp = np.array([xy[0], xy[1], self.pos0[2] + self.vhalf - depth])
+        self.lift = np.array([grasp[0], grasp[1], self.carry_z + (self.vhalf - depth)])
+        self.pre = grasp + np.array([0.0, 0.0, max(0.10, self.carry_z - grasp[2])])
+
+    def _estimated_place(self, hand_yaw: float, place_hand_yaw: float
+                         ) -> tuple[np.ndarray, np.ndarray]:
+        """Where the hand goes down to and above, before the block in the hand is measured:
+        the target, plus the grasp's offset from the block's centre turned as the hand
+        turns."""
+        turn = place_hand_yaw - hand_yaw
+        c, s_ = math.cos(turn), math.sin(turn)
+        d = self.grasp[:2] - self.pos0[:2]
+        est = self.target + np.array([c * d[0] - s_ * d[1], s_ * d[0] + c * d[1],
+                                      self.vhalf - self.depth])
+        return est, np.array([est[0], est[1], self.lift[2]])
 
     def _supports_and_room(self, deliberate: Placement, target: np.ndarray,
                            q_target: np.ndarray) -> SkillResult | None:
@@ -674,17 +710,20 @@ class _Move:
             place_hand_yaw = hand_yaw + _wrap_sym(self.target_yaw - rel - hand_yaw, self.sym)
         else:
             place_hand_yaw = hand_yaw
+        est_place, est_above = self._estimated_place(hand_yaw, place_hand_yaw)
         q_pre = robot.solve(self.pre, robot.down(hand_yaw), seed=robot.home).q
         for pose, yaw in ((self.grasp, hand_yaw), (self.lift, hand_yaw),
-                          (self.est_above, place_hand_yaw), (self.est_place, place_hand_yaw)):
+                          (est_above, place_hand_yaw), (est_place, place_hand_yaw)):
             robot.solve(pose, robot.down(yaw), seed=q_pre)
         return q_pre, place_hand_yaw
 
     def choose_yaw(self) -> SkillResult | None:
-        """The first hand yaw whose key poses all solve; refuses when none does."""
+        """The first way to take the block (hand yaw and grasp point) whose key poses all
+        solve and whose approach touches nothing; refuses when none does."""
         failure: Unreachable | None = None
         home = self.robot.joint_positions()
-        for hand_yaw in self.hand_yaws:  # every key pose is checked before the arm moves
+        for hand_yaw, xy in self.ways:  # every key pose is checked before the arm moves
+            self._take_at(xy)
             try:
                 q_pre, place_hand_yaw = self._plan(hand_yaw)
             except Unreachable as exc:
@@ -697,6 +736,7 @@ class _Move:
                 continue
             self.q_pre, self.place_hand_yaw, self.hand_yaw = q_pre, place_hand_yaw, hand_yaw
             return None
+        self._take_at(self.ways[0][1])
         return self.result(False, f"cannot move {self.obj} to {self.placement.at}: {failure}",
                            target=self.target)
 
@@ -770,9 +810,12 @@ class _Move:
         if seen.located(self.obj) and \
                 seen.pose(self.obj)[0][2] < self.pos0[2] + 0.5 * (lift[2] - grasp[2]):
             return None
-        rot = np.array(self.robot._pb.getMatrixFromQuaternion(hand_q.tolist())).reshape(3, 3)
-        below = rot @ np.array([0.0, 0.0, self.grasp[2] - self.pos0[2]])
-        return self.hand + below, self.q0
+        pb = self.robot._pb
+        rot = np.array(pb.getMatrixFromQuaternion(hand_q.tolist())).reshape(3, 3)
+        at_grasp = np.array(pb.getMatrixFromQuaternion(
+            self.robot.down(self.hand_yaw).tolist())).reshape(3, 3)
+        local = at_grasp.T @ (self.pos0 - self.grasp)  # the block from the hand, as taken
+        return self.hand + rot @ local, self.q0
 
     def _finger_slack(self) -> str | None:
         """Why the fingers no longer hold the block (closed past it, or opened), or None."""

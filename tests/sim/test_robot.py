@@ -191,6 +191,33 @@ def test_two_blocks_side_by_side_in_a_region_are_picked_without_touching(scene):
         assert res.ok, res.reason
 
 
+def _bar_against_red(w) -> dict[str, np.ndarray]:
+    """Green lies flat at (0.5, 0.18), red against its side 3 cm off its middle."""
+    for name, pos in (("green", [0.5, 0.18, 0.02]), ("red", [0.556, 0.21, 0.025])):
+        w.p.resetBasePositionAndOrientation(w.object_id(name), pos, [0, 0, 0, 1])
+    w.settle(240)
+    return {n: w.pose(n)[0] for n in ("green", "red")}
+
+
+def test_a_bar_against_a_neighbour_is_taken_off_its_centre_and_put_down_on_target(scene):
+    with World(scene) as w:
+        robot = Robot(w)
+        before = _bar_against_red(w)
+        res = robot.pick_and_place("green", Placement("CL"))
+        assert res.ok, res.reason
+        # the place compensates the grasp's offset: the bar's centre lands on the target
+        assert math.dist(res.landed[:2], res.target[:2]) < 0.005
+        assert math.dist(w.pose("red")[0][:2], before["red"][:2]) < 0.003  # untouched
+
+
+def test_taken_only_at_its_centre_the_same_bar_is_refused(scene, monkeypatch):
+    monkeypatch.setattr("petrictl.sim.robot._grasp_shifts", lambda _half: [0.0])
+    with World(scene) as w:
+        _bar_against_red(w)
+        res = Robot(w).pick_and_place("green", Placement("CL"))
+        assert not res.ok and "without touching a neighbour" in res.reason
+
+
 def test_boxed_in_block_and_tilted_block_are_refused_with_reasons(scene):
     with World(scene) as w:
         robot = Robot(w)
