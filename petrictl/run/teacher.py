@@ -3,8 +3,11 @@
 :func:`correction_script` works out the correction as a demonstration script: from the
 state the robot observed to a known marking from which the goal is reachable — the marking
 the robot expected when that one will do, else one of the net's named markings. Each object
-not already in its state there is moved to it (objects resting on the table first, so a
-block is never put onto one that is still to move). The world performs the script on
+not already in its state there is moved to it, in an order the robot could follow: a
+block is moved only when nothing rests on it, and put onto supports only once they are
+where they belong; a block resting on one that must move, and that cannot go to its own
+place yet, is first set down in a free region (:func:`_ordered`). The world performs the
+script on
 camera and the lesson is learned through the ordinary pipeline
 (:func:`petrictl.run.learning_extender`).
 
@@ -95,7 +98,47 @@ def _moves_to(net: Net, tokens: Mapping[str, int],
         # what lies on an object follows from the others' moves: only at and on count
         if seen is None or (seen.at, tuple(seen.on)) != (st.at, tuple(st.on)):
             moves.append(Move(obj, Placement(at=st.at, on=tuple(st.on))))
-    return tuple(sorted(moves, key=lambda m: (len(m.placement.on), m.object)))
+    return _ordered(moves, states, _regions(net))
+
+
+def _regions(net: Net) -> list[str]:
+    """The named regions the net's places use, in order."""
+    return sorted({p.state.at for p in net.places if p.state is not None
+                   and p.state.at not in (None, OFF_REGION)})
+
+
+def _ordered(moves: list[Move], states: Mapping[str, ObjectState | None],
+             regions: list[str]) -> tuple[Move, ...] | None:
+    """``moves`` in an order a robot could follow (a person could carry a block with
+    another on it, but a lesson learned from that would be a motion the robot cannot
+    make): each step moves a block with nothing on it, onto supports that are done.
+    When no move is ready, a block resting on one still to move is set down in a free
+    region first (no block there, none to go there). None when no order exists."""
+    where = {o: (s.at, tuple(s.on)) for o, s in states.items() if s is not None}
+    pending = {m.object: m for m in moves}
+    out: list[Move] = []
+    for _ in range(3 * len(moves) + 1):
+        if not pending:
+            return tuple(out)
+        loaded = {s for _at, on in where.values() for s in on}
+        ready = sorted((m for m in pending.values() if m.object not in loaded
+                        and not set(m.placement.on) & set(pending)),
+                       key=lambda m: (len(m.placement.on), m.object))
+        if ready:
+            move = ready[0]
+            del pending[move.object]
+        else:
+            tops = sorted(o for o, (_at, on) in where.items()
+                          if o not in loaded and set(on) & set(pending))
+            taken = {at for at, _on in where.values()} | \
+                {m.placement.at for m in pending.values()}
+            free = [r for r in regions if r not in taken]
+            if not tops or not free:
+                return None
+            move = Move(tops[0], Placement(at=free[0]))
+        out.append(move)
+        where[move.object] = (move.placement.at, tuple(move.placement.on))
+    return None
 
 
 def correction_script(situation: UnknownSituation) -> DemoScript | None:

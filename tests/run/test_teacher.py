@@ -87,3 +87,29 @@ def test_an_error_marking_a_lesson_named_is_never_a_correction_target() -> None:
     assert script is not None
     assert all(m.placement.at in ("R", "L", "CR", "CL", "C") for m in script.moves)
     assert ("green", "table") not in [(m.object, m.placement.at) for m in script.moves]
+
+
+def test_a_block_with_another_on_it_is_moved_after_that_one_is_set_aside() -> None:
+    # the person carried green off R with red on it: the robot cannot pick green like that,
+    # so the lesson sets red down in a free region first, then green, then red back on it
+    states = {"red": ObjectState("red", "table", ("green",), ()),
+              "green": ObjectState("green", "table", (), ("red",)),
+              "blue": ObjectState("blue", "L", (), ())}
+    script = correction_script(situation(states, NET.marking_dict(NET.initial)))
+    assert script is not None
+    assert [(m.object, m.placement.at, m.placement.on) for m in script.moves] == [
+        ("red", "C", ()), ("green", "R", ()), ("red", "R", ("green",))]
+
+
+def test_every_move_of_a_correction_takes_a_block_with_nothing_on_it() -> None:
+    # from the goal's stack to the initial marking: green must wait for red to leave it
+    states = {"red": ObjectState("red", "table", (), ()),
+              "green": ObjectState("green", "table", ("blue",), ()),
+              "blue": ObjectState("blue", "table", (), ("green",))}
+    script = correction_script(situation(states, NET.marking_dict(NET.initial)))
+    assert script is not None
+    where = {o: s.on for o, s in states.items()}
+    for m in script.moves:
+        assert not any(m.object in on for o, on in where.items() if o != m.object), m
+        where[m.object] = tuple(m.placement.on)
+    assert where == {"red": ("green",), "green": (), "blue": ()}
