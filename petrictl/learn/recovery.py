@@ -547,6 +547,7 @@ def apply_extension(net_path: str | os.PathLike[str], ext: Extension, *, force: 
         "check": {"sound": bool(report.sound), "rules": dict(report.rules),
                   "violations": [v.to_dict() for v in report.violations]},
         "forced": bool(force and not report.sound),
+        **({"generalised": dict(ext.generalised)} if ext.generalised else {}),
     }
     rec = commit(target, data, record, before_data=before)
     return ApplyResult(report=report, written=True, path=target, record=rec)

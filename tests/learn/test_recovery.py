@@ -257,6 +257,15 @@ def test_a_generalised_lesson_also_covers_the_error_state_across_the_turned_thre
     assert ext.to_dict()["generalised"] == {"p10": "p11"}
 
 
+def test_the_history_record_of_a_generalised_lesson_names_its_twins(tmp_path):
+    path = tmp_path / "net.yaml"
+    shutil.copy(BLOCKS_NET, path)
+    res = apply_extension(path, extend_general([ERROR, FIXED]))
+    assert res.written and res.report.sound
+    rec = read_history(path).entries[0]
+    assert rec["generalised"] == {"p10": "p11"} and rec["added_places"] == ["p10", "p11"]
+
+
 def test_an_upright_error_state_gets_its_turned_twin_and_a_known_twin_is_not_repeated():
     upright = ObjectState("green", "CR", ("red",))
     first = extend_general([{**ERROR, "green": upright}, FIXED])
