@@ -159,6 +159,20 @@ def _quat_angle(a: Sequence[float], b: Sequence[float]) -> float:
     return 2.0 * math.acos(min(1.0, d))
 
 
+def _hand_clear(at: np.ndarray, closing: np.ndarray, half: float, angle: float,
+                low: list[Any], tall: list[Any]) -> bool:
+    """Whether the open fingers around a block of half width ``half`` taken at ``at``
+    (closing along ``closing``, at ``angle``) miss the ``low`` footprints, and the hand's
+    body the ``tall`` ones."""
+    reach = half + PRESHAPE_GAP + FINGER_THICKNESS / 2
+    finger_half = np.array([FINGER_THICKNESS / 2 + 0.002, FINGER_WIDTH / 2 + 0.002])
+    fingers = [at + sgn * reach * closing for sgn in (-1, 1)]
+    if any(rects_overlap(f, finger_half, angle, oc, oh, oy)
+           for f in fingers for oc, oh, oy in low):
+        return False
+    return not any(rects_overlap(at, HAND_HALF, angle, oc, oh, oy) for oc, oh, oy in tall)
+
+
 def _grasp_shifts(long_half: float) -> list[float]:
     """Grasp points along a block's long side, from its centre (m): 0, then +-1, +-2 ...
     steps while the fingers keep :data:`GRASP_END_MARGIN` from its end."""
@@ -462,22 +476,15 @@ class Robot:
                if view.aabb(n)[1][2] > grasp_z + FINGERTIP_ABOVE - 0.003]
         tall = [view.footprint(n) for n in others
                 if view.aabb(n)[1][2] > grasp_z + HAND_ABOVE - 0.003]
-        finger_half = np.array([FINGER_THICKNESS / 2 + 0.002, FINGER_WIDTH / 2 + 0.002])
         options = []
         for angle, h in axes:
             if h > narrow + 1e-3:
                 continue
             closing = np.array([math.cos(angle), math.sin(angle)])
             along = np.array([-closing[1], closing[0]])
-            reach = h + PRESHAPE_GAP + FINGER_THICKNESS / 2
-            long_half = max(hh for _a, hh in axes)  # the other side's half extent
-            for shift in _grasp_shifts(long_half):
+            for shift in _grasp_shifts(max(hh for _a, hh in axes)):
                 at = pos[:2] + shift * along
-                fingers = [at + sgn * reach * closing for sgn in (-1, 1)]
-                clear = not any(rects_overlap(f, finger_half, angle, oc, oh, oy)
-                                for f in fingers for oc, oh, oy in low)
-                clear = clear and not any(rects_overlap(at, HAND_HALF, angle, oc, oh, oy)
-                                          for oc, oh, oy in tall)
+                clear = _hand_clear(at, closing, h, angle, low, tall)
                 for yaw in (_wrap(angle + math.pi / 2), _wrap(angle - math.pi / 2)):
                     options.append((not clear, abs(shift), abs(yaw), yaw, at))
         options.sort(key=lambda o: o[:3])
