@@ -27,16 +27,20 @@ __all__ = ["record"]
               help="The camera's noise profile, over the scene's own: realistic is a "
                    "consumer RGB-D camera and the person's hand in view (docs/formats.md, "
                    "'Camera noise').")
+@click.option("--depth", is_flag=True,
+              help="Also write OUT/depth.npz, the camera's depth frames (an RGB-D "
+                   "recording; perception then uses them, as the robot's live look does).")
 @click.option("--gui", is_flag=True, help="Show the simulation in a window.")
 @json_option
 def record(scene_path: str, script_path: str, out_dir: str, seed: int | None,
-           noise: str | None, gui: bool, as_json: bool) -> None:
+           noise: str | None, depth: bool, gui: bool, as_json: bool) -> None:
     """Record a demonstration: a simulated person performs SCRIPT in SCENE while the scene
     camera films it.
 
     Writes OUT/video.mp4 (the camera, one frame per 1/fps s), OUT/trace.jsonl (every
-    object's pose per frame) and OUT/meta.json (scene, script, seed, versions). Files
-    appear only when the recording is complete. Exit 2 for a bad scene or script.
+    object's pose per frame) and OUT/meta.json (scene, script, seed, versions); with
+    --depth also OUT/depth.npz. Files appear only when the recording is complete. Exit 2
+    for a bad scene or script.
 
     \b
     Examples:
@@ -61,10 +65,11 @@ def record(scene_path: str, script_path: str, out_dir: str, seed: int | None,
                     bar.update(step)
                     state["shown"] += step
 
-            info = recorder.record(scene, script, out_dir, seed=seed, gui=gui, progress=progress)
+            info = recorder.record(scene, script, out_dir, seed=seed, gui=gui,
+                                   progress=progress, depth=depth)
             bar.update(bar.length - state["shown"])
     else:
-        info = recorder.record(scene, script, out_dir, seed=seed, gui=gui)
+        info = recorder.record(scene, script, out_dir, seed=seed, gui=gui, depth=depth)
     if as_json:
         emit_json(info.to_dict())
     else:

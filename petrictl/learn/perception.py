@@ -77,6 +77,7 @@ from petrictl.scenario.recording import (
     check_trace,
     iter_video,
     open_recording,
+    read_depth,
     read_trace,
 )
 from petrictl.scenario.scene import Scene
@@ -1066,15 +1067,24 @@ def _trace_tracks(trace_path: str, scene: Scene, fps: float | None
     return fps, trace.times, positions, quats, visible
 
 
-def _video_tracks(video: str, scene: Scene, fps: float | None
+def _video_tracks(video: str, scene: Scene, fps: float | None, depth: str | None = None
                   ) -> tuple[float, np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray],
                              dict[str, np.ndarray]]:
-    """A video's tracks, seen by :func:`perceive_frames` (the same form as a trace's)."""
+    """A video's tracks, seen by :func:`perceive_frames` (the same form as a trace's), with
+    the recording's depth frames when it has them (``depth.npz``: an RGB-D recording is
+    perceived as the robot's live look is)."""
     vfps, count, frames = iter_video(video)
     fps = fps or (vfps if vfps > 0 else float(scene.camera.fps))
+    depths = None
+    if depth is not None:
+        depths = read_depth(depth)
+        if count > 0 and len(depths) != count:
+            raise InputError(f"{len(depths)} depth frames for a video of {count}",
+                             source=depth)
     # a short video (a lesson) is kept in memory for the second pass, not decoded again
     reopen = None if 0 < count <= KEEP_FRAMES else (lambda: iter_video(video)[2])
-    positions, quats, visible = perceive_frames(frames, scene, fps=fps, reopen=reopen)
+    positions, quats, visible = perceive_frames(frames, scene, fps=fps, reopen=reopen,
+                                                depths=depths)
     n = len(next(iter(positions.values())))
     return fps, np.arange(n) / fps, positions, quats, visible
 
@@ -1108,7 +1118,8 @@ def perceive_recording(path: str | os.PathLike[str], scene: Scene, *, source: st
         if rec.video is None:
             raise InputError("this recording has no video.mp4 (use --from trace)",
                              source=rec.path)
-        fps, times, positions, quats, visible = _video_tracks(rec.video, scene, rec.fps)
+        fps, times, positions, quats, visible = _video_tracks(rec.video, scene, rec.fps,
+                                                              rec.depth)
     segments, motions = segment_track(positions, times, scene, fps=fps, quats=quats,
                                       min_rest=min_rest)
     return Perception(segments, motions, source, float(fps), len(times),

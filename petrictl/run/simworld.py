@@ -320,9 +320,10 @@ class SimWorld:
         scene camera (:func:`petrictl.sim.recorder.record_in_world`): the world is already
         in the state the robot saw, so the script's ``setup`` is skipped and its ``moves``
         are performed and recorded from that state, and the run goes on from the corrected
-        world. Returns the recording directory, ``lesson-<k>`` in ``teach_dir`` with the
-        first ``k`` not taken (a lesson of an earlier run in the same directory is never
-        overwritten)."""
+        world. The camera is an RGB-D one: the lesson keeps its depth frames
+        (``depth.npz``), so it is perceived as the robot's own look is. Returns the
+        recording directory, ``lesson-<k>`` in ``teach_dir`` with the first ``k`` not taken
+        (a lesson of an earlier run in the same directory is never overwritten)."""
         script.check(self.scene)
         self._belief = self._last_look = None
         for hand in list(self._hands):  # the person needs the hand to show the correction
@@ -336,7 +337,7 @@ class SimWorld:
         out = self.teach_dir / f"lesson-{k}"
         recorder.record_in_world(self.world, script.moves, out, person=self.person,
                                  source=script.source, on_frame=self._on_frame,
-                                 every=LESSON_EVERY)
+                                 every=LESSON_EVERY, depth=True)
         self.lessons.append(str(out))
         self._previous = None
         return str(out)

@@ -15,9 +15,11 @@ video that cannot be opened or has no frames.
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import platform
+import zipfile
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import metadata
@@ -32,6 +34,8 @@ from petrictl.scenario.scene import Scene, scene_to_data
 from petrictl.scenario.video import VideoReader
 
 __all__ = [
+    "DEPTH_NAME",
+    "DEPTH_UNIT",
     "META_NAME",
     "RECORDING_FILES",
     "RECORDING_FORMAT",
@@ -45,16 +49,24 @@ __all__ = [
     "iter_video",
     "library_versions",
     "open_recording",
+    "read_depth",
     "read_meta",
     "read_trace",
     "recording_kind",
     "resolve_recording",
+    "write_depth",
 ]
 
 #: File names inside a recording directory made by ``petrictl record``.
 VIDEO_NAME = "video.mp4"
 TRACE_NAME = "trace.jsonl"
 META_NAME = "meta.json"
+#: The depth frames of an RGB-D recording (optional): ``depth`` (N, H, W) uint16 in units
+#: of :data:`DEPTH_UNIT` metres, 0 where the sensor lost it, one per video frame.
+DEPTH_NAME = "depth.npz"
+DEPTH_UNIT = 1e-4
+#: Depth files larger than this are refused (512 MiB).
+MAX_DEPTH_BYTES = 512 * 1024 * 1024
 #: The files of a whole recording, in the order ``petrictl record --json`` lists them.
 RECORDING_FILES = (VIDEO_NAME, TRACE_NAME, META_NAME)
 #: ``petrictl_recording`` in meta.json: the version of the recording format.
@@ -75,6 +87,7 @@ class Recording:
     video: str | None
     trace: str | None
     meta: dict[str, Any] | None = None
+    depth: str | None = None
 
     @property
     def fps(self) -> float | None:
@@ -174,8 +187,10 @@ def open_recording(path: str | os.PathLike[str]) -> Recording:
                              f"{TRACE_NAME}", source=str(path))
         meta_path = p / META_NAME
         meta = read_meta(meta_path) if meta_path.exists() else None
+        depth = p / DEPTH_NAME
         return Recording(str(p), str(video) if video.exists() else None,
-                         str(trace) if trace.exists() else None, meta)
+                         str(trace) if trace.exists() else None, meta,
+                         str(depth) if video.exists() and depth.exists() else None)
     if recording_kind(p) == "trace":
         return Recording(str(p), None, str(p))
     return Recording(str(p), str(p), None)
@@ -189,6 +204,35 @@ def _vec(value: Any, n: int, where: str, source: str, line: int) -> np.ndarray:
     if arr.shape != (n,) or not np.all(np.isfinite(arr)):
         raise InputError(f"{where}: expected {n} finite numbers", source=source, line=line)
     return arr
+
+
+def read_depth(path: str | os.PathLike[str]) -> np.ndarray:
+    """The depth frames of ``depth.npz``: (N, H, W) float32 metres (0 where lost).
+
+    InputError naming the file when it is not an ``npz`` with one (N, H, W) uint16 array
+    ``depth``, or is larger than :data:`MAX_DEPTH_BYTES`."""
+    source = str(path)
+    data = read_bytes_capped(path, MAX_DEPTH_BYTES)
+    try:
+        with np.load(io.BytesIO(data), allow_pickle=False) as npz:
+            depth = npz["depth"] if "depth" in npz.files else None
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+        raise InputError(f"not a depth file (npz): {exc}", source=source) from None
+    if depth is None or depth.ndim != 3 or depth.dtype != np.uint16:
+        raise InputError("a depth file holds one (frames, height, width) uint16 array "
+                         "'depth'", source=source)
+    return depth.astype(np.float32) * np.float32(DEPTH_UNIT)
+
+
+def write_depth(path: str | os.PathLike[str], frames: Sequence[np.ndarray]) -> None:
+    """Write depth frames (metres) as ``depth.npz`` (see :data:`DEPTH_NAME`)."""
+    stack = np.stack([np.clip(np.rint(np.asarray(f, float) / DEPTH_UNIT), 0, 65535)
+                      for f in frames]).astype(np.uint16) if frames else \
+        np.zeros((0, 0, 0), np.uint16)
+    with open(path, "wb") as fh:
+        np.savez_compressed(fh, depth=stack)
+        fh.flush()
+        os.fsync(fh.fileno())
 
 
 def read_trace(path: str | os.PathLike[str]) -> Trace:

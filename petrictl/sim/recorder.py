@@ -13,6 +13,9 @@ is still for at least half a second between motions. It writes, in ``out_dir``:
   ``every``);
 - ``trace.jsonl`` — one JSON object per video frame, same count and order:
   ``{"frame", "t", "objects": {name: {"pos", "quat"}}, "hand": [x, y, z] | null}``;
+- ``depth.npz`` — with ``depth``: the camera's depth frames, one per video frame (an
+  RGB-D camera's recording: a lesson taught during a run is perceived with the depth the
+  robot's own look has, so the two agree about what rests on what);
 - ``meta.json`` — the scene, the script, the seed, frame counts and library versions.
 
 Files are written under temporary names and renamed when complete, ``meta.json`` last:
@@ -33,15 +36,19 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from petrictl.errors import InputError
 from petrictl.fsutil import atomic_write
 from petrictl.scenario.recording import (
+    DEPTH_NAME,
     META_NAME,
     RECORDING_FILES,
     RECORDING_FORMAT,
     TRACE_NAME,
     VIDEO_NAME,
     library_versions,
+    write_depth,
 )
 from petrictl.scenario.scene import Scene, scene_to_data
 from petrictl.scenario.script import DemoScript, Move
@@ -77,6 +84,7 @@ class RecordingInfo:
     seed: int
     moves: list[dict[str, Any]] = field(default_factory=list)
     final: dict[str, list[float]] = field(default_factory=dict)
+    depth: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON form printed by ``petrictl record --json``."""
@@ -86,7 +94,7 @@ class RecordingInfo:
                 "frames_per_second": round(self.frames / self.wall_seconds, 1)
                 if self.wall_seconds > 0 else None,
                 "moves": self.moves, "final": self.final,
-                "files": list(RECORDING_FILES)}
+                "files": [*RECORDING_FILES, *([DEPTH_NAME] if self.depth else [])]}
 
 
 def estimate_frames(scene: Scene, script: DemoScript) -> int:
@@ -110,28 +118,30 @@ def _r(values: Any, nd: int = 6) -> list[float]:
 
 def record(scene: Scene, script: DemoScript, out_dir: str | os.PathLike[str], *,
            seed: int | None = None, gui: bool = False,
-           progress: Callable[[int, int], None] | None = None) -> RecordingInfo:
+           progress: Callable[[int, int], None] | None = None,
+           depth: bool = False) -> RecordingInfo:
     """Perform ``script`` in a fresh world of ``scene`` and write a recording to ``out_dir``.
 
     The script's ``setup`` moves are made unrecorded (objects put in place and settled),
     then its ``moves`` are filmed by :func:`_film`, the routine :func:`record_in_world`
     films with too. ``progress(frames_done, frames_estimated)`` is called after every
-    frame. Raises FormatError (exit 2) when the script names objects or regions the scene
-    lacks, and InputError when another process is recording into ``out_dir``.
+    frame; ``depth`` also writes the camera's depth frames (``depth.npz``). Raises
+    FormatError (exit 2) when the script names objects or regions the scene lacks, and
+    InputError when another process is recording into ``out_dir``.
     """
     script.check(scene)
     with _recording_dir(out_dir) as out, World(scene, gui=gui, seed=seed) as world:
         for move in script.setup:
             world.place_object(move.object, move.placement)
             world.settle(int(SETUP_SETTLE_SECONDS / scene.time_step))
-        return _film(world, script, out, progress=progress, origin="setup")
+        return _film(world, script, out, progress=progress, origin="setup", depth=depth)
 
 
 def record_in_world(world: World, moves: Sequence[Move], out_dir: str | os.PathLike[str], *,
                     person: Person | None = None, source: str | None = None,
                     progress: Callable[[int, int], None] | None = None,
                     on_frame: Callable[[int], None] | None = None,
-                    every: int = 1) -> RecordingInfo:
+                    every: int = 1, depth: bool = False) -> RecordingInfo:
     """Film the person performing ``moves`` in an existing ``world``, as it is now.
 
     This is how a correction is taught during a run (the paper's Section V-B): the world
@@ -141,14 +151,15 @@ def record_in_world(world: World, moves: Sequence[Move], out_dir: str | os.PathL
     has an empty ``setup`` and ``"world": "live"``). The world is left as the moves
     leave it. ``on_frame(k)`` is called after every camera frame (the run's own video);
     every ``every``-th of them is filmed (a lesson at a lower rate than the camera's);
-    ``source`` names the script the moves came from. Raises FormatError for moves that
+    ``source`` names the script the moves came from; ``depth`` also writes the camera's
+    depth frames (``depth.npz``). Raises FormatError for moves that
     name objects or regions the scene lacks, InputError as :func:`record` does.
     """
     script = DemoScript((), tuple(moves), source=source)
     script.check(world.scene)
     with _recording_dir(out_dir) as out:
         return _film(world, script, out, person=person, progress=progress,
-                     on_frame=on_frame, origin="live", every=every)
+                     on_frame=on_frame, origin="live", every=every, depth=depth)
 
 
 @contextlib.contextmanager
@@ -220,6 +231,7 @@ class _Frames:
         self.t0 = world.time
         self.count = 0
         self.every, self.ticks = max(1, int(every)), 0
+        self.depths: list[np.ndarray] | None = None  # kept when the recording has depth
 
     def __call__(self, _k: int | None = None) -> None:
         self.ticks += 1
@@ -228,8 +240,10 @@ class _Frames:
         if (self.ticks - 1) % self.every:
             return
         world = self.world
-        rgb, _depth, _seg = world.render()
+        rgb, depth, _seg = world.render()
         self.video.write(rgb)
+        if self.depths is not None:
+            self.depths.append(np.array(depth, np.float32))
         poses = world.poses()
         hand = self.hand_of.hand
         line = {"frame": self.count, "t": round(world.time - self.t0, 6),
@@ -260,29 +274,38 @@ def _film_moves(world: World, script: DemoScript, person: Person,
     return moves
 
 
-def _publish(out: Path, tmp_video: Path, tmp_trace: Path, meta: dict[str, Any]) -> None:
+def _publish(out: Path, tmp_video: Path, tmp_trace: Path, meta: dict[str, Any],
+             tmp_depth: Path | None = None) -> None:
     """Rename the finished files into place, ``meta.json`` last (removed first: the old
-    recording is no longer whole once a file of it is replaced)."""
+    recording is no longer whole once a file of it is replaced); an old depth file goes
+    when the new recording has none."""
     _fsync_file(tmp_video)  # OpenCV's writer closes the file without an fsync
     with contextlib.suppress(FileNotFoundError):
         (out / META_NAME).unlink()  # the old recording is no longer whole
     os.replace(tmp_video, out / VIDEO_NAME)
     os.replace(tmp_trace, out / TRACE_NAME)
+    if tmp_depth is not None:
+        os.replace(tmp_depth, out / DEPTH_NAME)
+    else:
+        with contextlib.suppress(FileNotFoundError):
+            (out / DEPTH_NAME).unlink()
     atomic_write(out / META_NAME, json.dumps(meta, indent=2) + "\n")
 
 
 def _film(world: World, script: DemoScript, out: Path, *, person: Person | None = None,
           progress: Callable[[int, int], None] | None = None,
           on_frame: Callable[[int], None] | None = None, origin: str,
-          every: int = 1) -> RecordingInfo:
+          every: int = 1, depth: bool = False) -> RecordingInfo:
     """The one recording routine: let ``world`` settle, film a rest, then every move of
     ``script`` followed by a rest, into the existing (locked) directory ``out``; files are
     written under temporary names and published by renames, ``meta.json`` last.
     ``origin`` is how the world got into its first state: ``"setup"`` or ``"live"``;
-    every ``every``-th camera frame is filmed (the recording's rate: the camera's / every)."""
+    every ``every``-th camera frame is filmed (the recording's rate: the camera's / every);
+    ``depth`` keeps the depth of every filmed frame for ``depth.npz``."""
     scene = world.scene
     tmp_video = out / ".partial-video.mp4"
     tmp_trace = out / ".partial-trace.jsonl"
+    tmp_depth = out / ".partial-depth.npz" if depth else None
     cam = scene.camera
     every = max(1, int(every))
     fps = cam.fps / every if cam.fps % every else cam.fps // every
@@ -296,19 +319,26 @@ def _film(world: World, script: DemoScript, out: Path, *, person: Person | None 
             if person is None:
                 person = Person(world)
             frame = _Frames(world, video, trace, person, estimate, on_frame, progress, every)
+            frame.depths = [] if depth else None
             moves = _film_moves(world, script, person, frame)
             final = {n: _r(p) for n, (p, _q) in world.poses().items()}
             sim_seconds = world.time - frame.t0
             trace.flush()
             os.fsync(trace.fileno())
         frames = frame.count
-        _publish(out, tmp_video, tmp_trace, _meta(world, script, origin, frames, moves, fps))
+        meta = _meta(world, script, origin, frames, moves, fps)
+        if tmp_depth is not None and frame.depths is not None:
+            write_depth(tmp_depth, frame.depths)
+            meta["depth"] = DEPTH_NAME
+        _publish(out, tmp_video, tmp_trace, meta, tmp_depth)
         done = True
     finally:
         if not done:
-            for tmp in (tmp_video, tmp_trace):
+            for tmp in (tmp_video, tmp_trace, tmp_depth):
+                if tmp is None:
+                    continue
                 with contextlib.suppress(OSError):
                     tmp.unlink()
     return RecordingInfo(out_dir=str(out), frames=frames, fps=fps, sim_seconds=sim_seconds,
                          wall_seconds=time.perf_counter() - wall0, seed=world.seed,
-                         moves=moves, final=final)
+                         moves=moves, final=final, depth=tmp_depth is not None)

@@ -201,3 +201,42 @@ def test_read_trace_against_a_plain_reader(tmp_path_factory, rows) -> None:
             else:
                 assert trace.positions[o][k].tolist() == pose[0]
                 assert trace.quats[o][k].tolist() == pose[1]
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.floats(0.0, 6.0, allow_nan=False), min_size=1, max_size=12))
+def test_depth_frames_round_trip_within_a_tenth_of_a_millimetre(tmp_path_factory,
+                                                                values) -> None:
+    import numpy as np
+
+    frames = [np.full((3, 4), v, np.float32) for v in values]
+    path = tmp_path_factory.mktemp("depth") / recording.DEPTH_NAME
+    recording.write_depth(path, frames)
+    back = recording.read_depth(path)
+    assert back.shape == (len(values), 3, 4) and back.dtype == np.float32
+    assert np.allclose(back, np.stack(frames), atol=recording.DEPTH_UNIT / 2 + 1e-6)
+
+
+@pytest.mark.parametrize("content", [b"not a zip", b""])
+def test_a_bad_depth_file_is_refused_naming_it(tmp_path: Path, content: bytes) -> None:
+    path = tmp_path / recording.DEPTH_NAME
+    path.write_bytes(content)
+    with pytest.raises(InputError) as exc:
+        recording.read_depth(path)
+    assert str(path) in str(exc.value) and "depth" in str(exc.value)
+
+
+def test_a_depth_file_of_the_wrong_shape_is_refused(tmp_path: Path) -> None:
+    import numpy as np
+
+    path = tmp_path / recording.DEPTH_NAME
+    np.savez_compressed(path, depth=np.zeros((2, 3), np.uint16))
+    with pytest.raises(InputError, match="uint16 array"):
+        recording.read_depth(path)
+
+
+def test_open_recording_finds_the_depth_beside_the_video(tmp_path: Path) -> None:
+    (tmp_path / "video.mp4").write_bytes(b"")
+    assert open_recording(tmp_path).depth is None
+    (tmp_path / recording.DEPTH_NAME).write_bytes(b"")
+    assert open_recording(tmp_path).depth == str(tmp_path / recording.DEPTH_NAME)

@@ -330,3 +330,43 @@ def test_a_lesson_filmed_at_a_lower_rate_is_the_full_rate_recording_thinned(scen
                                                    source="video"), scene), names)[0]
              for e in (1, K)]
     assert rests[0] == rests[1]
+
+
+@pytest.mark.slow  # the simulator
+def test_a_lesson_with_depth_is_perceived_as_the_robots_live_look(scene, tmp_path):
+    """An RGB-D lesson (``depth=True``, as a run films its lessons): ``depth.npz`` holds
+    one frame per video frame, and the lesson's first rest is what the robot's own look
+    (RGB and depth) sees: here green lying with one end on red, the state an RGB video
+    alone reads as green on the table."""
+    from petrictl.learn.abstraction import abstract_states
+    from petrictl.learn.induction import perceive, rest_steps
+    from petrictl.learn.perception import observe_frame
+    from petrictl.scenario.recording import read_depth, resolve_recording
+
+    world = _settled_world(scene, [("red", Placement("CR")), ("blue", Placement("L"))])
+    try:
+        lean = world.p.getQuaternionFromEuler([-0.3, 0.0, 0.0])  # its -y end up, on red
+        world.p.resetBasePositionAndOrientation(world.object_id("green"), [0.5, 0.035, 0.05],
+                                                lean)
+        world.settle(480)
+        rgb, depth, _seg = world.render()
+        look = abstract_states(observe_frame(rgb, scene, depth=depth).poses(), scene)
+        flat = abstract_states(observe_frame(rgb, scene).poses(), scene)
+        moves = parse_script("moves: [{object: blue, to: R}]").moves
+        info = record_in_world(world, moves, tmp_path / "rgbd", depth=True)
+    finally:
+        world.close()
+    d = tmp_path / "rgbd"
+    assert sorted(p.name for p in d.iterdir()) == ["depth.npz", "meta.json", "trace.jsonl",
+                                                   "video.mp4"]
+    assert json.loads((d / "meta.json").read_text())["depth"] == "depth.npz"
+    frames = read_depth(d / "depth.npz")
+    assert frames.shape == (info.frames, scene.camera.height, scene.camera.width)
+    # the first frame is the look's scene (the recorder lets it settle first), 0.1 mm steps
+    assert np.mean(np.abs(frames[0] - depth) < 1e-4) > 0.95
+    names = list(scene.object_names)
+    first = rest_steps(perceive(resolve_recording(str(d), names, source="video"), scene),
+                       names)[0][0]
+    assert look["green"] is not None and look["green"].on == ("red",)
+    assert flat["green"] is not None and flat["green"].on == ()  # RGB alone: on the table
+    assert first["green"] == look["green"]
