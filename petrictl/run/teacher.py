@@ -95,10 +95,16 @@ def _moves_to(net: Net, tokens: Mapping[str, int],
         if st.at is None or st.at == OFF_REGION:
             return None
         seen = states.get(obj)
-        # what lies on an object follows from the others' moves: only at and on count
-        if seen is None or (seen.at, tuple(seen.on)) != (st.at, tuple(st.on)):
+        # what lies on an object follows from the others' moves: at, on and the pose count
+        # (a block turned where it belongs is put down square again)
+        if seen is None or _lies(seen) != _lies(st):
             moves.append(Move(obj, Placement(at=st.at, on=tuple(st.on))))
     return _ordered(moves, states, _regions(net))
+
+
+def _lies(state: ObjectState) -> tuple[str | None, tuple[str, ...], object]:
+    """How an object lies, as a correction sets it: region, supports and pose."""
+    return state.at, tuple(state.on), dict(state.attrs).get("pose")
 
 
 def _regions(net: Net) -> list[str]:

@@ -113,3 +113,14 @@ def test_every_move_of_a_correction_takes_a_block_with_nothing_on_it() -> None:
         assert not any(m.object in on for o, on in where.items() if o != m.object), m
         where[m.object] = tuple(m.placement.on)
     assert where == {"red": ("green",), "green": (), "blue": ()}
+
+
+def test_a_block_turned_where_it_belongs_is_put_down_square_again() -> None:
+    # after t3's slip red is still at CR but turned: the goal's red at CR is square
+    states = {"red": ObjectState("red", "CR", (), (), (("pose", "turned"),)),
+              "green": ObjectState("green", "table", (), ()),
+              "blue": ObjectState("blue", "CL", (), ())}
+    script = correction_script(situation(states, NET.marking_dict(NET.goal)))
+    assert script is not None
+    assert [(m.object, m.placement.at, m.placement.on) for m in script.moves] == [
+        ("red", "CR", ()), ("green", "C", ("blue", "red"))]
