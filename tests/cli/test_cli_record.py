@@ -36,6 +36,28 @@ def test_record_json(tmp_path):
     assert meta["scene_file"] == SCENE and meta["script_file"] == FIX
 
 
+@pytest.mark.slow  # the simulator
+def test_record_depth_writes_the_depth_frames_and_perception_uses_them(tmp_path):
+    from petrictl.scenario.recording import read_depth
+
+    out = tmp_path / "rgbd"
+    result = CliRunner().invoke(cli, ["record", "--scene", SCENE, "--script", FIX, "-o",
+                                      str(out), "--depth", "--json"])
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.stdout)
+    assert "depth.npz" in data["files"]
+    assert sorted(p.name for p in out.iterdir()) == ["depth.npz", "meta.json", "trace.jsonl",
+                                                     "video.mp4"]
+    assert read_depth(out / "depth.npz").shape[0] == data["frames"]
+    seen = {}
+    for src in ("video", "trace"):
+        res = CliRunner().invoke(cli, ["perceive", str(out), "--scene", SCENE, "--from", src,
+                                       "--json"])
+        assert res.exit_code == 0, res.output
+        seen[src] = [s["states"] for s in json.loads(res.output)["segments"]]
+    assert seen["video"] == seen["trace"]  # the RGB-D video's rests are the truth's
+
+
 def _error(result):
     lines = [ln for ln in result.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1, result.stderr
