@@ -141,7 +141,7 @@ def run_episode(task: Mapping[str, Any]) -> dict[str, Any]:
         on_unknown=teacher(TeachPolicy(**task["teach"]), task["episode"]),
         limits=Limits(**task["limits"]), log=edir / "run.jsonl", teach_dir=edir / "lessons",
         world_factory=factory, options=options, video=video, video_every=RECORD_EVERY,
-        generalise=task.get("generalise", True))
+        generalise=task["generalise"])
     result = run_session(config)
     lesson_net = None
     if result.learned:

@@ -225,12 +225,10 @@ def read_depth(path: str | os.PathLike[str]) -> np.ndarray:
 
 
 def write_depth(path: str | os.PathLike[str], frames: Sequence[np.ndarray]) -> None:
-    """Write depth frames (metres) as ``depth.npz`` (see :data:`DEPTH_NAME`)."""
-    stack = np.stack([np.clip(np.rint(np.asarray(f, float) / DEPTH_UNIT), 0, 65535)
-                      for f in frames]).astype(np.uint16) if frames else \
-        np.zeros((0, 0, 0), np.uint16)
+    """Write depth frames (metres, at least one) as ``depth.npz`` (see :data:`DEPTH_NAME`)."""
+    stack = np.clip(np.rint(np.stack(frames).astype(float) / DEPTH_UNIT), 0, 65535)
     with open(path, "wb") as fh:
-        np.savez_compressed(fh, depth=stack)
+        np.savez_compressed(fh, depth=stack.astype(np.uint16))
         fh.flush()
         os.fsync(fh.fileno())
 

@@ -225,13 +225,14 @@ class _Frames:
 
     def __init__(self, world: World, video: VideoWriter, trace: Any, hand_of: Person,
                  estimate: int, on_frame: Callable[[int], None] | None,
-                 progress: Callable[[int, int], None] | None, every: int = 1) -> None:
+                 progress: Callable[[int, int], None] | None, every: int = 1,
+                 depth: bool = False) -> None:
         self.world, self.video, self.trace, self.hand_of = world, video, trace, hand_of
         self.estimate, self.on_frame, self.progress = estimate, on_frame, progress
         self.t0 = world.time
         self.count = 0
         self.every, self.ticks = max(1, int(every)), 0
-        self.depths: list[np.ndarray] | None = None  # kept when the recording has depth
+        self.depths: list[np.ndarray] | None = [] if depth else None  # an RGB-D recording
 
     def __call__(self, _k: int | None = None) -> None:
         self.ticks += 1
@@ -318,8 +319,8 @@ def _film(world: World, script: DemoScript, out: Path, *, person: Person | None 
             world.settle(int(SETUP_SETTLE_SECONDS / scene.time_step))
             if person is None:
                 person = Person(world)
-            frame = _Frames(world, video, trace, person, estimate, on_frame, progress, every)
-            frame.depths = [] if depth else None
+            frame = _Frames(world, video, trace, person, estimate, on_frame, progress, every,
+                            depth)
             moves = _film_moves(world, script, person, frame)
             final = {n: _r(p) for n, (p, _q) in world.poses().items()}
             sim_seconds = world.time - frame.t0
@@ -327,8 +328,8 @@ def _film(world: World, script: DemoScript, out: Path, *, person: Person | None 
             os.fsync(trace.fileno())
         frames = frame.count
         meta = _meta(world, script, origin, frames, moves, fps)
-        if tmp_depth is not None and frame.depths is not None:
-            write_depth(tmp_depth, frame.depths)
+        if tmp_depth is not None:
+            write_depth(tmp_depth, frame.depths or [])
             meta["depth"] = DEPTH_NAME
         _publish(out, tmp_video, tmp_trace, meta, tmp_depth)
         done = True

@@ -173,6 +173,12 @@ def _hand_clear(at: np.ndarray, closing: np.ndarray, half: float, angle: float,
     return not any(rects_overlap(at, HAND_HALF, angle, oc, oh, oy) for oc, oh, oy in tall)
 
 
+def _turn_xy(v: Sequence[float], angle: float) -> tuple[float, float]:
+    """The horizontal part of ``v`` turned by ``angle`` (rad) about the vertical."""
+    c, s = math.cos(angle), math.sin(angle)
+    return c * v[0] - s * v[1], s * v[0] + c * v[1]
+
+
 def _grasp_shifts(long_half: float) -> list[float]:
     """Grasp points along a block's long side, from its centre (m): 0, then +-1, +-2 ...
     steps while the fingers keep :data:`GRASP_END_MARGIN` from its end."""
@@ -678,11 +684,8 @@ class _Move:
         """Where the hand goes down to and above, before the block in the hand is measured:
         the target, plus the grasp's offset from the block's centre turned as the hand
         turns."""
-        turn = place_hand_yaw - hand_yaw
-        c, s_ = math.cos(turn), math.sin(turn)
-        d = self.grasp[:2] - self.pos0[:2]
-        est = self.target + np.array([c * d[0] - s_ * d[1], s_ * d[0] + c * d[1],
-                                      self.vhalf - self.depth])
+        d = _turn_xy(self.grasp - self.pos0, place_hand_yaw - hand_yaw)
+        est = self.target + np.array([d[0], d[1], self.vhalf - self.depth])
         return est, np.array([est[0], est[1], self.lift[2]])
 
     def _supports_and_room(self, deliberate: Placement, target: np.ndarray,
@@ -743,7 +746,6 @@ class _Move:
                 continue
             self.q_pre, self.place_hand_yaw, self.hand_yaw = q_pre, place_hand_yaw, hand_yaw
             return None
-        self._take_at(self.ways[0][1])
         return self.result(False, f"cannot move {self.obj} to {self.placement.at}: {failure}",
                            target=self.target)
 
@@ -881,9 +883,8 @@ class _Move:
             s = min_jerk(np.arange(1, n + 1) / n)[:, None]
             path = lift + (above - lift) * s
         vhalf, axes, _tilt = self.robot._geometry(self.view, self.obj)
-        c, s_ = math.cos(self.hand_yaw), math.sin(self.hand_yaw)
         d = self.block - self.hand
-        offset = (c * d[0] + s_ * d[1], -s_ * d[0] + c * d[1], d[2])
+        offset = (*_turn_xy(d, -self.hand_yaw), d[2])  # in the hand's yaw frame
         hand = HandShape(FINGERTIP_ABOVE, FINGER_THICKNESS, FINGER_WIDTH, HAND_ABOVE,
                          (float(HAND_HALF[0]), float(HAND_HALF[1])))
         held = held_geometry(hand, offset, (axes[0][1], axes[1][1], vhalf),
