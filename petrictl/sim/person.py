@@ -307,13 +307,12 @@ class Person:
         s = (eye[2] - (top[2] + lift)) / max(eye[2] - top[2], 1e-6)
         at = eye + s * (top - eye)
         size = float(np.max(w.half_extents(obj))) * 2.0 + 0.04
-        pb = w._pb
-        vis = w.p.createVisualShape(pb.GEOM_BOX, halfExtents=[size / 2, size / 2, 0.012],
-                                    rgbaColor=list(GLOVE_RGBA))
-        return int(w.p.createMultiBody(baseMass=0, baseCollisionShapeIndex=-1,
-                                       baseVisualShapeIndex=vis, basePosition=at.tolist(),
-                                       baseOrientation=quat_from_yaw(yaw_of(quat)).tolist()))
+        # a prop, so the layered camera draws it with the blocks (an unknown body would
+        # make every frame of the occlusion a whole-world drawing)
+        hand = w.add_prop([size / 2, size / 2, 0.012], GLOVE_RGBA)
+        w.move_prop(hand, at.tolist(), quat_from_yaw(yaw_of(quat)).tolist())
+        return hand
 
     def uncover(self, hand: int) -> None:
-        """Take the hand of :meth:`cover` away."""
-        self.world.p.removeBody(hand)
+        """Take the hand of :meth:`cover` away (out of the camera's sight)."""
+        self.world.hide_prop(hand)

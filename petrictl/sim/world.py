@@ -149,11 +149,20 @@ class World(Layout):
     :meth:`reset`, :meth:`step`, :meth:`settle`, :meth:`poses`, :meth:`render`,
     :meth:`save_state` / :meth:`restore_state`, :meth:`place_object` (teleport, for setting
     a scene up only), :meth:`object_id`, :meth:`in_workspace`, :meth:`close`.
+
+    ``arm_visuals``: load the arm's meshes for drawing into this world's own client. A
+    headless world draws its frames in layers (:class:`LayeredCamera`, which has its own
+    arm), so by default only a window or ``LAYERED_RENDER = False`` loads them: parsing
+    the Panda's visual meshes was most of a world's construction, a twentieth of a campaign
+    episode. A frame drawn in one piece without them takes the arm from the layers.
     """
 
-    def __init__(self, scene: Scene, *, gui: bool = False, seed: int | None = None):
+    def __init__(self, scene: Scene, *, gui: bool = False, seed: int | None = None,
+                 arm_visuals: bool | None = None):
         pb = import_pybullet()
         self.scene = scene
+        self.arm_visuals = bool(gui or not LAYERED_RENDER if arm_visuals is None
+                                else arm_visuals)
         self.seed = scene.seed if seed is None else int(seed)
         self.rng = np.random.default_rng(self.seed)
         self.sensor = SensorNoise(scene.camera.noise, self.seed)
@@ -214,10 +223,15 @@ class World(Layout):
             # no self-collision: the motions are planned clear of the arm's own links (IK
             # within joint limits), and testing every pair of the Panda's meshes each step
             # was a tenth of the physics
-            self.robot = p.loadURDF(urdf, list(scene.robot.base), useFixedBase=True)
+            self.robot = p.loadURDF(urdf, list(scene.robot.base), useFixedBase=True,
+                                    flags=0 if self.arm_visuals
+                                    else self._pb.URDF_IGNORE_VISUAL_SHAPES)
         except self._pb.error as exc:
             raise InputError(f"cannot load robot urdf {urdf!r}: {exc}",
                              source=scene.source) from None
+        if not self.arm_visuals:  # TinyRenderer draws the collision shapes instead: hide them
+            for link in range(-1, p.getNumJoints(self.robot)):
+                p.changeVisualShape(self.robot, link, rgbaColor=[0.0, 0.0, 0.0, 0.0])
         for j in FINGER_JOINTS:
             p.changeDynamics(self.robot, j, lateralFriction=1.5, spinningFriction=0.001)
         self._ids: dict[str, int] = {}
@@ -486,10 +500,7 @@ class World(Layout):
             rgba, depth, seg = frame
         else:
             frame = None
-            w, h, rgba, depth, seg = self.p.getCameraImage(
-                cam.width, cam.height, viewMatrix=cam.view_matrix(),
-                projectionMatrix=cam.projection_matrix(), shadow=0,
-                lightDirection=list(LIGHT_DIRECTION), renderer=self._pb.ER_TINY_RENDERER)
+            rgba, depth, seg = self._whole_frame()
         h, w = cam.height, cam.width
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[:, :, :3].copy()
         depth_m = cam.depth_to_metres(np.asarray(depth, dtype=np.float64).reshape(h, w))
@@ -498,6 +509,26 @@ class World(Layout):
         out = (rgb, depth_m.astype(np.float32), seg_arr)
         self._last_frame = None if frame is None else (frame, out)
         return self._sensed(out)
+
+    def _whole_frame(self) -> tuple[Any, Any, Any]:
+        """``(rgba, depth buffer, body ids)`` of this world's own client in one TinyRenderer
+        frame; without the arm's meshes here, the arm of the layers is composed over it."""
+        cam = self.scene.camera
+        _w, _h, rgba, depth, seg = self.p.getCameraImage(
+            cam.width, cam.height, viewMatrix=cam.view_matrix(),
+            projectionMatrix=cam.projection_matrix(), shadow=0,
+            lightDirection=list(LIGHT_DIRECTION), renderer=self._pb.ER_TINY_RENDERER)
+        if self.arm_visuals:
+            return rgba, depth, seg
+        shape = (cam.height, cam.width)
+        rgba = np.asarray(rgba, dtype=np.uint8).reshape(*shape, 4)
+        depth = np.asarray(depth, dtype=np.float64).reshape(shape)
+        seg = np.asarray(seg, dtype=np.int64).reshape(shape)
+        a_rgba, a_depth, a_mask = LayeredCamera.for_scene(self._pb, self.scene).arm_image(
+            self.joint_positions())
+        front = a_mask & (a_depth < depth)
+        return (np.where(front[..., None], a_rgba, rgba), np.where(front, a_depth, depth),
+                np.where(front, self.robot, seg))
 
     def _sensed(self, clean: tuple[np.ndarray, np.ndarray, np.ndarray]
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -700,16 +731,20 @@ class LayeredCamera:
         kept = next((a for a in self._arms if float(np.max(np.abs(q - a[0]))) <= ARM_STILL),
                     None)
         if kept is None:
-            for j in self._joints:
-                self._pb.resetJointState(self._robot, j, float(q[j]), physicsClientId=self._arm)
-            rgba, depth, seg = self._draw(self._arm)
-            self._arm_img = (rgba, depth, seg >= 0)
+            self._arm_img = self.arm_image(q)
             self.arm_draws += 1
             kept = (q, self._arm_img, self._over_table(world))
             self._arms = [kept, *self._arms][:ARM_IMAGES]
         if kept[2] is not self._base:
             self._arm_img, self._base = kept[1], kept[2]  # type: ignore[assignment]
             self._frame = None
+
+    def arm_image(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The arm alone at joints ``q``: ``(rgba, depth buffer, where the arm is)``."""
+        for j in self._joints:
+            self._pb.resetJointState(self._robot, j, float(q[j]), physicsClientId=self._arm)
+        rgba, depth, seg = self._draw(self._arm)
+        return rgba, depth, seg >= 0
 
     def _over_table(self, world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                   np.ndarray]:

@@ -44,7 +44,7 @@ def _same(world: World) -> None:
 @pytest.mark.parametrize("scene_file", ["nets/blocks3/scene.yaml", "nets/blocks4/scene.yaml"])
 def test_layered_frames_equal_whole_frames(scene_file: str) -> None:
     scene = load_scene(scene_file)
-    with World(scene, seed=3) as world:
+    with World(scene, seed=3, arm_visuals=True) as world:
         _same(world)  # at rest, after reset
         name = scene.object_names[-1]
         seen = []
@@ -63,7 +63,7 @@ def test_layered_frames_equal_whole_frames(scene_file: str) -> None:
 
 def test_the_arm_layer_is_drawn_again_when_the_arm_moves() -> None:
     scene = load_scene("nets/blocks3/scene.yaml")
-    with World(scene, seed=3) as world:
+    with World(scene, seed=3, arm_visuals=True) as world:
         world.render()
         q = world.joint_positions()
         world.p.resetJointState(world.robot, 0, float(q[0]) + 0.3)
@@ -77,13 +77,13 @@ def test_each_world_draws_its_arm_afresh() -> None:
     # the layers are shared by the worlds of a process (a campaign worker's episodes), but
     # what a world's frames show must not depend on the worlds before it
     scene = load_scene("nets/blocks3/scene.yaml")
-    with World(scene, seed=3) as first:
+    with World(scene, seed=3, arm_visuals=True) as first:
         first.render()
         layers = world_mod.LayeredCamera.for_scene(first._pb, scene)
         drawn = layers.arm_draws
         first.render()
         assert layers.arm_draws == drawn  # the same world, the arm still: reused
-    with World(scene, seed=3) as second:
+    with World(scene, seed=3, arm_visuals=True) as second:
         second.render()
         assert layers.arm_draws == drawn + 1
 
@@ -92,7 +92,7 @@ def test_the_blocks_layer_is_reused_while_the_blocks_rest() -> None:
     # a resting block creeps by about 1e-6 m a frame: its layer is drawn again once it has
     # moved BLOCKS_STILL, at once when it is moved, and always for the robot's own looks
     scene = load_scene("nets/blocks3/scene.yaml")
-    with World(scene, seed=3) as world:
+    with World(scene, seed=3, arm_visuals=True) as world:
         layers = world_mod.LayeredCamera.for_scene(world._pb, scene)
         world.step(240)  # red on green still creeps ~1e-5 m a frame just after the set-up
         first = world.render()
@@ -117,7 +117,7 @@ def test_the_blocks_layer_is_reused_while_the_blocks_rest() -> None:
 def test_the_arm_back_at_a_pose_drawn_before_is_not_drawn_again() -> None:
     # the arm rests at home after every skill: its home image is kept (ARM_IMAGES of them)
     scene = load_scene("nets/blocks3/scene.yaml")
-    with World(scene, seed=3) as world:
+    with World(scene, seed=3, arm_visuals=True) as world:
         layers = world_mod.LayeredCamera.for_scene(world._pb, scene)
         home = world.render()
         drawn = layers.arm_draws
@@ -131,3 +131,39 @@ def test_the_arm_back_at_a_pose_drawn_before_is_not_drawn_again() -> None:
         assert layers.arm_draws == drawn + 1  # the kept drawing of the arm at home
         assert all(np.array_equal(a, b) for a, b in zip(home, back, strict=True))
         _same(world)  # and it is the one-piece frame
+
+
+def test_a_world_without_the_arm_meshes_draws_the_same_whole_frames() -> None:
+    # a headless world loads no arm meshes (its frames come from the layers); drawn in one
+    # piece (here: a body the layers do not know is in it) the arm comes from the layers
+    scene = load_scene("nets/blocks3/scene.yaml")
+    frames = []
+    for visuals in (True, None):
+        with World(scene, seed=3, arm_visuals=visuals) as world:
+            assert world.arm_visuals is bool(visuals)
+            q = world.joint_positions()
+            world.p.resetJointState(world.robot, 0, float(q[0]) + 0.4)
+            vis = world.p.createVisualShape(world._pb.GEOM_BOX, halfExtents=[0.03] * 3,
+                                            rgbaColor=[0.9, 0.8, 0.1, 1])
+            world.p.createMultiBody(baseMass=0, baseCollisionShapeIndex=-1,
+                                    baseVisualShapeIndex=vis, basePosition=[0.45, 0.1, 0.2])
+            frames.append(world.render())
+    (rgb, depth, seg), (rgb1, depth1, seg1) = frames
+    assert (seg == seg1).all() and (rgb == rgb1).all()
+    assert np.allclose(depth, depth1, atol=1e-6)
+    assert (seg == 1).sum() > 500  # the arm (body 1) is in the frame
+
+
+def test_a_hand_over_a_block_is_drawn_with_the_layers() -> None:
+    # the occlusion fault's hand is a prop: its frames stay layered, and it hides the block
+    scene = load_scene("nets/blocks3/scene.yaml")
+    with World(scene, seed=3) as world:
+        layers = world_mod.LayeredCamera.for_scene(world._pb, scene)
+        person = Person(world)
+        seen = (world.render()[2] == world.object_id("blue")).sum()
+        hand = person.cover("blue")
+        drawn = layers.frames
+        covered = (world.render()[2] == world.object_id("blue")).sum()
+        assert layers.frames == drawn + 1 and covered < seen / 10
+        person.uncover(hand)
+        assert (world.render()[2] == world.object_id("blue")).sum() == seen
