@@ -358,8 +358,11 @@ def _arc_form(weights: Mapping[str, int]) -> list[str] | dict[str, int]:
     return dict(weights)
 
 
-class _Dumper(yaml.SafeDumper):
-    """Block style at the top, flow style for short leaves: readable and diff-friendly."""
+class _Dumper(getattr(yaml, "CSafeDumper", yaml.SafeDumper)):  # type: ignore[misc]
+    """Block style at the top, flow style for short leaves: readable and diff-friendly.
+    libyaml's emitter when PyYAML has it (a quarter of the time: a campaign writes a net
+    per lesson and per merge); it folds long quoted text at other spaces than PyYAML's
+    own, which reads back the same."""
 
 
 def _represent_list(dumper: yaml.SafeDumper, data: list) -> yaml.Node:
