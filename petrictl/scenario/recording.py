@@ -225,10 +225,19 @@ def read_depth(path: str | os.PathLike[str]) -> np.ndarray:
 
 
 def write_depth(path: str | os.PathLike[str], frames: Sequence[np.ndarray]) -> None:
-    """Write depth frames (metres, at least one) as ``depth.npz`` (see :data:`DEPTH_NAME`)."""
-    stack = np.clip(np.rint(np.stack(frames).astype(float) / DEPTH_UNIT), 0, 65535)
+    """Write depth frames (metres, at least one) as ``depth.npz`` (see :data:`DEPTH_NAME`).
+
+    Frame by frame into the array, and deflated at level 1: a fifth of the time of
+    ``numpy.savez_compressed`` (level 6 over a float64 copy of the whole video), for a
+    file a fifth larger. ``numpy.load`` reads it as any ``npz``."""
+    stack = np.empty((len(frames), *np.shape(frames[0])), dtype=np.uint16)
+    for k, frame in enumerate(frames):
+        stack[k] = np.clip(np.rint(np.asarray(frame, np.float32) / np.float32(DEPTH_UNIT)),
+                           0, 65535)
     with open(path, "wb") as fh:
-        np.savez_compressed(fh, depth=stack.astype(np.uint16))
+        with zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as npz, \
+                npz.open("depth.npy", "w", force_zip64=True) as entry:
+            np.lib.format.write_array(entry, stack, allow_pickle=False)
         fh.flush()
         os.fsync(fh.fileno())
 
