@@ -20,6 +20,7 @@ machine this was written on): compare figures of one run. ``--repeat R`` measure
 runs the campaign of seed ``--seed + r`` in every configuration, so each pair runs the same
 episodes), and prints the speed-up of the sums (all episodes over all seconds) and of each
 repetition, so a drift of the machine's speed weighs on both worker counts alike.
+Each measurement runs in a process of its own, started for it.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ import json
 import os
 import resource
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -95,6 +97,20 @@ def measure(engine: str, workers: int, args: argparse.Namespace, base: Path,
             "verdicts": [e["verdict"] for e in res.episodes]}
 
 
+def _fresh(engine: str, workers: int, rep: int, tmp: str) -> dict:
+    """:func:`measure` in a new process, with this run's arguments: every configuration
+    pays its own start-up (the simulator's clients, the first frames), as the campaign of
+    a ``petrictl campaign`` command does, rather than the one measured first paying it for
+    those after it."""
+    argv = [a for a in sys.argv[1:] if a != "--json"]
+    proc = subprocess.run([sys.executable, __file__, *argv, "--one", engine, str(workers),
+                           str(rep), tmp], capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        sys.stderr.write(proc.stderr)
+        raise SystemExit(f"the measurement of {engine} with {workers} worker(s) failed")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
 def speedups(rows: list[dict], engine: str) -> tuple[float, list[float]]:
     """2 workers over 1 on ``engine``: the ratio of the summed rates (all episodes over
     all seconds of each worker count) and each repetition's."""
@@ -154,15 +170,21 @@ def main() -> int:
     ap.add_argument("--faults", default=str(ROOT / "nets/blocks3/faults.yaml"),
                     help="The fault model (give an older one to compare like with like).")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--one", nargs=4, metavar=("ENGINE", "WORKERS", "REP", "DIR"),
+                    help=argparse.SUPPRESS)  # one measurement, in the process _fresh starts
     args = ap.parse_args()
     if args.repeat < 1:
         ap.error("--repeat must be at least 1")
+    if args.one:
+        engine, workers, rep, tmp = args.one
+        print(json.dumps(measure(engine, int(workers), args, Path(tmp), int(rep))))
+        return 0
     rows = []
     with tempfile.TemporaryDirectory(prefix="petrictl-campaign-bench-") as tmp:
         for rep in range(args.repeat):
             for engine in args.engines:
                 for workers in args.workers:
-                    rows.append(measure(engine, workers, args, Path(tmp), rep))
+                    rows.append(_fresh(engine, workers, rep, tmp))
     load = os.getloadavg()[0]
     if args.json:
         print(json.dumps({"rows": rows, "load": load, "cpus": os.cpu_count()}, indent=2))

@@ -206,7 +206,9 @@ def _shadow_arm(pb: Any, urdf: str, base: tuple[float, ...]) -> tuple[int, int]:
     if key not in _SHADOWS:
         cid = pb.connect(pb.DIRECT)
         pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=cid)
-        body = pb.loadURDF(urdf, list(base), useFixedBase=True, physicsClientId=cid)
+        # IK, FK and contact tests only: never drawn, so without the meshes' visuals
+        body = pb.loadURDF(urdf, list(base), useFixedBase=True,
+                           flags=pb.URDF_IGNORE_VISUAL_SHAPES, physicsClientId=cid)
         _SHADOWS[key] = (cid, body)
     return _SHADOWS[key]
 

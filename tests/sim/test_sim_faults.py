@@ -13,6 +13,7 @@ from petrictl.net import Action, Transition
 from petrictl.run.simworld import SimWorld
 from petrictl.scenario.perturbation import perturbations_from_data
 from petrictl.scenario.scene import load_scene
+from petrictl.sim.world import PROP_AWAY
 
 pytestmark = pytest.mark.slow  # the simulator
 
@@ -58,4 +59,8 @@ def test_a_hand_over_a_block_hides_it_for_its_looks_and_never_shows_a_wrong_stat
         for _ in range(2):  # hidden: no state at all, not the last one it had
             assert world.observe()["red"] is None
         assert world.observe()["red"] == seen["red"]  # the hand is gone: seen again
-        assert world.world.p.getNumBodies() == 2 + len(SCENE.objects)
+        # the hand is a prop put away out of sight (the layers keep drawing the frames)
+        w = world.world
+        assert w.p.getNumBodies() == 2 + len(SCENE.objects) + len(w.props()) == 6
+        assert all(tuple(w.p.getBasePositionAndOrientation(b)[0]) == tuple(PROP_AWAY)
+                   for b in w.props())
