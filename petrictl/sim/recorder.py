@@ -335,9 +335,7 @@ def _film(world: World, script: DemoScript, out: Path, *, person: Person | None 
         done = True
     finally:
         if not done:
-            for tmp in (tmp_video, tmp_trace, tmp_depth):
-                if tmp is None:
-                    continue
+            for tmp in filter(None, (tmp_video, tmp_trace, tmp_depth)):
                 with contextlib.suppress(OSError):
                     tmp.unlink()
     return RecordingInfo(out_dir=str(out), frames=frames, fps=fps, sim_seconds=sim_seconds,

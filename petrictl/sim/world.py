@@ -510,25 +510,15 @@ class World(Layout):
         self._last_frame = None if frame is None else (frame, out)
         return self._sensed(out)
 
-    def _whole_frame(self) -> tuple[Any, Any, Any]:
+    def _whole_frame(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(rgba, depth buffer, body ids)`` of this world's own client in one TinyRenderer
         frame; without the arm's meshes here, the arm of the layers is composed over it."""
-        cam = self.scene.camera
-        _w, _h, rgba, depth, seg = self.p.getCameraImage(
-            cam.width, cam.height, viewMatrix=cam.view_matrix(),
-            projectionMatrix=cam.projection_matrix(), shadow=0,
-            lightDirection=list(LIGHT_DIRECTION), renderer=self._pb.ER_TINY_RENDERER)
+        rgba, depth, seg = _camera_image(self._pb, self.scene, self.p.cid)
         if self.arm_visuals:
             return rgba, depth, seg
-        shape = (cam.height, cam.width)
-        rgba = np.asarray(rgba, dtype=np.uint8).reshape(*shape, 4)
-        depth = np.asarray(depth, dtype=np.float64).reshape(shape)
-        seg = np.asarray(seg, dtype=np.int64).reshape(shape)
-        a_rgba, a_depth, a_mask = LayeredCamera.for_scene(self._pb, self.scene).arm_image(
-            self.joint_positions())
-        front = a_mask & (a_depth < depth)
-        return (np.where(front[..., None], a_rgba, rgba), np.where(front, a_depth, depth),
-                np.where(front, self.robot, seg))
+        arm = LayeredCamera.for_scene(self._pb, self.scene).arm_image(self.joint_positions())
+        front, rgba, depth = _arm_over(arm, rgba, depth)
+        return rgba, depth, np.where(front, self.robot, seg)
 
     def _sensed(self, clean: tuple[np.ndarray, np.ndarray, np.ndarray]
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -670,22 +660,14 @@ class LayeredCamera:
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One TinyRenderer frame of client ``cid`` (with ``only``: of that body alone, the
         blocks parked beyond the far plane first, and ``only`` removed after)."""
-        cam = self.scene.camera
         if only is not None:
             for body in self._blocks.values():
                 self._pb.resetBasePositionAndOrientation(body, [0, 0, -50.0], [0, 0, 0, 1],
                                                          physicsClientId=cid)
-        _w, _h, rgba, depth, seg = self._pb.getCameraImage(
-            cam.width, cam.height, viewMatrix=cam.view_matrix(),
-            projectionMatrix=cam.projection_matrix(), shadow=0,
-            lightDirection=list(LIGHT_DIRECTION), renderer=self._pb.ER_TINY_RENDERER,
-            physicsClientId=cid)
-        shape = (cam.height, cam.width)
+        frame = _camera_image(self._pb, self.scene, cid)
         if only is not None:  # drawn for good: out of the client
             self._pb.removeBody(only, physicsClientId=cid)
-        return (np.asarray(rgba, dtype=np.uint8).reshape(*shape, 4),
-                np.asarray(depth, dtype=np.float64).reshape(shape),
-                np.asarray(seg, dtype=np.int64).reshape(shape))
+        return frame
 
     def render(self, world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(rgba, depth buffer, body ids)`` of ``world`` as its own camera sees it.
@@ -751,10 +733,8 @@ class LayeredCamera:
         """The arm over the table: ``(rgba, depth, world body ids, the arm's depth)``,
         the arm's depth infinite where the arm is not."""
         t_rgba, t_depth, t_seg = self._table_img
-        a_rgba, a_depth, a_mask = self._arm_img  # type: ignore[misc]
-        front = a_mask & (a_depth < t_depth)
-        rgba = np.where(front[..., None], a_rgba, t_rgba)
-        depth = np.where(front, a_depth, t_depth)
+        _a_rgba, a_depth, a_mask = self._arm_img  # type: ignore[misc]
+        front, rgba, depth = _arm_over(self._arm_img, t_rgba, t_depth)  # type: ignore[arg-type]
         seg = np.where(front, world.robot, np.where(t_seg >= 0, world.plane, -1))
         return rgba, depth, seg, np.where(a_mask, a_depth, np.inf)
 
@@ -787,6 +767,30 @@ class LayeredCamera:
             pb.resetBasePositionAndOrientation(self._props[body], pos, orn,
                                                physicsClientId=self._rest)
         return self._props
+
+
+def _camera_image(pb: Any, scene: Scene, cid: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One TinyRenderer frame of client ``cid`` from ``scene``'s camera: ``(rgba, depth
+    buffer, segmentation)`` as (H, W, 4) uint8, (H, W) float64 and (H, W) int64 arrays."""
+    cam = scene.camera
+    _w, _h, rgba, depth, seg = pb.getCameraImage(
+        cam.width, cam.height, viewMatrix=cam.view_matrix(),
+        projectionMatrix=cam.projection_matrix(), shadow=0,
+        lightDirection=list(LIGHT_DIRECTION), renderer=pb.ER_TINY_RENDERER,
+        physicsClientId=cid)
+    shape = (cam.height, cam.width)
+    return (np.asarray(rgba, dtype=np.uint8).reshape(*shape, 4),
+            np.asarray(depth, dtype=np.float64).reshape(shape),
+            np.asarray(seg, dtype=np.int64).reshape(shape))
+
+
+def _arm_over(arm: tuple[np.ndarray, np.ndarray, np.ndarray], rgba: np.ndarray,
+              depth: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The arm's image ``(rgba, depth, mask)`` composed over a frame by depth: ``(where the
+    arm is in front, rgba, depth)``."""
+    a_rgba, a_depth, a_mask = arm
+    front = a_mask & (a_depth < depth)
+    return front, np.where(front[..., None], a_rgba, rgba), np.where(front, a_depth, depth)
 
 
 def _moved(poses: Sequence[tuple[Any, Any]], drawn: Sequence[tuple[Any, Any]]) -> bool:
