@@ -13,10 +13,9 @@ import os
 from pathlib import Path
 
 from petrictl.errors import InputError
-from petrictl.fsutil import read_bytes_capped
 from petrictl.io.dot import write_dot
-from petrictl.io.hier import HierNet, hier_from_net, read_hier
-from petrictl.io.pnml import read_pnml, write_pnml
+from petrictl.io.hier import HierNet, read_hier
+from petrictl.io.pnml import write_pnml
 from petrictl.io.pnmlhier import read_pnml_hier
 from petrictl.io.yamlio import write_yaml
 from petrictl.net import Net
@@ -59,18 +58,9 @@ def read_hier_net(path: str | os.PathLike[str], *, deadline: float | None = None
     if fmt == "yaml":
         return read_hier(path)
     if fmt == "pnml":
-        if _has_pages(path):
-            return read_pnml_hier(path, deadline=deadline)
-        return hier_from_net(read_pnml(path, deadline=deadline))
+        return read_pnml_hier(path, deadline=deadline)
     raise InputError(f"cannot read nets from {Path(path).suffix or 'files without extension'} "
                      f"(use .yaml or .pnml)", source=str(path))
-
-
-def _has_pages(path: str | os.PathLike[str]) -> bool:
-    """True when a PNML file holds a page refining a transition (petrictl's hierarchy:
-    then it is read a second time, for its levels)."""
-    data = read_bytes_capped(path)
-    return b'"refines"' in data or b"&quot;refines&quot;" in data
 
 
 def write_net(net: Net, path: str | os.PathLike[str]) -> None:
