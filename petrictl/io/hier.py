@@ -41,6 +41,7 @@ from petrictl.errors import FormatError
 from petrictl.fsutil import atomic_write, read_bytes_capped
 from petrictl.io.yamlio import (
     REFINE_KEY,
+    check_keys,
     data_to_net,
     dump_yaml_data,
     load_yaml_with_lines,
@@ -53,7 +54,7 @@ __all__ = ["SEP", "HierNet", "Refinement", "content_hash", "dump_hier", "hier_fr
 
 #: Between a refined transition's id and a sub-net node's id in the flattened net.
 SEP = "."
-_REFINE_KEYS = {"net", "entry", "exit"}
+_REFINE_KEYS = ("net", "entry", "exit")
 #: Deepest nesting of refinements followed (a guard, far above any real task).
 MAX_DEPTH = 32
 
@@ -188,10 +189,7 @@ def _refinement(net: Net, tid: str, value: Any, source: str | None, line: int | 
     if not isinstance(value, Mapping) or "net" not in value:
         raise FormatError(f"transition {tid}: 'refine' must be {{net: FILE or a net, entry: "
                           f"{{...}}, exit: {{...}}}}", source=source, line=line)
-    bad = set(value) - _REFINE_KEYS
-    if bad:
-        raise FormatError(f"transition {tid}: 'refine' has unknown key {sorted(bad)[0]!r}",
-                          source=source, line=_line(value, sorted(bad)[0]) or line)
+    check_keys(value, _REFINE_KEYS, f"transition {tid}: 'refine'", source, line)
     if len(stack) > MAX_DEPTH:
         raise FormatError(f"transition {tid}: refinements nested deeper than {MAX_DEPTH}",
                           source=source, line=line)

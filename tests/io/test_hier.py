@@ -105,7 +105,7 @@ def test_an_inline_sub_net_reads_like_a_file(tmp_path) -> None:
     ("{net: sub/gp.yaml, entry: {a: x}, exit: {b: y}}", _SUB, "{object: g, at: L}",
      "the object states at the seam differ", 10),
     ("{net: sub/gp.yaml, enter: {a: x}}", _SUB, "{object: g, at: R}",
-     "unknown key 'enter'", 10),
+     "unknown key 'enter' (did you mean 'entry'?)", 10),
 ])
 def test_bad_refinements_are_refused_with_file_and_line(tmp_path, refine, sub, x_state,
                                                         message, line) -> None:
