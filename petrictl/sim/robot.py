@@ -54,7 +54,7 @@ from petrictl.sim.world import (
     EE_LINK,
     FINGER_JOINTS,
     World,
-    import_pybullet,
+    private_client,
 )
 
 __all__ = ["IKSolution", "Robot", "SkillResult", "Unreachable"]
@@ -192,11 +192,13 @@ def _wrap(angle: float) -> float:
 
 
 #: Shadow arms by (urdf, base): one kinematics-only client per process and robot.
-_SHADOWS: dict[tuple[str, tuple[float, ...]], tuple[int, int]] = {}
+_SHADOWS: dict[tuple[str, tuple[float, ...]], tuple[Any, int]] = {}
 
 
-def _shadow_arm(pb: Any, urdf: str, base: tuple[float, ...]) -> tuple[int, int]:
-    """``(client, body)`` of the shadow arm for ``urdf`` at ``base``, made once per process.
+def _shadow_arm(urdf: str, base: tuple[float, ...]) -> tuple[Any, int]:
+    """``(client, body)`` of the shadow arm for ``urdf`` at ``base``, made once per process:
+    a private client of its own (:func:`~petrictl.sim.world.private_client`), so the skill
+    never holds the raw ``pybullet`` module, which could reach the sealed world.
 
     Sharing it between robots (a campaign worker's episodes) cannot carry anything from one
     to the next: it is never stepped, and every IK or FK call first sets all seven arm
@@ -204,12 +206,12 @@ def _shadow_arm(pb: Any, urdf: str, base: tuple[float, ...]) -> tuple[int, int]:
     """
     key = (urdf, base)
     if key not in _SHADOWS:
-        cid = pb.connect(pb.DIRECT)
-        pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=cid)
+        client = private_client()
+        client.setAdditionalSearchPath(pybullet_data.getDataPath())
         # IK, FK and contact tests only: never drawn, so without the meshes' visuals
-        body = pb.loadURDF(urdf, list(base), useFixedBase=True,
-                           flags=pb.URDF_IGNORE_VISUAL_SHAPES, physicsClientId=cid)
-        _SHADOWS[key] = (cid, body)
+        body = client.loadURDF(urdf, list(base), useFixedBase=True,
+                               flags=client.URDF_IGNORE_VISUAL_SHAPES)
+        _SHADOWS[key] = (client, body)
     return _SHADOWS[key]
 
 
@@ -218,12 +220,10 @@ class Robot:
 
     def __init__(self, world: World):
         self.world = world
-        pb = import_pybullet()
-        self._pb = pb
-        p = world.p
+        p = world.p  # the world's client: its constants, and sealed calls refused
         self.body = world.robot
         infos = [p.getJointInfo(self.body, j) for j in range(p.getNumJoints(self.body))]
-        self._movable = [i[0] for i in infos if i[2] != pb.JOINT_FIXED]
+        self._movable = [i[0] for i in infos if i[2] != p.JOINT_FIXED]
         self.lower = np.array([infos[j][8] for j in ARM_JOINTS])
         self.upper = np.array([infos[j][9] for j in ARM_JOINTS])
         self.home = np.array(world.scene.robot.home[:len(ARM_JOINTS)], float)
@@ -231,11 +231,11 @@ class Robot:
         # constraint with ratio -1 keeps them symmetric, so the block cannot drift between
         # two force-saturated fingers when the arm accelerates
         self._gear = p.createConstraint(self.body, FINGER_JOINTS[0], self.body, FINGER_JOINTS[1],
-                                        pb.JOINT_GEAR, [1, 0, 0], [0, 0, 0], [0, 0, 0])
+                                        p.JOINT_GEAR, [1, 0, 0], [0, 0, 0], [0, 0, 0])
         p.changeConstraint(self._gear, gearRatio=-1, erp=0.1, maxForce=50)
         # the shadow arm: IK and FK checks happen here, never on the arm in the world
-        self._shadow_cid, self._shadow = _shadow_arm(pb, world.scene.robot.urdf,
-                                                     tuple(world.scene.robot.base))
+        self._shadow_p, self._shadow = _shadow_arm(world.scene.robot.urdf,
+                                                   tuple(world.scene.robot.base))
         lo = [infos[j][8] for j in self._movable]
         hi = [infos[j][9] for j in self._movable]
         self._ik_limits = {"lowerLimits": lo, "upperLimits": hi,
@@ -245,7 +245,7 @@ class Robot:
 
     def close(self) -> None:
         """Let go of the shadow arm (idempotent; the process keeps it for the next robot)."""
-        self._shadow_cid = None
+        self._shadow_p = None
 
     def __del__(self) -> None:  # interpreter shutdown may have torn PyBullet down already
         with contextlib.suppress(Exception):
@@ -280,7 +280,7 @@ class Robot:
         Raises :class:`Unreachable` when the residual after refinement is over
         ``IK_POS_TOL`` / ``IK_ANG_TOL`` or a joint is outside its limits.
         """
-        pb, cid, body = self._pb, self._shadow_cid, self._shadow
+        sp, body = self._shadow_p, self._shadow
         start = self.joint_positions() if seed is None else np.asarray(seed, float)
         pos = [float(v) for v in pos]
         orn = [float(v) for v in orn]
@@ -298,17 +298,15 @@ class Robot:
         attempts = [(s, {}) for s in seeds] + [(start, self._ik_limits)]
         for first, limits in attempts:
             for j, q in zip(ARM_JOINTS, first, strict=True):
-                pb.resetJointState(body, j, float(q), physicsClientId=cid)
+                sp.resetJointState(body, j, float(q))
             for _ in range(4):  # bounded refinement from the last solution
-                sol = pb.calculateInverseKinematics(body, EE_LINK, pos, orn,
+                sol = sp.calculateInverseKinematics(body, EE_LINK, pos, orn,
                                                     maxNumIterations=200,
-                                                    residualThreshold=1e-5,
-                                                    physicsClientId=cid, **limits)
+                                                    residualThreshold=1e-5, **limits)
                 q = self._into_limits(np.array(sol[:len(ARM_JOINTS)]))
                 for j, v in zip(ARM_JOINTS, q, strict=True):
-                    pb.resetJointState(body, j, float(v), physicsClientId=cid)
-                ls = pb.getLinkState(body, EE_LINK, computeForwardKinematics=True,
-                                     physicsClientId=cid)
+                    sp.resetJointState(body, j, float(v))
+                ls = sp.getLinkState(body, EE_LINK, computeForwardKinematics=True)
                 cand = IKSolution(tuple(float(v) for v in q),
                                   float(np.linalg.norm(np.array(ls[4]) - pos)),
                                   _quat_angle(ls[5], orn))
@@ -353,12 +351,12 @@ class Robot:
     # ----- low-level motion ---------------------------------------------------------------
     def _command(self, q: Sequence[float]) -> None:
         self.world.p.setJointMotorControlArray(
-            self.body, list(ARM_JOINTS), self._pb.POSITION_CONTROL,
+            self.body, list(ARM_JOINTS), self.world.p.POSITION_CONTROL,
             targetPositions=[float(v) for v in q], forces=[ARM_FORCE] * len(ARM_JOINTS))
 
     def _fingers(self, opening_each: float) -> None:
         for j in FINGER_JOINTS:
-            self.world.p.setJointMotorControl2(self.body, j, self._pb.POSITION_CONTROL,
+            self.world.p.setJointMotorControl2(self.body, j, self.world.p.POSITION_CONTROL,
                                                targetPosition=opening_each, force=FINGER_FORCE)
 
     def _frames(self, seconds: float) -> int:
@@ -451,7 +449,7 @@ class Robot:
         axes as ``(direction angle, half extent)``, and how far (degrees) its
         nearest-vertical axis is tilted from the vertical."""
         half = view.half_extents(name)
-        rot = np.array(self._pb.getMatrixFromQuaternion(
+        rot = np.array(self.world.p.getMatrixFromQuaternion(
             view.pose(name)[1].tolist())).reshape(3, 3)
         k = int(np.argmax(np.abs(rot[2])))
         tilt = math.degrees(math.acos(min(1.0, abs(float(rot[2, k])))))
@@ -788,13 +786,13 @@ class _Move:
             return self._give_up(f"the grasp of {obj} did not hold in the lift")
         self.block, block_q = lifted
         # measure the block in the hand and compensate the place target
-        rot = np.array(robot._pb.getMatrixFromQuaternion(hand_q.tolist())).reshape(3, 3)
+        rot = np.array(robot.world.p.getMatrixFromQuaternion(hand_q.tolist())).reshape(3, 3)
         self.offset_local = rot.T @ (self.block - self.hand)
         if self.upright:
             rel = yaw_of(block_q) - yaw_of(hand_q)
             self.place_hand_yaw = hand_yaw + _wrap_sym(self.target_yaw - rel - hand_yaw,
                                                        self.sym)
-        rot_place = np.array(robot._pb.getMatrixFromQuaternion(
+        rot_place = np.array(robot.world.p.getMatrixFromQuaternion(
             robot.down(self.place_hand_yaw).tolist())).reshape(3, 3)
         self.place_at = self.target - rot_place @ self.offset_local
         self.above = np.array([self.place_at[0], self.place_at[1], self.lift[2]])
@@ -821,7 +819,7 @@ class _Move:
         if seen.located(self.obj) and \
                 seen.pose(self.obj)[0][2] < self.pos0[2] + 0.5 * (lift[2] - grasp[2]):
             return None
-        pb = self.robot._pb
+        pb = self.w.p
         rot = np.array(pb.getMatrixFromQuaternion(hand_q.tolist())).reshape(3, 3)
         at_grasp = np.array(pb.getMatrixFromQuaternion(
             self.robot.down(self.hand_yaw).tolist())).reshape(3, 3)
@@ -845,7 +843,7 @@ class _Move:
             return None if self._finger_slack() is None else dropped
         b = self.w.pose(self.obj)[0]
         h, hq = self.robot.hand_pose()
-        r = np.array(self.robot._pb.getMatrixFromQuaternion(hq.tolist())).reshape(3, 3)
+        r = np.array(self.robot.world.p.getMatrixFromQuaternion(hq.tolist())).reshape(3, 3)
         if np.linalg.norm(b - (h + r @ self.offset_local)) > HOLD_TOLERANCE:
             return dropped
         return None
@@ -983,27 +981,25 @@ class _Move:
         For the approach (home to pre-grasp) and the retreat (above the place to home); the
         shadow arm's fingers stay closed, so a finger opened wide is not seen.
         """
-        pb, cid, arm = self.robot._pb, self.robot._shadow_cid, self.robot._shadow
+        sp, arm = self.robot._shadow_p, self.robot._shadow
         a, b = np.asarray(q0, float), np.asarray(q1, float)
         bodies = {}
         for ob in self._obstacles():
-            shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=list(ob.half),
-                                            physicsClientId=cid)
-            body = pb.createMultiBody(0.0, shape, basePosition=list(ob.centre),
-                                      baseOrientation=quat_from_yaw(ob.yaw).tolist(),
-                                      physicsClientId=cid)
+            shape = sp.createCollisionShape(sp.GEOM_BOX, halfExtents=list(ob.half))
+            body = sp.createMultiBody(0.0, shape, basePosition=list(ob.centre),
+                                      baseOrientation=quat_from_yaw(ob.yaw).tolist())
             bodies[body] = ob.name
         hit: list[str] = []
         try:
             n = max(1, math.ceil(float(np.max(np.abs(b - a))) / 0.02))
             for i in range(n + 1):
                 for j, q in zip(ARM_JOINTS, a + (b - a) * (i / n), strict=True):
-                    pb.resetJointState(arm, j, float(q), physicsClientId=cid)
+                    sp.resetJointState(arm, j, float(q))
                 hit += [name for body, name in bodies.items() if name not in hit and
-                        pb.getClosestPoints(arm, body, margin, physicsClientId=cid)]
+                        sp.getClosestPoints(arm, body, margin)]
         finally:
             for body in bodies:
-                pb.removeBody(body, physicsClientId=cid)
+                sp.removeBody(body)
         return hit
 
     def place(self) -> None:

@@ -39,6 +39,7 @@ __all__ = [
     "World",
     "WorldError",
     "import_pybullet",
+    "private_client",
     "quat_from_yaw",
     "rects_overlap",
     "yaw_of",
@@ -89,11 +90,25 @@ class TruthRead(WorldError):
     fatal = True
 
 
-#: The PyBullet calls that read where bodies are, how they move or what they touch: the
-#: ground truth a sealed world refuses (the arm's own joints and links stay readable:
-#: proprioception is the robot's, not the simulator's secret).
+#: What a sealed world allows (:meth:`World.sealed`): an allow-list, so a PyBullet call
+#: nobody thought of (``rayTest`` finds a block, ``getContactPoints`` says what touches
+#: what) is refused by default. Allowed are the robot's own motion (stepping, its motor
+#: commands) and pure arithmetic on poses; everything else raises :class:`TruthRead`
+#: unless the world's own sensor or physics is running (rendering, step hooks).
+SEALED_CALLS = frozenset({
+    "stepSimulation", "setJointMotorControl2", "setJointMotorControlArray",
+    "getMatrixFromQuaternion", "getQuaternionFromEuler", "getEulerFromQuaternion",
+    "multiplyTransforms", "invertTransform", "getDifferenceQuaternion",
+    "getAxisAngleFromQuaternion", "getQuaternionFromAxisAngle", "isNumpyEnabled"})
+#: Proprioception: allowed while sealed for the robot's own body only (its joints and
+#: links are the robot's, not the simulator's secret); for any other body, refused.
+OWN_BODY_CALLS = frozenset({"getJointState", "getJointStates", "getLinkState", "getLinkStates",
+                            "getNumJoints", "getJointInfo"})
+#: Kept for readers of the old name: the calls that read where bodies are, how they move or
+#: what they touch (a sealed world refuses these and every other call not allowed).
 TRUTH_CALLS = frozenset({"getBasePositionAndOrientation", "getBaseVelocity", "getAABB",
-                         "getContactPoints", "getClosestPoints", "getOverlappingObjects"})
+                         "getContactPoints", "getClosestPoints", "getOverlappingObjects",
+                         "rayTest", "rayTestBatch"})
 
 
 def import_pybullet() -> Any:
@@ -116,30 +131,54 @@ def import_pybullet() -> Any:
 
 class _Client:
     """Calls into one PyBullet physics client: ``c.stepSimulation()`` means
-    ``pybullet.stepSimulation(physicsClientId=cid)``. (pybullet_utils' BulletClient prints
-    ``argv[0]=`` on stdout, which would spoil ``--json`` output.)"""
+    ``pybullet.stepSimulation(physicsClientId=cid)``, and only ever this client (a call
+    that names another ``physicsClientId`` is refused). (pybullet_utils' BulletClient
+    prints ``argv[0]=`` on stdout, which would spoil ``--json`` output.)
+
+    While ``sealed`` and not ``sensing``, only :data:`SEALED_CALLS`, the
+    :data:`OWN_BODY_CALLS` on a body of ``own`` and constants are let through; any other
+    call raises :class:`TruthRead`.
+    """
 
     def __init__(self, pb: Any, cid: int):
         self._pb = pb
         self.cid = cid
-        #: While ``sealed`` and not ``sensing``, the :data:`TRUTH_CALLS` raise TruthRead.
         self.sealed = 0
         self.sensing = 0
+        #: The bodies whose joints and links are proprioception (the robot's).
+        self.own: frozenset[int] = frozenset()
 
     def __getattr__(self, name: str) -> Any:
-        if self.sealed and not self.sensing and name in TRUTH_CALLS:
-            raise TruthRead(f"{name} reads the simulator's ground truth while the world is "
-                            f"sealed (the skills act on perceived poses only)")
         attr = getattr(self._pb, name)
-        if not callable(attr) or name in ("isNumpyEnabled",):
+        if not callable(attr):
+            return attr  # a constant
+        if name == "isNumpyEnabled":
             return attr
-        cid = self.cid
+        cid, guarded = self.cid, self.sealed and not self.sensing
+        if guarded and name not in SEALED_CALLS and name not in OWN_BODY_CALLS:
+            raise TruthRead(f"{name} is not allowed while the world is sealed (the skills "
+                            f"act on perceived poses only)")
 
         def call(*args: Any, **kwargs: Any) -> Any:
-            kwargs.setdefault("physicsClientId", cid)
+            if kwargs.setdefault("physicsClientId", cid) != cid:
+                raise WorldError(f"{name}: this client calls physics client {cid} only")
+            if name in OWN_BODY_CALLS and self.sealed and not self.sensing:
+                body = args[0] if args else kwargs.get("bodyUniqueId")
+                if body not in self.own:
+                    raise TruthRead(f"{name} of body {body} reads the simulator's ground "
+                                    f"truth while the world is sealed (only the robot's "
+                                    f"own joints and links are proprioception)")
             return attr(*args, **kwargs)
 
         return call
+
+
+def private_client() -> _Client:
+    """A new DIRECT physics client of its own, behind a :class:`_Client` (the robot's
+    kinematics-only shadow arm): the caller never holds the raw ``pybullet`` module, so
+    nothing it calls can reach another client (a sealed world's)."""
+    pb = import_pybullet()
+    return _Client(pb, pb.connect(pb.DIRECT))
 
 
 class World(Layout):
@@ -226,6 +265,7 @@ class World(Layout):
             self.robot = p.loadURDF(urdf, list(scene.robot.base), useFixedBase=True,
                                     flags=0 if self.arm_visuals
                                     else self._pb.URDF_IGNORE_VISUAL_SHAPES)
+            p.own = frozenset({self.robot})
         except self._pb.error as exc:
             raise InputError(f"cannot load robot urdf {urdf!r}: {exc}",
                              source=scene.source) from None
@@ -444,10 +484,15 @@ class World(Layout):
     # ----- the seal: what a skill in camera mode may not read ----------------------------
     @contextlib.contextmanager
     def sealed(self) -> Iterator[None]:
-        """While inside, every read of ground truth (object poses, velocities, boxes,
-        contacts: :data:`TRUTH_CALLS`) raises :class:`TruthRead`, except by the world's
-        own sensor and physics (rendering, step hooks). The robot's skills run sealed in
-        camera mode, so a skill that peeks at the simulator fails loudly in any test."""
+        """While inside, only the calls of an allow-list reach the simulator: stepping, the
+        robot's motor commands, its own joints and links, arithmetic on poses
+        (:data:`SEALED_CALLS`, :data:`OWN_BODY_CALLS`); every other call (object poses,
+        velocities, boxes, contacts, ray tests, teleports ...) raises :class:`TruthRead`,
+        except by the world's own sensor and physics (rendering, step hooks). The robot's
+        skills run sealed in camera mode, so a skill that peeks at the simulator fails
+        loudly in any test. They hold no raw ``pybullet`` module to go around the seal
+        with: :mod:`petrictl.sim.robot` calls the world through this client and its
+        private IK arm through one of its own (:func:`shadow_client`)."""
         self.p.sealed += 1
         try:
             yield

@@ -125,4 +125,4 @@ def test_a_joint_move_into_a_block_is_seen_on_the_shadow_arm(scene):
         assert job._joint_move_touches(robot.home, into_red) == ["red"]
         assert job._joint_move_touches(above_red, into_red) == ["red"]
         # the boxes put on the shadow arm's client for the check are gone again
-        assert robot._pb.getNumBodies(physicsClientId=robot._shadow_cid) == 1
+        assert robot._shadow_p.getNumBodies() == 1

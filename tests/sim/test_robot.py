@@ -304,13 +304,12 @@ def test_a_cartesian_motion_solved_at_every_third_frame_stays_on_its_path(scene)
         for j, q in zip(robot._movable[:7], start, strict=True):
             w.p.resetJointState(robot.body, j, float(q))
         assert robot._cartesian(_StillClock(), path, 0.3, 0.3) is None
-        pb, cid, arm = robot._pb, robot._shadow_cid, robot._shadow
+        sp, arm = robot._shadow_p, robot._shadow
         assert len(commanded) == n
         off = []
         for q, want in zip(commanded, path, strict=True):
             for j, v in zip(range(7), q, strict=True):
-                pb.resetJointState(arm, j, float(v), physicsClientId=cid)
-            got = pb.getLinkState(arm, EE_LINK, computeForwardKinematics=True,
-                                  physicsClientId=cid)[4]
+                sp.resetJointState(arm, j, float(v))
+            got = sp.getLinkState(arm, EE_LINK, computeForwardKinematics=True)[4]
             off.append(float(np.linalg.norm(np.array(got) - want)))
         assert max(off) < 1e-3, max(off)
