@@ -20,7 +20,6 @@ without it nothing is rendered except the camera images the robot looks at.
 
 from __future__ import annotations
 
-import math
 import os
 import tempfile
 from collections.abc import Callable, Mapping, Sequence
@@ -30,8 +29,9 @@ from typing import Any
 import numpy as np
 
 from petrictl.learn.dmp import DMP
-from petrictl.learn.perception import FrameObservation, observe_frame, observe_world
+from petrictl.learn.perception import observe_world
 from petrictl.net import Action, ObjectState, Transition
+from petrictl.run.sense import SENSES, CameraSense, Sense, belief_of, make_sense, position_sigma
 from petrictl.run.words import action_caption, caption_for
 from petrictl.run.world import WORLD_API, ActionOutcome
 from petrictl.scenario.perturbation import Perturbation
@@ -39,7 +39,7 @@ from petrictl.scenario.scene import Placement, Scene
 from petrictl.scenario.script import DemoScript
 from petrictl.scenario.video import VideoWriter
 from petrictl.sim import recorder
-from petrictl.sim.belief import Belief, Seen
+from petrictl.sim.belief import Belief
 from petrictl.sim.overlay import overlay
 from petrictl.sim.person import FrameClock, Person
 from petrictl.sim.robot import Robot
@@ -56,35 +56,6 @@ SETTLE_SECONDS = 2.0
 #: lesson, half of a taught episode's time at 30 fps, cost a third as much (the paper's
 #: demonstrations perceive to the same rests at 30, 15, 10 and 7.5 fps).
 LESSON_EVERY = 3
-
-
-def belief_of(obs: FrameObservation, scene: Scene) -> Belief:
-    """What one frame's perception makes the robot believe: each seen object's centre and
-    yaw with its uncertainty (:func:`position_sigma`), unseen ones unknown."""
-    seen: dict[str, Seen | None] = {}
-    for n, p in obs.positions.items():
-        blob = obs.blobs.get(n)
-        seen[n] = None if p is None else Seen(
-            tuple(float(v) for v in p), float(obs.yaw.get(n, 0.0)),
-            position_sigma(scene, n, p, None if blob is None else blob.area))
-    return Belief(scene, seen)
-
-
-def position_sigma(scene: Scene, name: str, centre: Any, area: float | None) -> float:
-    """A seen object's position uncertainty (m, one standard deviation), from a model of
-    the camera: half a pixel's footprint at the object's distance, grown by the share of
-    the object the camera does not see (a block half hidden is located half as well), plus
-    the depth noise at that distance. A model, not a fit's covariance: it ranks looks
-    (a far, half-hidden block is less certain than a near, whole one) and says how good a
-    look at best is; measured errors are in benchmarks/perception.py."""
-    cam = scene.camera
-    dist = float(np.linalg.norm(np.asarray(centre, float) - np.asarray(cam.eye, float)))
-    pixel = dist * 2.0 * math.tan(math.radians(cam.fov) / 2.0) / cam.height
-    size = scene.object(name).size
-    # the top and one side of a box, as seen from about 45 degrees: its expected pixels
-    full = (size[0] * size[1] + size[0] * size[2]) / pixel ** 2
-    share = 1.0 if not area else min(1.0, max(0.05, float(area) / max(full, 1.0)))
-    return 0.5 * pixel / math.sqrt(share) + cam.noise.depth_sigma * dist ** 2
 
 
 def carry_path_of(motion_model: Mapping[str, Any] | None
@@ -109,12 +80,14 @@ class SimWorld:
                  gui: bool = False, video: str | os.PathLike[str] | None = None,
                  teach_dir: str | os.PathLike[str] | None = None,
                  video_every: int = 1):
-        if sense not in ("camera", "truth"):
+        if sense not in SENSES:  # refused before a simulator is started
             raise ValueError(f"sense must be 'camera' or 'truth', not {sense!r}")
         self.scene = scene
         self.sense = sense
         self.seed = scene.seed if seed is None else int(seed)
         self.world = World(scene, gui=gui, seed=self.seed)
+        #: How the robot senses this world, chosen once (:mod:`petrictl.run.sense`).
+        self.sensing: Sense = make_sense(sense, self.world, scene)
         self.robot = Robot(self.world)
         self.person = Person(self.world)
         self.teach_dir = None if teach_dir is None else Path(teach_dir)
@@ -123,9 +96,6 @@ class SimWorld:
         #: The caption burned into the video's frames (the run's latest event, in words).
         self.caption: str | None = None
         self._previous: dict[str, ObjectState | None] | None = None
-        #: Camera mode: where the last look saw the objects (the skills act on it).
-        self._belief: Belief | None = None
-        self._last_look: tuple[int, FrameObservation] | None = None
         self._video = None
         self.frames = 0
         #: Hands the person holds over blocks: body id -> looks left before it is taken away.
@@ -183,31 +153,16 @@ class SimWorld:
     def _on_frame(self) -> Callable[[int], None] | None:
         return self._frame if self._video is not None else None
 
-    def _settle(self) -> bool:
-        """Let the world come to rest before a look (bounded): in camera mode as the
-        camera sees it (image differencing), with ``sense="truth"`` by the velocities."""
-        clock = FrameClock(self.world, self._on_frame)
-        if self.sense == "camera":
-            return clock.settle_seen(SETTLE_SECONDS)
-        return clock.settle(SETTLE_SECONDS)
-
     # ----- the WorldInterface -------------------------------------------------------------
     def observe(self) -> dict[str, ObjectState | None]:
         """Let the world come to rest, then look (camera or truth) and abstract."""
-        if self.sense != "camera" or not self._looked_now():
-            self._settle()
-        if self.sense == "camera":
-            obs = self._perceive()
-            self._belief = belief_of(obs, self.scene)
-            states = obs.states(self.scene, self._previous)
-        else:
-            states = observe_world(self.world, self.scene, sense="truth",
-                                   previous=self._previous)
+        states = self.sensing.observe(self._previous, FrameClock(self.world, self._on_frame),
+                                      SETTLE_SECONDS)
         self._previous = dict(states)
         for hand, looks in list(self._hands.items()):  # a covering hand stays n looks
             if looks <= 1:
                 self.person.uncover(hand)
-                self._last_look = None
+                self.sensing.forget()
                 del self._hands[hand]
             else:
                 self._hands[hand] = looks - 1
@@ -217,12 +172,8 @@ class SimWorld:
         """Where the last look saw each object (camera: the perceived centre and yaw;
         ``sense="truth"``: the simulator's pose), in the run log's pose form; None for an
         object not seen. For the record (an MCAP log's transforms), never for acting."""
-        if self.sense != "camera":
-            return {n: _pose(pos, quat) for n, (pos, quat) in self.world.poses().items()}
-        seen = {} if self._belief is None else self._belief.seen
-        return {n: None if s is None else
-                _pose(s.position, (0.0, 0.0, math.sin(s.yaw / 2), math.cos(s.yaw / 2)))
-                for n, s in seen.items()}
+        return {n: None if seen is None else _pose(*seen)
+                for n, seen in self.sensing.seen_poses().items()}
 
     def robot_links(self) -> dict[str, dict[str, list[float]]]:
         """The pose of each of the robot's links now (its base and every joint's child
@@ -238,26 +189,12 @@ class SimWorld:
                 _pose(state[4], state[5])
         return out
 
-    def _looked_now(self) -> bool:
-        """Whether the robot's last look was taken at this very simulated instant (a
-        skill's final look, with nothing run since): a look now would show the same."""
-        return self._last_look is not None and self._last_look[0] == self.world.steps
-
-    def _perceive(self) -> FrameObservation:
-        """One camera frame, perceived (the objects drawn at their exact poses); the last
-        look's, when it was taken at this instant."""
-        if self._looked_now():
-            assert self._last_look is not None
-            return self._last_look[1]
-        self.world.fresh_frame()
-        rgb, depth, _seg = self.world.render()
-        obs = observe_frame(rgb, self.scene, depth=depth)
-        self._last_look = (self.world.steps, obs)
-        return obs
-
     def look(self) -> Belief:
-        """A look during a skill: where the camera sees the objects now."""
-        return belief_of(self._perceive(), self.scene)
+        """A look with the camera now: where it sees the objects (any sense: a test or a
+        benchmark may look in truth mode too)."""
+        sensing = self.sensing
+        return sensing.look() if isinstance(sensing, CameraSense) else \
+            CameraSense(self.world, self.scene).look()
 
     def wait(self, seconds: float) -> None:
         """Let the world run for ``seconds`` (whole frames, filmed when filming), before
@@ -303,8 +240,7 @@ class SimWorld:
             if p.kind == "move":
                 self.intervene(p)
         landed = getattr(res, "landed", None)
-        out_of = [] if self.sense == "camera" else \
-            [n for n in self.scene.object_names if not self.world.in_workspace(n)]
+        out_of = self.sensing.leaving()
         reason = getattr(res, "reason", None)
         ok = bool(getattr(res, "ok", False))
         if out_of:
@@ -317,23 +253,19 @@ class SimWorld:
     def _pick_and_place(self, obj: str, placement: Placement, carry: Any,
                         offset: tuple[float, float], yaw: float, slip: bool,
                         drop_at: float | None) -> Any:
-        """The robot's skill: in camera mode on what the last look saw, with the world
-        sealed (a read of ground truth by the skill raises); with ``sense="truth"`` on
-        the simulator's poses."""
-        kwargs = {"carry_path": carry, "place_offset": offset, "place_yaw": yaw,
-                  "slip": slip, "drop_at": drop_at, "on_frame": self._on_frame}
-        if self.sense != "camera":
-            return self.robot.pick_and_place(obj, placement, **kwargs)
-        belief, self._belief = self._belief, None
-        with self.world.sealed():
-            return self.robot.pick_and_place(obj, placement, belief=belief,
-                                             look=self.look, **kwargs)
+        """The robot's skill, on what the sense gives it: in camera mode what the last look
+        saw, with the world sealed (a read of ground truth by the skill raises); with
+        ``sense="truth"`` the simulator's poses."""
+        return self.robot.pick_and_place(obj, placement, carry_path=carry, place_offset=offset,
+                                         place_yaw=yaw, slip=slip, drop_at=drop_at,
+                                         on_frame=self._on_frame,
+                                         sense=self.sensing.skill())
 
     def intervene(self, perturbation: Perturbation) -> None:
         """The person performs a ``move`` perturbation, one move after the other; knocks
         an object over (``knock``); or leaves a hand over one (``occlude``) for the
         robot's next ``looks`` looks."""
-        self._belief = self._last_look = None  # the person changes the world: look again
+        self.sensing.forget()  # the person changes the world: look again
         if perturbation.kind == "knock" and perturbation.object is not None:
             self.person.knock(perturbation.object, perturbation.push, perturbation.toward,
                               on_frame=self._on_frame)
@@ -352,7 +284,7 @@ class SimWorld:
         recording directory, ``lesson-<k>`` in ``teach_dir`` with the first ``k`` not taken
         (a lesson of an earlier run in the same directory is never overwritten)."""
         script.check(self.scene)
-        self._belief = self._last_look = None
+        self.sensing.forget()
         for hand in list(self._hands):  # the person needs the hand to show the correction
             self.person.uncover(hand)
             del self._hands[hand]

@@ -48,6 +48,7 @@ from petrictl.sim.motion import (
     plan_carry,
 )
 from petrictl.sim.person import FrameClock, min_jerk
+from petrictl.sim.sense import TRUTH, CameraSkillSense, Look, SkillSense
 from petrictl.sim.world import (
     ARM_JOINTS,
     ARM_STILL,
@@ -108,8 +109,6 @@ HOLD_CLOSED = 0.008
 HOLD_OPENED = 0.006
 
 CarryPath = Callable[[np.ndarray, np.ndarray, int], np.ndarray]
-#: A look with the camera: where each object is seen now (the run layer gives it).
-Look = Callable[[], Belief]
 
 
 class Unreachable(Exception):
@@ -505,6 +504,7 @@ class Robot:
                        slip: bool = False, drop_at: float | None = None,
                        on_frame: Callable[[int], None] | None = None,
                        belief: Belief | None = None, look: Look | None = None,
+                       sense: SkillSense | None = None,
                        regrasps: int = MAX_REGRASPS) -> SkillResult:
         """Pick ``obj`` up and put it down at ``placement``.
 
@@ -516,29 +516,32 @@ class Robot:
         waypoints, which the hand follows (a learned motion model). Returns a
         :class:`SkillResult`; it never raises for a world that does not cooperate.
 
-        Two ways to know where things are. Without ``look`` the skill reads the world's
-        ground truth (``--sense truth``). With ``look`` (camera mode) it acts on ``belief``
+        Two ways to know where things are, one ``sense`` (:mod:`petrictl.sim.sense`;
+        without one, ``look`` and ``belief`` make a camera sense, and no ``look`` the
+        truth). By the truth the skill reads the world's poses (``--sense truth``). By the
+        camera it runs sealed and acts on ``belief``
         (the last look, or a fresh one) and never on the simulator's poses: it checks the
         grasp by the fingers and a look after the lift, the hold by the fingers, and the
         placement by a look from home; a block the camera sees away from its target is
         taken again, at most ``regrasps`` times (the deliberate errors are part of the
         target: a misplacement the fault asked for is not undone).
         """
-        view: Layout = self.world if look is None else (belief if belief is not None
-                                                          else look())
-        job = _Move(self, obj, placement, view=view, look=look, carry_path=carry_path,
-                    place_offset=place_offset, place_yaw=place_yaw, slip=slip,
-                    drop_at=drop_at, on_frame=on_frame)
-        result = job.run()
-        for _ in range(regrasps if look is not None else 0):
-            if job.after is None or not job.misplaced:
-                break
-            job.phases.append("regrasp")
-            job = _Move(self, obj, placement, view=job.after, look=look,
+        if sense is None:
+            sense = TRUTH if look is None else CameraSkillSense(look, belief)
+        with sense.acting(self.world):
+            job = _Move(self, obj, placement, view=sense.view(self.world), sense=sense,
                         carry_path=carry_path, place_offset=place_offset,
-                        place_yaw=place_yaw, slip=False, drop_at=None, on_frame=on_frame,
-                        since=job)
+                        place_yaw=place_yaw, slip=slip, drop_at=drop_at, on_frame=on_frame)
             result = job.run()
+            for _ in range(regrasps if sense.by_camera else 0):
+                if job.after is None or not job.misplaced:
+                    break
+                job.phases.append("regrasp")
+                job = _Move(self, obj, placement, view=job.after, sense=sense,
+                            carry_path=carry_path, place_offset=place_offset,
+                            place_yaw=place_yaw, slip=False, drop_at=None,
+                            on_frame=on_frame, since=job)
+                result = job.run()
         return result
 
 
@@ -549,16 +552,16 @@ class _Move:
     same calls in the same order as one long function would make.
 
     ``view`` is where the objects are believed to be (the world itself, or a
-    :class:`~petrictl.sim.belief.Belief`); ``look`` (camera mode) takes a new look. A
+    :class:`~petrictl.sim.belief.Belief`); ``sense`` how the skill knows the world. A
     re-grasp is a new attempt ``since`` the last one: the same clock, phases and counts.
     """
 
     def __init__(self, robot: Robot, obj: str, placement: Placement, *, view: Layout,
-                 look: Look | None, carry_path: CarryPath | None,
+                 sense: SkillSense, carry_path: CarryPath | None,
                  place_offset: tuple[float, float], place_yaw: float, slip: bool,
                  drop_at: float | None, on_frame: Callable[[int], None] | None,
                  since: _Move | None = None) -> None:
-        self.robot, self.w, self.view, self.look = robot, robot.world, view, look
+        self.robot, self.w, self.view, self.sense = robot, robot.world, view, sense
         if since is None:
             self.wall0, self.steps0 = time.perf_counter(), self.w.steps
             self.clock, self.phases = FrameClock(self.w, on_frame), []
@@ -599,8 +602,8 @@ class _Move:
 
     @property
     def camera(self) -> bool:
-        """Whether the skill knows the world by looking only."""
-        return self.look is not None
+        """Whether the skill knows the world by looking only (its sense says)."""
+        return self.sense.by_camera
 
     def result(self, ok: bool, reason: str | None, held: bool = False,
                target: np.ndarray | None = None) -> SkillResult:
@@ -814,8 +817,7 @@ class _Move:
                 (block, block_q)
         if self._finger_slack() is not None:
             return None
-        assert self.look is not None
-        seen = self.look()
+        seen = self.sense.look()
         if seen.located(self.obj) and \
                 seen.pose(self.obj)[0][2] < self.pos0[2] + 0.5 * (lift[2] - grasp[2]):
             return None
@@ -849,12 +851,9 @@ class _Move:
         return None
 
     def _rest(self, seconds: float) -> None:
-        """Let the world come to rest (bounded by ``seconds``): by its velocities without a
-        camera, by image differencing with one."""
-        if self.camera:
-            self.clock.settle_seen(seconds)
-        else:
-            self.clock.settle(seconds)
+        """Let the world come to rest (bounded by ``seconds``) as the sense can tell: by
+        its velocities without a camera, by image differencing with one."""
+        self.sense.rest(self.clock, seconds)
 
     def _carry_hand_path(self, n: int) -> CarryPlan:
         """The hand's carry from the lift to above the place, checked for collisions.
@@ -1040,8 +1039,8 @@ class _Move:
         and :data:`PLACE_YAW_TOLERANCE` of its target; seen further off, it is
         ``misplaced`` (the caller may take it again); not seen, the skill cannot tell."""
         obj, target = self.obj, self.target
-        assert self.look is not None and target is not None
-        self.after = seen = self.look()
+        assert target is not None
+        self.after = seen = self.sense.look()
         outside = [n for n in seen.located_names() if not seen.in_workspace(n)]
         if outside:
             return self.result(False, f"{', '.join(outside)} left the workspace", held=True,

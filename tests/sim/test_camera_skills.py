@@ -81,7 +81,7 @@ def _biased(belief: Belief, name: str, dx: float) -> Belief:
 def test_a_block_put_off_by_a_camera_error_is_seen_and_taken_again(scene):
     with _sim(scene) as sim:
         sim.observe()
-        wrong = _biased(sim._belief, "red", 0.02)  # the camera saw red 2 cm off
+        wrong = _biased(sim.sensing.belief, "red", 0.02)  # the camera saw red 2 cm off
         res = _skill(sim, "red", Placement("CR"), belief=wrong)
         assert res.ok, res.reason
         assert "regrasp" in res.phases
@@ -92,7 +92,7 @@ def test_a_block_put_off_by_a_camera_error_is_seen_and_taken_again(scene):
 def test_without_regrasps_the_misplacement_is_reported_not_hidden(scene):
     with _sim(scene) as sim:
         sim.observe()
-        wrong = _biased(sim._belief, "red", 0.02)
+        wrong = _biased(sim.sensing.belief, "red", 0.02)
         res = _skill(sim, "red", Placement("CR"), belief=wrong, regrasps=0)
         assert not res.ok and "from its target" in res.reason
         truth = sim.world.pose("red")[0]
@@ -117,7 +117,7 @@ def test_a_deliberate_misplacement_is_kept_and_a_slip_is_felt_by_the_fingers(sce
 def test_an_unseen_block_is_not_grasped_blind(scene):
     with _sim(scene) as sim:
         sim.observe()
-        seen = dict(sim._belief.seen)
+        seen = dict(sim.sensing.belief.seen)
         seen["red"] = None
         res = _skill(sim, "red", Placement("CR"), belief=Belief(scene, seen))
         assert not res.ok and "red was not seen" in res.reason

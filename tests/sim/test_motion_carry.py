@@ -113,7 +113,7 @@ def test_no_collision_free_carry_puts_the_block_back(scene, monkeypatch):
 def test_a_joint_move_into_a_block_is_seen_on_the_shadow_arm(scene):
     with World(scene) as w:
         robot = Robot(w)
-        job = robot_module._Move(robot, "blue", Placement("CL"), view=w, look=None,
+        job = robot_module._Move(robot, "blue", Placement("CL"), view=w, sense=robot_module.TRUTH,
                                  carry_path=None,
                                  place_offset=(0.0, 0.0), place_yaw=0.0, slip=False,
                                  drop_at=None, on_frame=None)

@@ -1,0 +1,193 @@
+"""How the simulated robot senses its world, chosen once: by the camera or by the truth.
+
+:class:`~petrictl.run.simworld.SimWorld` builds one :class:`Sense` in its constructor
+(``sense="camera"`` or ``"truth"``, :func:`make_sense`) and asks it everything that
+depends on that choice, so no other code tests the choice:
+
+- how the world's rest is judged before a look (image differencing, or velocities);
+- what a look gives (the camera image perceived, or the simulator's truth abstracted);
+- where the last look saw each object (for the run's record);
+- what the robot's skill acts on (:mod:`petrictl.sim.sense`: the camera's belief with the
+  world sealed, or the truth), and which objects the run itself sees leave the workspace.
+
+The camera's sense keeps what its last look saw (:attr:`CameraSense.belief`): the skills
+act on it, and anything that changes the world (the person) makes it :meth:`forget`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any, Protocol
+
+import numpy as np
+
+from petrictl.learn.perception import FrameObservation, observe_frame, observe_world
+from petrictl.net import ObjectState
+from petrictl.scenario.scene import Scene
+from petrictl.sim.belief import Belief, Seen
+from petrictl.sim.person import FrameClock
+from petrictl.sim.sense import TRUTH, CameraSkillSense, SkillSense
+from petrictl.sim.world import World
+
+__all__ = ["SENSES", "CameraSense", "Sense", "TruthSense", "belief_of", "make_sense",
+           "position_sigma"]
+
+#: The names of the senses (``--sense``).
+SENSES = ("camera", "truth")
+States = Mapping[str, ObjectState | None]
+
+
+class Sense(Protocol):
+    """What the robot knows its world by (one per :class:`SimWorld`)."""
+
+    #: ``camera`` or ``truth``, as given.
+    name: str
+
+    def settle(self, clock: FrameClock, seconds: float) -> bool:
+        """Let the world come to rest before a look, as this sense can tell (bounded)."""
+
+    def observe(self, previous: States | None, settle: FrameClock, seconds: float
+                ) -> dict[str, ObjectState | None]:
+        """Let the world rest (unless a look was taken this instant), look, abstract."""
+
+    def seen_poses(self) -> dict[str, tuple[Any, Any] | None]:
+        """Where the last look saw each object, ``(position, quaternion xyzw)`` or None."""
+
+    def skill(self) -> SkillSense:
+        """What the next skill acts on (the last look is used up by it)."""
+
+    def leaving(self) -> list[str]:
+        """The objects the run itself finds out of the workspace after an action (the
+        camera leaves that to its skill's look)."""
+
+    def forget(self) -> None:
+        """The world changed (the person acted): the next look is a fresh one."""
+
+
+class TruthSense:
+    """``--sense truth``: the simulator's poses, rest by velocities, skills unsealed."""
+
+    name = "truth"
+
+    def __init__(self, world: World, scene: Scene):
+        self.world, self.scene = world, scene
+
+    def settle(self, clock: FrameClock, seconds: float) -> bool:
+        return clock.settle(seconds)
+
+    def observe(self, previous: States | None, settle: FrameClock, seconds: float
+                ) -> dict[str, ObjectState | None]:
+        self.settle(settle, seconds)
+        return dict(observe_world(self.world, self.scene, sense="truth", previous=previous))
+
+    def seen_poses(self) -> dict[str, tuple[Any, Any] | None]:
+        return dict(self.world.poses())
+
+    def skill(self) -> SkillSense:
+        return TRUTH
+
+    def leaving(self) -> list[str]:
+        return [n for n in self.scene.object_names if not self.world.in_workspace(n)]
+
+    def forget(self) -> None:
+        return None
+
+
+class CameraSense:
+    """The camera (the default): an RGB-D frame perceived; rest by image differencing; the
+    skills act on the last look's belief, sealed from the truth."""
+
+    name = "camera"
+
+    def __init__(self, world: World, scene: Scene):
+        self.world, self.scene = world, scene
+        #: Where the last look saw the objects (the next skill acts on it).
+        self.belief: Belief | None = None
+        self._last_look: tuple[int, FrameObservation] | None = None
+
+    def settle(self, clock: FrameClock, seconds: float) -> bool:
+        return clock.settle_seen(seconds)
+
+    def observe(self, previous: States | None, settle: FrameClock, seconds: float
+                ) -> dict[str, ObjectState | None]:
+        if not self.looked_now():
+            self.settle(settle, seconds)
+        obs = self.perceive()
+        self.belief = belief_of(obs, self.scene)
+        return dict(obs.states(self.scene, previous))
+
+    def seen_poses(self) -> dict[str, tuple[Any, Any] | None]:
+        seen = {} if self.belief is None else self.belief.seen
+        return {n: None if s is None else
+                (s.position, (0.0, 0.0, math.sin(s.yaw / 2), math.cos(s.yaw / 2)))
+                for n, s in seen.items()}
+
+    def skill(self) -> SkillSense:
+        belief, self.belief = self.belief, None
+        return CameraSkillSense(self.look, belief)
+
+    def leaving(self) -> list[str]:
+        return []
+
+    def forget(self) -> None:
+        self.belief = self._last_look = None
+
+    def looked_now(self) -> bool:
+        """Whether the last look was taken at this very simulated instant (a skill's
+        final look, with nothing run since): a look now would show the same."""
+        return self._last_look is not None and self._last_look[0] == self.world.steps
+
+    def perceive(self) -> FrameObservation:
+        """One camera frame, perceived (the objects drawn at their exact poses); the last
+        look's, when it was taken at this instant."""
+        if self.looked_now():
+            assert self._last_look is not None
+            return self._last_look[1]
+        self.world.fresh_frame()
+        rgb, depth, _seg = self.world.render()
+        obs = observe_frame(rgb, self.scene, depth=depth)
+        self._last_look = (self.world.steps, obs)
+        return obs
+
+    def look(self) -> Belief:
+        """A look during a skill: where the camera sees the objects now."""
+        return belief_of(self.perceive(), self.scene)
+
+
+def make_sense(name: str, world: World, scene: Scene) -> Sense:
+    """The sense called ``name`` (:data:`SENSES`); ValueError for another name."""
+    if name == "camera":
+        return CameraSense(world, scene)
+    if name == "truth":
+        return TruthSense(world, scene)
+    raise ValueError(f"sense must be 'camera' or 'truth', not {name!r}")
+
+
+def belief_of(obs: FrameObservation, scene: Scene) -> Belief:
+    """What one frame's perception makes the robot believe: each seen object's centre and
+    yaw with its uncertainty (:func:`position_sigma`), unseen ones unknown."""
+    seen: dict[str, Seen | None] = {}
+    for n, p in obs.positions.items():
+        blob = obs.blobs.get(n)
+        seen[n] = None if p is None else Seen(
+            tuple(float(v) for v in p), float(obs.yaw.get(n, 0.0)),
+            position_sigma(scene, n, p, None if blob is None else blob.area))
+    return Belief(scene, seen)
+
+
+def position_sigma(scene: Scene, name: str, centre: Any, area: float | None) -> float:
+    """A seen object's position uncertainty (m, one standard deviation), from a model of
+    the camera: half a pixel's footprint at the object's distance, grown by the share of
+    the object the camera does not see (a block half hidden is located half as well), plus
+    the depth noise at that distance. A model, not a fit's covariance: it ranks looks
+    (a far, half-hidden block is less certain than a near, whole one) and says how good a
+    look at best is; measured errors are in benchmarks/perception.py."""
+    cam = scene.camera
+    dist = float(np.linalg.norm(np.asarray(centre, float) - np.asarray(cam.eye, float)))
+    pixel = dist * 2.0 * math.tan(math.radians(cam.fov) / 2.0) / cam.height
+    size = scene.object(name).size
+    # the top and one side of a box, as seen from about 45 degrees: its expected pixels
+    full = (size[0] * size[1] + size[0] * size[2]) / pixel ** 2
+    share = 1.0 if not area else min(1.0, max(0.05, float(area) / max(full, 1.0)))
+    return 0.5 * pixel / math.sqrt(share) + cam.noise.depth_sigma * dist ** 2
