@@ -34,7 +34,7 @@ from petrictl.net import Action, ObjectState, Transition
 from petrictl.run.sense import SENSES, CameraSense, Sense, belief_of, make_sense, position_sigma
 from petrictl.run.words import action_caption, caption_for
 from petrictl.run.world import WORLD_API, ActionOutcome
-from petrictl.scenario.perturbation import Perturbation
+from petrictl.scenario.perturbation import ActionFault, Perturbation
 from petrictl.scenario.scene import Placement, Scene
 from petrictl.scenario.script import DemoScript
 from petrictl.scenario.video import VideoWriter
@@ -224,18 +224,13 @@ class SimWorld:
             return ActionOutcome(False, f"the scene has no object {action.object!r}")
         if action.to not in self.scene.regions:
             return ActionOutcome(False, f"the scene has no region {action.to!r}")
-        dx = sum(p.offset[0] for p in perturbations if p.kind == "misplace")
-        dy = sum(p.offset[1] for p in perturbations if p.kind == "misplace")
-        yaw = sum(p.yaw for p in perturbations if p.kind == "misplace")
-        slip = any(p.kind == "slip" for p in perturbations)
-        drops = [p.at for p in perturbations if p.kind == "drop"]
         placement = Placement(at=action.to, on=tuple(action.on))
         try:
             carry = carry_path_of(motion_model)
         except Exception:  # a bad stored model: move without it rather than not at all
             carry = None
-        res = self._pick_and_place(action.object, placement, carry, (dx, dy), yaw, slip,
-                                   min(drops) if drops else None)
+        res = self._pick_and_place(action.object, placement, carry,
+                                   ActionFault.of(perturbations))
         for p in perturbations:
             if p.kind == "move":
                 self.intervene(p)
@@ -251,13 +246,11 @@ class SimWorld:
                              tuple(float(v) for v in landed))
 
     def _pick_and_place(self, obj: str, placement: Placement, carry: Any,
-                        offset: tuple[float, float], yaw: float, slip: bool,
-                        drop_at: float | None) -> Any:
+                        fault: ActionFault) -> Any:
         """The robot's skill, on what the sense gives it: in camera mode what the last look
         saw, with the world sealed (a read of ground truth by the skill raises); with
         ``sense="truth"`` the simulator's poses."""
-        return self.robot.pick_and_place(obj, placement, carry_path=carry, place_offset=offset,
-                                         place_yaw=yaw, slip=slip, drop_at=drop_at,
+        return self.robot.pick_and_place(obj, placement, carry_path=carry, fault=fault,
                                          on_frame=self._on_frame,
                                          sense=self.sensing.skill())
 

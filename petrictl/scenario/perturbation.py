@@ -51,7 +51,9 @@ from petrictl.scenario.script import Move, check_move, parse_move
 
 __all__ = [
     "KINDS",
+    "NO_FAULT",
     "WHEN",
+    "ActionFault",
     "Perturbation",
     "PerturbationPlan",
     "load_perturbations",
@@ -148,6 +150,43 @@ class Perturbation:
             return (f"{moment}: the person's hand stays over {self.object} for "
                     f"{self.looks} look(s)")
         return f"{moment}: the grasp slips during the carry"
+
+
+@dataclass(frozen=True)
+class ActionFault:
+    """What goes wrong with one robot action, as one value carried from the perturbations
+    to the skill (:meth:`petrictl.sim.robot.Robot.pick_and_place`): ``offset`` (m) and
+    ``yaw`` (degrees) added to the placement (``misplace``), a grasp that slips half way
+    through the carry (``slip``), or the block dropping at ``drop_at`` (a fraction of the
+    carry). :data:`NO_FAULT` is an action that goes as planned."""
+
+    offset: tuple[float, float] = (0.0, 0.0)
+    yaw: float = 0.0
+    slip: bool = False
+    drop_at: float | None = None
+
+    @classmethod
+    def of(cls, perturbations: Iterable[Perturbation]) -> ActionFault:
+        """The fault of the ``during`` perturbations of one action: misplacements add up,
+        and of several drops the earliest happens."""
+        ps = list(perturbations)
+        misplace = [p for p in ps if p.kind == "misplace"]
+        drops = [p.at for p in ps if p.kind == "drop"]
+        return cls(offset=(sum(p.offset[0] for p in misplace),
+                           sum(p.offset[1] for p in misplace)),
+                   yaw=sum(p.yaw for p in misplace),
+                   slip=any(p.kind == "slip" for p in ps),
+                   drop_at=min(drops) if drops else None)
+
+    @property
+    def carry_free(self) -> ActionFault:
+        """This fault without its slip and drop: what a re-grasp after it still has (a
+        deliberate misplacement stays part of the target; the hand does not slip twice)."""
+        return ActionFault(self.offset, self.yaw)
+
+
+#: An action that goes as planned.
+NO_FAULT = ActionFault()
 
 
 @dataclass

@@ -35,6 +35,7 @@ import numpy as np
 import pybullet_data
 
 from petrictl.errors import InputError
+from petrictl.scenario.perturbation import NO_FAULT, ActionFault
 from petrictl.scenario.scene import Placement
 from petrictl.sim.belief import Belief, Unseen
 from petrictl.sim.layout import Layout, quat_from_yaw, rects_overlap, yaw_of
@@ -500,17 +501,18 @@ class Robot:
 
     def pick_and_place(self, obj: str, placement: Placement, *,
                        carry_path: CarryPath | None = None,
-                       place_offset: tuple[float, float] = (0.0, 0.0), place_yaw: float = 0.0,
-                       slip: bool = False, drop_at: float | None = None,
+                       fault: ActionFault = NO_FAULT,
                        on_frame: Callable[[int], None] | None = None,
                        belief: Belief | None = None, look: Look | None = None,
                        sense: SkillSense | None = None,
                        regrasps: int = MAX_REGRASPS) -> SkillResult:
         """Pick ``obj`` up and put it down at ``placement``.
 
-        ``place_offset`` (m) and ``place_yaw`` (degrees) add a deliberate error to the
-        placement (the paper's misalignment); ``slip`` makes the grasp slip during the carry
-        so the block drops (half way; ``drop_at``, a fraction of the carry, says where else);
+        ``fault`` (:class:`~petrictl.scenario.perturbation.ActionFault`) is what goes wrong
+        on purpose: its ``offset`` (m) and ``yaw`` (degrees) add a deliberate error to the
+        placement (the paper's misalignment); its ``slip`` makes the grasp slip during the
+        carry so the block drops (half way; ``drop_at``, a fraction of the carry, says where
+        else);
         ``carry_path(start, goal, n)`` — the block's rest position and
         its place position, and a number of samples — returns the block's path as (n, 3)
         waypoints, which the hand follows (a learned motion model). Returns a
@@ -530,16 +532,14 @@ class Robot:
             sense = TRUTH if look is None else CameraSkillSense(look, belief)
         with sense.acting(self.world):
             job = _Move(self, obj, placement, view=sense.view(self.world), sense=sense,
-                        carry_path=carry_path, place_offset=place_offset,
-                        place_yaw=place_yaw, slip=slip, drop_at=drop_at, on_frame=on_frame)
+                        carry_path=carry_path, fault=fault, on_frame=on_frame)
             result = job.run()
             for _ in range(regrasps if sense.by_camera else 0):
                 if job.after is None or not job.misplaced:
                     break
                 job.phases.append("regrasp")
                 job = _Move(self, obj, placement, view=job.after, sense=sense,
-                            carry_path=carry_path, place_offset=place_offset,
-                            place_yaw=place_yaw, slip=False, drop_at=None,
+                            carry_path=carry_path, fault=fault.carry_free,
                             on_frame=on_frame, since=job)
                 result = job.run()
         return result
@@ -558,8 +558,7 @@ class _Move:
 
     def __init__(self, robot: Robot, obj: str, placement: Placement, *, view: Layout,
                  sense: SkillSense, carry_path: CarryPath | None,
-                 place_offset: tuple[float, float], place_yaw: float, slip: bool,
-                 drop_at: float | None, on_frame: Callable[[int], None] | None,
+                 fault: ActionFault, on_frame: Callable[[int], None] | None,
                  since: _Move | None = None) -> None:
         self.robot, self.w, self.view, self.sense = robot, robot.world, view, sense
         if since is None:
@@ -569,8 +568,7 @@ class _Move:
             self.wall0, self.steps0 = since.wall0, since.steps0
             self.clock, self.phases = since.clock, since.phases
         self.obj, self.placement = obj, placement
-        self.carry_path, self.place_offset, self.place_yaw = carry_path, place_offset, place_yaw
-        self.slip, self.drop_at = slip, drop_at
+        self.carry_path, self.fault = carry_path, fault
         self.target: np.ndarray | None = None
         self.pos0: np.ndarray | None = None  # where the block stood (set by ``where``)
         #: Camera mode: the look after placing, and whether it saw the block misplaced.
@@ -642,7 +640,7 @@ class _Move:
     def where(self) -> SkillResult | None:
         """Grasp, place target, clearance and carry height, all from the view's poses;
         refuses a tilted or ungraspable block, supports elsewhere, and no room."""
-        v, obj, placement, place_offset = self.view, self.obj, self.placement, self.place_offset
+        v, obj, placement, place_offset = self.view, self.obj, self.placement, self.fault.offset
         half = v.half_extents(obj)
         self.pos0, self.q0 = v.pose(obj)
         vhalf, self.axes, tilt = self.robot._geometry(v, obj)
@@ -658,7 +656,7 @@ class _Move:
         deliberate = Placement(placement.at, placement.on,
                                (placement.offset[0] + place_offset[0],
                                 placement.offset[1] + place_offset[1]),
-                               placement.yaw + self.place_yaw)
+                               placement.yaw + self.fault.yaw)
         target, q_target = v.placement_pose(obj, deliberate, clearance=RELEASE_GAP)
         self.target = target
         refusal = self._supports_and_room(deliberate, target, q_target)
@@ -948,9 +946,9 @@ class _Move:
         except Unreachable as exc:
             return self._put_back(f"no reachable collision-free carry {where}: {exc}")
         path, n = plan.path, len(plan.path)
-        slip_at = n // 2 if self.slip else -1
-        if self.drop_at is not None:  # the fingers open this far through the carry
-            slip_at = min(n, max(1, round(n * float(self.drop_at))))
+        slip_at = n // 2 if self.fault.slip else -1
+        if self.fault.drop_at is not None:  # the fingers open this far through the carry
+            slip_at = min(n, max(1, round(n * float(self.fault.drop_at))))
         check_count = [0]
 
         def carry_check() -> str | None:

@@ -295,3 +295,20 @@ def test_a_move_with_an_offset_says_so() -> None:
                                                    "offset": [0.0, 0.15]}}]})
     (p,) = plan.items
     assert p.describe() == "after t1: the person moves yellow to F offset by (+0.000, +0.150) m"
+
+
+def test_the_faults_of_one_action_are_one_value():
+    from petrictl.scenario.perturbation import NO_FAULT, ActionFault
+
+    plan = parse_perturbations("""
+perturbations:
+  - {when: during, action: 1, misplace: {offset: [0.01, -0.02], yaw: 5}}
+  - {when: during, action: 1, misplace: {offset: [0.02, 0.0]}}
+  - {when: during, action: 1, drop: {at: 0.7}}
+  - {when: during, action: 1, drop: {at: 0.4}}
+  - {when: during, action: 1, slip: true}
+""")
+    fault = ActionFault.of(plan.take("during", 1, "t1"))
+    assert fault == ActionFault(offset=(0.03, -0.02), yaw=5.0, slip=True, drop_at=0.4)
+    assert fault.carry_free == ActionFault(offset=(0.03, -0.02), yaw=5.0)
+    assert ActionFault.of(()) == NO_FAULT

@@ -13,6 +13,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from petrictl.scenario.perturbation import ActionFault
 from petrictl.scenario.scene import Placement, load_scene
 from petrictl.sim.belief import Belief
 from petrictl.sim.robot import PLACE_TOLERANCE
@@ -102,14 +103,14 @@ def test_without_regrasps_the_misplacement_is_reported_not_hidden(scene):
 
 def test_a_deliberate_misplacement_is_kept_and_a_slip_is_felt_by_the_fingers(scene):
     with _sim(scene) as sim:
-        res = _skill(sim, "red", Placement("CR"), place_offset=(0.0, 0.03))
+        res = _skill(sim, "red", Placement("CR"), fault=ActionFault(offset=(0.0, 0.03)))
         assert res.ok, res.reason
         assert "regrasp" not in res.phases
         truth = sim.world.pose("red")[0]
         cr = np.array(scene.regions["CR"].center)
         assert math.dist(truth[:2], cr + np.array([0.0, 0.03])) < PLACE_TOLERANCE
         sim.observe()
-        res = _skill(sim, "blue", Placement("CL"), slip=True)
+        res = _skill(sim, "blue", Placement("CL"), fault=ActionFault(slip=True))
         assert not res.ok and "slipped" in res.reason
         assert sim.truth()["blue"].at != "CL"
 

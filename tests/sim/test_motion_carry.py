@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import petrictl.sim.robot as robot_module
+from petrictl.scenario.perturbation import NO_FAULT
 from petrictl.scenario.scene import Placement, load_scene
 from petrictl.sim.motion import CarryPlan
 from petrictl.sim.robot import PLACE_TOLERANCE, Robot
@@ -115,8 +116,7 @@ def test_a_joint_move_into_a_block_is_seen_on_the_shadow_arm(scene):
         robot = Robot(w)
         job = robot_module._Move(robot, "blue", Placement("CL"), view=w, sense=robot_module.TRUTH,
                                  carry_path=None,
-                                 place_offset=(0.0, 0.0), place_yaw=0.0, slip=False,
-                                 drop_at=None, on_frame=None)
+                                 fault=NO_FAULT, on_frame=None)
         red = w.pose("red")[0]
         up = red + np.array([0.0, 0.0, 0.15])
         above_red = robot.solve(up, robot.down(0.0), seed=robot.home).q

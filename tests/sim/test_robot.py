@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from petrictl.scenario.perturbation import ActionFault
 from petrictl.scenario.scene import Placement, load_scene, parse_scene
 from petrictl.sim.person import Person
 from petrictl.sim.robot import Robot
@@ -76,7 +77,7 @@ def test_a_misaligned_green_rests_on_red_only_and_can_be_set_right(scene):
         robot.pick_and_place("red", Placement("CR"))
         robot.pick_and_place("blue", Placement("CL"))
         res = robot.pick_and_place("green", Placement("C", on=("blue", "red")),
-                                   place_offset=(0.0, -0.06), place_yaw=15.0)
+                                   fault=ActionFault(offset=(0.0, -0.06), yaw=15.0))
         assert res.ok, res.reason
         w.step(480)
         assert w.contacts("green") == ["red"]
@@ -96,7 +97,8 @@ def test_slip_drops_the_block(scene):
     with World(scene) as w:
         robot = Robot(w)
         frames: list[int] = []
-        res = robot.pick_and_place("blue", Placement("CL"), slip=True, on_frame=frames.append)
+        res = robot.pick_and_place("blue", Placement("CL"), fault=ActionFault(slip=True),
+                                   on_frame=frames.append)
         assert not res.ok and not res.held
         assert frames == list(range(res.frames))  # filmed to the end, home and settled
         assert w.is_still()
