@@ -26,7 +26,7 @@ from __future__ import annotations
 import os
 import time
 from collections import Counter
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -446,9 +446,9 @@ class Loop:
     def act(self, tid: str, m: np.ndarray) -> np.ndarray:
         """Perform ``tid`` in the world, with the person's ``during`` and ``after``
         perturbations; returns the marking the net expects after it."""
-        tr = self.net.transition(tid)
         index = len(self.actions) + 1
         during = self.intervene("during", index, tid)
+        tr = self.net.transition(self._reordered(tid, m, during))
         outcome = self.world_call(f"performing {tid}", lambda: self.world.perform(
             tr, tr.action, tr.motion_model, perturbations=tuple(during)))
         self.actions.append(tid)
@@ -461,6 +461,18 @@ class Loop:
             landed=None if outcome.landed is None else [float(x) for x in outcome.landed]))
         self.intervene("after", index, tid)
         return self.net.fire(m, tid)
+
+    def _reordered(self, tid: str, m: np.ndarray, during: Sequence[Perturbation]) -> str:
+        """The transition the world performs for ``tid``: ``tid`` itself, or with a
+        ``reorder`` fault the plan's next action, when it is another one and enabled at
+        ``m`` already (the k-th and (k+1)-th swapped: the robot reports ``tid`` done and
+        finds the difference at its next look). When the next action is not enabled
+        (it needs ``tid`` first) or there is none, the actions keep their order and the
+        fault does nothing."""
+        if not any(p.kind == "reorder" for p in during) or not self.path:
+            return tid
+        nxt = self.path[0]
+        return nxt if nxt != tid and nxt in self.net.enabled(m) else tid
 
     def known_error(self, obs: Observation, expected: np.ndarray) -> dict[str, Any]:
         """Record a known error (a marking of the net, not the expected one); gives up

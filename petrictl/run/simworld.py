@@ -214,8 +214,10 @@ class SimWorld:
     def perform(self, transition: Transition, action: Action | None,
                 motion_model: Mapping[str, Any] | None, *,
                 perturbations: Sequence[Perturbation] = ()) -> ActionOutcome:
-        """Pick and place the action's object onto its target (misplaced or slipping when a
-        ``during`` perturbation says so); then the ``during`` moves of the person."""
+        """Pick and place the action's object onto its target (misplaced, slipping, missed,
+        the wrong object, or skipped when a ``during`` perturbation says so,
+        :class:`~petrictl.scenario.perturbation.ActionFault`); then the ``during`` moves of
+        the person."""
         if action is not None:  # the video says what the robot is doing while it does it
             self.caption = action_caption(transition.id, action)
         if action is None or action.to is None:
@@ -229,21 +231,37 @@ class SimWorld:
             carry = carry_path_of(motion_model)
         except Exception:  # a bad stored model: move without it rather than not at all
             carry = None
-        res = self._pick_and_place(action.object, placement, carry,
-                                   ActionFault.of(perturbations))
+        fault = ActionFault.of(perturbations)
+        obj = self._faulty_object(action.object, placement, fault)
+        res = None if fault.skip else self._pick_and_place(obj, placement, carry, fault)
         for p in perturbations:
             if p.kind == "move":
                 self.intervene(p)
         landed = getattr(res, "landed", None)
         out_of = self.sensing.leaving()
         reason = getattr(res, "reason", None)
-        ok = bool(getattr(res, "ok", False))
+        ok = fault.skip or bool(getattr(res, "ok", False))  # a skipped action says "done"
         if out_of:
             ok = False
             reason = (reason + "; " if reason else "") + \
                 f"out of the workspace: {', '.join(out_of)}"
         return ActionOutcome(ok, reason, None if landed is None else
                              tuple(float(v) for v in landed))
+
+    def _faulty_object(self, obj: str, placement: Placement, fault: ActionFault) -> str:
+        """The object the skill takes: the action's, or with a ``wrong-object`` fault the
+        one it names, else the object nearest the action's that is free to take (nothing
+        on it, not one of the placement's supports); the action's own when none is."""
+        if not fault.wrong_object:
+            return obj
+        if fault.instead is not None and fault.instead != obj:
+            return fault.instead
+        w = self.world  # the fault's choice, made by the simulator: not the robot's sense
+        here = w.pose(obj)[0]
+        free = [n for n in self.scene.object_names
+                if n != obj and n not in placement.on and not w.resting_on(n)]
+        return min(free, key=lambda n: float(np.linalg.norm(w.pose(n)[0] - here)),
+                   default=obj)
 
     def _pick_and_place(self, obj: str, placement: Placement, carry: Any,
                         fault: ActionFault) -> Any:

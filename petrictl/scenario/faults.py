@@ -19,6 +19,10 @@ The format (docs/formats.md, "Fault models")::
       - {kind: drop, weight: 1, at: [0.2, 0.8]}
       - {kind: knock-over, weight: 1, push: [0.4, 0.9], when: [after]}
       - {kind: occlude, weight: 1, looks: 1, when: [after]}
+      - {kind: miss, weight: 1}
+      - {kind: wrong-object, weight: 1}
+      - {kind: skip, weight: 1}
+      - {kind: reorder, weight: 1}
 
 A number is fixed; ``[lo, hi]`` is drawn uniformly (integers for counts and actions).
 Kinds: ``misplace`` (the robot puts the block down offset by ``offset`` on each axis and
@@ -30,7 +34,12 @@ moves an object to a region of the scene where the net never has it), ``drop`` (
 falls from the gripper ``at`` that fraction of the carry of the k-th action),
 ``knock-over`` (the person knocks an object over, its top pushed at ``push`` m/s in a
 random direction: it ends tilted or fallen) and ``occlude`` (the person's hand stays over
-an object for the robot's next ``looks`` looks: the camera cannot see it). ``when`` is the
+an object for the robot's next ``looks`` looks: the camera cannot see it); and the
+failures of the robot's own k-th action that AHA names (:func:`failure_mode`): ``miss``
+(the hand closes beside the block: no grasp), ``wrong-object`` (another object is taken
+and put at the target; with ``objects``, one of them), ``skip`` (the action is not done
+but reported done) and ``reorder`` (the next planned action is done in its place, when
+it is enabled already). ``when`` is the
 list of moments a person's fault may happen (``before`` the run, ``after`` the k-th
 action); ``objects`` restricts the objects a kind picks from.
 """
@@ -50,11 +59,31 @@ from petrictl.fsutil import read_bytes_capped
 from petrictl.io.yamlio import check_keys, check_value, line_of, load_yaml_with_lines
 from petrictl.net import Net
 
-__all__ = ["FAULT_KINDS", "FaultKind", "FaultModel", "draw_faults", "faults_from_data",
-           "load_faults", "parse_faults"]
+__all__ = ["FAILURE_MODES", "FAULT_KINDS", "FaultKind", "FaultModel", "draw_faults",
+           "failure_mode", "faults_from_data", "load_faults", "parse_faults"]
 
 FAULT_KINDS = ("misplace", "slip", "move-known", "move-off", "move-region", "drop",
-               "knock-over", "occlude")
+               "knock-over", "occlude", "miss", "wrong-object", "skip", "reorder")
+#: The seven failure modes of manipulation named by AHA (Duan et al., ICLR 2025), the
+#: modes a campaign reports per: every fault kind maps to one (:func:`failure_mode`), or to
+#: ``"disturbance"`` when the person, not the robot, changed the world.
+FAILURE_MODES: tuple[str, ...] = ("no-grasp", "slip", "translation", "rotation", "no-rotation",
+                                  "wrong-sequence", "wrong-object")
+#: What a person's fault is, rather than a failure of the robot's action.
+DISTURBANCE = "disturbance"
+_MODE_OF = {
+    "misplace": "translation",  # put down off target (turned too: still mostly translation)
+    "slip": "slip",
+    "drop": "slip",  # the block falls from the gripper during the carry
+    "miss": "no-grasp",
+    "wrong-object": "wrong-object",
+    "skip": "wrong-sequence",  # a step left out of the sequence
+    "reorder": "wrong-sequence",
+    "move-known": DISTURBANCE, "move-off": DISTURBANCE, "move-region": DISTURBANCE,
+    "knock-over": DISTURBANCE, "occlude": DISTURBANCE,
+}
+#: Fault kinds that the robot's action suffers, drawn as ``KIND: true`` entries.
+_FLAGS = ("slip", "miss", "skip", "reorder")
 #: The kinds the person does (before the run or after an action); the others happen
 #: during the robot's action.
 _MOVES = ("move-known", "move-off", "move-region", "knock-over", "occlude")
@@ -193,6 +222,21 @@ def load_faults(path: str | os.PathLike[str]) -> FaultModel:
     return parse_faults(read_bytes_capped(path), str(path))
 
 
+def failure_mode(kind: str) -> str:
+    """The AHA failure mode (:data:`FAILURE_MODES`) a fault kind (:data:`FAULT_KINDS`) is
+    an instance of, or ``"disturbance"`` for the person's faults (``move-known``,
+    ``move-off``, ``move-region``, ``knock-over``, ``occlude``: the world changed under the
+    robot, no failure of its own). ``misplace`` is ``translation`` (a fault model that
+    wants ``rotation`` draws its offsets as 0 and its yaw only: the mode is the kind's, not
+    the draw's); ``drop`` is ``slip``; ``skip`` and ``reorder`` are ``wrong-sequence``.
+    No kind maps to ``rotation`` or ``no-rotation`` yet. ValueError for an unknown kind."""
+    try:
+        return _MODE_OF[kind]
+    except KeyError:
+        raise ValueError(f"unknown fault kind {kind!r} (kinds: {', '.join(FAULT_KINDS)})"
+                         ) from None
+
+
 # ----- drawing an episode's faults ---------------------------------------------------
 def _uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
     return round(float(rng.uniform(lo, hi)), 4) if hi > lo else float(lo)
@@ -216,8 +260,11 @@ def _one(kind: FaultKind, rng: np.random.Generator, model: FaultModel, net: Net,
     """One perturbation entry (file form) of ``kind``."""
     objects = [o for o in _net_objects(net) if not kind.objects or o in kind.objects]
     k = int(rng.integers(model.actions[0], model.actions[1] + 1))
-    if kind.kind == "slip":
-        return {"when": "during", "action": k, "slip": True}
+    if kind.kind in _FLAGS:
+        return {"when": "during", "action": k, kind.kind: True}
+    if kind.kind == "wrong-object":
+        instead = {"object": str(rng.choice(objects))} if kind.objects else True
+        return {"when": "during", "action": k, "wrong-object": instead}
     if kind.kind == "drop":
         return {"when": "during", "action": k, "drop": {"at": _uniform(rng, *kind.at)}}
     if kind.kind == "misplace":

@@ -19,6 +19,9 @@ that a run that recovers from them can be repeated and tested. It is YAML::
       - {when: after, action: 2, knock: {object: red, push: 0.6, toward: 135}}
       # after t1 the person's hand stays over blue for the robot's next look
       - {when: after, action: t1, occlude: {object: blue, looks: 1}}
+      # the first action's grasp closes on air; the second takes the wrong block
+      - {when: during, action: 1, miss: true}
+      - {when: during, action: 2, wrong-object: {object: red}}
 
 ``when`` is ``before`` (before the first observation), ``during`` (while the robot
 performs the action) or ``after`` (after the action, before the robot looks).
@@ -30,7 +33,14 @@ placement of the action's object), ``slip`` (the grasp slips during the carry),
 ``drop`` (``{at: fraction}``: the fingers open that far through the carry and the block
 falls), ``knock`` (``{object, push: m/s, toward: degrees}``: the person knocks the object
 over) or ``occlude`` (``{object, looks: n}``: the person's hand stays over the object,
-hiding it from the camera, for the robot's next ``n`` looks).
+hiding it from the camera, for the robot's next ``n`` looks), or a failure of the
+robot's own action (``during`` only; docs/formats.md maps each to its AHA failure mode):
+``miss: true`` (the hand closes beside the block, nothing is lifted), ``wrong-object``
+(``true`` or ``{object}``: another object is taken, the named one or the free one nearest
+the action's, and put at the action's target), ``skip: true`` (the action is not done but
+reported done) or ``reorder: true`` (the next planned action is done in this one's place
+when it is enabled already; otherwise the actions keep their order and the fault does
+nothing).
 ``times`` (default 1) is how many matching actions it applies to, so "after t1" does not
 fire again when the robot repeats t1. The format is documented in ``docs/formats.md``,
 "Perturbations".
@@ -62,9 +72,12 @@ __all__ = [
 ]
 
 WHEN = ("before", "during", "after")
-KINDS = ("move", "misplace", "slip", "drop", "knock", "occlude")
+KINDS = ("move", "misplace", "slip", "drop", "knock", "occlude", "miss", "wrong-object",
+         "skip", "reorder")
 #: The kinds the robot's action suffers (``during`` only); the others are the person's.
-DURING_KINDS = ("misplace", "slip", "drop")
+DURING_KINDS = ("misplace", "slip", "drop", "miss", "wrong-object", "skip", "reorder")
+#: The kinds written ``KIND: true``.
+_FLAG_KINDS = ("slip", "miss", "skip", "reorder")
 #: The keys of one entry.
 _ENTRY_KEYS = ("when", "action", "times", *KINDS)
 
@@ -118,8 +131,10 @@ class Perturbation:
             out["knock"] = {"object": self.object, "push": self.push, "toward": self.toward}
         elif self.kind == "occlude":
             out["occlude"] = {"object": self.object, "looks": self.looks}
+        elif self.kind == "wrong-object":
+            out["wrong-object"] = True if self.object is None else {"object": self.object}
         else:
-            out["slip"] = True
+            out[self.kind] = True
         if self.times != 1:
             out["times"] = self.times
         return out
@@ -149,7 +164,21 @@ class Perturbation:
         if self.kind == "occlude":
             return (f"{moment}: the person's hand stays over {self.object} for "
                     f"{self.looks} look(s)")
-        return f"{moment}: the grasp slips during the carry"
+        return f"{moment}: {self._robot_fault()}"
+
+    def _robot_fault(self) -> str:
+        """The phrase for a fault of the robot's own action (the newer kinds and slip)."""
+        if self.kind == "miss":
+            return "the hand closes beside the block: nothing is lifted"
+        if self.kind == "wrong-object":
+            other = "another object" if self.object is None else self.object
+            return f"the robot takes {other} instead and puts it at the action's target"
+        if self.kind == "skip":
+            return "the action is not done, but reported done"
+        if self.kind == "reorder":
+            return ("the robot does the next planned action in its place (when that one "
+                    "is enabled already)")
+        return "the grasp slips during the carry"
 
 
 @dataclass(frozen=True)
@@ -164,6 +193,14 @@ class ActionFault:
     yaw: float = 0.0
     slip: bool = False
     drop_at: float | None = None
+    #: The hand closes beside the block (``miss``): nothing is lifted.
+    miss: bool = False
+    #: The action is not done but reported done (``skip``).
+    skip: bool = False
+    #: Another object is taken and put at the action's target (``wrong-object``):
+    #: ``instead`` names it, or None for the world to choose.
+    wrong_object: bool = False
+    instead: str | None = None
 
     @classmethod
     def of(cls, perturbations: Iterable[Perturbation]) -> ActionFault:
@@ -172,16 +209,22 @@ class ActionFault:
         ps = list(perturbations)
         misplace = [p for p in ps if p.kind == "misplace"]
         drops = [p.at for p in ps if p.kind == "drop"]
+        wrong = [p for p in ps if p.kind == "wrong-object"]
         return cls(offset=(sum(p.offset[0] for p in misplace),
                            sum(p.offset[1] for p in misplace)),
                    yaw=sum(p.yaw for p in misplace),
                    slip=any(p.kind == "slip" for p in ps),
-                   drop_at=min(drops) if drops else None)
+                   drop_at=min(drops) if drops else None,
+                   miss=any(p.kind == "miss" for p in ps),
+                   skip=any(p.kind == "skip" for p in ps),
+                   wrong_object=bool(wrong),
+                   instead=next((p.object for p in wrong if p.object is not None), None))
 
     @property
     def carry_free(self) -> ActionFault:
-        """This fault without its slip and drop: what a re-grasp after it still has (a
-        deliberate misplacement stays part of the target; the hand does not slip twice)."""
+        """This fault without its slip, drop and miss: what a re-grasp after it still has
+        (a deliberate misplacement stays part of the target; the hand does not slip
+        twice)."""
         return ActionFault(self.offset, self.yaw)
 
 
@@ -318,10 +361,10 @@ def _parse_one(item: Any, number: int, source: str | None, default_line: int | N
         if offset == (0.0, 0.0) and yaw == 0.0:
             raise FormatError(f"{where}: a misplacement needs an offset or a yaw", source=source,
                               line=line)
-    elif kind == "slip" and item["slip"] is not True:
-        raise FormatError(f"{where}: write 'slip: true'", source=source, line=line)
+    elif kind in _FLAG_KINDS and item[kind] is not True:
+        raise FormatError(f"{where}: write '{kind}: true'", source=source, line=line)
     extra = _parse_person(kind, item.get(kind), where, source, line) \
-        if kind in ("drop", "knock", "occlude") else {}
+        if kind in _SPECS else {}
     return Perturbation(when=when, kind=kind, action=action, moves=moves, offset=offset,
                         yaw=yaw, times=times, number=number, line=line, **extra)
 
@@ -331,12 +374,14 @@ _SPECS: dict[str, dict[str, tuple[type, bool]]] = {
     "drop": {"at": (float, False)},
     "knock": {"object": (str, True), "push": (float, False), "toward": (float, False)},
     "occlude": {"object": (str, True), "looks": (int, False)},
+    "wrong-object": {"object": (str, False)},
 }
 
 
 def _parse_person(kind: str, spec: Any, where: str, source: str | None, line: int | None
                   ) -> dict[str, Any]:
-    """The fields of a ``drop``, ``knock`` or ``occlude`` mapping, checked key by key."""
+    """The fields of a ``drop``, ``knock``, ``occlude`` or ``wrong-object`` mapping,
+    checked key by key (``true`` for a kind whose keys are all optional)."""
     keys = _SPECS[kind]
     form = ", ".join(keys)
     if spec is True and not any(need for _t, need in keys.values()):

@@ -91,6 +91,8 @@ PRESHAPE_GAP = 0.01
 #: keep this far from its end (m).
 GRASP_SHIFT_STEP = 0.01
 GRASP_END_MARGIN = 0.01
+#: A deliberate miss (the ``miss`` fault) closes the fingers this far past the block (m).
+MISS_GAP = 0.015
 #: Gap under the block when it is released (m).
 RELEASE_GAP = 0.002
 #: The block must stay within this distance of where it sat in the hand (m) while carried.
@@ -750,6 +752,23 @@ class _Move:
         return self.result(False, f"cannot move {self.obj} to {self.placement.at}: {failure}",
                            target=self.target)
 
+    def _beside(self) -> np.ndarray:
+        """Where a grasp misses the block (the ``miss`` fault): its centre moved along the
+        fingers' width past the block's end, the fingers clear of it by
+        :data:`MISS_GAP`, on the side farther from the other objects the view has."""
+        yaw = self.hand_yaw  # the fingers close along hand yaw - 90 deg: width along yaw
+        along = np.array([math.cos(yaw), math.sin(yaw)])
+        half = self.view.half_extents(self.obj)
+        reach = float(max(half[0], half[1])) + FINGER_WIDTH / 2 + MISS_GAP
+        centre = self.pos0[:2]
+        others = [self.view.pose(n)[0][:2] for n in self.view.located_names() if n != self.obj]
+
+        def room(sign: float) -> float:
+            at = centre + sign * reach * along
+            return min((float(np.linalg.norm(at - o)) for o in others), default=1.0)
+
+        return centre + max((1.0, -1.0), key=room) * reach * along
+
     def _give_up(self, reason: str) -> SkillResult:
         """Open the hand, go home, and fail with ``reason``."""
         self.robot._fingers(FINGER_OPEN)
@@ -760,6 +779,8 @@ class _Move:
         """Approach, descend, grasp, lift; then measure the block in the hand and
         compensate the place target."""
         robot, clock, obj = self.robot, self.clock, self.obj
+        if self.fault.miss:  # the deliberate miss: the hand closes beside the block
+            self._take_at(self._beside())
         grasp, lift, pre, hand_yaw = self.grasp, self.lift, self.pre, self.hand_yaw
         self.phases.append("approach")
         self.preshape = min(FINGER_OPEN, min(h for _a, h in self.axes) + PRESHAPE_GAP)

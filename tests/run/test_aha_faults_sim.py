@@ -1,0 +1,89 @@
+"""The AHA failure modes happen in the simulator as described, and the run loop's verdict
+after each is sensible: the state is found known or unknown, never "goal reached" while the
+simulator's truth denies it (blocks3, camera)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from petrictl.io import read_net
+from petrictl.run.loop import GOAL_REACHED, NEEDS_HELP, Limits, execute
+from petrictl.run.world import covers, observe_marking
+from petrictl.scenario.perturbation import perturbations_from_data
+from petrictl.scenario.scene import load_scene
+
+pytestmark = pytest.mark.slow  # every test here drives the simulated robot
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _run(entry: dict, max_actions: int = 6):
+    from petrictl.run.simworld import SimWorld
+
+    net = read_net(ROOT / "nets/blocks3/net.yaml")
+    scene = load_scene(ROOT / "nets/blocks3/scene.yaml")
+    events: list[dict] = []
+    with SimWorld(scene, sense="camera") as sim:
+        start = sim.world.poses()
+        result = execute(net, sim, perturbations=perturbations_from_data(
+            {"perturbations": [entry]}), listener=events.append,
+            limits=Limits(max_actions=max_actions))
+        truth = sim.truth()
+    goal_true = observe_marking(net, truth).marking
+    if result.verdict == GOAL_REACHED:  # never said while the truth denies it
+        assert goal_true is not None and covers(goal_true, net.goal), truth
+    looks = [e for e in events if e["event"] == "observation"]
+    actions = [e for e in events if e["event"] == "action"]
+    return result, events, looks, actions, start
+
+
+def _after_first(looks):
+    """The states of the look after the first action."""
+    return looks[1]["states"]
+
+
+def test_a_miss_lifts_nothing_and_the_next_look_finds_the_block_where_it_was():
+    result, events, looks, actions, _ = _run({"when": "during", "action": 1, "miss": True})
+    first = actions[0]
+    assert not first["ok"] and "missed" in first["reason"]
+    obj = first["action"]["object"]
+    assert _after_first(looks)[obj] == looks[0]["states"][obj]  # nothing was lifted
+    assert [e["kind"] for e in events if e["event"] == "error"][:1] == ["known"]
+    assert result.verdict == GOAL_REACHED
+
+
+def test_a_skipped_action_is_reported_done_and_found_undone():
+    result, events, looks, actions, _ = _run({"when": "during", "action": 1, "skip": True})
+    assert actions[0]["ok"]  # reported done
+    assert _after_first(looks) == looks[0]["states"]  # but nothing moved
+    assert [e["kind"] for e in events if e["event"] == "error"][:1] == ["known"]
+    assert result.verdict == GOAL_REACHED
+
+
+def test_a_reordered_action_does_the_next_one_first_and_the_robot_sees_it():
+    result, events, looks, actions, _ = _run({"when": "during", "action": 1, "reorder": True})
+    plan = next(e for e in events if e["event"] == "plan")["path"]
+    assert actions[0]["transition"] == plan[0]
+    net = read_net(ROOT / "nets/blocks3/net.yaml")
+    moved = net.transition(plan[1]).action.object  # the next planned action's object
+    kept = net.transition(plan[0]).action.object
+    after = _after_first(looks)
+    assert after[moved] != looks[0]["states"][moved]
+    assert after[kept] == looks[0]["states"][kept]
+    assert [e["kind"] for e in events if e["event"] == "error"][:1] == ["known"]
+    assert result.verdict == GOAL_REACHED
+
+
+def test_the_wrong_object_is_put_at_the_target_and_the_state_is_unknown():
+    result, events, looks, actions, _ = _run(
+        {"when": "during", "action": 1, "wrong-object": True})
+    first = actions[0]
+    intended = first["action"]["object"]
+    after = _after_first(looks)
+    assert after[intended] == looks[0]["states"][intended]  # the intended one stayed
+    others = [n for n in after if n != intended and after[n] != looks[0]["states"][n]]
+    assert others and all(after[n]["at"] == first["action"]["to"] for n in others)
+    assert any(e["event"] == "error" for e in events)
+    assert result.verdict in (NEEDS_HELP, GOAL_REACHED)  # unknown: help; known: replanned
