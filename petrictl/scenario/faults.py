@@ -23,6 +23,8 @@ The format (docs/formats.md, "Fault models")::
       - {kind: wrong-object, weight: 1}
       - {kind: skip, weight: 1}
       - {kind: reorder, weight: 1}
+      - {kind: rotate, weight: 1, yaw: [15, 40]}
+      - {kind: no-rotate, weight: 1}
 
 A number is fixed; ``[lo, hi]`` is drawn uniformly (integers for counts and actions).
 Kinds: ``misplace`` (the robot puts the block down offset by ``offset`` on each axis and
@@ -38,8 +40,11 @@ an object for the robot's next ``looks`` looks: the camera cannot see it); and t
 failures of the robot's own k-th action that AHA names (:func:`failure_mode`): ``miss``
 (the hand closes beside the block: no grasp), ``wrong-object`` (another object is taken
 and put at the target; with ``objects``, one of them), ``skip`` (the action is not done
-but reported done) and ``reorder`` (the next planned action is done in its place, when
-it is enabled already). ``when`` is the
+but reported done), ``reorder`` (the next planned action is done in its place, when
+it is enabled already), ``rotate`` (the block is put down on target but turned by
+``yaw`` degrees, either sign; default 15 to 40: a ``misplace`` with no offset) and
+``no-rotate`` (the block is put down at the yaw it was taken at, not turned to its
+target's). ``when`` is the
 list of moments a person's fault may happen (``before`` the run, ``after`` the k-th
 action); ``objects`` restricts the objects a kind picks from.
 """
@@ -63,7 +68,8 @@ __all__ = ["FAILURE_MODES", "FAULT_KINDS", "FaultKind", "FaultModel", "draw_faul
            "failure_mode", "faults_from_data", "load_faults", "parse_faults"]
 
 FAULT_KINDS = ("misplace", "slip", "move-known", "move-off", "move-region", "drop",
-               "knock-over", "occlude", "miss", "wrong-object", "skip", "reorder")
+               "knock-over", "occlude", "miss", "wrong-object", "skip", "reorder", "rotate",
+               "no-rotate")
 #: The seven failure modes of manipulation named by AHA (Duan et al., ICLR 2025), the
 #: modes a campaign reports per: every fault kind maps to one (:func:`failure_mode`), or to
 #: ``"disturbance"`` when the person, not the robot, changed the world.
@@ -73,6 +79,8 @@ FAILURE_MODES: tuple[str, ...] = ("no-grasp", "slip", "translation", "rotation",
 DISTURBANCE = "disturbance"
 _MODE_OF = {
     "misplace": "translation",  # put down off target (turned too: still mostly translation)
+    "rotate": "rotation",  # put down on target, turned
+    "no-rotate": "no-rotation",
     "slip": "slip",
     "drop": "slip",  # the block falls from the gripper during the carry
     "miss": "no-grasp",
@@ -83,7 +91,9 @@ _MODE_OF = {
     "knock-over": DISTURBANCE, "occlude": DISTURBANCE,
 }
 #: Fault kinds that the robot's action suffers, drawn as ``KIND: true`` entries.
-_FLAGS = ("slip", "miss", "skip", "reorder")
+_FLAGS = ("slip", "miss", "skip", "reorder", "no-rotate")
+#: The turn of a ``rotate`` fault when its model gives no ``yaw`` (degrees, either sign).
+ROTATE_YAW = (15.0, 40.0)
 #: The kinds the person does (before the run or after an action); the others happen
 #: during the robot's action.
 _MOVES = ("move-known", "move-off", "move-region", "knock-over", "occlude")
@@ -226,10 +236,10 @@ def failure_mode(kind: str) -> str:
     """The AHA failure mode (:data:`FAILURE_MODES`) a fault kind (:data:`FAULT_KINDS`) is
     an instance of, or ``"disturbance"`` for the person's faults (``move-known``,
     ``move-off``, ``move-region``, ``knock-over``, ``occlude``: the world changed under the
-    robot, no failure of its own). ``misplace`` is ``translation`` (a fault model that
-    wants ``rotation`` draws its offsets as 0 and its yaw only: the mode is the kind's, not
-    the draw's); ``drop`` is ``slip``; ``skip`` and ``reorder`` are ``wrong-sequence``.
-    No kind maps to ``rotation`` or ``no-rotation`` yet. ValueError for an unknown kind."""
+    robot, no failure of its own). ``misplace`` is ``translation`` (also when drawn with a
+    yaw: the mode is the kind's, not the draw's; ``rotate`` is the turn alone); ``drop`` is
+    ``slip``; ``skip`` and ``reorder`` are ``wrong-sequence``. ValueError for an unknown
+    kind."""
     try:
         return _MODE_OF[kind]
     except KeyError:
@@ -267,6 +277,11 @@ def _one(kind: FaultKind, rng: np.random.Generator, model: FaultModel, net: Net,
         return {"when": "during", "action": k, "wrong-object": instead}
     if kind.kind == "drop":
         return {"when": "during", "action": k, "drop": {"at": _uniform(rng, *kind.at)}}
+    if kind.kind == "rotate":  # on target, turned: a misplacement with no offset
+        lo, hi = kind.yaw if kind.yaw != (0.0, 0.0) else ROTATE_YAW
+        turn = _uniform(rng, lo, hi) * (1.0 if rng.random() < 0.5 else -1.0)
+        return {"when": "during", "action": k,
+                "misplace": {"offset": [0.0, 0.0], "yaw": turn or ROTATE_YAW[0]}}
     if kind.kind == "misplace":
         dx, dy = (_uniform(rng, *kind.offset) for _ in range(2))
         yaw = _uniform(rng, *kind.yaw)

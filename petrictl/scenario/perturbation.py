@@ -38,9 +38,10 @@ robot's own action (``during`` only; docs/formats.md maps each to its AHA failur
 ``miss: true`` (the hand closes beside the block, nothing is lifted), ``wrong-object``
 (``true`` or ``{object}``: another object is taken, the named one or the free one nearest
 the action's, and put at the action's target), ``skip: true`` (the action is not done but
-reported done) or ``reorder: true`` (the next planned action is done in this one's place
+reported done), ``reorder: true`` (the next planned action is done in this one's place
 when it is enabled already; otherwise the actions keep their order and the fault does
-nothing).
+nothing) or ``no-rotate: true`` (the block is put down at the yaw it was taken at, not
+turned to its target's).
 ``times`` (default 1) is how many matching actions it applies to, so "after t1" does not
 fire again when the robot repeats t1. The format is documented in ``docs/formats.md``,
 "Perturbations".
@@ -73,11 +74,12 @@ __all__ = [
 
 WHEN = ("before", "during", "after")
 KINDS = ("move", "misplace", "slip", "drop", "knock", "occlude", "miss", "wrong-object",
-         "skip", "reorder")
+         "skip", "reorder", "no-rotate")
 #: The kinds the robot's action suffers (``during`` only); the others are the person's.
-DURING_KINDS = ("misplace", "slip", "drop", "miss", "wrong-object", "skip", "reorder")
+DURING_KINDS = ("misplace", "slip", "drop", "miss", "wrong-object", "skip", "reorder",
+                "no-rotate")
 #: The kinds written ``KIND: true``.
-_FLAG_KINDS = ("slip", "miss", "skip", "reorder")
+_FLAG_KINDS = ("slip", "miss", "skip", "reorder", "no-rotate")
 #: The keys of one entry.
 _ENTRY_KEYS = ("when", "action", "times", *KINDS)
 
@@ -175,6 +177,8 @@ class Perturbation:
             return f"the robot takes {other} instead and puts it at the action's target"
         if self.kind == "skip":
             return "the action is not done, but reported done"
+        if self.kind == "no-rotate":
+            return "the block is put down at the yaw it was taken at, not turned to its target"
         if self.kind == "reorder":
             return ("the robot does the next planned action in its place (when that one "
                     "is enabled already)")
@@ -201,6 +205,8 @@ class ActionFault:
     #: ``instead`` names it, or None for the world to choose.
     wrong_object: bool = False
     instead: str | None = None
+    #: The block is put down at the yaw it was taken at, not turned (``no-rotate``).
+    no_rotate: bool = False
 
     @classmethod
     def of(cls, perturbations: Iterable[Perturbation]) -> ActionFault:
@@ -218,14 +224,15 @@ class ActionFault:
                    miss=any(p.kind == "miss" for p in ps),
                    skip=any(p.kind == "skip" for p in ps),
                    wrong_object=bool(wrong),
-                   instead=next((p.object for p in wrong if p.object is not None), None))
+                   instead=next((p.object for p in wrong if p.object is not None), None),
+                   no_rotate=any(p.kind == "no-rotate" for p in ps))
 
     @property
     def carry_free(self) -> ActionFault:
         """This fault without its slip, drop and miss: what a re-grasp after it still has
-        (a deliberate misplacement stays part of the target; the hand does not slip
-        twice)."""
-        return ActionFault(self.offset, self.yaw)
+        (a deliberate misplacement or a turn left out stays part of the target; the hand
+        does not slip twice)."""
+        return ActionFault(self.offset, self.yaw, no_rotate=self.no_rotate)
 
 
 #: An action that goes as planned.

@@ -655,10 +655,12 @@ class _Move:
             return self.result(False, f"cannot grasp {obj}: {exc}")
         self.depth = depth = min(GRASP_DEPTH, vhalf)
         grasp_z = self.pos0[2] + vhalf - depth
+        # a turn left out (no-rotate): the block keeps the yaw it stands at now
+        yaw = math.degrees(yaw_of(self.q0)) if self.fault.no_rotate else placement.yaw
         deliberate = Placement(placement.at, placement.on,
                                (placement.offset[0] + place_offset[0],
                                 placement.offset[1] + place_offset[1]),
-                               placement.yaw + self.fault.yaw)
+                               yaw + self.fault.yaw)
         target, q_target = v.placement_pose(obj, deliberate, clearance=RELEASE_GAP)
         self.target = target
         refusal = self._supports_and_room(deliberate, target, q_target)

@@ -17,7 +17,7 @@ from petrictl.scenario.faults import (
 )
 from petrictl.scenario.perturbation import ActionFault, parse_perturbations
 
-NEW = ("miss", "wrong-object", "skip", "reorder")
+NEW = ("miss", "wrong-object", "skip", "reorder", "no-rotate")
 
 
 def test_the_seven_modes_and_every_kind_maps_to_one():
@@ -25,8 +25,11 @@ def test_the_seven_modes_and_every_kind_maps_to_one():
                              "wrong-sequence", "wrong-object")
     for kind in FAULT_KINDS:
         assert failure_mode(kind) in (*FAILURE_MODES, "disturbance")
-    assert [failure_mode(k) for k in NEW] == ["no-grasp", "wrong-object", "wrong-sequence",
-                                               "wrong-sequence"]
+    assert [failure_mode(k) for k in (*NEW, "rotate")] == [
+        "no-grasp", "wrong-object", "wrong-sequence", "wrong-sequence", "no-rotation",
+        "rotation"]
+    # every mode has a kind of its own
+    assert {failure_mode(k) for k in FAULT_KINDS} == {*FAILURE_MODES, "disturbance"}
     assert failure_mode("move-off") == "disturbance" and failure_mode("drop") == "slip"
     with pytest.raises(ValueError, match="unknown fault kind"):
         failure_mode("teleport")
@@ -40,9 +43,10 @@ perturbations:
   - {when: during, action: t3, wrong-object: true}
   - {when: during, action: 1, skip: true}
   - {when: during, action: 1, reorder: true}
+  - {when: during, action: 2, no-rotate: true}
 """)
     kinds = [p.kind for p in plan.items]
-    assert kinds == ["miss", "wrong-object", "wrong-object", "skip", "reorder"]
+    assert kinds == ["miss", "wrong-object", "wrong-object", "skip", "reorder", "no-rotate"]
     again = parse_perturbations(__import__("yaml").safe_dump(plan.to_dict()))
     assert again.items == tuple(p for p in again.items) and \
         [p.to_dict() for p in again.items] == [p.to_dict() for p in plan.items]
@@ -51,7 +55,8 @@ perturbations:
     first = ActionFault.of(plan.take("during", 1, "t1"))
     assert first.miss and first.skip and not first.wrong_object
     second = ActionFault.of(plan.take("during", 2, "t2"))
-    assert second.wrong_object and second.instead == "red"
+    assert second.wrong_object and second.instead == "red" and second.no_rotate
+    assert second.carry_free.no_rotate  # a re-grasp still leaves the turn out
 
 
 @pytest.mark.parametrize("entry, message", [
@@ -88,6 +93,8 @@ kinds:
   - {kind: wrong-object, objects: [blue]}
   - {kind: skip}
   - {kind: reorder}
+  - {kind: no-rotate}
+  - {kind: rotate, yaw: [20, 30]}
 """, "f.yaml")
     rng = np.random.default_rng(3)
     seen = set()
@@ -96,13 +103,18 @@ kinds:
         seen.update(kinds)
         plan = parse_perturbations(__import__("yaml").safe_dump({"perturbations": entries}))
         for p, kind in zip(plan.items, kinds, strict=True):
-            assert p.kind == kind and p.when == "during"
+            assert p.when == "during"
+            if kind == "rotate":  # on target, turned: a misplacement with no offset
+                assert p.kind == "misplace" and p.offset == (0.0, 0.0)
+                assert 20 <= abs(p.yaw) <= 30
+                continue
+            assert p.kind == kind
             if kind == "wrong-object":
                 assert p.object == "blue"
-    assert seen == set(NEW)
+    assert seen == {*NEW, "rotate"}
 
 
-@pytest.mark.parametrize("kind", NEW)
+@pytest.mark.parametrize("kind", (*NEW, "rotate"))
 def test_the_new_kinds_happen_during_an_action_only(kind):
     text = f"petrictl_faults: 1\nkinds:\n  - {{kind: {kind}, when: [after]}}\n"
     with pytest.raises(FormatError, match=f"'when' of {kind} is one or more of during") as info:
