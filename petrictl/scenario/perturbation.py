@@ -191,7 +191,11 @@ class ActionFault:
     to the skill (:meth:`petrictl.sim.robot.Robot.pick_and_place`): ``offset`` (m) and
     ``yaw`` (degrees) added to the placement (``misplace``), a grasp that slips half way
     through the carry (``slip``), or the block dropping at ``drop_at`` (a fraction of the
-    carry). :data:`NO_FAULT` is an action that goes as planned."""
+    carry); a grasp that closes beside the block (``miss``), another object taken
+    (``wrong_object``, ``instead``), the action not done but reported done (``skip``), the
+    block put down unturned (``no_rotate``). ``reorder`` is no fault of the action itself:
+    the run loop does it (it knows the plan). :data:`NO_FAULT` is an action that goes as
+    planned."""
 
     offset: tuple[float, float] = (0.0, 0.0)
     yaw: float = 0.0

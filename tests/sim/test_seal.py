@@ -96,7 +96,9 @@ def _pybullet_uses(path: Path) -> list[str]:
     return out
 
 
-@pytest.mark.parametrize("module", ["petrictl/sim/robot.py", "petrictl/sim/motion.py"])
+@pytest.mark.parametrize("module", ["petrictl/sim/robot.py", "petrictl/sim/motion.py",
+                                    "petrictl/sim/sense.py", "petrictl/sim/belief.py",
+                                    "petrictl/sim/layout.py"])
 def test_the_skills_hold_no_raw_pybullet_module(module):
     """By construction: the skills call the world only through its guarded client and
     their IK arm through a private one, so no call can go around the seal."""
