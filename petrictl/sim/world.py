@@ -154,23 +154,29 @@ class _Client:
             return attr  # a constant
         if name == "isNumpyEnabled":
             return attr
-        cid, guarded = self.cid, self.sealed and not self.sensing
-        if guarded and name not in SEALED_CALLS and name not in OWN_BODY_CALLS:
-            raise TruthRead(f"{name} is not allowed while the world is sealed (the skills "
-                            f"act on perceived poses only)")
+        cid = self.cid
 
-        def call(*args: Any, **kwargs: Any) -> Any:
+        def call(*args: Any, **kwargs: Any) -> Any:  # checked when called, not fetched
             if kwargs.setdefault("physicsClientId", cid) != cid:
                 raise WorldError(f"{name}: this client calls physics client {cid} only")
-            if name in OWN_BODY_CALLS and self.sealed and not self.sensing:
-                body = args[0] if args else kwargs.get("bodyUniqueId")
-                if body not in self.own:
-                    raise TruthRead(f"{name} of body {body} reads the simulator's ground "
-                                    f"truth while the world is sealed (only the robot's "
-                                    f"own joints and links are proprioception)")
+            if self.sealed and not self.sensing:
+                self._check_sealed(name, args, kwargs)
             return attr(*args, **kwargs)
 
         return call
+
+    def _check_sealed(self, name: str, args: tuple[Any, ...], kwargs: dict[str, Any]) -> None:
+        """Raise :class:`TruthRead` unless call ``name`` is allowed in a sealed world."""
+        if name in SEALED_CALLS:
+            return
+        if name not in OWN_BODY_CALLS:
+            raise TruthRead(f"{name} is not allowed while the world is sealed (the skills "
+                            f"act on perceived poses only)")
+        body = args[0] if args else kwargs.get("bodyUniqueId")
+        if body not in self.own:
+            raise TruthRead(f"{name} of body {body} reads the simulator's ground truth while "
+                            f"the world is sealed (only the robot's own joints and links "
+                            f"are proprioception)")
 
 
 def private_client() -> _Client:

@@ -103,3 +103,10 @@ def test_the_skills_hold_no_raw_pybullet_module(module):
     """By construction: the skills call the world only through its guarded client and
     their IK arm through a private one, so no call can go around the seal."""
     assert _pybullet_uses(ROOT / module) == []
+
+
+@pytest.mark.slow
+def test_a_call_fetched_before_the_seal_is_refused_when_made_inside_it(world):
+    ray = world.p.rayTest  # fetched unsealed ...
+    with world.sealed(), pytest.raises(TruthRead):
+        ray([0.5, 0.0, 1.0], [0.5, 0.0, 0.0])  # ... made sealed
