@@ -71,7 +71,7 @@ FAULT_KINDS = ("misplace", "slip", "move-known", "move-off", "move-region", "dro
                "knock-over", "occlude", "miss", "wrong-object", "skip", "reorder", "rotate",
                "no-rotate")
 #: The seven failure modes of manipulation named by AHA (Duan et al., ICLR 2025), the
-#: modes a campaign reports per: every fault kind maps to one (:func:`failure_mode`), or to
+#: modes a report per mode counts by: every fault kind maps to one (:func:`failure_mode`), or to
 #: ``"disturbance"`` when the person, not the robot, changed the world.
 FAILURE_MODES: tuple[str, ...] = ("no-grasp", "slip", "translation", "rotation", "no-rotation",
                                   "wrong-sequence", "wrong-object")
