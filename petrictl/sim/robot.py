@@ -35,6 +35,7 @@ import numpy as np
 import pybullet_data
 
 from petrictl.errors import InputError
+from petrictl.scenario.perturbation import NO_FAULT, ActionFault
 from petrictl.scenario.scene import Placement
 from petrictl.sim.belief import Belief, Unseen
 from petrictl.sim.layout import Layout, quat_from_yaw, rects_overlap, yaw_of
@@ -48,13 +49,14 @@ from petrictl.sim.motion import (
     plan_carry,
 )
 from petrictl.sim.person import FrameClock, min_jerk
+from petrictl.sim.sense import TRUTH, CameraSkillSense, Look, SkillSense
 from petrictl.sim.world import (
     ARM_JOINTS,
     ARM_STILL,
     EE_LINK,
     FINGER_JOINTS,
     World,
-    import_pybullet,
+    private_client,
 )
 
 __all__ = ["IKSolution", "Robot", "SkillResult", "Unreachable"]
@@ -89,6 +91,8 @@ PRESHAPE_GAP = 0.01
 #: keep this far from its end (m).
 GRASP_SHIFT_STEP = 0.01
 GRASP_END_MARGIN = 0.01
+#: A deliberate miss (the ``miss`` fault) closes the fingers this far past the block (m).
+MISS_GAP = 0.015
 #: Gap under the block when it is released (m).
 RELEASE_GAP = 0.002
 #: The block must stay within this distance of where it sat in the hand (m) while carried.
@@ -108,8 +112,6 @@ HOLD_CLOSED = 0.008
 HOLD_OPENED = 0.006
 
 CarryPath = Callable[[np.ndarray, np.ndarray, int], np.ndarray]
-#: A look with the camera: where each object is seen now (the run layer gives it).
-Look = Callable[[], Belief]
 
 
 class Unreachable(Exception):
@@ -192,11 +194,13 @@ def _wrap(angle: float) -> float:
 
 
 #: Shadow arms by (urdf, base): one kinematics-only client per process and robot.
-_SHADOWS: dict[tuple[str, tuple[float, ...]], tuple[int, int]] = {}
+_SHADOWS: dict[tuple[str, tuple[float, ...]], tuple[Any, int]] = {}
 
 
-def _shadow_arm(pb: Any, urdf: str, base: tuple[float, ...]) -> tuple[int, int]:
-    """``(client, body)`` of the shadow arm for ``urdf`` at ``base``, made once per process.
+def _shadow_arm(urdf: str, base: tuple[float, ...]) -> tuple[Any, int]:
+    """``(client, body)`` of the shadow arm for ``urdf`` at ``base``, made once per process:
+    a private client of its own (:func:`~petrictl.sim.world.private_client`), so the skill
+    never holds the raw ``pybullet`` module, which could reach the sealed world.
 
     Sharing it between robots (a campaign worker's episodes) cannot carry anything from one
     to the next: it is never stepped, and every IK or FK call first sets all seven arm
@@ -204,12 +208,12 @@ def _shadow_arm(pb: Any, urdf: str, base: tuple[float, ...]) -> tuple[int, int]:
     """
     key = (urdf, base)
     if key not in _SHADOWS:
-        cid = pb.connect(pb.DIRECT)
-        pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=cid)
+        client = private_client()
+        client.setAdditionalSearchPath(pybullet_data.getDataPath())
         # IK, FK and contact tests only: never drawn, so without the meshes' visuals
-        body = pb.loadURDF(urdf, list(base), useFixedBase=True,
-                           flags=pb.URDF_IGNORE_VISUAL_SHAPES, physicsClientId=cid)
-        _SHADOWS[key] = (cid, body)
+        body = client.loadURDF(urdf, list(base), useFixedBase=True,
+                               flags=client.URDF_IGNORE_VISUAL_SHAPES)
+        _SHADOWS[key] = (client, body)
     return _SHADOWS[key]
 
 
@@ -218,12 +222,10 @@ class Robot:
 
     def __init__(self, world: World):
         self.world = world
-        pb = import_pybullet()
-        self._pb = pb
-        p = world.p
+        p = world.p  # the world's client: its constants, and sealed calls refused
         self.body = world.robot
         infos = [p.getJointInfo(self.body, j) for j in range(p.getNumJoints(self.body))]
-        self._movable = [i[0] for i in infos if i[2] != pb.JOINT_FIXED]
+        self._movable = [i[0] for i in infos if i[2] != p.JOINT_FIXED]
         self.lower = np.array([infos[j][8] for j in ARM_JOINTS])
         self.upper = np.array([infos[j][9] for j in ARM_JOINTS])
         self.home = np.array(world.scene.robot.home[:len(ARM_JOINTS)], float)
@@ -231,11 +233,11 @@ class Robot:
         # constraint with ratio -1 keeps them symmetric, so the block cannot drift between
         # two force-saturated fingers when the arm accelerates
         self._gear = p.createConstraint(self.body, FINGER_JOINTS[0], self.body, FINGER_JOINTS[1],
-                                        pb.JOINT_GEAR, [1, 0, 0], [0, 0, 0], [0, 0, 0])
+                                        p.JOINT_GEAR, [1, 0, 0], [0, 0, 0], [0, 0, 0])
         p.changeConstraint(self._gear, gearRatio=-1, erp=0.1, maxForce=50)
         # the shadow arm: IK and FK checks happen here, never on the arm in the world
-        self._shadow_cid, self._shadow = _shadow_arm(pb, world.scene.robot.urdf,
-                                                     tuple(world.scene.robot.base))
+        self._shadow_p, self._shadow = _shadow_arm(world.scene.robot.urdf,
+                                                   tuple(world.scene.robot.base))
         lo = [infos[j][8] for j in self._movable]
         hi = [infos[j][9] for j in self._movable]
         self._ik_limits = {"lowerLimits": lo, "upperLimits": hi,
@@ -245,7 +247,7 @@ class Robot:
 
     def close(self) -> None:
         """Let go of the shadow arm (idempotent; the process keeps it for the next robot)."""
-        self._shadow_cid = None
+        self._shadow_p = None
 
     def __del__(self) -> None:  # interpreter shutdown may have torn PyBullet down already
         with contextlib.suppress(Exception):
@@ -280,7 +282,7 @@ class Robot:
         Raises :class:`Unreachable` when the residual after refinement is over
         ``IK_POS_TOL`` / ``IK_ANG_TOL`` or a joint is outside its limits.
         """
-        pb, cid, body = self._pb, self._shadow_cid, self._shadow
+        sp, body = self._shadow_p, self._shadow
         start = self.joint_positions() if seed is None else np.asarray(seed, float)
         pos = [float(v) for v in pos]
         orn = [float(v) for v in orn]
@@ -298,17 +300,15 @@ class Robot:
         attempts = [(s, {}) for s in seeds] + [(start, self._ik_limits)]
         for first, limits in attempts:
             for j, q in zip(ARM_JOINTS, first, strict=True):
-                pb.resetJointState(body, j, float(q), physicsClientId=cid)
+                sp.resetJointState(body, j, float(q))
             for _ in range(4):  # bounded refinement from the last solution
-                sol = pb.calculateInverseKinematics(body, EE_LINK, pos, orn,
+                sol = sp.calculateInverseKinematics(body, EE_LINK, pos, orn,
                                                     maxNumIterations=200,
-                                                    residualThreshold=1e-5,
-                                                    physicsClientId=cid, **limits)
+                                                    residualThreshold=1e-5, **limits)
                 q = self._into_limits(np.array(sol[:len(ARM_JOINTS)]))
                 for j, v in zip(ARM_JOINTS, q, strict=True):
-                    pb.resetJointState(body, j, float(v), physicsClientId=cid)
-                ls = pb.getLinkState(body, EE_LINK, computeForwardKinematics=True,
-                                     physicsClientId=cid)
+                    sp.resetJointState(body, j, float(v))
+                ls = sp.getLinkState(body, EE_LINK, computeForwardKinematics=True)
                 cand = IKSolution(tuple(float(v) for v in q),
                                   float(np.linalg.norm(np.array(ls[4]) - pos)),
                                   _quat_angle(ls[5], orn))
@@ -353,12 +353,12 @@ class Robot:
     # ----- low-level motion ---------------------------------------------------------------
     def _command(self, q: Sequence[float]) -> None:
         self.world.p.setJointMotorControlArray(
-            self.body, list(ARM_JOINTS), self._pb.POSITION_CONTROL,
+            self.body, list(ARM_JOINTS), self.world.p.POSITION_CONTROL,
             targetPositions=[float(v) for v in q], forces=[ARM_FORCE] * len(ARM_JOINTS))
 
     def _fingers(self, opening_each: float) -> None:
         for j in FINGER_JOINTS:
-            self.world.p.setJointMotorControl2(self.body, j, self._pb.POSITION_CONTROL,
+            self.world.p.setJointMotorControl2(self.body, j, self.world.p.POSITION_CONTROL,
                                                targetPosition=opening_each, force=FINGER_FORCE)
 
     def _frames(self, seconds: float) -> int:
@@ -451,7 +451,7 @@ class Robot:
         axes as ``(direction angle, half extent)``, and how far (degrees) its
         nearest-vertical axis is tilted from the vertical."""
         half = view.half_extents(name)
-        rot = np.array(self._pb.getMatrixFromQuaternion(
+        rot = np.array(self.world.p.getMatrixFromQuaternion(
             view.pose(name)[1].tolist())).reshape(3, 3)
         k = int(np.argmax(np.abs(rot[2])))
         tilt = math.degrees(math.acos(min(1.0, abs(float(rot[2, k])))))
@@ -503,44 +503,47 @@ class Robot:
 
     def pick_and_place(self, obj: str, placement: Placement, *,
                        carry_path: CarryPath | None = None,
-                       place_offset: tuple[float, float] = (0.0, 0.0), place_yaw: float = 0.0,
-                       slip: bool = False, drop_at: float | None = None,
+                       fault: ActionFault = NO_FAULT,
                        on_frame: Callable[[int], None] | None = None,
                        belief: Belief | None = None, look: Look | None = None,
+                       sense: SkillSense | None = None,
                        regrasps: int = MAX_REGRASPS) -> SkillResult:
         """Pick ``obj`` up and put it down at ``placement``.
 
-        ``place_offset`` (m) and ``place_yaw`` (degrees) add a deliberate error to the
-        placement (the paper's misalignment); ``slip`` makes the grasp slip during the carry
-        so the block drops (half way; ``drop_at``, a fraction of the carry, says where else);
+        ``fault`` (:class:`~petrictl.scenario.perturbation.ActionFault`) is what goes wrong
+        on purpose: its ``offset`` (m) and ``yaw`` (degrees) add a deliberate error to the
+        placement (the paper's misalignment); its ``slip`` makes the grasp slip during the
+        carry so the block drops (half way; ``drop_at``, a fraction of the carry, says where
+        else);
         ``carry_path(start, goal, n)`` — the block's rest position and
         its place position, and a number of samples — returns the block's path as (n, 3)
         waypoints, which the hand follows (a learned motion model). Returns a
         :class:`SkillResult`; it never raises for a world that does not cooperate.
 
-        Two ways to know where things are. Without ``look`` the skill reads the world's
-        ground truth (``--sense truth``). With ``look`` (camera mode) it acts on ``belief``
+        Two ways to know where things are, one ``sense`` (:mod:`petrictl.sim.sense`;
+        without one, ``look`` and ``belief`` make a camera sense, and no ``look`` the
+        truth). By the truth the skill reads the world's poses (``--sense truth``). By the
+        camera it runs sealed and acts on ``belief``
         (the last look, or a fresh one) and never on the simulator's poses: it checks the
         grasp by the fingers and a look after the lift, the hold by the fingers, and the
         placement by a look from home; a block the camera sees away from its target is
         taken again, at most ``regrasps`` times (the deliberate errors are part of the
         target: a misplacement the fault asked for is not undone).
         """
-        view: Layout = self.world if look is None else (belief if belief is not None
-                                                          else look())
-        job = _Move(self, obj, placement, view=view, look=look, carry_path=carry_path,
-                    place_offset=place_offset, place_yaw=place_yaw, slip=slip,
-                    drop_at=drop_at, on_frame=on_frame)
-        result = job.run()
-        for _ in range(regrasps if look is not None else 0):
-            if job.after is None or not job.misplaced:
-                break
-            job.phases.append("regrasp")
-            job = _Move(self, obj, placement, view=job.after, look=look,
-                        carry_path=carry_path, place_offset=place_offset,
-                        place_yaw=place_yaw, slip=False, drop_at=None, on_frame=on_frame,
-                        since=job)
+        if sense is None:
+            sense = TRUTH if look is None else CameraSkillSense(look, belief)
+        with sense.acting(self.world):
+            job = _Move(self, obj, placement, view=sense.view(self.world), sense=sense,
+                        carry_path=carry_path, fault=fault, on_frame=on_frame)
             result = job.run()
+            for _ in range(regrasps if sense.by_camera else 0):
+                if job.after is None or not job.misplaced:
+                    break
+                job.phases.append("regrasp")
+                job = _Move(self, obj, placement, view=job.after, sense=sense,
+                            carry_path=carry_path, fault=fault.carry_free,
+                            on_frame=on_frame, since=job)
+                result = job.run()
         return result
 
 
@@ -551,16 +554,15 @@ class _Move:
     same calls in the same order as one long function would make.
 
     ``view`` is where the objects are believed to be (the world itself, or a
-    :class:`~petrictl.sim.belief.Belief`); ``look`` (camera mode) takes a new look. A
+    :class:`~petrictl.sim.belief.Belief`); ``sense`` how the skill knows the world. A
     re-grasp is a new attempt ``since`` the last one: the same clock, phases and counts.
     """
 
     def __init__(self, robot: Robot, obj: str, placement: Placement, *, view: Layout,
-                 look: Look | None, carry_path: CarryPath | None,
-                 place_offset: tuple[float, float], place_yaw: float, slip: bool,
-                 drop_at: float | None, on_frame: Callable[[int], None] | None,
+                 sense: SkillSense, carry_path: CarryPath | None,
+                 fault: ActionFault, on_frame: Callable[[int], None] | None,
                  since: _Move | None = None) -> None:
-        self.robot, self.w, self.view, self.look = robot, robot.world, view, look
+        self.robot, self.w, self.view, self.sense = robot, robot.world, view, sense
         if since is None:
             self.wall0, self.steps0 = time.perf_counter(), self.w.steps
             self.clock, self.phases = FrameClock(self.w, on_frame), []
@@ -568,8 +570,7 @@ class _Move:
             self.wall0, self.steps0 = since.wall0, since.steps0
             self.clock, self.phases = since.clock, since.phases
         self.obj, self.placement = obj, placement
-        self.carry_path, self.place_offset, self.place_yaw = carry_path, place_offset, place_yaw
-        self.slip, self.drop_at = slip, drop_at
+        self.carry_path, self.fault = carry_path, fault
         self.target: np.ndarray | None = None
         self.pos0: np.ndarray | None = None  # where the block stood (set by ``where``)
         #: Camera mode: the look after placing, and whether it saw the block misplaced.
@@ -601,8 +602,8 @@ class _Move:
 
     @property
     def camera(self) -> bool:
-        """Whether the skill knows the world by looking only."""
-        return self.look is not None
+        """Whether the skill knows the world by looking only (its sense says)."""
+        return self.sense.by_camera
 
     def result(self, ok: bool, reason: str | None, held: bool = False,
                target: np.ndarray | None = None) -> SkillResult:
@@ -641,7 +642,7 @@ class _Move:
     def where(self) -> SkillResult | None:
         """Grasp, place target, clearance and carry height, all from the view's poses;
         refuses a tilted or ungraspable block, supports elsewhere, and no room."""
-        v, obj, placement, place_offset = self.view, self.obj, self.placement, self.place_offset
+        v, obj, placement, place_offset = self.view, self.obj, self.placement, self.fault.offset
         half = v.half_extents(obj)
         self.pos0, self.q0 = v.pose(obj)
         vhalf, self.axes, tilt = self.robot._geometry(v, obj)
@@ -654,10 +655,12 @@ class _Move:
             return self.result(False, f"cannot grasp {obj}: {exc}")
         self.depth = depth = min(GRASP_DEPTH, vhalf)
         grasp_z = self.pos0[2] + vhalf - depth
+        # a turn left out (no-rotate): the block keeps the yaw it stands at now
+        yaw = math.degrees(yaw_of(self.q0)) if self.fault.no_rotate else placement.yaw
         deliberate = Placement(placement.at, placement.on,
                                (placement.offset[0] + place_offset[0],
                                 placement.offset[1] + place_offset[1]),
-                               placement.yaw + self.place_yaw)
+                               yaw + self.fault.yaw)
         target, q_target = v.placement_pose(obj, deliberate, clearance=RELEASE_GAP)
         self.target = target
         refusal = self._supports_and_room(deliberate, target, q_target)
@@ -751,6 +754,23 @@ class _Move:
         return self.result(False, f"cannot move {self.obj} to {self.placement.at}: {failure}",
                            target=self.target)
 
+    def _beside(self) -> np.ndarray:
+        """Where a grasp misses the block (the ``miss`` fault): its centre moved along the
+        fingers' width past the block's end, the fingers clear of it by
+        :data:`MISS_GAP`, on the side farther from the other objects the view has."""
+        yaw = self.hand_yaw  # the fingers close along hand yaw - 90 deg: width along yaw
+        along = np.array([math.cos(yaw), math.sin(yaw)])
+        half = self.view.half_extents(self.obj)
+        reach = float(max(half[0], half[1])) + FINGER_WIDTH / 2 + MISS_GAP
+        centre = self.pos0[:2]
+        others = [self.view.pose(n)[0][:2] for n in self.view.located_names() if n != self.obj]
+
+        def room(sign: float) -> float:
+            at = centre + sign * reach * along
+            return min((float(np.linalg.norm(at - o)) for o in others), default=1.0)
+
+        return centre + max((1.0, -1.0), key=room) * reach * along
+
     def _give_up(self, reason: str) -> SkillResult:
         """Open the hand, go home, and fail with ``reason``."""
         self.robot._fingers(FINGER_OPEN)
@@ -761,6 +781,8 @@ class _Move:
         """Approach, descend, grasp, lift; then measure the block in the hand and
         compensate the place target."""
         robot, clock, obj = self.robot, self.clock, self.obj
+        if self.fault.miss:  # the deliberate miss: the hand closes beside the block
+            self._take_at(self._beside())
         grasp, lift, pre, hand_yaw = self.grasp, self.lift, self.pre, self.hand_yaw
         self.phases.append("approach")
         self.preshape = min(FINGER_OPEN, min(h for _a, h in self.axes) + PRESHAPE_GAP)
@@ -788,13 +810,13 @@ class _Move:
             return self._give_up(f"the grasp of {obj} did not hold in the lift")
         self.block, block_q = lifted
         # measure the block in the hand and compensate the place target
-        rot = np.array(robot._pb.getMatrixFromQuaternion(hand_q.tolist())).reshape(3, 3)
+        rot = np.array(robot.world.p.getMatrixFromQuaternion(hand_q.tolist())).reshape(3, 3)
         self.offset_local = rot.T @ (self.block - self.hand)
         if self.upright:
             rel = yaw_of(block_q) - yaw_of(hand_q)
             self.place_hand_yaw = hand_yaw + _wrap_sym(self.target_yaw - rel - hand_yaw,
                                                        self.sym)
-        rot_place = np.array(robot._pb.getMatrixFromQuaternion(
+        rot_place = np.array(robot.world.p.getMatrixFromQuaternion(
             robot.down(self.place_hand_yaw).tolist())).reshape(3, 3)
         self.place_at = self.target - rot_place @ self.offset_local
         self.above = np.array([self.place_at[0], self.place_at[1], self.lift[2]])
@@ -816,12 +838,11 @@ class _Move:
                 (block, block_q)
         if self._finger_slack() is not None:
             return None
-        assert self.look is not None
-        seen = self.look()
+        seen = self.sense.look()
         if seen.located(self.obj) and \
                 seen.pose(self.obj)[0][2] < self.pos0[2] + 0.5 * (lift[2] - grasp[2]):
             return None
-        pb = self.robot._pb
+        pb = self.w.p
         rot = np.array(pb.getMatrixFromQuaternion(hand_q.tolist())).reshape(3, 3)
         at_grasp = np.array(pb.getMatrixFromQuaternion(
             self.robot.down(self.hand_yaw).tolist())).reshape(3, 3)
@@ -845,18 +866,15 @@ class _Move:
             return None if self._finger_slack() is None else dropped
         b = self.w.pose(self.obj)[0]
         h, hq = self.robot.hand_pose()
-        r = np.array(self.robot._pb.getMatrixFromQuaternion(hq.tolist())).reshape(3, 3)
+        r = np.array(self.robot.world.p.getMatrixFromQuaternion(hq.tolist())).reshape(3, 3)
         if np.linalg.norm(b - (h + r @ self.offset_local)) > HOLD_TOLERANCE:
             return dropped
         return None
 
     def _rest(self, seconds: float) -> None:
-        """Let the world come to rest (bounded by ``seconds``): by its velocities without a
-        camera, by image differencing with one."""
-        if self.camera:
-            self.clock.settle_seen(seconds)
-        else:
-            self.clock.settle(seconds)
+        """Let the world come to rest (bounded by ``seconds``) as the sense can tell: by
+        its velocities without a camera, by image differencing with one."""
+        self.sense.rest(self.clock, seconds)
 
     def _carry_hand_path(self, n: int) -> CarryPlan:
         """The hand's carry from the lift to above the place, checked for collisions.
@@ -951,9 +969,9 @@ class _Move:
         except Unreachable as exc:
             return self._put_back(f"no reachable collision-free carry {where}: {exc}")
         path, n = plan.path, len(plan.path)
-        slip_at = n // 2 if self.slip else -1
-        if self.drop_at is not None:  # the fingers open this far through the carry
-            slip_at = min(n, max(1, round(n * float(self.drop_at))))
+        slip_at = n // 2 if self.fault.slip else -1
+        if self.fault.drop_at is not None:  # the fingers open this far through the carry
+            slip_at = min(n, max(1, round(n * float(self.fault.drop_at))))
         check_count = [0]
 
         def carry_check() -> str | None:
@@ -983,27 +1001,25 @@ class _Move:
         For the approach (home to pre-grasp) and the retreat (above the place to home); the
         shadow arm's fingers stay closed, so a finger opened wide is not seen.
         """
-        pb, cid, arm = self.robot._pb, self.robot._shadow_cid, self.robot._shadow
+        sp, arm = self.robot._shadow_p, self.robot._shadow
         a, b = np.asarray(q0, float), np.asarray(q1, float)
         bodies = {}
         for ob in self._obstacles():
-            shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=list(ob.half),
-                                            physicsClientId=cid)
-            body = pb.createMultiBody(0.0, shape, basePosition=list(ob.centre),
-                                      baseOrientation=quat_from_yaw(ob.yaw).tolist(),
-                                      physicsClientId=cid)
+            shape = sp.createCollisionShape(sp.GEOM_BOX, halfExtents=list(ob.half))
+            body = sp.createMultiBody(0.0, shape, basePosition=list(ob.centre),
+                                      baseOrientation=quat_from_yaw(ob.yaw).tolist())
             bodies[body] = ob.name
         hit: list[str] = []
         try:
             n = max(1, math.ceil(float(np.max(np.abs(b - a))) / 0.02))
             for i in range(n + 1):
                 for j, q in zip(ARM_JOINTS, a + (b - a) * (i / n), strict=True):
-                    pb.resetJointState(arm, j, float(q), physicsClientId=cid)
+                    sp.resetJointState(arm, j, float(q))
                 hit += [name for body, name in bodies.items() if name not in hit and
-                        pb.getClosestPoints(arm, body, margin, physicsClientId=cid)]
+                        sp.getClosestPoints(arm, body, margin)]
         finally:
             for body in bodies:
-                pb.removeBody(body, physicsClientId=cid)
+                sp.removeBody(body)
         return hit
 
     def place(self) -> None:
@@ -1044,8 +1060,8 @@ class _Move:
         and :data:`PLACE_YAW_TOLERANCE` of its target; seen further off, it is
         ``misplaced`` (the caller may take it again); not seen, the skill cannot tell."""
         obj, target = self.obj, self.target
-        assert self.look is not None and target is not None
-        self.after = seen = self.look()
+        assert target is not None
+        self.after = seen = self.sense.look()
         outside = [n for n in seen.located_names() if not seen.in_workspace(n)]
         if outside:
             return self.result(False, f"{', '.join(outside)} left the workspace", held=True,

@@ -13,6 +13,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from petrictl.scenario.perturbation import ActionFault
 from petrictl.scenario.scene import Placement, load_scene
 from petrictl.sim.belief import Belief
 from petrictl.sim.robot import PLACE_TOLERANCE
@@ -81,7 +82,7 @@ def _biased(belief: Belief, name: str, dx: float) -> Belief:
 def test_a_block_put_off_by_a_camera_error_is_seen_and_taken_again(scene):
     with _sim(scene) as sim:
         sim.observe()
-        wrong = _biased(sim._belief, "red", 0.02)  # the camera saw red 2 cm off
+        wrong = _biased(sim.sensing.belief, "red", 0.02)  # the camera saw red 2 cm off
         res = _skill(sim, "red", Placement("CR"), belief=wrong)
         assert res.ok, res.reason
         assert "regrasp" in res.phases
@@ -92,7 +93,7 @@ def test_a_block_put_off_by_a_camera_error_is_seen_and_taken_again(scene):
 def test_without_regrasps_the_misplacement_is_reported_not_hidden(scene):
     with _sim(scene) as sim:
         sim.observe()
-        wrong = _biased(sim._belief, "red", 0.02)
+        wrong = _biased(sim.sensing.belief, "red", 0.02)
         res = _skill(sim, "red", Placement("CR"), belief=wrong, regrasps=0)
         assert not res.ok and "from its target" in res.reason
         truth = sim.world.pose("red")[0]
@@ -102,14 +103,14 @@ def test_without_regrasps_the_misplacement_is_reported_not_hidden(scene):
 
 def test_a_deliberate_misplacement_is_kept_and_a_slip_is_felt_by_the_fingers(scene):
     with _sim(scene) as sim:
-        res = _skill(sim, "red", Placement("CR"), place_offset=(0.0, 0.03))
+        res = _skill(sim, "red", Placement("CR"), fault=ActionFault(offset=(0.0, 0.03)))
         assert res.ok, res.reason
         assert "regrasp" not in res.phases
         truth = sim.world.pose("red")[0]
         cr = np.array(scene.regions["CR"].center)
         assert math.dist(truth[:2], cr + np.array([0.0, 0.03])) < PLACE_TOLERANCE
         sim.observe()
-        res = _skill(sim, "blue", Placement("CL"), slip=True)
+        res = _skill(sim, "blue", Placement("CL"), fault=ActionFault(slip=True))
         assert not res.ok and "slipped" in res.reason
         assert sim.truth()["blue"].at != "CL"
 
@@ -117,7 +118,7 @@ def test_a_deliberate_misplacement_is_kept_and_a_slip_is_felt_by_the_fingers(sce
 def test_an_unseen_block_is_not_grasped_blind(scene):
     with _sim(scene) as sim:
         sim.observe()
-        seen = dict(sim._belief.seen)
+        seen = dict(sim.sensing.belief.seen)
         seen["red"] = None
         res = _skill(sim, "red", Placement("CR"), belief=Belief(scene, seen))
         assert not res.ok and "red was not seen" in res.reason

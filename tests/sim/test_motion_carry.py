@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import petrictl.sim.robot as robot_module
+from petrictl.scenario.perturbation import NO_FAULT
 from petrictl.scenario.scene import Placement, load_scene
 from petrictl.sim.motion import CarryPlan
 from petrictl.sim.robot import PLACE_TOLERANCE, Robot
@@ -113,10 +114,9 @@ def test_no_collision_free_carry_puts_the_block_back(scene, monkeypatch):
 def test_a_joint_move_into_a_block_is_seen_on_the_shadow_arm(scene):
     with World(scene) as w:
         robot = Robot(w)
-        job = robot_module._Move(robot, "blue", Placement("CL"), view=w, look=None,
+        job = robot_module._Move(robot, "blue", Placement("CL"), view=w, sense=robot_module.TRUTH,
                                  carry_path=None,
-                                 place_offset=(0.0, 0.0), place_yaw=0.0, slip=False,
-                                 drop_at=None, on_frame=None)
+                                 fault=NO_FAULT, on_frame=None)
         red = w.pose("red")[0]
         up = red + np.array([0.0, 0.0, 0.15])
         above_red = robot.solve(up, robot.down(0.0), seed=robot.home).q
@@ -125,4 +125,4 @@ def test_a_joint_move_into_a_block_is_seen_on_the_shadow_arm(scene):
         assert job._joint_move_touches(robot.home, into_red) == ["red"]
         assert job._joint_move_touches(above_red, into_red) == ["red"]
         # the boxes put on the shadow arm's client for the check are gone again
-        assert robot._pb.getNumBodies(physicsClientId=robot._shadow_cid) == 1
+        assert robot._shadow_p.getNumBodies() == 1

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from petrictl.scenario.perturbation import ActionFault
 from petrictl.scenario.scene import Placement, load_scene, parse_scene
 from petrictl.sim.person import Person
 from petrictl.sim.robot import Robot
@@ -76,7 +77,7 @@ def test_a_misaligned_green_rests_on_red_only_and_can_be_set_right(scene):
         robot.pick_and_place("red", Placement("CR"))
         robot.pick_and_place("blue", Placement("CL"))
         res = robot.pick_and_place("green", Placement("C", on=("blue", "red")),
-                                   place_offset=(0.0, -0.06), place_yaw=15.0)
+                                   fault=ActionFault(offset=(0.0, -0.06), yaw=15.0))
         assert res.ok, res.reason
         w.step(480)
         assert w.contacts("green") == ["red"]
@@ -96,7 +97,8 @@ def test_slip_drops_the_block(scene):
     with World(scene) as w:
         robot = Robot(w)
         frames: list[int] = []
-        res = robot.pick_and_place("blue", Placement("CL"), slip=True, on_frame=frames.append)
+        res = robot.pick_and_place("blue", Placement("CL"), fault=ActionFault(slip=True),
+                                   on_frame=frames.append)
         assert not res.ok and not res.held
         assert frames == list(range(res.frames))  # filmed to the end, home and settled
         assert w.is_still()
@@ -304,13 +306,12 @@ def test_a_cartesian_motion_solved_at_every_third_frame_stays_on_its_path(scene)
         for j, q in zip(robot._movable[:7], start, strict=True):
             w.p.resetJointState(robot.body, j, float(q))
         assert robot._cartesian(_StillClock(), path, 0.3, 0.3) is None
-        pb, cid, arm = robot._pb, robot._shadow_cid, robot._shadow
+        sp, arm = robot._shadow_p, robot._shadow
         assert len(commanded) == n
         off = []
         for q, want in zip(commanded, path, strict=True):
             for j, v in zip(range(7), q, strict=True):
-                pb.resetJointState(arm, j, float(v), physicsClientId=cid)
-            got = pb.getLinkState(arm, EE_LINK, computeForwardKinematics=True,
-                                  physicsClientId=cid)[4]
+                sp.resetJointState(arm, j, float(v))
+            got = sp.getLinkState(arm, EE_LINK, computeForwardKinematics=True)[4]
             off.append(float(np.linalg.norm(np.array(got) - want)))
         assert max(off) < 1e-3, max(off)
