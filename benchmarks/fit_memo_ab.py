@@ -21,6 +21,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from petrictl import campaign  # noqa: E402
+from petrictl.campaign.directory import CampaignDir  # noqa: E402
 from petrictl.io import read_net  # noqa: E402
 from petrictl.learn.perception import Perceiver  # noqa: E402
 from petrictl.run.teacher import parse_teach  # noqa: E402
@@ -54,9 +55,10 @@ def main() -> int:
             net=str(ROOT / "nets/blocks3/net.yaml"), scene=str(ROOT / "nets/blocks3/scene.yaml"),
             faults=str(ROOT / "nets/blocks3/faults.yaml"), out=tmp, episodes=args.episodes,
             rounds=1, seed=args.seed)
-        tasks = campaign._tasks(config, 1, args.episodes, 0, read_net(config.net),
-                                load_faults(config.faults),
-                                list(load_scene(config.scene).regions), parse_teach("always"))
+        tasks = campaign.episode_tasks(config, 1, args.episodes, 0, read_net(config.net),
+                                       load_faults(config.faults),
+                                       list(load_scene(config.scene).regions),
+                                       parse_teach("always"), CampaignDir(tmp))
         _run(tasks[0], out / "warm", True)  # imports and per-process caches, not counted
         total = {True: 0.0, False: 0.0}
         same_all = True

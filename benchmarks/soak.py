@@ -75,16 +75,13 @@ from petrictl.io import read_net  # noqa: E402
 from petrictl.net import Action, Net, ObjectState, Transition  # noqa: E402
 from petrictl.run.log import RunLog, library_versions  # noqa: E402
 from petrictl.run.loop import (  # noqa: E402
-    GOAL_REACHED,
-    NEEDS_HELP,
     ActionOutcome,
     Limits,
     Observation,
-    RunResult,
-    covers,
     execute,
     observe_marking,
 )
+from petrictl.run.referee import classify  # noqa: E402
 from petrictl.scenario.perturbation import Perturbation, perturbations_from_data  # noqa: E402
 from petrictl.scenario.scene import load_scene, with_noise  # noqa: E402
 from petrictl.scenario.script import DemoScript  # noqa: E402
@@ -242,28 +239,6 @@ class JudgedWorld:
 
     def intervene(self, perturbation: Perturbation) -> None:
         self.inner.intervene(perturbation)
-
-
-def classify(result: RunResult, truth: Observation) -> tuple[str, str]:
-    """The episode's outcome (one of :data:`OUTCOMES` but crash/hang) and its reason, judged
-    against the ground truth ``truth`` of the world at the end of the run (strictly: a turned
-    block is not at the goal)."""
-    goal = result.net.goal
-    if result.verdict == GOAL_REACHED:
-        if goal is not None and truth.marking is not None and covers(truth.marking, goal):
-            return "goal", result.reason
-        where = truth.describe_unknown() or "a marking other than the goal"
-        return "wrong-goal", f"{result.reason} (ground truth: {where})"
-    final = result.final
-    if result.verdict != NEEDS_HELP:
-        return "gave-up", result.reason
-    if final is None or not final.unknown or truth.known:
-        return "stopped-wrong", f"{result.reason} (ground truth is a known marking)"
-    seen, real = sorted(final.unknown), sorted(truth.unknown)
-    if seen != real:
-        return "stopped-wrong", (f"{result.reason} (the camera named {', '.join(seen)} "
-                                 f"unknown, ground truth {', '.join(real)})")
-    return "stopped-right", result.reason
 
 
 def episode(k: int, seed: int, out: Path, sense: str, net_path: Path,

@@ -13,6 +13,7 @@ from petrictl.errors import InputError
 
 __all__ = [
     "MAX_INPUT_BYTES",
+    "append_durably",
     "atomic_write",
     "atomic_writer",
     "current_umask",
@@ -91,6 +92,28 @@ def atomic_write(path: str | os.PathLike[str], data: str | bytes) -> None:
     """Replace ``path`` with ``data`` atomically (see :func:`atomic_writer`)."""
     with atomic_writer(path, "wb" if isinstance(data, bytes) else "w") as fh:
         fh.write(data)
+
+
+def append_durably(path: str | os.PathLike[str], data: bytes) -> None:
+    """Append ``data`` to ``path`` (created when missing) and fsync it before returning.
+
+    For append-only records (a campaign's ``episodes.jsonl``, a net's history): the bytes
+    go out in ``O_APPEND`` writes (repeated until all are written), the file is fsynced, and
+    the directory too when the file is new, so a record that was appended survives a
+    crash. A crash mid-append can leave a torn last line: the readers detect it.
+    """
+    target = Path(path)
+    created = not target.exists()
+    fd = os.open(target, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)  # less the umask
+    try:
+        view = memoryview(data)
+        while view:
+            view = view[os.write(fd, view):]
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+    if created:
+        fsync_dir(target.parent if str(target.parent) else ".")
 
 
 def read_bytes_capped(path: str | os.PathLike[str], cap: int = MAX_INPUT_BYTES) -> bytes:

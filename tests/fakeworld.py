@@ -58,6 +58,15 @@ class FakeWorld:
     def observe(self) -> Mapping[str, ObjectState | None]:
         return self.states()
 
+    def truth(self, previous: Mapping[str, ObjectState | None] | None = None
+              ) -> dict[str, ObjectState | None]:
+        """The ground truth, for a referee: the states, hidden objects included."""
+        hidden, self.hidden = self.hidden, set()
+        try:
+            return self.states()
+        finally:
+            self.hidden = hidden
+
     def _apply(self, move: Move) -> None:
         self.placements[move.object] = (move.placement.at, tuple(move.placement.on))
 

@@ -44,7 +44,7 @@ from pathlib import Path
 from typing import Any
 
 from petrictl.errors import InputError
-from petrictl.fsutil import atomic_write, fsync_dir, read_bytes_capped
+from petrictl.fsutil import append_durably, atomic_write, read_bytes_capped
 from petrictl.io import write_net
 from petrictl.io.yamlio import dump_yaml
 
@@ -144,19 +144,7 @@ def _read_records(path: Path) -> tuple[list[dict[str, Any]], int, bool]:
 def _append(path: Path, record: Mapping[str, Any], needs_newline: bool) -> None:
     """Append one sealed record with a single write, then fsync (and the directory when new)."""
     line = json.dumps(record, ensure_ascii=False, separators=(",", ":")) + "\n"
-    data = (("\n" if needs_newline else "") + line).encode("utf-8")
-    created = not path.exists()
-    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)  # less the umask
-    try:
-        view = memoryview(data)
-        while view:
-            n = os.write(fd, view)
-            view = view[n:]
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-    if created:
-        fsync_dir(path.parent)
+    append_durably(path, (("\n" if needs_newline else "") + line).encode("utf-8"))
 
 
 def _store(store: Path, data: bytes, suffix: str) -> Path:

@@ -111,6 +111,9 @@ class SessionConfig:
     perturb_file: str | None = None
     teach_file: str | None = None
     noise: str | None = None
+    #: Called with the world once it is made; the listener it returns gets every event
+    #: while the world is open (a campaign's :class:`petrictl.run.referee.Referee`).
+    referee: Callable[[Any], Listener] | None = None
 
     def start_options(self) -> dict[str, Any]:
         """The ``start`` event's ``options``: the run's settings as the configuration has
@@ -343,9 +346,11 @@ def _listener(config: SessionConfig, log: RunLog, world: Any) -> Listener:
     """The loop's listener: the log first, then ``config.listeners`` with the logged event,
     the world's captions; a filmed run's events are stamped with the video's time."""
 
+    others = [*config.listeners, *([config.referee(world)] if config.referee else [])]
+
     def listen(event: dict[str, Any]) -> None:
         record = log.write(event)
-        for other in config.listeners:
+        for other in others:
             other(record)
 
     out = captioned(listen, world)

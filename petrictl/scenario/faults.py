@@ -50,11 +50,26 @@ from petrictl.fsutil import read_bytes_capped
 from petrictl.io.yamlio import check_keys, check_value, line_of, load_yaml_with_lines
 from petrictl.net import Net
 
-__all__ = ["FAULT_KINDS", "FaultKind", "FaultModel", "draw_faults", "faults_from_data",
-           "load_faults", "parse_faults"]
+__all__ = ["FAILURE_MODES", "FAULT_KINDS", "FaultKind", "FaultModel", "draw_faults",
+           "failure_mode", "faults_from_data", "load_faults", "parse_faults"]
 
 FAULT_KINDS = ("misplace", "slip", "move-known", "move-off", "move-region", "drop",
                "knock-over", "occlude")
+#: The seven failure modes of manipulation named by AHA (ICLR 2025), by which a campaign
+#: reports its outcomes (docs/campaigns.md, "Per failure mode").
+FAILURE_MODES = ("no-grasp", "slip", "translation", "rotation", "no-rotation",
+                 "wrong-sequence", "wrong-object")
+#: The failure mode of each fault kind the robot suffers; a person's doing (moving,
+#: knocking over or hiding an object) is no failure of the robot: mode ``disturbance``.
+_MODE_OF = {"misplace": "translation", "slip": "slip", "drop": "slip"}
+
+
+def failure_mode(kind: str) -> str:
+    """The failure mode (:data:`FAILURE_MODES`) a fault of ``kind`` is an instance of, or
+    ``disturbance`` for what a person does to the cell."""
+    return _MODE_OF.get(kind, "disturbance")
+
+
 #: The kinds the person does (before the run or after an action); the others happen
 #: during the robot's action.
 _MOVES = ("move-known", "move-off", "move-region", "knock-over", "occlude")
