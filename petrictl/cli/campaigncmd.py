@@ -7,7 +7,7 @@ from typing import Any
 
 import click
 
-from petrictl.campaign import CampaignConfig, run_campaign
+from petrictl.campaign import CampaignConfig, format_mode_table, run_campaign
 from petrictl.cli.common import (
     emit_json,
     exit_with,
@@ -36,17 +36,28 @@ def _progress(status: StatusLine) -> Any:
     return show
 
 
+#: The per-round table's columns: (heading, the outcome counted).
+_COLUMNS = (("alone", "alone"), ("after-teaching", "after teaching"),
+            ("stopped-right", "stopped rightly"), ("stopped-wrong", "stopped wrongly"),
+            ("needs-help", "needs help"), ("false-goal", "false goal"), ("failed", "failed"))
+
+
 def _render(summary: Mapping[str, Any]) -> list[str]:
-    """The per-round table printed at the end."""
-    lines = ["round  episodes  alone  after-teaching  needs-help  failed  merged"]
-    for r in summary["per_round"]:
-        lines.append(f"{r['round']:>5}  {r['episodes']:>8}  {r['alone']:>5}  "
-                     f"{r['after teaching']:>14}  {r['needs help']:>10}  {r['failed']:>6}  "
-                     f"{r['merged']:>6}")
+    """The per-round table printed at the end, then the per-failure-mode one."""
+    rounds = summary["per_round"]
+    # (an unjudged stop only in a world that cannot tell its truth)
+    cols = [(h, k) for h, k in _COLUMNS if k != "needs help" or any(r[k] for r in rounds)]
+    lines = ["round  episodes  " + "  ".join(h for h, _ in cols) + "  merged"]
+    for r in rounds:
+        lines.append(f"{r['round']:>5}  {r['episodes']:>8}  " +
+                     "  ".join(f"{r[k]:>{len(h)}}" for h, k in cols) + f"  {r['merged']:>6}")
     run = summary["run"]
     lines.append(f"{summary['finished']}/{summary['episodes']} episodes in "
                  f"{run['seconds']:.1f} s ({run['engine']}, {run['workers']} worker(s))"
                  + ("; INTERRUPTED: --resume goes on" if run["interrupted"] else ""))
+    if summary.get("by_mode"):
+        lines += ["", "per failure mode (share of its episodes):",
+                  *format_mode_table({summary["task"]: summary["by_mode"]})]
     return lines
 
 
@@ -99,6 +110,9 @@ def campaign(net: str, scene: str, faults: str, episodes: int, rounds: int, work
     Each round runs its episodes in parallel against the current net; an unknown state
     is shown to the simulated teacher, who demonstrates a correction on camera, and the
     round's lessons are merged (each through the recovery check) before the next round.
+    Each episode is judged against the world's ground truth (goal reached alone or after
+    teaching, stopped for help rightly or wrongly, goal said falsely) and counted under
+    the failure modes of its faults; the tables per round and per mode are printed.
     DIR gets episodes.jsonl (one line per finished episode), each episode's perturbation
     file (replay with `petrictl run --perturb DIR/episodes/NNNN/perturb.yaml --seed S`)
     and run log, the final net with its history, summary.json and the learning curve

@@ -8,7 +8,7 @@ import click
 
 from petrictl.cli.common import emit_json, json_option
 from petrictl.report import write_run_report
-from petrictl.report.campaign import write_campaign_report
+from petrictl.report.campaign import is_suite, write_campaign_report, write_suite_report
 
 __all__ = ["report"]
 
@@ -36,7 +36,9 @@ def report(source: str, out: str | None, net_file: str | None, video: str,
     the plan and the reachability tree at each replanning, each lesson's recovery check,
     the run's facts and its video kept in step with the timeline. A campaign's page
     (docs/formats.md, "Campaign directories") shows the learning curve, the outcomes per
-    round and a link to each episode's page, written beside its run log. The pages are
+    round and per failure mode and a link to each episode's page, written beside its run
+    log; a directory of campaigns (one per task, as benchmarks/suite.py writes) gets the
+    outcomes per task and mode, each task's goal-alone curve and its page. The pages are
     self-contained (no network) and the same input gives the same bytes. Exit 2 for a
     file that is not a whole run log (truncated, or another file).
 
@@ -49,7 +51,9 @@ def report(source: str, out: str | None, net_file: str | None, video: str,
       petrictl report /tmp/demo/runs/vi-b-teach.jsonl --video link
       petrictl report /tmp/campaign
     """
-    if Path(source).is_dir():
+    if Path(source).is_dir() and is_suite(source):
+        done = write_suite_report(source, out, video=video)
+    elif Path(source).is_dir():
         done = write_campaign_report(source, out, video=video)
     else:
         target = out or str(Path(source).with_suffix(".html"))
