@@ -190,6 +190,29 @@ def campaign_world(config: Any) -> tuple[FakeWorld, FakeLearner]:
     return world, FakeLearner(world)
 
 
+class LyingWorld(FakeWorld):
+    """A FakeWorld whose camera sees the goal whatever the world holds (its ``truth`` is
+    the world's): a run says "goal reached" at its first look, and a referee denies it."""
+
+    def __init__(self, net: Net, **kw: Any) -> None:
+        super().__init__(net, **kw)
+        assert net.goal is not None
+        self.seen: dict[str, ObjectState | None] = {}
+        for pid in net.marking_dict(net.goal):
+            st = net.place(pid).state
+            assert st is not None
+            self.seen[st.object] = st
+
+    def observe(self) -> Mapping[str, ObjectState | None]:
+        return dict(self.seen)
+
+
+def lying_campaign_world(config: Any) -> tuple[FakeWorld, FakeLearner]:
+    """``tests.fakeworld:lying_campaign_world``: :class:`LyingWorld` and its learner."""
+    world = LyingWorld(config.net)
+    return world, FakeLearner(world)
+
+
 class PosedWorld(FakeWorld):
     """A FakeWorld that also reports poses, as the simulator does for an MCAP log: each
     object at its region's number along x, stacked by what it rests on; two robot links."""

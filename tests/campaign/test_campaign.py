@@ -143,6 +143,12 @@ def test_same_results_on_ray(tmp_path: Path) -> None:
                               engine="ray"))
     assert results(local.episodes) == results(ray.episodes)
     assert stable(local.summary) == stable(ray.summary)
+    assert [untimed(x) for x in local.episodes] == [untimed(x) for x in ray.episodes]
+
+
+def untimed(line: dict) -> dict:
+    """An episode's line without its times: what must not depend on the engine."""
+    return {k: v for k, v in line.items() if k not in ("seconds", "cpu_seconds")}
 
 
 SCRIPT = """

@@ -1,0 +1,37 @@
+"""The local pool and Ray give the same per-episode lines in PyBullet (the camera, the
+simulated teacher, the referee's truth): every key of every line but the times."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from petrictl.campaign import CampaignConfig, run_campaign
+
+pytestmark = pytest.mark.slow  # two small PyBullet campaigns and a local Ray
+
+ROOT = Path(__file__).resolve().parents[2]
+#: blocks4, and the first task of the suite with a net of its own, when there is one
+TASKS = [ROOT / "nets" / "blocks4",
+         *[d for d in sorted((ROOT / "nets" / "suite").glob("*/"))
+           if (d / "net.yaml").is_file() and (d / "faults.yaml").is_file()][:1]]
+
+
+def untimed(line: dict) -> dict:
+    return {k: v for k, v in line.items() if k not in ("seconds", "cpu_seconds")}
+
+
+@pytest.mark.parametrize("task", TASKS, ids=lambda p: p.name)
+def test_local_pool_and_ray_give_the_same_lines(task: Path, tmp_path: Path) -> None:
+    pytest.importorskip("ray")
+    runs = {}
+    for engine in ("local", "ray"):
+        runs[engine] = run_campaign(CampaignConfig(
+            net=str(task / "net.yaml"), scene=str(task / "scene.yaml"),
+            faults=str(task / "faults.yaml"), out=str(tmp_path / engine), episodes=4,
+            rounds=2, workers=2, seed=11, engine=engine))
+    local, ray = ([untimed(x) for x in runs[e].episodes] for e in ("local", "ray"))
+    assert len(local) == 4 and local == ray
+    assert all(x["judged"] is not None for x in local), "PyBullet tells its truth"
+    assert runs["local"].summary["by_mode"] == runs["ray"].summary["by_mode"]
