@@ -345,3 +345,48 @@ def test_video_is_reencoded_and_the_report_stays_reproducible(vib, tmp_path):
     assert done.video == str(tmp_path / "run.mp4")
     write_run_report(log, tmp_path / "d.html", video="none")
     assert payload_of(tmp_path / "d.html")["video"] is None
+
+
+def _with_faults(base: Path) -> Path:
+    """make_campaign's lines given fault kinds and the referee's judgements."""
+    lines = [json.loads(x) for x in (base / "episodes.jsonl").read_text().splitlines()]
+    kinds = [["slip"], ["misplace"], ["slip", "misplace"], []]
+    judged = ["goal", "wrong-goal", "goal", "goal"]
+    for line, k, j in zip(lines, kinds, judged, strict=True):
+        line.update(fault_kinds=k, judged=j, reached_goal=True, verdict="goal reached")
+    (base / "episodes.jsonl").write_text("".join(json.dumps(x) + "\n" for x in lines))
+    return base
+
+
+def test_campaign_page_shows_the_outcomes_per_failure_mode(tmp_path):
+    from petrictl.scenario.faults import failure_mode
+    base = _with_faults(make_campaign(tmp_path / "camp"))
+    assert invoke("report", str(base)).exit_code == 0
+    page = (base / "index.html").read_text(encoding="utf-8")
+    table = re.search(r'id="per-mode">(.*?)</table>', page).group(1)
+    head = re.findall(r"<th>(.*?)</th>", table)
+    assert head == ["mode", "episodes", "alone", "after teaching", "stopped rightly",
+                    "stopped wrongly", "false goal", "other"]
+    rows = {r[0]: r[1:] for r in (re.findall(r"<td>(.*?)</td>", row) for row in
+                                  re.findall(r"<tr>(.*?)</tr>", table.split("<tbody>")[1]))}
+    # episode 1 (slip) helped: after teaching; 2 (misplace) a false goal; 3 (both) alone
+    assert rows["slip"] == ["2", "50%", "50%", "0%", "0%", "0%", "0%"]
+    assert rows[failure_mode("misplace")][:1] == ["2"]
+    assert rows["none"] == ["1", "100%", "0%", "0%", "0%", "0%", "0%"]
+    assert 'data-alone="0.000"' in page and ">goal alone</text>" in page
+
+
+def test_a_directory_of_campaigns_is_a_suite_page(tmp_path):
+    suite = tmp_path / "suite"
+    for task in ("alpha", "beta"):
+        _with_faults(make_campaign(suite / task))
+    result = invoke("report", str(suite))
+    assert result.exit_code == 0, result.output
+    page = (suite / "index.html").read_text(encoding="utf-8")
+    table = re.search(r'id="per-task-mode">(.*?)</table>', page).group(1)
+    assert table.count("<td>alpha</td>") == table.count("<td>beta</td>") == 3
+    curves = re.search(r'<svg id="task-curves".*?</svg>', page, re.S).group(0)
+    assert curves.count("<polyline") == 2 and ">alpha</text>" in curves
+    links = re.findall(r'<a class="task" href="([^"]+)"', page)
+    assert links == ["alpha/index.html", "beta/index.html"]
+    assert all((suite / link).is_file() for link in links)

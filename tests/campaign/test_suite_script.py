@@ -1,0 +1,60 @@
+"""benchmarks/suite.py: which demonstrations a task is learned from, a seed per task, and
+its one table per task and failure mode (on the symbolic world: no recording, seconds)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+from petrictl.report.campaign import read_campaign
+
+ROOT = Path(__file__).resolve().parents[2]
+SCRIPT = ROOT / "benchmarks" / "suite.py"
+
+
+@pytest.fixture(scope="module")
+def suite():
+    spec = importlib.util.spec_from_file_location("bench_suite", SCRIPT)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_a_task_is_learned_from_its_demonstrations_without_setup(suite) -> None:
+    assert [p.name for p in suite.task_demos(ROOT / "nets" / "blocks3")] == [
+        "blue-first.yaml", "red-first.yaml"]
+    assert [p.name for p in suite.task_demos(ROOT / "nets" / "blocks4")] == ["task.yaml"]
+    tasks = suite.default_tasks()
+    assert tasks[:2] == [ROOT / "nets" / "blocks3", ROOT / "nets" / "blocks4"]
+    assert all((t / "scene.yaml").is_file() for t in tasks)
+
+
+def test_each_task_has_its_own_seed_from_the_suite_seed_and_its_name(suite) -> None:
+    assert suite.task_seed(0, "blocks3") == suite.task_seed(0, "blocks3")
+    assert len({suite.task_seed(s, n) for s in (0, 1) for n in ("blocks3", "blocks4")}) == 4
+
+
+def test_the_suite_prints_one_table_and_keeps_a_campaign_per_task(suite, tmp_path, capsys
+                                                                  ) -> None:
+    out, results = tmp_path / "suite", tmp_path / "suite.txt"
+    code = suite.main(["--world", "fake", "--episodes", "6", "--rounds", "2", "--out",
+                       str(out), "--results", str(results), str(ROOT / "nets" / "blocks3"),
+                       str(ROOT / "nets" / "blocks4")])
+    printed = capsys.readouterr().out
+    assert code == 0, printed
+    assert f"blocks3: seed {suite.task_seed(0, 'blocks3')}" in printed
+    table = printed[printed.index("per task and failure mode"):].splitlines()[1:]
+    assert table[0].split()[:3] == ["task", "mode", "episodes"]
+    rows = [r.split() for r in table[1:] if r.startswith(("blocks3", "blocks4"))]
+    for task in ("blocks3", "blocks4"):
+        summary, episodes = read_campaign(out / task)
+        assert summary["task"] == task and len(episodes) == 6
+        modes = {r[1]: int(r[2]) for r in rows if r[0] == task}
+        assert modes == {m["mode"]: m["episodes"] for m in summary["by_mode"]}
+    assert "said goal where the truth denies it: 0" in printed
+    text = results.read_text()
+    assert text.startswith("# command: ") and "per task and failure mode" in text
+    assert json.loads((out / "blocks3" / "summary.json").read_text())["finished"] == 6
