@@ -131,12 +131,15 @@ def run_task(task: Path, args: argparse.Namespace, out: Path) -> dict[str, Any] 
 
 
 def curves(summaries: dict[str, dict[str, Any]]) -> list[str]:
-    """Per task, the goal-alone share of each round."""
-    lines = ["goal reached alone, per round:"]
+    """Per task, the goal-alone share of each round, and the last round's share that
+    reached the goal alone or after teaching."""
+    lines = ["goal reached alone, per round (last round: alone or after teaching):"]
     for name, s in summaries.items():
-        shares = "  ".join(f"r{r['round']} {100 * (r['alone_rate'] or 0):.0f}%"
-                           for r in s["per_round"] if r["episodes"])
-        lines.append(f"  {name}: {shares}")
+        rounds = [r for r in s["per_round"] if r["episodes"]]
+        shares = "  ".join(f"r{r['round']} {100 * (r['alone_rate'] or 0):.0f}%" for r in rounds)
+        last = rounds[-1]
+        done = (last["alone"] + last["after teaching"]) / last["episodes"]
+        lines.append(f"  {name}: {shares}  (last round {100 * done:.0f}%)")
     return lines
 
 
