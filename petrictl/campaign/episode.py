@@ -18,7 +18,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import asdict
 from functools import cache
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
@@ -38,6 +38,9 @@ from petrictl.scenario.faults import FaultModel, draw_faults, failure_mode
 from petrictl.scenario.perturbation import perturbations_from_data
 from petrictl.scenario.scene import Scene, load_scene
 
+if TYPE_CHECKING:  # (run imports this module)
+    from petrictl.campaign.run import CampaignConfig
+
 __all__ = ["episode_safe", "episode_seed", "episode_tasks", "run_episode"]
 
 
@@ -52,11 +55,10 @@ def _scene(path: str) -> Scene:
     return load_scene(path)
 
 
-def episode_tasks(config: Any, rnd: int, count: int, first: int, net: Net,
+def episode_tasks(config: CampaignConfig, rnd: int, count: int, first: int, net: Net,
                   model: FaultModel, regions: Sequence[str], policy: TeachPolicy,
                   directory: CampaignDir) -> list[dict[str, Any]]:
-    """The round's episode tasks (plain data), each with its perturbation file written;
-    ``config`` is the :class:`~petrictl.campaign.run.CampaignConfig`."""
+    """The round's episode tasks (plain data), each with its perturbation file written."""
     out = []
     net_data = net_to_data(net)
     for e in range(1, count + 1):

@@ -12,11 +12,14 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from petrictl.campaign.record import MODE_NONE, OUTCOMES, Episode
 from petrictl.net import Net
 from petrictl.scenario.faults import FAILURE_MODES
+
+if TYPE_CHECKING:  # (run imports this module)
+    from petrictl.campaign.run import CampaignConfig
 
 __all__ = ["COLOURS", "MODE_COLUMNS", "format_mode_table", "mode_order", "mode_table",
            "per_round", "summarize"]
@@ -87,10 +90,10 @@ def format_mode_table(tables: Mapping[str, Sequence[Mapping[str, Any]]]) -> list
             for row in (head, *rows)]
 
 
-def summarize(config: Any, episodes: Sequence[Episode], merges: Sequence[Mapping[str, Any]],
-              net: Net) -> dict[str, Any]:
-    """``summary.json`` without its ``run`` part, from the
-    :class:`~petrictl.campaign.run.CampaignConfig` and the finished episodes."""
+def summarize(config: CampaignConfig, episodes: Sequence[Episode],
+              merges: Sequence[Mapping[str, Any]], net: Net) -> dict[str, Any]:
+    """``summary.json`` without its ``run`` part, from the campaign's configuration and
+    its finished episodes."""
     by_fault: dict[str, Counter] = {}
     for e in episodes:
         for kind in sorted(set(e.fault_kinds or ["none"])):
