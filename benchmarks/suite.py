@@ -47,6 +47,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))  # _results, also when loaded from 
 from _results import add_option, recorded  # noqa: E402
 
 from petrictl.campaign import CampaignConfig, format_mode_table, run_campaign  # noqa: E402
+from petrictl.errors import PetrictlError  # noqa: E402
 from petrictl.scenario.script import load_script  # noqa: E402
 
 WORLDS = {"sim": "petrictl.run.session:sim_world", "fake": "tests.fakeworld:campaign_world"}
@@ -118,11 +119,15 @@ def run_task(task: Path, args: argparse.Namespace, out: Path) -> dict[str, Any] 
     print(f"   {said}", flush=True)
     if net is None:
         return None
-    result = run_campaign(CampaignConfig(
-        net=str(net), scene=str(task / "scene.yaml"), faults=str(task / "faults.yaml"),
-        out=str(out / name), episodes=args.episodes, rounds=args.rounds,
-        workers=args.workers, seed=seed, world_factory=WORLDS[args.world],
-        sense=args.sense, task=name))
+    try:
+        result = run_campaign(CampaignConfig(
+            net=str(net), scene=str(task / "scene.yaml"), faults=str(task / "faults.yaml"),
+            out=str(out / name), episodes=args.episodes, rounds=args.rounds,
+            workers=args.workers, seed=seed, world_factory=WORLDS[args.world],
+            sense=args.sense, task=name))
+    except PetrictlError as exc:  # a task's bad file is said, and the suite goes on
+        print(f"   campaign: not run: {exc}", flush=True)
+        return None
     summary = result.summary
     print(f"   campaign: {summary['finished']} episodes in {summary['run']['seconds']:.0f} s; "
           f"final net {summary['places']} places, {summary['transitions']} transitions",

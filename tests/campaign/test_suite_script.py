@@ -58,3 +58,17 @@ def test_the_suite_prints_one_table_and_keeps_a_campaign_per_task(suite, tmp_pat
     text = results.read_text()
     assert text.startswith("# command: ") and "per task and failure mode" in text
     assert json.loads((out / "blocks3" / "summary.json").read_text())["finished"] == 6
+
+
+def test_a_task_that_cannot_run_is_said_and_the_others_go_on(suite, tmp_path, capsys) -> None:
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    for name in ("net.yaml", "scene.yaml"):
+        (broken / name).write_text((ROOT / "nets" / "blocks3" / name).read_text())
+    (broken / "faults.yaml").write_text("petrictl_faults: 1\nkinds:\n  - {kind: explode}\n")
+    code = suite.main(["--world", "fake", "--episodes", "2", "--rounds", "1", "--out",
+                       str(tmp_path / "out"), str(broken), str(ROOT / "nets" / "blocks3")])
+    printed = capsys.readouterr().out
+    assert code == 1 and "campaign: not run:" in printed and "faults.yaml" in printed
+    assert "1 task(s) could not run" in printed
+    assert any(r.startswith("blocks3 ") for r in printed.splitlines())
