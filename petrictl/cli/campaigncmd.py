@@ -96,6 +96,9 @@ def _render(summary: Mapping[str, Any]) -> list[str]:
               help="mcap: also write each episode's run as DIR/episodes/NNNN/run.mcap "
                    "(ROS 2 messages for Foxglove and Rerun, with the --record frames); the "
                    "run.jsonl logs stay, as reports and --resume read them.")
+@click.option("--task", "task", default=None,
+              help="The task's name in the reports and tables (default: the scene file's "
+                   "directory, as blocks3 of nets/blocks3/scene.yaml).")
 @click.option("--resume", is_flag=True,
               help="Continue the campaign in DIR: finished episodes are kept, not redone.")
 @click.option("-o", "--out", "out", required=True, type=click.Path(file_okay=False),
@@ -103,8 +106,8 @@ def _render(summary: Mapping[str, Any]) -> list[str]:
 @json_option
 def campaign(net: str, scene: str, faults: str, episodes: int, rounds: int, workers: int,
              engine: str, address: str | None, seed: int, teach: str, sense: str,
-             generalise: bool, world: str, record: bool, log_format: str, resume: bool,
-             out: str, as_json: bool) -> None:
+             generalise: bool, world: str, record: bool, log_format: str, task: str | None,
+             resume: bool, out: str, as_json: bool) -> None:
     """Run NET over many episodes with random faults drawn from --faults, in rounds.
 
     Each round runs its episodes in parallel against the current net; an unknown state
@@ -133,7 +136,7 @@ def campaign(net: str, scene: str, faults: str, episodes: int, rounds: int, work
                             rounds=rounds, workers=workers, engine=engine, address=address,
                             seed=seed, teach=teach, resume=resume, sense=sense,
                             generalise=generalise, world_factory=world, record=record,
-                            log_format=log_format)
+                            log_format=log_format, task=task)
     status = StatusLine(enabled=progress_enabled())
     try:
         result = run_campaign(config, progress=_progress(status))

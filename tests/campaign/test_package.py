@@ -6,6 +6,7 @@ All on the symbolic world (tests/fakeworld.py), so they take seconds.
 
 from __future__ import annotations
 
+import json
 import re
 import shutil
 from pathlib import Path
@@ -156,3 +157,16 @@ def test_a_directory_of_the_code_before_the_package_is_reported(tmp_path: Path) 
             expected[mode] = expected.get(mode, 0) + 1
     assert shown == expected and sum(shown.values()) >= 4
     assert 'id="learning-curve"' in page
+
+
+def test_the_cli_names_the_task_and_prints_the_per_mode_table(tmp_path: Path) -> None:
+    out = tmp_path / "c"
+    res = CliRunner().invoke(cli, [
+        "campaign", str(B3 / "net.yaml"), "--scene", str(B3 / "scene.yaml"), "--faults",
+        str(B3 / "faults.yaml"), "--episodes", "4", "--rounds", "2", "--world", FAKE,
+        "--task", "my-cell", "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    assert json.loads((out / "summary.json").read_text())["task"] == "my-cell"
+    table = res.output[res.output.index("per failure mode"):].splitlines()[1:]
+    assert table[0].split()[:2] == ["task", "mode"]
+    assert table[1].startswith("my-cell ") and "stopped-right" in res.output
