@@ -9,7 +9,7 @@
     DIR/rounds/rN.yaml           the net round N ran
     DIR/net.yaml                 the final net, its merges in net.yaml.history.jsonl
     DIR/summary.json             the campaign's facts, per-round curve, per-fault outcomes
-    DIR/curve.png|svg, faults.png|svg, lessons.png|svg
+    DIR/curve.png|svg, faults.png|svg, modes.png|svg, lessons.png|svg
 
 A finished episode's line is appended with :func:`petrictl.fsutil.append_durably` (the
 helper the learned net's history appends with), so it is never lost; a torn last line (a

@@ -118,8 +118,8 @@ def campaign(net: str, scene: str, faults: str, episodes: int, rounds: int, work
     the failure modes of its faults; the tables per round and per mode are printed.
     DIR gets episodes.jsonl (one line per finished episode), each episode's perturbation
     file (replay with `petrictl run --perturb DIR/episodes/NNNN/perturb.yaml --seed S`)
-    and run log, the final net with its history, summary.json and the learning curve
-    (curve.png/.svg, faults.png/.svg, lessons.png/.svg). `petrictl report DIR` writes
+    and run log, the final net with its history, summary.json and the pictures
+    (curve, faults, modes, lessons: .png and .svg). `petrictl report DIR` writes
     its HTML page. Exit 0 when it ran to the end, 2 for bad input, 130 after Ctrl-C (the
     summary of what finished is written; --resume goes on).
 

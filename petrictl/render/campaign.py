@@ -1,7 +1,9 @@
-"""A fault campaign's pictures: the learning curve, outcomes per fault kind, lessons per round.
+"""A fault campaign's pictures: the learning curve, outcomes per fault kind and per failure
+mode, lessons per round.
 
 Drawn from the campaign's summary (plain data: ``per_round`` rows with a count per outcome
-and ``merged``, ``by_fault`` counts per outcome) with matplotlib, each as PNG and SVG with
+and ``merged``, ``by_fault`` counts per outcome, ``by_mode`` shares per outcome) with
+matplotlib, each as PNG and SVG with
 reproducible bytes (no date in the SVG).
 """
 
@@ -19,7 +21,8 @@ __all__ = ["draw_campaign_pictures"]
 
 def draw_campaign_pictures(out: Path, summary: Mapping[str, Any],
                            outcomes: Mapping[str, str]) -> list[str]:
-    """``curve``, ``faults`` and ``lessons`` (PNG and SVG) in ``out`` from ``summary``;
+    """``curve``, ``faults``, ``modes`` (when the summary has ``by_mode``) and ``lessons``
+    (PNG and SVG) in ``out`` from ``summary``;
     ``outcomes`` maps each outcome drawn to its colour, in the order of the legend.
     Returns the files written."""
     import matplotlib
@@ -31,6 +34,8 @@ def draw_campaign_pictures(out: Path, summary: Mapping[str, Any],
     xs = [r["round"] for r in rounds]
     figs = {"curve": _curve(plt, rounds, xs, outcomes),
             "faults": _by_fault(plt, summary["by_fault"], outcomes)}
+    if summary.get("by_mode"):
+        figs["modes"] = _by_mode(plt, summary["by_mode"], outcomes)
     fig, ax = plt.subplots(figsize=(6, 3.6))
     ax.bar(xs, [r["merged"] for r in rounds], color="#4a9eda")
     ax.set(xlabel="round", ylabel="lessons merged", title="lessons learned per round")
@@ -75,5 +80,21 @@ def _by_fault(plt: Any, by_fault: Mapping[str, Mapping[str, int]],
         ax.bar(kinds, vals, bottom=bottom, label=k, color=colour)
         bottom += vals
     ax.set(ylabel="episodes", title="outcomes per fault kind")
+    ax.legend(fontsize=8)
+    return fig
+
+
+def _by_mode(plt: Any, by_mode: Sequence[Mapping[str, Any]],
+             outcomes: Mapping[str, str]) -> Any:
+    """The share of each outcome among the episodes of each failure mode, stacked."""
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    modes = [str(r["mode"]) for r in by_mode]
+    bottom = np.zeros(len(modes))
+    for k, colour in outcomes.items():
+        vals = np.array([float(r.get(k, 0.0)) for r in by_mode])
+        ax.bar(modes, vals, bottom=bottom, label=k, color=colour)
+        bottom += vals
+    ax.set(ylabel="share of the mode's episodes", ylim=(0, 1.02),
+           title="outcomes per failure mode")
     ax.legend(fontsize=8)
     return fig

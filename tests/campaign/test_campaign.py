@@ -76,7 +76,7 @@ def test_campaign_writes_the_directory_contract(tmp_path: Path) -> None:
         (r, e) for r in range(1, 3) for e in range(1, 5)]
     summary, episodes = read_campaign(out)  # the report's reader accepts it
     assert summary["finished"] == 8 and len(episodes) == 8
-    for name in ("curve", "faults", "lessons"):
+    for name in ("curve", "faults", "modes", "lessons"):
         assert (out / f"{name}.png").stat().st_size > 1000
         assert b"<svg" in (out / f"{name}.svg").read_bytes()
     assert (out / "index.html").exists() is False
