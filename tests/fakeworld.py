@@ -58,6 +58,15 @@ class FakeWorld:
     def observe(self) -> Mapping[str, ObjectState | None]:
         return self.states()
 
+    def truth(self, previous: Mapping[str, ObjectState | None] | None = None
+              ) -> dict[str, ObjectState | None]:
+        """The ground truth, for a referee: the states, hidden objects included."""
+        hidden, self.hidden = self.hidden, set()
+        try:
+            return self.states()
+        finally:
+            self.hidden = hidden
+
     def _apply(self, move: Move) -> None:
         self.placements[move.object] = (move.placement.at, tuple(move.placement.on))
 
@@ -178,6 +187,29 @@ def campaign_world(config: Any) -> tuple[FakeWorld, FakeLearner]:
     """A world factory for :func:`petrictl.run.session.run_session` (``tests.fakeworld:
     campaign_world``): the symbolic world and its reference learner."""
     world = FakeWorld(config.net)
+    return world, FakeLearner(world)
+
+
+class LyingWorld(FakeWorld):
+    """A FakeWorld whose camera sees the goal whatever the world holds (its ``truth`` is
+    the world's): a run says "goal reached" at its first look, and a referee denies it."""
+
+    def __init__(self, net: Net, **kw: Any) -> None:
+        super().__init__(net, **kw)
+        assert net.goal is not None
+        self.seen: dict[str, ObjectState | None] = {}
+        for pid in net.marking_dict(net.goal):
+            st = net.place(pid).state
+            assert st is not None
+            self.seen[st.object] = st
+
+    def observe(self) -> Mapping[str, ObjectState | None]:
+        return dict(self.seen)
+
+
+def lying_campaign_world(config: Any) -> tuple[FakeWorld, FakeLearner]:
+    """``tests.fakeworld:lying_campaign_world``: :class:`LyingWorld` and its learner."""
+    world = LyingWorld(config.net)
     return world, FakeLearner(world)
 
 

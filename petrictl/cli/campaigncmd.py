@@ -7,7 +7,7 @@ from typing import Any
 
 import click
 
-from petrictl.campaign import CampaignConfig, run_campaign
+from petrictl.campaign import CampaignConfig, format_mode_table, run_campaign
 from petrictl.cli.common import (
     emit_json,
     exit_with,
@@ -36,17 +36,28 @@ def _progress(status: StatusLine) -> Any:
     return show
 
 
+#: The per-round table's columns: (heading, the outcome counted).
+_COLUMNS = (("alone", "alone"), ("after-teaching", "after teaching"),
+            ("stopped-right", "stopped rightly"), ("stopped-wrong", "stopped wrongly"),
+            ("needs-help", "needs help"), ("false-goal", "false goal"), ("failed", "failed"))
+
+
 def _render(summary: Mapping[str, Any]) -> list[str]:
-    """The per-round table printed at the end."""
-    lines = ["round  episodes  alone  after-teaching  needs-help  failed  merged"]
-    for r in summary["per_round"]:
-        lines.append(f"{r['round']:>5}  {r['episodes']:>8}  {r['alone']:>5}  "
-                     f"{r['after teaching']:>14}  {r['needs help']:>10}  {r['failed']:>6}  "
-                     f"{r['merged']:>6}")
+    """The per-round table printed at the end, then the per-failure-mode one."""
+    rounds = summary["per_round"]
+    # (an unjudged stop only in a world that cannot tell its truth)
+    cols = [(h, k) for h, k in _COLUMNS if k != "needs help" or any(r[k] for r in rounds)]
+    lines = ["round  episodes  " + "  ".join(h for h, _ in cols) + "  merged"]
+    for r in rounds:
+        lines.append(f"{r['round']:>5}  {r['episodes']:>8}  " +
+                     "  ".join(f"{r[k]:>{len(h)}}" for h, k in cols) + f"  {r['merged']:>6}")
     run = summary["run"]
     lines.append(f"{summary['finished']}/{summary['episodes']} episodes in "
                  f"{run['seconds']:.1f} s ({run['engine']}, {run['workers']} worker(s))"
                  + ("; INTERRUPTED: --resume goes on" if run["interrupted"] else ""))
+    if summary.get("by_mode"):
+        lines += ["", "per failure mode (share of its episodes):",
+                  *format_mode_table({summary["task"]: summary["by_mode"]})]
     return lines
 
 
@@ -85,6 +96,9 @@ def _render(summary: Mapping[str, Any]) -> list[str]:
               help="mcap: also write each episode's run as DIR/episodes/NNNN/run.mcap "
                    "(ROS 2 messages for Foxglove and Rerun, with the --record frames); the "
                    "run.jsonl logs stay, as reports and --resume read them.")
+@click.option("--task", "task", default=None,
+              help="The task's name in the reports and tables (default: the scene file's "
+                   "directory, as blocks3 of nets/blocks3/scene.yaml).")
 @click.option("--resume", is_flag=True,
               help="Continue the campaign in DIR: finished episodes are kept, not redone.")
 @click.option("-o", "--out", "out", required=True, type=click.Path(file_okay=False),
@@ -92,17 +106,20 @@ def _render(summary: Mapping[str, Any]) -> list[str]:
 @json_option
 def campaign(net: str, scene: str, faults: str, episodes: int, rounds: int, workers: int,
              engine: str, address: str | None, seed: int, teach: str, sense: str,
-             generalise: bool, world: str, record: bool, log_format: str, resume: bool,
-             out: str, as_json: bool) -> None:
+             generalise: bool, world: str, record: bool, log_format: str, task: str | None,
+             resume: bool, out: str, as_json: bool) -> None:
     """Run NET over many episodes with random faults drawn from --faults, in rounds.
 
     Each round runs its episodes in parallel against the current net; an unknown state
     is shown to the simulated teacher, who demonstrates a correction on camera, and the
     round's lessons are merged (each through the recovery check) before the next round.
+    Each episode is judged against the world's ground truth (goal reached alone or after
+    teaching, stopped for help rightly or wrongly, goal said falsely) and counted under
+    the failure modes of its faults; the tables per round and per mode are printed.
     DIR gets episodes.jsonl (one line per finished episode), each episode's perturbation
     file (replay with `petrictl run --perturb DIR/episodes/NNNN/perturb.yaml --seed S`)
-    and run log, the final net with its history, summary.json and the learning curve
-    (curve.png/.svg, faults.png/.svg, lessons.png/.svg). `petrictl report DIR` writes
+    and run log, the final net with its history, summary.json and the pictures
+    (curve, faults, modes, lessons: .png and .svg). `petrictl report DIR` writes
     its HTML page. Exit 0 when it ran to the end, 2 for bad input, 130 after Ctrl-C (the
     summary of what finished is written; --resume goes on).
 
@@ -119,7 +136,7 @@ def campaign(net: str, scene: str, faults: str, episodes: int, rounds: int, work
                             rounds=rounds, workers=workers, engine=engine, address=address,
                             seed=seed, teach=teach, resume=resume, sense=sense,
                             generalise=generalise, world_factory=world, record=record,
-                            log_format=log_format)
+                            log_format=log_format, task=task)
     status = StatusLine(enabled=progress_enabled())
     try:
         result = run_campaign(config, progress=_progress(status))
