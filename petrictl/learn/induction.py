@@ -30,6 +30,7 @@ import numpy as np
 
 from petrictl.errors import InputError
 from petrictl.learn.dmp import DMP
+from petrictl.learn.occupancy import crowding_firings, shown_together
 from petrictl.learn.perception import Perception, perceive_recording
 from petrictl.net import Action, Net, NetBuilder, ObjectState, parse_marking
 from petrictl.scenario.recording import RecordingRef, check_same_scene, resolve_recording
@@ -232,13 +233,22 @@ def rest_order(objects: Sequence[str], steps: Sequence[LearnedStep], rest: int) 
 
 
 # ----- merging into a net ---------------------------------------------------------------
+#: A transition before any context: its action, preset and postset (place ids).
+_Base = tuple[Action, tuple[str, ...], tuple[str, ...]]
+
+
 @dataclass
 class _Registry:
-    """Places and transitions in order of first appearance, merged by equality."""
+    """Places and transitions in order of first appearance, merged by equality.
+
+    A transition is its action, preset, postset and context (the places of the objects
+    it must find in their demonstrated states, :mod:`petrictl.learn.occupancy`): the same
+    motion demonstrated in two contexts is two transitions."""
 
     places: dict[ObjectState, str] = field(default_factory=dict)
     transitions: dict[tuple, str] = field(default_factory=dict)
     details: dict[str, LearnedStep] = field(default_factory=dict)
+    bases: dict[str, _Base] = field(default_factory=dict)
     first_place: int = 1
     first_transition: int = 1
 
@@ -249,19 +259,70 @@ class _Registry:
             self.places[state] = pid
         return pid
 
-    def transition(self, step: LearnedStep) -> str:
+    def base(self, step: LearnedStep) -> _Base:
         pre = tuple(sorted(self.place(s) for s in step.before.values()))
         post = tuple(sorted(self.place(s) for s in step.after.values()))
-        key = (step.action, pre, post)
+        return step.action, pre, post
+
+    def transition(self, step: LearnedStep, context: Sequence[ObjectState] = ()) -> str:
+        base = self.base(step)
+        key = (*base, tuple(sorted(self.place(s) for s in context)))
         tid = self.transitions.get(key)
         if tid is None:
             tid = f"t{self.first_transition + len(self.transitions)}"
             self.transitions[key] = tid
             self.details[tid] = step
+            self.bases[tid] = base
         return tid
 
     def marking(self, states: Mapping[str, ObjectState]) -> dict[str, int]:
         return {self.place(s): 1 for s in states.values()}
+
+
+_Demo = tuple[list[dict[str, ObjectState]], list[LearnedStep]]
+
+
+def _register(demos: Sequence[_Demo], objects: Sequence[str],
+              guards: Mapping[_Base, frozenset[str]]) -> _Registry:
+    """The places and transitions of ``demos``; a step whose base transition has guard
+    objects gets their states in the rest before it as its context."""
+    reg = _Registry()
+    for rests, steps in demos:
+        # places in order of first appearance: every rest, objects in rest_order
+        for k, rest in enumerate(rests):
+            for o in rest_order(objects, steps, k):
+                reg.place(rest[o])
+        for step in steps:
+            before = rests[step.rest - 1]
+            context = [before[o] for o in sorted(guards.get(reg.base(step), ()))
+                       if o not in step.before]
+            reg.transition(step, context)
+    return reg
+
+
+def _build(reg: _Registry, name: str, first: Sequence[Mapping[str, ObjectState]],
+           initial: str | None, goal: str | None) -> Net:
+    """The net of a registry: a context place is an arc to the transition and back."""
+    b = NetBuilder(name)
+    for state, pid in reg.places.items():
+        b.add_place(pid, name=state.describe(), state=state)
+    for key, tid in reg.transitions.items():
+        action, pre, post, context = key
+        step = reg.details[tid]
+        b.add_transition(tid, name=action.describe(), kind="action", action=action,
+                         motion=step.motion)
+        for p in (*pre, *context):
+            b.add_arc(p, tid)
+        for p in (*post, *context):
+            b.add_arc(tid, p)
+    b.set_marking("initial", reg.marking(first[0]))
+    b.set_marking("goal", reg.marking(first[-1]))
+    net = b.build()
+    if initial is not None:
+        net = net.with_marking("initial", parse_marking(net, initial))
+    if goal is not None:
+        net = net.with_marking("goal", parse_marking(net, goal))
+    return net
 
 
 def induce(perceptions: Sequence[Any], objects: Sequence[str], *, name: str,
@@ -274,47 +335,32 @@ def induce(perceptions: Sequence[Any], objects: Sequence[str], *, name: str,
     demonstration's first rest becomes the ``initial`` marking and its last rest the
     ``goal``; ``initial``/``goal`` override them with marking text over the learned places
     (``p1,p2,p3`` or a stored marking name). ``sources`` label messages (file names).
+
+    A transition whose firing would put two objects on the table in one region where no
+    demonstration had them together gets the crowding object's demonstrated state as a
+    context (:mod:`petrictl.learn.occupancy`), until no firing crowds a region.
     """
     if not perceptions:
         raise InputError("no demonstrations to learn from")
     labels = list(sources) if sources is not None else [None] * len(perceptions)
-    reg = _Registry()
-    first_rests: list[dict[str, ObjectState]] = []
-    n_steps = 0
-    for perception, label in zip(perceptions, labels, strict=True):
-        rests, steps = rest_steps(perception, objects, source=label)
-        # places in order of first appearance: every rest, objects in rest_order
-        for k, rest in enumerate(rests):
-            for o in rest_order(objects, steps, k):
-                reg.place(rest[o])
-        for step in steps:
-            reg.transition(step)
-        n_steps += len(steps)
-        if not first_rests:
-            first_rests = rests
-    if n_steps == 0:
+    demos: list[_Demo] = [rest_steps(perception, objects, source=label)
+                          for perception, label in zip(perceptions, labels, strict=True)]
+    if not any(steps for _, steps in demos):
         raise InputError(f"{_label(labels[0])}no action found: every rest shows the same "
                          f"states, so there is nothing to learn")
-    b = NetBuilder(name)
-    for state, pid in reg.places.items():
-        b.add_place(pid, name=state.describe(), state=state)
-    for key, tid in reg.transitions.items():
-        action, pre, post = key
-        step = reg.details[tid]
-        b.add_transition(tid, name=action.describe(), kind="action", action=action,
-                         motion=step.motion)
-        for p in pre:
-            b.add_arc(p, tid)
-        for p in post:
-            b.add_arc(tid, p)
-    b.set_marking("initial", reg.marking(first_rests[0]))
-    b.set_marking("goal", reg.marking(first_rests[-1]))
-    net = b.build()
-    if initial is not None:
-        net = net.with_marking("initial", parse_marking(net, initial))
-    if goal is not None:
-        net = net.with_marking("goal", parse_marking(net, goal))
-    return net
+    shown = shown_together(rest for rests, _ in demos for rest in rests)
+    guards: dict[_Base, frozenset[str]] = {}
+    while True:
+        reg = _register(demos, objects, guards)
+        net = _build(reg, name, demos[0][0], initial, goal)
+        grown = False
+        for c in crowding_firings(net, shown):
+            base = reg.bases[c.transition]
+            more = guards.get(base, frozenset()) | c.intruders
+            grown |= more != guards.get(base)
+            guards[base] = more
+        if not grown:
+            return net
 
 
 def structure_differences(a: Net, b: Net) -> list[str]:

@@ -133,6 +133,9 @@ BLEED_MOVING = 0.0
 PLANE_MIN_MOVE = 0.02
 #: A yaw-0 fit better than this (pixels RMS) is not tried with turned starts.
 YAW_SKIP_RMS = 0.6
+#: A blob with more than this share of its pixels inside a support's own outline rests
+#: on it, never behind it (:meth:`Perceiver._over_support`).
+OVER_SUPPORT = 0.2
 #: Gauss–Newton stops when a step moves the box less than this (m).
 STEP_TOL = 1e-4
 
@@ -805,7 +808,8 @@ class Perceiver:
                     x1 = self._start(blob, table + size[2] / 2, size)
                     c1, y1, rms1 = self._fit(name, obs, behind_use, x0=x1, free_z=False,
                                              fit_yaw=False, area=None)
-                    if rms1 <= rms and not self._collides(name, c1, positions):
+                    if rms1 <= rms and not self._collides(name, c1, positions) and \
+                            not self._over_support(pix[name], sup, positions, yaws):
                         centre, yaw, z_bottom = c1, y1, table
                         supports[name] = ()
                 if name in moving and use.all() and carried and name in carried:
@@ -956,6 +960,38 @@ class Perceiver:
                 continue
             gap = np.abs(np.asarray(pos) - centre) - (half + self.sizes[other] / 2)
             if np.all(gap < -0.005):
+                return True
+        return False
+
+    def _over_support(self, px: tuple[np.ndarray, np.ndarray], sup: list[str],
+                      positions: Mapping[str, np.ndarray | None],
+                      yaws: Mapping[str, float]) -> bool:
+        """Is a blob seen inside the outline of one of its supports' own boxes?
+
+        A block standing behind another is hidden wherever the front block's box
+        projects, so its visible pixels lie outside that outline; a block resting on
+        another covers the support's top face, inside it. More than
+        :data:`OVER_SUPPORT` of the blob's pixels inside a support's outline (shrunk by a
+        pixel for the edge bleed) rule "behind" out, however well it fits: a smaller
+        block on a larger one is seen narrower than its box (its lower corners blend
+        into the support's colour), which a block further away on the table matches.
+        """
+        import cv2
+
+        us, vs = px
+        if len(us) == 0:
+            return False
+        for s in sup:
+            centre = positions.get(s)
+            if centre is None:
+                continue
+            uv = self._project(self._corners(np.asarray(centre, float), self.sizes[s],
+                                             float(yaws.get(s, 0.0)))[None])[0]
+            hull = cv2.convexHull(np.round(uv).astype(np.int32))
+            mask = np.zeros((self.height, self.width), np.uint8)
+            cv2.fillConvexPoly(mask, hull, 1)
+            mask = cv2.erode(mask, np.ones((3, 3), np.uint8))
+            if mask[vs, us].mean() > OVER_SUPPORT:
                 return True
         return False
 

@@ -172,18 +172,22 @@ REGIONS = ("A", "B", "C", "D")
 
 @st.composite
 def demonstrations(draw):
-    """Random abstract demonstrations: each step moves one object to a random region."""
+    """Random abstract demonstrations: each step moves one object to a random region.
+
+    Each object has regions of its own (``A0``, ``B1``...), so no two ever share one and
+    the merging is tested alone (a shared region is the occupancy rule's,
+    tests/learn/test_occupancy.py)."""
     n_obj = draw(st.integers(1, 3))
     objs = [f"o{i}" for i in range(n_obj)]
     demos = []
     for _ in range(draw(st.integers(1, 3))):
-        cur = {o: ObjectState(o, draw(st.sampled_from(REGIONS))) for o in objs}
+        cur = {o: ObjectState(o, draw(st.sampled_from(REGIONS)) + o[1:]) for o in objs}
         if demos:  # every demonstration of one task starts from the same state
             cur = dict(demos[0][0])
         rests = [dict(cur)]
         for _ in range(draw(st.integers(1, 5))):
             o = draw(st.sampled_from(objs))
-            cur[o] = ObjectState(o, draw(st.sampled_from(REGIONS)))
+            cur[o] = ObjectState(o, draw(st.sampled_from(REGIONS)) + o[1:])
             rests.append(dict(cur))
         demos.append(rests)
     return objs, demos
