@@ -11,9 +11,17 @@ from typing import Any
 
 import click
 
-from petrictl.cli.common import budget_options, emit_json, json_option, load_net, progress_enabled
+from petrictl.analysis.soundness import task_soundness
+from petrictl.cli.common import (
+    budget_options,
+    emit_json,
+    exit_with,
+    json_option,
+    load_net,
+    progress_enabled,
+)
 from petrictl.cli.netcmds import net_summary
-from petrictl.errors import InputError
+from petrictl.errors import EXIT_VIOLATED, InputError
 from petrictl.io import write_net
 from petrictl.learn.history import commit, history_paths, net_bytes, read_history
 from petrictl.learn.history import undo as undo_last
@@ -98,7 +106,14 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
     postset the same transition, so several demonstrations merge into one net. The first
     recording's first rest is the initial marking and its last rest the goal (override
     with --initial/--goal). Each transition keeps its action and a motion model (a DMP)
-    fitted to the demonstrated path.
+    fitted to the demonstrated path. A motion that, fired out of the demonstrated order,
+    would put two objects in one region where no demonstration had them together keeps
+    the state of the object that was in the way as a side condition (docs/learning.md,
+    'Occupancy').
+
+    The learned net is written, then checked as `petrictl check` does (task soundness);
+    when it is not sound, each violated rule is printed with why and its witness (the
+    firing sequence from the initial marking that shows it) and the exit code is 1.
 
     With --extend NET --failed T (and/or --expected M): the recording starts in the
     unknown state the robot saw after action T (or, with --expected alone, before the
@@ -114,6 +129,9 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
     NET.history.jsonl (see `petrictl history`, `undo`).
 
     Writing over an existing file keeps the previous net in its history (`petrictl undo`).
+
+    Exit 0 learned (and sound), 1 learned but not sound (the net is written) or an
+    extension refused (nothing written), 2 bad input, 3 a budget was hit first.
 
     \b
     Examples:
@@ -151,17 +169,38 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
                 "added_places": [], "added_transitions": []})
     else:
         write_net(net, out)
+    report = task_soundness(net, max_states=max_states, timeout=timeout)
     if as_json:
-        emit_json({"output": out, **_summary(net)})
-        return
-    click.echo(f"learned {net.name}: {net.n_places} places, {net.n_transitions} transitions "
-               f"-> {out}")
-    for t in net.transitions:
-        click.echo(f"  {t.id}: {t.label}  ({', '.join(net.preset(t.id))} -> "
-                   f"{', '.join(net.postset(t.id))})")
-    click.echo(f"  initial: {format_marking(net, net.initial)}")
-    if net.goal is not None:
-        click.echo(f"  goal:    {format_marking(net, net.goal)}")
+        emit_json({"output": out, **_summary(net), "sound": report.sound,
+                   "check": report.to_dict()})
+    else:
+        click.echo(f"learned {net.name}: {net.n_places} places, {net.n_transitions} "
+                   f"transitions -> {out}")
+        for t in net.transitions:
+            click.echo(f"  {t.id}: {t.label}  ({', '.join(net.preset(t.id))} -> "
+                       f"{', '.join(net.postset(t.id))})")
+        click.echo(f"  initial: {format_marking(net, net.initial)}")
+        if net.goal is not None:
+            click.echo(f"  goal:    {format_marking(net, net.goal)}")
+        for line in soundness_lines(net, report):
+            click.echo(line)
+    if not report.sound:
+        exit_with(EXIT_VIOLATED)
+
+
+def soundness_lines(net: Net, report: Any) -> list[str]:
+    """The check of a learned net in words: its verdict and, per violated rule, why and
+    the witness (the firing sequence from the initial marking, with the actions named)."""
+    if report.sound:
+        return [f"check: sound ({report.states} reachable markings)"]
+    out = [f"check: NOT sound ({report.states} reachable markings): the net was written, "
+           f"but a run of it can go wrong; see why below (docs/learning.md, 'The check "
+           f"after learning')"]
+    for v in report.violations:
+        steps = ", ".join(f"{t} {net.transition(t).label}" for t in v.witness) or "(M0)"
+        out.append(f"  {v.rule}: {v.message}")
+        out.append(f"    witness: {steps}")
+    return out
 
 
 def _extend(net_path: str, error: tuple[str | None, str | None], recordings: tuple[str, ...],

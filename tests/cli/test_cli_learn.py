@@ -194,6 +194,27 @@ def test_learn_from_traces_and_summary(tmp_path, traces):
     assert data["goal"] == {"p4": 1, "p5": 1, "p6": 1} and data["name"] == "part"
 
 
+def test_learn_checks_the_net_it_writes(tmp_path, traces):
+    """A sound learned net says so (exit 0); one that is not is written all the same,
+    with each violated rule, why and its witness named by action, and exit 1 (issue 27:
+    learn exited 0 with an unsound Hanoi net and said nothing)."""
+    out = tmp_path / "n.yaml"
+    result = run("learn", traces["red"], "--from", "trace", "--scene", SCENE, "-o", out)
+    assert result.exit_code == 0 and "check: sound" in result.stdout
+    # a goal the demonstration never reaches from where it starts: stuck after any move
+    result = run("learn", traces["red"], "--from", "trace", "--scene", SCENE, "-o", out,
+                 "--goal", "p1,p2,p3")
+    assert result.exit_code == 1, result.output
+    assert out.is_file() and read_net(out).marking_dict(read_net(out).goal) == {
+        "p1": 1, "p2": 1, "p3": 1}
+    assert "check: NOT sound" in result.stdout and "the net was written" in result.stdout
+    assert "option_to_complete: from marking" in result.stdout
+    assert "witness: t1 move red to CR" in result.stdout
+    data = json.loads(run("learn", traces["red"], "--from", "trace", "--scene", SCENE, "-o",
+                          out, "--goal", "p1,p2,p3", "--json").stdout)
+    assert data["sound"] is False and data["check"]["violations"][0]["witness"] == ["t1"]
+
+
 def test_extend_dry_run_then_real_then_again(tmp_path, traces):
     net_path = tmp_path / "net.yaml"
     shutil.copy(BLOCKS_NET, net_path)
