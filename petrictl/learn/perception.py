@@ -135,7 +135,7 @@ PLANE_MIN_MOVE = 0.02
 YAW_SKIP_RMS = 0.6
 #: A blob with more than this share of its pixels inside a support's own outline rests
 #: on it, never behind it (:meth:`Perceiver._over_support`).
-OVER_SUPPORT = 0.2
+OVER_SUPPORT = 0.1
 #: Gauss–Newton stops when a step moves the box less than this (m).
 STEP_TOL = 1e-4
 
@@ -800,17 +800,10 @@ class Perceiver:
                 centre, yaw, rms = self._fit(name, obs, use, x0=x0, free_z=False,
                                              fit_yaw=fit_yaw, area=None)
                 if sup and name not in moving and use[3]:
-                    # Resting on the support, or standing behind it on the table? Behind is
-                    # chosen only when it fits as well and the box would not be inside
-                    # another one there (a block on a block cannot also be behind it).
-                    behind_use = use.copy()
-                    behind_use[3] = False
-                    x1 = self._start(blob, table + size[2] / 2, size)
-                    c1, y1, rms1 = self._fit(name, obs, behind_use, x0=x1, free_z=False,
-                                             fit_yaw=False, area=None)
-                    if rms1 <= rms and not self._collides(name, c1, positions) and \
-                            not self._over_support(pix[name], sup, positions, yaws):
-                        centre, yaw, z_bottom = c1, y1, table
+                    behind = self._behind(name, blob, obs, use, x0, pix[name], sup,
+                                          positions, yaws)
+                    if behind is not None:
+                        (centre, yaw), z_bottom = behind, table
                         supports[name] = ()
                 if name in moving and use.all() and carried and name in carried:
                     p0, p1 = carried[name]
@@ -963,37 +956,63 @@ class Perceiver:
                 return True
         return False
 
+    def _behind(self, name: str, blob: Blob, obs: np.ndarray, use: np.ndarray,
+                x0: np.ndarray, px: tuple[np.ndarray, np.ndarray], sup: list[str],
+                positions: Mapping[str, np.ndarray | None], yaws: Mapping[str, float]
+                ) -> tuple[np.ndarray, float] | None:
+        """Resting on its image supports, or standing behind them on the table? The
+        (centre, yaw) of standing behind, or None for resting on them.
+
+        Behind is fitted without the bottom side (hidden behind the support) and is
+        chosen only when it fits those sides at least as well as resting on the supports
+        does, on at least three sides (two sides fit any position exactly: no evidence),
+        when the box would not be inside another one there (a block on a block cannot
+        also be behind it), and when the blob does not lie inside the supports'
+        outlines (:meth:`_over_support`)."""
+        behind_use = use.copy()
+        behind_use[3] = False
+        if behind_use.sum() < 3:
+            return None
+        size = self.sizes[name]
+        x1 = self._start(blob, self.scene.table_height + size[2] / 2, size)
+        c1, y1, rms1 = self._fit(name, obs, behind_use, x0=x1, free_z=False, fit_yaw=False,
+                                 area=None)
+        _, _, rms_on = self._fit(name, obs, behind_use, x0=x0, free_z=False, fit_yaw=False,
+                                 area=None)
+        if rms1 <= rms_on and not self._collides(name, c1, positions) and \
+                not self._over_support(px, sup, positions, yaws):
+            return c1, y1
+        return None
+
     def _over_support(self, px: tuple[np.ndarray, np.ndarray], sup: list[str],
                       positions: Mapping[str, np.ndarray | None],
                       yaws: Mapping[str, float]) -> bool:
-        """Is a blob seen inside the outline of one of its supports' own boxes?
+        """Is a blob seen inside the outlines of its supports' own boxes?
 
-        A block standing behind another is hidden wherever the front block's box
-        projects, so its visible pixels lie outside that outline; a block resting on
-        another covers the support's top face, inside it. More than
-        :data:`OVER_SUPPORT` of the blob's pixels inside a support's outline (shrunk by a
-        pixel for the edge bleed) rule "behind" out, however well it fits: a smaller
-        block on a larger one is seen narrower than its box (its lower corners blend
-        into the support's colour), which a block further away on the table matches.
+        A block standing behind others is hidden wherever the front blocks' boxes
+        project, so its visible pixels lie outside their outlines; a block resting on
+        them covers their top faces, inside. More than :data:`OVER_SUPPORT` of the blob's
+        pixels inside the supports' outlines (together: a bridge covers a part of each;
+        shrunk by a pixel for the edge bleed) rule "behind" out, however well it fits: a
+        smaller block on a larger one is seen narrower than its box (its lower corners
+        blend into the support's colour), which a block further away on the table
+        matches.
         """
         import cv2
 
         us, vs = px
         if len(us) == 0:
             return False
+        mask = np.zeros((self.height, self.width), np.uint8)
         for s in sup:
             centre = positions.get(s)
             if centre is None:
                 continue
             uv = self._project(self._corners(np.asarray(centre, float), self.sizes[s],
                                              float(yaws.get(s, 0.0)))[None])[0]
-            hull = cv2.convexHull(np.round(uv).astype(np.int32))
-            mask = np.zeros((self.height, self.width), np.uint8)
-            cv2.fillConvexPoly(mask, hull, 1)
-            mask = cv2.erode(mask, np.ones((3, 3), np.uint8))
-            if mask[vs, us].mean() > OVER_SUPPORT:
-                return True
-        return False
+            cv2.fillConvexPoly(mask, cv2.convexHull(np.round(uv).astype(np.int32)), 1)
+        mask = cv2.erode(mask, np.ones((3, 3), np.uint8))
+        return bool(mask[vs, us].mean() > OVER_SUPPORT)
 
     def _start(self, blob: Blob, z_centre: float, size: np.ndarray) -> np.ndarray:
         """A first guess of the centre: the blob centroid unprojected at the centre height."""

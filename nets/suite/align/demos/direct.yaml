@@ -1,0 +1,3 @@
+# The box straight to the marked corner, put down square to the table.
+moves:
+  - {object: box, to: K}

@@ -1,0 +1,20 @@
+# Faults of the Hanoi cell (docs/formats.md, "Fault models"): one or two per episode, at one
+# of the seven actions. Used by: petrictl campaign nets/suite/hanoi/net.yaml --scene
+# nets/suite/hanoi/scene.yaml --faults nets/suite/hanoi/faults.yaml -o DIR
+petrictl_faults: 1
+name: hanoi faults
+faults_per_episode: [1, 2]
+actions: [1, 7]
+kinds:
+  # the robot puts the block down off target (off its region or off its support)
+  - {kind: misplace, weight: 3, offset: [-0.06, 0.06], yaw: [-20, 20]}
+  # the grasp slips during the carry
+  - {kind: slip, weight: 1}
+  # the person moves a block to another of its states in the net
+  - {kind: move-known, weight: 2, when: [before, after]}
+  # the person leaves a block off its region (an unknown state)
+  - {kind: move-off, weight: 2, distance: [0.10, 0.14], when: [after]}
+  # the block falls from the gripper part way through the carry
+  - {kind: drop, weight: 1, at: [0.3, 0.8]}
+  # the person's hand stays over a block while the robot looks
+  - {kind: occlude, weight: 1, looks: 1, when: [after]}
