@@ -797,8 +797,8 @@ class Perceiver:
                                   for s in sup)] if sup else [table]
                 z_bottom = candidates[0]
                 x0 = self._start(blob, z_bottom + size[2] / 2, size)
-                centre, yaw, rms = self._fit(name, obs, use, x0=x0, free_z=False,
-                                             fit_yaw=fit_yaw, area=None)
+                centre, yaw, _ = self._fit(name, obs, use, x0=x0, free_z=False,
+                                           fit_yaw=fit_yaw, area=None)
                 if sup and name not in moving and use[3]:
                     behind = self._behind(name, blob, obs, use, x0, pix[name], sup,
                                           positions, yaws)

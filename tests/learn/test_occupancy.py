@@ -9,6 +9,8 @@ table in one region unless the demonstration had exactly those there together.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -87,7 +89,7 @@ def marked_states(net: Net, m: np.ndarray) -> list[ObjectState]:
 @given(demonstrations())
 def test_no_learned_firing_crowds_a_region_the_demonstration_never_crowded(case):
     objs, rests = case
-    if all(a == b for a, b in zip(rests, rests[1:], strict=False)):
+    if all(a == b for a, b in itertools.pairwise(rests)):
         return
     net = induce([fake_perception(rests)], objs, name="prop")
     shown = shown_together(rests)
