@@ -133,3 +133,23 @@ def test_hanoi_keeps_the_demonstrated_order_where_a_region_would_be_crowded():
     assert [net.place(p).state.describe() for p in context] == ["small at B on medium"]
     space = plain_explore(net)
     assert (len(space.markings), net.n_transitions) == (8, 7)  # the demonstration alone
+
+
+def test_a_motion_shown_in_two_contexts_becomes_two_transitions():
+    """"move a to B" needs B free; one demonstration frees it by moving b to C, the other
+    to D: the motion keeps each context (b at C, b at D), one transition each, and the
+    net has no firing of it while b is still at B."""
+    def rest(a: str, b: str) -> dict[str, ObjectState]:
+        return {"a": ObjectState("a", a), "b": ObjectState("b", b)}
+
+    first = [rest("A", "B"), rest("A", "C"), rest("B", "C")]
+    second = [rest("A", "B"), rest("A", "D"), rest("B", "D"), rest("B", "C")]
+    net = induce([fake_perception(first), fake_perception(second)], ["a", "b"], name="two")
+    contexts = sorted(
+        net.place(p).state.describe()
+        for t in net.transitions if t.name == "move a to B"
+        for p in set(net.preset(t.id)) & set(net.postset(t.id)))
+    assert contexts == ["b at C on the table", "b at D on the table"]
+    assert task_soundness(net).sound
+    for m in plain_explore(net).markings:
+        assert not crowded(marked_states(net, m))
