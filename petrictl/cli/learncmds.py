@@ -25,7 +25,7 @@ from petrictl.errors import EXIT_VIOLATED, InputError
 from petrictl.io import write_net
 from petrictl.learn.history import commit, history_paths, net_bytes, read_history
 from petrictl.learn.history import undo as undo_last
-from petrictl.learn.induction import learn_net
+from petrictl.learn.induction import learn_net, off_region_actions
 from petrictl.learn.recovery import ExtensionRefused, apply_extension, extend_net, twin_text
 from petrictl.net import Net, format_marking, parse_marking
 from petrictl.scenario.recording import is_bag
@@ -113,7 +113,9 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
 
     The learned net is written, then checked as `petrictl check` does (task soundness);
     when it is not sound, each violated rule is printed with why and its witness (the
-    firing sequence from the initial marking that shows it) and the exit code is 1.
+    firing sequence from the initial marking that shows it) and the exit code is 1. So it
+    is when a transition puts an object outside every region (`to table`: no target a
+    run can aim at; usually a rest perceived wrongly).
 
     With --extend NET --failed T (and/or --expected M): the recording starts in the
     unknown state the robot saw after action T (or, with --expected alone, before the
@@ -170,9 +172,10 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
     else:
         write_net(net, out)
     report = task_soundness(net, max_states=max_states, timeout=timeout)
+    aimless = off_region_actions(net)
     if as_json:
         emit_json({"output": out, **_summary(net), "sound": report.sound,
-                   "check": report.to_dict()})
+                   "check": report.to_dict(), "off_region_actions": aimless})
     else:
         click.echo(f"learned {net.name}: {net.n_places} places, {net.n_transitions} "
                    f"transitions -> {out}")
@@ -184,7 +187,11 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
             click.echo(f"  goal:    {format_marking(net, net.goal)}")
         for line in soundness_lines(net, report):
             click.echo(line)
-    if not report.sound:
+        for tid in aimless:
+            click.echo(f"  {tid} {net.transition(tid).label}: puts "
+                       f"{net.transition(tid).action.object} outside every region, which a "
+                       f"run cannot aim at (was that rest perceived right?)")
+    if not report.sound or aimless:
         exit_with(EXIT_VIOLATED)
 
 

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from petrictl.errors import InputError
+from petrictl.learn.abstraction import OFF_REGION
 from petrictl.learn.dmp import DMP
 from petrictl.learn.occupancy import crowding_firings, shown_together
 from petrictl.learn.perception import Perception, perceive_recording
@@ -42,6 +43,7 @@ __all__ = [
     "induce",
     "learn_net",
     "moved_object",
+    "off_region_actions",
     "perceive",
     "rest_order",
     "rest_steps",
@@ -361,6 +363,15 @@ def induce(perceptions: Sequence[Any], objects: Sequence[str], *, name: str,
             guards[base] = more
         if not grown:
             return net
+
+
+def off_region_actions(net: Net) -> list[str]:
+    """The transitions whose action puts an object outside every named region (``at:
+    table``): a state a place may carry, but no target a run can aim at. Learned from a
+    demonstration, one is almost always a rest perceived wrongly (issue 27: the top of a
+    stack seen behind it on the table)."""
+    return [t.id for t in net.transitions
+            if t.action is not None and t.action.to == OFF_REGION]
 
 
 def structure_differences(a: Net, b: Net) -> list[str]:

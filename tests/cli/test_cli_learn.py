@@ -215,6 +215,23 @@ def test_learn_checks_the_net_it_writes(tmp_path, traces):
     assert data["sound"] is False and data["check"]["violations"][0]["witness"] == ["t1"]
 
 
+def test_learn_says_when_a_motion_goes_outside_every_region(tmp_path, scene):
+    """A demonstration that puts red down between regions learns "move red to table",
+    which no run can aim at (issue 27: the last Hanoi move, from a misperceived rest): the
+    net is written, the transition named, exit 1."""
+    p = blocks_poses(scene)
+    off = dict(p["start"], red=((0.5, -0.18, scene.object("red").size[2] / 2), 0.0))
+    rec = write_trace_recording(tmp_path / "off", scene, [p["start"], off])
+    out = tmp_path / "n.yaml"
+    result = run("learn", rec, "--from", "trace", "--scene", SCENE, "-o", out)
+    assert result.exit_code == 1 and out.is_file(), result.output
+    assert "check: sound" in result.stdout
+    assert "t1 move red to table: puts red outside every region" in result.stdout
+    data = json.loads(run("learn", rec, "--from", "trace", "--scene", SCENE, "-o", out,
+                          "--json").stdout)
+    assert data["sound"] and data["off_region_actions"] == ["t1"]
+
+
 def test_extend_dry_run_then_real_then_again(tmp_path, traces):
     net_path = tmp_path / "net.yaml"
     shutil.copy(BLOCKS_NET, net_path)
