@@ -13,7 +13,7 @@ kinds:
   # the person moves a block to another of its states in the net
   - {kind: move-known, weight: 2, when: [before, after]}
   # the person leaves a block off its region (an unknown state)
-  - {kind: move-off, weight: 1, distance: [0.10, 0.14], when: [before], objects: [red, green, cyan, blue, magenta, yellow]}
+  - {kind: move-off, weight: 1, distance: [0.10, 0.14], when: [before]}
   # the block falls from the gripper part way through the carry
   - {kind: drop, weight: 1, at: [0.3, 0.8]}
   # the person's hand stays over a block while the robot looks
