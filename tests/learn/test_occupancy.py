@@ -10,18 +10,22 @@ table in one region unless the demonstration had exactly those there together.
 from __future__ import annotations
 
 import itertools
+from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from learn_fakes import fake_perception
 from statespace_plain import plain_explore
 
 from petrictl.analysis.soundness import task_soundness
+from petrictl.io import read_net
 from petrictl.learn.induction import induce
 from petrictl.learn.occupancy import crowded, shown_together
 from petrictl.net import Net, ObjectState
 
+ROOT = Path(__file__).resolve().parents[2]
 REGIONS = ("A", "B", "C")
 
 
@@ -153,3 +157,25 @@ def test_a_motion_shown_in_two_contexts_becomes_two_transitions():
     assert task_soundness(net).sound
     for m in plain_explore(net).markings:
         assert not crowded(marked_states(net, m))
+
+
+@pytest.mark.parametrize("task", ["blocks3", "blocks4"])
+def test_the_papers_nets_learn_as_before(task):
+    """blocks3 and blocks4 have no firing that crowds a region: learned from the rests of
+    their own demonstrated sequence, they are the committed nets (no context added)."""
+    base = read_net(ROOT / "nets" / task / "net.yaml")
+    objects = list(dict.fromkeys(p.state.object for p in base.places))
+    m = base.initial
+    sequence = [t.id for t in base.transitions]
+    rests = []
+    for tid in [None, *sequence]:
+        if tid is not None:
+            m = base.fire(m, tid)
+        rests.append({net_state.object: net_state for net_state in marked_states(base, m)})
+    net = induce([fake_perception(rests)], objects, name=base.name)
+    assert net.n_transitions == base.n_transitions
+    for t in base.transitions:
+        (u,) = [u for u in net.transitions if u.action == t.action]
+        states = {base.place(p).state for p in base.preset(t.id)}
+        assert {net.place(p).state for p in net.preset(u.id)} == states
+        assert set(net.preset(u.id)).isdisjoint(net.postset(u.id))
