@@ -68,7 +68,12 @@ def _refines(data: Any) -> bool:
 
 def _scene(path: str, data: Any, ctx: Context) -> Facts:
     scene = data_to_scene(data, path)
-    return {"objects": len(scene.objects), "regions": len(scene.regions)}
+    facts: Facts = {"objects": len(scene.objects), "regions": len(scene.regions)}
+    shapes = [o.shape for o in scene.objects]
+    # the shapes beyond boxes: ``5 objects, 5 regions, 2 cylinders, 1 bowl, 1 tray``
+    facts.update({f"{k}s": shapes.count(k) for k in ("cylinder", "bowl", "tray")
+                  if k in shapes})
+    return facts
 
 
 def _script(path: str, data: Any, ctx: Context) -> Facts:

@@ -31,11 +31,14 @@ from petrictl.fsutil import read_bytes_capped
 from petrictl.io.yamlio import check_keys, check_value, line_of, load_yaml_with_lines
 
 __all__ = [
+    "CONTAINERS",
     "NOISE_PROFILES",
+    "POSES",
     "SCENE_FORMAT_VERSION",
     "SHAPES",
     "Camera",
     "CameraNoise",
+    "Part",
     "Placement",
     "Region",
     "RobotSpec",
@@ -53,9 +56,18 @@ SCENE_FORMAT_VERSION = 1
 
 #: The shapes an object may have (``objects.N.shape``), the first the default. One table,
 #: so a new shape is one more entry here and in the simulator's body builder.
-SHAPES: tuple[str, ...] = ("box",)
+SHAPES: tuple[str, ...] = ("box", "cylinder", "bowl", "tray")
+#: The shapes that are open containers: a floor and walls, objects can be put ``in`` them.
+CONTAINERS: tuple[str, ...] = ("bowl", "tray")
+#: The shapes with no yaw of their own: turned about the vertical, they are the same state.
+ROUND: tuple[str, ...] = ("cylinder", "bowl")
+#: A bowl is modelled as an open container with this many flat wall segments round a disc
+#: floor (a many-sided bowl: PyBullet has no hollow round primitive).
+BOWL_SIDES = 12
+#: The poses a placement may ask for (``pose``): upright (the default) or lying on a side.
+POSES: tuple[str, ...] = ("upright", "lying")
 #: The keys of a placement (``start``, ``goal``, a move's target); ``to`` is ``at``.
-_PLACEMENT_KEYS = ("at", "to", "on", "offset", "yaw")
+_PLACEMENT_KEYS = ("at", "to", "on", "in", "offset", "yaw", "pose")
 
 _NAMED_COLOURS = {
     "red": (0.85, 0.12, 0.10),
@@ -71,13 +83,17 @@ _NAMED_COLOURS = {
 
 @dataclass(frozen=True)
 class Placement:
-    """Where an object is put: a region, what it rests on (empty = table), and a
-    deliberate error (``offset`` in metres on the table plane, ``yaw`` in degrees)."""
+    """Where an object is put: a region, what it rests on (empty = table, or the floor of
+    the container ``inside``), a deliberate error (``offset`` in metres on the table plane,
+    ``yaw`` in degrees), and its ``pose`` (``upright``, or ``lying`` on its side)."""
 
     at: str
     on: tuple[str, ...] = ()
     offset: tuple[float, float] = (0.0, 0.0)
     yaw: float = 0.0
+    #: The container it is put in (file key ``in``), or None.
+    inside: str | None = None
+    pose: str = POSES[0]
 
     @classmethod
     def from_data(cls, data: Any, where: str, source: str | None = None,
@@ -102,21 +118,50 @@ class Placement:
         except (TypeError, ValueError, IndexError, KeyError):
             raise FormatError(f"{where}: 'offset' must be [dx, dy] and 'yaw' a number",
                               source=source, line=line) from None
-        return cls(at=at, on=tuple(sorted(str(o) for o in on)), offset=off, yaw=yaw)
+        inside = data.get("in")
+        if inside is not None and not isinstance(inside, str):
+            raise FormatError(f"{where}: 'in' names one container, not {inside!r}",
+                              source=source, line=line_of(data, "in") or line)
+        pose = check_value(data.get("pose", POSES[0]), POSES, where, "pose", source,
+                           line_of(data, "pose") or line)
+        return cls(at=at, on=tuple(sorted(str(o) for o in on)), offset=off, yaw=yaw,
+                   inside=inside, pose=pose)
 
     def to_dict(self) -> dict[str, Any]:
-        """The file form (offset and yaw only when set)."""
+        """The file form (offset, yaw, in and pose only when set)."""
         out: dict[str, Any] = {"at": self.at, "on": list(self.on)}
+        if self.inside is not None:
+            out["in"] = self.inside
         if self.offset != (0.0, 0.0):
             out["offset"] = list(self.offset)
         if self.yaw:
             out["yaw"] = self.yaw
+        if self.pose != POSES[0]:
+            out["pose"] = self.pose
         return out
 
 
 @dataclass(frozen=True)
+class Part:
+    """One rigid piece of an object's body, in the object's own frame: a ``box`` (``half``
+    its half extents) or a ``cylinder`` (``half`` = radius, radius, half length) at
+    ``centre``, turned by ``yaw`` radians about the object's z axis. A box or a cylinder is
+    one part; a container is its floor and its walls."""
+
+    kind: str
+    centre: tuple[float, float, float]
+    half: tuple[float, float, float]
+    yaw: float = 0.0
+
+
+@dataclass(frozen=True)
 class SceneObject:
-    """A rigid box: ``size`` is its full extent (x, y, z) in metres when unrotated."""
+    """A rigid object: ``size`` is its full extent (x, y, z) in metres when unrotated (a
+    cylinder's and a container's bounding box: every placement question is asked of it).
+
+    A ``cylinder`` stands on its round base, its axis the object's z. A container (``bowl``
+    or ``tray``) is a floor ``wall`` thick and walls ``wall`` thick round an ``inner``
+    footprint (a tray's ``[x, y]``, a bowl's diameter twice), ``size[2]`` high in all."""
 
     name: str
     colour: tuple[float, float, float]
@@ -125,6 +170,55 @@ class SceneObject:
     mass: float = 0.1
     #: One of :data:`SHAPES`.
     shape: str = SHAPES[0]
+    #: A container's inner footprint (x, y) and its wall (and floor) thickness; zero else.
+    inner: tuple[float, float] = (0.0, 0.0)
+    wall: float = 0.0
+
+    @property
+    def container(self) -> bool:
+        """Whether objects can be put in it (a bowl or a tray)."""
+        return self.shape in CONTAINERS
+
+    @property
+    def round(self) -> bool:
+        """Whether it has no yaw of its own (a cylinder, a bowl): turned, it is the same."""
+        return self.shape in ROUND
+
+    @property
+    def floor_top(self) -> float:
+        """Height of a container's floor top above the bottom of its body (0 else)."""
+        return self.wall if self.container else 0.0
+
+    def inside_footprint(self, local_xy: Sequence[float], margin: float = 0.0) -> bool:
+        """Whether a point (in the container's own frame, xy) lies over its inner floor."""
+        x, y = float(local_xy[0]), float(local_xy[1])
+        if self.shape == "bowl":
+            return math.hypot(x, y) <= self.inner[0] / 2 + margin
+        return abs(x) <= self.inner[0] / 2 + margin and abs(y) <= self.inner[1] / 2 + margin
+
+    def parts(self) -> tuple[Part, ...]:
+        """The rigid pieces of its body (:class:`Part`), in its own frame: what the
+        simulator builds, the camera draws and the motion checks collide with."""
+        sx, sy, sz = (s / 2 for s in self.size)
+        if self.shape == "box":
+            return (Part("box", (0.0, 0.0, 0.0), (sx, sy, sz)),)
+        if self.shape == "cylinder":
+            return (Part("cylinder", (0.0, 0.0, 0.0), (sx, sx, sz)),)
+        t, wall_half = self.wall, (self.size[2] - self.wall) / 2
+        wall_z = -sz + t + wall_half
+        if self.shape == "tray":
+            ix, iy = self.inner[0] / 2, self.inner[1] / 2
+            return (Part("box", (0.0, 0.0, -sz + t / 2), (sx, sy, t / 2)),
+                    Part("box", (ix + t / 2, 0.0, wall_z), (t / 2, sy, wall_half)),
+                    Part("box", (-ix - t / 2, 0.0, wall_z), (t / 2, sy, wall_half)),
+                    Part("box", (0.0, iy + t / 2, wall_z), (ix, t / 2, wall_half)),
+                    Part("box", (0.0, -iy - t / 2, wall_z), (ix, t / 2, wall_half)))
+        r_in = self.inner[0] / 2  # a bowl: a disc floor and BOWL_SIDES flat walls round it
+        edge = (r_in + t) * math.tan(math.pi / BOWL_SIDES)  # half the outer edge: no gaps
+        walls = tuple(Part("box", ((r_in + t / 2) * math.cos(a), (r_in + t / 2) * math.sin(a),
+                                   wall_z), (t / 2, edge, wall_half), a)
+                      for a in (2 * math.pi * k / BOWL_SIDES for k in range(BOWL_SIDES)))
+        return (Part("cylinder", (0.0, 0.0, -sz + t / 2), (sx, sx, t / 2)), *walls)
 
     @property
     def rgb255(self) -> tuple[int, int, int]:
@@ -380,7 +474,13 @@ _lines = line_of
 
 _SCENE_KEYS = ("petrictl_scene", "name", "description", "objects", "regions", "camera",
                "robot", "goal", "table_height", "time_step", "seed", "person")
-_OBJECT_KEYS = ("colour", "color", "shape", "size", "mass", "start")
+_OBJECT_KEYS = ("colour", "color", "shape", "size", "mass", "start", "radius", "height",
+                "inner", "wall_height", "wall_thickness")
+#: The size keys each shape takes (any other size key is refused for it).
+_SHAPE_KEYS = {"box": ("size",), "cylinder": ("radius", "height"),
+               "tray": ("inner", "wall_height", "wall_thickness"),
+               "bowl": ("inner", "wall_height", "wall_thickness")}
+_SIZE_KEYS = ("size", "radius", "height", "inner", "wall_height", "wall_thickness")
 _REGION_KEYS = ("center", "radius")
 _CAMERA_KEYS = ("eye", "target", "up", "fov", "width", "height", "near", "far", "fps", "noise")
 _ROBOT_KEYS = ("urdf", "base", "home")
@@ -420,23 +520,76 @@ def _objects(data: Mapping[str, Any], source: str | None) -> list[SceneObject]:
         check_keys(od, _OBJECT_KEYS, f"object {name}", source, line)
         shape = check_value(od.get("shape", SHAPES[0]), SHAPES, f"object {name}", "shape",
                             source, _lines(od, "shape") or line)
-        size = od.get("size", 0.05)
-        size3 = (float(size),) * 3 if isinstance(size, int | float) else _floats(
-            size, 3, f"object {name} size", source, line)
-        if min(size3) <= 0:
-            raise FormatError(f"object {name}: sizes must be positive", source=source, line=line)
+        size3, inner, wall = _shape_size(od, shape, f"object {name}", source, line)
         start = Placement.from_data(od.get("start"), f"object {name} start", source, line)
         objects.append(SceneObject(
             name=str(name), colour=_colour(od.get("colour", od.get("color", name)),
                                            f"object {name} colour", source, line),
-            size=size3, start=start, shape=shape,
-            mass=_number(od, "mass", 0.1, f"object {name}", source, line, positive=True)))
+            size=size3, start=start, shape=shape, inner=inner, wall=wall,
+            mass=_number(od, "mass", 0.2 if shape in CONTAINERS else 0.1, f"object {name}",
+                         source, line, positive=True)))
     return objects
 
 
+def _shape_size(od: Mapping[str, Any], shape: str, where: str, source: str | None,
+                line: int | None
+                ) -> tuple[tuple[float, float, float], tuple[float, float], float]:
+    """An object's bounding size, inner footprint and wall thickness from the size keys of
+    its shape (a box's ``size``; a cylinder's ``radius`` and ``height``; a container's
+    ``inner``, ``wall_height``, ``wall_thickness``); FormatError at the key's line for a
+    size key of another shape, a bad number, or walls no thicker than nothing."""
+    for key in _SIZE_KEYS:
+        if key in od and key not in _SHAPE_KEYS[shape]:
+            raise FormatError(f"{where}: '{key}' is not a size of a {shape} (it takes "
+                              f"{', '.join(_SHAPE_KEYS[shape])})", source=source,
+                              line=_lines(od, key) or line)
+    if shape == "box":
+        size = od.get("size", 0.05)
+        size3 = (float(size),) * 3 if isinstance(size, int | float) and \
+            not isinstance(size, bool) else _floats(size, 3, f"{where} size", source,
+                                                    _lines(od, "size") or line)
+        if min(size3) <= 0:
+            raise FormatError(f"{where}: sizes must be positive", source=source,
+                              line=_lines(od, "size") or line)
+        return size3, (0.0, 0.0), 0.0  # type: ignore[return-value]
+    if shape == "cylinder":
+        r = _number(od, "radius", 0.03, where, source, line, positive=True)
+        h = _number(od, "height", 0.08, where, source, line, positive=True)
+        return (2 * r, 2 * r, h), (0.0, 0.0), 0.0
+    t = _number(od, "wall_thickness", 0.006, where, source, line, positive=True)
+    wh = _number(od, "wall_height", 0.04, where, source, line, positive=True)
+    if wh <= 2 * t:
+        raise FormatError(f"{where}: 'wall_height' must be more than twice the "
+                          f"'wall_thickness' (the floor is as thick as a wall)",
+                          source=source, line=_lines(od, "wall_height") or line)
+    ix, iy = _inner(od, shape, where, source, line)
+    return (ix + 2 * t, iy + 2 * t, wh), (ix, iy), t
+
+
+def _inner(od: Mapping[str, Any], shape: str, where: str, source: str | None,
+           line: int | None) -> tuple[float, float]:
+    """A container's inner footprint: a tray's ``[x, y]``, a bowl's diameter (twice)."""
+    value = od.get("inner", 0.10 if shape == "bowl" else (0.14, 0.10))
+    at = _lines(od, "inner") or line
+    if shape == "bowl":
+        ok = isinstance(value, int | float) and not isinstance(value, bool) and \
+            math.isfinite(value) and value > 0
+        if not ok:
+            raise FormatError(f"{where}: a bowl's 'inner' is its inner diameter, a positive "
+                              f"number, not {value!r}", source=source, line=at)
+        return float(value), float(value)
+    ix, iy = _floats(value, 2, f"{where} inner (a tray's [x, y])", source, at)
+    if ix <= 0 or iy <= 0:
+        raise FormatError(f"{where}: a tray's 'inner' sizes must be positive", source=source,
+                          line=at)
+    return ix, iy
+
+
 def _check_placement(p: Placement, where: str, regions: Mapping[str, Region],
-                     names: set[str], source: str | None, line: int | None) -> None:
-    """FormatError when a placement names a region or support object the scene lacks."""
+                     names: set[str], source: str | None, line: int | None,
+                     containers: Sequence[str] = ()) -> None:
+    """FormatError when a placement names a region, support object or container the scene
+    lacks."""
     if p.at not in regions:
         raise FormatError(f"{where}: unknown region {p.at!r} (regions: "
                           f"{', '.join(regions)})", source=source, line=line)
@@ -444,6 +597,10 @@ def _check_placement(p: Placement, where: str, regions: Mapping[str, Region],
         if s not in names:
             raise FormatError(f"{where}: unknown support object {s!r}", source=source,
                               line=line)
+    if p.inside is not None and p.inside not in containers:
+        raise FormatError(f"{where}: 'in' names no container of the scene: {p.inside!r} "
+                          f"(containers: {', '.join(containers) or 'none'})", source=source,
+                          line=line)
 
 
 def _camera(data: Mapping[str, Any], source: str | None) -> Camera:
@@ -548,7 +705,7 @@ def _robot(data: Mapping[str, Any], source: str | None) -> RobotSpec:
 
 
 def _goal(data: Mapping[str, Any], regions: Mapping[str, Region], names: set[str],
-          source: str | None) -> dict[str, Placement] | None:
+          source: str | None, containers: Sequence[str] = ()) -> dict[str, Placement] | None:
     """The scene's goal placements (None when the file gives no goal)."""
     if data.get("goal") is None:
         return None
@@ -562,7 +719,7 @@ def _goal(data: Mapping[str, Any], regions: Mapping[str, Region], names: set[str
         if name not in names:
             raise FormatError(f"goal: unknown object {name!r}", source=source, line=gl)
         p = Placement.from_data(pd, f"goal {name}", source, gl)
-        _check_placement(p, f"goal {name}", regions, names, source, gl)
+        _check_placement(p, f"goal {name}", regions, names, source, gl, containers)
         goal[str(name)] = p
     return goal
 
@@ -579,15 +736,17 @@ def data_to_scene(data: Any, source: str | None = None) -> Scene:
     regions = _regions(data, source)
     objects = _objects(data, source)
     names = {o.name for o in objects}
+    containers = [o.name for o in objects if o.container]
     for obj in objects:
         line = _lines(data["objects"], obj.name)
-        _check_placement(obj.start, f"object {obj.name} start", regions, names, source, line)
-        if obj.name in obj.start.on:
-            raise FormatError(f"object {obj.name} cannot rest on itself", source=source,
+        _check_placement(obj.start, f"object {obj.name} start", regions, names, source, line,
+                         containers)
+        if obj.name in obj.start.on or obj.name == obj.start.inside:
+            raise FormatError(f"object {obj.name} cannot rest on or in itself", source=source,
                               line=line)
     camera = _camera(data, source)
     robot = _robot(data, source)
-    goal = _goal(data, regions, names, source)
+    goal = _goal(data, regions, names, source, containers)
     name = data.get("name") or (os.path.splitext(os.path.basename(source))[0] if source
                                 else "scene")
     seed = data.get("seed", 0)
@@ -612,14 +771,24 @@ def load_scene(path: str | os.PathLike[str]) -> Scene:
     return parse_scene(read_bytes_capped(path), str(path))
 
 
+def _size_data(obj: SceneObject) -> dict[str, Any]:
+    """An object's shape and size keys in the file form (a box's ``size`` alone)."""
+    if obj.shape == "box":
+        return {"size": list(obj.size)}
+    if obj.shape == "cylinder":
+        return {"shape": "cylinder", "radius": obj.size[0] / 2, "height": obj.size[2]}
+    inner: Any = obj.inner[0] if obj.shape == "bowl" else list(obj.inner)
+    return {"shape": obj.shape, "inner": inner, "wall_height": obj.size[2],
+            "wall_thickness": obj.wall}
+
+
 def scene_to_data(scene: Scene) -> dict[str, Any]:
     """The scene as plain data (for ``meta.json`` of recordings and run logs)."""
     return {
         "petrictl_scene": SCENE_FORMAT_VERSION,
         "name": scene.name,
-        "objects": {o.name: {"colour": list(o.colour), "size": list(o.size), "mass": o.mass,
-                             "start": o.start.to_dict(),
-                             **({} if o.shape == SHAPES[0] else {"shape": o.shape})}
+        "objects": {o.name: {"colour": list(o.colour), "mass": o.mass,
+                             "start": o.start.to_dict(), **_size_data(o)}
                     for o in scene.objects},
         "regions": {r.name: {"center": list(r.center), "radius": r.radius}
                     for r in scene.regions.values()},

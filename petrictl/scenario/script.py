@@ -3,7 +3,8 @@
 A script has optional ``setup`` moves, done before recording starts (to put the world in
 an error state first), and the recorded ``moves``. Each move takes one object ``to`` a
 region, resting ``on`` other objects (empty = the table), optionally put down with a
-deliberate ``offset`` [dx, dy] (metres) or ``yaw`` (degrees)::
+deliberate ``offset`` [dx, dy] (metres) or ``yaw`` (degrees), ``in`` a container, or
+``pose: lying`` (toppled onto its side)::
 
     setup:
       - {object: green, to: CR, on: [red], yaw: 15}
@@ -83,6 +84,11 @@ def check_move(m: Move, scene: Scene, where: str, source: str | None) -> None:
             raise FormatError(f"{where}: bad support {s!r} for {m.object} (it rests on "
                               f"another of {_names(n for n in names if n != m.object)})",
                               source=source, line=m.line)
+    inside = m.placement.inside
+    containers = [o.name for o in scene.objects if o.container and o.name != m.object]
+    if inside is not None and inside not in containers:
+        raise FormatError(f"{where}: {m.object} cannot go in {inside!r} (containers: "
+                          f"{_names(containers)})", source=source, line=m.line)
 
 
 def parse_move(item: Any, where: str, source: str | None, line: int | None) -> Move:

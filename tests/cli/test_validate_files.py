@@ -153,7 +153,7 @@ _FAULTS = NETS / "blocks3" / "faults.yaml"
 @pytest.mark.parametrize("source, old, new, line, words", [
     # a scene: objects (the two), regions, camera, robot, placements, top level
     (B3_SCENE, "{colour: red,  ", "{colour: red, shape: pyramid, ", 12,
-     "object red: unknown shape 'pyramid' (expected one of box)"),
+     "object red: unknown shape 'pyramid' (expected one of box, cylinder, bowl, tray)"),
     (B3_SCENE, "{colour: red,  ", "{colur: red, ", 12,
      "object red: unknown key 'colur' (did you mean 'colour'?)"),
     (B3_SCENE, "L:  {center: [0.50,  0.30], radius", "L:  {center: [0.50,  0.30], radus", 16,
