@@ -110,16 +110,22 @@ class ObjectState:
         return out
 
     def describe(self) -> str:
-        """A short human phrase, e.g. ``red at R on green``."""
+        """A short human phrase, e.g. ``red at R on green`` (``cup at R in tray``)."""
         words = [self.object]
         if self.at == "table":  # the abstraction's name for "in no named region"
             words.append("outside every region")
         elif self.at:
             words.append(f"at {self.at}")
-        words.append(f"on {' and '.join(self.on)}" if self.on else "on the table")
+        inside = dict(self.attrs).get("in")
+        if inside is not None:  # in a container: on its floor, or on what is in it
+            words.append(f"in {inside}")
+            if self.on:
+                words.append(f"on {' and '.join(self.on)}")
+        else:
+            words.append(f"on {' and '.join(self.on)}" if self.on else "on the table")
         if self.under:
             words.append(f"under {' and '.join(self.under)}")
-        words.extend(f"{k}={_thaw(v)}" for k, v in self.attrs)
+        words.extend(f"{k}={_thaw(v)}" for k, v in self.attrs if k != "in")
         return " ".join(words)
 
 

@@ -7,7 +7,8 @@ the places of ``nets/blocks3/net.yaml``: ``ObjectState(object, at, on, under)`` 
 further attributes.
 
 Rules, for each object with a pose (centre ``pos``, quaternion ``quat`` = x, y, z, w) and
-the box size of the scene:
+the bounding box of its shape in the scene (a cylinder's and a container's too: their
+contacts are those of the box round them):
 
 1. **Not seen** (no pose) → ``None``.
 2. **Up axis and pose quality.** The body axis closest to world z is the up axis; the tilt
@@ -17,7 +18,20 @@ the box size of the scene:
    :data:`TILT_DEG` it is ``pose: tilted``; else if its yaw differs from the table's axes
    (modulo 90°) by more than :data:`YAW_DEG` it is ``pose: turned``. (The table axes are
    the frame in which every object starts and every region is laid out; a box's yaw is
-   measured modulo 90° because its faces repeat every quarter turn.)
+   measured modulo 90° because its faces repeat every quarter turn.) Every other shape
+   (a cylinder, a bowl, a tray) is ``lying`` when its own up axis (z) is no longer the
+   body axis nearest the vertical, i.e. tilted past 45° (a cylinder on its curved side, a
+   container toppled), and ``tilted`` past :data:`TILT_DEG` as a box is. A round object (a
+   cylinder, a bowl) has no yaw: it is never ``turned``, a turned cylinder is the same
+   state.
+2b. **In a container.** An object is ``in: C`` (an attribute beside ``at`` and ``on``) when
+   C is an upright ``bowl`` or ``tray``, the object's centre lies over C's inner floor (in
+   C's own frame, plus :data:`FOOTPRINT_MARGIN`) and its lowest point lies between C's
+   bottom and its rim; what rests on an object in C with its centre over C's floor is in
+   C too (a cup on a block in a tray). In C, C's floor takes the table's part (rule 3: it
+   rests on the floor, ``on`` empty, or on what is in C); C itself is never in its
+   ``on``. Nothing is in a container that lies or tilts. The container's own state does
+   not list its contents (they carry ``in``).
 3. **Contacts.** The underside of the box is sampled on a grid. The box rests *on*
    another object B when some underside point lies within B's top face (plus
    :data:`FOOTPRINT_MARGIN`) and the lowest such point is within ``[-PENETRATION,
@@ -54,7 +68,7 @@ from typing import Any
 import numpy as np
 
 from petrictl.net import ObjectState
-from petrictl.scenario.scene import Scene
+from petrictl.scenario.scene import ROUND, Scene
 
 __all__ = [
     "CONTACT_GAP",
@@ -127,6 +141,8 @@ class BoxPose:
     pos: np.ndarray
     rot: np.ndarray
     half: np.ndarray
+    #: The scene object's shape (``box``, ``cylinder``, ``bowl``, ``tray``).
+    shape: str = "box"
     up_axis: int = field(init=False)
     up_sign: float = field(init=False)
 
@@ -151,9 +167,18 @@ class BoxPose:
 
     @property
     def lying(self) -> bool:
-        """True when it lies on a face whose height differs from its base height."""
+        """True when it lies on a face whose height differs from its base height (a box),
+        or its own up axis (z) is no longer the one nearest the vertical (every other
+        shape: a cylinder on its curved side, a container toppled)."""
+        if self.shape != "box":
+            return self.up_axis != 2
         h_up, h_base = float(self.half[self.up_axis]), float(self.half[2])
         return abs(h_up - h_base) > 0.1 * max(h_up, h_base)
+
+    @property
+    def round(self) -> bool:
+        """Whether it has no yaw of its own (a cylinder, a bowl)."""
+        return self.shape in ROUND
 
     def corners(self) -> np.ndarray:
         """The 8 corners (8, 3) in world coordinates."""
@@ -188,8 +213,10 @@ class BoxPose:
 def box_pose(name: str, pose: Pose, scene: Scene) -> BoxPose:
     """The :class:`BoxPose` of scene object ``name`` at ``pose`` = (centre, quaternion)."""
     pos, quat = pose
-    size = np.asarray(scene.object(name).size, float)
-    return BoxPose(name, np.asarray(pos, float).reshape(3), quat_to_matrix(quat), size / 2.0)
+    obj = scene.object(name)
+    size = np.asarray(obj.size, float)
+    return BoxPose(name, np.asarray(pos, float).reshape(3), quat_to_matrix(quat), size / 2.0,
+                   obj.shape)
 
 
 def pose_limits(previous: ObjectState | None) -> tuple[float, float]:
@@ -207,9 +234,36 @@ def _pose_attr(box: BoxPose, previous: ObjectState | None) -> str | None:
     tilt_limit, yaw_limit = pose_limits(previous)
     if box.tilt_deg > tilt_limit:
         return "tilted"
-    if abs(yaw_deviation(box.yaw_deg)) > yaw_limit:
+    if not box.round and abs(yaw_deviation(box.yaw_deg)) > yaw_limit:
         return "turned"
     return None
+
+
+def _containment(boxes: Mapping[str, BoxPose], scene: Scene) -> dict[str, tuple[str, float]]:
+    """Each object directly in a container: ``{object: (container, floor top z)}``.
+
+    An object is in an upright container when its centre lies over the inner floor (in
+    the container's own frame, plus :data:`FOOTPRINT_MARGIN`) and its lowest point lies
+    between the container's bottom (less :data:`PENETRATION`) and its rim. (What rests on
+    such an object, above the rim, is in the container too: :func:`abstract_states`
+    adds it from the contacts.)"""
+    out: dict[str, tuple[str, float]] = {}
+    for c, cont in boxes.items():
+        obj = scene.object(c)
+        if not obj.container or cont.lying or cont.tilt_deg > TILT_DEG:
+            continue
+        floor = float(cont.pos[2] - cont.half[2] + obj.floor_top)
+        rim = float(cont.corners()[:, 2].max())
+        bottom = float(cont.corners()[:, 2].min())
+        for a, box in boxes.items():
+            if a == c or a in out:
+                continue
+            local = (box.pos - cont.pos) @ cont.rot
+            lowest = float(box.corners()[:, 2].min())
+            if obj.inside_footprint(local[:2], FOOTPRINT_MARGIN) and \
+                    bottom - PENETRATION <= lowest < rim:
+                out[a] = (c, floor)
+    return out
 
 
 def _region(scene: Scene, xy: Sequence[float], previous: ObjectState | None) -> str | None:
@@ -242,15 +296,18 @@ def abstract_states(poses: Mapping[str, Pose | None], scene: Scene, *,
 
     on: dict[str, list[str]] = {n: [] for n in boxes}
     resting: dict[str, bool] = {}
+    inside = _containment(boxes, scene)
     for a, box in boxes.items():
         under_pts = box.underside()
         prev = previous.get(a)
         lowest = float(box.corners()[:, 2].min())
         gap_table = CONTACT_GAP + (CONTACT_HYSTERESIS if prev is not None and not prev.on
                                    else 0.0)
-        touches_table = abs(lowest - scene.table_height) <= gap_table
+        # in a container its floor is the table: what carries it there
+        floor = inside[a][1] if a in inside else scene.table_height
+        touches_table = abs(lowest - floor) <= gap_table
         for b, support in boxes.items():
-            if b == a:
+            if b == a or (a in inside and b == inside[a][0]):
                 continue
             h = support.height_above_top(under_pts)
             if np.all(np.isnan(h)):
@@ -263,6 +320,10 @@ def abstract_states(poses: Mapping[str, Pose | None], scene: Scene, *,
                 on[a].append(b)
         resting[a] = touches_table or bool(on[a])
 
+    _stacked_inside(inside, on, boxes, scene)
+    for a, (c, _floor) in inside.items():  # in it, never on it (its rim is no support)
+        if c in on[a]:
+            on[a].remove(c)
     under: dict[str, list[str]] = {n: [] for n in boxes}
     for a, supports in on.items():
         if resting[a]:
@@ -279,9 +340,32 @@ def abstract_states(poses: Mapping[str, Pose | None], scene: Scene, *,
         at = _region(scene, box.pos[:2], prev) or OFF_REGION
         attr = _pose_attr(box, prev)
         attrs: tuple[tuple[str, Any], ...] = (("pose", attr),) if attr else ()
+        if name in inside:
+            attrs = tuple(sorted((*attrs, ("in", inside[name][0]))))
         out[name] = ObjectState(object=name, at=at, on=tuple(sorted(on[name])),
                                 under=tuple(sorted(under[name])), attrs=attrs)
     return out
+
+
+def _stacked_inside(inside: dict[str, tuple[str, float]], on: Mapping[str, list[str]],
+                    boxes: Mapping[str, BoxPose], scene: Scene) -> None:
+    """Add to ``inside`` what rests on an object in a container with its centre over that
+    container's floor (a cup on a block in a tray, its bottom above the rim), until
+    nothing more is added."""
+    grew = True
+    while grew:
+        grew = False
+        for a, supports in on.items():
+            if a in inside or not supports:
+                continue
+            held = {inside[b][0] for b in supports if b in inside}
+            for c in held:
+                cont, obj = boxes[c], scene.object(c)
+                if obj.inside_footprint(((boxes[a].pos - cont.pos) @ cont.rot)[:2],
+                                        FOOTPRINT_MARGIN):
+                    inside[a] = (c, inside[next(b for b in supports if b in inside)][1])
+                    grew = True
+                    break
 
 
 class StateFilter:

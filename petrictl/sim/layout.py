@@ -22,14 +22,28 @@ from collections.abc import Sequence
 import numpy as np
 
 from petrictl.errors import InputError
-from petrictl.scenario.scene import Placement, Scene
+from petrictl.scenario.scene import Placement, Scene, SceneObject
 
-__all__ = ["FREE_MARGIN", "Layout", "quat_from_yaw", "rects_overlap", "yaw_of"]
+__all__ = ["FREE_MARGIN", "LYING", "Layout", "quat_from_yaw", "quat_mul", "rects_overlap", "yaw_of"]
 
 #: Room left around a block put down beside another (m): the robot's fingers fit in it.
 FREE_MARGIN = 0.035
 #: A block counts as resting on another when its bottom is within this of the other's top.
 REST_GAP = 0.01
+
+
+#: The turn that topples an object onto its side: a quarter turn about its x axis.
+LYING = np.array([math.sin(math.pi / 4), 0.0, 0.0, math.cos(math.pi / 4)])
+
+
+def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The quaternion product ``a * b`` (x, y, z, w): ``b`` first, then ``a``."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return np.array([aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw,
+                     aw * bw - ax * bx - ay * by - az * bz])
 
 
 def quat_from_yaw(yaw_rad: float) -> np.ndarray:
@@ -58,6 +72,14 @@ def rects_overlap(c1: np.ndarray, h1: np.ndarray, yaw1: float,
         return h[0] * abs(float(ux @ axis)) + h[1] * abs(float(uy @ axis))
 
     return all(abs(float(d @ ax)) < reach(h1, yaw1, ax) + reach(h2, yaw2, ax) for ax in axes)
+
+
+def _fits(container: SceneObject, local: Sequence[float], reach: Sequence[float]) -> bool:
+    """Whether a footprint reaching ``reach`` (x, y) from ``local`` (in the container's
+    frame) lies over its inner floor, clear of the walls."""
+    if container.shape == "bowl":
+        return container.inside_footprint((math.hypot(*local) + max(reach), 0.0))
+    return container.inside_footprint((abs(local[0]) + reach[0], abs(local[1]) + reach[1]))
 
 
 class Layout:
@@ -132,13 +154,92 @@ class Layout:
             if s not in self.object_names:
                 raise InputError(f"unknown support object {s!r}", source=self.scene.source)
         sxy = [self.pose(s)[0][:2] for s in supports]
-        x, y = self.scene.target_xy(placement, sxy)
         yaw = math.radians(placement.yaw)
-        if free_spot and not supports and placement.offset == (0.0, 0.0):
-            x, y = self.free_spot(name, placement.at, (x, y), yaw)
-        base = max((self.top_z(s) for s in supports), default=self.scene.table_height)
-        z = base + self.half_extents(name)[2] + clearance
+        if placement.inside is not None:
+            x, y, base = self._in_container(name, placement, sxy, yaw, free_spot)
+        else:
+            x, y = self.scene.target_xy(placement, sxy)
+            if free_spot and not supports and placement.offset == (0.0, 0.0):
+                x, y = self.free_spot(name, placement.at, (x, y), yaw)
+            base = self.scene.table_height
+        base = max([self.top_z(s) for s in supports] + [base])
+        half = self.half_extents(name)
+        if placement.pose == "lying":  # toppled onto its side: the body's y axis is up
+            z = base + half[1] + clearance
+            return np.array([x, y, z]), quat_mul(quat_from_yaw(yaw), LYING)
+        z = base + half[2] + clearance
         return np.array([x, y, z]), quat_from_yaw(yaw)
+
+    def floor_top(self, container: str) -> float:
+        """Height of a container's floor top, as it stands (upright) in the pose source."""
+        obj = self.scene.object(container)
+        return float(self.pose(container)[0][2] - self.half_extents(container)[2]
+                     + obj.floor_top)
+
+    def _in_container(self, name: str, placement: Placement, sxy: Sequence[np.ndarray],
+                      yaw: float, free_spot: bool) -> tuple[float, float, float]:
+        """``(x, y, floor top)`` for ``name`` put in ``placement.inside``: the mean of its
+        supports inside, else the container's centre or, when something already stands
+        there, the nearest spot over the floor that fits it (plus the offset)."""
+        box = str(placement.inside)
+        if box not in self.object_names or not self.scene.object(box).container:
+            raise InputError(f"{box!r} is not a container of the scene",
+                             source=self.scene.source)
+        centre = self.pose(box)[0][:2]
+        xy = np.mean(sxy, axis=0) if sxy else centre
+        x, y = float(xy[0]) + placement.offset[0], float(xy[1]) + placement.offset[1]
+        if free_spot and not sxy and placement.offset == (0.0, 0.0):
+            x, y = self.free_spot_in(name, box, yaw)
+        return x, y, self.floor_top(box)
+
+    def contents(self, container: str) -> list[str]:
+        """The objects in ``container``: their centre over its inner floor (in its own
+        frame), their bottom below its rim and not below its floor. Empty for an object
+        that is not a container."""
+        obj = self.scene.object(container)
+        if not obj.container or not self.located(container):
+            return []
+        pos, q = self.pose(container)
+        rim, bottom = self.top_z(container), pos[2] - self.half_extents(container)[2]
+        c, s = math.cos(yaw_of(q)), math.sin(yaw_of(q))
+        out = []
+        for n in self.located_names():
+            if n == container:
+                continue
+            d = self.pose(n)[0][:2] - pos[:2]
+            local = (c * d[0] + s * d[1], -s * d[0] + c * d[1])
+            lo = self.aabb(n)[0][2]
+            if obj.inside_footprint(local) and bottom - 0.005 <= lo < rim:
+                out.append(n)
+        return out
+
+    def free_spot_in(self, name: str, container: str, yaw: float) -> tuple[float, float]:
+        """The spot over ``container``'s floor nearest its centre where ``name`` (turned
+        by ``yaw``) fits inside the walls beside what is in it already (rings of 1 cm,
+        every 30 degrees); the centre when nothing fits."""
+        obj = self.scene.object(container)
+        pos, q = self.pose(container)
+        cyaw = yaw_of(q)
+        c, s = math.cos(cyaw), math.sin(cyaw)
+        hx, hy = (float(v) for v in self.half_extents(name)[:2])
+        d = yaw - cyaw  # its footprint's reach along the container's own axes
+        if self.scene.object(name).round:
+            reach = (hx, hx)
+        else:
+            reach = (abs(hx * math.cos(d)) + abs(hy * math.sin(d)),
+                     abs(hx * math.sin(d)) + abs(hy * math.cos(d)))
+        others = [self.footprint(n) for n in self.contents(container) if n != name]
+        for r in np.arange(0.0, max(obj.inner) / 2 + 1e-9, 0.005):
+            for a in (np.radians(np.arange(0, 360, 30)) if r else (0.0,)):
+                local = (r * math.cos(a), r * math.sin(a))
+                if not _fits(obj, local, reach):
+                    continue
+                xy = pos[:2] + np.array([c * local[0] - s * local[1],
+                                         s * local[0] + c * local[1]])
+                if not any(rects_overlap(xy, np.array([hx, hy]) + 0.002, yaw, oc, oh, oy)
+                           for oc, oh, oy in others):
+                    return float(xy[0]), float(xy[1])
+        return float(pos[0]), float(pos[1])
 
     def free_spot(self, name: str, region: str, xy: Sequence[float], yaw: float,
                   margin: float = FREE_MARGIN) -> tuple[float, float]:

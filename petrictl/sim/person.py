@@ -14,6 +14,12 @@ sideways bulge of the carry, the durations, a millimetre of aim — makes every
 demonstration slightly different, as a person's are. The block is lowered to just above
 its support, held still for a moment, then released, so stacks come out stable.
 
+Every shape is moved so: into a container (``in``: lowered between its walls onto its
+floor) and out of one, stood up from lying (the lift turns it flat first), or laid down
+toppled (``pose: lying``); :meth:`Person.knock` topples one by a flick. A container is
+carried empty only: one with something in it is refused (InputError), since what is in
+it would slide and spill.
+
 Everything advances in whole video frames (``steps_per_frame`` physics steps each), and
 ``on_frame(k)`` is called once per frame, so a recorder can render exactly one picture per
 frame.
@@ -29,6 +35,7 @@ import numpy as np
 
 from petrictl.errors import InputError
 from petrictl.scenario.scene import Placement
+from petrictl.sim.layout import quat_mul
 from petrictl.sim.sensor import frames_differ
 from petrictl.sim.world import World, quat_from_yaw, yaw_of
 
@@ -192,8 +199,8 @@ class Person:
         target, q_goal = w.placement_pose(obj, placement, clearance=RELEASE_GAP)
         rng = self.rng
         target[:2] += rng.normal(0.0, 0.0008, 2).clip(-0.0015, 0.0015)
-        yaw_goal = yaw_of(q_goal) + math.radians(float(rng.normal(0.0, 0.4)))
-        q_goal = quat_from_yaw(yaw_goal)
+        # a little yaw of the hand's own, about the vertical (a lying goal stays lying)
+        q_goal = quat_mul(quat_from_yaw(math.radians(float(rng.normal(0.0, 0.4)))), q_goal)
         half = w.half_extents(obj)
         others = [n for n in w.object_names if n != obj]
         top = max([w.top_z(n) for n in others] + [w.scene.table_height])
@@ -234,6 +241,11 @@ class Person:
         w = self.world
         if obj not in w.object_names:
             raise InputError(f"the scene has no object {obj!r}", source=w.scene.source)
+        full = w.contents(obj)
+        if full:  # a container is carried empty: what is in it would slide and spill
+            raise InputError(f"the person does not carry {obj} with {', '.join(full)} in it "
+                             f"(take {'it' if len(full) == 1 else 'them'} out first)",
+                             source=w.scene.source)
         times, pos, quats, target = self.plan(obj, placement)
         first = self.frames
         clock = FrameClock(w, on_frame, start=first)

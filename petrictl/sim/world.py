@@ -2,10 +2,12 @@
 
 One :class:`World` is one physics client (DIRECT by default, a window with ``gui=True``)
 built from a :class:`~petrictl.scenario.scene.Scene`: a ground plane at the table height, the
-robot from ``pybullet_data`` on its fixed base at its home pose, and every object as a box
-with the scene's colour, size and mass (lateral friction 1.0). The time step is fixed
-(``scene.time_step``) and the world owns a seeded random generator (``World.rng``) that the
-simulated person and perturbations draw from, so a run with the same seed is the same run.
+robot from ``pybullet_data`` on its fixed base at its home pose, and every object as a
+rigid body of its shape (a box, a cylinder, or a container's floor and walls as one
+compound body: :func:`object_shape`) with the scene's colour, size and mass (lateral
+friction 1.0). The time step is fixed (``scene.time_step``) and the world owns a seeded
+random generator (``World.rng``) that the simulated person and perturbations draw from, so
+a run with the same seed is the same run.
 
 PyBullet is imported here and only here (and in the modules that use a World), so the
 analysis commands never pay for it.
@@ -25,7 +27,7 @@ import numpy as np
 import pybullet_data
 
 from petrictl.errors import InputError, PetrictlError
-from petrictl.scenario.scene import Placement, Scene
+from petrictl.scenario.scene import Placement, Scene, SceneObject
 from petrictl.sim.layout import FREE_MARGIN, Layout, quat_from_yaw, rects_overlap, yaw_of
 from petrictl.sim.sensor import SensorNoise
 
@@ -39,6 +41,7 @@ __all__ = [
     "World",
     "WorldError",
     "import_pybullet",
+    "object_shape",
     "quat_from_yaw",
     "rects_overlap",
     "yaw_of",
@@ -51,6 +54,10 @@ EE_LINK = 11
 
 #: Friction of the blocks and the table (NOTES.md: 1.0 holds in a finger grasp).
 BLOCK_FRICTION = 1.0
+#: Rolling friction of round objects (a cylinder, a bowl): a cup lying on its side comes
+#: to rest where it was put, as a real one on a cloth would, instead of rolling for ever
+#: on an ideal table.
+ROLLING_FRICTION = 0.002
 #: Colour of the table top: a grey that no block colour segmentation picks up.
 TABLE_RGBA = (0.62, 0.60, 0.57, 1.0)
 #: An object counts as still below these speeds (m/s, rad/s).
@@ -238,14 +245,13 @@ class World(Layout):
         self._half: dict[str, np.ndarray] = {}
         for obj in scene.objects:
             half = np.asarray(obj.size, float) / 2.0
-            col = p.createCollisionShape(self._pb.GEOM_BOX, halfExtents=half.tolist())
-            vis = p.createVisualShape(self._pb.GEOM_BOX, halfExtents=half.tolist(),
-                                      rgbaColor=[*obj.colour, 1.0])
+            col = object_shape(p, self._pb, obj, collision=True)
+            vis = object_shape(p, self._pb, obj, collision=False)
             body = p.createMultiBody(baseMass=obj.mass, baseCollisionShapeIndex=col,
                                      baseVisualShapeIndex=vis,
                                      basePosition=[0, 0, 1.0 + len(self._ids)])
-            p.changeDynamics(body, -1, lateralFriction=BLOCK_FRICTION,
-                             spinningFriction=0.001, rollingFriction=0.0,
+            p.changeDynamics(body, -1, lateralFriction=BLOCK_FRICTION, spinningFriction=0.001,
+                             rollingFriction=ROLLING_FRICTION if obj.round else 0.0,
                              restitution=0.0, linearDamping=0.04, angularDamping=0.04)
             self._ids[obj.name] = body
             self._half[obj.name] = half
@@ -621,10 +627,7 @@ class LayeredCamera:
                              rgbaColor=list(TABLE_RGBA), physicsClientId=self._rest)
         self._blocks: dict[str, int] = {}
         for obj in scene.objects:
-            vis = pb.createVisualShape(pb.GEOM_BOX,
-                                       halfExtents=(np.asarray(obj.size, float) / 2).tolist(),
-                                       rgbaColor=[*obj.colour, 1.0],
-                                       physicsClientId=self._rest)
+            vis = object_shape(pb, pb, obj, collision=False, physicsClientId=self._rest)
             self._blocks[obj.name] = pb.createMultiBody(
                 baseMass=0, baseCollisionShapeIndex=-1, baseVisualShapeIndex=vis,
                 basePosition=[0, 0, 5.0], physicsClientId=self._rest)
@@ -650,7 +653,8 @@ class LayeredCamera:
     def for_scene(cls, pb: Any, scene: Scene) -> LayeredCamera:
         """The layers of ``scene``'s layout (robot, table, blocks), made once per process."""
         key = (scene.robot.urdf, tuple(scene.robot.base), scene.table_height,
-               tuple((o.name, tuple(o.size), tuple(o.colour)) for o in scene.objects),
+               tuple((o.name, o.shape, tuple(o.size), o.inner, o.wall, tuple(o.colour))
+                     for o in scene.objects),
                scene.camera)
         if key not in cls._cache:
             cls._cache[key] = cls(pb, scene)
@@ -767,6 +771,42 @@ class LayeredCamera:
             pb.resetBasePositionAndOrientation(self._props[body], pos, orn,
                                                physicsClientId=self._rest)
         return self._props
+
+
+def object_shape(api: Any, pb: Any, obj: SceneObject, *, collision: bool,
+                 **client: Any) -> int:
+    """The collision (or visual) shape of scene object ``obj``, made through ``api`` (a
+    world's client, or the ``pybullet`` module with ``physicsClientId`` in ``client``).
+
+    A box is one box shape, as ever; a cylinder a PyBullet cylinder; a container one
+    compound shape of its floor and walls (:meth:`SceneObject.parts`), so its walls
+    collide and it moves as one rigid body."""
+    parts = obj.parts()
+    rgba = [*obj.colour, 1.0]
+    if len(parts) == 1 and parts[0].kind == "box":
+        half = list(parts[0].half)
+        if collision:
+            return api.createCollisionShape(pb.GEOM_BOX, halfExtents=half, **client)
+        return api.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=rgba, **client)
+    if len(parts) == 1:
+        r, length = parts[0].half[0], 2 * parts[0].half[2]
+        if collision:
+            return api.createCollisionShape(pb.GEOM_CYLINDER, radius=r, height=length,
+                                            **client)
+        return api.createVisualShape(pb.GEOM_CYLINDER, radius=r, length=length,
+                                     rgbaColor=rgba, **client)
+    kinds = [pb.GEOM_BOX if q.kind == "box" else pb.GEOM_CYLINDER for q in parts]
+    arrays = {"shapeTypes": kinds, "halfExtents": [list(q.half) for q in parts],
+              "radii": [q.half[0] for q in parts],
+              "lengths": [2 * q.half[2] for q in parts]}
+    frames = [list(q.centre) for q in parts]
+    turns = [[0.0, 0.0, math.sin(q.yaw / 2), math.cos(q.yaw / 2)] for q in parts]
+    if collision:
+        return api.createCollisionShapeArray(**arrays, collisionFramePositions=frames,
+                                             collisionFrameOrientations=turns, **client)
+    return api.createVisualShapeArray(**arrays, rgbaColors=[rgba] * len(parts),
+                                      visualFramePositions=frames,
+                                      visualFrameOrientations=turns, **client)
 
 
 def _camera_image(pb: Any, scene: Scene, cid: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
