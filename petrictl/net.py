@@ -163,10 +163,13 @@ class Action:
         return out
 
     def describe(self) -> str:
-        """A readable name, e.g. ``move red to CR``."""
+        """A readable name, e.g. ``move red to CR`` (``move cup to R in tray``)."""
         text = f"{self.motion} {self.object}"
         if self.to:
             text += f" to {self.to}"
+        inside = dict(self.attrs).get("in")
+        if inside is not None:
+            text += f" in {inside}"
         if self.on:
             text += f" on {' and '.join(self.on)}"
         return text

@@ -7,7 +7,7 @@ seed: 7
 table_height: 0.0
 time_step: 0.008333333333333333
 objects:
-  tray:  {shape: tray, colour: orange, inner: [0.15, 0.10], wall_height: 0.03,
+  tray:  {shape: tray, colour: orange, inner: [0.20, 0.12], wall_height: 0.03,
           wall_thickness: 0.006, mass: 0.3, start: {at: R}}
   bowl:  {shape: bowl, colour: purple, inner: 0.10, wall_height: 0.035,
           wall_thickness: 0.006, mass: 0.3, start: {at: L}}

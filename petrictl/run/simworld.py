@@ -292,7 +292,8 @@ class SimWorld:
         yaw = sum(p.yaw for p in perturbations if p.kind == "misplace")
         slip = any(p.kind == "slip" for p in perturbations)
         drops = [p.at for p in perturbations if p.kind == "drop"]
-        placement = Placement(at=action.to, on=tuple(action.on))
+        placement = Placement(at=action.to, on=tuple(action.on),
+                              inside=dict(action.attrs).get("in"))
         try:
             carry = carry_path_of(motion_model)
         except Exception:  # a bad stored model: move without it rather than not at all

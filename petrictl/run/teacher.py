@@ -98,13 +98,15 @@ def _moves_to(net: Net, tokens: Mapping[str, int],
         # what lies on an object follows from the others' moves: at, on and the pose count
         # (a block turned where it belongs is put down square again)
         if seen is None or _lies(seen) != _lies(st):
-            moves.append(Move(obj, Placement(at=st.at, on=tuple(st.on))))
+            moves.append(Move(obj, Placement(at=st.at, on=tuple(st.on),
+                                             inside=dict(st.attrs).get("in"))))
     return _ordered(moves, states, _regions(net))
 
 
 def _lies(state: ObjectState) -> tuple[str | None, tuple[str, ...], object]:
-    """How an object lies, as a correction sets it: region, supports and pose."""
-    return state.at, tuple(state.on), dict(state.attrs).get("pose")
+    """How an object lies, as a correction sets it: region, supports, container and pose."""
+    attrs = dict(state.attrs)
+    return state.at, tuple(state.on), (attrs.get("in"), attrs.get("pose"))
 
 
 def _regions(net: Net) -> list[str]:
@@ -117,18 +119,23 @@ def _ordered(moves: list[Move], states: Mapping[str, ObjectState | None],
              regions: list[str]) -> tuple[Move, ...] | None:
     """``moves`` in an order a robot could follow (a person could carry a block with
     another on it, but a lesson learned from that would be a motion the robot cannot
-    make): each step moves a block with nothing on it, onto supports that are done.
+    make): each step moves a block with nothing on it (a container with nothing in it),
+    onto supports and into containers that are done.
     When no move is ready, a block resting on one still to move is set down in a free
     region first (no block there, none to go there). None when no order exists."""
     where = {o: (s.at, tuple(s.on)) for o, s in states.items() if s is not None}
+    # what is in a container: it is carried empty, so it is loaded while anything is in it
+    held = {o: dict(s.attrs).get("in") for o, s in states.items() if s is not None}
     pending = {m.object: m for m in moves}
     out: list[Move] = []
     for _ in range(3 * len(moves) + 1):
         if not pending:
             return tuple(out)
-        loaded = {s for _at, on in where.values() for s in on}
+        loaded = {s for _at, on in where.values() for s in on} | \
+            {c for c in held.values() if c is not None}
         ready = sorted((m for m in pending.values() if m.object not in loaded
-                        and not set(m.placement.on) & set(pending)),
+                        and not set(m.placement.on) & set(pending)
+                        and m.placement.inside not in pending),
                        key=lambda m: (len(m.placement.on), m.object))
         if ready:
             move = ready[0]
@@ -144,6 +151,7 @@ def _ordered(moves: list[Move], states: Mapping[str, ObjectState | None],
             move = Move(tops[0], Placement(at=free[0]))
         out.append(move)
         where[move.object] = (move.placement.at, tuple(move.placement.on))
+        held[move.object] = move.placement.inside
     return None
 
 

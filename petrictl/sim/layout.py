@@ -215,8 +215,9 @@ class Layout:
 
     def free_spot_in(self, name: str, container: str, yaw: float) -> tuple[float, float]:
         """The spot over ``container``'s floor nearest its centre where ``name`` (turned
-        by ``yaw``) fits inside the walls beside what is in it already (rings of 1 cm,
-        every 30 degrees); the centre when nothing fits."""
+        by ``yaw``) fits inside the walls beside what is in it already (rings of 5 mm,
+        every 30 degrees), with :data:`FREE_MARGIN` of room to its neighbours inside for
+        the fingers if that fits anywhere, else less; the centre when nothing fits."""
         obj = self.scene.object(container)
         pos, q = self.pose(container)
         cyaw = yaw_of(q)
@@ -229,14 +230,16 @@ class Layout:
             reach = (abs(hx * math.cos(d)) + abs(hy * math.sin(d)),
                      abs(hx * math.sin(d)) + abs(hy * math.cos(d)))
         others = [self.footprint(n) for n in self.contents(container) if n != name]
+        spots = []
         for r in np.arange(0.0, max(obj.inner) / 2 + 1e-9, 0.005):
             for a in (np.radians(np.arange(0, 360, 30)) if r else (0.0,)):
                 local = (r * math.cos(a), r * math.sin(a))
-                if not _fits(obj, local, reach):
-                    continue
-                xy = pos[:2] + np.array([c * local[0] - s * local[1],
-                                         s * local[0] + c * local[1]])
-                if not any(rects_overlap(xy, np.array([hx, hy]) + 0.002, yaw, oc, oh, oy)
+                if _fits(obj, local, reach):
+                    spots.append(pos[:2] + np.array([c * local[0] - s * local[1],
+                                                     s * local[0] + c * local[1]]))
+        for room in (FREE_MARGIN, 0.02, 0.01, 0.004):
+            for xy in spots:
+                if not any(rects_overlap(xy, np.array([hx, hy]) + room, yaw, oc, oh, oy)
                            for oc, oh, oy in others):
                     return float(xy[0]), float(xy[1])
         return float(pos[0]), float(pos[1])
@@ -277,16 +280,18 @@ class Layout:
         return None
 
     def blocking(self, name: str, xy: Sequence[float], yaw: float,
-                 supports: Sequence[str] = ()) -> list[str]:
+                 supports: Sequence[str] = (), *, inside: str | None = None) -> list[str]:
         """The objects in the way of ``name`` put down at ``xy`` turned by ``yaw`` on
-        ``supports`` (or the table): those, other than the supports, whose footprint
-        overlaps it and that reach above the supports' top."""
+        ``supports`` (or the table, or the floor of the container ``inside``): those,
+        other than the supports and that container (its walls are the lowering's to
+        check), whose footprint overlaps it and that reach above the supports' top."""
         half = self.half_extents(name)[:2]
-        base = max((self.top_z(s) for s in supports), default=self.scene.table_height)
+        floor = self.scene.table_height if inside is None else self.floor_top(inside)
+        base = max((self.top_z(s) for s in supports), default=floor)
         top = base + 2 * self.half_extents(name)[2]
         out = []
         for n in self.located_names():
-            if n == name or n in supports:
+            if n == name or n in supports or n == inside:
                 continue
             lo, hi = self.aabb(n)
             if hi[2] > base + 0.005 and lo[2] < top:

@@ -36,10 +36,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from petrictl.scenario.scene import Part
 from petrictl.sim.person import min_jerk
 
 __all__ = ["HEADROOM", "Box", "CarryPlan", "HandShape", "Held", "carry_yaws", "collisions",
-           "held_geometry", "plan_carry", "rects_overlap_many"]
+           "held_geometry", "part_boxes", "plan_carry", "rects_overlap_many"]
 
 #: Spacing (m) at which a path is checked between its samples.
 CHECK_STEP = 0.004
@@ -68,6 +69,24 @@ class Box:
     def top(self) -> float:
         """Height of the box's top face."""
         return self.centre[2] + self.half[2]
+
+
+def part_boxes(parts: Sequence[Part], centre: Sequence[float], yaw: float,
+               name: str) -> list[Box]:
+    """An upright object's rigid pieces (:meth:`SceneObject.parts`: a container's floor
+    and each of its walls) as obstacle boxes, its body at ``centre`` turned by ``yaw``; a
+    round piece (a bowl's floor) by the square round it. So a carry, and the lowering into
+    a container, are checked against each wall, not against the box round the container
+    (which would leave no room inside it). Each box is named ``name`` (``name floor`` for
+    the floor, the first piece of a container)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    out = []
+    for k, part in enumerate(parts):
+        x, y, z = part.centre
+        label = f"{name} floor" if k == 0 and len(parts) > 1 else name
+        out.append(Box((centre[0] + c * x - s * y, centre[1] + s * x + c * y, centre[2] + z),
+                       part.half, yaw + part.yaw, label))
+    return out
 
 
 @dataclass(frozen=True)

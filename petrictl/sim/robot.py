@@ -28,7 +28,7 @@ import contextlib
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -43,8 +43,11 @@ from petrictl.sim.motion import (
     Box,
     CarryPlan,
     HandShape,
+    Held,
     carry_yaws,
+    collisions,
     held_geometry,
+    part_boxes,
     plan_carry,
 )
 from petrictl.sim.person import FrameClock, min_jerk
@@ -91,6 +94,9 @@ GRASP_SHIFT_STEP = 0.01
 GRASP_END_MARGIN = 0.01
 #: Gap under the block when it is released (m).
 RELEASE_GAP = 0.002
+#: Room (m) the lowering keeps from everything but what the block is put on (a container's
+#: walls, a neighbour inside it): less than the carry's, since it ends beside them.
+LOWER_MARGIN = 0.003
 #: The block must stay within this distance of where it sat in the hand (m) while carried.
 HOLD_TOLERANCE = 0.02
 #: A block tilted further than this (degrees) from standing on a face is not grasped.
@@ -454,6 +460,8 @@ class Robot:
         rot = np.array(self._pb.getMatrixFromQuaternion(
             view.pose(name)[1].tolist())).reshape(3, 3)
         k = int(np.argmax(np.abs(rot[2])))
+        if k != 2 and view.scene.object(name).round:
+            return _lying_round(rot, half)
         tilt = math.degrees(math.acos(min(1.0, abs(float(rot[2, k])))))
         axes = [(math.atan2(rot[1, i], rot[0, i]), float(half[i])) for i in range(3) if i != k]
         return float(half[k]), axes, tilt
@@ -633,9 +641,19 @@ class _Move:
         for s in placement.on:
             if s not in w.object_names or s == obj:
                 raise InputError(f"bad support {s!r} for {obj}", source=w.scene.source)
+        inside = placement.inside
+        if inside is not None and (inside == obj or inside not in w.object_names
+                                   or not w.scene.object(inside).container):
+            raise InputError(f"cannot put {obj} in {inside!r}: not a container of the scene",
+                             source=w.scene.source)
         blockers = v.resting_on(obj)
         if blockers:
             return self.result(False, f"cannot pick {obj}: {', '.join(blockers)} rests on it")
+        held = v.contents(obj)
+        if held:  # a top grasp of one wall would tip what is in it out
+            return self.result(False, f"cannot pick {obj}: {', '.join(held)} "
+                               f"{'is' if len(held) == 1 else 'are'} in it (a container is "
+                               f"carried empty)")
         return None
 
     def where(self) -> SkillResult | None:
@@ -654,10 +672,9 @@ class _Move:
             return self.result(False, f"cannot grasp {obj}: {exc}")
         self.depth = depth = min(GRASP_DEPTH, vhalf)
         grasp_z = self.pos0[2] + vhalf - depth
-        deliberate = Placement(placement.at, placement.on,
-                               (placement.offset[0] + place_offset[0],
-                                placement.offset[1] + place_offset[1]),
-                               placement.yaw + self.place_yaw)
+        deliberate = replace(placement, offset=(placement.offset[0] + place_offset[0],
+                                                placement.offset[1] + place_offset[1]),
+                             yaw=placement.yaw + self.place_yaw)
         target, q_target = v.placement_pose(obj, deliberate, clearance=RELEASE_GAP)
         self.target = target
         refusal = self._supports_and_room(deliberate, target, q_target)
@@ -672,6 +689,8 @@ class _Move:
         # a block lying on its side is put down as it is held
         self.target_yaw = yaw_of(q_target)
         self.sym = math.pi / 2 if abs(half[0] - half[1]) < 1e-3 else math.pi
+        #: A round object standing has no yaw to keep (its place is checked by position).
+        self.round = v.scene.object(obj).round and self.upright
         return None
 
     def _take_at(self, xy: np.ndarray) -> None:
@@ -704,7 +723,8 @@ class _Move:
                 return self.result(False, f"cannot put {obj} on {' and '.join(placement.on)} "
                                    f"at {placement.at}: the supports are elsewhere ({where})",
                                    target=target)
-        blocked = v.blocking(obj, target[:2], yaw_of(q_target), deliberate.on)
+        blocked = v.blocking(obj, target[:2], yaw_of(q_target), deliberate.on,
+                             inside=deliberate.inside)
         if blocked:
             where = f"on {' and '.join(deliberate.on)}" if deliberate.on else \
                 f"at {placement.at}"
@@ -884,28 +904,48 @@ class _Move:
         else:
             s = min_jerk(np.arange(1, n + 1) / n)[:, None]
             path = lift + (above - lift) * s
+        return plan_carry(path, self.hand_yaw, self.place_hand_yaw, self._held(),
+                          self._obstacles(), table_z=self.w.scene.table_height,
+                          ceiling=max(lift[2], above[2]) + HEADROOM)
+
+    def _held(self) -> Held:
+        """The block in the hand and the hand round it (:func:`held_geometry`)."""
         vhalf, axes, _tilt = self.robot._geometry(self.view, self.obj)
         d = self.block - self.hand
         offset = (*_turn_xy(d, -self.hand_yaw), d[2])  # in the hand's yaw frame
         hand = HandShape(FINGERTIP_ABOVE, FINGER_THICKNESS, FINGER_WIDTH, HAND_ABOVE,
                          (float(HAND_HALF[0]), float(HAND_HALF[1])))
-        held = held_geometry(hand, offset, (axes[0][1], axes[1][1], vhalf),
+        return held_geometry(hand, offset, (axes[0][1], axes[1][1], vhalf),
                              axes[0][0] - self.hand_yaw, min(h for _a, h in axes))
-        return plan_carry(path, self.hand_yaw, self.place_hand_yaw, held, self._obstacles(),
-                          table_z=self.w.scene.table_height,
-                          ceiling=max(lift[2], above[2]) + HEADROOM)
+
+    def _lowering_touches(self) -> set[str]:
+        """What the lowering (straight down from above the place) would touch, the block's
+        supports and a container's floor apart (they are what it is put on), with
+        :data:`LOWER_MARGIN` of room: a block put into a container must come down between
+        its walls, and so must the fingers round it."""
+        support = {*self.placement.on, f"{self.placement.inside} floor"}
+        obstacles = [b for b in self._obstacles() if b.name not in support]
+        line = np.linspace(self.above, self.place_at, 24)
+        hit, names = collisions(line, np.full(len(line), self.place_hand_yaw), self._held(),
+                                obstacles, margin=LOWER_MARGIN)
+        return names if hit.any() else set()
 
     def _obstacles(self) -> list[Box]:
         """The objects other than the carried one as upright boxes (a lying or tilted one
-        by its axis-aligned box), as the view has them (the camera's belief in camera
-        mode). The one place the motion checks read where the others are."""
+        by its axis-aligned box, an upright container by its floor and each of its walls),
+        as the view has them (the camera's belief in camera mode). The one place the
+        motion checks read where the others are."""
         v, out = self.view, []
         for name in v.located_names():
             if name == self.obj:
                 continue
             lo, hi = v.aabb(name)
             (cx, cy), half, yaw = v.footprint(name)
-            if abs((hi[2] - lo[2]) - 2 * float(v.half_extents(name)[2])) > 0.003:
+            upright = abs((hi[2] - lo[2]) - 2 * float(v.half_extents(name)[2])) <= 0.003
+            if upright and v.scene.object(name).container:  # its floor and each wall
+                out += part_boxes(v.scene.object(name).parts(), v.pose(name)[0], yaw, name)
+                continue
+            if not upright:
                 (cx, cy), half, yaw = (lo[:2] + hi[:2]) / 2, (hi[:2] - lo[:2]) / 2, 0.0
             out.append(Box((float(cx), float(cy), float(lo[2] + hi[2]) / 2),
                            (float(half[0]), float(half[1]), float(hi[2] - lo[2]) / 2),
@@ -946,6 +986,11 @@ class _Move:
         where = f"of {self.obj} to {self.placement.at}"
         if plan.path is None:
             return self._put_back(f"no collision-free carry {where}: {plan.reason}")
+        touched = self._lowering_touches()
+        if touched:
+            into = f" into {self.placement.inside}" if self.placement.inside else ""
+            return self._put_back(f"no room to lower {self.obj}{into}: it or the fingers "
+                                  f"would touch {', '.join(sorted(touched))}")
         try:
             self._reachable(plan.path)
         except Unreachable as exc:
@@ -1057,11 +1102,24 @@ class _Move:
         self.seen_at = landed
         miss = float(np.linalg.norm(landed[:2] - target[:2]))
         turn = abs(math.degrees(_wrap_sym(yaw_of(q) - self.target_yaw, self.sym)))
-        if miss > PLACE_TOLERANCE or (self.upright and turn > PLACE_YAW_TOLERANCE):
+        if miss > PLACE_TOLERANCE or (self.upright and not self.round
+                                      and turn > PLACE_YAW_TOLERANCE):
             self.misplaced = True
             return self.result(False, f"{obj} is seen {miss * 100:.1f} cm and {turn:.0f} deg "
                                f"from its target", held=True, target=target)
         return self.result(True, None, held=True, target=target)
+
+
+def _lying_round(rot: np.ndarray, half: np.ndarray
+                 ) -> tuple[float, list[tuple[float, float]], float]:
+    """:meth:`Robot._geometry` of a round object lying on its curved side (a cup on its
+    side): it stands its radius high whatever its roll about its own axis, its horizontal
+    axes are that axis (half its length) and the one across it (its radius, where the
+    fingers close), and its tilt is how far its axis leans from the horizontal."""
+    axis = rot[:, 2]
+    along = math.atan2(float(axis[1]), float(axis[0]))
+    tilt = math.degrees(math.asin(min(1.0, abs(float(axis[2])))))
+    return float(half[0]), [(along, float(half[2])), (along + math.pi / 2, float(half[0]))], tilt
 
 
 def _wrap_sym(angle: float, period: float) -> float:
