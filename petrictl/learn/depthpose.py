@@ -63,6 +63,7 @@ __all__ = [
     "angle_undecided",
     "apparent_size",
     "decide_angle",
+    "estimate_cylinder_pose",
     "estimate_pose",
     "face_yaw",
     "fit_top_plane",
@@ -263,6 +264,51 @@ def _up_axis(plane: TopPlane, size: np.ndarray, rests: Sequence[float]) -> PoseE
                                    f"the nearest face's height")
     return PoseEstimate(state, up_axis=2 if state == "upright" else axis, bottom=rest,
                         plane=plane)
+
+
+def estimate_cylinder_pose(pts: np.ndarray, radius: float, height: float,
+                           rests: Sequence[float], *, tilt_limit: float = TILT_DEG
+                           ) -> PoseEstimate:
+    """A cylinder's pose from its back-projected points (N, 3): standing on its round base
+    (``upright``, or ``tilted`` when its flat top leans) or ``lying`` on its curved side.
+
+    The top's height above each rest is compared with the two heights it can show: its
+    ``height`` standing, its diameter lying (a lying cylinder's top is a ridge, not a face:
+    no plane is fitted to it, its highest points give the height). The nearer one decides,
+    by the box rules (:data:`HEIGHT_MARGIN`, :data:`REST_TOLERANCE`,
+    :data:`LYING_TOLERANCE`); a cylinder as tall as it is wide cannot be told by height and
+    is undecided. Standing, the plane of its top disc gives the tilt as a box's top face
+    does. ``up_axis`` is 2 standing, 0 lying (its axis then lies along the fit's yaw)."""
+    if len(pts) < MIN_POINTS:
+        return PoseEstimate(UNDECIDED, reason="too little of it is seen")
+    if abs(2 * radius - height) <= SAME_EXTENT * max(2 * radius, height):
+        return PoseEstimate(UNDECIDED, reason="it is as tall as it is wide: its height "
+                                              "cannot tell standing from lying")
+    top = float(np.percentile(pts[:, 2], 98))
+    fits = sorted((abs(top - r - extent), state, r) for r in rests
+                  for extent, state in ((height, "upright"), (2 * radius, "lying")))
+    err, state, rest = fits[0]
+    if err > REST_TOLERANCE:
+        return PoseEstimate("upright", up_axis=None, bottom=None)
+    if any(s != state and e - err <= HEIGHT_MARGIN for e, s, _r in fits[1:]):
+        return PoseEstimate(UNDECIDED, reason=f"its top at {100 * top:.1f} cm fits it "
+                                              f"standing and lying")
+    if state == "lying":
+        if err > LYING_TOLERANCE:
+            return PoseEstimate(UNDECIDED, reason=f"its top at {100 * top:.1f} cm is "
+                                                  f"{1000 * err:.0f} mm from lying's height")
+        return PoseEstimate("lying", up_axis=0, bottom=rest)
+    plane = fit_top_plane(pts)
+    if plane is None or plane.residual > MAX_RESIDUAL:
+        return PoseEstimate(UNDECIDED, plane=plane, reason="its top disc is not seen flat")
+    leaning = decide_angle(plane.tilt_deg, plane.tilt_se, tilt_limit)
+    if leaning is None:
+        return PoseEstimate(UNDECIDED, plane=plane,
+                            reason=f"tilt {plane.tilt_deg:.1f} +- {plane.tilt_se:.1f} deg is "
+                                   f"too near {tilt_limit:g}")
+    if leaning:
+        return PoseEstimate("tilted", plane=plane)
+    return PoseEstimate("upright", up_axis=2, bottom=rest, plane=plane)
 
 
 def _face_fits(sides: tuple[float, float], size: np.ndarray, up: int) -> bool:

@@ -84,6 +84,7 @@ from petrictl.learn.depthpose import (
     PoseEstimate,
     angle_undecided,
     apparent_size,
+    estimate_cylinder_pose,
     estimate_pose,
     face_yaw,
     quat_from_matrix,
@@ -231,7 +232,11 @@ class FrameObservation:
         for n, st in states.items():
             if st is not None and n not in undecided and n in self.angles and \
                     dict(st.attrs).get("pose") != "lying":
-                reason = angle_undecided(self.angles[n], self.yaw.get(n, 0.0), previous.get(n))
+                tilt, tilt_se, yaw_se = self.angles[n]
+                round_ = scene.object(n).round  # no yaw to decide: turned is the same
+                reason = angle_undecided((tilt, tilt_se, 0.0 if round_ else yaw_se),
+                                         0.0 if round_ else self.yaw.get(n, 0.0),
+                                         previous.get(n))
                 if reason is not None:
                     undecided[n] = reason
         return {n: None if n in undecided else st for n, st in states.items()}, undecided
@@ -628,6 +633,8 @@ class Perceiver:
                                    interpolation=cv2.INTER_NEAREST)
         blobs, visible, pix, label = self._blobs(rgb, contours)
         supports = self._image_supports(pix, label)
+        if depth is not None:
+            self._depth_pruned(supports, pix, depth)
         side_ok = self._usable_sides(blobs, pix, supports, label)
         positions, yaws, poses = self._locate(blobs, pix, supports, side_ok, depth=depth,
                                               moving=moving, carried=carried)
@@ -698,6 +705,33 @@ class Perceiver:
                     found.append(other)
             supports[name] = tuple(sorted(found))
         return supports
+
+    def _depth_pruned(self, supports: dict[str, tuple[str, ...]],
+                      pix: Mapping[str, tuple[np.ndarray, np.ndarray]],
+                      depth: np.ndarray) -> None:
+        """Drop the image supports that depth shows are not under the object: where an
+        object's lowest visible pixels (its bottom edge in the image, over the support)
+        lie more than :data:`SNAP` below the support's top, it stands behind the support,
+        seen past its top edge (a cup behind a block in a tray), not on it. Only the
+        scenes with a shape beyond boxes are pruned (the blocks' pipeline is kept as it
+        was measured)."""
+        if all(o.shape == "box" for o in self.scene.objects):
+            return
+        tops = {}
+        for name, px in pix.items():
+            pts = self._depth_points(px, depth)
+            tops[name] = float(np.percentile(pts[:, 2], 90)) if len(pts) >= 3 else None
+        for name, sup in supports.items():
+            us, vs = pix[name]
+            edge = np.full(self.width, -1)
+            np.maximum.at(edge, us, vs)
+            cols = np.flatnonzero(edge >= 0)
+            low = self._depth_points((cols, edge[cols]), depth)
+            if len(low) < 3:
+                continue
+            bottom = float(np.median(low[:, 2]))
+            supports[name] = tuple(s for s in sup if tops.get(s) is None
+                                   or bottom >= tops[s] - SNAP)  # type: ignore[operator]
 
     def _usable_sides(self, blobs: Mapping[str, Blob | None],
                       pix: Mapping[str, tuple[np.ndarray, np.ndarray]],
@@ -875,9 +909,14 @@ class Perceiver:
         # a support's top: where it was located, but never lower than its smallest extent
         # above the table (a block whose own top is hidden is located less well)
         table = self.scene.table_height
-        rests = [table] + [max(float(positions[s][2]) + poses.height(s, self),  # type: ignore
+        rests = [table] + [self._floor(s, positions) or  # a container: its floor
+                           max(float(positions[s][2]) + poses.height(s, self),  # type: ignore
                                table + float(self.sizes[s].min())) for s in sup]
-        est = estimate_pose(pts, size, rests)
+        rests += self._floors_under(pts, positions)
+        if self.scene.object(name).shape == "cylinder":
+            est = estimate_cylinder_pose(pts, float(size[0]) / 2, float(size[2]), rests)
+        else:
+            est = estimate_pose(pts, size, rests)
         if covered and est.state != "lying":
             # its top face is (partly) under what rests on it: the plane of what is left
             # is no evidence of a lean; an undecided reading there keeps the upright one
@@ -980,10 +1019,41 @@ class Perceiver:
         pts = self._backproject(us[good] + SAMPLE_U, vs[good] + SAMPLE_V, d[good])
         top = float(np.percentile(pts[:, 2], 90))
         bottom = top - size[2]
-        candidates = [table] + [float(positions[s][2]) + self.sizes[s][2] / 2  # type: ignore
+        candidates = [table] + [self._floor(s, positions) or  # a container: its floor
+                                float(positions[s][2]) + self.sizes[s][2] / 2  # type: ignore
                                 for s in sup]
+        candidates += self._floors_under(pts, positions)
         near = min(candidates, key=lambda c: abs(c - bottom))
         return near if abs(near - bottom) <= SNAP else bottom
+
+    def _floor(self, name: str, positions: Mapping[str, np.ndarray | None]) -> float | None:
+        """The height of container ``name``'s floor top where it was located (None for an
+        object that is not a container, or one not located): what rests in it rests there,
+        never on its rim."""
+        obj = self.scene.object(name)
+        pos = positions.get(name)
+        if not obj.container or pos is None:
+            return None
+        return float(pos[2]) - obj.size[2] / 2 + obj.floor_top
+
+    def _floors_under(self, pts: np.ndarray, positions: Mapping[str, np.ndarray | None]
+                      ) -> list[float]:
+        """The floors of the located containers whose inner footprint the points' centre
+        lies over (in the container's located frame, upright): an object inside a bowl
+        whose walls hide its lower part is not seen "on" the bowl, but rests on its floor."""
+        if not len(pts):
+            return []
+        xy = pts[:, :2].mean(axis=0)
+        out = []
+        for c in self.scene.objects:
+            floor = self._floor(c.name, positions)
+            if floor is None:
+                continue
+            d = xy - np.asarray(positions[c.name], float)[:2]  # type: ignore[index]
+            if c.inside_footprint(d, -0.002) or (c.shape == "tray" and  # a tray's own yaw
+                                                 math.hypot(*d) < min(c.inner) / 2):
+                out.append(floor)
+        return out
 
     def _backproject(self, u: np.ndarray, v: np.ndarray, dist: np.ndarray) -> np.ndarray:
         """Pixels with their distance along the view axis → world points (N, 3)."""
