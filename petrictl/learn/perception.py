@@ -242,6 +242,25 @@ class FrameObservation:
         return {n: None if n in undecided else st for n, st in states.items()}, undecided
 
 
+#: Points (m) within this of a lying cylinder's highest ones make its top ridge.
+RIDGE_BAND = 0.004
+
+
+def _ridge(pts: np.ndarray) -> tuple[tuple[float, float], float] | None:
+    """A lying cylinder's axis from its back-projected points (N, 3): the centroid (x, y)
+    of its top ridge (the points within :data:`RIDGE_BAND` of its highest ones, which lie
+    over its axis) and the ridge's direction (radians, its principal axis on the table);
+    None when too few points make a ridge."""
+    top = float(np.percentile(pts[:, 2], 98))
+    ridge = pts[pts[:, 2] >= top - RIDGE_BAND][:, :2]
+    if len(ridge) < 10:
+        return None
+    c = ridge.mean(axis=0)
+    _w, vecs = np.linalg.eigh(np.cov((ridge - c).T))
+    d = vecs[:, -1]
+    return (float(c[0]), float(c[1])), math.atan2(float(d[1]), float(d[0]))
+
+
 def colour_thresholds(scene: Scene) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
     """HSV ``inRange`` bounds (OpenCV scale: H 0..179, S and V 0..255) for every object.
 
@@ -930,6 +949,11 @@ class Perceiver:
         centre, yaw, _ = self._fit(name, obs, use, x0=x0, free_z=False,
                                    fit_yaw=fit_yaw or (up != 2 and elongated and bool(use.all())),
                                    area=None, size=None if up == 2 else fsize)
+        if est.state == "lying" and self.scene.object(name).shape == "cylinder":
+            ridge = _ridge(pts)  # a cup on its side: its axis under its top ridge
+            if ridge is not None and est.bottom is not None:
+                (x, y), yaw = ridge
+                centre = np.array([x, y, est.bottom + float(size[0]) / 2])
         if est.state == "tilted" and est.plane is not None:
             # a leaning box: its centre lies half its height below its top face's centre,
             # along the face's normal; its yaw is the face's

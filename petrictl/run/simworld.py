@@ -66,7 +66,8 @@ def belief_of(obs: FrameObservation, scene: Scene) -> Belief:
         blob = obs.blobs.get(n)
         seen[n] = None if p is None else Seen(
             tuple(float(v) for v in p), float(obs.yaw.get(n, 0.0)),
-            position_sigma(scene, n, p, None if blob is None else blob.area))
+            position_sigma(scene, n, p, None if blob is None else blob.area),
+            obs.quats.get(n) if scene.object(n).round else None)  # a cup lying
     return Belief(scene, seen)
 
 

@@ -38,11 +38,23 @@ class Seen:
     position: tuple[float, float, float]
     yaw: float
     sigma: float = 0.005
+    #: The full orientation (x, y, z, w) when depth saw it other than upright (a cup
+    #: lying on its side); None: upright, turned by ``yaw``.
+    quat: tuple[float, float, float, float] | None = None
+
+
+def _matrix(q: Sequence[float]) -> np.ndarray:
+    """The rotation matrix of a unit quaternion (x, y, z, w)."""
+    x, y, z, w = (float(v) for v in q)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 class Belief(Layout):
     """The poses of one look: ``seen`` maps each object to a :class:`Seen`, or None when
-    the camera did not see it. Blocks are believed upright (perception fits no tilt)."""
+    the camera did not see it. Blocks are believed upright, turned by their yaw, unless
+    depth saw them otherwise (``Seen.quat``: a cup lying on its side)."""
 
     def __init__(self, scene: Scene, seen: Mapping[str, Seen | None]):
         self.scene = scene
@@ -68,14 +80,18 @@ class Belief(Layout):
 
     def pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         s = self._seen(name)
-        return np.array(s.position, float), quat_from_yaw(s.yaw)
+        q = quat_from_yaw(s.yaw) if s.quat is None else np.array(s.quat, float)
+        return np.array(s.position, float), q
 
     def aabb(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         s = self._seen(name)
         h = self.half_extents(name)
+        centre = np.array(s.position, float)
+        if s.quat is not None:  # the box round it as it lies
+            reach = np.abs(_matrix(s.quat)) @ h
+            return centre - reach, centre + reach
         c, k = abs(math.cos(s.yaw)), abs(math.sin(s.yaw))
         reach = np.array([h[0] * c + h[1] * k, h[0] * k + h[1] * c, h[2]])
-        centre = np.array(s.position, float)
         return centre - reach, centre + reach
 
     def sigma(self, name: str) -> float:

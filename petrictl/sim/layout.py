@@ -291,7 +291,7 @@ class Layout:
         top = base + 2 * self.half_extents(name)[2]
         out = []
         for n in self.located_names():
-            if n == name or n in supports or n == inside:
+            if n in (name, inside) or n in supports:
                 continue
             lo, hi = self.aabb(n)
             if hi[2] > base + 0.005 and lo[2] < top:
