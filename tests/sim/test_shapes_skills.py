@@ -1,0 +1,86 @@
+"""The robot's skills for the new shapes (nets/kitchen), by the truth and by the camera
+alone: an upright cup and a block into a tray, a lying cup into a bowl (taken across its
+diameter, put down as held), out of a container again; a full container refused; a
+container too small for the fingers refused by the lowering's check against its walls.
+
+Camera-mode tests run sealed (``World.sealed``): a skill that read the simulator's truth
+would raise there, so each is also a test that the seal holds."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from petrictl.net import ObjectState
+from petrictl.scenario.scene import (
+    Placement,
+    data_to_scene,
+    load_scene,
+    parse_scene,
+    scene_to_data,
+    with_noise,
+)
+
+pytestmark = pytest.mark.slow  # every test here drives the simulated robot
+
+SCENE = Path(__file__).resolve().parents[2] / "nets" / "kitchen" / "scene.yaml"
+IN_TRAY = (("in", "tray"),)
+
+
+def _sim(scene, sense: str):
+    from petrictl.run.simworld import SimWorld  # the run layer fills beliefs by perception
+
+    return SimWorld(scene, sense=sense)
+
+
+def _skill(sim, obj, placement):
+    if sim.sense == "truth":
+        return sim.robot.pick_and_place(obj, placement)
+    with sim.world.sealed():
+        return sim.robot.pick_and_place(obj, placement, look=sim.look)
+
+
+@pytest.mark.parametrize("sense, noise", [("truth", "clean"), ("camera", "clean"),
+                                          ("camera", "realistic")])
+def test_cups_and_a_block_are_put_away_into_a_tray_and_a_bowl(sense, noise) -> None:
+    with _sim(with_noise(load_scene(SCENE), noise), sense) as sim:
+        for obj, placement in (("red", Placement("R", inside="tray")),
+                               ("green", Placement("R", inside="tray")),
+                               ("blue", Placement("L", inside="bowl"))):
+            res = _skill(sim, obj, placement)
+            assert res.ok, res.reason
+        st = sim.truth()
+        assert st["red"] == ObjectState("red", "R", attrs=IN_TRAY)
+        assert st["green"] == ObjectState("green", "R", attrs=IN_TRAY)
+        # the lying cup was taken across its diameter and put down as it was held
+        assert st["blue"] == ObjectState("blue", "L", attrs=(("in", "bowl"), ("pose", "lying")))
+        res = _skill(sim, "tray", Placement("C"))
+        assert not res.ok and res.reason == \
+            "cannot pick tray: red, green are in it (a container is carried empty)"
+        res = _skill(sim, "red", Placement("CL"))  # taken out again
+        assert res.ok, res.reason
+        assert sim.truth()["red"] == ObjectState("red", "CL")
+        assert sim.truth()["green"] == ObjectState("green", "R", attrs=IN_TRAY)
+
+
+def test_a_container_too_narrow_for_the_fingers_is_refused_before_the_carry() -> None:
+    data = scene_to_data(load_scene(SCENE))
+    # the block fits between the walls, the fingers closed on it do not
+    data["objects"]["tray"].update(inner=[0.05, 0.05], wall_height=0.045)
+    scene = data_to_scene(data, str(SCENE))
+    with _sim(scene, "truth") as sim:
+        res = _skill(sim, "green", Placement("R", inside="tray"))
+        assert not res.ok
+        assert res.reason.startswith("no room to lower green into tray: it or the fingers "
+                                     "would touch tray"), res.reason
+        assert "put back" in res.phases
+        assert sim.truth()["green"] == ObjectState("green", "C")  # put back where it stood
+
+
+def test_putting_into_something_that_is_not_a_container_is_bad_input() -> None:
+    from petrictl.errors import InputError
+
+    scene = parse_scene(SCENE.read_text(), str(SCENE))
+    with _sim(scene, "truth") as sim, pytest.raises(InputError, match="not a container"):
+        sim.robot.pick_and_place("red", Placement("C", inside="green"))
