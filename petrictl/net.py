@@ -172,6 +172,8 @@ class Action:
             text += f" in {inside}"
         if self.on:
             text += f" on {' and '.join(self.on)}"
+        if dict(self.attrs).get("pose") == "lying":
+            text += " lying"
         return text
 
 

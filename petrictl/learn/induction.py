@@ -183,9 +183,10 @@ def rest_steps(perception: Any, objects: Sequence[str], *, source: str | None = 
                              dict(getattr(a, "positions", {}) or {}),
                              dict(getattr(b, "positions", {}) or {}))
         after = sb[mover]
-        inside = dict(after.attrs).get("in")  # put in a container: the action says which
-        action = Action(object=mover, motion="move", to=after.at, on=after.on,
-                        attrs=(("in", inside),) if inside is not None else ())
+        # put in a container, or down lying: the action says which, and how
+        attrs = tuple((k, v) for k, v in sorted(after.attrs)
+                      if k == "in" or (k, v) == ("pose", "lying"))
+        action = Action(object=mover, motion="move", to=after.at, on=after.on, attrs=attrs)
         steps.append(LearnedStep(before={o: sa[o] for o in changed},
                                  after={o: sb[o] for o in changed}, action=action,
                                  motion=_fit_motion(mover, between), frames=(a.end, b.start),

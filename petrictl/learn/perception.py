@@ -843,7 +843,8 @@ class Perceiver:
                 centre, yaw = self._locate_depth(name, blob, obs, use, fit_yaw, pix[name],
                                                  depth, positions, sup, covered, poses)
             else:
-                candidates = [max(float(positions[s][2]) + self.sizes[s][2] / 2  # type: ignore
+                candidates = [max(self._floor(s, positions) or  # a container: its floor
+                                  float(positions[s][2]) + self.sizes[s][2] / 2  # type: ignore
                                   for s in sup)] if sup else [table]
                 z_bottom = candidates[0]
                 x0 = self._start(blob, z_bottom + size[2] / 2, size)

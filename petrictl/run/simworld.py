@@ -293,8 +293,9 @@ class SimWorld:
         yaw = sum(p.yaw for p in perturbations if p.kind == "misplace")
         slip = any(p.kind == "slip" for p in perturbations)
         drops = [p.at for p in perturbations if p.kind == "drop"]
-        placement = Placement(at=action.to, on=tuple(action.on),
-                              inside=dict(action.attrs).get("in"))
+        attrs = dict(action.attrs)
+        placement = Placement(at=action.to, on=tuple(action.on), inside=attrs.get("in"),
+                              pose="lying" if attrs.get("pose") == "lying" else "upright")
         try:
             carry = carry_path_of(motion_model)
         except Exception:  # a bad stored model: move without it rather than not at all

@@ -98,8 +98,10 @@ def _moves_to(net: Net, tokens: Mapping[str, int],
         # what lies on an object follows from the others' moves: at, on and the pose count
         # (a block turned where it belongs is put down square again)
         if seen is None or _lies(seen) != _lies(st):
-            moves.append(Move(obj, Placement(at=st.at, on=tuple(st.on),
-                                             inside=dict(st.attrs).get("in"))))
+            attrs = dict(st.attrs)
+            moves.append(Move(obj, Placement(
+                at=st.at, on=tuple(st.on), inside=attrs.get("in"),
+                pose="lying" if attrs.get("pose") == "lying" else "upright")))
     return _ordered(moves, states, _regions(net))
 
 

@@ -666,6 +666,9 @@ class _Move:
         if tilt > MAX_TILT:
             return self.result(False, f"cannot grasp {obj}: it is tilted {tilt:.0f} deg")
         self.upright = abs(vhalf - half[2]) < 1e-6 and tilt < MAX_TILT
+        if not self.upright and placement.pose == "upright" and v.scene.object(obj).round:
+            return self.result(False, f"cannot stand {obj} up: it lies on its side, and a "
+                               f"top grasp puts a lying cup down lying (no skill turns it)")
         try:
             self.ways = self.robot._grasp_ways(v, obj, self.axes)
         except Unreachable as exc:
@@ -680,7 +683,8 @@ class _Move:
         refusal = self._supports_and_room(deliberate, target, q_target)
         if refusal is not None:
             return refusal
-        target[2] += vhalf - half[2]  # a block on its side stands taller or lower
+        if deliberate.pose != "lying":  # (a lying placement's height is its own)
+            target[2] += vhalf - half[2]  # a block on its side stands taller or lower
         others = [n for n in v.located_names() if n != obj]
         top = max([v.top_z(n) for n in others] + [v.scene.table_height])
         self.carry_z = max(top + 2 * vhalf + 0.04, grasp_z + 0.08, target[2] + 0.06)
@@ -765,6 +769,14 @@ class _Move:
             if touched:  # the arm's links would sweep into a neighbour on the approach
                 failure = failure or Unreachable(f"the approach would touch "
                                                  f"{', '.join(touched)}")
+                continue
+            est_place, est_above = self._estimated_place(hand_yaw, place_hand_yaw)
+            walls = self._lowering_touches(est_above, est_place, place_hand_yaw,
+                                           self._held(self.pos0 - self.grasp, hand_yaw))
+            if walls:  # taken this way, the fingers would not fit in the container
+                failure = failure or Unreachable(f"the lowering into "
+                                                 f"{self.placement.inside} would touch "
+                                                 f"{', '.join(sorted(walls))}")
                 continue
             self.q_pre, self.place_hand_yaw, self.hand_yaw = q_pre, place_hand_yaw, hand_yaw
             return None
@@ -908,26 +920,37 @@ class _Move:
                           self._obstacles(), table_z=self.w.scene.table_height,
                           ceiling=max(lift[2], above[2]) + HEADROOM)
 
-    def _held(self) -> Held:
-        """The block in the hand and the hand round it (:func:`held_geometry`)."""
+    def _held(self, d: np.ndarray | None = None, hand_yaw: float | None = None) -> Held:
+        """The block in the hand and the hand round it (:func:`held_geometry`): the block
+        ``d`` from the hand (as measured after the lift unless given) taken at
+        ``hand_yaw`` (the chosen one unless given)."""
         vhalf, axes, _tilt = self.robot._geometry(self.view, self.obj)
-        d = self.block - self.hand
-        offset = (*_turn_xy(d, -self.hand_yaw), d[2])  # in the hand's yaw frame
+        d = self.block - self.hand if d is None else d
+        hand_yaw = self.hand_yaw if hand_yaw is None else hand_yaw
+        offset = (*_turn_xy(d, -hand_yaw), d[2])  # in the hand's yaw frame
         hand = HandShape(FINGERTIP_ABOVE, FINGER_THICKNESS, FINGER_WIDTH, HAND_ABOVE,
                          (float(HAND_HALF[0]), float(HAND_HALF[1])))
         return held_geometry(hand, offset, (axes[0][1], axes[1][1], vhalf),
-                             axes[0][0] - self.hand_yaw, min(h for _a, h in axes))
+                             axes[0][0] - hand_yaw, min(h for _a, h in axes))
 
-    def _lowering_touches(self) -> set[str]:
-        """What the lowering (straight down from above the place) would touch, the block's
-        supports and a container's floor apart (they are what it is put on), with
-        :data:`LOWER_MARGIN` of room: a block put into a container must come down between
-        its walls, and so must the fingers round it."""
+    def _lowering_touches(self, above: np.ndarray | None = None,
+                          place_at: np.ndarray | None = None, yaw: float | None = None,
+                          held: Held | None = None) -> set[str]:
+        """What the lowering (straight down from ``above`` to ``place_at``, the hand at
+        ``yaw``: the measured place unless given) would touch, the block's supports and a
+        container's floor apart (they are what it is put on), with :data:`LOWER_MARGIN` of
+        room: a block put into a container must come down between its walls, and so must
+        the fingers round it. Only placements into a container are checked."""
+        if self.placement.inside is None:
+            return set()
         support = {*self.placement.on, f"{self.placement.inside} floor"}
         obstacles = [b for b in self._obstacles() if b.name not in support]
-        line = np.linspace(self.above, self.place_at, 24)
-        hit, names = collisions(line, np.full(len(line), self.place_hand_yaw), self._held(),
-                                obstacles, margin=LOWER_MARGIN)
+        line = np.linspace(self.above if above is None else above,
+                           self.place_at if place_at is None else place_at, 24)
+        yaw = self.place_hand_yaw if yaw is None else yaw
+        hit, names = collisions(line, np.full(len(line), yaw),
+                                self._held() if held is None else held, obstacles,
+                                margin=LOWER_MARGIN)
         return names if hit.any() else set()
 
     def _obstacles(self) -> list[Box]:

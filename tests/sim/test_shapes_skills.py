@@ -47,7 +47,7 @@ def test_cups_and_a_block_are_put_away_into_a_tray_and_a_bowl(sense, noise) -> N
     with _sim(with_noise(load_scene(SCENE), noise), sense) as sim:
         for obj, placement in (("red", Placement("R", inside="tray")),
                                ("green", Placement("R", inside="tray")),
-                               ("blue", Placement("L", inside="bowl"))):
+                               ("blue", Placement("L", inside="bowl", pose="lying"))):
             res = _skill(sim, obj, placement)
             assert res.ok, res.reason
         st = sim.truth()
@@ -76,6 +76,13 @@ def test_a_container_too_narrow_for_the_fingers_is_refused_before_the_carry() ->
                                      "would touch tray"), res.reason
         assert "put back" in res.phases
         assert sim.truth()["green"] == ObjectState("green", "C")  # put back where it stood
+
+
+def test_a_lying_cup_is_not_stood_up_and_the_reason_says_why() -> None:
+    with _sim(load_scene(SCENE), "truth") as sim:
+        res = _skill(sim, "blue", Placement("L", inside="bowl"))
+        assert not res.ok and res.reason.startswith("cannot stand blue up: it lies on its side")
+        assert res.phases == []  # refused before the arm moved
 
 
 def test_putting_into_something_that_is_not_a_container_is_bad_input() -> None:
