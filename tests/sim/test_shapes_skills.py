@@ -64,7 +64,7 @@ def test_cups_and_a_block_are_put_away_into_a_tray_and_a_bowl(sense, noise) -> N
         assert sim.truth()["green"] == ObjectState("green", "R", attrs=IN_TRAY)
 
 
-def test_a_container_too_narrow_for_the_fingers_is_refused_before_the_carry() -> None:
+def test_a_container_too_narrow_for_the_fingers_is_refused_before_the_arm_moves() -> None:
     data = scene_to_data(load_scene(SCENE))
     # the block fits between the walls, the fingers closed on it do not
     data["objects"]["tray"].update(inner=[0.05, 0.05], wall_height=0.045)
@@ -72,10 +72,10 @@ def test_a_container_too_narrow_for_the_fingers_is_refused_before_the_carry() ->
     with _sim(scene, "truth") as sim:
         res = _skill(sim, "green", Placement("R", inside="tray"))
         assert not res.ok
-        assert res.reason.startswith("no room to lower green into tray: it or the fingers "
-                                     "would touch tray"), res.reason
-        assert "put back" in res.phases
-        assert sim.truth()["green"] == ObjectState("green", "C")  # put back where it stood
+        assert res.reason.startswith("cannot move green to R: the lowering into tray would "
+                                     "touch tray"), res.reason
+        assert res.phases == []  # every way to take it was refused before the arm moved
+        assert sim.truth()["green"] == ObjectState("green", "C")
 
 
 def test_a_lying_cup_is_not_stood_up_and_the_reason_says_why() -> None:
