@@ -55,6 +55,7 @@ __all__ = [
     "MAX_RESIDUAL",
     "MIN_POINTS",
     "POSES",
+    "RIM_RESIDUAL",
     "TILT_SE_FLOOR",
     "UNDECIDED",
     "PoseEstimate",
@@ -87,6 +88,10 @@ MIN_POINTS = 25
 #: Largest RMS residual (m) of a trusted top-face fit (the realistic sensor gives about
 #: 1.5 mm at a metre; more means the "face" mixes faces or objects).
 MAX_RESIDUAL = 0.004
+#: Largest RMS residual (m) of a container's top, its rim: a ring one wall thick, whose
+#: pixels nearly all mix the rim with the walls inside and out (the realistic sensor gives
+#: 4-5 mm on the kitchen's bowl; its tilt's standard error grows with it).
+RIM_RESIDUAL = 0.008
 #: Smallest standard error (degrees) of a tilt: the fit's own error on a clean face is a
 #: tenth of a degree, but the face's edges (pixels that mix the face and a side) and the
 #: depth steps bias it by about as much again; the floor keeps ``Z`` floors honest.
@@ -218,16 +223,18 @@ def decide_angle(angle: float, se: float, limit: float, z: float = Z) -> bool | 
 
 
 def estimate_pose(pts: np.ndarray, size: Sequence[float], rests: Sequence[float], *,
-                  tilt_limit: float = TILT_DEG) -> PoseEstimate:
+                  tilt_limit: float = TILT_DEG, max_residual: float = MAX_RESIDUAL
+                  ) -> PoseEstimate:
     """A box's pose from its back-projected points (N, 3) (the rules of the module
     docstring). ``size`` is the box's (x, y, z) extent in the scene (z the base axis),
     ``rests`` the heights it may rest on (the table, the tops of what is seen under it),
     ``tilt_limit`` the tilt threshold (degrees; lower for a box seen tilted before, the
-    abstraction's hysteresis)."""
+    abstraction's hysteresis); ``max_residual`` the roughest top trusted (a container's
+    rim: :data:`RIM_RESIDUAL`)."""
     plane = fit_top_plane(pts)
     if plane is None:
         return PoseEstimate(UNDECIDED, reason="too little of its top face is seen")
-    if plane.residual > MAX_RESIDUAL:
+    if plane.residual > max_residual:
         return PoseEstimate(UNDECIDED, plane=plane,
                             reason=f"its top face is not flat ({1000 * plane.residual:.1f} mm "
                                    f"RMS)")

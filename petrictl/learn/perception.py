@@ -77,6 +77,7 @@ import numpy as np
 from petrictl.errors import InputError
 from petrictl.learn.abstraction import abstract_states, quat_from_yaw
 from petrictl.learn.depthpose import (
+    RIM_RESIDUAL,
     UNDECIDED,
     YAW_SE_BAR,
     YAW_SE_SIDE,
@@ -935,6 +936,8 @@ class Perceiver:
         rests += self._floors_under(pts, positions)
         if self.scene.object(name).shape == "cylinder":
             est = estimate_cylinder_pose(pts, float(size[0]) / 2, float(size[2]), rests)
+        elif self.scene.object(name).container:  # its top is its rim, a thin ring
+            est = estimate_pose(pts, size, rests, max_residual=RIM_RESIDUAL)
         else:
             est = estimate_pose(pts, size, rests)
         if covered and est.state != "lying":

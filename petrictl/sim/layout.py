@@ -74,12 +74,18 @@ def rects_overlap(c1: np.ndarray, h1: np.ndarray, yaw1: float,
     return all(abs(float(d @ ax)) < reach(h1, yaw1, ax) + reach(h2, yaw2, ax) for ax in axes)
 
 
+#: Room (m) a placement in a container leaves between the object and the walls: more than
+#: the lowering's check keeps (the robot's ``LOWER_MARGIN``, 3 mm), for a camera's error.
+WALL_ROOM = 0.007
+
+
 def _fits(container: SceneObject, local: Sequence[float], reach: Sequence[float]) -> bool:
     """Whether a footprint reaching ``reach`` (x, y) from ``local`` (in the container's
-    frame) lies over its inner floor, clear of the walls."""
+    frame) lies over its inner floor, :data:`WALL_ROOM` clear of the walls."""
     if container.shape == "bowl":
-        return container.inside_footprint((math.hypot(*local) + max(reach), 0.0))
-    return container.inside_footprint((abs(local[0]) + reach[0], abs(local[1]) + reach[1]))
+        return container.inside_footprint((math.hypot(*local) + max(reach), 0.0), -WALL_ROOM)
+    return container.inside_footprint((abs(local[0]) + reach[0], abs(local[1]) + reach[1]),
+                                      -WALL_ROOM)
 
 
 class Layout:
