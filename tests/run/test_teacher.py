@@ -124,3 +124,27 @@ def test_a_block_turned_where_it_belongs_is_put_down_square_again() -> None:
     assert script is not None
     assert [(m.object, m.placement.at, m.placement.on) for m in script.moves] == [
         ("red", "CR", ()), ("green", "C", ("blue", "red"))]
+
+
+KITCHEN = read_net(Path(__file__).resolve().parents[2] / "nets" / "kitchen" / "net.yaml")
+
+
+def test_the_teacher_corrects_into_containers_and_lays_a_cup_down_again() -> None:
+    """The kitchen after t2 with the block taken out of the tray and the lying cup stood
+    up: the correction puts the block back in the tray and lays the cup down again where
+    the net expected it (red and green in the tray, blue lying at CR)."""
+    expected = {"p1": 1, "p2": 1, "p4": 1, "p6": 1, "p7": 1}
+    states = {"tray": ObjectState("tray", "R"), "bowl": ObjectState("bowl", "L"),
+              "red": ObjectState("red", "R", attrs=(("in", "tray"),)),
+              "green": ObjectState("green", "table"),
+              "blue": ObjectState("blue", "CR")}
+    obs = observe_marking(KITCHEN, states)
+    sit = UnknownSituation(3, "t2", obs, "unknown", 1, KITCHEN,
+                           KITCHEN.marking_dict(KITCHEN.goal), expected=expected)
+    script = correction_script(sit)
+    assert script is not None
+    moves = {m.object: m.placement for m in script.moves}
+    assert (moves["green"].at, moves["green"].inside, moves["green"].pose) == \
+        ("R", "tray", "upright")
+    assert (moves["blue"].at, moves["blue"].inside, moves["blue"].pose) == \
+        ("CR", None, "lying")

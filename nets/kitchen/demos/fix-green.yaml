@@ -3,6 +3,6 @@
 # block on the table beside it.
 setup:
   - {object: red, to: R, in: tray}
-  - {object: green, to: R, offset: [0.0, 0.16]}
+  - {object: green, to: R, offset: [-0.16, 0.0]}
 moves:
   - {object: green, to: R, in: tray}
