@@ -238,14 +238,18 @@ def estimate_pose(pts: np.ndarray, size: Sequence[float], rests: Sequence[float]
         return PoseEstimate(UNDECIDED, plane=plane,
                             reason=f"its top face is not flat ({1000 * plane.residual:.1f} mm "
                                    f"RMS)")
+    return _leaning(plane, tilt_limit) or _up_axis(plane, np.asarray(size, float), rests)
+
+
+def _leaning(plane: TopPlane, tilt_limit: float) -> PoseEstimate | None:
+    """Rule 2: ``tilted`` when the top's plane leans past ``tilt_limit`` by its standard
+    errors, undecided within them, None when it does not lean."""
     leaning = decide_angle(plane.tilt_deg, plane.tilt_se, tilt_limit)
     if leaning is None:
         return PoseEstimate(UNDECIDED, plane=plane,
                             reason=f"tilt {plane.tilt_deg:.1f} +- {plane.tilt_se:.1f} deg is "
                                    f"too near {tilt_limit:g}")
-    if leaning:
-        return PoseEstimate("tilted", plane=plane)
-    return _up_axis(plane, np.asarray(size, float), rests)
+    return PoseEstimate("tilted", plane=plane) if leaning else None
 
 
 def _up_axis(plane: TopPlane, size: np.ndarray, rests: Sequence[float]) -> PoseEstimate:
@@ -308,14 +312,8 @@ def estimate_cylinder_pose(pts: np.ndarray, radius: float, height: float,
     plane = fit_top_plane(pts)
     if plane is None or plane.residual > MAX_RESIDUAL:
         return PoseEstimate(UNDECIDED, plane=plane, reason="its top disc is not seen flat")
-    leaning = decide_angle(plane.tilt_deg, plane.tilt_se, tilt_limit)
-    if leaning is None:
-        return PoseEstimate(UNDECIDED, plane=plane,
-                            reason=f"tilt {plane.tilt_deg:.1f} +- {plane.tilt_se:.1f} deg is "
-                                   f"too near {tilt_limit:g}")
-    if leaning:
-        return PoseEstimate("tilted", plane=plane)
-    return PoseEstimate("upright", up_axis=2, bottom=rest, plane=plane)
+    return _leaning(plane, tilt_limit) or PoseEstimate("upright", up_axis=2, bottom=rest,
+                                                       plane=plane)
 
 
 def _face_fits(sides: tuple[float, float], size: np.ndarray, up: int) -> bool:

@@ -55,31 +55,29 @@ def test_a_clean_run_and_a_known_error_reach_the_goal(perturb) -> None:
         assert [e["kind"] for e in data["errors"]] == ["known"]
 
 
-def test_a_block_taken_out_of_the_tray_is_taught_then_recovered_alone(tmp_path) -> None:
+def _taught_then_alone(tmp_path: Path, perturb: str, fix: str) -> tuple[int, dict, str]:
+    """Run with ``perturb``, taught by ``fix`` (the lesson must pass the check), then the
+    extended net again with the same perturbation and no teacher: its exit, JSON, text."""
     saved = tmp_path / "extended.yaml"
-    perturb = K / "perturb" / "green-out.yaml"
-    code, taught, _ = petrictl("run", NET, "--scene", SCENE, "--perturb", perturb,
-                               "--teach", K / "demos" / "fix-green.yaml", "--save", saved,
+    perturbation = K / "perturb" / f"{perturb}.yaml"
+    code, taught, _ = petrictl("run", NET, "--scene", SCENE, "--perturb", perturbation,
+                               "--teach", K / "demos" / f"{fix}.yaml", "--save", saved,
                                "--exact", "--json")
     assert code == 0 and taught["reached_goal"], taught.get("reason")
     assert taught["errors"][0]["kind"] == "unknown"
     code, check, _ = petrictl("check", saved, "--against", NET, "--json")
     assert code == 0 and check["sound"], check["violations"]
-    code, alone, _ = petrictl("run", saved, "--scene", SCENE, "--perturb", perturb,
-                              "--on-unknown", "stop", "--json")
+    return petrictl("run", saved, "--scene", SCENE, "--perturb", perturbation,
+                    "--on-unknown", "stop", "--json")
+
+
+def test_a_block_taken_out_of_the_tray_is_taught_then_recovered_alone(tmp_path) -> None:
+    code, alone, _ = _taught_then_alone(tmp_path, "green-out", "fix-green")
     assert code == 0 and alone["reached_goal"], alone.get("reason")
     assert alone["learned"] == [] and [e["kind"] for e in alone["errors"]] == ["known"]
 
 
 def test_a_toppled_cup_is_taught_but_not_stood_up_by_the_robot(tmp_path) -> None:
-    saved = tmp_path / "extended.yaml"
-    perturb = K / "perturb" / "red-toppled.yaml"
-    code, taught, _ = petrictl("run", NET, "--scene", SCENE, "--perturb", perturb,
-                               "--teach", K / "demos" / "fix-red.yaml", "--save", saved,
-                               "--exact", "--json")
-    assert code == 0 and taught["reached_goal"], taught.get("reason")
-    assert taught["errors"][0]["kind"] == "unknown"
-    code, alone, out = petrictl("run", saved, "--scene", SCENE, "--perturb", perturb,
-                                "--on-unknown", "stop", "--json")
+    code, alone, out = _taught_then_alone(tmp_path, "red-toppled", "fix-red")
     assert code == 1 and not alone["reached_goal"]
     assert "cannot stand red up: it lies on its side" in out
