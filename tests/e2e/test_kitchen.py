@@ -36,7 +36,7 @@ def petrictl(*args: object) -> tuple[int, dict, str]:
 
 def test_the_shipped_net_is_the_task_with_containers_and_a_lying_cup() -> None:
     net = read_net(NET)
-    goal = {net.place(p).state.describe() for p in net.marking("goal")}
+    goal = {net.place(p).state.describe() for p in net.marking_dict(net.goal)}
     assert goal == {"tray at R on the table", "bowl at L on the table", "red at R in tray",
                     "green at R in tray", "blue at L in bowl pose=lying"}
     assert [net.transition(t).name for t in ("t1", "t2", "t3")] == \
@@ -79,5 +79,6 @@ def test_a_block_taken_out_of_the_tray_is_taught_then_recovered_alone(tmp_path) 
 
 def test_a_toppled_cup_is_taught_but_not_stood_up_by_the_robot(tmp_path) -> None:
     code, alone, out = _taught_then_alone(tmp_path, "red-toppled", "fix-red")
-    assert code == 1 and not alone["reached_goal"]
+    # the recovery is refused every time: the run gives up (its attempts are a budget)
+    assert code == 3 and alone["verdict"] == "gave up" and not alone["reached_goal"]
     assert "cannot stand red up: it lies on its side" in out
