@@ -16,20 +16,15 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 from collections import Counter
-from pathlib import Path
 
 import numpy as np
-
 from _results import ROOT, add_option, recorded
 
-sys.path.insert(0, str(ROOT))
-
-from petrictl.learn.abstraction import abstract_states  # noqa: E402
-from petrictl.learn.perception import observe_frame  # noqa: E402
-from petrictl.scenario.scene import Placement, load_scene, with_noise  # noqa: E402
-from petrictl.sim.world import World  # noqa: E402
+from petrictl.learn.abstraction import abstract_states
+from petrictl.learn.perception import observe_frame
+from petrictl.scenario.scene import Placement, load_scene, with_noise
+from petrictl.sim.world import World
 
 SCENE = ROOT / "nets" / "kitchen" / "scene.yaml"
 
@@ -106,11 +101,19 @@ def main() -> None:
             print("| shape and pose | object-frames | within 1 cm | right | undecided | wrong |")
             print("|---|---|---|---|---|---|")
             for row in sorted({r for r, _k in counts}):
-                f, v = counts[row, "frames"], counts[row, "visible"]
-                pct = (lambda k: f"{100 * counts[row, k] / v:.1f} %" if v else "-")
-                print(f"| {row} | {f} | {pct('within 1 cm')} | {pct('right')} | "
-                      f"{pct('undecided')} | {counts[row, 'wrong']} |")
+                print(_row(row, counts))
             print()
+
+
+def _row(row: str, counts: Counter) -> str:
+    """One table row: the shares of the visible object-frames, the wrong ones counted."""
+    visible = counts[row, "visible"]
+
+    def share(kind: str) -> str:
+        return f"{100 * counts[row, kind] / visible:.1f} %" if visible else "-"
+
+    return (f"| {row} | {counts[row, 'frames']} | {share('within 1 cm')} | {share('right')} | "
+            f"{share('undecided')} | {counts[row, 'wrong']} |")
 
 
 if __name__ == "__main__":
