@@ -9,7 +9,8 @@ plane, its state decided and right, undecided (allowed: the camera says it canno
 **wrong** (a state believed that the truth denies: must be 0). The seed is the input, not
 a tuning knob::
 
-    python benchmarks/shapes.py --arrangements 40 --seed 1 --results benchmarks/results/shapes.txt
+    python benchmarks/shapes.py --arrangements 40 --seed 1 2 3 \\
+        --results benchmarks/results/shapes.txt
 """
 
 from __future__ import annotations
@@ -90,14 +91,16 @@ def run(noise: str, n: int, seed: int) -> Counter:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--arrangements", type=int, default=40)
-    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--seed", type=int, nargs="+", default=[1],
+                    help="One table per seed and noise (every seed given is run).")
     ap.add_argument("--noise", action="append", choices=["clean", "realistic"])
     add_option(ap)
     args = ap.parse_args()
     with recorded(args.results):
-        for noise in args.noise or ["clean", "realistic"]:
-            counts = run(noise, args.arrangements, args.seed)
-            print(f"noise {noise}, {args.arrangements} arrangements, seed {args.seed}")
+        for seed, noise in ((s, n) for s in args.seed
+                            for n in args.noise or ["clean", "realistic"]):
+            counts = run(noise, args.arrangements, seed)
+            print(f"noise {noise}, {args.arrangements} arrangements, seed {seed}")
             print("| shape and pose | object-frames | within 1 cm | right | undecided | wrong |")
             print("|---|---|---|---|---|---|")
             for row in sorted({r for r, _k in counts}):

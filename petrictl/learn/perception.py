@@ -243,6 +243,11 @@ class FrameObservation:
         return {n: None if n in undecided else st for n, st in states.items()}, undecided
 
 
+#: The smallest standard error (degrees) of a container's yaw: it is measured on its rim, a
+#: ring one wall thick, not on a face; on the realistic camera a tray turned by 11.8 degrees
+#: was once measured at 6.1 (benchmarks/shapes.py, seed 1), so its error is taken as
+#: 2.5 degrees, three of which keep such a reading undecided.
+RIM_YAW_SE = 2.5
 #: Points (m) within this of a lying cylinder's highest ones make its top ridge.
 RIDGE_BAND = 0.004
 
@@ -732,7 +737,9 @@ class Perceiver:
         """Drop the image supports that depth shows are not under the object: where an
         object's lowest visible pixels (its bottom edge in the image, over the support)
         lie more than :data:`SNAP` below the support's top, it stands behind the support,
-        seen past its top edge (a cup behind a block in a tray), not on it. Only the
+        seen past its top edge (a cup behind a block in a tray), not on it; and where its
+        top is lower than the support's top plus its own smallest extent (less
+        :data:`SNAP`), it cannot rest on it (a cup lying behind a block). Only the
         scenes with a shape beyond boxes are pruned (the blocks' pipeline is kept as it
         was measured)."""
         if all(o.shape == "box" for o in self.scene.objects):
@@ -750,8 +757,11 @@ class Perceiver:
             if len(low) < 3:
                 continue
             bottom = float(np.median(low[:, 2]))
-            supports[name] = tuple(s for s in sup if tops.get(s) is None
-                                   or bottom >= tops[s] - SNAP)  # type: ignore[operator]
+            least = float(self.sizes[name].min())
+            supports[name] = tuple(
+                s for s in sup if tops.get(s) is None or tops.get(name) is None
+                or (bottom >= tops[s] - SNAP  # type: ignore[operator]
+                    and tops[name] >= tops[s] + least - SNAP))  # type: ignore[operator]
 
     def _usable_sides(self, blobs: Mapping[str, Blob | None],
                       pix: Mapping[str, tuple[np.ndarray, np.ndarray]],
@@ -881,6 +891,8 @@ class Perceiver:
             covered = any(name in supports.get(o, ()) for o in order if o != name)
             if depth is not None and name not in poses.up:
                 yaws[name] = self._depth_yaw(name, pix[name], depth, covered, yaw, poses)
+                if self.scene.object(name).container:  # measured on a thin rim
+                    poses.yaw_se[name] = max(poses.yaw_se.get(name, 0.0), RIM_YAW_SE)
         return positions, yaws, poses
 
     def _depth_yaw(self, name: str, px: tuple[np.ndarray, np.ndarray], depth: np.ndarray,

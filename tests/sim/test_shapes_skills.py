@@ -91,3 +91,24 @@ def test_putting_into_something_that_is_not_a_container_is_bad_input() -> None:
     scene = parse_scene(SCENE.read_text(), str(SCENE))
     with _sim(scene, "truth") as sim, pytest.raises(InputError, match="not a container"):
         sim.robot.pick_and_place("red", Placement("C", inside="green"))
+
+
+def test_the_fault_kinds_work_with_every_shape() -> None:
+    """A misplacement into a container stays in it, off its spot; a slip drops the block
+    on the way; a drop late in the carry lets the lying cup fall into the bowl."""
+    with _sim(load_scene(SCENE), "camera") as sim:
+        with sim.world.sealed():
+            res = sim.robot.pick_and_place("red", Placement("R", inside="tray"),
+                                           look=sim.look, place_offset=(0.04, 0.0))
+        assert res.ok, res.reason
+        assert sim.truth()["red"] == ObjectState("red", "R", attrs=IN_TRAY)
+        assert sim.world.pose("red")[0][0] == pytest.approx(0.54, abs=0.01)
+        with sim.world.sealed():
+            res = sim.robot.pick_and_place("green", Placement("R", inside="tray"),
+                                           look=sim.look, slip=True)
+        assert not res.ok and "slipped during the carry" in res.reason
+        assert "in" not in dict(sim.truth()["green"].attrs)
+        with sim.world.sealed():
+            res = sim.robot.pick_and_place("blue", Placement("L", inside="bowl", pose="lying"),
+                                           look=sim.look, drop_at=0.9)
+        assert not res.ok and "dropped" in res.reason
