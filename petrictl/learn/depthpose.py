@@ -68,6 +68,7 @@ __all__ = [
     "estimate_pose",
     "face_yaw",
     "fit_top_plane",
+    "outline_yaw",
     "quat_from_matrix",
     "rotation_for",
 ]
@@ -427,6 +428,24 @@ def face_yaw(xy: np.ndarray, foot: Sequence[float], *, seed: int = 0
               for _ in range(YAW_RESAMPLES)]
     se = math.degrees(float(np.sqrt(np.mean(np.square(spread)))))
     return yaw, max(YAW_SE_FLOOR, se)
+
+
+def outline_yaw(xy: np.ndarray, foot: Sequence[float]) -> float | None:
+    """The yaw (radians, of the body x axis, modulo a half turn) of a rectangular
+    container (a tray) from all its points' (x, y) (N, 2): the minimum-area rectangle
+    round them is its outline (the rim, the walls and the floor seen inside it all lie
+    within it), its longer side the body axis of the longer ``foot``. Its rim alone, a ring
+    one wall thick seen with one wall's outer face and the other's inner one, gives a
+    biased major axis. None with fewer than :data:`MIN_POINTS` points."""
+    if len(xy) < MIN_POINTS:
+        return None
+    import cv2
+
+    (_cx, _cy), (w, h), deg = cv2.minAreaRect((xy * 1000.0).astype(np.float32))
+    a = math.radians(float(deg)) + (0.0 if w >= h else math.pi / 2)  # the long side's
+    if foot[1] > foot[0]:
+        a -= math.pi / 2
+    return (a + math.pi / 2) % math.pi - math.pi / 2
 
 
 def angle_undecided(angles: tuple[float, float, float], yaw: float,

@@ -88,6 +88,7 @@ from petrictl.learn.depthpose import (
     estimate_cylinder_pose,
     estimate_pose,
     face_yaw,
+    outline_yaw,
     quat_from_matrix,
     rotation_for,
 )
@@ -243,11 +244,11 @@ class FrameObservation:
         return {n: None if n in undecided else st for n, st in states.items()}, undecided
 
 
-#: The smallest standard error (degrees) of a container's yaw: it is measured on its rim, a
-#: ring one wall thick, not on a face; on the realistic camera a tray turned by 11.8 degrees
-#: was once measured at 6.1 (benchmarks/shapes.py, seed 1), so its error is taken as
-#: 2.5 degrees, three of which keep such a reading undecided.
-RIM_YAW_SE = 2.5
+#: The standard error (degrees) of a tray's yaw measured on its outline
+#: (:func:`~petrictl.learn.depthpose.outline_yaw`): its error on 80 rendered trays at random
+#: turns with the realistic camera was 0.17 RMS, 0.4 at most (its rim's major axis, the
+#: bar's method, was 3.1 RMS and 8 at most: biased by the walls' faces in the top band).
+TRAY_YAW_SE = 0.5
 #: Points (m) within this of a lying cylinder's highest ones make its top ridge.
 RIDGE_BAND = 0.004
 
@@ -891,8 +892,11 @@ class Perceiver:
             covered = any(name in supports.get(o, ()) for o in order if o != name)
             if depth is not None and name not in poses.up:
                 yaws[name] = self._depth_yaw(name, pix[name], depth, covered, yaw, poses)
-                if self.scene.object(name).container:  # measured on a thin rim
-                    poses.yaw_se[name] = max(poses.yaw_se.get(name, 0.0), RIM_YAW_SE)
+                if self.scene.object(name).shape == "tray":  # by its outline, not its rim
+                    got = outline_yaw(self._depth_points(pix[name], depth)[:, :2],
+                                      self.sizes[name][:2])
+                    yaws[name] = yaws[name] if got is None else got
+                    poses.yaw_se[name] = TRAY_YAW_SE if got is not None else math.inf
         return positions, yaws, poses
 
     def _depth_yaw(self, name: str, px: tuple[np.ndarray, np.ndarray], depth: np.ndarray,
