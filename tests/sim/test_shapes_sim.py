@@ -57,7 +57,8 @@ def test_the_walls_of_a_container_hold_what_is_pushed_against_them(scene) -> Non
         w.settle(480)
         assert _states(w)["green"] == ObjectState("green", "R", attrs=(("in", "tray"),))
         lo = w.aabb("green")[0][1]
-        wall = w.pose("tray")[0][1] - 0.05  # the inner face of the tray's wall at -y
+        # the inner face of the tray's wall at -y
+        wall = w.pose("tray")[0][1] - scene.object("tray").inner[1] / 2
         assert wall - 0.002 <= lo <= wall + 0.01  # slid to the wall, stopped by it
 
 
