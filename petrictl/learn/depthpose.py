@@ -55,6 +55,7 @@ __all__ = [
     "MAX_RESIDUAL",
     "MIN_POINTS",
     "POSES",
+    "RIM_RESIDUAL",
     "TILT_SE_FLOOR",
     "UNDECIDED",
     "PoseEstimate",
@@ -63,9 +64,11 @@ __all__ = [
     "angle_undecided",
     "apparent_size",
     "decide_angle",
+    "estimate_cylinder_pose",
     "estimate_pose",
     "face_yaw",
     "fit_top_plane",
+    "outline_yaw",
     "quat_from_matrix",
     "rotation_for",
 ]
@@ -86,6 +89,10 @@ MIN_POINTS = 25
 #: Largest RMS residual (m) of a trusted top-face fit (the realistic sensor gives about
 #: 1.5 mm at a metre; more means the "face" mixes faces or objects).
 MAX_RESIDUAL = 0.004
+#: Largest RMS residual (m) of a container's top, its rim: a ring one wall thick, whose
+#: pixels nearly all mix the rim with the walls inside and out (the realistic sensor gives
+#: 4-5 mm on the kitchen's bowl; its tilt's standard error grows with it).
+RIM_RESIDUAL = 0.008
 #: Smallest standard error (degrees) of a tilt: the fit's own error on a clean face is a
 #: tenth of a degree, but the face's edges (pixels that mix the face and a side) and the
 #: depth steps bias it by about as much again; the floor keeps ``Z`` floors honest.
@@ -217,27 +224,33 @@ def decide_angle(angle: float, se: float, limit: float, z: float = Z) -> bool | 
 
 
 def estimate_pose(pts: np.ndarray, size: Sequence[float], rests: Sequence[float], *,
-                  tilt_limit: float = TILT_DEG) -> PoseEstimate:
+                  tilt_limit: float = TILT_DEG, max_residual: float = MAX_RESIDUAL
+                  ) -> PoseEstimate:
     """A box's pose from its back-projected points (N, 3) (the rules of the module
     docstring). ``size`` is the box's (x, y, z) extent in the scene (z the base axis),
     ``rests`` the heights it may rest on (the table, the tops of what is seen under it),
     ``tilt_limit`` the tilt threshold (degrees; lower for a box seen tilted before, the
-    abstraction's hysteresis)."""
+    abstraction's hysteresis); ``max_residual`` the roughest top trusted (a container's
+    rim: :data:`RIM_RESIDUAL`)."""
     plane = fit_top_plane(pts)
     if plane is None:
         return PoseEstimate(UNDECIDED, reason="too little of its top face is seen")
-    if plane.residual > MAX_RESIDUAL:
+    if plane.residual > max_residual:
         return PoseEstimate(UNDECIDED, plane=plane,
                             reason=f"its top face is not flat ({1000 * plane.residual:.1f} mm "
                                    f"RMS)")
+    return _leaning(plane, tilt_limit) or _up_axis(plane, np.asarray(size, float), rests)
+
+
+def _leaning(plane: TopPlane, tilt_limit: float) -> PoseEstimate | None:
+    """Rule 2: ``tilted`` when the top's plane leans past ``tilt_limit`` by its standard
+    errors, undecided within them, None when it does not lean."""
     leaning = decide_angle(plane.tilt_deg, plane.tilt_se, tilt_limit)
     if leaning is None:
         return PoseEstimate(UNDECIDED, plane=plane,
                             reason=f"tilt {plane.tilt_deg:.1f} +- {plane.tilt_se:.1f} deg is "
                                    f"too near {tilt_limit:g}")
-    if leaning:
-        return PoseEstimate("tilted", plane=plane)
-    return _up_axis(plane, np.asarray(size, float), rests)
+    return PoseEstimate("tilted", plane=plane) if leaning else None
 
 
 def _up_axis(plane: TopPlane, size: np.ndarray, rests: Sequence[float]) -> PoseEstimate:
@@ -263,6 +276,45 @@ def _up_axis(plane: TopPlane, size: np.ndarray, rests: Sequence[float]) -> PoseE
                                    f"the nearest face's height")
     return PoseEstimate(state, up_axis=2 if state == "upright" else axis, bottom=rest,
                         plane=plane)
+
+
+def estimate_cylinder_pose(pts: np.ndarray, radius: float, height: float,
+                           rests: Sequence[float], *, tilt_limit: float = TILT_DEG
+                           ) -> PoseEstimate:
+    """A cylinder's pose from its back-projected points (N, 3): standing on its round base
+    (``upright``, or ``tilted`` when its flat top leans) or ``lying`` on its curved side.
+
+    The top's height above each rest is compared with the two heights it can show: its
+    ``height`` standing, its diameter lying (a lying cylinder's top is a ridge, not a face:
+    no plane is fitted to it, its highest points give the height). The nearer one decides,
+    by the box rules (:data:`HEIGHT_MARGIN`, :data:`REST_TOLERANCE`,
+    :data:`LYING_TOLERANCE`); a cylinder as tall as it is wide cannot be told by height and
+    is undecided. Standing, the plane of its top disc gives the tilt as a box's top face
+    does. ``up_axis`` is 2 standing, 0 lying (its axis then lies along the fit's yaw)."""
+    if len(pts) < MIN_POINTS:
+        return PoseEstimate(UNDECIDED, reason="too little of it is seen")
+    if abs(2 * radius - height) <= SAME_EXTENT * max(2 * radius, height):
+        return PoseEstimate(UNDECIDED, reason="it is as tall as it is wide: its height "
+                                              "cannot tell standing from lying")
+    top = float(np.percentile(pts[:, 2], 98))
+    fits = sorted((abs(top - r - extent), state, r) for r in rests
+                  for extent, state in ((height, "upright"), (2 * radius, "lying")))
+    err, state, rest = fits[0]
+    if err > REST_TOLERANCE:
+        return PoseEstimate("upright", up_axis=None, bottom=None)
+    if any(s != state and e - err <= HEIGHT_MARGIN for e, s, _r in fits[1:]):
+        return PoseEstimate(UNDECIDED, reason=f"its top at {100 * top:.1f} cm fits it "
+                                              f"standing and lying")
+    if state == "lying":
+        if err > LYING_TOLERANCE:
+            return PoseEstimate(UNDECIDED, reason=f"its top at {100 * top:.1f} cm is "
+                                                  f"{1000 * err:.0f} mm from lying's height")
+        return PoseEstimate("lying", up_axis=0, bottom=rest)
+    plane = fit_top_plane(pts)
+    if plane is None or plane.residual > MAX_RESIDUAL:
+        return PoseEstimate(UNDECIDED, plane=plane, reason="its top disc is not seen flat")
+    return _leaning(plane, tilt_limit) or PoseEstimate("upright", up_axis=2, bottom=rest,
+                                                       plane=plane)
 
 
 def _face_fits(sides: tuple[float, float], size: np.ndarray, up: int) -> bool:
@@ -376,6 +428,24 @@ def face_yaw(xy: np.ndarray, foot: Sequence[float], *, seed: int = 0
               for _ in range(YAW_RESAMPLES)]
     se = math.degrees(float(np.sqrt(np.mean(np.square(spread)))))
     return yaw, max(YAW_SE_FLOOR, se)
+
+
+def outline_yaw(xy: np.ndarray, foot: Sequence[float]) -> float | None:
+    """The yaw (radians, of the body x axis, modulo a half turn) of a rectangular
+    container (a tray) from all its points' (x, y) (N, 2): the minimum-area rectangle
+    round them is its outline (the rim, the walls and the floor seen inside it all lie
+    within it), its longer side the body axis of the longer ``foot``. Its rim alone, a ring
+    one wall thick seen with one wall's outer face and the other's inner one, gives a
+    biased major axis. None with fewer than :data:`MIN_POINTS` points."""
+    if len(xy) < MIN_POINTS:
+        return None
+    import cv2
+
+    (_cx, _cy), (w, h), deg = cv2.minAreaRect((xy * 1000.0).astype(np.float32))
+    a = math.radians(float(deg)) + (0.0 if w >= h else math.pi / 2)  # the long side's
+    if foot[1] > foot[0]:
+        a -= math.pi / 2
+    return (a + math.pi / 2) % math.pi - math.pi / 2
 
 
 def angle_undecided(angles: tuple[float, float, float], yaw: float,

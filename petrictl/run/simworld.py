@@ -226,7 +226,9 @@ class SimWorld:
             return ActionOutcome(False, f"the scene has no object {action.object!r}")
         if action.to not in self.scene.regions:
             return ActionOutcome(False, f"the scene has no region {action.to!r}")
-        placement = Placement(at=action.to, on=tuple(action.on))
+        attrs = dict(action.attrs)
+        placement = Placement(at=action.to, on=tuple(action.on), inside=attrs.get("in"),
+                              pose="lying" if attrs.get("pose") == "lying" else "upright")
         try:
             carry = carry_path_of(motion_model)
         except Exception:  # a bad stored model: move without it rather than not at all

@@ -28,7 +28,7 @@ import contextlib
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -44,8 +44,11 @@ from petrictl.sim.motion import (
     Box,
     CarryPlan,
     HandShape,
+    Held,
     carry_yaws,
+    collisions,
     held_geometry,
+    part_boxes,
     plan_carry,
 )
 from petrictl.sim.person import FrameClock, min_jerk
@@ -95,6 +98,9 @@ GRASP_END_MARGIN = 0.01
 MISS_GAP = 0.015
 #: Gap under the block when it is released (m).
 RELEASE_GAP = 0.002
+#: Room (m) the lowering keeps from everything but what the block is put on (a container's
+#: walls, a neighbour inside it): less than the carry's, since it ends beside them.
+LOWER_MARGIN = 0.003
 #: The block must stay within this distance of where it sat in the hand (m) while carried.
 HOLD_TOLERANCE = 0.02
 #: A block tilted further than this (degrees) from standing on a face is not grasped.
@@ -454,6 +460,8 @@ class Robot:
         rot = np.array(self.world.p.getMatrixFromQuaternion(
             view.pose(name)[1].tolist())).reshape(3, 3)
         k = int(np.argmax(np.abs(rot[2])))
+        if k != 2 and view.scene.object(name).round:
+            return _lying_round(rot, half)
         tilt = math.degrees(math.acos(min(1.0, abs(float(rot[2, k])))))
         axes = [(math.atan2(rot[1, i], rot[0, i]), float(half[i])) for i in range(3) if i != k]
         return float(half[k]), axes, tilt
@@ -634,9 +642,19 @@ class _Move:
         for s in placement.on:
             if s not in w.object_names or s == obj:
                 raise InputError(f"bad support {s!r} for {obj}", source=w.scene.source)
+        inside = placement.inside
+        if inside is not None and (inside == obj or inside not in w.object_names
+                                   or not w.scene.object(inside).container):
+            raise InputError(f"cannot put {obj} in {inside!r}: not a container of the scene",
+                             source=w.scene.source)
         blockers = v.resting_on(obj)
         if blockers:
             return self.result(False, f"cannot pick {obj}: {', '.join(blockers)} rests on it")
+        held = v.contents(obj)
+        if held:  # a top grasp of one wall would tip what is in it out
+            return self.result(False, f"cannot pick {obj}: {', '.join(held)} "
+                               f"{'is' if len(held) == 1 else 'are'} in it (a container is "
+                               f"carried empty)")
         return None
 
     def where(self) -> SkillResult | None:
@@ -649,6 +667,9 @@ class _Move:
         if tilt > MAX_TILT:
             return self.result(False, f"cannot grasp {obj}: it is tilted {tilt:.0f} deg")
         self.upright = abs(vhalf - half[2]) < 1e-6 and tilt < MAX_TILT
+        if not self.upright and placement.pose == "upright" and v.scene.object(obj).round:
+            return self.result(False, f"cannot stand {obj} up: it lies on its side, and a "
+                               f"top grasp puts a lying cup down lying (no skill turns it)")
         try:
             self.ways = self.robot._grasp_ways(v, obj, self.axes)
         except Unreachable as exc:
@@ -657,16 +678,16 @@ class _Move:
         grasp_z = self.pos0[2] + vhalf - depth
         # a turn left out (no-rotate): the block keeps the yaw it stands at now
         yaw = math.degrees(yaw_of(self.q0)) if self.fault.no_rotate else placement.yaw
-        deliberate = Placement(placement.at, placement.on,
-                               (placement.offset[0] + place_offset[0],
-                                placement.offset[1] + place_offset[1]),
-                               yaw + self.fault.yaw)
+        deliberate = replace(placement, offset=(placement.offset[0] + place_offset[0],
+                                                placement.offset[1] + place_offset[1]),
+                             yaw=yaw + self.fault.yaw)
         target, q_target = v.placement_pose(obj, deliberate, clearance=RELEASE_GAP)
         self.target = target
         refusal = self._supports_and_room(deliberate, target, q_target)
         if refusal is not None:
             return refusal
-        target[2] += vhalf - half[2]  # a block on its side stands taller or lower
+        if deliberate.pose != "lying":  # (a lying placement's height is its own)
+            target[2] += vhalf - half[2]  # a block on its side stands taller or lower
         others = [n for n in v.located_names() if n != obj]
         top = max([v.top_z(n) for n in others] + [v.scene.table_height])
         self.carry_z = max(top + 2 * vhalf + 0.04, grasp_z + 0.08, target[2] + 0.06)
@@ -675,6 +696,8 @@ class _Move:
         # a block lying on its side is put down as it is held
         self.target_yaw = yaw_of(q_target)
         self.sym = math.pi / 2 if abs(half[0] - half[1]) < 1e-3 else math.pi
+        #: A round object standing has no yaw to keep (its place is checked by position).
+        self.round = v.scene.object(obj).round and self.upright
         return None
 
     def _take_at(self, xy: np.ndarray) -> None:
@@ -707,7 +730,8 @@ class _Move:
                 return self.result(False, f"cannot put {obj} on {' and '.join(placement.on)} "
                                    f"at {placement.at}: the supports are elsewhere ({where})",
                                    target=target)
-        blocked = v.blocking(obj, target[:2], yaw_of(q_target), deliberate.on)
+        blocked = v.blocking(obj, target[:2], yaw_of(q_target), deliberate.on,
+                             inside=deliberate.inside)
         if blocked:
             where = f"on {' and '.join(deliberate.on)}" if deliberate.on else \
                 f"at {placement.at}"
@@ -748,6 +772,14 @@ class _Move:
             if touched:  # the arm's links would sweep into a neighbour on the approach
                 failure = failure or Unreachable(f"the approach would touch "
                                                  f"{', '.join(touched)}")
+                continue
+            est_place, est_above = self._estimated_place(hand_yaw, place_hand_yaw)
+            walls = self._lowering_touches(est_above, est_place, place_hand_yaw,
+                                           self._held(self.pos0 - self.grasp, hand_yaw))
+            if walls:  # taken this way, the fingers would not fit in the container
+                failure = failure or Unreachable(f"the lowering into "
+                                                 f"{self.placement.inside} would touch "
+                                                 f"{', '.join(sorted(walls))}")
                 continue
             self.q_pre, self.place_hand_yaw, self.hand_yaw = q_pre, place_hand_yaw, hand_yaw
             return None
@@ -902,28 +934,59 @@ class _Move:
         else:
             s = min_jerk(np.arange(1, n + 1) / n)[:, None]
             path = lift + (above - lift) * s
+        return plan_carry(path, self.hand_yaw, self.place_hand_yaw, self._held(),
+                          self._obstacles(), table_z=self.w.scene.table_height,
+                          ceiling=max(lift[2], above[2]) + HEADROOM)
+
+    def _held(self, d: np.ndarray | None = None, hand_yaw: float | None = None) -> Held:
+        """The block in the hand and the hand round it (:func:`held_geometry`): the block
+        ``d`` from the hand (as measured after the lift unless given) taken at
+        ``hand_yaw`` (the chosen one unless given)."""
         vhalf, axes, _tilt = self.robot._geometry(self.view, self.obj)
-        d = self.block - self.hand
-        offset = (*_turn_xy(d, -self.hand_yaw), d[2])  # in the hand's yaw frame
+        d = self.block - self.hand if d is None else d
+        hand_yaw = self.hand_yaw if hand_yaw is None else hand_yaw
+        offset = (*_turn_xy(d, -hand_yaw), d[2])  # in the hand's yaw frame
         hand = HandShape(FINGERTIP_ABOVE, FINGER_THICKNESS, FINGER_WIDTH, HAND_ABOVE,
                          (float(HAND_HALF[0]), float(HAND_HALF[1])))
-        held = held_geometry(hand, offset, (axes[0][1], axes[1][1], vhalf),
-                             axes[0][0] - self.hand_yaw, min(h for _a, h in axes))
-        return plan_carry(path, self.hand_yaw, self.place_hand_yaw, held, self._obstacles(),
-                          table_z=self.w.scene.table_height,
-                          ceiling=max(lift[2], above[2]) + HEADROOM)
+        return held_geometry(hand, offset, (axes[0][1], axes[1][1], vhalf),
+                             axes[0][0] - hand_yaw, min(h for _a, h in axes))
+
+    def _lowering_touches(self, above: np.ndarray | None = None,
+                          place_at: np.ndarray | None = None, yaw: float | None = None,
+                          held: Held | None = None) -> set[str]:
+        """What the lowering (straight down from ``above`` to ``place_at``, the hand at
+        ``yaw``: the measured place unless given) would touch, the block's supports and a
+        container's floor apart (they are what it is put on), with :data:`LOWER_MARGIN` of
+        room: a block put into a container must come down between its walls, and so must
+        the fingers round it. Only placements into a container are checked."""
+        if self.placement.inside is None:
+            return set()
+        support = {*self.placement.on, f"{self.placement.inside} floor"}
+        obstacles = [b for b in self._obstacles() if b.name not in support]
+        line = np.linspace(self.above if above is None else above,
+                           self.place_at if place_at is None else place_at, 24)
+        yaw = self.place_hand_yaw if yaw is None else yaw
+        hit, names = collisions(line, np.full(len(line), yaw),
+                                self._held() if held is None else held, obstacles,
+                                margin=LOWER_MARGIN)
+        return names if hit.any() else set()
 
     def _obstacles(self) -> list[Box]:
         """The objects other than the carried one as upright boxes (a lying or tilted one
-        by its axis-aligned box), as the view has them (the camera's belief in camera
-        mode). The one place the motion checks read where the others are."""
+        by its axis-aligned box, an upright container by its floor and each of its walls),
+        as the view has them (the camera's belief in camera mode). The one place the
+        motion checks read where the others are."""
         v, out = self.view, []
         for name in v.located_names():
             if name == self.obj:
                 continue
             lo, hi = v.aabb(name)
             (cx, cy), half, yaw = v.footprint(name)
-            if abs((hi[2] - lo[2]) - 2 * float(v.half_extents(name)[2])) > 0.003:
+            upright = abs((hi[2] - lo[2]) - 2 * float(v.half_extents(name)[2])) <= 0.003
+            if upright and v.scene.object(name).container:  # its floor and each wall
+                out += part_boxes(v.scene.object(name).parts(), v.pose(name)[0], yaw, name)
+                continue
+            if not upright:
                 (cx, cy), half, yaw = (lo[:2] + hi[:2]) / 2, (hi[:2] - lo[:2]) / 2, 0.0
             out.append(Box((float(cx), float(cy), float(lo[2] + hi[2]) / 2),
                            (float(half[0]), float(half[1]), float(hi[2] - lo[2]) / 2),
@@ -964,6 +1027,11 @@ class _Move:
         where = f"of {self.obj} to {self.placement.at}"
         if plan.path is None:
             return self._put_back(f"no collision-free carry {where}: {plan.reason}")
+        touched = self._lowering_touches()
+        if touched:
+            into = f" into {self.placement.inside}" if self.placement.inside else ""
+            return self._put_back(f"no room to lower {self.obj}{into}: it or the fingers "
+                                  f"would touch {', '.join(sorted(touched))}")
         try:
             self._reachable(plan.path)
         except Unreachable as exc:
@@ -1073,11 +1141,24 @@ class _Move:
         self.seen_at = landed
         miss = float(np.linalg.norm(landed[:2] - target[:2]))
         turn = abs(math.degrees(_wrap_sym(yaw_of(q) - self.target_yaw, self.sym)))
-        if miss > PLACE_TOLERANCE or (self.upright and turn > PLACE_YAW_TOLERANCE):
+        if miss > PLACE_TOLERANCE or (self.upright and not self.round
+                                      and turn > PLACE_YAW_TOLERANCE):
             self.misplaced = True
             return self.result(False, f"{obj} is seen {miss * 100:.1f} cm and {turn:.0f} deg "
                                f"from its target", held=True, target=target)
         return self.result(True, None, held=True, target=target)
+
+
+def _lying_round(rot: np.ndarray, half: np.ndarray
+                 ) -> tuple[float, list[tuple[float, float]], float]:
+    """:meth:`Robot._geometry` of a round object lying on its curved side (a cup on its
+    side): it stands its radius high whatever its roll about its own axis, its horizontal
+    axes are that axis (half its length) and the one across it (its radius, where the
+    fingers close), and its tilt is how far its axis leans from the horizontal."""
+    axis = rot[:, 2]
+    along = math.atan2(float(axis[1]), float(axis[0]))
+    tilt = math.degrees(math.asin(min(1.0, abs(float(axis[2])))))
+    return float(half[0]), [(along, float(half[2])), (along + math.pi / 2, float(half[0]))], tilt
 
 
 def _wrap_sym(angle: float, period: float) -> float:
