@@ -75,6 +75,7 @@ from petrictl.io import read_net  # noqa: E402
 from petrictl.net import Action, Net, ObjectState, Transition  # noqa: E402
 from petrictl.run.log import RunLog, library_versions  # noqa: E402
 from petrictl.run.loop import (  # noqa: E402
+    DEFAULT_CONFIDENCE,
     GOAL_REACHED,
     NEEDS_HELP,
     ActionOutcome,
@@ -213,6 +214,13 @@ class JudgedWorld:
                            "truth_unknown": sorted(truth.unknown)})
         return states
 
+    def belief(self) -> Any:
+        """The robot's own belief of its last look (the inner world's)."""
+        return self.inner.belief()
+
+    def wait(self, seconds: float) -> None:
+        self.inner.wait(seconds)
+
     def final_truth(self) -> Observation:
         """The truth at the end of the run, by the referee's own chain: the simulator's
         poses abstracted with the referee's last truth as the hysteresis prior, never the
@@ -266,16 +274,44 @@ def classify(result: RunResult, truth: Observation) -> tuple[str, str]:
     return "stopped-right", result.reason
 
 
+def judge_beliefs(looks: list[dict[str, Any]], events: Sequence[Mapping[str, Any]],
+                  confidence: float) -> None:
+    """Each look judged by what the robot decided on: where its belief's likeliest marking
+    reached ``confidence``, that marking (else the camera's verdict, judged already); each
+    look also keeps its top markings with their probabilities and whether each is the
+    truth (for benchmarks/belief.py), and whether it was a look again."""
+    observed = [e for e in events if e.get("event") == "observation"]
+    for look, e in zip(looks, observed, strict=False):
+        belief = e.get("belief")
+        look["again"] = bool(e.get("again"))
+        if not belief:
+            continue
+        truth = look["truth"] if look["truth_known"] else None
+        look["belief"] = [{"places": sorted(m["marking"]), "p": m["p"],
+                           "right": sorted(m["marking"]) == truth} for m in belief["markings"]]
+        top = belief["markings"][0] if belief["markings"] else None
+        look["sure"] = bool(top and top["p"] >= confidence)
+        if look["sure"] and sorted(top["marking"]) != look["seen"]:
+            look["verdict"] = "right" if sorted(top["marking"]) == truth else "false-known"
+
+
 def episode(k: int, seed: int, out: Path, sense: str, net_path: Path,
-            noise: str = "clean") -> dict[str, Any]:
-    """One run in a fresh simulated world (its camera's noise profile ``noise``); returns
-    its outcome, looks, knocks and seconds."""
+            noise: str = "clean", confidence: float = DEFAULT_CONFIDENCE) -> dict[str, Any]:
+    """One run in a fresh simulated world (its camera's noise profile ``noise``, the
+    robot acting at belief ``confidence``); returns its outcome, looks, knocks and
+    seconds."""
     from petrictl.run.simworld import SimWorld  # pybullet: only in the episode's process
 
     net, scene = read_net(net_path), with_noise(load_scene(SCENE), noise)
     rng = np.random.default_rng([seed, k])
     items = draw_perturbations(rng, scene.object_names, tuple(scene.regions))
     log = RunLog(out / f"episode-{k:03d}.jsonl")
+    events: list[dict[str, Any]] = []
+
+    def listen(event: dict[str, Any]) -> None:
+        events.append(event)
+        log(event)
+
     row: dict[str, Any] = {"episode": k, "perturbations": items, "looks": [], "knocks": [],
                            "touches": [], "actions_performed": 0}
     t0 = time.monotonic()
@@ -286,13 +322,15 @@ def episode(k: int, seed: int, out: Path, sense: str, net_path: Path,
             try:
                 result = execute(net, world, perturbations=plan, on_unknown=None,
                                  limits=Limits(max_actions=15, attempts_per_error=2,
-                                               wall_time=120),
-                                 listener=log,
+                                               wall_time=120, confidence=confidence),
+                                 listener=listen,
                                  start={"seed": seed * 1000 + k, "versions": library_versions(),
                                         "options": {"soak": True, "sense": sense, "noise": noise,
+                                             "confidence": confidence,
                                                     "perturbations": items}})
                 truth = world.final_truth()
             finally:
+                judge_beliefs(world.looks, events, confidence)
                 row.update(looks=world.looks, knocks=world.knocks, touches=world.touches,
                            actions_performed=world.actions)
         log.flush()
@@ -326,7 +364,8 @@ def run_all(args: argparse.Namespace, out: Path) -> list[dict[str, Any]]:
             k = todo.pop(0)
             parent, child = ctx.Pipe(duplex=False)
             proc = ctx.Process(target=_child, args=(child, k, args.seed, out, args.sense,
-                                                    Path(args.learned or NET), args.noise),
+                                                    Path(args.learned or NET), args.noise,
+                                                    args.confidence),
                                daemon=True)
             proc.start()
             child.close()
@@ -381,6 +420,7 @@ def summarise(rows: Sequence[dict[str, Any]], args: argparse.Namespace,
     knocks = sum(len(k["objects"]) for r in rows for k in r["knocks"])
     clean = sum(len(k["objects"]) for r in rows for k in r["knocks"] if not k.get("faults"))
     touches = sum(len(t["objects"]) for r in rows for t in r.get("touches", []))
+    again = [look for look in looks if look.get("again")]
     return {"episodes": len(rows), "seed": args.seed, "sense": args.sense, "noise": args.noise,
             "net": str(args.learned or NET.relative_to(ROOT)), "workers": args.workers,
             "outcomes": counts, "looks": {"total": len(looks), **judged},
@@ -390,7 +430,11 @@ def summarise(rows: Sequence[dict[str, Any]], args: argparse.Namespace,
                            "rate": round(reached / len(known_only), 3) if known_only else None},
             "actions": actions, "knocks": knocks, "knocks_without_fault": clean,
             "knocks_per_100_actions": round(100 * knocks / actions, 2) if actions else None,
-            "touches": touches,
+            "touches": touches, "confidence": args.confidence,
+            "looks_again": {"total": len(again),
+                            "sure": sum(bool(look.get("sure")) for look in again),
+                            "sure_right": sum(bool(look.get("sure")) and
+                                              look["verdict"] == "right" for look in again)},
             "touches_per_100_actions": round(100 * touches / actions, 2) if actions else None,
             "wall_seconds": round(wall, 1),
             "episodes_per_second": round(len(rows) / wall, 4) if wall > 0 else None}
@@ -415,6 +459,9 @@ def render(summary: dict[str, Any], rows: Sequence[dict[str, Any]], out: Path) -
         f"{looks['total']} looks (of which a turn only: {looks['false-known-turn']}), in "
         f"{summary['false_known_episodes']} episode(s)",
         f"undecided looks where the truth was known: {looks['unseen']}",
+        f"looks again: {summary['looks_again']['total']}, after which the belief was sure "
+        f"(>= {summary['confidence']:g}): {summary['looks_again']['sure']}, of them right: "
+        f"{summary['looks_again']['sure_right']}",
         f"crashes: {c['crash']}, hangs: {c['hang']}",
         f"knocks into non-carried objects: {summary['knocks_per_100_actions']} per 100 actions "
         f"({summary['knocks']} in {summary['actions']} actions, "
@@ -444,6 +491,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sense", choices=["camera", "truth"], default="camera")
     ap.add_argument("--noise", choices=["clean", "realistic"], default="clean",
                     help="The camera's noise profile (docs/formats.md, 'Camera noise').")
+    ap.add_argument("--confidence", type=float, default=DEFAULT_CONFIDENCE,
+                    help="The belief the robot needs to act on a marking (0: the camera's "
+                         "verdict alone, as before the belief).")
     ap.add_argument("--learned", default=None,
                     help="Run this net (e.g. one learned from video) instead of blocks3's.")
     ap.add_argument("--hang-after", type=float, default=300.0,

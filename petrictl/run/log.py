@@ -201,6 +201,12 @@ class ObservationEvent(Event):
     unknown: dict[str, dict[str, Any] | None]
     poses: dict[str, Pose | None] | None = field(default=None, metadata=_OPTIONAL)
     links: dict[str, Pose] | None = field(default=None, metadata=_OPTIONAL)
+    #: With ``--confidence`` above 0: the look's belief, combined over looks (the top
+    #: markings with probabilities, and per object its likeliest place, other, unseen;
+    #: :meth:`petrictl.learn.beliefstate.MarkingBelief.to_data`).
+    belief: dict[str, Any] | None = field(default=None, metadata=_OPTIONAL)
+    #: A look taken again: the objects the last look was not sure enough of (or did not see).
+    again: list[str] | None = field(default=None, metadata=_OPTIONAL)
 
 
 @dataclass(frozen=True)

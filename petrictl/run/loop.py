@@ -4,16 +4,25 @@ The robot performs a task net in a world that is handed in (py_trees style, see
 :mod:`petrictl.run.world`), so the same loop runs on the PyBullet robot
 (:mod:`petrictl.run.simworld`) and on a fake in the tests::
 
-    observe -> marking M, or the objects whose state is unknown
+    observe -> marking M, or the objects whose state is unknown; and the belief B
     loop:
+      if B's likeliest marking is below --confidence: settle, observe again (bounded);
+        once the looks are used up, the camera's verdict decides (known, unknown, ask),
+        but never "goal reached" without the goal's probability at the threshold
+      else M := B's likeliest marking
       if an object is unseen: wait, observe again (a bounded number of times in a row)
       if M is unknown:     ask / take a demonstration -> extend the net -> check -> observe
       elif M covers goal:  done
       elif M != expected:  plan from M (a known error: replan); no plan -> as unknown
       fire the next action of the plan in the world; expected := its output marking; observe
 
-Each step is one method of :class:`Loop` (look, act, known error, unknown state, replan);
-:func:`execute` builds one and drives it.
+Each step is one method of :class:`Loop` (look, decide, act, known error, unknown state,
+replan); :func:`execute` builds one and drives it.
+
+The belief (:mod:`petrictl.learn.beliefstate`) is what the world's ``belief()`` says of each
+look (the PyBullet world: from the measured poses and their uncertainty), combined over the
+looks since an object was touched; a world without ``belief()`` gives certain looks. With
+``Limits.confidence`` 0 no belief is kept and the loop is the verdict loop it was.
 
 The loop is bounded by :class:`Limits` (actions in total, attempts per error, lessons,
 wall time) and always ends with a :class:`RunResult` whose verdict is ``goal reached``,
@@ -35,8 +44,9 @@ import numpy as np
 from petrictl.analysis.soundness import recovery_check
 from petrictl.errors import BudgetExceeded, InputError, NoPath, PetrictlError
 from petrictl.io.yamlio import net_to_data
+from petrictl.learn.beliefstate import BeliefTracker, LookBelief, MarkingBelief, certain_look
 from petrictl.learn.recovery import Extension, extend_net
-from petrictl.net import Net, format_marking
+from petrictl.net import Action, Net, format_marking
 from petrictl.plan import plan
 from petrictl.run.log import (
     ActionEvent,
@@ -65,6 +75,7 @@ from petrictl.scenario.perturbation import Perturbation, PerturbationPlan
 from petrictl.scenario.script import DemoScript
 
 __all__ = [
+    "DEFAULT_CONFIDENCE",
     "GAVE_UP",
     "GOAL_REACHED",
     "NEEDS_HELP",
@@ -90,6 +101,8 @@ __all__ = [
 GOAL_REACHED = "goal reached"
 NEEDS_HELP = "needs help"
 GAVE_UP = "gave up"
+#: The belief a marking needs before the robot acts on it (``--confidence``).
+DEFAULT_CONFIDENCE = 0.9
 
 
 # ----- unknown states, learning, planning ---------------------------------------------
@@ -97,8 +110,10 @@ GAVE_UP = "gave up"
 class UnknownSituation:
     """What the robot does not know how to handle, for the person (or a policy) to decide.
 
-    ``reason`` is ``unknown`` (some object's state is not a place) or ``no plan`` (the
-    marking is known but the goal cannot be reached from it). ``expected`` is the marking
+    ``reason`` is ``unknown`` (some object's state is not a place), ``no plan`` (the
+    marking is known but the goal cannot be reached from it) or ``uncertain`` (the camera
+    sees the goal, but the belief in it stays below the confidence after the looks again;
+    ``unknown`` then names the objects it is least sure of). ``expected`` is the marking
     the robot expected (``{place: tokens}``): after an action, the net's prediction;
     before the first action, the initial marking; after a lesson, the marking the
     correction ended in. A lesson compares the observed states with it to tell an outcome
@@ -117,6 +132,10 @@ class UnknownSituation:
     def describe(self) -> str:
         """One sentence naming the unknown states, or the marking without a plan."""
         obs = self.observation
+        if self.reason == "uncertain":
+            return "; ".join(f"I am not sure enough that {obj} is "
+                             f"{'in no state' if st is None else st.describe()}"
+                             for obj, st in obs.unknown.items())
         if self.reason == "no plan":
             m = marking_label(self.net, obs.marking)
             return f"the world is in marking {m}, from which I know no way to the goal"
@@ -250,7 +269,10 @@ def _tid(value: Any) -> str | None:
 class Limits:
     """Bounds on a run: actions in total, attempts at the same error, lessons, wall time,
     and the looks again (after waiting ``unseen_wait`` s, when the world can wait) before
-    an object seen in no state is taken as an unknown state."""
+    an object seen in no state is taken as an unknown state; the belief a marking needs
+    before the robot acts on it (``confidence``, 0: no belief, the camera's verdict
+    decides) and the looks again (after a settle of ``unseen_wait`` s) while it is not
+    reached."""
 
     max_actions: int = 30
     attempts_per_error: int = 3
@@ -258,6 +280,8 @@ class Limits:
     wall_time: float = 600.0
     unseen_looks: int = 2
     unseen_wait: float = 0.5
+    confidence: float = DEFAULT_CONFIDENCE
+    belief_looks: int = 2
 
 
 @dataclass
@@ -352,6 +376,10 @@ class Loop:
         self.last: str | None = None
         self.pending: dict[str, Any] | None = None  # the error whose plan comes next
         self.unseen_looks = 0  # looks again in a row for objects seen in no state
+        #: The belief over markings (None with ``confidence`` 0), combined over looks.
+        self.tracker = BeliefTracker(net_objects(net)) if limits.confidence > 0 else None
+        self.belief: MarkingBelief | None = None
+        self.belief_looks = 0  # looks again, since the last action, for the belief
         #: The actions that failed from each marking (tried last from it when replanning).
         self.failed_at: dict[tuple[int, ...], set[str]] = {}
 
@@ -408,21 +436,84 @@ class Loop:
         return due
 
     # ----- the steps --------------------------------------------------------------------
-    def look(self) -> Observation:
-        """Observe the world and map it onto the net (the run's latest observation)."""
+    def look(self, again: list[str] | None = None) -> Observation:
+        """Observe the world and map it onto the net (the run's latest observation); with
+        a belief, combine the world's belief of the look into it. ``again``: the objects
+        a look again is taken for (for the record)."""
         self.step += 1
         states = self.world_call("observing", self.world.observe)
         obs = observe_marking(self.net, states)
         net = self.net
+        if self.tracker is not None:
+            self.belief = self.tracker.update(net, self._look_belief(states))
         self.emit(ObservationEvent(
             step=self.step, states=obs.states_data(),
             marking=None if obs.marking is None else net.marking_dict(obs.marking),
             marking_name=marking_name(net, obs.marking),
             unknown={o: None if s is None else s.to_dict() for o, s in obs.unknown.items()},
-            poses=self._world_report("seen_poses"), links=self._world_report("robot_links")))
+            poses=self._world_report("seen_poses"), links=self._world_report("robot_links"),
+            belief=None if self.belief is None else self.belief.to_data(),
+            again=again))
         self.obs = self.final = obs
         if not _unseen(obs):
             self.unseen_looks = 0
+        return obs
+
+    def _look_belief(self, states: Mapping[str, Any]) -> LookBelief:
+        """What the world believes of its last look (its ``belief()``), else certain."""
+        belief = getattr(self.world, "belief", None)
+        if callable(belief):
+            look = self.world_call("judging the look", belief)
+            if look is not None:
+                return look
+        return certain_look(states)
+
+    def _settle_and_look(self, what: list[str]) -> None:
+        """Wait ``unseen_wait`` s (when the world can wait), then look again for ``what``."""
+        wait = getattr(self.world, "wait", None)
+        if callable(wait) and self.limits.unseen_wait > 0:
+            self.world_call(f"waiting to see {', '.join(what)}",
+                            lambda: wait(self.limits.unseen_wait))
+        self.look(again=what)
+
+    def decide(self, obs: Observation) -> Observation | None:
+        """The observation to act on, by the belief: its likeliest marking when that is
+        sure enough; else look again (None) within ``belief_looks``; then the camera's
+        verdict, except a goal the belief is not sure of (an ``uncertain`` state)."""
+        belief, c = self.belief, self.limits.confidence
+        assert belief is not None
+        top = belief.top(1)
+        if top and top[0][1] >= c:
+            return self._believed(top[0][0])
+        if any(max(b.other, b.unseen) >= c for b in belief.objects.values()):
+            return obs  # sure of a state the net lacks, or of not seeing it: the verdict's
+        unsure = [o for o, b in belief.objects.items() if b.top()[1] < c] or \
+            [min(belief.objects, key=lambda o: belief.objects[o].top()[1])]
+        if self.belief_looks < self.limits.belief_looks:
+            self.belief_looks += 1
+            self._settle_and_look(unsure)
+            return None
+        if obs.known and covers(obs.marking, self.goal) and belief.covers(self.goal) < c:
+            self.unknown_state(self._uncertain(obs, unsure), "uncertain")
+            return None
+        return obs
+
+    def _believed(self, m: np.ndarray) -> Observation:
+        """The believed marking as an observation (each object in its place's state)."""
+        states = {}
+        for pid, n in self.net.marking_dict(m).items():
+            st = self.net.place(pid).state
+            if n and st is not None:
+                states[st.object] = st
+        obs = observe_marking(self.net, states)
+        self.obs = self.final = obs
+        return obs
+
+    def _uncertain(self, obs: Observation, unsure: list[str]) -> Observation:
+        """The camera's observation with the objects the belief is unsure of as unknown."""
+        places = {o: p for o, p in obs.places.items() if o not in unsure}
+        obs = Observation(obs.states, places, {o: obs.states.get(o) for o in unsure}, None)
+        self.obs = self.final = obs
         return obs
 
     def look_again(self, obs: Observation) -> bool:
@@ -436,11 +527,7 @@ class Loop:
         if not unseen or self.unseen_looks >= self.limits.unseen_looks:
             return False
         self.unseen_looks += 1
-        wait = getattr(self.world, "wait", None)
-        if callable(wait) and self.limits.unseen_wait > 0:
-            self.world_call(f"waiting to see {', '.join(unseen)}",
-                            lambda: wait(self.limits.unseen_wait))
-        self.look()
+        self._settle_and_look(unseen)
         return True
 
     def act(self, tid: str, m: np.ndarray) -> np.ndarray:
@@ -448,6 +535,7 @@ class Loop:
         perturbations; returns the marking the net expects after it."""
         tr = self.net.transition(tid)
         index = len(self.actions) + 1
+        self._touch(tr.action, m)
         during = self.intervene("during", index, tid)
         outcome = self.world_call(f"performing {tid}", lambda: self.world.perform(
             tr, tr.action, tr.motion_model, perturbations=tuple(during)))
@@ -461,6 +549,19 @@ class Loop:
             landed=None if outcome.landed is None else [float(x) for x in outcome.landed]))
         self.intervene("after", index, tid)
         return self.net.fire(m, tid)
+
+    def _touch(self, action: Action | None, m: np.ndarray) -> None:
+        """The belief forgets what the action touches: its object, where it goes, and
+        the objects resting on it or under it now (their states change with it)."""
+        self.belief_looks = 0
+        if self.tracker is None or action is None:
+            return
+        touched = {action.object, *action.on}
+        for pid in self.net.marking_dict(m):
+            st = self.net.place(pid).state
+            if st is not None and (action.object in st.on or action.object in st.under):
+                touched.add(st.object)
+        self.tracker.touch(touched)
 
     def known_error(self, obs: Observation, expected: np.ndarray) -> dict[str, Any]:
         """Record a known error (a marking of the net, not the expected one); gives up
@@ -490,6 +591,9 @@ class Loop:
         script = self._ask(sit)
         self._learn(sit, script, failed, record)
         self.pending = record
+        self.belief_looks = 0
+        if self.tracker is not None:
+            self.tracker.forget()
         self.look()
         self.path, self.expected = None, None
 
@@ -657,6 +761,11 @@ class Loop:
         self.check_clock()
         obs = self.obs
         assert obs is not None
+        if self.belief is not None:
+            decided = self.decide(obs)
+            if decided is None:
+                return
+            obs = decided
         if not obs.known:
             if not self.look_again(obs):
                 self.unknown_state(obs, "unknown")

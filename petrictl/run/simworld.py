@@ -29,6 +29,13 @@ from typing import Any
 
 import numpy as np
 
+from petrictl.learn.beliefstate import (
+    LookBelief,
+    LookInput,
+    certain_look,
+    look_distributions,
+    moved,
+)
 from petrictl.learn.dmp import DMP
 from petrictl.learn.perception import FrameObservation, observe_frame, observe_world
 from petrictl.net import Action, ObjectState, Transition
@@ -126,6 +133,10 @@ class SimWorld:
         #: Camera mode: where the last look saw the objects (the skills act on it).
         self._belief: Belief | None = None
         self._last_look: tuple[int, FrameObservation] | None = None
+        #: The last look's measurement for :meth:`belief` (computed only when asked), and
+        #: each object's last seen (pose, sigma) while nothing touched it.
+        self._look: tuple[Any, ...] | None = None
+        self._seen_last: dict[str, tuple[Any, float]] = {}
         self._video = None
         self.frames = 0
         #: Hands the person holds over blocks: body id -> looks left before it is taken away.
@@ -199,10 +210,12 @@ class SimWorld:
         if self.sense == "camera":
             obs = self._perceive()
             self._belief = belief_of(obs, self.scene)
+            self._look = (obs, self._belief, self._previous)
             states = obs.states(self.scene, self._previous)
         else:
             states = observe_world(self.world, self.scene, sense="truth",
                                    previous=self._previous)
+            self._look = (states,)
         self._previous = dict(states)
         for hand, looks in list(self._hands.items()):  # a covering hand stays n looks
             if looks <= 1:
@@ -212,6 +225,27 @@ class SimWorld:
             else:
                 self._hands[hand] = looks - 1
         return dict(states)
+
+    def belief(self) -> LookBelief | None:
+        """The last look's state distributions (:mod:`petrictl.learn.beliefstate`): in
+        camera mode from the perceived poses and their uncertainty, an unseen object held
+        at its last seen pose while nothing touched it (so what rests on it is supported);
+        with ``sense="truth"`` certain. The objects whose seen centre moved since their
+        last look are the look's detected motions."""
+        if self._look is None:
+            return None
+        if len(self._look) == 1:
+            return certain_look(self._look[0])
+        obs, seen, previous = self._look
+        poses = obs.poses()
+        sigmas = {n: s.sigma for n, s in seen.seen.items() if s is not None}
+        carried = {n: c for n, c in self._seen_last.items() if poses.get(n) is None}
+        look = LookInput(poses, sigmas, dict(obs.angles), frozenset(obs.undecided), carried)
+        motion = frozenset(n for n, p in poses.items() if n in self._seen_last and
+                           moved(self._seen_last[n][0], self._seen_last[n][1], p,
+                                 sigmas.get(n, 0.0)))
+        self._seen_last.update({n: (p, sigmas[n]) for n, p in poses.items() if p is not None})
+        return LookBelief(look_distributions(look, self.scene, previous=previous), motion)
 
     def seen_poses(self) -> dict[str, dict[str, list[float]] | None]:
         """Where the last look saw each object (camera: the perceived centre and yaw;
@@ -293,6 +327,7 @@ class SimWorld:
         slip = any(p.kind == "slip" for p in perturbations)
         drops = [p.at for p in perturbations if p.kind == "drop"]
         placement = Placement(at=action.to, on=tuple(action.on))
+        self._seen_last.pop(action.object, None)  # where it was is no longer known
         try:
             carry = carry_path_of(motion_model)
         except Exception:  # a bad stored model: move without it rather than not at all
@@ -334,6 +369,7 @@ class SimWorld:
         an object over (``knock``); or leaves a hand over one (``occlude``) for the
         robot's next ``looks`` looks."""
         self._belief = self._last_look = None  # the person changes the world: look again
+        self._seen_last.clear()
         if perturbation.kind == "knock" and perturbation.object is not None:
             self.person.knock(perturbation.object, perturbation.push, perturbation.toward,
                               on_frame=self._on_frame)
@@ -353,6 +389,7 @@ class SimWorld:
         (a lesson of an earlier run in the same directory is never overwritten)."""
         script.check(self.scene)
         self._belief = self._last_look = None
+        self._seen_last.clear()
         for hand in list(self._hands):  # the person needs the hand to show the correction
             self.person.uncover(hand)
             del self._hands[hand]

@@ -35,7 +35,7 @@ from petrictl.run.log import (
     as_event,
 )
 
-__all__ = ["Narrator", "action_caption", "caption_for", "run_story", "seen_text",
+__all__ = ["Narrator", "action_caption", "belief_text", "caption_for", "run_story", "seen_text",
            "state_text"]
 
 AnyEvent = Event | Mapping[str, Any]
@@ -45,6 +45,30 @@ AnyEvent = Event | Mapping[str, Any]
 def state_text(state: Mapping[str, Any]) -> str:
     """An object state from a log event, in words (``green at CR on red pose=turned``)."""
     return ObjectState.from_dict(state).describe()
+
+
+def belief_text(net: Net | None, belief: Mapping[str, Any] | None,
+                objects: Iterable[str]) -> str:
+    """What the belief says of ``objects``, in words: ``blue is at L (0.98)``; an object
+    the belief puts in no place of the net is ``in a state the net lacks`` or ``unseen``."""
+    per = (belief or {}).get("objects", {})
+    parts = []
+    for obj in objects:
+        b = per.get(obj)
+        if b is None:
+            continue
+        state = None
+        if b.get("place") and net is not None and b["place"] in net.place_index:
+            state = net.place(b["place"]).state
+        if b.get("p", 0.0) >= max(b.get("other", 0.0), b.get("unseen", 0.0)) and b.get("place"):
+            where = state.describe().removeprefix(f"{obj} ") if state is not None \
+                else f"in {b['place']}"
+            parts.append(f"{obj} is {where} ({b['p']:.2f})")
+        elif b.get("unseen", 0.0) >= b.get("other", 0.0):
+            parts.append(f"{obj} is unseen ({b['unseen']:.2f})")
+        else:
+            parts.append(f"{obj} is in a state the net lacks ({b['other']:.2f})")
+    return "; ".join(parts)
 
 
 def seen_text(states: Mapping[str, Any] | None, only: Iterable[str] | None = None) -> str:
@@ -122,7 +146,12 @@ class Narrator:
                 text = "unknown: " + "; ".join(
                     f"{o} in no clear state" if s is None else state_text(s)
                     for o, s in e.unknown.items())
-            return [f"observe #{e.step}: {text}"]
+            if e.belief and e.belief.get("markings"):
+                text += f" (belief {e.belief['markings'][0]['p']:.2f})"
+            out = [f"observe #{e.step}: {text}"]
+            if e.again and e.belief:
+                out.append(f"  looked again: {belief_text(self.net, e.belief, e.again)}")
+            return out
         if isinstance(e, ErrorEvent):
             if e.kind == "known":
                 return [f"  error after {_after(e)}: observed {e.observed}, expected "
@@ -239,6 +268,9 @@ class _Teller:
     def event(self, e: Event) -> None:
         if isinstance(e, ObservationEvent):
             self.last_states = e.states
+            if e.again and e.belief:
+                self.flush_actions()
+                self.lines.append(f"looked again: {belief_text(self.net, e.belief, e.again)}")
         elif isinstance(e, ActionEvent):
             self.acts.append(_transition_text(self.net, e.transition)
                              + ("" if e.ok else f" (failed: {e.reason})"))

@@ -1,6 +1,8 @@
 """An object seen in no state (a hand over it, a block not at rest) is looked at again,
 after a wait, a bounded number of times in a row, before the loop takes it as an unknown
-state and asks (the symbolic FakeWorld: no simulator)."""
+state and asks (the symbolic FakeWorld: no simulator). The tests that count looks run with
+``confidence=0``: the camera's verdict alone (the belief's looks again are in
+tests/run/test_belief_run.py)."""
 
 from __future__ import annotations
 
@@ -61,7 +63,8 @@ def test_a_block_hidden_for_one_look_is_seen_again_and_the_goal_reached():
 
 def test_looks_again_are_bounded_then_the_loop_asks():
     world = _world(set(range(2, 100)))  # hidden from the second look on, for good
-    result, events = _run(world, Limits(unseen_looks=3, unseen_wait=0.25))
+    result, events = _run(world, Limits(unseen_looks=3, unseen_wait=0.25,
+                                         confidence=0))
     assert result.verdict == NEEDS_HELP  # no teacher: the unknown state ends the run
     assert world.looks == 2 + 3  # the start, the look after t1, three looks again
     assert world.waits == [0.25] * 3
@@ -70,7 +73,7 @@ def test_looks_again_are_bounded_then_the_loop_asks():
 
 def test_no_looks_again_when_the_limit_is_zero():
     world = _world({2})
-    result, _events = _run(world, Limits(unseen_looks=0))
+    result, _events = _run(world, Limits(unseen_looks=0, confidence=0))
     assert result.verdict == NEEDS_HELP and world.looks == 2 and world.waits == []
 
 
@@ -86,7 +89,7 @@ def test_looks_in_a_row_never_exceed_the_limit(hidden: set[int], looks: int):
     # reference: the run asks (needs help, no teacher) exactly when some look sees the
     # block hidden for the (looks + 1)-th time in a row; otherwise the goal is reached
     world = _world(hidden)
-    result, events = _run(world, Limits(unseen_looks=looks))
+    result, events = _run(world, Limits(unseen_looks=looks, confidence=0))
     seen = [bool(e["unknown"]) for e in events if e["event"] == "observation"]
     run, longest = 0, 0
     for hidden_now in seen:
