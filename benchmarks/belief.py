@@ -17,7 +17,6 @@ an observed frequency near the bin's mean probability. Usage::
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import itertools
 import sys
 import tempfile
@@ -38,11 +37,10 @@ MIN_BIN, TOLERANCE = 20, 0.1
 
 
 def _soak() -> Any:
-    spec = importlib.util.spec_from_file_location("soak", ROOT / "soak.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    """benchmarks/soak.py, imported by its name (its episodes' processes import it so)."""
+    import soak
+
+    return soak
 
 
 def pairs(rows: Iterable[dict[str, Any]]) -> list[tuple[float, bool]]:

@@ -88,12 +88,15 @@ class CampaignConfig:
     resume: bool = False
     sense: str = "camera"
     learn_from: str = "video"
-    limits: Limits = field(default_factory=lambda: Limits(max_actions=12,
-                                                          attempts_per_error=2,
-                                                          max_lessons=2, wall_time=300.0))
+    limits: Limits = field(default_factory=lambda: CampaignConfig.default_limits())
     world_factory: str = SIM_WORLD
     record: bool = False
     generalise: bool = True
+    @staticmethod
+    def default_limits() -> Limits:
+        """A campaign episode's bounds (the belief's confidence is the run's default)."""
+        return Limits(max_actions=12, attempts_per_error=2, max_lessons=2, wall_time=300.0)
+
     #: ``mcap``: each episode's run is also written as ``run.mcap`` (docs/formats.md, "MCAP
     #: run logs"); the JSON-lines ``run.jsonl`` stays, as reports and ``--resume`` read it.
     log_format: str = "jsonl"

@@ -46,7 +46,7 @@ from petrictl.io import write_net
 from petrictl.learn.induction import learn_net
 from petrictl.net import Net, format_marking
 from petrictl.render.net import draw_net
-from petrictl.run.loop import Limits
+from petrictl.run.loop import DEFAULT_CONFIDENCE, Limits
 from petrictl.run.session import SIM_WORLD, SessionConfig, SessionResult, run_session
 from petrictl.run.words import run_story
 from petrictl.scenario.perturbation import PerturbationPlan, perturbations_from_data
@@ -283,6 +283,7 @@ class _Setting:
     learn_from: str
     say: Callable[[str], None]
     world_factory: str = SIM_WORLD
+    confidence: float = DEFAULT_CONFIDENCE
 
 
 def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
@@ -290,7 +291,8 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
              learn_from: str = "video", noise: str | None = None,
              progress: Callable[[str], None] | None = None,
              on_case: Callable[[CaseResult, int, int], None] | None = None,
-             fresh: bool = False, world_factory: str = SIM_WORLD) -> DemoReport:
+             fresh: bool = False, world_factory: str = SIM_WORLD,
+             confidence: float = DEFAULT_CONFIDENCE) -> DemoReport:
     """Run the paper's experiments; returns the report (and writes the files, see above).
 
     ``cases`` restricts the run to the named cases (``vi-b-again`` needs ``vi-b-teach``);
@@ -302,6 +304,7 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     removes what an earlier demo left in ``out_dir`` (its recordings, lessons, runs), so
     nothing is reused. ``world_factory`` is the world the cases run in (``module:factory``,
     :mod:`petrictl.run.session`); the demonstrations are recorded in the simulator.
+    ``confidence`` is the belief the robot needs to act (``petrictl run --confidence``).
     """
     say = progress or (lambda _text: None)
     t_start = time.monotonic()
@@ -311,7 +314,7 @@ def run_demo(out_dir: str | Path, *, sense: str = "camera", videos: bool = True,
     files = demo_files()
     scene = with_noise(load_scene(files["scene"]), noise)
     setting = _Setting(out, files, scene, scene.seed if seed is None else seed, sense,
-                       videos, learn_from, say, world_factory)
+                       videos, learn_from, say, world_factory, confidence)
     selected = [c for c in CASES if cases is None or c.name in cases]
     unknown = set(cases or ()) - {c.name for c in CASES}
     if unknown:
@@ -403,7 +406,8 @@ def _run_case(setting: _Setting, case: DemoCase, run_net: Net
         net=run_net, scene=setting.scene, perturbations=plan, seed=setting.seed,
         sense=setting.sense, learn_from=setting.learn_from,
         on_unknown=(lambda s, script=script: script) if script else None,
-        limits=Limits(max_actions=12, attempts_per_error=2, wall_time=600.0),
+        limits=Limits(max_actions=12, attempts_per_error=2, wall_time=600.0,
+                      confidence=setting.confidence),
         log=log, teach_dir=teach_dir, video=video, video_every=VIDEO_EVERY,
         scene_file=str(setting.files["scene"]), perturb_file=str(perturb_file),
         teach_file=str(setting.files["fix-green"]) if script else None,

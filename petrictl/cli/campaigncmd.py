@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import click
 
 from petrictl.campaign import CampaignConfig, run_campaign
 from petrictl.cli.common import (
+    confidence_option,
     emit_json,
     exit_with,
     json_option,
@@ -76,6 +78,7 @@ def _render(summary: Mapping[str, Any]) -> list[str]:
 @click.option("--generalise/--exact", default=True, show_default=True,
               help="A taught correction also covers its error state's twin across the "
                    "turned threshold (--exact: only the state the robot saw).")
+@confidence_option
 @world_option
 @click.option("--record", is_flag=True,
               help="Film every episode: DIR/episodes/NNNN/video.mp4 from the scene camera, "
@@ -92,8 +95,8 @@ def _render(summary: Mapping[str, Any]) -> list[str]:
 @json_option
 def campaign(net: str, scene: str, faults: str, episodes: int, rounds: int, workers: int,
              engine: str, address: str | None, seed: int, teach: str, sense: str,
-             generalise: bool, world: str, record: bool, log_format: str, resume: bool,
-             out: str, as_json: bool) -> None:
+             generalise: bool, confidence: float, world: str, record: bool,
+             log_format: str, resume: bool, out: str, as_json: bool) -> None:
     """Run NET over many episodes with random faults drawn from --faults, in rounds.
 
     Each round runs its episodes in parallel against the current net; an unknown state
@@ -119,7 +122,9 @@ def campaign(net: str, scene: str, faults: str, episodes: int, rounds: int, work
                             rounds=rounds, workers=workers, engine=engine, address=address,
                             seed=seed, teach=teach, resume=resume, sense=sense,
                             generalise=generalise, world_factory=world, record=record,
-                            log_format=log_format)
+                            log_format=log_format,
+                            limits=replace(CampaignConfig.default_limits(),
+                                           confidence=confidence))
     status = StatusLine(enabled=progress_enabled())
     try:
         result = run_campaign(config, progress=_progress(status))

@@ -64,6 +64,19 @@ def world_option(func: Callable) -> Callable:
              "(docs/worlds.md).")(func)
 
 
+def confidence_option(func: Callable) -> Callable:
+    """``--confidence P``: the belief a marking needs before the robot acts on it."""
+    from petrictl.run.loop import DEFAULT_CONFIDENCE  # the run layer, only when used
+
+    return click.option(
+        "--confidence", type=click.FloatRange(0.0, 1.0), default=DEFAULT_CONFIDENCE,
+        show_default=True, metavar="P",
+        help="Act on a marking only when the robot's belief in it is at least P, and say "
+             "'goal reached' only when the goal's is; below it, look again (bounded) "
+             "before the camera's verdict decides (docs/belief.md). 0: the camera's verdict "
+             "alone, as before the belief.")(func)
+
+
 def default_max_memory() -> int | None:
     """80% of the memory the machine has available now (Linux ``MemAvailable``), in bytes;
     None where that cannot be read."""

@@ -17,6 +17,7 @@ from typing import Any
 import click
 
 from petrictl.cli.common import (
+    confidence_option,
     emit_json,
     exit_with,
     json_option,
@@ -181,14 +182,15 @@ def write_report(result: SessionResult, out: str, video: str | None) -> None:
                    "printed); each event reaches the open pages as it happens.")
 @click.option("--live-port", type=click.IntRange(0, 65535), default=0, show_default=True,
               help="The --live viewer's port on 127.0.0.1 (0: a free one).")
+@confidence_option
 @world_option
 @json_option
 def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | None,
         on_unknown: str | None, teach_path: str | None, save_path: str | None, sense: str,
         noise: str | None, learn_from: str, generalise: bool, log_path: str | None,
         video_path: str | None, gui: bool, seed: int | None, max_actions: int, attempts: int,
-        timeout: float, report_path: str | None, live: bool, live_port: int, world: str,
-        as_json: bool) -> None:
+        timeout: float, report_path: str | None, live: bool, live_port: int,
+        confidence: float, world: str, as_json: bool) -> None:
     """Perform the task NET with the simulated robot, checking the world after every action.
 
     The robot looks (camera by default) before the first action and after each one. A
@@ -233,7 +235,8 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
         say=lambda text: click.echo(text, err=True), sense=sense, learn_from=learn_from,
         seed=seed, gui=gui, video=video_path, video_every=RECORD_EVERY, generalise=generalise,
         world_factory=factory,
-        limits=Limits(max_actions=max_actions, attempts_per_error=attempts, wall_time=timeout),
+        limits=Limits(max_actions=max_actions, attempts_per_error=attempts, wall_time=timeout,
+                      confidence=confidence),
         options={} if factory == SIM_WORLD else {"world": factory})
     viewer = _live_viewer(live_port) if live else None
     config.listeners = [Narrator(config.net, lambda text: click.echo(text, err=as_json)),
@@ -276,11 +279,12 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
 @click.option("--report", "report_path", default=None, type=click.Path(dir_okay=False),
               help="Write an HTML index of the cases to FILE, and each case's viewer "
                    "beside its run log (runs/CASE.html).")
+@confidence_option
 @world_option
 @json_option
 def demo(out_dir: str, sense: str, videos: bool, noise: str | None, learn_from: str,
-         seed: int | None, fresh: bool, report_path: str | None, world: str,
-         as_json: bool) -> None:
+         seed: int | None, fresh: bool, report_path: str | None, confidence: float,
+         world: str, as_json: bool) -> None:
     """The paper's experiments end to end, in the simulated world.
 
     Records the red-first and blue-first demonstrations, learns the task net from them,
@@ -313,7 +317,8 @@ def demo(out_dir: str, sense: str, videos: bool, noise: str | None, learn_from: 
     view = DemoView(len(CASES), as_json=as_json, tty=progress_enabled())
     report = run_demo(Path(out_dir), sense=sense, videos=videos and factory == SIM_WORLD,
                       seed=seed, noise=noise, learn_from=learn_from, progress=view.stage,
-                      on_case=view.case, fresh=fresh, world_factory=factory)
+                      on_case=view.case, fresh=fresh, world_factory=factory,
+                      confidence=confidence)
     view.finish(report)
     if report_path is not None:
         done = write_demo_reports(report, report_path)
