@@ -7,7 +7,10 @@ act on; this module holds *probabilities of symbolic states*, which the run loop
 uncertainty; the *pose model* (:class:`PoseModel`) says how: the centre is Gaussian around
 the measured one with the object's position sigma (one standard deviation, from the camera
 model of :func:`petrictl.run.simworld.position_sigma`; the height with ``depth_factor``
-times it), the yaw about the vertical Gaussian with the depth estimate's standard error
+times it: perception snaps a box's bottom onto the table or its support, within
+:data:`~petrictl.learn.perception.SNAP`, so heights, and the contacts they decide, are
+known much better than the horizontal position, and a stack's heights err together), the
+yaw about the vertical Gaussian with the depth estimate's standard error
 (:attr:`FrameObservation.angles`, else :attr:`PoseModel.yaw_se_deg`), the tilt Gaussian
 around the measured tilt with its standard error (else :attr:`PoseModel.tilt_se_deg`). The
 look's state distribution is that of :func:`~petrictl.learn.abstraction.abstract_states`
@@ -96,7 +99,7 @@ class PoseModel:
     samples: int = 64
     yaw_se_deg: float = 1.0
     tilt_se_deg: float = 0.5
-    depth_factor: float = 1.0
+    depth_factor: float = 0.25
     undecided_trust: float = 0.5
     model_error: float = 0.01
     seed: int = 0
@@ -248,8 +251,8 @@ def on_net(net: Net, look: Mapping[str, StateDist],
                 other += p
             else:
                 places[pid] = places.get(pid, 0.0) + p
-        seen = sum(places.values()) + other
-        out[obj] = ObjectBelief(places, other, max(0.0, 1.0 - seen))
+        unseen = 1.0 - (sum(places.values()) + other)
+        out[obj] = ObjectBelief(places, other, unseen if unseen > 1e-9 else 0.0)
     return out
 
 

@@ -439,7 +439,8 @@ class Loop:
     def look(self, again: list[str] | None = None) -> Observation:
         """Observe the world and map it onto the net (the run's latest observation); with
         a belief, combine the world's belief of the look into it. ``again``: the objects
-        a look again is taken for (for the record)."""
+        a look again is taken for (recorded with a belief: with ``confidence`` 0 the log
+        is the one of the loop before the belief)."""
         self.step += 1
         states = self.world_call("observing", self.world.observe)
         obs = observe_marking(self.net, states)
@@ -453,7 +454,7 @@ class Loop:
             unknown={o: None if s is None else s.to_dict() for o, s in obs.unknown.items()},
             poses=self._world_report("seen_poses"), links=self._world_report("robot_links"),
             belief=None if self.belief is None else self.belief.to_data(),
-            again=again))
+            again=again if self.tracker is not None else None))
         self.obs = self.final = obs
         if not _unseen(obs):
             self.unseen_looks = 0
