@@ -73,8 +73,9 @@ __all__ = [
     "on_net",
 ]
 
-#: Weight of a look relative to the next one (the newest counts most).
-DECAY = 0.5
+#: Weight of a look relative to the next one: the newest counts most (a look again comes
+#: after a settle, so an earlier look may have caught the world still moving).
+DECAY = 0.25
 #: Looks per object kept for the mixture.
 MAX_LOOKS = 4
 #: A seen centre that moved more than this many combined sigmas (and at least

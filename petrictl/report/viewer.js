@@ -35,9 +35,12 @@
     switch (e.event) {
       case "start": return "net " + e.net + ", seed " + e.seed;
       case "perturbation": return e.description;
-      case "observation":
-        if (e.marking === null) return "#" + e.step + " unknown: " + Object.keys(e.unknown || {}).join(", ");
-        return "#" + e.step + " " + (e.marking_name ? e.marking_name + " " : "") + "(" + markingText(e.marking) + ")";
+      case "observation": {
+        const again = e.again ? "looked again for " + e.again.join(", ") + ": " : "";
+        const top = e.belief && e.belief.markings.length ? " belief " + e.belief.markings[0].p.toFixed(2) : (e.belief ? " belief: no marking" : "");
+        if (e.marking === null) return again + "#" + e.step + " unknown: " + Object.keys(e.unknown || {}).join(", ") + top;
+        return again + "#" + e.step + " " + (e.marking_name ? e.marking_name + " " : "") + "(" + markingText(e.marking) + ")" + top;
+      }
       case "plan": return "(" + e.reason + ") " + (e.path.join(" ") || "nothing to do");
       case "error":
         return e.kind === "known"
@@ -189,10 +192,20 @@
     return el("ul", { class: "kv" }, ...keys.map((k) => el("li", {}, el("span", { class: "muted", text: k.replace(/_/g, " ") + " " }), valueNode(v[k]))));
   }
 
+  function beliefNode(b) {  // the look's belief: its likeliest markings, and each object
+    const marks = b.markings.map((m) => el("li", { text: markingText(m.marking) + ": " + m.p.toFixed(3) }));
+    const objs = Object.entries(b.objects).map(([o, x]) => el("li", {
+      text: o + ": " + (x.place || "no place") + " " + x.p.toFixed(3) + " (other " + x.other.toFixed(3) + ", unseen " + x.unseen.toFixed(3) + ")" }));
+    return el("div", { class: "belief" },
+      el("ul", { class: "kv" }, ...(marks.length ? marks : [el("li", { text: "no marking believed" })])),
+      el("ul", { class: "states" }, ...objs));
+  }
+
   function renderDetail(e) {
     const rows = Object.entries(e).filter(([k]) => !["v", "event", "versions"].includes(k));
     const table = el("table", { class: "rows" });
-    for (const [k, v] of rows) table.append(el("tr", { "data-key": k }, el("th", { text: k.replace(/_/g, " ") }), el("td", {}, valueNode(v))));
+    for (const [k, v] of rows) table.append(el("tr", { "data-key": k }, el("th", { text: k.replace(/_/g, " ") }),
+      el("td", {}, k === "belief" && v ? beliefNode(v) : valueNode(v))));
     const raw = el("details", { class: "raw" }, el("summary", { text: "raw JSON" }),
       el("pre", { text: JSON.stringify(e, null, 1) }));
     $("detail").textContent = "";

@@ -136,3 +136,16 @@ def test_the_nets_labels_are_drawn_large_enough_to_read(browser, report):
         document.querySelectorAll('#net svg text')).map(t => t.getBoundingClientRect().height)
         .filter(h => h > 0))""")
     assert smallest >= 7  # px on screen, the states' words under the places
+
+
+def test_each_look_shows_its_belief(browser, report):
+    path, events = report
+    page, errors = open_page(browser, path)
+    obs = next(i for i, e in enumerate(events) if e["event"] == "observation")
+    assert events[obs]["belief"]["markings"][0]["p"] == 1.0  # the fake world's certain look
+    page.evaluate(f"window.petrictl.select({obs})")
+    belief = page.inner_text('#detail tr[data-key="belief"] td')
+    assert "p1,p2,p3: 1.000" in belief.replace(" ", "").replace(":", ": ")
+    assert "red: p1 1.000 (other 0.000, unseen 0.000)" in belief
+    assert "belief 1.00" in page.inner_text(f'#events li[data-i="{obs}"]')
+    assert not errors
