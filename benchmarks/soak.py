@@ -15,6 +15,12 @@ the truth knows: safe, but it costs a stop) or *unknown* (both unknown). The com
 strict: a block turned past the abstraction's threshold is a different state, whether or not
 the camera can see the turn (those are counted apart, "of which a turn only").
 
+With a belief (``--confidence``, the run's default; 0: the camera's verdict alone) a look is
+judged by what the robot decided on: its belief's likeliest marking where that reached the
+confidence, else the camera's verdict. Each look also keeps its likeliest markings with their
+probabilities and whether each is the truth (``benchmarks/belief.py`` bins them), and the
+looks taken again are counted with their outcome (the belief sure afterwards, and right).
+
 The end of a run is judged the same way, by the referee's own truth chain: the ground truth
 abstracted with the referee's last truth as the hysteresis prior, never the robot's camera
 states (which would lean the truth toward what the camera saw near a region edge, a contact

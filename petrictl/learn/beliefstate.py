@@ -30,8 +30,8 @@ at rest) and of "unseen"; they sum to 1.
 
 **Over looks** (:func:`combine`, :class:`BeliefTracker`). An object's belief is the
 mixture of its looks since it was last touched (the robot acted on it, or a look saw it
-move: :attr:`LookBelief.moved`), each weighted by the share of it that was seen and by
-:data:`DECAY` per look of age. A block seen at rest therefore stays where it was while it
+move, or saw something it rests on or carries move: :attr:`LookBelief.moved`), each
+weighted by the share of it that was seen and by :data:`DECAY` per look of age. A block seen at rest therefore stays where it was while it
 is unseen; and since a mixture never gives a state more than the most any look gave it,
 combining looks never makes the robot surer of a state than one look was.
 
@@ -358,13 +358,27 @@ class BeliefTracker:
         self.touch(self.objects)
         self._last = {}
 
+    def _touched_by(self, net: Net, beliefs: Mapping[str, ObjectBelief],
+                    moved: frozenset[str]) -> set[str]:
+        """The objects that a detected motion touches: those moved, and those resting on
+        them or under them (in this look's likeliest states or the last look's): their
+        state changed with it though their own pose did not."""
+        out = set(moved)
+        for o in self.objects:
+            for pid in (beliefs[o].top()[0], self._last.get(o)):
+                st = None if pid is None or pid not in net.place_index else net.place(pid).state
+                if st is not None and moved & (set(st.on) | set(st.under)):
+                    out.add(o)
+        return out
+
     def update(self, net: Net, look: LookBelief) -> MarkingBelief:
         """Add one look (mapped onto ``net``); returns the combined belief."""
         beliefs = on_net(net, look.objects, self.objects)
+        touched = self._touched_by(net, beliefs, look.moved) if look.moved else set()
         for o, b in beliefs.items():
             top = b.top()[0] if b.unseen < 1.0 else self._last.get(o)
             # a detected motion, or a certain state that changed: the old looks are void
-            if o in look.moved or (b.top()[1] >= 1.0 and top != self._last.get(o)):
+            if o in touched or (b.top()[1] >= 1.0 and top != self._last.get(o)):
                 self.looks[o] = []
             self.looks[o] = [*self.looks[o], b][-MAX_LOOKS:]
             if b.unseen < 1.0:

@@ -208,3 +208,15 @@ def test_a_detected_motion_forgets_the_old_looks():
     tracker.update(NET, LookBelief(look))
     fresh = tracker.update(NET, LookBelief(moved_look, frozenset({"blue"})))
     assert fresh.objects["blue"].places == {"p6": pytest.approx(0.95)}
+
+
+def test_a_motion_also_voids_the_looks_of_what_the_moved_object_now_rests_on():
+    # the person puts green on red and blue: red's own pose did not change, its state did
+    tracker = BeliefTracker(OBJECTS)
+    before = {"red": {NET.place("p4").state: 0.99}, "green": {NET.place("p5").state: 0.99},
+              "blue": {NET.place("p6").state: 0.99}}
+    tracker.update(NET, LookBelief(before))
+    after = {"red": {NET.place("p7").state: 0.99}, "green": {NET.place("p9").state: 0.99},
+             "blue": {NET.place("p8").state: 0.99}}
+    belief = tracker.update(NET, LookBelief(after, frozenset({"green"})))
+    assert belief.top(1)[0][1] == pytest.approx(0.99 ** 3)
