@@ -172,11 +172,21 @@ def run_episode(task: Mapping[str, Any]) -> dict[str, Any]:
             "actions": len(result.actions), "transitions": list(result.actions),
             "lessons": len(result.learned), "reason": result.reason,
             "budget": result.budget, "lesson_net": lesson_net,
+            **looks_again(result.events, config.limits.confidence),
             "log": f"{task['rel']}/run.jsonl", "perturb": f"{task['rel']}/perturb.yaml",
             **({"video": f"{task['rel']}/video.mp4"} if video is not None else {}),
             **({"mcap": mcap} if mcap is not None else {}),
             "seconds": round(time.monotonic() - t0, 3),
             "cpu_seconds": round(time.process_time() - cpu0, 3)}
+
+
+def looks_again(events: Sequence[Mapping[str, Any]], confidence: float) -> dict[str, int]:
+    """How many looks the run took again (for the belief or an unseen object), and after
+    how many of them the belief's likeliest marking reached ``confidence``."""
+    again = [e for e in events if e.get("event") == "observation" and e.get("again")]
+    sure = sum(bool(e.get("belief") and e["belief"]["markings"]
+                    and e["belief"]["markings"][0]["p"] >= confidence) for e in again)
+    return {"looks_again": len(again), "looks_again_sure": sure}
 
 
 def _episode_safe(task: Mapping[str, Any]) -> dict[str, Any]:
@@ -612,6 +622,8 @@ def summarize(config: CampaignConfig, episodes: Sequence[Mapping[str, Any]],
             "finished": len(episodes), "per_round": per_round,
             "by_fault": {k: dict(sorted(v.items())) for k, v in sorted(by_fault.items())},
             "verdicts": dict(sorted(Counter(e["verdict"] for e in episodes).items())),
+            "looks_again": {"total": sum(e.get("looks_again", 0) for e in episodes),
+                            "sure": sum(e.get("looks_again_sure", 0) for e in episodes)},
             "merges": list(merges), "final_net": "net.yaml",
             "places": net.n_places, "transitions": net.n_transitions}
 

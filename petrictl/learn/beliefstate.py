@@ -31,9 +31,10 @@ at rest) and of "unseen"; they sum to 1.
 **Over looks** (:func:`combine`, :class:`BeliefTracker`). An object's belief is the
 mixture of its looks since it was last touched (the robot acted on it, or a look saw it
 move, or saw something it rests on or carries move: :attr:`LookBelief.moved`), each
-weighted by the share of it that was seen and by :data:`DECAY` per look of age. A block seen at rest therefore stays where it was while it
-is unseen; and since a mixture never gives a state more than the most any look gave it,
-combining looks never makes the robot surer of a state than one look was.
+weighted by the share of it that was seen and by :data:`DECAY` per look of age. A block
+seen at rest therefore stays where it was while it is unseen; and since a mixture never
+gives a state more than the most any look gave it, combining looks never makes the robot
+surer of a state than one look was.
 
 **Markings** (:class:`MarkingBelief`): the objects are taken as independent: a marking's
 probability is the product of its objects' place probabilities; :meth:`MarkingBelief.top`

@@ -244,3 +244,16 @@ def test_a_crashing_episode_is_a_crashed_line_with_a_log(tmp_path: Path) -> None
     line = _episode_safe(task)
     assert line["verdict"] == "crashed" and not line["reached_goal"] and line["reason"]
     assert json.loads((tmp_path / "run.jsonl").read_text())["verdict"] == "crashed"
+
+
+def test_an_episode_counts_its_looks_again_and_after_how_many_the_belief_was_sure():
+    from petrictl.campaign import looks_again
+
+    def look(again, p):
+        return {"event": "observation", "again": again,
+                "belief": {"markings": [{"marking": {}, "p": p}], "objects": {}}}
+
+    events = [look(None, 0.97), look(["green"], 0.5), look(["green"], 0.95),
+              {"event": "action"}, look(["red"], 0.2)]
+    assert looks_again(events, 0.9) == {"looks_again": 3, "looks_again_sure": 1}
+    assert looks_again(events, 0.0) == {"looks_again": 3, "looks_again_sure": 3}
