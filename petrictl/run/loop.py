@@ -304,6 +304,9 @@ class RunResult:
     #: The bound that ended the run (``timeout``, ``max_actions``, ``attempts``, ``lessons``,
     #: ``planner``), None when none did: the command line exits 3 for a budget.
     budget: str | None = None
+    #: With a belief: each look's step, the objects it was taken again for, and its belief
+    #: (:meth:`petrictl.learn.beliefstate.MarkingBelief.to_data`); empty at confidence 0.
+    beliefs: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def reached_goal(self) -> bool:
@@ -317,11 +320,14 @@ class RunResult:
             final = {"marking": marking_label(self.net, self.final.marking),
                      "states": self.final.states_data(),
                      "unknown": list(self.final.unknown)}
-        return {"reached_goal": self.reached_goal, "verdict": self.verdict,
-                "reason": self.reason, "actions": list(self.actions), "errors": self.errors,
-                "learned": self.learned, "plans": self.plans, "taught": self.taught,
-                "final": final, "unused_perturbations": list(self.unused_perturbations),
-                "budget": self.budget, "seconds": round(self.seconds, 3)}
+        out = {"reached_goal": self.reached_goal, "verdict": self.verdict,
+               "reason": self.reason, "actions": list(self.actions), "errors": self.errors,
+               "learned": self.learned, "plans": self.plans, "taught": self.taught,
+               "final": final, "unused_perturbations": list(self.unused_perturbations),
+               "budget": self.budget, "seconds": round(self.seconds, 3)}
+        if self.beliefs:
+            out["beliefs"] = list(self.beliefs)
+        return out
 
 
 # ----- the loop -----------------------------------------------------------------------
@@ -380,6 +386,7 @@ class Loop:
         self.tracker = BeliefTracker(net_objects(net)) if limits.confidence > 0 else None
         self.belief: MarkingBelief | None = None
         self.belief_looks = 0  # looks again, since the last action, for the belief
+        self.beliefs: list[dict[str, Any]] = []  # each look's belief, for the result
         #: The actions that failed from each marking (tried last from it when replanning).
         self.failed_at: dict[tuple[int, ...], set[str]] = {}
 
@@ -445,15 +452,18 @@ class Loop:
         states = self.world_call("observing", self.world.observe)
         obs = observe_marking(self.net, states)
         net = self.net
+        data = None
         if self.tracker is not None:
             self.belief = self.tracker.update(net, self._look_belief(states))
+            data = self.belief.to_data()
+            self.beliefs.append({"step": self.step, "again": again, **data})
         self.emit(ObservationEvent(
             step=self.step, states=obs.states_data(),
             marking=None if obs.marking is None else net.marking_dict(obs.marking),
             marking_name=marking_name(net, obs.marking),
             unknown={o: None if s is None else s.to_dict() for o, s in obs.unknown.items()},
             poses=self._world_report("seen_poses"), links=self._world_report("robot_links"),
-            belief=None if self.belief is None else self.belief.to_data(),
+            belief=data,
             again=again if self.tracker is not None else None))
         self.obs = self.final = obs
         if not _unseen(obs):
@@ -815,7 +825,7 @@ class Loop:
                            errors=self.errors, learned=self.learned, plans=self.plans,
                            seconds=seconds, net=self.net, final=self.final,
                            taught=bool(self.learned), extensions=self.extensions,
-                           budget=fin.budget,
+                           budget=fin.budget, beliefs=self.beliefs,
                            unused_perturbations=[p.describe()
                                                  for p in self.perturbations.unused()])
         self.emit(VerdictEvent(reached_goal=result.reached_goal, verdict=result.verdict,

@@ -131,3 +131,14 @@ def test_a_block_the_robot_moved_is_not_believed_where_it_was():
     look2 = [e for e in events if e["event"] == "observation"][1]
     assert look2["belief"]["objects"]["red"]["unseen"] == 1.0
     assert world.waits  # looked again
+
+
+def test_run_json_carries_each_looks_belief_and_not_at_confidence_zero():
+    result, events = _run(UnsureWorld(blocks3(), "green", after=3, sure=[0.6, 0.99]))
+    data = result.to_dict()
+    looks = [e for e in events if e["event"] == "observation"]
+    assert [b["step"] for b in data["beliefs"]] == [e["step"] for e in looks]
+    assert data["beliefs"][-1]["again"] == ["green"]
+    assert data["beliefs"][-1]["markings"] == looks[-1]["belief"]["markings"]
+    plain, _ = _run(UnsureWorld(blocks3(), "green", after=3, sure=[0.6]), confidence=0)
+    assert "beliefs" not in plain.to_dict()
