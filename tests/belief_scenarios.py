@@ -34,6 +34,7 @@ class Hiding(FakeWorld):
     def __init__(self, net: Any, hidden_at: set[int], obj: str):
         super().__init__(net)
         self.hidden_at, self.obj, self.looks = hidden_at, obj, 0
+        self.waits: list[float] = []
 
     def observe(self) -> Mapping[str, ObjectState | None]:
         self.looks += 1
@@ -41,7 +42,7 @@ class Hiding(FakeWorld):
         return self.states()
 
     def wait(self, seconds: float) -> None:
-        pass
+        self.waits.append(seconds)
 
 
 def _perturb(*items: dict) -> Any:

@@ -8,6 +8,7 @@ import json
 from collections.abc import Mapping
 
 import belief_scenarios
+from belief_scenarios import Hiding
 from conftest import blocks3
 from fakeworld import FakeWorld
 
@@ -91,33 +92,16 @@ def test_a_lower_threshold_acts_on_the_same_belief():
     assert result.verdict == GOAL_REACHED
 
 
-class HidingWorld(FakeWorld):
-    """A FakeWorld in which ``obj`` is not seen in the looks numbered in ``hidden_at``."""
-
-    def __init__(self, net, hidden_at: set[int], obj: str):
-        super().__init__(net)
-        self.hidden_at, self.obj, self.looks = hidden_at, obj, 0
-        self.waits: list[float] = []
-
-    def observe(self) -> Mapping[str, ObjectState | None]:
-        self.looks += 1
-        self.hidden = {self.obj} if self.looks in self.hidden_at else set()
-        return self.states()
-
-    def wait(self, seconds: float) -> None:
-        self.waits.append(seconds)
-
-
 def test_a_block_seen_at_rest_is_believed_where_it_was_while_unseen():
     # red is put at CR by t1, then hidden in the look after t2 (which moves blue only)
-    world = HidingWorld(blocks3(), {3}, "red")
+    world = Hiding(blocks3(), {3}, "red")
     result, events = _run(world)
     assert result.verdict == GOAL_REACHED and world.waits == []  # no look again needed
     look3 = [e for e in events if e["event"] == "observation"][2]
     assert look3["unknown"] == {"red": None}
     assert look3["belief"]["objects"]["red"]["place"] == "p4"  # red at CR, as last seen
     # without the belief the robot waits and looks again
-    world0 = HidingWorld(blocks3(), {3}, "red")
+    world0 = Hiding(blocks3(), {3}, "red")
     result0, _ = _run(world0, confidence=0)
     assert result0.verdict == GOAL_REACHED and world0.waits == [Limits().unseen_wait]
 
@@ -125,7 +109,7 @@ def test_a_block_seen_at_rest_is_believed_where_it_was_while_unseen():
 def test_a_block_the_robot_moved_is_not_believed_where_it_was():
     # red hidden in the look right after t1 moved it: the old looks are void, so it is
     # looked at again (as without the belief)
-    world = HidingWorld(blocks3(), {2}, "red")
+    world = Hiding(blocks3(), {2}, "red")
     result, events = _run(world)
     assert result.verdict == GOAL_REACHED
     look2 = [e for e in events if e["event"] == "observation"][1]
