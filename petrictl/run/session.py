@@ -121,7 +121,7 @@ class SessionConfig:
                 "teach": self.teach_file, "perturb": self.perturb_file,
                 "scene": self.scene_file, "net_file": self.net_file,
                 "max_actions": limits.max_actions, "attempts": limits.attempts_per_error,
-                "timeout": limits.wall_time,
+                "timeout": limits.wall_time, "confidence": limits.confidence,
                 "record": None if self.video is None else str(self.video), "gui": self.gui,
                 "noise": self.noise, "generalise": self.generalise, **self.options}
 

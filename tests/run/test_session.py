@@ -113,7 +113,7 @@ def test_the_start_options_are_built_from_the_configuration_alone(tmp_path):
     options = run_session(config).events[0]["options"]
     assert options == {"sense": "truth", "learn_from": "video", "on_unknown": "stop",
                        "teach": None, "perturb": None, "scene": None, "net_file": None,
-                       "max_actions": 7, "attempts": 1, "timeout": 600.0,
+                       "max_actions": 7, "attempts": 1, "timeout": 600.0, "confidence": 0.9,
                        "record": str(tmp_path / "v.mp4"), "gui": False, "noise": None,
                        "generalise": True, "case": "x"}
 
