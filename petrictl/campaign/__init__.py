@@ -17,7 +17,13 @@ The package, by job (docs/campaigns.md; the directory's format in docs/formats.m
   :mod:`petrictl.render.campaign`'s).
 """
 
-from petrictl.campaign.episode import episode_safe, episode_seed, episode_tasks, run_episode
+from petrictl.campaign.episode import (
+    episode_safe,
+    episode_seed,
+    episode_tasks,
+    looks_again,
+    run_episode,
+)
 from petrictl.campaign.record import EPISODE_KEYS, OUTCOMES, Episode
 from petrictl.campaign.run import (
     CampaignConfig,
@@ -34,5 +40,5 @@ _episode_safe = episode_safe
 
 __all__ = ["EPISODE_KEYS", "OUTCOMES", "CampaignConfig", "CampaignResult", "Episode",
            "draw_pictures", "episode_safe", "episode_seed", "episode_tasks",
-           "format_mode_table", "merge_lesson", "mode_table", "plan_episodes",
+           "format_mode_table", "looks_again", "merge_lesson", "mode_table", "plan_episodes",
            "run_campaign", "run_episode", "summarize"]

@@ -141,8 +141,18 @@ def run_episode(task: Mapping[str, Any]) -> dict[str, Any]:
         video=None if video is None else f"{rel}/video.mp4", mcap=mcap,
         judged=None if judged is None else judged[0],
         truth=None if judged is None else judged[1],
+        **looks_again(result.events, Limits(**task["limits"]).confidence),
         seconds=round(time.monotonic() - t0, 3),
         cpu_seconds=round(time.process_time() - cpu0, 3)).to_dict()
+
+
+def looks_again(events: Sequence[Mapping[str, Any]], confidence: float) -> dict[str, int]:
+    """How many looks the run took again (for the belief or an unseen object), and after
+    how many of them the belief's likeliest marking reached ``confidence``."""
+    again = [e for e in events if e.get("event") == "observation" and e.get("again")]
+    sure = sum(bool(e.get("belief") and e["belief"]["markings"]
+                    and e["belief"]["markings"][0]["p"] >= confidence) for e in again)
+    return {"looks_again": len(again), "looks_again_sure": sure}
 
 
 def episode_safe(task: Mapping[str, Any]) -> dict[str, Any]:

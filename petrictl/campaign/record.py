@@ -79,6 +79,10 @@ class Episode:
     cpu_seconds: float = 0.0
     judged: str | None = None
     truth: str | None = None
+    #: Looks taken again (for the belief or an unseen object), and after how many of them
+    #: the likeliest marking reached the run's confidence.
+    looks_again: int = 0
+    looks_again_sure: int = 0
     extra: dict[str, Any] = field(default_factory=dict)
 
     @classmethod

@@ -65,9 +65,7 @@ class CampaignConfig:
     resume: bool = False
     sense: str = "camera"
     learn_from: str = "video"
-    limits: Limits = field(default_factory=lambda: Limits(max_actions=12,
-                                                          attempts_per_error=2,
-                                                          max_lessons=2, wall_time=300.0))
+    limits: Limits = field(default_factory=lambda: CampaignConfig.default_limits())
     world_factory: str = SIM_WORLD
     record: bool = False
     generalise: bool = True
@@ -75,6 +73,11 @@ class CampaignConfig:
     #: run logs"); the JSON-lines ``run.jsonl`` stays, as reports and ``--resume`` read it.
     log_format: str = "jsonl"
     task: str | None = None
+
+    @staticmethod
+    def default_limits() -> Limits:
+        """A campaign episode's bounds (the belief's confidence is the run's default)."""
+        return Limits(max_actions=12, attempts_per_error=2, max_lessons=2, wall_time=300.0)
 
 
 @dataclass

@@ -105,5 +105,7 @@ def summarize(config: CampaignConfig, episodes: Sequence[Episode],
             "by_fault": {k: dict(sorted(v.items())) for k, v in sorted(by_fault.items())},
             "by_mode": mode_table(episodes),
             "verdicts": dict(sorted(Counter(e.verdict for e in episodes).items())),
+            "looks_again": {"total": sum(e.looks_again for e in episodes),
+                            "sure": sum(e.looks_again_sure for e in episodes)},
             "merges": list(merges), "final_net": "net.yaml",
             "places": net.n_places, "transitions": net.n_transitions}

@@ -64,6 +64,11 @@ class Sense(Protocol):
     def forget(self) -> None:
         """The world changed (the person acted): the next look is a fresh one."""
 
+    def measurement(self, previous: States | None, states: States) -> tuple[Any, ...]:
+        """What the last look measured, for the belief over states
+        (:meth:`petrictl.run.simworld.SimWorld.belief`): ``(states,)`` when the look is
+        certain, else ``(observation, perceived poses, previous states)``."""
+
 
 class TruthSense:
     """``--sense truth``: the simulator's poses, rest by velocities, skills unsealed."""
@@ -92,6 +97,9 @@ class TruthSense:
 
     def forget(self) -> None:
         return None
+
+    def measurement(self, previous: States | None, states: States) -> tuple[Any, ...]:
+        return (dict(states),)
 
 
 class CameraSense:
@@ -132,6 +140,10 @@ class CameraSense:
 
     def forget(self) -> None:
         self.belief = self._last_look = None
+
+    def measurement(self, previous: States | None, states: States) -> tuple[Any, ...]:
+        assert self._last_look is not None  # observe() just looked
+        return (self._last_look[1], self.belief, previous)
 
     def looked_now(self) -> bool:
         """Whether the last look was taken at this very simulated instant (a skill's
