@@ -53,6 +53,7 @@ from petrictl.analysis.formula import (
     evaluate,
 )
 from petrictl.analysis.ltl import check_ltl
+from petrictl.analysis.onthefly import check_ltl_onthefly, uses_next
 from petrictl.analysis.properties import strong_components
 from petrictl.analysis.statespace import StateSpace, Unbounded, explore, place_bounds_lp
 from petrictl.analysis.structural import lp_max, never_deadlocks, never_satisfied
@@ -77,6 +78,11 @@ USE_SYMBOLIC = True
 #: The examinations the decision diagrams answer.
 SYMBOLIC_EXAMS = ("StateSpace", "ReachabilityDeadlock", "QuasiLiveness", "OneSafe",
                   "StableMarking", "UpperBounds")
+#: When the on-the-fly LTL searches (:mod:`~.onthefly`) must end, as fractions of the
+#: time: before the exploration (quick counterexamples), and after a cut one.
+ONTHEFLY_SHARES = (0.1, 0.8)
+#: Most product states of one on-the-fly search when no memory budget is given.
+ONTHEFLY_STATES = 5_000_000
 #: Walkers of the random walks (rows of one marking matrix).
 WALKERS = 128
 #: The formulas are evaluated on the walkers' markings of this many rows at once.
@@ -220,10 +226,14 @@ def solve(board: Board, *, max_memory: int | None = None,
     import scipy.optimize
     import scipy.sparse.csgraph  # noqa: F401
 
+    if board.timeout is not None:
+        _onthefly(board, board.time_at(ONTHEFLY_SHARES[0]), max_memory)
     ss = _explicit(board, board.time_at(shares[0]), max_memory) if shares[0] > 0 else None
     if board.all_done():
         return board
-    if ss is not None:  # the exploration was cut short
+    if ss is not None or board.unbounded:  # the exploration was cut short
+        _onthefly(board, board.time_at(ONTHEFLY_SHARES[1]), max_memory)
+    if ss is not None:
         _evidence(board, ss, "EXPLICIT")
         _symbolic(board, board.time_at(SYMBOLIC_SHARE), max_memory)
         if board.all_done():
@@ -237,6 +247,29 @@ def solve(board: Board, *, max_memory: int | None = None,
         _deadlock_search(board, board.time_at(1.0))
     _walk(board, walks, board.time_at(1.0))
     return board
+
+
+def _onthefly(board: Board, until: float | None, max_memory: int | None) -> None:
+    """The open LTL formulas by the on-the-fly product search, each with an even share
+    of the time to ``until`` (what one leaves goes to the next): a counterexample found
+    settles ``A phi`` false, a search that ends settles it true. ``EXPLICIT``, and
+    ``PARTIAL_ORDER`` when the formula let stubborn sets cut the interleavings."""
+    todo = [(k, q) for k, q in board.queries.items()
+            if board.is_open(k) and q.quantifier == "LTL"]
+    for i, (key, q) in enumerate(todo):
+        if board.past(until):
+            return
+        deadline = None if until is None else \
+            time.perf_counter() + (until - time.perf_counter()) / (len(todo) - i)
+        try:
+            r = check_ltl_onthefly(board.net, q.state, deadline=deadline,
+                                   max_memory=max_memory,
+                                   max_states=None if max_memory else ONTHEFLY_STATES)
+        except (BudgetExceeded, MemoryError):
+            continue
+        if not board.past(until):
+            techs = ("EXPLICIT",) if uses_next(q.state.arg) else ("EXPLICIT", "PARTIAL_ORDER")
+            board.settle(key, r.holds, *techs)
 
 
 def _explicit(board: Board, until: float | None, max_memory: int | None

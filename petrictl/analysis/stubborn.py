@@ -27,7 +27,7 @@ import numpy as np
 from petrictl.net import Net
 from petrictl.search import Budget
 
-__all__ = ["DeadlockSearch", "find_deadlock"]
+__all__ = ["DeadlockSearch", "NetLists", "find_deadlock"]
 
 
 @dataclass(frozen=True)
@@ -48,7 +48,7 @@ def entry_bytes(n_places: int) -> int:
     return 200 + 16 * n_places
 
 
-class _Net:
+class NetLists:
     """Presets, consumers and producers of a net as Python lists (for the search)."""
 
     def __init__(self, net: Net):
@@ -94,7 +94,7 @@ def find_deadlock(net: Net, m0: np.ndarray | None = None, *, reduce: bool = True
     cut short (``complete`` False, ``cut`` naming it) by the first budget passed."""
     budget = Budget(max_states, timeout, max_memory, start=time.perf_counter())
     per_entry = entry_bytes(net.n_places)
-    g = _Net(net)
+    g = NetLists(net)
     start = tuple(int(x) for x in (net.initial if m0 is None else m0))
     parent: dict[tuple[int, ...], tuple[tuple[int, ...] | None, int]] = {start: (None, -1)}
     queue = deque([start])

@@ -1,0 +1,376 @@
+"""LTL on the fly: the product of a net's markings and a Büchi automaton, explored
+lazily from the firing rule, stopping at the first accepting cycle.
+
+:mod:`~.ltl` needs the complete reachability graph; this search needs none. A product
+state is a marking and a state of the GPVW automaton of ``!phi`` (:mod:`~.buchi`) whose
+literals the marking satisfies; its successors fire each enabled transition (a deadlock
+repeats itself: its only successor is itself, the contest's maximal-path semantics) and
+move to every automaton successor the new marking satisfies. The search is Couvreur's
+on-the-fly SCC algorithm for generalized Büchi automata ("On-the-fly verification of
+linear temporal logic", FM 1999): one depth-first search keeps a stack of the roots of
+the strongly connected components not yet closed, each with the acceptance sets its
+states meet; a back edge merges the roots above its target, and the moment one root's
+sets are all of them the component holds an accepting cycle: ``A phi`` is false, and
+the lasso (the search path into the component, then a cycle through every set inside
+it, found by breadth-first searches) is the counterexample. A search that ends without
+one proves ``A phi``. So a violated formula is answered after the few markings that lead
+to the violation, on a net whose state space is far too large to build.
+
+With ``reduce`` and a formula without ``X`` (stutter-invariant), each marking fires only
+a stubborn set (:meth:`~.stubborn.NetLists.stubborn`) when it holds no *visible*
+transition (one that changes a place some atom reads: Peled's condition C2), and fires
+everything when a successor is still on the search's stack (the cycle proviso C3:
+every cycle of the reduced product holds a fully expanded state) — the reduction of
+Peled, "Combining partial order reductions with on-the-fly model-checking" (CAV 1994),
+which keeps every stutter-invariant property's answer.
+
+Every marking's atoms are evaluated once, by closures over the marking's tuple.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from petrictl.analysis.buchi import Automaton, nnf, translate
+from petrictl.analysis.formula import (
+    And,
+    Cmp,
+    Const,
+    Deadlock,
+    Fireable,
+    IsMarking,
+    Not,
+    Or,
+    PathQ,
+    Sum,
+    Temporal,
+    nodes,
+)
+from petrictl.analysis.stubborn import NetLists, entry_bytes
+from petrictl.errors import BudgetExceeded
+from petrictl.net import Net
+
+__all__ = ["STAY", "OnTheFly", "check_ltl_onthefly", "uses_next"]
+
+#: The firing of a deadlock's self-loop.
+STAY = -1
+#: Product states explored between two looks at the clock.
+CLOCK_EVERY = 512
+#: Enabled invisible transitions a stubborn set is grown from, per marking (the smallest
+#: set found is fired).
+TRIES = 3
+
+Marking = tuple[int, ...]
+State = tuple[Marking, int]
+
+
+@dataclass(frozen=True)
+class OnTheFly:
+    """The answer of :func:`check_ltl_onthefly`: ``holds`` (``A phi`` / ``E phi``),
+    the lasso that refutes ``A phi`` or proves ``E phi`` (markings ``prefix`` then
+    ``cycle``, repeated, with the transitions between them: ``prefix_tr[i]`` leads out of
+    ``prefix[i]``, ``cycle_tr[i]`` out of ``cycle[i]``, :data:`STAY` a deadlock staying
+    put), and how many product ``states`` the search visited."""
+
+    holds: bool
+    prefix: list[Marking]
+    prefix_tr: list[int]
+    cycle: list[Marking]
+    cycle_tr: list[int]
+    states: int
+
+
+def uses_next(f: Any) -> bool:
+    """True when the path formula ``f`` has an ``X`` (then not stutter-invariant)."""
+    return any(isinstance(g, Temporal) and g.op == "X" for g in nodes(f))
+
+
+# ----- atoms as closures over a marking's tuple -------------------------------------------
+_CMP: dict[str, Callable[[int, int], bool]] = {
+    "<=": int.__le__, "<": int.__lt__, ">=": int.__ge__, ">": int.__gt__,
+    "=": int.__eq__, "==": int.__eq__, "!=": int.__ne__}
+
+
+def _sum(s: Sum) -> Callable[[Marking], int]:
+    terms, c = s.terms, s.const
+    if not terms:
+        return lambda m: c
+    if all(k == 1 for k, _ in terms):
+        ps = [p for _, p in terms]
+        return lambda m: c + sum(m[p] for p in ps)
+    return lambda m: c + sum(k * m[p] for k, p in terms)
+
+
+def compile_state(net: Net, lists: NetLists, f: Any) -> Callable[[Marking], bool]:
+    """The state formula ``f`` as a function of a marking's tuple."""
+    if isinstance(f, Const):
+        v = bool(f.value)
+        return lambda m: v
+    if isinstance(f, Cmp):
+        a, b, op = _sum(f.left), _sum(f.right), _CMP[f.op]
+        return lambda m: op(a(m), b(m))
+    if isinstance(f, Not):
+        g = compile_state(net, lists, f.arg)
+        return lambda m: not g(m)
+    if isinstance(f, And | Or):
+        parts = [compile_state(net, lists, a) for a in f.args]
+        if isinstance(f, And):
+            return lambda m: all(p(m) for p in parts)
+        return lambda m: any(p(m) for p in parts)
+    if isinstance(f, Fireable):
+        ts, en = list(f.transitions), lists.enabled
+        return lambda m: any(en(m, t) for t in ts)
+    if isinstance(f, Deadlock):
+        every, en = range(net.n_transitions), lists.enabled
+        return lambda m: not any(en(m, t) for t in every)
+    if isinstance(f, IsMarking):
+        v = tuple(f.vector)
+        return lambda m: m == v
+    raise ValueError(f"not a state formula: {f!r}")
+
+
+def support(net: Net, lists: NetLists, f: Any) -> set[int]:
+    """The places whose tokens the state formula ``f`` reads."""
+    out: set[int] = set()
+    for g in nodes(f):
+        if isinstance(g, Cmp):
+            out |= {p for _, p in g.left.terms} | {p for _, p in g.right.terms}
+        elif isinstance(g, Fireable):
+            out |= {p for t in g.transitions for p, _ in lists.pre[t]}
+        elif isinstance(g, Deadlock):
+            out |= {p for t in range(net.n_transitions) for p, _ in lists.pre[t]}
+        elif isinstance(g, IsMarking):
+            out |= set(range(net.n_places))
+    return out
+
+
+# ----- the product ------------------------------------------------------------------------
+class _Product:
+    """The product's successor function: atoms per marking (cached as a bit set), the
+    automaton's labels as (must hold, must not) bit sets, the stubborn-set reduction."""
+
+    def __init__(self, net: Net, aut: Automaton, atoms: list[Any], reduce: bool):
+        self.net, self.aut = net, aut
+        self.lists = lists = NetLists(net)
+        self.atoms = [compile_state(net, lists, a) for a in atoms]
+        self.need = [(sum(1 << i for k, i in lab if k == "ap"),
+                      sum(1 << i for k, i in lab if k == "nap")) for lab in aut.labels]
+        self.acc = [sum(1 << j for j, a in enumerate(aut.accepting) if q in a)
+                    for q in range(aut.size)]
+        self.full = (1 << len(aut.accepting)) - 1
+        self.bits: dict[Marking, int] = {}
+        self.reduce = reduce
+        seen = set().union(*(support(net, lists, a) for a in atoms)) if atoms else set()
+        self.visible = [any(p in seen for p, c in lists.delta[t] if c)
+                        for t in range(net.n_transitions)]
+        self.all_t = range(net.n_transitions)
+
+    def label_bits(self, m: Marking) -> int:
+        b = self.bits.get(m)
+        if b is None:
+            b = sum(1 << i for i, a in enumerate(self.atoms) if a(m))
+            self.bits[m] = b
+        return b
+
+    def fits(self, m: Marking, q: int) -> bool:
+        b, (pos, neg) = self.label_bits(m), self.need[q]
+        return b & pos == pos and not b & neg
+
+    def initial(self) -> list[State]:
+        m0 = tuple(int(x) for x in self.net.initial)
+        return [(m0, q) for q in self.aut.initial if self.fits(m0, q)]
+
+    def fire(self, m: Marking, ts: list[int]) -> list[tuple[int, Marking]]:
+        out = []
+        for t in ts:
+            n = list(m)
+            for p, c in self.lists.delta[t]:
+                n[p] += c
+            out.append((t, tuple(n)))
+        return out
+
+    def pairs(self, q: int, moves: list[tuple[int, Marking]]) -> list[tuple[int, State]]:
+        return [(t, (n, q2)) for t, n in moves for q2 in self.aut.succ[q] if self.fits(n, q2)]
+
+    def _stubborn(self, m: Marking, en: list[int]) -> list[int] | None:
+        """A stubborn set of ``m`` smaller than ``en`` with no visible transition, grown
+        from one of the first few invisible enabled transitions; None if there is none."""
+        best = None
+        for t in [t for t in en if not self.visible[t]][:TRIES]:
+            stub = self.lists.stubborn(m, t)
+            if len(stub) < len(en) and not any(self.visible[u] for u in stub) \
+                    and (best is None or len(stub) < len(best)):
+                best = stub
+                if len(stub) == 1:
+                    break
+        return best
+
+    def successors(self, s: State, active: Callable[[State], bool]) -> list[tuple[int, State]]:
+        """``(transition, state)`` successors of ``s``; reduced when allowed and no
+        reduced successor is ``active`` (on the search's stack)."""
+        m, q = s
+        en = [t for t in self.all_t if self.lists.enabled(m, t)]
+        if not en:
+            return self.pairs(q, [(STAY, m)])
+        if self.reduce and len(en) > 1:
+            stub = self._stubborn(m, en)
+            if stub is not None:
+                out = self.pairs(q, self.fire(m, stub))
+                if not any(active(x) for _, x in out):
+                    return out
+        return self.pairs(q, self.fire(m, en))
+
+
+def check_ltl_onthefly(net: Net, f: PathQ, *, reduce: bool = True,
+                       deadline: float | None = None, max_states: int | None = None,
+                       max_memory: int | None = None) -> OnTheFly:
+    """``A phi`` / ``E phi`` at the initial marking of ``net`` by the on-the-fly product
+    search (stubborn sets with ``reduce`` when ``phi`` has no ``X``); BudgetExceeded
+    past ``deadline`` (a :func:`time.perf_counter` value), ``max_states`` product states
+    or about ``max_memory`` bytes."""
+    atoms: list[Any] = []
+    try:
+        aut = translate(nnf(f.arg, atoms, negate=f.q == "A"))
+    except ValueError as exc:  # the tableau passed its size guard
+        raise BudgetExceeded(f"no answer: {exc}") from None
+    prod = _Product(net, aut, atoms, reduce and not uses_next(f.arg))
+    if max_memory is not None:  # a state: its key, its number, a stack slot, its bits
+        cap = max_memory // (entry_bytes(net.n_places) + 120)
+        max_states = cap if max_states is None else min(max_states, cap)
+    found = _Search(prod, deadline, max_states).run()
+    if found is None:
+        return OnTheFly(f.q == "A", [], [], [], [], found_states(prod))
+    return OnTheFly(f.q == "E", *found, found_states(prod))
+
+
+def found_states(prod: _Product) -> int:
+    return len(prod.bits)
+
+
+DEAD = -1
+
+
+class _Search:
+    """Couvreur's algorithm, iterative: ``num`` the depth-first numbers (:data:`DEAD`
+    once a component is closed), ``roots`` the open components' (number, acceptance
+    bits), ``live`` the states of the open components in visiting order, ``call`` the
+    depth-first path (state, transition into it, successors, next index)."""
+
+    def __init__(self, prod: _Product, deadline: float | None, max_states: int | None):
+        self.prod, self.deadline, self.max_states = prod, deadline, max_states
+        self.num: dict[State, int] = {}
+        self.roots: list[list[int]] = []
+        self.live: list[State] = []
+        self.call: list[list[Any]] = []
+
+    def active(self, s: State) -> bool:
+        return self.num.get(s, DEAD) != DEAD
+
+    def push(self, s: State, via: int) -> None:
+        n = len(self.num)
+        if n % CLOCK_EVERY == 0:
+            if self.deadline is not None and time.perf_counter() > self.deadline:
+                raise BudgetExceeded("no answer: the timeout ran out in the LTL search")
+            if self.max_states is not None and n > self.max_states:
+                raise BudgetExceeded(f"no answer: the LTL search passed {self.max_states:,} "
+                                     f"product states")
+        self.num[s] = n
+        self.live.append(s)
+        self.roots.append([n, self.prod.acc[s[1]]])
+        self.call.append([s, via, self.prod.successors(s, self.active), 0])
+
+    def run(self) -> tuple[list[Marking], list[int], list[Marking], list[int]] | None:
+        """The lasso of the first accepting component found, or None."""
+        for s0 in self.prod.initial():
+            if s0 in self.num:
+                continue
+            self.push(s0, STAY)
+            while self.call:
+                top = self.call[-1]
+                s, _, succ, i = top
+                if i == len(succ):
+                    self._close(s)
+                    continue
+                top[3] = i + 1
+                t, x = succ[i]
+                k = self.num.get(x)
+                if k is None:
+                    self.push(x, t)
+                elif k != DEAD and self._merge(k):
+                    return self._lasso(t, x)
+        return None
+
+    def _close(self, s: State) -> None:
+        """``s``'s successors are done: pop it, closing its component when it is a root."""
+        self.call.pop()
+        n = self.num[s]
+        if self.roots[-1][0] == n:
+            self.roots.pop()
+            while True:
+                x = self.live.pop()
+                self.num[x] = DEAD
+                if x == s:
+                    break
+
+    def _merge(self, k: int) -> bool:
+        """A back edge to the open state numbered ``k``: merge the roots above it; True
+        when the merged component meets every acceptance set."""
+        acc = 0
+        while self.roots[-1][0] > k:
+            acc |= self.roots.pop()[1]
+        self.roots[-1][1] |= acc
+        return self.roots[-1][1] == self.prod.full
+
+    def _lasso(self, t: int, x: State) -> tuple[list[Marking], list[int],
+                                                list[Marking], list[int]]:
+        """The path into the accepting component, and a cycle in it through every
+        acceptance set (breadth-first inside its states)."""
+        root = self.roots[-1][0]
+        path = [(e[0], e[1]) for e in self.call]
+        at = next(i for i, (s, _) in enumerate(path) if self.num[s] == root)
+        prefix = [s[0] for s, _ in path[:at]]
+        prefix_tr = [via for _, via in path[1:at + 1]]
+        members = {s for s in self.live if self.num[s] >= root}
+        start = path[at][0]
+        steps: list[tuple[int, State]] = []
+        here = start
+        for j in range(len(self.prod.aut.accepting)):
+            part = self._bfs(here, members, lambda s, j=j: bool(self.prod.acc[s[1]] >> j & 1))
+            steps += part
+            here = part[-1][1] if part else here
+        steps += self._bfs(here, members, lambda s: s == start, at_least_one=True)
+        cycle, cycle_tr, cur = [], [], start
+        for tr, nxt in steps:
+            cycle.append(cur[0])
+            cycle_tr.append(tr)
+            cur = nxt
+        return prefix, prefix_tr, cycle, cycle_tr
+
+    def _bfs(self, src: State, members: set[State], goal: Callable[[State], bool],
+             at_least_one: bool = False) -> list[tuple[int, State]]:
+        """A shortest path of (transition, state) steps from ``src`` to a ``goal`` state
+        inside ``members`` (of no step when ``src`` is one, unless ``at_least_one``)."""
+        if goal(src) and not at_least_one:
+            return []
+        parent: dict[State, tuple[State, int] | None] = {src: None}
+        queue = deque([src])
+        while queue:
+            s = queue.popleft()
+            for t, x in self.prod.successors(s, lambda _: True):
+                if x not in members:
+                    continue
+                if goal(x):
+                    out = [(t, x)]
+                    while parent[s] is not None:
+                        prev, tr = parent[s]  # type: ignore[misc]
+                        out.append((tr, s))
+                        s = prev
+                    return out[::-1]
+                if x not in parent:
+                    parent[x] = (s, t)
+                    queue.append(x)
+        raise RuntimeError("no cycle inside a component the search closed as accepting")
