@@ -54,7 +54,7 @@ from petrictl.analysis.stubborn import NetLists, entry_bytes
 from petrictl.errors import BudgetExceeded
 from petrictl.net import Net
 
-__all__ = ["STAY", "OnTheFly", "check_ltl_onthefly", "uses_next"]
+__all__ = ["STAY", "LocalCTL", "OnTheFly", "check_ctl_onthefly", "check_ltl_onthefly", "uses_next"]
 
 #: The firing of a deadlock's self-loop.
 STAY = -1
@@ -374,3 +374,161 @@ class _Search:
                     parent[x] = (s, t)
                     queue.append(x)
         raise RuntimeError("no cycle inside a component the search closed as accepting")
+
+
+# ----- CTL by local search ------------------------------------------------------------------
+class LocalCTL:
+    """CTL at single markings by searches from the firing rule (Vergauwen and Lewi's
+    local model checking, plainly): ``E [a U b]`` a depth-first search through ``a``
+    markings that stops at the first ``b`` one, ``EG a`` one that stops at the first
+    cycle or deadlock of ``a`` markings, the universal operators their duals (as in
+    :mod:`~.ctl`, with the same deadlock convention). A search that finds its goal
+    proves the markings on its path; one that ends without proves every marking it
+    visited false; both are remembered per (subformula, marking). So ``EF`` witnesses,
+    ``AG`` counterexamples and their nestings are found after the markings that lead
+    to them, on nets whose state space is too large to build; a formula that needs the
+    whole space gets it explored (BudgetExceeded past ``deadline`` or ``max_states``)."""
+
+    def __init__(self, net: Net, deadline: float | None = None,
+                 max_states: int | None = None):
+        self.net, self.deadline, self.max_states = net, deadline, max_states
+        self.lists = NetLists(net)
+        self.succ: dict[Marking, list[Marking]] = {}
+        self.memo: dict[tuple[Any, Marking], bool] = {}
+        self.atoms: dict[Any, Callable[[Marking], bool]] = {}
+
+    def successors(self, m: Marking) -> list[Marking]:
+        out = self.succ.get(m)
+        if out is None:
+            n = len(self.succ)
+            if n % CLOCK_EVERY == 0:
+                if self.deadline is not None and time.perf_counter() > self.deadline:
+                    raise BudgetExceeded("no answer: the timeout ran out in the CTL search")
+                if self.max_states is not None and n > self.max_states:
+                    raise BudgetExceeded(f"no answer: the CTL search passed "
+                                         f"{self.max_states:,} markings")
+            lists = self.lists
+            moves = set()
+            for t in range(self.net.n_transitions):
+                if lists.enabled(m, t):
+                    x = list(m)
+                    for p, c in lists.delta[t]:
+                        x[p] += c
+                    moves.add(tuple(x))
+            out = self.succ[m] = sorted(moves)
+        return out
+
+    def holds(self, f: Any, m: Marking) -> bool:
+        """Whether the CTL formula ``f`` holds at ``m``."""
+        if isinstance(f, Not):
+            return not self.holds(f.arg, m)
+        if isinstance(f, And):
+            return all(self.holds(a, m) for a in f.args)
+        if isinstance(f, Or):
+            return any(self.holds(a, m) for a in f.args)
+        if not isinstance(f, PathQ):
+            g = self.atoms.get(f)
+            if g is None:
+                g = self.atoms[f] = compile_state(self.net, self.lists, f)
+            return g(m)
+        key = (f, m)
+        v = self.memo.get(key)
+        if v is None:
+            v = self._path(f.q, f.arg, m)
+            self.memo[key] = v
+        return v
+
+    def _path(self, q: str, t: Temporal, m: Marking) -> bool:
+        a = t.args
+        if t.op == "X":
+            nxt = self.successors(m)
+            if q == "E":
+                return any(self.holds(a[0], x) for x in nxt)
+            return all(self.holds(a[0], x) for x in nxt)
+        if q == "E":
+            if t.op == "F":
+                return self._eu(None, a[0], m)
+            if t.op == "G":
+                return self._eg(a[0], m, negate=False)
+            if t.op == "U":
+                return self._eu(a[0], a[1], m)
+            return not self._au(Not(a[0]), Not(a[1]), m)  # E [a R b] = !A [!a U !b]
+        if t.op == "F":
+            return not self._eg(a[0], m, negate=True)
+        if t.op == "G":
+            return not self._eu(None, Not(a[0]), m)
+        if t.op == "U":
+            return self._au(a[0], a[1], m)
+        return not self._eu(Not(a[0]), Not(a[1]), m)  # A [a R b] = !E [!a U !b]
+
+    def _au(self, a: Any, b: Any, m: Marking) -> bool:
+        """``A [a U b] = !(E [!b U (!a & !b)] | EG !b)``."""
+        nb = Not(b)
+        return not (self._eu(nb, And((Not(a), nb)), m) or self._eg(b, m, negate=True))
+
+    def _eu(self, a: Any | None, b: Any, m: Marking) -> bool:
+        """``E [a U b]`` (``a`` None: true) by a depth-first search from ``m``."""
+        tag = ("EU", a, b)
+        seen = {m}
+        stack = [m]
+        while stack:
+            x = stack.pop()
+            known = self.memo.get((tag, x))
+            if known is False:
+                continue
+            if known or self.holds(b, x):
+                self.memo[(tag, m)] = True
+                return True
+            if a is not None and not self.holds(a, x):
+                continue
+            for y in self.successors(x):
+                if y not in seen:
+                    seen.add(y)
+                    stack.append(y)
+        for x in seen:  # the search ended: no b through a from any of them
+            self.memo[(tag, x)] = False
+        return False
+
+    def _eg(self, a: Any, m: Marking, negate: bool) -> bool:
+        """``EG a`` (``EG !a`` when ``negate``): a maximal path of such markings from
+        ``m`` (a cycle, or one that ends in a deadlock), by a depth-first search that
+        stops at the first back edge."""
+        tag = ("EG", a, negate)
+
+        def ok(x: Marking) -> bool:
+            return self.holds(a, x) != negate
+
+        if not ok(m):
+            return False
+        colour = {m: 1}  # 1 on the stack, 2 done
+        stack = [(m, iter(self.successors(m)))]
+        if not self.successors(m):
+            return True
+        while stack:
+            x, it = stack[-1]
+            y = next(it, None)
+            if y is None:
+                colour[x] = 2
+                stack.pop()
+                continue
+            c = colour.get(y)
+            if c == 1 or self.memo.get((tag, y)):
+                return True
+            if c == 2 or self.memo.get((tag, y)) is False or not ok(y):
+                continue
+            nxt = self.successors(y)
+            if not nxt:
+                return True
+            colour[y] = 1
+            stack.append((y, iter(nxt)))
+        for x in colour:
+            self.memo[(tag, x)] = False
+        return False
+
+
+def check_ctl_onthefly(net: Net, f: Any, *, deadline: float | None = None,
+                       max_states: int | None = None) -> bool:
+    """Whether the CTL formula ``f`` holds at the initial marking of ``net``, by
+    :class:`LocalCTL` (BudgetExceeded past the budgets)."""
+    m0 = tuple(int(x) for x in net.initial)
+    return LocalCTL(net, deadline, max_states).holds(f, m0)

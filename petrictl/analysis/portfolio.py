@@ -53,11 +53,11 @@ from petrictl.analysis.formula import (
     evaluate,
 )
 from petrictl.analysis.ltl import check_ltl
-from petrictl.analysis.onthefly import check_ltl_onthefly, uses_next
+from petrictl.analysis.onthefly import check_ctl_onthefly, check_ltl_onthefly, uses_next
 from petrictl.analysis.properties import strong_components
 from petrictl.analysis.statespace import StateSpace, Unbounded, explore, place_bounds_lp
 from petrictl.analysis.structural import lp_max, never_deadlocks, never_satisfied
-from petrictl.analysis.stubborn import find_deadlock
+from petrictl.analysis.stubborn import entry_bytes, find_deadlock
 from petrictl.analysis.walk import Walks
 from petrictl.errors import BudgetExceeded
 from petrictl.net import Net
@@ -250,26 +250,39 @@ def solve(board: Board, *, max_memory: int | None = None,
 
 
 def _onthefly(board: Board, until: float | None, max_memory: int | None) -> None:
-    """The open LTL formulas by the on-the-fly product search, each with an even share
-    of the time to ``until`` (what one leaves goes to the next): a counterexample found
-    settles ``A phi`` false, a search that ends settles it true. ``EXPLICIT``, and
-    ``PARTIAL_ORDER`` when the formula let stubborn sets cut the interleavings."""
+    """The open LTL and CTL formulas by searches from the firing rule (:mod:`~.onthefly`),
+    each with an even share of the time to ``until`` (what one leaves goes to the next):
+    LTL by the product search (a counterexample settles ``A phi`` false, a search that
+    ends settles it true), CTL by local model checking. ``EXPLICIT``, and
+    ``PARTIAL_ORDER`` when an LTL formula let stubborn sets cut the interleavings."""
     todo = [(k, q) for k, q in board.queries.items()
-            if board.is_open(k) and q.quantifier == "LTL"]
+            if board.is_open(k) and q.quantifier in ("LTL", "CTL")]
+    cap = None if max_memory else ONTHEFLY_STATES
     for i, (key, q) in enumerate(todo):
         if board.past(until):
             return
         deadline = None if until is None else \
             time.perf_counter() + (until - time.perf_counter()) / (len(todo) - i)
+        techs: tuple[str, ...] = ("EXPLICIT",)
         try:
-            r = check_ltl_onthefly(board.net, q.state, deadline=deadline,
-                                   max_memory=max_memory,
-                                   max_states=None if max_memory else ONTHEFLY_STATES)
-        except (BudgetExceeded, MemoryError):
+            if q.quantifier == "LTL":
+                value = check_ltl_onthefly(board.net, q.state, deadline=deadline,
+                                           max_memory=max_memory, max_states=cap).holds
+                if not uses_next(q.state.arg):
+                    techs = ("EXPLICIT", "PARTIAL_ORDER")
+            else:
+                value = check_ctl_onthefly(board.net, q.state, deadline=deadline,
+                                           max_states=cap or _ctl_cap(board, max_memory))
+        except (BudgetExceeded, MemoryError, RecursionError):
             continue
         if not board.past(until):
-            techs = ("EXPLICIT",) if uses_next(q.state.arg) else ("EXPLICIT", "PARTIAL_ORDER")
-            board.settle(key, r.holds, *techs)
+            board.settle(key, value, *techs)
+
+
+def _ctl_cap(board: Board, max_memory: int | None) -> int | None:
+    """Most markings the local CTL search may keep within ``max_memory``: each one's
+    tuple, its successor list and a few memo entries."""
+    return None if max_memory is None else max_memory // (3 * entry_bytes(board.net.n_places))
 
 
 def _explicit(board: Board, until: float | None, max_memory: int | None

@@ -12,11 +12,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from nets_small import independent_lines, small_net
 from nets_strategies import nets
-from temporal_plain import atom_value, atoms, holds_on_lasso, path_formulas
+from temporal_plain import atom_value, atoms, ctl_formulas, holds_on_lasso, path_formulas
 
+from petrictl.analysis.ctl import Graph
 from petrictl.analysis.formula import PathQ, Temporal, parse_query, parse_state
 from petrictl.analysis.ltl import check_ltl
-from petrictl.analysis.onthefly import STAY, check_ltl_onthefly, uses_next
+from petrictl.analysis.onthefly import STAY, check_ctl_onthefly, check_ltl_onthefly, uses_next
 from petrictl.analysis.statespace import Unbounded, explore
 from petrictl.errors import BudgetExceeded
 from petrictl.net import Net
@@ -71,6 +72,18 @@ def test_onthefly_equals_complete_product(net: Net, data: st.DataObject) -> None
             assert r.holds == want, (q, phi, reduce)
             if (q == "A") != r.holds:
                 _check_lasso(net, r, phi, q)
+
+
+@settings(max_examples=300, deadline=None)
+@given(net=nets(annotations=False, max_places=4, max_transitions=4), data=st.data())
+def test_local_ctl_equals_fixpoints(net: Net, data: st.DataObject) -> None:
+    """Random CTL formulas: the local search's answer at the initial marking equals the
+    complete graph's fixpoints (petrictl.analysis.ctl)."""
+    ss = _complete(net)
+    if ss is None:
+        return
+    f = data.draw(ctl_formulas(atoms(net.n_places, net.n_transitions)))
+    assert check_ctl_onthefly(net, f) == bool(Graph(ss).sat(f)[0]), f
 
 
 @st.composite
