@@ -130,12 +130,14 @@ class Examination:
 
 
 def examine(inst: Instance, exam: str, *, formulas: bytes | None = None,
-            timeout: float | None = None, max_memory: int | None = None) -> Examination:
+            timeout: float | None = None, max_memory: int | None = None,
+            reduced: bool = False) -> Examination:
     """Answer examination ``exam`` on ``inst`` within the budgets (:func:`examine_all` of
-    that one examination; ``formulas`` replaces the instance's ``EXAM.xml``)."""
+    that one examination; ``formulas`` replaces the instance's ``EXAM.xml``; ``reduced``:
+    the structural reductions first)."""
     given = {exam: formulas} if formulas is not None else None
     return examine_all(inst, [exam], formulas=given, timeout=timeout,
-                       max_memory=max_memory)[exam]
+                       max_memory=max_memory, reduced=reduced)[exam]
 
 
 def examine_all(inst: Instance, exams: list[str] | tuple[str, ...], *,
@@ -152,9 +154,11 @@ def examine_all(inst: Instance, exams: list[str] | tuple[str, ...], *,
     the net is reduced (within :data:`REDUCE_SHARE` of the time, :mod:`~.reduce`; the
     formulas' places and transitions kept): an examination class whose own reduction is
     much smaller (:data:`SPLIT`) gets its own portfolio run on it, the others share one
-    on the net every one of them allows to reduce; the runs share the time in proportion
-    to their questions (plus :data:`WEIGHT0`), the smallest first, the time one leaves
-    going to the next. Answers name ``STRUCTURAL_REDUCTION`` too when it removed
+    on the net every one of them allows to reduce; the runs take the time in turn, the
+    smallest first, each at least an even share of what is left and more in proportion
+    to its questions (plus :data:`WEIGHT0`), the time one leaves going to the next (a
+    share by questions alone gave a lone ReachabilityDeadlock run a tenth of the time
+    beside three formula examinations, and cost it a third of its answers). Answers name ``STRUCTURAL_REDUCTION`` too when it removed
     something. ``cross_check`` (for tests):
     every technique runs on every question and, when reduced, the original net is
     solved too; two different answers raise :class:`~.portfolio.Disagreement`."""
@@ -193,8 +197,9 @@ def examine_all(inst: Instance, exams: list[str] | tuple[str, ...], *,
     for n, i in enumerate(order):
         red, group = runs[i]
         now = time.perf_counter()
-        left = None if timeout is None else \
-            max(0.0, t0 + timeout - now) * weight[i] / sum(weight[j] for j in order[n:])
+        rest = order[n:]
+        share = max(weight[i] / sum(weight[j] for j in rest), 1 / len(rest))
+        left = None if timeout is None else max(0.0, t0 + timeout - now) * share
         _solve_group(board, red, group, now, left, cross_check, max_memory, shares)
     return {exam: _render(board, exam, order_keys[exam], sizes[exam]) for exam in exams}
 

@@ -50,14 +50,13 @@ from petrictl.analysis.formula import (
     Temporal,
     nodes,
 )
+from petrictl.analysis.ltl import STAY  # the firing of a deadlock's self-loop
 from petrictl.analysis.stubborn import NetLists, entry_bytes
 from petrictl.errors import BudgetExceeded
 from petrictl.net import Net
 
 __all__ = ["STAY", "LocalCTL", "OnTheFly", "check_ctl_onthefly", "check_ltl_onthefly", "uses_next"]
 
-#: The firing of a deadlock's self-loop.
-STAY = -1
 #: Product states explored between two looks at the clock.
 CLOCK_EVERY = 512
 #: Enabled invisible transitions a stubborn set is grown from, per marking (the smallest
@@ -153,8 +152,9 @@ class _Product:
     """The product's successor function: atoms per marking (cached as a bit set), the
     automaton's labels as (must hold, must not) bit sets, the stubborn-set reduction."""
 
-    def __init__(self, net: Net, aut: Automaton, atoms: list[Any], reduce: bool):
-        self.net, self.aut = net, aut
+    def __init__(self, net: Net, aut: Automaton, atoms: list[Any], reduce: bool,
+                 m0: Marking):
+        self.net, self.aut, self.m0 = net, aut, m0
         self.lists = lists = NetLists(net)
         self.atoms = [compile_state(net, lists, a) for a in atoms]
         self.need = [(sum(1 << i for k, i in lab if k == "ap"),
@@ -181,8 +181,7 @@ class _Product:
         return b & pos == pos and not b & neg
 
     def initial(self) -> list[State]:
-        m0 = tuple(int(x) for x in self.net.initial)
-        return [(m0, q) for q in self.aut.initial if self.fits(m0, q)]
+        return [(self.m0, q) for q in self.aut.initial if self.fits(self.m0, q)]
 
     def fire(self, m: Marking, ts: list[int]) -> list[tuple[int, Marking]]:
         out = []
@@ -225,10 +224,10 @@ class _Product:
         return self.pairs(q, self.fire(m, en))
 
 
-def check_ltl_onthefly(net: Net, f: PathQ, *, reduce: bool = True,
+def check_ltl_onthefly(net: Net, f: PathQ, m0: Any = None, *, reduce: bool = True,
                        deadline: float | None = None, max_states: int | None = None,
                        max_memory: int | None = None) -> OnTheFly:
-    """``A phi`` / ``E phi`` at the initial marking of ``net`` by the on-the-fly product
+    """``A phi`` / ``E phi`` at ``m0`` (default: the initial marking) by the on-the-fly product
     search (stubborn sets with ``reduce`` when ``phi`` has no ``X``); BudgetExceeded
     past ``deadline`` (a :func:`time.perf_counter` value), ``max_states`` product states
     or about ``max_memory`` bytes."""
@@ -237,7 +236,8 @@ def check_ltl_onthefly(net: Net, f: PathQ, *, reduce: bool = True,
         aut = translate(nnf(f.arg, atoms, negate=f.q == "A"))
     except ValueError as exc:  # the tableau passed its size guard
         raise BudgetExceeded(f"no answer: {exc}") from None
-    prod = _Product(net, aut, atoms, reduce and not uses_next(f.arg))
+    start = tuple(int(x) for x in (net.initial if m0 is None else m0))
+    prod = _Product(net, aut, atoms, reduce and not uses_next(f.arg), start)
     if max_memory is not None:  # a state: its key, its number, a stack slot, its bits
         cap = max_memory // (entry_bytes(net.n_places) + 120)
         max_states = cap if max_states is None else min(max_states, cap)

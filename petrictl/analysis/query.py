@@ -35,6 +35,7 @@ import numpy as np
 from petrictl.analysis.ctl import Graph
 from petrictl.analysis.formula import Bound, Deadlock, Not, Query, evaluate
 from petrictl.analysis.ltl import STAY, check_ltl
+from petrictl.analysis.onthefly import check_ltl_onthefly
 from petrictl.analysis.statespace import StateSpace, Unbounded, explore
 from petrictl.analysis.structural import never_satisfied
 from petrictl.analysis.stubborn import find_deadlock
@@ -168,9 +169,39 @@ def check(net: Net, q: Query, m0: Any = None, *, max_states: int | None = None,
     elif q.quantifier == "AG":
         def stop(marks: np.ndarray) -> bool:
             return not bool(evaluate(net, q.state, marks).all())
+    t1 = time.perf_counter()
     ss = explore(net, m0, max_states=max_states, timeout=timeout, max_memory=max_memory,
                  stop=stop)
+    if q.quantifier == "LTL" and not ss.complete \
+            and not (ss.cut or "").startswith("timeout"):
+        left = None if timeout is None else timeout - (time.perf_counter() - t1)
+        return _ltl_on_the_fly(net, q, m0, left, max_memory, ss.cut)
     return check_on(ss, q)
+
+
+#: Most product states of the on-the-fly LTL search after a cut exploration.
+ONTHEFLY_STATES = 2_000_000
+
+
+def _ltl_on_the_fly(net: Net, q: Query, m0: Any, timeout: float | None,
+                    max_memory: int | None, cut: str) -> Answer:
+    """An LTL query whose state space was cut short (by size, not time): the on-the-fly
+    product search (:mod:`~.onthefly`), which stops at the first counterexample; its
+    lasso need not be the shortest."""
+    deadline = None if timeout is None else time.perf_counter() + max(0.0, timeout)
+    try:
+        r = check_ltl_onthefly(net, q.state, m0, deadline=deadline, max_memory=max_memory,
+                               max_states=ONTHEFLY_STATES)
+    except BudgetExceeded as exc:
+        raise BudgetExceeded(f"no answer: the state space was cut short ({cut}), and the "
+                             f"on-the-fly search too ({exc})") from None
+    if not r.cycle:
+        return Answer(q, r.holds, None, None, r.states, True, method="on the fly")
+    ids = net.transition_ids
+    return Answer(q, r.holds, [ids[t] for t in r.prefix_tr],
+                  net.marking_dict(np.array(r.cycle[0])), r.states, False,
+                  method="on the fly",
+                  cycle=[ids[t] for t in r.cycle_tr if t != STAY])
 
 
 #: Seconds the state-equation pre-check may take (and at most a quarter of a timeout).

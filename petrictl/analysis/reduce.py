@@ -58,8 +58,10 @@ from petrictl.analysis.formula import (
     IsMarking,
     Not,
     Or,
+    PathQ,
     Query,
     Sum,
+    Temporal,
 )
 from petrictl.net import Arcs, Net, Place, Transition
 
@@ -75,9 +77,11 @@ RULES: dict[str, frozenset[str]] = {
     "markings": frozenset({"DEAD", "CONST", "DUP_PLACE", "DUP_TRANS", "NEUTRAL"}),
     "reachability": frozenset({"DEAD", "CONST", "DUP_PLACE", "DUP_TRANS", "SINK", "NEUTRAL",
                                "AGGLOMERATE"}),
-    # CTL and LTL (next-state operators, paths through removed transitions): no rule is
-    # shown sound for them yet, so their nets are never reduced
-    "temporal": frozenset(),
+    # CTL and LTL, X included: only rules that keep the reachability graph up to a
+    # bisimulation over the formulas' atoms (a dead or duplicate transition, a constant,
+    # duplicate or sink place); NEUTRAL (a self-loop is a successor for EX/AX) and
+    # AGGLOMERATE (it removes intermediate states) are not
+    "temporal": frozenset({"DEAD", "CONST", "DUP_PLACE", "DUP_TRANS", "SINK"}),
 }
 CLASSES = tuple(RULES)
 _EXAM_CLASS = {"StateSpace": "statespace", "ReachabilityDeadlock": "deadlock",
@@ -408,9 +412,9 @@ def _mentions(f: Any, places: set[int], trans: set[int]) -> bool:
         places.update(f.places)
     elif isinstance(f, Fireable):
         trans.update(f.transitions)
-    elif isinstance(f, Not):
+    elif isinstance(f, Not | PathQ):
         return _mentions(f.arg, places, trans)
-    elif isinstance(f, And | Or):
+    elif isinstance(f, And | Or | Temporal):
         return any([_mentions(a, places, trans) for a in f.args])
     return False
 
@@ -430,8 +434,12 @@ def _remap(f: Any, pm: dict[int, int], tm: dict[int, int]) -> Any:
         return Fireable(tuple(tm[t] for t in f.transitions))
     if isinstance(f, Not):
         return Not(_remap(f.arg, pm, tm))
+    if isinstance(f, PathQ):
+        return PathQ(f.q, _remap(f.arg, pm, tm))
     if isinstance(f, And | Or):
         return type(f)(tuple(_remap(a, pm, tm) for a in f.args))
+    if isinstance(f, Temporal):
+        return Temporal(f.op, tuple(_remap(a, pm, tm) for a in f.args))
     return f
 
 

@@ -159,18 +159,24 @@ def _echo_witness(a: Answer) -> None:
               help="The contest's formula file (default: NAME.xml beside the model).")
 @click.option("--timeout", type=click.FloatRange(min=0), default=None, metavar="S",
               help="Give up after S seconds: unanswered lines say CANNOT_COMPUTE (exit 3).")
+@click.option("--reduce", "reduced", is_flag=True,
+              help="Reduce the net structurally first (the rules the examination allows; "
+                   "docs/query.md, \"Structural reductions\").")
 @max_memory_option
 @json_option
 def mcc(instance: str, exam: str, formulas: str | None, timeout: float | None,
-        max_memory: int | None, as_json: bool) -> None:
+        reduced: bool, max_memory: int | None, as_json: bool) -> None:
     """Answer a Model Checking Contest examination on NET and print the contest's answer
     lines (STATE_SPACE STATES n ..., FORMULA id TRUE|FALSE ..., FORMULA id n ...).
 
     NET is a model.pnml, the instance directory holding it and its formula files, or
     the contest's .tgz of that directory. The answers come from a portfolio that shares
     --timeout: an explicit exploration, random walks, the state equation (LP and MILP)
-    and a stubborn-set deadlock search; CTL and LTL formulas are checked on the complete
-    graph (fixpoints; a Buchi product). Each line names its TECHNIQUES. What the budget
+    and a stubborn-set deadlock search; CTL and LTL formulas are searched on the fly
+    from the firing rule first (an LTL counterexample ends the search; stubborn sets
+    for LTL without X), then checked on the complete graph (fixpoints; a Buchi
+    product). --reduce applies the structural reductions first. Each line names its
+    TECHNIQUES. What the budget
     leaves open is printed as CANNOT_COMPUTE and the exit code is 3; otherwise 0.
 
     \b
@@ -191,7 +197,7 @@ def mcc(instance: str, exam: str, formulas: str | None, timeout: float | None,
             raise InputError("no such file", source=formulas)
         data = Path(formulas).read_bytes()
     result = examine(inst, exam, formulas=data, timeout=seconds_left(deadline, timeout),
-                     max_memory=max_memory)
+                     max_memory=max_memory, reduced=reduced)
     if as_json:
         emit_json({"instance": inst.name, "examination": exam, "lines": result.lines,
                    "complete": not result.budget_hit, "seconds": round(result.seconds, 3)})

@@ -153,3 +153,24 @@ def test_violation_found_on_a_huge_net() -> None:
     assert not r.holds and r.states < 2000
     with pytest.raises(BudgetExceeded):
         check_ltl_onthefly(net, always("b0 < 2"), reduce=False, max_states=1000)
+
+
+def test_query_falls_back_to_the_search_when_the_space_is_cut() -> None:
+    """``petrictl query`` on an LTL formula whose state space passes --max-states: the
+    on-the-fly search gives the counterexample, a lasso of named transitions."""
+    from petrictl.analysis.query import check
+
+    n = 12
+    places = " ".join(f"a{i}=1 b{i}" for i in range(n))
+    moves = {f"t{i}": f"a{i} -> b{i}" for i in range(n)} | \
+        {f"u{i}": f"b{i} -> a{i}" for i in range(n)}
+    net = small_net(places, moves)
+    q = parse_query(net, "A F (b0 >= 1)")
+    assert q.quantifier == "LTL"
+    a = check(net, q, max_states=100)
+    assert not a.holds and a.method == "on the fly" and a.cycle
+    m = net.initial
+    for t in (a.witness or []) + a.cycle:
+        m = net.fire(m, t)
+    assert net.marking_dict(m) == a.marking  # the cycle returns to where it starts
+    assert all(t != "t0" for t in (a.witness or []) + a.cycle)  # b0 never marked

@@ -17,8 +17,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from statespace_plain import PlainUnbounded, plain_explore
+from temporal_plain import atoms, ctl_formulas, path_formulas
 
-from petrictl.analysis.formula import Bound, Cmp, Fireable, Not, Query, Sum
+from petrictl.analysis.formula import Bound, Cmp, Fireable, Not, PathQ, Query, Sum
 from petrictl.analysis.mcc import reduced_board
 from petrictl.analysis.portfolio import SS_KEYS, Board, solve
 from petrictl.analysis.reduce import RULES, protected_by, reduce, remap_query
@@ -30,6 +31,7 @@ CLASS_EXAMS = {
     "liveness": [("Liveness",) * 2, ("QuasiLiveness",) * 2],
     "markings": [("OneSafe",) * 2, ("StableMarking",) * 2],
     "reachability": [],
+    "temporal": [],
 }
 PAIRS = sorted((rule, cls) for cls, rules in RULES.items() for rule in rules)
 
@@ -104,6 +106,16 @@ def reducible_nets(draw: st.DrawFn) -> Net:
     return b.build()
 
 
+def _temporal_queries(net: Net, data: st.DataObject) -> dict[tuple[str, str], Query]:
+    """Two random CTL formulas and two random LTL ones (A and E), X included."""
+    base = atoms(net.n_places, net.n_transitions)
+    out = {("CTLCardinality", f"c{i}"): Query("CTL", data.draw(ctl_formulas(base)))
+           for i in range(2)}
+    for i, q in enumerate("AE"):
+        out[("LTLCardinality", f"l{i}")] = Query("LTL", PathQ(q, data.draw(path_formulas(base))))
+    return out
+
+
 def _queries(net: Net, data: st.DataObject) -> dict[tuple[str, str], Query]:
     out: dict[tuple[str, str], Query] = {}
     for i in range(3):
@@ -139,7 +151,8 @@ def test_each_rule_keeps_the_answers_of_its_classes(rule: str, cls: str, net: Ne
                                                     data: st.DataObject) -> None:
     if not _bounded(net):
         return
-    queries = _queries(net, data) if cls == "reachability" else {}
+    queries = _queries(net, data) if cls == "reachability" else \
+        _temporal_queries(net, data) if cls == "temporal" else {}
     keys = CLASS_EXAMS[cls] + list(queries)
     places, trans = protected_by(net, queries.values())
     red = reduce(net, places, trans, (cls,), rules={rule})
