@@ -158,8 +158,8 @@ def examine_all(inst: Instance, exams: list[str] | tuple[str, ...], *,
     smallest first, each at least an even share of what is left and more in proportion
     to its questions (plus :data:`WEIGHT0`), the time one leaves going to the next (a
     share by questions alone gave a lone ReachabilityDeadlock run a tenth of the time
-    beside three formula examinations, and cost it a third of its answers). Answers name ``STRUCTURAL_REDUCTION`` too when it removed
-    something. ``cross_check`` (for tests):
+    beside three formula examinations, and cost it a third of its answers). Answers
+    name ``STRUCTURAL_REDUCTION`` too when it removed something. ``cross_check`` (for tests):
     every technique runs on every question and, when reduced, the original net is
     solved too; two different answers raise :class:`~.portfolio.Disagreement`."""
     t0 = time.perf_counter()

@@ -57,8 +57,6 @@ from petrictl.net import Net
 
 __all__ = ["STAY", "LocalCTL", "OnTheFly", "check_ctl_onthefly", "check_ltl_onthefly", "uses_next"]
 
-#: Product states explored between two looks at the clock.
-CLOCK_EVERY = 512
 #: Enabled invisible transitions a stubborn set is grown from, per marking (the smallest
 #: set found is fired).
 TRIES = 3
@@ -212,7 +210,7 @@ class _Product:
         """``(transition, state)`` successors of ``s``; reduced when allowed and no
         reduced successor is ``active`` (on the search's stack)."""
         m, q = s
-        en = [t for t in self.all_t if self.lists.enabled(m, t)]
+        en = self.lists.enabled_all(m)
         if not en:
             return self.pairs(q, [(STAY, m)])
         if self.reduce and len(en) > 1:
@@ -270,14 +268,17 @@ class _Search:
     def active(self, s: State) -> bool:
         return self.num.get(s, DEAD) != DEAD
 
+    def check(self, n: int) -> None:
+        """BudgetExceeded past the deadline or the state cap (``n`` states so far)."""
+        if self.deadline is not None and time.perf_counter() > self.deadline:
+            raise BudgetExceeded("no answer: the timeout ran out in the LTL search")
+        if self.max_states is not None and n > self.max_states:
+            raise BudgetExceeded(f"no answer: the LTL search passed {self.max_states:,} "
+                                 f"product states")
+
     def push(self, s: State, via: int) -> None:
         n = len(self.num)
-        if n % CLOCK_EVERY == 0:
-            if self.deadline is not None and time.perf_counter() > self.deadline:
-                raise BudgetExceeded("no answer: the timeout ran out in the LTL search")
-            if self.max_states is not None and n > self.max_states:
-                raise BudgetExceeded(f"no answer: the LTL search passed {self.max_states:,} "
-                                     f"product states")
+        self.check(n)
         self.num[s] = n
         self.live.append(s)
         self.roots.append([n, self.prod.acc[s[1]]])
@@ -360,6 +361,7 @@ class _Search:
         queue = deque([src])
         while queue:
             s = queue.popleft()
+            self.check(0)
             for t, x in self.prod.successors(s, lambda _: True):
                 if x not in members:
                     continue
@@ -401,20 +403,18 @@ class LocalCTL:
         out = self.succ.get(m)
         if out is None:
             n = len(self.succ)
-            if n % CLOCK_EVERY == 0:
-                if self.deadline is not None and time.perf_counter() > self.deadline:
-                    raise BudgetExceeded("no answer: the timeout ran out in the CTL search")
-                if self.max_states is not None and n > self.max_states:
-                    raise BudgetExceeded(f"no answer: the CTL search passed "
-                                         f"{self.max_states:,} markings")
+            if self.deadline is not None and time.perf_counter() > self.deadline:
+                raise BudgetExceeded("no answer: the timeout ran out in the CTL search")
+            if self.max_states is not None and n > self.max_states:
+                raise BudgetExceeded(f"no answer: the CTL search passed "
+                                     f"{self.max_states:,} markings")
             lists = self.lists
             moves = set()
-            for t in range(self.net.n_transitions):
-                if lists.enabled(m, t):
-                    x = list(m)
-                    for p, c in lists.delta[t]:
-                        x[p] += c
-                    moves.add(tuple(x))
+            for t in lists.enabled_all(m):
+                x = list(m)
+                for p, c in lists.delta[t]:
+                    x[p] += c
+                moves.add(tuple(x))
             out = self.succ[m] = sorted(moves)
         return out
 

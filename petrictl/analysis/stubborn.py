@@ -48,6 +48,10 @@ def entry_bytes(n_places: int) -> int:
     return 200 + 16 * n_places
 
 
+#: Above this many transitions, :meth:`NetLists.enabled_all` asks NumPy.
+MANY_TRANSITIONS = 64
+
+
 class NetLists:
     """Presets, consumers and producers of a net as Python lists (for the search)."""
 
@@ -57,6 +61,7 @@ class NetLists:
                     for t in range(n_t)]
         self.delta = [list(zip(*(a.tolist() for a in net.inc_arcs.row(t)), strict=True))
                       for t in range(n_t)]
+        self.arcs = net.pre_arcs if n_t > MANY_TRANSITIONS else None
         self.takes: list[list[int]] = [[] for _ in range(n_p)]
         self.gives: list[list[int]] = [[] for _ in range(n_p)]
         for t in range(n_t):
@@ -68,6 +73,14 @@ class NetLists:
 
     def enabled(self, m: tuple[int, ...], t: int) -> bool:
         return all(m[p] >= w for p, w in self.pre[t])
+
+    def enabled_all(self, m: tuple[int, ...]) -> list[int]:
+        """The transitions ``m`` enables, in order (one NumPy pass over the sparse
+        presets on nets of many transitions, where a Python loop would cost more)."""
+        if self.arcs is None:
+            return [t for t in range(len(self.pre)) if self.enabled(m, t)]
+        row = np.array(m, dtype=np.int64)[None, :]
+        return np.flatnonzero(self.arcs.all_le_rows(row)[0]).tolist()
 
     def stubborn(self, m: tuple[int, ...], first: int) -> list[int]:
         """The enabled transitions of a stubborn set grown from the enabled ``first``."""

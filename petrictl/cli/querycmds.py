@@ -61,9 +61,11 @@ def query(net_path: str | None, formula: str | None, log: str | None, from_: str
     deadlock, a stored marking's name (the marking equals it), true/false, and
     ! & | -> with parentheses (docs/query.md). The answer comes with a witness (EF holds)
     or a counterexample (AG fails): the shortest firing sequence to it. EF and AG stop
-    at the first such marking; CTL and LTL explore the whole graph, and an LTL answer's
-    witness or counterexample is a lasso: a firing sequence, then a cycle repeated (or a
-    deadlock, which stays). Paths are the contest's maximal paths (docs/query.md,
+    at the first such marking; CTL and LTL explore the whole graph (LTL, when
+    --max-states or --max-memory cuts it, searches the product on the fly instead,
+    stopping at the first counterexample), and an LTL answer's witness or
+    counterexample is a lasso: a firing sequence, then a cycle repeated (or a deadlock,
+    which stays). Paths are the contest's maximal paths (docs/query.md,
     "Semantics"). With --log, QUERY is an LTL formula over a run's events, checked with
     finite-trace semantics. Exit 0 holds, 1 does not hold, 3 budget hit.
 
