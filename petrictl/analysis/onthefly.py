@@ -400,12 +400,13 @@ class LocalCTL:
         self.atoms: dict[Any, Callable[[Marking], bool]] = {}
 
     def successors(self, m: Marking) -> list[Marking]:
+        """``m``'s successor markings (cached); every call looks at the clock, as the
+        searches over cached markings call it too."""
+        if self.deadline is not None and time.perf_counter() > self.deadline:
+            raise BudgetExceeded("no answer: the timeout ran out in the CTL search")
         out = self.succ.get(m)
         if out is None:
-            n = len(self.succ)
-            if self.deadline is not None and time.perf_counter() > self.deadline:
-                raise BudgetExceeded("no answer: the timeout ran out in the CTL search")
-            if self.max_states is not None and n > self.max_states:
+            if self.max_states is not None and len(self.succ) > self.max_states:
                 raise BudgetExceeded(f"no answer: the CTL search passed "
                                      f"{self.max_states:,} markings")
             lists = self.lists

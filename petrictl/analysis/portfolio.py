@@ -13,6 +13,9 @@ each with a share of the time:
    (counterexamples for ``AG``), lower bounds for UpperBounds, a place above 1 (not
    OneSafe), transitions that fired (QuasiLiveness), places whose count changed (not
    StableMarking), a reachable deadlock (ReachabilityDeadlock true, Liveness false).
+   Before it (to 5%), and after a cut one (to 75%), the open LTL (and then CTL) formulas
+   are searched on the fly (:mod:`~.onthefly`; ``EXPLICIT``, ``PARTIAL_ORDER`` when
+   stubborn sets cut the interleavings).
 2. ``RANDOM_WALK`` (to 65%, and what is left at the end): many random walks
    (:class:`~.walk.Walks`) give the same one-way evidence from deeper in the state space,
    every open formula evaluated on all walkers at once.
@@ -78,9 +81,9 @@ USE_SYMBOLIC = True
 #: The examinations the decision diagrams answer.
 SYMBOLIC_EXAMS = ("StateSpace", "ReachabilityDeadlock", "QuasiLiveness", "OneSafe",
                   "StableMarking", "UpperBounds")
-#: When the on-the-fly LTL searches (:mod:`~.onthefly`) must end, as fractions of the
-#: time: before the exploration (quick counterexamples), and after a cut one.
-ONTHEFLY_SHARES = (0.1, 0.8)
+#: When the on-the-fly searches (:mod:`~.onthefly`) must end, as fractions of the time:
+#: LTL before the exploration (quick counterexamples), and LTL and CTL after a cut one.
+ONTHEFLY_SHARES = (0.05, 0.75)
 #: Most product states of one on-the-fly search when no memory budget is given.
 ONTHEFLY_STATES = 5_000_000
 #: Walkers of the random walks (rows of one marking matrix).
@@ -227,12 +230,12 @@ def solve(board: Board, *, max_memory: int | None = None,
     import scipy.sparse.csgraph  # noqa: F401
 
     if board.timeout is not None:
-        _onthefly(board, board.time_at(ONTHEFLY_SHARES[0]), max_memory)
+        _onthefly(board, board.time_at(ONTHEFLY_SHARES[0]), max_memory, ("LTL",))
     ss = _explicit(board, board.time_at(shares[0]), max_memory) if shares[0] > 0 else None
     if board.all_done():
         return board
     if ss is not None or board.unbounded:  # the exploration was cut short
-        _onthefly(board, board.time_at(ONTHEFLY_SHARES[1]), max_memory)
+        _onthefly(board, board.time_at(ONTHEFLY_SHARES[1]), max_memory, ("LTL", "CTL"))
     if ss is not None:
         _evidence(board, ss, "EXPLICIT")
         _symbolic(board, board.time_at(SYMBOLIC_SHARE), max_memory)
@@ -249,14 +252,16 @@ def solve(board: Board, *, max_memory: int | None = None,
     return board
 
 
-def _onthefly(board: Board, until: float | None, max_memory: int | None) -> None:
-    """The open LTL and CTL formulas by searches from the firing rule (:mod:`~.onthefly`),
-    each with an even share of the time to ``until`` (what one leaves goes to the next):
+def _onthefly(board: Board, until: float | None, max_memory: int | None,
+              kinds: tuple[str, ...]) -> None:
+    """The open formulas of ``kinds`` (LTL, CTL) by searches from the firing rule
+    (:mod:`~.onthefly`), each with an even share of the time to ``until`` (what one
+    leaves goes to the next):
     LTL by the product search (a counterexample settles ``A phi`` false, a search that
     ends settles it true), CTL by local model checking. ``EXPLICIT``, and
     ``PARTIAL_ORDER`` when an LTL formula let stubborn sets cut the interleavings."""
     todo = [(k, q) for k, q in board.queries.items()
-            if board.is_open(k) and q.quantifier in ("LTL", "CTL")]
+            if board.is_open(k) and q.quantifier in kinds]
     cap = None if max_memory else ONTHEFLY_STATES
     for i, (key, q) in enumerate(todo):
         if board.past(until):
