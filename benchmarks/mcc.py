@@ -20,8 +20,8 @@ settled), the overall answered share, how many answers each technique settled (t
 disputed EisenbergMcGuire-PT-04 Liveness (see the sample's README), listed apart.
 
 The structural reductions (:mod:`petrictl.analysis.reduce`) run first with ``--reduce``
-(off by default, as in ``petrictl mcc``: measured, they cost ReachabilityDeadlock time that
-the formulas gained, docs/query.md); ``--compare`` runs every instance twice, reductions
+(off by default, as in ``petrictl mcc``, where ``--reduce`` turns them on: docs/query.md
+has the measurements); ``--compare`` runs every instance twice, reductions
 off then on, and prints both tables, the answered share of each, and the median factor by which the
 reductions shrink the instances' nets (places + transitions before / after).
 ``--no-symbolic`` turns the portfolio's decision-diagram phase off (what it adds is the

@@ -184,8 +184,15 @@ def examine_all(inst: Instance, exams: list[str] | tuple[str, ...], *,
         size = inst.net.n_places + inst.net.n_transitions
         return {exam: _render(board, exam, order_keys[exam], (size, size)) for exam in exams}
     board = Board(inst.net, keys, queries, t0, timeout)
+    # SciPy's import (seconds of CPU on a busy machine) once, before the time is split:
+    # inside the first run's share it ate that run's exploration (a lone
+    # ReachabilityDeadlock run lost most of its answers so)
+    import scipy.optimize
+    import scipy.sparse.csgraph  # noqa: F401
+
     places, trans = protected_by(inst.net, queries.values())
-    limit = None if timeout is None else t0 + REDUCE_SHARE * timeout
+    now = time.perf_counter()  # the reductions' share is of what the import left
+    limit = None if timeout is None else now + REDUCE_SHARE * max(0.0, t0 + timeout - now)
     common = reduce(inst.net, places, trans, {exam_class(e) for e in exams}, deadline=limit)
     sizes = dict.fromkeys(exams, common.size())
     groups = _groups(inst.net, exams, queries, common, limit, sizes)
