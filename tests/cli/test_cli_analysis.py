@@ -231,3 +231,17 @@ def test_help_ends_with_examples(cmd: str) -> None:
     assert "Examples:" in out and f"petrictl {cmd} " in out.split("Examples:")[1]
     for opt in ("--json", "--max-states", "--timeout", "--from"):
         assert opt in out
+
+
+def test_mcc_reduce_names_the_reduction() -> None:
+    """``mcc --reduce``: the net is reduced first (FMS-PT-00002 shrinks for deadlocks),
+    the answer is the official one (FALSE) and names STRUCTURAL_REDUCTION; without the
+    flag nothing is reduced."""
+    args = ["mcc", str(FMS2_PNML), "--examination", "ReachabilityDeadlock"]
+    plain = CliRunner().invoke(cli, args)
+    reduced = CliRunner().invoke(cli, [*args, "--reduce"])
+    assert plain.exit_code == 0 and reduced.exit_code == 0, reduced.output
+    assert "FORMULA ReachabilityDeadlock FALSE" in plain.output
+    assert "STRUCTURAL_REDUCTION" not in plain.output
+    assert "FORMULA ReachabilityDeadlock FALSE" in reduced.output
+    assert "STRUCTURAL_REDUCTION" in reduced.output
