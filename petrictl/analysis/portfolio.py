@@ -13,6 +13,9 @@ each with a share of the time:
    (counterexamples for ``AG``), lower bounds for UpperBounds, a place above 1 (not
    OneSafe), transitions that fired (QuasiLiveness), places whose count changed (not
    StableMarking), a reachable deadlock (ReachabilityDeadlock true, Liveness false).
+   Before it (to 5%), and after a cut one (to 75%), the open LTL (and then CTL) formulas
+   are searched on the fly (:mod:`~.onthefly`; ``EXPLICIT``, ``PARTIAL_ORDER`` when
+   stubborn sets cut the interleavings).
 2. ``RANDOM_WALK`` (to 65%, and what is left at the end): many random walks
    (:class:`~.walk.Walks`) give the same one-way evidence from deeper in the state space,
    every open formula evaluated on all walkers at once.
@@ -53,10 +56,11 @@ from petrictl.analysis.formula import (
     evaluate,
 )
 from petrictl.analysis.ltl import check_ltl
+from petrictl.analysis.onthefly import check_ctl_onthefly, check_ltl_onthefly, uses_next
 from petrictl.analysis.properties import strong_components
 from petrictl.analysis.statespace import StateSpace, Unbounded, explore, place_bounds_lp
 from petrictl.analysis.structural import lp_max, never_deadlocks, never_satisfied
-from petrictl.analysis.stubborn import find_deadlock
+from petrictl.analysis.stubborn import entry_bytes, find_deadlock
 from petrictl.analysis.walk import Walks
 from petrictl.errors import BudgetExceeded
 from petrictl.net import Net
@@ -77,6 +81,11 @@ USE_SYMBOLIC = True
 #: The examinations the decision diagrams answer.
 SYMBOLIC_EXAMS = ("StateSpace", "ReachabilityDeadlock", "QuasiLiveness", "OneSafe",
                   "StableMarking", "UpperBounds")
+#: When the on-the-fly searches (:mod:`~.onthefly`) must end, as fractions of the time:
+#: LTL before the exploration (quick counterexamples), and LTL and CTL after a cut one.
+ONTHEFLY_SHARES = (0.05, 0.75)
+#: Most product states of one on-the-fly search when no memory budget is given.
+ONTHEFLY_STATES = 5_000_000
 #: Walkers of the random walks (rows of one marking matrix).
 WALKERS = 128
 #: The formulas are evaluated on the walkers' markings of this many rows at once.
@@ -220,10 +229,14 @@ def solve(board: Board, *, max_memory: int | None = None,
     import scipy.optimize
     import scipy.sparse.csgraph  # noqa: F401
 
+    if board.timeout is not None:
+        _onthefly(board, board.time_at(ONTHEFLY_SHARES[0]), max_memory, ("LTL",))
     ss = _explicit(board, board.time_at(shares[0]), max_memory) if shares[0] > 0 else None
     if board.all_done():
         return board
-    if ss is not None:  # the exploration was cut short
+    if ss is not None or board.unbounded:  # the exploration was cut short
+        _onthefly(board, board.time_at(ONTHEFLY_SHARES[1]), max_memory, ("LTL", "CTL"))
+    if ss is not None:
         _evidence(board, ss, "EXPLICIT")
         _symbolic(board, board.time_at(SYMBOLIC_SHARE), max_memory)
         if board.all_done():
@@ -237,6 +250,44 @@ def solve(board: Board, *, max_memory: int | None = None,
         _deadlock_search(board, board.time_at(1.0))
     _walk(board, walks, board.time_at(1.0))
     return board
+
+
+def _onthefly(board: Board, until: float | None, max_memory: int | None,
+              kinds: tuple[str, ...]) -> None:
+    """The open formulas of ``kinds`` (LTL, CTL) by searches from the firing rule
+    (:mod:`~.onthefly`), each with an even share of the time to ``until`` (what one
+    leaves goes to the next):
+    LTL by the product search (a counterexample settles ``A phi`` false, a search that
+    ends settles it true), CTL by local model checking. ``EXPLICIT``, and
+    ``PARTIAL_ORDER`` when an LTL formula let stubborn sets cut the interleavings."""
+    todo = [(k, q) for k, q in board.queries.items()
+            if board.is_open(k) and q.quantifier in kinds]
+    cap = None if max_memory else ONTHEFLY_STATES
+    for i, (key, q) in enumerate(todo):
+        if board.past(until):
+            return
+        deadline = None if until is None else \
+            time.perf_counter() + (until - time.perf_counter()) / (len(todo) - i)
+        techs: tuple[str, ...] = ("EXPLICIT",)
+        try:
+            if q.quantifier == "LTL":
+                value = check_ltl_onthefly(board.net, q.state, deadline=deadline,
+                                           max_memory=max_memory, max_states=cap).holds
+                if not uses_next(q.state.arg):
+                    techs = ("EXPLICIT", "PARTIAL_ORDER")
+            else:
+                value = check_ctl_onthefly(board.net, q.state, deadline=deadline,
+                                           max_states=cap or _ctl_cap(board, max_memory))
+        except (BudgetExceeded, MemoryError, RecursionError):
+            continue
+        if not board.past(until):
+            board.settle(key, value, *techs)
+
+
+def _ctl_cap(board: Board, max_memory: int | None) -> int | None:
+    """Most markings the local CTL search may keep within ``max_memory``: each one's
+    tuple, its successor list and a few memo entries."""
+    return None if max_memory is None else max_memory // (3 * entry_bytes(board.net.n_places))
 
 
 def _explicit(board: Board, until: float | None, max_memory: int | None

@@ -27,7 +27,7 @@ import numpy as np
 from petrictl.net import Net
 from petrictl.search import Budget
 
-__all__ = ["DeadlockSearch", "find_deadlock"]
+__all__ = ["DeadlockSearch", "NetLists", "find_deadlock"]
 
 
 @dataclass(frozen=True)
@@ -48,7 +48,11 @@ def entry_bytes(n_places: int) -> int:
     return 200 + 16 * n_places
 
 
-class _Net:
+#: Above this many transitions, :meth:`NetLists.enabled_all` asks NumPy.
+MANY_TRANSITIONS = 64
+
+
+class NetLists:
     """Presets, consumers and producers of a net as Python lists (for the search)."""
 
     def __init__(self, net: Net):
@@ -57,6 +61,7 @@ class _Net:
                     for t in range(n_t)]
         self.delta = [list(zip(*(a.tolist() for a in net.inc_arcs.row(t)), strict=True))
                       for t in range(n_t)]
+        self.arcs = net.pre_arcs if n_t > MANY_TRANSITIONS else None
         self.takes: list[list[int]] = [[] for _ in range(n_p)]
         self.gives: list[list[int]] = [[] for _ in range(n_p)]
         for t in range(n_t):
@@ -68,6 +73,14 @@ class _Net:
 
     def enabled(self, m: tuple[int, ...], t: int) -> bool:
         return all(m[p] >= w for p, w in self.pre[t])
+
+    def enabled_all(self, m: tuple[int, ...]) -> list[int]:
+        """The transitions ``m`` enables, in order (one NumPy pass over the sparse
+        presets on nets of many transitions, where a Python loop would cost more)."""
+        if self.arcs is None:
+            return [t for t in range(len(self.pre)) if self.enabled(m, t)]
+        row = np.array(m, dtype=np.int64)[None, :]
+        return np.flatnonzero(self.arcs.all_le_rows(row)[0]).tolist()
 
     def stubborn(self, m: tuple[int, ...], first: int) -> list[int]:
         """The enabled transitions of a stubborn set grown from the enabled ``first``."""
@@ -94,7 +107,7 @@ def find_deadlock(net: Net, m0: np.ndarray | None = None, *, reduce: bool = True
     cut short (``complete`` False, ``cut`` naming it) by the first budget passed."""
     budget = Budget(max_states, timeout, max_memory, start=time.perf_counter())
     per_entry = entry_bytes(net.n_places)
-    g = _Net(net)
+    g = NetLists(net)
     start = tuple(int(x) for x in (net.initial if m0 is None else m0))
     parent: dict[tuple[int, ...], tuple[tuple[int, ...] | None, int]] = {start: (None, -1)}
     queue = deque([start])
