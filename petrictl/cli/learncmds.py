@@ -6,6 +6,7 @@ or :mod:`petrictl.learn.history`, and render the result; nothing else.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -14,11 +15,14 @@ import click
 from petrictl.cli.common import budget_options, emit_json, json_option, load_net, progress_enabled
 from petrictl.cli.netcmds import net_summary
 from petrictl.errors import InputError
+from petrictl.fsutil import atomic_write
 from petrictl.io import write_net
+from petrictl.io.hier import dump_hier
 from petrictl.learn.history import commit, history_paths, net_bytes, read_history
 from petrictl.learn.history import undo as undo_last
 from petrictl.learn.induction import learn_net
 from petrictl.learn.recovery import ExtensionRefused, apply_extension, extend_net, twin_text
+from petrictl.learn.subtask import learn_with_subtasks, load_subtasks
 from petrictl.net import Net, format_marking, parse_marking
 from petrictl.scenario.recording import is_bag
 from petrictl.scenario.rosbag import parse_topics
@@ -81,13 +85,19 @@ def _progress(msg: str) -> None:
               help="With --extend: each new error state also gets its twin across the "
                    "turned threshold (the block seen turned, or not, is put right by the "
                    "same motion; docs/learning.md, 'Generalised lessons').")
+@click.option("--subtask", "subtask_paths", multiple=True, type=click.Path(),
+              metavar="NET",
+              help="A known sub-task (a net file, or a directory of them; repeatable): a "
+                   "run of demonstrated steps that does it becomes one transition refined "
+                   "by NET, and a hierarchical YAML net is written (docs/hierarchy.md, "
+                   "'Learning with sub-tasks').")
 @budget_options
 @json_option
 def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source: str,
           topics: str | None, initial: str | None, goal: str | None, name: str | None,
           extend_path: str | None, failed: str | None, expected: str | None, force: bool,
-          dry_run: bool, generalise: bool, max_states: int | None, timeout: float | None,
-          as_json: bool) -> None:
+          dry_run: bool, generalise: bool, subtask_paths: tuple[str, ...],
+          max_states: int | None, timeout: float | None, as_json: bool) -> None:
     """Learn a task net from demonstrations, or extend one with a learned correction.
 
     A RECORDING is a directory made by `petrictl record`, or its video file, or its trace
@@ -131,6 +141,8 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
     scene = load_scene(scene_path)
     topic_map = parse_topics(topics)
     if extend_path is not None:
+        if subtask_paths:
+            raise InputError("--subtask goes with learning a new net, not with --extend")
         _extend(extend_path, (failed, expected), recordings, scene, source, out, force,
                 dry_run, max_states, timeout, as_json, generalise=generalise,
                 topics=topic_map)
@@ -140,6 +152,10 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
                          "--extend NET")
     if out is None:
         raise InputError("say where the learned net goes with -o NET")
+    if subtask_paths:
+        _learn_hier(recordings, scene_path, scene, subtask_paths, out, source=source,
+                    name=name, topics=topic_map, marks=(initial, goal), as_json=as_json)
+        return
     net = with_scene(learn_net(list(recordings), scene, source=source, name=name,
                                initial=initial, goal=goal, topics=topic_map,
                                progress=_progress), scene_path)
@@ -158,6 +174,51 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
                f"-> {out}")
     for t in net.transitions:
         click.echo(f"  {t.id}: {t.label}  ({', '.join(net.preset(t.id))} -> "
+                   f"{', '.join(net.postset(t.id))})")
+    click.echo(f"  initial: {format_marking(net, net.initial)}")
+    if net.goal is not None:
+        click.echo(f"  goal:    {format_marking(net, net.goal)}")
+
+
+def _learn_hier(recordings: tuple[str, ...], scene_path: str, scene: Any,
+                subtask_paths: tuple[str, ...], out: str, *, source: str, name: str | None,
+                topics: dict[str, str] | None, marks: tuple[str | None, str | None],
+                as_json: bool) -> None:
+    """``learn --subtask``: learn around the recognised sub-tasks, write the hierarchy."""
+    if Path(out).suffix not in (".yaml", ".yml"):
+        raise InputError(f"{out}: --subtask writes a hierarchical YAML net (give -o NAME.yaml)")
+    subtasks = load_subtasks(subtask_paths)
+    learned = learn_with_subtasks(list(recordings), scene, subtasks, out_dir=Path(out).parent,
+                                  source=source, name=name, topics=topics, progress=_progress)
+    net = with_scene(learned.hier.net, scene_path)
+    for key, text in zip(("initial", "goal"), marks, strict=True):
+        if text is not None:
+            net = net.with_marking(key, parse_marking(net, text))
+    hier = replace(learned.hier, net=net)
+    data = dump_hier(hier).encode()
+    if Path(out).is_file():
+        commit(out, data, {"op": "learn", "recordings": list(recordings), "source": source,
+                           "subtasks": [str(s.path) for s in subtasks],
+                           "added_places": [], "added_transitions": []})
+    else:
+        atomic_write(out, data)
+    spans = [{"recording": r, "subtask": s.subtask.name, "steps": [s.start + 1, s.end],
+              "fired": list(s.fired)} for r, found in zip(recordings, learned.spans,
+                                                          strict=True) for s in found]
+    if as_json:
+        emit_json({"output": out, **_summary(net), "subtasks": spans})
+        return
+    click.echo(f"learned {net.name}: {net.n_places} places, {net.n_transitions} transitions "
+               f"-> {out}")
+    for s in spans:
+        click.echo(f"  recognised sub-task {s['subtask']} in {s['recording']}: steps "
+                   f"{s['steps'][0]}-{s['steps'][1]} ({' '.join(s['fired'])})")
+    if not spans:
+        click.echo("  no sub-task recognised: the net is flat")
+    for t in net.transitions:
+        ref = hier.refinements.get(t.id)
+        what = f"refined by {ref.ref}" if ref is not None else t.label
+        click.echo(f"  {t.id}: {what}  ({', '.join(net.preset(t.id))} -> "
                    f"{', '.join(net.postset(t.id))})")
     click.echo(f"  initial: {format_marking(net, net.initial)}")
     if net.goal is not None:
