@@ -22,7 +22,7 @@ from petrictl.learn.history import commit, history_paths, net_bytes, read_histor
 from petrictl.learn.history import undo as undo_last
 from petrictl.learn.induction import learn_net
 from petrictl.learn.recovery import ExtensionRefused, apply_extension, extend_net, twin_text
-from petrictl.learn.subtask import learn_with_subtasks, load_subtasks
+from petrictl.learn.subtask import learn_with_subtasks, load_subtasks, store_lesson
 from petrictl.net import Net, format_marking, parse_marking
 from petrictl.scenario.recording import is_bag
 from petrictl.scenario.rosbag import parse_topics
@@ -249,8 +249,18 @@ def _extend(net_path: str, error: tuple[str | None, str | None], recordings: tup
     data: dict[str, Any] = {"net": net_path, "output": out or net_path, "dry_run": dry_run,
                             **ext.to_dict()}
     try:
-        result = apply_extension(net_path, ext, force=force, out=out, dry_run=dry_run,
-                                 check_options={"max_states": max_states, "timeout": timeout})
+        stored = None if out not in (None, net_path) else store_lesson(
+            net_path, ext, force=force, dry_run=dry_run)
+        if stored is not None:  # inside a sub-task: the lesson goes to its own file
+            sub_path, level, ext, result = stored
+            data.update(output=str(sub_path), subtask=level, **ext.to_dict())
+            if not as_json:
+                click.echo(f"in sub-task {level}: the lesson is stored in {sub_path}")
+            net_path = str(sub_path)
+        else:
+            result = apply_extension(net_path, ext, force=force, out=out, dry_run=dry_run,
+                                     check_options={"max_states": max_states,
+                                                    "timeout": timeout})
     except ExtensionRefused as exc:
         if as_json:
             emit_json({**data, "written": False, "refused": True,

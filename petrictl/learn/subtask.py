@@ -25,19 +25,21 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from petrictl.errors import InputError
 from petrictl.io.hier import SEP, HierNet, Refinement, read_hier
 from petrictl.learn.induction import LearnedStep, perceive, rest_order, rest_steps
+from petrictl.learn.recovery import apply_extension
 from petrictl.net import Net, NetBuilder, ObjectState
 from petrictl.scenario.recording import check_same_scene, resolve_recording
 from petrictl.scenario.scene import Scene
 
 __all__ = ["Learned", "Span", "SubTask", "find_spans", "induce_with_subtasks",
-           "learn_with_subtasks", "load_subtasks", "subtask_of"]
+           "is_hierarchical", "learn_with_subtasks", "load_subtasks", "project_lesson",
+           "store_lesson", "subtask_of"]
 
 
 @dataclass(frozen=True)
@@ -374,3 +376,126 @@ def learn_with_subtasks(recordings: Sequence[str | os.PathLike[str]], scene: Sce
         perceptions.append(perceive(ref, scene, topics=topics))
     return induce_with_subtasks(perceptions, objects, subtasks, name=name or scene.name,
                                 out_dir=out_dir, sources=[r.given for r in refs])
+
+
+# ----- a lesson learned inside a sub-task -----------------------------------------------
+def _flat_ids(hier: HierNet, chain: Sequence[str]) -> dict[str, str]:
+    """Place id of the level net at the end of ``chain`` -> its id in the flattened net
+    (a private place prefixed by the chain, an interface place fused with its parent's)."""
+    levels = [hier]
+    for tid in chain:
+        levels.append(levels[-1].refinements[tid].sub)
+
+    def up(k: int, pid: str) -> str:  # place pid of levels[k] in the flattened top net
+        if k == 0:
+            return pid
+        r = levels[k - 1].refinements[chain[k - 1]]
+        bound = {**r.entry, **r.exit}
+        if pid in bound:
+            return up(k - 1, bound[pid])
+        return up(k - 1, f"{chain[k - 1]}{SEP}{pid}")
+
+    return {p.id: up(len(chain), p.id) for p in levels[-1].net.places}
+
+
+def _fresh(wanted: str, taken: set[str]) -> str:
+    out, n = wanted, 2
+    while out in taken:
+        out, n = f"{wanted}_{n}", n + 1
+    taken.add(out)
+    return out
+
+
+def project_lesson(hier: HierNet, base: Path, ext: Any) -> tuple[Path, Any] | None:
+    """A lesson learned on the flattened net (a :class:`petrictl.learn.recovery.Extension`
+    whose failed action is inside a sub-task given by file) as a lesson of that sub-task's
+    own net: (the sub-task file, the extension of its net), or None when the failed action
+    is not inside one, the sub-task file is itself hierarchical, or the lesson touches a
+    place outside the sub-task (an object it does not handle)."""
+    where = None if ext.failed is None else subtask_of(hier, base, ext.failed)
+    if where is None:
+        return None
+    path, local, chain = where
+    sub = read_hier(path)
+    if sub.refinements:
+        return None
+    to_flat = _flat_ids(hier, chain)
+    back = {f: s for s, f in to_flat.items()}
+    taken = set(sub.net.place_ids)
+    for p in ext.added_places:
+        back[p] = _fresh(p, taken)
+    tback: dict[str, str] = {}
+    ttaken = set(sub.net.transition_ids)
+    for t in ext.added_transitions:
+        tback[t] = _fresh(t, ttaken)
+    for t in ext.added_transitions:
+        if any(p not in back for p in (*ext.net.preset(t), *ext.net.postset(t))):
+            return None
+    b = sub.net.to_builder()
+    for p in ext.added_places:
+        q = ext.net.place(p)
+        b.add_place(back[p], name=q.name, state=q.state)
+    prefix = SEP.join(chain) + SEP
+    for t in ext.added_transitions:
+        tr = ext.net.transition(t)
+        of = tr.outcome_of
+        of = of[len(prefix):] if of and of.startswith(prefix) else of
+        name = None if tr.name is None else tr.name.replace(ext.failed, local)
+        b.add_transition(tback[t], name=name, kind=tr.kind, action=tr.action, outcome_of=of,
+                         cost=tr.cost, motion=tr.motion_model)
+        for p, w in ext.net.preset(t).items():
+            b.add_arc(back[p], tback[t], w)
+        for p, w in ext.net.postset(t).items():
+            b.add_arc(tback[t], back[p], w)
+
+    def mark(m: Mapping[str, int]) -> dict[str, int]:
+        return {back[p]: n for p, n in m.items() if p in back}
+
+    def tid(t: str | None) -> str | None:
+        return None if t is None else tback.get(t, t[len(prefix):] if t.startswith(prefix)
+                                               else t)
+
+    for key, vec in ext.net.markings.items():
+        m = mark(ext.net.marking_dict(vec))
+        if key not in ext.base.markings and m:  # an error marking: its sub-task part
+            for old in (ext.outcome, ext.disturbance):
+                if old and key.endswith(old):
+                    key = key[: -len(old)] + str(tid(old))
+            b.set_marking(key, m)
+    lesson = replace(ext, net=b.build(source=str(path)), base=sub.net, failed=local,
+                     added_places=[back[p] for p in ext.added_places],
+                     added_transitions=[tback[t] for t in ext.added_transitions],
+                     outcome=tid(ext.outcome), disturbance=tid(ext.disturbance),
+                     recovery=[tid(t) for t in ext.recovery],
+                     reused=[tid(t) for t in ext.reused],
+                     error_marking=mark(ext.error_marking),
+                     final_marking=mark(ext.final_marking),
+                     expected_marking=mark(ext.expected_marking), generalised={},
+                     twin_transitions={})
+    return path, lesson
+
+
+def is_hierarchical(path: str | os.PathLike[str]) -> bool:
+    """True when ``path`` is a YAML net with a refined transition."""
+    p = Path(path)
+    return p.suffix in (".yaml", ".yml") and p.is_file() and read_hier(p).hierarchical
+
+
+def store_lesson(top: str | os.PathLike[str], ext: Any, *, force: bool = False,
+                 dry_run: bool = False) -> tuple[Path, str, Any, Any] | None:
+    """Store a lesson learned on the flattened net of the hierarchy ``top`` in the file of
+    the sub-task its failed action belongs to (:func:`project_lesson`), checked against
+    that sub-task's net and committed in its history (:func:`petrictl.learn.recovery.
+    apply_extension`, atomic; ``petrictl undo SUBTASK`` takes it back): every task that
+    uses the sub-task then knows it. Returns (the file, the refined transition's path in
+    ``top``, the lesson as the sub-task's, the apply result), or None when the lesson is
+    not inside a sub-task file."""
+    if not is_hierarchical(top):
+        return None
+    hier = read_hier(top)
+    projected = project_lesson(hier, Path(top).parent, ext)
+    if projected is None:
+        return None
+    path, lesson = projected
+    level = ext.failed[: len(ext.failed) - len(lesson.failed) - len(SEP)]
+    return path, level, lesson, apply_extension(path, lesson, force=force, dry_run=dry_run)

@@ -35,6 +35,7 @@ from petrictl.errors import InputError
 from petrictl.io import READ_FORMATS, format_of, read_net, write_net
 from petrictl.learn.recovery import apply_extension
 from petrictl.net import Net, parse_marking
+from petrictl.run.levels import save_by_level
 from petrictl.run.log import RunLog, library_versions, video_stamped, video_time
 from petrictl.run.loop import Limits, RunResult, UnknownHandler, execute, learning_extender
 from petrictl.run.simworld import SimWorld
@@ -395,11 +396,16 @@ def save_net(net_file: str | None, result: RunResult, out: str | Path,
     ``OUT.history.jsonl``) starting from ``net_file``, or the net as it was when nothing
     was learned.
 
+    A hierarchical ``net_file`` keeps each lesson learned inside a sub-task in the
+    sub-task's own file (:func:`petrictl.run.levels.save_by_level`).
+
     ``goal`` (``{place: tokens}``) is the goal the run checked its lessons against (its
     ``--goal``); the check that guards the write uses the same one, so a lesson the run
     accepted is not refused at the door.
     """
     lessons = [e.extension for e in result.extensions if e.extension is not None]
+    if net_file is not None and save_by_level(net_file, lessons, out, goal)[1]:
+        return  # a hierarchy: each lesson in its sub-task's file (run/levels.py)
     written = False
     if lessons and net_file is not None:
         for ext in lessons:

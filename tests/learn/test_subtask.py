@@ -194,3 +194,87 @@ def test_learn_subtask_usage_errors(tmp_path, recordings):
             "--subtask", TOWER, "-o", tmp_path / "t.pnml")
     assert r.exit_code == 2 and "hierarchical YAML" in r.output
     assert "Traceback" not in r.output
+
+
+# ----- a lesson inside a sub-task ---------------------------------------------------------
+HIER = Path(__file__).parents[2] / "nets" / "hier"
+FOUR = ["red", "green", "blue", "yellow"]
+
+
+def blue_missed_lesson(top: Path):
+    """The lesson of line.move_blue putting blue at C (not CL), learned on the flat net."""
+    from petrictl.learn.recovery import extend_from_perception
+    r0 = {"red": st("red", "L"), "green": st("green", "R"), "blue": st("blue", "C"),
+          "yellow": st("yellow", "R2")}
+    return extend_from_perception(read_net(top), "line.move_blue",
+                                  fake_perception([r0, {**r0, "blue": st("blue", "CL")}]),
+                                  FOUR)
+
+
+def test_a_lesson_inside_a_sub_task_is_stored_in_its_file_and_known_to_another_task(
+        tmp_path):
+    import shutil
+
+    from petrictl.learn.subtask import store_lesson
+    from petrictl.plan import plan
+    from petrictl.run.world import observe_marking
+    shutil.copytree(HIER, tmp_path / "h")
+    top, line = tmp_path / "h" / "task.yaml", tmp_path / "h" / "sub" / "line.yaml"
+    top_before = top.read_bytes()
+    path, level, lesson, done = store_lesson(top, blue_missed_lesson(top))
+    assert (path, level, done.written) == (line, "line", True)
+    assert top.read_bytes() == top_before  # the top file is not touched
+    sub = read_net(line)
+    out = sub.transition(lesson.outcome)
+    assert out.kind == "outcome" and out.outcome_of == "move_blue"
+    assert [sub.transition(t).kind for t in lesson.recovery] == ["recovery"]
+    assert {p.state for p in sub.places} >= {st("blue", "C")}
+    # another task made of the same sub-task recovers from blue at C, never taught
+    r = run("compose", "parallel", tmp_path / "h" / "sub" / "grasp-place.yaml", line, "-o",
+            tmp_path / "h" / "other.yaml")
+    assert r.exit_code == 0, r.output
+    other = read_net(tmp_path / "h" / "other.yaml")
+    seen = observe_marking(other, {"green": st("green", "R"), "blue": st("blue", "C"),
+                                   "yellow": st("yellow", "R2")})
+    assert seen.known
+    [steps] = plan(other, seen.marking).paths
+    assert f"line.{lesson.recovery[0]}" in steps
+    # and the lesson is undone from the sub-task's own history
+    assert run("undo", line).exit_code == 0
+    assert lesson.outcome not in read_net(line).transition_ids
+
+
+def test_a_lesson_outside_a_sub_task_file_is_not_stored_in_one(tmp_path):
+    import dataclasses
+    import shutil
+
+    from petrictl.learn.subtask import store_lesson
+    shutil.copytree(HIER, tmp_path / "h")
+    top = tmp_path / "h" / "task.yaml"
+    lesson = blue_missed_lesson(top)
+    # a flat file, a top-level failed action, no failed action: left to the caller
+    assert store_lesson(tmp_path / "h" / "sub" / "line.yaml", lesson) is None
+    assert store_lesson(top, dataclasses.replace(lesson, failed="line")) is None
+    assert store_lesson(top, dataclasses.replace(lesson, failed=None)) is None
+    # a sub-task file that is itself hierarchical (tower refines move_green) is not
+    # rewritten flat: the lesson stays with the caller
+    assert store_lesson(top, dataclasses.replace(lesson, failed="tower.stack_red")) is None
+
+
+def test_run_save_of_a_hierarchy_keeps_it_hierarchical_and_the_lesson_in_the_sub_task(
+        tmp_path):
+    import shutil
+    from types import SimpleNamespace
+
+    from petrictl.run.session import save_net
+    shutil.copytree(HIER, tmp_path / "h")
+    top = tmp_path / "h" / "task.yaml"
+    lesson = blue_missed_lesson(top)
+    result = SimpleNamespace(extensions=[SimpleNamespace(extension=lesson)], net=lesson.net)
+    out = tmp_path / "saved" / "task.yaml"
+    out.parent.mkdir()
+    save_net(str(top), result, out)
+    h = read_hier(out)
+    assert h.refinements["line"].ref == "../h/sub/line.yaml"
+    assert "line.t1" in h.flat().transition_ids  # the lesson, from the sub-task's file
+    assert lesson.outcome not in h.net.transition_ids
