@@ -22,7 +22,7 @@ from petrictl.learn.history import commit, history_paths, net_bytes, read_histor
 from petrictl.learn.history import undo as undo_last
 from petrictl.learn.induction import learn_net
 from petrictl.learn.recovery import ExtensionRefused, apply_extension, extend_net, twin_text
-from petrictl.learn.subtask import learn_with_subtasks, load_subtasks, store_lesson
+from petrictl.learn.subtask import learn_with_subtasks, load_subtasks, moved_only, store_lesson
 from petrictl.net import Net, format_marking, parse_marking
 from petrictl.scenario.recording import is_bag
 from petrictl.scenario.rosbag import parse_topics
@@ -91,12 +91,15 @@ def _progress(msg: str) -> None:
                    "run of demonstrated steps that does it becomes one transition refined "
                    "by NET, and a hierarchical YAML net is written (docs/hierarchy.md, "
                    "'Learning with sub-tasks').")
+@click.option("--moved-only", "moved", is_flag=True,
+              help="Leave out the objects no demonstration moved: a net to use as a "
+                   "sub-task (--subtask) in tasks of a bigger scene.")
 @budget_options
 @json_option
 def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source: str,
           topics: str | None, initial: str | None, goal: str | None, name: str | None,
           extend_path: str | None, failed: str | None, expected: str | None, force: bool,
-          dry_run: bool, generalise: bool, subtask_paths: tuple[str, ...],
+          dry_run: bool, generalise: bool, subtask_paths: tuple[str, ...], moved: bool,
           max_states: int | None, timeout: float | None, as_json: bool) -> None:
     """Learn a task net from demonstrations, or extend one with a learned correction.
 
@@ -156,9 +159,9 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
         _learn_hier(recordings, scene_path, scene, subtask_paths, out, source=source,
                     name=name, topics=topic_map, marks=(initial, goal), as_json=as_json)
         return
-    net = with_scene(learn_net(list(recordings), scene, source=source, name=name,
-                               initial=initial, goal=goal, topics=topic_map,
-                               progress=_progress), scene_path)
+    net = learn_net(list(recordings), scene, source=source, name=name, initial=initial,
+                    goal=goal, topics=topic_map, progress=_progress)
+    net = with_scene(moved_only(net) if moved else net, scene_path)
     if Path(out).is_file():
         # a net is there already: keep it in the history, so `petrictl undo` restores it
         commit(out, net_bytes(net, Path(out).suffix or ".yaml"),

@@ -31,6 +31,7 @@ from typing import Any
 
 from petrictl.errors import InputError
 from petrictl.io.hier import SEP, HierNet, Refinement, read_hier
+from petrictl.io.yamlio import data_to_net, net_to_data
 from petrictl.learn.induction import LearnedStep, perceive, rest_order, rest_steps
 from petrictl.learn.recovery import apply_extension
 from petrictl.net import Net, NetBuilder, ObjectState
@@ -38,8 +39,8 @@ from petrictl.scenario.recording import check_same_scene, resolve_recording
 from petrictl.scenario.scene import Scene
 
 __all__ = ["Learned", "Span", "SubTask", "find_spans", "induce_with_subtasks",
-           "is_hierarchical", "learn_with_subtasks", "load_subtasks", "project_lesson",
-           "store_lesson", "subtask_of"]
+           "is_hierarchical", "learn_with_subtasks", "load_subtasks", "moved_only",
+           "project_lesson", "store_lesson", "subtask_of"]
 
 
 @dataclass(frozen=True)
@@ -119,6 +120,19 @@ def load_subtasks(paths: Sequence[str | os.PathLike[str]]) -> list[SubTask]:
                              f"{s.path})", source=str(s.path))
         names[s.name] = s.path
     return subtasks
+
+
+def moved_only(net: Net) -> Net:
+    """``net`` without the objects none of its transitions touches (each one place, marked
+    alike at the start and the goal): a net learned in a bigger scene made a sub-task
+    (``learn --moved-only``), whose interface is then the objects it handles."""
+    touched = {p for t in net.transitions for p in (*net.preset(t.id), *net.postset(t.id))}
+    keep = [p.id for p in net.places if p.id in touched]
+    data = net_to_data(net)
+    data["places"] = {pid: data["places"][pid] for pid in keep}
+    data["markings"] = {name: {p: n for p, n in net.marking_dict(vec).items() if p in touched}
+                        for name, vec in net.markings.items()}
+    return data_to_net(data)
 
 
 # ----- recognising ----------------------------------------------------------------------

@@ -20,6 +20,7 @@ from typing import Any
 
 from petrictl.learn.recovery import twin_text
 from petrictl.net import Action, Net, ObjectState, parse_marking
+from petrictl.run.levels import level_of
 from petrictl.run.log import (
     ActionEvent,
     AskEvent,
@@ -63,6 +64,13 @@ def seen_text(states: Mapping[str, Any] | None, only: Iterable[str] | None = Non
 
 def _after(event: ErrorEvent) -> str:
     return event.after or "the start"
+
+
+def _in_level(tid: str | None) -> str:
+    """``in sub-task tower: `` when ``tid`` is a transition of a sub-task of a hierarchical
+    net (its flattened id ``tower.t3``), else nothing: the level an event happened at."""
+    level = level_of(tid)
+    return f"in sub-task {level}: " if level else ""
 
 
 def _label(net: Net | None, tid: str) -> str | None:
@@ -124,16 +132,19 @@ class Narrator:
                     for o, s in e.unknown.items())
             return [f"observe #{e.step}: {text}"]
         if isinstance(e, ErrorEvent):
+            where = _in_level(e.after)
             if e.kind == "known":
-                return [f"  error after {_after(e)}: observed {e.observed}, expected "
+                return [f"  {where}error after {_after(e)}: observed {e.observed}, expected "
                         f"{e.expected} -> a known error"]
-            return [f"  error after {_after(e)}: {e.description or e.observed} -> unknown"]
+            return [f"  {where}error after {_after(e)}: {e.description or e.observed} -> "
+                    f"unknown"]
         if isinstance(e, PlanEvent):
             return [f"  plan ({e.reason}): {' '.join(e.path) or '(nothing to do)'}"]
         if isinstance(e, ActionEvent):
             status = "ok" if e.ok else f"failed: {e.reason}"
             name = _label(self.net, e.transition) or e.transition
-            return [f"act {e.index}: {e.transition} ({name}) -> {status}"]
+            return [f"act {e.index}: {_in_level(e.transition)}{e.transition} ({name}) -> "
+                    f"{status}"]
         return self._lesson_or_verdict(e)
 
     def _lesson_or_verdict(self, e: Event) -> list[str]:
@@ -240,7 +251,7 @@ class _Teller:
         if isinstance(e, ObservationEvent):
             self.last_states = e.states
         elif isinstance(e, ActionEvent):
-            self.acts.append(_transition_text(self.net, e.transition)
+            self.acts.append(_in_level(e.transition) + _transition_text(self.net, e.transition)
                              + ("" if e.ok else f" (failed: {e.reason})"))
         elif isinstance(e, PerturbationEvent):
             self.flush_actions()
@@ -256,6 +267,9 @@ class _Teller:
             self.lesson_or_verdict(e)
 
     def error_text(self, e: ErrorEvent) -> str:
+        return _in_level(e.after) + self._error_text(e)
+
+    def _error_text(self, e: ErrorEvent) -> str:
         if e.kind == "known":
             expected = _expected_states(self.net, e.expected)
             seen = self.last_states or {}
