@@ -126,6 +126,14 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
     unless --force; the net is replaced atomically and the change is recorded in
     NET.history.jsonl (see `petrictl history`, `undo`).
 
+    With --subtask NET (repeatable; a file or a directory of nets): a run of consecutive
+    demonstrated steps that starts in NET's initial states, fires NET's transitions and
+    ends in its goal is recognised as that sub-task; it becomes one transition refined by
+    NET (by file reference) and the rest is learned around it, into a hierarchical YAML
+    net (`show --flat` for the flattened net). A net to be used as a sub-task is learned
+    with --moved-only. With --extend on a hierarchical net, a correction of an action
+    inside a sub-task is stored in the sub-task's own file (docs/hierarchy.md).
+
     Writing over an existing file keeps the previous net in its history (`petrictl undo`).
 
     \b
@@ -137,6 +145,8 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
           --scene nets/blocks3/scene.yaml -o /tmp/extended.yaml
       petrictl learn --extend nets/blocks4/net.yaml --expected initial /tmp/d4 \\
           --scene nets/blocks4/scene.yaml -o /tmp/extended4.yaml
+      petrictl learn /tmp/task --from trace --scene nets/hier12/scene.yaml \\
+          --subtask nets/hier12/sub -o /tmp/task.yaml
     """
     if not recordings:
         raise InputError("give at least one RECORDING (a directory from `petrictl record`, "
