@@ -48,7 +48,8 @@ from petrictl.fsutil import atomic_write
 from petrictl.io.hier import HierNet, Refinement, content_hash
 from petrictl.net import Net, NetBuilder
 
-__all__ = ["PartVerdict", "default_cache_dir", "hier_soundness", "split_components"]
+__all__ = ["HierLiveness", "PartVerdict", "default_cache_dir", "hier_liveness", "hier_soundness",
+           "split_components"]
 
 
 @dataclass(frozen=True)
@@ -286,3 +287,93 @@ def hier_soundness(h: HierNet, *, max_states: int | None = None,
                   + (f" ({ctx.hits} from the cache)" if ctx.hits else ""),
         "parts": [v.to_dict() for v in ctx.checked]})
     return report
+
+
+# ----- liveness from the parts ----------------------------------------------------------
+@dataclass(frozen=True)
+class HierLiveness:
+    """What ``live`` concludes of a hierarchy from its parts (see :func:`hier_liveness`).
+
+    The flattened net is sound and has no cycle, so each transition fires (not L0) and
+    fires at most once in a run (not L3): every one is L1 and the net is not live; the
+    goal is its one deadlock and its one home marking, and the net is not reversible.
+    """
+
+    net: str
+    levels: dict[str, str]
+    goal: dict[str, int]
+    reason: str
+    parts: int
+    states: int
+    seconds: float
+    live: bool = False
+    deadlocks: int = 1
+    home_markings: int = 1
+    reversible: bool = False
+
+
+def _acyclic(net: Net) -> bool:
+    """True when the net's graph (places and transitions) has no directed cycle, so no
+    reachable marking can come back and no transition fire twice on a path from itself."""
+    succ: dict[str, list[str]] = {}
+    for t in net.transition_ids:
+        succ["t" + t] = ["p" + p for p in net.postset(t)]
+        for p in net.preset(t):
+            succ.setdefault("p" + p, []).append("t" + t)
+    state: dict[str, int] = {}
+    for root in succ:
+        if state.get(root):
+            continue
+        stack = [(root, iter(succ.get(root, ())))]
+        state[root] = 1
+        while stack:
+            node, it = stack[-1]
+            nxt = next(it, None)
+            if nxt is None:
+                state[node] = 2
+                stack.pop()
+            elif state.get(nxt) == 1:
+                return False
+            elif not state.get(nxt):
+                state[nxt] = 1
+                stack.append((nxt, iter(succ.get(nxt, ()))))
+    return True
+
+
+def hier_liveness(h: HierNet, *, max_states: int | None = None,
+                  timeout: float | None = None,
+                  cache: dict[str, PartVerdict] | None = None
+                  ) -> tuple[HierLiveness | None, str]:
+    """Liveness of the flattened net of ``h`` from its parts, where that applies: the
+    hierarchy is sound from its parts (:func:`hier_soundness`, compositional) and each part
+    completes properly (a task net is done when its goal is covered, so a marking beyond
+    the goal would be a second deadlock), the flattened net has no cycle and only the
+    robot's transitions (actions, recoveries), and its goal enables none. Then the answer
+    is :class:`HierLiveness` (every transition L1, not live, the goal the one deadlock and
+    home marking). Otherwise (None, why): the caller reads the levels on the flattened net
+    and says why."""
+    t0 = time.monotonic()
+    flat = h.flat()
+    if not h.hierarchical:
+        return None, "flattened: the net has no refined transition"
+    world = [t.id for t in flat.transitions if not t.choosable]
+    if world:
+        return None, (f"flattened: {world[0]} is the world's ({flat.transition(world[0]).kind}"
+                      f"): the robot-alone levels are read on the flattened net")
+    if not _acyclic(flat):
+        return None, ("flattened: the flattened net has a cycle (levels L1 and L3 are told "
+                      "apart on its state space)")
+    report = hier_soundness(h, max_states=max_states, timeout=timeout, cache=cache)
+    if not report.details.get("compositional"):
+        return None, str(report.details.get("reason", "flattened"))
+    if flat.goal is None or flat.enabled(flat.goal):
+        return None, "flattened: the goal enables a transition"
+    if not all(p["proper"] for p in report.details.get("parts", [])):
+        return None, ("flattened: a part does not complete properly (a marking beyond its "
+                      "goal is a deadlock of its own)")
+    parts = len(report.details.get("parts", []))
+    reason = ("compositional: sound from the parts (" + report.details["reason"]
+              .removeprefix("compositional: ") + ") and acyclic, so every transition is L1")
+    return HierLiveness(net=flat.name, levels=dict.fromkeys(flat.transition_ids, "L1"),
+                        goal=flat.marking_dict(flat.goal), reason=reason, parts=parts,
+                        states=report.states, seconds=time.monotonic() - t0), reason

@@ -10,6 +10,7 @@ from __future__ import annotations
 import click
 
 from petrictl.analysis.graphio import graph_format, write_graph
+from petrictl.analysis.hier import HierLiveness, hier_liveness
 from petrictl.analysis.properties import boundedness, net_liveness
 from petrictl.analysis.reach import UnboundedNet, reachability
 from petrictl.analysis.statespace import prefer_small_pages
@@ -213,10 +214,31 @@ def bound(net_path: str, from_: str | None, max_states: int | None,
         exit_with(EXIT_VIOLATED)
 
 
-#: What ``live`` says of a hierarchical net: why its levels come from the flattened net.
-_LIVE_FLAT = ("flattened: liveness levels, deadlocks and home markings are read on the "
-              "flattened net (the composition results petrictl uses are for soundness: "
-              "check)")
+#: What ``live`` says of a hierarchical net read from another marking (--from).
+_LIVE_FLAT = "flattened: --from was given"
+
+
+def _render_hier_live(net: Net, r: HierLiveness, as_json: bool) -> None:
+    """The verdict of ``live`` from a hierarchy's parts (:func:`hier_liveness`)."""
+    if as_json:
+        emit_json({"live": False, "transitions": r.levels, "graph_levels": r.levels,
+                   "kinds": {t.id: t.kind for t in net.transitions}, "uncontrollable": [],
+                   "deadlocks": 1, "deadlock_marking": r.goal, "reversible": False,
+                   "home_markings": 1, "home_marking_examples": [r.goal],
+                   "method": "compositional", "complete": True, "cut": None,
+                   "parts": r.parts, "states": r.states, "hierarchy": r.reason,
+                   "seconds": round(r.seconds, 4)})
+        return
+    click.echo(f"{net.name}: hierarchy: {r.reason}")
+    click.echo(f"{net.name}: NOT live (compositional: {r.parts} parts, {r.states:,} markings "
+               f"in the parts)")
+    width = max((len(t) for t in net.transition_ids), default=0)
+    for t in net.transition_ids:
+        click.echo(f"  {t:<{width}}  L1   never again once the goal is reached")
+    goal = format_marking(net, net.goal, named=True)
+    click.echo(f"  deadlocks: 1; the goal {goal}")
+    click.echo("  reversible: no")
+    click.echo(f"  home markings: 1 (the goal {goal})")
 
 
 @click.command()
@@ -243,7 +265,11 @@ def live(net_path: str, from_: str | None, max_states: int | None,
     the robot alone (actions and recoveries) can fire it again from every reachable
     marking; one that needs the world's help is L3, with the witness. --json adds
     kinds, uncontrollable and graph_levels (Murata's levels on the whole graph).
-    A hierarchical NET is judged on its flattened net, and says so.
+    A hierarchical NET is judged from its parts where that applies (it is sound from its
+    parts, each completing properly, and its flattened net has no cycle and no world
+    transition: then every transition
+    is L1, the goal the one deadlock and home marking), else on its flattened net; the
+    "hierarchy:" line says which and why.
 
     \b
     Examples:
@@ -254,8 +280,14 @@ def live(net_path: str, from_: str | None, max_states: int | None,
     deadline = after_start(timeout)  # the timeout covers start-up and loading the net too
     h = read_hier_net(net_path, deadline=deadline)
     net = h.flat()
+    why = _LIVE_FLAT
+    if h.hierarchical and from_ is None:
+        comp, why = hier_liveness(h, max_states=max_states, timeout=left(deadline, timeout))
+        if comp is not None:
+            _render_hier_live(net, comp, as_json)
+            exit_with(EXIT_VIOLATED)
     if h.hierarchical and not as_json:
-        click.echo(f"{net.name}: hierarchy: {_LIVE_FLAT}")
+        click.echo(f"{net.name}: hierarchy: {why}")
     timeout = left(deadline, timeout)
     m0 = marking_arg(net, from_)
     r = net_liveness(net, m0, max_states=max_states, timeout=timeout,
@@ -292,7 +324,7 @@ def live(net_path: str, from_: str | None, max_states: int | None,
         out.update({"method": r.method, "complete": r.complete, "cut": r.cut,
                     "seconds": round(r.seconds, 4)})
         if h.hierarchical:
-            out["hierarchy"] = _LIVE_FLAT
+            out["hierarchy"] = why
         emit_json(out)
     else:
         _render_live(net, r)

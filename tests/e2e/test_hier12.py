@@ -39,14 +39,14 @@ def run(net: Path, *extra: object) -> tuple[int, dict, str]:
 
 
 def test_the_twelve_block_task_runs_clean_naming_the_sub_task_level():
-    code, _, out = run(H12 / "task.yaml")
+    code, _, out = run(H12 / "net.yaml")
     assert code == 0 and "goal reached" in out
     assert "act 1: in sub-task swap: swap.t1" in out
     assert "in sub-task tower: tower.t4" in out and "in sub-task pyramid: pyramid.t4" in out
 
 
 def test_a_known_error_inside_the_tower_is_recovered_by_replanning():
-    code, data, _ = run(H12 / "task.yaml", "--perturb", H12 / "perturb" / "cyan-back.yaml",
+    code, data, _ = run(H12 / "net.yaml", "--perturb", H12 / "perturb" / "cyan-back.yaml",
                         "--json")
     assert code == 0 and data["reached_goal"], data.get("reason")
     [error] = data["errors"]
@@ -57,7 +57,7 @@ def test_a_known_error_inside_the_tower_is_recovered_by_replanning():
 def test_a_lesson_taught_inside_the_swap_is_known_to_another_task_that_uses_it(tmp_path):
     here = tmp_path / "hier12"
     shutil.copytree(H12, here)
-    task, swap = here / "task.yaml", here / "sub" / "swap.yaml"
+    task, swap = here / "net.yaml", here / "sub" / "swap.yaml"
     task_before, swap_before = task.read_bytes(), read_net(swap)
     code, taught, _ = run(task, "--perturb", here / "perturb" / "red-off.yaml", "--teach",
                           here / "demos" / "fix-red.yaml", "--learn-from", "trace",
