@@ -131,9 +131,13 @@ def test_check_says_compositional_or_flattened_and_why() -> None:
     assert "hierarchy: flattened: --goal was given" in goal.stdout
 
 
-def test_live_reads_the_flattened_net_and_says_so() -> None:
+def test_live_says_compositional_or_flattened_and_why() -> None:
     res = run("live", TASK)
-    assert "hierarchy: flattened: liveness levels" in res.stdout
+    assert res.exit_code == 1
+    assert "hierarchy: compositional: sound from the parts" in res.stdout
+    assert "tower.move_green.grasp  L1" in res.stdout
+    res = run("live", TASK, "--from", "initial")
+    assert "hierarchy: flattened: --from was given" in res.stdout
     assert "tower.move_green.grasp" in res.stdout
 
 
