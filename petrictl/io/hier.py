@@ -113,6 +113,7 @@ class HierNet:
             b.set_marking(name, net.marking_dict(vec))
         for name, text in net.properties.items():
             b.set_property(name, text)
+        b.scene = net.scene  # a learned task keeps the scene it was learned in
         return b.build(source=self.source)
 
 

@@ -131,6 +131,8 @@ def _page_data(h: HierNet, r: Refinement) -> dict[str, Any]:
         data["properties"] = dict(sub.properties)
     if r.ref is not None:
         data["ref"] = r.ref
+    if sub.scene is not None:  # the scene a learned sub-task was learned in
+        data["scene"] = list(sub.scene)
     return data
 
 
@@ -184,7 +186,8 @@ def _top(flat: Net, top_nodes: set[str],
     level = {"net": flat.name, "description": flat.description, "places": places,
              "transitions": order, "ports": {},
              "markings": {n: flat.marking_dict(v) for n, v in flat.markings.items()},
-             "properties": dict(flat.properties)}
+             "properties": dict(flat.properties),
+             **({"scene": list(flat.scene)} if flat.scene is not None else {})}
     return _level(flat, level, "", {p: p for p in places}, kids, children, source)
 
 
@@ -195,7 +198,9 @@ def _level(flat: Net, d: Mapping[str, Any], prefix: str, flat_of: dict[str, str]
     """One level rebuilt from its page data ``d`` and the flattened net."""
     back = {f: s for s, f in flat_of.items()}
     refined = {kd["refines"]: (page, kd) for page, kd in kids}
-    b = NetBuilder(d["net"], description=d.get("description"))
+    scene = d.get("scene")
+    b = NetBuilder(d["net"], description=d.get("description"),
+                   scene=tuple(scene) if isinstance(scene, list) and len(scene) == 2 else None)
     for sp in d["places"]:
         if sp in d["ports"]:
             b.add_place(sp, **d["ports"][sp])
