@@ -1,6 +1,5 @@
 petrictl: 1
 name: hier12
-scene: {file: /work/wt/hier/nets/hier12/scene.yaml, sha256: 28828c79ece5c5560e700a9a609b3e826fc9d84395c2e32c64c61af0cd368ba7}
 places:
   p1:
     name: orange at SN on the table under red
