@@ -278,3 +278,31 @@ def test_run_save_of_a_hierarchy_keeps_it_hierarchical_and_the_lesson_in_the_sub
     assert h.refinements["line"].ref == "../h/sub/line.yaml"
     assert "line.t1" in h.flat().transition_ids  # the lesson, from the sub-task's file
     assert lesson.outcome not in h.net.transition_ids
+
+
+def test_learn_extend_on_the_twelve_block_task_stores_the_lesson_in_the_swap(tmp_path):
+    import shutil
+    here = tmp_path / "hier12"
+    shutil.copytree(HIER.parent / "hier12", here)
+    scene = load_scene(here / "scene.yaml")
+    reg = scene.regions
+
+    def at(region, z, dy=0.0):
+        x, y = reg[region].center
+        return ((x, y + dy, z), 0.0)
+    rest = {"orange": at("SN", 0.025), "blue": at("SF", 0.025), "yellow": at("SF", 0.07),
+            "purple": at("TX", 0.025), "cyan": at("TN", 0.02), "magenta": at("TF", 0.02),
+            "grey": at("TY", 0.02), "lime": at("PN", 0.025), "teal": at("PF", 0.025),
+            "brown": at("PX", 0.02), "navy": at("PY", 0.02)}
+    rec = write_trace_recording(tmp_path / "fix", scene, [
+        {**rest, "red": at("SM", 0.02, dy=0.12)}, {**rest, "red": at("SM", 0.02)}])
+    task_before = (here / "net.yaml").read_bytes()
+    r = run("learn", "--extend", here / "net.yaml", "--failed", "swap.t1", rec, "--from",
+            "trace", "--scene", here / "scene.yaml")
+    assert r.exit_code == 0, r.output
+    assert f"in sub-task swap: the lesson is stored in {here / 'sub' / 'swap.yaml'}" in r.output
+    assert (here / "net.yaml").read_bytes() == task_before
+    swap = read_net(here / "sub" / "swap.yaml")
+    assert sorted(t.kind for t in swap.transitions if t.kind != "action") == \
+        ["outcome", "recovery"]
+    assert "swap.t1_2" in read_net(here / "net.yaml").transition_ids
