@@ -22,7 +22,13 @@ from petrictl.learn.history import commit, history_paths, net_bytes, read_histor
 from petrictl.learn.history import undo as undo_last
 from petrictl.learn.induction import learn_net
 from petrictl.learn.recovery import ExtensionRefused, apply_extension, extend_net, twin_text
-from petrictl.learn.subtask import learn_with_subtasks, load_subtasks, moved_only, store_lesson
+from petrictl.learn.subtask import (
+    is_hierarchical,
+    learn_with_subtasks,
+    load_subtasks,
+    moved_only,
+    store_lesson,
+)
 from petrictl.net import Net, format_marking, parse_marking
 from petrictl.scenario.recording import is_bag
 from petrictl.scenario.rosbag import parse_topics
@@ -271,6 +277,10 @@ def _extend(net_path: str, error: tuple[str | None, str | None], recordings: tup
                 click.echo(f"in sub-task {level}: the lesson is stored in {sub_path}")
             net_path = str(sub_path)
         else:
+            if out in (None, net_path) and is_hierarchical(net_path):
+                raise InputError(f"{net_path}: the failed action is not inside a sub-task "
+                                 f"file, and the hierarchy is not written over with a flat "
+                                 f"net: give -o OUT for the extended flattened net")
             result = apply_extension(net_path, ext, force=force, out=out, dry_run=dry_run,
                                      check_options={"max_states": max_states,
                                                     "timeout": timeout})
