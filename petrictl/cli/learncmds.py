@@ -6,6 +6,7 @@ or :mod:`petrictl.learn.history`, and render the result; nothing else.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -22,11 +23,20 @@ from petrictl.cli.common import (
 )
 from petrictl.cli.netcmds import net_summary
 from petrictl.errors import EXIT_VIOLATED, InputError
+from petrictl.fsutil import atomic_write
 from petrictl.io import write_net
+from petrictl.io.hier import dump_hier
 from petrictl.learn.history import commit, history_paths, net_bytes, read_history
 from petrictl.learn.history import undo as undo_last
 from petrictl.learn.induction import learn_net, off_region_actions
 from petrictl.learn.recovery import ExtensionRefused, apply_extension, extend_net, twin_text
+from petrictl.learn.subtask import (
+    is_hierarchical,
+    learn_with_subtasks,
+    load_subtasks,
+    moved_only,
+    store_lesson,
+)
 from petrictl.net import Net, format_marking, parse_marking
 from petrictl.scenario.recording import is_bag
 from petrictl.scenario.rosbag import parse_topics
@@ -89,13 +99,22 @@ def _progress(msg: str) -> None:
               help="With --extend: each new error state also gets its twin across the "
                    "turned threshold (the block seen turned, or not, is put right by the "
                    "same motion; docs/learning.md, 'Generalised lessons').")
+@click.option("--subtask", "subtask_paths", multiple=True, type=click.Path(),
+              metavar="NET",
+              help="A known sub-task (a net file, or a directory of them; repeatable): a "
+                   "run of demonstrated steps that does it becomes one transition refined "
+                   "by NET, and a hierarchical YAML net is written (docs/hierarchy.md, "
+                   "'Learning with sub-tasks').")
+@click.option("--moved-only", "moved", is_flag=True,
+              help="Leave out the objects no demonstration moved: a net to use as a "
+                   "sub-task (--subtask) in tasks of a bigger scene.")
 @budget_options
 @json_option
 def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source: str,
           topics: str | None, initial: str | None, goal: str | None, name: str | None,
           extend_path: str | None, failed: str | None, expected: str | None, force: bool,
-          dry_run: bool, generalise: bool, max_states: int | None, timeout: float | None,
-          as_json: bool) -> None:
+          dry_run: bool, generalise: bool, subtask_paths: tuple[str, ...], moved: bool,
+          max_states: int | None, timeout: float | None, as_json: bool) -> None:
     """Learn a task net from demonstrations, or extend one with a learned correction.
 
     A RECORDING is a directory made by `petrictl record`, or its video file, or its trace
@@ -130,6 +149,14 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
     unless --force; the net is replaced atomically and the change is recorded in
     NET.history.jsonl (see `petrictl history`, `undo`).
 
+    With --subtask NET (repeatable; a file or a directory of nets): a run of consecutive
+    demonstrated steps that starts in NET's initial states, fires NET's transitions and
+    ends in its goal is recognised as that sub-task; it becomes one transition refined by
+    NET (by file reference) and the rest is learned around it, into a hierarchical YAML
+    net (`show --flat` for the flattened net). A net to be used as a sub-task is learned
+    with --moved-only. With --extend on a hierarchical net, a correction of an action
+    inside a sub-task is stored in the sub-task's own file (docs/hierarchy.md).
+
     Writing over an existing file keeps the previous net in its history (`petrictl undo`).
 
     Exit 0 learned (and sound), 1 learned but not sound (the net is written) or an
@@ -144,6 +171,8 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
           --scene nets/blocks3/scene.yaml -o /tmp/extended.yaml
       petrictl learn --extend nets/blocks4/net.yaml --expected initial /tmp/d4 \\
           --scene nets/blocks4/scene.yaml -o /tmp/extended4.yaml
+      petrictl learn /tmp/task --from trace --scene nets/hier12/scene.yaml \\
+          --subtask nets/hier12/sub -o /tmp/task.yaml
     """
     if not recordings:
         raise InputError("give at least one RECORDING (a directory from `petrictl record`, "
@@ -151,6 +180,8 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
     scene = load_scene(scene_path)
     topic_map = parse_topics(topics)
     if extend_path is not None:
+        if subtask_paths:
+            raise InputError("--subtask goes with learning a new net, not with --extend")
         _extend(extend_path, (failed, expected), recordings, scene, source, out, force,
                 dry_run, max_states, timeout, as_json, generalise=generalise,
                 topics=topic_map)
@@ -160,9 +191,13 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
                          "--extend NET")
     if out is None:
         raise InputError("say where the learned net goes with -o NET")
-    net = with_scene(learn_net(list(recordings), scene, source=source, name=name,
-                               initial=initial, goal=goal, topics=topic_map,
-                               progress=_progress), scene_path)
+    if subtask_paths:
+        _learn_hier(recordings, scene_path, scene, subtask_paths, out, source=source,
+                    name=name, topics=topic_map, marks=(initial, goal), as_json=as_json)
+        return
+    net = learn_net(list(recordings), scene, source=source, name=name, initial=initial,
+                    goal=goal, topics=topic_map, progress=_progress)
+    net = with_scene(moved_only(net) if moved else net, scene_path)
     if Path(out).is_file():
         # a net is there already: keep it in the history, so `petrictl undo` restores it
         commit(out, net_bytes(net, Path(out).suffix or ".yaml"),
@@ -210,6 +245,63 @@ def soundness_lines(net: Net, report: Any) -> list[str]:
     return out
 
 
+def _learn_hier(recordings: tuple[str, ...], scene_path: str, scene: Any,
+                subtask_paths: tuple[str, ...], out: str, *, source: str, name: str | None,
+                topics: dict[str, str] | None, marks: tuple[str | None, str | None],
+                as_json: bool) -> None:
+    """``learn --subtask``: learn around the recognised sub-tasks, write the hierarchy."""
+    if Path(out).suffix not in (".yaml", ".yml"):
+        raise InputError(f"{out}: --subtask writes a hierarchical YAML net (give -o NAME.yaml)")
+    subtasks = load_subtasks(subtask_paths)
+    learned = learn_with_subtasks(list(recordings), scene, subtasks, out_dir=Path(out).parent,
+                                  source=source, name=name, topics=topics, progress=_progress)
+    net = with_scene(learned.hier.net, scene_path)
+    for key, text in zip(("initial", "goal"), marks, strict=True):
+        if text is not None:
+            net = net.with_marking(key, parse_marking(net, text))
+    hier = replace(learned.hier, net=net)
+    data = dump_hier(hier).encode()
+    if Path(out).is_file():
+        commit(out, data, {"op": "learn", "recordings": list(recordings), "source": source,
+                           "subtasks": [str(s.path) for s in subtasks],
+                           "added_places": [], "added_transitions": []})
+    else:
+        atomic_write(out, data)
+    spans = [{"recording": r, "subtask": s.subtask.name, "steps": [s.start + 1, s.end],
+              "fired": list(s.fired)} for r, found in zip(recordings, learned.spans,
+                                                          strict=True) for s in found]
+    report = task_soundness(hier.flat())
+    if as_json:
+        emit_json({"output": out, **_summary(net), "subtasks": spans, "sound": report.sound,
+                   "check": report.to_dict()})
+        _exit_unsound(report)
+        return
+    click.echo(f"learned {net.name}: {net.n_places} places, {net.n_transitions} transitions "
+               f"-> {out}")
+    for s in spans:
+        click.echo(f"  recognised sub-task {s['subtask']} in {s['recording']}: steps "
+                   f"{s['steps'][0]}-{s['steps'][1]} ({' '.join(s['fired'])})")
+    if not spans:
+        click.echo("  no sub-task recognised: the net is flat")
+    for t in net.transitions:
+        ref = hier.refinements.get(t.id)
+        what = f"refined by {ref.ref}" if ref is not None else t.label
+        click.echo(f"  {t.id}: {what}  ({', '.join(net.preset(t.id))} -> "
+                   f"{', '.join(net.postset(t.id))})")
+    click.echo(f"  initial: {format_marking(net, net.initial)}")
+    if net.goal is not None:
+        click.echo(f"  goal:    {format_marking(net, net.goal)}")
+    for line in soundness_lines(hier.flat(), report):
+        click.echo(line)
+    _exit_unsound(report)
+
+
+def _exit_unsound(report: Any) -> None:
+    """Exit 1 when the net just written is not sound (it stays written)."""
+    if not report.sound:
+        exit_with(EXIT_VIOLATED)
+
+
 def _extend(net_path: str, error: tuple[str | None, str | None], recordings: tuple[str, ...],
             scene: Any, source: str, out: str | None, force: bool, dry_run: bool,
             max_states: int | None, timeout: float | None, as_json: bool, *,
@@ -234,8 +326,22 @@ def _extend(net_path: str, error: tuple[str | None, str | None], recordings: tup
     data: dict[str, Any] = {"net": net_path, "output": out or net_path, "dry_run": dry_run,
                             **ext.to_dict()}
     try:
-        result = apply_extension(net_path, ext, force=force, out=out, dry_run=dry_run,
-                                 check_options={"max_states": max_states, "timeout": timeout})
+        stored = None if out not in (None, net_path) else store_lesson(
+            net_path, ext, force=force, dry_run=dry_run)
+        if stored is not None:  # inside a sub-task: the lesson goes to its own file
+            sub_path, level, ext, result = stored
+            data.update(output=str(sub_path), subtask=level, **ext.to_dict())
+            if not as_json:
+                click.echo(f"in sub-task {level}: the lesson is stored in {sub_path}")
+            net_path = str(sub_path)
+        else:
+            if out in (None, net_path) and is_hierarchical(net_path):
+                raise InputError(f"{net_path}: the failed action is not inside a sub-task "
+                                 f"file, and the hierarchy is not written over with a flat "
+                                 f"net: give -o OUT for the extended flattened net")
+            result = apply_extension(net_path, ext, force=force, out=out, dry_run=dry_run,
+                                     check_options={"max_states": max_states,
+                                                    "timeout": timeout})
     except ExtensionRefused as exc:
         if as_json:
             emit_json({**data, "written": False, "refused": True,
