@@ -6,6 +6,8 @@ Usage::
     python benchmarks/perception.py --noise realistic    # noisy camera, the hand in view
     python benchmarks/perception.py --noise realistic \\
         --results benchmarks/results/perception-realistic.txt
+    python benchmarks/perception.py --poses [--frames N] [--seed S] \\
+        --results benchmarks/results/perception-poses.txt
 
 Without a recording, one of ``nets/blocks3/demos/red-first.yaml`` is made first (into a
 temporary directory, with ``petrictl record``'s library call). Prints, for the video:
@@ -14,6 +16,17 @@ decode alone, per-frame perception (:func:`observe_frame`, one pass), the whole
 (share of visible frames within 2 cm on the table plane), so speed and quality are seen
 together. The target is ≥ 100 frames per second. Wall-clock and CPU-time rates are both
 printed: on a shared machine the CPU rate is the steadier figure.
+
+``--poses``: instead of a video, the pose rows (:mod:`_poses`): each box shape of the
+blocks3 and blocks4 scenes (the cube, the bar, the flat block) placed at random spots and
+yaws in each pose kind (upright, turned, lying, tilted), rendered by the simulator's own
+camera (``World.render``: the arm in view, the scene's sensor noise) and perceived with
+depth, clean and realistic. Per row: the object-frames perceived visible; the position
+error (within 1 cm, and its median); the pose state right, undecided (no state named:
+allowed) and **wrong** (a wrong pose believed: never allowed); and how well the estimate's
+own uncertainty covers its errors (the tilt's and the yaw's error over their standard
+error: the RMS of that ratio, and the share within ``Z`` = 3 of them). The seeds are
+printed; the target is right in at least 99 % and wrong in none.
 """
 
 from __future__ import annotations
@@ -38,9 +51,20 @@ def main() -> int:
     parser.add_argument("--noise", choices=["clean", "realistic"], default=None,
                         help="Record with this camera noise profile (realistic: a noisy "
                              "RGB-D camera and the person's hand visible).")
+    parser.add_argument("--poses", action="store_true",
+                        help="Measure the pose rows (shapes x poses, clean and realistic) "
+                             "instead of a video.")
+    parser.add_argument("--frames", type=int, default=150,
+                        help="With --poses: placements per shape, pose and noise.")
+    parser.add_argument("--seed", type=int, default=1,
+                        help="With --poses: the first seed of the placements.")
     add_option(parser)
     args = parser.parse_args()
     with recorded(args.results):
+        if args.poses:
+            from _poses import measure_poses
+
+            return measure_poses(args.frames, args.seed)
         return _measure(args)
 
 

@@ -18,7 +18,9 @@ and returns a :class:`PoseEstimate`: one of :data:`POSES` or ``undecided``. The 
 2. **Tilt** = the angle of the plane's normal from vertical, with its standard error from
    the fit's covariance (delta method), never below :data:`TILT_SE_FLOOR` (what the
    sensor's quantisation and the face's edges leave even on a clean fit). ``tilted`` when
-   ``tilt - Z * se > TILT_DEG``; undecided when ``|tilt - TILT_DEG| <= Z * se``.
+   ``tilt - Z * se > TILT_DEG`` and ``tilt + Z * se < MAX_TILT`` (a steeper face may be
+   a side: which axis is up is then undecided); undecided when
+   ``|tilt - TILT_DEG| <= Z * se``.
 3. **Up axis** (a box that does not lean): the top's height above each surface it may rest
    on (the table, the tops of the objects seen under it) is compared with each of the box's
    three extents; the best pair names the up axis. Another up axis of a different extent
@@ -42,7 +44,7 @@ would get, or says it cannot.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,20 +55,26 @@ from petrictl.net import ObjectState
 __all__ = [
     "HEIGHT_MARGIN",
     "MAX_RESIDUAL",
+    "MAX_TILT",
     "MIN_POINTS",
     "POSES",
     "TILT_SE_FLOOR",
     "UNDECIDED",
     "PoseEstimate",
+    "PoseReading",
     "TopPlane",
     "Z",
     "angle_undecided",
     "apparent_size",
+    "bootstrap_angle",
+    "box_yaw",
     "decide_angle",
     "estimate_pose",
     "face_yaw",
     "fit_top_plane",
+    "line_angle",
     "quat_from_matrix",
+    "rect_angle",
     "rotation_for",
 ]
 
@@ -76,6 +84,10 @@ POSES = ("upright", "turned", "lying", "tilted")
 UNDECIDED = "undecided"
 #: Standard errors between a measured angle and a threshold for the side to be decided.
 Z = 3.0
+#: Standard errors between a measured yaw and the turn threshold for the side to be decided
+#: (see the module docstring: the yaw's errors are measured to be Gaussian-like, with an
+#: RMS of its standard error).
+YAW_Z = Z
 #: Points (m) within this height of the highest ones start the top-face fit.
 TOP_BAND = 0.006
 #: Smallest inlier distance (m) to the plane when the face is grown (the sensor's steps).
@@ -90,6 +102,10 @@ MAX_RESIDUAL = 0.004
 #: tenth of a degree, but the face's edges (pixels that mix the face and a side) and the
 #: depth steps bias it by about as much again; the floor keeps ``Z`` floors honest.
 TILT_SE_FLOOR = 0.7
+#: Steepest top face (degrees) of a ``tilted`` reading: a face steeper than this (within
+#: its uncertainty) may be a side face of a box leaning the other way (at 45 degrees the
+#: two cannot be told), so which axis is up is undecided.
+MAX_TILT = 40.0
 #: Another up axis whose height misfit is within this (m) of the best one's: undecided.
 HEIGHT_MARGIN = 0.004
 #: Largest height misfit (m) of the best (extent, support) pair for the box to count as
@@ -141,6 +157,31 @@ class PoseEstimate:
     bottom: float | None = None
     plane: TopPlane | None = None
     reason: str = ""
+
+
+@dataclass(frozen=True)
+class PoseReading:
+    """One box's measured pose angles with their one-sigma uncertainty: what a belief over
+    its pose states is built from (the decision rules of this module use the same numbers).
+
+    ``state`` is the depth estimate's (``upright``, ``lying``, ``tilted``, ``undecided``;
+    the turn is decided from ``yaw``); ``up_axis`` the body axis found vertical (2: its
+    base; None: undecided); ``tilt_deg`` the top face's angle from horizontal and
+    ``tilt_sigma`` its standard error (degrees; both None when the face was not measured:
+    a box with something on it, whose top face is covered); ``yaw`` the measured yaw
+    (radians, modulo the footprint's symmetry) and ``yaw_sigma`` its standard error
+    (degrees; infinite when the turn could not be measured); ``points`` and ``residual``
+    (m, RMS) the top face's fit.
+    """
+
+    state: str
+    up_axis: int | None
+    tilt_deg: float | None
+    tilt_sigma: float | None
+    yaw: float
+    yaw_sigma: float
+    points: int = 0
+    residual: float = 0.0
 
 
 def _plane(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
@@ -235,6 +276,10 @@ def estimate_pose(pts: np.ndarray, size: Sequence[float], rests: Sequence[float]
         return PoseEstimate(UNDECIDED, plane=plane,
                             reason=f"tilt {plane.tilt_deg:.1f} +- {plane.tilt_se:.1f} deg is "
                                    f"too near {tilt_limit:g}")
+    if leaning and decide_angle(plane.tilt_deg, plane.tilt_se, MAX_TILT) is not False:
+        return PoseEstimate(UNDECIDED, plane=plane,
+                            reason=f"tilt {plane.tilt_deg:.1f} +- {plane.tilt_se:.1f} deg: "
+                                   f"the face may be a side (over {MAX_TILT:g})")
     if leaning:
         return PoseEstimate("tilted", plane=plane)
     return _up_axis(plane, np.asarray(size, float), rests)
@@ -328,54 +373,74 @@ def quat_from_matrix(rot: np.ndarray) -> tuple[float, float, float, float]:
     return tuple(float(x) for x in q)  # type: ignore[return-value]
 
 
-#: Smallest standard error (degrees) of a face's yaw (the face's edge pixels and the
-#: depth steps bias the outline by about this much even when resampling agrees).
-YAW_SE_FLOOR = 0.7
-#: The standard error (degrees) of a bar's yaw from the major axis of its whole top face,
-#: and of a square block's from the outline of its top face or from the line of its side
-#: face (a block with something on it): about the RMS errors measured on rendered boxes at
-#: random poses with the realistic camera (tests/learn/test_depthpose.py), rounded up.
-YAW_SE_BAR = 0.5
-YAW_SE_TOP = 1.3
-YAW_SE_SIDE = 0.9
+#: The part of a yaw's standard error (degrees) that resampling a face's points cannot see:
+#: the face's edge pixels (which mix it with its sides) and the depth steps bias its
+#: outline alike in every resample. Per method: a bar's major axis (its long face averages
+#: the edges out), a square face's outline, a side face's line. Set so that the measured
+#: errors over the standard errors of ``python benchmarks/perception.py --poses`` have an
+#: RMS near 1 clean and realistic (benchmarks/results/perception-poses.txt).
+YAW_SYS_BAR = 0.4
+YAW_SYS_TOP = 0.9
+YAW_SYS_SIDE = 0.8
 #: Resamples of a face's points for the standard error of its yaw (the bootstrap).
 YAW_RESAMPLES = 24
+
+
+def _wrap(a: float, period: float) -> float:
+    return (a + period / 2) % period - period / 2
+
+
+def bootstrap_angle(pts: np.ndarray, angle: Callable[[np.ndarray], float], period: float,
+                    systematic: float, *, seed: int = 0) -> tuple[float, float]:
+    """``angle(pts)`` (radians, modulo ``period``) and its standard error (degrees): the
+    RMS spread of the angle over :data:`YAW_RESAMPLES` bootstrap resamples of the points
+    (what the points' scatter and their number leave uncertain: fewer or rougher points,
+    a larger spread) combined in quadrature with ``systematic`` (degrees, what resampling
+    cannot see)."""
+    yaw = _wrap(angle(pts), period)
+    rng = np.random.default_rng(seed)
+    spread = [_wrap(angle(pts[rng.integers(0, len(pts), len(pts))]) - yaw, period)
+              for _ in range(YAW_RESAMPLES)]
+    boot = math.degrees(float(np.sqrt(np.mean(np.square(spread)))))
+    return yaw, math.hypot(boot, systematic)
+
+
+def rect_angle(xy: np.ndarray) -> float:
+    """The angle (radians) of the minimum-area rectangle around points (N, 2) (cv2)."""
+    import cv2
+
+    (_cx, _cy), _sides, deg = cv2.minAreaRect((xy * 1000.0).astype(np.float32))
+    return math.radians(float(deg))
+
+
+def line_angle(xy: np.ndarray) -> float:
+    """The direction (radians) of a robust (Huber) line through points (N, 2) (cv2)."""
+    import cv2
+
+    vx, vy, _x, _y = cv2.fitLine((xy * 1000.0).astype(np.float32), cv2.DIST_HUBER, 0, 0.01,
+                                 0.01).ravel()
+    return math.atan2(float(vy), float(vx))
 
 
 def face_yaw(xy: np.ndarray, foot: Sequence[float], *, seed: int = 0
              ) -> tuple[float, float] | None:
     """The yaw (radians, of the body x axis, modulo the footprint's symmetry) of a box's
-    top face from its points' (x, y) (N, 2), with the standard error (degrees) from a
-    bootstrap of the points (never below :data:`YAW_SE_FLOOR`). ``foot`` is the face's
-    (x, y) extent in the body frame. An elongated face: the major axis of the points'
-    spread; a square one: the minimum-area rectangle around them (cv2). None with fewer
-    than :data:`MIN_POINTS` points."""
+    top face from its points' (x, y) (N, 2), with its standard error (degrees,
+    :func:`bootstrap_angle`). ``foot`` is the face's (x, y) extent in the body frame. An
+    elongated face: the major axis of the points' spread; a square one: the minimum-area
+    rectangle around them. None with fewer than :data:`MIN_POINTS` points."""
     if len(xy) < MIN_POINTS:
         return None
-    elongated = max(foot) >= 1.5 * min(foot)
-    period = math.pi if elongated else math.pi / 2
-    offset = (math.pi / 2 if foot[1] > foot[0] else 0.0) if elongated else 0.0
+    if max(foot) < 1.5 * min(foot):
+        return bootstrap_angle(xy, rect_angle, math.pi / 2, YAW_SYS_TOP, seed=seed)
+    offset = math.pi / 2 if foot[1] > foot[0] else 0.0
 
-    def angle(p: np.ndarray) -> float:
-        if elongated:
-            c = np.cov((p - p.mean(axis=0)).T)
-            w, v = np.linalg.eigh(c)
-            major = v[:, int(np.argmax(w))]
-            return math.atan2(float(major[1]), float(major[0])) - offset
-        import cv2
+    def major(p: np.ndarray) -> float:
+        w, v = np.linalg.eigh(np.cov((p - p.mean(axis=0)).T))
+        axis = v[:, int(np.argmax(w))]
+        return math.atan2(float(axis[1]), float(axis[0])) - offset
 
-        (_cx, _cy), _sides, deg = cv2.minAreaRect((p * 1000.0).astype(np.float32))
-        return math.radians(float(deg))
-
-    def wrap(a: float) -> float:
-        return (a + period / 2) % period - period / 2
-
-    yaw = wrap(angle(xy))
-    rng = np.random.default_rng(seed)
-    spread = [wrap(angle(xy[rng.integers(0, len(xy), len(xy))]) - yaw)
-              for _ in range(YAW_RESAMPLES)]
-    se = math.degrees(float(np.sqrt(np.mean(np.square(spread)))))
-    return yaw, max(YAW_SE_FLOOR, se)
+    return bootstrap_angle(xy, major, math.pi, YAW_SYS_BAR, seed=seed)
 
 
 def angle_undecided(angles: tuple[float, float, float], yaw: float,
@@ -394,7 +459,63 @@ def angle_undecided(angles: tuple[float, float, float], yaw: float,
     dev = abs(yaw_deviation(math.degrees(yaw)))
     if not math.isfinite(yaw_se):
         return "its pose is undecided: its turn could not be measured"
-    if decide_angle(dev, yaw_se, yaw_limit) is None:
+    if decide_angle(dev, yaw_se, yaw_limit, YAW_Z) is None:
         return f"its pose is undecided: turn {dev:.1f} +- {yaw_se:.1f} deg is too near " \
                f"{yaw_limit:g}"
     return None
+
+
+#: What the box fit's covariance cannot see (degrees, in quadrature): the box model's
+#: own misfit (a rendered box is exactly a box; a real one has rounded edges) and the
+#: depth steps. Clean frames fit to a hundredth of a degree; this keeps their error honest.
+YAW_SYS_BOX = 0.3
+#: The box fit's Huber scale (m): residuals beyond it (pixels mixing the box and what is
+#: behind it) count linearly, not squared.
+BOX_HUBER = 0.002
+
+
+def _box_distance(params: np.ndarray, pts: np.ndarray, half: np.ndarray,
+                  z: float) -> np.ndarray:
+    """The signed distance of each point (N, 3) to the surface of a box of half extents
+    ``half`` centred at ``(x, y, z)`` and turned by ``yaw`` about the vertical."""
+    x, y, yaw = (float(v) for v in params)
+    c, s = math.cos(yaw), math.sin(yaw)
+    d = pts - np.array([x, y, z])
+    q = np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], d[:, 2]], axis=1)
+    a = np.abs(q) - half
+    return np.linalg.norm(np.maximum(a, 0.0), axis=1) + np.minimum(a.max(axis=1), 0.0)
+
+
+def box_yaw(pts: np.ndarray, size: Sequence[float], centre: Sequence[float],
+            starts: Sequence[float]) -> tuple[float, float] | None:
+    """An upright box's yaw (radians) and its standard error (degrees) from all its
+    back-projected points (N, 3): the box (its scene size, its centre's height fixed at
+    ``centre``'s) whose surface the points lie on, by robust least squares (Huber, scale
+    :data:`BOX_HUBER`) over (x, y, yaw) from each of ``starts`` (radians), the best fit
+    kept, modulo the footprint's symmetry (a half turn for a bar, a quarter for a square).
+    Every visible face constrains the yaw (a cube's outline cannot; its faces can).
+    The standard error is the fit's own: the residuals' robust variance times the
+    inverse of the Gauss-Newton normal matrix, so fewer or rougher points give a larger
+    one; combined with :data:`YAW_SYS_BOX`. None with fewer than :data:`MIN_POINTS`."""
+    from scipy.optimize import least_squares
+
+    if len(pts) < MIN_POINTS:
+        return None
+    half = np.asarray(size, float) / 2.0
+    z = float(centre[2])
+    best = None
+    for yaw0 in starts:
+        fit = least_squares(_box_distance, [float(centre[0]), float(centre[1]), float(yaw0)],
+                            args=(pts, half, z), loss="huber", f_scale=BOX_HUBER,
+                            x_scale=[0.01, 0.01, 0.1])
+        if best is None or fit.cost < best.cost:
+            best = fit
+    assert best is not None
+    r = best.fun
+    w = np.where(np.abs(r) <= BOX_HUBER, 1.0, BOX_HUBER / np.maximum(np.abs(r), 1e-12))
+    s2 = float(np.sum(w * r * r) / max(1.0, float(w.sum()) - 3.0))
+    cov = s2 * np.linalg.pinv(best.jac.T @ (best.jac * w[:, None]))
+    se = math.degrees(math.sqrt(max(float(cov[2, 2]), 0.0)))
+    foot = half[:2]
+    period = math.pi if max(foot) >= 1.5 * min(foot) else math.pi / 2
+    return _wrap(float(best.x[2]), period), math.hypot(se, YAW_SYS_BOX)

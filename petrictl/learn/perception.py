@@ -78,15 +78,20 @@ from petrictl.errors import InputError
 from petrictl.learn.abstraction import abstract_states, quat_from_yaw
 from petrictl.learn.depthpose import (
     UNDECIDED,
-    YAW_SE_BAR,
-    YAW_SE_SIDE,
-    YAW_SE_TOP,
+    YAW_SYS_SIDE,
+    YAW_SYS_TOP,
     PoseEstimate,
+    PoseReading,
+    TopPlane,
     angle_undecided,
     apparent_size,
+    bootstrap_angle,
+    box_yaw,
     estimate_pose,
     face_yaw,
+    line_angle,
     quat_from_matrix,
+    rect_angle,
     rotation_for,
 )
 from petrictl.learn.segmentation import Motion, Segment, segment_track, still_flags, true_runs
@@ -202,6 +207,9 @@ class FrameObservation:
     #: Per upright object seen with depth: (tilt, its standard error, the yaw's standard
     #: error) in degrees, for deciding ``tilted`` and ``turned`` (:meth:`states`).
     angles: dict[str, tuple[float, float, float]] = field(default_factory=dict)
+    #: Per object seen with depth: its measured pose angles with their standard errors
+    #: (:class:`~petrictl.learn.depthpose.PoseReading`), for a belief over its pose.
+    readings: dict[str, PoseReading] = field(default_factory=dict)
 
     def quat(self, name: str) -> tuple[float, float, float, float]:
         """The object's orientation as a quaternion (x, y, z, w)."""
@@ -633,7 +641,8 @@ class Perceiver:
                                               moving=moving, carried=carried)
         return FrameObservation(positions=positions, visible=visible, blobs=blobs, yaw=yaws,
                                 supports=supports, quats=poses.quats(yaws),
-                                undecided=dict(poses.undecided), angles=poses.angles())
+                                undecided=dict(poses.undecided), angles=poses.angles(),
+                                readings=poses.readings(yaws))
 
     def _blobs(self, rgb: np.ndarray, contours: bool
                ) -> tuple[dict[str, Blob | None], dict[str, bool],
@@ -825,31 +834,32 @@ class Perceiver:
             yaws[name] = yaw
             covered = any(name in supports.get(o, ()) for o in order if o != name)
             if depth is not None and name not in poses.up:
-                yaws[name] = self._depth_yaw(name, pix[name], depth, covered, yaw, poses)
+                yaws[name] = self._depth_yaw(name, pix[name], depth, covered, yaw, centre,
+                                             poses)
         return positions, yaws, poses
 
     def _depth_yaw(self, name: str, px: tuple[np.ndarray, np.ndarray], depth: np.ndarray,
-                   covered: bool, fitted: float, poses: _DepthPoses) -> float:
+                   covered: bool, fitted: float, centre: np.ndarray, poses: _DepthPoses
+                   ) -> float:
         """An upright box's yaw (radians) measured on its depth points, its standard error
         noted in ``poses`` (infinite when it could not be measured: the turn is then
-        undecided). A bar: the major axis of its top face (:func:`face_yaw`); a square
-        block: :meth:`_block_yaw`. ``fitted`` (the colour fit's) is kept when unmeasured."""
+        undecided): the box fitted to all its depth points
+        (:func:`~petrictl.learn.depthpose.box_yaw`, the box at its located centre's
+        height), started from the colour fit's yaw ``fitted``, from an eighth turn off it
+        and from its top face's (a bar's: the major axis of the face, :func:`face_yaw`; a
+        square block's: :meth:`_block_yaw`). ``fitted`` is kept when unmeasured."""
         if self.elongated[name]:
-            face = poses.faces.get(name)
-            got = None if face is None else face_yaw(face[:, :2], self.sizes[name][:2])
-            if got is None:
-                poses.yaw_se[name] = math.inf
-                return fitted
-            yaw, boot = got
-            whole = self._whole_face(face[:, :2], self.sizes[name][:2])
-            poses.yaw_se[name] = YAW_SE_BAR if whole else max(YAW_SE_BAR, boot)
-            return yaw
-        measured = self._block_yaw(name, px, depth, covered)
-        if measured is None:
+            top = poses.faces.get(name)
+            face = None if top is None else face_yaw(top[:, :2], self.sizes[name][:2])
+        else:
+            face = self._block_yaw(name, px, depth, covered)
+        starts = [fitted, fitted + math.pi / 4] + ([] if face is None else [face[0]])
+        got = box_yaw(self._depth_points(px, depth), self.sizes[name], centre, starts)
+        if got is None:
             poses.yaw_se[name] = math.inf
             return fitted
-        poses.yaw_se[name] = YAW_SE_SIDE if covered else YAW_SE_TOP
-        return measured
+        poses.yaw_se[name] = got[1]
+        return got[0]
 
     @staticmethod
     def _whole_face(xy: np.ndarray, foot: np.ndarray) -> bool:
@@ -893,8 +903,11 @@ class Perceiver:
                                    area=None, size=None if up == 2 else fsize)
         if est.state == "tilted" and est.plane is not None:
             # a leaning box: its centre lies half its height below its top face's centre,
-            # along the face's normal; its yaw is the face's
-            centre = est.plane.centroid - est.plane.normal * (size[2] / 2.0)
+            # along the face's normal; its yaw is the face's. The face's centre is that of
+            # the rectangle around its points seen from above (the projection of a
+            # rectangle is centrally symmetric), not their mean: the camera samples the
+            # face's near part more densely than its far part.
+            centre = _face_centre(est.plane, pts) - est.plane.normal * (size[2] / 2.0)
             got = face_yaw(pts[est.plane.inliers][:, :2], size[:2])
             yaw = yaw if got is None else got[0]
         poses.record(name, est, up, yaw, fsize[2])
@@ -913,8 +926,9 @@ class Perceiver:
         return self._backproject(us[good] + SAMPLE_U, vs[good] + SAMPLE_V, d[good])
 
     def _block_yaw(self, name: str, px: tuple[np.ndarray, np.ndarray], depth: np.ndarray,
-                   covered: bool) -> float | None:
-        """A square block's turn (radians, modulo its quarter-turn symmetry), measured on its
+                   covered: bool) -> tuple[float, float] | None:
+        """A square block's turn (radians, modulo its quarter-turn symmetry) and its standard
+        error (degrees, :func:`~petrictl.learn.depthpose.bootstrap_angle`), measured on its
         depth pixels back-projected into the world; None when it cannot be measured.
 
         The box sides of the blob cannot tell a cube's turn (its outline hardly changes);
@@ -922,30 +936,46 @@ class Perceiver:
         highest one), fitted with a minimum-area rectangle whose sides must match the
         block's footprint. A block with something on it: the line of its side face towards
         the camera (a robust line fit; with a second face in view it under-measures the
-        turn, never invents one).
+        turn, never invents one). A pixel of the blob whose depth the sensor lost (most
+        are along the block's outline, where its depth jumps to the table's) takes the
+        nearest depth around it in the blob, so the face's outline is not eaten into.
         """
-        import cv2
-
         us, vs = px
-        d = depth[vs, us].astype(float)
+        d = self._filled(px, depth)
         good = np.isfinite(d) & (d > self.scene.camera.near) & (d < self.scene.camera.far)
         if good.sum() < TOP_FACE_MIN_POINTS:
             return None
         pts = self._backproject(us[good] + SAMPLE_U, vs[good] + SAMPLE_V, d[good])
         near_top = pts[:, 2] > float(np.percentile(pts[:, 2], 95)) - TOP_FACE_BAND
-        face = pts[~near_top if covered else near_top][:, :2] * 1000.0
+        face = pts[~near_top if covered else near_top][:, :2]
         if len(face) < TOP_FACE_MIN_POINTS:
             return None
         if covered:
-            vx, vy, _x, _y = cv2.fitLine(face.astype(np.float32), cv2.DIST_HUBER, 0, 0.01,
-                                         0.01).ravel()
-            angle = math.degrees(math.atan2(float(vy), float(vx)))
+            yaw, se = bootstrap_angle(face, line_angle, math.pi / 2, YAW_SYS_SIDE)
         else:
-            (_cx, _cy), sides, angle = cv2.minAreaRect(face.astype(np.float32))
-            foot = np.sort(self.sizes[name][:2] * 1000.0)
-            if np.any(np.abs(np.sort(sides) - foot) > TOP_FACE_TOLERANCE * foot):
+            yaw, se = bootstrap_angle(face, rect_angle, math.pi / 2, YAW_SYS_TOP)
+            if not self._whole_face(face, self.sizes[name][:2]):
                 return None
-        return math.radians((float(angle) + 45.0) % 90.0 - 45.0)
+        return yaw, se
+
+    def _filled(self, px: tuple[np.ndarray, np.ndarray], depth: np.ndarray) -> np.ndarray:
+        """The depth of a blob's pixels, a lost one (0 or out of range) given the nearest
+        valid depth among its blob neighbours (3x3), or 0 when it has none."""
+        import cv2
+
+        us, vs = px
+        d = depth[vs, us].astype(np.float32)
+        cam = self.scene.camera
+        lost = ~(np.isfinite(d) & (d > cam.near) & (d < cam.far))
+        if not lost.any():
+            return d
+        u0, v0 = int(us.min()), int(vs.min())
+        patch = np.full((int(vs.max()) - v0 + 3, int(us.max()) - u0 + 3), np.inf, np.float32)
+        patch[vs - v0 + 1, us - u0 + 1] = np.where(lost, np.inf, d)
+        near = cv2.erode(patch, np.ones((3, 3), np.uint8), borderValue=np.inf)
+        got = near[vs[lost] - v0 + 1, us[lost] - u0 + 1]
+        d[lost] = np.where(np.isfinite(got), got, 0.0)
+        return d
 
     def _collides(self, name: str, centre: np.ndarray,
                   positions: Mapping[str, np.ndarray | None]) -> bool:
@@ -1014,6 +1044,19 @@ class Perceiver:
         return order
 
 
+def _face_centre(plane: TopPlane, pts: np.ndarray) -> np.ndarray:
+    """The centre of a box's top face: the centre of the minimum-area rectangle around its
+    points' (x, y), raised onto the fitted plane."""
+    import cv2
+
+    xy = pts[plane.inliers][:, :2]
+    (cx, cy), _sides, _angle = cv2.minAreaRect((xy * 1000.0).astype(np.float32))
+    x, y = cx / 1000.0, cy / 1000.0
+    n, c = plane.normal, plane.centroid
+    z = float(c[2]) - (n[0] * (x - c[0]) + n[1] * (y - c[1])) / n[2]
+    return np.array([x, y, z])
+
+
 class _DepthPoses:
     """What the depth pose estimates of one frame found: per object not upright, its up
     axis (and the top face's normal when it leans) and vertical extent; the undecided
@@ -1028,6 +1071,9 @@ class _DepthPoses:
         self.tilt: dict[str, tuple[float, float]] = {}
         #: The standard error (degrees) of each upright box's measured yaw.
         self.yaw_se: dict[str, float] = {}
+        #: Each box's depth estimate (state, up axis) and its top face's (points, RMS).
+        self.states: dict[str, tuple[str, int | None]] = {}
+        self.fits: dict[str, tuple[int, float]] = {}
 
     def angles(self) -> dict[str, tuple[float, float, float]]:
         """Per upright box: (tilt, its standard error, the yaw's standard error), degrees;
@@ -1039,12 +1085,27 @@ class _DepthPoses:
         """Note one box's estimate (``up``: the body axis it stands on, ``height``: its
         vertical extent)."""
         self.heights[name] = height
+        self.states[name] = (est.state, up if est.state != UNDECIDED else None)
+        if est.plane is not None:
+            self.fits[name] = (est.plane.points, est.plane.residual)
         if est.state == UNDECIDED:
             self.undecided[name] = f"its pose is undecided: {est.reason}"
         elif est.state == "lying":
             self.up[name] = (up, None)
         elif est.state == "tilted" and est.plane is not None:
             self.up[name] = (2, est.plane.normal)
+
+    def readings(self, yaws: Mapping[str, float]) -> dict[str, PoseReading]:
+        """Every estimated box's angles with their standard errors (:class:`PoseReading`):
+        the tilt where its top face was measured, the yaw where its turn was."""
+        out = {}
+        for n, (state, up) in self.states.items():
+            tilt = self.tilt.get(n)
+            points, rms = self.fits.get(n, (0, 0.0))
+            out[n] = PoseReading(state, up, None if tilt is None else tilt[0],
+                                 None if tilt is None else tilt[1], float(yaws.get(n, 0.0)),
+                                 self.yaw_se.get(n, math.inf), points, rms)
+        return out
 
     def height(self, name: str, per: Perceiver) -> float:
         """How far the top of ``name`` lies above its centre: half its vertical extent."""
