@@ -59,6 +59,7 @@ __all__ = [
     "MIN_POINTS",
     "POSES",
     "TILT_SE_FLOOR",
+    "TILT_SYS_SHARE",
     "UNDECIDED",
     "PoseEstimate",
     "PoseReading",
@@ -106,6 +107,11 @@ TILT_SE_FLOOR = 0.7
 #: its uncertainty) may be a side face of a box leaning the other way (at 45 degrees the
 #: two cannot be told), so which axis is up is undecided.
 MAX_TILT = 40.0
+#: The share of a face's tilt added (in quadrature) to its standard error: a leaning face
+#: meets its upper side along its highest edge, and the pixels mixing the two bias the
+#: plane by more the steeper it leans (measured: ``python benchmarks/perception.py
+#: --poses``, the tilted rows).
+TILT_SYS_SHARE = 0.08
 #: Another up axis whose height misfit is within this (m) of the best one's: undecided.
 HEIGHT_MARGIN = 0.004
 #: Largest height misfit (m) of the best (extent, support) pair for the box to count as
@@ -204,11 +210,44 @@ def _plane(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
 
 def fit_top_plane(pts: np.ndarray) -> TopPlane | None:
     """The box's top face as a plane (rule 1 of the module docstring), None when fewer than
-    :data:`MIN_POINTS` points make it."""
+    :data:`MIN_POINTS` points make it. A face grown from the highest strip that is not
+    flat (the strip held two faces: a leaning box's top meets its upper side along its
+    highest edge) is grown again from the largest plane no steeper than 45 degrees that
+    random triples of the points find (:func:`_largest_plane`), and kept when flatter."""
     if len(pts) < MIN_POINTS:
         return None
     z = pts[:, 2]
-    sel = z > float(np.percentile(z, 95)) - TOP_BAND
+    got = _grow(pts, z > float(np.percentile(z, 95)) - TOP_BAND)
+    if got is None or got[2] > MAX_RESIDUAL:
+        seed = _largest_plane(pts)
+        again = None if seed is None else _grow(pts, seed)
+        if again is not None and (got is None or again[2] < got[2]):
+            got = again
+    if got is None:
+        return None
+    coef, cov, rms, sel = got
+    a, b = float(coef[0]), float(coef[1])
+    normal = np.array([-a, -b, 1.0]) / math.sqrt(a * a + b * b + 1.0)
+    slope = math.hypot(a, b)
+    tilt = math.degrees(math.atan(slope))
+    # delta method: d tilt / d (a, b) = (a, b) / (slope (1 + slope^2)), in radians
+    if slope > 1e-9:
+        g = np.array([a, b]) / (slope * (1.0 + slope * slope))
+        var = float(g @ cov @ g)
+    else:
+        var = float(np.trace(cov)) / 2.0
+    se = max(TILT_SE_FLOOR, math.hypot(math.degrees(math.sqrt(max(var, 0.0))),
+                                       TILT_SYS_SHARE * tilt))
+    return TopPlane(normal, pts[sel].mean(axis=0), rms, int(sel.sum()), tilt, se, sel,
+                    _sides(pts[sel][:, :2]))
+
+
+def _grow(pts: np.ndarray, sel: np.ndarray
+          ) -> tuple[np.ndarray, np.ndarray, float, np.ndarray] | None:
+    """A plane fitted to the points ``sel`` selects, then to the points within
+    ``max(3 sigma, INLIER_FLOOR)`` of it, a few rounds: (coefficients, their covariance,
+    RMS residual, the points used), None when fewer than :data:`MIN_POINTS` remain."""
+    z = pts[:, 2]
     coef = cov = None
     rms = math.inf
     for _ in range(_ROUNDS):
@@ -223,19 +262,30 @@ def fit_top_plane(pts: np.ndarray) -> TopPlane | None:
         sel = new
     if coef is None or cov is None or int(sel.sum()) < MIN_POINTS:
         return None
-    a, b = float(coef[0]), float(coef[1])
-    normal = np.array([-a, -b, 1.0]) / math.sqrt(a * a + b * b + 1.0)
-    slope = math.hypot(a, b)
-    tilt = math.degrees(math.atan(slope))
-    # delta method: d tilt / d (a, b) = (a, b) / (slope (1 + slope^2)), in radians
-    if slope > 1e-9:
-        g = np.array([a, b]) / (slope * (1.0 + slope * slope))
-        var = float(g @ cov @ g)
-    else:
-        var = float(np.trace(cov)) / 2.0
-    se = max(TILT_SE_FLOOR, math.degrees(math.sqrt(max(var, 0.0))))
-    return TopPlane(normal, pts[sel].mean(axis=0), rms, int(sel.sum()), tilt, se, sel,
-                    _sides(pts[sel][:, :2]))
+    return coef, cov, rms, sel
+
+
+#: Random point triples tried by :func:`_largest_plane` (seeded: the same points give the
+#: same plane).
+RANSAC_TRIES = 200
+
+
+def _largest_plane(pts: np.ndarray) -> np.ndarray | None:
+    """The points within :data:`INLIER_FLOOR` of the plane through a random triple of
+    them that holds the most, among planes no steeper than 45 degrees (RANSAC); None when
+    no such plane holds :data:`MIN_POINTS`."""
+    rng = np.random.default_rng(0)
+    tri = pts[rng.integers(0, len(pts), (RANSAC_TRIES, 3))]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    norm = np.linalg.norm(n, axis=1)
+    ok = (norm > 1e-9) & (np.abs(n[:, 2]) >= norm * math.cos(math.radians(45.0)))
+    if not ok.any():
+        return None
+    n, tri = n[ok] / norm[ok, None], tri[ok]
+    dist = np.abs((pts[None, :, :] - tri[:, None, 0, :]) @ n[:, :, None])[:, :, 0]
+    counts = (dist <= INLIER_FLOOR).sum(axis=1)
+    best = int(np.argmax(counts))
+    return dist[best] <= INLIER_FLOOR if counts[best] >= MIN_POINTS else None
 
 
 def _sides(xy: np.ndarray) -> tuple[float, float]:

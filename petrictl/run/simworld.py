@@ -60,13 +60,17 @@ LESSON_EVERY = 3
 
 def belief_of(obs: FrameObservation, scene: Scene) -> Belief:
     """What one frame's perception makes the robot believe: each seen object's centre and
-    yaw with its uncertainty (:func:`position_sigma`), unseen ones unknown."""
+    yaw with its uncertainty (:func:`position_sigma`), and with depth its pose's angles
+    with their standard errors (:attr:`FrameObservation.readings`); unseen ones unknown."""
     seen: dict[str, Seen | None] = {}
     for n, p in obs.positions.items():
         blob = obs.blobs.get(n)
+        r = obs.readings.get(n)
+        angles = {} if r is None else {"pose": r.state, "up_axis": r.up_axis, "tilt": r.tilt_deg,
+                                       "tilt_sigma": r.tilt_sigma, "yaw_sigma": r.yaw_sigma}
         seen[n] = None if p is None else Seen(
             tuple(float(v) for v in p), float(obs.yaw.get(n, 0.0)),
-            position_sigma(scene, n, p, None if blob is None else blob.area))
+            position_sigma(scene, n, p, None if blob is None else blob.area), **angles)
     return Belief(scene, seen)
 
 

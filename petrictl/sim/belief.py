@@ -9,7 +9,8 @@ spots, what is in the way) is the same code whether the poses are true or percei
 Perception sees a block's centre and its yaw about the vertical (a box's yaw is known only
 modulo its symmetry: a quarter turn for a square top, a half turn otherwise); a block it
 does not see is *unseen*, and asking where it is raises :class:`Unseen`. Each seen pose
-carries its position uncertainty (one standard deviation, metres).
+carries its position uncertainty (one standard deviation, metres) and, from a depth look,
+the measured tilt and yaw with their standard errors (degrees).
 """
 
 from __future__ import annotations
@@ -33,11 +34,25 @@ class Unseen(LookupError):
 @dataclass(frozen=True)
 class Seen:
     """One object's perceived pose: box centre (x, y, z), yaw (radians) and the position's
-    standard deviation (m)."""
+    standard deviation (m); with depth, also the pose's angles and their one-sigma
+    uncertainty, for a belief over its pose states.
+
+    ``pose`` is the depth estimate's word (``upright``, ``lying``, ``tilted``,
+    ``undecided``; the turn is the yaw's); ``up_axis`` the body axis found vertical (2: its
+    base); ``tilt`` the top face's angle from horizontal and ``tilt_sigma`` its standard
+    error (degrees, None: not measured, a box whose top is covered); ``yaw_sigma`` the
+    yaw's standard error (degrees; infinite: the turn was not measured). The thresholds
+    and how the uncertainty decides are in docs/learning.md ("The pose from depth").
+    """
 
     position: tuple[float, float, float]
     yaw: float
     sigma: float = 0.005
+    pose: str | None = None
+    up_axis: int | None = None
+    tilt: float | None = None
+    tilt_sigma: float | None = None
+    yaw_sigma: float = math.inf
 
 
 class Belief(Layout):
