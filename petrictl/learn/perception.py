@@ -40,10 +40,13 @@ Per frame (:func:`observe_frame`):
    apparent size (weaker: a few pixels of scale).
 4. Elongated objects (the green bar) also get their yaw fitted, since a turned bar is an
    error state of its own (see :mod:`petrictl.learn.abstraction`). A square block's turn
-   cannot be told from its outline, so with depth it is measured on its faces: the top
-   face of a free block (a minimum-area rectangle on the back-projected points), the side
-   face towards the camera of a block with something on it (a robust line fit). A cube
-   turned on its support is then seen turned, as the abstraction asks.
+   cannot be told from its outline, so with depth every upright box's yaw is measured on
+   its faces: the box fitted to all its back-projected points
+   (:func:`~petrictl.learn.depthpose.box_yaw`, robust least squares), started from the
+   colour fit's yaw and from its top face's (a minimum-area rectangle, or a bar's major
+   axis; the line of its side face for a block with something on it), with the fit's own
+   standard error. A cube turned on its support is then seen turned, as the abstraction
+   asks.
 5. **Pose from depth** (:mod:`petrictl.learn.depthpose`): the plane of each box's top
    face on its back-projected depth gives its up axis, with the estimate's uncertainty: a
    box lying on a side (its top a face's height above its support), leaning (the plane's
