@@ -426,9 +426,10 @@ def quat_from_matrix(rot: np.ndarray) -> tuple[float, float, float, float]:
 #: The part of a yaw's standard error (degrees) that resampling a face's points cannot see:
 #: the face's edge pixels (which mix it with its sides) and the depth steps bias its
 #: outline alike in every resample. Per method: a bar's major axis (its long face averages
-#: the edges out), a square face's outline, a side face's line. Set so that the measured
-#: errors over the standard errors of ``python benchmarks/perception.py --poses`` have an
-#: RMS near 1 clean and realistic (benchmarks/results/perception-poses.txt).
+#: the edges out), a square face's outline, a side face's line. These face estimates start
+#: the box fit (:func:`box_yaw`), whose own standard error is the one perception reports;
+#: on realistic frames a face's outline errs by about 2 degrees RMS, the box fit by about
+#: half a degree (``python benchmarks/perception.py --poses``).
 YAW_SYS_BAR = 0.4
 YAW_SYS_TOP = 0.9
 YAW_SYS_SIDE = 0.8
