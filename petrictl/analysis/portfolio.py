@@ -341,8 +341,11 @@ def _symbolic_answers(board: Board, space: Any) -> None:
     maxima = space.place_maxima()  # each figure below checks the timeout as it goes
     board.settle(("StateSpace", "STATES"), space.n_states(), dd)
     board.settle(("StateSpace", "TRANSITIONS"), space.n_edges(), dd)
-    board.settle(("StateSpace", "MAX_TOKEN_IN_PLACE"), int(max(maxima, default=0)), dd)
-    board.settle(("StateSpace", "MAX_TOKEN_PER_MARKING"), space.max_tokens_per_marking(), dd)
+    # a reduced net's figures mapped back to the original's, as the explicit ones are
+    board.settle(("StateSpace", "MAX_TOKEN_IN_PLACE"),
+                 max(int(max(maxima, default=0)), board.const_max), dd)
+    board.settle(("StateSpace", "MAX_TOKEN_PER_MARKING"),
+                 space.max_sum(range(board.net.n_places), board.weights) + board.const_sum, dd)
     board.settle(("OneSafe",) * 2, bool(all(int(v) <= 1 for v in maxima)), dd)
     board.settle(("ReachabilityDeadlock",) * 2, space.has_deadlock(), dd)
     board.settle(("QuasiLiveness",) * 2, bool(space.fired().all()), dd)

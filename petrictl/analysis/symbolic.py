@@ -73,7 +73,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -548,9 +548,12 @@ class SymbolicSpace:
         """The most tokens one place holds in a reachable marking."""
         return int(max(self.place_maxima(), default=0))
 
-    def max_sum(self, places: Iterable[int]) -> int:
-        """The most tokens the places hold together in a reachable marking."""
-        w = {name: 1 << j for p in set(places) for j, name in enumerate(self.coder.xn[p])}
+    def max_sum(self, places: Iterable[int], weights: Sequence[int] | None = None) -> int:
+        """The most tokens the places hold together in a reachable marking, each place's
+        count times its ``weights[p]`` when given (a reduced net's place standing for
+        several original ones)."""
+        k = [1] * self.net.n_places if weights is None else [int(v) for v in weights]
+        w = {name: k[p] << j for p in set(places) for j, name in enumerate(self.coder.xn[p])}
         got = max_weight(self.coder, self.reach, w)
         return 0 if got is None else got
 

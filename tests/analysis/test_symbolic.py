@@ -180,3 +180,31 @@ def test_figures_past_the_deadline_raise_budget_exceeded():
     for figure in (space.n_edges, space.place_maxima, space.stable_places):
         with pytest.raises(BudgetExceeded):
             figure()
+
+
+def test_a_reduced_nets_token_figures_map_back_as_the_explicit_ones_do() -> None:
+    """The decision diagrams' StateSpace token figures on a reduced net (a place standing
+    for two original ones, a constant place removed) equal the explicit engine's: once they
+    missed the weights and the constant tokens and said 11 where the contest says 19."""
+    import time
+
+    from petrictl.analysis.portfolio import Board, _exact, _symbolic_answers
+
+    b = NetBuilder("weighted")
+    for p, m0 in (("a", 2), ("b", 0)):
+        b.add_place(p, tokens=m0)
+    b.add_transition("t")
+    b.add_arc("a", "t")
+    b.add_arc("t", "b")
+    net = b.build()
+    keys = [("StateSpace", k) for k in ("MAX_TOKEN_IN_PLACE", "MAX_TOKEN_PER_MARKING")]
+
+    def board() -> Board:
+        return Board(net, list(keys), {}, time.perf_counter(), None,
+                     weights=np.array([1, 3]), const_max=4, const_sum=5)
+
+    sym, ex = board(), board()
+    _symbolic_answers(sym, reach_symbolic(net))
+    _exact(ex, explore(net))
+    assert {k: v.value for k, v in sym.done.items()} == {k: v.value for k, v in ex.done.items()}
+    assert sym.done[keys[1]].value == 2 * 3 + 5 and sym.done[keys[0]].value == 4
