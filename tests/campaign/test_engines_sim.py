@@ -3,6 +3,7 @@ simulated teacher, the referee's truth): every key of every line but the times."
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
@@ -18,8 +19,11 @@ TASKS = [ROOT / "nets" / "blocks4",
            if (d / "net.yaml").is_file() and (d / "faults.yaml").is_file()][:1]]
 
 
-def untimed(line: dict) -> dict:
-    return {k: v for k, v in line.items() if k not in ("seconds", "cpu_seconds")}
+def untimed(line: dict, where: Path) -> dict:
+    """The line without its times, the campaign's own directory written as DIR (a reason
+    may name a lesson's recording, which lies in it)."""
+    text = json.dumps({k: v for k, v in line.items() if k not in ("seconds", "cpu_seconds")})
+    return json.loads(text.replace(str(where), "DIR"))
 
 
 @pytest.mark.parametrize("task", TASKS, ids=lambda p: p.name)
@@ -31,7 +35,8 @@ def test_local_pool_and_ray_give_the_same_lines(task: Path, tmp_path: Path) -> N
             net=str(task / "net.yaml"), scene=str(task / "scene.yaml"),
             faults=str(task / "faults.yaml"), out=str(tmp_path / engine), episodes=4,
             rounds=2, workers=2, seed=11, engine=engine))
-    local, ray = ([untimed(x) for x in runs[e].episodes] for e in ("local", "ray"))
+    local, ray = ([untimed(x, tmp_path / e) for x in runs[e].episodes]
+                  for e in ("local", "ray"))
     assert len(local) == 4 and local == ray
     assert all(x["judged"] is not None for x in local), "PyBullet tells its truth"
     assert runs["local"].summary["by_mode"] == runs["ray"].summary["by_mode"]

@@ -31,15 +31,19 @@ def _hiding_world(scene: Any, obj: str, after: int) -> Any:
             self.actions += 1
             return super().perform(*args, **kwargs)
 
-        def _perceive(self) -> Any:
-            obs = super()._perceive()
-            if self.actions >= after:
-                obs.positions[obj] = None
-                obs.visible[obj] = False
-                obs.blobs[obj] = None
-            return obs
+    world = Hiding(scene, sense="camera")
+    seen = world.sensing.perceive  # the camera sense's one frame, perceived
 
-    return Hiding(scene, sense="camera")
+    def perceive() -> Any:
+        obs = seen()
+        if world.actions >= after:
+            obs.positions[obj] = None
+            obs.visible[obj] = False
+            obs.blobs[obj] = None
+        return obs
+
+    world.sensing.perceive = perceive  # type: ignore[method-assign]
+    return world
 
 
 @pytest.mark.parametrize("confidence", [0.9, 0.0])

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from petrictl.net import ObjectState
+from petrictl.scenario.perturbation import ActionFault
 from petrictl.scenario.scene import (
     Placement,
     data_to_scene,
@@ -99,16 +100,16 @@ def test_the_fault_kinds_work_with_every_shape() -> None:
     with _sim(load_scene(SCENE), "camera") as sim:
         with sim.world.sealed():
             res = sim.robot.pick_and_place("red", Placement("R", inside="tray"),
-                                           look=sim.look, place_offset=(0.04, 0.0))
+                                           look=sim.look, fault=ActionFault(offset=(0.04, 0.0)))
         assert res.ok, res.reason
         assert sim.truth()["red"] == ObjectState("red", "R", attrs=IN_TRAY)
         assert sim.world.pose("red")[0][0] == pytest.approx(0.54, abs=0.01)
         with sim.world.sealed():
             res = sim.robot.pick_and_place("green", Placement("R", inside="tray"),
-                                           look=sim.look, slip=True)
+                                           look=sim.look, fault=ActionFault(slip=True))
         assert not res.ok and "slipped during the carry" in res.reason
         assert "in" not in dict(sim.truth()["green"].attrs)
         with sim.world.sealed():
             res = sim.robot.pick_and_place("blue", Placement("L", inside="bowl", pose="lying"),
-                                           look=sim.look, drop_at=0.9)
+                                           look=sim.look, fault=ActionFault(drop_at=0.9))
         assert not res.ok and "dropped" in res.reason
