@@ -270,7 +270,8 @@ def _learn_hier(recordings: tuple[str, ...], scene_path: str, scene: Any,
     spans = [{"recording": r, "subtask": s.subtask.name, "steps": [s.start + 1, s.end],
               "fired": list(s.fired)} for r, found in zip(recordings, learned.spans,
                                                           strict=True) for s in found]
-    report = task_soundness(hier.flat())
+    flat = hier.flat()
+    report = task_soundness(flat)
     if as_json:
         emit_json({"output": out, **_summary(net), "subtasks": spans, "sound": report.sound,
                    "check": report.to_dict()})
@@ -291,7 +292,7 @@ def _learn_hier(recordings: tuple[str, ...], scene_path: str, scene: Any,
     click.echo(f"  initial: {format_marking(net, net.initial)}")
     if net.goal is not None:
         click.echo(f"  goal:    {format_marking(net, net.goal)}")
-    for line in soundness_lines(hier.flat(), report):
+    for line in soundness_lines(flat, report):
         click.echo(line)
     _exit_unsound(report)
 

@@ -439,10 +439,22 @@ def learn_net(recordings: Sequence[str | os.PathLike[str]], scene: Scene, *,
     a trace of poses: ``topics`` maps objects to their pose topics (default
     ``/objects/<name>/pose``; docs/formats.md, "ROS 2 bags").
     """
-    if source not in ("video", "trace"):
-        raise InputError(f"unknown source {source!r} (use video or trace)")
     if not recordings:
         raise InputError("no recordings given")
+    perceptions, sources = perceive_recordings(recordings, scene, source=source, topics=topics,
+                                               progress=progress)
+    return induce(perceptions, list(scene.object_names), name=name or scene.name,
+                  initial=initial, goal=goal, sources=sources)
+
+
+def perceive_recordings(recordings: Sequence[str | os.PathLike[str]], scene: Scene, *,
+                        source: str, topics: Mapping[str, str] | None = None,
+                        progress: Callable[[str], None] | None = None
+                        ) -> tuple[list[Perception], list[str]]:
+    """Each recording perceived from its ``source`` (``video`` or ``trace``), after checking
+    they were all made in ``scene``: the perceptions and the recordings as given."""
+    if source not in ("video", "trace"):
+        raise InputError(f"unknown source {source!r} (use video or trace)")
     objects = list(scene.object_names)
     refs = [resolve_recording(r, objects, source=source) for r in recordings]
     check_same_scene(refs, scene)
@@ -451,5 +463,4 @@ def learn_net(recordings: Sequence[str | os.PathLike[str]], scene: Scene, *,
         if progress:
             progress(f"perceiving {ref.given} ({ref.source})")
         perceptions.append(perceive(ref, scene, topics=topics))
-    return induce(perceptions, objects, name=name or scene.name, initial=initial, goal=goal,
-                  sources=[r.given for r in refs])
+    return perceptions, [r.given for r in refs]

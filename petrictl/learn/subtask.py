@@ -32,10 +32,9 @@ from typing import Any
 from petrictl.errors import InputError
 from petrictl.io.hier import SEP, HierNet, Refinement, read_hier
 from petrictl.io.yamlio import data_to_net, net_to_data
-from petrictl.learn.induction import LearnedStep, perceive, rest_order, rest_steps
+from petrictl.learn.induction import LearnedStep, perceive_recordings, rest_order, rest_steps
 from petrictl.learn.recovery import apply_extension
 from petrictl.net import Net, NetBuilder, ObjectState
-from petrictl.scenario.recording import check_same_scene, resolve_recording
 from petrictl.scenario.scene import Scene
 
 __all__ = ["Learned", "Span", "SubTask", "find_spans", "induce_with_subtasks",
@@ -378,18 +377,10 @@ def learn_with_subtasks(recordings: Sequence[str | os.PathLike[str]], scene: Sce
                         progress: Callable[[str], None] | None = None) -> Learned:
     """Learn from recordings (as :func:`petrictl.learn.induction.learn_net` reads them)
     around the known ``subtasks`` (:func:`induce_with_subtasks`)."""
-    if source not in ("video", "trace"):
-        raise InputError(f"unknown source {source!r} (use video or trace)")
-    objects = list(scene.object_names)
-    refs = [resolve_recording(r, objects, source=source) for r in recordings]
-    check_same_scene(refs, scene)
-    perceptions = []
-    for ref in refs:
-        if progress:
-            progress(f"perceiving {ref.given} ({ref.source})")
-        perceptions.append(perceive(ref, scene, topics=topics))
-    return induce_with_subtasks(perceptions, objects, subtasks, name=name or scene.name,
-                                out_dir=out_dir, sources=[r.given for r in refs])
+    perceptions, sources = perceive_recordings(recordings, scene, source=source, topics=topics,
+                                               progress=progress)
+    return induce_with_subtasks(perceptions, list(scene.object_names), subtasks,
+                                name=name or scene.name, out_dir=out_dir, sources=sources)
 
 
 # ----- a lesson learned inside a sub-task -----------------------------------------------
