@@ -83,8 +83,9 @@ class FakeWorld:
         elif misplace:
             self.placements[action.object] = (action.to, tuple(action.on[-1:]))
             outcome = ActionOutcome(True)
-        else:
-            self.placements[action.object] = (action.to, tuple(action.on))
+        else:  # a grasp alone (nets/hier's grasp-place sub-task) leaves it in the hand
+            to = "hand" if action.motion == "grasp" and action.to is None else action.to
+            self.placements[action.object] = (to, tuple(action.on))
             outcome = ActionOutcome(True)
         for p in perturbations:
             if p.kind == "move":

@@ -1,30 +1,58 @@
-"""Running a hierarchical net by level: which sub-task a transition belongs to, and where
-a lesson learned while a sub-task runs is kept.
+"""Running a hierarchical net by level: planning over the top net and into a sub-task when
+it is entered, recovering an error inside the sub-task first, naming the level of every
+step, and keeping a lesson learned inside a sub-task in the sub-task's own file.
 
-The loop runs the flattened net (every refined transition replaced by its sub-net, the
-sub-net's transitions named ``tower.t3``: :mod:`petrictl.io.hier`); flattening on entry is
-what "expanding a sub-task when it is entered" comes to, since a sub-task's transitions are
-enabled only once its entry places are marked. This module gives the level back:
-:func:`level_of` names the sub-task of a flattened transition (for the run's words and
-log), and :func:`save_by_level` stores each lesson whose failed action is inside a sub-task
-in that sub-task's own file (:func:`petrictl.learn.subtask.store_lesson`), so every task
-that uses the sub-task knows it; the top file written by ``run --save`` stays
-hierarchical, its references rebased to where it is written.
+The loop acts on the flattened net (every refined transition replaced by its sub-net, the
+sub-net's transitions named ``tower.t3``: :mod:`petrictl.io.hier`), but it plans by level
+through a :class:`LevelPlanner`:
+
+* **over the top net**: the plan of the top level fires each refined transition as one
+  step (a *placeholder*, ``tower``), from the seam states it starts in to those it ends in;
+* **a sub-task is expanded when it is entered**: when the next step of the plan is a
+  placeholder, the sub-task's own net is planned from the marking seen then to its exit
+  (its goal), its own refined transitions again as placeholders;
+* **an error inside a sub-task is recovered inside it first**: the replan after an error
+  starts at the level of the last action (``tower.t2`` is in ``tower``), plans over that
+  sub-task's transitions alone to its exit, and then goes on at the level above from the
+  marking the sub-task ends in. Only when the sub-task has no plan of its own (its
+  objects are in a state its transitions cannot leave) is the error recovered at the level
+  above, over the flattened net of that level (and so on up to the whole task).
+
+Each level's plan is an ordinary plan (:func:`petrictl.run.loop.default_planner`) over a
+net of all the flattened net's places and that level's transitions, so the objects of the
+other sub-tasks stay where they are while it runs. A lesson learned during the run joins
+the level of the action it failed after when it touches only that level's places (and the
+places it adds); otherwise the top level. :func:`level_of` names the sub-task of a
+flattened transition, and :func:`save_by_level` stores each lesson whose failed action is
+inside a sub-task in that sub-task's file (:func:`petrictl.learn.subtask.store_lesson`),
+so every task that uses the sub-task knows it.
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping, Sequence
-from dataclasses import replace
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from petrictl.io.hier import SEP, read_hier, write_hier
+import numpy as np
+
+from petrictl.errors import InputError, NoPath
+from petrictl.io import read_hier_net
+from petrictl.io.hier import SEP, HierNet, read_hier, write_hier
 from petrictl.learn.recovery import apply_extension
 from petrictl.learn.subtask import is_hierarchical, store_lesson
+from petrictl.net import Net, NetBuilder
 
-__all__ = ["level_of", "save_by_level"]
+__all__ = ["TOP", "LevelPlan", "LevelPlanner", "level_of", "level_planner", "level_text",
+           "save_by_level"]
+
+#: The top level's name in a run log's ``level`` keys (a sub-task's is its path, ``tower``).
+TOP = ""
+
+#: Plans from a marking to (a marking covering) a target: (path, explored); NoPath if none.
+Planner = Callable[[Net, np.ndarray, np.ndarray], tuple[list[str], int]]
 
 
 def level_of(tid: str | None, sub_tasks: Sequence[str] = ()) -> str | None:
@@ -38,6 +66,249 @@ def level_of(tid: str | None, sub_tasks: Sequence[str] = ()) -> str | None:
     if sub_tasks and level not in sub_tasks:
         return None
     return level
+
+
+def level_text(level: str | None) -> str:
+    """``in sub-task tower`` or ``at the top level`` (a run log's ``level`` in words)."""
+    return "at the top level" if not level else f"in sub-task {level}"
+
+
+@dataclass(frozen=True)
+class _Level:
+    """One level of the hierarchy in the flattened net's ids: its own transitions (plain
+    ones by flattened id, refined ones as placeholders with their seam arcs) and its exit
+    places (its goal; none for the top level, whose goal is the run's)."""
+
+    path: str
+    plain: tuple[str, ...]
+    placeholders: dict[str, tuple[dict[str, int], dict[str, int]]]
+    exit: dict[str, int]
+
+
+@dataclass(frozen=True)
+class LevelPlan:
+    """A plan by level: ``path`` (flattened ids and placeholders of sub-tasks not entered
+    yet), its ``segments`` (``(level, path)`` in order: the sub-task recovered in first,
+    then the levels above), the levels that had no plan of their own (``tried``, the
+    error then recovered above them), and the markings explored."""
+
+    path: list[str]
+    segments: list[tuple[str, list[str]]]
+    tried: list[str]
+    explored: int
+
+    @property
+    def level(self) -> str:
+        """The level the plan starts at (where the recovery happens)."""
+        return self.segments[0][0] if self.segments else TOP
+
+    def segments_data(self) -> list[dict[str, Any]]:
+        """The segments as a run log writes them: ``[{level, path}]``."""
+        return [{"level": lv, "path": list(p)} for lv, p in self.segments]
+
+
+def _levels(h: HierNet) -> dict[str, _Level]:
+    """Every level of ``h`` by path (:data:`TOP` for the top), in flattened ids."""
+    out: dict[str, _Level] = {}
+
+    def walk(node: HierNet, path: str, pmap: Mapping[str, str], exits: dict[str, int]) -> None:
+        net, prefix = node.net, f"{path}{SEP}" if path else ""
+        plain, holders = [], {}
+        for t in net.transitions:
+            tid = prefix + t.id
+            if t.id not in node.refinements:
+                plain.append(tid)
+                continue
+            holders[tid] = ({pmap[p]: w for p, w in net.preset(t.id).items()},
+                            {pmap[p]: w for p, w in net.postset(t.id).items()})
+        out[path] = _Level(path, tuple(plain), holders, exits)
+        for tid, r in node.refinements.items():
+            sub, child = r.sub.net, prefix + tid
+            bound = {**r.entry, **r.exit}
+            cmap = {p.id: pmap[bound[p.id]] if p.id in bound else f"{child}{SEP}{p.id}"
+                    for p in sub.places}
+            goal = sub.marking_dict(sub.goal) if sub.goal is not None else {}
+            walk(r.sub, child, cmap, {cmap[p]: n for p, n in goal.items()})
+
+    walk(h, TOP, {p.id: p.id for p in h.net.places}, {})
+    return out
+
+
+class LevelPlanner:
+    """Plans a run of hierarchical ``h`` by level (see the module's docstring); the loop
+    calls :meth:`plan` to replan, :meth:`expand` when a placeholder is next, and
+    :meth:`level` to name the level of a transition in its events."""
+
+    def __init__(self, h: HierNet, planner: Planner):
+        self.levels = _levels(h)
+        self.planner = planner
+        flat = h.flat()
+        self._original = set(flat.transition_ids)
+        self._of: dict[str, str] = {}
+        for lv in self.levels.values():
+            self._of.update(dict.fromkeys(lv.plain, lv.path))
+        self._places = {path: self._places_below(flat, path) for path in self.levels}
+        self._nets: dict[tuple[str, bool], tuple[Net, Net]] = {}
+
+    # ----- what belongs where -----------------------------------------------------------
+    @property
+    def placeholders(self) -> set[str]:
+        """The placeholder ids (the refined transitions' paths)."""
+        return {p for p in self.levels if p != TOP}
+
+    def level(self, tid: str | None) -> str:
+        """The level of transition (or placeholder) ``tid``: a sub-task path, or TOP."""
+        if tid is None:
+            return TOP
+        if tid in self.levels:  # a placeholder is a step of its parent level
+            return self._parent(tid)
+        return self._of.get(tid, TOP)
+
+    @staticmethod
+    def _parent(path: str) -> str:
+        return path.rsplit(SEP, 1)[0] if SEP in path else TOP
+
+    def _below(self, path: str, level: str) -> bool:
+        """True when ``level`` is ``path`` or inside it."""
+        return path == TOP or level == path or level.startswith(path + SEP)
+
+    def _places_below(self, net: Net, path: str) -> set[str]:
+        """The places the transitions at or below ``path`` touch."""
+        out: set[str] = set()
+        for tid in net.transition_ids:
+            if self._below(path, self._of.get(tid, TOP)):
+                out |= set(net.preset(tid)) | set(net.postset(tid))
+        return out
+
+    def _classify(self, net: Net, within: str) -> None:
+        """Give each transition learned during the run a level: ``within`` (the level of
+        the action it failed after) when it touches only that level's places and places
+        the lesson added, else the top level."""
+        for t in net.transitions:
+            if t.id in self._of:
+                continue
+            touched = set(net.preset(t.id)) | set(net.postset(t.id))
+            mine = self._places.get(within, set())
+            old = touched & self._places[TOP]  # the places known before the lesson
+            level = within if within != TOP and old <= mine else TOP
+            self._of[t.id] = level
+            for path in self.levels:
+                if self._below(path, level):
+                    self._places[path] |= touched
+
+    # ----- the nets planned over --------------------------------------------------------
+    def _net(self, net: Net, path: str, lazy: bool) -> Net:
+        """The net a level is planned over: every place of ``net``; the level's own
+        transitions with its sub-tasks as placeholders (``lazy``), or every transition
+        at or below it (the level flattened)."""
+        kept = self._nets.get((path, lazy))
+        if kept is None or kept[0] is not net:  # the run's net grows with each lesson
+            kept = (net, self._build(net, path, lazy))
+            self._nets[(path, lazy)] = kept
+        return kept[1]
+
+    def _build(self, net: Net, path: str, lazy: bool) -> Net:
+        b: NetBuilder = net.places_builder()
+        lv = self.levels[path]
+        for t in net.transitions:
+            level = self._of.get(t.id, TOP)
+            if (level == path) if lazy else self._below(path, level):
+                _copy(b, net, t.id)
+        if lazy:
+            for tid, (pre, post) in lv.placeholders.items():
+                b.add_transition(tid, name=f"sub-task {tid}")
+                for p, w in pre.items():
+                    b.add_arc(p, tid, w)
+                for p, w in post.items():
+                    b.add_arc(tid, p, w)
+        return b.build()
+
+    def _target(self, net: Net, path: str, goal: np.ndarray) -> np.ndarray:
+        return goal if path == TOP else net.vector(self.levels[path].exit)
+
+    # ----- planning ---------------------------------------------------------------------
+    def _try(self, net: Net, m: np.ndarray, path: str, target: np.ndarray,
+             lazy: bool) -> tuple[list[str], int, Net] | None:
+        """A plan at level ``path`` (lazily first when ``lazy``, then the level flattened),
+        or None when the level has none."""
+        for as_lazy in ((True, False) if lazy else (False,)):
+            lnet = self._net(net, path, as_lazy)
+            try:
+                steps, explored = self.planner(lnet, m, target)
+            except NoPath:
+                continue
+            return list(steps), explored, lnet
+        return None
+
+    def plan(self, net: Net, m: np.ndarray, goal: np.ndarray,
+             within: str | None = None) -> LevelPlan:
+        """The plan from ``m`` to ``goal`` by level, starting at level ``within`` (the
+        level of the last action; None: the top): finish that sub-task inside it, then
+        each level above it from where the one below ends. A level without a plan of its
+        own is left to the level above, which plans over its flattened net. NoPath when
+        even the top level has none."""
+        start = within if within in self.levels else TOP
+        self._classify(net, start)
+        chain = [start]
+        while chain[-1] != TOP:
+            chain.append(self._parent(chain[-1]))
+        segments: list[tuple[str, list[str]]] = []
+        tried: list[str] = []
+        explored = 0
+        for path in chain:
+            target = self._target(net, path, goal)
+            if bool(np.all(m >= target)):
+                continue
+            found = self._try(net, m, path, target, lazy=not tried)
+            if found is None:
+                tried.append(path)
+                continue
+            steps, n, lnet = found
+            explored += n
+            segments.append((path, steps))
+            for tid in steps:
+                m = lnet.fire(m, tid)
+        if tried and tried[-1] == TOP:
+            raise NoPath(f"no plan to the goal (none inside {', '.join(tried[:-1])} either)"
+                         if len(tried) > 1 else "no plan to the goal")
+        return LevelPlan([t for _, s in segments for t in s], segments, tried, explored)
+
+    def expand(self, net: Net, m: np.ndarray, placeholder: str) -> LevelPlan | None:
+        """The sub-task ``placeholder`` entered from ``m``: its own plan to its exit (its
+        sub-tasks as placeholders again), or None when it has none from ``m``."""
+        self._classify(net, placeholder)
+        target = self._target(net, placeholder, np.zeros(net.n_places, dtype=np.int64))
+        found = self._try(net, m, placeholder, target, lazy=True)
+        if found is None:
+            return None
+        steps, explored, _ = found
+        return LevelPlan(steps, [(placeholder, steps)], [], explored)
+
+
+def _copy(b: NetBuilder, net: Net, tid: str) -> None:
+    """Transition ``tid`` of ``net`` with its arcs into ``b`` (the places are there)."""
+    t = net.transition(tid)
+    b.add_transition(t.id, name=t.name, kind=t.kind, action=t.action,
+                     outcome_of=t.outcome_of, cost=t.cost)
+    for p, w in net.preset(tid).items():
+        b.add_arc(p, tid, w)
+    for p, w in net.postset(tid).items():
+        b.add_arc(tid, p, w)
+
+
+def level_planner(net_file: str | os.PathLike[str] | None, flat: Net,
+                  planner: Planner) -> LevelPlanner | None:
+    """The level planner of a run of ``net_file`` when it is hierarchical and ``flat`` is
+    its flattened net (the run's net); None otherwise (the run plans flat)."""
+    if net_file is None or not Path(net_file).is_file():
+        return None
+    try:
+        h = read_hier_net(net_file)
+    except InputError:  # a format without a hierarchy (the run reads it flat)
+        return None
+    if not h.hierarchical or set(h.flat().transition_ids) != set(flat.transition_ids):
+        return None
+    return LevelPlanner(h, planner)
 
 
 def _rebased_top(net_file: str | os.PathLike[str], out: str | os.PathLike[str]) -> None:

@@ -219,6 +219,13 @@ class PlanEvent(Event):
     path: list[str]
     explored: int
     reason: str
+    #: A hierarchical net's run: the level the plan starts at (a sub-task's path,
+    #: ``tower``; ``""`` the top level), its ``segments`` (``[{level, path}]``: the
+    #: sub-task finished first, then the levels above) and the levels that had no plan of
+    #: their own (``tried``: the error was recovered above them). docs/hierarchy.md.
+    level: str | None = field(default=None, metadata=_OPTIONAL)
+    segments: list[dict[str, Any]] | None = field(default=None, metadata=_OPTIONAL)
+    tried: list[str] | None = field(default=None, metadata=_OPTIONAL)
 
 
 @dataclass(frozen=True)
@@ -235,6 +242,8 @@ class ErrorEvent(Event):
     unknown: list[str]
     reason: str | None = field(default=None, metadata=_OPTIONAL)
     description: str | None = field(default=None, metadata=_OPTIONAL)
+    #: A hierarchical net's run: the level of the action the error came after.
+    level: str | None = field(default=None, metadata=_OPTIONAL)
 
 
 @dataclass(frozen=True)
@@ -292,6 +301,8 @@ class ActionEvent(Event):
     ok: bool
     reason: str | None
     landed: list[float] | None
+    #: A hierarchical net's run: the sub-task the transition is in (``""``: the top).
+    level: str | None = field(default=None, metadata=_OPTIONAL)
 
 
 @dataclass(frozen=True)

@@ -48,6 +48,7 @@ from petrictl.learn.beliefstate import BeliefTracker, LookBelief, MarkingBelief,
 from petrictl.learn.recovery import Extension, extend_net
 from petrictl.net import Action, Net, format_marking
 from petrictl.plan import plan
+from petrictl.run.levels import LevelPlanner
 from petrictl.run.log import (
     ActionEvent,
     AskEvent,
@@ -307,6 +308,8 @@ class RunResult:
     #: With a belief: each look's step, the objects it was taken again for, and its belief
     #: (:meth:`petrictl.learn.beliefstate.MarkingBelief.to_data`); empty at confidence 0.
     beliefs: list[dict[str, Any]] = field(default_factory=list)
+    #: A hierarchical net's run: the level of each action (``""`` the top level).
+    levels: list[str] = field(default_factory=list)
 
     @property
     def reached_goal(self) -> bool:
@@ -327,6 +330,8 @@ class RunResult:
                "budget": self.budget, "seconds": round(self.seconds, 3)}
         if self.beliefs:
             out["beliefs"] = list(self.beliefs)
+        if self.levels:
+            out["levels"] = list(self.levels)
         return out
 
 
@@ -357,8 +362,12 @@ class Loop:
     def __init__(self, net: Net, world: WorldInterface, goal: np.ndarray, *,
                  on_unknown: UnknownHandler | None, extender: Extender | None,
                  planner: Planner, perturbations: PerturbationPlan, limits: Limits,
-                 listener: Listener | None, clock: Callable[[], float]):
+                 listener: Listener | None, clock: Callable[[], float],
+                 levels: LevelPlanner | None = None):
         self.net, self.world, self.goal = net, world, goal
+        #: A hierarchical net's planner by level (None: a flat net, planned flat).
+        self.levels = levels
+        self.action_levels: list[str] = []
         self.goal_tokens = net.marking_dict(goal)  # by place id: the net grows when it learns
         self.on_unknown, self.extender, self.planner = on_unknown, extender, planner
         self.perturbations, self.limits = perturbations, limits
@@ -391,6 +400,10 @@ class Loop:
         self.failed_at: dict[tuple[int, ...], set[str]] = {}
 
     # ----- plumbing ---------------------------------------------------------------------
+    def level_of(self, tid: str | None) -> str | None:
+        """The level of ``tid`` for the log (None for a flat net)."""
+        return None if self.levels is None else self.levels.level(tid)
+
     def emit(self, event: Event) -> None:
         """Pass one event to the listener, in its log form (:meth:`Event.to_dict`)."""
         if self.listener is not None:
@@ -551,13 +564,16 @@ class Loop:
         outcome = self.world_call(f"performing {tid}", lambda: self.world.perform(
             tr, tr.action, tr.motion_model, perturbations=tuple(during)))
         self.actions.append(tid)
+        if self.levels is not None:
+            self.action_levels.append(self.levels.level(tid))
         if not outcome.ok:
             self.failed_at.setdefault(tuple(m), set()).add(tid)
         self.emit(ActionEvent(
             step=self.step, index=index, transition=tid,
             action=None if tr.action is None else tr.action.to_dict(), ok=outcome.ok,
             reason=outcome.reason,
-            landed=None if outcome.landed is None else [float(x) for x in outcome.landed]))
+            landed=None if outcome.landed is None else [float(x) for x in outcome.landed],
+            level=self.level_of(tid)))
         self.intervene("after", index, tid)
         return self.net.fire(m, tid)
 
@@ -599,12 +615,19 @@ class Loop:
         self.errors.append(record)
         self.emit(ErrorEvent(step=self.step, after=last, kind="known",
                              observed=record["observed"], expected=record["expected"],
-                             unknown=[]))
+                             unknown=[], level=self._record_level(record)))
         if self.counts[key] > self.limits.attempts_per_error:
             raise _Finished(GAVE_UP, f"the same error (marking {record['observed']} after "
                                      f"{last or 'the start'}) happened {self.counts[key]} "
                                      f"times", budget="attempts")
         return record
+
+    def _record_level(self, record: dict[str, Any]) -> str | None:
+        """The level of the error ``record`` (of the action it came after), kept in it."""
+        level = self.level_of(record["after"])
+        if level is not None:
+            record["level"] = level
+        return level
 
     def unknown_state(self, obs: Observation, reason: str) -> None:
         """An unknown state (or a marking with no plan): ask, learn and check the
@@ -620,11 +643,19 @@ class Loop:
         self.look()
         self.path, self.expected = None, None
 
-    def replan(self, obs: Observation, m: np.ndarray, reason: str) -> bool:
-        """Plan from ``m`` to the goal; False when there is no plan (then handled as an
-        unknown state, and the loop starts over from the new look)."""
+    def replan(self, obs: Observation, m: np.ndarray, reason: str,
+               within: str | None = None) -> bool:
+        """Plan from ``m`` to the goal (a hierarchy: by level, from the level of the last
+        action or ``within``); False when there is no plan (then handled as an unknown
+        state, and the loop starts over from the new look)."""
+        by_level = None
         try:
-            new_path, explored = self.planner(self.net, m, self.goal)
+            if self.levels is None:
+                new_path, explored = self.planner(self.net, m, self.goal)
+            else:
+                by_level = self.levels.plan(self.net, m, self.goal,
+                                            within or self.level_of(self.last))
+                new_path, explored = by_level.path, by_level.explored
         except NoPath:
             self.unknown_state(obs, "no plan")
             return False
@@ -638,13 +669,35 @@ class Loop:
         self.path = self._around_failed(m, list(new_path))
         self.plans.append(list(self.path))
         self.emit(PlanEvent(step=self.step, from_=self.net.marking_dict(m),
-                            path=list(self.path), explored=explored, reason=reason))
+                            path=list(self.path), explored=explored, reason=reason,
+                            **_plan_levels(by_level, self.path)))
         if self.pending is not None:
             self.pending["plan"] = list(self.path)
             self.pending = None
         if not self.path:
             raise _Finished(GAVE_UP, "the planner returned an empty plan but the goal is "
                                      "not covered")
+        return True
+
+    def enter(self, obs: Observation, m: np.ndarray) -> bool:
+        """While the plan's next step is a sub-task (a placeholder of the level above),
+        expand it: plan inside the sub-task from ``m`` to its exit. A sub-task without a
+        plan from ``m`` is replanned from its level up (:meth:`replan`); False when that
+        found none either."""
+        assert self.levels is not None
+        while self.path and self.path[0] in self.levels.placeholders:
+            sub = self.path[0]
+            inner = self.levels.expand(self.net, m, sub)
+            if inner is None:
+                if not self.replan(obs, m, f"no plan inside sub-task {sub}", within=sub):
+                    return False
+                continue
+            self.path[:1] = inner.path
+            self.plans.append(list(inner.path))
+            self.emit(PlanEvent(step=self.step, from_=self.net.marking_dict(m),
+                                path=list(inner.path), explored=inner.explored,
+                                reason=f"entering sub-task {sub}",
+                                **_plan_levels(inner, inner.path)))
         return True
 
     def _around_failed(self, m: np.ndarray, path: list[str]) -> list[str]:
@@ -698,7 +751,8 @@ class Loop:
         self.errors.append(record)
         self.emit(ErrorEvent(step=self.step, after=last, kind="unknown", reason=reason,
                              observed=record["observed"], expected=None,
-                             unknown=list(obs.unknown), description=sit.describe()))
+                             unknown=list(obs.unknown), description=sit.describe(),
+                             level=self._record_level(record)))
         return sit, record
 
     def _ask(self, sit: UnknownSituation) -> DemoScript:
@@ -802,6 +856,8 @@ class Loop:
             raise _Finished(GOAL_REACHED, "the observed marking covers the goal")
         if reason is not None and not self.replan(obs, m, reason):
             return
+        if self.levels is not None and not self.enter(obs, m):
+            return
         assert self.path
         if len(self.actions) >= self.limits.max_actions:
             raise _Finished(GAVE_UP, f"--max-actions {self.limits.max_actions} reached "
@@ -838,6 +894,7 @@ class Loop:
                            seconds=seconds, net=self.net, final=self.final,
                            taught=bool(self.learned), extensions=self.extensions,
                            budget=fin.budget, beliefs=self.beliefs,
+                           levels=self.action_levels,
                            unused_perturbations=[p.describe()
                                                  for p in self.perturbations.unused()])
         self.emit(VerdictEvent(reached_goal=result.reached_goal, verdict=result.verdict,
@@ -846,6 +903,18 @@ class Loop:
                                learned=len(self.learned), budget=result.budget,
                                unused_perturbations=list(result.unused_perturbations)))
         return result
+
+
+def _plan_levels(by_level: Any, path: list[str]) -> dict[str, Any]:
+    """A plan event's level keys: the level it starts at, its segments by level and the
+    levels that had no plan (none for a flat net, or a plan reordered around a failed
+    action, whose segments are no longer the planner's)."""
+    if by_level is None:
+        return {}
+    out: dict[str, Any] = {"level": by_level.level, "tried": list(by_level.tried) or None}
+    if list(path) == list(by_level.path):
+        out["segments"] = by_level.segments_data()
+    return out
 
 
 def _unseen(obs: Observation) -> list[str]:
@@ -859,7 +928,8 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
             limits: Limits | None = None,
             listener: Callable[[dict[str, Any]], None] | None = None,
             start: Mapping[str, Any] | None = None,
-            clock: Callable[[], float] = time.monotonic) -> RunResult:
+            clock: Callable[[], float] = time.monotonic,
+            levels: LevelPlanner | None = None) -> RunResult:
     """Run the task net in ``world`` until the goal is covered or a bound ends it.
 
     Parameters
@@ -885,6 +955,10 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
         Receives every event (a dict with ``event`` and its data, see :mod:`petrictl.run.log`).
     start:
         Extra data for the ``start`` event (seed, versions, options).
+    levels:
+        A hierarchical net's :class:`~petrictl.run.levels.LevelPlanner` (``net`` is its
+        flattened net): plans by level, sub-tasks expanded when entered, an error inside a
+        sub-task recovered inside it first; every event names its level. None: flat.
 
     Returns
     -------
@@ -912,5 +986,6 @@ def execute(net: Net, world: WorldInterface, *, goal: np.ndarray | None = None,
         raise InputError("the goal marking does not fit the net")
     net_objects(net)
     loop = Loop(net, world, goal, on_unknown=on_unknown, extender=extender, planner=planner,
-                perturbations=perturbations, limits=limits, listener=listener, clock=clock)
+                perturbations=perturbations, limits=limits, listener=listener, clock=clock,
+                levels=levels)
     return loop.run(start)

@@ -35,9 +35,16 @@ from petrictl.errors import InputError
 from petrictl.io import READ_FORMATS, format_of, read_net, write_net
 from petrictl.learn.recovery import apply_extension
 from petrictl.net import Net, parse_marking
-from petrictl.run.levels import save_by_level
+from petrictl.run.levels import level_planner, save_by_level
 from petrictl.run.log import RunLog, library_versions, video_stamped, video_time
-from petrictl.run.loop import Limits, RunResult, UnknownHandler, execute, learning_extender
+from petrictl.run.loop import (
+    Limits,
+    RunResult,
+    UnknownHandler,
+    default_planner,
+    execute,
+    learning_extender,
+)
 from petrictl.run.simworld import SimWorld
 from petrictl.run.world import check_world, net_objects
 from petrictl.scenario.perturbation import PerturbationPlan, load_perturbations
@@ -382,7 +389,8 @@ def run_session(config: SessionConfig) -> SessionResult:
                          extender=extender, perturbations=config.perturbations,
                          limits=config.limits, listener=_listener(config, log, world),
                          start={"seed": seed, "versions": library_versions(),
-                                "options": config.start_options()})
+                                "options": config.start_options()},
+                         levels=level_planner(config.net_file, config.net, default_planner))
     # (an MCAP log gets the video's frames, now that the world has closed the video)
     video = config.video if config.video is not None and Path(config.video).is_file() \
         else None

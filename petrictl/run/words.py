@@ -15,12 +15,12 @@ prints except the narrator, through the ``echo`` it is given.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 from petrictl.learn.recovery import twin_text
 from petrictl.net import Action, Net, ObjectState, parse_marking
-from petrictl.run.levels import level_of
+from petrictl.run.levels import level_of, level_text
 from petrictl.run.log import (
     ActionEvent,
     AskEvent,
@@ -90,11 +90,24 @@ def _after(event: ErrorEvent) -> str:
     return event.after or "the start"
 
 
-def _in_level(tid: str | None) -> str:
-    """``in sub-task tower: `` when ``tid`` is a transition of a sub-task of a hierarchical
-    net (its flattened id ``tower.t3``), else nothing: the level an event happened at."""
-    level = level_of(tid)
+def _in_level(tid: str | None, level: str | None = None) -> str:
+    """``in sub-task tower: `` when the event's ``level`` (a log of a hierarchical run)
+    or, for a log without one, ``tid``'s flattened id (``tower.t3``) names a sub-task;
+    else nothing: the level an event happened at."""
+    level = level_of(tid) if level is None else level
     return f"in sub-task {level}: " if level else ""
+
+
+def _plan_steps(e: PlanEvent, step: Callable[[str], str], sep: str) -> str:
+    """A plan's steps, by level when the event has its segments (``in sub-task line:
+    line.t2, then at the top level: pyramid``), after the levels that had no plan."""
+    if not e.segments:
+        return sep.join(step(t) for t in e.path)
+    if len(e.segments) == 1 and e.reason == f"entering sub-task {e.segments[0]['level']}":
+        return sep.join(step(t) for t in e.path)  # the reason names the level already
+    text = ", then ".join(f"{level_text(s['level'])}: {sep.join(step(t) for t in s['path'])}"
+                          for s in e.segments)
+    return (f"(no plan inside {', '.join(e.tried)}) " if e.tried else "") + text
 
 
 def _label(net: Net | None, tid: str) -> str | None:
@@ -161,18 +174,18 @@ class Narrator:
                 out.append(f"  looked again: {belief_text(self.net, e.belief, e.again)}")
             return out
         if isinstance(e, ErrorEvent):
-            where = _in_level(e.after)
+            where = _in_level(e.after, e.level)
             if e.kind == "known":
                 return [f"  {where}error after {_after(e)}: observed {e.observed}, expected "
                         f"{e.expected} -> a known error"]
             return [f"  {where}error after {_after(e)}: {e.description or e.observed} -> "
                     f"unknown"]
         if isinstance(e, PlanEvent):
-            return [f"  plan ({e.reason}): {' '.join(e.path) or '(nothing to do)'}"]
+            return [f"  plan ({e.reason}): {_plan_steps(e, str, ' ') or '(nothing to do)'}"]
         if isinstance(e, ActionEvent):
             status = "ok" if e.ok else f"failed: {e.reason}"
             name = _label(self.net, e.transition) or e.transition
-            return [f"act {e.index}: {_in_level(e.transition)}{e.transition} ({name}) -> "
+            return [f"act {e.index}: {_in_level(e.transition, e.level)}{e.transition} ({name}) -> "
                     f"{status}"]
         return self._lesson_or_verdict(e)
 
@@ -253,10 +266,6 @@ def _expected_states(net: Net, marking: Mapping[str, int] | str | None) -> dict[
     return out
 
 
-def _plan_text(net: Net, path: Sequence[str]) -> str:
-    return ", ".join(_transition_text(net, t) for t in path) if path else "nothing"
-
-
 #: How the story begins a plan, by the plan's reason.
 _PLAN_WHY = {"start": "it plans", "known error": "so it replans from there",
              "after learning a correction": "with the correction learned it plans"}
@@ -283,7 +292,8 @@ class _Teller:
                 self.flush_actions()
                 self.lines.append(f"looked again: {belief_text(self.net, e.belief, e.again)}")
         elif isinstance(e, ActionEvent):
-            self.acts.append(_in_level(e.transition) + _transition_text(self.net, e.transition)
+            self.acts.append(_in_level(e.transition, e.level)
+                             + _transition_text(self.net, e.transition)
                              + ("" if e.ok else f" (failed: {e.reason})"))
         elif isinstance(e, PerturbationEvent):
             self.flush_actions()
@@ -293,13 +303,24 @@ class _Teller:
             self.lines.append(self.error_text(e))
         elif isinstance(e, PlanEvent):
             self.flush_actions()
-            self.lines.append(f"{_PLAN_WHY.get(e.reason, 'it plans')}: "
-                              f"{_plan_text(self.net, e.path)}")
+            why = _PLAN_WHY.get(e.reason) or (f"{e.reason}, it plans"
+                                              if e.reason.startswith("entering") else "it plans")
+            steps = _plan_steps(e, self.step_text(e), ", ")
+            self.lines.append(f"{why}: {steps or 'nothing'}")
         else:
             self.lesson_or_verdict(e)
 
+    def step_text(self, e: PlanEvent) -> Callable[[str], str]:
+        """A plan's step in words; in a plan by level, a step the flattened net lacks is
+        a sub-task not entered yet."""
+        def text(tid: str) -> str:
+            if e.segments and tid not in self.net.transition_index:
+                return f"sub-task {tid}"
+            return _transition_text(self.net, tid)
+        return text
+
     def error_text(self, e: ErrorEvent) -> str:
-        return _in_level(e.after) + self._error_text(e)
+        return _in_level(e.after, e.level) + self._error_text(e)
 
     def _error_text(self, e: ErrorEvent) -> str:
         if e.kind == "known":
