@@ -9,8 +9,10 @@ from pathlib import Path
 from conftest import NETS, blocks3
 from fakeworld import FakeLearner, FakeWorld
 
+from petrictl.io import read_net
+from petrictl.run.levels import level_planner
 from petrictl.run.log import RunLog, library_versions
-from petrictl.run.loop import Limits, execute
+from petrictl.run.loop import Limits, default_planner, execute
 from petrictl.scenario.perturbation import load_perturbations, perturbations_from_data
 from petrictl.scenario.script import load_script
 
@@ -41,4 +43,20 @@ def thirty_action_log(path: Path) -> Path:
     execute(net, FakeWorld(net), perturbations=perturbations_from_data(UNDO_T1, "undo-t1"),
             limits=Limits(max_actions=30, attempts_per_error=100), listener=RunLog(path),
             start={"seed": 1, "versions": library_versions(), "options": {}})
+    return path
+
+
+HIER = NETS / "hier" / "task.yaml"
+
+
+def hier_log(path: Path) -> Path:
+    """A run of the hierarchical nets/hier task by level (sub-tasks tower and line), red
+    taken off the tower while the robot is in the line, logged to ``path``."""
+    net = read_net(HIER)
+    moved = {"perturbations": [{"when": "after", "action": "line.move_blue",
+                                "move": {"object": "red", "to": "L"}}]}
+    execute(net, FakeWorld(net), perturbations=perturbations_from_data(moved, "red-off"),
+            listener=RunLog(path), levels=level_planner(HIER, net, default_planner),
+            start={"seed": 1, "versions": library_versions(),
+                   "options": {"net_file": str(HIER)}})
     return path

@@ -20,6 +20,7 @@ from typing import Any
 from petrictl.jsonable import json_default
 from petrictl.report.model import RunView, run_facts
 from petrictl.report.pictures import net_svg, tree_svg
+from petrictl.run.levels import levels_in, sub_task_net
 
 __all__ = ["asset", "event_for_page", "net_picture", "render_page", "run_payload",
            "tree_picture", "video_source"]
@@ -76,7 +77,20 @@ def run_payload(view: RunView, *, video: str | None = None) -> dict[str, Any]:
         tree_of.append(trees.index(svg))
     return {"facts": run_facts(view), "events": [event_for_page(e) for e in view.events],
             "steps": view.steps, "nets": [net_picture(view, k) for k in range(len(view.nets))],
-            "trees": trees, "tree_of": tree_of, "video": video, "live": False}
+            "trees": trees, "tree_of": tree_of, "video": video, "live": False,
+            "levels": level_pictures(view)}
+
+
+def level_pictures(view: RunView) -> dict[str, str]:
+    """A hierarchical net's run: the inline SVG of each sub-task its log names (the part of
+    the start's flattened net inside it, :func:`petrictl.run.levels.sub_task_net`), which
+    the viewer opens in place of the whole net; empty for a flat net's run."""
+    out = {}
+    for path in levels_in(view.events):
+        sub = sub_task_net(view.nets[0], path)
+        if sub.n_transitions:
+            out[path] = net_svg(sub, f"sub-task {path}")
+    return out
 
 
 def video_source(video: str | os.PathLike[str], report: str | os.PathLike[str], *,

@@ -5,7 +5,8 @@
 (function () {
   "use strict";
   const D = JSON.parse(document.getElementById("petrictl-run").textContent);
-  const S = { sel: -1, shownNet: -1, done: false, received: [] };
+  const S = { sel: -1, shownNet: -1, level: "", done: false, received: [] };
+  const LEVELS = D.levels || {};  // a hierarchical net's run: each sub-task's own net
   const DOTS = { 1: [[0, 0]], 2: [[-0.4, 0], [0.4, 0]], 3: [[-0.4, -0.3], [0.4, -0.3], [0, 0.4]],
     4: [[-0.4, -0.4], [0.4, -0.4], [-0.4, 0.4], [0.4, 0.4]],
     5: [[-0.45, -0.45], [0.45, -0.45], [-0.45, 0.45], [0.45, 0.45], [0, 0]] };
@@ -41,19 +42,49 @@
         if (e.marking === null) return again + "#" + e.step + " unknown: " + Object.keys(e.unknown || {}).join(", ") + top;
         return again + "#" + e.step + " " + (e.marking_name ? e.marking_name + " " : "") + "(" + markingText(e.marking) + ")" + top;
       }
-      case "plan": return "(" + e.reason + ") " + (e.path.join(" ") || "nothing to do");
+      case "plan": return "(" + e.reason + ") " + planText(e);
       case "error":
-        return e.kind === "known"
+        return levelTag(e) + (e.kind === "known"
           ? "after " + (e.after || "the start") + ": " + e.observed + ", expected " + e.expected
-          : (e.description || e.observed);
+          : (e.description || e.observed));
       case "ask": return e.question + " → " + e.answer;
       case "teach": return "the person demonstrates " + (typeof e.script === "string" ? e.script : "a correction");
       case "learned": return (e.sound ? "passes the check: " : "refused: ") + "+" +
         e.added_places.length + " places, +" + e.added_transitions.length + " transitions";
-      case "action": return e.index + ": " + e.transition + (e.ok ? " ok" : " failed: " + e.reason);
+      case "action": return levelTag(e) + e.index + ": " + e.transition + (e.ok ? " ok" : " failed: " + e.reason);
       case "verdict": return e.verdict + " — " + e.reason;
       default: return "";
     }
+  }
+
+  function levelTag(e) {  // "[tower] " for a step inside a sub-task, "[top] " at the top
+    if (typeof e.level !== "string") return "";
+    return "[" + (e.level || "top") + "] ";
+  }
+  function planText(e) {  // the plan by level: "in tower: tower.t3, then at the top: pyramid"
+    if (!e.segments) return e.path.join(" ") || "nothing to do";
+    const parts = e.segments.map((s) => (s.level ? "in " + s.level : "at the top") + ": " + s.path.join(" "));
+    return (e.tried ? "(no plan inside " + e.tried.join(", ") + ") " : "") + parts.join(", then ");
+  }
+
+  function renderLevels() {  // the sub-task bar: the whole task, or one sub-task opened
+    const bar = $("levels");
+    bar.textContent = "";
+    const names = Object.keys(LEVELS);
+    if (!names.length) return;
+    const cur = D.events[S.sel] || {};
+    for (const name of ["", ...names]) {
+      const b = el("button", { type: "button", "data-level": name, text: name ? "sub-task " + name : "whole task" });
+      if (name === S.level) b.classList.add("open");
+      if (name && typeof cur.level === "string" && (cur.level === name || cur.level.startsWith(name + "."))) b.classList.add("here");
+      b.addEventListener("click", () => openLevel(name));
+      bar.append(b);
+    }
+  }
+  function openLevel(name) {
+    S.level = name && LEVELS[name] !== undefined ? name : "";
+    S.shownNet = -1;
+    select(S.sel < 0 ? 0 : S.sel);
   }
 
   function layout() {
@@ -68,6 +99,7 @@
           el("div", { class: "hint", text: "click an event, or step with ← → (Home, End)" }),
           el("ol", { id: "events" })),
         el("section", { id: "center" }, el("h2", { id: "net-title", text: "Net" }),
+          el("div", { id: "levels", class: "levels" }),
           el("div", { id: "marking" }), el("div", { id: "net" }),
           el("div", { class: "legend" }, ...["action", "outcome", "recovery", "disturbance"].map(
             (k) => el("span", { class: "l-" + k, text: k })),
@@ -108,11 +140,15 @@
   }
 
   function showNet(k) {
-    if (S.shownNet === k || D.nets[k] === undefined) return;
-    $("net").innerHTML = D.nets[k];
+    const key = k + "|" + S.level;
+    if (S.shownNet === key || D.nets[k] === undefined) return;
+    const sub = S.level ? LEVELS[S.level] : undefined;
+    $("net").innerHTML = sub !== undefined ? sub : D.nets[k];
     $("net").dataset.net = String(k);
-    $("net-title").textContent = k === 0 ? "Net" : "Net after lesson " + k;
-    S.shownNet = k;
+    $("net").dataset.level = sub !== undefined ? S.level : "";
+    $("net-title").textContent = (sub !== undefined ? "Sub-task " + S.level + " of the " : "") +
+      (k === 0 ? "Net" : "Net after lesson " + k);
+    S.shownNet = key;
     const svg = $("net").querySelector("svg");
     const layer = document.createElementNS(SVGNS, "g");
     layer.setAttribute("id", "tokens");
@@ -229,7 +265,7 @@
     plan.textContent = "";
     plan.dataset.plan = e.path.join(" ");
     plan.append("plan " + (k + 1) + " (" + e.reason + ") from " + markingText(e.from) + ": ",
-      el("code", { text: e.path.join(" ") || "nothing to do" }), " — " + e.explored + " markings explored" +
+      el("code", { text: planText(e) }), " — " + e.explored + " markings explored" +
       (j === i ? "" : " (made at event " + e.seq + ")"));
     const svg = D.tree_of ? D.trees[D.tree_of[k]] : D.trees[k];
     if (S.treeShown !== svg || S.treeShown === undefined) {  // redraw only another tree
@@ -276,6 +312,7 @@
     const li = document.querySelector('#events li[data-i="' + i + '"]');
     if (li) { li.classList.add("selected"); li.scrollIntoView({ block: "nearest" }); }
     showNet(step.net);
+    renderLevels();
     drawTokens(step.marking);
     highlight(step);
     renderMarking(step);
@@ -355,5 +392,5 @@
   if (D.events.length) select(D.live ? D.events.length - 1 : telling());
   if (D.live) live();
   window.petrictl = { select: (i) => select(i), selected: () => S.sel, count: () => D.events.length, data: D,
-    received: () => S.received };
+    received: () => S.received, openLevel: (name) => openLevel(name), level: () => S.level };
 })();

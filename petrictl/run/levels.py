@@ -46,7 +46,7 @@ from petrictl.learn.subtask import is_hierarchical, store_lesson
 from petrictl.net import Net, NetBuilder
 
 __all__ = ["TOP", "LevelPlan", "LevelPlanner", "level_of", "level_planner", "level_text",
-           "save_by_level"]
+           "levels_in", "save_by_level", "sub_task_net"]
 
 #: The top level's name in a run log's ``level`` keys (a sub-task's is its path, ``tower``).
 TOP = ""
@@ -294,6 +294,39 @@ def _copy(b: NetBuilder, net: Net, tid: str) -> None:
         b.add_arc(p, tid, w)
     for p, w in net.postset(tid).items():
         b.add_arc(tid, p, w)
+
+
+def levels_in(events: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The sub-tasks a run log names (its events' ``level`` keys, with the levels above
+    them), in the order they first come."""
+    out: list[str] = []
+    for e in events:
+        level = e.get("level")
+        parts = level.split(SEP) if isinstance(level, str) and level else []
+        for k in range(1, len(parts) + 1):
+            path = SEP.join(parts[:k])
+            if path not in out:
+                out.append(path)
+    return out
+
+
+def sub_task_net(flat: Net, path: str) -> Net:
+    """The part of flattened net ``flat`` that is sub-task ``path``: the transitions whose
+    ids are inside it (``tower.t1``, ``tower.move.grasp``) and the places they touch, in
+    the flattened ids (so a run's markings and fired transitions show on it as they are)."""
+    mine = [t.id for t in flat.transitions if t.id.startswith(path + SEP)]
+    places = {p for t in mine for p in (*flat.preset(t), *flat.postset(t))}
+    b = NetBuilder(f"{flat.name}: sub-task {path}")
+    for p in flat.places:
+        if p.id in places:
+            b.add_place(p.id, name=p.name, state=p.state)
+    for tid in mine:
+        _copy(b, flat, tid)
+    for name in ("initial", "goal"):
+        if name in flat.markings:
+            b.set_marking(name, {p: n for p, n in flat.marking_dict(flat.markings[name]).items()
+                                 if p in places})
+    return b.build()
 
 
 def level_planner(net_file: str | os.PathLike[str] | None, flat: Net,

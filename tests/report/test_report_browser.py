@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 from conftest import NETS
-from report_runs import thirty_action_log, vib_log
+from report_runs import hier_log, thirty_action_log, vib_log
 
 from petrictl.report import write_run_report
 from petrictl.run.log import read_runlog
@@ -218,4 +218,34 @@ def test_fake_vib_report_clicks(browser, tmp_path):
     assert page.locator("#place-p10").count() == 1
     page.keyboard.press("End")
     assert page.evaluate("window.petrictl.selected()") == len(events) - 1
+    assert errors == []
+
+
+def test_a_hierarchical_runs_report_opens_a_sub_task(browser, tmp_path):
+    """The timeline names each step's level; the sub-task bar opens a sub-task's own net
+    (its transitions and places only, the run's tokens on it) and goes back to the whole."""
+    log = hier_log(tmp_path / "hier.jsonl")
+    write_run_report(log, tmp_path / "hier.html")
+    page, errors = open_page(browser, (tmp_path / "hier.html").as_uri())
+    events = read_runlog(log)
+    act = next(e for e in events if e["event"] == "action" and e["transition"] ==
+               "line.move_blue")
+    assert page.locator(f'#events li[data-seq="{act["seq"]}"]').inner_text().endswith(
+        "[line] 4: line.move_blue ok")
+    plan = next(e for e in events if e["event"] == "plan" and e["reason"] == "known error")
+    page.click(f'#events li[data-seq="{plan["seq"]}"]')
+    assert "in line: line.move_yellow, then at the top: tower.stack_red" in \
+        page.inner_text("#plan")
+    assert page.locator('#levels button[data-level="line"]').get_attribute("class") == "here"
+    page.click('#levels button[data-level="tower"]')
+    assert page.get_attribute("#net", "data-level") == "tower"
+    assert page.evaluate("window.petrictl.level()") == "tower"
+    assert page.locator('#net [id="transition-tower.stack_red"]').count() == 1
+    assert page.locator('#net [id="transition-line.move_blue"]').count() == 0
+    # the tokens of the selected step on the sub-task's places: red back at L
+    assert page.get_attribute('#net [id="place-red_L"]', "data-tokens") == "1"
+    assert "Sub-task tower" in page.inner_text("#net-title")
+    page.click('#levels button[data-level=""]')
+    assert page.get_attribute("#net", "data-level") == ""
+    assert page.locator('#net [id="transition-line.move_blue"]').count() == 1
     assert errors == []
