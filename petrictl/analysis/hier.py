@@ -18,8 +18,14 @@ refined by sub-nets. Its flattened net is sound when the parts are, under condit
   the product of the components'. A top net composed in parallel is checked component by
   component, so k independent sub-tasks cost k small checks, not a product of k.
 
-Each part is checked once, cached by its content hash (:func:`petrictl.io.hier.content_hash`),
-so a sub-net used twice (or by two tasks, in one process) is explored once. With a
+Each part is checked once, cached by a hash of its structure (:func:`structure_hash`: its
+places' tokens, its transitions' kinds and arcs, in their order; ids, names, object states
+and actions left out, since no verdict depends on them), so a sub-net used twice, by two
+tasks, or for other objects (the same stacking sub-task for another pair of blocks) is
+explored once. A part of at most :data:`SMALL_PART` reachable markings is explored by a
+plain breadth-first search over tuples (:func:`small_verdict`), which decides the same
+rules without the exploration engine's set-up (some milliseconds a net, more than a small
+part's whole check); a larger or unsafe part goes to :func:`task_soundness`. With a
 ``cache_dir`` (``check --part-cache``: :func:`default_cache_dir`) the verdicts are also
 kept on disk, one small JSON file per part named by its hash and stamped with petrictl's
 version; a file that does not read back as such a verdict is ignored and rewritten. The rules give
@@ -31,6 +37,7 @@ is checked (its witnesses are the flattened net's), and the report says why
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 import time
@@ -45,11 +52,14 @@ from petrictl import __version__
 from petrictl.analysis.soundness import SoundnessReport, task_soundness
 from petrictl.analysis.statespace import StateSpace
 from petrictl.fsutil import atomic_write
-from petrictl.io.hier import HierNet, Refinement, content_hash
+from petrictl.io.hier import HierNet, Refinement
 from petrictl.net import Net, NetBuilder
 
-__all__ = ["HierLiveness", "PartVerdict", "default_cache_dir", "hier_liveness", "hier_soundness",
-           "split_components"]
+__all__ = ["SMALL_PART", "HierLiveness", "PartVerdict", "default_cache_dir", "hier_liveness",
+           "hier_soundness", "small_verdict", "split_components", "structure_hash"]
+
+#: A part with at most this many reachable markings is checked by :func:`small_verdict`.
+SMALL_PART = 2048
 
 
 @dataclass(frozen=True)
@@ -100,9 +110,92 @@ def _space_facts(net: Net, goal: np.ndarray, out: dict[str, bool]) -> Callable[[
     return hook
 
 
+def structure_hash(net: Net) -> str:
+    """The key a part's verdict is cached by: its places' initial and goal tokens and its
+    transitions' kinds, outcome links and weighted arcs by position, without ids, names,
+    states or actions (soundness, safety and proper completion do not depend on them)."""
+    index = net.transition_index
+    rows = [[net.n_places, net.initial.tolist(),
+             None if net.goal is None else net.goal.tolist()]]
+    for ti, t in enumerate(net.transitions):
+        rows.append([t.kind, None if t.outcome_of is None else index.get(t.outcome_of),
+                     sorted(net.pre_arcs.row_dict(ti).items()),
+                     sorted(net.post_arcs.row_dict(ti).items())])
+    return hashlib.sha256(json.dumps(rows, separators=(",", ":")).encode()).hexdigest()
+
+
+def small_verdict(net: Net, limit: int = SMALL_PART) -> tuple[bool, bool, int] | None:
+    """(sound, proper, markings) of a safe part with at most ``limit`` reachable markings,
+    by a breadth-first search over tuples: the four rules of :func:`task_soundness`
+    (bounded; from every reachable marking one covering the goal is reachable along
+    choosable transitions; every transition fires somewhere; every deadlock covers the
+    goal) and proper completion. None when the part is larger, unsafe or has no goal (the
+    engine decides it then)."""
+    if net.goal is None:
+        return None
+    arcs = [(tuple(net.pre_arcs.row_dict(i).items()), tuple(net.post_arcs.row_dict(i).items()),
+             t.choosable) for i, t in enumerate(net.transitions)]
+    start = tuple(int(x) for x in net.initial)
+    if max(start, default=0) > 1:
+        return None
+    seen, order, back = {start: 0}, [start], [[] for _ in range(1)]
+    fired, deadlocks = set(), []
+    for m in order:
+        here, moved = seen[m], False
+        for ti, (pre, post, choosable) in enumerate(arcs):
+            if any(m[p] < w for p, w in pre):
+                continue
+            nxt = list(m)
+            for p, w in pre:
+                nxt[p] -= w
+            for p, w in post:
+                nxt[p] += w
+            key = tuple(nxt)
+            if max(key, default=0) > 1:
+                return None
+            if key not in seen:
+                if len(order) >= limit:
+                    return None
+                seen[key] = len(order)
+                order.append(key)
+                back.append([])
+            moved = True
+            fired.add(ti)
+            if choosable:
+                back[seen[key]].append(here)
+        if not moved:
+            deadlocks.append(m)
+    goal = tuple(int(x) for x in net.goal)
+    covering = [i for i, m in enumerate(order) if all(a >= g for a, g in zip(m, goal, strict=True))]
+    reach, todo = set(covering), list(covering)
+    while todo:
+        for j in back[todo.pop()]:
+            if j not in reach:
+                reach.add(j)
+                todo.append(j)
+    sound = (len(reach) == len(order) and len(fired) == len(arcs)
+             and all(all(a >= g for a, g in zip(m, goal, strict=True)) for m in deadlocks))
+    proper = all(order[i] == goal for i in covering)
+    return sound, proper, len(order)
+
+
+def _check_part(net: Net, key: str, ctx: _Ctx) -> PartVerdict:
+    """Check one part: the small search where it applies, else the engine."""
+    t0 = time.monotonic()
+    small = small_verdict(net)
+    if small is not None:
+        sound, proper, states = small
+        return PartVerdict(net.name, key, sound, True, proper, states, time.monotonic() - t0)
+    facts = {"safe": False, "proper": False}
+    report = task_soundness(net, max_states=ctx.max_states, timeout=ctx.timeout,
+                            on_space=_space_facts(net, net.goal, facts))
+    return PartVerdict(net.name, key, report.sound, facts["safe"], facts["proper"],
+                       report.states, time.monotonic() - t0)
+
+
 def _verdict(net: Net, ctx: _Ctx) -> PartVerdict:
     """The cached verdict of one part (a net with a goal), checked when not cached."""
-    key = content_hash(net)
+    key = structure_hash(net)
     if key not in ctx.cache and ctx.cache_dir is not None:
         stored = _load(ctx.cache_dir, key)
         if stored is not None:
@@ -110,12 +203,7 @@ def _verdict(net: Net, ctx: _Ctx) -> PartVerdict:
     if key in ctx.cache:
         ctx.hits += 1
         return ctx.cache[key]
-    t0 = time.monotonic()
-    facts = {"safe": False, "proper": False}
-    report = task_soundness(net, max_states=ctx.max_states, timeout=ctx.timeout,
-                            on_space=_space_facts(net, net.goal, facts))
-    verdict = PartVerdict(net.name, key, report.sound, facts["safe"], facts["proper"],
-                          report.states, time.monotonic() - t0)
+    verdict = _check_part(net, key, ctx)
     ctx.cache[key] = verdict
     ctx.checked.append(verdict)
     if ctx.cache_dir is not None:

@@ -136,12 +136,42 @@ def test_a_sub_net_used_twice_is_checked_once() -> None:
 def test_the_part_cache_on_disk_spares_the_next_check(tmp_path) -> None:
     h = read_hier_net(NETS / "hier" / "task.yaml")
     first = hier_soundness(h, cache_dir=tmp_path)
-    assert len(first.details["parts"]) == 6 and len(list(tmp_path.glob("*.json"))) == 6
+    # 6 parts, 4 structures: the top's two components (one transition each) are alike, and
+    # so are the line's two moves: each structure is checked once
+    assert len(first.details["parts"]) == 4 and len(list(tmp_path.glob("*.json"))) == 4
+    assert "(2 from the cache)" in first.details["reason"]
     second = hier_soundness(h, cache_dir=tmp_path)  # a new process would see the same
     assert second.sound and second.details["parts"] == []
     assert "(6 from the cache)" in second.details["reason"]
     for f in tmp_path.glob("*.json"):  # damaged files are checked again, then rewritten
         f.write_text("{not json")
     third = hier_soundness(h, cache_dir=tmp_path)
-    assert third.sound and len(third.details["parts"]) == 6
+    assert third.sound and len(third.details["parts"]) == 4
     assert hier_soundness(h, cache_dir=tmp_path).details["parts"] == []
+
+
+@_SETTINGS
+@given(compositions())
+def test_the_small_search_decides_each_part_as_the_engine_does(h: HierNet) -> None:
+    """small_verdict against task_soundness (and the graph's safety and proper completion)
+    on every level of random compositions, mutated ones included."""
+    from petrictl.analysis.hier import _space_facts, small_verdict
+    levels = [h.net, *(sub.net for _, sub in h.parts())]
+    for net in [c for lv in levels for c in split_components(lv)]:
+        small = small_verdict(net)
+        if small is None:
+            continue
+        engine = task_soundness(net)
+        assert small == (engine.sound, small[1], engine.states)
+        facts: dict[str, bool] = {}
+        task_soundness(net, on_space=_space_facts(net, net.goal, facts))
+        assert facts["safe"] and facts["proper"] == small[1]
+
+
+def test_a_sub_task_for_other_objects_is_checked_once() -> None:
+    """The cache key is the structure: two parts alike but for their ids share a verdict."""
+    from petrictl.analysis.hier import structure_hash
+    a, b = (split_components(read_hier_net(NETS / "hier" / "sub" / "line.yaml").net))
+    assert a.place_ids != b.place_ids and structure_hash(a) == structure_hash(b)
+    tower = read_hier_net(NETS / "hier" / "sub" / "tower.yaml").net
+    assert structure_hash(tower) != structure_hash(a)

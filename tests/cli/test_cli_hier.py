@@ -126,7 +126,7 @@ def test_check_says_compositional_or_flattened_and_why() -> None:
     assert "hierarchy: compositional: 6 parts, sound by refinement and parallel product" \
         in res.stdout
     data = json.loads(run("check", TASK, "--json").stdout)
-    assert data["compositional"] and len(data["parts"]) == 6
+    assert data["compositional"] and len(data["parts"]) == 4  # 6 parts, 4 structures
     goal = run("check", TASK, "--goal", "red_C")
     assert "hierarchy: flattened: --goal was given" in goal.stdout
 
@@ -154,8 +154,8 @@ def test_a_missing_sub_net_is_one_error_line(tmp_path) -> None:
 def test_check_part_cache_keeps_the_verdicts_under_the_user_cache_dir(tmp_path) -> None:
     env = {"XDG_CACHE_HOME": str(tmp_path)}
     first = CliRunner().invoke(cli, ["check", str(TASK), "--part-cache"], env=env)
-    assert first.exit_code == 0 and "from the cache" not in first.stdout
-    assert len(list((tmp_path / "petrictl" / "parts").glob("*.json"))) == 6
+    assert first.exit_code == 0 and "(2 from the cache)" in first.stdout  # alike parts
+    assert len(list((tmp_path / "petrictl" / "parts").glob("*.json"))) == 4
     again = CliRunner().invoke(cli, ["check", str(TASK), "--part-cache"], env=env)
     assert "compositional: 6 parts, sound by refinement and parallel product (6 from the " \
         "cache)" in again.stdout
