@@ -208,6 +208,12 @@ def run(net: str, scene_path: str | None, goal: str | None, perturb_path: str | 
     --report FILE writes the run's HTML viewer at the end; --live serves it on 127.0.0.1
     while the run goes on.
 
+    A hierarchical NET (docs/hierarchy.md) is run by level: the plan is made over the top
+    net and a sub-task's plan when it is entered; an error inside a sub-task is recovered
+    inside it first, at the level above only when it has no plan of its own. Each step is
+    told with its level ("in sub-task tower: ..."), and the log, --json and the viewer
+    carry it.
+
     \b
     Examples:
       petrictl run nets/blocks3/net.yaml --scene nets/blocks3/scene.yaml

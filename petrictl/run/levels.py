@@ -139,10 +139,10 @@ class LevelPlanner:
     calls :meth:`plan` to replan, :meth:`expand` when a placeholder is next, and
     :meth:`level` to name the level of a transition in its events."""
 
-    def __init__(self, h: HierNet, planner: Planner):
+    def __init__(self, h: HierNet, planner: Planner, flat: Net | None = None):
         self.levels = _levels(h)
         self.planner = planner
-        flat = h.flat()
+        flat = h.flat() if flat is None else flat  # (the run's net: flattening costs)
         self._original = set(flat.transition_ids)
         self._of: dict[str, str] = {}
         for lv in self.levels.values():
@@ -341,7 +341,7 @@ def level_planner(net_file: str | os.PathLike[str] | None, flat: Net,
         return None
     if not h.hierarchical or set(h.flat().transition_ids) != set(flat.transition_ids):
         return None
-    return LevelPlanner(h, planner)
+    return LevelPlanner(h, planner, flat)
 
 
 def _rebased_top(net_file: str | os.PathLike[str], out: str | os.PathLike[str]) -> None:
