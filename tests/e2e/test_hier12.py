@@ -2,7 +2,7 @@
 
 The task net (learned with ``learn --subtask`` from one demonstration of the whole task)
 has three transitions refined by the sub-task nets swap, tower and pyramid. It runs clean;
-a known error inside the tower is recovered by replanning; an unknown error inside the swap
+a known error inside the tower is recovered inside the tower (the run plans by level); an unknown error inside the swap
 is taught, and the lesson is stored in the swap's own file (not the task's); then a second
 task made of the swap and the pyramid recovers from the same error alone. The robot senses
 the simulator's ground truth (``--sense truth``) and learns the lesson from the pose trace
@@ -50,8 +50,13 @@ def test_a_known_error_inside_the_tower_is_recovered_by_replanning():
                         "--json")
     assert code == 0 and data["reached_goal"], data.get("reason")
     [error] = data["errors"]
-    assert (error["kind"], error["after"]) == ("known", "tower.t2")
+    assert (error["kind"], error["after"], error["level"]) == ("known", "tower.t2", "tower")
     assert not data["learned"]
+    # recovered inside the tower first (its remaining steps), then the level above: the
+    # pyramid, a sub-task not entered yet, one step of the top net's plan
+    assert error["plan"] == ["tower.t2", "tower.t3", "tower.t4", "pyramid"]
+    assert data["plans"][0] == ["swap", "tower", "pyramid"]
+    assert set(data["levels"]) == {"swap", "tower", "pyramid"}
 
 
 def test_a_lesson_taught_inside_the_swap_is_known_to_another_task_that_uses_it(tmp_path):
