@@ -158,3 +158,31 @@ def test_the_account_and_the_story_tell_the_plan_by_level():
                         "tower.stack_red (move red to C on green)")
     assert any(x.startswith("so it replans from there: in sub-task line: line.move_yellow")
                for x in story)
+
+
+def test_a_lesson_learned_inside_a_sub_task_joins_its_level():
+    """An unknown error inside the line (blue pushed to X after its move), taught: the
+    lesson's transitions touch only the line's places and the one it adds, so they are the
+    line's, and the plan after the lesson starts inside the line."""
+    from fakeworld import FakeLearner
+
+    from petrictl.scenario.script import script_from_data
+    net = read_net(TASK)
+    world = FakeWorld(net)
+    levels = level_planner(TASK, net, default_planner)
+    fix = script_from_data({"moves": [{"object": "blue", "to": "CL"}]}, "fix-blue")
+    events: list[dict] = []
+    result = execute(net, world, listener=events.append, levels=levels,
+                     on_unknown=lambda situation: fix, extender=FakeLearner(world),
+                     perturbations=perturbations_from_data({"perturbations": [
+                         {"when": "after", "action": "line.move_blue",
+                          "move": {"object": "blue", "to": "X"}}]}))
+    assert result.reached_goal, result.reason
+    [lesson] = result.learned
+    assert lesson["failed"] == "line.move_blue" and lesson["added_transitions"]
+    assert all(levels.level(t) == "line" for t in lesson["added_transitions"])
+    after = next(e for e in events if e["event"] == "plan"
+                 and e["reason"] == "after learning a correction")
+    assert after["level"] == "line" and after["path"] == ["line.move_yellow"]
+    [error] = [e for e in events if e["event"] == "error"]
+    assert (error["kind"], error["level"]) == ("unknown", "line")
