@@ -6,8 +6,9 @@ a known error inside the tower is recovered inside the tower (the run plans by l
 is taught, and the lesson is stored in the swap's own file (not the task's); then a second
 task made of the swap and the pyramid recovers from the same error alone. The robot senses
 the simulator's ground truth (``--sense truth``) and learns the lesson from the pose trace
-(``--learn-from trace``): on twelve blocks the camera's look is slow and the lesson's video
-misjudged a block's pose (see docs/hierarchy.md). Each run takes 10-30 s.
+(``--learn-from trace``): with the camera, the first look over the twelve blocks already
+misreads five of them (also with ``--noise clean``) and the run stops before its first
+action (see docs/hierarchy.md). Each run takes 10-30 s.
 """
 
 from __future__ import annotations
