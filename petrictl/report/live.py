@@ -26,6 +26,8 @@ from petrictl.errors import InputError
 from petrictl.jsonable import json_default
 from petrictl.report.html import event_for_page, net_picture, render_page, tree_picture
 from petrictl.report.model import view_of
+from petrictl.report.pictures import net_svg
+from petrictl.run.levels import levels_in, sub_task_net
 
 __all__ = ["LOOPBACK", "LiveViewer"]
 
@@ -46,6 +48,7 @@ class LiveViewer:
         self.closed = False
         self.streams = 0  # event streams open now
         self._trees: dict[tuple, str] = {}
+        self._levels: set[str] = set()  # the sub-tasks whose pictures were pushed
         payload = {"facts": {"log": "live"}, "events": [], "steps": [], "nets": [],
                    "trees": [], "video": None, "live": True}
         self.page = render_page(payload, title).encode("utf-8")
@@ -91,8 +94,13 @@ class LiveViewer:
         if step["tree"] is not None:
             self._picture("tree", step["tree"],
                           lambda: tree_picture(view, step["tree"], self._trees))
+        for path in levels_in([record]):  # a hierarchy's sub-task, named the first time
+            if path not in self._levels:
+                self._levels.add(path)
+                self._picture("level", path, lambda p=path: net_svg(
+                    sub_task_net(view.nets[0], p), f"sub-task {p}"))
 
-    def _picture(self, kind: str, index: int, draw: Any) -> None:
+    def _picture(self, kind: str, index: int | str, draw: Any) -> None:
         """Draw and push one picture; a picture that fails becomes a line saying so (the
         run itself must not end because its viewer could not draw)."""
         try:

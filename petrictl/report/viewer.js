@@ -369,6 +369,9 @@
       } else if (msg.type === "net") {
         D.nets[msg.index] = msg.svg;
         if (S.sel >= 0 && D.steps[S.sel].net === msg.index) { S.shownNet = -1; select(S.sel); }
+      } else if (msg.type === "level") {  // a sub-task the run entered: its own net
+        LEVELS[msg.index] = msg.svg;
+        renderLevels();
       } else if (msg.type === "tree") {
         D.trees[msg.index] = msg.svg;
         if (S.sel >= 0) renderPlan(S.sel);

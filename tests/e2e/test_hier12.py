@@ -2,13 +2,13 @@
 
 The task net (learned with ``learn --subtask`` from one demonstration of the whole task)
 has three transitions refined by the sub-task nets swap, tower and pyramid. It runs clean;
-a known error inside the tower is recovered inside the tower (the run plans by level); an unknown error inside the swap
-is taught, and the lesson is stored in the swap's own file (not the task's); then a second
-task made of the swap and the pyramid recovers from the same error alone. The robot senses
-the simulator's ground truth (``--sense truth``) and learns the lesson from the pose trace
-(``--learn-from trace``): with the camera, the first look over the twelve blocks already
-misreads five of them (also with ``--noise clean``) and the run stops before its first
-action (see docs/hierarchy.md). Each run takes 10-30 s.
+a known error inside the tower is recovered inside the tower (the run plans by level); an
+unknown error inside the swap is taught, and the lesson is stored in the swap's own file
+(not the task's); then a second task made of the swap and the pyramid recovers from the
+same error alone. The robot senses the simulator's ground truth (``--sense truth``) and
+learns the lesson from the pose trace (``--learn-from trace``): with the camera, the first
+look over the twelve blocks already misreads five of them (also with ``--noise clean``)
+and the run stops before its first action (see docs/hierarchy.md). Each run takes 10-30 s.
 """
 
 from __future__ import annotations

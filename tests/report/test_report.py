@@ -390,3 +390,21 @@ def test_a_directory_of_campaigns_is_a_suite_page(tmp_path):
     links = re.findall(r'<a class="task" href="([^"]+)"', page)
     assert links == ["alpha/index.html", "beta/index.html"]
     assert all((suite / link).is_file() for link in links)
+
+
+def test_the_live_stream_sends_each_sub_task_s_picture_once(tmp_path):
+    """A hierarchical run's live page gets each sub-task's net when the run first names
+    it, so its sub-task bar can open it as the report's does."""
+    from report_runs import hier_log
+    viewer = LiveViewer(0)
+    got: list[dict] = []
+    reader = threading.Thread(target=read_stream, args=(viewer.url + "events", got))
+    reader.start()
+    for e in read_runlog(hier_log(tmp_path / "hier.jsonl")):
+        viewer(e)
+    viewer.finish(linger=10)
+    reader.join(timeout=30)
+    levels = [m for m in got if m["type"] == "level"]
+    assert [m["index"] for m in levels] == ["tower", "tower.move_green", "line"]
+    assert 'id="transition-tower.stack_red"' in levels[0]["svg"]
+    assert "line.move_blue" not in levels[0]["svg"]
