@@ -143,7 +143,6 @@ class LevelPlanner:
         self.levels = _levels(h)
         self.planner = planner
         flat = h.flat() if flat is None else flat  # (the run's net: flattening costs)
-        self._original = set(flat.transition_ids)
         self._of: dict[str, str] = {}
         for lv in self.levels.values():
             self._of.update(dict.fromkeys(lv.plain, lv.path))
