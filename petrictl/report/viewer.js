@@ -146,8 +146,8 @@
     $("net").innerHTML = sub !== undefined ? sub : D.nets[k];
     $("net").dataset.net = String(k);
     $("net").dataset.level = sub !== undefined ? S.level : "";
-    $("net-title").textContent = (sub !== undefined ? "Sub-task " + S.level + " of the " : "") +
-      (k === 0 ? "Net" : "Net after lesson " + k);
+    $("net-title").textContent = (k === 0 ? "Net" : "Net after lesson " + k) +
+      (sub !== undefined ? ": sub-task " + S.level + " (its part of the flattened net)" : "");
     S.shownNet = key;
     const svg = $("net").querySelector("svg");
     const layer = document.createElementNS(SVGNS, "g");

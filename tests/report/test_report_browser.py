@@ -244,7 +244,7 @@ def test_a_hierarchical_runs_report_opens_a_sub_task(browser, tmp_path):
     assert page.locator('#net [id="transition-line.move_blue"]').count() == 0
     # the tokens of the selected step on the sub-task's places: red back at L
     assert page.get_attribute('#net [id="place-red_L"]', "data-tokens") == "1"
-    assert "Sub-task tower" in page.inner_text("#net-title")
+    assert page.inner_text("#net-title").startswith("Net: sub-task tower")
     page.click('#levels button[data-level=""]')
     assert page.get_attribute("#net", "data-level") == ""
     assert page.locator('#net [id="transition-line.move_blue"]').count() == 1
