@@ -71,6 +71,7 @@ def test_a_lesson_taught_inside_the_swap_is_known_to_another_task_that_uses_it(t
     assert code == 0 and taught["reached_goal"], taught.get("reason")
     assert taught["errors"][0]["kind"] == "unknown"
     assert taught["errors"][0]["after"] == "swap.t1"
+    assert taught["errors"][0]["level"] == "swap"
     assert len(taught["learned"]) == 1
     # the lesson is in the swap's file (its history keeps undo), the task file is as it was
     assert task.read_bytes() == task_before
@@ -89,3 +90,7 @@ def test_a_lesson_taught_inside_the_swap_is_known_to_another_task_that_uses_it(t
     assert code == 0 and alone["reached_goal"], alone.get("reason")
     assert [e["kind"] for e in alone["errors"]] == ["known"]
     assert not alone["learned"]
+    # the lesson is the swap's now: the error is recovered inside the swap, by its recovery
+    [error] = alone["errors"]
+    assert error["level"] == "swap" and error["plan"][0].startswith("swap.")
+    assert error["plan"][-1] == "pyramid"
