@@ -2,12 +2,13 @@
 
 The task net (learned with ``learn --subtask`` from one demonstration of the whole task)
 has three transitions refined by the sub-task nets swap, tower and pyramid. It runs clean;
-a known error inside the tower is recovered by replanning; an unknown error inside the swap
-is taught, and the lesson is stored in the swap's own file (not the task's); then a second
-task made of the swap and the pyramid recovers from the same error alone. The robot senses
-the simulator's ground truth (``--sense truth``) and learns the lesson from the pose trace
-(``--learn-from trace``): on twelve blocks the camera's look is slow and the lesson's video
-misjudged a block's pose (see docs/hierarchy.md). Each run takes 10-30 s.
+a known error inside the tower is recovered inside the tower (the run plans by level); an
+unknown error inside the swap is taught, and the lesson is stored in the swap's own file
+(not the task's); then a second task made of the swap and the pyramid recovers from the
+same error alone. The robot senses the simulator's ground truth (``--sense truth``) and
+learns the lesson from the pose trace (``--learn-from trace``): with the camera, the first
+look over the twelve blocks already misreads five of them (also with ``--noise clean``)
+and the run stops before its first action (see docs/hierarchy.md). Each run takes 10-30 s.
 """
 
 from __future__ import annotations
@@ -50,8 +51,13 @@ def test_a_known_error_inside_the_tower_is_recovered_by_replanning():
                         "--json")
     assert code == 0 and data["reached_goal"], data.get("reason")
     [error] = data["errors"]
-    assert (error["kind"], error["after"]) == ("known", "tower.t2")
+    assert (error["kind"], error["after"], error["level"]) == ("known", "tower.t2", "tower")
     assert not data["learned"]
+    # recovered inside the tower first (its remaining steps), then the level above: the
+    # pyramid, a sub-task not entered yet, one step of the top net's plan
+    assert error["plan"] == ["tower.t2", "tower.t3", "tower.t4", "pyramid"]
+    assert data["plans"][0] == ["swap", "tower", "pyramid"]
+    assert set(data["levels"]) == {"swap", "tower", "pyramid"}
 
 
 def test_a_lesson_taught_inside_the_swap_is_known_to_another_task_that_uses_it(tmp_path):
@@ -65,6 +71,7 @@ def test_a_lesson_taught_inside_the_swap_is_known_to_another_task_that_uses_it(t
     assert code == 0 and taught["reached_goal"], taught.get("reason")
     assert taught["errors"][0]["kind"] == "unknown"
     assert taught["errors"][0]["after"] == "swap.t1"
+    assert taught["errors"][0]["level"] == "swap"
     assert len(taught["learned"]) == 1
     # the lesson is in the swap's file (its history keeps undo), the task file is as it was
     assert task.read_bytes() == task_before
@@ -83,3 +90,7 @@ def test_a_lesson_taught_inside_the_swap_is_known_to_another_task_that_uses_it(t
     assert code == 0 and alone["reached_goal"], alone.get("reason")
     assert [e["kind"] for e in alone["errors"]] == ["known"]
     assert not alone["learned"]
+    # the lesson is the swap's now: the error is recovered inside the swap, by its recovery
+    [error] = alone["errors"]
+    assert error["level"] == "swap" and error["plan"][0].startswith("swap.")
+    assert error["plan"][-1] == "pyramid"
