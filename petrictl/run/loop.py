@@ -21,7 +21,9 @@ replan); :func:`execute` builds one and drives it.
 
 The belief (:mod:`petrictl.learn.beliefstate`) is what the world's ``belief()`` says of each
 look (the PyBullet world: from the measured poses and their uncertainty), combined over the
-looks since an object was touched; a world without ``belief()`` gives certain looks. With
+looks since an object was touched; a world without ``belief()`` gives certain looks. Reading
+the belief changes nothing; after each look the loop calls the world's ``remember_look()``
+(where it has one), so the world keeps what the look saw for the next look's belief. With
 ``Limits.confidence`` 0 no belief is kept and the loop is the verdict loop it was.
 
 The loop is bounded by :class:`Limits` (actions in total, attempts per error, lessons,
@@ -457,6 +459,9 @@ class Loop:
             self.belief = self.tracker.update(net, self._look_belief(states))
             data = self.belief.to_data()
             self.beliefs.append({"step": self.step, "again": again, **data})
+        remember = getattr(self.world, "remember_look", None)
+        if callable(remember):  # once a look, after its belief: what it saw, for the next
+            self.world_call("remembering the look", remember)
         self.emit(ObservationEvent(
             step=self.step, states=obs.states_data(),
             marking=None if obs.marking is None else net.marking_dict(obs.marking),

@@ -104,7 +104,8 @@ class SimWorld:
         self.caption: str | None = None
         self._previous: dict[str, ObjectState | None] | None = None
         #: The last look's measurement for :meth:`belief` (computed only when asked), and
-        #: each object's last seen (pose, sigma) while nothing touched it.
+        #: each object's last seen (pose, sigma) while nothing touched it (kept by
+        #: :meth:`remember_look`).
         self._look: tuple[Any, ...] | None = None
         self._seen_last: dict[str, tuple[Any, float]] = {}
         self._video = None
@@ -185,21 +186,32 @@ class SimWorld:
         camera mode from the perceived poses and their uncertainty, an unseen object held
         at its last seen pose while nothing touched it (so what rests on it is supported);
         with ``sense="truth"`` certain. The objects whose seen centre moved since their
-        last look are the look's detected motions."""
+        last look are the look's detected motions. Reading it changes nothing: the last
+        seen poses move on in :meth:`remember_look`."""
         if self._look is None:
             return None
         if len(self._look) == 1:
             return certain_look(self._look[0])
         obs, seen, previous = self._look
         poses = obs.poses()
-        sigmas = {n: s.sigma for n, s in seen.seen.items() if s is not None}
+        sigmas = _sigmas(seen)
         carried = {n: c for n, c in self._seen_last.items() if poses.get(n) is None}
         look = LookInput(poses, sigmas, dict(obs.angles), frozenset(obs.undecided), carried)
         motion = frozenset(n for n, p in poses.items() if n in self._seen_last and
                            moved(self._seen_last[n][0], self._seen_last[n][1], p,
                                  sigmas.get(n, 0.0)))
-        self._seen_last.update({n: (p, sigmas[n]) for n, p in poses.items() if p is not None})
         return LookBelief(look_distributions(look, self.scene, previous=previous), motion)
+
+    def remember_look(self) -> None:
+        """Keep where the last look saw each object (pose, sigma) as its last seen pose,
+        for the next look's :meth:`belief` (an object seen still, or seen to move). The
+        loop calls it once after each look, after the look's belief was read."""
+        if self._look is None or len(self._look) == 1:
+            return
+        obs, seen, _previous = self._look
+        sigmas = _sigmas(seen)
+        self._seen_last.update({n: (p, sigmas[n]) for n, p in obs.poses().items()
+                                if p is not None})
 
     def seen_poses(self) -> dict[str, dict[str, list[float]] | None]:
         """Where the last look saw each object (camera: the perceived centre and yaw;
@@ -349,6 +361,11 @@ class SimWorld:
         self.lessons.append(str(out))
         self._previous = None
         return str(out)
+
+
+def _sigmas(seen: Belief) -> dict[str, float]:
+    """Each seen object's position sigma in a look's perceived poses."""
+    return {n: s.sigma for n, s in seen.seen.items() if s is not None}
 
 
 def _pose(position: Sequence[float], rotation: Sequence[float]) -> dict[str, list[float]]:

@@ -1,0 +1,93 @@
+"""Reading the PyBullet world's belief changes nothing; the last seen poses move on only in
+``SimWorld.remember_look()``, which the loop calls once after each look (no simulator:
+the world is given a look's measurement by hand, as its camera sense would make it)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from types import SimpleNamespace
+
+import pytest
+from conftest import NETS, blocks3
+from fakeworld import FakeWorld
+
+from petrictl.learn.beliefstate import LookBelief, certain_look
+from petrictl.net import ObjectState
+from petrictl.run.loop import GOAL_REACHED, Limits, execute
+from petrictl.run.simworld import SimWorld
+from petrictl.scenario.scene import load_scene
+from petrictl.sim.belief import Belief
+
+UPRIGHT = (0.0, 0.0, 0.0, 1.0)
+#: Blue at L and green at R, with red on green, as the scene starts (centres in metres).
+START = {"blue": (0.50, 0.30, 0.025), "green": (0.50, -0.30, 0.02),
+         "red": (0.50, -0.30, 0.065)}
+
+
+def _measured(world: SimWorld, centres: Mapping[str, tuple[float, float, float] | None]
+              ) -> None:
+    """Give ``world`` a camera look that saw each object at its centre (None: unseen)."""
+    poses = {n: None if c is None else (c, UPRIGHT) for n, c in centres.items()}
+    obs = SimpleNamespace(poses=lambda: dict(poses), angles={}, undecided=frozenset())
+    seen = Belief.from_poses(world.scene, {n: None if c is None else (c, 0.0)
+                                           for n, c in centres.items()}, sigma=0.002)
+    world._look = (obs, seen, None)
+
+
+@pytest.fixture
+def world() -> SimWorld:
+    """A SimWorld without its simulator: only what its belief reads."""
+    w = SimWorld.__new__(SimWorld)
+    w.scene = load_scene(NETS / "blocks3" / "scene.yaml")
+    w._look, w._seen_last = None, {}
+    return w
+
+
+def test_reading_the_belief_twice_gives_the_same_belief(world: SimWorld) -> None:
+    _measured(world, START)
+    getattr(world, "remember_look", world.belief)()  # (the old code remembered on reading)
+    _measured(world, {**START, "blue": (0.50, 0.06, 0.025)})  # blue seen 24 cm on
+    first, again = world.belief(), world.belief()
+    assert first is not None and first.moved == frozenset({"blue"})
+    assert again == first  # the old belief() kept blue's new pose: "not moved" the 2nd time
+
+
+def test_an_unseen_support_is_carried_from_the_remembered_look_only(world: SimWorld) -> None:
+    _measured(world, START)
+    assert world.belief() is not None  # only read: nothing is remembered
+    _measured(world, {**START, "green": None})
+    assert world.belief().objects["green"] == {}  # unseen (the old belief() carried it)
+    _measured(world, START)
+    world.remember_look()
+    _measured(world, {**START, "green": None})
+    # red is seen resting where green was last seen: green is believed there, under red
+    (state, p), = world.belief().objects["green"].items()
+    assert (state.at, state.under, p) == ("R", ("red",), 1.0)
+
+
+class Remembering(FakeWorld):
+    """A FakeWorld with a belief, that counts the loop's calls of its two belief hooks."""
+
+    def __init__(self, net) -> None:
+        super().__init__(net)
+        self.calls: list[str] = []
+
+    def observe(self) -> Mapping[str, ObjectState | None]:
+        self.calls.append("observe")
+        return self.states()
+
+    def belief(self) -> LookBelief:
+        self.calls.append("belief")
+        return certain_look(self.states())
+
+    def remember_look(self) -> None:
+        self.calls.append("remember")
+
+
+@pytest.mark.parametrize("confidence", [0.0, Limits().confidence])
+def test_the_loop_remembers_each_look_once_after_its_belief(confidence: float) -> None:
+    world = Remembering(blocks3())
+    result = execute(blocks3(), world, limits=Limits(confidence=confidence))
+    assert result.verdict == GOAL_REACHED
+    look = ["observe", "belief", "remember"] if confidence else ["observe", "remember"]
+    assert world.calls == look * 4  # the start and after each of t1 t2 t3
