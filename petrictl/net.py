@@ -51,6 +51,7 @@ __all__ = [
     "marking_text",
     "parse_marking",
     "parse_marking_spec",
+    "ragged_take",
 ]
 
 TRANSITION_KINDS = ("action", "recovery", "outcome", "disturbance")
@@ -272,6 +273,21 @@ class Transition:
 DENSE_LIMIT = 4_000_000
 
 
+def ragged_take(indptr: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The given rows' entries of a ragged array (row ``r`` is ``indptr[r]:indptr[r + 1]``
+    of its flat data, as in :class:`Arcs`), one row after another: each row's length, and
+    the flat positions of its entries, without a Python loop.
+
+    >>> ragged_take(np.array([0, 2, 2, 5]), np.array([2, 0]))
+    (array([3, 2]), array([2, 3, 4, 0, 1]))
+    """
+    rows = np.asarray(rows, dtype=np.int64)
+    start = indptr[rows]
+    lens = indptr[rows + 1] - start
+    take = np.repeat(start - (np.cumsum(lens) - lens), lens) + np.arange(int(lens.sum()))
+    return lens, take
+
+
 @dataclass(frozen=True, eq=False)
 class Arcs:
     """Sparse rows of arc weights (compressed sparse rows): transition ``t``'s entries are
@@ -412,11 +428,8 @@ class Arcs:
     def spread(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The entries of the given rows, one after another: ``(position in rows, column,
         weight)``, e.g. to add each state's transition delta to a copy of its parent."""
-        rows = np.asarray(rows, dtype=np.int64)
-        lens = np.diff(self.indptr)[rows]
-        total = int(lens.sum())
-        at = np.repeat(np.arange(len(rows), dtype=np.int64), lens)
-        take = np.repeat(self.indptr[rows] - (np.cumsum(lens) - lens), lens) + np.arange(total)
+        lens, take = ragged_take(self.indptr, rows)
+        at = np.repeat(np.arange(len(lens), dtype=np.int64), lens)
         return at, self.index[take], self.weight[take]
 
     def matvec(self, x: np.ndarray) -> np.ndarray:

@@ -26,6 +26,7 @@ import numpy as np
 
 from petrictl.analysis.formula import And, Not, Or, PathQ, Temporal, evaluate
 from petrictl.analysis.statespace import StateSpace
+from petrictl.net import ragged_take
 
 __all__ = ["Graph", "check_ctl"]
 
@@ -51,13 +52,7 @@ class Graph:
 
     def preds(self, states: np.ndarray) -> np.ndarray:
         """The predecessors of ``states`` (indices), with repeats."""
-        lo, hi = self.pred_at[states], self.pred_at[states + 1]
-        lens = hi - lo
-        total = int(lens.sum())
-        if total == 0:
-            return np.zeros(0, dtype=np.int64)
-        idx = np.repeat(lo, lens) + (np.arange(total) - np.repeat(np.cumsum(lens) - lens, lens))
-        return self.pred[idx]
+        return self.pred[ragged_take(self.pred_at, states)[1]]
 
     def ex(self, a: np.ndarray) -> np.ndarray:
         """Some successor satisfies ``a``."""

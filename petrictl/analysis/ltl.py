@@ -28,6 +28,7 @@ from petrictl.analysis.ctl import Graph
 from petrictl.analysis.formula import PathQ, evaluate
 from petrictl.analysis.statespace import StateSpace
 from petrictl.errors import BudgetExceeded
+from petrictl.net import ragged_take
 
 __all__ = ["MAX_PRODUCT_EDGES", "Lasso", "check_ltl"]
 
@@ -121,10 +122,8 @@ class _Product:
         per automaton transition that has some."""
         k, g = self.k, self.g
         st, q = frontier // k, frontier % k
-        lo, lens = self.out_at[st], self.out_at[st + 1] - self.out_at[st]
+        lens, idx = ragged_take(self.out_at, st)
         rep = np.repeat(np.arange(len(st)), lens)
-        idx = np.repeat(lo, lens) + (np.arange(int(lens.sum()))
-                                     - np.repeat(np.cumsum(lens) - lens, lens))
         edge = self.by_src[idx]
         s_from, q_from, s_to = frontier[rep], q[rep], g.dst[edge]
         out = []
@@ -193,10 +192,7 @@ def _bfs_path(e_: _Edges, sources: np.ndarray, goal: np.ndarray,
     use = np.ones(len(s), bool) if allowed is None else allowed[s] & allowed[d]
     hit = frontier[goal[frontier]]
     while len(hit) == 0 and len(frontier):
-        lens = at[frontier + 1] - at[frontier]
-        idx = np.repeat(at[frontier], lens) + (np.arange(int(lens.sum()))
-                                               - np.repeat(np.cumsum(lens) - lens, lens))
-        e = order[idx]
+        e = order[ragged_take(at, frontier)[1]]
         e = e[use[e]]
         e = e[parent_edge[d[e]] == -2]
         nxt, first = np.unique(d[e], return_index=True)

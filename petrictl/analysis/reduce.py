@@ -62,6 +62,7 @@ from petrictl.analysis.formula import (
     Query,
     Sum,
     Temporal,
+    nodes,
 )
 from petrictl.net import Arcs, Net, Place, Transition
 
@@ -404,18 +405,15 @@ def protected_by(net: Net, queries: Iterable[Query]) -> tuple[set[int], set[int]
 
 def _mentions(f: Any, places: set[int], trans: set[int]) -> bool:
     """Collect what ``f`` mentions; True when it reads the whole net."""
-    if isinstance(f, Deadlock | IsMarking):
-        return True
-    if isinstance(f, Cmp):
-        places.update(p for _, p in f.left.terms + f.right.terms)
-    elif isinstance(f, Bound):
-        places.update(f.places)
-    elif isinstance(f, Fireable):
-        trans.update(f.transitions)
-    elif isinstance(f, Not | PathQ):
-        return _mentions(f.arg, places, trans)
-    elif isinstance(f, And | Or | Temporal):
-        return any([_mentions(a, places, trans) for a in f.args])
+    for g in nodes(f):
+        if isinstance(g, Deadlock | IsMarking):
+            return True
+        if isinstance(g, Cmp):
+            places.update(p for _, p in g.left.terms + g.right.terms)
+        elif isinstance(g, Bound):
+            places.update(g.places)
+        elif isinstance(g, Fireable):
+            trans.update(g.transitions)
     return False
 
 

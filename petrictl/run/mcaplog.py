@@ -47,6 +47,7 @@ from petrictl.errors import InputError
 from petrictl.fsutil import atomic_write
 from petrictl.jsonable import json_default
 from petrictl.run.log import MCAP_EXTENSIONS, event_schemas, is_mcap
+from petrictl.scenario.rosbag import TF_TYPE, ros_header
 
 __all__ = ["FRAME_TOPIC", "MARKING_SCHEMA", "MCAP_EXTENSIONS", "MSG_STORE", "PROFILES",
            "TF_TOPIC",
@@ -58,14 +59,11 @@ FRAME_TOPIC = "/camera/image/compressed"
 MARKING_TOPIC = "/petrictl/marking"
 #: The ROS 2 release whose message definitions are embedded (the LTS of 2022-2027).
 MSG_STORE = "ROS2_HUMBLE"
-TF_TYPE = "tf2_msgs/msg/TFMessage"
 IMAGE_TYPE = "sensor_msgs/msg/CompressedImage"
 STRING_TYPE = "std_msgs/msg/String"
 #: ``json``: events and markings on JSON-schema channels (Foxglove, Rerun); ``ros2``: as
 #: ``std_msgs/msg/String`` JSON text, so every channel is a ROS 2 one (``ros2 bag``, rosbags).
 PROFILES = ("json", "ros2")
-#: The frame every transform's parent is.
-WORLD_FRAME = "world"
 JPEG_QUALITY = 85
 
 MARKING_SCHEMA: dict[str, Any] = {
@@ -172,12 +170,6 @@ class _Out:
         self.add(topic, bytes(self.store.serialize_cdr(message, ros_type)), seconds)
 
 
-def _header(store: Any, seconds: float, frame_id: str) -> Any:
-    ns = _ns(seconds)
-    time = store.types["builtin_interfaces/msg/Time"](sec=ns // 10**9, nanosec=ns % 10**9)
-    return store.types["std_msgs/msg/Header"](stamp=time, frame_id=frame_id)
-
-
 def _tf_message(store: Any, event: Mapping[str, Any]) -> Any | None:
     """The observation's transforms (objects seen, robot links) as a TFMessage."""
     t = store.types
@@ -188,7 +180,7 @@ def _tf_message(store: Any, event: Mapping[str, Any]) -> Any | None:
         x, y, z = (float(v) for v in pose["position"])
         qx, qy, qz, qw = (float(v) for v in pose["rotation"])
         transforms.append(t["geometry_msgs/msg/TransformStamped"](
-            header=_header(store, float(event["t"]), WORLD_FRAME), child_frame_id=child,
+            header=ros_header(store, _ns(float(event["t"]))), child_frame_id=child,
             transform=t["geometry_msgs/msg/Transform"](
                 translation=t["geometry_msgs/msg/Vector3"](x=x, y=y, z=z),
                 rotation=t["geometry_msgs/msg/Quaternion"](x=qx, y=qy, z=qz, w=qw))))
@@ -237,7 +229,7 @@ def _write_frames(out: _Out, events: Sequence[Mapping[str, Any]], video: Path) -
                 raise InputError("a frame of the video cannot be encoded as JPEG",
                                  source=str(video))
             out.ros(FRAME_TOPIC, IMAGE_TYPE,
-                    image(header=_header(out.store, at, "camera"), format="jpeg",
+                    image(header=ros_header(out.store, _ns(at), "camera"), format="jpeg",
                           data=np.frombuffer(jpeg.tobytes(), np.uint8)), at)
 
 

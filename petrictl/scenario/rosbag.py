@@ -37,7 +37,7 @@ from petrictl.fsutil import fsync_dir
 from petrictl.scenario.recording import BAG_SUFFIXES, Trace, is_bag
 
 __all__ = ["BAG_SUFFIXES", "POSE_TYPE", "TF_TYPE", "WORLD_FRAME", "is_bag", "parse_topics",
-           "pose_topic", "read_bag", "write_bag"]
+           "pose_topic", "read_bag", "ros_header", "write_bag"]
 
 #: The message type of an object's pose topic, and of a transform tree.
 POSE_TYPE = "geometry_msgs/msg/PoseStamped"
@@ -246,10 +246,18 @@ def read_bag(path: str | os.PathLike[str], objects: Sequence[str], *,
 
 
 # ----- writing -----------------------------------------------------------------------
+def ros_header(typestore: Any, ns: int, frame_id: str = WORLD_FRAME) -> Any:
+    """A ``std_msgs/msg/Header`` stamped ``ns`` nanoseconds, in frame ``frame_id`` (of
+    ``typestore``, a rosbags type store): the header of every message petrictl writes,
+    in a bag or an MCAP run log."""
+    t = typestore.types
+    stamp = t["builtin_interfaces/msg/Time"](sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    return t["std_msgs/msg/Header"](stamp=stamp, frame_id=frame_id)
+
+
 def _messages(trace: Trace, typestore: Any) -> Iterator[tuple[str, int, Any]]:
     """``(object, stamp in ns, PoseStamped)`` for every finite pose of the trace."""
     t = typestore.types
-    header, stamp_t = t["std_msgs/msg/Header"], t["builtin_interfaces/msg/Time"]
     pose_t, point_t, quat_t = (t["geometry_msgs/msg/Pose"], t["geometry_msgs/msg/Point"],
                                t["geometry_msgs/msg/Quaternion"])
     pose_stamped = t[POSE_TYPE]
@@ -260,9 +268,7 @@ def _messages(trace: Trace, typestore: Any) -> Iterator[tuple[str, int, Any]]:
                 continue
             q = trace.quats[name][k]
             msg = pose_stamped(
-                header=header(stamp=stamp_t(sec=ns // 1_000_000_000,
-                                            nanosec=ns % 1_000_000_000),
-                              frame_id=WORLD_FRAME),
+                header=ros_header(typestore, ns),
                 pose=pose_t(position=point_t(x=float(pos[k][0]), y=float(pos[k][1]),
                                              z=float(pos[k][2])),
                             orientation=quat_t(x=float(q[0]), y=float(q[1]), z=float(q[2]),
