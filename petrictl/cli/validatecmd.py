@@ -23,7 +23,8 @@ from petrictl.cli.common import emit_json, exit_with, json_option
 from petrictl.errors import EXIT_INPUT, FormatError, InputError, PetrictlError
 from petrictl.fsutil import read_bytes_capped
 from petrictl.io import read_net
-from petrictl.io.yamlio import REFINE_KEY, data_to_net, load_yaml_with_lines
+from petrictl.io.hier import hier_from_yaml
+from petrictl.io.yamlio import load_yaml_with_lines
 from petrictl.net import Net
 from petrictl.scenario.faults import faults_from_data
 from petrictl.scenario.perturbation import perturbations_from_data
@@ -51,19 +52,12 @@ class Context:
 
 
 def _net(path: str, data: Any, ctx: Context) -> Facts:
-    """A net: its YAML already loaded, else read as the commands read it (by extension; a
-    hierarchical net, one with refined transitions, flattened with its sub-nets)."""
-    yaml_net = data is not None and Path(path).suffix.lower() in (".yaml", ".yml") \
-        and not _refines(data)
-    net = data_to_net(data, path) if yaml_net else read_net(path)
+    """A net: its YAML already loaded (a hierarchical net, one with refined transitions,
+    flattened with its sub-nets, which are read), else read as the commands read it (by
+    extension)."""
+    yaml_net = data is not None and Path(path).suffix.lower() in (".yaml", ".yml")
+    net = hier_from_yaml(data, path).flat() if yaml_net else read_net(path)
     return {"places": net.n_places, "transitions": net.n_transitions, "arcs": net.n_arcs}
-
-
-def _refines(data: Any) -> bool:
-    """Whether a net's YAML refines a transition by a sub-net (a hierarchical net)."""
-    transitions = data.get("transitions") if isinstance(data, dict) else None
-    return isinstance(transitions, dict) and any(
-        isinstance(t, dict) and REFINE_KEY in t for t in transitions.values())
 
 
 def _scene(path: str, data: Any, ctx: Context) -> Facts:

@@ -50,7 +50,7 @@ from petrictl.io.yamlio import (
 from petrictl.net import Net, NetBuilder
 
 __all__ = ["SEP", "HierNet", "Refinement", "content_hash", "dump_hier", "hier_from_net",
-           "parse_hier", "read_hier", "write_hier"]
+           "hier_from_yaml", "parse_hier", "read_hier", "write_hier"]
 
 #: Between a refined transition's id and a sub-net node's id in the flattened net.
 SEP = "."
@@ -153,6 +153,13 @@ def _line(container: Any, key: Any) -> int | None:
 def read_hier(path: str | os.PathLike[str]) -> HierNet:
     """Read a (possibly) hierarchical YAML net and every sub-net it refers to."""
     return _read(Path(path), ())
+
+
+def hier_from_yaml(data: Any, path: str | os.PathLike[str]) -> HierNet:
+    """:func:`read_hier` of the file at ``path`` whose YAML is loaded already (``data``,
+    from :func:`~petrictl.io.yamlio.load_yaml_with_lines`): the file is not read again,
+    its sub-nets are read relative to it."""
+    return _from_data(data, str(path), Path(path).parent, (Path(path).resolve(),))
 
 
 def _read(path: Path, stack: tuple[Path, ...]) -> HierNet:

@@ -795,15 +795,15 @@ def _arcs_xml(net: Net, node_xml: Mapping[str, str], ids: _Ids, ind: str) -> lis
                 p = net.places[pi]
                 src, dst = ((node_xml[p.id], node_xml[t.id]) if direction == "in"
                             else (node_xml[t.id], node_xml[p.id]))
-                aid = ids.make(f"a{k}", "a_")
-                if w == 1:
-                    out.append(f"{ind}<arc id={quoteattr(aid)} source={quoteattr(src)} "
-                               f"target={quoteattr(dst)}/>")
-                else:
-                    out.append(f"{ind}<arc id={quoteattr(aid)} source={quoteattr(src)} "
-                               f"target={quoteattr(dst)}>"
-                               f"<inscription><text>{w}</text></inscription></arc>")
+                out.append(_arc_xml(ids.make(f"a{k}", "a_"), src, dst, w, ind))
     return out
+
+
+def _arc_xml(aid: str, src: str, dst: str, w: int, ind: str) -> str:
+    """One ``<arc>`` element (on one line); weight 1 has no inscription."""
+    head = f"{ind}<arc id={quoteattr(aid)} source={quoteattr(src)} target={quoteattr(dst)}"
+    return f"{head}/>" if w == 1 else \
+        f"{head}><inscription><text>{w}</text></inscription></arc>"
 
 
 def _is_scene(value: Any) -> bool:

@@ -30,6 +30,7 @@ from petrictl.errors import FormatError
 from petrictl.fsutil import atomic_write, read_bytes_capped
 from petrictl.io.hier import SEP, HierNet, Refinement
 from petrictl.io.pnml import (  # the writer's helpers, shared with the flat writer
+    _arc_xml,
     _Ids,
     _name,
     _place_xml,
@@ -75,12 +76,7 @@ def _level_xml(h: HierNet, flat: Net, prefix: str, flat_of: dict[str, str], ids:
                 k += 1
                 pxml = local.get(fp, node_xml[fp])
                 src, dst = (pxml, node_xml[ft]) if direction == "in" else (node_xml[ft], pxml)
-                aid = ids.make(f"{prefix}a{k}", "a_")
-                ins = "" if w == 1 else f"<inscription><text>{w}</text></inscription>"
-                out.append(f"{ind}<arc id={quoteattr(aid)} source={quoteattr(src)} "
-                           f"target={quoteattr(dst)}>{ins}</arc>" if ins else
-                           f"{ind}<arc id={quoteattr(aid)} source={quoteattr(src)} "
-                           f"target={quoteattr(dst)}/>")
+                out.append(_arc_xml(ids.make(f"{prefix}a{k}", "a_"), src, dst, w, ind))
     for r in h.refinements.values():
         out += _page_xml(h, r, flat, prefix, flat_of, ids, node_xml, local, ind)
     return out

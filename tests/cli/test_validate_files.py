@@ -10,11 +10,12 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
-from conftest import NETS
+from conftest import HIER_YAMLS, NETS
 from report_runs import vib_log
 
 from petrictl.cli.main import cli
 from petrictl.errors import FormatError
+from petrictl.io import read_net
 from petrictl.scenario.faults import load_faults
 from petrictl.scenario.perturbation import load_perturbations
 from petrictl.scenario.scene import load_scene
@@ -51,6 +52,26 @@ def test_every_shipped_file_validates_clean_as_its_kind(path: Path) -> None:
     assert res.exit_code == 0, res.output
     entry = json.loads(res.stdout)[str(path)]
     assert entry["valid"] is True and entry["kind"] == _kind_of(path)
+
+
+@pytest.mark.parametrize("path", HIER_YAMLS, ids=lambda p: str(p.relative_to(NETS)))
+def test_a_hierarchical_net_is_read_once_and_flattened(path: Path, monkeypatch) -> None:
+    import petrictl.cli.validatecmd
+    import petrictl.io.hier
+
+    flat = read_net(path)
+    reads: list[Path] = []
+    for module in (petrictl.cli.validatecmd, petrictl.io.hier):
+        real = module.read_bytes_capped
+        monkeypatch.setattr(module, "read_bytes_capped",
+                            lambda f, *a, real=real, **k: reads.append(Path(f)) or
+                            real(f, *a, **k))
+    res = run("validate", path, "--json")
+    assert res.exit_code == 0, res.output
+    entry = json.loads(res.stdout)[str(path)]
+    assert (entry["places"], entry["transitions"]) == (flat.n_places, flat.n_transitions)
+    assert reads.count(path) == 1  # the file itself once (its sub-nets once each), not twice
+    assert len(reads) == len(set(reads))
 
 
 def test_validate_a_scene_is_a_scene_not_a_net() -> None:
