@@ -18,13 +18,15 @@ from __future__ import annotations
 import argparse
 import math
 from collections import Counter
+from collections.abc import Mapping
 
 import numpy as np
 from _results import ROOT, add_option, recorded
 
 from petrictl.learn.abstraction import abstract_states
-from petrictl.learn.perception import observe_frame
-from petrictl.scenario.scene import Placement, load_scene, with_noise
+from petrictl.learn.perception import FrameObservation, observe_frame
+from petrictl.net import ObjectState
+from petrictl.scenario.scene import Placement, Scene, load_scene, with_noise
 from petrictl.sim.world import World
 
 SCENE = ROOT / "nets" / "kitchen" / "scene.yaml"
@@ -45,6 +47,22 @@ def arrangement(rng: np.random.Generator) -> dict[str, Placement]:
     return out
 
 
+def look(w: World, scene: Scene, placements: Mapping[str, Placement]
+         ) -> tuple[dict[str, ObjectState | None], FrameObservation,
+                    dict[str, ObjectState | None]]:
+    """The objects put at ``placements`` in the reset world ``w``, settled, and looked at
+    once: their true states, the camera's observation, and the states it sees (also the
+    placements of tests/learn/test_shape_perception.py)."""
+    w.reset()
+    for name, placement in placements.items():
+        w.place_object(name, placement)
+    w.settle(480)
+    truth = abstract_states(w.poses(), scene)
+    rgb, depth, _seg = w.render()
+    obs = observe_frame(rgb, scene, depth=depth)
+    return truth, obs, obs.states(scene)
+
+
 def row_of(scene, name: str, state) -> str:
     """The row an object-frame counts in: its shape and its true pose (and in what)."""
     shape = scene.object(name).shape
@@ -62,14 +80,7 @@ def run(noise: str, n: int, seed: int) -> Counter:
     counts: Counter = Counter()
     with World(scene) as w:
         for _ in range(n):
-            w.reset()
-            for name, placement in arrangement(rng).items():
-                w.place_object(name, placement)
-            w.settle(480)
-            truth = abstract_states(w.poses(), scene)
-            rgb, depth, _seg = w.render()
-            obs = observe_frame(rgb, scene, depth=depth)
-            seen = obs.states(scene)
+            truth, obs, seen = look(w, scene, arrangement(rng))
             for name in scene.object_names:
                 row = row_of(scene, name, truth[name])
                 counts[row, "frames"] += 1

@@ -6,6 +6,7 @@ random placements, clean and realistic."""
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +17,8 @@ from hypothesis import strategies as st
 from petrictl.learn.depthpose import UNDECIDED, estimate_cylinder_pose
 
 R, H = 0.022, 0.07
-SCENE = Path(__file__).resolve().parents[2] / "nets" / "kitchen" / "scene.yaml"
+ROOT = Path(__file__).resolve().parents[2]
+SCENE = ROOT / "nets" / "kitchen" / "scene.yaml"
 
 
 def _standing(base: float, tilt_deg: float = 0.0, noise: float = 0.0, seed: int = 0
@@ -69,43 +71,24 @@ def test_what_height_cannot_tell_is_undecided_never_guessed() -> None:
 
 
 # ----- rendered (the simulator) ----------------------------------------------------------
-def _placements(rng: np.random.Generator):
-    """A random kitchen arrangement: each cup standing or lying, in a container or on
-    the table, the block in the tray or not."""
-    from petrictl.scenario.scene import Placement
-
-    out = {}
-    for cup, region, box in (("red", "CL", "tray"), ("blue", "CR", "bowl")):
-        pose = "lying" if rng.random() < 0.4 else "upright"
-        inside = box if rng.random() < 0.5 else None
-        at = {"tray": "R", "bowl": "L"}[box] if inside else region
-        out[cup] = Placement(at, inside=inside, pose=pose,
-                             yaw=float(rng.uniform(-60, 60)))
-    out["green"] = Placement("R", inside="tray") if rng.random() < 0.5 else Placement("C")
-    return out
-
-
 @pytest.mark.slow  # renders the simulator
 @pytest.mark.parametrize("noise", ["clean", "realistic"])
 def test_rendered_shapes_are_seen_where_and_in_what_they_are(noise) -> None:
-    from petrictl.learn.abstraction import abstract_states
-    from petrictl.learn.perception import observe_frame
+    """Eight of the random kitchen arrangements of ``benchmarks/shapes.py`` (each cup
+    standing or lying, in a container or on the table, turned; the block in the tray or
+    not; the tray turned): every object seen within 1 cm, no state wrong."""
     from petrictl.scenario.scene import load_scene, with_noise
     from petrictl.sim.world import World
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import shapes  # the benchmark's arrangements, from its directory
 
     scene = with_noise(load_scene(SCENE), noise)
     rng = np.random.default_rng(11)
     decided = frames = 0
     with World(scene) as w:
         for _ in range(8):
-            w.reset()
-            for name, placement in _placements(rng).items():
-                w.place_object(name, placement)
-            w.settle(480)
-            truth = abstract_states(w.poses(), scene)
-            rgb, depth, _seg = w.render()
-            obs = observe_frame(rgb, scene, depth=depth)
-            seen = obs.states(scene)
+            truth, obs, seen = shapes.look(w, scene, shapes.arrangement(rng))
             for name in scene.object_names:
                 frames += 1
                 p = obs.positions[name]
