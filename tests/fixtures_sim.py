@@ -7,11 +7,17 @@ into a test module: a fixture imported there is a separate definition, recorded 
 Each fixture records one script of ``nets/blocks3/demos/`` with the simulated person in
 PyBullet (DIRECT mode, fixed seed) into a session temporary directory and returns its
 path. Recording takes about 5-15 s per script on this machine, so each is made at most
-once per session, and only when a test asks for it.
+once per session, and only when a test asks for it. Under pytest-xdist (``-n 2``) the
+workers share one recording of each script: the first worker to ask records it into the
+session's directory above the workers' own, under a lock, and the others wait for it and
+read it (the tests only read recordings; one that changes files copies it first).
 """
 
 from __future__ import annotations
 
+import fcntl
+import os
+import shutil
 from pathlib import Path
 
 import pytest
@@ -27,8 +33,21 @@ SEED = 7
 
 
 def _record(factory: pytest.TempPathFactory, script_name: str) -> Path:
-    out = factory.mktemp("rec") / script_name
-    record(load_scene(SCENE), load_script(DEMOS / f"{script_name}.yaml"), out, seed=SEED)
+    """The recording of ``script_name``: made once per session, whatever the workers."""
+    base = factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):  # base is .../popen-gwN: share its parent
+        base = base.parent
+    recordings = base / "recordings"
+    recordings.mkdir(exist_ok=True)
+    out, done = recordings / script_name, recordings / f"{script_name}.done"
+    with open(recordings / f"{script_name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # the others wait here while one records
+        if not done.exists():
+            if out.exists():  # a worker that failed while recording left it half made
+                shutil.rmtree(out)
+            record(load_scene(SCENE), load_script(DEMOS / f"{script_name}.yaml"), out,
+                   seed=SEED)
+            done.touch()
     return out
 
 
