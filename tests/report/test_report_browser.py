@@ -23,7 +23,9 @@ from report_runs import thirty_action_log, vib_log
 from petrictl.report import write_run_report
 from petrictl.run.log import read_runlog
 
-pytestmark = pytest.mark.slow
+# one worker under pytest-xdist (.ci/run, --dist loadgroup): the VI-B run in the simulator
+# (``sim_vib``, module-scoped) is made once, not once on each worker its tests land on
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("report-browser")]
 
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM = "/usr/bin/chromium"
