@@ -136,6 +136,7 @@ def test_same_results_with_one_or_two_workers(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("ray")  # one local Ray at a time (tests/campaign/test_engines_sim.py)
 def test_same_results_on_ray(tmp_path: Path) -> None:
     pytest.importorskip("ray")
     local = run_campaign(config(tmp_path / "local", episodes=8, rounds=2, workers=2))

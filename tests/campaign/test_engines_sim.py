@@ -10,7 +10,11 @@ import pytest
 
 from petrictl.campaign import CampaignConfig, run_campaign
 
-pytestmark = pytest.mark.slow  # two small PyBullet campaigns and a local Ray
+# two small PyBullet campaigns and a local Ray; under pytest-xdist (--dist loadgroup) the
+# tests that start a local Ray share one worker: two Ray clusters starting side by side on a
+# loaded 2-core machine both timed out in their start (each is a GCS, a raylet, agents and
+# workers), where one alone started
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("ray")]
 
 ROOT = Path(__file__).resolve().parents[2]
 #: blocks4, and the first task of the suite with a net of its own, when there is one
