@@ -20,7 +20,7 @@ from types import TracebackType
 from typing import Any
 
 from petrictl.campaign.episode import episode_safe
-from petrictl.errors import InputError
+from petrictl.errors import InputError, PetrictlError
 
 __all__ = ["QUIET_RAY", "LocalPool", "RayEngine", "make_engine"]
 
@@ -108,13 +108,24 @@ class RayEngine:
         self._ray = ray
         if not ray.is_initialized():
             self._started = True
-            if self.address:
-                ray.init(address=self.address, log_to_driver=False)
-            else:  # the workers import what this process imports (a world of the tests)
-                env = {"env_vars": {"PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}}
-                ray.init(num_cpus=max(1, self.workers), log_to_driver=False,
-                         include_dashboard=False, runtime_env=env)
+            try:
+                self._init(ray)
+            except Exception as exc:  # a start that timed out leaves its processes behind
+                ray.shutdown()
+                self._started = False
+                where = self.address or "a local Ray"
+                raise PetrictlError(f"{where} did not start ({exc}); no episode was run") \
+                    from exc
         return self
+
+    def _init(self, ray: Any) -> None:
+        """Join the cluster at ``address``, or start a local Ray of ``workers`` CPUs."""
+        if self.address:
+            ray.init(address=self.address, log_to_driver=False)
+        else:  # the workers import what this process imports (a world of the tests)
+            env = {"env_vars": {"PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}}
+            ray.init(num_cpus=max(1, self.workers), log_to_driver=False,
+                     include_dashboard=False, runtime_env=env)
 
     def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
