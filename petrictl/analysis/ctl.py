@@ -20,12 +20,14 @@ self-loop at every deadlock, whose marking repeats forever.
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import numpy as np
 
 from petrictl.analysis.formula import And, Not, Or, PathQ, Temporal, evaluate
 from petrictl.analysis.statespace import StateSpace
+from petrictl.errors import BudgetExceeded
 
 __all__ = ["Graph", "check_ctl"]
 
@@ -33,7 +35,11 @@ __all__ = ["Graph", "check_ctl"]
 class Graph:
     """The edges of a complete state space (with ``loops``, a self-loop at every
     deadlock) and its reverse adjacency (for backward searches); ``dead`` marks the
-    deadlocks; ``sat`` caches every subformula's set."""
+    deadlocks; ``sat`` caches every subformula's set. ``deadline`` (a
+    :func:`time.perf_counter` value, None: none) may be set between calls: a search past
+    it raises BudgetExceeded, and the sets already computed stay cached."""
+
+    deadline: float | None = None
 
     def __init__(self, ss: StateSpace, loops: bool = False):
         ss._need_edges()  # a space that only counted its edges cannot answer CTL or LTL
@@ -70,6 +76,8 @@ class Graph:
         mask = b.copy()
         frontier = np.flatnonzero(mask)
         while len(frontier):
+            if self.deadline is not None and time.perf_counter() > self.deadline:
+                raise BudgetExceeded("no answer: the timeout ran out in a CTL fixpoint")
             p = np.unique(self.preds(frontier))
             p = p[a[p] & ~mask[p]]
             mask[p] = True

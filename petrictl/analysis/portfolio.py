@@ -46,6 +46,7 @@ from petrictl.analysis.ctl import Graph
 from petrictl.analysis.formula import (
     And,
     Bound,
+    Const,
     Deadlock,
     Fireable,
     Not,
@@ -58,6 +59,7 @@ from petrictl.analysis.formula import (
 from petrictl.analysis.ltl import check_ltl
 from petrictl.analysis.onthefly import check_ctl_onthefly, check_ltl_onthefly, uses_next
 from petrictl.analysis.properties import strong_components
+from petrictl.analysis.simplify import cheap_bounds, declared_safe, lp_atoms, simplified_query
 from petrictl.analysis.statespace import StateSpace, Unbounded, explore, place_bounds_lp
 from petrictl.analysis.structural import lp_max, never_deadlocks, never_satisfied
 from petrictl.analysis.stubborn import entry_bytes, find_deadlock
@@ -73,6 +75,9 @@ SS_KEYS = ("STATES", "TRANSITIONS", "MAX_TOKEN_IN_PLACE", "MAX_TOKEN_PER_MARKING
 #: When each phase ends, as a fraction of the time: exploration, walks, state equation,
 #: walks again; the deadlock search (and walks) take the rest.
 SHARES = (0.55, 0.65, 0.88, 0.93)
+#: The share of the time left that finding the place bounds for the formulas'
+#: simplification (:mod:`~.simplify`) may take.
+SIMPLIFY_SHARE = 0.05
 #: When the decision-diagram phase (after a cut exploration) must end, as a fraction.
 SYMBOLIC_SHARE = 0.85
 #: Whether the decision-diagram phase runs at all (``benchmarks/mcc.py --no-symbolic``
@@ -81,9 +86,12 @@ USE_SYMBOLIC = True
 #: The examinations the decision diagrams answer.
 SYMBOLIC_EXAMS = ("StateSpace", "ReachabilityDeadlock", "QuasiLiveness", "OneSafe",
                   "StableMarking", "UpperBounds")
-#: When the on-the-fly searches (:mod:`~.onthefly`) must end, as fractions of the time:
-#: LTL before the exploration (quick counterexamples), and LTL and CTL after a cut one.
-ONTHEFLY_SHARES = (0.05, 0.75)
+#: When the on-the-fly searches (:mod:`~.onthefly`) must end: before the exploration, a
+#: fraction of the time still left (quick counterexamples and witnesses: most violated
+#: LTL formulas and most CTL ones with a shallow witness are settled in milliseconds,
+#: and a complete graph's fixpoints can take longer than the exploration), and after a
+#: cut one, a fraction of the whole time (the third when only formulas are open).
+ONTHEFLY_SHARES = (0.15, 0.75, 0.92)
 #: Most product states of one on-the-fly search when no memory budget is given.
 ONTHEFLY_STATES = 5_000_000
 #: Walkers of the random walks (rows of one marking matrix).
@@ -229,13 +237,21 @@ def solve(board: Board, *, max_memory: int | None = None,
     import scipy.optimize
     import scipy.sparse.csgraph  # noqa: F401
 
+    _simplify(board, _from_now(board, SIMPLIFY_SHARE))
     if board.timeout is not None:
-        _onthefly(board, board.time_at(ONTHEFLY_SHARES[0]), max_memory, ("LTL",))
+        _onthefly(board, _from_now(board, ONTHEFLY_SHARES[0]), max_memory, ("LTL", "CTL"))
     ss = _explicit(board, board.time_at(shares[0]), max_memory) if shares[0] > 0 else None
     if board.all_done():
         return board
     if ss is not None or board.unbounded:  # the exploration was cut short
-        _onthefly(board, board.time_at(ONTHEFLY_SHARES[1]), max_memory, ("LTL", "CTL"))
+        # the walks and the state equation settle no CTL or LTL formula: when only
+        # formulas are open, the state equation's quick LPs for the EF and AG ones first,
+        # then the searches on the fly get most of the time (the walks the rest)
+        last = ONTHEFLY_SHARES[1]
+        if _only_formulas(board):
+            last = ONTHEFLY_SHARES[2]
+            _state_equation(board, _from_now(board, 0.1))
+        _onthefly(board, board.time_at(last), max_memory, ("LTL", "CTL"))
     if ss is not None:
         _evidence(board, ss, "EXPLICIT")
         _symbolic(board, board.time_at(SYMBOLIC_SHARE), max_memory)
@@ -250,6 +266,47 @@ def solve(board: Board, *, max_memory: int | None = None,
         _deadlock_search(board, board.time_at(1.0))
     _walk(board, walks, board.time_at(1.0))
     return board
+
+
+def _simplify(board: Board, until: float | None) -> None:
+    """The open CTL and LTL formulas simplified (:mod:`~.simplify`, with the place bounds
+    the semiflows prove, found until ``until``, then the atoms the state equation
+    decides, as many as fit in as long again): one that becomes a constant is settled
+    (``TOPOLOGICAL``); the others are replaced by their simplified queries (an EF / AG
+    one then goes to the walks and the state equation too), except when cross-checking,
+    where every technique keeps the original formula, so a wrong simplification is
+    caught as a :class:`Disagreement`."""
+    todo = [(k, q) for k, q in board.queries.items()
+            if board.is_open(k) and q.quantifier in ("CTL", "LTL")]
+    if not todo:
+        return
+    start = time.perf_counter()
+    hi = cheap_bounds(board.net, deadline=until)
+    # the atoms' LPs get the simplification's time again (at most): they decide more
+    lp_until = None if until is None else until + (until - start)
+    known = lp_atoms(board.net, [q.state for _, q in todo], hi, deadline=lp_until)
+    techs = ("TOPOLOGICAL", *(("USE_NUPN",) if declared_safe(board.net) else ()),
+             *(("STATE_EQUATION",) if known else ()))
+    for key, q in todo:
+        new = simplified_query(board.net, q, hi, known)
+        if isinstance(new, Const):
+            board.settle(key, new.value, *techs)
+        elif not board.cross_check:
+            board.queries[key] = new
+
+
+def _from_now(board: Board, share: float) -> float | None:
+    """The perf_counter value at ``share`` of the time still left (None: no timeout)."""
+    if board.timeout is None:
+        return None
+    now = time.perf_counter()
+    return now + share * max(0.0, board.t0 + board.timeout - now)
+
+
+def _only_formulas(board: Board) -> bool:
+    """Every open question is a formula (no whole-net examination, no bound)."""
+    return all(k in board.queries and board.queries[k].quantifier != "BOUND"
+               for k in board.keys if board.is_open(k))
 
 
 def _onthefly(board: Board, until: float | None, max_memory: int | None,
@@ -411,23 +468,41 @@ def _exact_formulas(board: Board, m: np.ndarray, until: float | None) -> None:
 
 def _exact_temporal(board: Board, ss: StateSpace, until: float | None) -> None:
     """AG EF, CTL and LTL formulas on the complete ``ss`` (:mod:`~.ctl` fixpoints and
-    :mod:`~.ltl` products on one shared graph), each one until ``until``."""
-    graph = looped = None
-    for key, q in board.queries.items():
-        if not board.is_open(key) or q.quantifier not in ("AGEF", "CTL", "LTL") \
-                or board.past(until):
-            continue
-        if q.quantifier == "LTL":
-            looped = looped or Graph(ss, loops=True)
-            try:
-                value, _ = check_ltl(ss, q.state, deadline=until, graph=looped)
-            except (BudgetExceeded, MemoryError):
-                continue  # left open: CANNOT_COMPUTE
-        else:
-            graph = graph or Graph(ss)
-            f = q.state if q.quantifier == "CTL" else PathQ("A", Temporal("G", (
-                PathQ("E", Temporal("F", (q.state,))),)))
-            value = bool(graph.sat(f)[0])
+    :mod:`~.ltl` products on one shared graph) until ``until``: first each with a fair
+    share of the time (one formula whose fixpoints are slow on a large graph took all
+    of it), then the open CTL and LTL ones on the fly (:func:`_onthefly`, to 90% of what
+    is left), then the fixpoints again with the rest (the sets computed stay cached)."""
+    graphs: dict[bool, Graph] = {}
+    _exact_pass(board, ss, graphs, until, fair=True)
+    if board.all_done() or board.past(until) or until is None:
+        return
+    _onthefly(board, time.perf_counter() + 0.9 * (until - time.perf_counter()), None,
+              ("LTL", "CTL"))
+    _exact_pass(board, ss, graphs, until, fair=False)
+
+
+def _exact_pass(board: Board, ss: StateSpace, graphs: dict[bool, Graph],
+                until: float | None, *, fair: bool) -> None:
+    """One pass of :func:`_exact_temporal`'s fixpoints over the open formulas (``graphs``:
+    the shared graphs, without and with the deadlocks' loops, built once)."""
+    todo = [(k, q) for k, q in board.queries.items()
+            if board.is_open(k) and q.quantifier in ("AGEF", "CTL", "LTL")]
+    for i, (key, q) in enumerate(todo):
+        if board.past(until):
+            return
+        deadline = _fair(board, until, len(todo) - i) if fair else until
+        loops = q.quantifier == "LTL"
+        graph = graphs.get(loops) or graphs.setdefault(loops, Graph(ss, loops=loops))
+        try:
+            if loops:
+                value, _ = check_ltl(ss, q.state, deadline=deadline, graph=graph)
+            else:
+                f = q.state if q.quantifier == "CTL" else PathQ("A", Temporal("G", (
+                    PathQ("E", Temporal("F", (q.state,))),)))
+                graph.deadline = deadline
+                value = bool(graph.sat(f)[0])
+        except (BudgetExceeded, MemoryError):
+            continue  # left open: CANNOT_COMPUTE
         if not board.past(until):
             board.settle(key, value, "EXPLICIT")
 
