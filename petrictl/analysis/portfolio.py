@@ -13,9 +13,11 @@ each with a share of the time:
    (counterexamples for ``AG``), lower bounds for UpperBounds, a place above 1 (not
    OneSafe), transitions that fired (QuasiLiveness), places whose count changed (not
    StableMarking), a reachable deadlock (ReachabilityDeadlock true, Liveness false).
-   Before it (to 5%), and after a cut one (to 75%), the open LTL (and then CTL) formulas
-   are searched on the fly (:mod:`~.onthefly`; ``EXPLICIT``, ``PARTIAL_ORDER`` when
-   stubborn sets cut the interleavings).
+   Before it (to 15% of the time left), and after a cut one (to 75%, or 92% when only
+   formulas are open), the open CTL and LTL formulas are searched on the fly
+   (:mod:`~.onthefly`; ``EXPLICIT``, ``PARTIAL_ORDER`` when stubborn sets cut the
+   interleavings). Before all, the CTL and LTL formulas are simplified
+   (:mod:`~.simplify`; ``TOPOLOGICAL``, ``USE_NUPN``, ``STATE_EQUATION``).
 2. ``RANDOM_WALK`` (to 65%, and what is left at the end): many random walks
    (:class:`~.walk.Walks`) give the same one-way evidence from deeper in the state space,
    every open formula evaluated on all walkers at once.
