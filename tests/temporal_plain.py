@@ -249,3 +249,15 @@ def atom_value(net: Any, f: Any, marking: np.ndarray) -> bool:
 
     a, b = val(f.left), val(f.right)
     return {">=": a >= b, "<=": a <= b}[f.op]
+
+
+def complete_space(net: Any) -> Any:
+    """The net's complete state space when it is bounded, small and has an edge (else
+    None): the graph the random formulas' answers are compared on."""
+    from petrictl.analysis.statespace import Unbounded, explore
+
+    try:
+        ss = explore(net, max_states=400)
+    except Unbounded:
+        return None
+    return ss if ss.complete and ss.n_edges() else None

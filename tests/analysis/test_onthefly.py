@@ -12,13 +12,19 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from nets_small import independent_lines, small_net
 from nets_strategies import nets
-from temporal_plain import atom_value, atoms, ctl_formulas, holds_on_lasso, path_formulas
+from temporal_plain import (
+    atom_value,
+    atoms,
+    complete_space,
+    ctl_formulas,
+    holds_on_lasso,
+    path_formulas,
+)
 
 from petrictl.analysis.ctl import Graph
 from petrictl.analysis.formula import PathQ, Temporal, parse_query, parse_state
 from petrictl.analysis.ltl import check_ltl
 from petrictl.analysis.onthefly import STAY, check_ctl_onthefly, check_ltl_onthefly, uses_next
-from petrictl.analysis.statespace import Unbounded, explore
 from petrictl.errors import BudgetExceeded
 from petrictl.net import Net
 
@@ -47,21 +53,12 @@ def _check_lasso(net: Net, r, phi, q: str) -> None:
     assert got == (q == "E")
 
 
-def _complete(net: Net):
-    """The net's complete state space when it is bounded, small and has an edge."""
-    try:
-        ss = explore(net, max_states=400)
-    except Unbounded:
-        return None
-    return ss if ss.complete and ss.n_edges() else None
-
-
 @settings(max_examples=300, deadline=None)
 @given(net=nets(annotations=False, max_places=5, max_transitions=5), data=st.data())
 def test_onthefly_equals_complete_product(net: Net, data: st.DataObject) -> None:
     """A and E of a random path formula: the on-the-fly answer, reduced or not, equals
     the complete graph's, and every lasso it gives is a real one that shows it."""
-    ss = _complete(net)
+    ss = complete_space(net)
     if ss is None:
         return
     phi = data.draw(path_formulas(atoms(net.n_places, net.n_transitions)))
@@ -79,7 +76,7 @@ def test_onthefly_equals_complete_product(net: Net, data: st.DataObject) -> None
 def test_local_ctl_equals_fixpoints(net: Net, data: st.DataObject) -> None:
     """Random CTL formulas: the local search's answer at the initial marking equals the
     complete graph's fixpoints (petrictl.analysis.ctl)."""
-    ss = _complete(net)
+    ss = complete_space(net)
     if ss is None:
         return
     f = data.draw(ctl_formulas(atoms(net.n_places, net.n_transitions)))
@@ -107,7 +104,7 @@ def test_stubborn_sets_keep_the_answer_on_concurrent_nets(net: Net,
                                                            data: st.DataObject) -> None:
     """On nets of independent parts (where the reduction fires few transitions), random
     X-free formulas get the complete graph's answer with stubborn sets."""
-    ss = _complete(net)
+    ss = complete_space(net)
     if ss is None:
         return
     phi = data.draw(path_formulas(atoms(net.n_places, net.n_transitions))

@@ -13,7 +13,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from nets_strategies import nets
-from temporal_plain import atoms, ctl_formulas, path_formulas
+from temporal_plain import atoms, complete_space, ctl_formulas, path_formulas
 
 from petrictl.analysis.ctl import Graph
 from petrictl.analysis.formula import (
@@ -37,16 +37,7 @@ from petrictl.analysis.simplify import (
     simplified_query,
     simplify,
 )
-from petrictl.analysis.statespace import Unbounded, explore
 from petrictl.net import Net, NetBuilder
-
-
-def _complete(net: Net):
-    try:
-        ss = explore(net, max_states=400)
-    except Unbounded:
-        return None
-    return ss if ss.complete and ss.n_edges() else None
 
 
 def _answer(ss, q: Query | Const) -> bool:
@@ -65,7 +56,7 @@ def _answer(ss, q: Query | Const) -> bool:
 
 
 def _same_answers(net: Net, f) -> None:
-    ss = _complete(net)
+    ss = complete_space(net)
     q = classify(f)
     if ss is None or q is None:
         return
