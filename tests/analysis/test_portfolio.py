@@ -4,6 +4,7 @@ and examine_all against the official answers of contest instances without explor
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import numpy as np
@@ -220,3 +221,22 @@ def test_deadlock_freedom_by_the_integer_state_equation() -> None:
     net = _doubler()
     assert not never_deadlocks(net, net.initial, place_bounds_lp(net, net.initial))
     assert not never_deadlocks(cycle, cycle.initial, np.array([-1, 1]))  # no bound: no proof
+
+
+def test_ctl_is_searched_on_the_fly_before_the_exploration() -> None:
+    """A CTL formula with a shallow witness on a net of 10^20 markings (twenty lines of
+    ten places): settled by the search before the exploration, which here gets no time
+    at all (shares of 0); main searched only LTL formulas there, and CTL ones only after
+    a cut exploration."""
+    from nets_small import independent_lines
+
+    from petrictl.analysis.formula import PathQ, Temporal, classify
+
+    net = independent_lines(20, 10)
+    there = Cmp(Sum(((1, net.place_index["o0_2"]),)), ">=", Sum((), 1))
+    f = PathQ("E", Temporal("X", (PathQ("E", Temporal("F", (there,))),)))  # EX EF o0_2
+    key = ("CTLCardinality", "f")
+    board = Board(net, [key], {key: classify(f)}, time.perf_counter(), 30.0)
+    assert board.queries[key].quantifier == "CTL"
+    solve(board, shares=(0.0, 0.0, 0.0, 0.0))
+    assert board.done[key].value is True
