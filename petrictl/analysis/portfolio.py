@@ -247,10 +247,12 @@ def solve(board: Board, *, max_memory: int | None = None,
         return board
     if ss is not None or board.unbounded:  # the exploration was cut short
         # the walks and the state equation settle no CTL or LTL formula: when only
-        # formulas are open, the state equation's quick LPs for the EF and AG ones first,
-        # then the searches on the fly get most of the time (the walks the rest)
+        # formulas are open, some of them CTL or LTL, the state equation's quick LPs for
+        # the EF and AG ones first, then the searches on the fly get most of the time
+        # (the walks the rest); the nine other examinations keep the phases as they were
         last = ONTHEFLY_SHARES[1]
-        if _only_formulas(board):
+        if _only_formulas(board) and any(q.quantifier in ("CTL", "LTL") and board.is_open(k)
+                                         for k, q in board.queries.items()):
             last = ONTHEFLY_SHARES[2]
             _state_equation(board, _from_now(board, 0.1))
         _onthefly(board, board.time_at(last), max_memory, ("LTL", "CTL"))
