@@ -174,10 +174,10 @@ def mcc(instance: str, exam: str, formulas: str | None, timeout: float | None,
     NET is a model.pnml, the instance directory holding it and its formula files, or
     the contest's .tgz of that directory. The answers come from a portfolio that shares
     --timeout: an explicit exploration, random walks, the state equation (LP and MILP)
-    and a stubborn-set deadlock search; CTL and LTL formulas are searched on the fly
-    from the firing rule first (an LTL counterexample ends the search; stubborn sets
-    for LTL without X), then checked on the complete graph (fixpoints; a Buchi
-    product). --reduce applies the structural reductions first. Each line names its
+    and a stubborn-set deadlock search; CTL and LTL formulas are simplified first
+    (atoms the place bounds decide become constants), searched on the fly from the
+    firing rule (an LTL counterexample ends the search; stubborn sets for LTL without
+    X), then checked on the complete graph (fixpoints; a Buchi product). --reduce applies the structural reductions first. Each line names its
     TECHNIQUES. What the budget
     leaves open is printed as CANNOT_COMPUTE and the exit code is 3; otherwise 0.
 
