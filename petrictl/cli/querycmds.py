@@ -177,9 +177,9 @@ def mcc(instance: str, exam: str, formulas: str | None, timeout: float | None,
     and a stubborn-set deadlock search; CTL and LTL formulas are simplified first
     (atoms the place bounds decide become constants), searched on the fly from the
     firing rule (an LTL counterexample ends the search; stubborn sets for LTL without
-    X), then checked on the complete graph (fixpoints; a Buchi product). --reduce applies the structural reductions first. Each line names its
-    TECHNIQUES. What the budget
-    leaves open is printed as CANNOT_COMPUTE and the exit code is 3; otherwise 0.
+    X), then checked on the complete graph (fixpoints; a Buchi product). --reduce
+    applies the structural reductions first. Each line names its TECHNIQUES. What the
+    budget leaves open is printed as CANNOT_COMPUTE and the exit code is 3; otherwise 0.
 
     \b
     Examples:
