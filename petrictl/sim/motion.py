@@ -40,7 +40,8 @@ from petrictl.scenario.scene import Part
 from petrictl.sim.person import min_jerk
 
 __all__ = ["HEADROOM", "Box", "CarryPlan", "HandShape", "Held", "carry_yaws", "collisions",
-           "held_geometry", "part_boxes", "plan_carry", "rects_overlap_many"]
+           "held_geometry", "held_sideways", "part_boxes", "plan_carry", "rects_overlap_many",
+           "turn_sweep"]
 
 #: Spacing (m) at which a path is checked between its samples.
 CHECK_STEP = 0.004
@@ -160,6 +161,44 @@ def held_geometry(hand: HandShape, block_offset: Sequence[float],
     block = Box(tuple(float(v) for v in block_offset), tuple(float(v) for v in block_half),
                 float(block_yaw), "block")
     return Held((block, *fingers, body))
+
+
+def held_sideways(hand: HandShape, block_offset: Sequence[float] | None,
+                  block_half: Sequence[float], grip: float) -> Held:
+    """An upright cup and the hand round it with the hand *pointing sideways* (its approach
+    axis horizontal, the fingers closing across the cup at its side): how the stand-up
+    skill puts a cup down upright and draws the hand back (``sim/robot.py``).
+
+    The frame is turned by the hand's approach direction: x along the approach (towards
+    the fingertips), y along the closing axis, z up. The fingers lie behind the grasp frame
+    from ``fingertip_above`` to ``hand_above`` along x, ``finger_width`` tall; the hand's
+    body lies behind them, long along the closing axis and ``hand_half[1]`` high either side
+    of the grasp frame. ``block_offset`` is the cup's centre from the hand position in this
+    frame (None: the hand has let go, no cup), ``block_half`` its half extents (x, y, z),
+    ``grip`` the half gap between the fingers. Every part is an upright box in this frame,
+    so :func:`collisions` checks it as it checks a carry.
+    """
+    f_lo, f_hi = hand.fingertip_above, hand.hand_above
+    reach = grip + hand.finger_thickness / 2
+    fingers = tuple(Box((-(f_lo + f_hi) / 2, sgn * reach, 0.0),
+                        ((f_hi - f_lo) / 2, hand.finger_thickness / 2, hand.finger_width / 2),
+                        0.0, "finger") for sgn in (-1.0, 1.0))
+    body = Box((-(hand.hand_above + hand.hand_height / 2), 0.0, 0.0),
+               (hand.hand_height / 2, hand.hand_half[0], hand.hand_half[1]), 0.0, "hand")
+    if block_offset is None:
+        return Held((*fingers, body))
+    block = Box(tuple(float(v) for v in block_offset), tuple(float(v) for v in block_half),
+                0.0, "block")
+    return Held((block, *fingers, body))
+
+
+def turn_sweep(reach: float, below: float) -> Held:
+    """One box that holds everything a hand turning about its position can sweep:
+    ``reach`` (m) round it on every side and above, ``below`` under it (what hangs lowest
+    while it turns). Checked free of obstacles before the stand-up turns the hand, since
+    the turning parts are not upright boxes."""
+    return Held((Box((0.0, 0.0, (reach - below) / 2), (reach, reach, (reach + below) / 2),
+                     0.0, "turn"),))
 
 
 def carry_yaws(m: int, yaw0: float, yaw1: float) -> np.ndarray:

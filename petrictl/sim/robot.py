@@ -541,8 +541,15 @@ class Robot:
         if sense is None:
             sense = TRUTH if look is None else CameraSkillSense(look, belief)
         with sense.acting(self.world):
-            job = _Move(self, obj, placement, view=sense.view(self.world), sense=sense,
-                        carry_path=carry_path, fault=fault, on_frame=on_frame)
+            view = sense.view(self.world)
+            stood = self._stand_up(obj, placement, view, sense, on_frame)
+            if stood is not None:
+                if not stood[1].ok:
+                    return stood[1]
+                view = stood[0].after if sense.by_camera else self.world
+            job = _Move(self, obj, placement, view=view, sense=sense,
+                        carry_path=carry_path, fault=fault, on_frame=on_frame,
+                        since=None if stood is None else stood[0])
             result = job.run()
             for _ in range(regrasps if sense.by_camera else 0):
                 if job.after is None or not job.misplaced:
@@ -553,6 +560,17 @@ class Robot:
                             on_frame=on_frame, since=job)
                 result = job.run()
         return result
+
+    def _stand_up(self, obj: str, placement: Placement, view: Layout, sense: SkillSense,
+                  on_frame: Callable[[int], None] | None) -> tuple[_Move, SkillResult] | None:
+        """A lying cup to be put down upright is stood up first (:mod:`petrictl.sim.standup`):
+        the attempt and its result; None when nothing needs standing up."""
+        from petrictl.sim.standup import StandUp, needs_standing  # it builds on _Move
+
+        if not needs_standing(self, view, obj, placement):
+            return None
+        job = StandUp(self, obj, placement, view=view, sense=sense, on_frame=on_frame)
+        return job, job.run()
 
 
 class _Move:
