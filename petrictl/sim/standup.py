@@ -12,8 +12,8 @@ up the hand turns it:
    the turn sweeps is checked free first): the cup's axis is now vertical and the hand
    points sideways, away from the robot;
 3. lower it sideways until the cup's base is a little above the table (:data:`DROPS`: higher
-   when the hand's body must pass over a low neighbour), let go, draw the hand straight
-   back and go home; the lowering and the retreat are checked against the other objects
+   when the hand's body must pass over a low neighbour), let go, draw the open hand back
+   off the cup's sides and up over its top, and go home; the lowering and the retreat are checked against the other objects
    and the table in :mod:`petrictl.sim.motion` (:func:`held_sideways`), the arm's links on
    the shadow arm;
 4. look (or read the truth): the cup must be upright on the stage.
@@ -27,6 +27,7 @@ hand is where the grasp's geometry puts it, as for the top grasp.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Sequence
 
@@ -63,8 +64,9 @@ __all__ = ["DROPS", "StandUp", "needs_standing"]
 #: What a hand turning about the grasp frame can sweep round it (m): the hand's body, its
 #: far corner from the grasp frame.
 TURN_REACH = 0.16
-#: How far the hand draws back after letting go (m), and then rises (m).
-RETREAT = 0.10
+#: How far the hand draws back after letting go (m: the open fingers leave the cup's
+#: sides), and then rises (m: the fingers pass over the cup's top).
+RETREAT = 0.012
 RISE = 0.10
 #: Approach directions tried, turned from straight away from the robot (degrees): across
 #: the robot's reach first (the Panda turns its hand sideways about a radial axis with its
@@ -75,8 +77,12 @@ TURN_SECONDS = 1.2
 #: Heights (m) of the cup's base over the table when it is let go, lowest first: a higher
 #: one lets the hand's body pass over a low neighbour behind the cup.
 DROPS = (0.008, 0.02, 0.03)
-#: Spacing (m) of the grid of table spots where a cup may be stood up.
+#: Spacing (m) of the grid of table spots where a cup may be stood up, how far from the
+#: robot's base (m) a spot may be (the turn needs the arm's middle reach), and how many
+#: spots are tried.
 GRID = 0.04
+REACH = (0.42, 0.68)
+MAX_SPOTS = 6
 #: A stood cup seen further than this from its stage (m) is reported.
 STAND_TOLERANCE = 2 * PLACE_TOLERANCE
 _HAND = HandShape(FINGERTIP_ABOVE, FINGER_THICKNESS, FINGER_WIDTH, HAND_ABOVE,
@@ -147,10 +153,20 @@ class StandUp(_Move):
         hi = np.max([np.asarray(r.center) + r.radius for r in regions], axis=0)
         grid = [np.array([x, y]) for x in np.arange(lo[0], hi[0] + 1e-9, GRID)
                 for y in np.arange(lo[1], hi[1] + 1e-9, GRID)]
+        base = np.asarray(v.scene.robot.base, float)[:2]
         free = [c for c in [np.asarray(r.center, float) for r in regions] + grid
-                if self._free(c)]
-        free.sort(key=lambda c: math.dist(c, pos[:2]))
-        return first + free
+                if self._free(c) and REACH[0] <= math.dist(c, base) <= REACH[1]]
+        # the most room round it first (the sideways hand needs it), then nearest the cup
+        free.sort(key=lambda c: (-round(self._room(c), 2), math.dist(c, pos[:2])))
+        return (first + free)[:MAX_SPOTS]
+
+    def _room(self, xy: np.ndarray) -> float:
+        """How far (m) ``xy`` is from the nearest other object's footprint (its centre
+        distance less its half diagonal)."""
+        v = self.view
+        return min((math.dist(xy, c) - math.hypot(*h) for c, h, _y in
+                    (v.footprint(n) for n in v.located_names() if n != self.obj)),
+                   default=1.0)
 
     def _free(self, xy: np.ndarray) -> bool:
         """Whether the cup standing at ``xy`` keeps :data:`FREE_MARGIN` from everything
@@ -200,7 +216,9 @@ class StandUp(_Move):
                     if why is None:
                         return None
                     failure = failure or why
-        return self.result(False, f"cannot stand {self.obj} up: {failure}", target=self.target)
+        return self.result(False, f"cannot stand {self.obj} up: no spot on the table leaves "
+                           f"the sideways hand room to put it down upright (at the roomiest, "
+                           f"{failure})", target=self.target)
 
     def _try_approach(self, spot: np.ndarray, turn: float, drop: float) -> str | None:
         """Plan the stand-up at ``spot`` with the hand pointing ``turn`` (rad) off straight
@@ -228,7 +246,7 @@ class StandUp(_Move):
         obstacles = self._obstacles()
         cup_half = (r, r, length)
         down_line = np.linspace(place + np.array([0.0, 0.0, 0.12]), place, 30)
-        back = np.linspace(place, place - RETREAT * u, 20)
+        back = np.linspace(place, place - RETREAT * u, 4)
         up = np.linspace(back[-1], back[-1] + np.array([0.0, 0.0, RISE]), 10)
         holding = held_sideways(_HAND, offset, cup_half, r)
         open_hand = held_sideways(_HAND, None, cup_half, self.preshape_width())
@@ -249,7 +267,7 @@ class StandUp(_Move):
             qs = self._solve_chain(turn_at, psi, sign, [place, back[-1], up[-1]], final_q)
         except Unreachable as exc:
             return str(exc)
-        for a, b in zip(qs, qs[1:]):  # the arm's links, not only the hand, on the way
+        for a, b in itertools.pairwise(qs):  # the arm's links, not only the hand, on the way
             touched = self._joint_move_touches(a, b)
             if touched:
                 return f"the arm would touch {', '.join(touched)}"
@@ -355,8 +373,8 @@ class StandUp(_Move):
         robot._fingers(self.preshape_width())
         robot._wait_fingers(clock, 0.5)
         self.phases.append("retreat")
-        self._line(self.side_place, self.back, 0.5, self.final_q)
-        self._line(self.back, self.up, 0.4, self.final_q)
+        self._line(self.side_place, self.back, 0.3, self.final_q)
+        self._line(self.back, self.up, 0.6, self.final_q)
         robot._joints_to(clock, robot.home, 1.2)
         robot._joints_settle(clock, robot.home)
         self._rest(1.5)

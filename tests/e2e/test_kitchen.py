@@ -1,13 +1,14 @@
 """End to end in the simulator, with the camera: the kitchen task (nets/kitchen), objects
-beyond boxes.
+beyond boxes, with ``--noise clean`` and ``--noise realistic``.
 
-Two cups and a block put away into a tray and a bowl, one cup lying on its side: the
-shipped net is learned from the two demonstrations of ``demos/`` (recorded with depth) and
-is sound; a clean run reaches the goal; the known error of ``perturb/red-back.yaml`` is
-replanned; the block taken out of the tray (``perturb/green-out.yaml``) is unknown, taught
-by ``demos/fix-green.yaml``, checked, and recovered alone on the next run. The toppled cup
-(``perturb/red-toppled.yaml``) is unknown and taught, but the robot has no skill that
-stands a cup up: the next run refuses the recovery with that reason. Each run takes 10-60 s.
+Two cups and a block put away into a tray and a bowl, one cup lying on its side. For each
+noise, from video: the two demonstrations of ``demos/`` are recorded (with depth), the net
+learned from them is the shipped one and is sound, and it plans; a run reaches the goal;
+the known error of ``perturb/red-back.yaml`` is replanned; the block taken out of the tray
+(``perturb/green-out.yaml``) and the cup toppled in it (``perturb/red-toppled.yaml``) are
+unknown, taught by ``demos/fix-green.yaml`` and ``demos/fix-red.yaml``, checked, and
+recovered alone on the next run (the robot stands the toppled cup up: sim/standup.py).
+Each run takes 10-60 s.
 """
 
 from __future__ import annotations
@@ -45,40 +46,67 @@ def test_the_shipped_net_is_the_task_with_containers_and_a_lying_cup() -> None:
     assert code == 0 and check["sound"]
 
 
+NOISES = ["clean", "realistic"]
+
+
+@pytest.fixture(scope="module", params=NOISES)
+def learned(request, tmp_path_factory) -> tuple[str, Path]:
+    """``(noise, net)``: the net learned from the two demonstrations recorded (with depth)
+    with that noise, checked sound and planned."""
+    noise = request.param
+    tmp = tmp_path_factory.mktemp(f"kitchen-{noise}")
+    for k, script in enumerate(("task", "task-2"), 1):
+        code, _, out = petrictl("record", "--scene", SCENE, "--script",
+                                K / "demos" / f"{script}.yaml", "--depth", "--noise", noise,
+                                "-o", tmp / f"d{k}")
+        assert code == 0, out
+    net = tmp / "net.yaml"
+    code, _, out = petrictl("learn", tmp / "d1", tmp / "d2", "--scene", SCENE, "-o", net)
+    assert code == 0, out
+    shipped, got = read_net(NET), read_net(net)
+    assert [t.name for t in got.transitions] == [t.name for t in shipped.transitions]
+    assert {p.state.describe() for p in got.places} == \
+        {p.state.describe() for p in shipped.places}
+    code, check, _ = petrictl("check", net, "--json")
+    assert code == 0 and check["sound"]
+    code, _, out = petrictl("plan", net)
+    assert code == 0 and "t1" in out, out
+    return noise, net
+
+
 @pytest.mark.parametrize("perturb", [None, "red-back"])
-def test_a_clean_run_and_a_known_error_reach_the_goal(perturb) -> None:
+def test_a_clean_run_and_a_known_error_reach_the_goal(learned, perturb) -> None:
+    noise, net = learned
     extra = () if perturb is None else ("--perturb", K / "perturb" / f"{perturb}.yaml")
-    code, data, _ = petrictl("run", NET, "--scene", SCENE, *extra, "--on-unknown", "stop",
-                             "--json")
+    code, data, _ = petrictl("run", net, "--scene", SCENE, *extra, "--noise", noise,
+                             "--on-unknown", "stop", "--json")
     assert code == 0 and data["reached_goal"], data.get("reason")
-    if perturb:
-        assert [e["kind"] for e in data["errors"]] == ["known"]
+    assert [e["kind"] for e in data["errors"]] == ([] if perturb is None else ["known"])
 
 
-def _taught_then_alone(tmp_path: Path, perturb: str, fix: str) -> tuple[int, dict, str]:
+def _taught_then_alone(learned: tuple[str, Path], tmp_path: Path, perturb: str,
+                       fix: str) -> tuple[int, dict, str]:
     """Run with ``perturb``, taught by ``fix`` (the lesson must pass the check), then the
     extended net again with the same perturbation and no teacher: its exit, JSON, text."""
+    noise, net = learned
     saved = tmp_path / "extended.yaml"
     perturbation = K / "perturb" / f"{perturb}.yaml"
-    code, taught, _ = petrictl("run", NET, "--scene", SCENE, "--perturb", perturbation,
-                               "--teach", K / "demos" / f"{fix}.yaml", "--save", saved,
-                               "--exact", "--json")
+    code, taught, _ = petrictl("run", net, "--scene", SCENE, "--perturb", perturbation,
+                               "--noise", noise, "--teach", K / "demos" / f"{fix}.yaml",
+                               "--save", saved, "--exact", "--json")
     assert code == 0 and taught["reached_goal"], taught.get("reason")
     assert taught["errors"][0]["kind"] == "unknown"
-    code, check, _ = petrictl("check", saved, "--against", NET, "--json")
+    code, check, _ = petrictl("check", saved, "--against", net, "--json")
     assert code == 0 and check["sound"], check["violations"]
     return petrictl("run", saved, "--scene", SCENE, "--perturb", perturbation,
-                    "--on-unknown", "stop", "--json")
+                    "--noise", noise, "--on-unknown", "stop", "--json")
 
 
-def test_a_block_taken_out_of_the_tray_is_taught_then_recovered_alone(tmp_path) -> None:
-    code, alone, _ = _taught_then_alone(tmp_path, "green-out", "fix-green")
+@pytest.mark.parametrize("perturb, fix", [("green-out", "fix-green"), ("red-toppled", "fix-red")])
+def test_an_unknown_error_is_taught_then_recovered_alone(learned, tmp_path, perturb,
+                                                         fix) -> None:
+    """The block taken out of the tray, and the cup toppled in it (the robot stands it up:
+    on the old main that recovery was refused, "cannot stand red up")."""
+    code, alone, _ = _taught_then_alone(learned, tmp_path, perturb, fix)
     assert code == 0 and alone["reached_goal"], alone.get("reason")
     assert alone["learned"] == [] and [e["kind"] for e in alone["errors"]] == ["known"]
-
-
-def test_a_toppled_cup_is_taught_but_not_stood_up_by_the_robot(tmp_path) -> None:
-    code, alone, out = _taught_then_alone(tmp_path, "red-toppled", "fix-red")
-    # the recovery is refused every time: the run gives up (its attempts are a budget)
-    assert code == 3 and alone["verdict"] == "gave up" and not alone["reached_goal"]
-    assert "cannot stand red up: it lies on its side" in out

@@ -198,3 +198,39 @@ def test_a_wall_too_tall_to_pass_over_is_gone_round():
     start = plan_carry(line, 0.0, 1.0, held, [Box((0.0, 0.0, 0.1), (0.1, 0.1, 0.1), 0.0, "b")],
                        table_z=0.0, ceiling=0.3)
     assert start.reason == "the carry's start touches b"
+
+
+def test_the_sideways_hand_is_behind_the_cup_and_as_wide_as_the_hand() -> None:
+    """The stand-up's hand pointing sideways (along +x here): its body lies behind the cup
+    and is long across the approach, so a block behind the cup to one side is touched and
+    one in front of it is not; with the cup let go, only the hand is checked."""
+    from petrictl.sim.motion import held_sideways
+
+    cup = (0.022, 0.022, 0.035)
+    held = held_sideways(HAND, (0.002, 0.0, 0.0), cup, 0.022)
+    assert [b.name for b in held.boxes] == ["block", "finger", "finger", "hand"]
+    assert held.below == pytest.approx(0.035)  # the cup, upright; the body 3.5 cm
+    behind = Box((-0.09, 0.08, 0.0), (0.02, 0.02, 0.02), 0.0, "behind")
+    front = Box((0.09, 0.08, 0.0), (0.02, 0.02, 0.02), 0.0, "front")
+    at = np.array([[0.0, 0.0, 0.02]])
+    assert collisions(at, np.zeros(1), held, [behind], margin=0.003)[1] == {"behind"}
+    assert not collisions(at, np.zeros(1), held, [front], margin=0.003)[0].any()
+    # the same block behind, with the hand turned to point the other way, is in front
+    assert not collisions(at, np.full(1, math.pi), held, [behind], margin=0.003)[0].any()
+    empty = held_sideways(HAND, None, cup, 0.032)
+    assert [b.name for b in empty.boxes] == ["finger", "finger", "hand"]
+    # high enough, the hand's body passes over a low neighbour behind the cup
+    assert not collisions(np.array([[0.0, 0.0, 0.08]]), np.zeros(1), empty, [behind],
+                          margin=0.003)[0].any()
+
+
+def test_a_turn_sweeps_a_box_round_the_hand() -> None:
+    from petrictl.sim.motion import turn_sweep
+
+    sweep = turn_sweep(0.16, 0.057)
+    assert sweep.below == pytest.approx(0.057) and sweep.above == pytest.approx(0.16)
+    near = Box((0.12, 0.0, 0.02), (0.02, 0.02, 0.02), 0.0, "near")
+    assert collisions(np.array([[0.0, 0.0, 0.07]]), np.zeros(1), sweep, [near],
+                      margin=0.0)[0].any()
+    assert not collisions(np.array([[0.0, 0.0, 0.10]]), np.zeros(1), sweep, [near],
+                          margin=0.0)[0].any()

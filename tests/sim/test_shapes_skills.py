@@ -1,7 +1,8 @@
 """The robot's skills for the new shapes (nets/kitchen), by the truth and by the camera
 alone: an upright cup and a block into a tray, a lying cup into a bowl (taken across its
-diameter, put down as held), out of a container again; a full container refused; a
-container too small for the fingers refused by the lowering's check against its walls.
+diameter, put down as held), out of a container again; a lying cup stood up (where it lies,
+or beside the tray it toppled in); a full container refused; a container too small for the
+fingers refused by the lowering's check against its walls.
 
 Camera-mode tests run sealed (``World.sealed``): a skill that read the simulator's truth
 would raise there, so each is also a test that the seal holds."""
@@ -79,11 +80,36 @@ def test_a_container_too_narrow_for_the_fingers_is_refused_before_the_arm_moves(
         assert sim.truth()["green"] == ObjectState("green", "C")
 
 
-def test_a_lying_cup_is_not_stood_up_and_the_reason_says_why() -> None:
-    with _sim(load_scene(SCENE), "truth") as sim:
-        res = _skill(sim, "blue", Placement("L", inside="bowl"))
-        assert not res.ok and res.reason.startswith("cannot stand blue up: it lies on its side")
-        assert res.phases == []  # refused before the arm moved
+@pytest.mark.parametrize("sense, noise", [("truth", "clean"), ("camera", "clean"),
+                                          ("camera", "realistic")])
+def test_a_lying_cup_is_stood_up_where_it_lies(sense, noise) -> None:
+    """Taken across its body, the hand turned a quarter turn, put down upright sideways,
+    then set on its spot by the top grasp (a look checks it in camera mode)."""
+    with _sim(with_noise(load_scene(SCENE), noise), sense) as sim:
+        res = _skill(sim, "blue", Placement("CR"))
+        assert res.ok, res.reason
+        assert res.phases[:6] == ["approach", "descend", "grasp", "lift", "carry", "turn"]
+        assert sim.truth()["blue"] == ObjectState("blue", "CR")  # upright: no pose attribute
+        # its axis vertical, as the scene's upright cup
+        rot = sim.world.p.getMatrixFromQuaternion(sim.world.pose("blue")[1].tolist())
+        assert rot[8] > 0.99
+
+
+@pytest.mark.parametrize("noise", ["clean", "realistic"])
+def test_a_cup_toppled_in_the_tray_is_stood_up_beside_it_and_put_back(noise) -> None:
+    """The sideways hand does not fit between the tray's walls: the cup is stood up on a
+    free spot of the table (the block and the other cup still about), then put into the
+    tray upright, and the block beside it."""
+    with _sim(with_noise(load_scene(SCENE), noise), "camera") as sim:
+        sim.world.place_object("red", Placement("R", inside="tray", pose="lying", yaw=90.0))
+        sim.world.settle()
+        assert sim.truth()["red"] == ObjectState("red", "R", attrs=(("in", "tray"),
+                                                                    ("pose", "lying")))
+        res = _skill(sim, "red", Placement("R", inside="tray"))
+        assert res.ok, res.reason
+        assert "turn" in res.phases
+        assert sim.truth()["red"] == ObjectState("red", "R", attrs=IN_TRAY)
+        assert sim.truth()["green"] == ObjectState("green", "R", attrs=IN_TRAY)
 
 
 def test_putting_into_something_that_is_not_a_container_is_bad_input() -> None:
