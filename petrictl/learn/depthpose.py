@@ -18,8 +18,10 @@ and returns a :class:`PoseEstimate`: one of :data:`POSES` or ``undecided``. The 
 2. **Tilt** = the angle of the plane's normal from vertical, with its standard error from
    the fit's covariance (delta method), never below :data:`TILT_SE_FLOOR` (what the
    sensor's quantisation and the face's edges leave even on a clean fit). ``tilted`` when
-   ``tilt - Z * se > TILT_DEG`` and ``tilt + Z * se < MAX_TILT`` (a steeper face may be
-   a side: which axis is up is then undecided); undecided when
+   ``tilt - Z * se > TILT_DEG`` and ``tilt + Z * se`` is below the steepest tilted face
+   (:func:`steepest_tilt`: ``90 - TILT_DEG`` for a cube, whose faces are alike; 45 when
+   only faces of the base's size fit the face seen; else :data:`MAX_TILT`, since a
+   steeper face may be a side and which axis is up is then undecided); undecided when
    ``|tilt - TILT_DEG| <= Z * se``.
 3. **Up axis** (a box that does not lean): the top's height above each surface it may rest
    on (the table, the tops of the objects seen under it) is compared with each of the box's
@@ -80,6 +82,7 @@ __all__ = [
     "quat_from_matrix",
     "rect_angle",
     "rotation_for",
+    "steepest_tilt",
 ]
 
 #: The pose states a box can be decided in (``turned`` is decided by the caller).
@@ -330,21 +333,45 @@ def estimate_pose(pts: np.ndarray, size: Sequence[float], rests: Sequence[float]
         return PoseEstimate(UNDECIDED, plane=plane,
                             reason=f"its top face is not flat ({1000 * plane.residual:.1f} mm "
                                    f"RMS)")
-    return _leaning(plane, tilt_limit) or _up_axis(plane, np.asarray(size, float), rests)
+    size = np.asarray(size, float)
+    return _leaning(plane, tilt_limit, size) or _up_axis(plane, size, rests)
 
 
-def _leaning(plane: TopPlane, tilt_limit: float) -> PoseEstimate | None:
+def steepest_tilt(plane: TopPlane, size: np.ndarray | None, tilt_limit: float) -> float:
+    """The steepest face (degrees) that still reads ``tilted`` (rule 2's upper bound).
+
+    A face leaning ``a`` degrees has its own axis ``a`` from the vertical and every other
+    body axis at least ``90 - a``. For a cube every face is alike: whichever face is seen,
+    no axis is within ``tilt_limit`` of the vertical while ``a < 90 - tilt_limit``, so the
+    cube is ``tilted`` up to there. For another box the seen face's axis is the one nearest
+    the vertical below 45 degrees: when only faces of the base's size fit the face seen, it
+    is the base leaning (``tilted``) up to 45; else (a side face may be seen, the box may be
+    lying) up to :data:`MAX_TILT`."""
+    if size is None:
+        return MAX_TILT
+    if _same_extent(size, 0, 1) and _same_extent(size, 1, 2) and _same_extent(size, 0, 2):
+        return 90.0 - tilt_limit
+    fitting = [i for i in range(3) if _face_fits(plane.sides, size, i)]
+    if fitting and all(_same_extent(size, i, 2) for i in fitting):
+        return 45.0
+    return MAX_TILT
+
+
+def _leaning(plane: TopPlane, tilt_limit: float,
+             size: np.ndarray | None = None) -> PoseEstimate | None:
     """Rule 2: ``tilted`` when the top's plane leans past ``tilt_limit`` by its standard
-    errors, undecided within them, None when it does not lean."""
+    errors and stays below :func:`steepest_tilt` by them, undecided within them, None when
+    it does not lean."""
     leaning = decide_angle(plane.tilt_deg, plane.tilt_se, tilt_limit)
     if leaning is None:
         return PoseEstimate(UNDECIDED, plane=plane,
                             reason=f"tilt {plane.tilt_deg:.1f} +- {plane.tilt_se:.1f} deg is "
                                    f"too near {tilt_limit:g}")
-    if leaning and decide_angle(plane.tilt_deg, plane.tilt_se, MAX_TILT) is not False:
+    steepest = steepest_tilt(plane, size, tilt_limit)
+    if leaning and decide_angle(plane.tilt_deg, plane.tilt_se, steepest) is not False:
         return PoseEstimate(UNDECIDED, plane=plane,
                             reason=f"tilt {plane.tilt_deg:.1f} +- {plane.tilt_se:.1f} deg: "
-                                   f"the face may be a side (over {MAX_TILT:g})")
+                                   f"the face may be a side (over {steepest:g})")
     return PoseEstimate("tilted", plane=plane) if leaning else None
 
 

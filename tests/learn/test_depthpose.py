@@ -45,6 +45,25 @@ def _face(size_xy: tuple[float, float], top: float, *, tilt_deg: float = 0.0,
     return np.stack([x + 0.5, y, z], axis=1)
 
 
+@pytest.mark.parametrize("size, face, tilt, state", [
+    # a cube: every face alike, so a steep face is still the cube leaning
+    ((0.04, 0.04, 0.04), (0.04, 0.04), 42.0, "tilted"),
+    # a flat box whose face seen is its broad top (no side is that large): its base leans
+    ((0.06, 0.06, 0.03), (0.06, 0.06), 36.0, "tilted"),
+    # a bar whose face seen could be a side: which axis is up is undecided
+    ((0.04, 0.04, 0.12), (0.04, 0.04), 36.0, UNDECIDED),
+])
+def test_a_steep_face_is_tilted_when_no_side_could_be_the_face_seen(size, face, tilt,
+                                                                    state) -> None:
+    """A face whose tilt is within its standard errors of 40 degrees (over which a face
+    may be a side): the box leans whichever of its alike faces it is (a cube), or when
+    only its broad top fits the face seen (a flat box, up to 45); it is undecided only
+    where a side of another size fits the face seen (a bar)."""
+    seen = (face[0], face[1] * math.cos(math.radians(tilt)))  # the face, seen from above
+    est = estimate_pose(_face(seen, 0.05, tilt_deg=tilt, noise=0.0003), size, [0.0])
+    assert est.state == state, est.reason
+
+
 def test_an_upright_bar_on_the_table() -> None:
     est = estimate_pose(_face((0.05, 0.16), 0.04, noise=0.001), (0.05, 0.16, 0.04), [0.0])
     assert est.state == "upright" and est.up_axis == 2 and est.bottom == 0.0

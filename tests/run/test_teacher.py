@@ -148,3 +148,21 @@ def test_the_teacher_corrects_into_containers_and_lays_a_cup_down_again() -> Non
         ("R", "tray", "upright")
     assert (moves["blue"].at, moves["blue"].inside, moves["blue"].pose) == \
         ("CR", None, "lying")
+
+
+def test_the_teacher_stands_a_toppled_cup_up_in_the_tray() -> None:
+    """The kitchen after t1 with the red cup knocked over in the tray: the correction is
+    the one move that stands it up there (upright, in the tray), which the robot follows
+    with its stand-up skill (sim/standup.py)."""
+    expected = {"p1": 1, "p2": 1, "p4": 1, "p5": 1, "p6": 1}
+    states = {"tray": ObjectState("tray", "R"), "bowl": ObjectState("bowl", "L"),
+              "red": ObjectState("red", "R", attrs=(("in", "tray"), ("pose", "lying"))),
+              "green": ObjectState("green", "C"),
+              "blue": ObjectState("blue", "CR", attrs=(("pose", "lying"),))}
+    obs = observe_marking(KITCHEN, states)
+    sit = UnknownSituation(2, "t1", obs, "unknown", 1, KITCHEN,
+                           KITCHEN.marking_dict(KITCHEN.goal), expected=expected)
+    script = correction_script(sit)
+    assert script is not None
+    assert [(m.object, m.placement.at, m.placement.inside, m.placement.pose)
+            for m in script.moves] == [("red", "R", "tray", "upright")]

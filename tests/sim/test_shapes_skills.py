@@ -109,7 +109,9 @@ def test_a_cup_toppled_in_the_tray_is_stood_up_beside_it_and_put_back(noise) -> 
         assert res.ok, res.reason
         assert "turn" in res.phases
         assert sim.truth()["red"] == ObjectState("red", "R", attrs=IN_TRAY)
+        assert _skill(sim, "green", Placement("R", inside="tray")).ok
         assert sim.truth()["green"] == ObjectState("green", "R", attrs=IN_TRAY)
+        assert sim.truth()["red"] == ObjectState("red", "R", attrs=IN_TRAY)
 
 
 def test_putting_into_something_that_is_not_a_container_is_bad_input() -> None:
