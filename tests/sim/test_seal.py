@@ -98,7 +98,7 @@ def _pybullet_uses(path: Path) -> list[str]:
 
 @pytest.mark.parametrize("module", ["petrictl/sim/robot.py", "petrictl/sim/motion.py",
                                     "petrictl/sim/sense.py", "petrictl/sim/belief.py",
-                                    "petrictl/sim/layout.py"])
+                                    "petrictl/sim/layout.py", "petrictl/sim/standup.py"])
 def test_the_skills_hold_no_raw_pybullet_module(module):
     """By construction: the skills call the world only through its guarded client and
     their IK arm through a private one, so no call can go around the seal."""
