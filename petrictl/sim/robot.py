@@ -605,26 +605,40 @@ class _Move:
         self.seen_at: np.ndarray | None = None
 
     def run(self) -> SkillResult:
-        """The phases in order; an unreachable pose on the way ends the attempt."""
+        """The phases in order (:meth:`plan_phases`, then :meth:`motion_phases`; the first
+        result one returns ends the attempt), then the verdict; an unreachable pose on the
+        way ends the attempt too."""
         try:
-            for phase in (self.refusals, self.where, self.choose_yaw):
+            for phase in self.plan_phases():
                 refusal = phase()
                 if refusal is not None:
                     return refusal
         except Unseen as exc:
-            return self.result(False, f"cannot move {self.obj}: {exc}")
+            return self.result(False, f"{self.cannot()}: {exc}")
         try:
-            for phase in (self.pick, self.carry):
+            for phase in self.motion_phases():
                 stop = phase()
                 if stop is not None:
                     return stop
-            self.place()
         except Unreachable as exc:  # a pose on the way (IK per frame) failed
-            self.robot._fingers(FINGER_OPEN)
-            self.robot._home(self.clock)
-            return self.result(False, f"moving {self.obj} to {self.placement.at}: {exc}",
-                               target=self.target)
+            return self._give_up(f"{self.doing()}: {exc}")
         return self.verdict()
+
+    def plan_phases(self) -> tuple[Callable[[], SkillResult | None], ...]:
+        """The phases before the arm moves (each may refuse)."""
+        return (self.refusals, self.where, self.choose_yaw)
+
+    def motion_phases(self) -> tuple[Callable[[], SkillResult | None], ...]:
+        """The phases that move the arm (each may stop the attempt)."""
+        return (self.pick, self.carry, self.place)
+
+    def cannot(self) -> str:
+        """How a refusal of this attempt starts."""
+        return f"cannot move {self.obj}"
+
+    def doing(self) -> str:
+        """What this attempt does, for a pose on the way that cannot be reached."""
+        return f"moving {self.obj} to {self.placement.at}"
 
     @property
     def camera(self) -> bool:
@@ -1108,8 +1122,8 @@ class _Move:
                 sp.removeBody(body)
         return hit
 
-    def place(self) -> None:
-        """Lower the block, release it, retreat and go home."""
+    def place(self) -> SkillResult | None:
+        """Lower the block, release it, retreat and go home (it never stops the attempt)."""
         robot, clock, place, yaw = self.robot, self.clock, self.place_at, self.place_hand_yaw
         self.phases.append("lower")
         robot._line(clock, self.above, place, 0.7, yaw)
@@ -1123,6 +1137,7 @@ class _Move:
         robot._joints_to(clock, robot.home, 1.0)
         robot._joints_settle(clock, robot.home)
         self._rest(1.5)
+        return None
 
     def verdict(self) -> SkillResult:
         """After the skill: everything still in the workspace, the block near its target

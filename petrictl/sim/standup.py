@@ -13,9 +13,9 @@ up the hand turns it:
    points sideways, away from the robot;
 3. lower it sideways until the cup's base is a little above the table (:data:`DROPS`: higher
    when the hand's body must pass over a low neighbour), let go, draw the open hand back
-   off the cup's sides and up over its top, and go home; the lowering and the retreat are checked against the other objects
-   and the table in :mod:`petrictl.sim.motion` (:func:`held_sideways`), the arm's links on
-   the shadow arm;
+   off the cup's sides and up over its top, and go home; the lowering and the retreat are
+   checked against the other objects and the table in :mod:`petrictl.sim.motion`
+   (:func:`held_sideways`), the arm's links on the shadow arm;
 4. look (or read the truth): the cup must be upright on the stage.
 
 :meth:`Robot.pick_and_place` runs it first when a lying cup is to be put down upright, and
@@ -35,7 +35,6 @@ import numpy as np
 
 from petrictl.scenario.perturbation import NO_FAULT
 from petrictl.scenario.scene import Placement
-from petrictl.sim.belief import Unseen
 from petrictl.sim.layout import FREE_MARGIN, Layout, quat_mul, rects_overlap
 from petrictl.sim.motion import Box, HandShape, collisions, held_sideways, turn_sweep
 from petrictl.sim.person import min_jerk
@@ -117,24 +116,19 @@ class StandUp(_Move):
                          fault=NO_FAULT, on_frame=on_frame)
         self.goal = placement
 
-    def run(self) -> SkillResult:
-        """The phases in order; an unreachable pose on the way ends the attempt."""
-        try:
-            for phase in (self.refusals, self.stage, self.choose_yaw, self.sideways):
-                refusal = phase()
-                if refusal is not None:
-                    return refusal
-        except Unseen as exc:
-            return self.result(False, f"cannot stand {self.obj} up: {exc}")
-        try:
-            for phase in (self.pick, self.carry, self.turn):
-                stop = phase()
-                if stop is not None:
-                    return stop
-            self.put_upright()
-        except Unreachable as exc:
-            return self._give_up(f"standing {self.obj} up: {exc}")
-        return self.stood()
+    def plan_phases(self) -> tuple[Callable[[], SkillResult | None], ...]:
+        """The stage and the sideways plan before the arm moves."""
+        return (self.refusals, self.stage, self.choose_yaw, self.sideways)
+
+    def motion_phases(self) -> tuple[Callable[[], SkillResult | None], ...]:
+        """Take it, carry it over the stage, turn it, put it down upright."""
+        return (self.pick, self.carry, self.turn, self.put_upright)
+
+    def cannot(self) -> str:
+        return f"cannot stand {self.obj} up"
+
+    def doing(self) -> str:
+        return f"standing {self.obj} up"
 
     # ----- planning ---------------------------------------------------------------------
     def _stage_spots(self) -> list[np.ndarray]:
@@ -182,7 +176,7 @@ class StandUp(_Move):
         computes them for the cup put down there lying."""
         self.spots = self._stage_spots()
         if not self.spots:
-            return self.result(False, f"cannot stand {self.obj} up: no free spot on the table")
+            return self.result(False, f"{self.cannot()}: no free spot on the table")
         return self._at_spot(self.spots[0])
 
     def _at_spot(self, spot: np.ndarray) -> SkillResult | None:
@@ -216,7 +210,7 @@ class StandUp(_Move):
                     if why is None:
                         return None
                     failure = failure or why
-        return self.result(False, f"cannot stand {self.obj} up: no spot on the table leaves "
+        return self.result(False, f"{self.cannot()}: no spot on the table leaves "
                            f"the sideways hand room to put it down upright (at the roomiest, "
                            f"{failure})", target=self.target)
 
@@ -363,7 +357,7 @@ class StandUp(_Move):
             return self.result(False, reason, target=self.target)
         return None
 
-    def put_upright(self) -> None:
+    def put_upright(self) -> SkillResult | None:
         """Lower the cup sideways onto the stage, let go, draw back, rise, go home."""
         robot, clock = self.robot, self.clock
         self.phases.append("lower")
@@ -378,9 +372,10 @@ class StandUp(_Move):
         robot._joints_to(clock, robot.home, 1.2)
         robot._joints_settle(clock, robot.home)
         self._rest(1.5)
+        return None
 
-    def stood(self) -> SkillResult:
-        """The verdict: the cup upright, near the stage (a look, or the truth)."""
+    def verdict(self) -> SkillResult:
+        """The cup upright, near the stage (a look, or the truth)."""
         view = self.sense.look() if self.camera else self.w
         if self.camera:
             self.after = view
