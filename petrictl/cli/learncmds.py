@@ -40,7 +40,7 @@ from petrictl.learn.subtask import (
 from petrictl.net import Net, format_marking, parse_marking
 from petrictl.scenario.recording import is_bag
 from petrictl.scenario.rosbag import parse_topics
-from petrictl.scenario.scene import load_scene
+from petrictl.scenario.scene import load_scene, with_noise
 from petrictl.sim.provenance import with_scene
 
 __all__ = ["history", "learn", "undo"]
@@ -105,6 +105,9 @@ def _progress(msg: str) -> None:
                    "run of demonstrated steps that does it becomes one transition refined "
                    "by NET, and a hierarchical YAML net is written (docs/hierarchy.md, "
                    "'Learning with sub-tasks').")
+@click.option("--noise", type=click.Choice(["clean", "realistic"]), default=None,
+              help="The camera noise the recordings were made with (record --noise), over "
+                   "the scene's own camera.noise (docs/formats.md, 'Camera noise').")
 @click.option("--moved-only", "moved", is_flag=True,
               help="Leave out the objects no demonstration moved: a net to use as a "
                    "sub-task (--subtask) in tasks of a bigger scene.")
@@ -113,8 +116,8 @@ def _progress(msg: str) -> None:
 def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source: str,
           topics: str | None, initial: str | None, goal: str | None, name: str | None,
           extend_path: str | None, failed: str | None, expected: str | None, force: bool,
-          dry_run: bool, generalise: bool, subtask_paths: tuple[str, ...], moved: bool,
-          max_states: int | None, timeout: float | None, as_json: bool) -> None:
+          dry_run: bool, generalise: bool, subtask_paths: tuple[str, ...], noise: str | None,
+          moved: bool, max_states: int | None, timeout: float | None, as_json: bool) -> None:
     """Learn a task net from demonstrations, or extend one with a learned correction.
 
     A RECORDING is a directory made by `petrictl record`, or its video file, or its trace
@@ -178,6 +181,8 @@ def learn(recordings: tuple[str, ...], scene_path: str, out: str | None, source:
         raise InputError("give at least one RECORDING (a directory from `petrictl record`, "
                          "a video or a trace file)")
     scene = load_scene(scene_path)
+    if noise is not None:  # recorded with --noise: the camera the recordings name
+        scene = with_noise(scene, noise)
     topic_map = parse_topics(topics)
     if extend_path is not None:
         if subtask_paths:

@@ -61,7 +61,8 @@ def learned(request, tmp_path_factory) -> tuple[str, Path]:
                                 "-o", tmp / f"d{k}")
         assert code == 0, out
     net = tmp / "net.yaml"
-    code, _, out = petrictl("learn", tmp / "d1", tmp / "d2", "--scene", SCENE, "-o", net)
+    code, _, out = petrictl("learn", tmp / "d1", tmp / "d2", "--scene", SCENE,
+                            "--noise", noise, "-o", net)
     assert code == 0, out
     shipped, got = read_net(NET), read_net(net)
     assert [t.name for t in got.transitions] == [t.name for t in shipped.transitions]
