@@ -541,8 +541,15 @@ class Robot:
         if sense is None:
             sense = TRUTH if look is None else CameraSkillSense(look, belief)
         with sense.acting(self.world):
-            job = _Move(self, obj, placement, view=sense.view(self.world), sense=sense,
-                        carry_path=carry_path, fault=fault, on_frame=on_frame)
+            view = sense.view(self.world)
+            stood = self._stand_up(obj, placement, view, sense, on_frame)
+            if stood is not None:
+                if not stood[1].ok:
+                    return stood[1]
+                view = stood[0].after if sense.by_camera else self.world
+            job = _Move(self, obj, placement, view=view, sense=sense,
+                        carry_path=carry_path, fault=fault, on_frame=on_frame,
+                        since=None if stood is None else stood[0])
             result = job.run()
             for _ in range(regrasps if sense.by_camera else 0):
                 if job.after is None or not job.misplaced:
@@ -553,6 +560,17 @@ class Robot:
                             on_frame=on_frame, since=job)
                 result = job.run()
         return result
+
+    def _stand_up(self, obj: str, placement: Placement, view: Layout, sense: SkillSense,
+                  on_frame: Callable[[int], None] | None) -> tuple[_Move, SkillResult] | None:
+        """A lying cup to be put down upright is stood up first (:mod:`petrictl.sim.standup`):
+        the attempt and its result; None when nothing needs standing up."""
+        from petrictl.sim.standup import StandUp, needs_standing  # it builds on _Move
+
+        if not needs_standing(self, view, obj, placement):
+            return None
+        job = StandUp(self, obj, placement, view=view, sense=sense, on_frame=on_frame)
+        return job, job.run()
 
 
 class _Move:
@@ -587,26 +605,40 @@ class _Move:
         self.seen_at: np.ndarray | None = None
 
     def run(self) -> SkillResult:
-        """The phases in order; an unreachable pose on the way ends the attempt."""
+        """The phases in order (:meth:`plan_phases`, then :meth:`motion_phases`; the first
+        result one returns ends the attempt), then the verdict; an unreachable pose on the
+        way ends the attempt too."""
         try:
-            for phase in (self.refusals, self.where, self.choose_yaw):
+            for phase in self.plan_phases():
                 refusal = phase()
                 if refusal is not None:
                     return refusal
         except Unseen as exc:
-            return self.result(False, f"cannot move {self.obj}: {exc}")
+            return self.result(False, f"{self.cannot()}: {exc}")
         try:
-            for phase in (self.pick, self.carry):
+            for phase in self.motion_phases():
                 stop = phase()
                 if stop is not None:
                     return stop
-            self.place()
         except Unreachable as exc:  # a pose on the way (IK per frame) failed
-            self.robot._fingers(FINGER_OPEN)
-            self.robot._home(self.clock)
-            return self.result(False, f"moving {self.obj} to {self.placement.at}: {exc}",
-                               target=self.target)
+            return self._give_up(f"{self.doing()}: {exc}")
         return self.verdict()
+
+    def plan_phases(self) -> tuple[Callable[[], SkillResult | None], ...]:
+        """The phases before the arm moves (each may refuse)."""
+        return (self.refusals, self.where, self.choose_yaw)
+
+    def motion_phases(self) -> tuple[Callable[[], SkillResult | None], ...]:
+        """The phases that move the arm (each may stop the attempt)."""
+        return (self.pick, self.carry, self.place)
+
+    def cannot(self) -> str:
+        """How a refusal of this attempt starts."""
+        return f"cannot move {self.obj}"
+
+    def doing(self) -> str:
+        """What this attempt does, for a pose on the way that cannot be reached."""
+        return f"moving {self.obj} to {self.placement.at}"
 
     @property
     def camera(self) -> bool:
@@ -1090,8 +1122,8 @@ class _Move:
                 sp.removeBody(body)
         return hit
 
-    def place(self) -> None:
-        """Lower the block, release it, retreat and go home."""
+    def place(self) -> SkillResult | None:
+        """Lower the block, release it, retreat and go home (it never stops the attempt)."""
         robot, clock, place, yaw = self.robot, self.clock, self.place_at, self.place_hand_yaw
         self.phases.append("lower")
         robot._line(clock, self.above, place, 0.7, yaw)
@@ -1105,6 +1137,7 @@ class _Move:
         robot._joints_to(clock, robot.home, 1.0)
         robot._joints_settle(clock, robot.home)
         self._rest(1.5)
+        return None
 
     def verdict(self) -> SkillResult:
         """After the skill: everything still in the workspace, the block near its target
