@@ -224,6 +224,10 @@ class JudgedWorld:
     def wait(self, seconds: float) -> None:
         self.inner.wait(seconds)
 
+    def look_from(self, objects: Sequence[str]) -> str | None:
+        """The inner world's look from a better viewpoint (the wrist camera)."""
+        return self.inner.look_from(objects)
+
     def final_truth(self) -> Observation:
         """The truth at the end of the run, by the referee's own chain: the simulator's
         poses abstracted with the referee's last truth as the hysteresis prior, never the

@@ -20,7 +20,10 @@ regions:
   R:  {center: [0.50, -0.30], radius: 0.08}
 camera: {eye: [1.10, 0.0, 0.80], target: [0.50, 0.0, 0.02], up: [0, 0, 1], fov: 50,
          width: 320, height: 240, near: 0.05, far: 3.0, fps: 30}
-robot: {urdf: franka_panda/panda.urdf, base: [0, 0, 0]}
+# a camera on the hand (docs/formats.md): the run looks again from it at a block the scene
+# camera cannot see or decide (a block under the bar)
+robot: {urdf: franka_panda/panda.urdf, base: [0, 0, 0],
+        wrist_camera: {fov: 58, width: 240, height: 180}}
 goal:
   red:   {at: CR}
   blue:  {at: CL}

@@ -31,7 +31,9 @@ at rest) and of "unseen"; they sum to 1.
 **Over looks** (:func:`combine`, :class:`BeliefTracker`). An object's belief is the
 mixture of its looks since it was last touched (the robot acted on it, or a look saw it
 move, or saw something it rests on or carries move: :attr:`LookBelief.moved`), each
-weighted by the share of it that was seen and by :data:`DECAY` per look of age. A block
+weighted by the share of it that was seen and by :data:`DECAY` per look of age; a look from
+a better viewpoint (:attr:`LookBelief.fresh`, the wrist camera's) replaces the earlier looks
+of the objects it saw. A block
 seen at rest therefore stays where it was while it is unseen; and since a mixture never
 gives a state more than the most any look gave it, combining looks never makes the robot
 surer of a state than one look was.
@@ -127,10 +129,13 @@ class LookInput:
 
 @dataclass(frozen=True)
 class LookBelief:
-    """One look's state distribution per object, and the objects it saw move."""
+    """One look's state distribution per object, the objects it saw move, and those it saw
+    from a better viewpoint (``fresh``: a wrist camera's look at them, close and from the
+    side, whose view replaces what the scene camera could and could not see of them)."""
 
     objects: Mapping[str, StateDist]
     moved: frozenset[str] = frozenset()
+    fresh: frozenset[str] = frozenset()
 
 
 def _rot_axis(axis: np.ndarray, angle: float) -> np.ndarray:
@@ -378,8 +383,10 @@ class BeliefTracker:
         touched = self._touched_by(net, beliefs, look.moved) if look.moved else set()
         for o, b in beliefs.items():
             top = b.top()[0] if b.unseen < 1.0 else self._last.get(o)
-            # a detected motion, or a certain state that changed: the old looks are void
-            if o in touched or (b.top()[1] >= 1.0 and top != self._last.get(o)):
+            # a detected motion, a certain state that changed, or a better view of it: the
+            # old looks are void
+            if o in touched or o in look.fresh or \
+                    (b.top()[1] >= 1.0 and top != self._last.get(o)):
                 self.looks[o] = []
             self.looks[o] = [*self.looks[o], b][-MAX_LOOKS:]
             if b.unseen < 1.0:

@@ -36,7 +36,7 @@
       case "start": return "net " + e.net + ", seed " + e.seed;
       case "perturbation": return e.description;
       case "observation": {
-        const again = e.again ? "looked again for " + e.again.join(", ") + ": " : "";
+        const again = e.again ? "looked again" + (e.camera ? " from the " + e.camera : "") + " for " + e.again.join(", ") + ": " : "";
         const top = e.belief && e.belief.markings.length ? " belief " + e.belief.markings[0].p.toFixed(2) : (e.belief ? " belief: no marking" : "");
         if (e.marking === null) return again + "#" + e.step + " unknown: " + Object.keys(e.unknown || {}).join(", ") + top;
         return again + "#" + e.step + " " + (e.marking_name ? e.marking_name + " " : "") + "(" + markingText(e.marking) + ")" + top;

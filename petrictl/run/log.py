@@ -207,6 +207,9 @@ class ObservationEvent(Event):
     belief: dict[str, Any] | None = field(default=None, metadata=_OPTIONAL)
     #: A look taken again: the objects the last look was not sure enough of (or did not see).
     again: list[str] | None = field(default=None, metadata=_OPTIONAL)
+    #: A look taken from a better viewpoint than the scene camera's: the camera (``wrist``,
+    #: the one on the arm's hand, turned to the objects the look again is for).
+    camera: str | None = field(default=None, metadata=_OPTIONAL)
 
 
 @dataclass(frozen=True)

@@ -386,6 +386,7 @@ class Loop:
         self.tracker = BeliefTracker(net_objects(net)) if limits.confidence > 0 else None
         self.belief: MarkingBelief | None = None
         self.belief_looks = 0  # looks again, since the last action, for the belief
+        self.viewed = False  # a look from a better viewpoint taken since the last action
         self.beliefs: list[dict[str, Any]] = []  # each look's belief, for the result
         #: The actions that failed from each marking (tried last from it when replanning).
         self.failed_at: dict[tuple[int, ...], set[str]] = {}
@@ -443,11 +444,12 @@ class Loop:
         return due
 
     # ----- the steps --------------------------------------------------------------------
-    def look(self, again: list[str] | None = None) -> Observation:
+    def look(self, again: list[str] | None = None, camera: str | None = None) -> Observation:
         """Observe the world and map it onto the net (the run's latest observation); with
         a belief, combine the world's belief of the look into it. ``again``: the objects
-        a look again is taken for (recorded with a belief: with ``confidence`` 0 the log
-        is the one of the loop before the belief)."""
+        a look again is taken for, ``camera``: the better view it was taken from (the
+        wrist's), both recorded with a belief: with ``confidence`` 0 the log is the one
+        of the loop before the belief."""
         self.step += 1
         states = self.world_call("observing", self.world.observe)
         obs = observe_marking(self.net, states)
@@ -456,7 +458,8 @@ class Loop:
         if self.tracker is not None:
             self.belief = self.tracker.update(net, self._look_belief(states))
             data = self.belief.to_data()
-            self.beliefs.append({"step": self.step, "again": again, **data})
+            self.beliefs.append({"step": self.step, "again": again, **data,
+                                 **({"camera": camera} if camera else {})})
         self.emit(ObservationEvent(
             step=self.step, states=obs.states_data(),
             marking=None if obs.marking is None else net.marking_dict(obs.marking),
@@ -464,7 +467,8 @@ class Loop:
             unknown={o: None if s is None else s.to_dict() for o, s in obs.unknown.items()},
             poses=self._world_report("seen_poses"), links=self._world_report("robot_links"),
             belief=data,
-            again=again if self.tracker is not None else None))
+            again=again if self.tracker is not None else None,
+            camera=camera if self.tracker is not None else None))
         self.obs = self.final = obs
         if not _unseen(obs):
             self.unseen_looks = 0
@@ -480,12 +484,27 @@ class Loop:
         return certain_look(states)
 
     def _settle_and_look(self, what: list[str]) -> None:
-        """Wait ``unseen_wait`` s (when the world can wait), then look again for ``what``."""
+        """Look again for ``what``: from a better viewpoint when the world has one (the
+        wrist camera, :meth:`_better_view`), else after waiting ``unseen_wait`` s (when the
+        world can wait) from where the camera is."""
+        camera = self._better_view(what)
         wait = getattr(self.world, "wait", None)
-        if callable(wait) and self.limits.unseen_wait > 0:
+        if camera is None and callable(wait) and self.limits.unseen_wait > 0:
             self.world_call(f"waiting to see {', '.join(what)}",
                             lambda: wait(self.limits.unseen_wait))
-        self.look(again=what)
+        self.look(again=what, camera=camera)
+
+    def _better_view(self, what: list[str]) -> str | None:
+        """With a belief, once since the last action: ask the world to look at ``what``
+        from a better viewpoint for the next look (its ``look_from``: the arm turns the
+        wrist camera to them); the camera it will look from, or None (no such world, no
+        view, or used already)."""
+        look_from = getattr(self.world, "look_from", None)
+        if self.tracker is None or self.viewed or not callable(look_from):
+            return None
+        self.viewed = True
+        return self.world_call(f"looking at {', '.join(what)} from the wrist",
+                               lambda: look_from(what))
 
     def decide(self, obs: Observation) -> Observation | None:
         """The observation to act on, by the belief: its likeliest marking when that is
@@ -577,6 +596,7 @@ class Loop:
         """The belief forgets what the action touches: its object, where it goes, and
         the objects resting on it or under it now (their states change with it)."""
         self.belief_looks = 0
+        self.viewed = False
         if self.tracker is None or action is None:
             return
         touched = {action.object, *action.on}
@@ -615,6 +635,7 @@ class Loop:
         self._learn(sit, script, failed, record)
         self.pending = record
         self.belief_looks = 0
+        self.viewed = False
         if self.tracker is not None:
             self.tracker.forget()
         self.look()

@@ -16,6 +16,7 @@ act on it, and anything that changes the world (the person) makes it :meth:`forg
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from typing import Any, Protocol
@@ -24,14 +25,14 @@ import numpy as np
 
 from petrictl.learn.perception import FrameObservation, observe_frame, observe_world
 from petrictl.net import ObjectState
-from petrictl.scenario.scene import Scene
+from petrictl.scenario.scene import Camera, Scene
 from petrictl.sim.belief import Belief, Seen
 from petrictl.sim.person import FrameClock
 from petrictl.sim.sense import TRUTH, CameraSkillSense, SkillSense
 from petrictl.sim.world import World
 
 __all__ = ["SENSES", "CameraSense", "Sense", "TruthSense", "belief_of", "make_sense",
-           "position_sigma"]
+           "position_sigma", "with_view"]
 
 #: The names of the senses (``--sense``).
 SENSES = ("camera", "truth")
@@ -113,6 +114,10 @@ class CameraSense:
         #: Where the last look saw the objects (the next skill acts on it).
         self.belief: Belief | None = None
         self._last_look: tuple[int, FrameObservation] | None = None
+        #: A wrist camera's look taken for the next :meth:`observe` (its frame perceived,
+        #: and the beliefs of its poses), and the objects the last look took from it.
+        self._wrist: tuple[FrameObservation, Belief] | None = None
+        self.from_wrist: frozenset[str] = frozenset()
 
     def settle(self, clock: FrameClock, seconds: float) -> bool:
         return clock.settle_seen(seconds)
@@ -123,7 +128,25 @@ class CameraSense:
             self.settle(settle, seconds)
         obs = self.perceive()
         self.belief = belief_of(obs, self.scene)
+        self.from_wrist = frozenset()
+        if self._wrist is not None:
+            obs, self.belief, self.from_wrist = with_view(obs, self.belief, *self._wrist)
+            self._last_look = (self.world.steps, obs)
+            self._wrist = None
         return dict(obs.states(self.scene, previous))
+
+    def wrist_look(self, camera: Camera) -> None:
+        """Take a frame of the wrist camera placed at ``camera`` (by the arm's joints) and
+        perceive it with that camera's pose: the next :meth:`observe` combines it with the
+        scene camera's frame (:func:`with_view`)."""
+        rgb, depth, _seg = self.world.render_view(camera)
+        view = dataclasses.replace(self.scene, camera=camera)
+        obs = observe_frame(rgb, view, depth=depth)
+        # what the view itself cannot decide (a turn or tilt within its uncertainty of the
+        # threshold, judged at the view's own pose) is undecided in the combined look too
+        undecided = obs.decide(view)[1]
+        obs = dataclasses.replace(obs, undecided=undecided)
+        self._wrist = (obs, belief_of(obs, view))
 
     def seen_poses(self) -> dict[str, tuple[Any, Any] | None]:
         seen = {} if self.belief is None else self.belief.seen
@@ -139,7 +162,7 @@ class CameraSense:
         return []
 
     def forget(self) -> None:
-        self.belief = self._last_look = None
+        self.belief = self._last_look = self._wrist = None
 
     def measurement(self, previous: States | None, states: States) -> tuple[Any, ...]:
         assert self._last_look is not None  # observe() just looked
@@ -192,6 +215,36 @@ def belief_of(obs: FrameObservation, scene: Scene) -> Belief:
             obs.quats.get(n) if scene.object(n).round else None,  # a cup lying
             **angles)
     return Belief(scene, seen)
+
+
+def with_view(obs: FrameObservation, belief: Belief, view: FrameObservation,
+              view_belief: Belief) -> tuple[FrameObservation, Belief, frozenset[str]]:
+    """The scene camera's look with another camera's (the wrist's) where that one is
+    better: each object the view located, unless the view left its pose undecided while
+    the scene camera decided it, is taken from the view (its centre, orientation, pose
+    readings and position sigma, computed at the view's distance); the rest from the scene
+    camera. Returns the combined look, its belief of poses, and the objects taken from
+    the view."""
+    taken = frozenset(
+        n for n, p in view.positions.items() if p is not None and
+        (n not in view.undecided or obs.positions.get(n) is None or n in obs.undecided))
+    if not taken:
+        return obs, belief, taken
+
+    def pick(ours: Mapping[str, Any], theirs: Mapping[str, Any]) -> dict[str, Any]:
+        out = {n: v for n, v in ours.items() if n not in taken}
+        out.update({n: v for n, v in theirs.items() if n in taken})
+        return out
+
+    merged = dataclasses.replace(
+        obs, positions={**obs.positions, **{n: view.positions[n] for n in taken}},
+        visible={**obs.visible, **{n: True for n in taken}},
+        blobs=pick(obs.blobs, view.blobs), yaw=pick(obs.yaw, view.yaw),
+        supports=pick(obs.supports, view.supports), quats=pick(obs.quats, view.quats),
+        undecided=pick(obs.undecided, view.undecided), angles=pick(obs.angles, view.angles),
+        readings=pick(obs.readings, view.readings))
+    seen = {**belief.seen, **{n: view_belief.seen.get(n) for n in taken}}
+    return merged, Belief(belief.scene, seen), taken
 
 
 def position_sigma(scene: Scene, name: str, centre: Any, area: float | None) -> float:

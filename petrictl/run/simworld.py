@@ -107,6 +107,9 @@ class SimWorld:
         #: each object's last seen (pose, sigma) while nothing touched it.
         self._look: tuple[Any, ...] | None = None
         self._seen_last: dict[str, tuple[Any, float]] = {}
+        #: Where the robot last put each object (its skill's estimate): where to look for
+        #: it when no look has seen it since.
+        self._put: dict[str, np.ndarray] = {}
         self._video = None
         self.frames = 0
         #: Hands the person holds over blocks: body id -> looks left before it is taken away.
@@ -199,7 +202,46 @@ class SimWorld:
                            moved(self._seen_last[n][0], self._seen_last[n][1], p,
                                  sigmas.get(n, 0.0)))
         self._seen_last.update({n: (p, sigmas[n]) for n, p in poses.items() if p is not None})
-        return LookBelief(look_distributions(look, self.scene, previous=previous), motion)
+        fresh = frozenset(getattr(self.sensing, "from_wrist", frozenset()))
+        return LookBelief(look_distributions(look, self.scene, previous=previous), motion,
+                          fresh)
+
+    def look_from(self, objects: Sequence[str]) -> str | None:
+        """Prepare the next look from a better viewpoint for ``objects`` (the ones a look
+        was unsure of, or did not see): with a wrist camera (the scene's
+        ``robot.wrist_camera``) and the camera sense, the arm turns the wrist camera to
+        the first of them whose position is known (where a look last saw it, else where
+        the last look saw what it rests on or under), takes a frame, and goes home; the
+        next :meth:`observe` combines that frame with the scene camera's. Sealed: the
+        arm reads its own joints only. Returns the camera (``wrist``), or None when there
+        is none, no position to look at, or no view the arm reaches."""
+        if self.scene.robot.wrist is None or not isinstance(self.sensing, CameraSense):
+            return None
+        point = self._look_point(objects)
+        if point is None:
+            return None
+        clock = FrameClock(self.world, self._on_frame)
+        with self.world.sealed():
+            camera = self.robot.look_at(point, clock)
+            if camera is None:
+                return None
+            self.sensing.wrist_look(camera)
+            self.robot.go_home(self._on_frame)
+        return "wrist"
+
+    def _look_point(self, objects: Sequence[str]) -> np.ndarray | None:
+        """Where to look for ``objects``: the first one's last seen centre; else the centre
+        of a seen object the last look put on it or under it (a bar hiding it); else where
+        the robot last put it."""
+        for n in objects:
+            if n in self._seen_last:
+                return np.asarray(self._seen_last[n][0][0], float)
+        states = self._previous or {}
+        for n in objects:
+            for other, st in states.items():
+                if st is not None and n in (*st.on, *st.under) and other in self._seen_last:
+                    return np.asarray(self._seen_last[other][0][0], float)
+        return next((self._put[n] for n in objects if n in self._put), None)
 
     def seen_poses(self) -> dict[str, dict[str, list[float]] | None]:
         """Where the last look saw each object (camera: the perceived centre and yaw;
@@ -274,6 +316,7 @@ class SimWorld:
             if p.kind == "move":
                 self.intervene(p)
         landed = getattr(res, "landed", None)
+        self._put[action.object] = _put_point(self.scene, action.object, placement, landed)
         out_of = self.sensing.leaving()
         reason = getattr(res, "reason", None)
         ok = fault.skip or bool(getattr(res, "ok", False))  # a skipped action says "done"
@@ -349,6 +392,15 @@ class SimWorld:
         self.lessons.append(str(out))
         self._previous = None
         return str(out)
+
+
+def _put_point(scene: Scene, obj: str, placement: Placement, landed: Any) -> np.ndarray:
+    """Where the robot believes it put ``obj``: where its skill says it landed, else the
+    placement's region centre at the object's half height above the table."""
+    if landed is not None and len(landed) >= 3:
+        return np.asarray(landed[:3], float)
+    x, y = scene.regions[placement.at].center
+    return np.array([x, y, scene.table_height + scene.object(obj).size[2] / 2])
 
 
 def _pose(position: Sequence[float], rotation: Sequence[float]) -> dict[str, list[float]]:

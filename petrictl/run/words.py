@@ -72,6 +72,12 @@ def belief_text(net: Net | None, belief: Mapping[str, Any] | None,
     return "; ".join(parts)
 
 
+def _looked_again(e: ObservationEvent) -> str:
+    """``looked again``, with the camera when it was not the scene's: ``looked again from
+    the wrist``."""
+    return "looked again" if not e.camera else f"looked again from the {e.camera}"
+
+
 def seen_text(states: Mapping[str, Any] | None, only: Iterable[str] | None = None) -> str:
     """Object states from a log event in words: ``red at R on green, blue at CL``.
 
@@ -158,7 +164,7 @@ class Narrator:
                 text += f" (belief {e.belief['markings'][0]['p']:.2f})"
             out = [f"observe #{e.step}: {text}"]
             if e.again and e.belief:
-                out.append(f"  looked again: {belief_text(self.net, e.belief, e.again)}")
+                out.append(f"  {_looked_again(e)}: {belief_text(self.net, e.belief, e.again)}")
             return out
         if isinstance(e, ErrorEvent):
             where = _in_level(e.after)
@@ -281,7 +287,8 @@ class _Teller:
             self.last_states = e.states
             if e.again and e.belief:
                 self.flush_actions()
-                self.lines.append(f"looked again: {belief_text(self.net, e.belief, e.again)}")
+                self.lines.append(f"{_looked_again(e)}: "
+                                  f"{belief_text(self.net, e.belief, e.again)}")
         elif isinstance(e, ActionEvent):
             self.acts.append(_in_level(e.transition) + _transition_text(self.net, e.transition)
                              + ("" if e.ok else f" (failed: {e.reason})"))

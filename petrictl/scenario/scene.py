@@ -273,7 +273,14 @@ NOISE_PROFILES: dict[str, CameraNoise] = {
     "clean": CameraNoise(),
     "realistic": CameraNoise(rgb_sigma=4.0, lighting=0.12, depth_sigma=0.0015,
                              depth_step=0.001, depth_missing=0.02),
+    # a short-range camera on the wrist (RealSense D405 class), a third of a metre from
+    # what it looks at: more depth noise per metre squared than the scene camera, at a
+    # ninth of the squared distance; more pixels lost (the gripper's edges, glare near)
+    "wrist": CameraNoise(rgb_sigma=5.0, lighting=0.15, depth_sigma=0.004,
+                         depth_step=0.002, depth_missing=0.04),
 }
+#: The profile a wrist camera takes for ``--noise PROFILE`` (its own, a short-range one).
+WRIST_NOISE = {"clean": "clean", "realistic": "wrist", "wrist": "wrist"}
 
 
 @dataclass(frozen=True)
@@ -370,6 +377,10 @@ class RobotSpec:
     urdf: str = "franka_panda/panda.urdf"
     base: tuple[float, float, float] = (0.0, 0.0, 0.0)
     home: tuple[float, ...] = (0.0, -0.6, 0.0, -2.4, 0.0, 1.9, 0.785)
+    #: A camera on the hand (``robot: {wrist_camera: {...}}``), None without one: its
+    #: intrinsics and noise; its eye, target and up are placeholders, since where it looks
+    #: follows from the arm's joints (:mod:`petrictl.sim.wrist`).
+    wrist: Camera | None = None
 
 
 @dataclass(frozen=True)
@@ -483,7 +494,8 @@ _SHAPE_KEYS = {"box": ("size",), "cylinder": ("radius", "height"),
 _SIZE_KEYS = ("size", "radius", "height", "inner", "wall_height", "wall_thickness")
 _REGION_KEYS = ("center", "radius")
 _CAMERA_KEYS = ("eye", "target", "up", "fov", "width", "height", "near", "far", "fps", "noise")
-_ROBOT_KEYS = ("urdf", "base", "home")
+_ROBOT_KEYS = ("urdf", "base", "home", "wrist_camera")
+_WRIST_KEYS = ("fov", "width", "height", "near", "far", "noise")
 
 
 def _regions(data: Mapping[str, Any], source: str | None) -> dict[str, Region]:
@@ -668,11 +680,16 @@ def with_noise(scene: Scene, noise: str | CameraNoise | None) -> Scene:
     if noise is None:
         return scene
     hand = scene.hand_visible
+    robot = scene.robot
     if isinstance(noise, str):
         hand = noise != "clean"
+        if robot.wrist is not None:  # the wrist camera takes its own profile of the kind
+            wrist = camera_noise(WRIST_NOISE.get(noise, noise), scene.source)
+            robot = dataclasses.replace(robot, wrist=dataclasses.replace(robot.wrist,
+                                                                         noise=wrist))
         noise = camera_noise(noise, scene.source)
     return dataclasses.replace(scene, camera=dataclasses.replace(scene.camera, noise=noise),
-                               hand_visible=hand)
+                               hand_visible=hand, robot=robot)
 
 
 def _hand_visible(data: Mapping[str, Any], source: str | None) -> bool:
@@ -701,7 +718,36 @@ def _robot(data: Mapping[str, Any], source: str | None) -> RobotSpec:
         urdf=str(rd.get("urdf", RobotSpec.urdf)),
         base=_floats(rd.get("base", RobotSpec.base), 3, "robot base", source, rl),
         home=_floats(rd.get("home", RobotSpec().home), 7, "robot home (7 joint angles)", source,
-                     _lines(rd, "home") or rl))
+                     _lines(rd, "home") or rl),
+        wrist=_wrist_camera(rd, source, rl))
+
+
+def _wrist_camera(rd: Mapping[str, Any], source: str | None, rl: int | None
+                  ) -> Camera | None:
+    """``robot.wrist_camera``: absent (no wrist camera), ``true`` (the defaults) or a
+    mapping of intrinsics and ``noise``, checked like the scene camera's."""
+    wd = rd.get("wrist_camera")
+    if wd is None or wd is False:
+        return None
+    line = _lines(rd, "wrist_camera") or rl
+    if wd is True:
+        wd = {}
+    if not isinstance(wd, Mapping):
+        raise FormatError("robot wrist_camera: true or a mapping", source=source, line=line)
+    check_keys(wd, _WRIST_KEYS, "robot wrist_camera", source, line)
+    try:
+        cam = Camera(eye=(0.0, 0.0, 0.3), target=(0.0, 0.0, 0.0), up=(1.0, 0.0, 0.0),
+                     fov=float(wd.get("fov", 58.0)), width=int(wd.get("width", 240)),
+                     height=int(wd.get("height", 180)), near=float(wd.get("near", 0.03)),
+                     far=float(wd.get("far", 1.5)),
+                     noise=camera_noise(wd.get("noise"), source, _lines(wd, "noise") or line))
+    except (TypeError, ValueError) as exc:
+        raise FormatError(f"robot wrist_camera: {exc}", source=source, line=line) from None
+    if cam.width <= 0 or cam.height <= 0 or not 0 < cam.fov < 180 or \
+            not 0 < cam.near < cam.far:
+        raise FormatError("robot wrist_camera: width, height must be positive, fov in "
+                          "(0, 180) and 0 < near < far", source=source, line=line)
+    return cam
 
 
 def _goal(data: Mapping[str, Any], regions: Mapping[str, Region], names: set[str],

@@ -36,7 +36,7 @@ import pybullet_data
 
 from petrictl.errors import InputError
 from petrictl.scenario.perturbation import NO_FAULT, ActionFault
-from petrictl.scenario.scene import Placement
+from petrictl.scenario.scene import Camera, Placement
 from petrictl.sim.belief import Belief, Unseen
 from petrictl.sim.layout import Layout, quat_from_yaw, rects_overlap, yaw_of
 from petrictl.sim.motion import (
@@ -61,6 +61,7 @@ from petrictl.sim.world import (
     World,
     private_client,
 )
+from petrictl.sim.wrist import hand_for_camera, look_poses, wrist_camera
 
 __all__ = ["IKSolution", "Robot", "SkillResult", "Unreachable"]
 
@@ -268,6 +269,44 @@ class Robot:
         """Position and orientation of the grasp frame (link 11) now."""
         ls = self.world.p.getLinkState(self.body, EE_LINK, computeForwardKinematics=True)
         return np.array(ls[4], float), np.array(ls[5], float)
+
+    def hand_pose_at(self, q: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+        """Where the grasp frame is with the arm's seven joints at ``q``: forward kinematics
+        on the shadow arm (nothing of the world is read)."""
+        sp, body = self._shadow_p, self._shadow
+        for j, v in zip(ARM_JOINTS, q, strict=True):
+            sp.resetJointState(body, j, float(v))
+        ls = sp.getLinkState(body, EE_LINK, computeForwardKinematics=True)
+        return np.array(ls[4], float), np.array(ls[5], float)
+
+    def wrist_camera(self, q: Sequence[float] | None = None) -> Camera | None:
+        """The wrist camera placed by the arm's joints (now, or at ``q``); None when the
+        scene gives the robot none (:mod:`petrictl.sim.wrist`)."""
+        spec = self.world.scene.robot.wrist
+        if spec is None:
+            return None
+        return wrist_camera(spec, *self.hand_pose_at(self.joint_positions() if q is None
+                                                     else q))
+
+    def look_at(self, point: Sequence[float], clock: FrameClock,
+                seconds: float = 1.2) -> Camera | None:
+        """Move the arm so the wrist camera looks at ``point`` (the first reachable view of
+        :func:`~petrictl.sim.wrist.look_poses`), let it come to rest, and return the camera
+        where the joints put it; None (the arm not moved) when there is no wrist camera or
+        no view is reachable. A motion in joint space from where the arm is (home, between
+        actions), at the height of a look, above the blocks."""
+        if self.world.scene.robot.wrist is None:
+            return None
+        for eye, target in look_poses(point, self.world.scene.robot.base):
+            pos, orn = hand_for_camera(eye, target)
+            try:
+                q = np.array(self.solve(pos, orn, seed=self.home).q)
+            except Unreachable:
+                continue
+            self._joints_to(clock, q, seconds)
+            self._joints_settle(clock, q)
+            return self.wrist_camera()
+        return None
 
     def finger_opening(self) -> float:
         """The distance between the fingers (m)."""

@@ -27,7 +27,7 @@ import numpy as np
 import pybullet_data
 
 from petrictl.errors import InputError, PetrictlError
-from petrictl.scenario.scene import Placement, Scene, SceneObject
+from petrictl.scenario.scene import Camera, Placement, Scene, SceneObject
 from petrictl.sim.layout import FREE_MARGIN, Layout, quat_from_yaw, rects_overlap, yaw_of
 from petrictl.sim.sensor import SensorNoise
 
@@ -218,6 +218,8 @@ class World(Layout):
         self.seed = scene.seed if seed is None else int(seed)
         self.rng = np.random.default_rng(self.seed)
         self.sensor = SensorNoise(scene.camera.noise, self.seed)
+        #: The sensor of another camera's frames (the wrist's), made on its first frame.
+        self._view_sensor: SensorNoise | None = None
         self.gui = gui
         self.time = 0.0
         self.steps = 0
@@ -587,6 +589,26 @@ class World(Layout):
         noisy_rgb, noisy_depth = self.sensor.apply(rgb, depth)
         return noisy_rgb, noisy_depth, seg.copy()
 
+    def render_view(self, camera: Camera) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One frame of ``camera`` (the wrist's, placed by the arm's joints), as
+        :meth:`render` gives the scene camera's: its own sensor's noise (``camera.noise``,
+        drawn from a generator of its own), the segmentation exact. Drawn in one piece in
+        this world's own client; the arm's meshes are drawn only where the world has them
+        (``arm_visuals``), so the wrist camera sees the objects, never its own gripper."""
+        with self._sensing():
+            rgba, depth, seg = _camera_image(self._pb, self.scene, self.p.cid, camera)
+        h, w = camera.height, camera.width
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[:, :, :3].copy()
+        depth_m = camera.depth_to_metres(np.asarray(depth, dtype=np.float64).reshape(h, w))
+        seg_arr = np.asarray(seg, dtype=np.int64).reshape(h, w)
+        seg_arr = np.where(seg_arr < 0, -1, seg_arr & ((1 << 24) - 1)).astype(np.int32)
+        if camera.noise.clean:
+            return rgb, depth_m.astype(np.float32), seg_arr
+        if self._view_sensor is None or self._view_sensor.noise != camera.noise:
+            self._view_sensor = SensorNoise(camera.noise, seed=self.seed + 1)
+        noisy_rgb, noisy_depth = self._view_sensor.apply(rgb, depth_m.astype(np.float32))
+        return noisy_rgb, noisy_depth, seg_arr
+
     def fresh_frame(self) -> None:
         """Draw the blocks at their exact poses in the next frame (the robot's own looks,
         which measure depth: not even :data:`BLOCKS_STILL` of creep is left in them)."""
@@ -860,10 +882,12 @@ def object_shape(api: Any, pb: Any, obj: SceneObject, *, collision: bool,
                                       visualFrameOrientations=turns, **client)
 
 
-def _camera_image(pb: Any, scene: Scene, cid: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One TinyRenderer frame of client ``cid`` from ``scene``'s camera: ``(rgba, depth
-    buffer, segmentation)`` as (H, W, 4) uint8, (H, W) float64 and (H, W) int64 arrays."""
-    cam = scene.camera
+def _camera_image(pb: Any, scene: Scene, cid: int, camera: Camera | None = None
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One TinyRenderer frame of client ``cid`` from ``scene``'s camera (or ``camera``):
+    ``(rgba, depth buffer, segmentation)`` as (H, W, 4) uint8, (H, W) float64 and (H, W)
+    int64 arrays."""
+    cam = scene.camera if camera is None else camera
     _w, _h, rgba, depth, seg = pb.getCameraImage(
         cam.width, cam.height, viewMatrix=cam.view_matrix(),
         projectionMatrix=cam.projection_matrix(), shadow=0,

@@ -98,7 +98,7 @@ def _pybullet_uses(path: Path) -> list[str]:
 
 @pytest.mark.parametrize("module", ["petrictl/sim/robot.py", "petrictl/sim/motion.py",
                                     "petrictl/sim/sense.py", "petrictl/sim/belief.py",
-                                    "petrictl/sim/layout.py"])
+                                    "petrictl/sim/layout.py", "petrictl/sim/wrist.py"])
 def test_the_skills_hold_no_raw_pybullet_module(module):
     """By construction: the skills call the world only through its guarded client and
     their IK arm through a private one, so no call can go around the seal."""
@@ -110,3 +110,33 @@ def test_a_call_fetched_before_the_seal_is_refused_when_made_inside_it(world):
     ray = world.p.rayTest  # fetched unsealed ...
     with world.sealed(), pytest.raises(TruthRead):
         ray([0.5, 0.0, 1.0], [0.5, 0.0, 0.0])  # ... made sealed
+
+
+@pytest.mark.slow
+def test_the_wrist_look_reads_the_arms_joints_only_and_sees_under_the_bar():
+    """Turning the wrist camera to a point and taking its frame runs sealed (the arm's
+    joints place the camera; no object pose is read), and its frame, perceived with that
+    pose, locates a block the bar rests on."""
+    import dataclasses
+
+    from petrictl.learn.perception import observe_frame
+    from petrictl.scenario.scene import Placement
+    from petrictl.sim.person import FrameClock
+    from petrictl.sim.robot import Robot
+
+    with World(load_scene(ROOT / "nets/blocks3/scene.yaml")) as w:
+        for name, at in (("red", Placement(at="CR")), ("blue", Placement(at="CL")),
+                         ("green", Placement(at="C", on=("blue", "red")))):
+            w.place_object(name, at)
+        w.settle()
+        robot = Robot(w)
+        with w.sealed():
+            camera = robot.look_at((0.5, -0.06, 0.025), FrameClock(w))
+            assert camera is not None
+            rgb, depth, _seg = w.render_view(camera)
+            with pytest.raises(TruthRead):
+                w.pose("red")
+        seen = observe_frame(rgb, dataclasses.replace(w.scene, camera=camera), depth=depth)
+        states = seen.states(dataclasses.replace(w.scene, camera=camera))
+        assert states["red"] is not None and states["red"].at == "CR"
+        assert states["red"].under == ("green",)
