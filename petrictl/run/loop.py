@@ -516,7 +516,7 @@ class Loop:
         if top and top[0][1] >= c:
             return self._believed(top[0][0])
         if any(max(b.other, b.unseen) >= c for b in belief.objects.values()):
-            return obs  # sure of a state the net lacks, or of not seeing it: the verdict's
+            return self._sure_named(obs)  # sure of a state the net lacks, or unseen
         unsure = [o for o, b in belief.objects.items() if b.top()[1] < c] or \
             [min(belief.objects, key=lambda o: belief.objects[o].top()[1])]
         if self.belief_looks < self.limits.belief_looks:
@@ -526,7 +526,29 @@ class Loop:
         if obs.known and covers(obs.marking, self.goal) and belief.covers(self.goal) < c:
             self.unknown_state(self._uncertain(obs, unsure), "uncertain")
             return None
-        return obs
+        return self._sure_named(obs)
+
+    def _sure_named(self, obs: Observation) -> Observation:
+        """The camera's verdict, with each object it could not name but the belief is sure
+        of (its likeliest place at the confidence: a block under the bar, held there by
+        physical consistency or seen from the wrist) in that place's state, while another
+        object stays unknown: the robot then asks (or stops) about the objects it is
+        unsure of only, and never acts on a marking the belief is not sure of."""
+        belief, c = self.belief, self.limits.confidence
+        if obs.known or belief is None:
+            return obs
+        states = dict(obs.states)
+        for o in obs.unknown:
+            pid, p = belief.objects[o].top() if o in belief.objects else (None, 0.0)
+            if pid is not None and p >= c:
+                states[o] = self.net.place(pid).state
+        if states == dict(obs.states):
+            return obs
+        named = observe_marking(self.net, states)
+        if named.known:
+            return obs
+        self.obs = self.final = named
+        return named
 
     def _believed(self, m: np.ndarray) -> Observation:
         """The believed marking as an observation (each object in its place's state)."""
