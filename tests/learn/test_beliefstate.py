@@ -220,3 +220,22 @@ def test_a_motion_also_voids_the_looks_of_what_the_moved_object_now_rests_on():
              "blue": {NET.place("p8").state: 0.99}}
     belief = tracker.update(NET, LookBelief(after, frozenset({"green"})))
     assert belief.top(1)[0][1] == pytest.approx(0.99 ** 3)
+
+
+def test_a_fresh_view_replaces_the_earlier_looks_of_what_it_saw():
+    # the scene camera saw green on blue alone (red hidden): a state the net lacks; the
+    # wrist then sees green on blue and red: its view replaces the worse one, and only
+    # for the objects it saw afresh
+    tracker = BeliefTracker(OBJECTS)
+    other = NET.place("p9").state.__class__("green", "C", ("blue",), ())
+    scene_look = {"red": {NET.place("p7").state: 0.99}, "green": {other: 0.99},
+                  "blue": {NET.place("p8").state: 0.99}}
+    tracker.update(NET, LookBelief(scene_look))
+    wrist_look = {**scene_look, "green": {NET.place("p9").state: 0.99}}
+    mixed = tracker.update(NET, LookBelief(wrist_look))
+    assert mixed.objects["green"].places["p9"] < 0.9  # a mixture of the two views
+    tracker = BeliefTracker(OBJECTS)
+    tracker.update(NET, LookBelief(scene_look))
+    fresh = tracker.update(NET, LookBelief(wrist_look, fresh=frozenset({"green"})))
+    assert fresh.objects["green"].places == {"p9": pytest.approx(0.99)}
+    assert fresh.top(1)[0][1] == pytest.approx(0.99 ** 3)

@@ -126,3 +126,37 @@ def test_run_json_carries_each_looks_belief_and_not_at_confidence_zero():
     assert data["beliefs"][-1]["markings"] == looks[-1]["belief"]["markings"]
     plain, _ = _run(UnsureWorld(blocks3(), "green", after=3, sure=[0.6]), confidence=0)
     assert "beliefs" not in plain.to_dict()
+
+
+class HiddenUnderTurnedBar(FakeWorld):
+    """After action 3 the camera sees green turned on blue and red (a state the net lacks)
+    and red not at all; the belief is sure of red under the bar (as physical consistency,
+    or a look from the wrist, makes it) and sure green is in a state the net lacks."""
+
+    def observe(self) -> Mapping[str, ObjectState | None]:
+        states = dict(self.states())
+        if len(self.performed) >= 3:
+            states["red"] = None
+            states["green"] = ObjectState("green", "C", ("blue", "red"), (),
+                                          (("pose", "turned"),))
+        self._seen = states
+        return states
+
+    def belief(self) -> LookBelief:
+        truth = self.states()
+        dist: dict[str, dict[ObjectState | None, float]] = {
+            o: {s: 0.99, None: 0.01} for o, s in self._seen.items() if s is not None}
+        if len(self.performed) >= 3:
+            dist["red"] = {truth["red"]: 0.99, None: 0.01}
+            dist["green"] = {self._seen["green"]: 1.0}
+        return LookBelief(dist)
+
+
+def test_a_stop_names_only_the_objects_the_belief_is_not_sure_of():
+    result, events = _run(HiddenUnderTurnedBar(blocks3()))
+    assert result.verdict == NEEDS_HELP
+    (error,) = [e for e in events if e["event"] == "error"]
+    assert error["unknown"] == ["green"]  # red, unseen but believed under the bar: not named
+    result0, events0 = _run(HiddenUnderTurnedBar(blocks3()), confidence=0)
+    (error0,) = [e for e in events0 if e["event"] == "error"]
+    assert sorted(error0["unknown"]) == ["green", "red"]  # the camera's verdict, as before
