@@ -157,6 +157,6 @@ def test_a_stop_names_only_the_objects_the_belief_is_not_sure_of():
     assert result.verdict == NEEDS_HELP
     (error,) = [e for e in events if e["event"] == "error"]
     assert error["unknown"] == ["green"]  # red, unseen but believed under the bar: not named
-    result0, events0 = _run(HiddenUnderTurnedBar(blocks3()), confidence=0)
+    _result0, events0 = _run(HiddenUnderTurnedBar(blocks3()), confidence=0)
     (error0,) = [e for e in events0 if e["event"] == "error"]
     assert sorted(error0["unknown"]) == ["green", "red"]  # the camera's verdict, as before
