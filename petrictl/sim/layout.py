@@ -185,18 +185,36 @@ class Layout:
     def _in_container(self, name: str, placement: Placement, sxy: Sequence[np.ndarray],
                       yaw: float, free_spot: bool) -> tuple[float, float, float]:
         """``(x, y, floor top)`` for ``name`` put in ``placement.inside``: the mean of its
-        supports inside, else the container's centre or, when something already stands
-        there, the nearest spot over the floor that fits it (plus the offset)."""
+        supports inside; else the centre of ``placement.at`` when that is a cell of the
+        container (:meth:`cell_in`: a grid position inside a tray); else the container's
+        centre or, when something already stands there, the nearest spot over the floor
+        that fits it (plus the offset)."""
         box = str(placement.inside)
         if box not in self.object_names or not self.scene.object(box).container:
             raise InputError(f"{box!r} is not a container of the scene",
                              source=self.scene.source)
-        centre = self.pose(box)[0][:2]
+        cell = self.cell_in(box, placement.at)
+        centre = self.pose(box)[0][:2] if cell is None else np.asarray(cell, float)
         xy = np.mean(sxy, axis=0) if sxy else centre
         x, y = float(xy[0]) + placement.offset[0], float(xy[1]) + placement.offset[1]
-        if free_spot and not sxy and placement.offset == (0.0, 0.0):
+        if free_spot and not sxy and cell is None and placement.offset == (0.0, 0.0):
             x, y = self.free_spot_in(name, box, yaw)
         return x, y, self.floor_top(box)
+
+    def cell_in(self, container: str, region: str) -> tuple[float, float] | None:
+        """The centre of ``region`` when it is a cell of ``container``: a region whose
+        centre lies over the container's inner floor, other than the region the container
+        stands in (a place in a grid inside a tray). None otherwise (the region the
+        container stands in: the object goes to a free spot anywhere in it)."""
+        reg = self.scene.regions.get(region)
+        pos, q = self.pose(container)
+        if reg is None or self.scene.region_of(pos[:2]) == region:
+            return None
+        c, s = math.cos(yaw_of(q)), math.sin(yaw_of(q))
+        d = np.asarray(reg.center, float) - pos[:2]
+        local = (c * d[0] + s * d[1], -s * d[0] + c * d[1])
+        return tuple(reg.center) if self.scene.object(container).inside_footprint(local) \
+            else None
 
     def contents(self, container: str) -> list[str]:
         """The objects in ``container``: their centre over its inner floor (in its own
