@@ -1,11 +1,15 @@
 """End to end in the simulator, with the camera: every suite task (nets/suite/*/) is
 learned from video — `record` of each demonstration script, `learn` from the videos —
 into a net that `check` finds sound, and its clean run reaches the goal; with the clean
-and the realistic camera (issue 27's acceptance). A case takes 30-90 s."""
+and the realistic camera (issue 27's acceptance). A task with a container (a bowl, a tray)
+is recorded with depth, as nets/kitchen is: what stands in a tray is partly hidden by its
+walls, and one RGB frame cannot tell a box behind another in it from one on it. A case
+takes 30-90 s (a six-box palletizing several minutes)."""
 
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -15,6 +19,7 @@ from petrictl.cli.main import cli
 
 SUITE = Path(__file__).resolve().parents[2] / "nets" / "suite"
 TASKS = sorted(p.name for p in SUITE.iterdir() if (p / "scene.yaml").is_file())
+CONTAINER = re.compile(r"shape:\s*(bowl|tray)\b")
 
 pytestmark = pytest.mark.slow
 
@@ -39,10 +44,12 @@ def scene_with(task: str, noise: str, where: Path) -> Path:
 @pytest.mark.parametrize("task", TASKS)
 def test_a_suite_task_is_learned_from_video_sound_and_reaches_its_goal(tmp_path, task, noise):
     scene = scene_with(task, noise, tmp_path)
+    depth = ("--depth",) if CONTAINER.search(scene.read_text()) else ()
     recordings = []
     for script in sorted((SUITE / task / "demos").glob("*.yaml")):
         rec = tmp_path / script.stem
-        code, _, out = petrictl("record", "--scene", scene, "--script", script, "-o", rec)
+        code, _, out = petrictl("record", "--scene", scene, "--script", script, "-o", rec,
+                                 *depth)
         assert code == 0, out
         recordings.append(rec)
     net = tmp_path / "net.yaml"

@@ -12,7 +12,7 @@ table_height: 0.0
 # physics at 120 Hz, four steps a camera frame (as blocks3 and blocks4)
 time_step: 0.008333333333333333
 objects:
-  tray:    {shape: tray, colour: purple, inner: [0.11, 0.17], wall_height: 0.02,
+  tray:    {shape: tray, colour: purple, inner: [0.13, 0.17], wall_height: 0.02,
             wall_thickness: 0.006, mass: 0.4, start: {at: T}}
   red:     {colour: red,     size: [0.04, 0.04, 0.04], mass: 0.08, start: {at: S1}}
   yellow:  {colour: yellow,  size: [0.04, 0.04, 0.04], mass: 0.08, start: {at: S2}}
@@ -21,15 +21,16 @@ objects:
   cyan:    {colour: cyan,    size: [0.04, 0.04, 0.04], mass: 0.08, start: {at: S5}}
   magenta: {colour: magenta, size: [0.04, 0.04, 0.04], mass: 0.08, start: {at: S6}}
 # The tray stands at T; its grid's cells are regions inside it, nearer each box's centre
-# than T's (an object is at the region whose centre is nearest): 5 cm apart along x (the
-# boxes 1 cm apart) and 7 cm along y (3 cm apart, and 3.5 cm from the walls: room for the
+# than T's (an object is at the region whose centre is nearest): 6 cm apart along x (the
+# boxes 2 cm apart, so that an upper box's camera-seen footprint stays off its neighbour's
+# support) and 7 cm along y (3 cm apart, and 3.5 cm from the walls: room for the
 # fingers, which close along y). A box in the tray off every cell is "at T in tray".
 regions:
   T:  {center: [0.52, -0.20], radius: 0.09}
-  G1: {center: [0.495, -0.235], radius: 0.02}
-  G2: {center: [0.545, -0.235], radius: 0.02}
-  G3: {center: [0.495, -0.165], radius: 0.02}
-  G4: {center: [0.545, -0.165], radius: 0.02}
+  G1: {center: [0.49, -0.235], radius: 0.02}
+  G2: {center: [0.55, -0.235], radius: 0.02}
+  G3: {center: [0.49, -0.165], radius: 0.02}
+  G4: {center: [0.55, -0.165], radius: 0.02}
   S1: {center: [0.42, 0.06], radius: 0.04}
   S2: {center: [0.42, 0.16], radius: 0.04}
   S3: {center: [0.42, 0.26], radius: 0.04}

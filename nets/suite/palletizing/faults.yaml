@@ -1,0 +1,23 @@
+# Faults of the palletizing cell (docs/formats.md, "Fault models"): one or two per
+# episode, at one of the six actions. Used by: petrictl campaign
+# nets/suite/palletizing/net.yaml --scene nets/suite/palletizing/scene.yaml
+# --faults nets/suite/palletizing/faults.yaml -o DIR
+petrictl_faults: 1
+name: palletizing faults
+faults_per_episode: [1, 2]
+actions: [1, 6]
+kinds:
+  # the robot puts the box down off its cell (in the tray between cells, or on a wall)
+  - {kind: misplace, weight: 3, offset: [-0.04, 0.04], yaw: [-20, 20]}
+  # the grasp slips during the carry
+  - {kind: slip, weight: 1}
+  # the grasp closes on air beside the box
+  - {kind: miss, weight: 1}
+  # the person moves a box to another of its states in the net
+  - {kind: move-known, weight: 2, when: [before, after]}
+  # the person leaves a box off its region (an unknown state)
+  - {kind: move-off, weight: 1, distance: [0.10, 0.14], when: [after]}
+  # the box falls from the gripper part way through the carry
+  - {kind: drop, weight: 1, at: [0.3, 0.8]}
+  # a step of the plan left out
+  - {kind: skip, weight: 1}
