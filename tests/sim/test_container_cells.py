@@ -50,10 +50,10 @@ def test_the_region_the_tray_stands_in_and_a_region_outside_it_are_no_cells(scen
 def test_a_box_put_in_a_cell_is_seen_at_the_cell_in_the_tray(scene):
     view = _start(scene)
     poses = {n: (view.pose(n)[0], view.pose(n)[1]) for n in scene.object_names}
-    for box, cell in zip(("red", "yellow", "green", "blue"), CELLS):
+    for box, cell in zip(("red", "yellow", "green", "blue"), CELLS, strict=True):
         poses[box] = view.placement_pose(box, Placement(cell, inside="tray"))
     states = abstract_states(poses, scene)
-    for box, cell in zip(("red", "yellow", "green", "blue"), CELLS):
+    for box, cell in zip(("red", "yellow", "green", "blue"), CELLS, strict=True):
         s = states[box]
         assert (s.at, s.on, dict(s.attrs).get("in")) == (cell, (), "tray"), s
     assert states["tray"].at == "T"
