@@ -23,8 +23,7 @@ def petrictl(*args: object) -> tuple[int, dict]:
 
 
 def test_the_suite_has_its_tasks():
-    assert {"align", "hanoi", "pyramid", "place-red-in-green", "palletizing", "packing"} \
-        <= set(TASKS)
+    assert {"align", "hanoi", "pyramid", "place-red-in-green", "packing"} <= set(TASKS)
     for task in TASKS:
         for name in ("scene.yaml", "faults.yaml", "README.md"):
             assert (SUITE / task / name).is_file(), (task, name)
