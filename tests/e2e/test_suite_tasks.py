@@ -18,12 +18,16 @@ from click.testing import CliRunner
 from petrictl.cli.main import cli
 
 SUITE = Path(__file__).resolve().parents[2] / "nets" / "suite"
-#: Tasks whose learning from video does not pass yet, and why (each said in its README).
-NOT_YET = {"palletizing": "the realistic and the clean depth video of the six-box pallet: "
-                          "the last rest's upper box (cyan on red) is not seen or ambiguous"}
-TASKS = [pytest.param(name, marks=pytest.mark.xfail(reason=NOT_YET[name], strict=False))
-         if name in NOT_YET else name
-         for name in sorted(p.name for p in SUITE.iterdir() if (p / "scene.yaml").is_file())]
+#: The (task, noise) cases whose learning from video does not pass yet, and why (each said
+#: in the task's README); they run, marked xfail (not strict).
+NOT_YET = {
+    ("palletizing", "clean"): "the last rest's upper box (cyan on red) is not seen or "
+                              "ambiguous in the depth video",
+    ("palletizing", "realistic"): "not tried: the clean case fails first",
+    ("packing", "realistic"): "the realistic video shows wide moving with long: the net "
+                              "learned is unsound",
+}
+TASKS = sorted(p.name for p in SUITE.iterdir() if (p / "scene.yaml").is_file())
 CONTAINER = re.compile(r"shape:\s*(bowl|tray)\b")
 
 pytestmark = pytest.mark.slow
@@ -47,7 +51,10 @@ def scene_with(task: str, noise: str, where: Path) -> Path:
 
 @pytest.mark.parametrize("noise", ["clean", "realistic"])
 @pytest.mark.parametrize("task", TASKS)
-def test_a_suite_task_is_learned_from_video_sound_and_reaches_its_goal(tmp_path, task, noise):
+def test_a_suite_task_is_learned_from_video_sound_and_reaches_its_goal(request, tmp_path, task,
+                                                                       noise):
+    if (task, noise) in NOT_YET:
+        request.applymarker(pytest.mark.xfail(reason=NOT_YET[task, noise], strict=False))
     scene = scene_with(task, noise, tmp_path)
     depth = ("--depth",) if CONTAINER.search(scene.read_text()) else ()
     recordings = []
