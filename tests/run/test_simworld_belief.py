@@ -40,6 +40,7 @@ def world() -> SimWorld:
     w = SimWorld.__new__(SimWorld)
     w.scene = load_scene(NETS / "blocks3" / "scene.yaml")
     w._look, w._seen_last = None, {}
+    w.sensing = None  # no sense object: no wrist view marks a look fresh
     return w
 
 
