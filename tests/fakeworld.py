@@ -1,12 +1,21 @@
 """A symbolic world for testing the execution loop without PyBullet.
 
-The world keeps, for each object, the region it is at and what it rests on; ``under`` is
-derived from the others, so the states it reports are exactly the abstraction's
-``{object, at, on, under}``. Actions apply their symbolic effect (the object goes to the
-action's region and supports); perturbations move blocks, make the robot put a block down
-on only one of its supports (the paper's misalignment) or drop it (a slip: the block is in
-no region). ``FakeLearner`` is a small reference of the recovery learner: it builds the
-recovery subnet of DESIGN.md from the states before and after the demonstration.
+The world keeps, for each object, the region it is at, what it rests on and its pose
+qualities (``attrs``: ``pose: turned``); ``under`` is derived from the others, so the
+states it reports are exactly the abstraction's ``{object, at, on, under, ...}``. Actions
+apply their symbolic effect (the object goes to the action's region and supports, with
+the target's qualities); every fault kind of an action does what it does in the
+simulator (:func:`petrictl.scenario.perturbation.ActionFault.of`): ``misplace`` puts the
+block down on only the last of its supports (the paper's misalignment), or turned when it
+has no offset (``rotate``), outside every region when it goes onto the table; ``slip`` and ``drop`` leave it in no region; ``miss`` lifts
+nothing (the action fails); ``skip`` does nothing and says done; ``wrong-object`` takes
+the named object, or the first free one in the scene's order, to the action's target;
+``no-rotate`` keeps the block's pose as it was taken. ``reorder`` is the run loop's. The
+person's moves are applied as they are; a ``knock`` leaves the object and what rests on it
+lying on the table in its region; an ``occlude`` hides the object from the next ``looks``
+looks (never from :meth:`FakeWorld.truth`). ``FakeLearner`` is a small reference of the
+recovery learner: it builds the recovery subnet of DESIGN.md from the states before and
+after the demonstration.
 """
 
 from __future__ import annotations
@@ -16,10 +25,11 @@ from typing import Any
 
 from petrictl.analysis.soundness import recovery_check
 from petrictl.errors import InputError
+from petrictl.learn.abstraction import OFF_REGION, YAW_DEG
 from petrictl.learn.recovery import Extension, _generalise
 from petrictl.net import Net, ObjectState
 from petrictl.run.loop import ActionOutcome, LearnedExtension, UnknownSituation
-from petrictl.scenario.perturbation import Perturbation
+from petrictl.scenario.perturbation import ActionFault, Perturbation
 from petrictl.scenario.script import DemoScript, Move
 
 
@@ -31,16 +41,21 @@ class FakeWorld:
     def __init__(self, net: Net, marking: str = "initial", *, unreachable: Sequence[str] = (),
                  always_slip: Sequence[str] = ()):
         self.placements: dict[str, tuple[str | None, tuple[str, ...]]] = {}
+        #: Each object's qualities beyond where it is (``(("pose", "turned"),)``).
+        self.attrs: dict[str, tuple[tuple[str, Any], ...]] = {}
         for pid in net.marking_dict(net.marking(marking)):
             st = net.place(pid).state
             assert st is not None
             self.placements[st.object] = (st.at, st.on)
+            self.attrs[st.object] = st.attrs
         self.unreachable = set(unreachable)
         self.always_slip = set(always_slip)
         self.performed: list[str] = []
         self.interventions: list[Perturbation] = []
         self.taught: list[DemoScript] = []
         self.hidden: set[str] = set()
+        #: The objects a hand covers, with the looks it stays for (``occlude``).
+        self.covered: dict[str, int] = {}
 
     def __enter__(self) -> FakeWorld:
         return self
@@ -52,11 +67,20 @@ class FakeWorld:
         out: dict[str, ObjectState | None] = {}
         for obj, (at, on) in self.placements.items():
             under = tuple(sorted(o for o, (_, s) in self.placements.items() if obj in s))
-            out[obj] = None if obj in self.hidden else ObjectState(obj, at, on, under)
+            out[obj] = None if obj in self.hidden else ObjectState(
+                obj, at, on, under, self.attrs.get(obj, ()))
         return out
 
     def observe(self) -> Mapping[str, ObjectState | None]:
-        return self.states()
+        """The states, the objects a hand covers now hidden (each look uses one up)."""
+        covered = {o for o, n in self.covered.items() if n > 0}
+        for o in covered:
+            self.covered[o] -= 1
+        hidden, self.hidden = self.hidden, self.hidden | covered
+        try:
+            return self.states()
+        finally:
+            self.hidden = hidden
 
     def truth(self, previous: Mapping[str, ObjectState | None] | None = None
               ) -> dict[str, ObjectState | None]:
@@ -68,34 +92,95 @@ class FakeWorld:
             self.hidden = hidden
 
     def _apply(self, move: Move) -> None:
-        self.placements[move.object] = (move.placement.at, tuple(move.placement.on))
+        """The person's move: where it puts the object, in it, lying or turned."""
+        put = move.placement
+        self.placements[move.object] = (put.at, tuple(put.on))
+        turn = (put.yaw + 45.0) % 90.0 - 45.0
+        attrs = {"in": put.inside} if put.inside else {}
+        if put.pose == "lying":
+            attrs["pose"] = "lying"
+        elif abs(turn) > YAW_DEG:
+            attrs["pose"] = "turned"
+        self.attrs[move.object] = tuple(sorted(attrs.items()))
 
     def perform(self, transition: Any, action: Any, motion_model: Any, *,
                 perturbations: Sequence[Perturbation] = ()) -> ActionOutcome:
         self.performed.append(transition.id)
         if transition.id in self.unreachable:
             return ActionOutcome(False, "IK: the target pose is out of reach")
-        slip = transition.id in self.always_slip or any(p.kind == "slip" for p in perturbations)
-        misplace = any(p.kind == "misplace" for p in perturbations)
-        if slip:
-            self.placements[action.object] = (None, ())
-            outcome = ActionOutcome(False, "the grasp slipped during the carry")
-        elif misplace:
-            self.placements[action.object] = (action.to, tuple(action.on[-1:]))
-            outcome = ActionOutcome(True)
-        else:
-            self.placements[action.object] = (action.to, tuple(action.on))
-            outcome = ActionOutcome(True)
+        fault = ActionFault.of(p for p in perturbations if p.when == "during")
+        if transition.id in self.always_slip:
+            fault = ActionFault(slip=True)
+        outcome = self._faulty(action, fault)
         for p in perturbations:
             if p.kind == "move":
                 for m in p.moves:
                     self._apply(m)
         return outcome
 
+    def _faulty(self, action: Any, fault: ActionFault) -> ActionOutcome:
+        """The action's symbolic effect under ``fault`` (see the module text)."""
+        if fault.skip:
+            return ActionOutcome(True)  # not done, but reported done
+        obj = self._taken(action, fault)
+        if fault.miss:
+            return ActionOutcome(False, f"the grasp of {obj} missed (nothing lifted)")
+        if fault.slip or fault.drop_at is not None:
+            self.placements[obj] = (None, ())
+            self.attrs[obj] = ()
+            return ActionOutcome(False, "the grasp slipped during the carry" if fault.slip
+                                 else "the block fell from the gripper during the carry")
+        attrs, at = dict(action.attrs), action.to
+        if fault.offset != (0.0, 0.0):  # on one support only, or off its region
+            on: tuple[str, ...] = tuple(action.on[-1:])
+            at = at if on else OFF_REGION
+        else:
+            on = tuple(action.on)
+            if fault.yaw:  # on target, turned (the ``rotate`` kind)
+                attrs["pose"] = "turned"
+        if fault.no_rotate:  # put down as it was taken
+            attrs.pop("pose", None)
+            attrs.update({k: v for k, v in self.attrs.get(obj, ()) if k == "pose"})
+        self.placements[obj] = (at, on)
+        self.attrs[obj] = tuple(sorted(attrs.items()))
+        return ActionOutcome(True)
+
+    def _taken(self, action: Any, fault: ActionFault) -> str:
+        """The object the hand takes: the action's, or with ``wrong-object`` the named one,
+        else the first in the world's order with nothing on it that is not a support of the
+        target (the action's own when there is none)."""
+        if not fault.wrong_object:
+            return action.object
+        if fault.instead is not None and fault.instead in self.placements:
+            return fault.instead
+        loaded = {s for _at, on in self.placements.values() for s in on}
+        free = [o for o in self.placements
+                if o != action.object and o not in action.on and o not in loaded]
+        return free[0] if free else action.object
+
     def intervene(self, perturbation: Perturbation) -> None:
+        """The person's perturbation: its moves, a knock or a hand over an object."""
         self.interventions.append(perturbation)
+        obj = perturbation.object
+        if perturbation.kind == "knock" and obj in self.placements:
+            self._knock(obj)
+        elif perturbation.kind == "occlude" and obj is not None:
+            self.covered[obj] = perturbation.looks
         for m in perturbation.moves:
             self._apply(m)
+
+    def _knock(self, obj: str) -> None:
+        """``obj`` and everything resting on it, directly or not, end lying on the table
+        in the region ``obj`` was in."""
+        at = self.placements[obj][0]
+        fallen, grew = {obj}, True
+        while grew:
+            above = {o for o, (_a, on) in self.placements.items() if set(on) & fallen}
+            grew = not above <= fallen
+            fallen |= above
+        for o in fallen:
+            self.placements[o] = (at, ())
+            self.attrs[o] = (("pose", "lying"),)
 
     def teach(self, script: DemoScript) -> str:
         self.taught.append(script)

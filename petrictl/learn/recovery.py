@@ -10,7 +10,9 @@ places. Its first rest is compared with the marking the robot expected
   ``T`` should have put them (same preset as ``T``; its postset holds their observed
   states — existing places where they are known, new places for the unknown ones),
 * a ``disturbance`` transition when other objects changed (preset: their places in the
-  expected marking; postset: their observed states) — both for a mixed error, and
+  expected marking; postset: their observed states) — both for a mixed error, or one
+  world transition holding both when the two parts rest on each other
+  (:func:`_world_parts`), and
 * ``recovery`` transitions, one per demonstrated motion, from the error states of the
   objects whose state changed to their next states; the last ones must be places the net
   already had, otherwise the correction does not lead back into the task (InputError).
@@ -287,22 +289,56 @@ def _same_world_transition(net: Net, kind: str, pre: Sequence[str], post: Sequen
     return None
 
 
-def _world_part(g: _Growth, cls: Classification, first: Mapping[str, ObjectState],
-                objects: Sequence[str], label: str) -> None:
-    """Add (or reuse) the outcome of the failed action and the disturbance of the other
-    changed objects; a new one from a fully known start is refused as a known error."""
-    net, ext, failed = g.net, g.ext, cls.failed
+def _coupled(cls: Classification, first: Mapping[str, ObjectState]) -> bool:
+    """True when a mixed error's two parts name each other: an object of the outcome rests
+    on or under a disturbed one, or the other way round (blue put on green, and green, not
+    the action's, moved). Then neither part can have happened without the other."""
+    def named(objs: Sequence[str]) -> set[str]:
+        return {o for x in objs for o in (*first[x].on, *first[x].under)}
+
+    outcome, disturbed = set(cls.outcome_objects), set(cls.disturbed)
+    return bool(outcome and disturbed and (named(cls.outcome_objects) & disturbed
+                                           or named(cls.disturbed) & outcome))
+
+
+def _world_parts(g: _Growth, cls: Classification, first: Mapping[str, ObjectState]
+                 ) -> list[tuple[str, list[str], list[str], str | None, tuple[str, ...]]]:
+    """The world's transitions the error needs: ``(kind, preset, postset, outcome_of,
+    objects)`` for the outcome of the failed action and the disturbance of the others.
+
+    A mixed error whose parts are coupled (:func:`_coupled`) is one world transition: two
+    would let the outcome happen alone, into a marking no world holds (blue on a green
+    that is not there) and from which no recovery leads to the goal. It takes the failed
+    action's preset and the disturbed objects' expected places to all the error states;
+    its kind is ``disturbance`` (an outcome has exactly its action's preset, and this one
+    also needs the others where the action left them)."""
+    net, failed = g.net, cls.failed
+    if _coupled(cls, first):
+        assert failed is not None
+        objs = (*cls.outcome_objects, *cls.disturbed)
+        pre = sorted({*net.preset(failed), *(cls.expected[o] for o in cls.disturbed)})
+        return [("disturbance", pre, sorted({g.place_for(first[o]) for o in objs}), None,
+                 objs)]
     parts = []
     if cls.outcome_objects:
         assert failed is not None
-        pre = sorted(net.preset(failed))
         post = sorted({g.place_for(first[o]) for o in cls.outcome_objects})
-        parts.append(("outcome", pre, post, failed, cls.outcome_objects))
+        parts.append(("outcome", sorted(net.preset(failed)), post, failed,
+                      cls.outcome_objects))
     if cls.disturbed:
         pre = sorted(cls.expected[o] for o in cls.disturbed)
         post = sorted({g.place_for(first[o]) for o in cls.disturbed})
         parts.append(("disturbance", pre, post, None, cls.disturbed))
-    for kind, pre, post, of, objs in parts:
+    return parts
+
+
+def _world_part(g: _Growth, cls: Classification, first: Mapping[str, ObjectState],
+                objects: Sequence[str], label: str) -> None:
+    """Add (or reuse) the outcome of the failed action and the disturbance of the other
+    changed objects (:func:`_world_parts`); a new one from a fully known start is refused
+    as a known error."""
+    net, ext, failed = g.net, g.ext, cls.failed
+    for kind, pre, post, of, objs in _world_parts(g, cls, first):
         old = _same_world_transition(net, kind, pre, post, of)
         if old is not None:
             ext.reused.append(old)
@@ -313,6 +349,10 @@ def _world_part(g: _Growth, cls: Classification, first: Mapping[str, ObjectState
         if kind == "outcome":
             tid = g.world_transition(kind, f"{failed} fails: {changes}", pre, post,
                                      outcome_of=of, action=net.transition(of).action)
+        elif set(objs) & set(cls.outcome_objects):  # the coupled mixed error
+            tid = g.world_transition(kind, f"{failed} fails, moving "
+                                           f"{', '.join(cls.disturbed)} too: {changes}",
+                                     pre, post)
         else:
             tid = g.world_transition(kind, f"disturbance: {changes}", pre, post)
         setattr(ext, kind, tid)

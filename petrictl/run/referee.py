@@ -7,8 +7,11 @@ robot's observations are, ``previous`` the states to apply the abstraction's hys
 from). A :class:`Referee` listens to a run's events while its world is open: at every look
 it reads the truth (its own chain of truths as the hysteresis prior, never the robot's
 camera states), and at the verdict the truth the run ended in. :func:`classify` then names
-the run's outcome (:data:`OUTCOMES`). A world without ``truth`` cannot be judged: the
-referee says so (``judged`` is False) and nothing is claimed.
+the run's outcome (:data:`OUTCOMES`): "goal reached" is judged by the truth at the end; a
+stop for help by the truth at the look the robot stopped on (its last), since what came
+after it — the person's correction, shown before a lesson was refused — changed the world
+the robot was asking about. A world without ``truth`` cannot be judged: the referee says
+so (``judged`` is False) and nothing is claimed.
 """
 
 from __future__ import annotations
@@ -27,10 +30,12 @@ __all__ = ["OUTCOMES", "Referee", "classify"]
 OUTCOMES = ("goal", "wrong-goal", "stopped-right", "stopped-wrong", "gave-up")
 
 
-def classify(result: RunResult, truth: Observation) -> tuple[str, str]:
+def classify(result: RunResult, truth: Observation,
+             looked: Observation | None = None) -> tuple[str, str]:
     """The run's outcome (one of :data:`OUTCOMES`) and its reason, judged against the ground
     truth ``truth`` of the world at the end of the run (strictly: a turned block is not at
-    the goal)."""
+    the goal); a stop for help against ``looked``, the truth at the robot's last look
+    (default: ``truth``)."""
     goal = result.net.goal
     if result.verdict == GOAL_REACHED:
         if goal is not None and truth.marking is not None and covers(truth.marking, goal):
@@ -40,6 +45,7 @@ def classify(result: RunResult, truth: Observation) -> tuple[str, str]:
     final = result.final
     if result.verdict != NEEDS_HELP:
         return "gave-up", result.reason
+    truth = truth if looked is None else looked
     if final is None or not final.unknown or truth.known:
         return "stopped-wrong", f"{result.reason} (ground truth is a known marking)"
     seen, real = sorted(final.unknown), sorted(truth.unknown)
@@ -54,13 +60,14 @@ class Referee:
 
     Made with the run's world (:attr:`petrictl.run.session.SessionConfig.referee` makes it
     once the world is); ``final`` is the truth the run ended in (None before the verdict,
-    or when the world has no ``truth``).
+    or when the world has no ``truth``), ``looked`` the truth at the run's last look.
     """
 
     def __init__(self, world: Any) -> None:
         self._truth = getattr(world, "truth", None)
         self._previous: Mapping[str, ObjectState | None] | None = None
         self.final: dict[str, ObjectState | None] | None = None
+        self.looked: dict[str, ObjectState | None] | None = None
 
     @property
     def judged(self) -> bool:
@@ -74,10 +81,15 @@ class Referee:
         self._previous = states
         if event.get("event") == "verdict":
             self.final = states
+        else:
+            self.looked = states
 
     def outcome(self, result: RunResult, net: Net | None = None) -> tuple[str, str] | None:
-        """:func:`classify` of ``result`` against the final truth, mapped onto ``net``
-        (default: the run's final net, lessons included); None when nothing was judged."""
+        """:func:`classify` of ``result`` against the final truth (a stop: the truth at
+        the last look), mapped onto ``net`` (default: the run's final net, lessons
+        included); None when nothing was judged."""
         if self.final is None:
             return None
-        return classify(result, observe_marking(net or result.net, self.final))
+        net = net or result.net
+        looked = None if self.looked is None else observe_marking(net, self.looked)
+        return classify(result, observe_marking(net, self.final), looked)

@@ -270,3 +270,22 @@ def test_extension_by_a_disturbance_keeps_bounds_and_the_option_to_complete(net,
     assert task_soundness(new).rules["option_to_complete"] == "ok"
     report = recovery_check(new, net)
     assert report.sound, report.violations
+
+
+def test_a_mixed_error_whose_parts_rest_on_each_other_is_one_world_transition() -> None:
+    """t2 puts blue down on red (at CR) instead of at CL: blue's outcome, and red, not t2's
+    object, now under blue. Two world transitions would let blue land on red while red is
+    still on green at R (a marking no world holds, with no way to the goal); one outcome
+    world transition that needs red at CR is what happened."""
+    blue_on_red = ObjectState("blue", "CR", ("red",))
+    red_under_blue = ObjectState("red", "CR", (), ("blue",))
+    ext = extend([rest("p5", blue=blue_on_red, red=red_under_blue), rest("p4", "p5", "p6")],
+                 failed="t2", expected={"p4": 1, "p5": 1, "p6": 1})
+    net = ext.net
+    assert ext.kind == "mixed" and ext.outcome is None
+    (world,) = [t for t in ext.added_transitions if net.transition(t).kind != "recovery"]
+    assert world == ext.disturbance and "t2 fails" in net.transition(world).label
+    assert net.preset(world) == {"p3": 1, "p4": 1}  # blue at L, and red at CR already
+    assert {net.place(p).state for p in net.postset(world)} == {blue_on_red, red_under_blue}
+    report = recovery_check(net, base())
+    assert report.sound, report.violations
