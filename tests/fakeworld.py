@@ -5,17 +5,18 @@ qualities (``attrs``: ``pose: turned``); ``under`` is derived from the others, s
 states it reports are exactly the abstraction's ``{object, at, on, under, ...}``. Actions
 apply their symbolic effect (the object goes to the action's region and supports, with
 the target's qualities); every fault kind of an action does what it does in the
-simulator (:func:`petrictl.scenario.perturbation.ActionFault.of`): ``misplace`` puts the
-block down on only the last of its supports (the paper's misalignment), or turned when it
-has no offset (``rotate``), outside every region when it goes onto the table; ``slip`` and ``drop`` leave it in no region; ``miss`` lifts
-nothing (the action fails); ``skip`` does nothing and says done; ``wrong-object`` takes
-the named object, or the first free one in the scene's order, to the action's target;
-``no-rotate`` keeps the block's pose as it was taken. ``reorder`` is the run loop's. The
-person's moves are applied as they are; a ``knock`` leaves the object and what rests on it
-lying on the table in its region; an ``occlude`` hides the object from the next ``looks``
-looks (never from :meth:`FakeWorld.truth`). ``FakeLearner`` is a small reference of the
-recovery learner: it builds the recovery subnet of DESIGN.md from the states before and
-after the demonstration.
+simulator (:meth:`petrictl.scenario.perturbation.ActionFault.of`): ``misplace`` puts the
+block down on only the last of its supports (the paper's misalignment), outside every
+region when it goes onto the table, or turned when it has no offset (``rotate``);
+``slip`` and ``drop`` leave it in no region; ``miss`` lifts nothing (the action fails);
+``skip`` does nothing and says done; ``wrong-object`` takes the named object, or the
+first free one in the scene's order, to the action's target; ``no-rotate`` keeps the
+block's pose as it was taken. ``reorder`` is the run loop's. The person's moves are
+applied as they are; a ``knock`` leaves the object and what rests on it lying on the
+table in its region; an ``occlude`` hides the object from the next ``looks`` looks (never
+from :meth:`FakeWorld.truth`). ``FakeLearner`` is a small reference of the recovery
+learner: it builds the recovery subnet of DESIGN.md from the states before and after the
+demonstration.
 """
 
 from __future__ import annotations
