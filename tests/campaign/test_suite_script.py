@@ -72,3 +72,35 @@ def test_a_task_that_cannot_run_is_said_and_the_others_go_on(suite, tmp_path, ca
     assert code == 1 and "campaign: not run:" in printed and "faults.yaml" in printed
     assert "1 task(s) could not run" in printed
     assert any(r.startswith("blocks3 ") for r in printed.splitlines())
+
+
+#: The AHA failure modes a task's fault model leaves out, and why (its comments say so).
+LEFT_OUT = {"align": {"wrong-object"},  # one object: no other to take
+            "blocks3": {"no-rotation"}, "blocks4": {"no-rotation"},  # every block square
+            "hanoi": {"no-rotation"}, "pyramid": {"no-rotation"}}
+
+
+def test_every_shipped_fault_model_has_the_aha_modes_that_make_sense(suite) -> None:
+    from petrictl.scenario.faults import FAILURE_MODES, failure_mode, load_faults
+
+    for task in suite.default_tasks():
+        modes = {failure_mode(k.kind) for k in load_faults(task / "faults.yaml").kinds}
+        assert set(FAILURE_MODES) - modes == LEFT_OUT[task.name], task.name
+
+
+def test_the_fake_world_suite_meets_every_mode_of_every_task(suite, tmp_path, capsys) -> None:
+    """The suite on the symbolic world (each task's own net): every mode of each fault
+    model is met, and no episode says goal where the truth denies it."""
+    from petrictl.scenario.faults import failure_mode, load_faults
+
+    out = tmp_path / "suite"
+    code = suite.main(["--world", "fake", "--episodes", "48", "--rounds", "2", "--out",
+                       str(out)])
+    printed = capsys.readouterr().out
+    assert code == 0, printed
+    for task in suite.default_tasks():
+        summary, _ = read_campaign(out / task.name)
+        met = {r["mode"] for r in summary["by_mode"]}
+        wanted = {failure_mode(k.kind) for k in load_faults(task / "faults.yaml").kinds}
+        assert wanted <= met, (task.name, wanted - met)
+        assert all(r["false goal"] == 0 for r in summary["by_mode"])

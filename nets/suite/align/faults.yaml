@@ -16,3 +16,13 @@ kinds:
   - {kind: move-off, weight: 1, distance: [0.10, 0.14], when: [before]}
   # the box falls from the gripper part way through the carry
   - {kind: drop, weight: 1, at: [0.3, 0.8]}
+  # the failures of the robot's own action AHA names (docs/formats.md, "Fault models"):
+  # the hand closes beside the box (no grasp)
+  - {kind: miss, weight: 1}
+  # the action is not done but reported done (wrong sequence; with one object and two
+  # actions at most there is no other object to take and no other order to swap in)
+  - {kind: skip, weight: 1}
+  # the box is put down at the corner but turned (rotation)
+  - {kind: rotate, weight: 1, yaw: [15, 25]}
+  # the box is put down at the yaw it was taken at, 30 degrees off (no rotation)
+  - {kind: no-rotate, weight: 1}

@@ -18,3 +18,15 @@ kinds:
   - {kind: drop, weight: 1, at: [0.3, 0.8]}
   # the person's hand stays over a block while the robot looks
   - {kind: occlude, weight: 1, looks: 1, when: [after]}
+  # the failures of the robot's own action AHA names (docs/formats.md, "Fault models"):
+  # the hand closes beside the block (no grasp)
+  - {kind: miss, weight: 1}
+  # another free block is taken and put at the action's target (wrong object)
+  - {kind: wrong-object, weight: 1}
+  # the action is not done but reported done, or the next one done first (wrong sequence)
+  - {kind: skip, weight: 1}
+  - {kind: reorder, weight: 1}
+  # the block is put down on target but turned (rotation)
+  - {kind: rotate, weight: 1, yaw: [15, 35]}
+  # (no no-rotate: every block here starts square and is put down square, so a turn left
+  # out changes nothing; the align task has it)
