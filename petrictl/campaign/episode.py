@@ -135,7 +135,7 @@ def run_episode(task: Mapping[str, Any]) -> dict[str, Any]:
     judged = referee[0].outcome(result) if referee else None
     return Episode(
         **_base(task), verdict=result.verdict, reached_goal=result.reached_goal,
-        helped=bool(result.learned), actions=len(result.actions),
+        helped=result.taught, actions=len(result.actions),
         transitions=list(result.actions), lessons=len(result.learned), reason=result.reason,
         budget=result.budget, lesson_net=lesson_net,
         video=None if video is None else f"{rel}/video.mp4", mcap=mcap,

@@ -76,8 +76,12 @@ class CampaignConfig:
 
     @staticmethod
     def default_limits() -> Limits:
-        """A campaign episode's bounds (the belief's confidence is the run's default)."""
-        return Limits(max_actions=12, attempts_per_error=2, max_lessons=2, wall_time=300.0)
+        """A campaign episode's bounds (the belief's confidence is the run's default). A
+        correction that could not be learned does not end the episode: the person put the
+        world right, and the run goes on from there (``go_on_unlearned``; it counts as
+        reached after teaching, with no lesson to merge)."""
+        return Limits(max_actions=12, attempts_per_error=2, max_lessons=2, wall_time=300.0,
+                      go_on_unlearned=True)
 
 
 @dataclass

@@ -282,6 +282,10 @@ class Limits:
     unseen_wait: float = 0.5
     confidence: float = DEFAULT_CONFIDENCE
     belief_looks: int = 2
+    #: When a correction was shown but its lesson could not be learned or was refused:
+    #: False, the run stops for help; True, it goes on from the world the person put
+    #: right, having learned nothing (a campaign's: the person's help still counts).
+    go_on_unlearned: bool = False
 
 
 @dataclass
@@ -743,8 +747,8 @@ class Loop:
         except (KeyboardInterrupt, _Finished):
             raise
         except PetrictlError as exc:
-            raise _Finished(NEEDS_HELP, f"{sit.describe()}; the demonstration could not be "
-                                        f"learned: {exc}") from exc
+            self._unlearned(sit, record, f"the demonstration could not be learned: {exc}")
+            return
         except Exception as exc:  # a learner bug must still end the run with its reason
             raise _Finished(GAVE_UP, f"{sit.describe()}; learning failed: "
                                      f"{type(exc).__name__}: {exc}") from exc
@@ -758,14 +762,23 @@ class Loop:
         self.emit(LearnedEvent(step=self.step, **info, sound=ext.sound,
                                violations=list(ext.violations), net_data=net_to_data(ext.net)))
         if not ext.sound:
-            raise _Finished(NEEDS_HELP, f"{sit.describe()}; the correction was refused by the "
-                                        f"recovery check: {'; '.join(ext.violations)}")
+            self._unlearned(sit, record, f"the correction was refused by the recovery "
+                                         f"check: {'; '.join(ext.violations)}")
+            return
         self.net = ext.net
         self.goal = self.net.vector(self.goal_tokens)
         self.learned.append(info)
         self.extensions.append(ext)
         record["learned"] = info
         self.after_lesson = dict(ext.final_marking) if ext.final_marking else None
+
+    def _unlearned(self, sit: UnknownSituation, record: dict[str, Any], why: str) -> None:
+        """A correction shown but not learned (``why``): the run stops for help, or with
+        ``go_on_unlearned`` goes on from the world the person put right (the error's record
+        says ``unlearned``; the next look decides, within the lessons' bound)."""
+        if not self.limits.go_on_unlearned:
+            raise _Finished(NEEDS_HELP, f"{sit.describe()}; {why}")
+        record["unlearned"] = why
 
     # ----- driving ----------------------------------------------------------------------
     def _replan_reason(self, obs: Observation, m: np.ndarray) -> str | None:
@@ -836,7 +849,7 @@ class Loop:
         result = RunResult(verdict=fin.verdict, reason=fin.reason, actions=self.actions,
                            errors=self.errors, learned=self.learned, plans=self.plans,
                            seconds=seconds, net=self.net, final=self.final,
-                           taught=bool(self.learned), extensions=self.extensions,
+                           taught=self.lessons > 0, extensions=self.extensions,
                            budget=fin.budget, beliefs=self.beliefs,
                            unused_perturbations=[p.describe()
                                                  for p in self.perturbations.unused()])

@@ -50,3 +50,25 @@ def test_a_stop_on_a_state_the_truth_knows_is_still_wrong():
     result = execute(net, world, listener=referee)
     assert result.verdict == NEEDS_HELP
     assert referee.outcome(result)[0] == "stopped-wrong"
+
+
+def test_a_campaign_episode_goes_on_after_a_lesson_it_could_not_learn():
+    """The person's correction put the world right; the lesson was refused. A campaign's
+    run goes on from there, reaches the goal, and says it was taught (nothing learned)."""
+    from petrictl.campaign.run import CampaignConfig
+    from petrictl.run.loop import GOAL_REACHED
+
+    limits = CampaignConfig.default_limits()
+    assert limits.go_on_unlearned
+    net = blocks3()
+    world = FakeWorld(net)
+    referee = Referee(world)
+    plan = perturbations_from_data({"perturbations": [
+        {"when": "during", "action": 1, "slip": True}]})
+    result = execute(net, world, perturbations=plan, on_unknown=correction_script,
+                     extender=FakeLearner(world, sound=False), listener=referee,
+                     limits=limits)
+    assert result.verdict == GOAL_REACHED, result.reason
+    assert result.taught and not result.learned
+    assert "refused" in result.errors[0]["unlearned"]
+    assert referee.outcome(result)[0] == "goal"
