@@ -12,7 +12,7 @@ from petrictl.run.teacher import correction_script
 from petrictl.scenario.perturbation import perturbations_from_data
 
 
-def _slip_then_refused(sound: bool | None):
+def _slip_then_refused(sound: bool | None, limits=None):
     """blocks3, the first action's grasp slips (the block in no region: unknown), the
     simulated teacher corrects it, the learner's check says ``sound``."""
     net = blocks3()
@@ -21,7 +21,8 @@ def _slip_then_refused(sound: bool | None):
     plan = perturbations_from_data({"perturbations": [
         {"when": "during", "action": 1, "slip": True}]})
     result = execute(net, world, perturbations=plan, on_unknown=correction_script,
-                     extender=FakeLearner(world, sound=sound), listener=referee)
+                     extender=FakeLearner(world, sound=sound), listener=referee,
+                     limits=limits)
     return result, referee, world
 
 
@@ -60,14 +61,7 @@ def test_a_campaign_episode_goes_on_after_a_lesson_it_could_not_learn():
 
     limits = CampaignConfig.default_limits()
     assert limits.go_on_unlearned
-    net = blocks3()
-    world = FakeWorld(net)
-    referee = Referee(world)
-    plan = perturbations_from_data({"perturbations": [
-        {"when": "during", "action": 1, "slip": True}]})
-    result = execute(net, world, perturbations=plan, on_unknown=correction_script,
-                     extender=FakeLearner(world, sound=False), listener=referee,
-                     limits=limits)
+    result, referee, _world = _slip_then_refused(sound=False, limits=limits)
     assert result.verdict == GOAL_REACHED, result.reason
     assert result.taught and not result.learned
     assert "refused" in result.errors[0]["unlearned"]
