@@ -77,7 +77,11 @@ def test_a_task_that_cannot_run_is_said_and_the_others_go_on(suite, tmp_path, ca
 #: The AHA failure modes a task's fault model leaves out, and why (its comments say so).
 LEFT_OUT = {"align": {"wrong-object"},  # one object: no other to take
             "blocks3": {"no-rotation"}, "blocks4": {"no-rotation"},  # every block square
-            "hanoi": {"no-rotation"}, "pyramid": {"no-rotation"}}
+            "hanoi": {"no-rotation"}, "pyramid": {"no-rotation"},
+            # not yet tried in the simulator: a box turned in the tray or a block in the bowl
+            "packing": {"rotation", "no-rotation"}, "palletizing": {"rotation", "no-rotation"},
+            # one action: no order to get wrong
+            "place-red-in-green": {"rotation", "no-rotation", "wrong-sequence"}}
 
 
 def test_every_shipped_fault_model_has_the_aha_modes_that_make_sense(suite) -> None:
@@ -94,11 +98,14 @@ def test_the_fake_world_suite_meets_every_mode_of_every_task(suite, tmp_path, ca
     from petrictl.scenario.faults import failure_mode, load_faults
 
     out = tmp_path / "suite"
+    tasks = [t for t in suite.default_tasks() if (t / "net.yaml").is_file()]  # the fake
+    # world runs a task's own net; palletizing has none yet (nets/suite/README.md)
     code = suite.main(["--world", "fake", "--episodes", "48", "--rounds", "2", "--out",
-                       str(out)])
+                       str(out), *map(str, tasks)])
     printed = capsys.readouterr().out
     assert code == 0, printed
-    for task in suite.default_tasks():
+    assert len(tasks) >= 7
+    for task in tasks:
         summary, _ = read_campaign(out / task.name)
         met = {r["mode"] for r in summary["by_mode"]}
         wanted = {failure_mode(k.kind) for k in load_faults(task / "faults.yaml").kinds}

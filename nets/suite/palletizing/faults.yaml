@@ -13,6 +13,8 @@ kinds:
   - {kind: slip, weight: 1}
   # the grasp closes on air beside the box
   - {kind: miss, weight: 1}
+  # another free box is taken and put at the action's target (wrong object)
+  - {kind: wrong-object, weight: 1}
   # the person moves a box to another of its states in the net
   - {kind: move-known, weight: 2, when: [before, after]}
   # the person leaves a box off its region (an unknown state)
