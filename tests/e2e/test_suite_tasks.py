@@ -19,7 +19,8 @@ from petrictl.cli.main import cli
 
 SUITE = Path(__file__).resolve().parents[2] / "nets" / "suite"
 #: The (task, noise) cases whose learning from video does not pass yet, and why (each said
-#: in the task's README); they run, marked xfail (not strict).
+#: in the task's README): reported as xfail and not run, since each films and perceives a
+#: depth video for minutes of CI; run them with ``--runxfail`` when working on them.
 NOT_YET = {
     ("palletizing", "clean"): "the last rest's upper box (cyan on red) is not seen or "
                               "ambiguous in the depth video",
@@ -49,12 +50,14 @@ def scene_with(task: str, noise: str, where: Path) -> Path:
     return out
 
 
-@pytest.mark.parametrize("noise", ["clean", "realistic"])
-@pytest.mark.parametrize("task", TASKS)
-def test_a_suite_task_is_learned_from_video_sound_and_reaches_its_goal(request, tmp_path, task,
-                                                                       noise):
-    if (task, noise) in NOT_YET:
-        request.applymarker(pytest.mark.xfail(reason=NOT_YET[task, noise], strict=False))
+CASES = [pytest.param(task, noise, id=f"{task}-{noise}",
+                      marks=[pytest.mark.xfail(reason=NOT_YET[task, noise], run=False)]
+                      if (task, noise) in NOT_YET else [])
+         for task in TASKS for noise in ("clean", "realistic")]
+
+
+@pytest.mark.parametrize("task, noise", CASES)
+def test_a_suite_task_is_learned_from_video_sound_and_reaches_its_goal(tmp_path, task, noise):
     scene = scene_with(task, noise, tmp_path)
     depth = ("--depth",) if CONTAINER.search(scene.read_text()) else ()
     recordings = []
