@@ -6,9 +6,10 @@ no state and the run stops for help."""
 
 from __future__ import annotations
 
-from typing import Any
+import math
 
 import pytest
+from hiding import hiding_world
 
 from petrictl.io import read_net
 from petrictl.run.loop import GOAL_REACHED, NEEDS_HELP, Limits, execute
@@ -20,37 +21,11 @@ NET = "nets/blocks3/net.yaml"
 SCENE = "nets/blocks3/scene.yaml"
 
 
-def _hiding_world(scene: Any, obj: str, after: int) -> Any:
-    """A SimWorld whose camera does not see ``obj`` once ``after`` actions are done."""
-    from petrictl.run.simworld import SimWorld
-
-    class Hiding(SimWorld):
-        actions = 0
-
-        def perform(self, *args: Any, **kwargs: Any) -> Any:
-            self.actions += 1
-            return super().perform(*args, **kwargs)
-
-    world = Hiding(scene, sense="camera")
-    seen = world.sensing.perceive  # the camera sense's one frame, perceived
-
-    def perceive() -> Any:
-        obs = seen()
-        if world.actions >= after:
-            obs.positions[obj] = None
-            obs.visible[obj] = False
-            obs.blobs[obj] = None
-        return obs
-
-    world.sensing.perceive = perceive  # type: ignore[method-assign]
-    return world
-
-
 @pytest.mark.parametrize("confidence", [0.9, 0.0])
 def test_the_block_under_the_bar_is_believed_there_and_the_goal_reached(confidence):
     net, scene = read_net(NET), load_scene(SCENE)
     events: list[dict] = []
-    with _hiding_world(scene, "red", after=3) as world:
+    with hiding_world(scene, "red", (3, math.inf)) as world:
         result = execute(net, world, listener=events.append,
                          limits=Limits(max_actions=6, confidence=confidence))
     last = [e for e in events if e["event"] == "observation"][-1]

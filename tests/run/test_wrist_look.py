@@ -11,6 +11,7 @@ import dataclasses
 from typing import Any
 
 import pytest
+from hiding import hiding_world
 
 from petrictl.io import read_net
 from petrictl.run.loop import GOAL_REACHED, Limits, execute
@@ -23,36 +24,9 @@ NET = "nets/blocks3/net.yaml"
 SCENE = "nets/blocks3/scene.yaml"
 
 
-def _hiding_world(scene: Any, obj: str, between: tuple[int, int]) -> Any:
-    """A SimWorld whose scene camera does not see ``obj`` while the actions done are in
-    ``between`` (the wrist camera's frames are not touched)."""
-    from petrictl.run.simworld import SimWorld
-
-    class Hiding(SimWorld):
-        actions = 0
-
-        def perform(self, *args: Any, **kwargs: Any) -> Any:
-            self.actions += 1
-            return super().perform(*args, **kwargs)
-
-    world = Hiding(scene, sense="camera")
-    seen = world.sensing.perceive  # the scene camera's one frame, perceived
-
-    def perceive() -> Any:
-        obs = seen()
-        if between[0] <= world.actions < between[1]:
-            obs.positions[obj] = None
-            obs.visible[obj] = False
-            obs.blobs[obj] = None
-        return obs
-
-    world.sensing.perceive = perceive  # type: ignore[method-assign]
-    return world
-
-
 def _run(scene: Any, confidence: float = 0.9) -> tuple[Any, list[dict]]:
     events: list[dict] = []
-    with _hiding_world(scene, "red", (1, 3)) as world:
+    with hiding_world(scene, "red", (1, 3)) as world:
         result = execute(read_net(NET), world, listener=events.append,
                          limits=Limits(max_actions=6, confidence=confidence))
     return result, events
