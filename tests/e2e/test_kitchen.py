@@ -46,7 +46,10 @@ def test_the_shipped_net_is_the_task_with_containers_and_a_lying_cup() -> None:
     assert code == 0 and check["sound"]
 
 
-NOISES = ["clean", "realistic"]
+#: One xdist group per noise: each noise's recordings and learned net are made once, on the
+#: worker that runs all of that noise's tests, instead of on both workers.
+NOISES = [pytest.param(n, marks=pytest.mark.xdist_group(f"kitchen-{n}"))
+          for n in ("clean", "realistic")]
 
 
 @pytest.fixture(scope="module", params=NOISES)
