@@ -39,7 +39,7 @@ from petrictl.sim.layout import quat_mul
 from petrictl.sim.sensor import frames_differ
 from petrictl.sim.world import World, quat_from_yaw, yaw_of
 
-__all__ = ["FrameClock", "Hand", "MoveResult", "Person", "min_jerk", "steps_per_frame"]
+__all__ = ["FrameClock", "Hand", "MoveResult", "Person", "min_jerk", "steps_per_frame", "upright"]
 
 #: The hand's force limit (N): a firm hold of a 100 g block that still yields in a collision.
 HAND_FORCE = 25.0
@@ -146,6 +146,28 @@ def _slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
     return (math.sin((1 - s) * theta) * q0 + math.sin(s * theta) * q1) / math.sin(theta)
 
 
+def upright(quat: np.ndarray) -> np.ndarray:
+    """The least rotation of ``quat`` (x, y, z, w) that stands the block upright (its
+    own z axis up), then that rotation applied: a lying block rolls onto its base about a
+    horizontal axis and keeps its heading. (Not ``quat_from_yaw(yaw_of(quat))``: a
+    block on its side has no Z-Y-X yaw, which then comes out anything, 0 or 178 degrees,
+    and the turn to it swings the whole block round.) Upside down, it turns about its
+    own x axis."""
+    q = np.asarray(quat, float) / np.linalg.norm(quat)
+    x, y, z, w = q
+    up = np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+    axis = np.cross(up, [0.0, 0.0, 1.0])
+    sin = float(np.linalg.norm(axis))
+    angle = math.atan2(sin, float(up[2]))
+    if sin < 1e-9:
+        if up[2] > 0:
+            return q
+        axis = np.array([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)])
+        sin, angle = float(np.linalg.norm(axis)), math.pi
+    swing = np.array([*(axis / sin * math.sin(angle / 2)), math.cos(angle / 2)])
+    return quat_mul(swing, q)
+
+
 class Hand:
     """The demonstrator's gloved hand and forearm as the camera sees them: two visual-only
     boxes (nothing collides with them), the palm flat on the held block's top and the
@@ -226,8 +248,10 @@ class Person:
         pos[:, 0] = start[0] + d_xy[0] * s_carry + perp[0] * bulge
         pos[:, 1] = start[1] + d_xy[1] * s_carry + perp[1] * bulge
         pos[:, 2] = start[2] + (clear - start[2]) * s_lift - (clear - target[2]) * s_lower
-        q_flat = quat_from_yaw(yaw_of(q0))
-        s_rot = min_jerk(times / (c0 + t_carry))
+        # turned (stood upright, then to the goal's yaw) only once it is lifted as high as
+        # it is carried: turned lower, a lying block's section rolls into its neighbours
+        q_flat = upright(q0)
+        s_rot = min_jerk((times - t_lift) / (c0 + t_carry - t_lift))
         quats = np.array([_slerp(q0, q_flat, min(1.0, 4 * float(s))) if s < 0.25 else
                           _slerp(q_flat, q_goal, (float(s) - 0.25) / 0.75) for s in s_rot])
         return times, pos, quats, target

@@ -90,9 +90,10 @@ HAND_HALF = np.array([0.105, 0.035])
 #: The fingers open this much wider than the block on each side before they close (m):
 #: enough to miss the block, narrow enough to pass between close neighbours.
 PRESHAPE_GAP = 0.01
-#: A long block may be taken off its centre, along its long side, in steps of this much
-#: (m) when the fingers at its centre would touch a neighbour; the fingers then still
-#: keep this far from its end (m).
+#: A block may be taken off its centre, along its long side, in steps of this much (m)
+#: when the fingers at its centre would touch a neighbour: a long one while the fingers
+#: keep this far from its end (m); one no longer than the fingers are wide while their
+#: pads still reach this far past its middle (so it does not turn in the hand).
 GRASP_SHIFT_STEP = 0.01
 GRASP_END_MARGIN = 0.01
 #: A deliberate miss (the ``miss`` fault) closes the fingers this far past the block (m).
@@ -190,8 +191,10 @@ def _turn_xy(v: Sequence[float], angle: float) -> tuple[float, float]:
 
 def _grasp_shifts(long_half: float) -> list[float]:
     """Grasp points along a block's long side, from its centre (m): 0, then +-1, +-2 ...
-    steps while the fingers keep :data:`GRASP_END_MARGIN` from its end."""
-    most = long_half - FINGER_WIDTH / 2 - GRASP_END_MARGIN
+    steps while the fingers keep :data:`GRASP_END_MARGIN` from its end, or while their
+    pads still reach :data:`GRASP_END_MARGIN` past its middle (a short block, as a small
+    cube dropped beside a larger one: it does not turn in the hand)."""
+    most = max(long_half - FINGER_WIDTH / 2, FINGER_WIDTH / 2) - GRASP_END_MARGIN
     steps = int(most / GRASP_SHIFT_STEP + 1e-9) if most > 0 else 0
     return [0.0, *(sgn * k * GRASP_SHIFT_STEP for k in range(1, steps + 1) for sgn in (1, -1))]
 
@@ -513,9 +516,10 @@ class Robot:
         The fingers close along the hand's y axis, which points at hand yaw - 90 deg. A
         square block may be taken either way: only ways whose fingers (and hand) keep
         clear of the neighbours (as ``view`` places them) are given, at the block's centre
-        first, the turn nearest the home wrist first. A long block (the green bar) may
-        also be taken off its centre along its long side (:data:`GRASP_SHIFT_STEP`, nearest
-        the centre first): a bar lying against a neighbour is then taken at its free end.
+        first, the turn nearest the home wrist first. A block may also be taken off its
+        centre along its long side (:func:`_grasp_shifts`, nearest the centre first): a bar
+        lying against a neighbour is then taken at its free end, a small cube beside a
+        larger one a step away from it.
         The place compensates the block's offset in the hand as it is measured. Raises
         Unreachable when the block is wider than the open hand or no way keeps clear.
         """

@@ -315,3 +315,24 @@ def test_a_cartesian_motion_solved_at_every_third_frame_stays_on_its_path(scene)
             got = sp.getLinkState(arm, EE_LINK, computeForwardKinematics=True)[4]
             off.append(float(np.linalg.norm(np.array(got) - want)))
         assert max(off) < 1e-3, max(off)
+
+
+def test_a_small_cube_dropped_beside_a_larger_one_is_taken_off_its_centre():
+    """Hanoi's repeating known error (campaign s11, round 3 episode 5): the small cube
+    slipped and came to rest 1.7 cm beside the medium one at B. At its centre the fingers
+    touch medium either way; one step off its centre (the pads still across its middle)
+    they are clear, and the cube is put on medium without pushing it."""
+    hanoi = load_scene("nets/suite/hanoi/scene.yaml")
+    with World(hanoi) as w:
+        for name, pos, yaw in (("large", [0.5018, 0.2005, 0.0325], 0.0),
+                               ("medium", [0.4968, -0.001, 0.026], -1.91),
+                               ("small", [0.5028, -0.0425, 0.02], -1.81)):
+            w.p.resetBasePositionAndOrientation(
+                w.object_id(name), pos, w.p.getQuaternionFromEuler([0, 0, math.radians(yaw)]))
+        w.settle(240)
+        medium = w.pose("medium")[0]
+        res = Robot(w).pick_and_place("small", Placement("B", on=("medium",)))
+        assert res.ok, res.reason
+        assert math.dist(w.pose("medium")[0][:2], medium[:2]) < 0.003  # not pushed
+        assert w.top_z("medium") < w.pose("small")[0][2] < w.top_z("medium") + 0.03
+        assert math.dist(w.pose("small")[0][:2], medium[:2]) < 0.012

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from petrictl.errors import InputError
 from petrictl.scenario.scene import Placement, load_scene
-from petrictl.sim.person import FrameClock, Person, min_jerk, steps_per_frame
+from petrictl.sim.person import FrameClock, Person, min_jerk, steps_per_frame, upright
 from petrictl.sim.world import World, yaw_of
 
 SCENE = "nets/blocks3/scene.yaml"
@@ -128,3 +128,46 @@ def test_frame_clock_counts_whole_frames(scene):
 def test_unknown_object(scene):
     with World(scene) as w, pytest.raises(InputError, match="no object 'yellow'"):
         Person(w).move("yellow", Placement("C"))
+
+
+@pytest.mark.slow  # the simulator
+def test_a_lying_bar_is_lifted_clear_before_it_is_turned_flat(scene):
+    """A teacher's lesson of campaign s11 (blocks3, episode 40): the green bar lay on its
+    side beside red (as then), and the person laid it flat at CL. Turned while it still rose from
+    the table, the bar's rolling section swept red 1.1 cm and 20 degrees; lifted clear
+    first and rolled onto its base by the least rotation (its Z-Y-X yaw, undefined on its
+    side, said 178.5 degrees: the turn to it swung the whole bar round), it leaves red
+    where it stood."""
+    with World(scene, seed=3) as w:
+        w.p.resetBasePositionAndOrientation(w.object_id("red"), [0.5002, -0.06, 0.025],
+                                            [0, 0, -0.0009, 1])
+        w.settle(240)
+        # green as it rested then: on its side, a Z-Y-X yaw of 178.5 degrees (gimbal lock)
+        w.p.resetBasePositionAndOrientation(w.object_id("green"), [0.4467, -0.005, 0.025],
+                                            [0.001275, -0.707215, 0.001281, 0.706996])
+        red = w.pose("red")
+        _times, pos, quats, _target = Person(w).plan("green", Placement("CL"))
+        # the turn starts only once the bar is as high as it is carried
+        start_turn = next(i for i, q in enumerate(quats)
+                          if abs(float(np.dot(q, quats[0]))) < 1 - 1e-6)
+        assert pos[start_turn, 2] > pos[:, 2].max() - 0.005
+        assert abs(quats[start_turn + 60][2]) < 0.2  # rolled, not swung round about z
+        Person(w).move("green", Placement("CL"))
+        assert math.dist(w.pose("red")[0][:2], red[0][:2]) < 0.002
+        assert abs(math.degrees(yaw_of(w.pose("red")[1]) - yaw_of(red[1]))) < 1.0
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-math.pi, math.pi), st.floats(-math.pi / 2, math.pi / 2),
+       st.floats(-math.pi, math.pi))
+def test_upright_stands_any_pose_up_by_the_least_rotation(roll, pitch, yaw):
+    import pybullet as pb
+
+    q = np.array(pb.getQuaternionFromEuler([roll, pitch, yaw]))
+    u = upright(q)
+    rot = np.array(pb.getMatrixFromQuaternion(u.tolist())).reshape(3, 3)
+    assert rot[2, 2] == pytest.approx(1.0, abs=1e-6)  # its own z axis up
+    tilt = math.acos(max(-1.0, min(1.0, np.array(
+        pb.getMatrixFromQuaternion(q.tolist())).reshape(3, 3)[2, 2])))
+    turn = 2 * math.acos(min(1.0, abs(float(np.dot(u, q)))))
+    assert turn == pytest.approx(tilt, abs=1e-5)  # no more turning than the tilt
