@@ -15,10 +15,11 @@ demonstration slightly different, as a person's are. The block is lowered to jus
 its support, held still for a moment, then released, so stacks come out stable.
 
 Every shape is moved so: into a container (``in``: lowered between its walls onto its
-floor) and out of one, stood up from lying (the lift turns it flat first), or laid down
-toppled (``pose: lying``); :meth:`Person.knock` topples one by a flick. A container is
-carried empty only: one with something in it is refused (InputError), since what is in
-it would slide and spill.
+floor) and out of one, stood up from lying (lifted first, then turned upright by the least
+rotation, :func:`upright`, at the height it is carried at: turned lower, it would roll into
+its neighbours), or laid down toppled (``pose: lying``); :meth:`Person.knock` topples one
+by a flick. A container is carried empty only: one with something in it is refused
+(InputError), since what is in it would slide and spill.
 
 Everything advances in whole video frames (``steps_per_frame`` physics steps each), and
 ``on_frame(k)`` is called once per frame, so a recorder can render exactly one picture per
