@@ -115,8 +115,9 @@ class CameraSense:
         self.belief: Belief | None = None
         self._last_look: tuple[int, FrameObservation] | None = None
         #: A wrist camera's look taken for the next :meth:`observe` (its frame perceived,
-        #: and the beliefs of its poses), and the objects the last look took from it.
-        self._wrist: tuple[FrameObservation, Belief] | None = None
+        #: the beliefs of its poses, the scene seen from it), and the objects the last look
+        #: took from it.
+        self._wrist: tuple[FrameObservation, Belief, Scene] | None = None
         self.from_wrist: frozenset[str] = frozenset()
 
     def settle(self, clock: FrameClock, seconds: float) -> bool:
@@ -130,7 +131,11 @@ class CameraSense:
         self.belief = belief_of(obs, self.scene)
         self.from_wrist = frozenset()
         if self._wrist is not None:
-            obs, self.belief, self.from_wrist = with_view(obs, self.belief, *self._wrist)
+            view, view_belief, view_scene = self._wrist
+            undecided = (obs.decide(self.scene, previous)[1],
+                         view.decide(view_scene, previous)[1])
+            obs, self.belief, self.from_wrist = with_view(obs, self.belief, view, view_belief,
+                                                          undecided)
             self._last_look = (self.world.steps, obs)
             self._wrist = None
         return dict(obs.states(self.scene, previous))
@@ -142,11 +147,7 @@ class CameraSense:
         rgb, depth, _seg = self.world.render_view(camera)
         view = dataclasses.replace(self.scene, camera=camera)
         obs = observe_frame(rgb, view, depth=depth)
-        # what the view itself cannot decide (a turn or tilt within its uncertainty of the
-        # threshold, judged at the view's own pose) is undecided in the combined look too
-        undecided = obs.decide(view)[1]
-        obs = dataclasses.replace(obs, undecided=undecided)
-        self._wrist = (obs, belief_of(obs, view))
+        self._wrist = (obs, belief_of(obs, view), view)
 
     def seen_poses(self) -> dict[str, tuple[Any, Any] | None]:
         seen = {} if self.belief is None else self.belief.seen
@@ -217,17 +218,32 @@ def belief_of(obs: FrameObservation, scene: Scene) -> Belief:
     return Belief(scene, seen)
 
 
+#: Two cameras' readings of one object are fused only when they agree within this many
+#: combined standard errors, in the centre and in the yaw; else the better view's is taken.
+FUSE_Z = 3.0
+
+
 def with_view(obs: FrameObservation, belief: Belief, view: FrameObservation,
-              view_belief: Belief) -> tuple[FrameObservation, Belief, frozenset[str]]:
-    """The scene camera's look with another camera's (the wrist's) where that one is
-    better: each object the view located, unless the view left its pose undecided while
-    the scene camera decided it, is taken from the view (its centre, orientation, pose
-    readings and position sigma, computed at the view's distance); the rest from the scene
-    camera. Returns the combined look, its belief of poses, and the objects taken from
-    the view."""
+              view_belief: Belief,
+              undecided: tuple[Mapping[str, str], Mapping[str, str]] | None = None
+              ) -> tuple[FrameObservation, Belief, frozenset[str]]:
+    """The scene camera's look with another camera's (the wrist's), taken at the same rest.
+
+    Each object the view located is taken from the view, unless the view could not decide
+    its pose while the scene camera could (``undecided``: each camera's undecided objects,
+    :meth:`FrameObservation.decide`, a turn or tilt too near its threshold included; by
+    default the depth estimate's alone). Where both cameras located an upright object
+    and their readings agree (:data:`FUSE_Z`), the two are *fused*: the centre, the yaw
+    and the tilt are the inverse-variance means of the two measurements, and their
+    standard errors shrink accordingly (two cameras at different poses err independently:
+    other pixels, other faces, other depth noise). The rest comes from the scene camera.
+    Returns the combined look, its belief of poses, and the objects taken from the view."""
+    ours, theirs = undecided if undecided is not None else (obs.undecided, view.undecided)
+    fused = {n: f for n in view.positions
+             if (f := _fused(n, obs, belief, view, view_belief)) is not None}
     taken = frozenset(
         n for n, p in view.positions.items() if p is not None and
-        (n not in view.undecided or obs.positions.get(n) is None or n in obs.undecided))
+        (n in fused or n not in theirs or obs.positions.get(n) is None or n in ours))
     if not taken:
         return obs, belief, taken
 
@@ -244,7 +260,58 @@ def with_view(obs: FrameObservation, belief: Belief, view: FrameObservation,
         undecided=pick(obs.undecided, view.undecided), angles=pick(obs.angles, view.angles),
         readings=pick(obs.readings, view.readings))
     seen = {**belief.seen, **{n: view_belief.seen.get(n) for n in taken}}
+    for n, (seen_n, reading) in fused.items():
+        merged.positions[n] = np.asarray(seen_n.position, float)
+        merged.yaw[n] = seen_n.yaw
+        merged.angles[n] = (seen_n.tilt or 0.0, seen_n.tilt_sigma or 0.0, seen_n.yaw_sigma)
+        merged.readings[n] = reading
+        seen[n] = seen_n
     return merged, Belief(belief.scene, seen), taken
+
+
+def _mean(a: float, sa: float, b: float, sb: float) -> tuple[float, float]:
+    """The inverse-variance mean of two measurements and its standard error."""
+    wa, wb = 1.0 / sa ** 2, 1.0 / sb ** 2
+    return (wa * a + wb * b) / (wa + wb), 1.0 / math.sqrt(wa + wb)
+
+
+def _fused(n: str, obs: FrameObservation, belief: Belief, view: FrameObservation,
+           view_belief: Belief) -> tuple[Seen, Any] | None:
+    """Object ``n``'s pose fused from both cameras' readings (:func:`with_view`), with its
+    pose reading; None unless both saw it upright by depth, its turn measured by each,
+    and the two agree within :data:`FUSE_Z` combined standard errors."""
+    a, b = belief.seen.get(n), view_belief.seen.get(n)
+    ra, rb = obs.readings.get(n), view.readings.get(n)
+    if a is None or b is None or ra is None or rb is None or a.quat is not None or \
+            b.quat is not None or n in obs.undecided or n in view.undecided or \
+            ra.state != "upright" or rb.state != "upright" or \
+            not (math.isfinite(a.yaw_sigma) and math.isfinite(b.yaw_sigma)):
+        return None
+    pa, pb = np.asarray(a.position, float), np.asarray(b.position, float)
+    if float(np.linalg.norm(pa[:2] - pb[:2])) > FUSE_Z * math.hypot(a.sigma, b.sigma):
+        return None
+    size = belief.scene.object(n).size
+    period = 180.0 if max(size[:2]) >= 1.5 * min(size[:2]) else 90.0
+    dyaw = (math.degrees(b.yaw - a.yaw) + period / 2) % period - period / 2
+    if abs(dyaw) > FUSE_Z * math.hypot(a.yaw_sigma, b.yaw_sigma):
+        return None
+    w = a.yaw_sigma ** -2 / (a.yaw_sigma ** -2 + b.yaw_sigma ** -2)
+    yaw = math.radians(math.degrees(a.yaw) + (1.0 - w) * dyaw)
+    _, yaw_sigma = _mean(0.0, a.yaw_sigma, 0.0, b.yaw_sigma)
+    wp = a.sigma ** -2 / (a.sigma ** -2 + b.sigma ** -2)
+    centre = wp * pa + (1.0 - wp) * pb
+    _, sigma = _mean(0.0, a.sigma, 0.0, b.sigma)
+    tilt, tilt_sigma = a.tilt, a.tilt_sigma
+    if a.tilt_sigma and b.tilt_sigma and a.tilt is not None and b.tilt is not None:
+        tilt, tilt_sigma = _mean(a.tilt, a.tilt_sigma, b.tilt, b.tilt_sigma)
+    elif b.tilt_sigma:
+        tilt, tilt_sigma = b.tilt, b.tilt_sigma
+    seen = dataclasses.replace(b, position=tuple(float(v) for v in centre), yaw=yaw,
+                               sigma=sigma, tilt=tilt, tilt_sigma=tilt_sigma,
+                               yaw_sigma=yaw_sigma)
+    reading = dataclasses.replace(rb, yaw=yaw, yaw_sigma=yaw_sigma, tilt_deg=tilt,
+                                  tilt_sigma=tilt_sigma)
+    return seen, reading
 
 
 def position_sigma(scene: Scene, name: str, centre: Any, area: float | None) -> float:

@@ -1,6 +1,7 @@
 """The camera never believes a false goal: the soak's episodes that ended "goal reached"
-while the ground truth denied it (issue 25), replayed, and the soak's referee that judges
-the end of a run with its own truth chain (issue 26)."""
+while the ground truth denied it (issue 25), replayed; an episode that stopped for help
+while the truth was the goal, replayed; and the soak's referee that judges the end of a run
+with its own truth chain (issue 26)."""
 
 from __future__ import annotations
 
@@ -47,6 +48,23 @@ def test_a_soak_episode_that_said_goal_wrongly_no_longer_does(tmp_path: Path, se
     assert row["outcome"] != "wrong-goal", f"{what}: {row['reason']}"
     if row["verdict"] == GOAL_REACHED:
         assert row["outcome"] == "goal"
+    wrong = [look for look in row["looks"] if look["verdict"].startswith("false-known")]
+    assert not wrong, f"{what}: {wrong}"
+
+
+@pytest.mark.slow  # the simulator
+@pytest.mark.parametrize("seed, k, what", [
+    (1, 34, "green put down turned 7.5 deg on its supports (the misplacement's 7.9 deg), "
+            "2 mm inside the edge of C: the scene camera and the wrist, each alone, cannot "
+            "decide the turn; the two fused can"),
+])
+def test_a_soak_episode_that_stopped_wrongly_now_reaches_the_goal(tmp_path: Path, seed: int,
+                                                                  k: int, what: str) -> None:
+    """The soak stopped for help here while the truth was the goal; the wrist's look and
+    the scene camera's, fused, make the belief sure of the goal, which the truth holds."""
+    row = _episode(tmp_path, seed, k)
+    assert row["outcome"] != "crash", row.get("traceback")
+    assert row["outcome"] == "goal", f"{what}: {row['outcome']}: {row['reason']}"
     wrong = [look for look in row["looks"] if look["verdict"].startswith("false-known")]
     assert not wrong, f"{what}: {wrong}"
 
