@@ -46,10 +46,11 @@ from petrictl.scenario.scene import Placement, Scene
 from petrictl.scenario.script import DemoScript
 from petrictl.scenario.video import VideoWriter
 from petrictl.sim import recorder
-from petrictl.sim.belief import Belief
+from petrictl.sim.belief import Belief, Seen
+from petrictl.sim.layout import yaw_of
 from petrictl.sim.overlay import overlay
 from petrictl.sim.person import FrameClock, Person
-from petrictl.sim.robot import Robot
+from petrictl.sim.robot import Robot, view_obstacles
 from petrictl.sim.world import World
 
 __all__ = ["LESSON_EVERY", "SETTLE_SECONDS", "SimWorld", "belief_of", "carry_path_of",
@@ -222,13 +223,26 @@ class SimWorld:
         if point is None:
             return None
         clock = FrameClock(self.world, self._on_frame)
+        obstacles = view_obstacles(self._believed_layout())
         with self.world.sealed():
-            camera = self.robot.look_at(point, clock)
+            camera = self.robot.look_at(point, clock, obstacles=obstacles)
             if camera is None:
                 return None
             self.sensing.wrist_look(camera)
             self.robot.go_home(self._on_frame)
         return "wrist"
+
+    def _believed_layout(self) -> Belief:
+        """Where the robot believes the objects are, for checking the arm's move to a view:
+        the last look's poses, and an object it did not see where a look last saw it (a
+        block hidden under the bar is still there for the arm to hit)."""
+        belief = getattr(self.sensing, "belief", None)
+        seen = dict(belief.seen) if belief is not None else {}
+        for n, ((centre, quat), sigma) in self._seen_last.items():
+            if seen.get(n) is None:
+                seen[n] = Seen(tuple(float(v) for v in centre), yaw_of(quat), sigma,
+                               tuple(float(v) for v in quat))
+        return Belief(self.scene, seen)
 
     def _look_point(self, objects: Sequence[str]) -> np.ndarray | None:
         """Where to look for ``objects``: the first one's last seen centre; else the centre

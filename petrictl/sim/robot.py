@@ -63,7 +63,7 @@ from petrictl.sim.world import (
 )
 from petrictl.sim.wrist import hand_for_camera, look_poses, wrist_camera
 
-__all__ = ["IKSolution", "Robot", "SkillResult", "Unreachable"]
+__all__ = ["IKSolution", "Robot", "SkillResult", "Unreachable", "view_obstacles"]
 
 #: Motor limits (NOTES.md): arm joints, and the fingers' squeeze.
 ARM_FORCE = 240.0
@@ -224,6 +224,29 @@ def _shadow_arm(urdf: str, base: tuple[float, ...]) -> tuple[Any, int]:
     return _SHADOWS[key]
 
 
+def view_obstacles(view: Layout, skip: str | None = None) -> list[Box]:
+    """The objects of ``view`` located there (but ``skip``, a carried one) as upright
+    obstacle boxes: a lying or tilted one by its axis-aligned box, an upright container by
+    its floor and each of its walls. In camera mode the view is the camera's belief: the
+    one place the motion checks read where the objects are."""
+    out = []
+    for name in view.located_names():
+        if name == skip:
+            continue
+        lo, hi = view.aabb(name)
+        (cx, cy), half, yaw = view.footprint(name)
+        upright = abs((hi[2] - lo[2]) - 2 * float(view.half_extents(name)[2])) <= 0.003
+        if upright and view.scene.object(name).container:  # its floor and each wall
+            out += part_boxes(view.scene.object(name).parts(), view.pose(name)[0], yaw, name)
+            continue
+        if not upright:
+            (cx, cy), half, yaw = (lo[:2] + hi[:2]) / 2, (hi[:2] - lo[:2]) / 2, 0.0
+        out.append(Box((float(cx), float(cy), float(lo[2] + hi[2]) / 2),
+                       (float(half[0]), float(half[1]), float(hi[2] - lo[2]) / 2),
+                       float(yaw), name))
+    return out
+
+
 class Robot:
     """The scene's Panda in a :class:`World`, with checked pick-and-place skills."""
 
@@ -288,25 +311,58 @@ class Robot:
         return wrist_camera(spec, *self.hand_pose_at(self.joint_positions() if q is None
                                                      else q))
 
-    def look_at(self, point: Sequence[float], clock: FrameClock,
-                seconds: float = 1.2) -> Camera | None:
-        """Move the arm so the wrist camera looks at ``point`` (the first reachable view of
-        :func:`~petrictl.sim.wrist.look_poses`), let it come to rest, and return the camera
-        where the joints put it; None (the arm not moved) when there is no wrist camera or
-        no view is reachable. A motion in joint space from where the arm is (home, between
-        actions), at the height of a look, above the blocks."""
+    def look_at(self, point: Sequence[float], clock: FrameClock, seconds: float = 1.2,
+                obstacles: Sequence[Box] = ()) -> Camera | None:
+        """Move the arm so the wrist camera looks at ``point`` (the first view of
+        :func:`~petrictl.sim.wrist.look_poses` that its inverse kinematics reaches and whose
+        joint-space move, from where the arm is and back, keeps its links clear of
+        ``obstacles``: :meth:`joint_move_touches`), let it come to rest, and return the
+        camera where the joints put it; None (the arm not moved) when there is no wrist
+        camera, or no view is reachable without a touch. The obstacles are where the robot
+        believes the objects are (:func:`view_obstacles`); the truth is not read."""
         if self.world.scene.robot.wrist is None:
             return None
+        here = self.joint_positions()
         for eye, target in look_poses(point, self.world.scene.robot.base):
             pos, orn = hand_for_camera(eye, target)
             try:
                 q = np.array(self.solve(pos, orn, seed=self.home).q)
             except Unreachable:
                 continue
+            if obstacles and self.joint_move_touches(here, q, obstacles):
+                continue  # the arm's links would sweep into an object: another view
             self._joints_to(clock, q, seconds)
             self._joints_settle(clock, q)
             return self.wrist_camera()
         return None
+
+    def joint_move_touches(self, q0: Sequence[float], q1: Sequence[float],
+                           obstacles: Sequence[Box], margin: float = 0.005) -> list[str]:
+        """The ``obstacles`` that the arm's links come within ``margin`` of on the
+        joint-space move from ``q0`` to ``q1`` (the straight joint line that
+        :meth:`_joints_to` follows, sampled every 0.02 rad), checked on the shadow arm with
+        the obstacles put there as boxes for the check and removed after. The shadow arm's
+        fingers stay closed, so a finger opened wide is not seen."""
+        sp, arm = self._shadow_p, self._shadow
+        a, b = np.asarray(q0, float), np.asarray(q1, float)
+        bodies = {}
+        for ob in obstacles:
+            shape = sp.createCollisionShape(sp.GEOM_BOX, halfExtents=list(ob.half))
+            body = sp.createMultiBody(0.0, shape, basePosition=list(ob.centre),
+                                      baseOrientation=quat_from_yaw(ob.yaw).tolist())
+            bodies[body] = ob.name
+        hit: list[str] = []
+        try:
+            n = max(1, math.ceil(float(np.max(np.abs(b - a))) / 0.02))
+            for i in range(n + 1):
+                for j, q in zip(ARM_JOINTS, a + (b - a) * (i / n), strict=True):
+                    sp.resetJointState(arm, j, float(q))
+                hit += [name for body, name in bodies.items() if name not in hit and
+                        sp.getClosestPoints(arm, body, margin)]
+        finally:
+            for body in bodies:
+                sp.removeBody(body)
+        return hit
 
     def finger_opening(self) -> float:
         """The distance between the fingers (m)."""
@@ -1043,26 +1099,9 @@ class _Move:
         return names if hit.any() else set()
 
     def _obstacles(self) -> list[Box]:
-        """The objects other than the carried one as upright boxes (a lying or tilted one
-        by its axis-aligned box, an upright container by its floor and each of its walls),
-        as the view has them (the camera's belief in camera mode). The one place the
-        motion checks read where the others are."""
-        v, out = self.view, []
-        for name in v.located_names():
-            if name == self.obj:
-                continue
-            lo, hi = v.aabb(name)
-            (cx, cy), half, yaw = v.footprint(name)
-            upright = abs((hi[2] - lo[2]) - 2 * float(v.half_extents(name)[2])) <= 0.003
-            if upright and v.scene.object(name).container:  # its floor and each wall
-                out += part_boxes(v.scene.object(name).parts(), v.pose(name)[0], yaw, name)
-                continue
-            if not upright:
-                (cx, cy), half, yaw = (lo[:2] + hi[:2]) / 2, (hi[:2] - lo[:2]) / 2, 0.0
-            out.append(Box((float(cx), float(cy), float(lo[2] + hi[2]) / 2),
-                           (float(half[0]), float(half[1]), float(hi[2] - lo[2]) / 2),
-                           float(yaw), name))
-        return out
+        """The objects other than the carried one as obstacle boxes, as the view has them
+        (the camera's belief in camera mode): :func:`view_obstacles`."""
+        return view_obstacles(self.view, skip=self.obj)
 
     def _reachable(self, path: np.ndarray) -> None:
         """Solve every few poses of the carry on the shadow arm (Unreachable if one fails),
@@ -1133,33 +1172,10 @@ class _Move:
     def _joint_move_touches(self, q0: Sequence[float], q1: Sequence[float],
                             margin: float = 0.005) -> list[str]:
         """The objects (but the carried one) that the arm's links come within ``margin`` of
-        on the joint-space move from ``q0`` to ``q1`` (the straight joint line that
-        ``_joints_to`` follows, sampled every 0.02 rad), checked on the shadow arm with the
-        obstacles of :meth:`_obstacles` put there as boxes for the check and removed after.
-
-        For the approach (home to pre-grasp) and the retreat (above the place to home); the
-        shadow arm's fingers stay closed, so a finger opened wide is not seen.
-        """
-        sp, arm = self.robot._shadow_p, self.robot._shadow
-        a, b = np.asarray(q0, float), np.asarray(q1, float)
-        bodies = {}
-        for ob in self._obstacles():
-            shape = sp.createCollisionShape(sp.GEOM_BOX, halfExtents=list(ob.half))
-            body = sp.createMultiBody(0.0, shape, basePosition=list(ob.centre),
-                                      baseOrientation=quat_from_yaw(ob.yaw).tolist())
-            bodies[body] = ob.name
-        hit: list[str] = []
-        try:
-            n = max(1, math.ceil(float(np.max(np.abs(b - a))) / 0.02))
-            for i in range(n + 1):
-                for j, q in zip(ARM_JOINTS, a + (b - a) * (i / n), strict=True):
-                    sp.resetJointState(arm, j, float(q))
-                hit += [name for body, name in bodies.items() if name not in hit and
-                        sp.getClosestPoints(arm, body, margin)]
-        finally:
-            for body in bodies:
-                sp.removeBody(body)
-        return hit
+        on the joint-space move from ``q0`` to ``q1`` (:meth:`Robot.joint_move_touches`
+        with :meth:`_obstacles`). For the approach (home to pre-grasp) and the retreat
+        (above the place to home)."""
+        return self.robot.joint_move_touches(q0, q1, self._obstacles(), margin)
 
     def place(self) -> SkillResult | None:
         """Lower the block, release it, retreat and go home (it never stops the attempt)."""

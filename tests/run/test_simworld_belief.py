@@ -92,3 +92,20 @@ def test_the_loop_remembers_each_look_once_after_its_belief(confidence: float) -
     assert result.verdict == GOAL_REACHED
     look = ["observe", "belief", "remember"] if confidence else ["observe", "remember"]
     assert world.calls == look * 4  # the start and after each of t1 t2 t3
+
+
+def test_the_move_to_a_wrist_view_is_checked_against_an_unseen_block_too(world: SimWorld
+                                                                           ) -> None:
+    """The arm's move to a wrist view is checked against the last look's objects and
+    against one it did not see where a look last saw it (red hidden under the bar)."""
+    from petrictl.sim.robot import view_obstacles
+
+    _measured(world, START)
+    world.remember_look()
+    last = Belief.from_poses(world.scene, {"blue": (START["blue"], 0.0), "red": None,
+                                           "green": (START["green"], 0.0)}, sigma=0.002)
+    world.sensing = SimpleNamespace(belief=last)
+    boxes = {b.name: b for b in view_obstacles(world._believed_layout())}
+    assert set(boxes) == {"red", "green", "blue"}
+    assert boxes["red"].centre == pytest.approx(START["red"])
+    assert boxes["red"].half == pytest.approx((0.025, 0.025, 0.025))

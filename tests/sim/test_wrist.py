@@ -124,3 +124,36 @@ robot:
     assert "s.yaml" in str(exc.value) and ":4" in str(exc.value)
     with pytest.raises(FormatError, match="eye"):
         parse_scene(text.replace("{fov: 500}", "{eye: [0, 0, 1]}"), "s.yaml")
+
+
+@pytest.mark.slow  # the arm in a PyBullet world
+def test_the_look_takes_another_view_when_the_arm_would_hit_an_object():
+    """The move to a view is checked against where the objects are believed to be: a view
+    whose joint-space move sweeps the arm into one is passed over for the next; with every
+    view blocked there is no look, and the arm does not move."""
+    from petrictl.scenario.scene import load_scene
+    from petrictl.sim.motion import Box
+    from petrictl.sim.person import FrameClock
+    from petrictl.sim.robot import Robot
+    from petrictl.sim.world import World
+
+    point = (0.5, -0.06, 0.025)
+    with World(load_scene("nets/blocks3/scene.yaml")) as w:
+        robot = Robot(w)
+        home = robot.joint_positions()
+        first = robot.look_at(point, FrameClock(w))  # the first view the arm reaches
+        assert first is not None
+        hand, q_first = robot.hand_pose()[0], robot.joint_positions()
+        robot.go_home()
+        # an object believed where the hand would be for that view
+        block = Box(tuple(float(v) for v in hand), (0.03, 0.03, 0.03), 0.0, "block")
+        assert robot.joint_move_touches(home, q_first, [block])
+        other = robot.look_at(point, FrameClock(w), obstacles=[block])
+        assert other is not None
+        assert np.linalg.norm(np.subtract(other.eye, first.eye)) > 0.05  # another view
+        assert not robot.joint_move_touches(home, robot.joint_positions(), [block])
+        robot.go_home()
+        roof = Box((0.3, 0.0, 0.5), (1.0, 1.0, 0.3), 0.0, "roof")  # over everything
+        before = robot.joint_positions()
+        assert robot.look_at(point, FrameClock(w), obstacles=[roof]) is None
+        np.testing.assert_allclose(robot.joint_positions(), before, atol=1e-6)
