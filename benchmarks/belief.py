@@ -12,6 +12,12 @@ an observed frequency near the bin's mean probability. Usage::
     python benchmarks/belief.py --episodes 40 --seed 1 --noise realistic --workers 1
     python benchmarks/belief.py --episodes 40 --seed 1 --noise realistic \\
         --results benchmarks/results/belief.txt
+    python benchmarks/belief.py --soak /tmp/soak-a/soak.json --soak /tmp/soak-b/soak.json
+
+``--soak FILE`` (repeatable) runs nothing: it pools the looks of soaks already run (their
+``soak.json``, written in the soak's log directory) into one table, so the calibration of
+many episodes costs no second run; each file's commit is not known to it, so say which
+code made them.
 """
 
 from __future__ import annotations
@@ -94,13 +100,43 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--noise", choices=["clean", "realistic"], default="realistic")
     ap.add_argument("--confidence", type=float, default=soak.DEFAULT_CONFIDENCE)
     ap.add_argument("--out", default=None, help="Directory for the soak's run logs.")
+    ap.add_argument("--soak", action="append", default=[], metavar="FILE",
+                    help="Pool the looks of soaks already run (their soak.json); runs none.")
     add_option(ap)
     args = ap.parse_args(argv)
     with recorded(args.results, None if argv is None else ["benchmarks/belief.py", *argv]):
         return _run(soak, args)
 
 
+def _pooled(soak: Any, files: Sequence[str]) -> int:
+    """The table of the looks of soaks already run (``soak.json`` files): each file's own
+    figures in a line, then the reliability table and the Brier score of all their looks."""
+    import json
+
+    rows: list[dict[str, Any]] = []
+    for name in files:
+        try:
+            data = json.loads(Path(name).read_text())
+            summary, episodes = data["summary"], data["episodes"]
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            print(f"belief.py: error: {name}: not a soak.json ({exc})", file=sys.stderr)
+            return 2
+        c = summary["outcomes"]
+        print(f"{name}: {summary['episodes']} episodes, seed {summary['seed']}, noise "
+              f"{summary['noise']}, confidence {summary['confidence']:g}; goal {c['goal']}, "
+              f"wrong goal {c['wrong-goal']}, stopped wrongly {c['stopped-wrong']}, looks "
+              f"{summary['looks']['total']}")
+        rows += episodes
+    items = pairs(rows)
+    table = reliability(items)
+    print("\n".join(render(table, brier(items), len(items))))
+    off = [b for b in table if b["n"] >= MIN_BIN and abs(b["mean"] - b["observed"]) > TOLERANCE]
+    return 0 if not off else 1
+
+
 def _run(soak: Any, args: argparse.Namespace) -> int:
+    if args.soak:
+        return _pooled(soak, args.soak)
     ns = argparse.Namespace(episodes=args.episodes, seed=args.seed, workers=args.workers,
                             only=[], sense="camera", noise=args.noise, learned=None,
                             hang_after=300.0, confidence=args.confidence)

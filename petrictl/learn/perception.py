@@ -267,6 +267,27 @@ TRAY_YAW_SE = 0.5
 RIDGE_BAND = 0.004
 
 
+#: A box whose top is covered is believed upright only while its own points stay below its
+#: upright top: more than :data:`COVERED_RISE_SHARE` of them higher than
+#: :data:`COVERED_RISE` (m) above it (far beyond the depth noise there) and it leans.
+COVERED_RISE = 0.006
+COVERED_RISE_SHARE = 0.03
+
+
+def covered_rise(pts: np.ndarray, top: float) -> str | None:
+    """Why a box whose top face is covered cannot be taken as upright, from its own
+    back-projected points (N, 3): its sides rise above ``top``, the height (m) its top has
+    upright (a cube tipped 27 degrees under the bar raises a corner 17 mm); None when they
+    do not (or there are too few points to tell)."""
+    if len(pts) < TOP_FACE_MIN_POINTS:
+        return None
+    above = float(np.mean(pts[:, 2] > top + COVERED_RISE))
+    if above <= COVERED_RISE_SHARE:
+        return None
+    return (f"its top is covered and {100 * above:.0f}% of its points are more than "
+            f"{1000 * COVERED_RISE:.0f} mm above where its top is upright: it may lean")
+
+
 def _ridge(pts: np.ndarray) -> tuple[tuple[float, float], float] | None:
     """A lying cylinder's axis from its back-projected points (N, 3): the centroid (x, y)
     of its top ridge (the points within :data:`RIDGE_BAND` of its highest ones, which lie
@@ -968,8 +989,12 @@ class Perceiver:
             est = estimate_pose(pts, size, rests)
         if covered and est.state != "lying":
             # its top face is (partly) under what rests on it: the plane of what is left
-            # is no evidence of a lean; an undecided reading there keeps the upright one
-            est = PoseEstimate("upright", plane=est.plane)
+            # is no evidence of a lean; an undecided reading there keeps the upright one,
+            # unless its own sides rise above where its top would be upright (a box
+            # tipped under what rests on it): then nothing shows its pose
+            risen = covered_rise(pts, z_bottom + float(size[2]))
+            est = PoseEstimate("upright", plane=est.plane) if risen is None else \
+                PoseEstimate(UNDECIDED, reason=risen)
         up = est.up_axis if est.state == "lying" and est.up_axis is not None else 2
         fsize = apparent_size(size, up)
         if est.state == "lying" and est.bottom is not None:

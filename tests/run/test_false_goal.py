@@ -53,18 +53,24 @@ def test_a_soak_episode_that_said_goal_wrongly_no_longer_does(tmp_path: Path, se
 
 
 @pytest.mark.slow  # the simulator
-@pytest.mark.parametrize("seed, k, what", [
-    (1, 34, "green put down turned 7.5 deg on its supports (the misplacement's 7.9 deg), "
-            "2 mm inside the edge of C: the scene camera and the wrist, each alone, cannot "
-            "decide the turn; the two fused can"),
+@pytest.mark.parametrize("seed, k, outcome, what", [
+    (1, 34, "goal",
+     "green put down turned 7.5 deg on its supports (the misplacement's 7.9 deg), 2 mm "
+     "inside the edge of C: the scene camera and the wrist, each alone, cannot decide the "
+     "turn; the two fused can"),
+    (1, 65, "stopped-right",
+     "the person pulls red from under the bar: green leans on blue, and blue, under it, "
+     "is tipped 27 deg; the camera took blue, its top covered, as upright (a state the "
+     "truth denies) and named only red and green"),
 ])
-def test_a_soak_episode_that_stopped_wrongly_now_reaches_the_goal(tmp_path: Path, seed: int,
-                                                                  k: int, what: str) -> None:
-    """The soak stopped for help here while the truth was the goal; the wrist's look and
-    the scene camera's, fused, make the belief sure of the goal, which the truth holds."""
+def test_a_soak_episode_that_stopped_wrongly_now_ends_right(tmp_path: Path, seed: int, k: int,
+                                                            outcome: str, what: str) -> None:
+    """The soak stopped for help here wrongly (the truth was the goal, or other objects
+    were in unknown states than those the robot named); now the run reaches the goal, or
+    stops naming exactly the objects the truth has in unknown states."""
     row = _episode(tmp_path, seed, k)
     assert row["outcome"] != "crash", row.get("traceback")
-    assert row["outcome"] == "goal", f"{what}: {row['outcome']}: {row['reason']}"
+    assert row["outcome"] == outcome, f"{what}: {row['outcome']}: {row['reason']}"
     wrong = [look for look in row["looks"] if look["verdict"].startswith("false-known")]
     assert not wrong, f"{what}: {wrong}"
 
