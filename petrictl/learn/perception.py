@@ -269,19 +269,25 @@ RIDGE_BAND = 0.004
 
 #: A box whose top is covered is believed upright only while its own points stay below its
 #: upright top: more than :data:`COVERED_RISE_SHARE` of them higher than
-#: :data:`COVERED_RISE` (m) above it (far beyond the depth noise there) and it leans.
+#: :data:`COVERED_RISE` (m) above it, and it leans.
 COVERED_RISE = 0.006
 COVERED_RISE_SHARE = 0.03
 
 
-def covered_rise(pts: np.ndarray, top: float) -> str | None:
+def covered_rise(pts: np.ndarray, height: float, bottom: float) -> str | None:
     """Why a box whose top face is covered cannot be taken as upright, from its own
-    back-projected points (N, 3): its sides rise above ``top``, the height (m) its top has
-    upright (a cube tipped 27 degrees under the bar raises a corner 17 mm); None when they
-    do not (or there are too few points to tell)."""
+    back-projected points (N, 3): they rise above the top it has upright, its ``height``
+    (m) over its bottom (a cube tipped 27 degrees under the bar raises a corner 17 mm).
+    The bottom is the lower of ``bottom``, where it is believed to rest (the caller keeps
+    it no lower than what it is seen resting on: a block mostly hidden is located badly),
+    and its own points' low end (their first percentile, so one noisy point decides
+    nothing): a believed bottom too high would make an upright box rise. None when they do
+    not rise (or there are too few points)."""
     if len(pts) < TOP_FACE_MIN_POINTS:
         return None
-    above = float(np.mean(pts[:, 2] > top + COVERED_RISE))
+    z = pts[:, 2]
+    top = min(bottom, float(np.percentile(z, 1))) + height
+    above = float(np.mean(z > top + COVERED_RISE))
     if above <= COVERED_RISE_SHARE:
         return None
     return (f"its top is covered and {100 * above:.0f}% of its points are more than "
@@ -363,6 +369,14 @@ def _partly_hidden(found: Mapping[str, tuple[np.ndarray, np.ndarray]],
                 mask[vs, us] = True
                 grew = True
     return hidden
+
+
+def _cut_by_frame(us: np.ndarray, vs: np.ndarray, width: int, height: int) -> bool:
+    """Does the blob reach the image's edge? Then the frame cuts the object off, as a hand
+    in front would: its blob gives a biased centre and pose (a wrist camera looking at one
+    block sees the next at its edge), so it is not seen in this frame."""
+    return bool(len(us)) and (int(us.min()) <= 0 or int(vs.min()) <= 0 or
+                              int(us.max()) >= width - 1 or int(vs.max()) >= height - 1)
 
 
 def _hidden_in_part(us: np.ndarray, vs: np.ndarray, occluder: np.ndarray) -> bool:
@@ -713,7 +727,9 @@ class Perceiver:
 
         hsv = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2HSV)
         found_pixels = self.pixels(rgb, hsv)
-        hidden = _partly_hidden(found_pixels, _occluders(hsv))
+        hidden = _partly_hidden(found_pixels, _occluders(hsv)) | \
+            {n for n, (us, vs) in found_pixels.items()
+             if _cut_by_frame(us, vs, self.width, self.height)}
         names = self.scene.object_names
         blobs: dict[str, Blob | None] = {}
         visible: dict[str, bool] = {}
@@ -992,7 +1008,7 @@ class Perceiver:
             # is no evidence of a lean; an undecided reading there keeps the upright one,
             # unless its own sides rise above where its top would be upright (a box
             # tipped under what rests on it): then nothing shows its pose
-            risen = covered_rise(pts, z_bottom + float(size[2]))
+            risen = covered_rise(pts, float(size[2]), max(z_bottom, *rests))
             est = PoseEstimate("upright", plane=est.plane) if risen is None else \
                 PoseEstimate(UNDECIDED, reason=risen)
         up = est.up_axis if est.state == "lying" and est.up_axis is not None else 2

@@ -104,6 +104,8 @@ class SimWorld:
         #: The caption burned into the video's frames (the run's latest event, in words).
         self.caption: str | None = None
         self._previous: dict[str, ObjectState | None] | None = None
+        #: Each object's last state a look named (the hysteresis prior of :meth:`_prior`).
+        self._named: dict[str, ObjectState] = {}
         #: The last look's measurement for :meth:`belief` (computed only when asked), and
         #: each object's last seen (pose, sigma) while nothing touched it (kept by
         #: :meth:`remember_look`).
@@ -172,9 +174,11 @@ class SimWorld:
     # ----- the WorldInterface -------------------------------------------------------------
     def observe(self) -> dict[str, ObjectState | None]:
         """Let the world come to rest, then look (camera or truth) and abstract."""
-        states = self.sensing.observe(self._previous, FrameClock(self.world, self._on_frame),
+        prior = self._prior()
+        states = self.sensing.observe(prior, FrameClock(self.world, self._on_frame),
                                       SETTLE_SECONDS)
-        self._look = self.sensing.measurement(self._previous, states)
+        self._look = self.sensing.measurement(prior, states)
+        self._named = {**self._named, **{n: s for n, s in states.items() if s is not None}}
         self._previous = dict(states)
         for hand, looks in list(self._hands.items()):  # a covering hand stays n looks
             if looks <= 1:
@@ -184,6 +188,16 @@ class SimWorld:
             else:
                 self._hands[hand] = looks - 1
         return dict(states)
+
+    def _prior(self) -> dict[str, ObjectState | None] | None:
+        """The states the next look's abstraction applies its hysteresis from: each
+        object's last look's state, or, where that look named none (unseen, undecided),
+        the last state a look named (an object's state does not change by not being
+        seen: the referee's truth chain keeps it so too). None before the first look."""
+        if self._previous is None:
+            return None
+        return {n: s if s is not None else self._named.get(n)
+                for n, s in self._previous.items()}
 
     def belief(self) -> LookBelief | None:
         """The last look's state distributions (:mod:`petrictl.learn.beliefstate`): in
@@ -416,7 +430,7 @@ class SimWorld:
                                  source=script.source, on_frame=self._on_frame,
                                  every=LESSON_EVERY, depth=True)
         self.lessons.append(str(out))
-        self._previous = None
+        self._previous, self._named = None, {}
         return str(out)
 
 

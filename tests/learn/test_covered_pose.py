@@ -37,17 +37,23 @@ def _sides(tilt_deg: float, axis: str, noise: float = 0.001, n: int = 400,
 @pytest.mark.parametrize("axis", ["x", "y"])
 def test_an_upright_covered_box_stays_upright(axis: str) -> None:
     for seed in range(5):
-        assert covered_rise(_sides(0.0, axis, seed=seed), 0.05) is None
-        assert covered_rise(_sides(2.0, axis, seed=seed), 0.05) is None  # a slight lean
+        assert covered_rise(_sides(0.0, axis, seed=seed), 0.05, 0.0) is None
+        assert covered_rise(_sides(2.0, axis, seed=seed), 0.05, 0.0) is None  # a slight lean
 
 
 @pytest.mark.parametrize("axis", ["x", "y"])
 @pytest.mark.parametrize("tilt", [20.0, 27.0, 40.0])  # below about 20 deg: too little rises
 def test_a_tipped_covered_box_is_not_taken_as_upright(axis: str, tilt: float) -> None:
-    reason = covered_rise(_sides(tilt, axis), 0.05)
+    reason = covered_rise(_sides(tilt, axis), 0.05, 0.0)
     assert reason is not None and "may lean" in reason
     assert f"{1000 * COVERED_RISE:.0f} mm" in reason
 
 
 def test_too_few_points_say_nothing() -> None:
-    assert covered_rise(_sides(27.0, "x", n=10), 0.05) is None
+    assert covered_rise(_sides(27.0, "x", n=10), 0.05, 0.0) is None
+
+
+def test_a_bottom_believed_too_high_makes_no_upright_box_rise() -> None:
+    """The top is measured from the lower of the believed bottom and the points' low end."""
+    assert covered_rise(_sides(0.0, "x"), 0.05, 0.02) is None
+    assert covered_rise(_sides(27.0, "x"), 0.05, -0.03) is not None  # believed too low

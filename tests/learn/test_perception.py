@@ -166,6 +166,30 @@ def test_a_block_the_hand_hides_in_part_is_not_seen(renderer) -> None:
     assert np.linalg.norm(obs.positions["blue"][:2] - np.array(centres["blue"][:2])) < 0.01
 
 
+@pytest.mark.slow  # its own renderer
+def test_a_block_the_frame_cuts_off_is_not_seen() -> None:
+    """A camera whose image's edge cuts a block (a wrist camera looking at its neighbour;
+    the bar at R here): its blob would give a biased centre (32 mm off, from the wrist,
+    in soak seed 1 episode 49, where the robot then grasped beside it), so it is unseen in
+    that frame, as one a hand hides in part; the blocks inside the frame are seen."""
+    import dataclasses
+
+    camera = dataclasses.replace(SCENE.camera, eye=(0.8, 0.0, 0.5), target=(0.5, 0.0, 0.02))
+    scene = dataclasses.replace(SCENE, camera=camera)
+    centres = dict(CASES["mu4"])
+    u, _v = camera.project([centres["green"]])[0]
+    assert 0 < u < 40  # the bar's centre in the frame, its far end beyond its edge
+    r = BoxRenderer(scene)
+    try:
+        rgb, depth, _ = r.render(_poses(centres))
+    finally:
+        r.close()
+    obs = observe_frame(rgb, scene, depth=depth)
+    assert obs.visible["green"] is False and obs.positions["green"] is None
+    for name in ("red", "blue"):
+        assert np.linalg.norm(obs.positions[name] - np.array(centres[name])) < 0.005
+
+
 def _assert_video_agrees_with_trace(recording: Path) -> None:
     """Within 2 cm on the table plane in at least 95 % of the frames where each object is
     visible (carried frames included)."""

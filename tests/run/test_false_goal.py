@@ -1,6 +1,6 @@
 """The camera never believes a false goal: the soak's episodes that ended "goal reached"
-while the ground truth denied it (issue 25), replayed; an episode that stopped for help
-while the truth was the goal, replayed; and the soak's referee that judges the end of a run
+while the ground truth denied it (issue 25), replayed; the episodes that stopped for help
+wrongly or gave up, replayed; and the soak's referee that judges the end of a run
 with its own truth chain (issue 26)."""
 
 from __future__ import annotations
@@ -62,12 +62,17 @@ def test_a_soak_episode_that_said_goal_wrongly_no_longer_does(tmp_path: Path, se
      "the person pulls red from under the bar: green leans on blue, and blue, under it, "
      "is tipped 27 deg; the camera took blue, its top covered, as upright (a state the "
      "truth denies) and named only red and green"),
+    (1, 49, "goal",
+     "the wrist, looking at red, saw the bar at R cut by its image's edge, 33 mm off, and "
+     "the robot grasped beside it until it gave up; then red, hidden a look, lost the "
+     "hysteresis that kept it at CR, and was seen on C's edge"),
 ])
-def test_a_soak_episode_that_stopped_wrongly_now_ends_right(tmp_path: Path, seed: int, k: int,
+def test_a_soak_episode_that_ended_wrongly_now_ends_right(tmp_path: Path, seed: int, k: int,
                                                             outcome: str, what: str) -> None:
     """The soak stopped for help here wrongly (the truth was the goal, or other objects
-    were in unknown states than those the robot named); now the run reaches the goal, or
-    stops naming exactly the objects the truth has in unknown states."""
+    were in unknown states than those the robot named), or gave up on a task whose truth
+    stayed known; now the run reaches the goal, or stops naming exactly the objects the
+    truth has in unknown states."""
     row = _episode(tmp_path, seed, k)
     assert row["outcome"] != "crash", row.get("traceback")
     assert row["outcome"] == outcome, f"{what}: {row['outcome']}: {row['reason']}"

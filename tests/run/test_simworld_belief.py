@@ -109,3 +109,19 @@ def test_the_move_to_a_wrist_view_is_checked_against_an_unseen_block_too(world: 
     assert set(boxes) == {"red", "green", "blue"}
     assert boxes["red"].centre == pytest.approx(START["red"])
     assert boxes["red"].half == pytest.approx((0.025, 0.025, 0.025))
+
+
+def test_an_object_a_look_could_not_name_keeps_its_last_named_state_as_the_prior(
+        world: SimWorld) -> None:
+    """The hysteresis of the next look applies from each object's last named state, also
+    across a look that named it in none (hidden under the bar, or undecided): soak seed 1,
+    episode 49 lost red's CR there, and the next look, without it, put red on C's edge in
+    C (a state the net lacks) where the referee's chain kept CR."""
+    red_cr = ObjectState("red", "CR", (), ())
+    green = ObjectState("green", "R", (), ())
+    world._previous, world._named = None, {}
+    assert world._prior() is None  # before the first look
+    world._previous = {"red": red_cr, "green": green, "blue": None}
+    world._named = {"red": red_cr, "green": green}
+    world._previous = {"red": None, "green": green, "blue": None}  # red hidden a look
+    assert world._prior() == {"red": red_cr, "green": green, "blue": None}
