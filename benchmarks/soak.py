@@ -221,6 +221,12 @@ class JudgedWorld:
         """The robot's own belief of its last look (the inner world's)."""
         return self.inner.belief()
 
+    def remember_look(self) -> None:
+        """The inner world keeps where its last look saw each object (the loop calls it
+        once a look): without it the robot's belief would see no motion and hold no
+        hidden block where it was last seen, unlike a run's."""
+        self.inner.remember_look()
+
     def wait(self, seconds: float) -> None:
         self.inner.wait(seconds)
 

@@ -1191,7 +1191,9 @@ class Perceiver:
             return table
         pts = self._backproject(us[good] + SAMPLE_U, vs[good] + SAMPLE_V, d[good])
         top = float(np.percentile(pts[:, 2], 90))
-        bottom = top - size[2]
+        # nothing rests below the table: a box whose top is hidden (under the bar) shows
+        # only its sides' lower part, whose highest point is no top
+        bottom = max(top - size[2], table)
         candidates = [table] + [self._floor(s, positions) or  # a container: its floor
                                 float(positions[s][2]) + self.sizes[s][2] / 2  # type: ignore
                                 for s in sup]

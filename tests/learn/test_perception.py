@@ -190,6 +190,22 @@ def test_a_block_the_frame_cuts_off_is_not_seen() -> None:
         assert np.linalg.norm(obs.positions[name] - np.array(centres[name])) < 0.005
 
 
+def test_a_block_mostly_hidden_under_the_bar_is_not_located_below_the_table(renderer
+                                                                             ) -> None:
+    """Red under the bar, off its centre (soak seed 1, episode 49): only the lower part of
+    its sides is seen, whose highest point is no top; its bottom, from it, fell 2 cm below
+    the table and its centre 13 mm off. Nothing rests below the table: it is located on it,
+    where it is."""
+    centres = {"red": (0.485, -0.026, 0.025), "green": (0.494, 0.015, 0.07),
+               "blue": (0.501, 0.06, 0.025)}
+    rgb, depth, _ = renderer.render(_poses(centres))
+    obs = observe_frame(rgb, SCENE, depth=depth)
+    assert obs.positions["red"] is not None
+    assert np.linalg.norm(obs.positions["red"] - np.array(centres["red"])) < 0.005
+    assert obs.states(SCENE)["red"] is not None  # at rest, on the table, under the bar
+    assert obs.states(SCENE)["red"].under == ("green",)
+
+
 def _assert_video_agrees_with_trace(recording: Path) -> None:
     """Within 2 cm on the table plane in at least 95 % of the frames where each object is
     visible (carried frames included)."""

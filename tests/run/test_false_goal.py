@@ -6,6 +6,7 @@ with its own truth chain (issue 26)."""
 from __future__ import annotations
 
 import importlib.util
+import json
 from pathlib import Path
 from typing import Any
 
@@ -62,10 +63,6 @@ def test_a_soak_episode_that_said_goal_wrongly_no_longer_does(tmp_path: Path, se
      "the person pulls red from under the bar: green leans on blue, and blue, under it, "
      "is tipped 27 deg; the camera took blue, its top covered, as upright (a state the "
      "truth denies) and named only red and green"),
-    (1, 49, "goal",
-     "the wrist, looking at red, saw the bar at R cut by its image's edge, 33 mm off, and "
-     "the robot grasped beside it until it gave up; then red, hidden a look, lost the "
-     "hysteresis that kept it at CR, and was seen on C's edge"),
 ])
 def test_a_soak_episode_that_ended_wrongly_now_ends_right(tmp_path: Path, seed: int, k: int,
                                                             outcome: str, what: str) -> None:
@@ -78,6 +75,22 @@ def test_a_soak_episode_that_ended_wrongly_now_ends_right(tmp_path: Path, seed: 
     assert row["outcome"] == outcome, f"{what}: {row['outcome']}: {row['reason']}"
     wrong = [look for look in row["looks"] if look["verdict"].startswith("false-known")]
     assert not wrong, f"{what}: {wrong}"
+
+
+@pytest.mark.slow  # the simulator
+def test_the_robot_no_longer_grasps_beside_a_block_the_wrist_saw_cut_off(tmp_path: Path
+                                                                          ) -> None:
+    """Soak seed 1, episode 49: the wrist, looking at red, saw the bar at R cut by its
+    image's edge, 33 mm off, and took it for the bar; the robot grasped beside it until it
+    gave up. Now the frame's edge hides the bar from the wrist, every action succeeds, and
+    the run does not give up (it ends asking whether red, the person's move having left it
+    3 mm inside CR's hysteresis edge, is at CR: within the belief's doubt)."""
+    row = _episode(tmp_path, 1, 49)
+    assert row["outcome"] not in ("crash", "gave-up"), row["reason"]
+    events = [json.loads(line) for line in Path(row["log"]).read_text().splitlines()]
+    actions = [e for e in events if e["event"] == "action"]
+    assert actions and all(e["ok"] for e in actions), [e["reason"] for e in actions]
+    assert not [look for look in row["looks"] if look["verdict"].startswith("false-known")]
 
 
 class _Inner:
@@ -121,3 +134,31 @@ def test_a_false_goal_fails_the_soak() -> None:
     assert soak.passed(base)
     assert not soak.passed({**base, "outcomes": {**base["outcomes"], "wrong-goal": 1}})
     assert not soak.passed({**base, "looks": {"false-known": 0, "false-known-turn": 1}})
+
+
+def test_the_judged_world_passes_the_loop_every_optional_world_method() -> None:
+    """The soak's referee wraps the simulated world; every optional method the run loop
+    calls on a world that has it (its belief, remembering a look, looking again from the
+    wrist, waiting) must reach the inner world, or the soak would judge a robot other than
+    a run's. (Without ``remember_look`` the soak's robot saw no motion and held no hidden
+    block where it was last seen.)"""
+    import re
+
+    soak = _soak()
+    loop = (ROOT / "petrictl" / "run" / "loop.py").read_text()
+    optional = set(re.findall(r'getattr\(self\.world, "(\w+)"', loop))
+    assert {"belief", "remember_look", "look_from", "wait"} <= optional
+    calls: list[str] = []
+
+    class Inner:
+        robot = type("R", (), {"pick_and_place": staticmethod(lambda *a, **k: None)})()
+
+        def __getattr__(self, name: str) -> Any:
+            return lambda *args: calls.append(name)
+
+    world = soak.JudgedWorld(Inner(), read_net(soak.NET))
+    for name in sorted(optional):
+        method = getattr(world, name, None)
+        assert callable(method), f"the soak's world has no {name}"
+        method(*([["red"]] if name == "look_from" else [0.5] if name == "wait" else []))
+    assert sorted(calls) == sorted(optional)
