@@ -204,8 +204,9 @@ class SimWorld:
         camera mode from the perceived poses and their uncertainty, an unseen object held
         at its last seen pose while nothing touched it (so what rests on it is supported);
         with ``sense="truth"`` certain. The objects whose seen centre moved since their
-        last look are the look's detected motions. Reading it changes nothing: the last
-        seen poses move on in :meth:`remember_look`."""
+        last look, or that have no last seen pose (the robot moved them, the person
+        acted: :meth:`intervene` forgets them all), are the look's detected motions.
+        Reading it changes nothing: the last seen poses move on in :meth:`remember_look`."""
         if self._look is None:
             return None
         if len(self._look) == 1:
@@ -215,9 +216,14 @@ class SimWorld:
         sigmas = _sigmas(seen)
         carried = {n: c for n, c in self._seen_last.items() if poses.get(n) is None}
         look = LookInput(poses, sigmas, dict(obs.angles), frozenset(obs.undecided), carried)
-        motion = frozenset(n for n, p in poses.items() if n in self._seen_last and
-                           moved(self._seen_last[n][0], self._seen_last[n][1], p,
-                                 sigmas.get(n, 0.0)))
+        # a seen object with no last seen pose (the robot moved it, the person acted, or
+        # this is the first look) has no earlier look the world vouches for: its earlier
+        # looks are void as for a motion seen (else a block the person moved kept its old
+        # place in the mixture at the decay's weight)
+        motion = frozenset(n for n, p in poses.items() if p is not None and
+                           (n not in self._seen_last or
+                            moved(self._seen_last[n][0], self._seen_last[n][1], p,
+                                  sigmas.get(n, 0.0))))
         fresh = frozenset(getattr(self.sensing, "from_wrist", frozenset()))
         return LookBelief(look_distributions(look, self.scene, previous=previous), motion,
                           fresh)

@@ -125,3 +125,19 @@ def test_an_object_a_look_could_not_name_keeps_its_last_named_state_as_the_prior
     world._named = {"red": red_cr, "green": green}
     world._previous = {"red": None, "green": green, "blue": None}  # red hidden a look
     assert world._prior() == {"red": red_cr, "green": green, "blue": None}
+
+
+def test_after_the_person_acts_every_seen_object_starts_its_looks_afresh(world: SimWorld
+                                                                         ) -> None:
+    """The person's act makes the world forget where its looks saw the objects
+    (``intervene``); a seen object with no last seen pose is then a detected motion, so
+    the belief does not mix its new look with one of where it was before the person
+    moved it (the soak's markings believed at 0.19 and always wrong: a moved block's old
+    place, kept at the decay's weight)."""
+    _measured(world, START)
+    world.remember_look()
+    _measured(world, START)
+    assert world.belief().moved == frozenset()  # seen still: its looks combine
+    world._seen_last.clear()  # what intervene() does
+    _measured(world, {**START, "blue": None})
+    assert world.belief().moved == frozenset({"red", "green"})  # blue unseen: no motion
