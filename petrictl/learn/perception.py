@@ -267,6 +267,33 @@ TRAY_YAW_SE = 0.5
 RIDGE_BAND = 0.004
 
 
+#: A box whose top is covered is believed upright only while its own points stay below its
+#: upright top: more than :data:`COVERED_RISE_SHARE` of them higher than
+#: :data:`COVERED_RISE` (m) above it, and it leans.
+COVERED_RISE = 0.006
+COVERED_RISE_SHARE = 0.03
+
+
+def covered_rise(pts: np.ndarray, height: float, bottom: float) -> str | None:
+    """Why a box whose top face is covered cannot be taken as upright, from its own
+    back-projected points (N, 3): they rise above the top it has upright, its ``height``
+    (m) over its bottom (a cube tipped 27 degrees under the bar raises a corner 17 mm).
+    The bottom is the lower of ``bottom``, where it is believed to rest (the caller keeps
+    it no lower than what it is seen resting on: a block mostly hidden is located badly),
+    and its own points' low end (their first percentile, so one noisy point decides
+    nothing): a believed bottom too high would make an upright box rise. None when they do
+    not rise (or there are too few points)."""
+    if len(pts) < TOP_FACE_MIN_POINTS:
+        return None
+    z = pts[:, 2]
+    top = min(bottom, float(np.percentile(z, 1))) + height
+    above = float(np.mean(z > top + COVERED_RISE))
+    if above <= COVERED_RISE_SHARE:
+        return None
+    return (f"its top is covered and {100 * above:.0f}% of its points are more than "
+            f"{1000 * COVERED_RISE:.0f} mm above where its top is upright: it may lean")
+
+
 def _ridge(pts: np.ndarray) -> tuple[tuple[float, float], float] | None:
     """A lying cylinder's axis from its back-projected points (N, 3): the centroid (x, y)
     of its top ridge (the points within :data:`RIDGE_BAND` of its highest ones, which lie
@@ -342,6 +369,14 @@ def _partly_hidden(found: Mapping[str, tuple[np.ndarray, np.ndarray]],
                 mask[vs, us] = True
                 grew = True
     return hidden
+
+
+def _cut_by_frame(us: np.ndarray, vs: np.ndarray, width: int, height: int) -> bool:
+    """Does the blob reach the image's edge? Then the frame cuts the object off, as a hand
+    in front would: its blob gives a biased centre and pose (a wrist camera looking at one
+    block sees the next at its edge), so it is not seen in this frame."""
+    return bool(len(us)) and (int(us.min()) <= 0 or int(vs.min()) <= 0 or
+                              int(us.max()) >= width - 1 or int(vs.max()) >= height - 1)
 
 
 def _hidden_in_part(us: np.ndarray, vs: np.ndarray, occluder: np.ndarray) -> bool:
@@ -692,7 +727,9 @@ class Perceiver:
 
         hsv = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2HSV)
         found_pixels = self.pixels(rgb, hsv)
-        hidden = _partly_hidden(found_pixels, _occluders(hsv))
+        hidden = _partly_hidden(found_pixels, _occluders(hsv)) | \
+            {n for n, (us, vs) in found_pixels.items()
+             if _cut_by_frame(us, vs, self.width, self.height)}
         names = self.scene.object_names
         blobs: dict[str, Blob | None] = {}
         visible: dict[str, bool] = {}
@@ -968,8 +1005,12 @@ class Perceiver:
             est = estimate_pose(pts, size, rests)
         if covered and est.state != "lying":
             # its top face is (partly) under what rests on it: the plane of what is left
-            # is no evidence of a lean; an undecided reading there keeps the upright one
-            est = PoseEstimate("upright", plane=est.plane)
+            # is no evidence of a lean; an undecided reading there keeps the upright one,
+            # unless its own sides rise above where its top would be upright (a box
+            # tipped under what rests on it): then nothing shows its pose
+            risen = covered_rise(pts, float(size[2]), max(z_bottom, *rests))
+            est = PoseEstimate("upright", plane=est.plane) if risen is None else \
+                PoseEstimate(UNDECIDED, reason=risen)
         up = est.up_axis if est.state == "lying" and est.up_axis is not None else 2
         fsize = apparent_size(size, up)
         if est.state == "lying" and est.bottom is not None:
@@ -1150,7 +1191,9 @@ class Perceiver:
             return table
         pts = self._backproject(us[good] + SAMPLE_U, vs[good] + SAMPLE_V, d[good])
         top = float(np.percentile(pts[:, 2], 90))
-        bottom = top - size[2]
+        # nothing rests below the table: a box whose top is hidden (under the bar) shows
+        # only its sides' lower part, whose highest point is no top
+        bottom = max(top - size[2], table)
         candidates = [table] + [self._floor(s, positions) or  # a container: its floor
                                 float(positions[s][2]) + self.sizes[s][2] / 2  # type: ignore
                                 for s in sup]

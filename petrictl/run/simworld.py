@@ -46,10 +46,11 @@ from petrictl.scenario.scene import Placement, Scene
 from petrictl.scenario.script import DemoScript
 from petrictl.scenario.video import VideoWriter
 from petrictl.sim import recorder
-from petrictl.sim.belief import Belief
+from petrictl.sim.belief import Belief, Seen
+from petrictl.sim.layout import yaw_of
 from petrictl.sim.overlay import overlay
 from petrictl.sim.person import FrameClock, Person
-from petrictl.sim.robot import Robot
+from petrictl.sim.robot import Robot, view_obstacles
 from petrictl.sim.world import World
 
 __all__ = ["LESSON_EVERY", "SETTLE_SECONDS", "SimWorld", "belief_of", "carry_path_of",
@@ -103,6 +104,8 @@ class SimWorld:
         #: The caption burned into the video's frames (the run's latest event, in words).
         self.caption: str | None = None
         self._previous: dict[str, ObjectState | None] | None = None
+        #: Each object's last state a look named (the hysteresis prior of :meth:`_prior`).
+        self._named: dict[str, ObjectState] = {}
         #: The last look's measurement for :meth:`belief` (computed only when asked), and
         #: each object's last seen (pose, sigma) while nothing touched it (kept by
         #: :meth:`remember_look`).
@@ -171,9 +174,11 @@ class SimWorld:
     # ----- the WorldInterface -------------------------------------------------------------
     def observe(self) -> dict[str, ObjectState | None]:
         """Let the world come to rest, then look (camera or truth) and abstract."""
-        states = self.sensing.observe(self._previous, FrameClock(self.world, self._on_frame),
+        prior = self._prior()
+        states = self.sensing.observe(prior, FrameClock(self.world, self._on_frame),
                                       SETTLE_SECONDS)
-        self._look = self.sensing.measurement(self._previous, states)
+        self._look = self.sensing.measurement(prior, states)
+        self._named = {**self._named, **{n: s for n, s in states.items() if s is not None}}
         self._previous = dict(states)
         for hand, looks in list(self._hands.items()):  # a covering hand stays n looks
             if looks <= 1:
@@ -184,13 +189,24 @@ class SimWorld:
                 self._hands[hand] = looks - 1
         return dict(states)
 
+    def _prior(self) -> dict[str, ObjectState | None] | None:
+        """The states the next look's abstraction applies its hysteresis from: each
+        object's last look's state, or, where that look named none (unseen, undecided),
+        the last state a look named (an object's state does not change by not being
+        seen: the referee's truth chain keeps it so too). None before the first look."""
+        if self._previous is None:
+            return None
+        return {n: s if s is not None else self._named.get(n)
+                for n, s in self._previous.items()}
+
     def belief(self) -> LookBelief | None:
         """The last look's state distributions (:mod:`petrictl.learn.beliefstate`): in
         camera mode from the perceived poses and their uncertainty, an unseen object held
         at its last seen pose while nothing touched it (so what rests on it is supported);
         with ``sense="truth"`` certain. The objects whose seen centre moved since their
-        last look are the look's detected motions. Reading it changes nothing: the last
-        seen poses move on in :meth:`remember_look`."""
+        last look, or that have no last seen pose (the robot moved them, the person
+        acted: :meth:`intervene` forgets them all), are the look's detected motions.
+        Reading it changes nothing: the last seen poses move on in :meth:`remember_look`."""
         if self._look is None:
             return None
         if len(self._look) == 1:
@@ -200,9 +216,14 @@ class SimWorld:
         sigmas = _sigmas(seen)
         carried = {n: c for n, c in self._seen_last.items() if poses.get(n) is None}
         look = LookInput(poses, sigmas, dict(obs.angles), frozenset(obs.undecided), carried)
-        motion = frozenset(n for n, p in poses.items() if n in self._seen_last and
-                           moved(self._seen_last[n][0], self._seen_last[n][1], p,
-                                 sigmas.get(n, 0.0)))
+        # a seen object with no last seen pose (the robot moved it, the person acted, or
+        # this is the first look) has no earlier look the world vouches for: its earlier
+        # looks are void as for a motion seen (else a block the person moved kept its old
+        # place in the mixture at the decay's weight)
+        motion = frozenset(n for n, p in poses.items() if p is not None and
+                           (n not in self._seen_last or
+                            moved(self._seen_last[n][0], self._seen_last[n][1], p,
+                                  sigmas.get(n, 0.0))))
         fresh = frozenset(getattr(self.sensing, "from_wrist", frozenset()))
         return LookBelief(look_distributions(look, self.scene, previous=previous), motion,
                           fresh)
@@ -222,13 +243,26 @@ class SimWorld:
         if point is None:
             return None
         clock = FrameClock(self.world, self._on_frame)
+        obstacles = view_obstacles(self._believed_layout())
         with self.world.sealed():
-            camera = self.robot.look_at(point, clock)
+            camera = self.robot.look_at(point, clock, obstacles=obstacles)
             if camera is None:
                 return None
             self.sensing.wrist_look(camera)
             self.robot.go_home(self._on_frame)
         return "wrist"
+
+    def _believed_layout(self) -> Belief:
+        """Where the robot believes the objects are, for checking the arm's move to a view:
+        the last look's poses, and an object it did not see where a look last saw it (a
+        block hidden under the bar is still there for the arm to hit)."""
+        belief = getattr(self.sensing, "belief", None)
+        seen = dict(belief.seen) if belief is not None else {}
+        for n, ((centre, quat), sigma) in self._seen_last.items():
+            if seen.get(n) is None:
+                seen[n] = Seen(tuple(float(v) for v in centre), yaw_of(quat), sigma,
+                               tuple(float(v) for v in quat))
+        return Belief(self.scene, seen)
 
     def _look_point(self, objects: Sequence[str]) -> np.ndarray | None:
         """Where to look for ``objects``: the first one's last seen centre; else the centre
@@ -402,7 +436,7 @@ class SimWorld:
                                  source=script.source, on_frame=self._on_frame,
                                  every=LESSON_EVERY, depth=True)
         self.lessons.append(str(out))
-        self._previous = None
+        self._previous, self._named = None, {}
         return str(out)
 
 

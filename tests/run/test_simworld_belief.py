@@ -92,3 +92,52 @@ def test_the_loop_remembers_each_look_once_after_its_belief(confidence: float) -
     assert result.verdict == GOAL_REACHED
     look = ["observe", "belief", "remember"] if confidence else ["observe", "remember"]
     assert world.calls == look * 4  # the start and after each of t1 t2 t3
+
+
+def test_the_move_to_a_wrist_view_is_checked_against_an_unseen_block_too(world: SimWorld
+                                                                           ) -> None:
+    """The arm's move to a wrist view is checked against the last look's objects and
+    against one it did not see where a look last saw it (red hidden under the bar)."""
+    from petrictl.sim.robot import view_obstacles
+
+    _measured(world, START)
+    world.remember_look()
+    last = Belief.from_poses(world.scene, {"blue": (START["blue"], 0.0), "red": None,
+                                           "green": (START["green"], 0.0)}, sigma=0.002)
+    world.sensing = SimpleNamespace(belief=last)
+    boxes = {b.name: b for b in view_obstacles(world._believed_layout())}
+    assert set(boxes) == {"red", "green", "blue"}
+    assert boxes["red"].centre == pytest.approx(START["red"])
+    assert boxes["red"].half == pytest.approx((0.025, 0.025, 0.025))
+
+
+def test_an_object_a_look_could_not_name_keeps_its_last_named_state_as_the_prior(
+        world: SimWorld) -> None:
+    """The hysteresis of the next look applies from each object's last named state, also
+    across a look that named it in none (hidden under the bar, or undecided): soak seed 1,
+    episode 49 lost red's CR there, and the next look, without it, put red on C's edge in
+    C (a state the net lacks) where the referee's chain kept CR."""
+    red_cr = ObjectState("red", "CR", (), ())
+    green = ObjectState("green", "R", (), ())
+    world._previous, world._named = None, {}
+    assert world._prior() is None  # before the first look
+    world._previous = {"red": red_cr, "green": green, "blue": None}
+    world._named = {"red": red_cr, "green": green}
+    world._previous = {"red": None, "green": green, "blue": None}  # red hidden a look
+    assert world._prior() == {"red": red_cr, "green": green, "blue": None}
+
+
+def test_after_the_person_acts_every_seen_object_starts_its_looks_afresh(world: SimWorld
+                                                                         ) -> None:
+    """The person's act makes the world forget where its looks saw the objects
+    (``intervene``); a seen object with no last seen pose is then a detected motion, so
+    the belief does not mix its new look with one of where it was before the person
+    moved it (the soak's markings believed at 0.19 and always wrong: a moved block's old
+    place, kept at the decay's weight)."""
+    _measured(world, START)
+    world.remember_look()
+    _measured(world, START)
+    assert world.belief().moved == frozenset()  # seen still: its looks combine
+    world._seen_last.clear()  # what intervene() does
+    _measured(world, {**START, "blue": None})
+    assert world.belief().moved == frozenset({"red", "green"})  # blue unseen: no motion
