@@ -218,21 +218,24 @@ def _plane(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         math.sqrt(float(r @ r) / len(z))
 
 
-def fit_top_plane(pts: np.ndarray) -> TopPlane | None:
+def fit_top_plane(pts: np.ndarray, *, convex: bool = True, box: bool = False
+                  ) -> TopPlane | None:
     """The box's top face as a plane (rule 1 of the module docstring), None when fewer than
-    :data:`MIN_POINTS` points make it. A face grown from the highest strip that is not
-    flat (the strip held two faces: a leaning box's top meets its upper side along its
-    highest edge) is grown again from the largest plane no steeper than 45 degrees that
-    random triples of the points find (:func:`_largest_plane`), and kept when flatter."""
+    :data:`MIN_POINTS` points make it.
+
+    A convex body's top face is the least tilted of its faces seen (:func:`_top_face`: the
+    faces are split by sequential RANSAC, so a leaning box's top is not mixed with the side
+    it meets along its highest edge, which the camera often sees larger). When no face is
+    found so, or for a body that is not convex (a container, whose top is its rim above a
+    parallel floor), the face is grown from the highest strip; one that is not flat is
+    grown again from the largest plane no steeper than 45 degrees that random triples of
+    the points find (:func:`_largest_plane`), and kept when flatter. A ``box`` may have
+    its top fitted square to the side seen below it (:func:`_beside`)."""
     if len(pts) < MIN_POINTS:
         return None
-    z = pts[:, 2]
-    got = _grow(pts, z > float(np.percentile(z, 95)) - TOP_BAND)
-    if got is None or got[2] > MAX_RESIDUAL:
-        seed = _largest_plane(pts)
-        again = None if seed is None else _grow(pts, seed)
-        if again is not None and (got is None or again[2] < got[2]):
-            got = again
+    got = _top_face(pts, box) if convex else None
+    if got is None:
+        got = _top_strip_face(pts)
     if got is None:
         return None
     coef, cov, rms, sel = got
@@ -250,6 +253,194 @@ def fit_top_plane(pts: np.ndarray) -> TopPlane | None:
                                        TILT_SYS_SHARE * tilt))
     return TopPlane(normal, pts[sel].mean(axis=0), rms, int(sel.sum()), tilt, se, sel,
                     _sides(pts[sel][:, :2]))
+
+
+def _top_strip_face(pts: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray, float, np.ndarray] | None:
+    """The face grown from the points within :data:`TOP_BAND` of the highest ones, or from
+    the largest plane no steeper than 45 degrees when that is flatter (see
+    :func:`fit_top_plane`)."""
+    z = pts[:, 2]
+    got = _grow(pts, z > float(np.percentile(z, 95)) - TOP_BAND)
+    if got is None or got[2] > MAX_RESIDUAL:
+        seed = _largest_plane(pts)
+        again = None if seed is None else _grow(pts, seed)
+        if again is not None and (got is None or again[2] < got[2]):
+            got = again
+    return got
+
+
+#: Planes split off a body's points in search of its top face: a box shows at most three
+#: faces, and the noise may leave one in two parts.
+MAX_FACES = 4
+#: Steepest plane (degrees) that may be a box's top face: the least tilted of three
+#: orthogonal axes is at most ``acos(1 / sqrt(3))`` = 54.7 degrees from the vertical; a
+#: steeper plane is split off and not grown (``z = a x + b y + c`` is no fit to it).
+TOP_STEEPEST = 60.0
+#: Narrowest face (m, the short side of the rectangle round its points, over the cosine
+#: of its tilt) taken for a face: a narrower strip of points on one plane runs along an
+#: edge, where two faces meet.
+FACE_MIN_WIDTH = 0.01
+#: Largest share of a body's points that may lie above a face's plane (by more than the
+#: inlier band) for it to be a face of a convex body: nothing of the body rises above the
+#: plane of one of its faces (a plane fitted across an edge's two faces does not pass:
+#: the edge rises above it; nor does the table's under the body).
+ABOVE_SHARE = 0.03
+
+
+#: Fewest points of a top face fitted square to a side face seen (:func:`_beside`): the
+#: side fixes all of the top's normal but one angle.
+BESIDE_MIN_POINTS = 10
+
+
+def _top_face(pts: np.ndarray, box: bool = False
+              ) -> tuple[np.ndarray, np.ndarray, float, np.ndarray] | None:
+    """A convex body's top face: its planes split off one by one (the largest plane through
+    random triples of the points not yet taken, :func:`_largest_plane`); each no steeper
+    than :data:`TOP_STEEPEST` is grown (:func:`_grow`) and kept as a face when it is at
+    least :data:`FACE_MIN_WIDTH` wide and no point of the body rises above it
+    (:func:`_supporting`). The least tilted face is returned: the body axis nearest the
+    vertical, the abstraction's up axis. A ``box`` whose top shows too few points for a
+    face of its own (a box leaning away from the camera shows its top foreshortened and
+    the side below it large) has its top fitted square to the first steep side found
+    (:func:`_beside`). None when no face is found."""
+    free = np.ones(len(pts), bool)
+    faces = []
+    sides = []
+    for _ in range(MAX_FACES):
+        seed = _largest_plane(pts, free, steepest=90.0)
+        if seed is None:
+            break
+        got = _grow(pts, seed) if _seed_tilt(pts[seed]) <= TOP_STEEPEST else None
+        free &= ~seed if got is None else ~(got[3] | seed)
+        if got is None:
+            sides.append(seed)
+        elif _supporting(pts, got) and \
+                min(_sides(pts[got[3]][:, :2])) >= FACE_MIN_WIDTH * _cos_tilt(got[0]):
+            faces.append(got)
+    if not faces and box and sides:
+        got = _beside(pts, sides[0])
+        if got is not None and _supporting(pts, got):
+            faces.append(got)
+    if not faces:
+        return None
+    return min(faces, key=lambda f: math.hypot(float(f[0][0]), float(f[0][1])))
+
+
+def _beside(pts: np.ndarray, side: np.ndarray
+            ) -> tuple[np.ndarray, np.ndarray, float, np.ndarray] | None:
+    """A box's top face square to its side face (the points ``side`` selects): the plane
+    whose normal is perpendicular to the side's that the points not on the side fit best
+    (total least squares in the plane of the side's normal's complement: one angle and an
+    offset), the points within ``max(3 sigma, INLIER_FLOOR)`` of it taken again a few
+    rounds. Returns what :func:`_grow` does (the covariance of (a, b) from the angle's
+    variance alone: the side's normal, from many more points, is taken as known), None
+    with fewer than :data:`BESIDE_MIN_POINTS` points or a plane steeper than
+    :data:`TOP_STEEPEST`."""
+    n_s = _tls_normal(pts[side])
+    u = np.cross(n_s, [0.0, 0.0, 1.0])
+    if np.linalg.norm(u) < 1e-6:
+        return None
+    u /= np.linalg.norm(u)
+    v = np.cross(n_s, u)  # u, v span the normals square to the side's
+    sel = _line_seed(pts, ~side, u, v)
+    if sel is None:
+        return None
+    coef = None
+    for _ in range(_ROUNDS):
+        if int(sel.sum()) < BESIDE_MIN_POINTS:
+            return None
+        q = np.stack([pts[sel] @ u, pts[sel] @ v], axis=1)
+        c = q.mean(axis=0)
+        w, e = np.linalg.eigh(np.cov((q - c).T))
+        m, along = e[:, 0], e[:, 1]  # the 2D normal (least spread) and the face's direction
+        n = m[0] * u + m[1] * v
+        n = -n if n[2] < 0 else n
+        d = float(np.mean(pts[sel] @ n))
+        resid = pts @ n - d
+        mad = float(np.median(np.abs(resid[sel] - np.median(resid[sel]))))
+        new = ~side & (np.abs(resid) <= max(3.0 * 1.4826 * mad, INLIER_FLOOR))
+        t = (q - c) @ along
+        rms = math.sqrt(float(np.mean(resid[sel] ** 2)))
+        var_phi = rms * rms / max(float(t @ t), 1e-12)
+        coef = (n, d, var_phi, rms)
+        if np.array_equal(new, sel):
+            break
+        sel = new
+    if coef is None or int(sel.sum()) < BESIDE_MIN_POINTS:
+        return None
+    n, d, var_phi, rms = coef
+    if math.degrees(math.acos(min(1.0, float(n[2])))) > TOP_STEEPEST:
+        return None
+    # z = a x + b y + c with (a, b) = -(nx, ny) / nz; d(a, b)/d phi, the normal turning
+    # about the side's normal: dn = n_s x n
+    dn = np.cross(n_s, n)
+    jac = -(dn[:2] * n[2] - n[:2] * dn[2]) / (n[2] * n[2])
+    cov = var_phi * np.outer(jac, jac)
+    return np.array([-n[0] / n[2], -n[1] / n[2], d / n[2]]), cov, rms, sel
+
+
+def _line_seed(pts: np.ndarray, among: np.ndarray, u: np.ndarray, v: np.ndarray
+               ) -> np.ndarray | None:
+    """The points (of those ``among`` selects) within :data:`INLIER_FLOOR` of the plane
+    spanned by ``u x v`` and a normal ``cos phi u + sin phi v`` no steeper than
+    :data:`TOP_STEEPEST` that holds the most: a line through each pair of them in the
+    ``(u, v)`` projection (RANSAC; another face square to the side, such as the second
+    side seen, is another line there). None when no line holds BESIDE_MIN_POINTS."""
+    idx = np.flatnonzero(among)
+    if len(idx) < BESIDE_MIN_POINTS:
+        return None
+    q = np.stack([pts[idx] @ u, pts[idx] @ v], axis=1)
+    rng = np.random.default_rng(0)
+    pairs = rng.integers(0, len(q), (RANSAC_TRIES, 2))
+    d = q[pairs[:, 1]] - q[pairs[:, 0]]
+    m = np.stack([-d[:, 1], d[:, 0]], axis=1)
+    norm = np.linalg.norm(m, axis=1)
+    ok = norm > 1e-9
+    m, base = m[ok] / norm[ok, None], q[pairs[ok, 0]]
+    nz = np.abs(m[:, 0] * u[2] + m[:, 1] * v[2])
+    ok = nz >= math.cos(math.radians(TOP_STEEPEST))
+    if not ok.any():
+        return None
+    m, base, nz = m[ok], base[ok], nz[ok]
+    dist = np.abs(np.einsum("kj,knj->kn", m, q[None, :, :] - base[:, None, :]))
+    counts = (dist <= INLIER_FLOOR).sum(axis=1)
+    best = int(np.lexsort((-nz, -counts))[0])
+    if counts[best] < BESIDE_MIN_POINTS:
+        return None
+    mask = np.zeros(len(pts), bool)
+    mask[idx[dist[best] <= INLIER_FLOOR]] = True
+    return mask
+
+
+def _tls_normal(pts: np.ndarray) -> np.ndarray:
+    """The unit normal (z >= 0) of the plane through points (N, 3) by total least squares:
+    the direction of their least spread."""
+    _w, v = np.linalg.eigh(np.cov((pts - pts.mean(axis=0)).T))
+    n = v[:, 0]
+    return -n if n[2] < 0 else n
+
+
+def _seed_tilt(pts: np.ndarray) -> float:
+    """The tilt (degrees) of the plane through points (N, 3) by total least squares (the
+    normal: the direction of their least spread), which a vertical plane does not break."""
+    return math.degrees(math.acos(min(1.0, float(_tls_normal(pts)[2]))))
+
+
+def _cos_tilt(coef: np.ndarray) -> float:
+    """The cosine of the tilt of the plane ``z = a x + b y + c``: how much a face's width
+    across its slope shrinks seen from above."""
+    return 1.0 / math.sqrt(1.0 + float(coef[0]) ** 2 + float(coef[1]) ** 2)
+
+
+def _supporting(pts: np.ndarray, face: tuple[np.ndarray, np.ndarray, float, np.ndarray]
+                ) -> bool:
+    """Whether no more than :data:`ABOVE_SHARE` of the points lie above the face's plane by
+    more than its inlier band (``max(3 RMS, INLIER_FLOOR)``, measured along the normal)."""
+    coef, _cov, rms, _sel = face
+    height = (pts[:, 2] - (pts[:, 0] * coef[0] + pts[:, 1] * coef[1] + coef[2])) \
+        * _cos_tilt(coef)
+    return float(np.mean(height > max(3.0 * rms, INLIER_FLOOR))) <= ABOVE_SHARE
 
 
 def _grow(pts: np.ndarray, sel: np.ndarray
@@ -280,22 +471,32 @@ def _grow(pts: np.ndarray, sel: np.ndarray
 RANSAC_TRIES = 200
 
 
-def _largest_plane(pts: np.ndarray) -> np.ndarray | None:
+def _largest_plane(pts: np.ndarray, among: np.ndarray | None = None,
+                   steepest: float = 45.0) -> np.ndarray | None:
     """The points within :data:`INLIER_FLOOR` of the plane through a random triple of
-    them that holds the most, among planes no steeper than 45 degrees (RANSAC); None when
-    no such plane holds :data:`MIN_POINTS`."""
+    the points ``among`` selects (all by default) that holds the most of them, among
+    planes no steeper than ``steepest`` degrees (RANSAC); None when no such plane holds
+    :data:`MIN_POINTS`. The mask returned is over all the points, those ``among`` only."""
+    idx = np.arange(len(pts)) if among is None else np.flatnonzero(among)
+    if len(idx) < MIN_POINTS:
+        return None
+    sub = pts[idx]
     rng = np.random.default_rng(0)
-    tri = pts[rng.integers(0, len(pts), (RANSAC_TRIES, 3))]
+    tri = sub[rng.integers(0, len(sub), (RANSAC_TRIES, 3))]
     n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     norm = np.linalg.norm(n, axis=1)
-    ok = (norm > 1e-9) & (np.abs(n[:, 2]) >= norm * math.cos(math.radians(45.0)))
+    ok = (norm > 1e-9) & (np.abs(n[:, 2]) >= norm * math.cos(math.radians(steepest)) - 1e-12)
     if not ok.any():
         return None
     n, tri = n[ok] / norm[ok, None], tri[ok]
-    dist = np.abs((pts[None, :, :] - tri[:, None, 0, :]) @ n[:, :, None])[:, :, 0]
+    dist = np.abs((sub[None, :, :] - tri[:, None, 0, :]) @ n[:, :, None])[:, :, 0]
     counts = (dist <= INLIER_FLOOR).sum(axis=1)
     best = int(np.argmax(counts))
-    return dist[best] <= INLIER_FLOOR if counts[best] >= MIN_POINTS else None
+    if counts[best] < MIN_POINTS:
+        return None
+    mask = np.zeros(len(pts), bool)
+    mask[idx[dist[best] <= INLIER_FLOOR]] = True
+    return mask
 
 
 def _sides(xy: np.ndarray) -> tuple[float, float]:
@@ -318,15 +519,16 @@ def decide_angle(angle: float, se: float, limit: float, z: float = Z) -> bool | 
 
 
 def estimate_pose(pts: np.ndarray, size: Sequence[float], rests: Sequence[float], *,
-                  tilt_limit: float = TILT_DEG, max_residual: float = MAX_RESIDUAL
-                  ) -> PoseEstimate:
+                  tilt_limit: float = TILT_DEG, max_residual: float = MAX_RESIDUAL,
+                  container: bool = False) -> PoseEstimate:
     """A box's pose from its back-projected points (N, 3) (the rules of the module
     docstring). ``size`` is the box's (x, y, z) extent in the scene (z the base axis),
     ``rests`` the heights it may rest on (the table, the tops of what is seen under it),
     ``tilt_limit`` the tilt threshold (degrees; lower for a box seen tilted before, the
     abstraction's hysteresis); ``max_residual`` the roughest top trusted (a container's
-    rim: :data:`RIM_RESIDUAL`)."""
-    plane = fit_top_plane(pts)
+    rim: :data:`RIM_RESIDUAL`); ``container``: the body is an open container, not a convex
+    box (its top is its rim, over its floor: :func:`fit_top_plane`)."""
+    plane = fit_top_plane(pts, convex=not container, box=not container)
     if plane is None:
         return PoseEstimate(UNDECIDED, reason="too little of its top face is seen")
     if plane.residual > max_residual:

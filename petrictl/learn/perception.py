@@ -963,7 +963,7 @@ class Perceiver:
         if self.scene.object(name).shape == "cylinder":
             est = estimate_cylinder_pose(pts, float(size[0]) / 2, float(size[2]), rests)
         elif self.scene.object(name).container:  # its top is its rim, a thin ring
-            est = estimate_pose(pts, size, rests, max_residual=RIM_RESIDUAL)
+            est = estimate_pose(pts, size, rests, max_residual=RIM_RESIDUAL, container=True)
         else:
             est = estimate_pose(pts, size, rests)
         if covered and est.state != "lying":
