@@ -306,25 +306,44 @@ def _top_face(pts: np.ndarray, box: bool = False
     (:func:`_beside`). None when no face is found."""
     free = np.ones(len(pts), bool)
     faces = []
-    sides = []
+    planes = []  # every plane split off: its points
     for _ in range(MAX_FACES):
         seed = _largest_plane(pts, free, steepest=90.0)
         if seed is None:
             break
         got = _grow(pts, seed) if _seed_tilt(pts[seed]) <= TOP_STEEPEST else None
         free &= ~seed if got is None else ~(got[3] | seed)
-        if got is None:
-            sides.append(seed)
-        elif _supporting(pts, got) and \
+        planes.append(seed if got is None else got[3])
+        if got is not None and _supporting(pts, got) and \
                 min(_sides(pts[got[3]][:, :2])) >= FACE_MIN_WIDTH * _cos_tilt(got[0]):
             faces.append(got)
-    if not faces and box and sides:
-        got = _beside(pts, sides[0])
+    if faces:
+        top = min(faces, key=lambda f: math.hypot(float(f[0][0]), float(f[0][1])))
+        return _clear_of(pts, top, [m for m in planes if m is not top[3]])
+    steep = [m for m in planes if _seed_tilt(pts[m]) > TOP_STEEPEST]
+    if box and steep:
+        got = _beside(pts, steep[0])
         if got is not None and _supporting(pts, got):
-            faces.append(got)
-    if not faces:
-        return None
-    return min(faces, key=lambda f: math.hypot(float(f[0][0]), float(f[0][1])))
+            return got
+    return None
+
+
+def _clear_of(pts: np.ndarray, face: tuple[np.ndarray, np.ndarray, float, np.ndarray],
+              others: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+    """The face refitted without its points within :data:`INLIER_FLOOR` of another plane
+    split off (the points ``others`` select, each plane by total least squares): along an
+    edge the face grew a strip of the next face, whose pixels pull its plane towards it.
+    The face as it was when too few points are left."""
+    sel = face[3].copy()
+    for other in others:
+        if int(other.sum()) < 3:
+            continue
+        n = _tls_normal(pts[other])
+        sel &= np.abs((pts - pts[other].mean(axis=0)) @ n) > INLIER_FLOOR
+    if int(sel.sum()) < MIN_POINTS or np.array_equal(sel, face[3]):
+        return face
+    coef, cov, rms = _plane(pts[sel])
+    return coef, cov, rms, sel
 
 
 def _beside(pts: np.ndarray, side: np.ndarray

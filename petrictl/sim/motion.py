@@ -251,12 +251,20 @@ def _hits_dense(pts: np.ndarray, ys: np.ndarray, held: Held, obstacles: Sequence
         ox, oy, oz = b.centre
         centres = np.stack([pts[:, 0] + c * ox - s * oy, pts[:, 1] + s * ox + c * oy], axis=1)
         lo, hi = pts[:, 2] + oz - b.half[2], pts[:, 2] + oz + b.half[2]
+        # broad phase: an obstacle beyond the reach of every centre (their bounding box
+        # grown by both boxes' half diagonals) cannot be hit; the exact test is skipped
+        box_lo, box_hi = centres.min(axis=0), centres.max(axis=0)
+        reach = math.hypot(float(b.half[0]), float(b.half[1])) + margin
         if table_z is not None:
             low = lo < table_z + margin
             if low.any():
                 names.add("table")
             hit |= low
         for ob in obstacles:
+            far = reach + math.hypot(float(ob.half[0]), float(ob.half[1]))
+            if np.any(np.asarray(ob.centre[:2]) < box_lo - far) or \
+                    np.any(np.asarray(ob.centre[:2]) > box_hi + far):
+                continue
             zs = (lo < ob.top + margin) & (hi > ob.centre[2] - ob.half[2] - margin)
             if not zs.any():
                 continue

@@ -245,9 +245,13 @@ class StandUp(_Move):
         holding = held_sideways(_HAND, offset, cup_half, r)
         open_hand = held_sideways(_HAND, None, cup_half, self.preshape_width())
         hands = held_sideways(_HAND, None, cup_half, r)
-        for what, line, held, tbl in (("the lowering", down_line, hands, table),
-                                      ("the lowering", down_line, holding, None),
-                                      ("the retreat", np.vstack([back, up]), open_hand, table)):
+        checks = (("the lowering", down_line, hands, table),
+                  ("the lowering", down_line, holding, None),
+                  ("the retreat", np.vstack([back, up]), open_hand, table))
+        # the cheap check first: the hand where it lets go (the lowering's last pose and
+        # the retreat's first), which in a crowded spot is where it touches; then the lines
+        for what, line, held, tbl in [(w, ln[-1 if w == "the lowering" else 0][None], h, t)
+                                      for w, ln, h, t in checks] + list(checks):
             hit, names = collisions(line, np.full(len(line), phi), held, obstacles,
                                     table_z=tbl, margin=LOWER_MARGIN)
             if hit.any():

@@ -223,3 +223,31 @@ def test_the_toppled_bar_on_its_supports_is_seen_lying(renderer) -> None:
         seen = observe_frame(rgb, scene, depth=depth).states(scene)
         assert seen["green"] is None or dict(seen["green"].attrs) == {"pose": "lying"}
         assert seen["green"] is not None  # and here it is decided
+
+
+def _leaning_box(size: tuple[float, float, float], lean_deg: float, step: float = 0.003
+                 ) -> np.ndarray:
+    """Points on the two faces a box leaning ``lean_deg`` about its x axis shows above:
+    its top (``size[0]`` by ``size[1]``) and the side below its top's high edge, sampled
+    ``step`` apart on each face (the side twice as densely: a camera on that side sees it
+    larger), the box's lowest edge on the table at the origin."""
+    t = math.radians(lean_deg)
+    up = np.array([0.0, -math.sin(t), math.cos(t)])  # the top's normal
+    across = np.array([0.0, math.cos(t), math.sin(t)])  # along the top, uphill
+    hx, hy, hz = (s / 2 for s in size)
+    centre = np.array([0.5, 0.0, 0.0]) + across * hy + up * hz
+    a, b = np.meshgrid(np.arange(-hx, hx, step), np.arange(-hy, hy, step))
+    top = centre + up * hz + a.ravel()[:, None] * [1, 0, 0] + b.ravel()[:, None] * across
+    a, c = np.meshgrid(np.arange(-hx, hx, step / 2), np.arange(-hz, hz, step / 2))
+    side = centre + across * hy + a.ravel()[:, None] * [1, 0, 0] + c.ravel()[:, None] * up
+    return np.concatenate([top, side])
+
+
+@pytest.mark.parametrize("lean", [15.0, 22.0, 30.0])
+def test_a_leaning_top_is_not_mixed_with_the_side_below_its_high_edge(lean) -> None:
+    """The highest strip of a leaning box holds its top's high edge and the side under it;
+    the old fit grew from there into a plane between the two faces (too steep or too flat,
+    the pose undecided or the face taken for a side). The top is the least tilted face."""
+    est = estimate_pose(_leaning_box((0.05, 0.05, 0.04), lean), (0.05, 0.05, 0.04), [0.0])
+    assert est.plane is not None and abs(est.plane.tilt_deg - lean) < 0.5, est.plane.tilt_deg
+    assert est.state == "tilted", est.reason

@@ -164,3 +164,26 @@ def test_the_realistic_yaw_error_stays_within_its_standard_error(
     truth = _poses.truth_angles(scene, pl)[1]
     err = (math.degrees(reading.yaw) - truth + 45.0) % 90.0 - 45.0
     assert abs(err) <= 3.5 * reading.yaw_sigma, (pl.name, err, reading.yaw_sigma)
+
+
+@pytest.mark.slow  # renders with PyBullet
+@pytest.mark.parametrize("index, realistic, seed", [
+    (0, False, 47), (0, True, 59), (1, True, 62), (1, True, 64), (0, False, 99),
+    (1, False, 99), (1, True, 99), (1, False, 122), (1, True, 126), (1, True, 127)])
+def test_a_box_leaning_away_is_seen_tilted_within_a_centimetre(renderers, index, realistic,
+                                                               seed) -> None:
+    """blocks4's cube and flat block leaning 15-30 degrees, where the old fit grew the top
+    face from the highest strip and mixed it with the side below (often larger in view):
+    the tilt came out steeper or flatter than it was and the pose undecided, the centre a
+    centimetre off. The top is the least tilted face split off by RANSAC, or, seen too
+    foreshortened for a plane of its own, fitted square to that side."""
+    scene, pl, obs = _seen(renderers, "nets/blocks4/scene.yaml", "tilted", index, realistic,
+                           seed)
+    seen = obs.states(scene)[pl.name]
+    assert seen is not None, obs.decide(scene)[1].get(pl.name)
+    assert dict(seen.attrs).get("pose") == "tilted"
+    assert np.linalg.norm(obs.positions[pl.name] - pl.pos) <= 0.01
+    reading = obs.readings[pl.name]
+    truth = _poses.truth_angles(scene, pl)[0]
+    assert reading.tilt_deg is not None and reading.tilt_sigma is not None
+    assert abs(reading.tilt_deg - truth) <= 3.0 * reading.tilt_sigma
