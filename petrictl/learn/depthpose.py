@@ -10,11 +10,20 @@ of its top above what it rests on.
 :func:`estimate_pose` takes a box's back-projected points and the heights it could rest on
 and returns a :class:`PoseEstimate`: one of :data:`POSES` or ``undecided``. The rules:
 
-1. **Top face.** The points within :data:`TOP_BAND` of the highest ones start a robust
-   plane fit ``z = a x + b y + c``; the points within ``max(3 sigma, INLIER_FLOOR)`` of the
-   plane (sigma: the residual's robust spread) are taken again, a few rounds, so a leaning
-   face is grown from its highest strip. Fewer than :data:`MIN_POINTS` points, or a
-   residual RMS over :data:`MAX_RESIDUAL`: ``undecided`` (no face to trust).
+1. **Top face.** A box's planes are split off its points one by one (sequential RANSAC:
+   the plane through random triples that holds the most points within
+   :data:`INLIER_FLOOR`), each grown by a robust fit ``z = a x + b y + c`` (the points
+   within ``max(3 sigma, INLIER_FLOOR)`` of the plane, sigma the residual's robust spread,
+   taken again a few rounds); of the faces found (wide enough, nothing of the box above
+   them) the top is the least tilted, refitted without the points on the other planes
+   (the strip of the next face along its edge). A leaning box's top is thus not mixed with
+   the side it meets along its highest edge, which the camera often sees larger. A top
+   too foreshortened to make a plane of its own (a box leaning away from the camera) is
+   fitted square to that side: its normal perpendicular to the side's, one angle left.
+   With no face found so (and for a container, whose rim stands over its parallel floor),
+   the face is grown from the points within :data:`TOP_BAND` of the highest ones. Fewer
+   than :data:`MIN_POINTS` points, or a residual RMS over :data:`MAX_RESIDUAL`:
+   ``undecided`` (no face to trust).
 2. **Tilt** = the angle of the plane's normal from vertical, with its standard error from
    the fit's covariance (delta method), never below :data:`TILT_SE_FLOOR` (what the
    sensor's quantisation and the face's edges leave even on a clean fit). ``tilted`` when
@@ -371,7 +380,7 @@ def _beside(pts: np.ndarray, side: np.ndarray
             return None
         q = np.stack([pts[sel] @ u, pts[sel] @ v], axis=1)
         c = q.mean(axis=0)
-        w, e = np.linalg.eigh(np.cov((q - c).T))
+        _w, e = np.linalg.eigh(np.cov((q - c).T))
         m, along = e[:, 0], e[:, 1]  # the 2D normal (least spread) and the face's direction
         n = m[0] * u + m[1] * v
         n = -n if n[2] < 0 else n

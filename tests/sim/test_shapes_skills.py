@@ -9,8 +9,10 @@ would raise there, so each is also a test that the seal holds."""
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from petrictl.net import ObjectState
@@ -112,6 +114,27 @@ def test_a_cup_toppled_in_the_tray_is_stood_up_beside_it_and_put_back(noise) -> 
         assert _skill(sim, "green", Placement("R", inside="tray")).ok
         assert sim.truth()["green"] == ObjectState("green", "R", attrs=IN_TRAY)
         assert sim.truth()["red"] == ObjectState("red", "R", attrs=IN_TRAY)
+
+
+def test_a_lying_cup_with_no_room_to_stand_it_up_is_refused_before_the_arm_moves() -> None:
+    """The kitchen crowded round the lying cup (benchmarks/_crowd.py): it can be taken, but
+    at every spot and approach the sideways hand would touch a block. The stand-up
+    refuses with that reason, before the arm moves, and the cup still lies where it was."""
+    sys.path.insert(0, str(SCENE.parents[2] / "benchmarks"))
+    from _crowd import crowded_kitchen
+
+    with _sim(crowded_kitchen(), "truth") as sim:
+        before = sim.truth()
+        assert before["blue"] == ObjectState("blue", "CR", attrs=(("pose", "lying"),))
+        home = sim.robot.joint_positions()
+        res = _skill(sim, "blue", Placement("CR"))
+        assert not res.ok
+        assert res.reason.startswith("cannot stand blue up: no spot on the table leaves the "
+                                     "sideways hand room to put it down upright (at the "
+                                     "roomiest, the lowering would touch b"), res.reason
+        assert res.phases == []  # refused while planning: the arm never moved
+        assert np.allclose(sim.robot.joint_positions(), home)
+        assert sim.truth() == before
 
 
 def test_putting_into_something_that_is_not_a_container_is_bad_input() -> None:
