@@ -339,10 +339,11 @@ def _top_face(pts: np.ndarray, box: bool = False
 
 def _clear_of(pts: np.ndarray, face: tuple[np.ndarray, np.ndarray, float, np.ndarray],
               others: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
-    """The face refitted without its points within :data:`INLIER_FLOOR` of another plane
-    split off (the points ``others`` select, each plane by total least squares): along an
-    edge the face grew a strip of the next face, whose pixels pull its plane towards it.
-    The face as it was when too few points are left."""
+    """The face's plane refitted without its points within :data:`INLIER_FLOOR` of another
+    plane split off (the points ``others`` select, each plane by total least squares):
+    along an edge the face grew a strip of the next face, whose pixels pull its plane
+    towards it. Its points (its outline, centre and yaw) stay all it grew; the face as it
+    was when too few points are left."""
     sel = face[3].copy()
     for other in others:
         if int(other.sum()) < 3:
@@ -352,7 +353,7 @@ def _clear_of(pts: np.ndarray, face: tuple[np.ndarray, np.ndarray, float, np.nda
     if int(sel.sum()) < MIN_POINTS or np.array_equal(sel, face[3]):
         return face
     coef, cov, rms = _plane(pts[sel])
-    return coef, cov, rms, sel
+    return coef, cov, rms, face[3]  # the face's outline is still all of its points
 
 
 def _beside(pts: np.ndarray, side: np.ndarray
