@@ -166,6 +166,9 @@ TOP_FACE_BAND = 0.006
 #: The top face's outline is trusted only when its sides are within this fraction of the
 #: box's footprint (else part of it is hidden and its turn is not measured).
 TOP_FACE_TOLERANCE = 0.25
+#: A lying box's top face is taken for whole, and its outline's centre for the box's, when
+#: each side is within this (m) of the face's (its edge pixels: about a pixel each side).
+WHOLE_FACE_SLACK = 0.004
 #: Fewest face points for a block's turn to be measured.
 TOP_FACE_MIN_POINTS = 30
 #: An occluder pixel (the person's glove or sleeve, anything dark and grey that is neither
@@ -979,6 +982,12 @@ class Perceiver:
         centre, yaw, _ = self._fit(name, obs, use, x0=x0, free_z=False,
                                    fit_yaw=fit_yaw or (up != 2 and elongated and bool(use.all())),
                                    area=None, size=None if up == 2 else fsize)
+        if est.state == "lying" and est.plane is not None and \
+                self.scene.object(name).shape == "box" and \
+                np.all(np.abs(np.sort(est.plane.sides) - np.sort(fsize[:2])) <= WHOLE_FACE_SLACK):
+            # a lying box's top face seen whole: the centre of its outline is the box's
+            # (the colour fit may slide a centimetre or two along a long footprint)
+            centre[:2] = _face_centre(est.plane, pts)[:2]
         if est.state == "lying" and self.scene.object(name).shape == "cylinder":
             ridge = _ridge(pts)  # a cup on its side: its axis under its top ridge
             if ridge is not None and est.bottom is not None:
