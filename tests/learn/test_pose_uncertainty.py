@@ -187,3 +187,21 @@ def test_a_box_leaning_away_is_seen_tilted_within_a_centimetre(renderers, index,
     truth = _poses.truth_angles(scene, pl)[0]
     assert reading.tilt_deg is not None and reading.tilt_sigma is not None
     assert abs(reading.tilt_deg - truth) <= 3.0 * reading.tilt_sigma
+
+
+@pytest.mark.slow  # renders 150 frames with the simulator's camera
+def test_the_benchmarks_lying_bar_row_is_located_within_a_centimetre_every_frame() -> None:
+    """The row "blocks3 bar lying realistic" of ``python benchmarks/perception.py --poses
+    --seed 1`` (its seed 19), the arm in view: the colour fit slid the lying bar 1-2 cm
+    along its length in 2 of its 150 frames (98.7 % within 1 cm) though its top face was
+    seen whole; the face's outline centres it."""
+    from petrictl.sim.world import World
+
+    scene = with_noise(SCENES["nets/blocks3/scene.yaml"], "realistic")
+    row = _poses.Row()
+    with World(scene, seed=19) as world:
+        for pl in _poses.placements(scene, ["green"], "lying", 150, 19):
+            _poses.score(scene, pl, _poses._look(world, scene, pl), row)
+    assert row.visible == 150 and row.wrong == 0
+    assert row.within_cm == row.visible, [round(1000 * e, 1) for e in row.errors if e > 0.01]
+    assert row.right == row.visible, row.reasons
