@@ -35,10 +35,17 @@ __all__ = ["Graph", "check_ctl"]
 
 class Graph:
     """The edges of a complete state space (with ``loops``, a self-loop at every
-    deadlock) and its reverse adjacency (for backward searches); ``dead`` marks the
-    deadlocks; ``sat`` caches every subformula's set. ``deadline`` (a
-    :func:`time.perf_counter` value, None: none) may be set between calls: a search past
-    it raises BudgetExceeded, and the sets already computed stay cached."""
+    deadlock) in both directions as compressed rows; ``dead`` marks the deadlocks;
+    ``sat`` caches every subformula's set. ``deadline`` (a :func:`time.perf_counter`
+    value, None: none) may be set between calls: a search past it raises BudgetExceeded,
+    and the sets already computed stay cached.
+
+    Every fixpoint is a few passes over the edge arrays in C: ``E [a U b]`` keeps the
+    reverse edges out of ``a`` states and runs SciPy's breadth-first search from a
+    virtual root joined to every ``b`` state, ``EG a`` SciPy's strongly connected
+    components of the ``a`` subgraph. (A level-by-level search in NumPy cost a
+    de-duplication per level: 9 to 20 s a formula on Dekker-PT-015's 16.8 million
+    edges, against well under a second so.)"""
 
     deadline: float | None = None
 
@@ -51,48 +58,91 @@ class Graph:
         self.loop_edges = len(dead) if loops else 0
         self.src = np.concatenate([ss.src.astype(np.int64), dead[: self.loop_edges]])
         self.dst = np.concatenate([ss.dst.astype(np.int64), dead[: self.loop_edges]])
-        order = np.argsort(self.dst, kind="stable")
-        self.pred = self.src[order]
-        self.pred_at = np.searchsorted(self.dst[order], np.arange(self.n + 1))
+        from scipy.sparse import csr_matrix
+
+        # every edge by source (the LTL product's rows): the explorer emits them sorted
+        # by source, the loops after them (two runs, which a stable sort merges fast)
+        if len(self.src) and bool(np.all(self.src[1:] >= self.src[:-1])):
+            self.by_src = np.arange(len(self.src))
+        else:
+            self.by_src = np.argsort(self.src, kind="stable")
+        self.out_at = _indptr(self.src[self.by_src], self.n)
+        # the fixpoints' rows: each successor once (two transitions often lead to one
+        # marking: Dekker-PT-015 has 16.8 million edges but 4.2 million distinct ones,
+        # and SciPy's strongly connected components took minutes over the repeats)
+        fwd = csr_matrix((np.ones(len(self.src), dtype=bool), self.dst[self.by_src],
+                          self.out_at), shape=(self.n, self.n))
+        fwd.sum_duplicates()
+        self.fat, self.fdst = fwd.indptr.astype(np.int64), fwd.indices
+        self.fsrc = np.repeat(np.arange(self.n, dtype=self.fdst.dtype), np.diff(self.fat))
+        rev = fwd.tocsc()  # the reverse rows, by SciPy's linear transpose
+        self.pred_at, self.pred = rev.indptr.astype(np.int64), rev.indices
+        # float64 weights, which SciPy's graph routines would otherwise copy every time
+        self._ones = np.ones(len(self.fdst) + self.n + 1)
         self._sat: dict[Any, np.ndarray] = {}
+
+    def _csr(self, indices: np.ndarray, indptr: np.ndarray, n: int) -> Any:
+        """A SciPy ``n x n`` pattern matrix of the given rows."""
+        from scipy.sparse import csr_matrix
+
+        return csr_matrix((self._ones[: len(indices)], indices, indptr), shape=(n, n))
 
     def preds(self, states: np.ndarray) -> np.ndarray:
         """The predecessors of ``states`` (indices), with repeats."""
         return self.pred[ragged_take(self.pred_at, states)[1]]
 
+    def _tick(self) -> None:
+        if self.deadline is not None and time.perf_counter() > self.deadline:
+            raise BudgetExceeded("no answer: the timeout ran out in a CTL fixpoint")
+
     def ex(self, a: np.ndarray) -> np.ndarray:
         """Some successor satisfies ``a``."""
+        self._tick()
         out = np.zeros(self.n, dtype=bool)
-        out[self.src[a[self.dst]]] = True
+        out[self.fsrc[a[self.fdst]]] = True
         return out
 
     def eu(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """``E [a U b]``: a backward search from ``b`` through ``a`` states."""
-        mask = b.copy()
-        frontier = np.flatnonzero(mask)
-        while len(frontier):
-            if self.deadline is not None and time.perf_counter() > self.deadline:
-                raise BudgetExceeded("no answer: the timeout ran out in a CTL fixpoint")
-            p = np.unique(self.preds(frontier))
-            p = p[a[p] & ~mask[p]]
-            mask[p] = True
-            frontier = p
-        return mask
+        """``E [a U b]``: the states a breadth-first search reaches backwards from the
+        ``b`` states through ``a`` states (one SciPy search from a virtual root whose
+        successors are the ``b`` states, over the reverse edges into ``a`` states)."""
+        from scipy.sparse.csgraph import breadth_first_order
+
+        self._tick()
+        goal = np.flatnonzero(b)
+        if len(goal) == 0 or len(goal) == self.n:
+            return b.copy()
+        if a.all():
+            at, into = self.pred_at, self.pred
+        else:
+            pos, at = _kept(self.pred_at, a[self.pred])
+            into = self.pred[pos]
+        at = np.append(at, at[-1] + len(goal))
+        into = np.concatenate([into, goal.astype(into.dtype)])
+        order = breadth_first_order(self._csr(into, at, self.n + 1), self.n, directed=True,
+                                    return_predecessors=False)
+        mask = np.zeros(self.n + 1, dtype=bool)
+        mask[order] = True
+        self._tick()
+        return mask[: self.n]
 
     def eg(self, a: np.ndarray) -> np.ndarray:
-        """``EG a``: a maximal path of ``a`` states (infinite, or ending in a deadlock)."""
-        from scipy.sparse import csr_matrix
+        """``EG a``: a maximal path of ``a`` states (infinite, or ending in a deadlock):
+        the ``a`` states that reach, through ``a`` states, a deadlock or a cycle of the
+        ``a`` subgraph (a strongly connected component with an edge inside)."""
         from scipy.sparse.csgraph import connected_components
 
-        keep = a[self.src] & a[self.dst]
-        s, d = self.src[keep], self.dst[keep]
+        self._tick()
+        pos, at = _kept(self.fat, a[self.fsrc] & a[self.fdst])
+        s, d = self.fsrc[pos], self.fdst[pos]
         if len(s) == 0:
             return self.eu(a, self.dead & a)
-        g = csr_matrix((np.ones(len(s), dtype=np.int8), (s, d)), shape=(self.n, self.n))
-        _, labels = connected_components(g, directed=True, connection="strong")
+        sub = self._csr(d, at, self.n)
+        _, labels = connected_components(sub, directed=True, connection="strong")
         size = np.bincount(labels, minlength=self.n)
         seed = np.zeros(self.n, dtype=bool)
         seed[s[(size[labels[s]] > 1) | (s == d)]] = True
+        self._tick()
         return self.eu(a, (seed | self.dead) & a)
 
     def sat(self, f: Any) -> np.ndarray:
@@ -139,6 +189,21 @@ class Graph:
             a, b = args
             return ~(self.eu(~b, ~a & ~b) | self.eg(~b))
         return ~self.eu(~args[0], ~args[1])  # A [a R b] = !E [!a U !b]
+
+
+def _indptr(rows: np.ndarray, n: int) -> np.ndarray:
+    """Row pointers of ``n`` rows from the sorted row index of every entry."""
+    out = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(rows, minlength=n), out=out[1:])
+    return out
+
+
+def _kept(at: np.ndarray, keep: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The positions of the entries ``keep`` holds, and the row pointers once the others
+    are dropped (a binary search per row: a cumulative sum over a boolean array of
+    millions of entries cost NumPy ten times as long)."""
+    pos = np.flatnonzero(keep)
+    return pos, np.searchsorted(pos, at)
 
 
 def check_ctl(ss: StateSpace, f: Any) -> bool:

@@ -87,8 +87,7 @@ class _Product:
     def __init__(self, g: Graph, aut: Automaton, ok: list[np.ndarray],
                  deadline: float | None):
         self.g, self.aut, self.ok, self.k = g, aut, ok, aut.size
-        self.by_src = np.argsort(g.src, kind="stable")
-        self.out_at = np.searchsorted(g.src[self.by_src], np.arange(g.n + 1))
+        self.by_src, self.out_at = g.by_src, g.out_at  # the graph's forward rows
         if g.n * self.k > MAX_PRODUCT_EDGES * 8:
             raise BudgetExceeded(f"no answer: the LTL product has {g.n:,} x {self.k} "
                                  f"possible states")

@@ -285,7 +285,16 @@ def simplified_query(net: Net, q: Query, hi: np.ndarray,
     (its answer) when the formula becomes one (``known``: atoms :func:`lp_atoms`
     decided), else the query the simplified formula asks
     (:func:`~.formula.classify`: EF / AG forms go to the reachability techniques); a
-    state formula is evaluated at the initial marking."""
+    state formula is evaluated at the initial marking. An EF, AG or AG EF query (its
+    ``state`` is the state formula under the quantifiers) has that formula simplified:
+    a constant is its answer (``EF c = AG c = AG EF c = c``), anything else is asked
+    under the same quantifiers (never evaluated at M0 alone); a bound is returned as it
+    is."""
+    if q.quantifier in ("EF", "AG", "AGEF"):
+        g = simplify(constant_atoms(net, q.state, hi, known=known))
+        return g if isinstance(g, Const) else Query(q.quantifier, g, q.text)
+    if q.quantifier not in ("CTL", "LTL"):
+        return q
     ltl = q.quantifier == "LTL"
     f = simplify(constant_atoms(net, q.state, hi, known=known), ltl=ltl)
     if isinstance(f, Const):

@@ -80,6 +80,22 @@ def test_simplified_ltl_answers_as_the_original(net: Net, data: st.DataObject) -
     _same_answers(net, PathQ("A", data.draw(path_formulas(_atoms(net)))))
 
 
+def test_an_ag_query_stays_one() -> None:
+    """``A G is-fireable(c)`` classifies as an AG query, whose ``state`` is the formula
+    under the quantifier: simplifying it as a CTL or LTL formula evaluated that state
+    formula at M0 and answered true, but firing ``c`` disables it (hypothesis found the
+    net: ``b`` fires forever without changing anything). It stays an AG query."""
+    b = NetBuilder("n")
+    b.add_place("d", tokens=1)
+    b.add_transition("b")
+    b.add_transition("c")
+    b.add_arc("d", "c")
+    net = b.build()
+    q = classify(PathQ("A", Temporal("G", (Fireable((1,)),))))
+    assert q is not None and q.quantifier == "AG"
+    assert simplified_query(net, q, cheap_bounds(net), {}) == q
+
+
 def _atoms(net: Net) -> st.SearchStrategy:
     """The plain reference's atoms, and the contest's kind a bound decides: a place
     against a constant up to 3, both ways, and ``false``."""
