@@ -868,7 +868,8 @@ class Perceiver:
             if depth is not None:
                 covered = any(name in supports.get(o, ()) for o in order if o != name)
                 centre, yaw = self._locate_depth(name, blob, obs, use, fit_yaw, pix[name],
-                                                 depth, positions, sup, covered, poses)
+                                                 depth, positions, sup, covered, poses,
+                                                 sides_hidden=not side_ok[name].all())
             else:
                 candidates = [max(self._floor(s, positions) or  # a container: its floor
                                   float(positions[s][2]) + self.sizes[s][2] / 2  # type: ignore
@@ -945,10 +946,13 @@ class Perceiver:
     def _locate_depth(self, name: str, blob: Blob, obs: np.ndarray, use: np.ndarray,
                       fit_yaw: bool, px: tuple[np.ndarray, np.ndarray], depth: np.ndarray,
                       positions: Mapping[str, np.ndarray | None], sup: list[str],
-                      covered: bool, poses: _DepthPoses) -> tuple[np.ndarray, float]:
+                      covered: bool, poses: _DepthPoses, *, sides_hidden: bool = False
+                      ) -> tuple[np.ndarray, float]:
         """One box located with depth: its bottom from the depth of its pixels, its pose
         from the plane of its top face (:func:`~petrictl.learn.depthpose.estimate_pose`),
-        then the colour fit of the box as it lies. Returns (centre, yaw); a pose other
+        then the colour fit of the box as it lies; an upright box with ``sides_hidden``
+        (some of its image sides touch a nearer object) is placed by its top face where
+        that is seen whole (:meth:`_face_located`). Returns (centre, yaw); a pose other
         than upright, or undecided, is recorded in ``poses``."""
         size = self.sizes[name]
         z_bottom = self._depth_bottom(name, px, depth, positions, sup)
@@ -984,6 +988,8 @@ class Perceiver:
             if ridge is not None and est.bottom is not None:
                 (x, y), yaw = ridge
                 centre = np.array([x, y, est.bottom + float(size[0]) / 2])
+        if sides_hidden and self._face_located(name, est, pts, covered):
+            centre[:2] = _face_centre(est.plane, pts)[:2]  # type: ignore[arg-type]
         if est.state == "tilted" and est.plane is not None:
             # a leaning box: its centre lies half its height below its top face's centre,
             # along the face's normal; its yaw is the face's. The face's centre is that of
@@ -999,6 +1005,21 @@ class Perceiver:
             if not covered:
                 poses.tilt[name] = (est.plane.tilt_deg, est.plane.tilt_se)
         return centre, yaw
+
+    def _face_located(self, name: str, est: PoseEstimate, pts: np.ndarray, covered: bool
+                      ) -> bool:
+        """Whether an upright box is better located by its top face than by its outline:
+        some of its image sides are hidden (a tray's wall, a box beside it), so the colour
+        fit rests on one or two edges, and a pixel's flicker of one of them (the noise, a
+        compressed video) moves the centre by a centimetre with every frame; its top face,
+        seen whole in depth (nothing on it), has no hidden edge."""
+        obj = self.scene.object(name)
+        if covered or est.state != "upright" or est.plane is None or \
+                obj.shape != "box" or obj.container:
+            return False
+        face = pts[est.plane.inliers][:, :2]
+        return len(face) >= TOP_FACE_MIN_POINTS and \
+            self._whole_face(face, self.sizes[name][:2])
 
     def _depth_points(self, px: tuple[np.ndarray, np.ndarray], depth: np.ndarray
                       ) -> np.ndarray:

@@ -25,8 +25,6 @@ NOT_YET = {
     ("palletizing", "clean"): "the last rest's upper box (cyan on red) is not seen or "
                               "ambiguous in the depth video",
     ("palletizing", "realistic"): "not tried: the clean case fails first",
-    ("packing", "realistic"): "the realistic video shows wide moving with long: the net "
-                              "learned is unsound",
 }
 TASKS = sorted(p.name for p in SUITE.iterdir() if (p / "scene.yaml").is_file())
 CONTAINER = re.compile(r"shape:\s*(bowl|tray)\b")
