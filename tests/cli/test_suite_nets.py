@@ -1,5 +1,6 @@
 """The suite's tasks (nets/suite/*/): each README's hand count of the reachability graph is
-what `petrictl reach` finds, and each committed net is sound (`petrictl check`)."""
+what `petrictl reach` finds, each committed net is sound (`petrictl check`), and no fault
+model has the person carry a container."""
 
 from __future__ import annotations
 
@@ -11,9 +12,13 @@ import pytest
 from click.testing import CliRunner
 
 from petrictl.cli.main import cli
+from petrictl.scenario.faults import load_faults
+from petrictl.scenario.scene import load_scene
 
 SUITE = Path(__file__).resolve().parents[2] / "nets" / "suite"
 TASKS = sorted(p.name for p in SUITE.iterdir() if (p / "net.yaml").is_file())
+#: The fault kinds in which the person carries an object somewhere.
+PERSON_MOVES = ("move-known", "move-off", "move-region")
 HAND_COUNT = re.compile(r"Reachability graph: \*\*(\d+) markings, (\d+) edges\*\*")
 
 
@@ -42,3 +47,17 @@ def test_the_hand_count_in_the_readme_is_the_reachability_graph(task):
 def test_the_suite_net_is_sound(task):
     code, data = petrictl("check", SUITE / task / "net.yaml", "--json")
     assert code == 0 and data["sound"], data["violations"]
+
+
+@pytest.mark.parametrize("task", sorted(p.name for p in SUITE.iterdir()
+                                        if (p / "faults.yaml").is_file()))
+def test_the_person_of_a_suite_fault_model_never_carries_a_container(task):
+    """A person's move of a bowl or a tray with something in it is refused by the world
+    ("the person does not carry green with red in it"), so a fault model that may draw one
+    turns an episode into a crash: where the scene has a container, every person's move
+    names the objects it may take, and none is a container."""
+    scene = load_scene(SUITE / task / "scene.yaml")
+    containers = {o.name for o in scene.objects if o.container}
+    for kind in load_faults(SUITE / task / "faults.yaml").kinds:
+        if containers and kind.kind in PERSON_MOVES:
+            assert kind.objects and not containers & set(kind.objects), (task, kind.kind)

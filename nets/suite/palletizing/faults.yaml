@@ -15,10 +15,11 @@ kinds:
   - {kind: miss, weight: 1}
   # another free box is taken and put at the action's target (wrong object)
   - {kind: wrong-object, weight: 1}
-  # the person moves a box to another of its states in the net
-  - {kind: move-known, weight: 2, when: [before, after]}
+  # the person moves a box to another of its states in the net (a box only, as said: a
+  # tray with boxes in it is not something the person carries)
+  - {kind: move-known, weight: 2, when: [before, after], objects: [red, yellow, green, blue, cyan, magenta]}
   # the person leaves a box off its region (an unknown state)
-  - {kind: move-off, weight: 1, distance: [0.10, 0.14], when: [after]}
+  - {kind: move-off, weight: 1, distance: [0.10, 0.14], when: [after], objects: [red, yellow, green, blue, cyan, magenta]}
   # the box falls from the gripper part way through the carry
   - {kind: drop, weight: 1, at: [0.3, 0.8]}
   # a step of the plan left out

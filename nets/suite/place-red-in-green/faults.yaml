@@ -15,9 +15,10 @@ kinds:
   - {kind: miss, weight: 1}
   # the robot takes a distractor instead of the red block
   - {kind: wrong-object, weight: 2}
-  # the person moves the red block to another of its states in the net
-  - {kind: move-known, weight: 2, when: [before, after]}
+  # the person moves the red block to another of its states in the net (the red block
+  # only, as said: a bowl with the block in it is not something the person carries)
+  - {kind: move-known, weight: 2, when: [before, after], objects: [red]}
   # the person leaves the red block off its region (an unknown state)
-  - {kind: move-off, weight: 1, distance: [0.10, 0.14], when: [after]}
+  - {kind: move-off, weight: 1, distance: [0.10, 0.14], when: [after], objects: [red]}
   # the block falls from the gripper part way through the carry
   - {kind: drop, weight: 1, at: [0.3, 0.8]}
