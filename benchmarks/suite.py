@@ -5,7 +5,10 @@ nets/suite/*/ present; each laid out as nets/blocks3 is: ``scene.yaml``, ``demos
 ``faults.yaml``), as a new user would with the command line:
 
 1. ``petrictl record`` each task demonstration (a script of ``demos/`` without ``setup``:
-   it starts where the scene does; the others are corrections), with the task's seed;
+   it starts where the scene does; the others are corrections), with the task's seed, and
+   with depth where the scene has a container (a bowl, a tray): what stands in a tray is
+   partly hidden by its walls, and RGB alone cannot tell a box behind another in it from
+   one on it (as tests/e2e/test_suite_tasks.py records them);
 2. ``petrictl learn`` the task net from those videos;
 3. ``petrictl check`` it (task soundness); an unsound net is said, with the check's
    words, and its campaign is not run;
@@ -48,6 +51,7 @@ from _results import add_option, recorded  # noqa: E402
 
 from petrictl.campaign import CampaignConfig, format_mode_table, run_campaign  # noqa: E402
 from petrictl.errors import PetrictlError  # noqa: E402
+from petrictl.scenario.scene import load_scene  # noqa: E402
 from petrictl.scenario.script import load_script  # noqa: E402
 
 WORLDS = {"sim": "petrictl.run.session:sim_world", "fake": "tests.fakeworld:campaign_world"}
@@ -70,6 +74,13 @@ def task_demos(task: Path) -> list[Path]:
     return [p for p in sorted((task / "demos").glob("*.yaml")) if not load_script(p).setup]
 
 
+def record_options(task: Path) -> list[str]:
+    """The options a task's demonstrations are recorded with: ``--depth`` where its scene
+    has a container (RGB alone reads a box behind another in a tray as one on it)."""
+    scene = load_scene(task / "scene.yaml")
+    return ["--depth"] if any(o.container for o in scene.objects) else []
+
+
 def petrictl(*args: str) -> subprocess.CompletedProcess[str]:
     """``petrictl ARGS`` from this tree, its output captured."""
     return subprocess.run([sys.executable, "-m", "petrictl", *args], cwd=ROOT, text=True,
@@ -85,10 +96,11 @@ def learn_task(task: Path, work: Path, seed: int) -> tuple[Path | None, str]:
     demos = task_demos(task)
     if not demos:
         return None, "no task demonstration (a demos/*.yaml without setup)"
+    depth = record_options(task)
     for demo in demos:
         out = work / f"rec-{demo.stem}"
         done = petrictl("record", "--scene", scene, "--script", str(demo), "-o", str(out),
-                        "--seed", str(seed))
+                        "--seed", str(seed), *depth)
         if done.returncode != 0:
             return None, f"record {demo.name} failed: {done.stderr.strip()[-300:]}"
         recs.append(str(out))
@@ -96,7 +108,8 @@ def learn_task(task: Path, work: Path, seed: int) -> tuple[Path | None, str]:
     net = work / "net.yaml"
     done = petrictl("learn", *recs, "--scene", scene, "-o", str(net))
     if done.returncode != 0:
-        return None, f"learn failed: {done.stderr.strip()[-300:]}"
+        words = (done.stderr.strip() or done.stdout.strip())[-300:]  # an unsound net: stdout
+        return None, f"learn failed: {words}"
     t2 = time.monotonic()
     done = petrictl("check", str(net))
     if done.returncode != 0:

@@ -111,3 +111,11 @@ def test_the_fake_world_suite_meets_every_mode_of_every_task(suite, tmp_path, ca
         wanted = {failure_mode(k.kind) for k in load_faults(task / "faults.yaml").kinds}
         assert wanted <= met, (task.name, wanted - met)
         assert all(r["false goal"] == 0 for r in summary["by_mode"])
+
+
+def test_a_task_with_a_container_is_recorded_with_depth(suite) -> None:
+    """As tests/e2e/test_suite_tasks.py records them: from RGB alone the packing boxes in
+    the tray were read as standing on each other, and the net learned was unsound."""
+    assert suite.record_options(ROOT / "nets" / "suite" / "packing") == ["--depth"]
+    assert suite.record_options(ROOT / "nets" / "suite" / "place-red-in-green") == ["--depth"]
+    assert suite.record_options(ROOT / "nets" / "blocks3") == []
