@@ -122,6 +122,7 @@ __all__ = [
     "FrameObservation",
     "Perceiver",
     "Perception",
+    "blend_pairs",
     "colour_thresholds",
     "observe_frame",
     "observe_world",
@@ -147,6 +148,16 @@ YAW_SKIP_RMS = 0.6
 #: A blob with more than this share of its pixels inside a support's own outline rests
 #: on it, never behind it (:meth:`Perceiver._over_support`).
 OVER_SUPPORT = 0.1
+#: Two hues this close or closer (degrees, the shorter way round) mix into a hue between
+#: them at their seam (:func:`blend_pairs`); farther apart (cyan and red) the mix is grey.
+BLEND_ARC = 170.0
+#: An object's hue must lie this far (degrees) inside a pair's arc to be that pair's mix.
+BLEND_MARGIN = 10.0
+#: A pixel within this many pixels of both objects of such a pair lies on their seam.
+BLEND_PIXELS = 2
+#: A blob under this fraction of the expected area with no usable side along one image
+#: axis is a sliver between nearer objects, not fitted (:meth:`Perceiver._drop_slivers`).
+SLIVER_FRACTION = 0.3
 #: Gauss–Newton stops when a step moves the box less than this (m).
 STEP_TOL = 1e-4
 
@@ -315,6 +326,71 @@ def colour_thresholds(scene: Scene) -> dict[str, list[tuple[np.ndarray, np.ndarr
     return out
 
 
+def _hue_deg(colour: tuple[float, float, float]) -> tuple[float, float]:
+    """A colour's hue (degrees) and saturation (0..1)."""
+    h, s, _v = colorsys.rgb_to_hsv(*colour)
+    return h * 360.0, s
+
+
+def blend_pairs(scene: Scene) -> dict[str, list[tuple[str, str]]]:
+    """Per object, the pairs of other objects whose colours mixed give its hue.
+
+    Where two objects' blobs meet, the renderer's anti-aliasing and the codec's chroma
+    blur mix their colours, and the mix of two saturated hues less than 180 degrees apart
+    has a hue between them: magenta meeting yellow leaves a red seam, yellow meeting cyan a
+    green one, the tray's purple meeting yellow a red one. With six box hues 60 degrees
+    apart every box's hue is such a mix. The pairs are those whose shorter hue arc (under
+    :data:`BLEND_ARC` degrees) holds the object's hue strictly inside it.
+    """
+    hues = {o.name: _hue_deg(o.colour) for o in scene.objects}
+    out: dict[str, list[tuple[str, str]]] = {}
+    for name, (h, _s) in hues.items():
+        pairs = []
+        others = [n for n, (_h, s) in hues.items() if n != name and s > 0.3]
+        for i, a in enumerate(others):
+            for b in others[i + 1:]:
+                ha, hb = hues[a][0], hues[b][0]
+                arc = (hb - ha) % 360.0  # from a to b, counter-clockwise
+                if arc > 180.0:
+                    ha, hb, arc = hb, ha, 360.0 - arc
+                if arc >= BLEND_ARC:
+                    continue
+                inside = (h - ha) % 360.0
+                if BLEND_MARGIN < inside < arc - BLEND_MARGIN:
+                    pairs.append((a, b))
+        out[name] = pairs
+    return out
+
+
+def _without_blends(masks: Mapping[str, np.ndarray],
+                    blends: Mapping[str, list[tuple[str, str]]]) -> dict[str, np.ndarray]:
+    """``masks`` (uint8, one per object) with each object's seam pixels removed: those
+    within :data:`BLEND_PIXELS` of both objects of a pair whose mix gives its hue
+    (:func:`blend_pairs`). An object seen whole keeps all but the odd pixel where two such
+    neighbours meet it; a seam between two others, which is all a hidden object's colour
+    amounts to there, goes."""
+    import cv2
+
+    kernel = np.ones((2 * BLEND_PIXELS + 1,) * 2, np.uint8)
+    near: dict[str, np.ndarray] = {}
+    out = dict(masks)
+    for name, pairs in blends.items():
+        mask = masks[name]
+        if not pairs or not mask.any():
+            continue
+        seam = np.zeros_like(mask)
+        for a, b in pairs:
+            if not masks[a].any() or not masks[b].any():
+                continue
+            for n in (a, b):
+                if n not in near:
+                    near[n] = cv2.dilate(masks[n], kernel)
+            seam |= near[a] & near[b]
+        if seam.any():
+            out[name] = mask & ~seam
+    return out
+
+
 def _occluders(hsv: np.ndarray) -> np.ndarray | None:
     """Where something dark and grey stands in front (bools, from the frame in HSV), None
     when nothing does."""
@@ -415,6 +491,7 @@ class Perceiver:
         self._eye = np.asarray(cam.eye, float)
         self._view = cam._view()
         self.thresholds = colour_thresholds(scene)
+        self.blends = blend_pairs(scene)
         self.sizes = {o.name: np.asarray(o.size, float) for o in scene.objects}
         target = np.asarray(cam.target, float)
         self.expected_area = {}
@@ -463,11 +540,14 @@ class Perceiver:
 
         if hsv is None:
             hsv = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2HSV)
-        out = {}
+        raw = {}
         for name, ranges in self.thresholds.items():
             mask = cv2.inRange(hsv, ranges[0][0], ranges[0][1])
             for lo, hi in ranges[1:]:
                 mask |= cv2.inRange(hsv, lo, hi)
+            raw[name] = mask
+        out = {}
+        for name, mask in _without_blends(raw, self.blends).items():
             rows = np.flatnonzero(mask.any(axis=1))
             if len(rows) == 0:
                 out[name] = (np.zeros(0, np.intp), np.zeros(0, np.intp))
@@ -676,6 +756,8 @@ class Perceiver:
         if depth is not None:
             self._depth_pruned(supports, pix, depth)
         side_ok = self._usable_sides(blobs, pix, supports, label)
+        if self._drop_slivers(blobs, visible, pix, supports, label, side_ok):
+            side_ok = self._usable_sides(blobs, pix, supports, label)
         positions, yaws, poses = self._locate(blobs, pix, supports, side_ok, depth=depth,
                                               moving=moving, carried=carried)
         return FrameObservation(positions=positions, visible=visible, blobs=blobs, yaw=yaws,
@@ -837,6 +919,30 @@ class Perceiver:
                     ok[k] = False
             side_ok[name] = ok
         return side_ok
+
+    def _drop_slivers(self, blobs: dict[str, Blob | None], visible: dict[str, bool],
+                      pix: dict[str, tuple[np.ndarray, np.ndarray]],
+                      supports: dict[str, tuple[str, ...]], label: np.ndarray,
+                      side_ok: Mapping[str, np.ndarray]) -> bool:
+        """Make unseen the objects of which only a sliver shows between nearer ones: a blob
+        under :data:`SLIVER_FRACTION` of the expected area with no usable side along one
+        image axis (both its left and right, or both its top and bottom, run along nearer
+        blobs) leaves the box's place along that axis to the fit's start, and gives a
+        wrong pose (the lower box of a stack behind another stack: seen a box to one side,
+        off its cell). Returns whether any was dropped (``blobs``, ``visible``, ``pix``,
+        ``supports`` and ``label`` are updated)."""
+        drop = [n for n, ok in side_ok.items()
+                if blobs[n] is not None and
+                blobs[n].area < SLIVER_FRACTION * self.expected_area[n] and  # type: ignore
+                not ((ok[0] or ok[1]) and (ok[2] or ok[3]))]
+        for name in drop:
+            us, vs = pix.pop(name)
+            label[vs, us] = -1
+            blobs[name], visible[name] = None, False
+            supports.pop(name, None)
+        for name in supports if drop else ():
+            supports[name] = tuple(s for s in supports[name] if s not in drop)
+        return bool(drop)
 
     def _locate(self, blobs: Mapping[str, Blob | None],
                 pix: Mapping[str, tuple[np.ndarray, np.ndarray]],

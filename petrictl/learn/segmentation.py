@@ -198,6 +198,31 @@ def _fill_gaps(track: np.ndarray) -> np.ndarray:
     return track
 
 
+def _held_hidden(poses: dict[str, tuple[np.ndarray, np.ndarray] | None],
+                 last: Mapping[str, tuple[np.ndarray, np.ndarray]], scene: Scene
+                 ) -> dict[str, ObjectState | None]:
+    """A rest's states, an object unseen in it kept where the rests before last saw it when
+    a seen object rests on it there (``poses`` is updated with the pose so kept).
+
+    The run's belief does the same (:mod:`petrictl.learn.beliefstate`, the hidden-block
+    case): something resting where the object was is the support physically there, so
+    the object did not go. A box under the upper box of a stack, with another stack
+    in front of it, is all but hidden from the camera; without this its rest would have
+    no state, and neither would the box on it. An unseen object nothing rests on keeps no
+    state: it may have been taken away behind what hides it."""
+    states = abstract_states(poses, scene)
+    hidden = [n for n, p in poses.items() if p is None and n in last]
+    if not hidden:
+        return states
+    trial = abstract_states({**poses, **{n: last[n] for n in hidden}}, scene)
+    held = [n for n in hidden if trial.get(n) is not None and
+            any(poses.get(u) is not None for u in trial[n].under)]
+    if not held:
+        return states
+    poses.update({n: last[n] for n in held})
+    return abstract_states(poses, scene)
+
+
 def segment_track(positions: Mapping[str, np.ndarray], times: Sequence[float] | np.ndarray,
                   scene: Scene, *, fps: float, quats: Mapping[str, np.ndarray] | None = None,
                   min_rest: float = 0.4, still_tol: float = 0.004, move_tol: float = 0.008
@@ -212,10 +237,12 @@ def segment_track(positions: Mapping[str, np.ndarray], times: Sequence[float] | 
     rests = segment_rests(positions, fps, min_rest=min_rest, still_tol=still_tol,
                           move_tol=move_tol)
     segments: list[Segment] = []
+    last: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     for a, b in rests:
         poses = {n: _median_pose(n, a, b, positions, quats) for n in scene.object_names
                  if n in positions}
-        states = abstract_states(poses, scene)
+        states = _held_hidden(poses, last, scene)
+        last.update({n: p for n, p in poses.items() if p is not None})
         segments.append(Segment(a, b, states,
                                 {n: None if p is None else p[0] for n, p in poses.items()}))
     motions: list[Motion] = []

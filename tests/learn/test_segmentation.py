@@ -122,3 +122,28 @@ def test_trace_of_red_first(recording_red_first: Path) -> None:
     assert segments[-1].states["green"] == ObjectState("green", "C", ("blue", "red"))
     assert [("red" in m.objects, "blue" in m.objects) for m in motions[:2]] == [
         (True, False), (False, True)]
+
+
+def test_a_hidden_support_under_a_seen_block_keeps_its_last_rest() -> None:
+    """green unseen for the whole of the last rest (a stack in front of it), red seen resting
+    where green last stood: green is held there, under red, and red is on it (the palletizing
+    case: the lower box of a stack behind another stack)."""
+    positions, _ = synthetic([30, 30, 30], 45)
+    last = len(positions["green"]) - 30
+    positions["green"][last - 45:] = np.nan  # hidden from the carry on
+    times = np.arange(len(positions["red"])) / FPS
+    segments, _motions = segment_track(positions, times, SCENE, fps=FPS)
+    assert segments[-1].states["green"] == ObjectState("green", "R", under=("red",))
+    assert segments[-1].states["red"] == ObjectState("red", "R", ("green",))
+    assert segments[-1].positions["green"] is not None
+
+
+def test_a_hidden_object_nothing_rests_on_has_no_state() -> None:
+    """green unseen in the middle rest with nothing on it: it may have been taken away
+    behind what hides it, so it has no state (learning then says so), not a guessed one."""
+    positions, _ = synthetic([30, 30, 30], 45)
+    positions["green"][75:105] = np.nan
+    times = np.arange(len(positions["red"])) / FPS
+    segments, _motions = segment_track(positions, times, SCENE, fps=FPS)
+    assert segments[1].states["green"] is None
+    assert segments[2].states["green"] == ObjectState("green", "R", under=("red",))
