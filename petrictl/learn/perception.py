@@ -9,11 +9,16 @@ Per frame (:func:`observe_frame`):
    ``inRange`` mask with thresholds derived from its colour (:func:`colour_thresholds`:
    a hue window around the object's hue, narrowed when two objects have close hues, and
    saturation/value floors that accept shaded faces but not the grey table, the white
-   robot or the background). Connected components smaller than a fifth of the largest
-   are dropped (compression speckle). The blob gives centroid, box and area.
+   robot or the background). Where two objects' colours meet, the codec mixes them into
+   a hue between (magenta on yellow leaves a red seam): pixels near both objects of a
+   pair whose mix is an object's hue are not that object's (:func:`blend_pairs`).
+   Connected components smaller than a fifth of the largest are dropped (compression
+   speckle). The blob gives centroid, box and area.
 2. **Visibility.** A blob smaller than :data:`VISIBLE_FRACTION` of the object's expected
    projected area (at the camera's target) means the object is occluded / not visible:
-   its position is ``None``.
+   its position is ``None``; so does a sliver (under :data:`SLIVER_FRACTION`) whose sides
+   along one image axis both run along nearer blobs, since nothing then places its box
+   along that axis.
 3. **Image → workspace.** The box model is fitted to the blob: the box's 8 corners are
    projected through the scene camera and the box's centre is moved until the projected
    bounding box (grown by :data:`BLEED` pixels, the edge bleed of the renderer and the

@@ -12,7 +12,9 @@ were displaced by more than :data:`DISPLACED`), with each one's path and the tim
 The state of a rest segment is :func:`~petrictl.learn.abstraction.abstract_states` of its
 median positions (and, for orientations, the pose of the frame nearest the median), so a
 noisy frame cannot change it. A frame in which an object is not seen (NaN position) does
-not break a rest; an object unseen during the whole rest has state ``None``.
+not break a rest; an object unseen during the whole rest has state ``None``, unless a seen
+object rests where the rests before last saw it: then it is kept there (the support is
+physically there; the run's belief does the same).
 """
 
 from __future__ import annotations

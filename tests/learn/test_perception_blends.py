@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from petrictl.learn.perception import Perceiver, blend_pairs, observe_frame
+from petrictl.learn.perception import Perceiver, observe_frame
 from petrictl.scenario.scene import load_scene
 from petrictl.scenario.video import VideoWriter, read_frames
 
@@ -20,7 +20,8 @@ GREY = (128, 124, 118)
 
 
 def _rgb(name: str) -> tuple[int, int, int]:
-    return tuple(int(round(255 * c)) for c in PALLET.object(name).colour)  # type: ignore
+    r, g, b = (round(255 * c) for c in PALLET.object(name).colour)
+    return r, g, b
 
 
 def _through_codec(rgb: np.ndarray, tmp_path: Path) -> np.ndarray:
@@ -42,6 +43,8 @@ def _squares(*rows: tuple[str, int, int]) -> np.ndarray:
 
 
 def test_the_pairs_whose_mix_is_a_colour() -> None:
+    from petrictl.learn.perception import blend_pairs
+
     pairs = blend_pairs(PALLET)
     assert ("yellow", "magenta") in pairs["red"] and ("tray", "yellow") in pairs["red"]
     assert ("yellow", "cyan") in pairs["green"]
