@@ -1523,7 +1523,10 @@ def perceive_frames(frames: Any, scene: Scene, *, fps: float | None = None,
 
     Returns ``(positions, quats, visible)``: per object (N, 3) centres (NaN when not
     visible), (N, 4) quaternions (the fitted yaw; with depth, the orientation of a box
-    lying or leaning), (N,) visibility. The second pass
+    lying or leaning; NaN where the frame's depth leaves it undecided, as
+    :meth:`FrameObservation.decide` says: a box half hidden behind a stack, its turn
+    measured on what shows of its top, within its error of the threshold), (N,)
+    visibility. The second pass
     (RGB only) needs the frames again: ``reopen()`` gives them anew (a video is decoded
     twice, so memory stays one frame whatever the length); without it the RGB frames are
     kept in memory between the passes.
@@ -1537,10 +1540,14 @@ def perceive_frames(frames: Any, scene: Scene, *, fps: float | None = None,
     kept: list[np.ndarray] = []
 
     def store(k: int | None, obs: FrameObservation) -> None:
+        # an orientation the frame leaves undecided is NaN: a rest takes its pose from
+        # the frames that decide it (:func:`~petrictl.learn.segmentation.segment_track`)
+        undecided = obs.decide(scene)[1] if obs.angles or obs.undecided else {}
         for n in names:
             p = obs.positions[n]
             p = p if p is not None else np.full(3, np.nan)
-            q = obs.quat(n)  # with depth: a box lying or leaning keeps its orientation
+            # with depth: a box lying or leaning keeps its orientation
+            q = np.full(4, np.nan) if n in undecided and p is not None else obs.quat(n)
             if k is None:
                 pos[n].append(p)
                 quat[n].append(q)

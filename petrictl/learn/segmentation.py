@@ -171,21 +171,39 @@ def segment_rests(positions: Mapping[str, np.ndarray], fps: float, *, min_rest: 
 
 def _median_pose(name: str, a: int, b: int, positions: Mapping[str, np.ndarray],
                  quats: Mapping[str, np.ndarray] | None
-                 ) -> tuple[np.ndarray, np.ndarray] | None:
+                 ) -> tuple[np.ndarray, np.ndarray | None] | None:
     """The median position of ``name`` over frames ``a..b`` and the orientation of the seen
-    frame nearest to it (None when the object is not seen in the rest)."""
+    frame nearest to it that decided it (None when the object is not seen in the rest;
+    the orientation None when no frame decided it: :func:`_undecided_kept`)."""
     track = positions[name][a:b + 1]
     seen = np.all(np.isfinite(track), axis=1)
     if seen.sum() < max(1, 0.3 * len(track)):
         return None
     med = np.median(track[seen], axis=0)
+    quat = np.array([0.0, 0.0, 0.0, 1.0])
     if quats is not None and name in quats:
-        idx = np.flatnonzero(seen)
-        nearest = idx[int(np.argmin(np.linalg.norm(track[seen] - med, axis=1)))]
+        # the seen frames that decided the orientation (NaN: left undecided)
+        idx = np.flatnonzero(seen & np.all(np.isfinite(quats[name][a:b + 1]), axis=1))
+        if len(idx) == 0:
+            return med, None
+        nearest = idx[int(np.argmin(np.linalg.norm(track[idx] - med, axis=1)))]
         quat = np.asarray(quats[name][a + nearest], float)
-    else:
-        quat = np.array([0.0, 0.0, 0.0, 1.0])
     return med, quat
+
+
+def _undecided_kept(poses: dict[str, tuple[np.ndarray, np.ndarray | None] | None],
+                    last: Mapping[str, tuple[np.ndarray, np.ndarray]]) -> None:
+    """Give an object whose orientation no frame of the rest decided the orientation of
+    the rest before when it stands where it stood then (it was not moved), else upright
+    and square (what an RGB-only fit takes every box to be)."""
+    for n, pose in poses.items():
+        if pose is None or pose[1] is not None:
+            continue
+        before = last.get(n)
+        if before is not None and np.linalg.norm(pose[0] - before[0]) <= DISPLACED:
+            poses[n] = (pose[0], before[1])
+        else:
+            poses[n] = (pose[0], np.array([0.0, 0.0, 0.0, 1.0]))
 
 
 def _fill_gaps(track: np.ndarray) -> np.ndarray:
@@ -233,7 +251,8 @@ def segment_track(positions: Mapping[str, np.ndarray], times: Sequence[float] | 
 
     ``positions``: object → (N, 3) centres per frame (NaN when not seen); ``quats``:
     object → (N, 4) orientations (x, y, z, w) when known (the trace; a video gives the
-    fitted yaw as a quaternion). Returns ``(segments, motions)``.
+    fitted yaw as a quaternion, NaN in a frame that left it undecided). Returns
+    ``(segments, motions)``.
     """
     times = np.asarray(times, float)
     rests = segment_rests(positions, fps, min_rest=min_rest, still_tol=still_tol,
@@ -243,6 +262,7 @@ def segment_track(positions: Mapping[str, np.ndarray], times: Sequence[float] | 
     for a, b in rests:
         poses = {n: _median_pose(n, a, b, positions, quats) for n in scene.object_names
                  if n in positions}
+        _undecided_kept(poses, last)
         states = _held_hidden(poses, last, scene)
         last.update({n: p for n, p in poses.items() if p is not None})
         segments.append(Segment(a, b, states,

@@ -147,3 +147,26 @@ def test_a_hidden_object_nothing_rests_on_has_no_state() -> None:
     segments, _motions = segment_track(positions, times, SCENE, fps=FPS)
     assert segments[1].states["green"] is None
     assert segments[2].states["green"] == ObjectState("green", "R", under=("red",))
+
+
+def test_a_rest_takes_its_orientation_from_the_frames_that_decide_it() -> None:
+    """A video's quaternion is NaN in a frame whose depth left the turn undecided (a box
+    half hidden behind a stack, its turn measured on what shows of its top): a rest takes
+    the orientation of its frames that decided it, else that of the rest before when the
+    object did not move, never a NaN or a guess."""
+    from petrictl.learn.abstraction import quat_from_yaw
+
+    positions, _ = synthetic([30, 30, 30], 45)
+    n = len(positions["green"])
+    turned = np.tile(quat_from_yaw(np.radians(30.0)), (n, 1))
+    quats = {"red": np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)), "green": turned.copy(),
+             "blue": np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))}
+    quats["green"][75:105] = np.nan  # the middle rest: no frame decides green's turn
+    quats["blue"][150:] = np.nan  # the last rest: one frame does, turned
+    quats["blue"][170] = quat_from_yaw(np.radians(30.0))
+    times = np.arange(n) / FPS
+    segments, _motions = segment_track(positions, times, SCENE, fps=FPS, quats=quats)
+    pose = [dict(s.states["green"].attrs).get("pose") for s in segments]
+    assert pose == ["turned", "turned", "turned"]
+    assert dict(segments[2].states["blue"].attrs).get("pose") == "turned"
+    assert dict(segments[1].states["blue"].attrs).get("pose") is None
