@@ -110,7 +110,8 @@ def still_flags(track: np.ndarray, fps: float, *, still_tol: float = 0.004,
     :data:`WINDOW_S` seconds is compared with the two thresholds, with hysteresis.
     Unseen frames count as still (they neither start nor end a motion), except a gap after
     which the object is seen elsewhere (by more than ``move_tol``): it moved while hidden
-    (a demonstrator's hand over the block it carries), so the gap is a motion.
+    (a demonstrator's hand over the block it carries), so the gap is a motion; and frames
+    unseen to the end of the track are still whatever came before them.
     """
     track = np.asarray(track, float)
     n = len(track)
@@ -137,6 +138,10 @@ def still_flags(track: np.ndarray, fps: float, *, still_tol: float = 0.004,
         if a > 0 and b + 1 < n and \
                 float(np.max(np.abs(track[b + 1] - track[a - 1]))) > move_tol:
             flags[a:b + 1] = False
+        elif b + 1 == n:
+            # hidden to the end (the lower box of a stack, once the upper one is on it):
+            # nothing says it moves, so the others' last rest stands
+            flags[a:] = True
     return flags
 
 

@@ -170,3 +170,16 @@ def test_a_rest_takes_its_orientation_from_the_frames_that_decide_it() -> None:
     assert pose == ["turned", "turned", "turned"]
     assert dict(segments[2].states["blue"].attrs).get("pose") == "turned"
     assert dict(segments[1].states["blue"].attrs).get("pose") is None
+
+
+def test_an_object_hidden_to_the_end_does_not_take_away_the_last_rest() -> None:
+    """green jitters as the last carry ends (a sliver of it seen at wrong places while red
+    comes down in front of it), then is hidden to the end of the video: the last rest of
+    the others is still found (before, green's moving flag ran on over its hidden frames
+    and the demonstration's last rest, its goal, was lost)."""
+    positions, truth = synthetic([30, 30, 30], 45)
+    end = truth[-1][0]
+    positions["green"][end - 10:end] += np.linspace(0.0, 0.03, 10)[:, None]
+    positions["green"][end:] = np.nan
+    rests = segment_rests(positions, FPS)
+    assert len(rests) == 3 and rests[-1][1] == len(positions["green"]) - 1
