@@ -22,8 +22,8 @@ SUITE = Path(__file__).resolve().parents[2] / "nets" / "suite"
 #: in the task's README): reported as xfail and not run, since each films and perceives a
 #: depth video for minutes of CI; run them with ``--runxfail`` when working on them.
 NOT_YET = {
-    ("palletizing", "clean"): "learned but unsound: red under cyan is seen off its cell "
-                              "(at T) in row-first, and reverse's goal has cyan at S5",
+    ("palletizing", "clean"): "learned but unsound: in row-first red under cyan shows a "
+                              "strip of its front face and is seen off its cell (at T)",
     ("palletizing", "realistic"): "not tried: the clean case fails first",
     ("packing", "realistic"): "the realistic video shows wide moving with long: the net "
                               "learned is unsound",
