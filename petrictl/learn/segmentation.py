@@ -12,7 +12,9 @@ were displaced by more than :data:`DISPLACED`), with each one's path and the tim
 The state of a rest segment is :func:`~petrictl.learn.abstraction.abstract_states` of its
 median positions (and, for orientations, the pose of the frame nearest the median), so a
 noisy frame cannot change it. A frame in which an object is not seen (NaN position) does
-not break a rest; an object unseen during the whole rest has state ``None``.
+not break a rest; an object unseen during the whole rest has state ``None``, unless a seen
+object rests where the rests before last saw it: then it is kept there (the support is
+physically there; the run's belief does the same).
 """
 
 from __future__ import annotations
@@ -108,7 +110,8 @@ def still_flags(track: np.ndarray, fps: float, *, still_tol: float = 0.004,
     :data:`WINDOW_S` seconds is compared with the two thresholds, with hysteresis.
     Unseen frames count as still (they neither start nor end a motion), except a gap after
     which the object is seen elsewhere (by more than ``move_tol``): it moved while hidden
-    (a demonstrator's hand over the block it carries), so the gap is a motion.
+    (a demonstrator's hand over the block it carries), so the gap is a motion; and frames
+    unseen to the end of the track are still whatever came before them.
     """
     track = np.asarray(track, float)
     n = len(track)
@@ -135,6 +138,10 @@ def still_flags(track: np.ndarray, fps: float, *, still_tol: float = 0.004,
         if a > 0 and b + 1 < n and \
                 float(np.max(np.abs(track[b + 1] - track[a - 1]))) > move_tol:
             flags[a:b + 1] = False
+        elif b + 1 == n:
+            # hidden to the end (the lower box of a stack, once the upper one is on it):
+            # nothing says it moves, so the others' last rest stands
+            flags[a:] = True
     return flags
 
 
@@ -169,21 +176,39 @@ def segment_rests(positions: Mapping[str, np.ndarray], fps: float, *, min_rest: 
 
 def _median_pose(name: str, a: int, b: int, positions: Mapping[str, np.ndarray],
                  quats: Mapping[str, np.ndarray] | None
-                 ) -> tuple[np.ndarray, np.ndarray] | None:
+                 ) -> tuple[np.ndarray, np.ndarray | None] | None:
     """The median position of ``name`` over frames ``a..b`` and the orientation of the seen
-    frame nearest to it (None when the object is not seen in the rest)."""
+    frame nearest to it that decided it (None when the object is not seen in the rest;
+    the orientation None when no frame decided it: :func:`_undecided_kept`)."""
     track = positions[name][a:b + 1]
     seen = np.all(np.isfinite(track), axis=1)
     if seen.sum() < max(1, 0.3 * len(track)):
         return None
     med = np.median(track[seen], axis=0)
+    quat = np.array([0.0, 0.0, 0.0, 1.0])
     if quats is not None and name in quats:
-        idx = np.flatnonzero(seen)
-        nearest = idx[int(np.argmin(np.linalg.norm(track[seen] - med, axis=1)))]
+        # the seen frames that decided the orientation (NaN: left undecided)
+        idx = np.flatnonzero(seen & np.all(np.isfinite(quats[name][a:b + 1]), axis=1))
+        if len(idx) == 0:
+            return med, None
+        nearest = idx[int(np.argmin(np.linalg.norm(track[idx] - med, axis=1)))]
         quat = np.asarray(quats[name][a + nearest], float)
-    else:
-        quat = np.array([0.0, 0.0, 0.0, 1.0])
     return med, quat
+
+
+def _undecided_kept(poses: dict[str, tuple[np.ndarray, np.ndarray | None] | None],
+                    last: Mapping[str, tuple[np.ndarray, np.ndarray]]) -> None:
+    """Give an object whose orientation no frame of the rest decided the orientation of
+    the rest before when it stands where it stood then (it was not moved), else upright
+    and square (what an RGB-only fit takes every box to be)."""
+    for n, pose in poses.items():
+        if pose is None or pose[1] is not None:
+            continue
+        before = last.get(n)
+        if before is not None and np.linalg.norm(pose[0] - before[0]) <= DISPLACED:
+            poses[n] = (pose[0], before[1])
+        else:
+            poses[n] = (pose[0], np.array([0.0, 0.0, 0.0, 1.0]))
 
 
 def _fill_gaps(track: np.ndarray) -> np.ndarray:
@@ -198,6 +223,31 @@ def _fill_gaps(track: np.ndarray) -> np.ndarray:
     return track
 
 
+def _held_hidden(poses: dict[str, tuple[np.ndarray, np.ndarray] | None],
+                 last: Mapping[str, tuple[np.ndarray, np.ndarray]], scene: Scene
+                 ) -> dict[str, ObjectState | None]:
+    """A rest's states, an object unseen in it kept where the rests before last saw it when
+    a seen object rests on it there (``poses`` is updated with the pose so kept).
+
+    The run's belief does the same (:mod:`petrictl.learn.beliefstate`, the hidden-block
+    case): something resting where the object was is the support physically there, so
+    the object did not go. A box under the upper box of a stack, with another stack
+    in front of it, is all but hidden from the camera; without this its rest would have
+    no state, and neither would the box on it. An unseen object nothing rests on keeps no
+    state: it may have been taken away behind what hides it."""
+    states = abstract_states(poses, scene)
+    hidden = [n for n, p in poses.items() if p is None and n in last]
+    if not hidden:
+        return states
+    trial = abstract_states({**poses, **{n: last[n] for n in hidden}}, scene)
+    held = [n for n in hidden if trial.get(n) is not None and
+            any(poses.get(u) is not None for u in trial[n].under)]
+    if not held:
+        return states
+    poses.update({n: last[n] for n in held})
+    return abstract_states(poses, scene)
+
+
 def segment_track(positions: Mapping[str, np.ndarray], times: Sequence[float] | np.ndarray,
                   scene: Scene, *, fps: float, quats: Mapping[str, np.ndarray] | None = None,
                   min_rest: float = 0.4, still_tol: float = 0.004, move_tol: float = 0.008
@@ -206,16 +256,20 @@ def segment_track(positions: Mapping[str, np.ndarray], times: Sequence[float] | 
 
     ``positions``: object → (N, 3) centres per frame (NaN when not seen); ``quats``:
     object → (N, 4) orientations (x, y, z, w) when known (the trace; a video gives the
-    fitted yaw as a quaternion). Returns ``(segments, motions)``.
+    fitted yaw as a quaternion, NaN in a frame that left it undecided). Returns
+    ``(segments, motions)``.
     """
     times = np.asarray(times, float)
     rests = segment_rests(positions, fps, min_rest=min_rest, still_tol=still_tol,
                           move_tol=move_tol)
     segments: list[Segment] = []
+    last: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     for a, b in rests:
         poses = {n: _median_pose(n, a, b, positions, quats) for n in scene.object_names
                  if n in positions}
-        states = abstract_states(poses, scene)
+        _undecided_kept(poses, last)
+        states = _held_hidden(poses, last, scene)
+        last.update({n: p for n, p in poses.items() if p is not None})
         segments.append(Segment(a, b, states,
                                 {n: None if p is None else p[0] for n, p in poses.items()}))
     motions: list[Motion] = []

@@ -22,8 +22,8 @@ SUITE = Path(__file__).resolve().parents[2] / "nets" / "suite"
 #: in the task's README): reported as xfail and not run, since each films and perceives a
 #: depth video for minutes of CI; run them with ``--runxfail`` when working on them.
 NOT_YET = {
-    ("palletizing", "clean"): "the last rest's upper box (cyan on red) is not seen or "
-                              "ambiguous in the depth video",
+    ("palletizing", "clean"): "learned but unsound: in row-first red under cyan shows a "
+                              "strip of its front face and is seen off its cell (at T)",
     ("palletizing", "realistic"): "not tried: the clean case fails first",
 }
 TASKS = sorted(p.name for p in SUITE.iterdir() if (p / "scene.yaml").is_file())

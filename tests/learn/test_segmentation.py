@@ -122,3 +122,64 @@ def test_trace_of_red_first(recording_red_first: Path) -> None:
     assert segments[-1].states["green"] == ObjectState("green", "C", ("blue", "red"))
     assert [("red" in m.objects, "blue" in m.objects) for m in motions[:2]] == [
         (True, False), (False, True)]
+
+
+def test_a_hidden_support_under_a_seen_block_keeps_its_last_rest() -> None:
+    """green unseen for the whole of the last rest (a stack in front of it), red seen resting
+    where green last stood: green is held there, under red, and red is on it (the palletizing
+    case: the lower box of a stack behind another stack)."""
+    positions, _ = synthetic([30, 30, 30], 45)
+    last = len(positions["green"]) - 30
+    positions["green"][last - 45:] = np.nan  # hidden from the carry on
+    times = np.arange(len(positions["red"])) / FPS
+    segments, _motions = segment_track(positions, times, SCENE, fps=FPS)
+    assert segments[-1].states["green"] == ObjectState("green", "R", under=("red",))
+    assert segments[-1].states["red"] == ObjectState("red", "R", ("green",))
+    assert segments[-1].positions["green"] is not None
+
+
+def test_a_hidden_object_nothing_rests_on_has_no_state() -> None:
+    """green unseen in the middle rest with nothing on it: it may have been taken away
+    behind what hides it, so it has no state (learning then says so), not a guessed one."""
+    positions, _ = synthetic([30, 30, 30], 45)
+    positions["green"][75:105] = np.nan
+    times = np.arange(len(positions["red"])) / FPS
+    segments, _motions = segment_track(positions, times, SCENE, fps=FPS)
+    assert segments[1].states["green"] is None
+    assert segments[2].states["green"] == ObjectState("green", "R", under=("red",))
+
+
+def test_a_rest_takes_its_orientation_from_the_frames_that_decide_it() -> None:
+    """A video's quaternion is NaN in a frame whose depth left the turn undecided (a box
+    half hidden behind a stack, its turn measured on what shows of its top): a rest takes
+    the orientation of its frames that decided it, else that of the rest before when the
+    object did not move, never a NaN or a guess."""
+    from petrictl.learn.abstraction import quat_from_yaw
+
+    positions, _ = synthetic([30, 30, 30], 45)
+    n = len(positions["green"])
+    turned = np.tile(quat_from_yaw(np.radians(30.0)), (n, 1))
+    quats = {"red": np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)), "green": turned.copy(),
+             "blue": np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))}
+    quats["green"][75:105] = np.nan  # the middle rest: no frame decides green's turn
+    quats["blue"][150:] = np.nan  # the last rest: one frame does, turned
+    quats["blue"][170] = quat_from_yaw(np.radians(30.0))
+    times = np.arange(n) / FPS
+    segments, _motions = segment_track(positions, times, SCENE, fps=FPS, quats=quats)
+    pose = [dict(s.states["green"].attrs).get("pose") for s in segments]
+    assert pose == ["turned", "turned", "turned"]
+    assert dict(segments[2].states["blue"].attrs).get("pose") == "turned"
+    assert dict(segments[1].states["blue"].attrs).get("pose") is None
+
+
+def test_an_object_hidden_to_the_end_does_not_take_away_the_last_rest() -> None:
+    """green jitters as the last carry ends (a sliver of it seen at wrong places while red
+    comes down in front of it), then is hidden to the end of the video: the last rest of
+    the others is still found (before, green's moving flag ran on over its hidden frames
+    and the demonstration's last rest, its goal, was lost)."""
+    positions, truth = synthetic([30, 30, 30], 45)
+    end = truth[-1][0]
+    positions["green"][end - 10:end] += np.linspace(0.0, 0.03, 10)[:, None]
+    positions["green"][end:] = np.nan
+    rests = segment_rests(positions, FPS)
+    assert len(rests) == 3 and rests[-1][1] == len(positions["green"]) - 1
